@@ -1,0 +1,72 @@
+# auvmpc top-level build. `make sil` and `make test` set up everything they need
+# on a fresh Debian machine (apt packages, .venv); a second run skips what is done.
+# Each part of the project keeps its rules in mk/<part>.mk.
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+.DELETE_ON_ERROR:
+
+VENV      := .venv
+PY        := $(VENV)/bin/python
+BUILD     := build
+OUT       := out
+STAMPS    := $(BUILD)/stamps
+
+HOST_CC   ?= gcc
+ARM_CC    ?= arm-none-eabi-gcc
+ARM_SIZE  ?= arm-none-eabi-size
+ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+
+# Warning flags of CONVENTIONS.md, for every C compile of project code.
+WARN      := -std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror
+OPT       := -O2
+
+# Compile-time maxima of the firmware build (the paper's sizes); the host
+# build keeps the header defaults (Np <= 60, Nc <= 10).
+FW_SIZES  := -DAUVMPC_NP_MAX=40 -DAUVMPC_NC_MAX=4 -DAUVMPC_SOFT_STEPS_MAX=8
+
+# Debian packages needed by `make test` and `make sil`.
+APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv
+
+# Targets that `make test` runs before pytest; parts append to it.
+C_CHECKS  :=
+
+.PHONY: help setup sysdeps venv test sil bench firmware hil pil clean
+
+help:
+	@echo "make sil       paper scenarios x 3 controllers: tables, plots in out/sil/"
+	@echo "make test      every test (C unit tests, embedded checks, pytest)"
+	@echo "make bench     QP and controller benchmarks into out/bench/"
+	@echo "make firmware  Cortex-M4F firmware build/mps2-an386/auvmpc-fw.elf"
+	@echo "make posix-fw  POSIX firmware build/posix/auvmpc-fw"
+	@echo "make hil       paper-current through the POSIX firmware"
+	@echo "make pil       paper-current through the Cortex-M4F firmware under QEMU"
+
+$(STAMPS):
+	@mkdir -p $@
+
+# Debian packages: installed with apt-get only when one is missing.
+sysdeps: $(STAMPS)/sysdeps
+$(STAMPS)/sysdeps: tools/sysdeps.sh | $(STAMPS)
+	@bash tools/sysdeps.sh $(APT_PKGS)
+	@touch $@
+
+# Python virtual environment, refilled when a requirements file changes.
+venv: $(STAMPS)/venv
+$(STAMPS)/venv: requirements.txt requirements-dev.txt pyproject.toml | $(STAMPS)/sysdeps $(STAMPS)
+	@test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check -r requirements-dev.txt
+	@# The packages are used from the work tree: host/ (auvmpc) and . (hil_sim) on sys.path.
+	@$(PY) -c 'import site,os; open(os.path.join(site.getsitepackages()[0],"auvmpc-worktree.pth"),"w").write(os.path.abspath("host")+"\n"+os.path.abspath(".")+"\n")'
+	@touch $@
+
+setup: $(STAMPS)/venv
+
+include $(sort $(wildcard mk/*.mk))
+
+# Pytest runs last, after the C checks every part registered in C_CHECKS.
+test: $(STAMPS)/venv $(C_CHECKS) native
+	$(PY) -m pytest -q tests/python
+
+clean:
+	rm -rf $(BUILD) $(OUT) host/auvmpc/native/_auvmpc_*.so host/auvmpc/native/_auvmpc_*.c

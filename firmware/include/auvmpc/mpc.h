@@ -1,0 +1,183 @@
+/**
+ * @file mpc.h
+ * @brief The double closed-loop MPC of the paper (section 3): an outer
+ *        kinematic MPC (position error -> velocity command) and an inner
+ *        dynamic MPC (velocity error -> forces and moments), both in increment
+ *        form, both condensed to a dense QP solved by qp.h.
+ *
+ * Outer loop: x_eta = [eta(k); nu(k-1)], input delta-nu(k),
+ *   eta(k+1) = eta(k) + Ts J(eta) nu(k).
+ * Inner loop: x_nu = [nu_r(k); tau(k-1)], input delta-tau(k),
+ *   nu_r(k+1) = (I - Ts M^-1 (C(nu)+D(nu))) nu_r(k) + Ts M^-1 tau(k).
+ * Condensed: Y = Sx x + Su dU, QP min 1/2 dU'H dU + f'dU, H = 2(Su'Q Su + R),
+ * f = 2 Su'Q(Sx x - Yd) (docs/mpc.md derives it, with the paper's sign typo
+ * in H corrected).
+ *
+ * Constraints: increment bounds are QP simple bounds (hard); amplitude bounds
+ * on the loop's input (nu for the outer loop, tau for the inner) over the Nc
+ * steps are general rows (hard); bounds on the predicted output (nu_r for the
+ * inner loop, optional for the outer) are soft: one slack variable per loop
+ * with an exact L1 penalty, so every QP is feasible.
+ *
+ * Memory: an auvmpc_controller_t holds everything (settings, the cache of
+ * matrices that change only with settings, the per-step scratch, one QP
+ * problem and workspace shared by both loops). Its size is
+ * sizeof(auvmpc_controller_t), a compile-time constant; see
+ * docs/memory.md for the bytes at the paper's sizes.
+ */
+#ifndef AUVMPC_MPC_H
+#define AUVMPC_MPC_H
+
+#include "auvmpc/config.h"
+#include "auvmpc/model.h"
+#include "auvmpc/qp.h"
+
+/** How the prediction model varies over the horizon. */
+typedef enum {
+    AUVMPC_PRED_PAPER = 0, /**< freeze J (outer) and C, D (inner) at the measurement, as the paper does */
+    AUVMPC_PRED_LTV = 1    /**< J along the reference attitude, C, D along the velocity command */
+} auvmpc_pred_mode_t;
+
+/** Settings of one loop. All vectors are per degree of freedom. */
+typedef struct {
+    int np;                                 /**< prediction horizon, 1..AUVMPC_NP_MAX */
+    int nc;                                 /**< control horizon, 1..min(np, AUVMPC_NC_MAX) */
+    auvmpc_pred_mode_t mode;                /**< prediction mode */
+    auvmpc_real_t q[AUVMPC_NDOF];           /**< output error weights (> 0) */
+    auvmpc_real_t q_terminal[AUVMPC_NDOF];  /**< extra weight on the last predicted output (>= 0) */
+    auvmpc_real_t r[AUVMPC_NDOF];           /**< input increment weights (> 0) */
+    auvmpc_real_t u_min[AUVMPC_NDOF];       /**< input amplitude bounds (hard) */
+    auvmpc_real_t u_max[AUVMPC_NDOF];
+    auvmpc_real_t du_max[AUVMPC_NDOF];      /**< increment bounds |du| <= du_max (hard, > 0) */
+    auvmpc_real_t y_min[AUVMPC_NDOF];       /**< predicted output bounds (soft) */
+    auvmpc_real_t y_max[AUVMPC_NDOF];
+    int n_soft_steps;                       /**< prediction steps carrying the soft bounds, 0..AUVMPC_SOFT_STEPS_MAX (0: none) */
+    auvmpc_real_t soft_l1;                  /**< linear (exact) penalty on the slack (> 0 when n_soft_steps > 0) */
+    auvmpc_real_t soft_l2;                  /**< quadratic penalty on the slack (> 0) */
+} auvmpc_loop_settings_t;
+
+/** Settings of the whole controller. */
+typedef struct {
+    auvmpc_real_t ts;              /**< sample period, s (> 0) */
+    auvmpc_loop_settings_t outer;  /**< kinematic loop: output eta, input nu */
+    auvmpc_loop_settings_t inner;  /**< dynamic loop: output nu_r, input tau */
+    bool use_restoring;            /**< inner prediction includes g(eta) as a known term */
+    bool warm_start;               /**< start each QP from the previous active set */
+    auvmpc_qp_settings_t qp;       /**< QP solver settings (both loops) */
+} auvmpc_settings_t;
+
+/** Paper numbers (Ts = 0.5 s, Np = 40, Nc = 4, the section 5 limits), the
+ *  project's documented weights, LTV prediction. @param s out, not NULL. */
+void auvmpc_settings_default(auvmpc_settings_t *s);
+
+/**
+ * Check settings against their documented ranges and the compile-time maxima.
+ * @return AUVMPC_OK, AUVMPC_ERR_NULL, AUVMPC_ERR_NONFINITE, AUVMPC_ERR_DIMENSION
+ *         (a horizon above its maximum) or AUVMPC_ERR_SETTING.
+ */
+auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s);
+
+/** Per-step inputs of the controller. */
+typedef struct {
+    auvmpc_real_t eta[AUVMPC_NDOF];     /**< measured pose */
+    auvmpc_real_t nu[AUVMPC_NDOF];      /**< measured body velocity (over ground) */
+    bool current_known;                 /**< whether current_ned is valid */
+    auvmpc_real_t current_ned[3];       /**< water current in NED, m/s */
+    const auvmpc_real_t *eta_ref;       /**< reference eta_d(k+1) .. eta_d(k+np_outer), np_outer rows of 5; yaw is unwrapped against the measurement */
+} auvmpc_input_t;
+
+/** Per-loop report of one step. */
+typedef struct {
+    auvmpc_qp_status_t status;  /**< QP outcome */
+    int iterations;             /**< QP iterations */
+    auvmpc_real_t cost;         /**< QP objective plus the constant part of the tracking cost */
+    int n_active;               /**< active constraints at the solution */
+    auvmpc_real_t slack;        /**< soft-constraint slack (0: soft bounds met) */
+    bool held;                  /**< the QP failed and the previous input was held */
+} auvmpc_loop_info_t;
+
+/** Outputs of one controller step. */
+typedef struct {
+    auvmpc_real_t tau[AUVMPC_NDOF];     /**< forces and moments to apply, within the tau bounds */
+    auvmpc_real_t nu_cmd[AUVMPC_NDOF];  /**< velocity command of the outer loop (ground frame velocity) */
+    auvmpc_loop_info_t outer;
+    auvmpc_loop_info_t inner;
+} auvmpc_output_t;
+
+/** Cache: what changes only with settings or the vehicle. */
+typedef struct {
+    auvmpc_real_t minv[AUVMPC_NDOF];    /**< diagonal of M^-1 */
+    int soft_steps_outer[AUVMPC_SOFT_STEPS_MAX]; /**< prediction steps (1-based) with soft bounds */
+    int soft_steps_inner[AUVMPC_SOFT_STEPS_MAX];
+} auvmpc_mpc_cache_t;
+
+/** Per-step scratch of the condensing. */
+typedef struct {
+    auvmpc_real_t gamma[AUVMPC_NDOF * AUVMPC_NDOF * AUVMPC_NC_MAX]; /**< current row block of Su */
+    auvmpc_real_t phi[AUVMPC_NDOF];                                 /**< current free response */
+    auvmpc_real_t nu_plan[AUVMPC_NDOF * AUVMPC_NC_MAX];             /**< outer loop's planned velocities */
+    auvmpc_real_t sol[AUVMPC_QP_NV_MAX];                            /**< QP solution */
+} auvmpc_mpc_scratch_t;
+
+/** The controller: settings, state, cache, scratch and QP storage. Caller-owned. */
+typedef struct {
+    uint32_t magic;                     /**< set by init */
+    auvmpc_settings_t settings;
+    auvmpc_vehicle_t vehicle;
+    auvmpc_real_t nu_prev[AUVMPC_NDOF];   /**< nu(k-1): last velocity command */
+    auvmpc_real_t tau_prev[AUVMPC_NDOF];  /**< tau(k-1): last force command */
+    int16_t warm_outer[AUVMPC_QP_ACTIVE_MAX];
+    int n_warm_outer;
+    int16_t warm_inner[AUVMPC_QP_ACTIVE_MAX];
+    int n_warm_inner;
+    auvmpc_mpc_cache_t cache;
+    auvmpc_mpc_scratch_t scratch;
+    auvmpc_qp_problem_t qp_prob;
+    auvmpc_qp_workspace_t qp_work;
+    auvmpc_qp_info_t qp_info;
+} auvmpc_controller_t;
+
+/**
+ * Initialise a controller: check and copy settings and vehicle, build the
+ * cache, zero the state (nu(k-1) = 0, tau(k-1) = 0).
+ * @return AUVMPC_OK or the error of auvmpc_settings_check / auvmpc_vehicle_check;
+ *         on error *ctl is not usable (step returns AUVMPC_ERR_STATE).
+ * Cost: O(1). Memory: none beyond *ctl.
+ */
+auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehicle_t *vehicle,
+                                    const auvmpc_settings_t *settings);
+
+/**
+ * Replace the settings of an initialised controller (e.g. a parameter set),
+ * keeping its state. On error the old settings stay in force.
+ * @return as auvmpc_settings_check, or AUVMPC_ERR_STATE.
+ */
+auvmpc_err_t auvmpc_controller_set_settings(auvmpc_controller_t *ctl, const auvmpc_settings_t *settings);
+
+/**
+ * Reset the state: nu(k-1) and tau(k-1) (NULL: zero), forget warm starts.
+ * @return AUVMPC_OK, AUVMPC_ERR_STATE, AUVMPC_ERR_NONFINITE.
+ */
+auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real_t nu_prev[AUVMPC_NDOF],
+                                     const auvmpc_real_t tau_prev[AUVMPC_NDOF]);
+
+/**
+ * Run both loops for one sample.
+ *
+ * Outer QP -> nu_cmd = nu(k-1) + du(k); inner QP tracking nu_r,d = nu_cmd - nu_c
+ * (nu_c from the current when known, else 0) -> tau = tau(k-1) + dtau(k).
+ * If a QP does not return optimal or iteration_limit, that loop holds its
+ * previous input (flagged in info.held) and the output is still finite and
+ * within bounds.
+ *
+ * @param ctl  initialised controller.
+ * @param in   measurement and reference; eta_ref must hold settings.outer.np rows.
+ * @param out  out: tau, nu_cmd, per-loop info. Untouched on error.
+ * @return AUVMPC_OK, AUVMPC_ERR_NULL, AUVMPC_ERR_STATE, AUVMPC_ERR_NONFINITE
+ *         (NaN/Inf in the measurement, current or reference; the state is
+ *         left as it was).
+ * Cost: two condensings O(Np (5 Nc)^2) and two QP solves. Memory: *ctl only.
+ */
+auvmpc_err_t auvmpc_controller_step(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *out);
+
+#endif /* AUVMPC_MPC_H */
