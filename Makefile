@@ -70,3 +70,6 @@ test: $(STAMPS)/venv $(C_CHECKS) native
 
 clean:
 	rm -rf $(BUILD) $(OUT) host/auvmpc/native/_auvmpc_*.so host/auvmpc/native/_auvmpc_*.c
+
+# Benchmarks: every part appends its targets to BENCH_TARGETS.
+bench: $(STAMPS)/venv $(BENCH_TARGETS)

@@ -1,0 +1,1 @@
+/* empty: lets the cffi binding preprocess the public headers into a cdef */
