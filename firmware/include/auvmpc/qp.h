@@ -85,20 +85,23 @@ typedef struct {
 
 /** Scratch of the solver. Contents are meaningless between calls. */
 typedef struct {
-    auvmpc_real_t J[AUVMPC_QP_NV_MAX * AUVMPC_QP_NV_MAX];   /**< L^-T rotated by the active set */
-    auvmpc_real_t R[AUVMPC_QP_NV_MAX * (AUVMPC_QP_NV_MAX + 1) / 2]; /**< upper triangular factor, packed */
-    auvmpc_real_t d[AUVMPC_QP_NV_MAX];
-    auvmpc_real_t z[AUVMPC_QP_NV_MAX];
-    auvmpc_real_t r[AUVMPC_QP_NV_MAX];
-    auvmpc_real_t u[AUVMPC_QP_ACTIVE_MAX + 1];
-    auvmpc_real_t row_norm[AUVMPC_QP_NC_MAX];
-    int16_t active[AUVMPC_QP_ACTIVE_MAX + 1];
+    auvmpc_real_t J[AUVMPC_QP_NV_MAX * AUVMPC_QP_NV_MAX];   /**< L^-T rotated by the active set, row-major, leading dimension n */
+    auvmpc_real_t R[AUVMPC_QP_NV_MAX * (AUVMPC_QP_NV_MAX + 1) / 2]; /**< upper triangular factor, packed by columns */
+    auvmpc_real_t x[AUVMPC_QP_NV_MAX];      /**< primal iterate (copied to the caller's x at the end) */
+    auvmpc_real_t d[AUVMPC_QP_NV_MAX];      /**< J' n_p of the constraint being added */
+    auvmpc_real_t z[AUVMPC_QP_NV_MAX];      /**< primal step direction */
+    auvmpc_real_t r[AUVMPC_QP_NV_MAX];      /**< dual step direction, then scratch column of R */
+    auvmpc_real_t u[AUVMPC_QP_ACTIVE_MAX + 1]; /**< multipliers of the active set (+ the one being added) */
+    auvmpc_real_t row_norm[AUVMPC_QP_NC_MAX + 1]; /**< Euclidean norms of the general rows */
+    int16_t active[AUVMPC_QP_ACTIVE_MAX + 1];   /**< active constraint indices */
+    uint8_t is_active[AUVMPC_QP_NCON_MAX];      /**< 1 when the constraint index is in the active set */
 } auvmpc_qp_workspace_t;
 
 /** Result of a solve. */
 typedef struct {
     auvmpc_qp_status_t status;  /**< outcome */
-    int iterations;             /**< active-set changes (adds + drops) */
+    int iterations;             /**< active-set changes (adds + drops, including warm-start drops; not warm_added) */
+    int warm_added;             /**< warm-start constraints taken into the initial active set */
     auvmpc_real_t objective;    /**< 1/2 x'Hx + f'x at the returned x */
     int n_active;               /**< size of the final active set */
     int16_t active[AUVMPC_QP_ACTIVE_MAX]; /**< its constraint indices (see file comment), in the order added */
