@@ -111,11 +111,11 @@ typedef struct {
     int soft_steps_inner[AUVMPC_SOFT_STEPS_MAX];
 } auvmpc_mpc_cache_t;
 
-/** Per-step scratch of the condensing. */
+/** Per-step scratch. (The condensing's one row block of Su, 5 x 5 Nc, and
+ *  its free response live on the stack of the build functions: at most
+ *  (25 AUVMPC_NC_MAX + 60) reals.) */
 typedef struct {
-    auvmpc_real_t gamma[AUVMPC_NDOF * AUVMPC_NDOF * AUVMPC_NC_MAX]; /**< current row block of Su */
-    auvmpc_real_t phi[AUVMPC_NDOF];                                 /**< current free response */
-    auvmpc_real_t nu_plan[AUVMPC_NDOF * AUVMPC_NC_MAX];             /**< outer loop's planned velocities */
+    auvmpc_real_t nu_plan[AUVMPC_NDOF * AUVMPC_NC_MAX];             /**< outer loop's planned velocities u(k)..u(k+Nc-1) */
     auvmpc_real_t sol[AUVMPC_QP_NV_MAX];                            /**< QP solution */
 } auvmpc_mpc_scratch_t;
 
@@ -179,5 +179,33 @@ auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real
  * Cost: two condensings O(Np (5 Nc)^2) and two QP solves. Memory: *ctl only.
  */
 auvmpc_err_t auvmpc_controller_step(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *out);
+
+/**
+ * Run the outer (kinematic) loop alone for one sample: nu_cmd and out->outer
+ * are written, tau and out->inner are zero and not_solved. This is the
+ * velocity planner of the "conventional MPC" baseline, which computes tau by
+ * inverse dynamics outside the library. Same errors and cost as one loop of
+ * auvmpc_controller_step.
+ */
+auvmpc_err_t auvmpc_controller_step_outer(auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                          auvmpc_output_t *out);
+
+/**
+ * Build the outer loop's QP for the current state and input into *prob
+ * (the first half of a step; exposed for tests and benchmarks).
+ * @return as auvmpc_controller_step.
+ */
+auvmpc_err_t auvmpc_outer_build_qp(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                   auvmpc_qp_problem_t *prob);
+
+/**
+ * Build the inner loop's QP for the current state, input and the velocity
+ * command nu_cmd (and, in LTV mode, the planned velocities of the outer loop,
+ * nc_outer rows of 5 in nu_plan; NULL: nu_cmd held) into *prob.
+ * @return as auvmpc_controller_step.
+ */
+auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                   const auvmpc_real_t nu_cmd[AUVMPC_NDOF], const auvmpc_real_t *nu_plan,
+                                   auvmpc_qp_problem_t *prob);
 
 #endif /* AUVMPC_MPC_H */

@@ -1,0 +1,212 @@
+/*
+ * The 5-DOF AUV model of the paper, section 2, with the typos corrected as
+ * derived in docs/model.md. Pure functions, no state.
+ */
+#include "auvmpc/model.h"
+
+#include "realmath.h"
+
+#define N AUVMPC_NDOF
+
+/* |cos(theta)| is kept at or above this value in J2 = diag(1, 1/cos(theta)),
+ * so that a pitch at +-90 deg (outside the model's domain) gives a large but
+ * finite J instead of Inf. */
+#define AUVMPC_MODEL_COS_MIN AUVMPC_R(1e-3)
+
+static bool auvmpc_model_finite(auvmpc_real_t x)
+{
+    return AUVMPC_ISFINITE(x);
+}
+
+void auvmpc_vehicle_default(auvmpc_vehicle_t *v)
+{
+    static const auvmpc_real_t d_lin[N] = {AUVMPC_R(70.0), AUVMPC_R(100.0), AUVMPC_R(100.0),
+                                           AUVMPC_R(50.0), AUVMPC_R(50.0)};
+    static const auvmpc_real_t d_quad[N] = {AUVMPC_R(100.0), AUVMPC_R(200.0), AUVMPC_R(200.0),
+                                            AUVMPC_R(100.0), AUVMPC_R(100.0)};
+    int i;
+    if (v == NULL) {
+        return;
+    }
+    v->m = AUVMPC_R(185.0);
+    v->iy = AUVMPC_R(40.0);
+    v->iz = AUVMPC_R(40.0);
+    v->x_udot = AUVMPC_R(-30.0);
+    v->y_vdot = AUVMPC_R(-80.0);
+    v->z_wdot = AUVMPC_R(-80.0);
+    v->m_qdot = AUVMPC_R(-40.0);
+    v->n_rdot = AUVMPC_R(-40.0);
+    for (i = 0; i < N; ++i) {
+        v->d_lin[i] = d_lin[i];
+        v->d_quad[i] = d_quad[i];
+    }
+    /* W * GM_L with W = m g = 185 kg * 9.81 m/s^2 and GM_L = 0.02 m
+     * (not in the paper; docs/model.md explains the choice). */
+    v->w_gml = AUVMPC_R(36.297);
+}
+
+auvmpc_err_t auvmpc_vehicle_check(const auvmpc_vehicle_t *v)
+{
+    auvmpc_real_t all[8 + 2 * N + 1];
+    int i;
+    int k = 0;
+    if (v == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    all[k++] = v->m;
+    all[k++] = v->iy;
+    all[k++] = v->iz;
+    all[k++] = v->x_udot;
+    all[k++] = v->y_vdot;
+    all[k++] = v->z_wdot;
+    all[k++] = v->m_qdot;
+    all[k++] = v->n_rdot;
+    for (i = 0; i < N; ++i) {
+        all[k++] = v->d_lin[i];
+        all[k++] = v->d_quad[i];
+    }
+    all[k++] = v->w_gml;
+    for (i = 0; i < k; ++i) {
+        if (!auvmpc_model_finite(all[i])) {
+            return AUVMPC_ERR_NONFINITE;
+        }
+    }
+    if (!(v->m > 0) || !(v->iy > 0) || !(v->iz > 0)) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (v->x_udot > 0 || v->y_vdot > 0 || v->z_wdot > 0 || v->m_qdot > 0 || v->n_rdot > 0) {
+        return AUVMPC_ERR_SETTING;
+    }
+    for (i = 0; i < N; ++i) {
+        if (v->d_lin[i] < 0 || v->d_quad[i] < 0) {
+            return AUVMPC_ERR_SETTING;
+        }
+    }
+    if (v->w_gml < 0) {
+        return AUVMPC_ERR_SETTING;
+    }
+    return AUVMPC_OK;
+}
+
+static void auvmpc_model_zero(auvmpc_real_t a[N * N])
+{
+    int i;
+    for (i = 0; i < N * N; ++i) {
+        a[i] = 0;
+    }
+}
+
+void auvmpc_model_j(const auvmpc_real_t eta[AUVMPC_NDOF], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF])
+{
+    const auvmpc_real_t st = AUVMPC_SIN(eta[3]);
+    const auvmpc_real_t ct = AUVMPC_COS(eta[3]);
+    const auvmpc_real_t sp = AUVMPC_SIN(eta[4]);
+    const auvmpc_real_t cp = AUVMPC_COS(eta[4]);
+    auvmpc_real_t ct_safe = ct;
+    auvmpc_model_zero(j_out);
+    /* J1: rotation body -> NED with roll = 0 (R_z(psi) R_y(theta)). */
+    j_out[0 * N + 0] = cp * ct;
+    j_out[0 * N + 1] = -sp;
+    j_out[0 * N + 2] = cp * st;
+    j_out[1 * N + 0] = sp * ct;
+    j_out[1 * N + 1] = cp;
+    j_out[1 * N + 2] = sp * st;
+    j_out[2 * N + 0] = -st;
+    j_out[2 * N + 2] = ct;
+    /* J2 = diag(1, 1/cos(theta)) */
+    if (ct_safe >= 0 && ct_safe < AUVMPC_MODEL_COS_MIN) {
+        ct_safe = AUVMPC_MODEL_COS_MIN;
+    } else if (ct_safe < 0 && ct_safe > -AUVMPC_MODEL_COS_MIN) {
+        ct_safe = -AUVMPC_MODEL_COS_MIN;
+    }
+    j_out[3 * N + 3] = 1;
+    j_out[4 * N + 4] = 1 / ct_safe;
+}
+
+void auvmpc_model_m(const auvmpc_vehicle_t *v, auvmpc_real_t m_out[AUVMPC_NDOF * AUVMPC_NDOF])
+{
+    auvmpc_model_zero(m_out);
+    m_out[0 * N + 0] = v->m - v->x_udot;
+    m_out[1 * N + 1] = v->m - v->y_vdot;
+    m_out[2 * N + 2] = v->m - v->z_wdot;
+    m_out[3 * N + 3] = v->iy - v->m_qdot;
+    m_out[4 * N + 4] = v->iz - v->n_rdot;
+}
+
+void auvmpc_model_c(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDOF],
+                    auvmpc_real_t c_out[AUVMPC_NDOF * AUVMPC_NDOF])
+{
+    const auvmpc_real_t u = nu[0];
+    const auvmpc_real_t vv = nu[1];
+    const auvmpc_real_t w = nu[2];
+    /* Eq. (6) (rigid body) plus eq. (7) (added mass); both skew-symmetric. */
+    const auvmpc_real_t c03 = v->m * w - v->z_wdot * w;
+    const auvmpc_real_t c04 = -v->m * vv + v->y_vdot * vv;
+    const auvmpc_real_t c14 = v->m * u - v->x_udot * u;
+    const auvmpc_real_t c23 = -v->m * u + v->x_udot * u;
+    auvmpc_model_zero(c_out);
+    c_out[0 * N + 3] = c03;
+    c_out[0 * N + 4] = c04;
+    c_out[1 * N + 4] = c14;
+    c_out[2 * N + 3] = c23;
+    c_out[3 * N + 0] = -c03;
+    c_out[3 * N + 2] = -c23;
+    c_out[4 * N + 0] = -c04;
+    c_out[4 * N + 1] = -c14;
+}
+
+void auvmpc_model_d(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDOF],
+                    auvmpc_real_t d_out[AUVMPC_NDOF * AUVMPC_NDOF])
+{
+    int i;
+    auvmpc_model_zero(d_out);
+    for (i = 0; i < N; ++i) {
+        d_out[i * N + i] = v->d_lin[i] + v->d_quad[i] * AUVMPC_FABSR(nu[i]);
+    }
+}
+
+void auvmpc_model_g(const auvmpc_vehicle_t *v, const auvmpc_real_t eta[AUVMPC_NDOF],
+                    auvmpc_real_t g_out[AUVMPC_NDOF])
+{
+    int i;
+    for (i = 0; i < N; ++i) {
+        g_out[i] = 0;
+    }
+    g_out[3] = v->w_gml * AUVMPC_SIN(eta[3]);
+}
+
+void auvmpc_model_current_body(const auvmpc_real_t eta[AUVMPC_NDOF], const auvmpc_real_t v_c_ned[3],
+                               auvmpc_real_t nu_c_out[AUVMPC_NDOF])
+{
+    auvmpc_real_t j[N * N];
+    int r;
+    int c;
+    auvmpc_model_j(eta, j);
+    for (c = 0; c < 3; ++c) {
+        auvmpc_real_t s = 0;
+        for (r = 0; r < 3; ++r) {
+            s += j[r * N + c] * v_c_ned[r];
+        }
+        nu_c_out[c] = s;
+    }
+    nu_c_out[3] = 0;
+    nu_c_out[4] = 0;
+}
+
+auvmpc_real_t auvmpc_wrap_pi(auvmpc_real_t angle)
+{
+    const auvmpc_real_t two_pi = AUVMPC_R(6.283185307179586);
+    const auvmpc_real_t pi = AUVMPC_R(3.141592653589793);
+    auvmpc_real_t a;
+    if (!auvmpc_model_finite(angle)) {
+        return angle;
+    }
+    a = angle - two_pi * AUVMPC_FLOOR((angle + pi) / two_pi);
+    /* a is in [-pi, pi) up to rounding; map the closed end to +pi. */
+    if (a <= -pi) {
+        a += two_pi;
+    } else if (a > pi) {
+        a -= two_pi;
+    }
+    return a;
+}

@@ -1,0 +1,746 @@
+/*
+ * The double closed-loop MPC (mpc.h; derivation in docs/mpc.md): settings,
+ * the two loops' prediction models, condensing through condense.h, one shared
+ * QP problem and workspace, safe outputs.
+ */
+#include "auvmpc/mpc.h"
+
+#include "condense.h"
+#include "realmath.h"
+
+#define N AUVMPC_NDOF
+#define AUVMPC_MPC_MAGIC 0x4155564du /* "AUVM" */
+
+/* Largest sample period accepted (s): beyond it the explicit Euler models
+ * of both loops are meaningless for this vehicle. */
+#define AUVMPC_MPC_TS_MAX AUVMPC_R(10.0)
+
+/* Soft steps used by the default settings (the firmware build's maximum). */
+#define AUVMPC_MPC_DEFAULT_SOFT_STEPS 8
+
+/* ------------------------------------------------------------------ helpers */
+
+static auvmpc_real_t auvmpc_mpc_clamp(auvmpc_real_t x, auvmpc_real_t lo, auvmpc_real_t hi)
+{
+    if (x < lo) {
+        return lo;
+    }
+    if (x > hi) {
+        return hi;
+    }
+    return x;
+}
+
+static bool auvmpc_mpc_all_finite(const auvmpc_real_t *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!AUVMPC_ISFINITE(x[i])) {
+            return false;
+        }
+    }
+    return true;
+}
+
+static void auvmpc_mpc_copy(auvmpc_real_t *dst, const auvmpc_real_t *src, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        dst[i] = src[i];
+    }
+}
+
+static void auvmpc_mpc_zero(auvmpc_real_t *dst, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        dst[i] = 0;
+    }
+}
+
+/* Range of the loop's input at the first step: [u_min, u_max] intersected
+ * with u_prev +- du_max; when they do not meet (u_prev already outside the
+ * amplitude bounds, e.g. after new settings) the nearest end of the
+ * increment range, i.e. back toward the bounds at the fastest allowed rate. */
+static void auvmpc_mpc_first_step_range(const auvmpc_loop_settings_t *ls, const auvmpc_real_t u_prev[N],
+                                        auvmpc_real_t lo[N], auvmpc_real_t hi[N])
+{
+    int d;
+    for (d = 0; d < N; ++d) {
+        const auvmpc_real_t a = u_prev[d] - ls->du_max[d];
+        const auvmpc_real_t b = u_prev[d] + ls->du_max[d];
+        lo[d] = auvmpc_mpc_clamp(ls->u_min[d], a, b);
+        hi[d] = auvmpc_mpc_clamp(ls->u_max[d], a, b);
+    }
+}
+
+/* Does the loop carry soft rows (some step and some finite output bound)? */
+static bool auvmpc_mpc_has_slack(const auvmpc_loop_settings_t *ls)
+{
+    int d;
+    if (ls->n_soft_steps <= 0) {
+        return false;
+    }
+    for (d = 0; d < N; ++d) {
+        if (!auvmpc_condense_absent(ls->y_min[d]) || !auvmpc_condense_absent(ls->y_max[d])) {
+            return true;
+        }
+    }
+    return false;
+}
+
+/* Soft steps spread over 1..np: the first step (where a disturbance shows up
+ * first), the last, and the others evenly in between. */
+static void auvmpc_mpc_soft_steps(int np, int n_soft, int steps[AUVMPC_SOFT_STEPS_MAX])
+{
+    int k;
+    for (k = 0; k < AUVMPC_SOFT_STEPS_MAX; ++k) {
+        steps[k] = 0;
+    }
+    if (n_soft == 1) {
+        steps[0] = 1;
+        return;
+    }
+    for (k = 0; k < n_soft && k < AUVMPC_SOFT_STEPS_MAX; ++k) {
+        /* 1 + round(k (np - 1) / (n_soft - 1)), integer arithmetic */
+        steps[k] = 1 + (2 * k * (np - 1) + (n_soft - 1)) / (2 * (n_soft - 1));
+    }
+}
+
+/* Reference row of prediction step i (1-based), clamped to the rows given. */
+static const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, int np_outer, int i)
+{
+    int row = i - 1;
+    if (row > np_outer - 1) {
+        row = np_outer - 1;
+    }
+    if (row < 0) {
+        row = 0;
+    }
+    return in->eta_ref + row * N;
+}
+
+/* --------------------------------------------------------------- settings */
+
+static void auvmpc_mpc_loop_common(auvmpc_loop_settings_t *ls)
+{
+    int d;
+    ls->np = 40;
+    ls->nc = 4;
+    ls->mode = AUVMPC_PRED_LTV;
+    for (d = 0; d < N; ++d) {
+        ls->q_terminal[d] = 0;
+        ls->y_min[d] = -AUVMPC_QP_INF;
+        ls->y_max[d] = AUVMPC_QP_INF;
+    }
+    ls->n_soft_steps = 0;
+    ls->soft_l1 = AUVMPC_R(1e3);
+    ls->soft_l2 = AUVMPC_R(1.0);
+}
+
+void auvmpc_settings_default(auvmpc_settings_t *s)
+{
+    /* Section 5 of the paper. */
+    static const auvmpc_real_t nu_max[N] = {AUVMPC_R(2.0), AUVMPC_R(1.0), AUVMPC_R(1.0), AUVMPC_R(0.05),
+                                            AUVMPC_R(0.05)};
+    static const auvmpc_real_t dnu_max[N] = {AUVMPC_R(0.2), AUVMPC_R(0.15), AUVMPC_R(0.15), AUVMPC_R(0.05),
+                                             AUVMPC_R(0.05)};
+    static const auvmpc_real_t tau_max[N] = {AUVMPC_R(200.0), AUVMPC_R(200.0), AUVMPC_R(200.0),
+                                             AUVMPC_R(50.0), AUVMPC_R(50.0)};
+    static const auvmpc_real_t dtau_max[N] = {AUVMPC_R(50.0), AUVMPC_R(50.0), AUVMPC_R(50.0), AUVMPC_R(10.0),
+                                              AUVMPC_R(10.0)};
+    static const auvmpc_real_t nur_max[N] = {AUVMPC_R(2.0), AUVMPC_R(1.5), AUVMPC_R(1.5),
+                                             AUVMPC_R(0.17453292519943295), AUVMPC_R(0.17453292519943295)};
+    /* The project's weights (docs/mpc.md, "Weights"). */
+    static const auvmpc_real_t q_outer[N] = {AUVMPC_R(10.0), AUVMPC_R(10.0), AUVMPC_R(10.0), AUVMPC_R(10.0),
+                                             AUVMPC_R(10.0)};
+    static const auvmpc_real_t r_outer[N] = {AUVMPC_R(1.0), AUVMPC_R(1.0), AUVMPC_R(1.0), AUVMPC_R(1.0),
+                                             AUVMPC_R(1.0)};
+    static const auvmpc_real_t q_inner[N] = {AUVMPC_R(100.0), AUVMPC_R(100.0), AUVMPC_R(100.0),
+                                             AUVMPC_R(1000.0), AUVMPC_R(1000.0)};
+    static const auvmpc_real_t r_inner[N] = {AUVMPC_R(1e-4), AUVMPC_R(1e-4), AUVMPC_R(1e-4), AUVMPC_R(1e-3),
+                                             AUVMPC_R(1e-3)};
+    int d;
+    if (s == NULL) {
+        return;
+    }
+    s->ts = AUVMPC_R(0.5);
+    auvmpc_mpc_loop_common(&s->outer);
+    auvmpc_mpc_loop_common(&s->inner);
+    for (d = 0; d < N; ++d) {
+        s->outer.q[d] = q_outer[d];
+        s->outer.r[d] = r_outer[d];
+        s->outer.u_min[d] = -nu_max[d];
+        s->outer.u_max[d] = nu_max[d];
+        s->outer.du_max[d] = dnu_max[d];
+        s->inner.q[d] = q_inner[d];
+        s->inner.r[d] = r_inner[d];
+        s->inner.u_min[d] = -tau_max[d];
+        s->inner.u_max[d] = tau_max[d];
+        s->inner.du_max[d] = dtau_max[d];
+        s->inner.y_min[d] = -nur_max[d];
+        s->inner.y_max[d] = nur_max[d];
+    }
+    s->inner.n_soft_steps = AUVMPC_SOFT_STEPS_MAX < AUVMPC_MPC_DEFAULT_SOFT_STEPS ? AUVMPC_SOFT_STEPS_MAX
+                                                                                  : AUVMPC_MPC_DEFAULT_SOFT_STEPS;
+    s->use_restoring = true;
+    s->warm_start = true;
+    s->qp = auvmpc_qp_settings_default();
+}
+
+/* In [-AUVMPC_QP_INF, AUVMPC_QP_INF] and not NaN: a bound (possibly absent). */
+static bool auvmpc_mpc_bound_ok(auvmpc_real_t v)
+{
+    return AUVMPC_ISFINITE(v) || (v == v && auvmpc_condense_absent(v));
+}
+
+static auvmpc_err_t auvmpc_mpc_loop_check(const auvmpc_loop_settings_t *ls)
+{
+    int d;
+    /* Non-finite values first: they are data errors whatever the rest says. */
+    for (d = 0; d < N; ++d) {
+        if (!AUVMPC_ISFINITE(ls->q[d]) || !AUVMPC_ISFINITE(ls->q_terminal[d]) || !AUVMPC_ISFINITE(ls->r[d]) ||
+            !AUVMPC_ISFINITE(ls->du_max[d]) || !auvmpc_mpc_bound_ok(ls->u_min[d]) ||
+            !auvmpc_mpc_bound_ok(ls->u_max[d]) || !auvmpc_mpc_bound_ok(ls->y_min[d]) ||
+            !auvmpc_mpc_bound_ok(ls->y_max[d])) {
+            return AUVMPC_ERR_NONFINITE;
+        }
+    }
+    if (!AUVMPC_ISFINITE(ls->soft_l1) || !AUVMPC_ISFINITE(ls->soft_l2)) {
+        return AUVMPC_ERR_NONFINITE;
+    }
+    if (ls->np < 1 || ls->np > AUVMPC_NP_MAX || ls->nc < 1 || ls->nc > AUVMPC_NC_MAX || ls->nc > ls->np) {
+        return AUVMPC_ERR_DIMENSION;
+    }
+    if (ls->n_soft_steps < 0 || ls->n_soft_steps > AUVMPC_SOFT_STEPS_MAX) {
+        return AUVMPC_ERR_DIMENSION;
+    }
+    if (ls->n_soft_steps > ls->np) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (ls->mode != AUVMPC_PRED_PAPER && ls->mode != AUVMPC_PRED_LTV) {
+        return AUVMPC_ERR_SETTING;
+    }
+    for (d = 0; d < N; ++d) {
+        if (!(ls->q[d] > 0) || ls->q_terminal[d] < 0 || !(ls->r[d] > 0)) {
+            return AUVMPC_ERR_SETTING;
+        }
+        if (!(ls->du_max[d] > 0) || auvmpc_condense_absent(ls->du_max[d])) {
+            return AUVMPC_ERR_SETTING;
+        }
+        if (ls->u_min[d] > ls->u_max[d] || ls->y_min[d] > ls->y_max[d]) {
+            return AUVMPC_ERR_SETTING;
+        }
+    }
+    if (!(ls->soft_l2 > 0) || ls->soft_l1 < 0 || (ls->n_soft_steps > 0 && !(ls->soft_l1 > 0))) {
+        return AUVMPC_ERR_SETTING;
+    }
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
+{
+    auvmpc_err_t err;
+    if (s == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (!AUVMPC_ISFINITE(s->ts) || !AUVMPC_ISFINITE(s->qp.primal_tol) || !AUVMPC_ISFINITE(s->qp.dual_tol) ||
+        !AUVMPC_ISFINITE(s->qp.pivot_tol)) {
+        return AUVMPC_ERR_NONFINITE;
+    }
+    err = auvmpc_mpc_loop_check(&s->outer);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    err = auvmpc_mpc_loop_check(&s->inner);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    if (!(s->ts > 0) || s->ts > AUVMPC_MPC_TS_MAX) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (s->qp.max_iter < 0 || s->qp.primal_tol < 0 || s->qp.dual_tol < 0 || s->qp.pivot_tol < 0) {
+        return AUVMPC_ERR_SETTING;
+    }
+    return AUVMPC_OK;
+}
+
+/* ------------------------------------------------------------- lifecycle */
+
+static void auvmpc_mpc_build_cache(auvmpc_controller_t *ctl)
+{
+    auvmpc_real_t m[N * N];
+    int d;
+    auvmpc_model_m(&ctl->vehicle, m);
+    for (d = 0; d < N; ++d) {
+        ctl->cache.minv[d] = 1 / m[d * N + d];
+    }
+    auvmpc_mpc_soft_steps(ctl->settings.outer.np, ctl->settings.outer.n_soft_steps, ctl->cache.soft_steps_outer);
+    auvmpc_mpc_soft_steps(ctl->settings.inner.np, ctl->settings.inner.n_soft_steps, ctl->cache.soft_steps_inner);
+}
+
+auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehicle_t *vehicle,
+                                    const auvmpc_settings_t *settings)
+{
+    auvmpc_err_t err;
+    if (ctl == NULL || vehicle == NULL || settings == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    ctl->magic = 0;
+    err = auvmpc_vehicle_check(vehicle);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    err = auvmpc_settings_check(settings);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    ctl->settings = *settings;
+    ctl->vehicle = *vehicle;
+    auvmpc_mpc_zero(ctl->nu_prev, N);
+    auvmpc_mpc_zero(ctl->tau_prev, N);
+    ctl->n_warm_outer = 0;
+    ctl->n_warm_inner = 0;
+    auvmpc_mpc_build_cache(ctl);
+    ctl->magic = AUVMPC_MPC_MAGIC;
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_controller_set_settings(auvmpc_controller_t *ctl, const auvmpc_settings_t *settings)
+{
+    auvmpc_err_t err;
+    if (ctl == NULL || settings == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (ctl->magic != AUVMPC_MPC_MAGIC) {
+        return AUVMPC_ERR_STATE;
+    }
+    err = auvmpc_settings_check(settings);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    ctl->settings = *settings;
+    /* The QP structure may have changed: old active sets mean nothing. */
+    ctl->n_warm_outer = 0;
+    ctl->n_warm_inner = 0;
+    auvmpc_mpc_build_cache(ctl);
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real_t nu_prev[AUVMPC_NDOF],
+                                     const auvmpc_real_t tau_prev[AUVMPC_NDOF])
+{
+    if (ctl == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (ctl->magic != AUVMPC_MPC_MAGIC) {
+        return AUVMPC_ERR_STATE;
+    }
+    if ((nu_prev != NULL && !auvmpc_mpc_all_finite(nu_prev, N)) ||
+        (tau_prev != NULL && !auvmpc_mpc_all_finite(tau_prev, N))) {
+        return AUVMPC_ERR_NONFINITE;
+    }
+    if (nu_prev != NULL) {
+        auvmpc_mpc_copy(ctl->nu_prev, nu_prev, N);
+    } else {
+        auvmpc_mpc_zero(ctl->nu_prev, N);
+    }
+    if (tau_prev != NULL) {
+        auvmpc_mpc_copy(ctl->tau_prev, tau_prev, N);
+    } else {
+        auvmpc_mpc_zero(ctl->tau_prev, N);
+    }
+    ctl->n_warm_outer = 0;
+    ctl->n_warm_inner = 0;
+    return AUVMPC_OK;
+}
+
+/* ------------------------------------------------------------ input check */
+
+static auvmpc_err_t auvmpc_mpc_check_input(const auvmpc_controller_t *ctl, const auvmpc_input_t *in)
+{
+    if (ctl == NULL || in == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (ctl->magic != AUVMPC_MPC_MAGIC) {
+        return AUVMPC_ERR_STATE;
+    }
+    if (in->eta_ref == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (!auvmpc_mpc_all_finite(in->eta, N) || !auvmpc_mpc_all_finite(in->nu, N) ||
+        (in->current_known && !auvmpc_mpc_all_finite(in->current_ned, 3)) ||
+        !auvmpc_mpc_all_finite(in->eta_ref, N * ctl->settings.outer.np)) {
+        return AUVMPC_ERR_NONFINITE;
+    }
+    return AUVMPC_OK;
+}
+
+/* ------------------------------------------------------------ outer loop */
+
+/*
+ * Outer prediction, step i = 0..np-1 (docs/mpc.md):
+ *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
+ * J_i = J(eta(k)) (paper) or J(eta_d(k+i)) (ltv, eta_d(k) := eta(k)).
+ * Row block of Su: Gamma_{i+1} = Gamma_i + Ts J_i [diag(s) ... diag(s) 0 ...].
+ */
+static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                   auvmpc_qp_problem_t *prob, auvmpc_real_t *cost_const)
+{
+    const auvmpc_loop_settings_t *ls = &ctl->settings.outer;
+    const auvmpc_real_t ts = ctl->settings.ts;
+    const int nz = N * ls->nc;
+    auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
+    auvmpc_real_t phi[N];
+    auvmpc_real_t yref[N];
+    auvmpc_real_t q_last[N];
+    auvmpc_real_t j[N * N];
+    auvmpc_condense_t cd;
+    auvmpc_real_t psi_prev = in->eta[4];
+    int soft_k = 0;
+    int i;
+    int d;
+
+    auvmpc_condense_begin(&cd, prob, ls->nc, auvmpc_mpc_has_slack(ls), ls->r, ls->du_max);
+    auvmpc_mpc_zero(gamma, N * nz);
+    auvmpc_mpc_copy(phi, in->eta, N);
+    for (d = 0; d < N; ++d) {
+        q_last[d] = ls->q[d] + ls->q_terminal[d];
+    }
+    for (i = 0; i < ls->np; ++i) {
+        const int blocks = i < ls->nc ? i + 1 : ls->nc;
+        int r;
+        if (ls->mode == AUVMPC_PRED_LTV && i > 0) {
+            auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
+        } else if (i == 0) {
+            auvmpc_model_j(in->eta, j);
+        }
+        for (r = 0; r < N; ++r) {
+            auvmpc_real_t acc = 0;
+            int c;
+            for (c = 0; c < N; ++c) {
+                const auvmpc_real_t tj = ts * j[r * N + c];
+                int b;
+                if (tj == 0) {
+                    continue; /* J is block diagonal, J2 diagonal */
+                }
+                acc += tj * ctl->nu_prev[c];
+                for (b = 0; b < blocks; ++b) {
+                    gamma[r * nz + b * N + c] += tj * ls->du_max[c];
+                }
+            }
+            phi[r] += acc;
+        }
+        /* Reference with its yaw unwrapped against the previous one, starting
+         * from the measured yaw, so that yaw errors are wrapped. */
+        {
+            const auvmpc_real_t *row = in->eta_ref + i * N;
+            auvmpc_mpc_copy(yref, row, N);
+            yref[4] = psi_prev + auvmpc_wrap_pi(row[4] - psi_prev);
+            psi_prev = yref[4];
+        }
+        auvmpc_condense_add_output(&cd, gamma, phi, yref, i == ls->np - 1 ? q_last : ls->q);
+        if (soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1) {
+            auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+            soft_k += 1;
+        }
+    }
+    auvmpc_condense_add_amplitude_rows(&cd, ctl->nu_prev, ls->u_min, ls->u_max, ls->du_max);
+    auvmpc_condense_finish(&cd, ls->soft_l1, ls->soft_l2);
+    *cost_const = cd.cost_const;
+}
+
+/* ------------------------------------------------------------ inner loop */
+
+/* A = I - Ts M^-1 (C(v) + D(v)) for the linearisation velocity v. */
+static void auvmpc_mpc_inner_a(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N], auvmpc_real_t a[N * N])
+{
+    auvmpc_real_t c[N * N];
+    auvmpc_real_t dmp[N * N];
+    const auvmpc_real_t ts = ctl->settings.ts;
+    int r;
+    int k;
+    auvmpc_model_c(&ctl->vehicle, v, c);
+    auvmpc_model_d(&ctl->vehicle, v, dmp);
+    for (r = 0; r < N; ++r) {
+        const auvmpc_real_t tm = ts * ctl->cache.minv[r];
+        for (k = 0; k < N; ++k) {
+            a[r * N + k] = (r == k ? AUVMPC_R(1.0) : AUVMPC_R(0.0)) - tm * (c[r * N + k] + dmp[r * N + k]);
+        }
+    }
+}
+
+static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t eta[N], auvmpc_real_t nu_c[N])
+{
+    if (in->current_known) {
+        auvmpc_model_current_body(eta, in->current_ned, nu_c);
+    } else {
+        auvmpc_mpc_zero(nu_c, N);
+    }
+}
+
+/*
+ * Inner prediction, step i = 0..np-1 (docs/mpc.md):
+ *   nu_r(k+i+1) = A_i nu_r(k+i) + Ts M^-1 (tau(k-1) + sum_{j <= min(i,nc-1)} dtau_j - g_i)
+ * A_i at the measured nu_r (paper, and ltv at i = 0) or at the planned
+ * velocity nu_d(k+i) - nu_c (ltv). Gamma_{i+1} = A_i Gamma_i + Ts M^-1 [diag(s) .. 0].
+ */
+static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                   const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
+                                   auvmpc_qp_problem_t *prob, auvmpc_real_t *cost_const)
+{
+    const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
+    const int np_outer = ctl->settings.outer.np;
+    const int nc_outer = ctl->settings.outer.nc;
+    const bool ltv = ls->mode == AUVMPC_PRED_LTV;
+    const auvmpc_real_t ts = ctl->settings.ts;
+    const int nz = N * ls->nc;
+    auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
+    auvmpc_real_t phi[N];
+    auvmpc_real_t tmp[N];
+    auvmpc_real_t nu_c[N];
+    auvmpc_real_t nu_r0[N];
+    auvmpc_real_t target[N];
+    auvmpc_real_t q_last[N];
+    auvmpc_real_t a[N * N];
+    auvmpc_real_t g[N];
+    auvmpc_real_t forcing[N];
+    auvmpc_condense_t cd;
+    int soft_k = 0;
+    int i;
+    int d;
+
+    auvmpc_condense_begin(&cd, prob, ls->nc, auvmpc_mpc_has_slack(ls), ls->r, ls->du_max);
+    auvmpc_mpc_zero(gamma, N * nz);
+    auvmpc_mpc_current_at(in, in->eta, nu_c);
+    for (d = 0; d < N; ++d) {
+        nu_r0[d] = in->nu[d] - nu_c[d];
+        target[d] = nu_cmd[d] - nu_c[d]; /* paper: nu_d - nu_c held over the horizon */
+        q_last[d] = ls->q[d] + ls->q_terminal[d];
+    }
+    auvmpc_mpc_copy(phi, nu_r0, N);
+    auvmpc_mpc_inner_a(ctl, nu_r0, a); /* step 0, and every step in paper mode */
+    if (ctl->settings.use_restoring) {
+        auvmpc_model_g(&ctl->vehicle, in->eta, g);
+    } else {
+        auvmpc_mpc_zero(g, N);
+    }
+    for (i = 0; i < ls->np; ++i) {
+        const int blocks = i < ls->nc ? i + 1 : ls->nc;
+        int col;
+        if (ltv && i > 0) {
+            /* Linearise at the velocity planned for k+i, which is also the
+             * target of output i (set at the end of the previous pass). */
+            auvmpc_mpc_inner_a(ctl, target, a);
+            if (ctl->settings.use_restoring) {
+                auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
+            }
+        }
+        for (d = 0; d < N; ++d) {
+            forcing[d] = ts * ctl->cache.minv[d] * (ctl->tau_prev[d] - g[d]);
+        }
+        /* phi <- A phi + forcing; Gamma <- A Gamma, one column at a time. */
+        for (d = 0; d < N; ++d) {
+            auvmpc_real_t acc = forcing[d];
+            int k;
+            for (k = 0; k < N; ++k) {
+                acc += a[d * N + k] * phi[k];
+            }
+            tmp[d] = acc;
+        }
+        auvmpc_mpc_copy(phi, tmp, N);
+        for (col = 0; col < N * blocks; ++col) {
+            for (d = 0; d < N; ++d) {
+                auvmpc_real_t acc = 0;
+                int k;
+                for (k = 0; k < N; ++k) {
+                    acc += a[d * N + k] * gamma[k * nz + col];
+                }
+                tmp[d] = acc;
+            }
+            for (d = 0; d < N; ++d) {
+                gamma[d * nz + col] = tmp[d];
+            }
+        }
+        for (col = 0; col < blocks; ++col) {
+            for (d = 0; d < N; ++d) {
+                gamma[d * nz + col * N + d] += ts * ctl->cache.minv[d] * ls->du_max[d];
+            }
+        }
+        if (ltv) {
+            /* Target of output i+1: the outer plan for k+i (held beyond the
+             * outer control horizon), relative to the current seen at the
+             * reference attitude of k+i+1. */
+            const int row = i < nc_outer ? i : nc_outer - 1;
+            const auvmpc_real_t *plan = nu_plan != NULL ? nu_plan + row * N : nu_cmd;
+            auvmpc_mpc_current_at(in, auvmpc_mpc_ref_row(in, np_outer, i + 1), nu_c);
+            for (d = 0; d < N; ++d) {
+                target[d] = plan[d] - nu_c[d];
+            }
+        }
+        auvmpc_condense_add_output(&cd, gamma, phi, target, i == ls->np - 1 ? q_last : ls->q);
+        if (soft_k < ls->n_soft_steps && ctl->cache.soft_steps_inner[soft_k] == i + 1) {
+            auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+            soft_k += 1;
+        }
+    }
+    auvmpc_condense_add_amplitude_rows(&cd, ctl->tau_prev, ls->u_min, ls->u_max, ls->du_max);
+    auvmpc_condense_finish(&cd, ls->soft_l1, ls->soft_l2);
+    *cost_const = cd.cost_const;
+}
+
+/* ---------------------------------------------------------------- public */
+
+auvmpc_err_t auvmpc_outer_build_qp(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                   auvmpc_qp_problem_t *prob)
+{
+    auvmpc_real_t cost_const;
+    auvmpc_err_t err = auvmpc_mpc_check_input(ctl, in);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    if (prob == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    auvmpc_mpc_build_outer(ctl, in, prob, &cost_const);
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                   const auvmpc_real_t nu_cmd[AUVMPC_NDOF], const auvmpc_real_t *nu_plan,
+                                   auvmpc_qp_problem_t *prob)
+{
+    auvmpc_real_t cost_const;
+    auvmpc_err_t err = auvmpc_mpc_check_input(ctl, in);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    if (prob == NULL || nu_cmd == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (!auvmpc_mpc_all_finite(nu_cmd, N) ||
+        (nu_plan != NULL && !auvmpc_mpc_all_finite(nu_plan, N * ctl->settings.outer.nc))) {
+        return AUVMPC_ERR_NONFINITE;
+    }
+    auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, prob, &cost_const);
+    return AUVMPC_OK;
+}
+
+/*
+ * Solve the loop's QP in the shared problem and workspace and turn its first
+ * increment into the loop's new input. Anything but an optimal solution
+ * holds the previous input (clamped into the first step's range), since a
+ * dual active-set iterate short of optimality is not primal feasible.
+ * plan (nc rows, may be NULL) receives the planned inputs u(k) .. u(k+nc-1).
+ */
+static void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_settings_t *ls,
+                                  const auvmpc_real_t u_prev[N], auvmpc_real_t cost_const, int16_t *warm,
+                                  int *n_warm, auvmpc_real_t u_out[N], auvmpc_real_t *plan, auvmpc_loop_info_t *info)
+{
+    auvmpc_real_t lo[N];
+    auvmpc_real_t hi[N];
+    auvmpc_real_t *sol = ctl->scratch.sol;
+    const int n_in = ctl->settings.warm_start ? *n_warm : 0;
+    const int nz = N * ls->nc;
+    auvmpc_err_t err;
+    int d;
+    int b;
+
+    err = auvmpc_qp_solve(&ctl->qp_prob, &ctl->settings.qp, n_in > 0 ? warm : NULL, n_in, &ctl->qp_work, sol,
+                          &ctl->qp_info);
+    auvmpc_mpc_first_step_range(ls, u_prev, lo, hi);
+    info->status = err == AUVMPC_OK ? ctl->qp_info.status : AUVMPC_QP_NOT_SOLVED;
+    info->iterations = err == AUVMPC_OK ? ctl->qp_info.iterations : 0;
+    info->n_active = err == AUVMPC_OK ? ctl->qp_info.n_active : 0;
+    info->cost = 0;
+    info->slack = 0;
+    info->held = !(err == AUVMPC_OK && ctl->qp_info.status == AUVMPC_QP_OPTIMAL &&
+                   auvmpc_mpc_all_finite(sol, ctl->qp_prob.n));
+    if (info->held) {
+        for (d = 0; d < N; ++d) {
+            u_out[d] = auvmpc_mpc_clamp(u_prev[d], lo[d], hi[d]);
+        }
+        if (plan != NULL) {
+            for (b = 0; b < ls->nc; ++b) {
+                auvmpc_mpc_copy(plan + b * N, u_out, N);
+            }
+        }
+        *n_warm = 0;
+        return;
+    }
+    info->cost = ctl->qp_info.objective + cost_const;
+    info->slack = ctl->qp_prob.n > nz ? sol[nz] : AUVMPC_R(0.0);
+    for (d = 0; d < N; ++d) {
+        u_out[d] = auvmpc_mpc_clamp(u_prev[d] + ls->du_max[d] * sol[d], lo[d], hi[d]);
+    }
+    if (plan != NULL) {
+        auvmpc_mpc_copy(plan, u_out, N);
+        for (b = 1; b < ls->nc; ++b) {
+            for (d = 0; d < N; ++d) {
+                plan[b * N + d] = plan[(b - 1) * N + d] + ls->du_max[d] * sol[b * N + d];
+            }
+        }
+    }
+    *n_warm = ctl->qp_info.n_active;
+    for (b = 0; b < ctl->qp_info.n_active && b < AUVMPC_QP_ACTIVE_MAX; ++b) {
+        warm[b] = ctl->qp_info.active[b];
+    }
+}
+
+static void auvmpc_mpc_info_idle(auvmpc_loop_info_t *info)
+{
+    info->status = AUVMPC_QP_NOT_SOLVED;
+    info->iterations = 0;
+    info->cost = 0;
+    info->n_active = 0;
+    info->slack = 0;
+    info->held = false;
+}
+
+static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
+{
+    auvmpc_real_t cost_const;
+    auvmpc_mpc_build_outer(ctl, in, &ctl->qp_prob, &cost_const);
+    auvmpc_mpc_solve_loop(ctl, &ctl->settings.outer, ctl->nu_prev, cost_const, ctl->warm_outer,
+                          &ctl->n_warm_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
+}
+
+auvmpc_err_t auvmpc_controller_step(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *out)
+{
+    auvmpc_output_t res;
+    auvmpc_real_t cost_const;
+    auvmpc_err_t err = auvmpc_mpc_check_input(ctl, in);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    if (out == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    auvmpc_mpc_run_outer(ctl, in, &res);
+    auvmpc_mpc_build_inner(ctl, in, res.nu_cmd, ctl->scratch.nu_plan, &ctl->qp_prob, &cost_const);
+    auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
+                          &ctl->n_warm_inner, res.tau, NULL, &res.inner);
+    auvmpc_mpc_copy(ctl->nu_prev, res.nu_cmd, N);
+    auvmpc_mpc_copy(ctl->tau_prev, res.tau, N);
+    *out = res;
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_controller_step_outer(auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                          auvmpc_output_t *out)
+{
+    auvmpc_output_t res;
+    auvmpc_err_t err = auvmpc_mpc_check_input(ctl, in);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    if (out == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    auvmpc_mpc_run_outer(ctl, in, &res);
+    auvmpc_mpc_zero(res.tau, N);
+    auvmpc_mpc_info_idle(&res.inner);
+    auvmpc_mpc_copy(ctl->nu_prev, res.nu_cmd, N);
+    *out = res;
+    return AUVMPC_OK;
+}
