@@ -1,0 +1,210 @@
+"""The three controllers the simulator compares, behind one interface.
+
+* ``dlmpc``: the double closed-loop MPC of the paper, the C core library in
+  process through cffi (:class:`auvmpc.native.Controller`).
+* ``mpc``: the "conventional MPC" baseline (docs/baselines.md): the same C outer
+  (kinematic) MPC alone, tau by inverse dynamics on the controller's model,
+  saturated to the tau limits.
+* ``tsmc``: a nonsingular terminal sliding-mode tracking controller in eta
+  coordinates with a boundary layer (docs/baselines.md), saturated likewise.
+
+Each controller runs once per sample period ``ts``; the simulator holds its tau
+until the next sample. ``step`` returns a :class:`ControlOutput`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import plant as pl
+from .trajectories import Trajectory, wrap_pi
+
+NDOF = 5
+CONTROLLERS = ("dlmpc", "mpc", "tsmc")
+#: The paper's tau amplitude limits (section 5), the same for every controller.
+TAU_MAX = np.array([200.0, 200.0, 200.0, 50.0, 50.0])
+
+
+@dataclass
+class ControlOutput:
+    """One sample's output: tau, the velocity command (None for tsmc), QP reports."""
+
+    tau: np.ndarray
+    nu_cmd: np.ndarray | None = None
+    outer: Any = None
+    inner: Any = None
+
+
+class ConfigError(ValueError):
+    """A controller setting is wrong (the message names it)."""
+
+
+def _vec5(name: str, value, positive: bool = True) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name}: expected a list of 5 numbers, got {value!r}") from None
+    if arr.shape != (NDOF,) or not np.isfinite(arr).all() or (positive and (arr <= 0).any()):
+        raise ConfigError(f"{name}: expected a list of 5 finite{' positive' if positive else ''} numbers, got {value!r}")
+    return arr
+
+
+def _tau_limits(settings: Mapping[str, Any]) -> np.ndarray:
+    inner = settings.get("inner", {}) if settings else {}
+    return _vec5("inner.u_max", inner["u_max"]) if "u_max" in inner else TAU_MAX.copy()
+
+
+class DoubleLoopMPC:
+    """The paper's double closed-loop MPC (C library)."""
+
+    name = "dlmpc"
+
+    def __init__(self, settings: Mapping[str, Any] | None = None, vehicle: Mapping[str, Any] | None = None,
+                 precision: str = "double"):
+        from .native import Controller  # the binding is built by `make native`
+
+        self.ctl = Controller(precision=precision, settings=dict(settings or {}), vehicle=dict(vehicle or {}))
+        s = self.ctl.settings
+        self.ts = float(s["ts"])
+        self.np = int(s["outer"]["np"])
+        self.tau_max = np.asarray(s["inner"]["u_max"], dtype=float)
+
+    def reset(self) -> None:
+        self.ctl.reset()
+
+    def step(self, t: float, eta, nu, traj: Trajectory, current_ned) -> ControlOutput:
+        ref = traj.horizon(t, self.ts, self.np, float(eta[4]))
+        r = self.ctl.step(eta, nu, ref, current_ned)
+        return ControlOutput(tau=r.tau, nu_cmd=r.nu_cmd, outer=r.outer, inner=r.inner)
+
+
+class ConventionalMPC:
+    """Outer kinematic MPC (C) + inverse dynamics (DESIGN.md, Zhang et al. 2019):
+
+    tau = M (nu_d - nu)/Ts + C(nu_r) nu_r + D(nu_r) nu_r + g(eta), saturated,
+    with nu_r = nu - nu_c when the current is told, else nu_r = nu.
+    """
+
+    name = "mpc"
+
+    def __init__(self, settings: Mapping[str, Any] | None = None, vehicle: Mapping[str, Any] | None = None,
+                 precision: str = "double"):
+        from .native import Controller
+
+        self.ctl = Controller(precision=precision, settings=dict(settings or {}), vehicle=dict(vehicle or {}))
+        s = self.ctl.settings
+        self.ts = float(s["ts"])
+        self.np = int(s["outer"]["np"])
+        self.tau_max = np.asarray(s["inner"]["u_max"], dtype=float)
+        # the controller's model: the C library's vehicle with the scenario's overrides
+        model = dict(Controller.default_vehicle(precision))
+        model.update(vehicle or {})
+        self.model = pl.VehicleParams.from_overrides(_model_fields(model))
+
+    def reset(self) -> None:
+        self.ctl.reset()
+
+    def step(self, t: float, eta, nu, traj: Trajectory, current_ned) -> ControlOutput:
+        ref = traj.horizon(t, self.ts, self.np, float(eta[4]))
+        r = self.ctl.step_outer(eta, nu, ref, current_ned)
+        nu = np.asarray(nu, dtype=float)
+        nu_r = nu - pl.current_body(eta, current_ned) if current_ned is not None else nu
+        p = self.model
+        tau = (p.mass_diag * (r.nu_cmd - nu) / self.ts
+               + pl.coriolis_matrix(p, nu_r) @ nu_r + pl.damping_matrix(p, nu_r) @ nu_r + pl.restoring(p, eta))
+        tau = np.clip(tau, -self.tau_max, self.tau_max)
+        return ControlOutput(tau=tau, nu_cmd=r.nu_cmd, outer=r.outer, inner=None)
+
+
+def _model_fields(vehicle: Mapping[str, Any]) -> dict[str, Any]:
+    keep = {f for f in pl.VehicleParams.__dataclass_fields__}
+    return {k: v for k, v in dict(vehicle).items() if k in keep}
+
+
+#: TSMC defaults (docs/baselines.md): per-DOF gains in eta coordinates.
+TSMC_DEFAULTS: dict[str, Any] = {
+    "ts": 0.5,
+    "beta": [0.6, 0.6, 0.6, 1.0, 1.0],
+    "p_over_q": 1.4,
+    "k": [0.05, 0.05, 0.05, 0.1, 0.1],
+    "phi": [0.2, 0.2, 0.2, 0.1, 0.1],
+}
+
+
+class TerminalSlidingMode:
+    """Nonsingular terminal sliding-mode tracking controller in eta coordinates.
+
+    e = eta - eta_d (yaw wrapped), e_dot = J(eta) nu - eta_d_dot;
+    s = e + (1/beta) sig(e_dot)^(p/q), 1 < p/q < 2 (Feng, Yu, Man 2002);
+    e_ddot_cmd = -beta (q/p) sig(e_dot)^(2 - p/q) - k sat(s/phi);
+    nu_dot_cmd = J^-1 (eta_d_ddot + e_ddot_cmd - J_dot nu);
+    tau = M nu_dot_cmd + C(nu_r) nu_r + D(nu_r) nu_r + g(eta), saturated,
+    on the controller's model (nu_r = nu - nu_c when the current is told).
+    """
+
+    name = "tsmc"
+
+    def __init__(self, settings: Mapping[str, Any] | None = None, vehicle: Mapping[str, Any] | None = None,
+                 precision: str = "double", tau_max=None):
+        cfg = dict(TSMC_DEFAULTS)
+        for k, v in (settings or {}).items():
+            if k not in TSMC_DEFAULTS:
+                raise ConfigError(f"tsmc.{k}: unknown key (expected one of {sorted(TSMC_DEFAULTS)})")
+            cfg[k] = v
+        ts = cfg["ts"]
+        if isinstance(ts, bool) or not isinstance(ts, (int, float)) or not (math.isfinite(ts) and ts > 0):
+            raise ConfigError(f"tsmc.ts: expected a positive number of seconds, got {ts!r}")
+        self.ts = float(ts)
+        self.beta = _vec5("tsmc.beta", cfg["beta"])
+        self.k = _vec5("tsmc.k", cfg["k"])
+        self.phi = _vec5("tsmc.phi", cfg["phi"])
+        pq = cfg["p_over_q"]
+        if isinstance(pq, bool) or not isinstance(pq, (int, float)) or not 1.0 < pq < 2.0:
+            raise ConfigError(f"tsmc.p_over_q: expected a number in (1, 2), got {pq!r}")
+        self.pq = float(pq)
+        self.model = pl.VehicleParams.from_overrides(_model_fields(vehicle or {}))
+        self.tau_max = TAU_MAX.copy() if tau_max is None else np.asarray(tau_max, dtype=float)
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, t: float, eta, nu, traj: Trajectory, current_ned) -> ControlOutput:
+        eta = np.asarray(eta, dtype=float)
+        nu = np.asarray(nu, dtype=float)
+        eta_d, eta_d_dot, eta_d_ddot = traj.eta_rates(t)
+        j = pl.kinematics_j(eta)
+        e = eta - eta_d
+        e[3:] = [wrap_pi(x) for x in e[3:]]
+        eta_dot = j @ nu
+        e_dot = eta_dot - eta_d_dot
+        pq = self.pq
+        sig = np.sign(e_dot) * np.abs(e_dot) ** pq
+        s = e + sig / self.beta
+        e_ddot = -self.beta / pq * np.sign(e_dot) * np.abs(e_dot) ** (2.0 - pq) - self.k * np.clip(s / self.phi, -1, 1)
+        h = 1e-4
+        j_dot = (pl.kinematics_j(eta + h * eta_dot) - j) / h
+        nu_dot = np.linalg.solve(j, eta_d_ddot + e_ddot - j_dot @ nu)
+        nu_r = nu - pl.current_body(eta, current_ned) if current_ned is not None else nu
+        p = self.model
+        tau = (p.mass_diag * nu_dot + pl.coriolis_matrix(p, nu_r) @ nu_r + pl.damping_matrix(p, nu_r) @ nu_r
+               + pl.restoring(p, eta))
+        return ControlOutput(tau=np.clip(tau, -self.tau_max, self.tau_max))
+
+
+def make_controller(name: str, config: Mapping[str, Any] | None, vehicle: Mapping[str, Any] | None,
+                    precision: str = "double", dlmpc_settings: Mapping[str, Any] | None = None):
+    """Build a controller by name. ``config`` is that controller's settings table.
+
+    Raises ConfigError for an unknown name or setting.
+    """
+    if name == "dlmpc":
+        return DoubleLoopMPC(config, vehicle, precision)
+    if name == "mpc":
+        return ConventionalMPC(config, vehicle, precision)
+    if name == "tsmc":
+        return TerminalSlidingMode(config, vehicle, precision)
+    raise ConfigError(f"controller: unknown name {name!r} (expected one of {', '.join(CONTROLLERS)})")

@@ -1,0 +1,238 @@
+"""The 5-DOF AUV plant of DESIGN.md (paper section 2, typos corrected).
+
+State ``x = [eta, nu]`` with ``eta = [x y z theta psi]`` (NED, z down) and
+``nu = [u v w q r]`` (body frame, velocity over ground). Roll is neglected.
+
+The hydrodynamics act on the water-relative velocity ``nu_r = nu - nu_c``,
+``nu_c = [J1(eta)^T v_c, 0, 0]`` for a current ``v_c`` given in NED (Fossen 2011,
+eq. 10.1 with an irrotational current):
+
+    M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau
+    eta_dot    = J(eta) nu
+
+For a current that is constant in NED over an integration step,
+``nu_dot = nu_r_dot + d/dt(J1^T) v_c`` (the body-frame current turns with the
+vehicle). A current that jumps between steps (the paper's held random
+disturbance) changes ``nu_r`` at once and ``nu`` not at all: the vehicle's
+momentum over ground is continuous and the water acceleration itself exerts no
+force (the Froude-Krylov term is neglected, as in Fossen's simulators).
+
+The plant's parameters (:class:`VehicleParams`) are separate from the
+controller's model, so a scenario can give the plant a different mass, added
+mass or damping (model mismatch).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Mapping
+
+import numpy as np
+
+NDOF = 5
+#: Gravity used for the documented restoring moment W * GM_L.
+GRAVITY = 9.81
+#: Longitudinal metacentric height GM_L (m): not in the paper; chosen so that the
+#: restoring moment at the spiral's 0.165 rad pitch (about 6 N m) is well inside
+#: the 50 N m pitch moment limit. W * GM_L = 185 * 9.81 * 0.02 = 36.297 N m.
+GM_L = 0.02
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Vehicle parameters in SI units (paper Table 1); names as ``auvmpc_vehicle_t``."""
+
+    m: float = 185.0
+    iy: float = 40.0
+    iz: float = 40.0
+    x_udot: float = -30.0
+    y_vdot: float = -80.0
+    z_wdot: float = -80.0
+    m_qdot: float = -40.0
+    n_rdot: float = -40.0
+    d_lin: tuple[float, ...] = (70.0, 100.0, 100.0, 50.0, 50.0)
+    d_quad: tuple[float, ...] = (100.0, 200.0, 200.0, 100.0, 100.0)
+    w_gml: float = 185.0 * GRAVITY * GM_L
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            vals = v if isinstance(v, tuple) else (v,)
+            if isinstance(v, tuple) and len(v) != NDOF:
+                raise ValueError(f"{f.name}: expected {NDOF} numbers, got {len(v)}")
+            for x in vals:
+                if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+                    raise ValueError(f"{f.name}: expected finite numbers, got {v!r}")
+        if self.m <= 0 or self.iy <= 0 or self.iz <= 0:
+            raise ValueError("m, iy, iz: expected > 0")
+        if max(self.x_udot, self.y_vdot, self.z_wdot, self.m_qdot, self.n_rdot) > 0:
+            raise ValueError("added masses x_udot .. n_rdot: expected <= 0 (Fossen's sign convention)")
+        if min(self.d_lin) < 0 or min(self.d_quad) < 0 or self.w_gml < 0:
+            raise ValueError("d_lin, d_quad, w_gml: expected >= 0")
+
+    @classmethod
+    def from_overrides(cls, overrides: Mapping[str, Any] | None) -> "VehicleParams":
+        """Default parameters with some fields replaced (lists become tuples)."""
+        if not overrides:
+            return cls()
+        kw = {k: (tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v)
+              for k, v in overrides.items()}
+        return replace(cls(), **kw)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Fields as a dict of floats and lists (the binding's ``vehicle=`` format)."""
+        return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple)
+                         else float(getattr(self, f.name))) for f in fields(self)}
+
+    @property
+    def mass_diag(self) -> np.ndarray:
+        """Diagonal of M = M_RB + M_A."""
+        return np.array([self.m - self.x_udot, self.m - self.y_vdot, self.m - self.z_wdot,
+                         self.iy - self.m_qdot, self.iz - self.n_rdot])
+
+
+def kinematics_j(eta) -> np.ndarray:
+    """J(eta) = blockdiag(J1, J2) (5x5): eta_dot = J nu (DESIGN.md, paper eq. 3 corrected)."""
+    th, ps = float(eta[3]), float(eta[4])
+    ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
+    j = np.zeros((NDOF, NDOF))
+    j[:3, :3] = [[cp * ct, -sp, cp * st], [sp * ct, cp, sp * st], [-st, 0.0, ct]]
+    j[3, 3] = 1.0
+    j[4, 4] = 1.0 / ct
+    return j
+
+
+def mass_matrix(p: VehicleParams) -> np.ndarray:
+    """M = M_RB + M_A (paper eq. 5), diagonal."""
+    return np.diag(p.mass_diag)
+
+
+def coriolis_matrix(p: VehicleParams, nu) -> np.ndarray:
+    """C(nu) = C_RB(nu) + C_A(nu), paper eqs. (6), (7) (skew-symmetric)."""
+    u, v, w = float(nu[0]), float(nu[1]), float(nu[2])
+    m, xu, yv, zw = p.m, p.x_udot, p.y_vdot, p.z_wdot
+    c_rb = np.array([[0, 0, 0, m * w, -m * v], [0, 0, 0, 0, m * u], [0, 0, 0, -m * u, 0],
+                     [-m * w, 0, m * u, 0, 0], [m * v, -m * u, 0, 0, 0]], dtype=float)
+    c_a = np.array([[0, 0, 0, -zw * w, yv * v], [0, 0, 0, 0, -xu * u], [0, 0, 0, xu * u, 0],
+                    [zw * w, 0, -xu * u, 0, 0], [-yv * v, xu * u, 0, 0, 0]], dtype=float)
+    return c_rb + c_a
+
+
+def damping_matrix(p: VehicleParams, nu) -> np.ndarray:
+    """D(nu) = diag(d_lin) + diag(d_quad |nu|), positive (DESIGN.md)."""
+    return np.diag(np.asarray(p.d_lin) + np.asarray(p.d_quad) * np.abs(np.asarray(nu, dtype=float)))
+
+
+def restoring(p: VehicleParams, eta) -> np.ndarray:
+    """g(eta) = [0 0 0 W GM_L sin(theta) 0]."""
+    return np.array([0.0, 0.0, 0.0, p.w_gml * math.sin(float(eta[3])), 0.0])
+
+
+def current_body(eta, v_c_ned) -> np.ndarray:
+    """nu_c = [J1(eta)^T v_c; 0; 0] for a current v_c in NED."""
+    th, ps = float(eta[3]), float(eta[4])
+    ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
+    vx, vy, vz = (float(x) for x in v_c_ned)
+    a = cp * vx + sp * vy
+    b = -sp * vx + cp * vy
+    return np.array([ct * a - st * vz, b, st * a + ct * vz, 0.0, 0.0])
+
+
+def dynamics(state, tau, v_c_ned, p: VehicleParams) -> np.ndarray:
+    """Time derivative of the state ``[eta, nu]`` under ``tau`` and NED current ``v_c_ned``.
+
+    Implements M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau,
+    eta_dot = J(eta) nu, nu = nu_r + nu_c (module docstring). Pure: no state.
+    Written out in scalars because it is called four times per RK4 step.
+    """
+    x, y, z, th, ps, u, v, w, q, r = (float(s) for s in state)
+    t_u, t_v, t_w, t_q, t_r = (float(s) for s in tau)
+    vx, vy, vz = (float(s) for s in v_c_ned)
+    ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
+    # kinematics on the ground velocity
+    x_dot = cp * ct * u - sp * v + cp * st * w
+    y_dot = sp * ct * u + cp * v + sp * st * w
+    z_dot = -st * u + ct * w
+    th_dot = q
+    ps_dot = r / ct
+    # body-frame current and its rate while the body turns in a fixed NED current
+    a = cp * vx + sp * vy
+    b = -sp * vx + cp * vy
+    uc, vc, wc = ct * a - st * vz, b, st * a + ct * vz
+    uc_dot = -st * th_dot * a + ct * b * ps_dot - ct * th_dot * vz
+    vc_dot = -a * ps_dot
+    wc_dot = ct * th_dot * a + st * b * ps_dot - st * th_dot * vz
+    ur, vr, wr, qr, rr = u - uc, v - vc, w - wc, q, r
+    m, xu, yv, zw = p.m, p.x_udot, p.y_vdot, p.z_wdot
+    # C(nu_r) nu_r, eqs. (6)+(7) multiplied out
+    c1 = (m - zw) * wr * qr - (m - yv) * vr * rr
+    c2 = (m - xu) * ur * rr
+    c3 = -(m - xu) * ur * qr
+    c4 = (zw - xu) * ur * wr
+    c5 = (xu - yv) * ur * vr
+    dl, dq = p.d_lin, p.d_quad
+    d1 = (dl[0] + dq[0] * abs(ur)) * ur
+    d2 = (dl[1] + dq[1] * abs(vr)) * vr
+    d3 = (dl[2] + dq[2] * abs(wr)) * wr
+    d4 = (dl[3] + dq[3] * abs(qr)) * qr
+    d5 = (dl[4] + dq[4] * abs(rr)) * rr
+    g4 = p.w_gml * st
+    mu, mv, mw = m - xu, m - yv, m - zw
+    mq, mr = p.iy - p.m_qdot, p.iz - p.n_rdot
+    return np.array([
+        x_dot, y_dot, z_dot, th_dot, ps_dot,
+        (t_u - c1 - d1) / mu + uc_dot,
+        (t_v - c2 - d2) / mv + vc_dot,
+        (t_w - c3 - d3) / mw + wc_dot,
+        (t_q - c4 - d4 - g4) / mq,
+        (t_r - c5 - d5) / mr,
+    ])
+
+
+def rk4_step(state: np.ndarray, tau, v_c_ned, p: VehicleParams, dt: float) -> np.ndarray:
+    """One classical Runge-Kutta step of :func:`dynamics`, tau and current held."""
+    k1 = dynamics(state, tau, v_c_ned, p)
+    k2 = dynamics(state + 0.5 * dt * k1, tau, v_c_ned, p)
+    k3 = dynamics(state + 0.5 * dt * k2, tau, v_c_ned, p)
+    k4 = dynamics(state + dt * k3, tau, v_c_ned, p)
+    return state + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def kinetic_energy(p: VehicleParams, nu_r) -> float:
+    """1/2 nu_r' M nu_r: kinetic energy of the vehicle and its added mass relative to the water."""
+    nu_r = np.asarray(nu_r, dtype=float)
+    return 0.5 * float(nu_r @ (p.mass_diag * nu_r))
+
+
+def potential_energy(p: VehicleParams, eta) -> float:
+    """W GM_L (1 - cos theta): the potential of the pitch restoring moment."""
+    return p.w_gml * (1.0 - math.cos(float(eta[3])))
+
+
+@dataclass
+class Plant:
+    """The plant: parameters, integration step and state, stepped with RK4."""
+
+    params: VehicleParams = field(default_factory=VehicleParams)
+    dt: float = 0.05
+    state: np.ndarray = field(default_factory=lambda: np.zeros(2 * NDOF))
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.dt) and 0 < self.dt <= 0.05):
+            raise ValueError(f"plant dt: expected 0 < dt <= 0.05 s, got {self.dt!r}")
+        self.state = np.asarray(self.state, dtype=float).copy()
+        if self.state.shape != (2 * NDOF,):
+            raise ValueError(f"plant state: expected {2 * NDOF} numbers, got shape {self.state.shape}")
+
+    @property
+    def eta(self) -> np.ndarray:
+        return self.state[:NDOF]
+
+    @property
+    def nu(self) -> np.ndarray:
+        return self.state[NDOF:]
+
+    def step(self, tau, v_c_ned) -> None:
+        """Advance by dt with tau and the current held."""
+        self.state = rk4_step(self.state, tau, v_c_ned, self.params, self.dt)

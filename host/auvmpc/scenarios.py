@@ -1,0 +1,252 @@
+"""Scenario files (TOML): trajectory, duration, initial state, disturbance,
+plant overrides (model mismatch) and controller settings. docs/scenarios.md is
+the schema; three scenarios are built in (``scenarios/*.toml``).
+
+A bad file raises :class:`ScenarioError` naming the file, the key, the value
+and what was expected.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .disturbances import DisturbanceSpec, GaussMarkov
+from .plant import NDOF, VehicleParams
+from .trajectories import Spiral, Station, Trajectory, Waypoints
+
+BUILTIN_DIR = Path(__file__).with_name("scenarios")
+
+
+class ScenarioError(ValueError):
+    """A scenario file or name is wrong. ``str()`` is a complete message for the user."""
+
+
+def builtin_names() -> list[str]:
+    return sorted(p.stem for p in BUILTIN_DIR.glob("*.toml"))
+
+
+# ----------------------------------------------------------------- validation
+# A schema entry is a type tag: "number", "posnumber", "nonneg", "int", "bool", "str",
+# ("vec", n), "points", "table" (free-form, checked later by its consumer) or a dict.
+
+_VEHICLE = {"m": "posnumber", "iy": "posnumber", "iz": "posnumber", "x_udot": "number",
+            "y_vdot": "number", "z_wdot": "number", "m_qdot": "number", "n_rdot": "number",
+            "d_lin": ("vec", NDOF), "d_quad": ("vec", NDOF), "w_gml": "nonneg"}
+
+_SCHEMA: dict[str, Any] = {
+    "name": "str",
+    "description": "str",
+    "duration": "posnumber",
+    "metric_start": "nonneg",
+    "seed": "int",
+    "plant": {"dt": "posnumber", "vehicle": _VEHICLE},
+    "initial": {"eta": ("vec", NDOF), "nu": ("vec", NDOF)},
+    "trajectory": {"type": "str", "radius": "posnumber", "omega": "number", "z_rate": "number",
+                   "center": ("vec", 3), "points": "points", "speed": "posnumber", "blend": "nonneg",
+                   "start_time": "nonneg", "position": ("vec", 3), "theta": "number", "psi": "number"},
+    "disturbance": {"current_ned": ("vec", 3), "random_sigma": "nonneg", "random_hold": "posnumber",
+                    "told": "bool",
+                    "gauss_markov": {"mean": ("vec", 3), "time_constant": "posnumber", "sigma": "nonneg"}},
+    "controller": {"vehicle": _VEHICLE, "dlmpc": "table", "mpc": "table", "tsmc": "table"},
+}
+
+_TRAJ_KEYS = {"spiral": {"radius", "omega", "z_rate", "center"},
+              "waypoints": {"points", "speed", "blend", "start_time"},
+              "station": {"position", "theta", "psi"}}
+
+
+def _fail(src: str, key: str, value: Any, expected: str) -> ScenarioError:
+    return ScenarioError(f"{src}: key '{key}' = {value!r}: expected {expected}")
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _check_value(src: str, key: str, value: Any, kind: Any) -> None:
+    if isinstance(kind, dict):
+        if not isinstance(value, dict):
+            raise _fail(src, key, value, "a table")
+        for k, v in value.items():
+            sub = f"{key}.{k}" if key else k
+            if k not in kind:
+                raise _fail(src, sub, v, f"no such key (allowed in [{key or 'top level'}]: {', '.join(sorted(kind))})")
+            _check_value(src, sub, v, kind[k])
+        return
+    if kind == "table":
+        if not isinstance(value, dict):
+            raise _fail(src, key, value, "a table")
+        _check_finite_tree(src, key, value)
+        return
+    if kind == "str":
+        if not isinstance(value, str):
+            raise _fail(src, key, value, "a string")
+        return
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise _fail(src, key, value, "true or false")
+        return
+    if kind == "int":
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+            raise _fail(src, key, value, "a non-negative integer")
+        return
+    if kind in ("number", "posnumber", "nonneg"):
+        if not _is_num(value) or not math.isfinite(value):
+            raise _fail(src, key, value, "a finite number")
+        if kind == "posnumber" and value <= 0:
+            raise _fail(src, key, value, "a number > 0")
+        if kind == "nonneg" and value < 0:
+            raise _fail(src, key, value, "a number >= 0")
+        return
+    if isinstance(kind, tuple) and kind[0] == "vec":
+        n = kind[1]
+        if (not isinstance(value, list) or len(value) != n
+                or not all(_is_num(x) and math.isfinite(x) for x in value)):
+            raise _fail(src, key, value, f"a list of {n} finite numbers")
+        return
+    if kind == "points":
+        if (not isinstance(value, list) or len(value) < 2
+                or not all(isinstance(p, list) and len(p) == 3 and all(_is_num(x) and math.isfinite(x) for x in p)
+                           for p in value)):
+            raise _fail(src, key, value, "a list of at least two [north, east, down] points of finite numbers")
+        return
+    raise AssertionError(kind)  # pragma: no cover
+
+
+def _check_finite_tree(src: str, key: str, value: Any) -> None:
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_finite_tree(src, f"{key}.{k}", v)
+    elif isinstance(value, list):
+        for v in value:
+            if _is_num(v) and not math.isfinite(v):
+                raise _fail(src, key, value, "finite numbers")
+            if isinstance(v, (dict, list)):
+                _check_finite_tree(src, key, v)
+    elif _is_num(value) and not math.isfinite(value):
+        raise _fail(src, key, value, "a finite number")
+
+
+# ------------------------------------------------------------------ scenario
+
+
+@dataclass
+class Scenario:
+    """A parsed, validated scenario."""
+
+    name: str
+    source: str
+    description: str
+    duration: float
+    metric_start: float
+    seed: int
+    dt: float
+    plant: VehicleParams
+    eta0: np.ndarray
+    nu0: np.ndarray
+    trajectory: Trajectory
+    trajectory_table: dict[str, Any]
+    disturbance: DisturbanceSpec
+    controller_vehicle: dict[str, Any] = field(default_factory=dict)
+    controller_settings: dict[str, dict[str, Any]] = field(default_factory=dict)
+    raw: dict[str, Any] = field(default_factory=dict)
+
+
+def load(name_or_path: str) -> Scenario:
+    """Load a built-in scenario by name or a TOML file by path."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise ScenarioError(f"{name_or_path}: no such scenario file")
+        src = str(p)
+    else:
+        p = BUILTIN_DIR / f"{name_or_path}.toml"
+        if not p.is_file():
+            raise ScenarioError(f"unknown scenario {name_or_path!r}: expected one of {', '.join(builtin_names())} "
+                                "or a path to a .toml file")
+        src = f"{name_or_path} ({p})"
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{src}: not valid TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{src}: cannot read: {exc}") from None
+    return from_dict(data, src, default_name=p.stem)
+
+
+def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: str = "scenario") -> Scenario:
+    """Validate a scenario given as a dict (what the TOML file parses to)."""
+    data = dict(data)
+    _check_value(src, "", data, _SCHEMA)
+    for required in ("duration", "trajectory"):
+        if required not in data:
+            raise ScenarioError(f"{src}: key '{required}' is missing")
+    plant_t = data.get("plant", {})
+    dt = float(plant_t.get("dt", 0.05))
+    if dt > 0.05:
+        raise _fail(src, "plant.dt", dt, "at most 0.05 s (the RK4 step)")
+    try:
+        plant = VehicleParams.from_overrides(plant_t.get("vehicle"))
+    except ValueError as exc:
+        raise ScenarioError(f"{src}: [plant.vehicle]: {exc}") from None
+    ini = data.get("initial", {})
+    eta0 = np.asarray(ini.get("eta", [0.0] * NDOF), dtype=float)
+    nu0 = np.asarray(ini.get("nu", [0.0] * NDOF), dtype=float)
+    if abs(eta0[3]) >= math.pi / 2 - 1e-3:
+        raise _fail(src, "initial.eta", ini.get("eta"), "a pitch angle inside (-pi/2, pi/2)")
+    traj_t = dict(data["trajectory"])
+    trajectory = _trajectory(src, traj_t)
+    dist_t = data.get("disturbance", {})
+    gm_t = dist_t.get("gauss_markov")
+    gm = None
+    if gm_t is not None:
+        gm = GaussMarkov(mean=tuple(gm_t.get("mean", [0.0, 0.0, 0.0])),
+                         time_constant=float(gm_t.get("time_constant", 60.0)),
+                         sigma=float(gm_t.get("sigma", 0.0)))
+    dist = DisturbanceSpec(current_ned=tuple(float(x) for x in dist_t.get("current_ned", [0.0, 0.0, 0.0])),
+                           random_sigma=float(dist_t.get("random_sigma", 0.0)),
+                           random_hold=float(dist_t.get("random_hold", 0.5)),
+                           gauss_markov=gm, told=bool(dist_t.get("told", True)))
+    duration = float(data["duration"])
+    metric_start = float(data.get("metric_start", 20.0))
+    if metric_start >= duration:
+        raise _fail(src, "metric_start", metric_start, f"less than duration ({duration})")
+    ctl = data.get("controller", {})
+    return Scenario(
+        name=str(data.get("name", default_name)), source=src, description=str(data.get("description", "")),
+        duration=duration, metric_start=metric_start, seed=int(data.get("seed", 1)), dt=dt, plant=plant,
+        eta0=eta0, nu0=nu0, trajectory=trajectory, trajectory_table=traj_t, disturbance=dist,
+        controller_vehicle=dict(ctl.get("vehicle", {})),
+        controller_settings={k: dict(ctl.get(k, {})) for k in ("dlmpc", "mpc", "tsmc")},
+        raw=dict(data),
+    )
+
+
+def _trajectory(src: str, t: dict[str, Any]) -> Trajectory:
+    kind = t.get("type")
+    if kind not in _TRAJ_KEYS:
+        raise _fail(src, "trajectory.type", kind, f"one of {', '.join(sorted(_TRAJ_KEYS))}")
+    extra = set(t) - _TRAJ_KEYS[kind] - {"type"}
+    if extra:
+        k = sorted(extra)[0]
+        raise _fail(src, f"trajectory.{k}", t[k], f"no such key for type '{kind}' "
+                    f"(allowed: {', '.join(sorted(_TRAJ_KEYS[kind]))})")
+    if kind == "spiral":
+        return Spiral(radius=float(t.get("radius", 10.0)), omega=float(t.get("omega", 0.03)),
+                      z_rate=float(t.get("z_rate", -0.05)), center=tuple(t.get("center", [0.0, 0.0, 0.0])))
+    if kind == "station":
+        return Station(position_ned=tuple(t.get("position", [0.0, 0.0, 0.0])), theta=float(t.get("theta", 0.0)),
+                       psi=float(t.get("psi", 0.0)))
+    for req in ("points", "speed"):
+        if req not in t:
+            raise ScenarioError(f"{src}: key 'trajectory.{req}' is missing (needed by type 'waypoints')")
+    try:
+        return Waypoints(t["points"], float(t["speed"]), float(t.get("blend", 2.0)), float(t.get("start_time", 0.0)))
+    except ValueError as exc:
+        raise _fail(src, "trajectory.points", t["points"], str(exc).split(": ", 1)[-1]) from None

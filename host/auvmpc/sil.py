@@ -1,0 +1,166 @@
+"""In-process software-in-the-loop: the plant, a disturbance and a controller.
+
+The controller samples the plant every ``ts`` (perfect measurement of eta and
+nu); its tau is held over the sample while the plant integrates with RK4 at
+``dt``. The current is drawn up front from the seed, so a run is a pure
+function of (scenario, controller, precision, mode, seed, duration).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import metrics as mt
+from . import tuning
+from .controllers import ConfigError, make_controller
+from .plant import NDOF, Plant
+from .scenarios import Scenario, ScenarioError
+
+
+@dataclass
+class RunResult:
+    """Logs, metrics (reproducible) and timing (not) of one run."""
+
+    scenario: str
+    controller: str
+    config: dict[str, Any]
+    log: dict[str, np.ndarray]
+    metrics: dict[str, Any]
+    timing: dict[str, float] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"scenario": self.scenario, "controller": self.controller, "config": self.config,
+                "metrics": self.metrics}
+
+
+def controller_config(scn: Scenario, name: str, mode: str | None) -> dict[str, Any]:
+    """The settings a controller gets: host tuning, then the scenario's table, then --mode."""
+    if name == "dlmpc":
+        return tuning.with_mode(tuning.merge(tuning.DLMPC_SETTINGS, scn.controller_settings["dlmpc"]), mode)
+    if name == "mpc":
+        return tuning.with_mode(tuning.merge(tuning.MPC_SETTINGS, scn.controller_settings["mpc"]), mode)
+    return dict(scn.controller_settings.get(name, {}))
+
+
+def build_controller(scn: Scenario, name: str, precision: str = "double", mode: str | None = None):
+    """Instantiate a controller for a scenario; bad settings raise ScenarioError naming the file."""
+    cfg = controller_config(scn, name, mode)
+    try:
+        return make_controller(name, cfg, scn.controller_vehicle, precision), cfg
+    except ConfigError as exc:
+        if name not in ("dlmpc", "mpc", "tsmc"):
+            raise
+        raise ScenarioError(f"{scn.source}: [controller.{name}] {exc}") from None
+    except ImportError:
+        raise
+    except ValueError as exc:
+        raise ScenarioError(f"{scn.source}: [controller.{name}] {exc}") from None
+    except RuntimeError as exc:  # AuvmpcError: the C library rejected the settings
+        hint = ""
+        if "DIMENSION" in str(exc):
+            hint = " (a horizon np/nc is above the library's compile-time maximum or nc > np)"
+        raise ScenarioError(f"{scn.source}: [controller.{name}] settings rejected by the C library: {exc}{hint}") \
+            from None
+
+
+def run(scn: Scenario, controller: str, precision: str = "double", seed: int | None = None,
+        duration: float | None = None, mode: str | None = None, told: bool | None = None) -> RunResult:
+    """Simulate one scenario with one controller; returns logs and metrics."""
+    seed = scn.seed if seed is None else int(seed)
+    duration = scn.duration if duration is None else float(duration)
+    if not (math.isfinite(duration) and duration > 0):
+        raise ScenarioError(f"--duration: expected a positive number of seconds, got {duration!r}")
+    told = scn.disturbance.told if told is None else bool(told)
+    ctl, cfg = build_controller(scn, controller, precision, mode)
+    ts = float(ctl.ts)
+    ratio = ts / scn.dt
+    sub = int(round(ratio))
+    if sub < 1 or abs(ratio - sub) > 1e-9:
+        raise ScenarioError(f"{scn.source}: controller period ts = {ts} s is not a whole multiple of plant.dt = {scn.dt} s")
+    n_samples = int(math.floor(duration / ts + 1e-9))
+    n_steps = n_samples * sub
+    current = scn.disturbance.realize(n_steps + 1, scn.dt, seed)
+    plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
+    traj = scn.trajectory
+
+    log = {"t": np.zeros(n_steps + 1), "eta": np.zeros((n_steps + 1, NDOF)), "nu": np.zeros((n_steps + 1, NDOF)),
+           "eta_d": np.zeros((n_steps + 1, NDOF)), "tau": np.zeros((n_steps + 1, NDOF)),
+           "current": current.values[: n_steps + 1].copy(),
+           "t_samples": np.arange(n_samples) * ts, "tau_samples": np.zeros((n_samples, NDOF)),
+           "nu_cmd_samples": np.zeros((n_samples, NDOF)), "ts": np.array(ts)}
+    infos: dict[str, list] = {"outer": [], "inner": []}
+    solve = np.zeros(n_samples)
+    has_cmd = False
+    ctl.reset()
+    tau = np.zeros(NDOF)
+    wall0 = time.perf_counter()
+    for k in range(n_samples):
+        step0 = k * sub
+        t = step0 * scn.dt
+        eta, nu = plant.eta.copy(), plant.nu.copy()
+        c0 = time.perf_counter()
+        out = ctl.step(t, eta, nu, traj, current.at_step(step0) if told else None)
+        solve[k] = time.perf_counter() - c0
+        tau = np.asarray(out.tau, dtype=float)
+        if not np.isfinite(tau).all():
+            raise RuntimeError(f"{controller}: non-finite tau at t = {t} s")
+        log["tau_samples"][k] = tau
+        if out.nu_cmd is not None:
+            has_cmd = True
+            log["nu_cmd_samples"][k] = out.nu_cmd
+        for loop in ("outer", "inner"):
+            info = getattr(out, loop)
+            if info is not None:
+                infos[loop].append(info)
+        for j in range(sub):
+            i = step0 + j
+            log["t"][i] = i * scn.dt
+            log["eta"][i] = plant.eta
+            log["nu"][i] = plant.nu
+            log["eta_d"][i] = traj.eta(i * scn.dt)
+            log["tau"][i] = tau
+            plant.step(tau, current.at_step(i))
+    i = n_steps
+    log["t"][i], log["eta"][i], log["nu"][i] = i * scn.dt, plant.eta, plant.nu
+    log["eta_d"][i], log["tau"][i] = traj.eta(i * scn.dt), tau
+    wall = time.perf_counter() - wall0
+    if not has_cmd:
+        del log["nu_cmd_samples"]
+    limits = _limits(ctl, precision)
+    m = mt.compute(log, scn.metric_start, limits, infos)
+    config = {"precision": precision, "seed": seed, "duration": n_samples * ts, "ts": ts, "plant_dt": scn.dt,
+              "current_told": told, "mode": _mode_of(ctl), "metric_start": scn.metric_start,
+              "settings": _effective_settings(ctl, cfg)}
+    return RunResult(scenario=scn.name, controller=controller, config=config, log=log, metrics=m,
+                     timing=mt.timing(solve, wall))
+
+
+def _mode_of(ctl) -> str | None:
+    native = getattr(ctl, "ctl", None)
+    return None if native is None else str(native.settings["outer"]["mode"])
+
+
+def _effective_settings(ctl, cfg: dict[str, Any]) -> dict[str, Any]:
+    """What the controller ran with: the C settings in force (dlmpc, mpc) or the TSMC gains."""
+    native = getattr(ctl, "ctl", None)
+    if native is not None:
+        return native.settings
+    return {"ts": ctl.ts, "beta": list(map(float, ctl.beta)), "p_over_q": ctl.pq, "k": list(map(float, ctl.k)),
+            "phi": list(map(float, ctl.phi))}
+
+
+def _limits(ctl, precision: str) -> dict[str, np.ndarray]:
+    tol = 1e-4 if precision == "float" else 1e-6
+    lim: dict[str, Any] = {"tau_max": np.asarray(ctl.tau_max, dtype=float), "tol": tol}
+    settings = getattr(getattr(ctl, "ctl", None), "settings", None)
+    if settings is not None:
+        lim["nu_max"] = np.maximum(np.abs(settings["outer"]["u_max"]), np.abs(settings["outer"]["u_min"]))
+        lim["dnu_max"] = np.asarray(settings["outer"]["du_max"], dtype=float)
+        if getattr(ctl, "name", "") == "dlmpc":
+            lim["dtau_max"] = np.asarray(settings["inner"]["du_max"], dtype=float)
+    return lim
