@@ -58,6 +58,37 @@ def _tau_limits(settings: Mapping[str, Any]) -> np.ndarray:
     return _vec5("inner.u_max", inner["u_max"]) if "u_max" in inner else TAU_MAX.copy()
 
 
+def native_controller(precision: str, settings: Mapping[str, Any] | None, vehicle: Mapping[str, Any] | None):
+    """A :class:`auvmpc.native.Controller` with settings and vehicle overrides.
+
+    The binding's dict-to-struct copy fails on a struct *pointer* in its current
+    version (``ffi.typeof(ptr).fields``); until that is fixed this falls back to
+    building the structs here and re-initialising the controller through the C API.
+    """
+    from .native import AuvmpcError, Controller, dict_into_struct
+
+    settings, vehicle = dict(settings or {}), dict(vehicle or {})
+    try:
+        return Controller(precision=precision, settings=settings, vehicle=vehicle)
+    except AttributeError:
+        pass
+    c = Controller(precision=precision)
+    ffi, lib = c.ffi, c.lib
+    s = ffi.new("auvmpc_settings_t *")
+    s[0] = c.cdata.settings
+    dict_into_struct(ffi, s[0], settings)
+    v = ffi.new("auvmpc_vehicle_t *")
+    v[0] = c.cdata.vehicle
+    dict_into_struct(ffi, v[0], vehicle)
+    err = lib.auvmpc_controller_init(c.cdata, v, s)
+    if err != 0:
+        raise AuvmpcError("auvmpc_controller_init", int(err), ffi.string(lib.auvmpc_err_str(err)).decode())
+    c._settings, c._vehicle = s, v
+    c._np = int(s.outer.np)
+    c._ref = ffi.new("auvmpc_real_t[]", NDOF * c._np)
+    return c
+
+
 class DoubleLoopMPC:
     """The paper's double closed-loop MPC (C library)."""
 
@@ -65,9 +96,7 @@ class DoubleLoopMPC:
 
     def __init__(self, settings: Mapping[str, Any] | None = None, vehicle: Mapping[str, Any] | None = None,
                  precision: str = "double"):
-        from .native import Controller  # the binding is built by `make native`
-
-        self.ctl = Controller(precision=precision, settings=dict(settings or {}), vehicle=dict(vehicle or {}))
+        self.ctl = native_controller(precision, settings, vehicle)
         s = self.ctl.settings
         self.ts = float(s["ts"])
         self.np = int(s["outer"]["np"])
@@ -93,16 +122,15 @@ class ConventionalMPC:
 
     def __init__(self, settings: Mapping[str, Any] | None = None, vehicle: Mapping[str, Any] | None = None,
                  precision: str = "double"):
-        from .native import Controller
-
-        self.ctl = Controller(precision=precision, settings=dict(settings or {}), vehicle=dict(vehicle or {}))
+        self.ctl = native_controller(precision, settings, vehicle)
         s = self.ctl.settings
         self.ts = float(s["ts"])
         self.np = int(s["outer"]["np"])
         self.tau_max = np.asarray(s["inner"]["u_max"], dtype=float)
         # the controller's model: the C library's vehicle with the scenario's overrides
-        model = dict(Controller.default_vehicle(precision))
-        model.update(vehicle or {})
+        from .native import struct_to_dict
+
+        model = struct_to_dict(self.ctl.ffi, self.ctl.cdata.vehicle)
         self.model = pl.VehicleParams.from_overrides(_model_fields(model))
 
     def reset(self) -> None:
