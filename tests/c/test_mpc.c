@@ -1,0 +1,464 @@
+/* cmocka tests of the double closed-loop MPC (mpc.h): settings checks,
+ * bad input leaves the state untouched, held output when a QP fails, outputs
+ * within bounds over a closed loop on the nonlinear model, soft bounds keep
+ * the QP feasible, determinism. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "auvmpc/mpc.h"
+
+#define N AUVMPC_NDOF
+#ifdef AUVMPC_SINGLE_PRECISION
+#define TOL 1e-3
+#else
+#define TOL 1e-7
+#endif
+
+/* Controllers are large (the host build's QP is ~100 KiB): keep them static. */
+static auvmpc_controller_t ctl_a;
+static auvmpc_controller_t ctl_b;
+static auvmpc_controller_t ctl_copy;
+static auvmpc_qp_problem_t prob;
+static auvmpc_real_t ref[AUVMPC_NP_MAX * N];
+
+/* The paper's spiral, sampled at t = t0 + Ts, ..., t0 + np Ts. */
+static void spiral_ref(double t0, double ts, int np, auvmpc_real_t *out)
+{
+    int i;
+    for (i = 0; i < np; ++i) {
+        const double t = t0 + ts * (i + 1);
+        const double xd = 0.3 * cos(0.03 * t);
+        const double yd = -0.3 * sin(0.03 * t);
+        out[i * N + 0] = (auvmpc_real_t)(10 * sin(0.03 * t));
+        out[i * N + 1] = (auvmpc_real_t)(10 * cos(0.03 * t));
+        out[i * N + 2] = (auvmpc_real_t)(-0.05 * t);
+        out[i * N + 3] = (auvmpc_real_t)atan2(0.05, hypot(xd, yd));
+        out[i * N + 4] = (auvmpc_real_t)atan2(yd, xd);
+    }
+}
+
+static void init_default(auvmpc_controller_t *ctl, auvmpc_settings_t *s_out)
+{
+    auvmpc_vehicle_t v;
+    auvmpc_settings_t s;
+    auvmpc_vehicle_default(&v);
+    auvmpc_settings_default(&s);
+    assert_int_equal(auvmpc_controller_init(ctl, &v, &s), AUVMPC_OK);
+    if (s_out != NULL) {
+        *s_out = s;
+    }
+}
+
+static void make_input(auvmpc_input_t *in, const auvmpc_real_t eta[N], const auvmpc_real_t nu[N])
+{
+    memset(in, 0, sizeof *in);
+    memcpy(in->eta, eta, sizeof in->eta);
+    memcpy(in->nu, nu, sizeof in->nu);
+    in->current_known = false;
+    in->eta_ref = ref;
+}
+
+/* One sample of the nonlinear 5-DOF model (model.h), explicit Euler in 20 substeps. */
+static void plant_step(const auvmpc_vehicle_t *v, double ts, const auvmpc_real_t tau[N], auvmpc_real_t eta[N],
+                       auvmpc_real_t nu[N])
+{
+    auvmpc_real_t m[N * N], c[N * N], d[N * N], j[N * N], g[N];
+    int s, r, k;
+    auvmpc_model_m(v, m);
+    for (s = 0; s < 20; ++s) {
+        auvmpc_real_t acc[N], deta[N];
+        const auvmpc_real_t h = (auvmpc_real_t)(ts / 20);
+        auvmpc_model_c(v, nu, c);
+        auvmpc_model_d(v, nu, d);
+        auvmpc_model_g(v, eta, g);
+        auvmpc_model_j(eta, j);
+        for (r = 0; r < N; ++r) {
+            auvmpc_real_t f = tau[r] - g[r];
+            deta[r] = 0;
+            for (k = 0; k < N; ++k) {
+                f -= (c[r * N + k] + d[r * N + k]) * nu[k];
+                deta[r] += j[r * N + k] * nu[k];
+            }
+            acc[r] = f / m[r * N + r];
+        }
+        for (r = 0; r < N; ++r) {
+            eta[r] += h * deta[r];
+            nu[r] += h * acc[r];
+        }
+    }
+}
+
+static void test_default_settings(void **state)
+{
+    auvmpc_settings_t s;
+    (void)state;
+    auvmpc_settings_default(&s);
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_OK);
+    assert_true(s.ts == AUVMPC_R(0.5));
+    assert_int_equal(s.outer.np, 40);
+    assert_int_equal(s.outer.nc, 4);
+    assert_int_equal(s.inner.np, 40);
+    assert_int_equal(s.inner.nc, 4);
+    assert_int_equal(s.outer.mode, AUVMPC_PRED_LTV);
+    assert_true(s.outer.u_max[0] == AUVMPC_R(2.0));
+    assert_true(s.inner.du_max[3] == AUVMPC_R(10.0));
+    assert_true(s.inner.n_soft_steps > 0);
+}
+
+static void test_settings_errors(void **state)
+{
+    auvmpc_settings_t s0;
+    auvmpc_settings_t s;
+    (void)state;
+    auvmpc_settings_default(&s0);
+    assert_int_equal(auvmpc_settings_check(NULL), AUVMPC_ERR_NULL);
+    s = s0; s.outer.np = 0;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_DIMENSION);
+    s = s0; s.inner.np = AUVMPC_NP_MAX + 1;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_DIMENSION);
+    s = s0; s.outer.nc = AUVMPC_NC_MAX + 1;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_DIMENSION);
+    s = s0; s.outer.np = 3; s.outer.nc = 4;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_DIMENSION);
+    s = s0; s.inner.n_soft_steps = AUVMPC_SOFT_STEPS_MAX + 1;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_DIMENSION);
+    s = s0; s.outer.q[2] = 0;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.inner.r[1] = -1;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.inner.r[1] = (auvmpc_real_t)NAN;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_NONFINITE);
+    s = s0; s.outer.du_max[0] = 0;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.inner.u_min[0] = 300;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.inner.y_min[4] = (auvmpc_real_t)NAN;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_NONFINITE);
+    s = s0; s.inner.soft_l1 = 0;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.inner.soft_l2 = 0;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.ts = 0;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.ts = (auvmpc_real_t)INFINITY;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_NONFINITE);
+    s = s0; s.outer.mode = (auvmpc_pred_mode_t)7;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.qp.max_iter = -1;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    /* Absent bounds (+-AUVMPC_QP_INF) are accepted. */
+    s = s0; s.outer.u_max[1] = AUVMPC_QP_INF; s.outer.u_min[1] = -AUVMPC_QP_INF;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_OK);
+}
+
+static void test_init_and_set_settings_errors(void **state)
+{
+    auvmpc_vehicle_t v;
+    auvmpc_settings_t s;
+    auvmpc_settings_t bad;
+    auvmpc_input_t in;
+    auvmpc_output_t out;
+    const auvmpc_real_t zero[N] = {0, 0, 0, 0, 0};
+    (void)state;
+    auvmpc_vehicle_default(&v);
+    auvmpc_settings_default(&s);
+    bad = s;
+    bad.inner.nc = 0;
+    assert_int_equal(auvmpc_controller_init(&ctl_a, &v, &bad), AUVMPC_ERR_DIMENSION);
+    spiral_ref(0, 0.5, s.outer.np, ref);
+    make_input(&in, zero, zero);
+    assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out), AUVMPC_ERR_STATE);
+    assert_int_equal(auvmpc_controller_init(NULL, &v, &s), AUVMPC_ERR_NULL);
+    assert_int_equal(auvmpc_controller_init(&ctl_a, &v, &s), AUVMPC_OK);
+    memcpy(&ctl_copy, &ctl_a, sizeof ctl_a);
+    assert_int_equal(auvmpc_controller_set_settings(&ctl_a, &bad), AUVMPC_ERR_DIMENSION);
+    assert_memory_equal(&ctl_copy, &ctl_a, sizeof ctl_a);
+    bad = s;
+    bad.outer.mode = AUVMPC_PRED_PAPER;
+    assert_int_equal(auvmpc_controller_set_settings(&ctl_a, &bad), AUVMPC_OK);
+    assert_int_equal(ctl_a.settings.outer.mode, AUVMPC_PRED_PAPER);
+}
+
+static void test_bad_input_leaves_state(void **state)
+{
+    auvmpc_settings_t s;
+    auvmpc_input_t in;
+    auvmpc_output_t out;
+    auvmpc_output_t out_before;
+    auvmpc_real_t eta[N] = {0, 5, 0, 0, 0};
+    auvmpc_real_t nu[N] = {0, 0, 0, 0, 0};
+    int k;
+    (void)state;
+    init_default(&ctl_a, &s);
+    spiral_ref(0, s.ts, s.outer.np, ref);
+    make_input(&in, eta, nu);
+    assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out), AUVMPC_OK);
+    memcpy(&ctl_copy, &ctl_a, sizeof ctl_a);
+    memset(&out, 0x5a, sizeof out);
+    memcpy(&out_before, &out, sizeof out);
+    for (k = 0; k < 5; ++k) {
+        auvmpc_input_t b = in;
+        if (k == 0) {
+            b.eta[3] = (auvmpc_real_t)NAN;
+        } else if (k == 1) {
+            b.nu[0] = (auvmpc_real_t)INFINITY;
+        } else if (k == 2) {
+            b.current_known = true;
+            b.current_ned[1] = (auvmpc_real_t)NAN;
+        } else if (k == 3) {
+            ref[(s.outer.np - 1) * N + 4] = (auvmpc_real_t)NAN; /* last reference row */
+        } else {
+            b.eta_ref = NULL;
+        }
+        assert_int_not_equal(auvmpc_controller_step(&ctl_a, &b, &out), AUVMPC_OK);
+        assert_int_not_equal(auvmpc_controller_step_outer(&ctl_a, &b, &out), AUVMPC_OK);
+        assert_int_not_equal(auvmpc_outer_build_qp(&ctl_a, &b, &prob), AUVMPC_OK);
+        assert_memory_equal(&ctl_copy, &ctl_a, sizeof ctl_a);
+        assert_memory_equal(&out_before, &out, sizeof out);
+        spiral_ref(0, s.ts, s.outer.np, ref);
+    }
+    assert_int_equal(auvmpc_controller_step(&ctl_a, &in, NULL), AUVMPC_ERR_NULL);
+    assert_int_equal(auvmpc_controller_step(NULL, &in, &out), AUVMPC_ERR_NULL);
+    assert_memory_equal(&ctl_copy, &ctl_a, sizeof ctl_a);
+    {
+        const auvmpc_real_t bad_tau[N] = {0, 0, (auvmpc_real_t)NAN, 0, 0};
+        assert_int_equal(auvmpc_controller_reset(&ctl_a, NULL, bad_tau), AUVMPC_ERR_NONFINITE);
+        assert_memory_equal(&ctl_copy, &ctl_a, sizeof ctl_a);
+    }
+}
+
+static void check_loop_held(const auvmpc_loop_info_t *info, const auvmpc_real_t *u, const auvmpc_real_t *u_prev)
+{
+    int d;
+    /* Anything short of optimal holds the previous input. */
+    assert_true(info->held == (info->status != AUVMPC_QP_OPTIMAL));
+    for (d = 0; d < N; ++d) {
+        assert_true(isfinite(u[d]));
+        if (info->held) {
+            assert_true(u[d] == u_prev[d]);
+        }
+    }
+}
+
+static void test_held_output_when_qp_fails(void **state)
+{
+    auvmpc_vehicle_t v;
+    auvmpc_settings_t s;
+    auvmpc_input_t in;
+    auvmpc_output_t out;
+    const auvmpc_real_t nu_prev[N] = {AUVMPC_R(0.1), 0, AUVMPC_R(-0.05), 0, AUVMPC_R(0.01)};
+    const auvmpc_real_t tau_prev[N] = {20, -10, 5, 1, -2};
+    auvmpc_real_t eta[N] = {0, 5, 0, 0, 0};
+    /* Measured velocity far from the command: the inner QP needs several bounds. */
+    auvmpc_real_t nu[N] = {-1, AUVMPC_R(0.5), AUVMPC_R(-0.5), AUVMPC_R(0.04), AUVMPC_R(-0.04)};
+    int d;
+    (void)state;
+    auvmpc_vehicle_default(&v);
+    auvmpc_settings_default(&s);
+    s.qp.max_iter = 1; /* the first step from 5 m off the path needs more */
+    assert_int_equal(auvmpc_controller_init(&ctl_a, &v, &s), AUVMPC_OK);
+    assert_int_equal(auvmpc_controller_reset(&ctl_a, nu_prev, tau_prev), AUVMPC_OK);
+    spiral_ref(0, s.ts, s.outer.np, ref);
+    make_input(&in, eta, nu);
+    assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out), AUVMPC_OK);
+    assert_int_equal(out.outer.status, AUVMPC_QP_ITER_LIMIT);
+    assert_true(out.outer.held);
+    assert_int_equal(out.inner.status, AUVMPC_QP_ITER_LIMIT);
+    assert_true(out.inner.held);
+    check_loop_held(&out.outer, out.nu_cmd, nu_prev);
+    check_loop_held(&out.inner, out.tau, tau_prev);
+    for (d = 0; d < N; ++d) {
+        assert_true(ctl_a.tau_prev[d] == tau_prev[d]);
+        assert_true(ctl_a.nu_prev[d] == nu_prev[d]);
+    }
+    /* With the normal iteration cap the same step is solved. */
+    s.qp.max_iter = 0;
+    assert_int_equal(auvmpc_controller_set_settings(&ctl_a, &s), AUVMPC_OK);
+    assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out), AUVMPC_OK);
+    assert_int_equal(out.outer.status, AUVMPC_QP_OPTIMAL);
+    assert_int_equal(out.inner.status, AUVMPC_QP_OPTIMAL);
+    check_loop_held(&out.outer, out.nu_cmd, nu_prev);
+    check_loop_held(&out.inner, out.tau, tau_prev);
+}
+
+static void test_bounds_over_closed_loop(void **state)
+{
+    auvmpc_vehicle_t v;
+    auvmpc_settings_t s;
+    auvmpc_input_t in;
+    auvmpc_output_t out;
+    auvmpc_real_t eta[N] = {0, 5, 0, 0, 0};
+    auvmpc_real_t nu[N] = {0, 0, 0, 0, 0};
+    auvmpc_real_t nu_prev[N] = {0, 0, 0, 0, 0};
+    auvmpc_real_t tau_prev[N] = {0, 0, 0, 0, 0};
+    double err = 0;
+    int k, d;
+    (void)state;
+    auvmpc_vehicle_default(&v);
+    init_default(&ctl_a, &s);
+    for (k = 0; k < 120; ++k) {
+        spiral_ref(k * (double)s.ts, (double)s.ts, s.outer.np, ref);
+        make_input(&in, eta, nu);
+        in.current_known = true;
+        in.current_ned[0] = AUVMPC_R(0.15);
+        in.current_ned[1] = AUVMPC_R(0.15);
+        assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out), AUVMPC_OK);
+        assert_false(out.outer.held);
+        assert_false(out.inner.held);
+        for (d = 0; d < N; ++d) {
+            const double tol_u = TOL * 10 * (1 + (double)s.inner.u_max[d]);
+            assert_true(isfinite(out.tau[d]) && isfinite(out.nu_cmd[d]));
+            assert_true((double)out.tau[d] <= (double)s.inner.u_max[d] + tol_u);
+            assert_true((double)out.tau[d] >= (double)s.inner.u_min[d] - tol_u);
+            assert_true(fabs((double)(out.tau[d] - tau_prev[d])) <= (double)s.inner.du_max[d] + tol_u);
+            assert_true((double)out.nu_cmd[d] <= (double)s.outer.u_max[d] + TOL);
+            assert_true((double)out.nu_cmd[d] >= (double)s.outer.u_min[d] - TOL);
+            assert_true(fabs((double)(out.nu_cmd[d] - nu_prev[d])) <= (double)s.outer.du_max[d] + TOL);
+        }
+        memcpy(nu_prev, out.nu_cmd, sizeof nu_prev);
+        memcpy(tau_prev, out.tau, sizeof tau_prev);
+        /* Plant: water-relative dynamics in a 0.15 m/s NED current, tracked from 5 m off. */
+        {
+            auvmpc_real_t nuc[N];
+            auvmpc_real_t nur[N];
+            auvmpc_real_t eta_w[N];
+            const auvmpc_real_t vc[3] = {AUVMPC_R(0.15), AUVMPC_R(0.15), 0};
+            auvmpc_model_current_body(eta, vc, nuc);
+            for (d = 0; d < N; ++d) {
+                nur[d] = nu[d] - nuc[d];
+                eta_w[d] = eta[d];
+            }
+            plant_step(&v, (double)s.ts, out.tau, eta_w, nur);
+            /* eta moves with the ground velocity: the water-relative part plus the current. */
+            for (d = 0; d < 3; ++d) {
+                eta[d] = eta_w[d] + s.ts * vc[d];
+            }
+            eta[3] = eta_w[3];
+            eta[4] = eta_w[4];
+            auvmpc_model_current_body(eta, vc, nuc);
+            for (d = 0; d < N; ++d) {
+                nu[d] = nur[d] + nuc[d];
+            }
+        }
+    }
+    spiral_ref(120 * (double)s.ts - (double)s.ts, (double)s.ts, 1, ref);
+    for (d = 0; d < 3; ++d) {
+        err += ((double)eta[d] - (double)ref[d]) * ((double)eta[d] - (double)ref[d]);
+    }
+    /* From 5 m off, the spiral is tracked within a few cm after 60 s. */
+    assert_true(sqrt(err) < 0.1);
+}
+
+static void test_soft_bounds_keep_qp_feasible(void **state)
+{
+    auvmpc_vehicle_t v;
+    auvmpc_settings_t s;
+    auvmpc_input_t in;
+    auvmpc_output_t out;
+    /* A disturbance pushed surge to 0.5 m/s against a (tightened) bound of
+     * 0.05 m/s that no admissible force can restore by the next sample. */
+    auvmpc_real_t eta[N] = {0, 10, 0, 0, 0};
+    auvmpc_real_t nu[N] = {AUVMPC_R(0.5), 0, 0, 0, 0};
+    const auvmpc_real_t tau_prev[N] = {300, 0, 0, 0, 0}; /* and the last force was above its bound */
+    (void)state;
+    auvmpc_vehicle_default(&v);
+    auvmpc_settings_default(&s);
+    s.inner.y_max[0] = AUVMPC_R(0.05);
+    s.inner.y_min[0] = AUVMPC_R(-0.05);
+    assert_int_equal(auvmpc_controller_init(&ctl_a, &v, &s), AUVMPC_OK);
+    assert_int_equal(auvmpc_controller_reset(&ctl_a, NULL, tau_prev), AUVMPC_OK);
+    spiral_ref(0, s.ts, s.outer.np, ref);
+    make_input(&in, eta, nu);
+    assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out), AUVMPC_OK);
+    assert_int_equal(out.inner.status, AUVMPC_QP_OPTIMAL);
+    assert_false(out.inner.held);
+    assert_true(out.inner.slack > 0);
+    /* Back toward the amplitude bound at the largest increment. */
+    assert_true(fabs((double)out.tau[0] - 250.0) < 1e-3);
+}
+
+static void test_step_outer_and_build(void **state)
+{
+    auvmpc_settings_t s;
+    auvmpc_input_t in;
+    auvmpc_output_t out;
+    auvmpc_real_t eta[N] = {0, 5, 0, 0, 0};
+    auvmpc_real_t nu[N] = {0, 0, 0, 0, 0};
+    int a, b, d;
+    (void)state;
+    init_default(&ctl_a, &s);
+    spiral_ref(0, s.ts, s.outer.np, ref);
+    make_input(&in, eta, nu);
+    assert_int_equal(auvmpc_controller_step_outer(&ctl_a, &in, &out), AUVMPC_OK);
+    assert_int_equal(out.outer.status, AUVMPC_QP_OPTIMAL);
+    assert_int_equal(out.inner.status, AUVMPC_QP_NOT_SOLVED);
+    for (d = 0; d < N; ++d) {
+        assert_true(out.tau[d] == 0);
+        assert_true(ctl_a.nu_prev[d] == out.nu_cmd[d]);
+    }
+    /* 5 m to the west of the path start: the command heads toward it. */
+    assert_true(out.nu_cmd[1] > 0);
+    assert_int_equal(auvmpc_outer_build_qp(&ctl_a, &in, &prob), AUVMPC_OK);
+    assert_int_equal(prob.n, N * s.outer.nc);
+    assert_int_equal(prob.m, 2 * N * s.outer.nc);
+    assert_int_equal(auvmpc_inner_build_qp(&ctl_a, &in, out.nu_cmd, NULL, &prob), AUVMPC_OK);
+    assert_int_equal(prob.n, N * s.inner.nc + 1);
+    assert_int_equal(prob.m, 2 * N * (s.inner.nc + s.inner.n_soft_steps));
+    for (a = 0; a < prob.n; ++a) {
+        assert_true(prob.H[a * prob.n + a] > 0);
+        for (b = 0; b < a; ++b) {
+            assert_true(prob.H[a * prob.n + b] == prob.H[b * prob.n + a]);
+        }
+    }
+    assert_int_equal(auvmpc_inner_build_qp(&ctl_a, &in, NULL, NULL, &prob), AUVMPC_ERR_NULL);
+}
+
+static void test_deterministic(void **state)
+{
+    auvmpc_settings_t s;
+    auvmpc_input_t in;
+    auvmpc_output_t out_a;
+    auvmpc_output_t out_b;
+    auvmpc_real_t eta[N] = {AUVMPC_R(0.3), 5, AUVMPC_R(-0.2), AUVMPC_R(0.05), AUVMPC_R(0.1)};
+    auvmpc_real_t nu[N] = {AUVMPC_R(0.1), 0, 0, 0, 0};
+    int k;
+    (void)state;
+    init_default(&ctl_a, &s);
+    init_default(&ctl_b, &s);
+    for (k = 0; k < 10; ++k) {
+        spiral_ref(k * (double)s.ts, (double)s.ts, s.outer.np, ref);
+        make_input(&in, eta, nu);
+        memset(&out_a, 0, sizeof out_a);
+        memset(&out_b, 0, sizeof out_b);
+        assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out_a), AUVMPC_OK);
+        assert_int_equal(auvmpc_controller_step(&ctl_b, &in, &out_b), AUVMPC_OK);
+        assert_memory_equal(out_a.tau, out_b.tau, sizeof out_a.tau);
+        assert_memory_equal(out_a.nu_cmd, out_b.nu_cmd, sizeof out_a.nu_cmd);
+        assert_int_equal(out_a.outer.iterations, out_b.outer.iterations);
+        assert_int_equal(out_a.inner.iterations, out_b.inner.iterations);
+        eta[1] += AUVMPC_R(0.01);
+        nu[0] = out_a.nu_cmd[0];
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_default_settings),
+        cmocka_unit_test(test_settings_errors),
+        cmocka_unit_test(test_init_and_set_settings_errors),
+        cmocka_unit_test(test_bad_input_leaves_state),
+        cmocka_unit_test(test_held_output_when_qp_fails),
+        cmocka_unit_test(test_bounds_over_closed_loop),
+        cmocka_unit_test(test_soft_bounds_keep_qp_feasible),
+        cmocka_unit_test(test_step_outer_and_build),
+        cmocka_unit_test(test_deterministic),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
