@@ -39,7 +39,7 @@ def random_qp(rng: np.random.Generator, n: int, m: int, cond: float,
     a = rng.standard_normal((m, n))
     if active_frac is None:
         active_frac = rng.uniform(0.0, 1.0)
-    n_act = int(round(active_frac * min(n, n + m) * rng.uniform(0.3, 1.0)))
+    n_act = round(active_frac * min(n, n + m) * rng.uniform(0.3, 1.0))
     # Candidates: bound of variable i (lower or upper) or row j; no variable twice.
     pool = [("row", j) for j in range(m)] + [("bound", i) for i in range(n)]
     order = rng.permutation(len(pool))
@@ -99,9 +99,9 @@ def write_corpus(path: str | Path, problems: list[dict]) -> None:
             n = p["H"].shape[0]
             a = np.asarray(p["A"], dtype="<f8").reshape(-1, n)
             fp.write(struct.pack("<ii", n, a.shape[0]))
-            for arr in (p["H"], p["f"], np.clip(p["lb"], -QP_INF, QP_INF),
-                        np.clip(p["ub"], -QP_INF, QP_INF), a, p["b"]):
-                fp.write(np.ascontiguousarray(arr, dtype="<f8").tobytes())
+            parts = (p["H"], p["f"], np.clip(p["lb"], -QP_INF, QP_INF),
+                     np.clip(p["ub"], -QP_INF, QP_INF), a, p["b"])
+            fp.writelines(np.ascontiguousarray(arr, dtype="<f8").tobytes() for arr in parts)
 
 
 STATUS_NAMES = {0: "optimal", 1: "iteration_limit", 2: "infeasible", 3: "not_convex", 4: "not_solved"}
@@ -127,3 +127,71 @@ def read_results(path: str | Path) -> list[dict]:
         out.append({"status": STATUS_NAMES.get(status, "unknown"), "iterations": iters,
                     "seconds": sec, "x": x, "real_bytes": real_bytes})
     return out
+
+
+# ---------------------------------------------------------- reference solvers
+# The same problem dict handed to independent solvers, each in its own form.
+
+def _finite_bounds(p: dict):
+    n = p["H"].shape[0]
+    lo = [i for i in range(n) if np.isfinite(p["lb"][i]) and p["lb"][i] > -QP_INF]
+    hi = [i for i in range(n) if np.isfinite(p["ub"][i]) and p["ub"][i] < QP_INF]
+    return lo, hi
+
+
+def quadprog_form(p: dict):
+    """(G, a, C, b) for quadprog.solve_qp: min 1/2 x'Gx - a'x s.t. C'x >= b."""
+    n = p["H"].shape[0]
+    lo, hi = _finite_bounds(p)
+    eye = np.eye(n)
+    c = np.vstack([-np.asarray(p["A"]).reshape(-1, n), eye[lo], -eye[hi]]).T
+    b = np.concatenate([-np.asarray(p["b"]), p["lb"][lo], -p["ub"][hi]])
+    return np.ascontiguousarray(p["H"]), -np.asarray(p["f"]), np.ascontiguousarray(c), b
+
+
+def solve_quadprog(p: dict, form=None) -> np.ndarray:
+    import quadprog
+
+    g, a, c, b = form if form is not None else quadprog_form(p)
+    return quadprog.solve_qp(g, a, c, b)[0]
+
+
+def daqp_form(p: dict):
+    """(H, f, A, bupper, blower) for daqp.solve: the first n bounds are simple bounds."""
+    n = p["H"].shape[0]
+    a = np.ascontiguousarray(np.asarray(p["A"], dtype=float).reshape(-1, n))
+    m = a.shape[0]
+    bu = np.concatenate([np.clip(p["ub"], -QP_INF, QP_INF), p["b"]])
+    bl = np.concatenate([np.clip(p["lb"], -QP_INF, QP_INF), np.full(m, -QP_INF)])
+    return np.ascontiguousarray(p["H"]), np.asarray(p["f"], dtype=float), a, bu, bl
+
+
+def solve_daqp(p: dict, form=None, **settings):
+    """(x, exitflag) from daqp (settings such as primal_tol passed on); exitflag 1 is optimal."""
+    import daqp
+
+    h, f, a, bu, bl = form if form is not None else daqp_form(p)
+    x, _fval, flag, _info = daqp.solve(h, f, a, bu, bl, **settings)
+    return np.asarray(x), flag
+
+
+def osqp_form(p: dict):
+    from scipy import sparse
+
+    n = p["H"].shape[0]
+    a = np.vstack([np.asarray(p["A"]).reshape(-1, n), np.eye(n)])
+    m = a.shape[0] - n
+    lo = np.concatenate([np.full(m, -np.inf), np.where(p["lb"] <= -QP_INF, -np.inf, p["lb"])])
+    hi = np.concatenate([p["b"], np.where(p["ub"] >= QP_INF, np.inf, p["ub"])])
+    return sparse.csc_matrix(np.triu(p["H"])), np.asarray(p["f"], dtype=float), sparse.csc_matrix(a), lo, hi
+
+
+def solve_osqp(p: dict, form=None, eps: float = 1e-6):
+    """(x, status string) from OSQP at its given tolerance (setup + solve: a new QP every call)."""
+    import osqp
+
+    P, q, a, lo, hi = form if form is not None else osqp_form(p)
+    solver = osqp.OSQP()
+    solver.setup(P=P, q=q, A=a, l=lo, u=hi, verbose=False, eps_abs=eps, eps_rel=eps, polishing=True)
+    res = solver.solve()
+    return np.asarray(res.x), str(res.info.status)
