@@ -1,0 +1,78 @@
+/*
+ * Linker script of the auvmpc firmware for the MPS2 AN386 (QEMU mps2-an386).
+ *
+ * Memory map (ARM AN386 / QEMU hw/arm/mps2.c):
+ *   0x00000000  ZBT SSRAM1, 4 MiB: code memory (the "flash"). Reset reads the
+ *               vector table at 0. The last 4 KiB hold the parameter sector.
+ *   0x20000000  ZBT SSRAM2/3, 4 MiB: data. From the bottom: a 32-byte MPU
+ *               guard, the main stack (grows down towards the guard), .data,
+ *               .bss. No heap.
+ */
+ENTRY(auvmpc_isr_reset)
+
+AUVMPC_STACK_SIZE = DEFINED(AUVMPC_STACK_SIZE) ? AUVMPC_STACK_SIZE : 8K;
+
+MEMORY
+{
+    CODE    (rx)  : ORIGIN = 0x00000000, LENGTH = 4M - 4K
+    STORAGE (rw)  : ORIGIN = 0x003FF000, LENGTH = 4K
+    RAM     (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
+}
+
+SECTIONS
+{
+    .text :
+    {
+        KEEP(*(.auvmpc_vectors))
+        *(.text .text.*)
+        *(.rodata .rodata.*)
+        . = ALIGN(4);
+    } > CODE
+
+    .ARM.extab : { *(.ARM.extab* .gnu.linkonce.armextab.*) } > CODE
+    .ARM.exidx :
+    {
+        __exidx_start = .;
+        *(.ARM.exidx* .gnu.linkonce.armexidx.*)
+        __exidx_end = .;
+    } > CODE
+
+    .auvmpc_stack (NOLOAD) :
+    {
+        . = ALIGN(32);
+        auvmpc_ld_stack_guard = .;
+        . += 32;
+        auvmpc_ld_stack_bottom = .;
+        . += AUVMPC_STACK_SIZE;
+        . = ALIGN(8);
+        auvmpc_ld_stack_top = .;
+    } > RAM
+
+    .data :
+    {
+        . = ALIGN(4);
+        auvmpc_ld_data_start = .;
+        *(.data .data.*)
+        . = ALIGN(4);
+        auvmpc_ld_data_end = .;
+    } > RAM AT > CODE
+    auvmpc_ld_data_load = LOADADDR(.data);
+
+    .bss (NOLOAD) :
+    {
+        . = ALIGN(4);
+        auvmpc_ld_bss_start = .;
+        *(.bss .bss.*)
+        *(COMMON)
+        . = ALIGN(4);
+        auvmpc_ld_bss_end = .;
+    } > RAM
+
+    .auvmpc_storage (NOLOAD) :
+    {
+        auvmpc_ld_storage_start = .;
+        KEEP(*(.auvmpc_storage))
+    } > STORAGE
+
+    /DISCARD/ : { *(.ARM.attributes.discard) }
+}

@@ -1,0 +1,385 @@
+#!/usr/bin/env python3
+"""Footprint of an mps2-an386 firmware ELF: flash, static RAM, worst stack.
+
+Flash is what a programmer writes (code, read-only data, the .data image);
+static RAM is .data + .bss (the stack region is reported apart). The worst
+stack is bounded statically over the call graph of the linked image:
+
+* frame sizes from GCC's -fstack-usage (.su next to each object) for the
+  code we compile, and from the prologue of the disassembled function
+  (push / stmdb / vpush / sub sp) for library code (libm, libc, libgcc); where
+  both exist the larger one is used;
+* call edges from the disassembly (bl, tail-call b, and blx/bx through a
+  register, flagged as indirect) merged with GCC's -fcallgraph-info (.ci);
+* roots: the reset handler (thread mode), plus one level of interrupt
+  handlers (the UARTs and SysTick share one priority, so they do not nest),
+  plus one more exception frame for the watchdog / fault entry, which then
+  switches to its own fault stack. Each exception entry stacks up to 108
+  bytes on the main stack (26 words with the FP context, plus alignment).
+
+Recursion or an indirect call reachable from a root makes the bound unknown
+and fails --max-stack, unless the function is cut with --exclude (the smoke
+app's deliberate fault provocations, auvmpc_smoke_fault, are cut by default).
+
+Usage:
+  footprint.py --elf E [--objs O...] [--json OUT] [--max-flash N]
+               [--max-ram N] [--max-stack N] [--forbid SYM...] [--exclude FN...]
+Prints a report; exits 1 when a limit is exceeded or a forbidden symbol is
+linked in.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+
+EXC_FRAME = 108
+CODE_END = 0x003FF000
+RAM_LO, RAM_HI = 0x20000000, 0x20400000
+STACK_SECTION = ".auvmpc_stack"
+STORAGE_SECTION = ".auvmpc_storage"
+THREAD_ROOT = "auvmpc_isr_reset"
+FATAL_STUB = "auvmpc_isr_fatal"
+FATAL_C = "auvmpc_port_fatal"
+FAULT_STACK_BYTES = 1024
+
+
+def run(cmd: list[str]) -> str:
+    return subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+
+
+def tool(objdump: str, name: str) -> str:
+    return objdump[: -len("objdump")] + name if objdump.endswith("objdump") else name
+
+
+def sections(readelf: str, elf: str) -> dict[str, tuple[int, int]]:
+    """Name -> (size, address) of every allocated section."""
+    out = {}
+    pat = re.compile(r"^\s*\[\s*\d+\]\s+(\S+)\s+\S+\s+([0-9a-f]{8})\s+[0-9a-f]+\s+([0-9a-f]+)\s+[0-9a-f]+\s+(\S*)")
+    for line in run([readelf, "-SW", elf]).splitlines():
+        m = pat.match(line)
+        if m and "A" in m.group(4):
+            out[m.group(1)] = (int(m.group(3), 16), int(m.group(2), 16))
+    return out
+
+
+def func_symbols(readelf: str, elf: str) -> tuple[dict[int, str], dict[str, str]]:
+    """Address (Thumb bit cleared) -> first name of every FUNC symbol, and
+    alias name -> that first name (weak aliases share an address)."""
+    funcs: dict[int, str] = {}
+    aliases: dict[str, str] = {}
+    for line in run([readelf, "-sW", elf]).splitlines():
+        parts = line.split()
+        if len(parts) >= 8 and parts[3] == "FUNC":
+            addr = int(parts[1], 16) & ~1
+            funcs.setdefault(addr, parts[7])
+            aliases[parts[7]] = funcs[addr]
+    return funcs, aliases
+
+
+def all_symbol_names(readelf: str, elf: str) -> set[str]:
+    names = set()
+    for line in run([readelf, "-sW", elf]).splitlines():
+        parts = line.split()
+        if len(parts) >= 8 and parts[0].endswith(":"):
+            names.add(parts[7])
+    return names
+
+
+REG_LIST = re.compile(r"\{([^}]*)\}")
+SP_SUB = re.compile(r"^sub(?:w|\.w)?\s+sp,\s*(?:sp,\s*)?#(\d+)")
+PRE_DEC = re.compile(r"\[sp,\s*#-(\d+)\]!")
+CALL = re.compile(r"^bl\s+[0-9a-f]+\s+<([^>+]+)>")
+BRANCH = re.compile(r"^b(?:\.w|\.n)?\s+[0-9a-f]+\s+<([^>]+)>")
+INDIRECT = re.compile(r"^(?:blx\s+(r\d+|ip|lr)|bx\s+(r\d+|ip))")
+
+
+def count_regs(text: str) -> tuple[int, int]:
+    """(number of core or single registers, number of double registers)."""
+    m = REG_LIST.search(text)
+    if not m:
+        return 0, 0
+    singles = doubles = 0
+    for item in m.group(1).split(","):
+        item = item.strip()
+        rng = re.match(r"([sd])(\d+)-[sd](\d+)", item)
+        if rng:
+            n = int(rng.group(3)) - int(rng.group(2)) + 1
+            if rng.group(1) == "d":
+                doubles += n
+            else:
+                singles += n
+        elif item.startswith("d"):
+            doubles += 1
+        elif item:
+            singles += 1
+    return singles, doubles
+
+
+def disassembly(objdump: str, elf: str, funcs: dict[int, str]) -> dict[str, dict]:
+    """Per function: frame bytes from its prologue, callees, indirect flag."""
+    info: dict[str, dict] = {}
+    current = None
+    head = re.compile(r"^([0-9a-f]+) <([^>]+)>:$")
+    insn = re.compile(r"^\s+[0-9a-f]+:\s+(\S.*)$")
+    for line in run([objdump, "-d", "--no-show-raw-insn", elf]).splitlines():
+        h = head.match(line)
+        if h:
+            addr = int(h.group(1), 16)
+            current = funcs.get(addr)
+            if current is not None:
+                info.setdefault(current, {"frame": 0, "calls": set(), "indirect": False, "dynamic": False})
+            continue
+        if current is None:
+            continue
+        m = insn.match(line)
+        if not m:
+            continue
+        text = m.group(1).split("@")[0].strip()
+        f = info[current]
+        op = text.split()[0] if text else ""
+        if op in ("push", "push.w") or (op.startswith("stmdb") and text.split()[1].startswith("sp!")):
+            s, d = count_regs(text)
+            f["frame"] += 4 * s + 8 * d
+        elif op == "vpush":
+            s, d = count_regs(text)
+            f["frame"] += 4 * s + 8 * d
+        elif SP_SUB.match(text):
+            f["frame"] += int(SP_SUB.match(text).group(1))
+        elif re.match(r"^sub(?:\.w)?\s+sp,\s*(?:sp,\s*)?r\d+", text):
+            f["dynamic"] = True
+        elif PRE_DEC.search(text) and op.startswith("str"):
+            f["frame"] += int(PRE_DEC.search(text).group(1))
+        c = CALL.match(text)
+        if c:
+            f["calls"].add(c.group(1))
+            continue
+        b = BRANCH.match(text)
+        if b and "+" not in b.group(1) and b.group(1) != current:
+            f["calls"].add(b.group(1))  # tail call
+            continue
+        if INDIRECT.match(text):
+            f["indirect"] = True
+    return info
+
+
+def gcc_stack_info(objs: list[str]) -> tuple[dict[str, tuple[int, str]], dict[str, set[str]]]:
+    """Frames from .su files and edges from .ci files (names without file prefix)."""
+    frames: dict[str, tuple[int, str]] = {}
+    edges: dict[str, set[str]] = {}
+
+    def short(title: str) -> str:
+        return title.rsplit(":", 1)[-1]
+
+    for obj in objs:
+        base = os.path.splitext(obj)[0]
+        su = base + ".su"
+        if os.path.exists(su):
+            for line in open(su, encoding="utf-8"):
+                parts = line.rstrip("\n").split("\t")
+                if len(parts) == 3:
+                    name = parts[0].rsplit(":", 1)[-1]
+                    size = int(parts[1])
+                    old = frames.get(name, (0, "static"))
+                    frames[name] = (max(size, old[0]), parts[2] if parts[2] != "static" else old[1])
+        ci = base + ".ci"
+        if os.path.exists(ci):
+            text = open(ci, encoding="utf-8").read()
+            for m in re.finditer(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
+                edges.setdefault(short(m.group(1)), set()).add(short(m.group(2)))
+    return frames, edges
+
+
+def vector_targets(objdump: str, elf: str, funcs: dict[int, str], table_addr: int, words: int) -> list[str]:
+    dump = run([objdump, "-s", "-j", ".text", f"--start-address={table_addr}",
+                f"--stop-address={table_addr + 4 * words}", elf])
+    data = bytearray()
+    for line in dump.splitlines():
+        m = re.match(r"^\s*([0-9a-f]+)\s+((?:[0-9a-f]{2,8}\s){1,4})", line)
+        if m:
+            for word in m.group(2).split():
+                data += bytes.fromhex(word)
+    out = []
+    for i in range(1, min(words, len(data) // 4)):
+        addr = int.from_bytes(data[4 * i:4 * i + 4], "little") & ~1
+        if addr in funcs:
+            out.append(funcs[addr])
+    return out
+
+
+class Graph:
+    def __init__(self, frames, calls, indirect, dynamic, exclude):
+        self.frames, self.calls, self.indirect, self.dynamic = frames, calls, indirect, dynamic
+        self.exclude = set(exclude)
+        self.memo: dict[str, tuple[int | None, list[str]]] = {}
+        self.problems: set[str] = set()
+
+    def worst(self, fn: str, path: tuple[str, ...] = ()) -> tuple[int | None, list[str]]:
+        """Worst stack from entering fn, and the path that reaches it (None: unbounded)."""
+        if fn in self.memo:
+            return self.memo[fn]
+        if fn in path:
+            self.problems.add(f"recursion: {' -> '.join(path[path.index(fn):] + (fn,))}")
+            return None, [fn]
+        frame = self.frames.get(fn)
+        if frame is None:
+            self.problems.add(f"no frame size known for {fn}")
+            frame = 0
+        if self.indirect.get(fn):
+            self.problems.add(f"indirect call in {fn}")
+        if self.dynamic.get(fn):
+            self.problems.add(f"dynamic stack in {fn}")
+        best, best_path, unbounded = 0, [], False
+        for callee in sorted(self.calls.get(fn, ())):
+            if callee in self.exclude:
+                continue
+            w, p = self.worst(callee, path + (fn,))
+            if w is None:
+                unbounded = True
+                continue
+            if w > best:
+                best, best_path = w, p
+        result = (None if unbounded else frame + best, [fn] + best_path)
+        self.memo[fn] = result
+        return result
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--elf", required=True)
+    ap.add_argument("--objdump", default="arm-none-eabi-objdump")
+    ap.add_argument("--objs", nargs="*", default=[])
+    ap.add_argument("--json")
+    ap.add_argument("--max-flash", type=int)
+    ap.add_argument("--max-ram", type=int)
+    ap.add_argument("--max-stack", type=int)
+    ap.add_argument("--forbid", nargs="*", default=[])
+    ap.add_argument("--exclude", nargs="*", default=["auvmpc_smoke_fault"],
+                    help="functions cut from the call graph (deliberate fault tests)")
+    args = ap.parse_args()
+
+    if not os.path.exists(args.elf):
+        print(f"footprint: {args.elf}: no such file", file=sys.stderr)
+        return 2
+    readelf = tool(args.objdump, "readelf")
+    secs = sections(readelf, args.elf)
+    flash = sum(s for n, (s, a) in secs.items() if a < CODE_END and n != STORAGE_SECTION)
+    flash += secs.get(".data", (0, 0))[0]
+    ram = sum(s for n, (s, a) in secs.items() if RAM_LO <= a < RAM_HI and n != STACK_SECTION)
+    stack_reserved = secs.get(STACK_SECTION, (0, 0))[0]
+
+    funcs, aliases = func_symbols(readelf, args.elf)
+    dis = disassembly(args.objdump, args.elf, funcs)
+    for d in dis.values():
+        d["calls"] = {aliases.get(c, c) for c in d["calls"]}
+    su_frames, ci_edges = gcc_stack_info(args.objs)
+    names_in_elf = set(dis)
+    frames, calls, indirect, dynamic = {}, {}, {}, {}
+    mismatches = []
+    for name, d in dis.items():
+        su = su_frames.get(name)
+        frames[name] = max(d["frame"], su[0]) if su else d["frame"]
+        if su and su[0] != d["frame"]:
+            mismatches.append((name, su[0], d["frame"]))
+        calls[name] = set(d["calls"]) | {c for c in ci_edges.get(name, ()) if c in names_in_elf}
+        indirect[name] = d["indirect"]
+        dynamic[name] = d["dynamic"] or (su is not None and su[1] != "static")
+    # The naked fatal stub branches (not calls) to the C part on its own stack.
+    calls.get(FATAL_STUB, set()).discard(FATAL_C)
+
+    g = Graph(frames, calls, indirect, dynamic, args.exclude)
+    table = next((a for a, n in funcs.items() if n == "auvmpc_vector_table"), None)
+    symtab = run([readelf, "-sW", args.elf])
+    m = re.search(r"^\s*\d+:\s+([0-9a-f]+)\s+(\d+)\s+OBJECT\s+\S+\s+\S+\s+\S+\s+auvmpc_vector_table$", symtab, re.M)
+    vectors = []
+    if m:
+        vectors = vector_targets(args.objdump, args.elf, funcs, int(m.group(1), 16), int(m.group(2)) // 4)
+    isrs = sorted({v for v in vectors if v not in (THREAD_ROOT, FATAL_STUB)})
+    thread, thread_path = g.worst(THREAD_ROOT)
+    isr_worst, isr_path = 0, []
+    for isr in isrs:
+        w, p = g.worst(isr)
+        if w is None:
+            isr_worst = None
+            break
+        if w > isr_worst:
+            isr_worst, isr_path = w, p
+    fatal, _ = g.worst(FATAL_C)
+    stub = frames.get(FATAL_STUB, 0)
+    total = None
+    if thread is not None and isr_worst is not None:
+        total = thread + EXC_FRAME + isr_worst + EXC_FRAME + stub
+    _ = table
+
+    linked = all_symbol_names(readelf, args.elf)
+    forbidden = sorted(s for s in args.forbid if s in linked)
+
+    report = {
+        "elf": args.elf,
+        "flash_bytes": flash,
+        "static_ram_bytes": ram,
+        "stack_reserved_bytes": stack_reserved,
+        "stack_worst_bytes": total,
+        "stack_thread_bytes": thread,
+        "stack_thread_path": thread_path,
+        "stack_isr_bytes": isr_worst,
+        "stack_isr_path": isr_path,
+        "fault_stack_bytes": fatal,
+        "interrupt_handlers": isrs,
+        "sections": {n: {"size": s, "addr": a} for n, (s, a) in secs.items()},
+        "excluded": sorted(args.exclude),
+        "problems": sorted(g.problems),
+        "su_vs_disassembly_mismatches": [{"function": n, "su": a, "prologue": b} for n, a, b in sorted(mismatches)],
+        "forbidden_symbols": forbidden,
+    }
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(report, fh, indent=2)
+
+    def kib(n):
+        return "unbounded" if n is None else f"{n} B ({n / 1024:.1f} KiB)"
+
+    print(f"footprint of {args.elf}")
+    print(f"  flash        {kib(flash)}")
+    print(f"  static RAM   {kib(ram)}  (.data + .bss; stack reserved apart: {stack_reserved} B)")
+    print(f"  worst stack  {kib(total)}  = thread {thread} + exception {EXC_FRAME} + ISR {isr_worst} "
+          f"+ exception {EXC_FRAME} + fault entry {stub}")
+    print(f"  thread path  {' -> '.join(thread_path)}")
+    if isr_path:
+        print(f"  ISR path     {' -> '.join(isr_path)}")
+    print(f"  fault stack  {fatal} of {FAULT_STACK_BYTES} B")
+    if args.exclude:
+        print(f"  excluded     {', '.join(sorted(args.exclude))}")
+    for p in sorted(g.problems):
+        print(f"  problem      {p}")
+
+    failures = []
+    if args.max_flash is not None and flash >= args.max_flash:
+        failures.append(f"flash {flash} B >= limit {args.max_flash} B")
+    if args.max_ram is not None and ram >= args.max_ram:
+        failures.append(f"static RAM {ram} B >= limit {args.max_ram} B")
+    if args.max_stack is not None:
+        if total is None or g.problems:
+            failures.append("worst stack cannot be bounded: " + "; ".join(sorted(g.problems)))
+        elif total >= args.max_stack:
+            failures.append(f"worst stack {total} B >= limit {args.max_stack} B")
+        if total is not None and total > stack_reserved:
+            failures.append(f"worst stack {total} B exceeds the reserved {stack_reserved} B")
+    if fatal is not None and fatal > FAULT_STACK_BYTES:
+        failures.append(f"fault path needs {fatal} B > fault stack {FAULT_STACK_BYTES} B")
+    if forbidden:
+        failures.append(f"forbidden symbols linked in: {', '.join(forbidden)}")
+    for f in failures:
+        print(f"footprint: FAIL: {f}", file=sys.stderr)
+    if failures:
+        return 1
+    if any(x is not None for x in (args.max_flash, args.max_ram, args.max_stack)):
+        print(f"footprint: OK (limits flash {args.max_flash}, static RAM {args.max_ram}, stack {args.max_stack})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

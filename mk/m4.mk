@@ -1,0 +1,87 @@
+# Cortex-M4F firmware for the MPS2 AN386 board (QEMU mps2-an386): port in
+# firmware/ports/mps2-an386, core library compiled here with the port's flags
+# (so that -fstack-usage / -fcallgraph-info cover it), footprint report and
+# limits check. See docs/firmware-m4.md.
+#
+#   make firmware   build/mps2-an386/auvmpc-fw.elf (+ .bin, .map, footprint)
+#   make m4-smoke   build/mps2-an386/auvmpc-smoke.elf (the port's smoke app)
+#
+# The firmware ELF is the smoke app until the application exists: when
+# firmware/app/main.c is there, M4_APP_SRC switches to firmware/app/*.c plus
+# the port's HAL glue ($(M4_PORT)/hal_mps2.c). The application part adds
+# generated headers through M4_APP_INC (-isystem ...) and the rule that makes
+# them through M4_APP_DEPS, e.g. in its own fragment:
+#   M4_APP_INC  += -isystem $(BUILD)/mavlink
+#   M4_APP_DEPS += $(MAVLINK_STAMP)
+
+M4_PORT   := firmware/ports/mps2-an386
+M4_DIR    := $(BUILD)/mps2-an386
+M4_LD     := $(M4_PORT)/mps2_an386.ld
+M4_ELF    := $(M4_DIR)/auvmpc-fw.elf
+M4_SMOKE  := $(M4_DIR)/auvmpc-smoke.elf
+ARM_OBJCOPY ?= arm-none-eabi-objcopy
+ARM_OBJDUMP ?= arm-none-eabi-objdump
+
+M4_PORT_SRC := $(M4_PORT)/startup.c $(M4_PORT)/board.c $(M4_PORT)/uart.c $(M4_PORT)/fmt.c
+M4_HAS_APP  := $(wildcard firmware/app/main.c)
+M4_APP_SRC  ?= $(if $(M4_HAS_APP),$(sort $(wildcard firmware/app/*.c)) $(wildcard $(M4_PORT)/hal_mps2.c),$(M4_PORT)/smoke_main.c)
+M4_APP_INC  ?=
+M4_APP_DEPS ?=
+
+# Same code-generation flags as the core's arm-float variant (mk/core.mk),
+# plus stack and call-graph output for the footprint report.
+M4_CFLAGS := $(ARM_FLAGS) $(WARN) -Os -g -ffunction-sections -fdata-sections \
+             -fstack-usage -fcallgraph-info=su \
+             -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) \
+             -Ifirmware/include -I$(M4_PORT) -Ifirmware/app $(M4_APP_INC) \
+             $(if $(CORE_SRC),-DAUVMPC_SMOKE_HAVE_MPC)
+M4_LDFLAGS := $(ARM_FLAGS) -T $(M4_LD) -nostartfiles --specs=nano.specs \
+              -Wl,--gc-sections -Wl,--fatal-warnings -Wl,--no-warn-rwx-segments
+M4_LIBS    := -lm -lc -lgcc
+
+M4_CORE_OBJ  := $(patsubst firmware/src/%.c,$(M4_DIR)/core/%.o,$(CORE_SRC))
+M4_PORT_OBJ  := $(patsubst $(M4_PORT)/%.c,$(M4_DIR)/port/%.o,$(M4_PORT_SRC))
+M4_SMOKE_OBJ := $(M4_DIR)/port/smoke_main.o
+M4_APP_OBJ   := $(foreach s,$(M4_APP_SRC),$(M4_DIR)/app/$(subst /,_,$(basename $(s))).o)
+
+$(M4_DIR)/core/%.o: firmware/src/%.c $(CORE_HDR) | $(STAMPS)/sysdeps
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M4_CFLAGS) -c $< -o $@
+$(M4_DIR)/port/%.o: $(M4_PORT)/%.c $(wildcard $(M4_PORT)/*.h) $(CORE_HDR) | $(STAMPS)/sysdeps
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M4_CFLAGS) -c $< -o $@
+define m4_app_obj
+$(M4_DIR)/app/$(subst /,_,$(basename $(1))).o: $(1) $(wildcard firmware/app/*.h) $(wildcard $(M4_PORT)/*.h) $(CORE_HDR) $(M4_APP_DEPS) | $(STAMPS)/sysdeps
+	@mkdir -p $$(@D)
+	$(ARM_CC) $(M4_CFLAGS) -c $(1) -o $$@
+endef
+$(foreach s,$(M4_APP_SRC),$(eval $(call m4_app_obj,$(s))))
+
+# Link, then .bin and the footprint report next to the ELF.
+define m4_link
+	$(ARM_CC) $(M4_LDFLAGS) -Wl,-Map=$(basename $@).map $(filter %.o,$^) $(M4_LIBS) -o $@
+	$(ARM_OBJCOPY) -O binary $@ $(basename $@).bin
+	python3 $(M4_PORT)/tools/footprint.py --elf $@ --objdump $(ARM_OBJDUMP) \
+	  --objs $(filter %.o,$^) --json $(basename $@).footprint.json > $(basename $@).footprint.txt
+	@cat $(basename $@).footprint.txt
+endef
+
+$(M4_ELF): $(M4_PORT_OBJ) $(M4_APP_OBJ) $(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
+	$(m4_link)
+$(M4_SMOKE): $(M4_PORT_OBJ) $(M4_SMOKE_OBJ) $(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
+	$(m4_link)
+
+.PHONY: m4-smoke m4-footprint
+firmware: $(M4_ELF)
+m4-smoke: $(M4_SMOKE)
+
+# The limits of issue 6: flash < 96 KiB, static RAM < 48 KiB, stack < 4 KiB;
+# also no heap/stdio symbol in the linked image.
+M4_LIMITS := --max-flash 98304 --max-ram 49152 --max-stack 4096
+m4-footprint: $(M4_ELF) $(M4_SMOKE)
+	python3 $(M4_PORT)/tools/footprint.py --elf $(M4_ELF) --objdump $(ARM_OBJDUMP) $(M4_LIMITS) \
+	  --forbid $(FORBIDDEN_SYMS)
+	python3 $(M4_PORT)/tools/footprint.py --elf $(M4_SMOKE) --objdump $(ARM_OBJDUMP) $(M4_LIMITS) \
+	  --forbid $(FORBIDDEN_SYMS)
+
+C_CHECKS += m4-footprint
