@@ -1,0 +1,385 @@
+"""The MPC loops of the core library through the cffi binding.
+
+The condensed QPs that the C code builds by recursion over the horizon are
+checked against Su, Sx obtained here by simulating the increment-form models
+step by step (docs/mpc.md), in both prediction modes; then one closed-loop
+run of the paper's spiral on the linearised model, and the held output.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from auvmpc.native import Controller, dict_into_struct, load
+
+NDOF = 5
+QP_INF = 1e30
+
+# Table 1 of the paper (docs/model.md), written out independently of the C code.
+MASS, IY, IZ = 185.0, 40.0, 40.0
+XUD, YVD, ZWD, MQD, NRD = -30.0, -80.0, -80.0, -40.0, -40.0
+D_LIN = np.array([70.0, 100.0, 100.0, 50.0, 50.0])
+D_QUAD = np.array([100.0, 200.0, 200.0, 100.0, 100.0])
+W_GML = 185.0 * 9.81 * 0.02
+M_DIAG = np.array([MASS - XUD, MASS - YVD, MASS - ZWD, IY - MQD, IZ - NRD])
+
+
+def j_matrix(eta):
+    th, ps = eta[3], eta[4]
+    st, ct, sp, cp = np.sin(th), np.cos(th), np.sin(ps), np.cos(ps)
+    j = np.zeros((5, 5))
+    j[:3, :3] = [[cp * ct, -sp, cp * st], [sp * ct, cp, sp * st], [-st, 0.0, ct]]
+    j[3, 3] = 1.0
+    j[4, 4] = 1.0 / ct
+    return j
+
+
+def c_matrix(nu):
+    u, v, w = nu[:3]
+    c = np.zeros((5, 5))
+    c[0, 3] = MASS * w - ZWD * w
+    c[0, 4] = -MASS * v + YVD * v
+    c[1, 4] = MASS * u - XUD * u
+    c[2, 3] = -MASS * u + XUD * u
+    return c - c.T
+
+
+def d_matrix(nu):
+    return np.diag(D_LIN + D_QUAD * np.abs(nu))
+
+
+def current_body(eta, vc):
+    out = np.zeros(5)
+    if vc is not None:
+        out[:3] = j_matrix(eta)[:3, :3].T @ np.asarray(vc, float)
+    return out
+
+
+def spiral(t):
+    t = np.asarray(t, float)
+    xd, yd, zd = 0.3 * np.cos(0.03 * t), -0.3 * np.sin(0.03 * t), -0.05 * np.ones_like(t)
+    ref = np.stack([10 * np.sin(0.03 * t), 10 * np.cos(0.03 * t), -0.05 * t,
+                    np.arctan2(-zd, np.hypot(xd, yd)), np.arctan2(yd, xd)], axis=-1)
+    if ref.ndim > 1:
+        ref[:, 4] = np.unwrap(ref[:, 4])
+    return ref
+
+
+def wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+# ------------------------------------------------------------ binding helpers
+
+
+class Raw:
+    """A controller driven through the raw cffi API (settings of any horizon)."""
+
+    def __init__(self, precision="double", overrides=None):
+        self.ffi, self.lib = load(precision)
+        ffi, lib = self.ffi, self.lib
+        self.dtype = np.float32 if precision == "float" else np.float64
+        self.settings = ffi.new("auvmpc_settings_t *")
+        lib.auvmpc_settings_default(self.settings)
+        if overrides:
+            dict_into_struct(ffi, self.settings[0], overrides)
+        vehicle = ffi.new("auvmpc_vehicle_t *")
+        lib.auvmpc_vehicle_default(vehicle)
+        self.ctl = ffi.new("auvmpc_controller_t *")
+        err = lib.auvmpc_controller_init(self.ctl, vehicle, self.settings)
+        assert err == 0, ffi.string(lib.auvmpc_err_str(err))
+        self.inp = ffi.new("auvmpc_input_t *")
+        self.ref = ffi.new("auvmpc_real_t[]", NDOF * int(self.settings.outer.np))
+        self.prob = ffi.new("auvmpc_qp_problem_t *")
+
+    def reset(self, nu_prev, tau_prev):
+        ffi = self.ffi
+        err = self.lib.auvmpc_controller_reset(self.ctl, ffi.new("auvmpc_real_t[]", list(nu_prev)),
+                                               ffi.new("auvmpc_real_t[]", list(tau_prev)))
+        assert err == 0
+
+    def fill(self, eta, nu, eta_ref, vc=None):
+        for i in range(NDOF):
+            self.inp.eta[i] = float(eta[i])
+            self.inp.nu[i] = float(nu[i])
+        self.inp.current_known = vc is not None
+        for i in range(3):
+            self.inp.current_ned[i] = 0.0 if vc is None else float(vc[i])
+        flat = np.asarray(eta_ref, float).ravel()
+        for i, v in enumerate(flat):
+            self.ref[i] = float(v)
+        self.inp.eta_ref = self.ref
+
+    def _read(self, arr, count):
+        return np.frombuffer(self.ffi.buffer(arr), dtype=self.dtype)[:count].astype(np.float64)
+
+    def qp(self):
+        p = self.prob
+        n, m = int(p.n), int(p.m)
+        return {"n": n, "m": m, "H": self._read(p.H, n * n).reshape(n, n), "f": self._read(p.f, n),
+                    "lb": self._read(p.lb, n), "ub": self._read(p.ub, n),
+                    "A": self._read(p.A, m * n).reshape(m, n), "b": self._read(p.b, m)}
+
+    def build_outer(self):
+        assert self.lib.auvmpc_outer_build_qp(self.ctl, self.inp, self.prob) == 0
+        return self.qp()
+
+    def build_inner(self, nu_cmd, nu_plan=None):
+        ffi = self.ffi
+        plan = ffi.NULL if nu_plan is None else ffi.new("auvmpc_real_t[]", list(np.ravel(nu_plan)))
+        err = self.lib.auvmpc_inner_build_qp(self.ctl, self.inp, ffi.new("auvmpc_real_t[]", list(nu_cmd)),
+                                             plan, self.prob)
+        assert err == 0
+        return self.qp()
+
+    def loop(self, name):
+        ls = getattr(self.settings, name)
+        def get(field):
+            return np.array([float(x) for x in getattr(ls, field)])
+
+        return {"np": int(ls.np), "nc": int(ls.nc), "q": get("q"), "qt": get("q_terminal"), "r": get("r"),
+                    "du": get("du_max"), "umin": get("u_min"), "umax": get("u_max"), "ymin": get("y_min"),
+                    "ymax": get("y_max"), "nsoft": int(ls.n_soft_steps), "l1": float(ls.soft_l1),
+                    "l2": float(ls.soft_l2)}
+
+
+# ------------------------------------------------- step-by-step predictions
+
+
+def outer_predict(eta, nu_prev, dnu, ref, mode, ts):
+    """Outputs eta(k+1..k+Np) of the outer model, simulated one step at a time."""
+    np_, nc = ref.shape[0], dnu.shape[0]
+    y = np.zeros((np_, 5))
+    e = np.array(eta, float)
+    u = np.array(nu_prev, float)
+    for i in range(np_):
+        if i < nc:
+            u = u + dnu[i]
+        att = eta if (mode == "paper" or i == 0) else ref[i - 1]
+        e = e + ts * j_matrix(att) @ u
+        y[i] = e
+    return y
+
+
+def inner_predict(nu_r0, tau_prev, dtau, lin, g, ts):
+    """Outputs nu_r(k+1..k+Np) of the inner model; lin[i], g[i]: linearisation velocity and restoring term."""
+    np_, nc = lin.shape[0], dtau.shape[0]
+    y = np.zeros((np_, 5))
+    x = np.array(nu_r0, float)
+    tau = np.array(tau_prev, float)
+    for i in range(np_):
+        if i < nc:
+            tau = tau + dtau[i]
+        a = np.eye(5) - ts * np.diag(1 / M_DIAG) @ (c_matrix(lin[i]) + d_matrix(lin[i]))
+        x = a @ x + ts * (tau - g[i]) / M_DIAG
+        y[i] = x
+    return y
+
+
+def condense(predict, nc, scale):
+    """Y = Y0 + Su z by unit responses (the models are affine in z = dU ./ scale)."""
+    zero = np.zeros((nc, 5))
+    y0 = predict(zero).ravel()
+    su = np.zeros((y0.size, 5 * nc))
+    for k in range(5 * nc):
+        dz = np.zeros(5 * nc)
+        dz[k] = 1.0
+        su[:, k] = predict((dz * np.tile(scale, nc)).reshape(nc, 5)).ravel() - y0
+    return y0, su
+
+
+def expected_qp(y0, su, yref, loop):
+    np_, nc = loop["np"], loop["nc"]
+    qd = np.tile(loop["q"], np_)
+    qd[-5:] += loop["qt"]
+    rz = np.tile(loop["r"] * loop["du"] ** 2, nc)
+    h = 2 * (su.T @ (qd[:, None] * su) + np.diag(rz))
+    f = 2 * su.T @ (qd * (y0 - yref.ravel()))
+    return h, f
+
+
+def soft_steps(np_, n):
+    if n == 1:
+        return [1]
+    return [1 + (2 * k * (np_ - 1) + (n - 1)) // (2 * (n - 1)) for k in range(n)]
+
+
+CASES = [("paper", None), ("ltv", None), ("ltv", [0.15, 0.15, 0.0]), ("paper", [0.1, -0.2, 0.05])]
+
+
+@pytest.mark.parametrize("mode,vc", CASES)
+def test_outer_condensing_matches_simulation(mode, vc):
+    np_, nc, ts = 14, 3, 0.5
+    raw = Raw("double", {"ts": ts, "outer": {"np": np_, "nc": nc, "mode": mode, "q_terminal": [1, 2, 3, 4, 5]}})
+    rng = np.random.default_rng(1)
+    nu_prev = rng.normal(0, 0.2, 5) * [1, 1, 1, 0.1, 0.1]
+    raw.reset(nu_prev, np.zeros(5))
+    eta = np.array([0.4, 4.2, -0.3, 0.12, 6.0])  # yaw 6 rad: the reference is near 0 (mod 2 pi)
+    ref = spiral(ts * np.arange(1, np_ + 1) + 30.0)
+    ref[:, 4] -= 2 * np.pi * 3  # the caller's yaw may be off by turns
+    raw.fill(eta, rng.normal(0, 0.1, 5), ref, vc)
+    qp = raw.build_outer()
+    loop = raw.loop("outer")
+    y0, su = condense(lambda d: outer_predict(eta, nu_prev, d, ref, mode, ts), nc, loop["du"])
+    yref = ref.copy()
+    yref[:, 4] = eta[4] + np.cumsum(wrap(np.diff(np.concatenate([[eta[4]], ref[:, 4]]))))
+    h, f = expected_qp(y0, su, yref, loop)
+    assert qp["n"] == 5 * nc
+    np.testing.assert_allclose(qp["H"], h, rtol=1e-9, atol=1e-9 * np.abs(h).max())
+    np.testing.assert_allclose(qp["f"], f, rtol=1e-9, atol=1e-9 * np.abs(f).max())
+    np.testing.assert_array_equal(qp["lb"], -1.0)
+    np.testing.assert_array_equal(qp["ub"], 1.0)
+    # Amplitude rows: for random z, A z <= b matches u_min <= u(k+i) <= u_max where reachable.
+    for _ in range(20):
+        z = rng.uniform(-1, 1, 5 * nc)
+        u = nu_prev + np.cumsum(z.reshape(nc, 5) * loop["du"], axis=0)
+        lhs = qp["A"] @ z - qp["b"]
+        want = np.concatenate([np.stack([u[i] - loop["umax"], loop["umin"] - u[i]], 1).ravel() for i in range(nc)])
+        scale = np.tile(np.repeat(loop["du"], 2), nc)
+        np.testing.assert_allclose(lhs * scale, want, atol=1e-12)
+
+
+@pytest.mark.parametrize("mode,vc", CASES)
+def test_inner_condensing_matches_simulation(mode, vc):
+    np_, nc, ts, nsoft, nco = 16, 3, 0.5, 4, 4
+    raw = Raw("double", {"ts": ts, "outer": {"nc": nco},
+                         "inner": {"np": np_, "nc": nc, "mode": mode, "n_soft_steps": nsoft,
+                                   "q_terminal": [5, 4, 3, 2, 1]}})
+    rng = np.random.default_rng(2)
+    tau_prev = rng.normal(0, 30, 5) * [1, 1, 1, 0.2, 0.2]
+    raw.reset(np.zeros(5), tau_prev)
+    eta = np.array([1.0, 2.0, -1.0, 0.15, 0.7])
+    nu = np.array([0.35, -0.1, 0.05, 0.01, -0.02])
+    ref = spiral(ts * np.arange(1, 41) + 12.0)
+    raw.fill(eta, nu, ref, vc)
+    nu_cmd = np.array([0.3, 0.02, -0.01, 0.0, -0.03])
+    plan = nu_cmd + np.outer(np.arange(nco), [0.02, -0.01, 0.01, 0.001, 0.002])
+    for use_plan in (False, True):
+        qp = raw.build_inner(nu_cmd, plan if use_plan else None)
+        loop = raw.loop("inner")
+        nuc0 = current_body(eta, vc)
+        plan_rows = plan if use_plan else np.tile(nu_cmd, (nco, 1))
+        targets = np.zeros((np_, 5))
+        lin = np.zeros((np_, 5))
+        g = np.zeros((np_, 5))
+        for i in range(np_):
+            if mode == "paper":
+                targets[i] = nu_cmd - nuc0
+            else:
+                targets[i] = plan_rows[min(i, nco - 1)] - current_body(ref[min(i, 39)], vc)
+            lin[i] = nu - nuc0 if (mode == "paper" or i == 0) else targets[i - 1]
+            theta = eta[3] if (mode == "paper" or i == 0) else ref[i - 1, 3]
+            g[i, 3] = W_GML * np.sin(theta)
+        def predict(d, nur0=nu - nuc0, lin=lin, g=g):
+            return inner_predict(nur0, tau_prev, d, lin, g, ts)
+
+        y0, su = condense(predict, nc, loop["du"])
+        h, f = expected_qp(y0, su, targets, loop)
+        n = 5 * nc + 1
+        assert qp["n"] == n
+        np.testing.assert_allclose(qp["H"][:-1, :-1], h, rtol=1e-9, atol=1e-9 * np.abs(h).max())
+        np.testing.assert_allclose(qp["f"][:-1], f, rtol=1e-9, atol=1e-9 * np.abs(f).max())
+        assert qp["H"][-1, -1] == loop["l2"] and qp["f"][-1] == loop["l1"]
+        assert np.all(qp["H"][-1, :-1] == 0)
+        assert qp["lb"][-1] == 0 and qp["ub"][-1] >= QP_INF
+        # Soft rows: (y_i - y_max) / w - s and (y_min - y_i) / w - s at the chosen steps.
+        steps = soft_steps(np_, nsoft)
+        w = (loop["ymax"] - loop["ymin"]) / 2
+        # Row order: the soft rows in step order, then the amplitude rows.
+        assert qp["m"] == 2 * 5 * (nsoft + nc)
+        soft = qp["A"][: 2 * 5 * nsoft]
+        for _ in range(10):
+            z = np.concatenate([rng.uniform(-1, 1, 5 * nc), [rng.uniform(0, 2)]])
+            y = (y0 + su @ z[:-1]).reshape(np_, 5)
+            got = soft @ z - qp["b"][: 2 * 5 * nsoft]
+            want = np.concatenate([np.stack([(y[s - 1] - loop["ymax"]) / w, (loop["ymin"] - y[s - 1]) / w], 1).ravel()
+                                   for s in steps]) - z[-1]
+            np.testing.assert_allclose(got, want, atol=1e-10)
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_hessians_symmetric_positive_definite(precision):
+    raw = Raw(precision)
+    ref = spiral(0.5 * np.arange(1, 41))
+    raw.fill([0, 5, 0, 0, 0], [0.1, 0, 0, 0, 0], ref, [0.15, 0.15, 0])
+    for qp in (raw.build_outer(), raw.build_inner([0.2, 0.1, 0.0, 0.0, 0.01])):
+        h = qp["H"]
+        np.testing.assert_array_equal(h, h.T)
+        assert np.linalg.eigvalsh(h).min() > 0
+
+
+def spiral_run(mode, seconds=100.0, precision="double"):
+    """Closed loop on the linearised model: the inner model is the plant's velocity
+    dynamics, eta_dot = J nu integrated in 10 substeps. Returns e(t), t >= 20 s."""
+    ts = 0.5
+    ctl = Controller(precision)
+    if mode != "ltv":
+        raw_settings = ctl.ffi.new("auvmpc_settings_t *", ctl.cdata.settings)
+        raw_settings.outer.mode = raw_settings.inner.mode = 0
+        assert ctl.lib.auvmpc_controller_set_settings(ctl.cdata, raw_settings) == 0
+    eta = np.array([0.0, 5.0, 0.0, 0.0, 0.0])
+    nu = np.zeros(5)
+    errs = []
+    for k in range(int(seconds / ts)):
+        t = k * ts
+        res = ctl.step(eta, nu, spiral(t + ts * np.arange(1, ctl.np_outer + 1)))
+        assert not res.outer.held and not res.inner.held
+        errs.append((t, np.linalg.norm(eta[:3] - spiral(t)[:3])))
+        a = np.eye(5) - ts * np.diag(1 / M_DIAG) @ (c_matrix(nu) + d_matrix(nu))
+        g = np.array([0, 0, 0, W_GML * np.sin(eta[3]), 0])
+        nu_next = a @ nu + ts * (res.tau - g) / M_DIAG
+        for s in range(10):
+            v = nu + (nu_next - nu) * (s + 0.5) / 10
+            eta = eta + ts / 10 * j_matrix(eta) @ v
+        nu = nu_next
+    e = np.array(errs)
+    return e[e[:, 0] >= 20.0, 1]
+
+
+def test_spiral_closed_loop_converges():
+    e_ltv = spiral_run("ltv")
+    e_paper = spiral_run("paper")
+    # From 5 m off the path: centimetres after 20 s with the LTV prediction...
+    assert e_ltv.max() < 0.05
+    assert e_ltv[-20:].mean() < 0.02
+    # ... and freezing J over 20 s of horizon (the paper's model) is clearly worse.
+    assert e_paper.mean() > 3 * e_ltv.mean()
+    print(f"spiral mean error after 20 s: ltv {e_ltv.mean():.4f} m, paper {e_paper.mean():.4f} m, "
+          f"ratio {e_paper.mean() / e_ltv.mean():.1f}")
+
+
+def test_spiral_float_build_tracks_like_double():
+    e_d = spiral_run("ltv", seconds=60.0, precision="double")
+    e_f = spiral_run("ltv", seconds=60.0, precision="float")
+    assert e_f.max() < 0.05
+    assert abs(e_f.mean() - e_d.mean()) < 0.01
+
+
+def test_held_output_when_qp_fails():
+    raw = Raw("double", {"qp": {"max_iter": 1}})
+    nu_prev = np.array([0.1, 0.0, -0.05, 0.0, 0.01])
+    tau_prev = np.array([20.0, -10.0, 5.0, 1.0, -2.0])
+    raw.reset(nu_prev, tau_prev)
+    raw.fill([0, 5, 0, 0, 0], [-1.0, 0.5, -0.5, 0.04, -0.04], spiral(0.5 * np.arange(1, 41)))
+    out = raw.ffi.new("auvmpc_output_t *")
+    assert raw.lib.auvmpc_controller_step(raw.ctl, raw.inp, out) == 0
+    for info, u, prev in ((out.outer, out.nu_cmd, nu_prev), (out.inner, out.tau, tau_prev)):
+        assert raw.ffi.string(raw.lib.auvmpc_qp_status_str(info.status)).decode() == "iteration_limit"
+        assert info.held
+        np.testing.assert_array_equal([float(x) for x in u], prev)
+
+
+def test_bad_reference_raises_and_keeps_state():
+    ctl = Controller("double")
+    ref = spiral(0.5 * np.arange(1, 41))
+    ctl.step([0, 5, 0, 0, 0], np.zeros(5), ref)
+    before = bytes(ctl.ffi.buffer(ctl.cdata))
+    ref[7, 2] = np.nan
+    with pytest.raises(ValueError):
+        ctl.step([0, 5, 0, 0, 0], np.zeros(5), ref)
+    # Straight into C, past the binding's own check: the library refuses it too.
+    ctl.fill_input([0, 5, 0, 0, 0], np.zeros(5), spiral(0.5 * np.arange(1, 41)))
+    ctl._ref[7 * 5 + 2] = float("nan")
+    out = ctl.ffi.new("auvmpc_output_t *")
+    assert ctl.lib.auvmpc_controller_step(ctl.cdata, ctl._in, out) == -3  # AUVMPC_ERR_NONFINITE
+    assert bytes(ctl.ffi.buffer(ctl.cdata)) == before
