@@ -6,13 +6,12 @@
 #   make firmware   build/mps2-an386/auvmpc-fw.elf (+ .bin, .map, footprint)
 #   make m4-smoke   build/mps2-an386/auvmpc-smoke.elf (the port's smoke app)
 #
-# The firmware ELF is the smoke app until the application exists: when
-# firmware/app/main.c is there, M4_APP_SRC switches to firmware/app/*.c plus
-# the port's HAL glue ($(M4_PORT)/hal_mps2.c). The application part adds
-# generated headers through M4_APP_INC (-isystem ...) and the rule that makes
-# them through M4_APP_DEPS, e.g. in its own fragment:
-#   M4_APP_INC  += -isystem $(BUILD)/mavlink
-#   M4_APP_DEPS += $(MAVLINK_STAMP)
+# The firmware ELF is the smoke app until the application is switched in:
+# the application's fragment (mk/app.mk, included before this one) sets
+#   M4_WITH_APP := 1
+#   M4_APP_INC  += -isystem $(BUILD)/<generated MAVLink headers>
+#   M4_APP_DEPS += <the stamp of the rule that generates them>
+# and the ELF becomes firmware/app/*.c + the port's main_app.c + hal_mps2.c.
 
 M4_PORT   := firmware/ports/mps2-an386
 M4_DIR    := $(BUILD)/mps2-an386
@@ -22,9 +21,13 @@ M4_SMOKE  := $(M4_DIR)/auvmpc-smoke.elf
 ARM_OBJCOPY ?= arm-none-eabi-objcopy
 ARM_OBJDUMP ?= arm-none-eabi-objdump
 
-M4_PORT_SRC := $(M4_PORT)/startup.c $(M4_PORT)/board.c $(M4_PORT)/uart.c $(M4_PORT)/fmt.c
-M4_HAS_APP  := $(wildcard firmware/app/main.c)
-M4_APP_SRC  ?= $(if $(M4_HAS_APP),$(sort $(wildcard firmware/app/*.c)) $(wildcard $(M4_PORT)/hal_mps2.c),$(M4_PORT)/smoke_main.c)
+M4_PORT_SRC := $(M4_PORT)/startup.c $(M4_PORT)/board.c $(M4_PORT)/uart.c $(M4_PORT)/fmt.c $(M4_PORT)/hal_mps2.c
+M4_WITH_APP ?= 0
+ifeq ($(M4_WITH_APP),1)
+M4_APP_SRC  ?= $(sort $(wildcard firmware/app/*.c)) $(M4_PORT)/main_app.c
+else
+M4_APP_SRC  ?= $(M4_PORT)/smoke_main.c
+endif
 M4_APP_INC  ?=
 M4_APP_DEPS ?=
 
@@ -47,7 +50,7 @@ M4_APP_OBJ   := $(foreach s,$(M4_APP_SRC),$(M4_DIR)/app/$(subst /,_,$(basename $
 $(M4_DIR)/core/%.o: firmware/src/%.c $(CORE_HDR) | $(STAMPS)/sysdeps
 	@mkdir -p $(@D)
 	$(ARM_CC) $(M4_CFLAGS) -c $< -o $@
-$(M4_DIR)/port/%.o: $(M4_PORT)/%.c $(wildcard $(M4_PORT)/*.h) $(CORE_HDR) | $(STAMPS)/sysdeps
+$(M4_DIR)/port/%.o: $(M4_PORT)/%.c $(wildcard $(M4_PORT)/*.h) $(wildcard firmware/app/hal.h) $(CORE_HDR) | $(STAMPS)/sysdeps
 	@mkdir -p $(@D)
 	$(ARM_CC) $(M4_CFLAGS) -c $< -o $@
 define m4_app_obj

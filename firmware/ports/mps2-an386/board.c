@@ -22,7 +22,12 @@ extern uint32_t auvmpc_ld_stack_guard;
 __attribute__((section(".auvmpc_storage")))
 static uint8_t auvmpc_storage[AUVMPC_BOARD_STORAGE_SIZE];
 
-/** SysTick wraps since init (one every 2^24 cycles, 0.67 s at 25 MHz). */
+/** SysTick period: 1 ms, so that auvmpc_board_idle() wakes at least every
+ *  millisecond and the application's wall-clock work (telemetry, timeouts)
+ *  runs on time even when no byte arrives. */
+#define AUVMPC_SYSTICK_PERIOD (AUVMPC_BOARD_CYCLE_HZ / 1000u)
+
+/** SysTick wraps (milliseconds) since init. */
 static volatile uint32_t auvmpc_systick_wraps;
 static volatile bool auvmpc_clock_running;
 
@@ -57,10 +62,10 @@ void auvmpc_board_init(void)
     AUVMPC_SCB_CCR |= AUVMPC_CCR_DIV_0_TRP | AUVMPC_CCR_STKALIGN;
     auvmpc_board_stack_guard();
 
-    /* SysTick: processor clock, full 24-bit period, wrap interrupt. */
+    /* SysTick: processor clock, 1 ms period, wrap interrupt. */
     AUVMPC_SCB_SHPR3 = (AUVMPC_SCB_SHPR3 & 0x00FFFFFFu) | ((uint32_t)AUVMPC_PORT_PRIO_SYSTICK << 24);
     AUVMPC_SYST_CSR = 0u;
-    AUVMPC_SYST_RVR = AUVMPC_SYST_MASK;
+    AUVMPC_SYST_RVR = AUVMPC_SYSTICK_PERIOD - 1u;
     AUVMPC_SYST_CVR = 0u;
     auvmpc_systick_wraps = 0u;
     AUVMPC_SYST_CSR = AUVMPC_SYST_CSR_ENABLE | AUVMPC_SYST_CSR_TICKINT | AUVMPC_SYST_CSR_CLKSOURCE;
@@ -95,7 +100,7 @@ uint64_t auvmpc_board_cycles(void)
         wraps++;
     }
     auvmpc_port_irq_restore(mask);
-    return ((uint64_t)wraps << 24) + (uint64_t)(AUVMPC_SYST_MASK - (cvr & AUVMPC_SYST_MASK));
+    return (uint64_t)wraps * AUVMPC_SYSTICK_PERIOD + (uint64_t)(AUVMPC_SYSTICK_PERIOD - 1u - (cvr & AUVMPC_SYST_MASK));
 }
 
 uint64_t auvmpc_board_time_us(void)

@@ -11,8 +11,9 @@
  * each direction; no call ever blocks (docs/firmware-m4.md explains why and how
  * QEMU's one-byte CMSDK UART model behaves).
  *
- * Clock: SysTick on the processor clock (25 MHz), extended to 64 bits by its
- * wrap interrupt. Under `qemu-system-arm -icount shift=0` one instruction is
+ * Clock: SysTick on the processor clock (25 MHz) with a 1 ms period,
+ * extended to 64 bits by counting its interrupts (which also wake
+ * auvmpc_board_idle() every millisecond). Under `qemu-system-arm -icount shift=0` one instruction is
  * one nanosecond of virtual time, so one cycle of this clock is exactly
  * AUVMPC_BOARD_ICOUNT0_INSNS_PER_CYCLE (40) instructions. QEMU does not model
  * the DWT cycle counter (CYCCNT reads as zero), so SysTick is the counter.
@@ -57,8 +58,9 @@ typedef enum {
  *  (1 ns per instruction, 40 ns per 25 MHz cycle). */
 #define AUVMPC_BOARD_ICOUNT0_INSNS_PER_CYCLE 40u
 
-/** Size of the parameter storage area, bytes. */
-#define AUVMPC_BOARD_STORAGE_SIZE 4096u
+/** Size of the parameter storage area, bytes: two 4 KiB pages, so that an
+ *  image can be replaced atomically (hal_mps2.c writes the pages in turn). */
+#define AUVMPC_BOARD_STORAGE_SIZE 8192u
 
 /**
  * Bring the board up: SysTick clock, UARTs 0..2 (8N1, 115200 baud divisor;
@@ -133,7 +135,7 @@ void auvmpc_board_idle(void);
 
 /**
  * Read from the parameter storage area (AUVMPC_BOARD_STORAGE_SIZE bytes,
- * a reserved 4 KiB sector at the end of the code memory).
+ * reserved at the end of the code memory, 0x003FE000).
  * @return AUVMPC_OK, AUVMPC_ERR_NULL (buf NULL and len > 0) or
  *         AUVMPC_ERR_DIMENSION (offset + len beyond the area).
  * Cost: O(len). Memory: none.
@@ -143,7 +145,7 @@ auvmpc_err_t auvmpc_board_storage_read(size_t offset, void *buf, size_t len);
 /**
  * Write to the parameter storage area. In QEMU the sector is RAM: the data
  * survive a warm reset (AIRCR.SYSRESETREQ) but not a restart of QEMU (it can
- * be preloaded with `-device loader,file=params.bin,addr=0x003FF000`).
+ * be preloaded with `-device loader,file=params.bin,addr=0x003FE000`).
  * @return as auvmpc_board_storage_read.
  * Cost: O(len). Memory: none.
  */

@@ -3,7 +3,7 @@
  *
  * Memory map (ARM AN386 / QEMU hw/arm/mps2.c):
  *   0x00000000  ZBT SSRAM1, 4 MiB: code memory (the "flash"). Reset reads the
- *               vector table at 0. The last 4 KiB hold the parameter sector.
+ *               vector table at 0. The last 8 KiB hold the parameter storage (two 4 KiB pages).
  *   0x20000000  ZBT SSRAM2/3, 4 MiB: data. From the bottom: a 32-byte MPU
  *               guard, the main stack (grows down towards the guard), .data,
  *               .bss. No heap.
@@ -14,8 +14,8 @@ AUVMPC_STACK_SIZE = DEFINED(AUVMPC_STACK_SIZE) ? AUVMPC_STACK_SIZE : 8K;
 
 MEMORY
 {
-    CODE    (rx)  : ORIGIN = 0x00000000, LENGTH = 4M - 4K
-    STORAGE (rw)  : ORIGIN = 0x003FF000, LENGTH = 4K
+    CODE    (rx)  : ORIGIN = 0x00000000, LENGTH = 4M - 8K
+    STORAGE (rw)  : ORIGIN = 0x003FE000, LENGTH = 8K
     RAM     (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
 

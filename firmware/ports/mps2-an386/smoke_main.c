@@ -13,7 +13,10 @@
  *   fpu               -> a float computation done on the FPU (sqrtf -> vsqrt)
  *   mpc               -> one call of auvmpc_controller_step() on the paper's
  *                        scenario, with its cost in cycles and instructions
- *   store <text>, load -> parameter storage round trip
+ *   store <text>, load -> raw storage round trip (board.h)
+ *   psave <text>, pload -> parameter image through hal.h (two-page, CRC)
+ *   ptorn             -> damage the newest image page as an interrupted save
+ *                        would; pload must then return the previous image
  *   stats             -> UART counters
  *   fault <kind>      -> provoke a fault: hard, usage, div0, bus, stack,
  *                        watchdog (the report comes on UART2 and UART0)
@@ -25,6 +28,7 @@
 
 #include "board.h"
 #include "fmt.h"
+#include "hal.h"
 #include "mps2_an386_regs.h"
 
 #ifdef AUVMPC_SMOKE_HAVE_MPC
@@ -331,6 +335,38 @@ static void auvmpc_smoke_command(auvmpc_board_uart_t uart, const char *cmd)
         auvmpc_fmt_str(&f, auvmpc_smoke_err_name(err));
         auvmpc_fmt_char(&f, ' ');
         auvmpc_fmt_str(&f, stored);
+    } else if (auvmpc_smoke_starts(cmd, "psave ")) {
+        const char *text = cmd + 6;
+        size_t len = 0u;
+        while (text[len] != '\0') {
+            ++len;
+        }
+        auvmpc_fmt_str(&f, auvmpc_hal_storage_save((const uint8_t *)text, len) ? "psave ok" : "psave failed");
+    } else if (auvmpc_smoke_starts(cmd, "pload")) {
+        static uint8_t image[AUVMPC_HAL_STORAGE_MAX + 1u];
+        size_t len = 0u;
+        if (auvmpc_hal_storage_load(image, AUVMPC_HAL_STORAGE_MAX, &len)) {
+            image[len] = 0u;
+            auvmpc_fmt_str(&f, "pload ok ");
+            auvmpc_fmt_str(&f, (const char *)image);
+        } else {
+            auvmpc_fmt_str(&f, "pload none");
+        }
+    } else if (auvmpc_smoke_starts(cmd, "ptorn")) {
+        /* Knows hal_mps2.c's layout: 4 KiB pages, 16-byte header with the
+         * sequence number at offset 4, data from offset 16. */
+        uint32_t seq0 = 0u;
+        uint32_t seq1 = 0u;
+        uint8_t byte = 0u;
+        size_t at;
+        (void)auvmpc_board_storage_read(4u, &seq0, sizeof seq0);
+        (void)auvmpc_board_storage_read(4096u + 4u, &seq1, sizeof seq1);
+        at = ((int32_t)(seq1 - seq0) > 0) ? 4096u + 16u : 16u;
+        (void)auvmpc_board_storage_read(at, &byte, 1u);
+        byte ^= 0x55u;
+        (void)auvmpc_board_storage_write(at, &byte, 1u);
+        auvmpc_fmt_str(&f, "ptorn page=");
+        auvmpc_fmt_u64(&f, (uint64_t)(at / 4096u));
     } else if (auvmpc_smoke_starts(cmd, "stats")) {
         unsigned i;
         auvmpc_fmt_str(&f, "stats");

@@ -37,7 +37,7 @@ import subprocess
 import sys
 
 EXC_FRAME = 108
-CODE_END = 0x003FF000
+CODE_END = 0x003FE000
 RAM_LO, RAM_HI = 0x20000000, 0x20400000
 STACK_SECTION = ".auvmpc_stack"
 STORAGE_SECTION = ".auvmpc_storage"
@@ -92,8 +92,8 @@ def all_symbol_names(readelf: str, elf: str) -> set[str]:
 REG_LIST = re.compile(r"\{([^}]*)\}")
 SP_SUB = re.compile(r"^sub(?:w|\.w)?\s+sp,\s*(?:sp,\s*)?#(\d+)")
 PRE_DEC = re.compile(r"\[sp,\s*#-(\d+)\]!")
-CALL = re.compile(r"^bl\s+[0-9a-f]+\s+<([^>+]+)>")
-BRANCH = re.compile(r"^b(?:\.w|\.n)?\s+[0-9a-f]+\s+<([^>]+)>")
+CALL = re.compile(r"^bl\s+([0-9a-f]+)\s+<([^>]+)>")
+BRANCH = re.compile(r"^b(?:\.w|\.n)?\s+([0-9a-f]+)\s+<([^>]+)>")
 INDIRECT = re.compile(r"^(?:blx\s+(r\d+|ip|lr)|bx\s+(r\d+|ip))")
 
 
@@ -153,13 +153,18 @@ def disassembly(objdump: str, elf: str, funcs: dict[int, str]) -> dict[str, dict
             f["dynamic"] = True
         elif PRE_DEC.search(text) and op.startswith("str"):
             f["frame"] += int(PRE_DEC.search(text).group(1))
+        # Targets are taken by address: objdump's <label> may name an
+        # absolute symbol that happens to share the address.
         c = CALL.match(text)
         if c:
-            f["calls"].add(c.group(1))
+            target = funcs.get(int(c.group(1), 16))
+            f["calls"].add(target if target is not None else c.group(2))
             continue
         b = BRANCH.match(text)
-        if b and "+" not in b.group(1) and b.group(1) != current:
-            f["calls"].add(b.group(1))  # tail call
+        if b:
+            target = funcs.get(int(b.group(1), 16))
+            if target is not None and target != current:
+                f["calls"].add(target)  # tail call
             continue
         if INDIRECT.match(text):
             f["indirect"] = True
