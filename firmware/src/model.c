@@ -178,17 +178,15 @@ void auvmpc_model_g(const auvmpc_vehicle_t *v, const auvmpc_real_t eta[AUVMPC_ND
 void auvmpc_model_current_body(const auvmpc_real_t eta[AUVMPC_NDOF], const auvmpc_real_t v_c_ned[3],
                                auvmpc_real_t nu_c_out[AUVMPC_NDOF])
 {
-    auvmpc_real_t j[N * N];
-    int r;
-    int c;
-    auvmpc_model_j(eta, j);
-    for (c = 0; c < 3; ++c) {
-        auvmpc_real_t s = 0;
-        for (r = 0; r < 3; ++r) {
-            s += j[r * N + c] * v_c_ned[r];
-        }
-        nu_c_out[c] = s;
-    }
+    const auvmpc_real_t st = AUVMPC_SIN(eta[3]);
+    const auvmpc_real_t ct = AUVMPC_COS(eta[3]);
+    const auvmpc_real_t sp = AUVMPC_SIN(eta[4]);
+    const auvmpc_real_t cp = AUVMPC_COS(eta[4]);
+    /* Horizontal current in the heading frame, then pitched: J1^T v_c. */
+    const auvmpc_real_t along = cp * v_c_ned[0] + sp * v_c_ned[1];
+    nu_c_out[0] = ct * along - st * v_c_ned[2];
+    nu_c_out[1] = -sp * v_c_ned[0] + cp * v_c_ned[1];
+    nu_c_out[2] = st * along + ct * v_c_ned[2];
     nu_c_out[3] = 0;
     nu_c_out[4] = 0;
 }

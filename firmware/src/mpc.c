@@ -470,7 +470,7 @@ static void auvmpc_mpc_inner_a(const auvmpc_controller_t *ctl, const auvmpc_real
     }
 }
 
-static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t eta[N], auvmpc_real_t nu_c[N])
+static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t *eta, auvmpc_real_t *nu_c)
 {
     if (in->current_known) {
         auvmpc_model_current_body(eta, in->current_ned, nu_c);
