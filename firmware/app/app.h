@@ -1,0 +1,64 @@
+/**
+ * @file app.h
+ * @brief The auvmpc firmware application: MAVLink 2 endpoint, parameters,
+ *        missions, commands, signing, navigation failsafe and the scheduler
+ *        that runs the double closed-loop MPC at Ts on the ODOMETRY clock.
+ *
+ * The application is one static object (no heap): a port calls
+ * auvmpc_app_init() once, then auvmpc_app_poll() as often as it can (at least
+ * every few milliseconds), and provides hal.h. Everything is single-threaded.
+ *
+ * Clocks: the control clock is ODOMETRY's time_usec (lockstep with a
+ * simulator); telemetry rates, the navigation timeout and protocol timeouts run
+ * on auvmpc_hal_time_us().
+ */
+#ifndef AUVMPC_APP_H
+#define AUVMPC_APP_H
+
+#include <stdint.h>
+#include <stdbool.h>
+
+#include "auvmpc/config.h"
+
+/**
+ * Where the thruster command goes: called after every accepted ODOMETRY with
+ * the tau in force (zero-order hold between control steps), and once with
+ * zero when the navigation failsafe trips. The DroneCAN link (allocation
+ * tau -> 8 thrusters, one uavcan.equipment.esc.RawCommand per call) plugs in
+ * here.
+ * @param ctx        the pointer given to auvmpc_app_set_actuator_sink.
+ * @param tau        forces and moments [X Y Z M N]; all zero when !enabled.
+ * @param enabled    armed, navigation fresh and the step succeeded.
+ * @param time_usec  control clock (ODOMETRY time_usec) of the command.
+ */
+typedef void (*auvmpc_app_actuator_fn)(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], bool enabled,
+                                       uint64_t time_usec);
+
+/**
+ * Initialise the application: load parameters and the signing key from
+ * storage (defaults when the image is missing or from another parameter
+ * table), initialise the controller, send a boot STATUSTEXT.
+ * Precondition: the HAL is up. Cost: O(parameters). Memory: static only.
+ */
+void auvmpc_app_init(void);
+
+/**
+ * Do all pending work without waiting: parse received bytes (bounded per
+ * call), answer protocol messages, run a control step when an ODOMETRY made Ts
+ * elapse, send due telemetry, check the failsafe and protocol timeouts.
+ * Cost: at most one controller step per ODOMETRY; bounded loops only.
+ */
+void auvmpc_app_poll(void);
+
+/**
+ * Register the thruster sink (NULL: none; the default). O(1).
+ */
+void auvmpc_app_set_actuator_sink(auvmpc_app_actuator_fn fn, void *ctx);
+
+/**
+ * Orderly stop (the port received SIGTERM, or a board's shutdown request):
+ * zero thrust through the sink, a STATUSTEXT, disarm. O(1).
+ */
+void auvmpc_app_shutdown(void);
+
+#endif /* AUVMPC_APP_H */

@@ -1,0 +1,86 @@
+/**
+ * @file hal.h
+ * @brief Hardware abstraction of the auvmpc firmware application: what a
+ *        board (or the POSIX process) provides to firmware/app.
+ *
+ * Three services, nothing else: byte streams (MAVLink on one, SLCAN on the
+ * other), a monotonic clock, and a small persistent storage area read and
+ * written as one image. Every function is non-blocking and safe to call at any
+ * time after the port has started; none of them allocates.
+ *
+ * The application never waits: the port's main loop calls auvmpc_app_poll()
+ * (app.h) repeatedly and may sleep between calls (poll() on POSIX, WFI on a
+ * microcontroller).
+ */
+#ifndef AUVMPC_HAL_H
+#define AUVMPC_HAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdbool.h>
+
+/** The byte streams of a target. POSIX: TCP ports on 127.0.0.1; the
+ *  Cortex-M4F board: UART0 and UART1. */
+typedef enum {
+    AUVMPC_HAL_STREAM_MAVLINK = 0, /**< MAVLink 2 ground-station / navigation link */
+    AUVMPC_HAL_STREAM_CAN = 1,     /**< SLCAN (DroneCAN thruster bus) */
+    AUVMPC_HAL_STREAM_COUNT = 2
+} auvmpc_hal_stream_t;
+
+/**
+ * Read the bytes that have arrived on a stream, without waiting.
+ * @param stream  a stream id.
+ * @param buf     out, cap bytes.
+ * @param cap     room in buf.
+ * @return bytes written to buf, 0 when none arrived (or no peer is
+ *         connected, or stream is invalid). Cost O(returned bytes).
+ */
+size_t auvmpc_hal_read(auvmpc_hal_stream_t stream, uint8_t *buf, size_t cap);
+
+/**
+ * Queue bytes for sending, all or nothing.
+ * @return true when all len bytes were queued; false when the stream cannot
+ *         take them now (buffer full, invalid stream). With no peer connected
+ *         the bytes are discarded and the call returns true (a radio with
+ *         nobody listening). Cost O(len).
+ */
+bool auvmpc_hal_write(auvmpc_hal_stream_t stream, const uint8_t *buf, size_t len);
+
+/**
+ * Bytes that auvmpc_hal_write() would accept now on this stream.
+ * @return free room, 0 for an invalid stream. O(1).
+ */
+size_t auvmpc_hal_write_space(auvmpc_hal_stream_t stream);
+
+/**
+ * Monotonic time since the port started, in microseconds. This is the real
+ * (wall) clock of the board: the application uses it for telemetry rates,
+ * the navigation failsafe, timeouts and solve-time measurement. (The control
+ * clock is ODOMETRY's time_usec, not this.) Never decreases. O(1).
+ */
+uint64_t auvmpc_hal_time_us(void);
+
+/** Largest storage image the port keeps, in bytes (at least 2048). */
+#define AUVMPC_HAL_STORAGE_MAX 2048u
+
+/**
+ * Load the persistent image saved last by auvmpc_hal_storage_save().
+ * @param buf  out, cap bytes.
+ * @param cap  room in buf.
+ * @param len  out: bytes loaded.
+ * @return false when there is no image (first boot, erased, unreadable) or it
+ *         does not fit in cap; the application then uses its defaults.
+ *         Validity of the content (magic, CRC) is the application's concern.
+ */
+bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len);
+
+/**
+ * Replace the persistent image with len bytes, atomically with respect to a
+ * power cut or a kill (the old image or the new one survives, never a mix).
+ * @return false when len > AUVMPC_HAL_STORAGE_MAX or the medium failed.
+ * Cost: a file write on POSIX, a flash page program on a board; the
+ * application calls it only on a parameter or key change.
+ */
+bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len);
+
+#endif /* AUVMPC_HAL_H */

@@ -1,0 +1,103 @@
+/*
+ * auvmpc-fw for Linux: the firmware application as a process.
+ *
+ *   auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE]
+ *
+ * MAVLink 2 on TCP 127.0.0.1:N (default 5760), SLCAN on 127.0.0.1:N (default
+ * 5761), parameters and the signing key in FILE (default auvmpc-fw.storage).
+ * Port 0 picks a free port; the ports in use are printed on the first line
+ * of stdout. SIGINT or SIGTERM stops it cleanly (exit status 0).
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "app.h"
+#include "hal.h"
+#include "posix_port.h"
+
+static volatile sig_atomic_t stop_requested = 0;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop_requested = 1;
+}
+
+static void usage(FILE *to)
+{
+    fputs("usage: auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE]\n"
+          "  --mavlink-port N  MAVLink 2 TCP port on 127.0.0.1 (default 5760; 0: any free port)\n"
+          "  --can-port N      SLCAN TCP port on 127.0.0.1 (default 5761; 0: any free port)\n"
+          "  --storage FILE    parameter and signing-key storage (default auvmpc-fw.storage)\n",
+          to);
+}
+
+static int parse_port(const char *s, uint16_t *out)
+{
+    char *end = NULL;
+    long v = strtol(s, &end, 10);
+    if (end == s || *end != '\0' || v < 0 || v > 65535) {
+        return -1;
+    }
+    *out = (uint16_t)v;
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    uint16_t mav_port = 5760;
+    uint16_t can_port = 5761;
+    const char *storage = "auvmpc-fw.storage";
+    struct sigaction sa;
+    int i;
+    for (i = 1; i < argc; ++i) {
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            usage(stdout);
+            return 0;
+        } else if (strcmp(argv[i], "--mavlink-port") == 0 && i + 1 < argc) {
+            if (parse_port(argv[++i], &mav_port) != 0) {
+                fprintf(stderr, "auvmpc-fw: bad --mavlink-port '%s' (expected 0..65535)\n", argv[i]);
+                return 2;
+            }
+        } else if (strcmp(argv[i], "--can-port") == 0 && i + 1 < argc) {
+            if (parse_port(argv[++i], &can_port) != 0) {
+                fprintf(stderr, "auvmpc-fw: bad --can-port '%s' (expected 0..65535)\n", argv[i]);
+                return 2;
+            }
+        } else if (strcmp(argv[i], "--storage") == 0 && i + 1 < argc) {
+            storage = argv[++i];
+        } else {
+            fprintf(stderr, "auvmpc-fw: unknown or incomplete option '%s'\n", argv[i]);
+            usage(stderr);
+            return 2;
+        }
+    }
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    if (!auvmpc_posix_start(mav_port, can_port, storage)) {
+        return 1;
+    }
+    printf("auvmpc-fw: mavlink tcp:127.0.0.1:%u can tcp:127.0.0.1:%u storage %s\n",
+           (unsigned)auvmpc_posix_bound_port(AUVMPC_HAL_STREAM_MAVLINK),
+           (unsigned)auvmpc_posix_bound_port(AUVMPC_HAL_STREAM_CAN), storage);
+    fflush(stdout);
+
+    auvmpc_app_init();
+    while (!stop_requested) {
+        auvmpc_app_poll();
+        auvmpc_posix_service(1);
+    }
+    auvmpc_app_shutdown();
+    auvmpc_posix_stop(200);
+    printf("auvmpc-fw: stopped\n");
+    return 0;
+}

@@ -1,0 +1,25 @@
+/*
+ * POSIX port of the auvmpc firmware: hal.h on TCP sockets bound to
+ * 127.0.0.1, CLOCK_MONOTONIC and a storage file. Internal to the port.
+ */
+#ifndef AUVMPC_POSIX_PORT_H
+#define AUVMPC_POSIX_PORT_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+/* Bind the listening sockets (port 0: any free port) and set the storage
+ * file. Returns false with a message on stderr. */
+bool auvmpc_posix_start(uint16_t mavlink_port, uint16_t can_port, const char *storage_path);
+
+/* The port actually bound for a stream (after start). */
+uint16_t auvmpc_posix_bound_port(int stream);
+
+/* Accept, receive and send what is pending, waiting at most timeout_ms for
+ * something to happen. */
+void auvmpc_posix_service(int timeout_ms);
+
+/* Flush pending output (bounded by timeout_ms) and close every socket. */
+void auvmpc_posix_stop(int timeout_ms);
+
+#endif /* AUVMPC_POSIX_PORT_H */

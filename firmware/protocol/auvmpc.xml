@@ -1,0 +1,83 @@
+<?xml version="1.0"?>
+<!--
+  auvmpc MAVLink 2 dialect: common.xml plus the project's messages.
+
+  common.xml (and standard.xml, minimal.xml it includes) are not kept here:
+  the build stages them from the pinned pymavlink package next to this file,
+  so that the dialect always matches the pymavlink the host uses.
+  Message ids 42200..42209 are reserved for this project.
+-->
+<mavlink>
+  <include>common.xml</include>
+  <version>1</version>
+  <dialect>0</dialect>
+  <enums>
+    <enum name="AUVMPC_QP_STATUS">
+      <description>Outcome of one QP solve (auvmpc_qp_status_t of the core library).</description>
+      <entry value="0" name="AUVMPC_QP_STATUS_OPTIMAL"><description>KKT conditions hold within tolerance.</description></entry>
+      <entry value="1" name="AUVMPC_QP_STATUS_ITERATION_LIMIT"><description>Iteration cap reached; last dual-feasible iterate used.</description></entry>
+      <entry value="2" name="AUVMPC_QP_STATUS_INFEASIBLE"><description>Constraints admit no point.</description></entry>
+      <entry value="3" name="AUVMPC_QP_STATUS_NOT_CONVEX"><description>Hessian not positive definite.</description></entry>
+      <entry value="4" name="AUVMPC_QP_STATUS_NOT_SOLVED"><description>Loop not run in this step.</description></entry>
+    </enum>
+    <enum name="AUVMPC_MPC_FLAGS" bitmask="true">
+      <description>State bits of the controller reported in AUVMPC_MPC_STATUS.</description>
+      <entry value="1" name="AUVMPC_MPC_FLAGS_OUTER_HELD"><description>Outer QP failed, previous velocity command held.</description></entry>
+      <entry value="2" name="AUVMPC_MPC_FLAGS_INNER_HELD"><description>Inner QP failed, previous tau held.</description></entry>
+      <entry value="4" name="AUVMPC_MPC_FLAGS_ARMED"><description>Vehicle armed.</description></entry>
+      <entry value="8" name="AUVMPC_MPC_FLAGS_TRAJECTORY_RUNNING"><description>Trajectory (spiral or mission) running; otherwise holding a pose.</description></entry>
+      <entry value="16" name="AUVMPC_MPC_FLAGS_FAILSAFE"><description>Navigation failsafe active: thrust zero.</description></entry>
+      <entry value="32" name="AUVMPC_MPC_FLAGS_CURRENT_KNOWN"><description>The controller was given the water current.</description></entry>
+      <entry value="64" name="AUVMPC_MPC_FLAGS_STEP_ERROR"><description>The last controller step returned an error; thrust zero.</description></entry>
+    </enum>
+    <enum name="AUVMPC_TRAJECTORY">
+      <description>Trajectory source selected by parameter TRAJ_SOURCE.</description>
+      <entry value="0" name="AUVMPC_TRAJECTORY_SPIRAL"><description>The paper's spiral from the SPI_* parameters.</description></entry>
+      <entry value="1" name="AUVMPC_TRAJECTORY_MISSION"><description>The uploaded waypoint mission at MIS_SPEED.</description></entry>
+    </enum>
+  </enums>
+  <messages>
+    <message id="42200" name="AUVMPC_MPC_STATUS">
+      <description>Report of the last step of the double closed-loop MPC: both loops' QP outcome, the step's solve time, iterations, cost, active constraints and slack.</description>
+      <field type="uint64_t" name="time_usec" units="us">Firmware clock (ODOMETRY time_usec) of the step.</field>
+      <field type="uint32_t" name="step">Control steps run since boot.</field>
+      <field type="uint32_t" name="step_us" units="us">Time of auvmpc_controller_step (both loops: condensing and QP solves) on the firmware's HAL clock.</field>
+      <field type="float" name="outer_cost">Outer loop cost.</field>
+      <field type="float" name="inner_cost">Inner loop cost.</field>
+      <field type="float" name="outer_slack">Outer loop soft-constraint slack (0: soft bounds met).</field>
+      <field type="float" name="inner_slack">Inner loop soft-constraint slack (0: soft bounds met).</field>
+      <field type="float" name="tracking_error" units="m">Position error to the reference of this step, |p - p_d|.</field>
+      <field type="uint16_t" name="outer_iterations">Outer QP iterations.</field>
+      <field type="uint16_t" name="inner_iterations">Inner QP iterations.</field>
+      <field type="uint16_t" name="flags" enum="AUVMPC_MPC_FLAGS" display="bitmask">Controller state bits.</field>
+      <field type="uint8_t" name="outer_status" enum="AUVMPC_QP_STATUS">Outer QP outcome.</field>
+      <field type="uint8_t" name="inner_status" enum="AUVMPC_QP_STATUS">Inner QP outcome.</field>
+      <field type="uint8_t" name="outer_active">Active constraints at the outer solution.</field>
+      <field type="uint8_t" name="inner_active">Active constraints at the inner solution.</field>
+    </message>
+    <message id="42201" name="AUVMPC_LINK_STATS">
+      <description>Counters of the firmware's MAVLink endpoint: what was received, and what was dropped or refused and why.</description>
+      <field type="uint32_t" name="rx_frames">Frames received with a good CRC (and signature, when keyed).</field>
+      <field type="uint32_t" name="rx_bad_crc">Frames dropped for a bad CRC (known message ids).</field>
+      <field type="uint32_t" name="rx_unknown_id">Frames dropped for an unknown message id.</field>
+      <field type="uint32_t" name="rx_bad_signature">Frames refused for a missing, wrong or replayed signature.</field>
+      <field type="uint32_t" name="odometry_rejected">ODOMETRY dropped for NaN, absurd values or unsupported frames.</field>
+      <field type="uint32_t" name="param_rejected">PARAM_SET / PARAM_REQUEST_READ refused (unknown name or index, wrong type, out of range).</field>
+      <field type="uint32_t" name="mission_rejected">Mission messages refused (out of order, out of range, unsupported).</field>
+      <field type="uint32_t" name="command_rejected">COMMAND_LONG answered with a result other than ACCEPTED.</field>
+      <field type="uint32_t" name="odometry_received">ODOMETRY messages accepted.</field>
+      <field type="uint32_t" name="control_steps">Control steps run.</field>
+      <field type="uint32_t" name="tx_frames">Frames sent.</field>
+      <field type="uint32_t" name="tx_overflow">Frames not sent because the output stream was full.</field>
+    </message>
+    <message id="42202" name="AUVMPC_WATER_CURRENT">
+      <description>Water current over ground in NED, e.g. from a DVL's water-track and bottom-track difference. Reserved for the navigation issue; the firmware hands it to the controller while it is fresh (FS_NAV_TMO) and MPC_USE_CUR is 1.</description>
+      <field type="uint64_t" name="time_usec" units="us">Timestamp on the firmware clock (same clock as ODOMETRY time_usec).</field>
+      <field type="float" name="vn" units="m/s">Current towards north.</field>
+      <field type="float" name="ve" units="m/s">Current towards east.</field>
+      <field type="float" name="vd" units="m/s">Current downwards.</field>
+      <field type="float" name="sigma" units="m/s">1-sigma uncertainty of each component; NaN if unknown.</field>
+      <field type="uint8_t" name="quality" units="%">Estimate quality, 0 (invalid) to 100.</field>
+    </message>
+  </messages>
+</mavlink>
