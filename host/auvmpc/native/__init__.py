@@ -214,10 +214,16 @@ def _fill(ffi, dest, values: np.ndarray) -> None:
 # --------------------------------------------------------------- struct <-> dict
 
 
+def _struct_type(ffi, cdata):
+    """The struct type of a struct or pointer-to-struct cdata."""
+    ctype = ffi.typeof(cdata)
+    return ctype.item if ctype.kind == "pointer" else ctype
+
+
 def struct_to_dict(ffi, cdata) -> dict[str, Any]:
-    """Convert a C struct (cdata) into nested dicts, lists and numbers."""
+    """Convert a C struct (or pointer to one) into nested dicts, lists and numbers."""
     out: dict[str, Any] = {}
-    for name, fld in ffi.typeof(cdata).fields:
+    for name, fld in _struct_type(ffi, cdata).fields:
         value = getattr(cdata, name)
         kind = fld.type.kind
         if kind == "struct":
@@ -238,7 +244,7 @@ def dict_into_struct(ffi, cdata, values: Mapping[str, Any], path: str = "") -> N
     """Write nested dict values into a C struct, naming the key on error."""
     if not isinstance(values, Mapping):
         raise ValueError(f"{path or 'settings'}: expected a table of keys, got {type(values).__name__}")
-    fields = dict(ffi.typeof(cdata).fields)
+    fields = dict(_struct_type(ffi, cdata).fields)
     for key, value in values.items():
         where = f"{path}.{key}" if path else str(key)
         if key not in fields:
