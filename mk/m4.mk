@@ -6,12 +6,11 @@
 #   make firmware   build/mps2-an386/auvmpc-fw.elf (+ .bin, .map, footprint)
 #   make m4-smoke   build/mps2-an386/auvmpc-smoke.elf (the port's smoke app)
 #
-# The firmware ELF is the smoke app until the application is switched in:
-# the application's fragment (mk/app.mk, included before this one) sets
-#   M4_WITH_APP := 1
-#   M4_APP_INC  += -isystem $(BUILD)/<generated MAVLink headers>
-#   M4_APP_DEPS += <the stamp of the rule that generates them>
-# and the ELF becomes firmware/app/*.c + the port's main_app.c + hal_mps2.c.
+# The firmware ELF is the smoke app until the application exists: once
+# firmware/app/app.c is there (M4_WITH_APP=1, or force 0/1 on the command
+# line) it is the application of mk/fw.mk ($(FW_APP_SRC), its includes
+# $(FW_INC) with the mavgen headers, built first through $(FW_MAVLINK_H)) with
+# the port's main_app.c. The smoke ELF is always built, for the port's tests.
 
 M4_PORT   := firmware/ports/mps2-an386
 M4_DIR    := $(BUILD)/mps2-an386
@@ -22,45 +21,46 @@ ARM_OBJCOPY ?= arm-none-eabi-objcopy
 ARM_OBJDUMP ?= arm-none-eabi-objdump
 
 M4_PORT_SRC := $(M4_PORT)/startup.c $(M4_PORT)/board.c $(M4_PORT)/uart.c $(M4_PORT)/fmt.c $(M4_PORT)/hal_mps2.c
-M4_WITH_APP ?= 0
+M4_WITH_APP ?= $(if $(wildcard firmware/app/app.c),1,0)
 ifeq ($(M4_WITH_APP),1)
-M4_APP_SRC  ?= $(sort $(wildcard firmware/app/*.c)) $(M4_PORT)/main_app.c
+M4_APP_SRC   = $(FW_APP_SRC) $(M4_PORT)/main_app.c
+M4_APP_INC   = $(FW_INC)
+M4_APP_DEPS  = $(FW_MAVLINK_H)
 else
-M4_APP_SRC  ?= $(M4_PORT)/smoke_main.c
+M4_APP_SRC   = $(M4_PORT)/smoke_main.c
+M4_APP_INC   =
+M4_APP_DEPS  =
 endif
-M4_APP_INC  ?=
-M4_APP_DEPS ?=
 
 # Same code-generation flags as the core's arm-float variant (mk/core.mk),
 # plus stack and call-graph output for the footprint report.
-M4_CFLAGS := $(ARM_FLAGS) $(WARN) -Os -g -ffunction-sections -fdata-sections \
+M4_CFLAGS  = $(ARM_FLAGS) $(WARN) -Os -g -ffunction-sections -fdata-sections \
              -fstack-usage -fcallgraph-info=su \
              -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) \
              -Ifirmware/include -I$(M4_PORT) -Ifirmware/app $(M4_APP_INC) \
              $(if $(CORE_SRC),-DAUVMPC_SMOKE_HAVE_MPC)
 M4_LDFLAGS := $(ARM_FLAGS) -T $(M4_LD) -nostartfiles --specs=nano.specs \
-              -Wl,--gc-sections -Wl,--fatal-warnings -Wl,--no-warn-rwx-segments
+              -Wl,--gc-sections -Wl,--emit-relocs -Wl,--fatal-warnings -Wl,--no-warn-rwx-segments
 M4_LIBS    := -lm -lc -lgcc
 
-M4_CORE_OBJ  := $(patsubst firmware/src/%.c,$(M4_DIR)/core/%.o,$(CORE_SRC))
-M4_PORT_OBJ  := $(patsubst $(M4_PORT)/%.c,$(M4_DIR)/port/%.o,$(M4_PORT_SRC))
-M4_SMOKE_OBJ := $(M4_DIR)/port/smoke_main.o
-M4_APP_OBJ   := $(foreach s,$(M4_APP_SRC),$(M4_DIR)/app/$(subst /,_,$(basename $(s))).o)
+# One object directory that mirrors the source tree, so that one pattern rule
+# serves the core, the port and the application; lists are expanded late
+# (.SECONDEXPANSION) because mk/fw.mk's FW_APP_SRC may take parts from
+# fragments included after this one.
+M4_OBJ       = $(patsubst %.c,$(M4_DIR)/obj/%.o,$(1))
+M4_CORE_OBJ  = $(call M4_OBJ,$(CORE_SRC))
+M4_PORT_OBJ  = $(call M4_OBJ,$(M4_PORT_SRC))
+M4_SMOKE_OBJ = $(call M4_OBJ,$(M4_PORT)/smoke_main.c)
+M4_APP_OBJ   = $(call M4_OBJ,$(M4_APP_SRC))
 
-$(M4_DIR)/core/%.o: firmware/src/%.c $(CORE_HDR) | $(STAMPS)/sysdeps
+.SECONDEXPANSION:
+$(M4_DIR)/obj/%.o: %.c $(CORE_HDR) $(wildcard $(M4_PORT)/*.h) $(wildcard firmware/app/*.h) $$(M4_APP_DEPS) | $(STAMPS)/sysdeps
 	@mkdir -p $(@D)
 	$(ARM_CC) $(M4_CFLAGS) -c $< -o $@
-$(M4_DIR)/port/%.o: $(M4_PORT)/%.c $(wildcard $(M4_PORT)/*.h) $(wildcard firmware/app/hal.h) $(CORE_HDR) | $(STAMPS)/sysdeps
-	@mkdir -p $(@D)
-	$(ARM_CC) $(M4_CFLAGS) -c $< -o $@
-define m4_app_obj
-$(M4_DIR)/app/$(subst /,_,$(basename $(1))).o: $(1) $(wildcard firmware/app/*.h) $(wildcard $(M4_PORT)/*.h) $(CORE_HDR) $(M4_APP_DEPS) | $(STAMPS)/sysdeps
-	@mkdir -p $$(@D)
-	$(ARM_CC) $(M4_CFLAGS) -c $(1) -o $$@
-endef
-$(foreach s,$(M4_APP_SRC),$(eval $(call m4_app_obj,$(s))))
 
-# Link, then .bin and the footprint report next to the ELF.
+# Link, then .bin and the footprint report next to the ELF. --emit-relocs only
+# keeps the relocations in the ELF (for the stack bound's indirect calls); the
+# loaded image and the .bin are the same without it.
 define m4_link
 	$(ARM_CC) $(M4_LDFLAGS) -Wl,-Map=$(basename $@).map $(filter %.o,$^) $(M4_LIBS) -o $@
 	$(ARM_OBJCOPY) -O binary $@ $(basename $@).bin
@@ -69,9 +69,9 @@ define m4_link
 	@cat $(basename $@).footprint.txt
 endef
 
-$(M4_ELF): $(M4_PORT_OBJ) $(M4_APP_OBJ) $(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
+$(M4_ELF): $$(M4_PORT_OBJ) $$(M4_APP_OBJ) $$(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
 	$(m4_link)
-$(M4_SMOKE): $(M4_PORT_OBJ) $(M4_SMOKE_OBJ) $(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
+$(M4_SMOKE): $$(M4_PORT_OBJ) $$(M4_SMOKE_OBJ) $$(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
 	$(m4_link)
 
 .PHONY: m4-smoke m4-footprint
@@ -83,8 +83,8 @@ m4-smoke: $(M4_SMOKE)
 M4_LIMITS := --max-flash 98304 --max-ram 49152 --max-stack 4096
 m4-footprint: $(M4_ELF) $(M4_SMOKE)
 	python3 $(M4_PORT)/tools/footprint.py --elf $(M4_ELF) --objdump $(ARM_OBJDUMP) $(M4_LIMITS) \
-	  --forbid $(FORBIDDEN_SYMS)
+	  --objs $(M4_PORT_OBJ) $(M4_APP_OBJ) $(M4_CORE_OBJ) --forbid $(FORBIDDEN_SYMS)
 	python3 $(M4_PORT)/tools/footprint.py --elf $(M4_SMOKE) --objdump $(ARM_OBJDUMP) $(M4_LIMITS) \
-	  --forbid $(FORBIDDEN_SYMS)
+	  --objs $(M4_PORT_OBJ) $(M4_SMOKE_OBJ) $(M4_CORE_OBJ) --forbid $(FORBIDDEN_SYMS)
 
 C_CHECKS += m4-footprint

@@ -39,16 +39,17 @@ void auvmpc_isr_systick(void)
     auvmpc_systick_wraps++;
 }
 
-/* MPU region 0: no access to the 32 bytes below the stack, so that an
- * overflow faults (MemManage, MSTKERR) instead of running into .data.
+/* MPU region 0: no access to the 256 bytes below the stack, so that an
+ * overflow faults (MemManage) instead of running into what lies below; 256
+ * rather than the minimum 32 so that a large frame cannot step over it.
  * PRIVDEFENA keeps the default map everywhere else. */
 static void auvmpc_board_stack_guard(void)
 {
     uint32_t guard = (uint32_t)(uintptr_t)&auvmpc_ld_stack_guard;
     AUVMPC_MPU_RNR = 0u;
-    AUVMPC_MPU_RBAR = guard & ~0x1Fu;
-    /* XN | AP=000 (no access) | SIZE=4 (2^(4+1) = 32 bytes) | ENABLE */
-    AUVMPC_MPU_RASR = (1u << 28) | (4u << 1) | 1u;
+    AUVMPC_MPU_RBAR = guard & ~0xFFu;
+    /* XN | AP=000 (no access) | SIZE=7 (2^(7+1) = 256 bytes) | ENABLE */
+    AUVMPC_MPU_RASR = (1u << 28) | (7u << 1) | 1u;
     AUVMPC_MPU_CTRL = (1u << 2) | 1u; /* PRIVDEFENA | ENABLE */
     __asm__ volatile("dsb\n\tisb" ::: "memory");
 }

@@ -4,7 +4,7 @@
  * Memory map (ARM AN386 / QEMU hw/arm/mps2.c):
  *   0x00000000  ZBT SSRAM1, 4 MiB: code memory (the "flash"). Reset reads the
  *               vector table at 0. The last 8 KiB hold the parameter storage (two 4 KiB pages).
- *   0x20000000  ZBT SSRAM2/3, 4 MiB: data. From the bottom: a 32-byte MPU
+ *   0x20000000  ZBT SSRAM2/3, 4 MiB: data. From the bottom: a 256-byte MPU
  *               guard, the main stack (grows down towards the guard), .data,
  *               .bss. No heap.
  */
@@ -39,9 +39,9 @@ SECTIONS
 
     .auvmpc_stack (NOLOAD) :
     {
-        . = ALIGN(32);
+        . = ALIGN(256);
         auvmpc_ld_stack_guard = .;
-        . += 32;
+        . += 256;
         auvmpc_ld_stack_bottom = .;
         . += AUVMPC_STACK_SIZE;
         . = ALIGN(8);

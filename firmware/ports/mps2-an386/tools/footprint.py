@@ -9,15 +9,18 @@ stack is bounded statically over the call graph of the linked image:
   code we compile, and from the prologue of the disassembled function
   (push / stmdb / vpush / sub sp) for library code (libm, libc, libgcc); where
   both exist the larger one is used;
-* call edges from the disassembly (bl, tail-call b, and blx/bx through a
-  register, flagged as indirect) merged with GCC's -fcallgraph-info (.ci);
+* call edges from the disassembly (bl, tail-call b) merged with GCC's
+  -fcallgraph-info (.ci); a call through a register (blx/bx) may reach any
+  function whose address is stored somewhere outside the vector table: the
+  words the linker relocated (R_ARM_ABS32, kept by -Wl,--emit-relocs), or
+  without relocations the literal-pool words and data objects;
 * roots: the reset handler (thread mode), plus one level of interrupt
   handlers (the UARTs and SysTick share one priority, so they do not nest),
   plus one more exception frame for the watchdog / fault entry, which then
   switches to its own fault stack. Each exception entry stacks up to 108
   bytes on the main stack (26 words with the FP context, plus alignment).
 
-Recursion or an indirect call reachable from a root makes the bound unknown
+Recursion reachable from a root makes the bound unknown
 and fails --max-stack, unless the function is cut with --exclude (the smoke
 app's deliberate fault provocations, auvmpc_smoke_fault, are cut by default).
 
@@ -119,8 +122,12 @@ def count_regs(text: str) -> tuple[int, int]:
     return singles, doubles
 
 
-def disassembly(objdump: str, elf: str, funcs: dict[int, str]) -> dict[str, dict]:
-    """Per function: frame bytes from its prologue, callees, indirect flag."""
+LITERAL = re.compile(r"^ldr(?:\.w)?\s+\w+,\s*\[pc,\s*#-?\d+\]\s*@\s*\(?([0-9a-f]+)")
+
+
+def disassembly(objdump: str, elf: str, funcs: dict[int, str], literals: set[int] | None = None) -> dict[str, dict]:
+    """Per function: frame bytes from its prologue, callees, indirect flag.
+    Addresses of the literal-pool words the code loads go into `literals`."""
     info: dict[str, dict] = {}
     current = None
     head = re.compile(r"^([0-9a-f]+) <([^>]+)>:$")
@@ -138,6 +145,9 @@ def disassembly(objdump: str, elf: str, funcs: dict[int, str]) -> dict[str, dict
         m = insn.match(line)
         if not m:
             continue
+        lit = LITERAL.match(m.group(1))
+        if lit and literals is not None:
+            literals.add(int(lit.group(1), 16))
         text = m.group(1).split("@")[0].strip()
         f = info[current]
         op = text.split()[0] if text else ""
@@ -215,10 +225,73 @@ def vector_targets(objdump: str, elf: str, funcs: dict[int, str], table_addr: in
     return out
 
 
+def load_image(elf: str) -> list[tuple[int, bytes]]:
+    """(address, bytes) of every PT_LOAD segment's file image (32-bit LE ELF)."""
+    data = open(elf, "rb").read()
+    if data[:4] != b"\x7fELF" or data[4] != 1 or data[5] != 1:
+        raise SystemExit(f"footprint: {elf}: not a 32-bit little-endian ELF")
+    phoff = int.from_bytes(data[0x1C:0x20], "little")
+    phentsize = int.from_bytes(data[0x2A:0x2C], "little")
+    phnum = int.from_bytes(data[0x2C:0x2E], "little")
+    segs = []
+    for i in range(phnum):
+        ph = data[phoff + i * phentsize: phoff + (i + 1) * phentsize]
+        p_type, p_offset, _vaddr, p_paddr, p_filesz = (int.from_bytes(ph[k:k + 4], "little") for k in range(0, 20, 4))
+        if p_type == 1 and p_filesz:
+            segs.append((p_paddr, data[p_offset:p_offset + p_filesz]))
+    return segs
+
+
+def address_taken(elf: str, funcs: dict[int, str], literals: set[int],
+                  objects: list[tuple[int, int]]) -> set[str]:
+    """Functions whose Thumb address (addr | 1) is a literal-pool word the code
+    loads, or a word of a data object (the vector table left out): the only
+    candidates of an indirect call, since GCC for Cortex-M materialises
+    function addresses from literal pools or initialised data."""
+    words = set(literals)
+    for lo, hi in objects:
+        words.update(range(lo & ~3, hi, 4))
+    taken = set()
+    for base, blob in load_image(elf):
+        for off in range(0, len(blob) - 3, 4):
+            if base + off not in words:
+                continue
+            word = int.from_bytes(blob[off:off + 4], "little")
+            if word & 1 and (word & ~1) in funcs:
+                taken.add(funcs[word & ~1])
+    return taken
+
+
+def relocated_words(readelf: str, elf: str) -> set[int] | None:
+    """Addresses of the words that hold an absolute address (R_ARM_ABS32),
+    kept in the ELF by the linker's --emit-relocs; None when absent."""
+    text = run([readelf, "-rW", elf])
+    if "R_ARM_" not in text:
+        return None
+    out = set()
+    for line in text.splitlines():
+        parts = line.split()
+        if len(parts) >= 3 and parts[2] == "R_ARM_ABS32":
+            out.add(int(parts[0], 16))
+    return out
+
+
+def data_objects(symtab: str, skip: str) -> list[tuple[int, int]]:
+    """(start, end) of every OBJECT symbol but `skip`."""
+    out = []
+    for line in symtab.splitlines():
+        parts = line.split()
+        if len(parts) >= 8 and parts[3] == "OBJECT" and parts[7] != skip and parts[2].isdigit():
+            start = int(parts[1], 16)
+            out.append((start, start + int(parts[2])))
+    return out
+
+
 class Graph:
-    def __init__(self, frames, calls, indirect, dynamic, exclude):
+    def __init__(self, frames, calls, indirect, dynamic, exclude, indirect_targets=()):
         self.frames, self.calls, self.indirect, self.dynamic = frames, calls, indirect, dynamic
         self.exclude = set(exclude)
+        self.indirect_targets = sorted(indirect_targets)
         self.memo: dict[str, tuple[int | None, list[str]]] = {}
         self.problems: set[str] = set()
 
@@ -233,12 +306,15 @@ class Graph:
         if frame is None:
             self.problems.add(f"no frame size known for {fn}")
             frame = 0
-        if self.indirect.get(fn):
-            self.problems.add(f"indirect call in {fn}")
         if self.dynamic.get(fn):
             self.problems.add(f"dynamic stack in {fn}")
+        callees = set(self.calls.get(fn, ()))
+        if self.indirect.get(fn):
+            if not self.indirect_targets:
+                self.problems.add(f"indirect call in {fn} and no address-taken function")
+            callees |= set(self.indirect_targets)
         best, best_path, unbounded = 0, [], False
-        for callee in sorted(self.calls.get(fn, ())):
+        for callee in sorted(callees):
             if callee in self.exclude:
                 continue
             w, p = self.worst(callee, path + (fn,))
@@ -277,7 +353,8 @@ def main() -> int:
     stack_reserved = secs.get(STACK_SECTION, (0, 0))[0]
 
     funcs, aliases = func_symbols(readelf, args.elf)
-    dis = disassembly(args.objdump, args.elf, funcs)
+    literals: set[int] = set()
+    dis = disassembly(args.objdump, args.elf, funcs, literals)
     for d in dis.values():
         d["calls"] = {aliases.get(c, c) for c in d["calls"]}
     su_frames, ci_edges = gcc_stack_info(args.objs)
@@ -295,13 +372,20 @@ def main() -> int:
     # The naked fatal stub branches (not calls) to the C part on its own stack.
     calls.get(FATAL_STUB, set()).discard(FATAL_C)
 
-    g = Graph(frames, calls, indirect, dynamic, args.exclude)
-    table = next((a for a, n in funcs.items() if n == "auvmpc_vector_table"), None)
     symtab = run([readelf, "-sW", args.elf])
     m = re.search(r"^\s*\d+:\s+([0-9a-f]+)\s+(\d+)\s+OBJECT\s+\S+\s+\S+\s+\S+\s+auvmpc_vector_table$", symtab, re.M)
     vectors = []
+    table = (0, 0)
     if m:
-        vectors = vector_targets(args.objdump, args.elf, funcs, int(m.group(1), 16), int(m.group(2)) // 4)
+        table = (int(m.group(1), 16), int(m.group(1), 16) + int(m.group(2)))
+        vectors = vector_targets(args.objdump, args.elf, funcs, table[0], int(m.group(2)) // 4)
+    relocs = relocated_words(readelf, args.elf)
+    if relocs is not None:
+        # Exact: the words the linker relocated to an address, vector table aside.
+        taken = address_taken(args.elf, funcs, {a for a in relocs if not table[0] <= a < table[1]}, [])
+    else:
+        taken = address_taken(args.elf, funcs, literals, data_objects(symtab, "auvmpc_vector_table"))
+    g = Graph(frames, calls, indirect, dynamic, args.exclude, taken)
     isrs = sorted({v for v in vectors if v not in (THREAD_ROOT, FATAL_STUB)})
     thread, thread_path = g.worst(THREAD_ROOT)
     isr_worst, isr_path = 0, []
@@ -317,7 +401,6 @@ def main() -> int:
     total = None
     if thread is not None and isr_worst is not None:
         total = thread + EXC_FRAME + isr_worst + EXC_FRAME + stub
-    _ = table
 
     linked = all_symbol_names(readelf, args.elf)
     forbidden = sorted(s for s in args.forbid if s in linked)
@@ -336,6 +419,7 @@ def main() -> int:
         "interrupt_handlers": isrs,
         "sections": {n: {"size": s, "addr": a} for n, (s, a) in secs.items()},
         "excluded": sorted(args.exclude),
+        "indirect_call_targets": sorted(taken),
         "problems": sorted(g.problems),
         "su_vs_disassembly_mismatches": [{"function": n, "su": a, "prologue": b} for n, a, b in sorted(mismatches)],
         "forbidden_symbols": forbidden,
@@ -358,6 +442,9 @@ def main() -> int:
     print(f"  fault stack  {fatal} of {FAULT_STACK_BYTES} B")
     if args.exclude:
         print(f"  excluded     {', '.join(sorted(args.exclude))}")
+    if any(indirect.values()):
+        print(f"  indirect     calls through pointers bounded over the address-taken functions: "
+              f"{', '.join(sorted(taken))}")
     for p in sorted(g.problems):
         print(f"  problem      {p}")
 
