@@ -114,8 +114,9 @@ class DoubleLoopMPC:
 class ConventionalMPC:
     """Outer kinematic MPC (C) + inverse dynamics (DESIGN.md, Zhang et al. 2019):
 
-    tau = M (nu_d - nu)/Ts + C(nu_r) nu_r + D(nu_r) nu_r + g(eta), saturated,
-    with nu_r = nu - nu_c when the current is told, else nu_r = nu.
+    tau = M (nu_d - nu)/Ts + C(nu) nu + D(nu) nu + g(eta), saturated.
+
+    It has no current input (as in the paper); ``current_ned`` is ignored.
     """
 
     name = "mpc"
@@ -138,12 +139,11 @@ class ConventionalMPC:
 
     def step(self, t: float, eta, nu, traj: Trajectory, current_ned) -> ControlOutput:
         ref = traj.horizon(t, self.ts, self.np, float(eta[4]))
-        r = self.ctl.step_outer(eta, nu, ref, current_ned)
+        r = self.ctl.step_outer(eta, nu, ref, None)
         nu = np.asarray(nu, dtype=float)
-        nu_r = nu - pl.current_body(eta, current_ned) if current_ned is not None else nu
         p = self.model
         tau = (p.mass_diag * (r.nu_cmd - nu) / self.ts
-               + pl.coriolis_matrix(p, nu_r) @ nu_r + pl.damping_matrix(p, nu_r) @ nu_r + pl.restoring(p, eta))
+               + pl.coriolis_matrix(p, nu) @ nu + pl.damping_matrix(p, nu) @ nu + pl.restoring(p, eta))
         tau = np.clip(tau, -self.tau_max, self.tau_max)
         return ControlOutput(tau=tau, nu_cmd=r.nu_cmd, outer=r.outer, inner=None)
 
@@ -153,12 +153,14 @@ def _model_fields(vehicle: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in dict(vehicle).items() if k in keep}
 
 
-#: TSMC defaults (docs/baselines.md): per-DOF gains in eta coordinates.
+#: TSMC defaults (docs/baselines.md): per-DOF gains in eta coordinates, the
+#: best mean over the three paper scenarios of a 54-point grid
+#: (beta in {0.3, 0.6, 1}, k in {0.1, 0.3, 0.6}, phi in {0.2, 0.5, 1}, p/q in {1.4, 1.7}).
 TSMC_DEFAULTS: dict[str, Any] = {
     "ts": 0.5,
     "beta": [0.6, 0.6, 0.6, 1.0, 1.0],
     "p_over_q": 1.4,
-    "k": [0.05, 0.05, 0.05, 0.1, 0.1],
+    "k": [0.6, 0.6, 0.6, 0.2, 0.2],
     "phi": [0.2, 0.2, 0.2, 0.1, 0.1],
 }
 
@@ -170,8 +172,8 @@ class TerminalSlidingMode:
     s = e + (1/beta) sig(e_dot)^(p/q), 1 < p/q < 2 (Feng, Yu, Man 2002);
     e_ddot_cmd = -beta (q/p) sig(e_dot)^(2 - p/q) - k sat(s/phi);
     nu_dot_cmd = J^-1 (eta_d_ddot + e_ddot_cmd - J_dot nu);
-    tau = M nu_dot_cmd + C(nu_r) nu_r + D(nu_r) nu_r + g(eta), saturated,
-    on the controller's model (nu_r = nu - nu_c when the current is told).
+    tau = M nu_dot_cmd + C(nu) nu + D(nu) nu + g(eta), saturated, on the
+    controller's model. No current input: the switching term absorbs it.
     """
 
     name = "tsmc"
@@ -216,9 +218,8 @@ class TerminalSlidingMode:
         h = 1e-4
         j_dot = (pl.kinematics_j(eta + h * eta_dot) - j) / h
         nu_dot = np.linalg.solve(j, eta_d_ddot + e_ddot - j_dot @ nu)
-        nu_r = nu - pl.current_body(eta, current_ned) if current_ned is not None else nu
         p = self.model
-        tau = (p.mass_diag * nu_dot + pl.coriolis_matrix(p, nu_r) @ nu_r + pl.damping_matrix(p, nu_r) @ nu_r
+        tau = (p.mass_diag * nu_dot + pl.coriolis_matrix(p, nu) @ nu + pl.damping_matrix(p, nu) @ nu
                + pl.restoring(p, eta))
         return ControlOutput(tau=np.clip(tau, -self.tau_max, self.tau_max))
 

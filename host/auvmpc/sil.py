@@ -40,10 +40,8 @@ class RunResult:
 
 def controller_config(scn: Scenario, name: str, mode: str | None) -> dict[str, Any]:
     """The settings a controller gets: host tuning, then the scenario's table, then --mode."""
-    if name == "dlmpc":
-        return tuning.with_mode(tuning.merge(tuning.DLMPC_SETTINGS, scn.controller_settings["dlmpc"]), mode)
-    if name == "mpc":
-        return tuning.with_mode(tuning.merge(tuning.MPC_SETTINGS, scn.controller_settings["mpc"]), mode)
+    if name in ("dlmpc", "mpc"):
+        return tuning.settings_for(mode, scn.controller_settings[name])
     return dict(scn.controller_settings.get(name, {}))
 
 
@@ -76,6 +74,8 @@ def run(scn: Scenario, controller: str, precision: str = "double", seed: int | N
     if not (math.isfinite(duration) and duration > 0):
         raise ScenarioError(f"--duration: expected a positive number of seconds, got {duration!r}")
     told = scn.disturbance.told if told is None else bool(told)
+    if controller != "dlmpc":
+        told = False  # the baselines of DESIGN.md have no current input
     ctl, cfg = build_controller(scn, controller, precision, mode)
     ts = float(ctl.ts)
     ratio = ts / scn.dt

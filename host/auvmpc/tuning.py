@@ -1,8 +1,20 @@
 """Host-side controller configuration: the weights the SIL runs use unless a
-scenario overrides them (docs/results.md explains the choice).
+scenario overrides them. docs/results.md explains the choice.
 
-Ts, horizons and constraints are the paper's and are left to the C library's
-defaults; only weights and the prediction mode are set here.
+Ts, horizons and constraints are the paper's (the C library's defaults) in
+both presets; only the weights and the prediction mode differ.
+
+* ``paper``: the paper's prediction (J frozen at the measurement in the outer
+  loop, C and D frozen in the inner loop) and the paper's outer weights taken
+  as the weight *matrices* Q = 0.01 I, R = I of the condensed cost (the paper's
+  Gamma_y1 = 0.01, Gamma_u1 = 1). Taken literally for the inner loop too, the
+  force increments (in N) would cost 10^4 times more than velocity errors (in
+  m/s) and the vehicle ends metres off (13 m mean error without disturbance,
+  measured), so the inner loop keeps the C library's scaled weights
+  (q = 100 on velocities, 1000 on rates; r = 1e-4 on forces, 1e-3 on moments).
+* ``ltv``: the linear time-varying prediction with weights tuned on the full
+  nonlinear plant: position weight 30, angle weight 10, increment weight 0.3 on
+  linear and 1 on angular velocities (outer); 1000 on every velocity error (inner).
 """
 
 from __future__ import annotations
@@ -10,11 +22,19 @@ from __future__ import annotations
 import copy
 from typing import Any, Mapping
 
-#: Overrides of auvmpc_settings_t for ``dlmpc`` (merged under a scenario's [controller.dlmpc]).
-DLMPC_SETTINGS: dict[str, Any] = {}
+_ONES = [1.0] * 5
 
-#: Overrides for the ``mpc`` baseline's outer loop (its inner loop is not used).
-MPC_SETTINGS: dict[str, Any] = {}
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "outer": {"mode": "paper", "q": [0.01] * 5, "r": _ONES},
+        "inner": {"mode": "paper"},
+    },
+    "ltv": {
+        "outer": {"mode": "ltv", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [0.3, 0.3, 0.3, 1.0, 1.0]},
+        "inner": {"mode": "ltv", "q": [1000.0] * 5},
+    },
+}
+DEFAULT_MODE = "ltv"
 
 
 def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -28,8 +48,13 @@ def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def with_mode(settings: Mapping[str, Any], mode: str | None) -> dict[str, Any]:
-    """Settings with both loops' prediction mode set (None: unchanged)."""
-    if mode is None:
-        return dict(settings)
-    return merge(settings, {"outer": {"mode": mode}, "inner": {"mode": mode}})
+def settings_for(mode: str | None, scenario_table: Mapping[str, Any]) -> dict[str, Any]:
+    """The preset of ``mode`` (None: the default), then the scenario's table on top.
+
+    With an explicit ``mode`` the loops' prediction mode is that one even if the
+    scenario's table names another."""
+    preset = PRESETS[mode or DEFAULT_MODE]
+    out = merge(preset, scenario_table)
+    if mode is not None:
+        out = merge(out, {"outer": {"mode": mode}, "inner": {"mode": mode}})
+    return out

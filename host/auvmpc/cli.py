@@ -1,0 +1,275 @@
+"""Command line: ``python -m auvmpc sil|table|monitor ...``.
+
+User mistakes (unknown names, bad scenario files, bad numbers) print one clear
+line to stderr and exit with status 2; there is no traceback for them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from .controllers import CONTROLLERS, ConfigError
+from .metrics import PAPER_TABLES
+from .scenarios import ScenarioError, builtin_names
+
+PAPER_SCENARIOS = ("paper-none", "paper-current", "paper-random")
+TABLE_NUMBERS = {"paper-none": 2, "paper-current": 3, "paper-random": 4}
+
+
+class UsageError(Exception):
+    """A user mistake: reported without a traceback."""
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return v
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
+    return v
+
+
+def _yes_no(text: str) -> bool:
+    if text.lower() in ("yes", "true", "1"):
+        return True
+    if text.lower() in ("no", "false", "0"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected yes or no, got {text!r}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m auvmpc", description="AUV double-loop MPC: SIL simulator")
+    sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("sil", help="run one scenario with one controller")
+    s.add_argument("--scenario", required=True, help=f"built-in name ({', '.join(builtin_names())}) or a .toml file")
+    s.add_argument("--controller", required=True, choices=CONTROLLERS)
+    s.add_argument("--seed", type=_seed, default=None, help="random seed (default: the scenario's)")
+    s.add_argument("--duration", type=_positive_float, default=None, help="seconds (default: the scenario's)")
+    s.add_argument("--json", metavar="OUT", help="write the run's metrics as JSON (timing goes to OUT.timing.json)")
+    s.add_argument("--plot", metavar="DIR", help="write the figures as PNG into DIR")
+    s.add_argument("--precision", choices=("double", "float"), default="double")
+    s.add_argument("--mode", choices=("paper", "ltv"), default=None,
+                   help="prediction mode of the MPC loops (default: the configured one, ltv)")
+    s.add_argument("--current-told", type=_yes_no, default=None, metavar="yes|no",
+                   help="whether the controller is told the current (default: the scenario's)")
+    t = sub.add_parser("table", help="the paper's Tables 2-4: 3 scenarios x 3 controllers, both modes")
+    t.add_argument("--out", metavar="DIR", default=None, help="write results.json, timing.json and figures here")
+    t.add_argument("--precision", choices=("double", "float"), default="double")
+    t.add_argument("--seed", type=_seed, default=None)
+    t.add_argument("--duration", type=_positive_float, default=None)
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sub.add_parser("monitor", help="telemetry monitor (auvmpc.monitor)", add_help=False)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "monitor":
+        return _monitor(argv[1:])
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "sil":
+            return cmd_sil(args)
+        return cmd_table(args)
+    except (UsageError, ScenarioError, ConfigError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _monitor(argv: list[str]) -> int:
+    try:
+        from . import monitor
+    except ImportError as exc:
+        print(f"error: the telemetry monitor (auvmpc.monitor) is not available: {exc}", file=sys.stderr)
+        return 2
+    rc = monitor.main(argv)
+    return 0 if rc is None else int(rc)
+
+
+def _load(name: str):
+    from . import scenarios
+
+    return scenarios.load(name)
+
+
+def cmd_sil(args) -> int:
+    from . import sil
+
+    scn = _load(args.scenario)
+    r = sil.run(scn, args.controller, precision=args.precision, seed=args.seed, duration=args.duration,
+                mode=args.mode, told=args.current_told)
+    pe = r.metrics["position_error"]
+    print(f"{scn.name} / {r.controller} (mode {r.config['mode']}, {args.precision}, seed {r.config['seed']}, "
+          f"current {'told' if r.config['current_told'] else 'not told'}, {r.config['duration']:g} s)")
+    print(f"  position error after {scn.metric_start:g} s: max {pe['max']:.4f}  min {pe['min']:.4f}  "
+          f"mean {pe['mean']:.4f}  rms {pe['rms']:.4f} m")
+    print(f"  hard-constraint violations: {r.metrics['hard_constraint_violations']['total']}")
+    for loop, q in r.metrics["qp"].items():
+        print(f"  {loop} QP: {q['status']}, iterations mean {q['iterations_mean']:.2f} max {q['iterations_max']}, "
+              f"held {q['held']}")
+    tm = r.timing
+    print(f"  controller step: p50 {tm['step_ms_p50']:.3f} ms, p99 {tm['step_ms_p99']:.3f} ms; "
+          f"wall {tm['wall_s']:.2f} s")
+    if args.json:
+        out = Path(args.json)
+        _write_json(out, r.to_json())
+        _write_json(out.with_suffix(".timing.json"), r.timing)
+        print(f"  wrote {out}")
+    if args.plot:
+        from .plots import plot_runs
+
+        for p in plot_runs([r], args.plot, prefix=f"{scn.name}-{r.controller}"):
+            print(f"  wrote {p}")
+    return 0
+
+
+def _write_json(path: Path, obj: Any) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(obj, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+
+
+def table_runs(scn_name: str) -> list[dict[str, Any]]:
+    """The runs of one paper table: the designed MPC in both modes (and not told
+    the current where there is one), then both baselines."""
+    runs = [{"label": "designed MPC, paper mode", "controller": "dlmpc", "mode": "paper", "told": False,
+             "paper": "dlmpc"},
+            {"label": "designed MPC, ltv mode", "controller": "dlmpc", "mode": "ltv", "told": None, "paper": None}]
+    if scn_name != "paper-none":
+        runs.append({"label": "designed MPC, ltv, not told", "controller": "dlmpc", "mode": "ltv", "told": False,
+                     "paper": None})
+    runs += [{"label": "conventional MPC, paper mode", "controller": "mpc", "mode": "paper", "told": None,
+              "paper": "mpc"},
+             {"label": "conventional MPC, ltv mode", "controller": "mpc", "mode": "ltv", "told": None, "paper": None},
+             {"label": "TSMC", "controller": "tsmc", "mode": None, "told": None, "paper": "tsmc"}]
+    return runs
+
+
+def _progress(i: int, n: int, what: str, enabled: bool) -> None:
+    if not enabled:
+        return
+    width = 30
+    done = int(width * i / n)
+    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n} {what:<44.44}")
+    if i == n:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def cmd_table(args) -> int:
+    from . import sil
+
+    plan = [(s, spec) for s in PAPER_SCENARIOS for spec in table_runs(s)]
+    show = not args.no_progress
+    results: dict[str, list] = {s: [] for s in PAPER_SCENARIOS}
+    scns = {s: _load(s) for s in PAPER_SCENARIOS}
+    t0 = time.perf_counter()
+    for i, (s, spec) in enumerate(plan):
+        _progress(i, len(plan), f"{s} {spec['label']}", show)
+        r = sil.run(scns[s], spec["controller"], precision=args.precision, seed=args.seed, duration=args.duration,
+                    mode=spec["mode"], told=spec["told"])
+        results[s].append((spec, r))
+    _progress(len(plan), len(plan), "done", show)
+    wall = time.perf_counter() - t0
+    print(format_tables(results))
+    targets = check_targets(results)
+    print("\nTargets:")
+    for t in targets:
+        print(f"  [{'ok' if t['met'] else 'MISSED'}] {t['what']}: {t['detail']}")
+    n_paper9 = sum(1 for s in PAPER_SCENARIOS for spec, _ in results[s]
+                   if spec["paper"] is not None)
+    runs_wall = sum(r.timing["wall_s"] for s in PAPER_SCENARIOS for _, r in results[s])
+    print(f"\n{len(plan)} runs in {wall:.1f} s wall ({runs_wall:.1f} s in the simulation loops; "
+          f"the paper's {n_paper9} runs: "
+          f"{sum(r.timing['wall_s'] for s in PAPER_SCENARIOS for spec, r in results[s] if spec['paper']):.1f} s)")
+    if args.out:
+        out = Path(args.out)
+        doc = {"paper": {s: {c: dict(zip(("max", "min", "mean"), v)) for c, v in PAPER_TABLES[s].items()}
+                         for s in PAPER_SCENARIOS},
+               "runs": [dict(label=spec["label"], **r.to_json()) for s in PAPER_SCENARIOS for spec, r in results[s]],
+               "targets": targets}
+        _write_json(out / "results.json", doc)
+        _write_json(out / "timing.json", {"total_wall_s": wall, "runs": [
+            {"scenario": s, "label": spec["label"], **r.timing} for s in PAPER_SCENARIOS for spec, r in results[s]]})
+        from .plots import plot_runs
+
+        for s in PAPER_SCENARIOS:
+            plot_runs([r for _, r in results[s]], out, prefix=s)
+        print(f"wrote {out / 'results.json'}, {out / 'timing.json'} and figures in {out}/")
+    return 0
+
+
+def format_tables(results) -> str:
+    lines = []
+    for s in PAPER_SCENARIOS:
+        lines.append(f"\nTable {TABLE_NUMBERS[s]} ({s}): position error after 20 s, m")
+        lines.append(f"  {'method':<30} {'ours max':>9} {'min':>8} {'mean':>8}   {'paper max':>9} {'min':>8} "
+                     f"{'mean':>8}  {'mean ratio':>10}")
+        for spec, r in results[s]:
+            pe = r.metrics["position_error"]
+            row = f"  {spec['label']:<30} {pe['max']:9.4f} {pe['min']:8.4f} {pe['mean']:8.4f}"
+            paper = PAPER_TABLES[s].get(spec["paper"]) if spec["paper"] else None
+            if spec["paper"] is None:
+                paper = PAPER_TABLES[s][spec["controller"]]
+                row += f"   {'':>27}  {pe['mean'] / paper[2]:10.3f}"
+            elif paper:
+                row += f"   {paper[0]:9.4f} {paper[1]:8.4f} {paper[2]:8.4f}  {pe['mean'] / paper[2]:10.3f}"
+            lines.append(row)
+    return "\n".join(lines)
+
+
+def check_targets(results) -> list[dict[str, Any]]:
+    """The issue's targets, each with whether it is met and the numbers."""
+    out = []
+
+    def get(s, label):
+        for spec, r in results[s]:
+            if spec["label"] == label:
+                return r.metrics["position_error"]["mean"]
+        return None
+
+    paper_mean = {s: PAPER_TABLES[s]["dlmpc"][2] for s in PAPER_SCENARIOS}
+    ratios = {s: get(s, "designed MPC, paper mode") / paper_mean[s] for s in PAPER_SCENARIOS}
+    out.append({"what": "paper mode (not told the current, as in the paper): mean error within 2x of the "
+                        "paper's (ratio in [0.5, 2])",
+                "met": all(0.5 <= v <= 2.0 for v in ratios.values()),
+                "detail": ", ".join(f"{s} {v:.2f}" for s, v in ratios.items())})
+    ltv = {s: get(s, "designed MPC, ltv mode") / paper_mean[s] for s in PAPER_SCENARIOS}
+    out.append({"what": "ltv mode: mean error at most a tenth of the paper's",
+                "met": all(v <= 0.1 for v in ltv.values()),
+                "detail": ", ".join(f"{s} {v:.3f}" for s, v in ltv.items())})
+    nt = {s: get(s, "designed MPC, ltv, not told") / paper_mean[s] for s in PAPER_SCENARIOS[1:]}
+    out.append({"what": "ltv mode, not told the current: at or below the paper's mean error",
+                "met": all(v <= 1.0 for v in nt.values()),
+                "detail": ", ".join(f"{s} {v:.3f}" for s, v in nt.items())})
+    for s in PAPER_SCENARIOS[1:]:
+        for mine, mpc in (("designed MPC, paper mode", "conventional MPC, paper mode"),
+                          ("designed MPC, ltv mode", "conventional MPC, ltv mode"),
+                          ("designed MPC, ltv, not told", "conventional MPC, ltv mode")):
+            ours = get(s, mine)
+            base = {lbl: get(s, lbl) for lbl in (mpc, "TSMC")}
+            out.append({"what": f"{s}: {mine} beats both baselines on mean error",
+                        "met": all(ours < v for v in base.values()),
+                        "detail": f"ours {ours:.4f} m, " + ", ".join(f"{k} {v:.4f} m" for k, v in base.items())})
+    viol = sum(r.metrics["hard_constraint_violations"]["total"] for s in PAPER_SCENARIOS for _, r in results[s])
+    out.append({"what": "no hard-constraint violation in any run", "met": viol == 0, "detail": f"{viol} violations"})
+    return out
