@@ -48,6 +48,7 @@ typedef struct {
 #define AUVMPC_DC_PRIORITY_HIGHEST 0
 #define AUVMPC_DC_PRIORITY_HIGH 8
 #define AUVMPC_DC_PRIORITY_MEDIUM 16
+#define AUVMPC_DC_PRIORITY_LOW 24
 #define AUVMPC_DC_PRIORITY_LOWEST 31
 
 /** Largest payload of a transfer handled here, bytes. */
