@@ -1144,6 +1144,7 @@ static void app_on_command_long(const mavlink_message_t *m)
 {
     mavlink_command_long_t c;
     uint8_t res;
+    uint32_t reply = UINT32_MAX;
     mavlink_msg_command_long_decode(m, &c);
     if (!app_for_us(c.target_system, c.target_component)) {
         return;
@@ -1159,32 +1160,34 @@ static void app_on_command_long(const mavlink_message_t *m)
         res = app_cmd_pause(c.param1);
         break;
     case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
-        app_send_autopilot_version();
+        reply = MAVLINK_MSG_ID_AUTOPILOT_VERSION;
         res = MAV_RESULT_ACCEPTED;
         break;
     case MAV_CMD_REQUEST_MESSAGE:
-        res = MAV_RESULT_ACCEPTED;
-        if (c.param1 == (float)MAVLINK_MSG_ID_AUTOPILOT_VERSION) {
-            app_send_autopilot_version();
-        } else if (c.param1 == (float)MAVLINK_MSG_ID_HEARTBEAT) {
-            app_send_heartbeat();
-        } else if (c.param1 == (float)MAVLINK_MSG_ID_SYS_STATUS) {
-            app_send_sys_status();
-        } else if (c.param1 == (float)MAVLINK_MSG_ID_MISSION_CURRENT) {
-            app_send_mission_current();
-        } else if (c.param1 == (float)MAVLINK_MSG_ID_AUVMPC_LINK_STATS) {
-            app_send_link_stats();
-        } else if (c.param1 == (float)MAVLINK_MSG_ID_AUVMPC_MPC_STATUS) {
-            app_send_mpc_status();
-        } else {
-            res = MAV_RESULT_DENIED;
-        }
+        reply = c.param1 >= 0.0f && c.param1 < 65536.0f ? (uint32_t)c.param1 : UINT32_MAX;
+        res = (reply == MAVLINK_MSG_ID_AUTOPILOT_VERSION || reply == MAVLINK_MSG_ID_HEARTBEAT ||
+               reply == MAVLINK_MSG_ID_SYS_STATUS || reply == MAVLINK_MSG_ID_MISSION_CURRENT ||
+               reply == MAVLINK_MSG_ID_AUVMPC_LINK_STATS || reply == MAVLINK_MSG_ID_AUVMPC_MPC_STATUS)
+                  ? MAV_RESULT_ACCEPTED
+                  : MAV_RESULT_DENIED;
         break;
     default:
         res = MAV_RESULT_UNSUPPORTED;
         break;
     }
     app_ack(m, c.command, res);
+    /* The requested message follows its acknowledgement. */
+    if (res == MAV_RESULT_ACCEPTED) {
+        switch (reply) {
+        case MAVLINK_MSG_ID_AUTOPILOT_VERSION: app_send_autopilot_version(); break;
+        case MAVLINK_MSG_ID_HEARTBEAT: app_send_heartbeat(); break;
+        case MAVLINK_MSG_ID_SYS_STATUS: app_send_sys_status(); break;
+        case MAVLINK_MSG_ID_MISSION_CURRENT: app_send_mission_current(); break;
+        case MAVLINK_MSG_ID_AUVMPC_LINK_STATS: app_send_link_stats(); break;
+        case MAVLINK_MSG_ID_AUVMPC_MPC_STATUS: app_send_mpc_status(); break;
+        default: break;
+        }
+    }
 }
 
 static void app_on_command_int(const mavlink_message_t *m)
@@ -1526,5 +1529,8 @@ void auvmpc_app_shutdown(void)
     app.running = false;
     app_zero_tau();
     app_output();
+    if (app.keyed) {
+        app_store_save(); /* keep the signing clock: replays from before stay stale */
+    }
     app_statustext(MAV_SEVERITY_NOTICE, "auvmpc-fw shutting down");
 }
