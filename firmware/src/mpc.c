@@ -184,6 +184,7 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
     s->inner.n_soft_steps = AUVMPC_SOFT_STEPS_MAX < AUVMPC_MPC_DEFAULT_SOFT_STEPS ? AUVMPC_SOFT_STEPS_MAX
                                                                                   : AUVMPC_MPC_DEFAULT_SOFT_STEPS;
     s->use_restoring = true;
+    s->inner_disc = AUVMPC_DISC_EULER;
     s->warm_start = true;
     s->qp = auvmpc_qp_settings_default();
 }
@@ -257,6 +258,9 @@ auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
         return err;
     }
     if (!(s->ts > 0) || s->ts > AUVMPC_MPC_TS_MAX) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (s->inner_disc != AUVMPC_DISC_EULER && s->inner_disc != AUVMPC_DISC_TUSTIN) {
         return AUVMPC_ERR_SETTING;
     }
     if (s->qp.max_iter < 0 || s->qp.primal_tol < 0 || s->qp.dual_tol < 0 || s->qp.pivot_tol < 0) {
@@ -452,20 +456,96 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
 
 /* ------------------------------------------------------------ inner loop */
 
-/* A = I - Ts M^-1 (C(v) + D(v)) for the linearisation velocity v. */
-static void auvmpc_mpc_inner_a(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N], auvmpc_real_t a[N * N])
+/* Solve P X = R in place for the 5 x 5 matrix P (destroyed) and the 5 x ncol
+ * matrix R (row-major, leading dimension ncol), Gaussian elimination with
+ * partial pivoting. P = I + Ts/2 M^-1 (C + D) is always nonsingular: M^-1/2 P
+ * M^1/2 has the positive definite symmetric part I + Ts/2 M^-1/2 D M^-1/2. */
+static void auvmpc_mpc_solve5(auvmpc_real_t p[N * N], auvmpc_real_t *rhs, int ncol)
+{
+    int col;
+    int r;
+    int k;
+    for (col = 0; col < N; ++col) {
+        int piv = col;
+        for (r = col + 1; r < N; ++r) {
+            if (AUVMPC_FABSR(p[r * N + col]) > AUVMPC_FABSR(p[piv * N + col])) {
+                piv = r;
+            }
+        }
+        if (piv != col) {
+            for (k = 0; k < N; ++k) {
+                const auvmpc_real_t t = p[col * N + k];
+                p[col * N + k] = p[piv * N + k];
+                p[piv * N + k] = t;
+            }
+            for (k = 0; k < ncol; ++k) {
+                const auvmpc_real_t t = rhs[col * ncol + k];
+                rhs[col * ncol + k] = rhs[piv * ncol + k];
+                rhs[piv * ncol + k] = t;
+            }
+        }
+        for (r = 0; r < N; ++r) {
+            auvmpc_real_t factor;
+            if (r == col || p[r * N + col] == 0) {
+                continue;
+            }
+            factor = p[r * N + col] / p[col * N + col];
+            for (k = col; k < N; ++k) {
+                p[r * N + k] -= factor * p[col * N + k];
+            }
+            for (k = 0; k < ncol; ++k) {
+                rhs[r * ncol + k] -= factor * rhs[col * ncol + k];
+            }
+        }
+    }
+    for (r = 0; r < N; ++r) {
+        const auvmpc_real_t inv = 1 / p[r * N + r];
+        for (k = 0; k < ncol; ++k) {
+            rhs[r * ncol + k] *= inv;
+        }
+    }
+}
+
+/* The inner model over one sample, linearised at the velocity v:
+ * nu_r(k+1) = A nu_r(k) + B (tau(k) - g). Euler: A = I - Ts K, B = Ts M^-1;
+ * Tustin: A = (I + Ts/2 K)^-1 (I - Ts/2 K), B = (I + Ts/2 K)^-1 Ts M^-1,
+ * K = M^-1 (C(v) + D(v)). */
+static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N], auvmpc_real_t a[N * N],
+                                   auvmpc_real_t bm[N * N])
 {
     auvmpc_real_t c[N * N];
     auvmpc_real_t dmp[N * N];
     const auvmpc_real_t ts = ctl->settings.ts;
+    const bool tustin = ctl->settings.inner_disc == AUVMPC_DISC_TUSTIN;
+    const auvmpc_real_t h = tustin ? ts / 2 : ts;
     int r;
     int k;
     auvmpc_model_c(&ctl->vehicle, v, c);
     auvmpc_model_d(&ctl->vehicle, v, dmp);
     for (r = 0; r < N; ++r) {
-        const auvmpc_real_t tm = ts * ctl->cache.minv[r];
+        const auvmpc_real_t hm = h * ctl->cache.minv[r];
         for (k = 0; k < N; ++k) {
-            a[r * N + k] = (r == k ? AUVMPC_R(1.0) : AUVMPC_R(0.0)) - tm * (c[r * N + k] + dmp[r * N + k]);
+            const auvmpc_real_t eye = r == k ? AUVMPC_R(1.0) : AUVMPC_R(0.0);
+            const auvmpc_real_t hk = hm * (c[r * N + k] + dmp[r * N + k]);
+            a[r * N + k] = eye - hk;
+            bm[r * N + k] = eye * ts * ctl->cache.minv[r];
+            c[r * N + k] = eye + hk; /* reused: I + Ts/2 K */
+        }
+    }
+    if (tustin) {
+        auvmpc_real_t rhs[N * 2 * N];
+        for (r = 0; r < N; ++r) {
+            for (k = 0; k < N; ++k) {
+                rhs[r * 2 * N + k] = a[r * N + k];
+                rhs[r * 2 * N + N + k] = bm[r * N + k];
+            }
+        }
+        auvmpc_mpc_solve5(c, rhs, 2 * N);
+        for (r = 0; r < N; ++r) {
+            for (k = 0; k < N; ++k) {
+                a[r * N + k] = rhs[r * 2 * N + k];
+                bm[r * N + k] = rhs[r * 2 * N + N + k];
+            }
         }
     }
 }
@@ -481,9 +561,10 @@ static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t 
 
 /*
  * Inner prediction, step i = 0..np-1 (docs/mpc.md):
- *   nu_r(k+i+1) = A_i nu_r(k+i) + Ts M^-1 (tau(k-1) + sum_{j <= min(i,nc-1)} dtau_j - g_i)
+ *   nu_r(k+i+1) = A_i nu_r(k+i) + B_i (tau(k-1) + sum_{j <= min(i,nc-1)} dtau_j - g_i)
  * A_i at the measured nu_r (paper, and ltv at i = 0) or at the planned
- * velocity nu_d(k+i) - nu_c (ltv). Gamma_{i+1} = A_i Gamma_i + Ts M^-1 [diag(s) .. 0].
+ * velocity nu_d(k+i) - nu_c (ltv). Gamma_{i+1} = A_i Gamma_i + B_i [diag(s) .. 0]
+ * (A_i, B_i from auvmpc_mpc_inner_model).
  */
 static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
@@ -493,7 +574,6 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     const int np_outer = ctl->settings.outer.np;
     const int nc_outer = ctl->settings.outer.nc;
     const bool ltv = ls->mode == AUVMPC_PRED_LTV;
-    const auvmpc_real_t ts = ctl->settings.ts;
     const int nz = N * ls->nc;
     auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
     auvmpc_real_t phi[N];
@@ -503,6 +583,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     auvmpc_real_t target[N];
     auvmpc_real_t q_last[N];
     auvmpc_real_t a[N * N];
+    auvmpc_real_t bm[N * N];
     auvmpc_real_t g[N];
     auvmpc_real_t forcing[N];
     auvmpc_condense_t cd;
@@ -519,7 +600,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         q_last[d] = ls->q[d] + ls->q_terminal[d];
     }
     auvmpc_mpc_copy(phi, nu_r0, N);
-    auvmpc_mpc_inner_a(ctl, nu_r0, a); /* step 0, and every step in paper mode */
+    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm); /* step 0, and every step in paper mode */
     if (ctl->settings.use_restoring) {
         auvmpc_model_g(&ctl->vehicle, in->eta, g);
     } else {
@@ -531,13 +612,18 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         if (ltv && i > 0) {
             /* Linearise at the velocity planned for k+i, which is also the
              * target of output i (set at the end of the previous pass). */
-            auvmpc_mpc_inner_a(ctl, target, a);
+            auvmpc_mpc_inner_model(ctl, target, a, bm);
             if (ctl->settings.use_restoring) {
                 auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
             }
         }
         for (d = 0; d < N; ++d) {
-            forcing[d] = ts * ctl->cache.minv[d] * (ctl->tau_prev[d] - g[d]);
+            auvmpc_real_t acc = 0;
+            int k;
+            for (k = 0; k < N; ++k) {
+                acc += bm[d * N + k] * (ctl->tau_prev[k] - g[k]);
+            }
+            forcing[d] = acc;
         }
         /* phi <- A phi + forcing; Gamma <- A Gamma, one column at a time. */
         for (d = 0; d < N; ++d) {
@@ -564,7 +650,13 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         }
         for (col = 0; col < blocks; ++col) {
             for (d = 0; d < N; ++d) {
-                gamma[d * nz + col * N + d] += ts * ctl->cache.minv[d] * ls->du_max[d];
+                int k;
+                for (k = 0; k < N; ++k) {
+                    const auvmpc_real_t bk = bm[d * N + k];
+                    if (bk != 0) { /* B is diagonal with Euler */
+                        gamma[d * nz + col * N + k] += bk * ls->du_max[k];
+                    }
+                }
             }
         }
         if (ltv) {

@@ -150,6 +150,8 @@ static void test_settings_errors(void **state)
     assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_NONFINITE);
     s = s0; s.outer.mode = (auvmpc_pred_mode_t)7;
     assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.inner_disc = (auvmpc_disc_t)5;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
     s = s0; s.qp.max_iter = -1;
     assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
     /* Absent bounds (+-AUVMPC_QP_INF) are accepted. */

@@ -161,7 +161,16 @@ def outer_predict(eta, nu_prev, dnu, ref, mode, ts):
     return y
 
 
-def inner_predict(nu_r0, tau_prev, dtau, lin, g, ts):
+def inner_discrete(v, ts, disc):
+    """(A, B) of the inner model over one sample at velocity v: explicit Euler or Tustin."""
+    k = np.diag(1 / M_DIAG) @ (c_matrix(v) + d_matrix(v))
+    if disc == "euler":
+        return np.eye(5) - ts * k, ts * np.diag(1 / M_DIAG)
+    lhs = np.eye(5) + ts / 2 * k
+    return np.linalg.solve(lhs, np.eye(5) - ts / 2 * k), np.linalg.solve(lhs, ts * np.diag(1 / M_DIAG))
+
+
+def inner_predict(nu_r0, tau_prev, dtau, lin, g, ts, disc="euler"):
     """Outputs nu_r(k+1..k+Np) of the inner model; lin[i], g[i]: linearisation velocity and restoring term."""
     np_, nc = lin.shape[0], dtau.shape[0]
     y = np.zeros((np_, 5))
@@ -170,8 +179,8 @@ def inner_predict(nu_r0, tau_prev, dtau, lin, g, ts):
     for i in range(np_):
         if i < nc:
             tau = tau + dtau[i]
-        a = np.eye(5) - ts * np.diag(1 / M_DIAG) @ (c_matrix(lin[i]) + d_matrix(lin[i]))
-        x = a @ x + ts * (tau - g[i]) / M_DIAG
+        a, b = inner_discrete(lin[i], ts, disc)
+        x = a @ x + b @ (tau - g[i])
         y[i] = x
     return y
 
@@ -239,10 +248,11 @@ def test_outer_condensing_matches_simulation(mode, vc):
         np.testing.assert_allclose(lhs * scale, want, atol=1e-12)
 
 
+@pytest.mark.parametrize("disc", ["euler", "tustin"])
 @pytest.mark.parametrize("mode,vc", CASES)
-def test_inner_condensing_matches_simulation(mode, vc):
+def test_inner_condensing_matches_simulation(mode, vc, disc):
     np_, nc, ts, nsoft, nco = 16, 3, 0.5, 4, 4
-    raw = Raw("double", {"ts": ts, "outer": {"nc": nco},
+    raw = Raw("double", {"ts": ts, "outer": {"nc": nco}, "inner_disc": {"euler": 0, "tustin": 1}[disc],
                          "inner": {"np": np_, "nc": nc, "mode": mode, "n_soft_steps": nsoft,
                                    "q_terminal": [5, 4, 3, 2, 1]}})
     rng = np.random.default_rng(2)
@@ -271,7 +281,7 @@ def test_inner_condensing_matches_simulation(mode, vc):
             theta = eta[3] if (mode == "paper" or i == 0) else ref[i - 1, 3]
             g[i, 3] = W_GML * np.sin(theta)
         def predict(d, nur0=nu - nuc0, lin=lin, g=g):
-            return inner_predict(nur0, tau_prev, d, lin, g, ts)
+            return inner_predict(nur0, tau_prev, d, lin, g, ts, disc)
 
         y0, su = condense(predict, nc, loop["du"])
         h, f = expected_qp(y0, su, targets, loop)
@@ -383,3 +393,18 @@ def test_bad_reference_raises_and_keeps_state():
     out = ctl.ffi.new("auvmpc_output_t *")
     assert ctl.lib.auvmpc_controller_step(ctl.cdata, ctl._in, out) == -3  # AUVMPC_ERR_NONFINITE
     assert bytes(ctl.ffi.buffer(ctl.cdata)) == before
+
+
+def test_euler_prediction_diverges_at_speed_tustin_does_not():
+    """At 1.5 m/s surge the Euler-discretised inner model (eq. 32) is unstable with
+    Ts = 0.5 s: its condensed Hessian explodes over 40 steps; Tustin's stays bounded."""
+    peaks = {}
+    for disc in (0, 1):
+        raw = Raw("double", {"inner_disc": disc, "inner": {"mode": "paper"}})
+        raw.fill([0, 0, 0, 0, 0], [1.5, 0.2, 0.1, 0, 0], spiral(0.5 * np.arange(1, 41)))
+        peaks[disc] = np.abs(raw.build_inner([1.5, 0.2, 0.1, 0, 0])["H"]).max()
+    radius = max(abs(np.linalg.eigvals(inner_discrete(np.array([1.5, 0.2, 0.1, 0, 0]), 0.5, d)[0])).max()
+                 for d in ("euler",))
+    assert radius > 1.0
+    assert abs(np.linalg.eigvals(inner_discrete(np.array([1.5, 0.2, 0.1, 0, 0]), 0.5, "tustin")[0])).max() < 1.0
+    assert peaks[0] > 1e4 * peaks[1]

@@ -38,6 +38,18 @@ typedef enum {
     AUVMPC_PRED_LTV = 1    /**< J along the reference attitude, C, D along the velocity command */
 } auvmpc_pred_mode_t;
 
+/** How the inner loop's continuous model M nu_r_dot = tau - (C + D) nu_r - g
+ *  is discretised over one sample (docs/mpc.md, "Discretisation"). */
+typedef enum {
+    /** Explicit Euler, the paper's eq. (32) with Ts in place:
+     *  A = I - Ts M^-1 (C+D), B = Ts M^-1. Unstable for this vehicle once the
+     *  linearisation surge speed exceeds about 0.9 m/s (docs/mpc.md). */
+    AUVMPC_DISC_EULER = 0,
+    /** Trapezoidal (Tustin): A = (I + Ts/2 K)^-1 (I - Ts/2 K),
+     *  B = (I + Ts/2 K)^-1 Ts M^-1, K = M^-1 (C+D). Stable at every speed. */
+    AUVMPC_DISC_TUSTIN = 1
+} auvmpc_disc_t;
+
 /** Settings of one loop. All vectors are per degree of freedom. */
 typedef struct {
     int np;                                 /**< prediction horizon, 1..AUVMPC_NP_MAX */
@@ -62,6 +74,7 @@ typedef struct {
     auvmpc_loop_settings_t outer;  /**< kinematic loop: output eta, input nu */
     auvmpc_loop_settings_t inner;  /**< dynamic loop: output nu_r, input tau */
     bool use_restoring;            /**< inner prediction includes g(eta) as a known term */
+    auvmpc_disc_t inner_disc;      /**< discretisation of the inner model */
     bool warm_start;               /**< start each QP from the previous active set */
     auvmpc_qp_settings_t qp;       /**< QP solver settings (both loops) */
 } auvmpc_settings_t;
