@@ -69,6 +69,33 @@ static void test_matrix_is_consistent_with_geometry(void **state)
     }
 }
 
+/* The minimum-norm solution has no component in the null space of B. For
+ * the default layout the null space is known by hand: the horizontal front
+ * pair against the aft pair, and each vertical pair port against starboard. */
+static void test_pseudo_inverse_is_minimum_norm(void **state)
+{
+    static const double null_space[3][NT] = {
+        {1.0, 1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0},
+        {0.0, 0.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0},
+        {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, -1.0},
+    };
+    auvmpc_alloc_t a;
+    int v, i, k;
+    (void)state;
+    init_default(&a);
+    for (v = 0; v < 3; ++v) {
+        for (i = 0; i < ND; ++i) {
+            double bn = 0.0, pn = 0.0;
+            for (k = 0; k < NT; ++k) {
+                bn += (double)a.b[i * NT + k] * null_space[v][k];      /* B n = 0: it is a null vector */
+                pn += (double)a.b_pinv[k * ND + i] * null_space[v][k]; /* n' B+ = 0: B+ is orthogonal to it */
+            }
+            assert_true(fabs(bn) < tol());
+            assert_true(fabs(pn) < tol());
+        }
+    }
+}
+
 static void test_inside_envelope_is_reproduced(void **state)
 {
     auvmpc_alloc_t a;
@@ -359,6 +386,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_matrix_is_consistent_with_geometry),
+        cmocka_unit_test(test_pseudo_inverse_is_minimum_norm),
         cmocka_unit_test(test_inside_envelope_is_reproduced),
         cmocka_unit_test(test_minimum_norm_has_no_roll_moment),
         cmocka_unit_test(test_outside_envelope_keeps_direction),

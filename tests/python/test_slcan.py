@@ -263,3 +263,57 @@ def test_feed_bad_arguments():
     assert lib.auvmpc_slcan_init(s, False) == OK
     assert lib.auvmpc_slcan_feed(s, ord("O"), ffi.NULL, reply, n, ev) == lib.AUVMPC_ERR_NULL
     assert lib.auvmpc_slcan_init(ffi.NULL, False) == lib.AUVMPC_ERR_NULL
+
+
+# ------------------------------------------- the whole chain, as in HIL
+
+
+def test_dronecan_over_python_can_both_ways(link):
+    """What hil_sim and the firmware do: esc.Status frames built by `dronecan`
+    go out through python-can and arrive through the C SLCAN parser in the C
+    DroneCAN receiver; a RawCommand published by the C code goes out through
+    the C SLCAN formatter and is decoded by `dronecan` from python-can."""
+    import dronecan
+    from dronecan import transport
+
+    bus, adapter = link
+    status_type = dronecan.uavcan.equipment.esc.Status
+    rx = ffi.new("auvmpc_dc_rx_t *")
+    assert lib.auvmpc_dc_rx_init(rx, 10) == OK
+    assert lib.auvmpc_dc_rx_subscribe(rx, 1034, False, status_type.get_data_type_signature(), 14) == OK
+    out = ffi.new("auvmpc_dc_transfer_t *")
+    outcome = ffi.new("auvmpc_dc_rx_outcome_t *")
+    decoded = ffi.new("auvmpc_dc_esc_status_t *")
+    for esc in range(8):
+        msg = status_type(error_count=0, voltage=16.0, current=1.5 + esc, temperature=300.0,
+                          rpm=100 * esc - 350, power_rating_pct=10, esc_index=esc)
+        t = transport.Transfer(transfer_id=esc, source_node_id=20 + esc, payload=msg, transfer_priority=16)
+        for f in t.to_frames():
+            bus.send(can.Message(arbitration_id=f.message_id, is_extended_id=True, data=bytes(f.bytes)))
+        for _ in t.to_frames():
+            can_id, data = wait_frame(adapter)
+            frame = ffi.new("auvmpc_can_frame_t *", {"id": can_id, "len": len(data), "data": list(data)})
+            assert lib.auvmpc_dc_rx_accept(rx, frame, 0, out, outcome) == OK
+        assert outcome[0] == lib.AUVMPC_DC_RX_TRANSFER
+        assert lib.auvmpc_dc_esc_status_decode(out.payload, out.len, decoded) == OK
+        assert (decoded.esc_index, decoded.rpm, decoded.current) == (esc, 100 * esc - 350, 1.5 + esc)
+        assert out.id.source_node == 20 + esc
+    assert rx.stats.transfers == 8 and rx.stats.frames == 24
+
+    tx = ffi.new("auvmpc_dc_tx_t *")
+    assert lib.auvmpc_dc_tx_init(tx, 10) == OK
+    cmds = [0, 300, -300, 8191, -8192, 1234, -4321, 77]
+    frames = ffi.new("auvmpc_can_frame_t[10]")
+    n = ffi.new("size_t *")
+    assert lib.auvmpc_dc_publish_raw_command(tx, ffi.new("int16_t[]", cmds), 8, 8, frames, n) == OK
+    for i in range(n[0]):
+        adapter.send(c_format(frames[i].id, bytes(ffi.buffer(frames[i].data, frames[i].len))))
+    manager = transport.TransferManager()
+    result = None
+    while result is None:
+        msg = bus.recv(timeout=5.0)
+        assert msg is not None
+        result = manager.receive_frame(transport.Frame(msg.arbitration_id, msg.data))
+    t = transport.Transfer()
+    t.from_frames(result)
+    assert list(t.payload.cmd) == cmds and t.source_node_id == 10 and t.transfer_priority == 8
