@@ -25,10 +25,10 @@ from auvmpc.monitor import load_dialect
 REPO = Path(__file__).resolve().parents[2]
 FW = REPO / "build" / "posix" / "auvmpc-fw"
 
-load_dialect()
+mavlink = load_dialect()  # the generated auvmpc dialect module: common.xml plus the project's messages
 from pymavlink import mavutil  # noqa: E402  (after the dialect is registered)
 
-mavlink = mavutil.mavlink
+mavutil.set_dialect("auvmpc")
 NAN21 = [math.nan] + [0.0] * 20
 
 
