@@ -221,8 +221,15 @@ def test_one_controller_step_matches_host_float_build(board):
         np.testing.assert_allclose(tau, host.tau, rtol=2e-3, atol=0.01)
         assert int(f["step_insns"]) > 0
         assert int(f["stack_used"]) < 4096
-    # Parity aside, the cost is reported so that it can be tracked.
-    print(f"\nmps2-an386: one controller step = {f['step_insns']} instructions, "
+    # The parts timed apart (cold solves) add up to about one step.
+    prof = fields(board.ask(0, "mpcprof", timeout=30))
+    parts = {k: int(v) for k, v in prof.items() if k.endswith("_insns")}
+    assert set(parts) == {"outer_build_insns", "outer_solve_insns", "inner_build_insns", "inner_solve_insns"}
+    assert all(v > 0 for v in parts.values())
+    assert 0.5 < sum(parts.values()) / int(f["step_insns"]) < 2.0
+    assert int(prof["outer_n"]) == 5 * ctl.settings["outer"]["nc"]
+    print(f"\nmps2-an386: one controller step = {f['step_insns']} instructions "
+          f"({', '.join(f'{k[:-6]} {v}' for k, v in parts.items())}), "
           f"stack painted {f['stack_used']} B, controller {f['ctl_bytes']} B")
 
 
@@ -262,7 +269,7 @@ def test_fault_is_reported_and_halts(board, elf, kind):
     if kind == "bus":
         assert f["bfar"] == "0x60000000"
     if kind == "stack":
-        assert int(f["stack_used"]) > 4096
+        assert int(f["stack_used"]) > 4000  # the whole 4 KiB stack
     # The same report on the console, and the board answers no more.
     deadline = time.monotonic() + 5
     while "AUVMPC-HALT" not in board.console() and time.monotonic() < deadline:

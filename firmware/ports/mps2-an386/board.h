@@ -157,7 +157,7 @@ size_t auvmpc_board_stack_size(void);
 /**
  * Deepest main-stack use since reset, bytes: the reset handler paints the
  * stack with a pattern and this scans for the first overwritten word.
- * Cost: O(stack size / 4) reads, at most 2048. Memory: none.
+ * Cost: O(stack size / 4) reads, at most 1024. Memory: none.
  */
 size_t auvmpc_board_stack_used(void);
 

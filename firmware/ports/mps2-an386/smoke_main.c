@@ -13,6 +13,8 @@
  *   fpu               -> a float computation done on the FPU (sqrtf -> vsqrt)
  *   mpc               -> one call of auvmpc_controller_step() on the paper's
  *                        scenario, with its cost in cycles and instructions
+ *   mpcprof           -> the same step's parts timed apart (after one "mpc"):
+ *                        outer QP build, outer solve, inner build, inner solve
  *   store <text>, load -> raw storage round trip (board.h)
  *   psave <text>, pload -> parameter image through hal.h (two-page, CRC)
  *   ptorn             -> damage the newest image page as an interrupted save
@@ -123,6 +125,95 @@ static void auvmpc_smoke_reference(float t, auvmpc_real_t row[AUVMPC_NDOF])
     row[4] = atan2f(dy, dx);
 }
 
+static void auvmpc_smoke_input(auvmpc_input_t *in)
+{
+    int i;
+    const float ts = auvmpc_smoke_ctl.settings.ts;
+    const int np = auvmpc_smoke_ctl.settings.outer.np;
+    for (i = 0; i < np; ++i) {
+        auvmpc_smoke_reference(ts * (float)(auvmpc_smoke_k + (uint32_t)i + 1u),
+                               &auvmpc_smoke_ref[i * AUVMPC_NDOF]);
+    }
+    for (i = 0; i < AUVMPC_NDOF; ++i) {
+        in->eta[i] = 0.0f;
+        in->nu[i] = 0.0f;
+    }
+    in->eta[1] = 5.0f;
+    in->current_known = false;
+    in->current_ned[0] = 0.0f;
+    in->current_ned[1] = 0.0f;
+    in->current_ned[2] = 0.0f;
+    in->eta_ref = auvmpc_smoke_ref;
+}
+
+static auvmpc_real_t auvmpc_smoke_sol[AUVMPC_QP_NV_MAX];
+static auvmpc_qp_info_t auvmpc_smoke_info;
+static auvmpc_real_t auvmpc_smoke_nu_cmd[AUVMPC_NDOF];
+
+/* One part of the step: build (cycles in *build), then a cold solve. */
+static void auvmpc_smoke_prof_part(auvmpc_fmt_t *f, const char *name, uint64_t build_cycles)
+{
+    uint64_t c0 = auvmpc_board_cycles();
+    auvmpc_err_t err = auvmpc_qp_solve(&auvmpc_smoke_ctl.qp_prob, &auvmpc_smoke_ctl.settings.qp, NULL, 0,
+                                       &auvmpc_smoke_ctl.qp_work, auvmpc_smoke_sol, &auvmpc_smoke_info);
+    uint64_t c1 = auvmpc_board_cycles();
+    auvmpc_fmt_char(f, ' ');
+    auvmpc_fmt_str(f, name);
+    auvmpc_fmt_str(f, "_n=");
+    auvmpc_fmt_i32(f, (int32_t)auvmpc_smoke_ctl.qp_prob.n);
+    auvmpc_fmt_char(f, ' ');
+    auvmpc_fmt_str(f, name);
+    auvmpc_fmt_str(f, "_m=");
+    auvmpc_fmt_i32(f, (int32_t)auvmpc_smoke_ctl.qp_prob.m);
+    auvmpc_fmt_char(f, ' ');
+    auvmpc_fmt_str(f, name);
+    auvmpc_fmt_str(f, "_build_insns=");
+    auvmpc_fmt_u64(f, build_cycles * AUVMPC_BOARD_ICOUNT0_INSNS_PER_CYCLE);
+    auvmpc_fmt_char(f, ' ');
+    auvmpc_fmt_str(f, name);
+    auvmpc_fmt_str(f, "_solve_insns=");
+    auvmpc_fmt_u64(f, (c1 - c0) * AUVMPC_BOARD_ICOUNT0_INSNS_PER_CYCLE);
+    auvmpc_fmt_char(f, ' ');
+    auvmpc_fmt_str(f, name);
+    auvmpc_fmt_str(f, "_it=");
+    auvmpc_fmt_i32(f, (err == AUVMPC_OK) ? (int32_t)auvmpc_smoke_info.iterations : -1);
+}
+
+/* The parts of a step timed apart, cold-started, on the controller's state
+ * after the last "mpc" (only its scratch and QP storage are written). */
+static void auvmpc_smoke_mpcprof(auvmpc_fmt_t *f)
+{
+    auvmpc_input_t in;
+    uint64_t c0;
+    uint64_t c1;
+    auvmpc_err_t err;
+
+    if (!auvmpc_smoke_ctl_ready) {
+        auvmpc_fmt_str(f, "mpcprof err=run mpc first");
+        return;
+    }
+    auvmpc_smoke_input(&in);
+    auvmpc_fmt_str(f, "mpcprof");
+    c0 = auvmpc_board_cycles();
+    err = auvmpc_outer_build_qp(&auvmpc_smoke_ctl, &in, &auvmpc_smoke_ctl.qp_prob);
+    c1 = auvmpc_board_cycles();
+    if (err != AUVMPC_OK) {
+        auvmpc_fmt_str(f, " err=");
+        auvmpc_fmt_str(f, auvmpc_err_str(err));
+        return;
+    }
+    auvmpc_smoke_prof_part(f, "outer", c1 - c0);
+    c0 = auvmpc_board_cycles();
+    err = auvmpc_inner_build_qp(&auvmpc_smoke_ctl, &in, auvmpc_smoke_nu_cmd, NULL, &auvmpc_smoke_ctl.qp_prob);
+    c1 = auvmpc_board_cycles();
+    if (err != AUVMPC_OK) {
+        auvmpc_fmt_str(f, " err=");
+        auvmpc_fmt_str(f, auvmpc_err_str(err));
+        return;
+    }
+    auvmpc_smoke_prof_part(f, "inner", c1 - c0);
+}
+
 static void auvmpc_smoke_mpc(auvmpc_fmt_t *f)
 {
     auvmpc_settings_t settings;
@@ -135,8 +226,6 @@ static void auvmpc_smoke_mpc(auvmpc_fmt_t *f)
     uint64_t c2;
     uint64_t init_cycles = 0u;
     int i;
-    int np;
-    float ts;
 
     c0 = auvmpc_board_cycles();
     if (!auvmpc_smoke_ctl_ready) {
@@ -154,27 +243,15 @@ static void auvmpc_smoke_mpc(auvmpc_fmt_t *f)
         return;
     }
 
-    ts = auvmpc_smoke_ctl.settings.ts;
-    np = auvmpc_smoke_ctl.settings.outer.np;
-    for (i = 0; i < np; ++i) {
-        auvmpc_smoke_reference(ts * (float)(auvmpc_smoke_k + (uint32_t)i + 1u),
-                               &auvmpc_smoke_ref[i * AUVMPC_NDOF]);
-    }
-    for (i = 0; i < AUVMPC_NDOF; ++i) {
-        in.eta[i] = 0.0f;
-        in.nu[i] = 0.0f;
-    }
-    in.eta[1] = 5.0f;
-    in.current_known = false;
-    in.current_ned[0] = 0.0f;
-    in.current_ned[1] = 0.0f;
-    in.current_ned[2] = 0.0f;
-    in.eta_ref = auvmpc_smoke_ref;
-
+    auvmpc_smoke_input(&in);
     c1 = auvmpc_board_cycles();
     err = auvmpc_controller_step(&auvmpc_smoke_ctl, &in, &out);
     c2 = auvmpc_board_cycles();
-    auvmpc_smoke_k++;
+    if (err == AUVMPC_OK) {
+        for (i = 0; i < AUVMPC_NDOF; ++i) {
+            auvmpc_smoke_nu_cmd[i] = out.nu_cmd[i];
+        }
+    }
 
     auvmpc_fmt_str(f, "mpc err=");
     auvmpc_fmt_str(f, auvmpc_err_str(err));
@@ -195,6 +272,7 @@ static void auvmpc_smoke_mpc(auvmpc_fmt_t *f)
             auvmpc_fmt_fixed(f, out.tau[i], 3u);
         }
     }
+    auvmpc_smoke_k++;
     auvmpc_fmt_str(f, " k=");
     auvmpc_fmt_u64(f, (uint64_t)auvmpc_smoke_k);
     auvmpc_fmt_str(f, " init_cycles=");
@@ -311,6 +389,12 @@ static void auvmpc_smoke_command(auvmpc_board_uart_t uart, const char *cmd)
         auvmpc_fmt_fixed(&f, r, 3u);
         auvmpc_fmt_str(&f, " cpacr=");
         auvmpc_fmt_hex32(&f, cpacr);
+    } else if (auvmpc_smoke_starts(cmd, "mpcprof")) {
+#ifdef AUVMPC_SMOKE_HAVE_MPC
+        auvmpc_smoke_mpcprof(&f);
+#else
+        auvmpc_fmt_str(&f, "mpcprof unavailable (core library not built in)");
+#endif
     } else if (auvmpc_smoke_starts(cmd, "mpc")) {
 #ifdef AUVMPC_SMOKE_HAVE_MPC
         auvmpc_smoke_mpc(&f);

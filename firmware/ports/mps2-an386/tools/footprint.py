@@ -410,6 +410,7 @@ def main() -> int:
         "flash_bytes": flash,
         "static_ram_bytes": ram,
         "stack_reserved_bytes": stack_reserved,
+        "ram_with_stack_bytes": ram + stack_reserved,
         "stack_worst_bytes": total,
         "stack_thread_bytes": thread,
         "stack_thread_path": thread_path,
@@ -433,7 +434,7 @@ def main() -> int:
 
     print(f"footprint of {args.elf}")
     print(f"  flash        {kib(flash)}")
-    print(f"  static RAM   {kib(ram)}  (.data + .bss; stack reserved apart: {stack_reserved} B)")
+    print(f"  static RAM   {kib(ram)}  (.data + .bss; with the {stack_reserved} B stack region: {kib(ram + stack_reserved)})")
     print(f"  worst stack  {kib(total)}  = thread {thread} + exception {EXC_FRAME} + ISR {isr_worst} "
           f"+ exception {EXC_FRAME} + fault entry {stub}")
     print(f"  thread path  {' -> '.join(thread_path)}")
