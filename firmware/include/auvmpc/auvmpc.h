@@ -9,5 +9,6 @@
 #include "auvmpc/model.h"
 #include "auvmpc/qp.h"
 #include "auvmpc/mpc.h"
+#include "auvmpc/alloc.h"
 
 #endif /* AUVMPC_AUVMPC_H */
