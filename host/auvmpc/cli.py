@@ -11,8 +11,9 @@ import json
 import math
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from .controllers import CONTROLLERS, ConfigError
 from .metrics import PAPER_TABLES
@@ -58,19 +59,34 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m auvmpc", description="AUV double-loop MPC: SIL simulator")
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("sil", help="run one scenario with one controller")
-    s.add_argument("--scenario", required=True, help=f"built-in name ({', '.join(builtin_names())}) or a .toml file")
+    s.add_argument(
+        "--scenario", required=True, help=f"built-in name ({', '.join(builtin_names())}) or a .toml file"
+    )
     s.add_argument("--controller", required=True, choices=CONTROLLERS)
     s.add_argument("--seed", type=_seed, default=None, help="random seed (default: the scenario's)")
     s.add_argument("--duration", type=_positive_float, default=None, help="seconds (default: the scenario's)")
-    s.add_argument("--json", metavar="OUT", help="write the run's metrics as JSON (timing goes to OUT.timing.json)")
+    s.add_argument(
+        "--json", metavar="OUT", help="write the run's metrics as JSON (timing goes to OUT.timing.json)"
+    )
     s.add_argument("--plot", metavar="DIR", help="write the figures as PNG into DIR")
     s.add_argument("--precision", choices=("double", "float"), default="double")
-    s.add_argument("--mode", choices=("paper", "ltv"), default=None,
-                   help="prediction mode of the MPC loops (default: the configured one, ltv)")
-    s.add_argument("--current-told", type=_yes_no, default=None, metavar="yes|no",
-                   help="whether the controller is told the current (default: the scenario's)")
+    s.add_argument(
+        "--mode",
+        choices=("paper", "ltv"),
+        default=None,
+        help="prediction mode of the MPC loops (default: the configured one, ltv)",
+    )
+    s.add_argument(
+        "--current-told",
+        type=_yes_no,
+        default=None,
+        metavar="yes|no",
+        help="whether the controller is told the current (default: the scenario's)",
+    )
     t = sub.add_parser("table", help="the paper's Tables 2-4: 3 scenarios x 3 controllers, both modes")
-    t.add_argument("--out", metavar="DIR", default=None, help="write results.json, timing.json and figures here")
+    t.add_argument(
+        "--out", metavar="DIR", default=None, help="write results.json, timing.json and figures here"
+    )
     t.add_argument("--precision", choices=("double", "float"), default="double")
     t.add_argument("--seed", type=_seed, default=None)
     t.add_argument("--duration", type=_positive_float, default=None)
@@ -116,20 +132,35 @@ def cmd_sil(args) -> int:
     from . import sil
 
     scn = _load(args.scenario)
-    r = sil.run(scn, args.controller, precision=args.precision, seed=args.seed, duration=args.duration,
-                mode=args.mode, told=args.current_told)
+    r = sil.run(
+        scn,
+        args.controller,
+        precision=args.precision,
+        seed=args.seed,
+        duration=args.duration,
+        mode=args.mode,
+        told=args.current_told,
+    )
     pe = r.metrics["position_error"]
-    print(f"{scn.name} / {r.controller} (mode {r.config['mode']}, {args.precision}, seed {r.config['seed']}, "
-          f"current {'told' if r.config['current_told'] else 'not told'}, {r.config['duration']:g} s)")
-    print(f"  position error after {scn.metric_start:g} s: max {pe['max']:.4f}  min {pe['min']:.4f}  "
-          f"mean {pe['mean']:.4f}  rms {pe['rms']:.4f} m")
+    print(
+        f"{scn.name} / {r.controller} (mode {r.config['mode']}, {args.precision}, seed {r.config['seed']}, "
+        f"current {'told' if r.config['current_told'] else 'not told'}, {r.config['duration']:g} s)"
+    )
+    print(
+        f"  position error after {scn.metric_start:g} s: max {pe['max']:.4f}  min {pe['min']:.4f}  "
+        f"mean {pe['mean']:.4f}  rms {pe['rms']:.4f} m"
+    )
     print(f"  hard-constraint violations: {r.metrics['hard_constraint_violations']['total']}")
     for loop, q in r.metrics["qp"].items():
-        print(f"  {loop} QP: {q['status']}, iterations mean {q['iterations_mean']:.2f} max {q['iterations_max']}, "
-              f"held {q['held']}")
+        print(
+            f"  {loop} QP: {q['status']}, iterations mean {q['iterations_mean']:.2f} max {q['iterations_max']}, "
+            f"held {q['held']}"
+        )
     tm = r.timing
-    print(f"  controller step: p50 {tm['step_ms_p50']:.3f} ms, p99 {tm['step_ms_p99']:.3f} ms; "
-          f"wall {tm['wall_s']:.2f} s")
+    print(
+        f"  controller step: p50 {tm['step_ms_p50']:.3f} ms, p99 {tm['step_ms_p99']:.3f} ms; "
+        f"wall {tm['wall_s']:.2f} s"
+    )
     if args.json:
         out = Path(args.json)
         _write_json(out, r.to_json())
@@ -151,16 +182,49 @@ def _write_json(path: Path, obj: Any) -> None:
 def table_runs(scn_name: str) -> list[dict[str, Any]]:
     """The runs of one paper table: the designed MPC in both modes (and not told
     the current where there is one), then both baselines."""
-    runs = [{"label": "designed MPC, paper mode", "controller": "dlmpc", "mode": "paper", "told": False,
-             "paper": "dlmpc"},
-            {"label": "designed MPC, ltv mode", "controller": "dlmpc", "mode": "ltv", "told": None, "paper": None}]
+    runs = [
+        {
+            "label": "designed MPC, paper mode",
+            "controller": "dlmpc",
+            "mode": "paper",
+            "told": False,
+            "paper": "dlmpc",
+        },
+        {
+            "label": "designed MPC, ltv mode",
+            "controller": "dlmpc",
+            "mode": "ltv",
+            "told": None,
+            "paper": None,
+        },
+    ]
     if scn_name != "paper-none":
-        runs.append({"label": "designed MPC, ltv, not told", "controller": "dlmpc", "mode": "ltv", "told": False,
-                     "paper": None})
-    runs += [{"label": "conventional MPC, paper mode", "controller": "mpc", "mode": "paper", "told": None,
-              "paper": "mpc"},
-             {"label": "conventional MPC, ltv mode", "controller": "mpc", "mode": "ltv", "told": None, "paper": None},
-             {"label": "TSMC", "controller": "tsmc", "mode": None, "told": None, "paper": "tsmc"}]
+        runs.append(
+            {
+                "label": "designed MPC, ltv, not told",
+                "controller": "dlmpc",
+                "mode": "ltv",
+                "told": False,
+                "paper": None,
+            }
+        )
+    runs += [
+        {
+            "label": "conventional MPC, paper mode",
+            "controller": "mpc",
+            "mode": "paper",
+            "told": None,
+            "paper": "mpc",
+        },
+        {
+            "label": "conventional MPC, ltv mode",
+            "controller": "mpc",
+            "mode": "ltv",
+            "told": None,
+            "paper": None,
+        },
+        {"label": "TSMC", "controller": "tsmc", "mode": None, "told": None, "paper": "tsmc"},
+    ]
     return runs
 
 
@@ -185,8 +249,15 @@ def cmd_table(args) -> int:
     t0 = time.perf_counter()
     for i, (s, spec) in enumerate(plan):
         _progress(i, len(plan), f"{s} {spec['label']}", show)
-        r = sil.run(scns[s], spec["controller"], precision=args.precision, seed=args.seed, duration=args.duration,
-                    mode=spec["mode"], told=spec["told"])
+        r = sil.run(
+            scns[s],
+            spec["controller"],
+            precision=args.precision,
+            seed=args.seed,
+            duration=args.duration,
+            mode=spec["mode"],
+            told=spec["told"],
+        )
         results[s].append((spec, r))
     _progress(len(plan), len(plan), "done", show)
     wall = time.perf_counter() - t0
@@ -195,21 +266,37 @@ def cmd_table(args) -> int:
     print("\nTargets:")
     for t in targets:
         print(f"  [{'ok' if t['met'] else 'MISSED'}] {t['what']}: {t['detail']}")
-    n_paper9 = sum(1 for s in PAPER_SCENARIOS for spec, _ in results[s]
-                   if spec["paper"] is not None)
+    n_paper9 = sum(1 for s in PAPER_SCENARIOS for spec, _ in results[s] if spec["paper"] is not None)
     runs_wall = sum(r.timing["wall_s"] for s in PAPER_SCENARIOS for _, r in results[s])
-    print(f"\n{len(plan)} runs in {wall:.1f} s wall ({runs_wall:.1f} s in the simulation loops; "
-          f"the paper's {n_paper9} runs: "
-          f"{sum(r.timing['wall_s'] for s in PAPER_SCENARIOS for spec, r in results[s] if spec['paper']):.1f} s)")
+    print(
+        f"\n{len(plan)} runs in {wall:.1f} s wall ({runs_wall:.1f} s in the simulation loops; "
+        f"the paper's {n_paper9} runs: "
+        f"{sum(r.timing['wall_s'] for s in PAPER_SCENARIOS for spec, r in results[s] if spec['paper']):.1f} s)"
+    )
     if args.out:
         out = Path(args.out)
-        doc = {"paper": {s: {c: dict(zip(("max", "min", "mean"), v)) for c, v in PAPER_TABLES[s].items()}
-                         for s in PAPER_SCENARIOS},
-               "runs": [dict(label=spec["label"], **r.to_json()) for s in PAPER_SCENARIOS for spec, r in results[s]],
-               "targets": targets}
+        doc = {
+            "paper": {
+                s: {c: dict(zip(("max", "min", "mean"), v)) for c, v in PAPER_TABLES[s].items()}
+                for s in PAPER_SCENARIOS
+            },
+            "runs": [
+                dict(label=spec["label"], **r.to_json()) for s in PAPER_SCENARIOS for spec, r in results[s]
+            ],
+            "targets": targets,
+        }
         _write_json(out / "results.json", doc)
-        _write_json(out / "timing.json", {"total_wall_s": wall, "runs": [
-            {"scenario": s, "label": spec["label"], **r.timing} for s in PAPER_SCENARIOS for spec, r in results[s]]})
+        _write_json(
+            out / "timing.json",
+            {
+                "total_wall_s": wall,
+                "runs": [
+                    {"scenario": s, "label": spec["label"], **r.timing}
+                    for s in PAPER_SCENARIOS
+                    for spec, r in results[s]
+                ],
+            },
+        )
         from .plots import plot_runs
 
         for s in PAPER_SCENARIOS:
@@ -222,8 +309,10 @@ def format_tables(results) -> str:
     lines = []
     for s in PAPER_SCENARIOS:
         lines.append(f"\nTable {TABLE_NUMBERS[s]} ({s}): position error after 20 s, m")
-        lines.append(f"  {'method':<30} {'ours max':>9} {'min':>8} {'mean':>8}   {'paper max':>9} {'min':>8} "
-                     f"{'mean':>8}  {'mean ratio':>10}")
+        lines.append(
+            f"  {'method':<30} {'ours max':>9} {'min':>8} {'mean':>8}   {'paper max':>9} {'min':>8} "
+            f"{'mean':>8}  {'mean ratio':>10}"
+        )
         for spec, r in results[s]:
             pe = r.metrics["position_error"]
             row = f"  {spec['label']:<30} {pe['max']:9.4f} {pe['min']:8.4f} {pe['mean']:8.4f}"
@@ -249,27 +338,49 @@ def check_targets(results) -> list[dict[str, Any]]:
 
     paper_mean = {s: PAPER_TABLES[s]["dlmpc"][2] for s in PAPER_SCENARIOS}
     ratios = {s: get(s, "designed MPC, paper mode") / paper_mean[s] for s in PAPER_SCENARIOS}
-    out.append({"what": "paper mode (not told the current, as in the paper): mean error within 2x of the "
-                        "paper's (ratio in [0.5, 2])",
-                "met": all(0.5 <= v <= 2.0 for v in ratios.values()),
-                "detail": ", ".join(f"{s} {v:.2f}" for s, v in ratios.items())})
+    out.append(
+        {
+            "what": "paper mode (not told the current, as in the paper): mean error within 2x of the "
+            "paper's (ratio in [0.5, 2])",
+            "met": all(0.5 <= v <= 2.0 for v in ratios.values()),
+            "detail": ", ".join(f"{s} {v:.2f}" for s, v in ratios.items()),
+        }
+    )
     ltv = {s: get(s, "designed MPC, ltv mode") / paper_mean[s] for s in PAPER_SCENARIOS}
-    out.append({"what": "ltv mode: mean error at most a tenth of the paper's",
-                "met": all(v <= 0.1 for v in ltv.values()),
-                "detail": ", ".join(f"{s} {v:.3f}" for s, v in ltv.items())})
+    out.append(
+        {
+            "what": "ltv mode: mean error at most a tenth of the paper's",
+            "met": all(v <= 0.1 for v in ltv.values()),
+            "detail": ", ".join(f"{s} {v:.3f}" for s, v in ltv.items()),
+        }
+    )
     nt = {s: get(s, "designed MPC, ltv, not told") / paper_mean[s] for s in PAPER_SCENARIOS[1:]}
-    out.append({"what": "ltv mode, not told the current: at or below the paper's mean error",
-                "met": all(v <= 1.0 for v in nt.values()),
-                "detail": ", ".join(f"{s} {v:.3f}" for s, v in nt.items())})
+    out.append(
+        {
+            "what": "ltv mode, not told the current: at or below the paper's mean error",
+            "met": all(v <= 1.0 for v in nt.values()),
+            "detail": ", ".join(f"{s} {v:.3f}" for s, v in nt.items()),
+        }
+    )
     for s in PAPER_SCENARIOS[1:]:
-        for mine, mpc in (("designed MPC, paper mode", "conventional MPC, paper mode"),
-                          ("designed MPC, ltv mode", "conventional MPC, ltv mode"),
-                          ("designed MPC, ltv, not told", "conventional MPC, ltv mode")):
+        for mine, mpc in (
+            ("designed MPC, paper mode", "conventional MPC, paper mode"),
+            ("designed MPC, ltv mode", "conventional MPC, ltv mode"),
+            ("designed MPC, ltv, not told", "conventional MPC, ltv mode"),
+        ):
             ours = get(s, mine)
             base = {lbl: get(s, lbl) for lbl in (mpc, "TSMC")}
-            out.append({"what": f"{s}: {mine} beats both baselines on mean error",
-                        "met": all(ours < v for v in base.values()),
-                        "detail": f"ours {ours:.4f} m, " + ", ".join(f"{k} {v:.4f} m" for k, v in base.items())})
-    viol = sum(r.metrics["hard_constraint_violations"]["total"] for s in PAPER_SCENARIOS for _, r in results[s])
-    out.append({"what": "no hard-constraint violation in any run", "met": viol == 0, "detail": f"{viol} violations"})
+            out.append(
+                {
+                    "what": f"{s}: {mine} beats both baselines on mean error",
+                    "met": all(ours < v for v in base.values()),
+                    "detail": f"ours {ours:.4f} m, " + ", ".join(f"{k} {v:.4f} m" for k, v in base.items()),
+                }
+            )
+    viol = sum(
+        r.metrics["hard_constraint_violations"]["total"] for s in PAPER_SCENARIOS for _, r in results[s]
+    )
+    out.append(
+        {"what": "no hard-constraint violation in any run", "met": viol == 0, "detail": f"{viol} violations"}
+    )
     return out

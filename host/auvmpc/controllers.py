@@ -15,8 +15,9 @@ until the next sample. ``step`` returns a :class:`ControlOutput`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, Mapping
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -49,7 +50,9 @@ def _vec5(name: str, value, positive: bool = True) -> np.ndarray:
     except (TypeError, ValueError):
         raise ConfigError(f"{name}: expected a list of 5 numbers, got {value!r}") from None
     if arr.shape != (NDOF,) or not np.isfinite(arr).all() or (positive and (arr <= 0).any()):
-        raise ConfigError(f"{name}: expected a list of 5 finite{' positive' if positive else ''} numbers, got {value!r}")
+        raise ConfigError(
+            f"{name}: expected a list of 5 finite{' positive' if positive else ''} numbers, got {value!r}"
+        )
     return arr
 
 
@@ -94,8 +97,12 @@ class DoubleLoopMPC:
 
     name = "dlmpc"
 
-    def __init__(self, settings: Mapping[str, Any] | None = None, vehicle: Mapping[str, Any] | None = None,
-                 precision: str = "double"):
+    def __init__(
+        self,
+        settings: Mapping[str, Any] | None = None,
+        vehicle: Mapping[str, Any] | None = None,
+        precision: str = "double",
+    ):
         self.ctl = native_controller(precision, settings, vehicle)
         s = self.ctl.settings
         self.ts = float(s["ts"])
@@ -121,8 +128,12 @@ class ConventionalMPC:
 
     name = "mpc"
 
-    def __init__(self, settings: Mapping[str, Any] | None = None, vehicle: Mapping[str, Any] | None = None,
-                 precision: str = "double"):
+    def __init__(
+        self,
+        settings: Mapping[str, Any] | None = None,
+        vehicle: Mapping[str, Any] | None = None,
+        precision: str = "double",
+    ):
         self.ctl = native_controller(precision, settings, vehicle)
         s = self.ctl.settings
         self.ts = float(s["ts"])
@@ -142,8 +153,12 @@ class ConventionalMPC:
         r = self.ctl.step_outer(eta, nu, ref, None)
         nu = np.asarray(nu, dtype=float)
         p = self.model
-        tau = (p.mass_diag * (r.nu_cmd - nu) / self.ts
-               + pl.coriolis_matrix(p, nu) @ nu + pl.damping_matrix(p, nu) @ nu + pl.restoring(p, eta))
+        tau = (
+            p.mass_diag * (r.nu_cmd - nu) / self.ts
+            + pl.coriolis_matrix(p, nu) @ nu
+            + pl.damping_matrix(p, nu) @ nu
+            + pl.restoring(p, eta)
+        )
         tau = np.clip(tau, -self.tau_max, self.tau_max)
         return ControlOutput(tau=tau, nu_cmd=r.nu_cmd, outer=r.outer, inner=None)
 
@@ -178,8 +193,13 @@ class TerminalSlidingMode:
 
     name = "tsmc"
 
-    def __init__(self, settings: Mapping[str, Any] | None = None, vehicle: Mapping[str, Any] | None = None,
-                 precision: str = "double", tau_max=None):
+    def __init__(
+        self,
+        settings: Mapping[str, Any] | None = None,
+        vehicle: Mapping[str, Any] | None = None,
+        precision: str = "double",
+        tau_max=None,
+    ):
         cfg = dict(TSMC_DEFAULTS)
         for k, v in (settings or {}).items():
             if k not in TSMC_DEFAULTS:
@@ -214,18 +234,29 @@ class TerminalSlidingMode:
         pq = self.pq
         sig = np.sign(e_dot) * np.abs(e_dot) ** pq
         s = e + sig / self.beta
-        e_ddot = -self.beta / pq * np.sign(e_dot) * np.abs(e_dot) ** (2.0 - pq) - self.k * np.clip(s / self.phi, -1, 1)
+        e_ddot = -self.beta / pq * np.sign(e_dot) * np.abs(e_dot) ** (2.0 - pq) - self.k * np.clip(
+            s / self.phi, -1, 1
+        )
         h = 1e-4
         j_dot = (pl.kinematics_j(eta + h * eta_dot) - j) / h
         nu_dot = np.linalg.solve(j, eta_d_ddot + e_ddot - j_dot @ nu)
         p = self.model
-        tau = (p.mass_diag * nu_dot + pl.coriolis_matrix(p, nu) @ nu + pl.damping_matrix(p, nu) @ nu
-               + pl.restoring(p, eta))
+        tau = (
+            p.mass_diag * nu_dot
+            + pl.coriolis_matrix(p, nu) @ nu
+            + pl.damping_matrix(p, nu) @ nu
+            + pl.restoring(p, eta)
+        )
         return ControlOutput(tau=np.clip(tau, -self.tau_max, self.tau_max))
 
 
-def make_controller(name: str, config: Mapping[str, Any] | None, vehicle: Mapping[str, Any] | None,
-                    precision: str = "double", dlmpc_settings: Mapping[str, Any] | None = None):
+def make_controller(
+    name: str,
+    config: Mapping[str, Any] | None,
+    vehicle: Mapping[str, Any] | None,
+    precision: str = "double",
+    dlmpc_settings: Mapping[str, Any] | None = None,
+):
     """Build a controller by name. ``config`` is that controller's settings table.
 
     Raises ConfigError for an unknown name or setting.

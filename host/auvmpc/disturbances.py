@@ -41,7 +41,7 @@ class DisturbanceSpec:
     gauss_markov: GaussMarkov | None = None
     told: bool = True
 
-    def realize(self, n_steps: int, dt: float, seed: int) -> "CurrentSeries":
+    def realize(self, n_steps: int, dt: float, seed: int) -> CurrentSeries:
         """Draw the current at every plant step 0..n_steps-1 (held over each step)."""
         if n_steps < 1 or not (dt > 0):
             raise ValueError("realize: need n_steps >= 1 and dt > 0")

@@ -25,8 +25,9 @@ mass or damping (model mismatch).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -72,24 +73,39 @@ class VehicleParams:
             raise ValueError("d_lin, d_quad, w_gml: expected >= 0")
 
     @classmethod
-    def from_overrides(cls, overrides: Mapping[str, Any] | None) -> "VehicleParams":
+    def from_overrides(cls, overrides: Mapping[str, Any] | None) -> VehicleParams:
         """Default parameters with some fields replaced (lists become tuples)."""
         if not overrides:
             return cls()
-        kw = {k: (tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v)
-              for k, v in overrides.items()}
+        kw = {
+            k: (tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v)
+            for k, v in overrides.items()
+        }
         return replace(cls(), **kw)
 
     def as_dict(self) -> dict[str, Any]:
         """Fields as a dict of floats and lists (the binding's ``vehicle=`` format)."""
-        return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple)
-                         else float(getattr(self, f.name))) for f in fields(self)}
+        return {
+            f.name: (
+                list(getattr(self, f.name))
+                if isinstance(getattr(self, f.name), tuple)
+                else float(getattr(self, f.name))
+            )
+            for f in fields(self)
+        }
 
     @property
     def mass_diag(self) -> np.ndarray:
         """Diagonal of M = M_RB + M_A."""
-        return np.array([self.m - self.x_udot, self.m - self.y_vdot, self.m - self.z_wdot,
-                         self.iy - self.m_qdot, self.iz - self.n_rdot])
+        return np.array(
+            [
+                self.m - self.x_udot,
+                self.m - self.y_vdot,
+                self.m - self.z_wdot,
+                self.iy - self.m_qdot,
+                self.iz - self.n_rdot,
+            ]
+        )
 
 
 def kinematics_j(eta) -> np.ndarray:
@@ -112,10 +128,26 @@ def coriolis_matrix(p: VehicleParams, nu) -> np.ndarray:
     """C(nu) = C_RB(nu) + C_A(nu), paper eqs. (6), (7) (skew-symmetric)."""
     u, v, w = float(nu[0]), float(nu[1]), float(nu[2])
     m, xu, yv, zw = p.m, p.x_udot, p.y_vdot, p.z_wdot
-    c_rb = np.array([[0, 0, 0, m * w, -m * v], [0, 0, 0, 0, m * u], [0, 0, 0, -m * u, 0],
-                     [-m * w, 0, m * u, 0, 0], [m * v, -m * u, 0, 0, 0]], dtype=float)
-    c_a = np.array([[0, 0, 0, -zw * w, yv * v], [0, 0, 0, 0, -xu * u], [0, 0, 0, xu * u, 0],
-                    [zw * w, 0, -xu * u, 0, 0], [-yv * v, xu * u, 0, 0, 0]], dtype=float)
+    c_rb = np.array(
+        [
+            [0, 0, 0, m * w, -m * v],
+            [0, 0, 0, 0, m * u],
+            [0, 0, 0, -m * u, 0],
+            [-m * w, 0, m * u, 0, 0],
+            [m * v, -m * u, 0, 0, 0],
+        ],
+        dtype=float,
+    )
+    c_a = np.array(
+        [
+            [0, 0, 0, -zw * w, yv * v],
+            [0, 0, 0, 0, -xu * u],
+            [0, 0, 0, xu * u, 0],
+            [zw * w, 0, -xu * u, 0, 0],
+            [-yv * v, xu * u, 0, 0, 0],
+        ],
+        dtype=float,
+    )
     return c_rb + c_a
 
 
@@ -146,7 +178,7 @@ def dynamics(state, tau, v_c_ned, p: VehicleParams) -> np.ndarray:
     eta_dot = J(eta) nu, nu = nu_r + nu_c (module docstring). Pure: no state.
     Written out in scalars because it is called four times per RK4 step.
     """
-    x, y, z, th, ps, u, v, w, q, r = (float(s) for s in state)
+    _x, _y, _z, th, ps, u, v, w, q, r = (float(s) for s in state)
     t_u, t_v, t_w, t_q, t_r = (float(s) for s in tau)
     vx, vy, vz = (float(s) for s in v_c_ned)
     ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
@@ -180,14 +212,20 @@ def dynamics(state, tau, v_c_ned, p: VehicleParams) -> np.ndarray:
     g4 = p.w_gml * st
     mu, mv, mw = m - xu, m - yv, m - zw
     mq, mr = p.iy - p.m_qdot, p.iz - p.n_rdot
-    return np.array([
-        x_dot, y_dot, z_dot, th_dot, ps_dot,
-        (t_u - c1 - d1) / mu + uc_dot,
-        (t_v - c2 - d2) / mv + vc_dot,
-        (t_w - c3 - d3) / mw + wc_dot,
-        (t_q - c4 - d4 - g4) / mq,
-        (t_r - c5 - d5) / mr,
-    ])
+    return np.array(
+        [
+            x_dot,
+            y_dot,
+            z_dot,
+            th_dot,
+            ps_dot,
+            (t_u - c1 - d1) / mu + uc_dot,
+            (t_v - c2 - d2) / mv + vc_dot,
+            (t_w - c3 - d3) / mw + wc_dot,
+            (t_q - c4 - d4 - g4) / mq,
+            (t_r - c5 - d5) / mr,
+        ]
+    )
 
 
 def rk4_step(state: np.ndarray, tau, v_c_ned, p: VehicleParams, dt: float) -> np.ndarray:

@@ -4,17 +4,17 @@ every run of a scenario overlaid."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .metrics import tracking_errors  # noqa: E402
-from .sil import RunResult  # noqa: E402
+from .metrics import tracking_errors
+from .sil import RunResult
 
 TAU_LABELS = ("tau_u (N)", "tau_v (N)", "tau_w (N)", "tau_q (N m)", "tau_r (N m)")
 

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -35,9 +36,19 @@ def builtin_names() -> list[str]:
 # A schema entry is a type tag: "number", "posnumber", "nonneg", "int", "bool", "str",
 # ("vec", n), "points", "table" (free-form, checked later by its consumer) or a dict.
 
-_VEHICLE = {"m": "posnumber", "iy": "posnumber", "iz": "posnumber", "x_udot": "number",
-            "y_vdot": "number", "z_wdot": "number", "m_qdot": "number", "n_rdot": "number",
-            "d_lin": ("vec", NDOF), "d_quad": ("vec", NDOF), "w_gml": "nonneg"}
+_VEHICLE = {
+    "m": "posnumber",
+    "iy": "posnumber",
+    "iz": "posnumber",
+    "x_udot": "number",
+    "y_vdot": "number",
+    "z_wdot": "number",
+    "m_qdot": "number",
+    "n_rdot": "number",
+    "d_lin": ("vec", NDOF),
+    "d_quad": ("vec", NDOF),
+    "w_gml": "nonneg",
+}
 
 _SCHEMA: dict[str, Any] = {
     "name": "str",
@@ -47,18 +58,35 @@ _SCHEMA: dict[str, Any] = {
     "seed": "int",
     "plant": {"dt": "posnumber", "vehicle": _VEHICLE},
     "initial": {"eta": ("vec", NDOF), "nu": ("vec", NDOF)},
-    "trajectory": {"type": "str", "radius": "posnumber", "omega": "number", "z_rate": "number",
-                   "center": ("vec", 3), "points": "points", "speed": "posnumber", "blend": "nonneg",
-                   "start_time": "nonneg", "position": ("vec", 3), "theta": "number", "psi": "number"},
-    "disturbance": {"current_ned": ("vec", 3), "random_sigma": "nonneg", "random_hold": "posnumber",
-                    "told": "bool",
-                    "gauss_markov": {"mean": ("vec", 3), "time_constant": "posnumber", "sigma": "nonneg"}},
+    "trajectory": {
+        "type": "str",
+        "radius": "posnumber",
+        "omega": "number",
+        "z_rate": "number",
+        "center": ("vec", 3),
+        "points": "points",
+        "speed": "posnumber",
+        "blend": "nonneg",
+        "start_time": "nonneg",
+        "position": ("vec", 3),
+        "theta": "number",
+        "psi": "number",
+    },
+    "disturbance": {
+        "current_ned": ("vec", 3),
+        "random_sigma": "nonneg",
+        "random_hold": "posnumber",
+        "told": "bool",
+        "gauss_markov": {"mean": ("vec", 3), "time_constant": "posnumber", "sigma": "nonneg"},
+    },
     "controller": {"vehicle": _VEHICLE, "dlmpc": "table", "mpc": "table", "tsmc": "table"},
 }
 
-_TRAJ_KEYS = {"spiral": {"radius", "omega", "z_rate", "center"},
-              "waypoints": {"points", "speed", "blend", "start_time"},
-              "station": {"position", "theta", "psi"}}
+_TRAJ_KEYS = {
+    "spiral": {"radius", "omega", "z_rate", "center"},
+    "waypoints": {"points", "speed", "blend", "start_time"},
+    "station": {"position", "theta", "psi"},
+}
 
 
 def _fail(src: str, key: str, value: Any, expected: str) -> ScenarioError:
@@ -76,7 +104,9 @@ def _check_value(src: str, key: str, value: Any, kind: Any) -> None:
         for k, v in value.items():
             sub = f"{key}.{k}" if key else k
             if k not in kind:
-                raise _fail(src, sub, v, f"no such key (allowed in [{key or 'top level'}]: {', '.join(sorted(kind))})")
+                raise _fail(
+                    src, sub, v, f"no such key (allowed in [{key or 'top level'}]: {', '.join(sorted(kind))})"
+                )
             _check_value(src, sub, v, kind[k])
         return
     if kind == "table":
@@ -106,15 +136,25 @@ def _check_value(src: str, key: str, value: Any, kind: Any) -> None:
         return
     if isinstance(kind, tuple) and kind[0] == "vec":
         n = kind[1]
-        if (not isinstance(value, list) or len(value) != n
-                or not all(_is_num(x) and math.isfinite(x) for x in value)):
+        if (
+            not isinstance(value, list)
+            or len(value) != n
+            or not all(_is_num(x) and math.isfinite(x) for x in value)
+        ):
             raise _fail(src, key, value, f"a list of {n} finite numbers")
         return
     if kind == "points":
-        if (not isinstance(value, list) or len(value) < 2
-                or not all(isinstance(p, list) and len(p) == 3 and all(_is_num(x) and math.isfinite(x) for x in p)
-                           for p in value)):
-            raise _fail(src, key, value, "a list of at least two [north, east, down] points of finite numbers")
+        if (
+            not isinstance(value, list)
+            or len(value) < 2
+            or not all(
+                isinstance(p, list) and len(p) == 3 and all(_is_num(x) and math.isfinite(x) for x in p)
+                for p in value
+            )
+        ):
+            raise _fail(
+                src, key, value, "a list of at least two [north, east, down] points of finite numbers"
+            )
         return
     raise AssertionError(kind)  # pragma: no cover
 
@@ -168,8 +208,10 @@ def load(name_or_path: str) -> Scenario:
     else:
         p = BUILTIN_DIR / f"{name_or_path}.toml"
         if not p.is_file():
-            raise ScenarioError(f"unknown scenario {name_or_path!r}: expected one of {', '.join(builtin_names())} "
-                                "or a path to a .toml file")
+            raise ScenarioError(
+                f"unknown scenario {name_or_path!r}: expected one of {', '.join(builtin_names())} "
+                "or a path to a .toml file"
+            )
         src = f"{name_or_path} ({p})"
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -206,22 +248,37 @@ def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: st
     gm_t = dist_t.get("gauss_markov")
     gm = None
     if gm_t is not None:
-        gm = GaussMarkov(mean=tuple(gm_t.get("mean", [0.0, 0.0, 0.0])),
-                         time_constant=float(gm_t.get("time_constant", 60.0)),
-                         sigma=float(gm_t.get("sigma", 0.0)))
-    dist = DisturbanceSpec(current_ned=tuple(float(x) for x in dist_t.get("current_ned", [0.0, 0.0, 0.0])),
-                           random_sigma=float(dist_t.get("random_sigma", 0.0)),
-                           random_hold=float(dist_t.get("random_hold", 0.5)),
-                           gauss_markov=gm, told=bool(dist_t.get("told", True)))
+        gm = GaussMarkov(
+            mean=tuple(gm_t.get("mean", [0.0, 0.0, 0.0])),
+            time_constant=float(gm_t.get("time_constant", 60.0)),
+            sigma=float(gm_t.get("sigma", 0.0)),
+        )
+    dist = DisturbanceSpec(
+        current_ned=tuple(float(x) for x in dist_t.get("current_ned", [0.0, 0.0, 0.0])),
+        random_sigma=float(dist_t.get("random_sigma", 0.0)),
+        random_hold=float(dist_t.get("random_hold", 0.5)),
+        gauss_markov=gm,
+        told=bool(dist_t.get("told", True)),
+    )
     duration = float(data["duration"])
     metric_start = float(data.get("metric_start", 20.0))
     if metric_start >= duration:
         raise _fail(src, "metric_start", metric_start, f"less than duration ({duration})")
     ctl = data.get("controller", {})
     return Scenario(
-        name=str(data.get("name", default_name)), source=src, description=str(data.get("description", "")),
-        duration=duration, metric_start=metric_start, seed=int(data.get("seed", 1)), dt=dt, plant=plant,
-        eta0=eta0, nu0=nu0, trajectory=trajectory, trajectory_table=traj_t, disturbance=dist,
+        name=str(data.get("name", default_name)),
+        source=src,
+        description=str(data.get("description", "")),
+        duration=duration,
+        metric_start=metric_start,
+        seed=int(data.get("seed", 1)),
+        dt=dt,
+        plant=plant,
+        eta0=eta0,
+        nu0=nu0,
+        trajectory=trajectory,
+        trajectory_table=traj_t,
+        disturbance=dist,
         controller_vehicle=dict(ctl.get("vehicle", {})),
         controller_settings={k: dict(ctl.get(k, {})) for k in ("dlmpc", "mpc", "tsmc")},
         raw=dict(data),
@@ -234,19 +291,32 @@ def _trajectory(src: str, t: dict[str, Any]) -> Trajectory:
         raise _fail(src, "trajectory.type", kind, f"one of {', '.join(sorted(_TRAJ_KEYS))}")
     extra = set(t) - _TRAJ_KEYS[kind] - {"type"}
     if extra:
-        k = sorted(extra)[0]
-        raise _fail(src, f"trajectory.{k}", t[k], f"no such key for type '{kind}' "
-                    f"(allowed: {', '.join(sorted(_TRAJ_KEYS[kind]))})")
+        k = min(extra)
+        raise _fail(
+            src,
+            f"trajectory.{k}",
+            t[k],
+            f"no such key for type '{kind}' (allowed: {', '.join(sorted(_TRAJ_KEYS[kind]))})",
+        )
     if kind == "spiral":
-        return Spiral(radius=float(t.get("radius", 10.0)), omega=float(t.get("omega", 0.03)),
-                      z_rate=float(t.get("z_rate", -0.05)), center=tuple(t.get("center", [0.0, 0.0, 0.0])))
+        return Spiral(
+            radius=float(t.get("radius", 10.0)),
+            omega=float(t.get("omega", 0.03)),
+            z_rate=float(t.get("z_rate", -0.05)),
+            center=tuple(t.get("center", [0.0, 0.0, 0.0])),
+        )
     if kind == "station":
-        return Station(position_ned=tuple(t.get("position", [0.0, 0.0, 0.0])), theta=float(t.get("theta", 0.0)),
-                       psi=float(t.get("psi", 0.0)))
+        return Station(
+            position_ned=tuple(t.get("position", [0.0, 0.0, 0.0])),
+            theta=float(t.get("theta", 0.0)),
+            psi=float(t.get("psi", 0.0)),
+        )
     for req in ("points", "speed"):
         if req not in t:
             raise ScenarioError(f"{src}: key 'trajectory.{req}' is missing (needed by type 'waypoints')")
     try:
-        return Waypoints(t["points"], float(t["speed"]), float(t.get("blend", 2.0)), float(t.get("start_time", 0.0)))
+        return Waypoints(
+            t["points"], float(t["speed"]), float(t.get("blend", 2.0)), float(t.get("start_time", 0.0))
+        )
     except ValueError as exc:
         raise _fail(src, "trajectory.points", t["points"], str(exc).split(": ", 1)[-1]) from None

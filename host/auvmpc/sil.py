@@ -34,8 +34,12 @@ class RunResult:
     timing: dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
-        return {"scenario": self.scenario, "controller": self.controller, "config": self.config,
-                "metrics": self.metrics}
+        return {
+            "scenario": self.scenario,
+            "controller": self.controller,
+            "config": self.config,
+            "metrics": self.metrics,
+        }
 
 
 def controller_config(scn: Scenario, name: str, mode: str | None) -> dict[str, Any]:
@@ -62,12 +66,20 @@ def build_controller(scn: Scenario, name: str, precision: str = "double", mode: 
         hint = ""
         if "DIMENSION" in str(exc):
             hint = " (a horizon np/nc is above the library's compile-time maximum or nc > np)"
-        raise ScenarioError(f"{scn.source}: [controller.{name}] settings rejected by the C library: {exc}{hint}") \
-            from None
+        raise ScenarioError(
+            f"{scn.source}: [controller.{name}] settings rejected by the C library: {exc}{hint}"
+        ) from None
 
 
-def run(scn: Scenario, controller: str, precision: str = "double", seed: int | None = None,
-        duration: float | None = None, mode: str | None = None, told: bool | None = None) -> RunResult:
+def run(
+    scn: Scenario,
+    controller: str,
+    precision: str = "double",
+    seed: int | None = None,
+    duration: float | None = None,
+    mode: str | None = None,
+    told: bool | None = None,
+) -> RunResult:
     """Simulate one scenario with one controller; returns logs and metrics."""
     seed = scn.seed if seed is None else int(seed)
     duration = scn.duration if duration is None else float(duration)
@@ -79,20 +91,29 @@ def run(scn: Scenario, controller: str, precision: str = "double", seed: int | N
     ctl, cfg = build_controller(scn, controller, precision, mode)
     ts = float(ctl.ts)
     ratio = ts / scn.dt
-    sub = int(round(ratio))
+    sub = round(ratio)
     if sub < 1 or abs(ratio - sub) > 1e-9:
-        raise ScenarioError(f"{scn.source}: controller period ts = {ts} s is not a whole multiple of plant.dt = {scn.dt} s")
-    n_samples = int(math.floor(duration / ts + 1e-9))
+        raise ScenarioError(
+            f"{scn.source}: controller period ts = {ts} s is not a whole multiple of plant.dt = {scn.dt} s"
+        )
+    n_samples = math.floor(duration / ts + 1e-9)
     n_steps = n_samples * sub
     current = scn.disturbance.realize(n_steps + 1, scn.dt, seed)
     plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
     traj = scn.trajectory
 
-    log = {"t": np.zeros(n_steps + 1), "eta": np.zeros((n_steps + 1, NDOF)), "nu": np.zeros((n_steps + 1, NDOF)),
-           "eta_d": np.zeros((n_steps + 1, NDOF)), "tau": np.zeros((n_steps + 1, NDOF)),
-           "current": current.values[: n_steps + 1].copy(),
-           "t_samples": np.arange(n_samples) * ts, "tau_samples": np.zeros((n_samples, NDOF)),
-           "nu_cmd_samples": np.zeros((n_samples, NDOF)), "ts": np.array(ts)}
+    log = {
+        "t": np.zeros(n_steps + 1),
+        "eta": np.zeros((n_steps + 1, NDOF)),
+        "nu": np.zeros((n_steps + 1, NDOF)),
+        "eta_d": np.zeros((n_steps + 1, NDOF)),
+        "tau": np.zeros((n_steps + 1, NDOF)),
+        "current": current.values[: n_steps + 1].copy(),
+        "t_samples": np.arange(n_samples) * ts,
+        "tau_samples": np.zeros((n_samples, NDOF)),
+        "nu_cmd_samples": np.zeros((n_samples, NDOF)),
+        "ts": np.array(ts),
+    }
     infos: dict[str, list] = {"outer": [], "inner": []}
     solve = np.zeros(n_samples)
     has_cmd = False
@@ -133,11 +154,25 @@ def run(scn: Scenario, controller: str, precision: str = "double", seed: int | N
         del log["nu_cmd_samples"]
     limits = _limits(ctl, precision)
     m = mt.compute(log, scn.metric_start, limits, infos)
-    config = {"precision": precision, "seed": seed, "duration": n_samples * ts, "ts": ts, "plant_dt": scn.dt,
-              "current_told": told, "mode": _mode_of(ctl), "metric_start": scn.metric_start,
-              "settings": _effective_settings(ctl, cfg)}
-    return RunResult(scenario=scn.name, controller=controller, config=config, log=log, metrics=m,
-                     timing=mt.timing(solve, wall))
+    config = {
+        "precision": precision,
+        "seed": seed,
+        "duration": n_samples * ts,
+        "ts": ts,
+        "plant_dt": scn.dt,
+        "current_told": told,
+        "mode": _mode_of(ctl),
+        "metric_start": scn.metric_start,
+        "settings": _effective_settings(ctl, cfg),
+    }
+    return RunResult(
+        scenario=scn.name,
+        controller=controller,
+        config=config,
+        log=log,
+        metrics=m,
+        timing=mt.timing(solve, wall),
+    )
 
 
 def _mode_of(ctl) -> str | None:
@@ -150,8 +185,13 @@ def _effective_settings(ctl, cfg: dict[str, Any]) -> dict[str, Any]:
     native = getattr(ctl, "ctl", None)
     if native is not None:
         return native.settings
-    return {"ts": ctl.ts, "beta": list(map(float, ctl.beta)), "p_over_q": ctl.pq, "k": list(map(float, ctl.k)),
-            "phi": list(map(float, ctl.phi))}
+    return {
+        "ts": ctl.ts,
+        "beta": list(map(float, ctl.beta)),
+        "p_over_q": ctl.pq,
+        "k": list(map(float, ctl.k)),
+        "phi": list(map(float, ctl.phi)),
+    }
 
 
 def _limits(ctl, precision: str) -> dict[str, np.ndarray]:

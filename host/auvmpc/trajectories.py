@@ -177,7 +177,7 @@ class Waypoints(Trajectory):
 
     def _add_bezier(self, p0, c, p2):
         us = np.linspace(0.0, 1.0, 129)
-        pts = ((1 - us) ** 2)[:, None] * p0 + (2 * (1 - us) * us)[:, None] * c + (us ** 2)[:, None] * p2
+        pts = ((1 - us) ** 2)[:, None] * p0 + (2 * (1 - us) * us)[:, None] * c + (us**2)[:, None] * p2
         seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
         s_tab = np.concatenate([[0.0], np.cumsum(seg)])
         if s_tab[-1] > 1e-9:

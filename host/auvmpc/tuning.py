@@ -20,7 +20,8 @@ both presets; only the weights and the prediction mode differ.
 from __future__ import annotations
 
 import copy
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 _ONES = [1.0] * 5
 

@@ -1,0 +1,129 @@
+"""Command line: JSON shape, bad input (clear message, exit 2, no traceback), dispatch."""
+
+import json
+import subprocess
+import sys
+import types
+
+import pytest
+from auvmpc import cli
+
+pytest.importorskip("auvmpc.native")
+
+
+def test_sil_json_shape(tmp_path, capsys):
+    out = tmp_path / "r.json"
+    rc = cli.main(
+        [
+            "sil",
+            "--scenario",
+            "paper-current",
+            "--controller",
+            "dlmpc",
+            "--duration",
+            "25",
+            "--seed",
+            "3",
+            "--json",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    doc = json.loads(out.read_text())
+    assert doc["scenario"] == "paper-current" and doc["controller"] == "dlmpc"
+    assert doc["config"]["seed"] == 3 and doc["config"]["duration"] == 25.0
+    assert doc["config"]["mode"] == "ltv" and doc["config"]["current_told"] is True
+    pe = doc["metrics"]["position_error"]
+    assert set(pe) == {"max", "min", "mean", "rms", "final"} and pe["min"] <= pe["mean"] <= pe["max"]
+    assert set(doc["metrics"]["axis_error"]) == {"x", "y", "z", "theta", "psi"}
+    assert doc["metrics"]["hard_constraint_violations"]["total"] == 0
+    assert len(doc["metrics"]["control_effort"]["mean_abs_tau"]) == 5
+    assert "timing" not in doc  # kept apart: not reproducible
+    timing = json.loads(out.with_suffix(".timing.json").read_text())
+    assert timing["step_ms_p50"] > 0 and timing["wall_s"] > 0
+    assert "position error after 20 s" in capsys.readouterr().out
+
+
+def test_sil_plot_and_options(tmp_path):
+    rc = cli.main(
+        [
+            "sil",
+            "--scenario",
+            "paper-none",
+            "--controller",
+            "tsmc",
+            "--duration",
+            "25",
+            "--plot",
+            str(tmp_path),
+            "--precision",
+            "float",
+        ]
+    )
+    assert rc == 0
+    assert len(list(tmp_path.glob("paper-none-tsmc-*.png"))) == 4
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["sil", "--scenario", "nope", "--controller", "dlmpc"], "unknown scenario 'nope'"),
+        (["sil", "--scenario", "paper-none", "--controller", "pid"], "invalid choice: 'pid'"),
+        (["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--duration", "nan"], "finite number"),
+        (["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--seed", "-1"], "non-negative"),
+        (
+            ["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--precision", "half"],
+            "invalid choice",
+        ),
+    ],
+)
+def test_bad_arguments_exit_2_with_a_message(argv, needle, capsys):
+    try:
+        rc = cli.main(argv)
+    except SystemExit as exc:  # argparse
+        rc = exc.code
+    assert rc == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_bad_file_in_a_subprocess_has_no_traceback(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('duration = 30.0\n[trajectory]\ntype = "spiral"\n[controller.dlmpc.outer]\nnp = 999\n')
+    p = subprocess.run(
+        [sys.executable, "-m", "auvmpc", "sil", "--scenario", str(bad), "--controller", "dlmpc"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert p.returncode == 2
+    assert "Traceback" not in p.stderr
+    assert str(bad) in p.stderr and "DIMENSION" in p.stderr
+
+
+def test_monitor_dispatch(monkeypatch):
+    seen = {}
+    fake = types.ModuleType("auvmpc.monitor")
+    fake.main = lambda argv: seen.setdefault("argv", argv) and 0
+    monkeypatch.setitem(sys.modules, "auvmpc.monitor", fake)
+    import auvmpc
+
+    monkeypatch.setattr(auvmpc, "monitor", fake, raising=False)
+    assert cli.main(["monitor", "--port", "14550"]) == 0
+    assert seen["argv"] == ["--port", "14550"]
+
+
+def test_monitor_missing_is_a_clear_error(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "auvmpc.monitor", None)  # import fails
+    assert cli.main(["monitor"]) == 2
+    assert "telemetry monitor" in capsys.readouterr().err
+
+
+def test_table_prints_paper_values(capsys):
+    rc = cli.main(["table", "--duration", "22", "--no-progress"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    for n in (2, 3, 4):
+        assert f"Table {n}" in out
+    assert "0.2201" in out and "0.3019" in out  # the paper's numbers beside ours
+    assert "Targets:" in out

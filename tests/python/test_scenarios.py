@@ -1,0 +1,172 @@
+"""Scenario files, trajectories and disturbances."""
+
+import math
+
+import numpy as np
+import pytest
+from auvmpc import scenarios
+from auvmpc.disturbances import DisturbanceSpec, GaussMarkov
+from auvmpc.scenarios import ScenarioError
+from auvmpc.trajectories import Spiral, Station, Waypoints, wrap_pi
+
+GOOD = """
+duration = 30.0
+[trajectory]
+type = "spiral"
+"""
+
+
+def _write(tmp_path, text, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return str(p)
+
+
+def test_builtin_scenarios_load():
+    assert {"paper-none", "paper-current", "paper-random"} <= set(scenarios.builtin_names())
+    cur = scenarios.load("paper-current")
+    assert cur.disturbance.current_ned == (0.15, 0.15, 0.0)
+    assert cur.duration == 200.0 and cur.metric_start == 20.0
+    assert np.array_equal(cur.eta0, [0, 5, 0, 0, 0])
+    rnd = scenarios.load("paper-random")
+    assert rnd.disturbance.random_sigma == 0.2 and rnd.disturbance.random_hold == 0.5
+
+
+def test_minimal_file_gets_defaults(tmp_path):
+    s = scenarios.load(_write(tmp_path, GOOD))
+    assert s.dt == 0.05 and s.metric_start == 20.0 and s.disturbance.told
+    assert isinstance(s.trajectory, Spiral)
+
+
+@pytest.mark.parametrize(
+    "text, key, expected",
+    [
+        ("duration = 'fast'\n[trajectory]\ntype='spiral'\n", "duration", "finite number"),
+        ("duration = nan\n[trajectory]\ntype='spiral'\n", "duration", "finite number"),
+        ("duration = -5.0\n[trajectory]\ntype='spiral'\n", "duration", "> 0"),
+        ("[trajectory]\ntype='spiral'\n", "duration", "missing"),
+        (GOOD + "[disturbance]\ncurrent_ned = [0.1, 0.2]\n", "disturbance.current_ned", "3 finite numbers"),
+        (
+            GOOD + "[disturbance]\ncurrent_ned = [0.1, inf, 0]\n",
+            "disturbance.current_ned",
+            "3 finite numbers",
+        ),
+        (GOOD + "[disturbance]\ntold = 'yes'\n", "disturbance.told", "true or false"),
+        (GOOD + "[disturbance]\ncurent_ned = [0, 0, 0]\n", "disturbance.curent_ned", "no such key"),
+        (GOOD + "[plant]\ndt = 0.1\n", "plant.dt", "at most 0.05"),
+        (GOOD + "[plant.vehicle]\nm = 0\n", "plant.vehicle.m", "> 0"),
+        (GOOD + "[initial]\neta = [0, 0, 0, 2.0, 0]\n", "initial.eta", "pitch"),
+        ("duration = 30.0\n[trajectory]\ntype='circle'\n", "trajectory.type", "one of"),
+        ("duration = 30.0\n[trajectory]\ntype='spiral'\nspeed=1.0\n", "trajectory.speed", "no such key"),
+        (
+            "duration = 30.0\n[trajectory]\ntype='waypoints'\npoints=[[0,0,0],[1,0,0]]\n",
+            "trajectory.speed",
+            "missing",
+        ),
+        (
+            "duration = 30.0\n[trajectory]\ntype='waypoints'\nspeed=1.0\npoints=[[0,0,0]]\n",
+            "trajectory.points",
+            "at least two",
+        ),
+        ("metric_start = 40.0\n" + GOOD, "metric_start", "less than duration"),
+        (GOOD + "[controller.dlmpc]\nts = nan\n", "controller.dlmpc.ts", "finite"),
+    ],
+)
+def test_bad_files_name_file_key_and_expectation(tmp_path, text, key, expected):
+    path = _write(tmp_path, text)
+    with pytest.raises(ScenarioError) as exc:
+        scenarios.load(path)
+    msg = str(exc.value)
+    assert path in msg and f"'{key}'" in msg and expected in msg
+
+
+def test_not_toml_and_unknown_name(tmp_path):
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        scenarios.load(_write(tmp_path, "duration = = 3"))
+    with pytest.raises(ScenarioError, match="unknown scenario 'paper-nope'.*paper-current"):
+        scenarios.load("paper-nope")
+    with pytest.raises(ScenarioError, match="no such scenario file"):
+        scenarios.load(str(tmp_path / "missing.toml"))
+
+
+def test_controller_settings_errors_name_the_key(tmp_path):
+    pytest.importorskip("auvmpc.native")
+    from auvmpc import sil
+
+    s = scenarios.load(_write(tmp_path, GOOD + "[controller.dlmpc.outer]\nqq = [1, 1, 1, 1, 1]\n"))
+    with pytest.raises(ScenarioError, match=r"\[controller.dlmpc\].*outer.qq"):
+        sil.build_controller(s, "dlmpc")
+    s = scenarios.load(_write(tmp_path, GOOD + "[controller.dlmpc.outer]\nnp = 500\n"))
+    with pytest.raises(ScenarioError, match="DIMENSION.*maximum"):
+        sil.build_controller(s, "dlmpc")
+    s = scenarios.load(_write(tmp_path, GOOD + "[controller.tsmc]\np_over_q = 3.0\n"))
+    with pytest.raises(ScenarioError, match=r"tsmc.p_over_q.*\(1, 2\)"):
+        sil.build_controller(s, "tsmc")
+
+
+def test_spiral_reference_follows_the_tangent():
+    sp = Spiral()
+    for t in (0.0, 10.0, 50.0, 123.0):
+        eta, eta_dot, eta_ddot = sp.eta_rates(t)
+        assert eta[0] == pytest.approx(10 * math.sin(0.03 * t))
+        assert eta[1] == pytest.approx(10 * math.cos(0.03 * t))
+        assert eta[2] == pytest.approx(-0.05 * t)
+        assert eta[4] == pytest.approx(wrap_pi(-0.03 * t))  # clockwise seen from above
+        assert eta[3] == pytest.approx(math.atan2(0.05, 0.3))  # rising (z up), nose up
+        assert eta_dot[4] == pytest.approx(-0.03) and eta_dot[3] == pytest.approx(0.0, abs=1e-12)
+        assert np.allclose(eta_ddot[3:], 0.0, atol=1e-8)
+
+
+def test_horizon_unwraps_yaw_near_the_measurement():
+    sp = Spiral()
+    t = (math.pi - 0.05) / 0.03  # psi_d crosses -pi inside the horizon
+    rows = sp.horizon(t, 0.5, 40, psi_now=math.pi - 0.0)
+    assert np.all(np.abs(np.diff(rows[:, 4])) < 0.1)
+    assert abs(rows[0, 4] - math.pi) < 0.2
+
+
+def test_waypoints_fly_at_cruise_speed_with_smooth_corners():
+    wp = Waypoints([[0, 0, 0], [20, 0, 0], [20, 20, 5]], speed=0.5, blend=3.0)
+    ts = np.arange(0.0, wp.total / 0.5 + 10, 0.25)
+    pos = np.array([wp.position(t)[0] for t in ts])
+    speeds = np.linalg.norm(np.diff(pos, axis=0), axis=1) / 0.25
+    moving = ts[1:] < wp.total / 0.5 - 0.5
+    assert np.allclose(speeds[moving], 0.5, rtol=2e-2)
+    psi = np.array([wp.eta(t)[4] for t in ts])
+    assert np.max(np.abs(np.diff(psi))) < 0.1  # no jump at the corner
+    assert psi[0] == pytest.approx(0.0) and psi[-1] == pytest.approx(math.pi / 2, abs=1e-6)
+    assert np.allclose(wp.position(1e4)[0], [20, 20, 5])
+    assert np.allclose(wp.position(1e4)[1], 0.0)
+
+
+def test_station_hold():
+    st = Station(position_ned=(1.0, 2.0, 3.0), psi=0.5)
+    eta, eta_dot, _ = st.eta_rates(40.0)
+    assert np.allclose(eta, [1, 2, 3, 0, 0.5]) and np.allclose(eta_dot, 0.0)
+
+
+def test_random_disturbance_held_per_sample_and_seeded():
+    spec = DisturbanceSpec(random_sigma=0.2, random_hold=0.5)
+    a = spec.realize(4001, 0.05, seed=3).values
+    b = spec.realize(4001, 0.05, seed=3).values
+    c = spec.realize(4001, 0.05, seed=4).values
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    blocks = a[:4000, :2].reshape(400, 10, 2)
+    assert np.all(blocks == blocks[:, :1, :])  # held over each 0.5 s
+    assert np.all(a[:, 2] == 0.0)
+    assert np.std(blocks[:, 0, :]) == pytest.approx(0.2, rel=0.1)
+
+
+def test_gauss_markov_statistics():
+    spec = DisturbanceSpec(
+        current_ned=(0.1, 0.0, 0.0),
+        gauss_markov=GaussMarkov(mean=(0.0, 0.05, 0.0), time_constant=5.0, sigma=0.1),
+    )
+    v = spec.realize(200000, 0.05, seed=1).values
+    assert np.mean(v[:, 0]) == pytest.approx(0.1, abs=0.01)
+    assert np.mean(v[:, 1]) == pytest.approx(0.05, abs=0.01)
+    assert np.std(v[:, 2]) == pytest.approx(0.1, rel=0.1)
+    lag = int(5.0 / 0.05)
+    x = v[:, 2] - v[:, 2].mean()
+    rho = np.dot(x[:-lag], x[lag:]) / np.dot(x, x)
+    assert rho == pytest.approx(math.exp(-1), abs=0.1)  # correlation time = time constant
