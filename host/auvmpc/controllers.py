@@ -168,15 +168,18 @@ def _model_fields(vehicle: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in dict(vehicle).items() if k in keep}
 
 
-#: TSMC defaults (docs/baselines.md): per-DOF gains in eta coordinates, the
-#: best mean over the three paper scenarios of a 54-point grid
-#: (beta in {0.3, 0.6, 1}, k in {0.1, 0.3, 0.6}, phi in {0.2, 0.5, 1}, p/q in {1.4, 1.7}).
+#: TSMC defaults (docs/baselines.md): per-DOF gains in eta coordinates. Linear
+#: axes: the best mean error over the three paper scenarios of a 54-point grid
+#: (beta in {0.3, 0.6, 1}, k in {0.1, 0.3, 0.6}, phi in {0.2, 0.5, 1}, p/q in {1.4, 1.7});
+#: angles: the gentlest of a 16-point grid that keeps the same error, chosen to
+#: stop the sampled-data limit cycle in pitch and yaw (mean |d tau_q| per sample
+#: 0.5 N m instead of 6.8 N m).
 TSMC_DEFAULTS: dict[str, Any] = {
     "ts": 0.5,
-    "beta": [0.6, 0.6, 0.6, 1.0, 1.0],
+    "beta": [0.6, 0.6, 0.6, 0.3, 0.3],
     "p_over_q": 1.4,
-    "k": [0.6, 0.6, 0.6, 0.2, 0.2],
-    "phi": [0.2, 0.2, 0.2, 0.1, 0.1],
+    "k": [0.6, 0.6, 0.6, 0.1, 0.1],
+    "phi": [0.2, 0.2, 0.2, 0.3, 0.3],
 }
 
 

@@ -21,8 +21,10 @@ TAU_LABELS = ("tau_u (N)", "tau_v (N)", "tau_w (N)", "tau_q (N m)", "tau_r (N m)
 
 def _label(r: RunResult) -> str:
     mode = r.config.get("mode")
-    told = "" if r.config.get("current_told", True) else ", not told"
-    return f"{r.controller}" + (f" ({mode}{told})" if mode and r.controller == "dlmpc" else told)
+    name = r.controller + (f" ({mode})" if mode else "")
+    if r.controller == "dlmpc" and not r.config.get("current_told", True):
+        name += ", not told"
+    return name
 
 
 def plot_runs(runs: Sequence[RunResult], out_dir: str | Path, prefix: str | None = None) -> list[Path]:
