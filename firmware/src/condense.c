@@ -55,23 +55,44 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
     auvmpc_qp_problem_t *prob = cd->prob;
     const int nz = cd->nz;
     const int n = prob->n;
+    int16_t nonzero[AUVMPC_NDOF * AUVMPC_NC_MAX];
     int r;
     for (r = 0; r < N; ++r) {
         const auvmpc_real_t *g = gamma + r * nz;
         const auvmpc_real_t e = phi[r] - yref[r];
         const auvmpc_real_t q2 = 2 * q[r];
+        int count = 0;
         int a;
+        int ia;
         cd->cost_const += q[r] * e * e;
+        /* Structural zeros of the increment-form models (J block diagonal,
+         * blocks beyond step i) are skipped: H += q2 g g' over the nonzeros. */
         for (a = 0; a < nz; ++a) {
-            const auvmpc_real_t ga = q2 * g[a];
-            auvmpc_real_t *row = prob->H + a * n;
-            int b;
-            if (ga == 0) {
-                continue; /* structural zero of the increment-form model */
+            if (g[a] != 0) {
+                nonzero[count++] = (int16_t)a;
             }
-            prob->f[a] += ga * e;
-            for (b = 0; b <= a; ++b) {
-                row[b] += ga * g[b];
+        }
+        if (count == nz) {
+            for (a = 0; a < nz; ++a) {
+                const auvmpc_real_t ga = q2 * g[a];
+                auvmpc_real_t *row = prob->H + a * n;
+                int b;
+                prob->f[a] += ga * e;
+                for (b = 0; b <= a; ++b) {
+                    row[b] += ga * g[b];
+                }
+            }
+            continue;
+        }
+        for (ia = 0; ia < count; ++ia) {
+            const int ca = nonzero[ia];
+            const auvmpc_real_t ga = q2 * g[ca];
+            auvmpc_real_t *row = prob->H + ca * n;
+            int ib;
+            prob->f[ca] += ga * e;
+            for (ib = 0; ib <= ia; ++ib) {
+                const int cb = nonzero[ib];
+                row[cb] += ga * g[cb];
             }
         }
     }

@@ -576,6 +576,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     const bool ltv = ls->mode == AUVMPC_PRED_LTV;
     const int nz = N * ls->nc;
     auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
+    auvmpc_real_t next[N * N * AUVMPC_NC_MAX];
     auvmpc_real_t phi[N];
     auvmpc_real_t tmp[N];
     auvmpc_real_t nu_c[N];
@@ -625,7 +626,8 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
             }
             forcing[d] = acc;
         }
-        /* phi <- A phi + forcing; Gamma <- A Gamma, one column at a time. */
+        /* phi <- A phi + forcing; Gamma <- A Gamma + B [diag(s) .. 0], row by
+         * row over the nonzeros of A (Euler: 13 of 25, see model.c). */
         for (d = 0; d < N; ++d) {
             auvmpc_real_t acc = forcing[d];
             int k;
@@ -635,28 +637,36 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
             tmp[d] = acc;
         }
         auvmpc_mpc_copy(phi, tmp, N);
-        for (col = 0; col < N * blocks; ++col) {
-            for (d = 0; d < N; ++d) {
-                auvmpc_real_t acc = 0;
-                int k;
-                for (k = 0; k < N; ++k) {
-                    acc += a[d * N + k] * gamma[k * nz + col];
-                }
-                tmp[d] = acc;
+        {
+            const int ncol = N * blocks;
+            int k;
+            for (col = 0; col < N * ncol; ++col) {
+                next[col] = 0;
             }
             for (d = 0; d < N; ++d) {
-                gamma[d * nz + col] = tmp[d];
-            }
-        }
-        for (col = 0; col < blocks; ++col) {
-            for (d = 0; d < N; ++d) {
-                int k;
+                auvmpc_real_t *dst = next + d * ncol;
                 for (k = 0; k < N; ++k) {
-                    const auvmpc_real_t bk = bm[d * N + k];
-                    if (bk != 0) { /* B is diagonal with Euler */
-                        gamma[d * nz + col * N + k] += bk * ls->du_max[k];
+                    const auvmpc_real_t adk = a[d * N + k];
+                    const auvmpc_real_t *src = gamma + k * nz;
+                    if (adk == 0) {
+                        continue;
+                    }
+                    for (col = 0; col < ncol; ++col) {
+                        dst[col] += adk * src[col];
                     }
                 }
+                for (k = 0; k < N; ++k) {
+                    const auvmpc_real_t bs = bm[d * N + k] * ls->du_max[k];
+                    if (bs == 0) {
+                        continue; /* B is diagonal with Euler */
+                    }
+                    for (col = 0; col < blocks; ++col) {
+                        dst[col * N + k] += bs;
+                    }
+                }
+            }
+            for (d = 0; d < N; ++d) {
+                auvmpc_mpc_copy(gamma + d * nz, next + d * ncol, ncol);
             }
         }
         if (ltv) {
