@@ -107,9 +107,16 @@ def send_odometry(conn: Any, t_us: int, pos=(0.0, 5.0, 0.0), q=(1.0, 0.0, 0.0, 0
 
 
 def link_stats(conn: Any, cond: Callable[[Any], bool] | None = None, timeout: float = 3.0) -> Any:
-    stats = wait_msg(conn, "AUVMPC_LINK_STATS", timeout=timeout, cond=cond)
-    assert stats is not None, "no AUVMPC_LINK_STATS (with the expected counters)"
-    return stats
+    """AUVMPC_LINK_STATS (satisfying cond), asked for with MAV_CMD_REQUEST_MESSAGE so as not to wait
+    for the 1 Hz stream."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        conn.mav.command_long_send(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                   mavlink.MAVLINK_MSG_ID_AUVMPC_LINK_STATS, 0, 0, 0, 0, 0, 0)
+        stats = wait_msg(conn, "AUVMPC_LINK_STATS", timeout=0.25, cond=cond)
+        if stats is not None:
+            return stats
+    raise AssertionError("no AUVMPC_LINK_STATS (with the expected counters)")
 
 
 def read_param(conn: Any, name: str, timeout: float = 2.0) -> Any:
