@@ -62,34 +62,10 @@ def _tau_limits(settings: Mapping[str, Any]) -> np.ndarray:
 
 
 def native_controller(precision: str, settings: Mapping[str, Any] | None, vehicle: Mapping[str, Any] | None):
-    """A :class:`auvmpc.native.Controller` with settings and vehicle overrides.
+    """A :class:`auvmpc.native.Controller` (the C library) with settings and vehicle overrides."""
+    from .native import Controller  # built by `make native`
 
-    The binding's dict-to-struct copy fails on a struct *pointer* in its current
-    version (``ffi.typeof(ptr).fields``); until that is fixed this falls back to
-    building the structs here and re-initialising the controller through the C API.
-    """
-    from .native import AuvmpcError, Controller, dict_into_struct
-
-    settings, vehicle = dict(settings or {}), dict(vehicle or {})
-    try:
-        return Controller(precision=precision, settings=settings, vehicle=vehicle)
-    except AttributeError:
-        pass
-    c = Controller(precision=precision)
-    ffi, lib = c.ffi, c.lib
-    s = ffi.new("auvmpc_settings_t *")
-    s[0] = c.cdata.settings
-    dict_into_struct(ffi, s[0], settings)
-    v = ffi.new("auvmpc_vehicle_t *")
-    v[0] = c.cdata.vehicle
-    dict_into_struct(ffi, v[0], vehicle)
-    err = lib.auvmpc_controller_init(c.cdata, v, s)
-    if err != 0:
-        raise AuvmpcError("auvmpc_controller_init", int(err), ffi.string(lib.auvmpc_err_str(err)).decode())
-    c._settings, c._vehicle = s, v
-    c._np = int(s.outer.np)
-    c._ref = ffi.new("auvmpc_real_t[]", NDOF * c._np)
-    return c
+    return Controller(precision=precision, settings=dict(settings or {}), vehicle=dict(vehicle or {}))
 
 
 class DoubleLoopMPC:
