@@ -1,0 +1,246 @@
+/*
+ * The firmware's DroneCAN thruster link (see can_link.h): glue between the
+ * application's actuator sink, the allocation of the core library, the
+ * DroneCAN transport/codecs and the SLCAN byte stream of the HAL.
+ */
+#include "can_link.h"
+
+#include <string.h>
+
+#include "hal.h"
+
+#define CAN_LINK_MAGIC 0x4B4E4C43u /* "CLNK" */
+#define CAN_LINK_RX_CHUNK 256u
+
+static bool can_link_ok(const auvmpc_can_link_t *link)
+{
+    return link != NULL && link->magic == CAN_LINK_MAGIC;
+}
+
+auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link)
+{
+    auvmpc_err_t err;
+    if (link == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    memset(link, 0, sizeof *link);
+    err = auvmpc_alloc_init(&link->alloc, NULL, NULL);
+    if (err == AUVMPC_OK) {
+        err = auvmpc_slcan_init(&link->slcan, false);
+    }
+    if (err == AUVMPC_OK) {
+        err = auvmpc_dc_tx_init(&link->tx, (uint8_t)AUVMPC_CAN_LINK_NODE_ID);
+    }
+    if (err == AUVMPC_OK) {
+        err = auvmpc_dc_rx_init(&link->rx, (uint8_t)AUVMPC_CAN_LINK_NODE_ID);
+    }
+    if (err == AUVMPC_OK) {
+        err = auvmpc_dc_rx_subscribe(&link->rx, AUVMPC_DC_ESC_STATUS_DTID, false, AUVMPC_DC_ESC_STATUS_SIGNATURE,
+                                     AUVMPC_DC_ESC_STATUS_BYTES);
+    }
+    if (err == AUVMPC_OK) {
+        err = auvmpc_dc_rx_subscribe(&link->rx, AUVMPC_DC_NODE_STATUS_DTID, false,
+                                     AUVMPC_DC_NODE_STATUS_SIGNATURE, AUVMPC_DC_NODE_STATUS_BYTES);
+    }
+    if (err != AUVMPC_OK) {
+        link->magic = 0;
+        return err;
+    }
+    link->next_node_status_us = auvmpc_hal_time_us();
+    link->magic = CAN_LINK_MAGIC;
+    return AUVMPC_OK;
+}
+
+/* Write the frames of one transfer, all or none. */
+static bool can_link_send_frames(const auvmpc_can_frame_t *frames, size_t n_frames)
+{
+    uint8_t text[AUVMPC_DC_FRAMES_MAX * AUVMPC_SLCAN_FRAME_TEXT_MAX];
+    size_t len = 0;
+    size_t i;
+    for (i = 0; i < n_frames && i < AUVMPC_DC_FRAMES_MAX; ++i) {
+        const size_t n = auvmpc_slcan_format(&frames[i], text + len, sizeof text - len);
+        if (n == 0u) {
+            return false;
+        }
+        len += n;
+    }
+    if (len == 0u || auvmpc_hal_write_space(AUVMPC_HAL_STREAM_CAN) < len) {
+        return false;
+    }
+    return auvmpc_hal_write(AUVMPC_HAL_STREAM_CAN, text, len);
+}
+
+static void can_link_send_node_status(auvmpc_can_link_t *link, uint64_t now_us)
+{
+    auvmpc_dc_node_status_t st;
+    auvmpc_can_frame_t frames[AUVMPC_DC_FRAMES_MAX];
+    size_t n = 0;
+    unsigned i;
+    bool stale = false;
+    memset(&st, 0, sizeof st);
+    st.uptime_sec = (uint32_t)(now_us / 1000000u);
+    /* Health: a warning while an ESC that reported once has gone quiet, or
+     * while the stream drops RawCommands. */
+    for (i = 0; i < AUVMPC_ALLOC_NTHR; ++i) {
+        if (link->esc[i].seen && now_us - link->esc[i].rx_us > AUVMPC_CAN_LINK_ESC_STALE_US) {
+            stale = true;
+        }
+    }
+    st.health = (stale || link->stats.raw_command_overflow > 0u) ? AUVMPC_DC_HEALTH_WARNING : AUVMPC_DC_HEALTH_OK;
+    st.mode = AUVMPC_DC_MODE_OPERATIONAL;
+    st.vendor_specific_status_code = (uint16_t)(link->stats.raw_commands & 0xFFFFu);
+    if (auvmpc_dc_publish_node_status(&link->tx, &st, AUVMPC_DC_PRIORITY_LOW, frames, &n) == AUVMPC_OK &&
+        can_link_send_frames(frames, n)) {
+        link->stats.node_status_tx++;
+    } else {
+        link->stats.node_status_overflow++;
+    }
+}
+
+static void can_link_on_transfer(auvmpc_can_link_t *link, const auvmpc_dc_transfer_t *x, uint64_t now_us)
+{
+    if (x->id.data_type_id == AUVMPC_DC_ESC_STATUS_DTID) {
+        auvmpc_dc_esc_status_t s;
+        if (auvmpc_dc_esc_status_decode(x->payload, x->len, &s) != AUVMPC_OK ||
+            s.esc_index >= AUVMPC_ALLOC_NTHR) {
+            link->stats.esc_status_bad++;
+            return;
+        }
+        link->esc[s.esc_index].seen = true;
+        link->esc[s.esc_index].node_id = x->id.source_node;
+        link->esc[s.esc_index].rx_us = now_us;
+        link->esc[s.esc_index].status = s;
+        link->stats.esc_status_rx++;
+    } else if (x->id.data_type_id == AUVMPC_DC_NODE_STATUS_DTID) {
+        auvmpc_dc_node_status_t ns;
+        if (auvmpc_dc_node_status_decode(x->payload, x->len, &ns) != AUVMPC_OK) {
+            return;
+        }
+        link->stats.node_status_rx++;
+        if (x->id.source_node >= AUVMPC_CAN_LINK_ESC_NODE_BASE &&
+            x->id.source_node < AUVMPC_CAN_LINK_ESC_NODE_BASE + AUVMPC_ALLOC_NTHR) {
+            auvmpc_can_link_esc_t *e = &link->esc[x->id.source_node - AUVMPC_CAN_LINK_ESC_NODE_BASE];
+            e->node_seen = true;
+            e->node = ns;
+        }
+    }
+}
+
+static void can_link_feed(auvmpc_can_link_t *link, const uint8_t *buf, size_t n, uint64_t now_us)
+{
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        auvmpc_can_frame_t frame;
+        uint8_t reply[AUVMPC_SLCAN_REPLY_MAX];
+        size_t reply_len = 0;
+        auvmpc_slcan_event_t ev = AUVMPC_SLCAN_NONE;
+        if (auvmpc_slcan_feed(&link->slcan, buf[i], &frame, reply, &reply_len, &ev) != AUVMPC_OK) {
+            continue;
+        }
+        if (reply_len > 0u && !auvmpc_hal_write(AUVMPC_HAL_STREAM_CAN, reply, reply_len)) {
+            link->stats.slcan_replies_dropped++;
+        }
+        if (ev == AUVMPC_SLCAN_FRAME) {
+            auvmpc_dc_transfer_t xfer;
+            auvmpc_dc_rx_outcome_t outcome = AUVMPC_DC_RX_IGNORED;
+            if (auvmpc_dc_rx_accept(&link->rx, &frame, now_us, &xfer, &outcome) == AUVMPC_OK &&
+                outcome == AUVMPC_DC_RX_TRANSFER) {
+                can_link_on_transfer(link, &xfer, now_us);
+            }
+        }
+    }
+}
+
+void auvmpc_can_link_poll(auvmpc_can_link_t *link)
+{
+    uint8_t buf[CAN_LINK_RX_CHUNK];
+    uint64_t now_us;
+    unsigned chunk;
+    if (!can_link_ok(link)) {
+        return;
+    }
+    now_us = auvmpc_hal_time_us();
+    for (chunk = 0; chunk < AUVMPC_CAN_LINK_RX_BYTES_PER_POLL / CAN_LINK_RX_CHUNK; ++chunk) {
+        const size_t n = auvmpc_hal_read(AUVMPC_HAL_STREAM_CAN, buf, sizeof buf);
+        can_link_feed(link, buf, n, now_us);
+        if (n < sizeof buf) {
+            break;
+        }
+    }
+    if (now_us >= link->next_node_status_us) {
+        link->next_node_status_us = now_us + AUVMPC_CAN_LINK_NODE_STATUS_PERIOD_US;
+        can_link_send_node_status(link, now_us);
+    }
+}
+
+void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], bool enabled, uint64_t time_usec)
+{
+    auvmpc_can_link_t *link = (auvmpc_can_link_t *)ctx;
+    int16_t cmd[AUVMPC_ALLOC_NTHR];
+    auvmpc_can_frame_t frames[AUVMPC_DC_FRAMES_MAX];
+    size_t n = 0;
+    if (!can_link_ok(link)) {
+        return;
+    }
+    memset(cmd, 0, sizeof cmd);
+    if (enabled && tau != NULL) {
+        auvmpc_alloc_info_t info;
+        if (auvmpc_alloc_commands(&link->alloc, tau, cmd, NULL, &info) == AUVMPC_OK) {
+            link->last_info = info;
+            if (info.saturated) {
+                link->stats.alloc_saturated++;
+            }
+        } else {
+            link->stats.alloc_errors++; /* cmd is zero: the thrusters stop */
+            enabled = false;
+        }
+    }
+    if (auvmpc_dc_publish_raw_command(&link->tx, cmd, AUVMPC_ALLOC_NTHR, AUVMPC_DC_PRIORITY_HIGH, frames, &n) !=
+            AUVMPC_OK ||
+        !can_link_send_frames(frames, n)) {
+        link->stats.raw_command_overflow++;
+        return;
+    }
+    memcpy(link->last_cmd, cmd, sizeof cmd);
+    link->last_time_usec = time_usec;
+    link->stats.raw_commands++;
+    if (enabled) {
+        link->stats.raw_commands_enabled++;
+    }
+}
+
+const auvmpc_can_link_esc_t *auvmpc_can_link_esc(const auvmpc_can_link_t *link, uint8_t index)
+{
+    if (!can_link_ok(link) || index >= AUVMPC_ALLOC_NTHR) {
+        return NULL;
+    }
+    return &link->esc[index];
+}
+
+unsigned auvmpc_can_link_esc_report(const auvmpc_can_link_t *link, uint8_t first, uint64_t now_us,
+                                    int32_t rpm[4], float voltage[4], float current[4])
+{
+    unsigned fresh = 0;
+    unsigned k;
+    if (rpm == NULL || voltage == NULL || current == NULL) {
+        return 0;
+    }
+    for (k = 0; k < 4u; ++k) {
+        rpm[k] = 0;
+        voltage[k] = 0.0f;
+        current[k] = 0.0f;
+    }
+    if (!can_link_ok(link) || (first != 0u && first != 4u)) {
+        return 0;
+    }
+    for (k = 0; k < 4u; ++k) {
+        const auvmpc_can_link_esc_t *e = &link->esc[first + k];
+        if (e->seen && now_us - e->rx_us <= AUVMPC_CAN_LINK_ESC_STALE_US) {
+            rpm[k] = e->status.rpm;
+            voltage[k] = e->status.voltage;
+            current[k] = e->status.current;
+            fresh++;
+        }
+    }
+    return fresh;
+}

@@ -1,0 +1,155 @@
+/**
+ * @file can_link.h
+ * @brief The firmware's DroneCAN thruster link: tau -> thrust allocation ->
+ *        eight uavcan.equipment.esc.RawCommand elements after every
+ *        ODOMETRY, uavcan.protocol.NodeStatus out at 1 Hz, esc.Status and
+ *        NodeStatus in, all over the SLCAN byte stream of the HAL
+ *        (AUVMPC_HAL_STREAM_CAN). The call sequence is the one of
+ *        docs/dronecan.md; docs/hil.md tells how hil_sim talks to it.
+ *
+ * How the application uses it (one object, caller-owned, static memory):
+ *
+ *     static auvmpc_can_link_t can;
+ *     auvmpc_can_link_init(&can);                                  once, after auvmpc_app_init()
+ *     auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can);
+ *     auvmpc_can_link_poll(&can);                                  every poll of the main loop
+ *
+ * The actuator sink (app.h's auvmpc_app_actuator_fn) publishes exactly one
+ * RawCommand per call: the allocated and quantized commands when enabled,
+ * eight zeros otherwise. Lockstep (DESIGN.md) rests on this: every ODOMETRY
+ * the application accepts is answered by one RawCommand.
+ *
+ * Node ids: this node AUVMPC_CAN_LINK_NODE_ID; ESC i is expected as node
+ * AUVMPC_CAN_LINK_ESC_NODE_BASE + i reporting esc_index i (any node may
+ * report any index; the index is what counts, the node is recorded).
+ *
+ * Bad input: malformed SLCAN lines and bad CAN frames are dropped and counted
+ * by the SLCAN parser and the DroneCAN receiver (their stats are in the
+ * object); an esc.Status whose esc_index is not one of ours, or whose
+ * payload does not decode, is counted in esc_status_bad. None of them stops
+ * the RawCommand stream.
+ *
+ * Memory: sizeof(auvmpc_can_link_t), about 2.8 kB on the Cortex-M4F (the
+ * DroneCAN receiver's 16 reassembly slots are most of it); no heap, no I/O
+ * beyond hal.h.
+ */
+#ifndef AUVMPC_CAN_LINK_H
+#define AUVMPC_CAN_LINK_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "auvmpc/alloc.h"
+#include "auvmpc/config.h"
+#include "dronecan.h"
+#include "slcan.h"
+
+/** DroneCAN node id of the firmware. */
+#define AUVMPC_CAN_LINK_NODE_ID 10u
+/** Node id of ESC 0; ESC i is node base + i. */
+#define AUVMPC_CAN_LINK_ESC_NODE_BASE 20u
+/** NodeStatus period of this node on the HAL clock, microseconds. */
+#define AUVMPC_CAN_LINK_NODE_STATUS_PERIOD_US 1000000u
+/** An ESC whose last esc.Status is older than this (HAL clock) is stale. */
+#define AUVMPC_CAN_LINK_ESC_STALE_US 2000000u
+/** Bytes read from the CAN stream per auvmpc_can_link_poll() call at most. */
+#define AUVMPC_CAN_LINK_RX_BYTES_PER_POLL 2048u
+
+/** Counters of the link (the SLCAN and DroneCAN layers keep their own). */
+typedef struct {
+    uint32_t raw_commands;          /**< RawCommand transfers written to the stream */
+    uint32_t raw_commands_enabled;  /**< of which with the allocated commands (not zeros) */
+    uint32_t raw_command_overflow;  /**< RawCommands not sent: the stream had no room for all frames */
+    uint32_t alloc_saturated;       /**< allocations that had to scale tau down */
+    uint32_t alloc_errors;          /**< allocations refused (non-finite tau): zeros sent */
+    uint32_t node_status_tx;        /**< NodeStatus transfers written */
+    uint32_t node_status_overflow;  /**< NodeStatus not sent: no room */
+    uint32_t esc_status_rx;         /**< esc.Status transfers accepted */
+    uint32_t esc_status_bad;        /**< esc.Status that did not decode or named an index >= 8 */
+    uint32_t node_status_rx;        /**< NodeStatus transfers received from other nodes */
+    uint32_t slcan_replies_dropped; /**< SLCAN answers not written: no room */
+} auvmpc_can_link_stats_t;
+
+/** What the link knows of one ESC. */
+typedef struct {
+    bool seen;                       /**< an esc.Status for this index has arrived */
+    uint8_t node_id;                 /**< node that sent the last one */
+    uint64_t rx_us;                  /**< HAL time of the last one */
+    auvmpc_dc_esc_status_t status;   /**< the last esc.Status as decoded */
+    bool node_seen;                  /**< a NodeStatus came from node base + index */
+    auvmpc_dc_node_status_t node;    /**< the last such NodeStatus */
+} auvmpc_can_link_esc_t;
+
+/** The link: allocator, SLCAN parser, DroneCAN publisher and receiver, ESC table. */
+typedef struct {
+    auvmpc_alloc_t alloc;
+    auvmpc_slcan_t slcan;
+    auvmpc_dc_tx_t tx;
+    auvmpc_dc_rx_t rx;
+    auvmpc_can_link_esc_t esc[AUVMPC_ALLOC_NTHR];
+    int16_t last_cmd[AUVMPC_ALLOC_NTHR];   /**< commands of the last RawCommand */
+    auvmpc_alloc_info_t last_info;         /**< allocation of the last enabled RawCommand */
+    uint64_t last_time_usec;               /**< control clock of the last RawCommand */
+    uint64_t next_node_status_us;          /**< HAL time of the next NodeStatus */
+    auvmpc_can_link_stats_t stats;
+    uint32_t magic;
+} auvmpc_can_link_t;
+
+/**
+ * Start the link: default layout and curve (alloc.h), SLCAN channel closed
+ * until the peer opens it, DroneCAN node AUVMPC_CAN_LINK_NODE_ID subscribed
+ * to esc.Status and NodeStatus. Does not register the actuator sink (the
+ * caller does, see the file comment).
+ * @param link out, not NULL.
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL; an error of auvmpc_alloc_init() or the
+ *         DroneCAN/SLCAN inits (none with the defaults). On error the link is
+ *         marked uninitialised and the other calls do nothing.
+ * Cost: about 600 flops (the pseudo-inverse), once. Memory: *link only.
+ */
+auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link);
+
+/**
+ * Service the CAN stream without waiting: read what has arrived (at most
+ * AUVMPC_CAN_LINK_RX_BYTES_PER_POLL bytes), answer SLCAN commands, reassemble
+ * DroneCAN transfers and record esc.Status / NodeStatus; send this node's
+ * NodeStatus when its period has elapsed on the HAL clock.
+ * Precondition: the HAL is up. Does nothing on an uninitialised link or NULL.
+ * Cost: O(bytes read) plus one NodeStatus per second; bounded loops only.
+ */
+void auvmpc_can_link_poll(auvmpc_can_link_t *link);
+
+/**
+ * The actuator sink of app.h (auvmpc_app_actuator_fn): allocate tau to the
+ * eight thrusters (auvmpc_alloc_commands: direction-keeping saturation, the
+ * inverse curve, quantization) when enabled, else command zero, and publish
+ * one RawCommand of eight elements at high priority. When the CAN stream has
+ * no room for all of its frames nothing is written (a transfer is never cut
+ * in half) and raw_command_overflow counts it.
+ * @param ctx an initialised auvmpc_can_link_t (NULL or uninitialised: ignored).
+ * @param tau [X Y Z M N]; ignored when !enabled; NaN/Inf gives zeros and
+ *        alloc_errors.
+ * Cost: about 250 flops and 3 SLCAN lines (81 bytes). Memory: stack only.
+ */
+void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], bool enabled,
+                              uint64_t time_usec);
+
+/**
+ * One ESC's entry, for telemetry (MAVLink ESC_STATUS / ESC_INFO).
+ * @param index 0..AUVMPC_ALLOC_NTHR-1.
+ * @return NULL for a bad index, a NULL or uninitialised link. O(1).
+ */
+const auvmpc_can_link_esc_t *auvmpc_can_link_esc(const auvmpc_can_link_t *link, uint8_t index);
+
+/**
+ * Four ESCs in the shape of MAVLink's ESC_STATUS (index = first): rpm,
+ * voltage and current of ESCs first..first+3 (zeros for ESCs not seen or
+ * stale), so the application can send it without this file knowing MAVLink.
+ * @param first 0 or 4.
+ * @param now_us HAL time (staleness).
+ * @return the number of these four ESCs with fresh data, 0..4; 0 and zeros
+ *         for a bad first, a NULL or an uninitialised link. O(1).
+ */
+unsigned auvmpc_can_link_esc_report(const auvmpc_can_link_t *link, uint8_t first, uint64_t now_us,
+                                    int32_t rpm[4], float voltage[4], float current[4]);
+
+#endif /* AUVMPC_CAN_LINK_H */

@@ -1,0 +1,60 @@
+# Hardware-in-the-loop (hil_sim/) and the firmware's DroneCAN thruster link
+# (firmware/app/can_link.*). docs/hil.md.
+#
+#   make hil        paper-current through the POSIX firmware: prints the table row,
+#                   writes out/hil/paper-current.json
+#   make hil-fw     the POSIX firmware that hil_sim runs (see HIL_FW below)
+#   make hil-check  can_link.c warning-free on host (double, float) and Cortex-M4F, cppcheck
+#
+# The link's sources join the firmware application through FW_CAN_SRC
+# (mk/fw.mk): can_link.c is picked up by fw.mk's wildcard, the DroneCAN and
+# SLCAN layers it calls are added here.
+FW_CAN_SRC ?= firmware/app/dronecan.c firmware/app/slcan.c
+
+HIL_OUT := $(OUT)/hil
+
+# The firmware hil_sim runs. Once the application calls the link itself
+# (auvmpc_can_link_init in app.c or the port's main.c), that is plain
+# build/posix/auvmpc-fw. Until then a bridge binary is built from the port's
+# main.c with the three calls of can_link.h inserted (generated into build/,
+# nothing in the source tree changes).
+HIL_LINKED := $(shell grep -l auvmpc_can_link_init firmware/app/app.c firmware/ports/posix/main.c 2>/dev/null)
+ifneq ($(HIL_LINKED),)
+HIL_FW := $(BUILD)/posix/auvmpc-fw
+$(BUILD)/hil/fw-path: $(HIL_FW) | $(STAMPS)
+	@mkdir -p $(@D) && echo $(abspath $(HIL_FW)) > $@
+else
+HIL_FW := $(BUILD)/hil/auvmpc-fw
+$(BUILD)/hil/main.c: firmware/ports/posix/main.c mk/hil.mk
+	@mkdir -p $(@D)
+	sed -e 's|#include "app.h"|#include "app.h"\n#include "can_link.h"\nstatic auvmpc_can_link_t hil_can_link;|' \
+	    -e 's|^\(\s*\)auvmpc_app_init();|\1auvmpc_app_init();\n\1(void)auvmpc_can_link_init(\&hil_can_link);\n\1auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, \&hil_can_link);|' \
+	    -e 's|^\(\s*\)auvmpc_app_poll();|\1auvmpc_app_poll();\n\1auvmpc_can_link_poll(\&hil_can_link);|' $< > $@
+	@grep -q auvmpc_can_link_poll $@ || { echo "mk/hil.mk: could not insert the CAN link calls into $<"; exit 1; }
+$(HIL_FW): $(BUILD)/hil/main.c $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) \
+           $(wildcard firmware/src/*.h) | $(STAMPS)/sysdeps
+	$(FW_POSIX_CC) $(FW_INC) -Ifirmware/ports/posix $(FW_APP_SRC) $(filter-out firmware/ports/posix/main.c,$(FW_POSIX_SRC)) \
+	  $(BUILD)/hil/main.c $(CORE_SRC) -lm -o $@
+$(BUILD)/hil/fw-path: $(HIL_FW) | $(STAMPS)
+	@echo $(abspath $(HIL_FW)) > $@
+endif
+
+.PHONY: hil-fw hil-check
+hil-fw: $(BUILD)/hil/fw-path
+
+hil_cc_flags := $(WARN) $(OPT) -Ifirmware/include -Ifirmware/app
+hil-check: | $(STAMPS)/sysdeps
+	@mkdir -p $(BUILD)/hil
+	$(HOST_CC) $(hil_cc_flags) -c firmware/app/can_link.c -o $(BUILD)/hil/can_link_double.o
+	$(HOST_CC) $(hil_cc_flags) -DAUVMPC_SINGLE_PRECISION -c firmware/app/can_link.c -o $(BUILD)/hil/can_link_float.o
+	$(ARM_CC) $(ARM_FLAGS) $(WARN) -Os -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) -Ifirmware/include -Ifirmware/app \
+	  -c firmware/app/can_link.c -o $(BUILD)/hil/can_link_arm.o
+	@bash tools/check_symbols.sh $(BUILD)/hil/can_link_double.o $(BUILD)/hil/can_link_arm.o -- $(FORBIDDEN_SYMS)
+	cppcheck --quiet --error-exitcode=1 --enable=warning,performance,portability --std=c99 --inline-suppr \
+	  -Ifirmware/include -Ifirmware/app firmware/app/can_link.c
+
+C_CHECKS += hil-check hil-fw
+
+hil: $(STAMPS)/venv native $(BUILD)/hil/fw-path
+	@mkdir -p $(HIL_OUT)
+	$(PY) -m hil_sim --target posix --firmware $(HIL_FW) --scenario paper-current --json $(HIL_OUT)/paper-current.json
