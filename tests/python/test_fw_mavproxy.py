@@ -1,0 +1,104 @@
+"""MAVProxy (from PyPI) as a real ground station against the POSIX firmware:
+it connects, downloads the parameters (after its MAVFTP attempt is NAKed),
+sets one, and records a tlog that mavlogdump.py decodes."""
+
+from __future__ import annotations
+
+import os
+import queue
+import re
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from test_fw_harness import FirmwareProcess, _built, connect, read_param  # noqa: F401  (fixture)
+
+BIN = Path(sys.executable).parent
+MAVPROXY = BIN / "mavproxy.py"
+MAVLOGDUMP = BIN / "mavlogdump.py"
+
+
+def _reader(stream: Any, out: "queue.Queue[str]") -> None:
+    for line in iter(stream.readline, ""):
+        out.put(line)
+    out.put("")
+
+
+def _wait_line(lines: "queue.Queue[str]", pattern: str, timeout: float, seen: list[str]) -> re.Match | None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        try:
+            line = lines.get(timeout=max(0.01, end - time.monotonic()))
+        except queue.Empty:
+            break
+        seen.append(line)
+        m = re.search(pattern, line)
+        if m:
+            return m
+        if line == "":
+            break
+    return None
+
+
+def _tlog_tail(tlog: Path) -> bytes:
+    """The part of the tlog written after the parameter download (the set's echo is there)."""
+    data = tlog.read_bytes() if tlog.exists() else b""
+    return data[data.rfind(b"TEL_LINK_HZ") + 1:] if b"TEL_LINK_HZ" in data else b""
+
+
+@pytest.mark.skipif(not MAVPROXY.exists(), reason="MAVProxy is installed by requirements-dev.txt")
+def test_mavproxy_connects_downloads_sets_and_logs(tmp_path: Path) -> None:
+    fw = FirmwareProcess(tmp_path / "fw.storage")
+    tlog = tmp_path / "gcs.tlog"
+    env = dict(os.environ, HOME=str(tmp_path), MAVLINK20="1")
+    gcs = subprocess.Popen(
+        [sys.executable, str(MAVPROXY), f"--master={fw.url}", f"--logfile={tlog}", "--state-basedir", str(tmp_path),
+         "--default-modules=log,signing,wp,ftp,param,cmdlong,misc", "--retries", "5"],
+        cwd=tmp_path, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )
+    lines: queue.Queue[str] = queue.Queue()
+    seen: list[str] = []
+    threading.Thread(target=_reader, args=(gcs.stdout, lines), daemon=True).start()
+    try:
+        got = _wait_line(lines, r"Received (\d+) parameters", 40.0, seen)
+        assert got is not None, "MAVProxy did not download the parameters:\n" + "".join(seen[-30:])
+        count = int(got.group(1))
+        assert count > 100
+        assert gcs.stdin is not None
+        gcs.stdin.write("param set MIS_SPEED 0.8\n")
+        gcs.stdin.flush()
+        # MAVProxy sends PARAM_SET and logs the firmware's PARAM_VALUE echo into the tlog.
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and b"MIS_SPEED" not in _tlog_tail(tlog):
+            time.sleep(0.2)
+        time.sleep(0.5)
+        gcs.stdin.close()  # end of input: MAVProxy quits
+        gcs.wait(timeout=15)
+    finally:
+        if gcs.poll() is None:
+            gcs.terminate()
+            try:
+                gcs.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                gcs.kill()
+    try:
+        # The firmware took the value from the ground station (and stored it).
+        conn = connect(fw)
+        assert abs(read_param(conn, "MIS_SPEED").param_value - 0.8) < 1e-6
+        conn.close()
+    finally:
+        assert fw.stop() == 0
+    assert tlog.exists() and tlog.stat().st_size > 0
+    dump = subprocess.run([sys.executable, str(MAVLOGDUMP), "--types", "PARAM_VALUE,HEARTBEAT", str(tlog)],
+                          capture_output=True, text=True, timeout=60, env=env)
+    assert dump.returncode == 0, dump.stderr
+    params = re.findall(r"PARAM_VALUE \{param_id : (\w+), param_value : ([-0-9.e+]+)", dump.stdout)
+    names = {n for n, _ in params}
+    assert len(names) == count
+    assert any(n == "MIS_SPEED" and abs(float(v) - 0.8) < 1e-6 for n, v in params)
+    assert re.search(r"HEARTBEAT \{type : 12,", dump.stdout)  # MAV_TYPE_SUBMARINE
