@@ -7,6 +7,9 @@
  * 5761), parameters and the signing key in FILE (default auvmpc-fw.storage).
  * Port 0 picks a free port; the ports in use are printed on the first line
  * of stdout. SIGINT or SIGTERM stops it cleanly (exit status 0).
+ *
+ * The thruster link (firmware/app/can_link.h: allocation tau -> 8 thrusters,
+ * one DroneCAN RawCommand per ODOMETRY over SLCAN) is the app's actuator sink.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -16,10 +19,14 @@
 #include <string.h>
 
 #include "app.h"
+#include "can_link.h"
 #include "hal.h"
 #include "posix_port.h"
 
 static volatile sig_atomic_t stop_requested = 0;
+
+/* The DroneCAN thruster link on the SLCAN stream: one RawCommand per ODOMETRY. */
+static auvmpc_can_link_t can_link;
 
 static void on_signal(int sig)
 {
@@ -92,8 +99,14 @@ int main(int argc, char **argv)
     fflush(stdout);
 
     auvmpc_app_init();
+    if (auvmpc_can_link_init(&can_link) == AUVMPC_OK) {
+        auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can_link);
+    } else {
+        fprintf(stderr, "auvmpc-fw: CAN link init failed, thrusters not commanded\n");
+    }
     while (!stop_requested) {
         auvmpc_app_poll();
+        auvmpc_can_link_poll(&can_link);
         auvmpc_posix_service(1);
     }
     auvmpc_app_shutdown();
