@@ -297,11 +297,14 @@ def cmd_table(args) -> int:
                 ],
             },
         )
+        (out / "tables.md").write_text(format_markdown(results, targets), encoding="utf-8")
         from .plots import plot_runs
 
         for s in PAPER_SCENARIOS:
             plot_runs([r for _, r in results[s]], out, prefix=s)
-        print(f"wrote {out / 'results.json'}, {out / 'timing.json'} and figures in {out}/")
+        print(
+            f"wrote {out / 'results.json'}, {out / 'tables.md'}, {out / 'timing.json'} and figures in {out}/"
+        )
     return 0
 
 
@@ -324,6 +327,31 @@ def format_tables(results) -> str:
                 row += f"   {paper[0]:9.4f} {paper[1]:8.4f} {paper[2]:8.4f}  {pe['mean'] / paper[2]:10.3f}"
             lines.append(row)
     return "\n".join(lines)
+
+
+def format_markdown(results, targets) -> str:
+    """The tables and targets as Markdown (for docs/results.md)."""
+    lines = []
+    for s in PAPER_SCENARIOS:
+        lines += [
+            f"### Table {TABLE_NUMBERS[s]}: {s}",
+            "",
+            "| method | max | min | mean | paper max | paper min | paper mean | mean / paper |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for spec, r in results[s]:
+            pe = r.metrics["position_error"]
+            paper = PAPER_TABLES[s][spec["paper"] or spec["controller"]]
+            shown = paper if spec["paper"] else ("", "", "")
+            cells = [f"{x:.4f}" if x != "" else "" for x in shown]
+            lines.append(
+                f"| {spec['label']} | {pe['max']:.4f} | {pe['min']:.4f} | {pe['mean']:.4f} | "
+                f"{' | '.join(cells)} | {pe['mean'] / paper[2]:.3f} |"
+            )
+        lines.append("")
+    lines += ["### Targets", ""]
+    lines += [f"- {'met' if t['met'] else '**missed**'}: {t['what']} ({t['detail']})" for t in targets]
+    return "\n".join(lines) + "\n"
 
 
 def check_targets(results) -> list[dict[str, Any]]:
