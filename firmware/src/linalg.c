@@ -1,21 +1,16 @@
 /* Dense linear algebra kernels of the QP solver (see linalg.h). */
 #include "linalg.h"
 
-auvmpc_real_t auvmpc_la_dot(const auvmpc_real_t *a, const auvmpc_real_t *b, int n)
-{
-    auvmpc_real_t acc = AUVMPC_R(0.0);
-    int i;
-    for (i = 0; i < n; ++i) {
-        acc += a[i] * b[i];
-    }
-    return acc;
-}
-
 auvmpc_real_t auvmpc_la_norm(const auvmpc_real_t *a, int n)
 {
     auvmpc_real_t scale = AUVMPC_R(0.0);
-    auvmpc_real_t acc = AUVMPC_R(0.0);
+    auvmpc_real_t acc = auvmpc_la_dot(a, a, n);
     int i;
+    /* The plain sum of squares is exact enough unless it overflowed or lost
+     * everything to underflow; only then rescale by the largest entry. */
+    if (acc > AUVMPC_R(1e-30) && acc < AUVMPC_R(1e30)) {
+        return AUVMPC_SQRT(acc);
+    }
     for (i = 0; i < n; ++i) {
         auvmpc_real_t v = AUVMPC_FABS(a[i]);
         if (v > scale) {
@@ -25,6 +20,7 @@ auvmpc_real_t auvmpc_la_norm(const auvmpc_real_t *a, int n)
     if (scale == AUVMPC_R(0.0)) {
         return AUVMPC_R(0.0);
     }
+    acc = AUVMPC_R(0.0);
     for (i = 0; i < n; ++i) {
         auvmpc_real_t v = a[i] / scale;
         acc += v * v;
@@ -65,7 +61,7 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
 
 void auvmpc_la_lower_inverse_transpose(auvmpc_real_t *a, int n, int lda)
 {
-    int i, j, k;
+    int i, j;
     /* Column j of X = L^-1 solves L x = e_j by forward substitution. It is
      * stored transposed, in row j of the upper triangle, which is where L^-T
      * keeps it; the strict lower triangle (L) is read but never written until
@@ -77,10 +73,7 @@ void auvmpc_la_lower_inverse_transpose(auvmpc_real_t *a, int n, int lda)
         auvmpc_real_t *x = a + j * lda; /* x[k] = X_kj for k > j, X_jj on the diagonal */
         for (i = j + 1; i < n; ++i) {
             const auvmpc_real_t *l_row = a + i * lda;
-            auvmpc_real_t acc = l_row[j] * x[j];
-            for (k = j + 1; k < i; ++k) {
-                acc += l_row[k] * x[k];
-            }
+            auvmpc_real_t acc = l_row[j] * x[j] + auvmpc_la_dot(l_row + j + 1, x + j + 1, i - j - 1);
             x[i] = -acc * l_row[i];
         }
     }
@@ -120,12 +113,12 @@ void auvmpc_la_givens(auvmpc_real_t a, auvmpc_real_t b, auvmpc_real_t *c, auvmpc
 void auvmpc_la_rotate_columns(auvmpc_real_t *a, int nrow, int lda, int j, auvmpc_real_t c,
                               auvmpc_real_t s)
 {
-    int i;
-    for (i = 0; i < nrow; ++i) {
-        auvmpc_real_t *row = a + i * lda;
-        auvmpc_real_t v0 = row[j];
-        auvmpc_real_t v1 = row[j + 1];
-        row[j] = c * v0 + s * v1;
-        row[j + 1] = c * v1 - s * v0;
+    auvmpc_real_t *p = a + j;
+    const auvmpc_real_t *end = p + (ptrdiff_t)nrow * lda;
+    for (; p < end; p += lda) {
+        auvmpc_real_t v0 = p[0];
+        auvmpc_real_t v1 = p[1];
+        p[0] = c * v0 + s * v1;
+        p[1] = c * v1 - s * v0;
     }
 }

@@ -25,11 +25,37 @@
 /** True when v is neither NaN nor infinite. */
 #define AUVMPC_IS_FINITE(v) (isfinite(v) != 0)
 
-/** Dot product of a and b (n entries, unit stride). 2n flops. */
-auvmpc_real_t auvmpc_la_dot(const auvmpc_real_t *a, const auvmpc_real_t *b, int n);
+/**
+ * Dot product of a and b (n entries, unit stride). 2n flops.
+ * Four partial sums break the chain of dependent additions (the compiler may
+ * not reorder them without -ffast-math); the order of the additions is fixed
+ * by the code, so the result is the same on every target. Inline: it is the
+ * innermost loop of the solver, and a position-independent build would
+ * otherwise call it through the PLT.
+ */
+static inline auvmpc_real_t auvmpc_la_dot(const auvmpc_real_t *a, const auvmpc_real_t *b, int n)
+{
+    /* Pointer walks rather than int indices: the loop stays tight even when
+     * built with -fwrapv (Python's extension flags), which forbids widening
+     * an int index. */
+    auvmpc_real_t s0 = AUVMPC_R(0.0), s1 = AUVMPC_R(0.0), s2 = AUVMPC_R(0.0), s3 = AUVMPC_R(0.0);
+    const auvmpc_real_t *end4 = a + (n / 4) * 4;
+    const auvmpc_real_t *end = a + (n > 0 ? n : 0);
+    for (; a < end4; a += 4, b += 4) {
+        s0 += a[0] * b[0];
+        s1 += a[1] * b[1];
+        s2 += a[2] * b[2];
+        s3 += a[3] * b[3];
+    }
+    for (; a < end; ++a, ++b) {
+        s0 += *a * *b;
+    }
+    return (s0 + s1) + (s2 + s3);
+}
 
-/** Euclidean norm of a (n entries), scaled so that it neither overflows nor
- *  underflows for finite input. 3n flops. */
+/** Euclidean norm of a (n entries), rescaled when the plain sum of squares
+ *  would overflow or underflow. The result is NaN or Inf exactly when an
+ *  entry is, so it doubles as a finiteness check. 2n flops (5n when rescaled). */
 auvmpc_real_t auvmpc_la_norm(const auvmpc_real_t *a, int n);
 
 /**

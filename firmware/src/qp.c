@@ -81,15 +81,20 @@ auvmpc_qp_settings_t auvmpc_qp_settings_default(void)
 /* ------------------------------------------------------------------------ */
 /* Input checks                                                              */
 
+/* v - v is 0 for a finite v and NaN for NaN or +-Inf, so one comparison at
+ * the end replaces a branch per entry (IEEE arithmetic; no -ffast-math). */
 static bool all_finite(const auvmpc_real_t *v, int count)
 {
-    int i;
-    for (i = 0; i < count; ++i) {
-        if (!AUVMPC_IS_FINITE(v[i])) {
-            return false;
-        }
+    auvmpc_real_t s0 = AUVMPC_R(0.0), s1 = AUVMPC_R(0.0);
+    int i = 0;
+    for (; i + 2 <= count; i += 2) {
+        s0 += v[i] - v[i];
+        s1 += v[i + 1] - v[i + 1];
     }
-    return true;
+    for (; i < count; ++i) {
+        s0 += v[i] - v[i];
+    }
+    return (s0 + s1) == AUVMPC_R(0.0);
 }
 
 static bool tol_ok(auvmpc_real_t t)
@@ -98,7 +103,7 @@ static bool tol_ok(auvmpc_real_t t)
 }
 
 static auvmpc_err_t check_input(const auvmpc_qp_problem_t *prob, const auvmpc_qp_settings_t *set,
-                                const int16_t *warm, int n_warm)
+                                const int16_t *warm, int n_warm, auvmpc_real_t *row_norm)
 {
     int n = prob->n;
     int m = prob->m;
@@ -119,8 +124,16 @@ static auvmpc_err_t check_input(const auvmpc_qp_problem_t *prob, const auvmpc_qp
             return AUVMPC_ERR_NONFINITE;
         }
     }
-    if (!all_finite(prob->f, n) || !all_finite(prob->A, m * n) || !all_finite(prob->b, m)) {
+    if (!all_finite(prob->f, n) || !all_finite(prob->b, m)) {
         return AUVMPC_ERR_NONFINITE;
+    }
+    /* The row norms are needed anyway and are non-finite exactly when a row
+     * holds NaN or Inf: they check A. */
+    for (i = 0; i < m; ++i) {
+        row_norm[i] = auvmpc_la_norm(prob->A + i * n, n);
+        if (!AUVMPC_IS_FINITE(row_norm[i])) {
+            return AUVMPC_ERR_NONFINITE;
+        }
     }
     for (i = 0; i < n; ++i) {
         /* Infinite bounds mean "absent"; NaN is an error. */
@@ -165,11 +178,6 @@ static auvmpc_real_t constraint_b0(const qp_ctx_t *c, int k)
         return -c->prob->ub[k - c->n];
     }
     return -c->prob->b[k - 2 * c->n];
-}
-
-static auvmpc_real_t constraint_norm(const qp_ctx_t *c, int k)
-{
-    return (k < 2 * c->n) ? AUVMPC_R(1.0) : c->w->row_norm[k - 2 * c->n];
 }
 
 /* n_k' v: O(1) for a bound, O(n) for a row. */
@@ -376,35 +384,54 @@ static void equality_solution(qp_ctx_t *c)
 }
 
 /* Most violated constraint, by slack / |n|, among those not active; -1 when
- * every slack is above -primal_tol * (|n| (1 + |x|_inf) + |b0|). O(n + m n). */
+ * every slack is above -primal_tol * (|n| (1 + |x|_inf) + |b0|). Bounds are
+ * O(1) each, rows O(n): O(n + m n) in all. */
 static int most_violated(const qp_ctx_t *c)
 {
     const auvmpc_qp_workspace_t *w = c->w;
+    const auvmpc_qp_problem_t *p = c->prob;
+    const int n = c->n;
+    const auvmpc_real_t *x = w->x;
+    const auvmpc_real_t tol = c->primal_tol;
     auvmpc_real_t xmax = AUVMPC_R(0.0);
     auvmpc_real_t worst = AUVMPC_R(0.0);
+    auvmpc_real_t tol_unit;
     int best = -1;
     int k;
-    for (k = 0; k < c->n; ++k) {
-        auvmpc_real_t v = AUVMPC_FABS(w->x[k]);
+    for (k = 0; k < n; ++k) {
+        auvmpc_real_t v = AUVMPC_FABS(x[k]);
         if (v > xmax) {
             xmax = v;
         }
     }
-    for (k = 0; k < c->ncon; ++k) {
-        auvmpc_real_t s, nrm, b0, thresh;
-        if (w->is_active[k] || !constraint_present(c, k)) {
-            continue;
-        }
-        nrm = constraint_norm(c, k);
-        b0 = constraint_b0(c, k);
-        s = slack(c, k);
-        thresh = c->primal_tol * (nrm * (AUVMPC_R(1.0) + xmax) + AUVMPC_FABS(b0));
-        if (s < -thresh) {
-            auvmpc_real_t viol = -s / nrm;
-            if (viol > worst) {
+    tol_unit = tol * (AUVMPC_R(1.0) + xmax);
+    for (k = 0; k < n; ++k) {
+        /* lower bound: slack x - lb; upper bound: ub - x */
+        if (lb_present(c, k) && !w->is_active[k]) {
+            auvmpc_real_t viol = p->lb[k] - x[k];
+            if (viol > tol_unit + tol * AUVMPC_FABS(p->lb[k]) && viol > worst) {
                 worst = viol;
                 best = k;
             }
+        }
+        if (ub_present(c, k) && !w->is_active[n + k]) {
+            auvmpc_real_t viol = x[k] - p->ub[k];
+            if (viol > tol_unit + tol * AUVMPC_FABS(p->ub[k]) && viol > worst) {
+                worst = viol;
+                best = n + k;
+            }
+        }
+    }
+    for (k = 0; k < c->m; ++k) {
+        auvmpc_real_t nrm = w->row_norm[k];
+        auvmpc_real_t viol;
+        if (w->is_active[2 * n + k] || !(nrm > AUVMPC_R(0.0))) {
+            continue;
+        }
+        viol = auvmpc_la_dot(p->A + k * n, x, n) - p->b[k];
+        if (viol > nrm * tol_unit + tol * AUVMPC_FABS(p->b[k]) && viol > worst * nrm) {
+            worst = viol / nrm;
+            best = 2 * n + k;
         }
     }
     return best;
@@ -614,7 +641,7 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
         return AUVMPC_ERR_NULL;
     }
     set = (settings != NULL) ? *settings : auvmpc_qp_settings_default();
-    err = check_input(prob, &set, warm, n_warm);
+    err = check_input(prob, &set, warm, n_warm, work->row_norm);
     if (err != AUVMPC_OK) {
         return err;
     }
@@ -652,9 +679,6 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
     }
     auvmpc_la_lower_inverse_transpose(work->J, c.n, c.n);
 
-    for (i = 0; i < c.m; ++i) {
-        work->row_norm[i] = auvmpc_la_norm(prob->A + i * c.n, c.n);
-    }
     for (i = 0; i < c.ncon; ++i) {
         work->is_active[i] = 0;
     }
