@@ -143,7 +143,7 @@ def cmd_sil(args) -> int:
     )
     pe = r.metrics["position_error"]
     print(
-        f"{scn.name} / {r.controller} (mode {r.config['mode']}, {args.precision}, seed {r.config['seed']}, "
+        f"{scn.name} / {r.controller} (mode {r.config['mode'] or '-'}, {args.precision}, seed {r.config['seed']}, "
         f"current {'told' if r.config['current_told'] else 'not told'}, {r.config['duration']:g} s)"
     )
     print(

@@ -85,6 +85,11 @@ def run(
     duration = scn.duration if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ScenarioError(f"--duration: expected a positive number of seconds, got {duration!r}")
+    if duration <= scn.metric_start:
+        raise ScenarioError(
+            f"--duration: {duration:g} s leaves nothing to measure: errors count from "
+            f"metric_start = {scn.metric_start:g} s ({scn.source})"
+        )
     told = scn.disturbance.told if told is None else bool(told)
     if controller != "dlmpc":
         told = False  # the baselines of DESIGN.md have no current input

@@ -72,6 +72,10 @@ def test_sil_plot_and_options(tmp_path):
         (["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--duration", "nan"], "finite number"),
         (["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--seed", "-1"], "non-negative"),
         (
+            ["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--duration", "10"],
+            "nothing to measure",
+        ),
+        (
             ["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--precision", "half"],
             "invalid choice",
         ),
