@@ -75,3 +75,64 @@ def test_firmware_heartbeat_and_parameters(fw):
     assert {m.param_index for m in values} == set(range(count))
     names = {m.param_id for m in values}
     assert len(names) == count  # no duplicate names
+
+
+# ---- the application's own contract tests, run against the M4 image --------
+#
+# tools/qemu_run.py takes the POSIX firmware's options and prints its first
+# line, so the harness of tests/python/test_fw_harness.py drives the QEMU
+# target unchanged once its FW points at the runner.
+
+RUNNER = ROOT / "firmware" / "ports" / "mps2-an386" / "tools" / "qemu_run.py"
+
+APP_CASES = [
+    ("test_fw_control", "test_arm_and_start_refused_without_navigation"),
+    ("test_fw_control", "test_arm_start_odometry_runs_steps_with_finite_tau"),
+    ("test_fw_params", "test_full_list_is_consistent_with_count_and_index"),
+    ("test_fw_params", "test_set_and_read_back"),
+    ("test_fw_mission", "test_upload_and_read_back"),
+]
+
+
+@pytest.fixture
+def harness(fw_elf, monkeypatch):
+    import importlib
+
+    h = importlib.import_module("test_fw_harness")
+    monkeypatch.setattr(h, "FW", RUNNER)
+    return h
+
+
+@pytest.mark.parametrize("module,case", APP_CASES, ids=[c for _, c in APP_CASES])
+def test_application_contract_on_the_m4_image(harness, tmp_path, module, case):
+    import importlib
+
+    fn = getattr(importlib.import_module(module), case)
+    f = harness.FirmwareProcess(tmp_path / "fw.storage")
+    try:
+        conn = harness.connect(f)
+        try:
+            fn(conn)
+        finally:
+            conn.close()
+    finally:
+        assert f.stop() == 0
+
+
+def test_parameters_survive_a_restart_of_the_m4_image(harness, tmp_path):
+    storage = tmp_path / "m4.storage"
+    f = harness.FirmwareProcess(storage)
+    c = harness.connect(f)
+    c.mav.param_set_send(1, 1, b"SPI_RADIUS", 12.5, harness.mavlink.MAV_PARAM_TYPE_REAL32)
+    assert harness.wait_msg(c, "PARAM_VALUE", cond=lambda m: m.param_id == "SPI_RADIUS").param_value == 12.5
+    c.close()
+    assert f.stop() == 0
+    assert storage.stat().st_size == 8192  # the board's storage area, saved by qemu_run
+    f2 = harness.FirmwareProcess(storage)
+    c2 = harness.connect(f2)
+    try:
+        assert harness.read_param(c2, "SPI_RADIUS").param_value == 12.5
+        assert harness.read_param(c2, "MIS_SPEED").param_value == 0.5
+    finally:
+        c2.close()
+        assert f2.stop() == 0

@@ -80,3 +80,42 @@ def test_missing_elf_is_a_clear_error(tmp_path):
                        capture_output=True, text=True, timeout=30)
     assert r.returncode == 2
     assert "no such ELF" in r.stderr
+
+
+def start(elf, *extra):
+    proc = subprocess.Popen([sys.executable, str(RUNNER), "--elf", str(elf), "--timeout", "60", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    m = FIRST_LINE.match(proc.stdout.readline().strip())
+    if not m:
+        proc.kill()
+        raise AssertionError(f"no ports line: {proc.stderr.read()}")
+    return proc, int(m.group(1))
+
+
+def test_storage_image_survives_a_restart(smoke_elf, tmp_path):
+    storage = tmp_path / "board.storage"
+    proc, port = start(smoke_elf, "--storage", str(storage))
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
+            assert ask(s, "pload") == "pload none"
+            assert ask(s, "psave kept across runs") == "psave ok"
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=15) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert storage.stat().st_size == 8192
+    proc, port = start(smoke_elf, "--storage", str(storage))
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
+            assert ask(s, "pload") == "pload ok kept across runs"
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=15) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    # Not an image of this board: refused with a clear message.
+    storage.write_bytes(b"short")
+    r = subprocess.run([sys.executable, str(RUNNER), "--elf", str(smoke_elf), "--storage", str(storage)],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2 and "not a board storage image" in r.stderr

@@ -270,6 +270,9 @@ def test_fault_is_reported_and_halts(board, elf, kind):
         assert f["bfar"] == "0x60000000"
     if kind == "stack":
         assert int(f["stack_used"]) > 4000  # the whole 4 KiB stack
+        assert f.get("cause") == "stack_overflow", line
+    else:
+        assert "cause" not in f, line
     # The same report on the console, and the board answers no more.
     deadline = time.monotonic() + 5
     while "AUVMPC-HALT" not in board.console() and time.monotonic() < deadline:

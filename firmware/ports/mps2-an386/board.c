@@ -17,10 +17,12 @@ extern uint32_t auvmpc_ld_stack_bottom;
 extern uint32_t auvmpc_ld_stack_top;
 extern uint32_t auvmpc_ld_stack_guard;
 
-/** The parameter sector: NOLOAD, so QEMU leaves it as it was (zero at
- *  power-up) and a warm reset keeps it. */
-__attribute__((section(".auvmpc_storage")))
-static uint8_t auvmpc_storage[AUVMPC_BOARD_STORAGE_SIZE];
+/** The parameter area: an address from the linker script, not a section, so
+ *  that QEMU leaves it as it was (zero at power-up, or preloaded) and a warm
+ *  reset keeps it. */
+extern uint8_t auvmpc_ld_storage_start[];
+extern uint8_t auvmpc_ld_storage_size[];
+#define auvmpc_storage auvmpc_ld_storage_start
 
 /** SysTick period: 1 ms, so that auvmpc_board_idle() wakes at least every
  *  millisecond and the application's wall-clock work (telemetry, timeouts)
@@ -39,10 +41,16 @@ void auvmpc_isr_systick(void)
     auvmpc_systick_wraps++;
 }
 
-/* MPU region 0: no access to the 256 bytes below the stack, so that an
- * overflow faults (MemManage) instead of running into what lies below; 256
- * rather than the minimum 32 so that a large frame cannot step over it.
- * PRIVDEFENA keeps the default map everywhere else. */
+/* Stack overflow protection with the MPU (PRIVDEFENA keeps the default map
+ * everywhere else):
+ *   region 0: no access to the 256-byte guard at the bottom of the stack
+ *             region (0x20000000), so that an overflow faults (MemManage)
+ *             instead of running into what lies below;
+ *   region 1: no access to the 1 MiB below it (0x1FF00000..0x1FFFFFFF): QEMU
+ *             maps that range as an unimplemented device, whose accesses do
+ *             not fault, so a frame larger than the guard (a big local array)
+ *             would otherwise step over it and run on silently. */
+#define AUVMPC_MPU_LOW_BASE 0x1FF00000u
 static void auvmpc_board_stack_guard(void)
 {
     uint32_t guard = (uint32_t)(uintptr_t)&auvmpc_ld_stack_guard;
@@ -50,12 +58,34 @@ static void auvmpc_board_stack_guard(void)
     AUVMPC_MPU_RBAR = guard & ~0xFFu;
     /* XN | AP=000 (no access) | SIZE=7 (2^(7+1) = 256 bytes) | ENABLE */
     AUVMPC_MPU_RASR = (1u << 28) | (7u << 1) | 1u;
+    if (guard == AUVMPC_MPU_LOW_BASE + 0x00100000u) {
+        AUVMPC_MPU_RNR = 1u;
+        AUVMPC_MPU_RBAR = AUVMPC_MPU_LOW_BASE;
+        /* XN | AP=000 | SIZE=19 (2^20 = 1 MiB) | ENABLE */
+        AUVMPC_MPU_RASR = (1u << 28) | (19u << 1) | 1u;
+    }
     AUVMPC_MPU_CTRL = (1u << 2) | 1u; /* PRIVDEFENA | ENABLE */
     __asm__ volatile("dsb\n\tisb" ::: "memory");
 }
 
+/* Whether a fault looks like a stack overflow: the faulting data address or
+ * the stacked SP lies below the stack region, in the MPU's no-access zone. */
+static bool auvmpc_looks_like_overflow(uint32_t cfsr, uint32_t sp)
+{
+    uint32_t bottom = (uint32_t)(uintptr_t)&auvmpc_ld_stack_bottom;
+    bool mmar_valid = (cfsr & (1u << 7)) != 0u;
+    uint32_t mmfar = AUVMPC_SCB_MMFAR;
+    if (mmar_valid && mmfar >= AUVMPC_MPU_LOW_BASE && mmfar < bottom) {
+        return true;
+    }
+    return sp >= AUVMPC_MPU_LOW_BASE && sp < bottom;
+}
+
 void auvmpc_board_init(void)
 {
+    if ((uintptr_t)auvmpc_ld_storage_size != AUVMPC_BOARD_STORAGE_SIZE) {
+        auvmpc_board_fault_report("StorageLayout", NULL, 0u); /* linker script and board.h disagree */
+    }
     /* Separate MemManage, BusFault and UsageFault handlers (they all report
      * through the same fatal path, but CFSR then says which one it was) and
      * trap integer division by zero. */
@@ -278,6 +308,9 @@ void auvmpc_board_fault_report(const char *what, const uint32_t *frame, uint32_t
     }
     auvmpc_fmt_str(&f, " stack_used=");
     auvmpc_fmt_u64(&f, (uint64_t)auvmpc_board_stack_used());
+    if (auvmpc_looks_like_overflow(cfsr, (uint32_t)(uintptr_t)frame)) {
+        auvmpc_fmt_str(&f, " cause=stack_overflow");
+    }
     auvmpc_fmt_str(&f, "\r\n");
 
     auvmpc_fatal_put(AUVMPC_UART2_BASE, line, f.len);

@@ -68,11 +68,11 @@ SECTIONS
         auvmpc_ld_bss_end = .;
     } > RAM
 
-    .auvmpc_storage (NOLOAD) :
-    {
-        auvmpc_ld_storage_start = .;
-        KEEP(*(.auvmpc_storage))
-    } > STORAGE
+    /* The storage area is no section at all, only an address: a section
+     * (even NOLOAD) would get a program header, and QEMU would zero the area
+     * at every reset and refuse to preload it (-device loader). */
+    auvmpc_ld_storage_start = ORIGIN(STORAGE);
+    auvmpc_ld_storage_size = LENGTH(STORAGE);
 
     /DISCARD/ : { *(.ARM.attributes.discard) }
 }

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run a firmware ELF on QEMU's mps2-an386 as if it were the POSIX firmware.
 
-    qemu_run.py [--elf ELF] [--mavlink-port N] [--can-port N] [--timeout S]
+    qemu_run.py [--elf ELF] [--mavlink-port N] [--can-port N] [--storage FILE] [--timeout S]
 
 UART0 (MAVLink) and UART1 (SLCAN) become TCP servers on 127.0.0.1 (port 0:
 a free port), UART2 (the console) is copied to stdout. The first stdout line
@@ -10,7 +10,10 @@ target the same way:
 
     auvmpc-fw: mavlink tcp:127.0.0.1:P0 can tcp:127.0.0.1:P1 storage qemu-ram
 
-It is printed once QEMU listens on both ports. Exit status: 0 after SIGINT or
+It is printed once QEMU listens on both ports. With --storage, FILE (the
+board's 8 KiB parameter area, 0x003FE000) is loaded into the board at start
+when it exists and written back (atomically, through QMP's pmemsave) when the run ends, so parameters survive a restart as they do with
+the POSIX firmware's storage file. Exit status: 0 after SIGINT or
 SIGTERM (QEMU is killed), 3 when the firmware reported a fault (the
 "AUVMPC-FAULT ..." line is on stdout and stderr), 4 on --timeout (seconds of
 wall time), 2 for bad arguments or a missing QEMU/ELF, QEMU's status if it
@@ -19,17 +22,20 @@ exits by itself.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
 DEFAULT_ELF = os.path.join(os.path.dirname(__file__), "..", "..", "..", "..", "build", "mps2-an386", "auvmpc-fw.elf")
 EXIT_FAULT, EXIT_TIMEOUT = 3, 4
+STORAGE_ADDR, STORAGE_SIZE = 0x003FE000, 8192  # mps2_an386.ld, board.h
 
 
 def free_port() -> int:
@@ -38,11 +44,60 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def qemu_command(qemu: str, elf: str, ports: tuple[int, int], icount: str) -> list[str]:
+def qemu_command(qemu: str, elf: str, ports: tuple[int, int], icount: str,
+                 monitor: str | None = None, preload: str | None = None) -> list[str]:
     cmd = [qemu, "-M", "mps2-an386", "-icount", icount, "-nographic", "-monitor", "none", "-kernel", elf]
+    if monitor:
+        cmd += ["-qmp", f"unix:{monitor},server=on,wait=off"]
+    if preload:
+        cmd += ["-device", f"loader,file={preload},addr={STORAGE_ADDR:#x},force-raw=on"]
     for p in ports:
         cmd += ["-serial", f"tcp:127.0.0.1:{p},server=on,wait=off,nodelay=on"]
     return cmd + ["-serial", "stdio"]
+
+
+def qmp_command(path: str, command: str, arguments: dict, timeout: float = 5.0) -> dict:
+    """One QMP command over QEMU's unix socket (after the capabilities
+    handshake); returns the reply, raises OSError on an error reply."""
+    with socket.socket(socket.AF_UNIX) as s:
+        s.settimeout(timeout)
+        s.connect(path)
+        reader = s.makefile("rb")
+
+        def reply() -> dict:
+            while True:
+                line = reader.readline()
+                if not line:
+                    raise OSError("QMP connection closed")
+                msg = json.loads(line)
+                if "return" in msg or "error" in msg:
+                    return msg
+
+        json.loads(reader.readline())  # greeting
+        s.sendall(json.dumps({"execute": "qmp_capabilities"}).encode() + b"\n")
+        reply()
+        s.sendall(json.dumps({"execute": command, "arguments": arguments}).encode() + b"\n")
+        msg = reply()
+        if "error" in msg:
+            raise OSError(f"QMP {command}: {msg['error'].get('desc', msg['error'])}")
+        return msg
+
+
+def save_storage(monitor: str, storage: str, workdir: str) -> bool:
+    tmp = os.path.join(workdir, "storage.tmp")
+    try:
+        qmp_command(monitor, "pmemsave", {"val": STORAGE_ADDR, "size": STORAGE_SIZE, "filename": tmp})
+    except OSError as e:
+        print(f"qemu_run: could not save the storage: {e}", file=sys.stderr)
+        return False
+    if not os.path.exists(tmp) or os.path.getsize(tmp) != STORAGE_SIZE:
+        print("qemu_run: QEMU did not write the storage image", file=sys.stderr)
+        return False
+    # Next to the target first, then rename: the old image or the new one, never half.
+    staged = os.path.abspath(storage) + ".tmp"
+    shutil.copyfile(tmp, staged)
+    os.replace(staged, storage)
+    return True
 
 
 def wait_listening(proc: subprocess.Popen, ports: tuple[int, int], timeout: float) -> bool:
@@ -66,6 +121,7 @@ def main() -> int:
     ap.add_argument("--mavlink-port", type=int, default=0)
     ap.add_argument("--can-port", type=int, default=0)
     ap.add_argument("--icount", default="shift=0", help="QEMU -icount option (default shift=0)")
+    ap.add_argument("--storage", default=None, help="parameter storage image, loaded at start, saved at the end")
     ap.add_argument("--timeout", type=float, default=None, help="kill QEMU after this many seconds")
     ap.add_argument("--qemu", default=shutil.which("qemu-system-arm") or "qemu-system-arm")
     args = ap.parse_args()
@@ -81,8 +137,18 @@ def main() -> int:
         print(f"qemu_run: {args.qemu} not found (make sysdeps installs qemu-system-arm)", file=sys.stderr)
         return 2
 
+    preload = None
+    if args.storage and os.path.exists(args.storage):
+        if os.path.getsize(args.storage) != STORAGE_SIZE:
+            print(f"qemu_run: {args.storage}: not a board storage image ({STORAGE_SIZE} bytes expected)",
+                  file=sys.stderr)
+            return 2
+        preload = os.path.abspath(args.storage)
+    workdir = tempfile.mkdtemp(prefix="qemu_run.")
+    monitor = os.path.join(workdir, "monitor.sock") if args.storage else None
+
     ports = (args.mavlink_port or free_port(), args.can_port or free_port())
-    proc = subprocess.Popen(qemu_command(args.qemu, args.elf, ports, args.icount),
+    proc = subprocess.Popen(qemu_command(args.qemu, args.elf, ports, args.icount, monitor, preload),
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     outcome = {"fault": None}
     stop = threading.Event()
@@ -126,9 +192,12 @@ def main() -> int:
             return proc.returncode
         return 0
     finally:
+        if proc.poll() is None and monitor is not None:
+            save_storage(monitor, args.storage, workdir)
         if proc.poll() is None:
             proc.kill()
         proc.wait(timeout=10)
+        shutil.rmtree(workdir, ignore_errors=True)
 
 
 if __name__ == "__main__":
