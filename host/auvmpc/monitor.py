@@ -24,10 +24,11 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Sequence
+from typing import Any
 
 REPO = Path(__file__).resolve().parents[2]
 DIALECT_XML = REPO / "firmware" / "protocol" / "auvmpc.xml"
@@ -74,7 +75,7 @@ def load_dialect() -> ModuleType:
     mod = importlib.util.module_from_spec(spec)
     sys.modules[modname] = mod
     spec.loader.exec_module(mod)
-    import pymavlink.dialects.v20 as v20
+    from pymavlink.dialects import v20
 
     setattr(v20, DIALECT_NAME, mod)
     return mod
@@ -214,7 +215,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         conn = mavutil.mavlink_connection(args.connect, dialect=DIALECT_NAME, autoreconnect=True,
                                           source_system=255, source_component=190)
-    except Exception as exc:  # pymavlink raises bare OSError/ValueError variants
+    except (OSError, ValueError) as exc:
         print(f"monitor: cannot connect to {args.connect!r}: {exc}", file=sys.stderr)
         return 1
     if args.tlog:

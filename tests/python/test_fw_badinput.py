@@ -5,15 +5,24 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
 from test_fw_harness import (  # noqa: F401  (fixtures)
-    FirmwareProcess, _built, conn, connect, fw, link_stats, mavlink, read_param, send_odometry, wait_msg,
+    FirmwareProcess,
+    _built,
+    conn_fixture,
+    connect,
+    fw_fixture,
+    link_stats,
+    mavlink,
+    read_param,
+    send_odometry,
+    wait_msg,
 )
 
 # Enough idle bytes to finish any frame a garbage prefix may have opened
@@ -61,15 +70,15 @@ def test_random_bytes_truncated_frames_bad_crc_and_unknown_ids(conn: Any, fw: Fi
 
 
 BAD_ODOMETRY = [
-    dict(pos=(math.nan, 5.0, 0.0)),
-    dict(pos=(1e7, 0.0, 0.0)),                 # absurd position
-    dict(vel=(math.inf, 0.0, 0.0)),
-    dict(vel=(0.0, 300.0, 0.0)),                # absurd speed
-    dict(rates=(0.0, 0.0, 1e3)),
-    dict(q=(0.0, 0.0, 0.0, 0.0)),              # not a rotation
-    dict(q=(math.nan, 0.0, 0.0, 1.0)),
-    dict(frame=mavlink.MAV_FRAME_GLOBAL),       # unsupported frames
-    dict(child=mavlink.MAV_FRAME_LOCAL_NED),
+    {"pos": (math.nan, 5.0, 0.0)},
+    {"pos": (1e7, 0.0, 0.0)},                 # absurd position
+    {"vel": (math.inf, 0.0, 0.0)},
+    {"vel": (0.0, 300.0, 0.0)},                # absurd speed
+    {"rates": (0.0, 0.0, 1e3)},
+    {"q": (0.0, 0.0, 0.0, 0.0)},              # not a rotation
+    {"q": (math.nan, 0.0, 0.0, 1.0)},
+    {"frame": mavlink.MAV_FRAME_GLOBAL},       # unsupported frames
+    {"child": mavlink.MAV_FRAME_LOCAL_NED},
 ]
 
 

@@ -15,18 +15,18 @@ import signal
 import socket
 import subprocess
 import time
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any
 
 import pytest
-
 from auvmpc.monitor import load_dialect
 
 REPO = Path(__file__).resolve().parents[2]
 FW = REPO / "build" / "posix" / "auvmpc-fw"
 
 mavlink = load_dialect()  # the generated auvmpc dialect module: common.xml plus the project's messages
-from pymavlink import mavutil  # noqa: E402  (after the dialect is registered)
+from pymavlink import mavutil
 
 mavutil.set_dialect("auvmpc")
 NAN21 = [math.nan] + [0.0] * 20
@@ -135,15 +135,15 @@ def _built() -> None:
     ensure_built()
 
 
-@pytest.fixture
-def fw(tmp_path: Path):
+@pytest.fixture(name="fw")
+def fw_fixture(tmp_path: Path):
     f = FirmwareProcess(tmp_path / "fw.storage")
     yield f
     f.stop()
 
 
-@pytest.fixture
-def conn(fw: FirmwareProcess):
+@pytest.fixture(name="conn")
+def conn_fixture(fw: FirmwareProcess):
     c = connect(fw)
     yield c
     c.close()
@@ -172,11 +172,11 @@ def test_sigterm_and_sigint_stop_cleanly(tmp_path: Path) -> None:
 
 
 def test_bad_command_line_is_refused_with_a_message(tmp_path: Path) -> None:
-    r = subprocess.run([str(FW), "--mavlink-port", "70000"], capture_output=True, text=True, timeout=5)
+    r = subprocess.run([str(FW), "--mavlink-port", "70000"], check=False, capture_output=True, text=True, timeout=5)
     assert r.returncode == 2 and "--mavlink-port" in r.stderr
-    r = subprocess.run([str(FW), "--bogus"], capture_output=True, text=True, timeout=5)
+    r = subprocess.run([str(FW), "--bogus"], check=False, capture_output=True, text=True, timeout=5)
     assert r.returncode == 2 and "unknown" in r.stderr
-    r = subprocess.run([str(FW), "--help"], capture_output=True, text=True, timeout=5)
+    r = subprocess.run([str(FW), "--help"], check=False, capture_output=True, text=True, timeout=5)
     assert r.returncode == 0 and "--storage" in r.stdout
 
 
@@ -187,7 +187,7 @@ def test_busy_port_is_reported(tmp_path: Path) -> None:
     port = s.getsockname()[1]
     try:
         r = subprocess.run([str(FW), "--mavlink-port", str(port), "--can-port", "0", "--storage",
-                            str(tmp_path / "x")], capture_output=True, text=True, timeout=5)
+                            str(tmp_path / "x")], check=False, capture_output=True, text=True, timeout=5)
         assert r.returncode == 1 and f"127.0.0.1:{port}" in r.stderr
     finally:
         s.close()

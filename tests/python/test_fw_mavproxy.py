@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
 from test_fw_harness import FirmwareProcess, _built, connect, read_param  # noqa: F401  (fixture)
 
 BIN = Path(sys.executable).parent
@@ -23,13 +22,13 @@ MAVPROXY = BIN / "mavproxy.py"
 MAVLOGDUMP = BIN / "mavlogdump.py"
 
 
-def _reader(stream: Any, out: "queue.Queue[str]") -> None:
+def _reader(stream: Any, out: queue.Queue[str]) -> None:
     for line in iter(stream.readline, ""):
         out.put(line)
     out.put("")
 
 
-def _wait_line(lines: "queue.Queue[str]", pattern: str, timeout: float, seen: list[str]) -> re.Match | None:
+def _wait_line(lines: queue.Queue[str], pattern: str, timeout: float, seen: list[str]) -> re.Match | None:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
@@ -95,7 +94,7 @@ def test_mavproxy_connects_downloads_sets_and_logs(tmp_path: Path) -> None:
         assert fw.stop() == 0
     assert tlog.exists() and tlog.stat().st_size > 0
     dump = subprocess.run([sys.executable, str(MAVLOGDUMP), "--types", "PARAM_VALUE,HEARTBEAT", str(tlog)],
-                          capture_output=True, text=True, timeout=60, env=env)
+                          check=False, capture_output=True, text=True, timeout=60, env=env)
     assert dump.returncode == 0, dump.stderr
     params = re.findall(r"PARAM_VALUE \{param_id : (\w+), param_value : ([-0-9.e+]+)", dump.stdout)
     names = {n for n, _ in params}

@@ -6,7 +6,15 @@ import math
 from typing import Any
 
 from test_fw_harness import (  # noqa: F401  (fixtures)
-    _built, collect, command, conn, fw, link_stats, mavlink, send_odometry, wait_msg,
+    _built,
+    collect,
+    command,
+    conn_fixture,
+    fw_fixture,
+    link_stats,
+    mavlink,
+    send_odometry,
+    wait_msg,
 )
 
 WPS = [(10.0, 0.0, 2.0), (10.0, 10.0, 2.0), (-3.25, 7.5, 0.0)]

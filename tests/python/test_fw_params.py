@@ -6,7 +6,18 @@ import time
 from pathlib import Path
 from typing import Any
 
-from test_fw_harness import FirmwareProcess, _built, collect, conn, connect, fw, link_stats, mavlink, read_param, wait_msg  # noqa: F401
+from test_fw_harness import (  # noqa: F401
+    FirmwareProcess,
+    _built,
+    collect,
+    conn_fixture,
+    connect,
+    fw_fixture,
+    link_stats,
+    mavlink,
+    read_param,
+    wait_msg,
+)
 
 REAL, INT, U8 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_UINT8
 

@@ -8,7 +8,13 @@ from pathlib import Path
 from typing import Any
 
 from test_fw_harness import (  # noqa: F401  (fixture)
-    FirmwareProcess, _built, connect, link_stats, mavlink, read_param, wait_msg,
+    FirmwareProcess,
+    _built,
+    connect,
+    link_stats,
+    mavlink,
+    read_param,
+    wait_msg,
 )
 
 KEY = bytes(range(1, 33))
