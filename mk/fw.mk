@@ -7,7 +7,7 @@
 #
 # C checks (in C_CHECKS): the app compiled with -Werror in double and float on
 # the host and for the Cortex-M4F, no heap/stdio symbols in its objects, and
-# docs/parameters.md in sync with the table.
+# docs/parameters.md in sync with the table, cppcheck.
 
 FW_PROTO_XML  := firmware/protocol/auvmpc.xml
 FW_PROTO_DIR  := $(BUILD)/protocol
@@ -36,7 +36,7 @@ fw_ar_arm-float   := arm-none-eabi-ar
 FW_VARIANTS   := host-double host-float arm-float
 FW_APP_LIBS   := $(foreach v,$(FW_VARIANTS),$(BUILD)/fw/$(v)/libauvmpc_app.a)
 
-.PHONY: posix-fw fw-protocol fw-app fw-nm fw-params-doc fw-params-doc-check
+.PHONY: posix-fw fw-protocol fw-app fw-nm fw-params-doc fw-params-doc-check fw-cppcheck
 
 # mavgen: the dialect next to the common.xml of the pinned pymavlink.
 fw-protocol: $(FW_MAVLINK_H) $(FW_MAVLINK_PY)
@@ -81,4 +81,11 @@ fw-params-doc-check: $(BUILD)/fw/param_doc
 	  { echo "docs/parameters.md is out of date with firmware/app/params.c: run 'make fw-params-doc'"; exit 1; }
 	@echo "docs/parameters.md matches the firmware's parameter table"
 
-C_CHECKS += fw-app fw-nm posix-fw fw-params-doc-check
+# Static analysis of the app's own files and the POSIX port (the CAN link's
+# files are checked by their own fragment).
+FW_CPPCHECK_SRC = $(filter-out firmware/app/can_link.c,$(FW_APP_OWN)) $(FW_POSIX_SRC) firmware/tools/param_doc.c
+fw-cppcheck: | $(STAMPS)/sysdeps
+	cppcheck --quiet --error-exitcode=1 --enable=warning,performance,portability --std=c99 --inline-suppr \
+	  -Ifirmware/include -Ifirmware/app $(FW_CPPCHECK_SRC)
+
+C_CHECKS += fw-app fw-nm posix-fw fw-params-doc-check fw-cppcheck
