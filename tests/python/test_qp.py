@@ -10,7 +10,7 @@ Tolerances:
 * float: |x - x*| <= FLOAT_FACTOR * eps_float * cond(H) * (1 + |x*|). Rounding
   the data alone to float moves the optimum by up to about cond(H) * eps_float
   relative; the solver's own float arithmetic adds the same order. The
-  observed worst ratio over this corpus is about 20 (see docs/qp.md).
+  observed worst ratio over this corpus is 15.5 (see docs/qp.md).
 """
 
 from __future__ import annotations
