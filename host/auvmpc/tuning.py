@@ -13,8 +13,11 @@ both presets; only the weights and the prediction mode differ.
   measured), so the inner loop keeps the C library's scaled weights
   (q = 100 on velocities, 1000 on rates; r = 1e-4 on forces, 1e-3 on moments).
 * ``ltv``: the linear time-varying prediction with weights tuned on the full
-  nonlinear plant: position weight 30, angle weight 10, increment weight 0.3 on
-  linear and 1 on angular velocities (outer); 1000 on every velocity error (inner).
+  nonlinear plant: position weight 30, angle weight 10, increment weight 3 on
+  linear and 1 on angular velocities (outer); 1000 on every velocity error
+  (inner). What matters is the ratio of position to increment weight (q/r = 10):
+  100 tracks better without disturbance and with an unknown current, 10 rejects
+  the random disturbance better (mean over seeds 1-6: 0.0177 m against 0.0210 m).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "inner": {"mode": "paper"},
     },
     "ltv": {
-        "outer": {"mode": "ltv", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [0.3, 0.3, 0.3, 1.0, 1.0]},
+        "outer": {"mode": "ltv", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [3.0, 3.0, 3.0, 1.0, 1.0]},
         "inner": {"mode": "ltv", "q": [1000.0] * 5},
     },
 }
