@@ -384,9 +384,11 @@ static uint16_t app_crc(const uint8_t *buf, size_t len)
 
 /* Image: magic u32, version u16, count u16, signature u32, values[count]
  * float, keyed u8, key[32], sign timestamp u64, crc16 over all before it. */
+static uint8_t app_store_img[AUVMPC_HAL_STORAGE_MAX]; /* one buffer for load and save */
+
 static void app_store_save(void)
 {
-    static uint8_t img[AUVMPC_HAL_STORAGE_MAX];
+    uint8_t *img = app_store_img;
     const uint32_t magic = APP_STORE_MAGIC;
     const uint16_t version = APP_STORE_VERSION;
     const uint16_t count = auvmpc_params_count();
@@ -411,14 +413,14 @@ static void app_store_save(void)
 
 static bool app_store_load(void)
 {
-    static uint8_t img[AUVMPC_HAL_STORAGE_MAX];
+    uint8_t *img = app_store_img;
     size_t len = 0;
     uint32_t magic, sig;
     uint16_t version, count, crc;
     uint8_t keyed;
     size_t off = 0;
     size_t need;
-    if (!auvmpc_hal_storage_load(img, sizeof img, &len) || len < 12u) {
+    if (!auvmpc_hal_storage_load(img, sizeof app_store_img, &len) || len < 12u) {
         return false;
     }
     memcpy(&magic, img + 0, 4);
