@@ -153,6 +153,8 @@ def solve_quadprog(p: dict, form=None) -> np.ndarray:
     import quadprog
 
     g, a, c, b = form if form is not None else quadprog_form(p)
+    if c.shape[1] == 0:  # quadprog wants C = None rather than an empty matrix
+        return quadprog.solve_qp(g, a)[0]
     return quadprog.solve_qp(g, a, c, b)[0]
 
 

@@ -203,3 +203,81 @@ def test_bad_input_raises_naming_the_argument(kwargs, name):
     args.update(kwargs)
     with pytest.raises(ValueError, match=name):
         solve_qp(args["H"], args["f"], args["A"], args["b"], args["lb"], args["ub"])
+
+
+# ------------------------------------------------------------------ properties
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+
+@st.composite
+def small_qps(draw):
+    """Random small QPs that may be infeasible: SPD H, random rows and boxes."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    n = draw(st.integers(1, 8))
+    m = draw(st.integers(0, 12))
+    cond = 10.0 ** draw(st.floats(0.0, 4.0))
+    h = qpgen.random_spd(rng, n, cond)
+    f = rng.standard_normal(n) * 3
+    a = rng.standard_normal((m, n))
+    b = rng.standard_normal(m)
+    lb = np.where(rng.random(n) < 0.5, -rng.random(n) - 0.2, -np.inf)
+    ub = np.where(rng.random(n) < 0.5, rng.random(n) + 0.2, np.inf)
+    return {"H": h, "f": f, "A": a, "b": b, "lb": lb, "ub": ub}
+
+
+@settings(max_examples=300, deadline=None)
+@given(small_qps())
+def test_property_same_verdict_and_optimum_as_quadprog(p):
+    """Optimal with quadprog's objective and a feasible x, or infeasible exactly when quadprog says so."""
+    res = _solve(p)
+    try:
+        x_ref = qpgen.solve_quadprog(p)
+        feasible = True
+    except ValueError as exc:  # quadprog: "constraints are inconsistent, no solution"
+        assert "inconsistent" in str(exc)
+        feasible = False
+    if not feasible:
+        assert res.status == "infeasible"
+        return
+    assert res.status == "optimal"
+    obj_ref = 0.5 * x_ref @ p["H"] @ x_ref + p["f"] @ x_ref
+    assert res.objective == pytest.approx(obj_ref, rel=1e-8, abs=1e-8)
+    x = res.x
+    assert np.all(p["A"] @ x <= p["b"] + 1e-9)
+    assert np.all(x >= p["lb"] - 1e-9) and np.all(x <= p["ub"] + 1e-9)
+    assert np.all(res.multipliers >= 0)
+
+
+# ------------------------------------------------------------------ C harness
+
+def test_c_harness_reads_the_corpus_and_agrees_with_the_binding(tmp_path, corpus):
+    """bench/qp_harness.c (built here, -O2) solves a corpus file to the binding's answers."""
+    import shutil
+    import subprocess
+
+    cc = shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no host C compiler")
+    exe = tmp_path / "qp_harness"
+    src = [ROOT / "bench" / "qp_harness.c"] + [ROOT / "firmware" / "src" / f for f in ("qp.c", "linalg.c", "util.c")]
+    subprocess.run([cc, "-std=c99", "-O2", "-I", str(ROOT / "firmware" / "include"), *map(str, src), "-lm",
+                    "-o", str(exe)], check=True)
+    probs = corpus[:40]
+    qpgen.write_corpus(tmp_path / "c.bin", probs)
+    subprocess.run([str(exe), str(tmp_path / "c.bin"), str(tmp_path / "r.bin"), "2"], check=True)
+    results = qpgen.read_results(tmp_path / "r.bin")
+    assert len(results) == len(probs)
+    for p, r in zip(probs, results):
+        res = _solve(p)
+        assert r["status"] == res.status == "optimal"
+        assert r["iterations"] == res.iterations
+        assert r["seconds"] > 0
+        np.testing.assert_array_equal(r["x"], res.x)  # same code, same flags class: same bits
+    bad = tmp_path / "bad.bin"
+    bad.write_bytes(b"XXXX")
+    proc = subprocess.run([str(exe), str(bad), str(tmp_path / "r2.bin")], check=False, capture_output=True,
+                          text=True)
+    assert proc.returncode != 0 and "not a version-1 QP corpus" in proc.stderr
