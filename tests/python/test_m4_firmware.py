@@ -86,11 +86,27 @@ def test_firmware_heartbeat_and_parameters(fw):
 RUNNER = ROOT / "firmware" / "ports" / "mps2-an386" / "tools" / "qemu_run.py"
 
 APP_CASES = [
+    ("test_fw_harness", "test_heartbeat_says_submarine_disarmed_standby"),
+    ("test_fw_harness", "test_sigterm_and_sigint_stop_cleanly"),
+    ("test_fw_harness", "test_timesync_is_answered"),
+    ("test_fw_harness", "test_mavftp_gets_a_nak"),
+    ("test_fw_harness", "test_unknown_command_is_unsupported_and_counted"),
+    ("test_fw_harness", "test_autopilot_version_on_request"),
     ("test_fw_control", "test_arm_and_start_refused_without_navigation"),
+    ("test_fw_control", "test_disarmed_odometry_gives_zero_thrust"),
     ("test_fw_control", "test_arm_start_odometry_runs_steps_with_finite_tau"),
+    ("test_fw_control", "test_failsafe_on_lost_navigation_and_recovery"),
+    ("test_fw_control", "test_navigation_clock_going_back_restarts_the_schedule"),
     ("test_fw_params", "test_full_list_is_consistent_with_count_and_index"),
     ("test_fw_params", "test_set_and_read_back"),
+    ("test_fw_params", "test_out_of_range_wrong_type_and_inconsistent_sets_are_refused"),
     ("test_fw_mission", "test_upload_and_read_back"),
+    ("test_fw_mission", "test_out_of_order_items_are_dropped_and_re_requested"),
+    ("test_fw_mission", "test_bad_items_and_counts_are_refused_and_the_old_mission_kept"),
+    ("test_fw_mission", "test_mission_is_flown_with_current_and_reached"),
+    ("test_fw_badinput", "test_random_bytes_truncated_frames_bad_crc_and_unknown_ids"),
+    ("test_fw_badinput", "test_bad_odometry_is_dropped_and_counted"),
+    ("test_fw_signing", "test_signing_accepts_signed_and_refuses_the_rest"),
 ]
 
 
@@ -105,18 +121,28 @@ def harness(fw_elf, monkeypatch):
 
 @pytest.mark.parametrize("module,case", APP_CASES, ids=[c for _, c in APP_CASES])
 def test_application_contract_on_the_m4_image(harness, tmp_path, module, case):
+    """The POSIX target's test, unchanged, with the firmware under QEMU. Its
+    arguments are provided as its own fixtures would: conn, fw, tmp_path."""
     import importlib
+    import inspect
 
     fn = getattr(importlib.import_module(module), case)
+    wanted = set(inspect.signature(fn).parameters)
+    unknown = wanted - {"conn", "fw", "tmp_path"}
+    assert not unknown, f"{case} needs fixtures this runner does not provide: {unknown}"
+    if "conn" not in wanted and "fw" not in wanted:
+        fn(tmp_path)  # the case starts its own firmware processes (FW points at the runner)
+        return
     f = harness.FirmwareProcess(tmp_path / "fw.storage")
     try:
         conn = harness.connect(f)
         try:
-            fn(conn)
+            kwargs = {"conn": conn, "fw": f, "tmp_path": tmp_path}
+            fn(**{k: kwargs[k] for k in wanted})
         finally:
             conn.close()
     finally:
-        assert f.stop() == 0
+        assert f.stop() == 0, "the firmware reported a fault (see the console output)"
 
 
 def test_parameters_survive_a_restart_of_the_m4_image(harness, tmp_path):

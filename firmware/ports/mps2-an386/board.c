@@ -269,6 +269,24 @@ static bool auvmpc_frame_readable(const uint32_t *frame)
     return a >= lo && a + 32u <= hi;
 }
 
+/* Every interrupt source off, so that WFI sleeps for good. */
+static void auvmpc_board_quiet(void)
+{
+    __asm__ volatile("cpsid i" ::: "memory");
+    AUVMPC_SYST_CSR = 0u;
+    AUVMPC_TIMER_CTRL(AUVMPC_TIMER1_BASE) = 0u;
+    AUVMPC_NVIC_ICER0 = 0xFFFFFFFFu;
+    AUVMPC_NVIC_ICPR0 = 0xFFFFFFFFu;
+}
+
+void auvmpc_board_halt(void)
+{
+    auvmpc_board_quiet();
+    for (;;) {
+        __asm__ volatile("dsb\n\twfi" ::: "memory");
+    }
+}
+
 void auvmpc_board_fault_report(const char *what, const uint32_t *frame, uint32_t exc_return)
 {
     static char line[400];
@@ -279,13 +297,8 @@ void auvmpc_board_fault_report(const char *what, const uint32_t *frame, uint32_t
     uint32_t ipsr;
     unsigned i;
 
-    __asm__ volatile("cpsid i" ::: "memory");
     __asm__ volatile("mrs %0, ipsr" : "=r"(ipsr));
-    /* Quiet every source of interrupts, so the final WFI sleeps for good. */
-    AUVMPC_SYST_CSR = 0u;
-    AUVMPC_TIMER_CTRL(AUVMPC_TIMER1_BASE) = 0u;
-    AUVMPC_NVIC_ICER0 = 0xFFFFFFFFu;
-    AUVMPC_NVIC_ICPR0 = 0xFFFFFFFFu;
+    auvmpc_board_quiet();
 
     cfsr = AUVMPC_SCB_CFSR;
     auvmpc_fmt_init(&f, line, sizeof line);

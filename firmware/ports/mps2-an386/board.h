@@ -105,6 +105,14 @@ size_t auvmpc_board_uart_tx_free(auvmpc_board_uart_t uart);
  */
 size_t auvmpc_board_uart_read(auvmpc_board_uart_t uart, uint8_t *buf, size_t cap);
 
+/**
+ * Wait until a UART's transmit ring is empty, sleeping between interrupts,
+ * for at most timeout_us of board time.
+ * @return true when everything queued was handed to the UART.
+ * Cost: O(queued bytes) plus the wait. Memory: none.
+ */
+bool auvmpc_board_uart_flush(auvmpc_board_uart_t uart, uint32_t timeout_us);
+
 /** Counters of one UART. */
 typedef struct {
     uint32_t rx_bytes;    /**< bytes received into the ring */
@@ -181,6 +189,13 @@ void auvmpc_board_watchdog_stop(void);
  * @return bytes accepted.
  */
 size_t auvmpc_board_console_write(const char *text);
+
+/**
+ * Stop for good after an orderly shutdown: every interrupt source off, then
+ * WFI for ever (QEMU stays up and idle). Unlike auvmpc_board_fault_report()
+ * it writes nothing.
+ */
+__attribute__((noreturn)) void auvmpc_board_halt(void);
 
 /**
  * Report a fatal condition and halt: writes one line

@@ -9,7 +9,17 @@
  * "AUVMPC-FAULT type=Watchdog" with the PC it was stuck at, and the board
  * halts, so a PIL run stops with a report instead of hanging silently. The
  * watchdog is off while the loop sleeps: waiting for the host is not a hang.
+ *
+ * Shutdown request: the line "shutdown" on the console (UART2) stops the
+ * application in order (auvmpc_app_shutdown: zero thrust, STATUSTEXT,
+ * disarm), lets the UARTs drain, prints "auvmpc-fw: stopped" and halts.
+ * tools/qemu_run.py sends it on SIGTERM/SIGINT, as the POSIX port acts on
+ * those signals.
  */
+#include <stddef.h>
+#include <stdint.h>
+#include <stdbool.h>
+
 #include "app.h"
 #include "board.h"
 
@@ -18,6 +28,50 @@
 #ifndef AUVMPC_PORT_POLL_TIMEOUT_US
 #define AUVMPC_PORT_POLL_TIMEOUT_US 200000u
 #endif
+
+/** How long the shutdown waits for each UART to drain. */
+#define AUVMPC_PORT_DRAIN_US 100000u
+
+/* Whether the console has received the line "shutdown". */
+static bool auvmpc_port_shutdown_requested(void)
+{
+    static const char word[] = "shutdown";
+    static size_t matched;
+    static bool line_start = true;
+    uint8_t buf[16];
+    size_t n = auvmpc_board_uart_read(AUVMPC_BOARD_UART_CONSOLE, buf, sizeof buf);
+    size_t i;
+    for (i = 0u; i < n; ++i) {
+        char c = (char)buf[i];
+        if (c == '\r' || c == '\n') {
+            if (matched == sizeof word - 1u) {
+                return true;
+            }
+            matched = 0u;
+            line_start = true;
+        } else if (line_start && matched < sizeof word - 1u && c == word[matched]) {
+            ++matched;
+        } else {
+            matched = 0u;
+            line_start = false;
+        }
+    }
+    return false;
+}
+
+static void auvmpc_port_shutdown(void)
+{
+    unsigned u;
+    auvmpc_board_watchdog_start(AUVMPC_PORT_POLL_TIMEOUT_US);
+    auvmpc_app_shutdown();
+    auvmpc_board_watchdog_stop();
+    for (u = 0u; u < (unsigned)AUVMPC_BOARD_UART_COUNT; ++u) {
+        (void)auvmpc_board_uart_flush((auvmpc_board_uart_t)u, AUVMPC_PORT_DRAIN_US);
+    }
+    (void)auvmpc_board_console_write("auvmpc-fw: stopped\r\n");
+    (void)auvmpc_board_uart_flush(AUVMPC_BOARD_UART_CONSOLE, AUVMPC_PORT_DRAIN_US);
+    auvmpc_board_halt();
+}
 
 int main(void)
 {
@@ -30,6 +84,9 @@ int main(void)
         auvmpc_board_watchdog_start(AUVMPC_PORT_POLL_TIMEOUT_US);
         auvmpc_app_poll();
         auvmpc_board_watchdog_stop();
+        if (auvmpc_port_shutdown_requested()) {
+            auvmpc_port_shutdown();
+        }
         auvmpc_board_idle();
     }
 }

@@ -274,3 +274,20 @@ size_t auvmpc_board_console_write(const char *text)
     }
     return auvmpc_board_uart_write(AUVMPC_BOARD_UART_CONSOLE, (const uint8_t *)text, len);
 }
+
+bool auvmpc_board_uart_flush(auvmpc_board_uart_t uart, uint32_t timeout_us)
+{
+    const uint64_t start = auvmpc_board_time_us();
+    const auvmpc_uart_state_t *u = auvmpc_uart_get(uart);
+    if (u == NULL) {
+        return false;
+    }
+    while (u->tx_tail != u->tx_head) {
+        if (auvmpc_board_time_us() - start > (uint64_t)timeout_us) {
+            return false;
+        }
+        /* The TX interrupt or the 1 ms SysTick wakes this. */
+        __asm__ volatile("wfi" ::: "memory");
+    }
+    return true;
+}

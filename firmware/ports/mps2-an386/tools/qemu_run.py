@@ -10,7 +10,10 @@ target the same way:
 
     auvmpc-fw: mavlink tcp:127.0.0.1:P0 can tcp:127.0.0.1:P1 storage qemu-ram
 
-It is printed once QEMU listens on both ports. With --storage, FILE (the
+It is printed once QEMU listens on both ports. SIGINT/SIGTERM first asks the
+firmware for an orderly stop (the line "shutdown" on its console: zero
+thrust, STATUSTEXT, disarm; the firmware answers "auvmpc-fw: stopped"),
+waiting at most 3 s for it, then ends QEMU. With --storage, FILE (the
 board's 8 KiB parameter area, 0x003FE000) is loaded into the board at start
 when it exists and written back (atomically, through QMP's pmemsave) when the run ends, so parameters survive a restart as they do with
 the POSIX firmware's storage file. Exit status: 0 after SIGINT or
@@ -149,11 +152,13 @@ def main() -> int:
 
     ports = (args.mavlink_port or free_port(), args.can_port or free_port())
     proc = subprocess.Popen(qemu_command(args.qemu, args.elf, ports, args.icount, monitor, preload),
-                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-    outcome = {"fault": None}
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    outcome = {"fault": None, "signalled": False}
     stop = threading.Event()
+    answered = threading.Event()  # the console answered the shutdown request
 
     def on_signal(_sig, _frame):
+        outcome["signalled"] = True
         stop.set()
 
     signal.signal(signal.SIGINT, on_signal)
@@ -170,6 +175,9 @@ def main() -> int:
                 print(line, file=sys.stderr, flush=True)
             elif line.startswith("AUVMPC-HALT"):
                 break
+            elif line == "auvmpc-fw: stopped" or line.startswith("error"):
+                answered.set()  # stopped, or a firmware without the request (smoke app)
+        answered.set()
         stop.set()  # halted, or QEMU's output ended
 
     try:
@@ -186,6 +194,13 @@ def main() -> int:
             if deadline is not None and time.monotonic() > deadline:
                 print(f"qemu_run: --timeout {args.timeout} s reached", file=sys.stderr)
                 return EXIT_TIMEOUT
+        if outcome["signalled"] and outcome["fault"] is None and proc.poll() is None:
+            try:
+                proc.stdin.write(b"shutdown\n")
+                proc.stdin.flush()
+                answered.wait(3.0)
+            except OSError:
+                pass
         if outcome["fault"] is not None:
             return EXIT_FAULT
         if proc.poll() is not None:
