@@ -17,7 +17,7 @@ both presets; only the weights and the prediction mode differ.
   linear and 1 on angular velocities (outer); 1000 on every velocity error
   (inner). What matters is the ratio of position to increment weight (q/r = 10):
   100 tracks better without disturbance and with an unknown current, 10 rejects
-  the random disturbance better (mean over seeds 1-6: 0.0177 m against 0.0210 m).
+  the random disturbance better (mean over seeds 1-6: 0.0184 m against 0.0210 m).
 """
 
 from __future__ import annotations
