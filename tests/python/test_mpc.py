@@ -213,6 +213,25 @@ def soft_steps(np_, n):
     return [1 + (2 * k * (np_ - 1) + (n - 1)) // (2 * (n - 1)) for k in range(n)]
 
 
+def inner_schedule(eta, nu, ref, vc, nu_cmd, plan, mode, nco, np_):
+    """Linearisation velocities, restoring terms and targets of the inner loop's
+    steps (docs/mpc.md, prediction modes)."""
+    nuc0 = current_body(eta, vc)
+    plan_rows = plan if plan is not None else np.tile(nu_cmd, (nco, 1))
+    targets = np.zeros((np_, 5))
+    lin = np.zeros((np_, 5))
+    g = np.zeros((np_, 5))
+    for i in range(np_):
+        if mode == "paper":
+            targets[i] = nu_cmd - nuc0
+        else:
+            targets[i] = plan_rows[min(i, nco - 1)] - current_body(ref[min(i, ref.shape[0] - 1)], vc)
+        lin[i] = nu - nuc0 if (mode == "paper" or i == 0) else targets[i - 1]
+        theta = eta[3] if (mode == "paper" or i == 0) else ref[min(i - 1, ref.shape[0] - 1), 3]
+        g[i, 3] = W_GML * np.sin(theta)
+    return lin, g, targets
+
+
 CASES = [("paper", None), ("ltv", None), ("ltv", [0.15, 0.15, 0.0]), ("paper", [0.1, -0.2, 0.05])]
 
 
@@ -268,18 +287,7 @@ def test_inner_condensing_matches_simulation(mode, vc, disc):
         qp = raw.build_inner(nu_cmd, plan if use_plan else None)
         loop = raw.loop("inner")
         nuc0 = current_body(eta, vc)
-        plan_rows = plan if use_plan else np.tile(nu_cmd, (nco, 1))
-        targets = np.zeros((np_, 5))
-        lin = np.zeros((np_, 5))
-        g = np.zeros((np_, 5))
-        for i in range(np_):
-            if mode == "paper":
-                targets[i] = nu_cmd - nuc0
-            else:
-                targets[i] = plan_rows[min(i, nco - 1)] - current_body(ref[min(i, 39)], vc)
-            lin[i] = nu - nuc0 if (mode == "paper" or i == 0) else targets[i - 1]
-            theta = eta[3] if (mode == "paper" or i == 0) else ref[i - 1, 3]
-            g[i, 3] = W_GML * np.sin(theta)
+        lin, g, targets = inner_schedule(eta, nu, ref, vc, nu_cmd, plan if use_plan else None, mode, nco, np_)
         def predict(d, nur0=nu - nuc0, lin=lin, g=g):
             return inner_predict(nur0, tau_prev, d, lin, g, ts, disc)
 
@@ -408,3 +416,53 @@ def test_euler_prediction_diverges_at_speed_tustin_does_not():
     assert radius > 1.0
     assert abs(np.linalg.eigvals(inner_discrete(np.array([1.5, 0.2, 0.1, 0, 0]), 0.5, "tustin")[0])).max() < 1.0
     assert peaks[0] > 1e4 * peaks[1]
+
+
+@pytest.mark.parametrize("mode", ["paper", "ltv"])
+def test_step_applies_qp_solution_and_reports_its_cost(mode):
+    """nu_cmd, tau and the reported costs of one step equal what the built QPs,
+    solved by the same solver, give: J = ||Y - Yd||_Q^2 + ||dU||_R^2 at the optimum,
+    with Y simulated step by step."""
+    from auvmpc.native import solve_qp
+
+    raw = Raw("double", {"outer": {"mode": mode}, "inner": {"mode": mode}})
+    nu_prev = np.array([0.2, 0.05, -0.02, 0.0, -0.01])
+    tau_prev = np.array([30.0, 10.0, -5.0, 4.0, -2.0])
+    raw.reset(nu_prev, tau_prev)
+    eta = np.array([0.2, 5.5, 0.1, 0.05, 0.2])
+    nu = np.array([0.15, 0.02, 0.0, 0.0, -0.02])
+    vc = np.array([0.1, 0.05, 0.0])
+    ref = spiral(0.5 * np.arange(1, 41) + 5.0)
+    raw.fill(eta, nu, ref, vc)
+    outer, loop_o = raw.build_outer(), raw.loop("outer")
+    sol_o = solve_qp(outer["H"], outer["f"], outer["A"], outer["b"], outer["lb"], outer["ub"])
+    assert sol_o.status == "optimal"
+    z = sol_o.x
+    du = z.reshape(loop_o["nc"], 5) * loop_o["du"]
+    y = outer_predict(eta, nu_prev, du, ref, mode, 0.5)
+    yref = ref.copy()
+    yref[:, 4] = eta[4] + np.cumsum(wrap(np.diff(np.concatenate([[eta[4]], ref[:, 4]]))))
+    qd = np.tile(loop_o["q"], 40).reshape(40, 5)
+    qd[-1] += loop_o["qt"]
+    j_outer = np.sum(qd * (y - yref) ** 2) + np.sum(loop_o["r"] * du**2)
+    plan = nu_prev + np.cumsum(du, axis=0)
+
+    inner, loop_i = raw.build_inner(plan[0], plan), raw.loop("inner")
+    sol_i = solve_qp(inner["H"], inner["f"], inner["A"], inner["b"], inner["lb"], inner["ub"])
+    assert sol_i.status == "optimal"
+    dtau = sol_i.x[:-1].reshape(loop_i["nc"], 5) * loop_i["du"]
+
+    out = raw.ffi.new("auvmpc_output_t *")
+    assert raw.lib.auvmpc_controller_step(raw.ctl, raw.inp, out) == 0
+    np.testing.assert_allclose([float(x) for x in out.nu_cmd], plan[0], atol=1e-9)
+    np.testing.assert_allclose([float(x) for x in out.tau], tau_prev + dtau[0], atol=1e-7)
+    assert float(out.outer.cost) == pytest.approx(j_outer, rel=1e-8)
+    lin, g, targets = inner_schedule(eta, nu, ref, vc, plan[0], plan, mode, loop_o["nc"], 40)
+    y = inner_predict(nu - current_body(eta, vc), tau_prev, dtau, lin, g, 0.5)
+    qd = np.tile(loop_i["q"], 40).reshape(40, 5)
+    qd[-1] += loop_i["qt"]
+    slack = sol_i.x[-1]
+    j_inner = (np.sum(qd * (y - targets) ** 2) + np.sum(loop_i["r"] * dtau**2)
+               + loop_i["l1"] * slack + 0.5 * loop_i["l2"] * slack**2)
+    assert float(out.inner.slack) == pytest.approx(slack, abs=1e-12)
+    assert float(out.inner.cost) == pytest.approx(j_inner, rel=1e-8)
