@@ -55,15 +55,19 @@ const char *auvmpc_qp_status_str(auvmpc_qp_status_t status);
 
 /** Solver settings. Obtain defaults with auvmpc_qp_settings_default(). */
 typedef struct {
-    int max_iter;                 /**< iteration cap, >= 1; default 4*(n+m) capped at 1000 when 0 */
-    auvmpc_real_t primal_tol;     /**< allowed constraint violation, relative to 1+|b|; default scales with AUVMPC_EPS */
-    auvmpc_real_t dual_tol;       /**< multiplier sign tolerance; default scales with AUVMPC_EPS */
-    auvmpc_real_t pivot_tol;      /**< below this a constraint is taken as linearly dependent; default scales with AUVMPC_EPS */
+    int max_iter;                 /**< cap on iterations (adds + drops), >= 0; 0 (default): 4*(n+m), at most 1000 */
+    auvmpc_real_t primal_tol;     /**< a constraint counts as violated when its slack is below
+                                       -primal_tol * (|a| (1 + |x|_inf) + |b|); in (0, 1); default 256 AUVMPC_EPS */
+    auvmpc_real_t dual_tol;       /**< warm start: a multiplier below -dual_tol * (1 + |u|_inf) is negative; in (0, 1);
+                                       default 256 AUVMPC_EPS */
+    auvmpc_real_t pivot_tol;      /**< a constraint whose normal keeps less than pivot_tol of its length outside
+                                       the active normals' span is linearly dependent; in (0, 1); default 1024 AUVMPC_EPS */
 } auvmpc_qp_settings_t;
 
 /**
- * Default settings for this precision. O(1).
- * @return settings with max_iter = 0 (automatic) and precision-scaled tolerances.
+ * Default settings for this precision. O(1), no memory.
+ * @return settings with max_iter = 0 (automatic) and tolerances that are
+ *         multiples of AUVMPC_EPS (so they suit float and double builds).
  */
 auvmpc_qp_settings_t auvmpc_qp_settings_default(void);
 
@@ -109,24 +113,37 @@ typedef struct {
 } auvmpc_qp_info_t;
 
 /**
- * Solve the QP.
+ * Solve the QP (dual active-set method, docs/qp.md).
  *
- * @param prob      problem data; not modified.
- * @param settings  NULL for defaults.
- * @param warm      constraint indices to start from as the active set (may be
- *                  NULL when n_warm is 0); dependent or out-of-range entries
- *                  are skipped, entries with negative multipliers are dropped.
+ * @param prob      problem data; not modified. Only the lower triangle of H
+ *                  and the first m rows of A are read.
+ * @param settings  NULL for auvmpc_qp_settings_default().
+ * @param warm      constraint indices (see the file comment) to start from as
+ *                  the active set, e.g. the previous solve's info.active; may
+ *                  be NULL when n_warm is 0. Out-of-range, absent, duplicate
+ *                  and linearly dependent entries are skipped; the rest are
+ *                  made active as equalities and those with negative
+ *                  multipliers dropped. The answer is the cold start's.
  * @param n_warm    number of entries in warm, 0..AUVMPC_QP_ACTIVE_MAX.
- * @param work      scratch, caller-owned.
- * @param x         out: solution, n entries; written only when the call returns
- *                  AUVMPC_OK (left untouched on error and on not_convex).
- * @param info      out: status, iterations, active set; always written when not NULL.
- * @return AUVMPC_OK, or AUVMPC_ERR_NULL, AUVMPC_ERR_DIMENSION (n or m out of
- *         range, n_warm out of range), AUVMPC_ERR_NONFINITE (NaN/Inf in H, f,
- *         A or b, NaN in lb/ub), AUVMPC_ERR_SETTING (bad settings).
+ * @param work      scratch, caller-owned; contents on entry do not matter.
+ * @param x         out: n entries. Written when the call returns AUVMPC_OK and
+ *                  the status is not not_convex: the solution (optimal), the
+ *                  last dual-feasible iterate (iteration_limit) or the iterate
+ *                  at which infeasibility was detected (infeasible). Untouched
+ *                  on error and on not_convex.
+ * @param info      out (may be NULL): status, iterations, objective, active
+ *                  set and multipliers; always written, status not_solved on error.
+ * @return AUVMPC_OK, or AUVMPC_ERR_NULL (prob, work or x NULL; warm NULL with
+ *         n_warm > 0), AUVMPC_ERR_DIMENSION (n not in 1..AUVMPC_QP_NV_MAX, m
+ *         not in 0..AUVMPC_QP_NC_MAX, n_warm out of range),
+ *         AUVMPC_ERR_NONFINITE (NaN/Inf in H, f, A or b; NaN in lb/ub;
+ *         infinite bounds are absent bounds), AUVMPC_ERR_SETTING (max_iter < 0
+ *         or a tolerance outside (0, 1)).
  *
- * Cost: Cholesky n^3/3 flops, then per iteration O(n^2) for a bound and
- * O(n^2 + m n) for a general row; at most max_iter iterations.
+ * Cost: setup 2n^3/3 flops (Cholesky and L^-T) + 2mn; per iteration at most
+ * 2mn + 12n^2 flops (a simple bound's normal costs O(n), a row's O(n^2)); at
+ * most max_iter iterations. Memory: *work and *info only, under 400 bytes of
+ * stack. Deterministic: the same input gives the same bits.
  */
 auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob,
                              const auvmpc_qp_settings_t *settings,
