@@ -51,7 +51,7 @@ def _generate_dialect(target: Path) -> None:
         xml = Path(tmp) / "auvmpc.xml"
         shutil.copy(DIALECT_XML, xml)
         target.parent.mkdir(parents=True, exist_ok=True)
-        partial = target.with_suffix(".py.part")
+        partial = target.with_name(target.stem + "_partial.py")  # mavgen wants a .py name
         opts = mavgen.Opts(str(partial), wire_protocol="2.0", language="Python3", validate=False)
         if not mavgen.mavgen(opts, [str(xml)]):
             raise RuntimeError(f"mavgen failed on {DIALECT_XML}")

@@ -78,3 +78,20 @@ def test_view_renders_partial_data() -> None:
     assert not view.complete()
 
 
+
+
+def test_dialect_is_generated_from_the_firmware_xml(tmp_path: Path) -> None:
+    target = tmp_path / "auvmpc.py"
+    monitor._generate_dialect(target)
+    text = target.read_text()
+    for name in ("AUVMPC_MPC_STATUS", "AUVMPC_LINK_STATS", "AUVMPC_WATER_CURRENT", "MAVLINK_MSG_ID_ODOMETRY"):
+        assert name in text
+    mod = monitor.load_dialect()
+    # A pack/unpack round trip of the project's status message through the generated codec.
+    mav = mod.MAVLink(None, srcSystem=1, srcComponent=1)
+    msg = mod.MAVLink_auvmpc_mpc_status_message(123, 4, 567, 1.5, 2.5, 0.0, 0.25, 0.125, 7, 8,
+                                                mod.AUVMPC_MPC_FLAGS_ARMED, 0, 1, 9, 10)
+    back = mav.parse_char(msg.pack(mav))
+    assert back.get_type() == "AUVMPC_MPC_STATUS"
+    assert (back.time_usec, back.step, back.step_us, back.inner_cost, back.flags, back.inner_status) == (
+        123, 4, 567, 2.5, mod.AUVMPC_MPC_FLAGS_ARMED, 1)
