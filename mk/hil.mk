@@ -18,26 +18,35 @@ HIL_OUT := $(OUT)/hil
 # build/posix/auvmpc-fw. Until then a bridge binary is built from the port's
 # main.c with the three calls of can_link.h inserted (generated into build/,
 # nothing in the source tree changes).
+#
+# build/hil/auvmpc-fw-double is the same firmware in double precision: the
+# parity check against SIL (docs/hil.md) uses it, because the float MPC turns
+# the float32 rounding of ODOMETRY into tau differences far above one
+# quantization step (measured, docs/hil.md).
 HIL_LINKED := $(shell grep -l auvmpc_can_link_init firmware/app/app.c firmware/ports/posix/main.c 2>/dev/null)
+HIL_FW_SRC  = $(FW_APP_SRC) $(filter-out firmware/ports/posix/main.c,$(FW_POSIX_SRC)) $(HIL_MAIN) $(CORE_SRC)
+HIL_FW_DEPS = $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) $(wildcard firmware/src/*.h)
 ifneq ($(HIL_LINKED),)
-HIL_FW := $(BUILD)/posix/auvmpc-fw
-$(BUILD)/hil/fw-path: $(HIL_FW) | $(STAMPS)
-	@mkdir -p $(@D) && echo $(abspath $(HIL_FW)) > $@
+HIL_MAIN := firmware/ports/posix/main.c
+HIL_FW   := $(BUILD)/posix/auvmpc-fw
 else
-HIL_FW := $(BUILD)/hil/auvmpc-fw
+HIL_MAIN := $(BUILD)/hil/main.c
+HIL_FW   := $(BUILD)/hil/auvmpc-fw
 $(BUILD)/hil/main.c: firmware/ports/posix/main.c mk/hil.mk
 	@mkdir -p $(@D)
 	sed -e 's|#include "app.h"|#include "app.h"\n#include "can_link.h"\nstatic auvmpc_can_link_t hil_can_link;|' \
 	    -e 's|^\(\s*\)auvmpc_app_init();|\1auvmpc_app_init();\n\1(void)auvmpc_can_link_init(\&hil_can_link);\n\1auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, \&hil_can_link);|' \
 	    -e 's|^\(\s*\)auvmpc_app_poll();|\1auvmpc_app_poll();\n\1auvmpc_can_link_poll(\&hil_can_link);|' $< > $@
 	@grep -q auvmpc_can_link_poll $@ || { echo "mk/hil.mk: could not insert the CAN link calls into $<"; exit 1; }
-$(HIL_FW): $(BUILD)/hil/main.c $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) \
-           $(wildcard firmware/src/*.h) | $(STAMPS)/sysdeps
-	$(FW_POSIX_CC) $(FW_INC) -Ifirmware/ports/posix $(FW_APP_SRC) $(filter-out firmware/ports/posix/main.c,$(FW_POSIX_SRC)) \
-	  $(BUILD)/hil/main.c $(CORE_SRC) -lm -o $@
-$(BUILD)/hil/fw-path: $(HIL_FW) | $(STAMPS)
-	@echo $(abspath $(HIL_FW)) > $@
+$(HIL_FW): $(BUILD)/hil/main.c $(HIL_FW_DEPS) | $(STAMPS)/sysdeps
+	$(FW_POSIX_CC) $(FW_INC) -Ifirmware/ports/posix $(HIL_FW_SRC) -lm -o $@
 endif
+HIL_FW_DOUBLE := $(BUILD)/hil/auvmpc-fw-double
+$(HIL_FW_DOUBLE): $(HIL_MAIN) $(HIL_FW_DEPS) | $(STAMPS)/sysdeps
+	@mkdir -p $(@D)
+	$(HOST_CC) $(WARN) $(OPT) $(FW_SIZES) $(FW_INC) -Ifirmware/ports/posix $(HIL_FW_SRC) -lm -o $@
+$(BUILD)/hil/fw-path: $(HIL_FW) $(HIL_FW_DOUBLE) | $(STAMPS)
+	@mkdir -p $(@D) && echo $(abspath $(HIL_FW)) > $@ && echo $(abspath $(HIL_FW_DOUBLE)) >> $@
 
 .PHONY: hil-fw hil-check
 hil-fw: $(BUILD)/hil/fw-path
