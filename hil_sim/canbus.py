@@ -1,0 +1,253 @@
+"""The vehicle's side of the CAN bus: python-can's ``slcan`` interface on the
+firmware's SLCAN TCP stream, DroneCAN transfers through the ``dronecan``
+package.
+
+What the firmware may send: ``uavcan.equipment.esc.RawCommand`` (1030) and
+``uavcan.protocol.NodeStatus`` (341), as extended data frames from node 10.
+Anything else (a standard, remote or FD frame, another data type, a bad
+transfer, a line python-can cannot parse) stops the run with a
+:class:`HilError` naming it: the firmware is not behaving as specified.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import can
+import dronecan
+from dronecan import transport
+
+from .errors import HilError
+
+FIRMWARE_NODE = 10
+ESC_NODE_BASE = 20
+RAW_COMMAND = dronecan.uavcan.equipment.esc.RawCommand
+ESC_STATUS = dronecan.uavcan.equipment.esc.Status
+NODE_STATUS = dronecan.uavcan.protocol.NodeStatus
+RAW_COMMAND_DTID = RAW_COMMAND.default_dtid
+NODE_STATUS_DTID = NODE_STATUS.default_dtid
+PRIORITY_ESC_STATUS = 16
+PRIORITY_NODE_STATUS = 24
+
+
+class _BufferedSocketPort:
+    """A drop-in for the pyserial port python-can's slcan bus reads from.
+
+    pyserial's ``socket://`` port answers ``in_waiting`` with 0 or 1 and reads
+    byte by byte with a select() each, so python-can's byte loop costs two
+    system calls per character. This keeps a buffer: one recv() takes all that
+    has arrived, ``in_waiting`` is the buffered count, ``read(1)`` pops. The
+    SLCAN parsing stays python-can's. A closed peer raises, as pyserial does.
+    """
+
+    def __init__(self, port):
+        self._port = port
+        self._sock = port._socket
+        self._buf = bytearray()
+        self._closed_peer = False
+
+    def _fill(self, timeout: float | None) -> None:
+        import select
+
+        if self._closed_peer:
+            raise ConnectionError("socket disconnected")
+        r, _, _ = select.select([self._sock], [], [], timeout)
+        if r:
+            data = self._sock.recv(65536)
+            if not data:
+                self._closed_peer = True
+                raise ConnectionError("socket disconnected")
+            self._buf += data
+
+    @property
+    def in_waiting(self) -> int:
+        if not self._buf:
+            self._fill(0)
+        return len(self._buf)
+
+    def read(self, size: int = 1) -> bytes:
+        if not self._buf:
+            self._fill(self._port.timeout)
+        out = bytes(self._buf[:size])
+        del self._buf[:size]
+        return out
+
+    def write(self, data: bytes) -> int:
+        self._sock.sendall(data)
+        return len(data)
+
+    def flush(self) -> None:
+        pass
+
+    def reset_input_buffer(self) -> None:
+        self._buf.clear()
+
+    @property
+    def write_timeout(self):
+        return self._port.write_timeout
+
+    @write_timeout.setter
+    def write_timeout(self, value) -> None:
+        pass  # sendall on a blocking loopback socket
+
+    def close(self) -> None:
+        self._port.close()
+
+    def fileno(self) -> int:
+        return self._sock.fileno()
+
+
+@dataclass
+class CanStats:
+    """What crossed the bus, counted on the vehicle side."""
+
+    frames_rx: int = 0
+    frames_tx: int = 0
+    raw_commands: int = 0
+    firmware_node_status: int = 0
+    esc_status_tx: int = 0
+    esc_node_status_tx: int = 0
+    last_firmware_health: int | None = None
+    last_firmware_uptime: int | None = None
+    raw_command_transfer_ids: list[int] = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        d = dict(self.__dict__)
+        d.pop("raw_command_transfer_ids")
+        return d
+
+
+class CanEndpoint:
+    """python-can slcan bus to the firmware plus DroneCAN reassembly and publishing."""
+
+    def __init__(self, port: int, bitrate: int = 1_000_000, connect_timeout: float = 5.0):
+        end = time.monotonic() + connect_timeout
+        while True:
+            try:
+                self.bus = can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{port}", bitrate=bitrate,
+                                   sleep_after_open=0)
+                break
+            except (can.CanError, OSError, ValueError) as exc:
+                if time.monotonic() > end:
+                    raise HilError(f"CAN: cannot open slcan on 127.0.0.1:{port}: {exc}", "connection") from None
+                time.sleep(0.05)
+        orig = getattr(self.bus, "serialPortOrig", None)
+        if orig is not None and hasattr(orig, "_socket"):
+            self.bus.serialPortOrig = _BufferedSocketPort(orig)
+        self.manager = transport.TransferManager()
+        self.stats = CanStats()
+        self._tid: dict[tuple[int, int], int] = {}
+
+    def close(self) -> None:
+        try:
+            self.bus.shutdown()
+        except Exception:  # noqa: BLE001 - the peer may already be gone
+            pass
+
+    # ----------------------------------------------------------------- receive
+
+    def _recv_frame(self, timeout: float, step: int | None):
+        try:
+            msg = self.bus.recv(timeout=timeout)
+        except (ValueError, IndexError) as exc:
+            raise HilError(f"malformed SLCAN line from the firmware at step {step}: {exc}", "malformed_slcan",
+                           step) from None
+        except (can.CanError, OSError, ConnectionError) as exc:
+            raise HilError(f"CAN connection to the firmware dropped at step {step}: {exc}", "connection",
+                           step) from None
+        if msg is None:
+            return None
+        if not msg.is_extended_id or msg.is_remote_frame or msg.is_fd or msg.is_error_frame:
+            kind = ("standard" if not msg.is_extended_id else "remote" if msg.is_remote_frame
+                    else "FD" if msg.is_fd else "error")
+            raise HilError(
+                f"CAN frame of the wrong type from the firmware at step {step}: {kind} frame "
+                f"id 0x{msg.arbitration_id:X} (DroneCAN uses extended data frames only)", "wrong_frame", step)
+        if len(msg.data) == 0:
+            raise HilError(f"CAN frame without a tail byte from the firmware at step {step}: "
+                           f"id 0x{msg.arbitration_id:X}", "wrong_frame", step)
+        self.stats.frames_rx += 1
+        return msg
+
+    def _on_transfer(self, frames, step: int | None):
+        t = transport.Transfer()
+        try:
+            t.from_frames(frames)
+        except transport.TransferError as exc:
+            raise HilError(f"bad DroneCAN transfer from the firmware at step {step}: {exc}", "bad_transfer",
+                           step) from None
+        if t.service_not_message or t.source_node_id != FIRMWARE_NODE:
+            raise HilError(
+                f"unexpected DroneCAN transfer at step {step}: from node {t.source_node_id}"
+                f"{' (service)' if t.service_not_message else ''}, expected messages of node {FIRMWARE_NODE}",
+                "wrong_frame", step)
+        return t
+
+    def wait_raw_command(self, timeout: float, step: int | None, alive=None) -> list[int]:
+        """The next RawCommand's commands; NodeStatus transfers on the way are recorded.
+
+        alive: optional callable raising HilError when the firmware is gone (checked while waiting).
+        Raises:
+            HilError: timeout (kind "timeout"), or any bad frame / transfer.
+        """
+        end = time.monotonic() + timeout
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                if alive is not None:
+                    alive()
+                raise HilError(
+                    f"no RawCommand from the firmware for step {step} within {timeout:g} s "
+                    "(firmware wedged, or it refused the ODOMETRY)", "timeout", step)
+            msg = self._recv_frame(min(left, 0.05), step)
+            if msg is None:
+                if alive is not None:
+                    alive()
+                continue
+            frames = self.manager.receive_frame(transport.Frame(msg.arbitration_id, msg.data))
+            if frames is None:
+                continue
+            t = self._on_transfer(frames, step)
+            if t.data_type_id == RAW_COMMAND_DTID:
+                cmd = [int(c) for c in t.payload.cmd]
+                if len(cmd) != 8:
+                    raise HilError(f"RawCommand with {len(cmd)} elements at step {step}, expected 8",
+                                   "bad_transfer", step)
+                self.stats.raw_commands += 1
+                self.stats.raw_command_transfer_ids.append(int(t.transfer_id))
+                return cmd
+            if t.data_type_id == NODE_STATUS_DTID:
+                self.stats.firmware_node_status += 1
+                self.stats.last_firmware_health = int(t.payload.health)
+                self.stats.last_firmware_uptime = int(t.payload.uptime_sec)
+                continue
+            raise HilError(f"unexpected DroneCAN data type {t.data_type_id} from the firmware at step {step}",
+                           "wrong_frame", step)
+
+    # ------------------------------------------------------------------- send
+
+    def publish(self, msg, source_node: int, priority: int) -> None:
+        """Send one DroneCAN message as node source_node (transfer ids per node and type)."""
+        t = transport.Transfer(transfer_id=0, source_node_id=source_node, payload=msg,
+                               transfer_priority=priority)
+        key = (source_node, t.data_type_id)
+        tid = self._tid.get(key, 0)
+        self._tid[key] = (tid + 1) % 32
+        t.transfer_id = tid
+        for f in t.to_frames():
+            self.send_raw(f.message_id, bytes(f.bytes))
+
+    def send_raw(self, can_id: int, data: bytes, extended: bool = True) -> None:
+        try:
+            self.bus.send(can.Message(arbitration_id=can_id, is_extended_id=extended, data=data))
+        except (can.CanError, OSError, ConnectionError) as exc:
+            raise HilError(f"CAN connection to the firmware dropped while sending: {exc}", "connection") from None
+        self.stats.frames_tx += 1
+
+    def send_line(self, text: bytes) -> None:
+        """Raw bytes on the SLCAN stream (tests: malformed lines)."""
+        try:
+            self.bus.serialPortOrig.write(text)
+        except OSError as exc:
+            raise HilError(f"CAN connection dropped while sending: {exc}", "connection") from None

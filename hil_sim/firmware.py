@@ -1,0 +1,159 @@
+"""Finding, building and starting a firmware target on free 127.0.0.1 ports.
+
+Both targets expose the same topology (DESIGN.md): MAVLink 2 on one TCP byte
+stream, SLCAN on another.
+
+* ``posix``: ``auvmpc-fw --mavlink-port 0 --can-port 0 --storage FILE``; the
+  ports it bound are on its first line of output.
+* ``qemu``: ``qemu-system-arm -M mps2-an386`` with UART0 and UART1 as TCP
+  servers on two free ports.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from .errors import HilError
+
+REPO = Path(__file__).resolve().parents[1]
+POSIX_FW = REPO / "build" / "posix" / "auvmpc-fw"
+HIL_FW_PATH = REPO / "build" / "hil" / "fw-path"  # written by `make hil-fw` (mk/hil.mk)
+QEMU_ELF = REPO / "build" / "mps2-an386" / "auvmpc-fw.elf"
+
+
+def find_posix_firmware(build: bool = True) -> Path:
+    """The POSIX firmware with the CAN link: what `make hil-fw` names, built on demand."""
+    if build:
+        r = subprocess.run(["make", "-s", "hil-fw"], cwd=REPO, capture_output=True, text=True)
+        if r.returncode != 0:
+            raise HilError(f"`make hil-fw` failed:\n{r.stdout}{r.stderr}", "setup")
+    if HIL_FW_PATH.is_file():
+        p = Path(HIL_FW_PATH.read_text().strip())
+        if p.is_file():
+            return p
+    if POSIX_FW.is_file():
+        return POSIX_FW
+    raise HilError("no POSIX firmware: run `make hil-fw` (or pass --firmware PATH)", "setup")
+
+
+def _free_port() -> int:
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+class Target:
+    """A running firmware: its process and the two TCP ports."""
+
+    def __init__(self, proc: subprocess.Popen, mavlink_port: int, can_port: int, name: str,
+                 workdir: tempfile.TemporaryDirectory | None = None):
+        self.proc = proc
+        self.mavlink_port = mavlink_port
+        self.can_port = can_port
+        self.name = name
+        self._workdir = workdir
+
+    def exit_status(self) -> int | None:
+        return self.proc.poll()
+
+    def describe_exit(self) -> str:
+        rc = self.proc.poll()
+        if rc is None:
+            return "still running"
+        if rc < 0:
+            try:
+                return f"killed by {signal.Signals(-rc).name}"
+            except ValueError:
+                return f"killed by signal {-rc}"
+        return f"exited with status {rc}"
+
+    def stop(self, timeout: float = 5.0) -> int | None:
+        """SIGTERM, then SIGKILL after timeout; returns the exit status."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        for f in (self.proc.stdout, self.proc.stderr):
+            if f is not None:
+                f.close()
+        if self._workdir is not None:
+            self._workdir.cleanup()
+            self._workdir = None
+        return self.proc.returncode
+
+
+def start_posix(firmware: Path | None = None, storage: Path | None = None) -> Target:
+    """Start the POSIX firmware on free ports with a fresh storage file."""
+    fw = Path(firmware) if firmware else find_posix_firmware()
+    if not fw.is_file() or not os.access(fw, os.X_OK):
+        raise HilError(f"firmware {fw}: not an executable file", "setup")
+    workdir = None
+    if storage is None:
+        workdir = tempfile.TemporaryDirectory(prefix="hil_sim-")
+        storage = Path(workdir.name) / "fw.storage"
+    proc = subprocess.Popen(
+        [str(fw), "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    m = re.search(r"mavlink tcp:127\.0\.0\.1:(\d+) can tcp:127\.0\.0\.1:(\d+)", line)
+    if not m:
+        proc.kill()
+        err = proc.stderr.read() if proc.stderr else ""
+        proc.wait()
+        if workdir is not None:
+            workdir.cleanup()
+        raise HilError(f"firmware {fw} did not start: {line.strip()!r} {err.strip()}", "setup")
+    return Target(proc, int(m.group(1)), int(m.group(2)), "posix", workdir)
+
+
+def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target:
+    """Start the Cortex-M4F firmware under QEMU (mps2-an386), UART0/UART1 on free TCP ports."""
+    elf = Path(elf) if elf else QEMU_ELF
+    if not elf.is_file():
+        r = subprocess.run(["make", "-s", "firmware"], cwd=REPO, capture_output=True, text=True)
+        if r.returncode != 0 or not elf.is_file():
+            raise HilError(f"no firmware ELF {elf}: `make firmware` failed:\n{r.stdout}{r.stderr}", "setup")
+    if shutil.which(qemu) is None:
+        raise HilError(f"{qemu}: not found (apt-get install qemu-system-arm)", "setup")
+    p0, p1 = _free_port(), _free_port()
+    while p1 == p0:
+        p1 = _free_port()
+    proc = subprocess.Popen(
+        [qemu, "-M", "mps2-an386", "-icount", "shift=0", "-nographic", "-kernel", str(elf),
+         "-serial", f"tcp:127.0.0.1:{p0},server=on,wait=off",
+         "-serial", f"tcp:127.0.0.1:{p1},server=on,wait=off"],
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    # QEMU listens once the machine is up; wait for both ports.
+    end = time.monotonic() + 10.0
+    for port in (p0, p1):
+        while True:
+            if proc.poll() is not None:
+                err = proc.stderr.read() if proc.stderr else ""
+                raise HilError(f"qemu exited with status {proc.returncode}: {err.strip()}", "setup")
+            try:
+                with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+                    pass
+                break
+            except OSError:
+                if time.monotonic() > end:
+                    proc.kill()
+                    proc.wait()
+                    raise HilError(f"qemu: nothing listening on 127.0.0.1:{port} after 10 s", "setup") from None
+                time.sleep(0.05)
+    return Target(proc, p0, p1, "qemu")

@@ -1,0 +1,173 @@
+"""The MAVLink side of a HIL run: one TCP connection to the firmware, the
+project's dialect (pymavlink, generated from firmware/protocol/auvmpc.xml),
+a telemetry log (.tlog: 8-byte big-endian microsecond timestamp, then the raw
+frame, both directions) and an optional ground-station link that gets every
+byte the firmware sends and whose bytes go to the firmware (``--gcs``).
+"""
+
+from __future__ import annotations
+
+import select
+import socket
+import struct
+import time
+from collections import Counter
+from collections.abc import Callable
+from typing import Any
+
+from auvmpc.monitor import load_dialect
+
+from .errors import HilError
+
+dialect = load_dialect()
+
+HIL_SYSID = 255
+HIL_COMPID = 190  # MAV_COMP_ID_MISSIONPLANNER: a ground-side component
+FW_SYSID = 1
+FW_COMPID = 1
+
+
+class MavEndpoint:
+    """MAVLink 2 over TCP to the firmware, with tlog and GCS forwarding."""
+
+    def __init__(self, port: int, tlog: str | None = None, gcs: str | None = None, connect_timeout: float = 5.0):
+        end = time.monotonic() + connect_timeout
+        while True:
+            try:
+                self.sock = socket.create_connection(("127.0.0.1", port), timeout=1.0)
+                break
+            except OSError as exc:
+                if time.monotonic() > end:
+                    raise HilError(f"MAVLink: cannot connect to 127.0.0.1:{port}: {exc}", "connection") from None
+                time.sleep(0.05)
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.sock.setblocking(False)
+        self.mav = dialect.MAVLink(None, srcSystem=HIL_SYSID, srcComponent=HIL_COMPID)
+        self.mav.robust_parsing = True
+        self.rx_counts: Counter[str] = Counter()
+        self.tx_counts: Counter[str] = Counter()
+        self.statustext: list[str] = []
+        self.last: dict[str, Any] = {}
+        self.esc_status: list[Any] = []
+        self.tlog = open(tlog, "wb") if tlog else None  # noqa: SIM115 - closed in close()
+        self.gcs = None
+        if gcs:
+            from pymavlink import mavutil
+
+            try:
+                self.gcs = mavutil.mavlink_connection(gcs, source_system=HIL_SYSID, dialect="auvmpc")
+            except Exception as exc:  # noqa: BLE001 - pymavlink raises many kinds
+                raise HilError(f"--gcs {gcs}: cannot open: {exc}", "bad_input") from None
+        self.closed_peer = False
+
+    def close(self) -> None:
+        try:
+            self.sock.close()
+        finally:
+            if self.tlog is not None:
+                self.tlog.close()
+                self.tlog = None
+            if self.gcs is not None:
+                self.gcs.close()
+                self.gcs = None
+
+    def _log(self, raw: bytes) -> None:
+        if self.tlog is not None:
+            self.tlog.write(struct.pack(">Q", int(time.time() * 1e6)) + raw)
+
+    # -------------------------------------------------------------------- send
+
+    def send(self, msg) -> None:
+        raw = msg.pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) % 256
+        self._write(raw)
+        self.tx_counts[msg.get_type()] += 1
+        self._log(raw)
+
+    def _write(self, raw: bytes) -> None:
+        try:
+            self.sock.setblocking(True)
+            self.sock.sendall(raw)
+        except OSError as exc:
+            raise HilError(f"MAVLink connection to the firmware dropped: {exc}", "connection") from None
+        finally:
+            try:
+                self.sock.setblocking(False)
+            except OSError:
+                pass
+
+    # ----------------------------------------------------------------- receive
+
+    def pump(self, timeout: float = 0.0) -> list[Any]:
+        """Read what has arrived (waiting at most timeout), parse, log, forward; the messages."""
+        out: list[Any] = []
+        if self.gcs is not None:
+            self._from_gcs()
+        try:
+            r, _, _ = select.select([self.sock], [], [], timeout)
+        except (OSError, ValueError) as exc:
+            raise HilError(f"MAVLink connection to the firmware dropped: {exc}", "connection") from None
+        if not r:
+            return out
+        try:
+            data = self.sock.recv(65536)
+        except BlockingIOError:
+            return out
+        except OSError as exc:
+            raise HilError(f"MAVLink connection to the firmware dropped: {exc}", "connection") from None
+        if not data:
+            self.closed_peer = True
+            raise HilError("MAVLink connection to the firmware dropped (closed by the firmware)", "connection")
+        if self.gcs is not None:
+            try:
+                self.gcs.write(data)
+            except OSError:
+                pass  # a ground station that went away does not stop the run
+        msgs = self.mav.parse_buffer(data) or []
+        for m in msgs:
+            kind = m.get_type()
+            if kind == "BAD_DATA":
+                self.rx_counts["BAD_DATA"] += 1
+                continue
+            self.rx_counts[kind] += 1
+            self.last[kind] = m
+            self._log(m.get_msgbuf())
+            if kind == "STATUSTEXT":
+                self.statustext.append(m.text)
+            elif kind == "ESC_STATUS":
+                self.esc_status.append(m)
+            out.append(m)
+        return out
+
+    def _from_gcs(self) -> None:
+        for _ in range(16):
+            try:
+                data = self.gcs.recv()
+            except OSError:
+                return
+            if not data:
+                return
+            self._write(bytes(data) if not isinstance(data, bytes) else data)
+            self.tx_counts["gcs_bytes"] += len(data)
+
+    def wait(self, pred: Callable[[Any], bool], timeout: float, what: str, alive=None) -> Any:
+        """The first message satisfying pred, or HilError("timeout") naming what."""
+        end = time.monotonic() + timeout
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                if alive is not None:
+                    alive()
+                raise HilError(f"MAVLink: no {what} from the firmware within {timeout:g} s", "timeout")
+            for m in self.pump(min(left, 0.05)):
+                if pred(m):
+                    return m
+            if alive is not None:
+                alive()
+
+    def command(self, cmd: int, *params: float, timeout: float = 3.0, alive=None) -> int:
+        p = list(params) + [0.0] * (7 - len(params))
+        self.send(self.mav.command_long_encode(FW_SYSID, FW_COMPID, cmd, 0, *p))
+        ack = self.wait(lambda m: m.get_type() == "COMMAND_ACK" and m.command == cmd, timeout,
+                        f"COMMAND_ACK of command {cmd}", alive)
+        return int(ack.result)

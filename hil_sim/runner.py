@@ -1,0 +1,424 @@
+"""One HIL run: the host plant against a firmware target in lockstep.
+
+Per plant step i (t = i dt), DESIGN.md's lockstep:
+
+1. when the scenario tells the controller the current: AUVMPC_WATER_CURRENT
+   with the current of this step (what a DVL's water track would give);
+2. ODOMETRY with time_usec = t (NED pose, body velocity, rates);
+3. wait for the RawCommand that answers it (a timeout names the step);
+4. the commands drive the rotors (first-order lag), the curve and the
+   geometry give tau (auvmpc.thrusters), the plant integrates one dt;
+5. the ESCs report (esc.Status, NodeStatus) on the simulation clock.
+
+Target ``sil`` replaces 1-3 by the in-process controller (the C library
+through cffi, in the firmware's float precision) and the firmware's
+allocation: the SIL thruster option, the reference HIL is compared with.
+
+Before the loop: the scenario's controller settings, spiral and current
+policy go into the firmware as parameters; one ODOMETRY at t = 1 us makes
+the navigation valid, arm and MISSION_START start the spiral there, and the
+loop's first ODOMETRY (t = 0) restarts the firmware's schedule on the
+simulation clock (docs/hil.md explains why the 1 us).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvmpc import metrics as mt
+from auvmpc import sil as host_sil
+from auvmpc.plant import NDOF, Plant
+from auvmpc.scenarios import Scenario, ScenarioError
+from auvmpc.thrusters import NTHR, Thrusters
+from auvmpc.trajectories import Spiral
+
+from .errors import HilError
+
+TARGETS = ("posix", "qemu", "sil")
+_MODE = {"paper": 0, "ltv": 1}
+_OUTER_AX = ("X", "Y", "Z", "TH", "PS")
+_INNER_AX = ("U", "V", "W", "Q", "R")
+_VEC_FIELDS = {"q": "Q", "q_terminal": "QT", "r": "R", "u_min": "UMIN", "u_max": "UMAX", "du_max": "DU",
+               "y_min": "YMIN", "y_max": "YMAX"}
+_SCALAR_FIELDS = {"np": "NP", "nc": "NC", "n_soft_steps": "NSOFT", "soft_l1": "SL1", "soft_l2": "SL2"}
+
+
+@dataclass
+class HilConfig:
+    """How to run: target, firmware, thruster lag, rates and timeouts."""
+
+    target: str = "posix"
+    firmware: str | None = None
+    duration: float | None = None
+    thruster_time_constant: float = 0.1
+    esc_status_hz: float = 2.0
+    step_timeout: float = 2.0
+    tlog: str | None = None
+    gcs: str | None = None
+    precision: str = "float"  # of the in-process reference (target sil)
+
+
+@dataclass
+class HilResult:
+    """Logs, metrics and link statistics of a (possibly partial) run."""
+
+    scenario: str
+    config: dict[str, Any]
+    log: dict[str, np.ndarray]
+    metrics: dict[str, Any] | None
+    link: dict[str, Any]
+    timing: dict[str, float]
+    error: str | None = None
+    error_kind: str | None = None
+    steps_done: int = 0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "scenario": self.scenario,
+            "controller": "dlmpc",
+            "config": self.config,
+            "metrics": self.metrics,
+            "link": self.link,
+            "timing": self.timing,
+            "error": self.error,
+            "error_kind": self.error_kind,
+            "steps_done": self.steps_done,
+        }
+
+
+# ----------------------------------------------------------------- parameters
+
+
+def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[str, Any], told: bool) -> dict:
+    """Parameter name -> value that make the firmware run the scenario as the host would.
+
+    settings: the effective C settings of the host controller; defaults: those
+    of a default controller (what the firmware starts with). A setting that
+    differs from the default and has no parameter is an error naming it.
+    """
+    p: dict[str, float] = {}
+    p["MPC_TS"] = settings["ts"]
+    p["MPC_RESTORING"] = 1.0 if settings["use_restoring"] else 0.0
+    p["MPC_WARM"] = 1.0 if settings["warm_start"] else 0.0
+    p["MPC_QP_MAXIT"] = settings["qp"]["max_iter"]
+    for loop, pfx, axes in (("outer", "MPC_O_", _OUTER_AX), ("inner", "MPC_I_", _INNER_AX)):
+        s = settings[loop]
+        p[pfx + "PRED"] = _MODE[s["mode"]] if isinstance(s["mode"], str) else int(s["mode"])
+        for f, name in _SCALAR_FIELDS.items():
+            p[pfx + name] = s[f]
+        for f, name in _VEC_FIELDS.items():
+            for i, ax in enumerate(axes):
+                p[f"{pfx}{name}_{ax}"] = s[f][i]
+    unmapped = {
+        "inner_disc": (settings.get("inner_disc"), defaults.get("inner_disc")),
+        "qp.primal_tol": (settings["qp"].get("primal_tol"), defaults["qp"].get("primal_tol")),
+        "qp.dual_tol": (settings["qp"].get("dual_tol"), defaults["qp"].get("dual_tol")),
+        "qp.pivot_tol": (settings["qp"].get("pivot_tol"), defaults["qp"].get("pivot_tol")),
+    }
+    for key, (v, d) in unmapped.items():
+        if v != d:
+            raise ScenarioError(f"{scn.source}: [controller.dlmpc] {key} = {v!r} has no firmware parameter "
+                                f"(the firmware runs {d!r}); it cannot be run through HIL")
+    if scn.controller_vehicle:
+        raise ScenarioError(f"{scn.source}: [controller.vehicle] model overrides have no firmware parameter; "
+                            "the firmware's controller uses the default vehicle")
+    traj = scn.trajectory
+    if not isinstance(traj, Spiral):
+        raise ScenarioError(f"{scn.source}: trajectory type '{traj.name}' cannot be loaded into the firmware "
+                            "(HIL supports the spiral)")
+    p["TRAJ_SOURCE"] = 0
+    p["SPI_RADIUS"] = traj.radius
+    p["SPI_OMEGA"] = traj.omega
+    p["SPI_VZ"] = traj.z_rate
+    p["SPI_CX"], p["SPI_CY"], p["SPI_Z0"] = traj.center
+    p["MPC_USE_CUR"] = 1.0 if told else 0.0
+    # Lockstep runs as fast as the host goes; a stall of the host (GC, a busy
+    # machine) must not trip the firmware's navigation failsafe.
+    p["FS_NAV_TMO"] = 10.0
+    return {k: float(v) for k, v in p.items()}
+
+
+def _f32(x: float) -> float:
+    return float(np.float32(x))
+
+
+# --------------------------------------------------------------------- helpers
+
+
+def _quaternion(theta: float, psi: float) -> list[float]:
+    """[w x y z] of roll 0, pitch theta, yaw psi (ZYX)."""
+    ct, st = math.cos(theta / 2), math.sin(theta / 2)
+    cp, sp = math.cos(psi / 2), math.sin(psi / 2)
+    return [ct * cp, -st * sp, st * cp, ct * sp]
+
+
+class _Link:
+    """A firmware target with its two connections, set up for a scenario."""
+
+    def __init__(self, cfg: HilConfig):
+        from . import firmware
+        from .canbus import CanEndpoint
+        from .mav import MavEndpoint
+
+        self.cfg = cfg
+        if cfg.target == "posix":
+            self.target = firmware.start_posix(Path(cfg.firmware) if cfg.firmware else None)
+        else:
+            self.target = firmware.start_qemu(Path(cfg.firmware) if cfg.firmware else None)
+        try:
+            self.mav = MavEndpoint(self.target.mavlink_port, tlog=cfg.tlog, gcs=cfg.gcs)
+            self.can = CanEndpoint(self.target.can_port)
+        except BaseException:
+            self.target.stop()
+            raise
+        self.nan21 = [math.nan] + [0.0] * 20
+
+    def alive(self) -> None:
+        if self.target.exit_status() is not None:
+            raise HilError(f"firmware {self.target.describe_exit()}", "firmware_exited")
+
+    def close(self) -> None:
+        for f in (self.can.close, self.mav.close, self.target.stop):
+            try:
+                f()
+            except Exception:  # noqa: BLE001 - closing what may be gone already
+                pass
+
+    def read_params(self, timeout: float = 10.0) -> tuple[dict[str, float], dict[str, int]]:
+        """Every parameter's value and MAV_PARAM_TYPE, by PARAM_REQUEST_LIST."""
+        mav = self.mav
+        mav.send(mav.mav.param_request_list_encode(1, 1))
+        got: dict[str, float] = {}
+        types: dict[str, int] = {}
+        count = None
+        end = time.monotonic() + timeout
+        while count is None or len(got) < count:
+            if time.monotonic() > end:
+                raise HilError(f"parameter list incomplete after {timeout:g} s ({len(got)} of {count})", "timeout")
+            for m in mav.pump(0.05):
+                if m.get_type() == "PARAM_VALUE":
+                    got[m.param_id] = float(m.param_value)
+                    types[m.param_id] = int(m.param_type)
+                    count = int(m.param_count)
+            self.alive()
+        return got, types
+
+    def set_param(self, name: str, value: float, ptype: int) -> None:
+        mav = self.mav
+        mav.send(mav.mav.param_set_encode(1, 1, name.encode(), value, ptype))
+        m = mav.wait(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == name, 3.0,
+                     f"PARAM_VALUE of {name}", self.alive)
+        if _f32(m.param_value) != _f32(value):
+            texts = "; ".join(mav.statustext[-2:])
+            raise HilError(f"firmware refused {name} = {value!r} (kept {m.param_value!r}): {texts}", "setup")
+
+    def odometry(self, t_us: int, eta: np.ndarray, nu: np.ndarray) -> None:
+        mav = self.mav
+        q = _quaternion(float(eta[3]), float(eta[4]))
+        d = mav.mav
+        msg = d.odometry_encode(t_us, 1, 12,  # MAV_FRAME_LOCAL_NED, MAV_FRAME_BODY_FRD
+                                float(eta[0]), float(eta[1]), float(eta[2]), q,
+                                float(nu[0]), float(nu[1]), float(nu[2]), 0.0, float(nu[3]), float(nu[4]),
+                                self.nan21, self.nan21, 0, 0, 100)
+        mav.send(msg)
+
+    def water_current(self, t_us: int, v: np.ndarray) -> None:
+        d = self.mav.mav
+        self.mav.send(d.auvmpc_water_current_encode(t_us, float(v[0]), float(v[1]), float(v[2]), math.nan, 100))
+
+
+# ------------------------------------------------------------------------ run
+
+
+def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
+    """Run a scenario through a target; a HilError is caught into the result (partial log kept)."""
+    cfg = cfg or HilConfig()
+    if cfg.target not in TARGETS:
+        raise ValueError(f"target: expected one of {', '.join(TARGETS)}, got {cfg.target!r}")
+    duration = scn.duration if cfg.duration is None else float(cfg.duration)
+    if not (math.isfinite(duration) and duration > 0):
+        raise ScenarioError(f"duration: expected a positive number of seconds, got {duration!r}")
+    told = bool(scn.disturbance.told)
+
+    # The host controller of the same scenario: the reference for `sil`, and
+    # the source of the settings the firmware gets.
+    ctl, _ = host_sil.build_controller(scn, "dlmpc", "float")
+    settings = ctl.ctl.settings
+    from auvmpc.native import Controller
+
+    defaults = Controller.default_settings("float")
+    params = firmware_parameters(scn, settings, defaults, told)
+    ts = float(settings["ts"])
+    ratio = ts / scn.dt
+    sub = round(ratio)
+    if sub < 1 or abs(ratio - sub) > 1e-9:
+        raise ScenarioError(f"{scn.source}: ts = {ts} s is not a whole multiple of plant.dt = {scn.dt} s")
+    n_samples = math.floor(duration / ts + 1e-9)
+    n_steps = n_samples * sub
+    current = scn.disturbance.realize(n_steps + 1, scn.dt, scn.seed)
+    plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
+    thr = Thrusters("float", cfg.thruster_time_constant)
+    traj = scn.trajectory
+
+    log = {
+        "t": np.zeros(n_steps + 1),
+        "eta": np.zeros((n_steps + 1, NDOF)),
+        "nu": np.zeros((n_steps + 1, NDOF)),
+        "eta_d": np.zeros((n_steps + 1, NDOF)),
+        "tau": np.zeros((n_steps + 1, NDOF)),
+        "cmd": np.zeros((n_steps + 1, NTHR), dtype=np.int16),
+        "current": current.values[: n_steps + 1].copy(),
+        "t_samples": np.arange(n_samples) * ts,
+        "tau_samples": np.zeros((n_samples, NDOF)),
+        "cmd_samples": np.zeros((n_samples, NTHR), dtype=np.int16),
+        "ts": np.array(ts),
+    }
+    roundtrip = np.zeros(n_steps)
+    link = None
+    esc = None
+    error: HilError | None = None
+    i = 0
+    wall0 = time.perf_counter()
+    setup_s = 0.0
+    try:
+        if cfg.target != "sil":
+            from .esc import EscBank
+
+            link = _Link(cfg)
+            esc = EscBank(link.can, thr, cfg.esc_status_hz)
+            _setup(link, params, scn)
+        else:
+            ctl.reset()
+        setup_s = time.perf_counter() - wall0
+        loop0 = time.perf_counter()
+        cmd = np.zeros(NTHR, dtype=np.int16)
+        for i in range(n_steps):
+            t = i * scn.dt
+            t_us = int(round(t * 1e6))
+            eta, nu = plant.eta.copy(), plant.nu.copy()
+            if link is not None:
+                if told and i % sub == 0:
+                    # what the controller uses at its step; fresh on the firmware's wall clock
+                    link.water_current(t_us, current.at_step(i))
+                r0 = time.perf_counter()
+                link.odometry(t_us, eta, nu)
+                # The ESCs report while the firmware computes (the MPC step on
+                # control steps): their state is that of the end of the last step.
+                if esc is not None:
+                    esc.poll(t)
+                cmd = np.array(link.can.wait_raw_command(cfg.step_timeout, i, link.alive), dtype=np.int16)
+                roundtrip[i] = time.perf_counter() - r0
+                link.mav.pump(0.0)
+            elif i % sub == 0:
+                out = ctl.step(t, eta, nu, traj, current.at_step(i) if told else None)
+                cmd = thr.command(out.tau)
+            if i % sub == 0:
+                k = i // sub
+                log["cmd_samples"][k] = cmd
+                log["tau_samples"][k] = thr.tau_of(thr.thrust_of(cmd))
+            tau = thr.step(cmd, scn.dt)
+            log["t"][i], log["eta"][i], log["nu"][i] = t, eta, nu
+            log["eta_d"][i], log["tau"][i], log["cmd"][i] = traj.eta(t), tau, cmd
+            plant.step(tau, current.at_step(i))
+            if not np.isfinite(plant.state).all():
+                raise HilError(f"plant state not finite after step {i}", "bad_input", i)
+        i = n_steps
+        log["t"][i], log["eta"][i], log["nu"][i] = i * scn.dt, plant.eta, plant.nu
+        log["eta_d"][i], log["tau"][i], log["cmd"][i] = traj.eta(i * scn.dt), log["tau"][i - 1], cmd
+        loop_s = time.perf_counter() - loop0
+    except HilError as exc:
+        error = exc
+        loop_s = time.perf_counter() - wall0 - setup_s
+    finally:
+        link_stats = _link_stats(link, roundtrip[: max(i, 1)], i) if link is not None else {}
+        if link is not None:
+            link.close()
+    done = i if error is not None else n_steps
+    if error is not None:
+        # Keep what was simulated: the logs up to the step that failed.
+        for key in ("t", "eta", "nu", "eta_d", "tau", "cmd", "current"):
+            log[key] = log[key][: done + 1] if done > 0 else log[key][:0]
+        ks = (done + sub - 1) // sub
+        for key in ("t_samples", "tau_samples", "cmd_samples"):
+            log[key] = log[key][:ks]
+    metrics = None
+    if len(log["t"]) > 1 and log["t"][-1] >= scn.metric_start and len(log["tau_samples"]) > 0:
+        limits = {"tau_max": np.asarray(settings["inner"]["u_max"], dtype=float), "tol": 1e-3}
+        metrics = mt.compute(log, scn.metric_start, limits, {})
+    sim_s = done * scn.dt
+    timing = {"wall_s": time.perf_counter() - wall0, "setup_s": setup_s, "loop_s": loop_s,
+              "simulated_s": sim_s, "real_time_factor": sim_s / loop_s if loop_s > 0 else math.inf}
+    config = {
+        "target": cfg.target,
+        "precision": "float",
+        "seed": scn.seed,
+        "duration": n_samples * ts,
+        "ts": ts,
+        "plant_dt": scn.dt,
+        "current_told": told,
+        "mode": settings["outer"]["mode"],
+        "metric_start": scn.metric_start,
+        "thrusters": {"time_constant": cfg.thruster_time_constant, "esc_status_hz": cfg.esc_status_hz,
+                      "quantization_step_N": thr.quantization_step()},
+        "parameters": params,
+    }
+    return HilResult(scenario=scn.name, config=config, log=log, metrics=metrics, link=link_stats,
+                     timing=timing, error=str(error) if error else None,
+                     error_kind=error.kind if error else None, steps_done=done)
+
+
+def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
+    mav = link.mav
+    mav.wait(lambda m: m.get_type() == "HEARTBEAT", 5.0, "HEARTBEAT", link.alive)
+    have, ptypes = link.read_params()
+    for name in params:
+        if name not in have:
+            raise HilError(f"the firmware has no parameter {name}", "setup")
+    for name, value in params.items():
+        if _f32(have[name]) != _f32(value):
+            link.set_param(name, value, ptypes[name])
+    eta0, nu0 = scn.eta0, scn.nu0
+    # Navigation valid at t = 1 us, so that arming is allowed; the RawCommand
+    # answering it is consumed here.
+    link.odometry(1, eta0, nu0)
+    link.can.wait_raw_command(link.cfg.step_timeout, None, link.alive)
+    if (r := mav.command(400, 1.0, alive=link.alive)) != 0:  # MAV_CMD_COMPONENT_ARM_DISARM
+        raise HilError(f"arm refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
+    if (r := mav.command(300, alive=link.alive)) != 0:  # MAV_CMD_MISSION_START
+        raise HilError(f"trajectory start refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
+
+
+def _link_stats(link: _Link, roundtrip: np.ndarray, steps: int) -> dict[str, Any]:
+    mav, can = link.mav, link.can
+    fw = None
+    try:
+        if link.target.exit_status() is None and not mav.closed_peer:
+            mav.send(mav.mav.command_long_encode(1, 1, 512, 0, 42201, 0, 0, 0, 0, 0, 0))  # REQUEST_MESSAGE
+            m = mav.wait(lambda m: m.get_type() == "AUVMPC_LINK_STATS", 2.0, "AUVMPC_LINK_STATS")
+            fw = {k: int(getattr(m, k)) for k in m.get_fieldnames()}
+    except HilError:
+        fw = None
+    rt = roundtrip[roundtrip > 0] * 1e3
+    return {
+        "steps": steps,
+        "odometry_sent": mav.tx_counts.get("ODOMETRY", 0),
+        "water_current_sent": mav.tx_counts.get("AUVMPC_WATER_CURRENT", 0),
+        "can": can.stats.as_dict(),
+        "mavlink_rx": dict(sorted(mav.rx_counts.items())),
+        "mavlink_tx": dict(sorted(mav.tx_counts.items())),
+        "esc_status_telemetry": len(mav.esc_status),
+        "roundtrip_ms": {
+            "p50": float(np.percentile(rt, 50)) if rt.size else None,
+            "p99": float(np.percentile(rt, 99)) if rt.size else None,
+            "max": float(rt.max()) if rt.size else None,
+        },
+        "firmware_link_stats": fw,
+        "statustext": mav.statustext[-20:],
+    }
