@@ -117,12 +117,17 @@ def test_monitor_dispatch(monkeypatch):
     assert seen["argv"] == ["--port", "14550"]
 
 
-def test_monitor_missing_is_a_clear_error(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "auvmpc.monitor", None)  # import fails
-    assert cli.main(["monitor"]) == 2
-    assert "telemetry monitor" in capsys.readouterr().err
+def test_monitor_unreachable_vehicle_is_a_clear_error(capsys):
+    # The real monitor, pointed at a port nobody listens on: a message and a non-zero exit.
+    import socket
 
-
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    rc = cli.main(["monitor", "--connect", f"tcp:127.0.0.1:{port}", "--once"])
+    assert rc != 0
+    err = capsys.readouterr().err
+    assert f"127.0.0.1:{port}" in err and "Traceback" not in err
 def test_table_prints_paper_values(capsys):
     rc = cli.main(["table", "--duration", "22", "--no-progress"])
     assert rc == 0
