@@ -10,6 +10,13 @@
  * halts, so a PIL run stops with a report instead of hanging silently. The
  * watchdog is off while the loop sleeps: waiting for the host is not a hang.
  *
+ * The DroneCAN thruster link (firmware/app/can_link.h) is the app's actuator
+ * sink, as in the POSIX port: the allocation tau -> 8 thrusters and one
+ * uavcan.equipment.esc.RawCommand per accepted ODOMETRY go out as SLCAN on
+ * UART1 (hal.h's AUVMPC_HAL_STREAM_CAN is UART1 in hal_mps2.c), and
+ * esc.Status / NodeStatus come in there. The link is polled in the same
+ * watchdog window as the application.
+ *
  * Shutdown request: the line "shutdown" on the console (UART2) stops the
  * application in order (auvmpc_app_shutdown: zero thrust, STATUSTEXT,
  * disarm), lets the UARTs drain, prints "auvmpc-fw: stopped" and halts.
@@ -22,6 +29,7 @@
 
 #include "app.h"
 #include "board.h"
+#include "can_link.h"
 
 /** Longest a single auvmpc_app_poll() may take: about 100 times a control
  *  step at the paper's sizes (under -icount shift=0, 1 us = 1000 instructions). */
@@ -31,6 +39,9 @@
 
 /** How long the shutdown waits for each UART to drain. */
 #define AUVMPC_PORT_DRAIN_US 100000u
+
+/* The DroneCAN thruster link on UART1: one RawCommand per ODOMETRY. */
+static auvmpc_can_link_t auvmpc_port_can_link;
 
 /* Whether the console has received the line "shutdown". */
 static bool auvmpc_port_shutdown_requested(void)
@@ -79,10 +90,16 @@ int main(void)
     (void)auvmpc_board_console_write("auvmpc: mps2-an386 firmware up\r\n");
     auvmpc_board_watchdog_start(AUVMPC_PORT_POLL_TIMEOUT_US);
     auvmpc_app_init();
+    if (auvmpc_can_link_init(&auvmpc_port_can_link) == AUVMPC_OK) {
+        auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_port_can_link);
+    } else {
+        (void)auvmpc_board_console_write("auvmpc: CAN link init failed, thrusters not commanded\r\n");
+    }
     auvmpc_board_watchdog_stop();
     for (;;) {
         auvmpc_board_watchdog_start(AUVMPC_PORT_POLL_TIMEOUT_US);
         auvmpc_app_poll();
+        auvmpc_can_link_poll(&auvmpc_port_can_link);
         auvmpc_board_watchdog_stop();
         if (auvmpc_port_shutdown_requested()) {
             auvmpc_port_shutdown();
