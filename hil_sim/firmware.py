@@ -17,8 +17,8 @@ import shutil
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
-import time
 from pathlib import Path
 
 from .errors import HilError
@@ -122,38 +122,84 @@ def start_posix(firmware: Path | None = None, storage: Path | None = None) -> Ta
 
 
 def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target:
-    """Start the Cortex-M4F firmware under QEMU (mps2-an386), UART0/UART1 on free TCP ports."""
-    elf = Path(elf) if elf else QEMU_ELF
+    """Start the Cortex-M4F firmware under QEMU (mps2-an386), UART0/UART1 on free TCP ports.
+
+    Runs the board through ``firmware/ports/mps2-an386/tools/qemu_run.py``,
+    which takes the POSIX firmware's command line and prints its first line
+    (so both targets start the same way): ``-icount shift=0``, UART0
+    (MAVLink) and UART1 (SLCAN) as TCP servers on 127.0.0.1 with TCP_NODELAY,
+    the console (UART2) on its stdout. SIGTERM (Target.stop) asks the
+    firmware for an orderly stop. A fault report of the firmware
+    (``AUVMPC-FAULT ...``: hard fault, watchdog on a stuck solver) ends the
+    runner with status 3; the report line is kept and named when the run
+    stops (docs/pil.md). Without ``elf`` the default ELF is (re)built by
+    ``make firmware`` first.
+    """
+    import threading
+
+    if elf is None:
+        r = subprocess.run(["make", "-s", "firmware"], check=False, cwd=REPO, capture_output=True, text=True)
+        if r.returncode != 0 or not QEMU_ELF.is_file():
+            raise HilError(f"no firmware ELF {QEMU_ELF}: `make firmware` failed:\n{r.stdout}{r.stderr}", "setup")
+        elf = QEMU_ELF
+    elf = Path(elf)
     if not elf.is_file():
-        r = subprocess.run(["make", "-s", "firmware"], cwd=REPO, capture_output=True, text=True)
-        if r.returncode != 0 or not elf.is_file():
-            raise HilError(f"no firmware ELF {elf}: `make firmware` failed:\n{r.stdout}{r.stderr}", "setup")
-    if shutil.which(qemu) is None:
-        raise HilError(f"{qemu}: not found (apt-get install qemu-system-arm)", "setup")
-    p0, p1 = _free_port(), _free_port()
-    while p1 == p0:
-        p1 = _free_port()
+        raise HilError(f"firmware ELF {elf}: no such file (make firmware builds build/mps2-an386/auvmpc-fw.elf)",
+                       "setup")
+    qemu_path = shutil.which(qemu)
+    if qemu_path is None:
+        raise HilError(f"{qemu}: not found (make sysdeps installs qemu-system-arm)", "setup")
+    runner = REPO / "firmware" / "ports" / "mps2-an386" / "tools" / "qemu_run.py"
+    workdir = tempfile.TemporaryDirectory(prefix="hil_sim-qemu-")
+    storage = Path(workdir.name) / "board.storage"
     proc = subprocess.Popen(
-        [qemu, "-M", "mps2-an386", "-icount", "shift=0", "-nographic", "-kernel", str(elf),
-         "-serial", f"tcp:127.0.0.1:{p0},server=on,wait=off",
-         "-serial", f"tcp:127.0.0.1:{p1},server=on,wait=off"],
+        [sys.executable, str(runner), "--elf", str(elf), "--qemu", qemu_path,
+         "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
-    # QEMU listens once the machine is up; wait for both ports.
-    end = time.monotonic() + 10.0
-    for port in (p0, p1):
-        while True:
-            if proc.poll() is not None:
-                err = proc.stderr.read() if proc.stderr else ""
-                raise HilError(f"qemu exited with status {proc.returncode}: {err.strip()}", "setup")
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    m = re.search(r"mavlink tcp:127\.0\.0\.1:(\d+) can tcp:127\.0\.0\.1:(\d+)", line)
+    if not m:
+        proc.kill()
+        err = proc.stderr.read() if proc.stderr else ""
+        proc.wait()
+        workdir.cleanup()
+        raise HilError(f"qemu target did not start: {line.strip()!r} {err.strip()}", "setup")
+
+    class QemuTarget(Target):
+        """The QEMU target: its console is read in the background; a fault
+        report is named in describe_exit()."""
+
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            self.console: list[str] = []
+            self.fault: str | None = None
+            self._reader = threading.Thread(target=self._pump, daemon=True)
+            self._reader.start()
+
+        def _pump(self) -> None:
             try:
-                with socket.create_connection(("127.0.0.1", port), timeout=0.2):
-                    pass
-                break
-            except OSError:
-                if time.monotonic() > end:
-                    proc.kill()
-                    proc.wait()
-                    raise HilError(f"qemu: nothing listening on 127.0.0.1:{port} after 10 s", "setup") from None
-                time.sleep(0.05)
-    return Target(proc, p0, p1, "qemu")
+                for text in self.proc.stdout:  # type: ignore[union-attr]
+                    text = text.rstrip("\r\n")
+                    if len(self.console) < 1000:
+                        self.console.append(text)
+                    if text.startswith("AUVMPC-FAULT") and self.fault is None:
+                        self.fault = text
+            except (OSError, ValueError):
+                pass
+
+        def describe_exit(self) -> str:
+            rc = self.proc.poll()
+            if self.fault is None and rc is not None:
+                self._reader.join(timeout=1.0)
+            if self.fault is not None:
+                return f"reported a fault ({self.fault})"
+            return super().describe_exit()
+
+        def stop(self, timeout: float = 5.0) -> int | None:
+            rc = super().stop(timeout)
+            self._reader.join(timeout=1.0)
+            return rc
+
+    return QemuTarget(proc, int(m.group(1)), int(m.group(2)), "qemu", workdir)
