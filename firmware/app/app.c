@@ -91,6 +91,8 @@ typedef struct {
     auvmpc_real_t ref_now[AUVMPC_NDOF];
     auvmpc_real_t eta_ref[AUVMPC_NP_MAX * AUVMPC_NDOF];
     auvmpc_app_actuator_fn sink;
+    auvmpc_app_esc_fn esc_fn; /* ESC_STATUS telemetry source (NULL: none) */
+    void *esc_ctx;
     void *sink_ctx;
     /* mission */
     auvmpc_traj_waypoint_t mission[AUVMPC_TRAJ_WAYPOINTS_MAX];
@@ -271,6 +273,26 @@ static void app_send_actuators(void)
     }
     mavlink_msg_actuator_output_status_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, app.clock_us, 0x1Fu, act);
     app_send(&msg);
+}
+
+/* AUVMPC_ESC_STATUS (the dialect's ESC_STATUS) of ESCs 0..3 and 4..7, when the source has fresh data. */
+static void app_send_esc_status(uint64_t now)
+{
+    uint8_t first;
+    if (app.esc_fn == NULL) {
+        return;
+    }
+    for (first = 0; first < 8u; first = (uint8_t)(first + 4u)) {
+        mavlink_message_t msg;
+        int32_t rpm[4];
+        float volts[4], amps[4];
+        if (app.esc_fn(app.esc_ctx, first, now, rpm, volts, amps) == 0u) {
+            continue;
+        }
+        mavlink_msg_auvmpc_esc_status_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, first, app.clock_us, rpm, volts,
+                                                amps);
+        app_send(&msg);
+    }
 }
 
 static uint16_t app_flags(void)
@@ -987,6 +1009,10 @@ static void app_on_odometry(const mavlink_message_t *m)
     if (app.have_step && o.time_usec < app.clock_us) {
         /* The simulation restarted: restart the schedule on the new clock. */
         app.have_step = false;
+        /* A trajectory started later on the old clock starts now on the new one. */
+        if (app.running && !app.paused && app.traj_t0_us > o.time_usec) {
+            app.traj_t0_us = o.time_usec;
+        }
         app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
     }
     app.clock_us = o.time_usec;
@@ -1443,7 +1469,7 @@ static void app_telemetry_poll(uint64_t now)
         case TEL_ATT: if (app.nav_seen) app_send_attitude(); break;
         case TEL_POS: if (app.nav_seen) app_send_local_position(); break;
         case TEL_TGT: if (app.nav_seen) app_send_target(); break;
-        case TEL_ACT: app_send_actuators(); break;
+        case TEL_ACT: app_send_actuators(); app_send_esc_status(now); break;
         case TEL_MPC: app_send_mpc_status(); break;
         case TEL_SYS: app_send_sys_status(); break;
         case TEL_LINK: app_send_link_stats(); break;
@@ -1523,6 +1549,12 @@ void auvmpc_app_set_actuator_sink(auvmpc_app_actuator_fn fn, void *ctx)
 {
     app.sink = fn;
     app.sink_ctx = ctx;
+}
+
+void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx)
+{
+    app.esc_fn = fn;
+    app.esc_ctx = ctx;
 }
 
 void auvmpc_app_shutdown(void)

@@ -56,6 +56,24 @@ void auvmpc_app_poll(void);
 void auvmpc_app_set_actuator_sink(auvmpc_app_actuator_fn fn, void *ctx);
 
 /**
+ * Where ESC telemetry comes from: fills rpm, bus voltage and current of ESCs
+ * first..first+3 (zeros for those without fresh data) and returns how many
+ * of them have fresh data (0: nothing is sent for this group).
+ * @param ctx     the pointer given to auvmpc_app_set_esc_source.
+ * @param first   0 or 4.
+ * @param now_us  auvmpc_hal_time_us() (staleness).
+ */
+typedef unsigned (*auvmpc_app_esc_fn)(const void *ctx, uint8_t first, uint64_t now_us, int32_t rpm[4],
+                                      float voltage[4], float current[4]);
+
+/**
+ * Register the ESC telemetry source (NULL: none; the default). With one, each
+ * ACTUATOR_OUTPUT_STATUS (TEL_ACT_HZ) is followed by the dialect's
+ * AUVMPC_ESC_STATUS with index 0 and 4 for the groups that have fresh data. O(1).
+ */
+void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx);
+
+/**
  * Orderly stop (the port received SIGTERM, or a board's shutdown request):
  * zero thrust through the sink, a STATUSTEXT, disarm. O(1).
  */
