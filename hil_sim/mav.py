@@ -134,7 +134,7 @@ class MavEndpoint:
             self._log(m.get_msgbuf())
             if kind == "STATUSTEXT":
                 self.statustext.append(m.text)
-            elif kind == "ESC_STATUS":
+            elif kind == "AUVMPC_ESC_STATUS":
                 self.esc_status.append(m)
             out.append(m)
         return out

@@ -244,3 +244,9 @@ unsigned auvmpc_can_link_esc_report(const auvmpc_can_link_t *link, uint8_t first
     }
     return fresh;
 }
+
+unsigned auvmpc_can_link_esc_telemetry(const void *ctx, uint8_t first, uint64_t now_us, int32_t rpm[4],
+                                       float voltage[4], float current[4])
+{
+    return auvmpc_can_link_esc_report((const auvmpc_can_link_t *)ctx, first, now_us, rpm, voltage, current);
+}

@@ -152,4 +152,14 @@ const auvmpc_can_link_esc_t *auvmpc_can_link_esc(const auvmpc_can_link_t *link, 
 unsigned auvmpc_can_link_esc_report(const auvmpc_can_link_t *link, uint8_t first, uint64_t now_us,
                                     int32_t rpm[4], float voltage[4], float current[4]);
 
+/**
+ * auvmpc_can_link_esc_report() in the shape of app.h's auvmpc_app_esc_fn, so
+ * that a port can register the link as the application's ESC telemetry
+ * source: auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &link).
+ * @param ctx an auvmpc_can_link_t (NULL or uninitialised: zeros, returns 0).
+ * @return as auvmpc_can_link_esc_report(). O(1).
+ */
+unsigned auvmpc_can_link_esc_telemetry(const void *ctx, uint8_t first, uint64_t now_us, int32_t rpm[4],
+                                       float voltage[4], float current[4]);
+
 #endif /* AUVMPC_CAN_LINK_H */

@@ -79,5 +79,13 @@
       <field type="float" name="sigma" units="m/s">1-sigma uncertainty of each component; NaN if unknown.</field>
       <field type="uint8_t" name="quality" units="%">Estimate quality, 0 (invalid) to 100.</field>
     </message>
+    <message id="42203" name="AUVMPC_ESC_STATUS">
+      <description>What four of the thrusters' ESCs last reported over DroneCAN (uavcan.equipment.esc.Status), in the shape of ESC_STATUS (id 291), which the pinned pymavlink's common.xml does not have. Sent with index 0 and 4 after each ACTUATOR_OUTPUT_STATUS (TEL_ACT_HZ) for a group with fresh data; ESCs without fresh data (none, or older than 2 s) report zeros.</description>
+      <field type="uint8_t" name="index" instance="true">Index of the first ESC in this message: 0 or 4.</field>
+      <field type="uint64_t" name="time_usec" units="us">Control clock (ODOMETRY time_usec) when sent.</field>
+      <field type="int32_t[4]" name="rpm" units="rpm">Reported motor speed of each ESC (signed: direction).</field>
+      <field type="float[4]" name="voltage" units="V">Reported input voltage of each ESC.</field>
+      <field type="float[4]" name="current" units="A">Reported input current of each ESC.</field>
+    </message>
   </messages>
 </mavlink>

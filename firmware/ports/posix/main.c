@@ -9,7 +9,8 @@
  * of stdout. SIGINT or SIGTERM stops it cleanly (exit status 0).
  *
  * The thruster link (firmware/app/can_link.h: allocation tau -> 8 thrusters,
- * one DroneCAN RawCommand per ODOMETRY over SLCAN) is the app's actuator sink.
+ * one DroneCAN RawCommand per ODOMETRY over SLCAN) is the app's actuator sink
+ * and, with the esc.Status it receives, the source of ESC_STATUS telemetry.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -101,6 +102,7 @@ int main(int argc, char **argv)
     auvmpc_app_init();
     if (auvmpc_can_link_init(&can_link) == AUVMPC_OK) {
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can_link);
+        auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can_link);
     } else {
         fprintf(stderr, "auvmpc-fw: CAN link init failed, thrusters not commanded\n");
     }
