@@ -3,7 +3,7 @@
     python -m hil_sim --target posix|qemu|sil --scenario NAME|FILE.toml
                       [--json OUT] [--tlog FILE] [--gcs udpout:127.0.0.1:14550]
                       [--firmware PATH] [--duration S] [--thruster-tau S]
-                      [--esc-rate HZ] [--step-timeout S] [--parity]
+                      [--esc-rate HZ] [--step-timeout S] [--odometry-every N] [--parity]
 
 Prints the run's table row (designed MPC, max / min / mean position error
 after metric_start, as Tables 2-4) and the real-time factor. With --parity the
@@ -78,6 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="esc.Status rate of each ESC on the simulation clock (default 2: once per control step)")
     p.add_argument("--step-timeout", type=float, default=2.0, metavar="S",
                    help="wall-clock wait for each RawCommand before the run stops (default 2)")
+    p.add_argument("--odometry-every", type=int, default=1, metavar="N",
+                   help="ODOMETRY on every N-th plant step only (default 1: every step); N must divide "
+                        "ts / plant.dt. The commands are the same (tau is held between control steps); "
+                        "the QEMU target's UARTs carry fewer bytes (docs/pil.md)")
     p.add_argument("--parity", action="store_true", help="also run the in-process reference and compare")
     return p
 
@@ -96,7 +100,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     cfg = HilConfig(target=args.target, firmware=args.firmware, duration=args.duration,
                     thruster_time_constant=args.thruster_tau, esc_status_hz=args.esc_rate,
-                    step_timeout=args.step_timeout, tlog=args.tlog, gcs=args.gcs)
+                    step_timeout=args.step_timeout, tlog=args.tlog, gcs=args.gcs,
+                    odometry_every=args.odometry_every)
     try:
         r = run(scn, cfg)
     except ScenarioError as exc:

@@ -59,6 +59,12 @@ class HilConfig:
     thruster_time_constant: float = 0.1
     esc_status_hz: float = 2.0
     step_timeout: float = 2.0
+    # ODOMETRY on every n-th plant step (1: every step). Between two, the
+    # plant runs on the commands of the last RawCommand, which is what the
+    # firmware would answer anyway (tau is held between control steps), so
+    # the commands are the same; a slow link (QEMU's one-byte UARTs) then
+    # carries a tenth of the bytes. n must divide ts / plant.dt.
+    odometry_every: int = 1
     tlog: str | None = None
     gcs: str | None = None
     precision: str = "float"  # of the in-process reference (target sil)
@@ -260,6 +266,9 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
     sub = round(ratio)
     if sub < 1 or abs(ratio - sub) > 1e-9:
         raise ScenarioError(f"{scn.source}: ts = {ts} s is not a whole multiple of plant.dt = {scn.dt} s")
+    every = int(cfg.odometry_every)
+    if every < 1 or sub % every != 0:
+        raise ScenarioError(f"odometry_every: expected a divisor of ts / plant.dt = {sub}, got {cfg.odometry_every!r}")
     n_samples = math.floor(duration / ts + 1e-9)
     n_steps = n_samples * sub
     current = scn.disturbance.realize(n_steps + 1, scn.dt, scn.seed)
@@ -303,7 +312,10 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
             t = i * scn.dt
             t_us = int(round(t * 1e6))
             eta, nu = plant.eta.copy(), plant.nu.copy()
-            if link is not None:
+            if link is not None and i % every != 0:
+                if esc is not None:
+                    esc.poll(t)
+            elif link is not None:
                 if told and i % sub == 0:
                     # what the controller uses at its step; fresh on the firmware's wall clock
                     link.water_current(t_us, current.at_step(i))
@@ -365,6 +377,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
         "current_told": told,
         "mode": settings["outer"]["mode"],
         "metric_start": scn.metric_start,
+        "odometry_every": every,
         "thrusters": {"time_constant": cfg.thruster_time_constant, "esc_status_hz": cfg.esc_status_hz,
                       "quantization_step_N": thr.quantization_step()},
         "parameters": params,
