@@ -37,6 +37,16 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def _nonnegative_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds >= 0, got {text!r}") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"expected a number of seconds >= 0, got {text!r}")
+    return v
+
+
 def _seed(text: str) -> int:
     try:
         v = int(text)
@@ -82,6 +92,16 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="yes|no",
         help="whether the controller is told the current (default: the scenario's)",
+    )
+    s.add_argument(
+        "--thrusters",
+        type=_nonnegative_float,
+        nargs="?",
+        const=0.1,
+        default=None,
+        metavar="T",
+        help="thruster option: the firmware's allocation, curve and quantization, then rotors with a "
+        "first-order lag of T s (default 0.1), between controller and plant (as hil_sim)",
     )
     t = sub.add_parser("table", help="the paper's Tables 2-4: 3 scenarios x 3 controllers, both modes")
     t.add_argument(
@@ -140,11 +160,13 @@ def cmd_sil(args) -> int:
         duration=args.duration,
         mode=args.mode,
         told=args.current_told,
+        thrusters=args.thrusters,
     )
     pe = r.metrics["position_error"]
     print(
         f"{scn.name} / {r.controller} (mode {r.config['mode'] or '-'}, {args.precision}, seed {r.config['seed']}, "
-        f"current {'told' if r.config['current_told'] else 'not told'}, {r.config['duration']:g} s)"
+        f"current {'told' if r.config['current_told'] else 'not told'}, {r.config['duration']:g} s"
+        + (f", thrusters T = {args.thrusters:g} s" if args.thrusters is not None else "") + ")"
     )
     print(
         f"  position error after {scn.metric_start:g} s: max {pe['max']:.4f}  min {pe['min']:.4f}  "

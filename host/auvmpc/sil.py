@@ -2,7 +2,11 @@
 
 The controller samples the plant every ``ts`` (perfect measurement of eta and
 nu); its tau is held over the sample while the plant integrates with RK4 at
-``dt``. The current is drawn up front from the seed, so a run is a pure
+``dt``. With the thruster option (``thrusters=T``) the firmware's chain sits
+between controller and plant, as in a HIL run: tau -> allocation, inverse
+curve, quantization to RawCommand counts (auvmpc.thrusters, the C library in
+the controller's precision), then rotors with a first-order lag T and the
+curve and geometry back to the tau the plant gets. The current is drawn up front from the seed, so a run is a pure
 function of (scenario, controller, precision, mode, seed, duration).
 """
 
@@ -79,8 +83,19 @@ def run(
     duration: float | None = None,
     mode: str | None = None,
     told: bool | None = None,
+    thrusters: float | None = None,
+    measure=None,
 ) -> RunResult:
-    """Simulate one scenario with one controller; returns logs and metrics."""
+    """Simulate one scenario with one controller; returns logs and metrics.
+
+    thrusters: None (tau goes straight into the plant) or the rotors' time
+        constant in s (>= 0): the thruster option. The log then also has
+        ``cmd`` (per plant step), ``cmd_samples`` and ``tau_cmd_samples`` (what
+        the quantized commands produce), and ``tau`` is what the rotors give.
+    measure: optional ``(eta, nu, current) -> (eta, nu, current)`` applied to
+        what the controller sees (hil_sim's reference: the rounding of the
+        navigation messages); the plant is not affected.
+    """
     seed = scn.seed if seed is None else int(seed)
     duration = scn.duration if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
@@ -106,6 +121,14 @@ def run(
     current = scn.disturbance.realize(n_steps + 1, scn.dt, seed)
     plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
     traj = scn.trajectory
+    thr = None
+    if thrusters is not None:
+        from .thrusters import NTHR, Thrusters
+
+        try:
+            thr = Thrusters(precision, thrusters)
+        except ValueError as exc:
+            raise ScenarioError(f"--thrusters: {exc}") from None
 
     log = {
         "t": np.zeros(n_steps + 1),
@@ -119,6 +142,10 @@ def run(
         "nu_cmd_samples": np.zeros((n_samples, NDOF)),
         "ts": np.array(ts),
     }
+    if thr is not None:
+        log["cmd"] = np.zeros((n_steps + 1, NTHR), dtype=np.int16)
+        log["cmd_samples"] = np.zeros((n_samples, NTHR), dtype=np.int16)
+        log["tau_cmd_samples"] = np.zeros((n_samples, NDOF))
     infos: dict[str, list] = {"outer": [], "inner": []}
     solve = np.zeros(n_samples)
     has_cmd = False
@@ -129,8 +156,11 @@ def run(
         step0 = k * sub
         t = step0 * scn.dt
         eta, nu = plant.eta.copy(), plant.nu.copy()
+        cur = current.at_step(step0) if told else None
+        if measure is not None:
+            eta, nu, cur = measure(eta, nu, cur)
         c0 = time.perf_counter()
-        out = ctl.step(t, eta, nu, traj, current.at_step(step0) if told else None)
+        out = ctl.step(t, eta, nu, traj, cur)
         solve[k] = time.perf_counter() - c0
         tau = np.asarray(out.tau, dtype=float)
         if not np.isfinite(tau).all():
@@ -143,17 +173,27 @@ def run(
             info = getattr(out, loop)
             if info is not None:
                 infos[loop].append(info)
+        tau_plant = tau
+        if thr is not None:
+            cmd = thr.command(tau)
+            log["cmd_samples"][k] = cmd
+            log["tau_cmd_samples"][k] = thr.tau_of(thr.thrust_of(cmd))
         for j in range(sub):
             i = step0 + j
             log["t"][i] = i * scn.dt
             log["eta"][i] = plant.eta
             log["nu"][i] = plant.nu
             log["eta_d"][i] = traj.eta(i * scn.dt)
-            log["tau"][i] = tau
-            plant.step(tau, current.at_step(i))
+            if thr is not None:
+                tau_plant = thr.step(cmd, scn.dt)
+                log["cmd"][i] = cmd
+            log["tau"][i] = tau_plant
+            plant.step(tau_plant, current.at_step(i))
     i = n_steps
     log["t"][i], log["eta"][i], log["nu"][i] = i * scn.dt, plant.eta, plant.nu
-    log["eta_d"][i], log["tau"][i] = traj.eta(i * scn.dt), tau
+    log["eta_d"][i], log["tau"][i] = traj.eta(i * scn.dt), tau_plant
+    if thr is not None:
+        log["cmd"][i] = log["cmd"][i - 1]
     wall = time.perf_counter() - wall0
     if not has_cmd:
         del log["nu_cmd_samples"]
@@ -170,6 +210,8 @@ def run(
         "metric_start": scn.metric_start,
         "settings": _effective_settings(ctl, cfg),
     }
+    if thr is not None:
+        config["thrusters"] = {"time_constant": thr.time_constant, "quantization_step_N": thr.quantization_step()}
     return RunResult(
         scenario=scn.name,
         controller=controller,
