@@ -807,10 +807,19 @@ static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t 
                           &ctl->n_warm_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
 }
 
+/* The inner loop of one sample, tracking res->nu_cmd (and, in LTV mode, the
+ * outer loop's plan in the scratch): res->tau and res->inner. */
+static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
+{
+    auvmpc_real_t cost_const;
+    auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, &ctl->qp_prob, &cost_const);
+    auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
+                          &ctl->n_warm_inner, res->tau, NULL, &res->inner);
+}
+
 auvmpc_err_t auvmpc_controller_step(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *out)
 {
     auvmpc_output_t res;
-    auvmpc_real_t cost_const;
     auvmpc_err_t err = auvmpc_mpc_check_input(ctl, in);
     if (err != AUVMPC_OK) {
         return err;
@@ -819,10 +828,28 @@ auvmpc_err_t auvmpc_controller_step(auvmpc_controller_t *ctl, const auvmpc_input
         return AUVMPC_ERR_NULL;
     }
     auvmpc_mpc_run_outer(ctl, in, &res);
-    auvmpc_mpc_build_inner(ctl, in, res.nu_cmd, ctl->scratch.nu_plan, &ctl->qp_prob, &cost_const);
-    auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
-                          &ctl->n_warm_inner, res.tau, NULL, &res.inner);
+    auvmpc_mpc_run_inner(ctl, in, &res);
     auvmpc_mpc_copy(ctl->nu_prev, res.nu_cmd, N);
+    auvmpc_mpc_copy(ctl->tau_prev, res.tau, N);
+    *out = res;
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_controller_step_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *out)
+{
+    auvmpc_output_t res;
+    auvmpc_err_t err = auvmpc_mpc_check_input(ctl, in);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    if (out == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (!auvmpc_mpc_all_finite(out->nu_cmd, N)) {
+        return AUVMPC_ERR_NONFINITE;
+    }
+    res = *out;
+    auvmpc_mpc_run_inner(ctl, in, &res);
     auvmpc_mpc_copy(ctl->tau_prev, res.tau, N);
     *out = res;
     return AUVMPC_OK;

@@ -449,6 +449,55 @@ static void test_deterministic(void **state)
     }
 }
 
+/* step_outer then step_inner is controller_step, bit for bit, over a closed
+ * loop (warm starts and the LTV plan carried between the halves), in the
+ * default (LTV) and the paper mode. */
+static void test_split_step_equals_step(void **state)
+{
+    auvmpc_settings_t s;
+    auvmpc_input_t in;
+    auvmpc_output_t out_a;
+    auvmpc_output_t out_b;
+    int mode, k, d;
+    (void)state;
+    for (mode = 0; mode < 2; ++mode) {
+        auvmpc_real_t eta[N] = {AUVMPC_R(0.3), 5, AUVMPC_R(-0.2), AUVMPC_R(0.05), AUVMPC_R(0.1)};
+        auvmpc_real_t nu[N] = {AUVMPC_R(0.1), 0, 0, 0, 0};
+        init_default(&ctl_a, &s);
+        s.outer.mode = mode == 0 ? AUVMPC_PRED_LTV : AUVMPC_PRED_PAPER;
+        s.inner.mode = s.outer.mode;
+        assert_int_equal(auvmpc_controller_set_settings(&ctl_a, &s), AUVMPC_OK);
+        assert_int_equal(auvmpc_controller_init(&ctl_b, &ctl_a.vehicle, &s), AUVMPC_OK);
+        for (k = 0; k < 8; ++k) {
+            spiral_ref(k * (double)s.ts, (double)s.ts, s.outer.np, ref);
+            make_input(&in, eta, nu);
+            memset(&out_a, 0, sizeof out_a);
+            memset(&out_b, 0, sizeof out_b);
+            assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out_a), AUVMPC_OK);
+            assert_int_equal(auvmpc_controller_step_outer(&ctl_b, &in, &out_b), AUVMPC_OK);
+            assert_int_equal(auvmpc_controller_step_inner(&ctl_b, &in, &out_b), AUVMPC_OK);
+            assert_memory_equal(out_a.tau, out_b.tau, sizeof out_a.tau);
+            assert_memory_equal(out_a.nu_cmd, out_b.nu_cmd, sizeof out_a.nu_cmd);
+            assert_int_equal(out_a.outer.iterations, out_b.outer.iterations);
+            assert_int_equal(out_a.inner.iterations, out_b.inner.iterations);
+            assert_int_equal(out_a.inner.status, out_b.inner.status);
+            assert_true(out_a.inner.cost == out_b.inner.cost);
+            assert_memory_equal(ctl_a.tau_prev, ctl_b.tau_prev, sizeof ctl_a.tau_prev);
+            assert_memory_equal(ctl_a.nu_prev, ctl_b.nu_prev, sizeof ctl_a.nu_prev);
+            for (d = 0; d < N; ++d) {
+                nu[d] = out_a.nu_cmd[d];
+            }
+            eta[1] += AUVMPC_R(0.01);
+        }
+    }
+    /* A non-finite velocity command is refused and leaves tau(k-1) alone. */
+    memcpy(out_a.tau, ctl_b.tau_prev, sizeof out_a.tau);
+    out_b.nu_cmd[2] = (auvmpc_real_t)NAN;
+    assert_int_equal(auvmpc_controller_step_inner(&ctl_b, &in, &out_b), AUVMPC_ERR_NONFINITE);
+    assert_memory_equal(out_a.tau, ctl_b.tau_prev, sizeof out_a.tau);
+    assert_int_equal(auvmpc_controller_step_inner(&ctl_b, &in, NULL), AUVMPC_ERR_NULL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -461,6 +510,7 @@ int main(void)
         cmocka_unit_test(test_soft_bounds_keep_qp_feasible),
         cmocka_unit_test(test_step_outer_and_build),
         cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_split_step_equals_step),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -204,6 +204,23 @@ auvmpc_err_t auvmpc_controller_step_outer(auvmpc_controller_t *ctl, const auvmpc
                                           auvmpc_output_t *out);
 
 /**
+ * The second half of auvmpc_controller_step(): run the inner loop for the
+ * sample whose outer loop auvmpc_controller_step_outer() has just run, so
+ * that a caller can time the two loops apart. Tracks out->nu_cmd (and, in
+ * LTV mode, the outer loop's plan that step_outer left in ctl's scratch);
+ * writes out->tau and out->inner and updates tau(k-1); out->nu_cmd and
+ * out->outer are kept. step_outer(ctl, in, out) then step_inner(ctl, in, out)
+ * gives bit for bit what auvmpc_controller_step(ctl, in, out) gives.
+ * Precondition: nothing else ran on ctl in between (the plan is in ctl).
+ * @param out  in: nu_cmd from step_outer; out: the whole step's output.
+ * @return as auvmpc_controller_step; AUVMPC_ERR_NONFINITE also for a
+ *         non-finite out->nu_cmd. The state is left as it was on error.
+ * Cost: one condensing O(Np (5 Nc)^2) and one QP solve. Memory: *ctl only.
+ */
+auvmpc_err_t auvmpc_controller_step_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                          auvmpc_output_t *out);
+
+/**
  * Build the outer loop's QP for the current state and input into *prob
  * (the first half of a step; exposed for tests and benchmarks).
  * @return as auvmpc_controller_step.
