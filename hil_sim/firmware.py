@@ -29,19 +29,26 @@ HIL_FW_PATH = REPO / "build" / "hil" / "fw-path"  # written by `make hil-fw` (mk
 QEMU_ELF = REPO / "build" / "mps2-an386" / "auvmpc-fw.elf"
 
 
-def find_posix_firmware(build: bool = True) -> Path:
-    """The POSIX firmware with the CAN link: what `make hil-fw` names, built on demand."""
+def find_posix_firmware(build: bool = True, precision: str = "float") -> Path:
+    """The POSIX firmware with the CAN link that `make hil-fw` names, built on demand.
+
+    precision: "float" (the firmware as shipped, build/posix/auvmpc-fw) or
+    "double" (build/hil/auvmpc-fw-double, the same sources in double).
+    """
+    if precision not in ("float", "double"):
+        raise HilError(f"precision: expected float or double, got {precision!r}", "bad_input")
     if build:
         r = subprocess.run(["make", "-s", "hil-fw"], cwd=REPO, capture_output=True, text=True)
         if r.returncode != 0:
             raise HilError(f"`make hil-fw` failed:\n{r.stdout}{r.stderr}", "setup")
-    if HIL_FW_PATH.is_file():
-        p = Path(HIL_FW_PATH.read_text().strip())
-        if p.is_file():
-            return p
-    if POSIX_FW.is_file():
+    # fw-path: line 1 the float firmware, line 2 the double one (mk/hil.mk)
+    lines = HIL_FW_PATH.read_text().split() if HIL_FW_PATH.is_file() else []
+    want = 0 if precision == "float" else 1
+    if len(lines) > want and Path(lines[want]).is_file():
+        return Path(lines[want])
+    if precision == "float" and POSIX_FW.is_file():
         return POSIX_FW
-    raise HilError("no POSIX firmware: run `make hil-fw` (or pass --firmware PATH)", "setup")
+    raise HilError(f"no {precision} POSIX firmware: run `make hil-fw` (or pass --firmware PATH)", "setup")
 
 
 def _free_port() -> int:
@@ -95,9 +102,9 @@ class Target:
         return self.proc.returncode
 
 
-def start_posix(firmware: Path | None = None, storage: Path | None = None) -> Target:
-    """Start the POSIX firmware on free ports with a fresh storage file."""
-    fw = Path(firmware) if firmware else find_posix_firmware()
+def start_posix(firmware: Path | None = None, storage: Path | None = None, precision: str = "float") -> Target:
+    """Start the POSIX firmware (firmware, or the one of that precision) on free ports with a fresh storage file."""
+    fw = Path(firmware) if firmware else find_posix_firmware(precision=precision)
     if not fw.is_file() or not os.access(fw, os.X_OK):
         raise HilError(f"firmware {fw}: not an executable file", "setup")
     workdir = None
