@@ -18,6 +18,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -25,31 +27,54 @@ from typing import Any
 import numpy as np
 
 from auvmpc import scenarios
+from auvmpc import sil as host_sil
 from auvmpc.scenarios import ScenarioError
 
 from .errors import HilError
 from .runner import TARGETS, HilConfig, HilResult, run
 
 
-def parity(hil: HilResult, ref: HilResult) -> dict[str, Any]:
-    """How closely a HIL run follows the in-process reference of the same scenario."""
+_GCS_URL = re.compile(r"^(udpout|udpin|udp|tcp|tcpin):[A-Za-z0-9.\-]+:([1-9][0-9]{0,4})$")
+
+
+def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) -> dict[str, Any]:
+    """How closely a HIL run follows the in-process reference (target sil) of the same scenario.
+
+    Sample by sample (each control step): the RawCommand counts, the thrust
+    they make per thruster (in quantization steps: the thrust of one count at
+    full command) and tau = B T(cmd). Mean position error after metric_start
+    against the reference and, when given, against plain `auvmpc sil
+    --thrusters` (sil_mean_error).
+    """
+    from auvmpc.thrusters import Thrusters
+
     n = min(len(hil.log["cmd_samples"]), len(ref.log["cmd_samples"]))
-    dcmd = np.abs(hil.log["cmd_samples"][:n].astype(int) - ref.log["cmd_samples"][:n].astype(int))
-    dtau = np.abs(hil.log["tau_samples"][:n] - ref.log["tau_samples"][:n])
     q = float(hil.config["thrusters"]["quantization_step_N"])
-    out: dict[str, Any] = {
-        "samples": int(n),
-        "cmd_max_abs_diff_counts": int(dcmd.max()) if n else None,
-        "cmd_samples_differing": int(np.count_nonzero(dcmd.max(axis=1))) if n else None,
-        "tau_max_abs_diff": [float(x) for x in dtau.max(axis=0)] if n else None,
-        "quantization_step_N": q,
-    }
+    out: dict[str, Any] = {"samples": int(n), "quantization_step_N": q}
+    if n:
+        ch, cr = hil.log["cmd_samples"][:n], ref.log["cmd_samples"][:n]
+        dcmd = np.abs(ch.astype(int) - cr.astype(int))
+        thr = Thrusters("double", 0.0)
+        dthrust = np.array([np.abs(thr.thrust_of(a) - thr.thrust_of(b)) for a, b in zip(ch, cr)])
+        dtau = np.abs(hil.log["tau_samples"][:n] - ref.log["tau_samples"][:n])
+        out.update({
+            "cmd_max_abs_diff_counts": int(dcmd.max()),
+            "cmd_samples_differing": int(np.count_nonzero(dcmd.max(axis=1))),
+            "thrust_max_abs_diff_N": float(dthrust.max()),
+            "thrust_max_abs_diff_steps": float(dthrust.max() / q),
+            "tau_max_abs_diff": [float(x) for x in dtau.max(axis=0)],
+            "tau_max_abs_diff_steps": float(dtau.max() / q),
+            "within_one_step": bool(dthrust.max() <= q * (1 + 1e-6)),
+        })
     if hil.metrics and ref.metrics:
         a = hil.metrics["position_error"]["mean"]
         b = ref.metrics["position_error"]["mean"]
         out["mean_error_hil"] = a
-        out["mean_error_sil"] = b
+        out["mean_error_reference"] = b
         out["mean_error_rel_diff"] = abs(a - b) / b if b > 0 else math.inf
+        if sil_mean_error is not None:
+            out["mean_error_sil_thrusters"] = sil_mean_error
+            out["mean_error_rel_diff_sil_thrusters"] = abs(a - sil_mean_error) / sil_mean_error
     return out
 
 
@@ -82,7 +107,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ODOMETRY on every N-th plant step only (default 1: every step); N must divide "
                         "ts / plant.dt. The commands are the same (tau is held between control steps); "
                         "the QEMU target's UARTs carry fewer bytes (docs/pil.md)")
-    p.add_argument("--parity", action="store_true", help="also run the in-process reference and compare")
+    p.add_argument("--precision", choices=("float", "double"), default="float",
+                   help="firmware precision: float (build/posix/auvmpc-fw, default) or double "
+                        "(build/hil/auvmpc-fw-double); the reference and the thruster chain follow it")
+    p.add_argument("--parity", action="store_true",
+                   help="also run the in-process reference (target sil) and plain `auvmpc sil --thrusters`, "
+                        "and compare (needs a duration beyond the scenario's metric_start)")
     return p
 
 
@@ -93,15 +123,31 @@ def main(argv: list[str] | None = None) -> int:
         if v is not None and not (math.isfinite(v) and v >= 0 and (v > 0 or name in ("thruster_tau", "esc_rate"))):
             print(f"hil_sim: --{name.replace('_', '-')}: expected a positive number, got {v!r}", file=sys.stderr)
             return 2
+    if args.firmware is not None and not (Path(args.firmware).is_file() and os.access(args.firmware, os.X_OK)):
+        kind = "ELF" if args.target == "qemu" else "executable"
+        print(f"hil_sim: --firmware {args.firmware}: not an existing {kind} file", file=sys.stderr)
+        return 2
+    if args.gcs is not None and not _GCS_URL.match(args.gcs):
+        print(f"hil_sim: --gcs {args.gcs!r}: expected udpout:HOST:PORT, udpin:HOST:PORT or tcp:HOST:PORT "
+              "(e.g. udpout:127.0.0.1:14550)", file=sys.stderr)
+        return 2
+    if args.odometry_every < 1:
+        print(f"hil_sim: --odometry-every: expected an integer >= 1, got {args.odometry_every}", file=sys.stderr)
+        return 2
     try:
         scn = scenarios.load(args.scenario)
     except ScenarioError as exc:
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 2
+    duration = scn.duration if args.duration is None else args.duration
+    if args.parity and duration <= scn.metric_start:
+        print(f"hil_sim: --parity: --duration {duration:g} s leaves nothing to compare: errors count from "
+              f"metric_start = {scn.metric_start:g} s", file=sys.stderr)
+        return 2
     cfg = HilConfig(target=args.target, firmware=args.firmware, duration=args.duration,
                     thruster_time_constant=args.thruster_tau, esc_status_hz=args.esc_rate,
                     step_timeout=args.step_timeout, tlog=args.tlog, gcs=args.gcs,
-                    odometry_every=args.odometry_every)
+                    odometry_every=args.odometry_every, precision=args.precision)
     try:
         r = run(scn, cfg)
     except ScenarioError as exc:
@@ -112,8 +158,11 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     doc = r.to_json()
     if args.parity and r.error is None and cfg.target != "sil":
-        ref = run(scn, HilConfig(target="sil", duration=args.duration, thruster_time_constant=args.thruster_tau))
-        doc["parity"] = parity(r, ref)
+        ref = run(scn, HilConfig(target="sil", duration=args.duration, thruster_time_constant=args.thruster_tau,
+                                 precision=args.precision))
+        plain = host_sil.run(scn, "dlmpc", precision=args.precision, duration=args.duration,
+                             thrusters=args.thruster_tau)
+        doc["parity"] = parity(r, ref, plain.metrics["position_error"]["mean"])
     if args.json:
         out = Path(args.json)
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -127,9 +176,16 @@ def main(argv: list[str] | None = None) -> int:
               f"p99 {rt['p99']:.3f} ms; simulated {r.timing['simulated_s']:.1f} s in {r.timing['loop_s']:.2f} s")
     if "parity" in doc:
         p = doc["parity"]
-        print(f"  parity vs SIL+thrusters: mean error {p.get('mean_error_hil', float('nan')):.5f} vs "
-              f"{p.get('mean_error_sil', float('nan')):.5f} m (rel. diff {p.get('mean_error_rel_diff', float('nan')):.2e}),"
-              f" commands differ by at most {p['cmd_max_abs_diff_counts']} count(s) over {p['samples']} samples")
+        nan = float("nan")
+        print(f"  parity ({args.precision}): mean error HIL {p.get('mean_error_hil', nan):.6f} m, "
+              f"SIL --thrusters {p.get('mean_error_sil_thrusters', nan):.6f} m "
+              f"(rel. diff {p.get('mean_error_rel_diff_sil_thrusters', nan):.2e}), "
+              f"reference {p.get('mean_error_reference', nan):.6f} m (rel. diff {p.get('mean_error_rel_diff', nan):.2e})")
+        if p["samples"]:
+            print(f"  over {p['samples']} control steps: commands differ by at most {p['cmd_max_abs_diff_counts']} "
+                  f"count(s) ({p['cmd_samples_differing']} steps differ), thrust by at most "
+                  f"{p['thrust_max_abs_diff_steps']:.3f} and tau by at most {p['tau_max_abs_diff_steps']:.3f} "
+                  f"quantization steps ({p['quantization_step_N']:.4f} N)")
     if r.error is not None:
         print(f"hil_sim: run stopped after {r.steps_done} steps: {r.error}", file=sys.stderr)
         return 1

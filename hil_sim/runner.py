@@ -10,9 +10,12 @@ Per plant step i (t = i dt), DESIGN.md's lockstep:
    geometry give tau (auvmpc.thrusters), the plant integrates one dt;
 5. the ESCs report (esc.Status, NodeStatus) on the simulation clock.
 
-Target ``sil`` replaces 1-3 by the in-process controller (the C library
-through cffi, in the firmware's float precision) and the firmware's
-allocation: the SIL thruster option, the reference HIL is compared with.
+Target ``sil`` is the reference HIL is compared with: ``auvmpc.sil.run``
+with the thruster option (the same allocation, curve, quantization and rotor
+lag), its controller in the firmware's precision and given what the firmware
+is given: the parameters as float32 (settings and spiral), and eta, nu and the
+current as the firmware decodes them from ODOMETRY and AUVMPC_WATER_CURRENT
+(:func:`navigation_seen`).
 
 Before the loop: the scenario's controller settings, spiral and current
 policy go into the firmware as parameters; one ODOMETRY at t = 1 us makes
@@ -25,6 +28,9 @@ from __future__ import annotations
 
 import math
 import time
+import ctypes
+import ctypes.util
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -67,7 +73,9 @@ class HilConfig:
     odometry_every: int = 1
     tlog: str | None = None
     gcs: str | None = None
-    precision: str = "float"  # of the in-process reference (target sil)
+    # of the firmware (posix: float build/posix/auvmpc-fw, double
+    # build/hil/auvmpc-fw-double), the vehicle-side thruster chain and the reference
+    precision: str = "float"
 
 
 @dataclass
@@ -155,6 +163,121 @@ def _f32(x: float) -> float:
     return float(np.float32(x))
 
 
+def _round_f32(x):
+    if isinstance(x, dict):
+        return {k: _round_f32(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return type(x)(_round_f32(v) for v in x)
+    if isinstance(x, float):
+        return _f32(x)
+    return x
+
+
+def reference_scenario(scn: Scenario, settings: dict[str, Any], precision: str) -> Scenario:
+    """The scenario as the firmware holds it: the loops' settings and the spiral as float32 parameters,
+    the spiral sampled in the firmware's arithmetic (FirmwareSpiral)."""
+    traj = scn.trajectory
+    if not isinstance(traj, Spiral):
+        raise ScenarioError(f"{scn.source}: trajectory type '{traj.name}' cannot be loaded into the firmware")
+    spiral = FirmwareSpiral(Spiral(radius=_f32(traj.radius), omega=_f32(traj.omega), z_rate=_f32(traj.z_rate),
+                                   center=tuple(_f32(c) for c in traj.center)), precision)
+    table = {"outer": _round_f32(settings["outer"]), "inner": _round_f32(settings["inner"])}
+    if _f32(settings["ts"]) != settings["ts"]:
+        table["ts"] = _f32(settings["ts"])
+    cs = dict(scn.controller_settings)
+    cs["dlmpc"] = table
+    return dataclasses.replace(scn, trajectory=spiral, controller_settings=cs)
+
+
+_libm = ctypes.CDLL(ctypes.util.find_library("m") or "libm.so.6")
+
+
+def _libm_fn(name: str, nargs: int, single: bool):
+    fn = getattr(_libm, name)
+    kind = ctypes.c_float if single else ctypes.c_double
+    fn.restype, fn.argtypes = kind, [kind] * nargs
+    return fn
+
+
+_asinf = _libm_fn("asinf", 1, True)
+_atan2f = _libm_fn("atan2f", 2, True)
+
+
+class FirmwareSpiral(Spiral):
+    """The spiral as the firmware samples it (trajectory.c, app_build_reference), operation by operation.
+
+    In float the firmware computes the reference in single precision with
+    libm's sinf/cosf/atan2f from the float32 clock (time_usec - t0) * 1e-6;
+    the host's Spiral computes in double. The difference (an ulp of 10 m) is
+    small, but the MPC turns it into tau differences of tens of quantization
+    steps, so the reference of a float HIL run (target sil) samples the spiral
+    the firmware's way. In double the firmware's arithmetic is the host's.
+    """
+
+    def __init__(self, base: Spiral, precision: str):
+        super().__init__(radius=base.radius, omega=base.omega, z_rate=base.z_rate, center=base.center)
+        self.single = precision == "float"
+        self.real = np.float32 if self.single else np.float64
+        sfx = "f" if self.single else ""
+        self._sin = _libm_fn("sin" + sfx, 1, self.single)
+        self._cos = _libm_fn("cos" + sfx, 1, self.single)
+        self._atan2 = _libm_fn("atan2" + sfx, 2, self.single)
+        from auvmpc.native import load
+
+        self._wrap = load(precision)[1].auvmpc_wrap_pi
+
+    def _sample(self, t) -> list:
+        r = self.real
+        R, w, vz = r(self.radius), r(self.omega), r(self.z_rate)
+        cx, cy, z0 = (r(c) for c in self.center)
+        ph = w * t
+        sin_ph, cos_ph = r(self._sin(float(ph))), r(self._cos(float(ph)))
+        dx = R * w * cos_ph
+        dy = -R * w * sin_ph
+        h = np.sqrt(dx * dx + dy * dy)
+        theta = r(self._atan2(float(-vz), float(h))) if (h > 0 or vz != 0) else r(0)
+        psi = r(self._atan2(float(dy), float(dx))) if h > 0 else r(0)
+        return [cx + R * sin_ph, cy + R * cos_ph, z0 + vz * t, theta, psi]
+
+    def horizon(self, t: float, ts: float, n: int, psi_now: float) -> np.ndarray:
+        r = self.real
+        t_us = int(round(t * 1e6))
+        tf = r(t_us) * r(1e-6) if t_us > 0 else r(0)
+        tsr = r(ts)
+        prev = r(psi_now) + r(self._wrap(float(self._sample(tf)[4] - r(psi_now))))
+        rows = np.empty((n, NDOF))
+        for k in range(n):
+            row = self._sample(tf + tsr * r(k + 1))
+            row[4] = prev + r(self._wrap(float(row[4] - prev)))
+            prev = row[4]
+            rows[k] = [float(v) for v in row]
+        return rows
+
+
+def navigation_seen(eta, nu, current):
+    """eta, nu and the current as the firmware decodes them (app_on_odometry, app_on_water_current).
+
+    ODOMETRY's fields are float32; the attitude goes through the float32
+    quaternion, is normalised and turned back into pitch and yaw in float
+    arithmetic with libm's asinf/atan2f, operation by operation as the
+    firmware does (C99 float arithmetic without contraction is IEEE single:
+    numpy float32 scalars give the same bits).
+    """
+    f = np.float32
+    q0, q1, q2, q3 = (f(v) for v in _quaternion(float(eta[3]), float(eta[4])))
+    qn = q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3
+    sc = f(1.0) / np.sqrt(qn)
+    qw, qx, qy, qz = q0 * sc, q1 * sc, q2 * sc, q3 * sc
+    sp = f(2.0) * (qw * qy - qz * qx)
+    sp = min(max(sp, f(-1.0)), f(1.0))
+    theta = _asinf(float(sp))
+    psi = _atan2f(float(f(2.0) * (qw * qz + qx * qy)), float(f(1.0) - f(2.0) * (qy * qy + qz * qz)))
+    eta_fw = np.array([_f32(eta[0]), _f32(eta[1]), _f32(eta[2]), theta, psi])
+    nu_fw = np.array([_f32(v) for v in nu])
+    cur_fw = None if current is None else np.array([_f32(v) for v in current])
+    return eta_fw, nu_fw, cur_fw
+
+
 # --------------------------------------------------------------------- helpers
 
 
@@ -175,7 +298,8 @@ class _Link:
 
         self.cfg = cfg
         if cfg.target == "posix":
-            self.target = firmware.start_posix(Path(cfg.firmware) if cfg.firmware else None)
+            self.target = firmware.start_posix(Path(cfg.firmware) if cfg.firmware else None,
+                                               precision=cfg.precision)
         else:
             self.target = firmware.start_qemu(Path(cfg.firmware) if cfg.firmware else None)
         try:
@@ -255,11 +379,13 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
 
     # The host controller of the same scenario: the reference for `sil`, and
     # the source of the settings the firmware gets.
-    ctl, _ = host_sil.build_controller(scn, "dlmpc", "float")
+    if cfg.precision not in ("float", "double"):
+        raise ValueError(f"precision: expected float or double, got {cfg.precision!r}")
+    ctl, _ = host_sil.build_controller(scn, "dlmpc", cfg.precision)
     settings = ctl.ctl.settings
     from auvmpc.native import Controller
 
-    defaults = Controller.default_settings("float")
+    defaults = Controller.default_settings(cfg.precision)
     params = firmware_parameters(scn, settings, defaults, told)
     ts = float(settings["ts"])
     ratio = ts / scn.dt
@@ -269,11 +395,13 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
     every = int(cfg.odometry_every)
     if every < 1 or sub % every != 0:
         raise ScenarioError(f"odometry_every: expected a divisor of ts / plant.dt = {sub}, got {cfg.odometry_every!r}")
+    if cfg.target == "sil":
+        return _run_reference(scn, cfg, duration, settings, params)
     n_samples = math.floor(duration / ts + 1e-9)
     n_steps = n_samples * sub
     current = scn.disturbance.realize(n_steps + 1, scn.dt, scn.seed)
     plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
-    thr = Thrusters("float", cfg.thruster_time_constant)
+    thr = Thrusters(cfg.precision, cfg.thruster_time_constant)
     traj = scn.trajectory
 
     log = {
@@ -297,14 +425,11 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
     wall0 = time.perf_counter()
     setup_s = 0.0
     try:
-        if cfg.target != "sil":
-            from .esc import EscBank
+        from .esc import EscBank
 
-            link = _Link(cfg)
-            esc = EscBank(link.can, thr, cfg.esc_status_hz)
-            _setup(link, params, scn)
-        else:
-            ctl.reset()
+        link = _Link(cfg)
+        esc = EscBank(link.can, thr, cfg.esc_status_hz)
+        _setup(link, params, scn)
         setup_s = time.perf_counter() - wall0
         loop0 = time.perf_counter()
         cmd = np.zeros(NTHR, dtype=np.int16)
@@ -312,10 +437,9 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
             t = i * scn.dt
             t_us = int(round(t * 1e6))
             eta, nu = plant.eta.copy(), plant.nu.copy()
-            if link is not None and i % every != 0:
-                if esc is not None:
-                    esc.poll(t)
-            elif link is not None:
+            if i % every != 0:
+                esc.poll(t)
+            else:
                 if told and i % sub == 0:
                     # what the controller uses at its step; fresh on the firmware's wall clock
                     link.water_current(t_us, current.at_step(i))
@@ -323,14 +447,10 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
                 link.odometry(t_us, eta, nu)
                 # The ESCs report while the firmware computes (the MPC step on
                 # control steps): their state is that of the end of the last step.
-                if esc is not None:
-                    esc.poll(t)
+                esc.poll(t)
                 cmd = np.array(link.can.wait_raw_command(cfg.step_timeout, i, link.alive), dtype=np.int16)
                 roundtrip[i] = time.perf_counter() - r0
                 link.mav.pump(0.0)
-            elif i % sub == 0:
-                out = ctl.step(t, eta, nu, traj, current.at_step(i) if told else None)
-                cmd = thr.command(out.tau)
             if i % sub == 0:
                 k = i // sub
                 log["cmd_samples"][k] = cmd
@@ -355,8 +475,13 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
     done = i if error is not None else n_steps
     if error is not None:
         # Keep what was simulated: the logs up to the step that failed.
+        # rows 0..done-1 are complete; row done has the state the failed step started from
+        log["t"][done], log["eta"][done], log["nu"][done] = done * scn.dt, plant.eta, plant.nu
+        log["eta_d"][done] = traj.eta(done * scn.dt)
+        if done > 0:
+            log["tau"][done], log["cmd"][done] = log["tau"][done - 1], log["cmd"][done - 1]
         for key in ("t", "eta", "nu", "eta_d", "tau", "cmd", "current"):
-            log[key] = log[key][: done + 1] if done > 0 else log[key][:0]
+            log[key] = log[key][: done + 1]
         ks = (done + sub - 1) // sub
         for key in ("t_samples", "tau_samples", "cmd_samples"):
             log[key] = log[key][:ks]
@@ -369,7 +494,8 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
               "simulated_s": sim_s, "real_time_factor": sim_s / loop_s if loop_s > 0 else math.inf}
     config = {
         "target": cfg.target,
-        "precision": "float",
+        "precision": cfg.precision,
+        "firmware": link_stats.get("firmware"),
         "seed": scn.seed,
         "duration": n_samples * ts,
         "ts": ts,
@@ -385,6 +511,38 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
     return HilResult(scenario=scn.name, config=config, log=log, metrics=metrics, link=link_stats,
                      timing=timing, error=str(error) if error else None,
                      error_kind=error.kind if error else None, steps_done=done)
+
+
+def _run_reference(scn: Scenario, cfg: HilConfig, duration: float, settings: dict[str, Any],
+                   params: dict[str, float]) -> HilResult:
+    """Target sil: auvmpc.sil with the thruster option, fed what the firmware is fed."""
+    ref = reference_scenario(scn, settings, cfg.precision)
+    wall0 = time.perf_counter()
+    r = host_sil.run(ref, "dlmpc", precision=cfg.precision, duration=duration,
+                     thrusters=cfg.thruster_time_constant, measure=navigation_seen)
+    wall = time.perf_counter() - wall0
+    log = r.log
+    log["tau_controller_samples"] = log["tau_samples"]
+    log["tau_samples"] = log["tau_cmd_samples"]
+    # errors against the scenario's spiral, as the HIL run measures them
+    log["eta_d"] = np.array([scn.trajectory.eta(t) for t in log["t"]])
+    limits = {"tau_max": np.asarray(settings["inner"]["u_max"], dtype=float), "tol": 1e-3}
+    metrics = mt.compute(log, scn.metric_start, limits, {})
+    n = len(log["t"]) - 1
+    thr_cfg = r.config["thrusters"]
+    config = {
+        "target": "sil", "precision": cfg.precision, "seed": scn.seed, "duration": r.config["duration"],
+        "ts": r.config["ts"], "plant_dt": scn.dt, "current_told": r.config["current_told"],
+        "mode": r.config["mode"], "metric_start": scn.metric_start,
+        "thrusters": {"time_constant": thr_cfg["time_constant"], "esc_status_hz": None,
+                      "quantization_step_N": thr_cfg["quantization_step_N"]},
+        "parameters": params,
+    }
+    sim_s = n * scn.dt
+    timing = {"wall_s": wall, "setup_s": 0.0, "loop_s": wall, "simulated_s": sim_s,
+              "real_time_factor": sim_s / wall if wall > 0 else math.inf}
+    return HilResult(scenario=scn.name, config=config, log=log, metrics=metrics, link={}, timing=timing,
+                     steps_done=n)
 
 
 def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
@@ -420,6 +578,7 @@ def _link_stats(link: _Link, roundtrip: np.ndarray, steps: int) -> dict[str, Any
         fw = None
     rt = roundtrip[roundtrip > 0] * 1e3
     return {
+        "firmware": " ".join(str(a) for a in link.target.proc.args) if hasattr(link.target.proc, "args") else None,
         "steps": steps,
         "odometry_sent": mav.tx_counts.get("ODOMETRY", 0),
         "water_current_sent": mav.tx_counts.get("AUVMPC_WATER_CURRENT", 0),
