@@ -2,6 +2,7 @@
 # (firmware/app/can_link.*). docs/hil.md.
 #
 #   make hil        paper-current through the POSIX firmware: prints the table row,
+#                   the real-time factor and the parity with SIL (--thrusters),
 #                   writes out/hil/paper-current.json
 #   make hil-fw     the POSIX firmware that hil_sim runs (see HIL_FW below)
 #   make hil-check  can_link.c warning-free on host (double, float) and Cortex-M4F, cppcheck
@@ -19,10 +20,12 @@ HIL_OUT := $(OUT)/hil
 # main.c with the three calls of can_link.h inserted (generated into build/,
 # nothing in the source tree changes).
 #
-# build/hil/auvmpc-fw-double is the same firmware in double precision: the
-# parity check against SIL (docs/hil.md) uses it, because the float MPC turns
-# the float32 rounding of ODOMETRY into tau differences far above one
-# quantization step (measured, docs/hil.md).
+# build/hil/auvmpc-fw-double is the same firmware in double precision
+# (hil_sim --precision double). Parity does not need it: the reference of
+# hil_sim --parity feeds the in-process controller what the firmware is fed
+# (float32 parameters and navigation, the spiral in the firmware's
+# arithmetic), and the commands agree bit for bit in float and in double
+# (measured, docs/hil.md). It stays as a cross-check of the double build.
 HIL_LINKED := $(shell grep -l auvmpc_can_link_init firmware/app/app.c firmware/ports/posix/main.c 2>/dev/null)
 HIL_FW_SRC  = $(FW_APP_SRC) $(filter-out firmware/ports/posix/main.c,$(FW_POSIX_SRC)) $(HIL_MAIN) $(CORE_SRC)
 HIL_FW_DEPS = $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) $(wildcard firmware/src/*.h)
@@ -66,4 +69,5 @@ C_CHECKS += hil-check hil-fw
 
 hil: $(STAMPS)/venv native $(BUILD)/hil/fw-path
 	@mkdir -p $(HIL_OUT)
-	$(PY) -m hil_sim --target posix --firmware $(HIL_FW) --scenario paper-current --json $(HIL_OUT)/paper-current.json
+	$(PY) -m hil_sim --target posix --firmware $(HIL_FW) --scenario paper-current --parity \
+	  --json $(HIL_OUT)/paper-current.json
