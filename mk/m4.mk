@@ -34,7 +34,7 @@ endif
 
 # Same code-generation flags as the core's arm-float variant (mk/core.mk),
 # plus stack and call-graph output for the footprint report.
-M4_CFLAGS  = $(ARM_FLAGS) $(WARN) -Os -g -ffunction-sections -fdata-sections \
+M4_CFLAGS  = $(ARM_FLAGS) $(WARN) -Os -g -ffunction-sections -fdata-sections -DAUVMPC_HAL_COST_CLOCK_HZ=25000000u \
              -fstack-usage -fcallgraph-info=su \
              -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) \
              -Ifirmware/include -I$(M4_PORT) -Ifirmware/app $(M4_APP_INC) \

@@ -87,6 +87,10 @@ typedef struct {
     bool step_error;
     bool current_used;
     uint32_t step_us;
+    /* cost of the last step's parts on the cost clock (APP_COST_HZ), docs/pil.md */
+    uint32_t cost_ref, cost_outer, cost_inner, cost_alloc, cost_io;
+    uint32_t cost_io_acc; /* telemetry since the last step */
+    uint32_t stack_used;
     float tracking_error;
     auvmpc_real_t ref_now[AUVMPC_NDOF];
     auvmpc_real_t eta_ref[AUVMPC_NP_MAX * AUVMPC_NDOF];
@@ -119,6 +123,30 @@ typedef struct {
 } app_t;
 
 static app_t app;
+
+/* The cost clock: the port's counter when it has one (hal.h), else the
+ * microsecond HAL clock. Differences are taken modulo 2^32. */
+#ifdef AUVMPC_HAL_COST_CLOCK_HZ
+#define APP_COST_HZ ((uint32_t)(AUVMPC_HAL_COST_CLOCK_HZ))
+static uint32_t app_ticks(void)
+{
+    return (uint32_t)auvmpc_hal_cost_ticks();
+}
+static uint32_t app_stack_used(void)
+{
+    return auvmpc_hal_stack_used();
+}
+#else
+#define APP_COST_HZ 1000000u
+static uint32_t app_ticks(void)
+{
+    return (uint32_t)auvmpc_hal_time_us();
+}
+static uint32_t app_stack_used(void)
+{
+    return 0u;
+}
+#endif
 
 /* ------------------------------------------------------------------ sending */
 
@@ -321,7 +349,8 @@ static void app_send_mpc_status(void)
         (float)app.out.outer.cost, (float)app.out.inner.cost, (float)app.out.outer.slack,
         (float)app.out.inner.slack, app.tracking_error, app_sat16((uint32_t)app.out.outer.iterations),
         app_sat16((uint32_t)app.out.inner.iterations), app_flags(), app_u8((int)app.out.outer.status),
-        app_u8((int)app.out.inner.status), app_u8(app.out.outer.n_active), app_u8(app.out.inner.n_active));
+        app_u8((int)app.out.inner.status), app_u8(app.out.outer.n_active), app_u8(app.out.inner.n_active),
+        APP_COST_HZ, app.cost_ref, app.cost_outer, app.cost_inner, app.cost_alloc, app.cost_io, app.stack_used);
     app_send(&msg);
 }
 
@@ -917,10 +946,15 @@ static void app_control_step(void)
     auvmpc_output_t out;
     auvmpc_err_t err;
     uint64_t t0;
+    uint32_t c0, c1;
     auvmpc_real_t ex, ey, ez;
     app.last_step_us = app.clock_us;
     app.cnt.control_steps++;
+    app.cost_outer = 0u;
+    app.cost_inner = 0u;
+    c0 = app_ticks();
     app_build_reference();
+    app.cost_ref = app_ticks() - c0;
     ex = app.eta[0] - app.ref_now[0];
     ey = app.eta[1] - app.ref_now[1];
     ez = app.eta[2] - app.ref_now[2];
@@ -937,9 +971,19 @@ static void app_control_step(void)
     in.current_known = app.current_used;
     memcpy(in.current_ned, app.cur_ned, sizeof in.current_ned);
     in.eta_ref = app.eta_ref;
+    /* The two halves of auvmpc_controller_step, timed apart (same result bit
+     * for bit; on an error of either the state is as before the step). */
     t0 = auvmpc_hal_time_us();
-    err = auvmpc_controller_step(&app.ctl, &in, &out);
+    c0 = app_ticks();
+    err = auvmpc_controller_step_outer(&app.ctl, &in, &out);
+    c1 = app_ticks();
+    app.cost_outer = c1 - c0;
+    if (err == AUVMPC_OK) {
+        err = auvmpc_controller_step_inner(&app.ctl, &in, &out);
+        app.cost_inner = app_ticks() - c1;
+    }
     app.step_us = (uint32_t)(auvmpc_hal_time_us() - t0);
+    app.stack_used = app_stack_used();
     if (err != AUVMPC_OK) {
         if (!app.step_error) {
             app_statustext3(MAV_SEVERITY_ERROR, "controller step: ", auvmpc_err_str(err), ", thrust zero");
@@ -966,6 +1010,9 @@ static void app_on_odometry(const mavlink_message_t *m)
     float qn, qw, qx, qy, qz, s;
     int i;
     bool ok;
+    bool stepped = false;
+    const uint32_t c_in = app_ticks();
+    uint32_t c_decode = 0u;
     mavlink_msg_odometry_decode(m, &o);
     ok = (o.frame_id == MAV_FRAME_LOCAL_NED || o.frame_id == MAV_FRAME_LOCAL_FRD) &&
          (o.child_frame_id == MAV_FRAME_BODY_FRD || o.child_frame_id == MAV_FRAME_BODY_NED);
@@ -1036,10 +1083,28 @@ static void app_on_odometry(const mavlink_message_t *m)
                                    ? app.next_step_us + ts_us
                                    : app.clock_us + ts_us;
             app.have_step = true;
+            c_decode = app_ticks() - c_in;
             app_control_step();
+            stepped = true;
         }
     }
-    app_output();
+    if (stepped) {
+        const uint32_t c_out = app_ticks();
+        app_output();
+        app.cost_alloc = app_ticks() - c_out;
+        app.cost_io = c_decode + app.cost_io_acc;
+        app.cost_io_acc = 0u;
+        /* Every step's report, so that a PIL run sees the cost of each one;
+         * its own cost counts in the next step's I/O. */
+        if (app_p(app.idx_tel[TEL_MPC]) > 0.0f &&
+            auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK) >= MAVLINK_MAX_PACKET_LEN) {
+            const uint32_t c_tel = app_ticks();
+            app_send_mpc_status();
+            app.cost_io_acc += app_ticks() - c_tel;
+        }
+    } else {
+        app_output();
+    }
 }
 
 static void app_on_water_current(const mavlink_message_t *m)
@@ -1448,6 +1513,7 @@ static void app_telemetry_poll(uint64_t now)
     static const float heartbeat_hz = 1.0f;
     static const float mission_hz = 1.0f;
     int k;
+    uint32_t c0;
     for (k = 0; k < TEL_N; ++k) {
         float hz;
         if (k == TEL_HB) {
@@ -1464,6 +1530,7 @@ static void app_telemetry_poll(uint64_t now)
             return;
         }
         app.tel_next[k] = now + (uint64_t)(1e6f / hz);
+        c0 = app_ticks();
         switch (k) {
         case TEL_HB: app_send_heartbeat(); break;
         case TEL_ATT: if (app.nav_seen) app_send_attitude(); break;
@@ -1476,6 +1543,7 @@ static void app_telemetry_poll(uint64_t now)
         case TEL_MISSION: app_send_mission_current(); break;
         default: break;
         }
+        app.cost_io_acc += app_ticks() - c0;
     }
 }
 

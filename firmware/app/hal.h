@@ -60,6 +60,30 @@ size_t auvmpc_hal_write_space(auvmpc_hal_stream_t stream);
  */
 uint64_t auvmpc_hal_time_us(void);
 
+/*
+ * Optional cost clock (docs/pil.md). A port with a counter finer than 1 us
+ * defines AUVMPC_HAL_COST_CLOCK_HZ (its frequency, on the compiler's command
+ * line) and provides the two functions below; the application then reports
+ * the cost of each part of a control step in ticks of that counter (the
+ * extension fields of AUVMPC_MPC_STATUS). Without it the application counts
+ * in auvmpc_hal_time_us() microseconds (cost_clock_hz = 1000000) and reports
+ * stack_used as 0.
+ */
+#ifdef AUVMPC_HAL_COST_CLOCK_HZ
+/**
+ * Free-running cost counter at AUVMPC_HAL_COST_CLOCK_HZ; only differences of
+ * its low 32 bits are used (so it may wrap). Never decreases between wraps.
+ * Cost: a few instructions (mps2-an386: SysTick with interrupts masked). O(1).
+ */
+uint64_t auvmpc_hal_cost_ticks(void);
+
+/**
+ * Deepest use of the main stack since start, bytes (stack painting).
+ * Cost: O(stack size) words read. Memory: none.
+ */
+uint32_t auvmpc_hal_stack_used(void);
+#endif
+
 /** Largest storage image the port keeps, in bytes (at least 2048). */
 #define AUVMPC_HAL_STORAGE_MAX 2048u
 

@@ -38,10 +38,10 @@
   </enums>
   <messages>
     <message id="42200" name="AUVMPC_MPC_STATUS">
-      <description>Report of the last step of the double closed-loop MPC: both loops' QP outcome, the step's solve time, iterations, cost, active constraints and slack.</description>
+      <description>Report of the last step of the double closed-loop MPC: both loops' QP outcome, the step's solve time, iterations, cost, active constraints and slack, and (extensions) the cost of the step's parts on the port's cost clock. Sent once after every control step and at TEL_MPC_HZ.</description>
       <field type="uint64_t" name="time_usec" units="us">Firmware clock (ODOMETRY time_usec) of the step.</field>
       <field type="uint32_t" name="step">Control steps run since boot.</field>
-      <field type="uint32_t" name="step_us" units="us">Time of auvmpc_controller_step (both loops: condensing and QP solves) on the firmware's HAL clock.</field>
+      <field type="uint32_t" name="step_us" units="us">Time of the controller step (both loops: condensing and QP solves) on the firmware's HAL clock (auvmpc_hal_time_us).</field>
       <field type="float" name="outer_cost">Outer loop cost.</field>
       <field type="float" name="inner_cost">Inner loop cost.</field>
       <field type="float" name="outer_slack">Outer loop soft-constraint slack (0: soft bounds met).</field>
@@ -54,6 +54,14 @@
       <field type="uint8_t" name="inner_status" enum="AUVMPC_QP_STATUS">Inner QP outcome.</field>
       <field type="uint8_t" name="outer_active">Active constraints at the outer solution.</field>
       <field type="uint8_t" name="inner_active">Active constraints at the inner solution.</field>
+      <extensions/>
+      <field type="uint32_t" name="cost_clock_hz" units="Hz">Frequency of the *_ticks fields: the port's cost clock (mps2-an386: the 25 MHz SysTick count, 40 instructions per tick under QEMU -icount shift=0; POSIX: 1000000, the fields are microseconds).</field>
+      <field type="uint32_t" name="ref_ticks">Cost of the step's reference: eta_d over the outer horizon (trajectory evaluation), in cost_clock_hz ticks.</field>
+      <field type="uint32_t" name="outer_ticks">Cost of the outer (kinematic) loop of the step: condensing and QP solve, in cost_clock_hz ticks.</field>
+      <field type="uint32_t" name="inner_ticks">Cost of the inner (dynamic) loop of the step: condensing and QP solve, in cost_clock_hz ticks.</field>
+      <field type="uint32_t" name="alloc_ticks">Cost of the thrust allocation through the actuator sink after the step: tau to eight thruster commands, their DroneCAN RawCommand and SLCAN lines queued on the CAN stream, in cost_clock_hz ticks.</field>
+      <field type="uint32_t" name="io_ticks">Cost of the MAVLink I/O of one control period, in cost_clock_hz ticks: the decode and checks of the ODOMETRY that triggered the step, plus the telemetry packed and queued since the previous step (including that step's AUVMPC_MPC_STATUS). Frame parsing, done byte by byte as bytes arrive, is not counted.</field>
+      <field type="uint32_t" name="stack_used" units="bytes">Deepest main-stack use since boot (stack painting), 0 when the port does not measure it.</field>
     </message>
     <message id="42201" name="AUVMPC_LINK_STATS">
       <description>Counters of the firmware's MAVLink endpoint: what was received, and what was dropped or refused and why.</description>

@@ -1,7 +1,8 @@
 /*
  * firmware/app/hal.h on the mps2-an386 board: streams on UART0 (MAVLink) and
- * UART1 (SLCAN), the SysTick clock, and the parameter image in the reserved
- * storage area.
+ * UART1 (SLCAN), the SysTick clock, the cost clock (SysTick cycles at 25 MHz,
+ * when built with AUVMPC_HAL_COST_CLOCK_HZ, as mk/m4.mk does), and the
+ * parameter image in the reserved storage area.
  *
  * Storage: two 4 KiB pages, each a header (magic, sequence number, length,
  * CRC-32 of the data) followed by the data. A save writes the page that does
@@ -121,6 +122,21 @@ uint64_t auvmpc_hal_time_us(void)
 {
     return auvmpc_board_time_us();
 }
+
+#ifdef AUVMPC_HAL_COST_CLOCK_HZ
+#if AUVMPC_HAL_COST_CLOCK_HZ != AUVMPC_BOARD_CYCLE_HZ
+#error "hal_mps2: AUVMPC_HAL_COST_CLOCK_HZ must be the board's cycle clock (AUVMPC_BOARD_CYCLE_HZ)"
+#endif
+uint64_t auvmpc_hal_cost_ticks(void)
+{
+    return auvmpc_board_cycles();
+}
+
+uint32_t auvmpc_hal_stack_used(void)
+{
+    return (uint32_t)auvmpc_board_stack_used();
+}
+#endif
 
 bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len)
 {

@@ -14,7 +14,8 @@
  * sink, as in the POSIX port: the allocation tau -> 8 thrusters and one
  * uavcan.equipment.esc.RawCommand per accepted ODOMETRY go out as SLCAN on
  * UART1 (hal.h's AUVMPC_HAL_STREAM_CAN is UART1 in hal_mps2.c), and
- * esc.Status / NodeStatus come in there. The link is polled in the same
+ * esc.Status / NodeStatus come in there (and feed the app's ESC telemetry,
+ * AUVMPC_ESC_STATUS). The link is polled in the same
  * watchdog window as the application.
  *
  * Shutdown request: the line "shutdown" on the console (UART2) stops the
@@ -92,6 +93,7 @@ int main(void)
     auvmpc_app_init();
     if (auvmpc_can_link_init(&auvmpc_port_can_link) == AUVMPC_OK) {
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_port_can_link);
+        auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_port_can_link);
     } else {
         (void)auvmpc_board_console_write("auvmpc: CAN link init failed, thrusters not commanded\r\n");
     }
