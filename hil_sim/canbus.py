@@ -11,6 +11,7 @@ transfer, a line python-can cannot parse) stops the run with a
 
 from __future__ import annotations
 
+import socket
 import time
 from dataclasses import dataclass, field
 
@@ -92,7 +93,14 @@ class _BufferedSocketPort:
         pass  # sendall on a blocking loopback socket
 
     def close(self) -> None:
-        self._port.close()
+        # pyserial's close() sleeps 0.3 s "for quick reconnects"; nobody reconnects here.
+        try:
+            self._sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
+        self._sock.close()
+        self._port._socket = None
+        self._port.is_open = False
 
     def fileno(self) -> int:
         return self._sock.fileno()

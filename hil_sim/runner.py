@@ -547,7 +547,8 @@ def _run_reference(scn: Scenario, cfg: HilConfig, duration: float, settings: dic
 
 def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
     mav = link.mav
-    mav.wait(lambda m: m.get_type() == "HEARTBEAT", 5.0, "HEARTBEAT", link.alive)
+    # The parameter list proves the link (the boot HEARTBEAT went out before
+    # we connected; the next one would be up to a second away).
     have, ptypes = link.read_params()
     for name in params:
         if name not in have:
