@@ -6,7 +6,9 @@
  * MAVLink 2 on TCP 127.0.0.1:N (default 5760), SLCAN on 127.0.0.1:N (default
  * 5761), parameters and the signing key in FILE (default auvmpc-fw.storage).
  * Port 0 picks a free port; the ports in use are printed on the first line
- * of stdout. SIGINT or SIGTERM stops it cleanly (exit status 0).
+ * of stdout. SIGINT or SIGTERM stops it cleanly (exit status 0), after three
+ * lines of the CAN link's counters (what the SLCAN parser and the DroneCAN
+ * receiver dropped).
  *
  * The thruster link (firmware/app/can_link.h: allocation tau -> 8 thrusters,
  * one DroneCAN RawCommand per ODOMETRY over SLCAN) is the app's actuator sink
@@ -33,6 +35,27 @@ static void on_signal(int sig)
 {
     (void)sig;
     stop_requested = 1;
+}
+
+/* What the CAN link dropped and counted, for whoever started the process (hil_sim, tests). */
+static void print_can_stats(const auvmpc_can_link_t *l)
+{
+    const auvmpc_slcan_stats_t *sl = &l->slcan.stats;
+    const auvmpc_dc_rx_stats_t *rx = &l->rx.stats;
+    printf("auvmpc-fw: can raw_commands %lu overflow %lu esc_status_rx %lu esc_status_bad %lu node_status_rx %lu\n",
+           (unsigned long)l->stats.raw_commands, (unsigned long)l->stats.raw_command_overflow,
+           (unsigned long)l->stats.esc_status_rx, (unsigned long)l->stats.esc_status_bad,
+           (unsigned long)l->stats.node_status_rx);
+    printf("auvmpc-fw: slcan lines %lu frames %lu rejected_std %lu rejected %lu closed %lu malformed %lu overflow %lu\n",
+           (unsigned long)sl->lines, (unsigned long)sl->frames, (unsigned long)sl->rejected_std,
+           (unsigned long)sl->rejected, (unsigned long)sl->closed, (unsigned long)sl->malformed,
+           (unsigned long)sl->overflow);
+    printf("auvmpc-fw: dronecan frames %lu transfers %lu ignored %lu bad_crc %lu bad_toggle %lu bad_order %lu "
+           "malformed %lu overflow %lu no_session %lu timeout %lu\n",
+           (unsigned long)rx->frames, (unsigned long)rx->transfers, (unsigned long)rx->ignored,
+           (unsigned long)rx->bad_crc, (unsigned long)rx->bad_toggle, (unsigned long)rx->bad_order,
+           (unsigned long)rx->malformed, (unsigned long)rx->overflow, (unsigned long)rx->no_session,
+           (unsigned long)rx->timeout);
 }
 
 static void usage(FILE *to)
@@ -113,6 +136,7 @@ int main(int argc, char **argv)
     }
     auvmpc_app_shutdown();
     auvmpc_posix_stop(200);
+    print_can_stats(&can_link);
     printf("auvmpc-fw: stopped\n");
     return 0;
 }
