@@ -1,0 +1,169 @@
+#!/usr/bin/env python3
+"""Processor-in-the-loop benchmark: the cost of each control step of the
+Cortex-M4F firmware, measured by the firmware itself under QEMU.
+
+Runs ``python -m hil_sim --target qemu`` on a scenario (default
+paper-current, 200 s) with a telemetry log, takes every AUVMPC_MPC_STATUS
+the firmware sent (one per control step, docs/pil.md), and reports
+min / median / max of each part of the step (reference, outer loop, inner
+loop, allocation, MAVLink I/O) and of their sum, in ticks of the firmware's
+cost clock and in instructions. Under ``qemu-system-arm -icount shift=0``
+every instruction advances the virtual clock by 1 ns, so
+instructions = ticks * 1e9 / cost_clock_hz (40 per tick at 25 MHz).
+Also records the footprint report of the ELF, the painted stack, the
+parity of the mean error against the in-process float32 SIL run with the
+thruster option, and the real-time factor. Writes JSON (out/bench/pil.json)
+and prints a table with the ratio of the full step to the budget.
+
+    pil_bench.py [--scenario NAME] [--duration S] [--odometry-every N] [--out FILE]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+FOOTPRINT = REPO / "build" / "mps2-an386" / "auvmpc-fw.footprint.json"
+PARTS = ("ref", "outer", "inner", "alloc", "io")
+BUDGET_INSTRUCTIONS = 250_000  # issue 6: a full control step
+ICOUNT_NS_PER_INSTRUCTION = 1  # -icount shift=0
+
+
+def mpc_statuses(tlog: str | os.PathLike) -> dict[int, Any]:
+    """Every AUVMPC_MPC_STATUS in a hil_sim telemetry log, by step number (the last one of each step)."""
+    sys.path.insert(0, str(REPO / "host"))
+    from auvmpc.monitor import load_dialect
+    from pymavlink import mavutil
+
+    load_dialect()
+    log = mavutil.mavlink_connection(str(tlog), dialect="auvmpc", robust_parsing=True)
+    out: dict[int, Any] = {}
+    try:
+        while True:
+            m = log.recv_match(type="AUVMPC_MPC_STATUS")
+            if m is None:
+                break
+            out[int(m.step)] = m
+    finally:
+        log.close()
+    return out
+
+
+def step_costs(statuses: dict[int, Any]) -> list[dict[str, int]]:
+    """Per control step that ran the controller: ticks of each part, the clock, the painted stack."""
+    rows = []
+    for step in sorted(statuses):
+        m = statuses[step]
+        if getattr(m, "cost_clock_hz", 0) == 0 or m.outer_ticks == 0:
+            continue  # an old dialect, or a step that did not run the loops (disarmed)
+        row = {p: int(getattr(m, f"{p}_ticks")) for p in PARTS}
+        row.update(step=step, clock_hz=int(m.cost_clock_hz), stack_used=int(m.stack_used),
+                   tracking_error=float(m.tracking_error))
+        rows.append(row)
+    return rows
+
+
+def summarize(rows: list[dict[str, int]]) -> dict[str, Any]:
+    """min / median / max per part and of the full step, in ticks and instructions."""
+    if not rows:
+        raise ValueError("no control step with cost fields in the log")
+    hz = rows[0]["clock_hz"]
+    per_tick = 1e9 / hz / ICOUNT_NS_PER_INSTRUCTION
+    out: dict[str, Any] = {"steps": len(rows), "cost_clock_hz": hz, "instructions_per_tick": per_tick}
+    for name in (*PARTS, "total"):
+        vals = [sum(r[p] for p in PARTS) if name == "total" else r[name] for r in rows]
+        out[name] = {
+            "ticks": {"min": min(vals), "median": statistics.median(vals), "max": max(vals)},
+            "instructions": {"min": round(min(vals) * per_tick), "median": round(statistics.median(vals) * per_tick),
+                             "max": round(max(vals) * per_tick)},
+        }
+    out["stack_painted_max_bytes"] = max(r["stack_used"] for r in rows)
+    return out
+
+
+def run_pil(scenario: str, duration: float | None, every: int, workdir: str,
+            parity: bool = True, extra: list[str] | None = None) -> tuple[dict, str, subprocess.CompletedProcess]:
+    """hil_sim through QEMU with a tlog; returns (its JSON, the tlog path, the process)."""
+    js = os.path.join(workdir, "pil.json")
+    tlog = os.path.join(workdir, "pil.tlog")
+    cmd = [sys.executable, "-m", "hil_sim", "--target", "qemu", "--scenario", scenario,
+           "--odometry-every", str(every), "--json", js, "--tlog", tlog]
+    if duration is not None:
+        cmd += ["--duration", str(duration)]
+    if parity:
+        cmd.append("--parity")
+    cmd += extra or []
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, check=False)
+    doc = json.loads(Path(js).read_text()) if os.path.exists(js) else {}
+    return doc, tlog, proc
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenario", default="paper-current")
+    ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
+    ap.add_argument("--odometry-every", type=int, default=10,
+                    help="ODOMETRY every N plant steps (default 10: once per control step)")
+    ap.add_argument("--out", default=str(REPO / "out" / "bench" / "pil.json"))
+    args = ap.parse_args()
+
+    with tempfile.TemporaryDirectory(prefix="pil_bench-") as wd:
+        doc, tlog, proc = run_pil(args.scenario, args.duration, args.odometry_every, wd)
+        print(proc.stdout, end="")
+        if proc.returncode != 0 or doc.get("error"):
+            print(f"pil_bench: the PIL run failed (status {proc.returncode}): {doc.get('error')}\n{proc.stderr}",
+                  file=sys.stderr)
+            return 1
+        summary = summarize(step_costs(mpc_statuses(tlog)))
+    footprint = json.loads(FOOTPRINT.read_text()) if FOOTPRINT.is_file() else {}
+    par = doc.get("parity", {})
+    result = {
+        "scenario": args.scenario,
+        "simulated_s": doc["timing"]["simulated_s"],
+        "odometry_every": args.odometry_every,
+        "qemu": "qemu-system-arm -M mps2-an386 -icount shift=0",
+        "cost": summary,
+        "budget_instructions": BUDGET_INSTRUCTIONS,
+        "full_step_median_over_budget": summary["total"]["instructions"]["median"] / BUDGET_INSTRUCTIONS,
+        "footprint": {k: footprint.get(k) for k in ("flash_bytes", "static_ram_bytes", "ram_with_stack_bytes",
+                                                    "stack_worst_bytes", "stack_reserved_bytes")},
+        "stack_painted_max_bytes": summary["stack_painted_max_bytes"],
+        "real_time_factor": doc["timing"]["real_time_factor"],
+        "position_error": doc["metrics"]["position_error"] if doc.get("metrics") else None,
+        "parity": {k: par.get(k) for k in ("mean_error_hil", "mean_error_sil_thrusters",
+                                           "mean_error_rel_diff_sil_thrusters", "mean_error_reference",
+                                           "mean_error_rel_diff")},
+    }
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+
+    hz = summary["cost_clock_hz"]
+    print(f"\nPIL cost per control step ({summary['steps']} steps of {args.scenario}, "
+          f"firmware clock {hz / 1e6:g} MHz, {summary['instructions_per_tick']:g} instructions per tick)")
+    print("| part (instructions) | min | median | max |\n|---|---|---|---|")
+    for name in (*PARTS, "total"):
+        i = summary[name]["instructions"]
+        print(f"| {name} | {i['min']:,} | {i['median']:,} | {i['max']:,} |")
+    print(f"full step median / budget {BUDGET_INSTRUCTIONS:,}: {result['full_step_median_over_budget']:.2f}x")
+    fp = result["footprint"]
+    if fp.get("flash_bytes") is not None:
+        print(f"footprint: flash {fp['flash_bytes']} B / 98304, static RAM {fp['static_ram_bytes']} B / 49152, "
+              f"stack bound {fp['stack_worst_bytes']} B / 4096, painted {result['stack_painted_max_bytes']} B")
+    if par.get("mean_error_hil") is not None:
+        rel = par.get("mean_error_rel_diff_sil_thrusters")
+        print(f"parity: mean error PIL {par['mean_error_hil']:.6f} m vs float32 SIL+thrusters "
+              f"{par.get('mean_error_sil_thrusters', float('nan')):.6f} m (ratio of difference {rel:.2e})")
+    print(f"real-time factor x{result['real_time_factor']:.1f}; wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

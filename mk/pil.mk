@@ -1,0 +1,30 @@
+# Processor-in-the-loop: the Cortex-M4F firmware ELF (mk/m4.mk) under QEMU
+# (mps2-an386, -icount shift=0) in the closed loop of hil_sim. docs/pil.md.
+#
+#   make pil        paper-current through QEMU: prints the table row, the parity
+#                   against the float32 SIL run with thrusters and the real-time
+#                   factor; writes out/pil/paper-current.json
+#   make bench-pil  (part of make bench) min/median/max of the per-step cost
+#                   parts measured by the firmware, with the footprint, into
+#                   out/bench/pil.json
+#
+# QEMU (qemu-system-arm) comes with $(STAMPS)/sysdeps, as for make test.
+# PIL_ODOMETRY_EVERY: ODOMETRY on every N-th plant step (10: once per
+# control step, the commands are the same as with 1; QEMU's one-byte UARTs
+# make 1 about ten times slower, docs/pil.md).
+
+PIL_OUT            := $(OUT)/pil
+PIL_ODOMETRY_EVERY ?= 10
+PIL_ARGS           ?=
+
+.PHONY: bench-pil
+pil: $(STAMPS)/sysdeps $(STAMPS)/venv native $(M4_ELF)
+	@mkdir -p $(PIL_OUT)
+	$(PY) -m hil_sim --target qemu --firmware $(M4_ELF) --scenario paper-current \
+	  --odometry-every $(PIL_ODOMETRY_EVERY) --parity --json $(PIL_OUT)/paper-current.json $(PIL_ARGS)
+
+bench-pil: $(STAMPS)/sysdeps $(STAMPS)/venv native $(M4_ELF)
+	@mkdir -p $(OUT)/bench
+	$(PY) bench/pil_bench.py --odometry-every $(PIL_ODOMETRY_EVERY) --out $(OUT)/bench/pil.json
+
+BENCH_TARGETS += bench-pil
