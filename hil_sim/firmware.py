@@ -196,6 +196,17 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
             except (OSError, ValueError):
                 pass
 
+        def fault_report(self, timeout: float = 2.0) -> str | None:
+            """The firmware's AUVMPC-FAULT line, waiting up to timeout for
+            the runner to end when it is ending (it exits 3 on a report)."""
+            if self.fault is None:
+                try:
+                    self.proc.wait(timeout=timeout)
+                except subprocess.TimeoutExpired:
+                    return None
+                self._reader.join(timeout=1.0)
+            return self.fault
+
         def describe_exit(self) -> str:
             rc = self.proc.poll()
             if self.fault is None and rc is not None:
