@@ -466,7 +466,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
         log["eta_d"][i], log["tau"][i], log["cmd"][i] = traj.eta(i * scn.dt), log["tau"][i - 1], cmd
         loop_s = time.perf_counter() - loop0
     except HilError as exc:
-        error = exc
+        error = _with_fault_report(link, exc)
         loop_s = time.perf_counter() - wall0 - setup_s
     finally:
         link_stats = _link_stats(link, roundtrip[: max(i, 1)], i) if link is not None else {}
@@ -565,6 +565,17 @@ def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
         raise HilError(f"arm refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
     if (r := mav.command(300, alive=link.alive)) != 0:  # MAV_CMD_MISSION_START
         raise HilError(f"trajectory start refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
+
+
+def _with_fault_report(link: _Link | None, exc: HilError) -> HilError:
+    """A fault report of the target (QEMU: the firmware's AUVMPC-FAULT line on
+    its console, e.g. the watchdog on a stuck solver) is the cause of whatever
+    broke next (a dropped connection, a timeout): name it."""
+    report = getattr(link.target, "fault_report", None) if link is not None else None
+    fault = report() if report is not None else None
+    if fault:
+        return HilError(f"firmware fault report: {fault} (then: {exc})", "firmware_fault", exc.step)
+    return exc
 
 
 def _link_stats(link: _Link, roundtrip: np.ndarray, steps: int) -> dict[str, Any]:
