@@ -172,8 +172,8 @@ def main(argv: list[str] | None = None) -> int:
     if lk:
         rt = lk["roundtrip_ms"]
         print(f"  {r.steps_done} steps, {lk['can']['raw_commands']} RawCommands, "
-              f"{lk['can']['esc_status_tx']} esc.Status sent, ODOMETRY->RawCommand p50 {rt['p50']:.3f} ms "
-              f"p99 {rt['p99']:.3f} ms; simulated {r.timing['simulated_s']:.1f} s in {r.timing['loop_s']:.2f} s")
+              f"{lk['can']['esc_status_tx']} esc.Status sent, ODOMETRY->RawCommand p50 {_ms(rt['p50'])} "
+              f"p99 {_ms(rt['p99'])}; simulated {r.timing['simulated_s']:.1f} s in {r.timing['loop_s']:.2f} s")
     if "parity" in doc:
         p = doc["parity"]
         nan = float("nan")
@@ -190,6 +190,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hil_sim: run stopped after {r.steps_done} steps: {r.error}", file=sys.stderr)
         return 1
     return 0
+
+
+def _ms(v: float | None) -> str:
+    return "n/a" if v is None else f"{v:.3f} ms"
 
 
 def _jsonable(o):
