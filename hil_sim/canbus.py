@@ -122,7 +122,9 @@ class CanStats:
 
     def as_dict(self) -> dict:
         d = dict(self.__dict__)
-        d.pop("raw_command_transfer_ids")
+        tids = d.pop("raw_command_transfer_ids")
+        # RawCommand transfer ids must count up by one (mod 32): a gap is a lost or repeated transfer
+        d["raw_command_tid_gaps"] = sum(1 for a, b in zip(tids, tids[1:]) if b != (a + 1) % 32)
         return d
 
 
@@ -172,6 +174,9 @@ class CanEndpoint:
             raise HilError(
                 f"CAN frame of the wrong type from the firmware at step {step}: {kind} frame "
                 f"id 0x{msg.arbitration_id:X} (DroneCAN uses extended data frames only)", "wrong_frame", step)
+        if len(msg.data) != msg.dlc:
+            raise HilError(f"malformed SLCAN line from the firmware at step {step}: id 0x{msg.arbitration_id:X} "
+                           f"announces {msg.dlc} data bytes and carries {len(msg.data)}", "malformed_slcan", step)
         if len(msg.data) == 0:
             raise HilError(f"CAN frame without a tail byte from the firmware at step {step}: "
                            f"id 0x{msg.arbitration_id:X}", "wrong_frame", step)

@@ -311,8 +311,15 @@ class _Link:
         self.nan21 = [math.nan] + [0.0] * 20
 
     def alive(self) -> None:
+        """Raise HilError when the firmware process is gone."""
         if self.target.exit_status() is not None:
             raise HilError(f"firmware {self.target.describe_exit()}", "firmware_exited")
+
+    def watch(self) -> None:
+        """While waiting for a RawCommand: alive(), and read MAVLink, so that telemetry (and --gcs
+        forwarding) keeps flowing and a dropped MAVLink connection is seen at once."""
+        self.alive()
+        self.mav.pump(0.0)
 
     def close(self) -> None:
         for f in (self.can.close, self.mav.close, self.target.stop):
@@ -424,6 +431,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
     i = 0
     wall0 = time.perf_counter()
     setup_s = 0.0
+    loop0 = None
     try:
         from .esc import EscBank
 
@@ -448,7 +456,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
                 # The ESCs report while the firmware computes (the MPC step on
                 # control steps): their state is that of the end of the last step.
                 esc.poll(t)
-                cmd = np.array(link.can.wait_raw_command(cfg.step_timeout, i, link.alive), dtype=np.int16)
+                cmd = np.array(link.can.wait_raw_command(cfg.step_timeout, i, link.watch), dtype=np.int16)
                 roundtrip[i] = time.perf_counter() - r0
                 link.mav.pump(0.0)
             if i % sub == 0:
@@ -466,6 +474,8 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
         log["eta_d"][i], log["tau"][i], log["cmd"][i] = traj.eta(i * scn.dt), log["tau"][i - 1], cmd
         loop_s = time.perf_counter() - loop0
     except HilError as exc:
+        if exc.step is None and loop0 is not None:
+            exc = HilError(f"{exc} (at step {i}, t = {i * scn.dt:g} s)", exc.kind, i)
         error = _with_fault_report(link, exc)
         loop_s = time.perf_counter() - wall0 - setup_s
     finally:
@@ -598,6 +608,8 @@ def _link_stats(link: _Link, roundtrip: np.ndarray, steps: int) -> dict[str, Any
         "mavlink_rx": dict(sorted(mav.rx_counts.items())),
         "mavlink_tx": dict(sorted(mav.tx_counts.items())),
         "esc_status_telemetry": len(mav.esc_status),
+        "esc_status_last": {int(m.index): {"rpm": list(m.rpm), "voltage": list(m.voltage), "current": list(m.current)}
+                            for m in mav.esc_status},
         "roundtrip_ms": {
             "p50": float(np.percentile(rt, 50)) if rt.size else None,
             "p99": float(np.percentile(rt, 99)) if rt.size else None,
