@@ -74,9 +74,22 @@ $(M4_ELF): $$(M4_PORT_OBJ) $$(M4_APP_OBJ) $$(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/to
 $(M4_SMOKE): $$(M4_PORT_OBJ) $$(M4_SMOKE_OBJ) $$(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
 	$(m4_link)
 
-.PHONY: m4-smoke m4-footprint
+# The firmware with a 0.5 ms poll watchdog: a control step (about 1.1 M
+# instructions, 1.1 ms under -icount shift=0) then looks like a stuck solver,
+# which the PIL tests use to check that the watchdog's fault report stops a
+# hil_sim run with that report (tests/python/test_pil.py).
+M4_WD_ELF := $(M4_DIR)/auvmpc-fw-wd500us.elf
+$(M4_DIR)/obj-wd/main_app.o: $(M4_PORT)/main_app.c $(CORE_HDR) $(wildcard $(M4_PORT)/*.h) $(wildcard firmware/app/*.h) \
+                             $$(M4_APP_DEPS) | $(STAMPS)/sysdeps
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M4_CFLAGS) -DAUVMPC_PORT_POLL_TIMEOUT_US=500u -c $< -o $@
+$(M4_WD_ELF): $$(M4_PORT_OBJ) $$(filter-out %/main_app.o,$$(M4_APP_OBJ)) $(M4_DIR)/obj-wd/main_app.o $$(M4_CORE_OBJ) $(M4_LD)
+	$(ARM_CC) $(M4_LDFLAGS) $(filter %.o,$^) $(M4_LIBS) -o $@
+
+.PHONY: m4-smoke m4-footprint m4-wd
 firmware: $(M4_ELF)
 m4-smoke: $(M4_SMOKE)
+m4-wd: $(M4_WD_ELF)
 
 # The limits of issue 6: flash < 96 KiB, static RAM < 48 KiB, stack < 4 KiB;
 # also no heap/stdio symbol in the linked image.
