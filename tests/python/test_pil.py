@@ -160,3 +160,10 @@ def test_bench_summary_of_step_costs():
     assert s["total"]["ticks"] == {"min": 316, "median": 416, "max": 516}
     with pytest.raises(ValueError, match="no control step"):
         pil_bench.summarize([])
+
+
+def test_odometry_every_that_does_not_divide_the_sample_is_refused():
+    r = hil_sim("--target", "qemu", "--scenario", "paper-current", "--odometry-every", "3", timeout=60)
+    assert r.returncode == 2
+    assert "odometry_every: expected a divisor of ts / plant.dt = 10, got 3" in r.stderr
+    assert "Traceback" not in r.stderr
