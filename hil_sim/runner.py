@@ -476,6 +476,8 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
     except HilError as exc:
         if exc.step is None and loop0 is not None:
             exc = HilError(f"{exc} (at step {i}, t = {i * scn.dt:g} s)", exc.kind, i)
+        if link is not None and exc.kind in ("connection", "timeout"):
+            exc = _dead_firmware(link, exc)
         error = _with_fault_report(link, exc)
         loop_s = time.perf_counter() - wall0 - setup_s
     finally:
@@ -575,6 +577,15 @@ def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
         raise HilError(f"arm refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
     if (r := mav.command(300, alive=link.alive)) != 0:  # MAV_CMD_MISSION_START
         raise HilError(f"trajectory start refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
+
+
+def _dead_firmware(link: _Link, exc: HilError) -> HilError:
+    """A connection that dropped because the firmware process died: say that it died."""
+    try:
+        link.target.proc.wait(timeout=0.2)  # the sockets close a moment before the exit is reaped
+    except Exception:  # noqa: BLE001 - still running (TimeoutExpired), or no such process object
+        return exc
+    return HilError(f"firmware {link.target.describe_exit()} (then: {exc})", "firmware_exited", exc.step)
 
 
 def _with_fault_report(link: _Link | None, exc: HilError) -> HilError:
