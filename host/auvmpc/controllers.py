@@ -61,10 +61,77 @@ def _tau_limits(settings: Mapping[str, Any]) -> np.ndarray:
     return _vec5("inner.u_max", inner["u_max"]) if "u_max" in inner else TAU_MAX.copy()
 
 
+_HORIZON_LIMITS: dict[str, tuple[int, int]] = {}
+_HORIZON_DEFAULTS: dict[str, dict[str, tuple[int, int]]] = {}
+
+
+def horizon_limits(precision: str = "double") -> tuple[int, int]:
+    """``(AUVMPC_NP_MAX, AUVMPC_NC_MAX)`` of the C build, asked of the library itself.
+
+    The maxima are compile-time macros that the binding cannot see, so they are
+    found by bisection on ``auvmpc_settings_check`` (AUVMPC_ERR_DIMENSION above
+    them): a few dozen calls of a pure function, once per precision.
+    """
+    if precision not in _HORIZON_LIMITS:
+        from .native import load
+
+        ffi, lib = load(precision)
+        s = ffi.new("auvmpc_settings_t *")
+        lib.auvmpc_settings_default(s)
+        _HORIZON_DEFAULTS[precision] = {"outer": (s.outer.np, s.outer.nc), "inner": (s.inner.np, s.inner.nc)}
+
+        def fits(np_: int, nc: int) -> bool:
+            lib.auvmpc_settings_default(s)
+            s.outer.np, s.outer.nc = np_, nc
+            return lib.auvmpc_settings_check(s) != lib.AUVMPC_ERR_DIMENSION
+
+        def largest(ok) -> int:
+            lo, hi = 1, 1 << 15  # ok(lo) holds; the answer is below hi
+            while hi - lo > 1:
+                mid = (lo + hi) // 2
+                lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+            return lo
+
+        np_max = largest(lambda n: fits(n, 1))
+        nc_max = largest(lambda n: fits(np_max, n))
+        _HORIZON_LIMITS[precision] = (np_max, nc_max)
+    return _HORIZON_LIMITS[precision]
+
+
+def check_horizons(settings: Mapping[str, Any] | None, precision: str = "double") -> None:
+    """Raise ConfigError naming the loop's ``np``/``nc``, its value and the allowed range.
+
+    Only integer values are checked here (anything else is left to the
+    binding, which names the key and the expected type)."""
+    np_max, nc_max = horizon_limits(precision)
+    for loop in ("outer", "inner"):
+        table = (settings or {}).get(loop)
+        if not isinstance(table, Mapping):
+            continue
+        np_ = table.get("np", _HORIZON_DEFAULTS[precision][loop][0])
+        nc = table.get("nc", _HORIZON_DEFAULTS[precision][loop][1])
+        is_int = [isinstance(v, int) and not isinstance(v, bool) for v in (np_, nc)]
+        if is_int[0] and not 1 <= np_ <= np_max:
+            raise ConfigError(
+                f"{loop}.np = {np_!r}: expected an integer in 1..{np_max} (AUVMPC_NP_MAX, the library's "
+                "compile-time maximum; auvmpc_settings_check returns AUVMPC_ERR_DIMENSION)"
+            )
+        if is_int[1]:
+            top = min(np_, nc_max) if is_int[0] else nc_max
+            if not 1 <= nc <= top:
+                raise ConfigError(
+                    f"{loop}.nc = {nc!r}: expected an integer in 1..{top} (at most np = {np_} and AUVMPC_NC_MAX "
+                    f"= {nc_max}, the library's compile-time maximum; else AUVMPC_ERR_DIMENSION)"
+                )
+
+
 def native_controller(precision: str, settings: Mapping[str, Any] | None, vehicle: Mapping[str, Any] | None):
-    """A :class:`auvmpc.native.Controller` (the C library) with settings and vehicle overrides."""
+    """A :class:`auvmpc.native.Controller` (the C library) with settings and vehicle overrides.
+
+    Raises ConfigError for a horizon outside the library's range (naming it)."""
     from .native import Controller  # built by `make native`
 
+    check_horizons(settings, precision)
     return Controller(precision=precision, settings=dict(settings or {}), vehicle=dict(vehicle or {}))
 
 

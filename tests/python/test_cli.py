@@ -102,7 +102,8 @@ def test_bad_file_in_a_subprocess_has_no_traceback(tmp_path):
     )
     assert p.returncode == 2
     assert "Traceback" not in p.stderr
-    assert str(bad) in p.stderr and "DIMENSION" in p.stderr
+    assert str(bad) in p.stderr and "outer.np = 999: expected an integer in 1.." in p.stderr
+    assert "DIMENSION" in p.stderr
 
 
 def test_monitor_dispatch(monkeypatch):
@@ -128,6 +129,8 @@ def test_monitor_unreachable_vehicle_is_a_clear_error(capsys):
     assert rc != 0
     err = capsys.readouterr().err
     assert f"127.0.0.1:{port}" in err and "Traceback" not in err
+
+
 def test_table_prints_paper_values(capsys):
     rc = cli.main(["table", "--duration", "22", "--no-progress"])
     assert rc == 0

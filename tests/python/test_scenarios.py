@@ -1,6 +1,7 @@
 """Scenario files, trajectories and disturbances."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -80,6 +81,21 @@ def test_bad_files_name_file_key_and_expectation(tmp_path, text, key, expected):
     assert path in msg and f"'{key}'" in msg and expected in msg
 
 
+@pytest.mark.parametrize(
+    "text, shown",
+    [
+        ("duration = 'fast'\n[trajectory]\ntype='spiral'\n", "key 'duration' = 'fast': expected"),
+        (GOOD + "[disturbance]\ncurrent_ned = [0.1, 0.2]\n", "= [0.1, 0.2]: expected a list of 3"),
+        (GOOD + "[plant]\ndt = 0.1\n", "key 'plant.dt' = 0.1: expected at most 0.05"),
+        (GOOD + "[disturbance]\nrandom_sigma = -0.2\n", "= -0.2: expected a number >= 0"),
+        (GOOD + "[controller.pid]\nk = 1\n", "'controller.pid' = {'k': 1}: expected no such key"),
+    ],
+)
+def test_bad_values_are_shown_beside_the_expectation(tmp_path, text, shown):
+    with pytest.raises(ScenarioError, match=re.escape(shown)):
+        scenarios.load(_write(tmp_path, text))
+
+
 def test_not_toml_and_unknown_name(tmp_path):
     with pytest.raises(ScenarioError, match="not valid TOML"):
         scenarios.load(_write(tmp_path, "duration = = 3"))
@@ -96,8 +112,27 @@ def test_controller_settings_errors_name_the_key(tmp_path):
     s = scenarios.load(_write(tmp_path, GOOD + "[controller.dlmpc.outer]\nqq = [1, 1, 1, 1, 1]\n"))
     with pytest.raises(ScenarioError, match=r"\[controller.dlmpc\].*outer.qq"):
         sil.build_controller(s, "dlmpc")
-    s = scenarios.load(_write(tmp_path, GOOD + "[controller.dlmpc.outer]\nnp = 500\n"))
-    with pytest.raises(ScenarioError, match="DIMENSION.*maximum"):
+    from auvmpc.controllers import horizon_limits
+
+    np_max, nc_max = horizon_limits()
+    s = scenarios.load(_write(tmp_path, GOOD + f"[controller.dlmpc.outer]\nnp = {np_max}\n"))
+    sil.build_controller(s, "dlmpc")  # the largest horizon is accepted by the C library
+    from auvmpc.native import AuvmpcError, Controller
+
+    for over in ({"np": np_max + 1, "nc": 1}, {"np": np_max, "nc": nc_max + 1}):  # and one more is not
+        with pytest.raises(AuvmpcError, match="AUVMPC_ERR_DIMENSION"):
+            Controller(settings={"outer": over})
+    s = scenarios.load(_write(tmp_path, GOOD + f"[controller.dlmpc.outer]\nnp = {np_max + 1}\n"))
+    msg = rf"s.toml: \[controller.dlmpc\] outer.np = {np_max + 1}: expected an integer in 1\.\.{np_max} "
+    with pytest.raises(ScenarioError, match=msg + r"\(AUVMPC_NP_MAX.*AUVMPC_ERR_DIMENSION"):
+        sil.build_controller(s, "dlmpc")
+    s = scenarios.load(_write(tmp_path, GOOD + f"[controller.mpc.inner]\nnc = {nc_max + 1}\n"))
+    with pytest.raises(
+        ScenarioError, match=rf"\[controller.mpc\] inner.nc = {nc_max + 1}: expected an integer in 1"
+    ):
+        sil.build_controller(s, "mpc")
+    s = scenarios.load(_write(tmp_path, GOOD + "[controller.dlmpc.outer]\nnp = 3\nnc = 4\n"))
+    with pytest.raises(ScenarioError, match=r"outer.nc = 4: expected an integer in 1\.\.3 \(at most np = 3"):
         sil.build_controller(s, "dlmpc")
     s = scenarios.load(_write(tmp_path, GOOD + "[controller.tsmc]\np_over_q = 3.0\n"))
     with pytest.raises(ScenarioError, match=r"tsmc.p_over_q.*\(1, 2\)"):

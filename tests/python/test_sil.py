@@ -89,3 +89,13 @@ def test_plots_are_written(none_runs, tmp_path):
     assert len(paths) == 4
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10000
+
+
+@pytest.mark.parametrize("name", ["paper-current", "paper-random"])
+def test_designed_mpc_beats_both_baselines_under_disturbance(name):
+    # the target, on the first 60 s (the full 200 s runs belong to make sil)
+    s = scenarios.load(name)
+    mean = {
+        c: sil.run(s, c, duration=60.0).metrics["position_error"]["mean"] for c in ("dlmpc", "mpc", "tsmc")
+    }
+    assert mean["dlmpc"] < 0.8 * min(mean["mpc"], mean["tsmc"]), mean
