@@ -14,8 +14,11 @@ from __future__ import annotations
 
 import json
 import shutil
+import socket
 import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -58,13 +61,58 @@ def tlog_messages(tlog: Path, types: list[str]) -> list:
     return out
 
 
+class GroundStation(threading.Thread):
+    """A pymavlink ground station on hil_sim's --gcs link: once the vehicle
+    talks, it asks for a HEARTBEAT (MAV_CMD_REQUEST_MESSAGE), since the
+    firmware's 1 Hz heartbeat runs on its own clock, which under QEMU moves
+    slower than the wall clock (docs/pil.md), and a short run may see none."""
+
+    def __init__(self):
+        super().__init__(daemon=True)
+        from auvmpc.monitor import load_dialect
+        from pymavlink import mavutil
+
+        load_dialect()
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            s.bind(("127.0.0.1", 0))
+            self.port = s.getsockname()[1]
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{self.port}", dialect="auvmpc",
+                                               source_system=254, source_component=190)
+        self.seen: list = []
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        asked = 0.0
+        while not self.stop.is_set():
+            m = self.conn.recv_match(blocking=True, timeout=0.2)
+            if m is None or m.get_type() == "BAD_DATA":
+                continue
+            self.seen.append(m)
+            beat = any(x.get_type() == "HEARTBEAT" for x in self.seen)
+            if not beat and time.monotonic() - asked > 1.0:
+                self.conn.mav.command_long_send(1, 1, 512, 0, 0, 0, 0, 0, 0, 0, 0)  # REQUEST_MESSAGE HEARTBEAT
+                asked = time.monotonic()
+
+    def close(self) -> None:
+        self.stop.set()
+        self.join(timeout=2)
+        self.conn.close()
+
+
 @pytest.fixture(scope="module")
 def smoke(elfs, tmp_path_factory):
     d = tmp_path_factory.mktemp("pil")
-    r = hil_sim("--target", "qemu", "--firmware", str(elfs[0]), "--scenario", "paper-current", "--duration", "30",
-                "--odometry-every", "10", "--parity", "--json", str(d / "run.json"), "--tlog", str(d / "run.tlog"))
+    gcs = GroundStation()
+    gcs.start()
+    try:
+        r = hil_sim("--target", "qemu", "--firmware", str(elfs[0]), "--scenario", "paper-current", "--duration", "30",
+                    "--odometry-every", "10", "--parity", "--json", str(d / "run.json"), "--tlog", str(d / "run.tlog"),
+                    "--gcs", f"udpout:127.0.0.1:{gcs.port}")
+    finally:
+        gcs.close()
     assert r.returncode == 0, r.stdout + r.stderr
-    return SimpleNamespace(doc=json.loads((d / "run.json").read_text()), tlog=d / "run.tlog", out=r.stdout)
+    return SimpleNamespace(doc=json.loads((d / "run.json").read_text()), tlog=d / "run.tlog", out=r.stdout,
+                           gcs=gcs.seen)
 
 
 @needs_qemu
@@ -75,6 +123,9 @@ def test_smoke_heartbeat_parameters_and_raw_commands(smoke):
     fw = [m for m in tlog_messages(smoke.tlog, ["HEARTBEAT", "PARAM_VALUE"]) if m.get_srcSystem() == 1]
     beats = [m for m in fw if m.get_type() == "HEARTBEAT"]
     assert beats and all(m.type == 12 for m in beats)  # MAV_TYPE_SUBMARINE
+    # the ground station on the --gcs link saw the vehicle too
+    assert any(m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 1 for m in smoke.gcs)
+    assert any(m.get_type() == "AUVMPC_MPC_STATUS" for m in smoke.gcs)
     params = [m for m in fw if m.get_type() == "PARAM_VALUE"]
     count = params[0].param_count
     assert count > 50 and {m.param_index for m in params if m.param_index < 65535} == set(range(count))
