@@ -59,6 +59,7 @@ class MavEndpoint:
             except Exception as exc:  # noqa: BLE001 - pymavlink raises many kinds
                 raise HilError(f"--gcs {gcs}: cannot open: {exc}", "bad_input") from None
         self.closed_peer = False
+        self._backlog: list[Any] = []  # read by wait() after the message it returned
 
     def close(self) -> None:
         try:
@@ -99,7 +100,14 @@ class MavEndpoint:
     # ----------------------------------------------------------------- receive
 
     def pump(self, timeout: float = 0.0) -> list[Any]:
-        """Read what has arrived (waiting at most timeout), parse, log, forward; the messages."""
+        """Read what has arrived (waiting at most timeout), parse, log, forward; the messages.
+
+        Messages that a wait() left over from its last read count as seen (they were logged).
+        """
+        self._backlog.clear()
+        return self._pump(timeout)
+
+    def _pump(self, timeout: float) -> list[Any]:
         out: list[Any] = []
         if self.gcs is not None:
             self._from_gcs()
@@ -151,7 +159,9 @@ class MavEndpoint:
             self.tx_counts["gcs_bytes"] += len(data)
 
     def wait(self, pred: Callable[[Any], bool], timeout: float, what: str, alive=None) -> Any:
-        """The first message satisfying pred, or HilError("timeout") naming what."""
+        """The first message satisfying pred, or HilError("timeout") naming what.
+
+        The messages read after it in the same read are kept for the next wait()."""
         end = time.monotonic() + timeout
         while True:
             left = end - time.monotonic()
@@ -159,8 +169,10 @@ class MavEndpoint:
                 if alive is not None:
                     alive()
                 raise HilError(f"MAVLink: no {what} from the firmware within {timeout:g} s", "timeout")
-            for m in self.pump(min(left, 0.05)):
+            msgs, self._backlog = self._backlog or self._pump(min(left, 0.05)), []
+            for k, m in enumerate(msgs):
                 if pred(m):
+                    self._backlog = msgs[k + 1:]  # the next wait() looks at these first
                     return m
             if alive is not None:
                 alive()

@@ -1,0 +1,145 @@
+"""The thruster chain of SIL and HIL (auvmpc.thrusters), the SIL thruster option, and the
+reference's replay of what the firmware sees (hil_sim.runner.navigation_seen, FirmwareSpiral)
+checked bit for bit against the firmware's own telemetry."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from auvmpc import scenarios
+from auvmpc import sil as host_sil
+from auvmpc.thrusters import CMD_MAX, NTHR, Thrusters
+from hil_sim import HilConfig
+from hil_sim.firmware import REPO, find_posix_firmware
+from hil_sim.runner import FirmwareSpiral, _Link, navigation_seen
+from auvmpc.trajectories import Spiral
+
+
+@pytest.fixture(scope="module")
+def thr() -> Thrusters:
+    return Thrusters("float", 0.1)
+
+
+def test_tau_inside_the_envelope_comes_back_within_quantization(thr) -> None:
+    tau = np.array([60.0, -30.0, 20.0, 5.0, -8.0])
+    cmd = thr.command(tau)
+    assert cmd.dtype == np.int16 and cmd.shape == (NTHR,)
+    assert thr.last_info["scale"] == 1.0 and not thr.last_info["saturated"]
+    back = thr.tau_of(thr.thrust_of(cmd))
+    # each thrust is off by at most half a count's thrust; B has entries of magnitude <= ~1 m
+    assert np.abs(back - tau).max() < 8 * thr.quantization_step()
+    assert np.allclose(back, thr.last_info["tau_commanded"], atol=1e-4)
+
+
+def test_tau_outside_the_envelope_keeps_its_direction(thr) -> None:
+    tau = np.array([2000.0, 1000.0, 0.0, 0.0, 100.0])
+    cmd = thr.command(tau)
+    info = thr.last_info
+    assert info["saturated"] and 0.0 < info["scale"] < 1.0
+    assert np.abs(cmd).max() == CMD_MAX or np.abs(cmd).max() >= CMD_MAX - 1
+    back = np.asarray(info["tau_commanded"])
+    cos = back @ tau / (np.linalg.norm(back) * np.linalg.norm(tau))
+    assert cos > 0.9999
+
+
+def test_rotor_lag_is_the_exact_first_order_step() -> None:
+    t = Thrusters("double", 0.2)
+    cmd = np.array([4000, -4000, 1000, 0, 8191, -8192, 300, 301])
+    tau1 = t.step(cmd, 0.05)
+    a = math.exp(-0.05 / 0.2)
+    assert np.allclose(t.state, cmd * (1 - a), rtol=0, atol=1e-9)
+    assert np.allclose(tau1, t.tau_of(t.thrust_of(cmd * (1 - a))))
+    t.step(cmd, 0.05)
+    assert np.allclose(t.state, cmd * (1 - a * a), rtol=0, atol=1e-9)
+    no_lag = Thrusters("double", 0.0)
+    assert np.array_equal(no_lag.step(cmd, 0.05), no_lag.tau_of(no_lag.thrust_of(cmd)))
+    assert no_lag.thrust_of([300])[0] == 0.0  # the deadband
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda t: t.command([1.0, 2.0, math.nan, 0.0, 0.0]), "tau: expected 5 finite numbers"),
+    (lambda t: t.command([1.0, 2.0]), "tau: expected 5 finite numbers"),
+    (lambda t: t.step([9000] * 8, 0.05), "expected 8 values in [-8192, 8191]"),
+    (lambda t: t.step([0] * 8, 0.0), "dt: expected > 0"),
+    (lambda t: Thrusters("float", -1.0), "time_constant: expected a number >= 0"),
+])
+def test_bad_input_is_named(thr, call, words) -> None:
+    with pytest.raises(ValueError, match=None) as exc:
+        call(thr)
+    assert words in str(exc.value)
+
+
+def test_sil_thruster_option_puts_the_chain_between_controller_and_plant() -> None:
+    scn = scenarios.load("paper-current")
+    r = host_sil.run(scn, "dlmpc", precision="float", duration=21.0, thrusters=0.0)
+    log = r.log
+    sub = 10
+    # without lag the plant gets exactly what the quantized commands make, held over the sample
+    for k in (0, 5, 40):
+        for j in range(sub):
+            assert np.array_equal(log["cmd"][k * sub + j], log["cmd_samples"][k])
+            assert np.allclose(log["tau"][k * sub + j], log["tau_cmd_samples"][k], rtol=0, atol=1e-4)
+    # and that is the controller's tau up to the quantization
+    assert np.abs(log["tau_cmd_samples"] - log["tau_samples"]).max() < 1.0
+    lagged = host_sil.run(scn, "dlmpc", precision="float", duration=21.0, thrusters=0.3)
+    # with lag the first step after a change of command is short of it
+    assert not np.allclose(lagged.log["tau"][1], lagged.log["tau_cmd_samples"][0], atol=1.0)
+    assert r.config["thrusters"]["time_constant"] == 0.0
+
+
+def test_sil_cli_thrusters_flag() -> None:
+    run = [sys.executable, "-m", "auvmpc", "sil", "--scenario", "paper-current", "--controller", "dlmpc",
+           "--duration", "21"]
+    r = subprocess.run([*run, "--thrusters", "0.2"], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "thrusters T = 0.2 s" in r.stdout
+    r = subprocess.run([*run, "--thrusters", "-1"], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    assert "--thrusters: expected a number of seconds >= 0" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_reference_sees_what_the_firmware_sees() -> None:
+    """navigation_seen and FirmwareSpiral against ATTITUDE, LOCAL_POSITION_NED and
+    POSITION_TARGET_LOCAL_NED of the float firmware: the same bits."""
+    link = _Link(HilConfig(firmware=str(find_posix_firmware())))
+    rng = np.random.default_rng(5)
+    spiral = FirmwareSpiral(Spiral(), "float")
+    f32 = np.float32
+    try:
+        def check(t_us: int, eta: np.ndarray, nu: np.ndarray, traj_t_us: int | None) -> None:
+            link.odometry(t_us, eta, nu)
+            link.can.wait_raw_command(2.0, None, link.alive)
+            # telemetry sent before this ODOMETRY was processed went out before its RawCommand: drop it
+            time.sleep(0.01)
+            link.mav.pump(0.0)
+            e, n, _ = navigation_seen(eta, nu, None)
+            want = {"ATTITUDE", "LOCAL_POSITION_NED"} | ({"POSITION_TARGET_LOCAL_NED"} if traj_t_us else set())
+            got = {}
+            while want - set(got):
+                m = link.mav.wait(lambda m: m.get_type() in want, 3.0, "telemetry", link.alive)
+                got[m.get_type()] = m
+            att, pos = got["ATTITUDE"], got["LOCAL_POSITION_NED"]
+            assert (att.pitch, att.yaw) == (f32(e[3]), f32(e[4])), (att, e)
+            assert (att.pitchspeed, att.yawspeed) == (f32(n[3]), f32(n[4]))
+            assert (pos.x, pos.y, pos.z) == tuple(f32(v) for v in e[:3])
+            if traj_t_us:
+                ref = spiral._sample(f32(traj_t_us) * f32(1e-6))
+                tgt = got["POSITION_TARGET_LOCAL_NED"]
+                assert (tgt.x, tgt.y, tgt.z) == (ref[0], ref[1], ref[2]), (tgt, ref)
+
+        eta0 = np.array([0.0, 5.0, 0.0, 0.0, 0.0])
+        check(1, eta0, np.zeros(5), None)
+        assert link.mav.command(400, 1.0, alive=link.alive) == 0
+        assert link.mav.command(300, alive=link.alive) == 0  # spiral from t0 = 1 us
+        for t_us in (600_000, 37_000_000, 123_456_789):  # control steps (after a gap: re-anchored)
+            eta = np.concatenate([rng.normal(0.0, 7.0, 3), [rng.uniform(-0.4, 0.4), rng.uniform(-9.0, 9.0)]])
+            nu = rng.normal(0.0, 0.5, 5)
+            check(t_us, eta, nu, t_us - 1)
+    finally:
+        link.close()
