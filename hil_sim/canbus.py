@@ -11,6 +11,7 @@ transfer, a line python-can cannot parse) stops the run with a
 
 from __future__ import annotations
 
+import itertools
 import socket
 import time
 from dataclasses import dataclass, field
@@ -124,7 +125,7 @@ class CanStats:
         d = dict(self.__dict__)
         tids = d.pop("raw_command_transfer_ids")
         # RawCommand transfer ids must count up by one (mod 32): a gap is a lost or repeated transfer
-        d["raw_command_tid_gaps"] = sum(1 for a, b in zip(tids, tids[1:]) if b != (a + 1) % 32)
+        d["raw_command_tid_gaps"] = sum(1 for a, b in itertools.pairwise(tids) if b != (a + 1) % 32)
         return d
 
 
@@ -152,7 +153,7 @@ class CanEndpoint:
     def close(self) -> None:
         try:
             self.bus.shutdown()
-        except Exception:  # noqa: BLE001 - the peer may already be gone
+        except Exception:  # noqa: BLE001, S110 - the peer may already be gone
             pass
 
     # ----------------------------------------------------------------- receive

@@ -25,14 +25,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
 from auvmpc import scenarios
 from auvmpc import sil as host_sil
 from auvmpc.scenarios import ScenarioError
 
 from .errors import HilError
 from .runner import TARGETS, HilConfig, HilResult, run
-
 
 _GCS_URL = re.compile(r"^(udpout|udpin|udp|tcp|tcpin):[A-Za-z0-9.\-]+:([1-9][0-9]{0,4})$")
 

@@ -13,7 +13,14 @@ import math
 
 from auvmpc.thrusters import NTHR, EscModel, Thrusters
 
-from .canbus import ESC_NODE_BASE, ESC_STATUS, NODE_STATUS, PRIORITY_ESC_STATUS, PRIORITY_NODE_STATUS, CanEndpoint
+from .canbus import (
+    ESC_NODE_BASE,
+    ESC_STATUS,
+    NODE_STATUS,
+    PRIORITY_ESC_STATUS,
+    PRIORITY_NODE_STATUS,
+    CanEndpoint,
+)
 
 
 class EscBank:
@@ -54,7 +61,7 @@ class EscBank:
         for i in range(NTHR):
             msg = ESC_STATUS(error_count=0, voltage=volts, current=float(current[i]),
                              temperature=self.model.temperature, rpm=int(rpm[i]),
-                             power_rating_pct=min(127, int(round(100 * abs(float(thr.state[i])) / thr.cmd_max))),
+                             power_rating_pct=min(127, round(100 * abs(float(thr.state[i])) / thr.cmd_max)),
                              esc_index=i)
             self.bus.publish(msg, ESC_NODE_BASE + i, PRIORITY_ESC_STATUS)
             self.bus.stats.esc_status_tx += 1

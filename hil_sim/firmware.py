@@ -38,7 +38,7 @@ def find_posix_firmware(build: bool = True, precision: str = "float") -> Path:
     if precision not in ("float", "double"):
         raise HilError(f"precision: expected float or double, got {precision!r}", "bad_input")
     if build:
-        r = subprocess.run(["make", "-s", "hil-fw"], cwd=REPO, capture_output=True, text=True)
+        r = subprocess.run(["make", "-s", "hil-fw"], cwd=REPO, capture_output=True, text=True, check=False)
         if r.returncode != 0:
             raise HilError(f"`make hil-fw` failed:\n{r.stdout}{r.stderr}", "setup")
     # fw-path: line 1 the float firmware, line 2 the double one (mk/hil.mk)

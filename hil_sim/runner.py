@@ -26,17 +26,16 @@ simulation clock (docs/hil.md explains why the 1 us).
 
 from __future__ import annotations
 
-import math
-import time
 import ctypes
 import ctypes.util
 import dataclasses
+import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
 from auvmpc import metrics as mt
 from auvmpc import sil as host_sil
 from auvmpc.plant import NDOF, Plant
@@ -241,7 +240,7 @@ class FirmwareSpiral(Spiral):
 
     def horizon(self, t: float, ts: float, n: int, psi_now: float) -> np.ndarray:
         r = self.real
-        t_us = int(round(t * 1e6))
+        t_us = round(t * 1e6)
         tf = r(t_us) * r(1e-6) if t_us > 0 else r(0)
         tsr = r(ts)
         prev = r(psi_now) + r(self._wrap(float(self._sample(tf)[4] - r(psi_now))))
@@ -325,7 +324,7 @@ class _Link:
         for f in (self.can.close, self.mav.close, self.target.stop):
             try:
                 f()
-            except Exception:  # noqa: BLE001 - closing what may be gone already
+            except Exception:  # noqa: BLE001, S110 - closing what may be gone already
                 pass
 
     def read_params(self, timeout: float = 10.0) -> tuple[dict[str, float], dict[str, int]]:
@@ -443,7 +442,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
         cmd = np.zeros(NTHR, dtype=np.int16)
         for i in range(n_steps):
             t = i * scn.dt
-            t_us = int(round(t * 1e6))
+            t_us = round(t * 1e6)
             eta, nu = plant.eta.copy(), plant.nu.copy()
             if i % every != 0:
                 esc.poll(t)

@@ -10,9 +10,9 @@ import time
 from pathlib import Path
 
 import pytest
+from auvmpc import monitor
 from pymavlink import mavutil
 
-from auvmpc import monitor
 from hil_sim import cli
 from hil_sim.firmware import REPO, find_posix_firmware
 
@@ -68,7 +68,7 @@ def test_scenarios_the_firmware_cannot_run_exit_2(tmp_path, capsys, fw) -> None:
 ])
 def test_command_line_errors_have_no_traceback(argv, words) -> None:
     r = subprocess.run([sys.executable, "-m", "hil_sim", *argv], cwd=REPO, capture_output=True, text=True,
-                       timeout=60)
+                       timeout=60, check=False)
     assert r.returncode == 2
     assert words in r.stderr and "Traceback" not in r.stderr, r.stderr
 

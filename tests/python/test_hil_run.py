@@ -7,14 +7,15 @@ clock) is shared by the tests of this module.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from pathlib import Path
 
 import numpy as np
 import pytest
-from pymavlink import mavutil
-
 from auvmpc import monitor, scenarios
 from auvmpc import sil as host_sil
+from pymavlink import mavutil
+
 from hil_sim import HilConfig, run
 from hil_sim.cli import parity
 from hil_sim.firmware import find_posix_firmware
@@ -48,7 +49,7 @@ def test_short_hil_run_tracks(hil) -> None:
     assert e[0] > 4.9  # starts at (0, 5, 0), the spiral at (0, 10, 0)
     # the error shrinks window after window, then stays small
     peaks = [e[(t >= a) & (t < a + 5.0)].max() for a in (0.0, 5.0, 10.0, 15.0)]
-    assert all(b < a for a, b in zip(peaks, peaks[1:])), peaks
+    assert all(b < a for a, b in itertools.pairwise(peaks)), peaks
     assert e[t >= 20.0].max() < 0.01
     assert r.metrics["position_error"]["mean"] < 0.005
     # the firmware really drove the thrusters: large commands early, all eight used

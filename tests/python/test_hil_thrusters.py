@@ -11,14 +11,14 @@ import time
 
 import numpy as np
 import pytest
-
 from auvmpc import scenarios
 from auvmpc import sil as host_sil
 from auvmpc.thrusters import CMD_MAX, NTHR, Thrusters
+from auvmpc.trajectories import Spiral
+
 from hil_sim import HilConfig
 from hil_sim.firmware import REPO, find_posix_firmware
 from hil_sim.runner import FirmwareSpiral, _Link, navigation_seen
-from auvmpc.trajectories import Spiral
 
 
 @pytest.fixture(scope="module")
@@ -96,10 +96,10 @@ def test_sil_thruster_option_puts_the_chain_between_controller_and_plant() -> No
 def test_sil_cli_thrusters_flag() -> None:
     run = [sys.executable, "-m", "auvmpc", "sil", "--scenario", "paper-current", "--controller", "dlmpc",
            "--duration", "21"]
-    r = subprocess.run([*run, "--thrusters", "0.2"], cwd=REPO, capture_output=True, text=True, timeout=120)
+    r = subprocess.run([*run, "--thrusters", "0.2"], cwd=REPO, capture_output=True, text=True, timeout=120, check=False)
     assert r.returncode == 0, r.stderr
     assert "thrusters T = 0.2 s" in r.stdout
-    r = subprocess.run([*run, "--thrusters", "-1"], cwd=REPO, capture_output=True, text=True, timeout=120)
+    r = subprocess.run([*run, "--thrusters", "-1"], cwd=REPO, capture_output=True, text=True, timeout=120, check=False)
     assert r.returncode == 2
     assert "--thrusters: expected a number of seconds >= 0" in r.stderr and "Traceback" not in r.stderr
 
