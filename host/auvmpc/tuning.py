@@ -19,16 +19,16 @@ both presets; only the weights and the prediction mode differ.
   to increment weight (q/r = 10): 100 tracks better without disturbance and
   with an unknown current; 3 (r = 10) rejects the random disturbance 3 %
   better but raises the error under an unknown current by a fifth and weakens
-  the conventional-MPC baseline, which shares these outer weights. Inner: with
-  1000 on every velocity (the earlier preset) the inner loop chases every velocity
-  error at once and its 50 N per sample increment bound binds in 14 % (surge)
-  and 19 % (sway) of the samples under the random disturbance; with 150 in
-  11 % and 17 %, and the mean error (told, seeds 1-10) drops from 0.0162 to
-  0.0155 m, for a larger offset under an unknown current (0.054 against
-  0.045 m). The trapezoidal inner discretisation (``inner_disc = 1``) would
-  reject the random disturbance better still (0.0139 m over seeds 1-10, with
-  inner q 200 / 50 and outer r 5) but
-  has no firmware parameter, so a preset using it could not run through HIL;
+  the conventional-MPC baseline, which shares these outer weights. Inner:
+  with 1000 on every velocity (the earlier preset) the inner loop chases every
+  velocity error at once and its 50 N per sample increment bound binds in 14 %
+  (surge) and 19 % (sway) of the samples under the random disturbance; with
+  150 in 11 % and 17 %, and the mean error (told, seeds 1-10) drops from
+  0.0162 to 0.0155 m, for a larger offset under an unknown current (0.054
+  against 0.045 m). The trapezoidal inner discretisation (``inner_disc = 1``)
+  would reject the random disturbance better still (0.0139 m over seeds 1-10,
+  with inner q 200 / 50 and outer r 5) but has no firmware parameter, so a
+  preset using it could not run through HIL;
   docs/results.md lists what was tried.
 """
 
