@@ -11,6 +11,7 @@ transfer, a line python-can cannot parse) stops the run with a
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import socket
 import time
@@ -48,6 +49,7 @@ class _BufferedSocketPort:
         self._sock = port._socket
         self._buf = bytearray()
         self._closed_peer = False
+        self._out: bytearray | None = None  # while batching: what write() collected
 
     def _fill(self, timeout: float | None) -> None:
         import select
@@ -76,8 +78,19 @@ class _BufferedSocketPort:
         return out
 
     def write(self, data: bytes) -> int:
-        self._sock.sendall(data)
+        if self._out is not None:
+            self._out += data
+        else:
+            self._sock.sendall(data)
         return len(data)
+
+    def begin_batch(self) -> None:
+        self._out = bytearray()
+
+    def end_batch(self) -> None:
+        data, self._out = self._out, None
+        if data:
+            self._sock.sendall(data)
 
     def flush(self) -> None:
         pass
@@ -251,6 +264,23 @@ class CanEndpoint:
         t.transfer_id = tid
         for f in t.to_frames():
             self.send_raw(f.message_id, bytes(f.bytes))
+
+    @contextlib.contextmanager
+    def batched(self):
+        """Frames sent inside go out in one write (python-can formats each line, one sendall for all)."""
+        port = self.bus.serialPortOrig
+        if not isinstance(port, _BufferedSocketPort):
+            yield
+            return
+        port.begin_batch()
+        try:
+            yield
+        finally:
+            try:
+                port.end_batch()
+            except OSError as exc:
+                raise HilError(f"CAN connection to the firmware dropped while sending: {exc}",
+                               "connection") from None
 
     def send_raw(self, can_id: int, data: bytes, extended: bool = True) -> None:
         try:

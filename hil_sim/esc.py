@@ -38,19 +38,29 @@ class EscBank:
         self.next_node = 0.0
         self.last_voltage = self.model.bus_voltage
         self.last_current = [0.0] * NTHR
+        # one message object per ESC, updated in place: building a dronecan message costs
+        # four times as much as setting its fields
+        self._status_msgs = [ESC_STATUS(error_count=0, temperature=self.model.temperature, esc_index=i)
+                             for i in range(NTHR)]
+        self._node_msgs = [NODE_STATUS(health=0, mode=0, sub_mode=0, vendor_specific_status_code=i)
+                           for i in range(NTHR)]
 
     def poll(self, t: float) -> None:
-        """Send what is due at simulation time t."""
-        if t + 1e-9 >= self.next_status:
-            self.next_status += self.period
-            self._status()
-        if t + 1e-9 >= self.next_node:
-            self.next_node += 1.0
-            for i in range(NTHR):
-                self.bus.publish(NODE_STATUS(uptime_sec=int(t), health=0, mode=0, sub_mode=0,
-                                             vendor_specific_status_code=i),
-                                 ESC_NODE_BASE + i, PRIORITY_NODE_STATUS)
-                self.bus.stats.esc_node_status_tx += 1
+        """Send what is due at simulation time t (all of it in one write to the stream)."""
+        status_due = t + 1e-9 >= self.next_status
+        node_due = t + 1e-9 >= self.next_node
+        if not (status_due or node_due):
+            return
+        with self.bus.batched():
+            if status_due:
+                self.next_status += self.period
+                self._status()
+            if node_due:
+                self.next_node += 1.0
+                for i, msg in enumerate(self._node_msgs):
+                    msg.uptime_sec = int(t)
+                    self.bus.publish(msg, ESC_NODE_BASE + i, PRIORITY_NODE_STATUS)
+                    self.bus.stats.esc_node_status_tx += 1
 
     def _status(self) -> None:
         thr = self.thr
@@ -58,10 +68,10 @@ class EscBank:
                                                 thr.thrust_rev_max)
         self.last_voltage = volts
         self.last_current = [float(c) for c in current]
-        for i in range(NTHR):
-            msg = ESC_STATUS(error_count=0, voltage=volts, current=float(current[i]),
-                             temperature=self.model.temperature, rpm=int(rpm[i]),
-                             power_rating_pct=min(127, round(100 * abs(float(thr.state[i])) / thr.cmd_max)),
-                             esc_index=i)
+        for i, msg in enumerate(self._status_msgs):
+            msg.voltage = volts
+            msg.current = float(current[i])
+            msg.rpm = int(rpm[i])
+            msg.power_rating_pct = min(127, round(100 * abs(float(thr.state[i])) / thr.cmd_max))
             self.bus.publish(msg, ESC_NODE_BASE + i, PRIORITY_ESC_STATUS)
             self.bus.stats.esc_status_tx += 1
