@@ -77,10 +77,13 @@ def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) 
 
 
 def table_row(r: HilResult) -> str:
+    """The row of Tables 2-4 (designed MPC): max / min / mean position error after metric_start."""
+    target = r.config["target"]
+    label = "SIL --thrusters, firmware's view" if target == "sil" else f"HIL {target}"
     if r.metrics is None:
-        return f"| {r.scenario} | HIL {r.config['target']} | (no metrics: {r.steps_done} steps) |"
+        return f"| {r.scenario} | {label} | (no metrics: {r.steps_done} steps) |"
     e = r.metrics["position_error"]
-    return (f"| {r.scenario} | HIL {r.config['target']} | {e['max']:.4f} / {e['min']:.4f} / {e['mean']:.4f} m "
+    return (f"| {r.scenario} | {label} | {e['max']:.4f} / {e['min']:.4f} / {e['mean']:.4f} m "
             f"| real time x{r.timing['real_time_factor']:.0f} |")
 
 
