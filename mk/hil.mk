@@ -14,11 +14,9 @@ FW_CAN_SRC ?= firmware/app/dronecan.c firmware/app/slcan.c
 
 HIL_OUT := $(OUT)/hil
 
-# The firmware hil_sim runs. Once the application calls the link itself
-# (auvmpc_can_link_init in app.c or the port's main.c), that is plain
-# build/posix/auvmpc-fw. Until then a bridge binary is built from the port's
-# main.c with the three calls of can_link.h inserted (generated into build/,
-# nothing in the source tree changes).
+# The firmware hil_sim runs: plain build/posix/auvmpc-fw (mk/fw.mk); the POSIX
+# port's main.c makes the CAN link the application's actuator sink and ESC
+# telemetry source.
 #
 # build/hil/auvmpc-fw-double is the same firmware in double precision
 # (hil_sim --precision double). Parity does not need it: the reference of
@@ -26,26 +24,11 @@ HIL_OUT := $(OUT)/hil
 # (float32 parameters and navigation, the spiral in the firmware's
 # arithmetic), and the commands agree bit for bit in float and in double
 # (measured, docs/hil.md). It stays as a cross-check of the double build.
-HIL_LINKED := $(shell grep -l auvmpc_can_link_init firmware/app/app.c firmware/ports/posix/main.c 2>/dev/null)
-HIL_FW_SRC  = $(FW_APP_SRC) $(filter-out firmware/ports/posix/main.c,$(FW_POSIX_SRC)) $(HIL_MAIN) $(CORE_SRC)
-HIL_FW_DEPS = $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) $(wildcard firmware/src/*.h)
-ifneq ($(HIL_LINKED),)
-HIL_MAIN := firmware/ports/posix/main.c
-HIL_FW   := $(BUILD)/posix/auvmpc-fw
-else
-HIL_MAIN := $(BUILD)/hil/main.c
-HIL_FW   := $(BUILD)/hil/auvmpc-fw
-$(BUILD)/hil/main.c: firmware/ports/posix/main.c mk/hil.mk
-	@mkdir -p $(@D)
-	sed -e 's|#include "app.h"|#include "app.h"\n#include "can_link.h"\nstatic auvmpc_can_link_t hil_can_link;|' \
-	    -e 's|^\(\s*\)auvmpc_app_init();|\1auvmpc_app_init();\n\1(void)auvmpc_can_link_init(\&hil_can_link);\n\1auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, \&hil_can_link);|' \
-	    -e 's|^\(\s*\)auvmpc_app_poll();|\1auvmpc_app_poll();\n\1auvmpc_can_link_poll(\&hil_can_link);|' $< > $@
-	@grep -q auvmpc_can_link_poll $@ || { echo "mk/hil.mk: could not insert the CAN link calls into $<"; exit 1; }
-$(HIL_FW): $(BUILD)/hil/main.c $(HIL_FW_DEPS) | $(STAMPS)/sysdeps
-	$(FW_POSIX_CC) $(FW_INC) -Ifirmware/ports/posix $(HIL_FW_SRC) -lm -o $@
-endif
+HIL_FW      := $(BUILD)/posix/auvmpc-fw
+HIL_FW_SRC   = $(FW_APP_SRC) $(FW_POSIX_SRC) $(CORE_SRC)
+HIL_FW_DEPS  = $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) $(wildcard firmware/src/*.h)
 HIL_FW_DOUBLE := $(BUILD)/hil/auvmpc-fw-double
-$(HIL_FW_DOUBLE): $(HIL_MAIN) $(HIL_FW_DEPS) | $(STAMPS)/sysdeps
+$(HIL_FW_DOUBLE): $(HIL_FW_DEPS) | $(STAMPS)/sysdeps
 	@mkdir -p $(@D)
 	$(HOST_CC) $(WARN) $(OPT) $(FW_SIZES) $(FW_INC) -Ifirmware/ports/posix $(HIL_FW_SRC) -lm -o $@
 $(BUILD)/hil/fw-path: $(HIL_FW) $(HIL_FW_DOUBLE) | $(STAMPS)
