@@ -84,7 +84,7 @@ def test_wedged_firmware_times_out_naming_the_step(fw, tmp_path, monkeypatch, ca
         pid = link.target.proc.pid
         os.kill(pid, signal.SIGSTOP)
         # let it go again after hil_sim gave up, so that its SIGTERM is taken
-        threading.Timer(0.6, lambda: os.kill(pid, signal.SIGCONT)).start()
+        threading.Timer(1.5, lambda: os.kill(pid, signal.SIGCONT)).start()
 
     _at(monkeypatch, wedge)
     rc, doc = _run_cli(fw, tmp_path, "--step-timeout", "0.3")
