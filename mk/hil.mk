@@ -54,3 +54,13 @@ hil: $(STAMPS)/venv native $(BUILD)/hil/fw-path
 	@mkdir -p $(HIL_OUT)
 	$(PY) -m hil_sim --target posix --firmware $(HIL_FW) --scenario paper-current --parity \
 	  --json $(HIL_OUT)/paper-current.json
+
+# make bench-hil (part of make bench): real-time factor of the three paper
+# scenarios through the POSIX firmware (every step, --odometry-every 10)
+# beside SIL --thrusters, into out/bench/hil.json.
+.PHONY: bench-hil
+bench-hil: $(STAMPS)/venv native $(BUILD)/hil/fw-path
+	@mkdir -p $(OUT)/bench
+	$(PY) bench/hil_bench.py --out $(OUT)/bench/hil.json
+
+BENCH_TARGETS += bench-hil
