@@ -22,10 +22,11 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "host"))
 
-from auvmpc import scenarios  # noqa: E402
-from auvmpc import sil as host_sil  # noqa: E402
-from hil_sim import HilConfig, run  # noqa: E402
-from hil_sim.firmware import find_posix_firmware  # noqa: E402
+from auvmpc import scenarios
+from auvmpc import sil as host_sil
+
+from hil_sim import HilConfig, run
+from hil_sim.firmware import find_posix_firmware
 
 SCENARIOS = ("paper-none", "paper-current", "paper-random")
 
