@@ -64,6 +64,27 @@ class _BufferedSocketPort:
                 raise ConnectionError("socket disconnected")
             self._buf += data
 
+    def read_line(self, timeout: float | None) -> str | None:
+        """The next SLCAN answer, up to and including its CR (or BEL, an error), as python-can's
+        _read() returns it; None when none is complete within timeout.
+
+        Raises:
+            ValueError: the line is not ASCII (python-can would fail to decode it too).
+            ConnectionError: the peer closed the connection.
+        """
+        end = None if timeout is None else time.monotonic() + timeout
+        while True:
+            cr, bel = self._buf.find(b"\r"), self._buf.find(b"\x07")
+            k = cr if bel < 0 else bel if cr < 0 else min(cr, bel)
+            if k >= 0:
+                line = bytes(self._buf[: k + 1])
+                del self._buf[: k + 1]
+                return line.decode("ascii")
+            left = None if end is None else end - time.monotonic()
+            if left is not None and left <= 0:
+                return None
+            self._fill(left)
+
     @property
     def in_waiting(self) -> int:
         if not self._buf:
@@ -158,7 +179,11 @@ class CanEndpoint:
                 time.sleep(0.05)
         orig = getattr(self.bus, "serialPortOrig", None)
         if orig is not None and hasattr(orig, "_socket"):
-            self.bus.serialPortOrig = _BufferedSocketPort(orig)
+            port = _BufferedSocketPort(orig)
+            self.bus.serialPortOrig = port
+            # python-can's _read() takes a line byte by byte (two calls per character);
+            # this hands it the whole line, which its _recv_internal() then parses as before
+            self.bus._read = port.read_line
         self.manager = transport.TransferManager()
         self.stats = CanStats()
         self._tid: dict[tuple[int, int], int] = {}

@@ -191,6 +191,7 @@ def _other_type() -> bytes:
 @pytest.mark.parametrize("payload, kind, words", [
     (b"TZZZZZZZZ3AABBCC\r", "malformed_slcan", "malformed SLCAN line"),
     (b"T0000ABCD8AABB\r", "malformed_slcan", "announces 8 data bytes and carries 2"),
+    (b"T0000ABCD1\xffA\r", "malformed_slcan", "malformed SLCAN line"),
     (b"t1233AABBCC\r", "wrong_frame", "standard frame"),
     (b"R0000ABCD0\r", "wrong_frame", "remote frame"),
     (_bad_crc_raw_command(), "bad_transfer", "bad DroneCAN transfer"),
