@@ -29,6 +29,12 @@ void auvmpc_condense_begin(auvmpc_condense_t *cd, auvmpc_qp_problem_t *prob, int
     cd->nz = nz;
     cd->has_slack = has_slack;
     cd->cost_const = 0;
+    for (i = 0; i < AUVMPC_CONDENSE_TAIL_PACKED; ++i) {
+        cd->tail_p[i] = 0;
+    }
+    for (i = 0; i < 2 * N; ++i) {
+        cd->tail_f[i] = 0;
+    }
     prob->n = n;
     prob->m = 0;
     for (i = 0; i < n * n; ++i) {
@@ -141,40 +147,183 @@ void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real
     }
 }
 
-void auvmpc_condense_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
-                                   const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t y_min[AUVMPC_NDOF],
-                                   const auvmpc_real_t y_max[AUVMPC_NDOF])
+/* The one or two soft rows of DOF d of an output whose row of Gamma is grow
+ * (5 Nc entries): sign (phi_d + grow z - bound) / w - s <= 0. */
+static void auvmpc_condense_soft_rows_of_dof(auvmpc_condense_t *cd, const auvmpc_real_t *grow, auvmpc_real_t phi_d,
+                                             auvmpc_real_t y_min_d, auvmpc_real_t y_max_d)
 {
     auvmpc_qp_problem_t *prob = cd->prob;
     const int n = prob->n;
     const int nz = cd->nz;
+    const bool lo = !auvmpc_condense_absent(y_min_d);
+    const bool hi = !auvmpc_condense_absent(y_max_d);
+    const auvmpc_real_t w = (lo && hi) ? (y_max_d - y_min_d) / 2 : AUVMPC_R(1.0);
+    const auvmpc_real_t inv_w = w > 0 ? 1 / w : AUVMPC_R(1.0);
+    int side;
+    for (side = 0; side < 2; ++side) {
+        const bool present = side == 0 ? hi : lo;
+        const auvmpc_real_t sign = side == 0 ? AUVMPC_R(1.0) : AUVMPC_R(-1.0);
+        const auvmpc_real_t bound = side == 0 ? y_max_d : y_min_d;
+        auvmpc_real_t *row;
+        int k;
+        if (!present || prob->m >= AUVMPC_QP_NC_MAX) {
+            continue;
+        }
+        row = prob->A + prob->m * n;
+        for (k = 0; k < nz; ++k) {
+            row[k] = sign * grow[k] * inv_w;
+        }
+        row[nz] = AUVMPC_R(-1.0);
+        prob->b[prob->m] = sign * (bound - phi_d) * inv_w;
+        prob->m += 1;
+    }
+}
+
+void auvmpc_condense_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
+                                   const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t y_min[AUVMPC_NDOF],
+                                   const auvmpc_real_t y_max[AUVMPC_NDOF])
+{
     int d;
     if (!cd->has_slack) {
         return;
     }
     for (d = 0; d < N; ++d) {
-        const bool lo = !auvmpc_condense_absent(y_min[d]);
-        const bool hi = !auvmpc_condense_absent(y_max[d]);
-        const auvmpc_real_t w = (lo && hi) ? (y_max[d] - y_min[d]) / 2 : AUVMPC_R(1.0);
-        const auvmpc_real_t inv_w = w > 0 ? 1 / w : AUVMPC_R(1.0);
-        int side;
-        for (side = 0; side < 2; ++side) {
-            const bool present = side == 0 ? hi : lo;
-            const auvmpc_real_t sign = side == 0 ? AUVMPC_R(1.0) : AUVMPC_R(-1.0);
-            const auvmpc_real_t bound = side == 0 ? y_max[d] : y_min[d];
-            auvmpc_real_t *row;
-            int k;
-            if (!present || prob->m >= AUVMPC_QP_NC_MAX) {
-                continue;
+        auvmpc_condense_soft_rows_of_dof(cd, gamma + d * cd->nz, phi[d], y_min[d], y_max[d]);
+    }
+}
+
+/* ------------------------------------------------------------------ tail */
+
+/* Offset of row a of the packed lower triangle. */
+#define TAIL_ROW(a) (((a) * ((a) + 1)) / 2)
+
+/* Entry (a, b) of the packed symmetric tail matrix. */
+static auvmpc_real_t auvmpc_condense_tail_at(const auvmpc_condense_t *cd, int a, int b)
+{
+    return a >= b ? cd->tail_p[TAIL_ROW(a) + b] : cd->tail_p[TAIL_ROW(b) + a];
+}
+
+void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
+                                     const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
+                                     const auvmpc_real_t q[AUVMPC_NDOF])
+{
+    int8_t nonzero[2 * N];
+    int r;
+    for (r = 0; r < N; ++r) {
+        const auvmpc_real_t *g = m + r * 2 * N;
+        const auvmpc_real_t e = phi[r] - yref[r];
+        const auvmpc_real_t q2 = 2 * q[r];
+        int count = 0;
+        int a;
+        int ia;
+        cd->cost_const += q[r] * e * e;
+        for (a = 0; a < 2 * N; ++a) {
+            if (g[a] != 0) {
+                nonzero[count++] = (int8_t)a;
             }
-            /* sign (phi + Gamma z - bound) / w - s <= 0 */
-            row = prob->A + prob->m * n;
-            for (k = 0; k < nz; ++k) {
-                row[k] = sign * gamma[d * nz + k] * inv_w;
+        }
+        if (count == 2 * N) {
+            for (a = 0; a < 2 * N; ++a) {
+                const auvmpc_real_t ga = q2 * g[a];
+                auvmpc_real_t *row = cd->tail_p + TAIL_ROW(a);
+                int b;
+                cd->tail_f[a] += ga * e;
+                for (b = 0; b <= a; ++b) {
+                    row[b] += ga * g[b];
+                }
             }
-            row[nz] = AUVMPC_R(-1.0);
-            prob->b[prob->m] = sign * (bound - phi[d]) * inv_w;
-            prob->m += 1;
+            continue;
+        }
+        for (ia = 0; ia < count; ++ia) {
+            const int ca = nonzero[ia];
+            const auvmpc_real_t ga = q2 * g[ca];
+            auvmpc_real_t *row = cd->tail_p + TAIL_ROW(ca);
+            int ib;
+            cd->tail_f[ca] += ga * e;
+            for (ib = 0; ib <= ia; ++ib) {
+                const int cb = nonzero[ib];
+                row[cb] += ga * g[cb];
+            }
+        }
+    }
+}
+
+void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc,
+                                        const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
+                                        const auvmpc_real_t phi[AUVMPC_NDOF],
+                                        const auvmpc_real_t y_min[AUVMPC_NDOF],
+                                        const auvmpc_real_t y_max[AUVMPC_NDOF])
+{
+    const int nz = cd->nz;
+    auvmpc_real_t grow[N * AUVMPC_NC_MAX];
+    int d;
+    if (!cd->has_slack) {
+        return;
+    }
+    for (d = 0; d < N; ++d) {
+        const auvmpc_real_t *md = m + d * 2 * N;
+        int k;
+        if (auvmpc_condense_absent(y_min[d]) && auvmpc_condense_absent(y_max[d])) {
+            continue;
+        }
+        /* Row d of Gamma_i = Phi_i Gamma_Nc + Psi_i E. */
+        for (k = 0; k < nz; ++k) {
+            auvmpc_real_t acc = md[N + k % N];
+            int r;
+            for (r = 0; r < N; ++r) {
+                acc += md[r] * gamma_nc[r * nz + k];
+            }
+            grow[k] = acc;
+        }
+        auvmpc_condense_soft_rows_of_dof(cd, grow, phi[d], y_min[d], y_max[d]);
+    }
+}
+
+void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc)
+{
+    auvmpc_qp_problem_t *prob = cd->prob;
+    const int n = prob->n;
+    const int nz = cd->nz;
+    int a;
+    int b;
+    /* With G = [Gamma; E], P = [P11 P21'; P21 P22] and columns a, b of z
+     * (DOFs ca = a mod 5, cb = b mod 5), entry (a, b) of G'PG is
+     *   Gamma_a' (P11 Gamma_b + P21[cb,:]') + (P21 Gamma_b)[ca] + P22[ca][cb],
+     * so one pass over the columns b needs two 5-vectors per column. */
+    for (b = 0; b < nz; ++b) {
+        const int cb = b % N;
+        auvmpc_real_t gb[N];
+        auvmpc_real_t w[N];
+        auvmpc_real_t v[N];
+        int r;
+        int s;
+        for (r = 0; r < N; ++r) {
+            gb[r] = gamma_nc[r * nz + b];
+        }
+        for (r = 0; r < N; ++r) {
+            auvmpc_real_t acc_w = auvmpc_condense_tail_at(cd, N + cb, r);
+            auvmpc_real_t acc_v = 0;
+            for (s = 0; s < N; ++s) {
+                acc_w += auvmpc_condense_tail_at(cd, r, s) * gb[s];
+                acc_v += cd->tail_p[TAIL_ROW(N + r) + s] * gb[s];
+            }
+            w[r] = acc_w;
+            v[r] = acc_v;
+        }
+        {
+            auvmpc_real_t acc_f = cd->tail_f[N + cb];
+            for (r = 0; r < N; ++r) {
+                acc_f += cd->tail_f[r] * gb[r];
+            }
+            prob->f[b] += acc_f;
+        }
+        for (a = b; a < nz; ++a) {
+            const int ca = a % N;
+            auvmpc_real_t acc = v[ca] + auvmpc_condense_tail_at(cd, N + ca, N + cb);
+            for (r = 0; r < N; ++r) {
+                acc += gamma_nc[r * nz + a] * w[r];
+            }
+            prob->H[a * n + b] += acc;
         }
     }
 }

@@ -8,6 +8,10 @@
  * hands them to auvmpc_condense_add_output (and, at the soft steps, to
  * auvmpc_condense_add_soft_rows). Su itself is never stored.
  *
+ * From output Nc on, the input is held: the driver then hands over the
+ * 5 x 10 map M_i of a fixed basis instead (auvmpc_condense_tail_*), which
+ * costs O(1) per output instead of O((5 Nc)^2).
+ *
  * QP variables: z = [dU ./ scale; s]: Nc blocks of 5 scaled increments, then
  * one slack s >= 0 when the loop has soft rows. The increment bounds become
  * -1 <= z <= 1.
@@ -18,6 +22,9 @@
 #include "auvmpc/config.h"
 #include "auvmpc/qp.h"
 
+/** Entries of the packed lower triangle of a 2N x 2N matrix. */
+#define AUVMPC_CONDENSE_TAIL_PACKED (AUVMPC_NDOF * (2 * AUVMPC_NDOF + 1))
+
 /** State of one condensing pass. */
 typedef struct {
     auvmpc_qp_problem_t *prob; /* QP being built */
@@ -25,6 +32,10 @@ typedef struct {
     int nz;                    /* 5 nc: number of scaled increments */
     bool has_slack;            /* variable nz is the slack */
     auvmpc_real_t cost_const;  /* sum over the horizon of e'Qe for dU = 0 */
+    /* Tail of the horizon (auvmpc_condense_tail_*): sum of M_i' 2Q_i M_i,
+     * 2N x 2N, lower triangle packed by rows, and of M_i' 2Q_i e_i. */
+    auvmpc_real_t tail_p[AUVMPC_CONDENSE_TAIL_PACKED];
+    auvmpc_real_t tail_f[2 * AUVMPC_NDOF];
 } auvmpc_condense_t;
 
 /**
@@ -68,6 +79,48 @@ void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real
 void auvmpc_condense_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
                                    const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t y_min[AUVMPC_NDOF],
                                    const auvmpc_real_t y_max[AUVMPC_NDOF]);
+
+/*
+ * The tail of the horizon: outputs i > Nc, after the last increment. The
+ * input is held there, so every row block is an affine image of one basis
+ *     Gamma_i = Phi_i Gamma_Nc + Psi_i E,   E = [I I ... I] (5 x 5 Nc),
+ * where Gamma_Nc is the row block of output Nc and Psi_i already carries the
+ * input scaling (Phi_Nc = I, Psi_Nc = 0; e.g. Phi_{i+1} = A_i Phi_i,
+ * Psi_{i+1} = A_i Psi_i + B_i diag(s)). The driver passes M_i = [Phi_i Psi_i]
+ * (5 x 10, row-major, leading dimension 10) instead of Gamma_i; the tail
+ * accumulates the 10 x 10 sum of M_i' 2Q_i M_i and the 10-vector of
+ * M_i' 2Q_i e_i, and auvmpc_condense_tail_finish maps them through the basis
+ * into H and f once. docs/mpc.md, "Condensing", derives it.
+ */
+
+/**
+ * Add output y_i = phi + M [Gamma_Nc; E] z of the tail with weight diag(q)
+ * and reference yref: the tail sums += M' 2Q M (lower), M' 2Q (phi - yref);
+ * cost_const += (phi - yref)' Q (phi - yref). Zero entries of M are skipped:
+ * at most 5 * 55 multiply-adds, independent of Nc.
+ */
+void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
+                                     const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
+                                     const auvmpc_real_t q[AUVMPC_NDOF]);
+
+/**
+ * auvmpc_condense_add_soft_rows for an output of the tail: the rows of
+ * Gamma_i = M [Gamma_Nc; E] are formed one DOF at a time (gamma_nc: 5 x 5 Nc,
+ * leading dimension 5 Nc). Only when has_slack. O(5 * 5 * 5 Nc + 10 * 5 Nc).
+ */
+void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc,
+                                        const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
+                                        const auvmpc_real_t phi[AUVMPC_NDOF],
+                                        const auvmpc_real_t y_min[AUVMPC_NDOF],
+                                        const auvmpc_real_t y_max[AUVMPC_NDOF]);
+
+/**
+ * Add the tail's sums to the QP through the basis: H += G' P G (lower
+ * triangle), f += G' p with G = [Gamma_Nc; E]. Call once, after the last
+ * output, when the tail had any (nothing to add otherwise: the sums are
+ * zero). O(5 Nc (50 + 5 (5 Nc + 1) / 2)) multiply-adds.
+ */
+void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc);
 
 /**
  * Finish the QP: slack cost soft_l1 s + 1/2 soft_l2 s^2 (when has_slack) and

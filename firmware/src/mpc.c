@@ -387,6 +387,9 @@ static auvmpc_err_t auvmpc_mpc_check_input(const auvmpc_controller_t *ctl, const
  *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
  * J_i = J(eta(k)) (paper) or J(eta_d(k+i)) (ltv, eta_d(k) := eta(k)).
  * Row block of Su: Gamma_{i+1} = Gamma_i + Ts J_i [diag(s) ... diag(s) 0 ...].
+ * From output nc on the input is held: Gamma_i = Gamma_nc + Psi_i E with
+ * Psi_{i+1} = Psi_i + Ts J_i diag(s), handed to the condensing's tail as
+ * M_i = [I Psi_i].
  */
 static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    auvmpc_qp_problem_t *prob, auvmpc_real_t *cost_const)
@@ -395,6 +398,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
     const auvmpc_real_t ts = ctl->settings.ts;
     const int nz = N * ls->nc;
     auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
+    auvmpc_real_t mtail[2 * N * N];
     auvmpc_real_t phi[N];
     auvmpc_real_t yref[N];
     auvmpc_real_t q_last[N];
@@ -407,12 +411,19 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
 
     auvmpc_condense_begin(&cd, prob, ls->nc, auvmpc_mpc_has_slack(ls), ls->r, ls->du_max);
     auvmpc_mpc_zero(gamma, N * nz);
+    auvmpc_mpc_zero(mtail, 2 * N * N);
+    for (d = 0; d < N; ++d) {
+        mtail[d * 2 * N + d] = 1;
+    }
     auvmpc_mpc_copy(phi, in->eta, N);
     for (d = 0; d < N; ++d) {
         q_last[d] = ls->q[d] + ls->q_terminal[d];
     }
     for (i = 0; i < ls->np; ++i) {
-        const int blocks = i < ls->nc ? i + 1 : ls->nc;
+        const bool tail = i >= ls->nc;
+        const int blocks = tail ? ls->nc : i + 1;
+        const bool soft = soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1;
+        const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
         int r;
         if (ls->mode == AUVMPC_PRED_LTV && i > 0) {
             auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
@@ -429,8 +440,12 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
                     continue; /* J is block diagonal, J2 diagonal */
                 }
                 acc += tj * ctl->nu_prev[c];
-                for (b = 0; b < blocks; ++b) {
-                    gamma[r * nz + b * N + c] += tj * ls->du_max[c];
+                if (tail) {
+                    mtail[r * 2 * N + N + c] += tj * ls->du_max[c];
+                } else {
+                    for (b = 0; b < blocks; ++b) {
+                        gamma[r * nz + b * N + c] += tj * ls->du_max[c];
+                    }
                 }
             }
             phi[r] += acc;
@@ -443,11 +458,22 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
             yref[4] = psi_prev + auvmpc_wrap_pi(row[4] - psi_prev);
             psi_prev = yref[4];
         }
-        auvmpc_condense_add_output(&cd, gamma, phi, yref, i == ls->np - 1 ? q_last : ls->q);
-        if (soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1) {
-            auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+        if (tail) {
+            auvmpc_condense_tail_add_output(&cd, mtail, phi, yref, q);
+        } else {
+            auvmpc_condense_add_output(&cd, gamma, phi, yref, q);
+        }
+        if (soft) {
+            if (tail) {
+                auvmpc_condense_tail_add_soft_rows(&cd, gamma, mtail, phi, ls->y_min, ls->y_max);
+            } else {
+                auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+            }
             soft_k += 1;
         }
+    }
+    if (ls->np > ls->nc) {
+        auvmpc_condense_tail_finish(&cd, gamma);
     }
     auvmpc_condense_add_amplitude_rows(&cd, ctl->nu_prev, ls->u_min, ls->u_max, ls->du_max);
     auvmpc_condense_finish(&cd, ls->soft_l1, ls->soft_l2);
@@ -550,6 +576,44 @@ static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_
     }
 }
 
+/* mat <- A mat for the 5 x ncol matrix mat (leading dimension ld), in place
+ * column by column, over the nonzeros of A (Euler: 13 of 25, see model.c). */
+static void auvmpc_mpc_left_mul_a(const auvmpc_real_t a[N * N], auvmpc_real_t *mat, int ld, int ncol)
+{
+    auvmpc_real_t coef[N * N] = {0};
+    int src[N * N] = {0};
+    int row_end[N] = {0};
+    int count = 0;
+    int d;
+    int col;
+    for (d = 0; d < N; ++d) {
+        int k;
+        for (k = 0; k < N; ++k) {
+            if (a[d * N + k] != 0) {
+                coef[count] = a[d * N + k];
+                src[count] = k * ld;
+                count += 1;
+            }
+        }
+        row_end[d] = count;
+    }
+    for (col = 0; col < ncol; ++col) {
+        auvmpc_real_t *mc = mat + col;
+        auvmpc_real_t t[N];
+        int e = 0;
+        for (d = 0; d < N; ++d) {
+            auvmpc_real_t acc = 0;
+            for (; e < row_end[d]; ++e) {
+                acc += coef[e] * mc[src[e]];
+            }
+            t[d] = acc;
+        }
+        for (d = 0; d < N; ++d) {
+            mc[d * ld] = t[d];
+        }
+    }
+}
+
 static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t *eta, auvmpc_real_t *nu_c)
 {
     if (in->current_known) {
@@ -564,7 +628,9 @@ static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t 
  *   nu_r(k+i+1) = A_i nu_r(k+i) + B_i (tau(k-1) + sum_{j <= min(i,nc-1)} dtau_j - g_i)
  * A_i at the measured nu_r (paper, and ltv at i = 0) or at the planned
  * velocity nu_d(k+i) - nu_c (ltv). Gamma_{i+1} = A_i Gamma_i + B_i [diag(s) .. 0]
- * (A_i, B_i from auvmpc_mpc_inner_model).
+ * (A_i, B_i from auvmpc_mpc_inner_model). From output nc on the input is
+ * held: Gamma_i = Phi_i Gamma_nc + Psi_i E, M_i = [Phi_i Psi_i] <- A_i M_i +
+ * [0 B_i diag(s)] from M_nc = [I 0], handed to the condensing's tail.
  */
 static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
@@ -576,7 +642,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     const bool ltv = ls->mode == AUVMPC_PRED_LTV;
     const int nz = N * ls->nc;
     auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
-    auvmpc_real_t next[N * N * AUVMPC_NC_MAX];
+    auvmpc_real_t mtail[2 * N * N];
     auvmpc_real_t phi[N];
     auvmpc_real_t tmp[N];
     auvmpc_real_t nu_c[N];
@@ -594,6 +660,10 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
 
     auvmpc_condense_begin(&cd, prob, ls->nc, auvmpc_mpc_has_slack(ls), ls->r, ls->du_max);
     auvmpc_mpc_zero(gamma, N * nz);
+    auvmpc_mpc_zero(mtail, 2 * N * N);
+    for (d = 0; d < N; ++d) {
+        mtail[d * 2 * N + d] = 1;
+    }
     auvmpc_mpc_current_at(in, in->eta, nu_c);
     for (d = 0; d < N; ++d) {
         nu_r0[d] = in->nu[d] - nu_c[d];
@@ -608,7 +678,8 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         auvmpc_mpc_zero(g, N);
     }
     for (i = 0; i < ls->np; ++i) {
-        const int blocks = i < ls->nc ? i + 1 : ls->nc;
+        const bool tail = i >= ls->nc;
+        const int blocks = tail ? ls->nc : i + 1;
         int col;
         if (ltv && i > 0) {
             /* Linearise at the velocity planned for k+i, which is also the
@@ -626,8 +697,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
             }
             forcing[d] = acc;
         }
-        /* phi <- A phi + forcing; Gamma <- A Gamma + B [diag(s) .. 0], row by
-         * row over the nonzeros of A (Euler: 13 of 25, see model.c). */
+        /* phi <- A phi + forcing */
         for (d = 0; d < N; ++d) {
             auvmpc_real_t acc = forcing[d];
             int k;
@@ -637,36 +707,27 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
             tmp[d] = acc;
         }
         auvmpc_mpc_copy(phi, tmp, N);
-        {
-            const int ncol = N * blocks;
+        /* Gamma <- A Gamma + B [diag(s) .. 0] up to output nc; then
+         * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
+        if (tail) {
+            auvmpc_mpc_left_mul_a(a, mtail, 2 * N, 2 * N);
+        } else {
+            auvmpc_mpc_left_mul_a(a, gamma, nz, N * blocks);
+        }
+        for (d = 0; d < N; ++d) {
             int k;
-            for (col = 0; col < N * ncol; ++col) {
-                next[col] = 0;
-            }
-            for (d = 0; d < N; ++d) {
-                auvmpc_real_t *dst = next + d * ncol;
-                for (k = 0; k < N; ++k) {
-                    const auvmpc_real_t adk = a[d * N + k];
-                    const auvmpc_real_t *src = gamma + k * nz;
-                    if (adk == 0) {
-                        continue;
-                    }
-                    for (col = 0; col < ncol; ++col) {
-                        dst[col] += adk * src[col];
-                    }
+            for (k = 0; k < N; ++k) {
+                const auvmpc_real_t bs = bm[d * N + k] * ls->du_max[k];
+                if (bs == 0) {
+                    continue; /* B is diagonal with Euler */
                 }
-                for (k = 0; k < N; ++k) {
-                    const auvmpc_real_t bs = bm[d * N + k] * ls->du_max[k];
-                    if (bs == 0) {
-                        continue; /* B is diagonal with Euler */
-                    }
+                if (tail) {
+                    mtail[d * 2 * N + N + k] += bs;
+                } else {
                     for (col = 0; col < blocks; ++col) {
-                        dst[col * N + k] += bs;
+                        gamma[d * nz + col * N + k] += bs;
                     }
                 }
-            }
-            for (d = 0; d < N; ++d) {
-                auvmpc_mpc_copy(gamma + d * nz, next + d * ncol, ncol);
             }
         }
         if (ltv) {
@@ -680,11 +741,22 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                 target[d] = plan[d] - nu_c[d];
             }
         }
-        auvmpc_condense_add_output(&cd, gamma, phi, target, i == ls->np - 1 ? q_last : ls->q);
+        if (tail) {
+            auvmpc_condense_tail_add_output(&cd, mtail, phi, target, i == ls->np - 1 ? q_last : ls->q);
+        } else {
+            auvmpc_condense_add_output(&cd, gamma, phi, target, i == ls->np - 1 ? q_last : ls->q);
+        }
         if (soft_k < ls->n_soft_steps && ctl->cache.soft_steps_inner[soft_k] == i + 1) {
-            auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+            if (tail) {
+                auvmpc_condense_tail_add_soft_rows(&cd, gamma, mtail, phi, ls->y_min, ls->y_max);
+            } else {
+                auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+            }
             soft_k += 1;
         }
+    }
+    if (ls->np > ls->nc) {
+        auvmpc_condense_tail_finish(&cd, gamma);
     }
     auvmpc_condense_add_amplitude_rows(&cd, ctl->tau_prev, ls->u_min, ls->u_max, ls->du_max);
     auvmpc_condense_finish(&cd, ls->soft_l1, ls->soft_l2);
