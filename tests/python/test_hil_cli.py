@@ -83,11 +83,11 @@ def test_gcs_forwarding_both_ways_to_a_pymavlink_ground_station(tmp_path, fw) ->
                              "--duration", "150", "--gcs", f"udpout:127.0.0.1:{port}", "--json", str(out)],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     seen: dict[str, int] = {}
-    param = None
+    param = ack = None
     asked = False
     try:
         end = time.monotonic() + 30
-        while time.monotonic() < end and param is None:
+        while time.monotonic() < end and (param is None or ack is None):
             m = gcs.recv_match(blocking=True, timeout=0.5)
             if m is None:
                 if proc.poll() is not None:
@@ -100,8 +100,12 @@ def test_gcs_forwarding_both_ways_to_a_pymavlink_ground_station(tmp_path, fw) ->
                 # the other way: the ground station asks the firmware through hil_sim
                 gcs.mav.param_request_read_send(1, 1, b"MPC_TS", -1)
                 asked = True
-            if m.get_type() == "PARAM_VALUE" and m.param_id == "MPC_TS" and asked:
+            if m.get_type() == "PARAM_VALUE" and m.param_id == "MPC_TS" and asked and param is None:
                 param = m
+                # and a command: MAV_CMD_REQUEST_MESSAGE for the firmware's link statistics
+                gcs.mav.command_long_send(1, 1, 512, 0, 42201, 0, 0, 0, 0, 0, 0)
+            if m.get_type() == "COMMAND_ACK" and m.command == 512 and param is not None:
+                ack = m
         stdout, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
@@ -112,6 +116,7 @@ def test_gcs_forwarding_both_ways_to_a_pymavlink_ground_station(tmp_path, fw) ->
     assert seen.get("ATTITUDE", 0) >= 1 and seen.get("AUVMPC_MPC_STATUS", 0) >= 1, seen
     assert param is not None, f"no PARAM_VALUE answer through --gcs; saw {seen}"
     assert param.param_value == 0.5
+    assert ack is not None and ack.result == 0, seen  # MAV_RESULT_ACCEPTED, through hil_sim both ways
     doc = json.loads(out.read_text())
     assert doc["link"]["mavlink_tx"]["gcs_bytes"] > 0
     assert "| paper-none | HIL posix |" in stdout
