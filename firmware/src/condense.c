@@ -6,6 +6,10 @@
 
 #define N AUVMPC_NDOF
 
+#if AUVMPC_NDOF != 5
+#error "auvmpc: the fused kernels of the condensing are written out for 5 DOF"
+#endif
+
 #if AUVMPC_QP_NV_MAX < N * AUVMPC_NC_MAX + 1
 #error "auvmpc: AUVMPC_QP_NV_MAX must hold 5 Nc increments and one slack"
 #endif
@@ -54,6 +58,57 @@ void auvmpc_condense_begin(auvmpc_condense_t *cd, auvmpc_qp_problem_t *prob, int
     }
 }
 
+/* No zero among the count entries of v. */
+static bool auvmpc_condense_dense(const auvmpc_real_t *v, int count)
+{
+    int i;
+    for (i = 0; i < count; ++i) {
+        if (v[i] == 0) {
+            return false;
+        }
+    }
+    return true;
+}
+
+/* auvmpc_condense_add_output for a row block without zeros (the inner loop
+ * from its second output on): the five rank-1 updates fused into one pass
+ * over the lower triangle, the column's five weighted entries in registers. */
+static void auvmpc_condense_add_output_dense(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
+                                             const auvmpc_real_t phi[AUVMPC_NDOF],
+                                             const auvmpc_real_t yref[AUVMPC_NDOF], const auvmpc_real_t q[AUVMPC_NDOF])
+{
+    auvmpc_qp_problem_t *prob = cd->prob;
+    const int nz = cd->nz;
+    const int n = prob->n;
+    const auvmpc_real_t *g0 = gamma;
+    const auvmpc_real_t *g1 = gamma + nz;
+    const auvmpc_real_t *g2 = gamma + 2 * nz;
+    const auvmpc_real_t *g3 = gamma + 3 * nz;
+    const auvmpc_real_t *g4 = gamma + 4 * nz;
+    auvmpc_real_t e[N];
+    auvmpc_real_t q2[N];
+    int r;
+    int a;
+    for (r = 0; r < N; ++r) {
+        e[r] = phi[r] - yref[r];
+        q2[r] = 2 * q[r];
+        cd->cost_const += q[r] * e[r] * e[r];
+    }
+    for (a = 0; a < nz; ++a) {
+        const auvmpc_real_t w0 = q2[0] * g0[a];
+        const auvmpc_real_t w1 = q2[1] * g1[a];
+        const auvmpc_real_t w2 = q2[2] * g2[a];
+        const auvmpc_real_t w3 = q2[3] * g3[a];
+        const auvmpc_real_t w4 = q2[4] * g4[a];
+        auvmpc_real_t *row = prob->H + a * n;
+        int b;
+        prob->f[a] += w0 * e[0] + w1 * e[1] + w2 * e[2] + w3 * e[3] + w4 * e[4];
+        for (b = 0; b <= a; ++b) {
+            row[b] += w0 * g0[b] + w1 * g1[b] + w2 * g2[b] + w3 * g3[b] + w4 * g4[b];
+        }
+    }
+}
+
 void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
                                 const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
                                 const auvmpc_real_t q[AUVMPC_NDOF])
@@ -63,6 +118,10 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
     const int n = prob->n;
     int16_t nonzero[AUVMPC_NDOF * AUVMPC_NC_MAX];
     int r;
+    if (auvmpc_condense_dense(gamma, N * nz)) {
+        auvmpc_condense_add_output_dense(cd, gamma, phi, yref, q);
+        return;
+    }
     for (r = 0; r < N; ++r) {
         const auvmpc_real_t *g = gamma + r * nz;
         const auvmpc_real_t e = phi[r] - yref[r];
@@ -197,53 +256,38 @@ void auvmpc_condense_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *g
 /* Offset of row a of the packed lower triangle. */
 #define TAIL_ROW(a) (((a) * ((a) + 1)) / 2)
 
-/* Entry (a, b) of the packed symmetric tail matrix. */
-static auvmpc_real_t auvmpc_condense_tail_at(const auvmpc_condense_t *cd, int a, int b)
-{
-    return a >= b ? cd->tail_p[TAIL_ROW(a) + b] : cd->tail_p[TAIL_ROW(b) + a];
-}
-
 void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
                                      const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
                                      const auvmpc_real_t q[AUVMPC_NDOF])
 {
-    int8_t nonzero[2 * N];
+    const auvmpc_real_t *m0 = m;
+    const auvmpc_real_t *m1 = m + 2 * N;
+    const auvmpc_real_t *m2 = m + 4 * N;
+    const auvmpc_real_t *m3 = m + 6 * N;
+    const auvmpc_real_t *m4 = m + 8 * N;
+    auvmpc_real_t e[N];
+    auvmpc_real_t q2[N];
     int r;
+    int a;
     for (r = 0; r < N; ++r) {
-        const auvmpc_real_t *g = m + r * 2 * N;
-        const auvmpc_real_t e = phi[r] - yref[r];
-        const auvmpc_real_t q2 = 2 * q[r];
-        int count = 0;
-        int a;
-        int ia;
-        cd->cost_const += q[r] * e * e;
-        for (a = 0; a < 2 * N; ++a) {
-            if (g[a] != 0) {
-                nonzero[count++] = (int8_t)a;
-            }
-        }
-        if (count == 2 * N) {
-            for (a = 0; a < 2 * N; ++a) {
-                const auvmpc_real_t ga = q2 * g[a];
-                auvmpc_real_t *row = cd->tail_p + TAIL_ROW(a);
-                int b;
-                cd->tail_f[a] += ga * e;
-                for (b = 0; b <= a; ++b) {
-                    row[b] += ga * g[b];
-                }
-            }
-            continue;
-        }
-        for (ia = 0; ia < count; ++ia) {
-            const int ca = nonzero[ia];
-            const auvmpc_real_t ga = q2 * g[ca];
-            auvmpc_real_t *row = cd->tail_p + TAIL_ROW(ca);
-            int ib;
-            cd->tail_f[ca] += ga * e;
-            for (ib = 0; ib <= ia; ++ib) {
-                const int cb = nonzero[ib];
-                row[cb] += ga * g[cb];
-            }
+        e[r] = phi[r] - yref[r];
+        q2[r] = 2 * q[r];
+        cd->cost_const += q[r] * e[r] * e[r];
+    }
+    /* The five rank-1 updates fused: one pass over the 55 entries, the five
+     * weighted entries of column a in registers (M is dense in the inner
+     * loop after a few steps; 0 * x adds nothing). */
+    for (a = 0; a < 2 * N; ++a) {
+        const auvmpc_real_t w0 = q2[0] * m0[a];
+        const auvmpc_real_t w1 = q2[1] * m1[a];
+        const auvmpc_real_t w2 = q2[2] * m2[a];
+        const auvmpc_real_t w3 = q2[3] * m3[a];
+        const auvmpc_real_t w4 = q2[4] * m4[a];
+        auvmpc_real_t *row = cd->tail_p + TAIL_ROW(a);
+        int b;
+        cd->tail_f[a] += w0 * e[0] + w1 * e[1] + w2 * e[2] + w3 * e[3] + w4 * e[4];
+        for (b = 0; b <= a; ++b) {
+            row[b] += w0 * m0[b] + w1 * m1[b] + w2 * m2[b] + w3 * m3[b] + w4 * m4[b];
         }
     }
 }
@@ -262,18 +306,23 @@ void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real
     }
     for (d = 0; d < N; ++d) {
         const auvmpc_real_t *md = m + d * 2 * N;
-        int k;
+        const auvmpc_real_t p0 = md[0];
+        const auvmpc_real_t p1 = md[1];
+        const auvmpc_real_t p2 = md[2];
+        const auvmpc_real_t p3 = md[3];
+        const auvmpc_real_t p4 = md[4];
+        int blk;
         if (auvmpc_condense_absent(y_min[d]) && auvmpc_condense_absent(y_max[d])) {
             continue;
         }
         /* Row d of Gamma_i = Phi_i Gamma_Nc + Psi_i E. */
-        for (k = 0; k < nz; ++k) {
-            auvmpc_real_t acc = md[N + k % N];
-            int r;
-            for (r = 0; r < N; ++r) {
-                acc += md[r] * gamma_nc[r * nz + k];
+        for (blk = 0; blk < nz; blk += N) {
+            int c;
+            for (c = 0; c < N; ++c) {
+                const int k = blk + c;
+                grow[k] = md[N + c] + p0 * gamma_nc[k] + p1 * gamma_nc[nz + k] + p2 * gamma_nc[2 * nz + k] +
+                          p3 * gamma_nc[3 * nz + k] + p4 * gamma_nc[4 * nz + k];
             }
-            grow[k] = acc;
         }
         auvmpc_condense_soft_rows_of_dof(cd, grow, phi[d], y_min[d], y_max[d]);
     }
@@ -284,10 +333,27 @@ void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gam
     auvmpc_qp_problem_t *prob = cd->prob;
     const int n = prob->n;
     const int nz = cd->nz;
+    auvmpc_real_t p11[N * N];
+    auvmpc_real_t p21[N * N];
+    auvmpc_real_t p22[N * N];
     int a;
     int b;
-    /* With G = [Gamma; E], P = [P11 P21'; P21 P22] and columns a, b of z
-     * (DOFs ca = a mod 5, cb = b mod 5), entry (a, b) of G'PG is
+    int r;
+    int s;
+    /* Unpack P = [P11 P21'; P21 P22] from the packed lower triangle. */
+    for (r = 0; r < N; ++r) {
+        for (s = 0; s <= r; ++s) {
+            p11[r * N + s] = cd->tail_p[TAIL_ROW(r) + s];
+            p11[s * N + r] = p11[r * N + s];
+            p22[r * N + s] = cd->tail_p[TAIL_ROW(N + r) + N + s];
+            p22[s * N + r] = p22[r * N + s];
+        }
+        for (s = 0; s < N; ++s) {
+            p21[r * N + s] = cd->tail_p[TAIL_ROW(N + r) + s];
+        }
+    }
+    /* With G = [Gamma; E] and columns a, b of z (DOFs ca = a mod 5,
+     * cb = b mod 5), entry (a, b) of G'PG is
      *   Gamma_a' (P11 Gamma_b + P21[cb,:]') + (P21 Gamma_b)[ca] + P22[ca][cb],
      * so one pass over the columns b needs two 5-vectors per column. */
     for (b = 0; b < nz; ++b) {
@@ -295,35 +361,32 @@ void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gam
         auvmpc_real_t gb[N];
         auvmpc_real_t w[N];
         auvmpc_real_t v[N];
-        int r;
-        int s;
+        auvmpc_real_t acc_f = cd->tail_f[N + cb];
         for (r = 0; r < N; ++r) {
             gb[r] = gamma_nc[r * nz + b];
         }
         for (r = 0; r < N; ++r) {
-            auvmpc_real_t acc_w = auvmpc_condense_tail_at(cd, N + cb, r);
-            auvmpc_real_t acc_v = 0;
-            for (s = 0; s < N; ++s) {
-                acc_w += auvmpc_condense_tail_at(cd, r, s) * gb[s];
-                acc_v += cd->tail_p[TAIL_ROW(N + r) + s] * gb[s];
-            }
-            w[r] = acc_w;
-            v[r] = acc_v;
+            const auvmpc_real_t *p11r = p11 + r * N;
+            const auvmpc_real_t *p21r = p21 + r * N;
+            w[r] = p21[cb * N + r] + p11r[0] * gb[0] + p11r[1] * gb[1] + p11r[2] * gb[2] + p11r[3] * gb[3] +
+                   p11r[4] * gb[4];
+            v[r] = p21r[0] * gb[0] + p21r[1] * gb[1] + p21r[2] * gb[2] + p21r[3] * gb[3] + p21r[4] * gb[4];
+            acc_f += cd->tail_f[r] * gb[r];
         }
+        prob->f[b] += acc_f;
         {
-            auvmpc_real_t acc_f = cd->tail_f[N + cb];
-            for (r = 0; r < N; ++r) {
-                acc_f += cd->tail_f[r] * gb[r];
+            const auvmpc_real_t w0 = w[0];
+            const auvmpc_real_t w1 = w[1];
+            const auvmpc_real_t w2 = w[2];
+            const auvmpc_real_t w3 = w[3];
+            const auvmpc_real_t w4 = w[4];
+            const auvmpc_real_t *p22b = p22 + cb * N;
+            auvmpc_real_t *hcol = prob->H + b;
+            for (a = b; a < nz; ++a) {
+                const int ca = a % N;
+                hcol[a * n] += v[ca] + p22b[ca] + gamma_nc[a] * w0 + gamma_nc[nz + a] * w1 +
+                               gamma_nc[2 * nz + a] * w2 + gamma_nc[3 * nz + a] * w3 + gamma_nc[4 * nz + a] * w4;
             }
-            prob->f[b] += acc_f;
-        }
-        for (a = b; a < nz; ++a) {
-            const int ca = a % N;
-            auvmpc_real_t acc = v[ca] + auvmpc_condense_tail_at(cd, N + ca, N + cb);
-            for (r = 0; r < N; ++r) {
-                acc += gamma_nc[r * nz + a] * w[r];
-            }
-            prob->H[a * n + b] += acc;
         }
     }
 }

@@ -9,6 +9,10 @@
 #include "realmath.h"
 
 #define N AUVMPC_NDOF
+
+#if AUVMPC_NDOF != 5
+#error "auvmpc: auvmpc_mpc_left_mul_a is written out for 5 DOF"
+#endif
 #define AUVMPC_MPC_MAGIC 0x4155564du /* "AUVM" */
 
 /* Largest sample period accepted (s): beyond it the explicit Euler models
@@ -577,39 +581,21 @@ static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_
 }
 
 /* mat <- A mat for the 5 x ncol matrix mat (leading dimension ld), in place
- * column by column, over the nonzeros of A (Euler: 13 of 25, see model.c). */
+ * column by column: the column in registers, A dense (its zeros add 0). */
 static void auvmpc_mpc_left_mul_a(const auvmpc_real_t a[N * N], auvmpc_real_t *mat, int ld, int ncol)
 {
-    auvmpc_real_t coef[N * N] = {0};
-    int src[N * N] = {0};
-    int row_end[N] = {0};
-    int count = 0;
-    int d;
     int col;
-    for (d = 0; d < N; ++d) {
-        int k;
-        for (k = 0; k < N; ++k) {
-            if (a[d * N + k] != 0) {
-                coef[count] = a[d * N + k];
-                src[count] = k * ld;
-                count += 1;
-            }
-        }
-        row_end[d] = count;
-    }
     for (col = 0; col < ncol; ++col) {
         auvmpc_real_t *mc = mat + col;
-        auvmpc_real_t t[N];
-        int e = 0;
+        const auvmpc_real_t x0 = mc[0];
+        const auvmpc_real_t x1 = mc[ld];
+        const auvmpc_real_t x2 = mc[2 * ld];
+        const auvmpc_real_t x3 = mc[3 * ld];
+        const auvmpc_real_t x4 = mc[4 * ld];
+        int d;
         for (d = 0; d < N; ++d) {
-            auvmpc_real_t acc = 0;
-            for (; e < row_end[d]; ++e) {
-                acc += coef[e] * mc[src[e]];
-            }
-            t[d] = acc;
-        }
-        for (d = 0; d < N; ++d) {
-            mc[d * ld] = t[d];
+            const auvmpc_real_t *ad = a + d * N;
+            mc[d * ld] = ad[0] * x0 + ad[1] * x1 + ad[2] * x2 + ad[3] * x3 + ad[4] * x4;
         }
     }
 }
