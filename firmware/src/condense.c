@@ -292,6 +292,47 @@ void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t 
     }
 }
 
+void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
+                                          const auvmpc_real_t phi[AUVMPC_NDOF],
+                                          const auvmpc_real_t yref[AUVMPC_NDOF], const auvmpc_real_t q[AUVMPC_NDOF])
+{
+    const auvmpc_real_t *s0 = m + N;
+    const auvmpc_real_t *s1 = m + 3 * N;
+    const auvmpc_real_t *s2 = m + 5 * N;
+    const auvmpc_real_t *s3 = m + 7 * N;
+    const auvmpc_real_t *s4 = m + 9 * N;
+    auvmpc_real_t e[N];
+    auvmpc_real_t q2[N];
+    int r;
+    int a;
+    /* M = [I Psi]: P11 += 2Q, P21 += Psi' 2Q, P22 += Psi' 2Q Psi. */
+    for (r = 0; r < N; ++r) {
+        e[r] = phi[r] - yref[r];
+        q2[r] = 2 * q[r];
+        cd->cost_const += q[r] * e[r] * e[r];
+        cd->tail_p[TAIL_ROW(r) + r] += q2[r];
+        cd->tail_f[r] += q2[r] * e[r];
+    }
+    for (a = 0; a < N; ++a) {
+        const auvmpc_real_t w0 = q2[0] * s0[a];
+        const auvmpc_real_t w1 = q2[1] * s1[a];
+        const auvmpc_real_t w2 = q2[2] * s2[a];
+        const auvmpc_real_t w3 = q2[3] * s3[a];
+        const auvmpc_real_t w4 = q2[4] * s4[a];
+        auvmpc_real_t *row = cd->tail_p + TAIL_ROW(N + a);
+        int b;
+        cd->tail_f[N + a] += w0 * e[0] + w1 * e[1] + w2 * e[2] + w3 * e[3] + w4 * e[4];
+        row[0] += w0;
+        row[1] += w1;
+        row[2] += w2;
+        row[3] += w3;
+        row[4] += w4;
+        for (b = 0; b <= a; ++b) {
+            row[N + b] += w0 * s0[b] + w1 * s1[b] + w2 * s2[b] + w3 * s3[b] + w4 * s4[b];
+        }
+    }
+}
+
 void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc,
                                         const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
                                         const auvmpc_real_t phi[AUVMPC_NDOF],

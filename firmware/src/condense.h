@@ -104,6 +104,15 @@ void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t 
                                      const auvmpc_real_t q[AUVMPC_NDOF]);
 
 /**
+ * auvmpc_condense_tail_add_output for M = [I Psi] (Phi = I: a loop whose
+ * state matrix is the identity, the outer loop). Only Psi, the right half
+ * of m, is read. Same sums to rounding; 5 * 20 multiply-adds.
+ */
+void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
+                                          const auvmpc_real_t phi[AUVMPC_NDOF],
+                                          const auvmpc_real_t yref[AUVMPC_NDOF], const auvmpc_real_t q[AUVMPC_NDOF]);
+
+/**
  * auvmpc_condense_add_soft_rows for an output of the tail: the rows of
  * Gamma_i = M [Gamma_Nc; E] are formed one DOF at a time (gamma_nc: 5 x 5 Nc,
  * leading dimension 5 Nc). Only when has_slack. O(5 * 5 * 5 Nc + 10 * 5 Nc).

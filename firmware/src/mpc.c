@@ -463,7 +463,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
             psi_prev = yref[4];
         }
         if (tail) {
-            auvmpc_condense_tail_add_output(&cd, mtail, phi, yref, q);
+            auvmpc_condense_tail_add_output_unit(&cd, mtail, phi, yref, q);
         } else {
             auvmpc_condense_add_output(&cd, gamma, phi, yref, q);
         }
