@@ -555,12 +555,14 @@ static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_
     for (r = 0; r < N; ++r) {
         const auvmpc_real_t hm = h * ctl->cache.minv[r];
         for (k = 0; k < N; ++k) {
-            const auvmpc_real_t eye = r == k ? AUVMPC_R(1.0) : AUVMPC_R(0.0);
             const auvmpc_real_t hk = hm * (c[r * N + k] + dmp[r * N + k]);
-            a[r * N + k] = eye - hk;
-            bm[r * N + k] = eye * ts * ctl->cache.minv[r];
-            c[r * N + k] = eye + hk; /* reused: I + Ts/2 K */
+            a[r * N + k] = -hk;
+            bm[r * N + k] = 0;
+            c[r * N + k] = hk; /* reused: I + Ts/2 K */
         }
+        a[r * N + r] += 1;
+        bm[r * N + r] = ts * ctl->cache.minv[r];
+        c[r * N + r] += 1;
     }
     if (tustin) {
         auvmpc_real_t rhs[N * 2 * N];
@@ -638,7 +640,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     auvmpc_real_t a[N * N];
     auvmpc_real_t bm[N * N];
     auvmpc_real_t g[N];
-    auvmpc_real_t forcing[N];
+    auvmpc_real_t held[N];
     auvmpc_condense_t cd;
     int soft_k = 0;
     int i;
@@ -675,41 +677,39 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                 auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
             }
         }
+        /* phi <- A phi + B (tau(k-1) - g) */
         for (d = 0; d < N; ++d) {
-            auvmpc_real_t acc = 0;
-            int k;
-            for (k = 0; k < N; ++k) {
-                acc += bm[d * N + k] * (ctl->tau_prev[k] - g[k]);
-            }
-            forcing[d] = acc;
+            held[d] = ctl->tau_prev[d] - g[d];
         }
-        /* phi <- A phi + forcing */
         for (d = 0; d < N; ++d) {
-            auvmpc_real_t acc = forcing[d];
-            int k;
-            for (k = 0; k < N; ++k) {
-                acc += a[d * N + k] * phi[k];
-            }
-            tmp[d] = acc;
+            const auvmpc_real_t *bd = bm + d * N;
+            const auvmpc_real_t *ad = a + d * N;
+            const auvmpc_real_t forcing =
+                bd[0] * held[0] + bd[1] * held[1] + bd[2] * held[2] + bd[3] * held[3] + bd[4] * held[4];
+            tmp[d] = forcing + ad[0] * phi[0] + ad[1] * phi[1] + ad[2] * phi[2] + ad[3] * phi[3] + ad[4] * phi[4];
         }
         auvmpc_mpc_copy(phi, tmp, N);
         /* Gamma <- A Gamma + B [diag(s) .. 0] up to output nc; then
          * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
         if (tail) {
             auvmpc_mpc_left_mul_a(a, mtail, 2 * N, 2 * N);
+            for (d = 0; d < N; ++d) {
+                const auvmpc_real_t *bd = bm + d * N;
+                auvmpc_real_t *psi = mtail + d * 2 * N + N;
+                int k;
+                for (k = 0; k < N; ++k) {
+                    psi[k] += bd[k] * ls->du_max[k];
+                }
+            }
         } else {
             auvmpc_mpc_left_mul_a(a, gamma, nz, N * blocks);
-        }
-        for (d = 0; d < N; ++d) {
-            int k;
-            for (k = 0; k < N; ++k) {
-                const auvmpc_real_t bs = bm[d * N + k] * ls->du_max[k];
-                if (bs == 0) {
-                    continue; /* B is diagonal with Euler */
-                }
-                if (tail) {
-                    mtail[d * 2 * N + N + k] += bs;
-                } else {
+            for (d = 0; d < N; ++d) {
+                int k;
+                for (k = 0; k < N; ++k) {
+                    const auvmpc_real_t bs = bm[d * N + k] * ls->du_max[k];
+                    if (bs == 0) {
+                        continue; /* B is diagonal with Euler */
+                    }
                     for (col = 0; col < blocks; ++col) {
                         gamma[d * nz + col * N + k] += bs;
                     }
