@@ -422,11 +422,19 @@ void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gam
             const auvmpc_real_t w3 = w[3];
             const auvmpc_real_t w4 = w[4];
             const auvmpc_real_t *p22b = p22 + cb * N;
-            auvmpc_real_t *hcol = prob->H + b;
-            for (a = b; a < nz; ++a) {
-                const int ca = a % N;
-                hcol[a * n] += v[ca] + p22b[ca] + gamma_nc[a] * w0 + gamma_nc[nz + a] * w1 +
-                               gamma_nc[2 * nz + a] * w2 + gamma_nc[3 * nz + a] * w3 + gamma_nc[4 * nz + a] * w4;
+            auvmpc_real_t vp[N];
+            int blk;
+            for (r = 0; r < N; ++r) {
+                vp[r] = v[r] + p22b[r];
+            }
+            /* Rows a >= b, block by block (a = blk + ca). */
+            for (blk = b - cb; blk < nz; blk += N) {
+                int ca;
+                for (ca = blk < b ? cb : 0; ca < N; ++ca) {
+                    a = blk + ca;
+                    prob->H[a * n + b] += vp[ca] + gamma_nc[a] * w0 + gamma_nc[nz + a] * w1 + gamma_nc[2 * nz + a] * w2 +
+                                          gamma_nc[3 * nz + a] * w3 + gamma_nc[4 * nz + a] * w4;
+                }
             }
         }
     }
