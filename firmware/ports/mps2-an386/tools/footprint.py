@@ -269,9 +269,15 @@ def relocated_words(readelf: str, elf: str) -> set[int] | None:
     if "R_ARM_" not in text:
         return None
     out = set()
+    loaded = True
     for line in text.splitlines():
+        if line.startswith("Relocation section "):
+            # Debug sections are not loaded and have address 0: their offsets
+            # are not addresses and may coincide with one in .text.
+            loaded = not line.split("'")[1].startswith(".rel.debug")
+            continue
         parts = line.split()
-        if len(parts) >= 3 and parts[2] == "R_ARM_ABS32":
+        if loaded and len(parts) >= 3 and parts[2] == "R_ARM_ABS32":
             out.add(int(parts[0], 16))
     return out
 
