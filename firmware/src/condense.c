@@ -218,6 +218,7 @@ static void auvmpc_condense_soft_rows_of_dof(auvmpc_condense_t *cd, const auvmpc
     const bool hi = !auvmpc_condense_absent(y_max_d);
     const auvmpc_real_t w = (lo && hi) ? (y_max_d - y_min_d) / 2 : AUVMPC_R(1.0);
     const auvmpc_real_t inv_w = w > 0 ? 1 / w : AUVMPC_R(1.0);
+    const auvmpc_real_t *first = NULL; /* the upper side's row, when written */
     int side;
     for (side = 0; side < 2; ++side) {
         const bool present = side == 0 ? hi : lo;
@@ -229,8 +230,16 @@ static void auvmpc_condense_soft_rows_of_dof(auvmpc_condense_t *cd, const auvmpc
             continue;
         }
         row = prob->A + prob->m * n;
-        for (k = 0; k < nz; ++k) {
-            row[k] = sign * grow[k] * inv_w;
+        if (first != NULL) {
+            /* (-g) w^-1 is exactly -(g w^-1): the lower side negates the upper. */
+            for (k = 0; k < nz; ++k) {
+                row[k] = -first[k];
+            }
+        } else {
+            for (k = 0; k < nz; ++k) {
+                row[k] = sign * grow[k] * inv_w;
+            }
+            first = row;
         }
         row[nz] = AUVMPC_R(-1.0);
         prob->b[prob->m] = sign * (bound - phi_d) * inv_w;
