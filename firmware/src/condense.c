@@ -7,7 +7,7 @@
 #define N AUVMPC_NDOF
 
 #if AUVMPC_NDOF != 5
-#error "auvmpc: the fused kernels of the condensing are written out for 5 DOF"
+#error "auvmpc: the fused kernels of the condensing are written out for 5 DOF (and 2 N even)"
 #endif
 
 #if AUVMPC_QP_NV_MAX < N * AUVMPC_NC_MAX + 1
@@ -283,21 +283,36 @@ void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t 
         q2[r] = 2 * q[r];
         cd->cost_const += q[r] * e[r] * e[r];
     }
-    /* The five rank-1 updates fused: one pass over the 55 entries, the five
-     * weighted entries of column a in registers (M is dense in the inner
-     * loop after a few steps; 0 * x adds nothing). */
-    for (a = 0; a < 2 * N; ++a) {
+    /* The five rank-1 updates fused: one pass over the 55 entries, two rows
+     * a, a+1 at a time with their five weighted entries in registers, so
+     * that each column b of M is loaded once for both (M is dense in the
+     * inner loop after a few steps; 0 * x adds nothing). */
+    for (a = 0; a < 2 * N; a += 2) {
         const auvmpc_real_t w0 = q2[0] * m0[a];
         const auvmpc_real_t w1 = q2[1] * m1[a];
         const auvmpc_real_t w2 = q2[2] * m2[a];
         const auvmpc_real_t w3 = q2[3] * m3[a];
         const auvmpc_real_t w4 = q2[4] * m4[a];
-        auvmpc_real_t *row = cd->tail_p + TAIL_ROW(a);
+        const auvmpc_real_t v0 = q2[0] * m0[a + 1];
+        const auvmpc_real_t v1 = q2[1] * m1[a + 1];
+        const auvmpc_real_t v2 = q2[2] * m2[a + 1];
+        const auvmpc_real_t v3 = q2[3] * m3[a + 1];
+        const auvmpc_real_t v4 = q2[4] * m4[a + 1];
+        auvmpc_real_t *row_a = cd->tail_p + TAIL_ROW(a);
+        auvmpc_real_t *row_n = cd->tail_p + TAIL_ROW(a + 1);
         int b;
         cd->tail_f[a] += w0 * e[0] + w1 * e[1] + w2 * e[2] + w3 * e[3] + w4 * e[4];
+        cd->tail_f[a + 1] += v0 * e[0] + v1 * e[1] + v2 * e[2] + v3 * e[3] + v4 * e[4];
         for (b = 0; b <= a; ++b) {
-            row[b] += w0 * m0[b] + w1 * m1[b] + w2 * m2[b] + w3 * m3[b] + w4 * m4[b];
+            const auvmpc_real_t x0 = m0[b];
+            const auvmpc_real_t x1 = m1[b];
+            const auvmpc_real_t x2 = m2[b];
+            const auvmpc_real_t x3 = m3[b];
+            const auvmpc_real_t x4 = m4[b];
+            row_a[b] += w0 * x0 + w1 * x1 + w2 * x2 + w3 * x3 + w4 * x4;
+            row_n[b] += v0 * x0 + v1 * x1 + v2 * x2 + v3 * x3 + v4 * x4;
         }
+        row_n[a + 1] += v0 * m0[a + 1] + v1 * m1[a + 1] + v2 * m2[a + 1] + v3 * m3[a + 1] + v4 * m4[a + 1];
     }
 }
 

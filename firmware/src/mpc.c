@@ -586,19 +586,30 @@ static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_
  * column by column: the column in registers, A dense (its zeros add 0). */
 static void auvmpc_mpc_left_mul_a(const auvmpc_real_t a[N * N], auvmpc_real_t *mat, int ld, int ncol)
 {
+    /* A's entries in locals, so that they can stay in registers over the
+     * columns (the M4F has 32 single-precision registers). */
+    const auvmpc_real_t a00 = a[0], a01 = a[1], a02 = a[2], a03 = a[3], a04 = a[4];
+    const auvmpc_real_t a10 = a[5], a11 = a[6], a12 = a[7], a13 = a[8], a14 = a[9];
+    const auvmpc_real_t a20 = a[10], a21 = a[11], a22 = a[12], a23 = a[13], a24 = a[14];
+    const auvmpc_real_t a30 = a[15], a31 = a[16], a32 = a[17], a33 = a[18], a34 = a[19];
+    const auvmpc_real_t a40 = a[20], a41 = a[21], a42 = a[22], a43 = a[23], a44 = a[24];
+    auvmpc_real_t *m0 = mat;
+    auvmpc_real_t *m1 = mat + ld;
+    auvmpc_real_t *m2 = mat + 2 * ld;
+    auvmpc_real_t *m3 = mat + 3 * ld;
+    auvmpc_real_t *m4 = mat + 4 * ld;
     int col;
     for (col = 0; col < ncol; ++col) {
-        auvmpc_real_t *mc = mat + col;
-        const auvmpc_real_t x0 = mc[0];
-        const auvmpc_real_t x1 = mc[ld];
-        const auvmpc_real_t x2 = mc[2 * ld];
-        const auvmpc_real_t x3 = mc[3 * ld];
-        const auvmpc_real_t x4 = mc[4 * ld];
-        int d;
-        for (d = 0; d < N; ++d) {
-            const auvmpc_real_t *ad = a + d * N;
-            mc[d * ld] = ad[0] * x0 + ad[1] * x1 + ad[2] * x2 + ad[3] * x3 + ad[4] * x4;
-        }
+        const auvmpc_real_t x0 = m0[col];
+        const auvmpc_real_t x1 = m1[col];
+        const auvmpc_real_t x2 = m2[col];
+        const auvmpc_real_t x3 = m3[col];
+        const auvmpc_real_t x4 = m4[col];
+        m0[col] = a00 * x0 + a01 * x1 + a02 * x2 + a03 * x3 + a04 * x4;
+        m1[col] = a10 * x0 + a11 * x1 + a12 * x2 + a13 * x3 + a14 * x4;
+        m2[col] = a20 * x0 + a21 * x1 + a22 * x2 + a23 * x3 + a24 * x4;
+        m3[col] = a30 * x0 + a31 * x1 + a32 * x2 + a33 * x3 + a34 * x4;
+        m4[col] = a40 * x0 + a41 * x1 + a42 * x2 + a43 * x3 + a44 * x4;
     }
 }
 
