@@ -41,7 +41,8 @@ typedef struct {
 /**
  * Start a QP: n = 5 nc (+1 with a slack), m = 0, H = 2 diag(r .* scale^2)
  * repeated over the Nc blocks, f = 0, increment bounds -1 <= z <= 1, slack
- * bound 0 <= s. Precondition: 1 <= nc <= AUVMPC_NC_MAX. O(n^2).
+ * bound 0 <= s; cost_const and the tail sums zero. Precondition:
+ * 1 <= nc <= AUVMPC_NC_MAX. O(n^2).
  */
 void auvmpc_condense_begin(auvmpc_condense_t *cd, auvmpc_qp_problem_t *prob, int nc, bool has_slack,
                            const auvmpc_real_t r[AUVMPC_NDOF], const auvmpc_real_t scale[AUVMPC_NDOF]);
@@ -49,8 +50,10 @@ void auvmpc_condense_begin(auvmpc_condense_t *cd, auvmpc_qp_problem_t *prob, int
 /**
  * Add one predicted output y_i = phi + Gamma z with weight diag(q) and
  * reference yref: H += 2 Gamma' Q Gamma (lower triangle), f += 2 Gamma' Q (phi
- * - yref), cost_const += (phi - yref)' Q (phi - yref). Zero entries of Gamma
- * are skipped: at most 5 (5 Nc)(5 Nc + 1)/2 multiply-adds.
+ * - yref), cost_const += (phi - yref)' Q (phi - yref). A row block without
+ * zeros takes one fused pass over the lower triangle; otherwise zero entries
+ * of Gamma are skipped row by row: at most 5 (5 Nc)(5 Nc + 1)/2
+ * multiply-adds.
  */
 void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
                                 const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
