@@ -48,7 +48,16 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
         }
         pivot = AUVMPC_SQRT(pivot);
         row_j[j] = pivot;
-        for (i = j + 1; i < n; ++i) {
+        /* Two rows per pass share the loads of row j (same sums). */
+        for (i = j + 1; i + 1 < n; i += 2) {
+            auvmpc_real_t *row_i = a + i * lda;
+            auvmpc_real_t *row_i1 = row_i + lda;
+            auvmpc_real_t s_i, s_i1;
+            auvmpc_la_dot2(row_i, row_i1, row_j, j, &s_i, &s_i1);
+            row_i[j] = (row_i[j] - s_i) / pivot;
+            row_i1[j] = (row_i1[j] - s_i1) / pivot;
+        }
+        if (i < n) {
             auvmpc_real_t *row_i = a + i * lda;
             row_i[j] = (row_i[j] - auvmpc_la_dot(row_i, row_j, j)) / pivot;
         }
@@ -57,6 +66,64 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
         }
     }
     return 0;
+}
+
+/* Two consecutive steps of the forward substitution of L^-T, rows i and i+1
+ * of L (l0, l1) against x (column j of L^-1, entries j..i-1 known):
+ *   acc_i   = l0[j] x[j] + dot(l0 + j+1, x + j+1, len),       len = i-j-1,
+ *   acc_i+1 = l1[j] x[j] + dot(l1 + j+1, x + j+1, len + 1),
+ * with x[i] = -acc_i l0[i] known before acc_i+1 needs it. The common blocks
+ * of four share the loads of x; each sum keeps auvmpc_la_dot's partial sums
+ * and their order, so both are bit for bit those of two separate calls.
+ * Stores x[i] and x[i+1]. */
+static void lower_row_pair(const auvmpc_real_t *l0, const auvmpc_real_t *l1, auvmpc_real_t *x,
+                           int j, int len)
+{
+    auvmpc_real_t s0 = AUVMPC_R(0.0), s1 = AUVMPC_R(0.0), s2 = AUVMPC_R(0.0), s3 = AUVMPC_R(0.0);
+    auvmpc_real_t t0 = AUVMPC_R(0.0), t1 = AUVMPC_R(0.0), t2 = AUVMPC_R(0.0), t3 = AUVMPC_R(0.0);
+    const auvmpc_real_t *a0 = l0 + j + 1;
+    const auvmpc_real_t *a1 = l1 + j + 1;
+    const auvmpc_real_t *b = x + j + 1;
+    const auvmpc_real_t *end4 = b + (len / 4) * 4;
+    const auvmpc_real_t *end0 = b + len;
+    auvmpc_real_t acc0;
+    auvmpc_real_t acc1;
+    for (; b < end4; a0 += 4, a1 += 4, b += 4) {
+        auvmpc_real_t b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
+        s0 += a0[0] * b0;
+        s1 += a0[1] * b1;
+        s2 += a0[2] * b2;
+        s3 += a0[3] * b3;
+        t0 += a1[0] * b0;
+        t1 += a1[1] * b1;
+        t2 += a1[2] * b2;
+        t3 += a1[3] * b3;
+    }
+    /* Row i: the remainder (< 4 entries) goes into the first partial sum. */
+    {
+        const auvmpc_real_t *p = a0;
+        const auvmpc_real_t *q = b;
+        for (; q < end0; ++p, ++q) {
+            s0 += *p * *q;
+        }
+    }
+    acc0 = l0[j] * x[j] + ((s0 + s1) + (s2 + s3));
+    x[j + 1 + len] = -acc0 * l0[j + 1 + len];
+    /* Row i+1: len + 1 - 4 * blocks entries are left, 1..4: a last full
+     * block when there are four, else the remainder into t0. */
+    if (end0 + 1 - b == 4) {
+        t0 += a1[0] * b[0];
+        t1 += a1[1] * b[1];
+        t2 += a1[2] * b[2];
+        t3 += a1[3] * b[3];
+    } else {
+        const auvmpc_real_t *end1 = end0 + 1;
+        for (; b < end1; ++a1, ++b) {
+            t0 += *a1 * *b;
+        }
+    }
+    acc1 = l1[j] * x[j] + ((t0 + t1) + (t2 + t3));
+    x[j + 2 + len] = -acc1 * l1[j + 2 + len];
 }
 
 void auvmpc_la_lower_inverse_transpose(auvmpc_real_t *a, int n, int lda)
@@ -71,7 +138,10 @@ void auvmpc_la_lower_inverse_transpose(auvmpc_real_t *a, int n, int lda)
     }
     for (j = 0; j < n; ++j) {
         auvmpc_real_t *x = a + j * lda; /* x[k] = X_kj for k > j, X_jj on the diagonal */
-        for (i = j + 1; i < n; ++i) {
+        for (i = j + 1; i + 1 < n; i += 2) {
+            lower_row_pair(a + i * lda, a + (i + 1) * lda, x, j, i - j - 1);
+        }
+        if (i < n) {
             const auvmpc_real_t *l_row = a + i * lda;
             auvmpc_real_t acc = l_row[j] * x[j] + auvmpc_la_dot(l_row + j + 1, x + j + 1, i - j - 1);
             x[i] = -acc * l_row[i];
@@ -120,5 +190,45 @@ void auvmpc_la_rotate_columns(auvmpc_real_t *a, int nrow, int lda, int j, auvmpc
         auvmpc_real_t v1 = p[1];
         p[0] = c * v0 + s * v1;
         p[1] = c * v1 - s * v0;
+    }
+}
+
+void auvmpc_la_rotate_sweep(auvmpc_real_t *a, int nrow, int lda, int lo, int top,
+                            const auvmpc_real_t *c, const auvmpc_real_t *s)
+{
+    /* Each entry sees the same operations, in the same order, as from
+     * auvmpc_la_rotate_columns(a, nrow, lda, j - 1, c[j], s[j]) for j = top
+     * down to lo + 1; column j's running value stays in a register between
+     * rotations j + 1 and j, and two rows share the loads of c[j], s[j]. */
+    int i;
+    for (i = 0; i + 1 < nrow; i += 2) {
+        auvmpc_real_t *p0 = a + i * lda;
+        auvmpc_real_t *p1 = p0 + lda;
+        auvmpc_real_t v0 = p0[top];
+        auvmpc_real_t v1 = p1[top];
+        int j;
+        for (j = top; j > lo; --j) {
+            auvmpc_real_t cj = c[j];
+            auvmpc_real_t sj = s[j];
+            auvmpc_real_t a0 = p0[j - 1];
+            auvmpc_real_t a1 = p1[j - 1];
+            p0[j] = cj * v0 - sj * a0;
+            v0 = cj * a0 + sj * v0;
+            p1[j] = cj * v1 - sj * a1;
+            v1 = cj * a1 + sj * v1;
+        }
+        p0[lo] = v0;
+        p1[lo] = v1;
+    }
+    if (i < nrow) {
+        auvmpc_real_t *p0 = a + i * lda;
+        auvmpc_real_t v0 = p0[top];
+        int j;
+        for (j = top; j > lo; --j) {
+            auvmpc_real_t a0 = p0[j - 1];
+            p0[j] = c[j] * v0 - s[j] * a0;
+            v0 = c[j] * a0 + s[j] * v0;
+        }
+        p0[lo] = v0;
     }
 }

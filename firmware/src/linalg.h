@@ -53,6 +53,37 @@ static inline auvmpc_real_t auvmpc_la_dot(const auvmpc_real_t *a, const auvmpc_r
     return (s0 + s1) + (s2 + s3);
 }
 
+/**
+ * Two dot products sharing b: *r0 = auvmpc_la_dot(a0, b, n) and
+ * *r1 = auvmpc_la_dot(a1, b, n), bit for bit (the same four partial sums in
+ * the same order), with each load of b serving both. 4n flops.
+ */
+static inline void auvmpc_la_dot2(const auvmpc_real_t *a0, const auvmpc_real_t *a1,
+                                  const auvmpc_real_t *b, int n, auvmpc_real_t *r0, auvmpc_real_t *r1)
+{
+    auvmpc_real_t s0 = AUVMPC_R(0.0), s1 = AUVMPC_R(0.0), s2 = AUVMPC_R(0.0), s3 = AUVMPC_R(0.0);
+    auvmpc_real_t t0 = AUVMPC_R(0.0), t1 = AUVMPC_R(0.0), t2 = AUVMPC_R(0.0), t3 = AUVMPC_R(0.0);
+    const auvmpc_real_t *end4 = b + (n / 4) * 4;
+    const auvmpc_real_t *end = b + (n > 0 ? n : 0);
+    for (; b < end4; a0 += 4, a1 += 4, b += 4) {
+        auvmpc_real_t b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
+        s0 += a0[0] * b0;
+        s1 += a0[1] * b1;
+        s2 += a0[2] * b2;
+        s3 += a0[3] * b3;
+        t0 += a1[0] * b0;
+        t1 += a1[1] * b1;
+        t2 += a1[2] * b2;
+        t3 += a1[3] * b3;
+    }
+    for (; b < end; ++a0, ++a1, ++b) {
+        s0 += *a0 * *b;
+        t0 += *a1 * *b;
+    }
+    *r0 = (s0 + s1) + (s2 + s3);
+    *r1 = (t0 + t1) + (t2 + t3);
+}
+
 /** Euclidean norm of a (n entries), rescaled when the plain sum of squares
  *  would overflow or underflow. The result is NaN or Inf exactly when an
  *  entry is, so it doubles as a finiteness check. 2n flops (5n when rescaled). */
@@ -90,5 +121,15 @@ void auvmpc_la_givens(auvmpc_real_t a, auvmpc_real_t b, auvmpc_real_t *c, auvmpc
  */
 void auvmpc_la_rotate_columns(auvmpc_real_t *a, int nrow, int lda, int j, auvmpc_real_t c,
                               auvmpc_real_t s);
+
+/**
+ * A sweep of rotations on adjacent columns of an nrow-row matrix (leading
+ * dimension lda): for j = top down to lo + 1, the rotation (c[j], s[j]) of
+ * auvmpc_la_rotate_columns on columns j-1 and j. Bit for bit the same as
+ * those calls in that order, walking each row once (the running column in a
+ * register). 0 <= lo <= top < lda. 6 nrow (top - lo) flops.
+ */
+void auvmpc_la_rotate_sweep(auvmpc_real_t *a, int nrow, int lda, int lo, int top,
+                            const auvmpc_real_t *c, const auvmpc_real_t *s);
 
 #endif /* AUVMPC_LINALG_H */

@@ -266,7 +266,11 @@ static auvmpc_real_t step_directions(qp_ctx_t *c)
     const int n = c->n;
     const int q = c->q;
     int i;
-    for (i = 0; i < n; ++i) {
+    for (i = 0; i + 1 < n; i += 2) {
+        auvmpc_la_dot2(w->J + i * n + q, w->J + (i + 1) * n + q, w->d + q, n - q, &w->z[i],
+                       &w->z[i + 1]);
+    }
+    if (i < n) {
         w->z[i] = auvmpc_la_dot(w->J + i * n + q, w->d + q, n - q);
     }
     solve_r(c, w->d, w->r);
@@ -281,16 +285,27 @@ static void add_to_active(qp_ctx_t *c, int k)
     auvmpc_qp_workspace_t *w = c->w;
     const int n = c->n;
     const int q = c->q;
+    /* The step directions z and r are spent here: they hold the rotations. */
+    auvmpc_real_t *cs = w->z;
+    auvmpc_real_t *sn = w->r;
+    int top = n - 1;
     int j;
-    for (j = n - 1; j > q; --j) {
-        auvmpc_real_t cs, sn, rho;
-        if (w->d[j] == AUVMPC_R(0.0)) {
-            continue;
-        }
-        auvmpc_la_givens(w->d[j - 1], w->d[j], &cs, &sn, &rho);
+    /* Trailing zeros of d need no rotation. Below the last nonzero every
+     * d[j] is the rho > 0 (or NaN) of the rotation before, so none is skipped
+     * and the rotations act on one contiguous run of columns: all of them
+     * are applied to J in one sweep, which does to each entry exactly what
+     * the column rotations one after the other did. */
+    while (top > q && w->d[top] == AUVMPC_R(0.0)) {
+        --top;
+    }
+    for (j = top; j > q; --j) {
+        auvmpc_real_t rho;
+        auvmpc_la_givens(w->d[j - 1], w->d[j], &cs[j], &sn[j], &rho);
         w->d[j - 1] = rho;
         w->d[j] = AUVMPC_R(0.0);
-        auvmpc_la_rotate_columns(w->J, n, n, j - 1, cs, sn);
+    }
+    if (top > q) {
+        auvmpc_la_rotate_sweep(w->J, n, n, q, top, cs, sn);
     }
     for (j = 0; j <= q; ++j) {
         w->R[R_COL(q) + j] = w->d[j];
@@ -374,7 +389,10 @@ static void equality_solution(qp_ctx_t *c)
     for (k = q; k < n; ++k) {
         y[k] = -jtf[k];
     }
-    for (i = 0; i < n; ++i) {
+    for (i = 0; i + 1 < n; i += 2) {
+        auvmpc_la_dot2(w->J + i * n, w->J + (i + 1) * n, y, n, &w->x[i], &w->x[i + 1]);
+    }
+    if (i < n) {
         w->x[i] = auvmpc_la_dot(w->J + i * n, y, n);
     }
     for (k = 0; k < q; ++k) {
@@ -422,16 +440,29 @@ static int most_violated(const qp_ctx_t *c)
             }
         }
     }
-    for (k = 0; k < c->m; ++k) {
-        auvmpc_real_t nrm = w->row_norm[k];
-        auvmpc_real_t viol;
-        if (w->is_active[2 * n + k] || !(nrm > AUVMPC_R(0.0))) {
-            continue;
+    /* Rows two at a time, sharing the loads of x (the same sums as one by
+     * one); an active or zero row's product is formed and not used. */
+    for (k = 0; k < c->m; k += 2) {
+        auvmpc_real_t ax[2];
+        int e;
+        int rows = (k + 1 < c->m) ? 2 : 1;
+        if (rows == 2) {
+            auvmpc_la_dot2(p->A + k * n, p->A + (k + 1) * n, x, n, &ax[0], &ax[1]);
+        } else {
+            ax[0] = auvmpc_la_dot(p->A + k * n, x, n);
         }
-        viol = auvmpc_la_dot(p->A + k * n, x, n) - p->b[k];
-        if (viol > nrm * tol_unit + tol * AUVMPC_FABS(p->b[k]) && viol > worst * nrm) {
-            worst = viol / nrm;
-            best = 2 * n + k;
+        for (e = 0; e < rows; ++e) {
+            int row = k + e;
+            auvmpc_real_t nrm = w->row_norm[row];
+            auvmpc_real_t viol;
+            if (w->is_active[2 * n + row] || !(nrm > AUVMPC_R(0.0))) {
+                continue;
+            }
+            viol = ax[e] - p->b[row];
+            if (viol > nrm * tol_unit + tol * AUVMPC_FABS(p->b[row]) && viol > worst * nrm) {
+                worst = viol / nrm;
+                best = 2 * n + row;
+            }
         }
     }
     return best;
