@@ -28,6 +28,42 @@ auvmpc_real_t auvmpc_la_norm(const auvmpc_real_t *a, int n)
     return scale * AUVMPC_SQRT(acc);
 }
 
+void auvmpc_la_norm2(const auvmpc_real_t *a0, const auvmpc_real_t *a1, int n, auvmpc_real_t *r0,
+                     auvmpc_real_t *r1)
+{
+    /* auvmpc_la_dot(a, a, n) of both rows with every entry loaded once. */
+    auvmpc_real_t s0 = AUVMPC_R(0.0), s1 = AUVMPC_R(0.0), s2 = AUVMPC_R(0.0), s3 = AUVMPC_R(0.0);
+    auvmpc_real_t t0 = AUVMPC_R(0.0), t1 = AUVMPC_R(0.0), t2 = AUVMPC_R(0.0), t3 = AUVMPC_R(0.0);
+    const auvmpc_real_t *p0 = a0;
+    const auvmpc_real_t *p1 = a1;
+    const auvmpc_real_t *end4 = a0 + (n / 4) * 4;
+    const auvmpc_real_t *end = a0 + (n > 0 ? n : 0);
+    auvmpc_real_t acc0, acc1;
+    for (; p0 < end4; p0 += 4, p1 += 4) {
+        auvmpc_real_t u0 = p0[0], u1 = p0[1], u2 = p0[2], u3 = p0[3];
+        auvmpc_real_t v0 = p1[0], v1 = p1[1], v2 = p1[2], v3 = p1[3];
+        s0 += u0 * u0;
+        s1 += u1 * u1;
+        s2 += u2 * u2;
+        s3 += u3 * u3;
+        t0 += v0 * v0;
+        t1 += v1 * v1;
+        t2 += v2 * v2;
+        t3 += v3 * v3;
+    }
+    for (; p0 < end; ++p0, ++p1) {
+        auvmpc_real_t u = *p0, v = *p1;
+        s0 += u * u;
+        t0 += v * v;
+    }
+    acc0 = (s0 + s1) + (s2 + s3);
+    acc1 = (t0 + t1) + (t2 + t3);
+    /* Outside the plain range auvmpc_la_norm recomputes the same sum and
+     * rescales: the rare case calls it. */
+    *r0 = (acc0 > AUVMPC_R(1e-30) && acc0 < AUVMPC_R(1e30)) ? AUVMPC_SQRT(acc0) : auvmpc_la_norm(a0, n);
+    *r1 = (acc1 > AUVMPC_R(1e-30) && acc1 < AUVMPC_R(1e30)) ? AUVMPC_SQRT(acc1) : auvmpc_la_norm(a1, n);
+}
+
 int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
 {
     auvmpc_real_t dmax = AUVMPC_R(0.0);

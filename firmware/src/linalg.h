@@ -89,6 +89,11 @@ static inline void auvmpc_la_dot2(const auvmpc_real_t *a0, const auvmpc_real_t *
  *  entry is, so it doubles as a finiteness check. 2n flops (5n when rescaled). */
 auvmpc_real_t auvmpc_la_norm(const auvmpc_real_t *a, int n);
 
+/** The norms of two rows a0 and a1 (n entries each), bit for bit those of
+ *  auvmpc_la_norm, every entry loaded once. 4n flops (more when rescaled). */
+void auvmpc_la_norm2(const auvmpc_real_t *a0, const auvmpc_real_t *a1, int n, auvmpc_real_t *r0,
+                     auvmpc_real_t *r1);
+
 /**
  * Cholesky factor A = L L' in place: reads the lower triangle of the n x n
  * matrix a (leading dimension lda), writes L into it, zeroes the strict upper

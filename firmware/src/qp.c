@@ -129,7 +129,13 @@ static auvmpc_err_t check_input(const auvmpc_qp_problem_t *prob, const auvmpc_qp
     }
     /* The row norms are needed anyway and are non-finite exactly when a row
      * holds NaN or Inf: they check A. */
-    for (i = 0; i < m; ++i) {
+    for (i = 0; i + 1 < m; i += 2) {
+        auvmpc_la_norm2(prob->A + i * n, prob->A + (i + 1) * n, n, &row_norm[i], &row_norm[i + 1]);
+        if (!AUVMPC_IS_FINITE(row_norm[i]) || !AUVMPC_IS_FINITE(row_norm[i + 1])) {
+            return AUVMPC_ERR_NONFINITE;
+        }
+    }
+    if (i < m) {
         row_norm[i] = auvmpc_la_norm(prob->A + i * n, n);
         if (!AUVMPC_IS_FINITE(row_norm[i])) {
             return AUVMPC_ERR_NONFINITE;
@@ -375,7 +381,19 @@ static void equality_solution(qp_ctx_t *c)
     for (k = 0; k < n; ++k) {
         jtf[k] = AUVMPC_R(0.0);
     }
-    for (i = 0; i < n; ++i) {
+    /* Four rows of J per pass, added in row order as one row at a time
+     * would: each jtf[k] loaded and stored once per pass (same sums). */
+    for (i = 0; i + 4 <= n; i += 4) {
+        const auvmpc_real_t *j0 = w->J + i * n;
+        const auvmpc_real_t *j1 = j0 + n;
+        const auvmpc_real_t *j2 = j1 + n;
+        const auvmpc_real_t *j3 = j2 + n;
+        auvmpc_real_t f0 = f[i], f1 = f[i + 1], f2 = f[i + 2], f3 = f[i + 3];
+        for (k = 0; k < n; ++k) {
+            jtf[k] = (((jtf[k] + f0 * j0[k]) + f1 * j1[k]) + f2 * j2[k]) + f3 * j3[k];
+        }
+    }
+    for (; i < n; ++i) {
         const auvmpc_real_t *j_row = w->J + i * n;
         auvmpc_real_t fi = f[i];
         for (k = 0; k < n; ++k) {
