@@ -14,7 +14,19 @@
 
 #include "auvmpc/config.h"
 
-#ifdef AUVMPC_SINGLE_PRECISION
+#if defined(AUVMPC_SINGLE_PRECISION) && defined(__ARM_FP) && ((__ARM_FP & 4) != 0)
+/* The FPU's square root (IEEE, correctly rounded: the bits of sqrtf, NaN
+ * for a negative argument as well) without the library call and its errno
+ * check, about 15 instructions each on the Cortex-M4F. */
+static inline float auvmpc_la_vsqrt(float v)
+{
+    float r;
+    __asm__("vsqrt.f32 %0, %1" : "=t"(r) : "t"(v));
+    return r;
+}
+#define AUVMPC_SQRT(v) auvmpc_la_vsqrt(v)
+#define AUVMPC_FABS(v) fabsf(v)
+#elif defined(AUVMPC_SINGLE_PRECISION)
 #define AUVMPC_SQRT(v) sqrtf(v)
 #define AUVMPC_FABS(v) fabsf(v)
 #else
