@@ -124,9 +124,10 @@ typedef struct {
     int soft_steps_inner[AUVMPC_SOFT_STEPS_MAX];
 } auvmpc_mpc_cache_t;
 
-/** Per-step scratch. (The condensing's one row block of Su, 5 x 5 Nc, and
- *  its free response live on the stack of the build functions: at most
- *  (25 AUVMPC_NC_MAX + 60) reals.) */
+/** Per-step scratch. (The condensing's current row block of Su, 5 x 5 Nc,
+ *  updated in place, the tail basis M = [Phi Psi], 5 x 10, and the free
+ *  response live on the stack of the build functions: about
+ *  (25 AUVMPC_NC_MAX + 110) reals; docs/mpc.md, "Condensing".) */
 typedef struct {
     auvmpc_real_t nu_plan[AUVMPC_NDOF * AUVMPC_NC_MAX];             /**< outer loop's planned velocities u(k)..u(k+Nc-1) */
     auvmpc_real_t sol[AUVMPC_QP_NV_MAX];                            /**< QP solution */
@@ -189,7 +190,9 @@ auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real
  * @return AUVMPC_OK, AUVMPC_ERR_NULL, AUVMPC_ERR_STATE, AUVMPC_ERR_NONFINITE
  *         (NaN/Inf in the measurement, current or reference; the state is
  *         left as it was).
- * Cost: two condensings O(Np (5 Nc)^2) and two QP solves. Memory: *ctl only.
+ * Cost: two condensings, each O(Nc (5 Nc)^2) for the first Nc outputs plus
+ * O(Np) 10 x 10 updates for the held-input tail (docs/mpc.md), and two QP
+ * solves. Memory: *ctl only.
  */
 auvmpc_err_t auvmpc_controller_step(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *out);
 
@@ -215,7 +218,8 @@ auvmpc_err_t auvmpc_controller_step_outer(auvmpc_controller_t *ctl, const auvmpc
  * @param out  in: nu_cmd from step_outer; out: the whole step's output.
  * @return as auvmpc_controller_step; AUVMPC_ERR_NONFINITE also for a
  *         non-finite out->nu_cmd. The state is left as it was on error.
- * Cost: one condensing O(Np (5 Nc)^2) and one QP solve. Memory: *ctl only.
+ * Cost: one condensing (as in auvmpc_controller_step) and one QP solve.
+ * Memory: *ctl only.
  */
 auvmpc_err_t auvmpc_controller_step_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                           auvmpc_output_t *out);
