@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import os
 import queue
+import re
 import socket
 import sys
 import threading
 
 import can
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "app"))
@@ -231,6 +232,9 @@ def test_frames_while_closed_or_listen_only_are_refused():
 @settings(max_examples=200, deadline=None)
 @given(garbage=st.binary(max_size=120))
 def test_any_garbage_then_a_good_frame(garbage):
+    # Garbage that happens to hold the close or listen-only command ("C", "L" as a whole
+    # line) legitimately stops frames from being taken: that is the state machine, not garbage.
+    assume(not {b"C", b"L"} & set(re.split(rb"[\r\n]", garbage + b"\r")))
     p = Parser()
     p.feed(b"O\r")
     events = p.feed(garbage + b"\rT0ABCDEF12" + b"BEEF\r")
