@@ -102,6 +102,25 @@ class Target:
         return self.proc.returncode
 
 
+def _ports_line(proc: subprocess.Popen, what: str, workdir) -> tuple[int, int]:
+    """The two ports of a target's first stdout line ("auvmpc-fw: mavlink tcp:... can tcp:...").
+
+    A target that prints anything else is killed, its work directory removed,
+    and the line and its stderr named in the error.
+    """
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    m = re.search(r"mavlink tcp:127\.0\.0\.1:(\d+) can tcp:127\.0\.0\.1:(\d+)", line)
+    if not m:
+        proc.kill()
+        err = proc.stderr.read() if proc.stderr else ""
+        proc.wait()
+        if workdir is not None:
+            workdir.cleanup()
+        raise HilError(f"{what} did not start: {line.strip()!r} {err.strip()}", "setup")
+    return int(m.group(1)), int(m.group(2))
+
+
 def start_posix(firmware: Path | None = None, storage: Path | None = None, precision: str = "float") -> Target:
     """Start the POSIX firmware (firmware, or the one of that precision) on free ports with a fresh storage file."""
     fw = Path(firmware) if firmware else find_posix_firmware(precision=precision)
@@ -115,17 +134,8 @@ def start_posix(firmware: Path | None = None, storage: Path | None = None, preci
         [str(fw), "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
-    assert proc.stdout is not None
-    line = proc.stdout.readline()
-    m = re.search(r"mavlink tcp:127\.0\.0\.1:(\d+) can tcp:127\.0\.0\.1:(\d+)", line)
-    if not m:
-        proc.kill()
-        err = proc.stderr.read() if proc.stderr else ""
-        proc.wait()
-        if workdir is not None:
-            workdir.cleanup()
-        raise HilError(f"firmware {fw} did not start: {line.strip()!r} {err.strip()}", "setup")
-    return Target(proc, int(m.group(1)), int(m.group(2)), "posix", workdir)
+    mav_port, can_port = _ports_line(proc, f"firmware {fw}", workdir)
+    return Target(proc, mav_port, can_port, "posix", workdir)
 
 
 def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target:
@@ -164,15 +174,7 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
          "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
-    assert proc.stdout is not None
-    line = proc.stdout.readline()
-    m = re.search(r"mavlink tcp:127\.0\.0\.1:(\d+) can tcp:127\.0\.0\.1:(\d+)", line)
-    if not m:
-        proc.kill()
-        err = proc.stderr.read() if proc.stderr else ""
-        proc.wait()
-        workdir.cleanup()
-        raise HilError(f"qemu target did not start: {line.strip()!r} {err.strip()}", "setup")
+    mav_port, can_port = _ports_line(proc, "qemu target", workdir)
 
     class QemuTarget(Target):
         """The QEMU target: its console is read in the background; a fault
@@ -220,4 +222,4 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
             self._reader.join(timeout=1.0)
             return rc
 
-    return QemuTarget(proc, int(m.group(1)), int(m.group(2)), "qemu", workdir)
+    return QemuTarget(proc, mav_port, can_port, "qemu", workdir)

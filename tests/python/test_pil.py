@@ -154,15 +154,15 @@ def test_smoke_tracking_error_shrinks_and_parity(smoke):
 @needs_qemu
 def test_smoke_reports_the_cost_of_each_step(smoke):
     rows = pil_bench.step_costs(pil_bench.mpc_statuses(smoke.tlog))
-    assert {r["clock_hz"] for r in rows} == {25_000_000}
+    assert {r["clock_hz"] for r in rows} == {25_000_000}, rows
     for r in rows:
         assert all(r[p] > 0 for p in pil_bench.PARTS), r
-        assert r["inner"] > r["alloc"] and r["outer"] > r["alloc"]
-        assert 1000 < r["stack_used"] < 4096
+        assert r["inner"] > r["alloc"] and r["outer"] > r["alloc"], r
+        assert 1000 < r["stack_used"] < 4096, r
     s = pil_bench.summarize(rows)
-    assert s["instructions_per_tick"] == 40
-    # a step costs about a million instructions (docs/pil.md): far from zero, far from the 200 ms watchdog
-    assert 200_000 < s["total"]["instructions"]["median"] < 5_000_000
+    assert s["instructions_per_tick"] == 40, s
+    # a step costs about half a million instructions (docs/pil.md): far from zero, far from the 200 ms watchdog
+    assert 200_000 < s["total"]["instructions"]["median"] < 5_000_000, s
 
 
 @needs_qemu
