@@ -184,7 +184,8 @@ def test_odometry_once_per_control_step_gives_the_same_commands(elfs):
 @needs_qemu
 def test_stuck_solver_stops_the_run_with_the_watchdog_report(elfs, tmp_path):
     # The 0.5 ms watchdog of this build fires inside the first control step
-    # (about 1.1 ms of instructions), as it would on a solver that never returns.
+    # (the cold first step is about 0.74 M instructions = 0.74 ms, docs/pil.md), as it would
+    # on a solver that never returns.
     out = tmp_path / "wd.json"
     r = hil_sim("--target", "qemu", "--firmware", str(elfs[1]), "--scenario", "paper-current", "--duration", "10",
                 "--odometry-every", "10", "--json", str(out), timeout=60)
