@@ -47,6 +47,7 @@ from .errors import HilError
 
 TARGETS = ("posix", "qemu", "sil")
 _MODE = {"paper": 0, "ltv": 1}
+_DISC = {"euler": 0, "tustin": 1}
 _OUTER_AX = ("X", "Y", "Z", "TH", "PS")
 _INNER_AX = ("U", "V", "W", "Q", "R")
 _VEC_FIELDS = {"q": "Q", "q_terminal": "QT", "r": "R", "u_min": "UMIN", "u_max": "UMAX", "du_max": "DU",
@@ -121,6 +122,10 @@ def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[
     p["MPC_RESTORING"] = 1.0 if settings["use_restoring"] else 0.0
     p["MPC_WARM"] = 1.0 if settings["warm_start"] else 0.0
     p["MPC_QP_MAXIT"] = settings["qp"]["max_iter"]
+    p["MPC_I_DISC"] = _DISC[settings["inner_disc"]] if isinstance(settings["inner_disc"], str) \
+        else int(settings["inner_disc"])
+    p["MPC_CUR_RHO"] = settings["current_persistence"]
+    p["MPC_CUR_WIN"] = settings["current_mean_window"]
     for loop, pfx, axes in (("outer", "MPC_O_", _OUTER_AX), ("inner", "MPC_I_", _INNER_AX)):
         s = settings[loop]
         p[pfx + "PRED"] = _MODE[s["mode"]] if isinstance(s["mode"], str) else int(s["mode"])
@@ -130,7 +135,6 @@ def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[
             for i, ax in enumerate(axes):
                 p[f"{pfx}{name}_{ax}"] = s[f][i]
     unmapped = {
-        "inner_disc": (settings.get("inner_disc"), defaults.get("inner_disc")),
         "qp.primal_tol": (settings["qp"].get("primal_tol"), defaults["qp"].get("primal_tol")),
         "qp.dual_tol": (settings["qp"].get("dual_tol"), defaults["qp"].get("dual_tol")),
         "qp.pivot_tol": (settings["qp"].get("pivot_tol"), defaults["qp"].get("pivot_tol")),

@@ -17,6 +17,8 @@
     {nm, AUVMPC_PARAM_TYPE_UINT8, AUVMPC_PARAM_BIND_BOOL, OFF(field), 0.0f, 1.0f, 0.0f, "", desc}
 #define P_PRED(nm, field, desc) \
     {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_PRED, OFF(field), 0.0f, 1.0f, 0.0f, "", desc}
+#define P_DISC(nm, field, desc) \
+    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_DISC, OFF(field), 0.0f, 1.0f, 0.0f, "", desc}
 #define P_APP(nm, type, lo, hi, def, unit, desc) \
     {nm, AUVMPC_PARAM_TYPE_##type, AUVMPC_PARAM_BIND_APP, 0u, lo, hi, def, unit, desc}
 
@@ -42,6 +44,10 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     P_BOOL("MPC_RESTORING", use_restoring, "Inner prediction includes the restoring moment g(eta)"),
     P_BOOL("MPC_WARM", warm_start, "Start each QP from the previous active set"),
     P_INT("MPC_QP_MAXIT", qp.max_iter, 0.0f, 1000.0f, "QP iteration cap (0: automatic, 4(n+m) capped at 1000)"),
+    P_REAL("MPC_CUR_RHO", current_persistence, 0.0f, 1.0f, "",
+           "Told current: persistence per sample of its deviation from the running mean over the inner horizon (1: held)"),
+    P_INT("MPC_CUR_WIN", current_mean_window, 1.0f, (float)AUVMPC_MPC_CURRENT_WINDOW_MAX,
+          "Told current: samples in its running mean (1: the latest)"),
     /* Outer (kinematic) loop: output eta, input nu */
     P_INT("MPC_O_NP", outer.np, 1.0f, (float)AUVMPC_NP_MAX, "Outer prediction horizon Np"),
     P_INT("MPC_O_NC", outer.nc, 1.0f, (float)AUVMPC_NC_MAX, "Outer control horizon Nc (<= Np)"),
@@ -62,6 +68,7 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     P_INT("MPC_I_NP", inner.np, 1.0f, (float)AUVMPC_NP_MAX, "Inner prediction horizon Np"),
     P_INT("MPC_I_NC", inner.nc, 1.0f, (float)AUVMPC_NC_MAX, "Inner control horizon Nc (<= Np)"),
     P_PRED("MPC_I_PRED", inner.mode, "Inner prediction: 0 paper (C, D frozen), 1 LTV (along the command)"),
+    P_DISC("MPC_I_DISC", inner_disc, "Inner discretisation: 0 explicit Euler (the paper), 1 trapezoidal (Tustin)"),
     INN5("Q", q, 0.0f, 1e9f, "s^2/m^2", "s^2/rad^2", "Inner output weight (> 0)"),
     INN5("QT", q_terminal, 0.0f, 1e9f, "s^2/m^2", "s^2/rad^2", "Inner terminal weight (>= 0)"),
     INN5("R", r, 0.0f, 1e9f, "1/N^2", "1/(N m)^2", "Inner increment weight (> 0)"),
@@ -149,6 +156,11 @@ static float auvmpc_params_read_bound(const auvmpc_param_def_t *d, const auvmpc_
         memcpy(&v, base, sizeof v);
         return (float)(int)v;
     }
+    case AUVMPC_PARAM_BIND_DISC: {
+        auvmpc_disc_t v;
+        memcpy(&v, base, sizeof v);
+        return (float)(int)v;
+    }
     default:
         return d->def;
     }
@@ -175,6 +187,11 @@ static void auvmpc_params_write_bound(const auvmpc_param_def_t *d, float value, 
     }
     case AUVMPC_PARAM_BIND_PRED: {
         auvmpc_pred_mode_t v = (int)value == 1 ? AUVMPC_PRED_LTV : AUVMPC_PRED_PAPER;
+        memcpy(base, &v, sizeof v);
+        break;
+    }
+    case AUVMPC_PARAM_BIND_DISC: {
+        auvmpc_disc_t v = (int)value == 1 ? AUVMPC_DISC_TUSTIN : AUVMPC_DISC_EULER;
         memcpy(base, &v, sizeof v);
         break;
     }

@@ -40,7 +40,8 @@ typedef enum {
     AUVMPC_PARAM_BIND_REAL = 1,  /**< an auvmpc_real_t field of auvmpc_settings_t */
     AUVMPC_PARAM_BIND_INT = 2,   /**< an int field of auvmpc_settings_t */
     AUVMPC_PARAM_BIND_BOOL = 3,  /**< a bool field of auvmpc_settings_t */
-    AUVMPC_PARAM_BIND_PRED = 4   /**< an auvmpc_pred_mode_t field of auvmpc_settings_t */
+    AUVMPC_PARAM_BIND_PRED = 4,  /**< an auvmpc_pred_mode_t field of auvmpc_settings_t */
+    AUVMPC_PARAM_BIND_DISC = 5   /**< an auvmpc_disc_t field of auvmpc_settings_t */
 } auvmpc_param_bind_t;
 
 /** One parameter's definition. */

@@ -189,6 +189,8 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
                                                                                   : AUVMPC_MPC_DEFAULT_SOFT_STEPS;
     s->use_restoring = true;
     s->inner_disc = AUVMPC_DISC_EULER;
+    s->current_persistence = 1;
+    s->current_mean_window = 1;
     s->warm_start = true;
     s->qp = auvmpc_qp_settings_default();
 }
@@ -250,7 +252,7 @@ auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
         return AUVMPC_ERR_NULL;
     }
     if (!AUVMPC_ISFINITE(s->ts) || !AUVMPC_ISFINITE(s->qp.primal_tol) || !AUVMPC_ISFINITE(s->qp.dual_tol) ||
-        !AUVMPC_ISFINITE(s->qp.pivot_tol)) {
+        !AUVMPC_ISFINITE(s->qp.pivot_tol) || !AUVMPC_ISFINITE(s->current_persistence)) {
         return AUVMPC_ERR_NONFINITE;
     }
     err = auvmpc_mpc_loop_check(&s->outer);
@@ -265,6 +267,10 @@ auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
         return AUVMPC_ERR_SETTING;
     }
     if (s->inner_disc != AUVMPC_DISC_EULER && s->inner_disc != AUVMPC_DISC_TUSTIN) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (s->current_persistence < 0 || s->current_persistence > 1 || s->current_mean_window < 1 ||
+        s->current_mean_window > AUVMPC_MPC_CURRENT_WINDOW_MAX) {
         return AUVMPC_ERR_SETTING;
     }
     if (s->qp.max_iter < 0 || s->qp.primal_tol < 0 || s->qp.dual_tol < 0 || s->qp.pivot_tol < 0) {
@@ -307,6 +313,8 @@ auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehic
     ctl->vehicle = *vehicle;
     auvmpc_mpc_zero(ctl->nu_prev, N);
     auvmpc_mpc_zero(ctl->tau_prev, N);
+    auvmpc_mpc_zero(ctl->current_mean, 3);
+    ctl->n_current = 0;
     ctl->n_warm_outer = 0;
     ctl->n_warm_inner = 0;
     auvmpc_mpc_build_cache(ctl);
@@ -331,6 +339,9 @@ auvmpc_err_t auvmpc_controller_set_settings(auvmpc_controller_t *ctl, const auvm
     /* The QP structure may have changed: old active sets mean nothing. */
     ctl->n_warm_outer = 0;
     ctl->n_warm_inner = 0;
+    if (ctl->n_current > settings->current_mean_window) {
+        ctl->n_current = settings->current_mean_window; /* the mean so far carries on */
+    }
     auvmpc_mpc_build_cache(ctl);
     return AUVMPC_OK;
 }
@@ -358,6 +369,8 @@ auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real
     } else {
         auvmpc_mpc_zero(ctl->tau_prev, N);
     }
+    auvmpc_mpc_zero(ctl->current_mean, 3);
+    ctl->n_current = 0;
     ctl->n_warm_outer = 0;
     ctl->n_warm_inner = 0;
     return AUVMPC_OK;
@@ -622,6 +635,26 @@ static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t 
     }
 }
 
+/* The running mean of the told currents with this sample's in: what
+ * ctl->current_mean and ctl->n_current become when the step is committed.
+ * The first sample of a window sets the mean to that current exactly. */
+static void auvmpc_mpc_current_mean_next(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                         auvmpc_real_t mean[3], int *n)
+{
+    int d;
+    auvmpc_mpc_copy(mean, ctl->current_mean, 3);
+    *n = ctl->n_current;
+    if (!in->current_known) {
+        return;
+    }
+    if (*n < ctl->settings.current_mean_window) {
+        *n += 1;
+    }
+    for (d = 0; d < 3; ++d) {
+        mean[d] = *n == 1 ? in->current_ned[d] : mean[d] + (in->current_ned[d] - mean[d]) / (auvmpc_real_t)*n;
+    }
+}
+
 /*
  * Inner prediction, step i = 0..np-1 (docs/mpc.md):
  *   nu_r(k+i+1) = A_i nu_r(k+i) + B_i (tau(k-1) + sum_{j <= min(i,nc-1)} dtau_j - g_i)
@@ -633,12 +666,18 @@ static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t 
  */
 static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
-                                   auvmpc_qp_problem_t *prob, auvmpc_real_t *cost_const)
+                                   const auvmpc_real_t current_mean[3], auvmpc_qp_problem_t *prob,
+                                   auvmpc_real_t *cost_const)
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
     const int np_outer = ctl->settings.outer.np;
     const int nc_outer = ctl->settings.outer.nc;
     const bool ltv = ls->mode == AUVMPC_PRED_LTV;
+    const auvmpc_real_t rho = ctl->settings.current_persistence;
+    const bool forecast = ltv && in->current_known && rho < 1;
+    auvmpc_real_t dev_ned[3];
+    auvmpc_real_t dev[N];
+    auvmpc_real_t decay = 1; /* rho^j */
     const int nz = N * ls->nc;
     auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
     auvmpc_real_t mtail[2 * N * N];
@@ -664,6 +703,9 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         mtail[d * 2 * N + d] = 1;
     }
     auvmpc_mpc_current_at(in, in->eta, nu_c);
+    for (d = 0; d < 3; ++d) {
+        dev_ned[d] = forecast ? in->current_ned[d] - current_mean[d] : 0;
+    }
     for (d = 0; d < N; ++d) {
         nu_r0[d] = in->nu[d] - nu_c[d];
         target[d] = nu_cmd[d] - nu_c[d]; /* paper: nu_d - nu_c held over the horizon */
@@ -733,7 +775,22 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
              * reference attitude of k+i+1. */
             const int row = i < nc_outer ? i : nc_outer - 1;
             const auvmpc_real_t *plan = nu_plan != NULL ? nu_plan + row * N : nu_cmd;
-            auvmpc_mpc_current_at(in, auvmpc_mpc_ref_row(in, np_outer, i + 1), nu_c);
+            const auvmpc_real_t *row_eta = auvmpc_mpc_ref_row(in, np_outer, i + 1);
+            auvmpc_mpc_current_at(in, row_eta, nu_c);
+            if (forecast) {
+                /* Current of step i+1: mean + rho^(i+1) dev, i.e. nu_c less
+                 * w dev with w = 1 - rho^(i+1). The ground velocity is
+                 * continuous, so nu_r jumps by the forecast's change. */
+                const auvmpc_real_t w_prev = 1 - decay;
+                auvmpc_real_t w;
+                decay *= rho;
+                w = 1 - decay;
+                auvmpc_model_current_body(row_eta, dev_ned, dev);
+                for (d = 0; d < N; ++d) {
+                    nu_c[d] -= w * dev[d];
+                    phi[d] += (w - w_prev) * dev[d];
+                }
+            }
             for (d = 0; d < N; ++d) {
                 target[d] = plan[d] - nu_c[d];
             }
@@ -793,7 +850,12 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
         (nu_plan != NULL && !auvmpc_mpc_all_finite(nu_plan, N * ctl->settings.outer.nc))) {
         return AUVMPC_ERR_NONFINITE;
     }
-    auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, prob, &cost_const);
+    {
+        auvmpc_real_t mean[3];
+        int n_mean;
+        auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
+        auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, mean, prob, &cost_const);
+    }
     return AUVMPC_OK;
 }
 
@@ -881,9 +943,14 @@ static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t 
 static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
 {
     auvmpc_real_t cost_const;
-    auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, &ctl->qp_prob, &cost_const);
+    auvmpc_real_t mean[3];
+    int n_mean;
+    auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
+    auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, mean, &ctl->qp_prob, &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
                           &ctl->n_warm_inner, res->tau, NULL, &res->inner);
+    auvmpc_mpc_copy(ctl->current_mean, mean, 3);
+    ctl->n_current = n_mean;
 }
 
 auvmpc_err_t auvmpc_controller_step(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *out)

@@ -125,6 +125,28 @@ def check_horizons(settings: Mapping[str, Any] | None, precision: str = "double"
                 )
 
 
+def check_current_forecast(settings: Mapping[str, Any] | None) -> None:
+    """Raise ConfigError naming ``current_persistence`` or ``current_mean_window`` when out of range.
+
+    Only numbers are checked here (anything else is left to the binding)."""
+    s = settings or {}
+    rho = s.get("current_persistence")
+    if isinstance(rho, (int, float)) and not isinstance(rho, bool) and not 0.0 <= rho <= 1.0:
+        raise ConfigError(
+            f"current_persistence = {rho!r}: expected a number in [0, 1] (the correlation of the told "
+            "current's deviation one sample apart; 1 holds it, \"auto\" takes it from the scenario)"
+        )
+    win = s.get("current_mean_window")
+    if isinstance(win, int) and not isinstance(win, bool) and not 1 <= win <= CURRENT_WINDOW_MAX:
+        raise ConfigError(
+            f"current_mean_window = {win!r}: expected an integer in 1..{CURRENT_WINDOW_MAX} "
+            "(AUVMPC_MPC_CURRENT_WINDOW_MAX; samples in the running mean of the told current)"
+        )
+
+
+CURRENT_WINDOW_MAX = 100000  # AUVMPC_MPC_CURRENT_WINDOW_MAX (mpc.h); test_mpc checks they agree
+
+
 def native_controller(precision: str, settings: Mapping[str, Any] | None, vehicle: Mapping[str, Any] | None):
     """A :class:`auvmpc.native.Controller` (the C library) with settings and vehicle overrides.
 
@@ -132,6 +154,7 @@ def native_controller(precision: str, settings: Mapping[str, Any] | None, vehicl
     from .native import Controller  # built by `make native`
 
     check_horizons(settings, precision)
+    check_current_forecast(settings)
     return Controller(precision=precision, settings=dict(settings or {}), vehicle=dict(vehicle or {}))
 
 

@@ -41,6 +41,25 @@ class DisturbanceSpec:
     gauss_markov: GaussMarkov | None = None
     told: bool = True
 
+    def persistence(self, ts: float) -> float:
+        """Correlation of the current's deviation from its mean one sample ``ts`` apart.
+
+        What a controller told the current should assume for its forecast
+        (``current_persistence``): 0 for the paper's draw per sample, exp(-ts/T)
+        for a Gauss-Markov current, their variance-weighted mix for both, 1 when
+        nothing varies (a constant current: the forecast is the current itself).
+        """
+        if not (ts > 0):
+            raise ValueError(f"persistence: ts must be > 0, got {ts!r}")
+        var_r = 2.0 * self.random_sigma**2
+        gm = self.gauss_markov
+        var_g = 3.0 * gm.sigma**2 if gm is not None else 0.0
+        if var_r + var_g == 0.0:
+            return 1.0
+        c_r = max(0.0, 1.0 - ts / self.random_hold)
+        c_g = math.exp(-ts / gm.time_constant) if gm is not None else 0.0
+        return (var_r * c_r + var_g * c_g) / (var_r + var_g)
+
     def realize(self, n_steps: int, dt: float, seed: int) -> CurrentSeries:
         """Draw the current at every plant step 0..n_steps-1 (held over each step)."""
         if n_steps < 1 or not (dt > 0):

@@ -49,7 +49,15 @@ class RunResult:
 def controller_config(scn: Scenario, name: str, mode: str | None) -> dict[str, Any]:
     """The settings a controller gets: host tuning, then the scenario's table, then --mode."""
     if name in ("dlmpc", "mpc"):
-        return tuning.settings_for(mode, scn.controller_settings[name])
+        cfg = tuning.settings_for(mode, scn.controller_settings[name])
+        if cfg.get("current_persistence") == tuning.AUTO:
+            from .native import Controller
+
+            ts = cfg.get("ts")
+            if not (isinstance(ts, (int, float)) and math.isfinite(ts) and ts > 0):
+                ts = Controller.default_settings("double")["ts"]  # a bad ts is reported by the build
+            cfg["current_persistence"] = scn.disturbance.persistence(float(ts))
+        return cfg
     return dict(scn.controller_settings.get(name, {}))
 
 

@@ -2,7 +2,7 @@
 scenario overrides them. docs/results.md explains the choice.
 
 Ts, horizons and constraints are the paper's (the C library's defaults) in
-both presets; only the weights and the prediction mode differ.
+both presets; the weights, the prediction mode, the inner discretisation and the current forecast differ.
 
 * ``paper``: the paper's prediction (J frozen at the measurement in the outer
   loop, C and D frozen in the inner loop) and the paper's outer weights taken
@@ -14,22 +14,19 @@ both presets; only the weights and the prediction mode differ.
   (q = 100 on velocities, 1000 on rates; r = 1e-4 on forces, 1e-3 on moments).
 * ``ltv``: the linear time-varying prediction with weights tuned on the full
   nonlinear plant: position weight 30, angle weight 10, increment weight 3 on
-  linear and 1 on angular velocities (outer); 150 on the linear and 200 on the
-  angular velocity errors (inner). Outer: what matters is the ratio of position
-  to increment weight (q/r = 10): 100 tracks better without disturbance and
-  with an unknown current; 3 (r = 10) rejects the random disturbance 3 %
-  better but raises the error under an unknown current by a fifth and weakens
-  the conventional-MPC baseline, which shares these outer weights. Inner:
-  with 1000 on every velocity (the earlier preset) the inner loop chases every
-  velocity error at once and its 50 N per sample increment bound binds in 14 %
-  (surge) and 19 % (sway) of the samples under the random disturbance; with
-  150 in 11 % and 17 %, and the mean error (told, seeds 1-10) drops from
-  0.0162 to 0.0155 m, for a larger offset under an unknown current (0.054
-  against 0.045 m). The trapezoidal inner discretisation (``inner_disc = 1``)
-  would reject the random disturbance better still (0.0139 m over seeds 1-10,
-  with inner q 200 / 50 and outer r 5) but has no firmware parameter, so a
-  preset using it could not run through HIL;
-  docs/results.md lists what was tried.
+  linear and 1 on angular velocities (outer); 600 on the linear and 200 on the
+  angular velocity errors (inner); the trapezoidal inner model
+  (``inner_disc = 1``); and a forecast of the told current over the inner
+  horizon: ``current_persistence = "auto"`` is resolved by
+  ``sil.controller_config`` from the scenario's disturbance model (0 for the
+  paper's draw per sample, exp(-Ts/T) for a Gauss-Markov current, 1 for a
+  constant one, where the forecast changes nothing), decaying to the running
+  mean of the last 600 told currents. Outer: what matters is the ratio of
+  position to increment weight (q/r = 10). Inner: with the current held over
+  the horizon, stiff inner weights made the 50 N per sample increment bound
+  bind more under the random disturbance and 150 was best; with the forecast
+  600 is (paper-random, told, seeds 1-10: 0.0155 m with the old preset, 0.0111 m
+  with this one). docs/results.md lists what was tried.
 """
 
 from __future__ import annotations
@@ -39,6 +36,7 @@ from collections.abc import Mapping
 from typing import Any
 
 _ONES = [1.0] * 5
+AUTO = "auto"  # current_persistence: taken from the scenario's disturbance model (sil.controller_config)
 
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {
@@ -47,7 +45,10 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
     "ltv": {
         "outer": {"mode": "ltv", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [3.0, 3.0, 3.0, 1.0, 1.0]},
-        "inner": {"mode": "ltv", "q": [150.0, 150.0, 150.0, 200.0, 200.0]},
+        "inner": {"mode": "ltv", "q": [600.0, 600.0, 600.0, 200.0, 200.0]},
+        "inner_disc": 1,
+        "current_persistence": AUTO,
+        "current_mean_window": 600,
     },
 }
 DEFAULT_MODE = "ltv"

@@ -154,6 +154,16 @@ static void test_settings_errors(void **state)
     assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
     s = s0; s.qp.max_iter = -1;
     assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.current_persistence = (auvmpc_real_t)1.5;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.current_persistence = (auvmpc_real_t)NAN;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_NONFINITE);
+    s = s0; s.current_mean_window = 0;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.current_mean_window = AUVMPC_MPC_CURRENT_WINDOW_MAX + 1;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.current_persistence = 0; s.current_mean_window = AUVMPC_MPC_CURRENT_WINDOW_MAX;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_OK);
     /* Absent bounds (+-AUVMPC_QP_INF) are accepted. */
     s = s0; s.outer.u_max[1] = AUVMPC_QP_INF; s.outer.u_min[1] = -AUVMPC_QP_INF;
     assert_int_equal(auvmpc_settings_check(&s), AUVMPC_OK);

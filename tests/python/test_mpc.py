@@ -315,6 +315,123 @@ def test_inner_condensing_matches_simulation(mode, vc, disc):
             np.testing.assert_allclose(got, want, atol=1e-10)
 
 
+def running_mean(currents, window):
+    """The C library's running mean of the told currents (first sample exact)."""
+    mean, n = np.zeros(3), 0
+    for c in currents:
+        n = min(n + 1, window)
+        mean = np.array(c, float) if n == 1 else mean + (np.asarray(c, float) - mean) / n
+    return mean, n
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.4])
+@pytest.mark.parametrize("disc", ["euler", "tustin"])
+def test_inner_condensing_with_current_forecast(rho, disc):
+    """LTV with current_persistence < 1: the current of step j is mean + rho^j (c - mean),
+    the ground velocity is continuous (nu_r jumps by the forecast's change), and the
+    running mean includes this sample's current."""
+    np_, nc, ts, nco, window = 16, 3, 0.5, 4, 3
+    raw = Raw("double", {"ts": ts, "outer": {"nc": nco}, "inner_disc": {"euler": 0, "tustin": 1}[disc],
+                         "current_persistence": rho, "current_mean_window": window,
+                         "inner": {"np": np_, "nc": nc, "mode": "ltv", "n_soft_steps": 0}})
+    rng = np.random.default_rng(7)
+    tau_prev = rng.normal(0, 30, 5) * [1, 1, 1, 0.2, 0.2]
+    raw.reset(np.zeros(5), tau_prev)
+    history = [[0.3, -0.1, 0.0], [-0.2, 0.25, 0.02]]  # told before this sample
+    mean_prev, n_prev = running_mean(history, window)
+    for i in range(3):
+        raw.ctl.current_mean[i] = mean_prev[i]
+    raw.ctl.n_current = n_prev
+    vc = np.array([0.1, 0.35, -0.05])
+    mean, _ = running_mean(history + [vc], window)
+    dev = vc - mean
+    eta = np.array([1.0, 2.0, -1.0, 0.15, 0.7])
+    nu = np.array([0.35, -0.1, 0.05, 0.01, -0.02])
+    ref = spiral(ts * np.arange(1, 41) + 12.0)
+    raw.fill(eta, nu, ref, vc)
+    nu_cmd = np.array([0.3, 0.02, -0.01, 0.0, -0.03])
+    plan = nu_cmd + np.outer(np.arange(nco), [0.02, -0.01, 0.01, 0.001, 0.002])
+    qp = raw.build_inner(nu_cmd, plan)
+    loop = raw.loop("inner")
+    nuc0 = current_body(eta, vc)
+    w = 1.0 - rho ** np.arange(np_ + 1)  # w[j]: how far step j's current has gone to the mean
+    targets = np.array([plan[min(i, nco - 1)] - current_body(ref[i], vc) + w[i + 1] * current_body(ref[i], dev)
+                        for i in range(np_)])
+    lin = np.vstack([nu - nuc0, targets[:-1]])
+    g = np.zeros((np_, 5))
+    g[:, 3] = W_GML * np.sin(np.concatenate([[eta[3]], ref[: np_ - 1, 3]]))
+
+    def predict(d):
+        y = np.zeros((np_, 5))
+        x = nu - nuc0
+        tau = tau_prev.copy()
+        for i in range(np_):
+            if i < nc:
+                tau = tau + d[i]
+            a, b = inner_discrete(lin[i], ts, disc)
+            x = a @ x + b @ (tau - g[i]) + (w[i + 1] - w[i]) * current_body(ref[i], dev)
+            y[i] = x
+        return y
+
+    y0, su = condense(predict, nc, loop["du"])
+    h, f = expected_qp(y0, su, targets, loop)
+    np.testing.assert_allclose(qp["H"], h, rtol=1e-9, atol=1e-9 * np.abs(h).max())
+    np.testing.assert_allclose(qp["f"], f, rtol=1e-9, atol=1e-9 * np.abs(f).max())
+    # The forecast matters: with rho < 1 the QP differs from the held-current one.
+    raw.settings.current_persistence = 1.0
+    assert raw.lib.auvmpc_controller_set_settings(raw.ctl, raw.settings) == 0
+    held = raw.build_inner(nu_cmd, plan)
+    assert np.abs(held["f"] - qp["f"]).max() > 1e-3 * np.abs(qp["f"]).max()
+
+
+def test_running_mean_of_the_told_current_and_its_reset():
+    raw = Raw("double", {"current_persistence": 0.0, "current_mean_window": 4})
+    ref = spiral(0.5 * np.arange(1, 41))
+    out = raw.ffi.new("auvmpc_output_t *")
+    told = [[0.1, 0.0, 0.0], [0.3, -0.2, 0.0], [-0.1, 0.1, 0.05], [0.0, 0.4, 0.0], [0.2, 0.2, -0.1], [0.5, 0.0, 0.0]]
+    for k, c in enumerate(told):
+        raw.fill([0, 5, 0, 0, 0], [0.1, 0, 0, 0, 0], ref, c)
+        assert raw.lib.auvmpc_controller_step(raw.ctl, raw.inp, out) == 0
+        if k == 2:  # not told: the mean stays
+            raw.fill([0, 5, 0, 0, 0], [0.1, 0, 0, 0, 0], ref, None)
+            assert raw.lib.auvmpc_controller_step(raw.ctl, raw.inp, out) == 0
+        mean, n = running_mean(told[: k + 1], 4)
+        assert raw.ctl.n_current == n
+        np.testing.assert_allclose([raw.ctl.current_mean[i] for i in range(3)], mean, rtol=0, atol=1e-15)
+    assert raw.lib.auvmpc_controller_reset(raw.ctl, raw.ffi.NULL, raw.ffi.NULL) == 0
+    assert raw.ctl.n_current == 0 and [raw.ctl.current_mean[i] for i in range(3)] == [0.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_a_constant_current_forecasts_itself(precision):
+    """A constant told current is its own running mean, so any persistence gives the
+    held-current controller bit for bit."""
+    ref = spiral(0.5 * np.arange(1, 41))
+    taus = []
+    for rho in (1.0, 0.0, 0.6):
+        raw = Raw(precision, {"current_persistence": rho, "current_mean_window": 50})
+        out = raw.ffi.new("auvmpc_output_t *")
+        seq = []
+        for k in range(6):
+            raw.fill([0.1 * k, 5, 0, 0, 0.01 * k], [0.1, 0.02 * k, 0, 0, 0], ref, [0.15, 0.15, 0.0])
+            assert raw.lib.auvmpc_controller_step(raw.ctl, raw.inp, out) == 0
+            seq.append([out.tau[i] for i in range(5)])
+        taus.append(seq)
+    assert taus[0] == taus[1] == taus[2]
+
+
+@pytest.mark.parametrize("field,value", [("current_persistence", -0.01), ("current_persistence", 1.01),
+                                         ("current_persistence", float("nan")), ("current_mean_window", 0),
+                                         ("current_mean_window", 100001)])
+def test_current_forecast_settings_are_checked(field, value):
+    ffi, lib = load("double")
+    s = ffi.new("auvmpc_settings_t *")
+    lib.auvmpc_settings_default(s)
+    setattr(s, field, value)
+    want = lib.AUVMPC_ERR_NONFINITE if value != value else lib.AUVMPC_ERR_SETTING
+    assert lib.auvmpc_settings_check(s) == want
+
+
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_hessians_symmetric_positive_definite(precision):
     raw = Raw(precision)

@@ -205,3 +205,84 @@ def test_gauss_markov_statistics():
     x = v[:, 2] - v[:, 2].mean()
     rho = np.dot(x[:-lag], x[lag:]) / np.dot(x, x)
     assert rho == pytest.approx(math.exp(-1), abs=0.1)  # correlation time = time constant
+
+
+def _lag_correlation(v, lag):
+    x = v - v.mean(axis=0)
+    return float((x[:-lag] * x[lag:]).sum() / (x * x).sum())
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [
+        DisturbanceSpec(random_sigma=0.2, random_hold=0.5),
+        DisturbanceSpec(random_sigma=0.2, random_hold=1.5),
+        DisturbanceSpec(gauss_markov=GaussMarkov(time_constant=3.0, sigma=0.1)),
+        DisturbanceSpec(random_sigma=0.1, random_hold=0.5, gauss_markov=GaussMarkov(time_constant=4.0, sigma=0.1)),
+    ],
+)
+def test_persistence_is_the_correlation_one_sample_apart(spec):
+    """What the controller's forecast assumes is what the drawn current does, sample to sample."""
+    ts, dt = 0.5, 0.05
+    v = spec.realize(400000, dt, seed=2).values[:: round(ts / dt)]  # the current at the sample instants
+    axes = [0, 1, 2] if spec.gauss_markov is not None else [0, 1]
+    assert _lag_correlation(v[:, axes], 1) == pytest.approx(spec.persistence(ts), abs=0.02)
+
+
+def test_persistence_edge_cases():
+    assert DisturbanceSpec(current_ned=(0.15, 0.15, 0.0)).persistence(0.5) == 1.0  # nothing varies
+    assert DisturbanceSpec(random_sigma=0.2, random_hold=0.5).persistence(0.5) == 0.0
+    assert DisturbanceSpec(random_sigma=0.2, random_hold=0.5).persistence(1.0) == 0.0
+    gm = DisturbanceSpec(gauss_markov=GaussMarkov(time_constant=60.0, sigma=0.05))
+    assert gm.persistence(0.5) == pytest.approx(math.exp(-0.5 / 60.0), rel=1e-12)
+    with pytest.raises(ValueError, match="ts must be > 0"):
+        gm.persistence(0.0)
+
+
+def test_auto_persistence_comes_from_the_scenario(tmp_path):
+    pytest.importorskip("auvmpc.native")
+    from auvmpc import sil
+
+    assert sil.controller_config(scenarios.load("paper-random"), "dlmpc", None)["current_persistence"] == 0.0
+    assert sil.controller_config(scenarios.load("paper-current"), "dlmpc", None)["current_persistence"] == 1.0
+    gm = scenarios.load(_write(tmp_path, GOOD + "[disturbance.gauss_markov]\ntime_constant = 10.0\nsigma = 0.1\n"))
+    assert sil.controller_config(gm, "dlmpc", None)["current_persistence"] == pytest.approx(math.exp(-0.05))
+    # a scenario's own number wins, and the C controller gets it
+    own = scenarios.load(_write(tmp_path, GOOD + "[controller.dlmpc]\ncurrent_persistence = 0.25\n"))
+    ctl, cfg = sil.build_controller(own, "dlmpc")
+    assert cfg["current_persistence"] == 0.25 and ctl.ctl.settings["current_persistence"] == 0.25
+    # the paper preset holds the current, as the paper does
+    assert "current_persistence" not in sil.controller_config(scenarios.load("paper-random"), "dlmpc", "paper")
+
+
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        ("current_persistence = 1.5", r"current_persistence = 1\.5: expected a number in \[0, 1\]"),
+        ("current_persistence = -0.1", r"current_persistence = -0\.1: expected a number in \[0, 1\]"),
+        ("current_persistence = 'often'", r"current_persistence: expected a number, got 'often'"),
+        ("current_mean_window = 0", r"current_mean_window = 0: expected an integer in 1\.\.100000"),
+        ("current_mean_window = 100001", r"current_mean_window = 100001: expected an integer in 1\.\.100000"),
+    ],
+)
+def test_current_forecast_errors_name_the_key(tmp_path, text, match):
+    pytest.importorskip("auvmpc.native")
+    from auvmpc import sil
+
+    s = scenarios.load(_write(tmp_path, GOOD + f"[controller.dlmpc]\n{text}\n"))
+    with pytest.raises(ScenarioError, match=r"s\.toml: \[controller\.dlmpc\] " + match):
+        sil.build_controller(s, "dlmpc")
+
+
+def test_current_window_maximum_agrees_with_the_library():
+    pytest.importorskip("auvmpc.native")
+    from auvmpc.controllers import CURRENT_WINDOW_MAX
+    from auvmpc.native import load
+
+    ffi, lib = load("double")
+    s = ffi.new("auvmpc_settings_t *")
+    lib.auvmpc_settings_default(s)
+    s.current_mean_window = CURRENT_WINDOW_MAX
+    assert lib.auvmpc_settings_check(s) == 0
+    s.current_mean_window = CURRENT_WINDOW_MAX + 1
+    assert lib.auvmpc_settings_check(s) == lib.AUVMPC_ERR_SETTING

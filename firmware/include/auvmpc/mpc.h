@@ -32,6 +32,9 @@
 #include "auvmpc/model.h"
 #include "auvmpc/qp.h"
 
+/** Largest auvmpc_settings_t.current_mean_window, samples. */
+#define AUVMPC_MPC_CURRENT_WINDOW_MAX 100000
+
 /** How the prediction model varies over the horizon. */
 typedef enum {
     AUVMPC_PRED_PAPER = 0, /**< freeze J (outer) and C, D (inner) at the measurement, as the paper does */
@@ -75,6 +78,15 @@ typedef struct {
     auvmpc_loop_settings_t inner;  /**< dynamic loop: output nu_r, input tau */
     bool use_restoring;            /**< inner prediction includes g(eta) as a known term */
     auvmpc_disc_t inner_disc;      /**< discretisation of the inner model */
+    /** Forecast of a told current over the inner horizon (LTV mode): the
+     *  current of prediction step j is mean + rho^j (current - mean), with
+     *  rho this persistence in [0, 1] and mean the running mean of the told
+     *  currents (current_mean_window). 1: the told current is held over the
+     *  horizon (the paper's assumption). docs/mpc.md, "Current forecast". */
+    auvmpc_real_t current_persistence;
+    /** Samples in the running mean the forecast decays to,
+     *  1..AUVMPC_MPC_CURRENT_WINDOW_MAX (1: the latest current, i.e. hold). */
+    int current_mean_window;
     bool warm_start;               /**< start each QP from the previous active set */
     auvmpc_qp_settings_t qp;       /**< QP solver settings (both loops) */
 } auvmpc_settings_t;
@@ -140,6 +152,8 @@ typedef struct {
     auvmpc_vehicle_t vehicle;
     auvmpc_real_t nu_prev[AUVMPC_NDOF];   /**< nu(k-1): last velocity command */
     auvmpc_real_t tau_prev[AUVMPC_NDOF];  /**< tau(k-1): last force command */
+    auvmpc_real_t current_mean[3];        /**< running mean of the told currents, NED, m/s */
+    int n_current;                        /**< told currents in the mean, 0..current_mean_window */
     int16_t warm_outer[AUVMPC_QP_ACTIVE_MAX];
     int n_warm_outer;
     int16_t warm_inner[AUVMPC_QP_ACTIVE_MAX];
