@@ -499,52 +499,35 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
 
 /* ------------------------------------------------------------ inner loop */
 
-/* Solve P X = R in place for the 5 x 5 matrix P (destroyed) and the 5 x ncol
- * matrix R (row-major, leading dimension ncol), Gaussian elimination with
- * partial pivoting. P = I + Ts/2 M^-1 (C + D) is always nonsingular: M^-1/2 P
- * M^1/2 has the positive definite symmetric part I + Ts/2 M^-1/2 D M^-1/2. */
-static void auvmpc_mpc_solve5(auvmpc_real_t p[N * N], auvmpc_real_t *rhs, int ncol)
+/* P <- P^-1 in place for the 5 x 5 matrix P = I + Ts/2 M^-1 (C + D), by
+ * Gauss-Jordan elimination without pivoting (n^3 multiply-adds; zero
+ * multipliers, most of them with C's couplings, are skipped). No pivoting is
+ * needed: M^1/2 P M^-1/2 = I + Ts/2 M^-1/2 (C + D) M^-1/2 has the symmetric
+ * part I + Ts/2 M^-1/2 D M^-1/2 >= I (C is skew-symmetric, D >= 0), so every
+ * pivot of the elimination is at least 1 (the diagonal similarity does not
+ * change the pivots). */
+static void auvmpc_mpc_invert5(auvmpc_real_t p[N * N])
 {
     int col;
-    int r;
-    int k;
     for (col = 0; col < N; ++col) {
-        int piv = col;
-        for (r = col + 1; r < N; ++r) {
-            if (AUVMPC_FABSR(p[r * N + col]) > AUVMPC_FABSR(p[piv * N + col])) {
-                piv = r;
-            }
-        }
-        if (piv != col) {
-            for (k = 0; k < N; ++k) {
-                const auvmpc_real_t t = p[col * N + k];
-                p[col * N + k] = p[piv * N + k];
-                p[piv * N + k] = t;
-            }
-            for (k = 0; k < ncol; ++k) {
-                const auvmpc_real_t t = rhs[col * ncol + k];
-                rhs[col * ncol + k] = rhs[piv * ncol + k];
-                rhs[piv * ncol + k] = t;
-            }
+        auvmpc_real_t *pc = p + col * N;
+        const auvmpc_real_t inv = 1 / pc[col];
+        int r;
+        int k;
+        pc[col] = 1;
+        for (k = 0; k < N; ++k) {
+            pc[k] *= inv;
         }
         for (r = 0; r < N; ++r) {
-            auvmpc_real_t factor;
-            if (r == col || p[r * N + col] == 0) {
+            auvmpc_real_t *pr = p + r * N;
+            const auvmpc_real_t factor = pr[col];
+            if (r == col || factor == 0) {
                 continue;
             }
-            factor = p[r * N + col] / p[col * N + col];
-            for (k = col; k < N; ++k) {
-                p[r * N + k] -= factor * p[col * N + k];
+            pr[col] = 0;
+            for (k = 0; k < N; ++k) {
+                pr[k] -= factor * pc[k];
             }
-            for (k = 0; k < ncol; ++k) {
-                rhs[r * ncol + k] -= factor * rhs[col * ncol + k];
-            }
-        }
-    }
-    for (r = 0; r < N; ++r) {
-        const auvmpc_real_t inv = 1 / p[r * N + r];
-        for (k = 0; k < ncol; ++k) {
-            rhs[r * ncol + k] *= inv;
         }
     }
 }
@@ -565,33 +548,37 @@ static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_
     int k;
     auvmpc_model_c(&ctl->vehicle, v, c);
     auvmpc_model_d(&ctl->vehicle, v, dmp);
+    if (!tustin) {
+        for (r = 0; r < N; ++r) {
+            const auvmpc_real_t hm = h * ctl->cache.minv[r];
+            for (k = 0; k < N; ++k) {
+                a[r * N + k] = -hm * (c[r * N + k] + dmp[r * N + k]);
+                bm[r * N + k] = 0;
+            }
+            a[r * N + r] += 1;
+            bm[r * N + r] = ts * ctl->cache.minv[r];
+        }
+        return;
+    }
+    /* X = (I + Ts/2 K)^-1; then A = X (I - Ts/2 K) = 2 X - I and
+     * B = X Ts M^-1 (a column scaling): one inverse. */
     for (r = 0; r < N; ++r) {
         const auvmpc_real_t hm = h * ctl->cache.minv[r];
         for (k = 0; k < N; ++k) {
-            const auvmpc_real_t hk = hm * (c[r * N + k] + dmp[r * N + k]);
-            a[r * N + k] = -hk;
-            bm[r * N + k] = 0;
-            c[r * N + k] = hk; /* reused: I + Ts/2 K */
+            c[r * N + k] = hm * (c[r * N + k] + dmp[r * N + k]);
         }
-        a[r * N + r] += 1;
-        bm[r * N + r] = ts * ctl->cache.minv[r];
         c[r * N + r] += 1;
     }
-    if (tustin) {
-        auvmpc_real_t rhs[N * 2 * N];
-        for (r = 0; r < N; ++r) {
-            for (k = 0; k < N; ++k) {
-                rhs[r * 2 * N + k] = a[r * N + k];
-                rhs[r * 2 * N + N + k] = bm[r * N + k];
-            }
+    auvmpc_mpc_invert5(c);
+    for (k = 0; k < N; ++k) {
+        dmp[k] = ts * ctl->cache.minv[k]; /* reused: the diagonal of Ts M^-1 */
+    }
+    for (r = 0; r < N; ++r) {
+        for (k = 0; k < N; ++k) {
+            a[r * N + k] = 2 * c[r * N + k];
+            bm[r * N + k] = c[r * N + k] * dmp[k];
         }
-        auvmpc_mpc_solve5(c, rhs, 2 * N);
-        for (r = 0; r < N; ++r) {
-            for (k = 0; k < N; ++k) {
-                a[r * N + k] = rhs[r * 2 * N + k];
-                bm[r * N + k] = rhs[r * 2 * N + N + k];
-            }
-        }
+        a[r * N + r] -= 1;
     }
 }
 
