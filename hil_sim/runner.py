@@ -126,6 +126,8 @@ def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[
         else int(settings["inner_disc"])
     p["MPC_CUR_RHO"] = settings["current_persistence"]
     p["MPC_CUR_WIN"] = settings["current_mean_window"]
+    p["MPC_CEST_K"] = settings["current_estimate_gain"]
+    p["MPC_CEST_MAX"] = settings["current_estimate_max"]
     for loop, pfx, axes in (("outer", "MPC_O_", _OUTER_AX), ("inner", "MPC_I_", _INNER_AX)):
         s = settings[loop]
         p[pfx + "PRED"] = _MODE[s["mode"]] if isinstance(s["mode"], str) else int(s["mode"])

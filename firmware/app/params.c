@@ -48,6 +48,9 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
            "Told current: persistence per sample of its deviation from the running mean over the inner horizon (1: held)"),
     P_INT("MPC_CUR_WIN", current_mean_window, 1.0f, (float)AUVMPC_MPC_CURRENT_WINDOW_MAX,
           "Told current: samples in its running mean (1: the latest)"),
+    P_REAL("MPC_CEST_K", current_estimate_gain, 0.0f, 1.0f, "",
+           "Untold current: estimate gain per step (0: off, the current is taken as zero)"),
+    P_REAL("MPC_CEST_MAX", current_estimate_max, 0.001f, 10.0f, "m/s", "Untold current: bound on each NED component of the estimate"),
     /* Outer (kinematic) loop: output eta, input nu */
     P_INT("MPC_O_NP", outer.np, 1.0f, (float)AUVMPC_NP_MAX, "Outer prediction horizon Np"),
     P_INT("MPC_O_NC", outer.nc, 1.0f, (float)AUVMPC_NC_MAX, "Outer control horizon Nc (<= Np)"),

@@ -18,6 +18,7 @@
 /* Largest sample period accepted (s): beyond it the explicit Euler models
  * of both loops are meaningless for this vehicle. */
 #define AUVMPC_MPC_TS_MAX AUVMPC_R(10.0)
+#define AUVMPC_MPC_CURRENT_EST_MAX AUVMPC_R(10.0) /* m/s: the largest current_estimate_max */
 
 /* Soft steps used by the default settings (the firmware build's maximum). */
 #define AUVMPC_MPC_DEFAULT_SOFT_STEPS 8
@@ -191,6 +192,8 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
     s->inner_disc = AUVMPC_DISC_EULER;
     s->current_persistence = 1;
     s->current_mean_window = 1;
+    s->current_estimate_gain = 0;
+    s->current_estimate_max = 1;
     s->warm_start = true;
     s->qp = auvmpc_qp_settings_default();
 }
@@ -252,7 +255,8 @@ auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
         return AUVMPC_ERR_NULL;
     }
     if (!AUVMPC_ISFINITE(s->ts) || !AUVMPC_ISFINITE(s->qp.primal_tol) || !AUVMPC_ISFINITE(s->qp.dual_tol) ||
-        !AUVMPC_ISFINITE(s->qp.pivot_tol) || !AUVMPC_ISFINITE(s->current_persistence)) {
+        !AUVMPC_ISFINITE(s->qp.pivot_tol) || !AUVMPC_ISFINITE(s->current_persistence) ||
+        !AUVMPC_ISFINITE(s->current_estimate_gain) || !AUVMPC_ISFINITE(s->current_estimate_max)) {
         return AUVMPC_ERR_NONFINITE;
     }
     err = auvmpc_mpc_loop_check(&s->outer);
@@ -271,6 +275,10 @@ auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
     }
     if (s->current_persistence < 0 || s->current_persistence > 1 || s->current_mean_window < 1 ||
         s->current_mean_window > AUVMPC_MPC_CURRENT_WINDOW_MAX) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (s->current_estimate_gain < 0 || s->current_estimate_gain > 1 || !(s->current_estimate_max > 0) ||
+        s->current_estimate_max > AUVMPC_MPC_CURRENT_EST_MAX) {
         return AUVMPC_ERR_SETTING;
     }
     if (s->qp.max_iter < 0 || s->qp.primal_tol < 0 || s->qp.dual_tol < 0 || s->qp.pivot_tol < 0) {
@@ -315,6 +323,8 @@ auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehic
     auvmpc_mpc_zero(ctl->tau_prev, N);
     auvmpc_mpc_zero(ctl->current_mean, 3);
     ctl->n_current = 0;
+    auvmpc_mpc_zero(ctl->current_est, 3);
+    ctl->est_have = false;
     ctl->n_warm_outer = 0;
     ctl->n_warm_inner = 0;
     auvmpc_mpc_build_cache(ctl);
@@ -371,6 +381,8 @@ auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real
     }
     auvmpc_mpc_zero(ctl->current_mean, 3);
     ctl->n_current = 0;
+    auvmpc_mpc_zero(ctl->current_est, 3);
+    ctl->est_have = false;
     ctl->n_warm_outer = 0;
     ctl->n_warm_inner = 0;
     return AUVMPC_OK;
@@ -642,6 +654,70 @@ static void auvmpc_mpc_current_mean_next(const auvmpc_controller_t *ctl, const a
     }
 }
 
+/* What the inner build hands back for the current estimate of the next step:
+ * the free response nu_r(k+1) (surge, sway, heave) before any forecast jump,
+ * those rows of B_0, and 1 - A_0,ii. */
+typedef struct {
+    auvmpc_real_t phi[3];
+    auvmpc_real_t b[3 * N];
+    auvmpc_real_t den[3];
+} auvmpc_mpc_pred_t;
+
+/* Body -> NED for a linear velocity: J1(eta) v, the transpose of
+ * auvmpc_model_current_body. */
+static void auvmpc_mpc_body_to_ned(const auvmpc_real_t eta[N], const auvmpc_real_t v[3], auvmpc_real_t ned[3])
+{
+    const auvmpc_real_t st = AUVMPC_SIN(eta[3]);
+    const auvmpc_real_t ct = AUVMPC_COS(eta[3]);
+    const auvmpc_real_t sp = AUVMPC_SIN(eta[4]);
+    const auvmpc_real_t cp = AUVMPC_COS(eta[4]);
+    const auvmpc_real_t level = ct * v[0] + st * v[2];
+    ned[0] = cp * level - sp * v[1];
+    ned[1] = sp * level + cp * v[1];
+    ned[2] = -st * v[0] + ct * v[2];
+}
+
+/* The current this step's inner loop uses, in est (NED), and whether it is
+ * an estimate (true) rather than the told current or none. Told: the told
+ * current (which the estimate then carries on from). Not told, gain > 0:
+ * the last estimate moved by gain times the current that explains the
+ * measured surge, sway and heave's departure from last step's one-step
+ * prediction, e = nu - nu_r,pred - J1' c_est ~ (I - A_0) J1' (c - c_est),
+ * axis by axis (A_0's linear block is diagonal with Euler, nearly so with
+ * Tustin), each component bounded by current_estimate_max. */
+static bool auvmpc_mpc_current_estimate_next(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                             auvmpc_real_t est[3])
+{
+    const auvmpc_real_t gain = ctl->settings.current_estimate_gain;
+    const auvmpc_real_t cap = ctl->settings.current_estimate_max;
+    auvmpc_real_t nuc[N];
+    auvmpc_real_t delta[3];
+    auvmpc_real_t step[3];
+    int d;
+    if (in->current_known) {
+        auvmpc_mpc_copy(est, in->current_ned, 3);
+        return false;
+    }
+    if (!(gain > 0)) {
+        auvmpc_mpc_zero(est, 3); /* what the inner loop then assumes */
+        return false;
+    }
+    auvmpc_mpc_copy(est, ctl->current_est, 3);
+    if (!ctl->est_have) {
+        return true;
+    }
+    auvmpc_model_current_body(in->eta, est, nuc);
+    for (d = 0; d < 3; ++d) {
+        const auvmpc_real_t den = ctl->est_den[d];
+        delta[d] = den > AUVMPC_EPS ? (in->nu[d] - ctl->est_pred[d] - nuc[d]) / den : 0;
+    }
+    auvmpc_mpc_body_to_ned(in->eta, delta, step);
+    for (d = 0; d < 3; ++d) {
+        est[d] = auvmpc_mpc_clamp(est[d] + gain * step[d], -cap, cap);
+    }
+    return true;
+}
+
 /*
  * Inner prediction, step i = 0..np-1 (docs/mpc.md):
  *   nu_r(k+i+1) = A_i nu_r(k+i) + B_i (tau(k-1) + sum_{j <= min(i,nc-1)} dtau_j - g_i)
@@ -653,15 +729,15 @@ static void auvmpc_mpc_current_mean_next(const auvmpc_controller_t *ctl, const a
  */
 static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
-                                   const auvmpc_real_t current_mean[3], auvmpc_qp_problem_t *prob,
-                                   auvmpc_real_t *cost_const)
+                                   const auvmpc_real_t current_mean[3], bool allow_forecast,
+                                   auvmpc_mpc_pred_t *pred, auvmpc_qp_problem_t *prob, auvmpc_real_t *cost_const)
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
     const int np_outer = ctl->settings.outer.np;
     const int nc_outer = ctl->settings.outer.nc;
     const bool ltv = ls->mode == AUVMPC_PRED_LTV;
     const auvmpc_real_t rho = ctl->settings.current_persistence;
-    const bool forecast = ltv && in->current_known && rho < 1;
+    const bool forecast = allow_forecast && ltv && in->current_known && rho < 1;
     auvmpc_real_t dev_ned[3];
     auvmpc_real_t dev[N];
     auvmpc_real_t decay = 1; /* rho^j */
@@ -729,6 +805,13 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
             tmp[d] = forcing + ad[0] * phi[0] + ad[1] * phi[1] + ad[2] * phi[2] + ad[3] * phi[3] + ad[4] * phi[4];
         }
         auvmpc_mpc_copy(phi, tmp, N);
+        if (i == 0 && pred != NULL) {
+            for (d = 0; d < 3; ++d) {
+                pred->phi[d] = phi[d];
+                pred->den[d] = 1 - a[d * N + d];
+                auvmpc_mpc_copy(pred->b + d * N, bm + d * N, N);
+            }
+        }
         /* Gamma <- A Gamma + B [diag(s) .. 0] up to output nc; then
          * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
         if (tail) {
@@ -839,9 +922,16 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
     }
     {
         auvmpc_real_t mean[3];
+        auvmpc_real_t est[3];
+        auvmpc_input_t eff = *in;
         int n_mean;
+        const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
         auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
-        auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, mean, prob, &cost_const);
+        if (estimated) {
+            eff.current_known = true;
+            auvmpc_mpc_copy(eff.current_ned, est, 3);
+        }
+        auvmpc_mpc_build_inner(ctl, &eff, nu_cmd, nu_plan, mean, !estimated, NULL, prob, &cost_const);
     }
     return AUVMPC_OK;
 }
@@ -931,13 +1021,36 @@ static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t 
 {
     auvmpc_real_t cost_const;
     auvmpc_real_t mean[3];
+    auvmpc_real_t est[3];
+    auvmpc_mpc_pred_t pred;
+    auvmpc_input_t eff = *in;
     int n_mean;
+    int d;
+    const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
     auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
-    auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, mean, &ctl->qp_prob, &cost_const);
+    if (estimated) {
+        eff.current_known = true;
+        auvmpc_mpc_copy(eff.current_ned, est, 3);
+    }
+    auvmpc_mpc_build_inner(ctl, &eff, res->nu_cmd, ctl->scratch.nu_plan, mean, !estimated, &pred, &ctl->qp_prob,
+                           &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
                           &ctl->n_warm_inner, res->tau, NULL, &res->inner);
     auvmpc_mpc_copy(ctl->current_mean, mean, 3);
     ctl->n_current = n_mean;
+    /* The one-step prediction of nu_r(k+1) under the tau just chosen. */
+    auvmpc_mpc_copy(ctl->current_est, est, 3);
+    for (d = 0; d < 3; ++d) {
+        const auvmpc_real_t *bd = pred.b + d * N;
+        int k;
+        auvmpc_real_t acc = pred.phi[d];
+        for (k = 0; k < N; ++k) {
+            acc += bd[k] * (res->tau[k] - ctl->tau_prev[k]);
+        }
+        ctl->est_pred[d] = acc;
+        ctl->est_den[d] = pred.den[d];
+    }
+    ctl->est_have = true;
 }
 
 auvmpc_err_t auvmpc_controller_step(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *out)
@@ -975,6 +1088,18 @@ auvmpc_err_t auvmpc_controller_step_inner(auvmpc_controller_t *ctl, const auvmpc
     auvmpc_mpc_run_inner(ctl, in, &res);
     auvmpc_mpc_copy(ctl->tau_prev, res.tau, N);
     *out = res;
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_controller_current(const auvmpc_controller_t *ctl, auvmpc_real_t current_ned[3])
+{
+    if (ctl == NULL || current_ned == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (ctl->magic != AUVMPC_MPC_MAGIC) {
+        return AUVMPC_ERR_STATE;
+    }
+    auvmpc_mpc_copy(current_ned, ctl->current_est, 3);
     return AUVMPC_OK;
 }
 

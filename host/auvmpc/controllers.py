@@ -38,6 +38,7 @@ class ControlOutput:
     nu_cmd: np.ndarray | None = None
     outer: Any = None
     inner: Any = None
+    current: np.ndarray | None = None  # dlmpc: the NED current its inner loop used (told or estimated)
 
 
 class ConfigError(ValueError):
@@ -181,7 +182,7 @@ class DoubleLoopMPC:
     def step(self, t: float, eta, nu, traj: Trajectory, current_ned) -> ControlOutput:
         ref = traj.horizon(t, self.ts, self.np, float(eta[4]))
         r = self.ctl.step(eta, nu, ref, current_ned)
-        return ControlOutput(tau=r.tau, nu_cmd=r.nu_cmd, outer=r.outer, inner=r.inner)
+        return ControlOutput(tau=r.tau, nu_cmd=r.nu_cmd, outer=r.outer, inner=r.inner, current=self.ctl.current())
 
 
 class ConventionalMPC:

@@ -148,6 +148,7 @@ def run(
         "t_samples": np.arange(n_samples) * ts,
         "tau_samples": np.zeros((n_samples, NDOF)),
         "nu_cmd_samples": np.zeros((n_samples, NDOF)),
+        "current_used_samples": np.zeros((n_samples, 3)),
         "ts": np.array(ts),
     }
     if thr is not None:
@@ -157,6 +158,7 @@ def run(
     infos: dict[str, list] = {"outer": [], "inner": []}
     solve = np.zeros(n_samples)
     has_cmd = False
+    has_current = False
     ctl.reset()
     tau = np.zeros(NDOF)
     wall0 = time.perf_counter()
@@ -177,6 +179,9 @@ def run(
         if out.nu_cmd is not None:
             has_cmd = True
             log["nu_cmd_samples"][k] = out.nu_cmd
+        if out.current is not None:
+            has_current = True
+            log["current_used_samples"][k] = out.current
         for loop in ("outer", "inner"):
             info = getattr(out, loop)
             if info is not None:
@@ -205,6 +210,8 @@ def run(
     wall = time.perf_counter() - wall0
     if not has_cmd:
         del log["nu_cmd_samples"]
+    if not has_current:
+        del log["current_used_samples"]
     limits = _limits(ctl, precision)
     m = mt.compute(log, scn.metric_start, limits, infos)
     config = {

@@ -26,7 +26,11 @@ both presets; the weights, the prediction mode, the inner discretisation and the
   the horizon, stiff inner weights made the 50 N per sample increment bound
   bind more under the random disturbance and 150 was best; with the forecast
   600 is (paper-random, told, seeds 1-10: 0.0155 m with the old preset, 0.0111 m
-  with this one). docs/results.md lists what was tried.
+  with this one). Not told, the inner loop estimates the current from its
+  one-step prediction error with gain 0.03 per step (offset-free): under the
+  constant current the error drops from 0.047 to 0.0022 m; a larger gain
+  follows the paper's random draws and gets worse (docs/mpc.md, "Current
+  estimate"). docs/results.md lists what was tried.
 """
 
 from __future__ import annotations
@@ -49,6 +53,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "inner_disc": 1,
         "current_persistence": AUTO,
         "current_mean_window": 600,
+        "current_estimate_gain": 0.03,
     },
 }
 DEFAULT_MODE = "ltv"

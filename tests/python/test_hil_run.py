@@ -142,8 +142,17 @@ def test_tlog_holds_both_directions(hil) -> None:
 
 def test_untold_current_never_reaches_the_firmware(fw, scn, tmp_path: Path) -> None:
     untold = dataclasses.replace(scn, disturbance=dataclasses.replace(scn.disturbance, told=False))
-    r = run(untold, HilConfig(firmware=fw, duration=5.0))
+    r = run(untold, HilConfig(firmware=fw, duration=DURATION))
     assert r.error is None, r.error
     assert r.link["water_current_sent"] == 0
     assert r.config["parameters"]["MPC_USE_CUR"] == 0.0
     assert r.link["mavlink_tx"].get("AUVMPC_WATER_CURRENT", 0) == 0
+    # ... so the firmware estimates it, as the host controller does: the same commands
+    assert r.config["parameters"]["MPC_CEST_K"] == pytest.approx(0.03)
+    ref = run(untold, HilConfig(target="sil", duration=DURATION))
+    plain = host_sil.run(untold, "dlmpc", precision="float", duration=DURATION, thrusters=0.1)
+    p = parity(r, ref, plain.metrics["position_error"]["mean"])
+    assert p["within_one_step"], p
+    assert p["mean_error_rel_diff_sil_thrusters"] < 0.01
+    est = plain.log["current_used_samples"]
+    assert np.abs(est[-1] - [0.15, 0.15, 0.0]).max() < 0.05 < np.abs(est[2] - [0.15, 0.15, 0.0]).max()

@@ -432,6 +432,95 @@ def test_current_forecast_settings_are_checked(field, value):
     assert lib.auvmpc_settings_check(s) == want
 
 
+@pytest.mark.parametrize("field,value,err", [
+    ("current_estimate_gain", -0.1, "SETTING"), ("current_estimate_gain", 1.5, "SETTING"),
+    ("current_estimate_gain", float("inf"), "NONFINITE"), ("current_estimate_max", 0.0, "SETTING"),
+    ("current_estimate_max", 10.5, "SETTING"), ("current_estimate_max", float("nan"), "NONFINITE")])
+def test_current_estimate_settings_are_checked(field, value, err):
+    ffi, lib = load("double")
+    s = ffi.new("auvmpc_settings_t *")
+    lib.auvmpc_settings_default(s)
+    setattr(s, field, value)
+    assert lib.auvmpc_settings_check(s) == getattr(lib, "AUVMPC_ERR_" + err)
+
+
+def _open_loop_estimate(gain, steps, cap=1.0, current=(0.15, -0.1, 0.02)):
+    """Feed the controller measurements from its own one-step model under a current it is
+    not told: with a consistent model the estimate must converge to that current."""
+    raw = Raw("double", {"current_estimate_gain": gain, "current_estimate_max": cap,
+                         "inner": {"mode": "paper"}, "outer": {"mode": "paper"}})
+    ffi, lib = raw.ffi, raw.lib
+    out = ffi.new("auvmpc_output_t *")
+    got = ffi.new("auvmpc_real_t[3]")
+    c = np.asarray(current)
+    eta = np.array([0.0, 5.0, 0.0, 0.05, 0.4])
+    nu = np.array([0.3, 0.0, 0.0, 0.0, 0.0])
+    ref = spiral(0.5 * np.arange(1, 41))
+    history = []
+    for _ in range(steps):
+        raw.fill(eta, nu, ref, None)
+        assert lib.auvmpc_controller_step(raw.ctl, raw.inp, out) == 0
+        assert lib.auvmpc_controller_current(raw.ctl, got) == 0
+        history.append([got[i] for i in range(3)])
+        # the true relative velocity under c, stepped with the controller's own model
+        nuc = current_body(eta, c)
+        tau = np.array([out.tau[i] for i in range(5)])
+        a, b = inner_discrete(nu - nuc, 0.5, "euler")
+        g = np.zeros(5)
+        g[3] = W_GML * np.sin(eta[3])
+        nu = a @ (nu - nuc) + b @ (tau - g) + nuc  # attitude held: J1' c unchanged
+    return np.array(history), raw
+
+
+def test_current_estimate_converges_to_an_untold_current():
+    hist, raw = _open_loop_estimate(0.3, 60)
+    np.testing.assert_allclose(hist[-1], [0.15, -0.1, 0.02], atol=1e-6)
+    assert np.abs(hist[5] - [0.15, -0.1, 0.02]).max() > 1e-3  # it takes a few steps: the gain is a fraction
+    assert raw.lib.auvmpc_controller_reset(raw.ctl, raw.ffi.NULL, raw.ffi.NULL) == 0
+    got = raw.ffi.new("auvmpc_real_t[3]")
+    assert raw.lib.auvmpc_controller_current(raw.ctl, got) == 0
+    assert [got[i] for i in range(3)] == [0.0, 0.0, 0.0]
+
+
+def test_current_estimate_off_and_bounded():
+    off, _ = _open_loop_estimate(0.0, 10)
+    assert np.all(off == 0.0)  # gain 0: an untold current is taken as zero
+    capped, _ = _open_loop_estimate(0.5, 40, cap=0.05)
+    assert np.abs(capped).max() <= 0.05
+    np.testing.assert_allclose(capped[-1][:2], [0.05, -0.05], atol=1e-12)  # held at the bound
+
+
+def test_told_current_is_what_the_inner_loop_uses_and_the_estimate_carries_on():
+    modes = {"inner": {"mode": "paper"}, "outer": {"mode": "paper"}}
+    raw = Raw("double", {"current_estimate_gain": 0.2, **modes})
+    ffi, lib = raw.ffi, raw.lib
+    out = ffi.new("auvmpc_output_t *")
+    got = ffi.new("auvmpc_real_t[3]")
+    ref = spiral(0.5 * np.arange(1, 41))
+    c = np.array([0.12, 0.07, 0.0])
+    eta, nu = np.array([0.0, 5.0, 0.0, 0.0, 0.3]), np.array([0.1, 0.0, 0.0, 0.0, 0.0])
+    raw.fill(eta, nu, ref, c)
+    assert lib.auvmpc_controller_step(raw.ctl, raw.inp, out) == 0
+    assert lib.auvmpc_controller_current(raw.ctl, got) == 0
+    assert [got[i] for i in range(3)] == list(c)
+    # The told controller is the same with or without the estimator.
+    plain = Raw("double", modes)
+    plain.fill(eta, nu, ref, c)
+    out2 = ffi.new("auvmpc_output_t *")
+    assert plain.lib.auvmpc_controller_step(plain.ctl, plain.inp, out2) == 0
+    assert [out.tau[i] for i in range(5)] == [out2.tau[i] for i in range(5)]
+    # Not told next, with a measurement that the told current explains: the
+    # estimate carries on from the told current.
+    nuc = current_body(eta, c)
+    a, b = inner_discrete(nu - nuc, 0.5, "euler")
+    nu = a @ (nu - nuc) + b @ np.array([out.tau[i] for i in range(5)]) + nuc
+    raw.fill(eta, nu, ref, None)
+    assert lib.auvmpc_controller_step(raw.ctl, raw.inp, out) == 0
+    assert lib.auvmpc_controller_current(raw.ctl, got) == 0
+    np.testing.assert_allclose([got[i] for i in range(3)], c, atol=1e-12)
+    assert lib.auvmpc_controller_current(ffi.NULL, got) == lib.AUVMPC_ERR_NULL
+
+
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_hessians_symmetric_positive_definite(precision):
     raw = Raw(precision)

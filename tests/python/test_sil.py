@@ -1,5 +1,6 @@
 """In-process SIL: each controller tracks the spiral, runs are reproducible."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -52,14 +53,36 @@ def test_same_seed_same_json_bit_for_bit():
     assert a != c
 
 
+def _no_estimate(s):
+    """The scenario with the current estimate off: an untold current is taken as zero."""
+    over = {**s.controller_settings, "dlmpc": {**s.controller_settings["dlmpc"], "current_estimate_gain": 0.0}}
+    return dataclasses.replace(s, controller_settings=over)
+
+
 def test_telling_the_current_helps_the_designed_mpc():
     s = scenarios.load("paper-current")
     told = sil.run(s, "dlmpc", duration=60.0, told=True)
-    blind = sil.run(s, "dlmpc", duration=60.0, told=False)
+    blind = sil.run(_no_estimate(s), "dlmpc", duration=60.0, told=False)
     assert told.config["current_told"] and not blind.config["current_told"]
     assert told.metrics["position_error"]["mean"] < 0.5 * blind.metrics["position_error"]["mean"]
+    np.testing.assert_array_equal(told.log["current_used_samples"][-1], [0.15, 0.15, 0.0])
+    assert np.all(blind.log["current_used_samples"] == 0.0)
     # the baselines have no current input
     assert sil.run(s, "tsmc", duration=25.0, told=True).config["current_told"] is False
+
+
+def test_an_untold_current_is_estimated_and_its_offset_removed():
+    """The ltv preset estimates an untold current (offset-free): the estimate converges
+    to the scenario's current and the error after 20 s comes within 20 % of the told run's."""
+    s = scenarios.load("paper-current")
+    est = sil.run(s, "dlmpc", duration=100.0, told=False)
+    c = est.log["current_used_samples"]
+    np.testing.assert_allclose(c[-1], [0.15, 0.15, 0.0], atol=0.003)
+    assert np.abs(c[10] - [0.15, 0.15, 0.0]).max() > 0.05  # it is learned, not given
+    told = sil.run(s, "dlmpc", duration=100.0, told=True)
+    assert est.metrics["position_error"]["mean"] < 1.2 * told.metrics["position_error"]["mean"] + 5e-4
+    blind = sil.run(_no_estimate(s), "dlmpc", duration=100.0, told=False)
+    assert blind.metrics["position_error"]["mean"] > 5 * est.metrics["position_error"]["mean"]
 
 
 def test_float_build_tracks_like_double():

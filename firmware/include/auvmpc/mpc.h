@@ -87,6 +87,14 @@ typedef struct {
     /** Samples in the running mean the forecast decays to,
      *  1..AUVMPC_MPC_CURRENT_WINDOW_MAX (1: the latest current, i.e. hold). */
     int current_mean_window;
+    /** Estimate the current when it is not told (offset-free): each step the
+     *  estimate moves by this fraction, in [0, 1], of the current that
+     *  explains the measured velocity's departure from the inner model's
+     *  one-step prediction (docs/mpc.md, "Current estimate"). 0: off, the
+     *  untold current is taken as zero. */
+    auvmpc_real_t current_estimate_gain;
+    /** Bound on each NED component of the estimate, m/s, in (0, 10]. */
+    auvmpc_real_t current_estimate_max;
     bool warm_start;               /**< start each QP from the previous active set */
     auvmpc_qp_settings_t qp;       /**< QP solver settings (both loops) */
 } auvmpc_settings_t;
@@ -154,6 +162,10 @@ typedef struct {
     auvmpc_real_t tau_prev[AUVMPC_NDOF];  /**< tau(k-1): last force command */
     auvmpc_real_t current_mean[3];        /**< running mean of the told currents, NED, m/s */
     int n_current;                        /**< told currents in the mean, 0..current_mean_window */
+    auvmpc_real_t current_est[3];         /**< current estimate (or the last told current), NED, m/s */
+    bool est_have;                        /**< est_pred and est_den hold a one-step prediction */
+    auvmpc_real_t est_pred[3];            /**< predicted nu_r (surge, sway, heave) at this step, from the last */
+    auvmpc_real_t est_den[3];             /**< 1 - A_ii of that prediction's model: velocity change per unit current */
     int16_t warm_outer[AUVMPC_QP_ACTIVE_MAX];
     int n_warm_outer;
     int16_t warm_inner[AUVMPC_QP_ACTIVE_MAX];
@@ -209,6 +221,16 @@ auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real
  * solves. Memory: *ctl only.
  */
 auvmpc_err_t auvmpc_controller_step(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *out);
+
+/**
+ * The water current the inner loop used at the last step (NED, m/s): the told
+ * current, the estimate (not told, settings.current_estimate_gain > 0), or
+ * zero (not told, no estimate, or no step since init/reset).
+ * @param ctl          initialised controller.
+ * @param current_ned  out: 3 values.
+ * @return AUVMPC_OK, AUVMPC_ERR_NULL or AUVMPC_ERR_STATE.
+ */
+auvmpc_err_t auvmpc_controller_current(const auvmpc_controller_t *ctl, auvmpc_real_t current_ned[3]);
 
 /**
  * Run the outer (kinematic) loop alone for one sample: nu_cmd and out->outer

@@ -429,6 +429,12 @@ class Controller:
                "auvmpc_controller_step")
         return self._result()
 
+    def current(self) -> np.ndarray:
+        """The NED current the inner loop used at the last step: told, estimated or zero."""
+        buf = self.ffi.new("auvmpc_real_t[3]")
+        _check(self.lib, self.ffi, self.lib.auvmpc_controller_current(self._ctl, buf), "auvmpc_controller_current")
+        return np.array([float(buf[i]) for i in range(3)])
+
     def step_outer(self, eta, nu, eta_ref, current_ned=None) -> StepResult:
         """Run the outer (kinematic) loop alone; tau is zero, inner not solved."""
         inp = self.fill_input(eta, nu, eta_ref, current_ned)
