@@ -212,7 +212,9 @@ class FirmwareSpiral(Spiral):
     """The spiral as the firmware samples it (trajectory.c, app_build_reference), operation by operation.
 
     In float the firmware computes the reference in single precision with
-    libm's sinf/cosf/atan2f from the float32 clock (time_usec - t0) * 1e-6;
+    libm's sinf/cosf/atan2f from the float32 clock (time_usec - t0) * 1e-6,
+    the spiral's horizon by rotating (sin, cos) row to row
+    (auvmpc_traj_spiral_horizon);
     the host's Spiral computes in double. The difference (an ulp of 10 m) is
     small, but the MPC turns it into tau differences of tens of quantization
     steps, so the reference of a float HIL run (target sil) samples the spiral
@@ -251,8 +253,21 @@ class FirmwareSpiral(Spiral):
         tsr = r(ts)
         prev = r(psi_now) + r(self._wrap(float(self._sample(tf)[4] - r(psi_now))))
         rows = np.empty((n, NDOF))
+        # auvmpc_traj_spiral_horizon: row 0 sampled, then (sin, cos) rotated by w ts
+        R, w, vz = r(self.radius), r(self.omega), r(self.z_rate)
+        cx, cy, z0 = (r(c) for c in self.center)
+        t1 = tf + tsr
+        step = w * tsr
+        cd, sd = r(self._cos(float(step))), r(self._sin(float(step)))
+        ph = w * t1
+        sn, cs = r(self._sin(float(ph))), r(self._cos(float(ph)))
+        row = self._sample(t1)
         for k in range(n):
-            row = self._sample(tf + tsr * r(k + 1))
+            if k > 0:
+                sn, cs = sn * cd + cs * sd, cs * cd - sn * sd
+                row = [cx + R * sn, cy + R * cs, z0 + vz * (tf + tsr * r(k + 1)), row[3],
+                       r(0) if R * w == 0 else raw_psi - step]
+            raw_psi = row[4]
             row[4] = prev + r(self._wrap(float(row[4] - prev)))
             prev = row[4]
             rows[k] = [float(v) for v in row]

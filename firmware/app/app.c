@@ -846,6 +846,16 @@ static void app_on_mission_set_current(const mavlink_message_t *m)
 
 /* -------------------------------------------------------------- reference */
 
+static void app_spiral(auvmpc_traj_spiral_t *s)
+{
+    s->radius = (auvmpc_real_t)app_p(app.idx_spi[0]);
+    s->omega = (auvmpc_real_t)app_p(app.idx_spi[1]);
+    s->vz = (auvmpc_real_t)app_p(app.idx_spi[2]);
+    s->cx = (auvmpc_real_t)app_p(app.idx_spi[3]);
+    s->cy = (auvmpc_real_t)app_p(app.idx_spi[4]);
+    s->z0 = (auvmpc_real_t)app_p(app.idx_spi[5]);
+}
+
 static void app_ref_sample(auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF])
 {
     if (!app.running) {
@@ -854,12 +864,7 @@ static void app_ref_sample(auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF])
     }
     if (app.running_source == 0u) {
         auvmpc_traj_spiral_t s;
-        s.radius = (auvmpc_real_t)app_p(app.idx_spi[0]);
-        s.omega = (auvmpc_real_t)app_p(app.idx_spi[1]);
-        s.vz = (auvmpc_real_t)app_p(app.idx_spi[2]);
-        s.cx = (auvmpc_real_t)app_p(app.idx_spi[3]);
-        s.cy = (auvmpc_real_t)app_p(app.idx_spi[4]);
-        s.z0 = (auvmpc_real_t)app_p(app.idx_spi[5]);
+        app_spiral(&s);
         auvmpc_traj_spiral_sample(&s, t, eta);
     } else {
         auvmpc_traj_path_t p;
@@ -891,10 +896,20 @@ static void app_build_reference(void)
     app_ref_sample(t, app.ref_now);
     prev_psi = app.eta[4] + auvmpc_wrap_pi(app.ref_now[4] - app.eta[4]);
     app.ref_now[4] = prev_psi;
+    if (app.running && app.running_source == 0u) {
+        /* The spiral's horizon in one pass (trajectory.h); while paused
+         * every row is the same pose. */
+        auvmpc_traj_spiral_t s;
+        app_spiral(&s);
+        auvmpc_traj_spiral_horizon(&s, t, app.paused ? AUVMPC_R(0.0) : ts, np < AUVMPC_NP_MAX ? np : AUVMPC_NP_MAX,
+                                   app.eta_ref);
+    }
     for (k = 0; k < np && k < AUVMPC_NP_MAX; ++k) {
         auvmpc_real_t *row = &app.eta_ref[k * AUVMPC_NDOF];
-        /* While paused (or holding) every sample is the same pose. */
-        app_ref_sample(app.paused ? t : t + ts * (auvmpc_real_t)(k + 1), row);
+        if (!(app.running && app.running_source == 0u)) {
+            /* While paused (or holding) every sample is the same pose. */
+            app_ref_sample(app.paused ? t : t + ts * (auvmpc_real_t)(k + 1), row);
+        }
         row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
         prev_psi = row[4];
     }

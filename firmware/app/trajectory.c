@@ -21,6 +21,36 @@ void auvmpc_traj_spiral_sample(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, a
     eta[4] = h > AUVMPC_R(0.0) ? APP_ATAN2(dy, dx) : AUVMPC_R(0.0);
 }
 
+void auvmpc_traj_spiral_horizon(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t dt, int n,
+                                auvmpc_real_t *eta)
+{
+    const auvmpc_real_t t1 = t + dt;
+    const auvmpc_real_t step = s->omega * dt;
+    const auvmpc_real_t cd = APP_COS(step);
+    const auvmpc_real_t sd = APP_SIN(step);
+    const auvmpc_real_t ph = s->omega * t1;
+    auvmpc_real_t sn = APP_SIN(ph);
+    auvmpc_real_t cs = APP_COS(ph);
+    int k;
+    if (n < 1) {
+        return;
+    }
+    auvmpc_traj_spiral_sample(s, t1, eta);
+    for (k = 1; k < n; ++k) {
+        const auvmpc_real_t *prev = eta + (k - 1) * AUVMPC_NDOF;
+        auvmpc_real_t *row = eta + k * AUVMPC_NDOF;
+        const auvmpc_real_t sn_next = sn * cd + cs * sd;
+        const auvmpc_real_t cs_next = cs * cd - sn * sd;
+        sn = sn_next;
+        cs = cs_next;
+        row[0] = s->cx + s->radius * sn;
+        row[1] = s->cy + s->radius * cs;
+        row[2] = s->z0 + s->vz * (t + dt * (auvmpc_real_t)(k + 1));
+        row[3] = prev[3];
+        row[4] = s->radius * s->omega == AUVMPC_R(0.0) ? AUVMPC_R(0.0) : prev[4] - step;
+    }
+}
+
 int auvmpc_traj_path_sample(const auvmpc_traj_path_t *p, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF])
 {
     auvmpc_real_t from[3];

@@ -39,6 +39,24 @@ typedef struct {
  */
 void auvmpc_traj_spiral_sample(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF]);
 
+/**
+ * Sample the spiral at t + dt, t + 2 dt, ..., t + n dt (the MPC's horizon) as
+ * auvmpc_traj_spiral_sample would, for a fraction of its cost: the first row
+ * is sampled, the phase of the others advanced by rotating (sin, cos) by
+ * w dt, theta_d is constant and psi_d decreases by w dt per row (the
+ * tangent's heading, continuous: not wrapped). Differences from sampling each
+ * row: a few ulps of R per row in the position, accumulated over the rows
+ * (tests/app/test_trajectory.c bounds them).
+ * @param s    not NULL, finite values.
+ * @param t    time since start, s.
+ * @param dt   row spacing, s (0: every row the same pose).
+ * @param n    rows, >= 0.
+ * @param eta  out: n rows of AUVMPC_NDOF.
+ * Cost: one sample plus about 15 multiply-adds per row. No memory.
+ */
+void auvmpc_traj_spiral_horizon(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t dt, int n,
+                                auvmpc_real_t *eta);
+
 /** One waypoint (MISSION_ITEM_INT in MAV_FRAME_LOCAL_NED). */
 typedef struct {
     auvmpc_real_t x, y, z;       /**< NED position, m */
