@@ -86,6 +86,8 @@ typedef struct {
     bool tau_enabled;
     bool step_error;
     bool current_used;
+    bool current_estimated;                 /* not told, the controller estimated it (MPC_CEST_K > 0) */
+    auvmpc_real_t current_step[3];          /* the NED current the last step's inner loop used */
     uint32_t step_us;
     /* cost of the last step's parts on the cost clock (APP_COST_HZ), docs/pil.md */
     uint32_t cost_ref, cost_outer, cost_inner, cost_alloc, cost_io;
@@ -332,6 +334,7 @@ static uint16_t app_flags(void)
     if (app.running && !app.paused) f |= AUVMPC_MPC_FLAGS_TRAJECTORY_RUNNING;
     if (app.failsafe) f |= AUVMPC_MPC_FLAGS_FAILSAFE;
     if (app.current_used) f |= AUVMPC_MPC_FLAGS_CURRENT_KNOWN;
+    if (app.current_estimated) f |= AUVMPC_MPC_FLAGS_CURRENT_ESTIMATED;
     if (app.step_error) f |= AUVMPC_MPC_FLAGS_STEP_ERROR;
     return f;
 }
@@ -350,7 +353,8 @@ static void app_send_mpc_status(void)
         (float)app.out.inner.slack, app.tracking_error, app_sat16((uint32_t)app.out.outer.iterations),
         app_sat16((uint32_t)app.out.inner.iterations), app_flags(), app_u8((int)app.out.outer.status),
         app_u8((int)app.out.inner.status), app_u8(app.out.outer.n_active), app_u8(app.out.inner.n_active),
-        APP_COST_HZ, app.cost_ref, app.cost_outer, app.cost_inner, app.cost_alloc, app.cost_io, app.stack_used);
+        APP_COST_HZ, app.cost_ref, app.cost_outer, app.cost_inner, app.cost_alloc, app.cost_io, app.stack_used,
+        (float)app.current_step[0], (float)app.current_step[1], (float)app.current_step[2]);
     app_send(&msg);
 }
 
@@ -1009,6 +1013,8 @@ static void app_control_step(void)
     }
     app.step_error = false;
     app.out = out;
+    app.current_estimated = !app.current_used && app.settings.current_estimate_gain > AUVMPC_R(0.0);
+    (void)auvmpc_controller_current(&app.ctl, app.current_step);
     memcpy(app.tau, out.tau, sizeof app.tau);
     app.tau_enabled = true;
     app_mission_progress();

@@ -29,6 +29,7 @@
       <entry value="16" name="AUVMPC_MPC_FLAGS_FAILSAFE"><description>Navigation failsafe active: thrust zero.</description></entry>
       <entry value="32" name="AUVMPC_MPC_FLAGS_CURRENT_KNOWN"><description>The controller was given the water current.</description></entry>
       <entry value="64" name="AUVMPC_MPC_FLAGS_STEP_ERROR"><description>The last controller step returned an error; thrust zero.</description></entry>
+      <entry value="128" name="AUVMPC_MPC_FLAGS_CURRENT_ESTIMATED"><description>The controller was not given the water current and estimated it (MPC_CEST_K > 0); current_n/e/d are the estimate.</description></entry>
     </enum>
     <enum name="AUVMPC_TRAJECTORY">
       <description>Trajectory source selected by parameter TRAJ_SOURCE.</description>
@@ -62,6 +63,9 @@
       <field type="uint32_t" name="alloc_ticks">Cost of the thrust allocation through the actuator sink after the step: tau to eight thruster commands, their DroneCAN RawCommand and SLCAN lines queued on the CAN stream, in cost_clock_hz ticks.</field>
       <field type="uint32_t" name="io_ticks">Cost of the MAVLink I/O of one control period, in cost_clock_hz ticks: the decode and checks of the ODOMETRY that triggered the step, plus the telemetry packed and queued since the previous step (including that step's AUVMPC_MPC_STATUS). Frame parsing, done byte by byte as bytes arrive, is not counted.</field>
       <field type="uint32_t" name="stack_used" units="bytes">Deepest main-stack use since boot (stack painting), 0 when the port does not measure it.</field>
+      <field type="float" name="current_n" units="m/s">Water current the step's inner loop used, towards north: the given one (flag CURRENT_KNOWN), the controller's estimate (CURRENT_ESTIMATED) or 0.</field>
+      <field type="float" name="current_e" units="m/s">The same, towards east.</field>
+      <field type="float" name="current_d" units="m/s">The same, downwards.</field>
     </message>
     <message id="42201" name="AUVMPC_LINK_STATS">
       <description>Counters of the firmware's MAVLink endpoint: what was received, and what was dropped or refused and why.</description>

@@ -173,6 +173,9 @@ class VehicleView:
                 f"inner  {QP_STATUS.get(m.inner_status, m.inner_status):15s} it {m.inner_iterations:3d}  "
                 f"active {m.inner_active:3d}  cost {m.inner_cost:11.4g}  slack {m.inner_slack:.3g}"
             )
+            if m.flags & 32 or m.flags & 128:  # AUVMPC_MPC_FLAGS_CURRENT_KNOWN / _ESTIMATED
+                how = "given" if m.flags & 32 else "estimated"
+                lines.append(f"current   n {m.current_n:7.3f}  e {m.current_e:7.3f}  d {m.current_d:7.3f} m/s ({how})")
         tau = self.tau
         if tau is not None:
             lines.append("tau  " + "  ".join(f"{v:8.2f}" for v in tau) + "   [N N N Nm Nm]")

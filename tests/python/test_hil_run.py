@@ -142,7 +142,8 @@ def test_tlog_holds_both_directions(hil) -> None:
 
 def test_untold_current_never_reaches_the_firmware(fw, scn, tmp_path: Path) -> None:
     untold = dataclasses.replace(scn, disturbance=dataclasses.replace(scn.disturbance, told=False))
-    r = run(untold, HilConfig(firmware=fw, duration=DURATION))
+    tlog = tmp_path / "untold.tlog"
+    r = run(untold, HilConfig(firmware=fw, duration=DURATION, tlog=str(tlog)))
     assert r.error is None, r.error
     assert r.link["water_current_sent"] == 0
     assert r.config["parameters"]["MPC_USE_CUR"] == 0.0
@@ -156,3 +157,16 @@ def test_untold_current_never_reaches_the_firmware(fw, scn, tmp_path: Path) -> N
     assert p["mean_error_rel_diff_sil_thrusters"] < 0.01
     est = plain.log["current_used_samples"]
     assert np.abs(est[-1] - [0.15, 0.15, 0.0]).max() < 0.05 < np.abs(est[2] - [0.15, 0.15, 0.0]).max()
+    # and reports its estimate in AUVMPC_MPC_STATUS, step by step that of the float SIL run
+    # (whose navigation and reference are not rounded as the firmware sees them)
+    monitor.load_dialect()
+    m = mavutil.mavlink_connection(str(tlog), dialect="auvmpc")
+    seen = {}
+    while (msg := m.recv_match(type="AUVMPC_MPC_STATUS")) is not None:
+        seen[msg.step] = msg
+    steps = sorted(k for k in seen if seen[k].flags & 8)  # trajectory running: the 50 control steps
+    assert len(steps) == 50
+    for k, step in enumerate(steps):
+        msg = seen[step]
+        assert msg.flags & 128 and not msg.flags & 32, msg  # CURRENT_ESTIMATED, not CURRENT_KNOWN
+        np.testing.assert_allclose([msg.current_n, msg.current_e, msg.current_d], est[k], rtol=0, atol=2e-4)
