@@ -625,10 +625,11 @@ static void auvmpc_mpc_left_mul_a(const auvmpc_real_t a[N * N], auvmpc_real_t *m
     }
 }
 
-static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t *eta, auvmpc_real_t *nu_c)
+/* nu_c at attitude eta of the NED current cur (NULL: none, zero). */
+static void auvmpc_mpc_current_at(const auvmpc_real_t *cur, const auvmpc_real_t *eta, auvmpc_real_t *nu_c)
 {
-    if (in->current_known) {
-        auvmpc_model_current_body(eta, in->current_ned, nu_c);
+    if (cur != NULL) {
+        auvmpc_model_current_body(eta, cur, nu_c);
     } else {
         auvmpc_mpc_zero(nu_c, N);
     }
@@ -653,15 +654,6 @@ static void auvmpc_mpc_current_mean_next(const auvmpc_controller_t *ctl, const a
         mean[d] = *n == 1 ? in->current_ned[d] : mean[d] + (in->current_ned[d] - mean[d]) / (auvmpc_real_t)*n;
     }
 }
-
-/* What the inner build hands back for the current estimate of the next step:
- * the free response nu_r(k+1) (surge, sway, heave) before any forecast jump,
- * those rows of B_0, and 1 - A_0,ii. */
-typedef struct {
-    auvmpc_real_t phi[3];
-    auvmpc_real_t b[3 * N];
-    auvmpc_real_t den[3];
-} auvmpc_mpc_pred_t;
 
 /* Body -> NED for a linear velocity: J1(eta) v, the transpose of
  * auvmpc_model_current_body. */
@@ -708,8 +700,8 @@ static bool auvmpc_mpc_current_estimate_next(const auvmpc_controller_t *ctl, con
     }
     auvmpc_model_current_body(in->eta, est, nuc);
     for (d = 0; d < 3; ++d) {
-        const auvmpc_real_t den = ctl->est_den[d];
-        delta[d] = den > AUVMPC_EPS ? (in->nu[d] - ctl->est_pred[d] - nuc[d]) / den : 0;
+        const auvmpc_real_t den = ctl->est.den[d];
+        delta[d] = den > AUVMPC_EPS ? (in->nu[d] - ctl->est.phi[d] - nuc[d]) / den : 0;
     }
     auvmpc_mpc_body_to_ned(in->eta, delta, step);
     for (d = 0; d < 3; ++d) {
@@ -729,15 +721,16 @@ static bool auvmpc_mpc_current_estimate_next(const auvmpc_controller_t *ctl, con
  */
 static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
-                                   const auvmpc_real_t current_mean[3], bool allow_forecast,
-                                   auvmpc_mpc_pred_t *pred, auvmpc_qp_problem_t *prob, auvmpc_real_t *cost_const)
+                                   const auvmpc_real_t *cur, const auvmpc_real_t current_mean[3],
+                                   bool allow_forecast, auvmpc_mpc_pred_t *pred, auvmpc_qp_problem_t *prob,
+                                   auvmpc_real_t *cost_const)
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
     const int np_outer = ctl->settings.outer.np;
     const int nc_outer = ctl->settings.outer.nc;
     const bool ltv = ls->mode == AUVMPC_PRED_LTV;
     const auvmpc_real_t rho = ctl->settings.current_persistence;
-    const bool forecast = allow_forecast && ltv && in->current_known && rho < 1;
+    const bool forecast = allow_forecast && ltv && cur != NULL && rho < 1;
     auvmpc_real_t dev_ned[3];
     auvmpc_real_t dev[N];
     auvmpc_real_t decay = 1; /* rho^j */
@@ -765,9 +758,9 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     for (d = 0; d < N; ++d) {
         mtail[d * 2 * N + d] = 1;
     }
-    auvmpc_mpc_current_at(in, in->eta, nu_c);
+    auvmpc_mpc_current_at(cur, in->eta, nu_c);
     for (d = 0; d < 3; ++d) {
-        dev_ned[d] = forecast ? in->current_ned[d] - current_mean[d] : 0;
+        dev_ned[d] = forecast ? cur[d] - current_mean[d] : 0;
     }
     for (d = 0; d < N; ++d) {
         nu_r0[d] = in->nu[d] - nu_c[d];
@@ -846,7 +839,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
             const int row = i < nc_outer ? i : nc_outer - 1;
             const auvmpc_real_t *plan = nu_plan != NULL ? nu_plan + row * N : nu_cmd;
             const auvmpc_real_t *row_eta = auvmpc_mpc_ref_row(in, np_outer, i + 1);
-            auvmpc_mpc_current_at(in, row_eta, nu_c);
+            auvmpc_mpc_current_at(cur, row_eta, nu_c);
             if (forecast) {
                 /* Current of step i+1: mean + rho^(i+1) dev, i.e. nu_c less
                  * w dev with w = 1 - rho^(i+1). The ground velocity is
@@ -923,15 +916,11 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
     {
         auvmpc_real_t mean[3];
         auvmpc_real_t est[3];
-        auvmpc_input_t eff = *in;
         int n_mean;
         const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
         auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
-        if (estimated) {
-            eff.current_known = true;
-            auvmpc_mpc_copy(eff.current_ned, est, 3);
-        }
-        auvmpc_mpc_build_inner(ctl, &eff, nu_cmd, nu_plan, mean, !estimated, NULL, prob, &cost_const);
+        auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, in->current_known || estimated ? est : NULL, mean,
+                               !estimated, NULL, prob, &cost_const);
     }
     return AUVMPC_OK;
 }
@@ -1022,18 +1011,12 @@ static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t 
     auvmpc_real_t cost_const;
     auvmpc_real_t mean[3];
     auvmpc_real_t est[3];
-    auvmpc_mpc_pred_t pred;
-    auvmpc_input_t eff = *in;
     int n_mean;
     int d;
     const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
     auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
-    if (estimated) {
-        eff.current_known = true;
-        auvmpc_mpc_copy(eff.current_ned, est, 3);
-    }
-    auvmpc_mpc_build_inner(ctl, &eff, res->nu_cmd, ctl->scratch.nu_plan, mean, !estimated, &pred, &ctl->qp_prob,
-                           &cost_const);
+    auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, in->current_known || estimated ? est : NULL,
+                           mean, !estimated, &ctl->est, &ctl->qp_prob, &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
                           &ctl->n_warm_inner, res->tau, NULL, &res->inner);
     auvmpc_mpc_copy(ctl->current_mean, mean, 3);
@@ -1041,14 +1024,11 @@ static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t 
     /* The one-step prediction of nu_r(k+1) under the tau just chosen. */
     auvmpc_mpc_copy(ctl->current_est, est, 3);
     for (d = 0; d < 3; ++d) {
-        const auvmpc_real_t *bd = pred.b + d * N;
+        const auvmpc_real_t *bd = ctl->est.b + d * N;
         int k;
-        auvmpc_real_t acc = pred.phi[d];
         for (k = 0; k < N; ++k) {
-            acc += bd[k] * (res->tau[k] - ctl->tau_prev[k]);
+            ctl->est.phi[d] += bd[k] * (res->tau[k] - ctl->tau_prev[k]);
         }
-        ctl->est_pred[d] = acc;
-        ctl->est_den[d] = pred.den[d];
     }
     ctl->est_have = true;
 }

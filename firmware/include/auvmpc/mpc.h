@@ -137,6 +137,14 @@ typedef struct {
     auvmpc_loop_info_t inner;
 } auvmpc_output_t;
 
+/** The inner model's one-step prediction of surge, sway and heave, kept for
+ *  the current estimate (docs/mpc.md, "Current estimate"). Internal. */
+typedef struct {
+    auvmpc_real_t phi[3];               /**< nu_r(k+1): the free response, then (after the solve) with B_0 dtau(k) */
+    auvmpc_real_t b[3 * AUVMPC_NDOF];   /**< those rows of B_0 */
+    auvmpc_real_t den[3];               /**< 1 - A_0,ii: velocity change per unit current error */
+} auvmpc_mpc_pred_t;
+
 /** Cache: what changes only with settings or the vehicle. */
 typedef struct {
     auvmpc_real_t minv[AUVMPC_NDOF];    /**< diagonal of M^-1 */
@@ -163,9 +171,8 @@ typedef struct {
     auvmpc_real_t current_mean[3];        /**< running mean of the told currents, NED, m/s */
     int n_current;                        /**< told currents in the mean, 0..current_mean_window */
     auvmpc_real_t current_est[3];         /**< current estimate (or the last told current), NED, m/s */
-    bool est_have;                        /**< est_pred and est_den hold a one-step prediction */
-    auvmpc_real_t est_pred[3];            /**< predicted nu_r (surge, sway, heave) at this step, from the last */
-    auvmpc_real_t est_den[3];             /**< 1 - A_ii of that prediction's model: velocity change per unit current */
+    bool est_have;                        /**< est holds a one-step prediction */
+    auvmpc_mpc_pred_t est;                /**< the last step's one-step prediction, for the current estimate */
     int16_t warm_outer[AUVMPC_QP_ACTIVE_MAX];
     int n_warm_outer;
     int16_t warm_inner[AUVMPC_QP_ACTIVE_MAX];
