@@ -103,7 +103,7 @@ static bool tol_ok(auvmpc_real_t t)
 }
 
 static auvmpc_err_t check_input(const auvmpc_qp_problem_t *prob, const auvmpc_qp_settings_t *set,
-                                const int16_t *warm, int n_warm, auvmpc_real_t *row_norm)
+                                const int16_t *warm, int n_warm)
 {
     int n = prob->n;
     int m = prob->m;
@@ -127,8 +127,22 @@ static auvmpc_err_t check_input(const auvmpc_qp_problem_t *prob, const auvmpc_qp
     if (!all_finite(prob->f, n) || !all_finite(prob->b, m)) {
         return AUVMPC_ERR_NONFINITE;
     }
-    /* The row norms are needed anyway and are non-finite exactly when a row
-     * holds NaN or Inf: they check A. */
+    for (i = 0; i < n; ++i) {
+        /* Infinite bounds mean "absent"; NaN is an error. */
+        if (prob->lb[i] != prob->lb[i] || prob->ub[i] != prob->ub[i]) {
+            return AUVMPC_ERR_NONFINITE;
+        }
+    }
+    return AUVMPC_OK;
+}
+
+/* The Euclidean norms of the general rows. They are non-finite exactly when
+ * a row holds NaN or Inf, so they check A (AUVMPC_ERR_NONFINITE). */
+static auvmpc_err_t row_norms(const auvmpc_qp_problem_t *prob, auvmpc_real_t *row_norm)
+{
+    const int n = prob->n;
+    const int m = prob->m;
+    int i;
     for (i = 0; i + 1 < m; i += 2) {
         auvmpc_la_norm2(prob->A + i * n, prob->A + (i + 1) * n, n, &row_norm[i], &row_norm[i + 1]);
         if (!AUVMPC_IS_FINITE(row_norm[i]) || !AUVMPC_IS_FINITE(row_norm[i + 1])) {
@@ -138,12 +152,6 @@ static auvmpc_err_t check_input(const auvmpc_qp_problem_t *prob, const auvmpc_qp
     if (i < m) {
         row_norm[i] = auvmpc_la_norm(prob->A + i * n, n);
         if (!AUVMPC_IS_FINITE(row_norm[i])) {
-            return AUVMPC_ERR_NONFINITE;
-        }
-    }
-    for (i = 0; i < n; ++i) {
-        /* Infinite bounds mean "absent"; NaN is an error. */
-        if (prob->lb[i] != prob->lb[i] || prob->ub[i] != prob->ub[i]) {
             return AUVMPC_ERR_NONFINITE;
         }
     }
@@ -630,6 +638,153 @@ static int warm_start(qp_ctx_t *c, const int16_t *warm, int n_warm)
     return added;
 }
 
+/* The warm start's verdict without the set-up of the main path: when the
+ * warm set names only simple bounds, on distinct trailing variables
+ * nf..n-1 (or nothing), the equality solution is that of the leading
+ * nf x nf block, whose Cholesky factor is the leading block of L (in w->J
+ * after auvmpc_la_cholesky): x_f = -H_ff^-1 (f_f + H_fb x_b) by two
+ * triangular solves, the bounds' multipliers from the gradient. If they are
+ * dual feasible and no other constraint is violated (the main path's tests
+ * and tolerances; a row's norm is computed only when its slack is
+ * negative), that x is the optimum and the main path would stop after its
+ * warm start with no iteration: returns true with x, the active set and the
+ * multipliers in w, c->q set. Otherwise (or on a non-finite row product:
+ * the main path then reports the row) returns false and has touched only
+ * w->x, w->d, w->u: the main path starts from the factor unchanged.
+ * O(n^2 + m n), no L^-T. docs/qp.md, section 10. */
+static bool fast_path(qp_ctx_t *c, const int16_t *warm, int n_warm)
+{
+    auvmpc_qp_workspace_t *w = c->w;
+    const auvmpc_qp_problem_t *p = c->prob;
+    const int n = c->n;
+    const int nf = n - n_warm;
+    const auvmpc_real_t *L = w->J;
+    const auvmpc_real_t tol = c->primal_tol;
+    auvmpc_real_t *x = w->x;
+    auvmpc_real_t *y = w->d;
+    auvmpc_real_t xmax = AUVMPC_R(0.0);
+    auvmpc_real_t umax = AUVMPC_R(0.0);
+    auvmpc_real_t tol_unit;
+    int i, k;
+    if (nf < 1) {
+        return false;
+    }
+    for (i = 0; i < n; ++i) {
+        if (p->lb[i] >= AUVMPC_QP_INF || p->ub[i] <= -AUVMPC_QP_INF) {
+            return false; /* trivially infeasible: the main path says so */
+        }
+    }
+    /* The warm set: bounds on distinct variables nf..n-1, present. */
+    for (i = 0; i < n_warm; ++i) {
+        const int kw = warm[i];
+        const int var = kw < n ? kw : kw - n;
+        int j;
+        if (kw < 0 || kw >= 2 * n || var < nf) {
+            return false;
+        }
+        for (j = 0; j < i; ++j) {
+            const int kj = warm[j];
+            if ((kj < n ? kj : kj - n) == var) {
+                return false;
+            }
+        }
+        if (kw < n ? !lb_present(c, var) : !ub_present(c, var)) {
+            return false;
+        }
+        x[var] = kw < n ? p->lb[var] : p->ub[var];
+    }
+    /* L_ff y = -(f_f + H_fb x_b), then L_ff' x_f = y (by columns of L). */
+    for (i = 0; i < nf; ++i) {
+        auvmpc_real_t r = p->f[i];
+        for (k = nf; k < n; ++k) {
+            r += p->H[k * n + i] * x[k];
+        }
+        y[i] = (-r - auvmpc_la_dot(L + i * n, y, i)) / L[i * n + i];
+    }
+    for (i = 0; i < nf; ++i) {
+        x[i] = y[i];
+    }
+    for (k = nf - 1; k >= 0; --k) {
+        const auvmpc_real_t *lk = L + k * n;
+        const auvmpc_real_t xk = x[k] / lk[k];
+        x[k] = xk;
+        for (i = 0; i < k; ++i) {
+            x[i] -= lk[i] * xk;
+        }
+    }
+    /* Multipliers of the bounds: the gradient H x + f at their variables. */
+    for (i = 0; i < n_warm; ++i) {
+        const int kw = warm[i];
+        const int var = kw < n ? kw : kw - n;
+        const auvmpc_real_t *h = p->H + var * n;
+        auvmpc_real_t g = p->f[var] + auvmpc_la_dot(h, x, var + 1);
+        for (k = var + 1; k < n; ++k) {
+            g += p->H[k * n + var] * x[k];
+        }
+        w->u[i] = kw < n ? g : -g;
+        if (AUVMPC_FABS(w->u[i]) > umax) {
+            umax = AUVMPC_FABS(w->u[i]);
+        }
+    }
+    for (i = 0; i < n_warm; ++i) {
+        if (!(w->u[i] >= -c->dual_tol * (AUVMPC_R(1.0) + umax))) {
+            return false;
+        }
+        if (w->u[i] < AUVMPC_R(0.0)) {
+            w->u[i] = AUVMPC_R(0.0);
+        }
+    }
+    /* Primal feasibility, with most_violated's tolerances. */
+    for (k = 0; k < n; ++k) {
+        const auvmpc_real_t v = AUVMPC_FABS(x[k]);
+        if (!AUVMPC_IS_FINITE(x[k])) {
+            return false;
+        }
+        if (v > xmax) {
+            xmax = v;
+        }
+    }
+    tol_unit = tol * (AUVMPC_R(1.0) + xmax);
+    for (k = 0; k < nf; ++k) {
+        if (lb_present(c, k) && p->lb[k] - x[k] > tol_unit + tol * AUVMPC_FABS(p->lb[k])) {
+            return false;
+        }
+        if (ub_present(c, k) && x[k] - p->ub[k] > tol_unit + tol * AUVMPC_FABS(p->ub[k])) {
+            return false;
+        }
+    }
+    for (k = 0; k < c->m; k += 2) {
+        auvmpc_real_t ax[2];
+        int e;
+        const int rows = (k + 1 < c->m) ? 2 : 1;
+        if (rows == 2) {
+            auvmpc_la_dot2(p->A + k * n, p->A + (k + 1) * n, x, n, &ax[0], &ax[1]);
+        } else {
+            ax[0] = auvmpc_la_dot(p->A + k * n, x, n);
+        }
+        for (e = 0; e < rows; ++e) {
+            const int row = k + e;
+            const auvmpc_real_t viol = ax[e] - p->b[row];
+            auvmpc_real_t nrm;
+            if (!AUVMPC_IS_FINITE(ax[e])) {
+                return false;
+            }
+            if (!(viol > AUVMPC_R(0.0))) {
+                continue;
+            }
+            nrm = auvmpc_la_norm(p->A + row * n, n);
+            if (!(nrm > AUVMPC_R(0.0)) || viol > nrm * tol_unit + tol * AUVMPC_FABS(p->b[row])) {
+                return false;
+            }
+        }
+    }
+    for (i = 0; i < n_warm; ++i) {
+        w->active[i] = warm[i];
+    }
+    c->q = n_warm;
+    return true;
+}
+
 /* 1/2 x'Hx + f'x from the lower triangle of H. O(n^2). */
 static auvmpc_real_t objective(const qp_ctx_t *c)
 {
@@ -664,6 +819,29 @@ static bool trivially_infeasible(const qp_ctx_t *c)
     return false;
 }
 
+/* The main loop after the warm start: add the most violated constraint
+ * until none is (Goldfarb-Idnani step 1 and 2). */
+static auvmpc_qp_status_t qp_main_loop(qp_ctx_t *c)
+{
+    if (trivially_infeasible(c)) {
+        return AUVMPC_QP_INFEASIBLE;
+    }
+    for (;;) {
+        add_result_t res;
+        int p = most_violated(c);
+        if (p < 0) {
+            return AUVMPC_QP_OPTIMAL;
+        }
+        res = add_constraint(c, p);
+        if (res == ADD_INFEASIBLE) {
+            return AUVMPC_QP_INFEASIBLE;
+        }
+        if (res == ADD_ITER_LIMIT) {
+            return AUVMPC_QP_ITER_LIMIT;
+        }
+    }
+}
+
 static void info_reset(auvmpc_qp_info_t *info)
 {
     info->status = AUVMPC_QP_NOT_SOLVED;
@@ -690,7 +868,7 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
         return AUVMPC_ERR_NULL;
     }
     set = (settings != NULL) ? *settings : auvmpc_qp_settings_default();
-    err = check_input(prob, &set, warm, n_warm, work->row_norm);
+    err = check_input(prob, &set, warm, n_warm);
     if (err != AUVMPC_OK) {
         return err;
     }
@@ -721,38 +899,30 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
         }
     }
     if (auvmpc_la_cholesky(work->J, c.n, c.n, QP_CHOL_TOL_EPS * AUVMPC_EPS) != 0) {
+        err = row_norms(prob, work->row_norm); /* a non-finite A is reported first */
+        if (err != AUVMPC_OK) {
+            return err;
+        }
         if (info != NULL) {
             info->status = AUVMPC_QP_NOT_CONVEX;
         }
         return AUVMPC_OK;
     }
-    auvmpc_la_lower_inverse_transpose(work->J, c.n, c.n);
-
-    for (i = 0; i < c.ncon; ++i) {
-        work->is_active[i] = 0;
-    }
-
-    added = warm_start(&c, warm, n_warm);
     status = AUVMPC_QP_OPTIMAL;
-    if (trivially_infeasible(&c)) {
-        status = AUVMPC_QP_INFEASIBLE;
+    if (fast_path(&c, warm, n_warm)) {
+        added = n_warm;
     } else {
-        for (;;) {
-            add_result_t res;
-            int p = most_violated(&c);
-            if (p < 0) {
-                break;
-            }
-            res = add_constraint(&c, p);
-            if (res == ADD_INFEASIBLE) {
-                status = AUVMPC_QP_INFEASIBLE;
-                break;
-            }
-            if (res == ADD_ITER_LIMIT) {
-                status = AUVMPC_QP_ITER_LIMIT;
-                break;
-            }
+        err = row_norms(prob, work->row_norm);
+        if (err != AUVMPC_OK) {
+            return err;
         }
+        c.q = 0;
+        auvmpc_la_lower_inverse_transpose(work->J, c.n, c.n);
+        for (i = 0; i < c.ncon; ++i) {
+            work->is_active[i] = 0;
+        }
+        added = warm_start(&c, warm, n_warm);
+        status = qp_main_loop(&c);
     }
 
     for (i = 0; i < c.n; ++i) {
