@@ -536,6 +536,48 @@ static void auvmpc_mpc_solve5(auvmpc_real_t p[N * N], auvmpc_real_t *rhs, int nc
     }
 }
 
+/* auvmpc_mpc_inner_model for Euler, the same values entry by entry: C(v)
+ * (eqs. 6, 7) and D(v) written out as auvmpc_model_c and auvmpc_model_d
+ * give them, so that K = M^-1 (C + D) has its 13 structural nonzeros only
+ * (the zeros of A stay zeros). */
+static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N],
+                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N])
+{
+    const auvmpc_vehicle_t *vh = &ctl->vehicle;
+    const auvmpc_real_t ts = ctl->settings.ts;
+    const auvmpc_real_t u = v[0];
+    const auvmpc_real_t vv = v[1];
+    const auvmpc_real_t w = v[2];
+    const auvmpc_real_t c03 = vh->m * w - vh->z_wdot * w;
+    const auvmpc_real_t c04 = -vh->m * vv + vh->y_vdot * vv;
+    const auvmpc_real_t c14 = vh->m * u - vh->x_udot * u;
+    const auvmpc_real_t c23 = -vh->m * u + vh->x_udot * u;
+    auvmpc_real_t hm[N];
+    int r;
+    for (r = 0; r < N; ++r) {
+        hm[r] = ts * ctl->cache.minv[r];
+    }
+    for (r = 0; r < N * N; ++r) {
+        a[r] = 0;
+        bm[r] = 0;
+    }
+    a[0 * N + 3] = -(hm[0] * c03);
+    a[0 * N + 4] = -(hm[0] * c04);
+    a[1 * N + 4] = -(hm[1] * c14);
+    a[2 * N + 3] = -(hm[2] * c23);
+    a[3 * N + 0] = -(hm[3] * -c03);
+    a[3 * N + 2] = -(hm[3] * -c23);
+    a[4 * N + 0] = -(hm[4] * -c04);
+    a[4 * N + 1] = -(hm[4] * -c14);
+    for (r = 0; r < N; ++r) {
+        const auvmpc_real_t d = vh->d_lin[r] + vh->d_quad[r] * AUVMPC_FABSR(v[r]);
+        const auvmpc_real_t hk = hm[r] * d;
+        a[r * N + r] = -hk;
+        a[r * N + r] += 1;
+        bm[r * N + r] = ts * ctl->cache.minv[r];
+    }
+}
+
 /* The inner model over one sample, linearised at the velocity v:
  * nu_r(k+1) = A nu_r(k) + B (tau(k) - g). Euler: A = I - Ts K, B = Ts M^-1;
  * Tustin: A = (I + Ts/2 K)^-1 (I - Ts/2 K), B = (I + Ts/2 K)^-1 Ts M^-1,
@@ -550,6 +592,10 @@ static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_
     const auvmpc_real_t h = tustin ? ts / 2 : ts;
     int r;
     int k;
+    if (!tustin) {
+        auvmpc_mpc_inner_model_euler(ctl, v, a, bm);
+        return;
+    }
     auvmpc_model_c(&ctl->vehicle, v, c);
     auvmpc_model_d(&ctl->vehicle, v, dmp);
     for (r = 0; r < N; ++r) {
@@ -613,6 +659,35 @@ static void auvmpc_mpc_left_mul_a(const auvmpc_real_t a[N * N], auvmpc_real_t *m
     }
 }
 
+/* auvmpc_mpc_left_mul_a for an A of auvmpc_mpc_inner_model_euler: only its
+ * 13 structural nonzeros (the zero terms added nothing). */
+static void auvmpc_mpc_left_mul_a_euler(const auvmpc_real_t a[N * N], auvmpc_real_t *mat, int ld, int ncol)
+{
+    const auvmpc_real_t a00 = a[0], a03 = a[3], a04 = a[4];
+    const auvmpc_real_t a11 = a[6], a14 = a[9];
+    const auvmpc_real_t a22 = a[12], a23 = a[13];
+    const auvmpc_real_t a30 = a[15], a32 = a[17], a33 = a[18];
+    const auvmpc_real_t a40 = a[20], a41 = a[21], a44 = a[24];
+    auvmpc_real_t *m0 = mat;
+    auvmpc_real_t *m1 = mat + ld;
+    auvmpc_real_t *m2 = mat + 2 * ld;
+    auvmpc_real_t *m3 = mat + 3 * ld;
+    auvmpc_real_t *m4 = mat + 4 * ld;
+    int col;
+    for (col = 0; col < ncol; ++col) {
+        const auvmpc_real_t x0 = m0[col];
+        const auvmpc_real_t x1 = m1[col];
+        const auvmpc_real_t x2 = m2[col];
+        const auvmpc_real_t x3 = m3[col];
+        const auvmpc_real_t x4 = m4[col];
+        m0[col] = a00 * x0 + a03 * x3 + a04 * x4;
+        m1[col] = a11 * x1 + a14 * x4;
+        m2[col] = a22 * x2 + a23 * x3;
+        m3[col] = a30 * x0 + a32 * x2 + a33 * x3;
+        m4[col] = a40 * x0 + a41 * x1 + a44 * x4;
+    }
+}
+
 static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t *eta, auvmpc_real_t *nu_c)
 {
     if (in->current_known) {
@@ -640,6 +715,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     const int nc_outer = ctl->settings.outer.nc;
     const bool ltv = ls->mode == AUVMPC_PRED_LTV;
     const int nz = N * ls->nc;
+    const bool euler = ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN;
     auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
     auvmpc_real_t mtail[2 * N * N];
     auvmpc_real_t phi[N];
@@ -703,7 +779,11 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         /* Gamma <- A Gamma + B [diag(s) .. 0] up to output nc; then
          * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
         if (tail) {
-            auvmpc_mpc_left_mul_a(a, mtail, 2 * N, 2 * N);
+            if (euler) {
+                auvmpc_mpc_left_mul_a_euler(a, mtail, 2 * N, 2 * N);
+            } else {
+                auvmpc_mpc_left_mul_a(a, mtail, 2 * N, 2 * N);
+            }
             for (d = 0; d < N; ++d) {
                 const auvmpc_real_t *bd = bm + d * N;
                 auvmpc_real_t *psi = mtail + d * 2 * N + N;
@@ -713,7 +793,11 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                 }
             }
         } else {
-            auvmpc_mpc_left_mul_a(a, gamma, nz, N * blocks);
+            if (euler) {
+                auvmpc_mpc_left_mul_a_euler(a, gamma, nz, N * blocks);
+            } else {
+                auvmpc_mpc_left_mul_a(a, gamma, nz, N * blocks);
+            }
             for (d = 0; d < N; ++d) {
                 int k;
                 for (k = 0; k < N; ++k) {
