@@ -337,23 +337,33 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
         cd->tail_p[TAIL_ROW(r) + r] += q2[r];
         cd->tail_f[r] += q2[r] * e[r];
     }
-    for (a = 0; a < N; ++a) {
+    /* Psi has J's blocks {0, 1, 2}, {3}, {4}: the terms between blocks are
+     * zero and left out (adding them changed nothing). */
+    for (a = 0; a < 3; ++a) {
         const auvmpc_real_t w0 = q2[0] * s0[a];
         const auvmpc_real_t w1 = q2[1] * s1[a];
         const auvmpc_real_t w2 = q2[2] * s2[a];
-        const auvmpc_real_t w3 = q2[3] * s3[a];
-        const auvmpc_real_t w4 = q2[4] * s4[a];
         auvmpc_real_t *row = cd->tail_p + TAIL_ROW(N + a);
         int b;
-        cd->tail_f[N + a] += w0 * e[0] + w1 * e[1] + w2 * e[2] + w3 * e[3] + w4 * e[4];
+        cd->tail_f[N + a] += w0 * e[0] + w1 * e[1] + w2 * e[2];
         row[0] += w0;
         row[1] += w1;
         row[2] += w2;
-        row[3] += w3;
-        row[4] += w4;
         for (b = 0; b <= a; ++b) {
-            row[N + b] += w0 * s0[b] + w1 * s1[b] + w2 * s2[b] + w3 * s3[b] + w4 * s4[b];
+            row[N + b] += w0 * s0[b] + w1 * s1[b] + w2 * s2[b];
         }
+    }
+    {
+        const auvmpc_real_t w3 = q2[3] * s3[3];
+        const auvmpc_real_t w4 = q2[4] * s4[4];
+        auvmpc_real_t *row3 = cd->tail_p + TAIL_ROW(N + 3);
+        auvmpc_real_t *row4 = cd->tail_p + TAIL_ROW(N + 4);
+        cd->tail_f[N + 3] += w3 * e[3];
+        cd->tail_f[N + 4] += w4 * e[4];
+        row3[3] += w3;
+        row4[4] += w4;
+        row3[N + 3] += w3 * s3[3];
+        row4[N + 4] += w4 * s4[4];
     }
 }
 

@@ -108,8 +108,10 @@ void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t 
 
 /**
  * auvmpc_condense_tail_add_output for M = [I Psi] (Phi = I: a loop whose
- * state matrix is the identity, the outer loop). Only Psi, the right half
- * of m, is read. Same sums to rounding; 5 * 20 multiply-adds.
+ * state matrix is the identity, the outer loop) with Psi block diagonal like
+ * the kinematic J: blocks {0, 1, 2}, {3}, {4}. Only those blocks of Psi, the
+ * right half of m, are read (the rest is taken as zero). Same sums to
+ * rounding; 30 multiply-adds.
  */
 void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
                                           const auvmpc_real_t phi[AUVMPC_NDOF],

@@ -386,6 +386,11 @@ static auvmpc_err_t auvmpc_mpc_check_input(const auvmpc_controller_t *ctl, const
 
 /* ------------------------------------------------------------ outer loop */
 
+/* Columns of J's structural nonzeros per row: J1 (rows 0-2, columns 0-2,
+ * (2,1) is zero) and J2 = diag(1, 1/cos(theta)). */
+static const int8_t auvmpc_mpc_j_first[N] = {0, 0, 0, 3, 4};
+static const int8_t auvmpc_mpc_j_last[N] = {2, 2, 2, 3, 4};
+
 /*
  * Outer prediction, step i = 0..np-1 (docs/mpc.md):
  *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
@@ -434,21 +439,24 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         } else if (i == 0) {
             auvmpc_model_j(in->eta, j);
         }
+        /* J's structural nonzeros only (J1 3 x 3 without its (2,1) zero, J2
+         * diagonal), row by row: the skipped entries added nothing. */
         for (r = 0; r < N; ++r) {
             auvmpc_real_t acc = 0;
             int c;
-            for (c = 0; c < N; ++c) {
+            for (c = auvmpc_mpc_j_first[r]; c <= auvmpc_mpc_j_last[r]; ++c) {
                 const auvmpc_real_t tj = ts * j[r * N + c];
+                const auvmpc_real_t tjs = tj * ls->du_max[c];
                 int b;
-                if (tj == 0) {
-                    continue; /* J is block diagonal, J2 diagonal */
+                if (r == 2 && c == 1) {
+                    continue;
                 }
                 acc += tj * ctl->nu_prev[c];
                 if (tail) {
-                    mtail[r * 2 * N + N + c] += tj * ls->du_max[c];
+                    mtail[r * 2 * N + N + c] += tjs;
                 } else {
                     for (b = 0; b < blocks; ++b) {
-                        gamma[r * nz + b * N + c] += tj * ls->du_max[c];
+                        gamma[r * nz + b * N + c] += tjs;
                     }
                 }
             }
