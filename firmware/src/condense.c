@@ -367,6 +367,31 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
     }
 }
 
+/* (sign g) / w is exactly g (sign / w): negation is exact. */
+void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, const auvmpc_real_t *gamma_nc, int nz,
+                                          const auvmpc_real_t *md, auvmpc_real_t scale)
+{
+    const auvmpc_real_t *g0 = gamma_nc;
+    const auvmpc_real_t *g1 = gamma_nc + nz;
+    const auvmpc_real_t *g2 = gamma_nc + 2 * nz;
+    const auvmpc_real_t *g3 = gamma_nc + 3 * nz;
+    const auvmpc_real_t *g4 = gamma_nc + 4 * nz;
+    const auvmpc_real_t *end = out + nz;
+    const auvmpc_real_t p0 = md[0];
+    const auvmpc_real_t p1 = md[1];
+    const auvmpc_real_t p2 = md[2];
+    const auvmpc_real_t p3 = md[3];
+    const auvmpc_real_t p4 = md[4];
+    const auvmpc_real_t *psi = md + N;
+    while (out < end) {
+        int c;
+        for (c = 0; c < N; ++c) {
+            const auvmpc_real_t g = psi[c] + p0 * *g0++ + p1 * *g1++ + p2 * *g2++ + p3 * *g3++ + p4 * *g4++;
+            *out++ = g * scale;
+        }
+    }
+}
+
 void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc,
                                         const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
                                         const auvmpc_real_t phi[AUVMPC_NDOF],
@@ -376,43 +401,25 @@ void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real
     auvmpc_qp_problem_t *prob = cd->prob;
     const int n = prob->n;
     const int nz = cd->nz;
-    const auvmpc_real_t *g0 = gamma_nc;
-    const auvmpc_real_t *g1 = gamma_nc + nz;
-    const auvmpc_real_t *g2 = gamma_nc + 2 * nz;
-    const auvmpc_real_t *g3 = gamma_nc + 3 * nz;
-    const auvmpc_real_t *g4 = gamma_nc + 4 * nz;
     int d;
     if (!cd->has_slack) {
         return;
     }
     for (d = 0; d < N; ++d) {
-        /* auvmpc_condense_soft_rows_of_dof with row d of
-         * Gamma_i = Phi_i Gamma_Nc + Psi_i E formed in the first row itself. */
-        const auvmpc_real_t *md = m + d * 2 * N;
-        const auvmpc_real_t p0 = md[0];
-        const auvmpc_real_t p1 = md[1];
-        const auvmpc_real_t p2 = md[2];
-        const auvmpc_real_t p3 = md[3];
-        const auvmpc_real_t p4 = md[4];
+        /* auvmpc_condense_soft_rows_of_dof with the row of Gamma_i formed in
+         * the first QP row itself. */
         const bool lo = !auvmpc_condense_absent(y_min[d]);
         const bool hi = !auvmpc_condense_absent(y_max[d]);
         const auvmpc_real_t w = (lo && hi) ? (y_max[d] - y_min[d]) / 2 : AUVMPC_R(1.0);
         const auvmpc_real_t inv_w = w > 0 ? 1 / w : AUVMPC_R(1.0);
         const auvmpc_real_t sign = hi ? AUVMPC_R(1.0) : AUVMPC_R(-1.0);
         auvmpc_real_t *first;
-        int blk;
         int k;
         if ((!lo && !hi) || prob->m >= AUVMPC_QP_NC_MAX) {
             continue;
         }
         first = prob->A + prob->m * n;
-        for (blk = 0; blk < nz; blk += N) {
-            const auvmpc_real_t *psi = md + N - blk;
-            for (k = blk; k < blk + N; ++k) {
-                const auvmpc_real_t g = psi[k] + p0 * g0[k] + p1 * g1[k] + p2 * g2[k] + p3 * g3[k] + p4 * g4[k];
-                first[k] = sign * g * inv_w;
-            }
-        }
+        auvmpc_condense_tail_soft_row(first, gamma_nc, nz, m + d * 2 * N, sign * inv_w);
         first[nz] = AUVMPC_R(-1.0);
         prob->b[prob->m] = sign * ((hi ? y_max[d] : y_min[d]) - phi[d]) * inv_w;
         prob->m += 1;
