@@ -97,9 +97,6 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
             auvmpc_real_t *row_i = a + i * lda;
             row_i[j] = (row_i[j] - auvmpc_la_dot(row_i, row_j, j)) / pivot;
         }
-        for (i = j + 1; i < n; ++i) {
-            row_j[i] = AUVMPC_R(0.0);
-        }
     }
     return 0;
 }

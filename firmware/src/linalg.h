@@ -108,8 +108,9 @@ void auvmpc_la_norm2(const auvmpc_real_t *a0, const auvmpc_real_t *a1, int n, au
 
 /**
  * Cholesky factor A = L L' in place: reads the lower triangle of the n x n
- * matrix a (leading dimension lda), writes L into it, zeroes the strict upper
- * triangle.
+ * matrix a (leading dimension lda) and writes L into it; the strict upper
+ * triangle is neither read nor written (auvmpc_la_lower_inverse_transpose
+ * does not read it either).
  * @param rel_tol a pivot below rel_tol * max_i |A_ii| (or not positive)
  *        means A is not numerically positive definite.
  * @return 0 on success, -1 when A is not positive definite (a is then

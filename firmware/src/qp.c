@@ -119,11 +119,7 @@ static auvmpc_err_t check_input(const auvmpc_qp_problem_t *prob, const auvmpc_qp
         !tol_ok(set->pivot_tol)) {
         return AUVMPC_ERR_SETTING;
     }
-    for (i = 0; i < n; ++i) {
-        if (!all_finite(prob->H + i * n, i + 1)) {
-            return AUVMPC_ERR_NONFINITE;
-        }
-    }
+    /* H is checked as it is copied into the workspace (auvmpc_qp_solve). */
     if (!all_finite(prob->f, n) || !all_finite(prob->b, m)) {
         return AUVMPC_ERR_NONFINITE;
     }
@@ -891,11 +887,22 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
     c.dual_tol = set.dual_tol;
     c.pivot_tol = set.pivot_tol;
 
-    /* J = L^-T from H = L L' (lower triangle of H copied into J). */
-    for (i = 0; i < c.n; ++i) {
-        int j;
-        for (j = 0; j <= i; ++j) {
-            work->J[i * c.n + j] = prob->H[i * c.n + j];
+    /* J = L^-T from H = L L' (lower triangle of H copied into J, checked on
+     * the way: v - v is 0 for a finite v, NaN otherwise). */
+    {
+        auvmpc_real_t chk = AUVMPC_R(0.0);
+        for (i = 0; i < c.n; ++i) {
+            const auvmpc_real_t *h = prob->H + i * c.n;
+            auvmpc_real_t *jr = work->J + i * c.n;
+            int j;
+            for (j = 0; j <= i; ++j) {
+                const auvmpc_real_t v = h[j];
+                jr[j] = v;
+                chk += v - v;
+            }
+        }
+        if (chk != AUVMPC_R(0.0)) {
+            return AUVMPC_ERR_NONFINITE;
         }
     }
     if (auvmpc_la_cholesky(work->J, c.n, c.n, QP_CHOL_TOL_EPS * AUVMPC_EPS) != 0) {
