@@ -563,6 +563,60 @@ void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gam
     }
 }
 
+void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc)
+{
+    auvmpc_qp_problem_t *prob = cd->prob;
+    const int n = prob->n;
+    const int nz = cd->nz;
+    const auvmpc_real_t *tp = cd->tail_p;
+    int b;
+    /* auvmpc_condense_tail_finish with its zero terms left out: P11 = sum 2Q
+     * is diagonal, P21, P22 and Gamma_Nc have J's blocks {0, 1, 2}, {3},
+     * {4}, so entry (a, b) is zero unless the DOFs of a and b share a block,
+     * and only the block's rows r contribute. The terms kept are added in
+     * the same order. */
+    for (b = 0; b < nz; ++b) {
+        const int cb = b % N;
+        const int lo = cb < 3 ? 0 : cb;
+        const int hi = cb < 3 ? 3 : cb + 1;
+        auvmpc_real_t gb[N];
+        auvmpc_real_t w[N];
+        auvmpc_real_t vp[N];
+        auvmpc_real_t acc_f = cd->tail_f[N + cb];
+        int r;
+        int blk;
+        for (r = lo; r < hi; ++r) {
+            gb[r] = gamma_nc[r * nz + b];
+        }
+        for (r = lo; r < hi; ++r) {
+            /* P21[cb][r] + P11[r][r] gb[r]; P21 Gamma_b over the block. */
+            const auvmpc_real_t *p21r = tp + TAIL_ROW(N + r);
+            auvmpc_real_t v = p21r[lo] * gb[lo];
+            int k;
+            w[r] = tp[TAIL_ROW(N + cb) + r] + tp[TAIL_ROW(r) + r] * gb[r];
+            for (k = lo + 1; k < hi; ++k) {
+                v += p21r[k] * gb[k];
+            }
+            acc_f += cd->tail_f[r] * gb[r];
+            /* + P22[cb][r] (packed lower triangle of the 2N x 2N P) */
+            vp[r] = v + (r <= cb ? tp[TAIL_ROW(N + cb) + N + r] : tp[TAIL_ROW(N + r) + N + cb]);
+        }
+        prob->f[b] += acc_f;
+        /* Rows a >= b whose DOF ca is in b's block. */
+        for (blk = b - cb; blk < nz; blk += N) {
+            int ca;
+            for (ca = (blk < b ? cb : lo); ca < hi; ++ca) {
+                const int a = blk + ca;
+                auvmpc_real_t acc = vp[ca];
+                for (r = lo; r < hi; ++r) {
+                    acc += gamma_nc[r * nz + a] * w[r];
+                }
+                prob->H[a * n + b] += acc;
+            }
+        }
+    }
+}
+
 void auvmpc_condense_finish(auvmpc_condense_t *cd, auvmpc_real_t soft_l1, auvmpc_real_t soft_l2)
 {
     auvmpc_qp_problem_t *prob = cd->prob;

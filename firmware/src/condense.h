@@ -148,6 +148,15 @@ void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, const auvmpc_real_t *gamm
 void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc);
 
 /**
+ * auvmpc_condense_tail_finish for the sums of auvmpc_condense_tail_add_output_unit
+ * (P11 = sum 2Q diagonal; P21, P22 and gamma_nc with J's blocks {0, 1, 2},
+ * {3}, {4}: the outer loop). The zero terms are left out, the others added
+ * in the same order: the same H and f. Entries between blocks are not
+ * touched (they would get zeros).
+ */
+void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc);
+
+/**
  * Finish the QP: slack cost soft_l1 s + 1/2 soft_l2 s^2 (when has_slack) and
  * the upper triangle of H mirrored from the lower one. O(n^2).
  */

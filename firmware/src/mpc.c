@@ -485,7 +485,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         }
     }
     if (ls->np > ls->nc) {
-        auvmpc_condense_tail_finish(&cd, gamma);
+        auvmpc_condense_tail_finish_unit(&cd, gamma);
     }
     auvmpc_condense_add_amplitude_rows(&cd, ctl->nu_prev, ls->u_min, ls->u_max, ls->du_max);
     auvmpc_condense_finish(&cd, ls->soft_l1, ls->soft_l2);
