@@ -109,57 +109,114 @@ static void auvmpc_condense_add_output_dense(auvmpc_condense_t *cd, const auvmpc
     }
 }
 
-void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
-                                const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
-                                const auvmpc_real_t q[AUVMPC_NDOF])
+/* H += sum_r q2_r g_r g_r' and f += sum_r q2_r e_r g_r over the columns in
+ * nonzero[0..count) for the rows r0..r0+rows-1 of a row block whose
+ * nonzeros are all in that list: each entry gets the rows' terms one after
+ * the other, in row order, exactly as one rank-1 update per row over its
+ * own nonzeros would add them (the other terms are zeros). */
+static void auvmpc_condense_rank_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma, int r0, int rows,
+                                      const int16_t *nonzero, int count, const auvmpc_real_t e[AUVMPC_NDOF],
+                                      const auvmpc_real_t q2[AUVMPC_NDOF])
 {
     auvmpc_qp_problem_t *prob = cd->prob;
     const int nz = cd->nz;
     const int n = prob->n;
+    int ia;
+    if (rows == 3) {
+        const auvmpc_real_t *g0 = gamma + r0 * nz;
+        const auvmpc_real_t *g1 = g0 + nz;
+        const auvmpc_real_t *g2 = g1 + nz;
+        for (ia = 0; ia < count; ++ia) {
+            const int ca = nonzero[ia];
+            const auvmpc_real_t w0 = q2[r0] * g0[ca];
+            const auvmpc_real_t w1 = q2[r0 + 1] * g1[ca];
+            const auvmpc_real_t w2 = q2[r0 + 2] * g2[ca];
+            auvmpc_real_t *row = prob->H + ca * n;
+            auvmpc_real_t fa = prob->f[ca];
+            int ib;
+            fa += w0 * e[r0];
+            fa += w1 * e[r0 + 1];
+            fa += w2 * e[r0 + 2];
+            prob->f[ca] = fa;
+            for (ib = 0; ib <= ia; ++ib) {
+                const int cb = nonzero[ib];
+                auvmpc_real_t h = row[cb];
+                h += w0 * g0[cb];
+                h += w1 * g1[cb];
+                h += w2 * g2[cb];
+                row[cb] = h;
+            }
+        }
+        return;
+    }
+    {
+        int r;
+        for (r = r0; r < r0 + rows; ++r) {
+            const auvmpc_real_t *g = gamma + r * nz;
+            for (ia = 0; ia < count; ++ia) {
+                const int ca = nonzero[ia];
+                const auvmpc_real_t ga = q2[r] * g[ca];
+                auvmpc_real_t *row = prob->H + ca * n;
+                int ib;
+                prob->f[ca] += ga * e[r];
+                for (ib = 0; ib <= ia; ++ib) {
+                    const int cb = nonzero[ib];
+                    row[cb] += ga * g[cb];
+                }
+            }
+        }
+    }
+}
+
+void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
+                                const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
+                                const auvmpc_real_t q[AUVMPC_NDOF])
+{
+    const int nz = cd->nz;
     int16_t nonzero[AUVMPC_NDOF * AUVMPC_NC_MAX];
+    auvmpc_real_t e[N];
+    auvmpc_real_t q2[N];
     int r;
+    int r_end;
     if (auvmpc_condense_dense(gamma, N * nz)) {
         auvmpc_condense_add_output_dense(cd, gamma, phi, yref, q);
         return;
     }
     for (r = 0; r < N; ++r) {
+        e[r] = phi[r] - yref[r];
+        q2[r] = 2 * q[r];
+        cd->cost_const += q[r] * e[r] * e[r];
+    }
+    /* Structural zeros of the increment-form models (J block diagonal,
+     * blocks beyond step i) are skipped: H += q2 g g' over the nonzeros,
+     * three consecutive rows within the first one's nonzeros (the outer
+     * loop's rows 0-2, J1's pattern) in one pass. */
+    for (r = 0; r < N; r = r_end) {
         const auvmpc_real_t *g = gamma + r * nz;
-        const auvmpc_real_t e = phi[r] - yref[r];
-        const auvmpc_real_t q2 = 2 * q[r];
         int count = 0;
         int a;
-        int ia;
-        cd->cost_const += q[r] * e * e;
-        /* Structural zeros of the increment-form models (J block diagonal,
-         * blocks beyond step i) are skipped: H += q2 g g' over the nonzeros. */
         for (a = 0; a < nz; ++a) {
             if (g[a] != 0) {
                 nonzero[count++] = (int16_t)a;
             }
         }
-        if (count == nz) {
+        /* Up to three rows whose nonzeros are among row r's: their terms
+         * at the other entries of the list are zeros (adding them is exact). */
+        for (r_end = r + 1; r_end < N && r_end < r + 3; ++r_end) {
+            const auvmpc_real_t *gn = gamma + r_end * nz;
             for (a = 0; a < nz; ++a) {
-                const auvmpc_real_t ga = q2 * g[a];
-                auvmpc_real_t *row = prob->H + a * n;
-                int b;
-                prob->f[a] += ga * e;
-                for (b = 0; b <= a; ++b) {
-                    row[b] += ga * g[b];
+                if (gn[a] != 0 && g[a] == 0) {
+                    break;
                 }
             }
-            continue;
-        }
-        for (ia = 0; ia < count; ++ia) {
-            const int ca = nonzero[ia];
-            const auvmpc_real_t ga = q2 * g[ca];
-            auvmpc_real_t *row = prob->H + ca * n;
-            int ib;
-            prob->f[ca] += ga * e;
-            for (ib = 0; ib <= ia; ++ib) {
-                const int cb = nonzero[ib];
-                row[cb] += ga * g[cb];
+            if (a < nz) {
+                break;
             }
         }
+        if (r_end - r == 2) {
+            r_end = r + 1; /* pairs go row by row: the fused pass takes three */
+        }
+        auvmpc_condense_rank_rows(cd, gamma, r, r_end - r, nonzero, count, e, q2);
     }
 }
 
@@ -337,22 +394,57 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
         cd->tail_p[TAIL_ROW(r) + r] += q2[r];
         cd->tail_f[r] += q2[r] * e[r];
     }
-    for (a = 0; a < N; ++a) {
+    /* Psi has J's blocks {0, 1, 2}, {3}, {4}: the terms between blocks are
+     * zero and left out (adding them changed nothing). */
+    for (a = 0; a < 3; ++a) {
         const auvmpc_real_t w0 = q2[0] * s0[a];
         const auvmpc_real_t w1 = q2[1] * s1[a];
         const auvmpc_real_t w2 = q2[2] * s2[a];
-        const auvmpc_real_t w3 = q2[3] * s3[a];
-        const auvmpc_real_t w4 = q2[4] * s4[a];
         auvmpc_real_t *row = cd->tail_p + TAIL_ROW(N + a);
         int b;
-        cd->tail_f[N + a] += w0 * e[0] + w1 * e[1] + w2 * e[2] + w3 * e[3] + w4 * e[4];
+        cd->tail_f[N + a] += w0 * e[0] + w1 * e[1] + w2 * e[2];
         row[0] += w0;
         row[1] += w1;
         row[2] += w2;
-        row[3] += w3;
-        row[4] += w4;
         for (b = 0; b <= a; ++b) {
-            row[N + b] += w0 * s0[b] + w1 * s1[b] + w2 * s2[b] + w3 * s3[b] + w4 * s4[b];
+            row[N + b] += w0 * s0[b] + w1 * s1[b] + w2 * s2[b];
+        }
+    }
+    {
+        const auvmpc_real_t w3 = q2[3] * s3[3];
+        const auvmpc_real_t w4 = q2[4] * s4[4];
+        auvmpc_real_t *row3 = cd->tail_p + TAIL_ROW(N + 3);
+        auvmpc_real_t *row4 = cd->tail_p + TAIL_ROW(N + 4);
+        cd->tail_f[N + 3] += w3 * e[3];
+        cd->tail_f[N + 4] += w4 * e[4];
+        row3[3] += w3;
+        row4[4] += w4;
+        row3[N + 3] += w3 * s3[3];
+        row4[N + 4] += w4 * s4[4];
+    }
+}
+
+/* (sign g) / w is exactly g (sign / w): negation is exact. */
+void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, const auvmpc_real_t *gamma_nc, int nz,
+                                          const auvmpc_real_t *md, auvmpc_real_t scale)
+{
+    const auvmpc_real_t *g0 = gamma_nc;
+    const auvmpc_real_t *g1 = gamma_nc + nz;
+    const auvmpc_real_t *g2 = gamma_nc + 2 * nz;
+    const auvmpc_real_t *g3 = gamma_nc + 3 * nz;
+    const auvmpc_real_t *g4 = gamma_nc + 4 * nz;
+    const auvmpc_real_t *end = out + nz;
+    const auvmpc_real_t p0 = md[0];
+    const auvmpc_real_t p1 = md[1];
+    const auvmpc_real_t p2 = md[2];
+    const auvmpc_real_t p3 = md[3];
+    const auvmpc_real_t p4 = md[4];
+    const auvmpc_real_t *psi = md + N;
+    while (out < end) {
+        int c;
+        for (c = 0; c < N; ++c) {
+            const auvmpc_real_t g = psi[c] + p0 * *g0++ + p1 * *g1++ + p2 * *g2++ + p3 * *g3++ + p4 * *g4++;
+            *out++ = g * scale;
         }
     }
 }
@@ -363,33 +455,40 @@ void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real
                                         const auvmpc_real_t y_min[AUVMPC_NDOF],
                                         const auvmpc_real_t y_max[AUVMPC_NDOF])
 {
+    auvmpc_qp_problem_t *prob = cd->prob;
+    const int n = prob->n;
     const int nz = cd->nz;
-    auvmpc_real_t grow[N * AUVMPC_NC_MAX];
     int d;
     if (!cd->has_slack) {
         return;
     }
     for (d = 0; d < N; ++d) {
-        const auvmpc_real_t *md = m + d * 2 * N;
-        const auvmpc_real_t p0 = md[0];
-        const auvmpc_real_t p1 = md[1];
-        const auvmpc_real_t p2 = md[2];
-        const auvmpc_real_t p3 = md[3];
-        const auvmpc_real_t p4 = md[4];
-        int blk;
-        if (auvmpc_condense_absent(y_min[d]) && auvmpc_condense_absent(y_max[d])) {
+        /* auvmpc_condense_soft_rows_of_dof with the row of Gamma_i formed in
+         * the first QP row itself. */
+        const bool lo = !auvmpc_condense_absent(y_min[d]);
+        const bool hi = !auvmpc_condense_absent(y_max[d]);
+        const auvmpc_real_t w = (lo && hi) ? (y_max[d] - y_min[d]) / 2 : AUVMPC_R(1.0);
+        const auvmpc_real_t inv_w = w > 0 ? 1 / w : AUVMPC_R(1.0);
+        const auvmpc_real_t sign = hi ? AUVMPC_R(1.0) : AUVMPC_R(-1.0);
+        auvmpc_real_t *first;
+        int k;
+        if ((!lo && !hi) || prob->m >= AUVMPC_QP_NC_MAX) {
             continue;
         }
-        /* Row d of Gamma_i = Phi_i Gamma_Nc + Psi_i E. */
-        for (blk = 0; blk < nz; blk += N) {
-            int c;
-            for (c = 0; c < N; ++c) {
-                const int k = blk + c;
-                grow[k] = md[N + c] + p0 * gamma_nc[k] + p1 * gamma_nc[nz + k] + p2 * gamma_nc[2 * nz + k] +
-                          p3 * gamma_nc[3 * nz + k] + p4 * gamma_nc[4 * nz + k];
+        first = prob->A + prob->m * n;
+        auvmpc_condense_tail_soft_row(first, gamma_nc, nz, m + d * 2 * N, sign * inv_w);
+        first[nz] = AUVMPC_R(-1.0);
+        prob->b[prob->m] = sign * ((hi ? y_max[d] : y_min[d]) - phi[d]) * inv_w;
+        prob->m += 1;
+        if (lo && hi && prob->m < AUVMPC_QP_NC_MAX) {
+            auvmpc_real_t *row = prob->A + prob->m * n;
+            for (k = 0; k < nz; ++k) {
+                row[k] = -first[k];
             }
+            row[nz] = AUVMPC_R(-1.0);
+            prob->b[prob->m] = -(y_min[d] - phi[d]) * inv_w;
+            prob->m += 1;
         }
-        auvmpc_condense_soft_rows_of_dof(cd, grow, phi[d], y_min[d], y_max[d]);
     }
 }
 
@@ -459,6 +558,60 @@ void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gam
                     prob->H[a * n + b] += vp[ca] + gamma_nc[a] * w0 + gamma_nc[nz + a] * w1 + gamma_nc[2 * nz + a] * w2 +
                                           gamma_nc[3 * nz + a] * w3 + gamma_nc[4 * nz + a] * w4;
                 }
+            }
+        }
+    }
+}
+
+void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc)
+{
+    auvmpc_qp_problem_t *prob = cd->prob;
+    const int n = prob->n;
+    const int nz = cd->nz;
+    const auvmpc_real_t *tp = cd->tail_p;
+    int b;
+    /* auvmpc_condense_tail_finish with its zero terms left out: P11 = sum 2Q
+     * is diagonal, P21, P22 and Gamma_Nc have J's blocks {0, 1, 2}, {3},
+     * {4}, so entry (a, b) is zero unless the DOFs of a and b share a block,
+     * and only the block's rows r contribute. The terms kept are added in
+     * the same order. */
+    for (b = 0; b < nz; ++b) {
+        const int cb = b % N;
+        const int lo = cb < 3 ? 0 : cb;
+        const int hi = cb < 3 ? 3 : cb + 1;
+        auvmpc_real_t gb[N];
+        auvmpc_real_t w[N];
+        auvmpc_real_t vp[N];
+        auvmpc_real_t acc_f = cd->tail_f[N + cb];
+        int r;
+        int blk;
+        for (r = lo; r < hi; ++r) {
+            gb[r] = gamma_nc[r * nz + b];
+        }
+        for (r = lo; r < hi; ++r) {
+            /* P21[cb][r] + P11[r][r] gb[r]; P21 Gamma_b over the block. */
+            const auvmpc_real_t *p21r = tp + TAIL_ROW(N + r);
+            auvmpc_real_t v = p21r[lo] * gb[lo];
+            int k;
+            w[r] = tp[TAIL_ROW(N + cb) + r] + tp[TAIL_ROW(r) + r] * gb[r];
+            for (k = lo + 1; k < hi; ++k) {
+                v += p21r[k] * gb[k];
+            }
+            acc_f += cd->tail_f[r] * gb[r];
+            /* + P22[cb][r] (packed lower triangle of the 2N x 2N P) */
+            vp[r] = v + (r <= cb ? tp[TAIL_ROW(N + cb) + N + r] : tp[TAIL_ROW(N + r) + N + cb]);
+        }
+        prob->f[b] += acc_f;
+        /* Rows a >= b whose DOF ca is in b's block. */
+        for (blk = b - cb; blk < nz; blk += N) {
+            int ca;
+            for (ca = (blk < b ? cb : lo); ca < hi; ++ca) {
+                const int a = blk + ca;
+                auvmpc_real_t acc = vp[ca];
+                for (r = lo; r < hi; ++r) {
+                    acc += gamma_nc[r * nz + a] * w[r];
+                }
+                prob->H[a * n + b] += acc;
             }
         }
     }

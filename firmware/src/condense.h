@@ -108,8 +108,10 @@ void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t 
 
 /**
  * auvmpc_condense_tail_add_output for M = [I Psi] (Phi = I: a loop whose
- * state matrix is the identity, the outer loop). Only Psi, the right half
- * of m, is read. Same sums to rounding; 5 * 20 multiply-adds.
+ * state matrix is the identity, the outer loop) with Psi block diagonal like
+ * the kinematic J: blocks {0, 1, 2}, {3}, {4}. Only those blocks of Psi, the
+ * right half of m, are read (the rest is taken as zero). Same sums to
+ * rounding; 30 multiply-adds.
  */
 void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
                                           const auvmpc_real_t phi[AUVMPC_NDOF],
@@ -127,12 +129,32 @@ void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real
                                         const auvmpc_real_t y_max[AUVMPC_NDOF]);
 
 /**
+ * One row of a tail output's Gamma_i = Phi_i Gamma_Nc + Psi_i E, scaled:
+ * out[k] = scale (Psi_i[d][k mod 5] + sum_j Phi_i[d][j] Gamma_Nc[j][k]) for
+ * k < nz, with md = row d of M_i (10 entries) and gamma_nc 5 x nz (leading
+ * dimension nz, a multiple of 5). The kernel of
+ * auvmpc_condense_tail_add_soft_rows, kept out of line so that its pointers
+ * stay in registers on the M4F. 6 nz flops.
+ */
+void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, const auvmpc_real_t *gamma_nc, int nz,
+                                   const auvmpc_real_t *md, auvmpc_real_t scale);
+
+/**
  * Add the tail's sums to the QP through the basis: H += G' P G (lower
  * triangle), f += G' p with G = [Gamma_Nc; E]. Call once, after the last
  * output, when the tail had any (nothing to add otherwise: the sums are
  * zero). O(5 Nc (50 + 5 (5 Nc + 1) / 2)) multiply-adds.
  */
 void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc);
+
+/**
+ * auvmpc_condense_tail_finish for the sums of auvmpc_condense_tail_add_output_unit
+ * (P11 = sum 2Q diagonal; P21, P22 and gamma_nc with J's blocks {0, 1, 2},
+ * {3}, {4}: the outer loop). The zero terms are left out, the others added
+ * in the same order: the same H and f. Entries between blocks are not
+ * touched (they would get zeros).
+ */
+void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc);
 
 /**
  * Finish the QP: slack cost soft_l1 s + 1/2 soft_l2 s^2 (when has_slack) and

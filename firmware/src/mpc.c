@@ -411,6 +411,11 @@ static auvmpc_err_t auvmpc_mpc_check_input(const auvmpc_controller_t *ctl, const
 
 /* ------------------------------------------------------------ outer loop */
 
+/* Columns of J's structural nonzeros per row: J1 (rows 0-2, columns 0-2,
+ * (2,1) is zero) and J2 = diag(1, 1/cos(theta)). */
+static const int8_t auvmpc_mpc_j_first[N] = {0, 0, 0, 3, 4};
+static const int8_t auvmpc_mpc_j_last[N] = {2, 2, 2, 3, 4};
+
 /*
  * Outer prediction, step i = 0..np-1 (docs/mpc.md):
  *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
@@ -459,21 +464,24 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         } else if (i == 0) {
             auvmpc_model_j(in->eta, j);
         }
+        /* J's structural nonzeros only (J1 3 x 3 without its (2,1) zero, J2
+         * diagonal), row by row: the skipped entries added nothing. */
         for (r = 0; r < N; ++r) {
             auvmpc_real_t acc = 0;
             int c;
-            for (c = 0; c < N; ++c) {
+            for (c = auvmpc_mpc_j_first[r]; c <= auvmpc_mpc_j_last[r]; ++c) {
                 const auvmpc_real_t tj = ts * j[r * N + c];
+                const auvmpc_real_t tjs = tj * ls->du_max[c];
                 int b;
-                if (tj == 0) {
-                    continue; /* J is block diagonal, J2 diagonal */
+                if (r == 2 && c == 1) {
+                    continue;
                 }
                 acc += tj * ctl->nu_prev[c];
                 if (tail) {
-                    mtail[r * 2 * N + N + c] += tj * ls->du_max[c];
+                    mtail[r * 2 * N + N + c] += tjs;
                 } else {
                     for (b = 0; b < blocks; ++b) {
-                        gamma[r * nz + b * N + c] += tj * ls->du_max[c];
+                        gamma[r * nz + b * N + c] += tjs;
                     }
                 }
             }
@@ -502,7 +510,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         }
     }
     if (ls->np > ls->nc) {
-        auvmpc_condense_tail_finish(&cd, gamma);
+        auvmpc_condense_tail_finish_unit(&cd, gamma);
     }
     auvmpc_condense_add_amplitude_rows(&cd, ctl->nu_prev, ls->u_min, ls->u_max, ls->du_max);
     auvmpc_condense_finish(&cd, ls->soft_l1, ls->soft_l2);
@@ -511,100 +519,148 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
 
 /* ------------------------------------------------------------ inner loop */
 
-/* P <- P^-1 in place for the 5 x 5 matrix P = I + Ts/2 M^-1 (C + D), by
- * Gauss-Jordan elimination without pivoting (n^3 multiply-adds; zero
- * multipliers, most of them with C's couplings, are skipped). No pivoting is
- * needed: M^1/2 P M^-1/2 = I + Ts/2 M^-1/2 (C + D) M^-1/2 has the symmetric
- * part I + Ts/2 M^-1/2 D M^-1/2 >= I (C is skew-symmetric, D >= 0), so every
- * pivot of the elimination is at least 1 (the diagonal similarity does not
- * change the pivots). */
-static void auvmpc_mpc_invert5(auvmpc_real_t p[N * N])
+/* auvmpc_mpc_inner_model for Euler, the same values entry by entry: C(v)
+ * (eqs. 6, 7) and D(v) written out as auvmpc_model_c and auvmpc_model_d
+ * give them, so that K = M^-1 (C + D) has its 13 structural nonzeros only
+ * (the zeros of A stay zeros). */
+static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N],
+                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N])
 {
+    const auvmpc_vehicle_t *vh = &ctl->vehicle;
+    const auvmpc_real_t ts = ctl->settings.ts;
+    const auvmpc_real_t u = v[0];
+    const auvmpc_real_t vv = v[1];
+    const auvmpc_real_t w = v[2];
+    const auvmpc_real_t c03 = vh->m * w - vh->z_wdot * w;
+    const auvmpc_real_t c04 = -vh->m * vv + vh->y_vdot * vv;
+    const auvmpc_real_t c14 = vh->m * u - vh->x_udot * u;
+    const auvmpc_real_t c23 = -vh->m * u + vh->x_udot * u;
+    auvmpc_real_t hm[N];
+    int r;
+    for (r = 0; r < N; ++r) {
+        hm[r] = ts * ctl->cache.minv[r];
+    }
+    for (r = 0; r < N * N; ++r) {
+        a[r] = 0;
+        bm[r] = 0;
+    }
+    a[0 * N + 3] = -(hm[0] * c03);
+    a[0 * N + 4] = -(hm[0] * c04);
+    a[1 * N + 4] = -(hm[1] * c14);
+    a[2 * N + 3] = -(hm[2] * c23);
+    a[3 * N + 0] = -(hm[3] * -c03);
+    a[3 * N + 2] = -(hm[3] * -c23);
+    a[4 * N + 0] = -(hm[4] * -c04);
+    a[4 * N + 1] = -(hm[4] * -c14);
+    for (r = 0; r < N; ++r) {
+        const auvmpc_real_t d = vh->d_lin[r] + vh->d_quad[r] * AUVMPC_FABSR(v[r]);
+        const auvmpc_real_t hk = hm[r] * d;
+        a[r * N + r] = -hk;
+        a[r * N + r] += 1;
+        bm[r * N + r] = ts * ctl->cache.minv[r];
+    }
+}
+
+/* The trapezoidal model's P = I + Ts/2 K factorised along its couplings
+ * (C couples surge with pitch and yaw rate, sway with yaw rate, heave with
+ * pitch rate: a tree, so eliminating sway, heave, pitch rate, yaw rate, then
+ * surge fills nothing in): what auvmpc_mpc_tustin_solve needs. */
+typedef struct {
+    auvmpc_real_t l41, l32, l03, l04;  /* multipliers */
+    auvmpc_real_t p30, p40, p14, p23;  /* the couplings left in U */
+    auvmpc_real_t i00, i11, i22, i33, i44; /* inverse pivots (every pivot >= 1, see below) */
+} auvmpc_mpc_tustin_lu_t;
+
+/* mat <- P^-1 mat for the 5 x ncol matrix mat (leading dimension ld): per
+ * column 8 multiply-adds and 5 multiplies. */
+static void auvmpc_mpc_tustin_solve(const auvmpc_mpc_tustin_lu_t *lu, auvmpc_real_t *mat, int ld, int ncol)
+{
+    auvmpc_real_t *m0 = mat;
+    auvmpc_real_t *m1 = mat + ld;
+    auvmpc_real_t *m2 = mat + 2 * ld;
+    auvmpc_real_t *m3 = mat + 3 * ld;
+    auvmpc_real_t *m4 = mat + 4 * ld;
     int col;
-    for (col = 0; col < N; ++col) {
-        auvmpc_real_t *pc = p + col * N;
-        const auvmpc_real_t inv = 1 / pc[col];
-        int r;
-        int k;
-        pc[col] = 1;
-        for (k = 0; k < N; ++k) {
-            pc[k] *= inv;
-        }
-        for (r = 0; r < N; ++r) {
-            auvmpc_real_t *pr = p + r * N;
-            const auvmpc_real_t factor = pr[col];
-            if (r == col || factor == 0) {
-                continue;
-            }
-            pr[col] = 0;
-            for (k = 0; k < N; ++k) {
-                pr[k] -= factor * pc[k];
-            }
-        }
+    for (col = 0; col < ncol; ++col) {
+        const auvmpc_real_t w1 = m1[col];
+        const auvmpc_real_t w2 = m2[col];
+        const auvmpc_real_t w4 = m4[col] - lu->l41 * w1;
+        const auvmpc_real_t w3 = m3[col] - lu->l32 * w2;
+        const auvmpc_real_t y0 = (m0[col] - lu->l03 * w3 - lu->l04 * w4) * lu->i00;
+        const auvmpc_real_t y3 = (w3 - lu->p30 * y0) * lu->i33;
+        const auvmpc_real_t y4 = (w4 - lu->p40 * y0) * lu->i44;
+        m0[col] = y0;
+        m1[col] = (w1 - lu->p14 * y4) * lu->i11;
+        m2[col] = (w2 - lu->p23 * y3) * lu->i22;
+        m3[col] = y3;
+        m4[col] = y4;
     }
 }
 
 /* The inner model over one sample, linearised at the velocity v:
- * nu_r(k+1) = A nu_r(k) + B (tau(k) - g). Euler: A = I - Ts K, B = Ts M^-1;
- * Tustin: A = (I + Ts/2 K)^-1 (I - Ts/2 K), B = (I + Ts/2 K)^-1 Ts M^-1,
- * K = M^-1 (C(v) + D(v)). */
+ * nu_r(k+1) = A nu_r(k) + B (tau(k) - g), K = M^-1 (C(v) + D(v)).
+ * Euler: A = I - Ts K, B = Ts M^-1 (a, bm). Tustin: A = P^-1 (I - Ts/2 K),
+ * B = P^-1 Ts M^-1 with P = I + Ts/2 K, kept factorised: a and bm get the
+ * numerators I - Ts/2 K and Ts M^-1 (Euler's pattern), *lu the factor of P,
+ * and the callers apply P^-1 after a and bm. P needs no pivoting: M^1/2 P
+ * M^-1/2 = I + Ts/2 M^-1/2 (C + D) M^-1/2 has the symmetric part
+ * I + Ts/2 M^-1/2 D M^-1/2 >= I (C is skew-symmetric, D >= 0), so every pivot
+ * of the elimination, in any order, is at least 1. */
 static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N], auvmpc_real_t a[N * N],
-                                   auvmpc_real_t bm[N * N])
+                                   auvmpc_real_t bm[N * N], auvmpc_mpc_tustin_lu_t *lu)
 {
-    auvmpc_real_t c[N * N];
-    auvmpc_real_t dmp[N * N];
-    const auvmpc_real_t ts = ctl->settings.ts;
-    const bool tustin = ctl->settings.inner_disc == AUVMPC_DISC_TUSTIN;
-    const auvmpc_real_t h = tustin ? ts / 2 : ts;
+    auvmpc_real_t p11, p22, p33, p44, p00;
+    auvmpc_real_t p03, p04, p32, p41;
     int r;
-    int k;
-    auvmpc_model_c(&ctl->vehicle, v, c);
-    auvmpc_model_d(&ctl->vehicle, v, dmp);
-    if (!tustin) {
-        for (r = 0; r < N; ++r) {
-            const auvmpc_real_t hm = h * ctl->cache.minv[r];
-            for (k = 0; k < N; ++k) {
-                a[r * N + k] = -hm * (c[r * N + k] + dmp[r * N + k]);
-                bm[r * N + k] = 0;
-            }
-            a[r * N + r] += 1;
-            bm[r * N + r] = ts * ctl->cache.minv[r];
-        }
+    auvmpc_mpc_inner_model_euler(ctl, v, a, bm);
+    if (ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN) {
         return;
     }
-    /* X = (I + Ts/2 K)^-1; then A = X (I - Ts/2 K) = 2 X - I and
-     * B = X Ts M^-1 (a column scaling): one inverse. */
-    for (r = 0; r < N; ++r) {
-        const auvmpc_real_t hm = h * ctl->cache.minv[r];
-        for (k = 0; k < N; ++k) {
-            c[r * N + k] = hm * (c[r * N + k] + dmp[r * N + k]);
-        }
-        c[r * N + r] += 1;
-    }
-    auvmpc_mpc_invert5(c);
-    for (k = 0; k < N; ++k) {
-        dmp[k] = ts * ctl->cache.minv[k]; /* reused: the diagonal of Ts M^-1 */
+    /* Euler's a = I - Ts K; halve the step: a = I - Ts/2 K, P = I + Ts/2 K. */
+    for (r = 0; r < N * N; ++r) {
+        a[r] *= AUVMPC_R(0.5);
     }
     for (r = 0; r < N; ++r) {
-        for (k = 0; k < N; ++k) {
-            a[r * N + k] = 2 * c[r * N + k];
-            bm[r * N + k] = c[r * N + k] * dmp[k];
-        }
-        a[r * N + r] -= 1;
+        a[r * N + r] += AUVMPC_R(0.5); /* (1 - Ts k_rr)/2 + 1/2 = 1 - Ts/2 k_rr */
     }
+    p00 = 2 - a[0];
+    p11 = 2 - a[6];
+    p22 = 2 - a[12];
+    p33 = 2 - a[18];
+    p44 = 2 - a[24];
+    p03 = -a[3];
+    p04 = -a[4];
+    lu->p14 = -a[9];
+    lu->p23 = -a[13];
+    lu->p30 = -a[15];
+    p32 = -a[17];
+    lu->p40 = -a[20];
+    p41 = -a[21];
+    lu->i11 = 1 / p11;
+    lu->i22 = 1 / p22;
+    lu->l41 = p41 * lu->i11;
+    lu->l32 = p32 * lu->i22;
+    p44 -= lu->l41 * lu->p14;
+    p33 -= lu->l32 * lu->p23;
+    lu->i33 = 1 / p33;
+    lu->i44 = 1 / p44;
+    lu->l03 = p03 * lu->i33;
+    lu->l04 = p04 * lu->i44;
+    p00 -= lu->l03 * lu->p30 + lu->l04 * lu->p40;
+    lu->i00 = 1 / p00;
 }
 
 /* mat <- A mat for the 5 x ncol matrix mat (leading dimension ld), in place
- * column by column: the column in registers, A dense (its zeros add 0). */
-static void auvmpc_mpc_left_mul_a(const auvmpc_real_t a[N * N], auvmpc_real_t *mat, int ld, int ncol)
+ * column by column, for an A of auvmpc_mpc_inner_model_euler's pattern (Euler's
+ * A, or the trapezoidal model's numerator I - Ts/2 K): only its 13 structural
+ * nonzeros. */
+static void auvmpc_mpc_left_mul_a_euler(const auvmpc_real_t a[N * N], auvmpc_real_t *mat, int ld, int ncol)
 {
-    /* A's entries in locals, so that they can stay in registers over the
-     * columns (the M4F has 32 single-precision registers). */
-    const auvmpc_real_t a00 = a[0], a01 = a[1], a02 = a[2], a03 = a[3], a04 = a[4];
-    const auvmpc_real_t a10 = a[5], a11 = a[6], a12 = a[7], a13 = a[8], a14 = a[9];
-    const auvmpc_real_t a20 = a[10], a21 = a[11], a22 = a[12], a23 = a[13], a24 = a[14];
-    const auvmpc_real_t a30 = a[15], a31 = a[16], a32 = a[17], a33 = a[18], a34 = a[19];
-    const auvmpc_real_t a40 = a[20], a41 = a[21], a42 = a[22], a43 = a[23], a44 = a[24];
+    const auvmpc_real_t a00 = a[0], a03 = a[3], a04 = a[4];
+    const auvmpc_real_t a11 = a[6], a14 = a[9];
+    const auvmpc_real_t a22 = a[12], a23 = a[13];
+    const auvmpc_real_t a30 = a[15], a32 = a[17], a33 = a[18];
+    const auvmpc_real_t a40 = a[20], a41 = a[21], a44 = a[24];
     auvmpc_real_t *m0 = mat;
     auvmpc_real_t *m1 = mat + ld;
     auvmpc_real_t *m2 = mat + 2 * ld;
@@ -617,11 +673,11 @@ static void auvmpc_mpc_left_mul_a(const auvmpc_real_t a[N * N], auvmpc_real_t *m
         const auvmpc_real_t x2 = m2[col];
         const auvmpc_real_t x3 = m3[col];
         const auvmpc_real_t x4 = m4[col];
-        m0[col] = a00 * x0 + a01 * x1 + a02 * x2 + a03 * x3 + a04 * x4;
-        m1[col] = a10 * x0 + a11 * x1 + a12 * x2 + a13 * x3 + a14 * x4;
-        m2[col] = a20 * x0 + a21 * x1 + a22 * x2 + a23 * x3 + a24 * x4;
-        m3[col] = a30 * x0 + a31 * x1 + a32 * x2 + a33 * x3 + a34 * x4;
-        m4[col] = a40 * x0 + a41 * x1 + a42 * x2 + a43 * x3 + a44 * x4;
+        m0[col] = a00 * x0 + a03 * x3 + a04 * x4;
+        m1[col] = a11 * x1 + a14 * x4;
+        m2[col] = a22 * x2 + a23 * x3;
+        m3[col] = a30 * x0 + a32 * x2 + a33 * x3;
+        m4[col] = a40 * x0 + a41 * x1 + a44 * x4;
     }
 }
 
@@ -735,6 +791,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     auvmpc_real_t dev[N];
     auvmpc_real_t decay = 1; /* rho^j */
     const int nz = N * ls->nc;
+    const bool euler = ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN;
     auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
     auvmpc_real_t mtail[2 * N * N];
     auvmpc_real_t phi[N];
@@ -745,6 +802,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     auvmpc_real_t q_last[N];
     auvmpc_real_t a[N * N];
     auvmpc_real_t bm[N * N];
+    auvmpc_mpc_tustin_lu_t lu;
     auvmpc_real_t g[N];
     auvmpc_real_t held[N];
     auvmpc_condense_t cd;
@@ -768,7 +826,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         q_last[d] = ls->q[d] + ls->q_terminal[d];
     }
     auvmpc_mpc_copy(phi, nu_r0, N);
-    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm); /* step 0, and every step in paper mode */
+    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm, &lu); /* step 0, and every step in paper mode */
     if (ctl->settings.use_restoring) {
         auvmpc_model_g(&ctl->vehicle, in->eta, g);
     } else {
@@ -781,7 +839,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         if (ltv && i > 0) {
             /* Linearise at the velocity planned for k+i, which is also the
              * target of output i (set at the end of the previous pass). */
-            auvmpc_mpc_inner_model(ctl, target, a, bm);
+            auvmpc_mpc_inner_model(ctl, target, a, bm, &lu);
             if (ctl->settings.use_restoring) {
                 auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
             }
@@ -797,18 +855,29 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                 bd[0] * held[0] + bd[1] * held[1] + bd[2] * held[2] + bd[3] * held[3] + bd[4] * held[4];
             tmp[d] = forcing + ad[0] * phi[0] + ad[1] * phi[1] + ad[2] * phi[2] + ad[3] * phi[3] + ad[4] * phi[4];
         }
+        if (!euler) {
+            auvmpc_mpc_tustin_solve(&lu, tmp, 1, 1);
+        }
         auvmpc_mpc_copy(phi, tmp, N);
         if (i == 0 && pred != NULL) {
+            auvmpc_real_t a0[N * N];
+            auvmpc_real_t b0[N * N];
+            auvmpc_mpc_copy(a0, a, N * N);
+            auvmpc_mpc_copy(b0, bm, N * N);
+            if (!euler) {
+                auvmpc_mpc_tustin_solve(&lu, a0, N, N);
+                auvmpc_mpc_tustin_solve(&lu, b0, N, N);
+            }
             for (d = 0; d < 3; ++d) {
                 pred->phi[d] = phi[d];
-                pred->den[d] = 1 - a[d * N + d];
-                auvmpc_mpc_copy(pred->b + d * N, bm + d * N, N);
+                pred->den[d] = 1 - a0[d * N + d];
+                auvmpc_mpc_copy(pred->b + d * N, b0 + d * N, N);
             }
         }
         /* Gamma <- A Gamma + B [diag(s) .. 0] up to output nc; then
          * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
         if (tail) {
-            auvmpc_mpc_left_mul_a(a, mtail, 2 * N, 2 * N);
+            auvmpc_mpc_left_mul_a_euler(a, mtail, 2 * N, 2 * N);
             for (d = 0; d < N; ++d) {
                 const auvmpc_real_t *bd = bm + d * N;
                 auvmpc_real_t *psi = mtail + d * 2 * N + N;
@@ -817,19 +886,25 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                     psi[k] += bd[k] * ls->du_max[k];
                 }
             }
+            if (!euler) {
+                auvmpc_mpc_tustin_solve(&lu, mtail, 2 * N, 2 * N);
+            }
         } else {
-            auvmpc_mpc_left_mul_a(a, gamma, nz, N * blocks);
+            auvmpc_mpc_left_mul_a_euler(a, gamma, nz, N * blocks);
             for (d = 0; d < N; ++d) {
                 int k;
                 for (k = 0; k < N; ++k) {
                     const auvmpc_real_t bs = bm[d * N + k] * ls->du_max[k];
                     if (bs == 0) {
-                        continue; /* B is diagonal with Euler */
+                        continue; /* B's numerator Ts M^-1 is diagonal */
                     }
                     for (col = 0; col < blocks; ++col) {
                         gamma[d * nz + col * N + k] += bs;
                     }
                 }
+            }
+            if (!euler) {
+                auvmpc_mpc_tustin_solve(&lu, gamma, nz, N * blocks);
             }
         }
         if (ltv) {
