@@ -74,15 +74,16 @@ $(M4_ELF): $$(M4_PORT_OBJ) $$(M4_APP_OBJ) $$(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/to
 $(M4_SMOKE): $$(M4_PORT_OBJ) $$(M4_SMOKE_OBJ) $$(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
 	$(m4_link)
 
-# The firmware with a 0.5 ms poll watchdog: a control step (about 1.1 M
-# instructions, 1.1 ms under -icount shift=0) then looks like a stuck solver,
-# which the PIL tests use to check that the watchdog's fault report stops a
-# hil_sim run with that report (tests/python/test_pil.py).
-M4_WD_ELF := $(M4_DIR)/auvmpc-fw-wd500us.elf
+# The firmware with a 0.1 ms poll watchdog: a control step (the cold first
+# one about 0.5 M instructions, 0.5 ms under -icount shift=0; the median
+# about 0.3 M) then looks like a stuck solver, which the PIL tests use to
+# check that the watchdog's fault report stops a hil_sim run with that report
+# (tests/python/test_pil.py).
+M4_WD_ELF := $(M4_DIR)/auvmpc-fw-wd100us.elf
 $(M4_DIR)/obj-wd/main_app.o: $(M4_PORT)/main_app.c $(CORE_HDR) $(wildcard $(M4_PORT)/*.h) $(wildcard firmware/app/*.h) \
                              $$(M4_APP_DEPS) | $(STAMPS)/sysdeps
 	@mkdir -p $(@D)
-	$(ARM_CC) $(M4_CFLAGS) -DAUVMPC_PORT_POLL_TIMEOUT_US=500u -c $< -o $@
+	$(ARM_CC) $(M4_CFLAGS) -DAUVMPC_PORT_POLL_TIMEOUT_US=100u -c $< -o $@
 $(M4_WD_ELF): $$(M4_PORT_OBJ) $$(filter-out %/main_app.o,$$(M4_APP_OBJ)) $(M4_DIR)/obj-wd/main_app.o $$(M4_CORE_OBJ) $(M4_LD)
 	$(ARM_CC) $(M4_LDFLAGS) $(filter %.o,$^) $(M4_LIBS) -o $@
 

@@ -249,6 +249,11 @@ void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real
                 if (rhs < -reach) {
                     rhs = -reach;
                 }
+                if (rhs >= reach) {
+                    /* Implied by -1 <= z <= 1 (the sum is at most i + 1):
+                     * never active at the optimum, left out. */
+                    continue;
+                }
                 row = prob->A + prob->m * n;
                 for (k = 0; k < n; ++k) {
                     row[k] = 0;

@@ -385,6 +385,33 @@ static void test_soft_bounds_keep_qp_feasible(void **state)
     assert_true(fabs((double)out.tau[0] - 250.0) < 1e-3);
 }
 
+/* Amplitude rows the condensing keeps (condense.h): per step i, DOF and side
+ * with a present bound, relaxed to what the increments reach, and left out
+ * when the increment bounds already imply it (rhs >= i + 1). */
+static int amplitude_rows(const auvmpc_loop_settings_t *ls, const auvmpc_real_t *u_prev)
+{
+    int i, d, side, count = 0;
+    for (i = 0; i < ls->nc; ++i) {
+        const auvmpc_real_t reach = (auvmpc_real_t)(i + 1);
+        for (d = 0; d < N; ++d) {
+            for (side = 0; side < 2; ++side) {
+                const auvmpc_real_t bound = side == 0 ? ls->u_max[d] : ls->u_min[d];
+                const auvmpc_real_t sign = side == 0 ? (auvmpc_real_t)1 : (auvmpc_real_t)-1;
+                auvmpc_real_t rhs;
+                if (bound >= AUVMPC_QP_INF || bound <= -AUVMPC_QP_INF) {
+                    continue;
+                }
+                rhs = sign * (bound - u_prev[d]) / ls->du_max[d];
+                if (rhs < -reach) {
+                    rhs = -reach;
+                }
+                count += rhs < reach ? 1 : 0;
+            }
+        }
+    }
+    return count;
+}
+
 static void test_step_outer_and_build(void **state)
 {
     auvmpc_settings_t s;
@@ -408,10 +435,12 @@ static void test_step_outer_and_build(void **state)
     assert_true(out.nu_cmd[1] > 0);
     assert_int_equal(auvmpc_outer_build_qp(&ctl_a, &in, &prob), AUVMPC_OK);
     assert_int_equal(prob.n, N * s.outer.nc);
-    assert_int_equal(prob.m, 2 * N * s.outer.nc);
+    /* after the step: the build sees the new nu_prev */
+    assert_int_equal(prob.m, amplitude_rows(&s.outer, ctl_a.nu_prev));
+    assert_true(prob.m < 2 * N * s.outer.nc); /* nu(k-1) = 0: x, y, z cannot reach their bounds */
     assert_int_equal(auvmpc_inner_build_qp(&ctl_a, &in, out.nu_cmd, NULL, &prob), AUVMPC_OK);
     assert_int_equal(prob.n, N * s.inner.nc + 1);
-    assert_int_equal(prob.m, 2 * N * (s.inner.nc + s.inner.n_soft_steps));
+    assert_int_equal(prob.m, 2 * N * s.inner.n_soft_steps + amplitude_rows(&s.inner, ctl_a.tau_prev));
     for (a = 0; a < prob.n; ++a) {
         assert_true(prob.H[a * prob.n + a] > 0);
         for (b = 0; b < a; ++b) {

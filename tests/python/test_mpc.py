@@ -257,14 +257,31 @@ def test_outer_condensing_matches_simulation(mode, vc):
     np.testing.assert_allclose(qp["f"], f, rtol=1e-9, atol=1e-9 * np.abs(f).max())
     np.testing.assert_array_equal(qp["lb"], -1.0)
     np.testing.assert_array_equal(qp["ub"], 1.0)
-    # Amplitude rows: for random z, A z <= b matches u_min <= u(k+i) <= u_max where reachable.
+    # Amplitude rows: for random z, A z <= b matches u_min <= u(k+i) <= u_max where reachable;
+    # the rows the increment bounds imply are left out, and they do hold for every z in the box.
+    kept = amplitude_kept(nu_prev, loop, nc)
+    assert qp["m"] == kept.sum() < kept.size
     for _ in range(20):
         z = rng.uniform(-1, 1, 5 * nc)
         u = nu_prev + np.cumsum(z.reshape(nc, 5) * loop["du"], axis=0)
         lhs = qp["A"] @ z - qp["b"]
         want = np.concatenate([np.stack([u[i] - loop["umax"], loop["umin"] - u[i]], 1).ravel() for i in range(nc)])
         scale = np.tile(np.repeat(loop["du"], 2), nc)
-        np.testing.assert_allclose(lhs * scale, want, atol=1e-12)
+        np.testing.assert_allclose(lhs * scale[kept], want[kept], atol=1e-12)
+        assert np.all(want[~kept] <= 0)
+
+
+def amplitude_kept(u_prev, loop, nc):
+    """Which amplitude rows (step, DOF, upper then lower) the condensing keeps: a row whose right-hand side,
+    relaxed to what the increments reach, is at least i + 1 increments away is implied by -1 <= z <= 1 and
+    left out (docs/mpc.md, "Constraints")."""
+    keep = []
+    for i in range(nc):
+        for d in range(5):
+            for sign, bound in ((1.0, loop["umax"][d]), (-1.0, loop["umin"][d])):
+                rhs = max(sign * (bound - u_prev[d]) / loop["du"][d], -(i + 1))
+                keep.append(abs(bound) < QP_INF and rhs < i + 1)
+    return np.array(keep)
 
 
 @pytest.mark.parametrize("disc", ["euler", "tustin"])
@@ -304,7 +321,7 @@ def test_inner_condensing_matches_simulation(mode, vc, disc):
         steps = soft_steps(np_, nsoft)
         w = (loop["ymax"] - loop["ymin"]) / 2
         # Row order: the soft rows in step order, then the amplitude rows.
-        assert qp["m"] == 2 * 5 * (nsoft + nc)
+        assert qp["m"] == 2 * 5 * nsoft + amplitude_kept(tau_prev, loop, nc).sum()
         soft = qp["A"][: 2 * 5 * nsoft]
         for _ in range(10):
             z = np.concatenate([rng.uniform(-1, 1, 5 * nc), [rng.uniform(0, 2)]])

@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 import pil_bench
 
 ELF = ROOT / "build" / "mps2-an386" / "auvmpc-fw.elf"
-WD_ELF = ROOT / "build" / "mps2-an386" / "auvmpc-fw-wd500us.elf"
+WD_ELF = ROOT / "build" / "mps2-an386" / "auvmpc-fw-wd100us.elf"
 QEMU = shutil.which("qemu-system-arm")
 needs_qemu = pytest.mark.skipif(QEMU is None, reason="qemu-system-arm is not installed (make sysdeps installs it)")
 
@@ -183,8 +183,8 @@ def test_odometry_once_per_control_step_gives_the_same_commands(elfs):
 
 @needs_qemu
 def test_stuck_solver_stops_the_run_with_the_watchdog_report(elfs, tmp_path):
-    # The 0.5 ms watchdog of this build fires inside the first control step
-    # (the cold first step is about 0.74 M instructions = 0.74 ms, docs/pil.md), as it would
+    # The 0.1 ms watchdog of this build fires inside the first control step
+    # (the cold first step is about 0.5 M instructions = 0.5 ms, docs/pil.md), as it would
     # on a solver that never returns.
     out = tmp_path / "wd.json"
     r = hil_sim("--target", "qemu", "--firmware", str(elfs[1]), "--scenario", "paper-current", "--duration", "10",
