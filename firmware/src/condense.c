@@ -430,8 +430,8 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
 }
 
 /* (sign g) / w is exactly g (sign / w): negation is exact. */
-void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, const auvmpc_real_t *gamma_nc, int nz,
-                                          const auvmpc_real_t *md, auvmpc_real_t scale)
+void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, auvmpc_real_t *out_neg, const auvmpc_real_t *gamma_nc, int nz,
+                                   const auvmpc_real_t *md, auvmpc_real_t scale)
 {
     const auvmpc_real_t *g0 = gamma_nc;
     const auvmpc_real_t *g1 = gamma_nc + nz;
@@ -449,7 +449,11 @@ void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, const auvmpc_real_t *gamm
         int c;
         for (c = 0; c < N; ++c) {
             const auvmpc_real_t g = psi[c] + p0 * *g0++ + p1 * *g1++ + p2 * *g2++ + p3 * *g3++ + p4 * *g4++;
-            *out++ = g * scale;
+            const auvmpc_real_t v = g * scale;
+            *out++ = v;
+            if (out_neg != NULL) {
+                *out_neg++ = -v;
+            }
         }
     }
 }
@@ -476,21 +480,19 @@ void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real
         const auvmpc_real_t inv_w = w > 0 ? 1 / w : AUVMPC_R(1.0);
         const auvmpc_real_t sign = hi ? AUVMPC_R(1.0) : AUVMPC_R(-1.0);
         auvmpc_real_t *first;
-        int k;
+        bool both;
         if ((!lo && !hi) || prob->m >= AUVMPC_QP_NC_MAX) {
             continue;
         }
         first = prob->A + prob->m * n;
-        auvmpc_condense_tail_soft_row(first, gamma_nc, nz, m + d * 2 * N, sign * inv_w);
+        both = lo && hi && prob->m + 1 < AUVMPC_QP_NC_MAX;
+        auvmpc_condense_tail_soft_row(first, both ? first + n : NULL, gamma_nc, nz, m + d * 2 * N, sign * inv_w);
         first[nz] = AUVMPC_R(-1.0);
         prob->b[prob->m] = sign * ((hi ? y_max[d] : y_min[d]) - phi[d]) * inv_w;
         prob->m += 1;
-        if (lo && hi && prob->m < AUVMPC_QP_NC_MAX) {
-            auvmpc_real_t *row = prob->A + prob->m * n;
-            for (k = 0; k < nz; ++k) {
-                row[k] = -first[k];
-            }
-            row[nz] = AUVMPC_R(-1.0);
+        if (both) {
+            /* the lower side's row, -first, written by the kernel */
+            prob->A[prob->m * n + nz] = AUVMPC_R(-1.0);
             prob->b[prob->m] = -(y_min[d] - phi[d]) * inv_w;
             prob->m += 1;
         }

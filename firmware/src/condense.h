@@ -131,12 +131,12 @@ void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real
 /**
  * One row of a tail output's Gamma_i = Phi_i Gamma_Nc + Psi_i E, scaled:
  * out[k] = scale (Psi_i[d][k mod 5] + sum_j Phi_i[d][j] Gamma_Nc[j][k]) for
- * k < nz, with md = row d of M_i (10 entries) and gamma_nc 5 x nz (leading
- * dimension nz, a multiple of 5). The kernel of
- * auvmpc_condense_tail_add_soft_rows, kept out of line so that its pointers
- * stay in registers on the M4F. 6 nz flops.
+ * k < nz, and out_neg[k] = -out[k] when out_neg is not NULL; md = row d of
+ * M_i (10 entries), gamma_nc 5 x nz (leading dimension nz, a multiple of 5).
+ * The kernel of auvmpc_condense_tail_add_soft_rows, kept out of line so that
+ * its pointers stay in registers on the M4F. 6 nz flops.
  */
-void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, const auvmpc_real_t *gamma_nc, int nz,
+void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, auvmpc_real_t *out_neg, const auvmpc_real_t *gamma_nc, int nz,
                                    const auvmpc_real_t *md, auvmpc_real_t scale);
 
 /**

@@ -37,13 +37,14 @@ static auvmpc_real_t auvmpc_mpc_clamp(auvmpc_real_t x, auvmpc_real_t lo, auvmpc_
 
 static bool auvmpc_mpc_all_finite(const auvmpc_real_t *x, int n)
 {
+    /* v - v is 0 for a finite v and NaN for NaN or +-Inf: one test at the
+     * end instead of a classification per entry (IEEE arithmetic). */
+    auvmpc_real_t acc = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        if (!AUVMPC_ISFINITE(x[i])) {
-            return false;
-        }
+        acc += x[i] - x[i];
     }
-    return true;
+    return acc == 0;
 }
 
 static void auvmpc_mpc_copy(auvmpc_real_t *dst, const auvmpc_real_t *src, int n)
@@ -796,8 +797,12 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                 const auvmpc_real_t *bd = bm + d * N;
                 auvmpc_real_t *psi = mtail + d * 2 * N + N;
                 int k;
-                for (k = 0; k < N; ++k) {
-                    psi[k] += bd[k] * ls->du_max[k];
+                if (euler) {
+                    psi[d] += bd[d] * ls->du_max[d]; /* B is diagonal */
+                } else {
+                    for (k = 0; k < N; ++k) {
+                        psi[k] += bd[k] * ls->du_max[k];
+                    }
                 }
             }
         } else {
