@@ -442,7 +442,32 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         }
         /* J's structural nonzeros only (J1 3 x 3 without its (2,1) zero, J2
          * diagonal), row by row: the skipped entries added nothing. */
-        for (r = 0; r < N; ++r) {
+        if (tail) {
+            /* Written out for the tail (Psi += Ts J diag(s)), the same sums. */
+            const auvmpc_real_t *nup = ctl->nu_prev;
+            const auvmpc_real_t *du = ls->du_max;
+            for (r = 0; r < 3; ++r) {
+                const auvmpc_real_t t0 = ts * j[r * N];
+                const auvmpc_real_t t1 = ts * j[r * N + 1];
+                const auvmpc_real_t t2 = ts * j[r * N + 2];
+                auvmpc_real_t *ps = mtail + r * 2 * N + N;
+                auvmpc_real_t acc = t0 * nup[0];
+                ps[0] += t0 * du[0];
+                if (r != 2) {
+                    acc += t1 * nup[1];
+                    ps[1] += t1 * du[1];
+                }
+                acc += t2 * nup[2];
+                ps[2] += t2 * du[2];
+                phi[r] += acc;
+            }
+            for (r = 3; r < N; ++r) {
+                const auvmpc_real_t t = ts * j[r * N + r];
+                phi[r] += t * nup[r];
+                mtail[r * 2 * N + N + r] += t * du[r];
+            }
+        }
+        for (r = 0; r < (tail ? 0 : N); ++r) {
             auvmpc_real_t acc = 0;
             int c;
             for (c = auvmpc_mpc_j_first[r]; c <= auvmpc_mpc_j_last[r]; ++c) {
