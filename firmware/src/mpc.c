@@ -591,10 +591,44 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     for (r = 0; r < N; ++r) {
         hm[r] = ts * ctl->cache.minv[r];
     }
-    for (r = 0; r < N * N; ++r) {
-        a[r] = 0;
-        bm[r] = 0;
-    }
+    /* Every entry written once: no zero pass (this runs per prediction step). */
+    bm[0] = ts * ctl->cache.minv[0];
+    bm[1] = 0;
+    bm[2] = 0;
+    bm[3] = 0;
+    bm[4] = 0;
+    bm[5] = 0;
+    bm[6] = ts * ctl->cache.minv[1];
+    bm[7] = 0;
+    bm[8] = 0;
+    bm[9] = 0;
+    bm[10] = 0;
+    bm[11] = 0;
+    bm[12] = ts * ctl->cache.minv[2];
+    bm[13] = 0;
+    bm[14] = 0;
+    bm[15] = 0;
+    bm[16] = 0;
+    bm[17] = 0;
+    bm[18] = ts * ctl->cache.minv[3];
+    bm[19] = 0;
+    bm[20] = 0;
+    bm[21] = 0;
+    bm[22] = 0;
+    bm[23] = 0;
+    bm[24] = ts * ctl->cache.minv[4];
+    a[0 * N + 1] = 0;
+    a[0 * N + 2] = 0;
+    a[1 * N + 0] = 0;
+    a[1 * N + 2] = 0;
+    a[1 * N + 3] = 0;
+    a[2 * N + 0] = 0;
+    a[2 * N + 1] = 0;
+    a[2 * N + 4] = 0;
+    a[3 * N + 1] = 0;
+    a[3 * N + 4] = 0;
+    a[4 * N + 2] = 0;
+    a[4 * N + 3] = 0;
     a[0 * N + 3] = -(hm[0] * c03);
     a[0 * N + 4] = -(hm[0] * c04);
     a[1 * N + 4] = -(hm[1] * c14);
@@ -608,7 +642,6 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
         const auvmpc_real_t hk = hm[r] * d;
         a[r * N + r] = -hk;
         a[r * N + r] += 1;
-        bm[r * N + r] = ts * ctl->cache.minv[r];
     }
 }
 
