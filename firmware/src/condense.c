@@ -200,9 +200,10 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
                 nonzero[count++] = (int16_t)a;
             }
         }
-        /* Up to three rows whose nonzeros are among row r's: their terms
-         * at the other entries of the list are zeros (adding them is exact). */
-        for (r_end = r + 1; r_end < N && r_end < r + 3; ++r_end) {
+        /* Rows 1 and 2 when their nonzeros are among row 0's (the outer
+         * loop's J1 pattern): their terms at the other entries of the list
+         * are zeros (adding them is exact). */
+        for (r_end = r + 1; r == 0 && r_end < 3; ++r_end) {
             const auvmpc_real_t *gn = gamma + r_end * nz;
             for (a = 0; a < nz; ++a) {
                 if (gn[a] != 0 && g[a] == 0) {
