@@ -702,10 +702,12 @@ static bool fast_path(qp_ctx_t *c, const int16_t *warm, int n_warm)
     }
     for (k = nf - 1; k >= 0; --k) {
         const auvmpc_real_t *lk = L + k * n;
+        const auvmpc_real_t *end = lk + k;
         const auvmpc_real_t xk = x[k] / lk[k];
+        auvmpc_real_t *xi = x;
         x[k] = xk;
-        for (i = 0; i < k; ++i) {
-            x[i] -= lk[i] * xk;
+        for (; lk < end; ++lk, ++xi) {
+            *xi -= *lk * xk;
         }
     }
     /* Multipliers of the bounds: the gradient H x + f at their variables. */
@@ -893,11 +895,11 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
         auvmpc_real_t chk = AUVMPC_R(0.0);
         for (i = 0; i < c.n; ++i) {
             const auvmpc_real_t *h = prob->H + i * c.n;
+            const auvmpc_real_t *end = h + i + 1;
             auvmpc_real_t *jr = work->J + i * c.n;
-            int j;
-            for (j = 0; j <= i; ++j) {
-                const auvmpc_real_t v = h[j];
-                jr[j] = v;
+            for (; h < end; ++h, ++jr) {
+                const auvmpc_real_t v = *h;
+                *jr = v;
                 chk += v - v;
             }
         }
