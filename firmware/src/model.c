@@ -98,10 +98,20 @@ static void auvmpc_model_zero(auvmpc_real_t a[N * N])
 
 void auvmpc_model_j(const auvmpc_real_t eta[AUVMPC_NDOF], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF])
 {
-    const auvmpc_real_t st = AUVMPC_SIN(eta[3]);
-    const auvmpc_real_t ct = AUVMPC_COS(eta[3]);
-    const auvmpc_real_t sp = AUVMPC_SIN(eta[4]);
-    const auvmpc_real_t cp = AUVMPC_COS(eta[4]);
+    auvmpc_real_t sc[4];
+    sc[0] = AUVMPC_SIN(eta[3]);
+    sc[1] = AUVMPC_COS(eta[3]);
+    sc[2] = AUVMPC_SIN(eta[4]);
+    sc[3] = AUVMPC_COS(eta[4]);
+    auvmpc_model_j_sc(sc, j_out);
+}
+
+void auvmpc_model_j_sc(const auvmpc_real_t sc[4], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF])
+{
+    const auvmpc_real_t st = sc[0];
+    const auvmpc_real_t ct = sc[1];
+    const auvmpc_real_t sp = sc[2];
+    const auvmpc_real_t cp = sc[3];
     auvmpc_real_t ct_safe = ct;
     /* J1: rotation body -> NED with roll = 0 (R_z(psi) R_y(theta)). Every
      * entry written once (no zero pass: this runs per prediction step). */
@@ -193,10 +203,21 @@ void auvmpc_model_g(const auvmpc_vehicle_t *v, const auvmpc_real_t eta[AUVMPC_ND
 void auvmpc_model_current_body(const auvmpc_real_t eta[AUVMPC_NDOF], const auvmpc_real_t v_c_ned[3],
                                auvmpc_real_t nu_c_out[AUVMPC_NDOF])
 {
-    const auvmpc_real_t st = AUVMPC_SIN(eta[3]);
-    const auvmpc_real_t ct = AUVMPC_COS(eta[3]);
-    const auvmpc_real_t sp = AUVMPC_SIN(eta[4]);
-    const auvmpc_real_t cp = AUVMPC_COS(eta[4]);
+    auvmpc_real_t sc[4];
+    sc[0] = AUVMPC_SIN(eta[3]);
+    sc[1] = AUVMPC_COS(eta[3]);
+    sc[2] = AUVMPC_SIN(eta[4]);
+    sc[3] = AUVMPC_COS(eta[4]);
+    auvmpc_model_current_body_sc(sc, v_c_ned, nu_c_out);
+}
+
+void auvmpc_model_current_body_sc(const auvmpc_real_t sc[4], const auvmpc_real_t v_c_ned[3],
+                                  auvmpc_real_t nu_c_out[AUVMPC_NDOF])
+{
+    const auvmpc_real_t st = sc[0];
+    const auvmpc_real_t ct = sc[1];
+    const auvmpc_real_t sp = sc[2];
+    const auvmpc_real_t cp = sc[3];
     /* Horizontal current in the heading frame, then pitched: J1^T v_c. */
     const auvmpc_real_t along = cp * v_c_ned[0] + sp * v_c_ned[1];
     nu_c_out[0] = ct * along - st * v_c_ned[2];

@@ -112,8 +112,9 @@ static void auvmpc_mpc_soft_steps(int np, int n_soft, int steps[AUVMPC_SOFT_STEP
     }
 }
 
-/* Reference row of prediction step i (1-based), clamped to the rows given. */
-static const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, int np_outer, int i)
+/* Index of the reference row of prediction step i (1-based), clamped to the
+ * rows given. */
+static int auvmpc_mpc_ref_index(int np_outer, int i)
 {
     int row = i - 1;
     if (row > np_outer - 1) {
@@ -122,7 +123,42 @@ static const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, int np_
     if (row < 0) {
         row = 0;
     }
-    return in->eta_ref + row * N;
+    return row;
+}
+
+/* Reference row of prediction step i (1-based), clamped to the rows given. */
+static const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, int np_outer, int i)
+{
+    return in->eta_ref + auvmpc_mpc_ref_index(np_outer, i) * N;
+}
+
+/* The same angle, bit for bit (+0 and -0 apart: their sines differ). */
+static bool auvmpc_mpc_same_angle(auvmpc_real_t a, auvmpc_real_t b)
+{
+    return a == b && (a != 0 || 1 / a == 1 / b);
+}
+
+/* The sines of the reference rows (scratch.ref_trig), computed for the rows
+ * whose angles are not those of the last call: both loops of a step share
+ * them, and a step_inner on another input still gets its own. */
+static const auvmpc_real_t *auvmpc_mpc_ref_trig(auvmpc_controller_t *ctl, const auvmpc_input_t *in)
+{
+    const int np = ctl->settings.outer.np;
+    int row;
+    for (row = 0; row < np; ++row) {
+        const auvmpc_real_t *e = in->eta_ref + row * N;
+        auvmpc_real_t *at = ctl->scratch.ref_trig_at + 2 * row;
+        if (!auvmpc_mpc_same_angle(at[0], e[3]) || !auvmpc_mpc_same_angle(at[1], e[4])) {
+            auvmpc_real_t *sc = ctl->scratch.ref_trig + 4 * row;
+            sc[0] = AUVMPC_SIN(e[3]);
+            sc[1] = AUVMPC_COS(e[3]);
+            sc[2] = AUVMPC_SIN(e[4]);
+            sc[3] = AUVMPC_COS(e[4]);
+            at[0] = e[3];
+            at[1] = e[4];
+        }
+    }
+    return ctl->scratch.ref_trig;
 }
 
 /* --------------------------------------------------------------- settings */
@@ -311,6 +347,12 @@ auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehic
     ctl->n_warm_outer = 0;
     ctl->n_warm_inner = 0;
     auvmpc_mpc_build_cache(ctl);
+    {
+        int k;
+        for (k = 0; k < 2 * AUVMPC_NP_MAX; ++k) {
+            ctl->scratch.ref_trig_at[k] = (auvmpc_real_t)NAN; /* no row computed yet */
+        }
+    }
     ctl->magic = AUVMPC_MPC_MAGIC;
     return AUVMPC_OK;
 }
@@ -402,7 +444,8 @@ static const int8_t auvmpc_mpc_j_last[N] = {2, 2, 2, 3, 4};
  * M_i = [I Psi_i].
  */
 static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
-                                   auvmpc_qp_problem_t *prob, auvmpc_real_t *cost_const)
+                                   const auvmpc_real_t *ref_trig, auvmpc_qp_problem_t *prob,
+                                   auvmpc_real_t *cost_const)
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.outer;
     const auvmpc_real_t ts = ctl->settings.ts;
@@ -436,7 +479,11 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
         int r;
         if (ls->mode == AUVMPC_PRED_LTV && i > 0) {
-            auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
+            if (ref_trig != NULL) {
+                auvmpc_model_j_sc(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
+            } else {
+                auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
+            }
         } else if (i == 0) {
             auvmpc_model_j(in->eta, j);
         }
@@ -755,6 +802,32 @@ static void auvmpc_mpc_left_mul_a_euler(const auvmpc_real_t a[N * N], auvmpc_rea
     }
 }
 
+/* auvmpc_mpc_current_at at the reference row of step i, from its sines
+ * when given; and g there (the restoring term on). */
+static void auvmpc_mpc_current_at_ref(const auvmpc_input_t *in, const auvmpc_real_t *ref_trig, int np_outer, int i,
+                                      auvmpc_real_t *nu_c)
+{
+    if (in->current_known && ref_trig != NULL) {
+        auvmpc_model_current_body_sc(ref_trig + 4 * auvmpc_mpc_ref_index(np_outer, i), in->current_ned, nu_c);
+    } else if (in->current_known) {
+        auvmpc_model_current_body(auvmpc_mpc_ref_row(in, np_outer, i), in->current_ned, nu_c);
+    } else {
+        auvmpc_mpc_zero(nu_c, N);
+    }
+}
+
+static void auvmpc_mpc_g_at_ref(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                const auvmpc_real_t *ref_trig, int np_outer, int i, auvmpc_real_t g[N])
+{
+    if (ref_trig != NULL) {
+        /* auvmpc_model_g: [0 0 0 w_gml sin(theta) 0] */
+        auvmpc_mpc_zero(g, N);
+        g[3] = ctl->vehicle.w_gml * ref_trig[4 * auvmpc_mpc_ref_index(np_outer, i)];
+    } else {
+        auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
+    }
+}
+
 static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t *eta, auvmpc_real_t *nu_c)
 {
     if (in->current_known) {
@@ -775,7 +848,8 @@ static void auvmpc_mpc_current_at(const auvmpc_input_t *in, const auvmpc_real_t 
  */
 static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
-                                   auvmpc_qp_problem_t *prob, auvmpc_real_t *cost_const)
+                                   const auvmpc_real_t *ref_trig, auvmpc_qp_problem_t *prob,
+                                   auvmpc_real_t *cost_const)
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
     const int np_outer = ctl->settings.outer.np;
@@ -828,7 +902,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
              * target of output i (set at the end of the previous pass). */
             auvmpc_mpc_inner_model(ctl, target, a, bm);
             if (ctl->settings.use_restoring) {
-                auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
+                auvmpc_mpc_g_at_ref(ctl, in, ref_trig, np_outer, i, g);
             }
         }
         /* phi <- A phi + B (tau(k-1) - g) */
@@ -888,7 +962,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
              * reference attitude of k+i+1. */
             const int row = i < nc_outer ? i : nc_outer - 1;
             const auvmpc_real_t *plan = nu_plan != NULL ? nu_plan + row * N : nu_cmd;
-            auvmpc_mpc_current_at(in, auvmpc_mpc_ref_row(in, np_outer, i + 1), nu_c);
+            auvmpc_mpc_current_at_ref(in, ref_trig, np_outer, i + 1, nu_c);
             for (d = 0; d < N; ++d) {
                 target[d] = plan[d] - nu_c[d];
             }
@@ -928,7 +1002,7 @@ auvmpc_err_t auvmpc_outer_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
     if (prob == NULL) {
         return AUVMPC_ERR_NULL;
     }
-    auvmpc_mpc_build_outer(ctl, in, prob, &cost_const);
+    auvmpc_mpc_build_outer(ctl, in, NULL, prob, &cost_const);
     return AUVMPC_OK;
 }
 
@@ -948,7 +1022,7 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
         (nu_plan != NULL && !auvmpc_mpc_all_finite(nu_plan, N * ctl->settings.outer.nc))) {
         return AUVMPC_ERR_NONFINITE;
     }
-    auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, prob, &cost_const);
+    auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, NULL, prob, &cost_const);
     return AUVMPC_OK;
 }
 
@@ -1026,7 +1100,8 @@ static void auvmpc_mpc_info_idle(auvmpc_loop_info_t *info)
 static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
 {
     auvmpc_real_t cost_const;
-    auvmpc_mpc_build_outer(ctl, in, &ctl->qp_prob, &cost_const);
+    const auvmpc_real_t *rt = ctl->settings.outer.mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
+    auvmpc_mpc_build_outer(ctl, in, rt, &ctl->qp_prob, &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.outer, ctl->nu_prev, cost_const, ctl->warm_outer,
                           &ctl->n_warm_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
 }
@@ -1036,7 +1111,8 @@ static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t 
 static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
 {
     auvmpc_real_t cost_const;
-    auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, &ctl->qp_prob, &cost_const);
+    const auvmpc_real_t *rt = ctl->settings.inner.mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
+    auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, rt, &ctl->qp_prob, &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
                           &ctl->n_warm_inner, res->tau, NULL, &res->inner);
 }

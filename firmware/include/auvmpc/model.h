@@ -39,6 +39,13 @@ auvmpc_err_t auvmpc_vehicle_check(const auvmpc_vehicle_t *v);
 /** Kinematic transform J(eta) (5x5), eta_dot = J nu. Depends on theta, psi only. */
 void auvmpc_model_j(const auvmpc_real_t eta[AUVMPC_NDOF], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF]);
 
+/**
+ * auvmpc_model_j from sc = [sin theta, cos theta, sin psi, cos psi] (the
+ * same bits as auvmpc_model_j on those angles). For callers that need
+ * several functions of one attitude and compute its sines once. O(1).
+ */
+void auvmpc_model_j_sc(const auvmpc_real_t sc[4], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF]);
+
 /** Inertia M = M_RB + M_A (diagonal; written as full 5x5). */
 void auvmpc_model_m(const auvmpc_vehicle_t *v, auvmpc_real_t m_out[AUVMPC_NDOF * AUVMPC_NDOF]);
 
@@ -59,6 +66,13 @@ void auvmpc_model_g(const auvmpc_vehicle_t *v, const auvmpc_real_t eta[AUVMPC_ND
  */
 void auvmpc_model_current_body(const auvmpc_real_t eta[AUVMPC_NDOF], const auvmpc_real_t v_c_ned[3],
                                auvmpc_real_t nu_c_out[AUVMPC_NDOF]);
+
+/**
+ * auvmpc_model_current_body from sc = [sin theta, cos theta, sin psi,
+ * cos psi] (the same bits as auvmpc_model_current_body on those angles). O(1).
+ */
+void auvmpc_model_current_body_sc(const auvmpc_real_t sc[4], const auvmpc_real_t v_c_ned[3],
+                                  auvmpc_real_t nu_c_out[AUVMPC_NDOF]);
 
 /**
  * Wrap an angle to (-pi, pi].

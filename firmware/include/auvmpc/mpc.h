@@ -131,6 +131,11 @@ typedef struct {
 typedef struct {
     auvmpc_real_t nu_plan[AUVMPC_NDOF * AUVMPC_NC_MAX];             /**< outer loop's planned velocities u(k)..u(k+Nc-1) */
     auvmpc_real_t sol[AUVMPC_QP_NV_MAX];                            /**< QP solution */
+    /** [sin theta, cos theta, sin psi, cos psi] of each reference row, computed once per step for
+     *  both loops (J along the reference, the current and g at the reference attitude) */
+    auvmpc_real_t ref_trig[4 * AUVMPC_NP_MAX];
+    /** the (theta, psi) each ref_trig row belongs to (NaN after init): a row whose angles changed is recomputed */
+    auvmpc_real_t ref_trig_at[2 * AUVMPC_NP_MAX];
 } auvmpc_mpc_scratch_t;
 
 /** The controller: settings, state, cache, scratch and QP storage. Caller-owned. */
