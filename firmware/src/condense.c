@@ -587,7 +587,7 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
         const int cb = b % N;
         const int lo = cb < 3 ? 0 : cb;
         const int hi = cb < 3 ? 3 : cb + 1;
-        auvmpc_real_t gb[N];
+        auvmpc_real_t gb[N]; /* gb, w, vp: only the block [lo, hi) is written and read */
         auvmpc_real_t w[N];
         auvmpc_real_t vp[N];
         auvmpc_real_t acc_f = cd->tail_f[N + cb];
@@ -599,6 +599,7 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
         for (r = lo; r < hi; ++r) {
             /* P21[cb][r] + P11[r][r] gb[r]; P21 Gamma_b over the block. */
             const auvmpc_real_t *p21r = tp + TAIL_ROW(N + r);
+            /* cppcheck-suppress uninitvar ; gb[lo..hi) written above */
             auvmpc_real_t v = p21r[lo] * gb[lo];
             int k;
             w[r] = tp[TAIL_ROW(N + cb) + r] + tp[TAIL_ROW(r) + r] * gb[r];
@@ -615,8 +616,10 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
             int ca;
             for (ca = (blk < b ? cb : lo); ca < hi; ++ca) {
                 const int a = blk + ca;
+                /* cppcheck-suppress uninitvar ; vp[lo..hi) written above */
                 auvmpc_real_t acc = vp[ca];
                 for (r = lo; r < hi; ++r) {
+                    /* cppcheck-suppress uninitvar ; w[lo..hi) written above */
                     acc += gamma_nc[r * nz + a] * w[r];
                 }
                 prob->H[a * n + b] += acc;
