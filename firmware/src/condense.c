@@ -109,75 +109,23 @@ static void auvmpc_condense_add_output_dense(auvmpc_condense_t *cd, const auvmpc
     }
 }
 
-/* H += sum_r q2_r g_r g_r' and f += sum_r q2_r e_r g_r over the columns in
- * nonzero[0..count) for the rows r0..r0+rows-1 of a row block whose
- * nonzeros are all in that list: each entry gets the rows' terms one after
- * the other, in row order, exactly as one rank-1 update per row over its
- * own nonzeros would add them (the other terms are zeros). */
-static void auvmpc_condense_rank_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma, int r0, int rows,
-                                      const int16_t *nonzero, int count, const auvmpc_real_t e[AUVMPC_NDOF],
-                                      const auvmpc_real_t q2[AUVMPC_NDOF])
-{
-    auvmpc_qp_problem_t *prob = cd->prob;
-    const int nz = cd->nz;
-    const int n = prob->n;
-    int ia;
-    if (rows == 3) {
-        const auvmpc_real_t *g0 = gamma + r0 * nz;
-        const auvmpc_real_t *g1 = g0 + nz;
-        const auvmpc_real_t *g2 = g1 + nz;
-        for (ia = 0; ia < count; ++ia) {
-            const int ca = nonzero[ia];
-            const auvmpc_real_t w0 = q2[r0] * g0[ca];
-            const auvmpc_real_t w1 = q2[r0 + 1] * g1[ca];
-            const auvmpc_real_t w2 = q2[r0 + 2] * g2[ca];
-            auvmpc_real_t *row = prob->H + ca * n;
-            auvmpc_real_t fa = prob->f[ca];
-            int ib;
-            fa += w0 * e[r0];
-            fa += w1 * e[r0 + 1];
-            fa += w2 * e[r0 + 2];
-            prob->f[ca] = fa;
-            for (ib = 0; ib <= ia; ++ib) {
-                const int cb = nonzero[ib];
-                auvmpc_real_t h = row[cb];
-                h += w0 * g0[cb];
-                h += w1 * g1[cb];
-                h += w2 * g2[cb];
-                row[cb] = h;
-            }
-        }
-        return;
-    }
-    {
-        int r;
-        for (r = r0; r < r0 + rows; ++r) {
-            const auvmpc_real_t *g = gamma + r * nz;
-            for (ia = 0; ia < count; ++ia) {
-                const int ca = nonzero[ia];
-                const auvmpc_real_t ga = q2[r] * g[ca];
-                auvmpc_real_t *row = prob->H + ca * n;
-                int ib;
-                prob->f[ca] += ga * e[r];
-                for (ib = 0; ib <= ia; ++ib) {
-                    const int cb = nonzero[ib];
-                    row[cb] += ga * g[cb];
-                }
-            }
-        }
-    }
-}
-
 void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
                                 const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
                                 const auvmpc_real_t q[AUVMPC_NDOF])
 {
+    auvmpc_qp_problem_t *prob = cd->prob;
     const int nz = cd->nz;
-    int16_t nonzero[AUVMPC_NDOF * AUVMPC_NC_MAX];
+    const int n = prob->n;
+    const auvmpc_real_t *g0 = gamma;
+    const auvmpc_real_t *g1 = gamma + nz;
+    const auvmpc_real_t *g2 = gamma + 2 * nz;
+    const auvmpc_real_t *g3 = gamma + 3 * nz;
+    const auvmpc_real_t *g4 = gamma + 4 * nz;
     auvmpc_real_t e[N];
     auvmpc_real_t q2[N];
+    int ncols;
     int r;
-    int r_end;
+    int a;
     if (auvmpc_condense_dense(gamma, N * nz)) {
         auvmpc_condense_add_output_dense(cd, gamma, phi, yref, q);
         return;
@@ -187,37 +135,41 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
         q2[r] = 2 * q[r];
         cd->cost_const += q[r] * e[r] * e[r];
     }
-    /* Structural zeros of the increment-form models (J block diagonal,
-     * blocks beyond step i) are skipped: H += q2 g g' over the nonzeros,
-     * three consecutive rows within the first one's nonzeros (the outer
-     * loop's rows 0-2, J1's pattern) in one pass. */
-    for (r = 0; r < N; r = r_end) {
-        const auvmpc_real_t *g = gamma + r * nz;
-        int count = 0;
-        int a;
-        for (a = 0; a < nz; ++a) {
-            if (g[a] != 0) {
-                nonzero[count++] = (int16_t)a;
-            }
+    /* A row block with zeros (J's structure, the blocks beyond step i): the
+     * five rank-1 updates H += q2_r g_r g_r', one row after the other, with
+     * each entry's five terms added in row order in one pass over the
+     * columns up to the last nonzero one. A zero of g_r only adds zeros:
+     * the sums are those of one rank-1 update per row over its nonzeros. */
+    for (ncols = nz; ncols > 0; --ncols) {
+        const int c = ncols - 1;
+        if (g0[c] != 0 || g1[c] != 0 || g2[c] != 0 || g3[c] != 0 || g4[c] != 0) {
+            break;
         }
-        /* Rows 1 and 2 when their nonzeros are among row 0's (the outer
-         * loop's J1 pattern): their terms at the other entries of the list
-         * are zeros (adding them is exact). */
-        for (r_end = r + 1; r == 0 && r_end < 3; ++r_end) {
-            const auvmpc_real_t *gn = gamma + r_end * nz;
-            for (a = 0; a < nz; ++a) {
-                if (gn[a] != 0 && g[a] == 0) {
-                    break;
-                }
-            }
-            if (a < nz) {
-                break;
-            }
+    }
+    for (a = 0; a < ncols; ++a) {
+        const auvmpc_real_t w0 = q2[0] * g0[a];
+        const auvmpc_real_t w1 = q2[1] * g1[a];
+        const auvmpc_real_t w2 = q2[2] * g2[a];
+        const auvmpc_real_t w3 = q2[3] * g3[a];
+        const auvmpc_real_t w4 = q2[4] * g4[a];
+        auvmpc_real_t *row = prob->H + a * n;
+        auvmpc_real_t fa = prob->f[a];
+        int b;
+        fa += w0 * e[0];
+        fa += w1 * e[1];
+        fa += w2 * e[2];
+        fa += w3 * e[3];
+        fa += w4 * e[4];
+        prob->f[a] = fa;
+        for (b = 0; b <= a; ++b) {
+            auvmpc_real_t h = row[b];
+            h += w0 * g0[b];
+            h += w1 * g1[b];
+            h += w2 * g2[b];
+            h += w3 * g3[b];
+            h += w4 * g4[b];
+            row[b] = h;
         }
-        if (r_end - r == 2) {
-            r_end = r + 1; /* pairs go row by row: the fused pass takes three */
-        }
-        auvmpc_condense_rank_rows(cd, gamma, r, r_end - r, nonzero, count, e, q2);
     }
 }
 
