@@ -648,6 +648,68 @@ static int warm_start(qp_ctx_t *c, const int16_t *warm, int n_warm)
  * the main path then reports the row) returns false and has touched only
  * w->x, w->d, w->u: the main path starts from the factor unchanged.
  * O(n^2 + m n), no L^-T. docs/qp.md, section 10. */
+/* Whether w->x satisfies every constraint but the bounds of the variables
+ * nf..n-1 (the fast paths' fixed ones), with most_violated's tests and
+ * tolerances; a row's norm is computed only when its slack is negative. A
+ * non-finite x or row product answers false (the main path then reports a
+ * non-finite row). O(n + m n). */
+static bool primal_feasible(const qp_ctx_t *c, int nf)
+{
+    const auvmpc_qp_workspace_t *w = c->w;
+    const auvmpc_qp_problem_t *p = c->prob;
+    const int n = c->n;
+    const auvmpc_real_t tol = c->primal_tol;
+    const auvmpc_real_t *x = w->x;
+    auvmpc_real_t xmax = AUVMPC_R(0.0);
+    auvmpc_real_t tol_unit;
+    int k;
+    /* Primal feasibility, with most_violated's tolerances. */
+    for (k = 0; k < n; ++k) {
+        const auvmpc_real_t v = AUVMPC_FABS(x[k]);
+        if (!AUVMPC_IS_FINITE(x[k])) {
+            return false;
+        }
+        if (v > xmax) {
+            xmax = v;
+        }
+    }
+    tol_unit = tol * (AUVMPC_R(1.0) + xmax);
+    for (k = 0; k < nf; ++k) {
+        if (lb_present(c, k) && p->lb[k] - x[k] > tol_unit + tol * AUVMPC_FABS(p->lb[k])) {
+            return false;
+        }
+        if (ub_present(c, k) && x[k] - p->ub[k] > tol_unit + tol * AUVMPC_FABS(p->ub[k])) {
+            return false;
+        }
+    }
+    for (k = 0; k < c->m; k += 2) {
+        auvmpc_real_t ax[2];
+        int e;
+        const int rows = (k + 1 < c->m) ? 2 : 1;
+        if (rows == 2) {
+            auvmpc_la_dot2(p->A + k * n, p->A + (k + 1) * n, x, n, &ax[0], &ax[1]);
+        } else {
+            ax[0] = auvmpc_la_dot(p->A + k * n, x, n);
+        }
+        for (e = 0; e < rows; ++e) {
+            const int row = k + e;
+            const auvmpc_real_t viol = ax[e] - p->b[row];
+            auvmpc_real_t nrm;
+            if (!AUVMPC_IS_FINITE(ax[e])) {
+                return false;
+            }
+            if (!(viol > AUVMPC_R(0.0))) {
+                continue;
+            }
+            nrm = auvmpc_la_norm(p->A + row * n, n);
+            if (!(nrm > AUVMPC_R(0.0)) || viol > nrm * tol_unit + tol * AUVMPC_FABS(p->b[row])) {
+                return false;
+            }
+        }
+    }
+    return true;
+}
+
 static bool fast_path(qp_ctx_t *c, const int16_t *warm, int n_warm)
 {
     auvmpc_qp_workspace_t *w = c->w;
@@ -655,12 +717,9 @@ static bool fast_path(qp_ctx_t *c, const int16_t *warm, int n_warm)
     const int n = c->n;
     const int nf = n - n_warm;
     const auvmpc_real_t *L = w->J;
-    const auvmpc_real_t tol = c->primal_tol;
     auvmpc_real_t *x = w->x;
     auvmpc_real_t *y = w->d;
-    auvmpc_real_t xmax = AUVMPC_R(0.0);
     auvmpc_real_t umax = AUVMPC_R(0.0);
-    auvmpc_real_t tol_unit;
     int i, k;
     if (nf < 1) {
         return false;
@@ -732,54 +791,140 @@ static bool fast_path(qp_ctx_t *c, const int16_t *warm, int n_warm)
             w->u[i] = AUVMPC_R(0.0);
         }
     }
-    /* Primal feasibility, with most_violated's tolerances. */
-    for (k = 0; k < n; ++k) {
-        const auvmpc_real_t v = AUVMPC_FABS(x[k]);
-        if (!AUVMPC_IS_FINITE(x[k])) {
-            return false;
-        }
-        if (v > xmax) {
-            xmax = v;
-        }
-    }
-    tol_unit = tol * (AUVMPC_R(1.0) + xmax);
-    for (k = 0; k < nf; ++k) {
-        if (lb_present(c, k) && p->lb[k] - x[k] > tol_unit + tol * AUVMPC_FABS(p->lb[k])) {
-            return false;
-        }
-        if (ub_present(c, k) && x[k] - p->ub[k] > tol_unit + tol * AUVMPC_FABS(p->ub[k])) {
-            return false;
-        }
-    }
-    for (k = 0; k < c->m; k += 2) {
-        auvmpc_real_t ax[2];
-        int e;
-        const int rows = (k + 1 < c->m) ? 2 : 1;
-        if (rows == 2) {
-            auvmpc_la_dot2(p->A + k * n, p->A + (k + 1) * n, x, n, &ax[0], &ax[1]);
-        } else {
-            ax[0] = auvmpc_la_dot(p->A + k * n, x, n);
-        }
-        for (e = 0; e < rows; ++e) {
-            const int row = k + e;
-            const auvmpc_real_t viol = ax[e] - p->b[row];
-            auvmpc_real_t nrm;
-            if (!AUVMPC_IS_FINITE(ax[e])) {
-                return false;
-            }
-            if (!(viol > AUVMPC_R(0.0))) {
-                continue;
-            }
-            nrm = auvmpc_la_norm(p->A + row * n, n);
-            if (!(nrm > AUVMPC_R(0.0)) || viol > nrm * tol_unit + tol * AUVMPC_FABS(p->b[row])) {
-                return false;
-            }
-        }
+    if (!primal_feasible(c, nf)) {
+        return false;
     }
     for (i = 0; i < n_warm; ++i) {
         w->active[i] = warm[i];
     }
     c->q = n_warm;
+    return true;
+}
+
+/* Root of variable i in the union-find forest par (path halving). */
+static int block_root(uint8_t *par, int i)
+{
+    while (par[i] != i) {
+        par[i] = par[par[i]];
+        i = par[i];
+    }
+    return i;
+}
+
+/* fast_path for an empty warm set when H is block diagonal up to a
+ * permutation of the variables (the outer loop: the DOF groups of J, {x, y,
+ * z}, pitch and yaw, do not interact): x = -H^-1 f block by block, each
+ * block factored on its own (n_b^3 / 6 flops instead of n^3 / 6), then
+ * fast_path's primal test. The blocks are the connected components of the
+ * lower triangle's nonzeros; with one block (or one and single variables)
+ * it returns false at once. Returns false too when a block's factor is not
+ * clearly positive definite or the test fails; w->J, w->d, w->z,
+ * w->active and w->is_active are then overwritten and the caller factors H
+ * as usual. */
+static bool fast_path_blocks(qp_ctx_t *c)
+{
+    auvmpc_qp_workspace_t *w = c->w;
+    const auvmpc_qp_problem_t *p = c->prob;
+    const int n = c->n;
+    uint8_t *par = w->is_active;
+    int16_t *perm = w->active;
+    auvmpc_real_t *y = w->d;
+    auvmpc_real_t *xb = w->z;
+    auvmpc_real_t dmax = AUVMPC_R(0.0);
+    auvmpc_real_t thresh;
+    int i, j, g, pos, off, biggest;
+    if (n > 255) {
+        return false;
+    }
+    for (i = 0; i < n; ++i) {
+        par[i] = (uint8_t)i;
+    }
+    for (i = 1; i < n; ++i) {
+        const auvmpc_real_t *h = p->H + i * n;
+        for (j = 0; j < i; ++j) {
+            if (h[j] != AUVMPC_R(0.0)) {
+                const int ri = block_root(par, i);
+                const int rj = block_root(par, j);
+                if (ri != rj) {
+                    par[ri > rj ? ri : rj] = (uint8_t)(ri > rj ? rj : ri);
+                }
+            }
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        par[i] = (uint8_t)block_root(par, i);
+        if (AUVMPC_FABS(p->H[i * n + i]) > dmax) {
+            dmax = AUVMPC_FABS(p->H[i * n + i]);
+        }
+    }
+    /* Variables in block order (each block in index order). */
+    pos = 0;
+    biggest = 0;
+    for (g = 0; g < n; ++g) {
+        const int start = pos;
+        if (par[g] != g) {
+            continue;
+        }
+        for (i = g; i < n; ++i) {
+            if (par[i] == g) {
+                perm[pos++] = (int16_t)i;
+            }
+        }
+        if (pos - start > biggest) {
+            biggest = pos - start;
+        }
+    }
+    if (biggest >= n - 1) {
+        return false;
+    }
+    thresh = QP_CHOL_TOL_EPS * AUVMPC_EPS * dmax;
+    off = 0;
+    for (pos = 0; pos < n;) {
+        const int g0 = par[perm[pos]];
+        auvmpc_real_t *lb = w->J + off;
+        int nb = 0;
+        int a, k;
+        while (pos + nb < n && par[perm[pos + nb]] == g0) {
+            ++nb;
+        }
+        for (a = 0; a < nb; ++a) {
+            const auvmpc_real_t *h = p->H + perm[pos + a] * n;
+            for (k = 0; k <= a; ++k) {
+                lb[a * nb + k] = h[perm[pos + k]];
+            }
+        }
+        if (auvmpc_la_cholesky(lb, nb, nb, QP_CHOL_TOL_EPS * AUVMPC_EPS) != 0) {
+            return false;
+        }
+        /* L_b y = -f_b, L_b' x_b = y (by columns of L_b) */
+        for (a = 0; a < nb; ++a) {
+            const auvmpc_real_t l = lb[a * nb + a];
+            if (!(l * l > thresh)) {
+                return false; /* the whole H's test decides */
+            }
+            y[a] = (-p->f[perm[pos + a]] - auvmpc_la_dot(lb + a * nb, y, a)) / l;
+        }
+        for (a = 0; a < nb; ++a) {
+            xb[a] = y[a];
+        }
+        for (k = nb - 1; k >= 0; --k) {
+            const auvmpc_real_t *lk = lb + k * nb;
+            const auvmpc_real_t xk = xb[k] / lk[k];
+            xb[k] = xk;
+            for (a = 0; a < k; ++a) {
+                xb[a] -= lk[a] * xk;
+            }
+        }
+        for (a = 0; a < nb; ++a) {
+            w->x[perm[pos + a]] = xb[a];
+        }
+        off += nb * nb;
+        pos += nb;
+    }
+    if (!primal_feasible(c, n)) {
+        return false;
+    }
+    c->q = 0;
     return true;
 }
 
@@ -889,51 +1034,54 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
     c.dual_tol = set.dual_tol;
     c.pivot_tol = set.pivot_tol;
 
-    /* J = L^-T from H = L L' (lower triangle of H copied into J, checked on
-     * the way: v - v is 0 for a finite v, NaN otherwise). */
-    {
-        auvmpc_real_t chk = AUVMPC_R(0.0);
-        for (i = 0; i < c.n; ++i) {
-            const auvmpc_real_t *h = prob->H + i * c.n;
-            const auvmpc_real_t *end = h + i + 1;
-            auvmpc_real_t *jr = work->J + i * c.n;
-            for (; h < end; ++h, ++jr) {
-                const auvmpc_real_t v = *h;
-                *jr = v;
-                chk += v - v;
+    status = AUVMPC_QP_OPTIMAL;
+    if (n_warm == 0 && fast_path_blocks(&c)) {
+        added = 0;
+    } else {
+        /* J = L^-T from H = L L' (lower triangle of H copied into J, checked on
+         * the way: v - v is 0 for a finite v, NaN otherwise). */
+        {
+            auvmpc_real_t chk = AUVMPC_R(0.0);
+            for (i = 0; i < c.n; ++i) {
+                const auvmpc_real_t *h = prob->H + i * c.n;
+                const auvmpc_real_t *end = h + i + 1;
+                auvmpc_real_t *jr = work->J + i * c.n;
+                for (; h < end; ++h, ++jr) {
+                    const auvmpc_real_t v = *h;
+                    *jr = v;
+                    chk += v - v;
+                }
+            }
+            if (chk != AUVMPC_R(0.0)) {
+                return AUVMPC_ERR_NONFINITE;
             }
         }
-        if (chk != AUVMPC_R(0.0)) {
-            return AUVMPC_ERR_NONFINITE;
+        if (auvmpc_la_cholesky(work->J, c.n, c.n, QP_CHOL_TOL_EPS * AUVMPC_EPS) != 0) {
+            err = row_norms(prob, work->row_norm); /* a non-finite A is reported first */
+            if (err != AUVMPC_OK) {
+                return err;
+            }
+            if (info != NULL) {
+                info->status = AUVMPC_QP_NOT_CONVEX;
+            }
+            return AUVMPC_OK;
+        }
+        if (fast_path(&c, warm, n_warm)) {
+            added = n_warm;
+        } else {
+            err = row_norms(prob, work->row_norm);
+            if (err != AUVMPC_OK) {
+                return err;
+            }
+            c.q = 0;
+            auvmpc_la_lower_inverse_transpose(work->J, c.n, c.n);
+            for (i = 0; i < c.ncon; ++i) {
+                work->is_active[i] = 0;
+            }
+            added = warm_start(&c, warm, n_warm);
+            status = qp_main_loop(&c);
         }
     }
-    if (auvmpc_la_cholesky(work->J, c.n, c.n, QP_CHOL_TOL_EPS * AUVMPC_EPS) != 0) {
-        err = row_norms(prob, work->row_norm); /* a non-finite A is reported first */
-        if (err != AUVMPC_OK) {
-            return err;
-        }
-        if (info != NULL) {
-            info->status = AUVMPC_QP_NOT_CONVEX;
-        }
-        return AUVMPC_OK;
-    }
-    status = AUVMPC_QP_OPTIMAL;
-    if (fast_path(&c, warm, n_warm)) {
-        added = n_warm;
-    } else {
-        err = row_norms(prob, work->row_norm);
-        if (err != AUVMPC_OK) {
-            return err;
-        }
-        c.q = 0;
-        auvmpc_la_lower_inverse_transpose(work->J, c.n, c.n);
-        for (i = 0; i < c.ncon; ++i) {
-            work->is_active[i] = 0;
-        }
-        added = warm_start(&c, warm, n_warm);
-        status = qp_main_loop(&c);
-    }
-
     for (i = 0; i < c.n; ++i) {
         x[i] = work->x[i];
     }
