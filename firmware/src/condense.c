@@ -397,18 +397,29 @@ void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, auvmpc_real_t *out_neg, c
     const auvmpc_real_t p2 = md[2];
     const auvmpc_real_t p3 = md[3];
     const auvmpc_real_t p4 = md[4];
-    const auvmpc_real_t *psi = md + N;
+    const auvmpc_real_t s0 = md[N];
+    const auvmpc_real_t s1 = md[N + 1];
+    const auvmpc_real_t s2 = md[N + 2];
+    const auvmpc_real_t s3 = md[N + 3];
+    const auvmpc_real_t s4 = md[N + 4];
+    /* One block of five columns per pass, Psi's row in registers. */
+#define AUVMPC_TAIL_SOFT_ENTRY(sk)                                                                    \
+    do {                                                                                              \
+        const auvmpc_real_t g = (sk) + p0 * *g0++ + p1 * *g1++ + p2 * *g2++ + p3 * *g3++ + p4 * *g4++; \
+        const auvmpc_real_t v = g * scale;                                                            \
+        *out++ = v;                                                                                   \
+        if (out_neg != NULL) {                                                                        \
+            *out_neg++ = -v;                                                                          \
+        }                                                                                             \
+    } while (0)
     while (out < end) {
-        int c;
-        for (c = 0; c < N; ++c) {
-            const auvmpc_real_t g = psi[c] + p0 * *g0++ + p1 * *g1++ + p2 * *g2++ + p3 * *g3++ + p4 * *g4++;
-            const auvmpc_real_t v = g * scale;
-            *out++ = v;
-            if (out_neg != NULL) {
-                *out_neg++ = -v;
-            }
-        }
+        AUVMPC_TAIL_SOFT_ENTRY(s0);
+        AUVMPC_TAIL_SOFT_ENTRY(s1);
+        AUVMPC_TAIL_SOFT_ENTRY(s2);
+        AUVMPC_TAIL_SOFT_ENTRY(s3);
+        AUVMPC_TAIL_SOFT_ENTRY(s4);
     }
+#undef AUVMPC_TAIL_SOFT_ENTRY
 }
 
 void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc,
