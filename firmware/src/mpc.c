@@ -144,19 +144,28 @@ static bool auvmpc_mpc_same_angle(auvmpc_real_t a, auvmpc_real_t b)
 static const auvmpc_real_t *auvmpc_mpc_ref_trig(auvmpc_controller_t *ctl, const auvmpc_input_t *in)
 {
     const int np = ctl->settings.outer.np;
+    const auvmpc_real_t *last = NULL; /* the row before, when computed or checked */
     int row;
     for (row = 0; row < np; ++row) {
         const auvmpc_real_t *e = in->eta_ref + row * N;
         auvmpc_real_t *at = ctl->scratch.ref_trig_at + 2 * row;
+        auvmpc_real_t *sc = ctl->scratch.ref_trig + 4 * row;
         if (!auvmpc_mpc_same_angle(at[0], e[3]) || !auvmpc_mpc_same_angle(at[1], e[4])) {
-            auvmpc_real_t *sc = ctl->scratch.ref_trig + 4 * row;
-            sc[0] = AUVMPC_SIN(e[3]);
-            sc[1] = AUVMPC_COS(e[3]);
+            /* A reference often keeps its pitch from row to row (a helix,
+             * straight legs): the same angle, the same sines. */
+            if (last != NULL && auvmpc_mpc_same_angle(at[-2], e[3])) {
+                sc[0] = last[0];
+                sc[1] = last[1];
+            } else {
+                sc[0] = AUVMPC_SIN(e[3]);
+                sc[1] = AUVMPC_COS(e[3]);
+            }
             sc[2] = AUVMPC_SIN(e[4]);
             sc[3] = AUVMPC_COS(e[4]);
             at[0] = e[3];
             at[1] = e[4];
         }
+        last = sc;
     }
     return ctl->scratch.ref_trig;
 }
