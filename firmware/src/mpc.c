@@ -934,13 +934,16 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
             } else {
                 auvmpc_mpc_left_mul_a(a, mtail, 2 * N, 2 * N);
             }
-            for (d = 0; d < N; ++d) {
-                const auvmpc_real_t *bd = bm + d * N;
-                auvmpc_real_t *psi = mtail + d * 2 * N + N;
-                int k;
-                if (euler) {
-                    psi[d] += bd[d] * ls->du_max[d]; /* B is diagonal */
-                } else {
+            if (euler) {
+                /* B is diagonal: Psi's diagonal only */
+                for (d = 0; d < N; ++d) {
+                    mtail[d * 2 * N + N + d] += bm[d * N + d] * ls->du_max[d];
+                }
+            } else {
+                for (d = 0; d < N; ++d) {
+                    const auvmpc_real_t *bd = bm + d * N;
+                    auvmpc_real_t *psi = mtail + d * 2 * N + N;
+                    int k;
                     for (k = 0; k < N; ++k) {
                         psi[k] += bd[k] * ls->du_max[k];
                     }
