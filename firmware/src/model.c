@@ -235,6 +235,12 @@ auvmpc_real_t auvmpc_wrap_pi(auvmpc_real_t angle)
     if (!auvmpc_model_finite(angle)) {
         return angle;
     }
+    if (angle > AUVMPC_R(-3.0) && angle < AUVMPC_R(3.0)) {
+        /* (angle + pi) / 2 pi is in (0.02, 0.98): the floor is 0 and the
+         * formula below gives angle itself; the common case (differences of
+         * consecutive headings) skips floor and the division. */
+        return angle;
+    }
     a = angle - two_pi * AUVMPC_FLOOR((angle + pi) / two_pi);
     /* a is in [-pi, pi) up to rounding; map the closed end to +pi. */
     if (a <= -pi) {
