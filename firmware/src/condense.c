@@ -343,7 +343,6 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
     auvmpc_real_t e[N];
     auvmpc_real_t q2[N];
     int r;
-    int a;
     /* M = [I Psi]: P11 += 2Q, P21 += Psi' 2Q, P22 += Psi' 2Q Psi. */
     for (r = 0; r < N; ++r) {
         e[r] = phi[r] - yref[r];
@@ -353,32 +352,49 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
         cd->tail_f[r] += q2[r] * e[r];
     }
     /* Psi has J's blocks {0, 1, 2}, {3}, {4}: the terms between blocks are
-     * zero and left out (adding them changed nothing). */
-    for (a = 0; a < 3; ++a) {
-        const auvmpc_real_t w0 = q2[0] * s0[a];
-        const auvmpc_real_t w1 = q2[1] * s1[a];
-        const auvmpc_real_t w2 = q2[2] * s2[a];
-        auvmpc_real_t *row = cd->tail_p + TAIL_ROW(N + a);
-        int b;
-        cd->tail_f[N + a] += w0 * e[0] + w1 * e[1] + w2 * e[2];
-        row[0] += w0;
-        row[1] += w1;
-        row[2] += w2;
-        for (b = 0; b <= a; ++b) {
-            row[N + b] += w0 * s0[b] + w1 * s1[b] + w2 * s2[b];
-        }
-    }
+     * zero and left out (adding them changed nothing). Written out: the
+     * tail runs this for every output after Nc. */
     {
+        const auvmpc_real_t s00 = s0[0], s01 = s0[1], s02 = s0[2];
+        const auvmpc_real_t s10 = s1[0], s11 = s1[1], s12 = s1[2];
+        const auvmpc_real_t s20 = s2[0], s21 = s2[1], s22 = s2[2];
+        auvmpc_real_t *p = cd->tail_p;
+        auvmpc_real_t *tf = cd->tail_f;
+        const auvmpc_real_t w00 = q2[0] * s00, w01 = q2[1] * s10, w02 = q2[2] * s20;
+        const auvmpc_real_t w10 = q2[0] * s01, w11 = q2[1] * s11, w12 = q2[2] * s21;
+        const auvmpc_real_t w20 = q2[0] * s02, w21 = q2[1] * s12, w22 = q2[2] * s22;
         const auvmpc_real_t w3 = q2[3] * s3[3];
         const auvmpc_real_t w4 = q2[4] * s4[4];
-        auvmpc_real_t *row3 = cd->tail_p + TAIL_ROW(N + 3);
-        auvmpc_real_t *row4 = cd->tail_p + TAIL_ROW(N + 4);
-        cd->tail_f[N + 3] += w3 * e[3];
-        cd->tail_f[N + 4] += w4 * e[4];
-        row3[3] += w3;
-        row4[4] += w4;
-        row3[N + 3] += w3 * s3[3];
-        row4[N + 4] += w4 * s4[4];
+        /* row N + a of the packed P: [P21 row a (5) | P22 row a (a + 1)] */
+        auvmpc_real_t *r5 = p + TAIL_ROW(N + 0);
+        auvmpc_real_t *r6 = p + TAIL_ROW(N + 1);
+        auvmpc_real_t *r7 = p + TAIL_ROW(N + 2);
+        auvmpc_real_t *r8 = p + TAIL_ROW(N + 3);
+        auvmpc_real_t *r9 = p + TAIL_ROW(N + 4);
+        tf[N + 0] += w00 * e[0] + w01 * e[1] + w02 * e[2];
+        r5[0] += w00;
+        r5[1] += w01;
+        r5[2] += w02;
+        r5[N + 0] += w00 * s00 + w01 * s10 + w02 * s20;
+        tf[N + 1] += w10 * e[0] + w11 * e[1] + w12 * e[2];
+        r6[0] += w10;
+        r6[1] += w11;
+        r6[2] += w12;
+        r6[N + 0] += w10 * s00 + w11 * s10 + w12 * s20;
+        r6[N + 1] += w10 * s01 + w11 * s11 + w12 * s21;
+        tf[N + 2] += w20 * e[0] + w21 * e[1] + w22 * e[2];
+        r7[0] += w20;
+        r7[1] += w21;
+        r7[2] += w22;
+        r7[N + 0] += w20 * s00 + w21 * s10 + w22 * s20;
+        r7[N + 1] += w20 * s01 + w21 * s11 + w22 * s21;
+        r7[N + 2] += w20 * s02 + w21 * s12 + w22 * s22;
+        tf[N + 3] += w3 * e[3];
+        tf[N + 4] += w4 * e[4];
+        r8[3] += w3;
+        r9[4] += w4;
+        r8[N + 3] += w3 * s3[3];
+        r9[N + 4] += w4 * s4[4];
     }
 }
 
