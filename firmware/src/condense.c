@@ -109,75 +109,23 @@ static void auvmpc_condense_add_output_dense(auvmpc_condense_t *cd, const auvmpc
     }
 }
 
-/* H += sum_r q2_r g_r g_r' and f += sum_r q2_r e_r g_r over the columns in
- * nonzero[0..count) for the rows r0..r0+rows-1 of a row block whose
- * nonzeros are all in that list: each entry gets the rows' terms one after
- * the other, in row order, exactly as one rank-1 update per row over its
- * own nonzeros would add them (the other terms are zeros). */
-static void auvmpc_condense_rank_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma, int r0, int rows,
-                                      const int16_t *nonzero, int count, const auvmpc_real_t e[AUVMPC_NDOF],
-                                      const auvmpc_real_t q2[AUVMPC_NDOF])
-{
-    auvmpc_qp_problem_t *prob = cd->prob;
-    const int nz = cd->nz;
-    const int n = prob->n;
-    int ia;
-    if (rows == 3) {
-        const auvmpc_real_t *g0 = gamma + r0 * nz;
-        const auvmpc_real_t *g1 = g0 + nz;
-        const auvmpc_real_t *g2 = g1 + nz;
-        for (ia = 0; ia < count; ++ia) {
-            const int ca = nonzero[ia];
-            const auvmpc_real_t w0 = q2[r0] * g0[ca];
-            const auvmpc_real_t w1 = q2[r0 + 1] * g1[ca];
-            const auvmpc_real_t w2 = q2[r0 + 2] * g2[ca];
-            auvmpc_real_t *row = prob->H + ca * n;
-            auvmpc_real_t fa = prob->f[ca];
-            int ib;
-            fa += w0 * e[r0];
-            fa += w1 * e[r0 + 1];
-            fa += w2 * e[r0 + 2];
-            prob->f[ca] = fa;
-            for (ib = 0; ib <= ia; ++ib) {
-                const int cb = nonzero[ib];
-                auvmpc_real_t h = row[cb];
-                h += w0 * g0[cb];
-                h += w1 * g1[cb];
-                h += w2 * g2[cb];
-                row[cb] = h;
-            }
-        }
-        return;
-    }
-    {
-        int r;
-        for (r = r0; r < r0 + rows; ++r) {
-            const auvmpc_real_t *g = gamma + r * nz;
-            for (ia = 0; ia < count; ++ia) {
-                const int ca = nonzero[ia];
-                const auvmpc_real_t ga = q2[r] * g[ca];
-                auvmpc_real_t *row = prob->H + ca * n;
-                int ib;
-                prob->f[ca] += ga * e[r];
-                for (ib = 0; ib <= ia; ++ib) {
-                    const int cb = nonzero[ib];
-                    row[cb] += ga * g[cb];
-                }
-            }
-        }
-    }
-}
-
 void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
                                 const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
                                 const auvmpc_real_t q[AUVMPC_NDOF])
 {
+    auvmpc_qp_problem_t *prob = cd->prob;
     const int nz = cd->nz;
-    int16_t nonzero[AUVMPC_NDOF * AUVMPC_NC_MAX];
+    const int n = prob->n;
+    const auvmpc_real_t *g0 = gamma;
+    const auvmpc_real_t *g1 = gamma + nz;
+    const auvmpc_real_t *g2 = gamma + 2 * nz;
+    const auvmpc_real_t *g3 = gamma + 3 * nz;
+    const auvmpc_real_t *g4 = gamma + 4 * nz;
     auvmpc_real_t e[N];
     auvmpc_real_t q2[N];
+    int ncols;
     int r;
-    int r_end;
+    int a;
     if (auvmpc_condense_dense(gamma, N * nz)) {
         auvmpc_condense_add_output_dense(cd, gamma, phi, yref, q);
         return;
@@ -187,36 +135,41 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
         q2[r] = 2 * q[r];
         cd->cost_const += q[r] * e[r] * e[r];
     }
-    /* Structural zeros of the increment-form models (J block diagonal,
-     * blocks beyond step i) are skipped: H += q2 g g' over the nonzeros,
-     * three consecutive rows within the first one's nonzeros (the outer
-     * loop's rows 0-2, J1's pattern) in one pass. */
-    for (r = 0; r < N; r = r_end) {
-        const auvmpc_real_t *g = gamma + r * nz;
-        int count = 0;
-        int a;
-        for (a = 0; a < nz; ++a) {
-            if (g[a] != 0) {
-                nonzero[count++] = (int16_t)a;
-            }
+    /* A row block with zeros (J's structure, the blocks beyond step i): the
+     * five rank-1 updates H += q2_r g_r g_r', one row after the other, with
+     * each entry's five terms added in row order in one pass over the
+     * columns up to the last nonzero one. A zero of g_r only adds zeros:
+     * the sums are those of one rank-1 update per row over its nonzeros. */
+    for (ncols = nz; ncols > 0; --ncols) {
+        const int c = ncols - 1;
+        if (g0[c] != 0 || g1[c] != 0 || g2[c] != 0 || g3[c] != 0 || g4[c] != 0) {
+            break;
         }
-        /* Up to three rows whose nonzeros are among row r's: their terms
-         * at the other entries of the list are zeros (adding them is exact). */
-        for (r_end = r + 1; r_end < N && r_end < r + 3; ++r_end) {
-            const auvmpc_real_t *gn = gamma + r_end * nz;
-            for (a = 0; a < nz; ++a) {
-                if (gn[a] != 0 && g[a] == 0) {
-                    break;
-                }
-            }
-            if (a < nz) {
-                break;
-            }
+    }
+    for (a = 0; a < ncols; ++a) {
+        const auvmpc_real_t w0 = q2[0] * g0[a];
+        const auvmpc_real_t w1 = q2[1] * g1[a];
+        const auvmpc_real_t w2 = q2[2] * g2[a];
+        const auvmpc_real_t w3 = q2[3] * g3[a];
+        const auvmpc_real_t w4 = q2[4] * g4[a];
+        auvmpc_real_t *row = prob->H + a * n;
+        auvmpc_real_t fa = prob->f[a];
+        int b;
+        fa += w0 * e[0];
+        fa += w1 * e[1];
+        fa += w2 * e[2];
+        fa += w3 * e[3];
+        fa += w4 * e[4];
+        prob->f[a] = fa;
+        for (b = 0; b <= a; ++b) {
+            auvmpc_real_t h = row[b];
+            h += w0 * g0[b];
+            h += w1 * g1[b];
+            h += w2 * g2[b];
+            h += w3 * g3[b];
+            h += w4 * g4[b];
+            row[b] = h;
         }
-        if (r_end - r == 2) {
-            r_end = r + 1; /* pairs go row by row: the fused pass takes three */
-        }
-        auvmpc_condense_rank_rows(cd, gamma, r, r_end - r, nonzero, count, e, q2);
     }
 }
 
@@ -248,6 +201,11 @@ void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real
                 rhs = sign * (bound - u_prev[d]) / scale[d];
                 if (rhs < -reach) {
                     rhs = -reach;
+                }
+                if (rhs >= reach) {
+                    /* Implied by -1 <= z <= 1 (the sum is at most i + 1):
+                     * never active at the optimum, left out. */
+                    continue;
                 }
                 row = prob->A + prob->m * n;
                 for (k = 0; k < n; ++k) {
@@ -385,7 +343,6 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
     auvmpc_real_t e[N];
     auvmpc_real_t q2[N];
     int r;
-    int a;
     /* M = [I Psi]: P11 += 2Q, P21 += Psi' 2Q, P22 += Psi' 2Q Psi. */
     for (r = 0; r < N; ++r) {
         e[r] = phi[r] - yref[r];
@@ -395,38 +352,55 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
         cd->tail_f[r] += q2[r] * e[r];
     }
     /* Psi has J's blocks {0, 1, 2}, {3}, {4}: the terms between blocks are
-     * zero and left out (adding them changed nothing). */
-    for (a = 0; a < 3; ++a) {
-        const auvmpc_real_t w0 = q2[0] * s0[a];
-        const auvmpc_real_t w1 = q2[1] * s1[a];
-        const auvmpc_real_t w2 = q2[2] * s2[a];
-        auvmpc_real_t *row = cd->tail_p + TAIL_ROW(N + a);
-        int b;
-        cd->tail_f[N + a] += w0 * e[0] + w1 * e[1] + w2 * e[2];
-        row[0] += w0;
-        row[1] += w1;
-        row[2] += w2;
-        for (b = 0; b <= a; ++b) {
-            row[N + b] += w0 * s0[b] + w1 * s1[b] + w2 * s2[b];
-        }
-    }
+     * zero and left out (adding them changed nothing). Written out: the
+     * tail runs this for every output after Nc. */
     {
+        const auvmpc_real_t s00 = s0[0], s01 = s0[1], s02 = s0[2];
+        const auvmpc_real_t s10 = s1[0], s11 = s1[1], s12 = s1[2];
+        const auvmpc_real_t s20 = s2[0], s21 = s2[1], s22 = s2[2];
+        auvmpc_real_t *p = cd->tail_p;
+        auvmpc_real_t *tf = cd->tail_f;
+        const auvmpc_real_t w00 = q2[0] * s00, w01 = q2[1] * s10, w02 = q2[2] * s20;
+        const auvmpc_real_t w10 = q2[0] * s01, w11 = q2[1] * s11, w12 = q2[2] * s21;
+        const auvmpc_real_t w20 = q2[0] * s02, w21 = q2[1] * s12, w22 = q2[2] * s22;
         const auvmpc_real_t w3 = q2[3] * s3[3];
         const auvmpc_real_t w4 = q2[4] * s4[4];
-        auvmpc_real_t *row3 = cd->tail_p + TAIL_ROW(N + 3);
-        auvmpc_real_t *row4 = cd->tail_p + TAIL_ROW(N + 4);
-        cd->tail_f[N + 3] += w3 * e[3];
-        cd->tail_f[N + 4] += w4 * e[4];
-        row3[3] += w3;
-        row4[4] += w4;
-        row3[N + 3] += w3 * s3[3];
-        row4[N + 4] += w4 * s4[4];
+        /* row N + a of the packed P: [P21 row a (5) | P22 row a (a + 1)] */
+        auvmpc_real_t *r5 = p + TAIL_ROW(N + 0);
+        auvmpc_real_t *r6 = p + TAIL_ROW(N + 1);
+        auvmpc_real_t *r7 = p + TAIL_ROW(N + 2);
+        auvmpc_real_t *r8 = p + TAIL_ROW(N + 3);
+        auvmpc_real_t *r9 = p + TAIL_ROW(N + 4);
+        tf[N + 0] += w00 * e[0] + w01 * e[1] + w02 * e[2];
+        r5[0] += w00;
+        r5[1] += w01;
+        r5[2] += w02;
+        r5[N + 0] += w00 * s00 + w01 * s10 + w02 * s20;
+        tf[N + 1] += w10 * e[0] + w11 * e[1] + w12 * e[2];
+        r6[0] += w10;
+        r6[1] += w11;
+        r6[2] += w12;
+        r6[N + 0] += w10 * s00 + w11 * s10 + w12 * s20;
+        r6[N + 1] += w10 * s01 + w11 * s11 + w12 * s21;
+        tf[N + 2] += w20 * e[0] + w21 * e[1] + w22 * e[2];
+        r7[0] += w20;
+        r7[1] += w21;
+        r7[2] += w22;
+        r7[N + 0] += w20 * s00 + w21 * s10 + w22 * s20;
+        r7[N + 1] += w20 * s01 + w21 * s11 + w22 * s21;
+        r7[N + 2] += w20 * s02 + w21 * s12 + w22 * s22;
+        tf[N + 3] += w3 * e[3];
+        tf[N + 4] += w4 * e[4];
+        r8[3] += w3;
+        r9[4] += w4;
+        r8[N + 3] += w3 * s3[3];
+        r9[N + 4] += w4 * s4[4];
     }
 }
 
 /* (sign g) / w is exactly g (sign / w): negation is exact. */
-void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, const auvmpc_real_t *gamma_nc, int nz,
-                                          const auvmpc_real_t *md, auvmpc_real_t scale)
+void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, auvmpc_real_t *out_neg, const auvmpc_real_t *gamma_nc, int nz,
+                                   const auvmpc_real_t *md, auvmpc_real_t scale)
 {
     const auvmpc_real_t *g0 = gamma_nc;
     const auvmpc_real_t *g1 = gamma_nc + nz;
@@ -439,14 +413,29 @@ void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, const auvmpc_real_t *gamm
     const auvmpc_real_t p2 = md[2];
     const auvmpc_real_t p3 = md[3];
     const auvmpc_real_t p4 = md[4];
-    const auvmpc_real_t *psi = md + N;
+    const auvmpc_real_t s0 = md[N];
+    const auvmpc_real_t s1 = md[N + 1];
+    const auvmpc_real_t s2 = md[N + 2];
+    const auvmpc_real_t s3 = md[N + 3];
+    const auvmpc_real_t s4 = md[N + 4];
+    /* One block of five columns per pass, Psi's row in registers. */
+#define AUVMPC_TAIL_SOFT_ENTRY(sk)                                                                    \
+    do {                                                                                              \
+        const auvmpc_real_t g = (sk) + p0 * *g0++ + p1 * *g1++ + p2 * *g2++ + p3 * *g3++ + p4 * *g4++; \
+        const auvmpc_real_t v = g * scale;                                                            \
+        *out++ = v;                                                                                   \
+        if (out_neg != NULL) {                                                                        \
+            *out_neg++ = -v;                                                                          \
+        }                                                                                             \
+    } while (0)
     while (out < end) {
-        int c;
-        for (c = 0; c < N; ++c) {
-            const auvmpc_real_t g = psi[c] + p0 * *g0++ + p1 * *g1++ + p2 * *g2++ + p3 * *g3++ + p4 * *g4++;
-            *out++ = g * scale;
-        }
+        AUVMPC_TAIL_SOFT_ENTRY(s0);
+        AUVMPC_TAIL_SOFT_ENTRY(s1);
+        AUVMPC_TAIL_SOFT_ENTRY(s2);
+        AUVMPC_TAIL_SOFT_ENTRY(s3);
+        AUVMPC_TAIL_SOFT_ENTRY(s4);
     }
+#undef AUVMPC_TAIL_SOFT_ENTRY
 }
 
 void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc,
@@ -471,21 +460,19 @@ void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real
         const auvmpc_real_t inv_w = w > 0 ? 1 / w : AUVMPC_R(1.0);
         const auvmpc_real_t sign = hi ? AUVMPC_R(1.0) : AUVMPC_R(-1.0);
         auvmpc_real_t *first;
-        int k;
+        bool both;
         if ((!lo && !hi) || prob->m >= AUVMPC_QP_NC_MAX) {
             continue;
         }
         first = prob->A + prob->m * n;
-        auvmpc_condense_tail_soft_row(first, gamma_nc, nz, m + d * 2 * N, sign * inv_w);
+        both = lo && hi && prob->m + 1 < AUVMPC_QP_NC_MAX;
+        auvmpc_condense_tail_soft_row(first, both ? first + n : NULL, gamma_nc, nz, m + d * 2 * N, sign * inv_w);
         first[nz] = AUVMPC_R(-1.0);
         prob->b[prob->m] = sign * ((hi ? y_max[d] : y_min[d]) - phi[d]) * inv_w;
         prob->m += 1;
-        if (lo && hi && prob->m < AUVMPC_QP_NC_MAX) {
-            auvmpc_real_t *row = prob->A + prob->m * n;
-            for (k = 0; k < nz; ++k) {
-                row[k] = -first[k];
-            }
-            row[nz] = AUVMPC_R(-1.0);
+        if (both) {
+            /* the lower side's row, -first, written by the kernel */
+            prob->A[prob->m * n + nz] = AUVMPC_R(-1.0);
             prob->b[prob->m] = -(y_min[d] - phi[d]) * inv_w;
             prob->m += 1;
         }
@@ -579,7 +566,7 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
         const int cb = b % N;
         const int lo = cb < 3 ? 0 : cb;
         const int hi = cb < 3 ? 3 : cb + 1;
-        auvmpc_real_t gb[N];
+        auvmpc_real_t gb[N]; /* gb, w, vp: only the block [lo, hi) is written and read */
         auvmpc_real_t w[N];
         auvmpc_real_t vp[N];
         auvmpc_real_t acc_f = cd->tail_f[N + cb];
@@ -591,6 +578,7 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
         for (r = lo; r < hi; ++r) {
             /* P21[cb][r] + P11[r][r] gb[r]; P21 Gamma_b over the block. */
             const auvmpc_real_t *p21r = tp + TAIL_ROW(N + r);
+            /* cppcheck-suppress uninitvar ; gb[lo..hi) written above */
             auvmpc_real_t v = p21r[lo] * gb[lo];
             int k;
             w[r] = tp[TAIL_ROW(N + cb) + r] + tp[TAIL_ROW(r) + r] * gb[r];
@@ -607,8 +595,10 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
             int ca;
             for (ca = (blk < b ? cb : lo); ca < hi; ++ca) {
                 const int a = blk + ca;
+                /* cppcheck-suppress uninitvar ; vp[lo..hi) written above */
                 auvmpc_real_t acc = vp[ca];
                 for (r = lo; r < hi; ++r) {
+                    /* cppcheck-suppress uninitvar ; w[lo..hi) written above */
                     acc += gamma_nc[r * nz + a] * w[r];
                 }
                 prob->H[a * n + b] += acc;

@@ -98,21 +98,46 @@ static void auvmpc_model_zero(auvmpc_real_t a[N * N])
 
 void auvmpc_model_j(const auvmpc_real_t eta[AUVMPC_NDOF], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF])
 {
-    const auvmpc_real_t st = AUVMPC_SIN(eta[3]);
-    const auvmpc_real_t ct = AUVMPC_COS(eta[3]);
-    const auvmpc_real_t sp = AUVMPC_SIN(eta[4]);
-    const auvmpc_real_t cp = AUVMPC_COS(eta[4]);
+    auvmpc_real_t sc[4];
+    sc[0] = AUVMPC_SIN(eta[3]);
+    sc[1] = AUVMPC_COS(eta[3]);
+    sc[2] = AUVMPC_SIN(eta[4]);
+    sc[3] = AUVMPC_COS(eta[4]);
+    auvmpc_model_j_sc(sc, j_out);
+}
+
+void auvmpc_model_j_sc(const auvmpc_real_t sc[4], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF])
+{
+    const auvmpc_real_t st = sc[0];
+    const auvmpc_real_t ct = sc[1];
+    const auvmpc_real_t sp = sc[2];
+    const auvmpc_real_t cp = sc[3];
     auvmpc_real_t ct_safe = ct;
-    auvmpc_model_zero(j_out);
-    /* J1: rotation body -> NED with roll = 0 (R_z(psi) R_y(theta)). */
+    /* J1: rotation body -> NED with roll = 0 (R_z(psi) R_y(theta)). Every
+     * entry written once (no zero pass: this runs per prediction step). */
     j_out[0 * N + 0] = cp * ct;
     j_out[0 * N + 1] = -sp;
     j_out[0 * N + 2] = cp * st;
+    j_out[0 * N + 3] = 0;
+    j_out[0 * N + 4] = 0;
     j_out[1 * N + 0] = sp * ct;
     j_out[1 * N + 1] = cp;
     j_out[1 * N + 2] = sp * st;
+    j_out[1 * N + 3] = 0;
+    j_out[1 * N + 4] = 0;
     j_out[2 * N + 0] = -st;
+    j_out[2 * N + 1] = 0;
     j_out[2 * N + 2] = ct;
+    j_out[2 * N + 3] = 0;
+    j_out[2 * N + 4] = 0;
+    j_out[3 * N + 0] = 0;
+    j_out[3 * N + 1] = 0;
+    j_out[3 * N + 2] = 0;
+    j_out[3 * N + 4] = 0;
+    j_out[4 * N + 0] = 0;
+    j_out[4 * N + 1] = 0;
+    j_out[4 * N + 2] = 0;
+    j_out[4 * N + 3] = 0;
     /* J2 = diag(1, 1/cos(theta)) */
     if (ct_safe >= 0 && ct_safe < AUVMPC_MODEL_COS_MIN) {
         ct_safe = AUVMPC_MODEL_COS_MIN;
@@ -178,10 +203,21 @@ void auvmpc_model_g(const auvmpc_vehicle_t *v, const auvmpc_real_t eta[AUVMPC_ND
 void auvmpc_model_current_body(const auvmpc_real_t eta[AUVMPC_NDOF], const auvmpc_real_t v_c_ned[3],
                                auvmpc_real_t nu_c_out[AUVMPC_NDOF])
 {
-    const auvmpc_real_t st = AUVMPC_SIN(eta[3]);
-    const auvmpc_real_t ct = AUVMPC_COS(eta[3]);
-    const auvmpc_real_t sp = AUVMPC_SIN(eta[4]);
-    const auvmpc_real_t cp = AUVMPC_COS(eta[4]);
+    auvmpc_real_t sc[4];
+    sc[0] = AUVMPC_SIN(eta[3]);
+    sc[1] = AUVMPC_COS(eta[3]);
+    sc[2] = AUVMPC_SIN(eta[4]);
+    sc[3] = AUVMPC_COS(eta[4]);
+    auvmpc_model_current_body_sc(sc, v_c_ned, nu_c_out);
+}
+
+void auvmpc_model_current_body_sc(const auvmpc_real_t sc[4], const auvmpc_real_t v_c_ned[3],
+                                  auvmpc_real_t nu_c_out[AUVMPC_NDOF])
+{
+    const auvmpc_real_t st = sc[0];
+    const auvmpc_real_t ct = sc[1];
+    const auvmpc_real_t sp = sc[2];
+    const auvmpc_real_t cp = sc[3];
     /* Horizontal current in the heading frame, then pitched: J1^T v_c. */
     const auvmpc_real_t along = cp * v_c_ned[0] + sp * v_c_ned[1];
     nu_c_out[0] = ct * along - st * v_c_ned[2];
@@ -197,6 +233,12 @@ auvmpc_real_t auvmpc_wrap_pi(auvmpc_real_t angle)
     const auvmpc_real_t pi = AUVMPC_R(3.141592653589793);
     auvmpc_real_t a;
     if (!auvmpc_model_finite(angle)) {
+        return angle;
+    }
+    if (angle > AUVMPC_R(-3.0) && angle < AUVMPC_R(3.0)) {
+        /* (angle + pi) / 2 pi is in (0.02, 0.98): the floor is 0 and the
+         * formula below gives angle itself; the common case (differences of
+         * consecutive headings) skips floor and the division. */
         return angle;
     }
     a = angle - two_pi * AUVMPC_FLOOR((angle + pi) / two_pi);

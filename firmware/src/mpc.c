@@ -38,13 +38,14 @@ static auvmpc_real_t auvmpc_mpc_clamp(auvmpc_real_t x, auvmpc_real_t lo, auvmpc_
 
 static bool auvmpc_mpc_all_finite(const auvmpc_real_t *x, int n)
 {
+    /* v - v is 0 for a finite v and NaN for NaN or +-Inf: one test at the
+     * end instead of a classification per entry (IEEE arithmetic). */
+    auvmpc_real_t acc = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        if (!AUVMPC_ISFINITE(x[i])) {
-            return false;
-        }
+        acc += x[i] - x[i];
     }
-    return true;
+    return acc == 0;
 }
 
 static void auvmpc_mpc_copy(auvmpc_real_t *dst, const auvmpc_real_t *src, int n)
@@ -112,8 +113,9 @@ static void auvmpc_mpc_soft_steps(int np, int n_soft, int steps[AUVMPC_SOFT_STEP
     }
 }
 
-/* Reference row of prediction step i (1-based), clamped to the rows given. */
-static const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, int np_outer, int i)
+/* Index of the reference row of prediction step i (1-based), clamped to the
+ * rows given. */
+static int auvmpc_mpc_ref_index(int np_outer, int i)
 {
     int row = i - 1;
     if (row > np_outer - 1) {
@@ -122,7 +124,51 @@ static const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, int np_
     if (row < 0) {
         row = 0;
     }
-    return in->eta_ref + row * N;
+    return row;
+}
+
+/* Reference row of prediction step i (1-based), clamped to the rows given. */
+static const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, int np_outer, int i)
+{
+    return in->eta_ref + auvmpc_mpc_ref_index(np_outer, i) * N;
+}
+
+/* The same angle, bit for bit (+0 and -0 apart: their sines differ). */
+static bool auvmpc_mpc_same_angle(auvmpc_real_t a, auvmpc_real_t b)
+{
+    return a == b && (a != 0 || 1 / a == 1 / b);
+}
+
+/* The sines of the reference rows (scratch.ref_trig), computed for the rows
+ * whose angles are not those of the last call: both loops of a step share
+ * them, and a step_inner on another input still gets its own. */
+static const auvmpc_real_t *auvmpc_mpc_ref_trig(auvmpc_controller_t *ctl, const auvmpc_input_t *in)
+{
+    const int np = ctl->settings.outer.np;
+    const auvmpc_real_t *last = NULL; /* the row before, when computed or checked */
+    int row;
+    for (row = 0; row < np; ++row) {
+        const auvmpc_real_t *e = in->eta_ref + row * N;
+        auvmpc_real_t *at = ctl->scratch.ref_trig_at + 2 * row;
+        auvmpc_real_t *sc = ctl->scratch.ref_trig + 4 * row;
+        if (!auvmpc_mpc_same_angle(at[0], e[3]) || !auvmpc_mpc_same_angle(at[1], e[4])) {
+            /* A reference often keeps its pitch from row to row (a helix,
+             * straight legs): the same angle, the same sines. */
+            if (last != NULL && auvmpc_mpc_same_angle(at[-2], e[3])) {
+                sc[0] = last[0];
+                sc[1] = last[1];
+            } else {
+                sc[0] = AUVMPC_SIN(e[3]);
+                sc[1] = AUVMPC_COS(e[3]);
+            }
+            sc[2] = AUVMPC_SIN(e[4]);
+            sc[3] = AUVMPC_COS(e[4]);
+            at[0] = e[3];
+            at[1] = e[4];
+        }
+        last = sc;
+    }
+    return ctl->scratch.ref_trig;
 }
 
 /* --------------------------------------------------------------- settings */
@@ -328,6 +374,12 @@ auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehic
     ctl->n_warm_outer = 0;
     ctl->n_warm_inner = 0;
     auvmpc_mpc_build_cache(ctl);
+    {
+        int k;
+        for (k = 0; k < 2 * AUVMPC_NP_MAX; ++k) {
+            ctl->scratch.ref_trig_at[k] = (auvmpc_real_t)NAN; /* no row computed yet */
+        }
+    }
     ctl->magic = AUVMPC_MPC_MAGIC;
     return AUVMPC_OK;
 }
@@ -426,7 +478,8 @@ static const int8_t auvmpc_mpc_j_last[N] = {2, 2, 2, 3, 4};
  * M_i = [I Psi_i].
  */
 static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
-                                   auvmpc_qp_problem_t *prob, auvmpc_real_t *cost_const)
+                                   const auvmpc_real_t *ref_trig, auvmpc_qp_problem_t *prob,
+                                   auvmpc_real_t *cost_const)
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.outer;
     const auvmpc_real_t ts = ctl->settings.ts;
@@ -460,13 +513,42 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
         int r;
         if (ls->mode == AUVMPC_PRED_LTV && i > 0) {
-            auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
+            if (ref_trig != NULL) {
+                auvmpc_model_j_sc(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
+            } else {
+                auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
+            }
         } else if (i == 0) {
             auvmpc_model_j(in->eta, j);
         }
         /* J's structural nonzeros only (J1 3 x 3 without its (2,1) zero, J2
          * diagonal), row by row: the skipped entries added nothing. */
-        for (r = 0; r < N; ++r) {
+        if (tail) {
+            /* Written out for the tail (Psi += Ts J diag(s)), the same sums. */
+            const auvmpc_real_t *nup = ctl->nu_prev;
+            const auvmpc_real_t *du = ls->du_max;
+            for (r = 0; r < 3; ++r) {
+                const auvmpc_real_t t0 = ts * j[r * N];
+                const auvmpc_real_t t1 = ts * j[r * N + 1];
+                const auvmpc_real_t t2 = ts * j[r * N + 2];
+                auvmpc_real_t *ps = mtail + r * 2 * N + N;
+                auvmpc_real_t acc = t0 * nup[0];
+                ps[0] += t0 * du[0];
+                if (r != 2) {
+                    acc += t1 * nup[1];
+                    ps[1] += t1 * du[1];
+                }
+                acc += t2 * nup[2];
+                ps[2] += t2 * du[2];
+                phi[r] += acc;
+            }
+            for (r = 3; r < N; ++r) {
+                const auvmpc_real_t t = ts * j[r * N + r];
+                phi[r] += t * nup[r];
+                mtail[r * 2 * N + N + r] += t * du[r];
+            }
+        }
+        for (r = 0; r < (tail ? 0 : N); ++r) {
             auvmpc_real_t acc = 0;
             int c;
             for (c = auvmpc_mpc_j_first[r]; c <= auvmpc_mpc_j_last[r]; ++c) {
@@ -540,10 +622,44 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     for (r = 0; r < N; ++r) {
         hm[r] = ts * ctl->cache.minv[r];
     }
-    for (r = 0; r < N * N; ++r) {
-        a[r] = 0;
-        bm[r] = 0;
-    }
+    /* Every entry written once: no zero pass (this runs per prediction step). */
+    bm[0] = ts * ctl->cache.minv[0];
+    bm[1] = 0;
+    bm[2] = 0;
+    bm[3] = 0;
+    bm[4] = 0;
+    bm[5] = 0;
+    bm[6] = ts * ctl->cache.minv[1];
+    bm[7] = 0;
+    bm[8] = 0;
+    bm[9] = 0;
+    bm[10] = 0;
+    bm[11] = 0;
+    bm[12] = ts * ctl->cache.minv[2];
+    bm[13] = 0;
+    bm[14] = 0;
+    bm[15] = 0;
+    bm[16] = 0;
+    bm[17] = 0;
+    bm[18] = ts * ctl->cache.minv[3];
+    bm[19] = 0;
+    bm[20] = 0;
+    bm[21] = 0;
+    bm[22] = 0;
+    bm[23] = 0;
+    bm[24] = ts * ctl->cache.minv[4];
+    a[0 * N + 1] = 0;
+    a[0 * N + 2] = 0;
+    a[1 * N + 0] = 0;
+    a[1 * N + 2] = 0;
+    a[1 * N + 3] = 0;
+    a[2 * N + 0] = 0;
+    a[2 * N + 1] = 0;
+    a[2 * N + 4] = 0;
+    a[3 * N + 1] = 0;
+    a[3 * N + 4] = 0;
+    a[4 * N + 2] = 0;
+    a[4 * N + 3] = 0;
     a[0 * N + 3] = -(hm[0] * c03);
     a[0 * N + 4] = -(hm[0] * c04);
     a[1 * N + 4] = -(hm[1] * c14);
@@ -557,7 +673,6 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
         const auvmpc_real_t hk = hm[r] * d;
         a[r * N + r] = -hk;
         a[r * N + r] += 1;
-        bm[r * N + r] = ts * ctl->cache.minv[r];
     }
 }
 
@@ -681,6 +796,32 @@ static void auvmpc_mpc_left_mul_a_euler(const auvmpc_real_t a[N * N], auvmpc_rea
     }
 }
 
+/* auvmpc_mpc_current_at (the NED current cur, NULL: none) at the reference
+ * row of step i, from its sines when given; and g there (the restoring term on). */
+static void auvmpc_mpc_current_at_ref(const auvmpc_real_t *cur, const auvmpc_input_t *in,
+                                      const auvmpc_real_t *ref_trig, int np_outer, int i, auvmpc_real_t *nu_c)
+{
+    if (cur != NULL && ref_trig != NULL) {
+        auvmpc_model_current_body_sc(ref_trig + 4 * auvmpc_mpc_ref_index(np_outer, i), cur, nu_c);
+    } else if (cur != NULL) {
+        auvmpc_model_current_body(auvmpc_mpc_ref_row(in, np_outer, i), cur, nu_c);
+    } else {
+        auvmpc_mpc_zero(nu_c, N);
+    }
+}
+
+static void auvmpc_mpc_g_at_ref(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                const auvmpc_real_t *ref_trig, int np_outer, int i, auvmpc_real_t g[N])
+{
+    if (ref_trig != NULL) {
+        /* auvmpc_model_g: [0 0 0 w_gml sin(theta) 0] */
+        auvmpc_mpc_zero(g, N);
+        g[3] = ctl->vehicle.w_gml * ref_trig[4 * auvmpc_mpc_ref_index(np_outer, i)];
+    } else {
+        auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
+    }
+}
+
 /* nu_c at attitude eta of the NED current cur (NULL: none, zero). */
 static void auvmpc_mpc_current_at(const auvmpc_real_t *cur, const auvmpc_real_t *eta, auvmpc_real_t *nu_c)
 {
@@ -778,7 +919,8 @@ static bool auvmpc_mpc_current_estimate_next(const auvmpc_controller_t *ctl, con
 static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
                                    const auvmpc_real_t *cur, const auvmpc_real_t current_mean[3],
-                                   bool allow_forecast, auvmpc_mpc_pred_t *pred, auvmpc_qp_problem_t *prob,
+                                   bool allow_forecast, auvmpc_mpc_pred_t *pred, const auvmpc_real_t *ref_trig,
+                                   auvmpc_qp_problem_t *prob,
                                    auvmpc_real_t *cost_const)
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
@@ -841,7 +983,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
              * target of output i (set at the end of the previous pass). */
             auvmpc_mpc_inner_model(ctl, target, a, bm, &lu);
             if (ctl->settings.use_restoring) {
-                auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
+                auvmpc_mpc_g_at_ref(ctl, in, ref_trig, np_outer, i, g);
             }
         }
         /* phi <- A phi + B (tau(k-1) - g) */
@@ -878,13 +1020,9 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
          * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
         if (tail) {
             auvmpc_mpc_left_mul_a_euler(a, mtail, 2 * N, 2 * N);
+            /* B's numerator Ts M^-1 is diagonal: Psi's diagonal only */
             for (d = 0; d < N; ++d) {
-                const auvmpc_real_t *bd = bm + d * N;
-                auvmpc_real_t *psi = mtail + d * 2 * N + N;
-                int k;
-                for (k = 0; k < N; ++k) {
-                    psi[k] += bd[k] * ls->du_max[k];
-                }
+                mtail[d * 2 * N + N + d] += bm[d * N + d] * ls->du_max[d];
             }
             if (!euler) {
                 auvmpc_mpc_tustin_solve(&lu, mtail, 2 * N, 2 * N);
@@ -913,8 +1051,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
              * reference attitude of k+i+1. */
             const int row = i < nc_outer ? i : nc_outer - 1;
             const auvmpc_real_t *plan = nu_plan != NULL ? nu_plan + row * N : nu_cmd;
-            const auvmpc_real_t *row_eta = auvmpc_mpc_ref_row(in, np_outer, i + 1);
-            auvmpc_mpc_current_at(cur, row_eta, nu_c);
+            auvmpc_mpc_current_at_ref(cur, in, ref_trig, np_outer, i + 1, nu_c);
             if (forecast) {
                 /* Current of step i+1: mean + rho^(i+1) dev, i.e. nu_c less
                  * w dev with w = 1 - rho^(i+1). The ground velocity is
@@ -923,7 +1060,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                 auvmpc_real_t w;
                 decay *= rho;
                 w = 1 - decay;
-                auvmpc_model_current_body(row_eta, dev_ned, dev);
+                auvmpc_mpc_current_at_ref(dev_ned, in, ref_trig, np_outer, i + 1, dev);
                 for (d = 0; d < N; ++d) {
                     nu_c[d] -= w * dev[d];
                     phi[d] += (w - w_prev) * dev[d];
@@ -968,7 +1105,7 @@ auvmpc_err_t auvmpc_outer_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
     if (prob == NULL) {
         return AUVMPC_ERR_NULL;
     }
-    auvmpc_mpc_build_outer(ctl, in, prob, &cost_const);
+    auvmpc_mpc_build_outer(ctl, in, NULL, prob, &cost_const);
     return AUVMPC_OK;
 }
 
@@ -995,7 +1132,7 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
         const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
         auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
         auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, in->current_known || estimated ? est : NULL, mean,
-                               !estimated, NULL, prob, &cost_const);
+                               !estimated, NULL, NULL, prob, &cost_const);
     }
     return AUVMPC_OK;
 }
@@ -1074,7 +1211,8 @@ static void auvmpc_mpc_info_idle(auvmpc_loop_info_t *info)
 static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
 {
     auvmpc_real_t cost_const;
-    auvmpc_mpc_build_outer(ctl, in, &ctl->qp_prob, &cost_const);
+    const auvmpc_real_t *rt = ctl->settings.outer.mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
+    auvmpc_mpc_build_outer(ctl, in, rt, &ctl->qp_prob, &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.outer, ctl->nu_prev, cost_const, ctl->warm_outer,
                           &ctl->n_warm_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
 }
@@ -1084,6 +1222,7 @@ static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t 
 static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
 {
     auvmpc_real_t cost_const;
+    const auvmpc_real_t *rt = ctl->settings.inner.mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
     auvmpc_real_t mean[3];
     auvmpc_real_t est[3];
     int n_mean;
@@ -1091,7 +1230,7 @@ static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t 
     const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
     auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
     auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, in->current_known || estimated ? est : NULL,
-                           mean, !estimated, &ctl->est, &ctl->qp_prob, &cost_const);
+                           mean, !estimated, &ctl->est, rt, &ctl->qp_prob, &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
                           &ctl->n_warm_inner, res->tau, NULL, &res->inner);
     auvmpc_mpc_copy(ctl->current_mean, mean, 3);
