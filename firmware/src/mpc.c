@@ -919,7 +919,7 @@ static bool auvmpc_mpc_current_estimate_next(const auvmpc_controller_t *ctl, con
 static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
                                    const auvmpc_real_t *cur, const auvmpc_real_t current_mean[3],
-                                   bool allow_forecast, auvmpc_mpc_pred_t *pred, const auvmpc_real_t *ref_trig,
+                                   bool allow_forecast, const auvmpc_real_t *ref_trig,
                                    auvmpc_qp_problem_t *prob,
                                    auvmpc_real_t *cost_const)
 {
@@ -1001,21 +1001,6 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
             auvmpc_mpc_tustin_solve(&lu, tmp, 1, 1);
         }
         auvmpc_mpc_copy(phi, tmp, N);
-        if (i == 0 && pred != NULL) {
-            auvmpc_real_t a0[N * N];
-            auvmpc_real_t b0[N * N];
-            auvmpc_mpc_copy(a0, a, N * N);
-            auvmpc_mpc_copy(b0, bm, N * N);
-            if (!euler) {
-                auvmpc_mpc_tustin_solve(&lu, a0, N, N);
-                auvmpc_mpc_tustin_solve(&lu, b0, N, N);
-            }
-            for (d = 0; d < 3; ++d) {
-                pred->phi[d] = phi[d];
-                pred->den[d] = 1 - a0[d * N + d];
-                auvmpc_mpc_copy(pred->b + d * N, b0 + d * N, N);
-            }
-        }
         /* Gamma <- A Gamma + B [diag(s) .. 0] up to output nc; then
          * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
         if (tail) {
@@ -1132,7 +1117,7 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
         const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
         auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
         auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, in->current_known || estimated ? est : NULL, mean,
-                               !estimated, NULL, NULL, prob, &cost_const);
+                               !estimated, NULL, prob, &cost_const);
     }
     return AUVMPC_OK;
 }
@@ -1217,6 +1202,55 @@ static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t 
                           &ctl->n_warm_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
 }
 
+/* For the next step's current estimate: the inner model's one-step
+ * prediction of surge, sway and heave under the tau just chosen, nu_r(k+1) =
+ * A_0 nu_r(k) + B_0 (tau(k) - g(eta(k))), and 1 - A_0,ii, with A_0, B_0 the
+ * model at the measured nu_r(k) (the build's first step; recomputed here so
+ * that the build's frame, the deepest of the step, carries none of it). */
+static void auvmpc_mpc_one_step(const auvmpc_controller_t *ctl, const auvmpc_input_t *in, const auvmpc_real_t *cur,
+                                const auvmpc_real_t tau[N], auvmpc_mpc_pred_t *pred)
+{
+    auvmpc_real_t nu_c[N];
+    auvmpc_real_t nu_r0[N];
+    auvmpc_real_t g[N];
+    auvmpc_real_t a[N * N];
+    auvmpc_real_t bm[N * N];
+    auvmpc_real_t x[N];
+    auvmpc_real_t cols[N * 3];
+    auvmpc_mpc_tustin_lu_t lu;
+    const bool euler = ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN;
+    int d;
+    int k;
+    auvmpc_mpc_current_at(cur, in->eta, nu_c);
+    for (d = 0; d < N; ++d) {
+        nu_r0[d] = in->nu[d] - nu_c[d];
+    }
+    if (ctl->settings.use_restoring) {
+        auvmpc_model_g(&ctl->vehicle, in->eta, g);
+    } else {
+        auvmpc_mpc_zero(g, N);
+    }
+    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm, &lu);
+    for (d = 0; d < N; ++d) {
+        auvmpc_real_t acc = 0;
+        for (k = 0; k < N; ++k) {
+            acc += a[d * N + k] * nu_r0[k] + bm[d * N + k] * (tau[k] - g[k]);
+        }
+        x[d] = acc;
+        for (k = 0; k < 3; ++k) {
+            cols[d * 3 + k] = a[d * N + k]; /* A's (or its numerator's) first three columns */
+        }
+    }
+    if (!euler) {
+        auvmpc_mpc_tustin_solve(&lu, x, 1, 1);
+        auvmpc_mpc_tustin_solve(&lu, cols, 3, 3);
+    }
+    for (d = 0; d < 3; ++d) {
+        pred->phi[d] = x[d];
+        pred->den[d] = 1 - cols[d * 3 + d];
+    }
+}
+
 /* The inner loop of one sample, tracking res->nu_cmd (and, in LTV mode, the
  * outer loop's plan in the scratch): res->tau and res->inner. */
 static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
@@ -1226,24 +1260,16 @@ static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t 
     auvmpc_real_t mean[3];
     auvmpc_real_t est[3];
     int n_mean;
-    int d;
     const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
     auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
     auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, in->current_known || estimated ? est : NULL,
-                           mean, !estimated, &ctl->est, rt, &ctl->qp_prob, &cost_const);
+                           mean, !estimated, rt, &ctl->qp_prob, &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
                           &ctl->n_warm_inner, res->tau, NULL, &res->inner);
     auvmpc_mpc_copy(ctl->current_mean, mean, 3);
     ctl->n_current = n_mean;
-    /* The one-step prediction of nu_r(k+1) under the tau just chosen. */
     auvmpc_mpc_copy(ctl->current_est, est, 3);
-    for (d = 0; d < 3; ++d) {
-        const auvmpc_real_t *bd = ctl->est.b + d * N;
-        int k;
-        for (k = 0; k < N; ++k) {
-            ctl->est.phi[d] += bd[k] * (res->tau[k] - ctl->tau_prev[k]);
-        }
-    }
+    auvmpc_mpc_one_step(ctl, in, in->current_known || estimated ? est : NULL, res->tau, &ctl->est);
     ctl->est_have = true;
 }
 

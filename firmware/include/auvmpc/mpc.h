@@ -140,8 +140,7 @@ typedef struct {
 /** The inner model's one-step prediction of surge, sway and heave, kept for
  *  the current estimate (docs/mpc.md, "Current estimate"). Internal. */
 typedef struct {
-    auvmpc_real_t phi[3];               /**< nu_r(k+1): the free response, then (after the solve) with B_0 dtau(k) */
-    auvmpc_real_t b[3 * AUVMPC_NDOF];   /**< those rows of B_0 */
+    auvmpc_real_t phi[3];               /**< nu_r(k+1) predicted under the tau chosen at k */
     auvmpc_real_t den[3];               /**< 1 - A_0,ii: velocity change per unit current error */
 } auvmpc_mpc_pred_t;
 
