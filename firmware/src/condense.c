@@ -298,36 +298,56 @@ void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t 
         q2[r] = 2 * q[r];
         cd->cost_const += q[r] * e[r] * e[r];
     }
-    /* The five rank-1 updates fused: one pass over the 55 entries, two rows
-     * a, a+1 at a time with their five weighted entries in registers, so
-     * that each column b of M is loaded once for both (M is dense in the
-     * inner loop after a few steps; 0 * x adds nothing). */
-    for (a = 0; a < 2 * N; a += 2) {
-        const auvmpc_real_t w0 = q2[0] * m0[a];
-        const auvmpc_real_t w1 = q2[1] * m1[a];
-        const auvmpc_real_t w2 = q2[2] * m2[a];
-        const auvmpc_real_t w3 = q2[3] * m3[a];
-        const auvmpc_real_t w4 = q2[4] * m4[a];
-        const auvmpc_real_t v0 = q2[0] * m0[a + 1];
-        const auvmpc_real_t v1 = q2[1] * m1[a + 1];
-        const auvmpc_real_t v2 = q2[2] * m2[a + 1];
-        const auvmpc_real_t v3 = q2[3] * m3[a + 1];
-        const auvmpc_real_t v4 = q2[4] * m4[a + 1];
-        auvmpc_real_t *row_a = cd->tail_p + TAIL_ROW(a);
-        auvmpc_real_t *row_n = cd->tail_p + TAIL_ROW(a + 1);
+    /* The five rank-1 updates fused: one pass over the 55 entries, rows
+     * 0-2, 3-5, 6-8 three at a time (their fifteen weighted entries in
+     * registers, each column b of M loaded once for the three), then row 9;
+     * every entry is the same five-term sum as one row at a time would add
+     * (M is dense in the inner loop after a few steps; 0 * x adds nothing). */
+    for (a = 0; a + 3 <= 2 * N; a += 3) {
+        const auvmpc_real_t u0 = q2[0] * m0[a], u1 = q2[1] * m1[a], u2 = q2[2] * m2[a];
+        const auvmpc_real_t u3 = q2[3] * m3[a], u4 = q2[4] * m4[a];
+        const auvmpc_real_t v0 = q2[0] * m0[a + 1], v1 = q2[1] * m1[a + 1], v2 = q2[2] * m2[a + 1];
+        const auvmpc_real_t v3 = q2[3] * m3[a + 1], v4 = q2[4] * m4[a + 1];
+        const auvmpc_real_t t0 = q2[0] * m0[a + 2], t1 = q2[1] * m1[a + 2], t2 = q2[2] * m2[a + 2];
+        const auvmpc_real_t t3 = q2[3] * m3[a + 2], t4 = q2[4] * m4[a + 2];
+        auvmpc_real_t *row0 = cd->tail_p + TAIL_ROW(a);
+        auvmpc_real_t *row1 = cd->tail_p + TAIL_ROW(a + 1);
+        auvmpc_real_t *row2 = cd->tail_p + TAIL_ROW(a + 2);
         int b;
-        cd->tail_f[a] += w0 * e[0] + w1 * e[1] + w2 * e[2] + w3 * e[3] + w4 * e[4];
+        cd->tail_f[a] += u0 * e[0] + u1 * e[1] + u2 * e[2] + u3 * e[3] + u4 * e[4];
         cd->tail_f[a + 1] += v0 * e[0] + v1 * e[1] + v2 * e[2] + v3 * e[3] + v4 * e[4];
+        cd->tail_f[a + 2] += t0 * e[0] + t1 * e[1] + t2 * e[2] + t3 * e[3] + t4 * e[4];
         for (b = 0; b <= a; ++b) {
             const auvmpc_real_t x0 = m0[b];
             const auvmpc_real_t x1 = m1[b];
             const auvmpc_real_t x2 = m2[b];
             const auvmpc_real_t x3 = m3[b];
             const auvmpc_real_t x4 = m4[b];
-            row_a[b] += w0 * x0 + w1 * x1 + w2 * x2 + w3 * x3 + w4 * x4;
-            row_n[b] += v0 * x0 + v1 * x1 + v2 * x2 + v3 * x3 + v4 * x4;
+            row0[b] += u0 * x0 + u1 * x1 + u2 * x2 + u3 * x3 + u4 * x4;
+            row1[b] += v0 * x0 + v1 * x1 + v2 * x2 + v3 * x3 + v4 * x4;
+            row2[b] += t0 * x0 + t1 * x1 + t2 * x2 + t3 * x3 + t4 * x4;
         }
-        row_n[a + 1] += v0 * m0[a + 1] + v1 * m1[a + 1] + v2 * m2[a + 1] + v3 * m3[a + 1] + v4 * m4[a + 1];
+        {
+            const auvmpc_real_t x0 = m0[a + 1];
+            const auvmpc_real_t x1 = m1[a + 1];
+            const auvmpc_real_t x2 = m2[a + 1];
+            const auvmpc_real_t x3 = m3[a + 1];
+            const auvmpc_real_t x4 = m4[a + 1];
+            row1[a + 1] += v0 * x0 + v1 * x1 + v2 * x2 + v3 * x3 + v4 * x4;
+            row2[a + 1] += t0 * x0 + t1 * x1 + t2 * x2 + t3 * x3 + t4 * x4;
+        }
+        row2[a + 2] += t0 * m0[a + 2] + t1 * m1[a + 2] + t2 * m2[a + 2] + t3 * m3[a + 2] + t4 * m4[a + 2];
+    }
+    {
+        /* a = 9, the last row */
+        const auvmpc_real_t u0 = q2[0] * m0[a], u1 = q2[1] * m1[a], u2 = q2[2] * m2[a];
+        const auvmpc_real_t u3 = q2[3] * m3[a], u4 = q2[4] * m4[a];
+        auvmpc_real_t *row0 = cd->tail_p + TAIL_ROW(a);
+        int b;
+        cd->tail_f[a] += u0 * e[0] + u1 * e[1] + u2 * e[2] + u3 * e[3] + u4 * e[4];
+        for (b = 0; b <= a; ++b) {
+            row0[b] += u0 * m0[b] + u1 * m1[b] + u2 * m2[b] + u3 * m3[b] + u4 * m4[b];
+        }
     }
 }
 
