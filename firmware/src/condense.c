@@ -173,6 +173,73 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
     }
 }
 
+void auvmpc_condense_add_output_jblocks(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
+                                        const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
+                                        const auvmpc_real_t q[AUVMPC_NDOF])
+{
+    auvmpc_qp_problem_t *prob = cd->prob;
+    const int nz = cd->nz;
+    const int n = prob->n;
+    const auvmpc_real_t *g0 = gamma;
+    const auvmpc_real_t *g1 = gamma + nz;
+    const auvmpc_real_t *g2 = gamma + 2 * nz;
+    const auvmpc_real_t *g3 = gamma + 3 * nz;
+    const auvmpc_real_t *g4 = gamma + 4 * nz;
+    auvmpc_real_t e[N];
+    auvmpc_real_t q2[N];
+    int ncols;
+    int r;
+    int a;
+    for (r = 0; r < N; ++r) {
+        e[r] = phi[r] - yref[r];
+        q2[r] = 2 * q[r];
+        cd->cost_const += q[r] * e[r] * e[r];
+    }
+    for (ncols = nz; ncols > 0; --ncols) {
+        const int c = ncols - 1;
+        if (g0[c] != 0 || g1[c] != 0 || g2[c] != 0 || g3[c] != 0 || g4[c] != 0) {
+            break;
+        }
+    }
+    /* auvmpc_condense_add_output's five-row pass where only entries within
+     * a block of DOFs can be nonzero: rows 0-2 at DOFs {0, 1, 2}, row 3 at
+     * DOF 3, row 4 at DOF 4; the other terms are zeros (left out, the rest
+     * added in the same order). */
+    for (a = 0; a < ncols; ++a) {
+        const int ca = a % N;
+        auvmpc_real_t *row = prob->H + a * n;
+        int b;
+        if (ca < 3) {
+            const auvmpc_real_t w0 = q2[0] * g0[a];
+            const auvmpc_real_t w1 = q2[1] * g1[a];
+            const auvmpc_real_t w2 = q2[2] * g2[a];
+            auvmpc_real_t fa = prob->f[a];
+            fa += w0 * e[0];
+            fa += w1 * e[1];
+            fa += w2 * e[2];
+            prob->f[a] = fa;
+            for (b = 0; b <= a; b += N) {
+                int cb;
+                const int last = b + 2 < a ? 2 : a - b;
+                for (cb = 0; cb <= last; ++cb) {
+                    auvmpc_real_t h = row[b + cb];
+                    h += w0 * g0[b + cb];
+                    h += w1 * g1[b + cb];
+                    h += w2 * g2[b + cb];
+                    row[b + cb] = h;
+                }
+            }
+        } else {
+            const auvmpc_real_t *gr = ca == 3 ? g3 : g4;
+            const auvmpc_real_t wr = q2[ca] * gr[a];
+            prob->f[a] += wr * e[ca];
+            for (b = ca; b <= a; b += N) {
+                row[b] += wr * gr[b];
+            }
+        }
+    }
+}
+
 void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real_t u_prev[AUVMPC_NDOF],
                                         const auvmpc_real_t u_min[AUVMPC_NDOF],
                                         const auvmpc_real_t u_max[AUVMPC_NDOF],

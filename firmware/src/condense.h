@@ -60,6 +60,17 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
                                 const auvmpc_real_t q[AUVMPC_NDOF]);
 
 /**
+ * auvmpc_condense_add_output for a row block with the kinematic J's
+ * structure (the outer loop's head): rows 0-2 nonzero only at DOFs
+ * {0, 1, 2} of each block, row 3 at DOF 3, row 4 at DOF 4. Only the entries
+ * within a block of DOFs are updated, with the same sums as
+ * auvmpc_condense_add_output's row-block-with-zeros pass.
+ */
+void auvmpc_condense_add_output_jblocks(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
+                                        const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
+                                        const auvmpc_real_t q[AUVMPC_NDOF]);
+
+/**
  * Add the hard amplitude rows u_min <= u_prev + sum_{j<=i} scale .* z_j <= u_max
  * for i = 0..Nc-1 (two rows per DOF and step; a side whose bound has
  * magnitude >= AUVMPC_QP_INF is left out). Each right-hand side is relaxed to

@@ -555,7 +555,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         if (tail) {
             auvmpc_condense_tail_add_output_unit(&cd, mtail, phi, yref, q);
         } else {
-            auvmpc_condense_add_output(&cd, gamma, phi, yref, q);
+            auvmpc_condense_add_output_jblocks(&cd, gamma, phi, yref, q);
         }
         if (soft) {
             if (tail) {
