@@ -886,15 +886,33 @@ static void app_build_reference(void)
     const int np = app.settings.outer.np;
     const auvmpc_real_t t = app_traj_time(app.clock_us);
     const auvmpc_real_t ts = app.settings.ts;
+    const bool spiral = app.running && app.running_source == 0u;
+    auvmpc_traj_spiral_t s;
+    auvmpc_traj_spiral_memo_t memo;
     auvmpc_real_t prev_psi;
     int k;
     app_ref_sample(t, app.ref_now);
     prev_psi = app.eta[4] + auvmpc_wrap_pi(app.ref_now[4] - app.eta[4]);
     app.ref_now[4] = prev_psi;
+    /* The spiral's parameters once per step, and its pitch remembered from
+     * sample to sample: the samples app_ref_sample gives, bit for bit. */
+    s.radius = (auvmpc_real_t)app_p(app.idx_spi[0]);
+    s.omega = (auvmpc_real_t)app_p(app.idx_spi[1]);
+    s.vz = (auvmpc_real_t)app_p(app.idx_spi[2]);
+    s.cx = (auvmpc_real_t)app_p(app.idx_spi[3]);
+    s.cy = (auvmpc_real_t)app_p(app.idx_spi[4]);
+    s.z0 = (auvmpc_real_t)app_p(app.idx_spi[5]);
+    memo.h = AUVMPC_R(0.0);
+    memo.pitch = AUVMPC_R(0.0);
     for (k = 0; k < np && k < AUVMPC_NP_MAX; ++k) {
         auvmpc_real_t *row = &app.eta_ref[k * AUVMPC_NDOF];
         /* While paused (or holding) every sample is the same pose. */
-        app_ref_sample(app.paused ? t : t + ts * (auvmpc_real_t)(k + 1), row);
+        const auvmpc_real_t tk = app.paused ? t : t + ts * (auvmpc_real_t)(k + 1);
+        if (spiral) {
+            auvmpc_traj_spiral_sample_memo(&s, tk, row, &memo);
+        } else {
+            app_ref_sample(tk, row);
+        }
         row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
         prev_psi = row[4];
     }

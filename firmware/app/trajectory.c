@@ -10,6 +10,15 @@ static auvmpc_real_t auvmpc_traj_clamp(auvmpc_real_t v, auvmpc_real_t lim)
 
 void auvmpc_traj_spiral_sample(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF])
 {
+    auvmpc_traj_spiral_memo_t memo;
+    memo.h = AUVMPC_R(0.0);
+    memo.pitch = AUVMPC_R(0.0);
+    auvmpc_traj_spiral_sample_memo(s, t, eta, &memo);
+}
+
+void auvmpc_traj_spiral_sample_memo(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF],
+                                    auvmpc_traj_spiral_memo_t *memo)
+{
     const auvmpc_real_t ph = s->omega * t;
     const auvmpc_real_t dx = s->radius * s->omega * APP_COS(ph);
     const auvmpc_real_t dy = -s->radius * s->omega * APP_SIN(ph);
@@ -17,7 +26,13 @@ void auvmpc_traj_spiral_sample(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, a
     eta[0] = s->cx + s->radius * APP_SIN(ph);
     eta[1] = s->cy + s->radius * APP_COS(ph);
     eta[2] = s->z0 + s->vz * t;
-    eta[3] = (h > AUVMPC_R(0.0) || s->vz != AUVMPC_R(0.0)) ? APP_ATAN2(-s->vz, h) : AUVMPC_R(0.0);
+    if (h > AUVMPC_R(0.0) && h == memo->h) {
+        eta[3] = memo->pitch; /* the same atan2(-vz, h) */
+    } else {
+        eta[3] = (h > AUVMPC_R(0.0) || s->vz != AUVMPC_R(0.0)) ? APP_ATAN2(-s->vz, h) : AUVMPC_R(0.0);
+        memo->h = h;
+        memo->pitch = eta[3];
+    }
     eta[4] = h > AUVMPC_R(0.0) ? APP_ATAN2(dy, dx) : AUVMPC_R(0.0);
 }
 

@@ -39,6 +39,22 @@ typedef struct {
  */
 void auvmpc_traj_spiral_sample(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF]);
 
+/** What auvmpc_traj_spiral_sample_memo remembers between samples. */
+typedef struct {
+    auvmpc_real_t h;      /**< horizontal speed of the last sample (0: none yet) */
+    auvmpc_real_t pitch;  /**< its pitch */
+} auvmpc_traj_spiral_memo_t;
+
+/**
+ * auvmpc_traj_spiral_sample, bit for bit, for a run of samples: the pitch
+ * atan2(-vz, h) is taken from memo when the horizontal speed h is exactly
+ * that of the last sample (on the spiral it takes only a few values), then
+ * memo is updated. Start a run with memo->h = 0.
+ * @param memo  not NULL.
+ */
+void auvmpc_traj_spiral_sample_memo(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF],
+                                    auvmpc_traj_spiral_memo_t *memo);
+
 /** One waypoint (MISSION_ITEM_INT in MAV_FRAME_LOCAL_NED). */
 typedef struct {
     auvmpc_real_t x, y, z;       /**< NED position, m */
