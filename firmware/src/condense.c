@@ -17,11 +17,6 @@
 #error "auvmpc: AUVMPC_QP_NC_MAX must hold the amplitude rows and the soft rows"
 #endif
 
-bool auvmpc_condense_absent(auvmpc_real_t v)
-{
-    return v >= AUVMPC_QP_INF || v <= -AUVMPC_QP_INF;
-}
-
 void auvmpc_condense_begin(auvmpc_condense_t *cd, auvmpc_qp_problem_t *prob, int nc, bool has_slack,
                            const auvmpc_real_t r[AUVMPC_NDOF], const auvmpc_real_t scale[AUVMPC_NDOF])
 {

@@ -173,7 +173,11 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
  */
 void auvmpc_condense_finish(auvmpc_condense_t *cd, auvmpc_real_t soft_l1, auvmpc_real_t soft_l2);
 
-/** True when a bound of magnitude v counts as absent (|v| >= AUVMPC_QP_INF). */
-bool auvmpc_condense_absent(auvmpc_real_t v);
+/** True when a bound of magnitude v counts as absent (|v| >= AUVMPC_QP_INF).
+ *  Inline: the soft and amplitude rows ask it per DOF and step. */
+static inline bool auvmpc_condense_absent(auvmpc_real_t v)
+{
+    return v >= AUVMPC_QP_INF || v <= -AUVMPC_QP_INF;
+}
 
 #endif /* AUVMPC_CONDENSE_H */
