@@ -638,6 +638,13 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
     const int n = prob->n;
     const int nz = cd->nz;
     const auvmpc_real_t *tp = cd->tail_p;
+    const auvmpc_real_t *g0 = gamma_nc;
+    const auvmpc_real_t *g1 = gamma_nc + nz;
+    const auvmpc_real_t *g2 = gamma_nc + 2 * nz;
+    /* P21 row r: tp + TAIL_ROW(N + r); P11[r][r]: tp[TAIL_ROW(r) + r]. */
+    const auvmpc_real_t *q0 = tp + TAIL_ROW(N + 0);
+    const auvmpc_real_t *q1 = tp + TAIL_ROW(N + 1);
+    const auvmpc_real_t *q2 = tp + TAIL_ROW(N + 2);
     int b;
     /* auvmpc_condense_tail_finish with its zero terms left out: P11 = sum 2Q
      * is diagonal, P21, P22 and Gamma_Nc have J's blocks {0, 1, 2}, {3},
@@ -646,44 +653,42 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
      * the same order. */
     for (b = 0; b < nz; ++b) {
         const int cb = b % N;
-        const int lo = cb < 3 ? 0 : cb;
-        const int hi = cb < 3 ? 3 : cb + 1;
-        auvmpc_real_t gb[N]; /* gb, w, vp: only the block [lo, hi) is written and read */
-        auvmpc_real_t w[N];
-        auvmpc_real_t vp[N];
-        auvmpc_real_t acc_f = cd->tail_f[N + cb];
-        int r;
         int blk;
-        for (r = lo; r < hi; ++r) {
-            gb[r] = gamma_nc[r * nz + b];
-        }
-        for (r = lo; r < hi; ++r) {
-            /* P21[cb][r] + P11[r][r] gb[r]; P21 Gamma_b over the block. */
-            const auvmpc_real_t *p21r = tp + TAIL_ROW(N + r);
-            /* cppcheck-suppress uninitvar ; gb[lo..hi) written above */
-            auvmpc_real_t v = p21r[lo] * gb[lo];
-            int k;
-            w[r] = tp[TAIL_ROW(N + cb) + r] + tp[TAIL_ROW(r) + r] * gb[r];
-            for (k = lo + 1; k < hi; ++k) {
-                v += p21r[k] * gb[k];
-            }
-            acc_f += cd->tail_f[r] * gb[r];
-            /* + P22[cb][r] (packed lower triangle of the 2N x 2N P) */
-            vp[r] = v + (r <= cb ? tp[TAIL_ROW(N + cb) + N + r] : tp[TAIL_ROW(N + r) + N + cb]);
-        }
-        prob->f[b] += acc_f;
-        /* Rows a >= b whose DOF ca is in b's block. */
-        for (blk = b - cb; blk < nz; blk += N) {
-            int ca;
-            for (ca = (blk < b ? cb : lo); ca < hi; ++ca) {
-                const int a = blk + ca;
-                /* cppcheck-suppress uninitvar ; vp[lo..hi) written above */
-                auvmpc_real_t acc = vp[ca];
-                for (r = lo; r < hi; ++r) {
-                    /* cppcheck-suppress uninitvar ; w[lo..hi) written above */
-                    acc += gamma_nc[r * nz + a] * w[r];
+        if (cb < 3) {
+            const auvmpc_real_t gb0 = g0[b];
+            const auvmpc_real_t gb1 = g1[b];
+            const auvmpc_real_t gb2 = g2[b];
+            const auvmpc_real_t *pc = tp + TAIL_ROW(N + cb); /* P21 row cb, then P22 row cb */
+            const auvmpc_real_t w0 = pc[0] + tp[TAIL_ROW(0) + 0] * gb0;
+            const auvmpc_real_t w1 = pc[1] + tp[TAIL_ROW(1) + 1] * gb1;
+            const auvmpc_real_t w2 = pc[2] + tp[TAIL_ROW(2) + 2] * gb2;
+            /* (P21 Gamma_b)[r] + P22[cb][r] for the block's rows r */
+            const auvmpc_real_t vp0 = q0[0] * gb0 + q0[1] * gb1 + q0[2] * gb2 + (0 <= cb ? pc[N + 0] : q0[N + cb]);
+            const auvmpc_real_t vp1 = q1[0] * gb0 + q1[1] * gb1 + q1[2] * gb2 + (1 <= cb ? pc[N + 1] : q1[N + cb]);
+            const auvmpc_real_t vp2 = q2[0] * gb0 + q2[1] * gb1 + q2[2] * gb2 + (2 <= cb ? pc[N + 2] : q2[N + cb]);
+            auvmpc_real_t acc_f = cd->tail_f[N + cb];
+            acc_f += cd->tail_f[0] * gb0;
+            acc_f += cd->tail_f[1] * gb1;
+            acc_f += cd->tail_f[2] * gb2;
+            prob->f[b] += acc_f;
+            /* Rows a >= b whose DOF ca is in {0, 1, 2}. */
+            for (blk = b - cb; blk < nz; blk += N) {
+                int ca;
+                for (ca = (blk < b ? cb : 0); ca < 3; ++ca) {
+                    const int a = blk + ca;
+                    const auvmpc_real_t vpa = ca == 0 ? vp0 : (ca == 1 ? vp1 : vp2);
+                    prob->H[a * n + b] += vpa + g0[a] * w0 + g1[a] * w1 + g2[a] * w2;
                 }
-                prob->H[a * n + b] += acc;
+            }
+        } else {
+            const auvmpc_real_t *gr = gamma_nc + cb * nz;
+            const auvmpc_real_t gb = gr[b];
+            const auvmpc_real_t *pc = tp + TAIL_ROW(N + cb);
+            const auvmpc_real_t wr = pc[cb] + tp[TAIL_ROW(cb) + cb] * gb;
+            const auvmpc_real_t vp = pc[cb] * gb + pc[N + cb];
+            prob->f[b] += cd->tail_f[N + cb] + cd->tail_f[cb] * gb;
+            for (blk = b; blk < nz; blk += N) {
+                prob->H[blk * n + b] += vp + gr[blk] * wr;
             }
         }
     }
