@@ -149,7 +149,20 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
         const auvmpc_real_t w4 = q2[4] * g4[a];
         auvmpc_real_t *row = prob->H + a * n;
         auvmpc_real_t fa = prob->f[a];
+        const int nw = (w0 != 0) + (w1 != 0) + (w2 != 0) + (w3 != 0) + (w4 != 0);
         int b;
+        if (nw == 1) {
+            /* One row carries column a (B diag(s), the newest block): its
+             * term alone, the others are zeros. */
+            const int r1 = w0 != 0 ? 0 : (w1 != 0 ? 1 : (w2 != 0 ? 2 : (w3 != 0 ? 3 : 4)));
+            const auvmpc_real_t wr = q2[r1] * gamma[r1 * nz + a];
+            const auvmpc_real_t *gr = gamma + r1 * nz;
+            prob->f[a] = fa + wr * e[r1];
+            for (b = 0; b <= a; ++b) {
+                row[b] += wr * gr[b];
+            }
+            continue;
+        }
         fa += w0 * e[0];
         fa += w1 * e[1];
         fa += w2 * e[2];
