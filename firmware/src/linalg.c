@@ -68,7 +68,7 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
 {
     auvmpc_real_t dmax = AUVMPC_R(0.0);
     auvmpc_real_t thresh;
-    int i, j;
+    int i, j, last;
     for (i = 0; i < n; ++i) {
         auvmpc_real_t v = AUVMPC_FABS(a[i * lda + i]);
         if (v > dmax) {
@@ -76,6 +76,18 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
         }
     }
     thresh = rel_tol * dmax;
+    /* A last row with zeros left of the diagonal (a QP's slack) has zeros
+     * there in L too (every term of its sums is zero): the columns j < n-1
+     * need not visit it. */
+    last = n;
+    if (n > 1) {
+        const auvmpc_real_t *row_l = a + (n - 1) * lda;
+        for (i = 0; i < n - 1 && row_l[i] == AUVMPC_R(0.0); ++i) {
+        }
+        if (i == n - 1) {
+            last = n - 1;
+        }
+    }
     for (j = 0; j < n; ++j) {
         auvmpc_real_t *row_j = a + j * lda;
         auvmpc_real_t pivot = row_j[j] - auvmpc_la_dot(row_j, row_j, j);
@@ -85,7 +97,7 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
         pivot = AUVMPC_SQRT(pivot);
         row_j[j] = pivot;
         /* Two rows per pass share the loads of row j (same sums). */
-        for (i = j + 1; i + 1 < n; i += 2) {
+        for (i = j + 1; i + 1 < last; i += 2) {
             auvmpc_real_t *row_i = a + i * lda;
             auvmpc_real_t *row_i1 = row_i + lda;
             auvmpc_real_t s_i, s_i1;
@@ -93,7 +105,7 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
             row_i[j] = (row_i[j] - s_i) / pivot;
             row_i1[j] = (row_i1[j] - s_i1) / pivot;
         }
-        if (i < n) {
+        if (i < last) {
             auvmpc_real_t *row_i = a + i * lda;
             row_i[j] = (row_i[j] - auvmpc_la_dot(row_i, row_j, j)) / pivot;
         }
