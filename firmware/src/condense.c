@@ -604,21 +604,34 @@ void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gam
      * so one pass over the columns b needs two 5-vectors per column. */
     for (b = 0; b < nz; ++b) {
         const int cb = b % N;
-        auvmpc_real_t gb[N];
+        const auvmpc_real_t gb0 = gamma_nc[b];
+        const auvmpc_real_t gb1 = gamma_nc[nz + b];
+        const auvmpc_real_t gb2 = gamma_nc[2 * nz + b];
+        const auvmpc_real_t gb3 = gamma_nc[3 * nz + b];
+        const auvmpc_real_t gb4 = gamma_nc[4 * nz + b];
+        const auvmpc_real_t *p21c = p21 + cb * N;
         auvmpc_real_t w[N];
         auvmpc_real_t v[N];
         auvmpc_real_t acc_f = cd->tail_f[N + cb];
-        for (r = 0; r < N; ++r) {
-            gb[r] = gamma_nc[r * nz + b];
-        }
-        for (r = 0; r < N; ++r) {
-            const auvmpc_real_t *p11r = p11 + r * N;
-            const auvmpc_real_t *p21r = p21 + r * N;
-            w[r] = p21[cb * N + r] + p11r[0] * gb[0] + p11r[1] * gb[1] + p11r[2] * gb[2] + p11r[3] * gb[3] +
-                   p11r[4] * gb[4];
-            v[r] = p21r[0] * gb[0] + p21r[1] * gb[1] + p21r[2] * gb[2] + p21r[3] * gb[3] + p21r[4] * gb[4];
-            acc_f += cd->tail_f[r] * gb[r];
-        }
+        /* Written out per r (the same five-term sums as a loop over r). */
+#define AUVMPC_TAIL_WV(r)                                                                                    \
+    do {                                                                                                     \
+        const auvmpc_real_t *p11r = p11 + (r) * N;                                                           \
+        const auvmpc_real_t *p21r = p21 + (r) * N;                                                           \
+        w[r] = p21c[r] + p11r[0] * gb0 + p11r[1] * gb1 + p11r[2] * gb2 + p11r[3] * gb3 + p11r[4] * gb4;       \
+        v[r] = p21r[0] * gb0 + p21r[1] * gb1 + p21r[2] * gb2 + p21r[3] * gb3 + p21r[4] * gb4;                 \
+    } while (0)
+        AUVMPC_TAIL_WV(0);
+        AUVMPC_TAIL_WV(1);
+        AUVMPC_TAIL_WV(2);
+        AUVMPC_TAIL_WV(3);
+        AUVMPC_TAIL_WV(4);
+#undef AUVMPC_TAIL_WV
+        acc_f += cd->tail_f[0] * gb0;
+        acc_f += cd->tail_f[1] * gb1;
+        acc_f += cd->tail_f[2] * gb2;
+        acc_f += cd->tail_f[3] * gb3;
+        acc_f += cd->tail_f[4] * gb4;
         prob->f[b] += acc_f;
         {
             const auvmpc_real_t w0 = w[0];
