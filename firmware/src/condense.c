@@ -437,15 +437,22 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
     const auvmpc_real_t *s4 = m + 9 * N;
     auvmpc_real_t e[N];
     auvmpc_real_t q2[N];
-    int r;
-    /* M = [I Psi]: P11 += 2Q, P21 += Psi' 2Q, P22 += Psi' 2Q Psi. */
-    for (r = 0; r < N; ++r) {
-        e[r] = phi[r] - yref[r];
-        q2[r] = 2 * q[r];
-        cd->cost_const += q[r] * e[r] * e[r];
-        cd->tail_p[TAIL_ROW(r) + r] += q2[r];
-        cd->tail_f[r] += q2[r] * e[r];
-    }
+    /* M = [I Psi]: P11 += 2Q, P21 += Psi' 2Q, P22 += Psi' 2Q Psi. Written
+     * out per DOF (the tail runs this for every output after Nc). */
+#define AUVMPC_TAIL_UNIT_DIAG(r)                                 \
+    do {                                                         \
+        e[r] = phi[r] - yref[r];                                 \
+        q2[r] = 2 * q[r];                                        \
+        cd->cost_const += q[r] * e[r] * e[r];                    \
+        cd->tail_p[TAIL_ROW(r) + (r)] += q2[r];                  \
+        cd->tail_f[r] += q2[r] * e[r];                           \
+    } while (0)
+    AUVMPC_TAIL_UNIT_DIAG(0);
+    AUVMPC_TAIL_UNIT_DIAG(1);
+    AUVMPC_TAIL_UNIT_DIAG(2);
+    AUVMPC_TAIL_UNIT_DIAG(3);
+    AUVMPC_TAIL_UNIT_DIAG(4);
+#undef AUVMPC_TAIL_UNIT_DIAG
     /* Psi has J's blocks {0, 1, 2}, {3}, {4}: the terms between blocks are
      * zero and left out (adding them changed nothing). Written out: the
      * tail runs this for every output after Nc. */

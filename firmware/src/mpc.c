@@ -830,8 +830,11 @@ static void auvmpc_mpc_g_at_ref(const auvmpc_controller_t *ctl, const auvmpc_inp
 {
     if (ref_trig != NULL) {
         /* auvmpc_model_g: [0 0 0 w_gml sin(theta) 0] */
-        auvmpc_mpc_zero(g, N);
+        g[0] = 0;
+        g[1] = 0;
+        g[2] = 0;
         g[3] = ctl->vehicle.w_gml * ref_trig[4 * auvmpc_mpc_ref_index(np_outer, i)];
+        g[4] = 0;
     } else {
         auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
     }
