@@ -366,13 +366,19 @@ void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t 
     const auvmpc_real_t *m4 = m + 8 * N;
     auvmpc_real_t e[N];
     auvmpc_real_t q2[N];
-    int r;
     int a;
-    for (r = 0; r < N; ++r) {
-        e[r] = phi[r] - yref[r];
-        q2[r] = 2 * q[r];
-        cd->cost_const += q[r] * e[r] * e[r];
-    }
+#define AUVMPC_TAIL_E(r)                          \
+    do {                                          \
+        e[r] = phi[r] - yref[r];                  \
+        q2[r] = 2 * q[r];                         \
+        cd->cost_const += q[r] * e[r] * e[r];     \
+    } while (0)
+    AUVMPC_TAIL_E(0);
+    AUVMPC_TAIL_E(1);
+    AUVMPC_TAIL_E(2);
+    AUVMPC_TAIL_E(3);
+    AUVMPC_TAIL_E(4);
+#undef AUVMPC_TAIL_E
     /* The five rank-1 updates fused: one pass over the 55 entries, rows
      * 0-2, 3-5, 6-8 three at a time (their fifteen weighted entries in
      * registers, each column b of M loaded once for the three), then row 9;
