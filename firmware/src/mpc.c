@@ -643,10 +643,11 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     const auvmpc_real_t c14 = vh->m * u - vh->x_udot * u;
     const auvmpc_real_t c23 = -vh->m * u + vh->x_udot * u;
     auvmpc_real_t hm[N];
-    int r;
-    for (r = 0; r < N; ++r) {
-        hm[r] = ts * ctl->cache.minv[r];
-    }
+    hm[0] = ts * ctl->cache.minv[0];
+    hm[1] = ts * ctl->cache.minv[1];
+    hm[2] = ts * ctl->cache.minv[2];
+    hm[3] = ts * ctl->cache.minv[3];
+    hm[4] = ts * ctl->cache.minv[4];
     /* Every entry written once: no zero pass (this runs per prediction step). */
     bm[0] = ts * ctl->cache.minv[0];
     bm[1] = 0;
@@ -693,12 +694,20 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     a[3 * N + 2] = -(hm[3] * -c23);
     a[4 * N + 0] = -(hm[4] * -c04);
     a[4 * N + 1] = -(hm[4] * -c14);
-    for (r = 0; r < N; ++r) {
-        const auvmpc_real_t d = vh->d_lin[r] + vh->d_quad[r] * AUVMPC_FABSR(v[r]);
-        const auvmpc_real_t hk = hm[r] * d;
-        a[r * N + r] = -hk;
-        a[r * N + r] += 1;
-    }
+    /* The diagonal, DOF by DOF: 1 - Ts M^-1 D(v) */
+#define AUVMPC_EULER_DIAG(r)                                                          \
+    do {                                                                              \
+        const auvmpc_real_t d = vh->d_lin[r] + vh->d_quad[r] * AUVMPC_FABSR(v[r]);   \
+        const auvmpc_real_t hk = hm[r] * d;                                           \
+        a[(r) * N + (r)] = -hk;                                                       \
+        a[(r) * N + (r)] += 1;                                                        \
+    } while (0)
+    AUVMPC_EULER_DIAG(0);
+    AUVMPC_EULER_DIAG(1);
+    AUVMPC_EULER_DIAG(2);
+    AUVMPC_EULER_DIAG(3);
+    AUVMPC_EULER_DIAG(4);
+#undef AUVMPC_EULER_DIAG
 }
 
 /* The inner model over one sample, linearised at the velocity v:
