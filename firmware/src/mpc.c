@@ -39,12 +39,17 @@ static bool auvmpc_mpc_all_finite(const auvmpc_real_t *x, int n)
 {
     /* v - v is 0 for a finite v and NaN for NaN or +-Inf: one test at the
      * end instead of a classification per entry (IEEE arithmetic). */
-    auvmpc_real_t acc = 0;
+    auvmpc_real_t acc0 = 0;
+    auvmpc_real_t acc1 = 0;
     int i;
-    for (i = 0; i < n; ++i) {
-        acc += x[i] - x[i];
+    for (i = 0; i + 2 <= n; i += 2) {
+        acc0 += x[i] - x[i];
+        acc1 += x[i + 1] - x[i + 1];
     }
-    return acc == 0;
+    for (; i < n; ++i) {
+        acc0 += x[i] - x[i];
+    }
+    return acc0 + acc1 == 0;
 }
 
 static void auvmpc_mpc_copy(auvmpc_real_t *dst, const auvmpc_real_t *src, int n)
@@ -132,12 +137,6 @@ static const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, int np_
     return in->eta_ref + auvmpc_mpc_ref_index(np_outer, i) * N;
 }
 
-/* The same angle, bit for bit (+0 and -0 apart: their sines differ). */
-static bool auvmpc_mpc_same_angle(auvmpc_real_t a, auvmpc_real_t b)
-{
-    return a == b && (a != 0 || 1 / a == 1 / b);
-}
-
 /* The sines of the reference rows (scratch.ref_trig), computed for the rows
  * whose angles are not those of the last call: both loops of a step share
  * them, and a step_inner on another input still gets its own. */
@@ -150,10 +149,12 @@ static const auvmpc_real_t *auvmpc_mpc_ref_trig(auvmpc_controller_t *ctl, const 
         const auvmpc_real_t *e = in->eta_ref + row * N;
         auvmpc_real_t *at = ctl->scratch.ref_trig_at + 2 * row;
         auvmpc_real_t *sc = ctl->scratch.ref_trig + 4 * row;
-        if (!auvmpc_mpc_same_angle(at[0], e[3]) || !auvmpc_mpc_same_angle(at[1], e[4])) {
+        /* The same angles, bit for bit; zeros are recomputed (+0 and -0
+         * compare equal but their sines differ). */
+        if (!(at[0] == e[3] && at[1] == e[4] && e[3] != 0 && e[4] != 0)) {
             /* A reference often keeps its pitch from row to row (a helix,
              * straight legs): the same angle, the same sines. */
-            if (last != NULL && auvmpc_mpc_same_angle(at[-2], e[3])) {
+            if (last != NULL && at[-2] == e[3] && e[3] != 0) {
                 sc[0] = last[0];
                 sc[1] = last[1];
             } else {
