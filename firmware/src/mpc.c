@@ -503,25 +503,33 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
             /* Written out for the tail (Psi += Ts J diag(s)), the same sums. */
             const auvmpc_real_t *nup = ctl->nu_prev;
             const auvmpc_real_t *du = ls->du_max;
-            for (r = 0; r < 3; ++r) {
-                const auvmpc_real_t t0 = ts * j[r * N];
-                const auvmpc_real_t t1 = ts * j[r * N + 1];
-                const auvmpc_real_t t2 = ts * j[r * N + 2];
-                auvmpc_real_t *ps = mtail + r * 2 * N + N;
-                auvmpc_real_t acc = t0 * nup[0];
-                ps[0] += t0 * du[0];
-                if (r != 2) {
-                    acc += t1 * nup[1];
-                    ps[1] += t1 * du[1];
-                }
-                acc += t2 * nup[2];
-                ps[2] += t2 * du[2];
-                phi[r] += acc;
-            }
-            for (r = 3; r < N; ++r) {
-                const auvmpc_real_t t = ts * j[r * N + r];
-                phi[r] += t * nup[r];
-                mtail[r * 2 * N + N + r] += t * du[r];
+#define AUVMPC_OUTER_J1_ROW(r, with1)                         \
+    do {                                                      \
+        const auvmpc_real_t t0 = ts * j[(r) * N];             \
+        const auvmpc_real_t t2 = ts * j[(r) * N + 2];         \
+        auvmpc_real_t *ps = mtail + (r) * 2 * N + N;          \
+        auvmpc_real_t acc = t0 * nup[0];                      \
+        ps[0] += t0 * du[0];                                  \
+        if (with1) {                                          \
+            const auvmpc_real_t t1 = ts * j[(r) * N + 1];     \
+            acc += t1 * nup[1];                               \
+            ps[1] += t1 * du[1];                              \
+        }                                                     \
+        acc += t2 * nup[2];                                   \
+        ps[2] += t2 * du[2];                                  \
+        phi[r] += acc;                                        \
+    } while (0)
+            AUVMPC_OUTER_J1_ROW(0, 1);
+            AUVMPC_OUTER_J1_ROW(1, 1);
+            AUVMPC_OUTER_J1_ROW(2, 0); /* J1's (2,1) is zero */
+#undef AUVMPC_OUTER_J1_ROW
+            {
+                const auvmpc_real_t t3 = ts * j[3 * N + 3];
+                const auvmpc_real_t t4 = ts * j[4 * N + 4];
+                phi[3] += t3 * nup[3];
+                mtail[3 * 2 * N + N + 3] += t3 * du[3];
+                phi[4] += t4 * nup[4];
+                mtail[4 * 2 * N + N + 4] += t4 * du[4];
             }
         }
         for (r = 0; r < (tail ? 0 : N); ++r) {
