@@ -527,21 +527,31 @@ void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, auvmpc_real_t *out_neg, c
     const auvmpc_real_t s3 = md[N + 3];
     const auvmpc_real_t s4 = md[N + 4];
     /* One block of five columns per pass, Psi's row in registers. */
-#define AUVMPC_TAIL_SOFT_ENTRY(sk)                                                                    \
+#define AUVMPC_TAIL_SOFT_ENTRY(sk, neg)                                                               \
     do {                                                                                              \
         const auvmpc_real_t g = (sk) + p0 * *g0++ + p1 * *g1++ + p2 * *g2++ + p3 * *g3++ + p4 * *g4++; \
         const auvmpc_real_t v = g * scale;                                                            \
         *out++ = v;                                                                                   \
-        if (out_neg != NULL) {                                                                        \
+        if (neg) {                                                                                    \
             *out_neg++ = -v;                                                                          \
         }                                                                                             \
     } while (0)
-    while (out < end) {
-        AUVMPC_TAIL_SOFT_ENTRY(s0);
-        AUVMPC_TAIL_SOFT_ENTRY(s1);
-        AUVMPC_TAIL_SOFT_ENTRY(s2);
-        AUVMPC_TAIL_SOFT_ENTRY(s3);
-        AUVMPC_TAIL_SOFT_ENTRY(s4);
+    if (out_neg != NULL) {
+        while (out < end) {
+            AUVMPC_TAIL_SOFT_ENTRY(s0, 1);
+            AUVMPC_TAIL_SOFT_ENTRY(s1, 1);
+            AUVMPC_TAIL_SOFT_ENTRY(s2, 1);
+            AUVMPC_TAIL_SOFT_ENTRY(s3, 1);
+            AUVMPC_TAIL_SOFT_ENTRY(s4, 1);
+        }
+    } else {
+        while (out < end) {
+            AUVMPC_TAIL_SOFT_ENTRY(s0, 0);
+            AUVMPC_TAIL_SOFT_ENTRY(s1, 0);
+            AUVMPC_TAIL_SOFT_ENTRY(s2, 0);
+            AUVMPC_TAIL_SOFT_ENTRY(s3, 0);
+            AUVMPC_TAIL_SOFT_ENTRY(s4, 0);
+        }
     }
 #undef AUVMPC_TAIL_SOFT_ENTRY
 }

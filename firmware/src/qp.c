@@ -1038,25 +1038,24 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
     if (n_warm == 0 && fast_path_blocks(&c)) {
         added = 0;
     } else {
-        /* J = L^-T from H = L L' (lower triangle of H copied into J, checked on
-         * the way: v - v is 0 for a finite v, NaN otherwise). */
-        {
-            auvmpc_real_t chk = AUVMPC_R(0.0);
-            for (i = 0; i < c.n; ++i) {
-                const auvmpc_real_t *h = prob->H + i * c.n;
-                const auvmpc_real_t *end = h + i + 1;
-                auvmpc_real_t *jr = work->J + i * c.n;
-                for (; h < end; ++h, ++jr) {
-                    const auvmpc_real_t v = *h;
-                    *jr = v;
-                    chk += v - v;
-                }
-            }
-            if (chk != AUVMPC_R(0.0)) {
-                return AUVMPC_ERR_NONFINITE;
+        /* J = L^-T from H = L L' (lower triangle of H copied into J). */
+        for (i = 0; i < c.n; ++i) {
+            const auvmpc_real_t *h = prob->H + i * c.n;
+            const auvmpc_real_t *end = h + i + 1;
+            auvmpc_real_t *jr = work->J + i * c.n;
+            for (; h < end; ++h, ++jr) {
+                *jr = *h;
             }
         }
+        /* A NaN or Inf in the lower triangle of H makes a pivot NaN or not
+         * above the threshold, so H is checked only when the factor fails:
+         * non-finite data is an error, the rest is not convex. */
         if (auvmpc_la_cholesky(work->J, c.n, c.n, QP_CHOL_TOL_EPS * AUVMPC_EPS) != 0) {
+            for (i = 0; i < c.n; ++i) {
+                if (!all_finite(prob->H + i * c.n, i + 1)) {
+                    return AUVMPC_ERR_NONFINITE;
+                }
+            }
             err = row_norms(prob, work->row_norm); /* a non-finite A is reported first */
             if (err != AUVMPC_OK) {
                 return err;
