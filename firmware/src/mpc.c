@@ -41,13 +41,16 @@ static bool auvmpc_mpc_all_finite(const auvmpc_real_t *x, int n)
      * end instead of a classification per entry (IEEE arithmetic). */
     auvmpc_real_t acc0 = 0;
     auvmpc_real_t acc1 = 0;
-    int i;
-    for (i = 0; i + 2 <= n; i += 2) {
-        acc0 += x[i] - x[i];
-        acc1 += x[i + 1] - x[i + 1];
+    const auvmpc_real_t *end = x + n;
+    for (; x + 5 <= end; x += 5) {
+        acc0 += x[0] - x[0];
+        acc1 += x[1] - x[1];
+        acc0 += x[2] - x[2];
+        acc1 += x[3] - x[3];
+        acc0 += x[4] - x[4];
     }
-    for (; i < n; ++i) {
-        acc0 += x[i] - x[i];
+    for (; x < end; ++x) {
+        acc0 += x[0] - x[0];
     }
     return acc0 + acc1 == 0;
 }
@@ -557,7 +560,10 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
          * from the measured yaw, so that yaw errors are wrapped. */
         {
             const auvmpc_real_t *row = in->eta_ref + i * N;
-            auvmpc_mpc_copy(yref, row, N);
+            yref[0] = row[0];
+            yref[1] = row[1];
+            yref[2] = row[2];
+            yref[3] = row[3];
             yref[4] = psi_prev + auvmpc_wrap_pi(row[4] - psi_prev);
             psi_prev = yref[4];
         }

@@ -765,7 +765,11 @@ static bool fast_path(qp_ctx_t *c, const int16_t *warm, int n_warm)
         const auvmpc_real_t xk = x[k] / lk[k];
         auvmpc_real_t *xi = x;
         x[k] = xk;
-        for (; lk < end; ++lk, ++xi) {
+        for (; lk + 2 <= end; lk += 2, xi += 2) {
+            xi[0] -= lk[0] * xk;
+            xi[1] -= lk[1] * xk;
+        }
+        if (lk < end) {
             *xi -= *lk * xk;
         }
     }
