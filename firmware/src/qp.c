@@ -845,12 +845,14 @@ static bool fast_path_blocks(qp_ctx_t *c)
     }
     for (i = 1; i < n; ++i) {
         const auvmpc_real_t *h = p->H + i * n;
+        int ri = i; /* the root of i, kept up to date over the row */
         for (j = 0; j < i; ++j) {
             if (h[j] != AUVMPC_R(0.0)) {
-                const int ri = block_root(par, i);
                 const int rj = block_root(par, j);
                 if (ri != rj) {
-                    par[ri > rj ? ri : rj] = (uint8_t)(ri > rj ? rj : ri);
+                    const int lo = ri < rj ? ri : rj;
+                    par[ri > rj ? ri : rj] = (uint8_t)lo;
+                    ri = lo;
                 }
             }
         }
