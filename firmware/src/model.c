@@ -108,43 +108,48 @@ void auvmpc_model_j(const auvmpc_real_t eta[AUVMPC_NDOF], auvmpc_real_t j_out[AU
 
 void auvmpc_model_j_sc(const auvmpc_real_t sc[4], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF])
 {
-    const auvmpc_real_t st = sc[0];
-    const auvmpc_real_t ct = sc[1];
-    const auvmpc_real_t sp = sc[2];
-    const auvmpc_real_t cp = sc[3];
-    auvmpc_real_t ct_safe = ct;
-    /* J1: rotation body -> NED with roll = 0 (R_z(psi) R_y(theta)). Every
-     * entry written once (no zero pass: this runs per prediction step). */
-    j_out[0 * N + 0] = cp * ct;
-    j_out[0 * N + 1] = -sp;
-    j_out[0 * N + 2] = cp * st;
+    /* Every entry written once (no zero pass: this runs per prediction step). */
     j_out[0 * N + 3] = 0;
     j_out[0 * N + 4] = 0;
-    j_out[1 * N + 0] = sp * ct;
-    j_out[1 * N + 1] = cp;
-    j_out[1 * N + 2] = sp * st;
     j_out[1 * N + 3] = 0;
     j_out[1 * N + 4] = 0;
-    j_out[2 * N + 0] = -st;
     j_out[2 * N + 1] = 0;
-    j_out[2 * N + 2] = ct;
     j_out[2 * N + 3] = 0;
     j_out[2 * N + 4] = 0;
     j_out[3 * N + 0] = 0;
     j_out[3 * N + 1] = 0;
     j_out[3 * N + 2] = 0;
+    j_out[3 * N + 3] = 1;
     j_out[3 * N + 4] = 0;
     j_out[4 * N + 0] = 0;
     j_out[4 * N + 1] = 0;
     j_out[4 * N + 2] = 0;
     j_out[4 * N + 3] = 0;
+    auvmpc_model_j_sc_update(sc, j_out);
+}
+
+void auvmpc_model_j_sc_update(const auvmpc_real_t sc[4], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF])
+{
+    const auvmpc_real_t st = sc[0];
+    const auvmpc_real_t ct = sc[1];
+    const auvmpc_real_t sp = sc[2];
+    const auvmpc_real_t cp = sc[3];
+    auvmpc_real_t ct_safe = ct;
+    /* J1: rotation body -> NED with roll = 0 (R_z(psi) R_y(theta)). */
+    j_out[0 * N + 0] = cp * ct;
+    j_out[0 * N + 1] = -sp;
+    j_out[0 * N + 2] = cp * st;
+    j_out[1 * N + 0] = sp * ct;
+    j_out[1 * N + 1] = cp;
+    j_out[1 * N + 2] = sp * st;
+    j_out[2 * N + 0] = -st;
+    j_out[2 * N + 2] = ct;
     /* J2 = diag(1, 1/cos(theta)) */
     if (ct_safe >= 0 && ct_safe < AUVMPC_MODEL_COS_MIN) {
         ct_safe = AUVMPC_MODEL_COS_MIN;
     } else if (ct_safe < 0 && ct_safe > -AUVMPC_MODEL_COS_MIN) {
         ct_safe = -AUVMPC_MODEL_COS_MIN;
     }
-    j_out[3 * N + 3] = 1;
     j_out[4 * N + 4] = 1 / ct_safe;
 }
 

@@ -493,7 +493,8 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         int r;
         if (ls->mode == AUVMPC_PRED_LTV && i > 0) {
             if (ref_trig != NULL) {
-                auvmpc_model_j_sc(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
+                /* j holds J(eta(k)) from i = 0: the attitude's entries only */
+                auvmpc_model_j_sc_update(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
             } else {
                 auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
             }

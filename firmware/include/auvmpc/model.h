@@ -46,6 +46,13 @@ void auvmpc_model_j(const auvmpc_real_t eta[AUVMPC_NDOF], auvmpc_real_t j_out[AU
  */
 void auvmpc_model_j_sc(const auvmpc_real_t sc[4], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF]);
 
+/**
+ * auvmpc_model_j_sc writing only the entries that depend on the attitude
+ * (J1 without its (2,1) zero, and 1/cos(theta)): for a j_out that already
+ * holds a J (its constant zeros and the 1), e.g. along a prediction. O(1).
+ */
+void auvmpc_model_j_sc_update(const auvmpc_real_t sc[4], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF]);
+
 /** Inertia M = M_RB + M_A (diagonal; written as full 5x5). */
 void auvmpc_model_m(const auvmpc_vehicle_t *v, auvmpc_real_t m_out[AUVMPC_NDOF * AUVMPC_NDOF]);
 
