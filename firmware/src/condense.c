@@ -226,17 +226,24 @@ void auvmpc_condense_add_output_jblocks(auvmpc_condense_t *cd, const auvmpc_real
             fa += w1 * e[1];
             fa += w2 * e[2];
             prob->f[a] = fa;
-            for (b = 0; b <= a; b += N) {
-                int cb;
-                const int last = b + 2 < a ? 2 : a - b;
-                for (cb = 0; cb <= last; ++cb) {
-                    auvmpc_real_t h = row[b + cb];
-                    h += w0 * g0[b + cb];
-                    h += w1 * g1[b + cb];
-                    h += w2 * g2[b + cb];
-                    row[b + cb] = h;
-                }
+#define AUVMPC_JBLOCK_ENTRY(c)          \
+    do {                                \
+        auvmpc_real_t h = row[c];       \
+        h += w0 * g0[c];                \
+        h += w1 * g1[c];                \
+        h += w2 * g2[c];                \
+        row[c] = h;                     \
+    } while (0)
+            /* the earlier blocks' DOFs 0-2, then a's own block up to a */
+            for (b = 0; b + N <= a; b += N) {
+                AUVMPC_JBLOCK_ENTRY(b);
+                AUVMPC_JBLOCK_ENTRY(b + 1);
+                AUVMPC_JBLOCK_ENTRY(b + 2);
             }
+            for (; b <= a; ++b) {
+                AUVMPC_JBLOCK_ENTRY(b);
+            }
+#undef AUVMPC_JBLOCK_ENTRY
         } else {
             const auvmpc_real_t *gr = ca == 3 ? g3 : g4;
             const auvmpc_real_t wr = q2[ca] * gr[a];
