@@ -17,11 +17,6 @@
 #error "auvmpc: AUVMPC_QP_NC_MAX must hold the amplitude rows and the soft rows"
 #endif
 
-bool auvmpc_condense_absent(auvmpc_real_t v)
-{
-    return v >= AUVMPC_QP_INF || v <= -AUVMPC_QP_INF;
-}
-
 void auvmpc_condense_begin(auvmpc_condense_t *cd, auvmpc_qp_problem_t *prob, int nc, bool has_slack,
                            const auvmpc_real_t r[AUVMPC_NDOF], const auvmpc_real_t scale[AUVMPC_NDOF])
 {
@@ -154,7 +149,20 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
         const auvmpc_real_t w4 = q2[4] * g4[a];
         auvmpc_real_t *row = prob->H + a * n;
         auvmpc_real_t fa = prob->f[a];
+        const int nw = (w0 != 0) + (w1 != 0) + (w2 != 0) + (w3 != 0) + (w4 != 0);
         int b;
+        if (nw == 1) {
+            /* One row carries column a (B diag(s), the newest block): its
+             * term alone, the others are zeros. */
+            const int r1 = w0 != 0 ? 0 : (w1 != 0 ? 1 : (w2 != 0 ? 2 : (w3 != 0 ? 3 : 4)));
+            const auvmpc_real_t wr = q2[r1] * gamma[r1 * nz + a];
+            const auvmpc_real_t *gr = gamma + r1 * nz;
+            prob->f[a] = fa + wr * e[r1];
+            for (b = 0; b <= a; ++b) {
+                row[b] += wr * gr[b];
+            }
+            continue;
+        }
         fa += w0 * e[0];
         fa += w1 * e[1];
         fa += w2 * e[2];
@@ -169,6 +177,80 @@ void auvmpc_condense_add_output(auvmpc_condense_t *cd, const auvmpc_real_t *gamm
             h += w3 * g3[b];
             h += w4 * g4[b];
             row[b] = h;
+        }
+    }
+}
+
+void auvmpc_condense_add_output_jblocks(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
+                                        const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
+                                        const auvmpc_real_t q[AUVMPC_NDOF])
+{
+    auvmpc_qp_problem_t *prob = cd->prob;
+    const int nz = cd->nz;
+    const int n = prob->n;
+    const auvmpc_real_t *g0 = gamma;
+    const auvmpc_real_t *g1 = gamma + nz;
+    const auvmpc_real_t *g2 = gamma + 2 * nz;
+    const auvmpc_real_t *g3 = gamma + 3 * nz;
+    const auvmpc_real_t *g4 = gamma + 4 * nz;
+    auvmpc_real_t e[N];
+    auvmpc_real_t q2[N];
+    int ncols;
+    int r;
+    int a;
+    for (r = 0; r < N; ++r) {
+        e[r] = phi[r] - yref[r];
+        q2[r] = 2 * q[r];
+        cd->cost_const += q[r] * e[r] * e[r];
+    }
+    for (ncols = nz; ncols > 0; --ncols) {
+        const int c = ncols - 1;
+        if (g0[c] != 0 || g1[c] != 0 || g2[c] != 0 || g3[c] != 0 || g4[c] != 0) {
+            break;
+        }
+    }
+    /* auvmpc_condense_add_output's five-row pass where only entries within
+     * a block of DOFs can be nonzero: rows 0-2 at DOFs {0, 1, 2}, row 3 at
+     * DOF 3, row 4 at DOF 4; the other terms are zeros (left out, the rest
+     * added in the same order). */
+    for (a = 0; a < ncols; ++a) {
+        const int ca = a % N;
+        auvmpc_real_t *row = prob->H + a * n;
+        int b;
+        if (ca < 3) {
+            const auvmpc_real_t w0 = q2[0] * g0[a];
+            const auvmpc_real_t w1 = q2[1] * g1[a];
+            const auvmpc_real_t w2 = q2[2] * g2[a];
+            auvmpc_real_t fa = prob->f[a];
+            fa += w0 * e[0];
+            fa += w1 * e[1];
+            fa += w2 * e[2];
+            prob->f[a] = fa;
+#define AUVMPC_JBLOCK_ENTRY(c)          \
+    do {                                \
+        auvmpc_real_t h = row[c];       \
+        h += w0 * g0[c];                \
+        h += w1 * g1[c];                \
+        h += w2 * g2[c];                \
+        row[c] = h;                     \
+    } while (0)
+            /* the earlier blocks' DOFs 0-2, then a's own block up to a */
+            for (b = 0; b + N <= a; b += N) {
+                AUVMPC_JBLOCK_ENTRY(b);
+                AUVMPC_JBLOCK_ENTRY(b + 1);
+                AUVMPC_JBLOCK_ENTRY(b + 2);
+            }
+            for (; b <= a; ++b) {
+                AUVMPC_JBLOCK_ENTRY(b);
+            }
+#undef AUVMPC_JBLOCK_ENTRY
+        } else {
+            const auvmpc_real_t *gr = ca == 3 ? g3 : g4;
+            const auvmpc_real_t wr = q2[ca] * gr[a];
+            prob->f[a] += wr * e[ca];
+            for (b = ca; b <= a; b += N) {
+                row[b] += wr * gr[b];
+            }
         }
     }
 }
@@ -291,43 +373,69 @@ void auvmpc_condense_tail_add_output(auvmpc_condense_t *cd, const auvmpc_real_t 
     const auvmpc_real_t *m4 = m + 8 * N;
     auvmpc_real_t e[N];
     auvmpc_real_t q2[N];
-    int r;
     int a;
-    for (r = 0; r < N; ++r) {
-        e[r] = phi[r] - yref[r];
-        q2[r] = 2 * q[r];
-        cd->cost_const += q[r] * e[r] * e[r];
-    }
-    /* The five rank-1 updates fused: one pass over the 55 entries, two rows
-     * a, a+1 at a time with their five weighted entries in registers, so
-     * that each column b of M is loaded once for both (M is dense in the
-     * inner loop after a few steps; 0 * x adds nothing). */
-    for (a = 0; a < 2 * N; a += 2) {
-        const auvmpc_real_t w0 = q2[0] * m0[a];
-        const auvmpc_real_t w1 = q2[1] * m1[a];
-        const auvmpc_real_t w2 = q2[2] * m2[a];
-        const auvmpc_real_t w3 = q2[3] * m3[a];
-        const auvmpc_real_t w4 = q2[4] * m4[a];
-        const auvmpc_real_t v0 = q2[0] * m0[a + 1];
-        const auvmpc_real_t v1 = q2[1] * m1[a + 1];
-        const auvmpc_real_t v2 = q2[2] * m2[a + 1];
-        const auvmpc_real_t v3 = q2[3] * m3[a + 1];
-        const auvmpc_real_t v4 = q2[4] * m4[a + 1];
-        auvmpc_real_t *row_a = cd->tail_p + TAIL_ROW(a);
-        auvmpc_real_t *row_n = cd->tail_p + TAIL_ROW(a + 1);
+#define AUVMPC_TAIL_E(r)                          \
+    do {                                          \
+        e[r] = phi[r] - yref[r];                  \
+        q2[r] = 2 * q[r];                         \
+        cd->cost_const += q[r] * e[r] * e[r];     \
+    } while (0)
+    AUVMPC_TAIL_E(0);
+    AUVMPC_TAIL_E(1);
+    AUVMPC_TAIL_E(2);
+    AUVMPC_TAIL_E(3);
+    AUVMPC_TAIL_E(4);
+#undef AUVMPC_TAIL_E
+    /* The five rank-1 updates fused: one pass over the 55 entries, rows
+     * 0-2, 3-5, 6-8 three at a time (their fifteen weighted entries in
+     * registers, each column b of M loaded once for the three), then row 9;
+     * every entry is the same five-term sum as one row at a time would add
+     * (M is dense in the inner loop after a few steps; 0 * x adds nothing). */
+    for (a = 0; a + 3 <= 2 * N; a += 3) {
+        const auvmpc_real_t u0 = q2[0] * m0[a], u1 = q2[1] * m1[a], u2 = q2[2] * m2[a];
+        const auvmpc_real_t u3 = q2[3] * m3[a], u4 = q2[4] * m4[a];
+        const auvmpc_real_t v0 = q2[0] * m0[a + 1], v1 = q2[1] * m1[a + 1], v2 = q2[2] * m2[a + 1];
+        const auvmpc_real_t v3 = q2[3] * m3[a + 1], v4 = q2[4] * m4[a + 1];
+        const auvmpc_real_t t0 = q2[0] * m0[a + 2], t1 = q2[1] * m1[a + 2], t2 = q2[2] * m2[a + 2];
+        const auvmpc_real_t t3 = q2[3] * m3[a + 2], t4 = q2[4] * m4[a + 2];
+        auvmpc_real_t *row0 = cd->tail_p + TAIL_ROW(a);
+        auvmpc_real_t *row1 = cd->tail_p + TAIL_ROW(a + 1);
+        auvmpc_real_t *row2 = cd->tail_p + TAIL_ROW(a + 2);
         int b;
-        cd->tail_f[a] += w0 * e[0] + w1 * e[1] + w2 * e[2] + w3 * e[3] + w4 * e[4];
+        cd->tail_f[a] += u0 * e[0] + u1 * e[1] + u2 * e[2] + u3 * e[3] + u4 * e[4];
         cd->tail_f[a + 1] += v0 * e[0] + v1 * e[1] + v2 * e[2] + v3 * e[3] + v4 * e[4];
+        cd->tail_f[a + 2] += t0 * e[0] + t1 * e[1] + t2 * e[2] + t3 * e[3] + t4 * e[4];
         for (b = 0; b <= a; ++b) {
             const auvmpc_real_t x0 = m0[b];
             const auvmpc_real_t x1 = m1[b];
             const auvmpc_real_t x2 = m2[b];
             const auvmpc_real_t x3 = m3[b];
             const auvmpc_real_t x4 = m4[b];
-            row_a[b] += w0 * x0 + w1 * x1 + w2 * x2 + w3 * x3 + w4 * x4;
-            row_n[b] += v0 * x0 + v1 * x1 + v2 * x2 + v3 * x3 + v4 * x4;
+            row0[b] += u0 * x0 + u1 * x1 + u2 * x2 + u3 * x3 + u4 * x4;
+            row1[b] += v0 * x0 + v1 * x1 + v2 * x2 + v3 * x3 + v4 * x4;
+            row2[b] += t0 * x0 + t1 * x1 + t2 * x2 + t3 * x3 + t4 * x4;
         }
-        row_n[a + 1] += v0 * m0[a + 1] + v1 * m1[a + 1] + v2 * m2[a + 1] + v3 * m3[a + 1] + v4 * m4[a + 1];
+        {
+            const auvmpc_real_t x0 = m0[a + 1];
+            const auvmpc_real_t x1 = m1[a + 1];
+            const auvmpc_real_t x2 = m2[a + 1];
+            const auvmpc_real_t x3 = m3[a + 1];
+            const auvmpc_real_t x4 = m4[a + 1];
+            row1[a + 1] += v0 * x0 + v1 * x1 + v2 * x2 + v3 * x3 + v4 * x4;
+            row2[a + 1] += t0 * x0 + t1 * x1 + t2 * x2 + t3 * x3 + t4 * x4;
+        }
+        row2[a + 2] += t0 * m0[a + 2] + t1 * m1[a + 2] + t2 * m2[a + 2] + t3 * m3[a + 2] + t4 * m4[a + 2];
+    }
+    {
+        /* a = 9, the last row */
+        const auvmpc_real_t u0 = q2[0] * m0[a], u1 = q2[1] * m1[a], u2 = q2[2] * m2[a];
+        const auvmpc_real_t u3 = q2[3] * m3[a], u4 = q2[4] * m4[a];
+        auvmpc_real_t *row0 = cd->tail_p + TAIL_ROW(a);
+        int b;
+        cd->tail_f[a] += u0 * e[0] + u1 * e[1] + u2 * e[2] + u3 * e[3] + u4 * e[4];
+        for (b = 0; b <= a; ++b) {
+            row0[b] += u0 * m0[b] + u1 * m1[b] + u2 * m2[b] + u3 * m3[b] + u4 * m4[b];
+        }
     }
 }
 
@@ -342,15 +450,22 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
     const auvmpc_real_t *s4 = m + 9 * N;
     auvmpc_real_t e[N];
     auvmpc_real_t q2[N];
-    int r;
-    /* M = [I Psi]: P11 += 2Q, P21 += Psi' 2Q, P22 += Psi' 2Q Psi. */
-    for (r = 0; r < N; ++r) {
-        e[r] = phi[r] - yref[r];
-        q2[r] = 2 * q[r];
-        cd->cost_const += q[r] * e[r] * e[r];
-        cd->tail_p[TAIL_ROW(r) + r] += q2[r];
-        cd->tail_f[r] += q2[r] * e[r];
-    }
+    /* M = [I Psi]: P11 += 2Q, P21 += Psi' 2Q, P22 += Psi' 2Q Psi. Written
+     * out per DOF (the tail runs this for every output after Nc). */
+#define AUVMPC_TAIL_UNIT_DIAG(r)                                 \
+    do {                                                         \
+        e[r] = phi[r] - yref[r];                                 \
+        q2[r] = 2 * q[r];                                        \
+        cd->cost_const += q[r] * e[r] * e[r];                    \
+        cd->tail_p[TAIL_ROW(r) + (r)] += q2[r];                  \
+        cd->tail_f[r] += q2[r] * e[r];                           \
+    } while (0)
+    AUVMPC_TAIL_UNIT_DIAG(0);
+    AUVMPC_TAIL_UNIT_DIAG(1);
+    AUVMPC_TAIL_UNIT_DIAG(2);
+    AUVMPC_TAIL_UNIT_DIAG(3);
+    AUVMPC_TAIL_UNIT_DIAG(4);
+#undef AUVMPC_TAIL_UNIT_DIAG
     /* Psi has J's blocks {0, 1, 2}, {3}, {4}: the terms between blocks are
      * zero and left out (adding them changed nothing). Written out: the
      * tail runs this for every output after Nc. */
@@ -419,21 +534,31 @@ void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, auvmpc_real_t *out_neg, c
     const auvmpc_real_t s3 = md[N + 3];
     const auvmpc_real_t s4 = md[N + 4];
     /* One block of five columns per pass, Psi's row in registers. */
-#define AUVMPC_TAIL_SOFT_ENTRY(sk)                                                                    \
+#define AUVMPC_TAIL_SOFT_ENTRY(sk, neg)                                                               \
     do {                                                                                              \
         const auvmpc_real_t g = (sk) + p0 * *g0++ + p1 * *g1++ + p2 * *g2++ + p3 * *g3++ + p4 * *g4++; \
         const auvmpc_real_t v = g * scale;                                                            \
         *out++ = v;                                                                                   \
-        if (out_neg != NULL) {                                                                        \
+        if (neg) {                                                                                    \
             *out_neg++ = -v;                                                                          \
         }                                                                                             \
     } while (0)
-    while (out < end) {
-        AUVMPC_TAIL_SOFT_ENTRY(s0);
-        AUVMPC_TAIL_SOFT_ENTRY(s1);
-        AUVMPC_TAIL_SOFT_ENTRY(s2);
-        AUVMPC_TAIL_SOFT_ENTRY(s3);
-        AUVMPC_TAIL_SOFT_ENTRY(s4);
+    if (out_neg != NULL) {
+        while (out < end) {
+            AUVMPC_TAIL_SOFT_ENTRY(s0, 1);
+            AUVMPC_TAIL_SOFT_ENTRY(s1, 1);
+            AUVMPC_TAIL_SOFT_ENTRY(s2, 1);
+            AUVMPC_TAIL_SOFT_ENTRY(s3, 1);
+            AUVMPC_TAIL_SOFT_ENTRY(s4, 1);
+        }
+    } else {
+        while (out < end) {
+            AUVMPC_TAIL_SOFT_ENTRY(s0, 0);
+            AUVMPC_TAIL_SOFT_ENTRY(s1, 0);
+            AUVMPC_TAIL_SOFT_ENTRY(s2, 0);
+            AUVMPC_TAIL_SOFT_ENTRY(s3, 0);
+            AUVMPC_TAIL_SOFT_ENTRY(s4, 0);
+        }
     }
 #undef AUVMPC_TAIL_SOFT_ENTRY
 }
@@ -509,21 +634,34 @@ void auvmpc_condense_tail_finish(auvmpc_condense_t *cd, const auvmpc_real_t *gam
      * so one pass over the columns b needs two 5-vectors per column. */
     for (b = 0; b < nz; ++b) {
         const int cb = b % N;
-        auvmpc_real_t gb[N];
+        const auvmpc_real_t gb0 = gamma_nc[b];
+        const auvmpc_real_t gb1 = gamma_nc[nz + b];
+        const auvmpc_real_t gb2 = gamma_nc[2 * nz + b];
+        const auvmpc_real_t gb3 = gamma_nc[3 * nz + b];
+        const auvmpc_real_t gb4 = gamma_nc[4 * nz + b];
+        const auvmpc_real_t *p21c = p21 + cb * N;
         auvmpc_real_t w[N];
         auvmpc_real_t v[N];
         auvmpc_real_t acc_f = cd->tail_f[N + cb];
-        for (r = 0; r < N; ++r) {
-            gb[r] = gamma_nc[r * nz + b];
-        }
-        for (r = 0; r < N; ++r) {
-            const auvmpc_real_t *p11r = p11 + r * N;
-            const auvmpc_real_t *p21r = p21 + r * N;
-            w[r] = p21[cb * N + r] + p11r[0] * gb[0] + p11r[1] * gb[1] + p11r[2] * gb[2] + p11r[3] * gb[3] +
-                   p11r[4] * gb[4];
-            v[r] = p21r[0] * gb[0] + p21r[1] * gb[1] + p21r[2] * gb[2] + p21r[3] * gb[3] + p21r[4] * gb[4];
-            acc_f += cd->tail_f[r] * gb[r];
-        }
+        /* Written out per r (the same five-term sums as a loop over r). */
+#define AUVMPC_TAIL_WV(r)                                                                                    \
+    do {                                                                                                     \
+        const auvmpc_real_t *p11r = p11 + (r) * N;                                                           \
+        const auvmpc_real_t *p21r = p21 + (r) * N;                                                           \
+        w[r] = p21c[r] + p11r[0] * gb0 + p11r[1] * gb1 + p11r[2] * gb2 + p11r[3] * gb3 + p11r[4] * gb4;       \
+        v[r] = p21r[0] * gb0 + p21r[1] * gb1 + p21r[2] * gb2 + p21r[3] * gb3 + p21r[4] * gb4;                 \
+    } while (0)
+        AUVMPC_TAIL_WV(0);
+        AUVMPC_TAIL_WV(1);
+        AUVMPC_TAIL_WV(2);
+        AUVMPC_TAIL_WV(3);
+        AUVMPC_TAIL_WV(4);
+#undef AUVMPC_TAIL_WV
+        acc_f += cd->tail_f[0] * gb0;
+        acc_f += cd->tail_f[1] * gb1;
+        acc_f += cd->tail_f[2] * gb2;
+        acc_f += cd->tail_f[3] * gb3;
+        acc_f += cd->tail_f[4] * gb4;
         prob->f[b] += acc_f;
         {
             const auvmpc_real_t w0 = w[0];
@@ -556,6 +694,13 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
     const int n = prob->n;
     const int nz = cd->nz;
     const auvmpc_real_t *tp = cd->tail_p;
+    const auvmpc_real_t *g0 = gamma_nc;
+    const auvmpc_real_t *g1 = gamma_nc + nz;
+    const auvmpc_real_t *g2 = gamma_nc + 2 * nz;
+    /* P21 row r: tp + TAIL_ROW(N + r); P11[r][r]: tp[TAIL_ROW(r) + r]. */
+    const auvmpc_real_t *q0 = tp + TAIL_ROW(N + 0);
+    const auvmpc_real_t *q1 = tp + TAIL_ROW(N + 1);
+    const auvmpc_real_t *q2 = tp + TAIL_ROW(N + 2);
     int b;
     /* auvmpc_condense_tail_finish with its zero terms left out: P11 = sum 2Q
      * is diagonal, P21, P22 and Gamma_Nc have J's blocks {0, 1, 2}, {3},
@@ -564,44 +709,42 @@ void auvmpc_condense_tail_finish_unit(auvmpc_condense_t *cd, const auvmpc_real_t
      * the same order. */
     for (b = 0; b < nz; ++b) {
         const int cb = b % N;
-        const int lo = cb < 3 ? 0 : cb;
-        const int hi = cb < 3 ? 3 : cb + 1;
-        auvmpc_real_t gb[N]; /* gb, w, vp: only the block [lo, hi) is written and read */
-        auvmpc_real_t w[N];
-        auvmpc_real_t vp[N];
-        auvmpc_real_t acc_f = cd->tail_f[N + cb];
-        int r;
         int blk;
-        for (r = lo; r < hi; ++r) {
-            gb[r] = gamma_nc[r * nz + b];
-        }
-        for (r = lo; r < hi; ++r) {
-            /* P21[cb][r] + P11[r][r] gb[r]; P21 Gamma_b over the block. */
-            const auvmpc_real_t *p21r = tp + TAIL_ROW(N + r);
-            /* cppcheck-suppress uninitvar ; gb[lo..hi) written above */
-            auvmpc_real_t v = p21r[lo] * gb[lo];
-            int k;
-            w[r] = tp[TAIL_ROW(N + cb) + r] + tp[TAIL_ROW(r) + r] * gb[r];
-            for (k = lo + 1; k < hi; ++k) {
-                v += p21r[k] * gb[k];
-            }
-            acc_f += cd->tail_f[r] * gb[r];
-            /* + P22[cb][r] (packed lower triangle of the 2N x 2N P) */
-            vp[r] = v + (r <= cb ? tp[TAIL_ROW(N + cb) + N + r] : tp[TAIL_ROW(N + r) + N + cb]);
-        }
-        prob->f[b] += acc_f;
-        /* Rows a >= b whose DOF ca is in b's block. */
-        for (blk = b - cb; blk < nz; blk += N) {
-            int ca;
-            for (ca = (blk < b ? cb : lo); ca < hi; ++ca) {
-                const int a = blk + ca;
-                /* cppcheck-suppress uninitvar ; vp[lo..hi) written above */
-                auvmpc_real_t acc = vp[ca];
-                for (r = lo; r < hi; ++r) {
-                    /* cppcheck-suppress uninitvar ; w[lo..hi) written above */
-                    acc += gamma_nc[r * nz + a] * w[r];
+        if (cb < 3) {
+            const auvmpc_real_t gb0 = g0[b];
+            const auvmpc_real_t gb1 = g1[b];
+            const auvmpc_real_t gb2 = g2[b];
+            const auvmpc_real_t *pc = tp + TAIL_ROW(N + cb); /* P21 row cb, then P22 row cb */
+            const auvmpc_real_t w0 = pc[0] + tp[TAIL_ROW(0) + 0] * gb0;
+            const auvmpc_real_t w1 = pc[1] + tp[TAIL_ROW(1) + 1] * gb1;
+            const auvmpc_real_t w2 = pc[2] + tp[TAIL_ROW(2) + 2] * gb2;
+            /* (P21 Gamma_b)[r] + P22[cb][r] for the block's rows r */
+            const auvmpc_real_t vp0 = q0[0] * gb0 + q0[1] * gb1 + q0[2] * gb2 + (0 <= cb ? pc[N + 0] : q0[N + cb]);
+            const auvmpc_real_t vp1 = q1[0] * gb0 + q1[1] * gb1 + q1[2] * gb2 + (1 <= cb ? pc[N + 1] : q1[N + cb]);
+            const auvmpc_real_t vp2 = q2[0] * gb0 + q2[1] * gb1 + q2[2] * gb2 + (2 <= cb ? pc[N + 2] : q2[N + cb]);
+            auvmpc_real_t acc_f = cd->tail_f[N + cb];
+            acc_f += cd->tail_f[0] * gb0;
+            acc_f += cd->tail_f[1] * gb1;
+            acc_f += cd->tail_f[2] * gb2;
+            prob->f[b] += acc_f;
+            /* Rows a >= b whose DOF ca is in {0, 1, 2}. */
+            for (blk = b - cb; blk < nz; blk += N) {
+                int ca;
+                for (ca = (blk < b ? cb : 0); ca < 3; ++ca) {
+                    const int a = blk + ca;
+                    const auvmpc_real_t vpa = ca == 0 ? vp0 : (ca == 1 ? vp1 : vp2);
+                    prob->H[a * n + b] += vpa + g0[a] * w0 + g1[a] * w1 + g2[a] * w2;
                 }
-                prob->H[a * n + b] += acc;
+            }
+        } else {
+            const auvmpc_real_t *gr = gamma_nc + cb * nz;
+            const auvmpc_real_t gb = gr[b];
+            const auvmpc_real_t *pc = tp + TAIL_ROW(N + cb);
+            const auvmpc_real_t wr = pc[cb] + tp[TAIL_ROW(cb) + cb] * gb;
+            const auvmpc_real_t vp = pc[cb] * gb + pc[N + cb];
+            prob->f[b] += cd->tail_f[N + cb] + cd->tail_f[cb] * gb;
+            for (blk = b; blk < nz; blk += N) {
+                prob->H[blk * n + b] += vp + gr[blk] * wr;
             }
         }
     }

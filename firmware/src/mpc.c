@@ -40,12 +40,20 @@ static bool auvmpc_mpc_all_finite(const auvmpc_real_t *x, int n)
 {
     /* v - v is 0 for a finite v and NaN for NaN or +-Inf: one test at the
      * end instead of a classification per entry (IEEE arithmetic). */
-    auvmpc_real_t acc = 0;
-    int i;
-    for (i = 0; i < n; ++i) {
-        acc += x[i] - x[i];
+    auvmpc_real_t acc0 = 0;
+    auvmpc_real_t acc1 = 0;
+    const auvmpc_real_t *end = x + n;
+    for (; x + 5 <= end; x += 5) {
+        acc0 += x[0] - x[0];
+        acc1 += x[1] - x[1];
+        acc0 += x[2] - x[2];
+        acc1 += x[3] - x[3];
+        acc0 += x[4] - x[4];
     }
-    return acc == 0;
+    for (; x < end; ++x) {
+        acc0 += x[0] - x[0];
+    }
+    return acc0 + acc1 == 0;
 }
 
 static void auvmpc_mpc_copy(auvmpc_real_t *dst, const auvmpc_real_t *src, int n)
@@ -133,12 +141,6 @@ static const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, int np_
     return in->eta_ref + auvmpc_mpc_ref_index(np_outer, i) * N;
 }
 
-/* The same angle, bit for bit (+0 and -0 apart: their sines differ). */
-static bool auvmpc_mpc_same_angle(auvmpc_real_t a, auvmpc_real_t b)
-{
-    return a == b && (a != 0 || 1 / a == 1 / b);
-}
-
 /* The sines of the reference rows (scratch.ref_trig), computed for the rows
  * whose angles are not those of the last call: both loops of a step share
  * them, and a step_inner on another input still gets its own. */
@@ -151,10 +153,12 @@ static const auvmpc_real_t *auvmpc_mpc_ref_trig(auvmpc_controller_t *ctl, const 
         const auvmpc_real_t *e = in->eta_ref + row * N;
         auvmpc_real_t *at = ctl->scratch.ref_trig_at + 2 * row;
         auvmpc_real_t *sc = ctl->scratch.ref_trig + 4 * row;
-        if (!auvmpc_mpc_same_angle(at[0], e[3]) || !auvmpc_mpc_same_angle(at[1], e[4])) {
+        /* The same angles, bit for bit; zeros are recomputed (+0 and -0
+         * compare equal but their sines differ). */
+        if (!(at[0] == e[3] && at[1] == e[4] && e[3] != 0 && e[4] != 0)) {
             /* A reference often keeps its pitch from row to row (a helix,
              * straight legs): the same angle, the same sines. */
-            if (last != NULL && auvmpc_mpc_same_angle(at[-2], e[3])) {
+            if (last != NULL && at[-2] == e[3] && e[3] != 0) {
                 sc[0] = last[0];
                 sc[1] = last[1];
             } else {
@@ -514,7 +518,8 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         int r;
         if (ls->mode == AUVMPC_PRED_LTV && i > 0) {
             if (ref_trig != NULL) {
-                auvmpc_model_j_sc(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
+                /* j holds J(eta(k)) from i = 0: the attitude's entries only */
+                auvmpc_model_j_sc_update(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
             } else {
                 auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
             }
@@ -527,25 +532,33 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
             /* Written out for the tail (Psi += Ts J diag(s)), the same sums. */
             const auvmpc_real_t *nup = ctl->nu_prev;
             const auvmpc_real_t *du = ls->du_max;
-            for (r = 0; r < 3; ++r) {
-                const auvmpc_real_t t0 = ts * j[r * N];
-                const auvmpc_real_t t1 = ts * j[r * N + 1];
-                const auvmpc_real_t t2 = ts * j[r * N + 2];
-                auvmpc_real_t *ps = mtail + r * 2 * N + N;
-                auvmpc_real_t acc = t0 * nup[0];
-                ps[0] += t0 * du[0];
-                if (r != 2) {
-                    acc += t1 * nup[1];
-                    ps[1] += t1 * du[1];
-                }
-                acc += t2 * nup[2];
-                ps[2] += t2 * du[2];
-                phi[r] += acc;
-            }
-            for (r = 3; r < N; ++r) {
-                const auvmpc_real_t t = ts * j[r * N + r];
-                phi[r] += t * nup[r];
-                mtail[r * 2 * N + N + r] += t * du[r];
+#define AUVMPC_OUTER_J1_ROW(r, with1)                         \
+    do {                                                      \
+        const auvmpc_real_t t0 = ts * j[(r) * N];             \
+        const auvmpc_real_t t2 = ts * j[(r) * N + 2];         \
+        auvmpc_real_t *ps = mtail + (r) * 2 * N + N;          \
+        auvmpc_real_t acc = t0 * nup[0];                      \
+        ps[0] += t0 * du[0];                                  \
+        if (with1) {                                          \
+            const auvmpc_real_t t1 = ts * j[(r) * N + 1];     \
+            acc += t1 * nup[1];                               \
+            ps[1] += t1 * du[1];                              \
+        }                                                     \
+        acc += t2 * nup[2];                                   \
+        ps[2] += t2 * du[2];                                  \
+        phi[r] += acc;                                        \
+    } while (0)
+            AUVMPC_OUTER_J1_ROW(0, 1);
+            AUVMPC_OUTER_J1_ROW(1, 1);
+            AUVMPC_OUTER_J1_ROW(2, 0); /* J1's (2,1) is zero */
+#undef AUVMPC_OUTER_J1_ROW
+            {
+                const auvmpc_real_t t3 = ts * j[3 * N + 3];
+                const auvmpc_real_t t4 = ts * j[4 * N + 4];
+                phi[3] += t3 * nup[3];
+                mtail[3 * 2 * N + N + 3] += t3 * du[3];
+                phi[4] += t4 * nup[4];
+                mtail[4 * 2 * N + N + 4] += t4 * du[4];
             }
         }
         for (r = 0; r < (tail ? 0 : N); ++r) {
@@ -573,14 +586,17 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
          * from the measured yaw, so that yaw errors are wrapped. */
         {
             const auvmpc_real_t *row = in->eta_ref + i * N;
-            auvmpc_mpc_copy(yref, row, N);
+            yref[0] = row[0];
+            yref[1] = row[1];
+            yref[2] = row[2];
+            yref[3] = row[3];
             yref[4] = psi_prev + auvmpc_wrap_pi(row[4] - psi_prev);
             psi_prev = yref[4];
         }
         if (tail) {
             auvmpc_condense_tail_add_output_unit(&cd, mtail, phi, yref, q);
         } else {
-            auvmpc_condense_add_output(&cd, gamma, phi, yref, q);
+            auvmpc_condense_add_output_jblocks(&cd, gamma, phi, yref, q);
         }
         if (soft) {
             if (tail) {
@@ -618,10 +634,11 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     const auvmpc_real_t c14 = vh->m * u - vh->x_udot * u;
     const auvmpc_real_t c23 = -vh->m * u + vh->x_udot * u;
     auvmpc_real_t hm[N];
-    int r;
-    for (r = 0; r < N; ++r) {
-        hm[r] = ts * ctl->cache.minv[r];
-    }
+    hm[0] = ts * ctl->cache.minv[0];
+    hm[1] = ts * ctl->cache.minv[1];
+    hm[2] = ts * ctl->cache.minv[2];
+    hm[3] = ts * ctl->cache.minv[3];
+    hm[4] = ts * ctl->cache.minv[4];
     /* Every entry written once: no zero pass (this runs per prediction step). */
     bm[0] = ts * ctl->cache.minv[0];
     bm[1] = 0;
@@ -668,12 +685,20 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     a[3 * N + 2] = -(hm[3] * -c23);
     a[4 * N + 0] = -(hm[4] * -c04);
     a[4 * N + 1] = -(hm[4] * -c14);
-    for (r = 0; r < N; ++r) {
-        const auvmpc_real_t d = vh->d_lin[r] + vh->d_quad[r] * AUVMPC_FABSR(v[r]);
-        const auvmpc_real_t hk = hm[r] * d;
-        a[r * N + r] = -hk;
-        a[r * N + r] += 1;
-    }
+    /* The diagonal, DOF by DOF: 1 - Ts M^-1 D(v) */
+#define AUVMPC_EULER_DIAG(r)                                                          \
+    do {                                                                              \
+        const auvmpc_real_t d = vh->d_lin[r] + vh->d_quad[r] * AUVMPC_FABSR(v[r]);   \
+        const auvmpc_real_t hk = hm[r] * d;                                           \
+        a[(r) * N + (r)] = -hk;                                                       \
+        a[(r) * N + (r)] += 1;                                                        \
+    } while (0)
+    AUVMPC_EULER_DIAG(0);
+    AUVMPC_EULER_DIAG(1);
+    AUVMPC_EULER_DIAG(2);
+    AUVMPC_EULER_DIAG(3);
+    AUVMPC_EULER_DIAG(4);
+#undef AUVMPC_EULER_DIAG
 }
 
 /* The trapezoidal model's P = I + Ts/2 K factorised along its couplings
@@ -815,8 +840,11 @@ static void auvmpc_mpc_g_at_ref(const auvmpc_controller_t *ctl, const auvmpc_inp
 {
     if (ref_trig != NULL) {
         /* auvmpc_model_g: [0 0 0 w_gml sin(theta) 0] */
-        auvmpc_mpc_zero(g, N);
+        g[0] = 0;
+        g[1] = 0;
+        g[2] = 0;
         g[3] = ctl->vehicle.w_gml * ref_trig[4 * auvmpc_mpc_ref_index(np_outer, i)];
+        g[4] = 0;
     } else {
         auvmpc_model_g(&ctl->vehicle, auvmpc_mpc_ref_row(in, np_outer, i), g);
     }
