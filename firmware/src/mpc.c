@@ -715,6 +715,10 @@ typedef struct {
  * column 8 multiply-adds and 5 multiplies. */
 static void auvmpc_mpc_tustin_solve(const auvmpc_mpc_tustin_lu_t *lu, auvmpc_real_t *mat, int ld, int ncol)
 {
+    /* The factor in locals: mat's stores cannot then force reloads. */
+    const auvmpc_real_t l41 = lu->l41, l32 = lu->l32, l03 = lu->l03, l04 = lu->l04;
+    const auvmpc_real_t p30 = lu->p30, p40 = lu->p40, p14 = lu->p14, p23 = lu->p23;
+    const auvmpc_real_t i00 = lu->i00, i11 = lu->i11, i22 = lu->i22, i33 = lu->i33, i44 = lu->i44;
     auvmpc_real_t *m0 = mat;
     auvmpc_real_t *m1 = mat + ld;
     auvmpc_real_t *m2 = mat + 2 * ld;
@@ -724,14 +728,14 @@ static void auvmpc_mpc_tustin_solve(const auvmpc_mpc_tustin_lu_t *lu, auvmpc_rea
     for (col = 0; col < ncol; ++col) {
         const auvmpc_real_t w1 = m1[col];
         const auvmpc_real_t w2 = m2[col];
-        const auvmpc_real_t w4 = m4[col] - lu->l41 * w1;
-        const auvmpc_real_t w3 = m3[col] - lu->l32 * w2;
-        const auvmpc_real_t y0 = (m0[col] - lu->l03 * w3 - lu->l04 * w4) * lu->i00;
-        const auvmpc_real_t y3 = (w3 - lu->p30 * y0) * lu->i33;
-        const auvmpc_real_t y4 = (w4 - lu->p40 * y0) * lu->i44;
+        const auvmpc_real_t w4 = m4[col] - l41 * w1;
+        const auvmpc_real_t w3 = m3[col] - l32 * w2;
+        const auvmpc_real_t y0 = (m0[col] - l03 * w3 - l04 * w4) * i00;
+        const auvmpc_real_t y3 = (w3 - p30 * y0) * i33;
+        const auvmpc_real_t y4 = (w4 - p40 * y0) * i44;
         m0[col] = y0;
-        m1[col] = (w1 - lu->p14 * y4) * lu->i11;
-        m2[col] = (w2 - lu->p23 * y3) * lu->i22;
+        m1[col] = (w1 - p14 * y4) * i11;
+        m2[col] = (w2 - p23 * y3) * i22;
         m3[col] = y3;
         m4[col] = y4;
     }
