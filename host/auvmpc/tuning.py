@@ -2,7 +2,7 @@
 scenario overrides them. docs/results.md explains the choice.
 
 Ts, horizons and constraints are the paper's (the C library's defaults) in
-both presets; the weights, the prediction mode, the inner discretisation and the current forecast differ.
+both presets; the weights, the prediction mode and the current's forecast and estimate differ.
 
 * ``paper``: the paper's prediction (J frozen at the measurement in the outer
   loop, C and D frozen in the inner loop) and the paper's outer weights taken
@@ -15,9 +15,8 @@ both presets; the weights, the prediction mode, the inner discretisation and the
 * ``ltv``: the linear time-varying prediction with weights tuned on the full
   nonlinear plant: position weight 30, angle weight 10, increment weight 3 on
   linear and 1 on angular velocities (outer); 600 on the linear and 200 on the
-  angular velocity errors (inner); the trapezoidal inner model
-  (``inner_disc = 1``); and a forecast of the told current over the inner
-  horizon: ``current_persistence = "auto"`` is resolved by
+  angular velocity errors (inner); and a forecast of the told current over
+  the inner horizon: ``current_persistence = "auto"`` is resolved by
   ``sil.controller_config`` from the scenario's disturbance model (0 for the
   paper's draw per sample, exp(-Ts/T) for a Gauss-Markov current, 1 for a
   constant one, where the forecast changes nothing), decaying to the running
@@ -25,12 +24,16 @@ both presets; the weights, the prediction mode, the inner discretisation and the
   position to increment weight (q/r = 10). Inner: with the current held over
   the horizon, stiff inner weights made the 50 N per sample increment bound
   bind more under the random disturbance and 150 was best; with the forecast
-  600 is (paper-random, told, seeds 1-10: 0.0155 m with the old preset, 0.0111 m
+  600 is (paper-random, told, seeds 1-10: 0.0155 m with the old preset, 0.0123 m
   with this one). Not told, the inner loop estimates the current from its
   one-step prediction error with gain 0.03 per step (offset-free): under the
-  constant current the error drops from 0.047 to 0.0022 m; a larger gain
+  constant current the error drops from 0.046 to 0.0021 m; a larger gain
   follows the paper's random draws and gets worse (docs/mpc.md, "Current
-  estimate"). docs/results.md lists what was tried.
+  estimate"). The inner model stays explicit Euler (the C default): the
+  trapezoidal one (``inner_disc = 1``) rejects the random disturbance 11 %
+  better (0.0120 against 0.0135 m) but costs the Cortex-M4F about 26 000
+  instructions per step more, which takes the firmware's step over its
+  250 000-instruction budget. docs/results.md lists what was tried.
 """
 
 from __future__ import annotations
@@ -50,7 +53,6 @@ PRESETS: dict[str, dict[str, Any]] = {
     "ltv": {
         "outer": {"mode": "ltv", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [3.0, 3.0, 3.0, 1.0, 1.0]},
         "inner": {"mode": "ltv", "q": [600.0, 600.0, 600.0, 200.0, 200.0]},
-        "inner_disc": 1,
         "current_persistence": AUTO,
         "current_mean_window": 600,
         "current_estimate_gain": 0.03,

@@ -89,19 +89,22 @@ def test_parity_with_sil_thrusters(hil, scn) -> None:
 
 def test_parity_under_the_random_current_with_its_forecast(fw) -> None:
     """paper-random through the firmware: the preset's forecast of the told current
-    (persistence 0 for a draw per sample, running mean, trapezoidal inner model)
-    reaches the firmware as parameters and gives the host's commands."""
+    (persistence 0 for a draw per sample, running mean) reaches the firmware as
+    parameters and gives the host's commands."""
     rnd = scenarios.load("paper-random")
     r = run(rnd, HilConfig(firmware=fw, duration=DURATION))
     assert r.error is None, r.error
     params = r.config["parameters"]
-    assert params["MPC_CUR_RHO"] == 0.0 and params["MPC_CUR_WIN"] == 600.0 and params["MPC_I_DISC"] == 1.0
+    assert params["MPC_CUR_RHO"] == 0.0 and params["MPC_CUR_WIN"] == 600.0 and params["MPC_I_DISC"] == 0.0
     ref = run(rnd, HilConfig(target="sil", duration=DURATION))
     plain = host_sil.run(rnd, "dlmpc", precision="float", duration=DURATION, thrusters=0.1)
     p = parity(r, ref, plain.metrics["position_error"]["mean"])
     assert p["samples"] == 50
     assert p["within_one_step"], p
-    assert p["mean_error_rel_diff_sil_thrusters"] < 0.01
+    # the same commands, so the same error as the exact replay; plain SIL (not
+    # rounded as the firmware sees it) within a few per cent over 20-25 s
+    assert p["mean_error_rel_diff"] < 1e-3, p
+    assert p["mean_error_rel_diff_sil_thrusters"] < 0.05, p
 
 
 def test_sil_thruster_option_is_not_plain_sil(scn) -> None:
