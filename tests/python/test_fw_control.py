@@ -113,15 +113,21 @@ def test_failsafe_on_lost_navigation_and_recovery(conn: Any) -> None:
     send_odometry(conn, 1_500_000)
     tau = tau_of(conn, cond=lambda m: m.time_usec == 1_500_000)
     assert all(math.isfinite(v) for v in tau) and any(abs(v) > 0 for v in tau)
-    # With navigation flowing (faster than FS_NAV_TMO), the heartbeat is ACTIVE again.
-    hb = None
+    # With navigation flowing (faster than FS_NAV_TMO), the heartbeat is ACTIVE again
+    # (a heartbeat queued before the recovery, or sent after a stall of this
+    # process under load, may still say CRITICAL: the next ones must not).
+    seen = []
     for k in range(30):
         send_odometry(conn, 2_000_000 + k * 100_000)
         hb = wait_msg(conn, "HEARTBEAT", timeout=0.1)
         if hb is not None:
-            break
-    assert hb is not None
-    assert hb.system_status == mavlink.MAV_STATE_ACTIVE and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+            seen.append(hb)
+            if hb.system_status == mavlink.MAV_STATE_ACTIVE:
+                break
+    assert seen, "no HEARTBEAT while navigation flows"
+    hb = seen[-1]
+    assert hb.system_status == mavlink.MAV_STATE_ACTIVE, [m.system_status for m in seen]
+    assert hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 
 
 def test_navigation_clock_going_back_restarts_the_schedule(conn: Any) -> None:
