@@ -75,7 +75,9 @@ void auvmpc_condense_add_output_jblocks(auvmpc_condense_t *cd, const auvmpc_real
  * for i = 0..Nc-1 (two rows per DOF and step; a side whose bound has
  * magnitude >= AUVMPC_QP_INF is left out). Each right-hand side is relaxed to
  * what the increment bounds can reach from u_prev, so the rows never make the
- * QP infeasible when u_prev is already outside [u_min, u_max]. Rows are
+ * QP infeasible when u_prev is already outside [u_min, u_max]; a row the
+ * increment bounds imply (right-hand side >= i + 1: the bound is further
+ * than i + 1 increments) is left out, since it can never be active. Rows are
  * divided by scale (unit coefficients). O(Nc^2) per DOF.
  */
 void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real_t u_prev[AUVMPC_NDOF],

@@ -140,10 +140,13 @@ typedef struct {
  *         infinite bounds are absent bounds), AUVMPC_ERR_SETTING (max_iter < 0
  *         or a tolerance outside (0, 1)).
  *
- * Cost: setup 2n^3/3 flops (Cholesky and L^-T) + 2mn; per iteration at most
- * 2mn + 12n^2 flops (a simple bound's normal costs O(n), a row's O(n^2)); at
- * most max_iter iterations. Memory: *work and *info only, under 400 bytes of
- * stack. Deterministic: the same input gives the same bits.
+ * Cost: when the warm set is already optimal and names only bounds on
+ * trailing variables (or nothing), n^3/3 flops (the Cholesky factor, by
+ * blocks when H is block diagonal up to a permutation) + 2mn (docs/qp.md,
+ * section 10); otherwise setup 2n^3/3 flops (Cholesky and L^-T) + 2mn; per
+ * iteration at most 2mn + 12n^2 flops (a simple bound's normal costs O(n), a
+ * row's O(n^2)); at most max_iter iterations. Memory: *work and *info only,
+ * under 400 bytes of stack. Deterministic: the same input gives the same bits.
  */
 auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob,
                              const auvmpc_qp_settings_t *settings,
