@@ -255,6 +255,58 @@ void auvmpc_condense_add_output_jblocks(auvmpc_condense_t *cd, const auvmpc_real
     }
 }
 
+/* Right-hand side of amplitude row slot (i, d, side) relaxed to what the
+ * increments reach; *kept false when the row is absent or implied by the
+ * increment bounds (rhs >= i + 1): the test of
+ * auvmpc_condense_add_amplitude_rows, operation for operation. */
+static inline auvmpc_real_t auvmpc_condense_amplitude_rhs(int i, int d, int side, const auvmpc_real_t u_prev[AUVMPC_NDOF],
+                                                   const auvmpc_real_t u_min[AUVMPC_NDOF],
+                                                   const auvmpc_real_t u_max[AUVMPC_NDOF],
+                                                   const auvmpc_real_t scale[AUVMPC_NDOF], bool *kept)
+{
+    /* After i+1 increments of at most 1 (scaled) the input moved at most this far. */
+    const auvmpc_real_t reach = (auvmpc_real_t)(i + 1);
+    const auvmpc_real_t bound = side == 0 ? u_max[d] : u_min[d];
+    const auvmpc_real_t sign = side == 0 ? AUVMPC_R(1.0) : AUVMPC_R(-1.0);
+    auvmpc_real_t rhs;
+    if (auvmpc_condense_absent(bound)) {
+        *kept = false;
+        return 0;
+    }
+    /* sign * sum_j z_j,d <= sign * (bound - u_prev) / scale, relaxed to >= -reach */
+    rhs = sign * (bound - u_prev[d]) / scale[d];
+    if (rhs < -reach) {
+        rhs = -reach;
+    }
+    /* Implied by -1 <= z <= 1 (the sum is at most i + 1): never active at
+     * the optimum, left out. */
+    *kept = rhs < reach;
+    return rhs;
+}
+
+int auvmpc_condense_amplitude_slots(int nc, const auvmpc_real_t u_prev[AUVMPC_NDOF],
+                                    const auvmpc_real_t u_min[AUVMPC_NDOF], const auvmpc_real_t u_max[AUVMPC_NDOF],
+                                    const auvmpc_real_t scale[AUVMPC_NDOF],
+                                    int16_t slots[2 * AUVMPC_NDOF * AUVMPC_NC_MAX])
+{
+    int count = 0;
+    int i;
+    int d;
+    int side;
+    for (i = 0; i < nc && i < AUVMPC_NC_MAX; ++i) {
+        for (d = 0; d < N; ++d) {
+            for (side = 0; side < 2; ++side) {
+                bool kept;
+                (void)auvmpc_condense_amplitude_rhs(i, d, side, u_prev, u_min, u_max, scale, &kept);
+                if (kept) {
+                    slots[count++] = (int16_t)((i * N + d) * 2 + side);
+                }
+            }
+        }
+    }
+    return count;
+}
+
 void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real_t u_prev[AUVMPC_NDOF],
                                         const auvmpc_real_t u_min[AUVMPC_NDOF],
                                         const auvmpc_real_t u_max[AUVMPC_NDOF],

@@ -86,6 +86,18 @@ void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real
                                         const auvmpc_real_t scale[AUVMPC_NDOF]);
 
 /**
+ * Which amplitude rows auvmpc_condense_add_amplitude_rows writes, in its
+ * order: slots[k] = (i 5 + d) 2 + side (side 0 the upper bound) of its k-th
+ * row; returns their number. The same test as the rows themselves, so that
+ * a caller can keep a warm start's row indices stable across steps whose
+ * left-out rows differ. O(Nc).
+ */
+int auvmpc_condense_amplitude_slots(int nc, const auvmpc_real_t u_prev[AUVMPC_NDOF],
+                                    const auvmpc_real_t u_min[AUVMPC_NDOF], const auvmpc_real_t u_max[AUVMPC_NDOF],
+                                    const auvmpc_real_t scale[AUVMPC_NDOF],
+                                    int16_t slots[2 * AUVMPC_NDOF * AUVMPC_NC_MAX]);
+
+/**
  * Add the soft rows y_min - s w <= phi + Gamma z <= y_max + s w of one
  * prediction step, divided by w (w = (y_max - y_min) / 2 when both bounds are
  * finite, else 1) so that the one slack of the loop is dimensionless. Sides

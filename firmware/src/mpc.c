@@ -102,6 +102,21 @@ static bool auvmpc_mpc_has_slack(const auvmpc_loop_settings_t *ls)
     return false;
 }
 
+/* Number of soft rows the condensing writes (before the amplitude rows):
+ * the present sides of every DOF at every soft step. */
+static int auvmpc_mpc_soft_rows(const auvmpc_loop_settings_t *ls)
+{
+    int per = 0;
+    int d;
+    if (!auvmpc_mpc_has_slack(ls)) {
+        return 0;
+    }
+    for (d = 0; d < N; ++d) {
+        per += (auvmpc_condense_absent(ls->y_min[d]) ? 0 : 1) + (auvmpc_condense_absent(ls->y_max[d]) ? 0 : 1);
+    }
+    return per * ls->n_soft_steps;
+}
+
 /* Soft steps spread over 1..np: the first step (where a disturbance shows up
  * first), the last, and the others evenly in between. */
 static void auvmpc_mpc_soft_steps(int np, int n_soft, int steps[AUVMPC_SOFT_STEPS_MAX])
@@ -1082,11 +1097,37 @@ static void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_se
     auvmpc_real_t *sol = ctl->scratch.sol;
     const int n_in = ctl->settings.warm_start ? *n_warm : 0;
     const int nz = N * ls->nc;
+    /* The warm set keeps an amplitude row by its slot (step, DOF, side): the
+     * rows the increment bounds imply are left out, so the row indices of
+     * the others move from step to step. Stored: base + slot; in the QP:
+     * base + its position among the rows written. */
+    int16_t slots[2 * N * AUVMPC_NC_MAX];
+    int16_t warm_now[AUVMPC_QP_ACTIVE_MAX];
+    const int base = 2 * ctl->qp_prob.n + auvmpc_mpc_soft_rows(ls);
+    int n_amp = -1; /* the slots, found when a warm or active entry is an amplitude row */
+    int n_now = 0;
     auvmpc_err_t err;
     int d;
     int b;
 
-    err = auvmpc_qp_solve(&ctl->qp_prob, &ctl->settings.qp, n_in > 0 ? warm : NULL, n_in, &ctl->qp_work, sol,
+    for (b = 0; b < n_in && b < AUVMPC_QP_ACTIVE_MAX; ++b) {
+        const int k = warm[b];
+        if (k < base) {
+            warm_now[n_now++] = (int16_t)k;
+        } else {
+            int j;
+            if (n_amp < 0) {
+                n_amp = auvmpc_condense_amplitude_slots(ls->nc, u_prev, ls->u_min, ls->u_max, ls->du_max, slots);
+            }
+            for (j = 0; j < n_amp; ++j) {
+                if (slots[j] == k - base) {
+                    warm_now[n_now++] = (int16_t)(base + j);
+                    break;
+                }
+            }
+        }
+    }
+    err = auvmpc_qp_solve(&ctl->qp_prob, &ctl->settings.qp, n_now > 0 ? warm_now : NULL, n_now, &ctl->qp_work, sol,
                           &ctl->qp_info);
     auvmpc_mpc_first_step_range(ls, u_prev, lo, hi);
     info->status = err == AUVMPC_OK ? ctl->qp_info.status : AUVMPC_QP_NOT_SOLVED;
@@ -1123,7 +1164,11 @@ static void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_se
     }
     *n_warm = ctl->qp_info.n_active;
     for (b = 0; b < ctl->qp_info.n_active && b < AUVMPC_QP_ACTIVE_MAX; ++b) {
-        warm[b] = ctl->qp_info.active[b];
+        const int k = ctl->qp_info.active[b];
+        if (k >= base && n_amp < 0) {
+            n_amp = auvmpc_condense_amplitude_slots(ls->nc, u_prev, ls->u_min, ls->u_max, ls->du_max, slots);
+        }
+        warm[b] = (int16_t)(k >= base && k - base < n_amp ? base + slots[k - base] : k);
     }
 }
 
