@@ -662,7 +662,7 @@ static void auvmpc_mpc_solve5(auvmpc_real_t p[N * N], auvmpc_real_t *rhs, int nc
  * give them, so that K = M^-1 (C + D) has its 13 structural nonzeros only
  * (the zeros of A stay zeros). */
 static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N],
-                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N])
+                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N], bool zeros)
 {
     const auvmpc_vehicle_t *vh = &ctl->vehicle;
     const auvmpc_real_t ts = ctl->settings.ts;
@@ -679,44 +679,47 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     hm[2] = ts * ctl->cache.minv[2];
     hm[3] = ts * ctl->cache.minv[3];
     hm[4] = ts * ctl->cache.minv[4];
-    /* Every entry written once: no zero pass (this runs per prediction step). */
-    bm[0] = ts * ctl->cache.minv[0];
-    bm[1] = 0;
-    bm[2] = 0;
-    bm[3] = 0;
-    bm[4] = 0;
-    bm[5] = 0;
-    bm[6] = ts * ctl->cache.minv[1];
-    bm[7] = 0;
-    bm[8] = 0;
-    bm[9] = 0;
-    bm[10] = 0;
-    bm[11] = 0;
-    bm[12] = ts * ctl->cache.minv[2];
-    bm[13] = 0;
-    bm[14] = 0;
-    bm[15] = 0;
-    bm[16] = 0;
-    bm[17] = 0;
-    bm[18] = ts * ctl->cache.minv[3];
-    bm[19] = 0;
-    bm[20] = 0;
-    bm[21] = 0;
-    bm[22] = 0;
-    bm[23] = 0;
-    bm[24] = ts * ctl->cache.minv[4];
-    a[0 * N + 1] = 0;
-    a[0 * N + 2] = 0;
-    a[1 * N + 0] = 0;
-    a[1 * N + 2] = 0;
-    a[1 * N + 3] = 0;
-    a[2 * N + 0] = 0;
-    a[2 * N + 1] = 0;
-    a[2 * N + 4] = 0;
-    a[3 * N + 1] = 0;
-    a[3 * N + 4] = 0;
-    a[4 * N + 2] = 0;
-    a[4 * N + 3] = 0;
+    /* The constant entries (B's zeros and diagonal, A's zeros) only when
+     * the arrays are new: along a prediction they keep them. */
+    if (zeros) {
+        bm[0] = ts * ctl->cache.minv[0];
+        bm[1] = 0;
+        bm[2] = 0;
+        bm[3] = 0;
+        bm[4] = 0;
+        bm[5] = 0;
+        bm[6] = ts * ctl->cache.minv[1];
+        bm[7] = 0;
+        bm[8] = 0;
+        bm[9] = 0;
+        bm[10] = 0;
+        bm[11] = 0;
+        bm[12] = ts * ctl->cache.minv[2];
+        bm[13] = 0;
+        bm[14] = 0;
+        bm[15] = 0;
+        bm[16] = 0;
+        bm[17] = 0;
+        bm[18] = ts * ctl->cache.minv[3];
+        bm[19] = 0;
+        bm[20] = 0;
+        bm[21] = 0;
+        bm[22] = 0;
+        bm[23] = 0;
+        bm[24] = ts * ctl->cache.minv[4];
+        a[0 * N + 1] = 0;
+        a[0 * N + 2] = 0;
+        a[1 * N + 0] = 0;
+        a[1 * N + 2] = 0;
+        a[1 * N + 3] = 0;
+        a[2 * N + 0] = 0;
+        a[2 * N + 1] = 0;
+        a[2 * N + 4] = 0;
+        a[3 * N + 1] = 0;
+        a[3 * N + 4] = 0;
+        a[4 * N + 2] = 0;
+        a[4 * N + 3] = 0;
+    }
     a[0 * N + 3] = -(hm[0] * c03);
     a[0 * N + 4] = -(hm[0] * c04);
     a[1 * N + 4] = -(hm[1] * c14);
@@ -744,9 +747,10 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
 /* The inner model over one sample, linearised at the velocity v:
  * nu_r(k+1) = A nu_r(k) + B (tau(k) - g). Euler: A = I - Ts K, B = Ts M^-1;
  * Tustin: A = (I + Ts/2 K)^-1 (I - Ts/2 K), B = (I + Ts/2 K)^-1 Ts M^-1,
- * K = M^-1 (C(v) + D(v)). */
+ * K = M^-1 (C(v) + D(v)). first: a and bm are new (Euler writes their
+ * constant entries only then; along a prediction they keep them). */
 static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N], auvmpc_real_t a[N * N],
-                                   auvmpc_real_t bm[N * N])
+                                   auvmpc_real_t bm[N * N], bool first)
 {
     auvmpc_real_t c[N * N];
     auvmpc_real_t dmp[N * N];
@@ -756,7 +760,7 @@ static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_
     int r;
     int k;
     if (!tustin) {
-        auvmpc_mpc_inner_model_euler(ctl, v, a, bm);
+        auvmpc_mpc_inner_model_euler(ctl, v, a, bm, first);
         return;
     }
     auvmpc_model_c(&ctl->vehicle, v, c);
@@ -939,7 +943,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         q_last[d] = ls->q[d] + ls->q_terminal[d];
     }
     auvmpc_mpc_copy(phi, nu_r0, N);
-    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm); /* step 0, and every step in paper mode */
+    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm, true); /* step 0, and every step in paper mode */
     if (ctl->settings.use_restoring) {
         auvmpc_model_g(&ctl->vehicle, in->eta, g);
     } else {
@@ -952,7 +956,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         if (ltv && i > 0) {
             /* Linearise at the velocity planned for k+i, which is also the
              * target of output i (set at the end of the previous pass). */
-            auvmpc_mpc_inner_model(ctl, target, a, bm);
+            auvmpc_mpc_inner_model(ctl, target, a, bm, false);
             if (ctl->settings.use_restoring) {
                 auvmpc_mpc_g_at_ref(ctl, in, ref_trig, np_outer, i, g);
             }
