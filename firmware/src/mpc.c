@@ -983,9 +983,12 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
             }
             if (euler) {
                 /* B is diagonal: Psi's diagonal only */
-                for (d = 0; d < N; ++d) {
-                    mtail[d * 2 * N + N + d] += bm[d * N + d] * ls->du_max[d];
-                }
+                const auvmpc_real_t *du = ls->du_max;
+                mtail[0 * 2 * N + N + 0] += bm[0 * N + 0] * du[0];
+                mtail[1 * 2 * N + N + 1] += bm[1 * N + 1] * du[1];
+                mtail[2 * 2 * N + N + 2] += bm[2 * N + 2] * du[2];
+                mtail[3 * 2 * N + N + 3] += bm[3 * N + 3] * du[3];
+                mtail[4 * 2 * N + N + 4] += bm[4 * N + 4] * du[4];
             } else {
                 for (d = 0; d < N; ++d) {
                     const auvmpc_real_t *bd = bm + d * N;
