@@ -145,6 +145,9 @@ typedef struct {
     auvmpc_vehicle_t vehicle;
     auvmpc_real_t nu_prev[AUVMPC_NDOF];   /**< nu(k-1): last velocity command */
     auvmpc_real_t tau_prev[AUVMPC_NDOF];  /**< tau(k-1): last force command */
+    /** Warm-start active sets (the last optimal solve's): QP constraint indices (qp.h), except that an
+     *  amplitude row is kept as 2n + (soft rows) + its slot (step i, DOF d, side: (5 i + d) 2 + side), since
+     *  the rows the increment bounds imply are left out and the others' indices move (docs/mpc.md). */
     int16_t warm_outer[AUVMPC_QP_ACTIVE_MAX];
     int n_warm_outer;
     int16_t warm_inner[AUVMPC_QP_ACTIVE_MAX];
