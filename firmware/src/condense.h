@@ -75,13 +75,27 @@ void auvmpc_condense_add_output_jblocks(auvmpc_condense_t *cd, const auvmpc_real
  * for i = 0..Nc-1 (two rows per DOF and step; a side whose bound has
  * magnitude >= AUVMPC_QP_INF is left out). Each right-hand side is relaxed to
  * what the increment bounds can reach from u_prev, so the rows never make the
- * QP infeasible when u_prev is already outside [u_min, u_max]. Rows are
+ * QP infeasible when u_prev is already outside [u_min, u_max]; a row the
+ * increment bounds imply (right-hand side >= i + 1: the bound is further
+ * than i + 1 increments) is left out, since it can never be active. Rows are
  * divided by scale (unit coefficients). O(Nc^2) per DOF.
  */
 void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real_t u_prev[AUVMPC_NDOF],
                                         const auvmpc_real_t u_min[AUVMPC_NDOF],
                                         const auvmpc_real_t u_max[AUVMPC_NDOF],
                                         const auvmpc_real_t scale[AUVMPC_NDOF]);
+
+/**
+ * Which amplitude rows auvmpc_condense_add_amplitude_rows writes, in its
+ * order: slots[k] = (i 5 + d) 2 + side (side 0 the upper bound) of its k-th
+ * row; returns their number. The same test as the rows themselves, so that
+ * a caller can keep a warm start's row indices stable across steps whose
+ * left-out rows differ. O(Nc).
+ */
+int auvmpc_condense_amplitude_slots(int nc, const auvmpc_real_t u_prev[AUVMPC_NDOF],
+                                    const auvmpc_real_t u_min[AUVMPC_NDOF], const auvmpc_real_t u_max[AUVMPC_NDOF],
+                                    const auvmpc_real_t scale[AUVMPC_NDOF],
+                                    int16_t slots[2 * AUVMPC_NDOF * AUVMPC_NC_MAX]);
 
 /**
  * Add the soft rows y_min - s w <= phi + Gamma z <= y_max + s w of one

@@ -103,6 +103,21 @@ static bool auvmpc_mpc_has_slack(const auvmpc_loop_settings_t *ls)
     return false;
 }
 
+/* Number of soft rows the condensing writes (before the amplitude rows):
+ * the present sides of every DOF at every soft step. */
+static int auvmpc_mpc_soft_rows(const auvmpc_loop_settings_t *ls)
+{
+    int per = 0;
+    int d;
+    if (!auvmpc_mpc_has_slack(ls)) {
+        return 0;
+    }
+    for (d = 0; d < N; ++d) {
+        per += (auvmpc_condense_absent(ls->y_min[d]) ? 0 : 1) + (auvmpc_condense_absent(ls->y_max[d]) ? 0 : 1);
+    }
+    return per * ls->n_soft_steps;
+}
+
 /* Soft steps spread over 1..np: the first step (where a disturbance shows up
  * first), the last, and the others evenly in between. */
 static void auvmpc_mpc_soft_steps(int np, int n_soft, int steps[AUVMPC_SOFT_STEPS_MAX])
@@ -622,7 +637,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
  * give them, so that K = M^-1 (C + D) has its 13 structural nonzeros only
  * (the zeros of A stay zeros). */
 static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N],
-                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N])
+                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N], bool zeros)
 {
     const auvmpc_vehicle_t *vh = &ctl->vehicle;
     const auvmpc_real_t ts = ctl->settings.ts;
@@ -639,44 +654,47 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     hm[2] = ts * ctl->cache.minv[2];
     hm[3] = ts * ctl->cache.minv[3];
     hm[4] = ts * ctl->cache.minv[4];
-    /* Every entry written once: no zero pass (this runs per prediction step). */
-    bm[0] = ts * ctl->cache.minv[0];
-    bm[1] = 0;
-    bm[2] = 0;
-    bm[3] = 0;
-    bm[4] = 0;
-    bm[5] = 0;
-    bm[6] = ts * ctl->cache.minv[1];
-    bm[7] = 0;
-    bm[8] = 0;
-    bm[9] = 0;
-    bm[10] = 0;
-    bm[11] = 0;
-    bm[12] = ts * ctl->cache.minv[2];
-    bm[13] = 0;
-    bm[14] = 0;
-    bm[15] = 0;
-    bm[16] = 0;
-    bm[17] = 0;
-    bm[18] = ts * ctl->cache.minv[3];
-    bm[19] = 0;
-    bm[20] = 0;
-    bm[21] = 0;
-    bm[22] = 0;
-    bm[23] = 0;
-    bm[24] = ts * ctl->cache.minv[4];
-    a[0 * N + 1] = 0;
-    a[0 * N + 2] = 0;
-    a[1 * N + 0] = 0;
-    a[1 * N + 2] = 0;
-    a[1 * N + 3] = 0;
-    a[2 * N + 0] = 0;
-    a[2 * N + 1] = 0;
-    a[2 * N + 4] = 0;
-    a[3 * N + 1] = 0;
-    a[3 * N + 4] = 0;
-    a[4 * N + 2] = 0;
-    a[4 * N + 3] = 0;
+    /* The constant entries (B's zeros and diagonal, A's zeros) only when
+     * the arrays are new: along a prediction they keep them. */
+    if (zeros) {
+        bm[0] = ts * ctl->cache.minv[0];
+        bm[1] = 0;
+        bm[2] = 0;
+        bm[3] = 0;
+        bm[4] = 0;
+        bm[5] = 0;
+        bm[6] = ts * ctl->cache.minv[1];
+        bm[7] = 0;
+        bm[8] = 0;
+        bm[9] = 0;
+        bm[10] = 0;
+        bm[11] = 0;
+        bm[12] = ts * ctl->cache.minv[2];
+        bm[13] = 0;
+        bm[14] = 0;
+        bm[15] = 0;
+        bm[16] = 0;
+        bm[17] = 0;
+        bm[18] = ts * ctl->cache.minv[3];
+        bm[19] = 0;
+        bm[20] = 0;
+        bm[21] = 0;
+        bm[22] = 0;
+        bm[23] = 0;
+        bm[24] = ts * ctl->cache.minv[4];
+        a[0 * N + 1] = 0;
+        a[0 * N + 2] = 0;
+        a[1 * N + 0] = 0;
+        a[1 * N + 2] = 0;
+        a[1 * N + 3] = 0;
+        a[2 * N + 0] = 0;
+        a[2 * N + 1] = 0;
+        a[2 * N + 4] = 0;
+        a[3 * N + 1] = 0;
+        a[3 * N + 4] = 0;
+        a[4 * N + 2] = 0;
+        a[4 * N + 3] = 0;
+    }
     a[0 * N + 3] = -(hm[0] * c03);
     a[0 * N + 4] = -(hm[0] * c04);
     a[1 * N + 4] = -(hm[1] * c14);
@@ -751,12 +769,14 @@ static void auvmpc_mpc_tustin_solve(const auvmpc_mpc_tustin_lu_t *lu, auvmpc_rea
  * I + Ts/2 M^-1/2 D M^-1/2 >= I (C is skew-symmetric, D >= 0), so every pivot
  * of the elimination, in any order, is at least 1. */
 static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N], auvmpc_real_t a[N * N],
-                                   auvmpc_real_t bm[N * N], auvmpc_mpc_tustin_lu_t *lu)
+                                   auvmpc_real_t bm[N * N], auvmpc_mpc_tustin_lu_t *lu, bool first)
 {
     auvmpc_real_t p11, p22, p33, p44, p00;
     auvmpc_real_t p03, p04, p32, p41;
     int r;
-    auvmpc_mpc_inner_model_euler(ctl, v, a, bm);
+    /* Euler rewrites A's varying entries on every call and the rest (zeros,
+     * Ts M^-1) on the first; the halving below keeps the zeros. */
+    auvmpc_mpc_inner_model_euler(ctl, v, a, bm, first);
     if (ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN) {
         return;
     }
@@ -1000,7 +1020,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         q_last[d] = ls->q[d] + ls->q_terminal[d];
     }
     auvmpc_mpc_copy(phi, nu_r0, N);
-    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm, &lu); /* step 0, and every step in paper mode */
+    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm, &lu, true); /* step 0, and every step in paper mode */
     if (ctl->settings.use_restoring) {
         auvmpc_model_g(&ctl->vehicle, in->eta, g);
     } else {
@@ -1013,7 +1033,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         if (ltv && i > 0) {
             /* Linearise at the velocity planned for k+i, which is also the
              * target of output i (set at the end of the previous pass). */
-            auvmpc_mpc_inner_model(ctl, target, a, bm, &lu);
+            auvmpc_mpc_inner_model(ctl, target, a, bm, &lu, false);
             if (ctl->settings.use_restoring) {
                 auvmpc_mpc_g_at_ref(ctl, in, ref_trig, np_outer, i, g);
             }
@@ -1037,9 +1057,15 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
          * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
         if (tail) {
             auvmpc_mpc_left_mul_a_euler(a, mtail, 2 * N, 2 * N);
-            /* B's numerator Ts M^-1 is diagonal: Psi's diagonal only */
-            for (d = 0; d < N; ++d) {
-                mtail[d * 2 * N + N + d] += bm[d * N + d] * ls->du_max[d];
+            {
+                /* B's numerator Ts M^-1 (B itself with Euler) is diagonal:
+                 * Psi's diagonal only */
+                const auvmpc_real_t *du = ls->du_max;
+                mtail[0 * 2 * N + N + 0] += bm[0 * N + 0] * du[0];
+                mtail[1 * 2 * N + N + 1] += bm[1 * N + 1] * du[1];
+                mtail[2 * 2 * N + N + 2] += bm[2 * N + 2] * du[2];
+                mtail[3 * 2 * N + N + 3] += bm[3 * N + 3] * du[3];
+                mtail[4 * 2 * N + N + 4] += bm[4 * N + 4] * du[4];
             }
             if (!euler) {
                 auvmpc_mpc_tustin_solve(&lu, mtail, 2 * N, 2 * N);
@@ -1170,11 +1196,37 @@ static void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_se
     auvmpc_real_t *sol = ctl->scratch.sol;
     const int n_in = ctl->settings.warm_start ? *n_warm : 0;
     const int nz = N * ls->nc;
+    /* The warm set keeps an amplitude row by its slot (step, DOF, side): the
+     * rows the increment bounds imply are left out, so the row indices of
+     * the others move from step to step. Stored: base + slot; in the QP:
+     * base + its position among the rows written. */
+    int16_t slots[2 * N * AUVMPC_NC_MAX];
+    int16_t warm_now[AUVMPC_QP_ACTIVE_MAX];
+    const int base = 2 * ctl->qp_prob.n + auvmpc_mpc_soft_rows(ls);
+    int n_amp = -1; /* the slots, found when a warm or active entry is an amplitude row */
+    int n_now = 0;
     auvmpc_err_t err;
     int d;
     int b;
 
-    err = auvmpc_qp_solve(&ctl->qp_prob, &ctl->settings.qp, n_in > 0 ? warm : NULL, n_in, &ctl->qp_work, sol,
+    for (b = 0; b < n_in && b < AUVMPC_QP_ACTIVE_MAX; ++b) {
+        const int k = warm[b];
+        if (k < base) {
+            warm_now[n_now++] = (int16_t)k;
+        } else {
+            int j;
+            if (n_amp < 0) {
+                n_amp = auvmpc_condense_amplitude_slots(ls->nc, u_prev, ls->u_min, ls->u_max, ls->du_max, slots);
+            }
+            for (j = 0; j < n_amp; ++j) {
+                if (slots[j] == k - base) {
+                    warm_now[n_now++] = (int16_t)(base + j);
+                    break;
+                }
+            }
+        }
+    }
+    err = auvmpc_qp_solve(&ctl->qp_prob, &ctl->settings.qp, n_now > 0 ? warm_now : NULL, n_now, &ctl->qp_work, sol,
                           &ctl->qp_info);
     auvmpc_mpc_first_step_range(ls, u_prev, lo, hi);
     info->status = err == AUVMPC_OK ? ctl->qp_info.status : AUVMPC_QP_NOT_SOLVED;
@@ -1211,7 +1263,11 @@ static void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_se
     }
     *n_warm = ctl->qp_info.n_active;
     for (b = 0; b < ctl->qp_info.n_active && b < AUVMPC_QP_ACTIVE_MAX; ++b) {
-        warm[b] = ctl->qp_info.active[b];
+        const int k = ctl->qp_info.active[b];
+        if (k >= base && n_amp < 0) {
+            n_amp = auvmpc_condense_amplitude_slots(ls->nc, u_prev, ls->u_min, ls->u_max, ls->du_max, slots);
+        }
+        warm[b] = (int16_t)(k >= base && k - base < n_amp ? base + slots[k - base] : k);
     }
 }
 
@@ -1262,7 +1318,7 @@ static void auvmpc_mpc_one_step(const auvmpc_controller_t *ctl, const auvmpc_inp
     } else {
         auvmpc_mpc_zero(g, N);
     }
-    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm, &lu);
+    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm, &lu, true);
     for (d = 0; d < N; ++d) {
         auvmpc_real_t acc = 0;
         for (k = 0; k < N; ++k) {

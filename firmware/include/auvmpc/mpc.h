@@ -177,6 +177,9 @@ typedef struct {
     auvmpc_real_t current_est[3];         /**< current estimate (or the last told current), NED, m/s */
     bool est_have;                        /**< est holds a one-step prediction */
     auvmpc_mpc_pred_t est;                /**< the last step's one-step prediction, for the current estimate */
+    /** Warm-start active sets (the last optimal solve's): QP constraint indices (qp.h), except that an
+     *  amplitude row is kept as 2n + (soft rows) + its slot (step i, DOF d, side: (5 i + d) 2 + side), since
+     *  the rows the increment bounds imply are left out and the others' indices move (docs/mpc.md). */
     int16_t warm_outer[AUVMPC_QP_ACTIVE_MAX];
     int n_warm_outer;
     int16_t warm_inner[AUVMPC_QP_ACTIVE_MAX];
