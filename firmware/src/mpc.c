@@ -972,7 +972,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
                                    const auvmpc_real_t *cur, const auvmpc_real_t current_mean[3],
                                    bool allow_forecast, const auvmpc_real_t *ref_trig,
-                                   auvmpc_qp_problem_t *prob,
+                                   auvmpc_real_t *gamma, auvmpc_real_t *mtail, auvmpc_qp_problem_t *prob,
                                    auvmpc_real_t *cost_const)
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
@@ -986,8 +986,6 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     auvmpc_real_t decay = 1; /* rho^j */
     const int nz = N * ls->nc;
     const bool euler = ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN;
-    auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
-    auvmpc_real_t mtail[2 * N * N];
     auvmpc_real_t phi[N];
     auvmpc_real_t tmp[N];
     auvmpc_real_t nu_c[N];
@@ -1174,8 +1172,10 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
         int n_mean;
         const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
         auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
+        auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
+        auvmpc_real_t mtail[2 * N * N];
         auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, in->current_known || estimated ? est : NULL, mean,
-                               !estimated, NULL, prob, &cost_const);
+                               !estimated, NULL, gamma, mtail, prob, &cost_const);
     }
     return AUVMPC_OK;
 }
@@ -1351,7 +1351,8 @@ static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t 
     const bool estimated = auvmpc_mpc_current_estimate_next(ctl, in, est);
     auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
     auvmpc_mpc_build_inner(ctl, in, res->nu_cmd, ctl->scratch.nu_plan, in->current_known || estimated ? est : NULL,
-                           mean, !estimated, rt, &ctl->qp_prob, &cost_const);
+                           mean, !estimated, rt, ctl->scratch.inner_gamma, ctl->scratch.inner_mtail, &ctl->qp_prob,
+                           &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
                           &ctl->n_warm_inner, res->tau, NULL, &res->inner);
     auvmpc_mpc_copy(ctl->current_mean, mean, 3);

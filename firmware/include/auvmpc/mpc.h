@@ -151,11 +151,14 @@ typedef struct {
     int soft_steps_inner[AUVMPC_SOFT_STEPS_MAX];
 } auvmpc_mpc_cache_t;
 
-/** Per-step scratch. (The condensing's current row block of Su, 5 x 5 Nc,
- *  updated in place, the tail basis M = [Phi Psi], 5 x 10, and the free
- *  response live on the stack of the build functions: about
- *  (25 AUVMPC_NC_MAX + 110) reals; docs/mpc.md, "Condensing".) */
+/** Per-step scratch. (The outer condensing's current row block of Su,
+ *  5 x 5 Nc, updated in place, its tail basis M = [Phi Psi], 5 x 10, and the
+ *  free responses live on the stack of the build functions; the inner loop's
+ *  row block and basis live here, because the inner build is the deepest
+ *  frame of the step; docs/mpc.md, "Condensing".) */
 typedef struct {
+    auvmpc_real_t inner_gamma[AUVMPC_NDOF * AUVMPC_NDOF * AUVMPC_NC_MAX]; /**< inner row block of Su */
+    auvmpc_real_t inner_mtail[2 * AUVMPC_NDOF * AUVMPC_NDOF];             /**< inner tail basis [Phi Psi] */
     auvmpc_real_t nu_plan[AUVMPC_NDOF * AUVMPC_NC_MAX];             /**< outer loop's planned velocities u(k)..u(k+Nc-1) */
     auvmpc_real_t sol[AUVMPC_QP_NV_MAX];                            /**< QP solution */
     /** [sin theta, cos theta, sin psi, cos psi] of each reference row, computed once per step for
