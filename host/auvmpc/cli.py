@@ -261,6 +261,20 @@ def _progress(i: int, n: int, what: str, enabled: bool) -> None:
     sys.stderr.flush()
 
 
+
+def _mark(t: dict) -> str:
+    """[ok] / [MISSED] for a target; [no] for a comparison that is not one."""
+    if t["met"]:
+        return "ok"
+    return "MISSED" if t.get("target", True) else "no (comparison only)"
+
+
+def _word(t: dict) -> str:
+    if t["met"]:
+        return "met"
+    return "**missed**" if t.get("target", True) else "not met (a comparison, not a target)"
+
+
 def cmd_table(args) -> int:
     from . import sil
 
@@ -287,7 +301,7 @@ def cmd_table(args) -> int:
     targets = check_targets(results)
     print("\nTargets:")
     for t in targets:
-        print(f"  [{'ok' if t['met'] else 'MISSED'}] {t['what']}: {t['detail']}")
+        print(f"  [{_mark(t)}] {t['what']}: {t['detail']}")
     n_paper9 = sum(1 for s in PAPER_SCENARIOS for spec, _ in results[s] if spec["paper"] is not None)
     runs_wall = sum(r.timing["wall_s"] for s in PAPER_SCENARIOS for _, r in results[s])
     print(
@@ -372,7 +386,7 @@ def format_markdown(results, targets) -> str:
             )
         lines.append("")
     lines += ["### Targets", ""]
-    lines += [f"- {'met' if t['met'] else '**missed**'}: {t['what']} ({t['detail']})" for t in targets]
+    lines += [f"- {_word(t)}: {t['what']} ({t['detail']})" for t in targets]
     return "\n".join(lines) + "\n"
 
 
@@ -424,6 +438,9 @@ def check_targets(results) -> list[dict[str, Any]]:
                 {
                     "what": f"{s}: {mine} beats both baselines on mean error",
                     "met": all(ours < v for v in base.values()),
+                    # the issue's target is the designed MPC as configured (ltv,
+                    # told); the other rows are compared for information
+                    "target": mine == "designed MPC, ltv mode",
                     "detail": f"ours {ours:.4f} m, " + ", ".join(f"{k} {v:.4f} m" for k, v in base.items()),
                 }
             )

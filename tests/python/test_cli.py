@@ -139,3 +139,13 @@ def test_table_prints_paper_values(capsys):
         assert f"Table {n}" in out
     assert "0.2201" in out and "0.3019" in out  # the paper's numbers beside ours
     assert "Targets:" in out
+
+
+def test_table_marks_comparisons_apart_from_targets():
+    from auvmpc import cli
+
+    assert cli._mark({"met": False}) == "MISSED"  # a target (the default)
+    assert cli._mark({"met": False, "target": False}) == "no (comparison only)"
+    assert cli._mark({"met": True, "target": False}) == "ok"
+    assert cli._word({"met": False, "target": True}) == "**missed**"
+    assert cli._word({"met": False, "target": False}).startswith("not met")
