@@ -1294,7 +1294,8 @@ static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t 
  * prediction of surge, sway and heave under the tau just chosen, nu_r(k+1) =
  * A_0 nu_r(k) + B_0 (tau(k) - g(eta(k))), and 1 - A_0,ii, with A_0, B_0 the
  * model at the measured nu_r(k) (the build's first step; recomputed here so
- * that the build's frame, the deepest of the step, carries none of it). */
+ * that the inner build's frame, on the step's deepest paths, carries none of
+ * it). */
 static void auvmpc_mpc_one_step(const auvmpc_controller_t *ctl, const auvmpc_input_t *in, const auvmpc_real_t *cur,
                                 const auvmpc_real_t tau[N], auvmpc_mpc_pred_t *pred)
 {
