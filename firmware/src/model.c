@@ -3,6 +3,7 @@
  * derived in docs/model.md. Pure functions, no state.
  */
 #include "auvmpc/model.h"
+#include "model_couplings.h"
 
 #include "realmath.h"
 
@@ -166,14 +167,14 @@ void auvmpc_model_m(const auvmpc_vehicle_t *v, auvmpc_real_t m_out[AUVMPC_NDOF *
 void auvmpc_model_c(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDOF],
                     auvmpc_real_t c_out[AUVMPC_NDOF * AUVMPC_NDOF])
 {
-    const auvmpc_real_t u = nu[0];
-    const auvmpc_real_t vv = nu[1];
-    const auvmpc_real_t w = nu[2];
     /* Eq. (6) (rigid body) plus eq. (7) (added mass); both skew-symmetric. */
-    const auvmpc_real_t c03 = v->m * w - v->z_wdot * w;
-    const auvmpc_real_t c04 = -v->m * vv + v->y_vdot * vv;
-    const auvmpc_real_t c14 = v->m * u - v->x_udot * u;
-    const auvmpc_real_t c23 = -v->m * u + v->x_udot * u;
+    auvmpc_real_t cp[4];
+    auvmpc_real_t c03, c04, c14, c23;
+    auvmpc_model_c_couplings(v, nu, cp);
+    c03 = cp[0];
+    c04 = cp[1];
+    c14 = cp[2];
+    c23 = cp[3];
     auvmpc_model_zero(c_out);
     c_out[0 * N + 3] = c03;
     c_out[0 * N + 4] = c04;

@@ -4,6 +4,7 @@
  * QP problem and workspace, safe outputs.
  */
 #include "auvmpc/mpc.h"
+#include "model_couplings.h"
 
 #include "condense.h"
 #include "realmath.h"
@@ -641,14 +642,14 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
 {
     const auvmpc_vehicle_t *vh = &ctl->vehicle;
     const auvmpc_real_t ts = ctl->settings.ts;
-    const auvmpc_real_t u = v[0];
-    const auvmpc_real_t vv = v[1];
-    const auvmpc_real_t w = v[2];
-    const auvmpc_real_t c03 = vh->m * w - vh->z_wdot * w;
-    const auvmpc_real_t c04 = -vh->m * vv + vh->y_vdot * vv;
-    const auvmpc_real_t c14 = vh->m * u - vh->x_udot * u;
-    const auvmpc_real_t c23 = -vh->m * u + vh->x_udot * u;
+    auvmpc_real_t cp[4];
+    auvmpc_real_t c03, c04, c14, c23;
     auvmpc_real_t hm[N];
+    auvmpc_model_c_couplings(vh, v, cp);
+    c03 = cp[0];
+    c04 = cp[1];
+    c14 = cp[2];
+    c23 = cp[3];
     hm[0] = ts * ctl->cache.minv[0];
     hm[1] = ts * ctl->cache.minv[1];
     hm[2] = ts * ctl->cache.minv[2];
