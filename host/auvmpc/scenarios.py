@@ -19,7 +19,9 @@ import numpy as np
 
 from .disturbances import DisturbanceSpec, GaussMarkov
 from .plant import NDOF, VehicleParams
-from .trajectories import Spiral, Station, Trajectory, Waypoints
+from .navigation import NavigationSpec
+from .trajectories import PATH_DEFAULTS, PITCH_MAX, POINTS_MAX, Spiral, Trajectory
+from .trajectories import Path as PathRef
 
 BUILTIN_DIR = Path(__file__).with_name("scenarios")
 
@@ -68,9 +70,23 @@ _SCHEMA: dict[str, Any] = {
         "speed": "posnumber",
         "blend": "nonneg",
         "start_time": "nonneg",
+        "accel": "posnumber",
+        "jerk": "posnumber",
+        "yaw_rate": "posnumber",
+        "pitch_rate": "posnumber",
+        "leash": "nonneg",
         "position": ("vec", 3),
         "theta": "number",
         "psi": "number",
+    },
+    "navigation": {
+        "position_sigma": ("vec", 2),
+        "depth_sigma": "nonneg",
+        "attitude_sigma": ("vec", 2),
+        "velocity_sigma": ("vec", 3),
+        "rate_sigma": ("vec", 2),
+        "rate_hz": "posnumber",
+        "latency": "nonneg",
     },
     "disturbance": {
         "current_ned": ("vec", 3),
@@ -82,11 +98,14 @@ _SCHEMA: dict[str, Any] = {
     "controller": {"vehicle": _VEHICLE, "dlmpc": "table", "mpc": "table", "tsmc": "table"},
 }
 
+_PATH_LIMITS = {"accel", "jerk", "yaw_rate", "pitch_rate", "blend", "leash"}
 _TRAJ_KEYS = {
     "spiral": {"radius", "omega", "z_rate", "center"},
-    "waypoints": {"points", "speed", "blend", "start_time"},
-    "station": {"position", "theta", "psi"},
+    "waypoints": {"points", "speed", "start_time"} | _PATH_LIMITS,
+    "station": {"position", "theta", "psi", "speed", "start_time"} | _PATH_LIMITS,
 }
+#: Cruise speed of the way to a station, m/s.
+STATION_SPEED = 0.5
 
 
 def _fail(src: str, key: str, value: Any, expected: str) -> ScenarioError:
@@ -193,6 +212,7 @@ class Scenario:
     trajectory: Trajectory
     trajectory_table: dict[str, Any]
     disturbance: DisturbanceSpec
+    navigation: NavigationSpec | None = None
     controller_vehicle: dict[str, Any] = field(default_factory=dict)
     controller_settings: dict[str, dict[str, Any]] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict)
@@ -261,6 +281,13 @@ def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: st
         told=bool(dist_t.get("told", True)),
     )
     duration = float(data["duration"])
+    nav = None
+    if "navigation" in data:
+        try:
+            nav = NavigationSpec.from_table(data["navigation"], dt)
+        except ValueError as exc:
+            key, value, expected = exc.args
+            raise _fail(src, f"navigation.{key}", value, expected) from None
     metric_start = float(data.get("metric_start", 20.0))
     if metric_start >= duration:
         raise _fail(src, "metric_start", metric_start, f"less than duration ({duration})")
@@ -279,6 +306,7 @@ def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: st
         trajectory=trajectory,
         trajectory_table=traj_t,
         disturbance=dist,
+        navigation=nav,
         controller_vehicle=dict(ctl.get("vehicle", {})),
         controller_settings={k: dict(ctl.get(k, {})) for k in ("dlmpc", "mpc", "tsmc")},
         raw=dict(data),
@@ -305,18 +333,21 @@ def _trajectory(src: str, t: dict[str, Any]) -> Trajectory:
             z_rate=float(t.get("z_rate", -0.05)),
             center=tuple(t.get("center", [0.0, 0.0, 0.0])),
         )
+    lim = {k: float(t.get(k, PATH_DEFAULTS[k])) for k in _PATH_LIMITS}
+    start_time = float(t.get("start_time", 0.0))
     if kind == "station":
-        return Station(
-            position_ned=tuple(t.get("position", [0.0, 0.0, 0.0])),
-            theta=float(t.get("theta", 0.0)),
-            psi=float(t.get("psi", 0.0)),
-        )
+        theta = float(t.get("theta", 0.0))
+        if abs(theta) > PITCH_MAX:
+            raise _fail(src, "trajectory.theta", t["theta"], f"a pitch within +-{PITCH_MAX} rad")
+        return PathRef(points=[list(t.get("position", [0.0, 0.0, 0.0]))], speed=float(t.get("speed", STATION_SPEED)),
+                    final_theta=theta, final_psi=float(t.get("psi", 0.0)), start_time=start_time,
+                    name="station", **lim)
     for req in ("points", "speed"):
         if req not in t:
             raise ScenarioError(f"{src}: key 'trajectory.{req}' is missing (needed by type 'waypoints')")
+    if len(t["points"]) > POINTS_MAX:
+        raise _fail(src, "trajectory.points", f"<{len(t['points'])} points>", f"at most {POINTS_MAX} points")
     try:
-        return Waypoints(
-            t["points"], float(t["speed"]), float(t.get("blend", 2.0)), float(t.get("start_time", 0.0))
-        )
+        return PathRef(points=t["points"], speed=float(t["speed"]), start_time=start_time, name="waypoints", **lim)
     except ValueError as exc:
-        raise _fail(src, "trajectory.points", t["points"], str(exc).split(": ", 1)[-1]) from None
+        raise _fail(src, "trajectory.points", t["points"], str(exc)) from None

@@ -1,7 +1,7 @@
 """In-process software-in-the-loop: the plant, a disturbance and a controller.
 
-The controller samples the plant every ``ts`` (perfect measurement of eta and
-nu); its tau is held over the sample while the plant integrates with RK4 at
+The controller samples the plant every ``ts`` (eta and nu as they are, or as
+the scenario's ``[navigation]`` source gives them: auvmpc.navigation); its tau is held over the sample while the plant integrates with RK4 at
 ``dt``. With the thruster option (``thrusters=T``) the firmware's chain sits
 between controller and plant, as in a HIL run: tau -> allocation, inverse
 curve, quantization to RawCommand counts (auvmpc.thrusters, the C library in
@@ -129,6 +129,12 @@ def run(
     current = scn.disturbance.realize(n_steps + 1, scn.dt, seed)
     plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
     traj = scn.trajectory
+    nav = scn.navigation.realize(n_steps, seed) if scn.navigation is not None else None
+    # The reference starts from the vehicle's pose as the controller is told it (noise-free: the
+    # pose at the start command, as the firmware's MISSION_START takes it).
+    eta_start = scn.eta0 if measure is None else measure(scn.eta0.copy(), scn.nu0.copy(), None)[0]
+    traj.start(np.asarray(eta_start, dtype=float))
+    n_ref = int(getattr(ctl, "np", 1))
     thr = None
     if thrusters is not None:
         from .thrusters import NTHR, Thrusters
@@ -166,9 +172,13 @@ def run(
         step0 = k * sub
         t = step0 * scn.dt
         eta, nu = plant.eta.copy(), plant.nu.copy()
+        if nav is not None:
+            nav.record(step0, eta, nu)
+            eta, nu = nav.seen(step0)
         cur = current.at_step(step0) if told else None
         if measure is not None:
             eta, nu, cur = measure(eta, nu, cur)
+        traj.update(t, eta, ts, n_ref)
         c0 = time.perf_counter()
         out = ctl.step(t, eta, nu, traj, cur)
         solve[k] = time.perf_counter() - c0
@@ -202,6 +212,8 @@ def run(
                 log["cmd"][i] = cmd
             log["tau"][i] = tau_plant
             plant.step(tau_plant, current.at_step(i))
+            if nav is not None and j + 1 < sub:
+                nav.record(i + 1, plant.eta, plant.nu)
     i = n_steps
     log["t"][i], log["eta"][i], log["nu"][i] = i * scn.dt, plant.eta, plant.nu
     log["eta_d"][i], log["tau"][i] = traj.eta(i * scn.dt), tau_plant
@@ -225,6 +237,10 @@ def run(
         "metric_start": scn.metric_start,
         "settings": _effective_settings(ctl, cfg),
     }
+    if nav is not None:
+        from .navigation import describe
+
+        config["navigation"] = describe(scn.navigation, scn.dt)
     if thr is not None:
         config["thrusters"] = {"time_constant": thr.time_constant, "quantization_step_N": thr.quantization_step()}
     return RunResult(

@@ -1,17 +1,50 @@
-"""Reference trajectories: position p_d(t) in NED with theta_d, psi_d from the path tangent.
+"""Reference trajectories, computed by the firmware's C module (firmware/src/reference.c).
 
-Each trajectory gives ``eta_d(t) = [x y z theta psi]`` and its first two time
-derivatives. theta_d = atan2(-z_dot, |(x_dot, y_dot)|) (nose up when rising,
-z is down), psi_d = atan2(y_dot, x_dot), wrapped to (-pi, pi]. Where the path
-stands still (station hold, end of a waypoint path) the attitude is held.
+There is no Python reference generator: SIL, HIL, PIL and uploaded missions
+fly the same C code (through cffi here), so a reference cannot drift between
+them. This module only holds the C state and calls it.
+
+* :class:`Spiral` -- the paper's spiral, a function of time. ``scheme``
+  chooses how the MPC's horizon is filled: ``"sampled"`` (the host SIL's:
+  every row sampled in double; the paper tables were made with it) or
+  ``"rotated"`` (the firmware's, in the firmware's precision and clock:
+  what a HIL/PIL run flies).
+* :class:`Path` -- waypoints or a station: from the vehicle's pose when the
+  run starts through the points with a jerk-limited speed profile, corner
+  arcs flown within the yaw-rate, pitch-rate and acceleration limits, and a
+  leash (auvmpc_ref_path_t). It has a state: :meth:`Reference.update` runs
+  once per control step (the leash looks at the vehicle there).
+
+Interface used by the simulators and the controllers: ``start(eta0)`` once,
+``update(t, eta, ts, n)`` at each control step before the controller,
+``horizon(t, ts, n, psi_now)`` (the rows the controller gets), ``eta(t)``
+(the logged reference, yaw wrapped) and ``eta_rates(t)`` (the TSMC's
+eta_d, its rate and acceleration).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+
+NDOF = 5
+
+#: Defaults of a path's limits (scenario keys of docs/scenarios.md).
+PATH_DEFAULTS = {
+    "accel": 0.1,
+    "jerk": 0.1,
+    "yaw_rate": 0.04,
+    "pitch_rate": 0.04,
+    "blend": 5.0,
+    "leash": 5.0,
+}
+#: Largest number of points of a path (AUVMPC_REF_POINTS_MAX - 1).
+POINTS_MAX = 64
+#: Pitch limit of path references, rad (AUVMPC_REF_PITCH_MAX).
+PITCH_MAX = 0.5
 
 
 def wrap_pi(a):
@@ -21,194 +54,237 @@ def wrap_pi(a):
     return float(w) if np.ndim(w) == 0 else w
 
 
-def _attitude(pd, pdd, hold):
-    """theta, psi and their rates from position derivatives (hold=(theta, psi) when at rest)."""
-    xd, yd, zd = pd
-    xdd, ydd, zdd = pdd
-    h2 = xd * xd + yd * yd
-    h = math.sqrt(h2)
-    if h < 1e-9 and abs(zd) < 1e-9:
-        return hold[0], hold[1], 0.0, 0.0
-    if h < 1e-9:
-        theta = math.atan2(-zd, 0.0)
-        return theta, hold[1], 0.0, 0.0
-    psi = math.atan2(yd, xd)
-    psi_dot = (xd * ydd - yd * xdd) / h2
-    h_dot = (xd * xdd + yd * ydd) / h
-    theta = math.atan2(-zd, h)
-    theta_dot = (h * (-zdd) + zd * h_dot) / (h2 + zd * zd)
-    return theta, psi, theta_dot, psi_dot
+def _lib(precision: str):
+    from .native import load
+
+    return load(precision)
 
 
 class Trajectory:
-    """Base class: subclasses give position and its first two derivatives."""
+    """Base of the references: the interface the simulators and controllers use."""
 
     name = "trajectory"
-    hold_attitude = (0.0, 0.0)
 
-    def position(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover
+    def start(self, eta0) -> None:
+        """The run starts with the vehicle at pose eta0 (paths are planned from it)."""
+
+    def update(self, t: float, eta, ts: float, n: int) -> None:
+        """One control step at time t with the vehicle's (measured) pose eta."""
+
+    def horizon(self, t: float, ts: float, n: int, psi_now: float) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError
 
-    def hold_at(self, t: float) -> tuple[float, float]:
-        """Attitude (theta, psi) to hold where the path stands still."""
-        return self.hold_attitude
+    def eta(self, t: float) -> np.ndarray:  # pragma: no cover
+        raise NotImplementedError
 
-    def eta(self, t: float) -> np.ndarray:
-        """eta_d(t), yaw wrapped."""
-        p, pd, pdd = self.position(t)
-        th, ps, _, _ = _attitude(pd, pdd, self.hold_at(t))
-        return np.array([p[0], p[1], p[2], th, wrap_pi(ps)])
-
-    def eta_rates(self, t: float, h: float = 1e-3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """eta_d, eta_d_dot, eta_d_ddot (angle accelerations by central differences)."""
-        p, pd, pdd = self.position(t)
-        th, ps, thd, psd = _attitude(pd, pdd, self.hold_at(t))
-        eta = np.array([p[0], p[1], p[2], th, wrap_pi(ps)])
-        eta_dot = np.array([pd[0], pd[1], pd[2], thd, psd])
-        _, pdp, pddp = self.position(t + h)
-        _, pdm, pddm = self.position(max(t - h, 0.0))
-        _, _, thp, psp = _attitude(pdp, pddp, self.hold_at(t + h))
-        _, _, thm, psm = _attitude(pdm, pddm, self.hold_at(max(t - h, 0.0)))
-        span = h + min(h, t)
-        eta_ddot = np.array([pdd[0], pdd[1], pdd[2], (thp - thm) / span, (psp - psm) / span])
-        return eta, eta_dot, eta_ddot
-
-    def horizon(self, t: float, ts: float, n: int, psi_now: float) -> np.ndarray:
-        """eta_d(t + i ts) for i = 1..n, yaw unwrapped along the horizon and placed
-        within pi of the measured yaw ``psi_now`` (so that no row jumps by 2 pi)."""
-        rows = np.array([self.eta(t + i * ts) for i in range(1, n + 1)])
-        psi = np.unwrap(rows[:, 4])
-        psi += 2.0 * math.pi * round((psi_now - psi[0]) / (2.0 * math.pi))
-        rows[:, 4] = psi
-        return rows
+    def eta_rates(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover
+        raise NotImplementedError
 
 
 @dataclass
 class Spiral(Trajectory):
-    """The paper's spiral, eq. (63): x = c_x + R sin(w t), y = c_y + R cos(w t), z = c_z + z_rate t."""
+    """The paper's spiral, eq. (63): x = c_x + R sin(w t), y = c_y + R cos(w t), z = c_z + z_rate t.
+
+    scheme "sampled": the host SIL's horizon (double); "rotated": the
+    firmware's (auvmpc_ref_spiral_horizon) in ``precision``, from the
+    firmware's float clock (microseconds since the start times 1e-6).
+    """
 
     radius: float = 10.0
     omega: float = 0.03
     z_rate: float = -0.05
     center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    scheme: str = "sampled"
+    precision: str = "double"
     name = "spiral"
 
-    def position(self, t):
-        R, w = self.radius, self.omega
-        s, c = math.sin(w * t), math.cos(w * t)
-        cx, cy, cz = self.center
-        p = np.array([cx + R * s, cy + R * c, cz + self.z_rate * t])
-        pd = np.array([R * w * c, -R * w * s, self.z_rate])
-        pdd = np.array([-R * w * w * s, -R * w * w * c, 0.0])
-        return p, pd, pdd
+    def __post_init__(self) -> None:
+        if self.scheme not in ("sampled", "rotated"):
+            raise ValueError(f"spiral scheme: expected sampled or rotated, got {self.scheme!r}")
+        self._c: dict[str, Any] = {}
+
+    def __getstate__(self):
+        d = dict(self.__dict__)
+        d["_c"] = {}  # C objects are re-made on demand
+        return d
+
+    def _spiral(self, precision: str):
+        s = self._c.get(precision)
+        if s is None:
+            ffi, lib = _lib(precision)
+            s = ffi.new("auvmpc_ref_spiral_t *")
+            s.radius, s.omega, s.vz = self.radius, self.omega, self.z_rate
+            s.cx, s.cy, s.z0 = self.center
+            self._c[precision] = s
+        return s
+
+    def _sample(self, t: float):
+        ffi, lib = _lib("double")
+        eta = ffi.new("auvmpc_real_t[5]")
+        dot = ffi.new("auvmpc_real_t[5]")
+        acc = ffi.new("auvmpc_real_t[3]")
+        lib.auvmpc_ref_spiral_sample_sampled(self._spiral("double"), t, eta, dot, acc)
+        return np.array(list(eta)), np.array(list(dot)), np.array(list(acc))
+
+    def eta(self, t: float) -> np.ndarray:
+        """eta_d(t), yaw wrapped (the host's sampling, double)."""
+        return self._sample(t)[0]
+
+    def eta_rates(self, t: float, h: float = 1e-3):
+        """eta_d, eta_d_dot, eta_d_ddot (angle accelerations by central differences)."""
+        eta, dot, acc = self._sample(t)
+        dp = self._sample(t + h)[1]
+        dm = self._sample(max(t - h, 0.0))[1]
+        span = h + min(h, t)
+        ddot = np.array([acc[0], acc[1], acc[2], (dp[3] - dm[3]) / span, (dp[4] - dm[4]) / span])
+        return eta, dot, ddot
+
+    def horizon(self, t: float, ts: float, n: int, psi_now: float) -> np.ndarray:
+        """eta_d at t + ts, ..., t + n ts, yaw continuous and within pi of psi_now."""
+        if self.scheme == "sampled":
+            ffi, lib = _lib("double")
+            rows = ffi.new("auvmpc_real_t[]", n * NDOF)
+            lib.auvmpc_ref_spiral_horizon_sampled(self._spiral("double"), t, ts, n, psi_now, rows)
+            return np.frombuffer(ffi.buffer(rows), dtype=np.float64).reshape(n, NDOF).copy()
+        ffi, lib = _lib(self.precision)
+        real = np.float32 if self.precision == "float" else np.float64
+        t_us = round(t * 1e6)
+        tf = float(real(t_us) * real(1e-6)) if t_us > 0 else 0.0
+        rows = ffi.new("auvmpc_real_t[]", n * NDOF)
+        lib.auvmpc_ref_spiral_horizon(self._spiral(self.precision), tf, ts, n, psi_now, ffi.NULL, rows)
+        return np.frombuffer(ffi.buffer(rows), dtype=real).reshape(n, NDOF).astype(float)
 
 
 @dataclass
-class Station(Trajectory):
-    """Hold a position and attitude."""
+class Path(Trajectory):
+    """Waypoints (or a station: one point and a final attitude) flown from the start pose.
 
-    position_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    theta: float = 0.0
-    psi: float = 0.0
-    name = "station"
-
-    def __post_init__(self) -> None:
-        self.hold_attitude = (self.theta, self.psi)
-
-    def position(self, t):
-        z = np.zeros(3)
-        return np.asarray(self.position_ned, dtype=float), z, z.copy()
-
-
-class Waypoints(Trajectory):
-    """A waypoint path flown at a cruise speed, time-parameterized by arc length.
-
-    The polyline's corners are replaced by quadratic Bezier blends that start
-    ``blend`` metres before the corner (at most half of either leg), so the
-    heading turns smoothly. Before ``start_time`` and after the last point the
-    reference stands still.
+    points: [north, east, down] rows (at most POINTS_MAX); limits: speed,
+    accel, jerk, yaw_rate, pitch_rate, blend, leash (auvmpc_ref_limits_t);
+    final_theta, final_psi: the attitude to end with (final_psi None: the
+    last leg's heading); start_time: the reference waits at the start pose
+    until then; precision: of the C module (the firmware's, for HIL).
     """
 
-    name = "waypoints"
+    points: list = field(default_factory=list)
+    speed: float = 0.5
+    accel: float = PATH_DEFAULTS["accel"]
+    jerk: float = PATH_DEFAULTS["jerk"]
+    yaw_rate: float = PATH_DEFAULTS["yaw_rate"]
+    pitch_rate: float = PATH_DEFAULTS["pitch_rate"]
+    blend: float = PATH_DEFAULTS["blend"]
+    leash: float = PATH_DEFAULTS["leash"]
+    final_theta: float = 0.0
+    final_psi: float | None = None
+    start_time: float = 0.0
+    precision: str = "double"
+    name: str = "waypoints"
 
-    def __init__(self, points, speed: float, blend: float = 2.0, start_time: float = 0.0):
-        pts = np.asarray(points, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2:
-            raise ValueError("waypoints: expected at least two [north, east, down] points")
-        if not speed > 0:
-            raise ValueError("waypoints: speed must be > 0")
-        legs = np.diff(pts, axis=0)
-        if np.any(np.linalg.norm(legs, axis=1) < 1e-6):
-            raise ValueError("waypoints: two consecutive points coincide")
-        self.speed = float(speed)
-        self.start_time = float(start_time)
-        # pieces: ("line", p0, p1) or ("bezier", p0, c, p2) with arc-length tables
-        self.pieces: list[tuple] = []
-        start = pts[0]
-        for i in range(1, len(pts) - 1):
-            a, b, c = pts[i - 1], pts[i], pts[i + 1]
-            d = min(blend, 0.5 * np.linalg.norm(b - a), 0.5 * np.linalg.norm(c - b))
-            u_in = (b - a) / np.linalg.norm(b - a)
-            u_out = (c - b) / np.linalg.norm(c - b)
-            p_in, p_out = b - d * u_in, b + d * u_out
-            self._add_line(start, p_in)
-            self._add_bezier(p_in, b, p_out)
-            start = p_out
-        self._add_line(start, pts[-1])
-        self.lengths = np.array([pc[-1] for pc in self.pieces])
-        self.cum = np.concatenate([[0.0], np.cumsum(self.lengths)])
-        self.total = float(self.cum[-1])
-        first = self.pieces[0]
-        d0 = first[2] - first[1]
-        h0 = math.hypot(d0[0], d0[1])
-        self.hold_attitude = (math.atan2(-d0[2], h0), math.atan2(d0[1], d0[0]) if h0 > 0 else 0.0)
-        self.points = pts
-        _, pd, pdd = self._eval(len(self.pieces) - 1, self.pieces[-1][-1] - 1e-9)
-        th, ps, _, _ = _attitude(pd, pdd, self.hold_attitude)
-        self.hold_end = (th, ps)
+    def __post_init__(self) -> None:
+        self.points = [list(map(float, p)) for p in self.points]
+        if len(self.points) > POINTS_MAX:
+            raise ValueError(f"at most {POINTS_MAX} points, got {len(self.points)}")
+        self._path = None
+        self._real = np.float32 if self.precision == "float" else np.float64
+        self._t_k = 0.0
+        self._tau = (0.0, 0.0)
+        self._rows: np.ndarray | None = None
+        self._now: np.ndarray | None = None
+        self.start(np.zeros(NDOF))
 
-    def hold_at(self, t: float) -> tuple[float, float]:
-        return self.hold_end if self.speed * (t - self.start_time) >= self.total else self.hold_attitude
+    def __getstate__(self):
+        d = dict(self.__dict__)
+        for k in ("_path", "_rows", "_now"):
+            d[k] = None
+        d["_real"] = None
+        return d
 
-    def _add_line(self, p0, p1):
-        length = float(np.linalg.norm(p1 - p0))
-        if length > 1e-9:
-            self.pieces.append(("line", p0.copy(), p1.copy(), length))
+    def __setstate__(self, d):
+        self.__dict__.update(d)
+        self._real = np.float32 if self.precision == "float" else np.float64
+        self.start(np.zeros(NDOF))
 
-    def _add_bezier(self, p0, c, p2):
-        us = np.linspace(0.0, 1.0, 129)
-        pts = ((1 - us) ** 2)[:, None] * p0 + (2 * (1 - us) * us)[:, None] * c + (us**2)[:, None] * p2
-        seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        s_tab = np.concatenate([[0.0], np.cumsum(seg)])
-        if s_tab[-1] > 1e-9:
-            self.pieces.append(("bezier", p0.copy(), c.copy(), p2.copy(), us, s_tab, float(s_tab[-1])))
+    def limits(self) -> dict[str, float]:
+        return {k: float(getattr(self, k)) for k in ("speed", "accel", "jerk", "yaw_rate", "pitch_rate",
+                                                      "blend", "leash")}
 
-    def position(self, t):
-        s = self.speed * (t - self.start_time)
-        zero = np.zeros(3)
-        if s <= 0.0:
-            return self.points[0].copy(), zero, zero.copy()
-        if s >= self.total:
-            last = self.pieces[-1]
-            end = last[2] if last[0] == "line" else last[3]
-            return end.copy(), zero, zero.copy()
-        i = int(np.searchsorted(self.cum, s, side="right") - 1)
-        i = min(max(i, 0), len(self.pieces) - 1)
-        return self._eval(i, s - self.cum[i])
+    def start(self, eta0) -> None:
+        from .native import AuvmpcError, _check
 
-    def _eval(self, i, s_local):
-        pc = self.pieces[i]
-        v = self.speed
-        if pc[0] == "line":
-            _, p0, p1, length = pc
-            tangent = (p1 - p0) / length
-            return p0 + s_local * tangent, v * tangent, np.zeros(3)
-        _, p0, c, p2, us, s_tab, _ = pc
-        u = float(np.interp(s_local, s_tab, us))
-        pos = (1 - u) ** 2 * p0 + 2 * (1 - u) * u * c + u * u * p2
-        b1 = 2 * (1 - u) * (c - p0) + 2 * u * (p2 - c)
-        b2 = 2 * (p2 - 2 * c + p0)
-        speed_u = float(np.linalg.norm(b1))
-        tangent = b1 / speed_u
-        curv = (b2 - (b2 @ tangent) * tangent) / (speed_u * speed_u)
-        return pos, v * tangent, v * v * curv
+        ffi, lib = _lib(self.precision)
+        lim = ffi.new("auvmpc_ref_limits_t *", self.limits())
+        path = ffi.new("auvmpc_ref_path_t *")
+        start = ffi.new("auvmpc_real_t[5]", [float(x) for x in eta0])
+        pts = ffi.new("auvmpc_real_t[]", [x for p in self.points for x in p] or [0.0])
+        psi = math.nan if self.final_psi is None else float(self.final_psi)
+        err = lib.auvmpc_ref_path_init(path, lim, start, pts, len(self.points), self.final_theta, psi)
+        try:
+            _check(lib, ffi, err, "path")
+        except AuvmpcError as exc:
+            raise ValueError(str(exc)) from None
+        self._path = path
+        self._t_k = 0.0
+        self._tau = (0.0, 0.0)
+        self._rows = None
+        self._now = None
+
+    @property
+    def cdata(self):
+        """The auvmpc_ref_path_t (state: tau, rate, lag, held)."""
+        return self._path
+
+    @property
+    def duration(self) -> float:
+        """Path time from the start to the end of the last turn, s."""
+        return float(self._path.t_end)
+
+    def update(self, t: float, eta, ts: float, n: int) -> None:
+        ffi, lib = _lib(self.precision)
+        dt = ts if t >= self.start_time - 1e-9 else 0.0
+        e = ffi.new("auvmpc_real_t[5]", [float(x) for x in eta])
+        now = ffi.new("auvmpc_real_t[5]")
+        rows = ffi.new("auvmpc_real_t[]", max(n, 1) * NDOF)
+        tau0 = float(self._path.tau)
+        lib.auvmpc_ref_path_update(self._path, dt, e, n, now, rows)
+        self._t_k = float(t)
+        self._ts = float(ts)
+        self._tau = (tau0, float(self._path.tau))
+        self._now = np.array(list(now))
+        self._rows = np.frombuffer(ffi.buffer(rows), dtype=self._real)[: n * NDOF].reshape(n, NDOF).astype(float)
+
+    def horizon(self, t: float, ts: float, n: int, psi_now: float) -> np.ndarray:
+        if self._rows is None or len(self._rows) != n:
+            raise RuntimeError("Path.horizon: call update(t, eta, ts, n) at the control step first")
+        return self._rows.copy()
+
+    def _tau_at(self, t: float) -> float:
+        tau0, tau1 = self._tau
+        if self._rows is None or self._ts <= 0:
+            return tau0
+        a = min(max((t - self._t_k) / self._ts, 0.0), 1.0)
+        return tau0 + a * (tau1 - tau0)
+
+    def eval(self, tau: float):
+        """Pose, its d/dtau and the position's d^2/dtau^2 at path time tau."""
+        ffi, lib = _lib(self.precision)
+        eta = ffi.new("auvmpc_real_t[5]")
+        dot = ffi.new("auvmpc_real_t[5]")
+        acc = ffi.new("auvmpc_real_t[3]")
+        lib.auvmpc_ref_path_eval(self._path, tau, eta, dot, acc)
+        return np.array(list(eta)), np.array(list(dot)), np.array(list(acc))
+
+    def eta(self, t: float) -> np.ndarray:
+        eta = self.eval(self._tau_at(t))[0]
+        eta[4] = wrap_pi(eta[4])
+        return eta
+
+    def eta_rates(self, t: float, h: float = 1e-3):
+        tau = self._tau_at(t)
+        rate = float(self._path.rate)
+        eta, dot, acc = self.eval(tau)
+        eta[4] = wrap_pi(eta[4])
+        dp = self.eval(tau + h)[1]
+        dm = self.eval(max(tau - h, 0.0))[1]
+        span = h + min(h, tau)
+        ddot = np.concatenate([acc, (dp[3:] - dm[3:]) / span]) * rate * rate
+        return eta, dot * rate, ddot

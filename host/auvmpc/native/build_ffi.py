@@ -23,6 +23,9 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", "..")
 INCLUDE = os.path.join(ROOT, "firmware", "include")
 FAKEINC = os.path.join(ROOT, "tools", "fakeinc")
 UMBRELLA = os.path.join(INCLUDE, "auvmpc", "auvmpc.h")
+# Bound beside the umbrella: the reference trajectories (not part of the controller's API).
+EXTRA_HEADERS = ["auvmpc/reference.h"]
+SOURCE_INCLUDES = "".join(f'#include "{h}"\n' for h in ["auvmpc/auvmpc.h", *EXTRA_HEADERS])
 OUT_DIR = os.path.dirname(os.path.abspath(__file__))
 TMP_ROOT = os.path.join(ROOT, "build", "cffi")
 
@@ -31,8 +34,8 @@ PRECISIONS = {"double": [], "float": ["-DAUVMPC_SINGLE_PRECISION"]}
 
 def cdef_from_headers(defines: list[str]) -> str:
     """Preprocess the umbrella header into declarations cffi can parse."""
-    cmd = ["gcc", "-E", "-P", "-nostdinc", "-I", FAKEINC, "-I", INCLUDE, *defines, UMBRELLA]
-    text = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    cmd = ["gcc", "-E", "-P", "-nostdinc", "-I", FAKEINC, "-I", INCLUDE, *defines, "-x", "c", "-"]
+    text = subprocess.run(cmd, check=True, capture_output=True, text=True, input=SOURCE_INCLUDES).stdout
     return text
 
 
@@ -44,7 +47,7 @@ def build(precision: str) -> str:
     module = f"_auvmpc_{precision}"
     ffi.set_source(
         f"auvmpc.native.{module}",
-        '#include "auvmpc/auvmpc.h"\n',
+        SOURCE_INCLUDES,
         sources=sources,
         include_dirs=[INCLUDE, os.path.join(ROOT, "firmware", "src")],
         define_macros=[(d[2:], None) for d in defines],
