@@ -17,11 +17,20 @@ is given: the parameters as float32 (settings and spiral), and eta, nu and the
 current as the firmware decodes them from ODOMETRY and AUVMPC_WATER_CURRENT
 (:func:`navigation_seen`).
 
-Before the loop: the scenario's controller settings, spiral and current
-policy go into the firmware as parameters; one ODOMETRY at t = 1 us makes
-the navigation valid, arm and MISSION_START start the spiral there, and the
+Before the loop: the scenario's controller settings, reference and current
+policy go into the firmware as parameters (a spiral) or as parameters and a
+mission (waypoints, a station: uploaded with the MAVLink mission protocol);
+one ODOMETRY at t = 1 us makes the navigation valid, arm and MISSION_START
+start the reference there (a path from the pose of that ODOMETRY), and the
 loop's first ODOMETRY (t = 0) restarts the firmware's schedule on the
-simulation clock (docs/hil.md explains why the 1 us).
+simulation clock (docs/hil.md explains why the 1 us). The firmware and the
+host compute the reference with the same C module (auvmpc/reference.h); the
+host's copy (in the firmware's precision, fed what the firmware is fed) is
+the logged reference and target ``sil``'s.
+
+With a ``[navigation]`` table, ODOMETRY carries what the navigation source
+gives at that step (auvmpc.navigation: noisy, at its rate, late), still with
+time_usec = the simulation time of the step (the lockstep clock).
 """
 
 from __future__ import annotations
@@ -41,7 +50,10 @@ from auvmpc import sil as host_sil
 from auvmpc.plant import NDOF, Plant
 from auvmpc.scenarios import Scenario, ScenarioError
 from auvmpc.thrusters import NTHR, Thrusters
+from auvmpc.trajectories import Path as PathRef
 from auvmpc.trajectories import Spiral
+
+from auvmpc.navigation import describe as _nav_describe
 
 from .errors import HilError
 
@@ -149,19 +161,54 @@ def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[
         raise ScenarioError(f"{scn.source}: [controller.vehicle] model overrides have no firmware parameter; "
                             "the firmware's controller uses the default vehicle")
     traj = scn.trajectory
-    if not isinstance(traj, Spiral):
-        raise ScenarioError(f"{scn.source}: trajectory type '{traj.name}' cannot be loaded into the firmware "
-                            "(HIL supports the spiral)")
-    p["TRAJ_SOURCE"] = 0
-    p["SPI_RADIUS"] = traj.radius
-    p["SPI_OMEGA"] = traj.omega
-    p["SPI_VZ"] = traj.z_rate
-    p["SPI_CX"], p["SPI_CY"], p["SPI_Z0"] = traj.center
+    if isinstance(traj, Spiral):
+        p["TRAJ_SOURCE"] = 0
+        p["SPI_RADIUS"] = traj.radius
+        p["SPI_OMEGA"] = traj.omega
+        p["SPI_VZ"] = traj.z_rate
+        p["SPI_CX"], p["SPI_CY"], p["SPI_Z0"] = traj.center
+    else:
+        firmware_mission(scn)  # refuses what a mission cannot carry
+        p["TRAJ_SOURCE"] = 1
+        for name, key in _MIS_PARAMS.items():
+            p[name] = getattr(traj, key)
     p["MPC_USE_CUR"] = 1.0 if told else 0.0
     # Lockstep runs as fast as the host goes; a stall of the host (GC, a busy
     # machine) must not trip the firmware's navigation failsafe.
     p["FS_NAV_TMO"] = 10.0
     return {k: float(v) for k, v in p.items()}
+
+
+#: The mission path's parameters and the limits they carry (auvmpc_ref_limits_t).
+_MIS_PARAMS = {"MIS_SPEED": "speed", "MIS_ACCEL": "accel", "MIS_JERK": "jerk", "MIS_YAWRATE": "yaw_rate",
+               "MIS_PITCHRATE": "pitch_rate", "MIS_BLEND": "blend", "MIS_LEASH": "leash"}
+_MISSION_MAX = 64
+
+
+def firmware_mission(scn: Scenario) -> list[tuple[int, int, float, float]]:
+    """The mission items (x, y as MISSION_ITEM_INT's 1e-4 m, z, yaw param4) that make the firmware fly
+    the scenario's waypoints or station; a reference a mission cannot carry is a ScenarioError."""
+    traj = scn.trajectory
+    if not isinstance(traj, PathRef):
+        raise ScenarioError(f"{scn.source}: trajectory type '{traj.name}' cannot be loaded into the firmware")
+    if traj.start_time > 0:
+        raise ScenarioError(f"{scn.source}: key 'trajectory.start_time' = {traj.start_time!r}: expected 0 for a "
+                            "HIL/PIL run (the firmware starts the mission at once)")
+    if traj.final_theta != 0.0:
+        raise ScenarioError(f"{scn.source}: key 'trajectory.theta' = {traj.final_theta!r}: expected 0 for a "
+                            "HIL/PIL run (a mission ends level)")
+    if len(traj.points) > _MISSION_MAX:
+        raise ScenarioError(f"{scn.source}: key 'trajectory.points': {len(traj.points)} points, expected at most "
+                            f"{_MISSION_MAX} for the firmware's mission")
+    items = []
+    for k, (x, y, z) in enumerate(traj.points):
+        if not (abs(x) <= 1e5 and abs(y) <= 1e5 and abs(z) <= 1e4):
+            raise ScenarioError(f"{scn.source}: key 'trajectory.points' = {[x, y, z]!r}: expected north and east "
+                                "within 100 km and depth within 10 km (a mission item)")
+        last = k == len(traj.points) - 1
+        yaw = traj.final_psi if last and traj.final_psi is not None else math.nan
+        items.append((round(x * 1e4), round(y * 1e4), _f32(z), _f32(yaw)))
+    return items
 
 
 def _f32(x: float) -> float:
@@ -178,20 +225,32 @@ def _round_f32(x):
     return x
 
 
-def reference_scenario(scn: Scenario, settings: dict[str, Any], precision: str) -> Scenario:
-    """The scenario as the firmware holds it: the loops' settings and the spiral as float32 parameters,
-    the spiral sampled in the firmware's arithmetic (FirmwareSpiral)."""
+def reference_trajectory(scn: Scenario, precision: str):
+    """The scenario's reference as the firmware holds and computes it: the spiral's parameters as float32
+    and its horizon the firmware's way; a path from the mission items as the firmware decodes them
+    (float32 x = x_int * 1e-4, z, yaw) and the MIS_* parameters (float32), in the firmware's precision."""
     traj = scn.trajectory
-    if not isinstance(traj, Spiral):
-        raise ScenarioError(f"{scn.source}: trajectory type '{traj.name}' cannot be loaded into the firmware")
-    spiral = FirmwareSpiral(Spiral(radius=_f32(traj.radius), omega=_f32(traj.omega), z_rate=_f32(traj.z_rate),
-                                   center=tuple(_f32(c) for c in traj.center)), precision)
+    if isinstance(traj, Spiral):
+        return Spiral(radius=_f32(traj.radius), omega=_f32(traj.omega), z_rate=_f32(traj.z_rate),
+                      center=tuple(_f32(c) for c in traj.center), scheme="rotated", precision=precision)
+    f = np.float32
+    items = firmware_mission(scn)
+    points = [[float(f(xi) * f(1e-4)), float(f(yi) * f(1e-4)), z] for xi, yi, z, _ in items]
+    yaw = items[-1][3]
+    lim = {key: _f32(getattr(traj, key)) for key in _MIS_PARAMS.values()}
+    return PathRef(points=points, final_theta=0.0, final_psi=None if math.isnan(yaw) else yaw,
+                   precision=precision, name=traj.name, **lim)
+
+
+def reference_scenario(scn: Scenario, settings: dict[str, Any], precision: str) -> Scenario:
+    """The scenario as the firmware holds it: the loops' settings as float32 parameters and the reference
+    of reference_trajectory."""
     table = {"outer": _round_f32(settings["outer"]), "inner": _round_f32(settings["inner"])}
     if _f32(settings["ts"]) != settings["ts"]:
         table["ts"] = _f32(settings["ts"])
     cs = dict(scn.controller_settings)
     cs["dlmpc"] = table
-    return dataclasses.replace(scn, trajectory=spiral, controller_settings=cs)
+    return dataclasses.replace(scn, trajectory=reference_trajectory(scn, precision), controller_settings=cs)
 
 
 _libm = ctypes.CDLL(ctypes.util.find_library("m") or "libm.so.6")
@@ -206,72 +265,6 @@ def _libm_fn(name: str, nargs: int, single: bool):
 
 _asinf = _libm_fn("asinf", 1, True)
 _atan2f = _libm_fn("atan2f", 2, True)
-
-
-class FirmwareSpiral(Spiral):
-    """The spiral as the firmware samples it (trajectory.c, app_build_reference), operation by operation.
-
-    In float the firmware computes the reference in single precision with
-    libm's sinf/cosf/atan2f from the float32 clock (time_usec - t0) * 1e-6,
-    the spiral's horizon by rotating (sin, cos) row to row
-    (auvmpc_traj_spiral_horizon);
-    the host's Spiral computes in double. The difference (an ulp of 10 m) is
-    small, but the MPC turns it into tau differences of tens of quantization
-    steps, so the reference of a float HIL run (target sil) samples the spiral
-    the firmware's way. In double the firmware's arithmetic is the host's.
-    """
-
-    def __init__(self, base: Spiral, precision: str):
-        super().__init__(radius=base.radius, omega=base.omega, z_rate=base.z_rate, center=base.center)
-        self.single = precision == "float"
-        self.real = np.float32 if self.single else np.float64
-        sfx = "f" if self.single else ""
-        self._sin = _libm_fn("sin" + sfx, 1, self.single)
-        self._cos = _libm_fn("cos" + sfx, 1, self.single)
-        self._atan2 = _libm_fn("atan2" + sfx, 2, self.single)
-        from auvmpc.native import load
-
-        self._wrap = load(precision)[1].auvmpc_wrap_pi
-
-    def _sample(self, t) -> list:
-        r = self.real
-        R, w, vz = r(self.radius), r(self.omega), r(self.z_rate)
-        cx, cy, z0 = (r(c) for c in self.center)
-        ph = w * t
-        sin_ph, cos_ph = r(self._sin(float(ph))), r(self._cos(float(ph)))
-        dx = R * w * cos_ph
-        dy = -R * w * sin_ph
-        h = np.sqrt(dx * dx + dy * dy)
-        theta = r(self._atan2(float(-vz), float(h))) if (h > 0 or vz != 0) else r(0)
-        psi = r(self._atan2(float(dy), float(dx))) if h > 0 else r(0)
-        return [cx + R * sin_ph, cy + R * cos_ph, z0 + vz * t, theta, psi]
-
-    def horizon(self, t: float, ts: float, n: int, psi_now: float) -> np.ndarray:
-        r = self.real
-        t_us = round(t * 1e6)
-        tf = r(t_us) * r(1e-6) if t_us > 0 else r(0)
-        tsr = r(ts)
-        prev = r(psi_now) + r(self._wrap(float(self._sample(tf)[4] - r(psi_now))))
-        rows = np.empty((n, NDOF))
-        # auvmpc_traj_spiral_horizon: row 0 sampled, then (sin, cos) rotated by w ts
-        R, w, vz = r(self.radius), r(self.omega), r(self.z_rate)
-        cx, cy, z0 = (r(c) for c in self.center)
-        t1 = tf + tsr
-        step = w * tsr
-        cd, sd = r(self._cos(float(step))), r(self._sin(float(step)))
-        ph = w * t1
-        sn, cs = r(self._sin(float(ph))), r(self._cos(float(ph)))
-        row = self._sample(t1)
-        for k in range(n):
-            if k > 0:
-                sn, cs = sn * cd + cs * sd, cs * cd - sn * sd
-                row = [cx + R * sn, cy + R * cs, z0 + vz * (tf + tsr * r(k + 1)), row[3],
-                       r(0) if R * w == 0 else raw_psi - step]
-            raw_psi = row[4]
-            row[4] = prev + r(self._wrap(float(row[4] - prev)))
-            prev = row[4]
-            rows[k] = [float(v) for v in row]
-        return rows
 
 
 def navigation_seen(eta, nu, current):
@@ -429,7 +422,14 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
     current = scn.disturbance.realize(n_steps + 1, scn.dt, scn.seed)
     plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
     thr = Thrusters(cfg.precision, cfg.thruster_time_constant)
-    traj = scn.trajectory
+    # The reference the firmware flies, computed by the host as well (the same C module, fed what the
+    # firmware is fed): the logged eta_d, and the check of POSITION_TARGET_LOCAL_NED.
+    traj = reference_trajectory(scn, cfg.precision)
+    traj.start(navigation_seen(scn.eta0, scn.nu0, None)[0])
+    n_ref = int(settings["outer"]["np"])
+    # logged: a spiral's own samples (double), as before; a path's flown reference
+    log_traj = scn.trajectory if isinstance(scn.trajectory, Spiral) else traj
+    nav = scn.navigation.realize(n_steps, scn.seed) if scn.navigation is not None else None
 
     log = {
         "t": np.zeros(n_steps + 1),
@@ -465,6 +465,12 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
             t = i * scn.dt
             t_us = round(t * 1e6)
             eta, nu = plant.eta.copy(), plant.nu.copy()
+            eta_tx, nu_tx = eta, nu
+            if nav is not None:
+                nav.record(i, eta, nu)
+                eta_tx, nu_tx = nav.seen(i)
+            if i % sub == 0:
+                traj.update(t, navigation_seen(eta_tx, nu_tx, None)[0], ts, n_ref)
             if i % every != 0:
                 esc.poll(t)
             else:
@@ -472,7 +478,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
                     # what the controller uses at its step; fresh on the firmware's wall clock
                     link.water_current(t_us, current.at_step(i))
                 r0 = time.perf_counter()
-                link.odometry(t_us, eta, nu)
+                link.odometry(t_us, eta_tx, nu_tx)
                 # The ESCs report while the firmware computes (the MPC step on
                 # control steps): their state is that of the end of the last step.
                 esc.poll(t)
@@ -485,13 +491,13 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
                 log["tau_samples"][k] = thr.tau_of(thr.thrust_of(cmd))
             tau = thr.step(cmd, scn.dt)
             log["t"][i], log["eta"][i], log["nu"][i] = t, eta, nu
-            log["eta_d"][i], log["tau"][i], log["cmd"][i] = traj.eta(t), tau, cmd
+            log["eta_d"][i], log["tau"][i], log["cmd"][i] = log_traj.eta(t), tau, cmd
             plant.step(tau, current.at_step(i))
             if not np.isfinite(plant.state).all():
                 raise HilError(f"plant state not finite after step {i}", "bad_input", i)
         i = n_steps
         log["t"][i], log["eta"][i], log["nu"][i] = i * scn.dt, plant.eta, plant.nu
-        log["eta_d"][i], log["tau"][i], log["cmd"][i] = traj.eta(i * scn.dt), log["tau"][i - 1], cmd
+        log["eta_d"][i], log["tau"][i], log["cmd"][i] = log_traj.eta(i * scn.dt), log["tau"][i - 1], cmd
         loop_s = time.perf_counter() - loop0
     except HilError as exc:
         if exc.step is None and loop0 is not None:
@@ -509,7 +515,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
         # Keep what was simulated: the logs up to the step that failed.
         # rows 0..done-1 are complete; row done has the state the failed step started from
         log["t"][done], log["eta"][done], log["nu"][done] = done * scn.dt, plant.eta, plant.nu
-        log["eta_d"][done] = traj.eta(done * scn.dt)
+        log["eta_d"][done] = log_traj.eta(done * scn.dt)
         if done > 0:
             log["tau"][done], log["cmd"][done] = log["tau"][done - 1], log["cmd"][done - 1]
         for key in ("t", "eta", "nu", "eta_d", "tau", "cmd", "current"):
@@ -536,6 +542,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
         "mode": settings["outer"]["mode"],
         "metric_start": scn.metric_start,
         "odometry_every": every,
+        "navigation": None if scn.navigation is None else _nav_describe(scn.navigation, scn.dt),
         "thrusters": {"time_constant": cfg.thruster_time_constant, "esc_status_hz": cfg.esc_status_hz,
                       "quantization_step_N": thr.quantization_step()},
         "parameters": params,
@@ -556,8 +563,9 @@ def _run_reference(scn: Scenario, cfg: HilConfig, duration: float, settings: dic
     log = r.log
     log["tau_controller_samples"] = log["tau_samples"]
     log["tau_samples"] = log["tau_cmd_samples"]
-    # errors against the scenario's spiral, as the HIL run measures them
-    log["eta_d"] = np.array([scn.trajectory.eta(t) for t in log["t"]])
+    if isinstance(scn.trajectory, Spiral):
+        # errors against the scenario's spiral, as the HIL run measures them
+        log["eta_d"] = np.array([scn.trajectory.eta(t) for t in log["t"]])
     limits = {"tau_max": np.asarray(settings["inner"]["u_max"], dtype=float), "tol": 1e-3}
     metrics = mt.compute(log, scn.metric_start, limits, {})
     n = len(log["t"]) - 1
@@ -588,6 +596,8 @@ def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
     for name, value in params.items():
         if _f32(have[name]) != _f32(value):
             link.set_param(name, value, ptypes[name])
+    if params.get("TRAJ_SOURCE") == 1.0:
+        _upload_mission(link, firmware_mission(scn))
     eta0, nu0 = scn.eta0, scn.nu0
     # Navigation valid at t = 1 us, so that arming is allowed; the RawCommand
     # answering it is consumed here.
@@ -597,6 +607,26 @@ def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
         raise HilError(f"arm refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
     if (r := mav.command(300, alive=link.alive)) != 0:  # MAV_CMD_MISSION_START
         raise HilError(f"trajectory start refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
+
+
+def _upload_mission(link: _Link, items: list[tuple[int, int, float, float]]) -> None:
+    """The MAVLink mission protocol: MISSION_COUNT, a MISSION_ITEM_INT per MISSION_REQUEST_INT, MISSION_ACK."""
+    mav = link.mav
+    d = mav.mav
+    mav.send(d.mission_count_encode(1, 1, len(items), 0))
+    while True:
+        m = mav.wait(lambda m: m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"), 3.0,
+                     "MISSION_REQUEST_INT or MISSION_ACK", link.alive)
+        if m.get_type() == "MISSION_ACK":
+            if m.type != 0:  # MAV_MISSION_ACCEPTED
+                raise HilError(f"mission upload refused (MISSION_ACK type {m.type}): "
+                               f"{'; '.join(mav.statustext[-2:])}", "setup")
+            return
+        if not 0 <= m.seq < len(items):
+            raise HilError(f"the firmware asked for mission item {m.seq} of {len(items)}", "setup")
+        x, y, z, yaw = items[m.seq]
+        mav.send(d.mission_item_int_encode(1, 1, m.seq, 1, 16, 0, 1, 0.0, 0.0, 0.0, yaw, x, y, z, 0))
+        # MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT
 
 
 def _dead_firmware(link: _Link, exc: HilError) -> HilError:

@@ -57,7 +57,7 @@ typedef struct {
     auvmpc_controller_t ctl;
     bool ctl_ok;
     uint8_t sysid;
-    int idx_use_cur, idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_acc, idx_fs_tmo, idx_sysid;
+    int idx_use_cur, idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_acc, idx_mis_lim[6], idx_fs_tmo, idx_sysid;
     int idx_tel[TEL_N];
     /* navigation */
     bool nav_seen;
@@ -110,7 +110,7 @@ typedef struct {
     uint8_t upload_sys, upload_comp;
     uint64_t upload_last_us;
     unsigned upload_retries;
-    auvmpc_real_t path_start[4];
+    auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     /* parameter streaming */
     bool param_stream;
     uint16_t param_next;
@@ -701,6 +701,9 @@ static uint8_t app_mission_item_check(const mavlink_mission_item_int_t *it)
     if (!(it->param2 >= 0.0f && it->param2 <= 1000.0f)) {
         return MAV_MISSION_INVALID_PARAM2;
     }
+    if (it->param4 == it->param4 && !(it->param4 >= -7.0f && it->param4 <= 7.0f)) {
+        return MAV_MISSION_INVALID_PARAM4; /* yaw: NaN (none) or an angle */
+    }
     return MAV_MISSION_ACCEPTED;
 }
 
@@ -740,6 +743,7 @@ static void app_on_mission_item_int(const mavlink_message_t *m)
     app.staging[it.seq].y = (auvmpc_real_t)((float)it.y * 1e-4f);
     app.staging[it.seq].z = (auvmpc_real_t)it.z;
     app.staging[it.seq].accept_radius = (auvmpc_real_t)it.param2;
+    app.staging[it.seq].yaw = (auvmpc_real_t)it.param4;
     app.upload_next++;
     app.upload_retries = 0;
     if (app.upload_next < app.upload_count) {
@@ -777,7 +781,7 @@ static void app_send_mission_item(uint8_t sys, uint8_t comp, uint16_t seq)
     mavlink_msg_mission_item_int_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq,
                                            MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT,
                                            seq == app.mission_current ? 1u : 0u, 1u, 0.0f,
-                                           (float)w->accept_radius, 0.0f, 0.0f,
+                                           (float)w->accept_radius, 0.0f, (float)w->yaw,
                                            (int32_t)((float)w->x * 1e4f + ((float)w->x >= 0.0f ? 0.5f : -0.5f)),
                                            (int32_t)((float)w->y * 1e4f + ((float)w->y >= 0.0f ? 0.5f : -0.5f)),
                                            (float)w->z, MAV_MISSION_TYPE_MISSION);
@@ -850,7 +854,7 @@ static void app_on_mission_set_current(const mavlink_message_t *m)
 
 /* -------------------------------------------------------------- reference */
 
-static void app_spiral(auvmpc_traj_spiral_t *s)
+static void app_spiral(auvmpc_ref_spiral_t *s)
 {
     s->radius = (auvmpc_real_t)app_p(app.idx_spi[0]);
     s->omega = (auvmpc_real_t)app_p(app.idx_spi[1]);
@@ -860,29 +864,6 @@ static void app_spiral(auvmpc_traj_spiral_t *s)
     s->z0 = (auvmpc_real_t)app_p(app.idx_spi[5]);
 }
 
-static void app_ref_sample(auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF])
-{
-    if (!app.running) {
-        memcpy(eta, app.hold, sizeof app.hold);
-        return;
-    }
-    if (app.running_source == 0u) {
-        auvmpc_traj_spiral_t s;
-        app_spiral(&s);
-        auvmpc_traj_spiral_sample(&s, t, eta);
-    } else {
-        auvmpc_traj_path_t p;
-        p.start[0] = app.path_start[0];
-        p.start[1] = app.path_start[1];
-        p.start[2] = app.path_start[2];
-        p.start_psi = app.path_start[3];
-        p.wp = app.mission;
-        p.n = app.mission_count;
-        p.speed = (auvmpc_real_t)app_p(app.idx_mis_speed);
-        (void)auvmpc_traj_path_sample(&p, t, eta);
-    }
-}
-
 /* Trajectory time at control clock t_us, seconds. */
 static auvmpc_real_t app_traj_time(uint64_t t_us)
 {
@@ -890,33 +871,38 @@ static auvmpc_real_t app_traj_time(uint64_t t_us)
     return at > app.traj_t0_us ? (auvmpc_real_t)(at - app.traj_t0_us) * AUVMPC_R(1e-6) : AUVMPC_R(0.0);
 }
 
+/* The reference of this control step (reference.h): the pose now and the horizon. */
 static void app_build_reference(void)
 {
-    const int np = app.settings.outer.np;
-    const auvmpc_real_t t = app_traj_time(app.clock_us);
-    const auvmpc_real_t ts = app.settings.ts;
-    auvmpc_real_t prev_psi;
+    const int np = app.settings.outer.np < AUVMPC_NP_MAX ? app.settings.outer.np : AUVMPC_NP_MAX;
+    const auvmpc_real_t dt = app.paused ? AUVMPC_R(0.0) : app.settings.ts;
     int k;
-    app_ref_sample(t, app.ref_now);
-    prev_psi = app.eta[4] + auvmpc_wrap_pi(app.ref_now[4] - app.eta[4]);
-    app.ref_now[4] = prev_psi;
     if (app.running && app.running_source == 0u) {
-        /* The spiral's horizon in one pass (trajectory.h); while paused
-         * every row is the same pose. */
-        auvmpc_traj_spiral_t s;
+        auvmpc_ref_spiral_t s;
         app_spiral(&s);
-        auvmpc_traj_spiral_horizon(&s, t, app.paused ? AUVMPC_R(0.0) : ts, np < AUVMPC_NP_MAX ? np : AUVMPC_NP_MAX,
-                                   app.eta_ref);
-    }
-    for (k = 0; k < np && k < AUVMPC_NP_MAX; ++k) {
-        auvmpc_real_t *row = &app.eta_ref[k * AUVMPC_NDOF];
-        if (!(app.running && app.running_source == 0u)) {
-            /* While paused (or holding) every sample is the same pose. */
-            app_ref_sample(app.paused ? t : t + ts * (auvmpc_real_t)(k + 1), row);
+        auvmpc_ref_spiral_horizon(&s, app_traj_time(app.clock_us), dt, np, app.eta[4], app.ref_now, app.eta_ref);
+    } else if (app.running) {
+        auvmpc_ref_path_update(&app.path, dt, app.eta, np, app.ref_now, app.eta_ref);
+    } else {
+        /* holding: every row the hold pose, yaw within pi of the vehicle's */
+        memcpy(app.ref_now, app.hold, sizeof app.hold);
+        app.ref_now[4] = app.eta[4] + auvmpc_wrap_pi(app.hold[4] - app.eta[4]);
+        for (k = 0; k < np; ++k) {
+            memcpy(&app.eta_ref[k * AUVMPC_NDOF], app.ref_now, sizeof app.ref_now);
         }
-        row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
-        prev_psi = row[4];
     }
+}
+
+/* The path limits from the MIS_* parameters. */
+static void app_path_limits(auvmpc_ref_limits_t *l)
+{
+    l->speed = (auvmpc_real_t)app_p(app.idx_mis_speed);
+    l->accel = (auvmpc_real_t)app_p(app.idx_mis_lim[0]);
+    l->jerk = (auvmpc_real_t)app_p(app.idx_mis_lim[1]);
+    l->yaw_rate = (auvmpc_real_t)app_p(app.idx_mis_lim[2]);
+    l->pitch_rate = (auvmpc_real_t)app_p(app.idx_mis_lim[3]);
+    l->blend = (auvmpc_real_t)app_p(app.idx_mis_lim[4]);
+    l->leash = (auvmpc_real_t)app_p(app.idx_mis_lim[5]);
 }
 
 static void app_mission_progress(void)
@@ -1219,13 +1205,20 @@ static uint8_t app_cmd_start(void)
         app_statustext(MAV_SEVERITY_WARNING, "start refused: no mission");
         return MAV_RESULT_DENIED;
     }
+    if (src == 1u) {
+        /* the path from the pose now through the mission (reference.h) */
+        auvmpc_ref_limits_t lim;
+        auvmpc_err_t err;
+        app_path_limits(&lim);
+        err = auvmpc_traj_mission_start(&app.path, &lim, app.eta, app.mission, (int)app.mission_count);
+        if (err != AUVMPC_OK) {
+            app_statustext3(MAV_SEVERITY_WARNING, "start refused: mission path: ", auvmpc_err_str(err), "");
+            return MAV_RESULT_DENIED;
+        }
+    }
     app.running_source = src;
     app.traj_t0_us = app.clock_us;
     app.paused = false;
-    app.path_start[0] = app.eta[0];
-    app.path_start[1] = app.eta[1];
-    app.path_start[2] = app.eta[2];
-    app.path_start[3] = app.eta[4];
     app.mission_current = 0;
     app.running = true;
     app_statustext(MAV_SEVERITY_INFO, src == 0u ? "trajectory started: spiral" : "trajectory started: mission");
@@ -1575,6 +1568,8 @@ void auvmpc_app_init(void)
     static const char *const tel_names[TEL_N] = {NULL, "TEL_ATT_HZ", "TEL_POS_HZ", "TEL_TGT_HZ", "TEL_ACT_HZ",
                                                  "TEL_MPC_HZ", "TEL_SYS_HZ", "TEL_LINK_HZ", NULL};
     static const char *const spi_names[6] = {"SPI_RADIUS", "SPI_OMEGA", "SPI_VZ", "SPI_CX", "SPI_CY", "SPI_Z0"};
+    static const char *const mis_names[6] = {"MIS_ACCEL", "MIS_JERK", "MIS_YAWRATE", "MIS_PITCHRATE", "MIS_BLEND",
+                                             "MIS_LEASH"};
     bool loaded;
     int k;
     memset(&app, 0, sizeof app);
@@ -1586,6 +1581,9 @@ void auvmpc_app_init(void)
     }
     app.idx_mis_speed = auvmpc_params_find("MIS_SPEED");
     app.idx_mis_acc = auvmpc_params_find("MIS_ACC_RAD");
+    for (k = 0; k < 6; ++k) {
+        app.idx_mis_lim[k] = auvmpc_params_find(mis_names[k]);
+    }
     app.idx_fs_tmo = auvmpc_params_find("FS_NAV_TMO");
     app.idx_sysid = auvmpc_params_find("SYSID_THISMAV");
     for (k = 0; k < TEL_N; ++k) {

@@ -1,96 +1,32 @@
-/* Reference trajectories sampled on board (see trajectory.h). */
+/* The firmware's missions as reference paths (see trajectory.h). */
 #include "trajectory.h"
 
-#include "appmath.h"
+#include <stddef.h>
 
-static auvmpc_real_t auvmpc_traj_clamp(auvmpc_real_t v, auvmpc_real_t lim)
+auvmpc_err_t auvmpc_traj_mission_start(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t *lim,
+                                       const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_traj_waypoint_t *wp,
+                                       int n)
 {
-    return v > lim ? lim : (v < -lim ? -lim : v);
-}
-
-void auvmpc_traj_spiral_sample(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF])
-{
-    const auvmpc_real_t ph = s->omega * t;
-    const auvmpc_real_t dx = s->radius * s->omega * APP_COS(ph);
-    const auvmpc_real_t dy = -s->radius * s->omega * APP_SIN(ph);
-    const auvmpc_real_t h = APP_SQRT(dx * dx + dy * dy);
-    eta[0] = s->cx + s->radius * APP_SIN(ph);
-    eta[1] = s->cy + s->radius * APP_COS(ph);
-    eta[2] = s->z0 + s->vz * t;
-    eta[3] = (h > AUVMPC_R(0.0) || s->vz != AUVMPC_R(0.0)) ? APP_ATAN2(-s->vz, h) : AUVMPC_R(0.0);
-    eta[4] = h > AUVMPC_R(0.0) ? APP_ATAN2(dy, dx) : AUVMPC_R(0.0);
-}
-
-void auvmpc_traj_spiral_horizon(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t dt, int n,
-                                auvmpc_real_t *eta)
-{
-    const auvmpc_real_t t1 = t + dt;
-    const auvmpc_real_t step = s->omega * dt;
-    const auvmpc_real_t cd = APP_COS(step);
-    const auvmpc_real_t sd = APP_SIN(step);
-    const auvmpc_real_t ph = s->omega * t1;
-    auvmpc_real_t sn = APP_SIN(ph);
-    auvmpc_real_t cs = APP_COS(ph);
-    int k;
-    if (n < 1) {
-        return;
-    }
-    auvmpc_traj_spiral_sample(s, t1, eta);
-    for (k = 1; k < n; ++k) {
-        const auvmpc_real_t *prev = eta + (k - 1) * AUVMPC_NDOF;
-        auvmpc_real_t *row = eta + k * AUVMPC_NDOF;
-        const auvmpc_real_t sn_next = sn * cd + cs * sd;
-        const auvmpc_real_t cs_next = cs * cd - sn * sd;
-        sn = sn_next;
-        cs = cs_next;
-        row[0] = s->cx + s->radius * sn;
-        row[1] = s->cy + s->radius * cs;
-        row[2] = s->z0 + s->vz * (t + dt * (auvmpc_real_t)(k + 1));
-        row[3] = prev[3];
-        row[4] = s->radius * s->omega == AUVMPC_R(0.0) ? AUVMPC_R(0.0) : prev[4] - step;
-    }
-}
-
-int auvmpc_traj_path_sample(const auvmpc_traj_path_t *p, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF])
-{
-    auvmpc_real_t from[3];
-    auvmpc_real_t dist = p->speed * (t > AUVMPC_R(0.0) ? t : AUVMPC_R(0.0));
-    auvmpc_real_t psi = p->start_psi;
-    auvmpc_real_t theta = AUVMPC_R(0.0);
+    auvmpc_real_t yaw;
+    auvmpc_err_t err;
     int i;
-    int n = p->n < AUVMPC_TRAJ_WAYPOINTS_MAX ? p->n : AUVMPC_TRAJ_WAYPOINTS_MAX;
-    from[0] = p->start[0];
-    from[1] = p->start[1];
-    from[2] = p->start[2];
-    for (i = 0; i < n; ++i) {
-        const auvmpc_real_t dx = p->wp[i].x - from[0];
-        const auvmpc_real_t dy = p->wp[i].y - from[1];
-        const auvmpc_real_t dz = p->wp[i].z - from[2];
-        const auvmpc_real_t h = APP_SQRT(dx * dx + dy * dy);
-        const auvmpc_real_t len = APP_SQRT(h * h + dz * dz);
-        if (h > AUVMPC_R(1e-3)) {
-            psi = APP_ATAN2(dy, dx);
-        }
-        theta = len > AUVMPC_R(1e-3) ? auvmpc_traj_clamp(APP_ATAN2(-dz, h), AUVMPC_TRAJ_PITCH_MAX) : theta;
-        if (dist < len) {
-            const auvmpc_real_t a = dist / len;
-            eta[0] = from[0] + a * dx;
-            eta[1] = from[1] + a * dy;
-            eta[2] = from[2] + a * dz;
-            eta[3] = theta;
-            eta[4] = psi;
-            return i;
-        }
-        dist -= len;
-        from[0] = p->wp[i].x;
-        from[1] = p->wp[i].y;
-        from[2] = p->wp[i].z;
+    if (n < 0 || n > AUVMPC_TRAJ_WAYPOINTS_MAX) {
+        return AUVMPC_ERR_DIMENSION;
     }
-    /* Path done: hold the last point, level, last heading. */
-    eta[0] = from[0];
-    eta[1] = from[1];
-    eta[2] = from[2];
-    eta[3] = AUVMPC_R(0.0);
-    eta[4] = psi;
-    return n;
+    if (n > 0 && wp == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    yaw = n > 0 ? wp[n - 1].yaw : start[4];
+    err = auvmpc_ref_path_begin(path, lim, start);
+    for (i = 0; i < n && err == AUVMPC_OK; ++i) {
+        const auvmpc_real_t p[3] = {wp[i].x, wp[i].y, wp[i].z};
+        err = auvmpc_ref_path_add(path, p);
+    }
+    return err == AUVMPC_OK ? auvmpc_ref_path_plan(path, AUVMPC_R(0.0), yaw) : err;
+}
+
+auvmpc_err_t auvmpc_traj_goto(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t *lim,
+                              const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_real_t target[3], auvmpc_real_t yaw)
+{
+    return auvmpc_ref_path_to_point(path, lim, start, target, yaw);
 }

@@ -1,86 +1,55 @@
 /**
  * @file trajectory.h
- * @brief Reference trajectories sampled on board: the paper's spiral and a
- *        waypoint path flown at a cruise speed (time-parameterized).
+ * @brief The firmware's missions as reference paths: thin wrappers around
+ *        the core module auvmpc/reference.h (one implementation of every
+ *        reference, the same the host's SIL and HIL reference fly).
  *
- * A sample is a pose eta_d = [x y z theta psi] (NED, z down) at a time t
- * (seconds since the trajectory started). Attitude follows the path tangent:
- * psi_d = atan2(east rate, north rate), theta_d = atan2(-down rate,
- * horizontal speed) (nose up when rising), limited to
- * +-AUVMPC_TRAJ_PITCH_MAX on steep mission legs so that J(eta) stays regular.
- * Angles come out in (-pi, pi]; the caller unwraps consecutive samples.
+ * The spiral is the core's auvmpc_ref_spiral_* directly. A mission (uploaded
+ * waypoints) becomes an auvmpc_ref_path_t from the vehicle's pose at
+ * MISSION_START; guided mode's "go to a point" is the same path with one
+ * point (auvmpc_traj_goto).
  */
 #ifndef AUVMPC_APP_TRAJECTORY_H
 #define AUVMPC_APP_TRAJECTORY_H
 
 #include "auvmpc/config.h"
+#include "auvmpc/reference.h"
 
 /** Largest number of mission items the firmware keeps. */
-#define AUVMPC_TRAJ_WAYPOINTS_MAX 64
+#define AUVMPC_TRAJ_WAYPOINTS_MAX (AUVMPC_REF_POINTS_MAX - 1)
 
-/** Pitch limit of mission references, rad (about 29 degrees). */
-#define AUVMPC_TRAJ_PITCH_MAX AUVMPC_R(0.5)
-
-/** The paper's spiral: x = cx + R sin(w t), y = cy + R cos(w t), z = z0 + vz t. */
-typedef struct {
-    auvmpc_real_t radius;  /**< R, m */
-    auvmpc_real_t omega;   /**< w, rad/s */
-    auvmpc_real_t vz;      /**< vertical rate, m/s (down positive) */
-    auvmpc_real_t cx, cy;  /**< centre, m */
-    auvmpc_real_t z0;      /**< depth at t = 0, m */
-} auvmpc_traj_spiral_t;
-
-/**
- * Sample the spiral at t. With no horizontal motion (R w = 0) psi_d is 0.
- * @param s    not NULL, finite values.
- * @param t    time since start, s.
- * @param eta  out: pose.
- * Cost: a handful of trigonometric calls. No memory.
- */
-void auvmpc_traj_spiral_sample(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF]);
-
-/**
- * Sample the spiral at t + dt, t + 2 dt, ..., t + n dt (the MPC's horizon) as
- * auvmpc_traj_spiral_sample would, for a fraction of its cost: the first row
- * is sampled, the phase of the others advanced by rotating (sin, cos) by
- * w dt, theta_d is constant and psi_d decreases by w dt per row (the
- * tangent's heading, continuous: not wrapped). Differences from sampling each
- * row: a few ulps of R per row in the position, accumulated over the rows
- * (tests/app/test_trajectory.c bounds them).
- * @param s    not NULL, finite values.
- * @param t    time since start, s.
- * @param dt   row spacing, s (0: every row the same pose).
- * @param n    rows, >= 0.
- * @param eta  out: n rows of AUVMPC_NDOF.
- * Cost: one sample plus about 15 multiply-adds per row. No memory.
- */
-void auvmpc_traj_spiral_horizon(const auvmpc_traj_spiral_t *s, auvmpc_real_t t, auvmpc_real_t dt, int n,
-                                auvmpc_real_t *eta);
+/** Pitch limit of mission references, rad (the core's). */
+#define AUVMPC_TRAJ_PITCH_MAX AUVMPC_REF_PITCH_MAX
 
 /** One waypoint (MISSION_ITEM_INT in MAV_FRAME_LOCAL_NED). */
 typedef struct {
     auvmpc_real_t x, y, z;       /**< NED position, m */
     auvmpc_real_t accept_radius; /**< m; <= 0: use the MIS_ACC_RAD parameter */
+    auvmpc_real_t yaw;           /**< param4, rad; NaN: none (only the last item's is used: the final heading) */
 } auvmpc_traj_waypoint_t;
 
-/** A waypoint path: straight legs from start through wp[0..n-1] at speed. */
-typedef struct {
-    auvmpc_real_t start[3];  /**< position where the path starts (the vehicle at MISSION_START) */
-    auvmpc_real_t start_psi; /**< heading kept while a leg has no horizontal extent */
-    const auvmpc_traj_waypoint_t *wp; /**< n waypoints, not NULL when n > 0 */
-    int n;                   /**< 0..AUVMPC_TRAJ_WAYPOINTS_MAX */
-    auvmpc_real_t speed;     /**< cruise speed, m/s (> 0) */
-} auvmpc_traj_path_t;
+/**
+ * Plan the path of a mission: from the pose start through wp[0..n-1], ending
+ * level with the last item's yaw (or the last leg's heading when it has none).
+ * @param path   out (the caller's static memory).
+ * @param lim    limits (MIS_* parameters).
+ * @param start  the vehicle's pose [x y z theta psi].
+ * @param wp     n waypoints (not NULL when n > 0).
+ * @param n      0..AUVMPC_TRAJ_WAYPOINTS_MAX.
+ * @return as auvmpc_ref_path_init.
+ * Cost: auvmpc_ref_path_init's, once. No memory.
+ */
+auvmpc_err_t auvmpc_traj_mission_start(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t *lim,
+                                       const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_traj_waypoint_t *wp,
+                                       int n);
 
 /**
- * Sample the path at t: the point reached after travelling speed * t along
- * the legs; after the last waypoint the reference stays there.
- * @param p    path, speed > 0.
- * @param t    time since start, s (negative: the start point).
- * @param eta  out: pose.
- * @return index of the waypoint being approached, n once the path is done.
- * Cost: O(n) square roots. No memory.
+ * A path from the pose start to one point (guided mode): auvmpc_ref_path_to_point.
+ * @param path out.  @param lim limits.  @param start pose.  @param target [north east down].
+ * @param yaw  heading to hold there (NaN: the heading of the way there).
+ * @return as auvmpc_ref_path_init.
  */
-int auvmpc_traj_path_sample(const auvmpc_traj_path_t *p, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF]);
+auvmpc_err_t auvmpc_traj_goto(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t *lim,
+                              const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_real_t target[3], auvmpc_real_t yaw);
 
 #endif /* AUVMPC_APP_TRAJECTORY_H */

@@ -370,20 +370,15 @@ static auvmpc_err_t ref_check_limits(const auvmpc_ref_limits_t *l)
     return AUVMPC_OK;
 }
 
-auvmpc_err_t auvmpc_ref_path_init(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t *lim,
-                                  const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_real_t *points, int n,
-                                  auvmpc_real_t final_theta, auvmpc_real_t final_psi)
+auvmpc_err_t auvmpc_ref_path_begin(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t *lim,
+                                   const auvmpc_real_t start[AUVMPC_NDOF])
 {
-    auvmpc_ref_node_t *nd;
     auvmpc_err_t err;
-    auvmpc_real_t t;
-    int i, j, k, m;
-    if (path == NULL || lim == NULL || start == NULL || (n > 0 && points == NULL)) {
+    int k;
+    if (path == NULL || lim == NULL || start == NULL) {
         return AUVMPC_ERR_NULL;
     }
-    if (n < 0 || n > AUVMPC_REF_POINTS_MAX - 1) {
-        return AUVMPC_ERR_DIMENSION;
-    }
+    path->n = 0; /* not planned */
     err = ref_check_limits(lim);
     if (err != AUVMPC_OK) {
         return err;
@@ -393,10 +388,79 @@ auvmpc_err_t auvmpc_ref_path_init(auvmpc_ref_path_t *path, const auvmpc_ref_limi
             return AUVMPC_ERR_NONFINITE;
         }
     }
-    for (i = 0; i < 3 * n; ++i) {
-        if (!ref_finite(points[i])) {
+    path->lim = *lim;
+    for (k = 0; k < 3; ++k) {
+        path->node[0].p[k] = start[k];
+    }
+    path->th0 = ref_clamp(start[3], AUVMPC_REF_PITCH_MAX);
+    path->ps0 = start[4];
+    path->staged = 1;
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_ref_path_add(auvmpc_ref_path_t *path, const auvmpc_real_t point[3])
+{
+    auvmpc_ref_node_t *last;
+    auvmpc_real_t dx, dy, dz;
+    int k;
+    if (path == NULL || point == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (path->n != 0 || path->staged < 1 || path->staged > AUVMPC_REF_POINTS_MAX) {
+        return AUVMPC_ERR_STATE;
+    }
+    for (k = 0; k < 3; ++k) {
+        if (!ref_finite(point[k])) {
             return AUVMPC_ERR_NONFINITE;
         }
+    }
+    last = &path->node[path->staged - 1];
+    dx = point[0] - last->p[0];
+    dy = point[1] - last->p[1];
+    dz = point[2] - last->p[2];
+    if (!(dx * dx + dy * dy + dz * dz > AUVMPC_R(1e-6))) {
+        return AUVMPC_OK; /* within 1 mm of the one before: merged */
+    }
+    if (path->staged >= AUVMPC_REF_POINTS_MAX) {
+        return AUVMPC_ERR_DIMENSION;
+    }
+    for (k = 0; k < 3; ++k) {
+        path->node[path->staged].p[k] = point[k];
+    }
+    path->staged++;
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_ref_path_init(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t *lim,
+                                  const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_real_t *points, int n,
+                                  auvmpc_real_t final_theta, auvmpc_real_t final_psi)
+{
+    auvmpc_err_t err;
+    int i;
+    if (path == NULL || lim == NULL || start == NULL || (n > 0 && points == NULL)) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (n < 0 || n > AUVMPC_REF_POINTS_MAX - 1) {
+        return AUVMPC_ERR_DIMENSION;
+    }
+    err = auvmpc_ref_path_begin(path, lim, start);
+    for (i = 0; i < n && err == AUVMPC_OK; ++i) {
+        err = auvmpc_ref_path_add(path, points + 3 * i);
+    }
+    return err == AUVMPC_OK ? auvmpc_ref_path_plan(path, final_theta, final_psi) : err;
+}
+
+auvmpc_err_t auvmpc_ref_path_plan(auvmpc_ref_path_t *path, auvmpc_real_t final_theta, auvmpc_real_t final_psi)
+{
+    const auvmpc_ref_limits_t *lim;
+    auvmpc_ref_node_t *nd;
+    auvmpc_real_t t;
+    int i, j, k, m;
+    if (path == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (path->n != 0 || path->staged < 1 || path->staged > AUVMPC_REF_POINTS_MAX) {
+        return AUVMPC_ERR_STATE;
     }
     if (!ref_finite(final_theta) || !(final_psi != final_psi || ref_finite(final_psi))) {
         return AUVMPC_ERR_NONFINITE;
@@ -404,35 +468,19 @@ auvmpc_err_t auvmpc_ref_path_init(auvmpc_ref_path_t *path, const auvmpc_ref_limi
     if (REF_FABS(final_theta) > AUVMPC_REF_PITCH_MAX) {
         return AUVMPC_ERR_SETTING;
     }
-    path->lim = *lim;
+    lim = &path->lim;
     nd = path->node;
-    /* Nodes: the start, then the points (merging those within 1 mm of the one before). */
-    for (k = 0; k < 3; ++k) {
-        nd[0].p[k] = start[k];
-    }
-    m = 1;
-    for (i = 0; i < n; ++i) {
-        const auvmpc_real_t *q = points + 3 * i;
-        const auvmpc_real_t dx = q[0] - nd[m - 1].p[0];
-        const auvmpc_real_t dy = q[1] - nd[m - 1].p[1];
-        const auvmpc_real_t dz = q[2] - nd[m - 1].p[2];
-        if (dx * dx + dy * dy + dz * dz > AUVMPC_R(1e-6)) {
-            for (k = 0; k < 3; ++k) {
-                nd[m].p[k] = q[k];
-            }
-            ++m;
-        }
-    }
+    m = path->staged;
+    path->staged = 0;
     path->n = m;
     /* Legs and their attitude. */
     for (i = 0; i < m; ++i) {
-        const auvmpc_real_t prev_psi = i == 0 ? start[4] : nd[i - 1].ps_leg;
+        const auvmpc_real_t prev_psi = i == 0 ? path->ps0 : nd[i - 1].ps_leg;
         nd[i].d = REF_ZERO;
         nd[i].radius = REF_ZERO;
         nd[i].angle = REF_ZERO;
         nd[i].v = REF_ZERO;
         nd[i].v_peak = REF_ZERO;
-        nd[i].t_turn = REF_ZERO;
         for (k = 0; k < 3; ++k) {
             nd[i].nrm[k] = REF_ZERO;
             nd[i].u[k] = REF_ZERO;
@@ -453,8 +501,6 @@ auvmpc_err_t auvmpc_ref_path_init(auvmpc_ref_path_t *path, const auvmpc_ref_limi
             nd[i].th_leg = final_theta;
             nd[i].ps_leg = final_psi != final_psi ? prev_psi : prev_psi + auvmpc_wrap_pi(final_psi - prev_psi);
         }
-        nd[i].th_in = i == 0 ? ref_clamp(start[3], AUVMPC_REF_PITCH_MAX) : nd[i - 1].th_leg;
-        nd[i].ps_in = i == 0 ? start[4] : nd[i - 1].ps_leg;
     }
     /* Corners: an arc when it can be flown, else stop and turn. */
     for (i = 1; i + 1 < m; ++i) {
@@ -520,8 +566,9 @@ auvmpc_err_t auvmpc_ref_path_init(auvmpc_ref_path_t *path, const auvmpc_ref_limi
         if (nd[i].v > REF_ZERO && nd[i].d > REF_ZERO) {
             t += nd[i].radius * nd[i].angle / nd[i].v;
         } else if (!(nd[i].v > REF_ZERO)) {
-            nd[i].t_turn = ref_turn_time(lim, nd[i].th_leg - nd[i].th_in, nd[i].ps_leg - nd[i].ps_in);
-            t += nd[i].t_turn;
+            const auvmpc_real_t th_in = i == 0 ? path->th0 : nd[i - 1].th_leg;
+            const auvmpc_real_t ps_in = i == 0 ? path->ps0 : nd[i - 1].ps_leg;
+            t += ref_turn_time(lim, nd[i].th_leg - th_in, nd[i].ps_leg - ps_in);
         }
         nd[i].t_line = t;
         if (i + 1 < m) {
@@ -578,10 +625,11 @@ static void ref_zero(auvmpc_real_t *v, int n)
     }
 }
 
-/* Node i's stop-and-turn at local time x. */
-static void ref_eval_turn(const auvmpc_ref_node_t *nd, auvmpc_real_t x, auvmpc_real_t *eta, auvmpc_real_t *eta_dot)
+/* Node i's stop-and-turn at local time x, from the attitude (th_in, ps_in). */
+static void ref_eval_turn(const auvmpc_ref_node_t *nd, auvmpc_real_t th_in, auvmpc_real_t ps_in, auvmpc_real_t x,
+                          auvmpc_real_t *eta, auvmpc_real_t *eta_dot)
 {
-    const auvmpc_real_t T = nd->t_turn;
+    const auvmpc_real_t T = nd->t_line - nd->t_node;
     auvmpc_real_t w = REF_ONE;
     auvmpc_real_t wd = REF_ZERO;
     int k;
@@ -593,14 +641,14 @@ static void ref_eval_turn(const auvmpc_ref_node_t *nd, auvmpc_real_t x, auvmpc_r
     for (k = 0; k < 3; ++k) {
         eta[k] = nd->p[k];
     }
-    eta[3] = nd->th_in + (nd->th_leg - nd->th_in) * w;
-    eta[4] = nd->ps_in + (nd->ps_leg - nd->ps_in) * w;
+    eta[3] = th_in + (nd->th_leg - th_in) * w;
+    eta[4] = ps_in + (nd->ps_leg - ps_in) * w;
     if (eta_dot != NULL) {
         eta_dot[0] = REF_ZERO;
         eta_dot[1] = REF_ZERO;
         eta_dot[2] = REF_ZERO;
-        eta_dot[3] = (nd->th_leg - nd->th_in) * wd;
-        eta_dot[4] = (nd->ps_leg - nd->ps_in) * wd;
+        eta_dot[3] = (nd->th_leg - th_in) * wd;
+        eta_dot[4] = (nd->ps_leg - ps_in) * wd;
     }
 }
 
@@ -698,7 +746,9 @@ int auvmpc_ref_path_eval(auvmpc_ref_path_t *path, auvmpc_real_t tau, auvmpc_real
                 eta_dot[4] = REF_ZERO;
             }
         } else {
-            ref_eval_turn(nd, tau - nd->t_node, eta, eta_dot);
+            const auvmpc_real_t th_in = i == 0 ? path->th0 : path->node[i - 1].th_leg;
+            const auvmpc_real_t ps_in = i == 0 ? path->ps0 : path->node[i - 1].ps_leg;
+            ref_eval_turn(nd, th_in, ps_in, tau - nd->t_node, eta, eta_dot);
         }
         return i;
     }
@@ -765,6 +815,12 @@ void auvmpc_ref_path_update(auvmpc_ref_path_t *path, auvmpc_real_t dt, const auv
     auvmpc_real_t tau1 = tau;
     auvmpc_real_t rate1 = rate;
     int k;
+    if (path->n < 1 || path->n > AUVMPC_REF_POINTS_MAX) {
+        /* not planned: nothing to fly */
+        ref_zero(now, AUVMPC_NDOF);
+        ref_zero(rows, n > 0 ? n * AUVMPC_NDOF : 0);
+        return;
+    }
     (void)auvmpc_ref_path_eval(path, tau, here, NULL, NULL);
     if (eta != NULL) {
         const auvmpc_real_t ex = eta[0] - here[0];

@@ -139,6 +139,13 @@ class Spiral(Trajectory):
         ddot = np.array([acc[0], acc[1], acc[2], (dp[3] - dm[3]) / span, (dp[4] - dm[4]) / span])
         return eta, dot, ddot
 
+    def firmware_now(self, t: float, psi_now: float = 0.0) -> np.ndarray:
+        """The pose at t as the firmware computes it (scheme rotated, its precision; yaw within pi of psi_now)."""
+        ffi, lib = _lib(self.precision)
+        now = ffi.new("auvmpc_real_t[5]")
+        lib.auvmpc_ref_spiral_horizon(self._spiral(self.precision), t, 0.0, 0, psi_now, now, ffi.NULL)
+        return np.array(list(now))
+
     def horizon(self, t: float, ts: float, n: int, psi_now: float) -> np.ndarray:
         """eta_d at t + ts, ..., t + n ts, yaw continuous and within pi of psi_now."""
         if self.scheme == "sampled":

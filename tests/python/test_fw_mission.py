@@ -5,6 +5,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
+from auvmpc.trajectories import PATH_DEFAULTS, Path
+
 from test_fw_harness import (  # noqa: F401  (fixtures)
     _built,
     collect,
@@ -114,11 +117,19 @@ def test_mission_is_flown_with_current_and_reached(conn: Any) -> None:
     send_odometry(conn, 0, pos=(0.0, 0.0, 2.0))
     assert command(conn, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mavlink.MAV_RESULT_ACCEPTED
     assert command(conn, mavlink.MAV_CMD_MISSION_START).result == mavlink.MAV_RESULT_ACCEPTED
-    # The reference moves along the first leg at 1 m/s: 4 s in, it is 4 m north.
+    # The reference is the C path (auvmpc/reference.h) from the pose at the start through the items,
+    # with the MIS_* limits; the host's copy of it (float, as the firmware) gives the same target bit
+    # for bit after the same eight control steps (it starts from rest: a jerk-limited ramp).
+    path = Path(points=[list(w) for w in WPS], speed=1.0, precision="float",
+                **{k: float(np.float32(v)) for k, v in PATH_DEFAULTS.items()})
+    path.start(np.array([0.0, 0.0, 2.0, 0.0, 0.0]))
     for k in range(1, 9):
         send_odometry(conn, k * 500_000, pos=(0.0, 0.0, 2.0))
-    tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: m.x > 3.9)
-    assert tgt is not None and abs(tgt.x - 4.0) < 1e-3 and abs(tgt.y) < 1e-3 and abs(tgt.z - 2.0) < 1e-3
+        path.update(k * 0.5, np.array([0.0, 0.0, 2.0, 0.0, 0.0]), 0.5, 40)
+    want = tuple(float(np.float32(v)) for v in path._now[:3])
+    assert 0.3 < want[0] < 4.0 and want[1:] == (0.0, 2.0)  # moving north, slower than cruise at first
+    tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: (m.x, m.y, m.z) == want)
+    assert tgt is not None, want
     hb = wait_msg(conn, "HEARTBEAT")
     assert hb.custom_mode == 2 and hb.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
     # Navigation puts the vehicle on waypoint 0: reached, current moves to 1.

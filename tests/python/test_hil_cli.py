@@ -52,10 +52,15 @@ def test_bad_arguments_exit_2_with_a_message(argv, words, capsys, fw) -> None:
 
 
 def test_scenarios_the_firmware_cannot_run_exit_2(tmp_path, capsys, fw) -> None:
-    station = _toml(tmp_path, 'type = "station"\nposition = [0.0, 0.0, 1.0]')
+    # a station the firmware's mission cannot end in (pitched) and a delayed start
+    station = _toml(tmp_path, 'type = "station"\nposition = [0.0, 0.0, 1.0]\ntheta = 0.2')
     assert cli.main(["--scenario", station, "--firmware", fw]) == 2
     err = capsys.readouterr().err
-    assert "trajectory type 'station' cannot be loaded into the firmware" in err and str(station) in err
+    assert "key 'trajectory.theta' = 0.2: expected 0 for a HIL/PIL run" in err and str(station) in err
+    late = _toml(tmp_path, 'type = "waypoints"\npoints = [[0, 0, 1], [5, 0, 1]]\nspeed = 0.5\nstart_time = 3.0')
+    assert cli.main(["--scenario", late, "--firmware", fw]) == 2
+    err = capsys.readouterr().err
+    assert "key 'trajectory.start_time' = 3.0: expected 0" in err and "Traceback" not in err
     bad = _toml(tmp_path, 'type = "spiral"\nradius = "ten"')
     assert cli.main(["--scenario", bad, "--firmware", fw]) == 2
     err = capsys.readouterr().err

@@ -1,5 +1,5 @@
 """The thruster chain of SIL and HIL (auvmpc.thrusters), the SIL thruster option, and the
-reference's replay of what the firmware sees (hil_sim.runner.navigation_seen, FirmwareSpiral)
+reference's replay of what the firmware sees (hil_sim.runner.navigation_seen, the C spiral the firmware's way)
 checked bit for bit against the firmware's own telemetry."""
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from auvmpc.trajectories import Spiral
 
 from hil_sim import HilConfig
 from hil_sim.firmware import REPO, find_posix_firmware
-from hil_sim.runner import FirmwareSpiral, _Link, navigation_seen
+from hil_sim.runner import _Link, navigation_seen
 
 
 @pytest.fixture(scope="module")
@@ -105,11 +105,11 @@ def test_sil_cli_thrusters_flag() -> None:
 
 
 def test_reference_sees_what_the_firmware_sees() -> None:
-    """navigation_seen and FirmwareSpiral against ATTITUDE, LOCAL_POSITION_NED and
+    """navigation_seen and the C spiral (scheme rotated, float) against ATTITUDE, LOCAL_POSITION_NED and
     POSITION_TARGET_LOCAL_NED of the float firmware: the same bits."""
     link = _Link(HilConfig(firmware=str(find_posix_firmware())))
     rng = np.random.default_rng(5)
-    spiral = FirmwareSpiral(Spiral(), "float")
+    spiral = Spiral(scheme="rotated", precision="float")
     f32 = np.float32
     try:
         def check(t_us: int, eta: np.ndarray, nu: np.ndarray, traj_t_us: int | None) -> None:
@@ -129,7 +129,7 @@ def test_reference_sees_what_the_firmware_sees() -> None:
             assert (att.pitchspeed, att.yawspeed) == (f32(n[3]), f32(n[4]))
             assert (pos.x, pos.y, pos.z) == tuple(f32(v) for v in e[:3])
             if traj_t_us:
-                ref = spiral._sample(f32(traj_t_us) * f32(1e-6))
+                ref = spiral.firmware_now(float(f32(traj_t_us) * f32(1e-6)))
                 tgt = got["POSITION_TARGET_LOCAL_NED"]
                 assert (tgt.x, tgt.y, tgt.z) == (ref[0], ref[1], ref[2]), (tgt, ref)
 

@@ -8,7 +8,7 @@ import pytest
 from auvmpc import scenarios
 from auvmpc.disturbances import DisturbanceSpec, GaussMarkov
 from auvmpc.scenarios import ScenarioError
-from auvmpc.trajectories import Spiral, Station, Waypoints, wrap_pi
+from auvmpc.trajectories import Path, Spiral, wrap_pi
 
 GOOD = """
 duration = 30.0
@@ -161,21 +161,25 @@ def test_horizon_unwraps_yaw_near_the_measurement():
 
 
 def test_waypoints_fly_at_cruise_speed_with_smooth_corners():
-    wp = Waypoints([[0, 0, 0], [20, 0, 0], [20, 20, 5]], speed=0.5, blend=3.0)
-    ts = np.arange(0.0, wp.total / 0.5 + 10, 0.25)
-    pos = np.array([wp.position(t)[0] for t in ts])
+    wp = Path(points=[[20, 0, 0], [20, 20, 5]], speed=0.5, blend=3.0)
+    wp.start(np.zeros(5))
+    ts = np.arange(0.0, wp.duration + 10, 0.25)
+    rows = [wp.eval(t) for t in ts]
+    pos = np.array([r[0][:3] for r in rows])
     speeds = np.linalg.norm(np.diff(pos, axis=0), axis=1) / 0.25
-    moving = ts[1:] < wp.total / 0.5 - 0.5
-    assert np.allclose(speeds[moving], 0.5, rtol=2e-2)
-    psi = np.array([wp.eta(t)[4] for t in ts])
-    assert np.max(np.abs(np.diff(psi))) < 0.1  # no jump at the corner
+    assert speeds.max() < 0.5 * (1 + 1e-6) and np.any(speeds > 0.499)  # cruises on the first leg
+    psi = np.array([r[0][4] for r in rows])
+    assert np.max(np.abs(np.diff(psi))) < 0.04 * 0.25 * 1.001  # no jump at the corner: within the yaw rate
     assert psi[0] == pytest.approx(0.0) and psi[-1] == pytest.approx(math.pi / 2, abs=1e-6)
-    assert np.allclose(wp.position(1e4)[0], [20, 20, 5])
-    assert np.allclose(wp.position(1e4)[1], 0.0)
+    assert np.allclose(wp.eval(1e4)[0][:3], [20, 20, 5])
+    assert np.allclose(wp.eval(1e4)[1], 0.0)
 
 
 def test_station_hold():
-    st = Station(position_ned=(1.0, 2.0, 3.0), psi=0.5)
+    st = Path(points=[[1.0, 2.0, 3.0]], final_psi=0.5, name="station")
+    st.start(np.array([1.0, 2.0, 3.0, 0.0, 0.0]))  # on the station: turns to psi 0.5 in place, then holds
+    st.update(0.0, np.array([1.0, 2.0, 3.0, 0.0, 0.0]), 0.5, 4)
+    st._tau = (1e3, 1e3)
     eta, eta_dot, _ = st.eta_rates(40.0)
     assert np.allclose(eta, [1, 2, 3, 0, 0.5]) and np.allclose(eta_dot, 0.0)
 

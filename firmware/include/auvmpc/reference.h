@@ -131,17 +131,17 @@ typedef struct {
     auvmpc_real_t v;         /**< speed through the node (0: stop and turn) */
     auvmpc_real_t v_peak;    /**< peak speed of the straight part of the leg */
     auvmpc_real_t t_node;    /**< path time the node's arc or turn starts, s */
-    auvmpc_real_t t_line;    /**< path time the leg's straight part starts, s */
-    auvmpc_real_t t_turn;    /**< duration of a stop-and-turn, s */
-    auvmpc_real_t th_in, ps_in;   /**< attitude arriving (turn start) */
-    auvmpc_real_t th_leg, ps_leg; /**< attitude along the leg (psi continuous along the path) */
+    auvmpc_real_t t_line;    /**< path time the leg's straight part starts, s (a stop-and-turn lasts t_line - t_node) */
+    auvmpc_real_t th_leg, ps_leg; /**< attitude along the leg to the next node (psi continuous along the path) */
 } auvmpc_ref_node_t;
 
 /** A path and its state (the reference's clock and the leash). */
 typedef struct {
     auvmpc_ref_limits_t lim;
     auvmpc_ref_node_t node[AUVMPC_REF_POINTS_MAX];
-    int n;                   /**< nodes, >= 1 (node 0: the start pose) */
+    int n;                   /**< nodes, >= 1 once planned (node 0: the start pose); 0: not planned */
+    int staged;              /**< nodes added since auvmpc_ref_path_begin (0 once planned) */
+    auvmpc_real_t th0, ps0;  /**< the start attitude (clamped pitch) */
     auvmpc_real_t t_end;     /**< path time at which the last turn is done, s */
     auvmpc_real_t tau;       /**< the reference's clock (path time), s */
     auvmpc_real_t rate;      /**< d tau / dt, in [0, 1] (the leash's time scale) */
@@ -173,6 +173,33 @@ auvmpc_err_t auvmpc_ref_path_init(auvmpc_ref_path_t *path, const auvmpc_ref_limi
                                   auvmpc_real_t final_theta, auvmpc_real_t final_psi);
 
 /**
+ * auvmpc_ref_path_init in three steps, for points that are not in one array
+ * (a mission's items): begin at the start pose, add each point, plan. Until
+ * planned the path is not flown (n == 0: update and eval give zeros).
+ * @param path out.  @param lim limits (copied).  @param start the start pose.
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL, AUVMPC_ERR_NONFINITE, AUVMPC_ERR_SETTING.
+ */
+auvmpc_err_t auvmpc_ref_path_begin(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t *lim,
+                                   const auvmpc_real_t start[AUVMPC_NDOF]);
+
+/**
+ * Add a point [north east down] to a path begun with auvmpc_ref_path_begin
+ * (merged with the one before when within 1 mm).
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL, AUVMPC_ERR_NONFINITE,
+ *         AUVMPC_ERR_DIMENSION (more than AUVMPC_REF_POINTS_MAX - 1 points),
+ *         AUVMPC_ERR_STATE (not begun, or planned already).
+ */
+auvmpc_err_t auvmpc_ref_path_add(auvmpc_ref_path_t *path, const auvmpc_real_t point[3]);
+
+/**
+ * Plan the path begun and added to: legs, corners, speed profile, timeline
+ * (see auvmpc_ref_path_init for the profile and the final attitude).
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL, AUVMPC_ERR_NONFINITE, AUVMPC_ERR_SETTING
+ *         (|final_theta| above the pitch limit), AUVMPC_ERR_STATE (not begun).
+ */
+auvmpc_err_t auvmpc_ref_path_plan(auvmpc_ref_path_t *path, auvmpc_real_t final_theta, auvmpc_real_t final_psi);
+
+/**
  * A path from the pose start to one point (guided mode's "go to", station
  * keeping): auvmpc_ref_path_init with one point.
  * @param path out.  @param lim limits.  @param start pose.  @param target [north east down].
@@ -198,6 +225,7 @@ auvmpc_err_t auvmpc_ref_path_to_point(auvmpc_ref_path_t *path, const auvmpc_ref_
  * @param now   out: pose now (may be NULL).
  * @param rows  out: n rows of AUVMPC_NDOF.
  * Cost: n + 1 evaluations (a few trigonometric calls on arcs, none on lines).
+ * A path that is not planned (n == 0) gives zeros and does not move.
  */
 void auvmpc_ref_path_update(auvmpc_ref_path_t *path, auvmpc_real_t dt, const auvmpc_real_t *eta, int n,
                             auvmpc_real_t *now, auvmpc_real_t *rows);
