@@ -47,13 +47,12 @@ from typing import Any
 import numpy as np
 from auvmpc import metrics as mt
 from auvmpc import sil as host_sil
+from auvmpc.navigation import describe as _nav_describe
 from auvmpc.plant import NDOF, Plant
 from auvmpc.scenarios import Scenario, ScenarioError
 from auvmpc.thrusters import NTHR, Thrusters
 from auvmpc.trajectories import Path as PathRef
 from auvmpc.trajectories import Spiral
-
-from auvmpc.navigation import describe as _nav_describe
 
 from .errors import HilError
 

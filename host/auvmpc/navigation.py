@@ -44,7 +44,7 @@ class NavigationSpec:
     latency_steps: int
 
     @classmethod
-    def from_table(cls, t: dict[str, Any], dt: float) -> "NavigationSpec":
+    def from_table(cls, t: dict[str, Any], dt: float) -> NavigationSpec:
         """From a validated [navigation] table; a bad value raises ValueError(key, value, expected)."""
         for k in ("position_sigma", "attitude_sigma", "velocity_sigma", "rate_sigma"):
             if any(x < 0 for x in t.get(k, [])):
@@ -66,7 +66,7 @@ class NavigationSpec:
             raise ValueError("latency", t.get("latency"), f"a whole number of plant steps of {dt:g} s")
         return cls(sigma=tuple(float(x) for x in sigma), period_steps=int(steps), latency_steps=int(lsteps))
 
-    def realize(self, n_steps: int, seed: int) -> "Navigation":
+    def realize(self, n_steps: int, seed: int) -> Navigation:
         n = n_steps // self.period_steps + 2
         rng = np.random.default_rng([int(seed), _STREAM])
         noise = rng.standard_normal((n, _COLS)) * np.asarray(self.sigma)

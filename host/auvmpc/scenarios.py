@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from .disturbances import DisturbanceSpec, GaussMarkov
-from .plant import NDOF, VehicleParams
 from .navigation import NavigationSpec
+from .plant import NDOF, VehicleParams
 from .trajectories import PATH_DEFAULTS, PITCH_MAX, POINTS_MAX, Spiral, Trajectory
 from .trajectories import Path as PathRef
 

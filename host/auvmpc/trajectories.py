@@ -111,7 +111,7 @@ class Spiral(Trajectory):
     def _spiral(self, precision: str):
         s = self._c.get(precision)
         if s is None:
-            ffi, lib = _lib(precision)
+            ffi, _ = _lib(precision)
             s = ffi.new("auvmpc_ref_spiral_t *")
             s.radius, s.omega, s.vz = self.radius, self.omega, self.z_rate
             s.cx, s.cy, s.z0 = self.center

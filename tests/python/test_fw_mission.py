@@ -7,7 +7,6 @@ from typing import Any
 
 import numpy as np
 from auvmpc.trajectories import PATH_DEFAULTS, Path
-
 from test_fw_harness import (  # noqa: F401  (fixtures)
     _built,
     collect,
