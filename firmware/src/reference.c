@@ -269,8 +269,9 @@ static auvmpc_real_t ref_reach(const auvmpc_ref_limits_t *l, auvmpc_real_t v0, a
     return lo;
 }
 
-/* Position s, speed and acceleration at time x into an S-curve from v0 by a signed dv. */
-static void ref_scurve(const auvmpc_ref_limits_t *l, auvmpc_real_t v0, auvmpc_real_t dv, auvmpc_real_t x,
+/* Position s, speed and acceleration at time x into an S-curve from v0 by a signed dv
+ * (x beyond its end: its end); returns its duration. */
+static auvmpc_real_t ref_scurve(const auvmpc_ref_limits_t *l, auvmpc_real_t v0, auvmpc_real_t dv, auvmpc_real_t x,
                        auvmpc_real_t *s, auvmpc_real_t *v, auvmpc_real_t *a)
 {
     const auvmpc_real_t sg = dv < REF_ZERO ? -REF_ONE : REF_ONE;
@@ -285,7 +286,7 @@ static void ref_scurve(const auvmpc_ref_limits_t *l, auvmpc_real_t v0, auvmpc_re
         *s = REF_ZERO;
         *v = v0;
         *a = REF_ZERO;
-        return;
+        return T;
     }
     if (x > T) {
         x = T;
@@ -294,7 +295,7 @@ static void ref_scurve(const auvmpc_ref_limits_t *l, auvmpc_real_t v0, auvmpc_re
         *a = sg * j * x;
         *v = v0 + sg * AUVMPC_R(0.5) * j * x * x;
         *s = v0 * x + sg * j * x * x * x / AUVMPC_R(6.0);
-        return;
+        return T;
     }
     {
         const auvmpc_real_t v1 = v0 + sg * AUVMPC_R(0.5) * j * tj * tj;
@@ -307,13 +308,14 @@ static void ref_scurve(const auvmpc_ref_limits_t *l, auvmpc_real_t v0, auvmpc_re
             *a = sg * ap;
             *v = v2;
             *s = s2;
-            return;
+            return T;
         }
         x3 = x - tj - ta;
         *a = sg * (ap - j * x3);
         *v = v2 + sg * (ap * x3 - AUVMPC_R(0.5) * j * x3 * x3);
         *s = s2 + v2 * x3 + sg * (AUVMPC_R(0.5) * ap * x3 * x3 - j * x3 * x3 * x3 / AUVMPC_R(6.0));
     }
+    return T;
 }
 
 /* Duration of a smooth (cosine) turn by dth, dps within the rate limits. */
@@ -481,6 +483,8 @@ auvmpc_err_t auvmpc_ref_path_plan(auvmpc_ref_path_t *path, auvmpc_real_t final_t
         nd[i].angle = REF_ZERO;
         nd[i].v = REF_ZERO;
         nd[i].v_peak = REF_ZERO;
+        nd[i].t_dec = REF_ZERO;
+        nd[i].s_dec = REF_ZERO;
         for (k = 0; k < 3; ++k) {
             nd[i].nrm[k] = REF_ZERO;
             nd[i].u[k] = REF_ZERO;
@@ -593,10 +597,9 @@ auvmpc_err_t auvmpc_ref_path_plan(auvmpc_ref_path_t *path, auvmpc_real_t final_t
             }
             nd[i].v_peak = vp;
             cruise = ref_max(l - ref_dist(lim, v0, vp) - ref_dist(lim, vp, v1), REF_ZERO);
-            t += ref_trans(lim, vp - v0, &tj, &ap) + ref_trans(lim, vp - v1, &tj, &ap);
-            if (vp > REF_ZERO) {
-                t += cruise / vp;
-            }
+            nd[i].t_dec = ref_trans(lim, vp - v0, &tj, &ap) + (vp > REF_ZERO ? cruise / vp : REF_ZERO);
+            nd[i].s_dec = ref_dist(lim, v0, vp) + cruise;
+            t += nd[i].t_dec + ref_trans(lim, vp - v1, &tj, &ap);
         }
     }
     path->t_end = t;
@@ -758,22 +761,19 @@ int auvmpc_ref_path_eval(auvmpc_ref_path_t *path, auvmpc_real_t tau, auvmpc_real
         const auvmpc_real_t v1 = path->node[i + 1].v;
         const auvmpc_real_t vp = nd->v_peak;
         const auvmpc_real_t x = tau - nd->t_line;
-        auvmpc_real_t tj, ap, s, v, a;
-        const auvmpc_real_t T1 = ref_trans(l, vp - v0, &tj, &ap);
-        const auvmpc_real_t d1 = ref_dist(l, v0, vp);
-        const auvmpc_real_t l_line = ref_max(nd->len - nd->d - path->node[i + 1].d, REF_ZERO);
-        const auvmpc_real_t cruise = ref_max(l_line - d1 - ref_dist(l, vp, v1), REF_ZERO);
-        const auvmpc_real_t T2 = vp > REF_ZERO ? cruise / vp : REF_ZERO;
+        auvmpc_real_t s, v, a;
         int k;
-        if (x < T1) {
-            ref_scurve(l, v0, vp - v0, x, &s, &v, &a);
-        } else if (x < T1 + T2) {
-            s = d1 + vp * (x - T1);
-            v = vp;
-            a = REF_ZERO;
+        if (x < nd->t_dec) {
+            /* the ramp up, then cruise */
+            const auvmpc_real_t T1 = ref_scurve(l, v0, vp - v0, x, &s, &v, &a);
+            if (x > T1) {
+                s += vp * (x - T1);
+                v = vp;
+                a = REF_ZERO;
+            }
         } else {
-            ref_scurve(l, vp, v1 - vp, x - T1 - T2, &s, &v, &a);
-            s += d1 + cruise;
+            (void)ref_scurve(l, vp, v1 - vp, x - nd->t_dec, &s, &v, &a);
+            s += nd->s_dec;
         }
         for (k = 0; k < 3; ++k) {
             eta[k] = nd->p[k] + (nd->d + s) * nd->u[k];

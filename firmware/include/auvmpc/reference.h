@@ -132,6 +132,8 @@ typedef struct {
     auvmpc_real_t v_peak;    /**< peak speed of the straight part of the leg */
     auvmpc_real_t t_node;    /**< path time the node's arc or turn starts, s */
     auvmpc_real_t t_line;    /**< path time the leg's straight part starts, s (a stop-and-turn lasts t_line - t_node) */
+    auvmpc_real_t t_dec;     /**< the straight part's ramp down starts this long after t_line, s */
+    auvmpc_real_t s_dec;     /**< ... this far along the straight part, m */
     auvmpc_real_t th_leg, ps_leg; /**< attitude along the leg to the next node (psi continuous along the path) */
 } auvmpc_ref_node_t;
 
