@@ -679,6 +679,25 @@ static void ref_eval_arc(const auvmpc_ref_node_t *prev, const auvmpc_ref_node_t 
         T[k] = ca * u + sa * w;
         Tp[k] = (-sa * u + ca * w) / R;
     }
+    if (prev->u[2] == REF_ZERO && nd->nrm[2] == REF_ZERO) {
+        /* a level arc: the heading turns with the arc's angle (no atan2 on the Cortex-M4F's horizon) */
+        const auvmpc_real_t sg = prev->u[0] * nd->nrm[1] - prev->u[1] * nd->nrm[0] < REF_ZERO ? -REF_ONE : REF_ONE;
+        eta[3] = REF_ZERO;
+        eta[4] = prev->ps_leg + sg * al;
+        if (eta_dot != NULL) {
+            for (k = 0; k < 3; ++k) {
+                eta_dot[k] = v * T[k];
+            }
+            eta_dot[3] = REF_ZERO;
+            eta_dot[4] = sg * v / R;
+        }
+        if (acc != NULL) {
+            for (k = 0; k < 3; ++k) {
+                acc[k] = v * v * Tp[k];
+            }
+        }
+        return;
+    }
     h2 = T[0] * T[0] + T[1] * T[1];
     h = REF_SQRT(h2);
     {
