@@ -14,16 +14,31 @@ STAMPS    := $(BUILD)/stamps
 
 HOST_CC   ?= gcc
 ARM_CC    ?= arm-none-eabi-gcc
+ARM_AR    ?= arm-none-eabi-ar
 ARM_SIZE  ?= arm-none-eabi-size
 ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 
-# Warning flags of CONVENTIONS.md, for every C compile of project code.
+# The project's warning flags (C99, warnings as errors), for every C compile
+# of project code.
 WARN      := -std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror
 OPT       := -O2
 
 # Compile-time maxima of the firmware build (the paper's sizes); the host
 # build keeps the header defaults (Np <= 60, Nc <= 10).
 FW_SIZES  := -DAUVMPC_NP_MAX=40 -DAUVMPC_NC_MAX=4 -DAUVMPC_SOFT_STEPS_MAX=8
+
+# Code generation of every Cortex-M4F compile (core, app, port, checks), in
+# one place: float32 on the FPv4-SP, -Os, one section per function and datum.
+ARM_CFLAGS := $(ARM_FLAGS) $(WARN) -Os -ffunction-sections -fdata-sections -DAUVMPC_SINGLE_PRECISION $(FW_SIZES)
+
+# Every C compile writes its header dependencies next to its object (.d,
+# included at the end of this file), so touching a header rebuilds exactly
+# the objects that include it.
+DEPFLAGS  := -MMD -MP
+
+# The DroneCAN/SLCAN thruster link's sources (firmware/app): the one list the
+# app, the CAN library and its tests use.
+CAN_SRC   := firmware/app/dronecan.c firmware/app/slcan.c
 
 # Debian packages needed by `make test` and `make sil`.
 APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv
@@ -62,7 +77,11 @@ $(STAMPS)/venv: requirements.txt requirements-dev.txt pyproject.toml | $(STAMPS)
 
 setup: $(STAMPS)/venv
 
-include $(sort $(wildcard mk/*.mk))
+# The parts, in this order (later fragments use earlier ones' variables):
+MK_ORDER := core can fw hil m4 mpc pil host bench readme tests-app
+include $(patsubst %,mk/%.mk,$(MK_ORDER))
+# Fragments not in the list (new parts) come after it, in alphabetical order.
+include $(filter-out $(patsubst %,mk/%.mk,$(MK_ORDER)),$(sort $(wildcard mk/*.mk)))
 
 # Pytest runs last, after the C checks every part registered in C_CHECKS.
 test: $(STAMPS)/venv $(C_CHECKS) native
@@ -73,3 +92,6 @@ clean:
 
 # Benchmarks: every part appends its targets to BENCH_TARGETS.
 bench: $(STAMPS)/venv $(BENCH_TARGETS)
+
+# The compiler-generated header dependencies of every object built so far.
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -4,31 +4,26 @@
 # cffi test module that tests/python/test_dronecan.py and test_slcan.py load
 # (they rebuild it themselves when it is stale; `make can-ffi` does it ahead).
 
-CAN_SRC := firmware/app/dronecan.c firmware/app/slcan.c
-CAN_HDR := firmware/app/dronecan.h firmware/app/slcan.h firmware/include/auvmpc/config.h
+# CAN_SRC (the sources) is in the Makefile: the app, this library and the
+# tests share it. The library is the app objects of CAN_SRC (mk/core.mk's
+# configurations host-double and arm-float).
 CAN_INC := -Ifirmware/include -Ifirmware/app
-
-can_cc_host := $(HOST_CC) $(WARN) $(OPT) $(CAN_INC)
-can_cc_arm  := $(ARM_CC) $(ARM_FLAGS) $(WARN) -Os -ffunction-sections -fdata-sections $(CAN_INC) -DAUVMPC_SINGLE_PRECISION
-can_ar_host := ar
-can_ar_arm  := arm-none-eabi-ar
-
-define can_variant
-$(BUILD)/can/$(1)/%.o: firmware/app/%.c $(CAN_HDR) | $(STAMPS)/sysdeps
-	@mkdir -p $$(@D)
-	$$(can_cc_$(1)) -c $$< -o $$@
-$(BUILD)/can/$(1)/libauvmpc_can.a: $(patsubst firmware/app/%.c,$(BUILD)/can/$(1)/%.o,$(CAN_SRC))
-	@rm -f $$@
-	$$(can_ar_$(1)) rcs $$@ $$^
+can_lib  = $(BUILD)/can/$(1)/libauvmpc_can.a
+define can_config
+$(call can_lib,$(1)): $(call obj_of,$(1),$(CAN_SRC))
+	@mkdir -p $$(@D) && rm -f $$@
+	$(call cfg_ar,$(1)) rcs $$@ $$^
 endef
-$(foreach v,host arm,$(eval $(call can_variant,$(v))))
+$(foreach c,host-double arm-float,$(eval $(call can_config,$(c))))
 
-CAN_LIBS := $(BUILD)/can/host/libauvmpc_can.a $(BUILD)/can/arm/libauvmpc_can.a
+CAN_LIBS := $(call can_lib,host-double) $(call can_lib,arm-float)
 
+# The robustness test under ASan/UBSan: the CAN objects and util.c (from the
+# core library) of the san-double configuration.
 CAN_TEST_BIN := $(BUILD)/tests/app/test_can_robust
-$(CAN_TEST_BIN): tests/app/test_can_robust.c $(CAN_SRC) $(CAN_HDR) firmware/src/util.c | $(STAMPS)/sysdeps
+$(CAN_TEST_BIN): $(call obj_of,san-double,tests/app/test_can_robust.c $(CAN_SRC)) $(call core_lib,san-double)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(WARN) $(SAN) $(CAN_INC) $< $(CAN_SRC) firmware/src/util.c -lcmocka -o $@
+	$(HOST_CC) $(SAN) $^ -lcmocka -lm -o $@
 
 .PHONY: can can-tests can-nm can-cppcheck can-ffi can-check
 can: $(CAN_LIBS)

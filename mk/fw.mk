@@ -14,27 +14,35 @@ FW_PROTO_DIR  := $(BUILD)/protocol
 FW_MAVLINK_H  := $(FW_PROTO_DIR)/c/auvmpc/mavlink.h
 FW_MAVLINK_PY := $(FW_PROTO_DIR)/python/auvmpc.py
 
-# The app's own sources; the DroneCAN link's files (dronecan.*, slcan.*) join
-# through FW_CAN_SRC, which their fragment sets (expanded at recipe time, so
-# the order of the mk/*.mk includes does not matter).
-FW_APP_OWN     = $(filter-out firmware/app/dronecan.c firmware/app/slcan.c,$(wildcard firmware/app/*.c))
-FW_APP_SRC     = $(FW_APP_OWN) $(FW_CAN_SRC)
-FW_APP_DEPS   := $(wildcard firmware/app/*.[ch]) $(CORE_HDR) $(FW_MAVLINK_H)
-FW_POSIX_SRC  := $(wildcard firmware/ports/posix/*.c)
+# The app's sources: its own and the DroneCAN link's (CAN_SRC, Makefile).
+FW_APP_OWN    := $(filter-out $(CAN_SRC),$(sort $(wildcard firmware/app/*.c)))
+FW_APP_SRC    := $(FW_APP_OWN) $(CAN_SRC)
+FW_POSIX_SRC  := $(sort $(wildcard firmware/ports/posix/*.c))
 FW_INC        := -Ifirmware/include -Ifirmware/app -isystem $(FW_PROTO_DIR)/c/auvmpc
 
-# The POSIX firmware is built like the Cortex-M4F one: float, the firmware's
-# compile-time maxima; the core library is compiled in with the same flags.
-FW_POSIX_CC   := $(HOST_CC) $(WARN) $(OPT) -DAUVMPC_SINGLE_PRECISION $(FW_SIZES)
+# The mavgen headers are found through -isystem, which the compiler's .d
+# files leave out: the sources that include mavlink_cfg.h depend on them by
+# name (a header that includes mavlink_cfg.h would have to be added here).
+FW_MAVLINK_USERS := $(shell grep -l '"mavlink_cfg.h"' firmware/app/*.c firmware/ports/posix/*.c 2>/dev/null)
+$(foreach c,$(CONFIGS),$(call obj_of,$(c),$(FW_MAVLINK_USERS))): $(FW_MAVLINK_H)
 
-fw_cc_host-double := $(HOST_CC) $(WARN) $(OPT)
-fw_cc_host-float  := $(HOST_CC) $(WARN) $(OPT) -DAUVMPC_SINGLE_PRECISION $(FW_SIZES)
-fw_cc_arm-float   := $(ARM_CC) $(ARM_FLAGS) $(WARN) -Os -ffunction-sections -fdata-sections -DAUVMPC_SINGLE_PRECISION $(FW_SIZES)
-fw_ar_host-double := ar
-fw_ar_host-float  := ar
-fw_ar_arm-float   := arm-none-eabi-ar
-FW_VARIANTS   := host-double host-float arm-float
-FW_APP_LIBS   := $(foreach v,$(FW_VARIANTS),$(BUILD)/fw/$(v)/libauvmpc_app.a)
+# The application as a library per configuration (mk/core.mk's objects):
+# host-double (compile check, the header default sizes), fw-float (the POSIX
+# firmware: float, the firmware's maxima), fw-double (its double twin, for
+# hil_sim --precision double), arm-float (compile and symbol check; the M4F
+# ELF compiles the app with its port's flags, mk/m4.mk).
+fw_app_lib    = $(BUILD)/fw/$(1)/libauvmpc_app.a
+FW_VARIANTS   := host-double fw-float arm-float
+FW_APP_LIBS   := $(foreach v,$(FW_VARIANTS),$(call fw_app_lib,$(v)))
+define fw_app_config
+$(call fw_app_lib,$(1)): $(call obj_of,$(1),$(FW_APP_SRC))
+	@mkdir -p $$(@D) && rm -f $$@
+	$(call cfg_ar,$(1)) rcs $$@ $$^
+endef
+$(foreach c,host-double fw-float fw-double arm-float,$(eval $(call fw_app_config,$(c))))
+
+# fw_program(config): port objects, then the app and core libraries.
+fw_program = $(call obj_of,$(1),$(FW_POSIX_SRC)) $(call fw_app_lib,$(1)) $(call core_lib,$(1))
 
 .PHONY: posix-fw fw-protocol fw-app fw-nm fw-params-doc fw-params-doc-check fw-cppcheck
 
@@ -48,30 +56,23 @@ $(FW_MAVLINK_H) $(FW_MAVLINK_PY) &: $(FW_PROTO_XML) | $(STAMPS)/venv
 	$(PY) -m pymavlink.tools.mavgen --lang=C --wire-protocol=2.0 --output=$(FW_PROTO_DIR)/c $(FW_PROTO_DIR)/xml/auvmpc.xml >/dev/null
 	$(PY) -m pymavlink.tools.mavgen --lang=Python3 --wire-protocol=2.0 --output=$(FW_MAVLINK_PY) $(FW_PROTO_DIR)/xml/auvmpc.xml >/dev/null
 
-# The application as a library, per variant (compile check and symbol check).
 fw-app: $(FW_APP_LIBS)
-$(BUILD)/fw/%/libauvmpc_app.a: $(FW_APP_DEPS) | $(STAMPS)/sysdeps
-	@rm -rf $(@D) && mkdir -p $(@D)
-	@set -e; for f in $(FW_APP_SRC); do \
-	  echo "  CC [$*] $$f"; $(fw_cc_$*) $(FW_INC) -c $$f -o $(@D)/$$(basename $$f .c).o; done
-	$(fw_ar_$*) rcs $@ $(@D)/*.o
 
 fw-nm: $(FW_APP_LIBS)
 	@bash tools/check_symbols.sh $(FW_APP_LIBS) -- $(FORBIDDEN_SYMS)
 
+# The POSIX firmware: float, the firmware's compile-time maxima (fw-float).
 posix-fw: $(BUILD)/posix/auvmpc-fw
-$(BUILD)/posix/auvmpc-fw: $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) \
-                          $(wildcard firmware/src/*.h) | $(STAMPS)/sysdeps
+$(BUILD)/posix/auvmpc-fw: $(call fw_program,fw-float)
 	@mkdir -p $(@D)
-	$(FW_POSIX_CC) $(FW_INC) -Ifirmware/ports/posix $(FW_APP_SRC) $(FW_POSIX_SRC) $(CORE_SRC) -lm -o $@
+	$(HOST_CC) $^ -lm -o $@
 
 # docs/parameters.md is generated from the table by a host program linked
 # with the app's parameter code and the core library (firmware precision).
-$(BUILD)/fw/param_doc: firmware/tools/param_doc.c firmware/app/params.c firmware/app/params.h $(CORE_SRC) \
-                       $(CORE_HDR) | $(STAMPS)/sysdeps
+$(BUILD)/fw/param_doc: $(call obj_of,fw-float,firmware/tools/param_doc.c firmware/app/params.c) \
+                       $(call core_lib,fw-float)
 	@mkdir -p $(@D)
-	$(FW_POSIX_CC) -Ifirmware/include -Ifirmware/app firmware/tools/param_doc.c firmware/app/params.c \
-	  $(CORE_SRC) -lm -o $@
+	$(HOST_CC) $^ -lm -o $@
 
 fw-params-doc: $(BUILD)/fw/param_doc
 	$< > docs/parameters.md

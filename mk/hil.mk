@@ -7,10 +7,8 @@
 #   make hil-fw     the POSIX firmware that hil_sim runs (see HIL_FW below)
 #   make hil-check  can_link.c warning-free on host (double, float) and Cortex-M4F, cppcheck
 #
-# The link's sources join the firmware application through FW_CAN_SRC
-# (mk/fw.mk): can_link.c is picked up by fw.mk's wildcard, the DroneCAN and
-# SLCAN layers it calls are added here.
-FW_CAN_SRC ?= firmware/app/dronecan.c firmware/app/slcan.c
+# The link's sources are in the app's list (mk/fw.mk): can_link.c by fw.mk's
+# wildcard, the DroneCAN and SLCAN layers it calls through CAN_SRC (Makefile).
 
 HIL_OUT := $(OUT)/hil
 
@@ -25,26 +23,20 @@ HIL_OUT := $(OUT)/hil
 # arithmetic), and the commands agree bit for bit in float and in double
 # (measured, docs/hil.md). It stays as a cross-check of the double build.
 HIL_FW      := $(BUILD)/posix/auvmpc-fw
-HIL_FW_SRC   = $(FW_APP_SRC) $(FW_POSIX_SRC) $(CORE_SRC)
-HIL_FW_DEPS  = $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) $(wildcard firmware/src/*.h)
 HIL_FW_DOUBLE := $(BUILD)/hil/auvmpc-fw-double
-$(HIL_FW_DOUBLE): $(HIL_FW_DEPS) | $(STAMPS)/sysdeps
+$(HIL_FW_DOUBLE): $(call fw_program,fw-double)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(WARN) $(OPT) $(FW_SIZES) $(FW_INC) -Ifirmware/ports/posix $(HIL_FW_SRC) -lm -o $@
+	$(HOST_CC) $^ -lm -o $@
 $(BUILD)/hil/fw-path: $(HIL_FW) $(HIL_FW_DOUBLE) | $(STAMPS)
 	@mkdir -p $(@D) && echo $(abspath $(HIL_FW)) > $@ && echo $(abspath $(HIL_FW_DOUBLE)) >> $@
 
 .PHONY: hil-fw hil-check
 hil-fw: $(BUILD)/hil/fw-path
 
-hil_cc_flags := $(WARN) $(OPT) -Ifirmware/include -Ifirmware/app
-hil-check: | $(STAMPS)/sysdeps
-	@mkdir -p $(BUILD)/hil
-	$(HOST_CC) $(hil_cc_flags) -c firmware/app/can_link.c -o $(BUILD)/hil/can_link_double.o
-	$(HOST_CC) $(hil_cc_flags) -DAUVMPC_SINGLE_PRECISION -c firmware/app/can_link.c -o $(BUILD)/hil/can_link_float.o
-	$(ARM_CC) $(ARM_FLAGS) $(WARN) -Os -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) -Ifirmware/include -Ifirmware/app \
-	  -c firmware/app/can_link.c -o $(BUILD)/hil/can_link_arm.o
-	@bash tools/check_symbols.sh $(BUILD)/hil/can_link_double.o $(BUILD)/hil/can_link_arm.o -- $(FORBIDDEN_SYMS)
+# can_link.c's objects in the host double and float and the M4F configurations.
+HIL_CHECK_OBJS := $(foreach c,host-double host-float arm-float,$(call obj_of,$(c),firmware/app/can_link.c))
+hil-check: $(HIL_CHECK_OBJS) | $(STAMPS)/sysdeps
+	@bash tools/check_symbols.sh $(HIL_CHECK_OBJS) -- $(FORBIDDEN_SYMS)
 	cppcheck --quiet --error-exitcode=1 --enable=warning,performance,portability --std=c99 --inline-suppr \
 	  -Ifirmware/include -Ifirmware/app firmware/app/can_link.c
 

@@ -32,11 +32,11 @@ M4_APP_INC   =
 M4_APP_DEPS  =
 endif
 
-# Same code-generation flags as the core's arm-float variant (mk/core.mk),
-# plus stack and call-graph output for the footprint report.
-M4_CFLAGS  = $(ARM_FLAGS) $(WARN) -Os -g -ffunction-sections -fdata-sections -DAUVMPC_HAL_COST_CLOCK_HZ=25000000u \
-             -fstack-usage -fcallgraph-info=su \
-             -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) \
+# The port's and the app's objects: the core's arm-float configuration
+# (ARM_CFLAGS with the stack and call-graph output of the footprint report,
+# mk/core.mk) plus the port's defines and include directories. The core
+# itself is the arm-float library.
+M4_CFLAGS  = $(ARM_CFLAGS) $(ARM_REPORT) -DAUVMPC_HAL_COST_CLOCK_HZ=25000000u \
              -Ifirmware/include -I$(M4_PORT) -Ifirmware/app $(M4_APP_INC) \
              $(if $(CORE_SRC),-DAUVMPC_SMOKE_HAVE_MPC)
 M4_LDFLAGS := $(ARM_FLAGS) -T $(M4_LD) -nostartfiles --specs=nano.specs \
@@ -48,30 +48,35 @@ M4_LIBS    := -lm -lc -lgcc
 # (.SECONDEXPANSION) because mk/fw.mk's FW_APP_SRC may take parts from
 # fragments included after this one.
 M4_OBJ       = $(patsubst %.c,$(M4_DIR)/obj/%.o,$(1))
-M4_CORE_OBJ  = $(call M4_OBJ,$(CORE_SRC))
+M4_CORE_OBJ  = $(call obj_of,arm-float,$(CORE_SRC))
+M4_CORE_LIB  = $(call core_lib,arm-float)
+m4_core_whole = -Wl,--whole-archive $(M4_CORE_LIB) -Wl,--no-whole-archive
 M4_PORT_OBJ  = $(call M4_OBJ,$(M4_PORT_SRC))
 M4_SMOKE_OBJ = $(call M4_OBJ,$(M4_PORT)/smoke_main.c)
 M4_APP_OBJ   = $(call M4_OBJ,$(M4_APP_SRC))
 
 .SECONDEXPANSION:
-$(M4_DIR)/obj/%.o: %.c $(CORE_HDR) $(wildcard $(M4_PORT)/*.h) $(wildcard firmware/app/*.h) $$(M4_APP_DEPS) | $(STAMPS)/sysdeps
+$(M4_DIR)/obj/%.o: %.c Makefile mk/core.mk mk/m4.mk $$(M4_APP_DEPS) | $(STAMPS)/sysdeps
 	@mkdir -p $(@D)
-	$(ARM_CC) $(M4_CFLAGS) -c $< -o $@
+	$(ARM_CC) $(M4_CFLAGS) $(DEPFLAGS) -c $< -o $@
 
-# Link, then .bin and the footprint report next to the ELF. --emit-relocs only
+# Link, then .bin and the footprint report next to the ELF. The core library
+# goes in whole (--whole-archive; --gc-sections drops what is unused), so its
+# members are laid out in their order, as the objects were before it was a
+# library: the same image. --emit-relocs only
 # keeps the relocations in the ELF (for the stack bound's indirect calls); the
 # loaded image and the .bin are the same without it.
 define m4_link
-	$(ARM_CC) $(M4_LDFLAGS) -Wl,-Map=$(basename $@).map $(filter %.o,$^) $(M4_LIBS) -o $@
+	$(ARM_CC) $(M4_LDFLAGS) -Wl,-Map=$(basename $@).map $(filter %.o,$^) $(m4_core_whole) $(M4_LIBS) -o $@
 	$(ARM_OBJCOPY) -O binary $@ $(basename $@).bin
 	python3 $(M4_PORT)/tools/footprint.py --elf $@ --objdump $(ARM_OBJDUMP) \
-	  --objs $(filter %.o,$^) --json $(basename $@).footprint.json > $(basename $@).footprint.txt
+	  --objs $(filter %.o,$^) $(M4_CORE_OBJ) --json $(basename $@).footprint.json > $(basename $@).footprint.txt
 	@cat $(basename $@).footprint.txt
 endef
 
-$(M4_ELF): $$(M4_PORT_OBJ) $$(M4_APP_OBJ) $$(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
+$(M4_ELF): $$(M4_PORT_OBJ) $$(M4_APP_OBJ) $$(M4_CORE_LIB) $(M4_LD) $(M4_PORT)/tools/footprint.py
 	$(m4_link)
-$(M4_SMOKE): $$(M4_PORT_OBJ) $$(M4_SMOKE_OBJ) $$(M4_CORE_OBJ) $(M4_LD) $(M4_PORT)/tools/footprint.py
+$(M4_SMOKE): $$(M4_PORT_OBJ) $$(M4_SMOKE_OBJ) $$(M4_CORE_LIB) $(M4_LD) $(M4_PORT)/tools/footprint.py
 	$(m4_link)
 
 # The firmware with a 0.1 ms poll watchdog: a control step (the cold first
@@ -80,12 +85,11 @@ $(M4_SMOKE): $$(M4_PORT_OBJ) $$(M4_SMOKE_OBJ) $$(M4_CORE_OBJ) $(M4_LD) $(M4_PORT
 # check that the watchdog's fault report stops a hil_sim run with that report
 # (tests/python/test_pil.py).
 M4_WD_ELF := $(M4_DIR)/auvmpc-fw-wd100us.elf
-$(M4_DIR)/obj-wd/main_app.o: $(M4_PORT)/main_app.c $(CORE_HDR) $(wildcard $(M4_PORT)/*.h) $(wildcard firmware/app/*.h) \
-                             $$(M4_APP_DEPS) | $(STAMPS)/sysdeps
+$(M4_DIR)/obj-wd/main_app.o: $(M4_PORT)/main_app.c Makefile mk/core.mk mk/m4.mk $$(M4_APP_DEPS) | $(STAMPS)/sysdeps
 	@mkdir -p $(@D)
-	$(ARM_CC) $(M4_CFLAGS) -DAUVMPC_PORT_POLL_TIMEOUT_US=100u -c $< -o $@
-$(M4_WD_ELF): $$(M4_PORT_OBJ) $$(filter-out %/main_app.o,$$(M4_APP_OBJ)) $(M4_DIR)/obj-wd/main_app.o $$(M4_CORE_OBJ) $(M4_LD)
-	$(ARM_CC) $(M4_LDFLAGS) $(filter %.o,$^) $(M4_LIBS) -o $@
+	$(ARM_CC) $(M4_CFLAGS) $(DEPFLAGS) -DAUVMPC_PORT_POLL_TIMEOUT_US=100u -c $< -o $@
+$(M4_WD_ELF): $$(M4_PORT_OBJ) $$(filter-out %/main_app.o,$$(M4_APP_OBJ)) $(M4_DIR)/obj-wd/main_app.o $$(M4_CORE_LIB) $(M4_LD)
+	$(ARM_CC) $(M4_LDFLAGS) $(filter %.o,$^) $(m4_core_whole) $(M4_LIBS) -o $@
 
 .PHONY: m4-smoke m4-footprint m4-wd
 firmware: $(M4_ELF)

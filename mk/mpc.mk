@@ -20,12 +20,12 @@ $(MPC_SIZES_DIR)/sizes.c: mk/mpc.mk
 	@{ echo '#include "auvmpc/mpc.h"'; \
 	   for t in $(MPC_SIZE_TYPES); do echo "$${t#*:} auvmpc_size_$${t%%:*};"; done; } > $@
 
-$(MPC_SIZES_DIR)/arm-float.o: $(MPC_SIZES_DIR)/sizes.c $(CORE_HDR) | $(STAMPS)/sysdeps
-	$(ARM_CC) $(ARM_FLAGS) -std=c99 -fno-common $(CORE_INC) -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) -c $< -o $@
-$(MPC_SIZES_DIR)/host-double.o: $(MPC_SIZES_DIR)/sizes.c $(CORE_HDR) | $(STAMPS)/sysdeps
-	$(HOST_CC) -std=c99 -fno-common $(CORE_INC) -c $< -o $@
-$(MPC_SIZES_DIR)/host-double-fw.o: $(MPC_SIZES_DIR)/sizes.c $(CORE_HDR) | $(STAMPS)/sysdeps
-	$(HOST_CC) -std=c99 -fno-common $(CORE_INC) $(FW_SIZES) -c $< -o $@
+$(MPC_SIZES_DIR)/arm-float.o: $(MPC_SIZES_DIR)/sizes.c | $(STAMPS)/sysdeps
+	$(ARM_CC) $(ARM_CFLAGS) -fno-common $(CORE_INC) $(DEPFLAGS) -c $< -o $@
+$(MPC_SIZES_DIR)/host-double.o: $(MPC_SIZES_DIR)/sizes.c | $(STAMPS)/sysdeps
+	$(HOST_CC) -std=c99 -fno-common $(CORE_INC) $(DEPFLAGS) -c $< -o $@
+$(MPC_SIZES_DIR)/host-double-fw.o: $(MPC_SIZES_DIR)/sizes.c | $(STAMPS)/sysdeps
+	$(HOST_CC) -std=c99 -fno-common $(CORE_INC) $(FW_SIZES) $(DEPFLAGS) -c $< -o $@
 
 # nm -S prints "addr size type name"; sizes are hexadecimal.
 define mpc_print_sizes

@@ -1,16 +1,21 @@
 """Build the cffi (API mode) extension modules of the core library.
 
 One module per precision, ``_auvmpc_double`` and ``_auvmpc_float``, each
-compiled from the very sources of ``firmware/src`` that go into the firmware.
+linked with the core library that make built from the very sources of
+``firmware/src`` that go into the firmware (``build/core/native-double`` and
+``native-float``, position independent; mk/core.mk), so the core is compiled
+once per configuration and make's dependency tracking covers it.
 The cdef is not written by hand: the public headers are run through the C
 preprocessor (with empty stand-ins for the three standard headers they use,
 whose types cffi knows natively), so the binding cannot drift from them.
 
-Run from the repository root: ``python host/auvmpc/native/build_ffi.py``.
+Run from the repository root (``make native`` does):
+``python host/auvmpc/native/build_ffi.py --lib double=LIB.a --lib float=LIB.a``.
 """
 
 from __future__ import annotations
 
+import argparse
 import glob
 import os
 import shutil
@@ -36,19 +41,21 @@ def cdef_from_headers(defines: list[str]) -> str:
     return text
 
 
-def build(precision: str) -> str:
+def build(precision: str, library: str) -> str:
+    """Build the module of one precision, linked with the core library ``library``."""
     defines = PRECISIONS[precision]
+    if not os.path.isfile(library):
+        raise SystemExit(f"build_ffi: {library}: the {precision} core library is missing (run `make native`)")
     ffi = cffi.FFI()
     ffi.cdef(cdef_from_headers(defines))
-    sources = sorted(glob.glob(os.path.join(ROOT, "firmware", "src", "*.c")))
     module = f"_auvmpc_{precision}"
     ffi.set_source(
         f"auvmpc.native.{module}",
         '#include "auvmpc/auvmpc.h"\n',
-        sources=sources,
-        include_dirs=[INCLUDE, os.path.join(ROOT, "firmware", "src")],
+        include_dirs=[INCLUDE],
         define_macros=[(d[2:], None) for d in defines],
         extra_compile_args=["-std=c99", "-O2", "-fno-fast-math"],
+        extra_objects=[os.path.abspath(library)],
         libraries=["m"],
     )
     tmpdir = os.path.join(TMP_ROOT, precision)
@@ -61,9 +68,22 @@ def build(precision: str) -> str:
     return target
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lib", action="append", default=[], metavar="PRECISION=LIB",
+                        help="core library of a precision (double, float); both are required")
+    args = parser.parse_args(argv)
+    libs: dict[str, str] = {}
+    for item in args.lib:
+        precision, sep, path = item.partition("=")
+        if not sep or precision not in PRECISIONS:
+            parser.error(f"--lib: expected PRECISION=LIB with PRECISION in {sorted(PRECISIONS)}, got {item!r}")
+        libs[precision] = path
+    missing = sorted(set(PRECISIONS) - set(libs))
+    if missing:
+        parser.error(f"--lib: missing the {', '.join(missing)} library")
     for precision in PRECISIONS:
-        print(f"native: built {os.path.relpath(build(precision), ROOT)}")
+        print(f"native: built {os.path.relpath(build(precision, libs[precision]), ROOT)}")
     return 0
 
 
