@@ -26,8 +26,34 @@ from .trajectories import Trajectory, wrap_pi
 
 NDOF = 5
 CONTROLLERS = ("dlmpc", "mpc", "tsmc")
-#: The paper's tau amplitude limits (section 5), the same for every controller.
-TAU_MAX = np.array([200.0, 200.0, 200.0, 50.0, 50.0])
+
+# TAU_MAX (the paper's tau amplitude limits, section 5, the same for every
+# controller: the C library's default inner.u_max) and CURRENT_WINDOW_MAX
+# (AUVMPC_MPC_CURRENT_WINDOW_MAX) are read from the C library on first use
+# (module __getattr__ below), not copied.
+_TAU_MAX: list[float] = []
+
+
+def _tau_max() -> np.ndarray:
+    if not _TAU_MAX:
+        from .native import Controller
+
+        _TAU_MAX.extend(float(v) for v in Controller.default_settings("double")["inner"]["u_max"])
+    return np.array(_TAU_MAX)
+
+
+def _current_window_max() -> int:
+    from .native import build_info
+
+    return build_info("double").current_window_max
+
+
+def __getattr__(name: str) -> Any:
+    if name == "TAU_MAX":
+        return _tau_max()
+    if name == "CURRENT_WINDOW_MAX":
+        return _current_window_max()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass
@@ -59,44 +85,23 @@ def _vec5(name: str, value, positive: bool = True) -> np.ndarray:
 
 def _tau_limits(settings: Mapping[str, Any]) -> np.ndarray:
     inner = settings.get("inner", {}) if settings else {}
-    return _vec5("inner.u_max", inner["u_max"]) if "u_max" in inner else TAU_MAX.copy()
+    return _vec5("inner.u_max", inner["u_max"]) if "u_max" in inner else _tau_max()
 
 
-_HORIZON_LIMITS: dict[str, tuple[int, int]] = {}
 _HORIZON_DEFAULTS: dict[str, dict[str, tuple[int, int]]] = {}
 
 
 def horizon_limits(precision: str = "double") -> tuple[int, int]:
-    """``(AUVMPC_NP_MAX, AUVMPC_NC_MAX)`` of the C build, asked of the library itself.
+    """``(AUVMPC_NP_MAX, AUVMPC_NC_MAX)`` of the C build, asked of the library (``auvmpc_build_info``)."""
+    from .native import build_info, load
 
-    The maxima are compile-time macros that the binding cannot see, so they are
-    found by bisection on ``auvmpc_settings_check`` (AUVMPC_ERR_DIMENSION above
-    them): a few dozen calls of a pure function, once per precision.
-    """
-    if precision not in _HORIZON_LIMITS:
-        from .native import load
-
+    if precision not in _HORIZON_DEFAULTS:
         ffi, lib = load(precision)
         s = ffi.new("auvmpc_settings_t *")
         lib.auvmpc_settings_default(s)
         _HORIZON_DEFAULTS[precision] = {"outer": (s.outer.np, s.outer.nc), "inner": (s.inner.np, s.inner.nc)}
-
-        def fits(np_: int, nc: int) -> bool:
-            lib.auvmpc_settings_default(s)
-            s.outer.np, s.outer.nc = np_, nc
-            return lib.auvmpc_settings_check(s) != lib.AUVMPC_ERR_DIMENSION
-
-        def largest(ok) -> int:
-            lo, hi = 1, 1 << 15  # ok(lo) holds; the answer is below hi
-            while hi - lo > 1:
-                mid = (lo + hi) // 2
-                lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-            return lo
-
-        np_max = largest(lambda n: fits(n, 1))
-        nc_max = largest(lambda n: fits(np_max, n))
-        _HORIZON_LIMITS[precision] = (np_max, nc_max)
-    return _HORIZON_LIMITS[precision]
+    info = build_info(precision)
+    return info.np_max, info.nc_max
 
 
 def check_horizons(settings: Mapping[str, Any] | None, precision: str = "double") -> None:
@@ -138,14 +143,13 @@ def check_current_forecast(settings: Mapping[str, Any] | None) -> None:
             "current's deviation one sample apart; 1 holds it, \"auto\" takes it from the scenario)"
         )
     win = s.get("current_mean_window")
-    if isinstance(win, int) and not isinstance(win, bool) and not 1 <= win <= CURRENT_WINDOW_MAX:
+    win_max = _current_window_max()
+    if isinstance(win, int) and not isinstance(win, bool) and not 1 <= win <= win_max:
         raise ConfigError(
-            f"current_mean_window = {win!r}: expected an integer in 1..{CURRENT_WINDOW_MAX} "
+            f"current_mean_window = {win!r}: expected an integer in 1..{win_max} "
             "(AUVMPC_MPC_CURRENT_WINDOW_MAX; samples in the running mean of the told current)"
         )
 
-
-CURRENT_WINDOW_MAX = 100000  # AUVMPC_MPC_CURRENT_WINDOW_MAX (mpc.h); test_mpc checks they agree
 
 
 def native_controller(precision: str, settings: Mapping[str, Any] | None, vehicle: Mapping[str, Any] | None):
@@ -287,7 +291,7 @@ class TerminalSlidingMode:
             raise ConfigError(f"tsmc.p_over_q: expected a number in (1, 2), got {pq!r}")
         self.pq = float(pq)
         self.model = pl.VehicleParams.from_overrides(_model_fields(vehicle or {}))
-        self.tau_max = TAU_MAX.copy() if tau_max is None else np.asarray(tau_max, dtype=float)
+        self.tau_max = _tau_max() if tau_max is None else np.asarray(tau_max, dtype=float)
 
     def reset(self) -> None:
         pass

@@ -9,6 +9,9 @@ High-level entry points:
 
 * :func:`solve_qp` -- the firmware's QP solver on numpy data.
 * :class:`Controller` -- the double-loop MPC, one ``step`` per sample.
+* :func:`build_info` -- the build's compile-time constants (maxima,
+  precision, QP infinity, current window, version), asked of the C library
+  (``auvmpc_build_info``) rather than copied.
 
 Errors in the caller's data raise :class:`ValueError` naming the argument;
 an error code returned by the C library raises :class:`AuvmpcError`, which
@@ -29,11 +32,8 @@ NDOF = 5
 
 _MODULES: dict[str, Any] = {}
 
-# AUVMPC_QP_INF of qp.h: bounds at or beyond it are absent (a macro, so not in the cdef).
-_QP_INF = 1e30
-
-_MODE_NAMES = {"paper": 0, "ltv": 1}
-_MODE_VALUES = {v: k for k, v in _MODE_NAMES.items()}
+# Prediction modes by name: the values of the auvmpc_pred_mode_t enum (mpc.h), which the cdef carries.
+_MODE_ENUM = {"paper": "AUVMPC_PRED_PAPER", "ltv": "AUVMPC_PRED_LTV"}
 
 
 class AuvmpcError(RuntimeError):
@@ -69,6 +69,69 @@ def load(precision: str = "double"):
             ) from exc
         _MODULES[precision] = mod
     return mod.ffi, mod.lib
+
+
+@dataclass(frozen=True)
+class BuildInfo:
+    """The constants a build of the core library was compiled with (``auvmpc_build_info``)."""
+
+    version: str
+    precision: str
+    real_bytes: int
+    ndof: int
+    np_max: int
+    nc_max: int
+    soft_steps_max: int
+    qp_nv_max: int
+    qp_nc_max: int
+    current_window_max: int
+    qp_inf: float
+    eps: float
+
+
+_BUILD_INFO: dict[str, BuildInfo] = {}
+
+
+def build_info(precision: str = "double") -> BuildInfo:
+    """The compile-time constants of the build in that precision, from the C library itself.
+
+    Raises:
+        ValueError: unknown precision.
+        ImportError: the extension is not built (run ``make native``).
+    """
+    info = _BUILD_INFO.get(precision)
+    if info is None:
+        ffi, lib = load(precision)
+        c = ffi.new("auvmpc_build_info_t *")
+        lib.auvmpc_build_info(c)
+        info = BuildInfo(
+            version=ffi.string(lib.auvmpc_version()).decode(),
+            precision="float" if int(c.real_bytes) == 4 else "double",
+            real_bytes=int(c.real_bytes),
+            ndof=int(c.ndof),
+            np_max=int(c.np_max),
+            nc_max=int(c.nc_max),
+            soft_steps_max=int(c.soft_steps_max),
+            qp_nv_max=int(c.qp_nv_max),
+            qp_nc_max=int(c.qp_nc_max),
+            current_window_max=int(c.current_window_max),
+            qp_inf=float(c.qp_inf),
+            eps=float(c.eps),
+        )
+        _BUILD_INFO[precision] = info
+    return info
+
+
+def _mode_names(lib) -> dict[str, int]:
+    return {name: int(getattr(lib, enum)) for name, enum in _MODE_ENUM.items()}
+
+
+def _lib_of(ffi):
+    """The lib of a loaded module from its ffi."""
+    for mod in _MODULES.values():
+        if mod.ffi is ffi:
+            return mod.lib
+    raise ValueError("ffi: not one of the loaded auvmpc builds")
 
 
 def _check(lib, ffi, err: int, what: str) -> None:
@@ -108,9 +171,8 @@ class QPResult:
 
 def qp_limits(precision: str = "double") -> tuple[int, int]:
     """Compile-time maxima ``(n_max, m_max)`` of the QP in that build."""
-    ffi, _ = load(precision)
-    prob = ffi.new("auvmpc_qp_problem_t *")
-    return len(prob.f), len(prob.b)
+    info = build_info(precision)
+    return info.qp_nv_max, info.qp_nc_max
 
 
 def solve_qp(H, f, A=None, b=None, lb=None, ub=None, max_iter: int | None = None,
@@ -164,7 +226,7 @@ def solve_qp(H, f, A=None, b=None, lb=None, ub=None, max_iter: int | None = None
     prob.n = n
     prob.m = m
     dtype = np.float32 if precision == "float" else np.float64
-    big = _QP_INF
+    big = build_info(precision).qp_inf
     _fill(ffi, prob.H, H.astype(dtype).ravel())
     _fill(ffi, prob.f, f.astype(dtype))
     _fill(ffi, prob.lb, np.maximum(lb, -big).astype(dtype))
@@ -261,9 +323,10 @@ def dict_into_struct(ffi, cdata, values: Mapping[str, Any], path: str = "") -> N
                 arr[i] = _scalar(where, v, ftype.item)
         elif key == "mode":
             if isinstance(value, str):
-                if value not in _MODE_NAMES:
-                    raise ValueError(f"{where}: expected one of {sorted(_MODE_NAMES)}, got {value!r}")
-                value = _MODE_NAMES[value]
+                names = _mode_names(_lib_of(ffi))
+                if value not in names:
+                    raise ValueError(f"{where}: expected one of {sorted(names)}, got {value!r}")
+                value = names[value]
             setattr(cdata, key, _scalar(where, value, ftype))
         else:
             setattr(cdata, key, _scalar(where, value, ftype))
@@ -311,10 +374,11 @@ class StepResult:
     inner: LoopInfo
 
 
-def _settings_mode_to_names(d: dict) -> dict:
+def _settings_mode_to_names(d: dict, lib) -> dict:
+    values = {v: k for k, v in _mode_names(lib).items()}
     for loop in ("outer", "inner"):
         if loop in d and "mode" in d[loop]:
-            d[loop]["mode"] = _MODE_VALUES.get(d[loop]["mode"], d[loop]["mode"])
+            d[loop]["mode"] = values.get(d[loop]["mode"], d[loop]["mode"])
     return d
 
 
@@ -361,7 +425,7 @@ class Controller:
         ffi, lib = load(precision)
         s = ffi.new("auvmpc_settings_t *")
         lib.auvmpc_settings_default(s)
-        return _settings_mode_to_names(struct_to_dict(ffi, s))
+        return _settings_mode_to_names(struct_to_dict(ffi, s), lib)
 
     @staticmethod
     def default_vehicle(precision: str = "double") -> dict[str, Any]:
@@ -374,7 +438,7 @@ class Controller:
     @property
     def settings(self) -> dict[str, Any]:
         """Settings in force, as a nested dict."""
-        return _settings_mode_to_names(struct_to_dict(self.ffi, self._ctl.settings))
+        return _settings_mode_to_names(struct_to_dict(self.ffi, self._ctl.settings), self.lib)
 
     @property
     def np_outer(self) -> int:
@@ -464,10 +528,12 @@ class Controller:
 
 __all__ = [
     "AuvmpcError",
+    "BuildInfo",
     "Controller",
     "LoopInfo",
     "QPResult",
     "StepResult",
+    "build_info",
     "dict_into_struct",
     "load",
     "qp_limits",

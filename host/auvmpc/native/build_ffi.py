@@ -27,7 +27,9 @@ import cffi
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 INCLUDE = os.path.join(ROOT, "firmware", "include")
 FAKEINC = os.path.join(ROOT, "tools", "fakeinc")
-UMBRELLA = os.path.join(INCLUDE, "auvmpc", "auvmpc.h")
+# The headers of the binding: the umbrella and the build-info call.
+HEADERS = ("auvmpc/auvmpc.h", "auvmpc/build_info.h")
+SOURCE = "".join(f'#include "{h}"\n' for h in HEADERS)
 OUT_DIR = os.path.dirname(os.path.abspath(__file__))
 TMP_ROOT = os.path.join(ROOT, "build", "cffi")
 
@@ -35,9 +37,9 @@ PRECISIONS = {"double": [], "float": ["-DAUVMPC_SINGLE_PRECISION"]}
 
 
 def cdef_from_headers(defines: list[str]) -> str:
-    """Preprocess the umbrella header into declarations cffi can parse."""
-    cmd = ["gcc", "-E", "-P", "-nostdinc", "-I", FAKEINC, "-I", INCLUDE, *defines, UMBRELLA]
-    text = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    """Preprocess the binding's headers into declarations cffi can parse."""
+    cmd = ["gcc", "-E", "-P", "-nostdinc", "-I", FAKEINC, "-I", INCLUDE, *defines, "-x", "c", "-"]
+    text = subprocess.run(cmd, check=True, capture_output=True, text=True, input=SOURCE).stdout
     return text
 
 
@@ -51,7 +53,7 @@ def build(precision: str, library: str) -> str:
     module = f"_auvmpc_{precision}"
     ffi.set_source(
         f"auvmpc.native.{module}",
-        '#include "auvmpc/auvmpc.h"\n',
+        SOURCE,
         include_dirs=[INCLUDE],
         define_macros=[(d[2:], None) for d in defines],
         extra_compile_args=["-std=c99", "-O2", "-fno-fast-math"],
