@@ -46,11 +46,12 @@ APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cp
 # Targets that `make test` runs before pytest; parts append to it.
 C_CHECKS  :=
 
-.PHONY: help setup sysdeps venv test sil bench firmware hil pil clean
+.PHONY: help setup sysdeps venv test test-fast typecheck sil bench firmware hil pil clean
 
 help:
 	@echo "make sil       paper scenarios x 3 controllers: tables, plots in out/sil/"
-	@echo "make test      every test (C unit tests, embedded checks, pytest)"
+	@echo "make test      every test (C unit tests, embedded checks, mypy, pytest)"
+	@echo "make test-fast the unit tests alone (pytest -m unit: host package and C core in process)"
 	@echo "make bench     QP and controller benchmarks into out/bench/"
 	@echo "make firmware  Cortex-M4F firmware build/mps2-an386/auvmpc-fw.elf"
 	@echo "make posix-fw  POSIX firmware build/posix/auvmpc-fw"
@@ -83,9 +84,18 @@ include $(patsubst %,mk/%.mk,$(MK_ORDER))
 # Fragments not in the list (new parts) come after it, in alphabetical order.
 include $(filter-out $(patsubst %,mk/%.mk,$(MK_ORDER)),$(sort $(wildcard mk/*.mk)))
 
-# Pytest runs last, after the C checks every part registered in C_CHECKS.
-test: $(STAMPS)/venv $(C_CHECKS) native
+# Pytest runs last, after the C checks every part registered in C_CHECKS and
+# the type check.
+test: $(STAMPS)/venv $(C_CHECKS) native typecheck
 	$(PY) -m pytest -q tests/python
+
+# The unit tests alone (markers: tests/python/conftest.py), under a minute.
+test-fast: $(STAMPS)/venv native
+	$(PY) -m pytest -q -m unit tests/python
+
+# mypy over host/ and hil_sim/ (configuration in pyproject.toml).
+typecheck: $(STAMPS)/venv
+	$(PY) -m mypy
 
 clean:
 	rm -rf $(BUILD) $(OUT) host/auvmpc/native/_auvmpc_*.so host/auvmpc/native/_auvmpc_*.c

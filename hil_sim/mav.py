@@ -148,6 +148,8 @@ class MavEndpoint:
         return out
 
     def _from_gcs(self) -> None:
+        if self.gcs is None:
+            return
         for _ in range(16):
             try:
                 data = self.gcs.recv()

@@ -77,7 +77,7 @@ class VehicleParams:
         """Default parameters with some fields replaced (lists become tuples)."""
         if not overrides:
             return cls()
-        kw = {
+        kw: dict[str, Any] = {
             k: (tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v)
             for k, v in overrides.items()
         }

@@ -10,20 +10,17 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-from test_fw_harness import (  # noqa: F401  (fixtures)
+from fw_harness import (
     FirmwareProcess,
-    _built,
-    conn_fixture,
     connect,
-    fw_fixture,
     link_stats,
     mavlink,
     read_param,
     send_odometry,
     wait_msg,
 )
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 # Enough idle bytes to finish any frame a garbage prefix may have opened
 # (the longest MAVLink 2 frame is 280 bytes).

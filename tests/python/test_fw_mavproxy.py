@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_fw_harness import FirmwareProcess, _built, connect, read_param  # noqa: F401  (fixture)
+from fw_harness import FirmwareProcess, connect, read_param
 
 BIN = Path(sys.executable).parent
 MAVPROXY = BIN / "mavproxy.py"

@@ -5,12 +5,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from test_fw_harness import (  # noqa: F401  (fixtures)
-    _built,
+from fw_harness import (
     collect,
     command,
-    conn_fixture,
-    fw_fixture,
     link_stats,
     mavlink,
     send_odometry,

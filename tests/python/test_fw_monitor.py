@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from auvmpc import monitor
-from test_fw_harness import FirmwareProcess, _built, command, connect, mavlink, send_odometry  # noqa: F401
+from fw_harness import FirmwareProcess, command, connect, mavlink, send_odometry
 
 
 def _drive(fw: FirmwareProcess, stop: threading.Event) -> None:

@@ -6,13 +6,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from test_fw_harness import (  # noqa: F401
+from fw_harness import (
     FirmwareProcess,
-    _built,
     collect,
-    conn_fixture,
     connect,
-    fw_fixture,
     link_stats,
     mavlink,
     read_param,

@@ -7,9 +7,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from test_fw_harness import (  # noqa: F401  (fixture)
+from fw_harness import (
     FirmwareProcess,
-    _built,
     connect,
     link_stats,
     mavlink,

@@ -80,7 +80,7 @@ def test_firmware_heartbeat_and_parameters(fw):
 # ---- the application's own contract tests, run against the M4 image --------
 #
 # tools/qemu_run.py takes the POSIX firmware's options and prints its first
-# line, so the harness of tests/python/test_fw_harness.py drives the QEMU
+# line, so the harness of tests/python/fw_harness.py drives the QEMU
 # target unchanged once its FW points at the runner.
 
 RUNNER = ROOT / "firmware" / "ports" / "mps2-an386" / "tools" / "qemu_run.py"
@@ -114,8 +114,9 @@ APP_CASES = [
 def harness(fw_elf, monkeypatch):
     import importlib
 
-    h = importlib.import_module("test_fw_harness")
+    h = importlib.import_module("fw_harness")
     monkeypatch.setattr(h, "FW", RUNNER)
+    monkeypatch.setattr(importlib.import_module("test_fw_harness"), "FW", RUNNER)  # its tests' own name
     return h
 
 

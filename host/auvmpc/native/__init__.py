@@ -44,13 +44,13 @@ class AuvmpcError(RuntimeError):
         name: its name, e.g. ``"AUVMPC_ERR_NONFINITE"``.
     """
 
-    def __init__(self, message: str, error_code: int, name: str):
+    def __init__(self, message: str, error_code: int, name: str) -> None:
         super().__init__(f"{message}: {name} ({error_code})")
         self.error_code = error_code
         self.name = name
 
 
-def load(precision: str = "double"):
+def load(precision: str = "double") -> tuple[Any, Any]:
     """Return ``(ffi, lib)`` of the build in the given precision.
 
     Raises:
@@ -122,11 +122,11 @@ def build_info(precision: str = "double") -> BuildInfo:
     return info
 
 
-def _mode_names(lib) -> dict[str, int]:
+def _mode_names(lib: Any) -> dict[str, int]:
     return {name: int(getattr(lib, enum)) for name, enum in _MODE_ENUM.items()}
 
 
-def _lib_of(ffi):
+def _lib_of(ffi: Any) -> Any:
     """The lib of a loaded module from its ffi."""
     for mod in _MODULES.values():
         if mod.ffi is ffi:
@@ -134,7 +134,7 @@ def _lib_of(ffi):
     raise ValueError("ffi: not one of the loaded auvmpc builds")
 
 
-def _check(lib, ffi, err: int, what: str) -> None:
+def _check(lib: Any, ffi: Any, err: int, what: str) -> None:
     if err != 0:
         raise AuvmpcError(what, int(err), ffi.string(lib.auvmpc_err_str(err)).decode())
 
@@ -175,8 +175,8 @@ def qp_limits(precision: str = "double") -> tuple[int, int]:
     return info.qp_nv_max, info.qp_nc_max
 
 
-def solve_qp(H, f, A=None, b=None, lb=None, ub=None, max_iter: int | None = None,
-             precision: str = "double", warm=None) -> QPResult:
+def solve_qp(H: Any, f: Any, A: Any = None, b: Any = None, lb: Any = None, ub: Any = None,
+             max_iter: int | None = None, precision: str = "double", warm: Any = None) -> QPResult:
     """Solve min 1/2 x'Hx + f'x s.t. A x <= b, lb <= x <= ub with the firmware's solver.
 
     Args:
@@ -276,7 +276,7 @@ def _fill(ffi, dest, values: np.ndarray) -> None:
 # --------------------------------------------------------------- struct <-> dict
 
 
-def _struct_type(ffi, cdata):
+def _struct_type(ffi: Any, cdata: Any) -> Any:
     """The struct type of a struct or pointer-to-struct cdata."""
     ctype = ffi.typeof(cdata)
     return ctype.item if ctype.kind == "pointer" else ctype
@@ -332,7 +332,7 @@ def dict_into_struct(ffi, cdata, values: Mapping[str, Any], path: str = "") -> N
             setattr(cdata, key, _scalar(where, value, ftype))
 
 
-def _scalar(where: str, value, ctype):
+def _scalar(where: str, value: Any, ctype: Any) -> int | bool | float:
     cname = ctype.cname
     if ctype.kind == "enum" or cname in ("int", "int16_t", "uint32_t", "unsigned int", "short"):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
@@ -374,7 +374,7 @@ class StepResult:
     inner: LoopInfo
 
 
-def _settings_mode_to_names(d: dict, lib) -> dict:
+def _settings_mode_to_names(d: dict, lib: Any) -> dict:
     values = {v: k for k, v in _mode_names(lib).items()}
     for loop in ("outer", "inner"):
         if loop in d and "mode" in d[loop]:
@@ -397,7 +397,7 @@ class Controller:
     """
 
     def __init__(self, precision: str = "double", settings: Mapping[str, Any] | None = None,
-                 vehicle: Mapping[str, Any] | None = None):
+                 vehicle: Mapping[str, Any] | None = None) -> None:
         self.precision = precision
         self.ffi, self.lib = load(precision)
         ffi, lib = self.ffi, self.lib
@@ -446,7 +446,7 @@ class Controller:
         return self._np
 
     @property
-    def cdata(self):
+    def cdata(self) -> Any:
         """The underlying ``auvmpc_controller_t *`` (for tests and benchmarks)."""
         return self._ctl
 
@@ -458,7 +458,7 @@ class Controller:
         tau_c = ffi.NULL if tau_prev is None else ffi.new("auvmpc_real_t[]", list(_as_array("tau_prev", tau_prev, (NDOF,))))
         _check(lib, ffi, lib.auvmpc_controller_reset(self._ctl, nu_c, tau_c), "auvmpc_controller_reset")
 
-    def fill_input(self, eta, nu, eta_ref, current_ned=None):
+    def fill_input(self, eta: Any, nu: Any, eta_ref: Any, current_ned: Any = None) -> Any:
         """Validate and copy one step's inputs into the C input struct; returns it."""
         eta = _as_array("eta", eta, (NDOF,))
         nu = _as_array("nu", nu, (NDOF,))
