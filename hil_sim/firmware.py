@@ -1,6 +1,6 @@
 """Finding, building and starting a firmware target on free 127.0.0.1 ports.
 
-Both targets expose the same topology (DESIGN.md): MAVLink 2 on one TCP byte
+Both targets expose the same topology (docs/design.md): MAVLink 2 on one TCP byte
 stream, SLCAN on another.
 
 * ``posix``: ``auvmpc-fw --mavlink-port 0 --can-port 0 --storage FILE``; the

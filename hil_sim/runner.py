@@ -1,6 +1,6 @@
 """One HIL run: the host plant against a firmware target in lockstep.
 
-Per plant step i (t = i dt), DESIGN.md's lockstep:
+Per plant step i (t = i dt), the lockstep of docs/design.md:
 
 1. when the scenario tells the controller the current: AUVMPC_WATER_CURRENT
    with the current of this step (what a DVL's water track would give);

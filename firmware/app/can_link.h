@@ -16,7 +16,7 @@
  *
  * The actuator sink (app.h's auvmpc_app_actuator_fn) publishes exactly one
  * RawCommand per call: the allocated and quantized commands when enabled,
- * eight zeros otherwise. Lockstep (DESIGN.md) rests on this: every ODOMETRY
+ * eight zeros otherwise. Lockstep (docs/design.md) rests on this: every ODOMETRY
  * the application accepts is answered by one RawCommand.
  *
  * Node ids: this node AUVMPC_CAN_LINK_NODE_ID; ESC i is expected as node

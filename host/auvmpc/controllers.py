@@ -190,7 +190,7 @@ class DoubleLoopMPC:
 
 
 class ConventionalMPC:
-    """Outer kinematic MPC (C) + inverse dynamics (DESIGN.md, Zhang et al. 2019):
+    """Outer kinematic MPC (C) + inverse dynamics (docs/baselines.md, Zhang et al. 2019):
 
     tau = M (nu_d - nu)/Ts + C(nu) nu + D(nu) nu + g(eta), saturated.
 

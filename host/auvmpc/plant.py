@@ -1,4 +1,4 @@
-"""The 5-DOF AUV plant of DESIGN.md (paper section 2, typos corrected).
+"""The 5-DOF AUV plant of docs/model.md (paper section 2, typos corrected).
 
 State ``x = [eta, nu]`` with ``eta = [x y z theta psi]`` (NED, z down) and
 ``nu = [u v w q r]`` (body frame, velocity over ground). Roll is neglected.
@@ -109,7 +109,7 @@ class VehicleParams:
 
 
 def kinematics_j(eta) -> np.ndarray:
-    """J(eta) = blockdiag(J1, J2) (5x5): eta_dot = J nu (DESIGN.md, paper eq. 3 corrected)."""
+    """J(eta) = blockdiag(J1, J2) (5x5): eta_dot = J nu (docs/model.md, paper eq. 3 corrected)."""
     th, ps = float(eta[3]), float(eta[4])
     ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
     j = np.zeros((NDOF, NDOF))
@@ -152,7 +152,7 @@ def coriolis_matrix(p: VehicleParams, nu) -> np.ndarray:
 
 
 def damping_matrix(p: VehicleParams, nu) -> np.ndarray:
-    """D(nu) = diag(d_lin) + diag(d_quad |nu|), positive (DESIGN.md)."""
+    """D(nu) = diag(d_lin) + diag(d_quad |nu|), positive (docs/model.md)."""
     return np.diag(np.asarray(p.d_lin) + np.asarray(p.d_quad) * np.abs(np.asarray(nu, dtype=float)))
 
 

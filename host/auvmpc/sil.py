@@ -115,7 +115,7 @@ def run(
         )
     told = scn.disturbance.told if told is None else bool(told)
     if controller != "dlmpc":
-        told = False  # the baselines of DESIGN.md have no current input
+        told = False  # the baselines (docs/baselines.md) have no current input
     ctl, cfg = build_controller(scn, controller, precision, mode)
     ts = float(ctl.ts)
     ratio = ts / scn.dt
