@@ -66,7 +66,7 @@ def test_python_users_read_the_library():
     u_max = Controller.default_settings("double")["inner"]["u_max"]
     assert list(controllers.TAU_MAX) == u_max
     with pytest.raises(AttributeError):
-        controllers.NOT_A_CONSTANT
+        _ = controllers.NOT_A_CONSTANT
     with pytest.raises(controllers.ConfigError, match=f"1..{info.current_window_max}"):
         controllers.check_current_forecast({"current_mean_window": info.current_window_max + 1})
 
