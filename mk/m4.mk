@@ -1,7 +1,8 @@
 # Cortex-M4F firmware for the MPS2 AN386 board (QEMU mps2-an386): port in
-# firmware/ports/mps2-an386, core library compiled here with the port's flags
-# (so that -fstack-usage / -fcallgraph-info cover it), footprint report and
-# limits check. See docs/firmware-m4.md.
+# firmware/ports/mps2-an386, linked with the core's arm-float library
+# (mk/core.mk; compiled with -fstack-usage / -fcallgraph-info so that the
+# footprint report covers it), footprint report and limits check. See
+# docs/firmware-m4.md.
 #
 #   make firmware   build/mps2-an386/auvmpc-fw.elf (+ .bin, .map, footprint)
 #   make m4-smoke   build/mps2-an386/auvmpc-smoke.elf (the port's smoke app)
