@@ -115,3 +115,10 @@ $(NATIVE_STAMP): $(NATIVE_LIBS) $(CORE_HDR) host/auvmpc/native/build_ffi.py | $(
 	$(PY) host/auvmpc/native/build_ffi.py --lib double=$(call core_lib,native-double) \
 	  --lib float=$(call core_lib,native-float)
 	@touch $@
+
+# Old names, kept for fragments written against them (mk/*.mk of other
+# work); not used by the listed fragments. New rules should link
+# $(call core_lib,<config>) instead of compiling CORE_SRC again.
+core_cc_host-double := $(CFG_host-double) $(CORE_INC)
+core_cc_host-float  := $(CFG_host-float) $(CORE_INC)
+core_cc_arm-float   := $(ARM_CC) $(ARM_CFLAGS) $(CORE_INC)

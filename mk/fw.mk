@@ -90,3 +90,10 @@ fw-cppcheck: | $(STAMPS)/sysdeps
 	  -Ifirmware/include -Ifirmware/app $(FW_CPPCHECK_SRC)
 
 C_CHECKS += fw-app fw-nm posix-fw fw-params-doc-check fw-cppcheck
+
+# Old names, kept for fragments written against them (mk/*.mk of other
+# work); not used by the listed fragments. New rules should link
+# $(call fw_program,<config>) or $(call fw_app_lib,<config>).
+FW_CAN_SRC    := $(CAN_SRC)
+FW_APP_DEPS   := $(wildcard firmware/app/*.[ch]) $(CORE_HDR) $(FW_MAVLINK_H)
+FW_POSIX_CC   := $(CFG_fw-float)

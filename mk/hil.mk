@@ -56,3 +56,7 @@ bench-hil: $(STAMPS)/venv native $(BUILD)/hil/fw-path
 	$(PY) bench/hil_bench.py --out $(OUT)/bench/hil.json
 
 BENCH_TARGETS += bench-hil
+
+# Old names, kept for fragments written against them; not used here.
+HIL_FW_SRC   = $(FW_APP_SRC) $(FW_POSIX_SRC) $(CORE_SRC)
+HIL_FW_DEPS  = $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) $(wildcard firmware/src/*.h)
