@@ -32,8 +32,9 @@ NDOF = 5
 
 _MODULES: dict[str, Any] = {}
 
-# Prediction modes by name: the values of the auvmpc_pred_mode_t enum (mpc.h), which the cdef carries.
-_MODE_ENUM = {"paper": "AUVMPC_PRED_PAPER", "ltv": "AUVMPC_PRED_LTV"}
+# Prediction modes by name: the auvmpc_pred_mode_t enum of mpc.h as the cdef carries it
+# (AUVMPC_PRED_LTV -> "ltv"), so that a mode added in C needs no Python copy.
+_MODE_PREFIX = "AUVMPC_PRED_"
 
 
 class AuvmpcError(RuntimeError):
@@ -122,16 +123,10 @@ def build_info(precision: str = "double") -> BuildInfo:
     return info
 
 
-def _mode_names(lib: Any) -> dict[str, int]:
-    return {name: int(getattr(lib, enum)) for name, enum in _MODE_ENUM.items()}
-
-
-def _lib_of(ffi: Any) -> Any:
-    """The lib of a loaded module from its ffi."""
-    for mod in _MODULES.values():
-        if mod.ffi is ffi:
-            return mod.lib
-    raise ValueError("ffi: not one of the loaded auvmpc builds")
+def _mode_names(ffi: Any) -> dict[str, int]:
+    """Prediction mode name -> value, from the enum in the cdef."""
+    elements = ffi.typeof("auvmpc_pred_mode_t").relements
+    return {name[len(_MODE_PREFIX):].lower(): int(v) for name, v in elements.items()}
 
 
 def _check(lib: Any, ffi: Any, err: int, what: str) -> None:
@@ -323,7 +318,7 @@ def dict_into_struct(ffi, cdata, values: Mapping[str, Any], path: str = "") -> N
                 arr[i] = _scalar(where, v, ftype.item)
         elif key == "mode":
             if isinstance(value, str):
-                names = _mode_names(_lib_of(ffi))
+                names = _mode_names(ffi)
                 if value not in names:
                     raise ValueError(f"{where}: expected one of {sorted(names)}, got {value!r}")
                 value = names[value]
@@ -374,8 +369,8 @@ class StepResult:
     inner: LoopInfo
 
 
-def _settings_mode_to_names(d: dict, lib: Any) -> dict:
-    values = {v: k for k, v in _mode_names(lib).items()}
+def _settings_mode_to_names(d: dict, ffi: Any) -> dict:
+    values = {v: k for k, v in _mode_names(ffi).items()}
     for loop in ("outer", "inner"):
         if loop in d and "mode" in d[loop]:
             d[loop]["mode"] = values.get(d[loop]["mode"], d[loop]["mode"])
@@ -425,7 +420,7 @@ class Controller:
         ffi, lib = load(precision)
         s = ffi.new("auvmpc_settings_t *")
         lib.auvmpc_settings_default(s)
-        return _settings_mode_to_names(struct_to_dict(ffi, s), lib)
+        return _settings_mode_to_names(struct_to_dict(ffi, s), ffi)
 
     @staticmethod
     def default_vehicle(precision: str = "double") -> dict[str, Any]:
@@ -438,7 +433,7 @@ class Controller:
     @property
     def settings(self) -> dict[str, Any]:
         """Settings in force, as a nested dict."""
-        return _settings_mode_to_names(struct_to_dict(self.ffi, self._ctl.settings), self.lib)
+        return _settings_mode_to_names(struct_to_dict(self.ffi, self._ctl.settings), self.ffi)
 
     @property
     def np_outer(self) -> int:

@@ -27,8 +27,9 @@ import cffi
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 INCLUDE = os.path.join(ROOT, "firmware", "include")
 FAKEINC = os.path.join(ROOT, "tools", "fakeinc")
-# The headers of the binding: the umbrella and the build-info call.
-HEADERS = ("auvmpc/auvmpc.h", "auvmpc/build_info.h")
+# The binding covers every public header (firmware/include/auvmpc/*.h: the
+# umbrella's, the build-info call, any added later), so none is copied here.
+HEADERS = sorted(os.path.relpath(h, INCLUDE) for h in glob.glob(os.path.join(INCLUDE, "auvmpc", "*.h")))
 SOURCE = "".join(f'#include "{h}"\n' for h in HEADERS)
 OUT_DIR = os.path.dirname(os.path.abspath(__file__))
 TMP_ROOT = os.path.join(ROOT, "build", "cffi")
