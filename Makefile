@@ -14,10 +14,12 @@ STAMPS    := $(BUILD)/stamps
 
 HOST_CC   ?= gcc
 ARM_CC    ?= arm-none-eabi-gcc
+ARM_AR    ?= arm-none-eabi-ar
 ARM_SIZE  ?= arm-none-eabi-size
 ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 
-# Warning flags of CONVENTIONS.md, for every C compile of project code.
+# The project's warning flags (C99, warnings as errors), for every C compile
+# of project code.
 WARN      := -std=c99 -pedantic -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow -Werror
 OPT       := -O2
 
@@ -25,17 +27,31 @@ OPT       := -O2
 # build keeps the header defaults (Np <= 60, Nc <= 10).
 FW_SIZES  := -DAUVMPC_NP_MAX=40 -DAUVMPC_NC_MAX=4 -DAUVMPC_SOFT_STEPS_MAX=8
 
+# Code generation of every Cortex-M4F compile (core, app, port, checks), in
+# one place: float32 on the FPv4-SP, -Os, one section per function and datum.
+ARM_CFLAGS := $(ARM_FLAGS) $(WARN) -Os -ffunction-sections -fdata-sections -DAUVMPC_SINGLE_PRECISION $(FW_SIZES)
+
+# Every C compile writes its header dependencies next to its object (.d,
+# included at the end of this file), so touching a header rebuilds exactly
+# the objects that include it.
+DEPFLAGS  := -MMD -MP
+
+# The DroneCAN/SLCAN thruster link's sources (firmware/app): the one list the
+# app, the CAN library and its tests use.
+CAN_SRC   := firmware/app/dronecan.c firmware/app/slcan.c
+
 # Debian packages needed by `make test` and `make sil`.
 APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv
 
 # Targets that `make test` runs before pytest; parts append to it.
 C_CHECKS  :=
 
-.PHONY: help setup sysdeps venv test sil bench firmware hil pil clean
+.PHONY: help setup sysdeps venv test test-fast typecheck sil bench firmware hil pil clean
 
 help:
 	@echo "make sil       paper scenarios x 3 controllers: tables, plots in out/sil/"
-	@echo "make test      every test (C unit tests, embedded checks, pytest)"
+	@echo "make test      every test (C unit tests, embedded checks, mypy, pytest)"
+	@echo "make test-fast the unit tests alone (pytest -m unit: host package and C core in process)"
 	@echo "make bench     QP and controller benchmarks into out/bench/"
 	@echo "make firmware  Cortex-M4F firmware build/mps2-an386/auvmpc-fw.elf"
 	@echo "make posix-fw  POSIX firmware build/posix/auvmpc-fw"
@@ -62,14 +78,30 @@ $(STAMPS)/venv: requirements.txt requirements-dev.txt pyproject.toml | $(STAMPS)
 
 setup: $(STAMPS)/venv
 
-include $(sort $(wildcard mk/*.mk))
+# The parts, in this order (later fragments use earlier ones' variables):
+MK_ORDER := core can fw hil m4 mpc pil host bench readme tests-app
+include $(patsubst %,mk/%.mk,$(MK_ORDER))
+# Fragments not in the list (new parts) come after it, in alphabetical order.
+include $(filter-out $(patsubst %,mk/%.mk,$(MK_ORDER)),$(sort $(wildcard mk/*.mk)))
 
-# Pytest runs last, after the C checks every part registered in C_CHECKS.
-test: $(STAMPS)/venv $(C_CHECKS) native
+# Pytest runs last, after the C checks every part registered in C_CHECKS and
+# the type check.
+test: $(STAMPS)/venv $(C_CHECKS) native typecheck
 	$(PY) -m pytest -q tests/python
+
+# The unit tests alone (markers: tests/python/conftest.py), under a minute.
+test-fast: $(STAMPS)/venv native
+	$(PY) -m pytest -q -m unit tests/python
+
+# mypy over host/ and hil_sim/ (configuration in pyproject.toml).
+typecheck: $(STAMPS)/venv
+	$(PY) -m mypy
 
 clean:
 	rm -rf $(BUILD) $(OUT) host/auvmpc/native/_auvmpc_*.so host/auvmpc/native/_auvmpc_*.c
 
 # Benchmarks: every part appends its targets to BENCH_TARGETS.
 bench: $(STAMPS)/venv $(BENCH_TARGETS)
+
+# The compiler-generated header dependencies of every object built so far.
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -7,12 +7,9 @@ from typing import Any
 
 import numpy as np
 from auvmpc.trajectories import PATH_DEFAULTS, Path
-from test_fw_harness import (  # noqa: F401  (fixtures)
-    _built,
+from fw_harness import (
     collect,
     command,
-    conn_fixture,
-    fw_fixture,
     link_stats,
     mavlink,
     send_odometry,

@@ -9,6 +9,9 @@ High-level entry points:
 
 * :func:`solve_qp` -- the firmware's QP solver on numpy data.
 * :class:`Controller` -- the double-loop MPC, one ``step`` per sample.
+* :func:`build_info` -- the build's compile-time constants (maxima,
+  precision, QP infinity, current window, version), asked of the C library
+  (``auvmpc_build_info``) rather than copied.
 
 Errors in the caller's data raise :class:`ValueError` naming the argument;
 an error code returned by the C library raises :class:`AuvmpcError`, which
@@ -29,11 +32,9 @@ NDOF = 5
 
 _MODULES: dict[str, Any] = {}
 
-# AUVMPC_QP_INF of qp.h: bounds at or beyond it are absent (a macro, so not in the cdef).
-_QP_INF = 1e30
-
-_MODE_NAMES = {"paper": 0, "ltv": 1}
-_MODE_VALUES = {v: k for k, v in _MODE_NAMES.items()}
+# Prediction modes by name: the auvmpc_pred_mode_t enum of mpc.h as the cdef carries it
+# (AUVMPC_PRED_LTV -> "ltv"), so that a mode added in C needs no Python copy.
+_MODE_PREFIX = "AUVMPC_PRED_"
 
 
 class AuvmpcError(RuntimeError):
@@ -44,13 +45,13 @@ class AuvmpcError(RuntimeError):
         name: its name, e.g. ``"AUVMPC_ERR_NONFINITE"``.
     """
 
-    def __init__(self, message: str, error_code: int, name: str):
+    def __init__(self, message: str, error_code: int, name: str) -> None:
         super().__init__(f"{message}: {name} ({error_code})")
         self.error_code = error_code
         self.name = name
 
 
-def load(precision: str = "double"):
+def load(precision: str = "double") -> tuple[Any, Any]:
     """Return ``(ffi, lib)`` of the build in the given precision.
 
     Raises:
@@ -71,7 +72,64 @@ def load(precision: str = "double"):
     return mod.ffi, mod.lib
 
 
-def _check(lib, ffi, err: int, what: str) -> None:
+@dataclass(frozen=True)
+class BuildInfo:
+    """The constants a build of the core library was compiled with (``auvmpc_build_info``)."""
+
+    version: str
+    precision: str
+    real_bytes: int
+    ndof: int
+    np_max: int
+    nc_max: int
+    soft_steps_max: int
+    qp_nv_max: int
+    qp_nc_max: int
+    current_window_max: int
+    qp_inf: float
+    eps: float
+
+
+_BUILD_INFO: dict[str, BuildInfo] = {}
+
+
+def build_info(precision: str = "double") -> BuildInfo:
+    """The compile-time constants of the build in that precision, from the C library itself.
+
+    Raises:
+        ValueError: unknown precision.
+        ImportError: the extension is not built (run ``make native``).
+    """
+    info = _BUILD_INFO.get(precision)
+    if info is None:
+        ffi, lib = load(precision)
+        c = ffi.new("auvmpc_build_info_t *")
+        lib.auvmpc_build_info(c)
+        info = BuildInfo(
+            version=ffi.string(lib.auvmpc_version()).decode(),
+            precision="float" if int(c.real_bytes) == 4 else "double",
+            real_bytes=int(c.real_bytes),
+            ndof=int(c.ndof),
+            np_max=int(c.np_max),
+            nc_max=int(c.nc_max),
+            soft_steps_max=int(c.soft_steps_max),
+            qp_nv_max=int(c.qp_nv_max),
+            qp_nc_max=int(c.qp_nc_max),
+            current_window_max=int(c.current_window_max),
+            qp_inf=float(c.qp_inf),
+            eps=float(c.eps),
+        )
+        _BUILD_INFO[precision] = info
+    return info
+
+
+def _mode_names(ffi: Any) -> dict[str, int]:
+    """Prediction mode name -> value, from the enum in the cdef."""
+    elements = ffi.typeof("auvmpc_pred_mode_t").relements
+    return {name[len(_MODE_PREFIX):].lower(): int(v) for name, v in elements.items()}
+
+
+def _check(lib: Any, ffi: Any, err: int, what: str) -> None:
     if err != 0:
         raise AuvmpcError(what, int(err), ffi.string(lib.auvmpc_err_str(err)).decode())
 
@@ -108,13 +166,12 @@ class QPResult:
 
 def qp_limits(precision: str = "double") -> tuple[int, int]:
     """Compile-time maxima ``(n_max, m_max)`` of the QP in that build."""
-    ffi, _ = load(precision)
-    prob = ffi.new("auvmpc_qp_problem_t *")
-    return len(prob.f), len(prob.b)
+    info = build_info(precision)
+    return info.qp_nv_max, info.qp_nc_max
 
 
-def solve_qp(H, f, A=None, b=None, lb=None, ub=None, max_iter: int | None = None,
-             precision: str = "double", warm=None) -> QPResult:
+def solve_qp(H: Any, f: Any, A: Any = None, b: Any = None, lb: Any = None, ub: Any = None,
+             max_iter: int | None = None, precision: str = "double", warm: Any = None) -> QPResult:
     """Solve min 1/2 x'Hx + f'x s.t. A x <= b, lb <= x <= ub with the firmware's solver.
 
     Args:
@@ -164,7 +221,7 @@ def solve_qp(H, f, A=None, b=None, lb=None, ub=None, max_iter: int | None = None
     prob.n = n
     prob.m = m
     dtype = np.float32 if precision == "float" else np.float64
-    big = _QP_INF
+    big = build_info(precision).qp_inf
     _fill(ffi, prob.H, H.astype(dtype).ravel())
     _fill(ffi, prob.f, f.astype(dtype))
     _fill(ffi, prob.lb, np.maximum(lb, -big).astype(dtype))
@@ -214,7 +271,7 @@ def _fill(ffi, dest, values: np.ndarray) -> None:
 # --------------------------------------------------------------- struct <-> dict
 
 
-def _struct_type(ffi, cdata):
+def _struct_type(ffi: Any, cdata: Any) -> Any:
     """The struct type of a struct or pointer-to-struct cdata."""
     ctype = ffi.typeof(cdata)
     return ctype.item if ctype.kind == "pointer" else ctype
@@ -261,15 +318,16 @@ def dict_into_struct(ffi, cdata, values: Mapping[str, Any], path: str = "") -> N
                 arr[i] = _scalar(where, v, ftype.item)
         elif key == "mode":
             if isinstance(value, str):
-                if value not in _MODE_NAMES:
-                    raise ValueError(f"{where}: expected one of {sorted(_MODE_NAMES)}, got {value!r}")
-                value = _MODE_NAMES[value]
+                names = _mode_names(ffi)
+                if value not in names:
+                    raise ValueError(f"{where}: expected one of {sorted(names)}, got {value!r}")
+                value = names[value]
             setattr(cdata, key, _scalar(where, value, ftype))
         else:
             setattr(cdata, key, _scalar(where, value, ftype))
 
 
-def _scalar(where: str, value, ctype):
+def _scalar(where: str, value: Any, ctype: Any) -> int | bool | float:
     cname = ctype.cname
     if ctype.kind == "enum" or cname in ("int", "int16_t", "uint32_t", "unsigned int", "short"):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
@@ -311,10 +369,11 @@ class StepResult:
     inner: LoopInfo
 
 
-def _settings_mode_to_names(d: dict) -> dict:
+def _settings_mode_to_names(d: dict, ffi: Any) -> dict:
+    values = {v: k for k, v in _mode_names(ffi).items()}
     for loop in ("outer", "inner"):
         if loop in d and "mode" in d[loop]:
-            d[loop]["mode"] = _MODE_VALUES.get(d[loop]["mode"], d[loop]["mode"])
+            d[loop]["mode"] = values.get(d[loop]["mode"], d[loop]["mode"])
     return d
 
 
@@ -333,7 +392,7 @@ class Controller:
     """
 
     def __init__(self, precision: str = "double", settings: Mapping[str, Any] | None = None,
-                 vehicle: Mapping[str, Any] | None = None):
+                 vehicle: Mapping[str, Any] | None = None) -> None:
         self.precision = precision
         self.ffi, self.lib = load(precision)
         ffi, lib = self.ffi, self.lib
@@ -361,7 +420,7 @@ class Controller:
         ffi, lib = load(precision)
         s = ffi.new("auvmpc_settings_t *")
         lib.auvmpc_settings_default(s)
-        return _settings_mode_to_names(struct_to_dict(ffi, s))
+        return _settings_mode_to_names(struct_to_dict(ffi, s), ffi)
 
     @staticmethod
     def default_vehicle(precision: str = "double") -> dict[str, Any]:
@@ -374,7 +433,7 @@ class Controller:
     @property
     def settings(self) -> dict[str, Any]:
         """Settings in force, as a nested dict."""
-        return _settings_mode_to_names(struct_to_dict(self.ffi, self._ctl.settings))
+        return _settings_mode_to_names(struct_to_dict(self.ffi, self._ctl.settings), self.ffi)
 
     @property
     def np_outer(self) -> int:
@@ -382,7 +441,7 @@ class Controller:
         return self._np
 
     @property
-    def cdata(self):
+    def cdata(self) -> Any:
         """The underlying ``auvmpc_controller_t *`` (for tests and benchmarks)."""
         return self._ctl
 
@@ -394,7 +453,7 @@ class Controller:
         tau_c = ffi.NULL if tau_prev is None else ffi.new("auvmpc_real_t[]", list(_as_array("tau_prev", tau_prev, (NDOF,))))
         _check(lib, ffi, lib.auvmpc_controller_reset(self._ctl, nu_c, tau_c), "auvmpc_controller_reset")
 
-    def fill_input(self, eta, nu, eta_ref, current_ned=None):
+    def fill_input(self, eta: Any, nu: Any, eta_ref: Any, current_ned: Any = None) -> Any:
         """Validate and copy one step's inputs into the C input struct; returns it."""
         eta = _as_array("eta", eta, (NDOF,))
         nu = _as_array("nu", nu, (NDOF,))
@@ -464,10 +523,12 @@ class Controller:
 
 __all__ = [
     "AuvmpcError",
+    "BuildInfo",
     "Controller",
     "LoopInfo",
     "QPResult",
     "StepResult",
+    "build_info",
     "dict_into_struct",
     "load",
     "qp_limits",
