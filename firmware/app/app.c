@@ -32,16 +32,44 @@
 #define APP_MISSION_XY_MAX 1.0e5f
 #define APP_MISSION_Z_MAX 1.0e4f
 
+/* Flight modes (HEARTBEAT custom_mode, the dialect's AUVMPC_MODE): ArduSub's
+ * numbers, which pymavlink and MAVProxy name for a MAV_TYPE_SUBMARINE. */
+#define APP_MODE_AUTO 3u     /* the uploaded mission */
+#define APP_MODE_GUIDED 4u   /* a path to a target */
+#define APP_MODE_CIRCLE 7u   /* the paper's spiral */
+#define APP_MODE_POSHOLD 16u /* hold the pose */
+#define APP_MODE_MANUAL 19u  /* MANUAL_CONTROL sticks as velocities */
+
+/* Reference sources of a running trajectory (app.running_source). */
+#define APP_SRC_SPIRAL 0u
+#define APP_SRC_MISSION 1u
+#define APP_SRC_GUIDED 2u
+#define APP_SRC_MANUAL 3u
+
+/* Metres per 1e-7 degree of latitude (WGS-84 equatorial radius), the
+ * flat-earth conversion between the local NED frame and global positions. */
+#define APP_M_PER_E7 0.011131884502145034f
+#define APP_HOME_HZ 0.2f
+
 typedef char app_param_types_match[((int)AUVMPC_PARAM_TYPE_REAL32 == (int)MAV_PARAM_TYPE_REAL32 &&
                                      (int)AUVMPC_PARAM_TYPE_INT32 == (int)MAV_PARAM_TYPE_INT32 &&
                                      (int)AUVMPC_PARAM_TYPE_UINT8 == (int)MAV_PARAM_TYPE_UINT8) ? 1 : -1];
 
 /* Telemetry streams with a rate parameter. */
-enum { TEL_HB, TEL_ATT, TEL_POS, TEL_TGT, TEL_ACT, TEL_MPC, TEL_SYS, TEL_LINK, TEL_MISSION, TEL_N };
+enum { TEL_HB, TEL_ATT, TEL_POS, TEL_TGT, TEL_ACT, TEL_MPC, TEL_SYS, TEL_LINK, TEL_MISSION, TEL_HOME, TEL_N };
 
 /* Storage image layout (little-endian on every supported target). */
 #define APP_STORE_MAGIC 0x50564155u /* "AUVP" */
-#define APP_STORE_VERSION 1u
+#define APP_STORE_VERSION 2u /* 1: parameters and key; 2: + origin and mission */
+
+/* A mission item as the ground station sent it (read back unchanged). */
+typedef struct {
+    int32_t x, y;       /* local: m * 10^MIS_LOC_SCALE; global: degrees * 1e7 */
+    float z;            /* local: m down; global: m up (AMSL or above home) */
+    float radius;       /* param2: acceptance radius, 0: MIS_ACC_RAD */
+    uint8_t frame;      /* MAV_FRAME_* */
+} app_item_t;
+#define APP_ITEM_BYTES 17u /* stored size of one item */
 
 typedef struct {
     uint32_t rx_frames, rx_bad_crc, rx_unknown_id, rx_bad_signature;
@@ -58,7 +86,9 @@ typedef struct {
     bool ctl_ok;
     uint8_t sysid;
     int idx_use_cur, idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_acc, idx_fs_tmo, idx_sysid;
+    int idx_loc_scale, idx_max_dist, idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo;
     int idx_tel[TEL_N];
+    float rate_override[TEL_N]; /* SET_MESSAGE_INTERVAL, Hz; < 0: the parameter's rate */
     /* navigation */
     bool nav_seen;
     bool failsafe;
@@ -102,9 +132,21 @@ typedef struct {
     void *sink_ctx;
     /* mission */
     auvmpc_traj_waypoint_t mission[AUVMPC_TRAJ_WAYPOINTS_MAX];
+    app_item_t mission_raw[AUVMPC_TRAJ_WAYPOINTS_MAX];
     uint16_t mission_count;
     uint16_t mission_current;
-    auvmpc_traj_waypoint_t staging[AUVMPC_TRAJ_WAYPOINTS_MAX];
+    app_item_t staging[AUVMPC_TRAJ_WAYPOINTS_MAX];
+    /* global origin (= home, local 0 0 0) */
+    bool origin_set;
+    int32_t origin_lat, origin_lon, origin_alt_mm;
+    float origin_lon_scale; /* cos(latitude) */
+    /* guided and manual */
+    auvmpc_traj_waypoint_t guided_wp;
+    float guided_speed;
+    bool guided_reached;
+    float man_vel[4];              /* surge, sway, heave m/s, yaw rate rad/s */
+    auvmpc_real_t man_pose[AUVMPC_NDOF]; /* the moving reference of MANUAL */
+    uint64_t man_last_us;
     bool upload_active;
     uint16_t upload_count, upload_next;
     uint8_t upload_sys, upload_comp;
@@ -125,6 +167,9 @@ typedef struct {
 } app_t;
 
 static app_t app;
+
+static void app_mission_rebuild(void);
+static float app_tel_hz(int k);
 
 /* The cost clock: the port's counter when it has one (hal.h), else the
  * microsecond HAL clock. Differences are taken modulo 2^32. */
@@ -194,19 +239,47 @@ static void app_statustext3(uint8_t severity, const char *a, const char *b, cons
     app_statustext(severity, buf);
 }
 
-static void app_send_heartbeat(void)
+/* The flight mode in force (AUVMPC_MODE). */
+static uint32_t app_mode(void)
 {
-    mavlink_message_t msg;
-    uint8_t base = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
-    uint8_t status;
-    uint32_t custom = 0;
+    if (!app.running) {
+        return APP_MODE_POSHOLD;
+    }
+    switch (app.running_source) {
+    case APP_SRC_SPIRAL: return APP_MODE_CIRCLE;
+    case APP_SRC_MISSION: return APP_MODE_AUTO;
+    case APP_SRC_GUIDED: return APP_MODE_GUIDED;
+    default: return APP_MODE_MANUAL;
+    }
+}
+
+/* HEARTBEAT base_mode flags of a mode, as ArduPilot sets them for a generic
+ * ground station: every mode is stabilised; manual takes pilot input; guided
+ * and the trajectories follow set-points; AUTO_ENABLED while a trajectory
+ * (mission or spiral) runs unpaused. */
+static uint8_t app_base_mode(uint32_t mode)
+{
+    uint8_t base = (uint8_t)(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED);
     if (app.armed) {
         base |= MAV_MODE_FLAG_SAFETY_ARMED;
     }
-    if (app.running && !app.paused) {
-        base |= MAV_MODE_FLAG_AUTO_ENABLED;
-        custom = app.running_source == 0u ? 1u : 2u;
+    if (mode == APP_MODE_MANUAL) {
+        base |= MAV_MODE_FLAG_MANUAL_INPUT_ENABLED;
+    } else if (mode != APP_MODE_POSHOLD) {
+        base |= MAV_MODE_FLAG_GUIDED_ENABLED;
     }
+    if ((mode == APP_MODE_AUTO || mode == APP_MODE_CIRCLE) && !app.paused) {
+        base |= MAV_MODE_FLAG_AUTO_ENABLED;
+    }
+    return base;
+}
+
+static void app_send_heartbeat(void)
+{
+    mavlink_message_t msg;
+    const uint32_t custom = app_mode();
+    const uint8_t base = app_base_mode(custom);
+    uint8_t status;
     if (app.failsafe || !app.ctl_ok) {
         status = MAV_STATE_CRITICAL;
     } else if (app.armed) {
@@ -229,17 +302,56 @@ static uint16_t app_sat16(uint32_t v)
     return v > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)v;
 }
 
+/* Battery from the ESCs' reports: the mean bus voltage of the ESCs with fresh
+ * data and the sum of their currents. false when none has fresh data. */
+static bool app_battery(uint64_t now, float *volts, float *amps)
+{
+    uint8_t first;
+    float vsum = 0.0f, isum = 0.0f;
+    unsigned nv = 0u, fresh = 0u;
+    if (app.esc_fn == NULL) {
+        return false;
+    }
+    for (first = 0; first < 8u; first = (uint8_t)(first + 4u)) {
+        int32_t rpm[4];
+        float v[4], a[4];
+        int k;
+        if (app.esc_fn(app.esc_ctx, first, now, rpm, v, a) == 0u) {
+            continue;
+        }
+        fresh++;
+        for (k = 0; k < 4; ++k) {
+            if (v[k] > 0.0f) {
+                vsum += v[k];
+                nv++;
+            }
+            isum += a[k];
+        }
+    }
+    if (fresh == 0u || nv == 0u) {
+        return false;
+    }
+    *volts = vsum / (float)nv;
+    *amps = isum;
+    return true;
+}
+
 static void app_send_sys_status(void)
 {
     mavlink_message_t msg;
+    float volts = 0.0f, amps = 0.0f;
+    const bool batt = app_battery(auvmpc_hal_time_us(), &volts, &amps);
     const uint32_t sensors = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_VISION_POSITION |
-                             MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
-    const uint32_t health = (app.nav_seen && !app.failsafe) ? sensors : MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS;
+                             MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u);
+    const uint32_t health = ((app.nav_seen && !app.failsafe) ? sensors : MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS) |
+                            (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u);
+    const uint16_t mv = batt ? app_sat16((uint32_t)(volts * 1000.0f + 0.5f)) : UINT16_MAX;
+    const int16_t ca = batt ? (int16_t)(amps * 100.0f > 32000.0f ? 32000.0f : amps * 100.0f) : (int16_t)-1;
     const float ts_us = (float)app.settings.ts * 1e6f;
     const uint32_t load = ts_us > 0.0f ? (uint32_t)((float)app.step_us * 1000.0f / ts_us) : 0u;
     const uint32_t errors = app.cnt.rx_bad_crc + app.cnt.rx_unknown_id + app.cnt.rx_bad_signature;
     mavlink_msg_sys_status_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, sensors, sensors, health,
-                                     app_sat16(load), UINT16_MAX, -1, -1, 0, app_sat16(errors),
+                                     app_sat16(load), mv, ca, -1, 0, app_sat16(errors),
                                      app_sat16(app.cnt.odometry_rejected), app_sat16(app.cnt.param_rejected),
                                      app_sat16(app.cnt.mission_rejected), app_sat16(app.cnt.command_rejected), 0,
                                      0, 0);
@@ -375,7 +487,7 @@ static void app_send_mission_current(void)
     mavlink_message_t msg;
     uint8_t state = MISSION_STATE_NO_MISSION;
     if (app.mission_count > 0u) {
-        if (app.running && app.running_source == 1u) {
+        if (app.running && app.running_source == APP_SRC_MISSION) {
             state = app.mission_current >= app.mission_count ? MISSION_STATE_COMPLETE
                     : (app.paused ? MISSION_STATE_PAUSED : MISSION_STATE_ACTIVE);
         } else {
@@ -392,13 +504,148 @@ static void app_send_autopilot_version(void)
     mavlink_message_t msg;
     uint8_t custom[8];
     uint8_t uid2[18];
+    /* What the firmware does: MAVLink 2, C-cast parameter values, missions in
+     * MISSION_ITEM_INT, COMMAND_INT, SET_POSITION_TARGET_LOCAL_NED. (Not: FTP,
+     * fence, rally, float MISSION_ITEM, attitude or global position targets,
+     * terrain, flight termination.) */
     const uint64_t caps = MAV_PROTOCOL_CAPABILITY_MAVLINK2 | MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST |
-                          MAV_PROTOCOL_CAPABILITY_MISSION_INT;
+                          MAV_PROTOCOL_CAPABILITY_MISSION_INT | MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
+                          MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED;
     memset(custom, 0, sizeof custom);
     memset(uid2, 0, sizeof uid2);
     mavlink_msg_autopilot_version_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, caps, APP_FW_VERSION, 0, 0, 0,
                                             custom, custom, custom, 0, 0, 0, uid2);
     app_send(&msg);
+}
+
+static void app_send_protocol_version(void)
+{
+    mavlink_message_t msg;
+    uint8_t hash[8];
+    memset(hash, 0, sizeof hash); /* no git hashes on board */
+    mavlink_msg_protocol_version_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, 200u, 200u, 200u, hash, hash);
+    app_send(&msg);
+}
+
+static void app_send_battery_status(uint64_t now)
+{
+    mavlink_message_t msg;
+    uint16_t cells[10];
+    uint16_t ext[4];
+    float volts, amps;
+    int k;
+    uint32_t mv;
+    if (!app_battery(now, &volts, &amps)) {
+        return;
+    }
+    for (k = 0; k < 10; ++k) {
+        cells[k] = UINT16_MAX;
+    }
+    memset(ext, 0, sizeof ext);
+    /* cells unknown: the whole battery in cell 0 (cell 1 takes what exceeds 65534 mV) */
+    mv = (uint32_t)(volts * 1000.0f + 0.5f);
+    cells[0] = mv > 65534u ? (uint16_t)65534u : (uint16_t)mv;
+    if (mv > 65534u) {
+        cells[1] = app_sat16(mv - 65534u);
+    }
+    mavlink_msg_battery_status_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, 0, MAV_BATTERY_FUNCTION_ALL,
+                                         MAV_BATTERY_TYPE_UNKNOWN, INT16_MAX, cells,
+                                         (int16_t)(amps * 100.0f > 32000.0f ? 32000.0f : amps * 100.0f), -1, -1,
+                                         -1, 0, MAV_BATTERY_CHARGE_STATE_UNDEFINED, ext, 0, 0);
+    app_send(&msg);
+}
+
+/* Local NED metres to global degrees * 1e7 around the origin (flat earth). */
+static void app_local_to_global(float north, float east, int32_t *lat, int32_t *lon)
+{
+    *lat = app.origin_lat + (int32_t)(north / APP_M_PER_E7);
+    *lon = app.origin_lon + (int32_t)(east / (APP_M_PER_E7 * app.origin_lon_scale));
+}
+
+static void app_global_to_local(int32_t lat, int32_t lon, float *north, float *east)
+{
+    *north = (float)((int64_t)lat - (int64_t)app.origin_lat) * APP_M_PER_E7;
+    *east = (float)((int64_t)lon - (int64_t)app.origin_lon) * APP_M_PER_E7 * app.origin_lon_scale;
+}
+
+static void app_send_global_position(void)
+{
+    mavlink_message_t msg;
+    float v[3];
+    int32_t lat, lon;
+    float hdg;
+    if (!app.origin_set) {
+        return;
+    }
+    app_body_to_ned(app.eta, app.nu, v);
+    app_local_to_global((float)app.eta[0], (float)app.eta[1], &lat, &lon);
+    hdg = (float)app.eta[4] * 5729.578f;
+    while (hdg < 0.0f) {
+        hdg += 36000.0f;
+    }
+    while (hdg >= 36000.0f) {
+        hdg -= 36000.0f;
+    }
+    mavlink_msg_global_position_int_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, app_time_boot_ms(), lat, lon,
+                                              app.origin_alt_mm - (int32_t)((float)app.eta[2] * 1000.0f),
+                                              -(int32_t)((float)app.eta[2] * 1000.0f), (int16_t)(v[0] * 100.0f),
+                                              (int16_t)(v[1] * 100.0f), (int16_t)(v[2] * 100.0f), (uint16_t)hdg);
+    app_send(&msg);
+}
+
+static void app_send_origin(void)
+{
+    mavlink_message_t msg;
+    if (!app.origin_set) {
+        return;
+    }
+    mavlink_msg_gps_global_origin_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, app.origin_lat, app.origin_lon,
+                                            app.origin_alt_mm, app.clock_us);
+    app_send(&msg);
+}
+
+/* HOME_POSITION: home is the origin (local 0 0 0), level, heading north. */
+static void app_send_home(void)
+{
+    mavlink_message_t msg;
+    const float q[4] = {1.0f, 0.0f, 0.0f, 0.0f};
+    if (!app.origin_set) {
+        return;
+    }
+    mavlink_msg_home_position_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, app.origin_lat, app.origin_lon,
+                                        app.origin_alt_mm, 0.0f, 0.0f, 0.0f, q, 0.0f, 0.0f, 0.0f, app.clock_us);
+    app_send(&msg);
+}
+
+/* ----------------------------------------------------------- status texts */
+
+/* A STATUSTEXT assembled from pieces and numbers, without stdio. */
+typedef struct {
+    char buf[APP_STATUSTEXT_LEN + 1];
+    size_t n;
+} app_text_t;
+
+static void app_text_s(app_text_t *t, const char *s)
+{
+    size_t j;
+    for (j = 0; s[j] != '\0' && t->n < APP_STATUSTEXT_LEN && j < APP_STATUSTEXT_LEN; ++j) {
+        t->buf[t->n++] = s[j];
+    }
+    t->buf[t->n] = '\0';
+}
+
+static void app_text_u(app_text_t *t, uint32_t v)
+{
+    char d[11];
+    int k = 0;
+    do {
+        d[k++] = (char)('0' + (int)(v % 10u));
+        v /= 10u;
+    } while (v != 0u && k < 10);
+    while (k > 0 && t->n < APP_STATUSTEXT_LEN) {
+        t->buf[t->n++] = d[--k];
+    }
+    t->buf[t->n] = '\0';
 }
 
 /* --------------------------------------------------------------- parameters */
@@ -438,7 +685,10 @@ static uint16_t app_crc(const uint8_t *buf, size_t len)
 }
 
 /* Image: magic u32, version u16, count u16, signature u32, values[count]
- * float, keyed u8, key[32], sign timestamp u64, crc16 over all before it. */
+ * float, keyed u8, key[32], sign timestamp u64, then (version 2) origin set
+ * u8, lat i32, lon i32, alt mm i32, mission count u16, count items of
+ * (frame u8, x i32, y i32, z f32, radius f32), and a crc16 over all before it.
+ * A version 1 image (no origin, no mission) still loads. */
 static uint8_t app_store_img[AUVMPC_HAL_STORAGE_MAX]; /* one buffer for load and save */
 
 static void app_store_save(void)
@@ -459,6 +709,23 @@ static void app_store_save(void)
     off = app_put(img, off, &keyed, sizeof keyed);
     off = app_put(img, off, app.signing.secret_key, sizeof app.signing.secret_key);
     off = app_put(img, off, &app.signing.timestamp, sizeof app.signing.timestamp);
+    {
+        const uint8_t oset = app.origin_set ? 1u : 0u;
+        uint16_t k;
+        off = app_put(img, off, &oset, 1);
+        off = app_put(img, off, &app.origin_lat, 4);
+        off = app_put(img, off, &app.origin_lon, 4);
+        off = app_put(img, off, &app.origin_alt_mm, 4);
+        off = app_put(img, off, &app.mission_count, 2);
+        for (k = 0; k < app.mission_count; ++k) {
+            const app_item_t *it = &app.mission_raw[k];
+            off = app_put(img, off, &it->frame, 1);
+            off = app_put(img, off, &it->x, 4);
+            off = app_put(img, off, &it->y, 4);
+            off = app_put(img, off, &it->z, 4);
+            off = app_put(img, off, &it->radius, 4);
+        }
+    }
     crc = app_crc(img, off);
     off = app_put(img, off, &crc, sizeof crc);
     if (!auvmpc_hal_storage_save(img, off)) {
@@ -483,8 +750,19 @@ static bool app_store_load(void)
     memcpy(&count, img + 6, 2);
     memcpy(&sig, img + 8, 4);
     need = 12u + sizeof(float) * count + 1u + 32u + 8u + 2u;
-    if (magic != APP_STORE_MAGIC || version != APP_STORE_VERSION || count != auvmpc_params_count() ||
-        sig != auvmpc_params_signature() || len != need) {
+    if (version == 2u) {
+        uint16_t nm = 0;
+        if (len < need + 15u) {
+            return false;
+        }
+        memcpy(&nm, img + need - 2u + 13u, 2);
+        if (nm > AUVMPC_TRAJ_WAYPOINTS_MAX) {
+            return false;
+        }
+        need += 15u + APP_ITEM_BYTES * nm;
+    }
+    if (magic != APP_STORE_MAGIC || (version != 1u && version != APP_STORE_VERSION) ||
+        count != auvmpc_params_count() || sig != auvmpc_params_signature() || len != need) {
         return false;
     }
     memcpy(&crc, img + need - 2u, 2);
@@ -499,7 +777,29 @@ static bool app_store_load(void)
     memcpy(app.signing.secret_key, img + off, 32);
     off += 32u;
     memcpy(&app.signing.timestamp, img + off, 8);
+    off += 8u;
     app.keyed = keyed != 0u;
+    if (version == 2u) {
+        uint8_t oset;
+        uint16_t k, nm;
+        memcpy(&oset, img + off, 1);
+        memcpy(&app.origin_lat, img + off + 1u, 4);
+        memcpy(&app.origin_lon, img + off + 5u, 4);
+        memcpy(&app.origin_alt_mm, img + off + 9u, 4);
+        memcpy(&nm, img + off + 13u, 2);
+        off += 15u;
+        app.origin_set = oset != 0u;
+        for (k = 0; k < nm; ++k) {
+            app_item_t *it = &app.mission_raw[k];
+            memcpy(&it->frame, img + off, 1);
+            memcpy(&it->x, img + off + 1u, 4);
+            memcpy(&it->y, img + off + 5u, 4);
+            memcpy(&it->z, img + off + 9u, 4);
+            memcpy(&it->radius, img + off + 13u, 4);
+            off += APP_ITEM_BYTES;
+        }
+        app.mission_count = nm;
+    }
     return true;
 }
 
@@ -568,6 +868,8 @@ static void app_on_param_set(const mavlink_message_t *m)
     mavlink_param_set_t r;
     char id[AUVMPC_PARAM_NAME_LEN + 1];
     int idx;
+    float value;
+    const auvmpc_param_def_t *def;
     auvmpc_param_result_t res;
     mavlink_msg_param_set_decode(m, &r);
     if (!app_for_us(r.target_system, r.target_component)) {
@@ -581,10 +883,22 @@ static void app_on_param_set(const mavlink_message_t *m)
         app_statustext3(MAV_SEVERITY_WARNING, "param ", id, ": unknown");
         return;
     }
-    res = auvmpc_params_check((uint16_t)idx, r.param_value, r.param_type);
+    /* By name, whatever param_type says (MAVProxy sends REAL32 for every
+     * parameter of a non-PX4 autopilot): the value is C-cast (the encoding
+     * AUTOPILOT_VERSION announces), converted to the parameter's own type and
+     * checked against its range. A REAL32 value for an integer parameter is
+     * rounded to the nearest integer, as ArduPilot does; a fractional value
+     * sent as an integer type is refused. */
+    value = r.param_value;
+    def = auvmpc_params_def((uint16_t)idx);
+    if (def->type != AUVMPC_PARAM_TYPE_REAL32 && r.param_type == MAV_PARAM_TYPE_REAL32 && value == value &&
+        value > -2.0e9f && value < 2.0e9f) {
+        value = (float)(int32_t)(value + (value >= 0.0f ? 0.5f : -0.5f));
+    }
+    res = auvmpc_params_check((uint16_t)idx, value, 0u);
     if (res == AUVMPC_PARAM_OK) {
         const float old = app.params.value[idx];
-        app.params.value[idx] = r.param_value;
+        app.params.value[idx] = value;
         if (!app_apply_settings()) {
             app.params.value[idx] = old;
             res = AUVMPC_PARAM_INCONSISTENT;
@@ -594,6 +908,9 @@ static void app_on_param_set(const mavlink_message_t *m)
         app.cnt.param_rejected++;
         app_statustext3(MAV_SEVERITY_WARNING, id, ": refused, ", auvmpc_param_result_str(res));
     } else {
+        if (idx == app.idx_loc_scale) {
+            app_mission_rebuild(); /* local items are read with the new scale */
+        }
         app_store_save();
     }
     /* The protocol's answer either way: the value now in force. */
@@ -636,7 +953,7 @@ static void app_mission_request(void)
 
 static void app_mission_stop_if_running(void)
 {
-    if (app.running && app.running_source == 1u) {
+    if (app.running && app.running_source == APP_SRC_MISSION) {
         app.running = false;
         memcpy(app.hold, app.eta, sizeof app.hold);
         app.hold[3] = AUVMPC_R(0.0);
@@ -666,6 +983,7 @@ static void app_on_mission_count(const mavlink_message_t *m)
         app.mission_count = 0;
         app.mission_current = 0;
         app.upload_active = false;
+        app_store_save();
         app_mission_ack(m->sysid, m->compid, MAV_MISSION_ACCEPTED);
         return;
     }
@@ -678,16 +996,43 @@ static void app_on_mission_count(const mavlink_message_t *m)
     app_mission_request();
 }
 
-/* Check one item; MAV_MISSION_ACCEPTED when it can be flown. */
-static uint8_t app_mission_item_check(const mavlink_mission_item_int_t *it)
+static bool app_frame_global(uint8_t frame)
 {
-    const float x = (float)it->x * 1e-4f;
-    const float y = (float)it->y * 1e-4f;
-    if (it->frame != MAV_FRAME_LOCAL_NED) {
+    return frame == MAV_FRAME_GLOBAL || frame == MAV_FRAME_GLOBAL_INT || frame == MAV_FRAME_GLOBAL_RELATIVE_ALT ||
+           frame == MAV_FRAME_GLOBAL_RELATIVE_ALT_INT;
+}
+
+/* An item (or a guided target) in the local NED frame. Local frames: x, y in
+ * m * 10^MIS_LOC_SCALE, z m down. Global frames (needs the origin): x, y in
+ * degrees * 1e7, z m up above mean sea level (GLOBAL, GLOBAL_INT) or above
+ * home (the RELATIVE_ALT frames); depth is its negative.
+ * @return MAV_MISSION_ACCEPTED, or the error of MISSION_ACK. */
+static uint8_t app_item_to_local(const app_item_t *it, auvmpc_traj_waypoint_t *w)
+{
+    static const float scale[8] = {1.0f, 1e-1f, 1e-2f, 1e-3f, 1e-4f, 1e-5f, 1e-6f, 1e-7f};
+    float x, y, z;
+    if (it->frame == MAV_FRAME_LOCAL_NED) {
+        int e = (int)app_p(app.idx_loc_scale);
+        e = e < 0 ? 0 : (e > 7 ? 7 : e);
+        x = (float)it->x * scale[e];
+        y = (float)it->y * scale[e];
+        z = it->z;
+    } else if (app_frame_global(it->frame)) {
+        if (!app.origin_set) {
+            return MAV_MISSION_UNSUPPORTED_FRAME;
+        }
+        if (it->x < -900000000 || it->x > 900000000) {
+            return MAV_MISSION_INVALID_PARAM5_X;
+        }
+        if (it->y < -1800000000 || it->y > 1800000000) {
+            return MAV_MISSION_INVALID_PARAM6_Y;
+        }
+        app_global_to_local(it->x, it->y, &x, &y);
+        z = (it->frame == MAV_FRAME_GLOBAL || it->frame == MAV_FRAME_GLOBAL_INT)
+                ? -(it->z - (float)app.origin_alt_mm * 1e-3f)
+                : -it->z;
+    } else {
         return MAV_MISSION_UNSUPPORTED_FRAME;
-    }
-    if (it->command != MAV_CMD_NAV_WAYPOINT) {
-        return MAV_MISSION_UNSUPPORTED;
     }
     if (!(x >= -APP_MISSION_XY_MAX && x <= APP_MISSION_XY_MAX)) {
         return MAV_MISSION_INVALID_PARAM5_X;
@@ -695,18 +1040,99 @@ static uint8_t app_mission_item_check(const mavlink_mission_item_int_t *it)
     if (!(y >= -APP_MISSION_XY_MAX && y <= APP_MISSION_XY_MAX)) {
         return MAV_MISSION_INVALID_PARAM6_Y;
     }
-    if (!(it->z >= -APP_MISSION_Z_MAX && it->z <= APP_MISSION_Z_MAX)) {
+    if (!(z >= -APP_MISSION_Z_MAX && z <= APP_MISSION_Z_MAX)) {
         return MAV_MISSION_INVALID_PARAM7;
     }
-    if (!(it->param2 >= 0.0f && it->param2 <= 1000.0f)) {
+    if (!(it->radius >= 0.0f && it->radius <= 1000.0f)) {
         return MAV_MISSION_INVALID_PARAM2;
     }
+    w->x = (auvmpc_real_t)x;
+    w->y = (auvmpc_real_t)y;
+    w->z = (auvmpc_real_t)z;
+    w->accept_radius = (auvmpc_real_t)it->radius;
     return MAV_MISSION_ACCEPTED;
+}
+
+/* Distance of a local point from home (the local origin), m. */
+static float app_home_dist(const auvmpc_traj_waypoint_t *w)
+{
+    return (float)APP_SQRT(w->x * w->x + w->y * w->y + w->z * w->z);
+}
+
+/* "<what> <n>: <d> m from home, limit MIS_MAX_DIST <lim> m" */
+static bool app_within_limit(const auvmpc_traj_waypoint_t *w, const char *what, int n)
+{
+    const float d = app_home_dist(w);
+    const float lim = app_p(app.idx_max_dist);
+    app_text_t t = {{0}, 0u};
+    if (d <= lim) {
+        return true;
+    }
+    app_text_s(&t, what);
+    if (n >= 0) {
+        app_text_s(&t, " ");
+        app_text_u(&t, (uint32_t)n);
+    }
+    app_text_s(&t, ": ");
+    app_text_u(&t, (uint32_t)(d + 0.5f));
+    app_text_s(&t, " m from home > MIS_MAX_DIST ");
+    app_text_u(&t, (uint32_t)(lim + 0.5f));
+    app_statustext(MAV_SEVERITY_WARNING, t.buf);
+    return false;
+}
+
+/* The local waypoints of the stored items again (the origin or MIS_LOC_SCALE
+ * changed); an item that no longer converts ends the mission there. */
+static void app_mission_rebuild(void)
+{
+    uint16_t k;
+    for (k = 0; k < app.mission_count; ++k) {
+        if (app_item_to_local(&app.mission_raw[k], &app.mission[k]) != MAV_MISSION_ACCEPTED) {
+            app_statustext(MAV_SEVERITY_WARNING, "mission: item no longer valid, mission cut there");
+            app.mission_count = k;
+            break;
+        }
+    }
+    if (app.mission_current > app.mission_count) {
+        app.mission_current = app.mission_count;
+    }
+}
+
+static void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed);
+
+/* MISSION_ITEM_INT with current = 2: a GUIDED target (MAVProxy's `guided`,
+ * ArduPilot's convention); answered with MISSION_ACK. */
+static void app_on_guided_item(const mavlink_message_t *m, const mavlink_mission_item_int_t *it)
+{
+    app_item_t raw;
+    auvmpc_traj_waypoint_t w;
+    uint8_t res;
+    raw.x = it->x;
+    raw.y = it->y;
+    raw.z = it->z;
+    raw.radius = 0.0f;
+    raw.frame = it->frame;
+    res = app_item_to_local(&raw, &w);
+    if (res == MAV_MISSION_ACCEPTED && !app_within_limit(&w, "guided target", -1)) {
+        res = MAV_MISSION_INVALID;
+    }
+    if (res == MAV_MISSION_ACCEPTED && (!app.armed || app_mode() != APP_MODE_GUIDED)) {
+        app_statustext(MAV_SEVERITY_WARNING, "guided target refused: not armed in GUIDED");
+        res = MAV_MISSION_DENIED;
+    }
+    if (res != MAV_MISSION_ACCEPTED) {
+        app.cnt.mission_rejected++;
+    } else {
+        app_guided_go(&w, app_p(app.idx_guid_speed));
+    }
+    app_mission_ack(m->sysid, m->compid, res);
 }
 
 static void app_on_mission_item_int(const mavlink_message_t *m)
 {
     mavlink_mission_item_int_t it;
+    app_item_t raw;
+    auvmpc_traj_waypoint_t w;
     uint8_t res;
     mavlink_msg_mission_item_int_decode(m, &it);
     if (!app_for_us(it.target_system, it.target_component)) {
@@ -715,6 +1141,10 @@ static void app_on_mission_item_int(const mavlink_message_t *m)
     if (it.mission_type != MAV_MISSION_TYPE_MISSION) {
         app.cnt.mission_rejected++;
         app_mission_ack(m->sysid, m->compid, MAV_MISSION_UNSUPPORTED);
+        return;
+    }
+    if (it.current == 2u && it.command == MAV_CMD_NAV_WAYPOINT) {
+        app_on_guided_item(m, &it);
         return;
     }
     if (!app.upload_active) {
@@ -728,7 +1158,18 @@ static void app_on_mission_item_int(const mavlink_message_t *m)
         app_mission_request();
         return;
     }
-    res = app_mission_item_check(&it);
+    raw.x = it.x;
+    raw.y = it.y;
+    raw.z = it.z;
+    raw.radius = it.param2;
+    raw.frame = it.frame;
+    res = it.command == MAV_CMD_NAV_WAYPOINT ? app_item_to_local(&raw, &w) : MAV_MISSION_UNSUPPORTED;
+    if (res == MAV_MISSION_UNSUPPORTED_FRAME && app_frame_global(it.frame)) {
+        app_statustext(MAV_SEVERITY_WARNING, "mission: global item needs an origin (SET_GPS_GLOBAL_ORIGIN)");
+    }
+    if (res == MAV_MISSION_ACCEPTED && !app_within_limit(&w, "mission item", (int)it.seq)) {
+        res = MAV_MISSION_INVALID;
+    }
     if (res != MAV_MISSION_ACCEPTED) {
         app.cnt.mission_rejected++;
         app.upload_active = false;
@@ -736,10 +1177,7 @@ static void app_on_mission_item_int(const mavlink_message_t *m)
         app_statustext(MAV_SEVERITY_WARNING, "mission upload refused: bad item");
         return;
     }
-    app.staging[it.seq].x = (auvmpc_real_t)((float)it.x * 1e-4f);
-    app.staging[it.seq].y = (auvmpc_real_t)((float)it.y * 1e-4f);
-    app.staging[it.seq].z = (auvmpc_real_t)it.z;
-    app.staging[it.seq].accept_radius = (auvmpc_real_t)it.param2;
+    app.staging[it.seq] = raw;
     app.upload_next++;
     app.upload_retries = 0;
     if (app.upload_next < app.upload_count) {
@@ -747,10 +1185,12 @@ static void app_on_mission_item_int(const mavlink_message_t *m)
         return;
     }
     app_mission_stop_if_running();
-    memcpy(app.mission, app.staging, sizeof(app.mission[0]) * app.upload_count);
+    memcpy(app.mission_raw, app.staging, sizeof(app.staging[0]) * app.upload_count);
     app.mission_count = app.upload_count;
+    app_mission_rebuild();
     app.mission_current = 0;
     app.upload_active = false;
+    app_store_save();
     app_mission_ack(m->sysid, m->compid, MAV_MISSION_ACCEPTED);
     app_send_mission_current();
 }
@@ -773,14 +1213,10 @@ static void app_mission_upload_poll(uint64_t now)
 static void app_send_mission_item(uint8_t sys, uint8_t comp, uint16_t seq)
 {
     mavlink_message_t msg;
-    const auvmpc_traj_waypoint_t *w = &app.mission[seq];
-    mavlink_msg_mission_item_int_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq,
-                                           MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT,
-                                           seq == app.mission_current ? 1u : 0u, 1u, 0.0f,
-                                           (float)w->accept_radius, 0.0f, 0.0f,
-                                           (int32_t)((float)w->x * 1e4f + ((float)w->x >= 0.0f ? 0.5f : -0.5f)),
-                                           (int32_t)((float)w->y * 1e4f + ((float)w->y >= 0.0f ? 0.5f : -0.5f)),
-                                           (float)w->z, MAV_MISSION_TYPE_MISSION);
+    const app_item_t *w = &app.mission_raw[seq]; /* as it was sent */
+    mavlink_msg_mission_item_int_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq, w->frame,
+                                           MAV_CMD_NAV_WAYPOINT, seq == app.mission_current ? 1u : 0u, 1u, 0.0f,
+                                           w->radius, 0.0f, 0.0f, w->x, w->y, w->z, MAV_MISSION_TYPE_MISSION);
     app_send(&msg);
 }
 
@@ -826,6 +1262,7 @@ static void app_on_mission_clear_all(const mavlink_message_t *m)
         app_mission_stop_if_running();
         app.mission_count = 0;
         app.mission_current = 0;
+        app_store_save();
         app_mission_ack(m->sysid, m->compid, MAV_MISSION_ACCEPTED);
     } else {
         app_mission_ack(m->sysid, m->compid, MAV_MISSION_UNSUPPORTED);
@@ -860,35 +1297,78 @@ static void app_spiral(auvmpc_traj_spiral_t *s)
     s->z0 = (auvmpc_real_t)app_p(app.idx_spi[5]);
 }
 
-static void app_ref_sample(auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF])
-{
-    if (!app.running) {
-        memcpy(eta, app.hold, sizeof app.hold);
-        return;
-    }
-    if (app.running_source == 0u) {
-        auvmpc_traj_spiral_t s;
-        app_spiral(&s);
-        auvmpc_traj_spiral_sample(&s, t, eta);
-    } else {
-        auvmpc_traj_path_t p;
-        p.start[0] = app.path_start[0];
-        p.start[1] = app.path_start[1];
-        p.start[2] = app.path_start[2];
-        p.start_psi = app.path_start[3];
-        p.wp = app.mission;
-        p.n = app.mission_count;
-        p.speed = (auvmpc_real_t)app_p(app.idx_mis_speed);
-        (void)auvmpc_traj_path_sample(&p, t, eta);
-    }
-}
-
 /* Trajectory time at control clock t_us, seconds. */
 static auvmpc_real_t app_traj_time(uint64_t t_us)
 {
     const uint64_t at = app.paused ? app.pause_us : t_us;
     return at > app.traj_t0_us ? (auvmpc_real_t)(at - app.traj_t0_us) * AUVMPC_R(1e-6) : AUVMPC_R(0.0);
 }
+
+/* MANUAL: the moving reference dt seconds ahead: the sticks' velocities
+ * (surge and sway along the reference's heading, heave, yaw rate) carried
+ * on from man_pose, level. */
+static void app_manual_sample(auvmpc_real_t dt, auvmpc_real_t eta[AUVMPC_NDOF])
+{
+    const auvmpc_real_t psi = app.man_pose[4];
+    const auvmpc_real_t c = APP_COS(psi), sn = APP_SIN(psi);
+    const auvmpc_real_t u = (auvmpc_real_t)app.man_vel[0], v = (auvmpc_real_t)app.man_vel[1];
+    eta[0] = app.man_pose[0] + (c * u - sn * v) * dt;
+    eta[1] = app.man_pose[1] + (sn * u + c * v) * dt;
+    eta[2] = app.man_pose[2] + (auvmpc_real_t)app.man_vel[2] * dt;
+    eta[3] = AUVMPC_R(0.0);
+    eta[4] = psi + (auvmpc_real_t)app.man_vel[3] * dt;
+}
+
+/* MANUAL: advance man_pose by one step, on a leash of 2 s of full-stick
+ * travel from the vehicle (a vehicle that cannot follow is not run away from). */
+static void app_manual_advance(auvmpc_real_t ts)
+{
+    auvmpc_real_t next[AUVMPC_NDOF];
+    auvmpc_real_t d[3], dist, leash;
+    int k;
+    app_manual_sample(ts, next);
+    leash = (auvmpc_real_t)(2.0f * app_p(app.idx_man_speed));
+    for (k = 0; k < 3; ++k) {
+        d[k] = next[k] - app.eta[k];
+    }
+    dist = APP_SQRT(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (dist > leash && dist > AUVMPC_R(0.0)) {
+        for (k = 0; k < 3; ++k) {
+            next[k] = app.eta[k] + d[k] * leash / dist;
+        }
+    }
+    next[4] = app.eta[4] + auvmpc_wrap_pi(next[4] - app.eta[4]);
+    memcpy(app.man_pose, next, sizeof next);
+}
+
+static void app_ref_sample(auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF])
+{
+    if (!app.running) {
+        memcpy(eta, app.hold, sizeof app.hold);
+        return;
+    }
+    if (app.running_source == APP_SRC_SPIRAL) {
+        auvmpc_traj_spiral_t s;
+        app_spiral(&s);
+        auvmpc_traj_spiral_sample(&s, t, eta);
+    } else if (app.running_source == APP_SRC_MANUAL) {
+        app_manual_sample(t - app_traj_time(app.clock_us), eta);
+    } else {
+        /* The mission, or GUIDED: a path from the pose at its start to one
+         * target (trajectory.h). */
+        auvmpc_traj_path_t p;
+        const bool guided = app.running_source == APP_SRC_GUIDED;
+        p.start[0] = app.path_start[0];
+        p.start[1] = app.path_start[1];
+        p.start[2] = app.path_start[2];
+        p.start_psi = app.path_start[3];
+        p.wp = guided ? &app.guided_wp : app.mission;
+        p.n = guided ? 1 : app.mission_count;
+        p.speed = (auvmpc_real_t)(guided ? app.guided_speed : app_p(app.idx_mis_speed));
+        (void)auvmpc_traj_path_sample(&p, t, eta);
+    }
+}
+
 
 static void app_build_reference(void)
 {
@@ -897,10 +1377,13 @@ static void app_build_reference(void)
     const auvmpc_real_t ts = app.settings.ts;
     auvmpc_real_t prev_psi;
     int k;
+    if (app.running && app.running_source == APP_SRC_MANUAL && !app.paused) {
+        app_manual_advance(ts);
+    }
     app_ref_sample(t, app.ref_now);
     prev_psi = app.eta[4] + auvmpc_wrap_pi(app.ref_now[4] - app.eta[4]);
     app.ref_now[4] = prev_psi;
-    if (app.running && app.running_source == 0u) {
+    if (app.running && app.running_source == APP_SRC_SPIRAL) {
         /* The spiral's horizon in one pass (trajectory.h); while paused
          * every row is the same pose. */
         auvmpc_traj_spiral_t s;
@@ -910,7 +1393,7 @@ static void app_build_reference(void)
     }
     for (k = 0; k < np && k < AUVMPC_NP_MAX; ++k) {
         auvmpc_real_t *row = &app.eta_ref[k * AUVMPC_NDOF];
-        if (!(app.running && app.running_source == 0u)) {
+        if (!(app.running && app.running_source == APP_SRC_SPIRAL)) {
             /* While paused (or holding) every sample is the same pose. */
             app_ref_sample(app.paused ? t : t + ts * (auvmpc_real_t)(k + 1), row);
         }
@@ -924,7 +1407,16 @@ static void app_mission_progress(void)
     const auvmpc_traj_waypoint_t *w;
     auvmpc_real_t dx, dy, dz, rad;
     mavlink_message_t msg;
-    if (!app.running || app.running_source != 1u || app.mission_current >= app.mission_count) {
+    if (app.running && app.running_source == APP_SRC_GUIDED && !app.guided_reached) {
+        const auvmpc_real_t gx = app.eta[0] - app.guided_wp.x, gy = app.eta[1] - app.guided_wp.y;
+        const auvmpc_real_t gz = app.eta[2] - app.guided_wp.z;
+        const auvmpc_real_t grad = (auvmpc_real_t)app_p(app.idx_mis_acc);
+        if (gx * gx + gy * gy + gz * gz <= grad * grad) {
+            app.guided_reached = true;
+            app_statustext(MAV_SEVERITY_INFO, "guided: target reached");
+        }
+    }
+    if (!app.running || app.running_source != APP_SRC_MISSION || app.mission_current >= app.mission_count) {
         return;
     }
     w = &app.mission[app.mission_current];
@@ -1117,7 +1609,7 @@ static void app_on_odometry(const mavlink_message_t *m)
         app.cost_io_acc = 0u;
         /* Every step's report, so that a PIL run sees the cost of each one;
          * its own cost counts in the next step's I/O. */
-        if (app_p(app.idx_tel[TEL_MPC]) > 0.0f &&
+        if (app_tel_hz(TEL_MPC) > 0.0f &&
             auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK) >= MAVLINK_MAX_PACKET_LEN) {
             const uint32_t c_tel = app_ticks();
             app_send_mpc_status();
@@ -1208,17 +1700,9 @@ static uint8_t app_cmd_arm(float p1)
     return MAV_RESULT_ACCEPTED;
 }
 
-static uint8_t app_cmd_start(void)
+/* Start the trajectory of a source from the pose now. */
+static void app_start_source(uint8_t src)
 {
-    const uint8_t src = (uint8_t)app_p(app.idx_traj_source);
-    if (!app.armed) {
-        app_statustext(MAV_SEVERITY_WARNING, "start refused: disarmed");
-        return MAV_RESULT_TEMPORARILY_REJECTED;
-    }
-    if (src == 1u && app.mission_count == 0u) {
-        app_statustext(MAV_SEVERITY_WARNING, "start refused: no mission");
-        return MAV_RESULT_DENIED;
-    }
     app.running_source = src;
     app.traj_t0_us = app.clock_us;
     app.paused = false;
@@ -1226,12 +1710,189 @@ static uint8_t app_cmd_start(void)
     app.path_start[1] = app.eta[1];
     app.path_start[2] = app.eta[2];
     app.path_start[3] = app.eta[4];
-    app.mission_current = 0;
     app.running = true;
-    app_statustext(MAV_SEVERITY_INFO, src == 0u ? "trajectory started: spiral" : "trajectory started: mission");
-    if (src == 1u) {
+}
+
+static uint8_t app_start_trajectory(uint8_t src)
+{
+    if (!app.armed) {
+        app_statustext(MAV_SEVERITY_WARNING, "start refused: disarmed");
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    if (src == APP_SRC_MISSION && app.mission_count == 0u) {
+        app_statustext(MAV_SEVERITY_WARNING, "start refused: no mission");
+        return MAV_RESULT_DENIED;
+    }
+    app_start_source(src);
+    app.mission_current = 0;
+    app_statustext(MAV_SEVERITY_INFO,
+                   src == APP_SRC_SPIRAL ? "trajectory started: spiral" : "trajectory started: mission");
+    if (src == APP_SRC_MISSION) {
         app_send_mission_current();
     }
+    return MAV_RESULT_ACCEPTED;
+}
+
+static uint8_t app_cmd_start(void)
+{
+    return app_start_trajectory((uint8_t)app_p(app.idx_traj_source) == 1u ? APP_SRC_MISSION : APP_SRC_SPIRAL);
+}
+
+/* Hold the pose where the vehicle is (POSHOLD). */
+static void app_hold_here(void)
+{
+    app.running = false;
+    app.paused = false;
+    memcpy(app.hold, app.eta, sizeof app.hold);
+    app.hold[3] = AUVMPC_R(0.0);
+}
+
+/* GUIDED: a path from the pose now to target at speed (m/s; <= 0: GUID_SPEED). */
+static void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed)
+{
+    app.guided_wp = *target;
+    app.guided_wp.accept_radius = AUVMPC_R(0.0);
+    app.guided_speed = speed > 0.0f ? (speed > 5.0f ? 5.0f : speed) : app_p(app.idx_guid_speed);
+    app.guided_reached = false;
+    app_start_source(APP_SRC_GUIDED);
+}
+
+static const char *app_mode_name(uint32_t mode)
+{
+    switch (mode) {
+    case APP_MODE_AUTO: return "AUTO";
+    case APP_MODE_GUIDED: return "GUIDED";
+    case APP_MODE_CIRCLE: return "CIRCLE";
+    case APP_MODE_POSHOLD: return "POSHOLD";
+    case APP_MODE_MANUAL: return "MANUAL";
+    default: return "?";
+    }
+}
+
+/* Switch to a mode (SET_MODE, DO_SET_MODE). Every mode but POSHOLD needs the
+ * vehicle armed; AUTO needs a mission. Asking for the mode in force keeps it
+ * as it is (a mission is not restarted). */
+static uint8_t app_set_mode(uint32_t mode)
+{
+    app_text_t t = {{0}, 0u};
+    uint8_t res = MAV_RESULT_ACCEPTED;
+    if (mode == app_mode()) {
+        return MAV_RESULT_ACCEPTED;
+    }
+    if (mode != APP_MODE_POSHOLD && mode != APP_MODE_AUTO && mode != APP_MODE_GUIDED && mode != APP_MODE_CIRCLE &&
+        mode != APP_MODE_MANUAL) {
+        app_text_s(&t, "mode ");
+        app_text_u(&t, mode);
+        app_text_s(&t, " refused: not a mode of this vehicle");
+        app_statustext(MAV_SEVERITY_WARNING, t.buf);
+        return MAV_RESULT_DENIED;
+    }
+    if (mode != APP_MODE_POSHOLD && !app.armed) {
+        app_text_s(&t, "mode ");
+        app_text_s(&t, app_mode_name(mode));
+        app_text_s(&t, " refused: disarmed");
+        app_statustext(MAV_SEVERITY_WARNING, t.buf);
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    switch (mode) {
+    case APP_MODE_POSHOLD:
+        app_hold_here();
+        break;
+    case APP_MODE_AUTO:
+        res = app_start_trajectory(APP_SRC_MISSION);
+        break;
+    case APP_MODE_CIRCLE:
+        res = app_start_trajectory(APP_SRC_SPIRAL);
+        break;
+    case APP_MODE_GUIDED: {
+        auvmpc_traj_waypoint_t here;
+        here.x = app.eta[0];
+        here.y = app.eta[1];
+        here.z = app.eta[2];
+        here.accept_radius = AUVMPC_R(0.0);
+        app_guided_go(&here, 0.0f);
+        app.guided_reached = true; /* nothing to reach yet */
+        break;
+    }
+    default: /* MANUAL */
+        memcpy(app.man_pose, app.eta, sizeof app.man_pose);
+        app.man_pose[3] = AUVMPC_R(0.0);
+        memset(app.man_vel, 0, sizeof app.man_vel);
+        app.man_last_us = auvmpc_hal_time_us();
+        app_start_source(APP_SRC_MANUAL);
+        break;
+    }
+    if (res == MAV_RESULT_ACCEPTED) {
+        app_text_s(&t, "mode ");
+        app_text_s(&t, app_mode_name(mode));
+        app_statustext(MAV_SEVERITY_INFO, t.buf);
+        app_send_heartbeat();
+    }
+    return res;
+}
+
+/* A mode from base_mode flags alone (a ground station without our custom
+ * modes): auto -> AUTO, guided -> GUIDED, manual input -> MANUAL, else POSHOLD. */
+static uint32_t app_mode_of_base(uint8_t base)
+{
+    if (base & MAV_MODE_FLAG_AUTO_ENABLED) return APP_MODE_AUTO;
+    if (base & MAV_MODE_FLAG_GUIDED_ENABLED) return APP_MODE_GUIDED;
+    if (base & MAV_MODE_FLAG_MANUAL_INPUT_ENABLED) return APP_MODE_MANUAL;
+    return APP_MODE_POSHOLD;
+}
+
+static uint8_t app_cmd_set_mode(float base, float custom)
+{
+    const uint8_t b = (base >= 0.0f && base < 256.0f) ? (uint8_t)base : 0u;
+    if (b & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) {
+        return (custom >= 0.0f && custom < 1e6f) ? app_set_mode((uint32_t)custom) : MAV_RESULT_DENIED;
+    }
+    return app_set_mode(app_mode_of_base(b));
+}
+
+/* DO_REPOSITION: GUIDED to a global position. lat/lon degrees * 1e7
+ * (INT32_MAX: keep the vehicle's), alt m up in frame (NaN: keep the depth). */
+static uint8_t app_cmd_reposition(float speed, float flags, int32_t lat, int32_t lon, float alt, uint8_t frame)
+{
+    app_item_t raw;
+    auvmpc_traj_waypoint_t w;
+    const bool change_mode = ((uint32_t)(flags >= 0.0f && flags < 256.0f ? flags : 0.0f) &
+                              (uint32_t)MAV_DO_REPOSITION_FLAGS_CHANGE_MODE) != 0u;
+    if (!app.origin_set) {
+        app_statustext(MAV_SEVERITY_WARNING, "reposition refused: no origin (SET_GPS_GLOBAL_ORIGIN)");
+        return MAV_RESULT_DENIED;
+    }
+    if (!app_frame_global(frame)) {
+        return MAV_RESULT_DENIED;
+    }
+    if (!app.armed) {
+        app_statustext(MAV_SEVERITY_WARNING, "reposition refused: disarmed");
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    if (app_mode() != APP_MODE_GUIDED && !change_mode) {
+        app_statustext(MAV_SEVERITY_WARNING, "reposition refused: not in GUIDED");
+        return MAV_RESULT_DENIED;
+    }
+    {
+        int32_t la, lo;
+        app_local_to_global((float)app.eta[0], (float)app.eta[1], &la, &lo);
+        raw.x = lat == INT32_MAX ? la : lat;
+        raw.y = lon == INT32_MAX ? lo : lon;
+    }
+    raw.frame = frame;
+    raw.z = alt == alt ? alt
+                       : ((frame == MAV_FRAME_GLOBAL || frame == MAV_FRAME_GLOBAL_INT)
+                              ? (float)app.origin_alt_mm * 1e-3f - (float)app.eta[2]
+                              : -(float)app.eta[2]);
+    raw.radius = 0.0f;
+    if (app_item_to_local(&raw, &w) != MAV_MISSION_ACCEPTED) {
+        return MAV_RESULT_DENIED;
+    }
+    if (!app_within_limit(&w, "reposition", -1)) {
+        return MAV_RESULT_DENIED;
+    }
+    app_guided_go(&w, speed);
+    app_statustext(MAV_SEVERITY_INFO, "guided: going to the reposition target");
     return MAV_RESULT_ACCEPTED;
 }
 
@@ -1254,64 +1915,377 @@ static uint8_t app_cmd_pause(float p1)
     return MAV_RESULT_ACCEPTED;
 }
 
-static void app_on_command_long(const mavlink_message_t *m)
+/* Message id -> telemetry stream (SET_MESSAGE_INTERVAL); -1: none. Messages
+ * that share a stream share its rate. */
+static int app_stream_of(uint32_t id)
 {
-    mavlink_command_long_t c;
+    switch (id) {
+    case MAVLINK_MSG_ID_HEARTBEAT: return TEL_HB;
+    case MAVLINK_MSG_ID_ATTITUDE: return TEL_ATT;
+    case MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+    case MAVLINK_MSG_ID_GLOBAL_POSITION_INT: return TEL_POS;
+    case MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: return TEL_TGT;
+    case MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS:
+    case MAVLINK_MSG_ID_AUVMPC_ESC_STATUS: return TEL_ACT;
+    case MAVLINK_MSG_ID_AUVMPC_MPC_STATUS: return TEL_MPC;
+    case MAVLINK_MSG_ID_SYS_STATUS:
+    case MAVLINK_MSG_ID_BATTERY_STATUS: return TEL_SYS;
+    case MAVLINK_MSG_ID_AUVMPC_LINK_STATS: return TEL_LINK;
+    case MAVLINK_MSG_ID_MISSION_CURRENT: return TEL_MISSION;
+    case MAVLINK_MSG_ID_HOME_POSITION:
+    case MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: return TEL_HOME;
+    default: return -1;
+    }
+}
+
+/* The rate of a stream now, Hz (0: off). */
+static float app_tel_hz(int k)
+{
+    if (app.rate_override[k] >= 0.0f) {
+        return app.rate_override[k];
+    }
+    if (k == TEL_HB) return 1.0f;
+    if (k == TEL_MISSION) return app.mission_count > 0u ? 1.0f : 0.0f;
+    if (k == TEL_HOME) return app.origin_set ? APP_HOME_HZ : 0.0f;
+    return app_p(app.idx_tel[k]);
+}
+
+/* SET_MESSAGE_INTERVAL: interval us (-1 off, 0 the default), at most 50 Hz. */
+static uint8_t app_cmd_message_interval(float id, float interval)
+{
+    const int k = (id >= 0.0f && id < 16777216.0f) ? app_stream_of((uint32_t)id) : -1;
+    if (k < 0 || interval != interval) {
+        return MAV_RESULT_DENIED;
+    }
+    if (interval == 0.0f) {
+        app.rate_override[k] = -1.0f;
+    } else if (interval < 0.0f) {
+        app.rate_override[k] = 0.0f;
+    } else {
+        const float hz = 1e6f / interval;
+        app.rate_override[k] = hz > 50.0f ? 50.0f : hz;
+    }
+    app.tel_next[k] = 0u;
+    return MAV_RESULT_ACCEPTED;
+}
+
+static void app_send_message_interval(float id)
+{
+    mavlink_message_t msg;
+    const uint32_t mid = (id >= 0.0f && id < 16777216.0f) ? (uint32_t)id : 0u;
+    const int k = app_stream_of(mid);
+    float hz;
+    int32_t us;
+    if (k < 0) {
+        us = 0; /* not available */
+    } else {
+        hz = app_tel_hz(k);
+        us = hz > 0.0f ? (int32_t)(1e6f / hz) : -1;
+    }
+    mavlink_msg_message_interval_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, (uint16_t)mid, us);
+    app_send(&msg);
+}
+
+/* What REQUEST_MESSAGE can have. */
+static bool app_can_send(uint32_t id)
+{
+    switch (id) {
+    case MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+    case MAVLINK_MSG_ID_PROTOCOL_VERSION:
+    case MAVLINK_MSG_ID_HEARTBEAT:
+    case MAVLINK_MSG_ID_SYS_STATUS:
+    case MAVLINK_MSG_ID_MISSION_CURRENT:
+    case MAVLINK_MSG_ID_AUVMPC_LINK_STATS:
+    case MAVLINK_MSG_ID_AUVMPC_MPC_STATUS:
+        return true;
+    case MAVLINK_MSG_ID_ATTITUDE:
+    case MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+        return app.nav_seen;
+    case MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+        return app.nav_seen && app.origin_set;
+    case MAVLINK_MSG_ID_HOME_POSITION:
+    case MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN:
+        return app.origin_set;
+    case MAVLINK_MSG_ID_BATTERY_STATUS: {
+        float v, a;
+        return app_battery(auvmpc_hal_time_us(), &v, &a);
+    }
+    default:
+        return false;
+    }
+}
+
+static void app_send_by_id(uint32_t id)
+{
+    switch (id) {
+    case MAVLINK_MSG_ID_AUTOPILOT_VERSION: app_send_autopilot_version(); break;
+    case MAVLINK_MSG_ID_PROTOCOL_VERSION: app_send_protocol_version(); break;
+    case MAVLINK_MSG_ID_HEARTBEAT: app_send_heartbeat(); break;
+    case MAVLINK_MSG_ID_SYS_STATUS: app_send_sys_status(); break;
+    case MAVLINK_MSG_ID_MISSION_CURRENT: app_send_mission_current(); break;
+    case MAVLINK_MSG_ID_AUVMPC_LINK_STATS: app_send_link_stats(); break;
+    case MAVLINK_MSG_ID_AUVMPC_MPC_STATUS: app_send_mpc_status(); break;
+    case MAVLINK_MSG_ID_ATTITUDE: app_send_attitude(); break;
+    case MAVLINK_MSG_ID_LOCAL_POSITION_NED: app_send_local_position(); break;
+    case MAVLINK_MSG_ID_GLOBAL_POSITION_INT: app_send_global_position(); break;
+    case MAVLINK_MSG_ID_HOME_POSITION: app_send_home(); break;
+    case MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: app_send_origin(); break;
+    case MAVLINK_MSG_ID_BATTERY_STATUS: app_send_battery_status(auvmpc_hal_time_us()); break;
+    default: break;
+    }
+}
+
+/* One command, from COMMAND_LONG (p[4], p[5] floats; x, y unused) or
+ * COMMAND_INT (x, y the integers of params 5 and 6, frame given). */
+static void app_command(const mavlink_message_t *m, uint16_t command, const float p[7], int32_t x, int32_t y,
+                        uint8_t frame, bool is_int)
+{
     uint8_t res;
     uint32_t reply = UINT32_MAX;
-    mavlink_msg_command_long_decode(m, &c);
-    if (!app_for_us(c.target_system, c.target_component)) {
-        return;
-    }
-    switch (c.command) {
+    bool interval_reply = false;
+    switch (command) {
     case MAV_CMD_COMPONENT_ARM_DISARM:
-        res = app_cmd_arm(c.param1);
+        res = app_cmd_arm(p[0]);
         break;
     case MAV_CMD_MISSION_START:
         res = app_cmd_start();
         break;
     case MAV_CMD_DO_PAUSE_CONTINUE:
-        res = app_cmd_pause(c.param1);
+        res = app_cmd_pause(p[0]);
+        break;
+    case MAV_CMD_DO_SET_MODE:
+        res = app_cmd_set_mode(p[0], p[1]);
+        break;
+    case MAV_CMD_DO_REPOSITION:
+        if (is_int) {
+            res = app_cmd_reposition(p[0], p[1], x, y, p[6], frame);
+        } else {
+            /* COMMAND_LONG: degrees as floats, altitude above mean sea level */
+            res = app_cmd_reposition(p[0], p[1], p[4] == p[4] ? (int32_t)(p[4] * 1e7f) : INT32_MAX,
+                                     p[5] == p[5] ? (int32_t)(p[5] * 1e7f) : INT32_MAX, p[6], MAV_FRAME_GLOBAL);
+        }
+        break;
+    case MAV_CMD_SET_MESSAGE_INTERVAL:
+        res = app_cmd_message_interval(p[0], p[1]);
+        break;
+    case MAV_CMD_GET_MESSAGE_INTERVAL:
+        res = MAV_RESULT_ACCEPTED;
+        interval_reply = true;
         break;
     case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
         reply = MAVLINK_MSG_ID_AUTOPILOT_VERSION;
         res = MAV_RESULT_ACCEPTED;
         break;
+    case MAV_CMD_REQUEST_PROTOCOL_VERSION:
+        reply = MAVLINK_MSG_ID_PROTOCOL_VERSION;
+        res = MAV_RESULT_ACCEPTED;
+        break;
+    case MAV_CMD_GET_HOME_POSITION:
+        reply = MAVLINK_MSG_ID_HOME_POSITION;
+        res = app.origin_set ? MAV_RESULT_ACCEPTED : MAV_RESULT_DENIED;
+        break;
     case MAV_CMD_REQUEST_MESSAGE:
-        reply = c.param1 >= 0.0f && c.param1 < 65536.0f ? (uint32_t)c.param1 : UINT32_MAX;
-        res = (reply == MAVLINK_MSG_ID_AUTOPILOT_VERSION || reply == MAVLINK_MSG_ID_HEARTBEAT ||
-               reply == MAVLINK_MSG_ID_SYS_STATUS || reply == MAVLINK_MSG_ID_MISSION_CURRENT ||
-               reply == MAVLINK_MSG_ID_AUVMPC_LINK_STATS || reply == MAVLINK_MSG_ID_AUVMPC_MPC_STATUS)
-                  ? MAV_RESULT_ACCEPTED
-                  : MAV_RESULT_DENIED;
+        reply = p[0] >= 0.0f && p[0] < 16777216.0f ? (uint32_t)p[0] : UINT32_MAX;
+        res = app_can_send(reply) ? MAV_RESULT_ACCEPTED : MAV_RESULT_DENIED;
         break;
     default:
         res = MAV_RESULT_UNSUPPORTED;
         break;
     }
-    app_ack(m, c.command, res);
+    app_ack(m, command, res);
     /* The requested message follows its acknowledgement. */
     if (res == MAV_RESULT_ACCEPTED) {
-        switch (reply) {
-        case MAVLINK_MSG_ID_AUTOPILOT_VERSION: app_send_autopilot_version(); break;
-        case MAVLINK_MSG_ID_HEARTBEAT: app_send_heartbeat(); break;
-        case MAVLINK_MSG_ID_SYS_STATUS: app_send_sys_status(); break;
-        case MAVLINK_MSG_ID_MISSION_CURRENT: app_send_mission_current(); break;
-        case MAVLINK_MSG_ID_AUVMPC_LINK_STATS: app_send_link_stats(); break;
-        case MAVLINK_MSG_ID_AUVMPC_MPC_STATUS: app_send_mpc_status(); break;
-        default: break;
+        if (interval_reply) {
+            app_send_message_interval(p[0]);
+        } else if (reply != UINT32_MAX) {
+            app_send_by_id(reply);
         }
     }
+}
+
+static void app_on_command_long(const mavlink_message_t *m)
+{
+    mavlink_command_long_t c;
+    float p[7];
+    mavlink_msg_command_long_decode(m, &c);
+    if (!app_for_us(c.target_system, c.target_component)) {
+        return;
+    }
+    p[0] = c.param1;
+    p[1] = c.param2;
+    p[2] = c.param3;
+    p[3] = c.param4;
+    p[4] = c.param5;
+    p[5] = c.param6;
+    p[6] = c.param7;
+    app_command(m, c.command, p, 0, 0, MAV_FRAME_GLOBAL, false);
 }
 
 static void app_on_command_int(const mavlink_message_t *m)
 {
     mavlink_command_int_t c;
+    float p[7];
     mavlink_msg_command_int_decode(m, &c);
     if (!app_for_us(c.target_system, c.target_component)) {
         return;
     }
-    app_ack(m, c.command, MAV_RESULT_UNSUPPORTED);
+    p[0] = c.param1;
+    p[1] = c.param2;
+    p[2] = c.param3;
+    p[3] = c.param4;
+    p[4] = (float)c.x;
+    p[5] = (float)c.y;
+    p[6] = c.z;
+    app_command(m, c.command, p, c.x, c.y, c.frame, true);
+}
+
+/* SET_MODE: acknowledged with COMMAND_ACK of command 11, as ArduPilot does. */
+static void app_on_set_mode(const mavlink_message_t *m)
+{
+    mavlink_set_mode_t r;
+    mavlink_msg_set_mode_decode(m, &r);
+    if (r.target_system != app.sysid && r.target_system != 0u) {
+        return;
+    }
+    app_ack(m, MAVLINK_MSG_ID_SET_MODE, app_cmd_set_mode((float)r.base_mode, (float)r.custom_mode));
+}
+
+/* SET_POSITION_TARGET_LOCAL_NED: a GUIDED target. Position must be given
+ * (type_mask bits 0-2 clear); velocity, acceleration and yaw fields are not
+ * used (the path's speed is GUID_SPEED, its heading along the leg). Frames:
+ * LOCAL_NED (absolute), LOCAL_OFFSET_NED (from the vehicle, NED axes),
+ * BODY_NED and BODY_OFFSET_NED (from the vehicle, x forward along its
+ * heading: ArduPilot's and MAVProxy's `position` convention). */
+static void app_on_set_position_target(const mavlink_message_t *m)
+{
+    mavlink_set_position_target_local_ned_t r;
+    auvmpc_traj_waypoint_t w;
+    const uint16_t pos_ignore = POSITION_TARGET_TYPEMASK_X_IGNORE | POSITION_TARGET_TYPEMASK_Y_IGNORE |
+                                POSITION_TARGET_TYPEMASK_Z_IGNORE;
+    mavlink_msg_set_position_target_local_ned_decode(m, &r);
+    if (!app_for_us(r.target_system, r.target_component == 0u ? APP_COMPID : r.target_component)) {
+        return;
+    }
+    if ((r.type_mask & pos_ignore) != 0u || !app_finite_range(r.x, APP_MISSION_XY_MAX) ||
+        !app_finite_range(r.y, APP_MISSION_XY_MAX) || !app_finite_range(r.z, APP_MISSION_Z_MAX)) {
+        app.cnt.command_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "position target refused: no or bad position");
+        return;
+    }
+    if (!app.armed || app_mode() != APP_MODE_GUIDED) {
+        app.cnt.command_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "position target refused: not armed in GUIDED");
+        return;
+    }
+    switch (r.coordinate_frame) {
+    case MAV_FRAME_LOCAL_NED:
+        w.x = (auvmpc_real_t)r.x;
+        w.y = (auvmpc_real_t)r.y;
+        w.z = (auvmpc_real_t)r.z;
+        break;
+    case MAV_FRAME_LOCAL_OFFSET_NED:
+        w.x = app.eta[0] + (auvmpc_real_t)r.x;
+        w.y = app.eta[1] + (auvmpc_real_t)r.y;
+        w.z = app.eta[2] + (auvmpc_real_t)r.z;
+        break;
+    case MAV_FRAME_BODY_NED:
+    case MAV_FRAME_BODY_OFFSET_NED: {
+        const auvmpc_real_t c = APP_COS(app.eta[4]), sn = APP_SIN(app.eta[4]);
+        w.x = app.eta[0] + c * (auvmpc_real_t)r.x - sn * (auvmpc_real_t)r.y;
+        w.y = app.eta[1] + sn * (auvmpc_real_t)r.x + c * (auvmpc_real_t)r.y;
+        w.z = app.eta[2] + (auvmpc_real_t)r.z;
+        break;
+    }
+    default:
+        app.cnt.command_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "position target refused: unsupported frame");
+        return;
+    }
+    w.accept_radius = AUVMPC_R(0.0);
+    if (!app_within_limit(&w, "position target", -1)) {
+        app.cnt.command_rejected++;
+        return;
+    }
+    app_guided_go(&w, 0.0f);
+}
+
+/* MANUAL_CONTROL in MANUAL: x forward, y right, z up (thrust convention),
+ * r clockwise, each -1000..1000 (INT16_MAX: axis unused) -> surge, sway,
+ * heave at MAN_SPEED and yaw rate at MAN_YAWRATE at full stick. */
+static void app_on_manual_control(const mavlink_message_t *m)
+{
+    mavlink_manual_control_t r;
+    int16_t v[4];
+    int k;
+    float spd, yr;
+    mavlink_msg_manual_control_decode(m, &r);
+    if (r.target != app.sysid && r.target != 0u) {
+        return;
+    }
+    if (app_mode() != APP_MODE_MANUAL) {
+        return;
+    }
+    v[0] = r.x;
+    v[1] = r.y;
+    v[2] = r.z;
+    v[3] = r.r;
+    spd = app_p(app.idx_man_speed);
+    yr = app_p(app.idx_man_yawrate);
+    for (k = 0; k < 4; ++k) {
+        float a = v[k] == INT16_MAX ? 0.0f : (float)v[k] / 1000.0f;
+        a = a > 1.0f ? 1.0f : (a < -1.0f ? -1.0f : a);
+        app.man_vel[k] = a * (k == 3 ? yr : spd);
+    }
+    app.man_vel[2] = -app.man_vel[2]; /* z up -> heave down positive */
+    app.man_last_us = auvmpc_hal_time_us();
+}
+
+/* MANUAL: sticks quiet for MAN_TMO -> POSHOLD. */
+static void app_manual_poll(uint64_t now)
+{
+    if (app_mode() != APP_MODE_MANUAL) {
+        return;
+    }
+    if (now - app.man_last_us > (uint64_t)(app_p(app.idx_man_tmo) * 1e6f)) {
+        app_hold_here();
+        app_statustext(MAV_SEVERITY_WARNING, "manual: no MANUAL_CONTROL, holding (POSHOLD)");
+        app_send_heartbeat();
+    }
+}
+
+/* SET_GPS_GLOBAL_ORIGIN: the origin of the local frame (= home), stored. */
+static void app_origin_apply(void)
+{
+    const auvmpc_real_t lat = (auvmpc_real_t)((float)app.origin_lat * 1e-7f * 0.017453292f);
+    app.origin_lon_scale = (float)APP_COS(lat);
+    if (app.origin_lon_scale < 0.01f) {
+        app.origin_lon_scale = 0.01f;
+    }
+}
+
+static void app_on_set_origin(const mavlink_message_t *m)
+{
+    mavlink_set_gps_global_origin_t r;
+    mavlink_msg_set_gps_global_origin_decode(m, &r);
+    if (r.target_system != app.sysid && r.target_system != 0u) {
+        return;
+    }
+    if (r.latitude < -900000000 || r.latitude > 900000000 || r.longitude < -1800000000 ||
+        r.longitude > 1800000000 || r.altitude < -1000000 || r.altitude > 10000000) {
+        app.cnt.command_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "origin refused: out of range");
+        return;
+    }
+    app.origin_set = true;
+    app.origin_lat = r.latitude;
+    app.origin_lon = r.longitude;
+    app.origin_alt_mm = r.altitude;
+    app_origin_apply();
+    app_mission_rebuild();
+    app_store_save();
+    app_statustext(MAV_SEVERITY_INFO, "origin set (home)");
+    app_send_origin();
+    app_send_home();
 }
 
 static void app_on_timesync(const mavlink_message_t *m)
@@ -1485,6 +2459,18 @@ static void app_dispatch(const mavlink_message_t *m)
     case MAVLINK_MSG_ID_COMMAND_INT:
         app_on_command_int(m);
         break;
+    case MAVLINK_MSG_ID_SET_MODE:
+        app_on_set_mode(m);
+        break;
+    case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
+        app_on_set_position_target(m);
+        break;
+    case MAVLINK_MSG_ID_MANUAL_CONTROL:
+        app_on_manual_control(m);
+        break;
+    case MAVLINK_MSG_ID_SET_GPS_GLOBAL_ORIGIN:
+        app_on_set_origin(m);
+        break;
     case MAVLINK_MSG_ID_TIMESYNC:
         app_on_timesync(m);
         break;
@@ -1531,19 +2517,10 @@ static void app_rx_poll(void)
 
 static void app_telemetry_poll(uint64_t now)
 {
-    static const float heartbeat_hz = 1.0f;
-    static const float mission_hz = 1.0f;
     int k;
     uint32_t c0;
     for (k = 0; k < TEL_N; ++k) {
-        float hz;
-        if (k == TEL_HB) {
-            hz = heartbeat_hz;
-        } else if (k == TEL_MISSION) {
-            hz = app.mission_count > 0u ? mission_hz : 0.0f;
-        } else {
-            hz = app_p(app.idx_tel[k]);
-        }
+        const float hz = app_tel_hz(k);
         if (hz <= 0.0f || now < app.tel_next[k]) {
             continue;
         }
@@ -1555,11 +2532,23 @@ static void app_telemetry_poll(uint64_t now)
         switch (k) {
         case TEL_HB: app_send_heartbeat(); break;
         case TEL_ATT: if (app.nav_seen) app_send_attitude(); break;
-        case TEL_POS: if (app.nav_seen) app_send_local_position(); break;
+        case TEL_POS:
+            if (app.nav_seen) {
+                app_send_local_position();
+                app_send_global_position();
+            }
+            break;
         case TEL_TGT: if (app.nav_seen) app_send_target(); break;
         case TEL_ACT: app_send_actuators(); app_send_esc_status(now); break;
         case TEL_MPC: app_send_mpc_status(); break;
-        case TEL_SYS: app_send_sys_status(); break;
+        case TEL_SYS:
+            app_send_sys_status();
+            app_send_battery_status(now);
+            break;
+        case TEL_HOME:
+            app_send_home();
+            app_send_origin();
+            break;
         case TEL_LINK: app_send_link_stats(); break;
         case TEL_MISSION: app_send_mission_current(); break;
         default: break;
@@ -1573,7 +2562,7 @@ static void app_telemetry_poll(uint64_t now)
 void auvmpc_app_init(void)
 {
     static const char *const tel_names[TEL_N] = {NULL, "TEL_ATT_HZ", "TEL_POS_HZ", "TEL_TGT_HZ", "TEL_ACT_HZ",
-                                                 "TEL_MPC_HZ", "TEL_SYS_HZ", "TEL_LINK_HZ", NULL};
+                                                 "TEL_MPC_HZ", "TEL_SYS_HZ", "TEL_LINK_HZ", NULL, NULL};
     static const char *const spi_names[6] = {"SPI_RADIUS", "SPI_OMEGA", "SPI_VZ", "SPI_CX", "SPI_CY", "SPI_Z0"};
     bool loaded;
     int k;
@@ -1588,8 +2577,15 @@ void auvmpc_app_init(void)
     app.idx_mis_acc = auvmpc_params_find("MIS_ACC_RAD");
     app.idx_fs_tmo = auvmpc_params_find("FS_NAV_TMO");
     app.idx_sysid = auvmpc_params_find("SYSID_THISMAV");
+    app.idx_loc_scale = auvmpc_params_find("MIS_LOC_SCALE");
+    app.idx_max_dist = auvmpc_params_find("MIS_MAX_DIST");
+    app.idx_guid_speed = auvmpc_params_find("GUID_SPEED");
+    app.idx_man_speed = auvmpc_params_find("MAN_SPEED");
+    app.idx_man_yawrate = auvmpc_params_find("MAN_YAWRATE");
+    app.idx_man_tmo = auvmpc_params_find("MAN_TMO");
     for (k = 0; k < TEL_N; ++k) {
         app.idx_tel[k] = tel_names[k] != NULL ? auvmpc_params_find(tel_names[k]) : -1;
+        app.rate_override[k] = -1.0f;
     }
     auvmpc_params_defaults(&app.params);
     app.sysid = (uint8_t)app_p(app.idx_sysid);
@@ -1607,6 +2603,8 @@ void auvmpc_app_init(void)
         auvmpc_params_defaults(&app.params);
         app.keyed = false;
         memset(&app.signing, 0, sizeof app.signing);
+        app.origin_set = false;
+        app.mission_count = 0;
     }
     if (!app_apply_settings()) {
         auvmpc_params_defaults(&app.params);
@@ -1616,6 +2614,8 @@ void auvmpc_app_init(void)
         }
     }
     app_signing_apply();
+    app_origin_apply();
+    app_mission_rebuild();
     app_send_heartbeat();
     app_statustext(MAV_SEVERITY_INFO, loaded ? "auvmpc-fw up: stored parameters" : "auvmpc-fw up: defaults");
     if (!app.ctl_ok) {
@@ -1630,6 +2630,7 @@ void auvmpc_app_poll(void)
     now = auvmpc_hal_time_us();
     app_failsafe_poll(now);
     app_mission_upload_poll(now);
+    app_manual_poll(now);
     app_param_stream_poll();
     app_telemetry_poll(now);
 }

@@ -104,6 +104,15 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     P_APP("TEL_SYS_HZ", REAL32, 0.0f, 50.0f, 1.0f, "Hz", "SYS_STATUS rate (0: off)"),
     P_APP("TEL_LINK_HZ", REAL32, 0.0f, 50.0f, 1.0f, "Hz", "AUVMPC_LINK_STATS rate (0: off)"),
     P_APP("SYSID_THISMAV", INT32, 1.0f, 255.0f, 1.0f, "", "MAVLink system id of the vehicle"),
+    P_APP("MIS_LOC_SCALE", INT32, 0.0f, 7.0f, 4.0f, "",
+          "Local-frame MISSION_ITEM_INT x, y are m * 10^this (4: the MAVLink spec; 7: what MAVProxy sends)"),
+    P_APP("MIS_MAX_DIST", REAL32, 1.0f, 100000.0f, 1000.0f, "m",
+          "Mission items and guided targets farther than this from home (local origin) are refused"),
+    P_APP("GUID_SPEED", REAL32, 0.01f, 5.0f, 0.5f, "m/s", "Speed of the path to a GUIDED target"),
+    P_APP("MAN_SPEED", REAL32, 0.01f, 5.0f, 0.5f, "m/s", "MANUAL: surge/sway/heave speed at full stick (1000)"),
+    P_APP("MAN_YAWRATE", REAL32, 0.01f, 2.0f, 0.3f, "rad/s", "MANUAL: yaw rate at full stick (r = 1000)"),
+    P_APP("MAN_TMO", REAL32, 0.1f, 10.0f, 1.0f, "s", "MANUAL: no MANUAL_CONTROL for this long (wall clock): POSHOLD"),
+    P_APP("CAN_NODE_ID", INT32, 1.0f, 127.0f, 10.0f, "", "DroneCAN node id of the firmware (after a restart)"),
 };
 
 #define AUVMPC_PARAM_N (sizeof auvmpc_param_table / sizeof auvmpc_param_table[0])

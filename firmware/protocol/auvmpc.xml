@@ -5,13 +5,23 @@
   common.xml (and standard.xml, minimal.xml it includes) are not kept here:
   the build stages them from the pinned pymavlink package next to this file,
   so that the dialect always matches the pymavlink the host uses.
-  Message ids 42200..42209 are reserved for this project.
+  Message ids 42200..42209 are reserved for this project. PROTOCOL_VERSION
+  (300) is MAVLink's own message, field for field as its development.xml
+  defines it (the pinned common.xml no longer has it; same CRC extra).
 -->
 <mavlink>
   <include>common.xml</include>
   <version>1</version>
   <dialect>0</dialect>
   <enums>
+    <enum name="AUVMPC_MODE">
+      <description>HEARTBEAT custom_mode of the firmware: ArduSub's numbers for the modes it shares with it (pymavlink and MAVProxy name the modes of a MAV_TYPE_SUBMARINE by these numbers).</description>
+      <entry value="3" name="AUVMPC_MODE_AUTO"><description>Fly the uploaded mission (AUTO).</description></entry>
+      <entry value="4" name="AUVMPC_MODE_GUIDED"><description>Fly a path to the target of SET_POSITION_TARGET_LOCAL_NED, DO_REPOSITION or a guided MISSION_ITEM_INT (GUIDED).</description></entry>
+      <entry value="7" name="AUVMPC_MODE_CIRCLE"><description>Fly the paper's spiral (CIRCLE).</description></entry>
+      <entry value="16" name="AUVMPC_MODE_POSHOLD"><description>Hold the pose (station keeping; POSHOLD). The mode at boot and after a disarm.</description></entry>
+      <entry value="19" name="AUVMPC_MODE_MANUAL"><description>MANUAL_CONTROL sticks as velocities through both MPC loops (MANUAL); POSHOLD when the sticks go quiet.</description></entry>
+    </enum>
     <enum name="AUVMPC_QP_STATUS">
       <description>Outcome of one QP solve (auvmpc_qp_status_t of the core library).</description>
       <entry value="0" name="AUVMPC_QP_STATUS_OPTIMAL"><description>KKT conditions hold within tolerance.</description></entry>
@@ -98,6 +108,14 @@
       <field type="int32_t[4]" name="rpm" units="rpm">Reported motor speed of each ESC (signed: direction).</field>
       <field type="float[4]" name="voltage" units="V">Reported input voltage of each ESC.</field>
       <field type="float[4]" name="current" units="A">Reported input current of each ESC.</field>
+    </message>
+    <message id="300" name="PROTOCOL_VERSION">
+      <description>Version and capability of protocol version. MAVLink's message (development.xml), answered to MAV_CMD_REQUEST_PROTOCOL_VERSION and to MAV_CMD_REQUEST_MESSAGE 300.</description>
+      <field type="uint16_t" name="version">Currently active MAVLink version number * 100: v1.0 is 100, v2.0 is 200, etc.</field>
+      <field type="uint16_t" name="min_version">Minimum MAVLink version supported</field>
+      <field type="uint16_t" name="max_version">Maximum MAVLink version supported (set to the same value as version by default)</field>
+      <field type="uint8_t[8]" name="spec_version_hash">The first 8 bytes (not characters printed in hex!) of the git hash.</field>
+      <field type="uint8_t[8]" name="library_version_hash">The first 8 bytes (not characters printed in hex!) of the git hash.</field>
     </message>
   </messages>
 </mavlink>

@@ -6,7 +6,9 @@ URL is anything pymavlink's ``mavlink_connection`` understands
 (``tcp:127.0.0.1:5760``, ``udpin:0.0.0.0:14550``, ``/dev/ttyUSB0``, a .tlog to
 replay). The view shows mode, armed state, position and target, tracking
 error, both MPC loops' status, tau and the link counters; ``--tlog`` records
-everything received; ``--once`` prints one snapshot and exits.
+everything received; ``--once`` prints one snapshot and exits. A .tlog (or any
+log file) is replayed read-only: nothing is sent into it, and the view of the
+end of the log is printed when the file ends.
 
 The project's MAVLink dialect (``firmware/protocol/auvmpc.xml`` on top of
 pymavlink's ``common.xml``) is generated with mavgen on first use into
@@ -35,7 +37,8 @@ DIALECT_XML = REPO / "firmware" / "protocol" / "auvmpc.xml"
 DIALECT_PY = REPO / "build" / "protocol" / "python" / "auvmpc.py"
 DIALECT_NAME = "auvmpc"
 
-MODES = {0: "hold", 1: "spiral", 2: "mission"}
+# HEARTBEAT custom_mode (the dialect's AUVMPC_MODE: ArduSub's numbers, docs/protocol.md)
+MODES = {3: "AUTO (mission)", 4: "GUIDED", 7: "CIRCLE (spiral)", 16: "POSHOLD (hold)", 19: "MANUAL"}
 QP_STATUS = {0: "optimal", 1: "iteration_limit", 2: "infeasible", 3: "not_convex", 4: "not_solved"}
 
 
@@ -221,6 +224,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"monitor: cannot connect to {args.connect!r}: {exc}", file=sys.stderr)
         return 1
+    # A log file is replayed, never written to (no ground-station heartbeat).
+    replay = isinstance(conn, mavutil.mavlogfile)
     if args.tlog:
         conn.setup_logfile(args.tlog, mode="wb")
     view = VehicleView()
@@ -231,12 +236,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         while True:
             now = time.monotonic()
-            if now - last_gcs_hb >= 1.0:
+            if not replay and now - last_gcs_hb >= 1.0:
                 conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
                 last_gcs_hb = now
-            msg = conn.recv_match(blocking=True, timeout=0.1)
+            msg = conn.recv_match(blocking=not replay, timeout=0.1)
             if msg is not None:
                 view.update(msg)
+            elif replay:  # end of the log: the view of its end
+                print(view.render())
+                if view.heartbeat is None or (args.once and not view.complete()):
+                    print(f"monitor: {args.connect}: the log ends without a "
+                          f"{'heartbeat' if view.heartbeat is None else 'complete snapshot'}", file=sys.stderr)
+                    return 1
+                return 0
             if args.once:
                 if view.complete():
                     print(view.render())

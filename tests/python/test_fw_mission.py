@@ -120,7 +120,7 @@ def test_mission_is_flown_with_current_and_reached(conn: Any) -> None:
     tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: m.x > 3.9)
     assert tgt is not None and abs(tgt.x - 4.0) < 1e-3 and abs(tgt.y) < 1e-3 and abs(tgt.z - 2.0) < 1e-3
     hb = wait_msg(conn, "HEARTBEAT")
-    assert hb.custom_mode == 2 and hb.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+    assert hb.custom_mode == mavlink.AUVMPC_MODE_AUTO and hb.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
     # Navigation puts the vehicle on waypoint 0: reached, current moves to 1.
     send_odometry(conn, 9 * 500_000, pos=(9.6, 0.2, 2.1))
     got = collect(conn, ["MISSION_ITEM_REACHED", "MISSION_CURRENT"],

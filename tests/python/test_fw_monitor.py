@@ -42,7 +42,7 @@ def test_monitor_once_shows_the_vehicle_and_records_a_tlog(tmp_path: Path) -> No
                             "--once", "--timeout", "10"], check=False, capture_output=True, text=True, timeout=30)
         assert r.returncode == 0, r.stderr
         out = r.stdout
-        assert "SUBMARINE" in out and "ARMED" in out and "mode spiral" in out
+        assert "SUBMARINE" in out and "ARMED" in out and "mode CIRCLE (spiral)" in out
         assert "tracking error" in out and ("outer  optimal" in out or "outer  iteration_limit" in out)
         assert "tau " in out and "link rx" in out
         assert tlog.exists() and tlog.stat().st_size > 0

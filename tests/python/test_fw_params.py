@@ -77,7 +77,7 @@ def test_out_of_range_wrong_type_and_inconsistent_sets_are_refused(conn: Any) ->
     cases = [
         (b"MIS_SPEED", 99.0, REAL),      # above its range
         (b"MIS_SPEED", float("nan"), REAL),
-        (b"MPC_O_NP", 20.0, REAL),       # wrong type
+        (b"MPC_O_NP", 99.0, REAL),       # sent as REAL32 (as MAVProxy does): converted, then out of range
         (b"MPC_O_NP", 20.5, INT),        # not an integer
     ]
     for name, value, ptype in cases:
