@@ -1,9 +1,10 @@
 /*
  * auvmpc-fw for Linux: the firmware application as a process.
  *
- *   auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE]
+ *   auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT]
  *
- * MAVLink 2 on TCP 127.0.0.1:N (default 5760), SLCAN on 127.0.0.1:N (default
+ * MAVLink 2 on TCP 127.0.0.1:N (default 5760; several peers at once, and
+ * with --udp-out also as UDP datagrams to HOST:PORT), SLCAN on 127.0.0.1:N (default
  * 5761), parameters and the signing key in FILE (default auvmpc-fw.storage).
  * Port 0 picks a free port; the ports in use are printed on the first line
  * of stdout. SIGINT or SIGTERM stops it cleanly (exit status 0), after three
@@ -60,10 +61,11 @@ static void print_can_stats(const auvmpc_can_link_t *l)
 
 static void usage(FILE *to)
 {
-    fputs("usage: auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE]\n"
+    fputs("usage: auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT]\n"
           "  --mavlink-port N  MAVLink 2 TCP port on 127.0.0.1 (default 5760; 0: any free port)\n"
           "  --can-port N      SLCAN TCP port on 127.0.0.1 (default 5761; 0: any free port)\n"
-          "  --storage FILE    parameter and signing-key storage (default auvmpc-fw.storage)\n",
+          "  --storage FILE    parameters, signing key, origin and mission (default auvmpc-fw.storage)\n"
+          "  --udp-out H:P     also send MAVLink to UDP H:P (IPv4, e.g. 127.0.0.1:14550) and take its replies\n",
           to);
 }
 
@@ -83,6 +85,8 @@ int main(int argc, char **argv)
     uint16_t mav_port = 5760;
     uint16_t can_port = 5761;
     const char *storage = "auvmpc-fw.storage";
+    char udp_host[64] = "";
+    uint16_t udp_port = 0;
     struct sigaction sa;
     int i;
     for (i = 1; i < argc; ++i) {
@@ -101,6 +105,17 @@ int main(int argc, char **argv)
             }
         } else if (strcmp(argv[i], "--storage") == 0 && i + 1 < argc) {
             storage = argv[++i];
+        } else if (strcmp(argv[i], "--udp-out") == 0 && i + 1 < argc) {
+            const char *arg = argv[++i];
+            const char *colon = strrchr(arg, ':');
+            const size_t hl = colon != NULL ? (size_t)(colon - arg) : 0u;
+            if (colon == NULL || hl == 0u || hl >= sizeof udp_host || parse_port(colon + 1, &udp_port) != 0 ||
+                udp_port == 0u) {
+                fprintf(stderr, "auvmpc-fw: bad --udp-out '%s' (expected HOST:PORT, e.g. 127.0.0.1:14550)\n", arg);
+                return 2;
+            }
+            memcpy(udp_host, arg, hl);
+            udp_host[hl] = '\0';
         } else {
             fprintf(stderr, "auvmpc-fw: unknown or incomplete option '%s'\n", argv[i]);
             usage(stderr);
@@ -117,9 +132,15 @@ int main(int argc, char **argv)
     if (!auvmpc_posix_start(mav_port, can_port, storage)) {
         return 1;
     }
+    if (udp_port != 0u && !auvmpc_posix_udp_out(udp_host, udp_port)) {
+        return 2;
+    }
     printf("auvmpc-fw: mavlink tcp:127.0.0.1:%u can tcp:127.0.0.1:%u storage %s\n",
            (unsigned)auvmpc_posix_bound_port(AUVMPC_HAL_STREAM_MAVLINK),
            (unsigned)auvmpc_posix_bound_port(AUVMPC_HAL_STREAM_CAN), storage);
+    if (udp_port != 0u) {
+        printf("auvmpc-fw: mavlink udp-out %s:%u\n", udp_host, (unsigned)udp_port);
+    }
     fflush(stdout);
 
     auvmpc_app_init();

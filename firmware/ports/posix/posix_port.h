@@ -12,6 +12,11 @@
  * file. Returns false with a message on stderr. */
 bool auvmpc_posix_start(uint16_t mavlink_port, uint16_t can_port, const char *storage_path);
 
+/* Also send every MAVLink frame as a UDP datagram to host:port (IPv4) and
+ * take frames from datagrams that arrive on that socket (ArduPilot SITL's
+ * udpout). Returns false with a message on stderr. */
+bool auvmpc_posix_udp_out(const char *host, uint16_t port);
+
 /* The port actually bound for a stream (after start). */
 uint16_t auvmpc_posix_bound_port(int stream);
 
