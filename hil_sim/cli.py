@@ -118,6 +118,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["sitl"]:  # real-time SITL with ground stations (hil_sim/sitl.py, docs/sitl.md)
+        from .sitl import main as sitl_main
+
+        return sitl_main(argv[1:])
     args = build_parser().parse_args(argv)
     for name in ("duration", "thruster_tau", "esc_rate", "step_timeout"):
         v = getattr(args, name)

@@ -1228,6 +1228,12 @@ static void app_on_mission_request_list(const mavlink_message_t *m)
     if (!app_for_us(r.target_system, r.target_component)) {
         return;
     }
+    if (app.upload_active && r.mission_type == MAV_MISSION_TYPE_MISSION) {
+        /* Someone is uploading: no read-back of a mission in flux (as ArduPilot). */
+        app.cnt.mission_rejected++;
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_DENIED);
+        return;
+    }
     if (r.mission_type != MAV_MISSION_TYPE_MISSION) {
         mavlink_msg_mission_count_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, m->sysid, m->compid, 0,
                                             r.mission_type);
