@@ -1059,7 +1059,7 @@ static float app_home_dist(const auvmpc_traj_waypoint_t *w)
     return (float)APP_SQRT(w->x * w->x + w->y * w->y + w->z * w->z);
 }
 
-/* "<what> <n>: <d> m from home, limit MIS_MAX_DIST <lim> m" */
+/* STATUSTEXT "<what> <n>: <d> m > MIS_MAX_DIST <lim>" (d: from home) when beyond the limit. */
 static bool app_within_limit(const auvmpc_traj_waypoint_t *w, const char *what, int n)
 {
     const float d = app_home_dist(w);
@@ -1075,7 +1075,7 @@ static bool app_within_limit(const auvmpc_traj_waypoint_t *w, const char *what, 
     }
     app_text_s(&t, ": ");
     app_text_u(&t, (uint32_t)(d + 0.5f));
-    app_text_s(&t, " m from home > MIS_MAX_DIST ");
+    app_text_s(&t, " m > MIS_MAX_DIST ");
     app_text_u(&t, (uint32_t)(lim + 0.5f));
     app_statustext(MAV_SEVERITY_WARNING, t.buf);
     return false;
@@ -1832,7 +1832,7 @@ static uint8_t app_set_mode(uint32_t mode)
         app_text_s(&t, "mode ");
         app_text_s(&t, app_mode_name(mode));
         app_statustext(MAV_SEVERITY_INFO, t.buf);
-        app_send_heartbeat();
+        app.tel_next[TEL_HB] = 0u; /* the new mode's HEARTBEAT right after the acknowledgement */
     }
     return res;
 }
