@@ -60,6 +60,37 @@ class MavEndpoint:
                 raise HilError(f"--gcs {gcs}: cannot open: {exc}", "bad_input") from None
         self.closed_peer = False
         self._backlog: list[Any] = []  # read by wait() after the message it returned
+        # Run validity (expect_vehicle): the first reason the run stopped being the one asked for.
+        self._expect_mode: int | None = None
+        self.invalid: str | None = None
+
+    def expect_vehicle(self, custom_mode: int) -> None:
+        """From now on the vehicle must stay armed, in custom_mode, with navigation: the first
+        HEARTBEAT, AUVMPC_MPC_STATUS or STATUSTEXT that says otherwise sets self.invalid."""
+        self._expect_mode = custom_mode
+        self.invalid = None
+
+    def _check_vehicle(self, m: Any) -> None:
+        kind = m.get_type()
+        if self._expect_mode is None or self.invalid is not None or m.get_srcSystem() != FW_SYSID:
+            return
+        if kind == "HEARTBEAT":
+            if not m.base_mode & dialect.MAV_MODE_FLAG_SAFETY_ARMED:
+                self.invalid = "the vehicle was disarmed during the run (HEARTBEAT)"
+            elif m.custom_mode != self._expect_mode:
+                self.invalid = (f"the vehicle switched mode during the run: custom_mode {m.custom_mode}, "
+                                f"expected {self._expect_mode} (HEARTBEAT)")
+            elif m.system_status == dialect.MAV_STATE_CRITICAL:
+                self.invalid = "the vehicle lost navigation during the run (HEARTBEAT CRITICAL)"
+        elif kind == "AUVMPC_MPC_STATUS":
+            if not m.flags & dialect.AUVMPC_MPC_FLAGS_ARMED:
+                self.invalid = "the vehicle was disarmed during the run (AUVMPC_MPC_STATUS)"
+            elif m.flags & dialect.AUVMPC_MPC_FLAGS_FAILSAFE:
+                self.invalid = "the vehicle lost navigation during the run (failsafe, AUVMPC_MPC_STATUS)"
+            elif not m.flags & dialect.AUVMPC_MPC_FLAGS_TRAJECTORY_RUNNING:
+                self.invalid = "the trajectory stopped during the run (mode switched; AUVMPC_MPC_STATUS)"
+        elif kind == "STATUSTEXT" and ("failsafe" in m.text or m.text == "disarmed" or m.text.startswith("mode ")):
+            self.invalid = f"the firmware said {m.text!r} during the run"
 
     def close(self) -> None:
         try:
@@ -140,6 +171,7 @@ class MavEndpoint:
             self.rx_counts[kind] += 1
             self.last[kind] = m
             self._log(m.get_msgbuf())
+            self._check_vehicle(m)
             if kind == "STATUSTEXT":
                 self.statustext.append(m.text)
             elif kind == "AUVMPC_ESC_STATUS":

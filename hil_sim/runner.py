@@ -479,6 +479,8 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
                 cmd = np.array(link.can.wait_raw_command(cfg.step_timeout, i, link.watch), dtype=np.int16)
                 roundtrip[i] = time.perf_counter() - r0
                 link.mav.pump(0.0)
+                if link.mav.invalid is not None:  # disarmed, mode switched or navigation lost
+                    raise HilError(f"run invalid: {link.mav.invalid}", "invalid_run", i)
             if i % sub == 0:
                 k = i // sub
                 log["cmd_samples"][k] = cmd
@@ -597,6 +599,7 @@ def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
         raise HilError(f"arm refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
     if (r := mav.command(300, alive=link.alive)) != 0:  # MAV_CMD_MISSION_START
         raise HilError(f"trajectory start refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
+    mav.expect_vehicle(7)  # AUVMPC_MODE_CIRCLE (the spiral), armed, navigation fresh: else the run is invalid
 
 
 def _dead_firmware(link: _Link, exc: HilError) -> HilError:

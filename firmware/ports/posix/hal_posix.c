@@ -403,6 +403,29 @@ static size_t mav_read(uint8_t *buf, size_t cap)
     return 0;
 }
 
+/* A whole frame is waiting in some peer's buffer (then service() must not sleep). */
+static bool mav_frame_waiting(void)
+{
+    int i;
+    if (handoff >= 0) {
+        return true;
+    }
+    for (i = 0; i <= MAV_CLIENTS; ++i) {
+        const mav_peer_t *p = &mav_peers[i];
+        size_t j = 0;
+        while (j < p->rx_len && p->rx[j] != 0xFDu && p->rx[j] != 0xFEu) {
+            ++j;
+        }
+        if (j < p->rx_len) {
+            const long len = mav_frame_len(p->rx + j, p->rx_len - j);
+            if (len < 0 || (len > 0 && (size_t)len <= p->rx_len - j)) {
+                return true; /* a frame, or a byte to skip */
+            }
+        }
+    }
+    return false;
+}
+
 static bool mav_write(const uint8_t *buf, size_t len)
 {
     int i;
@@ -476,7 +499,7 @@ void auvmpc_posix_service(int timeout_ms)
             ++n;
         }
     }
-    (void)poll(p, (nfds_t)n, timeout_ms);
+    (void)poll(p, (nfds_t)n, mav_frame_waiting() ? 0 : timeout_ms);
     mav_accept();
     for (s = 0; s < MAV_CLIENTS; ++s) {
         mav_flush(s);
