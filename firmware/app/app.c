@@ -627,9 +627,9 @@ typedef struct {
 
 static void app_text_s(app_text_t *t, const char *s)
 {
-    size_t j;
-    for (j = 0; s[j] != '\0' && t->n < APP_STATUSTEXT_LEN && j < APP_STATUSTEXT_LEN; ++j) {
-        t->buf[t->n++] = s[j];
+    const char *c = s;
+    while (*c != '\0' && t->n < APP_STATUSTEXT_LEN) { /* bounded by the text's room */
+        t->buf[t->n++] = *c++;
     }
     t->buf[t->n] = '\0';
 }

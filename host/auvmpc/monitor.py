@@ -8,7 +8,7 @@ replay). The view shows mode, armed state, position and target, tracking
 error, both MPC loops' status, tau and the link counters; ``--tlog`` records
 everything received; ``--once`` prints one snapshot and exits. A .tlog (or any
 log file) is replayed read-only: nothing is sent into it, and the view of the
-end of the log is printed when the file ends.
+end of the log is printed when the file ends (with ``--once`` or without).
 
 The project's MAVLink dialect (``firmware/protocol/auvmpc.xml`` on top of
 pymavlink's ``common.xml``) is generated with mavgen on first use into
@@ -244,12 +244,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 view.update(msg)
             elif replay:  # end of the log: the view of its end
                 print(view.render())
-                if view.heartbeat is None or (args.once and not view.complete()):
-                    print(f"monitor: {args.connect}: the log ends without a "
-                          f"{'heartbeat' if view.heartbeat is None else 'complete snapshot'}", file=sys.stderr)
+                if view.received == 0:
+                    print(f"monitor: {args.connect}: the log holds no MAVLink message", file=sys.stderr)
                     return 1
                 return 0
-            if args.once:
+            if args.once and not replay:
                 if view.complete():
                     print(view.render())
                     return 0
@@ -258,6 +257,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     print(f"monitor: no complete snapshot within {args.timeout:g} s", file=sys.stderr)
                     return 1
                 continue
+            if replay:
+                continue  # a log is read to its end
             if view.heartbeat is None and now - start > args.timeout:
                 print(f"monitor: no heartbeat from {args.connect} within {args.timeout:g} s", file=sys.stderr)
                 return 1
