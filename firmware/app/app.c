@@ -17,7 +17,7 @@
 
 #define APP_CHAN MAVLINK_COMM_0
 #define APP_COMPID MAV_COMP_ID_AUTOPILOT1
-#define APP_FW_VERSION 0x00010000u /* 0.1.0 */
+#define APP_FW_VERSION ((AUVMPC_APP_VERSION_MAJOR << 24) | (AUVMPC_APP_VERSION_MINOR << 16)) /* 0.1.0 */
 #define APP_RX_CHUNK 256u
 #define APP_RX_CHUNKS_PER_POLL 8u
 #define APP_PARAMS_PER_POLL 8u
@@ -2651,6 +2651,18 @@ void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx)
 {
     app.esc_fn = fn;
     app.esc_ctx = ctx;
+}
+
+float auvmpc_app_param(const char *name)
+{
+    const int idx = auvmpc_params_find(name);
+    if (idx < 0) {
+        const uint32_t quiet_nan = 0x7FC00000u;
+        float v;
+        memcpy(&v, &quiet_nan, sizeof v);
+        return v;
+    }
+    return app.params.value[idx];
 }
 
 void auvmpc_app_shutdown(void)

@@ -74,6 +74,17 @@ typedef unsigned (*auvmpc_app_esc_fn)(const void *ctx, uint8_t first, uint64_t n
 void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx);
 
 /**
+ * The value of a parameter by name (as stored or the default), for the
+ * port's own set-up (e.g. CAN_NODE_ID for the DroneCAN link).
+ * @return the value; NaN for an unknown name. O(parameters).
+ */
+float auvmpc_app_param(const char *name);
+
+/** Firmware version major, minor (AUTOPILOT_VERSION, DroneCAN GetNodeInfo). */
+#define AUVMPC_APP_VERSION_MAJOR 0u
+#define AUVMPC_APP_VERSION_MINOR 1u
+
+/**
  * Orderly stop (the port received SIGTERM, or a board's shutdown request):
  * zero thrust through the sink, a STATUSTEXT, disarm. O(1).
  */

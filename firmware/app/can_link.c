@@ -42,6 +42,10 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link)
         err = auvmpc_dc_rx_subscribe(&link->rx, AUVMPC_DC_NODE_STATUS_DTID, false,
                                      AUVMPC_DC_NODE_STATUS_SIGNATURE, AUVMPC_DC_NODE_STATUS_BYTES);
     }
+    if (err == AUVMPC_OK) {
+        err = auvmpc_dc_rx_subscribe(&link->rx, AUVMPC_DC_GET_NODE_INFO_DTID, true, AUVMPC_DC_GET_NODE_INFO_SIGNATURE,
+                                     0u);
+    }
     if (err != AUVMPC_OK) {
         link->magic = 0;
         return err;
@@ -70,11 +74,9 @@ static bool can_link_send_frames(const auvmpc_can_frame_t *frames, size_t n_fram
     return auvmpc_hal_write(AUVMPC_HAL_STREAM_CAN, text, len);
 }
 
-static void can_link_send_node_status(auvmpc_can_link_t *link, uint64_t now_us)
+static void can_link_status(const auvmpc_can_link_t *link, uint64_t now_us, auvmpc_dc_node_status_t *out)
 {
     auvmpc_dc_node_status_t st;
-    auvmpc_can_frame_t frames[AUVMPC_DC_FRAMES_MAX];
-    size_t n = 0;
     unsigned i;
     bool stale = false;
     memset(&st, 0, sizeof st);
@@ -89,6 +91,15 @@ static void can_link_send_node_status(auvmpc_can_link_t *link, uint64_t now_us)
     st.health = (stale || link->stats.raw_command_overflow > 0u) ? AUVMPC_DC_HEALTH_WARNING : AUVMPC_DC_HEALTH_OK;
     st.mode = AUVMPC_DC_MODE_OPERATIONAL;
     st.vendor_specific_status_code = (uint16_t)(link->stats.raw_commands & 0xFFFFu);
+    *out = st;
+}
+
+static void can_link_send_node_status(auvmpc_can_link_t *link, uint64_t now_us)
+{
+    auvmpc_dc_node_status_t st;
+    auvmpc_can_frame_t frames[AUVMPC_DC_FRAMES_MAX];
+    size_t n = 0;
+    can_link_status(link, now_us, &st);
     if (auvmpc_dc_publish_node_status(&link->tx, &st, AUVMPC_DC_PRIORITY_LOW, frames, &n) == AUVMPC_OK &&
         can_link_send_frames(frames, n)) {
         link->stats.node_status_tx++;
@@ -97,8 +108,45 @@ static void can_link_send_node_status(auvmpc_can_link_t *link, uint64_t now_us)
     }
 }
 
+/* GetNodeInfo request -> the response to its sender, with its transfer id. */
+static void can_link_answer_node_info(auvmpc_can_link_t *link, const auvmpc_dc_transfer_t *x, uint64_t now_us)
+{
+    auvmpc_dc_node_info_t info;
+    uint8_t payload[AUVMPC_DC_PAYLOAD_MAX];
+    size_t len = 0, n = 0;
+    auvmpc_can_frame_t frames[AUVMPC_DC_FRAMES_MAX];
+    auvmpc_dc_id_t id;
+    memset(&info, 0, sizeof info);
+    can_link_status(link, now_us, &info.status);
+    info.sw_major = link->sw_major;
+    info.sw_minor = link->sw_minor;
+    memcpy(info.unique_id, link->unique_id, sizeof info.unique_id);
+    info.name = AUVMPC_CAN_LINK_NODE_NAME;
+    memset(&id, 0, sizeof id);
+    id.priority = x->id.priority;
+    id.service = true;
+    id.request = false;
+    id.data_type_id = AUVMPC_DC_GET_NODE_INFO_DTID;
+    id.dest_node = x->id.source_node;
+    id.source_node = link->tx.node_id;
+    if (auvmpc_dc_node_info_encode(&info, payload, sizeof payload, &len) == AUVMPC_OK &&
+        auvmpc_dc_frames_from_transfer(&id, AUVMPC_DC_GET_NODE_INFO_SIGNATURE, x->transfer_id, payload, len, frames,
+                                       &n) == AUVMPC_OK &&
+        can_link_send_frames(frames, n)) {
+        link->stats.node_info_tx++;
+    } else {
+        link->stats.node_info_overflow++;
+    }
+}
+
 static void can_link_on_transfer(auvmpc_can_link_t *link, const auvmpc_dc_transfer_t *x, uint64_t now_us)
 {
+    if (x->id.service) {
+        if (x->id.request && x->id.data_type_id == AUVMPC_DC_GET_NODE_INFO_DTID) {
+            can_link_answer_node_info(link, x, now_us);
+        }
+        return;
+    }
     if (x->id.data_type_id == AUVMPC_DC_ESC_STATUS_DTID) {
         auvmpc_dc_esc_status_t s;
         if (auvmpc_dc_esc_status_decode(x->payload, x->len, &s) != AUVMPC_OK ||
@@ -149,6 +197,25 @@ static void can_link_feed(auvmpc_can_link_t *link, const uint8_t *buf, size_t n,
             }
         }
     }
+}
+
+auvmpc_err_t auvmpc_can_link_set_identity(auvmpc_can_link_t *link, uint8_t node_id, uint8_t sw_major,
+                                          uint8_t sw_minor, const uint8_t unique_id[16])
+{
+    if (!can_link_ok(link) || unique_id == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (node_id < 1u || node_id > 127u) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (auvmpc_dc_tx_init(&link->tx, node_id) != AUVMPC_OK) {
+        return AUVMPC_ERR_SETTING;
+    }
+    link->rx.node_id = node_id;
+    link->sw_major = sw_major;
+    link->sw_minor = sw_minor;
+    memcpy(link->unique_id, unique_id, sizeof link->unique_id);
+    return AUVMPC_OK;
 }
 
 void auvmpc_can_link_poll(auvmpc_can_link_t *link)

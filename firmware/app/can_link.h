@@ -46,6 +46,8 @@
 
 /** DroneCAN node id of the firmware. */
 #define AUVMPC_CAN_LINK_NODE_ID 10u
+/** Node name answered to uavcan.protocol.GetNodeInfo. */
+#define AUVMPC_CAN_LINK_NODE_NAME "org.auvmpc.fw"
 /** Node id of ESC 0; ESC i is node base + i. */
 #define AUVMPC_CAN_LINK_ESC_NODE_BASE 20u
 /** NodeStatus period of this node on the HAL clock, microseconds. */
@@ -68,6 +70,8 @@ typedef struct {
     uint32_t esc_status_bad;        /**< esc.Status that did not decode or named an index >= 8 */
     uint32_t node_status_rx;        /**< NodeStatus transfers received from other nodes */
     uint32_t slcan_replies_dropped; /**< SLCAN answers not written: no room */
+    uint32_t node_info_tx;          /**< GetNodeInfo responses written */
+    uint32_t node_info_overflow;    /**< GetNodeInfo responses not sent: no room */
 } auvmpc_can_link_stats_t;
 
 /** What the link knows of one ESC. */
@@ -92,6 +96,8 @@ typedef struct {
     uint64_t last_time_usec;               /**< control clock of the last RawCommand */
     uint64_t next_node_status_us;          /**< HAL time of the next NodeStatus */
     auvmpc_can_link_stats_t stats;
+    uint8_t sw_major, sw_minor;            /**< software version in GetNodeInfo */
+    uint8_t unique_id[16];                 /**< unique id in GetNodeInfo (zeros: not available) */
     uint32_t magic;
 } auvmpc_can_link_t;
 
@@ -117,6 +123,18 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link);
  * Cost: O(bytes read) plus one NodeStatus per second; bounded loops only.
  */
 void auvmpc_can_link_poll(auvmpc_can_link_t *link);
+
+/**
+ * Node id (1..127, e.g. the CAN_NODE_ID parameter), software version and
+ * 16-byte unique id of this node, answered to uavcan.protocol.GetNodeInfo
+ * (the link answers every GetNodeInfo request addressed to its node id with
+ * NodeStatus, this version, the unique id and AUVMPC_CAN_LINK_NODE_NAME).
+ * Call once after auvmpc_can_link_init(): the transfer-id counters restart.
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL (uninitialised link, NULL id);
+ *         AUVMPC_ERR_SETTING (node id out of range; the link is unchanged). O(1).
+ */
+auvmpc_err_t auvmpc_can_link_set_identity(auvmpc_can_link_t *link, uint8_t node_id, uint8_t sw_major,
+                                          uint8_t sw_minor, const uint8_t unique_id[16]);
 
 /**
  * The actuator sink of app.h (auvmpc_app_actuator_fn): allocate tau to the

@@ -805,3 +805,42 @@ auvmpc_err_t auvmpc_dc_rx_accept(auvmpc_dc_rx_t *rx, const auvmpc_can_frame_t *f
     *outcome = count(rx, accept_frame(rx, frame, now_us, out));
     return AUVMPC_OK;
 }
+
+auvmpc_err_t auvmpc_dc_node_info_encode(const auvmpc_dc_node_info_t *msg, uint8_t *buf, size_t cap, size_t *len)
+{
+    size_t name_len = 0;
+    size_t need;
+    size_t n = 0;
+    size_t st_len = 0;
+    if (msg == NULL || buf == NULL || len == NULL || msg->name == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    *len = 0;
+    while (name_len <= AUVMPC_DC_NODE_NAME_MAX && msg->name[name_len] != '\0') {
+        ++name_len;
+    }
+    need = AUVMPC_DC_NODE_STATUS_BYTES + 15u + 19u + name_len;
+    if (name_len == 0u || name_len > AUVMPC_DC_NODE_NAME_MAX || cap < need) {
+        return AUVMPC_ERR_DIMENSION;
+    }
+    if (auvmpc_dc_node_status_encode(&msg->status, buf, cap, &st_len) != AUVMPC_OK) {
+        return AUVMPC_ERR_DIMENSION;
+    }
+    n = st_len;
+    /* SoftwareVersion: major, minor, optional_field_flags = 0, vcs_commit u32, image_crc u64 */
+    buf[n++] = msg->sw_major;
+    buf[n++] = msg->sw_minor;
+    memset(buf + n, 0, 13u);
+    n += 13u;
+    /* HardwareVersion: major, minor, unique_id[16], certificate_of_authenticity (length 0) */
+    buf[n++] = msg->hw_major;
+    buf[n++] = msg->hw_minor;
+    memcpy(buf + n, msg->unique_id, 16u);
+    n += 16u;
+    buf[n++] = 0u;
+    /* name: the last field, a tail array (no length) */
+    memcpy(buf + n, msg->name, name_len);
+    n += name_len;
+    *len = n;
+    return AUVMPC_OK;
+}

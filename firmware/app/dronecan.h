@@ -79,6 +79,11 @@ typedef struct {
 #define AUVMPC_DC_NODE_STATUS_DTID 341
 #define AUVMPC_DC_NODE_STATUS_SIGNATURE 0x0F0868D0C1A7C6F1ULL
 #define AUVMPC_DC_NODE_STATUS_BYTES 7      /**< 56 bits */
+/** uavcan.protocol.GetNodeInfo (service): request empty, response below. */
+#define AUVMPC_DC_GET_NODE_INFO_DTID 1
+#define AUVMPC_DC_GET_NODE_INFO_SIGNATURE 0xEE468A8121C46A9EULL
+/** Longest node name the firmware sends (the DSDL allows 80; the payload buffer fits this). */
+#define AUVMPC_DC_NODE_NAME_MAX 20
 
 /** NodeStatus health and mode values. */
 #define AUVMPC_DC_HEALTH_OK 0
@@ -244,6 +249,25 @@ auvmpc_err_t auvmpc_dc_esc_status_encode(const auvmpc_dc_esc_status_t *msg, uint
  * AUVMPC_ERR_DIMENSION when len != 14 (msg is then zeroed). O(1).
  */
 auvmpc_err_t auvmpc_dc_esc_status_decode(const uint8_t *buf, size_t len, auvmpc_dc_esc_status_t *msg);
+
+/** uavcan.protocol.GetNodeInfo response (hardware certificate empty). */
+typedef struct {
+    auvmpc_dc_node_status_t status;
+    uint8_t sw_major, sw_minor;  /**< software version */
+    uint8_t hw_major, hw_minor;  /**< hardware version */
+    uint8_t unique_id[16];       /**< all zeros: not available */
+    const char *name;            /**< reverse-domain name, 1..AUVMPC_DC_NODE_NAME_MAX characters */
+} auvmpc_dc_node_info_t;
+
+/**
+ * Serialize a GetNodeInfo response: NodeStatus, SoftwareVersion (no optional
+ * fields), HardwareVersion (unique id, empty certificate with its 8-bit
+ * length), the name as the tail array.
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL; AUVMPC_ERR_DIMENSION when cap is short
+ *         or the name is empty or longer than AUVMPC_DC_NODE_NAME_MAX.
+ * Cost O(name). Memory: buf only.
+ */
+auvmpc_err_t auvmpc_dc_node_info_encode(const auvmpc_dc_node_info_t *msg, uint8_t *buf, size_t cap, size_t *len);
 
 /** Serialize a NodeStatus into AUVMPC_DC_NODE_STATUS_BYTES bytes.
  *  @return AUVMPC_OK; AUVMPC_ERR_NULL; AUVMPC_ERR_DIMENSION when cap < 7. O(1). */

@@ -92,6 +92,9 @@ int main(void)
     auvmpc_board_watchdog_start(AUVMPC_PORT_POLL_TIMEOUT_US);
     auvmpc_app_init();
     if (auvmpc_can_link_init(&auvmpc_port_can_link) == AUVMPC_OK) {
+        static const uint8_t no_uid[16] = {0}; /* the board has no unique id register: zeros, "not available" */
+        (void)auvmpc_can_link_set_identity(&auvmpc_port_can_link, (uint8_t)auvmpc_app_param("CAN_NODE_ID"),
+                                           AUVMPC_APP_VERSION_MAJOR, AUVMPC_APP_VERSION_MINOR, no_uid);
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_port_can_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_port_can_link);
     } else {

@@ -16,6 +16,7 @@
  * and, with the esc.Status it receives, the source of ESC_STATUS telemetry.
  */
 #define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* realpath */
 
 #include <signal.h>
 #include <stdio.h>
@@ -145,6 +146,26 @@ int main(int argc, char **argv)
 
     auvmpc_app_init();
     if (auvmpc_can_link_init(&can_link) == AUVMPC_OK) {
+        /* DroneCAN identity: node id CAN_NODE_ID; a process has no hardware id, so the
+         * unique id is a hash of the storage file's absolute path (stable per state folder). */
+        uint8_t uid[16];
+        char abs_path[4096];
+        const char *key = realpath(storage, abs_path) != NULL ? abs_path : storage;
+        uint64_t h1 = 1469598103934665603ull, h2 = 0x9E3779B97F4A7C15ull;
+        size_t k;
+        for (k = 0; key[k] != '\0'; ++k) {
+            h1 = (h1 ^ (uint8_t)key[k]) * 1099511628211ull;
+            h2 = (h2 ^ (uint8_t)key[k]) * 0x100000001B3ull + 0x2545F4914F6CDD1Dull;
+        }
+        for (k = 0; k < 8; ++k) {
+            uid[k] = (uint8_t)(h1 >> (8 * k));
+            uid[8 + k] = (uint8_t)(h2 >> (8 * k));
+        }
+        if (auvmpc_can_link_set_identity(&can_link, (uint8_t)auvmpc_app_param("CAN_NODE_ID"), AUVMPC_APP_VERSION_MAJOR,
+                                         AUVMPC_APP_VERSION_MINOR, uid) != AUVMPC_OK) {
+            fprintf(stderr, "auvmpc-fw: CAN_NODE_ID out of range, DroneCAN node id %u kept\n",
+                    (unsigned)AUVMPC_CAN_LINK_NODE_ID);
+        }
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can_link);
     } else {
