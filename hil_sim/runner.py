@@ -484,6 +484,8 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
                 cmd = np.array(link.can.wait_raw_command(cfg.step_timeout, i, link.watch), dtype=np.int16)
                 roundtrip[i] = time.perf_counter() - r0
                 link.mav.pump(0.0)
+                if link.mav.invalid is not None:  # disarmed, mode switched or navigation lost
+                    raise HilError(f"run invalid: {link.mav.invalid}", "invalid_run", i)
             if i % sub == 0:
                 k = i // sub
                 log["cmd_samples"][k] = cmd
@@ -606,6 +608,12 @@ def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
         raise HilError(f"arm refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
     if (r := mav.command(300, alive=link.alive)) != 0:  # MAV_CMD_MISSION_START
         raise HilError(f"trajectory start refused (result {r}): {'; '.join(mav.statustext[-3:])}", "setup")
+    # Armed, navigation fresh and in the mode of the run (CIRCLE: the spiral; AUTO: the uploaded
+    # mission, then POSHOLD at its end), else the run is invalid.
+    from .mav import dialect as mav_dialect
+
+    mission = params.get("TRAJ_SOURCE") == 1.0
+    mav.expect_vehicle(mav_dialect.AUVMPC_MODE_AUTO if mission else mav_dialect.AUVMPC_MODE_CIRCLE, mission=mission)
 
 
 def _upload_mission(link: _Link, items: list[tuple[int, int, float, float]]) -> None:

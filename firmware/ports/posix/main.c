@@ -1,9 +1,10 @@
 /*
  * auvmpc-fw for Linux: the firmware application as a process.
  *
- *   auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE]
+ *   auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT]
  *
- * MAVLink 2 on TCP 127.0.0.1:N (default 5760), SLCAN on 127.0.0.1:N (default
+ * MAVLink 2 on TCP 127.0.0.1:N (default 5760; several peers at once, and
+ * with --udp-out also as UDP datagrams to HOST:PORT), SLCAN on 127.0.0.1:N (default
  * 5761), parameters and the signing key in FILE (default auvmpc-fw.storage).
  * Port 0 picks a free port; the ports in use are printed on the first line
  * of stdout. SIGINT or SIGTERM stops it cleanly (exit status 0), after three
@@ -15,6 +16,7 @@
  * and, with the esc.Status it receives, the source of ESC_STATUS telemetry.
  */
 #define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* realpath */
 
 #include <signal.h>
 #include <stdio.h>
@@ -60,10 +62,11 @@ static void print_can_stats(const auvmpc_can_link_t *l)
 
 static void usage(FILE *to)
 {
-    fputs("usage: auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE]\n"
+    fputs("usage: auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT]\n"
           "  --mavlink-port N  MAVLink 2 TCP port on 127.0.0.1 (default 5760; 0: any free port)\n"
           "  --can-port N      SLCAN TCP port on 127.0.0.1 (default 5761; 0: any free port)\n"
-          "  --storage FILE    parameter and signing-key storage (default auvmpc-fw.storage)\n",
+          "  --storage FILE    parameters, signing key, origin and mission (default auvmpc-fw.storage)\n"
+          "  --udp-out H:P     also send MAVLink to UDP H:P (IPv4, e.g. 127.0.0.1:14550) and take its replies\n",
           to);
 }
 
@@ -83,6 +86,8 @@ int main(int argc, char **argv)
     uint16_t mav_port = 5760;
     uint16_t can_port = 5761;
     const char *storage = "auvmpc-fw.storage";
+    char udp_host[64] = "";
+    uint16_t udp_port = 0;
     struct sigaction sa;
     int i;
     for (i = 1; i < argc; ++i) {
@@ -101,6 +106,17 @@ int main(int argc, char **argv)
             }
         } else if (strcmp(argv[i], "--storage") == 0 && i + 1 < argc) {
             storage = argv[++i];
+        } else if (strcmp(argv[i], "--udp-out") == 0 && i + 1 < argc) {
+            const char *arg = argv[++i];
+            const char *colon = strrchr(arg, ':');
+            const size_t hl = colon != NULL ? (size_t)(colon - arg) : 0u;
+            if (colon == NULL || hl == 0u || hl >= sizeof udp_host || parse_port(colon + 1, &udp_port) != 0 ||
+                udp_port == 0u) {
+                fprintf(stderr, "auvmpc-fw: bad --udp-out '%s' (expected HOST:PORT, e.g. 127.0.0.1:14550)\n", arg);
+                return 2;
+            }
+            memcpy(udp_host, arg, hl);
+            udp_host[hl] = '\0';
         } else {
             fprintf(stderr, "auvmpc-fw: unknown or incomplete option '%s'\n", argv[i]);
             usage(stderr);
@@ -117,13 +133,39 @@ int main(int argc, char **argv)
     if (!auvmpc_posix_start(mav_port, can_port, storage)) {
         return 1;
     }
+    if (udp_port != 0u && !auvmpc_posix_udp_out(udp_host, udp_port)) {
+        return 2;
+    }
     printf("auvmpc-fw: mavlink tcp:127.0.0.1:%u can tcp:127.0.0.1:%u storage %s\n",
            (unsigned)auvmpc_posix_bound_port(AUVMPC_HAL_STREAM_MAVLINK),
            (unsigned)auvmpc_posix_bound_port(AUVMPC_HAL_STREAM_CAN), storage);
+    if (udp_port != 0u) {
+        printf("auvmpc-fw: mavlink udp-out %s:%u\n", udp_host, (unsigned)udp_port);
+    }
     fflush(stdout);
 
     auvmpc_app_init();
     if (auvmpc_can_link_init(&can_link) == AUVMPC_OK) {
+        /* DroneCAN identity: node id CAN_NODE_ID; a process has no hardware id, so the
+         * unique id is a hash of the storage file's absolute path (stable per state folder). */
+        uint8_t uid[16];
+        char abs_path[4096];
+        const char *key = realpath(storage, abs_path) != NULL ? abs_path : storage;
+        uint64_t h1 = 1469598103934665603ull, h2 = 0x9E3779B97F4A7C15ull;
+        size_t k;
+        for (k = 0; key[k] != '\0'; ++k) {
+            h1 = (h1 ^ (uint8_t)key[k]) * 1099511628211ull;
+            h2 = (h2 ^ (uint8_t)key[k]) * 0x100000001B3ull + 0x2545F4914F6CDD1Dull;
+        }
+        for (k = 0; k < 8; ++k) {
+            uid[k] = (uint8_t)(h1 >> (8 * k));
+            uid[8 + k] = (uint8_t)(h2 >> (8 * k));
+        }
+        if (auvmpc_can_link_set_identity(&can_link, (uint8_t)auvmpc_app_param("CAN_NODE_ID"), AUVMPC_APP_VERSION_MAJOR,
+                                         AUVMPC_APP_VERSION_MINOR, uid) != AUVMPC_OK) {
+            fprintf(stderr, "auvmpc-fw: CAN_NODE_ID out of range, DroneCAN node id %u kept\n",
+                    (unsigned)AUVMPC_CAN_LINK_NODE_ID);
+        }
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can_link);
     } else {
