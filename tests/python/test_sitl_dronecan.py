@@ -9,7 +9,10 @@ import time
 from pathlib import Path
 
 import dronecan
-from test_fw_harness import FirmwareProcess, _built, connect, wait_msg  # noqa: F401
+import pytest
+from fw_harness import FirmwareProcess, connect, wait_msg
+
+pytestmark = pytest.mark.usefixtures("posix_fw")
 
 
 def _node_info(fw: FirmwareProcess, target: int, timeout: float = 20.0):

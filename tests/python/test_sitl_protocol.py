@@ -16,26 +16,24 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_fw_harness import (FirmwareProcess, _built, collect, command, connect, mavlink,  # noqa: F401
-                             read_param, send_odometry, wait_msg)
+from fw_harness import (
+    FirmwareProcess,
+    collect,
+    command,
+    connect,
+    mavlink,
+    read_param,
+    send_odometry,
+    wait_msg,
+)
 
 REAL, INT, U8 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_UINT8
 LAT0, LON0, ALT0_MM = 464530000, 65880000, 372000
 M_PER_E7 = 0.011131884502145034
 
 
-@pytest.fixture(name="fw")
-def fw_fixture(tmp_path: Path):
-    f = FirmwareProcess(tmp_path / "fw.storage")
-    yield f
-    f.stop()
-
-
-@pytest.fixture(name="conn")
-def conn_fixture(fw: FirmwareProcess):
-    c = connect(fw)
-    yield c
-    c.close()
+# fw and conn: conftest.py's (a POSIX firmware on free ports with its own storage).
+pytestmark = pytest.mark.usefixtures("posix_fw")
 
 
 def set_param(conn: Any, name: str, value: float, ptype: int) -> Any:
@@ -169,9 +167,10 @@ def test_local_scale_parameter_reads_mavproxy_items(conn: Any) -> None:
     assert (download(conn)[0].x, download(conn)[0].y) == (it[1], it[2])
     arm(conn)
     assert command(conn, mavlink.MAV_CMD_DO_SET_MODE, 1, mavlink.AUVMPC_MODE_AUTO).result == 0
-    for k in range(1, 12):
+    # 60 s of navigation: the path turns toward the point and ramps up (jerk-limited, reference.h)
+    for k in range(1, 121):
         send_odometry(conn, 1000 + k * 500_000)
-    tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: m.x > 1.0)
+    tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: m.x > 1.0, timeout=10.0)
     # heading for (20, -3) m from (0, 5): the reference is on that line, metres away, not kilometres
     assert 1.0 < tgt.x < 21.0 and -3.5 < tgt.y < 5.0
 
@@ -219,23 +218,29 @@ def test_guided_targets_drive_the_reference(conn: Any) -> None:
     assert wait_msg(conn, "STATUSTEXT", cond=lambda m: "not armed in GUIDED" in m.text) is not None
     assert command(conn, mavlink.MAV_CMD_DO_SET_MODE, 1, mavlink.AUVMPC_MODE_GUIDED).result == 0
     assert set_param(conn, "GUID_SPEED", 1.0, REAL).param_value == 1.0
+    # the vehicle stays put in this test: no leash, so that the reference goes all the way
+    assert set_param(conn, "MIS_LEASH", 0.0, REAL).param_value == 0.0
     conn.mav.set_position_target_local_ned_send(0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0b110111111000,
                                                  6.0, 5.0, 1.0, 0, 0, 0, 0, 0, 0, 0, 0)
-    for k in range(1, 10):
+    # the jerk-limited path from (0, 5, 0) to (6, 5, 1): on the line after 10 s, at rest there after 30 s
+    for k in range(1, 21):
         send_odometry(conn, 1000 + k * 500_000)
-    # 4 s at 1 m/s along the line from (0, 5, 0) to (6, 5, 1)
-    tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: m.x > 3.5)
-    assert abs(tgt.y - 5.0) < 1e-3 and 3.5 < tgt.x < 4.6 and 0.5 < tgt.z < 0.8
+    mid = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: 0.05 < m.x < 5.9, timeout=8.0)
+    assert abs(mid.y - 5.0) < 1e-3 and abs(mid.z - mid.x / 6.0) < 0.02
+    for k in range(21, 61):
+        send_odometry(conn, 1000 + k * 500_000)
+    tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: m.x > 5.99, timeout=8.0)
+    assert abs(tgt.y - 5.0) < 1e-3 and abs(tgt.z - 1.0) < 0.01
     # DO_REPOSITION as COMMAND_INT, global: 20 m north of home, 3 m deep
     conn.mav.command_int_send(1, 1, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_CMD_DO_REPOSITION,
                               0, 0, -1, 0, 0, 0, LAT0 + round(20 / M_PER_E7), LON0, -3.0)
     assert wait_msg(conn, "COMMAND_ACK", cond=lambda m: m.command == mavlink.MAV_CMD_DO_REPOSITION).result == 0
-    for k in range(10, 60):  # 20.6 m from where the vehicle was at 1 m/s, and some
+    for k in range(61, 181):  # 60 s: the turn toward the point, 15 m at up to 1 m/s, the stop
         send_odometry(conn, 1000 + k * 500_000, pos=(6.0, 5.0, 1.0))
     tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: m.x > 19.9, timeout=8.0)
     assert abs(tgt.x - 20.0) < 0.05 and abs(tgt.y) < 0.05 and abs(tgt.z - 3.0) < 0.05
     # the vehicle at the target: reached
-    send_odometry(conn, 1000 + 60 * 500_000, pos=(20.0, 0.2, 3.0))
+    send_odometry(conn, 1000 + 181 * 500_000, pos=(20.0, 0.2, 3.0))
     assert wait_msg(conn, "STATUSTEXT", cond=lambda m: "guided: target reached" in m.text) is not None
     # a target beyond MIS_MAX_DIST is refused and named
     conn.mav.set_position_target_local_ned_send(0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0b110111111000,
