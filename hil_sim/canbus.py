@@ -148,6 +148,7 @@ class CanStats:
     frames_rx: int = 0
     frames_tx: int = 0
     raw_commands: int = 0
+    raw_commands_unsolicited: int = 0  # zero repeats of a disarmed firmware, read by discard_pending()
     firmware_node_status: int = 0
     esc_status_tx: int = 0
     esc_node_status_tx: int = 0
@@ -257,25 +258,44 @@ class CanEndpoint:
                 if alive is not None:
                     alive()
                 continue
-            frames = self.manager.receive_frame(transport.Frame(msg.arbitration_id, msg.data))
-            if frames is None:
-                continue
-            t = self._on_transfer(frames, step)
-            if t.data_type_id == RAW_COMMAND_DTID:
-                cmd = [int(c) for c in t.payload.cmd]
-                if len(cmd) != 8:
-                    raise HilError(f"RawCommand with {len(cmd)} elements at step {step}, expected 8",
-                                   "bad_transfer", step)
+            cmd = self._take(msg, step)
+            if cmd is not None:
                 self.stats.raw_commands += 1
-                self.stats.raw_command_transfer_ids.append(int(t.transfer_id))
                 return cmd
-            if t.data_type_id == NODE_STATUS_DTID:
-                self.stats.firmware_node_status += 1
-                self.stats.last_firmware_health = int(t.payload.health)
-                self.stats.last_firmware_uptime = int(t.payload.uptime_sec)
-                continue
-            raise HilError(f"unexpected DroneCAN data type {t.data_type_id} from the firmware at step {step}",
-                           "wrong_frame", step)
+
+    def _take(self, msg, step: int | None) -> list[int] | None:
+        """Feed one frame to the reassembly: the commands of a RawCommand it completes, else None
+        (a NodeStatus is recorded)."""
+        frames = self.manager.receive_frame(transport.Frame(msg.arbitration_id, msg.data))
+        if frames is None:
+            return None
+        t = self._on_transfer(frames, step)
+        if t.data_type_id == RAW_COMMAND_DTID:
+            cmd = [int(c) for c in t.payload.cmd]
+            if len(cmd) != 8:
+                raise HilError(f"RawCommand with {len(cmd)} elements at step {step}, expected 8",
+                               "bad_transfer", step)
+            self.stats.raw_command_transfer_ids.append(int(t.transfer_id))
+            return cmd
+        if t.data_type_id == NODE_STATUS_DTID:
+            self.stats.firmware_node_status += 1
+            self.stats.last_firmware_health = int(t.payload.health)
+            self.stats.last_firmware_uptime = int(t.payload.uptime_sec)
+            return None
+        raise HilError(f"unexpected DroneCAN data type {t.data_type_id} from the firmware at step {step}",
+                       "wrong_frame", step)
+
+    def discard_pending(self, step: int | None = None) -> int:
+        """Read, without waiting, what the firmware sent before the ODOMETRY about to go out, so
+        that the RawCommand waited for next is the one answering it: a disarmed firmware repeats
+        zero commands on its own (docs/protocol.md). Returns the RawCommands discarded (counted in
+        raw_commands_unsolicited; their transfer ids stay in the sequence)."""
+        n = 0
+        while (msg := self._recv_frame(0.0, step)) is not None:
+            if self._take(msg, step) is not None:
+                n += 1
+        self.stats.raw_commands_unsolicited += n
+        return n
 
     # ------------------------------------------------------------------- send
 

@@ -384,6 +384,7 @@ class _Link:
                                 float(eta[0]), float(eta[1]), float(eta[2]), q,
                                 float(nu[0]), float(nu[1]), float(nu[2]), 0.0, float(nu[3]), float(nu[4]),
                                 self.nan21, self.nan21, 0, 0, 100)
+        self.can.discard_pending()  # the RawCommand waited for next answers this ODOMETRY
         mav.send(msg)
 
     def water_current(self, t_us: int, v: np.ndarray) -> None:

@@ -24,6 +24,9 @@
 #define APP_MISSION_RETRY_US 1500000u
 #define APP_MISSION_RETRIES 5u
 #define APP_STATUSTEXT_LEN 50u
+/* Largest signing clock taken (SETUP_SIGNING, storage): 48 bits on the wire,
+ * less 2^32 of room for the frames this firmware signs. */
+#define APP_SIGN_TS_MAX ((((uint64_t)1u) << 48) - (((uint64_t)1u) << 32))
 
 /* Sanity limits of a navigation message: beyond them ODOMETRY is dropped. */
 #define APP_NAV_POS_MAX 1.0e5f
@@ -68,7 +71,7 @@ typedef struct {
     auvmpc_real_t nu[AUVMPC_NDOF];
     float roll, rollspeed;
     bool cur_seen;
-    uint64_t cur_real_us;
+    uint64_t cur_clock_us; /* control clock (last ODOMETRY time) when the current was told */
     auvmpc_real_t cur_ned[3];
     /* control */
     bool armed;
@@ -79,8 +82,8 @@ typedef struct {
     uint64_t pause_us;
     auvmpc_real_t hold[AUVMPC_NDOF];
     bool have_step;
-    uint64_t next_step_us;
-    uint64_t last_step_us;
+    uint64_t sched_us;     /* grid time of the last control step on the control clock */
+    uint64_t last_step_us; /* control clock of the last control step */
     auvmpc_output_t out;
     auvmpc_real_t tau[AUVMPC_NDOF];
     bool tau_enabled;
@@ -97,6 +100,9 @@ typedef struct {
     auvmpc_real_t ref_now[AUVMPC_NDOF];
     auvmpc_real_t eta_ref[AUVMPC_NP_MAX * AUVMPC_NDOF];
     auvmpc_app_actuator_fn sink;
+    bool sink_called;        /* a thruster command went out once: zeros are repeated from then on */
+    uint64_t sink_real_us;   /* HAL time of the last call of the sink */
+    uint32_t sink_repeats;   /* calls of the sink not answering an ODOMETRY (zero repeats, failsafe) */
     auvmpc_app_esc_fn esc_fn; /* ESC_STATUS telemetry source (NULL: none) */
     void *esc_ctx;
     void *sink_ctx;
@@ -151,6 +157,12 @@ static uint32_t app_stack_used(void)
 #endif
 
 /* ------------------------------------------------------------------ sending */
+
+static bool app_finite_range(float v, float lim)
+{
+    return v == v && v >= -lim && v <= lim;
+}
+
 
 static void app_send(const mavlink_message_t *msg)
 {
@@ -316,8 +328,13 @@ static void app_send_esc_status(uint64_t now)
         mavlink_message_t msg;
         int32_t rpm[4];
         float volts[4], amps[4];
+        unsigned j;
         if (app.esc_fn(app.esc_ctx, first, now, rpm, volts, amps) == 0u) {
             continue;
+        }
+        for (j = 0; j < 4u; ++j) { /* the source should not give NaN/Inf; if it does, 0 goes out */
+            volts[j] = app_finite_range(volts[j], 3.0e38f) ? volts[j] : 0.0f;
+            amps[j] = app_finite_range(amps[j], 3.0e38f) ? amps[j] : 0.0f;
         }
         mavlink_msg_auvmpc_esc_status_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, first, app.clock_us, rpm, volts,
                                                 amps);
@@ -500,6 +517,11 @@ static bool app_store_load(void)
     off += 32u;
     memcpy(&app.signing.timestamp, img + off, 8);
     app.keyed = keyed != 0u;
+    if (app.signing.timestamp > APP_SIGN_TS_MAX) {
+        /* An image written before timestamps were checked: keep the key,
+         * restart the signing clock rather than lock every sender out. */
+        app.signing.timestamp = 0;
+    }
     return true;
 }
 
@@ -950,7 +972,27 @@ static void app_output(void)
 {
     if (app.sink != NULL) {
         app.sink(app.sink_ctx, app.tau, app.tau_enabled, app.clock_us);
+        app.sink_called = true;
+        app.sink_real_us = auvmpc_hal_time_us();
     }
+}
+
+/* Disarmed, in failsafe or without a controller the thrusters get zero; once
+ * a command has gone out, zero is sent again whenever none has gone out for
+ * one command period (MPC_TS) on the HAL clock, so that an ESC that missed
+ * one still hears zero. Never while armed and navigating: in lockstep every
+ * command then answers an ODOMETRY. */
+static void app_zero_repeat_poll(uint64_t now)
+{
+    const uint64_t period = (uint64_t)((float)app.settings.ts * 1e6f + 0.5f);
+    if (app.sink == NULL || !app.sink_called || (app.armed && !app.failsafe && app.ctl_ok) ||
+        now - app.sink_real_us < period) {
+        return;
+    }
+    memset(app.tau, 0, sizeof app.tau);
+    app.tau_enabled = false;
+    app.sink_repeats++;
+    app_output();
 }
 
 static void app_zero_tau(void)
@@ -984,9 +1026,9 @@ static void app_control_step(void)
     }
     memcpy(in.eta, app.eta, sizeof in.eta);
     memcpy(in.nu, app.nu, sizeof in.nu);
-    app.current_used = app_p(app.idx_use_cur) != 0.0f && app.cur_seen &&
-                       auvmpc_hal_time_us() - app.cur_real_us <=
-                           (uint64_t)(app_p(app.idx_fs_tmo) * 1e6f);
+    /* Freshness on the control clock (lockstep: the ODOMETRY time), never the HAL clock. */
+    app.current_used = app_p(app.idx_use_cur) != 0.0f && app.cur_seen && app.clock_us >= app.cur_clock_us &&
+                       app.clock_us - app.cur_clock_us <= (uint64_t)(app_p(app.idx_fs_tmo) * 1e6f);
     in.current_known = app.current_used;
     memcpy(in.current_ned, app.cur_ned, sizeof in.current_ned);
     in.eta_ref = app.eta_ref;
@@ -1018,11 +1060,6 @@ static void app_control_step(void)
     memcpy(app.tau, out.tau, sizeof app.tau);
     app.tau_enabled = true;
     app_mission_progress();
-}
-
-static bool app_finite_range(float v, float lim)
-{
-    return v == v && v >= -lim && v <= lim;
 }
 
 static void app_on_odometry(const mavlink_message_t *m)
@@ -1074,35 +1111,53 @@ static void app_on_odometry(const mavlink_message_t *m)
     app.nu[4] = (auvmpc_real_t)o.yawspeed;
     app.rollspeed = o.rollspeed;
     app.nav_real_us = auvmpc_hal_time_us();
-    if (app.have_step && o.time_usec < app.clock_us) {
-        /* The simulation restarted: restart the schedule on the new clock. */
-        app.have_step = false;
-        /* A trajectory started later on the old clock starts now on the new one. */
-        if (app.running && !app.paused && app.traj_t0_us > o.time_usec) {
-            app.traj_t0_us = o.time_usec;
+    {
+        /* How far the navigation clock moved since the last accepted ODOMETRY
+         * (UINT64_MAX: went back), before the clock is taken. */
+        const uint64_t nav_gap = o.time_usec >= app.clock_us ? o.time_usec - app.clock_us : UINT64_MAX;
+        if (app.have_step && o.time_usec < app.last_step_us) {
+            /* Back to before the last control step: the simulation restarted,
+             * restart the schedule on the new clock. (A message older than the
+             * last one but not than the last step is taken without a step, so
+             * that a clock alternating backwards cannot step on every other
+             * message.) */
+            app.have_step = false;
+            /* A trajectory started later on the old clock starts now on the new one. */
+            if (app.running && !app.paused && app.traj_t0_us > o.time_usec) {
+                app.traj_t0_us = o.time_usec;
+            }
+            if (app.cur_seen && app.cur_clock_us > o.time_usec) {
+                app.cur_clock_us = o.time_usec; /* a current told on the old clock, kept on the new one */
+            }
+            app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
         }
-        app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
-    }
-    app.clock_us = o.time_usec;
-    if (!app.nav_seen) {
-        app.nav_seen = true;
-        memcpy(app.hold, app.eta, sizeof app.hold);
-        app.hold[3] = AUVMPC_R(0.0);
-    }
-    if (app.failsafe) {
-        app.failsafe = false;
-        if (app.ctl_ok) {
-            (void)auvmpc_controller_reset(&app.ctl, NULL, NULL);
+        app.clock_us = o.time_usec;
+        if (!app.nav_seen) {
+            app.nav_seen = true;
+            memcpy(app.hold, app.eta, sizeof app.hold);
+            app.hold[3] = AUVMPC_R(0.0);
         }
-        app_statustext(MAV_SEVERITY_NOTICE, "navigation recovered");
+        if (app.failsafe) {
+            app.failsafe = false;
+            /* The failsafe trips on the HAL clock. When the navigation clock
+             * says nothing was lost (it moved on by at most FS_NAV_TMO: a slow
+             * simulator, not a navigation loss) the controller goes on as if
+             * no failsafe had been, so that a lockstep run that is alive gets
+             * the same commands; otherwise its state is reset. */
+            if (app.ctl_ok && nav_gap > (uint64_t)(app_p(app.idx_fs_tmo) * 1e6f)) {
+                (void)auvmpc_controller_reset(&app.ctl, NULL, NULL);
+            }
+            app_statustext(MAV_SEVERITY_NOTICE, "navigation recovered");
+        }
     }
     {
         const uint64_t ts_us = (uint64_t)((float)app.settings.ts * 1e6f + 0.5f);
-        if (!app.have_step || app.clock_us >= app.next_step_us) {
-            /* Keep the grid when on time; re-anchor after a gap. */
-            app.next_step_us = (app.have_step && app.clock_us - app.next_step_us < ts_us)
-                                   ? app.next_step_us + ts_us
-                                   : app.clock_us + ts_us;
+        /* Due when Ts has elapsed since the last step's grid time; the grid is
+         * kept when on time and re-anchored after a gap. Differences only:
+         * no sum can wrap near 2^64. */
+        if (!app.have_step || app.clock_us - app.sched_us >= ts_us) {
+            app.sched_us = (app.have_step && app.clock_us - app.sched_us < 2u * ts_us) ? app.sched_us + ts_us
+                                                                                        : app.clock_us;
             app.have_step = true;
             c_decode = app_ticks() - c_in;
             app_control_step();
@@ -1144,7 +1199,7 @@ static void app_on_water_current(const mavlink_message_t *m)
     app.cur_ned[1] = (auvmpc_real_t)c.ve;
     app.cur_ned[2] = (auvmpc_real_t)c.vd;
     app.cur_seen = true;
-    app.cur_real_us = auvmpc_hal_time_us();
+    app.cur_clock_us = app.clock_us;
 }
 
 static void app_failsafe_poll(uint64_t now)
@@ -1155,6 +1210,7 @@ static void app_failsafe_poll(uint64_t now)
     }
     app.failsafe = true;
     app_zero_tau();
+    app.sink_repeats++;
     app_output();
     app_statustext(MAV_SEVERITY_CRITICAL, "failsafe: no navigation, thrust zero");
     app_send_heartbeat();
@@ -1422,6 +1478,14 @@ static void app_on_setup_signing(const mavlink_message_t *m)
         app_statustext(MAV_SEVERITY_NOTICE, "signing disabled");
         return;
     }
+    if (s.initial_timestamp > APP_SIGN_TS_MAX) {
+        /* Signed frames carry 48 bits of timestamp: a clock beyond them would
+         * make every later frame stale (a lock-out only erasing the storage
+         * would end). Refused, nothing changes. */
+        app.cnt.command_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "signing refused: timestamp beyond 48 bits");
+        return;
+    }
     memcpy(app.signing.secret_key, s.secret_key, sizeof s.secret_key);
     if (s.initial_timestamp > app.signing.timestamp || !app.keyed) {
         app.signing.timestamp = s.initial_timestamp;
@@ -1550,7 +1614,11 @@ static void app_telemetry_poll(uint64_t now)
         if (auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK) < MAVLINK_MAX_PACKET_LEN) {
             return;
         }
-        app.tel_next[k] = now + (uint64_t)(1e6f / hz);
+        {
+            /* A rate below 1e-6 Hz is taken as 1e-6 Hz (the cast stays in range). */
+            const float period_us = 1e6f / hz;
+            app.tel_next[k] = now + (period_us < 1e12f ? (uint64_t)period_us : (uint64_t)1000000000000u);
+        }
         c0 = app_ticks();
         switch (k) {
         case TEL_HB: app_send_heartbeat(); break;
@@ -1629,9 +1697,16 @@ void auvmpc_app_poll(void)
     app_rx_poll();
     now = auvmpc_hal_time_us();
     app_failsafe_poll(now);
+    app_zero_repeat_poll(now);
     app_mission_upload_poll(now);
     app_param_stream_poll();
     app_telemetry_poll(now);
+}
+
+void auvmpc_app_link_restart(void)
+{
+    /* A frame cut off by the old peer must not swallow the new peer's first one. */
+    mavlink_reset_channel_status(APP_CHAN);
 }
 
 void auvmpc_app_set_actuator_sink(auvmpc_app_actuator_fn fn, void *ctx)
@@ -1651,6 +1726,7 @@ void auvmpc_app_shutdown(void)
     app.armed = false;
     app.running = false;
     app_zero_tau();
+    app.sink_repeats++;
     app_output();
     if (app.keyed) {
         app_store_save(); /* keep the signing clock: replays from before stay stale */

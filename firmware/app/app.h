@@ -9,8 +9,11 @@
  * every few milliseconds), and provides hal.h. Everything is single-threaded.
  *
  * Clocks: the control clock is ODOMETRY's time_usec (lockstep with a
- * simulator); telemetry rates, the navigation timeout and protocol timeouts run
- * on auvmpc_hal_time_us().
+ * simulator): the control schedule and the freshness of a told current follow
+ * it. Telemetry rates, the navigation failsafe (FS_NAV_TMO), the repeat of
+ * zero commands and protocol timeouts run on auvmpc_hal_time_us(); none of
+ * them changes a command answering an ODOMETRY of a run that is alive
+ * (docs/protocol.md, "Clocks").
  */
 #ifndef AUVMPC_APP_H
 #define AUVMPC_APP_H
@@ -22,8 +25,10 @@
 
 /**
  * Where the thruster command goes: called after every accepted ODOMETRY with
- * the tau in force (zero-order hold between control steps), and once with
- * zero when the navigation failsafe trips. The DroneCAN link (allocation
+ * the tau in force (zero-order hold between control steps); with zero when
+ * the navigation failsafe trips, and again with zero whenever no command has
+ * gone out for one command period (MPC_TS, HAL clock) while disarmed, in
+ * failsafe or without a controller (never while armed and navigating). The DroneCAN link (allocation
  * tau -> 8 thrusters, one uavcan.equipment.esc.RawCommand per call) plugs in
  * here.
  * @param ctx        the pointer given to auvmpc_app_set_actuator_sink.
@@ -49,6 +54,14 @@ void auvmpc_app_init(void);
  * Cost: at most one controller step per ODOMETRY; bounded loops only.
  */
 void auvmpc_app_poll(void);
+
+/**
+ * The port's MAVLink byte stream has a new peer (a TCP client replaced the
+ * old one): drop the part of a frame the old peer left in the parser, so
+ * that the new peer's first frame is taken. Signing state and counters are
+ * kept. O(1).
+ */
+void auvmpc_app_link_restart(void);
 
 /**
  * Register the thruster sink (NULL: none; the default). O(1).

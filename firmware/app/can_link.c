@@ -97,12 +97,20 @@ static void can_link_send_node_status(auvmpc_can_link_t *link, uint64_t now_us)
     }
 }
 
+static bool can_link_finite(float v)
+{
+    return v == v && v >= -3.0e38f && v <= 3.0e38f;
+}
+
 static void can_link_on_transfer(auvmpc_can_link_t *link, const auvmpc_dc_transfer_t *x, uint64_t now_us)
 {
     if (x->id.data_type_id == AUVMPC_DC_ESC_STATUS_DTID) {
         auvmpc_dc_esc_status_t s;
+        /* float16 carries NaN and Inf: such a report is refused (it would
+         * reach the ground station as AUVMPC_ESC_STATUS). */
         if (auvmpc_dc_esc_status_decode(x->payload, x->len, &s) != AUVMPC_OK ||
-            s.esc_index >= AUVMPC_ALLOC_NTHR) {
+            s.esc_index >= AUVMPC_ALLOC_NTHR || !can_link_finite(s.voltage) || !can_link_finite(s.current) ||
+            !can_link_finite(s.temperature)) {
             link->stats.esc_status_bad++;
             return;
         }
@@ -206,6 +214,13 @@ void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], b
     link->stats.raw_commands++;
     if (enabled) {
         link->stats.raw_commands_enabled++;
+    }
+}
+
+void auvmpc_can_link_peer_changed(auvmpc_can_link_t *link)
+{
+    if (can_link_ok(link)) {
+        auvmpc_slcan_restart_line(&link->slcan);
     }
 }
 

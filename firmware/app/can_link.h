@@ -59,13 +59,13 @@
 typedef struct {
     uint32_t raw_commands;          /**< RawCommand transfers written to the stream */
     uint32_t raw_commands_enabled;  /**< of which with the allocated commands (not zeros) */
-    uint32_t raw_command_overflow;  /**< RawCommands not sent: the stream had no room for all frames */
+    uint32_t raw_command_overflow;  /**< RawCommands not sent: no room for all frames, or no peer on the stream */
     uint32_t alloc_saturated;       /**< allocations that had to scale tau down */
     uint32_t alloc_errors;          /**< allocations refused (non-finite tau): zeros sent */
     uint32_t node_status_tx;        /**< NodeStatus transfers written */
     uint32_t node_status_overflow;  /**< NodeStatus not sent: no room */
     uint32_t esc_status_rx;         /**< esc.Status transfers accepted */
-    uint32_t esc_status_bad;        /**< esc.Status that did not decode or named an index >= 8 */
+    uint32_t esc_status_bad;        /**< esc.Status that did not decode, named an index >= 8 or carried NaN/Inf */
     uint32_t node_status_rx;        /**< NodeStatus transfers received from other nodes */
     uint32_t slcan_replies_dropped; /**< SLCAN answers not written: no room */
 } auvmpc_can_link_stats_t;
@@ -132,6 +132,14 @@ void auvmpc_can_link_poll(auvmpc_can_link_t *link);
  */
 void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], bool enabled,
                               uint64_t time_usec);
+
+/**
+ * The CAN byte stream has a new peer (the port accepted a new TCP client):
+ * drop the partial SLCAN line the old peer left, so that the new peer's
+ * first line is read whole. The channel state (open, bit rate) is kept.
+ * Does nothing on a NULL or uninitialised link. O(1).
+ */
+void auvmpc_can_link_peer_changed(auvmpc_can_link_t *link);
 
 /**
  * One ESC's entry, for telemetry (MAVLink ESC_STATUS / ESC_INFO).

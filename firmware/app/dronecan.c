@@ -754,7 +754,17 @@ static auvmpc_dc_rx_outcome_t accept_frame(auvmpc_dc_rx_t *rx, const auvmpc_can_
                 }
             }
             if (s == NULL) {
-                return AUVMPC_DC_RX_NO_SESSION;
+                /* Every slot busy with a live transfer: the one that started
+                 * first gives its slot up (counted in no_session), so that
+                 * start frames that never continue (16 fake nodes) cannot
+                 * starve real transfers, which finish within milliseconds. */
+                s = &rx->sessions[0];
+                for (i = 1; i < AUVMPC_DC_RX_SESSIONS_MAX; ++i) {
+                    if (rx->sessions[i].started_us < s->started_us) {
+                        s = &rx->sessions[i];
+                    }
+                }
+                rx->stats.no_session++;
             }
         }
         s->active = true;

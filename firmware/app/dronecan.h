@@ -287,7 +287,8 @@ typedef enum {
     AUVMPC_DC_RX_BAD_ORDER = 5,   /**< no start of transfer, another transfer id, or a restart: dropped */
     AUVMPC_DC_RX_MALFORMED = 6,   /**< empty or short frame, id above 29 bits: dropped */
     AUVMPC_DC_RX_OVERFLOW = 7,    /**< payload longer than the type allows: transfer dropped */
-    AUVMPC_DC_RX_NO_SESSION = 8,  /**< every reassembly slot busy: dropped */
+    AUVMPC_DC_RX_NO_SESSION = 8,  /**< no longer returned: with every slot busy the oldest transfer is
+                                       dropped instead (counted in stats.no_session) and the frame taken */
     AUVMPC_DC_RX_TIMEOUT = 9      /**< continued a transfer older than the timeout: dropped */
 } auvmpc_dc_rx_outcome_t;
 
@@ -304,7 +305,7 @@ typedef struct {
     uint32_t bad_order;
     uint32_t malformed;
     uint32_t overflow;
-    uint32_t no_session;
+    uint32_t no_session; /**< transfers dropped to free a slot for a new one (all slots busy) */
     uint32_t timeout;
 } auvmpc_dc_rx_stats_t;
 

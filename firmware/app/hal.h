@@ -39,10 +39,11 @@ size_t auvmpc_hal_read(auvmpc_hal_stream_t stream, uint8_t *buf, size_t cap);
 
 /**
  * Queue bytes for sending, all or nothing.
- * @return true when all len bytes were queued; false when the stream cannot
- *         take them now (buffer full, invalid stream). With no peer connected
- *         the bytes are discarded and the call returns true (a radio with
- *         nobody listening). Cost O(len).
+ * @return true when all len bytes were queued; false when they were not:
+ *         the stream cannot take them now (buffer full, invalid stream) or
+ *         no peer is connected (a port that can tell, as the POSIX one: the
+ *         bytes are discarded and the caller counts them as not sent; a UART
+ *         always has its peer). Cost O(len).
  */
 bool auvmpc_hal_write(auvmpc_hal_stream_t stream, const uint8_t *buf, size_t len);
 

@@ -229,6 +229,11 @@ auvmpc_param_result_t auvmpc_params_check(uint16_t index, float value, uint8_t t
     if (value != value || value > 3.0e38f || value < -3.0e38f) {
         return AUVMPC_PARAM_NONFINITE;
     }
+    /* Range before the integer test: (int32_t) of a float outside int32's
+     * range is undefined behaviour (PARAM_SET MPC_O_NP = 2.147e10). */
+    if (d->type != AUVMPC_PARAM_TYPE_REAL32 && !(value >= -2147483648.0f && value < 2147483648.0f)) {
+        return AUVMPC_PARAM_OUT_OF_RANGE;
+    }
     if (d->type != AUVMPC_PARAM_TYPE_REAL32 && (float)(int32_t)value != value) {
         return AUVMPC_PARAM_NOT_INTEGER;
     }

@@ -31,6 +31,19 @@ auvmpc_err_t auvmpc_slcan_init(auvmpc_slcan_t *s, bool ack_frames)
     return AUVMPC_OK;
 }
 
+void auvmpc_slcan_restart_line(auvmpc_slcan_t *s)
+{
+    if (s == NULL || s->magic != SLCAN_MAGIC) {
+        return;
+    }
+    if (s->len > 0u || s->overflowed) {
+        s->stats.dropped_partial++;
+    }
+    s->len = 0;
+    s->overflowed = false;
+    s->bad_char = false;
+}
+
 static int hex_value(char c)
 {
     if (c >= '0' && c <= '9') {

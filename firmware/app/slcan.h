@@ -61,6 +61,7 @@ typedef struct {
     uint32_t closed;       /**< frames while the channel was closed or listen-only */
     uint32_t malformed;    /**< bad syntax, over-long lines included */
     uint32_t overflow;     /**< lines longer than AUVMPC_SLCAN_LINE_MAX */
+    uint32_t dropped_partial; /**< partial lines dropped by auvmpc_slcan_restart_line() */
 } auvmpc_slcan_stats_t;
 
 /** Parser state and channel state. */
@@ -97,6 +98,14 @@ auvmpc_err_t auvmpc_slcan_init(auvmpc_slcan_t *s, bool ack_frames);
 auvmpc_err_t auvmpc_slcan_feed(auvmpc_slcan_t *s, uint8_t byte, auvmpc_can_frame_t *frame,
                                uint8_t reply[AUVMPC_SLCAN_REPLY_MAX], size_t *reply_len,
                                auvmpc_slcan_event_t *event);
+
+/**
+ * Drop the line being received (the stream has a new peer, whose first
+ * line must not be glued to the old peer's last partial one); counted in
+ * dropped_partial when something was dropped. Channel state is kept.
+ * Does nothing on NULL or an uninitialised parser. O(1).
+ */
+void auvmpc_slcan_restart_line(auvmpc_slcan_t *s);
 
 /**
  * Format an extended data frame as an SLCAN line, "Tiiiiiiiild..\r",

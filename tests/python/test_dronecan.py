@@ -513,8 +513,15 @@ def test_other_types_short_frames_and_timeouts():
 def test_session_table_full_and_anonymous():
     rx = Receiver()
     for k in range(16):
-        assert rx.feed(*status_frames(source=30 + k)[0], now_us=0) == "pending"
-    assert rx.feed(*status_frames(source=60)[0], now_us=0) == "no_session"
+        assert rx.feed(*status_frames(source=30 + k)[0], now_us=k) == "pending"
+    # every slot busy: the transfer that started first (node 30) gives its slot
+    # up, the new one goes through (16 start frames cannot starve it)
+    frames = status_frames(source=60)
+    assert [rx.feed(*f, now_us=100) for f in frames][-1] == "transfer"
+    assert rx.rx.stats.no_session == 1
+    assert rx.feed(*status_frames(source=30)[1], now_us=100) == "bad_order"  # node 30's was dropped
+    assert rx.feed(*status_frames(source=31)[1], now_us=100) == "pending"  # the others go on
+    assert rx.feed(*status_frames(source=62)[0], now_us=100) == "pending"  # the slot node 60 freed
     # once the old ones are stale, a new transfer takes a slot
     assert rx.feed(*status_frames(source=61)[0], now_us=3_000_000) == "pending"
     assert rx.rx.stats.no_session == 1 and rx.rx.stats.timeout == 1

@@ -36,6 +36,14 @@ typedef struct {
 } posix_stream_t;
 
 static posix_stream_t streams[AUVMPC_HAL_STREAM_COUNT];
+static auvmpc_posix_peer_fn peer_hook;
+static void *peer_hook_ctx;
+
+void auvmpc_posix_set_peer_hook(auvmpc_posix_peer_fn fn, void *ctx)
+{
+    peer_hook = fn;
+    peer_hook_ctx = ctx;
+}
 static char storage_path[PATH_MAX_LEN];
 static struct timespec t_start;
 
@@ -130,6 +138,10 @@ static void accept_clients(posix_stream_t *st)
     (void)fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
     (void)setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
     st->client_fd = fd;
+    /* Before any byte of the new peer is read: its parser starts afresh. */
+    if (peer_hook != NULL) {
+        peer_hook((int)(st - streams), peer_hook_ctx);
+    }
 }
 
 void auvmpc_posix_service(int timeout_ms)
@@ -216,7 +228,7 @@ bool auvmpc_hal_write(auvmpc_hal_stream_t stream, const uint8_t *buf, size_t len
     }
     st = &streams[stream];
     if (st->client_fd < 0) {
-        return true; /* nobody listening: discarded */
+        return false; /* nobody listening: not sent (hal.h) */
     }
     if (TX_RING - st->tx_len < len) {
         flush_stream(st);

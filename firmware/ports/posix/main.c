@@ -31,6 +31,18 @@ static volatile sig_atomic_t stop_requested = 0;
 /* The DroneCAN thruster link on the SLCAN stream: one RawCommand per ODOMETRY. */
 static auvmpc_can_link_t can_link;
 
+/* A new TCP client on a stream: its parser starts afresh (the old peer may
+ * have left half a frame or half a line). */
+static void on_new_peer(int stream, void *ctx)
+{
+    (void)ctx;
+    if (stream == AUVMPC_HAL_STREAM_MAVLINK) {
+        auvmpc_app_link_restart();
+    } else if (stream == AUVMPC_HAL_STREAM_CAN) {
+        auvmpc_can_link_peer_changed(&can_link);
+    }
+}
+
 static void on_signal(int sig)
 {
     (void)sig;
@@ -123,6 +135,7 @@ int main(int argc, char **argv)
     fflush(stdout);
 
     auvmpc_app_init();
+    auvmpc_posix_set_peer_hook(on_new_peer, NULL);
     if (auvmpc_can_link_init(&can_link) == AUVMPC_OK) {
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can_link);

@@ -15,6 +15,11 @@ bool auvmpc_posix_start(uint16_t mavlink_port, uint16_t can_port, const char *st
 /* The port actually bound for a stream (after start). */
 uint16_t auvmpc_posix_bound_port(int stream);
 
+/* Called when a stream gets a new peer (a TCP client replaced the old one),
+ * before any of its bytes is read; stream is an auvmpc_hal_stream_t. */
+typedef void (*auvmpc_posix_peer_fn)(int stream, void *ctx);
+void auvmpc_posix_set_peer_hook(auvmpc_posix_peer_fn fn, void *ctx);
+
 /* Accept, receive and send what is pending, waiting at most timeout_ms for
  * something to happen. */
 void auvmpc_posix_service(int timeout_ms);
