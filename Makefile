@@ -26,7 +26,7 @@ OPT       := -O2
 FW_SIZES  := -DAUVMPC_NP_MAX=40 -DAUVMPC_NC_MAX=4 -DAUVMPC_SOFT_STEPS_MAX=8
 
 # Debian packages needed by `make test` and `make sil`.
-APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv
+APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv clang-14 libclang-rt-14-dev libfuzzer-14-dev llvm-14
 
 # Targets that `make test` runs before pytest; parts append to it.
 C_CHECKS  :=

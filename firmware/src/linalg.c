@@ -11,6 +11,9 @@ auvmpc_real_t auvmpc_la_norm(const auvmpc_real_t *a, int n)
     if (acc > AUVMPC_R(1e-30) && acc < AUVMPC_R(1e30)) {
         return AUVMPC_SQRT(acc);
     }
+    if (acc != acc) {
+        return acc; /* a NaN entry: the rescaling below would skip it and answer 0 */
+    }
     for (i = 0; i < n; ++i) {
         auvmpc_real_t v = AUVMPC_FABS(a[i]);
         if (v > scale) {
