@@ -87,6 +87,8 @@ typedef struct {
     auvmpc_output_t out;
     auvmpc_real_t tau[AUVMPC_NDOF];
     bool tau_enabled;
+    auvmpc_real_t fs_tau[AUVMPC_NDOF]; /* tau held when the failsafe tripped */
+    bool fs_tau_enabled;
     bool step_error;
     bool current_used;
     bool current_estimated;                 /* not told, the controller estimated it (MPC_CEST_K > 0) */
@@ -1146,6 +1148,9 @@ static void app_on_odometry(const mavlink_message_t *m)
              * the same commands; otherwise its state is reset. */
             if (app.ctl_ok && nav_gap > (uint64_t)(app_p(app.idx_fs_tmo) * 1e6f)) {
                 (void)auvmpc_controller_reset(&app.ctl, NULL, NULL);
+            } else if (app.fs_tau_enabled && app.armed) {
+                memcpy(app.tau, app.fs_tau, sizeof app.tau); /* the hold goes on until the next step */
+                app.tau_enabled = true;
             }
             app_statustext(MAV_SEVERITY_NOTICE, "navigation recovered");
         }
@@ -1209,6 +1214,8 @@ static void app_failsafe_poll(uint64_t now)
         return;
     }
     app.failsafe = true;
+    memcpy(app.fs_tau, app.tau, sizeof app.fs_tau); /* what was held, for a recovery that loses nothing */
+    app.fs_tau_enabled = app.tau_enabled;
     app_zero_tau();
     app.sink_repeats++;
     app_output();
@@ -1236,6 +1243,7 @@ static uint8_t app_cmd_arm(float p1)
             app.armed = false;
             app.running = false;
             app.paused = false;
+            app.fs_tau_enabled = false;
             app_zero_tau();
             app_statustext(MAV_SEVERITY_INFO, "disarmed");
         }

@@ -40,6 +40,12 @@ typedef struct {
 } harness_sink_t;
 
 static harness_sink_t harness_sink;
+/* What the tests look at: the last HARNESS_LOG sink calls and MAVLink frames out. */
+#define HARNESS_LOG 2048
+static auvmpc_real_t harness_tau_log[HARNESS_LOG][AUVMPC_NDOF];
+static bool harness_enabled_log[HARNESS_LOG];
+static mavlink_message_t harness_out[HARNESS_LOG];
+static size_t harness_out_n;
 static mavlink_message_t harness_rx_msg;
 static mavlink_status_t harness_rx_status;
 static uint64_t harness_frames_out;
@@ -73,7 +79,9 @@ static void harness_sink_fn(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], boo
             }
         }
         harness_sink.last_tau[i] = t;
+        harness_tau_log[(harness_sink.calls - 1u) % HARNESS_LOG][i] = t;
     }
+    harness_enabled_log[(harness_sink.calls - 1u) % HARNESS_LOG] = enabled;
 }
 
 /* Check the floats of one frame the application sent. */
@@ -84,6 +92,9 @@ static void harness_check_frame(const mavlink_message_t *m)
     unsigned f;
     harness_frames_out++;
     harness_last_msgid = m->msgid;
+    if (harness_out_n < HARNESS_LOG) {
+        harness_out[harness_out_n++] = *m;
+    }
     if (info == NULL) {
         HARNESS_FAIL("the application sent a message id it has no definition of");
     }
@@ -141,6 +152,7 @@ static void harness_app_start(bool keep_storage)
     memset(&harness_rx_status, 0, sizeof harness_rx_status);
     memset(&harness_sink, 0, sizeof harness_sink);
     harness_frames_out = 0;
+    harness_out_n = 0;
     if (!keep_storage && harness_snapshot_ok) {
         /* A start without storage is always the same: restore it (the
          * controller's initialisation is most of the cost of an input). */

@@ -1,0 +1,484 @@
+/*
+ * The firmware application in process (firmware/app/app.c with params.c,
+ * trajectory.c, the CAN link and the core) on the fake HAL of tests/fuzz,
+ * under clang's ASan and UBSan with float-cast-overflow: parameters,
+ * signing, the control schedule, the clocks of a lockstep run, the zero
+ * repeats, the parser restart, and the CAN link's handling of bad ESC data
+ * and of a missing peer. Each finding of issue 13 has its regression test
+ * here (named after it). The invariants of tests/fuzz/app_harness.h hold in
+ * every test (finite MAVLink floats, tau in bounds, one thruster command per
+ * ODOMETRY plus the application's counted repeats).
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#define HARNESS_FAIL(msg) fail_msg("invariant broken: %s", msg)
+#include "../fuzz/app_harness.h"
+#include "can_link.h"
+
+static uint8_t in_buf[65536];
+static size_t in_len;
+static mavlink_status_t gcs_status; /* the ground station's side (signing when keyed) */
+static mavlink_signing_t gcs_signing;
+static mavlink_signing_streams_t gcs_streams;
+
+static void gcs_send(mavlink_message_t *m)
+{
+    in_len += mavlink_msg_to_send_buffer(in_buf + in_len, m);
+}
+
+/* Give what was queued to the application, polling until it has read it all. */
+static void deliver(uint64_t dt_us)
+{
+    size_t done = 0;
+    int guard = 0;
+    while (done < in_len && guard++ < 100) {
+        fake_hal_feed(AUVMPC_HAL_STREAM_MAVLINK, in_buf + done, in_len - done);
+        harness_poll(dt_us);
+        done += fake_streams[AUVMPC_HAL_STREAM_MAVLINK].in_pos;
+    }
+    fake_hal_feed(AUVMPC_HAL_STREAM_MAVLINK, NULL, 0);
+    in_len = 0;
+}
+
+static void finalize(mavlink_message_t *m, uint32_t msgid)
+{
+    const mavlink_msg_entry_t *e = mavlink_get_msg_entry(msgid);
+    mavlink_finalize_message_buffer(m, 255, 190, &gcs_status, e->min_msg_len, e->max_msg_len, e->crc_extra);
+}
+
+static void odometry(uint64_t t_us, float x, float y, float z, float u)
+{
+    mavlink_message_t m;
+    const float q[4] = {1.0f, 0.0f, 0.0f, 0.0f};
+    float cov[21];
+    memset(cov, 0, sizeof cov);
+    cov[0] = NAN;
+    mavlink_msg_odometry_pack_chan(255, 190, APP_CHAN, &m, t_us, MAV_FRAME_LOCAL_NED, MAV_FRAME_BODY_FRD, x, y, z,
+                                   q, u, 0, 0, 0, 0, 0, cov, cov, 0, 0, 100);
+    finalize(&m, MAVLINK_MSG_ID_ODOMETRY);
+    gcs_send(&m);
+}
+
+static void command(uint16_t cmd, float p1)
+{
+    mavlink_message_t m;
+    mavlink_msg_command_long_pack_chan(255, 190, APP_CHAN, &m, 1, 1, cmd, 0, p1, 0, 0, 0, 0, 0, 0);
+    finalize(&m, MAVLINK_MSG_ID_COMMAND_LONG);
+    gcs_send(&m);
+}
+
+static void param_set(const char *name, float v, uint8_t type)
+{
+    mavlink_message_t m;
+    char id[16];
+    memset(id, 0, sizeof id);
+    strncpy(id, name, sizeof id);
+    mavlink_msg_param_set_pack_chan(255, 190, APP_CHAN, &m, 1, 1, id, v, type);
+    finalize(&m, MAVLINK_MSG_ID_PARAM_SET);
+    gcs_send(&m);
+}
+
+static void water_current(float vn, float ve)
+{
+    mavlink_message_t m;
+    mavlink_msg_auvmpc_water_current_pack_chan(255, 190, APP_CHAN, &m, 0, vn, ve, 0.0f, NAN, 100);
+    finalize(&m, MAVLINK_MSG_ID_AUVMPC_WATER_CURRENT);
+    gcs_send(&m);
+}
+
+/* The last frame of msgid the application sent, NULL when none. */
+static const mavlink_message_t *sent(uint32_t msgid)
+{
+    size_t i;
+    for (i = harness_out_n; i > 0; --i) {
+        if (harness_out[i - 1].msgid == msgid) {
+            return &harness_out[i - 1];
+        }
+    }
+    return NULL;
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    memset(&gcs_status, 0, sizeof gcs_status);
+    in_len = 0;
+    harness_app_start(false);
+    return 0;
+}
+
+/* Armed, the spiral started, on the lockstep protocol of hil_sim. */
+static void arm_and_start(void)
+{
+    odometry(1, 0, 10, 0, 0);
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f);
+    command(MAV_CMD_MISSION_START, 0.0f);
+    deliver(1000);
+    assert_true(app.armed && app.running);
+}
+
+/* -------------------------------------------------------------- findings */
+
+/* Finding 3: PARAM_SET MPC_O_NP = 2.147e10 ran (float)(int32_t)value (UB) before the range check. */
+static void test_finding3_param_int_cast_out_of_range(void **state)
+{
+    (void)state;
+    const int idx = auvmpc_params_find("MPC_O_NP");
+    const float before = app.params.value[idx];
+    assert_int_equal(auvmpc_params_check((uint16_t)idx, 2.147e10f, MAV_PARAM_TYPE_INT32), AUVMPC_PARAM_OUT_OF_RANGE);
+    assert_int_equal(auvmpc_params_check((uint16_t)idx, -3e9f, MAV_PARAM_TYPE_INT32), AUVMPC_PARAM_OUT_OF_RANGE);
+    assert_int_equal(auvmpc_params_check((uint16_t)idx, 2.5f, MAV_PARAM_TYPE_INT32), AUVMPC_PARAM_NOT_INTEGER);
+    param_set("MPC_O_NP", 2.147e10f, MAV_PARAM_TYPE_INT32);
+    deliver(1000);
+    assert_true(app.params.value[idx] == before);
+    assert_int_equal(app.cnt.param_rejected, 1);
+    assert_non_null(sent(MAVLINK_MSG_ID_PARAM_VALUE)); /* the old value re-sent */
+    /* A telemetry rate of 1e-20 Hz: its period is bounded before the cast. */
+    param_set("TEL_ATT_HZ", 1e-20f, MAV_PARAM_TYPE_REAL32);
+    deliver(1000);
+    odometry(1, 0, 0, 0, 0);
+    deliver(200000);
+    assert_true(app.tel_next[TEL_ATT] <= fake_now_us + 1000000000000u);
+}
+
+/* Finding 2: an unsigned SETUP_SIGNING with initial_timestamp = 2^63 locked every signed sender out. */
+static void test_finding2_signing_timestamp_beyond_48_bits(void **state)
+{
+    (void)state;
+    mavlink_message_t m;
+    uint8_t key[32];
+    memset(key, 7, sizeof key);
+    mavlink_msg_setup_signing_pack_chan(255, 190, APP_CHAN, &m, 1, 1, key, ((uint64_t)1u) << 63);
+    finalize(&m, MAVLINK_MSG_ID_SETUP_SIGNING);
+    gcs_send(&m);
+    deliver(1000);
+    assert_false(app.keyed);
+    assert_int_equal(fake_storage_saves, 0);
+    /* An image that holds such a clock (written before the check) keeps its key, clock reset. */
+    mavlink_msg_setup_signing_pack_chan(255, 190, APP_CHAN, &m, 1, 1, key, 1000);
+    finalize(&m, MAVLINK_MSG_ID_SETUP_SIGNING);
+    gcs_send(&m);
+    deliver(1000);
+    assert_true(app.keyed);
+    app.signing.timestamp = ((uint64_t)1u) << 63;
+    app_store_save();
+    harness_app_start(true);
+    assert_true(app.keyed);
+    assert_true(app.signing.timestamp < 100u); /* 0, plus one per frame it has signed since */
+}
+
+/* Signing end to end: keyed, a signed command is taken, unsigned and replayed ones are refused. */
+static void test_signing_signed_unsigned_replayed(void **state)
+{
+    (void)state;
+    mavlink_message_t m;
+    uint8_t key[32];
+    uint8_t frame[MAVLINK_MAX_PACKET_LEN];
+    uint16_t flen;
+    uint32_t bad0;
+    memset(key, 0x5A, sizeof key);
+    mavlink_msg_setup_signing_pack_chan(255, 190, APP_CHAN, &m, 1, 1, key, 5000);
+    finalize(&m, MAVLINK_MSG_ID_SETUP_SIGNING);
+    gcs_send(&m);
+    odometry(1, 0, 0, 0, 0);
+    deliver(1000);
+    assert_true(app.keyed);
+    bad0 = app.cnt.rx_bad_signature;
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f); /* unsigned */
+    deliver(1000);
+    assert_false(app.armed);
+    assert_int_equal(app.cnt.rx_bad_signature, bad0 + 1);
+    memset(&gcs_signing, 0, sizeof gcs_signing);
+    memcpy(gcs_signing.secret_key, key, 32);
+    gcs_signing.timestamp = 6000;
+    gcs_signing.flags = MAVLINK_SIGNING_FLAG_SIGN_OUTGOING;
+    gcs_status.signing = &gcs_signing;
+    gcs_status.signing_streams = &gcs_streams;
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f); /* signed */
+    memcpy(frame, in_buf, in_len);
+    flen = (uint16_t)in_len;
+    deliver(1000);
+    assert_true(app.armed);
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 0.0f);
+    deliver(1000);
+    assert_false(app.armed);
+    memcpy(in_buf, frame, flen); /* the arm command again: a replay */
+    in_len = flen;
+    deliver(1000);
+    assert_false(app.armed);
+    assert_int_equal(app.cnt.rx_bad_signature, bad0 + 2);
+}
+
+/* Finding 4 (MAVLink side): a peer that died 6 bytes into a frame took the next peer's first frame. */
+static void test_finding4_parser_restart_on_new_peer(void **state)
+{
+    (void)state;
+    int round;
+    for (round = 0; round < 10; ++round) {
+        mavlink_message_t m;
+        uint8_t frame[MAVLINK_MAX_PACKET_LEN];
+        uint16_t n;
+        const uint32_t rx0 = app.cnt.rx_frames;
+        mavlink_msg_param_request_read_pack_chan(255, 190, APP_CHAN, &m, 1, 1, "", (int16_t)round);
+        finalize(&m, MAVLINK_MSG_ID_PARAM_REQUEST_READ);
+        n = mavlink_msg_to_send_buffer(frame, &m);
+        fake_hal_feed(AUVMPC_HAL_STREAM_MAVLINK, frame, 6); /* the old peer dies here */
+        harness_poll(1000);
+        auvmpc_app_link_restart();                      /* the port: a new peer */
+        harness_out_n = 0;
+        fake_hal_feed(AUVMPC_HAL_STREAM_MAVLINK, frame, n);
+        harness_poll(1000);
+        assert_int_equal(app.cnt.rx_frames, rx0 + 1);
+        assert_non_null(sent(MAVLINK_MSG_ID_PARAM_VALUE));
+    }
+}
+
+/* Finding 5: the failsafe's zero was sent once; disarmed or in failsafe, zero is now repeated every MPC_TS. */
+static void test_finding5_zero_repeated_disarmed_and_failsafe(void **state)
+{
+    (void)state;
+    uint64_t calls;
+    int k;
+    arm_and_start();
+    odometry(0, 0, 10, 0, 0); /* the run's first step: a command */
+    deliver(1000);
+    calls = harness_sink.calls;
+    /* armed and navigating: nothing on its own, however long the host takes */
+    harness_poll(1500000); /* 1.5 s < FS_NAV_TMO = 2 s */
+    assert_true(harness_sink.calls == calls);
+    /* navigation lost: the failsafe's zero, then again every Ts (0.5 s) */
+    harness_poll(1000000);
+    assert_true(app.failsafe);
+    assert_true(harness_sink.calls == calls + 1);
+    for (k = 0; k < 4; ++k) {
+        harness_poll(500000);
+        assert_true(harness_sink.calls == calls + 2 + (uint64_t)k);
+        assert_false(harness_sink.last_enabled);
+    }
+    /* disarmed: the same */
+    odometry(3000000, 0, 10, 0, 0);
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 0.0f);
+    deliver(1000);
+    calls = harness_sink.calls;
+    harness_poll(499000);
+    harness_poll(2000);
+    assert_true(harness_sink.calls == calls + 1);
+    assert_false(harness_sink.last_enabled);
+}
+
+/* Finding 7: ODOMETRY time near 2^64 stepped on every message; a clock alternating backwards every other one. */
+static void test_finding7_schedule_wrap_and_alternating_clock(void **state)
+{
+    (void)state;
+    uint64_t t = UINT64_MAX - 2000000u;
+    uint32_t steps0;
+    int k;
+    odometry(t, 0, 0, 0, 0);
+    deliver(1000);
+    steps0 = app.cnt.control_steps;
+    for (k = 1; k <= 40; ++k) { /* 40 x 50 ms = 2 s: 4 steps at Ts = 0.5 s, the last messages at 2^64 - 1 */
+        const uint64_t tk = t + (uint64_t)k * 50000u;
+        odometry(tk > t ? tk : UINT64_MAX, 0, 0, 0, 0);
+        deliver(1000);
+    }
+    assert_int_equal(app.cnt.control_steps - steps0, 4);
+    for (k = 0; k < 10; ++k) { /* still 2^64 - 1: no step */
+        odometry(UINT64_MAX, 0, 0, 0, 0);
+        deliver(1000);
+    }
+    assert_int_equal(app.cnt.control_steps - steps0, 4);
+    /* alternating 1000 s / 999.99 s */
+    odometry(1000000000u, 0, 0, 0, 0); /* back: restart, a step */
+    deliver(1000);
+    steps0 = app.cnt.control_steps;
+    for (k = 0; k < 20; ++k) {
+        odometry(k % 2 ? 1000000000u : 999990000u, 0, 0, 0, 0);
+        deliver(1000);
+    }
+    assert_true(app.cnt.control_steps - steps0 <= 1u);
+}
+
+/* Finding 1: an esc.Status with a valid CRC and NaN/Inf float16 voltage reached AUVMPC_ESC_STATUS. */
+static auvmpc_can_link_t can;
+static void can_send_esc_status_raw(const auvmpc_dc_esc_status_t *st, uint8_t node, uint8_t tid, bool inf_current)
+{
+    uint8_t payload[16], text[AUVMPC_DC_FRAMES_MAX * AUVMPC_SLCAN_FRAME_TEXT_MAX + 4];
+    size_t len = 0, nf = 0, tl = 0, i;
+    auvmpc_can_frame_t frames[AUVMPC_DC_FRAMES_MAX];
+    auvmpc_dc_id_t id;
+    memset(&id, 0, sizeof id);
+    id.priority = 16;
+    id.data_type_id = AUVMPC_DC_ESC_STATUS_DTID;
+    id.source_node = node;
+    assert_int_equal(auvmpc_dc_esc_status_encode(st, payload, sizeof payload, &len), AUVMPC_OK);
+    if (inf_current) { /* the encoder saturates; a peer may still send float16 Inf (0x7C00, bits 48..63) */
+        payload[6] = 0x00;
+        payload[7] = 0x7C;
+    }
+    assert_int_equal(auvmpc_dc_frames_from_transfer(&id, AUVMPC_DC_ESC_STATUS_SIGNATURE, tid, payload, len, frames,
+                                                    &nf), AUVMPC_OK);
+    text[tl++] = 'O';
+    text[tl++] = '\r';
+    for (i = 0; i < nf; ++i) {
+        tl += auvmpc_slcan_format(&frames[i], text + tl, sizeof text - tl);
+    }
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, text, tl);
+    auvmpc_can_link_poll(&can);
+}
+
+static void can_send_esc_status(const auvmpc_dc_esc_status_t *st, uint8_t node, uint8_t tid)
+{
+    can_send_esc_status_raw(st, node, tid, false);
+}
+
+static void test_finding1_nonfinite_esc_status(void **state)
+{
+    (void)state;
+    auvmpc_dc_esc_status_t st;
+    int32_t rpm[4];
+    float v[4], c[4];
+    const mavlink_message_t *m;
+    assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
+    auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can);
+    memset(&st, 0, sizeof st);
+    st.esc_index = 1;
+    st.rpm = 1200;
+    st.voltage = NAN;
+    st.current = 2.0f;
+    can_send_esc_status(&st, 21, 1);
+    st.voltage = 16.0f;
+    can_send_esc_status_raw(&st, 21, 2, true);
+    assert_int_equal(can.stats.esc_status_bad, 2);
+    assert_int_equal(auvmpc_can_link_esc_report(&can, 0, fake_now_us, rpm, v, c), 0);
+    st.current = 2.5f;
+    can_send_esc_status(&st, 21, 3);
+    assert_int_equal(can.stats.esc_status_rx, 1);
+    odometry(1, 0, 0, 0, 0);
+    deliver(200000); /* ACTUATOR_OUTPUT_STATUS, then AUVMPC_ESC_STATUS: its floats checked finite */
+    m = sent(MAVLINK_MSG_ID_AUVMPC_ESC_STATUS);
+    assert_non_null(m);
+    assert_true(mavlink_msg_auvmpc_esc_status_get_index(m) == 0);
+}
+
+/* Finding 4 (CAN side) and hal_write honesty: half an SLCAN line of the old peer; no peer, no RawCommand counted. */
+static void test_finding4_slcan_restart_and_no_peer(void **state)
+{
+    (void)state;
+    const char *half = "T0000000";
+    const auvmpc_real_t tau[AUVMPC_NDOF] = {1, 0, 0, 0, 0};
+    assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\r", 2);
+    auvmpc_can_link_poll(&can);
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)half, strlen(half));
+    auvmpc_can_link_poll(&can);
+    auvmpc_can_link_peer_changed(&can);
+    assert_int_equal(can.slcan.stats.dropped_partial, 1);
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"V\r", 2);
+    auvmpc_can_link_poll(&can);
+    assert_int_equal(can.slcan.stats.malformed, 0);
+    assert_int_equal(can.slcan.stats.commands, 2);
+    fake_streams[AUVMPC_HAL_STREAM_CAN].peer = false;
+    auvmpc_can_link_actuator(&can, tau, true, 5);
+    assert_int_equal(can.stats.raw_commands, 0);
+    assert_int_equal(can.stats.raw_command_overflow, 1);
+    fake_streams[AUVMPC_HAL_STREAM_CAN].peer = true;
+    auvmpc_can_link_actuator(&can, tau, true, 6);
+    assert_int_equal(can.stats.raw_commands, 1);
+}
+
+/* Finding 6: 16 start frames from fake nodes starved every multi-frame esc.Status for 2 s. */
+static void test_finding6_fake_starts_cannot_starve(void **state)
+{
+    (void)state;
+    auvmpc_dc_esc_status_t st;
+    uint8_t text[64];
+    int k;
+    assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\r", 2);
+    auvmpc_can_link_poll(&can);
+    for (k = 0; k < 16; ++k) { /* start frames of esc.Status that never continue, nodes 40..55 */
+        auvmpc_can_frame_t f;
+        size_t n;
+        memset(&f, 0, sizeof f);
+        f.id = (16u << 24) | ((uint32_t)AUVMPC_DC_ESC_STATUS_DTID << 8) | (uint32_t)(40 + k);
+        f.len = 8;
+        f.data[7] = 0x80u; /* start, not end, toggle 0, tid 0 */
+        n = auvmpc_slcan_format(&f, text, sizeof text);
+        fake_now_us += 1000;
+        fake_hal_feed(AUVMPC_HAL_STREAM_CAN, text, n);
+        auvmpc_can_link_poll(&can);
+    }
+    memset(&st, 0, sizeof st);
+    st.esc_index = 3;
+    st.voltage = 16.0f;
+    st.rpm = 100;
+    fake_now_us += 1000;
+    can_send_esc_status(&st, 23, 9);
+    assert_int_equal(can.stats.esc_status_rx, 1);
+    assert_int_equal(can.rx.stats.no_session, 1);
+}
+
+/* ----------------------------------------------------- lockstep clocks */
+
+/* Run a lockstep session of n plant steps of 50 ms (FS_NAV_TMO 2 s, the default; the current told
+ * before each control step, as hil_sim does); at step stall_at the host stalls stall_us of HAL time
+ * between the current and the ODOMETRY (a slow or loaded host). Records each ODOMETRY's answer. */
+static void lockstep_run(int n, int stall_at, uint64_t stall_us, auvmpc_real_t out[][AUVMPC_NDOF])
+{
+    int k;
+    setup(NULL);
+    arm_and_start();
+    for (k = 0; k < n; ++k) {
+        const uint64_t t = (uint64_t)k * 50000u;
+        uint64_t calls;
+        if (k % 10 == 0) {
+            water_current(0.15f, 0.15f);
+            deliver(300);
+        }
+        if (k == stall_at) {
+            harness_poll(stall_us); /* nothing arrives meanwhile */
+        }
+        calls = harness_sink.calls;
+        odometry(t, 0.02f * (float)k, 10.0f - 0.01f * (float)k, 0.001f * (float)k, 0.05f);
+        deliver(300);
+        assert_true(harness_sink.calls == calls + 1); /* one answer per ODOMETRY */
+        memcpy(out[k], harness_tau_log[(harness_sink.calls - 1u) % HARNESS_LOG], sizeof out[k]);
+    }
+}
+
+static auvmpc_real_t run_a[60][AUVMPC_NDOF], run_b[60][AUVMPC_NDOF], run_c[60][AUVMPC_NDOF];
+
+/* The told current's freshness followed the HAL clock (cur_real_us): a slow host made it untold;
+ * a stall beyond FS_NAV_TMO reset the controller at recovery. Same commands now. */
+static void test_lockstep_same_commands_under_host_stalls(void **state)
+{
+    (void)state;
+    lockstep_run(60, -1, 0, run_a);
+    assert_true(app.current_used);
+    lockstep_run(60, 30, 3000000u, run_b); /* 3 s: failsafe tripped, the current stale by the wall clock */
+    assert_true(app.current_used);
+    assert_memory_equal(run_a, run_b, sizeof run_a);
+    lockstep_run(60, 45, 30000000u, run_c); /* 30 s between two plant steps */
+    assert_memory_equal(run_a, run_c, sizeof run_a);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_finding1_nonfinite_esc_status, setup),
+        cmocka_unit_test_setup(test_finding2_signing_timestamp_beyond_48_bits, setup),
+        cmocka_unit_test_setup(test_finding3_param_int_cast_out_of_range, setup),
+        cmocka_unit_test_setup(test_finding4_parser_restart_on_new_peer, setup),
+        cmocka_unit_test_setup(test_finding4_slcan_restart_and_no_peer, setup),
+        cmocka_unit_test_setup(test_finding5_zero_repeated_disarmed_and_failsafe, setup),
+        cmocka_unit_test_setup(test_finding6_fake_starts_cannot_starve, setup),
+        cmocka_unit_test_setup(test_finding7_schedule_wrap_and_alternating_clock, setup),
+        cmocka_unit_test_setup(test_signing_signed_unsigned_replayed, setup),
+        cmocka_unit_test(test_lockstep_same_commands_under_host_stalls),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
