@@ -27,12 +27,15 @@ from typing import Any
 import numpy as np
 from auvmpc import scenarios
 from auvmpc import sil as host_sil
+from auvmpc.inputcheck import InputError, check_elf, check_output_file, check_scenario
 from auvmpc.scenarios import ScenarioError
 
 from .errors import HilError
 from .runner import TARGETS, HilConfig, HilResult, run
 
 _GCS_URL = re.compile(r"^(udpout|udpin|udp|tcp|tcpin):[A-Za-z0-9.\-]+:([1-9][0-9]{0,4})$")
+# Upper limits of the numeric options (a larger value is a typo, or would never end).
+_OPTION_MAX = {"duration": None, "thruster_tau": 1000.0, "esc_rate": 1000.0, "step_timeout": 3600.0}
 
 
 def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) -> dict[str, Any]:
@@ -121,16 +124,28 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     for name in ("duration", "thruster_tau", "esc_rate", "step_timeout"):
         v = getattr(args, name)
+        hi = _OPTION_MAX[name]
         if v is not None and not (math.isfinite(v) and v >= 0 and (v > 0 or name in ("thruster_tau", "esc_rate"))):
             print(f"hil_sim: --{name.replace('_', '-')}: expected a positive number, got {v!r}", file=sys.stderr)
+            return 2
+        if v is not None and hi is not None and v > hi:
+            print(f"hil_sim: --{name.replace('_', '-')}: expected at most {hi:g}, got {v!r}", file=sys.stderr)
             return 2
     if args.firmware is not None and not (Path(args.firmware).is_file() and os.access(args.firmware, os.X_OK)):
         kind = "ELF" if args.target == "qemu" else "executable"
         print(f"hil_sim: --firmware {args.firmware}: not an existing {kind} file", file=sys.stderr)
         return 2
-    if args.gcs is not None and not _GCS_URL.match(args.gcs):
-        print(f"hil_sim: --gcs {args.gcs!r}: expected udpout:HOST:PORT, udpin:HOST:PORT or tcp:HOST:PORT "
-              "(e.g. udpout:127.0.0.1:14550)", file=sys.stderr)
+    gcs = _GCS_URL.match(args.gcs) if args.gcs is not None else None
+    if args.gcs is not None and (gcs is None or not 1 <= int(gcs.group(2)) <= 65535):
+        print(f"hil_sim: --gcs {args.gcs!r}: expected udpout:HOST:PORT, udpin:HOST:PORT or tcp:HOST:PORT with "
+              "PORT 1..65535 (e.g. udpout:127.0.0.1:14550)", file=sys.stderr)
+        return 2
+    try:
+        check_elf("--firmware", args.firmware)
+        check_output_file("--json", args.json)
+        check_output_file("--tlog", args.tlog)
+    except InputError as exc:
+        print(f"hil_sim: {exc}", file=sys.stderr)
         return 2
     if args.odometry_every < 1:
         print(f"hil_sim: --odometry-every: expected an integer >= 1, got {args.odometry_every}", file=sys.stderr)
@@ -141,6 +156,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 2
     duration = scn.duration if args.duration is None else args.duration
+    try:
+        check_scenario(scn, duration)  # before anything is allocated or started
+    except InputError as exc:
+        print(f"hil_sim: {exc}", file=sys.stderr)
+        return 2
     if args.parity and duration <= scn.metric_start:
         print(f"hil_sim: --parity: --duration {duration:g} s leaves nothing to compare: errors count from "
               f"metric_start = {scn.metric_start:g} s", file=sys.stderr)
@@ -153,6 +173,9 @@ def main(argv: list[str] | None = None) -> int:
         r = run(scn, cfg)
     except ScenarioError as exc:
         print(f"hil_sim: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:  # the in-process controller (host/auvmpc/native) is not built
+        print(f"hil_sim: the native controller is not built (run `make native`): {exc}", file=sys.stderr)
         return 2
     except HilError as exc:  # set-up failures before the loop
         print(f"hil_sim: {exc}", file=sys.stderr)

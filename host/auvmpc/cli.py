@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .controllers import CONTROLLERS, ConfigError
+from .inputcheck import InputError, check_output_dir, check_output_file, check_scenario
 from .metrics import PAPER_TABLES
 from .scenarios import ScenarioError, builtin_names
 
@@ -124,7 +125,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "sil":
             return cmd_sil(args)
         return cmd_table(args)
-    except (UsageError, ScenarioError, ConfigError) as exc:
+    except (UsageError, ScenarioError, ConfigError, InputError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except ImportError as exc:
@@ -152,6 +153,10 @@ def cmd_sil(args) -> int:
     from . import sil
 
     scn = _load(args.scenario)
+    # Everything checked before anything is allocated (auvmpc.inputcheck).
+    check_scenario(scn, args.duration)
+    check_output_file("--json", args.json)
+    check_output_dir("--plot", args.plot)
     r = sil.run(
         scn,
         args.controller,
@@ -282,6 +287,9 @@ def cmd_table(args) -> int:
     show = not args.no_progress
     results: dict[str, list] = {s: [] for s in PAPER_SCENARIOS}
     scns = {s: _load(s) for s in PAPER_SCENARIOS}
+    for s in PAPER_SCENARIOS:
+        check_scenario(scns[s], args.duration)
+    check_output_dir("--out", args.out)
     t0 = time.perf_counter()
     for i, (s, spec) in enumerate(plan):
         _progress(i, len(plan), f"{s} {spec['label']}", show)

@@ -1,0 +1,111 @@
+"""Bad inputs of the two command lines (issue 13, finding 8): each gets one line on stderr and exit
+status 2, checked before anything is allocated or started: no traceback, no 149 GiB allocation, no
+firmware process left behind, no run that "succeeds" with NaN metrics.
+
+In process (the CLIs' main()), so that each case costs milliseconds; a firmware process would be a
+child of this one, and none is started (checked).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from pathlib import Path
+
+import pytest
+from auvmpc import cli as host_cli
+from hil_sim import cli as hil_cli
+
+PAPER = (Path(__file__).resolve().parents[2] / "host" / "auvmpc" / "scenarios" / "paper-current.toml").read_text()
+
+
+def _scenario(tmp_path: Path, old: str, new: str) -> str:
+    assert old in PAPER
+    p = tmp_path / "bad.toml"
+    p.write_text(PAPER.replace(old, new), encoding="utf-8")
+    return str(p)
+
+
+def _expect_one_line(capsys, rc: int, *words: str) -> str:
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc == 2, err
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+SCENARIO_CASES = [
+    # (old text, new text, words the message must hold)
+    ("duration = 200.0", "duration = 1e9", ("duration", "plant steps", "at most")),
+    ("duration = 200.0", "duration = 1e300", ("duration", "plant steps")),
+    ("dt = 0.05", "dt = 1e-300", ("plant.dt", "1e-300")),
+    ("current_ned = [0.15, 0.15, 0.0]", "current_ned = [1e30, 0.15, 0.0]", ("current_ned", "1e+30", "m/s")),
+    ("random_sigma = 0.0", "random_sigma = 1e300", ("random_sigma", "1e+300")),
+    ("eta = [0.0, 5.0, 0.0, 0.0, 0.0]", "eta = [1e300, 5.0, 0.0, 0.0, 0.0]", ("initial.eta", "1e+300")),
+    ("nu = [0.0, 0.0, 0.0, 0.0, 0.0]", "nu = [0.0, 0.0, 0.0, 0.0, 1e9]", ("initial.nu",)),
+    ("radius = 10.0", "radius = 1e300", ("trajectory", "reference")),
+]
+
+
+@pytest.mark.parametrize("old,new,words", SCENARIO_CASES, ids=[c[1].split("=")[0].strip() + "=" + c[1].split("=")[1].strip()[:8] for c in SCENARIO_CASES])
+def test_host_cli_bad_scenario_values(tmp_path, capsys, old, new, words):
+    rc = host_cli.main(["sil", "--scenario", _scenario(tmp_path, old, new), "--controller", "dlmpc"])
+    line = _expect_one_line(capsys, rc, *words)
+    assert "bad.toml" in line
+
+
+@pytest.mark.parametrize("old,new,words", SCENARIO_CASES[:6], ids=[c[1][:16] for c in SCENARIO_CASES[:6]])
+def test_hil_cli_bad_scenario_values(tmp_path, capsys, old, new, words):
+    rc = hil_cli.main(["--target", "posix", "--scenario", _scenario(tmp_path, old, new)])
+    _expect_one_line(capsys, rc, *words)
+    assert not multiprocessing.active_children()
+
+
+def test_host_cli_duration_option_too_long(capsys):
+    rc = host_cli.main(["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--duration", "1e9"])
+    _expect_one_line(capsys, rc, "1e+09", "plant steps")
+
+
+def test_host_cli_outputs(tmp_path, capsys):
+    folder = tmp_path / "a_folder"
+    folder.mkdir()
+    rc = host_cli.main(["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--json", str(folder)])
+    _expect_one_line(capsys, rc, "--json", "is a folder")
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    rc = host_cli.main(["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--plot", str(a_file)])
+    _expect_one_line(capsys, rc, "--plot", "is a file")
+    rc = host_cli.main(["sil", "--scenario", "paper-none", "--controller", "dlmpc", "--plot", str(a_file / "sub")])
+    _expect_one_line(capsys, rc, "--plot", "is a file")
+
+
+def test_hil_cli_outputs_firmware_and_gcs(tmp_path, capsys):
+    folder = tmp_path / "f"
+    folder.mkdir()
+    for opt in ("--json", "--tlog"):
+        rc = hil_cli.main(["--scenario", "paper-none", opt, str(folder)])
+        _expect_one_line(capsys, rc, opt, "is a folder")
+    script = tmp_path / "fw.sh"
+    script.write_text("#!/bin/sh\nexit 0\n")
+    script.chmod(0o755)
+    rc = hil_cli.main(["--scenario", "paper-none", "--firmware", str(script)])
+    _expect_one_line(capsys, rc, "--firmware", "not an ELF")
+    rc = hil_cli.main(["--scenario", "paper-none", "--gcs", "udpout:127.0.0.1:99999"])
+    _expect_one_line(capsys, rc, "--gcs", "1..65535")
+    for opt, value in (("--esc-rate", "1e300"), ("--step-timeout", "1e300"), ("--thruster-tau", "1e300")):
+        rc = hil_cli.main(["--scenario", "paper-none", opt, value])
+        _expect_one_line(capsys, rc, opt, "at most")
+    assert not multiprocessing.active_children()
+
+
+def test_hil_cli_without_native_build(monkeypatch, capsys):
+    import hil_sim.runner as runner
+
+    def missing(*args, **kwargs):
+        raise ImportError("No module named 'auvmpc.native._auvmpc_float'")
+
+    monkeypatch.setattr(runner.host_sil, "build_controller", missing)
+    rc = hil_cli.main(["--target", "sil", "--scenario", "paper-none", "--duration", "1"])
+    _expect_one_line(capsys, rc, "native", "make native")
