@@ -44,10 +44,21 @@ def _wait_line(lines: queue.Queue[str], pattern: str, timeout: float, seen: list
     return None
 
 
-def _tlog_tail(tlog: Path) -> bytes:
-    """The part of the tlog written after the parameter download (the set's echo is there)."""
-    data = tlog.read_bytes() if tlog.exists() else b""
-    return data[data.rfind(b"TEL_LINK_HZ") + 1:] if b"TEL_LINK_HZ" in data else b""
+def _tlog_has_echo(tlog: Path, name: str, value: float) -> bool:
+    """Whether the tlog holds the firmware's PARAM_VALUE of name with value (the echo of a set; the
+    ground station's own PARAM_SET, logged too, does not count)."""
+    from pymavlink import mavutil
+
+    if not tlog.exists():
+        return False
+    try:
+        log = mavutil.mavlink_connection(str(tlog), dialect="auvmpc")
+        while (m := log.recv_match(type="PARAM_VALUE")) is not None:
+            if m.param_id == name and abs(m.param_value - value) < 1e-6 and m.get_srcSystem() == 1:
+                return True
+    except Exception:  # noqa: BLE001 - a record still being written: not there yet
+        return False
+    return False
 
 
 @pytest.mark.skipif(not MAVPROXY.exists(), reason="MAVProxy is installed by requirements-dev.txt")
@@ -64,18 +75,20 @@ def test_mavproxy_connects_downloads_sets_and_logs(tmp_path: Path) -> None:
     seen: list[str] = []
     threading.Thread(target=_reader, args=(gcs.stdout, lines), daemon=True).start()
     try:
-        got = _wait_line(lines, r"Received (\d+) parameters", 40.0, seen)
+        got = _wait_line(lines, r"Received (\d+) parameters", 120.0, seen)
         assert got is not None, "MAVProxy did not download the parameters:\n" + "".join(seen[-30:])
         count = int(got.group(1))
         assert count > 100
         assert gcs.stdin is not None
         gcs.stdin.write("param set MIS_SPEED 0.8\n")
         gcs.stdin.flush()
-        # MAVProxy sends PARAM_SET and logs the firmware's PARAM_VALUE echo into the tlog.
-        deadline = time.monotonic() + 10.0
-        while time.monotonic() < deadline and b"MIS_SPEED" not in _tlog_tail(tlog):
-            time.sleep(0.2)
-        time.sleep(0.5)
+        # MAVProxy sends PARAM_SET and logs the firmware's PARAM_VALUE echo into the tlog: wait for
+        # that echo itself (the set's own bytes are in the tlog before it), generously.
+        deadline = time.monotonic() + 60.0
+        while not _tlog_has_echo(tlog, "MIS_SPEED", 0.8):
+            assert time.monotonic() < deadline, "no PARAM_VALUE echo of the set in the tlog:\n" + "".join(seen[-30:])
+            assert gcs.poll() is None, "MAVProxy quit before the echo:\n" + "".join(seen[-30:])
+            _wait_line(lines, r"MIS_SPEED", 0.2, seen)  # MAVProxy's console meanwhile (and a pause)
         gcs.stdin.close()  # end of input: MAVProxy quits
         gcs.wait(timeout=15)
     finally:

@@ -112,19 +112,21 @@ def test_mission_is_flown_with_current_and_reached(conn: Any) -> None:
     conn.mav.param_set_send(1, 1, b"MIS_SPEED", 1.0, mavlink.MAV_PARAM_TYPE_REAL32)
     assert wait_msg(conn, "PARAM_VALUE", cond=lambda m: m.param_id == "MIS_SPEED").param_value == 1.0
     send_odometry(conn, 0, pos=(0.0, 0.0, 2.0))
-    assert command(conn, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mavlink.MAV_RESULT_ACCEPTED
-    assert command(conn, mavlink.MAV_CMD_MISSION_START).result == mavlink.MAV_RESULT_ACCEPTED
+    assert command(conn, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout=30.0).result == mavlink.MAV_RESULT_ACCEPTED
+    assert command(conn, mavlink.MAV_CMD_MISSION_START, timeout=30.0).result == mavlink.MAV_RESULT_ACCEPTED
     # The reference moves along the first leg at 1 m/s: 4 s in, it is 4 m north.
     for k in range(1, 9):
         send_odometry(conn, k * 500_000, pos=(0.0, 0.0, 2.0))
-    tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", cond=lambda m: m.x > 3.9)
+    # Generous deadlines: under QEMU on a loaded machine the eight steps and the 5 Hz target
+    # stream (HAL clock) take their time (issue 13: this wait used to be 3 s).
+    tgt = wait_msg(conn, "POSITION_TARGET_LOCAL_NED", timeout=60.0, cond=lambda m: m.x > 3.9)
     assert tgt is not None and abs(tgt.x - 4.0) < 1e-3 and abs(tgt.y) < 1e-3 and abs(tgt.z - 2.0) < 1e-3
-    hb = wait_msg(conn, "HEARTBEAT")
+    hb = wait_msg(conn, "HEARTBEAT", timeout=30.0)
     assert hb.custom_mode == 2 and hb.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
     # Navigation puts the vehicle on waypoint 0: reached, current moves to 1.
     send_odometry(conn, 9 * 500_000, pos=(9.6, 0.2, 2.1))
     got = collect(conn, ["MISSION_ITEM_REACHED", "MISSION_CURRENT"],
-                  until=lambda ms: any(m.get_type() == "MISSION_CURRENT" and m.seq == 1 for m in ms))
+                  until=lambda ms: any(m.get_type() == "MISSION_CURRENT" and m.seq == 1 for m in ms), timeout=30.0)
     assert [m.seq for m in got if m.get_type() == "MISSION_ITEM_REACHED"] == [0]
     cur = [m for m in got if m.get_type() == "MISSION_CURRENT"][-1]
     assert cur.seq == 1 and cur.total == 3 and cur.mission_state == mavlink.MISSION_STATE_ACTIVE
