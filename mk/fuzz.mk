@@ -40,7 +40,8 @@ fuzz_src_qp         := $(CORE_SRC)
 fuzz_src_controller := firmware/app/params.c $(CORE_SRC)
 # The files whose line coverage each harness reports.
 fuzz_cov_mavlink    := firmware/app/app.c
-fuzz_cov_storage    := firmware/app/app.c firmware/app/params.c
+fuzz_cov_storage    := firmware/app/params.c
+fuzz_fn_storage     := app_store_load app_apply_settings
 fuzz_cov_slcan      := firmware/app/slcan.c
 fuzz_cov_dronecan   := firmware/app/dronecan.c
 fuzz_cov_can_link   := firmware/app/can_link.c
@@ -85,7 +86,7 @@ fuzz-smoke: $(FUZZ_BINS)
 fuzz: $(FUZZ_BINS) $(addprefix $(FUZZ_DIR)/cov/,$(FUZZ_NAMES))
 	@mkdir -p $(OUT)/fuzz
 	@FUZZ_PROFDATA=$(FUZZ_PROFDATA) FUZZ_COV=$(FUZZ_COV) \
-	  $(foreach h,$(FUZZ_NAMES),FUZZ_COV_$(h)="$(fuzz_cov_$(h))") \
+	  $(foreach h,$(FUZZ_NAMES),FUZZ_COV_$(h)="$(fuzz_cov_$(h))" FUZZ_FN_$(h)="$(fuzz_fn_$(h))") \
 	  bash tests/fuzz/run.sh campaign $(FUZZ_S) $(FUZZ_DIR) $(FUZZ_NAMES) | tee $(OUT)/fuzz/report.txt
 
 C_CHECKS += fuzz-smoke

@@ -5,7 +5,7 @@ these after loading the scenario and before the run, so that a bad value gets
 one line naming the file, the key, the value and what was expected (exit 2),
 never a traceback, a huge allocation, an orphaned firmware process or a run
 that "succeeds" with NaN metrics. The limits are physical or practical ones,
-documented in docs/scenarios.md ("Limits checked before a run").
+documented in docs/reliability.md ("Bad input of the command lines").
 """
 
 from __future__ import annotations

@@ -36,8 +36,42 @@ static float resaturated(float v)
     return isinf(v) ? (v > 0 ? 65504.0f : -65504.0f) : v;
 }
 
+static uint64_t signature_of(uint16_t dtid)
+{
+    return dtid == AUVMPC_DC_ESC_STATUS_DTID   ? AUVMPC_DC_ESC_STATUS_SIGNATURE
+           : dtid == AUVMPC_DC_NODE_STATUS_DTID ? AUVMPC_DC_NODE_STATUS_SIGNATURE
+                                                : AUVMPC_DC_RAW_COMMAND_SIGNATURE;
+}
+
+/* A delivered transfer split into frames again and reassembled: the same payload. */
+static void check_resend(const auvmpc_dc_transfer_t *x)
+{
+    static auvmpc_dc_rx_t rx2;
+    auvmpc_can_frame_t frames[AUVMPC_DC_FRAMES_MAX];
+    size_t n = 0, i;
+    auvmpc_dc_transfer_t y;
+    auvmpc_dc_rx_outcome_t o = AUVMPC_DC_RX_PENDING;
+    if (x->id.service || x->id.source_node == 0u) {
+        return;
+    }
+    if (auvmpc_dc_frames_from_transfer(&x->id, signature_of(x->id.data_type_id), x->transfer_id, x->payload, x->len,
+                                       frames, &n) != AUVMPC_OK) {
+        FAIL("a delivered transfer does not split into frames");
+    }
+    auvmpc_dc_rx_init(&rx2, 10);
+    auvmpc_dc_rx_subscribe(&rx2, x->id.data_type_id, false, signature_of(x->id.data_type_id), AUVMPC_DC_PAYLOAD_MAX);
+    for (i = 0; i < n; ++i) {
+        auvmpc_dc_rx_accept(&rx2, &frames[i], 0, &y, &o);
+    }
+    if (o != AUVMPC_DC_RX_TRANSFER || y.len != x->len || memcmp(y.payload, x->payload, x->len) != 0 ||
+        y.transfer_id != x->transfer_id) {
+        FAIL("split -> reassemble changed a transfer");
+    }
+}
+
 static void check_transfer(const auvmpc_dc_transfer_t *x)
 {
+    check_resend(x);
     uint8_t buf[AUVMPC_DC_PAYLOAD_MAX];
     size_t len = 0;
     if (x->id.data_type_id == AUVMPC_DC_ESC_STATUS_DTID) {
@@ -108,6 +142,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         f.len = (uint8_t)(data[i + 4] % 9u);
         memcpy(f.data, data + i + 5, 8);
         now += (uint64_t)data[i + 13] * 20000u;
+        {
+            auvmpc_dc_id_t id;
+            uint32_t back = 0;
+            if (auvmpc_dc_id_unpack(f.id, &id) == AUVMPC_OK && auvmpc_dc_id_pack(&id, &back) == AUVMPC_OK &&
+                back != f.id) {
+                FAIL("id unpack -> pack changed the id");
+            }
+        }
         if (auvmpc_dc_rx_accept(&rx, &f, now, &x, &o) != AUVMPC_OK || (unsigned)o > 9u) {
             FAIL("accept failed on an initialised receiver");
         }

@@ -40,6 +40,12 @@ for name in "$@"; do
         lines=$("$FUZZ_COV" report "$dir/cov/$name" -instr-profile="$dir/cov/$name.profdata" ${!var} 2>/dev/null |
                 awk '/^TOTAL/ {print $10}')
         lines="$lines of ${!var}"
+        fvar=FUZZ_FN_$name
+        for fn in ${!fvar:-}; do  # functions of a file the harness reaches only in part (the loader in app.c)
+            fl=$("$FUZZ_COV" report -show-functions "$dir/cov/$name" -instr-profile="$dir/cov/$name.profdata" \
+                  firmware/app/app.c 2>/dev/null | awk -v f="$fn" '$1 ~ (":" f "$") {print $7}')
+            lines="$lines; $fn ${fl:-?}"
+        done
     fi
     printf '%-11s %12s %10s %8s %s\n' "$name" "${execs:-?}" "${rate:-?}" "${edges:-?}" "$lines"
     if [[ $rc -ne 0 ]]; then
