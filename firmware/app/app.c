@@ -1071,6 +1071,7 @@ static void app_on_odometry(const mavlink_message_t *m)
     int i;
     bool ok;
     bool stepped = false;
+    uint64_t nav_gap;
     const uint32_t c_in = app_ticks();
     uint32_t c_decode = 0u;
     mavlink_msg_odometry_decode(m, &o);
@@ -1113,47 +1114,43 @@ static void app_on_odometry(const mavlink_message_t *m)
     app.nu[4] = (auvmpc_real_t)o.yawspeed;
     app.rollspeed = o.rollspeed;
     app.nav_real_us = auvmpc_hal_time_us();
-    {
-        /* How far the navigation clock moved since the last accepted ODOMETRY
-         * (UINT64_MAX: went back), before the clock is taken. */
-        const uint64_t nav_gap = o.time_usec >= app.clock_us ? o.time_usec - app.clock_us : UINT64_MAX;
-        if (app.have_step && o.time_usec < app.last_step_us) {
-            /* Back to before the last control step: the simulation restarted,
-             * restart the schedule on the new clock. (A message older than the
-             * last one but not than the last step is taken without a step, so
-             * that a clock alternating backwards cannot step on every other
-             * message.) */
-            app.have_step = false;
-            /* A trajectory started later on the old clock starts now on the new one. */
-            if (app.running && !app.paused && app.traj_t0_us > o.time_usec) {
-                app.traj_t0_us = o.time_usec;
-            }
-            if (app.cur_seen && app.cur_clock_us > o.time_usec) {
-                app.cur_clock_us = o.time_usec; /* a current told on the old clock, kept on the new one */
-            }
-            app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
+    /* How far the navigation clock moved since the last accepted ODOMETRY (UINT64_MAX: back). */
+    nav_gap = o.time_usec >= app.clock_us ? o.time_usec - app.clock_us : UINT64_MAX;
+    if (app.have_step && o.time_usec < app.last_step_us) {
+        /* Back to before the last control step: the simulation restarted,
+         * restart the schedule on the new clock. (A message older than the
+         * last one but not than the last step is taken without a step, so
+         * that a clock alternating backwards cannot step every other time.) */
+        app.have_step = false;
+        /* A trajectory started later on the old clock starts now on the new one. */
+        if (app.running && !app.paused && app.traj_t0_us > o.time_usec) {
+            app.traj_t0_us = o.time_usec;
         }
-        app.clock_us = o.time_usec;
-        if (!app.nav_seen) {
-            app.nav_seen = true;
-            memcpy(app.hold, app.eta, sizeof app.hold);
-            app.hold[3] = AUVMPC_R(0.0);
+        if (app.cur_seen && app.cur_clock_us > o.time_usec) {
+            app.cur_clock_us = o.time_usec; /* a current told on the old clock is kept on the new one */
         }
-        if (app.failsafe) {
-            app.failsafe = false;
-            /* The failsafe trips on the HAL clock. When the navigation clock
-             * says nothing was lost (it moved on by at most FS_NAV_TMO: a slow
-             * simulator, not a navigation loss) the controller goes on as if
-             * no failsafe had been, so that a lockstep run that is alive gets
-             * the same commands; otherwise its state is reset. */
-            if (app.ctl_ok && nav_gap > (uint64_t)(app_p(app.idx_fs_tmo) * 1e6f)) {
-                (void)auvmpc_controller_reset(&app.ctl, NULL, NULL);
-            } else if (app.fs_tau_enabled && app.armed) {
-                memcpy(app.tau, app.fs_tau, sizeof app.tau); /* the hold goes on until the next step */
-                app.tau_enabled = true;
-            }
-            app_statustext(MAV_SEVERITY_NOTICE, "navigation recovered");
+        app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
+    }
+    app.clock_us = o.time_usec;
+    if (!app.nav_seen) {
+        app.nav_seen = true;
+        memcpy(app.hold, app.eta, sizeof app.hold);
+        app.hold[3] = AUVMPC_R(0.0);
+    }
+    if (app.failsafe) {
+        app.failsafe = false;
+        /* The failsafe trips on the HAL clock. When the navigation clock lost
+         * nothing (it moved on by at most FS_NAV_TMO: a stalled simulator, not
+         * a navigation loss) the controller and the held tau go on as if no
+         * failsafe had been, so that a live lockstep run gets the same
+         * commands; otherwise the controller state is reset. */
+        if (app.ctl_ok && nav_gap > (uint64_t)(app_p(app.idx_fs_tmo) * 1e6f)) {
+            (void)auvmpc_controller_reset(&app.ctl, NULL, NULL);
+        } else if (app.fs_tau_enabled && app.armed) {
+            memcpy(app.tau, app.fs_tau, sizeof app.tau);
+            app.tau_enabled = true;
         }
+        app_statustext(MAV_SEVERITY_NOTICE, "navigation recovered");
     }
     {
         const uint64_t ts_us = (uint64_t)((float)app.settings.ts * 1e6f + 0.5f);
