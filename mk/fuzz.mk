@@ -48,8 +48,10 @@ fuzz_cov_can_link   := firmware/app/can_link.c
 fuzz_cov_qp         := firmware/src/qp.c
 fuzz_cov_controller := firmware/src/mpc.c firmware/src/condense.c
 
-FUZZ_DEPS  = $(wildcard tests/fuzz/*.h) $(wildcard firmware/app/*.[ch]) $(CORE_SRC) $(CORE_HDR) \
-             $(wildcard firmware/src/*.h) $(FW_MAVLINK_H) mk/fuzz.mk
+# (mk/fw.mk, which makes the mavgen headers, is read after this file: their
+# path is written out here so that a fresh clone generates them first.)
+FUZZ_DEPS := $(wildcard tests/fuzz/*.h) $(wildcard firmware/app/*.[ch]) $(CORE_SRC) $(CORE_HDR) \
+             $(wildcard firmware/src/*.h) $(BUILD)/protocol/c/auvmpc/mavlink.h mk/fuzz.mk
 
 # Objects per flavour: san (libFuzzer + sanitizers) and cov (libFuzzer's
 # driver + source-based coverage, no sanitizers), so that a source shared by

@@ -52,3 +52,15 @@ app-san-tests: $(APP_SAN_BINS)
 	@set -e; for t in $^; do echo "== $$t"; ASAN_OPTIONS=detect_leaks=1 $$t; done
 
 C_CHECKS += app-san-tests
+
+# The POSIX firmware under clang's ASan and UBSan (float-cast-overflow, no
+# recovery: a finding aborts it), for tests/python/test_fw_sanitized.py,
+# which runs the black-box firmware tests against it. Built on demand by
+# that test (make -s san-fw), not in C_CHECKS.
+SAN_FW := $(BUILD)/san/auvmpc-fw
+$(SAN_FW): $(APP_SAN_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) | $(STAMPS)/sysdeps
+	@mkdir -p $(@D)
+	$(APP_SAN_CC) -std=c99 -Wall -Wextra -Werror -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) $(FW_INC) -Ifirmware/ports/posix \
+	  $(APP_SAN) $(FW_APP_SRC) $(FW_POSIX_SRC) $(CORE_SRC) -lm -o $@
+.PHONY: san-fw
+san-fw: $(SAN_FW)
