@@ -81,8 +81,8 @@ def mavlink_seeds() -> dict[str, bytes]:
 
 def can_seeds() -> tuple[dict[str, bytes], dict[str, bytes], dict[str, bytes]]:
     import dronecan
-    from dronecan.driver.common import CANFrame  # noqa: F401  (import check)
     from dronecan import transport
+    from dronecan.driver.common import CANFrame  # noqa: F401  (import check)
 
     def frames(msg, source, tid):
         t = transport.Transfer(transfer_id=tid, source_node_id=source, payload=msg, transfer_priority=16)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from auvmpc import cli as host_cli
+
 from hil_sim import cli as hil_cli
 
 PAPER = (Path(__file__).resolve().parents[2] / "host" / "auvmpc" / "scenarios" / "paper-current.toml").read_text()
@@ -101,7 +102,7 @@ def test_hil_cli_outputs_firmware_and_gcs(tmp_path, capsys):
 
 
 def test_hil_cli_without_native_build(monkeypatch, capsys):
-    import hil_sim.runner as runner
+    from hil_sim import runner
 
     def missing(*args, **kwargs):
         raise ImportError("No module named 'auvmpc.native._auvmpc_float'")

@@ -36,7 +36,7 @@ def _recv_until(sock: socket.socket, pred, what: str) -> bytes:
         sock.settimeout(left)
         try:
             chunk = sock.recv(65536)
-        except socket.timeout:
+        except TimeoutError:
             continue
         assert chunk, f"{what}: the firmware closed the connection"
         got += chunk

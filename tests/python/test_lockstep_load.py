@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from auvmpc import scenarios
+
 from hil_sim.runner import HilConfig, run
 
 REPO = Path(__file__).resolve().parents[2]
