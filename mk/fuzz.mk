@@ -13,6 +13,13 @@
 # A finding leaves its input in build/fuzz/findings/NAME/ (crash-*, ...);
 # `build/fuzz/NAME FILE` replays it.
 
+# The clang packages are in APT_PKGS too; this stamp also installs them on a
+# machine whose $(STAMPS)/sysdeps predates them.
+FUZZ_APT     := clang-14 libclang-rt-14-dev libfuzzer-14-dev llvm-14
+$(STAMPS)/sysdeps-clang: tools/sysdeps.sh | $(STAMPS)
+	@bash tools/sysdeps.sh $(FUZZ_APT)
+	@touch $@
+
 FUZZ_CC      ?= clang-14
 FUZZ_PROFDATA ?= llvm-profdata-14
 FUZZ_COV     ?= llvm-cov-14
@@ -58,10 +65,10 @@ FUZZ_DEPS := $(wildcard tests/fuzz/*.h) $(wildcard firmware/app/*.[ch]) $(CORE_S
 # several harnesses is compiled once.
 fuzz_flags_san := $(FUZZ_SAN) -fsanitize=fuzzer-no-link
 fuzz_flags_cov := -fprofile-instr-generate -fcoverage-mapping -fsanitize=fuzzer-no-link
-$(FUZZ_DIR)/obj-san/%.o: %.c $(FUZZ_DEPS) | $(STAMPS)/sysdeps
+$(FUZZ_DIR)/obj-san/%.o: %.c $(FUZZ_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) $(fuzz_flags_san) -c $< -o $@
-$(FUZZ_DIR)/obj-cov/%.o: %.c $(FUZZ_DEPS) | $(STAMPS)/sysdeps
+$(FUZZ_DIR)/obj-cov/%.o: %.c $(FUZZ_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) $(fuzz_flags_cov) -c $< -o $@
 

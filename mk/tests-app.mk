@@ -36,14 +36,14 @@ APP_SAN_BINS  := $(BUILD)/tests/app-san/test_app $(BUILD)/tests/app-san/test_can
 APP_SAN_DEPS   = $(wildcard firmware/app/*.[ch]) $(wildcard tests/fuzz/*.[ch]) $(CORE_SRC) $(CORE_HDR) \
                  $(wildcard firmware/src/*.h) $(FW_MAVLINK_H)
 
-$(BUILD)/tests/app-san/test_app: tests/app/test_app.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps
+$(BUILD)/tests/app-san/test_app: tests/app/test_app.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
 	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< tests/fuzz/fake_hal.c firmware/app/params.c firmware/app/trajectory.c \
 	  firmware/app/can_link.c firmware/app/dronecan.c firmware/app/slcan.c $(CORE_SRC) -lcmocka -lm -o $@
-$(BUILD)/tests/app-san/test_can_robust: tests/app/test_can_robust.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps
+$(BUILD)/tests/app-san/test_can_robust: tests/app/test_can_robust.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
 	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< firmware/app/dronecan.c firmware/app/slcan.c firmware/src/util.c -lcmocka -lm -o $@
-$(BUILD)/tests/app-san/test_trajectory: tests/app/test_trajectory.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps
+$(BUILD)/tests/app-san/test_trajectory: tests/app/test_trajectory.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
 	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< firmware/app/trajectory.c $(CORE_SRC) -lcmocka -lm -o $@
 
@@ -58,7 +58,7 @@ C_CHECKS += app-san-tests
 # which runs the black-box firmware tests against it. Built on demand by
 # that test (make -s san-fw), not in C_CHECKS.
 SAN_FW := $(BUILD)/san/auvmpc-fw
-$(SAN_FW): $(APP_SAN_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) | $(STAMPS)/sysdeps
+$(SAN_FW): $(APP_SAN_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
 	$(APP_SAN_CC) -std=c99 -Wall -Wextra -Werror -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) $(FW_INC) -Ifirmware/ports/posix \
 	  $(APP_SAN) $(FW_APP_SRC) $(FW_POSIX_SRC) $(CORE_SRC) -lm -o $@
