@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -115,14 +114,16 @@ def test_reference_sees_what_the_firmware_sees() -> None:
         def check(t_us: int, eta: np.ndarray, nu: np.ndarray, traj_t_us: int | None) -> None:
             link.odometry(t_us, eta, nu)
             link.can.wait_raw_command(2.0, None, link.alive)
-            # telemetry sent before this ODOMETRY was processed went out before its RawCommand: drop it
-            time.sleep(0.01)
-            link.mav.pump(0.0)
+            # Telemetry sent before this ODOMETRY was processed is stale: an ACTUATOR_OUTPUT_STATUS
+            # stamped with its time can only come after it, and so does all that follows it on the
+            # stream (an event, not a sleep: issue 13).
+            link.mav.wait(lambda m: m.get_type() == "ACTUATOR_OUTPUT_STATUS" and m.time_usec == t_us, 10.0,
+                          "ACTUATOR_OUTPUT_STATUS of this ODOMETRY", link.alive)
             e, n, _ = navigation_seen(eta, nu, None)
             want = {"ATTITUDE", "LOCAL_POSITION_NED"} | ({"POSITION_TARGET_LOCAL_NED"} if traj_t_us else set())
             got = {}
             while want - set(got):
-                m = link.mav.wait(lambda m: m.get_type() in want, 3.0, "telemetry", link.alive)
+                m = link.mav.wait(lambda m: m.get_type() in want, 10.0, "telemetry", link.alive)
                 got[m.get_type()] = m
             att, pos = got["ATTITUDE"], got["LOCAL_POSITION_NED"]
             assert (att.pitch, att.yaw) == (f32(e[3]), f32(e[4])), (att, e)
