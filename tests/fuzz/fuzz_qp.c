@@ -159,7 +159,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0; /* entries near the float range: norms and products overflow, reported as non-finite */
     }
     if (info.status == AUVMPC_QP_OPTIMAL && !raw_floats) {
-        auvmpc_real_t obj = AUVMPC_R(0.0), xmax = AUVMPC_R(0.0);
+        auvmpc_real_t xmax = AUVMPC_R(0.0);
         const auvmpc_real_t tol = AUVMPC_R(1e-2);
         for (i = 0; i < n; ++i) {
             if (!isfinite((double)x[i])) {
@@ -187,15 +187,23 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
                 FAIL("negative multiplier at the optimum");
             }
         }
-        for (i = 0; i < n; ++i) {
-            auvmpc_real_t hx = AUVMPC_R(0.0);
-            for (j = 0; j < n; ++j) {
-                hx += (i >= j ? prob.H[i * n + j] : prob.H[j * n + i]) * x[j];
+        {
+            /* In double, against the size of the terms (the objective is a difference of large
+             * terms when H is ill-conditioned: float rounding of each is relative to them). */
+            double od = 0.0, scale = 0.0;
+            for (i = 0; i < n; ++i) {
+                double hx = 0.0, ahx = 0.0;
+                for (j = 0; j < n; ++j) {
+                    const double h = (double)(i >= j ? prob.H[i * n + j] : prob.H[j * n + i]);
+                    hx += h * (double)x[j];
+                    ahx += fabs(h * (double)x[j]);
+                }
+                od += (double)x[i] * (0.5 * hx + (double)prob.f[i]);
+                scale += fabs((double)x[i]) * (0.5 * ahx + fabs((double)prob.f[i]));
             }
-            obj += x[i] * (AUVMPC_R(0.5) * hx + prob.f[i]);
-        }
-        if (fabs((double)(obj - info.objective)) > 1e-2 * (1.0 + fabs((double)obj))) {
-            FAIL("reported objective differs from 1/2 x'Hx + f'x");
+            if (fabs(od - (double)info.objective) > 1e-3 * (1.0 + scale)) {
+                FAIL("reported objective differs from 1/2 x'Hx + f'x");
+            }
         }
     }
     return 0;
