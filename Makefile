@@ -41,7 +41,7 @@ DEPFLAGS  := -MMD -MP
 CAN_SRC   := firmware/app/dronecan.c firmware/app/slcan.c
 
 # Debian packages needed by `make test` and `make sil`.
-APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv
+APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv clang-14 libclang-rt-14-dev libfuzzer-14-dev llvm-14
 
 # Targets that `make test` runs before pytest; parts append to it.
 C_CHECKS  :=

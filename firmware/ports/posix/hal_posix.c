@@ -70,6 +70,14 @@ static bool udp_on = false;
 static int handoff = -1;       /* peer whose frame is being handed out in pieces */
 static size_t handoff_left = 0; /* bytes of it still to hand out */
 static int rr_next = 0;        /* round robin over peers */
+static auvmpc_posix_peer_fn peer_hook;
+static void *peer_hook_ctx;
+
+void auvmpc_posix_set_peer_hook(auvmpc_posix_peer_fn fn, void *ctx)
+{
+    peer_hook = fn;
+    peer_hook_ctx = ctx;
+}
 static char storage_path[PATH_MAX_LEN];
 static struct timespec t_start;
 
@@ -199,6 +207,10 @@ static void accept_clients(posix_stream_t *st)
     (void)fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
     (void)setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
     st->client_fd = fd;
+    /* Before any byte of the new peer is read: its parser starts afresh. */
+    if (peer_hook != NULL) {
+        peer_hook((int)(st - streams), peer_hook_ctx);
+    }
 }
 
 /* ------------------------------------------------------------ MAVLink peers */
@@ -456,7 +468,7 @@ static bool mav_write(const uint8_t *buf, size_t len)
         any = true;
         taken = true;
     }
-    return !any || taken;
+    return any && taken; /* no peer: not sent (hal.h) */
 }
 
 static size_t mav_write_space(void)
@@ -587,7 +599,7 @@ bool auvmpc_hal_write(auvmpc_hal_stream_t stream, const uint8_t *buf, size_t len
     }
     st = &streams[stream];
     if (st->client_fd < 0) {
-        return true; /* nobody listening: discarded */
+        return false; /* nobody listening: not sent (hal.h) */
     }
     if (TX_RING - st->tx_len < len) {
         flush_stream(st);

@@ -33,6 +33,18 @@ static volatile sig_atomic_t stop_requested = 0;
 /* The DroneCAN thruster link on the SLCAN stream: one RawCommand per ODOMETRY. */
 static auvmpc_can_link_t can_link;
 
+/* A new TCP client on a stream: its parser starts afresh (the old peer may
+ * have left half a frame or half a line). */
+static void on_new_peer(int stream, void *ctx)
+{
+    (void)ctx;
+    if (stream == AUVMPC_HAL_STREAM_MAVLINK) {
+        auvmpc_app_link_restart();
+    } else if (stream == AUVMPC_HAL_STREAM_CAN) {
+        auvmpc_can_link_peer_changed(&can_link);
+    }
+}
+
 static void on_signal(int sig)
 {
     (void)sig;
@@ -145,6 +157,7 @@ int main(int argc, char **argv)
     fflush(stdout);
 
     auvmpc_app_init();
+    auvmpc_posix_set_peer_hook(on_new_peer, NULL);
     if (auvmpc_can_link_init(&can_link) == AUVMPC_OK) {
         /* DroneCAN identity: node id CAN_NODE_ID; a process has no hardware id, so the
          * unique id is a hash of the storage file's absolute path (stable per state folder). */

@@ -20,6 +20,14 @@ bool auvmpc_posix_udp_out(const char *host, uint16_t port);
 /* The port actually bound for a stream (after start). */
 uint16_t auvmpc_posix_bound_port(int stream);
 
+/* Called when a stream gets a new peer (a TCP client replaced the old one),
+ * before any of its bytes is read; stream is an auvmpc_hal_stream_t. Only the
+ * CAN (SLCAN) stream calls it: the MAVLink stream's peers each have their own
+ * buffer and framer, and the application only gets whole frames of one peer,
+ * so a new MAVLink peer never meets a half-parsed frame. */
+typedef void (*auvmpc_posix_peer_fn)(int stream, void *ctx);
+void auvmpc_posix_set_peer_hook(auvmpc_posix_peer_fn fn, void *ctx);
+
 /* Accept, receive and send what is pending, waiting at most timeout_ms for
  * something to happen. */
 void auvmpc_posix_service(int timeout_ms);
