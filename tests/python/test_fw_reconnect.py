@@ -17,7 +17,7 @@ import socket
 import time
 from pathlib import Path
 
-from test_fw_harness import NAN21, FirmwareProcess, mavlink
+from fw_harness import NAN21, FirmwareProcess, mavlink
 
 DEADLINE = 10.0  # s, for any one event (a loaded machine)
 
