@@ -112,6 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--duration", type=_positive_float, default=None)
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     sub.add_parser("monitor", help="telemetry monitor (auvmpc.monitor)", add_help=False)
+    from .campaign_cli import add_parser as _add_campaign
+
+    _add_campaign(sub)
     return p
 
 
@@ -123,11 +126,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "sil":
             return cmd_sil(args)
+        if args.command == "campaign":
+            from .campaign_cli import cmd_campaign
+
+            return cmd_campaign(args)
         return cmd_table(args)
-    except (UsageError, ScenarioError, ConfigError) as exc:
+    except (UsageError, ScenarioError, ConfigError) as exc:  # campaign.SpecError is a ValueError: below
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except ImportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        from .campaign import SpecError
+
+        if not isinstance(exc, SpecError):
+            raise
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

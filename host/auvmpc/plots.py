@@ -95,3 +95,89 @@ def _save(fig, path: Path) -> Path:
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+# ------------------------------------------------------------------ campaigns
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+
+
+def campaign_figures(spec, rows: Sequence[dict], out_dir: str | Path) -> list[Path]:
+    """A campaign's figures: the mean error's CDF per controller (one panel per scenario),
+    the mean error over each sampled parameter with the failed runs marked, the grid as a heat map."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths: list[Path] = []
+    scns = list(dict.fromkeys(r["scenario"] for r in rows))
+    ctls = list(dict.fromkeys(r["controller"] for r in rows))
+
+    fig, axes = plt.subplots(1, len(scns), figsize=(5 * len(scns), 4), squeeze=False)
+    for ax, s in zip(axes[0], scns):
+        for c in ctls:
+            e = np.sort([r["mean_error"] for r in rows if r["scenario"] == s and r["controller"] == c
+                         and _finite(r["mean_error"])])
+            if e.size:
+                ax.step(np.maximum(e, 1e-6), np.arange(1, e.size + 1) / e.size, where="post", label=c)
+        ax.set_xscale("log")
+        ax.set_xlabel("mean position error after metric_start (m)")
+        ax.set_title(s, fontsize=9)
+        ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("fraction of runs")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(f"{spec.name}: error CDF per controller")
+    paths.append(_save(fig, out / "error-cdf.png"))
+
+    cols = [c for p in spec.params for c in p.columns() if any(_finite(r.get(c)) for r in rows)]
+    if cols:
+        n = len(cols)
+        fig, axes = plt.subplots(1, n, figsize=(4 * n, 3.8), squeeze=False, sharey=True)
+        for ax, c in zip(axes[0], cols):
+            for failed, style in ((False, dict(marker=".", color="tab:blue", alpha=0.5, label="ok")),
+                                  (True, dict(marker="x", color="tab:red", label="failed"))):
+                pts = [(r[c], r["mean_error"] if _finite(r["mean_error"]) else 1e3) for r in rows
+                       if bool(r["failed"]) == failed and _finite(r.get(c))]
+                if pts:
+                    x, y = zip(*pts)
+                    ax.scatter(x, np.maximum(y, 1e-6), s=12, **style)
+            ax.set_yscale("log")
+            ax.set_xlabel(c.removeprefix("sample."), fontsize=8)
+            ax.grid(True, alpha=0.3)
+        axes[0][0].set_ylabel("mean error (m; non-finite at 1e3)")
+        axes[0][0].legend(fontsize=7)
+        nf = sum(1 for r in rows if r["failed"])
+        fig.suptitle(f"{spec.name}: runs over the sampled parameters ({nf} of {len(rows)} failed)")
+        paths.append(_save(fig, out / "failures.png"))
+
+    if spec.grid:
+        gcols = [f"grid.{p}" for p, _, _ in spec.grid]
+        last = gcols[-1]
+        xs = [repr(v) for v in spec.grid[-1][2]]
+        rows_key = list(dict.fromkeys(repr([r[c] for c in gcols[:-1]]) for r in rows))
+        cells = [(s, c) for s in scns for c in ctls]
+        fig, axes = plt.subplots(1, len(cells), figsize=(max(4, 1.2 * len(xs) + 2) * len(cells) / 1.3,
+                                                         1.0 + 0.5 * max(len(rows_key), 2)), squeeze=False)
+        for ax, (s, c) in zip(axes[0], cells):
+            z = np.full((len(rows_key), len(xs)), np.nan)
+            for i, rk in enumerate(rows_key):
+                for j, xv in enumerate(xs):
+                    e = [r["mean_error"] for r in rows if r["scenario"] == s and r["controller"] == c
+                         and repr([r[k] for k in gcols[:-1]]) == rk and repr(r[last]) == xv and _finite(r["mean_error"])]
+                    if e:
+                        z[i, j] = np.median(e)
+            im = ax.imshow(np.log10(np.maximum(z, 1e-6)), aspect="auto", cmap="viridis")
+            for i in range(z.shape[0]):
+                for j in range(z.shape[1]):
+                    if np.isfinite(z[i, j]):
+                        ax.text(j, i, f"{z[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
+            ax.set_xticks(range(len(xs)), [x[:12] for x in xs], fontsize=7)
+            ax.set_yticks(range(len(rows_key)), [k[:24] for k in rows_key] if len(gcols) > 1 else [""], fontsize=7)
+            ax.set_xlabel(last.removeprefix("grid."), fontsize=8)
+            if len(gcols) > 1:
+                ax.set_ylabel(", ".join(g.removeprefix("grid.") for g in gcols[:-1]), fontsize=8)
+            ax.set_title(f"{s} / {c}", fontsize=8)
+            fig.colorbar(im, ax=ax, label="log10 median mean error (m)")
+        fig.suptitle(f"{spec.name}: grid, median mean error")
+        paths.append(_save(fig, out / "grid-heatmap.png"))
+    return paths

@@ -1,0 +1,103 @@
+"""``python -m auvmpc campaign SPEC.toml --out DIR [--workers N] [--dask ADDRESS|local] [--backend sil|hil]``.
+
+Exit status 0 when every run finished (failed runs are results, not errors),
+2 for a bad spec or bad arguments, 1 when the engine stopped (finished runs are
+kept: the same command resumes), 130 on Ctrl-C (likewise).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    c = sub.add_parser("campaign", help="many seeded runs from a spec (docs/campaigns.md): parquet, summary, figures")
+    c.add_argument("spec", metavar="SPEC.toml", help="the campaign spec")
+    c.add_argument("--out", metavar="DIR", required=True, help="results: runs.parquet, summary.md, figures/, failed/")
+    c.add_argument("--workers", type=_workers, default=None, metavar="N",
+                   help="worker processes (default: every core; with --dask local the LocalCluster's workers)")
+    c.add_argument("--dask", metavar="ADDRESS|local", default=None,
+                   help="run through a distributed.Client: a scheduler address (tcp://host:8786) or 'local' "
+                        "for a LocalCluster")
+    c.add_argument("--backend", choices=("sil", "hil"), default=None,
+                   help="sil: in process (default, or the spec's); hil: each run through the POSIX firmware")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.add_argument("--no-figures", action="store_true", help="no figures (runs.parquet and summary.md only)")
+    return c
+
+
+def _workers(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of workers >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of workers >= 1, got {text!r}")
+    return v
+
+
+def cmd_campaign(args) -> int:
+    from . import campaign as cp
+    from .campaign_engine import EngineError, execute, make_engine
+    from .campaign_report import report
+
+    spec = cp.load_spec(args.spec)
+    runs = cp.expand(spec, args.backend)
+    cp.check_controllers(spec, runs)
+    if args.dask is not None and not args.dask:
+        raise cp.SpecError("--dask: expected a scheduler address (tcp://HOST:PORT) or 'local'")
+    backend = runs[0].backend if runs else spec.backend
+    if backend == "hil":
+        from hil_sim.errors import HilError
+        from hil_sim.firmware import find_posix_firmware
+
+        try:  # built once here, not by every worker at once
+            fw = str(find_posix_firmware(build=True, precision=runs[0].precision))
+        except HilError as exc:
+            print(f"error: --backend hil: {exc}", file=sys.stderr)
+            return 1
+        for r in runs:
+            r.firmware = fw
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    engine = make_engine(args.workers, args.dask)
+    print(f"{spec.name}: {len(runs)} runs ({len(spec.scenarios)} scenarios x {max(1, _grid_size(spec))} grid points "
+          f"x {len(spec.controllers)} controllers x {spec.count} samples), backend {backend}, "
+          f"engine {engine.name} ({engine.workers} workers) -> {out}/", file=sys.stderr)
+    code = 0
+    try:
+        stats = execute(runs, out, engine, progress=not args.no_progress, desc=spec.name)
+    except KeyboardInterrupt:
+        stats, code = _partial(runs, out), 130
+        print("\ninterrupted: the finished runs are kept; rerun the same command to resume", file=sys.stderr)
+    except EngineError as exc:
+        stats, code = _partial(runs, out), 1
+        print(f"error: {exc}", file=sys.stderr)
+    res = report(spec, runs, stats["records"], out, figures=not args.no_figures and code == 0)
+    rows = res["rows"]
+    timing = {k: v for k, v in stats.items() if k != "records"}
+    (out / "timing.json").write_text(json.dumps(timing, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    print(res["summary"].read_text(encoding="utf-8").split("\n## Failed runs")[0].strip())
+    nf = sum(1 for r in rows if r["failed"])
+    rate = f", {stats['runs_per_s']:.2f} runs/s" if "runs_per_s" in stats else ""
+    print(f"\n{len(rows)} of {len(runs)} runs in {out}/runs.parquet ({stats.get('ran', 0)} run now, "
+          f"{stats.get('already_done', 0)} already done{rate}); {nf} failed"
+          + (f", reproducers in {out}/failed/" if nf else "") + f"; summary {res['summary']}")
+    return code
+
+
+def _grid_size(spec) -> int:
+    n = 1
+    for _, _, v in spec.grid:
+        n *= len(v)
+    return n
+
+
+def _partial(runs, out: Path) -> dict:
+    from .campaign_engine import Journal
+
+    have = Journal(out).load()
+    return {"records": {r.key: have[r.key] for r in runs if r.key in have}}
