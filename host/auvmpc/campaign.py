@@ -345,7 +345,7 @@ def spec_from_dict(data: Mapping[str, Any], src: str = "<spec>", base_dir: Path 
     varied = [x[0] for x in grid] + [x.path for x in params]
     dup = {p for p in varied if varied.count(p) > 1}
     if dup:
-        raise _fail(src, "grid/sample.params", sorted(dup)[0], "each key path varied in one place only")
+        raise _fail(src, "grid/sample.params", min(dup), "each key path varied in one place only")
 
     fail_t = data.get("failure", {})
     if not isinstance(fail_t, dict):

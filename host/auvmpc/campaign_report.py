@@ -135,9 +135,9 @@ def summary_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 def summary_markdown(spec: Spec, rows: list[dict[str, Any]], n_planned: int, figures: list[Path],
                      reproducers: list[Path], out: Path) -> str:
     lines = [f"# Campaign {spec.name}", "",
-             f"Spec `{spec.source}`, campaign seed {spec.seed}; {len(rows)} of {n_planned} runs finished. "
+             (f"Spec `{spec.source}`, campaign seed {spec.seed}; {len(rows)} of {n_planned} runs finished. "
              "Errors: the position error after `metric_start` (the paper's metric), in m; each run's mean "
-             "error is one sample of the distributions below.", "",
+             "error is one sample of the distributions below."), "",
              "## Per controller", "",
              "| scenario | controller | runs | mean error: median | p5 | p95 | worst | max error: median | worst | failed |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -174,8 +174,8 @@ def summary_markdown(spec: Spec, rows: list[dict[str, Any]], n_planned: int, fig
     if not failed:
         lines.append("None.")
     else:
-        lines += [f"{len(failed)} failed; each has a scenario file in `failed/` that `python -m auvmpc sil` "
-                  "runs alone (the command is in its first lines).", "",
+        lines += [(f"{len(failed)} failed; each has a scenario file in `failed/` that `python -m auvmpc sil` "
+                  "runs alone (the command is in its first lines)."), "",
                   "| run | scenario | controller | why | mean error | max error | reproducer |", "|---|---|---|---|---|---|---|"]
         by_index = {int(p.name.split("-", 1)[0]): p for p in reproducers}
         for r in failed[:50]:
@@ -244,8 +244,8 @@ def write_reproducers(runs: list[RunInput], rows: list[dict[str, Any]], out: Pat
         r = by_key[row["run_key"]]
         p = d / f"{r.index:05d}-{r.key[:12]}.toml"
         d.mkdir(parents=True, exist_ok=True)
-        head = [f"# Reproducer of campaign run {r.index} (key {r.key}): {r.scenario_label} / {r.label}, "
-                f"backend {r.backend}",
+        head = [(f"# Reproducer of campaign run {r.index} (key {r.key}): {r.scenario_label} / {r.label}, "
+                f"backend {r.backend}"),
                 f"# failed: {row['failure']}; mean error {_m(row['mean_error'])} m, max {_m(row['max_error'])} m"
                 + (f"; error: {row['error']}" if row.get("error") else ""),
                 f"# run it alone: {reproducer_command(r, p)}"]

@@ -134,8 +134,8 @@ def campaign_figures(spec, rows: Sequence[dict], out_dir: str | Path) -> list[Pa
         n = len(cols)
         fig, axes = plt.subplots(1, n, figsize=(4 * n, 3.8), squeeze=False, sharey=True)
         for ax, c in zip(axes[0], cols):
-            for failed, style in ((False, dict(marker=".", color="tab:blue", alpha=0.5, label="ok")),
-                                  (True, dict(marker="x", color="tab:red", label="failed"))):
+            for failed, style in ((False, {"marker": ".", "color": "tab:blue", "alpha": 0.5, "label": "ok"}),
+                                  (True, {"marker": "x", "color": "tab:red", "label": "failed"})):
                 pts = [(r[c], r["mean_error"] if _finite(r["mean_error"]) else 1e3) for r in rows
                        if bool(r["failed"]) == failed and _finite(r.get(c))]
                 if pts:
