@@ -8,8 +8,10 @@ kept: the same command resumes), 130 on Ctrl-C (likewise).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 
@@ -101,3 +103,35 @@ def _partial(runs, out: Path) -> dict:
 
     have = Journal(out).load()
     return {"records": {r.key: have[r.key] for r in runs if r.key in have}}
+
+
+#: a single run shows a progress bar when it has at least this many control steps and stderr is a terminal
+LONG_RUN_STEPS = 200
+
+
+@contextlib.contextmanager
+def terminal_progress(desc: str, min_steps: int = LONG_RUN_STEPS, force: bool = False
+                      ) -> Iterator[Callable[[int, int], None] | None]:
+    """A ``progress(done, total)`` callback drawing a tqdm bar of control steps on a terminal (stderr),
+    for a long single run; None (no bar) when stderr is not a terminal, unless forced."""
+    if not (force or sys.stderr.isatty()):
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal bar
+        if total < min_steps:
+            return
+        if bar is None:
+            bar = tqdm(total=total, desc=desc, unit="step", file=sys.stderr, leave=False, dynamic_ncols=True,
+                       mininterval=0.5)
+        bar.update(done - bar.n)
+
+    try:
+        yield progress
+    finally:
+        if bar is not None:
+            bar.close()

@@ -166,16 +166,20 @@ def cmd_sil(args) -> int:
     from . import sil
 
     scn = _load(args.scenario)
-    r = sil.run(
-        scn,
-        args.controller,
-        precision=args.precision,
-        seed=args.seed,
-        duration=args.duration,
-        mode=args.mode,
-        told=args.current_told,
-        thrusters=args.thrusters,
-    )
+    from .campaign_cli import terminal_progress
+
+    with terminal_progress(f"{scn.name} / {args.controller}") as progress:
+        r = sil.run(
+            scn,
+            args.controller,
+            precision=args.precision,
+            seed=args.seed,
+            duration=args.duration,
+            mode=args.mode,
+            told=args.current_told,
+            thrusters=args.thrusters,
+            progress=progress,
+        )
     pe = r.metrics["position_error"]
     print(
         f"{scn.name} / {r.controller} (mode {r.config['mode'] or '-'}, {args.precision}, seed {r.config['seed']}, "

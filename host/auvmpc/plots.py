@@ -1,6 +1,8 @@
 """Figures of the paper (Figs. 3-14) as PNG: the 3-D trajectory, per-axis
-tracking, position error over time and control inputs, one figure each, with
-every run of a scenario overlaid."""
+tracking, position error over time and control inputs (with their hard bounds),
+one figure each, with every run of a scenario overlaid; then attitude and
+velocity against their commands, and the water current. Also a campaign's
+figures (:func:`campaign_figures`)."""
 
 from __future__ import annotations
 
@@ -80,14 +82,100 @@ def plot_runs(runs: Sequence[RunResult], out_dir: str | Path, prefix: str | None
     for r in runs:
         for i in range(5):
             axes[i].step(r.log["t_samples"], r.log["tau_samples"][:, i], where="post", lw=1, label=_label(r))
+    _bound_lines(axes, [tau_bounds(r) for r in runs])
     for i in range(5):
         axes[i].set_ylabel(TAU_LABELS[i], fontsize=8)
         axes[i].grid(True, alpha=0.3)
     axes[0].legend(fontsize=7, ncol=3)
     axes[-1].set_xlabel("t (s)")
-    fig.suptitle(f"{prefix}: control inputs")
+    fig.suptitle(f"{prefix}: control inputs (dashed: the hard bounds)")
     paths.append(_save(fig, out / f"{prefix}-inputs.png"))
+    paths.append(_attitude_velocity(runs, out, prefix))
+    paths.append(_current(runs, out, prefix))
     return paths
+
+
+NU_LABELS = ("u (m/s)", "v (m/s)", "w (m/s)", "q (rad/s)", "r (rad/s)")
+
+
+def tau_bounds(r: RunResult) -> tuple[np.ndarray, np.ndarray] | None:
+    """The hard bounds on tau of a run: the inner loop's u_min / u_max (MPCs), TAU_MAX (TSMC clips there)."""
+    inner = r.config.get("settings", {}).get("inner")
+    if inner is not None and "u_max" in inner:
+        return np.asarray(inner["u_min"], dtype=float), np.asarray(inner["u_max"], dtype=float)
+    if r.controller == "tsmc":
+        from .controllers import TAU_MAX
+
+        return -TAU_MAX, TAU_MAX.copy()
+    return None
+
+
+def nu_cmd_bounds(r: RunResult) -> tuple[np.ndarray, np.ndarray] | None:
+    """The outer loop's bounds on the velocity command (u_min / u_max), when it has them."""
+    outer = r.config.get("settings", {}).get("outer")
+    if outer is not None and "u_max" in outer:
+        return np.asarray(outer["u_min"], dtype=float), np.asarray(outer["u_max"], dtype=float)
+    return None
+
+
+def _bound_lines(axes, bounds) -> None:
+    seen = set()
+    for b in bounds:
+        if b is None:
+            continue
+        lo, hi = b
+        for i, ax in enumerate(axes):
+            for v in (lo[i], hi[i]):
+                if abs(v) < 1e29 and (i, float(v)) not in seen:
+                    seen.add((i, float(v)))
+                    ax.axhline(v, color="tab:red", ls="--", lw=0.8, alpha=0.7)
+
+
+def _attitude_velocity(runs: Sequence[RunResult], out: Path, prefix: str) -> Path:
+    """Pitch and yaw against the reference; body velocities against the outer loop's command."""
+    ref = runs[0].log
+    fig, axes = plt.subplots(7, 1, figsize=(8, 12), sharex=True)
+    for j, (i, name) in enumerate(((3, "theta (rad)"), (4, "psi (rad)"))):
+        axes[j].plot(ref["t"], ref["eta_d"][:, i], "k-", lw=2, label="reference")
+        for r in runs:
+            axes[j].plot(r.log["t"], r.log["eta"][:, i], lw=1, label=_label(r))
+        axes[j].set_ylabel(name, fontsize=8)
+    for i in range(5):
+        ax = axes[2 + i]
+        for n, r in enumerate(runs):
+            line = ax.plot(r.log["t"], r.log["nu"][:, i], lw=1, label=_label(r))[0]
+            if "nu_cmd_samples" in r.log:
+                ax.step(r.log["t_samples"], r.log["nu_cmd_samples"][:, i], where="post", lw=0.8, ls=":",
+                        color=line.get_color(), label=f"{_label(r)}: command" if i == 0 else None)
+        ax.set_ylabel(NU_LABELS[i], fontsize=8)
+    _bound_lines(axes[2:], [nu_cmd_bounds(r) for r in runs])
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=3)
+    axes[2].legend(fontsize=6, ncol=2)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle(f"{prefix}: attitude against the reference,\nvelocity (over ground) against the outer "
+                 "loop's command (dotted; dashed: its bounds)", fontsize=9)
+    return _save(fig, out / f"{prefix}-attitude-velocity.png")
+
+
+def _current(runs: Sequence[RunResult], out: Path, prefix: str) -> Path:
+    """The water current (NED) the plant met, and what each controller used (told or estimated)."""
+    ref = runs[0].log
+    fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
+    for i, name in enumerate(("north (m/s)", "east (m/s)", "down (m/s)")):
+        axes[i].plot(ref["t"], ref["current"][:, i], "k-", lw=1.5, label="current (plant)")
+        for r in runs:
+            if "current_used_samples" in r.log:
+                told = r.config.get("current_told", False)
+                axes[i].step(r.log["t_samples"], r.log["current_used_samples"][:, i], where="post", lw=1,
+                             label=f"{_label(r)}: {'told' if told else 'estimate'}")
+        axes[i].set_ylabel(name, fontsize=8)
+        axes[i].grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle(f"{prefix}: water current")
+    return _save(fig, out / f"{prefix}-current.png")
 
 
 def _save(fig, path: Path) -> Path:

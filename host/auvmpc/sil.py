@@ -93,6 +93,7 @@ def run(
     told: bool | None = None,
     thrusters: float | None = None,
     measure=None,
+    progress=None,
 ) -> RunResult:
     """Simulate one scenario with one controller; returns logs and metrics.
 
@@ -103,6 +104,7 @@ def run(
     measure: optional ``(eta, nu, current) -> (eta, nu, current)`` applied to
         what the controller sees (hil_sim's reference: the rounding of the
         navigation messages); the plant is not affected.
+    progress: optional ``(done, total)`` called after each control step (a progress bar).
     """
     seed = scn.seed if seed is None else int(seed)
     duration = scn.duration if duration is None else float(duration)
@@ -202,6 +204,8 @@ def run(
                 log["cmd"][i] = cmd
             log["tau"][i] = tau_plant
             plant.step(tau_plant, current.at_step(i))
+        if progress is not None:
+            progress(k + 1, n_samples)
     i = n_steps
     log["t"][i], log["eta"][i], log["nu"][i] = i * scn.dt, plant.eta, plant.nu
     log["eta_d"][i], log["tau"][i] = traj.eta(i * scn.dt), tau_plant

@@ -238,19 +238,19 @@ def test_hil_backend_matches_sil_thrusters(tmp_path: Path) -> None:
          ["campaign.scenarios", "'nowhere'", "expected one of"]),
         ('[campaign]\nscenarios = ["paper-none"]\nsede = 1\n[[controller]]\nname = "dlmpc"\n',
          ["campaign.sede", "no such key"]),
-        ('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
-         '[sample.params]\n"initial.eta[1]" = { dist = "uniform", low = 2.0, high = 1.0 }\n',
+        (('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
+         '[sample.params]\n"initial.eta[1]" = { dist = "uniform", low = 2.0, high = 1.0 }\n'),
          ["sample.params.initial.eta[1].high", "1.0", "expected a number >= low"]),
-        ('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
-         '[sample.params]\n"initial.eta[1]" = { dist = "gamma" }\n',
+        (('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
+         '[sample.params]\n"initial.eta[1]" = { dist = "gamma" }\n'),
          ["sample.params.initial.eta[1].dist", "'gamma'", "expected one of"]),
-        ('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
-         '[grid]\n"initial..eta" = [1]\n', ["grid.initial..eta", "expected a dotted key path"]),
-        ('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
-         '[grid]\n"disturbance.current_ned" = [[0.1, 0.2]]\n',
+        (('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
+         '[grid]\n"initial..eta" = [1]\n'), ["grid.initial..eta", "expected a dotted key path"]),
+        (('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
+         '[grid]\n"disturbance.current_ned" = [[0.1, 0.2]]\n'),
          ["disturbance.current_ned", "[0.1, 0.2]", "expected a list of 3 finite numbers"]),
-        ('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
-         '[grid]\n"controller.dlmpc.outer.np" = [40, 400]\n',
+        (('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
+         '[grid]\n"controller.dlmpc.outer.np" = [40, 400]\n'),
          ["controller.dlmpc", "400", "expected", "AUVMPC_NP_MAX"]),
         ('[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n[failure]\nrunaway = -1\n',
          ["failure.runaway", "-1", "expected a number >= 0"]),
@@ -278,3 +278,18 @@ def test_hil_backend_refuses_the_baselines(tmp_path: Path, capsys) -> None:
 def test_local_engine_is_the_default(tmp_path: Path) -> None:
     e = make_engine(None, None)
     assert isinstance(e, LocalEngine) and e.workers == (os.cpu_count() or 1)
+
+
+def test_long_single_run_progress(capsys) -> None:
+    """sil.run's progress hook drives the bar `python -m auvmpc sil` shows on a terminal."""
+    from auvmpc import scenarios, sil
+    from auvmpc.campaign_cli import terminal_progress
+
+    seen = []
+    with terminal_progress("paper-none / tsmc", min_steps=10, force=True) as bar:
+        sil.run(scenarios.load("paper-none"), "tsmc", duration=30.0,
+                progress=lambda d, n: (seen.append((d, n)), bar(d, n)))
+    assert seen[0] == (1, 60) and seen[-1] == (60, 60) and len(seen) == 60
+    assert "paper-none / tsmc" in capsys.readouterr().err
+    with terminal_progress("x") as none:  # not a terminal: no bar
+        assert none is None
