@@ -25,9 +25,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "host"))
 
-from auvmpc import campaign as cp  # noqa: E402
-from auvmpc.campaign_engine import execute, make_engine  # noqa: E402
-from auvmpc.campaign_report import build_rows, write_parquet  # noqa: E402
+from auvmpc import campaign as cp
+from auvmpc.campaign_engine import execute, make_engine
+from auvmpc.campaign_report import build_rows, write_parquet
 
 
 def spec(duration: float, seeds: int) -> cp.Spec:
