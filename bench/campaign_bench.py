@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -57,6 +58,7 @@ def main() -> int:
     tables = {}
     for name, workers, dask in (("local-1", 1, None), ("local-2", 2, None), ("dask-2", 2, "local")):
         with tempfile.TemporaryDirectory(prefix="campaign-bench-") as d:
+            load = os.getloadavg()[0]
             t0 = time.perf_counter()
             st = execute(runs, Path(d), make_engine(workers, dask), progress=False, desc=name)
             total = time.perf_counter() - t0
@@ -65,10 +67,12 @@ def main() -> int:
             tables[name] = p.read_bytes()
         st.pop("records")
         st["total_s"] = total
+        st["load_before"] = load
         res[name] = st
         print(f"  {name:8} {st['runs_per_s']:6.2f} runs/s  ({st['elapsed_s']:.1f} s for the runs, engine start "
               f"{st['engine_start_s']:.1f} s, overhead {1e3 * st['overhead_per_run_s']:.0f} ms per run, "
-              f"{st['run_wall_s'] / st['ran'] * 1e3:.0f} ms in the run function per run)")
+              f"{st['run_wall_s'] / st['ran'] * 1e3:.0f} ms in the run function per run, of which "
+              f"{100 * st['run_cpu_s'] / st['run_wall_s']:.0f} % on a core; load {st['load_before']:.1f})")
     r1, r2, rd = (res[k]["runs_per_s"] for k in ("local-1", "local-2", "dask-2"))
     ratios = {
         "speedup_2_over_1": r2 / r1,
@@ -80,6 +84,13 @@ def main() -> int:
         "overhead_per_run_over_run_dask_2": res["dask-2"]["overhead_per_run_s"]
         / (res["dask-2"]["run_wall_s"] / res["dask-2"]["ran"]),
     }
+    # what the cores gave: CPU time in the run function per wall second of the campaign, over the workers
+    ratios["cpu_share_local_1"] = res["local-1"]["run_cpu_s"] / res["local-1"]["elapsed_s"]
+    ratios["cpu_share_local_2"] = res["local-2"]["run_cpu_s"] / (2 * res["local-2"]["elapsed_s"])
+    ratios["cpu_share_dask_2"] = res["dask-2"]["run_cpu_s"] / (2 * res["dask-2"]["elapsed_s"])
+    # the same rates per CPU second: what the engines would give on idle cores
+    ratios["cpu_rate_2_over_1"] = (res["local-1"]["run_cpu_s"] / res["local-1"]["ran"]) / (
+        res["local-2"]["run_cpu_s"] / res["local-2"]["ran"])
     same = tables["local-1"] == tables["local-2"] == tables["dask-2"]
     print(f"  2 workers / 1: x{ratios['speedup_2_over_1']:.2f} (scaling efficiency "
           f"{100 * ratios['scaling_efficiency_2']:.0f} %; aim x1.8)")
@@ -87,6 +98,8 @@ def main() -> int:
           f"{ratios['dask_over_local_2_with_start']:.3f} with the engines' start (aim >= 0.9)")
     print(f"  overhead per run / run time: local {ratios['overhead_per_run_over_run_local_2']:.3f}, "
           f"Dask {ratios['overhead_per_run_over_run_dask_2']:.3f}")
+    print(f"  share of a core each worker got in the run function: local-1 {ratios['cpu_share_local_1']:.2f}, "
+          f"local-2 {ratios['cpu_share_local_2']:.2f}, dask-2 {ratios['cpu_share_dask_2']:.2f} (1: an idle core)")
     print(f"  runs.parquet identical for the three: {same}")
     if args.out:
         out = Path(args.out)

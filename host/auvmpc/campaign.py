@@ -638,7 +638,7 @@ def run_one(inp: RunInput) -> dict[str, Any]:
     values, the firmware stopping) gives a row with its ``error``; it is not raised."""
     import time
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     error = None
     error_kind = None
     metrics = None
@@ -686,7 +686,9 @@ def run_one(inp: RunInput) -> dict[str, Any]:
         "error_kind": error_kind,
         "input": canonical(inp.identity()),
     }
-    return {"key": inp.key, "row": row, "timing": {"wall_s": time.perf_counter() - t0}}
+    # cpu_s / wall_s below 1: the run waited for a core (a loaded machine), not for the engine
+    return {"key": inp.key, "row": row,
+            "timing": {"wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}}
 
 
 # ------------------------------------------------------------------ failure

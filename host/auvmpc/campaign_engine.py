@@ -75,6 +75,20 @@ class Journal:
             os.fsync(f.fileno())
 
 
+def warm_up(_: int = 0) -> int:
+    """Import what a run needs (the simulator, the C library in both precisions) in a worker process,
+    so that the engines' start, not the first runs, carries it. Returns the worker's pid."""
+    import time
+
+    from . import sil  # noqa: F401
+    from .native import load
+
+    load("double")
+    load("float")
+    time.sleep(0.05)  # long enough that each worker of a pool takes one
+    return os.getpid()
+
+
 def _single_threaded_env() -> None:
     # one simulation per process: no BLAS thread pools competing for the cores
     for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -93,6 +107,8 @@ class LocalEngine:
     def start(self) -> None:
         _single_threaded_env()
         self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=get_context("spawn"))
+        for f in [self.pool.submit(warm_up, i) for i in range(self.workers)]:
+            f.result()
 
     def results(self, runs: list[RunInput]) -> Iterator[dict[str, Any]]:
         pending = {r.key: r for r in runs}
@@ -149,6 +165,11 @@ class DaskEngine:
                 self.client = Client(self.address, timeout=10)
             except (OSError, TimeoutError) as exc:
                 raise EngineError(f"--dask {self.address}: cannot reach the scheduler: {exc}") from None
+        try:
+            self.client.run(warm_up)  # on every worker
+        except Exception as exc:  # noqa: BLE001 - a remote worker without this package
+            raise EngineError(f"--dask {self.address}: the workers cannot import auvmpc: "
+                              f"{type(exc).__name__}: {exc}") from None
 
     def results(self, runs: list[RunInput]) -> Iterator[dict[str, Any]]:
         from distributed import as_completed
@@ -208,7 +229,7 @@ def execute(
                              "engine": engine.name, "workers": engine.workers}
     bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", desc=desc, disable=not progress,
                file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
-    run_wall = 0.0
+    run_wall = run_cpu = 0.0
     t_start = time.perf_counter()
     t_first = t_last = None
     try:
@@ -223,6 +244,7 @@ def execute(
                 have[res["key"]] = rec
                 stats["ran"] += 1
                 run_wall += float(res["timing"].get("wall_s", 0.0))
+                run_cpu += float(res["timing"].get("cpu_s", 0.0))
                 if res["row"].get("error") is not None:
                     failures += 1
                     bar.set_postfix(errors=failures)
@@ -238,6 +260,7 @@ def execute(
         stats["elapsed_s"] = elapsed
         stats["runs_per_s"] = stats["ran"] / elapsed if elapsed > 0 else math.inf
         stats["run_wall_s"] = run_wall
+        stats["run_cpu_s"] = run_cpu  # CPU time of the worker processes in the run function
         # wall the workers spent outside the run function, per run (submit, pickling, scheduling, idle)
         stats["overhead_per_run_s"] = (elapsed * engine.workers - run_wall) / stats["ran"]
     stats["records"] = {r.key: have[r.key] for r in runs if r.key in have}
