@@ -68,7 +68,9 @@ def cmd_campaign(args) -> int:
     engine = make_engine(args.workers, args.dask)
     print(f"{spec.name}: {len(runs)} runs ({len(spec.scenarios)} scenarios x {max(1, _grid_size(spec))} grid points "
           f"x {len(spec.controllers)} controllers x {spec.count} samples), backend {backend}, "
-          f"engine {engine.name} ({engine.workers} workers) -> {out}/", file=sys.stderr)
+          f"engine {engine.name} ("
+          + (f"{args.dask}" if args.dask not in (None, "local") else f"{engine.workers} workers") + f") -> {out}/",
+          file=sys.stderr)
     code = 0
     try:
         stats = execute(runs, out, engine, progress=not args.no_progress, desc=spec.name)
