@@ -87,8 +87,8 @@ def cmd_campaign(args) -> int:
     print(res["summary"].read_text(encoding="utf-8").split("\n## Failed runs")[0].strip())
     nf = sum(1 for r in rows if r["failed"])
     rate = f", {stats['runs_per_s']:.2f} runs/s" if "runs_per_s" in stats else ""
-    print(f"\n{len(rows)} of {len(runs)} runs in {out}/runs.parquet ({stats.get('ran', 0)} run now, "
-          f"{stats.get('already_done', 0)} already done{rate}); {nf} failed"
+    now = f" ({stats['ran']} run now, {stats['already_done']} already done{rate})" if "ran" in stats else ""
+    print(f"\n{len(rows)} of {len(runs)} runs in {out}/runs.parquet{now}; {nf} failed"
           + (f", reproducers in {out}/failed/" if nf else "") + f"; summary {res['summary']}")
     return code
 
