@@ -245,7 +245,7 @@ def campaign_figures(spec, rows: Sequence[dict], out_dir: str | Path) -> list[Pa
         rows_key = list(dict.fromkeys(repr([r[c] for c in gcols[:-1]]) for r in rows))
         cells = [(s, c) for s in scns for c in ctls]
         fig, axes = plt.subplots(1, len(cells), figsize=(max(4, 1.2 * len(xs) + 2) * len(cells) / 1.3,
-                                                         1.0 + 0.5 * max(len(rows_key), 2)), squeeze=False)
+                                                         1.8 + 0.5 * max(len(rows_key), 2)), squeeze=False)
         for ax, (s, c) in zip(axes[0], cells):
             z = np.full((len(rows_key), len(xs)), np.nan)
             for i, rk in enumerate(rows_key):
@@ -265,7 +265,7 @@ def campaign_figures(spec, rows: Sequence[dict], out_dir: str | Path) -> list[Pa
             if len(gcols) > 1:
                 ax.set_ylabel(", ".join(g.removeprefix("grid.") for g in gcols[:-1]), fontsize=8)
             ax.set_title(f"{s} / {c}", fontsize=8)
-            fig.colorbar(im, ax=ax, label="log10 median mean error (m)")
+            fig.colorbar(im, ax=ax).set_label("log10 of the median (m)", fontsize=7)
         fig.suptitle(f"{spec.name}: grid, median mean error")
         paths.append(_save(fig, out / "grid-heatmap.png"))
     return paths
