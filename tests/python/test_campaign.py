@@ -293,3 +293,17 @@ def test_long_single_run_progress(capsys) -> None:
     assert "paper-none / tsmc" in capsys.readouterr().err
     with terminal_progress("x") as none:  # not a terminal: no bar
         assert none is None
+
+
+def test_input_plot_bounds() -> None:
+    """The bounds drawn on the single-run input and velocity plots are the run's own hard bounds."""
+    from auvmpc import scenarios, sil
+    from auvmpc.controllers import TAU_MAX
+    from auvmpc.plots import nu_cmd_bounds, tau_bounds
+
+    r = sil.run(scenarios.load("paper-none"), "dlmpc", duration=21.0)
+    lo, hi = tau_bounds(r)
+    assert list(hi) == list(r.config["settings"]["inner"]["u_max"]) and list(lo) == list(r.config["settings"]["inner"]["u_min"])
+    assert list(nu_cmd_bounds(r)[1]) == list(r.config["settings"]["outer"]["u_max"])
+    t = sil.run(scenarios.load("paper-none"), "tsmc", duration=21.0)
+    assert list(tau_bounds(t)[1]) == list(TAU_MAX) and nu_cmd_bounds(t) is None

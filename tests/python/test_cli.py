@@ -61,7 +61,7 @@ def test_sil_plot_and_options(tmp_path):
         ]
     )
     assert rc == 0
-    assert len(list(tmp_path.glob("paper-none-tsmc-*.png"))) == 4
+    assert len(list(tmp_path.glob("paper-none-tsmc-*.png"))) == 6
 
 
 @pytest.mark.parametrize(

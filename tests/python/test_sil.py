@@ -109,7 +109,9 @@ def test_plots_are_written(none_runs, tmp_path):
     from auvmpc.plots import plot_runs
 
     paths = plot_runs(list(none_runs.values()), tmp_path, prefix="t")
-    assert len(paths) == 4
+    # the paper's four (trajectory, tracking, error, inputs), then attitude/velocity and the current
+    assert [p.name.removeprefix("t-") for p in paths] == [
+        "trajectory3d.png", "tracking.png", "error.png", "inputs.png", "attitude-velocity.png", "current.png"]
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10000
 
