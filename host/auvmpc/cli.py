@@ -113,6 +113,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--duration", type=_positive_float, default=None)
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     sub.add_parser("monitor", help="telemetry monitor (auvmpc.monitor)", add_help=False)
+    from .campaign_cli import add_parser as _add_campaign
+
+    _add_campaign(sub)
     return p
 
 
@@ -124,11 +127,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "sil":
             return cmd_sil(args)
+        if args.command == "campaign":
+            from .campaign_cli import cmd_campaign
+
+            return cmd_campaign(args)
         return cmd_table(args)
-    except (UsageError, ScenarioError, ConfigError, InputError) as exc:
+    except (UsageError, ScenarioError, ConfigError, InputError) as exc:  # campaign.SpecError is a ValueError: below
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except ImportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ValueError as exc:
+        from .campaign import SpecError
+
+        if not isinstance(exc, SpecError):
+            raise
         print(f"error: {exc}", file=sys.stderr)
         return 2
 
@@ -157,16 +171,20 @@ def cmd_sil(args) -> int:
     check_scenario(scn, args.duration)
     check_output_file("--json", args.json)
     check_output_dir("--plot", args.plot)
-    r = sil.run(
-        scn,
-        args.controller,
-        precision=args.precision,
-        seed=args.seed,
-        duration=args.duration,
-        mode=args.mode,
-        told=args.current_told,
-        thrusters=args.thrusters,
-    )
+    from .campaign_cli import terminal_progress
+
+    with terminal_progress(f"{scn.name} / {args.controller}") as progress:
+        r = sil.run(
+            scn,
+            args.controller,
+            precision=args.precision,
+            seed=args.seed,
+            duration=args.duration,
+            mode=args.mode,
+            told=args.current_told,
+            thrusters=args.thrusters,
+            progress=progress,
+        )
     pe = r.metrics["position_error"]
     print(
         f"{scn.name} / {r.controller} (mode {r.config['mode'] or '-'}, {args.precision}, seed {r.config['seed']}, "
