@@ -9,10 +9,9 @@
 
 #define N AUVMPC_NDOF
 
-/* |cos(theta)| is kept at or above this value in J2 = diag(1, 1/cos(theta)),
- * so that a pitch at +-90 deg (outside the model's domain) gives a large but
- * finite J instead of Inf. */
-#define AUVMPC_MODEL_COS_MIN AUVMPC_R(1e-3)
+/* |cos(theta)| is kept at or above AUVMPC_MODEL_COS_MIN (model.h) in J2 =
+ * diag(1, 1/cos(theta)), so that a pitch at +-90 deg (outside the model's
+ * domain) gives a large but finite J instead of Inf. */
 
 static bool auvmpc_model_finite(auvmpc_real_t x)
 {

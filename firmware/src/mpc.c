@@ -23,6 +23,8 @@
 
 /* Soft steps used by the default settings (the firmware build's maximum). */
 #define AUVMPC_MPC_DEFAULT_SOFT_STEPS 8
+/* Default hold_max: 4 samples (2 s at the paper's Ts) of a held input. */
+#define AUVMPC_MPC_DEFAULT_HOLD 4
 
 /* ------------------------------------------------------------------ helpers */
 
@@ -191,6 +193,78 @@ static const auvmpc_real_t *auvmpc_mpc_ref_trig(auvmpc_controller_t *ctl, const 
     return ctl->scratch.ref_trig;
 }
 
+/* sin and cos of x: a Taylor polynomial for the small angles of one
+ * prediction step (|x| <= 1/16: the first omitted terms, x^9/9! and
+ * x^10/10!, are below 1e-17), the library's functions otherwise. */
+static void auvmpc_mpc_sincos_step(auvmpc_real_t x, auvmpc_real_t *s, auvmpc_real_t *c)
+{
+    if (AUVMPC_FABSR(x) <= AUVMPC_R(0.0625)) {
+        const auvmpc_real_t x2 = x * x;
+        *s = x * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42 * (1 - x2 / 72))));
+        *c = 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30 * (1 - x2 / 56)));
+    } else {
+        *s = AUVMPC_SIN(x);
+        *c = AUVMPC_COS(x);
+    }
+}
+
+/* RTI mode (docs/mpc.md, "Prediction modes"): the sines [sin theta, cos
+ * theta, sin psi, cos psi] of the attitude predicted for steps k+1 .. k+np
+ * (rows 0 .. np-1, as the reference rows), from the measured attitude by
+ * the kinematics of J2 (roll zero): theta(k+i+1) = theta(k+i) + Ts q_i,
+ * psi(k+i+1) = psi(k+i) + Ts r_i / cos theta(k+i), with (q_i, r_i) the
+ * previous step's plan shifted by one step (its row min(i + 1, nc - 1), the
+ * last row held after the control horizon), or nu(k-1) without a plan
+ * (first step, after a reset): then the attitude is held, as in paper mode.
+ * The angles are advanced by rotating their sines (angle addition), which
+ * costs one pair of small-angle polynomials per step instead of four calls
+ * of sin/cos. */
+static void auvmpc_mpc_rollout_trig(const auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_real_t *trig)
+{
+    const int np = ctl->settings.outer.np;
+    const int nc = ctl->settings.outer.nc;
+    const auvmpc_real_t ts = ctl->settings.ts;
+    auvmpc_real_t st = AUVMPC_SIN(in->eta[3]);
+    auvmpc_real_t ct = AUVMPC_COS(in->eta[3]);
+    auvmpc_real_t sp = AUVMPC_SIN(in->eta[4]);
+    auvmpc_real_t cp = AUVMPC_COS(in->eta[4]);
+    auvmpc_real_t dth_last = AUVMPC_R(0.0), dps_last = AUVMPC_R(0.0);
+    auvmpc_real_t s_th = AUVMPC_R(0.0), c_th = AUVMPC_R(1.0), s_ps = AUVMPC_R(0.0), c_ps = AUVMPC_R(1.0);
+    int i;
+    for (i = 0; i < np; ++i) {
+        const int row = i + 1 < nc ? i + 1 : nc - 1;
+        const auvmpc_real_t *u = ctl->plan_valid ? ctl->scratch.nu_plan + row * N : ctl->nu_prev;
+        auvmpc_real_t ct_safe = ct;
+        auvmpc_real_t dth, dps, t;
+        if (ct_safe >= 0 && ct_safe < AUVMPC_MODEL_COS_MIN) {
+            ct_safe = AUVMPC_MODEL_COS_MIN;
+        } else if (ct_safe < 0 && ct_safe > -AUVMPC_MODEL_COS_MIN) {
+            ct_safe = -AUVMPC_MODEL_COS_MIN;
+        }
+        dth = ts * u[3];
+        dps = ts * u[4] / ct_safe;
+        /* Held rates (the tail) with a level attitude repeat their increments. */
+        if (i == 0 || dth != dth_last) {
+            auvmpc_mpc_sincos_step(dth, &s_th, &c_th);
+            dth_last = dth;
+        }
+        if (i == 0 || dps != dps_last) {
+            auvmpc_mpc_sincos_step(dps, &s_ps, &c_ps);
+            dps_last = dps;
+        }
+        t = st * c_th + ct * s_th;
+        ct = ct * c_th - st * s_th;
+        st = t;
+        t = sp * c_ps + cp * s_ps;
+        cp = cp * c_ps - sp * s_ps;
+        sp = t;
+        trig[4 * i + 0] = st;
+        trig[4 * i + 1] = ct;
+        trig[4 * i + 2] = sp;
+        trig[4 * i + 3] = cp;
+    }
+}
+
 /* --------------------------------------------------------------- settings */
 
 static void auvmpc_mpc_loop_common(auvmpc_loop_settings_t *ls)
@@ -261,6 +335,7 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
     s->current_estimate_gain = 0;
     s->current_estimate_max = 1;
     s->warm_start = true;
+    s->hold_max = AUVMPC_MPC_DEFAULT_HOLD;
     s->qp = auvmpc_qp_settings_default();
 }
 
@@ -270,7 +345,7 @@ static bool auvmpc_mpc_bound_ok(auvmpc_real_t v)
     return AUVMPC_ISFINITE(v) || (v == v && auvmpc_condense_absent(v));
 }
 
-static auvmpc_err_t auvmpc_mpc_loop_check(const auvmpc_loop_settings_t *ls)
+static auvmpc_err_t auvmpc_mpc_loop_check(const auvmpc_loop_settings_t *ls, bool outer)
 {
     int d;
     /* Non-finite values first: they are data errors whatever the rest says. */
@@ -294,7 +369,7 @@ static auvmpc_err_t auvmpc_mpc_loop_check(const auvmpc_loop_settings_t *ls)
     if (ls->n_soft_steps > ls->np) {
         return AUVMPC_ERR_SETTING;
     }
-    if (ls->mode != AUVMPC_PRED_PAPER && ls->mode != AUVMPC_PRED_LTV) {
+    if (ls->mode != AUVMPC_PRED_PAPER && ls->mode != AUVMPC_PRED_LTV && !(outer && ls->mode == AUVMPC_PRED_RTI)) {
         return AUVMPC_ERR_SETTING;
     }
     for (d = 0; d < N; ++d) {
@@ -325,11 +400,11 @@ auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
         !AUVMPC_ISFINITE(s->current_estimate_gain) || !AUVMPC_ISFINITE(s->current_estimate_max)) {
         return AUVMPC_ERR_NONFINITE;
     }
-    err = auvmpc_mpc_loop_check(&s->outer);
+    err = auvmpc_mpc_loop_check(&s->outer, true);
     if (err != AUVMPC_OK) {
         return err;
     }
-    err = auvmpc_mpc_loop_check(&s->inner);
+    err = auvmpc_mpc_loop_check(&s->inner, false);
     if (err != AUVMPC_OK) {
         return err;
     }
@@ -345,6 +420,9 @@ auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
     }
     if (s->current_estimate_gain < 0 || s->current_estimate_gain > 1 || !(s->current_estimate_max > 0) ||
         s->current_estimate_max > AUVMPC_MPC_CURRENT_EST_MAX) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (s->hold_max < 0 || s->hold_max > AUVMPC_MPC_HOLD_MAX) {
         return AUVMPC_ERR_SETTING;
     }
     if (s->qp.max_iter < 0 || s->qp.primal_tol < 0 || s->qp.dual_tol < 0 || s->qp.pivot_tol < 0) {
@@ -387,6 +465,9 @@ auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehic
     ctl->vehicle = *vehicle;
     auvmpc_mpc_zero(ctl->nu_prev, N);
     auvmpc_mpc_zero(ctl->tau_prev, N);
+    ctl->n_failed_outer = 0;
+    ctl->n_failed_inner = 0;
+    ctl->plan_valid = false;
     auvmpc_mpc_zero(ctl->current_mean, 3);
     ctl->n_current = 0;
     auvmpc_mpc_zero(ctl->current_est, 3);
@@ -418,9 +499,10 @@ auvmpc_err_t auvmpc_controller_set_settings(auvmpc_controller_t *ctl, const auvm
         return err;
     }
     ctl->settings = *settings;
-    /* The QP structure may have changed: old active sets mean nothing. */
+    /* The QP structure may have changed: old active sets (and plans) mean nothing. */
     ctl->n_warm_outer = 0;
     ctl->n_warm_inner = 0;
+    ctl->plan_valid = false;
     if (ctl->n_current > settings->current_mean_window) {
         ctl->n_current = settings->current_mean_window; /* the mean so far carries on */
     }
@@ -451,6 +533,9 @@ auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real
     } else {
         auvmpc_mpc_zero(ctl->tau_prev, N);
     }
+    ctl->n_failed_outer = 0;
+    ctl->n_failed_inner = 0;
+    ctl->plan_valid = false;
     auvmpc_mpc_zero(ctl->current_mean, 3);
     ctl->n_current = 0;
     auvmpc_mpc_zero(ctl->current_est, 3);
@@ -532,7 +617,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         const bool soft = soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1;
         const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
         int r;
-        if (ls->mode == AUVMPC_PRED_LTV && i > 0) {
+        if (ls->mode != AUVMPC_PRED_PAPER && i > 0) {
             if (ref_trig != NULL) {
                 /* j holds J(eta(k)) from i = 0: the attitude's entries only */
                 auvmpc_model_j_sc_update(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
@@ -1147,7 +1232,13 @@ auvmpc_err_t auvmpc_outer_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
     if (prob == NULL) {
         return AUVMPC_ERR_NULL;
     }
-    auvmpc_mpc_build_outer(ctl, in, NULL, prob, &cost_const);
+    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI) {
+        auvmpc_real_t trig[4 * AUVMPC_NP_MAX];
+        auvmpc_mpc_rollout_trig(ctl, in, trig);
+        auvmpc_mpc_build_outer(ctl, in, trig, prob, &cost_const);
+    } else {
+        auvmpc_mpc_build_outer(ctl, in, NULL, prob, &cost_const);
+    }
     return AUVMPC_OK;
 }
 
@@ -1175,8 +1266,13 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
         auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
         auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
         auvmpc_real_t mtail[2 * N * N];
+        auvmpc_real_t trig[4 * AUVMPC_NP_MAX];
+        const bool rti = ctl->settings.outer.mode == AUVMPC_PRED_RTI && ctl->settings.inner.mode == AUVMPC_PRED_LTV;
+        if (rti) {
+            auvmpc_mpc_rollout_trig(ctl, in, trig);
+        }
         auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, in->current_known || estimated ? est : NULL, mean,
-                               !estimated, NULL, gamma, mtail, prob, &cost_const);
+                               !estimated, rti ? trig : NULL, gamma, mtail, prob, &cost_const);
     }
     return AUVMPC_OK;
 }
@@ -1185,12 +1281,16 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
  * Solve the loop's QP in the shared problem and workspace and turn its first
  * increment into the loop's new input. Anything but an optimal solution
  * holds the previous input (clamped into the first step's range), since a
- * dual active-set iterate short of optimality is not primal feasible.
+ * dual active-set iterate short of optimality is not primal feasible; after
+ * hold_max consecutive failures (*n_failed counts them) the input instead
+ * ramps to zero: zero clamped into the first step's range, i.e. at most one
+ * increment bound per sample and within the amplitude bounds.
  * plan (nc rows, may be NULL) receives the planned inputs u(k) .. u(k+nc-1).
  */
 static void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_settings_t *ls,
                                   const auvmpc_real_t u_prev[N], auvmpc_real_t cost_const, int16_t *warm,
-                                  int *n_warm, auvmpc_real_t u_out[N], auvmpc_real_t *plan, auvmpc_loop_info_t *info)
+                                  int *n_warm, int *n_failed, auvmpc_real_t u_out[N], auvmpc_real_t *plan,
+                                  auvmpc_loop_info_t *info)
 {
     auvmpc_real_t lo[N];
     auvmpc_real_t hi[N];
@@ -1237,9 +1337,20 @@ static void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_se
     info->slack = 0;
     info->held = !(err == AUVMPC_OK && ctl->qp_info.status == AUVMPC_QP_OPTIMAL &&
                    auvmpc_mpc_all_finite(sol, ctl->qp_prob.n));
+    info->fallback = false;
+    if (!info->held) {
+        *n_failed = 0;
+    } else if (*n_failed < AUVMPC_MPC_HOLD_MAX + 1) {
+        *n_failed += 1;
+    }
+    info->n_failed = *n_failed;
     if (info->held) {
+        if (*n_failed > ctl->settings.hold_max) {
+            info->held = false;
+            info->fallback = true;
+        }
         for (d = 0; d < N; ++d) {
-            u_out[d] = auvmpc_mpc_clamp(u_prev[d], lo[d], hi[d]);
+            u_out[d] = auvmpc_mpc_clamp(info->fallback ? 0 : u_prev[d], lo[d], hi[d]);
         }
         if (plan != NULL) {
             for (b = 0; b < ls->nc; ++b) {
@@ -1280,15 +1391,33 @@ static void auvmpc_mpc_info_idle(auvmpc_loop_info_t *info)
     info->n_active = 0;
     info->slack = 0;
     info->held = false;
+    info->fallback = false;
+    info->n_failed = 0;
+}
+
+/* The attitudes the loops linearise along: the rollout (outer RTI), the
+ * reference (LTV) or none (paper: the measurement). */
+static const auvmpc_real_t *auvmpc_mpc_lin_trig(auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                                auvmpc_pred_mode_t mode)
+{
+    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI && mode != AUVMPC_PRED_PAPER) {
+        return ctl->scratch.lin_trig; /* computed by run_outer for this step */
+    }
+    return mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
 }
 
 static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
 {
     auvmpc_real_t cost_const;
-    const auvmpc_real_t *rt = ctl->settings.outer.mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
+    const auvmpc_real_t *rt;
+    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI) {
+        auvmpc_mpc_rollout_trig(ctl, in, ctl->scratch.lin_trig);
+    }
+    rt = auvmpc_mpc_lin_trig(ctl, in, ctl->settings.outer.mode);
     auvmpc_mpc_build_outer(ctl, in, rt, &ctl->qp_prob, &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.outer, ctl->nu_prev, cost_const, ctl->warm_outer,
-                          &ctl->n_warm_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
+                          &ctl->n_warm_outer, &ctl->n_failed_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
+    ctl->plan_valid = true;
 }
 
 /* For the next step's current estimate: the inner model's one-step
@@ -1346,7 +1475,7 @@ static void auvmpc_mpc_one_step(const auvmpc_controller_t *ctl, const auvmpc_inp
 static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
 {
     auvmpc_real_t cost_const;
-    const auvmpc_real_t *rt = ctl->settings.inner.mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
+    const auvmpc_real_t *rt = auvmpc_mpc_lin_trig(ctl, in, ctl->settings.inner.mode);
     auvmpc_real_t mean[3];
     auvmpc_real_t est[3];
     int n_mean;
@@ -1356,7 +1485,7 @@ static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t 
                            mean, !estimated, rt, ctl->scratch.inner_gamma, ctl->scratch.inner_mtail, &ctl->qp_prob,
                            &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
-                          &ctl->n_warm_inner, res->tau, NULL, &res->inner);
+                          &ctl->n_warm_inner, &ctl->n_failed_inner, res->tau, NULL, &res->inner);
     auvmpc_mpc_copy(ctl->current_mean, mean, 3);
     ctl->n_current = n_mean;
     auvmpc_mpc_copy(ctl->current_est, est, 3);

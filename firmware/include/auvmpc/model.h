@@ -13,6 +13,9 @@
 
 #include "auvmpc/config.h"
 
+/** |cos theta| is taken as at least this in J2 = diag(1, 1/cos theta) (pitch near +-pi/2). */
+#define AUVMPC_MODEL_COS_MIN AUVMPC_R(1e-3)
+
 /** Vehicle parameters in SI units (Table 1 of the paper). */
 typedef struct {
     auvmpc_real_t m;          /**< mass, kg */

@@ -35,10 +35,19 @@
 /** Largest auvmpc_settings_t.current_mean_window, samples. */
 #define AUVMPC_MPC_CURRENT_WINDOW_MAX 100000
 
+/** Largest auvmpc_settings_t.hold_max, samples. */
+#define AUVMPC_MPC_HOLD_MAX 1000
+
 /** How the prediction model varies over the horizon. */
 typedef enum {
     AUVMPC_PRED_PAPER = 0, /**< freeze J (outer) and C, D (inner) at the measurement, as the paper does */
-    AUVMPC_PRED_LTV = 1    /**< J along the reference attitude, C, D along the velocity command */
+    AUVMPC_PRED_LTV = 1,   /**< J along the reference attitude, C, D along the velocity command */
+    /** Outer loop only: J along the attitude the vehicle would fly under the
+     *  previous step's plan shifted by one step, starting at the measured
+     *  attitude (real-time-iteration style; docs/mpc.md, "Prediction modes").
+     *  The inner loop (LTV) then takes the current's body frame and g along
+     *  the same attitudes. */
+    AUVMPC_PRED_RTI = 2
 } auvmpc_pred_mode_t;
 
 /** How the inner loop's continuous model M nu_r_dot = tau - (C + D) nu_r - g
@@ -96,6 +105,13 @@ typedef struct {
     /** Bound on each NED component of the estimate, m/s, in (0, 10]. */
     auvmpc_real_t current_estimate_max;
     bool warm_start;               /**< start each QP from the previous active set */
+    /** Degradation (docs/mpc.md, "Outputs are safe"): a loop whose QP fails
+     *  holds its previous input for at most this many consecutive samples,
+     *  0..AUVMPC_MPC_HOLD_MAX; from the next consecutive failure on it falls
+     *  back: its input ramps to zero at its increment bound (outer: the
+     *  velocity command, which the inner loop then tracks to a stop; inner:
+     *  tau, i.e. thrust off), until a QP is solved again. */
+    int hold_max;
     auvmpc_qp_settings_t qp;       /**< QP solver settings (both loops) */
 } auvmpc_settings_t;
 
@@ -126,7 +142,9 @@ typedef struct {
     auvmpc_real_t cost;         /**< QP objective plus the constant part of the tracking cost */
     int n_active;               /**< active constraints at the solution */
     auvmpc_real_t slack;        /**< soft-constraint slack (0: soft bounds met) */
-    bool held;                  /**< the QP failed and the previous input was held */
+    bool held;                  /**< the QP failed and the previous input was held (at most hold_max samples in a row) */
+    bool fallback;              /**< the QP failed more than hold_max samples in a row: the input ramps to zero */
+    int n_failed;               /**< consecutive failed solves up to this one (0: this one was solved) */
 } auvmpc_loop_info_t;
 
 /** Outputs of one controller step. */
@@ -166,6 +184,9 @@ typedef struct {
     auvmpc_real_t ref_trig[4 * AUVMPC_NP_MAX];
     /** the (theta, psi) each ref_trig row belongs to (NaN after init): a row whose angles changed is recomputed */
     auvmpc_real_t ref_trig_at[2 * AUVMPC_NP_MAX];
+    /** RTI mode: [sin theta, cos theta, sin psi, cos psi] of the attitude predicted for each step
+     *  k+1 .. k+Np (the previous plan shifted by one step from the measured attitude), for both loops */
+    auvmpc_real_t lin_trig[4 * AUVMPC_NP_MAX];
 } auvmpc_mpc_scratch_t;
 
 /** The controller: settings, state, cache, scratch and QP storage. Caller-owned. */
@@ -175,6 +196,9 @@ typedef struct {
     auvmpc_vehicle_t vehicle;
     auvmpc_real_t nu_prev[AUVMPC_NDOF];   /**< nu(k-1): last velocity command */
     auvmpc_real_t tau_prev[AUVMPC_NDOF];  /**< tau(k-1): last force command */
+    int n_failed_outer;                   /**< consecutive failed outer solves (degradation) */
+    int n_failed_inner;                   /**< consecutive failed inner solves */
+    bool plan_valid;                      /**< scratch.nu_plan holds the last step's outer plan (RTI mode) */
     auvmpc_real_t current_mean[3];        /**< running mean of the told currents, NED, m/s */
     int n_current;                        /**< told currents in the mean, 0..current_mean_window */
     auvmpc_real_t current_est[3];         /**< current estimate (or the last told current), NED, m/s */
@@ -223,9 +247,10 @@ auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real
  *
  * Outer QP -> nu_cmd = nu(k-1) + du(k); inner QP tracking nu_r,d = nu_cmd - nu_c
  * (nu_c from the current when known, else 0) -> tau = tau(k-1) + dtau(k).
- * If a QP does not return optimal or iteration_limit, that loop holds its
- * previous input (flagged in info.held) and the output is still finite and
- * within bounds.
+ * If a QP does not return optimal, that loop holds its previous input
+ * (info.held) for at most settings.hold_max consecutive samples, then falls
+ * back (info.fallback): its input ramps to zero at the increment bound until
+ * a QP is solved again; the output is always finite and within bounds.
  *
  * @param ctl  initialised controller.
  * @param in   measurement and reference; eta_ref must hold settings.outer.np rows.

@@ -32,7 +32,7 @@ _MODULES: dict[str, Any] = {}
 # AUVMPC_QP_INF of qp.h: bounds at or beyond it are absent (a macro, so not in the cdef).
 _QP_INF = 1e30
 
-_MODE_NAMES = {"paper": 0, "ltv": 1}
+_MODE_NAMES = {"paper": 0, "ltv": 1, "rti": 2}
 _MODE_VALUES = {v: k for k, v in _MODE_NAMES.items()}
 
 
@@ -299,6 +299,8 @@ class LoopInfo:
     n_active: int
     slack: float
     held: bool
+    fallback: bool = False  # the QP failed more than hold_max samples in a row: the input ramps to zero
+    n_failed: int = 0  # consecutive failed solves up to this one
 
 
 @dataclass
@@ -450,6 +452,8 @@ class Controller:
             n_active=int(info.n_active),
             slack=float(info.slack),
             held=bool(info.held),
+            fallback=bool(info.fallback),
+            n_failed=int(info.n_failed),
         )
 
     def _result(self) -> StepResult:
