@@ -46,7 +46,7 @@ from auvmpc.trajectories import Spiral
 from .errors import HilError
 
 TARGETS = ("posix", "qemu", "sil")
-_MODE = {"paper": 0, "ltv": 1}
+_MODE = {"paper": 0, "ltv": 1, "rti": 2}
 _DISC = {"euler": 0, "tustin": 1}
 _OUTER_AX = ("X", "Y", "Z", "TH", "PS")
 _INNER_AX = ("U", "V", "W", "Q", "R")
@@ -122,6 +122,7 @@ def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[
     p["MPC_RESTORING"] = 1.0 if settings["use_restoring"] else 0.0
     p["MPC_WARM"] = 1.0 if settings["warm_start"] else 0.0
     p["MPC_QP_MAXIT"] = settings["qp"]["max_iter"]
+    p["MPC_HOLD_MAX"] = settings["hold_max"]
     p["MPC_I_DISC"] = _DISC[settings["inner_disc"]] if isinstance(settings["inner_disc"], str) \
         else int(settings["inner_disc"])
     p["MPC_CUR_RHO"] = settings["current_persistence"]

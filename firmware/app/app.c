@@ -62,6 +62,7 @@ typedef struct {
     /* navigation */
     bool nav_seen;
     bool failsafe;
+    bool fallback; /* a loop of the controller is in its fallback (QP failed > MPC_HOLD_MAX samples) */
     uint64_t nav_real_us;
     uint64_t clock_us;
     auvmpc_real_t eta[AUVMPC_NDOF];
@@ -207,7 +208,7 @@ static void app_send_heartbeat(void)
         base |= MAV_MODE_FLAG_AUTO_ENABLED;
         custom = app.running_source == 0u ? 1u : 2u;
     }
-    if (app.failsafe || !app.ctl_ok) {
+    if (app.failsafe || !app.ctl_ok || app.fallback) {
         status = MAV_STATE_CRITICAL;
     } else if (app.armed) {
         status = MAV_STATE_ACTIVE;
@@ -336,6 +337,7 @@ static uint16_t app_flags(void)
     if (app.current_used) f |= AUVMPC_MPC_FLAGS_CURRENT_KNOWN;
     if (app.current_estimated) f |= AUVMPC_MPC_FLAGS_CURRENT_ESTIMATED;
     if (app.step_error) f |= AUVMPC_MPC_FLAGS_STEP_ERROR;
+    if (app.fallback) f |= AUVMPC_MPC_FLAGS_FALLBACK;
     return f;
 }
 
@@ -959,6 +961,19 @@ static void app_zero_tau(void)
     app.tau_enabled = false;
 }
 
+/* The controller's degradation (docs/mpc.md, "Outputs are safe"): a
+ * STATUSTEXT when a loop enters its fallback and when it leaves it; the
+ * flag feeds HEARTBEAT (critical) and AUVMPC_MPC_STATUS. */
+static void app_fallback_report(bool fallback)
+{
+    if (fallback && !app.fallback) {
+        app_statustext(MAV_SEVERITY_CRITICAL, "controller: QP failed, fallback: ramp to zero");
+    } else if (!fallback && app.fallback) {
+        app_statustext(MAV_SEVERITY_NOTICE, "controller: QP solved again, fallback ended");
+    }
+    app.fallback = fallback;
+}
+
 static void app_control_step(void)
 {
     auvmpc_input_t in;
@@ -979,6 +994,7 @@ static void app_control_step(void)
     ez = app.eta[2] - app.ref_now[2];
     app.tracking_error = (float)APP_SQRT(ex * ex + ey * ey + ez * ez);
     if (!app.armed || app.failsafe || !app.ctl_ok) {
+        app.fallback = false; /* no controller step: no controller state to report */
         app_zero_tau();
         return;
     }
@@ -1013,6 +1029,7 @@ static void app_control_step(void)
     }
     app.step_error = false;
     app.out = out;
+    app_fallback_report(out.outer.fallback || out.inner.fallback);
     app.current_estimated = !app.current_used && app.settings.current_estimate_gain > AUVMPC_R(0.0);
     (void)auvmpc_controller_current(&app.ctl, app.current_step);
     memcpy(app.tau, out.tau, sizeof app.tau);

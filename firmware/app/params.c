@@ -44,6 +44,8 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     P_BOOL("MPC_RESTORING", use_restoring, "Inner prediction includes the restoring moment g(eta)"),
     P_BOOL("MPC_WARM", warm_start, "Start each QP from the previous active set"),
     P_INT("MPC_QP_MAXIT", qp.max_iter, 0.0f, 1000.0f, "QP iteration cap (0: automatic, 4(n+m) capped at 1000)"),
+    P_INT("MPC_HOLD_MAX", hold_max, 0.0f, (float)AUVMPC_MPC_HOLD_MAX,
+          "Samples a failed QP's input is held; then it ramps to zero (fallback, failsafe)"),
     P_REAL("MPC_CUR_RHO", current_persistence, 0.0f, 1.0f, "",
            "Told current: persistence per sample of its deviation from the running mean over the inner horizon (1: held)"),
     P_INT("MPC_CUR_WIN", current_mean_window, 1.0f, (float)AUVMPC_MPC_CURRENT_WINDOW_MAX,
@@ -54,7 +56,8 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     /* Outer (kinematic) loop: output eta, input nu */
     P_INT("MPC_O_NP", outer.np, 1.0f, (float)AUVMPC_NP_MAX, "Outer prediction horizon Np"),
     P_INT("MPC_O_NC", outer.nc, 1.0f, (float)AUVMPC_NC_MAX, "Outer control horizon Nc (<= Np)"),
-    P_PRED("MPC_O_PRED", outer.mode, "Outer prediction: 0 paper (J frozen), 1 LTV (J along the reference)"),
+    {"MPC_O_PRED", AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_PRED, OFF(outer.mode), 0.0f, 2.0f, 0.0f, "",
+     "Outer prediction: 0 paper (J frozen), 1 LTV (J along the reference), 2 RTI (along the shifted plan)"},
     OUT5("Q", q, 0.0f, 1e9f, "1/m^2", "1/rad^2", "Outer output weight (> 0)"),
     OUT5("QT", q_terminal, 0.0f, 1e9f, "1/m^2", "1/rad^2", "Outer terminal weight (>= 0)"),
     OUT5("R", r, 0.0f, 1e9f, "s^2/m^2", "s^2/rad^2", "Outer increment weight (> 0)"),
@@ -189,7 +192,7 @@ static void auvmpc_params_write_bound(const auvmpc_param_def_t *d, float value, 
         break;
     }
     case AUVMPC_PARAM_BIND_PRED: {
-        auvmpc_pred_mode_t v = (int)value == 1 ? AUVMPC_PRED_LTV : AUVMPC_PRED_PAPER;
+        auvmpc_pred_mode_t v = (int)value == 2 ? AUVMPC_PRED_RTI : (int)value == 1 ? AUVMPC_PRED_LTV : AUVMPC_PRED_PAPER;
         memcpy(base, &v, sizeof v);
         break;
     }

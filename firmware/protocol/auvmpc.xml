@@ -30,6 +30,7 @@
       <entry value="32" name="AUVMPC_MPC_FLAGS_CURRENT_KNOWN"><description>The controller was given the water current.</description></entry>
       <entry value="64" name="AUVMPC_MPC_FLAGS_STEP_ERROR"><description>The last controller step returned an error; thrust zero.</description></entry>
       <entry value="128" name="AUVMPC_MPC_FLAGS_CURRENT_ESTIMATED"><description>The controller was not given the water current and estimated it (MPC_CEST_K > 0); current_n/e/d are the estimate.</description></entry>
+      <entry value="256" name="AUVMPC_MPC_FLAGS_FALLBACK"><description>A QP has failed more than MPC_HOLD_MAX samples in a row: that loop's input ramps to zero (inner: thrust off; outer: velocity command to zero); HEARTBEAT reports MAV_STATE_CRITICAL until a QP is solved again.</description></entry>
     </enum>
     <enum name="AUVMPC_TRAJECTORY">
       <description>Trajectory source selected by parameter TRAJ_SOURCE.</description>

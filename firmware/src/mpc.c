@@ -312,6 +312,7 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
     s->ts = AUVMPC_R(0.5);
     auvmpc_mpc_loop_common(&s->outer);
     auvmpc_mpc_loop_common(&s->inner);
+    s->outer.mode = AUVMPC_PRED_RTI; /* right far from the reference too (docs/mpc.md) */
     for (d = 0; d < N; ++d) {
         s->outer.q[d] = q_outer[d];
         s->outer.r[d] = r_outer[d];
@@ -329,7 +330,7 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
     s->inner.n_soft_steps = AUVMPC_SOFT_STEPS_MAX < AUVMPC_MPC_DEFAULT_SOFT_STEPS ? AUVMPC_SOFT_STEPS_MAX
                                                                                   : AUVMPC_MPC_DEFAULT_SOFT_STEPS;
     s->use_restoring = true;
-    s->inner_disc = AUVMPC_DISC_EULER;
+    s->inner_disc = AUVMPC_DISC_TUSTIN; /* stable at every speed (docs/mpc.md) */
     s->current_persistence = 1;
     s->current_mean_window = 1;
     s->current_estimate_gain = 0;

@@ -51,14 +51,22 @@ PRESETS: dict[str, dict[str, Any]] = {
         "inner": {"mode": "paper"},
     },
     "ltv": {
-        "outer": {"mode": "ltv", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [3.0, 3.0, 3.0, 1.0, 1.0]},
+        "outer": {"mode": "rti", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [3.0, 3.0, 3.0, 1.0, 1.0]},
         "inner": {"mode": "ltv", "q": [600.0, 600.0, 600.0, 200.0, 200.0]},
+        "inner_disc": 1,
         "current_persistence": AUTO,
         "current_mean_window": 600,
         "current_estimate_gain": 0.03,
     },
 }
 DEFAULT_MODE = "ltv"
+#: The loops' prediction modes (auvmpc_pred_mode_t names) of each preset: ``ltv``
+#: linearises both loops along predictions, the outer one along the attitude the
+#: previous plan flies from the measured attitude ("rti", docs/mpc.md).
+PRESET_LOOP_MODES: dict[str, dict[str, str]] = {
+    "paper": {"outer": "paper", "inner": "paper"},
+    "ltv": {"outer": "rti", "inner": "ltv"},
+}
 
 
 def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
@@ -75,10 +83,11 @@ def merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
 def settings_for(mode: str | None, scenario_table: Mapping[str, Any]) -> dict[str, Any]:
     """The preset of ``mode`` (None: the default), then the scenario's table on top.
 
-    With an explicit ``mode`` the loops' prediction mode is that one even if the
-    scenario's table names another."""
+    With an explicit ``mode`` the loops' prediction modes are that preset's
+    (PRESET_LOOP_MODES) even if the scenario's table names others."""
     preset = PRESETS[mode or DEFAULT_MODE]
     out = merge(preset, scenario_table)
     if mode is not None:
-        out = merge(out, {"outer": {"mode": mode}, "inner": {"mode": mode}})
+        loops = PRESET_LOOP_MODES[mode]
+        out = merge(out, {"outer": {"mode": loops["outer"]}, "inner": {"mode": loops["inner"]}})
     return out

@@ -14,6 +14,8 @@
 #include "auvmpc/mpc.h"
 
 #define N AUVMPC_NDOF
+#define RMAX(a, b) ((a) > (b) ? (a) : (b))
+#define RMIN(a, b) ((a) < (b) ? (a) : (b))
 #ifdef AUVMPC_SINGLE_PRECISION
 #define TOL 1e-3
 #else
@@ -105,7 +107,10 @@ static void test_default_settings(void **state)
     assert_int_equal(s.outer.nc, 4);
     assert_int_equal(s.inner.np, 40);
     assert_int_equal(s.inner.nc, 4);
-    assert_int_equal(s.outer.mode, AUVMPC_PRED_LTV);
+    assert_int_equal(s.outer.mode, AUVMPC_PRED_RTI);
+    assert_int_equal(s.inner.mode, AUVMPC_PRED_LTV);
+    assert_int_equal(s.inner_disc, AUVMPC_DISC_TUSTIN);
+    assert_int_equal(s.hold_max, 4);
     assert_true(s.outer.u_max[0] == AUVMPC_R(2.0));
     assert_true(s.inner.du_max[3] == AUVMPC_R(10.0));
     assert_true(s.inner.n_soft_steps > 0);
@@ -152,6 +157,16 @@ static void test_settings_errors(void **state)
     assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
     s = s0; s.inner_disc = (auvmpc_disc_t)5;
     assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.inner.mode = AUVMPC_PRED_RTI; /* the outer loop's mode only */
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.outer.mode = AUVMPC_PRED_RTI;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_OK);
+    s = s0; s.hold_max = -1;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.hold_max = AUVMPC_MPC_HOLD_MAX + 1;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
+    s = s0; s.hold_max = AUVMPC_MPC_HOLD_MAX;
+    assert_int_equal(auvmpc_settings_check(&s), AUVMPC_OK);
     s = s0; s.qp.max_iter = -1;
     assert_int_equal(auvmpc_settings_check(&s), AUVMPC_ERR_SETTING);
     s = s0; s.current_persistence = (auvmpc_real_t)1.5;
@@ -297,6 +312,91 @@ static void test_held_output_when_qp_fails(void **state)
     assert_int_equal(out.inner.status, AUVMPC_QP_OPTIMAL);
     check_loop_held(&out.outer, out.nu_cmd, nu_prev);
     check_loop_held(&out.inner, out.tau, tau_prev);
+}
+
+/* Degradation: a QP that keeps failing holds the loop's input for hold_max
+ * samples, then ramps it to zero at the increment bound (info.fallback), and
+ * a solved QP ends the fallback. */
+static void test_failed_qp_holds_then_ramps_to_zero(void **state)
+{
+    auvmpc_vehicle_t v;
+    auvmpc_settings_t s;
+    auvmpc_input_t in;
+    auvmpc_output_t out;
+    const auvmpc_real_t nu_prev[N] = {AUVMPC_R(0.1), 0, AUVMPC_R(-0.05), 0, AUVMPC_R(0.01)};
+    const auvmpc_real_t tau_prev[N] = {180, -130, 75, 23, -41};
+    auvmpc_real_t eta[N] = {0, 5, 0, 0, 0};
+    auvmpc_real_t nu[N] = {-1, AUVMPC_R(0.5), AUVMPC_R(-0.5), AUVMPC_R(0.04), AUVMPC_R(-0.04)};
+    auvmpc_real_t tau_last[N];
+    auvmpc_real_t nu_last[N];
+    const int hold = 3;
+    int k, d, zero_at = -1;
+    (void)state;
+    auvmpc_vehicle_default(&v);
+    auvmpc_settings_default(&s);
+    assert_int_equal(s.hold_max, 4); /* the documented default */
+    s.qp.max_iter = 1; /* every QP of this state needs more: both loops fail at every step */
+    s.hold_max = hold;
+    assert_int_equal(auvmpc_controller_init(&ctl_a, &v, &s), AUVMPC_OK);
+    assert_int_equal(auvmpc_controller_reset(&ctl_a, nu_prev, tau_prev), AUVMPC_OK);
+    spiral_ref(0, s.ts, s.outer.np, ref);
+    make_input(&in, eta, nu);
+    memcpy(tau_last, tau_prev, sizeof tau_last);
+    memcpy(nu_last, nu_prev, sizeof nu_last);
+    for (k = 1; k <= hold + 12; ++k) {
+        bool all_zero = true;
+        assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out), AUVMPC_OK);
+        assert_int_equal(out.inner.status, AUVMPC_QP_ITER_LIMIT);
+        assert_int_equal(out.outer.status, AUVMPC_QP_ITER_LIMIT);
+        assert_int_equal(out.inner.n_failed, k);
+        assert_int_equal(out.outer.n_failed, k);
+        assert_true(out.inner.held == (k <= hold));
+        assert_true(out.inner.fallback == (k > hold));
+        assert_true(out.outer.fallback == (k > hold));
+        for (d = 0; d < N; ++d) {
+            if (k <= hold) {
+                /* held bit for bit */
+                assert_true(out.tau[d] == tau_prev[d]);
+                assert_true(out.nu_cmd[d] == nu_prev[d]);
+            } else {
+                /* towards zero by the increment bound, never past it, never away */
+                const auvmpc_real_t want = tau_last[d] > 0 ? RMAX(tau_last[d] - s.inner.du_max[d], 0)
+                                                           : RMIN(tau_last[d] + s.inner.du_max[d], 0);
+                const auvmpc_real_t want_nu = nu_last[d] > 0 ? RMAX(nu_last[d] - s.outer.du_max[d], 0)
+                                                             : RMIN(nu_last[d] + s.outer.du_max[d], 0);
+                assert_true(fabs((double)(out.tau[d] - want)) <= TOL * 200);
+                assert_true(fabs((double)(out.nu_cmd[d] - want_nu)) <= TOL);
+            }
+            assert_true(isfinite(out.tau[d]));
+            all_zero = all_zero && out.tau[d] == 0 && out.nu_cmd[d] == 0;
+        }
+        memcpy(tau_last, out.tau, sizeof tau_last);
+        memcpy(nu_last, out.nu_cmd, sizeof nu_last);
+        if (all_zero && zero_at < 0) {
+            zero_at = k;
+        }
+    }
+    /* 180 N at 50 N per sample and 41 N m at 10 N m: zero 5 samples after the hold */
+    assert_int_equal(zero_at, hold + 5);
+    /* A solved QP ends the fallback: the loops start again from the ramped inputs. */
+    s.qp.max_iter = 0;
+    assert_int_equal(auvmpc_controller_set_settings(&ctl_a, &s), AUVMPC_OK);
+    assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out), AUVMPC_OK);
+    assert_int_equal(out.inner.status, AUVMPC_QP_OPTIMAL);
+    assert_false(out.inner.fallback || out.inner.held || out.outer.fallback || out.outer.held);
+    assert_int_equal(out.inner.n_failed, 0);
+    assert_int_equal(out.outer.n_failed, 0);
+    for (d = 0; d < N; ++d) {
+        assert_true(fabs((double)out.tau[d]) <= (double)s.inner.du_max[d] * (1 + TOL));
+    }
+    /* hold_max = 0: the first failure falls back */
+    s.qp.max_iter = 1;
+    s.hold_max = 0;
+    assert_int_equal(auvmpc_controller_set_settings(&ctl_a, &s), AUVMPC_OK);
+    assert_int_equal(auvmpc_controller_reset(&ctl_a, nu_prev, tau_prev), AUVMPC_OK);
+    assert_int_equal(auvmpc_controller_step(&ctl_a, &in, &out), AUVMPC_OK);
+    assert_true(out.inner.fallback && !out.inner.held);
+    assert_true(fabs((double)(out.tau[0] - (tau_prev[0] - s.inner.du_max[0]))) <= TOL * 200);
 }
 
 static void test_bounds_over_closed_loop(void **state)
@@ -545,6 +645,7 @@ int main(void)
         cmocka_unit_test(test_init_and_set_settings_errors),
         cmocka_unit_test(test_bad_input_leaves_state),
         cmocka_unit_test(test_held_output_when_qp_fails),
+        cmocka_unit_test(test_failed_qp_holds_then_ramps_to_zero),
         cmocka_unit_test(test_bounds_over_closed_loop),
         cmocka_unit_test(test_soft_bounds_keep_qp_feasible),
         cmocka_unit_test(test_step_outer_and_build),

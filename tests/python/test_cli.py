@@ -32,7 +32,7 @@ def test_sil_json_shape(tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert doc["scenario"] == "paper-current" and doc["controller"] == "dlmpc"
     assert doc["config"]["seed"] == 3 and doc["config"]["duration"] == 25.0
-    assert doc["config"]["mode"] == "ltv" and doc["config"]["current_told"] is True
+    assert doc["config"]["mode"] == "rti" and doc["config"]["current_told"] is True  # the ltv preset: outer loop RTI (tuning.PRESET_LOOP_MODES)
     pe = doc["metrics"]["position_error"]
     assert set(pe) == {"max", "min", "mean", "rms", "final"} and pe["min"] <= pe["mean"] <= pe["max"]
     assert set(doc["metrics"]["axis_error"]) == {"x", "y", "z", "theta", "psi"}

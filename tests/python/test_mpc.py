@@ -146,8 +146,9 @@ class Raw:
 # ------------------------------------------------- step-by-step predictions
 
 
-def outer_predict(eta, nu_prev, dnu, ref, mode, ts):
-    """Outputs eta(k+1..k+Np) of the outer model, simulated one step at a time."""
+def outer_predict(eta, nu_prev, dnu, ref, mode, ts, rollout=None):
+    """Outputs eta(k+1..k+Np) of the outer model, simulated one step at a time
+    (rti: J along ``rollout``, the attitudes of steps k+1..k+Np)."""
     np_, nc = ref.shape[0], dnu.shape[0]
     y = np.zeros((np_, 5))
     e = np.array(eta, float)
@@ -155,10 +156,25 @@ def outer_predict(eta, nu_prev, dnu, ref, mode, ts):
     for i in range(np_):
         if i < nc:
             u = u + dnu[i]
-        att = eta if (mode == "paper" or i == 0) else ref[i - 1]
+        if mode == "rti":
+            att = eta if i == 0 else rollout[i - 1]
+        else:
+            att = eta if (mode == "paper" or i == 0) else ref[i - 1]
         e = e + ts * j_matrix(att) @ u
         y[i] = e
     return y
+
+
+def attitude_rollout(eta, plan, np_, ts):
+    """RTI mode's attitudes of steps k+1..k+Np: from the measured attitude, theta += Ts q,
+    psi += Ts r / cos(theta), with the rates of plan row min(i + 1, nc - 1) (docs/mpc.md)."""
+    th, ps = float(eta[3]), float(eta[4])
+    out = np.zeros((np_, 5))
+    for i in range(np_):
+        u = plan[min(i + 1, plan.shape[0] - 1)]
+        th, ps = th + ts * u[3], ps + ts * u[4] / np.cos(th)
+        out[i, 3:] = th, ps
+    return out
 
 
 def inner_discrete(v, ts, disc):
@@ -271,6 +287,49 @@ def test_outer_condensing_matches_simulation(mode, vc):
         assert np.all(want[~kept] <= 0)
 
 
+def test_outer_rti_linearises_along_the_shifted_plan():
+    """RTI mode: without a plan the attitude is held (paper mode's QP, bit for bit);
+    after a step, J follows the attitude the step's plan, shifted by one, flies
+    from the new measured attitude; the inner loop takes g and the current's frame
+    along the same attitudes."""
+    np_, nc, ts = 40, 4, 0.5
+    vc = [0.1, -0.05, 0.0]
+    rti = Raw("double", {"outer": {"mode": "rti"}, "inner": {"mode": "ltv"}})
+    paper = Raw("double", {"outer": {"mode": "paper"}, "inner": {"mode": "ltv"}})
+    eta = np.array([3.0, -20.0, 1.0, 0.05, 2.5])
+    nu = np.array([0.3, 0.1, 0.0, 0.01, 0.02])
+    ref = spiral(ts * np.arange(1, np_ + 1))
+    for raw in (rti, paper):
+        raw.fill(eta, nu, ref, vc)
+    np.testing.assert_array_equal(rti.build_outer()["H"], paper.build_outer()["H"])
+    out = rti.ffi.new("auvmpc_output_t *")
+    assert rti.lib.auvmpc_controller_step(rti.ctl, rti.inp, out) == 0
+    plan = np.array([float(rti.ctl.scratch.nu_plan[i]) for i in range(5 * nc)]).reshape(nc, 5)
+    assert np.abs(plan[:, 3:]).max() > 0.01  # the plan turns: the rollout differs from a held attitude
+    nu_prev = np.array([float(x) for x in out.nu_cmd])
+    eta2 = eta + np.array([0.1, 0.1, 0.0, 0.01, 0.02])
+    ref2 = spiral(ts * np.arange(2, np_ + 2))
+    rti.fill(eta2, nu, ref2, vc)
+    qp = rti.build_outer()
+    loop = rti.loop("outer")
+    roll = attitude_rollout(eta2, plan, np_, ts)
+    y0, su = condense(lambda d: outer_predict(eta2, nu_prev, d, ref2, "rti", ts, roll), nc, loop["du"])
+    yref = ref2.copy()
+    yref[:, 4] = eta2[4] + np.cumsum(wrap(np.diff(np.concatenate([[eta2[4]], ref2[:, 4]]))))
+    h, f = expected_qp(y0, su, yref, loop)
+    np.testing.assert_allclose(qp["H"], h, rtol=1e-9, atol=1e-9 * np.abs(h).max())
+    np.testing.assert_allclose(qp["f"], f, rtol=1e-9, atol=1e-9 * np.abs(f).max())
+    # the inner loop along the same attitudes: its QP equals LTV's with the rollout as the reference attitude
+    ltv = Raw("double", {"outer": {"mode": "ltv"}, "inner": {"mode": "ltv"}})
+    ref_att = ref2.copy()
+    ref_att[:, 3:] = roll[:, 3:]
+    ltv.reset(nu_prev, np.array([float(x) for x in out.tau]))
+    ltv.fill(eta2, nu, ref_att, vc)
+    qi, qi_ref = rti.build_inner(plan[1], plan), ltv.build_inner(plan[1], plan)
+    np.testing.assert_allclose(qi["H"], qi_ref["H"], rtol=1e-9, atol=1e-9 * np.abs(qi_ref["H"]).max())
+    np.testing.assert_allclose(qi["f"], qi_ref["f"], rtol=1e-9, atol=1e-9 * np.abs(qi_ref["f"]).max())
+
+
 def amplitude_kept(u_prev, loop, nc):
     """Which amplitude rows (step, DOF, upper then lower) the condensing keeps: a row whose right-hand side,
     relaxed to what the increments reach, is at least i + 1 increments away is implied by -1 <= z <= 1 and
@@ -288,7 +347,7 @@ def amplitude_kept(u_prev, loop, nc):
 @pytest.mark.parametrize("mode,vc", CASES)
 def test_inner_condensing_matches_simulation(mode, vc, disc):
     np_, nc, ts, nsoft, nco = 16, 3, 0.5, 4, 4
-    raw = Raw("double", {"ts": ts, "outer": {"nc": nco}, "inner_disc": {"euler": 0, "tustin": 1}[disc],
+    raw = Raw("double", {"ts": ts, "outer": {"nc": nco, "mode": mode}, "inner_disc": {"euler": 0, "tustin": 1}[disc],
                          "inner": {"np": np_, "nc": nc, "mode": mode, "n_soft_steps": nsoft,
                                    "q_terminal": [5, 4, 3, 2, 1]}})
     rng = np.random.default_rng(2)
@@ -348,8 +407,8 @@ def test_inner_condensing_with_current_forecast(rho, disc):
     the ground velocity is continuous (nu_r jumps by the forecast's change), and the
     running mean includes this sample's current."""
     np_, nc, ts, nco, window = 16, 3, 0.5, 4, 3
-    raw = Raw("double", {"ts": ts, "outer": {"nc": nco}, "inner_disc": {"euler": 0, "tustin": 1}[disc],
-                         "current_persistence": rho, "current_mean_window": window,
+    raw = Raw("double", {"ts": ts, "outer": {"nc": nco, "mode": "ltv"},
+                         "inner_disc": {"euler": 0, "tustin": 1}[disc], "current_persistence": rho, "current_mean_window": window,
                          "inner": {"np": np_, "nc": nc, "mode": "ltv", "n_soft_steps": 0}})
     rng = np.random.default_rng(7)
     tau_prev = rng.normal(0, 30, 5) * [1, 1, 1, 0.2, 0.2]
@@ -509,6 +568,7 @@ def test_current_estimate_off_and_bounded():
 
 def test_told_current_is_what_the_inner_loop_uses_and_the_estimate_carries_on():
     modes = {"inner": {"mode": "paper"}, "outer": {"mode": "paper"}}
+    modes["inner_disc"] = 0  # the Euler model of the check below
     raw = Raw("double", {"current_estimate_gain": 0.2, **modes})
     ffi, lib = raw.ffi, raw.lib
     out = ffi.new("auvmpc_output_t *")
@@ -648,7 +708,7 @@ def test_step_applies_qp_solution_and_reports_its_cost(mode):
     with Y simulated step by step."""
     from auvmpc.native import solve_qp
 
-    raw = Raw("double", {"outer": {"mode": mode}, "inner": {"mode": mode}})
+    raw = Raw("double", {"outer": {"mode": mode}, "inner": {"mode": mode}, "inner_disc": 0})
     nu_prev = np.array([0.2, 0.05, -0.02, 0.0, -0.01])
     tau_prev = np.array([30.0, 10.0, -5.0, 4.0, -2.0])
     raw.reset(nu_prev, tau_prev)
