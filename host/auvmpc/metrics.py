@@ -105,6 +105,9 @@ def compute(
             "iterations_mean": _f(iters.mean()),
             "iterations_max": int(iters.max()),
             "held": int(sum(bool(i.held) for i in items)),
+            # degradation (docs/mpc.md): samples in the fallback, longest run of failed solves
+            "fallback": int(sum(bool(getattr(i, "fallback", False)) for i in items)),
+            "failed_run_max": int(max(int(getattr(i, "n_failed", 0)) for i in items)),
             "slack_max": _f(max(i.slack for i in items)),
         }
     out["qp"] = qp

@@ -1,0 +1,206 @@
+"""Seeded random scenarios across the operating envelope, and the run summary
+the envelope test and benchmark judge them by (docs/mpc.md, "Envelope").
+
+Each sampled case is a plain scenario dict (what a TOML scenario file parses
+to, :func:`auvmpc.scenarios.from_dict` validates it), so a failing case can be
+written out and flown again with ``python -m auvmpc sil --scenario FILE``:
+
+* a trajectory: a spiral (random radius, turn rate, climb, centre), a
+  lawnmower survey (waypoints: random leg length, spacing, number of legs,
+  speed and orientation) or station keeping (random point and heading);
+* a start 5-50 m from the reference's first point in a random direction
+  (at most 30 deg below or above the horizontal), any heading, at rest;
+* a current up to 0.4 m/s: a constant part in a random horizontal direction
+  and, in half of the cases, a Gauss-Markov part (stationary sigma up to
+  0.05 m/s, time constant 20-120 s) around it; told to the controller or not;
+* a plant whose mass, inertias and damping are off from the controller's
+  model by up to +-20 % (each factor drawn on its own).
+
+Case ``i`` of seed ``s`` depends only on (s, i): adding cases never changes
+the earlier ones.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import plant as pl
+from . import scenarios, sil
+
+TRAJECTORIES = ("spiral", "waypoints", "station")
+#: The envelope's ranges (docs/mpc.md).
+OFFSET_RANGE = (5.0, 50.0)  # m
+CURRENT_MAX = 0.4  # m/s, constant part plus three Gauss-Markov sigmas at most
+MISMATCH = 0.2  # plant parameters within +-20 % of the controller's model
+
+
+def _unit(rng: np.random.Generator, max_elevation: float) -> np.ndarray:
+    az = rng.uniform(-math.pi, math.pi)
+    el = rng.uniform(-max_elevation, max_elevation)
+    return np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+
+
+def lawnmower(origin, heading: float, leg: float, spacing: float, legs: int, depth: float) -> list[list[float]]:
+    """Waypoints of a lawnmower survey: ``legs`` parallel legs of ``leg`` m, ``spacing`` m apart."""
+    u = np.array([math.cos(heading), math.sin(heading), 0.0])
+    v = np.array([-math.sin(heading), math.cos(heading), 0.0])
+    o = np.array([float(origin[0]), float(origin[1]), 0.0])
+    pts = []
+    for k in range(legs):
+        a = o + k * spacing * v
+        b = a + leg * u
+        pts += [a, b] if k % 2 == 0 else [b, a]
+    return [[float(x) for x in p[:2]] + [float(depth)] for p in pts]
+
+
+def _trajectory(rng: np.random.Generator, kind: str) -> tuple[dict[str, Any], np.ndarray, float]:
+    """(trajectory table, start point, time the path needs)."""
+    if kind == "spiral":
+        radius = rng.uniform(5.0, 20.0)
+        speed = rng.uniform(0.2, 0.6)
+        omega = speed / radius * (1.0 if rng.random() < 0.5 else -1.0)
+        center = [rng.uniform(-20, 20), rng.uniform(-20, 20), rng.uniform(0.0, 20.0)]
+        table = {"type": "spiral", "radius": radius, "omega": omega, "z_rate": rng.uniform(-0.05, 0.05),
+                 "center": center}
+        start = np.array([center[0], center[1] + radius, center[2]])
+        return table, start, 0.0
+    if kind == "station":
+        pos = [rng.uniform(-20, 20), rng.uniform(-20, 20), rng.uniform(0.0, 20.0)]
+        table = {"type": "station", "position": pos, "theta": 0.0, "psi": rng.uniform(-math.pi, math.pi)}
+        return table, np.array(pos), 0.0
+    leg, spacing = rng.uniform(15.0, 30.0), rng.uniform(5.0, 10.0)
+    legs = int(rng.integers(2, 4))
+    speed = rng.uniform(0.3, 0.6)
+    pts = lawnmower([rng.uniform(-20, 20), rng.uniform(-20, 20)], rng.uniform(-math.pi, math.pi), leg, spacing,
+                    legs, rng.uniform(0.0, 20.0))
+    length = sum(float(np.linalg.norm(np.subtract(b, a))) for a, b in zip(pts, pts[1:]))
+    table = {"type": "waypoints", "points": pts, "speed": speed, "blend": 2.0}
+    return table, np.array(pts[0]), length / speed
+
+
+def sample(seed: int, index: int, duration: float = 150.0, settle: float = 40.0,
+           kinds: tuple[str, ...] = TRAJECTORIES) -> dict[str, Any]:
+    """Scenario dict of case ``index`` of ``seed``: errors count over the last ``settle`` s."""
+    rng = np.random.default_rng([int(seed), int(index)])
+    kind = kinds[int(rng.integers(len(kinds)))]
+    traj, start, _ = _trajectory(rng, kind)
+    offset = rng.uniform(*OFFSET_RANGE)
+    p0 = start + offset * _unit(rng, math.radians(30.0))
+    eta0 = [float(p0[0]), float(p0[1]), float(p0[2]), 0.0, float(rng.uniform(-math.pi, math.pi))]
+    gm = None
+    if rng.random() < 0.5:
+        gm = {"sigma": float(rng.uniform(0.0, 0.05)), "time_constant": float(rng.uniform(20.0, 120.0))}
+    room = CURRENT_MAX - (3.0 * gm["sigma"] if gm else 0.0)
+    speed = rng.uniform(0.0, room)
+    ang = rng.uniform(-math.pi, math.pi)
+    current = [float(speed * math.cos(ang)), float(speed * math.sin(ang)), 0.0]
+    vp = pl.VehicleParams()
+
+    def off() -> float:
+        return float(1.0 + rng.uniform(-MISMATCH, MISMATCH))
+
+    fm, fd = off(), off()
+    vehicle = {"m": vp.m * fm, "iy": vp.iy * off(), "iz": vp.iz * off(),
+               "d_lin": [float(x) * fd for x in vp.d_lin], "d_quad": [float(x) * off() for x in vp.d_quad]}
+    dist: dict[str, Any] = {"current_ned": current, "told": bool(rng.random() < 0.5)}
+    if gm is not None:
+        dist["gauss_markov"] = {"mean": [0.0, 0.0, 0.0], **gm}
+    return {
+        "name": f"envelope-{seed}-{index}",
+        "description": f"envelope case {index} of seed {seed}: {kind}, start {offset:.1f} m off",
+        "duration": float(duration),
+        "metric_start": float(duration - settle),
+        "seed": int(seed) * 1000 + int(index),
+        "initial": {"eta": eta0, "nu": [0.0] * 5},
+        "trajectory": traj,
+        "disturbance": dist,
+        "plant": {"vehicle": vehicle},
+    }
+
+
+def cases(n: int, seed: int = 1, **kw: Any) -> list[dict[str, Any]]:
+    """The first ``n`` cases of ``seed``."""
+    return [sample(seed, i, **kw) for i in range(n)]
+
+
+@dataclass
+class Outcome:
+    """What a run of one case shows (errors in metres)."""
+
+    name: str
+    controller: str
+    trajectory: str
+    offset: float  # initial distance from the reference
+    settled_mean: float  # mean position error over the settle window (the last `settle` s)
+    settled_max: float
+    max_error: float  # over the whole run
+    runaway: bool  # max_error > offset + RUNAWAY_MARGIN or no finite output
+    held: int  # samples with a held input (either loop)
+    fallback: int  # samples in the fallback (either loop)
+    failed_run_max: int  # longest run of consecutive failed solves (either loop)
+    violations: int  # hard-constraint violations
+    nonfinite: bool
+
+
+#: A run is a runaway when it ever gets this much further from the reference than it started (m).
+RUNAWAY_MARGIN = 5.0
+
+
+def run_case(case: dict[str, Any], controller: str = "dlmpc", precision: str = "double") -> Outcome:
+    """Fly one case with one controller (SIL, the host's default preset)."""
+    scn = scenarios.from_dict(case, src=case.get("name", "<envelope>"))
+    p0 = np.asarray(case["initial"]["eta"][:3], dtype=float)
+    offset = float(np.linalg.norm(p0 - scn.trajectory.eta(0.0)[:3]))
+    kind = case["trajectory"]["type"]
+    try:
+        r = sil.run(scn, controller, precision=precision)
+    except RuntimeError as exc:
+        if "non-finite" not in str(exc):
+            raise
+        return Outcome(case["name"], controller, kind, offset, math.inf, math.inf, math.inf, True, 0, 0, 0, 0, True)
+    e = np.linalg.norm(r.log["eta"][:, :3] - r.log["eta_d"][:, :3], axis=1)
+    m = r.metrics
+    qp = m.get("qp", {})
+    loops = [qp[k] for k in ("outer", "inner") if k in qp]
+    finite = bool(np.isfinite(r.log["eta"]).all() and np.isfinite(r.log["tau_samples"]).all())
+    max_error = float(e.max()) if finite else math.inf
+    return Outcome(
+        name=case["name"],
+        controller=controller,
+        trajectory=kind,
+        offset=offset,
+        settled_mean=float(m["position_error"]["mean"]),
+        settled_max=float(m["position_error"]["max"]),
+        max_error=max_error,
+        runaway=(not finite) or max_error > offset + RUNAWAY_MARGIN,
+        held=int(sum(lp["held"] for lp in loops)),
+        fallback=int(sum(lp.get("fallback", 0) for lp in loops)),
+        failed_run_max=int(max([lp.get("failed_run_max", 0) for lp in loops] or [0])),
+        violations=int(m["hard_constraint_violations"]["total"]),
+        nonfinite=not finite,
+    )
+
+
+def table(outcomes: list[Outcome]) -> dict[str, dict[str, float]]:
+    """Per controller: median, 95th percentile and worst settled error (mean over the window),
+    runaways, held and fallback samples, runs with a held input."""
+    out: dict[str, dict[str, float]] = {}
+    for name in sorted({o.controller for o in outcomes}):
+        rows = [o for o in outcomes if o.controller == name]
+        s = np.array([o.settled_mean for o in rows])
+        out[name] = {
+            "runs": len(rows),
+            "median": float(np.median(s)),
+            "p95": float(np.percentile(s, 95)),
+            "worst": float(s.max()),
+            "runaways": int(sum(o.runaway for o in rows)),
+            "held_samples": int(sum(o.held for o in rows)),
+            "runs_with_held": int(sum(o.held > 0 for o in rows)),
+            "fallback_samples": int(sum(o.fallback for o in rows)),
+            "violations": int(sum(o.violations for o in rows)),
+        }
+    return out
