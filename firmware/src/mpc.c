@@ -724,7 +724,8 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
  * give them, so that K = M^-1 (C + D) has its 13 structural nonzeros only
  * (the zeros of A stay zeros). */
 static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N],
-                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N], bool zeros)
+                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N], bool zeros,
+                                         auvmpc_real_t h)
 {
     const auvmpc_vehicle_t *vh = &ctl->vehicle;
     const auvmpc_real_t ts = ctl->settings.ts;
@@ -736,11 +737,11 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     c04 = cp[1];
     c14 = cp[2];
     c23 = cp[3];
-    hm[0] = ts * ctl->cache.minv[0];
-    hm[1] = ts * ctl->cache.minv[1];
-    hm[2] = ts * ctl->cache.minv[2];
-    hm[3] = ts * ctl->cache.minv[3];
-    hm[4] = ts * ctl->cache.minv[4];
+    hm[0] = h * ctl->cache.minv[0];
+    hm[1] = h * ctl->cache.minv[1];
+    hm[2] = h * ctl->cache.minv[2];
+    hm[3] = h * ctl->cache.minv[3];
+    hm[4] = h * ctl->cache.minv[4];
     /* The constant entries (B's zeros and diagonal, A's zeros) only when
      * the arrays are new: along a prediction they keep them. */
     if (zeros) {
@@ -860,19 +861,14 @@ static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_
 {
     auvmpc_real_t p11, p22, p33, p44, p00;
     auvmpc_real_t p03, p04, p32, p41;
-    int r;
-    /* Euler rewrites A's varying entries on every call and the rest (zeros,
-     * Ts M^-1) on the first; the halving below keeps the zeros. */
-    auvmpc_mpc_inner_model_euler(ctl, v, a, bm, first);
-    if (ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN) {
+    const bool tustin = ctl->settings.inner_disc == AUVMPC_DISC_TUSTIN;
+    /* Euler's pattern, I - h K, rewritten on every call in its varying
+     * entries and on the first in the rest (zeros, Ts M^-1): h = Ts gives
+     * Euler's A, h = Ts/2 the trapezoidal numerator I - Ts/2 K, and then
+     * P = I + Ts/2 K = 2 I - a. */
+    auvmpc_mpc_inner_model_euler(ctl, v, a, bm, first, tustin ? ctl->settings.ts * AUVMPC_R(0.5) : ctl->settings.ts);
+    if (!tustin) {
         return;
-    }
-    /* Euler's a = I - Ts K; halve the step: a = I - Ts/2 K, P = I + Ts/2 K. */
-    for (r = 0; r < N * N; ++r) {
-        a[r] *= AUVMPC_R(0.5);
-    }
-    for (r = 0; r < N; ++r) {
-        a[r * N + r] += AUVMPC_R(0.5); /* (1 - Ts k_rr)/2 + 1/2 = 1 - Ts/2 k_rr */
     }
     p00 = 2 - a[0];
     p11 = 2 - a[6];
@@ -929,6 +925,64 @@ static void auvmpc_mpc_left_mul_a_euler(const auvmpc_real_t a[N * N], auvmpc_rea
         m2[col] = a22 * x2 + a23 * x3;
         m3[col] = a30 * x0 + a32 * x2 + a33 * x3;
         m4[col] = a40 * x0 + a41 * x1 + a44 * x4;
+    }
+}
+
+/* The trapezoidal model's tail step in one pass: mat <- P^-1 (N mat + [0
+ * diag(bs)]) for the 5 x 2N basis [Phi Psi] (leading dimension 2N), N the
+ * numerator I - Ts/2 K (auvmpc_mpc_left_mul_a_euler's 13 nonzeros) and bs
+ * the diagonal of Ts M^-1 diag(du_max): the same operations, in the same
+ * order, as left_mul_a_euler, the diagonal add and auvmpc_mpc_tustin_solve
+ * one after the other, each column loaded and stored once. */
+static void auvmpc_mpc_tustin_tail_step(const auvmpc_real_t a[N * N], const auvmpc_mpc_tustin_lu_t *lu,
+                                        const auvmpc_real_t bs[N], auvmpc_real_t *mat)
+{
+    const auvmpc_real_t a00 = a[0], a03 = a[3], a04 = a[4];
+    const auvmpc_real_t a11 = a[6], a14 = a[9];
+    const auvmpc_real_t a22 = a[12], a23 = a[13];
+    const auvmpc_real_t a30 = a[15], a32 = a[17], a33 = a[18];
+    const auvmpc_real_t a40 = a[20], a41 = a[21], a44 = a[24];
+    const auvmpc_real_t l41 = lu->l41, l32 = lu->l32, l03 = lu->l03, l04 = lu->l04;
+    const auvmpc_real_t p30 = lu->p30, p40 = lu->p40, p14 = lu->p14, p23 = lu->p23;
+    const auvmpc_real_t i00 = lu->i00, i11 = lu->i11, i22 = lu->i22, i33 = lu->i33, i44 = lu->i44;
+    auvmpc_real_t *m0 = mat;
+    auvmpc_real_t *m1 = mat + 2 * N;
+    auvmpc_real_t *m2 = mat + 4 * N;
+    auvmpc_real_t *m3 = mat + 6 * N;
+    auvmpc_real_t *m4 = mat + 8 * N;
+    int col;
+    for (col = 0; col < 2 * N; ++col) {
+        const auvmpc_real_t x0 = m0[col];
+        const auvmpc_real_t x1 = m1[col];
+        const auvmpc_real_t x2 = m2[col];
+        const auvmpc_real_t x3 = m3[col];
+        const auvmpc_real_t x4 = m4[col];
+        auvmpc_real_t v0 = a00 * x0 + a03 * x3 + a04 * x4;
+        auvmpc_real_t v1 = a11 * x1 + a14 * x4;
+        auvmpc_real_t v2 = a22 * x2 + a23 * x3;
+        auvmpc_real_t v3 = a30 * x0 + a32 * x2 + a33 * x3;
+        auvmpc_real_t v4 = a40 * x0 + a41 * x1 + a44 * x4;
+        if (col >= N) {
+            switch (col - N) {
+            case 0: v0 += bs[0]; break;
+            case 1: v1 += bs[1]; break;
+            case 2: v2 += bs[2]; break;
+            case 3: v3 += bs[3]; break;
+            default: v4 += bs[4]; break;
+            }
+        }
+        {
+            const auvmpc_real_t w4 = v4 - l41 * v1;
+            const auvmpc_real_t w3 = v3 - l32 * v2;
+            const auvmpc_real_t y0 = (v0 - l03 * w3 - l04 * w4) * i00;
+            const auvmpc_real_t y3 = (w3 - p30 * y0) * i33;
+            const auvmpc_real_t y4 = (w4 - p40 * y0) * i44;
+            m0[col] = y0;
+            m1[col] = (v1 - p14 * y4) * i11;
+            m2[col] = (v2 - p23 * y3) * i22;
+            m3[col] = y3;
+            m4[col] = y4;
+        }
     }
 }
 
@@ -1140,7 +1194,13 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         auvmpc_mpc_copy(phi, tmp, N);
         /* Gamma <- A Gamma + B [diag(s) .. 0] up to output nc; then
          * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
-        if (tail) {
+        if (tail && !euler) {
+            auvmpc_real_t bs[N];
+            for (d = 0; d < N; ++d) {
+                bs[d] = bm[d * N + d] * ls->du_max[d];
+            }
+            auvmpc_mpc_tustin_tail_step(a, &lu, bs, mtail);
+        } else if (tail) {
             auvmpc_mpc_left_mul_a_euler(a, mtail, 2 * N, 2 * N);
             {
                 /* B's numerator Ts M^-1 (B itself with Euler) is diagonal:
@@ -1151,9 +1211,6 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                 mtail[2 * 2 * N + N + 2] += bm[2 * N + 2] * du[2];
                 mtail[3 * 2 * N + N + 3] += bm[3 * N + 3] * du[3];
                 mtail[4 * 2 * N + N + 4] += bm[4 * N + 4] * du[4];
-            }
-            if (!euler) {
-                auvmpc_mpc_tustin_solve(&lu, mtail, 2 * N, 2 * N);
             }
         } else {
             auvmpc_mpc_left_mul_a_euler(a, gamma, nz, N * blocks);

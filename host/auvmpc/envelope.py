@@ -204,3 +204,38 @@ def table(outcomes: list[Outcome]) -> dict[str, dict[str, float]]:
             "violations": int(sum(o.violations for o in rows)),
         }
     return out
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"to_toml: cannot write {v!r}")
+
+
+def to_toml(case: dict[str, Any]) -> str:
+    """A scenario dict (nested tables of numbers, strings, booleans and lists) as a TOML
+    file's text, so that a case can be saved and flown again (``tomllib`` reads it back
+    to the same dict)."""
+    lines: list[str] = []
+
+    def table(prefix: str, d: dict[str, Any]) -> None:
+        subs = [(k, v) for k, v in d.items() if isinstance(v, dict)]
+        if prefix:
+            lines.append(f"[{prefix}]")
+        for k, v in d.items():
+            if not isinstance(v, dict):
+                lines.append(f"{k} = {_toml_value(v)}")
+        for k, v in subs:
+            lines.append("")
+            table(f"{prefix}.{k}" if prefix else k, v)
+
+    table("", case)
+    return "\n".join(lines) + "\n"
