@@ -5,7 +5,8 @@ Each sampled case is a plain scenario dict (what a TOML scenario file parses
 to, :func:`auvmpc.scenarios.from_dict` validates it), so a failing case can be
 written out and flown again with ``python -m auvmpc sil --scenario FILE``:
 
-* a trajectory: a spiral (random radius, turn rate, climb, centre), a
+* a trajectory: a spiral (random radius 8-20 m, turn rate 0.015-0.04 rad/s,
+  within the paper's yaw-rate limit of 0.05 rad/s, climb and centre), a
   lawnmower survey (waypoints: random leg length, spacing, number of legs,
   speed and orientation) or station keeping (random point and heading);
 * a start 5-50 m from the reference's first point in a random direction
@@ -60,9 +61,9 @@ def lawnmower(origin, heading: float, leg: float, spacing: float, legs: int, dep
 def _trajectory(rng: np.random.Generator, kind: str) -> tuple[dict[str, Any], np.ndarray, float]:
     """(trajectory table, start point, time the path needs)."""
     if kind == "spiral":
-        radius = rng.uniform(5.0, 20.0)
-        speed = rng.uniform(0.2, 0.6)
-        omega = speed / radius * (1.0 if rng.random() < 0.5 else -1.0)
+        # turn rate at most 0.04 rad/s: within the paper's yaw-rate limit of 0.05 rad/s
+        radius = rng.uniform(8.0, 20.0)
+        omega = rng.uniform(0.015, 0.04) * (1.0 if rng.random() < 0.5 else -1.0)
         center = [rng.uniform(-20, 20), rng.uniform(-20, 20), rng.uniform(0.0, 20.0)]
         table = {"type": "spiral", "radius": radius, "omega": omega, "z_rate": rng.uniform(-0.05, 0.05),
                  "center": center}
