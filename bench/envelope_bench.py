@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import json
 import os
 import sys
@@ -35,15 +36,15 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "host"))
 
-from auvmpc import envelope as ev  # noqa: E402
-from auvmpc import scenarios, sil  # noqa: E402
+from auvmpc import envelope as ev
+from auvmpc import scenarios, sil
 
 CONTROLLERS = ("dlmpc", "mpc", "tsmc")
 
 
 def survey_case() -> dict:
     pts = ev.lawnmower([0.0, 0.0], 0.0, 40.0, 10.0, 5, 5.0)
-    length = sum(float(np.linalg.norm(np.subtract(b, a))) for a, b in zip(pts, pts[1:]))
+    length = sum(float(np.linalg.norm(np.subtract(b, a))) for a, b in itertools.pairwise(pts))
     duration = float(round(length / 0.5 + 30.0))
     return {
         "name": "survey-lawnmower",

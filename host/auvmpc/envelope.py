@@ -23,6 +23,7 @@ the earlier ones.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -78,7 +79,7 @@ def _trajectory(rng: np.random.Generator, kind: str) -> tuple[dict[str, Any], np
     speed = rng.uniform(0.3, 0.6)
     pts = lawnmower([rng.uniform(-20, 20), rng.uniform(-20, 20)], rng.uniform(-math.pi, math.pi), leg, spacing,
                     legs, rng.uniform(0.0, 20.0))
-    length = sum(float(np.linalg.norm(np.subtract(b, a))) for a, b in zip(pts, pts[1:]))
+    length = sum(float(np.linalg.norm(np.subtract(b, a))) for a, b in itertools.pairwise(pts))
     table = {"type": "waypoints", "points": pts, "speed": speed, "blend": 2.0}
     return table, np.array(pts[0]), length / speed
 

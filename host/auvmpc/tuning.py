@@ -12,11 +12,20 @@ both presets; the weights, the prediction mode and the current's forecast and es
   m/s) and the vehicle ends metres off (13 m mean error without disturbance,
   measured), so the inner loop keeps the C library's scaled weights
   (q = 100 on velocities, 1000 on rates; r = 1e-4 on forces, 1e-3 on moments).
-* ``ltv``: the linear time-varying prediction with weights tuned on the full
-  nonlinear plant: position weight 30, angle weight 10, increment weight 3 on
-  linear and 1 on angular velocities (outer); 600 on the linear and 200 on the
-  angular velocity errors (inner); and a forecast of the told current over
-  the inner horizon: ``current_persistence = "auto"`` is resolved by
+* ``ltv``: both loops linearised along predictions, with weights tuned on
+  the full nonlinear plant. The outer loop's kinematics along the attitude
+  the previous step's plan flies, shifted one step, from the measured
+  attitude (``"rti"``: right far from the reference too, where the
+  reference's attitude is not the vehicle's); the inner loop's C, D along
+  the velocity plan and its current frame and g along the same attitudes;
+  the trapezoidal (Tustin) inner model (``inner_disc = 1``), stable at
+  every speed (the Euler model's prediction grows without bound above
+  0.9 m/s and its Hessian becomes numerically singular: docs/mpc.md).
+  Position weight 30, angle weight 10, increment weight 3 on linear and 1 on
+  angular velocities (outer); 600 on the linear and 1000 on the angular
+  velocity errors (inner: 200 let a fast sideways transient's Munk moment
+  spin the vehicle off its heading under the RTI prediction); and a forecast of the told current over the
+  inner horizon: ``current_persistence = "auto"`` is resolved by
   ``sil.controller_config`` from the scenario's disturbance model (0 for the
   paper's draw per sample, exp(-Ts/T) for a Gauss-Markov current, 1 for a
   constant one, where the forecast changes nothing), decaying to the running
@@ -24,16 +33,14 @@ both presets; the weights, the prediction mode and the current's forecast and es
   position to increment weight (q/r = 10). Inner: with the current held over
   the horizon, stiff inner weights made the 50 N per sample increment bound
   bind more under the random disturbance and 150 was best; with the forecast
-  600 is (paper-random, told, seeds 1-10: 0.0155 m with the old preset, 0.0123 m
-  with this one). Not told, the inner loop estimates the current from its
-  one-step prediction error with gain 0.03 per step (offset-free): under the
-  constant current the error drops from 0.046 to 0.0021 m; a larger gain
-  follows the paper's random draws and gets worse (docs/mpc.md, "Current
-  estimate"). The inner model stays explicit Euler (the C default): the
-  trapezoidal one (``inner_disc = 1``) rejects the random disturbance 11 %
-  better (0.0120 against 0.0135 m) but costs the Cortex-M4F about 26 000
-  instructions per step more, which takes the firmware's step over its
-  250 000-instruction budget. docs/results.md lists what was tried.
+  600 is. Not told, the inner loop estimates the current from its one-step
+  prediction error with gain 0.03 per step (offset-free): under the constant
+  current the error drops from 0.046 to 0.0021 m; a larger gain follows the
+  paper's random draws and gets worse (docs/mpc.md, "Current estimate").
+  The same preset is the C library's and the firmware's default for the
+  model and the prediction modes (MPC_I_DISC = 1, MPC_O_PRED = 2); it costs
+  the Cortex-M4F 248 000 instructions per control step (median, PIL), within
+  the 250 000 budget. docs/results.md lists what was tried.
 """
 
 from __future__ import annotations
@@ -49,10 +56,11 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper": {
         "outer": {"mode": "paper", "q": [0.01] * 5, "r": _ONES},
         "inner": {"mode": "paper"},
+        "inner_disc": 0,  # the paper's explicit Euler model, eq. (32)
     },
     "ltv": {
         "outer": {"mode": "rti", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [3.0, 3.0, 3.0, 1.0, 1.0]},
-        "inner": {"mode": "ltv", "q": [600.0, 600.0, 600.0, 200.0, 200.0]},
+        "inner": {"mode": "ltv", "q": [600.0, 600.0, 600.0, 1000.0, 1000.0]},
         "inner_disc": 1,
         "current_persistence": AUTO,
         "current_mean_window": 600,

@@ -21,7 +21,6 @@ import tomllib
 
 import numpy as np
 import pytest
-
 from auvmpc import envelope as ev
 from auvmpc.native import Controller
 

@@ -66,7 +66,7 @@ def test_failed_qp_holds_then_ramps_tau_to_zero_and_recovers(conn: Any) -> None:
         t += 500_000
         send_odometry(conn, t, **odo)
         got = collect(conn, ["AUVMPC_MPC_STATUS", "ACTUATOR_OUTPUT_STATUS", "STATUSTEXT"], timeout=5.0,
-                      until=lambda ms: {m.get_type() for m in ms if getattr(m, "time_usec", None) == t} ==
+                      until=lambda ms, t=t: {m.get_type() for m in ms if getattr(m, "time_usec", None) == t} ==
                       {"AUVMPC_MPC_STATUS", "ACTUATOR_OUTPUT_STATUS"})
         statustexts += [m.text for m in got if m.get_type() == "STATUSTEXT"]
         mpc = next(m for m in got if m.get_type() == "AUVMPC_MPC_STATUS" and m.time_usec == t)
@@ -99,7 +99,8 @@ def test_failed_qp_holds_then_ramps_tau_to_zero_and_recovers(conn: Any) -> None:
         t += 500_000
         send_odometry(conn, t, **odo)
         got = collect(conn, ["AUVMPC_MPC_STATUS", "STATUSTEXT"], timeout=5.0,
-                      until=lambda ms: any(m.get_type() == "AUVMPC_MPC_STATUS" and m.time_usec == t for m in ms))
+                      until=lambda ms, t=t: any(m.get_type() == "AUVMPC_MPC_STATUS" and m.time_usec == t
+                                                for m in ms))
         got_text += [m.text for m in got if m.get_type() == "STATUSTEXT"]
     mpc = next(m for m in got if m.get_type() == "AUVMPC_MPC_STATUS" and m.time_usec == t)
     assert mpc.flags & (FALLBACK | HELD) == 0 and mpc.inner_status == 0
