@@ -214,8 +214,8 @@ static void auvmpc_mpc_sincos_step(auvmpc_real_t x, auvmpc_real_t *s, auvmpc_rea
  * the kinematics of J2 (roll zero): theta(k+i+1) = theta(k+i) + Ts q_i,
  * psi(k+i+1) = psi(k+i) + Ts r_i / cos theta(k+i), with (q_i, r_i) the
  * previous step's plan shifted by one step (its row min(i + 1, nc - 1), the
- * last row held after the control horizon), or nu(k-1) without a plan
- * (first step, after a reset): then the attitude is held, as in paper mode.
+ * last row held after the control horizon); without a plan (first step,
+ * after a reset or new settings) the attitude is held, as in paper mode.
  * The angles are advanced by rotating their sines (angle addition), which
  * costs one pair of small-angle polynomials per step instead of four calls
  * of sin/cos. */
@@ -233,7 +233,8 @@ static void auvmpc_mpc_rollout_trig(const auvmpc_controller_t *ctl, const auvmpc
     int i;
     for (i = 0; i < np; ++i) {
         const int row = i + 1 < nc ? i + 1 : nc - 1;
-        const auvmpc_real_t *u = ctl->plan_valid ? ctl->scratch.nu_plan + row * N : ctl->nu_prev;
+        static const auvmpc_real_t still[N] = {0, 0, 0, 0, 0};
+        const auvmpc_real_t *u = ctl->plan_valid ? ctl->scratch.nu_plan + row * N : still;
         auvmpc_real_t ct_safe = ct;
         auvmpc_real_t dth, dps, t;
         if (ct_safe >= 0 && ct_safe < AUVMPC_MODEL_COS_MIN) {

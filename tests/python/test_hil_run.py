@@ -95,7 +95,8 @@ def test_parity_under_the_random_current_with_its_forecast(fw) -> None:
     r = run(rnd, HilConfig(firmware=fw, duration=DURATION))
     assert r.error is None, r.error
     params = r.config["parameters"]
-    assert params["MPC_CUR_RHO"] == 0.0 and params["MPC_CUR_WIN"] == 600.0 and params["MPC_I_DISC"] == 0.0
+    assert params["MPC_CUR_RHO"] == 0.0 and params["MPC_CUR_WIN"] == 600.0
+    assert params["MPC_I_DISC"] == 1.0 and params["MPC_O_PRED"] == 2.0  # the preset: Tustin, RTI
     ref = run(rnd, HilConfig(target="sil", duration=DURATION))
     plain = host_sil.run(rnd, "dlmpc", precision="float", duration=DURATION, thrusters=0.1)
     p = parity(r, ref, plain.metrics["position_error"]["mean"])
@@ -161,7 +162,9 @@ def test_untold_current_never_reaches_the_firmware(fw, scn, tmp_path: Path) -> N
     est = plain.log["current_used_samples"]
     assert np.abs(est[-1] - [0.15, 0.15, 0.0]).max() < 0.05 < np.abs(est[2] - [0.15, 0.15, 0.0]).max()
     # and reports its estimate in AUVMPC_MPC_STATUS, step by step that of the float SIL run
-    # (whose navigation and reference are not rounded as the firmware sees them)
+    # (whose navigation and reference are not rounded as the firmware sees them; the
+    # trapezoidal model's 1 - A_ii is below Euler's, so the estimate carries the
+    # navigation's rounding a little more: 2.1e-4 seen, hence 5e-4)
     monitor.load_dialect()
     m = mavutil.mavlink_connection(str(tlog), dialect="auvmpc")
     seen = {}
@@ -172,4 +175,4 @@ def test_untold_current_never_reaches_the_firmware(fw, scn, tmp_path: Path) -> N
     for k, step in enumerate(steps):
         msg = seen[step]
         assert msg.flags & 128 and not msg.flags & 32, msg  # CURRENT_ESTIMATED, not CURRENT_KNOWN
-        np.testing.assert_allclose([msg.current_n, msg.current_e, msg.current_d], est[k], rtol=0, atol=2e-4)
+        np.testing.assert_allclose([msg.current_n, msg.current_e, msg.current_d], est[k], rtol=0, atol=5e-4)
