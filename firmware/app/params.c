@@ -44,8 +44,6 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     P_BOOL("MPC_RESTORING", use_restoring, "Inner prediction includes the restoring moment g(eta)"),
     P_BOOL("MPC_WARM", warm_start, "Start each QP from the previous active set"),
     P_INT("MPC_QP_MAXIT", qp.max_iter, 0.0f, 1000.0f, "QP iteration cap (0: automatic, 4(n+m) capped at 1000)"),
-    P_INT("MPC_HOLD_MAX", hold_max, 0.0f, (float)AUVMPC_MPC_HOLD_MAX,
-          "Samples a failed QP's input is held; then it ramps to zero (fallback, failsafe)"),
     P_REAL("MPC_CUR_RHO", current_persistence, 0.0f, 1.0f, "",
            "Told current: persistence per sample of its deviation from the running mean over the inner horizon (1: held)"),
     P_INT("MPC_CUR_WIN", current_mean_window, 1.0f, (float)AUVMPC_MPC_CURRENT_WINDOW_MAX,
@@ -107,6 +105,9 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     P_APP("TEL_SYS_HZ", REAL32, 0.0f, 50.0f, 1.0f, "Hz", "SYS_STATUS rate (0: off)"),
     P_APP("TEL_LINK_HZ", REAL32, 0.0f, 50.0f, 1.0f, "Hz", "AUVMPC_LINK_STATS rate (0: off)"),
     P_APP("SYSID_THISMAV", INT32, 1.0f, 255.0f, 1.0f, "", "MAVLink system id of the vehicle"),
+    /* Degradation (appended: the indices above keep their numbers) */
+    P_INT("MPC_HOLD_MAX", hold_max, 0.0f, (float)AUVMPC_MPC_HOLD_MAX,
+          "Samples a failed QP's input is held; then it ramps to zero (fallback, failsafe)"),
 };
 
 #define AUVMPC_PARAM_N (sizeof auvmpc_param_table / sizeof auvmpc_param_table[0])
