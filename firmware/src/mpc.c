@@ -23,6 +23,8 @@
 
 /* Soft steps used by the default settings (the firmware build's maximum). */
 #define AUVMPC_MPC_DEFAULT_SOFT_STEPS 8
+/* Default hold_max: 4 samples (2 s at the paper's Ts) of a held input. */
+#define AUVMPC_MPC_DEFAULT_HOLD 4
 
 /* ------------------------------------------------------------------ helpers */
 
@@ -191,6 +193,79 @@ static const auvmpc_real_t *auvmpc_mpc_ref_trig(auvmpc_controller_t *ctl, const 
     return ctl->scratch.ref_trig;
 }
 
+/* sin and cos of x: a Taylor polynomial for the small angles of one
+ * prediction step (|x| <= 1/16: the first omitted terms, x^9/9! and
+ * x^10/10!, are below 1e-17), the library's functions otherwise. */
+static void auvmpc_mpc_sincos_step(auvmpc_real_t x, auvmpc_real_t *s, auvmpc_real_t *c)
+{
+    if (AUVMPC_FABSR(x) <= AUVMPC_R(0.0625)) {
+        const auvmpc_real_t x2 = x * x;
+        *s = x * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42 * (1 - x2 / 72))));
+        *c = 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30 * (1 - x2 / 56)));
+    } else {
+        *s = AUVMPC_SIN(x);
+        *c = AUVMPC_COS(x);
+    }
+}
+
+/* RTI mode (docs/mpc.md, "Prediction modes"): the sines [sin theta, cos
+ * theta, sin psi, cos psi] of the attitude predicted for steps k+1 .. k+np
+ * (rows 0 .. np-1, as the reference rows), from the measured attitude by
+ * the kinematics of J2 (roll zero): theta(k+i+1) = theta(k+i) + Ts q_i,
+ * psi(k+i+1) = psi(k+i) + Ts r_i / cos theta(k+i), with (q_i, r_i) the
+ * previous step's plan shifted by one step (its row min(i + 1, nc - 1), the
+ * last row held after the control horizon); without a plan (first step,
+ * after a reset or new settings) the attitude is held, as in paper mode.
+ * The angles are advanced by rotating their sines (angle addition), which
+ * costs one pair of small-angle polynomials per step instead of four calls
+ * of sin/cos. */
+static void auvmpc_mpc_rollout_trig(const auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_real_t *trig)
+{
+    const int np = ctl->settings.outer.np;
+    const int nc = ctl->settings.outer.nc;
+    const auvmpc_real_t ts = ctl->settings.ts;
+    auvmpc_real_t st = AUVMPC_SIN(in->eta[3]);
+    auvmpc_real_t ct = AUVMPC_COS(in->eta[3]);
+    auvmpc_real_t sp = AUVMPC_SIN(in->eta[4]);
+    auvmpc_real_t cp = AUVMPC_COS(in->eta[4]);
+    auvmpc_real_t dth_last = AUVMPC_R(0.0), dps_last = AUVMPC_R(0.0);
+    auvmpc_real_t s_th = AUVMPC_R(0.0), c_th = AUVMPC_R(1.0), s_ps = AUVMPC_R(0.0), c_ps = AUVMPC_R(1.0);
+    int i;
+    for (i = 0; i < np; ++i) {
+        const int row = i + 1 < nc ? i + 1 : nc - 1;
+        static const auvmpc_real_t still[N] = {0, 0, 0, 0, 0};
+        const auvmpc_real_t *u = ctl->plan_valid ? ctl->scratch.nu_plan + row * N : still;
+        auvmpc_real_t ct_safe = ct;
+        auvmpc_real_t dth, dps, t;
+        if (ct_safe >= 0 && ct_safe < AUVMPC_MODEL_COS_MIN) {
+            ct_safe = AUVMPC_MODEL_COS_MIN;
+        } else if (ct_safe < 0 && ct_safe > -AUVMPC_MODEL_COS_MIN) {
+            ct_safe = -AUVMPC_MODEL_COS_MIN;
+        }
+        dth = ts * u[3];
+        dps = ts * u[4] / ct_safe;
+        /* Held rates (the tail) with a level attitude repeat their increments. */
+        if (i == 0 || dth != dth_last) {
+            auvmpc_mpc_sincos_step(dth, &s_th, &c_th);
+            dth_last = dth;
+        }
+        if (i == 0 || dps != dps_last) {
+            auvmpc_mpc_sincos_step(dps, &s_ps, &c_ps);
+            dps_last = dps;
+        }
+        t = st * c_th + ct * s_th;
+        ct = ct * c_th - st * s_th;
+        st = t;
+        t = sp * c_ps + cp * s_ps;
+        cp = cp * c_ps - sp * s_ps;
+        sp = t;
+        trig[4 * i + 0] = st;
+        trig[4 * i + 1] = ct;
+        trig[4 * i + 2] = sp;
+        trig[4 * i + 3] = cp;
+    }
+}
+
 /* --------------------------------------------------------------- settings */
 
 static void auvmpc_mpc_loop_common(auvmpc_loop_settings_t *ls)
@@ -238,6 +313,7 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
     s->ts = AUVMPC_R(0.5);
     auvmpc_mpc_loop_common(&s->outer);
     auvmpc_mpc_loop_common(&s->inner);
+    s->outer.mode = AUVMPC_PRED_RTI; /* right far from the reference too (docs/mpc.md) */
     for (d = 0; d < N; ++d) {
         s->outer.q[d] = q_outer[d];
         s->outer.r[d] = r_outer[d];
@@ -255,12 +331,13 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
     s->inner.n_soft_steps = AUVMPC_SOFT_STEPS_MAX < AUVMPC_MPC_DEFAULT_SOFT_STEPS ? AUVMPC_SOFT_STEPS_MAX
                                                                                   : AUVMPC_MPC_DEFAULT_SOFT_STEPS;
     s->use_restoring = true;
-    s->inner_disc = AUVMPC_DISC_EULER;
+    s->inner_disc = AUVMPC_DISC_TUSTIN; /* stable at every speed (docs/mpc.md) */
     s->current_persistence = 1;
     s->current_mean_window = 1;
     s->current_estimate_gain = 0;
     s->current_estimate_max = 1;
     s->warm_start = true;
+    s->hold_max = AUVMPC_MPC_DEFAULT_HOLD;
     s->qp = auvmpc_qp_settings_default();
 }
 
@@ -270,7 +347,7 @@ static bool auvmpc_mpc_bound_ok(auvmpc_real_t v)
     return AUVMPC_ISFINITE(v) || (v == v && auvmpc_condense_absent(v));
 }
 
-static auvmpc_err_t auvmpc_mpc_loop_check(const auvmpc_loop_settings_t *ls)
+static auvmpc_err_t auvmpc_mpc_loop_check(const auvmpc_loop_settings_t *ls, bool outer)
 {
     int d;
     /* Non-finite values first: they are data errors whatever the rest says. */
@@ -294,7 +371,7 @@ static auvmpc_err_t auvmpc_mpc_loop_check(const auvmpc_loop_settings_t *ls)
     if (ls->n_soft_steps > ls->np) {
         return AUVMPC_ERR_SETTING;
     }
-    if (ls->mode != AUVMPC_PRED_PAPER && ls->mode != AUVMPC_PRED_LTV) {
+    if (ls->mode != AUVMPC_PRED_PAPER && ls->mode != AUVMPC_PRED_LTV && !(outer && ls->mode == AUVMPC_PRED_RTI)) {
         return AUVMPC_ERR_SETTING;
     }
     for (d = 0; d < N; ++d) {
@@ -325,11 +402,11 @@ auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
         !AUVMPC_ISFINITE(s->current_estimate_gain) || !AUVMPC_ISFINITE(s->current_estimate_max)) {
         return AUVMPC_ERR_NONFINITE;
     }
-    err = auvmpc_mpc_loop_check(&s->outer);
+    err = auvmpc_mpc_loop_check(&s->outer, true);
     if (err != AUVMPC_OK) {
         return err;
     }
-    err = auvmpc_mpc_loop_check(&s->inner);
+    err = auvmpc_mpc_loop_check(&s->inner, false);
     if (err != AUVMPC_OK) {
         return err;
     }
@@ -345,6 +422,9 @@ auvmpc_err_t auvmpc_settings_check(const auvmpc_settings_t *s)
     }
     if (s->current_estimate_gain < 0 || s->current_estimate_gain > 1 || !(s->current_estimate_max > 0) ||
         s->current_estimate_max > AUVMPC_MPC_CURRENT_EST_MAX) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (s->hold_max < 0 || s->hold_max > AUVMPC_MPC_HOLD_MAX) {
         return AUVMPC_ERR_SETTING;
     }
     if (s->qp.max_iter < 0 || s->qp.primal_tol < 0 || s->qp.dual_tol < 0 || s->qp.pivot_tol < 0) {
@@ -387,6 +467,9 @@ auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehic
     ctl->vehicle = *vehicle;
     auvmpc_mpc_zero(ctl->nu_prev, N);
     auvmpc_mpc_zero(ctl->tau_prev, N);
+    ctl->n_failed_outer = 0;
+    ctl->n_failed_inner = 0;
+    ctl->plan_valid = false;
     auvmpc_mpc_zero(ctl->current_mean, 3);
     ctl->n_current = 0;
     auvmpc_mpc_zero(ctl->current_est, 3);
@@ -418,9 +501,10 @@ auvmpc_err_t auvmpc_controller_set_settings(auvmpc_controller_t *ctl, const auvm
         return err;
     }
     ctl->settings = *settings;
-    /* The QP structure may have changed: old active sets mean nothing. */
+    /* The QP structure may have changed: old active sets (and plans) mean nothing. */
     ctl->n_warm_outer = 0;
     ctl->n_warm_inner = 0;
+    ctl->plan_valid = false;
     if (ctl->n_current > settings->current_mean_window) {
         ctl->n_current = settings->current_mean_window; /* the mean so far carries on */
     }
@@ -451,6 +535,9 @@ auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real
     } else {
         auvmpc_mpc_zero(ctl->tau_prev, N);
     }
+    ctl->n_failed_outer = 0;
+    ctl->n_failed_inner = 0;
+    ctl->plan_valid = false;
     auvmpc_mpc_zero(ctl->current_mean, 3);
     ctl->n_current = 0;
     auvmpc_mpc_zero(ctl->current_est, 3);
@@ -532,7 +619,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         const bool soft = soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1;
         const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
         int r;
-        if (ls->mode == AUVMPC_PRED_LTV && i > 0) {
+        if (ls->mode != AUVMPC_PRED_PAPER && i > 0) {
             if (ref_trig != NULL) {
                 /* j holds J(eta(k)) from i = 0: the attitude's entries only */
                 auvmpc_model_j_sc_update(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
@@ -638,7 +725,8 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
  * give them, so that K = M^-1 (C + D) has its 13 structural nonzeros only
  * (the zeros of A stay zeros). */
 static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N],
-                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N], bool zeros)
+                                         auvmpc_real_t a[N * N], auvmpc_real_t bm[N * N], bool zeros,
+                                         auvmpc_real_t h)
 {
     const auvmpc_vehicle_t *vh = &ctl->vehicle;
     const auvmpc_real_t ts = ctl->settings.ts;
@@ -650,11 +738,11 @@ static void auvmpc_mpc_inner_model_euler(const auvmpc_controller_t *ctl, const a
     c04 = cp[1];
     c14 = cp[2];
     c23 = cp[3];
-    hm[0] = ts * ctl->cache.minv[0];
-    hm[1] = ts * ctl->cache.minv[1];
-    hm[2] = ts * ctl->cache.minv[2];
-    hm[3] = ts * ctl->cache.minv[3];
-    hm[4] = ts * ctl->cache.minv[4];
+    hm[0] = h * ctl->cache.minv[0];
+    hm[1] = h * ctl->cache.minv[1];
+    hm[2] = h * ctl->cache.minv[2];
+    hm[3] = h * ctl->cache.minv[3];
+    hm[4] = h * ctl->cache.minv[4];
     /* The constant entries (B's zeros and diagonal, A's zeros) only when
      * the arrays are new: along a prediction they keep them. */
     if (zeros) {
@@ -774,19 +862,14 @@ static void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_
 {
     auvmpc_real_t p11, p22, p33, p44, p00;
     auvmpc_real_t p03, p04, p32, p41;
-    int r;
-    /* Euler rewrites A's varying entries on every call and the rest (zeros,
-     * Ts M^-1) on the first; the halving below keeps the zeros. */
-    auvmpc_mpc_inner_model_euler(ctl, v, a, bm, first);
-    if (ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN) {
+    const bool tustin = ctl->settings.inner_disc == AUVMPC_DISC_TUSTIN;
+    /* Euler's pattern, I - h K, rewritten on every call in its varying
+     * entries and on the first in the rest (zeros, Ts M^-1): h = Ts gives
+     * Euler's A, h = Ts/2 the trapezoidal numerator I - Ts/2 K, and then
+     * P = I + Ts/2 K = 2 I - a. */
+    auvmpc_mpc_inner_model_euler(ctl, v, a, bm, first, tustin ? ctl->settings.ts * AUVMPC_R(0.5) : ctl->settings.ts);
+    if (!tustin) {
         return;
-    }
-    /* Euler's a = I - Ts K; halve the step: a = I - Ts/2 K, P = I + Ts/2 K. */
-    for (r = 0; r < N * N; ++r) {
-        a[r] *= AUVMPC_R(0.5);
-    }
-    for (r = 0; r < N; ++r) {
-        a[r * N + r] += AUVMPC_R(0.5); /* (1 - Ts k_rr)/2 + 1/2 = 1 - Ts/2 k_rr */
     }
     p00 = 2 - a[0];
     p11 = 2 - a[6];
@@ -843,6 +926,64 @@ static void auvmpc_mpc_left_mul_a_euler(const auvmpc_real_t a[N * N], auvmpc_rea
         m2[col] = a22 * x2 + a23 * x3;
         m3[col] = a30 * x0 + a32 * x2 + a33 * x3;
         m4[col] = a40 * x0 + a41 * x1 + a44 * x4;
+    }
+}
+
+/* The trapezoidal model's tail step in one pass: mat <- P^-1 (N mat + [0
+ * diag(bs)]) for the 5 x 2N basis [Phi Psi] (leading dimension 2N), N the
+ * numerator I - Ts/2 K (auvmpc_mpc_left_mul_a_euler's 13 nonzeros) and bs
+ * the diagonal of Ts M^-1 diag(du_max): the same operations, in the same
+ * order, as left_mul_a_euler, the diagonal add and auvmpc_mpc_tustin_solve
+ * one after the other, each column loaded and stored once. */
+static void auvmpc_mpc_tustin_tail_step(const auvmpc_real_t a[N * N], const auvmpc_mpc_tustin_lu_t *lu,
+                                        const auvmpc_real_t bs[N], auvmpc_real_t *mat)
+{
+    const auvmpc_real_t a00 = a[0], a03 = a[3], a04 = a[4];
+    const auvmpc_real_t a11 = a[6], a14 = a[9];
+    const auvmpc_real_t a22 = a[12], a23 = a[13];
+    const auvmpc_real_t a30 = a[15], a32 = a[17], a33 = a[18];
+    const auvmpc_real_t a40 = a[20], a41 = a[21], a44 = a[24];
+    const auvmpc_real_t l41 = lu->l41, l32 = lu->l32, l03 = lu->l03, l04 = lu->l04;
+    const auvmpc_real_t p30 = lu->p30, p40 = lu->p40, p14 = lu->p14, p23 = lu->p23;
+    const auvmpc_real_t i00 = lu->i00, i11 = lu->i11, i22 = lu->i22, i33 = lu->i33, i44 = lu->i44;
+    auvmpc_real_t *m0 = mat;
+    auvmpc_real_t *m1 = mat + 2 * N;
+    auvmpc_real_t *m2 = mat + 4 * N;
+    auvmpc_real_t *m3 = mat + 6 * N;
+    auvmpc_real_t *m4 = mat + 8 * N;
+    int col;
+    for (col = 0; col < 2 * N; ++col) {
+        const auvmpc_real_t x0 = m0[col];
+        const auvmpc_real_t x1 = m1[col];
+        const auvmpc_real_t x2 = m2[col];
+        const auvmpc_real_t x3 = m3[col];
+        const auvmpc_real_t x4 = m4[col];
+        auvmpc_real_t v0 = a00 * x0 + a03 * x3 + a04 * x4;
+        auvmpc_real_t v1 = a11 * x1 + a14 * x4;
+        auvmpc_real_t v2 = a22 * x2 + a23 * x3;
+        auvmpc_real_t v3 = a30 * x0 + a32 * x2 + a33 * x3;
+        auvmpc_real_t v4 = a40 * x0 + a41 * x1 + a44 * x4;
+        if (col >= N) {
+            switch (col - N) {
+            case 0: v0 += bs[0]; break;
+            case 1: v1 += bs[1]; break;
+            case 2: v2 += bs[2]; break;
+            case 3: v3 += bs[3]; break;
+            default: v4 += bs[4]; break;
+            }
+        }
+        {
+            const auvmpc_real_t w4 = v4 - l41 * v1;
+            const auvmpc_real_t w3 = v3 - l32 * v2;
+            const auvmpc_real_t y0 = (v0 - l03 * w3 - l04 * w4) * i00;
+            const auvmpc_real_t y3 = (w3 - p30 * y0) * i33;
+            const auvmpc_real_t y4 = (w4 - p40 * y0) * i44;
+            m0[col] = y0;
+            m1[col] = (v1 - p14 * y4) * i11;
+            m2[col] = (v2 - p23 * y3) * i22;
+            m3[col] = y3;
+            m4[col] = y4;
+        }
     }
 }
 
@@ -1054,7 +1195,13 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         auvmpc_mpc_copy(phi, tmp, N);
         /* Gamma <- A Gamma + B [diag(s) .. 0] up to output nc; then
          * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
-        if (tail) {
+        if (tail && !euler) {
+            auvmpc_real_t bs[N];
+            for (d = 0; d < N; ++d) {
+                bs[d] = bm[d * N + d] * ls->du_max[d];
+            }
+            auvmpc_mpc_tustin_tail_step(a, &lu, bs, mtail);
+        } else if (tail) {
             auvmpc_mpc_left_mul_a_euler(a, mtail, 2 * N, 2 * N);
             {
                 /* B's numerator Ts M^-1 (B itself with Euler) is diagonal:
@@ -1065,9 +1212,6 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                 mtail[2 * 2 * N + N + 2] += bm[2 * N + 2] * du[2];
                 mtail[3 * 2 * N + N + 3] += bm[3 * N + 3] * du[3];
                 mtail[4 * 2 * N + N + 4] += bm[4 * N + 4] * du[4];
-            }
-            if (!euler) {
-                auvmpc_mpc_tustin_solve(&lu, mtail, 2 * N, 2 * N);
             }
         } else {
             auvmpc_mpc_left_mul_a_euler(a, gamma, nz, N * blocks);
@@ -1147,7 +1291,13 @@ auvmpc_err_t auvmpc_outer_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
     if (prob == NULL) {
         return AUVMPC_ERR_NULL;
     }
-    auvmpc_mpc_build_outer(ctl, in, NULL, prob, &cost_const);
+    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI) {
+        auvmpc_real_t trig[4 * AUVMPC_NP_MAX];
+        auvmpc_mpc_rollout_trig(ctl, in, trig);
+        auvmpc_mpc_build_outer(ctl, in, trig, prob, &cost_const);
+    } else {
+        auvmpc_mpc_build_outer(ctl, in, NULL, prob, &cost_const);
+    }
     return AUVMPC_OK;
 }
 
@@ -1175,8 +1325,13 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
         auvmpc_mpc_current_mean_next(ctl, in, mean, &n_mean);
         auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
         auvmpc_real_t mtail[2 * N * N];
+        auvmpc_real_t trig[4 * AUVMPC_NP_MAX];
+        const bool rti = ctl->settings.outer.mode == AUVMPC_PRED_RTI && ctl->settings.inner.mode == AUVMPC_PRED_LTV;
+        if (rti) {
+            auvmpc_mpc_rollout_trig(ctl, in, trig);
+        }
         auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, in->current_known || estimated ? est : NULL, mean,
-                               !estimated, NULL, gamma, mtail, prob, &cost_const);
+                               !estimated, rti ? trig : NULL, gamma, mtail, prob, &cost_const);
     }
     return AUVMPC_OK;
 }
@@ -1185,12 +1340,16 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
  * Solve the loop's QP in the shared problem and workspace and turn its first
  * increment into the loop's new input. Anything but an optimal solution
  * holds the previous input (clamped into the first step's range), since a
- * dual active-set iterate short of optimality is not primal feasible.
+ * dual active-set iterate short of optimality is not primal feasible; after
+ * hold_max consecutive failures (*n_failed counts them) the input instead
+ * ramps to zero: zero clamped into the first step's range, i.e. at most one
+ * increment bound per sample and within the amplitude bounds.
  * plan (nc rows, may be NULL) receives the planned inputs u(k) .. u(k+nc-1).
  */
 static void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_settings_t *ls,
                                   const auvmpc_real_t u_prev[N], auvmpc_real_t cost_const, int16_t *warm,
-                                  int *n_warm, auvmpc_real_t u_out[N], auvmpc_real_t *plan, auvmpc_loop_info_t *info)
+                                  int *n_warm, int *n_failed, auvmpc_real_t u_out[N], auvmpc_real_t *plan,
+                                  auvmpc_loop_info_t *info)
 {
     auvmpc_real_t lo[N];
     auvmpc_real_t hi[N];
@@ -1237,9 +1396,20 @@ static void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_se
     info->slack = 0;
     info->held = !(err == AUVMPC_OK && ctl->qp_info.status == AUVMPC_QP_OPTIMAL &&
                    auvmpc_mpc_all_finite(sol, ctl->qp_prob.n));
+    info->fallback = false;
+    if (!info->held) {
+        *n_failed = 0;
+    } else if (*n_failed < AUVMPC_MPC_HOLD_MAX + 1) {
+        *n_failed += 1;
+    }
+    info->n_failed = *n_failed;
     if (info->held) {
+        if (*n_failed > ctl->settings.hold_max) {
+            info->held = false;
+            info->fallback = true;
+        }
         for (d = 0; d < N; ++d) {
-            u_out[d] = auvmpc_mpc_clamp(u_prev[d], lo[d], hi[d]);
+            u_out[d] = auvmpc_mpc_clamp(info->fallback ? 0 : u_prev[d], lo[d], hi[d]);
         }
         if (plan != NULL) {
             for (b = 0; b < ls->nc; ++b) {
@@ -1280,15 +1450,33 @@ static void auvmpc_mpc_info_idle(auvmpc_loop_info_t *info)
     info->n_active = 0;
     info->slack = 0;
     info->held = false;
+    info->fallback = false;
+    info->n_failed = 0;
+}
+
+/* The attitudes the loops linearise along: the rollout (outer RTI), the
+ * reference (LTV) or none (paper: the measurement). */
+static const auvmpc_real_t *auvmpc_mpc_lin_trig(auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                                auvmpc_pred_mode_t mode)
+{
+    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI && mode != AUVMPC_PRED_PAPER) {
+        return ctl->scratch.lin_trig; /* computed by run_outer for this step */
+    }
+    return mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
 }
 
 static void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
 {
     auvmpc_real_t cost_const;
-    const auvmpc_real_t *rt = ctl->settings.outer.mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
+    const auvmpc_real_t *rt;
+    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI) {
+        auvmpc_mpc_rollout_trig(ctl, in, ctl->scratch.lin_trig);
+    }
+    rt = auvmpc_mpc_lin_trig(ctl, in, ctl->settings.outer.mode);
     auvmpc_mpc_build_outer(ctl, in, rt, &ctl->qp_prob, &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.outer, ctl->nu_prev, cost_const, ctl->warm_outer,
-                          &ctl->n_warm_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
+                          &ctl->n_warm_outer, &ctl->n_failed_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
+    ctl->plan_valid = true;
 }
 
 /* For the next step's current estimate: the inner model's one-step
@@ -1346,7 +1534,7 @@ static void auvmpc_mpc_one_step(const auvmpc_controller_t *ctl, const auvmpc_inp
 static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
 {
     auvmpc_real_t cost_const;
-    const auvmpc_real_t *rt = ctl->settings.inner.mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
+    const auvmpc_real_t *rt = auvmpc_mpc_lin_trig(ctl, in, ctl->settings.inner.mode);
     auvmpc_real_t mean[3];
     auvmpc_real_t est[3];
     int n_mean;
@@ -1356,7 +1544,7 @@ static void auvmpc_mpc_run_inner(auvmpc_controller_t *ctl, const auvmpc_input_t 
                            mean, !estimated, rt, ctl->scratch.inner_gamma, ctl->scratch.inner_mtail, &ctl->qp_prob,
                            &cost_const);
     auvmpc_mpc_solve_loop(ctl, &ctl->settings.inner, ctl->tau_prev, cost_const, ctl->warm_inner,
-                          &ctl->n_warm_inner, res->tau, NULL, &res->inner);
+                          &ctl->n_warm_inner, &ctl->n_failed_inner, res->tau, NULL, &res->inner);
     auvmpc_mpc_copy(ctl->current_mean, mean, 3);
     ctl->n_current = n_mean;
     auvmpc_mpc_copy(ctl->current_est, est, 3);

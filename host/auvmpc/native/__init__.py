@@ -357,6 +357,8 @@ class LoopInfo:
     n_active: int
     slack: float
     held: bool
+    fallback: bool = False  # the QP failed more than hold_max samples in a row: the input ramps to zero
+    n_failed: int = 0  # consecutive failed solves up to this one
 
 
 @dataclass
@@ -509,6 +511,8 @@ class Controller:
             n_active=int(info.n_active),
             slack=float(info.slack),
             held=bool(info.held),
+            fallback=bool(info.fallback),
+            n_failed=int(info.n_failed),
         )
 
     def _result(self) -> StepResult:
