@@ -124,9 +124,9 @@ class Router:
         self.srv.setblocking(False)
         self.port = self.srv.getsockname()[1]
         self.clients: dict[socket.socket, Any] = {}
-        self.udp = None
-        self.udp_dest = None
-        self.udp_parser = None
+        self.udp: Any = None
+        self.udp_dest: Any = None
+        self.udp_parser: Any = None
         if udp_out:
             host, p = udp_out.rsplit(":", 1)
             self.udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -221,9 +221,9 @@ class Sitl:
         self.log = log
         self.stop_requested = False
         self.steps = 0
-        self.target = None
-        self.mav = None
-        self.can = None
+        self.target: Any = None
+        self.mav: Any = None
+        self.can: Any = None
         self.router: Router | None = None
 
     # ------------------------------------------------------------------ set-up

@@ -254,7 +254,7 @@ def spec_from_dict(data: Mapping[str, Any], src: str = "<spec>", base_dir: Path 
         raise _fail(src, "campaign.scenarios", scn_list,
                     f"a non-empty list of built-in scenario names ({', '.join(scenarios.builtin_names())}) "
                     "or .toml paths (relative to the spec)")
-    scns = []
+    scns: list[Any] = []
     for s in scn_list:
         where = s
         if s.endswith(".toml") or "/" in s:
@@ -286,7 +286,7 @@ def spec_from_dict(data: Mapping[str, Any], src: str = "<spec>", base_dir: Path 
                         f"({', '.join(CONTROLLERS)})")
     if not isinstance(ctl_raw, list) or not ctl_raw:
         raise _fail(src, "controller", ctl_raw, "[[controller]] tables (an array of tables)")
-    controllers = []
+    controllers: list[Any] = []
     for i, c in enumerate(ctl_raw):
         key = f"controller[{i}]"
         if not isinstance(c, dict):
@@ -303,14 +303,14 @@ def spec_from_dict(data: Mapping[str, Any], src: str = "<spec>", base_dir: Path 
         told = c.get("told")
         if told is not None and (not isinstance(told, bool) or cname != "dlmpc"):
             raise _fail(src, f"{key}.told", told, "true or false (dlmpc only: the baselines are never told)")
-        label = c.get("label")
-        if label is None:
-            label = cname + (f" {mode}" if mode else "") + (" not told" if told is False else "")
-        if not isinstance(label, str) or not label:
-            raise _fail(src, f"{key}.label", label, "a non-empty string")
-        if any(label == x.label for x in controllers):
-            raise _fail(src, f"{key}.label", label, "a label no other controller of the spec has")
-        controllers.append(ControllerSpec(cname, label, mode, told))
+        clabel: Any = c.get("label")
+        if clabel is None:
+            clabel = cname + (f" {mode}" if mode else "") + (" not told" if told is False else "")
+        if not isinstance(clabel, str) or not clabel:
+            raise _fail(src, f"{key}.label", clabel, "a non-empty string")
+        if any(clabel == x.label for x in controllers):
+            raise _fail(src, f"{key}.label", clabel, "a label no other controller of the spec has")
+        controllers.append(ControllerSpec(cname, clabel, mode, told))
 
     set_t = data.get("set", {})
     if not isinstance(set_t, dict):
@@ -381,7 +381,7 @@ def _dist_args(src: str, key: str, d: Any, allow_polar: bool = True) -> dict[str
     if dist not in allowed:
         raise _fail(src, f"{key}.dist", dist, f"one of {', '.join(allowed)}")
     keys = {"uniform": {"low", "high"}, "normal": {"mean", "sd", "low", "high"}, "choice": {"values"},
-            "polar": {"speed", "direction", "down"}}[dist] | {"dist", "op"}
+            "polar": {"speed", "direction", "down"}}[str(dist)] | {"dist", "op"}
     for k, v in d.items():
         if k not in keys:
             raise _fail(src, f"{key}.{k}", v, f"no such key for dist '{dist}' (allowed: {', '.join(sorted(keys))})")
@@ -540,9 +540,9 @@ def expand(spec: Spec, backend: str | None = None) -> list[RunInput]:
             vals: list[tuple[Param, Any]] = []
             cols: dict[str, Any] = {}
             for p in spec.params:
-                v, c = draw_param(p, spec.seed, label, i)
+                v, col = draw_param(p, spec.seed, label, i)
                 vals.append((p, v))
-                cols.update(c)
+                cols.update(col)
             samples.append((vals, cols))
         for gp in grid_points:
             gcols = {f"grid.{path}": v for (path, _, _), v in zip(spec.grid, gp)}

@@ -146,8 +146,8 @@ class DaskEngine:
     def __init__(self, address: str, workers: int):
         self.address = address
         self.workers = workers
-        self.client = None
-        self.cluster = None
+        self.client: Any = None
+        self.cluster: Any = None
         self.futures: list[Any] = []
 
     def start(self) -> None:

@@ -11,6 +11,8 @@ navtable.json and navtable.md. Deterministic: the same numbers on every run.
 
 from __future__ import annotations
 
+from typing import Any
+
 import argparse
 import json
 import sys
@@ -26,7 +28,7 @@ def rows() -> list[dict]:
     out = []
     for name in SCENARIOS:
         for ctl, label in CONTROLLERS:
-            row = {"scenario": name, "controller": ctl, "label": label}
+            row: dict[str, Any] = {"scenario": name, "controller": ctl, "label": label}
             for key, scn_name in (("clean", name), ("nav", f"{name}-nav")):
                 r = sil.run(scenarios.load(scn_name), ctl)
                 row[key] = r.metrics["position_error"]

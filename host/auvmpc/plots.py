@@ -250,10 +250,11 @@ def campaign_figures(spec, rows: Sequence[dict], out_dir: str | Path) -> list[Pa
             z = np.full((len(rows_key), len(xs)), np.nan)
             for i, rk in enumerate(rows_key):
                 for j, xv in enumerate(xs):
-                    e = [r["mean_error"] for r in rows if r["scenario"] == s and r["controller"] == c
-                         and repr([r[k] for k in gcols[:-1]]) == rk and repr(r[last]) == xv and _finite(r["mean_error"])]
-                    if e:
-                        z[i, j] = np.median(e)
+                    cell = [r["mean_error"] for r in rows if r["scenario"] == s and r["controller"] == c
+                            and repr([r[k] for k in gcols[:-1]]) == rk and repr(r[last]) == xv
+                            and _finite(r["mean_error"])]
+                    if cell:
+                        z[i, j] = np.median(cell)
             im = ax.imshow(np.log10(np.maximum(z, 1e-6)), aspect="auto", cmap="viridis")
             for i in range(z.shape[0]):
                 for j in range(z.shape[1]):

@@ -191,7 +191,7 @@ class Path(Trajectory):
         self.points = [list(map(float, p)) for p in self.points]
         if len(self.points) > POINTS_MAX:
             raise ValueError(f"at most {POINTS_MAX} points, got {len(self.points)}")
-        self._path = None
+        self._path: Any = None
         self._real = np.float32 if self.precision == "float" else np.float64
         self._t_k = 0.0
         self._tau = (0.0, 0.0)
