@@ -11,16 +11,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from test_fw_harness import (  # noqa: F401  (fixtures)
-    _built,
-    collect,
-    command,
-    conn_fixture,
-    fw_fixture,
-    mavlink,
-    send_odometry,
-    wait_msg,
-)
+from fw_harness import collect, command, mavlink, send_odometry, wait_msg
+
+# fw and conn: conftest.py's fixtures (a POSIX firmware on free ports with its own storage).
 
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 START = mavlink.MAV_CMD_MISSION_START
