@@ -103,6 +103,13 @@ def main(argv: list[str] | None = None) -> int:
                for k in ev.TRAJECTORIES}
         for name in CONTROLLERS
     }
+    by_nav = {
+        name: {label: float(np.median([o.settled_mean for o in main_outs if o.controller == name and o.noisy == noisy]
+                                      or [float("nan")]))
+               for label, noisy in (("noise-free", False), ("navigation noise", True))}
+        for name in CONTROLLERS
+    }
+    n_noisy = sum("navigation" in c for c in cases)
     aims = {
         "dlmpc random starts without runaway": {"starts": len(dl), "runaways": int(sum(o.runaway for o in dl)),
                                                 "aim": "none in 1000"},
@@ -122,6 +129,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{t['held_samples']} ({t['runs_with_held']}) | {t['fallback_samples']} | {t['violations']} |")
     print("median settled error by trajectory: " + "; ".join(
         f"{name}: " + ", ".join(f"{k} {v:.4f} m" for k, v in by_kind[name].items()) for name in CONTROLLERS))
+    print(f"median settled error, noise-free / navigation noise ({len(cases) - n_noisy} / {n_noisy} cases): " + "; ".join(
+        f"{name}: {by_nav[name]['noise-free']:.4f} / {by_nav[name]['navigation noise']:.4f} m" for name in CONTROLLERS))
     print("Lawnmower survey (40 m legs, 10 m apart, 0.5 m/s; error after 20 s):")
     for name in CONTROLLERS:
         s = survey[name]
@@ -131,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"wall {wall:.0f} s, {len(jobs) + len(CONTROLLERS)} runs, {a.jobs} process(es)")
     doc = {
         "seed": a.seed, "n": a.n, "duration": a.duration, "settle": a.settle, "starts": a.starts,
-        "table": table, "median_by_trajectory": by_kind, "survey": survey, "aims": aims, "wall_s": wall,
+        "table": table, "median_by_trajectory": by_kind, "median_by_navigation": by_nav, "noisy_cases": n_noisy, "survey": survey, "aims": aims, "wall_s": wall,
         "worst": {name: dataclasses.asdict(max((o for o in main_outs if o.controller == name),
                                                key=lambda o: o.settled_mean)) for name in CONTROLLERS},
         "runaway_cases": [o.name for o in dl if o.runaway],

@@ -10,12 +10,22 @@ written out and flown again with ``python -m auvmpc sil --scenario FILE``:
   lawnmower survey (waypoints: random leg length, spacing, number of legs,
   speed and orientation) or station keeping (random point and heading);
 * a start 5-50 m from the reference's first point in a random direction
-  (at most 30 deg below or above the horizontal), any heading, at rest;
+  (at most 30 deg below or above the horizontal), any heading, at rest (a
+  path, waypoints or station, starts at the vehicle's pose and leads to its
+  first point: docs/scenarios.md; a station case lasts until that path has
+  ended plus the settle window, so that its settled error is the station's);
 * a current up to 0.4 m/s: a constant part in a random horizontal direction
   and, in half of the cases, a Gauss-Markov part (stationary sigma up to
   0.05 m/s, time constant 20-120 s) around it; told to the controller or not;
 * a plant whose mass, inertias and damping are off from the controller's
-  model by up to +-20 % (each factor drawn on its own).
+  model by up to +-20 % (each factor drawn on its own);
+* in ``NAV_SHARE`` of the cases, a ``[navigation]`` table (auvmpc.navigation):
+  white noise of a DVL-aided INS with a depth sensor, each sigma drawn in
+  ``NAV_RANGES`` (position 2-6 cm per axis, depth 1-2 cm, pitch 0.1-0.3 deg,
+  yaw 0.2-0.5 deg, velocity 0.5-1.5 cm/s, rates 0.001-0.003 rad/s), an update
+  rate of 5 or 10 Hz and a latency of 0-0.1 s (whole plant steps). These draws
+  come from a stream of their own, so the rest of a case is what it was
+  before navigation was added.
 
 Case ``i`` of seed ``s`` depends only on (s, i): adding cases never changes
 the earlier ones.
@@ -38,6 +48,41 @@ TRAJECTORIES = ("spiral", "waypoints", "station")
 OFFSET_RANGE = (5.0, 50.0)  # m
 CURRENT_MAX = 0.4  # m/s, constant part plus three Gauss-Markov sigmas at most
 MISMATCH = 0.2  # plant parameters within +-20 % of the controller's model
+#: Share of the cases that carry a [navigation] table.
+NAV_SHARE = 0.4
+#: Ranges of the navigation noise's standard deviations (drawn uniformly, per axis).
+NAV_RANGES = {
+    "position_sigma": (0.02, 0.06),  # m, north and east
+    "depth_sigma": (0.01, 0.02),  # m
+    "attitude_sigma": ((0.0017, 0.0052), (0.0035, 0.0087)),  # rad, pitch 0.1-0.3 deg, yaw 0.2-0.5 deg
+    "velocity_sigma": (0.005, 0.015),  # m/s, u v w
+    "rate_sigma": (0.001, 0.003),  # rad/s, q r
+}
+NAV_RATES_HZ = (5.0, 10.0)
+NAV_LATENCY_MAX = 0.1  # s
+#: Seed stream of the navigation draws ("envn").
+_NAV_STREAM = 0x656E766E
+
+
+def navigation(seed: int, index: int, dt: float = 0.05) -> dict[str, Any] | None:
+    """The [navigation] table of case ``index`` of ``seed``, or None (a true-state case)."""
+    rng = np.random.default_rng([int(seed), int(index), _NAV_STREAM])
+    if rng.random() >= NAV_SHARE:
+        return None
+    r = NAV_RANGES
+
+    def u(lo_hi: tuple[float, float], n: int) -> list[float]:
+        return [float(rng.uniform(*lo_hi)) for _ in range(n)]
+
+    return {
+        "position_sigma": u(r["position_sigma"], 2),
+        "depth_sigma": float(rng.uniform(*r["depth_sigma"])),
+        "attitude_sigma": [float(rng.uniform(*r["attitude_sigma"][0])), float(rng.uniform(*r["attitude_sigma"][1]))],
+        "velocity_sigma": u(r["velocity_sigma"], 3),
+        "rate_sigma": u(r["rate_sigma"], 2),
+        "rate_hz": float(NAV_RATES_HZ[int(rng.integers(len(NAV_RATES_HZ)))]),
+        "latency": float(round(round(rng.uniform(0.0, NAV_LATENCY_MAX) / dt) * dt, 9)),
+    }
 
 
 def _unit(rng: np.random.Generator, max_elevation: float) -> np.ndarray:
@@ -111,7 +156,7 @@ def sample(seed: int, index: int, duration: float = 150.0, settle: float = 40.0,
     dist: dict[str, Any] = {"current_ned": current, "told": bool(rng.random() < 0.5)}
     if gm is not None:
         dist["gauss_markov"] = {"mean": [0.0, 0.0, 0.0], **gm}
-    return {
+    case = {
         "name": f"envelope-{seed}-{index}",
         "description": f"envelope case {index} of seed {seed}: {kind}, start {offset:.1f} m off",
         "duration": float(duration),
@@ -122,6 +167,38 @@ def sample(seed: int, index: int, duration: float = 150.0, settle: float = 40.0,
         "disturbance": dist,
         "plant": {"vehicle": vehicle},
     }
+    nav = navigation(seed, index)
+    if nav is not None:
+        case["navigation"] = nav
+        case["description"] += ", navigation noise"
+    if kind == "station":
+        # the way to a station is a path from the start pose (turn in place, ramp up, cruise
+        # at 0.5 m/s, ramp down, turn to the station's heading): the run lasts until the
+        # path's end plus the settle window, so that the settled error is the station's
+        t_end = path_duration(case)
+        if t_end + settle > duration:
+            case["duration"] = float(math.ceil(t_end + settle))
+            case["metric_start"] = float(case["duration"] - settle)
+    return case
+
+
+def path_duration(case: dict[str, Any]) -> float:
+    """Time the reference of a waypoint or station case takes from the start pose to its end, s
+    (the C path's t_end; without the leash's waiting)."""
+    scn = scenarios.from_dict(case, src=case.get("name", "<envelope>"))
+    scn.trajectory.start(np.asarray(case["initial"]["eta"], dtype=float))
+    return float(scn.trajectory.duration)
+
+
+def first_point(case: dict[str, Any]) -> np.ndarray:
+    """The reference's first point (a spiral's start, a path's first waypoint, the station)."""
+    t = case["trajectory"]
+    if t["type"] == "waypoints":
+        return np.asarray(t["points"][0], dtype=float)
+    if t["type"] == "station":
+        return np.asarray(t.get("position", [0.0, 0.0, 0.0]), dtype=float)
+    scn = scenarios.from_dict(case, src=case.get("name", "<envelope>"))
+    return np.asarray(scn.trajectory.eta(0.0)[:3], dtype=float)
 
 
 def cases(n: int, seed: int = 1, **kw: Any) -> list[dict[str, Any]]:
@@ -146,24 +223,28 @@ class Outcome:
     failed_run_max: int  # longest run of consecutive failed solves (either loop)
     violations: int  # hard-constraint violations
     nonfinite: bool
+    noisy: bool = False  # the case has a [navigation] table
 
 
 #: A run is a runaway when it ever gets this much further from the reference than it started (m).
+#: A path (waypoints, station) starts at the vehicle's pose, so there it is this far at all.
 RUNAWAY_MARGIN = 5.0
+PATHS = ("waypoints", "station")
 
 
 def run_case(case: dict[str, Any], controller: str = "dlmpc", precision: str = "double") -> Outcome:
     """Fly one case with one controller (SIL, the host's default preset)."""
     scn = scenarios.from_dict(case, src=case.get("name", "<envelope>"))
     p0 = np.asarray(case["initial"]["eta"][:3], dtype=float)
-    offset = float(np.linalg.norm(p0 - scn.trajectory.eta(0.0)[:3]))
+    offset = float(np.linalg.norm(p0 - first_point(case)))
     kind = case["trajectory"]["type"]
+    noisy = "navigation" in case
     try:
         r = sil.run(scn, controller, precision=precision)
     except RuntimeError as exc:
         if "non-finite" not in str(exc):
             raise
-        return Outcome(case["name"], controller, kind, offset, math.inf, math.inf, math.inf, True, 0, 0, 0, 0, True)
+        return Outcome(case["name"], controller, kind, offset, math.inf, math.inf, math.inf, True, 0, 0, 0, 0, True, noisy)
     e = np.linalg.norm(r.log["eta"][:, :3] - r.log["eta_d"][:, :3], axis=1)
     m = r.metrics
     qp = m.get("qp", {})
@@ -178,12 +259,13 @@ def run_case(case: dict[str, Any], controller: str = "dlmpc", precision: str = "
         settled_mean=float(m["position_error"]["mean"]),
         settled_max=float(m["position_error"]["max"]),
         max_error=max_error,
-        runaway=(not finite) or max_error > offset + RUNAWAY_MARGIN,
+        runaway=(not finite) or max_error > (RUNAWAY_MARGIN if kind in PATHS else offset + RUNAWAY_MARGIN),
         held=int(sum(lp["held"] for lp in loops)),
         fallback=int(sum(lp.get("fallback", 0) for lp in loops)),
         failed_run_max=int(max([lp.get("failed_run_max", 0) for lp in loops] or [0])),
         violations=int(m["hard_constraint_violations"]["total"]),
         nonfinite=not finite,
+        noisy=noisy,
     )
 
 

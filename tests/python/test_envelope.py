@@ -3,13 +3,18 @@ paper's three, flown by the double-loop MPC with the host's default preset.
 
 54 cases of auvmpc.envelope (seed 2026): spiral, lawnmower waypoints and station keeping;
 starts 5-50 m off with any heading; currents up to 0.4 m/s, told and not, half with a
-Gauss-Markov part; plant mass, inertias and damping off by up to +-20 %. 120 s each, the
-settled error is the mean over the last 30 s. Every run must
+Gauss-Markov part; plant mass, inertias and damping off by up to +-20 %; 25 of them with
+navigation noise (a [navigation] table: position 2-6 cm, depth 1-2 cm, attitude 0.1-0.5 deg,
+velocity 0.5-1.5 cm/s, 5 or 10 Hz, 0-0.1 s late). 120 s each (a station: until the way
+there has ended, plus the settle window), the settled error is the mean over the last 30 s.
+Every run must
 
-* settle: mean error below 0.15 m (spiral, station) or 1.5 m (waypoints: the lawnmower's
-  180 deg turns take the vehicle about 60 s at the paper's yaw-rate limit of 0.05 rad/s, so
-  today's time-parameterised reference cannot be followed through them);
-* never run away (never more than 5 m further from the reference than it started);
+* settle: mean error below BOUND[kind][noisy] (measured worst, noise-free / noisy: spiral
+  0.009 / 0.100 m, station 0.010 / 0.094 m, waypoints 0.43 / 0.42 m; a waypoint run is
+  still on its path in the window, and its error is the tracking error of the outer loop
+  running ahead of the reference's deceleration ramps, docs/mpc.md);
+* never run away (a spiral: never more than 5 m further from the reference than it
+  started; a path starts at the vehicle: never more than 5 m from it);
 * hold no QP beyond the cap (no run of failed solves longer than hold_max, no fallback);
 * give finite outputs and violate no hard constraint.
 """
@@ -27,7 +32,9 @@ from auvmpc.native import Controller
 SEED = 2026
 N_CASES = 54
 DURATION, SETTLE = 120.0, 30.0
-BOUND = {"spiral": 0.15, "station": 0.15, "waypoints": 1.5}
+#: Settled-error bounds (m) per kind, (noise-free, with navigation noise): about twice the
+#: worst measured (see above); navigation noise alone gives several cm on a spiral or station.
+BOUND = {"spiral": (0.05, 0.2), "station": (0.05, 0.2), "waypoints": (0.8, 0.8)}
 
 CASES = ev.cases(N_CASES, SEED, duration=DURATION, settle=SETTLE)
 
@@ -43,7 +50,7 @@ def test_the_cases_cover_the_envelope():
     for c in CASES:
         scn = ev.scenarios.from_dict(c)  # a valid scenario
         assert tomllib.loads(ev.to_toml(c)) == c  # and a TOML file's worth
-        offsets.append(float(np.linalg.norm(scn.eta0[:3] - scn.trajectory.eta(0.0)[:3])))
+        offsets.append(float(np.linalg.norm(scn.eta0[:3] - ev.first_point(c))))
         dist = c["disturbance"]
         sigma = dist.get("gauss_markov", {}).get("sigma", 0.0)
         currents.append(float(np.linalg.norm(dist["current_ned"])) + 3 * sigma)
@@ -57,6 +64,22 @@ def test_the_cases_cover_the_envelope():
     assert 5.0 <= min(offsets) and max(offsets) <= 50.0 and max(offsets) > 40.0
     assert max(currents) <= ev.CURRENT_MAX + 1e-12 and max(currents) > 0.3
     assert np.ptp(headings) > 1.5 * math.pi
+    # navigation noise: a share of the cases, on every kind, within the sampler's ranges
+    noisy = [c for c in CASES if "navigation" in c]
+    assert 0.3 * N_CASES <= len(noisy) <= 0.6 * N_CASES
+    assert {c["trajectory"]["type"] for c in noisy} == set(ev.TRAJECTORIES)
+    for c in noisy:
+        nav = c["navigation"]
+        r = ev.NAV_RANGES
+        assert all(r["position_sigma"][0] <= x <= r["position_sigma"][1] for x in nav["position_sigma"])
+        assert r["depth_sigma"][0] <= nav["depth_sigma"] <= r["depth_sigma"][1]
+        assert all(lo <= x <= hi for x, (lo, hi) in zip(nav["attitude_sigma"], r["attitude_sigma"]))
+        assert all(r["velocity_sigma"][0] <= x <= r["velocity_sigma"][1] for x in nav["velocity_sigma"])
+        assert nav["rate_hz"] in ev.NAV_RATES_HZ and 0.0 <= nav["latency"] <= ev.NAV_LATENCY_MAX + 1e-9
+    # a station runs until its path has ended, plus the settle window
+    for c in CASES:
+        if c["trajectory"]["type"] == "station":
+            assert c["metric_start"] >= ev.path_duration(c) - 1e-9
     # a case depends only on (seed, index)
     assert ev.sample(SEED, 7, duration=DURATION, settle=SETTLE) == CASES[7]
 
@@ -73,16 +96,26 @@ def test_every_run_settles_without_runaway_held_qp_nan_or_violation(outcomes):
         ok = (
             not o.nonfinite
             and not o.runaway
-            and o.settled_mean <= BOUND[o.trajectory]
+            and o.settled_mean <= BOUND[o.trajectory][o.noisy]
             and o.failed_run_max <= cap
             and o.fallback == 0
             and o.violations == 0
         )
         if not ok:
-            bad.append(f"{o.name} ({o.trajectory}, {o.offset:.1f} m off): settled {o.settled_mean:.3f} m, "
+            bad.append(f"{o.name} ({o.trajectory}{', noisy' if o.noisy else ''}, {o.offset:.1f} m off): settled {o.settled_mean:.3f} m, "
                        f"max {o.max_error:.1f} m, longest failed run {o.failed_run_max}, fallback {o.fallback}, "
                        f"violations {o.violations}")
     assert not bad, "\n".join(bad)
     # the start distance is really closed: on the feasible references (spiral, station) the
     # worst settled error is a small fraction of it
     assert max(o.settled_mean / o.offset for o in outcomes if o.trajectory != "waypoints") < 0.03
+
+
+def test_navigation_noise_reaches_the_controller(outcomes):
+    """The noisy cases fly on what the navigation source gives: on spirals and stations their
+    settled error is well above the noise-free cases' (and, by the bound above, still small)."""
+    for kind in ("spiral", "station"):
+        clean = [o.settled_mean for o in outcomes if o.trajectory == kind and not o.noisy]
+        noisy = [o.settled_mean for o in outcomes if o.trajectory == kind and o.noisy]
+        assert clean and noisy
+        assert np.median(noisy) > 3 * np.median(clean), (kind, np.median(noisy), np.median(clean))
