@@ -1,14 +1,16 @@
 """Command line of hil_sim.
 
     python -m hil_sim --target posix|qemu|sil --scenario NAME|FILE.toml
-                      [--json OUT] [--tlog FILE] [--gcs udpout:127.0.0.1:14550]
+                      [--json OUT] [--plot DIR] [--tlog FILE] [--gcs udpout:127.0.0.1:14550]
                       [--firmware PATH] [--duration S] [--thruster-tau S]
                       [--esc-rate HZ] [--step-timeout S] [--odometry-every N] [--parity]
 
 Prints the run's table row (designed MPC, max / min / mean position error
 after metric_start, as Tables 2-4) and the real-time factor. With --parity the
 same scenario also runs in process with the SIL thruster option and the
-agreement is printed (docs/hil.md). Exit status 0 on success, 1 when the run
+agreement is printed (docs/hil.md). With --plot the figures of `auvmpc sil
+--plot` are drawn from the run's log; on a terminal a progress bar follows
+the control steps. Exit status 0 on success, 1 when the run
 stopped (the message says why; the partial log is still written), 2 for bad
 arguments or a bad scenario.
 """
@@ -27,7 +29,7 @@ from typing import Any
 import numpy as np
 from auvmpc import scenarios
 from auvmpc import sil as host_sil
-from auvmpc.inputcheck import InputError, check_elf, check_output_file, check_scenario
+from auvmpc.inputcheck import InputError, check_elf, check_output_dir, check_output_file, check_scenario
 from auvmpc.scenarios import ScenarioError
 
 from .errors import HilError
@@ -97,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "sil: in-process reference (SIL with the thruster option)")
     p.add_argument("--scenario", required=True, help="built-in scenario name or a .toml file")
     p.add_argument("--json", metavar="OUT", help="write metrics, config and link statistics as JSON")
+    p.add_argument("--plot", metavar="DIR",
+                   help="write the figures of `auvmpc sil --plot` (inputs with their bounds, attitude and velocity, "
+                        "the current) as PNG into DIR")
     p.add_argument("--tlog", metavar="FILE", help="write the MAVLink stream (both ways) as a .tlog")
     p.add_argument("--gcs", metavar="URL", help="forward MAVLink both ways, e.g. udpout:127.0.0.1:14550")
     p.add_argument("--firmware", metavar="PATH", help="firmware binary (posix) or ELF (qemu)")
@@ -149,6 +154,7 @@ def main(argv: list[str] | None = None) -> int:
         check_elf("--firmware", args.firmware)
         check_output_file("--json", args.json)
         check_output_file("--tlog", args.tlog)
+        check_output_dir("--plot", args.plot)
     except InputError as exc:
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 2
@@ -174,8 +180,11 @@ def main(argv: list[str] | None = None) -> int:
                     thruster_time_constant=args.thruster_tau, esc_status_hz=args.esc_rate,
                     step_timeout=args.step_timeout, tlog=args.tlog, gcs=args.gcs,
                     odometry_every=args.odometry_every, precision=args.precision)
+    from auvmpc.campaign_cli import terminal_progress
+
     try:
-        r = run(scn, cfg)
+        with terminal_progress(f"{scn.name} / HIL {args.target}") as progress:
+            r = run(scn, cfg, progress=progress)
     except ScenarioError as exc:
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 2
@@ -215,6 +224,11 @@ def main(argv: list[str] | None = None) -> int:
                   f"count(s) ({p['cmd_samples_differing']} steps differ), thrust by at most "
                   f"{p['thrust_max_abs_diff_steps']:.3f} and tau by at most {p['tau_max_abs_diff_steps']:.3f} "
                   f"quantization steps ({p['quantization_step_N']:.4f} N)")
+    if args.plot:
+        from .plots import plot_hil
+
+        for path in plot_hil(r, args.plot):
+            print(f"  wrote {path}")
     if r.error is not None:
         print(f"hil_sim: run stopped after {r.steps_done} steps: {r.error}", file=sys.stderr)
         return 1

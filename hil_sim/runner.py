@@ -40,6 +40,7 @@ import ctypes.util
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -388,8 +389,11 @@ class _Link:
 # ------------------------------------------------------------------------ run
 
 
-def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
-    """Run a scenario through a target; a HilError is caught into the result (partial log kept)."""
+def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, int], None] | None = None) -> HilResult:
+    """Run a scenario through a target; a HilError is caught into the result (partial log kept).
+
+    progress: optional ``(done, total)`` called after each control step of the loop (a progress bar;
+    as auvmpc.sil.run's), not during the set-up."""
     cfg = cfg or HilConfig()
     if cfg.target not in TARGETS:
         raise ValueError(f"target: expected one of {', '.join(TARGETS)}, got {cfg.target!r}")
@@ -417,7 +421,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
     if every < 1 or sub % every != 0:
         raise ScenarioError(f"odometry_every: expected a divisor of ts / plant.dt = {sub}, got {cfg.odometry_every!r}")
     if cfg.target == "sil":
-        return _run_reference(scn, cfg, duration, settings, params)
+        return _run_reference(scn, cfg, duration, settings, params, progress)
     n_samples = math.floor(duration / ts + 1e-9)
     n_steps = n_samples * sub
     current = scn.disturbance.realize(n_steps + 1, scn.dt, scn.seed)
@@ -492,6 +496,8 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
                 k = i // sub
                 log["cmd_samples"][k] = cmd
                 log["tau_samples"][k] = thr.tau_of(thr.thrust_of(cmd))
+                if progress is not None:
+                    progress(k + 1, n_samples)
             tau = thr.step(cmd, scn.dt)
             log["t"][i], log["eta"][i], log["nu"][i] = t, eta, nu
             log["eta_d"][i], log["tau"][i], log["cmd"][i] = log_traj.eta(t), tau, cmd
@@ -556,12 +562,12 @@ def run(scn: Scenario, cfg: HilConfig | None = None) -> HilResult:
 
 
 def _run_reference(scn: Scenario, cfg: HilConfig, duration: float, settings: dict[str, Any],
-                   params: dict[str, float]) -> HilResult:
+                   params: dict[str, float], progress: Callable[[int, int], None] | None = None) -> HilResult:
     """Target sil: auvmpc.sil with the thruster option, fed what the firmware is fed."""
     ref = reference_scenario(scn, settings, cfg.precision)
     wall0 = time.perf_counter()
     r = host_sil.run(ref, "dlmpc", precision=cfg.precision, duration=duration,
-                     thrusters=cfg.thruster_time_constant, measure=navigation_seen)
+                     thrusters=cfg.thruster_time_constant, measure=navigation_seen, progress=progress)
     wall = time.perf_counter() - wall0
     log = r.log
     log["tau_controller_samples"] = log["tau_samples"]
