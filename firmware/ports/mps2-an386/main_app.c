@@ -4,7 +4,8 @@
  * byte is waiting. SysTick wakes the loop every millisecond, so the
  * application's wall-clock work runs on time with no traffic.
  *
- * Each poll runs under the watchdog: a poll that does not return within
+ * The boot runs under the watchdog with AUVMPC_PORT_INIT_TIMEOUT_US; each
+ * poll runs under it too: a poll that does not return within
  * AUVMPC_PORT_POLL_TIMEOUT_US (a stuck solver, a runaway loop) is reported as
  * "AUVMPC-FAULT type=Watchdog" with the PC it was stuck at, and the board
  * halts, so a PIL run stops with a report instead of hanging silently. The
@@ -36,6 +37,14 @@
  *  step at the paper's sizes (under -icount shift=0, 1 us = 1000 instructions). */
 #ifndef AUVMPC_PORT_POLL_TIMEOUT_US
 #define AUVMPC_PORT_POLL_TIMEOUT_US 200000u
+#endif
+
+/** Longest the boot may take (application and CAN link init: storage load,
+ *  parameter checks, the controller's first build), under its own watchdog
+ *  window: it is not a poll, and a build with a short poll watchdog (the
+ *  stuck-solver test's) must still boot. */
+#ifndef AUVMPC_PORT_INIT_TIMEOUT_US
+#define AUVMPC_PORT_INIT_TIMEOUT_US 200000u
 #endif
 
 /** How long the shutdown waits for each UART to drain. */
@@ -89,7 +98,7 @@ int main(void)
 {
     auvmpc_board_init();
     (void)auvmpc_board_console_write("auvmpc: mps2-an386 firmware up\r\n");
-    auvmpc_board_watchdog_start(AUVMPC_PORT_POLL_TIMEOUT_US);
+    auvmpc_board_watchdog_start(AUVMPC_PORT_INIT_TIMEOUT_US);
     auvmpc_app_init();
     if (auvmpc_can_link_init(&auvmpc_port_can_link) == AUVMPC_OK) {
         static const uint8_t no_uid[16] = {0}; /* the board has no unique id register: zeros, "not available" */
