@@ -42,6 +42,7 @@ import numpy as np
 
 from . import plant as pl
 from . import scenarios, sil
+from .trajectories import Path as PathRef
 
 TRAJECTORIES = ("spiral", "waypoints", "station")
 #: The envelope's ranges (docs/mpc.md).
@@ -51,7 +52,7 @@ MISMATCH = 0.2  # plant parameters within +-20 % of the controller's model
 #: Share of the cases that carry a [navigation] table.
 NAV_SHARE = 0.4
 #: Ranges of the navigation noise's standard deviations (drawn uniformly, per axis).
-NAV_RANGES = {
+NAV_RANGES: dict[str, Any] = {
     "position_sigma": (0.02, 0.06),  # m, north and east
     "depth_sigma": (0.01, 0.02),  # m
     "attitude_sigma": ((0.0017, 0.0052), (0.0035, 0.0087)),  # rad, pitch 0.1-0.3 deg, yaw 0.2-0.5 deg
@@ -156,7 +157,7 @@ def sample(seed: int, index: int, duration: float = 150.0, settle: float = 40.0,
     dist: dict[str, Any] = {"current_ned": current, "told": bool(rng.random() < 0.5)}
     if gm is not None:
         dist["gauss_markov"] = {"mean": [0.0, 0.0, 0.0], **gm}
-    case = {
+    case: dict[str, Any] = {
         "name": f"envelope-{seed}-{index}",
         "description": f"envelope case {index} of seed {seed}: {kind}, start {offset:.1f} m off",
         "duration": float(duration),
@@ -186,8 +187,11 @@ def path_duration(case: dict[str, Any]) -> float:
     """Time the reference of a waypoint or station case takes from the start pose to its end, s
     (the C path's t_end; without the leash's waiting)."""
     scn = scenarios.from_dict(case, src=case.get("name", "<envelope>"))
-    scn.trajectory.start(np.asarray(case["initial"]["eta"], dtype=float))
-    return float(scn.trajectory.duration)
+    traj = scn.trajectory
+    if not isinstance(traj, PathRef):
+        raise TypeError(f"{case.get('name')}: not a waypoint or station case")
+    traj.start(np.asarray(case["initial"]["eta"], dtype=float))
+    return float(traj.duration)
 
 
 def first_point(case: dict[str, Any]) -> np.ndarray:
