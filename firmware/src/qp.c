@@ -991,6 +991,57 @@ static auvmpc_qp_status_t qp_main_loop(qp_ctx_t *c)
     }
 }
 
+/* Whether an active constraint has drifted off its equality by more than
+ * most_violated's tolerance. The primal steps x += t z accumulate rounding
+ * relative to the iterates they pass, and the first is the unconstrained
+ * minimiser, which may be orders of magnitude larger than the optimum
+ * (H = 1e-3, f = 115 in float: x0 = -1.15e5, optimum -0.164, error two ulps
+ * of x0 = 0.016): the active rows then no longer hold. O(q n). */
+static bool active_drifted(const qp_ctx_t *c)
+{
+    const auvmpc_qp_workspace_t *w = c->w;
+    const auvmpc_real_t tol = c->primal_tol;
+    auvmpc_real_t xmax = AUVMPC_R(0.0);
+    auvmpc_real_t tol_unit;
+    int k;
+    for (k = 0; k < c->n; ++k) {
+        const auvmpc_real_t v = AUVMPC_FABS(w->x[k]);
+        if (v > xmax) {
+            xmax = v;
+        }
+    }
+    tol_unit = tol * (AUVMPC_R(1.0) + xmax);
+    for (k = 0; k < c->q; ++k) {
+        const int idx = w->active[k];
+        const auvmpc_real_t nrm = (idx < 2 * c->n) ? AUVMPC_R(1.0) : w->row_norm[idx - 2 * c->n];
+        const auvmpc_real_t s = slack(c, idx);
+        if (!(AUVMPC_FABS(s) <= nrm * tol_unit + tol * AUVMPC_FABS(constraint_b0(c, idx)))) {
+            return true;
+        }
+    }
+    return false;
+}
+
+/* The optimum of the final active set recomputed from the factors
+ * (equality_solution: x on the active equalities, O(n^2 + q^2)) when the
+ * accumulated steps drifted, then the main loop resumed in case the
+ * corrected x violates an inactive constraint; at most twice, so the solve
+ * stays bounded. Multipliers that round below zero are set to zero. */
+static auvmpc_qp_status_t refine_optimum(qp_ctx_t *c, auvmpc_qp_status_t status)
+{
+    int pass, k;
+    for (pass = 0; pass < 2 && status == AUVMPC_QP_OPTIMAL && c->q > 0 && active_drifted(c); ++pass) {
+        equality_solution(c);
+        for (k = 0; k < c->q; ++k) {
+            if (!(c->w->u[k] >= AUVMPC_R(0.0))) {
+                c->w->u[k] = AUVMPC_R(0.0);
+            }
+        }
+        status = qp_main_loop(c);
+    }
+    return status;
+}
+
 static void info_reset(auvmpc_qp_info_t *info)
 {
     info->status = AUVMPC_QP_NOT_SOLVED;
@@ -1084,7 +1135,7 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
                 work->is_active[i] = 0;
             }
             added = warm_start(&c, warm, n_warm);
-            status = qp_main_loop(&c);
+            status = refine_optimum(&c, qp_main_loop(&c));
         }
     }
     for (i = 0; i < c.n; ++i) {

@@ -121,6 +121,51 @@ static void test_one_row(void **state)
     assert_close(info.objective, -0.75, TOL);
 }
 
+/* The fuzzer's finding (tests/fuzz/seeds/qp/far_unconstrained_minimum):
+ * min 5e-4 x^2 + 115 x, -6.1 x <= 1, 7.6 x <= 0 and eleven zero rows. The
+ * unconstrained minimiser -1.15e5 is the first iterate; the step to the
+ * optimum -1/6.1 cancelled two float ulps of it (x = -0.1797, the active row
+ * violated by 0.096). The solver now recomputes the optimum of the final
+ * active set: the active row holds to the tolerance of the build. A 3-D
+ * version with two active rows and a free direction checks the null-space
+ * part of the recomputation. */
+static void test_far_unconstrained_minimum(void **state)
+{
+    real x[3];
+    (void)state;
+    problem_init(&prob, 1, 13);
+    prob.H[0] = (real)1e-3;
+    prob.f[0] = (real)115.0;
+    prob.A[0] = (real)-6.1;
+    prob.b[0] = (real)1.0;
+    prob.A[1] = (real)7.6;
+    prob.b[1] = (real)0.0;
+    assert_int_equal(solve(&prob, NULL, 0, x), AUVMPC_OK);
+    assert_int_equal(info.status, AUVMPC_QP_OPTIMAL);
+    assert_true(in_active(2));
+    assert_close(x[0], -1.0 / (double)(real)6.1, TOL);
+    assert_close(info.lambda[0], (115.0 + 1e-3 * (double)x[0]) / (double)(real)6.1, TOL);
+
+    /* H = diag(1e-3, 1e-3, 1), f = (100, -80, 1): rows x0 >= -0.25 and
+     * x1 <= 0.5 active, x2 free at -1. */
+    problem_init(&prob, 3, 2);
+    prob.H[0] = (real)1e-3;
+    prob.H[4] = (real)1e-3;
+    prob.f[0] = (real)100.0;
+    prob.f[1] = (real)-80.0;
+    prob.f[2] = (real)1.0;
+    prob.A[0] = (real)-1.0;
+    prob.b[0] = (real)0.25;
+    prob.A[3 + 1] = (real)1.0;
+    prob.b[1] = (real)0.5;
+    assert_int_equal(solve(&prob, NULL, 0, x), AUVMPC_OK);
+    assert_int_equal(info.status, AUVMPC_QP_OPTIMAL);
+    assert_int_equal(info.n_active, 2);
+    assert_close(x[0], -0.25, TOL);
+    assert_close(x[1], 0.5, TOL);
+    assert_close(x[2], -1.0, TOL);
+}
+
 static void test_box_only(void **state)
 {
     real x[3];
@@ -713,6 +758,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_unconstrained),
         cmocka_unit_test(test_one_row),
+        cmocka_unit_test(test_far_unconstrained_minimum),
         cmocka_unit_test(test_box_only),
         cmocka_unit_test(test_fixed_variable),
         cmocka_unit_test(test_degenerate_and_redundant),
