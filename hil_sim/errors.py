@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from auvmpc.simcore import RunStopped
 
-class HilError(RuntimeError):
+
+class HilError(RunStopped):
     """A HIL run stopped: dead or wedged firmware, a dropped connection, a bad frame.
 
     Attributes:
@@ -11,9 +13,9 @@ class HilError(RuntimeError):
             "connection", "malformed_slcan", "wrong_frame", "bad_transfer",
             "setup", "bad_input").
         step: the plant step at which it happened (None before the loop).
+
+    The simulation loop (auvmpc.simcore) ends a run on it, keeping the partial log.
     """
 
     def __init__(self, message: str, kind: str, step: int | None = None):
-        super().__init__(message)
-        self.kind = kind
-        self.step = step
+        super().__init__(message, kind, step)

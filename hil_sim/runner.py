@@ -49,9 +49,19 @@ import numpy as np
 from auvmpc import metrics as mt
 from auvmpc import sil as host_sil
 from auvmpc.navigation import describe as _nav_describe
-from auvmpc.plant import NDOF, Plant
 from auvmpc.scenarios import Scenario, ScenarioError
-from auvmpc.thrusters import NTHR, Thrusters
+from auvmpc.simcore import (
+    Command,
+    InProcessBackend,
+    LoopOutcome,
+    LoopSpec,
+    Measurement,
+    RunStopped,
+    control_ratio,
+    sample_count,
+    simulate,
+)
+from auvmpc.thrusters import Thrusters
 from auvmpc.trajectories import Path as PathRef
 from auvmpc.trajectories import Spiral
 
@@ -389,8 +399,79 @@ class _Link:
 # ------------------------------------------------------------------------ run
 
 
+class FirmwareBackend:
+    """A firmware target as auvmpc.simcore's controller back end: the lockstep of the module's text.
+
+    reset() starts the target and sets it up (parameters, mission, arm, start); step() sends
+    ODOMETRY (and the current, when told) on every ``odometry_every``-th plant step and returns
+    the RawCommand that answers it; the ESCs report on the simulation clock in between."""
+
+    name = "firmware"
+
+    def __init__(self, cfg: HilConfig, scn: Scenario, params: dict[str, float], thr: Thrusters, ts: float,
+                 n_ref: int, n_steps: int):
+        self.cfg, self.scn, self.params, self.thr = cfg, scn, params, thr
+        self.ts, self.n_ref, self.every = ts, n_ref, int(cfg.odometry_every)
+        self.link: _Link | None = None
+        self.esc: Any = None
+        self.roundtrip = np.zeros(n_steps)
+        self.link_stats: dict[str, Any] = {}
+
+    def decode(self, eta: Any, nu: Any, current: Any) -> tuple[np.ndarray, np.ndarray, Any]:
+        return navigation_seen(eta, nu, current)
+
+    def reset(self) -> None:
+        from .esc import EscBank
+
+        self.link = _Link(self.cfg)
+        self.esc = EscBank(self.link.can, self.thr, self.cfg.esc_status_hz)
+        _setup(self.link, self.params, self.scn)
+
+    def step(self, m: Measurement, traj: Any) -> Command | None:
+        link = self.link
+        assert link is not None
+        if m.i % self.every != 0:
+            self.esc.poll(m.t)
+            return None
+        t_us = round(m.t * 1e6)
+        if m.current is not None:
+            # what the controller uses at its step; fresh on the firmware's wall clock
+            link.water_current(t_us, m.current)
+        r0 = time.perf_counter()
+        link.odometry(t_us, m.eta, m.nu)
+        # The ESCs report while the firmware computes (the MPC step on
+        # control steps): their state is that of the end of the last step.
+        self.esc.poll(m.t)
+        cmd = np.array(link.can.wait_raw_command(self.cfg.step_timeout, m.i, link.watch), dtype=np.int16)
+        self.roundtrip[m.i] = time.perf_counter() - r0
+        link.mav.pump(0.0)
+        if link.mav.invalid is not None:  # disarmed, mode switched or navigation lost
+            raise HilError(f"run invalid: {link.mav.invalid}", "invalid_run", m.i)
+        return Command(cmd=cmd)
+
+    def stats(self) -> dict[str, list]:
+        return {}  # the QP reports stay in the firmware (AUVMPC_MPC_STATUS)
+
+    def explain(self, exc: RunStopped) -> RunStopped:
+        if self.link is not None and exc.kind in ("connection", "timeout"):
+            exc = _dead_firmware(self.link, exc)
+        return _with_fault_report(self.link, exc)
+
+    def close(self, steps: int) -> None:
+        if self.link is None:
+            return
+        try:
+            self.link_stats = _link_stats(self.link, self.roundtrip[: max(steps, 1)], steps)
+        finally:
+            self.link.close()
+
+
 def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, int], None] | None = None) -> HilResult:
     """Run a scenario through a target; a HilError is caught into the result (partial log kept).
+
+    The loop is auvmpc.simcore's: the firmware is a back end (FirmwareBackend); target ``sil`` is
+    the in-process controller of the scenario as the firmware holds it, given what the firmware is
+    given (the firmware's decode of ODOMETRY).
 
     progress: optional ``(done, total)`` called after each control step of the loop (a progress bar;
     as auvmpc.sil.run's), not during the set-up."""
@@ -401,197 +482,90 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
     if not (math.isfinite(duration) and duration > 0):
         raise ScenarioError(f"duration: expected a positive number of seconds, got {duration!r}")
     told = bool(scn.disturbance.told)
-
-    # The host controller of the same scenario: the reference for `sil`, and
-    # the source of the settings the firmware gets.
+    # The host controller of the same scenario: the source of the settings the firmware gets.
     if cfg.precision not in ("float", "double"):
         raise ValueError(f"precision: expected float or double, got {cfg.precision!r}")
     ctl, _ = host_sil.build_controller(scn, "dlmpc", cfg.precision)
     settings = ctl.ctl.settings
     from auvmpc.native import Controller
 
-    defaults = Controller.default_settings(cfg.precision)
-    params = firmware_parameters(scn, settings, defaults, told)
-    ts = float(settings["ts"])
-    ratio = ts / scn.dt
-    sub = round(ratio)
-    if sub < 1 or abs(ratio - sub) > 1e-9:
-        raise ScenarioError(f"{scn.source}: ts = {ts} s is not a whole multiple of plant.dt = {scn.dt} s")
+    params = firmware_parameters(scn, settings, Controller.default_settings(cfg.precision), told)
+    sub = control_ratio(scn, float(settings["ts"]), "ts")
     every = int(cfg.odometry_every)
     if every < 1 or sub % every != 0:
         raise ScenarioError(f"odometry_every: expected a divisor of ts / plant.dt = {sub}, got {cfg.odometry_every!r}")
     if cfg.target == "sil":
-        return _run_reference(scn, cfg, duration, settings, params, progress)
-    n_samples = math.floor(duration / ts + 1e-9)
-    n_steps = n_samples * sub
-    current = scn.disturbance.realize(n_steps + 1, scn.dt, scn.seed)
-    plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
-    thr = Thrusters(cfg.precision, cfg.thruster_time_constant)
-    # The reference the firmware flies, computed by the host as well (the same C module, fed what the
-    # firmware is fed): the logged eta_d, and the check of POSITION_TARGET_LOCAL_NED.
-    traj = reference_trajectory(scn, cfg.precision)
-    traj.start(navigation_seen(scn.eta0, scn.nu0, None)[0])
-    n_ref = int(settings["outer"]["np"])
-    # logged: a spiral's own samples (double), as before; a path's flown reference
+        host_sil.check_duration(scn, duration)
+    backend, traj, thr = _backend(scn, cfg, settings, params, duration)
+    sub = control_ratio(scn, backend.ts, "ts")
+    n_samples = sample_count(duration, backend.ts)
+    # logged: a spiral's own samples (double); a path's flown reference (the host's copy of the
+    # firmware's, the same C module fed what the firmware is fed)
     log_traj = scn.trajectory if isinstance(scn.trajectory, Spiral) else traj
-    nav = scn.navigation.realize(n_steps, scn.seed) if scn.navigation is not None else None
-
-    log = {
-        "t": np.zeros(n_steps + 1),
-        "eta": np.zeros((n_steps + 1, NDOF)),
-        "nu": np.zeros((n_steps + 1, NDOF)),
-        "eta_d": np.zeros((n_steps + 1, NDOF)),
-        "tau": np.zeros((n_steps + 1, NDOF)),
-        "cmd": np.zeros((n_steps + 1, NTHR), dtype=np.int16),
-        "current": current.values[: n_steps + 1].copy(),
-        "t_samples": np.arange(n_samples) * ts,
-        "tau_samples": np.zeros((n_samples, NDOF)),
-        "cmd_samples": np.zeros((n_samples, NTHR), dtype=np.int16),
-        "ts": np.array(ts),
-    }
-    roundtrip = np.zeros(n_steps)
-    link = None
-    esc = None
-    error: HilError | None = None
-    i = 0
+    spec = LoopSpec(scn=scn, n_samples=n_samples, sub=sub, told=told, traj=traj, log_traj=log_traj,
+                    thrusters=thr, commands_tau=True, check_plant=cfg.target != "sil")
     wall0 = time.perf_counter()
-    setup_s = 0.0
-    loop0 = None
-    try:
-        from .esc import EscBank
+    out = simulate(spec, backend, progress)
+    wall = time.perf_counter() - wall0
+    return _result(scn, cfg, out, backend, thr, settings, params, n_samples, wall)
 
-        link = _Link(cfg)
-        esc = EscBank(link.can, thr, cfg.esc_status_hz)
-        _setup(link, params, scn)
-        setup_s = time.perf_counter() - wall0
-        loop0 = time.perf_counter()
-        cmd = np.zeros(NTHR, dtype=np.int16)
-        for i in range(n_steps):
-            t = i * scn.dt
-            t_us = round(t * 1e6)
-            eta, nu = plant.eta.copy(), plant.nu.copy()
-            eta_tx, nu_tx = eta, nu
-            if nav is not None:
-                nav.record(i, eta, nu)
-                eta_tx, nu_tx = nav.seen(i)
-            if i % sub == 0:
-                traj.update(t, navigation_seen(eta_tx, nu_tx, None)[0], ts, n_ref)
-            if i % every != 0:
-                esc.poll(t)
-            else:
-                if told and i % sub == 0:
-                    # what the controller uses at its step; fresh on the firmware's wall clock
-                    link.water_current(t_us, current.at_step(i))
-                r0 = time.perf_counter()
-                link.odometry(t_us, eta_tx, nu_tx)
-                # The ESCs report while the firmware computes (the MPC step on
-                # control steps): their state is that of the end of the last step.
-                esc.poll(t)
-                cmd = np.array(link.can.wait_raw_command(cfg.step_timeout, i, link.watch), dtype=np.int16)
-                roundtrip[i] = time.perf_counter() - r0
-                link.mav.pump(0.0)
-                if link.mav.invalid is not None:  # disarmed, mode switched or navigation lost
-                    raise HilError(f"run invalid: {link.mav.invalid}", "invalid_run", i)
-            if i % sub == 0:
-                k = i // sub
-                log["cmd_samples"][k] = cmd
-                log["tau_samples"][k] = thr.tau_of(thr.thrust_of(cmd))
-                if progress is not None:
-                    progress(k + 1, n_samples)
-            tau = thr.step(cmd, scn.dt)
-            log["t"][i], log["eta"][i], log["nu"][i] = t, eta, nu
-            log["eta_d"][i], log["tau"][i], log["cmd"][i] = log_traj.eta(t), tau, cmd
-            plant.step(tau, current.at_step(i))
-            if not np.isfinite(plant.state).all():
-                raise HilError(f"plant state not finite after step {i}", "bad_input", i)
-        i = n_steps
-        log["t"][i], log["eta"][i], log["nu"][i] = i * scn.dt, plant.eta, plant.nu
-        log["eta_d"][i], log["tau"][i], log["cmd"][i] = log_traj.eta(i * scn.dt), log["tau"][i - 1], cmd
-        loop_s = time.perf_counter() - loop0
-    except HilError as exc:
-        if exc.step is None and loop0 is not None:
-            exc = HilError(f"{exc} (at step {i}, t = {i * scn.dt:g} s)", exc.kind, i)
-        if link is not None and exc.kind in ("connection", "timeout"):
-            exc = _dead_firmware(link, exc)
-        error = _with_fault_report(link, exc)
-        loop_s = time.perf_counter() - wall0 - setup_s
-    finally:
-        link_stats = _link_stats(link, roundtrip[: max(i, 1)], i) if link is not None else {}
-        if link is not None:
-            link.close()
-    done = i if error is not None else n_steps
-    if error is not None:
-        # Keep what was simulated: the logs up to the step that failed.
-        # rows 0..done-1 are complete; row done has the state the failed step started from
-        log["t"][done], log["eta"][done], log["nu"][done] = done * scn.dt, plant.eta, plant.nu
-        log["eta_d"][done] = log_traj.eta(done * scn.dt)
-        if done > 0:
-            log["tau"][done], log["cmd"][done] = log["tau"][done - 1], log["cmd"][done - 1]
-        for key in ("t", "eta", "nu", "eta_d", "tau", "cmd", "current"):
-            log[key] = log[key][: done + 1]
-        ks = (done + sub - 1) // sub
-        for key in ("t_samples", "tau_samples", "cmd_samples"):
-            log[key] = log[key][:ks]
+
+def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: dict[str, float],
+             duration: float) -> tuple[InProcessBackend | FirmwareBackend, Any, Thrusters]:
+    """The target's back end, the reference as the controller computes it (the firmware's module in its
+    precision, fed what the firmware is fed) and the vehicle-side thruster chain."""
+    try:
+        thr = Thrusters(cfg.precision, cfg.thruster_time_constant)
+    except ValueError as exc:
+        raise ScenarioError(f"--thrusters: {exc}") from None
+    if cfg.target == "sil":
+        ref = reference_scenario(scn, settings, cfg.precision)
+        rctl, _ = host_sil.build_controller(ref, "dlmpc", cfg.precision)
+        return InProcessBackend(rctl, "dlmpc", decode=navigation_seen), ref.trajectory, thr
+    ts = float(settings["ts"])
+    n_steps = sample_count(duration, ts) * control_ratio(scn, ts, "ts")
+    fw = FirmwareBackend(cfg, scn, params, thr, ts, int(settings["outer"]["np"]), n_steps)
+    return fw, reference_trajectory(scn, cfg.precision), thr
+
+
+def _result(scn: Scenario, cfg: HilConfig, out: LoopOutcome, backend: InProcessBackend | FirmwareBackend,
+            thr: Thrusters, settings: dict[str, Any], params: dict[str, float], n_samples: int,
+            wall: float) -> HilResult:
+    """The HilResult of a loop's outcome: metrics (when the log reaches metric_start), config, timing."""
+    log, done, error = out.log, out.steps_done, out.error
     metrics = None
     if len(log["t"]) > 1 and log["t"][-1] >= scn.metric_start and len(log["tau_samples"]) > 0:
         limits = {"tau_max": np.asarray(settings["inner"]["u_max"], dtype=float), "tol": 1e-3}
         metrics = mt.compute(log, scn.metric_start, limits, {})
+    ts = backend.ts
     sim_s = done * scn.dt
-    timing = {"wall_s": time.perf_counter() - wall0, "setup_s": setup_s, "loop_s": loop_s,
-              "simulated_s": sim_s, "real_time_factor": sim_s / loop_s if loop_s > 0 else math.inf}
-    config = {
-        "target": cfg.target,
-        "precision": cfg.precision,
-        "firmware": link_stats.get("firmware"),
-        "seed": scn.seed,
-        "duration": n_samples * ts,
-        "ts": ts,
-        "plant_dt": scn.dt,
-        "current_told": told,
-        "mode": settings["outer"]["mode"],
-        "metric_start": scn.metric_start,
-        "odometry_every": every,
+    config: dict[str, Any] = {"target": cfg.target, "precision": cfg.precision}
+    if isinstance(backend, InProcessBackend):
+        config.update({"seed": scn.seed, "duration": n_samples * ts, "ts": ts, "plant_dt": scn.dt,
+                       "current_told": bool(scn.disturbance.told),
+                       "mode": host_sil.mode_of(backend.ctl), "metric_start": scn.metric_start,
+                       "thrusters": {"time_constant": thr.time_constant, "esc_status_hz": None,
+                                     "quantization_step_N": thr.quantization_step()},
+                       "parameters": params})
+        timing = {"wall_s": wall, "setup_s": 0.0, "loop_s": wall, "simulated_s": sim_s,
+                  "real_time_factor": sim_s / wall if wall > 0 else math.inf}
+        return HilResult(scenario=scn.name, config=config, log=log, metrics=metrics, link={}, timing=timing,
+                         steps_done=done)
+    link_stats = backend.link_stats
+    config.update({
+        "firmware": link_stats.get("firmware"), "seed": scn.seed, "duration": n_samples * ts, "ts": ts,
+        "plant_dt": scn.dt, "current_told": bool(scn.disturbance.told), "mode": settings["outer"]["mode"],
+        "metric_start": scn.metric_start, "odometry_every": int(cfg.odometry_every),
         "navigation": None if scn.navigation is None else _nav_describe(scn.navigation, scn.dt),
         "thrusters": {"time_constant": cfg.thruster_time_constant, "esc_status_hz": cfg.esc_status_hz,
                       "quantization_step_N": thr.quantization_step()},
         "parameters": params,
-    }
+    })
+    timing = {"wall_s": wall, "setup_s": out.setup_s, "loop_s": out.loop_s, "simulated_s": sim_s,
+              "real_time_factor": sim_s / out.loop_s if out.loop_s > 0 else math.inf}
     return HilResult(scenario=scn.name, config=config, log=log, metrics=metrics, link=link_stats,
                      timing=timing, error=str(error) if error else None,
                      error_kind=error.kind if error else None, steps_done=done)
-
-
-def _run_reference(scn: Scenario, cfg: HilConfig, duration: float, settings: dict[str, Any],
-                   params: dict[str, float], progress: Callable[[int, int], None] | None = None) -> HilResult:
-    """Target sil: auvmpc.sil with the thruster option, fed what the firmware is fed."""
-    ref = reference_scenario(scn, settings, cfg.precision)
-    wall0 = time.perf_counter()
-    r = host_sil.run(ref, "dlmpc", precision=cfg.precision, duration=duration,
-                     thrusters=cfg.thruster_time_constant, measure=navigation_seen, progress=progress)
-    wall = time.perf_counter() - wall0
-    log = r.log
-    log["tau_controller_samples"] = log["tau_samples"]
-    log["tau_samples"] = log["tau_cmd_samples"]
-    if isinstance(scn.trajectory, Spiral):
-        # errors against the scenario's spiral, as the HIL run measures them
-        log["eta_d"] = np.array([scn.trajectory.eta(t) for t in log["t"]])
-    limits = {"tau_max": np.asarray(settings["inner"]["u_max"], dtype=float), "tol": 1e-3}
-    metrics = mt.compute(log, scn.metric_start, limits, {})
-    n = len(log["t"]) - 1
-    thr_cfg = r.config["thrusters"]
-    config = {
-        "target": "sil", "precision": cfg.precision, "seed": scn.seed, "duration": r.config["duration"],
-        "ts": r.config["ts"], "plant_dt": scn.dt, "current_told": r.config["current_told"],
-        "mode": r.config["mode"], "metric_start": scn.metric_start,
-        "thrusters": {"time_constant": thr_cfg["time_constant"], "esc_status_hz": None,
-                      "quantization_step_N": thr_cfg["quantization_step_N"]},
-        "parameters": params,
-    }
-    sim_s = n * scn.dt
-    timing = {"wall_s": wall, "setup_s": 0.0, "loop_s": wall, "simulated_s": sim_s,
-              "real_time_factor": sim_s / wall if wall > 0 else math.inf}
-    return HilResult(scenario=scn.name, config=config, log=log, metrics=metrics, link={}, timing=timing,
-                     steps_done=n)
 
 
 def _setup(link: _Link, params: dict[str, float], scn: Scenario) -> None:
@@ -644,7 +618,7 @@ def _upload_mission(link: _Link, items: list[tuple[int, int, float, float]]) -> 
         # MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT
 
 
-def _dead_firmware(link: _Link, exc: HilError) -> HilError:
+def _dead_firmware(link: _Link, exc: RunStopped) -> RunStopped:
     """A connection that dropped because the firmware process died: say that it died."""
     try:
         link.target.proc.wait(timeout=0.2)  # the sockets close a moment before the exit is reaped
@@ -653,7 +627,7 @@ def _dead_firmware(link: _Link, exc: HilError) -> HilError:
     return HilError(f"firmware {link.target.describe_exit()} (then: {exc})", "firmware_exited", exc.step)
 
 
-def _with_fault_report(link: _Link | None, exc: HilError) -> HilError:
+def _with_fault_report(link: _Link | None, exc: RunStopped) -> RunStopped:
     """A fault report of the target (QEMU: the firmware's AUVMPC-FAULT line on
     its console, e.g. the watchdog on a stuck solver) is the cause of whatever
     broke next (a dropped connection, a timeout): name it."""
