@@ -10,12 +10,14 @@ Per plant step i (t = i dt), the lockstep of docs/design.md:
    geometry give tau (auvmpc.thrusters), the plant integrates one dt;
 5. the ESCs report (esc.Status, NodeStatus) on the simulation clock.
 
-Target ``sil`` is the reference HIL is compared with: ``auvmpc.sil.run``
-with the thruster option (the same allocation, curve, quantization and rotor
-lag), its controller in the firmware's precision and given what the firmware
+The loop is auvmpc.simcore's (the one SIL runs too); the firmware is its
+controller back end (:class:`FirmwareBackend`). Target ``sil`` is the
+reference HIL is compared with: the same loop with the in-process controller
+and the thruster chain (the same allocation, curve, quantization and rotor
+lag), the controller in the firmware's precision and given what the firmware
 is given: the parameters as float32 (settings and spiral), and eta, nu and the
 current as the firmware decodes them from ODOMETRY and AUVMPC_WATER_CURRENT
-(:func:`navigation_seen`).
+(hil_sim.fwview: the parameter map and the decode come from the firmware's C).
 
 Before the loop: the scenario's controller settings, reference and current
 policy go into the firmware as parameters (a spiral) or as parameters and a
@@ -35,9 +37,6 @@ time_usec = the simulation time of the step (the lockstep clock).
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
-import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -62,19 +61,22 @@ from auvmpc.simcore import (
     simulate,
 )
 from auvmpc.thrusters import Thrusters
-from auvmpc.trajectories import Path as PathRef
 from auvmpc.trajectories import Spiral
 
 from .errors import HilError
+from .fwview import INNER_AXES as _INNER_AX  # noqa: F401 - the names hil_sim.plots uses
+from .fwview import OUTER_AXES as _OUTER_AX  # noqa: F401
+from .fwview import (
+    _f32,
+    firmware_mission,
+    firmware_parameters,
+    navigation_seen,
+    quaternion,
+    reference_scenario,
+    reference_trajectory,
+)
 
 TARGETS = ("posix", "qemu", "sil")
-_MODE = {"paper": 0, "ltv": 1, "rti": 2}
-_DISC = {"euler": 0, "tustin": 1}
-_OUTER_AX = ("X", "Y", "Z", "TH", "PS")
-_INNER_AX = ("U", "V", "W", "Q", "R")
-_VEC_FIELDS = {"q": "Q", "q_terminal": "QT", "r": "R", "u_min": "UMIN", "u_max": "UMAX", "du_max": "DU",
-               "y_min": "YMIN", "y_max": "YMAX"}
-_SCALAR_FIELDS = {"np": "NP", "nc": "NC", "n_soft_steps": "NSOFT", "soft_l1": "SL1", "soft_l2": "SL2"}
 
 
 @dataclass
@@ -127,189 +129,6 @@ class HilResult:
             "error_kind": self.error_kind,
             "steps_done": self.steps_done,
         }
-
-
-# ----------------------------------------------------------------- parameters
-
-
-def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[str, Any], told: bool) -> dict:
-    """Parameter name -> value that make the firmware run the scenario as the host would.
-
-    settings: the effective C settings of the host controller; defaults: those
-    of a default controller (what the firmware starts with). A setting that
-    differs from the default and has no parameter is an error naming it.
-    """
-    p: dict[str, float] = {}
-    p["MPC_TS"] = settings["ts"]
-    p["MPC_RESTORING"] = 1.0 if settings["use_restoring"] else 0.0
-    p["MPC_WARM"] = 1.0 if settings["warm_start"] else 0.0
-    p["MPC_QP_MAXIT"] = settings["qp"]["max_iter"]
-    p["MPC_HOLD_MAX"] = settings["hold_max"]
-    p["MPC_I_DISC"] = _DISC[settings["inner_disc"]] if isinstance(settings["inner_disc"], str) \
-        else int(settings["inner_disc"])
-    p["MPC_CUR_RHO"] = settings["current_persistence"]
-    p["MPC_CUR_WIN"] = settings["current_mean_window"]
-    p["MPC_CEST_K"] = settings["current_estimate_gain"]
-    p["MPC_CEST_MAX"] = settings["current_estimate_max"]
-    for loop, pfx, axes in (("outer", "MPC_O_", _OUTER_AX), ("inner", "MPC_I_", _INNER_AX)):
-        s = settings[loop]
-        p[pfx + "PRED"] = _MODE[s["mode"]] if isinstance(s["mode"], str) else int(s["mode"])
-        for f, name in _SCALAR_FIELDS.items():
-            p[pfx + name] = s[f]
-        for f, name in _VEC_FIELDS.items():
-            for i, ax in enumerate(axes):
-                p[f"{pfx}{name}_{ax}"] = s[f][i]
-    unmapped = {
-        "qp.primal_tol": (settings["qp"].get("primal_tol"), defaults["qp"].get("primal_tol")),
-        "qp.dual_tol": (settings["qp"].get("dual_tol"), defaults["qp"].get("dual_tol")),
-        "qp.pivot_tol": (settings["qp"].get("pivot_tol"), defaults["qp"].get("pivot_tol")),
-    }
-    for key, (v, d) in unmapped.items():
-        if v != d:
-            raise ScenarioError(f"{scn.source}: [controller.dlmpc] {key} = {v!r} has no firmware parameter "
-                                f"(the firmware runs {d!r}); it cannot be run through HIL")
-    if scn.controller_vehicle:
-        raise ScenarioError(f"{scn.source}: [controller.vehicle] model overrides have no firmware parameter; "
-                            "the firmware's controller uses the default vehicle")
-    traj = scn.trajectory
-    if isinstance(traj, Spiral):
-        p["TRAJ_SOURCE"] = 0
-        p["SPI_RADIUS"] = traj.radius
-        p["SPI_OMEGA"] = traj.omega
-        p["SPI_VZ"] = traj.z_rate
-        p["SPI_CX"], p["SPI_CY"], p["SPI_Z0"] = traj.center
-    else:
-        firmware_mission(scn)  # refuses what a mission cannot carry
-        p["TRAJ_SOURCE"] = 1
-        for name, key in _MIS_PARAMS.items():
-            p[name] = getattr(traj, key)
-    p["MPC_USE_CUR"] = 1.0 if told else 0.0
-    # Lockstep runs as fast as the host goes; a stall of the host (GC, a busy
-    # machine) must not trip the firmware's navigation failsafe.
-    p["FS_NAV_TMO"] = 10.0
-    return {k: float(v) for k, v in p.items()}
-
-
-#: The mission path's parameters and the limits they carry (auvmpc_ref_limits_t).
-_MIS_PARAMS = {"MIS_SPEED": "speed", "MIS_ACCEL": "accel", "MIS_JERK": "jerk", "MIS_YAWRATE": "yaw_rate",
-               "MIS_PITCHRATE": "pitch_rate", "MIS_BLEND": "blend", "MIS_LEASH": "leash"}
-_MISSION_MAX = 64
-
-
-def firmware_mission(scn: Scenario) -> list[tuple[int, int, float, float]]:
-    """The mission items (x, y as MISSION_ITEM_INT's 1e-4 m, z, yaw param4) that make the firmware fly
-    the scenario's waypoints or station; a reference a mission cannot carry is a ScenarioError."""
-    traj = scn.trajectory
-    if not isinstance(traj, PathRef):
-        raise ScenarioError(f"{scn.source}: trajectory type '{traj.name}' cannot be loaded into the firmware")
-    if traj.start_time > 0:
-        raise ScenarioError(f"{scn.source}: key 'trajectory.start_time' = {traj.start_time!r}: expected 0 for a "
-                            "HIL/PIL run (the firmware starts the mission at once)")
-    if traj.final_theta != 0.0:
-        raise ScenarioError(f"{scn.source}: key 'trajectory.theta' = {traj.final_theta!r}: expected 0 for a "
-                            "HIL/PIL run (a mission ends level)")
-    if len(traj.points) > _MISSION_MAX:
-        raise ScenarioError(f"{scn.source}: key 'trajectory.points': {len(traj.points)} points, expected at most "
-                            f"{_MISSION_MAX} for the firmware's mission")
-    items = []
-    for k, (x, y, z) in enumerate(traj.points):
-        if not (abs(x) <= 1e5 and abs(y) <= 1e5 and abs(z) <= 1e4):
-            raise ScenarioError(f"{scn.source}: key 'trajectory.points' = {[x, y, z]!r}: expected north and east "
-                                "within 100 km and depth within 10 km (a mission item)")
-        last = k == len(traj.points) - 1
-        yaw = traj.final_psi if last and traj.final_psi is not None else math.nan
-        items.append((round(x * 1e4), round(y * 1e4), _f32(z), _f32(yaw)))
-    return items
-
-
-def _f32(x: float) -> float:
-    return float(np.float32(x))
-
-
-def _round_f32(x):
-    if isinstance(x, dict):
-        return {k: _round_f32(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return type(x)(_round_f32(v) for v in x)
-    if isinstance(x, float):
-        return _f32(x)
-    return x
-
-
-def reference_trajectory(scn: Scenario, precision: str):
-    """The scenario's reference as the firmware holds and computes it: the spiral's parameters as float32
-    and its horizon the firmware's way; a path from the mission items as the firmware decodes them
-    (float32 x = x_int * 1e-4, z, yaw) and the MIS_* parameters (float32), in the firmware's precision."""
-    traj = scn.trajectory
-    if isinstance(traj, Spiral):
-        return Spiral(radius=_f32(traj.radius), omega=_f32(traj.omega), z_rate=_f32(traj.z_rate),
-                      center=tuple(_f32(c) for c in traj.center), scheme="rotated", precision=precision)
-    f = np.float32
-    items = firmware_mission(scn)
-    points = [[float(f(xi) * f(1e-4)), float(f(yi) * f(1e-4)), z] for xi, yi, z, _ in items]
-    yaw = items[-1][3]
-    lim = {key: _f32(getattr(traj, key)) for key in _MIS_PARAMS.values()}
-    return PathRef(points=points, final_theta=0.0, final_psi=None if math.isnan(yaw) else yaw,
-                   precision=precision, name=traj.name, **lim)
-
-
-def reference_scenario(scn: Scenario, settings: dict[str, Any], precision: str) -> Scenario:
-    """The scenario as the firmware holds it: the loops' settings as float32 parameters and the reference
-    of reference_trajectory."""
-    table = {"outer": _round_f32(settings["outer"]), "inner": _round_f32(settings["inner"])}
-    if _f32(settings["ts"]) != settings["ts"]:
-        table["ts"] = _f32(settings["ts"])
-    cs = dict(scn.controller_settings)
-    cs["dlmpc"] = table
-    return dataclasses.replace(scn, trajectory=reference_trajectory(scn, precision), controller_settings=cs)
-
-
-_libm = ctypes.CDLL(ctypes.util.find_library("m") or "libm.so.6")
-
-
-def _libm_fn(name: str, nargs: int, single: bool):
-    fn = getattr(_libm, name)
-    kind = ctypes.c_float if single else ctypes.c_double
-    fn.restype, fn.argtypes = kind, [kind] * nargs
-    return fn
-
-
-_asinf = _libm_fn("asinf", 1, True)
-_atan2f = _libm_fn("atan2f", 2, True)
-
-
-def navigation_seen(eta, nu, current):
-    """eta, nu and the current as the firmware decodes them (app_on_odometry, app_on_water_current).
-
-    ODOMETRY's fields are float32; the attitude goes through the float32
-    quaternion, is normalised and turned back into pitch and yaw in float
-    arithmetic with libm's asinf/atan2f, operation by operation as the
-    firmware does (C99 float arithmetic without contraction is IEEE single:
-    numpy float32 scalars give the same bits).
-    """
-    f = np.float32
-    q0, q1, q2, q3 = (f(v) for v in _quaternion(float(eta[3]), float(eta[4])))
-    qn = q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3
-    sc = f(1.0) / np.sqrt(qn)
-    qw, qx, qy, qz = q0 * sc, q1 * sc, q2 * sc, q3 * sc
-    sp = f(2.0) * (qw * qy - qz * qx)
-    sp = min(max(sp, f(-1.0)), f(1.0))
-    theta = _asinf(float(sp))
-    psi = _atan2f(float(f(2.0) * (qw * qz + qx * qy)), float(f(1.0) - f(2.0) * (qy * qy + qz * qz)))
-    eta_fw = np.array([_f32(eta[0]), _f32(eta[1]), _f32(eta[2]), theta, psi])
-    nu_fw = np.array([_f32(v) for v in nu])
-    cur_fw = None if current is None else np.array([_f32(v) for v in current])
-    return eta_fw, nu_fw, cur_fw
-
-
-# --------------------------------------------------------------------- helpers
-
-
-def _quaternion(theta: float, psi: float) -> list[float]:
-    """[w x y z] of roll 0, pitch theta, yaw psi (ZYX)."""
-    ct, st = math.cos(theta / 2), math.sin(theta / 2)
-    cp, sp = math.cos(psi / 2), math.sin(psi / 2)
-    return [ct * cp, -st * sp, st * cp, ct * sp]
 
 
 class _Link:
@@ -382,7 +201,7 @@ class _Link:
 
     def odometry(self, t_us: int, eta: np.ndarray, nu: np.ndarray) -> None:
         mav = self.mav
-        q = _quaternion(float(eta[3]), float(eta[4]))
+        q = quaternion(float(eta[3]), float(eta[4]))
         d = mav.mav
         msg = d.odometry_encode(t_us, 1, 12,  # MAV_FRAME_LOCAL_NED, MAV_FRAME_BODY_FRD
                                 float(eta[0]), float(eta[1]), float(eta[2]), q,

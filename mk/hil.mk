@@ -60,3 +60,14 @@ BENCH_TARGETS += bench-hil
 # Old names, kept for fragments written against them; not used here.
 HIL_FW_SRC   = $(FW_APP_SRC) $(FW_POSIX_SRC) $(CORE_SRC)
 HIL_FW_DEPS  = $(FW_APP_DEPS) $(FW_POSIX_SRC) $(wildcard firmware/ports/posix/*.h) $(CORE_SRC) $(wildcard firmware/src/*.h)
+
+# The firmware application's binding for hil_sim (hil_sim/fwview.py): the
+# parameter table (firmware/app/params.c) and the ODOMETRY attitude decode
+# (firmware/app/attitude.h) as the cffi module auvmpc.native._auvmpc_app,
+# float, linked with the float core library. Part of `make native`.
+HIL_APP_STAMP := $(STAMPS)/native-app
+$(HIL_APP_STAMP): firmware/app/params.c firmware/app/params.h firmware/app/attitude.h $(CORE_HDR) \
+                  $(call core_lib,native-float) host/auvmpc/native/build_ffi.py | $(STAMPS)/venv
+	$(PY) host/auvmpc/native/build_ffi.py --app $(call core_lib,native-float)
+	@touch $@
+native: $(HIL_APP_STAMP)

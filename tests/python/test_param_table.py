@@ -1,30 +1,29 @@
-"""hil_sim's parameter map checked against the firmware's own table (firmware/app/params.c).
+"""hil_sim's parameter map against the firmware's own table (firmware/app/params.c).
 
-hil_sim.runner.firmware_parameters writes the host controller's settings into
-the firmware's parameters by name. The firmware binds each controller
-parameter to a field of auvmpc_settings_t by offset; `param_doc --bindings`
-prints that binding, and the cffi build gives every field's offset, so the
-field each name stands for comes from the C table, not from a copy. Every
-bound parameter must be set by the map, from the field the table binds it to.
+hil_sim.fwview.firmware_parameters writes the host controller's settings into
+the firmware's parameters. The names and the settings fields they stand for
+come from the table itself, bound through cffi (auvmpc.native._auvmpc_app);
+here the binding's table is checked against the firmware build's
+(`param_doc --bindings`), and the map against the firmware's own inverse
+(auvmpc_params_to_settings, the C that applies a parameter set).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 from pathlib import Path
 from typing import Any
 
 import pytest
 from auvmpc import scenarios
-from auvmpc.native import Controller, load
+from auvmpc.native import Controller, struct_to_dict
+from auvmpc.scenarios import ScenarioError
 
-from hil_sim.runner import firmware_parameters
+from hil_sim.fwview import app_lib, field_paths, firmware_parameters, parameter_table
 
 ROOT = Path(__file__).resolve().parents[2]
 PARAM_DOC = ROOT / "build" / "fw" / "param_doc"
-
-# auvmpc_param_bind_t (params.h)
-BIND_APP, BIND_REAL, BIND_INT, BIND_BOOL, BIND_PRED, BIND_DISC = range(6)
 
 
 def _bindings() -> tuple[int, list[tuple[str, int, int]]]:
@@ -39,67 +38,70 @@ def _bindings() -> tuple[int, list[tuple[str, int, int]]]:
     return size, rows
 
 
-def _field_paths(ffi: Any, ctype: Any, base: int = 0, prefix: str = "") -> dict[int, tuple[str | int, ...]]:
-    """Offset -> path (keys and indices into the settings dict) of every scalar field."""
-    paths: dict[int, tuple[str | int, ...]] = {}
-    for name, fld in ctype.fields:
-        off = base + fld.offset
-        path = (*prefix, name) if prefix else (name,)
-        if fld.type.kind == "struct":
-            paths.update(_field_paths(ffi, fld.type, off, path))
-        elif fld.type.kind == "array":
-            step = ffi.sizeof(fld.type.item)
-            for i in range(fld.type.length):
-                paths[off + i * step] = (*path, i)
-        else:
-            paths[off] = path
-    return paths
-
-
-def _get(d: Any, path: tuple[str | int, ...]) -> Any:
+def _get(d: Any, path: tuple) -> Any:
     for key in path:
         d = d[key]
     return d
 
 
-def _set(d: Any, path: tuple[str | int, ...], value: Any) -> None:
+def _set(d: Any, path: tuple, value: Any) -> None:
     for key in path[:-1]:
         d = d[key]
     d[path[-1]] = value
 
 
-def test_every_bound_parameter_is_mapped_from_its_field() -> None:
+def test_the_bound_table_is_the_firmware_builds() -> None:
     size, rows = _bindings()
-    ffi, lib = load("float")
-    if ffi.sizeof("auvmpc_settings_t") != size:
-        pytest.skip("the firmware's auvmpc_settings_t differs in layout from the float binding's")
-    paths = _field_paths(ffi, ffi.typeof("auvmpc_settings_t"))
+    ffi, lib = app_lib()
+    table = parameter_table()
+    assert [(d.name, d.bind) for d in table] == [(n, b) for n, b, _ in rows]
+    assert ffi.sizeof("auvmpc_settings_t") == size
+    paths = field_paths(ffi, ffi.typeof("auvmpc_settings_t"))
+    for d, (_, bind, off) in zip(table, rows):
+        assert d.path == (paths[off] if bind != lib.AUVMPC_PARAM_BIND_APP else None), d.name
+
+
+def test_the_firmware_applies_the_map_back_to_the_settings() -> None:
+    ffi, lib = app_lib()
     defaults = Controller.default_settings("float")
     settings = Controller.default_settings("float")
     # A distinct value in every real and integer field the table binds, so
     # that a parameter taken from the wrong field shows.
-    bound = [(name, bind, paths[off]) for name, bind, off in rows if bind != BIND_APP]
+    bound = [d for d in parameter_table() if d.path is not None]
     assert len(bound) > 50
-    for k, (_, bind, path) in enumerate(bound):
-        if bind == BIND_REAL:
-            _set(settings, path, 1000.0 + k)
-        elif bind == BIND_INT:
-            _set(settings, path, 2000 + k)
+    for k, d in enumerate(bound):
+        if d.bind == lib.AUVMPC_PARAM_BIND_REAL:
+            _set(settings, d.path, 1000.0 + k)
+        elif d.bind == lib.AUVMPC_PARAM_BIND_INT:
+            _set(settings, d.path, 2000 + k)
     settings["outer"]["mode"] = "paper"
     settings["inner"]["mode"] = "ltv"
+    settings["inner_disc"] = 1
+    settings["warm_start"] = not defaults["warm_start"]
+    p = firmware_parameters(scenarios.load("paper-current"), settings, defaults, told=True)
+    values = ffi.new("auvmpc_params_t *")
+    lib.auvmpc_params_defaults(values)
+    for name, v in p.items():
+        idx = lib.auvmpc_params_find(name.encode())
+        assert idx >= 0, f"{name}: not a parameter of the firmware"
+        values.value[idx] = v
+    out = ffi.new("auvmpc_settings_t *")
+    lib.auvmpc_params_to_settings(values, out)  # written even when the combination is refused
+    back = struct_to_dict(ffi, out)
+    names = {v: k for k, v in ffi.typeof("auvmpc_pred_mode_t").relements.items()}
+    for d in bound:
+        want, got = _get(settings, d.path), _get(back, d.path)
+        if d.path[-1] == "mode":
+            got = names[got][len("AUVMPC_PRED_"):].lower()
+        assert got == pytest.approx(want), (d.name, d.path)
+
+
+def test_a_setting_without_a_parameter_is_named() -> None:
+    defaults = Controller.default_settings("float")
+    settings = Controller.default_settings("float")
+    settings["qp"]["primal_tol"] = 2 * defaults["qp"]["primal_tol"]
     scn = scenarios.load("paper-current")
-    p = firmware_parameters(scn, settings, defaults, told=True)
-    missing = [name for name, _, _ in bound if name not in p]
-    assert not missing, f"bound in params.c but not set by hil_sim.runner.firmware_parameters: {missing}"
-    for name, bind, path in bound:
-        value = _get(settings, path)
-        if bind == BIND_PRED:
-            value = {"paper": lib.AUVMPC_PRED_PAPER, "ltv": lib.AUVMPC_PRED_LTV}[value]
-        elif bind == BIND_DISC:
-            value = {"euler": lib.AUVMPC_DISC_EULER, "tustin": lib.AUVMPC_DISC_TUSTIN}.get(value, value)
-        elif bind == BIND_BOOL:
-            value = 1.0 if value else 0.0
-        assert p[name] == pytest.approx(float(value)), (name, ".".join(map(str, path)))
-    # And every name the map writes is one of the firmware's parameters.
-    names = {name for name, _, _ in rows}
-    assert set(p) <= names, sorted(set(p) - names)
+    with pytest.raises(ScenarioError, match=r"qp\.primal_tol = .* has no firmware parameter"):
+        firmware_parameters(scn, settings, defaults, told=True)
+    with pytest.raises(ScenarioError, match="model overrides"):
+        firmware_parameters(dataclasses.replace(scn, controller_vehicle={"mass": 40.0}), defaults, defaults, True)

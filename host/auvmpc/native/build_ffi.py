@@ -11,6 +11,12 @@ whose types cffi knows natively), so the binding cannot drift from them.
 
 Run from the repository root (``make native`` does):
 ``python host/auvmpc/native/build_ffi.py --lib double=LIB.a --lib float=LIB.a``.
+
+``--app LIB.a`` builds ``_auvmpc_app`` instead: the firmware application's
+parameter table (``firmware/app/params.c``, compiled into the module) and its
+ODOMETRY attitude decode (``firmware/app/attitude.h``), in float, linked with
+the float core library ``LIB.a``; hil_sim takes the firmware's parameter map
+and its view of the navigation from it (hil_sim/fwview.py), not from copies.
 """
 
 from __future__ import annotations
@@ -35,13 +41,57 @@ OUT_DIR = os.path.dirname(os.path.abspath(__file__))
 TMP_ROOT = os.path.join(ROOT, "build", "cffi")
 
 PRECISIONS = {"double": [], "float": ["-DAUVMPC_SINGLE_PRECISION"]}
+APP_DIR = os.path.join(ROOT, "firmware", "app")
+# The application's attitude decode (static inline in attitude.h) as a function the binding calls:
+# returns the quaternion's squared norm, writes pitch, yaw, roll.
+APP_SOURCE = """#include "params.h"
+#include "attitude.h"
+static float auvmpc_app_attitude(const float q[4], float att[3])
+{
+    const float qn = auvmpc_attitude_norm2(q);
+    auvmpc_attitude_decode(q, qn, att);
+    return qn;
+}
+"""
+APP_CDEF_EXTRA = "float auvmpc_app_attitude(const float q[4], float att[3]);\n"
 
 
-def cdef_from_headers(defines: list[str]) -> str:
+def cdef_from_headers(defines: list[str], source: str = SOURCE, include: tuple[str, ...] = ()) -> str:
     """Preprocess the binding's headers into declarations cffi can parse."""
-    cmd = ["gcc", "-E", "-P", "-nostdinc", "-I", FAKEINC, "-I", INCLUDE, *defines, "-x", "c", "-"]
-    text = subprocess.run(cmd, check=True, capture_output=True, text=True, input=SOURCE).stdout
+    extra = [a for d in include for a in ("-I", d)]
+    cmd = ["gcc", "-E", "-P", "-nostdinc", "-I", FAKEINC, *extra, "-I", INCLUDE, *defines, "-x", "c", "-"]
+    text = subprocess.run(cmd, check=True, capture_output=True, text=True, input=source).stdout
     return text
+
+
+def _compile(ffi: cffi.FFI, module: str, tmpdir: str) -> str:
+    os.makedirs(tmpdir, exist_ok=True)
+    built = ffi.compile(tmpdir=tmpdir, verbose=False)
+    for old in glob.glob(os.path.join(OUT_DIR, module + ".*")):
+        os.remove(old)
+    target = os.path.join(OUT_DIR, os.path.basename(built))
+    shutil.copy2(built, target)
+    return target
+
+
+def build_app(library: str) -> str:
+    """Build ``_auvmpc_app`` (float): params.c and the attitude decode, linked with the float core ``library``."""
+    if not os.path.isfile(library):
+        raise SystemExit(f"build_ffi: {library}: the float core library is missing (run `make native`)")
+    defines = PRECISIONS["float"]
+    ffi = cffi.FFI()
+    ffi.cdef(cdef_from_headers(defines, '#include "params.h"\n', (APP_DIR,)) + APP_CDEF_EXTRA)
+    ffi.set_source(
+        "auvmpc.native._auvmpc_app",
+        APP_SOURCE,
+        sources=[os.path.join(APP_DIR, "params.c")],
+        include_dirs=[APP_DIR, INCLUDE],
+        define_macros=[(d[2:], None) for d in defines],
+        extra_compile_args=["-std=c99", "-O2", "-fno-fast-math"],
+        extra_objects=[os.path.abspath(library)],
+        libraries=["m"],
+    )
+    return _compile(ffi, "_auvmpc_app", os.path.join(TMP_ROOT, "app"))
 
 
 def build(precision: str, library: str) -> str:
@@ -61,21 +111,19 @@ def build(precision: str, library: str) -> str:
         extra_objects=[os.path.abspath(library)],
         libraries=["m"],
     )
-    tmpdir = os.path.join(TMP_ROOT, precision)
-    os.makedirs(tmpdir, exist_ok=True)
-    built = ffi.compile(tmpdir=tmpdir, verbose=False)
-    for old in glob.glob(os.path.join(OUT_DIR, module + ".*")):
-        os.remove(old)
-    target = os.path.join(OUT_DIR, os.path.basename(built))
-    shutil.copy2(built, target)
-    return target
+    return _compile(ffi, module, os.path.join(TMP_ROOT, precision))
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lib", action="append", default=[], metavar="PRECISION=LIB",
                         help="core library of a precision (double, float); both are required")
+    parser.add_argument("--app", metavar="LIB",
+                        help="build the application module (_auvmpc_app) alone, with this float core library")
     args = parser.parse_args(argv)
+    if args.app:
+        print(f"native: built {os.path.relpath(build_app(args.app), ROOT)}")
+        return 0
     libs: dict[str, str] = {}
     for item in args.lib:
         precision, sep, path = item.partition("=")
