@@ -223,7 +223,7 @@ def reference_trajectory(scn: Scenario, precision: str):
     traj = scn.trajectory
     if isinstance(traj, Spiral):
         return Spiral(radius=_f32(traj.radius), omega=_f32(traj.omega), z_rate=_f32(traj.z_rate),
-                      center=tuple(_f32(c) for c in traj.center), scheme="rotated", precision=precision)
+                      center=(_f32(traj.center[0]), _f32(traj.center[1]), _f32(traj.center[2])), scheme="rotated", precision=precision)
     f = np.float32
     items = firmware_mission(scn)
     points = [[float(f(xi) * f(1e-4)), float(f(yi) * f(1e-4)), z] for xi, yi, z, _ in items]

@@ -19,7 +19,9 @@ from typing import Any
 from auvmpc.plots import plot_runs
 from auvmpc.sil import RunResult
 
-from .runner import _INNER_AX, _OUTER_AX, HilResult
+from .fwview import INNER_AXES as _INNER_AX
+from .fwview import OUTER_AXES as _OUTER_AX
+from .runner import HilResult
 
 
 def loop_bounds(params: dict[str, float]) -> dict[str, dict[str, list[float]]]:

@@ -64,8 +64,6 @@ from auvmpc.thrusters import Thrusters
 from auvmpc.trajectories import Spiral
 
 from .errors import HilError
-from .fwview import INNER_AXES as _INNER_AX  # noqa: F401 - the names hil_sim.plots uses
-from .fwview import OUTER_AXES as _OUTER_AX  # noqa: F401
 from .fwview import (
     _f32,
     firmware_mission,

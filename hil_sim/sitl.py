@@ -279,7 +279,7 @@ class Sitl:
         from auvmpc.thrusters import NTHR, Thrusters
 
         from .esc import EscBank
-        from .runner import _quaternion
+        from .fwview import quaternion as _quaternion
 
         scn = self.scn
         told = bool(scn.disturbance.told)
