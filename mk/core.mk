@@ -9,6 +9,14 @@
 # Makefile and this fragment, where their flags are written.
 
 CORE_SRC   := $(sort $(wildcard firmware/src/*.c))
+# The core's parts (docs/design.md has the map): the controller (settings,
+# the two loops, the inner model, the current, the constraints, the
+# condensing), the QP solver, the references. The fuzz coverage reports and
+# the QP harness take their sources from here.
+CORE_MPC_SRC := $(addprefix firmware/src/,settings.c controller.c attitude.c outer.c inner_model.c inner.c \
+                current.c constraints.c condense.c condense_tail.c)
+CORE_QP_SRC  := $(sort $(wildcard firmware/src/qp*.c)) firmware/src/linalg.c
+CORE_REF_SRC := $(sort $(wildcard firmware/src/ref*.c))
 CORE_HDR   := $(sort $(wildcard firmware/include/auvmpc/*.h))
 CORE_INC   := -Ifirmware/include
 CORE_TESTS := $(sort $(wildcard tests/c/test_*.c))

@@ -22,6 +22,8 @@
 #include "auvmpc/config.h"
 #include "auvmpc/qp.h"
 
+#include "realmath.h"
+
 /** Entries of the packed lower triangle of a 2N x 2N matrix. */
 #define AUVMPC_CONDENSE_TAIL_PACKED (AUVMPC_NDOF * (2 * AUVMPC_NDOF + 1))
 
@@ -70,44 +72,6 @@ void auvmpc_condense_add_output_jblocks(auvmpc_condense_t *cd, const auvmpc_real
                                         const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t yref[AUVMPC_NDOF],
                                         const auvmpc_real_t q[AUVMPC_NDOF]);
 
-/**
- * Add the hard amplitude rows u_min <= u_prev + sum_{j<=i} scale .* z_j <= u_max
- * for i = 0..Nc-1 (two rows per DOF and step; a side whose bound has
- * magnitude >= AUVMPC_QP_INF is left out). Each right-hand side is relaxed to
- * what the increment bounds can reach from u_prev, so the rows never make the
- * QP infeasible when u_prev is already outside [u_min, u_max]; a row the
- * increment bounds imply (right-hand side >= i + 1: the bound is further
- * than i + 1 increments) is left out, since it can never be active. Rows are
- * divided by scale (unit coefficients). O(Nc^2) per DOF.
- */
-void auvmpc_condense_add_amplitude_rows(auvmpc_condense_t *cd, const auvmpc_real_t u_prev[AUVMPC_NDOF],
-                                        const auvmpc_real_t u_min[AUVMPC_NDOF],
-                                        const auvmpc_real_t u_max[AUVMPC_NDOF],
-                                        const auvmpc_real_t scale[AUVMPC_NDOF]);
-
-/**
- * Which amplitude rows auvmpc_condense_add_amplitude_rows writes, in its
- * order: slots[k] = (i 5 + d) 2 + side (side 0 the upper bound) of its k-th
- * row; returns their number. The same test as the rows themselves, so that
- * a caller can keep a warm start's row indices stable across steps whose
- * left-out rows differ. O(Nc).
- */
-int auvmpc_condense_amplitude_slots(int nc, const auvmpc_real_t u_prev[AUVMPC_NDOF],
-                                    const auvmpc_real_t u_min[AUVMPC_NDOF], const auvmpc_real_t u_max[AUVMPC_NDOF],
-                                    const auvmpc_real_t scale[AUVMPC_NDOF],
-                                    int16_t slots[2 * AUVMPC_NDOF * AUVMPC_NC_MAX]);
-
-/**
- * Add the soft rows y_min - s w <= phi + Gamma z <= y_max + s w of one
- * prediction step, divided by w (w = (y_max - y_min) / 2 when both bounds are
- * finite, else 1) so that the one slack of the loop is dimensionless. Sides
- * with an absent bound (magnitude >= AUVMPC_QP_INF) are left out. Only when
- * has_slack. O(10 * 5 Nc).
- */
-void auvmpc_condense_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma,
-                                   const auvmpc_real_t phi[AUVMPC_NDOF], const auvmpc_real_t y_min[AUVMPC_NDOF],
-                                   const auvmpc_real_t y_max[AUVMPC_NDOF]);
-
 /*
  * The tail of the horizon: outputs i > Nc, after the last increment. The
  * input is held there, so every row block is an affine image of one basis
@@ -143,28 +107,6 @@ void auvmpc_condense_tail_add_output_unit(auvmpc_condense_t *cd, const auvmpc_re
                                           const auvmpc_real_t yref[AUVMPC_NDOF], const auvmpc_real_t q[AUVMPC_NDOF]);
 
 /**
- * auvmpc_condense_add_soft_rows for an output of the tail: the rows of
- * Gamma_i = M [Gamma_Nc; E] are formed one DOF at a time (gamma_nc: 5 x 5 Nc,
- * leading dimension 5 Nc). Only when has_slack. O(5 * 5 * 5 Nc + 10 * 5 Nc).
- */
-void auvmpc_condense_tail_add_soft_rows(auvmpc_condense_t *cd, const auvmpc_real_t *gamma_nc,
-                                        const auvmpc_real_t m[2 * AUVMPC_NDOF * AUVMPC_NDOF],
-                                        const auvmpc_real_t phi[AUVMPC_NDOF],
-                                        const auvmpc_real_t y_min[AUVMPC_NDOF],
-                                        const auvmpc_real_t y_max[AUVMPC_NDOF]);
-
-/**
- * One row of a tail output's Gamma_i = Phi_i Gamma_Nc + Psi_i E, scaled:
- * out[k] = scale (Psi_i[d][k mod 5] + sum_j Phi_i[d][j] Gamma_Nc[j][k]) for
- * k < nz, and out_neg[k] = -out[k] when out_neg is not NULL; md = row d of
- * M_i (10 entries), gamma_nc 5 x nz (leading dimension nz, a multiple of 5).
- * The kernel of auvmpc_condense_tail_add_soft_rows, kept out of line so that
- * its pointers stay in registers on the M4F. 6 nz flops.
- */
-void auvmpc_condense_tail_soft_row(auvmpc_real_t *out, auvmpc_real_t *out_neg, const auvmpc_real_t *gamma_nc, int nz,
-                                   const auvmpc_real_t *md, auvmpc_real_t scale);
-
-/**
  * Add the tail's sums to the QP through the basis: H += G' P G (lower
  * triangle), f += G' p with G = [Gamma_Nc; E]. Call once, after the last
  * output, when the tail had any (nothing to add otherwise: the sums are
@@ -191,7 +133,7 @@ void auvmpc_condense_finish(auvmpc_condense_t *cd, auvmpc_real_t soft_l1, auvmpc
  *  Inline: the soft and amplitude rows ask it per DOF and step. */
 static inline bool auvmpc_condense_absent(auvmpc_real_t v)
 {
-    return v >= AUVMPC_QP_INF || v <= -AUVMPC_QP_INF;
+    return AUVMPC_FABSR(v) >= AUVMPC_QP_INF; /* NaN: false, as v >= INF || v <= -INF */
 }
 
 #endif /* AUVMPC_CONDENSE_H */

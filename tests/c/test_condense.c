@@ -32,6 +32,7 @@
 #include "auvmpc/mpc.h"
 
 #include "../../firmware/src/condense.h"
+#include "../../firmware/src/constraints.h"
 #include "ref_kernels.h"
 
 #define N AUVMPC_NDOF

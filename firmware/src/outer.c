@@ -1,0 +1,193 @@
+/*
+ * The outer (kinematic) loop (docs/mpc.md): its prediction
+ * eta(k+i+1) = eta(k+i) + Ts J_i nu condensed into the QP, step by step in
+ * named phases, and its run in a controller step.
+ */
+#include "condense.h"
+#include "constraints.h"
+#include "mpc_internal.h"
+
+/* ------------------------------------------------------------ outer loop */
+
+/* Columns of J's structural nonzeros per row: J1 (rows 0-2, columns 0-2,
+ * (2,1) is zero) and J2 = diag(1, 1/cos(theta)). */
+static const int8_t auvmpc_mpc_j_first[N] = {0, 0, 0, 3, 4};
+static const int8_t auvmpc_mpc_j_last[N] = {2, 2, 2, 3, 4};
+
+/*
+ * Outer prediction, step i = 0..np-1 (docs/mpc.md):
+ *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
+ * J_i = J(eta(k)) (paper) or J(eta_d(k+i)) (ltv, eta_d(k) := eta(k)).
+ * Row block of Su: Gamma_{i+1} = Gamma_i + Ts J_i [diag(s) ... diag(s) 0 ...].
+ * From output nc on the input is held: Gamma_i = Gamma_nc + Psi_i E with
+ * Psi_{i+1} = Psi_i + Ts J_i diag(s), handed to the condensing's tail as
+ * M_i = [I Psi_i].
+ */
+static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                   const auvmpc_real_t *ref_trig, auvmpc_qp_problem_t *prob,
+                                   auvmpc_real_t *cost_const)
+{
+    const auvmpc_loop_settings_t *ls = &ctl->settings.outer;
+    const auvmpc_real_t ts = ctl->settings.ts;
+    const int nz = N * ls->nc;
+    auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
+    auvmpc_real_t mtail[2 * N * N];
+    auvmpc_real_t phi[N];
+    auvmpc_real_t yref[N];
+    auvmpc_real_t q_last[N];
+    auvmpc_real_t j[N * N];
+    auvmpc_condense_t cd;
+    auvmpc_real_t psi_prev = in->eta[4];
+    int soft_k = 0;
+    int i;
+    int d;
+
+    auvmpc_condense_begin(&cd, prob, ls->nc, auvmpc_mpc_has_slack(ls), ls->r, ls->du_max);
+    auvmpc_mpc_zero(gamma, N * nz);
+    auvmpc_mpc_zero(mtail, 2 * N * N);
+    for (d = 0; d < N; ++d) {
+        mtail[d * 2 * N + d] = 1;
+    }
+    auvmpc_mpc_copy(phi, in->eta, N);
+    for (d = 0; d < N; ++d) {
+        q_last[d] = ls->q[d] + ls->q_terminal[d];
+    }
+    for (i = 0; i < ls->np; ++i) {
+        const bool tail = i >= ls->nc;
+        const int blocks = tail ? ls->nc : i + 1;
+        const bool soft = soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1;
+        const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
+        int r;
+        if (ls->mode != AUVMPC_PRED_PAPER && i > 0) {
+            if (ref_trig != NULL) {
+                /* j holds J(eta(k)) from i = 0: the attitude's entries only */
+                auvmpc_model_j_sc_update(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
+            } else {
+                auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
+            }
+        } else if (i == 0) {
+            auvmpc_model_j(in->eta, j);
+        }
+        /* J's structural nonzeros only (J1 3 x 3 without its (2,1) zero, J2
+         * diagonal), row by row: the skipped entries added nothing. */
+        if (tail) {
+            /* Written out for the tail (Psi += Ts J diag(s)), the same sums. */
+            const auvmpc_real_t *nup = ctl->nu_prev;
+            const auvmpc_real_t *du = ls->du_max;
+#define AUVMPC_OUTER_J1_ROW(r, with1)                         \
+    do {                                                      \
+        const auvmpc_real_t t0 = ts * j[(r) * N];             \
+        const auvmpc_real_t t2 = ts * j[(r) * N + 2];         \
+        auvmpc_real_t *ps = mtail + (r) * 2 * N + N;          \
+        auvmpc_real_t acc = t0 * nup[0];                      \
+        ps[0] += t0 * du[0];                                  \
+        if (with1) {                                          \
+            const auvmpc_real_t t1 = ts * j[(r) * N + 1];     \
+            acc += t1 * nup[1];                               \
+            ps[1] += t1 * du[1];                              \
+        }                                                     \
+        acc += t2 * nup[2];                                   \
+        ps[2] += t2 * du[2];                                  \
+        phi[r] += acc;                                        \
+    } while (0)
+            AUVMPC_OUTER_J1_ROW(0, 1);
+            AUVMPC_OUTER_J1_ROW(1, 1);
+            AUVMPC_OUTER_J1_ROW(2, 0); /* J1's (2,1) is zero */
+#undef AUVMPC_OUTER_J1_ROW
+            {
+                const auvmpc_real_t t3 = ts * j[3 * N + 3];
+                const auvmpc_real_t t4 = ts * j[4 * N + 4];
+                phi[3] += t3 * nup[3];
+                mtail[3 * 2 * N + N + 3] += t3 * du[3];
+                phi[4] += t4 * nup[4];
+                mtail[4 * 2 * N + N + 4] += t4 * du[4];
+            }
+        }
+        for (r = 0; r < (tail ? 0 : N); ++r) {
+            auvmpc_real_t acc = 0;
+            int c;
+            for (c = auvmpc_mpc_j_first[r]; c <= auvmpc_mpc_j_last[r]; ++c) {
+                const auvmpc_real_t tj = ts * j[r * N + c];
+                const auvmpc_real_t tjs = tj * ls->du_max[c];
+                int b;
+                if (r == 2 && c == 1) {
+                    continue;
+                }
+                acc += tj * ctl->nu_prev[c];
+                if (tail) {
+                    mtail[r * 2 * N + N + c] += tjs;
+                } else {
+                    for (b = 0; b < blocks; ++b) {
+                        gamma[r * nz + b * N + c] += tjs;
+                    }
+                }
+            }
+            phi[r] += acc;
+        }
+        /* Reference with its yaw unwrapped against the previous one, starting
+         * from the measured yaw, so that yaw errors are wrapped. */
+        {
+            const auvmpc_real_t *row = in->eta_ref + i * N;
+            yref[0] = row[0];
+            yref[1] = row[1];
+            yref[2] = row[2];
+            yref[3] = row[3];
+            yref[4] = psi_prev + auvmpc_wrap_pi(row[4] - psi_prev);
+            psi_prev = yref[4];
+        }
+        if (tail) {
+            auvmpc_condense_tail_add_output_unit(&cd, mtail, phi, yref, q);
+        } else {
+            auvmpc_condense_add_output_jblocks(&cd, gamma, phi, yref, q);
+        }
+        if (soft) {
+            if (tail) {
+                auvmpc_condense_tail_add_soft_rows(&cd, gamma, mtail, phi, ls->y_min, ls->y_max);
+            } else {
+                auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+            }
+            soft_k += 1;
+        }
+    }
+    if (ls->np > ls->nc) {
+        auvmpc_condense_tail_finish_unit(&cd, gamma);
+    }
+    auvmpc_condense_add_amplitude_rows(&cd, ctl->nu_prev, ls->u_min, ls->u_max, ls->du_max);
+    auvmpc_condense_finish(&cd, ls->soft_l1, ls->soft_l2);
+    *cost_const = cd.cost_const;
+}
+
+auvmpc_err_t auvmpc_outer_build_qp(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                   auvmpc_qp_problem_t *prob)
+{
+    auvmpc_real_t cost_const;
+    auvmpc_err_t err = auvmpc_mpc_check_input(ctl, in);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    if (prob == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI) {
+        auvmpc_real_t trig[4 * AUVMPC_NP_MAX];
+        auvmpc_mpc_rollout_trig(ctl, in, trig);
+        auvmpc_mpc_build_outer(ctl, in, trig, prob, &cost_const);
+    } else {
+        auvmpc_mpc_build_outer(ctl, in, NULL, prob, &cost_const);
+    }
+    return AUVMPC_OK;
+}
+
+void auvmpc_mpc_run_outer(auvmpc_controller_t *ctl, const auvmpc_input_t *in, auvmpc_output_t *res)
+{
+    auvmpc_real_t cost_const;
+    const auvmpc_real_t *rt;
+    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI) {
+        auvmpc_mpc_rollout_trig(ctl, in, ctl->scratch.lin_trig);
+    }
+    rt = auvmpc_mpc_lin_trig(ctl, in, ctl->settings.outer.mode);
+    auvmpc_mpc_build_outer(ctl, in, rt, &ctl->qp_prob, &cost_const);
+    auvmpc_mpc_solve_loop(ctl, &ctl->settings.outer, ctl->nu_prev, cost_const, ctl->warm_outer,
+                          &ctl->n_warm_outer, &ctl->n_failed_outer, res->nu_cmd, ctl->scratch.nu_plan, &res->outer);
+    ctl->plan_valid = true;
+}
