@@ -37,6 +37,167 @@ static void auvmpc_mpc_g_at_ref(const auvmpc_controller_t *ctl, const auvmpc_inp
     }
 }
 
+/* The state of one inner build, shared by its phases: the condensing, the
+ * model of the current step (a, bm, lu), the free response phi, the
+ * target of the next output, the current seen in the body frame. */
+typedef struct {
+    auvmpc_condense_t cd;
+    auvmpc_real_t a[N * N];
+    auvmpc_real_t bm[N * N];
+    auvmpc_mpc_tustin_lu_t lu;
+    auvmpc_real_t g[N];
+    auvmpc_real_t phi[N];
+    auvmpc_real_t nu_c[N];
+    auvmpc_real_t target[N];
+    auvmpc_real_t q_last[N];
+    auvmpc_real_t dev_ned[3];
+    auvmpc_real_t decay; /* rho^j */
+} auvmpc_inner_pass_t;
+
+/* Phase 1, the start: an empty QP, Gamma_0 = 0, M = [I 0], nu_r(k) less the
+ * current at the measured attitude (the free response's start and the
+ * paper's target), the model at it (step 0, and every step in paper mode),
+ * g at the measured attitude, the forecast's deviation from the mean. */
+static void auvmpc_inner_begin(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                               const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *cur,
+                               const auvmpc_real_t current_mean[3], bool forecast, auvmpc_real_t *gamma,
+                               auvmpc_real_t *mtail, auvmpc_qp_problem_t *prob, auvmpc_inner_pass_t *st)
+{
+    const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
+    auvmpc_real_t nu_r0[N];
+    int d;
+    auvmpc_condense_begin(&st->cd, prob, ls->nc, auvmpc_mpc_has_slack(ls), ls->r, ls->du_max);
+    auvmpc_mpc_zero(gamma, N * N * ls->nc);
+    auvmpc_mpc_zero(mtail, 2 * N * N);
+    for (d = 0; d < N; ++d) {
+        mtail[d * 2 * N + d] = 1;
+    }
+    auvmpc_mpc_current_at(cur, in->eta, st->nu_c);
+    for (d = 0; d < 3; ++d) {
+        st->dev_ned[d] = forecast ? cur[d] - current_mean[d] : 0;
+    }
+    for (d = 0; d < N; ++d) {
+        nu_r0[d] = in->nu[d] - st->nu_c[d];
+        st->target[d] = nu_cmd[d] - st->nu_c[d]; /* paper: nu_d - nu_c held over the horizon */
+        st->q_last[d] = ls->q[d] + ls->q_terminal[d];
+    }
+    auvmpc_mpc_copy(st->phi, nu_r0, N);
+    auvmpc_mpc_inner_model(ctl, nu_r0, st->a, st->bm, &st->lu, true); /* step 0, and every step in paper mode */
+    if (ctl->settings.use_restoring) {
+        auvmpc_model_g(&ctl->vehicle, in->eta, st->g);
+    } else {
+        auvmpc_mpc_zero(st->g, N);
+    }
+    st->decay = 1;
+}
+
+/* Phase 2, the free response one step on: phi <- A phi + B (tau(k-1) - g). */
+static void auvmpc_inner_free_step(const auvmpc_controller_t *ctl, bool euler, auvmpc_inner_pass_t *st)
+{
+    auvmpc_real_t held[N];
+    auvmpc_real_t tmp[N];
+    int d;
+    for (d = 0; d < N; ++d) {
+        held[d] = ctl->tau_prev[d] - st->g[d];
+    }
+    for (d = 0; d < N; ++d) {
+        const auvmpc_real_t *bd = st->bm + d * N;
+        const auvmpc_real_t *ad = st->a + d * N;
+        const auvmpc_real_t forcing =
+            bd[0] * held[0] + bd[1] * held[1] + bd[2] * held[2] + bd[3] * held[3] + bd[4] * held[4];
+        tmp[d] = forcing + ad[0] * st->phi[0] + ad[1] * st->phi[1] + ad[2] * st->phi[2] + ad[3] * st->phi[3] +
+                 ad[4] * st->phi[4];
+    }
+    if (!euler) {
+        auvmpc_mpc_tustin_solve(&st->lu, tmp, 1, 1);
+    }
+    auvmpc_mpc_copy(st->phi, tmp, N);
+}
+
+/* Phase 3, up to output nc: Gamma <- A Gamma + B [diag(s) .. 0] on its first
+ * `blocks` blocks. */
+static void auvmpc_inner_head_step(const auvmpc_loop_settings_t *ls, bool euler, int blocks,
+                                   const auvmpc_inner_pass_t *st, auvmpc_real_t *gamma)
+{
+    const int nz = N * ls->nc;
+    int d;
+    auvmpc_mpc_left_mul_a_euler(st->a, gamma, nz, N * blocks);
+    for (d = 0; d < N; ++d) {
+        int k;
+        for (k = 0; k < N; ++k) {
+            const auvmpc_real_t bs = st->bm[d * N + k] * ls->du_max[k];
+            int col;
+            if (bs == 0) {
+                continue; /* B's numerator Ts M^-1 is diagonal */
+            }
+            for (col = 0; col < blocks; ++col) {
+                gamma[d * nz + col * N + k] += bs;
+            }
+        }
+    }
+    if (!euler) {
+        auvmpc_mpc_tustin_solve(&st->lu, gamma, nz, N * blocks);
+    }
+}
+
+/* Phase 3, from output nc on (the input held): [Phi Psi] <- A [Phi Psi] +
+ * [0 B diag(s)], Tustin's in one fused pass. */
+static void auvmpc_inner_tail_step(const auvmpc_loop_settings_t *ls, bool euler, const auvmpc_inner_pass_t *st,
+                                   auvmpc_real_t *mtail)
+{
+    const auvmpc_real_t *bm = st->bm;
+    const auvmpc_real_t *du = ls->du_max;
+    if (!euler) {
+        auvmpc_real_t bs[N];
+        int d;
+        for (d = 0; d < N; ++d) {
+            bs[d] = bm[d * N + d] * du[d];
+        }
+        auvmpc_mpc_tustin_tail_step(st->a, &st->lu, bs, mtail);
+        return;
+    }
+    auvmpc_mpc_left_mul_a_euler(st->a, mtail, 2 * N, 2 * N);
+    /* B's numerator Ts M^-1 (B itself with Euler) is diagonal: Psi's diagonal only */
+    mtail[0 * 2 * N + N + 0] += bm[0 * N + 0] * du[0];
+    mtail[1 * 2 * N + N + 1] += bm[1 * N + 1] * du[1];
+    mtail[2 * 2 * N + N + 2] += bm[2 * N + 2] * du[2];
+    mtail[3 * 2 * N + N + 3] += bm[3 * N + 3] * du[3];
+    mtail[4 * 2 * N + N + 4] += bm[4 * N + 4] * du[4];
+}
+
+/* Phase 4 (LTV), the target of output i+1: the outer plan for k+i (held
+ * beyond the outer control horizon), relative to the current seen at the
+ * reference attitude of k+i+1; with the forecast, that current is mean +
+ * rho^(i+1) dev, i.e. nu_c less w dev with w = 1 - rho^(i+1), and since the
+ * ground velocity is continuous nu_r jumps by the forecast's change. */
+static void auvmpc_inner_next_target(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                     const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
+                                     const auvmpc_real_t *cur, bool forecast, const auvmpc_real_t *ref_trig, int i,
+                                     auvmpc_inner_pass_t *st)
+{
+    const int np_outer = ctl->settings.outer.np;
+    const int nc_outer = ctl->settings.outer.nc;
+    const int row = i < nc_outer ? i : nc_outer - 1;
+    const auvmpc_real_t *plan = nu_plan != NULL ? nu_plan + row * N : nu_cmd;
+    int d;
+    auvmpc_mpc_current_at_ref(cur, in, ref_trig, np_outer, i + 1, st->nu_c);
+    if (forecast) {
+        const auvmpc_real_t w_prev = 1 - st->decay;
+        auvmpc_real_t dev[N];
+        auvmpc_real_t w;
+        st->decay *= ctl->settings.current_persistence;
+        w = 1 - st->decay;
+        auvmpc_mpc_current_at_ref(st->dev_ned, in, ref_trig, np_outer, i + 1, dev);
+        for (d = 0; d < N; ++d) {
+            st->nu_c[d] -= w * dev[d];
+            st->phi[d] += (w - w_prev) * dev[d];
+        }
+    }
+    for (d = 0; d < N; ++d) {
+        st->target[d] = plan[d] - st->nu_c[d];
+    }
+}
+
 /*
  * Inner prediction, step i = 0..np-1 (docs/mpc.md):
  *   nu_r(k+i+1) = A_i nu_r(k+i) + B_i (tau(k-1) + sum_{j <= min(i,nc-1)} dtau_j - g_i)
@@ -45,6 +206,10 @@ static void auvmpc_mpc_g_at_ref(const auvmpc_controller_t *ctl, const auvmpc_inp
  * (A_i, B_i from auvmpc_mpc_inner_model). From output nc on the input is
  * held: Gamma_i = Phi_i Gamma_nc + Psi_i E, M_i = [Phi_i Psi_i] <- A_i M_i +
  * [0 B_i diag(s)] from M_nc = [I 0], handed to the condensing's tail.
+ * Phases: begin; per step the model at the target (LTV), the free
+ * response, the step of Gamma (head) or M (tail), the next target (LTV),
+ * the output and soft rows into the QP; the tail's sums, the amplitude
+ * rows, finish.
  */
 static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                    const auvmpc_real_t nu_cmd[N], const auvmpc_real_t *nu_plan,
@@ -54,164 +219,54 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
                                    auvmpc_real_t *cost_const)
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
-    const int np_outer = ctl->settings.outer.np;
-    const int nc_outer = ctl->settings.outer.nc;
     const bool ltv = ls->mode == AUVMPC_PRED_LTV;
-    const auvmpc_real_t rho = ctl->settings.current_persistence;
-    const bool forecast = allow_forecast && ltv && cur != NULL && rho < 1;
-    auvmpc_real_t dev_ned[3];
-    auvmpc_real_t dev[N];
-    auvmpc_real_t decay = 1; /* rho^j */
-    const int nz = N * ls->nc;
+    const bool forecast = allow_forecast && ltv && cur != NULL && ctl->settings.current_persistence < 1;
     const bool euler = ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN;
-    auvmpc_real_t phi[N];
-    auvmpc_real_t tmp[N];
-    auvmpc_real_t nu_c[N];
-    auvmpc_real_t nu_r0[N];
-    auvmpc_real_t target[N];
-    auvmpc_real_t q_last[N];
-    auvmpc_real_t a[N * N];
-    auvmpc_real_t bm[N * N];
-    auvmpc_mpc_tustin_lu_t lu;
-    auvmpc_real_t g[N];
-    auvmpc_real_t held[N];
-    auvmpc_condense_t cd;
+    auvmpc_inner_pass_t st;
     int soft_k = 0;
     int i;
-    int d;
 
-    auvmpc_condense_begin(&cd, prob, ls->nc, auvmpc_mpc_has_slack(ls), ls->r, ls->du_max);
-    auvmpc_mpc_zero(gamma, N * nz);
-    auvmpc_mpc_zero(mtail, 2 * N * N);
-    for (d = 0; d < N; ++d) {
-        mtail[d * 2 * N + d] = 1;
-    }
-    auvmpc_mpc_current_at(cur, in->eta, nu_c);
-    for (d = 0; d < 3; ++d) {
-        dev_ned[d] = forecast ? cur[d] - current_mean[d] : 0;
-    }
-    for (d = 0; d < N; ++d) {
-        nu_r0[d] = in->nu[d] - nu_c[d];
-        target[d] = nu_cmd[d] - nu_c[d]; /* paper: nu_d - nu_c held over the horizon */
-        q_last[d] = ls->q[d] + ls->q_terminal[d];
-    }
-    auvmpc_mpc_copy(phi, nu_r0, N);
-    auvmpc_mpc_inner_model(ctl, nu_r0, a, bm, &lu, true); /* step 0, and every step in paper mode */
-    if (ctl->settings.use_restoring) {
-        auvmpc_model_g(&ctl->vehicle, in->eta, g);
-    } else {
-        auvmpc_mpc_zero(g, N);
-    }
+    auvmpc_inner_begin(ctl, in, nu_cmd, cur, current_mean, forecast, gamma, mtail, prob, &st);
     for (i = 0; i < ls->np; ++i) {
         const bool tail = i >= ls->nc;
-        const int blocks = tail ? ls->nc : i + 1;
-        int col;
+        const auvmpc_real_t *q = i == ls->np - 1 ? st.q_last : ls->q;
         if (ltv && i > 0) {
             /* Linearise at the velocity planned for k+i, which is also the
              * target of output i (set at the end of the previous pass). */
-            auvmpc_mpc_inner_model(ctl, target, a, bm, &lu, false);
+            auvmpc_mpc_inner_model(ctl, st.target, st.a, st.bm, &st.lu, false);
             if (ctl->settings.use_restoring) {
-                auvmpc_mpc_g_at_ref(ctl, in, ref_trig, np_outer, i, g);
+                auvmpc_mpc_g_at_ref(ctl, in, ref_trig, ctl->settings.outer.np, i, st.g);
             }
         }
-        /* phi <- A phi + B (tau(k-1) - g) */
-        for (d = 0; d < N; ++d) {
-            held[d] = ctl->tau_prev[d] - g[d];
-        }
-        for (d = 0; d < N; ++d) {
-            const auvmpc_real_t *bd = bm + d * N;
-            const auvmpc_real_t *ad = a + d * N;
-            const auvmpc_real_t forcing =
-                bd[0] * held[0] + bd[1] * held[1] + bd[2] * held[2] + bd[3] * held[3] + bd[4] * held[4];
-            tmp[d] = forcing + ad[0] * phi[0] + ad[1] * phi[1] + ad[2] * phi[2] + ad[3] * phi[3] + ad[4] * phi[4];
-        }
-        if (!euler) {
-            auvmpc_mpc_tustin_solve(&lu, tmp, 1, 1);
-        }
-        auvmpc_mpc_copy(phi, tmp, N);
-        /* Gamma <- A Gamma + B [diag(s) .. 0] up to output nc; then
-         * [Phi Psi] <- A [Phi Psi] + [0 B diag(s)] (the held input). */
-        if (tail && !euler) {
-            auvmpc_real_t bs[N];
-            for (d = 0; d < N; ++d) {
-                bs[d] = bm[d * N + d] * ls->du_max[d];
-            }
-            auvmpc_mpc_tustin_tail_step(a, &lu, bs, mtail);
-        } else if (tail) {
-            auvmpc_mpc_left_mul_a_euler(a, mtail, 2 * N, 2 * N);
-            {
-                /* B's numerator Ts M^-1 (B itself with Euler) is diagonal:
-                 * Psi's diagonal only */
-                const auvmpc_real_t *du = ls->du_max;
-                mtail[0 * 2 * N + N + 0] += bm[0 * N + 0] * du[0];
-                mtail[1 * 2 * N + N + 1] += bm[1 * N + 1] * du[1];
-                mtail[2 * 2 * N + N + 2] += bm[2 * N + 2] * du[2];
-                mtail[3 * 2 * N + N + 3] += bm[3 * N + 3] * du[3];
-                mtail[4 * 2 * N + N + 4] += bm[4 * N + 4] * du[4];
-            }
+        auvmpc_inner_free_step(ctl, euler, &st);
+        if (tail) {
+            auvmpc_inner_tail_step(ls, euler, &st, mtail);
         } else {
-            auvmpc_mpc_left_mul_a_euler(a, gamma, nz, N * blocks);
-            for (d = 0; d < N; ++d) {
-                int k;
-                for (k = 0; k < N; ++k) {
-                    const auvmpc_real_t bs = bm[d * N + k] * ls->du_max[k];
-                    if (bs == 0) {
-                        continue; /* B's numerator Ts M^-1 is diagonal */
-                    }
-                    for (col = 0; col < blocks; ++col) {
-                        gamma[d * nz + col * N + k] += bs;
-                    }
-                }
-            }
-            if (!euler) {
-                auvmpc_mpc_tustin_solve(&lu, gamma, nz, N * blocks);
-            }
+            auvmpc_inner_head_step(ls, euler, i + 1, &st, gamma);
         }
         if (ltv) {
-            /* Target of output i+1: the outer plan for k+i (held beyond the
-             * outer control horizon), relative to the current seen at the
-             * reference attitude of k+i+1. */
-            const int row = i < nc_outer ? i : nc_outer - 1;
-            const auvmpc_real_t *plan = nu_plan != NULL ? nu_plan + row * N : nu_cmd;
-            auvmpc_mpc_current_at_ref(cur, in, ref_trig, np_outer, i + 1, nu_c);
-            if (forecast) {
-                /* Current of step i+1: mean + rho^(i+1) dev, i.e. nu_c less
-                 * w dev with w = 1 - rho^(i+1). The ground velocity is
-                 * continuous, so nu_r jumps by the forecast's change. */
-                const auvmpc_real_t w_prev = 1 - decay;
-                auvmpc_real_t w;
-                decay *= rho;
-                w = 1 - decay;
-                auvmpc_mpc_current_at_ref(dev_ned, in, ref_trig, np_outer, i + 1, dev);
-                for (d = 0; d < N; ++d) {
-                    nu_c[d] -= w * dev[d];
-                    phi[d] += (w - w_prev) * dev[d];
-                }
-            }
-            for (d = 0; d < N; ++d) {
-                target[d] = plan[d] - nu_c[d];
-            }
+            auvmpc_inner_next_target(ctl, in, nu_cmd, nu_plan, cur, forecast, ref_trig, i, &st);
         }
         if (tail) {
-            auvmpc_condense_tail_add_output(&cd, mtail, phi, target, i == ls->np - 1 ? q_last : ls->q);
+            auvmpc_condense_tail_add_output(&st.cd, mtail, st.phi, st.target, q);
         } else {
-            auvmpc_condense_add_output(&cd, gamma, phi, target, i == ls->np - 1 ? q_last : ls->q);
+            auvmpc_condense_add_output(&st.cd, gamma, st.phi, st.target, q);
         }
         if (soft_k < ls->n_soft_steps && ctl->cache.soft_steps_inner[soft_k] == i + 1) {
             if (tail) {
-                auvmpc_condense_tail_add_soft_rows(&cd, gamma, mtail, phi, ls->y_min, ls->y_max);
+                auvmpc_condense_tail_add_soft_rows(&st.cd, gamma, mtail, st.phi, ls->y_min, ls->y_max);
             } else {
-                auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+                auvmpc_condense_add_soft_rows(&st.cd, gamma, st.phi, ls->y_min, ls->y_max);
             }
             soft_k += 1;
         }
     }
     if (ls->np > ls->nc) {
-        auvmpc_condense_tail_finish(&cd, gamma);
+        auvmpc_condense_tail_finish(&st.cd, gamma);
     }
-    auvmpc_condense_add_amplitude_rows(&cd, ctl->tau_prev, ls->u_min, ls->u_max, ls->du_max);
-    auvmpc_condense_finish(&cd, ls->soft_l1, ls->soft_l2);
-    *cost_const = cd.cost_const;
+    auvmpc_condense_add_amplitude_rows(&st.cd, ctl->tau_prev, ls->u_min, ls->u_max, ls->du_max);
+    auvmpc_condense_finish(&st.cd, ls->soft_l1, ls->soft_l2);
+    *cost_const = st.cd.cost_const;
 }
 
 auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,

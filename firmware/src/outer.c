@@ -7,43 +7,20 @@
 #include "constraints.h"
 #include "mpc_internal.h"
 
-/* ------------------------------------------------------------ outer loop */
-
 /* Columns of J's structural nonzeros per row: J1 (rows 0-2, columns 0-2,
  * (2,1) is zero) and J2 = diag(1, 1/cos(theta)). */
 static const int8_t auvmpc_mpc_j_first[N] = {0, 0, 0, 3, 4};
 static const int8_t auvmpc_mpc_j_last[N] = {2, 2, 2, 3, 4};
 
-/*
- * Outer prediction, step i = 0..np-1 (docs/mpc.md):
- *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
- * J_i = J(eta(k)) (paper) or J(eta_d(k+i)) (ltv, eta_d(k) := eta(k)).
- * Row block of Su: Gamma_{i+1} = Gamma_i + Ts J_i [diag(s) ... diag(s) 0 ...].
- * From output nc on the input is held: Gamma_i = Gamma_nc + Psi_i E with
- * Psi_{i+1} = Psi_i + Ts J_i diag(s), handed to the condensing's tail as
- * M_i = [I Psi_i].
- */
-static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
-                                   const auvmpc_real_t *ref_trig, auvmpc_qp_problem_t *prob,
-                                   auvmpc_real_t *cost_const)
+/* Phase 1, the start: an empty QP (condense_begin), Gamma_0 = 0, the tail
+ * basis M = [I 0], the free response phi = eta(k), the last step's weight. */
+static void auvmpc_outer_begin(const auvmpc_loop_settings_t *ls, const auvmpc_input_t *in,
+                               auvmpc_qp_problem_t *prob, auvmpc_condense_t *cd, auvmpc_real_t *gamma,
+                               auvmpc_real_t mtail[2 * N * N], auvmpc_real_t phi[N], auvmpc_real_t q_last[N])
 {
-    const auvmpc_loop_settings_t *ls = &ctl->settings.outer;
-    const auvmpc_real_t ts = ctl->settings.ts;
-    const int nz = N * ls->nc;
-    auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
-    auvmpc_real_t mtail[2 * N * N];
-    auvmpc_real_t phi[N];
-    auvmpc_real_t yref[N];
-    auvmpc_real_t q_last[N];
-    auvmpc_real_t j[N * N];
-    auvmpc_condense_t cd;
-    auvmpc_real_t psi_prev = in->eta[4];
-    int soft_k = 0;
-    int i;
     int d;
-
-    auvmpc_condense_begin(&cd, prob, ls->nc, auvmpc_mpc_has_slack(ls), ls->r, ls->du_max);
-    auvmpc_mpc_zero(gamma, N * nz);
+    auvmpc_condense_begin(cd, prob, ls->nc, auvmpc_mpc_has_slack(ls), ls->r, ls->du_max);
+    auvmpc_mpc_zero(gamma, N * N * ls->nc);
     auvmpc_mpc_zero(mtail, 2 * N * N);
     for (d = 0; d < N; ++d) {
         mtail[d * 2 * N + d] = 1;
@@ -52,28 +29,61 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
     for (d = 0; d < N; ++d) {
         q_last[d] = ls->q[d] + ls->q_terminal[d];
     }
-    for (i = 0; i < ls->np; ++i) {
-        const bool tail = i >= ls->nc;
-        const int blocks = tail ? ls->nc : i + 1;
-        const bool soft = soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1;
-        const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
-        int r;
-        if (ls->mode != AUVMPC_PRED_PAPER && i > 0) {
-            if (ref_trig != NULL) {
-                /* j holds J(eta(k)) from i = 0: the attitude's entries only */
-                auvmpc_model_j_sc_update(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
-            } else {
-                auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
-            }
-        } else if (i == 0) {
-            auvmpc_model_j(in->eta, j);
+}
+
+/* Phase 2, J_i: J(eta(k)) at i = 0 and in paper mode; else along the
+ * linearisation's attitude of step i (its sines when given: only J's
+ * attitude entries change), or the reference row. */
+static void auvmpc_outer_jacobian(const auvmpc_loop_settings_t *ls, const auvmpc_input_t *in,
+                                  const auvmpc_real_t *ref_trig, int i, auvmpc_real_t j[N * N])
+{
+    if (ls->mode != AUVMPC_PRED_PAPER && i > 0) {
+        if (ref_trig != NULL) {
+            /* j holds J(eta(k)) from i = 0: the attitude's entries only */
+            auvmpc_model_j_sc_update(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
+        } else {
+            auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
         }
-        /* J's structural nonzeros only (J1 3 x 3 without its (2,1) zero, J2
-         * diagonal), row by row: the skipped entries added nothing. */
-        if (tail) {
-            /* Written out for the tail (Psi += Ts J diag(s)), the same sums. */
-            const auvmpc_real_t *nup = ctl->nu_prev;
-            const auvmpc_real_t *du = ls->du_max;
+    } else if (i == 0) {
+        auvmpc_model_j(in->eta, j);
+    }
+}
+
+/* Phase 3, up to output nc: phi += Ts J nu(k-1) and Gamma += Ts J [diag(s)
+ * .. diag(s) 0 ..] on its first `blocks` blocks, over J's structural
+ * nonzeros only (J1 3 x 3 without its (2,1) zero, J2 diagonal), row by row:
+ * the skipped entries added nothing. */
+static void auvmpc_outer_head_step(const auvmpc_loop_settings_t *ls, auvmpc_real_t ts, const auvmpc_real_t j[N * N],
+                                   const auvmpc_real_t nu_prev[N], int blocks, auvmpc_real_t phi[N],
+                                   auvmpc_real_t *gamma)
+{
+    const int nz = N * ls->nc;
+    int r;
+    for (r = 0; r < N; ++r) {
+        auvmpc_real_t acc = 0;
+        int c;
+        for (c = auvmpc_mpc_j_first[r]; c <= auvmpc_mpc_j_last[r]; ++c) {
+            const auvmpc_real_t tj = ts * j[r * N + c];
+            const auvmpc_real_t tjs = tj * ls->du_max[c];
+            int b;
+            if (r == 2 && c == 1) {
+                continue;
+            }
+            acc += tj * nu_prev[c];
+            for (b = 0; b < blocks; ++b) {
+                gamma[r * nz + b * N + c] += tjs;
+            }
+        }
+        phi[r] += acc;
+    }
+}
+
+/* Phase 3, from output nc on (the input held): phi += Ts J nu(k-1) and
+ * Psi += Ts J diag(s) in the right half of M = [I Psi], written out, the
+ * same sums as the head's. */
+static void auvmpc_outer_tail_step(auvmpc_real_t ts, const auvmpc_real_t j[N * N], const auvmpc_real_t nup[N],
+                                   const auvmpc_real_t du[N], auvmpc_real_t phi[N], auvmpc_real_t mtail[2 * N * N])
+{
 #define AUVMPC_OUTER_J1_ROW(r, with1)                         \
     do {                                                      \
         const auvmpc_real_t t0 = ts * j[(r) * N];             \
@@ -90,51 +100,74 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         ps[2] += t2 * du[2];                                  \
         phi[r] += acc;                                        \
     } while (0)
-            AUVMPC_OUTER_J1_ROW(0, 1);
-            AUVMPC_OUTER_J1_ROW(1, 1);
-            AUVMPC_OUTER_J1_ROW(2, 0); /* J1's (2,1) is zero */
+    AUVMPC_OUTER_J1_ROW(0, 1);
+    AUVMPC_OUTER_J1_ROW(1, 1);
+    AUVMPC_OUTER_J1_ROW(2, 0); /* J1's (2,1) is zero */
 #undef AUVMPC_OUTER_J1_ROW
-            {
-                const auvmpc_real_t t3 = ts * j[3 * N + 3];
-                const auvmpc_real_t t4 = ts * j[4 * N + 4];
-                phi[3] += t3 * nup[3];
-                mtail[3 * 2 * N + N + 3] += t3 * du[3];
-                phi[4] += t4 * nup[4];
-                mtail[4 * 2 * N + N + 4] += t4 * du[4];
-            }
+    {
+        const auvmpc_real_t t3 = ts * j[3 * N + 3];
+        const auvmpc_real_t t4 = ts * j[4 * N + 4];
+        phi[3] += t3 * nup[3];
+        mtail[3 * 2 * N + N + 3] += t3 * du[3];
+        phi[4] += t4 * nup[4];
+        mtail[4 * 2 * N + N + 4] += t4 * du[4];
+    }
+}
+
+/* Phase 4, the reference of output i with its yaw unwrapped against the
+ * previous one (*psi_prev, from the measured yaw), so that yaw errors are
+ * wrapped. */
+static void auvmpc_outer_yref(const auvmpc_input_t *in, int i, auvmpc_real_t *psi_prev, auvmpc_real_t yref[N])
+{
+    const auvmpc_real_t *row = in->eta_ref + i * N;
+    yref[0] = row[0];
+    yref[1] = row[1];
+    yref[2] = row[2];
+    yref[3] = row[3];
+    yref[4] = *psi_prev + auvmpc_wrap_pi(row[4] - *psi_prev);
+    *psi_prev = yref[4];
+}
+
+/*
+ * Outer prediction, step i = 0..np-1 (docs/mpc.md):
+ *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
+ * J_i = J(eta(k)) (paper) or J(eta_d(k+i)) (ltv, eta_d(k) := eta(k)).
+ * Row block of Su: Gamma_{i+1} = Gamma_i + Ts J_i [diag(s) ... diag(s) 0 ...].
+ * From output nc on the input is held: Gamma_i = Gamma_nc + Psi_i E with
+ * Psi_{i+1} = Psi_i + Ts J_i diag(s), handed to the condensing's tail as
+ * M_i = [I Psi_i]. Phases: begin; per step J_i, the step of Gamma (head)
+ * or Psi (tail), the reference, the output and soft rows into the QP; the
+ * tail's sums, the amplitude rows, finish.
+ */
+static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                   const auvmpc_real_t *ref_trig, auvmpc_qp_problem_t *prob,
+                                   auvmpc_real_t *cost_const)
+{
+    const auvmpc_loop_settings_t *ls = &ctl->settings.outer;
+    const auvmpc_real_t ts = ctl->settings.ts;
+    auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
+    auvmpc_real_t mtail[2 * N * N];
+    auvmpc_real_t phi[N];
+    auvmpc_real_t yref[N];
+    auvmpc_real_t q_last[N];
+    auvmpc_real_t j[N * N];
+    auvmpc_condense_t cd;
+    auvmpc_real_t psi_prev = in->eta[4];
+    int soft_k = 0;
+    int i;
+
+    auvmpc_outer_begin(ls, in, prob, &cd, gamma, mtail, phi, q_last);
+    for (i = 0; i < ls->np; ++i) {
+        const bool tail = i >= ls->nc;
+        const bool soft = soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1;
+        const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
+        auvmpc_outer_jacobian(ls, in, ref_trig, i, j);
+        if (tail) {
+            auvmpc_outer_tail_step(ts, j, ctl->nu_prev, ls->du_max, phi, mtail);
+        } else {
+            auvmpc_outer_head_step(ls, ts, j, ctl->nu_prev, i + 1, phi, gamma);
         }
-        for (r = 0; r < (tail ? 0 : N); ++r) {
-            auvmpc_real_t acc = 0;
-            int c;
-            for (c = auvmpc_mpc_j_first[r]; c <= auvmpc_mpc_j_last[r]; ++c) {
-                const auvmpc_real_t tj = ts * j[r * N + c];
-                const auvmpc_real_t tjs = tj * ls->du_max[c];
-                int b;
-                if (r == 2 && c == 1) {
-                    continue;
-                }
-                acc += tj * ctl->nu_prev[c];
-                if (tail) {
-                    mtail[r * 2 * N + N + c] += tjs;
-                } else {
-                    for (b = 0; b < blocks; ++b) {
-                        gamma[r * nz + b * N + c] += tjs;
-                    }
-                }
-            }
-            phi[r] += acc;
-        }
-        /* Reference with its yaw unwrapped against the previous one, starting
-         * from the measured yaw, so that yaw errors are wrapped. */
-        {
-            const auvmpc_real_t *row = in->eta_ref + i * N;
-            yref[0] = row[0];
-            yref[1] = row[1];
-            yref[2] = row[2];
-            yref[3] = row[3];
-            yref[4] = psi_prev + auvmpc_wrap_pi(row[4] - psi_prev);
-            psi_prev = yref[4];
-        }
+        auvmpc_outer_yref(in, i, &psi_prev, yref);
         if (tail) {
             auvmpc_condense_tail_add_output_unit(&cd, mtail, phi, yref, q);
         } else {
