@@ -1,5 +1,7 @@
 /*
- * Dense dual active-set QP solver of the Goldfarb-Idnani family (qp.h).
+ * Dense dual active-set QP solver of the Goldfarb-Idnani family (qp.h): the
+ * API, the input checks, the fast paths, the warm start and the solve's
+ * phases (qp_internal.h lists the solver's files).
  *
  * Internally every constraint is written as n_c' x >= b0_c:
  *   lower bound i:   n = e_i,   b0 = lb_i
@@ -12,43 +14,15 @@
  * packed by columns. J = [J1 J2], J1 the first q columns. The derivation, the
  * iteration bound and the tolerances are in docs/qp.md.
  */
-#include "auvmpc/qp.h"
-
-#include "linalg.h"
-
-/* Offset of column j of the packed upper triangular R. */
-#define R_COL(j) (((j) * ((j) + 1)) / 2)
+#define AUVMPC_LA_DOT_SHARED
+#include "qp_internal.h"
 
 /* Default tolerances, in units of the machine epsilon of the build. */
 #define QP_PRIMAL_TOL_EPS AUVMPC_R(256.0)
 #define QP_DUAL_TOL_EPS AUVMPC_R(256.0)
 #define QP_PIVOT_TOL_EPS AUVMPC_R(1024.0)
-/* Cholesky pivots below this fraction of max |H_ii| mean "not convex". */
-#define QP_CHOL_TOL_EPS AUVMPC_R(16.0)
 
 #define QP_ITER_AUTO_CAP 1000
-
-/* The whole state of one solve, on the stack of auvmpc_qp_solve. */
-typedef struct {
-    const auvmpc_qp_problem_t *prob;
-    auvmpc_qp_workspace_t *w;
-    int n;
-    int m;
-    int ncon;      /* 2n + m */
-    int q;         /* active constraints */
-    int iter;
-    int max_iter;
-    auvmpc_real_t primal_tol;
-    auvmpc_real_t dual_tol;
-    auvmpc_real_t pivot_tol;
-} qp_ctx_t;
-
-/* Outcome of one attempt to add a constraint. */
-typedef enum {
-    ADD_DONE = 0,
-    ADD_INFEASIBLE = 1,
-    ADD_ITER_LIMIT = 2
-} add_result_t;
 
 const char *auvmpc_qp_status_str(auvmpc_qp_status_t status)
 {
@@ -155,499 +129,8 @@ static auvmpc_err_t row_norms(const auvmpc_qp_problem_t *prob, auvmpc_real_t *ro
 }
 
 /* ------------------------------------------------------------------------ */
-/* Constraints                                                               */
+/* Fast paths: the optimum without the factor J = L^-T (docs/qp.md, 10)     */
 
-static bool lb_present(const qp_ctx_t *c, int i)
-{
-    return c->prob->lb[i] > -AUVMPC_QP_INF;
-}
-
-static bool ub_present(const qp_ctx_t *c, int i)
-{
-    return c->prob->ub[i] < AUVMPC_QP_INF;
-}
-
-/* Whether constraint index k takes part in the problem at all. */
-static bool constraint_present(const qp_ctx_t *c, int k)
-{
-    if (k < c->n) {
-        return lb_present(c, k);
-    }
-    if (k < 2 * c->n) {
-        return ub_present(c, k - c->n);
-    }
-    return c->w->row_norm[k - 2 * c->n] > AUVMPC_R(0.0);
-}
-
-static auvmpc_real_t constraint_b0(const qp_ctx_t *c, int k)
-{
-    if (k < c->n) {
-        return c->prob->lb[k];
-    }
-    if (k < 2 * c->n) {
-        return -c->prob->ub[k - c->n];
-    }
-    return -c->prob->b[k - 2 * c->n];
-}
-
-/* n_k' v: O(1) for a bound, O(n) for a row. */
-static auvmpc_real_t constraint_dot(const qp_ctx_t *c, int k, const auvmpc_real_t *v)
-{
-    if (k < c->n) {
-        return v[k];
-    }
-    if (k < 2 * c->n) {
-        return -v[k - c->n];
-    }
-    return -auvmpc_la_dot(c->prob->A + (k - 2 * c->n) * c->n, v, c->n);
-}
-
-static auvmpc_real_t slack(const qp_ctx_t *c, int k)
-{
-    return constraint_dot(c, k, c->w->x) - constraint_b0(c, k);
-}
-
-/* d = J' n_k. A bound's normal is a unit vector, so d is a row of J: O(n).
- * A general row costs O(n^2). */
-static void constraint_jt(const qp_ctx_t *c, int k, auvmpc_real_t *d)
-{
-    const int n = c->n;
-    const auvmpc_real_t *J = c->w->J;
-    int i, col;
-    if (k < 2 * n) {
-        int var = (k < n) ? k : k - n;
-        auvmpc_real_t sign = (k < n) ? AUVMPC_R(1.0) : AUVMPC_R(-1.0);
-        for (col = 0; col < n; ++col) {
-            d[col] = sign * J[var * n + col];
-        }
-        return;
-    }
-    {
-        const auvmpc_real_t *a = c->prob->A + (k - 2 * n) * n;
-        for (col = 0; col < n; ++col) {
-            d[col] = AUVMPC_R(0.0);
-        }
-        for (i = 0; i < n; ++i) {
-            const auvmpc_real_t *j_row = J + i * n;
-            auvmpc_real_t ai = -a[i];
-            if (ai == AUVMPC_R(0.0)) {
-                continue;
-            }
-            for (col = 0; col < n; ++col) {
-                d[col] += ai * j_row[col];
-            }
-        }
-    }
-}
-
-/* ------------------------------------------------------------------------ */
-/* Factor updates                                                            */
-
-/* Solve R r = v (q x q, back substitution). */
-static void solve_r(const qp_ctx_t *c, const auvmpc_real_t *v, auvmpc_real_t *r)
-{
-    const auvmpc_real_t *R = c->w->R;
-    int i, j;
-    for (i = c->q - 1; i >= 0; --i) {
-        auvmpc_real_t acc = v[i];
-        for (j = i + 1; j < c->q; ++j) {
-            acc -= R[R_COL(j) + i] * r[j];
-        }
-        r[i] = acc / R[R_COL(i) + i];
-    }
-}
-
-/* Solve R' y = v (forward substitution). */
-static void solve_rt(const qp_ctx_t *c, const auvmpc_real_t *v, auvmpc_real_t *y)
-{
-    const auvmpc_real_t *R = c->w->R;
-    int i;
-    for (i = 0; i < c->q; ++i) {
-        const auvmpc_real_t *col = R + R_COL(i);
-        y[i] = (v[i] - auvmpc_la_dot(col, y, i)) / col[i];
-    }
-}
-
-/* Step directions for the constraint with d = J' n_p: primal z = J2 d2 and
- * dual r = R^-1 d1. Returns |d2|^2 = z' n_p. */
-static auvmpc_real_t step_directions(qp_ctx_t *c)
-{
-    auvmpc_qp_workspace_t *w = c->w;
-    const int n = c->n;
-    const int q = c->q;
-    int i;
-    for (i = 0; i + 1 < n; i += 2) {
-        auvmpc_la_dot2(w->J + i * n + q, w->J + (i + 1) * n + q, w->d + q, n - q, &w->z[i],
-                       &w->z[i + 1]);
-    }
-    if (i < n) {
-        w->z[i] = auvmpc_la_dot(w->J + i * n + q, w->d + q, n - q);
-    }
-    solve_r(c, w->d, w->r);
-    return auvmpc_la_dot(w->d + q, w->d + q, n - q);
-}
-
-/* Append constraint k, whose d = J' n_k is in w->d, to the active set:
- * rotate d[q..n) into d[q] and J accordingly, and make d[0..q] the new last
- * column of R. The multiplier u[q] must already be set by the caller. */
-static void add_to_active(qp_ctx_t *c, int k)
-{
-    auvmpc_qp_workspace_t *w = c->w;
-    const int n = c->n;
-    const int q = c->q;
-    /* The step directions z and r are spent here: they hold the rotations. */
-    auvmpc_real_t *cs = w->z;
-    auvmpc_real_t *sn = w->r;
-    int top = n - 1;
-    int j;
-    /* Trailing zeros of d need no rotation. Below the last nonzero every
-     * d[j] is the rho > 0 (or NaN) of the rotation before, so none is skipped
-     * and the rotations act on one contiguous run of columns: all of them
-     * are applied to J in one sweep, which does to each entry exactly what
-     * the column rotations one after the other did. */
-    while (top > q && w->d[top] == AUVMPC_R(0.0)) {
-        --top;
-    }
-    for (j = top; j > q; --j) {
-        auvmpc_real_t rho;
-        auvmpc_la_givens(w->d[j - 1], w->d[j], &cs[j], &sn[j], &rho);
-        w->d[j - 1] = rho;
-        w->d[j] = AUVMPC_R(0.0);
-    }
-    if (top > q) {
-        auvmpc_la_rotate_sweep(w->J, n, n, q, top, cs, sn);
-    }
-    for (j = 0; j <= q; ++j) {
-        w->R[R_COL(q) + j] = w->d[j];
-    }
-    w->active[q] = (int16_t)k;
-    w->is_active[k] = 1;
-    c->q = q + 1;
-}
-
-/* Remove the active constraint at position pos: shift the later columns of R
- * left, which leaves it upper Hessenberg from pos on, and restore the
- * triangle with Givens rotations on rows (k, k+1), applied to the columns
- * k, k+1 of J as well. u[0..q] (including a pending u[q]) shifts with it. */
-static void drop_from_active(qp_ctx_t *c, int pos)
-{
-    auvmpc_qp_workspace_t *w = c->w;
-    const int n = c->n;
-    const int q = c->q;
-    auvmpc_real_t *col = w->r; /* scratch column; r is not needed after a drop */
-    int k, i;
-    w->is_active[w->active[pos]] = 0;
-    for (k = pos; k < q - 1; ++k) {
-        /* New column k is old column k+1 (rows 0..k+1), rotated by every
-         * rotation of this drop so far, then by the new one on rows k, k+1. */
-        const auvmpc_real_t *src = w->R + R_COL(k + 1);
-        auvmpc_real_t cs, sn, rho;
-        for (i = 0; i <= k + 1; ++i) {
-            col[i] = src[i];
-        }
-        auvmpc_la_givens(col[k], col[k + 1], &cs, &sn, &rho);
-        col[k] = rho;
-        for (i = 0; i <= k; ++i) {
-            w->R[R_COL(k) + i] = col[i];
-        }
-        /* Rotate rows k, k+1 of the columns still to be shifted. */
-        for (i = k + 2; i < q; ++i) {
-            auvmpc_real_t *cj = w->R + R_COL(i);
-            auvmpc_real_t v0 = cj[k];
-            auvmpc_real_t v1 = cj[k + 1];
-            cj[k] = cs * v0 + sn * v1;
-            cj[k + 1] = cs * v1 - sn * v0;
-        }
-        auvmpc_la_rotate_columns(w->J, n, n, k, cs, sn);
-    }
-    for (k = pos; k < q; ++k) {
-        w->active[k] = w->active[k + 1];
-        w->u[k] = w->u[k + 1];
-    }
-    c->q = q - 1;
-}
-
-/* ------------------------------------------------------------------------ */
-/* Iterates                                                                  */
-
-/* The minimiser of the objective on {x : N_A' x = b0_A} and its multipliers:
- * y1 = R^-T b0_A, x = J1 y1 - J2 J2' f, u = R^-1 (y1 + J1' f). O(n^2 + q^2).
- * With q = 0 this is the unconstrained minimiser -H^-1 f. */
-static void equality_solution(qp_ctx_t *c)
-{
-    auvmpc_qp_workspace_t *w = c->w;
-    const int n = c->n;
-    const int q = c->q;
-    const auvmpc_real_t *f = c->prob->f;
-    auvmpc_real_t *jtf = w->z;  /* J' f */
-    auvmpc_real_t *y = w->d;    /* [y1; -J2' f] */
-    int i, k;
-    for (k = 0; k < n; ++k) {
-        jtf[k] = AUVMPC_R(0.0);
-    }
-    /* Four rows of J per pass, added in row order as one row at a time
-     * would: each jtf[k] loaded and stored once per pass (same sums). */
-    for (i = 0; i + 4 <= n; i += 4) {
-        const auvmpc_real_t *j0 = w->J + i * n;
-        const auvmpc_real_t *j1 = j0 + n;
-        const auvmpc_real_t *j2 = j1 + n;
-        const auvmpc_real_t *j3 = j2 + n;
-        auvmpc_real_t f0 = f[i], f1 = f[i + 1], f2 = f[i + 2], f3 = f[i + 3];
-        for (k = 0; k < n; ++k) {
-            jtf[k] = (((jtf[k] + f0 * j0[k]) + f1 * j1[k]) + f2 * j2[k]) + f3 * j3[k];
-        }
-    }
-    for (; i < n; ++i) {
-        const auvmpc_real_t *j_row = w->J + i * n;
-        auvmpc_real_t fi = f[i];
-        for (k = 0; k < n; ++k) {
-            jtf[k] += fi * j_row[k];
-        }
-    }
-    for (k = 0; k < q; ++k) {
-        w->r[k] = constraint_b0(c, w->active[k]);
-    }
-    solve_rt(c, w->r, y);
-    for (k = q; k < n; ++k) {
-        y[k] = -jtf[k];
-    }
-    for (i = 0; i + 1 < n; i += 2) {
-        auvmpc_la_dot2(w->J + i * n, w->J + (i + 1) * n, y, n, &w->x[i], &w->x[i + 1]);
-    }
-    if (i < n) {
-        w->x[i] = auvmpc_la_dot(w->J + i * n, y, n);
-    }
-    for (k = 0; k < q; ++k) {
-        w->r[k] = y[k] + jtf[k];
-    }
-    solve_r(c, w->r, w->u);
-}
-
-/* Most violated constraint, by slack / |n|, among those not active; -1 when
- * every slack is above -primal_tol * (|n| (1 + |x|_inf) + |b0|). Bounds are
- * O(1) each, rows O(n): O(n + m n) in all. */
-static int most_violated(const qp_ctx_t *c)
-{
-    const auvmpc_qp_workspace_t *w = c->w;
-    const auvmpc_qp_problem_t *p = c->prob;
-    const int n = c->n;
-    const auvmpc_real_t *x = w->x;
-    const auvmpc_real_t tol = c->primal_tol;
-    auvmpc_real_t xmax = AUVMPC_R(0.0);
-    auvmpc_real_t worst = AUVMPC_R(0.0);
-    auvmpc_real_t tol_unit;
-    int best = -1;
-    int k;
-    for (k = 0; k < n; ++k) {
-        auvmpc_real_t v = AUVMPC_FABS(x[k]);
-        if (v > xmax) {
-            xmax = v;
-        }
-    }
-    tol_unit = tol * (AUVMPC_R(1.0) + xmax);
-    for (k = 0; k < n; ++k) {
-        /* lower bound: slack x - lb; upper bound: ub - x */
-        if (lb_present(c, k) && !w->is_active[k]) {
-            auvmpc_real_t viol = p->lb[k] - x[k];
-            if (viol > tol_unit + tol * AUVMPC_FABS(p->lb[k]) && viol > worst) {
-                worst = viol;
-                best = k;
-            }
-        }
-        if (ub_present(c, k) && !w->is_active[n + k]) {
-            auvmpc_real_t viol = x[k] - p->ub[k];
-            if (viol > tol_unit + tol * AUVMPC_FABS(p->ub[k]) && viol > worst) {
-                worst = viol;
-                best = n + k;
-            }
-        }
-    }
-    /* Rows two at a time, sharing the loads of x (the same sums as one by
-     * one); an active or zero row's product is formed and not used. */
-    for (k = 0; k < c->m; k += 2) {
-        auvmpc_real_t ax[2];
-        int e;
-        int rows = (k + 1 < c->m) ? 2 : 1;
-        if (rows == 2) {
-            auvmpc_la_dot2(p->A + k * n, p->A + (k + 1) * n, x, n, &ax[0], &ax[1]);
-        } else {
-            ax[0] = auvmpc_la_dot(p->A + k * n, x, n);
-        }
-        for (e = 0; e < rows; ++e) {
-            int row = k + e;
-            auvmpc_real_t nrm = w->row_norm[row];
-            auvmpc_real_t viol;
-            if (w->is_active[2 * n + row] || !(nrm > AUVMPC_R(0.0))) {
-                continue;
-            }
-            viol = ax[e] - p->b[row];
-            if (viol > nrm * tol_unit + tol * AUVMPC_FABS(p->b[row]) && viol > worst * nrm) {
-                worst = viol / nrm;
-                best = 2 * n + row;
-            }
-        }
-    }
-    return best;
-}
-
-/* Largest dual step before an active multiplier reaches zero: min u_j / r_j
- * over r_j > 0. Returns the position, or -1 when no multiplier limits it. */
-static int dual_step_limit(const qp_ctx_t *c, auvmpc_real_t *t1)
-{
-    const auvmpc_qp_workspace_t *w = c->w;
-    int best = -1;
-    int j;
-    *t1 = AUVMPC_R(0.0);
-    for (j = 0; j < c->q; ++j) {
-        if (w->r[j] > AUVMPC_R(0.0)) {
-            auvmpc_real_t t = w->u[j] / w->r[j];
-            if (best < 0 || t < *t1) {
-                *t1 = t;
-                best = j;
-            }
-        }
-    }
-    return best;
-}
-
-/* Multipliers after a step t along (-r, 1); rounding must not make one negative. */
-static void update_multipliers(qp_ctx_t *c, auvmpc_real_t t)
-{
-    auvmpc_qp_workspace_t *w = c->w;
-    int j;
-    for (j = 0; j < c->q; ++j) {
-        auvmpc_real_t v = w->u[j] - t * w->r[j];
-        w->u[j] = (v > AUVMPC_R(0.0)) ? v : AUVMPC_R(0.0);
-    }
-    w->u[c->q] += t;
-}
-
-/* Steps 2 of Goldfarb-Idnani for the violated constraint p: partial steps
- * (each dropping a blocking constraint) until a full step makes p active. */
-static add_result_t add_constraint(qp_ctx_t *c, int p)
-{
-    auvmpc_qp_workspace_t *w = c->w;
-    const int n = c->n;
-    w->u[c->q] = AUVMPC_R(0.0);
-    for (;;) {
-        auvmpc_real_t d_norm2, zn, t1, t2 = AUVMPC_R(0.0), t;
-        bool primal_step;
-        int block;
-        if (c->iter >= c->max_iter) {
-            return ADD_ITER_LIMIT;
-        }
-        c->iter++;
-        constraint_jt(c, p, w->d);
-        d_norm2 = auvmpc_la_dot(w->d, w->d, n);
-        zn = step_directions(c);
-        /* |d2| <= pivot_tol |d|: n_p is (numerically) a combination of the
-         * active normals, no primal step moves along it. */
-        primal_step = c->q < n && zn > c->pivot_tol * c->pivot_tol * d_norm2;
-        block = dual_step_limit(c, &t1);
-        if (primal_step) {
-            t2 = -slack(c, p) / zn;
-            if (t2 < AUVMPC_R(0.0)) {
-                t2 = AUVMPC_R(0.0);
-            }
-        }
-        if (!primal_step && block < 0) {
-            return ADD_INFEASIBLE;
-        }
-        if (primal_step && (block < 0 || t2 <= t1)) {
-            int i;
-            t = t2;
-            for (i = 0; i < n; ++i) {
-                w->x[i] += t * w->z[i];
-            }
-            update_multipliers(c, t);
-            add_to_active(c, p);
-            return ADD_DONE;
-        }
-        t = t1;
-        if (primal_step) {
-            int i;
-            for (i = 0; i < n; ++i) {
-                w->x[i] += t * w->z[i];
-            }
-        }
-        update_multipliers(c, t);
-        w->u[block] = AUVMPC_R(0.0);
-        drop_from_active(c, block);
-    }
-}
-
-/* Warm start: make the listed constraints active as equalities (skipping
- * absent, duplicate and dependent ones), solve the equality problem, drop the
- * most negative multiplier until none is negative. Leaves a dual-feasible
- * iterate from which the main loop continues. Returns the count added. */
-static int warm_start(qp_ctx_t *c, const int16_t *warm, int n_warm)
-{
-    auvmpc_qp_workspace_t *w = c->w;
-    const int n = c->n;
-    int added = 0;
-    int i;
-    for (i = 0; i < n_warm && c->q < n; ++i) {
-        int k = warm[i];
-        auvmpc_real_t d_norm2, d2_norm2;
-        if (k < 0 || k >= c->ncon || w->is_active[k] || !constraint_present(c, k)) {
-            continue;
-        }
-        constraint_jt(c, k, w->d);
-        d_norm2 = auvmpc_la_dot(w->d, w->d, n);
-        d2_norm2 = auvmpc_la_dot(w->d + c->q, w->d + c->q, n - c->q);
-        if (!(d2_norm2 > c->pivot_tol * c->pivot_tol * d_norm2)) {
-            continue;
-        }
-        add_to_active(c, k);
-        added++;
-    }
-    equality_solution(c);
-    while (c->q > 0) {
-        auvmpc_real_t umax = AUVMPC_R(0.0);
-        auvmpc_real_t umin = AUVMPC_R(0.0);
-        int pos = -1;
-        int j;
-        for (j = 0; j < c->q; ++j) {
-            auvmpc_real_t a = AUVMPC_FABS(w->u[j]);
-            if (a > umax) {
-                umax = a;
-            }
-        }
-        for (j = 0; j < c->q; ++j) {
-            if (w->u[j] < umin) {
-                umin = w->u[j];
-                pos = j;
-            }
-        }
-        if (pos < 0 || umin >= -c->dual_tol * (AUVMPC_R(1.0) + umax)) {
-            break;
-        }
-        drop_from_active(c, pos);
-        c->iter++;
-        equality_solution(c);
-    }
-    for (i = 0; i < c->q; ++i) {
-        if (w->u[i] < AUVMPC_R(0.0)) {
-            w->u[i] = AUVMPC_R(0.0);
-        }
-    }
-    return added;
-}
-
-/* The warm start's verdict without the set-up of the main path: when the
- * warm set names only simple bounds, on distinct trailing variables
- * nf..n-1 (or nothing), the equality solution is that of the leading
- * nf x nf block, whose Cholesky factor is the leading block of L (in w->J
- * after auvmpc_la_cholesky): x_f = -H_ff^-1 (f_f + H_fb x_b) by two
- * triangular solves, the bounds' multipliers from the gradient. If they are
- * dual feasible and no other constraint is violated (the main path's tests
- * and tolerances; a row's norm is computed only when its slack is
- * negative), that x is the optimum and the main path would stop after its
- * warm start with no iteration: returns true with x, the active set and the
- * multipliers in w, c->q set. Otherwise (or on a non-finite row product:
- * the main path then reports the row) returns false and has touched only
- * w->x, w->d, w->u: the main path starts from the factor unchanged.
- * O(n^2 + m n), no L^-T. docs/qp.md, section 10. */
 /* Whether w->x satisfies every constraint but the bounds of the variables
  * nf..n-1 (the fast paths' fixed ones), with most_violated's tests and
  * tolerances; a row's norm is computed only when its slack is negative. A
@@ -710,6 +193,20 @@ static bool primal_feasible(const qp_ctx_t *c, int nf)
     return true;
 }
 
+/* The warm start's verdict without the set-up of the main path: when the
+ * warm set names only simple bounds, on distinct trailing variables
+ * nf..n-1 (or nothing), the equality solution is that of the leading
+ * nf x nf block, whose Cholesky factor is the leading block of L (in w->J
+ * after auvmpc_la_cholesky): x_f = -H_ff^-1 (f_f + H_fb x_b) by two
+ * triangular solves, the bounds' multipliers from the gradient. If they are
+ * dual feasible and no other constraint is violated (the main path's tests
+ * and tolerances; a row's norm is computed only when its slack is
+ * negative), that x is the optimum and the main path would stop after its
+ * warm start with no iteration: returns true with x, the active set and the
+ * multipliers in w, c->q set. Otherwise (or on a non-finite row product:
+ * the main path then reports the row) returns false and has touched only
+ * w->x, w->d, w->u: the main path starts from the factor unchanged.
+ * O(n^2 + m n), no L^-T. docs/qp.md, section 10. */
 static bool fast_path(qp_ctx_t *c, const int16_t *warm, int n_warm)
 {
     auvmpc_qp_workspace_t *w = c->w;
@@ -825,21 +322,12 @@ static int block_root(uint8_t *par, int i)
  * clearly positive definite or the test fails; w->J, w->d, w->z,
  * w->active and w->is_active are then overwritten and the caller factors H
  * as usual. */
-static bool fast_path_blocks(qp_ctx_t *c)
+/* fast_path_blocks' partition: par[i] the root (smallest index) of
+ * variable i's block, perm the variables in block order (each block in
+ * index order), *dmax = max |H_ii|; returns the size of the biggest block. */
+static int block_partition(const auvmpc_qp_problem_t *p, int n, uint8_t *par, int16_t *perm, auvmpc_real_t *dmax)
 {
-    auvmpc_qp_workspace_t *w = c->w;
-    const auvmpc_qp_problem_t *p = c->prob;
-    const int n = c->n;
-    uint8_t *par = w->is_active;
-    int16_t *perm = w->active;
-    auvmpc_real_t *y = w->d;
-    auvmpc_real_t *xb = w->z;
-    auvmpc_real_t dmax = AUVMPC_R(0.0);
-    auvmpc_real_t thresh;
-    int i, j, g, pos, off, biggest;
-    if (n > 255) {
-        return false;
-    }
+    int i, j, g, pos, biggest;
     for (i = 0; i < n; ++i) {
         par[i] = (uint8_t)i;
     }
@@ -857,13 +345,13 @@ static bool fast_path_blocks(qp_ctx_t *c)
             }
         }
     }
+    *dmax = AUVMPC_R(0.0);
     for (i = 0; i < n; ++i) {
         par[i] = (uint8_t)block_root(par, i);
-        if (AUVMPC_FABS(p->H[i * n + i]) > dmax) {
-            dmax = AUVMPC_FABS(p->H[i * n + i]);
+        if (AUVMPC_FABS(p->H[i * n + i]) > *dmax) {
+            *dmax = AUVMPC_FABS(p->H[i * n + i]);
         }
     }
-    /* Variables in block order (each block in index order). */
     pos = 0;
     biggest = 0;
     for (g = 0; g < n; ++g) {
@@ -880,7 +368,25 @@ static bool fast_path_blocks(qp_ctx_t *c)
             biggest = pos - start;
         }
     }
-    if (biggest >= n - 1) {
+    return biggest;
+}
+
+static bool fast_path_blocks(qp_ctx_t *c)
+{
+    auvmpc_qp_workspace_t *w = c->w;
+    const auvmpc_qp_problem_t *p = c->prob;
+    const int n = c->n;
+    uint8_t *par = w->is_active;
+    int16_t *perm = w->active;
+    auvmpc_real_t *y = w->d;
+    auvmpc_real_t *xb = w->z;
+    auvmpc_real_t dmax;
+    auvmpc_real_t thresh;
+    int pos, off;
+    if (n > 255) {
+        return false;
+    }
+    if (block_partition(p, n, par, perm, &dmax) >= n - 1) {
         return false;
     }
     thresh = QP_CHOL_TOL_EPS * AUVMPC_EPS * dmax;
@@ -934,6 +440,82 @@ static bool fast_path_blocks(qp_ctx_t *c)
     return true;
 }
 
+/* ------------------------------------------------------------------------ */
+/* The warm start                                                            */
+
+/* Whether constraint index k takes part in the problem at all. */
+static bool constraint_present(const qp_ctx_t *c, int k)
+{
+    if (k < c->n) {
+        return lb_present(c, k);
+    }
+    if (k < 2 * c->n) {
+        return ub_present(c, k - c->n);
+    }
+    return c->w->row_norm[k - 2 * c->n] > AUVMPC_R(0.0);
+}
+
+/* Warm start: make the listed constraints active as equalities (skipping
+ * absent, duplicate and dependent ones), solve the equality problem, drop the
+ * most negative multiplier until none is negative. Leaves a dual-feasible
+ * iterate from which the main loop continues. Returns the count added. */
+static int warm_start(qp_ctx_t *c, const int16_t *warm, int n_warm)
+{
+    auvmpc_qp_workspace_t *w = c->w;
+    const int n = c->n;
+    int added = 0;
+    int i;
+    for (i = 0; i < n_warm && c->q < n; ++i) {
+        int k = warm[i];
+        auvmpc_real_t d_norm2, d2_norm2;
+        if (k < 0 || k >= c->ncon || w->is_active[k] || !constraint_present(c, k)) {
+            continue;
+        }
+        auvmpc_qp_constraint_jt(c, k, w->d);
+        d_norm2 = auvmpc_la_dot(w->d, w->d, n);
+        d2_norm2 = auvmpc_la_dot(w->d + c->q, w->d + c->q, n - c->q);
+        if (!(d2_norm2 > c->pivot_tol * c->pivot_tol * d_norm2)) {
+            continue;
+        }
+        auvmpc_qp_add_to_active(c, k);
+        added++;
+    }
+    auvmpc_qp_equality_solution(c);
+    while (c->q > 0) {
+        auvmpc_real_t umax = AUVMPC_R(0.0);
+        auvmpc_real_t umin = AUVMPC_R(0.0);
+        int pos = -1;
+        int j;
+        for (j = 0; j < c->q; ++j) {
+            auvmpc_real_t a = AUVMPC_FABS(w->u[j]);
+            if (a > umax) {
+                umax = a;
+            }
+        }
+        for (j = 0; j < c->q; ++j) {
+            if (w->u[j] < umin) {
+                umin = w->u[j];
+                pos = j;
+            }
+        }
+        if (pos < 0 || umin >= -c->dual_tol * (AUVMPC_R(1.0) + umax)) {
+            break;
+        }
+        auvmpc_qp_drop_from_active(c, pos);
+        c->iter++;
+        auvmpc_qp_equality_solution(c);
+    }
+    for (i = 0; i < c->q; ++i) {
+        if (w->u[i] < AUVMPC_R(0.0)) {
+            w->u[i] = AUVMPC_R(0.0);
+        }
+    }
+    return added;
+}
+
+/* ------------------------------------------------------------------------ */
+/* The solve                                                                 */
+
 /* 1/2 x'Hx + f'x from the lower triangle of H. O(n^2). */
 static auvmpc_real_t objective(const qp_ctx_t *c)
 {
@@ -949,48 +531,6 @@ static auvmpc_real_t objective(const qp_ctx_t *c)
     return acc;
 }
 
-/* A bound that excludes every x (lb = +inf or ub = -inf), or a zero row with
- * b < 0, makes the problem infeasible before any iteration. */
-static bool trivially_infeasible(const qp_ctx_t *c)
-{
-    int i;
-    for (i = 0; i < c->n; ++i) {
-        if (c->prob->lb[i] >= AUVMPC_QP_INF || c->prob->ub[i] <= -AUVMPC_QP_INF) {
-            return true;
-        }
-    }
-    for (i = 0; i < c->m; ++i) {
-        if (c->w->row_norm[i] == AUVMPC_R(0.0) &&
-            c->prob->b[i] < -c->primal_tol * (AUVMPC_R(1.0) + AUVMPC_FABS(c->prob->b[i]))) {
-            return true;
-        }
-    }
-    return false;
-}
-
-/* The main loop after the warm start: add the most violated constraint
- * until none is (Goldfarb-Idnani step 1 and 2). */
-static auvmpc_qp_status_t qp_main_loop(qp_ctx_t *c)
-{
-    if (trivially_infeasible(c)) {
-        return AUVMPC_QP_INFEASIBLE;
-    }
-    for (;;) {
-        add_result_t res;
-        int p = most_violated(c);
-        if (p < 0) {
-            return AUVMPC_QP_OPTIMAL;
-        }
-        res = add_constraint(c, p);
-        if (res == ADD_INFEASIBLE) {
-            return AUVMPC_QP_INFEASIBLE;
-        }
-        if (res == ADD_ITER_LIMIT) {
-            return AUVMPC_QP_ITER_LIMIT;
-        }
-    }
-}
-
 static void info_reset(auvmpc_qp_info_t *info)
 {
     info->status = AUVMPC_QP_NOT_SOLVED;
@@ -1000,15 +540,112 @@ static void info_reset(auvmpc_qp_info_t *info)
     info->n_active = 0;
 }
 
+/* The solve's context from the checked problem and settings (max_iter 0:
+ * 4 (n + m), capped). */
+static void qp_ctx_init(qp_ctx_t *c, const auvmpc_qp_problem_t *prob, const auvmpc_qp_settings_t *set,
+                        auvmpc_qp_workspace_t *work)
+{
+    c->prob = prob;
+    c->w = work;
+    c->n = prob->n;
+    c->m = prob->m;
+    c->ncon = 2 * prob->n + prob->m;
+    c->q = 0;
+    c->iter = 0;
+    c->max_iter = set->max_iter;
+    if (c->max_iter == 0) {
+        c->max_iter = 4 * (c->n + c->m);
+        if (c->max_iter > QP_ITER_AUTO_CAP) {
+            c->max_iter = QP_ITER_AUTO_CAP;
+        }
+    }
+    c->primal_tol = set->primal_tol;
+    c->dual_tol = set->dual_tol;
+    c->pivot_tol = set->pivot_tol;
+}
+
+/* The main path: H = L L' (the lower triangle of H copied into J), the warm
+ * set's fast path, else J = L^-T, the warm start and the iterations. A NaN
+ * or Inf in the lower triangle of H makes a pivot NaN or not above the
+ * threshold, so H is checked only when the factor fails: non-finite data is
+ * an error (returned), the rest is not convex (*status). */
+static auvmpc_err_t qp_factored(qp_ctx_t *c, const int16_t *warm, int n_warm, auvmpc_qp_status_t *status,
+                                int *added)
+{
+    const auvmpc_qp_problem_t *prob = c->prob;
+    auvmpc_qp_workspace_t *work = c->w;
+    auvmpc_err_t err;
+    int i;
+    for (i = 0; i < c->n; ++i) {
+        const auvmpc_real_t *h = prob->H + i * c->n;
+        const auvmpc_real_t *end = h + i + 1;
+        auvmpc_real_t *jr = work->J + i * c->n;
+        for (; h < end; ++h, ++jr) {
+            *jr = *h;
+        }
+    }
+    if (auvmpc_la_cholesky(work->J, c->n, c->n, QP_CHOL_TOL_EPS * AUVMPC_EPS) != 0) {
+        for (i = 0; i < c->n; ++i) {
+            if (!all_finite(prob->H + i * c->n, i + 1)) {
+                return AUVMPC_ERR_NONFINITE;
+            }
+        }
+        err = row_norms(prob, work->row_norm); /* a non-finite A is reported first */
+        if (err != AUVMPC_OK) {
+            return err;
+        }
+        *status = AUVMPC_QP_NOT_CONVEX;
+        return AUVMPC_OK;
+    }
+    if (fast_path(c, warm, n_warm)) {
+        *added = n_warm;
+        return AUVMPC_OK;
+    }
+    err = row_norms(prob, work->row_norm);
+    if (err != AUVMPC_OK) {
+        return err;
+    }
+    c->q = 0;
+    auvmpc_la_lower_inverse_transpose(work->J, c->n, c->n);
+    for (i = 0; i < c->ncon; ++i) {
+        work->is_active[i] = 0;
+    }
+    *added = warm_start(c, warm, n_warm);
+    *status = auvmpc_qp_main_loop(c);
+    return AUVMPC_OK;
+}
+
+/* The solution into x and the report into info (when not NULL). */
+static void qp_report(const qp_ctx_t *c, auvmpc_qp_status_t status, int added, auvmpc_real_t *x,
+                      auvmpc_qp_info_t *info)
+{
+    const auvmpc_qp_workspace_t *work = c->w;
+    int i;
+    for (i = 0; i < c->n; ++i) {
+        x[i] = work->x[i];
+    }
+    if (info != NULL) {
+        info->status = status;
+        info->iterations = c->iter;
+        info->warm_added = added;
+        info->objective = objective(c);
+        info->n_active = c->q;
+        for (i = 0; i < c->q; ++i) {
+            info->active[i] = work->active[i];
+            info->lambda[i] = work->u[i];
+        }
+    }
+}
+
 auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_settings_t *settings,
                              const int16_t *warm, int n_warm, auvmpc_qp_workspace_t *work,
                              auvmpc_real_t *x, auvmpc_qp_info_t *info)
 {
     auvmpc_qp_settings_t set;
-    auvmpc_qp_status_t status;
+    auvmpc_qp_status_t status = AUVMPC_QP_OPTIMAL;
     qp_ctx_t c;
     auvmpc_err_t err;
-    int i, added;
+    int added = 0;
 
     if (info != NULL) {
         info_reset(info);
@@ -1021,85 +658,19 @@ auvmpc_err_t auvmpc_qp_solve(const auvmpc_qp_problem_t *prob, const auvmpc_qp_se
     if (err != AUVMPC_OK) {
         return err;
     }
-
-    c.prob = prob;
-    c.w = work;
-    c.n = prob->n;
-    c.m = prob->m;
-    c.ncon = 2 * prob->n + prob->m;
-    c.q = 0;
-    c.iter = 0;
-    c.max_iter = set.max_iter;
-    if (c.max_iter == 0) {
-        c.max_iter = 4 * (c.n + c.m);
-        if (c.max_iter > QP_ITER_AUTO_CAP) {
-            c.max_iter = QP_ITER_AUTO_CAP;
+    qp_ctx_init(&c, prob, &set, work);
+    if (!(n_warm == 0 && fast_path_blocks(&c))) {
+        err = qp_factored(&c, warm, n_warm, &status, &added);
+        if (err != AUVMPC_OK) {
+            return err;
         }
-    }
-    c.primal_tol = set.primal_tol;
-    c.dual_tol = set.dual_tol;
-    c.pivot_tol = set.pivot_tol;
-
-    status = AUVMPC_QP_OPTIMAL;
-    if (n_warm == 0 && fast_path_blocks(&c)) {
-        added = 0;
-    } else {
-        /* J = L^-T from H = L L' (lower triangle of H copied into J). */
-        for (i = 0; i < c.n; ++i) {
-            const auvmpc_real_t *h = prob->H + i * c.n;
-            const auvmpc_real_t *end = h + i + 1;
-            auvmpc_real_t *jr = work->J + i * c.n;
-            for (; h < end; ++h, ++jr) {
-                *jr = *h;
-            }
-        }
-        /* A NaN or Inf in the lower triangle of H makes a pivot NaN or not
-         * above the threshold, so H is checked only when the factor fails:
-         * non-finite data is an error, the rest is not convex. */
-        if (auvmpc_la_cholesky(work->J, c.n, c.n, QP_CHOL_TOL_EPS * AUVMPC_EPS) != 0) {
-            for (i = 0; i < c.n; ++i) {
-                if (!all_finite(prob->H + i * c.n, i + 1)) {
-                    return AUVMPC_ERR_NONFINITE;
-                }
-            }
-            err = row_norms(prob, work->row_norm); /* a non-finite A is reported first */
-            if (err != AUVMPC_OK) {
-                return err;
-            }
+        if (status == AUVMPC_QP_NOT_CONVEX) {
             if (info != NULL) {
                 info->status = AUVMPC_QP_NOT_CONVEX;
             }
             return AUVMPC_OK;
         }
-        if (fast_path(&c, warm, n_warm)) {
-            added = n_warm;
-        } else {
-            err = row_norms(prob, work->row_norm);
-            if (err != AUVMPC_OK) {
-                return err;
-            }
-            c.q = 0;
-            auvmpc_la_lower_inverse_transpose(work->J, c.n, c.n);
-            for (i = 0; i < c.ncon; ++i) {
-                work->is_active[i] = 0;
-            }
-            added = warm_start(&c, warm, n_warm);
-            status = qp_main_loop(&c);
-        }
     }
-    for (i = 0; i < c.n; ++i) {
-        x[i] = work->x[i];
-    }
-    if (info != NULL) {
-        info->status = status;
-        info->iterations = c.iter;
-        info->warm_added = added;
-        info->objective = objective(&c);
-        info->n_active = c.q;
-        for (i = 0; i < c.q; ++i) {
-            info->active[i] = work->active[i];
-            info->lambda[i] = work->u[i];
-        }
-    }
+    qp_report(&c, status, added, x, info);
     return AUVMPC_OK;
 }
