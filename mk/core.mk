@@ -111,7 +111,17 @@ core-cppcheck: | $(STAMPS)/sysdeps
 core-size: $(call core_lib,arm-float)
 	$(ARM_SIZE) -t $<
 
-C_CHECKS += core core-tests core-nm core-cppcheck
+# Size limits (issue 14): no file above 700 lines, no function above 100
+# (tools/check_size.py). SIZE_CHECK_DIRS lists the directories checked;
+# firmware/app joins it once its split is in.
+SIZE_CHECK_DIRS ?= firmware/src
+SIZE_FILE_MAX   := 700
+SIZE_FUNC_MAX   := 100
+.PHONY: size-check
+size-check:
+	@python3 tools/check_size.py --file-max $(SIZE_FILE_MAX) --func-max $(SIZE_FUNC_MAX) $(SIZE_CHECK_DIRS)
+
+C_CHECKS += core core-tests core-nm core-cppcheck size-check
 
 # cffi binding (API mode): one extension module per precision, linked with
 # the native-double / native-float core library; its cdef comes from the
