@@ -5,9 +5,14 @@
  * Increment bounds are the QP's simple bounds (condense.h: -1 <= z <= 1).
  * Amplitude bounds on the loop's input over the Nc steps are hard general
  * rows; bounds on the predicted output are soft: rows at the soft steps with
- * the loop's one slack. The warm start keeps an amplitude row by its slot,
- * since the rows the increment bounds imply are left out and the others'
- * indices move from step to step.
+ * the loop's one slack.
+ *
+ * The warm-start encoding (auvmpc_controller_t.warm_outer / warm_inner): the
+ * last optimal solve's active set as QP constraint indices (qp.h), except
+ * that an amplitude row is kept as base + its slot, base = 2n + (soft
+ * rows), slot = (5 i + d) 2 + side for step i, DOF d, side 0 the upper
+ * bound: the rows the increment bounds imply are left out, so the others'
+ * indices move from step to step, their slots do not.
  */
 #ifndef AUVMPC_CONSTRAINTS_H
 #define AUVMPC_CONSTRAINTS_H
