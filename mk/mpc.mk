@@ -1,4 +1,4 @@
-# MPC loops of the core library (firmware/src/mpc.c, condense.c, model.c; the
+# MPC loops of the core library (CORE_MPC_SRC, model.c; the
 # core's build and cmocka tests are in mk/core.mk). This fragment checks the
 # static-memory budget of docs/memory.md:
 #

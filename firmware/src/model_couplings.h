@@ -1,7 +1,7 @@
 /*
  * Private to the core (firmware/src): the couplings of C(nu) that
  * auvmpc_model_c (model.c) and the inner loop's written-out Euler model
- * (mpc.c) share, so that both compute them with the same operations.
+ * (inner_model.c) share, so that both compute them with the same operations.
  * (Not in the public model.h: cffi's cdef does not take function bodies.)
  */
 #ifndef AUVMPC_MODEL_COUPLINGS_H

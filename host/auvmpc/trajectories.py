@@ -1,4 +1,4 @@
-"""Reference trajectories, computed by the firmware's C module (firmware/src/reference.c).
+"""Reference trajectories, computed by the firmware's C module (firmware/src/ref_*.c).
 
 There is no Python reference generator: SIL, HIL, PIL and uploaded missions
 fly the same C code (through cffi here), so a reference cannot drift between

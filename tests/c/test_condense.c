@@ -1,4 +1,4 @@
-/* cmocka tests of the condensing as mpc.c drives it, against an independent
+/* cmocka tests of the condensing as outer.c and inner.c drive it, against an independent
  * twin: the QP built by auvmpc_outer_build_qp / auvmpc_inner_build_qp (the
  * library's recursion, its fused and sparse kernels, the tail through one
  * fixed basis) equals, to a stated tolerance, the QP that the plain
@@ -15,8 +15,8 @@
  *
  * Also: the QP the real step builds (auvmpc_controller_step_outer /
  * _step_inner, with the cached sines of the reference, ref_trig) is bit for
- * bit the QP of the test hooks (which pass ref_trig = NULL), as mpc.c
- * claims; and the sparse and J-block kernels of condense.c give bit for bit
+ * bit the QP of the test hooks (which pass ref_trig = NULL), as outer.c / inner.c
+ * claims; and the sparse and J-block kernels of condense.c / condense_tail.c give bit for bit
  * the sums of a sequential twin (ref_seq_add_output) in their claimed order,
  * the tail's unit kernels those of the general ones (docs/kernels.md). */
 #include <math.h>

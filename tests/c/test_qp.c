@@ -1,5 +1,5 @@
 /*
- * cmocka tests of the dense QP solver (firmware/src/qp.c): known optima,
+ * cmocka tests of the dense QP solver (firmware/src/qp*.c): known optima,
  * degenerate and redundant constraints, infeasible sets, non-convex H, warm
  * start against cold start, iteration limit, every bad-input case,
  * determinism. Built in double and in float; tolerances follow AUVMPC_EPS.

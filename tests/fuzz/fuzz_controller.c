@@ -1,6 +1,6 @@
 /*
  * libFuzzer harness: the double closed-loop controller step
- * (firmware/src/mpc.c and what it calls) on mutated settings and data, under
+ * (firmware/src/controller.c and what it calls) on mutated settings and data, under
  * ASan and UBSan, in the firmware's precision and sizes.
  *
  * Input: byte 0: how many parameters to change; then (index u8, value f32)

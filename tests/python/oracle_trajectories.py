@@ -1,5 +1,5 @@
 """Test oracle only: the Python reference generators the host used before the C module
-(firmware/src/reference.c). Kept to check the C spiral bit for bit against the code the
+(firmware/src/ref_*.c). Kept to check the C spiral bit for bit against the code the
 paper tables of docs/results.md were made with. Not imported by the package.
 
 Reference trajectories: position p_d(t) in NED with theta_d, psi_d from the path tangent.

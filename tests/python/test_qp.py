@@ -1,4 +1,4 @@
-"""The firmware's QP solver (firmware/src/qp.c) through the cffi binding.
+"""The firmware's QP solver (firmware/src/qp*.c) through the cffi binding.
 
 Random QPs with a known optimum (bench/qpgen.py: SPD H with condition numbers
 up to 1e6, 5..40 variables, up to 200 rows, a chosen active set with positive
