@@ -9,6 +9,14 @@
 # Makefile and this fragment, where their flags are written.
 
 CORE_SRC   := $(sort $(wildcard firmware/src/*.c))
+# The core's parts (docs/design.md has the map): the controller (settings,
+# the two loops, the inner model, the current, the constraints, the
+# condensing), the QP solver, the references. The fuzz coverage reports and
+# the QP harness take their sources from here.
+CORE_MPC_SRC := $(addprefix firmware/src/,settings.c controller.c attitude.c outer.c inner_model.c inner.c \
+                current.c constraints.c condense.c condense_tail.c)
+CORE_QP_SRC  := $(sort $(wildcard firmware/src/qp*.c)) firmware/src/linalg.c
+CORE_REF_SRC := $(sort $(wildcard firmware/src/ref*.c))
 CORE_HDR   := $(sort $(wildcard firmware/include/auvmpc/*.h))
 CORE_INC   := -Ifirmware/include
 CORE_TESTS := $(sort $(wildcard tests/c/test_*.c))
@@ -103,7 +111,17 @@ core-cppcheck: | $(STAMPS)/sysdeps
 core-size: $(call core_lib,arm-float)
 	$(ARM_SIZE) -t $<
 
-C_CHECKS += core core-tests core-nm core-cppcheck
+# Size limits (issue 14): no file above 700 lines, no function above 100
+# (tools/check_size.py). SIZE_CHECK_DIRS lists the directories checked;
+# firmware/app joins it once its split is in.
+SIZE_CHECK_DIRS ?= firmware/src
+SIZE_FILE_MAX   := 700
+SIZE_FUNC_MAX   := 100
+.PHONY: size-check
+size-check:
+	@python3 tools/check_size.py --file-max $(SIZE_FILE_MAX) --func-max $(SIZE_FUNC_MAX) $(SIZE_CHECK_DIRS)
+
+C_CHECKS += core core-tests core-nm core-cppcheck size-check
 
 # cffi binding (API mode): one extension module per precision, linked with
 # the native-double / native-float core library; its cdef comes from the
