@@ -1,0 +1,155 @@
+/**
+ * @file app_ctx.h
+ * @brief The firmware application's shared context (private to firmware/app).
+ *
+ * The application is one static object, `app` (defined in app.c), made of
+ * one part per module; each module owns its part (its header: the type, the
+ * functions the other modules call, its init):
+ *
+ *   app.sched  app_sched.h       scheduler: controller, schedule, tau and sink, failsafe
+ *   app.nav    app_nav.h         navigation: pose, velocity, control clock, told current
+ *   app.modes  app_modes.h       modes: armed, running source, hold, guided, manual
+ *   app.mis    app_mission.h     mission: items, upload, current item, origin
+ *   app.par    app_param_link.h  parameter link: values in force, system id, a list in progress
+ *   app.tel    app_telemetry.h   telemetry: stream rates and due times, ESC source
+ *   app.sign   app_signing.h     signing: key, clock, incoming streams
+ *   app.cnt    (here)            link and protocol counters, every module counts
+ *
+ * app_command.h (commands) and app_store.h (the storage image) have no state
+ * of their own. Everything is single-threaded (a port calls the public API
+ * of app.h only).
+ */
+#ifndef AUVMPC_APP_CTX_H
+#define AUVMPC_APP_CTX_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "app.h"
+#include "appmath.h"
+#include "auvmpc/auvmpc.h"
+#include "hal.h"
+#include "mavlink_cfg.h"
+#include "params.h"
+#include "trajectory.h"
+
+#define APP_CHAN MAVLINK_COMM_0
+#define APP_COMPID MAV_COMP_ID_AUTOPILOT1
+#define APP_FW_VERSION ((AUVMPC_APP_VERSION_MAJOR << 24) | (AUVMPC_APP_VERSION_MINOR << 16)) /* 0.1.0 */
+#define APP_RX_CHUNK 256u
+#define APP_RX_CHUNKS_PER_POLL 8u
+#define APP_PARAMS_PER_POLL 8u
+#define APP_MISSION_RETRY_US 1500000u
+#define APP_MISSION_RETRIES 5u
+#define APP_STATUSTEXT_LEN 50u
+/* Largest signing clock taken (SETUP_SIGNING, storage): 48 bits on the wire,
+ * less 2^32 of room for the frames this firmware signs. */
+#define APP_SIGN_TS_MAX ((((uint64_t)1u) << 48) - (((uint64_t)1u) << 32))
+
+/* Sanity limits of a navigation message: beyond them ODOMETRY is dropped. */
+#define APP_NAV_POS_MAX 1.0e5f
+#define APP_NAV_VEL_MAX 20.0f
+#define APP_NAV_RATE_MAX 10.0f
+#define APP_MISSION_XY_MAX 1.0e5f
+#define APP_MISSION_Z_MAX 1.0e4f
+
+/* Flight modes (HEARTBEAT custom_mode, the dialect's AUVMPC_MODE): ArduSub's
+ * numbers, which pymavlink and MAVProxy name for a MAV_TYPE_SUBMARINE. */
+#define APP_MODE_AUTO 3u     /* the uploaded mission */
+#define APP_MODE_GUIDED 4u   /* a path to a target */
+#define APP_MODE_CIRCLE 7u   /* the paper's spiral */
+#define APP_MODE_POSHOLD 16u /* hold the pose */
+#define APP_MODE_MANUAL 19u  /* MANUAL_CONTROL sticks as velocities */
+
+/* Metres per 1e-7 degree of latitude (WGS-84 equatorial radius), the
+ * flat-earth conversion between the local NED frame and global positions. */
+#define APP_M_PER_E7 0.011131884502145034f
+#define APP_HOME_HZ 0.2f
+
+typedef char app_param_types_match[((int)AUVMPC_PARAM_TYPE_REAL32 == (int)MAV_PARAM_TYPE_REAL32 &&
+                                     (int)AUVMPC_PARAM_TYPE_INT32 == (int)MAV_PARAM_TYPE_INT32 &&
+                                     (int)AUVMPC_PARAM_TYPE_UINT8 == (int)MAV_PARAM_TYPE_UINT8) ? 1 : -1];
+
+/* The link's and protocols' counters (AUVMPC_LINK_STATS, SYS_STATUS). */
+typedef struct {
+    uint32_t rx_frames, rx_bad_crc, rx_unknown_id, rx_bad_signature;
+    uint32_t odometry_rejected, param_rejected, mission_rejected, command_rejected;
+    uint32_t odometry_received, control_steps, tx_frames, tx_overflow;
+} app_counters_t;
+
+#include "app_command.h"
+#include "app_mission.h"
+#include "app_modes.h"
+#include "app_nav.h"
+#include "app_param_link.h"
+#include "app_sched.h"
+#include "app_signing.h"
+#include "app_store.h"
+#include "app_telemetry.h"
+
+/* The application's context: every module's part. The small parts first:
+ * their fields stay within the 4 KiB of a Thumb-2 load's offset from the
+ * object's address; the controller and the mission's arrays last. */
+typedef struct {
+    app_nav_t nav;
+    app_modes_t modes;
+    app_tel_t tel;
+    app_counters_t cnt;
+    app_sched_t sched;
+    app_param_link_t par;
+    app_signing_t sign;
+    app_mission_t mis;
+} app_t;
+
+/** The application's one context object (app.c); zeroed by auvmpc_app_init. */
+extern app_t app;
+
+/* The cost clock: the port's counter when it has one (hal.h), else the
+ * microsecond HAL clock. Differences are taken modulo 2^32. */
+#ifdef AUVMPC_HAL_COST_CLOCK_HZ
+#define APP_COST_HZ ((uint32_t)(AUVMPC_HAL_COST_CLOCK_HZ))
+/** The cost clock now (the port's cycle counter). */
+static inline uint32_t app_ticks(void)
+{
+    return (uint32_t)auvmpc_hal_cost_ticks();
+}
+/** Stack used so far, bytes (the port's watermark). */
+static inline uint32_t app_stack_used(void)
+{
+    return auvmpc_hal_stack_used();
+}
+#else
+#define APP_COST_HZ 1000000u
+/** The cost clock now (the HAL's microseconds). */
+static inline uint32_t app_ticks(void)
+{
+    return (uint32_t)auvmpc_hal_time_us();
+}
+/** Stack used so far: not measured without the port's watermark (0). */
+static inline uint32_t app_stack_used(void)
+{
+    return 0u;
+}
+#endif
+
+/** Whether v is a number within [-lim, lim] (false for NaN). */
+static inline bool app_finite_range(float v, float lim)
+{
+    return v == v && v >= -lim && v <= lim;
+}
+
+/** The value of the parameter at idx (0 for an index the table lacks, -1). */
+static inline float app_p(int idx)
+{
+    return idx >= 0 ? app.par.params.value[idx] : 0.0f;
+}
+
+/** Whether a message's target is this system (or all) and component (or all). */
+static inline bool app_for_us(uint8_t target_system, uint8_t target_component)
+{
+    return (target_system == app.par.sysid || target_system == 0u) &&
+           (target_component == APP_COMPID || target_component == MAV_COMP_ID_ALL);
+}
+
+#endif /* AUVMPC_APP_CTX_H */

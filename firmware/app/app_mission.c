@@ -1,0 +1,468 @@
+/*
+ * Mission of the firmware application: the items as sent (MISSION_ITEM_INT)
+ * and their local waypoints, the upload and download protocol, progress
+ * along a running mission, and the global origin (home) the global frames
+ * are converted around. Stored by app_store.c.
+ */
+#include <string.h>
+
+#include "mavlink_cfg.h"
+#include "app_ctx.h"
+
+void app_send_mission_current(void)
+{
+    mavlink_message_t msg;
+    uint8_t state = MISSION_STATE_NO_MISSION;
+    if (app.mis.mission_count > 0u) {
+        if (app.modes.running && app.modes.running_source == APP_SRC_MISSION) {
+            state = app.mis.mission_current >= app.mis.mission_count ? MISSION_STATE_COMPLETE
+                    : (app.modes.paused ? MISSION_STATE_PAUSED : MISSION_STATE_ACTIVE);
+        } else {
+            state = MISSION_STATE_NOT_STARTED;
+        }
+    }
+    mavlink_msg_mission_current_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.mission_current,
+                                          app.mis.mission_count, state, 0);
+    app_send(&msg);
+}
+
+/* Local NED metres to global degrees * 1e7 around the origin (flat earth). */
+void app_local_to_global(float north, float east, int32_t *lat, int32_t *lon)
+{
+    *lat = app.mis.origin_lat + (int32_t)(north / APP_M_PER_E7);
+    *lon = app.mis.origin_lon + (int32_t)(east / (APP_M_PER_E7 * app.mis.origin_lon_scale));
+}
+
+static void app_global_to_local(int32_t lat, int32_t lon, float *north, float *east)
+{
+    *north = (float)((int64_t)lat - (int64_t)app.mis.origin_lat) * APP_M_PER_E7;
+    *east = (float)((int64_t)lon - (int64_t)app.mis.origin_lon) * APP_M_PER_E7 * app.mis.origin_lon_scale;
+}
+
+static void app_mission_ack(uint8_t sys, uint8_t comp, uint8_t type)
+{
+    mavlink_message_t msg;
+    mavlink_msg_mission_ack_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, type,
+                                      MAV_MISSION_TYPE_MISSION);
+    app_send(&msg);
+}
+
+static void app_mission_request(void)
+{
+    mavlink_message_t msg;
+    mavlink_msg_mission_request_int_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.upload_sys,
+                                              app.mis.upload_comp, app.mis.upload_next, MAV_MISSION_TYPE_MISSION);
+    app_send(&msg);
+    app.mis.upload_last_us = auvmpc_hal_time_us();
+}
+
+static void app_mission_stop_if_running(void)
+{
+    if (app.modes.running && app.modes.running_source == APP_SRC_MISSION) {
+        app.modes.running = false;
+        memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
+        app.modes.hold[3] = AUVMPC_R(0.0);
+        app_statustext(MAV_SEVERITY_WARNING, "mission replaced: holding position");
+    }
+}
+
+void app_on_mission_count(const mavlink_message_t *m)
+{
+    mavlink_mission_count_t r;
+    mavlink_msg_mission_count_decode(m, &r);
+    if (!app_for_us(r.target_system, r.target_component)) {
+        return;
+    }
+    if (r.mission_type != MAV_MISSION_TYPE_MISSION) {
+        app.cnt.mission_rejected++;
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_UNSUPPORTED);
+        return;
+    }
+    if (r.count > AUVMPC_TRAJ_WAYPOINTS_MAX) {
+        app.cnt.mission_rejected++;
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_NO_SPACE);
+        return;
+    }
+    if (r.count == 0u) {
+        app_mission_stop_if_running();
+        app.mis.mission_count = 0;
+        app.mis.mission_current = 0;
+        app.mis.upload_active = false;
+        app_store_save();
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_ACCEPTED);
+        return;
+    }
+    app.mis.upload_active = true;
+    app.mis.upload_count = r.count;
+    app.mis.upload_next = 0;
+    app.mis.upload_sys = m->sysid;
+    app.mis.upload_comp = m->compid;
+    app.mis.upload_retries = 0;
+    app_mission_request();
+}
+
+bool app_frame_global(uint8_t frame)
+{
+    return frame == MAV_FRAME_GLOBAL || frame == MAV_FRAME_GLOBAL_INT || frame == MAV_FRAME_GLOBAL_RELATIVE_ALT ||
+           frame == MAV_FRAME_GLOBAL_RELATIVE_ALT_INT;
+}
+
+/* An item (or a guided target) in the local NED frame. Local frames: x, y in
+ * m * 10^MIS_LOC_SCALE, z m down. Global frames (needs the origin): x, y in
+ * degrees * 1e7, z m up above mean sea level (GLOBAL, GLOBAL_INT) or above
+ * home (the RELATIVE_ALT frames); depth is its negative.
+ * @return MAV_MISSION_ACCEPTED, or the error of MISSION_ACK. */
+uint8_t app_item_to_local(const app_item_t *it, auvmpc_traj_waypoint_t *w)
+{
+    static const float scale[8] = {1.0f, 1e-1f, 1e-2f, 1e-3f, 1e-4f, 1e-5f, 1e-6f, 1e-7f};
+    float x, y, z;
+    if (it->frame == MAV_FRAME_LOCAL_NED) {
+        int e = (int)app_p(app.mis.idx_loc_scale);
+        e = e < 0 ? 0 : (e > 7 ? 7 : e);
+        x = (float)it->x * scale[e];
+        y = (float)it->y * scale[e];
+        z = it->z;
+    } else if (app_frame_global(it->frame)) {
+        if (!app.mis.origin_set) {
+            return MAV_MISSION_UNSUPPORTED_FRAME;
+        }
+        if (it->x < -900000000 || it->x > 900000000) {
+            return MAV_MISSION_INVALID_PARAM5_X;
+        }
+        if (it->y < -1800000000 || it->y > 1800000000) {
+            return MAV_MISSION_INVALID_PARAM6_Y;
+        }
+        app_global_to_local(it->x, it->y, &x, &y);
+        z = (it->frame == MAV_FRAME_GLOBAL || it->frame == MAV_FRAME_GLOBAL_INT)
+                ? -(it->z - (float)app.mis.origin_alt_mm * 1e-3f)
+                : -it->z;
+    } else {
+        return MAV_MISSION_UNSUPPORTED_FRAME;
+    }
+    if (!(x >= -APP_MISSION_XY_MAX && x <= APP_MISSION_XY_MAX)) {
+        return MAV_MISSION_INVALID_PARAM5_X;
+    }
+    if (!(y >= -APP_MISSION_XY_MAX && y <= APP_MISSION_XY_MAX)) {
+        return MAV_MISSION_INVALID_PARAM6_Y;
+    }
+    if (!(z >= -APP_MISSION_Z_MAX && z <= APP_MISSION_Z_MAX)) {
+        return MAV_MISSION_INVALID_PARAM7;
+    }
+    if (!(it->radius >= 0.0f && it->radius <= 1000.0f)) {
+        return MAV_MISSION_INVALID_PARAM2;
+    }
+    if (it->yaw == it->yaw && !(it->yaw >= -7.0f && it->yaw <= 7.0f)) {
+        return MAV_MISSION_INVALID_PARAM4; /* yaw: NaN (none) or an angle */
+    }
+    w->x = (auvmpc_real_t)x;
+    w->y = (auvmpc_real_t)y;
+    w->z = (auvmpc_real_t)z;
+    w->accept_radius = (auvmpc_real_t)it->radius;
+    w->yaw = (auvmpc_real_t)it->yaw;
+    return MAV_MISSION_ACCEPTED;
+}
+
+/* Distance of a local point from home (the local origin), m. */
+static float app_home_dist(const auvmpc_traj_waypoint_t *w)
+{
+    return (float)APP_SQRT(w->x * w->x + w->y * w->y + w->z * w->z);
+}
+
+/* STATUSTEXT "<what> <n>: <d> m > MIS_MAX_DIST <lim>" (d: from home) when beyond the limit. */
+bool app_within_limit(const auvmpc_traj_waypoint_t *w, const char *what, int n)
+{
+    const float d = app_home_dist(w);
+    const float lim = app_p(app.mis.idx_max_dist);
+    app_text_t t = {{0}, 0u};
+    if (d <= lim) {
+        return true;
+    }
+    app_text_s(&t, what);
+    if (n >= 0) {
+        app_text_s(&t, " ");
+        app_text_u(&t, (uint32_t)n);
+    }
+    app_text_s(&t, ": ");
+    app_text_u(&t, (uint32_t)(d + 0.5f));
+    app_text_s(&t, " m > MIS_MAX_DIST ");
+    app_text_u(&t, (uint32_t)(lim + 0.5f));
+    app_statustext(MAV_SEVERITY_WARNING, t.buf);
+    return false;
+}
+
+/* The local waypoints of the stored items again (the origin or MIS_LOC_SCALE
+ * changed); an item that no longer converts ends the mission there. */
+void app_mission_rebuild(void)
+{
+    uint16_t k;
+    for (k = 0; k < app.mis.mission_count; ++k) {
+        if (app_item_to_local(&app.mis.mission_raw[k], &app.mis.mission[k]) != MAV_MISSION_ACCEPTED) {
+            app_statustext(MAV_SEVERITY_WARNING, "mission: item no longer valid, mission cut there");
+            app.mis.mission_count = k;
+            break;
+        }
+    }
+    if (app.mis.mission_current > app.mis.mission_count) {
+        app.mis.mission_current = app.mis.mission_count;
+    }
+}
+
+/* MISSION_ITEM_INT with current = 2: a GUIDED target (MAVProxy's `guided`,
+ * ArduPilot's convention); answered with MISSION_ACK. */
+static void app_on_guided_item(const mavlink_message_t *m, const mavlink_mission_item_int_t *it)
+{
+    app_item_t raw;
+    auvmpc_traj_waypoint_t w;
+    uint8_t res;
+    raw.x = it->x;
+    raw.y = it->y;
+    raw.z = it->z;
+    raw.radius = 0.0f;
+    raw.yaw = (float)NAN; /* the heading of the way there */
+    raw.frame = it->frame;
+    res = app_item_to_local(&raw, &w);
+    if (res == MAV_MISSION_ACCEPTED && !app_within_limit(&w, "guided target", -1)) {
+        res = MAV_MISSION_INVALID;
+    }
+    if (res == MAV_MISSION_ACCEPTED && (!app.modes.armed || app_mode() != APP_MODE_GUIDED)) {
+        app_statustext(MAV_SEVERITY_WARNING, "guided target refused: not armed in GUIDED");
+        res = MAV_MISSION_DENIED;
+    }
+    if (res != MAV_MISSION_ACCEPTED) {
+        app.cnt.mission_rejected++;
+    } else {
+        app_guided_go(&w, app_p(app.modes.idx_guid_speed));
+    }
+    app_mission_ack(m->sysid, m->compid, res);
+}
+
+void app_on_mission_item_int(const mavlink_message_t *m)
+{
+    mavlink_mission_item_int_t it;
+    app_item_t raw;
+    auvmpc_traj_waypoint_t w;
+    uint8_t res;
+    mavlink_msg_mission_item_int_decode(m, &it);
+    if (!app_for_us(it.target_system, it.target_component)) {
+        return;
+    }
+    if (it.mission_type != MAV_MISSION_TYPE_MISSION) {
+        app.cnt.mission_rejected++;
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_UNSUPPORTED);
+        return;
+    }
+    if (it.current == 2u && it.command == MAV_CMD_NAV_WAYPOINT) {
+        app_on_guided_item(m, &it);
+        return;
+    }
+    if (!app.mis.upload_active) {
+        app.cnt.mission_rejected++;
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_DENIED);
+        return;
+    }
+    if (it.seq != app.mis.upload_next) {
+        /* Out of order: drop it and ask again for the one expected. */
+        app.cnt.mission_rejected++;
+        app_mission_request();
+        return;
+    }
+    raw.x = it.x;
+    raw.y = it.y;
+    raw.z = it.z;
+    raw.radius = it.param2;
+    raw.yaw = it.param4;
+    raw.frame = it.frame;
+    res = it.command == MAV_CMD_NAV_WAYPOINT ? app_item_to_local(&raw, &w) : MAV_MISSION_UNSUPPORTED;
+    if (res == MAV_MISSION_UNSUPPORTED_FRAME && app_frame_global(it.frame)) {
+        app_statustext(MAV_SEVERITY_WARNING, "mission: global item needs an origin (SET_GPS_GLOBAL_ORIGIN)");
+    }
+    if (res == MAV_MISSION_ACCEPTED && !app_within_limit(&w, "mission item", (int)it.seq)) {
+        res = MAV_MISSION_INVALID;
+    }
+    if (res != MAV_MISSION_ACCEPTED) {
+        app.cnt.mission_rejected++;
+        app.mis.upload_active = false;
+        app_mission_ack(m->sysid, m->compid, res);
+        app_statustext(MAV_SEVERITY_WARNING, "mission upload refused: bad item");
+        return;
+    }
+    app.mis.staging[it.seq] = raw;
+    app.mis.upload_next++;
+    app.mis.upload_retries = 0;
+    if (app.mis.upload_next < app.mis.upload_count) {
+        app_mission_request();
+        return;
+    }
+    app_mission_stop_if_running();
+    memcpy(app.mis.mission_raw, app.mis.staging, sizeof(app.mis.staging[0]) * app.mis.upload_count);
+    app.mis.mission_count = app.mis.upload_count;
+    app_mission_rebuild();
+    app.mis.mission_current = 0;
+    app.mis.upload_active = false;
+    app_store_save();
+    app_mission_ack(m->sysid, m->compid, MAV_MISSION_ACCEPTED);
+    app_send_mission_current();
+}
+
+void app_mission_upload_poll(uint64_t now)
+{
+    if (!app.mis.upload_active || now - app.mis.upload_last_us < APP_MISSION_RETRY_US) {
+        return;
+    }
+    if (app.mis.upload_retries >= APP_MISSION_RETRIES) {
+        app.mis.upload_active = false;
+        app_mission_ack(app.mis.upload_sys, app.mis.upload_comp, MAV_MISSION_OPERATION_CANCELLED);
+        app_statustext(MAV_SEVERITY_WARNING, "mission upload timed out");
+        return;
+    }
+    app.mis.upload_retries++;
+    app_mission_request();
+}
+
+static void app_send_mission_item(uint8_t sys, uint8_t comp, uint16_t seq)
+{
+    mavlink_message_t msg;
+    const app_item_t *w = &app.mis.mission_raw[seq]; /* as it was sent */
+    mavlink_msg_mission_item_int_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq, w->frame,
+                                           MAV_CMD_NAV_WAYPOINT, seq == app.mis.mission_current ? 1u : 0u, 1u, 0.0f,
+                                           w->radius, 0.0f, w->yaw, w->x, w->y, w->z, MAV_MISSION_TYPE_MISSION);
+    app_send(&msg);
+}
+
+void app_on_mission_request_list(const mavlink_message_t *m)
+{
+    mavlink_mission_request_list_t r;
+    mavlink_message_t msg;
+    mavlink_msg_mission_request_list_decode(m, &r);
+    if (!app_for_us(r.target_system, r.target_component)) {
+        return;
+    }
+    if (app.mis.upload_active && r.mission_type == MAV_MISSION_TYPE_MISSION) {
+        /* Someone is uploading: no read-back of a mission in flux (as ArduPilot). */
+        app.cnt.mission_rejected++;
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_DENIED);
+        return;
+    }
+    if (r.mission_type != MAV_MISSION_TYPE_MISSION) {
+        mavlink_msg_mission_count_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, m->sysid, m->compid, 0,
+                                            r.mission_type);
+    } else {
+        mavlink_msg_mission_count_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, m->sysid, m->compid,
+                                            app.mis.mission_count, MAV_MISSION_TYPE_MISSION);
+    }
+    app_send(&msg);
+}
+
+void app_on_mission_request(const mavlink_message_t *m, uint16_t seq, uint8_t ts, uint8_t tc, uint8_t type)
+{
+    if (!app_for_us(ts, tc)) {
+        return;
+    }
+    if (type != MAV_MISSION_TYPE_MISSION || seq >= app.mis.mission_count) {
+        app.cnt.mission_rejected++;
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_INVALID_SEQUENCE);
+        return;
+    }
+    app_send_mission_item(m->sysid, m->compid, seq);
+}
+
+void app_on_mission_clear_all(const mavlink_message_t *m)
+{
+    mavlink_mission_clear_all_t r;
+    mavlink_msg_mission_clear_all_decode(m, &r);
+    if (!app_for_us(r.target_system, r.target_component)) {
+        return;
+    }
+    if (r.mission_type == MAV_MISSION_TYPE_MISSION || r.mission_type == MAV_MISSION_TYPE_ALL) {
+        app_mission_stop_if_running();
+        app.mis.mission_count = 0;
+        app.mis.mission_current = 0;
+        app_store_save();
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_ACCEPTED);
+    } else {
+        app_mission_ack(m->sysid, m->compid, MAV_MISSION_UNSUPPORTED);
+    }
+}
+
+void app_on_mission_set_current(const mavlink_message_t *m)
+{
+    mavlink_mission_set_current_t r;
+    mavlink_msg_mission_set_current_decode(m, &r);
+    if (!app_for_us(r.target_system, r.target_component)) {
+        return;
+    }
+    if (r.seq >= app.mis.mission_count) {
+        app.cnt.mission_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "mission: no such item");
+        return;
+    }
+    app.mis.mission_current = r.seq;
+    app_send_mission_current();
+}
+
+void app_mission_progress(void)
+{
+    const auvmpc_traj_waypoint_t *w;
+    auvmpc_real_t dx, dy, dz, rad;
+    mavlink_message_t msg;
+    if (!app.modes.running || app.modes.running_source != APP_SRC_MISSION || app.mis.mission_current >= app.mis.mission_count) {
+        return;
+    }
+    w = &app.mis.mission[app.mis.mission_current];
+    dx = app.nav.eta[0] - w->x;
+    dy = app.nav.eta[1] - w->y;
+    dz = app.nav.eta[2] - w->z;
+    rad = w->accept_radius > AUVMPC_R(0.0) ? w->accept_radius : (auvmpc_real_t)app_p(app.mis.idx_mis_acc);
+    if (dx * dx + dy * dy + dz * dz > rad * rad) {
+        return;
+    }
+    mavlink_msg_mission_item_reached_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.mission_current);
+    app_send(&msg);
+    app.mis.mission_current++;
+    app_send_mission_current();
+    if (app.mis.mission_current >= app.mis.mission_count) {
+        app_statustext(MAV_SEVERITY_INFO, "mission complete");
+    }
+}
+
+/* SET_GPS_GLOBAL_ORIGIN: the origin of the local frame (= home), stored. */
+void app_origin_apply(void)
+{
+    const auvmpc_real_t lat = (auvmpc_real_t)((float)app.mis.origin_lat * 1e-7f * 0.017453292f);
+    app.mis.origin_lon_scale = (float)APP_COS(lat);
+    if (app.mis.origin_lon_scale < 0.01f) {
+        app.mis.origin_lon_scale = 0.01f;
+    }
+}
+
+void app_on_set_origin(const mavlink_message_t *m)
+{
+    mavlink_set_gps_global_origin_t r;
+    mavlink_msg_set_gps_global_origin_decode(m, &r);
+    if (r.target_system != app.par.sysid && r.target_system != 0u) {
+        return;
+    }
+    if (r.latitude < -900000000 || r.latitude > 900000000 || r.longitude < -1800000000 ||
+        r.longitude > 1800000000 || r.altitude < -1000000 || r.altitude > 10000000) {
+        app.cnt.command_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "origin refused: out of range");
+        return;
+    }
+    app.mis.origin_set = true;
+    app.mis.origin_lat = r.latitude;
+    app.mis.origin_lon = r.longitude;
+    app.mis.origin_alt_mm = r.altitude;
+    app_origin_apply();
+    app_mission_rebuild();
+    app_store_save();
+    app_statustext(MAV_SEVERITY_INFO, "origin set (home)");
+    app_send_origin();
+    app_send_home();
+}
+
+void app_mission_init(void)
+{
+    app.mis.idx_mis_acc = auvmpc_params_find("MIS_ACC_RAD");
+    app.mis.idx_loc_scale = auvmpc_params_find("MIS_LOC_SCALE");
+    app.mis.idx_max_dist = auvmpc_params_find("MIS_MAX_DIST");
+}

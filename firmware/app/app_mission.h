@@ -1,0 +1,96 @@
+/**
+ * @file app_mission.h
+ * @brief Mission: items, upload and download protocol, progress, origin.
+ *
+ * State: the items as sent and their local waypoints, the upload in
+ * progress, the current item, the global origin.
+ * Private to firmware/app: included through app_ctx.h.
+ */
+#ifndef AUVMPC_APP_MISSION_H
+#define AUVMPC_APP_MISSION_H
+
+/* A mission item as the ground station sent it (read back unchanged). */
+typedef struct {
+    int32_t x, y;       /* local: m * 10^MIS_LOC_SCALE; global: degrees * 1e7 */
+    float z;            /* local: m down; global: m up (AMSL or above home) */
+    float radius;       /* param2: acceptance radius, 0: MIS_ACC_RAD */
+    float yaw;          /* param4: heading to end with, rad; NaN: none */
+    uint8_t frame;      /* MAV_FRAME_* */
+} app_item_t;
+#define APP_ITEM_BYTES 21u /* stored size of one item */
+
+typedef struct {
+    auvmpc_traj_waypoint_t mission[AUVMPC_TRAJ_WAYPOINTS_MAX];
+    app_item_t mission_raw[AUVMPC_TRAJ_WAYPOINTS_MAX];
+    uint16_t mission_count;
+    uint16_t mission_current;
+    app_item_t staging[AUVMPC_TRAJ_WAYPOINTS_MAX];
+    bool upload_active;
+    uint16_t upload_count, upload_next;
+    uint8_t upload_sys, upload_comp;
+    uint64_t upload_last_us;
+    unsigned upload_retries;
+    /* global origin (= home, local 0 0 0) */
+    bool origin_set;
+    int32_t origin_lat, origin_lon, origin_alt_mm;
+    float origin_lon_scale; /* cos(latitude) */
+    int idx_mis_acc, idx_loc_scale, idx_max_dist;
+} app_mission_t;
+
+/** MISSION_CURRENT: the item in progress, the count and the mission state. */
+void app_send_mission_current(void);
+
+/** Local NED metres to global degrees * 1e7 around the origin (flat earth). */
+void app_local_to_global(float north, float east, int32_t *lat, int32_t *lon);
+
+/** MISSION_COUNT: start an upload (or clear the mission with count 0). */
+void app_on_mission_count(const mavlink_message_t *m);
+
+/** Whether a MAV_FRAME is one of the global frames (degrees * 1e7, needs the origin). */
+bool app_frame_global(uint8_t frame);
+
+/** An item (or a guided target) in the local NED frame. Local frames: x, y in
+ * m * 10^MIS_LOC_SCALE, z m down. Global frames (needs the origin): x, y in
+ * degrees * 1e7, z m up above mean sea level (GLOBAL, GLOBAL_INT) or above
+ * home (the RELATIVE_ALT frames); depth is its negative.
+ * @return MAV_MISSION_ACCEPTED, or the error of MISSION_ACK. */
+uint8_t app_item_to_local(const app_item_t *it, auvmpc_traj_waypoint_t *w);
+
+/** STATUSTEXT "<what> <n>: <d> m > MIS_MAX_DIST <lim>" (d: from home) when beyond the limit. */
+bool app_within_limit(const auvmpc_traj_waypoint_t *w, const char *what, int n);
+
+/** The local waypoints of the stored items again (the origin or MIS_LOC_SCALE
+ * changed); an item that no longer converts ends the mission there. */
+void app_mission_rebuild(void);
+
+/** MISSION_ITEM_INT: the next item of an upload (or, current = 2, a GUIDED target). */
+void app_on_mission_item_int(const mavlink_message_t *m);
+
+/** Ask again for an upload item that did not come (up to APP_MISSION_RETRIES), then cancel. */
+void app_mission_upload_poll(uint64_t now);
+
+/** MISSION_REQUEST_LIST: MISSION_COUNT of the stored mission (0 for the other mission types). */
+void app_on_mission_request_list(const mavlink_message_t *m);
+
+/** MISSION_REQUEST(_INT) seq: the stored item as it was sent. */
+void app_on_mission_request(const mavlink_message_t *m, uint16_t seq, uint8_t ts, uint8_t tc, uint8_t type);
+
+/** MISSION_CLEAR_ALL: no mission (stored); a running mission stops and holds. */
+void app_on_mission_clear_all(const mavlink_message_t *m);
+
+/** MISSION_SET_CURRENT: the item to go for next. */
+void app_on_mission_set_current(const mavlink_message_t *m);
+
+/** After a control step: MISSION_ITEM_REACHED and the next item when the vehicle is within the acceptance radius of the current one. */
+void app_mission_progress(void);
+
+/** SET_GPS_GLOBAL_ORIGIN: the origin of the local frame (= home), stored. */
+void app_origin_apply(void);
+
+/** SET_GPS_GLOBAL_ORIGIN: the origin of the local frame (= home), stored; the mission is converted again. */
+void app_on_set_origin(const mavlink_message_t *m);
+
+/** Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults). O(parameters). */
+void app_mission_init(void);
+
+#endif /* AUVMPC_APP_MISSION_H */

@@ -1,0 +1,499 @@
+/*
+ * Flight modes of the firmware application: arming, POSHOLD, AUTO (the
+ * mission), CIRCLE (the paper's spiral), GUIDED (a path to a target, also
+ * SET_POSITION_TARGET_LOCAL_NED) and MANUAL (MANUAL_CONTROL sticks), and the
+ * reference each gives the control step.
+ */
+#include <string.h>
+
+#include "mavlink_cfg.h"
+#include "app_ctx.h"
+
+/* The flight mode in force (AUVMPC_MODE). */
+uint32_t app_mode(void)
+{
+    if (!app.modes.running) {
+        return APP_MODE_POSHOLD;
+    }
+    switch (app.modes.running_source) {
+    case APP_SRC_SPIRAL: return APP_MODE_CIRCLE;
+    case APP_SRC_MISSION: return APP_MODE_AUTO;
+    case APP_SRC_GUIDED: return APP_MODE_GUIDED;
+    default: return APP_MODE_MANUAL;
+    }
+}
+
+static void app_spiral(auvmpc_ref_spiral_t *s)
+{
+    s->radius = (auvmpc_real_t)app_p(app.modes.idx_spi[0]);
+    s->omega = (auvmpc_real_t)app_p(app.modes.idx_spi[1]);
+    s->vz = (auvmpc_real_t)app_p(app.modes.idx_spi[2]);
+    s->cx = (auvmpc_real_t)app_p(app.modes.idx_spi[3]);
+    s->cy = (auvmpc_real_t)app_p(app.modes.idx_spi[4]);
+    s->z0 = (auvmpc_real_t)app_p(app.modes.idx_spi[5]);
+}
+
+/* Trajectory time at control clock t_us, seconds. */
+static auvmpc_real_t app_traj_time(uint64_t t_us)
+{
+    const uint64_t at = app.modes.paused ? app.modes.pause_us : t_us;
+    return at > app.modes.traj_t0_us ? (auvmpc_real_t)(at - app.modes.traj_t0_us) * AUVMPC_R(1e-6) : AUVMPC_R(0.0);
+}
+
+/* MANUAL: the moving reference dt seconds ahead: the sticks' velocities
+ * (surge and sway along the reference's heading, heave, yaw rate) carried
+ * on from man_pose, level. */
+static void app_manual_sample(auvmpc_real_t dt, auvmpc_real_t eta[AUVMPC_NDOF])
+{
+    const auvmpc_real_t psi = app.modes.man_pose[4];
+    const auvmpc_real_t c = APP_COS(psi), sn = APP_SIN(psi);
+    const auvmpc_real_t u = (auvmpc_real_t)app.modes.man_vel[0], v = (auvmpc_real_t)app.modes.man_vel[1];
+    eta[0] = app.modes.man_pose[0] + (c * u - sn * v) * dt;
+    eta[1] = app.modes.man_pose[1] + (sn * u + c * v) * dt;
+    eta[2] = app.modes.man_pose[2] + (auvmpc_real_t)app.modes.man_vel[2] * dt;
+    eta[3] = AUVMPC_R(0.0);
+    eta[4] = psi + (auvmpc_real_t)app.modes.man_vel[3] * dt;
+}
+
+/* MANUAL: advance man_pose by one step, on a leash of 2 s of full-stick
+ * travel from the vehicle (a vehicle that cannot follow is not run away from). */
+static void app_manual_advance(auvmpc_real_t ts)
+{
+    auvmpc_real_t next[AUVMPC_NDOF];
+    auvmpc_real_t d[3], dist, leash;
+    int k;
+    app_manual_sample(ts, next);
+    leash = (auvmpc_real_t)(2.0f * app_p(app.modes.idx_man_speed));
+    for (k = 0; k < 3; ++k) {
+        d[k] = next[k] - app.nav.eta[k];
+    }
+    dist = APP_SQRT(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (dist > leash && dist > AUVMPC_R(0.0)) {
+        for (k = 0; k < 3; ++k) {
+            next[k] = app.nav.eta[k] + d[k] * leash / dist;
+        }
+    }
+    next[4] = app.nav.eta[4] + auvmpc_wrap_pi(next[4] - app.nav.eta[4]);
+    memcpy(app.modes.man_pose, next, sizeof next);
+}
+
+/* The reference of this control step (reference.h): the pose now and the
+ * horizon. The spiral and paths (mission, guided) come from the core's
+ * reference module; MANUAL's moving pose from the sticks. */
+void app_build_reference(void)
+{
+    const int np = app.sched.settings.outer.np < AUVMPC_NP_MAX ? app.sched.settings.outer.np : AUVMPC_NP_MAX;
+    const auvmpc_real_t dt = app.modes.paused ? AUVMPC_R(0.0) : app.sched.settings.ts;
+    int k;
+    if (app.modes.running && app.modes.running_source == APP_SRC_SPIRAL) {
+        auvmpc_ref_spiral_t s;
+        app_spiral(&s);
+        auvmpc_ref_spiral_horizon(&s, app_traj_time(app.nav.clock_us), dt, np, app.nav.eta[4], app.sched.ref_now, app.sched.eta_ref);
+    } else if (app.modes.running && app.modes.running_source == APP_SRC_MANUAL) {
+        auvmpc_real_t prev_psi;
+        if (!app.modes.paused) {
+            app_manual_advance(app.sched.settings.ts);
+        }
+        app_manual_sample(AUVMPC_R(0.0), app.sched.ref_now);
+        prev_psi = app.nav.eta[4] + auvmpc_wrap_pi(app.sched.ref_now[4] - app.nav.eta[4]);
+        app.sched.ref_now[4] = prev_psi;
+        for (k = 0; k < np; ++k) {
+            auvmpc_real_t *row = &app.sched.eta_ref[k * AUVMPC_NDOF];
+            app_manual_sample(dt * (auvmpc_real_t)(k + 1), row);
+            row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
+            prev_psi = row[4];
+        }
+    } else if (app.modes.running) {
+        auvmpc_ref_path_update(&app.modes.path, dt, app.nav.eta, np, app.sched.ref_now, app.sched.eta_ref);
+    } else {
+        /* holding: every row the hold pose, yaw within pi of the vehicle's */
+        memcpy(app.sched.ref_now, app.modes.hold, sizeof app.modes.hold);
+        app.sched.ref_now[4] = app.nav.eta[4] + auvmpc_wrap_pi(app.modes.hold[4] - app.nav.eta[4]);
+        for (k = 0; k < np; ++k) {
+            memcpy(&app.sched.eta_ref[k * AUVMPC_NDOF], app.sched.ref_now, sizeof app.sched.ref_now);
+        }
+    }
+}
+
+/* The path limits from the MIS_* parameters. */
+static void app_path_limits(auvmpc_ref_limits_t *l)
+{
+    l->speed = (auvmpc_real_t)app_p(app.modes.idx_mis_speed);
+    l->accel = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[0]);
+    l->jerk = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[1]);
+    l->yaw_rate = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[2]);
+    l->pitch_rate = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[3]);
+    l->blend = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[4]);
+    l->leash = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[5]);
+}
+
+uint8_t app_cmd_arm(float p1)
+{
+    if (p1 == 0.0f) {
+        if (app.modes.armed) {
+            app.modes.armed = false;
+            app.modes.running = false;
+            app.modes.paused = false;
+            app.sched.fs_tau_enabled = false;
+            app_zero_tau();
+            app_statustext(MAV_SEVERITY_INFO, "disarmed");
+        }
+        return MAV_RESULT_ACCEPTED;
+    }
+    if (p1 != 1.0f) {
+        return MAV_RESULT_DENIED;
+    }
+    if (!app.sched.ctl_ok) {
+        app_statustext(MAV_SEVERITY_WARNING, "arm refused: controller not initialised");
+        return MAV_RESULT_FAILED;
+    }
+    if (!app.nav.nav_seen || app.sched.failsafe) {
+        app_statustext(MAV_SEVERITY_WARNING, "arm refused: no navigation");
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    if (!app.modes.armed) {
+        (void)auvmpc_controller_reset(&app.sched.controller, NULL, NULL);
+        memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
+        app.modes.hold[3] = AUVMPC_R(0.0);
+        app.modes.running = false;
+        app.modes.paused = false;
+        app.modes.armed = true;
+        app_statustext(MAV_SEVERITY_INFO, "armed: holding position");
+    }
+    return MAV_RESULT_ACCEPTED;
+}
+
+/* Start the trajectory of a source from the pose now. */
+static void app_start_source(uint8_t src)
+{
+    app.modes.running_source = src;
+    app.modes.traj_t0_us = app.nav.clock_us;
+    app.modes.paused = false;
+    app.modes.running = true;
+}
+
+static uint8_t app_start_trajectory(uint8_t src)
+{
+    if (!app.modes.armed) {
+        app_statustext(MAV_SEVERITY_WARNING, "start refused: disarmed");
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    if (src == APP_SRC_MISSION && app.mis.mission_count == 0u) {
+        app_statustext(MAV_SEVERITY_WARNING, "start refused: no mission");
+        return MAV_RESULT_DENIED;
+    }
+    if (src == APP_SRC_MISSION) {
+        /* the path from the pose now through the mission (reference.h) */
+        auvmpc_ref_limits_t lim;
+        auvmpc_err_t err;
+        app_path_limits(&lim);
+        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, app.mis.mission, (int)app.mis.mission_count);
+        if (err != AUVMPC_OK) {
+            app_statustext3(MAV_SEVERITY_WARNING, "start refused: mission path: ", auvmpc_err_str(err), "");
+            return MAV_RESULT_DENIED;
+        }
+    }
+    app_start_source(src);
+    app.mis.mission_current = 0;
+    app_statustext(MAV_SEVERITY_INFO,
+                   src == APP_SRC_SPIRAL ? "trajectory started: spiral" : "trajectory started: mission");
+    if (src == APP_SRC_MISSION) {
+        app_send_mission_current();
+    }
+    return MAV_RESULT_ACCEPTED;
+}
+
+uint8_t app_cmd_start(void)
+{
+    return app_start_trajectory((uint8_t)app_p(app.modes.idx_traj_source) == 1u ? APP_SRC_MISSION : APP_SRC_SPIRAL);
+}
+
+/* Hold the pose where the vehicle is (POSHOLD). */
+static void app_hold_here(void)
+{
+    app.modes.running = false;
+    app.modes.paused = false;
+    memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
+    app.modes.hold[3] = AUVMPC_R(0.0);
+}
+
+/* GUIDED: a path from the pose now to target at speed (m/s; <= 0: GUID_SPEED). */
+void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed)
+{
+    auvmpc_ref_limits_t lim;
+    auvmpc_real_t to[3];
+    auvmpc_err_t err;
+    app.modes.guided_wp = *target;
+    app.modes.guided_wp.accept_radius = AUVMPC_R(0.0);
+    app.modes.guided_speed = speed > 0.0f ? (speed > 5.0f ? 5.0f : speed) : app_p(app.modes.idx_guid_speed);
+    app.modes.guided_reached = false;
+    /* The core's path to one point (reference.h), at the guided speed with
+     * the mission's other limits; the heading of the way there (NaN) unless
+     * the target is where the vehicle is, where it keeps its heading. */
+    app_path_limits(&lim);
+    lim.speed = (auvmpc_real_t)app.modes.guided_speed;
+    to[0] = target->x;
+    to[1] = target->y;
+    to[2] = target->z;
+    err = auvmpc_traj_goto(&app.modes.path, &lim, app.nav.eta, to,
+                           target->yaw == target->yaw ? target->yaw : (auvmpc_real_t)NAN);
+    if (err != AUVMPC_OK) {
+        app_statustext3(MAV_SEVERITY_WARNING, "guided: no path to the target: ", auvmpc_err_str(err),
+                        "; holding");
+        app.modes.running_source = APP_SRC_GUIDED;
+        app_hold_here();
+        return;
+    }
+    app_start_source(APP_SRC_GUIDED);
+}
+
+static const char *app_mode_name(uint32_t mode)
+{
+    switch (mode) {
+    case APP_MODE_AUTO: return "AUTO";
+    case APP_MODE_GUIDED: return "GUIDED";
+    case APP_MODE_CIRCLE: return "CIRCLE";
+    case APP_MODE_POSHOLD: return "POSHOLD";
+    case APP_MODE_MANUAL: return "MANUAL";
+    default: return "?";
+    }
+}
+
+/* Switch to a mode (SET_MODE, DO_SET_MODE). Every mode but POSHOLD needs the
+ * vehicle armed; AUTO needs a mission. Asking for the mode in force keeps it
+ * as it is (a mission is not restarted). */
+static uint8_t app_set_mode(uint32_t mode)
+{
+    app_text_t t = {{0}, 0u};
+    uint8_t res = MAV_RESULT_ACCEPTED;
+    if (mode == app_mode()) {
+        return MAV_RESULT_ACCEPTED;
+    }
+    if (mode != APP_MODE_POSHOLD && mode != APP_MODE_AUTO && mode != APP_MODE_GUIDED && mode != APP_MODE_CIRCLE &&
+        mode != APP_MODE_MANUAL) {
+        app_text_s(&t, "mode ");
+        app_text_u(&t, mode);
+        app_text_s(&t, " refused: not a mode of this vehicle");
+        app_statustext(MAV_SEVERITY_WARNING, t.buf);
+        return MAV_RESULT_DENIED;
+    }
+    if (mode != APP_MODE_POSHOLD && !app.modes.armed) {
+        app_text_s(&t, "mode ");
+        app_text_s(&t, app_mode_name(mode));
+        app_text_s(&t, " refused: disarmed");
+        app_statustext(MAV_SEVERITY_WARNING, t.buf);
+        return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+    switch (mode) {
+    case APP_MODE_POSHOLD:
+        app_hold_here();
+        break;
+    case APP_MODE_AUTO:
+        res = app_start_trajectory(APP_SRC_MISSION);
+        break;
+    case APP_MODE_CIRCLE:
+        res = app_start_trajectory(APP_SRC_SPIRAL);
+        break;
+    case APP_MODE_GUIDED: {
+        auvmpc_traj_waypoint_t here;
+        here.x = app.nav.eta[0];
+        here.y = app.nav.eta[1];
+        here.z = app.nav.eta[2];
+        here.accept_radius = AUVMPC_R(0.0);
+        here.yaw = app.nav.eta[4];
+        app_guided_go(&here, 0.0f);
+        app.modes.guided_reached = true; /* nothing to reach yet */
+        break;
+    }
+    default: /* MANUAL */
+        memcpy(app.modes.man_pose, app.nav.eta, sizeof app.modes.man_pose);
+        app.modes.man_pose[3] = AUVMPC_R(0.0);
+        memset(app.modes.man_vel, 0, sizeof app.modes.man_vel);
+        app.modes.man_last_us = auvmpc_hal_time_us();
+        app_start_source(APP_SRC_MANUAL);
+        break;
+    }
+    if (res == MAV_RESULT_ACCEPTED) {
+        app_text_s(&t, "mode ");
+        app_text_s(&t, app_mode_name(mode));
+        app_statustext(MAV_SEVERITY_INFO, t.buf);
+        app.tel.tel_next[TEL_HB] = 0u; /* the new mode's HEARTBEAT right after the acknowledgement */
+    }
+    return res;
+}
+
+/* A mode from base_mode flags alone (a ground station without our custom
+ * modes): auto -> AUTO, guided -> GUIDED, manual input -> MANUAL, else POSHOLD. */
+static uint32_t app_mode_of_base(uint8_t base)
+{
+    if (base & MAV_MODE_FLAG_AUTO_ENABLED) return APP_MODE_AUTO;
+    if (base & MAV_MODE_FLAG_GUIDED_ENABLED) return APP_MODE_GUIDED;
+    if (base & MAV_MODE_FLAG_MANUAL_INPUT_ENABLED) return APP_MODE_MANUAL;
+    return APP_MODE_POSHOLD;
+}
+
+uint8_t app_cmd_set_mode(float base, float custom)
+{
+    const uint8_t b = (base >= 0.0f && base < 256.0f) ? (uint8_t)base : 0u;
+    if (b & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) {
+        return (custom >= 0.0f && custom < 1e6f) ? app_set_mode((uint32_t)custom) : MAV_RESULT_DENIED;
+    }
+    return app_set_mode(app_mode_of_base(b));
+}
+
+uint8_t app_cmd_pause(float p1)
+{
+    if (!app.modes.running) {
+        return MAV_RESULT_DENIED;
+    }
+    if (p1 == 0.0f && !app.modes.paused) {
+        app.modes.paused = true;
+        app.modes.pause_us = app.nav.clock_us;
+        app_statustext(MAV_SEVERITY_INFO, "trajectory paused");
+    } else if (p1 == 1.0f && app.modes.paused) {
+        app.modes.traj_t0_us += app.nav.clock_us - app.modes.pause_us;
+        app.modes.paused = false;
+        app_statustext(MAV_SEVERITY_INFO, "trajectory continued");
+    } else if (p1 != 0.0f && p1 != 1.0f) {
+        return MAV_RESULT_DENIED;
+    }
+    return MAV_RESULT_ACCEPTED;
+}
+
+/* SET_POSITION_TARGET_LOCAL_NED: a GUIDED target. Position must be given
+ * (type_mask bits 0-2 clear); velocity, acceleration and yaw fields are not
+ * used (the path's speed is GUID_SPEED, its heading along the leg). Frames:
+ * LOCAL_NED (absolute), LOCAL_OFFSET_NED (from the vehicle, NED axes),
+ * BODY_NED and BODY_OFFSET_NED (from the vehicle, x forward along its
+ * heading: ArduPilot's and MAVProxy's `position` convention). */
+void app_on_set_position_target(const mavlink_message_t *m)
+{
+    mavlink_set_position_target_local_ned_t r;
+    auvmpc_traj_waypoint_t w;
+    const uint16_t pos_ignore = POSITION_TARGET_TYPEMASK_X_IGNORE | POSITION_TARGET_TYPEMASK_Y_IGNORE |
+                                POSITION_TARGET_TYPEMASK_Z_IGNORE;
+    mavlink_msg_set_position_target_local_ned_decode(m, &r);
+    if (!app_for_us(r.target_system, r.target_component == 0u ? APP_COMPID : r.target_component)) {
+        return;
+    }
+    if ((r.type_mask & pos_ignore) != 0u || !app_finite_range(r.x, APP_MISSION_XY_MAX) ||
+        !app_finite_range(r.y, APP_MISSION_XY_MAX) || !app_finite_range(r.z, APP_MISSION_Z_MAX)) {
+        app.cnt.command_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "position target refused: no or bad position");
+        return;
+    }
+    if (!app.modes.armed || app_mode() != APP_MODE_GUIDED) {
+        app.cnt.command_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "position target refused: not armed in GUIDED");
+        return;
+    }
+    w.accept_radius = AUVMPC_R(0.0);
+    w.yaw = (auvmpc_real_t)NAN; /* yaw set-points are not used */
+    switch (r.coordinate_frame) {
+    case MAV_FRAME_LOCAL_NED:
+        w.x = (auvmpc_real_t)r.x;
+        w.y = (auvmpc_real_t)r.y;
+        w.z = (auvmpc_real_t)r.z;
+        break;
+    case MAV_FRAME_LOCAL_OFFSET_NED:
+        w.x = app.nav.eta[0] + (auvmpc_real_t)r.x;
+        w.y = app.nav.eta[1] + (auvmpc_real_t)r.y;
+        w.z = app.nav.eta[2] + (auvmpc_real_t)r.z;
+        break;
+    case MAV_FRAME_BODY_NED:
+    case MAV_FRAME_BODY_OFFSET_NED: {
+        const auvmpc_real_t c = APP_COS(app.nav.eta[4]), sn = APP_SIN(app.nav.eta[4]);
+        w.x = app.nav.eta[0] + c * (auvmpc_real_t)r.x - sn * (auvmpc_real_t)r.y;
+        w.y = app.nav.eta[1] + sn * (auvmpc_real_t)r.x + c * (auvmpc_real_t)r.y;
+        w.z = app.nav.eta[2] + (auvmpc_real_t)r.z;
+        break;
+    }
+    default:
+        app.cnt.command_rejected++;
+        app_statustext(MAV_SEVERITY_WARNING, "position target refused: unsupported frame");
+        return;
+    }
+    w.accept_radius = AUVMPC_R(0.0);
+    if (!app_within_limit(&w, "position target", -1)) {
+        app.cnt.command_rejected++;
+        return;
+    }
+    app_guided_go(&w, 0.0f);
+}
+
+/* MANUAL_CONTROL in MANUAL: x forward, y right, z up (thrust convention),
+ * r clockwise, each -1000..1000 (INT16_MAX: axis unused) -> surge, sway,
+ * heave at MAN_SPEED and yaw rate at MAN_YAWRATE at full stick. */
+void app_on_manual_control(const mavlink_message_t *m)
+{
+    mavlink_manual_control_t r;
+    int16_t v[4];
+    int k;
+    float spd, yr;
+    mavlink_msg_manual_control_decode(m, &r);
+    if (r.target != app.par.sysid && r.target != 0u) {
+        return;
+    }
+    if (app_mode() != APP_MODE_MANUAL) {
+        return;
+    }
+    v[0] = r.x;
+    v[1] = r.y;
+    v[2] = r.z;
+    v[3] = r.r;
+    spd = app_p(app.modes.idx_man_speed);
+    yr = app_p(app.modes.idx_man_yawrate);
+    for (k = 0; k < 4; ++k) {
+        float a = v[k] == INT16_MAX ? 0.0f : (float)v[k] / 1000.0f;
+        a = a > 1.0f ? 1.0f : (a < -1.0f ? -1.0f : a);
+        app.modes.man_vel[k] = a * (k == 3 ? yr : spd);
+    }
+    app.modes.man_vel[2] = -app.modes.man_vel[2]; /* z up -> heave down positive */
+    app.modes.man_last_us = auvmpc_hal_time_us();
+}
+
+/* MANUAL: sticks quiet for MAN_TMO -> POSHOLD. */
+void app_manual_poll(uint64_t now)
+{
+    if (app_mode() != APP_MODE_MANUAL) {
+        return;
+    }
+    if (now - app.modes.man_last_us > (uint64_t)(app_p(app.modes.idx_man_tmo) * 1e6f)) {
+        app_hold_here();
+        app_statustext(MAV_SEVERITY_WARNING, "manual: no MANUAL_CONTROL, holding (POSHOLD)");
+        app_send_heartbeat();
+    }
+}
+
+void app_modes_init(void)
+{
+    static const char *const spi_names[6] = {"SPI_RADIUS", "SPI_OMEGA", "SPI_VZ", "SPI_CX", "SPI_CY", "SPI_Z0"};
+    static const char *const mis_names[6] = {"MIS_ACCEL", "MIS_JERK", "MIS_YAWRATE", "MIS_PITCHRATE", "MIS_BLEND",
+                                             "MIS_LEASH"};
+    int k;
+    app.modes.idx_traj_source = auvmpc_params_find("TRAJ_SOURCE");
+    for (k = 0; k < 6; ++k) {
+        app.modes.idx_spi[k] = auvmpc_params_find(spi_names[k]);
+    }
+    app.modes.idx_mis_speed = auvmpc_params_find("MIS_SPEED");
+    for (k = 0; k < 6; ++k) {
+        app.modes.idx_mis_lim[k] = auvmpc_params_find(mis_names[k]);
+    }
+    app.modes.idx_guid_speed = auvmpc_params_find("GUID_SPEED");
+    app.modes.idx_man_speed = auvmpc_params_find("MAN_SPEED");
+    app.modes.idx_man_yawrate = auvmpc_params_find("MAN_YAWRATE");
+    app.modes.idx_man_tmo = auvmpc_params_find("MAN_TMO");
+}
+
+void app_guided_progress(void)
+{
+    if (app.modes.running && app.modes.running_source == APP_SRC_GUIDED && !app.modes.guided_reached) {
+        const auvmpc_real_t gx = app.nav.eta[0] - app.modes.guided_wp.x, gy = app.nav.eta[1] - app.modes.guided_wp.y;
+        const auvmpc_real_t gz = app.nav.eta[2] - app.modes.guided_wp.z;
+        const auvmpc_real_t grad = (auvmpc_real_t)app_p(app.mis.idx_mis_acc);
+        if (gx * gx + gy * gy + gz * gz <= grad * grad) {
+            app.modes.guided_reached = true;
+            app_statustext(MAV_SEVERITY_INFO, "guided: target reached");
+        }
+    }
+}

@@ -1,0 +1,83 @@
+/**
+ * @file app_modes.h
+ * @brief Modes: arming, POSHOLD, AUTO, CIRCLE, GUIDED, MANUAL and their reference.
+ *
+ * State: armed, the running reference source and its timing, the hold pose,
+ * the guided target and path, the manual sticks and moving pose.
+ * Private to firmware/app: included through app_ctx.h.
+ */
+#ifndef AUVMPC_APP_MODES_H
+#define AUVMPC_APP_MODES_H
+
+/* Reference sources of a running trajectory (app.modes.running_source). */
+#define APP_SRC_SPIRAL 0u
+#define APP_SRC_MISSION 1u
+#define APP_SRC_GUIDED 2u
+#define APP_SRC_MANUAL 3u
+
+typedef struct {
+    bool armed;
+    bool running;
+    bool paused;
+    uint8_t running_source;
+    uint64_t traj_t0_us;
+    uint64_t pause_us;
+    auvmpc_real_t hold[AUVMPC_NDOF];
+    auvmpc_traj_waypoint_t guided_wp;
+    float guided_speed;
+    bool guided_reached;
+    float man_vel[4];              /* surge, sway, heave m/s, yaw rate rad/s */
+    auvmpc_real_t man_pose[AUVMPC_NDOF]; /* the moving reference of MANUAL */
+    uint64_t man_last_us;
+    auvmpc_ref_path_t path; /* the running mission's or guided target's reference (reference.h) */
+    int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
+    int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo;
+
+} app_modes_t;
+
+/** The flight mode in force (AUVMPC_MODE). */
+uint32_t app_mode(void);
+
+/** The reference of this control step (reference.h): the pose now and the
+ * horizon. The spiral and paths (mission, guided) come from the core's
+ * reference module; MANUAL's moving pose from the sticks. */
+void app_build_reference(void);
+
+/** MAV_CMD_COMPONENT_ARM_DISARM: p1 1 arms (holding the pose; needs navigation and a controller), 0 disarms. */
+uint8_t app_cmd_arm(float p1);
+
+/** MAV_CMD_MISSION_START: the trajectory TRAJ_SOURCE names (spiral or mission). */
+uint8_t app_cmd_start(void);
+
+/** GUIDED: a path from the pose now to target at speed (m/s; <= 0: GUID_SPEED). */
+void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed);
+
+/** MAV_CMD_DO_SET_MODE / SET_MODE: a custom mode, or one from the base_mode flags alone. */
+uint8_t app_cmd_set_mode(float base, float custom);
+
+/** MAV_CMD_DO_PAUSE_CONTINUE: p1 0 pauses the running trajectory, 1 continues it. */
+uint8_t app_cmd_pause(float p1);
+
+/** SET_POSITION_TARGET_LOCAL_NED: a GUIDED target. Position must be given
+ * (type_mask bits 0-2 clear); velocity, acceleration and yaw fields are not
+ * used (the path's speed is GUID_SPEED, its heading along the leg). Frames:
+ * LOCAL_NED (absolute), LOCAL_OFFSET_NED (from the vehicle, NED axes),
+ * BODY_NED and BODY_OFFSET_NED (from the vehicle, x forward along its
+ * heading: ArduPilot's and MAVProxy's `position` convention). */
+void app_on_set_position_target(const mavlink_message_t *m);
+
+/** MANUAL_CONTROL in MANUAL: x forward, y right, z up (thrust convention),
+ * r clockwise, each -1000..1000 (INT16_MAX: axis unused) -> surge, sway,
+ * heave at MAN_SPEED and yaw rate at MAN_YAWRATE at full stick. */
+void app_on_manual_control(const mavlink_message_t *m);
+
+/** MANUAL: sticks quiet for MAN_TMO -> POSHOLD. */
+void app_manual_poll(uint64_t now);
+
+/** Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults). O(parameters). */
+void app_modes_init(void);
+
+/** After a control step: the GUIDED target reached (a STATUSTEXT, once per target). */
+void app_guided_progress(void);
+
+#endif /* AUVMPC_APP_MODES_H */

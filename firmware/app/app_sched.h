@@ -1,0 +1,71 @@
+/**
+ * @file app_sched.h
+ * @brief Scheduler: poll loop, control step, thruster output, failsafe.
+ *
+ * State: the controller and its settings, the schedule on the control clock,
+ * the tau in force and its sink, the failsafe and the last step's report.
+ * Private to firmware/app: included through app_ctx.h.
+ */
+#ifndef AUVMPC_APP_SCHED_H
+#define AUVMPC_APP_SCHED_H
+
+typedef struct {
+    bool ctl_ok;
+    bool failsafe;
+    bool fallback; /* a loop of the controller is in its fallback (QP failed > MPC_HOLD_MAX samples) */
+    bool have_step;
+    uint64_t sched_us;     /* grid time of the last control step on the control clock */
+    uint64_t last_step_us; /* control clock of the last control step */
+    auvmpc_output_t out;
+    auvmpc_real_t tau[AUVMPC_NDOF];
+    bool tau_enabled;
+    auvmpc_real_t fs_tau[AUVMPC_NDOF]; /* tau held when the failsafe tripped */
+    bool fs_tau_enabled;
+    bool step_error;
+    bool current_used;
+    bool current_estimated;                 /* not told, the controller estimated it (MPC_CEST_K > 0) */
+    auvmpc_real_t current_step[3];          /* the NED current the last step's inner loop used */
+    uint32_t step_us;
+    /* cost of the last step's parts on the cost clock (APP_COST_HZ), docs/pil.md */
+    uint32_t cost_ref, cost_outer, cost_inner, cost_alloc, cost_io;
+    uint32_t cost_io_acc; /* telemetry since the last step */
+    uint32_t stack_used;
+    float tracking_error;
+    auvmpc_real_t ref_now[AUVMPC_NDOF];
+    auvmpc_app_actuator_fn sink;
+    void *sink_ctx;
+    bool sink_called;        /* a thruster command went out once: zeros are repeated from then on */
+    uint64_t sink_real_us;   /* HAL time of the last call of the sink */
+    uint32_t sink_repeats;   /* calls of the sink not answering an ODOMETRY (zero repeats, failsafe) */
+    int idx_use_cur, idx_fs_tmo;
+    auvmpc_settings_t settings;
+    auvmpc_vehicle_t vehicle;
+    auvmpc_controller_t controller;
+    auvmpc_real_t eta_ref[AUVMPC_NP_MAX * AUVMPC_NDOF];
+} app_sched_t;
+
+/** Give the tau in force to the thruster sink (if any) on the control clock; notes the HAL time of the call. */
+void app_output(void);
+
+/** Zero the tau in force and mark it not enabled (the sink is not called). */
+void app_zero_tau(void);
+
+/** Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults). O(parameters). */
+void app_sched_init(void);
+
+/**
+ * An accepted ODOMETRY moved the control clock (app_nav.c): run the control
+ * step when Ts has elapsed on the grid, then give the tau in force to the
+ * sink (every accepted ODOMETRY gets one sink call).
+ * @param c_in  cost clock when the ODOMETRY began to be handled.
+ */
+void app_sched_on_navigation(uint32_t c_in);
+
+/**
+ * Navigation came back after the failsafe (app_nav.c): reset the controller
+ * when the navigation clock lost more than FS_NAV_TMO (nav_gap, us), else go on
+ * with the tau held when it tripped. O(1) or a controller reset.
+ */
+void app_failsafe_recover(uint64_t nav_gap);
+
+#endif /* AUVMPC_APP_SCHED_H */
