@@ -36,9 +36,17 @@ ARM_CFLAGS := $(ARM_FLAGS) $(WARN) -Os -ffunction-sections -fdata-sections -DAUV
 # the objects that include it.
 DEPFLAGS  := -MMD -MP
 
-# The DroneCAN/SLCAN thruster link's sources (firmware/app): the one list the
-# app, the CAN library and its tests use.
-CAN_SRC   := firmware/app/dronecan.c firmware/app/slcan.c
+# The DroneCAN/SLCAN thruster link's sources (firmware/app: DroneCAN transport
+# and reassembly, its message codecs, SLCAN): the one list the app, the CAN
+# library and its tests use.
+CAN_SRC   := firmware/app/dronecan.c firmware/app/dronecan_msg.c firmware/app/slcan.c
+
+# The firmware application's MAVLink side (firmware/app): app.c (the API of
+# app.h), the modules of its context (app_*.c, app_ctx.h) and the MAVLink
+# library's helpers compiled once (mavlink_lib.c). The one list the firmware
+# builds (mk/fw.mk's FW_APP_SRC), the in-process app tests (mk/tests-app.mk)
+# and the fuzz harnesses (mk/fuzz.mk) use; a new app_*.c module is in it.
+APP_SRC   := $(sort $(wildcard firmware/app/app.c firmware/app/app_*.c)) firmware/app/mavlink_lib.c
 
 # Debian packages needed by `make test` and `make sil`.
 APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv clang-14 libclang-rt-14-dev libfuzzer-14-dev llvm-14

@@ -29,28 +29,29 @@ FUZZ_DIR     := $(BUILD)/fuzz
 FUZZ_NAMES   := mavlink storage slcan dronecan can_link qp controller
 
 FUZZ_SAN     := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
-FUZZ_DEFS    := -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) -DMAVLINK_USE_MESSAGE_INFO
+FUZZ_DEFS    := -DAUVMPC_SINGLE_PRECISION $(FW_SIZES)
 FUZZ_INC      = -Ifirmware/include -Ifirmware/app -Itests/fuzz -isystem $(FW_PROTO_DIR)/c/auvmpc
 # Project code compiles warning-free under clang too; -Wno-unused-function:
-# the harnesses include app.c, whose static helpers they do not all call.
+# the harnesses' shared helpers (app_harness.h) are not all called by each.
 FUZZ_CFLAGS   = -std=c99 -g -O1 -fno-omit-frame-pointer -Wall -Wextra -Werror -Wno-unused-function $(FUZZ_DEFS) $(FUZZ_INC)
 
-# What each harness links besides its own file (app.c comes in by #include
-# in the mavlink and storage harnesses).
-FUZZ_APP_LIB  := firmware/app/params.c firmware/app/trajectory.c tests/fuzz/fake_hal.c $(CORE_SRC)
+# What each harness links besides its own file (the app's modules, APP_SRC,
+# for the mavlink and storage harnesses, which reach the app's context
+# through app_harness.h).
+FUZZ_APP_LIB  := $(APP_SRC) firmware/app/params.c firmware/app/trajectory.c tests/fuzz/fake_hal.c $(CORE_SRC)
 fuzz_src_mavlink    := $(FUZZ_APP_LIB)
 fuzz_src_storage    := $(FUZZ_APP_LIB)
 fuzz_src_slcan      := firmware/app/slcan.c firmware/src/util.c
-fuzz_src_dronecan   := firmware/app/dronecan.c firmware/src/util.c
-fuzz_src_can_link   := firmware/app/can_link.c firmware/app/dronecan.c firmware/app/slcan.c tests/fuzz/fake_hal.c $(CORE_SRC)
+fuzz_src_dronecan   := firmware/app/dronecan.c firmware/app/dronecan_msg.c firmware/src/util.c
+fuzz_src_can_link   := firmware/app/can_link.c $(CAN_SRC) tests/fuzz/fake_hal.c $(CORE_SRC)
 fuzz_src_qp         := $(CORE_SRC)
 fuzz_src_controller := firmware/app/params.c $(CORE_SRC)
 # The files whose line coverage each harness reports.
-fuzz_cov_mavlink    := firmware/app/app.c
-fuzz_cov_storage    := firmware/app/params.c
+fuzz_cov_mavlink    := $(filter-out %/mavlink_lib.c,$(APP_SRC))
+fuzz_cov_storage    := firmware/app/params.c firmware/app/app_store.c
 fuzz_fn_storage     := app_store_load app_apply_settings
 fuzz_cov_slcan      := firmware/app/slcan.c
-fuzz_cov_dronecan   := firmware/app/dronecan.c
+fuzz_cov_dronecan   := firmware/app/dronecan.c firmware/app/dronecan_msg.c
 fuzz_cov_can_link   := firmware/app/can_link.c
 fuzz_cov_qp         := firmware/src/qp.c
 fuzz_cov_controller := firmware/src/mpc.c firmware/src/condense.c

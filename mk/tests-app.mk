@@ -20,15 +20,16 @@ app-tests: $(APP_TEST_BINS)
 
 C_CHECKS += app-tests
 
-# The application in process (tests/app/test_app.c: app.c, params.c,
-# signing, trajectory, the CAN link and the core, on tests/fuzz/fake_hal.c),
+# The application in process (tests/app/test_app.c: the app's modules
+# (APP_SRC), params.c, trajectory, the CAN link and the core, on
+# tests/fuzz/fake_hal.c),
 # and the CAN and trajectory tests again, built with clang under ASan and
 # UBSan with float-cast-overflow (GCC's -fsanitize=undefined lacks it), the
 # firmware's precision and sizes. In C_CHECKS.
 APP_SAN_CC    ?= clang-14
 APP_SAN       := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -g -O1
 APP_SAN_FLAGS  = -std=c99 -Wall -Wextra -Werror -Wno-unused-function -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) \
-                 -DMAVLINK_USE_MESSAGE_INFO -Ifirmware/include -Ifirmware/app -Itests/fuzz \
+                 -Ifirmware/include -Ifirmware/app -Itests/fuzz \
                  -isystem $(FW_PROTO_DIR)/c/auvmpc $(APP_SAN)
 APP_SAN_BINS  := $(BUILD)/tests/app-san/test_app $(BUILD)/tests/app-san/test_can_robust \
                  $(BUILD)/tests/app-san/test_trajectory
@@ -37,11 +38,11 @@ APP_SAN_DEPS   = $(wildcard firmware/app/*.[ch]) $(wildcard tests/fuzz/*.[ch]) $
 
 $(BUILD)/tests/app-san/test_app: tests/app/test_app.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
-	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< tests/fuzz/fake_hal.c firmware/app/params.c firmware/app/trajectory.c \
-	  firmware/app/can_link.c firmware/app/dronecan.c firmware/app/slcan.c $(CORE_SRC) -lcmocka -lm -o $@
+	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< tests/fuzz/fake_hal.c $(APP_SRC) firmware/app/params.c firmware/app/trajectory.c \
+	  firmware/app/can_link.c $(CAN_SRC) $(CORE_SRC) -lcmocka -lm -o $@
 $(BUILD)/tests/app-san/test_can_robust: tests/app/test_can_robust.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
-	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< firmware/app/dronecan.c firmware/app/slcan.c firmware/src/util.c -lcmocka -lm -o $@
+	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< $(CAN_SRC) firmware/src/util.c -lcmocka -lm -o $@
 $(BUILD)/tests/app-san/test_trajectory: tests/app/test_trajectory.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
 	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< firmware/app/trajectory.c $(CORE_SRC) -lcmocka -lm -o $@

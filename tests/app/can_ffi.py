@@ -1,4 +1,4 @@
-"""Test binding of the firmware's CAN code (firmware/app/dronecan.c, slcan.c).
+"""Test binding of the firmware's CAN code (firmware/app/dronecan.c, dronecan_msg.c, slcan.c).
 
 A cffi extension module in API mode, compiled from the very sources that go
 into the firmware and placed in build/tests/can_ffi/. The cdef is the headers
@@ -24,7 +24,7 @@ FAKEINC = os.path.join(ROOT, "tools", "fakeinc")
 OUT_DIR = os.path.join(ROOT, "build", "tests", "can_ffi")
 MODULE = "_auvmpc_can_test"
 # util.c: auvmpc_err_str of config.h, which the app links from the core anyway
-SOURCES = [os.path.join(APP, "dronecan.c"), os.path.join(APP, "slcan.c"), os.path.join(ROOT, "firmware", "src", "util.c")]
+SOURCES = [os.path.join(APP, "dronecan.c"), os.path.join(APP, "dronecan_msg.c"), os.path.join(APP, "slcan.c"), os.path.join(ROOT, "firmware", "src", "util.c")]
 HEADERS = [os.path.join(APP, "dronecan.h"), os.path.join(APP, "slcan.h"), os.path.join(INCLUDE, "auvmpc", "config.h")]
 
 

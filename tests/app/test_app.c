@@ -1,5 +1,5 @@
 /*
- * The firmware application in process (firmware/app/app.c with params.c,
+ * The firmware application in process (firmware/app's modules with params.c,
  * trajectory.c, the CAN link and the core) on the fake HAL of tests/fuzz,
  * under clang's ASan and UBSan with float-cast-overflow: parameters,
  * signing, the control schedule, the clocks of a lockstep run, the zero
@@ -118,7 +118,7 @@ static void arm_and_start(void)
     command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f);
     command(MAV_CMD_MISSION_START, 0.0f);
     deliver(1000);
-    assert_true(app.armed && app.running);
+    assert_true(app.modes.armed && app.modes.running);
 }
 
 /* -------------------------------------------------------------- findings */
@@ -128,13 +128,13 @@ static void test_finding3_param_int_cast_out_of_range(void **state)
 {
     (void)state;
     const int idx = auvmpc_params_find("MPC_O_NP");
-    const float before = app.params.value[idx];
+    const float before = app.par.params.value[idx];
     assert_int_equal(auvmpc_params_check((uint16_t)idx, 2.147e10f, MAV_PARAM_TYPE_INT32), AUVMPC_PARAM_OUT_OF_RANGE);
     assert_int_equal(auvmpc_params_check((uint16_t)idx, -3e9f, MAV_PARAM_TYPE_INT32), AUVMPC_PARAM_OUT_OF_RANGE);
     assert_int_equal(auvmpc_params_check((uint16_t)idx, 2.5f, MAV_PARAM_TYPE_INT32), AUVMPC_PARAM_NOT_INTEGER);
     param_set("MPC_O_NP", 2.147e10f, MAV_PARAM_TYPE_INT32);
     deliver(1000);
-    assert_true(app.params.value[idx] == before);
+    assert_true(app.par.params.value[idx] == before);
     assert_int_equal(app.cnt.param_rejected, 1);
     assert_non_null(sent(MAVLINK_MSG_ID_PARAM_VALUE)); /* the old value re-sent */
     /* A telemetry rate of 1e-20 Hz: its period is bounded before the cast. */
@@ -142,7 +142,7 @@ static void test_finding3_param_int_cast_out_of_range(void **state)
     deliver(1000);
     odometry(1, 0, 0, 0, 0);
     deliver(200000);
-    assert_true(app.tel_next[TEL_ATT] <= fake_now_us + 1000000000000u);
+    assert_true(app.tel.tel_next[TEL_ATT] <= fake_now_us + 1000000000000u);
 }
 
 /* Finding 2: an unsigned SETUP_SIGNING with initial_timestamp = 2^63 locked every signed sender out. */
@@ -156,19 +156,19 @@ static void test_finding2_signing_timestamp_beyond_48_bits(void **state)
     finalize(&m, MAVLINK_MSG_ID_SETUP_SIGNING);
     gcs_send(&m);
     deliver(1000);
-    assert_false(app.keyed);
+    assert_false(app.sign.keyed);
     assert_int_equal(fake_storage_saves, 0);
     /* An image that holds such a clock (written before the check) keeps its key, clock reset. */
     mavlink_msg_setup_signing_pack_chan(255, 190, APP_CHAN, &m, 1, 1, key, 1000);
     finalize(&m, MAVLINK_MSG_ID_SETUP_SIGNING);
     gcs_send(&m);
     deliver(1000);
-    assert_true(app.keyed);
-    app.signing.timestamp = ((uint64_t)1u) << 63;
+    assert_true(app.sign.keyed);
+    app.sign.signing.timestamp = ((uint64_t)1u) << 63;
     app_store_save();
     harness_app_start(true);
-    assert_true(app.keyed);
-    assert_true(app.signing.timestamp < 100u); /* 0, plus one per frame it has signed since */
+    assert_true(app.sign.keyed);
+    assert_true(app.sign.signing.timestamp < 100u); /* 0, plus one per frame it has signed since */
 }
 
 /* Signing end to end: keyed, a signed command is taken, unsigned and replayed ones are refused. */
@@ -186,11 +186,11 @@ static void test_signing_signed_unsigned_replayed(void **state)
     gcs_send(&m);
     odometry(1, 0, 0, 0, 0);
     deliver(1000);
-    assert_true(app.keyed);
+    assert_true(app.sign.keyed);
     bad0 = app.cnt.rx_bad_signature;
     command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f); /* unsigned */
     deliver(1000);
-    assert_false(app.armed);
+    assert_false(app.modes.armed);
     assert_int_equal(app.cnt.rx_bad_signature, bad0 + 1);
     memset(&gcs_signing, 0, sizeof gcs_signing);
     memcpy(gcs_signing.secret_key, key, 32);
@@ -202,14 +202,14 @@ static void test_signing_signed_unsigned_replayed(void **state)
     memcpy(frame, in_buf, in_len);
     flen = (uint16_t)in_len;
     deliver(1000);
-    assert_true(app.armed);
+    assert_true(app.modes.armed);
     command(MAV_CMD_COMPONENT_ARM_DISARM, 0.0f);
     deliver(1000);
-    assert_false(app.armed);
+    assert_false(app.modes.armed);
     memcpy(in_buf, frame, flen); /* the arm command again: a replay */
     in_len = flen;
     deliver(1000);
-    assert_false(app.armed);
+    assert_false(app.modes.armed);
     assert_int_equal(app.cnt.rx_bad_signature, bad0 + 2);
 }
 
@@ -252,7 +252,7 @@ static void test_finding5_zero_repeated_disarmed_and_failsafe(void **state)
     assert_true(harness_sink.calls == calls);
     /* navigation lost: the failsafe's zero, then again every Ts (0.5 s) */
     harness_poll(1000000);
-    assert_true(app.failsafe);
+    assert_true(app.sched.failsafe);
     assert_true(harness_sink.calls == calls + 1);
     for (k = 0; k < 4; ++k) {
         harness_poll(500000);
@@ -458,9 +458,9 @@ static void test_lockstep_same_commands_under_host_stalls(void **state)
 {
     (void)state;
     lockstep_run(60, -1, 0, run_a);
-    assert_true(app.current_used);
+    assert_true(app.sched.current_used);
     lockstep_run(60, 30, 3000000u, run_b); /* 3 s: failsafe tripped, the current stale by the wall clock */
-    assert_true(app.current_used);
+    assert_true(app.sched.current_used);
     assert_memory_equal(run_a, run_b, sizeof run_a);
     lockstep_run(60, 45, 30000000u, run_c); /* 30 s between two plant steps */
     assert_memory_equal(run_a, run_c, sizeof run_a);

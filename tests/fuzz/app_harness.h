@@ -1,8 +1,9 @@
 /*
  * The firmware application in a test process, with its internals in reach:
- * this header includes firmware/app/app.c itself (so that a harness can read
- * the static app object), the fake HAL (fake_hal.h) and the checks every
- * harness and test of the application shares:
+ * this header includes the app's private context (firmware/app/app_ctx.h:
+ * the one app object and every module's functions; the includer links the
+ * app's sources, APP_SRC in the Makefile), the fake HAL (fake_hal.h) and the
+ * checks every harness and test of the application shares:
  *
  *   - every float of every MAVLink frame the application sends is finite;
  *   - the thruster sink gets a finite tau, zero when not enabled and within
@@ -10,7 +11,8 @@
  *   - one sink call per accepted ODOMETRY, plus the calls the application
  *     makes on its own (zero repeats, failsafe), which it counts.
  *
- * Compiled with -DMAVLINK_USE_MESSAGE_INFO (the field tables of mavgen).
+ * Defines MAVLINK_USE_MESSAGE_INFO (the field tables of mavgen) for its
+ * includer alone: include it before any other MAVLink header.
  * A broken invariant prints one line and aborts (libFuzzer reports it with
  * the input), unless the includer defines HARNESS_FAIL.
  */
@@ -21,7 +23,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "../../firmware/app/app.c"
+#define MAVLINK_USE_MESSAGE_INFO
+#include "mavlink_cfg.h"
+#include "app_ctx.h"
 #include "fake_hal.h"
 
 #ifndef HARNESS_FAIL
@@ -72,7 +76,7 @@ static void harness_sink_fn(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], boo
             HARNESS_FAIL("tau not zero while not enabled");
         }
         if (enabled) {
-            const auvmpc_real_t lo = app.settings.inner.u_min[i], hi = app.settings.inner.u_max[i];
+            const auvmpc_real_t lo = app.sched.settings.inner.u_min[i], hi = app.sched.settings.inner.u_max[i];
             const auvmpc_real_t tol = AUVMPC_R(1e-3) * (AUVMPC_R(1.0) + hi - lo);
             if (t < lo - tol || t > hi + tol) {
                 HARNESS_FAIL("tau outside [u_min, u_max]");
@@ -171,12 +175,12 @@ static void harness_app_start(bool keep_storage)
 /* One poll with the invariants around it; the clock moves on by dt_us first. */
 static void harness_poll(uint64_t dt_us)
 {
-    const uint32_t odo0 = app.cnt.odometry_received, rep0 = app.sink_repeats;
+    const uint32_t odo0 = app.cnt.odometry_received, rep0 = app.sched.sink_repeats;
     const uint64_t calls0 = harness_sink.calls;
     fake_now_us += dt_us;
     auvmpc_app_poll();
     harness_check_mavlink_out();
-    if (harness_sink.calls - calls0 != (uint64_t)(app.cnt.odometry_received - odo0) + (app.sink_repeats - rep0)) {
+    if (harness_sink.calls - calls0 != (uint64_t)(app.cnt.odometry_received - odo0) + (app.sched.sink_repeats - rep0)) {
         HARNESS_FAIL("thruster sink calls != accepted ODOMETRY + the application's own repeats");
     }
     if (app.cnt.control_steps > app.cnt.odometry_received) {
@@ -185,7 +189,7 @@ static void harness_poll(uint64_t dt_us)
     if (app.cnt.rx_frames < app.cnt.odometry_received) {
         HARNESS_FAIL("more ODOMETRY accepted than frames received");
     }
-    if (app.keyed && app.signing.timestamp > APP_SIGN_TS_MAX + (((uint64_t)1u) << 32)) {
+    if (app.sign.keyed && app.sign.signing.timestamp > APP_SIGN_TS_MAX + (((uint64_t)1u) << 32)) {
         HARNESS_FAIL("signing clock beyond 48 bits");
     }
 }

@@ -1,6 +1,6 @@
 /*
  * libFuzzer harness: the MAVLink byte stream through the application's poll
- * with every handler (firmware/app/app.c), under ASan and UBSan.
+ * with every handler (firmware/app's modules), under ASan and UBSan.
  *
  * Input: the bytes the ground station / simulator sends, delivered in slices
  * of up to 300 bytes per poll, the clock moving on 7 ms per poll (so that the

@@ -1,6 +1,6 @@
 /*
  * libFuzzer harness: the application's parameter storage loader
- * (app_store_load in firmware/app/app.c, the checks of params.c) and the
+ * (app_store_load in firmware/app/app_store.c, the checks of params.c) and the
  * parameter checks on any value, under ASan and UBSan.
  *
  * Input: byte 0 picks the mode. Mode bit 0 set: the rest is a list of
@@ -21,11 +21,11 @@ static void check_params_in_force(void)
     uint16_t i;
     auvmpc_settings_t s;
     for (i = 0; i < auvmpc_params_count(); ++i) {
-        if (auvmpc_params_check(i, app.params.value[i], 0) != AUVMPC_PARAM_OK) {
+        if (auvmpc_params_check(i, app.par.params.value[i], 0) != AUVMPC_PARAM_OK) {
             HARNESS_FAIL("a parameter in force fails its own check");
         }
     }
-    if (app.ctl_ok && auvmpc_params_to_settings(&app.params, &s) != AUVMPC_OK) {
+    if (app.sched.ctl_ok && auvmpc_params_to_settings(&app.par.params, &s) != AUVMPC_OK) {
         HARNESS_FAIL("the parameters in force fail the settings check");
     }
 }
@@ -45,10 +45,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             memcpy(&v, data + i + 2, 4);
             idx = (uint16_t)(idx % (auvmpc_params_count() + 2u));
             if (auvmpc_params_check(idx, v, data[i + 6]) == AUVMPC_PARAM_OK) {
-                const float old = app.params.value[idx];
-                app.params.value[idx] = v;
+                const float old = app.par.params.value[idx];
+                app.par.params.value[idx] = v;
                 if (!app_apply_settings()) {
-                    app.params.value[idx] = old;
+                    app.par.params.value[idx] = old;
                 }
             }
             check_params_in_force();
@@ -80,7 +80,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     harness_app_start(true);
     check_params_in_force();
-    if (app.signing.timestamp > APP_SIGN_TS_MAX) {
+    if (app.sign.signing.timestamp > APP_SIGN_TS_MAX) {
         HARNESS_FAIL("a stored signing clock beyond 48 bits was taken");
     }
     harness_poll(1000u);
