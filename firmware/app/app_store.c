@@ -7,7 +7,6 @@
 
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
-#include "../checksum.h" /* mavgen's CRC-16 (X.25), next to its protocol.h */
 
 /* Image: magic u32, version u16, count u16, signature u32, values[count]
  * float, keyed u8, key[32], sign timestamp u64, then (version 2) origin set

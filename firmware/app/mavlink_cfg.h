@@ -16,5 +16,6 @@
 #define MAVLINK_SEPARATE_HELPERS
 
 #include "mavlink.h"
+#include "../checksum.h" /* CRC-16 (X.25) inline, as without separate helpers */
 
 #endif /* AUVMPC_APP_MAVLINK_CFG_H */

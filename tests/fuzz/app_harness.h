@@ -20,6 +20,7 @@
 #define AUVMPC_APP_HARNESS_H
 
 #include <math.h>
+#include <stddef.h> /* offsetof, for mavgen's field tables */
 #include <stdio.h>
 #include <stdlib.h>
 
