@@ -71,7 +71,13 @@ $(BUILD)/posix/auvmpc-fw: $(call fw_program,fw-float)
 
 # docs/parameters.md is generated from the table by a host program linked
 # with the app's parameter code and the core library (firmware precision).
-$(BUILD)/fw/param_doc: $(call obj_of,fw-float,firmware/tools/param_doc.c firmware/app/params.c) \
+# Its params.c keeps the operators' descriptions (AUVMPC_PARAMS_DESC), which
+# the firmware's builds leave out.
+FW_PARAM_DOC_PARAMS := $(BUILD)/fw/param_doc-params.o
+$(FW_PARAM_DOC_PARAMS): firmware/app/params.c Makefile mk/core.mk mk/fw.mk | $(STAMPS)/sysdeps
+	@mkdir -p $(@D)
+	$(CFG_fw-float) -DAUVMPC_PARAMS_DESC $(FW_INC) $(DEPFLAGS) -c $< -o $@
+$(BUILD)/fw/param_doc: $(call obj_of,fw-float,firmware/tools/param_doc.c) $(FW_PARAM_DOC_PARAMS) \
                        $(call core_lib,fw-float)
 	@mkdir -p $(@D)
 	$(HOST_CC) $^ -lm -o $@

@@ -15,20 +15,21 @@
 #define APP_SRC_GUIDED 2u
 #define APP_SRC_MANUAL 3u
 
+/* (Fields by alignment, the 64-bit clocks first; the path last.) */
 typedef struct {
+    uint64_t traj_t0_us;
+    uint64_t pause_us;
+    uint64_t man_last_us;
     bool armed;
     bool running;
     bool paused;
     uint8_t running_source;
-    uint64_t traj_t0_us;
-    uint64_t pause_us;
     auvmpc_real_t hold[AUVMPC_NDOF];
     auvmpc_traj_waypoint_t guided_wp;
     float guided_speed;
-    bool guided_reached;
     float man_vel[4];              /* surge, sway, heave m/s, yaw rate rad/s */
     auvmpc_real_t man_pose[AUVMPC_NDOF]; /* the moving reference of MANUAL */
-    uint64_t man_last_us;
+    bool guided_reached;
     auvmpc_ref_path_t path; /* the running mission's or guided target's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
     int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo;

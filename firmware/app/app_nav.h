@@ -9,16 +9,17 @@
 #ifndef AUVMPC_APP_NAV_H
 #define AUVMPC_APP_NAV_H
 
+/* (Fields by alignment, the 64-bit clocks first: no padding.) */
 typedef struct {
-    bool nav_seen;
-    uint64_t nav_real_us; /* HAL time of the last accepted ODOMETRY (failsafe) */
-    uint64_t clock_us;    /* the control clock: time_usec of the last accepted ODOMETRY */
+    uint64_t nav_real_us;  /* HAL time of the last accepted ODOMETRY (failsafe) */
+    uint64_t clock_us;     /* the control clock: time_usec of the last accepted ODOMETRY */
+    uint64_t cur_clock_us; /* control clock (last ODOMETRY time) when the current was told */
     auvmpc_real_t eta[AUVMPC_NDOF];
     auvmpc_real_t nu[AUVMPC_NDOF];
     float roll, rollspeed;
-    bool cur_seen;
-    uint64_t cur_clock_us; /* control clock (last ODOMETRY time) when the current was told */
     auvmpc_real_t cur_ned[3];
+    bool nav_seen;
+    bool cur_seen;
 } app_nav_t;
 
 /** AUVMPC_WATER_CURRENT: the NED current told by navigation, stamped on the control clock (quality 0: not known). */

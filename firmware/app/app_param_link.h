@@ -10,10 +10,10 @@
 
 typedef struct {
     auvmpc_params_t params;
-    uint8_t sysid;
     int idx_sysid;
-    bool param_stream; /* PARAM_REQUEST_LIST in progress */
     uint16_t param_next;
+    uint8_t sysid;
+    bool param_stream; /* PARAM_REQUEST_LIST in progress */
 } app_param_link_t;
 
 /** Convert the parameters to controller settings and apply them (initialising the controller the first time); false (nothing changed) when they do not form valid settings. */

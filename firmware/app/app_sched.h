@@ -9,21 +9,25 @@
 #ifndef AUVMPC_APP_SCHED_H
 #define AUVMPC_APP_SCHED_H
 
+/* (Fields by alignment, the 64-bit clocks first; the controller and the
+ * reference horizon, the big ones, last.) */
 typedef struct {
+    uint64_t sched_us;     /* grid time of the last control step on the control clock */
+    uint64_t last_step_us; /* control clock of the last control step */
+    uint64_t sink_real_us; /* HAL time of the last call of the sink */
     bool ctl_ok;
     bool failsafe;
     bool fallback; /* a loop of the controller is in its fallback (QP failed > MPC_HOLD_MAX samples) */
     bool have_step;
-    uint64_t sched_us;     /* grid time of the last control step on the control clock */
-    uint64_t last_step_us; /* control clock of the last control step */
     auvmpc_output_t out;
     auvmpc_real_t tau[AUVMPC_NDOF];
-    bool tau_enabled;
     auvmpc_real_t fs_tau[AUVMPC_NDOF]; /* tau held when the failsafe tripped */
+    bool tau_enabled;
     bool fs_tau_enabled;
     bool step_error;
     bool current_used;
     bool current_estimated;                 /* not told, the controller estimated it (MPC_CEST_K > 0) */
+    bool sink_called;        /* a thruster command went out once: zeros are repeated from then on */
     auvmpc_real_t current_step[3];          /* the NED current the last step's inner loop used */
     uint32_t step_us;
     /* cost of the last step's parts on the cost clock (APP_COST_HZ), docs/pil.md */
@@ -34,8 +38,6 @@ typedef struct {
     auvmpc_real_t ref_now[AUVMPC_NDOF];
     auvmpc_app_actuator_fn sink;
     void *sink_ctx;
-    bool sink_called;        /* a thruster command went out once: zeros are repeated from then on */
-    uint64_t sink_real_us;   /* HAL time of the last call of the sink */
     uint32_t sink_repeats;   /* calls of the sink not answering an ODOMETRY (zero repeats, failsafe) */
     int idx_use_cur, idx_fs_tmo;
     auvmpc_settings_t settings;

@@ -9,9 +9,9 @@
 #define AUVMPC_APP_SIGNING_H
 
 typedef struct {
-    bool keyed;
     mavlink_signing_t signing;
     mavlink_signing_streams_t signing_streams;
+    bool keyed;
 } app_signing_t;
 
 /** Point the MAVLink channel at the signing state when keyed (sign outgoing, check incoming), or at none. */

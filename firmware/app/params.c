@@ -9,18 +9,28 @@
 
 #define OFF(field) ((uint16_t)offsetof(auvmpc_settings_t, field))
 
+/* The operators' one-line descriptions: in the host tools that write the
+ * documentation (AUVMPC_PARAMS_DESC, firmware/tools/param_doc.c), NULL in
+ * the firmware, where nothing reads them (PARAM_VALUE carries the name and
+ * the value only): 6.2 KB of the Cortex-M4F's flash. */
+#ifdef AUVMPC_PARAMS_DESC
+#define P_DESC(desc) desc
+#else
+#define P_DESC(desc) NULL
+#endif
+
 #define P_REAL(nm, field, lo, hi, unit, desc) \
-    {nm, AUVMPC_PARAM_TYPE_REAL32, AUVMPC_PARAM_BIND_REAL, OFF(field), lo, hi, 0.0f, unit, desc}
+    {nm, AUVMPC_PARAM_TYPE_REAL32, AUVMPC_PARAM_BIND_REAL, OFF(field), lo, hi, 0.0f, unit, P_DESC(desc)}
 #define P_INT(nm, field, lo, hi, desc) \
-    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_INT, OFF(field), lo, hi, 0.0f, "", desc}
+    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_INT, OFF(field), lo, hi, 0.0f, "", P_DESC(desc)}
 #define P_BOOL(nm, field, desc) \
-    {nm, AUVMPC_PARAM_TYPE_UINT8, AUVMPC_PARAM_BIND_BOOL, OFF(field), 0.0f, 1.0f, 0.0f, "", desc}
+    {nm, AUVMPC_PARAM_TYPE_UINT8, AUVMPC_PARAM_BIND_BOOL, OFF(field), 0.0f, 1.0f, 0.0f, "", P_DESC(desc)}
 #define P_PRED(nm, field, desc) \
-    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_PRED, OFF(field), 0.0f, 1.0f, 0.0f, "", desc}
+    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_PRED, OFF(field), 0.0f, 1.0f, 0.0f, "", P_DESC(desc)}
 #define P_DISC(nm, field, desc) \
-    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_DISC, OFF(field), 0.0f, 1.0f, 0.0f, "", desc}
+    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_DISC, OFF(field), 0.0f, 1.0f, 0.0f, "", P_DESC(desc)}
 #define P_APP(nm, type, lo, hi, def, unit, desc) \
-    {nm, AUVMPC_PARAM_TYPE_##type, AUVMPC_PARAM_BIND_APP, 0u, lo, hi, def, unit, desc}
+    {nm, AUVMPC_PARAM_TYPE_##type, AUVMPC_PARAM_BIND_APP, 0u, lo, hi, def, unit, P_DESC(desc)}
 
 /* Five per-DOF entries of one loop's vector field. */
 #define OUT5(pfx, field, lo, hi, u_lin, u_ang, desc)                                              \

@@ -54,7 +54,7 @@ typedef struct {
     float max;            /**< largest accepted value */
     float def;            /**< default of application parameters; bound ones take auvmpc_settings_default() */
     const char *unit;     /**< SI unit, "" when none */
-    const char *desc;     /**< one line for operators */
+    const char *desc;     /**< one line for operators; NULL unless built with AUVMPC_PARAMS_DESC (the doc tools) */
 } auvmpc_param_def_t;
 
 /** Outcome of a parameter check (auvmpc_params_check). */
