@@ -405,7 +405,8 @@ void app_mission_progress(void)
     const auvmpc_traj_waypoint_t *w;
     auvmpc_real_t dx, dy, dz, rad;
     mavlink_message_t msg;
-    if (!app.modes.running || app.modes.running_source != APP_SRC_MISSION || app.mis.mission_current >= app.mis.mission_count) {
+    if (!app.modes.running || app.modes.running_source != APP_SRC_MISSION ||
+        app.mis.mission_current >= app.mis.mission_count) {
         return;
     }
     w = &app.mis.mission[app.mis.mission_current];

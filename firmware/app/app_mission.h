@@ -81,7 +81,10 @@ void app_on_mission_clear_all(const mavlink_message_t *m);
 /** MISSION_SET_CURRENT: the item to go for next. */
 void app_on_mission_set_current(const mavlink_message_t *m);
 
-/** After a control step: MISSION_ITEM_REACHED and the next item when the vehicle is within the acceptance radius of the current one. */
+/**
+ * After a control step: MISSION_ITEM_REACHED and the next item when the vehicle is within the acceptance radius of the
+ * current one.
+ */
 void app_mission_progress(void);
 
 /** SET_GPS_GLOBAL_ORIGIN: the origin of the local frame (= home), stored. */
@@ -90,7 +93,10 @@ void app_origin_apply(void);
 /** SET_GPS_GLOBAL_ORIGIN: the origin of the local frame (= home), stored; the mission is converted again. */
 void app_on_set_origin(const mavlink_message_t *m);
 
-/** Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults). O(parameters). */
+/**
+ * Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults).
+ * O(parameters).
+ */
 void app_mission_init(void);
 
 #endif /* AUVMPC_APP_MISSION_H */

@@ -88,7 +88,8 @@ void app_build_reference(void)
     if (app.modes.running && app.modes.running_source == APP_SRC_SPIRAL) {
         auvmpc_ref_spiral_t s;
         app_spiral(&s);
-        auvmpc_ref_spiral_horizon(&s, app_traj_time(app.nav.clock_us), dt, np, app.nav.eta[4], app.sched.ref_now, app.sched.eta_ref);
+        auvmpc_ref_spiral_horizon(&s, app_traj_time(app.nav.clock_us), dt, np, app.nav.eta[4], app.sched.ref_now,
+                                  app.sched.eta_ref);
     } else if (app.modes.running && app.modes.running_source == APP_SRC_MANUAL) {
         auvmpc_real_t prev_psi;
         if (!app.modes.paused) {
@@ -187,7 +188,8 @@ static uint8_t app_start_trajectory(uint8_t src)
         auvmpc_ref_limits_t lim;
         auvmpc_err_t err;
         app_path_limits(&lim);
-        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, app.mis.mission, (int)app.mis.mission_count);
+        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, app.mis.mission,
+                                        (int)app.mis.mission_count);
         if (err != AUVMPC_OK) {
             app_statustext3(MAV_SEVERITY_WARNING, "start refused: mission path: ", auvmpc_err_str(err), "");
             return MAV_RESULT_DENIED;

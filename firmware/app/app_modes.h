@@ -75,7 +75,10 @@ void app_on_manual_control(const mavlink_message_t *m);
 /** MANUAL: sticks quiet for MAN_TMO -> POSHOLD. */
 void app_manual_poll(uint64_t now);
 
-/** Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults). O(parameters). */
+/**
+ * Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults).
+ * O(parameters).
+ */
 void app_modes_init(void);
 
 /** After a control step: the GUIDED target reached (a STATUSTEXT, once per target). */

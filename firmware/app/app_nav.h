@@ -25,7 +25,9 @@ typedef struct {
 /** AUVMPC_WATER_CURRENT: the NED current told by navigation, stamped on the control clock (quality 0: not known). */
 void app_on_water_current(const mavlink_message_t *m);
 
-/** ODOMETRY: check and take the pose and velocity, move the control clock, then the schedule (app_sched_on_navigation). */
+/**
+ * ODOMETRY: check and take the pose and velocity, move the control clock, then the schedule (app_sched_on_navigation).
+ */
 void app_on_odometry(const mavlink_message_t *m);
 
 #endif /* AUVMPC_APP_NAV_H */

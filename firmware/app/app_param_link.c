@@ -18,8 +18,8 @@ static void app_send_param(uint16_t index)
     }
     memset(id, 0, sizeof id);
     memcpy(id, d->name, strlen(d->name) < sizeof id ? strlen(d->name) : sizeof id);
-    mavlink_msg_param_value_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, id, app.par.params.value[index], d->type,
-                                      auvmpc_params_count(), index);
+    mavlink_msg_param_value_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, id, app.par.params.value[index],
+                                      d->type, auvmpc_params_count(), index);
     app_send(&msg);
 }
 

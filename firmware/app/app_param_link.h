@@ -16,7 +16,10 @@ typedef struct {
     bool param_stream; /* PARAM_REQUEST_LIST in progress */
 } app_param_link_t;
 
-/** Convert the parameters to controller settings and apply them (initialising the controller the first time); false (nothing changed) when they do not form valid settings. */
+/**
+ * Convert the parameters to controller settings and apply them (initialising the controller the first time); false
+ * (nothing changed) when they do not form valid settings.
+ */
 bool app_apply_settings(void);
 
 /** PARAM_REQUEST_LIST: start streaming every parameter (app_param_stream_poll). */
@@ -31,7 +34,10 @@ void app_on_param_set(const mavlink_message_t *m);
 /** Send the next few PARAM_VALUEs of a running list while the stream has room. */
 void app_param_stream_poll(void);
 
-/** Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults). O(parameters). */
+/**
+ * Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults).
+ * O(parameters).
+ */
 void app_param_link_init(void);
 
 #endif /* AUVMPC_APP_PARAM_LINK_H */

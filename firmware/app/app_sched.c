@@ -26,7 +26,8 @@ void app_output(void)
 static void app_zero_repeat_poll(uint64_t now)
 {
     const uint64_t period = (uint64_t)((float)app.sched.settings.ts * 1e6f + 0.5f);
-    if (app.sched.sink == NULL || !app.sched.sink_called || (app.modes.armed && !app.sched.failsafe && app.sched.ctl_ok) ||
+    if (app.sched.sink == NULL || !app.sched.sink_called ||
+        (app.modes.armed && !app.sched.failsafe && app.sched.ctl_ok) ||
         now - app.sched.sink_real_us < period) {
         return;
     }
@@ -82,7 +83,8 @@ static void app_control_step(void)
     memcpy(in.eta, app.nav.eta, sizeof in.eta);
     memcpy(in.nu, app.nav.nu, sizeof in.nu);
     /* Freshness on the control clock (lockstep: the ODOMETRY time), never the HAL clock. */
-    app.sched.current_used = app_p(app.sched.idx_use_cur) != 0.0f && app.nav.cur_seen && app.nav.clock_us >= app.nav.cur_clock_us &&
+    app.sched.current_used = app_p(app.sched.idx_use_cur) != 0.0f && app.nav.cur_seen &&
+                             app.nav.clock_us >= app.nav.cur_clock_us &&
                        app.nav.clock_us - app.nav.cur_clock_us <= (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
     in.current_known = app.sched.current_used;
     memcpy(in.current_ned, app.nav.cur_ned, sizeof in.current_ned);
@@ -179,7 +181,8 @@ static void app_failsafe_poll(uint64_t now)
         return;
     }
     app.sched.failsafe = true;
-    memcpy(app.sched.fs_tau, app.sched.tau, sizeof app.sched.fs_tau); /* what was held, for a recovery that loses nothing */
+    /* what was held, for a recovery that loses nothing */
+    memcpy(app.sched.fs_tau, app.sched.tau, sizeof app.sched.fs_tau);
     app.sched.fs_tau_enabled = app.sched.tau_enabled;
     app_zero_tau();
     app.sched.sink_repeats++;

@@ -52,7 +52,10 @@ void app_output(void);
 /** Zero the tau in force and mark it not enabled (the sink is not called). */
 void app_zero_tau(void);
 
-/** Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults). O(parameters). */
+/**
+ * Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults).
+ * O(parameters).
+ */
 void app_sched_init(void);
 
 /**

@@ -18,7 +18,10 @@ uint16_t app_crc(const uint8_t *buf, size_t len);
 /** Write parameters, signing key and clock, origin and mission to storage (a STATUSTEXT if that fails). */
 void app_store_save(void);
 
-/** Read the storage image into the context; false (context partly written, the caller resets it) when missing, of another layout or parameter table, or corrupt. */
+/**
+ * Read the storage image into the context; false (context partly written, the caller resets it) when missing, of
+ * another layout or parameter table, or corrupt.
+ */
 bool app_store_load(void);
 
 #endif /* AUVMPC_APP_STORE_H */

@@ -140,7 +140,8 @@ static void app_send_sys_status(void)
     const bool batt = app_battery(auvmpc_hal_time_us(), &volts, &amps);
     const uint32_t sensors = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_VISION_POSITION |
                              MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u);
-    const uint32_t health = ((app.nav.nav_seen && !app.sched.failsafe) ? sensors : MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS) |
+    const uint32_t health = ((app.nav.nav_seen && !app.sched.failsafe) ? sensors
+                                                                        : MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS) |
                             (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u);
     const uint16_t mv = batt ? app_sat16((uint32_t)(volts * 1000.0f + 0.5f)) : UINT16_MAX;
     const int16_t ca = batt ? (int16_t)(amps * 100.0f > 32000.0f ? 32000.0f : amps * 100.0f) : (int16_t)-1;
@@ -159,8 +160,8 @@ static void app_send_attitude(void)
 {
     mavlink_message_t msg;
     mavlink_msg_attitude_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app_time_boot_ms(), app.nav.roll,
-                                   (float)app.nav.eta[3], (float)app.nav.eta[4], app.nav.rollspeed, (float)app.nav.nu[3],
-                                   (float)app.nav.nu[4]);
+                                   (float)app.nav.eta[3], (float)app.nav.eta[4], app.nav.rollspeed,
+                                   (float)app.nav.nu[3], (float)app.nav.nu[4]);
     app_send(&msg);
 }
 
@@ -171,7 +172,8 @@ static void app_body_to_ned(const auvmpc_real_t eta[AUVMPC_NDOF], const auvmpc_r
     int r;
     auvmpc_model_j(eta, j);
     for (r = 0; r < 3; ++r) {
-        ned[r] = (float)(j[r * AUVMPC_NDOF + 0] * nu[0] + j[r * AUVMPC_NDOF + 1] * nu[1] + j[r * AUVMPC_NDOF + 2] * nu[2]);
+        ned[r] = (float)(j[r * AUVMPC_NDOF + 0] * nu[0] + j[r * AUVMPC_NDOF + 1] * nu[1] +
+                         j[r * AUVMPC_NDOF + 2] * nu[2]);
     }
 }
 
@@ -181,8 +183,8 @@ static void app_send_local_position(void)
     float v[3];
     app_body_to_ned(app.nav.eta, app.nav.nu, v);
     mavlink_msg_local_position_ned_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app_time_boot_ms(),
-                                             (float)app.nav.eta[0], (float)app.nav.eta[1], (float)app.nav.eta[2], v[0], v[1],
-                                             v[2]);
+                                             (float)app.nav.eta[0], (float)app.nav.eta[1], (float)app.nav.eta[2],
+                                             v[0], v[1], v[2]);
     app_send(&msg);
 }
 
@@ -196,8 +198,8 @@ static void app_send_target(void)
     app_body_to_ned(app.nav.eta, app.sched.out.nu_cmd, v);
     mavlink_msg_position_target_local_ned_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app_time_boot_ms(),
                                                     MAV_FRAME_LOCAL_NED, mask, (float)app.sched.ref_now[0],
-                                                    (float)app.sched.ref_now[1], (float)app.sched.ref_now[2], v[0], v[1],
-                                                    v[2], 0.0f, 0.0f, 0.0f, (float)app.sched.ref_now[4], 0.0f);
+                                                    (float)app.sched.ref_now[1], (float)app.sched.ref_now[2], v[0],
+                                                    v[1], v[2], 0.0f, 0.0f, 0.0f, (float)app.sched.ref_now[4], 0.0f);
     app_send(&msg);
 }
 
@@ -210,7 +212,8 @@ static void app_send_actuators(void)
     for (i = 0; i < AUVMPC_NDOF; ++i) {
         act[i] = (float)app.sched.tau[i];
     }
-    mavlink_msg_actuator_output_status_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.nav.clock_us, 0x1Fu, act);
+    mavlink_msg_actuator_output_status_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.nav.clock_us, 0x1Fu,
+                                                 act);
     app_send(&msg);
 }
 
@@ -233,8 +236,8 @@ static void app_send_esc_status(uint64_t now)
             volts[j] = app_finite_range(volts[j], 3.0e38f) ? volts[j] : 0.0f;
             amps[j] = app_finite_range(amps[j], 3.0e38f) ? amps[j] : 0.0f;
         }
-        mavlink_msg_auvmpc_esc_status_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, first, app.nav.clock_us, rpm, volts,
-                                                amps);
+        mavlink_msg_auvmpc_esc_status_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, first, app.nav.clock_us,
+                                                rpm, volts, amps);
         app_send(&msg);
     }
 }
@@ -267,8 +270,10 @@ void app_send_mpc_status(void)
         (float)app.sched.out.outer.cost, (float)app.sched.out.inner.cost, (float)app.sched.out.outer.slack,
         (float)app.sched.out.inner.slack, app.sched.tracking_error, app_sat16((uint32_t)app.sched.out.outer.iterations),
         app_sat16((uint32_t)app.sched.out.inner.iterations), app_flags(), app_u8((int)app.sched.out.outer.status),
-        app_u8((int)app.sched.out.inner.status), app_u8(app.sched.out.outer.n_active), app_u8(app.sched.out.inner.n_active),
-        APP_COST_HZ, app.sched.cost_ref, app.sched.cost_outer, app.sched.cost_inner, app.sched.cost_alloc, app.sched.cost_io, app.sched.stack_used,
+        app_u8((int)app.sched.out.inner.status), app_u8(app.sched.out.outer.n_active),
+        app_u8(app.sched.out.inner.n_active),
+        APP_COST_HZ, app.sched.cost_ref, app.sched.cost_outer, app.sched.cost_inner, app.sched.cost_alloc,
+        app.sched.cost_io, app.sched.stack_used,
         (float)app.sched.current_step[0], (float)app.sched.current_step[1], (float)app.sched.current_step[2]);
     app_send(&msg);
 }
@@ -372,8 +377,8 @@ void app_send_origin(void)
     if (!app.mis.origin_set) {
         return;
     }
-    mavlink_msg_gps_global_origin_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.origin_lat, app.mis.origin_lon,
-                                            app.mis.origin_alt_mm, app.nav.clock_us);
+    mavlink_msg_gps_global_origin_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.origin_lat,
+                                            app.mis.origin_lon, app.mis.origin_alt_mm, app.nav.clock_us);
     app_send(&msg);
 }
 
@@ -385,8 +390,9 @@ void app_send_home(void)
     if (!app.mis.origin_set) {
         return;
     }
-    mavlink_msg_home_position_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.origin_lat, app.mis.origin_lon,
-                                        app.mis.origin_alt_mm, 0.0f, 0.0f, 0.0f, q, 0.0f, 0.0f, 0.0f, app.nav.clock_us);
+    mavlink_msg_home_position_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.origin_lat,
+                                        app.mis.origin_lon, app.mis.origin_alt_mm, 0.0f, 0.0f, 0.0f, q, 0.0f, 0.0f,
+                                        0.0f, app.nav.clock_us);
     app_send(&msg);
 }
 

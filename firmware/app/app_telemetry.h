@@ -71,7 +71,10 @@ void app_send_by_id(uint32_t id);
 /** Send each telemetry stream that is due at now (HAL clock), while the stream has room. */
 void app_telemetry_poll(uint64_t now);
 
-/** Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults). O(parameters). */
+/**
+ * Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults).
+ * O(parameters).
+ */
 void app_telemetry_init(void);
 
 #endif /* AUVMPC_APP_TELEMETRY_H */
