@@ -43,7 +43,7 @@ for name in "$@"; do
         fvar=FUZZ_FN_$name
         for fn in ${!fvar:-}; do  # functions of the app the harness reaches only in part (the loader in app_store.c)
             fl=$("$FUZZ_COV" report -show-functions "$dir/cov/$name" -instr-profile="$dir/cov/$name.profdata" \
-                  firmware/app/app_*.c 2>/dev/null | awk -v f="$fn" '$1 ~ (":" f "$") {print $7}')
+                  firmware/app/app_*.c 2>/dev/null | awk -v f="$fn" '$1 == f || $1 ~ (":" f "$") {print $7}')
             lines="$lines; $fn ${fl:-?}"
         done
     fi
