@@ -41,12 +41,15 @@ DEPFLAGS  := -MMD -MP
 # library and its tests use.
 CAN_SRC   := firmware/app/dronecan.c firmware/app/dronecan_msg.c firmware/app/slcan.c
 
-# The firmware application's MAVLink side (firmware/app): app.c (the API of
-# app.h), the modules of its context (app_*.c, app_ctx.h) and the MAVLink
-# library's helpers compiled once (mavlink_lib.c). The one list the firmware
-# builds (mk/fw.mk's FW_APP_SRC), the in-process app tests (mk/tests-app.mk)
-# and the fuzz harnesses (mk/fuzz.mk) use; a new app_*.c module is in it.
-APP_SRC   := $(sort $(wildcard firmware/app/app.c firmware/app/app_*.c)) firmware/app/mavlink_lib.c
+# The firmware application (firmware/app). The parameter table, the spiral
+# and the thruster link (APP_PARTS) and the DroneCAN layers (CAN_SRC) are
+# tested on their own; every other source there is the MAVLink application
+# (APP_SRC: app.c, the API of app.h; the modules of its context, app_*.c and
+# app_ctx.h; the MAVLink library's helpers compiled once, mavlink_lib.c): the
+# one list the in-process app tests (mk/tests-app.mk) and the fuzz harnesses
+# (mk/fuzz.mk) link, so that a new module file is in all of them.
+APP_PARTS := firmware/app/params.c firmware/app/trajectory.c firmware/app/can_link.c
+APP_SRC   := $(filter-out $(CAN_SRC) $(APP_PARTS),$(sort $(wildcard firmware/app/*.c)))
 
 # Debian packages needed by `make test` and `make sil`.
 APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv clang-14 libclang-rt-14-dev libfuzzer-14-dev llvm-14

@@ -14,10 +14,9 @@ FW_PROTO_DIR  := $(BUILD)/protocol
 FW_MAVLINK_H  := $(FW_PROTO_DIR)/c/auvmpc/mavlink.h
 FW_MAVLINK_PY := $(FW_PROTO_DIR)/python/auvmpc.py
 
-# The app's sources: the MAVLink application (APP_SRC, Makefile), the
-# parameter table, the spiral, the thruster link and the DroneCAN layers
-# (CAN_SRC, Makefile).
-FW_APP_OWN    := $(APP_SRC) firmware/app/params.c firmware/app/trajectory.c firmware/app/can_link.c
+# The app's sources: its own (the MAVLink application APP_SRC and APP_PARTS,
+# Makefile) and the DroneCAN link's (CAN_SRC, Makefile).
+FW_APP_OWN    := $(filter-out $(CAN_SRC),$(sort $(wildcard firmware/app/*.c)))
 FW_APP_SRC    := $(FW_APP_OWN) $(CAN_SRC)
 FW_POSIX_SRC  := $(sort $(wildcard firmware/ports/posix/*.c))
 FW_INC        := -Ifirmware/include -Ifirmware/app -isystem $(FW_PROTO_DIR)/c/auvmpc

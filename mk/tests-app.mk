@@ -38,8 +38,8 @@ APP_SAN_DEPS   = $(wildcard firmware/app/*.[ch]) $(wildcard tests/fuzz/*.[ch]) $
 
 $(BUILD)/tests/app-san/test_app: tests/app/test_app.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
-	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< tests/fuzz/fake_hal.c $(APP_SRC) firmware/app/params.c firmware/app/trajectory.c \
-	  firmware/app/can_link.c $(CAN_SRC) $(CORE_SRC) -lcmocka -lm -o $@
+	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< tests/fuzz/fake_hal.c $(APP_SRC) $(APP_PARTS) $(CAN_SRC) $(CORE_SRC) \
+	  -lcmocka -lm -o $@
 $(BUILD)/tests/app-san/test_can_robust: tests/app/test_can_robust.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
 	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< $(CAN_SRC) firmware/src/util.c -lcmocka -lm -o $@
