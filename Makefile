@@ -36,9 +36,20 @@ ARM_CFLAGS := $(ARM_FLAGS) $(WARN) -Os -ffunction-sections -fdata-sections -DAUV
 # the objects that include it.
 DEPFLAGS  := -MMD -MP
 
-# The DroneCAN/SLCAN thruster link's sources (firmware/app): the one list the
-# app, the CAN library and its tests use.
-CAN_SRC   := firmware/app/dronecan.c firmware/app/slcan.c
+# The DroneCAN/SLCAN thruster link's sources (firmware/app: DroneCAN transport
+# and reassembly, its message codecs, SLCAN): the one list the app, the CAN
+# library and its tests use.
+CAN_SRC   := firmware/app/dronecan.c firmware/app/dronecan_msg.c firmware/app/slcan.c
+
+# The firmware application (firmware/app). The parameter table, the spiral
+# and the thruster link (APP_PARTS) and the DroneCAN layers (CAN_SRC) are
+# tested on their own; every other source there is the MAVLink application
+# (APP_SRC: app.c, the API of app.h; the modules of its context, app_*.c and
+# app_ctx.h; the MAVLink library's helpers compiled once, mavlink_lib.c): the
+# one list the in-process app tests (mk/tests-app.mk) and the fuzz harnesses
+# (mk/fuzz.mk) link, so that a new module file is in all of them.
+APP_PARTS := firmware/app/params.c firmware/app/trajectory.c firmware/app/can_link.c
+APP_SRC   := $(filter-out $(CAN_SRC) $(APP_PARTS),$(sort $(wildcard firmware/app/*.c)))
 
 # Debian packages needed by `make test` and `make sil`.
 APT_PKGS  := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi libcmocka-dev cppcheck qemu-system-arm python3-venv clang-14 libclang-rt-14-dev libfuzzer-14-dev llvm-14

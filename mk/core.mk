@@ -112,9 +112,8 @@ core-size: $(call core_lib,arm-float)
 	$(ARM_SIZE) -t $<
 
 # Size limits (issue 14): no file above 700 lines, no function above 100
-# (tools/check_size.py). SIZE_CHECK_DIRS lists the directories checked;
-# firmware/app joins it once its split is in.
-SIZE_CHECK_DIRS ?= firmware/src
+# (tools/check_size.py) over the core and the firmware application.
+SIZE_CHECK_DIRS ?= firmware/src firmware/app
 SIZE_FILE_MAX   := 700
 SIZE_FUNC_MAX   := 100
 .PHONY: size-check
