@@ -332,6 +332,7 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
                                                                                   : AUVMPC_MPC_DEFAULT_SOFT_STEPS;
     s->use_restoring = true;
     s->inner_disc = AUVMPC_DISC_TUSTIN; /* stable at every speed (docs/mpc.md) */
+    s->outer_feedforward = false;
     s->current_persistence = 1;
     s->current_mean_window = 1;
     s->current_estimate_gain = 0;
@@ -575,6 +576,30 @@ static auvmpc_err_t auvmpc_mpc_check_input(const auvmpc_controller_t *ctl, const
 static const int8_t auvmpc_mpc_j_first[N] = {0, 0, 0, 3, 4};
 static const int8_t auvmpc_mpc_j_last[N] = {2, 2, 2, 3, 4};
 
+/* Reference-velocity feedforward (settings.outer_feedforward, docs/mpc.md):
+ * nu(k-1) - v_1 into nup_ff, with v_1 = J_1^-1 (eta_d(k+2) - eta_d(k+1)) / Ts
+ * the reference's body velocity over prediction step 1 (yaw difference
+ * wrapped), j holding J_1. From step 1 on the free response then advances by
+ * Ts J_i (nu(k-1) - v_1) + (eta_d(k+i+1) - eta_d(k+i)) = Ts J_i (nu(k-1) + w_i),
+ * w_i = J_i^-1 (eta_d(k+i+1) - eta_d(k+i)) / Ts - v_1: the moves are
+ * deviations from the reference's velocity profile. */
+static void auvmpc_mpc_outer_ff_base(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                     const auvmpc_real_t j[N * N], auvmpc_real_t nup_ff[N])
+{
+    const auvmpc_real_t *r0 = in->eta_ref;
+    const auvmpc_real_t *r1 = in->eta_ref + N;
+    const auvmpc_real_t inv_ts = 1 / ctl->settings.ts;
+    const auvmpc_real_t dx = r1[0] - r0[0];
+    const auvmpc_real_t dy = r1[1] - r0[1];
+    const auvmpc_real_t dz = r1[2] - r0[2];
+    int c;
+    for (c = 0; c < 3; ++c) { /* J1 is a rotation: J1^-1 = J1' */
+        nup_ff[c] = ctl->nu_prev[c] - (j[c] * dx + j[N + c] * dy + j[2 * N + c] * dz) * inv_ts;
+    }
+    nup_ff[3] = ctl->nu_prev[3] - (r1[3] - r0[3]) / j[3 * N + 3] * inv_ts;
+    nup_ff[4] = ctl->nu_prev[4] - auvmpc_wrap_pi(r1[4] - r0[4]) / j[4 * N + 4] * inv_ts;
+}
+
 /*
  * Outer prediction, step i = 0..np-1 (docs/mpc.md):
  *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
@@ -597,8 +622,10 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
     auvmpc_real_t yref[N];
     auvmpc_real_t q_last[N];
     auvmpc_real_t j[N * N];
+    auvmpc_real_t nup_ff[N];
     auvmpc_condense_t cd;
     auvmpc_real_t psi_prev = in->eta[4];
+    const bool ff = ctl->settings.outer_feedforward && ls->mode != AUVMPC_PRED_PAPER && ls->np > 1;
     int soft_k = 0;
     int i;
     int d;
@@ -618,6 +645,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         const int blocks = tail ? ls->nc : i + 1;
         const bool soft = soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1;
         const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
+        const auvmpc_real_t *nup = ff && i > 0 ? nup_ff : ctl->nu_prev;
         int r;
         if (ls->mode != AUVMPC_PRED_PAPER && i > 0) {
             if (ref_trig != NULL) {
@@ -629,11 +657,13 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         } else if (i == 0) {
             auvmpc_model_j(in->eta, j);
         }
+        if (ff && i == 1) {
+            auvmpc_mpc_outer_ff_base(ctl, in, j, nup_ff);
+        }
         /* J's structural nonzeros only (J1 3 x 3 without its (2,1) zero, J2
          * diagonal), row by row: the skipped entries added nothing. */
         if (tail) {
             /* Written out for the tail (Psi += Ts J diag(s)), the same sums. */
-            const auvmpc_real_t *nup = ctl->nu_prev;
             const auvmpc_real_t *du = ls->du_max;
 #define AUVMPC_OUTER_J1_ROW(r, with1)                         \
     do {                                                      \
@@ -674,7 +704,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
                 if (r == 2 && c == 1) {
                     continue;
                 }
-                acc += tj * ctl->nu_prev[c];
+                acc += tj * nup[c];
                 if (tail) {
                     mtail[r * 2 * N + N + c] += tjs;
                 } else {
@@ -694,6 +724,11 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
             yref[2] = row[2];
             yref[3] = row[3];
             yref[4] = psi_prev + auvmpc_wrap_pi(row[4] - psi_prev);
+            if (ff && i > 0) { /* the reference's step (its yaw unwrapped) */
+                for (d = 0; d < N; ++d) {
+                    phi[d] += d < 4 ? row[d] - row[d - N] : yref[4] - psi_prev;
+                }
+            }
             psi_prev = yref[4];
         }
         if (tail) {

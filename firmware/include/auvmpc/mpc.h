@@ -87,6 +87,14 @@ typedef struct {
     auvmpc_loop_settings_t inner;  /**< dynamic loop: output nu_r, input tau */
     bool use_restoring;            /**< inner prediction includes g(eta) as a known term */
     auvmpc_disc_t inner_disc;      /**< discretisation of the inner model */
+    /** Outer loop, LTV and RTI modes (ignored in paper mode): reference-velocity
+     *  feedforward. The outer input is nu(k+i) = nu(k-1) + sum of the moves +
+     *  w_i, with w_i the change of the reference's body velocity from
+     *  prediction step 1 to step i (w_0 = w_1 = 0), so a held move follows the
+     *  reference's velocity profile instead of a constant velocity. Changes
+     *  only the free response (H is the same). docs/mpc.md, "Reference-velocity
+     *  feedforward". */
+    bool outer_feedforward;
     /** Forecast of a told current over the inner horizon (LTV mode): the
      *  current of prediction step j is mean + rho^j (current - mean), with
      *  rho this persistence in [0, 1] and mean the running mean of the told
