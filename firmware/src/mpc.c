@@ -332,7 +332,7 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
                                                                                   : AUVMPC_MPC_DEFAULT_SOFT_STEPS;
     s->use_restoring = true;
     s->inner_disc = AUVMPC_DISC_TUSTIN; /* stable at every speed (docs/mpc.md) */
-    s->outer_feedforward = false;
+    s->outer_feedforward = true;
     s->current_persistence = 1;
     s->current_mean_window = 1;
     s->current_estimate_gain = 0;
@@ -620,6 +620,7 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
     auvmpc_real_t mtail[2 * N * N];
     auvmpc_real_t phi[N];
     auvmpc_real_t yref[N];
+    auvmpc_real_t yref0[N];
     auvmpc_real_t q_last[N];
     auvmpc_real_t j[N * N];
     auvmpc_real_t nup_ff[N];
@@ -716,31 +717,38 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
             phi[r] += acc;
         }
         /* Reference with its yaw unwrapped against the previous one, starting
-         * from the measured yaw, so that yaw errors are wrapped. */
-        {
+         * from the measured yaw, so that yaw errors are wrapped. With the
+         * feedforward the free response leaves out the reference's steps
+         * (eta_d(k+i+1) - eta_d(k+i), i >= 1), which telescope: the error of
+         * output i+1 is phi - eta_d(k+1), the reference row 0 for every
+         * output (yref kept from i = 0). */
+        if (!ff || i == 0 || ls->n_soft_steps > 0) {
             const auvmpc_real_t *row = in->eta_ref + i * N;
             yref[0] = row[0];
             yref[1] = row[1];
             yref[2] = row[2];
             yref[3] = row[3];
             yref[4] = psi_prev + auvmpc_wrap_pi(row[4] - psi_prev);
-            if (ff && i > 0) { /* the reference's step (its yaw unwrapped) */
-                for (d = 0; d < N; ++d) {
-                    phi[d] += d < 4 ? row[d] - row[d - N] : yref[4] - psi_prev;
-                }
-            }
             psi_prev = yref[4];
+            if (i == 0) {
+                auvmpc_mpc_copy(yref0, yref, N);
+            }
         }
         if (tail) {
-            auvmpc_condense_tail_add_output_unit(&cd, mtail, phi, yref, q);
+            auvmpc_condense_tail_add_output_unit(&cd, mtail, phi, ff ? yref0 : yref, q);
         } else {
-            auvmpc_condense_add_output_jblocks(&cd, gamma, phi, yref, q);
+            auvmpc_condense_add_output_jblocks(&cd, gamma, phi, ff ? yref0 : yref, q);
         }
         if (soft) {
+            /* The soft bounds are on the pose itself: the reference's steps back in. */
+            auvmpc_real_t pose[N];
+            for (d = 0; d < N; ++d) {
+                pose[d] = ff ? phi[d] + (yref[d] - yref0[d]) : phi[d];
+            }
             if (tail) {
-                auvmpc_condense_tail_add_soft_rows(&cd, gamma, mtail, phi, ls->y_min, ls->y_max);
+                auvmpc_condense_tail_add_soft_rows(&cd, gamma, mtail, pose, ls->y_min, ls->y_max);
             } else {
-                auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+                auvmpc_condense_add_soft_rows(&cd, gamma, pose, ls->y_min, ls->y_max);
             }
             soft_k += 1;
         }
