@@ -135,6 +135,7 @@ def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[
     p["MPC_WARM"] = 1.0 if settings["warm_start"] else 0.0
     p["MPC_QP_MAXIT"] = settings["qp"]["max_iter"]
     p["MPC_HOLD_MAX"] = settings["hold_max"]
+    p["MPC_O_FF"] = 1.0 if settings["outer_feedforward"] else 0.0
     p["MPC_I_DISC"] = _DISC[settings["inner_disc"]] if isinstance(settings["inner_disc"], str) \
         else int(settings["inner_disc"])
     p["MPC_CUR_RHO"] = settings["current_persistence"]

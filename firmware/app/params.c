@@ -123,6 +123,8 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     /* Degradation (appended: the indices above keep their numbers) */
     P_INT("MPC_HOLD_MAX", hold_max, 0.0f, (float)AUVMPC_MPC_HOLD_MAX,
           "Samples a failed QP's input is held; then it ramps to zero (fallback, failsafe)"),
+    P_BOOL("MPC_O_FF", outer_feedforward,
+           "Outer reference-velocity feedforward: a held move follows the reference's velocity (LTV/RTI)"),
 };
 
 #define AUVMPC_PARAM_N (sizeof auvmpc_param_table / sizeof auvmpc_param_table[0])

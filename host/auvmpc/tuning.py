@@ -57,11 +57,13 @@ PRESETS: dict[str, dict[str, Any]] = {
         "outer": {"mode": "paper", "q": [0.01] * 5, "r": _ONES},
         "inner": {"mode": "paper"},
         "inner_disc": 0,  # the paper's explicit Euler model, eq. (32)
+        "outer_feedforward": False,  # (ignored in paper mode anyway)
     },
     "ltv": {
         "outer": {"mode": "rti", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [3.0, 3.0, 3.0, 1.0, 1.0]},
         "inner": {"mode": "ltv", "q": [600.0, 600.0, 600.0, 1000.0, 1000.0]},
         "inner_disc": 1,
+        "outer_feedforward": True,
         "current_persistence": AUTO,
         "current_mean_window": 600,
         "current_estimate_gain": 0.03,

@@ -67,16 +67,38 @@ static const auvmpc_real_t *ref_ref_row(const auvmpc_input_t *in, int np_outer, 
     return in->eta_ref + row * N;
 }
 
+static void ref_solve5(double p[N * N], double *rhs, int ncol);
+
+/* The reference's body velocity over prediction step i >= 1:
+ * J_i^-1 (eta_d(k+i+1) - eta_d(k+i)) / Ts (yaw difference wrapped), J_i
+ * inverted by elimination. */
+static void ref_ref_velocity(const auvmpc_input_t *in, const double j[N * N], int i, double ts, double v[N])
+{
+    double p[N * N];
+    int d;
+    memcpy(p, j, sizeof p);
+    for (d = 0; d < N; ++d) {
+        v[d] = ((double)in->eta_ref[i * N + d] - (double)in->eta_ref[(i - 1) * N + d]) / ts;
+    }
+    v[4] = ref_wrap_pi((double)in->eta_ref[i * N + 4] - (double)in->eta_ref[(i - 1) * N + 4]) / ts;
+    ref_solve5(p, v, 1);
+}
+
 /*
  * Outer prediction, step i = 0..np-1 (docs/mpc.md):
- *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
+ *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + w_i + sum_{j <= min(i, nc-1)} dnu_j)
  * J_i = J(eta(k)) (paper) or J(eta_d(k+i)) (ltv, eta_d(k) := eta(k)), with
  * dnu_j = s .* z_j. Row block of Su: Gamma_{i+1} = Gamma_i + Ts J_i [diag(s) ... diag(s) 0 ...].
+ * w_i = 0 without the feedforward (and in paper mode); with it, the
+ * reference's body velocity over step i less that over step 1 (w_0 = 0).
  */
 static void ref_build_outer(const auvmpc_controller_t *ctl, const auvmpc_input_t *in, ref_qp_t *q)
 {
     static double gamma[N * N * AUVMPC_NC_MAX];
     const auvmpc_loop_settings_t *ls = &ctl->settings.outer;
+    const bool ff = ctl->settings.outer_feedforward && ls->mode != AUVMPC_PRED_PAPER && ls->np > 1;
+    double v1[N];
+    double w[N];
     const double ts = (double)ctl->settings.ts;
     const int nz = N * ls->nc;
     double phi[N];
@@ -101,10 +123,20 @@ static void ref_build_outer(const auvmpc_controller_t *ctl, const auvmpc_input_t
         int c;
         int b;
         ref_j((double)at[3], (double)at[4], j);
+        memset(w, 0, sizeof w);
+        if (ff && i >= 1) {
+            ref_ref_velocity(in, j, i, ts, w);
+            if (i == 1) {
+                memcpy(v1, w, sizeof v1);
+            }
+            for (d = 0; d < N; ++d) {
+                w[d] -= v1[d];
+            }
+        }
         for (r = 0; r < N; ++r) {
             for (c = 0; c < N; ++c) {
                 const double tj = ts * j[r * N + c];
-                phi[r] += tj * (double)ctl->nu_prev[c];
+                phi[r] += tj * ((double)ctl->nu_prev[c] + w[c]);
                 for (b = 0; b < blocks; ++b) {
                     gamma[r * nz + b * N + c] += tj * (double)ls->du_max[c];
                 }
@@ -508,6 +540,7 @@ static void run_cases(auvmpc_pred_mode_t mode)
             s.outer.y_min[4] = -3;
         }
         s.inner.y_min[2] = -AUVMPC_QP_INF; /* a one-sided inner bound */
+        s.outer_feedforward = c % 2 == 0; /* both ways in both modes (paper mode ignores it) */
         assert_int_equal(auvmpc_controller_init(&ctl, &v, &s), AUVMPC_OK);
         for (trial = 0; trial < 6; ++trial) {
             auvmpc_input_t in;

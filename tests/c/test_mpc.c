@@ -110,6 +110,7 @@ static void test_default_settings(void **state)
     assert_int_equal(s.outer.mode, AUVMPC_PRED_RTI);
     assert_int_equal(s.inner.mode, AUVMPC_PRED_LTV);
     assert_int_equal(s.inner_disc, AUVMPC_DISC_TUSTIN);
+    assert_true(s.outer_feedforward);
     assert_int_equal(s.hold_max, 4);
     assert_true(s.outer.u_max[0] == AUVMPC_R(2.0));
     assert_true(s.inner.du_max[3] == AUVMPC_R(10.0));
@@ -560,6 +561,78 @@ static void test_step_outer_and_build(void **state)
     assert_int_equal(auvmpc_inner_build_qp(&ctl_a, &in, NULL, NULL, &prob), AUVMPC_ERR_NULL);
 }
 
+/* A straight reference at heading 0 that the vehicle is on, at the
+ * reference's speed over the first two steps (0.5 m/s), decelerating from
+ * step 2 on to 0.1 m/s (a stop ramp inside the horizon). */
+static void decel_ref(double ts, int np, auvmpc_real_t *out)
+{
+    double x = 0;
+    int i;
+    for (i = 0; i < np; ++i) {
+        const double v = i < 2 ? 0.5 : RMAX(0.5 - 0.02 * (i - 1), 0.1);
+        x += v * ts;
+        memset(out + i * N, 0, N * sizeof *out);
+        out[i * N + 0] = (auvmpc_real_t)x;
+    }
+}
+
+/* Reference-velocity feedforward (settings.outer_feedforward): on the
+ * decelerating reference, with nu(k-1) its speed, the held plan already
+ * follows it, so the QP's linear term vanishes and the command keeps the
+ * speed; without it the held last move cannot slow down and the optimum
+ * moves. H is the same either way; paper mode ignores the setting. */
+static void test_outer_feedforward(void **state)
+{
+    static auvmpc_qp_problem_t prob_b;
+    auvmpc_settings_t s;
+    auvmpc_input_t in;
+    auvmpc_output_t out;
+    const auvmpc_real_t eta[N] = {0, 0, 0, 0, 0};
+    const auvmpc_real_t nu[N] = {AUVMPC_R(0.5), 0, 0, 0, 0};
+    const auvmpc_real_t tau0[N] = {0, 0, 0, 0, 0};
+    double f_ff = 0, f_old = 0, cmd_ff, cmd_old;
+    int k, mode;
+    (void)state;
+    init_default(&ctl_a, &s);
+    assert_true(s.outer_feedforward); /* the default */
+    decel_ref(s.ts, s.outer.np, ref);
+    make_input(&in, eta, nu);
+    assert_int_equal(auvmpc_controller_reset(&ctl_a, nu, tau0), AUVMPC_OK);
+    assert_int_equal(auvmpc_outer_build_qp(&ctl_a, &in, &prob), AUVMPC_OK);
+    s.outer_feedforward = false;
+    init_default(&ctl_b, NULL);
+    assert_int_equal(auvmpc_controller_set_settings(&ctl_b, &s), AUVMPC_OK);
+    assert_int_equal(auvmpc_controller_reset(&ctl_b, nu, tau0), AUVMPC_OK);
+    assert_int_equal(auvmpc_outer_build_qp(&ctl_b, &in, &prob_b), AUVMPC_OK);
+    assert_int_equal(prob.n, prob_b.n);
+    assert_memory_equal(prob.H, prob_b.H, sizeof(auvmpc_real_t) * (size_t)(prob.n * prob.n));
+    for (k = 0; k < prob.n; ++k) {
+        f_ff = RMAX(f_ff, fabs((double)prob.f[k]));
+        f_old = RMAX(f_old, fabs((double)prob_b.f[k]));
+    }
+    assert_true(f_ff < 1e3 * TOL);
+    assert_true(f_old > 1.0);
+    assert_int_equal(auvmpc_controller_step_outer(&ctl_a, &in, &out), AUVMPC_OK);
+    assert_int_equal(out.outer.status, AUVMPC_QP_OPTIMAL);
+    cmd_ff = (double)out.nu_cmd[0];
+    assert_int_equal(auvmpc_controller_step_outer(&ctl_b, &in, &out), AUVMPC_OK);
+    cmd_old = (double)out.nu_cmd[0];
+    assert_true(fabs(cmd_ff - 0.5) < 1e2 * TOL);
+    assert_true(fabs(cmd_old - 0.5) > 0.01);
+    /* paper mode: the same QP with the feedforward on or off */
+    for (mode = 0; mode < 2; ++mode) {
+        auvmpc_controller_t *c = mode == 0 ? &ctl_a : &ctl_b;
+        auvmpc_qp_problem_t *p = mode == 0 ? &prob : &prob_b;
+        s.outer.mode = AUVMPC_PRED_PAPER;
+        s.outer_feedforward = mode == 0;
+        assert_int_equal(auvmpc_controller_set_settings(c, &s), AUVMPC_OK);
+        assert_int_equal(auvmpc_controller_reset(c, nu, tau0), AUVMPC_OK);
+        assert_int_equal(auvmpc_outer_build_qp(c, &in, p), AUVMPC_OK);
+    }
+    assert_memory_equal(prob.H, prob_b.H, sizeof(auvmpc_real_t) * (size_t)(prob.n * prob.n));
+    assert_memory_equal(prob.f, prob_b.f, sizeof(auvmpc_real_t) * (size_t)prob.n);
+}
+
 static void test_deterministic(void **state)
 {
     auvmpc_settings_t s;
@@ -649,6 +722,7 @@ int main(void)
         cmocka_unit_test(test_bounds_over_closed_loop),
         cmocka_unit_test(test_soft_bounds_keep_qp_feasible),
         cmocka_unit_test(test_step_outer_and_build),
+        cmocka_unit_test(test_outer_feedforward),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_split_step_equals_step),
     };
