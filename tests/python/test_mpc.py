@@ -146,13 +146,16 @@ class Raw:
 # ------------------------------------------------- step-by-step predictions
 
 
-def outer_predict(eta, nu_prev, dnu, ref, mode, ts, rollout=None):
+def outer_predict(eta, nu_prev, dnu, ref, mode, ts, rollout=None, ff=False):
     """Outputs eta(k+1..k+Np) of the outer model, simulated one step at a time
-    (rti: J along ``rollout``, the attitudes of steps k+1..k+Np)."""
+    (rti: J along ``rollout``, the attitudes of steps k+1..k+Np). ff (ltv, rti): the
+    input of step i >= 1 gets w_i = v_i - v_1, v_i = J_i^-1 (eta_d(k+i+1) - eta_d(k+i)) / Ts
+    the reference's body velocity (the reference-velocity feedforward, docs/mpc.md)."""
     np_, nc = ref.shape[0], dnu.shape[0]
     y = np.zeros((np_, 5))
     e = np.array(eta, float)
     u = np.array(nu_prev, float)
+    v1 = np.zeros(5)
     for i in range(np_):
         if i < nc:
             u = u + dnu[i]
@@ -160,7 +163,15 @@ def outer_predict(eta, nu_prev, dnu, ref, mode, ts, rollout=None):
             att = eta if i == 0 else rollout[i - 1]
         else:
             att = eta if (mode == "paper" or i == 0) else ref[i - 1]
-        e = e + ts * j_matrix(att) @ u
+        jm = j_matrix(att)
+        w = np.zeros(5)
+        if ff and mode != "paper" and i >= 1:
+            d = ref[i] - ref[i - 1]
+            d[4] = wrap(d[4])
+            v = np.linalg.solve(jm, d) / ts
+            v1 = v if i == 1 else v1
+            w = v - v1
+        e = e + ts * jm @ (u + w)
         y[i] = e
     return y
 
@@ -251,20 +262,23 @@ def inner_schedule(eta, nu, ref, vc, nu_cmd, plan, mode, nco, np_):
 CASES = [("paper", None), ("ltv", None), ("ltv", [0.15, 0.15, 0.0]), ("paper", [0.1, -0.2, 0.05])]
 
 
+@pytest.mark.parametrize("ff", [True, False])
 @pytest.mark.parametrize("mode,vc", CASES)
-def test_outer_condensing_matches_simulation(mode, vc):
+def test_outer_condensing_matches_simulation(mode, vc, ff):
     np_, nc, ts = 14, 3, 0.5
-    raw = Raw("double", {"ts": ts, "outer": {"np": np_, "nc": nc, "mode": mode, "q_terminal": [1, 2, 3, 4, 5]}})
+    raw = Raw("double", {"ts": ts, "outer": {"np": np_, "nc": nc, "mode": mode, "q_terminal": [1, 2, 3, 4, 5]},
+                         "outer_feedforward": ff})
     rng = np.random.default_rng(1)
     nu_prev = rng.normal(0, 0.2, 5) * [1, 1, 1, 0.1, 0.1]
     raw.reset(nu_prev, np.zeros(5))
     eta = np.array([0.4, 4.2, -0.3, 0.12, 6.0])  # yaw 6 rad: the reference is near 0 (mod 2 pi)
-    ref = spiral(ts * np.arange(1, np_ + 1) + 30.0)
+    steps = np.arange(1, np_ + 1)
+    ref = spiral(ts * (steps - 0.02 * steps**2) + 30.0)  # slowing down: w_i matters
     ref[:, 4] -= 2 * np.pi * 3  # the caller's yaw may be off by turns
     raw.fill(eta, rng.normal(0, 0.1, 5), ref, vc)
     qp = raw.build_outer()
     loop = raw.loop("outer")
-    y0, su = condense(lambda d: outer_predict(eta, nu_prev, d, ref, mode, ts), nc, loop["du"])
+    y0, su = condense(lambda d: outer_predict(eta, nu_prev, d, ref, mode, ts, ff=ff), nc, loop["du"])
     yref = ref.copy()
     yref[:, 4] = eta[4] + np.cumsum(wrap(np.diff(np.concatenate([[eta[4]], ref[:, 4]]))))
     h, f = expected_qp(y0, su, yref, loop)
@@ -313,7 +327,8 @@ def test_outer_rti_linearises_along_the_shifted_plan():
     qp = rti.build_outer()
     loop = rti.loop("outer")
     roll = attitude_rollout(eta2, plan, np_, ts)
-    y0, su = condense(lambda d: outer_predict(eta2, nu_prev, d, ref2, "rti", ts, roll), nc, loop["du"])
+    assert rti.settings.outer_feedforward  # the default: the oracle with it
+    y0, su = condense(lambda d: outer_predict(eta2, nu_prev, d, ref2, "rti", ts, roll, ff=True), nc, loop["du"])
     yref = ref2.copy()
     yref[:, 4] = eta2[4] + np.cumsum(wrap(np.diff(np.concatenate([[eta2[4]], ref2[:, 4]]))))
     h, f = expected_qp(y0, su, yref, loop)
