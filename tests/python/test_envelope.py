@@ -10,9 +10,10 @@ there has ended, plus the settle window), the settled error is the mean over the
 Every run must
 
 * settle: mean error below BOUND[kind][noisy] (measured worst, noise-free / noisy: spiral
-  0.009 / 0.100 m, station 0.010 / 0.094 m, waypoints 0.43 / 0.42 m; a waypoint run is
-  still on its path in the window, and its error is the tracking error of the outer loop
-  running ahead of the reference's deceleration ramps, docs/mpc.md);
+  0.009 / 0.097 m, station 0.010 / 0.093 m, waypoints 0.012 / 0.083 m; a waypoint run is
+  still on its path in the window, and its error is tracking error: 0.43 / 0.42 m before
+  the outer reference-velocity feedforward, when the outer loop ran ahead of the
+  reference's deceleration ramps, docs/mpc.md);
 * never run away (a spiral: never more than 5 m further from the reference than it
   started; a path starts at the vehicle: never more than 5 m from it);
 * hold no QP beyond the cap (no run of failed solves longer than hold_max, no fallback);
@@ -34,7 +35,7 @@ N_CASES = 54
 DURATION, SETTLE = 120.0, 30.0
 #: Settled-error bounds (m) per kind, (noise-free, with navigation noise): about twice the
 #: worst measured (see above); navigation noise alone gives several cm on a spiral or station.
-BOUND = {"spiral": (0.05, 0.2), "station": (0.05, 0.2), "waypoints": (0.8, 0.8)}
+BOUND = {"spiral": (0.05, 0.2), "station": (0.05, 0.2), "waypoints": (0.05, 0.2)}
 
 CASES = ev.cases(N_CASES, SEED, duration=DURATION, settle=SETTLE)
 
@@ -112,9 +113,9 @@ def test_every_run_settles_without_runaway_held_qp_nan_or_violation(outcomes):
 
 
 def test_navigation_noise_reaches_the_controller(outcomes):
-    """The noisy cases fly on what the navigation source gives: on spirals and stations their
-    settled error is well above the noise-free cases' (and, by the bound above, still small)."""
-    for kind in ("spiral", "station"):
+    """The noisy cases fly on what the navigation source gives: on every kind their settled
+    error is well above the noise-free cases' (and, by the bound above, still small)."""
+    for kind in ev.TRAJECTORIES:
         clean = [o.settled_mean for o in outcomes if o.trajectory == kind and not o.noisy]
         noisy = [o.settled_mean for o in outcomes if o.trajectory == kind and o.noisy]
         assert clean and noisy
