@@ -37,10 +37,17 @@ both presets; the weights, the prediction mode and the current's forecast and es
   prediction error with gain 0.03 per step (offset-free): under the constant
   current the error drops from 0.046 to 0.0021 m; a larger gain follows the
   paper's random draws and gets worse (docs/mpc.md, "Current estimate").
+  The outer loop's reference-velocity feedforward (``outer_feedforward``): its
+  moves are deviations from the reference's body-velocity profile, so a held
+  move follows the reference's speed changes (the lawnmower survey's
+  deceleration ramps: 0.92 -> 0.020 m worst error; nothing changes on a
+  spiral; docs/mpc.md, "Reference-velocity feedforward"); the paper preset
+  leaves it off (paper mode ignores it anyway).
   The same preset is the C library's and the firmware's default for the
-  model and the prediction modes (MPC_I_DISC = 1, MPC_O_PRED = 2); it costs
-  the Cortex-M4F 248 000 instructions per control step (median, PIL), within
-  the 250 000 budget. docs/results.md lists what was tried.
+  model, the prediction modes and the feedforward (MPC_I_DISC = 1,
+  MPC_O_PRED = 2, MPC_O_FF = 1); it costs the Cortex-M4F 247 000 instructions
+  per control step (median, PIL), within the 250 000 budget. docs/results.md
+  lists what was tried.
 """
 
 from __future__ import annotations
