@@ -576,30 +576,6 @@ static auvmpc_err_t auvmpc_mpc_check_input(const auvmpc_controller_t *ctl, const
 static const int8_t auvmpc_mpc_j_first[N] = {0, 0, 0, 3, 4};
 static const int8_t auvmpc_mpc_j_last[N] = {2, 2, 2, 3, 4};
 
-/* Reference-velocity feedforward (settings.outer_feedforward, docs/mpc.md):
- * nu(k-1) - v_1 into nup_ff, with v_1 = J_1^-1 (eta_d(k+2) - eta_d(k+1)) / Ts
- * the reference's body velocity over prediction step 1 (yaw difference
- * wrapped), j holding J_1. From step 1 on the free response then advances by
- * Ts J_i (nu(k-1) - v_1) + (eta_d(k+i+1) - eta_d(k+i)) = Ts J_i (nu(k-1) + w_i),
- * w_i = J_i^-1 (eta_d(k+i+1) - eta_d(k+i)) / Ts - v_1: the moves are
- * deviations from the reference's velocity profile. */
-static void auvmpc_mpc_outer_ff_base(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
-                                     const auvmpc_real_t j[N * N], auvmpc_real_t nup_ff[N])
-{
-    const auvmpc_real_t *r0 = in->eta_ref;
-    const auvmpc_real_t *r1 = in->eta_ref + N;
-    const auvmpc_real_t inv_ts = 1 / ctl->settings.ts;
-    const auvmpc_real_t dx = r1[0] - r0[0];
-    const auvmpc_real_t dy = r1[1] - r0[1];
-    const auvmpc_real_t dz = r1[2] - r0[2];
-    int c;
-    for (c = 0; c < 3; ++c) { /* J1 is a rotation: J1^-1 = J1' */
-        nup_ff[c] = ctl->nu_prev[c] - (j[c] * dx + j[N + c] * dy + j[2 * N + c] * dz) * inv_ts;
-    }
-    nup_ff[3] = ctl->nu_prev[3] - (r1[3] - r0[3]) / j[3 * N + 3] * inv_ts;
-    nup_ff[4] = ctl->nu_prev[4] - auvmpc_wrap_pi(r1[4] - r0[4]) / j[4 * N + 4] * inv_ts;
-}
-
 /*
  * Outer prediction, step i = 0..np-1 (docs/mpc.md):
  *   eta(k+i+1) = eta(k+i) + Ts J_i (nu(k-1) + sum_{j <= min(i, nc-1)} dnu_j)
@@ -659,7 +635,24 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
             auvmpc_model_j(in->eta, j);
         }
         if (ff && i == 1) {
-            auvmpc_mpc_outer_ff_base(ctl, in, j, nup_ff);
+            /* Reference-velocity feedforward (settings.outer_feedforward,
+             * docs/mpc.md): nup_ff = nu(k-1) - v_1, v_1 = J_1^-1 (eta_d(k+2)
+             * - eta_d(k+1)) / Ts the reference's body velocity over step 1
+             * (yaw difference wrapped; J1 is a rotation, J1^-1 = J1'). From
+             * step 1 on the free response advances by Ts J_i nup_ff, and the
+             * reference's own steps are left out of it and of yref below
+             * (they telescope): together Ts J_i (nu(k-1) + w_i) against
+             * eta_d(k+i+1), w_i = J_i^-1 (eta_d(k+i+1) - eta_d(k+i)) / Ts - v_1. */
+            const auvmpc_real_t *r0 = in->eta_ref;
+            const auvmpc_real_t *r1 = in->eta_ref + N;
+            const auvmpc_real_t inv_ts = 1 / ts;
+            int c;
+            for (c = 0; c < 3; ++c) {
+                nup_ff[c] = ctl->nu_prev[c] - (j[c] * (r1[0] - r0[0]) + j[N + c] * (r1[1] - r0[1]) +
+                                               j[2 * N + c] * (r1[2] - r0[2])) * inv_ts;
+            }
+            nup_ff[3] = ctl->nu_prev[3] - (r1[3] - r0[3]) / j[3 * N + 3] * inv_ts;
+            nup_ff[4] = ctl->nu_prev[4] - auvmpc_wrap_pi(r1[4] - r0[4]) / j[4 * N + 4] * inv_ts;
         }
         /* J's structural nonzeros only (J1 3 x 3 without its (2,1) zero, J2
          * diagonal), row by row: the skipped entries added nothing. */
