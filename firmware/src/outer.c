@@ -49,6 +49,29 @@ static void auvmpc_outer_jacobian(const auvmpc_loop_settings_t *ls, const auvmpc
     }
 }
 
+/* Phase 2b, the reference-velocity feedforward (settings.outer_feedforward,
+ * docs/mpc.md), at step 1: nup_ff = nu(k-1) - v_1, v_1 = J_1^-1 (eta_d(k+2)
+ * - eta_d(k+1)) / Ts the reference's body velocity over step 1 (yaw
+ * difference wrapped; J1 is a rotation, J1^-1 = J1'). From step 1 on the
+ * free response advances by Ts J_i nup_ff, and the reference's own steps are
+ * left out of it and of the outputs' reference (they telescope): together
+ * Ts J_i (nu(k-1) + w_i) against eta_d(k+i+1), w_i = J_i^-1 (eta_d(k+i+1) -
+ * eta_d(k+i)) / Ts - v_1. */
+static void auvmpc_outer_feedforward(const auvmpc_input_t *in, auvmpc_real_t ts, const auvmpc_real_t j[N * N],
+                                     const auvmpc_real_t nu_prev[N], auvmpc_real_t nup_ff[N])
+{
+    const auvmpc_real_t *r0 = in->eta_ref;
+    const auvmpc_real_t *r1 = in->eta_ref + N;
+    const auvmpc_real_t inv_ts = 1 / ts;
+    int c;
+    for (c = 0; c < 3; ++c) {
+        nup_ff[c] = nu_prev[c] - (j[c] * (r1[0] - r0[0]) + j[N + c] * (r1[1] - r0[1]) +
+                                  j[2 * N + c] * (r1[2] - r0[2])) * inv_ts;
+    }
+    nup_ff[3] = nu_prev[3] - (r1[3] - r0[3]) / j[3 * N + 3] * inv_ts;
+    nup_ff[4] = nu_prev[4] - auvmpc_wrap_pi(r1[4] - r0[4]) / j[4 * N + 4] * inv_ts;
+}
+
 /* Phase 3, up to output nc: phi += Ts J nu(k-1) and Gamma += Ts J [diag(s)
  * .. diag(s) 0 ..] on its first `blocks` blocks, over J's structural
  * nonzeros only (J1 3 x 3 without its (2,1) zero, J2 diagonal), row by row:
@@ -135,7 +158,9 @@ static void auvmpc_outer_yref(const auvmpc_input_t *in, int i, auvmpc_real_t *ps
  * Row block of Su: Gamma_{i+1} = Gamma_i + Ts J_i [diag(s) ... diag(s) 0 ...].
  * From output nc on the input is held: Gamma_i = Gamma_nc + Psi_i E with
  * Psi_{i+1} = Psi_i + Ts J_i diag(s), handed to the condensing's tail as
- * M_i = [I Psi_i]. Phases: begin; per step J_i, the step of Gamma (head)
+ * M_i = [I Psi_i]. With the feedforward the input of step i >= 1 is
+ * nu(k-1) + w_i + the moves (phase 2b). Phases: begin; per step J_i, the
+ * feedforward at step 1, the step of Gamma (head)
  * or Psi (tail), the reference, the output and soft rows into the QP; the
  * tail's sums, the amplitude rows, finish.
  */
@@ -149,10 +174,13 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
     auvmpc_real_t mtail[2 * N * N];
     auvmpc_real_t phi[N];
     auvmpc_real_t yref[N];
+    auvmpc_real_t yref0[N];
     auvmpc_real_t q_last[N];
     auvmpc_real_t j[N * N];
+    auvmpc_real_t nup_ff[N];
     auvmpc_condense_t cd;
     auvmpc_real_t psi_prev = in->eta[4];
+    const bool ff = ctl->settings.outer_feedforward && ls->mode != AUVMPC_PRED_PAPER && ls->np > 1;
     int soft_k = 0;
     int i;
 
@@ -161,23 +189,41 @@ static void auvmpc_mpc_build_outer(const auvmpc_controller_t *ctl, const auvmpc_
         const bool tail = i >= ls->nc;
         const bool soft = soft_k < ls->n_soft_steps && ctl->cache.soft_steps_outer[soft_k] == i + 1;
         const auvmpc_real_t *q = i == ls->np - 1 ? q_last : ls->q;
+        const auvmpc_real_t *nup = ff && i > 0 ? nup_ff : ctl->nu_prev;
         auvmpc_outer_jacobian(ls, in, ref_trig, i, j);
-        if (tail) {
-            auvmpc_outer_tail_step(ts, j, ctl->nu_prev, ls->du_max, phi, mtail);
-        } else {
-            auvmpc_outer_head_step(ls, ts, j, ctl->nu_prev, i + 1, phi, gamma);
+        if (ff && i == 1) {
+            auvmpc_outer_feedforward(in, ts, j, ctl->nu_prev, nup_ff);
         }
-        auvmpc_outer_yref(in, i, &psi_prev, yref);
         if (tail) {
-            auvmpc_condense_tail_add_output_unit(&cd, mtail, phi, yref, q);
+            auvmpc_outer_tail_step(ts, j, nup, ls->du_max, phi, mtail);
         } else {
-            auvmpc_condense_add_output_jblocks(&cd, gamma, phi, yref, q);
+            auvmpc_outer_head_step(ls, ts, j, nup, i + 1, phi, gamma);
+        }
+        /* With the feedforward every output's error is against the
+         * reference's first row (yref0): its steps telescope (phase 2b); the
+         * soft rows still need each step's row. */
+        if (!ff || i == 0 || ls->n_soft_steps > 0) {
+            auvmpc_outer_yref(in, i, &psi_prev, yref);
+            if (i == 0) {
+                auvmpc_mpc_copy(yref0, yref, N);
+            }
+        }
+        if (tail) {
+            auvmpc_condense_tail_add_output_unit(&cd, mtail, phi, ff ? yref0 : yref, q);
+        } else {
+            auvmpc_condense_add_output_jblocks(&cd, gamma, phi, ff ? yref0 : yref, q);
         }
         if (soft) {
+            /* The soft bounds are on the pose itself: the reference's steps back in. */
+            auvmpc_real_t pose[N];
+            int d;
+            for (d = 0; d < N; ++d) {
+                pose[d] = ff ? phi[d] + (yref[d] - yref0[d]) : phi[d];
+            }
             if (tail) {
-                auvmpc_condense_tail_add_soft_rows(&cd, gamma, mtail, phi, ls->y_min, ls->y_max);
+                auvmpc_condense_tail_add_soft_rows(&cd, gamma, mtail, pose, ls->y_min, ls->y_max);
             } else {
-                auvmpc_condense_add_soft_rows(&cd, gamma, phi, ls->y_min, ls->y_max);
+                auvmpc_condense_add_soft_rows(&cd, gamma, pose, ls->y_min, ls->y_max);
             }
             soft_k += 1;
         }

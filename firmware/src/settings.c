@@ -73,6 +73,7 @@ void auvmpc_settings_default(auvmpc_settings_t *s)
                                                                                   : AUVMPC_MPC_DEFAULT_SOFT_STEPS;
     s->use_restoring = true;
     s->inner_disc = AUVMPC_DISC_TUSTIN; /* stable at every speed (docs/mpc.md) */
+    s->outer_feedforward = true;
     s->current_persistence = 1;
     s->current_mean_window = 1;
     s->current_estimate_gain = 0;

@@ -37,10 +37,17 @@ both presets; the weights, the prediction mode and the current's forecast and es
   prediction error with gain 0.03 per step (offset-free): under the constant
   current the error drops from 0.046 to 0.0021 m; a larger gain follows the
   paper's random draws and gets worse (docs/mpc.md, "Current estimate").
+  The outer loop's reference-velocity feedforward (``outer_feedforward``): its
+  moves are deviations from the reference's body-velocity profile, so a held
+  move follows the reference's speed changes (the lawnmower survey's
+  deceleration ramps: 0.92 -> 0.020 m worst error; nothing changes on a
+  spiral; docs/mpc.md, "Reference-velocity feedforward"); the paper preset
+  leaves it off (paper mode ignores it anyway).
   The same preset is the C library's and the firmware's default for the
-  model and the prediction modes (MPC_I_DISC = 1, MPC_O_PRED = 2); it costs
-  the Cortex-M4F 248 000 instructions per control step (median, PIL), within
-  the 250 000 budget. docs/results.md lists what was tried.
+  model, the prediction modes and the feedforward (MPC_I_DISC = 1,
+  MPC_O_PRED = 2, MPC_O_FF = 1); it costs the Cortex-M4F 247 000 instructions
+  per control step (median, PIL), within the 250 000 budget. docs/results.md
+  lists what was tried.
 """
 
 from __future__ import annotations
@@ -57,11 +64,13 @@ PRESETS: dict[str, dict[str, Any]] = {
         "outer": {"mode": "paper", "q": [0.01] * 5, "r": _ONES},
         "inner": {"mode": "paper"},
         "inner_disc": 0,  # the paper's explicit Euler model, eq. (32)
+        "outer_feedforward": False,  # (ignored in paper mode anyway)
     },
     "ltv": {
         "outer": {"mode": "rti", "q": [30.0, 30.0, 30.0, 10.0, 10.0], "r": [3.0, 3.0, 3.0, 1.0, 1.0]},
         "inner": {"mode": "ltv", "q": [600.0, 600.0, 600.0, 1000.0, 1000.0]},
         "inner_disc": 1,
+        "outer_feedforward": True,
         "current_persistence": AUTO,
         "current_mean_window": 600,
         "current_estimate_gain": 0.03,
