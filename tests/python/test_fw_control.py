@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 from fw_harness import (
@@ -113,9 +114,15 @@ def test_failsafe_on_lost_navigation_and_recovery(conn: Any) -> None:
     # With navigation flowing (faster than FS_NAV_TMO), the heartbeat is ACTIVE again
     # (a heartbeat queued before the recovery, or sent after a stall of this
     # process under load, may still say CRITICAL: the next ones must not).
+    # The heartbeat is 1 Hz of the firmware's clock: under QEMU on a loaded host that
+    # can be many seconds of wall clock, so the wait is a generous deadline (60 s of
+    # wall clock, ODOMETRY every 0.1-0.2 s), not a count of tries.
     seen = []
-    for k in range(30):
+    deadline = time.monotonic() + 60.0
+    k = 0
+    while time.monotonic() < deadline:
         send_odometry(conn, 2_000_000 + k * 100_000)
+        k += 1
         hb = wait_msg(conn, "HEARTBEAT", timeout=0.1)
         if hb is not None:
             seen.append(hb)
