@@ -68,6 +68,10 @@ static void auvmpc_outer_feedforward(const auvmpc_input_t *in, auvmpc_real_t ts,
         nup_ff[c] = nu_prev[c] - (j[c] * (r1[0] - r0[0]) + j[N + c] * (r1[1] - r0[1]) +
                                   j[2 * N + c] * (r1[2] - r0[2])) * inv_ts;
     }
+    /* cppcheck's cross-file check takes j for 25 floats read as doubles
+     * (offset 144 of 100 bytes) and for uninitialised (auvmpc_outer_jacobian
+     * fills it at every step i >= 1 of this path): a false positive. */
+    /* cppcheck-suppress ctuArrayIndex */
     nup_ff[3] = nu_prev[3] - (r1[3] - r0[3]) / j[3 * N + 3] * inv_ts;
     nup_ff[4] = nu_prev[4] - auvmpc_wrap_pi(r1[4] - r0[4]) / j[4 * N + 4] * inv_ts;
 }
