@@ -124,3 +124,24 @@ const auvmpc_real_t *auvmpc_mpc_lin_trig(auvmpc_controller_t *ctl, const auvmpc_
     }
     return mode == AUVMPC_PRED_LTV ? auvmpc_mpc_ref_trig(ctl, in) : NULL;
 }
+
+const auvmpc_real_t *auvmpc_mpc_lin_trig_fresh(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                               auvmpc_pred_mode_t mode, auvmpc_real_t *trig)
+{
+    int row;
+    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI && mode != AUVMPC_PRED_PAPER) {
+        auvmpc_mpc_rollout_trig(ctl, in, trig);
+        return trig;
+    }
+    if (mode != AUVMPC_PRED_LTV) {
+        return NULL;
+    }
+    for (row = 0; row < ctl->settings.outer.np; ++row) {
+        const auvmpc_real_t *e = in->eta_ref + row * N;
+        trig[4 * row] = AUVMPC_SIN(e[3]);
+        trig[4 * row + 1] = AUVMPC_COS(e[3]);
+        trig[4 * row + 2] = AUVMPC_SIN(e[4]);
+        trig[4 * row + 3] = AUVMPC_COS(e[4]);
+    }
+    return trig;
+}

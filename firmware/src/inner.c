@@ -294,12 +294,10 @@ auvmpc_err_t auvmpc_inner_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
         auvmpc_real_t gamma[N * N * AUVMPC_NC_MAX];
         auvmpc_real_t mtail[2 * N * N];
         auvmpc_real_t trig[4 * AUVMPC_NP_MAX];
-        const bool rti = ctl->settings.outer.mode == AUVMPC_PRED_RTI && ctl->settings.inner.mode == AUVMPC_PRED_LTV;
-        if (rti) {
-            auvmpc_mpc_rollout_trig(ctl, in, trig);
-        }
+        /* the attitudes of the real step (auvmpc_mpc_run_inner), computed afresh */
+        const auvmpc_real_t *rt = auvmpc_mpc_lin_trig_fresh(ctl, in, ctl->settings.inner.mode, trig);
         auvmpc_mpc_build_inner(ctl, in, nu_cmd, nu_plan, in->current_known || estimated ? est : NULL, mean,
-                               !estimated, rti ? trig : NULL, gamma, mtail, prob, &cost_const);
+                               !estimated, rt, gamma, mtail, prob, &cost_const);
     }
     return AUVMPC_OK;
 }

@@ -127,6 +127,16 @@ void auvmpc_mpc_rollout_trig(const auvmpc_controller_t *ctl, const auvmpc_input_
 const auvmpc_real_t *auvmpc_mpc_lin_trig(auvmpc_controller_t *ctl, const auvmpc_input_t *in,
                                          auvmpc_pred_mode_t mode);
 
+/**
+ * The same sines as auvmpc_mpc_lin_trig for a controller that must not
+ * change (the test hooks auvmpc_outer_build_qp, auvmpc_inner_build_qp): the
+ * rollout or the reference rows' sines computed afresh into trig (4 np
+ * values, the same bits as the cached ones), so the hooks build the QP
+ * through the path of the real step. Returns trig, or NULL in paper mode.
+ */
+const auvmpc_real_t *auvmpc_mpc_lin_trig_fresh(const auvmpc_controller_t *ctl, const auvmpc_input_t *in,
+                                               auvmpc_pred_mode_t mode, auvmpc_real_t *trig);
+
 /* ------------------------------------------------- outer.c, inner.c */
 
 /** The outer loop of one sample: res->nu_cmd, res->outer, the plan in the

@@ -251,12 +251,11 @@ auvmpc_err_t auvmpc_outer_build_qp(const auvmpc_controller_t *ctl, const auvmpc_
     if (prob == NULL) {
         return AUVMPC_ERR_NULL;
     }
-    if (ctl->settings.outer.mode == AUVMPC_PRED_RTI) {
+    {
+        /* the attitudes of the real step (auvmpc_mpc_run_outer), computed afresh */
         auvmpc_real_t trig[4 * AUVMPC_NP_MAX];
-        auvmpc_mpc_rollout_trig(ctl, in, trig);
-        auvmpc_mpc_build_outer(ctl, in, trig, prob, &cost_const);
-    } else {
-        auvmpc_mpc_build_outer(ctl, in, NULL, prob, &cost_const);
+        const auvmpc_real_t *rt = auvmpc_mpc_lin_trig_fresh(ctl, in, ctl->settings.outer.mode, trig);
+        auvmpc_mpc_build_outer(ctl, in, rt, prob, &cost_const);
     }
     return AUVMPC_OK;
 }
