@@ -32,18 +32,15 @@ static void auvmpc_outer_begin(const auvmpc_loop_settings_t *ls, const auvmpc_in
 }
 
 /* Phase 2, J_i: J(eta(k)) at i = 0 and in paper mode; else along the
- * linearisation's attitude of step i (its sines when given: only J's
- * attitude entries change), or the reference row. */
+ * linearisation's attitude of step i, from its sines (ref_trig: the
+ * reference rows or the RTI rollout; every caller passes them outside paper
+ * mode): only J's attitude entries change. */
 static void auvmpc_outer_jacobian(const auvmpc_loop_settings_t *ls, const auvmpc_input_t *in,
                                   const auvmpc_real_t *ref_trig, int i, auvmpc_real_t j[N * N])
 {
     if (ls->mode != AUVMPC_PRED_PAPER && i > 0) {
-        if (ref_trig != NULL) {
-            /* j holds J(eta(k)) from i = 0: the attitude's entries only */
-            auvmpc_model_j_sc_update(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
-        } else {
-            auvmpc_model_j(auvmpc_mpc_ref_row(in, ls->np, i), j);
-        }
+        /* j holds J(eta(k)) from i = 0: the attitude's entries only */
+        auvmpc_model_j_sc_update(ref_trig + 4 * auvmpc_mpc_ref_index(ls->np, i), j);
     } else if (i == 0) {
         auvmpc_model_j(in->eta, j);
     }
