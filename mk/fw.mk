@@ -51,7 +51,7 @@ fw-protocol: $(FW_MAVLINK_H) $(FW_MAVLINK_PY)
 $(FW_MAVLINK_H) $(FW_MAVLINK_PY) &: $(FW_PROTO_XML) | $(STAMPS)/venv
 	@rm -rf $(FW_PROTO_DIR) && mkdir -p $(FW_PROTO_DIR)/xml $(FW_PROTO_DIR)/python
 	@d=$$($(PY) -c 'import os, pymavlink; print(os.path.join(os.path.dirname(pymavlink.__file__), "dialects", "v20"))') && \
-	  cp $$d/common.xml $$d/standard.xml $$d/minimal.xml $(FW_PROTO_DIR)/xml/
+	  cp $$d/common.xml $$d/standard.xml $$d/minimal.xml $$d/development.xml $(FW_PROTO_DIR)/xml/
 	cp $(FW_PROTO_XML) $(FW_PROTO_DIR)/xml/
 	$(PY) -m pymavlink.tools.mavgen --lang=C --wire-protocol=2.0 --output=$(FW_PROTO_DIR)/c $(FW_PROTO_DIR)/xml/auvmpc.xml >/dev/null
 	$(PY) -m pymavlink.tools.mavgen --lang=Python3 --wire-protocol=2.0 --output=$(FW_MAVLINK_PY) $(FW_PROTO_DIR)/xml/auvmpc.xml >/dev/null

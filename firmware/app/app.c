@@ -13,6 +13,7 @@
 #include "hal.h"
 #include "mavlink_cfg.h"
 #include "params.h"
+#include "std_modes.h"
 #include "trajectory.h"
 
 #define APP_CHAN MAVLINK_COMM_0
@@ -2026,12 +2027,23 @@ static uint8_t app_cmd_pause(float p1)
     return MAV_RESULT_ACCEPTED;
 }
 
+/* CURRENT_MODE of the mode in force (std_modes.h). */
+static void app_send_current_mode(void)
+{
+    mavlink_current_mode_t c;
+    mavlink_message_t msg;
+    auvmpc_std_modes_current(app_mode(), &c);
+    mavlink_msg_current_mode_encode_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, &c);
+    app_send(&msg);
+}
+
 /* Message id -> telemetry stream (SET_MESSAGE_INTERVAL); -1: none. Messages
  * that share a stream share its rate. */
 static int app_stream_of(uint32_t id)
 {
     switch (id) {
-    case MAVLINK_MSG_ID_HEARTBEAT: return TEL_HB;
+    case MAVLINK_MSG_ID_HEARTBEAT:
+    case MAVLINK_MSG_ID_CURRENT_MODE: return TEL_HB; /* std_modes.h */
     case MAVLINK_MSG_ID_ATTITUDE: return TEL_ATT;
     case MAVLINK_MSG_ID_LOCAL_POSITION_NED:
     case MAVLINK_MSG_ID_GLOBAL_POSITION_INT: return TEL_POS;
@@ -2108,6 +2120,7 @@ static bool app_can_send(uint32_t id)
     case MAVLINK_MSG_ID_MISSION_CURRENT:
     case MAVLINK_MSG_ID_AUVMPC_LINK_STATS:
     case MAVLINK_MSG_ID_AUVMPC_MPC_STATUS:
+    case MAVLINK_MSG_ID_CURRENT_MODE:
         return true;
     case MAVLINK_MSG_ID_ATTITUDE:
     case MAVLINK_MSG_ID_LOCAL_POSITION_NED:
@@ -2142,6 +2155,7 @@ static void app_send_by_id(uint32_t id)
     case MAVLINK_MSG_ID_HOME_POSITION: app_send_home(); break;
     case MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: app_send_origin(); break;
     case MAVLINK_MSG_ID_BATTERY_STATUS: app_send_battery_status(auvmpc_hal_time_us()); break;
+    case MAVLINK_MSG_ID_CURRENT_MODE: app_send_current_mode(); break;
     default: break;
     }
 }
@@ -2167,6 +2181,11 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
     case MAV_CMD_DO_SET_MODE:
         res = app_cmd_set_mode(p[0], p[1]);
         break;
+    case MAV_CMD_DO_SET_STANDARD_MODE: { /* std_modes.h */
+        const uint32_t custom = auvmpc_std_modes_custom_of(p[0]);
+        res = custom != 0u ? app_set_mode(custom) : MAV_RESULT_FAILED;
+        break;
+    }
     case MAV_CMD_DO_REPOSITION:
         if (is_int) {
             res = app_cmd_reposition(p[0], p[1], x, y, p[6], frame);
@@ -2197,7 +2216,7 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
         break;
     case MAV_CMD_REQUEST_MESSAGE:
         reply = p[0] >= 0.0f && p[0] < 16777216.0f ? (uint32_t)p[0] : UINT32_MAX;
-        res = app_can_send(reply) ? MAV_RESULT_ACCEPTED : MAV_RESULT_DENIED;
+        res = app_can_send(reply) ? MAV_RESULT_ACCEPTED : auvmpc_std_modes_request(reply, p[1]);
         break;
     default:
         res = MAV_RESULT_UNSUPPORTED;
@@ -2210,6 +2229,14 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
             app_send_message_interval(p[0]);
         } else if (reply != UINT32_MAX) {
             app_send_by_id(reply);
+        }
+    }
+    {
+        mavlink_available_modes_t am; /* std_modes.h: the AVAILABLE_MODES asked for (at most its 5) */
+        mavlink_message_t msg;
+        while (auvmpc_std_modes_next(&am)) {
+            mavlink_msg_available_modes_encode_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, &am);
+            app_send(&msg);
         }
     }
 }
@@ -2655,7 +2682,10 @@ static void app_telemetry_poll(uint64_t now)
         }
         c0 = app_ticks();
         switch (k) {
-        case TEL_HB: app_send_heartbeat(); break;
+        case TEL_HB:
+            app_send_heartbeat();
+            app_send_current_mode(); /* std_modes.h */
+            break;
         case TEL_ATT: if (app.nav_seen) app_send_attitude(); break;
         case TEL_POS:
             if (app.nav_seen) {
@@ -2763,6 +2793,9 @@ void auvmpc_app_poll(void)
     app_mission_upload_poll(now);
     app_manual_poll(now);
     app_param_stream_poll();
+    if (auvmpc_std_modes_changed(app_mode())) {
+        app.tel_next[TEL_HB] = 0u; /* HEARTBEAT and CURRENT_MODE on every change (std_modes.h) */
+    }
     app_telemetry_poll(now);
 }
 

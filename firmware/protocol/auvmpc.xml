@@ -1,8 +1,10 @@
 <?xml version="1.0"?>
 <!--
-  auvmpc MAVLink 2 dialect: common.xml plus the project's messages.
+  auvmpc MAVLink 2 dialect: common.xml, development.xml (for the standard
+  modes protocol: AVAILABLE_MODES, CURRENT_MODE, AVAILABLE_MODES_MONITOR,
+  MAV_MODE_PROPERTY) plus the project's messages.
 
-  common.xml (and standard.xml, minimal.xml it includes) are not kept here:
+  common.xml (and standard.xml, minimal.xml it includes) and development.xml are not kept here:
   the build stages them from the pinned pymavlink package next to this file,
   so that the dialect always matches the pymavlink the host uses.
   Message ids 42200..42209 are reserved for this project. PROTOCOL_VERSION
@@ -11,6 +13,7 @@
 -->
 <mavlink>
   <include>common.xml</include>
+  <include>development.xml</include>
   <version>1</version>
   <dialect>0</dialect>
   <enums>

@@ -49,7 +49,7 @@ def _generate_dialect(target: Path) -> None:
 
     src = Path(pymavlink.__file__).parent / "dialects" / "v20"
     with tempfile.TemporaryDirectory() as tmp:
-        for name in ("common.xml", "standard.xml", "minimal.xml"):
+        for name in ("common.xml", "standard.xml", "minimal.xml", "development.xml"):
             shutil.copy(src / name, Path(tmp) / name)
         xml = Path(tmp) / "auvmpc.xml"
         shutil.copy(DIALECT_XML, xml)

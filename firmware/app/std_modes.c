@@ -1,0 +1,99 @@
+/*
+ * The MAVLink standard modes protocol (see std_modes.h): the firmware's five
+ * modes as AVAILABLE_MODES, CURRENT_MODE, and the standard modes among them
+ * for MAV_CMD_DO_SET_STANDARD_MODE.
+ */
+#include "std_modes.h"
+
+#include <string.h>
+
+#include "mavlink_cfg.h"
+
+/* One mode: custom_mode (AUVMPC_MODE), standard mode, MAV_MODE_PROPERTY
+ * flags, name (also for the standard ones: ground stations without the
+ * protocol's names show it; QGroundControl names standard modes itself). */
+typedef struct {
+    uint8_t custom;
+    uint8_t standard;
+    uint8_t properties;
+    char name[8];
+} std_mode_t;
+
+/* The order is the index of AVAILABLE_MODES (1-based). CIRCLE (the paper's
+ * spiral from the SPI_* parameters) is no MAV_STANDARD_MODE_ORBIT (a circle
+ * around a point given by the ground station), and QGroundControl offers no
+ * ORBIT in its mode list: custom, marked advanced. */
+static const std_mode_t std_modes[AUVMPC_STD_MODES_N] = {
+    {AUVMPC_MODE_POSHOLD, MAV_STANDARD_MODE_POSITION_HOLD, 0u, "POSHOLD"},
+    {AUVMPC_MODE_AUTO, MAV_STANDARD_MODE_MISSION, 0u, "AUTO"},
+    {AUVMPC_MODE_GUIDED, MAV_STANDARD_MODE_NON_STANDARD, 0u, "GUIDED"},
+    {AUVMPC_MODE_CIRCLE, MAV_STANDARD_MODE_NON_STANDARD, MAV_MODE_PROPERTY_ADVANCED, "CIRCLE"},
+    {AUVMPC_MODE_MANUAL, MAV_STANDARD_MODE_NON_STANDARD, 0u, "MANUAL"},
+};
+
+/* The request kept for auvmpc_std_modes_next: the AVAILABLE_MODES indices
+ * next..last (1-based; next 0 or past last: none). std_seen: the mode at the
+ * last auvmpc_std_modes_changed, + 1 (0: none yet). */
+static uint8_t std_next, std_last;
+static uint32_t std_seen;
+
+uint8_t auvmpc_std_modes_request(uint32_t msgid, float index)
+{
+    uint8_t i;
+    if (msgid != MAVLINK_MSG_ID_AVAILABLE_MODES || index < 0.0f || index >= (float)AUVMPC_STD_MODES_N + 1.0f) {
+        return MAV_RESULT_DENIED;
+    }
+    i = index >= 1.0f ? (uint8_t)index : 0u; /* 0 (or NaN: unset): every mode; a fraction: its integer part */
+    std_next = i != 0u ? i : 1u;
+    std_last = i != 0u ? i : (uint8_t)AUVMPC_STD_MODES_N;
+    return MAV_RESULT_ACCEPTED;
+}
+
+bool auvmpc_std_modes_next(mavlink_available_modes_t *am)
+{
+    const std_mode_t *e;
+    if (std_next == 0u || std_next > std_last) {
+        return false;
+    }
+    e = &std_modes[std_next - 1u];
+    memset(am, 0, sizeof *am);
+    am->number_modes = (uint8_t)AUVMPC_STD_MODES_N;
+    am->mode_index = std_next;
+    am->standard_mode = e->standard;
+    am->custom_mode = e->custom;
+    am->properties = e->properties;
+    memcpy(am->mode_name, e->name, sizeof e->name);
+    std_next++;
+    return true;
+}
+
+void auvmpc_std_modes_current(uint32_t mode, mavlink_current_mode_t *cm)
+{
+    unsigned k;
+    cm->standard_mode = MAV_STANDARD_MODE_NON_STANDARD;
+    cm->custom_mode = mode;
+    cm->intended_custom_mode = 0u;
+    for (k = 0; k < AUVMPC_STD_MODES_N; ++k) {
+        if (std_modes[k].custom == mode) {
+            cm->standard_mode = std_modes[k].standard;
+        }
+    }
+}
+
+bool auvmpc_std_modes_changed(uint32_t mode)
+{
+    const bool changed = mode + 1u != std_seen;
+    std_seen = mode + 1u;
+    return changed;
+}
+
+uint32_t auvmpc_std_modes_custom_of(float standard_mode)
+{
+    unsigned k;
+    for (k = 0; k < AUVMPC_STD_MODES_N; ++k) {
+        if (std_modes[k].standard != MAV_STANDARD_MODE_NON_STANDARD && (float)std_modes[k].standard == standard_mode) {
+            return std_modes[k].custom;
+        }
+    }
+    return 0u;
+}
