@@ -37,7 +37,7 @@ FUZZ_CFLAGS   = -std=c99 -g -O1 -fno-omit-frame-pointer -Wall -Wextra -Werror -W
 
 # What each harness links besides its own file (app.c comes in by #include
 # in the mavlink and storage harnesses).
-FUZZ_APP_LIB  := firmware/app/params.c firmware/app/std_modes.c firmware/app/trajectory.c tests/fuzz/fake_hal.c $(CORE_SRC)
+FUZZ_APP_LIB  := firmware/app/guided_target.c firmware/app/params.c firmware/app/std_modes.c firmware/app/trajectory.c tests/fuzz/fake_hal.c $(CORE_SRC)
 fuzz_src_mavlink    := $(FUZZ_APP_LIB)
 fuzz_src_storage    := $(FUZZ_APP_LIB)
 fuzz_src_slcan      := firmware/app/slcan.c firmware/src/util.c

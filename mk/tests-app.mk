@@ -37,7 +37,7 @@ APP_SAN_DEPS   = $(wildcard firmware/app/*.[ch]) $(wildcard tests/fuzz/*.[ch]) $
 
 $(BUILD)/tests/app-san/test_app: tests/app/test_app.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)
-	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< tests/fuzz/fake_hal.c firmware/app/params.c firmware/app/std_modes.c firmware/app/trajectory.c \
+	$(APP_SAN_CC) $(APP_SAN_FLAGS) $< tests/fuzz/fake_hal.c firmware/app/guided_target.c firmware/app/params.c firmware/app/std_modes.c firmware/app/trajectory.c \
 	  firmware/app/can_link.c firmware/app/dronecan.c firmware/app/slcan.c $(CORE_SRC) -lcmocka -lm -o $@
 $(BUILD)/tests/app-san/test_can_robust: tests/app/test_can_robust.c $(APP_SAN_DEPS) | $(STAMPS)/sysdeps $(STAMPS)/sysdeps-clang
 	@mkdir -p $(@D)

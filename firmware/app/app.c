@@ -12,6 +12,7 @@
 #include "auvmpc/auvmpc.h"
 #include "hal.h"
 #include "mavlink_cfg.h"
+#include "guided_target.h"
 #include "params.h"
 #include "std_modes.h"
 #include "trajectory.h"
@@ -528,12 +529,13 @@ static void app_send_autopilot_version(void)
     uint8_t custom[8];
     uint8_t uid2[18];
     /* What the firmware does: MAVLink 2, C-cast parameter values, missions in
-     * MISSION_ITEM_INT, COMMAND_INT, SET_POSITION_TARGET_LOCAL_NED. (Not: FTP,
-     * fence, rally, float MISSION_ITEM, attitude or global position targets,
-     * terrain, flight termination.) */
+     * MISSION_ITEM_INT, COMMAND_INT, SET_POSITION_TARGET_LOCAL_NED and
+     * _GLOBAL_INT. (Not: FTP, fence, rally, float MISSION_ITEM, attitude
+     * targets, terrain, flight termination.) */
     const uint64_t caps = MAV_PROTOCOL_CAPABILITY_MAVLINK2 | MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST |
                           MAV_PROTOCOL_CAPABILITY_MISSION_INT | MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
-                          MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED;
+                          MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED |
+                          MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT;
     memset(custom, 0, sizeof custom);
     memset(uid2, 0, sizeof uid2);
     mavlink_msg_autopilot_version_pack_chan(app.sysid, APP_COMPID, APP_CHAN, &msg, caps, APP_FW_VERSION, 0, 0, 0,
@@ -2288,57 +2290,50 @@ static void app_on_set_mode(const mavlink_message_t *m)
     app_ack(m, MAVLINK_MSG_ID_SET_MODE, app_cmd_set_mode((float)r.base_mode, (float)r.custom_mode));
 }
 
-/* SET_POSITION_TARGET_LOCAL_NED: a GUIDED target. Position must be given
- * (type_mask bits 0-2 clear); velocity, acceleration and yaw fields are not
- * used (the path's speed is GUID_SPEED, its heading along the leg). Frames:
- * LOCAL_NED (absolute), LOCAL_OFFSET_NED (from the vehicle, NED axes),
- * BODY_NED and BODY_OFFSET_NED (from the vehicle, x forward along its
- * heading: ArduPilot's and MAVProxy's `position` convention). */
+/* SET_POSITION_TARGET_LOCAL_NED and _GLOBAL_INT: a GUIDED target, decoded
+ * and checked by guided_target.h (position given; the yaw the heading to end
+ * with unless ignored). Local frames: LOCAL_NED (absolute), LOCAL_OFFSET_NED
+ * (from the vehicle, NED axes), BODY_NED and BODY_OFFSET_NED (from the
+ * vehicle, x forward along its heading, yaw relative to it: ArduPilot's and
+ * MAVProxy's `position` convention). Global frames as mission items (the
+ * origin; altitude AMSL or above home). */
 static void app_on_set_position_target(const mavlink_message_t *m)
 {
-    mavlink_set_position_target_local_ned_t r;
+    mavlink_set_position_target_local_ned_t r; /* or _GLOBAL_INT: the same layout (guided_target.h) */
     auvmpc_traj_waypoint_t w;
-    const uint16_t pos_ignore = POSITION_TARGET_TYPEMASK_X_IGNORE | POSITION_TARGET_TYPEMASK_Y_IGNORE |
-                                POSITION_TARGET_TYPEMASK_Z_IGNORE;
-    mavlink_msg_set_position_target_local_ned_decode(m, &r);
+    const bool global = m->msgid == MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT;
+    const char *why = auvmpc_guided_target_decode(m, APP_MISSION_XY_MAX, APP_MISSION_Z_MAX, &r);
     if (!app_for_us(r.target_system, r.target_component == 0u ? APP_COMPID : r.target_component)) {
         return;
     }
-    if ((r.type_mask & pos_ignore) != 0u || !app_finite_range(r.x, APP_MISSION_XY_MAX) ||
-        !app_finite_range(r.y, APP_MISSION_XY_MAX) || !app_finite_range(r.z, APP_MISSION_Z_MAX)) {
-        app.cnt.command_rejected++;
-        app_statustext(MAV_SEVERITY_WARNING, "position target refused: no or bad position");
-        return;
+    if (why == NULL && (!app.armed || app_mode() != APP_MODE_GUIDED)) {
+        why = "not armed in GUIDED";
     }
-    if (!app.armed || app_mode() != APP_MODE_GUIDED) {
-        app.cnt.command_rejected++;
-        app_statustext(MAV_SEVERITY_WARNING, "position target refused: not armed in GUIDED");
-        return;
-    }
-    w.accept_radius = AUVMPC_R(0.0);
-    w.yaw = (auvmpc_real_t)NAN; /* yaw set-points are not used */
-    switch (r.coordinate_frame) {
-    case MAV_FRAME_LOCAL_NED:
-        w.x = (auvmpc_real_t)r.x;
-        w.y = (auvmpc_real_t)r.y;
-        w.z = (auvmpc_real_t)r.z;
-        break;
-    case MAV_FRAME_LOCAL_OFFSET_NED:
-        w.x = app.eta[0] + (auvmpc_real_t)r.x;
-        w.y = app.eta[1] + (auvmpc_real_t)r.y;
-        w.z = app.eta[2] + (auvmpc_real_t)r.z;
-        break;
-    case MAV_FRAME_BODY_NED:
-    case MAV_FRAME_BODY_OFFSET_NED: {
+    if (why == NULL && global) {
+        app_item_t raw;
+        memcpy(&raw.x, &r.x, sizeof raw.x); /* lat_int */
+        memcpy(&raw.y, &r.y, sizeof raw.y); /* lon_int */
+        raw.z = r.z;
+        raw.radius = 0.0f;
+        raw.yaw = r.yaw;
+        raw.frame = r.coordinate_frame;
+        if (app_item_to_local(&raw, &w) != MAV_MISSION_ACCEPTED) {
+            why = app.origin_set ? "bad position" : "no origin (SET_GPS_GLOBAL_ORIGIN)";
+        }
+    } else if (why == NULL) {
         const auvmpc_real_t c = APP_COS(app.eta[4]), sn = APP_SIN(app.eta[4]);
-        w.x = app.eta[0] + c * (auvmpc_real_t)r.x - sn * (auvmpc_real_t)r.y;
-        w.y = app.eta[1] + sn * (auvmpc_real_t)r.x + c * (auvmpc_real_t)r.y;
-        w.z = app.eta[2] + (auvmpc_real_t)r.z;
-        break;
+        const bool body = r.coordinate_frame == MAV_FRAME_BODY_NED || r.coordinate_frame == MAV_FRAME_BODY_OFFSET_NED;
+        const bool offset = r.coordinate_frame != MAV_FRAME_LOCAL_NED;
+        w.x = (offset ? app.eta[0] : AUVMPC_R(0.0)) +
+              (body ? c * (auvmpc_real_t)r.x - sn * (auvmpc_real_t)r.y : (auvmpc_real_t)r.x);
+        w.y = (offset ? app.eta[1] : AUVMPC_R(0.0)) +
+              (body ? sn * (auvmpc_real_t)r.x + c * (auvmpc_real_t)r.y : (auvmpc_real_t)r.y);
+        w.z = (offset ? app.eta[2] : AUVMPC_R(0.0)) + (auvmpc_real_t)r.z;
+        w.yaw = (auvmpc_real_t)r.yaw + (body ? app.eta[4] : AUVMPC_R(0.0)); /* NaN stays NaN */
     }
-    default:
+    if (why != NULL) {
         app.cnt.command_rejected++;
-        app_statustext(MAV_SEVERITY_WARNING, "position target refused: unsupported frame");
+        app_statustext3(MAV_SEVERITY_WARNING, "position target refused: ", why, "");
         return;
     }
     w.accept_radius = AUVMPC_R(0.0);
@@ -2611,6 +2606,7 @@ static void app_dispatch(const mavlink_message_t *m)
         app_on_set_mode(m);
         break;
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
+    case MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: /* guided_target.h */
         app_on_set_position_target(m);
         break;
     case MAVLINK_MSG_ID_MANUAL_CONTROL:

@@ -89,11 +89,9 @@ bool auvmpc_std_modes_changed(uint32_t mode)
 
 uint32_t auvmpc_std_modes_custom_of(float standard_mode)
 {
-    unsigned k;
-    for (k = 0; k < AUVMPC_STD_MODES_N; ++k) {
-        if (std_modes[k].standard != MAV_STANDARD_MODE_NON_STANDARD && (float)std_modes[k].standard == standard_mode) {
-            return std_modes[k].custom;
-        }
+    /* the two standard modes of the table */
+    if (standard_mode == (float)MAV_STANDARD_MODE_POSITION_HOLD) {
+        return AUVMPC_MODE_POSHOLD;
     }
-    return 0u;
+    return standard_mode == (float)MAV_STANDARD_MODE_MISSION ? (uint32_t)AUVMPC_MODE_AUTO : 0u;
 }

@@ -278,10 +278,11 @@ def test_versions_capabilities_and_message_intervals(conn: Any) -> None:
     assert (pv.version, pv.min_version, pv.max_version) == (200, 200, 200)
     assert command(conn, mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION).result == 0
     caps = wait_msg(conn, "AUTOPILOT_VERSION").capabilities
-    for c in ("MAVLINK2", "PARAM_ENCODE_C_CAST", "MISSION_INT", "COMMAND_INT", "SET_POSITION_TARGET_LOCAL_NED"):
+    for c in ("MAVLINK2", "PARAM_ENCODE_C_CAST", "MISSION_INT", "COMMAND_INT", "SET_POSITION_TARGET_LOCAL_NED",
+              "SET_POSITION_TARGET_GLOBAL_INT"):
         assert caps & getattr(mavlink, "MAV_PROTOCOL_CAPABILITY_" + c), c
     for c in ("FTP", "MISSION_FENCE", "MISSION_RALLY", "MISSION_FLOAT", "SET_ATTITUDE_TARGET", "TERRAIN",
-              "SET_POSITION_TARGET_GLOBAL_INT", "FLIGHT_TERMINATION"):
+              "FLIGHT_TERMINATION"):
         assert not caps & getattr(mavlink, "MAV_PROTOCOL_CAPABILITY_" + c), c
     # SYS_STATUS at 10 Hz instead of 1 Hz, then off, then the default
     sys_id = mavlink.MAVLINK_MSG_ID_SYS_STATUS
