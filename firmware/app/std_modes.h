@@ -18,6 +18,7 @@
 #define AUVMPC_APP_STD_MODES_H
 
 #include <stdbool.h>
+#include <stddef.h> /* offsetof, for mavgen's message info (MAVLINK_USE_MESSAGE_INFO) */
 #include <stdint.h>
 
 #include "mavlink_cfg.h"

@@ -76,6 +76,21 @@ def mavlink_seeds() -> dict[str, bytes]:
     s += pack(m, d.MAVLink_setup_signing_message(1, 1, bytes(32), 0))
     s += pack(m, d.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3))
     out["signing"] = s
+    # the standard modes protocol and GUIDED's targets (firmware/app/std_modes.c, guided_target.c)
+    s = odo(d, m, 1) + cmd(d, m, 400, 1.0)
+    s += pack(m, d.MAVLink_command_long_message(1, 1, 512, 0, 435, 0, 0, 0, 0, 0, 0))
+    s += pack(m, d.MAVLink_command_long_message(1, 1, 512, 0, 435, 3, 0, 0, 0, 0, 0))
+    s += pack(m, d.MAVLink_command_long_message(1, 1, 512, 0, 436, 0, 0, 0, 0, 0, 0))
+    s += cmd(d, m, 262, 6.0) + cmd(d, m, 262, 1.0) + cmd(d, m, 176, 1.0)
+    s += pack(m, d.MAVLink_command_long_message(1, 1, 176, 0, 1, 4, 0, 0, 0, 0, 0))
+    s += pack(m, d.MAVLink_set_gps_global_origin_message(1, 464530000, 65880000, 372000, 0))
+    s += pack(m, d.MAVLink_set_position_target_global_int_message(0, 1, 1, 6, 0b100111111000, 464531000,
+                                                                   65880500, -2.0, 0, 0, 0, 0, 0, 0, 1.5, 0))
+    s += pack(m, d.MAVLink_set_position_target_local_ned_message(0, 1, 1, 9, 0b100111111000, 1.0, 0.0, 0.0,
+                                                                  0, 0, 0, 0, 0, 0, -0.5, 0))
+    for k in range(1, 5):
+        s += odo(d, m, 500_000 * k)
+    out["modes"] = s
     return out
 
 
