@@ -88,6 +88,12 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
     case MAV_CMD_DO_SET_MODE:
         res = app_cmd_set_mode(p[0], p[1]);
         break;
+    case MAV_CMD_DO_SET_STANDARD_MODE: { /* std_modes.h */
+        const uint32_t custom = auvmpc_std_modes_custom_of(p[0]);
+        res = custom != 0u ? app_cmd_set_mode((float)MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, (float)custom)
+                           : MAV_RESULT_FAILED;
+        break;
+    }
     case MAV_CMD_DO_REPOSITION:
         if (is_int) {
             res = app_cmd_reposition(p[0], p[1], x, y, p[6], frame);
@@ -118,7 +124,7 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
         break;
     case MAV_CMD_REQUEST_MESSAGE:
         reply = p[0] >= 0.0f && p[0] < 16777216.0f ? (uint32_t)p[0] : UINT32_MAX;
-        res = app_can_send(reply) ? MAV_RESULT_ACCEPTED : MAV_RESULT_DENIED;
+        res = app_can_send(reply) ? MAV_RESULT_ACCEPTED : auvmpc_std_modes_request(&app.modes.std, reply, p[1]);
         break;
     default:
         res = MAV_RESULT_UNSUPPORTED;
@@ -133,6 +139,7 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
             app_send_by_id(reply);
         }
     }
+    app_send_available_modes(); /* the AVAILABLE_MODES asked for, if any (std_modes.h) */
 }
 
 void app_on_command_long(const mavlink_message_t *m)

@@ -8,7 +8,8 @@
  *
  *   app.sched  app_sched.h       scheduler: controller, schedule, tau and sink, failsafe
  *   app.nav    app_nav.h         navigation: pose, velocity, control clock, told current
- *   app.modes  app_modes.h       modes: armed, running source, hold, guided, manual
+ *   app.modes  app_modes.h       modes: armed, running source, hold, guided, manual,
+ *                                the standard modes protocol's state (std_modes.h)
  *   app.mis    app_mission.h     mission: items, upload, current item, origin
  *   app.par    app_param_link.h  parameter link: values in force, system id, a list in progress
  *   app.tel    app_telemetry.h   telemetry: stream rates and due times, ESC source
@@ -32,6 +33,7 @@
 #include "hal.h"
 #include "mavlink_cfg.h"
 #include "params.h"
+#include "std_modes.h"
 #include "trajectory.h"
 
 #define APP_CHAN MAVLINK_COMM_0

@@ -3,7 +3,8 @@
  * @brief Modes: arming, POSHOLD, AUTO, CIRCLE, GUIDED, MANUAL and their reference.
  *
  * State: armed, the running reference source and its timing, the hold pose,
- * the guided target and path, the manual sticks and moving pose.
+ * the guided target and path, the manual sticks and moving pose, the
+ * standard modes protocol's request and last mode seen (std_modes.h).
  * Private to firmware/app: included through app_ctx.h.
  */
 #ifndef AUVMPC_APP_MODES_H
@@ -33,7 +34,7 @@ typedef struct {
     auvmpc_ref_path_t path; /* the running mission's or guided target's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
     int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo;
-
+    auvmpc_std_modes_t std; /* AVAILABLE_MODES asked for, the mode CURRENT_MODE last told (std_modes.h) */
 } app_modes_t;
 
 /** The flight mode in force (AUVMPC_MODE). */
@@ -59,12 +60,13 @@ uint8_t app_cmd_set_mode(float base, float custom);
 /** MAV_CMD_DO_PAUSE_CONTINUE: p1 0 pauses the running trajectory, 1 continues it. */
 uint8_t app_cmd_pause(float p1);
 
-/** SET_POSITION_TARGET_LOCAL_NED: a GUIDED target. Position must be given
- * (type_mask bits 0-2 clear); velocity, acceleration and yaw fields are not
- * used (the path's speed is GUID_SPEED, its heading along the leg). Frames:
- * LOCAL_NED (absolute), LOCAL_OFFSET_NED (from the vehicle, NED axes),
- * BODY_NED and BODY_OFFSET_NED (from the vehicle, x forward along its
- * heading: ArduPilot's and MAVProxy's `position` convention). */
+/** SET_POSITION_TARGET_LOCAL_NED and _GLOBAL_INT: a GUIDED target, decoded
+ * and checked by guided_target.h (position given; the yaw the heading to end
+ * with unless ignored; the path's speed GUID_SPEED). Local frames: LOCAL_NED
+ * (absolute), LOCAL_OFFSET_NED (from the vehicle, NED axes), BODY_NED and
+ * BODY_OFFSET_NED (from the vehicle, x forward along its heading, yaw
+ * relative to it: ArduPilot's and MAVProxy's `position` convention). Global
+ * frames as mission items (the origin; altitude AMSL or above home). */
 void app_on_set_position_target(const mavlink_message_t *m);
 
 /** MANUAL_CONTROL in MANUAL: x forward, y right, z up (thrust convention),

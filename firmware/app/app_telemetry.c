@@ -1,7 +1,8 @@
 /*
  * Telemetry of the firmware application: sending frames, STATUSTEXT, the
  * streams and their rates (parameters, SET_MESSAGE_INTERVAL), and the
- * messages REQUEST_MESSAGE can have.
+ * messages REQUEST_MESSAGE can have (also the standard modes protocol's
+ * AVAILABLE_MODES and CURRENT_MODE, std_modes.h).
  */
 #include <string.h>
 
@@ -296,12 +297,13 @@ static void app_send_autopilot_version(void)
     uint8_t custom[8];
     uint8_t uid2[18];
     /* What the firmware does: MAVLink 2, C-cast parameter values, missions in
-     * MISSION_ITEM_INT, COMMAND_INT, SET_POSITION_TARGET_LOCAL_NED. (Not: FTP,
-     * fence, rally, float MISSION_ITEM, attitude or global position targets,
-     * terrain, flight termination.) */
+     * MISSION_ITEM_INT, COMMAND_INT, SET_POSITION_TARGET_LOCAL_NED and
+     * _GLOBAL_INT. (Not: FTP, fence, rally, float MISSION_ITEM, attitude
+     * targets, terrain, flight termination.) */
     const uint64_t caps = MAV_PROTOCOL_CAPABILITY_MAVLINK2 | MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST |
                           MAV_PROTOCOL_CAPABILITY_MISSION_INT | MAV_PROTOCOL_CAPABILITY_COMMAND_INT |
-                          MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED;
+                          MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED |
+                          MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT;
     memset(custom, 0, sizeof custom);
     memset(uid2, 0, sizeof uid2);
     mavlink_msg_autopilot_version_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, caps, APP_FW_VERSION, 0, 0, 0,
@@ -419,12 +421,33 @@ void app_text_u(app_text_t *t, uint32_t v)
     t->buf[t->n] = '\0';
 }
 
+/* CURRENT_MODE of the mode in force (std_modes.h). */
+static void app_send_current_mode(void)
+{
+    mavlink_current_mode_t c;
+    mavlink_message_t msg;
+    auvmpc_std_modes_current(app_mode(), &c);
+    mavlink_msg_current_mode_encode_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, &c);
+    app_send(&msg);
+}
+
+void app_send_available_modes(void)
+{
+    mavlink_available_modes_t am;
+    mavlink_message_t msg;
+    while (auvmpc_std_modes_next(&app.modes.std, &am)) { /* at most AUVMPC_STD_MODES_N */
+        mavlink_msg_available_modes_encode_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, &am);
+        app_send(&msg);
+    }
+}
+
 /* Message id -> telemetry stream (SET_MESSAGE_INTERVAL); -1: none. Messages
  * that share a stream share its rate. */
 static int app_stream_of(uint32_t id)
 {
     switch (id) {
-    case MAVLINK_MSG_ID_HEARTBEAT: return TEL_HB;
+    case MAVLINK_MSG_ID_HEARTBEAT:
+    case MAVLINK_MSG_ID_CURRENT_MODE: return TEL_HB; /* std_modes.h */
     case MAVLINK_MSG_ID_ATTITUDE: return TEL_ATT;
     case MAVLINK_MSG_ID_LOCAL_POSITION_NED:
     case MAVLINK_MSG_ID_GLOBAL_POSITION_INT: return TEL_POS;
@@ -501,6 +524,7 @@ bool app_can_send(uint32_t id)
     case MAVLINK_MSG_ID_MISSION_CURRENT:
     case MAVLINK_MSG_ID_AUVMPC_LINK_STATS:
     case MAVLINK_MSG_ID_AUVMPC_MPC_STATUS:
+    case MAVLINK_MSG_ID_CURRENT_MODE:
         return true;
     case MAVLINK_MSG_ID_ATTITUDE:
     case MAVLINK_MSG_ID_LOCAL_POSITION_NED:
@@ -535,6 +559,7 @@ void app_send_by_id(uint32_t id)
     case MAVLINK_MSG_ID_HOME_POSITION: app_send_home(); break;
     case MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN: app_send_origin(); break;
     case MAVLINK_MSG_ID_BATTERY_STATUS: app_send_battery_status(auvmpc_hal_time_us()); break;
+    case MAVLINK_MSG_ID_CURRENT_MODE: app_send_current_mode(); break;
     default: break;
     }
 }
@@ -558,7 +583,10 @@ void app_telemetry_poll(uint64_t now)
         }
         c0 = app_ticks();
         switch (k) {
-        case TEL_HB: app_send_heartbeat(); break;
+        case TEL_HB:
+            app_send_heartbeat();
+            app_send_current_mode(); /* std_modes.h */
+            break;
         case TEL_ATT: if (app.nav.nav_seen) app_send_attitude(); break;
         case TEL_POS:
             if (app.nav.nav_seen) {

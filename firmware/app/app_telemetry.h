@@ -68,6 +68,9 @@ bool app_can_send(uint32_t id);
 /** Send one message by id (REQUEST_MESSAGE, after its acknowledgement); ids app_can_send refuses are not sent. */
 void app_send_by_id(uint32_t id);
 
+/** AVAILABLE_MODES: every one a REQUEST_MESSAGE asked for (auvmpc_std_modes_request kept in app.modes.std), at most AUVMPC_STD_MODES_N; none when nothing was asked. */
+void app_send_available_modes(void);
+
 /** Send each telemetry stream that is due at now (HAL clock), while the stream has room. */
 void app_telemetry_poll(uint64_t now);
 
