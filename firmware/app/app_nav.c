@@ -4,19 +4,20 @@
  * by navigation (AUVMPC_WATER_CURRENT), whose freshness the control step
  * judges on the control clock.
  */
-#include <math.h>
 #include <string.h>
 
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
+#include "attitude.h"
 
 /* Whether an ODOMETRY can be taken: frames the firmware knows, every field
  * finite and within the sanity limits, a quaternion of about unit norm.
- * qn: its squared norm. */
+ * qn: its squared norm (attitude.h, the decode the host binds). */
 static bool app_nav_check(const mavlink_odometry_t *o, float *qn)
 {
     bool ok;
     int i;
+    float q[4]; /* aligned copy (the message struct is packed) */
     ok = (o->frame_id == MAV_FRAME_LOCAL_NED || o->frame_id == MAV_FRAME_LOCAL_FRD) &&
          (o->child_frame_id == MAV_FRAME_BODY_FRD || o->child_frame_id == MAV_FRAME_BODY_NED);
     ok = ok && app_finite_range(o->x, APP_NAV_POS_MAX) && app_finite_range(o->y, APP_NAV_POS_MAX) &&
@@ -28,25 +29,25 @@ static bool app_nav_check(const mavlink_odometry_t *o, float *qn)
     for (i = 0; i < 4; ++i) {
         ok = ok && app_finite_range(o->q[i], 2.0f);
     }
-    *qn = ok ? o->q[0] * o->q[0] + o->q[1] * o->q[1] + o->q[2] * o->q[2] + o->q[3] * o->q[3] : 0.0f;
+    memcpy(q, o->q, sizeof q);
+    *qn = ok ? auvmpc_attitude_norm2(q) : 0.0f;
     return ok && *qn >= 0.81f && *qn <= 1.21f;
 }
 
-/* The pose (pitch and yaw of the normalised quaternion; roll for telemetry)
- * and the body velocity of a checked ODOMETRY. */
+/* The pose (pitch and yaw of the normalised quaternion, attitude.h; roll for
+ * telemetry) and the body velocity of a checked ODOMETRY. */
 static void app_nav_take(const mavlink_odometry_t *o, float qn)
 {
-    const float s = 1.0f / sqrtf(qn);
-    const float qw = o->q[0] * s, qx = o->q[1] * s, qy = o->q[2] * s, qz = o->q[3] * s;
-    float sp;
+    float q[4]; /* aligned copy (the message struct is packed) */
+    float att[3]; /* pitch, yaw, roll */
+    memcpy(q, o->q, sizeof q);
+    auvmpc_attitude_decode(q, qn, att);
     app.nav.eta[0] = (auvmpc_real_t)o->x;
     app.nav.eta[1] = (auvmpc_real_t)o->y;
     app.nav.eta[2] = (auvmpc_real_t)o->z;
-    sp = 2.0f * (qw * qy - qz * qx);
-    sp = sp > 1.0f ? 1.0f : (sp < -1.0f ? -1.0f : sp);
-    app.nav.eta[3] = (auvmpc_real_t)asinf(sp);
-    app.nav.eta[4] = (auvmpc_real_t)atan2f(2.0f * (qw * qz + qx * qy), 1.0f - 2.0f * (qy * qy + qz * qz));
-    app.nav.roll = atan2f(2.0f * (qw * qx + qy * qz), 1.0f - 2.0f * (qx * qx + qy * qy));
+    app.nav.eta[3] = (auvmpc_real_t)att[0];
+    app.nav.eta[4] = (auvmpc_real_t)att[1];
+    app.nav.roll = att[2];
     app.nav.nu[0] = (auvmpc_real_t)o->vx;
     app.nav.nu[1] = (auvmpc_real_t)o->vy;
     app.nav.nu[2] = (auvmpc_real_t)o->vz;

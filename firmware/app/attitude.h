@@ -5,7 +5,7 @@
  *        float arithmetic with asinf/atan2f.
  *
  * Header-only (static inline), so that the application's ODOMETRY intake
- * costs no call. The host binds these very functions (the cffi module
+ * (app_nav.c, its only decode of the quaternion) costs no call. The host binds these very functions (the cffi module
  * auvmpc.native._auvmpc_app), so that hil_sim's view of what the firmware
  * sees (hil_sim.fwview.navigation_seen) is this code, not a copy of it.
  */
