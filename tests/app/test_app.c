@@ -3,8 +3,9 @@
  * trajectory.c, the CAN link and the core) on the fake HAL of tests/fuzz,
  * under clang's ASan and UBSan with float-cast-overflow: parameters,
  * signing, the control schedule, the clocks of a lockstep run, the zero
- * repeats, the parser restart, and the CAN link's handling of bad ESC data
- * and of a missing peer. Each finding of issue 13 has its regression test
+ * repeats, the parser restart, the standard modes protocol (its state in the
+ * context, CURRENT_MODE on every change), and the CAN link's handling of bad
+ * ESC data and of a missing peer. Each finding of issue 13 has its regression test
  * here (named after it). The invariants of tests/fuzz/app_harness.h hold in
  * every test (finite MAVLink floats, tau in bounds, one thruster command per
  * ODOMETRY plus the application's counted repeats).
@@ -119,6 +120,122 @@ static void arm_and_start(void)
     command(MAV_CMD_MISSION_START, 0.0f);
     deliver(1000);
     assert_true(app.modes.armed && app.modes.running);
+}
+
+/* ------------------------------------------------------- standard modes */
+
+static void command2(uint16_t cmd, float p1, float p2)
+{
+    mavlink_message_t m;
+    mavlink_msg_command_long_pack_chan(255, 190, APP_CHAN, &m, 1, 1, cmd, 0, p1, p2, 0, 0, 0, 0, 0);
+    finalize(&m, MAVLINK_MSG_ID_COMMAND_LONG);
+    gcs_send(&m);
+}
+
+/* The result of the last COMMAND_ACK of a command (-1: none). */
+static int acked(uint16_t cmd)
+{
+    size_t i;
+    for (i = harness_out_n; i > 0; --i) {
+        if (harness_out[i - 1].msgid == MAVLINK_MSG_ID_COMMAND_ACK &&
+            mavlink_msg_command_ack_get_command(&harness_out[i - 1]) == cmd) {
+            return mavlink_msg_command_ack_get_result(&harness_out[i - 1]);
+        }
+    }
+    return -1;
+}
+
+/* AVAILABLE_MODES (std_modes.h) after the acknowledgement of its request, in
+ * index order, all or one, none for an index out of range; the request's
+ * state lives in the context (app.modes.std), so a fuzz input restored from
+ * the snapshot starts from the same state. DO_SET_STANDARD_MODE. */
+static void test_std_modes_available_modes_and_set(void **state)
+{
+    size_t i, first_ack = SIZE_MAX;
+    unsigned n = 0;
+    (void)state;
+    assert_int_equal(app.modes.std.seen, 0u);
+    assert_int_equal(app.modes.std.next, 0u);
+    command2(MAV_CMD_REQUEST_MESSAGE, (float)MAVLINK_MSG_ID_AVAILABLE_MODES, 0.0f);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_REQUEST_MESSAGE), MAV_RESULT_ACCEPTED);
+    for (i = 0; i < harness_out_n; ++i) {
+        const mavlink_message_t *m = &harness_out[i];
+        if (m->msgid == MAVLINK_MSG_ID_COMMAND_ACK && first_ack == SIZE_MAX) {
+            first_ack = i;
+        }
+        if (m->msgid == MAVLINK_MSG_ID_AVAILABLE_MODES) {
+            mavlink_available_modes_t am;
+            mavlink_msg_available_modes_decode(m, &am);
+            assert_true(first_ack != SIZE_MAX && i > first_ack); /* after the acknowledgement */
+            assert_int_equal(am.mode_index, n + 1u);
+            assert_int_equal(am.number_modes, AUVMPC_STD_MODES_N);
+            n++;
+        }
+    }
+    assert_int_equal(n, AUVMPC_STD_MODES_N);
+    /* one by index: CIRCLE, advanced */
+    harness_out_n = 0;
+    command2(MAV_CMD_REQUEST_MESSAGE, (float)MAVLINK_MSG_ID_AVAILABLE_MODES, 4.0f);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_REQUEST_MESSAGE), MAV_RESULT_ACCEPTED);
+    {
+        const mavlink_message_t *m = sent(MAVLINK_MSG_ID_AVAILABLE_MODES);
+        mavlink_available_modes_t am;
+        assert_non_null(m);
+        mavlink_msg_available_modes_decode(m, &am);
+        assert_int_equal(am.mode_index, 4);
+        assert_int_equal(am.custom_mode, APP_MODE_CIRCLE);
+        assert_int_equal(am.properties, MAV_MODE_PROPERTY_ADVANCED);
+    }
+    /* out of range: denied, nothing */
+    harness_out_n = 0;
+    command2(MAV_CMD_REQUEST_MESSAGE, (float)MAVLINK_MSG_ID_AVAILABLE_MODES, (float)AUVMPC_STD_MODES_N + 1.0f);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_REQUEST_MESSAGE), MAV_RESULT_DENIED);
+    assert_null(sent(MAVLINK_MSG_ID_AVAILABLE_MODES));
+    /* DO_SET_STANDARD_MODE: no such mode here, the mode in force, AUTO while disarmed */
+    command(MAV_CMD_DO_SET_STANDARD_MODE, (float)MAV_STANDARD_MODE_ORBIT);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_DO_SET_STANDARD_MODE), MAV_RESULT_FAILED);
+    command(MAV_CMD_DO_SET_STANDARD_MODE, (float)MAV_STANDARD_MODE_POSITION_HOLD);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_DO_SET_STANDARD_MODE), MAV_RESULT_ACCEPTED);
+    command(MAV_CMD_DO_SET_STANDARD_MODE, (float)MAV_STANDARD_MODE_MISSION);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_DO_SET_STANDARD_MODE), MAV_RESULT_TEMPORARILY_REJECTED);
+    assert_int_equal(app_mode(), APP_MODE_POSHOLD);
+}
+
+/* CURRENT_MODE goes with HEARTBEAT, and both go at once on a change of mode
+ * that no mode command made (a disarm in CIRCLE falls back to POSHOLD), not
+ * a HEARTBEAT period later. */
+static void test_std_modes_current_mode_on_every_change(void **state)
+{
+    const mavlink_message_t *m;
+    int k;
+    (void)state;
+    arm_and_start();
+    assert_int_equal(app_mode(), APP_MODE_CIRCLE);
+    for (k = 0; k < 20; ++k) {
+        harness_poll(1000);
+    }
+    m = sent(MAVLINK_MSG_ID_CURRENT_MODE);
+    assert_non_null(m);
+    assert_int_equal(mavlink_msg_current_mode_get_custom_mode(m), APP_MODE_CIRCLE);
+    assert_int_equal(mavlink_msg_current_mode_get_standard_mode(m), MAV_STANDARD_MODE_NON_STANDARD);
+    harness_out_n = 0;
+    harness_poll(1000);
+    assert_null(sent(MAVLINK_MSG_ID_CURRENT_MODE)); /* not due yet: HEARTBEAT's 1 Hz */
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 0.0f);
+    deliver(1000);
+    harness_poll(1000);
+    m = sent(MAVLINK_MSG_ID_CURRENT_MODE);
+    assert_non_null(m);
+    assert_int_equal(mavlink_msg_current_mode_get_custom_mode(m), APP_MODE_POSHOLD);
+    assert_int_equal(mavlink_msg_current_mode_get_standard_mode(m), MAV_STANDARD_MODE_POSITION_HOLD);
+    assert_non_null(sent(MAVLINK_MSG_ID_HEARTBEAT));
+    assert_true(fake_now_us < 500000u); /* well before the next HEARTBEAT period */
 }
 
 /* -------------------------------------------------------------- findings */
@@ -478,6 +595,8 @@ int main(void)
         cmocka_unit_test_setup(test_finding6_fake_starts_cannot_starve, setup),
         cmocka_unit_test_setup(test_finding7_schedule_wrap_and_alternating_clock, setup),
         cmocka_unit_test_setup(test_signing_signed_unsigned_replayed, setup),
+        cmocka_unit_test_setup(test_std_modes_available_modes_and_set, setup),
+        cmocka_unit_test_setup(test_std_modes_current_mode_on_every_change, setup),
         cmocka_unit_test(test_lockstep_same_commands_under_host_stalls),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
