@@ -246,6 +246,7 @@ static void app_dispatch(const mavlink_message_t *m)
         app_on_set_mode(m);
         break;
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
+    case MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: /* guided_target.h */
         app_on_set_position_target(m);
         break;
     case MAVLINK_MSG_ID_MANUAL_CONTROL:
@@ -308,6 +309,9 @@ void auvmpc_app_poll(void)
     app_mission_upload_poll(now);
     app_manual_poll(now);
     app_param_stream_poll();
+    if (auvmpc_std_modes_changed(&app.modes.std, app_mode())) {
+        app.tel.tel_next[TEL_HB] = 0u; /* HEARTBEAT and CURRENT_MODE on every change (std_modes.h) */
+    }
     app_telemetry_poll(now);
 }
 
