@@ -126,9 +126,16 @@ uint64_t auvmpc_board_cycles(void)
     wraps = auvmpc_systick_wraps;
     cvr = AUVMPC_SYST_CVR;
     if ((AUVMPC_SCB_ICSR & AUVMPC_ICSR_PENDSTSET) != 0u) {
-        /* Wrapped, handler not run yet: read again, after the wrap for sure. */
+        /* Wrapped, handler not run yet: read again. The flag is set when the
+         * counter reaches 0, and 0 is the last count of the old period (the
+         * reload comes on the next tick): only a reloaded counter is in the
+         * new period. Counting 0 as the new one made the clock jump a period
+         * ahead and then back (a cost difference of 2^32 - 18 820 ticks in a
+         * PIL run). */
         cvr = AUVMPC_SYST_CVR;
-        wraps++;
+        if ((cvr & AUVMPC_SYST_MASK) != 0u) {
+            wraps++;
+        }
     }
     auvmpc_port_irq_restore(mask);
     return (uint64_t)wraps * AUVMPC_SYSTICK_PERIOD + (uint64_t)(AUVMPC_SYSTICK_PERIOD - 1u - (cvr & AUVMPC_SYST_MASK));
