@@ -22,6 +22,12 @@ from fw_harness import NAN21, FirmwareProcess, mavlink
 DEADLINE = 10.0  # s, for any one event (a loaded machine)
 
 
+def _o_answered(data: bytes) -> bool:
+    """The answer to SLCAN's O, a bare CR (an empty line), is in data. The firmware's own frames
+    (the disarmed zero RawCommands, repeated from boot on) may come before it: "T...\\r\\r"."""
+    return data.startswith(b"\r") or b"\r\r" in data
+
+
 def _packer():
     return mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
 
@@ -79,7 +85,7 @@ def test_slcan_client_dying_mid_line_does_not_eat_the_next_line(tmp_path: Path) 
         for _ in range(10):
             with socket.create_connection(("127.0.0.1", fw.can_port), timeout=DEADLINE) as dying:
                 dying.sendall(b"O\r")
-                _recv_until(dying, lambda b: b.startswith(b"\r"), "the answer to O")
+                _recv_until(dying, _o_answered, "the answer to O")
                 dying.sendall(b"T0000")
             with socket.create_connection(("127.0.0.1", fw.can_port), timeout=DEADLINE) as client:
                 client.sendall(b"V\r")
@@ -161,7 +167,7 @@ def test_disarmed_zero_is_repeated_every_ts_without_odometry(tmp_path: Path) -> 
         with socket.create_connection(("127.0.0.1", fw.can_port), timeout=DEADLINE) as can, \
                 socket.create_connection(("127.0.0.1", fw.mavlink_port), timeout=DEADLINE) as mav:
             can.sendall(b"O\r")
-            _recv_until(can, lambda b: b.startswith(b"\r"), "the answer to O")
+            _recv_until(can, _o_answered, "the answer to O")
             mav.sendall(_odometry(m, 1))  # one command answers it; then nothing more is sent to the firmware
             t0 = time.monotonic()
             got = _recv_until(can, lambda b: len(_raw_command_ends(b)) >= 4, "four RawCommands")
@@ -169,6 +175,9 @@ def test_disarmed_zero_is_repeated_every_ts_without_odometry(tmp_path: Path) -> 
             cmds = _raw_command_payloads(got)
             assert len(cmds) >= 4
             assert all(c == bytes(14) for c in cmds), cmds  # eight zero commands, 14 bits each
-            assert elapsed >= 1.4  # the answer, then repeats at MPC_TS = 0.5 s on the firmware's clock
+            # The answer, then repeats at MPC_TS = 0.5 s on the firmware's clock: four commands
+            # take at least two intervals after the first (a repeat due just before the ODOMETRY
+            # can be the first), not a flood.
+            assert elapsed >= 0.9
     finally:
         assert fw.stop() == 0
