@@ -329,7 +329,7 @@ typedef struct {
     uint32_t bad_order;
     uint32_t malformed;
     uint32_t overflow;
-    uint32_t no_session; /**< transfers dropped to free a slot for a new one (all slots busy) */
+    uint32_t no_session; /**< transfers dropped to make room for a new one (all slots busy) */
     uint32_t timeout;
 } auvmpc_dc_rx_stats_t;
 
