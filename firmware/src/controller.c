@@ -59,6 +59,21 @@ static void auvmpc_mpc_build_cache(auvmpc_controller_t *ctl)
     auvmpc_mpc_soft_steps(ctl->settings.inner.np, ctl->settings.inner.n_soft_steps, ctl->cache.soft_steps_inner);
 }
 
+/* What a run accumulates (failure counts, the plan, the current's mean and
+ * estimate, the warm starts) back to nothing: init and reset share it. */
+static void auvmpc_mpc_clear_run_state(auvmpc_controller_t *ctl)
+{
+    ctl->n_failed_outer = 0;
+    ctl->n_failed_inner = 0;
+    ctl->plan_valid = false;
+    auvmpc_mpc_zero(ctl->current_mean, 3);
+    ctl->n_current = 0;
+    auvmpc_mpc_zero(ctl->current_est, 3);
+    ctl->est_have = false;
+    ctl->n_warm_outer = 0;
+    ctl->n_warm_inner = 0;
+}
+
 auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehicle_t *vehicle,
                                     const auvmpc_settings_t *settings)
 {
@@ -79,15 +94,7 @@ auvmpc_err_t auvmpc_controller_init(auvmpc_controller_t *ctl, const auvmpc_vehic
     ctl->vehicle = *vehicle;
     auvmpc_mpc_zero(ctl->nu_prev, N);
     auvmpc_mpc_zero(ctl->tau_prev, N);
-    ctl->n_failed_outer = 0;
-    ctl->n_failed_inner = 0;
-    ctl->plan_valid = false;
-    auvmpc_mpc_zero(ctl->current_mean, 3);
-    ctl->n_current = 0;
-    auvmpc_mpc_zero(ctl->current_est, 3);
-    ctl->est_have = false;
-    ctl->n_warm_outer = 0;
-    ctl->n_warm_inner = 0;
+    auvmpc_mpc_clear_run_state(ctl);
     auvmpc_mpc_build_cache(ctl);
     {
         int k;
@@ -147,15 +154,7 @@ auvmpc_err_t auvmpc_controller_reset(auvmpc_controller_t *ctl, const auvmpc_real
     } else {
         auvmpc_mpc_zero(ctl->tau_prev, N);
     }
-    ctl->n_failed_outer = 0;
-    ctl->n_failed_inner = 0;
-    ctl->plan_valid = false;
-    auvmpc_mpc_zero(ctl->current_mean, 3);
-    ctl->n_current = 0;
-    auvmpc_mpc_zero(ctl->current_est, 3);
-    ctl->est_have = false;
-    ctl->n_warm_outer = 0;
-    ctl->n_warm_inner = 0;
+    auvmpc_mpc_clear_run_state(ctl);
     return AUVMPC_OK;
 }
 
