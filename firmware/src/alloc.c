@@ -1,6 +1,7 @@
 /* Thrust allocation, thruster curve and quantization (see alloc.h and
  * docs/thrusters.md). */
 #include "auvmpc/alloc.h"
+#include "auvmpc/vehicles.h"
 
 #include <math.h>
 
@@ -18,25 +19,6 @@
 #define NT AUVMPC_ALLOC_NTHR
 #define ND AUVMPC_NDOF
 
-/* The vehicle's thruster layout: the one table of docs/thrusters.md.
- * Body frame x forward, y starboard, z down, origin at the centre of gravity.
- * Horizontal thrusters sit in the plane of the CG at x = +-0.70 m,
- * y = +-0.30 m, pointing forward at +-45 degrees so that the front pair and
- * the aft pair toe in opposite ways (surge, sway and yaw from four thrusters);
- * vertical thrusters at x = +-0.55 m, y = +-0.30 m push down (+z). */
-#define H45 AUVMPC_R(0.70710678118654752)
-static const auvmpc_thruster_t alloc_layout[NT] = {
-    /*          position x, y, z                            direction x, y, z */
-    {{AUVMPC_R(0.70), AUVMPC_R(0.30), AUVMPC_R(0.0)}, {H45, -H45, AUVMPC_R(0.0)}},  /* 0 H front starboard */
-    {{AUVMPC_R(0.70), AUVMPC_R(-0.30), AUVMPC_R(0.0)}, {H45, H45, AUVMPC_R(0.0)}},  /* 1 H front port */
-    {{AUVMPC_R(-0.70), AUVMPC_R(0.30), AUVMPC_R(0.0)}, {H45, H45, AUVMPC_R(0.0)}},  /* 2 H aft starboard */
-    {{AUVMPC_R(-0.70), AUVMPC_R(-0.30), AUVMPC_R(0.0)}, {H45, -H45, AUVMPC_R(0.0)}}, /* 3 H aft port */
-    {{AUVMPC_R(0.55), AUVMPC_R(0.30), AUVMPC_R(0.0)}, {AUVMPC_R(0.0), AUVMPC_R(0.0), AUVMPC_R(1.0)}},   /* 4 V front starboard */
-    {{AUVMPC_R(0.55), AUVMPC_R(-0.30), AUVMPC_R(0.0)}, {AUVMPC_R(0.0), AUVMPC_R(0.0), AUVMPC_R(1.0)}},  /* 5 V front port */
-    {{AUVMPC_R(-0.55), AUVMPC_R(0.30), AUVMPC_R(0.0)}, {AUVMPC_R(0.0), AUVMPC_R(0.0), AUVMPC_R(1.0)}},  /* 6 V aft starboard */
-    {{AUVMPC_R(-0.55), AUVMPC_R(-0.30), AUVMPC_R(0.0)}, {AUVMPC_R(0.0), AUVMPC_R(0.0), AUVMPC_R(1.0)}}, /* 7 V aft port */
-};
-
 void auvmpc_alloc_geometry_default(auvmpc_thruster_t out[AUVMPC_ALLOC_NTHR])
 {
     int i;
@@ -44,7 +26,7 @@ void auvmpc_alloc_geometry_default(auvmpc_thruster_t out[AUVMPC_ALLOC_NTHR])
         return;
     }
     for (i = 0; i < NT; ++i) {
-        out[i] = alloc_layout[i];
+        out[i] = auvmpc_vehicle_preset(0)->thr[i];
     }
 }
 
@@ -53,10 +35,7 @@ void auvmpc_thruster_curve_default(auvmpc_thruster_curve_t *out)
     if (out == NULL) {
         return;
     }
-    out->thrust_fwd_max = AUVMPC_R(120.0);
-    out->thrust_rev_max = AUVMPC_R(100.0);
-    out->deadband = 300;
-    out->cmd_max = AUVMPC_CMD_MAX;
+    *out = auvmpc_vehicle_preset(0)->curve;
 }
 
 static bool is_finite(auvmpc_real_t x)
@@ -132,16 +111,21 @@ static bool cholesky5(auvmpc_real_t g[ND * ND])
     return true;
 }
 
-/* B+ = B'(BB')^-1: solve (BB') X = B for X (5 x 8), then B+ = X'. */
-static bool form_pinv(auvmpc_alloc_t *a)
+/* B+ = B'(BB')^-1: solve (BB') X = B for X (5 x 8), then B+ = X', for
+ * B = a->b diag(gain) (gain NULL: a->b), into pinv. */
+static bool form_pinv_of(const auvmpc_alloc_t *a, const auvmpc_real_t *gain, auvmpc_real_t pinv[NT * ND])
 {
+    auvmpc_real_t bg[ND * NT];
     auvmpc_real_t g[ND * ND];
     int i, j, k, c;
+    for (i = 0; i < ND * NT; ++i) {
+        bg[i] = gain != NULL ? a->b[i] * gain[i % NT] : a->b[i];
+    }
     for (i = 0; i < ND; ++i) {
         for (j = 0; j < ND; ++j) {
             auvmpc_real_t s = AUVMPC_R(0.0);
             for (k = 0; k < NT; ++k) {
-                s += a->b[i * NT + k] * a->b[j * NT + k];
+                s += bg[i * NT + k] * bg[j * NT + k];
             }
             g[i * ND + j] = s;
         }
@@ -155,7 +139,7 @@ static bool form_pinv(auvmpc_alloc_t *a)
             x[i] = AUVMPC_R(0.0);
         }
         for (i = 0; i < ND; ++i) { /* forward: L y = b_c */
-            auvmpc_real_t s = a->b[i * NT + c];
+            auvmpc_real_t s = bg[i * NT + c];
             for (k = 0; k < i; ++k) {
                 s -= g[i * ND + k] * x[k];
             }
@@ -169,10 +153,15 @@ static bool form_pinv(auvmpc_alloc_t *a)
             x[i] = s / g[i * ND + i];
         }
         for (i = 0; i < ND; ++i) {
-            a->b_pinv[c * ND + i] = x[i];
+            pinv[c * ND + i] = x[i];
         }
     }
     return true;
+}
+
+static bool form_pinv(auvmpc_alloc_t *a)
+{
+    return form_pinv_of(a, NULL, a->b_pinv);
 }
 
 auvmpc_err_t auvmpc_alloc_init(auvmpc_alloc_t *a, const auvmpc_thruster_t *geometry,
@@ -185,7 +174,7 @@ auvmpc_err_t auvmpc_alloc_init(auvmpc_alloc_t *a, const auvmpc_thruster_t *geome
     }
     a->magic = 0u;
     if (geometry == NULL) {
-        geometry = alloc_layout;
+        geometry = auvmpc_vehicle_preset(0)->thr;
     }
     if (curve == NULL) {
         auvmpc_thruster_curve_default(&a->curve);
@@ -213,7 +202,80 @@ auvmpc_err_t auvmpc_alloc_init(auvmpc_alloc_t *a, const auvmpc_thruster_t *geome
     if (!form_pinv(a)) {
         return AUVMPC_ERR_SETTING;
     }
+    for (i = 0; i < NT; ++i) {
+        a->gain[i] = AUVMPC_R(1.0);
+        a->fixed[i] = AUVMPC_R(0.0);
+    }
+    a->any_fixed = false;
     a->magic = ALLOC_MAGIC;
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_alloc_set_health(auvmpc_alloc_t *a, const auvmpc_real_t gain[AUVMPC_ALLOC_NTHR],
+                                     const auvmpc_real_t fixed[AUVMPC_ALLOC_NTHR])
+{
+    auvmpc_real_t g[NT];
+    auvmpc_real_t pinv[NT * ND];
+    bool all_one = true;
+    bool any_fixed = false;
+    int i;
+    if (a == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (a->magic != ALLOC_MAGIC) {
+        return AUVMPC_ERR_STATE;
+    }
+    for (i = 0; i < NT; ++i) {
+        g[i] = gain != NULL ? gain[i] : AUVMPC_R(1.0);
+        if (!is_finite(g[i]) || (fixed != NULL && !is_finite(fixed[i]))) {
+            return AUVMPC_ERR_NONFINITE;
+        }
+        if (g[i] < AUVMPC_R(0.0) || g[i] > AUVMPC_R(1.0)) {
+            return AUVMPC_ERR_SETTING;
+        }
+        all_one = all_one && g[i] == AUVMPC_R(1.0);
+        any_fixed = any_fixed || (fixed != NULL && fixed[i] != AUVMPC_R(0.0));
+    }
+    if (!form_pinv_of(a, all_one ? NULL : g, pinv)) {
+        return AUVMPC_ERR_SETTING;
+    }
+    for (i = 0; i < NT * ND; ++i) {
+        a->b_pinv[i] = pinv[i];
+    }
+    for (i = 0; i < NT; ++i) {
+        a->gain[i] = g[i];
+        a->fixed[i] = fixed != NULL ? fixed[i] : AUVMPC_R(0.0);
+    }
+    a->any_fixed = any_fixed;
+    return AUVMPC_OK;
+}
+
+auvmpc_err_t auvmpc_alloc_tau_limits(const auvmpc_alloc_t *a, auvmpc_real_t tau_min[AUVMPC_NDOF],
+                                     auvmpc_real_t tau_max[AUVMPC_NDOF])
+{
+    int i, j;
+    if (a == NULL || tau_min == NULL || tau_max == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (a->magic != ALLOC_MAGIC) {
+        return AUVMPC_ERR_STATE;
+    }
+    for (j = 0; j < ND; ++j) {
+        auvmpc_real_t up = AUVMPC_REAL_MAX;
+        auvmpc_real_t down = AUVMPC_REAL_MAX;
+        for (i = 0; i < NT; ++i) {
+            const auvmpc_real_t p = a->b_pinv[i * ND + j];
+            if (p > AUVMPC_R(0.0)) {
+                up = a->curve.thrust_fwd_max / p < up ? a->curve.thrust_fwd_max / p : up;
+                down = a->curve.thrust_rev_max / p < down ? a->curve.thrust_rev_max / p : down;
+            } else if (p < AUVMPC_R(0.0)) {
+                up = -a->curve.thrust_rev_max / p < up ? -a->curve.thrust_rev_max / p : up;
+                down = -a->curve.thrust_fwd_max / p < down ? -a->curve.thrust_fwd_max / p : down;
+            }
+        }
+        tau_max[j] = up;
+        tau_min[j] = -down;
+    }
     return AUVMPC_OK;
 }
 
@@ -242,6 +304,20 @@ static void mul_b(const auvmpc_alloc_t *a, const auvmpc_real_t f[NT], auvmpc_rea
         }
         tau[i] = s;
     }
+}
+
+/* tau = B (diag(gain) f + fixed): what thrusts f commanded make with the
+ * thrusters' health; mul_b itself for a healthy set (the same bits). */
+static void mul_b_health(const auvmpc_alloc_t *a, const auvmpc_real_t f[NT], auvmpc_real_t tau[ND])
+{
+    auvmpc_real_t made[NT];
+    bool healthy = !a->any_fixed;
+    int k;
+    for (k = 0; k < NT; ++k) {
+        healthy = healthy && a->gain[k] == AUVMPC_R(1.0);
+        made[k] = a->gain[k] * f[k] + a->fixed[k];
+    }
+    mul_b(a, healthy ? f : made, tau);
 }
 
 /* Largest lambda in [0, 1] with lambda * f inside every thruster's limits. */
@@ -281,12 +357,25 @@ auvmpc_err_t auvmpc_alloc_thrusts(const auvmpc_alloc_t *a, const auvmpc_real_t t
             return AUVMPC_ERR_NONFINITE;
         }
     }
-    for (k = 0; k < NT; ++k) {
-        auvmpc_real_t s = AUVMPC_R(0.0);
+    {
+        auvmpc_real_t want[ND];
         for (i = 0; i < ND; ++i) {
-            s += a->b_pinv[k * ND + i] * tau[i];
+            want[i] = tau[i];
         }
-        thrust[k] = s;
+        if (a->any_fixed) { /* what the stuck rotors make is not asked of the others */
+            auvmpc_real_t made[ND];
+            mul_b(a, a->fixed, made);
+            for (i = 0; i < ND; ++i) {
+                want[i] -= made[i];
+            }
+        }
+        for (k = 0; k < NT; ++k) {
+            auvmpc_real_t s = AUVMPC_R(0.0);
+            for (i = 0; i < ND; ++i) {
+                s += a->b_pinv[k * ND + i] * want[i];
+            }
+            thrust[k] = s;
+        }
     }
     /* tau near AUVMPC_REAL_MAX can overflow B+ tau; stop rather than scale Inf. */
     for (k = 0; k < NT; ++k) {
@@ -312,7 +401,7 @@ auvmpc_err_t auvmpc_alloc_thrusts(const auvmpc_alloc_t *a, const auvmpc_real_t t
     if (info != NULL) {
         info->scale = lambda;
         info->saturated = lambda < AUVMPC_R(1.0);
-        mul_b(a, thrust, info->tau_achieved);
+        mul_b_health(a, thrust, info->tau_achieved);
         for (i = 0; i < ND; ++i) {
             info->tau_lost[i] = tau[i] - info->tau_achieved[i];
             info->tau_commanded[i] = info->tau_achieved[i];
@@ -460,7 +549,7 @@ auvmpc_err_t auvmpc_alloc_commands(const auvmpc_alloc_t *a, const auvmpc_real_t 
         (void)auvmpc_thruster_thrust(&a->curve, (auvmpc_real_t)cmd[k], &produced[k]);
     }
     if (info != NULL) {
-        mul_b(a, produced, info->tau_commanded);
+        mul_b_health(a, produced, info->tau_commanded);
     }
     return AUVMPC_OK;
 }

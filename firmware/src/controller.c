@@ -4,6 +4,7 @@
  * (hold, then fall back; docs/mpc.md, "Outputs are safe").
  */
 #include "constraints.h"
+#include "inner_model.h"
 #include "realmath.h"
 #include "mpc_internal.h"
 
@@ -55,6 +56,7 @@ static void auvmpc_mpc_build_cache(auvmpc_controller_t *ctl)
     for (d = 0; d < N; ++d) {
         ctl->cache.minv[d] = 1 / m[d * N + d];
     }
+    auvmpc_mpc_inner_model_cache(ctl);
     auvmpc_mpc_soft_steps(ctl->settings.outer.np, ctl->settings.outer.n_soft_steps, ctl->cache.soft_steps_outer);
     auvmpc_mpc_soft_steps(ctl->settings.inner.np, ctl->settings.inner.n_soft_steps, ctl->cache.soft_steps_inner);
 }

@@ -101,7 +101,7 @@ void auvmpc_mpc_one_step(const auvmpc_controller_t *ctl, const auvmpc_input_t *i
     auvmpc_real_t x[N];
     auvmpc_real_t cols[N * 3];
     auvmpc_mpc_tustin_lu_t lu;
-    const bool euler = ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN;
+    const bool euler = !auvmpc_mpc_inner_factored(ctl); /* no P^-1 to apply after A and B */
     int d;
     int k;
     auvmpc_mpc_current_at(cur, in->eta, nu_c);

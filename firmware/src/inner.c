@@ -116,19 +116,20 @@ static void auvmpc_inner_free_step(const auvmpc_controller_t *ctl, bool euler, a
 
 /* Phase 3, up to output nc: Gamma <- A Gamma + B [diag(s) .. 0] on its first
  * `blocks` blocks. */
-static void auvmpc_inner_head_step(const auvmpc_loop_settings_t *ls, bool euler, int blocks,
+static void auvmpc_inner_head_step(const auvmpc_controller_t *ctl, bool euler, int blocks,
                                    const auvmpc_inner_pass_t *st, auvmpc_real_t *gamma)
 {
+    const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
     const int nz = N * ls->nc;
     int d;
-    auvmpc_mpc_left_mul_a_euler(st->a, gamma, nz, N * blocks);
+    auvmpc_mpc_left_mul_a(ctl, st->a, gamma, nz, N * blocks);
     for (d = 0; d < N; ++d) {
         int k;
         for (k = 0; k < N; ++k) {
             const auvmpc_real_t bs = st->bm[d * N + k] * ls->du_max[k];
             int col;
             if (bs == 0) {
-                continue; /* B's numerator Ts M^-1 is diagonal */
+                continue; /* B's numerator Ts M^-1 is diagonal (the fast kernels' mask) */
             }
             for (col = 0; col < blocks; ++col) {
                 gamma[d * nz + col * N + k] += bs;
@@ -142,9 +143,10 @@ static void auvmpc_inner_head_step(const auvmpc_loop_settings_t *ls, bool euler,
 
 /* Phase 3, from output nc on (the input held): [Phi Psi] <- A [Phi Psi] +
  * [0 B diag(s)], Tustin's in one fused pass. */
-static void auvmpc_inner_tail_step(const auvmpc_loop_settings_t *ls, bool euler, const auvmpc_inner_pass_t *st,
+static void auvmpc_inner_tail_step(const auvmpc_controller_t *ctl, bool euler, const auvmpc_inner_pass_t *st,
                                    auvmpc_real_t *mtail)
 {
+    const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
     const auvmpc_real_t *bm = st->bm;
     const auvmpc_real_t *du = ls->du_max;
     if (!euler) {
@@ -154,6 +156,17 @@ static void auvmpc_inner_tail_step(const auvmpc_loop_settings_t *ls, bool euler,
             bs[d] = bm[d * N + d] * du[d];
         }
         auvmpc_mpc_tustin_tail_step(st->a, &st->lu, bs, mtail);
+        return;
+    }
+    if (ctl->cache.inner_generic) {
+        /* the generic path: a dense A and B */
+        int d, k;
+        auvmpc_mpc_left_mul_a_dense(st->a, mtail, 2 * N, 2 * N);
+        for (d = 0; d < N; ++d) {
+            for (k = 0; k < N; ++k) {
+                mtail[d * 2 * N + N + k] += bm[d * N + k] * du[k];
+            }
+        }
         return;
     }
     auvmpc_mpc_left_mul_a_euler(st->a, mtail, 2 * N, 2 * N);
@@ -221,7 +234,7 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
     const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
     const bool ltv = ls->mode == AUVMPC_PRED_LTV;
     const bool forecast = allow_forecast && ltv && cur != NULL && ctl->settings.current_persistence < 1;
-    const bool euler = ctl->settings.inner_disc != AUVMPC_DISC_TUSTIN;
+    const bool euler = !auvmpc_mpc_inner_factored(ctl); /* no P^-1 to apply after A and B */
     auvmpc_inner_pass_t st;
     int soft_k = 0;
     int i;
@@ -240,9 +253,9 @@ static void auvmpc_mpc_build_inner(const auvmpc_controller_t *ctl, const auvmpc_
         }
         auvmpc_inner_free_step(ctl, euler, &st);
         if (tail) {
-            auvmpc_inner_tail_step(ls, euler, &st, mtail);
+            auvmpc_inner_tail_step(ctl, euler, &st, mtail);
         } else {
-            auvmpc_inner_head_step(ls, euler, i + 1, &st, gamma);
+            auvmpc_inner_head_step(ctl, euler, i + 1, &st, gamma);
         }
         if (ltv) {
             auvmpc_inner_next_target(ctl, in, nu_cmd, nu_plan, cur, forecast, ref_trig, i, &st);

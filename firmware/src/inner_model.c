@@ -7,6 +7,7 @@
 #include "model_couplings.h"
 #include "realmath.h"
 #include "mpc_internal.h"
+#include "auvmpc/vehicles.h"
 
 
 /* auvmpc_mpc_inner_model for Euler, the same values entry by entry: C(v)
@@ -142,6 +143,10 @@ void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_real_t 
     auvmpc_real_t p11, p22, p33, p44, p00;
     auvmpc_real_t p03, p04, p32, p41;
     const bool tustin = ctl->settings.inner_disc == AUVMPC_DISC_TUSTIN;
+    if (ctl->cache.inner_generic) {
+        auvmpc_mpc_inner_model_dense(ctl, v, a, bm, tustin);
+        return;
+    }
     /* Euler's pattern, I - h K, rewritten on every call in its varying
      * entries and on the first in the rest (zeros, Ts M^-1): h = Ts gives
      * Euler's A, h = Ts/2 the trapezoidal numerator I - Ts/2 K, and then
@@ -205,5 +210,117 @@ void auvmpc_mpc_left_mul_a_euler(const auvmpc_real_t a[N * N], auvmpc_real_t *ma
         m2[col] = a22 * x2 + a23 * x3;
         m3[col] = a30 * x0 + a32 * x2 + a33 * x3;
         m4[col] = a40 * x0 + a41 * x1 + a44 * x4;
+    }
+}
+
+/* ------------------------------------------------ the generic dense path */
+
+/* x <- P^-1 x for the 5 x ncol matrix x (leading dimension ld), P given
+ * factorised in place by auvmpc_mpc_dense_lu (unit lower L below the
+ * diagonal, U on and above it; no pivoting: see auvmpc_mpc_inner_model). */
+static void auvmpc_mpc_dense_lu_solve(const auvmpc_real_t lu[N * N], auvmpc_real_t *x, int ld, int ncol)
+{
+    int col, i, k;
+    for (col = 0; col < ncol; ++col) {
+        for (i = 1; i < N; ++i) {
+            auvmpc_real_t s = x[i * ld + col];
+            for (k = 0; k < i; ++k) {
+                s -= lu[i * N + k] * x[k * ld + col];
+            }
+            x[i * ld + col] = s;
+        }
+        for (i = N - 1; i >= 0; --i) {
+            auvmpc_real_t s = x[i * ld + col];
+            for (k = i + 1; k < N; ++k) {
+                s -= lu[i * N + k] * x[k * ld + col];
+            }
+            x[i * ld + col] = s / lu[i * N + i];
+        }
+    }
+}
+
+/* p <- its LU factors in place (Doolittle, no pivoting). */
+static void auvmpc_mpc_dense_lu(auvmpc_real_t p[N * N])
+{
+    int i, j, k;
+    for (k = 0; k < N; ++k) {
+        for (i = k + 1; i < N; ++i) {
+            const auvmpc_real_t l = p[i * N + k] / p[k * N + k];
+            p[i * N + k] = l;
+            for (j = k + 1; j < N; ++j) {
+                p[i * N + j] -= l * p[k * N + j];
+            }
+        }
+    }
+}
+
+void auvmpc_mpc_inner_model_cache(auvmpc_controller_t *ctl)
+{
+    auvmpc_real_t m[N * N];
+    int i;
+    ctl->cache.inner_generic = auvmpc_vehicle_fits_kernels(&ctl->vehicle) ? 0 : 1;
+    /* M^-1 in full (M is SPD: auvmpc_vehicle_check), for the generic path */
+    auvmpc_model_m(&ctl->vehicle, m);
+    auvmpc_mpc_dense_lu(m);
+    for (i = 0; i < N * N; ++i) {
+        ctl->cache.minv_full[i] = (i % (N + 1)) == 0 ? 1 : 0;
+    }
+    auvmpc_mpc_dense_lu_solve(m, ctl->cache.minv_full, N, N);
+}
+
+/* The generic inner model: A and B in full from the model's functions,
+ * K = M^-1 (C(v) + D(v)) (auvmpc_model_c, _d; M^-1 from the cache).
+ * Euler: A = I - Ts K, B = Ts M^-1. Tustin: A = P^-1 (I - Ts/2 K),
+ * B = P^-1 Ts M^-1, P = I + Ts/2 K, formed here (the callers apply nothing
+ * after). About 1 400 flops (Tustin). */
+void auvmpc_mpc_inner_model_dense(const auvmpc_controller_t *ctl, const auvmpc_real_t v[N], auvmpc_real_t a[N * N],
+                                  auvmpc_real_t bm[N * N], bool tustin)
+{
+    const auvmpc_real_t ts = ctl->settings.ts;
+    const auvmpc_real_t h = tustin ? ts * AUVMPC_R(0.5) : ts;
+    const auvmpc_real_t *mi = ctl->cache.minv_full;
+    auvmpc_real_t cd[N * N];
+    auvmpc_real_t dm[N * N];
+    auvmpc_real_t p[N * N];
+    int i, j, k;
+    auvmpc_model_c(&ctl->vehicle, v, cd);
+    auvmpc_model_d(&ctl->vehicle, v, dm);
+    for (i = 0; i < N * N; ++i) {
+        cd[i] += dm[i];
+    }
+    for (i = 0; i < N; ++i) {
+        for (j = 0; j < N; ++j) {
+            auvmpc_real_t kij = 0;
+            for (k = 0; k < N; ++k) {
+                kij += mi[i * N + k] * cd[k * N + j];
+            }
+            a[i * N + j] = (i == j ? 1 : 0) - h * kij;
+            p[i * N + j] = (i == j ? 1 : 0) + h * kij;
+            bm[i * N + j] = ts * mi[i * N + j];
+        }
+    }
+    if (!tustin) {
+        return;
+    }
+    auvmpc_mpc_dense_lu(p);
+    auvmpc_mpc_dense_lu_solve(p, a, N, N);
+    auvmpc_mpc_dense_lu_solve(p, bm, N, N);
+}
+
+void auvmpc_mpc_left_mul_a_dense(const auvmpc_real_t a[N * N], auvmpc_real_t *mat, int ld, int ncol)
+{
+    int col, i, k;
+    for (col = 0; col < ncol; ++col) {
+        auvmpc_real_t x[N];
+        for (k = 0; k < N; ++k) {
+            x[k] = mat[k * ld + col];
+        }
+        for (i = 0; i < N; ++i) {
+            auvmpc_real_t s = 0;
+            for (k = 0; k < N; ++k) {
+                s += a[i * N + k] * x[k];
+            }
+            mat[i * ld + col] = s;
+        }
     }
 }

@@ -33,6 +33,51 @@ void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_real_t 
                             auvmpc_real_t a[AUVMPC_NDOF * AUVMPC_NDOF], auvmpc_real_t bm[AUVMPC_NDOF * AUVMPC_NDOF],
                             auvmpc_mpc_tustin_lu_t *lu, bool first);
 
+/**
+ * The cache of the generic path (controller init): whether the vehicle's
+ * model fits the kernels' masks (auvmpc_vehicle_fits_kernels; if not,
+ * ctl->cache.inner_generic = 1 and auvmpc_mpc_inner_model takes the dense
+ * path) and M^-1 in full. About 300 flops, once.
+ */
+void auvmpc_mpc_inner_model_cache(auvmpc_controller_t *ctl);
+
+/**
+ * The generic inner model at v: A and B (Euler's, or Tustin's with P^-1
+ * applied) in full, 5 x 5 row-major, from auvmpc_model_c and _d and the
+ * cached M^-1. What auvmpc_mpc_inner_model gives for a vehicle outside the
+ * kernels' masks. About 1 400 flops.
+ */
+void auvmpc_mpc_inner_model_dense(const auvmpc_controller_t *ctl, const auvmpc_real_t v[AUVMPC_NDOF],
+                                  auvmpc_real_t a[AUVMPC_NDOF * AUVMPC_NDOF],
+                                  auvmpc_real_t bm[AUVMPC_NDOF * AUVMPC_NDOF], bool tustin);
+
+/** mat <- A mat for a dense 5 x 5 A and the 5 x ncol matrix mat (leading
+ *  dimension ld), in place: 25 multiply-adds per column. */
+void auvmpc_mpc_left_mul_a_dense(const auvmpc_real_t a[AUVMPC_NDOF * AUVMPC_NDOF], auvmpc_real_t *mat, int ld,
+                                 int ncol);
+
+void auvmpc_mpc_left_mul_a_euler(const auvmpc_real_t a[AUVMPC_NDOF * AUVMPC_NDOF], auvmpc_real_t *mat, int ld,
+                                 int ncol); /* documented below */
+
+/** Whether the callers apply P^-1 after a and bm: Tustin on the fast
+ *  kernels (the generic path hands out A and B themselves). O(1). */
+static inline bool auvmpc_mpc_inner_factored(const auvmpc_controller_t *ctl)
+{
+    return ctl->settings.inner_disc == AUVMPC_DISC_TUSTIN && !ctl->cache.inner_generic;
+}
+
+/** mat <- A mat with the kernel that fits the model: the 13-nonzero one
+ *  (auvmpc_mpc_left_mul_a_euler) or the dense one. */
+static inline void auvmpc_mpc_left_mul_a(const auvmpc_controller_t *ctl, const auvmpc_real_t a[AUVMPC_NDOF * AUVMPC_NDOF],
+                                         auvmpc_real_t *mat, int ld, int ncol)
+{
+    if (ctl->cache.inner_generic) {
+        auvmpc_mpc_left_mul_a_dense(a, mat, ld, ncol);
+    } else {
+        auvmpc_mpc_left_mul_a_euler(a, mat, ld, ncol);
+    }
+}
+
 /** mat <- P^-1 mat for the 5 x ncol matrix mat (leading dimension ld): per
  *  column 8 multiply-adds and 5 multiplies. */
 void auvmpc_mpc_tustin_solve(const auvmpc_mpc_tustin_lu_t *lu, auvmpc_real_t *mat, int ld, int ncol);

@@ -3,6 +3,7 @@
  * derived in docs/model.md. Pure functions, no state.
  */
 #include "auvmpc/model.h"
+#include "auvmpc/vehicles.h"
 #include "model_couplings.h"
 
 #include "realmath.h"
@@ -20,34 +21,15 @@ static bool auvmpc_model_finite(auvmpc_real_t x)
 
 void auvmpc_vehicle_default(auvmpc_vehicle_t *v)
 {
-    static const auvmpc_real_t d_lin[N] = {AUVMPC_R(70.0), AUVMPC_R(100.0), AUVMPC_R(100.0),
-                                           AUVMPC_R(50.0), AUVMPC_R(50.0)};
-    static const auvmpc_real_t d_quad[N] = {AUVMPC_R(100.0), AUVMPC_R(200.0), AUVMPC_R(200.0),
-                                            AUVMPC_R(100.0), AUVMPC_R(100.0)};
-    int i;
     if (v == NULL) {
         return;
     }
-    v->m = AUVMPC_R(185.0);
-    v->iy = AUVMPC_R(40.0);
-    v->iz = AUVMPC_R(40.0);
-    v->x_udot = AUVMPC_R(-30.0);
-    v->y_vdot = AUVMPC_R(-80.0);
-    v->z_wdot = AUVMPC_R(-80.0);
-    v->m_qdot = AUVMPC_R(-40.0);
-    v->n_rdot = AUVMPC_R(-40.0);
-    for (i = 0; i < N; ++i) {
-        v->d_lin[i] = d_lin[i];
-        v->d_quad[i] = d_quad[i];
-    }
-    /* W * GM_L with W = m g = 185 kg * 9.81 m/s^2 and GM_L = 0.02 m
-     * (not in the paper; docs/model.md explains the choice). */
-    v->w_gml = AUVMPC_R(36.297);
+    *v = auvmpc_vehicle_preset(0)->model;
 }
 
 auvmpc_err_t auvmpc_vehicle_check(const auvmpc_vehicle_t *v)
 {
-    auvmpc_real_t all[8 + 2 * N + 1];
+    auvmpc_real_t all[8 + 2 * N + 2];
     int i;
     int k = 0;
     if (v == NULL) {
@@ -66,6 +48,7 @@ auvmpc_err_t auvmpc_vehicle_check(const auvmpc_vehicle_t *v)
         all[k++] = v->d_quad[i];
     }
     all[k++] = v->w_gml;
+    all[k++] = v->zg;
     for (i = 0; i < k; ++i) {
         if (!auvmpc_model_finite(all[i])) {
             return AUVMPC_ERR_NONFINITE;
@@ -83,6 +66,10 @@ auvmpc_err_t auvmpc_vehicle_check(const auvmpc_vehicle_t *v)
         }
     }
     if (v->w_gml < 0) {
+        return AUVMPC_ERR_SETTING;
+    }
+    /* M's surge-pitch block [[m - X_udot, m zg], [m zg, iy - M_qdot]] positive definite */
+    if (!((v->m * v->zg) * (v->m * v->zg) < (v->m - v->x_udot) * (v->iy - v->m_qdot))) {
         return AUVMPC_ERR_SETTING;
     }
     return AUVMPC_OK;
@@ -161,6 +148,10 @@ void auvmpc_model_m(const auvmpc_vehicle_t *v, auvmpc_real_t m_out[AUVMPC_NDOF *
     m_out[2 * N + 2] = v->m - v->z_wdot;
     m_out[3 * N + 3] = v->iy - v->m_qdot;
     m_out[4 * N + 4] = v->iz - v->n_rdot;
+    if (v->zg != 0) {
+        m_out[0 * N + 3] = v->m * v->zg;
+        m_out[3 * N + 0] = v->m * v->zg;
+    }
 }
 
 void auvmpc_model_c(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDOF],
@@ -183,6 +174,15 @@ void auvmpc_model_c(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDO
     c_out[3 * N + 2] = -c23;
     c_out[4 * N + 0] = -c04;
     c_out[4 * N + 1] = -c14;
+    if (v->zg != 0) {
+        /* C_RB of a CG zg below the origin, roll rate zero: m zg (q r) in
+         * sway, -m zg q^2 in heave, m zg (w q - v r) in pitch, skew-symmetric. */
+        const auvmpc_real_t mz = v->m * v->zg;
+        c_out[1 * N + 3] = mz * nu[4];
+        c_out[3 * N + 1] = -(mz * nu[4]);
+        c_out[2 * N + 3] = -(mz * nu[3]);
+        c_out[3 * N + 2] = mz * nu[3];
+    }
 }
 
 void auvmpc_model_d(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDOF],

@@ -31,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from . import vehicles
+
 NDOF = 5
 #: Gravity used for the documented restoring moment W * GM_L.
 GRAVITY = 9.81
@@ -40,21 +42,26 @@ GRAVITY = 9.81
 GM_L = 0.02
 
 
+_PAPER = vehicles.preset(vehicles.DEFAULT).model
+
+
 @dataclass(frozen=True)
 class VehicleParams:
-    """Vehicle parameters in SI units (paper Table 1); names as ``auvmpc_vehicle_t``."""
+    """Vehicle parameters in SI units; names as ``auvmpc_vehicle_t``. The defaults are the
+    "paper" preset of the C table (paper Table 1), read through the binding (auvmpc.vehicles)."""
 
-    m: float = 185.0
-    iy: float = 40.0
-    iz: float = 40.0
-    x_udot: float = -30.0
-    y_vdot: float = -80.0
-    z_wdot: float = -80.0
-    m_qdot: float = -40.0
-    n_rdot: float = -40.0
-    d_lin: tuple[float, ...] = (70.0, 100.0, 100.0, 50.0, 50.0)
-    d_quad: tuple[float, ...] = (100.0, 200.0, 200.0, 100.0, 100.0)
-    w_gml: float = 185.0 * GRAVITY * GM_L
+    m: float = _PAPER["m"]
+    iy: float = _PAPER["iy"]
+    iz: float = _PAPER["iz"]
+    x_udot: float = _PAPER["x_udot"]
+    y_vdot: float = _PAPER["y_vdot"]
+    z_wdot: float = _PAPER["z_wdot"]
+    m_qdot: float = _PAPER["m_qdot"]
+    n_rdot: float = _PAPER["n_rdot"]
+    d_lin: tuple[float, ...] = tuple(_PAPER["d_lin"])
+    d_quad: tuple[float, ...] = tuple(_PAPER["d_quad"])
+    w_gml: float = _PAPER["w_gml"]
+    zg: float = _PAPER["zg"]
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -71,17 +78,21 @@ class VehicleParams:
             raise ValueError("added masses x_udot .. n_rdot: expected <= 0 (Fossen's sign convention)")
         if min(self.d_lin) < 0 or min(self.d_quad) < 0 or self.w_gml < 0:
             raise ValueError("d_lin, d_quad, w_gml: expected >= 0")
+        if not (self.m * self.zg) ** 2 < (self.m - self.x_udot) * (self.iy - self.m_qdot):
+            raise ValueError("zg: expected |m zg| small enough for a positive definite M")
+
+    @classmethod
+    def from_preset(cls, name: str, overrides: Mapping[str, Any] | None = None) -> VehicleParams:
+        """The preset's parameters (auvmpc.vehicles) with some fields replaced."""
+        base = {k: v for k, v in vehicles.preset(name).model.items() if k in cls.__dataclass_fields__}
+        return replace(cls(), **_as_fields({**base, **dict(overrides or {})}))
 
     @classmethod
     def from_overrides(cls, overrides: Mapping[str, Any] | None) -> VehicleParams:
         """Default parameters with some fields replaced (lists become tuples)."""
         if not overrides:
             return cls()
-        kw: dict[str, Any] = {
-            k: (tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v)
-            for k, v in overrides.items()
-        }
-        return replace(cls(), **kw)
+        return replace(cls(), **_as_fields(overrides))
 
     def as_dict(self) -> dict[str, Any]:
         """Fields as a dict of floats and lists (the binding's ``vehicle=`` format)."""
@@ -108,6 +119,10 @@ class VehicleParams:
         )
 
 
+def _as_fields(values: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: (tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v) for k, v in values.items()}
+
+
 def kinematics_j(eta) -> np.ndarray:
     """J(eta) = blockdiag(J1, J2) (5x5): eta_dot = J nu (docs/model.md, paper eq. 3 corrected)."""
     th, ps = float(eta[3]), float(eta[4])
@@ -120,8 +135,11 @@ def kinematics_j(eta) -> np.ndarray:
 
 
 def mass_matrix(p: VehicleParams) -> np.ndarray:
-    """M = M_RB + M_A (paper eq. 5), diagonal."""
-    return np.diag(p.mass_diag)
+    """M = M_RB + M_A (paper eq. 5): diagonal, with M_03 = M_30 = m zg for a CG below the origin."""
+    mm = np.diag(p.mass_diag)
+    if p.zg != 0.0:
+        mm[0, 3] = mm[3, 0] = p.m * p.zg
+    return mm
 
 
 def coriolis_matrix(p: VehicleParams, nu) -> np.ndarray:
@@ -148,6 +166,15 @@ def coriolis_matrix(p: VehicleParams, nu) -> np.ndarray:
         ],
         dtype=float,
     )
+    if p.zg != 0.0:
+        # a CG zg below the origin (roll rate zero): m zg q r in sway, -m zg q^2 in heave,
+        # m zg (w q - v r) in pitch, skew-symmetric
+        q, r = float(nu[3]), float(nu[4])
+        mz = m * p.zg
+        c_rb[1, 3] += mz * r
+        c_rb[3, 1] -= mz * r
+        c_rb[2, 3] -= mz * q
+        c_rb[3, 2] += mz * q
     return c_rb + c_a
 
 
@@ -212,6 +239,17 @@ def dynamics(state, tau, v_c_ned, p: VehicleParams) -> np.ndarray:
     g4 = p.w_gml * st
     mu, mv, mw = m - xu, m - yv, m - zw
     mq, mr = p.iy - p.m_qdot, p.iz - p.n_rdot
+    if p.zg != 0.0:
+        # CG zg below the origin: C_RB's terms and the surge-pitch block of M
+        mz = m * p.zg
+        c2 += mz * qr * rr
+        c3 -= mz * qr * qr
+        c4 += mz * (wr * qr - vr * rr)
+        fu, fq = t_u - c1 - d1, t_q - c4 - d4 - g4
+        det = mu * mq - mz * mz
+        udot, qdot = (mq * fu - mz * fq) / det, (mu * fq - mz * fu) / det
+    else:
+        udot, qdot = (t_u - c1 - d1) / mu, (t_q - c4 - d4 - g4) / mq
     return np.array(
         [
             x_dot,
@@ -219,10 +257,10 @@ def dynamics(state, tau, v_c_ned, p: VehicleParams) -> np.ndarray:
             z_dot,
             th_dot,
             ps_dot,
-            (t_u - c1 - d1) / mu + uc_dot,
+            udot + uc_dot,
             (t_v - c2 - d2) / mv + vc_dot,
             (t_w - c3 - d3) / mw + wc_dot,
-            (t_q - c4 - d4 - g4) / mq,
+            qdot,
             (t_r - c5 - d5) / mr,
         ]
     )
@@ -240,7 +278,7 @@ def rk4_step(state: np.ndarray, tau, v_c_ned, p: VehicleParams, dt: float) -> np
 def kinetic_energy(p: VehicleParams, nu_r) -> float:
     """1/2 nu_r' M nu_r: kinetic energy of the vehicle and its added mass relative to the water."""
     nu_r = np.asarray(nu_r, dtype=float)
-    return 0.5 * float(nu_r @ (p.mass_diag * nu_r))
+    return 0.5 * float(nu_r @ (mass_matrix(p) @ nu_r))
 
 
 def potential_energy(p: VehicleParams, eta) -> float:

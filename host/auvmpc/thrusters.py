@@ -20,22 +20,75 @@ thrust of the step is that of the rotor state at the end of the step (a
 one-step delay of the plant, the same in SIL and HIL). T = 0 gives the
 quantized command without lag.
 
+The layout and the curve are a vehicle preset's (``vehicle=``, auvmpc.vehicles: the C table).
+
+Thruster faults (``faults=``, :class:`Fault`; docs/thrusters.md, "Failed thrusters") act on the
+vehicle side from their time on: a dead rotor stops whatever its command, a stuck one turns at
+its stuck command, a weak one makes ``value`` times its thrust. The firmware side then sees them
+as the firmware does: the rotors' esc.Status reports (rpm, current, error count; :class:`EscModel`,
+every 1/esc_hz s) go through the firmware's detector (``firmware/app/thruster_health.c``, bound in
+``_auvmpc_app``), and on a change the allocation is recomputed over the remaining thrusters
+(``auvmpc_alloc_set_health``) and ``on_limits(tau_min, tau_max)`` is told what they can produce
+(``auvmpc_alloc_tau_limits``). A set that cannot produce all five components ends in the safe
+state: every command zero (``safe_state`` True).
+
 docs/thrusters.md has the layout, the curve and the quantization bound;
 docs/hil.md the ESC model (rpm, current, voltage) built on :class:`EscModel`.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from . import vehicles
 from .native import AuvmpcError, load
 
 NTHR = 8
 NDOF = 5
 CMD_MIN, CMD_MAX = -8192, 8191
+FAULT_KINDS = ("dead", "stuck", "weak")
+#: esc.Status reports per second in SIL (hil_sim's ESCs' default).
+ESC_HZ = 5.0
+
+
+@dataclass(frozen=True)
+class Fault:
+    """A thruster fault: thruster (1-based), time (s), kind and value (stuck: the command in
+    -1..1; weak: the thrust gain in 0..1; dead: unused)."""
+
+    thruster: int
+    at: float
+    kind: str
+    value: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.thruster, int) or isinstance(self.thruster, bool) or not 1 <= self.thruster <= NTHR:
+            raise ValueError(f"thruster = {self.thruster!r}: expected an integer 1..{NTHR}")
+        if not (isinstance(self.at, (int, float)) and math.isfinite(self.at) and self.at >= 0):
+            raise ValueError(f"at = {self.at!r}: expected a time >= 0 s")
+        if self.kind not in FAULT_KINDS:
+            raise ValueError(f"kind = {self.kind!r}: expected one of {', '.join(FAULT_KINDS)}")
+        v = self.value
+        if not (isinstance(v, (int, float)) and math.isfinite(v)):
+            raise ValueError(f"value = {v!r}: expected a finite number")
+        if self.kind == "stuck" and not -1.0 <= v <= 1.0:
+            raise ValueError(f"value = {v!r}: expected the stuck command in -1..1")
+        if self.kind == "weak" and not 0.0 <= v <= 1.0:
+            raise ValueError(f"value = {v!r}: expected the thrust gain in 0..1")
+
+
+def _app_module() -> Any:
+    """The application's binding (float): the firmware's thruster-health detector."""
+    try:
+        return importlib.import_module("auvmpc.native._auvmpc_app")
+    except ImportError as exc:  # pragma: no cover - depends on the build
+        raise ImportError(f"the application module is missing; run `make native` ({exc})") from exc
 
 
 @dataclass(frozen=True)
@@ -72,15 +125,19 @@ class Thrusters:
         time_constant: first-order lag of each rotor, s (>= 0).
     """
 
-    def __init__(self, precision: str = "float", time_constant: float = 0.1):
+    def __init__(self, precision: str = "float", time_constant: float = 0.1, vehicle: str = vehicles.DEFAULT,
+                 faults: Sequence[Fault] = (), detect: bool | None = None, esc_hz: float = ESC_HZ,
+                 esc: EscModel | None = None):
         if not (isinstance(time_constant, (int, float)) and math.isfinite(time_constant) and time_constant >= 0):
             raise ValueError(f"thruster time_constant: expected a number >= 0 s, got {time_constant!r}")
         self.precision = precision
         self.time_constant = float(time_constant)
+        self.vehicle = vehicle
         self.ffi, self.lib = load(precision)
         ffi, lib = self.ffi, self.lib
         self._alloc = ffi.new("auvmpc_alloc_t *")
-        err = lib.auvmpc_alloc_init(self._alloc, ffi.NULL, ffi.NULL)
+        row = vehicles.preset_cdata(lib, vehicle)
+        err = lib.auvmpc_alloc_init(self._alloc, row.thr, ffi.addressof(row.curve))
         if err != 0:
             raise AuvmpcError("auvmpc_alloc_init", int(err), ffi.string(lib.auvmpc_err_str(err)).decode())
         # numpy arrays shared with C (no per-element copies through cdata)
@@ -103,6 +160,29 @@ class Thrusters:
         self.state = np.zeros(NTHR)
         self.thrust = np.zeros(NTHR)
         self.last_info: dict | None = None
+        # faults (vehicle side) and the firmware's detector (firmware side)
+        self.faults = sorted((f if isinstance(f, Fault) else Fault(**f) for f in faults), key=lambda f: f.at)
+        self.esc = esc or EscModel()
+        self.t = 0.0
+        self.esc_period = 1.0 / esc_hz if esc_hz > 0 else math.inf
+        self._next_status = 0.0
+        self._errors = np.zeros(NTHR, dtype=np.int64)
+        self.on_limits: Callable[[np.ndarray, np.ndarray], None] | None = None
+        self.safe_state = False
+        self.events: list[dict[str, Any]] = []  # detections: time, thruster (1-based), state
+        self.health: Any = None
+        if detect if detect is not None else bool(self.faults):
+            app = _app_module()
+            self._app_ffi, self._app_lib = app.ffi, app.lib
+            cfg = app.ffi.new("auvmpc_thr_health_cfg_t *")
+            app.lib.auvmpc_thr_health_cfg_default(cfg)
+            cfg.rpm_max, cfg.current_max, cfg.current_idle = self.esc.rpm_max, self.esc.current_max, self.esc.current_idle
+            cfg.lag_s = self.time_constant
+            cfg.cmd_max, cfg.deadband = self.cmd_max, self.deadband
+            self.health = app.ffi.new("auvmpc_thr_health_t *")
+            app.lib.auvmpc_thr_health_init(self.health, cfg)
+            self._health_version = 0
+            self._cmd16 = app.ffi.new("int16_t[8]")
 
     # ------------------------------------------------------------ firmware side
 
@@ -115,8 +195,11 @@ class Thrusters:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (NDOF,) or not np.isfinite(tau).all():
             raise ValueError(f"tau: expected {NDOF} finite numbers, got {tau!r}")
-        if not enabled:
+        if self.health is not None:
+            self._health_update()
+        if not enabled or self.safe_state:
             self.last_info = None
+            self._told_commands(np.zeros(NTHR, dtype=np.int16))
             return np.zeros(NTHR, dtype=np.int16)
         self._tau_np[:] = tau
         err = self.lib.auvmpc_alloc_commands(self._alloc, self._tau, self._cmd, self._thr, self._info)
@@ -128,7 +211,72 @@ class Thrusters:
             "saturated": bool(info.saturated),
             "tau_commanded": [float(info.tau_commanded[i]) for i in range(NDOF)],
         }
+        self._told_commands(self._cmd_np)
         return self._cmd_np.copy()
+
+    def _told_commands(self, cmd: np.ndarray) -> None:
+        if self.health is not None:
+            for i in range(NTHR):
+                self._cmd16[i] = int(cmd[i])
+            self._app_lib.auvmpc_thr_health_command(self.health, self._cmd16, self._now_us())
+
+    def _now_us(self) -> int:
+        return int(round(self.t * 1e6))
+
+    def _health_update(self) -> None:
+        """The firmware's step: a silent ESC, then a change of health into the allocation."""
+        h, lib = self.health, self._app_lib
+        lib.auvmpc_thr_health_poll(h, self._now_us())
+        if int(h.version) == self._health_version:
+            return
+        self._health_version = int(h.version)
+        gain = np.array([float(h.gain[i]) for i in range(NTHR)])
+        fixed = np.zeros(NTHR)
+        for i in range(NTHR):
+            if int(h.state[i]) == int(lib.AUVMPC_THR_STUCK):
+                fixed[i] = self.thrust_of_one(float(h.stuck_cmd[i]))
+        self.set_health(gain, fixed)
+        names = {int(getattr(lib, n)): n[len("AUVMPC_THR_"):].lower()
+                 for n in ("AUVMPC_THR_OK", "AUVMPC_THR_DEAD", "AUVMPC_THR_STUCK", "AUVMPC_THR_WEAK",
+                           "AUVMPC_THR_SILENT", "AUVMPC_THR_OPERATOR")}
+        for i in range(NTHR):
+            st = names[int(h.state[i])]
+            if st != "ok" and not any(e["thruster"] == i + 1 for e in self.events):
+                self.events.append({"t": self.t, "thruster": i + 1, "state": st, "gain": float(h.gain[i])})
+
+    def set_health(self, gain, fixed=None) -> bool:
+        """Reallocate over the thrusters with these gains and stuck thrusts (auvmpc_alloc_set_health);
+        tells on_limits what the set produces. False (and the safe state) when it cannot produce all
+        five components."""
+        ffi = self.ffi
+        g = ffi.new("auvmpc_real_t[8]", [float(x) for x in gain])
+        f = ffi.new("auvmpc_real_t[8]", [float(x) for x in (np.zeros(NTHR) if fixed is None else fixed)])
+        err = self.lib.auvmpc_alloc_set_health(self._alloc, g, f)
+        if err != 0:
+            self.safe_state = True
+            return False
+        lo, hi = self.tau_limits()
+        if self.on_limits is not None:
+            self.on_limits(lo, hi)
+        return True
+
+    def tau_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """What the thrusters (with their health) produce along each component alone (auvmpc_alloc_tau_limits)."""
+        lo = self.ffi.new("auvmpc_real_t[5]")
+        hi = self.ffi.new("auvmpc_real_t[5]")
+        self.lib.auvmpc_alloc_tau_limits(self._alloc, lo, hi)
+        return np.array(list(lo), dtype=float), np.array(list(hi), dtype=float)
+
+    @property
+    def pinv(self) -> np.ndarray:
+        """The allocation's B_g+ (8 x 5) in force."""
+        return np.array([self._alloc.b_pinv[i] for i in range(NTHR * NDOF)], dtype=float).reshape(NTHR, NDOF)
+
+    def thrust_of_one(self, cmd: float) -> float:
+        """Thrust (N) of one real-valued command through the curve."""
+        if self.lib.auvmpc_thruster_thrust(self._curve, float(cmd), self._one) != 0:
+            raise ValueError(f"command {cmd!r} is not finite")
+        return float(self._one[0])
 
     # ------------------------------------------------------------- vehicle side
 
@@ -151,7 +299,7 @@ class Thrusters:
         return self._tau_np.astype(float)
 
     def reset(self) -> None:
-        """Rotors at rest."""
+        """Rotors at rest (the faults' clock and the health stay)."""
         self.state[:] = 0.0
         self.thrust[:] = 0.0
 
@@ -167,13 +315,48 @@ class Thrusters:
         if not (dt > 0):
             raise ValueError(f"dt: expected > 0, got {dt!r}")
         c = c.astype(float)
+        gain = None
+        if self.faults:
+            c, gain = self._faulted(c)
         if self.time_constant > 0:
             a = math.exp(-dt / self.time_constant)
             self.state = c + (self.state - c) * a
         else:
             self.state = c.copy()
         self.thrust = self.thrust_of(self.state)
+        if gain is not None:
+            self.thrust = self.thrust * gain
+        self.t += dt
+        if self.health is not None and self.t + 1e-9 >= self._next_status:
+            self._next_status += self.esc_period
+            self._report()
         return self.tau_of(self.thrust)
+
+    def _faulted(self, c: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """The rotors' commands and thrust gains with the faults that have happened by now."""
+        gain = None
+        for f in self.faults:
+            if f.at > self.t + 1e-9:
+                break
+            i = f.thruster - 1
+            if f.kind == "dead":
+                c[i] = 0.0
+                self._errors[i] += 1  # a stalled motor: the ESC counts errors
+            elif f.kind == "stuck":
+                c[i] = float(np.clip(round(f.value * self.cmd_max), CMD_MIN, CMD_MAX))
+            else:
+                gain = np.ones(NTHR) if gain is None else gain
+                gain[i] = f.value
+        return c, gain
+
+    def _report(self) -> None:
+        """Every ESC's esc.Status into the firmware's detector."""
+        rpm, current, _ = self.esc.report(self.state, self.thrust, self.cmd_max, self.thrust_fwd_max,
+                                          self.thrust_rev_max)
+        now = self._now_us()
+        for i in range(NTHR):
+            self._app_lib.auvmpc_thr_health_status(self.health, i, int(self._errors[i]), int(rpm[i]),
+                                                   float(current[i]), now)
 
     def quantization_step(self) -> float:
         """Thrust of one count at full command (the largest step of the quantized curve), N."""

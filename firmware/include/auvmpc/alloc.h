@@ -68,7 +68,10 @@ typedef struct {
     auvmpc_thruster_t thr[AUVMPC_ALLOC_NTHR];            /**< geometry (copied at init) */
     auvmpc_thruster_curve_t curve;                       /**< curve shared by all thrusters */
     auvmpc_real_t b[AUVMPC_NDOF * AUVMPC_ALLOC_NTHR];      /**< B, 5 x 8 row-major: tau = B f */
-    auvmpc_real_t b_pinv[AUVMPC_ALLOC_NTHR * AUVMPC_NDOF]; /**< B+, 8 x 5 row-major: f = B+ tau */
+    auvmpc_real_t b_pinv[AUVMPC_ALLOC_NTHR * AUVMPC_NDOF]; /**< B+, 8 x 5 row-major: f = B+ tau (of B diag(gain)) */
+    auvmpc_real_t gain[AUVMPC_ALLOC_NTHR];               /**< thrust gain of each thruster: 1 healthy, 0 failed */
+    auvmpc_real_t fixed[AUVMPC_ALLOC_NTHR];              /**< thrust a failed thruster still makes (stuck), N */
+    bool any_fixed;                                      /**< some fixed[i] != 0 */
     uint32_t magic;                                      /**< set by auvmpc_alloc_init() */
 } auvmpc_alloc_t;
 
@@ -120,6 +123,34 @@ auvmpc_err_t auvmpc_thruster_curve_check(const auvmpc_thruster_curve_t *curve);
  */
 auvmpc_err_t auvmpc_alloc_init(auvmpc_alloc_t *a, const auvmpc_thruster_t *geometry,
                                const auvmpc_thruster_curve_t *curve);
+
+/**
+ * The thrusters' health (docs/thrusters.md, "Failed thrusters"): thruster i
+ * makes gain[i] times the thrust of its command (1 healthy, 0 failed, in
+ * between weak) plus fixed[i] N that no command changes (a stuck rotor; 0
+ * when dead or healthy). The allocation is then f = B_g+ (tau - B fixed)
+ * with B_g = B diag(gain) (a failed thruster gets no thrust), its
+ * saturation on the remaining thrusters' limits. gain NULL: all 1; fixed
+ * NULL: all 0 (the healthy vehicle: the same bits as after init).
+ * Cost: about 700 flops (B_g B_g' and its Cholesky factor), within one
+ * control step. Memory: none beyond *a.
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL; AUVMPC_ERR_STATE (a not initialised);
+ *         AUVMPC_ERR_NONFINITE; AUVMPC_ERR_SETTING (a gain outside [0, 1],
+ *         or the remaining set cannot produce all five components of tau:
+ *         B_g B_g' singular). On error *a is unchanged.
+ */
+auvmpc_err_t auvmpc_alloc_set_health(auvmpc_alloc_t *a, const auvmpc_real_t gain[AUVMPC_ALLOC_NTHR],
+                                     const auvmpc_real_t fixed[AUVMPC_ALLOC_NTHR]);
+
+/**
+ * The largest |tau_j| the thrusters (with their health) produce along each
+ * component alone, either way: tau_max[j] = max s with B_g+ (s e_j) inside
+ * the limits, tau_min[j] = -(the same the other way); the MPC's input
+ * bounds after a failure. Cost: 100 flops.
+ * @return AUVMPC_OK, AUVMPC_ERR_NULL, AUVMPC_ERR_STATE.
+ */
+auvmpc_err_t auvmpc_alloc_tau_limits(const auvmpc_alloc_t *a, auvmpc_real_t tau_min[AUVMPC_NDOF],
+                                     auvmpc_real_t tau_max[AUVMPC_NDOF]);
 
 /**
  * Allocate tau to thrusts: f = lambda B+ tau with the largest lambda in

@@ -24,17 +24,21 @@ typedef struct {
     auvmpc_real_t d_lin[AUVMPC_NDOF];  /**< linear damping X_u .. N_r (positive) */
     auvmpc_real_t d_quad[AUVMPC_NDOF]; /**< quadratic damping X_|u|u .. N_|r|r (positive) */
     auvmpc_real_t w_gml;      /**< W * GM_L, N m: pitch restoring moment W GM_L sin(theta) */
+    auvmpc_real_t zg;         /**< centre of gravity below the body origin, m (0: the origin is the CG);
+                                   couples surge with pitch in M and adds its rigid-body Coriolis terms
+                                   (docs/model.md); a nonzero zg takes the generic inner-model path */
 } auvmpc_vehicle_t;
 
 /**
- * The paper's vehicle (Table 1) with the documented W*GM_L choice.
+ * The paper's vehicle (Table 1) with the documented W*GM_L choice: the
+ * model of preset 0 of vehicles.h. O(1).
  * @param v out, not NULL.
  */
 void auvmpc_vehicle_default(auvmpc_vehicle_t *v);
 
 /**
  * Check a parameter set: finite, m, iy, iz > 0, added masses <= 0, damping >= 0,
- * w_gml >= 0.
+ * w_gml >= 0, M positive definite (|m zg| below the surge-pitch bound).
  * @return AUVMPC_OK, AUVMPC_ERR_NULL, AUVMPC_ERR_NONFINITE or AUVMPC_ERR_SETTING.
  */
 auvmpc_err_t auvmpc_vehicle_check(const auvmpc_vehicle_t *v);
@@ -56,10 +60,11 @@ void auvmpc_model_j_sc(const auvmpc_real_t sc[4], auvmpc_real_t j_out[AUVMPC_NDO
  */
 void auvmpc_model_j_sc_update(const auvmpc_real_t sc[4], auvmpc_real_t j_out[AUVMPC_NDOF * AUVMPC_NDOF]);
 
-/** Inertia M = M_RB + M_A (diagonal; written as full 5x5). */
+/** Inertia M = M_RB + M_A (diagonal when zg = 0, else with M_03 = M_30 = m zg; full 5x5). */
 void auvmpc_model_m(const auvmpc_vehicle_t *v, auvmpc_real_t m_out[AUVMPC_NDOF * AUVMPC_NDOF]);
 
-/** Coriolis and centripetal C(nu) = C_RB + C_A, eqs. (6), (7). */
+/** Coriolis and centripetal C(nu) = C_RB + C_A, eqs. (6), (7), plus with zg != 0
+ *  C_13 = m zg r, C_23 = -m zg q and their skew-symmetric partners (docs/model.md). */
 void auvmpc_model_c(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDOF],
                     auvmpc_real_t c_out[AUVMPC_NDOF * AUVMPC_NDOF]);
 

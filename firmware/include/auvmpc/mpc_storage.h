@@ -22,6 +22,8 @@ typedef struct {
 /** Cache: what changes only with settings or the vehicle. */
 typedef struct {
     auvmpc_real_t minv[AUVMPC_NDOF];    /**< diagonal of M^-1 */
+    auvmpc_real_t minv_full[AUVMPC_NDOF * AUVMPC_NDOF]; /**< M^-1 in full (the generic inner-model path) */
+    int32_t inner_generic;              /**< 1: the vehicle's model does not fit the fast kernels' masks */
     int soft_steps_outer[AUVMPC_SOFT_STEPS_MAX]; /**< prediction steps (1-based) with soft bounds */
     int soft_steps_inner[AUVMPC_SOFT_STEPS_MAX];
 } auvmpc_mpc_cache_t;

@@ -13,7 +13,8 @@ Run from the repository root (``make native`` does):
 ``python host/auvmpc/native/build_ffi.py --lib double=LIB.a --lib float=LIB.a``.
 
 ``--app LIB.a`` builds ``_auvmpc_app`` instead: the firmware application's
-parameter table (``firmware/app/params.c``, compiled into the module) and its
+parameter table (``firmware/app/params.c``, compiled into the module), its
+failed-thruster detector (``firmware/app/thruster_health.c``, which SIL runs) and its
 ODOMETRY attitude decode (``firmware/app/attitude.h``), in float, linked with
 the float core library ``LIB.a``; hil_sim takes the firmware's parameter map
 and its view of the navigation from it (hil_sim/fwview.py), not from copies.
@@ -46,6 +47,7 @@ APP_DIR = os.path.join(ROOT, "firmware", "app")
 # returns the quaternion's squared norm, writes pitch, yaw, roll.
 APP_SOURCE = """#include "params.h"
 #include "attitude.h"
+#include "thruster_health.h"
 static float auvmpc_app_attitude(const float q[4], float att[3])
 {
     const float qn = auvmpc_attitude_norm2(q);
@@ -80,11 +82,12 @@ def build_app(library: str) -> str:
         raise SystemExit(f"build_ffi: {library}: the float core library is missing (run `make native`)")
     defines = PRECISIONS["float"]
     ffi = cffi.FFI()
-    ffi.cdef(cdef_from_headers(defines, '#include "params.h"\n', (APP_DIR,)) + APP_CDEF_EXTRA)
+    ffi.cdef(cdef_from_headers(defines, '#include "params.h"\n#include "thruster_health.h"\n', (APP_DIR,))
+             + APP_CDEF_EXTRA)
     ffi.set_source(
         "auvmpc.native._auvmpc_app",
         APP_SOURCE,
-        sources=[os.path.join(APP_DIR, "params.c")],
+        sources=[os.path.join(APP_DIR, "params.c"), os.path.join(APP_DIR, "thruster_health.c")],
         include_dirs=[APP_DIR, INCLUDE],
         define_macros=[(d[2:], None) for d in defines],
         extra_compile_args=["-std=c99", "-O2", "-fno-fast-math"],

@@ -1,0 +1,107 @@
+/**
+ * @file thruster_health.h
+ * @brief Failed-thruster detection (docs/thrusters.md, "Failed thrusters"):
+ *        each ESC's esc.Status (error count, rpm, current) against what its
+ *        command should give, a silent ESC, and the operator's word; the
+ *        result as the thrust gains and stuck thrusts of the allocation
+ *        (auvmpc_alloc_set_health).
+ *
+ * The expected rotor state follows the commands sent through a first-order
+ * lag of time constant lag_s (the ESC's rotor, as the plant models it); a
+ * report whose rpm is further than rpm_tol * rpm_max from it, or whose error
+ * count went up, is suspect; n_confirm suspect reports in a row fail the
+ * thruster: "dead" when its rpm is near zero, else "stuck" at the command
+ * its rpm says. A report with the rpm right but a current that says less
+ * thrust than the command gives (current ~ thrust^1.5, the ESC model of
+ * docs/hil.md) n_confirm times in a row makes it "weak" with that gain. No
+ * report for silent_us while commands are sent: "silent" (taken as dead).
+ * A failure is latched until the operator clears it.
+ *
+ * Detection time: at most (n_confirm + 1) status periods after the rotor
+ * departs from its command by rpm_tol (with the defaults and 5 Hz status,
+ * 0.6 s); the allocation changes at the next control step.
+ *
+ * Memory: one auvmpc_thr_health_t (about 200 bytes), no heap, no I/O.
+ * Every function O(AUVMPC_THR_N) at most.
+ */
+#ifndef AUVMPC_THRUSTER_HEALTH_H
+#define AUVMPC_THRUSTER_HEALTH_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+/** Thrusters watched. */
+#define AUVMPC_THR_N 8
+
+/** A thruster's state. */
+typedef enum {
+    AUVMPC_THR_OK = 0,       /**< healthy */
+    AUVMPC_THR_DEAD = 1,     /**< no rotation whatever the command */
+    AUVMPC_THR_STUCK = 2,    /**< turning at a speed the command does not change */
+    AUVMPC_THR_WEAK = 3,     /**< turning as commanded, less thrust (gain < 1) */
+    AUVMPC_THR_SILENT = 4,   /**< no esc.Status for silent_us */
+    AUVMPC_THR_OPERATOR = 5  /**< failed by the operator */
+} auvmpc_thr_state_t;
+
+/** Detection settings (see the file comment). */
+typedef struct {
+    float rpm_max;       /**< rpm at full command (> 0) */
+    float current_max;   /**< A at full thrust above idle (> 0) */
+    float current_idle;  /**< A at rest (>= 0) */
+    float lag_s;         /**< rotor time constant the expectation follows, s (>= 0) */
+    float rpm_tol;       /**< suspect beyond this fraction of rpm_max (0..1) */
+    float weak_below;    /**< a current-implied gain below this is weak (0..1) */
+    int32_t cmd_max;     /**< command of full thrust, counts */
+    int32_t deadband;    /**< counts without thrust */
+    uint32_t silent_us;  /**< no status this long: silent */
+    uint8_t n_confirm;   /**< suspect reports in a row that fail a thruster (>= 1) */
+} auvmpc_thr_health_cfg_t;
+
+/** The detector's state. */
+typedef struct {
+    auvmpc_thr_health_cfg_t cfg;
+    float expect[AUVMPC_THR_N];      /**< the lagged command, counts */
+    float cmd[AUVMPC_THR_N];         /**< the last command, counts */
+    uint64_t cmd_us;                 /**< when expect was last advanced */
+    uint64_t status_us[AUVMPC_THR_N];/**< last report (0: none yet) */
+    uint32_t errors[AUVMPC_THR_N];   /**< last error count */
+    uint8_t suspect[AUVMPC_THR_N];   /**< suspect reports in a row */
+    uint8_t weak_seen[AUVMPC_THR_N]; /**< low-current reports in a row */
+    uint8_t state[AUVMPC_THR_N];     /**< auvmpc_thr_state_t */
+    float gain[AUVMPC_THR_N];        /**< 1 healthy, 0 failed, between: weak */
+    float stuck_cmd[AUVMPC_THR_N];   /**< the command a stuck rotor turns at, counts */
+    uint32_t version;                /**< incremented on every change of state */
+    bool commanding;                 /**< commands are being sent (armed) */
+} auvmpc_thr_health_t;
+
+/** The defaults: the ESC model of hil_sim (3500 rpm, 20 A, 0.1 A idle), lag 0.1 s,
+ *  tolerance 0.2, weak below 0.8, 8191 counts, deadband 300, silent 1 s, 2 reports. O(1). */
+void auvmpc_thr_health_cfg_default(auvmpc_thr_health_cfg_t *cfg);
+
+/** Start with every thruster healthy; cfg NULL: the defaults. O(N). */
+void auvmpc_thr_health_init(auvmpc_thr_health_t *h, const auvmpc_thr_health_cfg_t *cfg);
+
+/**
+ * The commands sent at now_us (cmd NULL: none, the thrusters stopped): the
+ * expectation is advanced to now under the previous command, then takes this
+ * one. O(N).
+ */
+void auvmpc_thr_health_command(auvmpc_thr_health_t *h, const int16_t cmd[AUVMPC_THR_N], uint64_t now_us);
+
+/**
+ * One esc.Status of thruster idx (0-based; others are ignored) received at
+ * now_us. Returns true when it changed a thruster's state. O(1).
+ */
+bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_count, int32_t rpm, float current,
+                              uint64_t now_us);
+
+/** The silent-ESC check at now_us; true when a state changed. O(N). */
+bool auvmpc_thr_health_poll(auvmpc_thr_health_t *h, uint64_t now_us);
+
+/** The operator's word: fail (failed) or clear thruster idx (0-based). true when it changed. O(1). */
+bool auvmpc_thr_health_operator(auvmpc_thr_health_t *h, int idx, bool failed);
+
+/** Number of thrusters not healthy. O(N). */
+int auvmpc_thr_health_failed(const auvmpc_thr_health_t *h);
+
+#endif /* AUVMPC_THRUSTER_HEALTH_H */
