@@ -19,7 +19,9 @@ import numpy as np
 
 from .disturbances import DisturbanceSpec, GaussMarkov
 from .navigation import NavigationSpec
+from . import vehicles
 from .plant import NDOF, VehicleParams
+from .thrusters import Fault
 from .trajectories import PATH_DEFAULTS, PITCH_MAX, POINTS_MAX, Spiral, Trajectory
 from .trajectories import Path as PathRef
 
@@ -50,9 +52,13 @@ _VEHICLE = {
     "d_lin": ("vec", NDOF),
     "d_quad": ("vec", NDOF),
     "w_gml": "nonneg",
+    "zg": "number",
 }
 
 _SCHEMA: dict[str, Any] = {
+    # vehicle presets and thruster faults (docs/vehicles.md, docs/thrusters.md)
+    "vehicle": "str",
+    "fault": "faults",
     "name": "str",
     "description": "str",
     "duration": "posnumber",
@@ -127,6 +133,26 @@ def _check_value(src: str, key: str, value: Any, kind: Any) -> None:
                     src, sub, v, f"no such key (allowed in [{key or 'top level'}]: {', '.join(sorted(kind))})"
                 )
             _check_value(src, sub, v, kind[k])
+        return
+    if kind == "faults":  # [[fault]] tables: thruster (1-based), at (s), kind, value
+        if not isinstance(value, list) or not all(isinstance(f, dict) for f in value):
+            raise _fail(src, key, value, "[[fault]] tables")
+        for n, f in enumerate(value):
+            extra = set(f) - {"thruster", "at", "kind", "value"}
+            if extra:
+                k = min(extra)
+                raise _fail(src, f"fault[{n}].{k}", f[k], "no such key (allowed: at, kind, thruster, value)")
+            for req in ("thruster", "at", "kind"):
+                if req not in f:
+                    raise ScenarioError(f"{src}: key 'fault[{n}].{req}' is missing")
+            if f["kind"] in ("stuck", "weak") and "value" not in f:
+                raise ScenarioError(f"{src}: key 'fault[{n}].value' is missing (needed by kind '{f['kind']}')")
+            try:
+                Fault(**f)
+            except (TypeError, ValueError) as exc:
+                field_name = str(exc).split(" ", 1)[0]
+                raise _fail(src, f"fault[{n}].{field_name}", f.get(field_name),
+                            str(exc).split(": ", 1)[-1].removeprefix("expected ")) from None
         return
     if kind == "table":
         if not isinstance(value, dict):
@@ -216,6 +242,15 @@ class Scenario:
     controller_vehicle: dict[str, Any] = field(default_factory=dict)
     controller_settings: dict[str, dict[str, Any]] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict)
+    vehicle: str = vehicles.DEFAULT  # the preset (auvmpc.vehicles)
+    faults: list[Fault] = field(default_factory=list)
+
+    def controller_model(self) -> dict[str, Any]:
+        """The controllers' vehicle: the preset's model with [controller.vehicle]'s overrides (the
+        paper preset: the overrides alone, on the C library's default)."""
+        if self.vehicle == vehicles.DEFAULT:
+            return dict(self.controller_vehicle)
+        return {**vehicles.preset(self.vehicle).model, **self.controller_vehicle}
 
 
 def load(name_or_path: str) -> Scenario:
@@ -253,8 +288,13 @@ def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: st
     dt = float(plant_t.get("dt", 0.05))
     if dt > 0.05:
         raise _fail(src, "plant.dt", dt, "at most 0.05 s (the RK4 step)")
+    vehicle = data.get("vehicle", vehicles.DEFAULT)
     try:
-        plant = VehicleParams.from_overrides(plant_t.get("vehicle"))
+        vehicles.preset(vehicle)
+    except ValueError as exc:
+        raise _fail(src, "vehicle", vehicle, str(exc).split(": ", 1)[-1].removeprefix("expected ")) from None
+    try:
+        plant = VehicleParams.from_preset(vehicle, plant_t.get("vehicle"))
     except ValueError as exc:
         raise ScenarioError(f"{src}: [plant.vehicle]: {exc}") from None
     ini = data.get("initial", {})
@@ -310,6 +350,8 @@ def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: st
         controller_vehicle=dict(ctl.get("vehicle", {})),
         controller_settings={k: dict(ctl.get(k, {})) for k in ("dlmpc", "mpc", "tsmc")},
         raw=dict(data),
+        vehicle=vehicle,
+        faults=[Fault(**f) for f in data.get("fault", [])],
     )
 
 

@@ -67,7 +67,14 @@ def build_controller(scn: Scenario, name: str, precision: str = "double", mode: 
     """Instantiate a controller for a scenario; bad settings raise ScenarioError naming the file."""
     cfg = controller_config(scn, name, mode)
     try:
-        return make_controller(name, cfg, scn.controller_vehicle, precision), cfg
+        ctl = make_controller(name, cfg, scn.controller_model(), precision)
+        if name == "tsmc" and scn.vehicle != "paper":
+            # every controller has the same tau limits: the designed MPC's inner.u_max (the paper's
+            # convention, the C default there); another vehicle's scenario gives them
+            u_max = controller_config(scn, "dlmpc", mode).get("inner", {}).get("u_max")
+            if u_max is not None:
+                ctl.tau_max = np.asarray(u_max, dtype=float)
+        return ctl, cfg
     except ConfigError as exc:
         if name not in ("dlmpc", "mpc", "tsmc"):
             raise
@@ -128,19 +135,26 @@ def run(
     backend = InProcessBackend(ctl, controller)
     sub = control_ratio(scn, backend.ts)
     thr = None
+    if thrusters is None and scn.faults:
+        thrusters = 0.1  # thruster faults need the thrusters in the loop (docs/thrusters.md)
+    tau_max0 = np.array(ctl.tau_max, dtype=float)
     if thrusters is not None:
-        from .thrusters import Thrusters
+        from .thrusters import Thrusters, input_bounds_follow
 
         try:
-            thr = Thrusters(precision, thrusters)
+            thr = Thrusters(precision, thrusters, vehicle=scn.vehicle, faults=scn.faults)
         except ValueError as exc:
             raise ScenarioError(f"--thrusters: {exc}") from None
+        thr.on_limits = input_bounds_follow(ctl)
     n_samples = sample_count(duration, backend.ts)
     spec = LoopSpec(scn=scn, n_samples=n_samples, sub=sub, told=told, traj=scn.trajectory, thrusters=thr, seed=seed)
     wall0 = time.perf_counter()
     out = simulate(spec, backend, progress)
     wall = time.perf_counter() - wall0
-    m = mt.compute(out.log, scn.metric_start, _limits(ctl, precision), out.stats)
+    ctl.tau_max = tau_max0  # the metrics' limits are the healthy vehicle's
+    # with thruster faults the errors count from the first fault on (docs/thrusters.md)
+    start = max([scn.metric_start] + [f.at for f in scn.faults[:1]])
+    m = mt.compute(out.log, start, _limits(ctl, precision), out.stats)
     config = {
         "precision": precision,
         "seed": seed,
@@ -149,7 +163,7 @@ def run(
         "plant_dt": scn.dt,
         "current_told": told,
         "mode": mode_of(ctl),
-        "metric_start": scn.metric_start,
+        "metric_start": start,
         "settings": _effective_settings(ctl, cfg),
     }
     if scn.navigation is not None:
@@ -158,6 +172,12 @@ def run(
         config["navigation"] = describe(scn.navigation, scn.dt)
     if thr is not None:
         config["thrusters"] = {"time_constant": thr.time_constant, "quantization_step_N": thr.quantization_step()}
+        if scn.faults:
+            config["thrusters"]["faults"] = [vars(f) for f in scn.faults]
+            config["thrusters"]["detected"] = list(thr.events)
+            config["thrusters"]["safe_state"] = thr.safe_state
+    if scn.vehicle != "paper":
+        config["vehicle"] = scn.vehicle
     return RunResult(scenario=scn.name, controller=controller, config=config, log=out.log, metrics=m,
                      timing=mt.timing(out.solve, wall))
 

@@ -362,3 +362,34 @@ class Thrusters:
         """Thrust of one count at full command (the largest step of the quantized curve), N."""
         span = self.cmd_max - self.deadband
         return 2.0 * max(self.thrust_fwd_max, self.thrust_rev_max) / span
+
+
+def input_bounds_follow(ctl: Any) -> Callable[[np.ndarray, np.ndarray], None]:
+    """An ``on_limits`` for a controller of auvmpc.controllers: the MPC's inner input bounds
+    (``inner.u_min``/``u_max``, through ``auvmpc_controller_set_settings``) or the TSMC's
+    ``tau_max`` shrink to what the remaining thrusters produce (never beyond the healthy ones)."""
+    native = getattr(ctl, "ctl", None)
+    if native is not None:
+        ffi, lib = native.ffi, native.lib
+        lo0 = np.array(list(native.cdata.settings.inner.u_min), dtype=float)
+        hi0 = np.array(list(native.cdata.settings.inner.u_max), dtype=float)
+
+        def follow_native(lo: np.ndarray, hi: np.ndarray) -> None:
+            s = ffi.new("auvmpc_settings_t *")
+            s[0] = native.cdata.settings
+            new_lo, new_hi = np.maximum(lo0, lo), np.minimum(hi0, hi)
+            for j in range(NDOF):
+                s.inner.u_min[j] = float(new_lo[j])
+                s.inner.u_max[j] = float(new_hi[j])
+            err = lib.auvmpc_controller_set_settings(native.cdata, s)
+            if err != 0:
+                raise AuvmpcError("auvmpc_controller_set_settings", int(err), ffi.string(lib.auvmpc_err_str(err)).decode())
+            ctl.tau_max = np.minimum(np.asarray(ctl.tau_max, dtype=float), np.maximum(-new_lo, new_hi))
+
+        return follow_native
+    hi1 = np.array(ctl.tau_max, dtype=float)
+
+    def follow_tsmc(lo: np.ndarray, hi: np.ndarray) -> None:
+        ctl.tau_max = np.minimum(hi1, np.minimum(-lo, hi))
+
+    return follow_tsmc
