@@ -125,8 +125,8 @@ bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_co
     errors_up = h->status_us[idx] != 0u && error_count > h->errors[idx];
     h->errors[idx] = error_count;
     h->status_us[idx] = now_us;
-    if (h->state[idx] != (uint8_t)AUVMPC_THR_OK) {
-        return false; /* latched until the operator clears it */
+    if (h->state[idx] != (uint8_t)AUVMPC_THR_OK && h->state[idx] != (uint8_t)AUVMPC_THR_WEAK) {
+        return false; /* latched until the operator clears it; a weak one is still watched */
     }
     health_advance(h, now_us);
     expect_rpm = c->rpm_max * h->expect[idx] / (float)c->cmd_max;
@@ -140,11 +140,11 @@ bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_co
         }
         return true;
     }
-    if (!suspect) {
+    if (!suspect && h->state[idx] == (uint8_t)AUVMPC_THR_OK) {
         /* the rpm follows: does the current say the thrust does? (weak) */
         const float ratio = health_thrust_ratio(c, h->expect[idx]);
         const float want = c->current_max * powf(ratio, 1.5f);
-        if (want > 0.2f * c->current_max) {
+        if (want > 0.05f * c->current_max) { /* thrust above about 14 % of full: the current tells */
             const float got = current - c->current_idle > 0.0f ? current - c->current_idle : 0.0f;
             const float g = powf(got / want, 2.0f / 3.0f);
             h->weak_seen[idx] = g < c->weak_below ? (uint8_t)(h->weak_seen[idx] + 1u) : 0u;

@@ -13,13 +13,17 @@
  * thruster: "dead" when its rpm is near zero, else "stuck" at the command
  * its rpm says. A report with the rpm right but a current that says less
  * thrust than the command gives (current ~ thrust^1.5, the ESC model of
- * docs/hil.md) n_confirm times in a row makes it "weak" with that gain. No
+ * docs/hil.md) n_confirm times in a row makes it "weak" with that gain (judged
+ * only while the command asks for more than about 14 % of full thrust, where
+ * the current is 5 % of current_max or more). No
  * report for silent_us while commands are sent: "silent" (taken as dead).
- * A failure is latched until the operator clears it.
+ * A failure is latched until the operator clears it; a weak thruster is
+ * still watched for a rotor that stops or sticks.
  *
  * Detection time: at most (n_confirm + 1) status periods after the rotor
- * departs from its command by rpm_tol (with the defaults and 5 Hz status,
- * 0.6 s); the allocation changes at the next control step.
+ * departs from its command by rpm_tol, or (weak) after the command asks for
+ * 14 % thrust (with the defaults and 5 Hz status, 0.6 s); the allocation
+ * changes at the next control step.
  *
  * Memory: one auvmpc_thr_health_t (about 200 bytes), no heap, no I/O.
  * Every function O(AUVMPC_THR_N) at most.

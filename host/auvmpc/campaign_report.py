@@ -106,6 +106,42 @@ def _val(v: Any) -> str:
     return str(v)
 
 
+#: z of a two-sided 95 % interval (the normal quantile 0.975).
+Z95 = 1.959963984540054
+
+
+def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a rate k / n (95 % for the default z): (low, high); (nan, nan) for n = 0.
+
+    center = (k + z^2/2) / (n + z^2), half = z sqrt(k (n - k) / n + z^2 / 4) / (n + z^2)
+    (E. B. Wilson, J. Am. Stat. Assoc. 22, 1927): it stays inside [0, 1] and does not collapse to a
+    point at k = 0 or k = n, unlike the normal approximation."""
+    if n <= 0:
+        return math.nan, math.nan
+    z2 = z * z
+    center = (k + z2 / 2) / (n + z2)
+    half = z * math.sqrt(k * (n - k) / n + z2 / 4) / (n + z2)
+    return max(0.0, center - half), min(1.0, center + half)
+
+
+def _rate(k: int, n: int) -> str:
+    lo, hi = wilson_interval(k, n)
+    return "–" if n == 0 else f"{100 * k / n:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
+
+
+def rate_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per controller over every scenario: runs, failures, the failure rate and its 95 % Wilson interval,
+    and the success rate's lower bound (1 - the failure rate's upper bound)."""
+    out = []
+    for c in dict.fromkeys(r["controller"] for r in rows):
+        g = [r for r in rows if r["controller"] == c]
+        k = sum(1 for r in g if r["failed"])
+        lo, hi = wilson_interval(k, len(g))
+        out.append({"controller": c, "count": len(g), "failures": k, "rate": k / len(g) if g else math.nan,
+                    "ci_low": lo, "ci_high": hi, "success_low": 1.0 - hi})
+    return out
+
+
 def summary_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per scenario and controller: count, median / p95 / worst of the mean error, spread, failures."""
     groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
@@ -127,6 +163,7 @@ def summary_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "worst": max(finite) if finite else math.nan, "best": min(finite) if finite else math.nan,
             "max_error_median": _q(mx, 50), "max_error_worst": max([x for x in mx if not math.isnan(x)], default=math.nan),
             "failures": sum(1 for r in g if r["failed"]),
+            "failure_ci": wilson_interval(sum(1 for r in g if r["failed"]), len(g)),
             "reasons": ", ".join(f"{f[5:]} {n}" for f in FAIL_FLAGS if (n := sum(1 for r in g if r[f]))),
         })
     return out
@@ -139,13 +176,21 @@ def summary_markdown(spec: Spec, rows: list[dict[str, Any]], n_planned: int, fig
              "Errors: the position error after `metric_start` (the paper's metric), in m; each run's mean "
              "error is one sample of the distributions below."), "",
              "## Per controller", "",
-             "| scenario | controller | runs | mean error: median | p5 | p95 | worst | max error: median | worst | failed |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| scenario | controller | runs | mean error: median | p5 | p95 | worst | max error: median | worst | failed "
+             "| failure rate [95 % Wilson] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in summary_rows(rows):
         fail = f"{s['failures']}" + (f" ({s['reasons']})" if s["reasons"] else "")
         lines.append(f"| {s['scenario']} | {s['controller']} | {s['count']} | {_m(s['median'])} | {_m(s['p5'])} | "
                      f"{_m(s['p95'])} | {_m(s['worst'])} | {_m(s['max_error_median'])} | "
-                     f"{_m(s['max_error_worst'])} | {fail} |")
+                     f"{_m(s['max_error_worst'])} | {fail} | {_rate(s['failures'], s['count'])} |")
+    lines += ["", "## Failure rates", "",
+              "Per controller over every scenario: the failure rate with its 95 % Wilson score interval, and "
+              "the lower bound of the success rate that interval gives.", "",
+              "| controller | runs | failed | failure rate [95 % Wilson] | success rate at least |", "|---|---|---|---|---|"]
+    for r in rate_rows(rows):
+        lines.append(f"| {r['controller']} | {r['count']} | {r['failures']} | {_rate(r['failures'], r['count'])} | "
+                     f"{100 * r['success_low']:.1f} % |")
     if spec.grid:
         lines += ["", "## Grid", "", "Median of the mean error (m) per grid point; failed runs in brackets.", ""]
         gcols = [f"grid.{p}" for p, _, _ in spec.grid]

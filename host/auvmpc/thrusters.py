@@ -169,7 +169,7 @@ class Thrusters:
         self._errors = np.zeros(NTHR, dtype=np.int64)
         self.on_limits: Callable[[np.ndarray, np.ndarray], None] | None = None
         self.safe_state = False
-        self.events: list[dict[str, Any]] = []  # detections: time, thruster (1-based), state
+        self.events: list[dict[str, Any]] = []  # changes of health: time, thruster (1-based), state, gain
         self.health: Any = None
         if detect if detect is not None else bool(self.faults):
             app = _app_module()
@@ -241,7 +241,8 @@ class Thrusters:
                            "AUVMPC_THR_SILENT", "AUVMPC_THR_OPERATOR")}
         for i in range(NTHR):
             st = names[int(h.state[i])]
-            if st != "ok" and not any(e["thruster"] == i + 1 for e in self.events):
+            last = next((e["state"] for e in reversed(self.events) if e["thruster"] == i + 1), "ok")
+            if st != last:
                 self.events.append({"t": self.t, "thruster": i + 1, "state": st, "gain": float(h.gain[i])})
 
     def set_health(self, gain, fixed=None) -> bool:

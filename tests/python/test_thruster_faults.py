@@ -1,0 +1,229 @@
+"""Failed thrusters: the allocation over the remaining set against an independent least-squares
+solution, the tau limits, the firmware's detector on esc.Status (detection time, no false alarm),
+dead and stuck thrusters in SIL, a fault the vehicle cannot survive (the safe state), the
+scenario keys."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from auvmpc import scenarios, sil, vehicles
+from auvmpc.thrusters import ESC_HZ, NTHR, Fault, Thrusters
+
+VEHICLES = vehicles.names()
+
+
+def _thrusts(thr: Thrusters, tau) -> np.ndarray:
+    ffi, lib = thr.ffi, thr.lib
+    t = ffi.new("auvmpc_real_t[5]", [float(x) for x in tau])
+    f = ffi.new("auvmpc_real_t[8]")
+    info = ffi.new("auvmpc_alloc_info_t *")
+    assert lib.auvmpc_alloc_thrusts(thr._alloc, t, f, info) == 0
+    assert info.scale == 1.0, "the test's tau must be inside the envelope"
+    return np.array(list(f))
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+@pytest.mark.parametrize("failed", range(NTHR))
+def test_allocation_on_the_remaining_thrusters_is_the_least_squares_solution(vehicle, failed):
+    """One thruster dead: the thrusts are numpy's minimum-norm least-squares solution of
+    B[:, rest] f = tau (lstsq), the dead one gets none, and B f = tau."""
+    thr = Thrusters("double", 0.0, vehicle=vehicle)
+    gain = np.ones(NTHR)
+    gain[failed] = 0.0
+    if not thr.set_health(gain):
+        pytest.skip("this layout cannot lose this thruster (the safe-state test covers it)")
+    rest = [i for i in range(NTHR) if i != failed]
+    rng = np.random.default_rng(100 + failed)
+    lo, hi = thr.tau_limits()
+    for _ in range(5):
+        tau = rng.uniform(-0.15, 0.15, 5) * np.minimum(-lo, hi)
+        got = _thrusts(thr, tau)
+        want = np.zeros(NTHR)
+        want[rest] = np.linalg.lstsq(thr.B[:, rest], tau, rcond=None)[0]
+        assert got[failed] == 0.0
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-9)
+        assert np.allclose(thr.B @ got, tau, atol=1e-9)
+
+
+def test_weak_and_stuck_thrusters_in_the_allocation():
+    """A weak thruster (gain g) and a stuck one (its thrust fixed) against lstsq of
+    B diag(g) f = tau - B fixed."""
+    thr = Thrusters("double", 0.0, vehicle="bluerov2-heavy")
+    gain = np.ones(NTHR)
+    gain[1], gain[6] = 0.5, 0.0
+    fixed = np.zeros(NTHR)
+    fixed[6] = 12.0
+    assert thr.set_health(gain, fixed)
+    tau = np.array([15.0, -8.0, 10.0, 0.5, -1.0])
+    got = _thrusts(thr, tau)
+    bg = thr.B * gain
+    want = np.linalg.lstsq(bg, tau - thr.B @ fixed, rcond=None)[0]
+    assert np.allclose(got, want, atol=1e-9)
+    assert got[6] == 0.0
+    assert np.allclose(bg @ got + thr.B @ fixed, tau, atol=1e-9)
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_tau_limits_are_what_the_set_produces_along_each_axis(vehicle):
+    """tau_max[j]: the largest s whose allocation of s e_j keeps every thruster in its limits,
+    found here by bisection on numpy's pseudo-inverse; shrinks when a thruster fails."""
+    thr = Thrusters("double", 0.0, vehicle=vehicle)
+    fwd, rev = thr.thrust_fwd_max, thr.thrust_rev_max
+
+    def inside(bp, s, j):
+        f = bp[:, j] * s
+        return np.all(f <= fwd * (1 + 1e-12)) and np.all(f >= -rev * (1 + 1e-12))
+
+    healthy_hi = thr.tau_limits()[1]
+    for gain_failed in (None, 0):
+        if gain_failed is not None:
+            g = np.ones(NTHR)
+            g[gain_failed] = 0.0
+            assert thr.set_health(g)
+        bp = np.linalg.pinv(thr.B * (np.ones(NTHR) if gain_failed is None else g))
+        lo, hi = thr.tau_limits()
+        for j in range(5):
+            a, b = 0.0, 1e4
+            for _ in range(200):
+                m = 0.5 * (a + b)
+                a, b = (m, b) if inside(bp, m, j) else (a, m)
+            assert hi[j] == pytest.approx(a, rel=1e-9)
+        if gain_failed is not None:
+            assert np.all(hi <= healthy_hi + 1e-9) and np.any(hi < healthy_hi - 1e-6)
+
+
+def test_a_fault_the_set_cannot_survive_ends_in_the_safe_state():
+    """The paper's layout with three of its four vertical thrusters lost cannot make heave and pitch:
+    the allocation refuses, the chain goes to the safe state (every command zero)."""
+    thr = Thrusters("double", 0.0, vehicle="paper")
+    g = np.ones(NTHR)
+    g[4:7] = 0.0
+    assert not thr.set_health(g)
+    assert thr.safe_state
+    assert np.all(thr.command([50.0, 0.0, 20.0, 0.0, 0.0]) == 0)
+
+
+# ------------------------------------------------------------------ detection from esc.Status
+
+
+def _drive(thr: Thrusters, seconds: float, dt: float = 0.05, seed: int = 3, ts: float = 0.1, amp: float = 0.4):
+    """The firmware side commands a varying tau every ts, the vehicle side steps: returns the
+    command log."""
+    rng = np.random.default_rng(seed)
+    cmds = []
+    lo, hi = thr.tau_limits()
+    tau = np.zeros(5)
+    cmd = np.zeros(NTHR, dtype=np.int16)
+    for i in range(round(seconds / dt)):
+        if i % round(ts / dt) == 0:
+            if i % round(1.0 / dt) == 0:
+                tau = rng.uniform(-amp, amp, 5) * np.minimum(-lo, hi)
+            cmd = thr.command(tau)
+            cmds.append(cmd.copy())
+        thr.step(cmd, dt)
+    return np.array(cmds)
+
+
+DETECT_S = (2 + 1) / ESC_HZ  # (n_confirm + 1) status periods (thruster_health.h)
+
+
+@pytest.mark.parametrize("kind,value,state", [("dead", 0.0, "dead"), ("stuck", 0.5, "stuck"), ("weak", 0.4, "weak")])
+def test_detection_from_esc_status_within_the_stated_time(kind, value, state):
+    thr = Thrusters("double", 0.1, vehicle="bluerov2-heavy", faults=[Fault(3, 4.0, kind, value)])
+    cmds = _drive(thr, 8.0, amp=0.8 if kind == "weak" else 0.4)
+    assert thr.events and thr.events[-1]["state"] == state, thr.events
+    ev = thr.events[-1]
+    assert all(e["thruster"] == 3 for e in thr.events)
+    # from the time the rotor departs from its command by more than the tolerance (a dead or weak
+    # one at the fault; a stuck one once the command leaves the stuck value) to the firmware's view
+    t_cmd = np.arange(len(cmds)) * 0.1
+    start = 4.0
+    if kind == "stuck":
+        away = (t_cmd >= 4.0) & (np.abs(cmds[:, 2] - value * 8191) > 0.3 * 8191)
+        start = max(4.0, float(t_cmd[away][0]))
+    if kind == "weak":
+        asks = (t_cmd >= 4.0) & (((np.abs(cmds[:, 2]) - 512) / (8191 - 512)) ** 2 > 0.2)
+        start = max(4.0, float(t_cmd[asks][0]))
+    assert 4.0 < ev["t"] <= start + DETECT_S + 0.2 + 1e-9, (ev, start)
+    after = cmds[int(round((ev["t"] + 0.1) / 0.1)):]
+    if state in ("dead", "stuck"):
+        assert np.all(after[:, 2] == 0), "a failed thruster gets no command"
+    else:
+        assert ev["gain"] == pytest.approx(value, abs=0.1)
+
+
+def test_no_false_alarm_and_the_same_commands_when_healthy():
+    """With every thruster healthy the detector stays quiet over varying commands, and the
+    commands are those of a chain without it."""
+    with_det = Thrusters("double", 0.1, vehicle="bluerov2-heavy", detect=True)
+    without = Thrusters("double", 0.1, vehicle="bluerov2-heavy", detect=False)
+    a, b = _drive(with_det, 20.0), _drive(without, 20.0)
+    assert with_det.events == []
+    assert np.array_equal(a, b)
+    assert np.abs(a).max() > 2000
+
+
+def test_silent_esc_and_operator_word():
+    from auvmpc.thrusters import _app_module
+
+    app = _app_module()
+    ffi, lib = app.ffi, app.lib
+    h = ffi.new("auvmpc_thr_health_t *")
+    lib.auvmpc_thr_health_init(h, ffi.NULL)
+    cmd = ffi.new("int16_t[8]", [1000] * 8)
+    lib.auvmpc_thr_health_command(h, cmd, 0)
+    for k in range(1, 6):  # every ESC reports for 1 s, then ESC 5 goes quiet
+        for i in range(8):
+            if i != 4 or k < 3:
+                assert not lib.auvmpc_thr_health_status(h, i, 0, int(3500 * 1000 / 8191), 0.3, k * 200000)
+        lib.auvmpc_thr_health_command(h, cmd, k * 200000)
+    assert not lib.auvmpc_thr_health_poll(h, 1_300_000)       # 0.9 s since its last report: not yet
+    assert lib.auvmpc_thr_health_poll(h, 1_500_000)           # 1.1 s: silent
+    assert h.state[4] == lib.AUVMPC_THR_SILENT and h.gain[4] == 0.0
+    assert lib.auvmpc_thr_health_operator(h, 1, True) and h.state[1] == lib.AUVMPC_THR_OPERATOR
+    assert lib.auvmpc_thr_health_failed(h) == 2
+    assert lib.auvmpc_thr_health_operator(h, 4, False) and h.state[4] == lib.AUVMPC_THR_OK
+    assert not lib.auvmpc_thr_health_operator(h, 9, True)
+
+
+# ------------------------------------------------------------------ SIL runs
+
+
+@pytest.mark.parametrize("kind,value", [("dead", 0.0), ("stuck", 0.5)])
+def test_dead_and_stuck_thruster_in_sil(kind, value):
+    """BlueROV2 Heavy survey, thruster 1 (a horizontal one) failing at 40 s: detected within the
+    stated time, no runaway, mean error after the fault <= 0.1 m and the worst <= 0.5 m."""
+    scn = copy.deepcopy(scenarios.load("bluerov2-survey"))
+    scn.faults = [Fault(1, 40.0, kind, value)]
+    r = sil.run(scn, "dlmpc", duration=80.0)
+    det = r.config["thrusters"]["detected"]
+    assert det and all(e["thruster"] == 1 for e in det) and det[-1]["state"] == kind, det
+    assert 40.0 < det[0]["t"] <= 40.0 + DETECT_S + 0.1
+    assert r.config["metric_start"] == 40.0
+    pe = r.metrics["position_error"]
+    assert pe["mean"] <= 0.1 and pe["max"] <= 0.5, pe
+    cmd = r.log["cmd_samples"]
+    t = r.log["t_samples"]
+    assert np.all(cmd[t > det[-1]["t"] + 0.1][:, 0] == 0)
+    assert np.any(cmd[t < 40.0][:, 0] != 0)
+
+
+def test_fault_keys_in_a_scenario_are_checked():
+    base = {"duration": 30.0, "trajectory": {"type": "spiral"}, "vehicle": "bluerov2-heavy"}
+    ok = scenarios.from_dict({**base, "fault": [{"thruster": 2, "at": 5.0, "kind": "weak", "value": 0.5}]})
+    assert ok.faults == [Fault(2, 5.0, "weak", 0.5)] and ok.vehicle == "bluerov2-heavy"
+    bad = [
+        ({"vehicle": "orca"}, "key 'vehicle' = 'orca': expected one of paper, bluerov2-heavy"),
+        ({"fault": [{"thruster": 0, "at": 1.0, "kind": "dead"}]}, "fault[0].thruster' = 0: expected an integer 1..8"),
+        ({"fault": [{"thruster": 1, "at": 1.0, "kind": "stuck"}]}, "fault[0].value' is missing"),
+        ({"fault": [{"thruster": 1, "at": 1.0, "kind": "stuck", "value": 1.5}]}, "the stuck command in -1..1"),
+        ({"fault": [{"thruster": 1, "at": -1.0, "kind": "dead"}]}, "fault[0].at' = -1.0: expected a time >= 0 s"),
+        ({"fault": [{"thruster": 1, "at": 1.0, "kind": "burnt"}]}, "expected one of dead, stuck, weak"),
+    ]
+    for extra, msg in bad:
+        with pytest.raises(scenarios.ScenarioError, match=msg.replace("[", r"\[").replace("]", r"\]")
+                           .replace(".", r"\.")):
+            scenarios.from_dict({**base, **extra}, "f.toml")
