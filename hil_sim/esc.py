@@ -3,8 +3,10 @@ rotors do (uavcan.equipment.esc.Status: rpm, current, voltage, temperature)
 and their node health (uavcan.protocol.NodeStatus), on the simulation clock.
 
 The rotor states come from :class:`auvmpc.thrusters.Thrusters` (the same
-chain the SIL thruster option uses); the electrical figures from
-:class:`auvmpc.thrusters.EscModel`.
+chain the SIL thruster option uses, with the scenario's thruster faults: a dead
+rotor stops and its ESC counts errors, a stuck one turns at its stuck command,
+a weak one draws the current of its smaller thrust); the electrical figures
+from :class:`auvmpc.thrusters.EscModel`.
 """
 
 from __future__ import annotations
@@ -68,7 +70,9 @@ class EscBank:
                                                 thr.thrust_rev_max)
         self.last_voltage = volts
         self.last_current = [float(c) for c in current]
+        errors = thr.error_counts
         for i, msg in enumerate(self._status_msgs):
+            msg.error_count = int(errors[i])  # a stalled (dead) motor counts errors (auvmpc.thrusters.Fault)
             msg.voltage = volts
             msg.current = float(current[i])
             msg.rpm = int(rpm[i])

@@ -332,7 +332,10 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
     """The target's back end, the reference as the controller computes it (the firmware's module in its
     precision, fed what the firmware is fed) and the vehicle-side thruster chain."""
     try:
-        thr = Thrusters(cfg.precision, cfg.thruster_time_constant)
+        # the scenario's vehicle and thruster faults act on the vehicle side; the sil target's firmware
+        # side (Thrusters.command) runs the firmware's detector, the firmware its own
+        thr = Thrusters(cfg.precision, cfg.thruster_time_constant, vehicle=scn.vehicle, faults=scn.faults,
+                        detect=bool(scn.faults) and cfg.target == "sil")
     except ValueError as exc:
         raise ScenarioError(f"--thrusters: {exc}") from None
     if cfg.target == "sil":

@@ -7,6 +7,7 @@
 
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
+#include "auvmpc/vehicles.h"
 
 static void app_send_param(uint16_t index)
 {
@@ -23,6 +24,14 @@ static void app_send_param(uint16_t index)
     app_send(&msg);
 }
 
+/* The controllers' vehicle: the preset of the VEHICLE parameter (read when
+ * the controller is first made: after a restart), else the default. */
+static const auvmpc_vehicle_t *app_vehicle(void)
+{
+    const auvmpc_vehicle_preset_t *vp = auvmpc_vehicle_preset((int)app_p(auvmpc_params_find("VEHICLE")));
+    return vp != NULL ? &vp->model : &app.sched.vehicle;
+}
+
 bool app_apply_settings(void)
 {
     auvmpc_settings_t s;
@@ -33,7 +42,7 @@ bool app_apply_settings(void)
         if (auvmpc_controller_set_settings(&app.sched.controller, &s) != AUVMPC_OK) {
             return false;
         }
-    } else if (auvmpc_controller_init(&app.sched.controller, &app.sched.vehicle, &s) != AUVMPC_OK) {
+    } else if (auvmpc_controller_init(&app.sched.controller, app_vehicle(), &s) != AUVMPC_OK) {
         return false;
     } else {
         app.sched.ctl_ok = true;

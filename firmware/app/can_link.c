@@ -4,6 +4,7 @@
  * DroneCAN transport/codecs and the SLCAN byte stream of the HAL.
  */
 #include "can_link.h"
+#include "auvmpc/vehicles.h"
 
 #include <string.h>
 
@@ -25,6 +26,7 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link)
     }
     memset(link, 0, sizeof *link);
     err = auvmpc_alloc_init(&link->alloc, NULL, NULL);
+    auvmpc_thr_health_init(&link->health, NULL);
     if (err == AUVMPC_OK) {
         err = auvmpc_slcan_init(&link->slcan, false);
     }
@@ -167,6 +169,7 @@ static void can_link_on_transfer(auvmpc_can_link_t *link, const auvmpc_dc_transf
         link->esc[s.esc_index].rx_us = now_us;
         link->esc[s.esc_index].status = s;
         link->stats.esc_status_rx++;
+        (void)auvmpc_thr_health_status(&link->health, (int)s.esc_index, s.error_count, s.rpm, s.current, now_us);
     } else if (x->id.data_type_id == AUVMPC_DC_NODE_STATUS_DTID) {
         auvmpc_dc_node_status_t ns;
         if (auvmpc_dc_node_status_decode(x->payload, x->len, &ns) != AUVMPC_OK) {
@@ -258,6 +261,9 @@ void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], b
         return;
     }
     memset(cmd, 0, sizeof cmd);
+    (void)auvmpc_thr_health_poll(&link->health, auvmpc_hal_time_us());
+    (void)auvmpc_thr_health_apply(&link->health, &link->alloc); /* a failed thruster: reallocate now */
+    enabled = enabled && !link->health.safe;
     if (enabled && tau != NULL) {
         auvmpc_alloc_info_t info;
         if (auvmpc_alloc_commands(&link->alloc, tau, cmd, NULL, &info) == AUVMPC_OK) {
@@ -277,11 +283,32 @@ void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], b
         return;
     }
     memcpy(link->last_cmd, cmd, sizeof cmd);
+    auvmpc_thr_health_command(&link->health, cmd, auvmpc_hal_time_us());
     link->last_time_usec = time_usec;
     link->stats.raw_commands++;
     if (enabled) {
         link->stats.raw_commands_enabled++;
     }
+}
+
+auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset)
+{
+    const auvmpc_vehicle_preset_t *p = auvmpc_vehicle_preset(preset);
+    auvmpc_alloc_t a;
+    if (link == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (!can_link_ok(link)) {
+        return AUVMPC_ERR_STATE;
+    }
+    if (p == NULL || auvmpc_alloc_init(&a, p->thr, &p->curve) != AUVMPC_OK) {
+        return AUVMPC_ERR_SETTING;
+    }
+    link->alloc = a;
+    auvmpc_thr_health_init(&link->health, NULL);
+    link->health.cfg.cmd_max = p->curve.cmd_max;
+    link->health.cfg.deadband = p->curve.deadband;
+    return AUVMPC_OK;
 }
 
 void auvmpc_can_link_peer_changed(auvmpc_can_link_t *link)

@@ -43,6 +43,7 @@
 #include "auvmpc/config.h"
 #include "dronecan.h"
 #include "slcan.h"
+#include "thruster_health.h"
 
 /** DroneCAN node id of the firmware. */
 #define AUVMPC_CAN_LINK_NODE_ID 10u
@@ -96,6 +97,7 @@ typedef struct {
     uint64_t last_time_usec;               /**< control clock of the last RawCommand */
     uint64_t next_node_status_us;          /**< HAL time of the next NodeStatus */
     auvmpc_can_link_stats_t stats;
+    auvmpc_thr_health_t health;            /**< failed-thruster detection from esc.Status (thruster_health.h) */
     uint8_t sw_major, sw_minor;            /**< software version in GetNodeInfo */
     uint8_t unique_id[16];                 /**< unique id in GetNodeInfo (zeros: not available) */
     uint32_t magic;
@@ -113,6 +115,15 @@ typedef struct {
  * Cost: about 600 flops (the pseudo-inverse), once. Memory: *link only.
  */
 auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link);
+
+/**
+ * Take a vehicle preset's thruster layout and curve (vehicles.h; e.g. the
+ * VEHICLE parameter at start-up): the allocator rebuilt, the thrusters'
+ * health back to all healthy. Cost: as auvmpc_can_link_init's allocator.
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL; AUVMPC_ERR_STATE (link not initialised);
+ *         AUVMPC_ERR_SETTING (no such preset; the link is unchanged).
+ */
+auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset);
 
 /**
  * Service the CAN stream without waiting: read what has arrived (at most

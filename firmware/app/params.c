@@ -4,6 +4,7 @@
  * library's own (auvmpc_settings_default) and cannot drift from it.
  */
 #include "params.h"
+#include "auvmpc/vehicles.h"
 
 #include <string.h>
 
@@ -135,6 +136,9 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
           "Samples a failed QP's input is held; then it ramps to zero (fallback, failsafe)"),
     P_BOOL("MPC_O_FF", outer_feedforward,
            "Outer reference-velocity feedforward: a held move follows the reference's velocity (LTV/RTI)"),
+    /* Vehicle presets (appended) */
+    P_APP("VEHICLE", INT32, 0.0f, (float)(AUVMPC_VEHICLE_PRESETS - 1), 0.0f, "",
+          "Vehicle preset (after a restart): 0 paper, 1 bluerov2-heavy (model, thrusters; docs/vehicles.md)"),
 };
 
 #define AUVMPC_PARAM_N (sizeof auvmpc_param_table / sizeof auvmpc_param_table[0])

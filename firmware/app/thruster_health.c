@@ -12,7 +12,6 @@ void auvmpc_thr_health_cfg_default(auvmpc_thr_health_cfg_t *cfg)
     cfg->rpm_max = 3500.0f;
     cfg->current_max = 20.0f;
     cfg->current_idle = 0.1f;
-    cfg->lag_s = 0.1f;
     cfg->rpm_tol = 0.2f;
     cfg->weak_below = 0.8f;
     cfg->cmd_max = 8191;
@@ -39,8 +38,10 @@ void auvmpc_thr_health_init(auvmpc_thr_health_t *h, const auvmpc_thr_health_cfg_
         h->cfg.cmd_max = 1;
     }
     for (i = 0; i < AUVMPC_THR_N; ++i) {
-        h->expect[i] = 0.0f;
-        h->cmd[i] = 0.0f;
+        int k;
+        for (k = 0; k < AUVMPC_THR_HIST; ++k) {
+            h->hist[k][i] = 0.0f;
+        }
         h->status_us[i] = 0u;
         h->errors[i] = 0u;
         h->suspect[i] = 0u;
@@ -49,42 +50,26 @@ void auvmpc_thr_health_init(auvmpc_thr_health_t *h, const auvmpc_thr_health_cfg_
         h->gain[i] = 1.0f;
         h->stuck_cmd[i] = 0.0f;
     }
-    h->cmd_us = 0u;
     h->version = 0u;
+    h->applied = 0u;
     h->commanding = false;
-}
-
-static void health_advance(auvmpc_thr_health_t *h, uint64_t now_us)
-{
-    int i;
-    float a = 0.0f;
-    if (now_us > h->cmd_us && h->cfg.lag_s > 0.0f) {
-        const float dt = (float)(now_us - h->cmd_us) * 1e-6f;
-        a = expf(-dt / h->cfg.lag_s);
-    }
-    if (now_us < h->cmd_us) {
-        return; /* time went back: keep the expectation */
-    }
-    if (now_us == h->cmd_us && h->cfg.lag_s > 0.0f) {
-        a = 1.0f;
-    }
-    for (i = 0; i < AUVMPC_THR_N; ++i) {
-        h->expect[i] = h->cmd[i] + (h->expect[i] - h->cmd[i]) * a;
-    }
-    h->cmd_us = now_us;
+    h->safe = false;
 }
 
 void auvmpc_thr_health_command(auvmpc_thr_health_t *h, const int16_t cmd[AUVMPC_THR_N], uint64_t now_us)
 {
-    int i;
+    int i, k;
+    (void)now_us;
     if (h == NULL) {
         return;
     }
-    health_advance(h, now_us);
     h->commanding = false;
     for (i = 0; i < AUVMPC_THR_N; ++i) {
-        h->cmd[i] = cmd != NULL ? (float)cmd[i] : 0.0f;
-        h->commanding = h->commanding || h->cmd[i] != 0.0f;
+        for (k = AUVMPC_THR_HIST - 1; k > 0; --k) {
+            h->hist[k][i] = h->hist[k - 1][i];
+        }
+        h->hist[0][i] = cmd != NULL ? (float)cmd[i] : 0.0f;
+        h->commanding = h->commanding || h->hist[0][i] != 0.0f;
     }
 }
 
@@ -115,7 +100,6 @@ bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_co
                               uint64_t now_us)
 {
     const auvmpc_thr_health_cfg_t *c;
-    float expect_rpm;
     bool suspect;
     bool errors_up;
     if (h == NULL || idx < 0 || idx >= AUVMPC_THR_N || !isfinite(current)) {
@@ -128,29 +112,39 @@ bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_co
     if (h->state[idx] != (uint8_t)AUVMPC_THR_OK && h->state[idx] != (uint8_t)AUVMPC_THR_WEAK) {
         return false; /* latched until the operator clears it; a weak one is still watched */
     }
-    health_advance(h, now_us);
-    expect_rpm = c->rpm_max * h->expect[idx] / (float)c->cmd_max;
-    suspect = errors_up || fabsf((float)rpm - expect_rpm) > c->rpm_tol * c->rpm_max;
-    h->suspect[idx] = suspect ? (uint8_t)(h->suspect[idx] + 1u) : 0u;
-    if (h->suspect[idx] >= c->n_confirm) {
-        if (fabsf((float)rpm) < c->rpm_tol * c->rpm_max) {
-            health_fail(h, idx, AUVMPC_THR_DEAD, 0.0f, 0.0f);
-        } else {
-            health_fail(h, idx, AUVMPC_THR_STUCK, 0.0f, (float)rpm / c->rpm_max * (float)c->cmd_max);
+    {
+        /* the envelope of the recent commands, in counts */
+        const float tol = c->rpm_tol * (float)c->cmd_max;
+        const float seen = (float)rpm / c->rpm_max * (float)c->cmd_max;
+        float lo = h->hist[0][idx];
+        float hi = lo;
+        int k;
+        for (k = 1; k < AUVMPC_THR_HIST; ++k) {
+            lo = h->hist[k][idx] < lo ? h->hist[k][idx] : lo;
+            hi = h->hist[k][idx] > hi ? h->hist[k][idx] : hi;
         }
-        return true;
-    }
-    if (!suspect && h->state[idx] == (uint8_t)AUVMPC_THR_OK) {
-        /* the rpm follows: does the current say the thrust does? (weak) */
-        const float ratio = health_thrust_ratio(c, h->expect[idx]);
-        const float want = c->current_max * powf(ratio, 1.5f);
-        if (want > 0.05f * c->current_max) { /* thrust above about 14 % of full: the current tells */
-            const float got = current - c->current_idle > 0.0f ? current - c->current_idle : 0.0f;
-            const float g = powf(got / want, 2.0f / 3.0f);
-            h->weak_seen[idx] = g < c->weak_below ? (uint8_t)(h->weak_seen[idx] + 1u) : 0u;
-            if (h->weak_seen[idx] >= c->n_confirm) {
-                health_fail(h, idx, AUVMPC_THR_WEAK, g > 1.0f ? 1.0f : g, 0.0f);
-                return true;
+        suspect = errors_up || seen < lo - tol || seen > hi + tol;
+        h->suspect[idx] = suspect ? (uint8_t)(h->suspect[idx] + 1u) : 0u;
+        if (h->suspect[idx] >= c->n_confirm) {
+            if (fabsf(seen) < tol) {
+                health_fail(h, idx, AUVMPC_THR_DEAD, 0.0f, 0.0f);
+            } else {
+                health_fail(h, idx, AUVMPC_THR_STUCK, 0.0f, seen);
+            }
+            return true;
+        }
+        if (!suspect && h->state[idx] == (uint8_t)AUVMPC_THR_OK) {
+            /* the rotor follows its commands: does the current say the thrust its speed gives? (weak) */
+            const float ratio = health_thrust_ratio(c, seen);
+            const float want = c->current_max * powf(ratio, 1.5f);
+            if (want > 0.05f * c->current_max) { /* thrust above about 14 % of full: the current tells */
+                const float got = current - c->current_idle > 0.0f ? current - c->current_idle : 0.0f;
+                const float g = powf(got / want, 2.0f / 3.0f);
+                h->weak_seen[idx] = g < c->weak_below ? (uint8_t)(h->weak_seen[idx] + 1u) : 0u;
+                if (h->weak_seen[idx] >= c->n_confirm) {
+                    health_fail(h, idx, AUVMPC_THR_WEAK, g > 1.0f ? 1.0f : g, 0.0f);
+                    return true;
+                }
             }
         }
     }
@@ -195,6 +189,28 @@ bool auvmpc_thr_health_operator(auvmpc_thr_health_t *h, int idx, bool failed)
     h->suspect[idx] = 0u;
     h->weak_seen[idx] = 0u;
     h->version++;
+    return true;
+}
+
+bool auvmpc_thr_health_apply(auvmpc_thr_health_t *h, auvmpc_alloc_t *a)
+{
+    auvmpc_real_t gain[AUVMPC_THR_N];
+    auvmpc_real_t fixed[AUVMPC_THR_N];
+    int i;
+    if (h == NULL || a == NULL || h->version == h->applied) {
+        return false;
+    }
+    h->applied = h->version;
+    for (i = 0; i < AUVMPC_THR_N; ++i) {
+        gain[i] = (auvmpc_real_t)h->gain[i];
+        fixed[i] = 0;
+        if (h->state[i] == (uint8_t)AUVMPC_THR_STUCK) {
+            (void)auvmpc_thruster_thrust(&a->curve, (auvmpc_real_t)h->stuck_cmd[i], &fixed[i]);
+        }
+    }
+    if (auvmpc_alloc_set_health(a, gain, fixed) != AUVMPC_OK) {
+        h->safe = true;
+    }
     return true;
 }
 

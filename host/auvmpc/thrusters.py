@@ -177,7 +177,6 @@ class Thrusters:
             cfg = app.ffi.new("auvmpc_thr_health_cfg_t *")
             app.lib.auvmpc_thr_health_cfg_default(cfg)
             cfg.rpm_max, cfg.current_max, cfg.current_idle = self.esc.rpm_max, self.esc.current_max, self.esc.current_idle
-            cfg.lag_s = self.time_constant
             cfg.cmd_max, cfg.deadband = self.cmd_max, self.deadband
             self.health = app.ffi.new("auvmpc_thr_health_t *")
             app.lib.auvmpc_thr_health_init(self.health, cfg)
@@ -267,6 +266,11 @@ class Thrusters:
         hi = self.ffi.new("auvmpc_real_t[5]")
         self.lib.auvmpc_alloc_tau_limits(self._alloc, lo, hi)
         return np.array(list(lo), dtype=float), np.array(list(hi), dtype=float)
+
+    @property
+    def error_counts(self) -> np.ndarray:
+        """Each ESC's error count (esc.Status error_count): a dead rotor's grows every plant step."""
+        return self._errors.copy()
 
     @property
     def pinv(self) -> np.ndarray:

@@ -145,7 +145,7 @@ def test_detection_from_esc_status_within_the_stated_time(kind, value, state):
         away = (t_cmd >= 4.0) & (np.abs(cmds[:, 2] - value * 8191) > 0.3 * 8191)
         start = max(4.0, float(t_cmd[away][0]))
     if kind == "weak":
-        asks = (t_cmd >= 4.0) & (((np.abs(cmds[:, 2]) - 512) / (8191 - 512)) ** 2 > 0.2)
+        asks = (t_cmd >= 4.0) & (((np.abs(cmds[:, 2]) - 512) / (8191 - 512)) ** 2 > 0.16)
         start = max(4.0, float(t_cmd[asks][0]))
     assert 4.0 < ev["t"] <= start + DETECT_S + 0.2 + 1e-9, (ev, start)
     after = cmds[int(round((ev["t"] + 0.1) / 0.1)):]
@@ -192,7 +192,7 @@ def test_silent_esc_and_operator_word():
 # ------------------------------------------------------------------ SIL runs
 
 
-@pytest.mark.parametrize("kind,value", [("dead", 0.0), ("stuck", 0.5)])
+@pytest.mark.parametrize("kind,value", [("dead", 0.0), ("stuck", -0.6)])  # stuck away from its command
 def test_dead_and_stuck_thruster_in_sil(kind, value):
     """BlueROV2 Heavy survey, thruster 1 (a horizontal one) failing at 40 s: detected within the
     stated time, no runaway, mean error after the fault <= 0.1 m and the worst <= 0.5 m."""
@@ -227,3 +227,33 @@ def test_fault_keys_in_a_scenario_are_checked():
         with pytest.raises(scenarios.ScenarioError, match=msg.replace("[", r"\[").replace("]", r"\]")
                            .replace(".", r"\.")):
             scenarios.from_dict({**base, **extra}, "f.toml")
+
+
+# ------------------------------------------------------------------ HIL
+
+
+def test_dead_thruster_in_hil_gives_the_commands_of_sil():
+    """paper-current, vertical thruster 5 dead at 10 s, through the POSIX firmware (its detector fed by
+    hil_sim's ESCs over DroneCAN at 5 Hz) and through hil_sim's SIL target (the same C detector in
+    process, fed the same reports): the commands are equal up to the fault, both stop thruster 5 at
+    the same control step, and afterwards they stay within 1 % of full command: the firmware
+    reallocates at the next RawCommand (every ODOMETRY), SIL at the next control step, so the vehicle
+    flies a few plant steps differently in between."""
+    from hil_sim import HilConfig, run
+    from hil_sim.firmware import find_posix_firmware
+
+    scn = copy.deepcopy(scenarios.load("paper-current"))
+    scn.faults = [Fault(5, 10.0, "dead")]
+    h = run(scn, HilConfig(firmware=str(find_posix_firmware()), duration=25.0, esc_status_hz=ESC_HZ))
+    assert h.error is None, h.error
+    ref = run(scn, HilConfig(target="sil", duration=25.0))
+    a, b = h.log["cmd_samples"].astype(int), ref.log["cmd_samples"].astype(int)
+    t = h.log["t_samples"]
+    before = t < 10.0
+    assert np.abs(a[before] - b[before]).max() <= 1
+    assert np.any(a[before][:, 4] != 0)
+    stop_a, stop_b = np.argmax((a[:, 4] == 0) & ~before), np.argmax((b[:, 4] == 0) & ~before)
+    assert stop_a == stop_b and t[stop_a] <= 10.0 + DETECT_S + 0.5
+    assert np.all(a[stop_a:, 4] == 0) and np.all(b[stop_b:, 4] == 0)
+    assert np.abs(a - b).max() <= 0.01 * 8191, np.abs(a - b).max()
+    assert h.metrics["position_error"]["max"] < 0.5

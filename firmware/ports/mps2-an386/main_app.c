@@ -104,6 +104,7 @@ int main(void)
         static const uint8_t no_uid[16] = {0}; /* the board has no unique id register: zeros, "not available" */
         (void)auvmpc_can_link_set_identity(&auvmpc_port_can_link, (uint8_t)auvmpc_app_param("CAN_NODE_ID"),
                                            AUVMPC_APP_VERSION_MAJOR, AUVMPC_APP_VERSION_MINOR, no_uid);
+        (void)auvmpc_can_link_set_vehicle(&auvmpc_port_can_link, (int)auvmpc_app_param("VEHICLE"));
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_port_can_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_port_can_link);
     } else {

@@ -179,6 +179,9 @@ int main(int argc, char **argv)
             fprintf(stderr, "auvmpc-fw: CAN_NODE_ID out of range, DroneCAN node id %u kept\n",
                     (unsigned)AUVMPC_CAN_LINK_NODE_ID);
         }
+        if (auvmpc_can_link_set_vehicle(&can_link, (int)auvmpc_app_param("VEHICLE")) != AUVMPC_OK) {
+            fprintf(stderr, "auvmpc-fw: VEHICLE has no preset, the default layout kept\n");
+        }
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can_link);
     } else {
