@@ -60,7 +60,7 @@ from auvmpc.simcore import (
     sample_count,
     simulate,
 )
-from auvmpc.thrusters import Thrusters
+from auvmpc.thrusters import Thrusters, input_bounds_follow
 from auvmpc.trajectories import Spiral
 
 from .errors import HilError
@@ -341,6 +341,7 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
     if cfg.target == "sil":
         ref = reference_scenario(scn, settings, cfg.precision)
         rctl, _ = host_sil.build_controller(ref, "dlmpc", cfg.precision)
+        thr.on_limits = input_bounds_follow(rctl)  # as the firmware shrinks its MPC's input bounds
         return InProcessBackend(rctl, "dlmpc", decode=navigation_seen), ref.trajectory, thr
     ts = float(settings["ts"])
     n_steps = sample_count(duration, ts) * control_ratio(scn, ts, "ts")

@@ -81,6 +81,12 @@ void auvmpc_app_set_actuator_sink(auvmpc_app_actuator_fn fn, void *ctx)
     app.sched.sink_ctx = ctx;
 }
 
+void auvmpc_app_set_health_source(auvmpc_app_health_fn fn, void *ctx)
+{
+    app.sched.health_fn = fn;
+    app.sched.health_ctx = ctx;
+}
+
 void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx)
 {
     app.tel.esc_fn = fn;

@@ -87,6 +87,24 @@ typedef unsigned (*auvmpc_app_esc_fn)(const void *ctx, uint8_t first, uint64_t n
 void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx);
 
 /**
+ * The thruster link's word on its thrusters (docs/thrusters.md, "Failed
+ * thrusters"): version (changes with every change of health), the failed
+ * thrusters as a bit mask (bit i: thruster i + 1), whether the remaining set
+ * cannot fly (the link stopped them), and what the remaining set produces
+ * along each axis alone. Returns false when it has nothing (no link).
+ */
+typedef bool (*auvmpc_app_health_fn)(const void *ctx, uint32_t *version, uint8_t *failed, bool *safe,
+                                     float tau_min[5], float tau_max[5]);
+
+/**
+ * Register the thruster-health source (NULL: none; the default). With one,
+ * after each thruster command the application asks it; on a change it says
+ * so (STATUSTEXT) and shrinks the MPC's inner input bounds to what the
+ * remaining thrusters produce (never beyond the parameters'). O(1).
+ */
+void auvmpc_app_set_health_source(auvmpc_app_health_fn fn, void *ctx);
+
+/**
  * The value of a parameter by name (as stored or the default), for the
  * port's own set-up (e.g. CAN_NODE_ID for the DroneCAN link).
  * @return the value; NaN for an unknown name. O(parameters).

@@ -15,6 +15,7 @@ void app_output(void)
         app.sched.sink(app.sched.sink_ctx, app.sched.tau, app.sched.tau_enabled, app.nav.clock_us);
         app.sched.sink_called = true;
         app.sched.sink_real_us = auvmpc_hal_time_us();
+        app_thruster_health_poll();
     }
 }
 

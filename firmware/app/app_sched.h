@@ -39,6 +39,10 @@ typedef struct {
     auvmpc_app_actuator_fn sink;
     void *sink_ctx;
     uint32_t sink_repeats;   /* calls of the sink not answering an ODOMETRY (zero repeats, failsafe) */
+    auvmpc_app_health_fn health_fn; /* the thruster link's health (app_thrusters.c) */
+    void *health_ctx;
+    uint32_t health_version;        /* the link's health version last acted on */
+    uint8_t thr_failed;             /* failed thrusters, bit i: thruster i + 1 */
     int idx_use_cur, idx_fs_tmo;
     auvmpc_settings_t settings;
     auvmpc_vehicle_t vehicle;
@@ -48,6 +52,10 @@ typedef struct {
 
 /** Give the tau in force to the thruster sink (if any) on the control clock; notes the HAL time of the call. */
 void app_output(void);
+
+/** After a thruster command: the link's health; on a change STATUSTEXT and the MPC's inner
+ *  input bounds shrunk to what the remaining thrusters produce (app_thrusters.c). O(1) without one. */
+void app_thruster_health_poll(void);
 
 /** Zero the tau in force and mark it not enabled (the sink is not called). */
 void app_zero_tau(void);

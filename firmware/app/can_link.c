@@ -311,6 +311,32 @@ auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset)
     return AUVMPC_OK;
 }
 
+bool auvmpc_can_link_health(const void *ctx, uint32_t *version, uint8_t *failed, bool *safe, float tau_min[5],
+                            float tau_max[5])
+{
+    const auvmpc_can_link_t *link = (const auvmpc_can_link_t *)ctx;
+    auvmpc_real_t lo[AUVMPC_NDOF];
+    auvmpc_real_t hi[AUVMPC_NDOF];
+    int i;
+    if (!can_link_ok(link) || version == NULL || failed == NULL || safe == NULL || tau_min == NULL ||
+        tau_max == NULL || auvmpc_alloc_tau_limits(&link->alloc, lo, hi) != AUVMPC_OK) {
+        return false;
+    }
+    *version = link->health.applied;
+    *safe = link->health.safe;
+    *failed = 0u;
+    for (i = 0; i < AUVMPC_THR_N; ++i) {
+        if (link->health.state[i] != (uint8_t)AUVMPC_THR_OK) {
+            *failed = (uint8_t)(*failed | (1u << i));
+        }
+    }
+    for (i = 0; i < AUVMPC_NDOF; ++i) {
+        tau_min[i] = (float)lo[i];
+        tau_max[i] = (float)hi[i];
+    }
+    return true;
+}
+
 void auvmpc_can_link_peer_changed(auvmpc_can_link_t *link)
 {
     if (can_link_ok(link)) {

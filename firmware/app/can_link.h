@@ -126,6 +126,15 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link);
 auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset);
 
 /**
+ * The thrusters' health in the shape of app.h's auvmpc_app_health_fn (ctx: the
+ * link): the version last applied to the allocation, the failed mask, the
+ * safe state and auvmpc_alloc_tau_limits of the remaining set. Register with
+ * auvmpc_app_set_health_source(auvmpc_can_link_health, &link). Cost: 100 flops.
+ */
+bool auvmpc_can_link_health(const void *ctx, uint32_t *version, uint8_t *failed, bool *safe, float tau_min[5],
+                            float tau_max[5]);
+
+/**
  * Service the CAN stream without waiting: read what has arrived (at most
  * AUVMPC_CAN_LINK_RX_BYTES_PER_POLL bytes), answer SLCAN commands, reassemble
  * DroneCAN transfers and record esc.Status / NodeStatus; send this node's

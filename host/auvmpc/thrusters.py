@@ -171,6 +171,9 @@ class Thrusters:
         self.safe_state = False
         self.events: list[dict[str, Any]] = []  # changes of health: time, thruster (1-based), state, gain
         self.health: Any = None
+        self._override: np.ndarray | None = None
+        self._last_tau: np.ndarray | None = None
+        self._refresh = False
         if detect if detect is not None else bool(self.faults):
             app = _app_module()
             self._app_ffi, self._app_lib = app.ffi, app.lib
@@ -194,6 +197,8 @@ class Thrusters:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (NDOF,) or not np.isfinite(tau).all():
             raise ValueError(f"tau: expected {NDOF} finite numbers, got {tau!r}")
+        self._override = None
+        self._last_tau = tau if enabled else None
         if self.health is not None:
             self._health_update()
         if not enabled or self.safe_state:
@@ -229,6 +234,7 @@ class Thrusters:
         if int(h.version) == self._health_version:
             return
         self._health_version = int(h.version)
+        self._refresh = True
         gain = np.array([float(h.gain[i]) for i in range(NTHR)])
         fixed = np.zeros(NTHR)
         for i in range(NTHR):
@@ -319,6 +325,8 @@ class Thrusters:
             raise ValueError(f"thruster commands: expected {NTHR} values in [{CMD_MIN}, {CMD_MAX}], got {cmd!r}")
         if not (dt > 0):
             raise ValueError(f"dt: expected > 0, got {dt!r}")
+        if self._override is not None:
+            c = self._override  # re-allocated after a change of health (see _report)
         c = c.astype(float)
         gain = None
         if self.faults:
@@ -362,6 +370,17 @@ class Thrusters:
         for i in range(NTHR):
             self._app_lib.auvmpc_thr_health_status(self.health, i, int(self._errors[i]), int(rpm[i]),
                                                    float(current[i]), now)
+        # a change reaches the allocation and the controller's bounds now, and the held tau is allocated
+        # afresh for the rotors: the firmware sends a RawCommand of the held tau at every ODOMETRY
+        self._refresh = False
+        self._health_update()
+        if self._refresh and self._last_tau is not None:
+            if self.safe_state:
+                self._override = np.zeros(NTHR, dtype=np.int16)
+            else:
+                self._tau_np[:] = self._last_tau
+                self.lib.auvmpc_alloc_commands(self._alloc, self._tau, self._cmd, self._thr, self._info)
+                self._override = self._cmd_np.copy()
 
     def quantization_step(self) -> float:
         """Thrust of one count at full command (the largest step of the quantized curve), N."""

@@ -235,10 +235,11 @@ def test_fault_keys_in_a_scenario_are_checked():
 def test_dead_thruster_in_hil_gives_the_commands_of_sil():
     """paper-current, vertical thruster 5 dead at 10 s, through the POSIX firmware (its detector fed by
     hil_sim's ESCs over DroneCAN at 5 Hz) and through hil_sim's SIL target (the same C detector in
-    process, fed the same reports): the commands are equal up to the fault, both stop thruster 5 at
-    the same control step, and afterwards they stay within 1 % of full command: the firmware
-    reallocates at the next RawCommand (every ODOMETRY), SIL at the next control step, so the vehicle
-    flies a few plant steps differently in between."""
+    process, fed the same reports, which re-allocates the held tau as the firmware's next RawCommand
+    does): the commands are equal up to the fault, both stop thruster 5 at the same control step and
+    shrink the MPC's bounds for the next, and afterwards the thrusts stay within 1 % of full thrust
+    (the change reaches the rotors a plant step apart: the ESC reports and the ODOMETRY interleave
+    differently)."""
     from hil_sim import HilConfig, run
     from hil_sim.firmware import find_posix_firmware
 
@@ -255,5 +256,9 @@ def test_dead_thruster_in_hil_gives_the_commands_of_sil():
     stop_a, stop_b = np.argmax((a[:, 4] == 0) & ~before), np.argmax((b[:, 4] == 0) & ~before)
     assert stop_a == stop_b and t[stop_a] <= 10.0 + DETECT_S + 0.5
     assert np.all(a[stop_a:, 4] == 0) and np.all(b[stop_b:, 4] == 0)
-    assert np.abs(a - b).max() <= 0.01 * 8191, np.abs(a - b).max()
+    # in thrust (a command near zero may sit either side of the deadband: +-300 counts, 0.1 N)
+    thr = Thrusters("float", 0.0)
+    fa = np.array([thr.thrust_of(c) for c in a])
+    fb = np.array([thr.thrust_of(c) for c in b])
+    assert np.abs(fa - fb).max() <= 0.01 * thr.thrust_fwd_max, np.abs(fa - fb).max()
     assert h.metrics["position_error"]["max"] < 0.5

@@ -107,6 +107,7 @@ int main(void)
         (void)auvmpc_can_link_set_vehicle(&auvmpc_port_can_link, (int)auvmpc_app_param("VEHICLE"));
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_port_can_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_port_can_link);
+        auvmpc_app_set_health_source(auvmpc_can_link_health, &auvmpc_port_can_link);
     } else {
         (void)auvmpc_board_console_write("auvmpc: CAN link init failed, thrusters not commanded\r\n");
     }

@@ -184,6 +184,7 @@ int main(int argc, char **argv)
         }
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can_link);
+        auvmpc_app_set_health_source(auvmpc_can_link_health, &can_link);
     } else {
         fprintf(stderr, "auvmpc-fw: CAN link init failed, thrusters not commanded\n");
     }
