@@ -141,9 +141,10 @@ static void app_send_sys_status(void)
     const bool batt = app_battery(auvmpc_hal_time_us(), &volts, &amps);
     const uint32_t sensors = MAV_SYS_STATUS_SENSOR_3D_GYRO | MAV_SYS_STATUS_SENSOR_VISION_POSITION |
                              MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u);
-    const uint32_t health = ((app.nav.nav_seen && !app.sched.failsafe) ? sensors
-                                                                        : MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS) |
-                            (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u);
+    const uint32_t health = (((app.nav.nav_seen && !app.sched.failsafe) ? sensors
+                                                                         : MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS) |
+                             (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u)) &
+                            ~(app.sched.thr_failed != 0u ? (uint32_t)MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS : 0u);
     const uint16_t mv = batt ? app_sat16((uint32_t)(volts * 1000.0f + 0.5f)) : UINT16_MAX;
     const int16_t ca = batt ? (int16_t)(amps * 100.0f > 32000.0f ? 32000.0f : amps * 100.0f) : (int16_t)-1;
     const float ts_us = (float)app.sched.settings.ts * 1e6f;
@@ -275,7 +276,8 @@ void app_send_mpc_status(void)
         app_u8(app.sched.out.inner.n_active),
         APP_COST_HZ, app.sched.cost_ref, app.sched.cost_outer, app.sched.cost_inner, app.sched.cost_alloc,
         app.sched.cost_io, app.sched.stack_used,
-        (float)app.sched.current_step[0], (float)app.sched.current_step[1], (float)app.sched.current_step[2]);
+        (float)app.sched.current_step[0], (float)app.sched.current_step[1], (float)app.sched.current_step[2],
+        app.sched.thr_failed);
     app_send(&msg);
 }
 

@@ -80,6 +80,7 @@
       <field type="float" name="current_n" units="m/s">Water current the step's inner loop used, towards north: the given one (flag CURRENT_KNOWN), the controller's estimate (CURRENT_ESTIMATED) or 0.</field>
       <field type="float" name="current_e" units="m/s">The same, towards east.</field>
       <field type="float" name="current_d" units="m/s">The same, downwards.</field>
+      <field type="uint8_t" name="thrusters_failed" display="bitmask">Thrusters the firmware has found failed (bit i: thruster i + 1: dead, stuck, weak, silent or failed by the operator) and allocates around; 0: all healthy.</field>
     </message>
     <message id="42201" name="AUVMPC_LINK_STATS">
       <description>Counters of the firmware's MAVLink endpoint: what was received, and what was dropped or refused and why.</description>

@@ -232,7 +232,7 @@ def test_fault_keys_in_a_scenario_are_checked():
 # ------------------------------------------------------------------ HIL
 
 
-def test_dead_thruster_in_hil_gives_the_commands_of_sil():
+def test_dead_thruster_in_hil_gives_the_commands_of_sil(tmp_path):
     """paper-current, vertical thruster 5 dead at 10 s, through the POSIX firmware (its detector fed by
     hil_sim's ESCs over DroneCAN at 5 Hz) and through hil_sim's SIL target (the same C detector in
     process, fed the same reports, which re-allocates the held tau as the firmware's next RawCommand
@@ -245,7 +245,9 @@ def test_dead_thruster_in_hil_gives_the_commands_of_sil():
 
     scn = copy.deepcopy(scenarios.load("paper-current"))
     scn.faults = [Fault(5, 10.0, "dead")]
-    h = run(scn, HilConfig(firmware=str(find_posix_firmware()), duration=25.0, esc_status_hz=ESC_HZ))
+    tlog = tmp_path / "fault.tlog"
+    h = run(scn, HilConfig(firmware=str(find_posix_firmware()), duration=25.0, esc_status_hz=ESC_HZ,
+                           tlog=str(tlog)))
     assert h.error is None, h.error
     ref = run(scn, HilConfig(target="sil", duration=25.0))
     a, b = h.log["cmd_samples"].astype(int), ref.log["cmd_samples"].astype(int)
@@ -262,3 +264,20 @@ def test_dead_thruster_in_hil_gives_the_commands_of_sil():
     fb = np.array([thr.thrust_of(c) for c in b])
     assert np.abs(fa - fb).max() <= 0.01 * thr.thrust_fwd_max, np.abs(fa - fb).max()
     assert h.metrics["position_error"]["max"] < 0.5
+    # and the firmware says so: STATUSTEXT, AUVMPC_MPC_STATUS.thrusters_failed, SYS_STATUS health
+    from auvmpc import monitor
+    from pymavlink import mavutil
+
+    monitor.load_dialect()
+    m = mavutil.mavlink_connection(str(tlog), dialect="auvmpc")
+    texts, failed, motor_health = [], set(), []
+    while (msg := m.recv_match()) is not None:
+        if msg.get_type() == "STATUSTEXT":
+            texts.append(msg.text)
+        elif msg.get_type() == "AUVMPC_MPC_STATUS":
+            failed.add(msg.thrusters_failed)
+        elif msg.get_type() == "SYS_STATUS":
+            motor_health.append(bool(msg.onboard_control_sensors_health & mavutil.mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS))
+    assert any("thrusters: 1 failed, reallocated over the rest" in t for t in texts), texts
+    assert failed == {0, 1 << 4}
+    assert motor_health[0] and not motor_health[-1]
