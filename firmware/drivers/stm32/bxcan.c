@@ -50,8 +50,8 @@ auvmpc_bxcan_err_t auvmpc_bxcan_timing(uint32_t clock_hz, uint32_t bitrate, auvm
         return AUVMPC_BXCAN_ERR_NULL;
     }
     memset(t, 0, sizeof *t);
-    if (clock_hz == 0u || bitrate == 0u) {
-        return AUVMPC_BXCAN_ERR_TIMING;
+    if (clock_hz == 0u || bitrate == 0u || bitrate > 1000000u) {
+        return AUVMPC_BXCAN_ERR_TIMING; /* classic CAN: at most 1 Mbit/s */
     }
     /* From the most quanta per bit down: the first of equal sample-point
      * error is kept (finer resolution). */

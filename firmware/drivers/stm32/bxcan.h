@@ -200,7 +200,8 @@ typedef struct {
  * nearest 87.5 % (ties: more tq per bit); sjw = 1.
  * 42 MHz and 1 Mbit/s give brp 3, ts1 11, ts2 2 (14 tq, 85.7 %).
  * @return AUVMPC_BXCAN_OK; AUVMPC_BXCAN_ERR_NULL; AUVMPC_BXCAN_ERR_TIMING when
- *         no prescaler gives the bit rate exactly, or a rate or clock is 0
+ *         no prescaler gives the bit rate exactly, the rate is above
+ *         1 Mbit/s (classic CAN) or a rate or clock is 0
  *         (then *t is zeroed). Cost O(18). Memory: none.
  */
 auvmpc_bxcan_err_t auvmpc_bxcan_timing(uint32_t clock_hz, uint32_t bitrate, auvmpc_bxcan_timing_t *t);
