@@ -6,6 +6,11 @@
 
 #include <string.h>
 
+#include "hal.h"
+
+/* The store holds every image the HAL's storage promises to keep. */
+typedef char auvmpc_flash_store_fits_hal[AUVMPC_FLASH_STORE_IMAGE_MAX >= AUVMPC_HAL_STORAGE_MAX ? 1 : -1];
+
 #define ERASED_WORD 0xFFFFFFFFu
 
 /* ---------------------------------------------------------------- CRC */
@@ -296,6 +301,17 @@ static void fl_lock(const auvmpc_stm32_flash_t *f)
     fl_hook(f);
 }
 
+/* The data cache may hold words read before an erase or a program (the
+ * scan reads the room it then programs): reset it (DCRST works with DCEN
+ * cleared), then restore DCEN as it was. */
+static void dcache_reset(const auvmpc_stm32_flash_t *f)
+{
+    uint32_t acr = f->regs->ACR;
+    f->regs->ACR = acr & ~AUVMPC_STM32_FLASH_ACR_DCEN;
+    f->regs->ACR = (acr & ~AUVMPC_STM32_FLASH_ACR_DCEN) | AUVMPC_STM32_FLASH_ACR_DCRST;
+    f->regs->ACR = acr & ~AUVMPC_STM32_FLASH_ACR_DCRST;
+}
+
 static bool stm32_read(void *ctx, uint32_t addr, uint8_t *buf, size_t len)
 {
     const auvmpc_stm32_flash_t *f = (const auvmpc_stm32_flash_t *)ctx;
@@ -313,7 +329,6 @@ static bool stm32_erase(void *ctx, uint8_t snb)
 {
     auvmpc_stm32_flash_t *f = (auvmpc_stm32_flash_t *)ctx;
     bool ok;
-    uint32_t acr;
     if (f == NULL || snb > 11u || !fl_begin(f)) {
         return false;
     }
@@ -323,11 +338,7 @@ static bool stm32_erase(void *ctx, uint8_t snb)
     fl_hook(f);
     ok = fl_end(f);
     f->regs->CR &= ~(AUVMPC_STM32_FLASH_CR_SER | AUVMPC_STM32_FLASH_CR_SNB_MASK);
-    /* The data cache may hold words of the erased sector: reset it. */
-    acr = f->regs->ACR;
-    f->regs->ACR = acr & ~AUVMPC_STM32_FLASH_ACR_DCEN;
-    f->regs->ACR = (acr & ~AUVMPC_STM32_FLASH_ACR_DCEN) | AUVMPC_STM32_FLASH_ACR_DCRST;
-    f->regs->ACR = acr & ~AUVMPC_STM32_FLASH_ACR_DCRST;
+    dcache_reset(f);
     fl_lock(f);
     return ok;
 }
@@ -346,6 +357,7 @@ static bool stm32_program(void *ctx, uint32_t addr, uint32_t word)
     fl_hook(f);
     ok = fl_end(f);
     f->regs->CR &= ~AUVMPC_STM32_FLASH_CR_PG;
+    dcache_reset(f);
     fl_lock(f);
     return ok && *p == word;
 }

@@ -166,9 +166,10 @@ typedef struct {
 /**
  * The RM0090 sequences, ctx an auvmpc_stm32_flash_t: unlock (KEYR keys when
  * CR.LOCK), wait BSY, clear stale SR flags; erase: CR = PSIZE x32 | SER |
- * SNB, then STRT, wait BSY, check OPERR/WRPERR/PGAERR/PGPERR/PGSERR, reset the
- * data cache (DCRST) so no stale word is read; program: CR = PSIZE x32 | PG,
- * the word written at its address, wait BSY, check errors, read back; then
+ * SNB, then STRT, wait BSY, check OPERR/WRPERR/PGAERR/PGPERR/PGSERR; program:
+ * CR = PSIZE x32 | PG, the word written at its address, wait BSY, check
+ * errors; after either the data cache is reset (DCRST, DCEN restored) so that
+ * no stale word is read, and a program is read back; then
  * CR.LOCK again. Cost: the hardware's (erase 16 KB: typ. hundreds of ms;
  * word: ~16 us); waits bounded by wait_max. Fills ops for ctx. O(1).
  */
