@@ -187,9 +187,11 @@ static void test_timing_others_and_refused(void **state)
         assert_in_range(t.sample_permille, 850, 900);
         assert_true(t.sjw <= t.ts2);
     }
-    /* 1.1 Mbit/s and 3 Mbit/s cannot be made from 42 MHz; 0 is no rate */
-    assert_int_equal(auvmpc_bxcan_timing(42000000u, 1100000u, &t), AUVMPC_BXCAN_ERR_TIMING);
+    /* 800 kbit/s (52.5 clocks a bit) and 1.1 Mbit/s cannot be made from 42 MHz;
+     * 3 Mbit/s is above classic CAN; 0 is no rate */
+    assert_int_equal(auvmpc_bxcan_timing(42000000u, 800000u, &t), AUVMPC_BXCAN_ERR_TIMING);
     assert_int_equal(t.brp, 0);
+    assert_int_equal(auvmpc_bxcan_timing(42000000u, 1100000u, &t), AUVMPC_BXCAN_ERR_TIMING);
     assert_int_equal(auvmpc_bxcan_timing(42000000u, 3000000u, &t), AUVMPC_BXCAN_ERR_TIMING);
     assert_int_equal(auvmpc_bxcan_timing(42000000u, 0u, &t), AUVMPC_BXCAN_ERR_TIMING);
     /* init refuses it before touching the controller */
