@@ -71,3 +71,18 @@ stm32drv-dc: $(STM32DRV_DC_BIN)
 stm32drv-check: stm32drv-tests stm32drv-arm stm32drv-nm stm32drv-cppcheck stm32drv-dc
 
 C_CHECKS += stm32drv-check
+
+# The flash store's decoder and save under libFuzzer (tests/fuzz/
+# fuzz_flash_store.c), one more harness of mk/fuzz.mk's: in fuzz-build,
+# fuzz-smoke (make test: FUZZ_SMOKE_S seconds) and the fuzz campaign.
+fuzz_src_flash_store := $(STM32DRV_DIR)/flash_store.c
+fuzz_cov_flash_store := $(STM32DRV_DIR)/flash_store.c
+$(eval $(call fuzz_harness,flash_store))
+STM32DRV_FUZZ_OBJS := $(foreach f,san cov,$(FUZZ_DIR)/obj-$(f)/tests/fuzz/fuzz_flash_store.o \
+                        $(FUZZ_DIR)/obj-$(f)/$(STM32DRV_DIR)/flash_store.o)
+$(STM32DRV_FUZZ_OBJS): FUZZ_INC += -I$(STM32DRV_DIR)
+$(STM32DRV_FUZZ_OBJS): $(STM32DRV_DIR)/flash_store.h
+FUZZ_NAMES += flash_store
+FUZZ_BINS  += $(FUZZ_DIR)/flash_store
+fuzz-build fuzz-smoke: $(FUZZ_DIR)/flash_store
+fuzz: $(FUZZ_DIR)/flash_store $(FUZZ_DIR)/cov/flash_store

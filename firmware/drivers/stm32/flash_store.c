@@ -204,11 +204,28 @@ static bool write_record(const auvmpc_flash_store_t *s, uint8_t k, uint32_t off,
     return true;
 }
 
-/* The record just written is the newest valid one. */
-static bool written_ok(const auvmpc_flash_store_t *s, uint8_t k, uint32_t off, uint32_t seq)
+/* The newest valid record is now the one just written: its sequence number,
+ * its length and its bytes (read back). Its place is not required: with
+ * sequence numbers 2^31 apart the order is not total, and an earlier copy
+ * of the same record may win. */
+static bool written_ok(const auvmpc_flash_store_t *s, uint32_t seq, const uint8_t *buf, uint32_t len)
 {
     auvmpc_flash_store_info_t info;
-    return auvmpc_flash_store_find(s, &info) && info.sector == k && info.offset == off && info.seq == seq;
+    uint8_t chunk[64];
+    uint32_t done = 0u;
+    if (!auvmpc_flash_store_find(s, &info) || info.seq != seq || info.len != len) {
+        return false;
+    }
+    while (done < len) {
+        uint32_t n = len - done > sizeof chunk ? (uint32_t)sizeof chunk : len - done;
+        if (!s->ops->read(s->ops->ctx, s->addr[info.sector] + info.offset + AUVMPC_FLASH_STORE_HEADER + done, chunk,
+                          n) ||
+            memcmp(chunk, &buf[done], n) != 0) {
+            return false;
+        }
+        done += n;
+    }
+    return true;
 }
 
 bool auvmpc_flash_store_save(auvmpc_flash_store_t *s, const uint8_t *buf, size_t len)
@@ -231,7 +248,7 @@ bool auvmpc_flash_store_save(auvmpc_flash_store_t *s, const uint8_t *buf, size_t
     seq = info.found ? info.seq + 1u : 1u;
     /* Append after the newest record when its sector has erased room. */
     if (info.found && end + need <= s->sector_size && region_erased(s, info.sector, end, need) &&
-        write_record(s, info.sector, end, seq, buf, (uint32_t)len) && written_ok(s, info.sector, end, seq)) {
+        write_record(s, info.sector, end, seq, buf, (uint32_t)len) && written_ok(s, seq, buf, (uint32_t)len)) {
         return true;
     }
     /* Otherwise the other sector (only older records there), erased first;
@@ -240,7 +257,7 @@ bool auvmpc_flash_store_save(auvmpc_flash_store_t *s, const uint8_t *buf, size_t
     if (!region_erased(s, k, 0u, s->sector_size) && !s->ops->erase(s->ops->ctx, s->snb[k])) {
         return false;
     }
-    return write_record(s, k, 0u, seq, buf, (uint32_t)len) && written_ok(s, k, 0u, seq);
+    return write_record(s, k, 0u, seq, buf, (uint32_t)len) && written_ok(s, seq, buf, (uint32_t)len);
 }
 
 /* ------------------------------------------------ STM32F405 (RM0090) */

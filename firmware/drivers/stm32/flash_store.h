@@ -101,11 +101,11 @@ bool auvmpc_flash_store_load(const auvmpc_flash_store_t *s, uint8_t *buf, size_t
 /**
  * Save an image as a new record with the next sequence number (hal.h's
  * auvmpc_hal_storage_save()): appended after the newest record when that
- * sector has erased room, else in the other sector after erasing it; the
- * written record is read back and checked.
+ * sector has erased room, else in the other sector after erasing it; then
+ * the newest valid record must be the one written, its bytes read back.
  * @return false when len > AUVMPC_FLASH_STORE_IMAGE_MAX, buf is NULL with
  *         len > 0, or the medium failed (the previous image stays).
- * Cost: one sector erase at most, (16 + len) / 4 word programs, two scans.
+ * Cost: one sector erase at most, (16 + len) / 4 word programs, three scans.
  */
 bool auvmpc_flash_store_save(auvmpc_flash_store_t *s, const uint8_t *buf, size_t len);
 
