@@ -4,7 +4,8 @@
  * handshake and its timeouts, the bit timing, the DroneCAN filters (exactly
  * the wanted ids pass), transmit priority with three mailboxes and the
  * preemption of a lower-priority mailbox, both FIFOs, FIFO overrun, error
- * states, bus-off and its recovery, two nodes and loopback.
+ * states, bus-off and its recovery, two nodes and loopback; and parts of the
+ * model the driver does not use (sleep from normal mode, TXFP, NART).
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -680,6 +681,55 @@ static void test_loopback(void **state)
     assert_int_equal(drv.stats.tec, 0u);
 }
 
+static void test_model_sleep_txfp_nart(void **state)
+{
+    auvmpc_can_frame_t f;
+    int k;
+    (void)state;
+    /* sleep request from normal mode: SLAK follows SLEEP, and clears again */
+    model.regs.MCR |= AUVMPC_BXCAN_MCR_SLEEP;
+    for (k = 0; k < 5; ++k) {
+        bxcan_model_sync(&model);
+    }
+    assert_true((model.regs.MSR & AUVMPC_BXCAN_MSR_SLAK) != 0u);
+    f = ext_frame(0x55u, 0u);
+    assert_true(auvmpc_bxcan_send(&drv, &f));
+    assert_false(bxcan_bus_step(&bus)); /* asleep: nothing sent */
+    model.regs.MCR &= ~AUVMPC_BXCAN_MCR_SLEEP;
+    for (k = 0; k < 5; ++k) {
+        bxcan_model_sync(&model);
+    }
+    assert_int_equal(model.regs.MSR & AUVMPC_BXCAN_MSR_SLAK, 0u);
+    run_bus(5);
+    assert_int_equal(bus.n_log, 1);
+    /* TXFP = 1: the model sends by request order, not by id */
+    model.regs.MCR |= AUVMPC_BXCAN_MCR_TXFP;
+    bxcan_model_sync(&model);
+    f = ext_frame(0x300u, 3u);
+    assert_true(auvmpc_bxcan_send(&drv, &f));
+    f = ext_frame(0x200u, 2u);
+    assert_true(auvmpc_bxcan_send(&drv, &f));
+    f = ext_frame(0x100u, 1u);
+    assert_true(auvmpc_bxcan_send(&drv, &f));
+    run_bus(10);
+    assert_int_equal(bus.n_log, 4);
+    assert_int_equal(bus.log[1].frame.id, 0x300u);
+    assert_int_equal(bus.log[2].frame.id, 0x200u);
+    assert_int_equal(bus.log[3].frame.id, 0x100u);
+    /* NART: one attempt, RQCP without TXOK: the driver counts a failure and frees the frame */
+    model.regs.MCR = (model.regs.MCR & ~AUVMPC_BXCAN_MCR_TXFP) | AUVMPC_BXCAN_MCR_NART;
+    bxcan_model_sync(&model);
+    bus.external_ack = false;
+    f = ext_frame(0x66u, 6u);
+    assert_true(auvmpc_bxcan_send(&drv, &f));
+    assert_true(bxcan_bus_step(&bus));
+    auvmpc_bxcan_poll(&drv);
+    assert_false(bxcan_bus_step(&bus));
+    assert_int_equal(auvmpc_bxcan_stats(&drv)->tx_failed, 1u);
+    assert_int_equal(auvmpc_bxcan_tx_free(&drv), AUVMPC_BXCAN_TXQ_LEN);
+    assert_int_equal(drv.stats.tec, 8u);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -702,6 +752,7 @@ int main(void)
         cmocka_unit_test_setup(test_model_bus_off_without_abom, setup),
         cmocka_unit_test_setup(test_two_nodes, setup),
         cmocka_unit_test_setup(test_loopback, setup),
+        cmocka_unit_test_setup(test_model_sleep_txfp_nart, setup),
     };
     return cmocka_run_group_tests_name("bxcan", tests, NULL, NULL);
 }
