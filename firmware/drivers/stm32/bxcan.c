@@ -489,7 +489,7 @@ static void drain_fifo(auvmpc_bxcan_t *d, uint32_t fifo)
 {
     volatile uint32_t *rfr = fifo == 0u ? &d->regs->RF0R : &d->regs->RF1R;
     volatile auvmpc_bxcan_rx_mailbox_t *mb = &d->regs->rx[fifo];
-    uint32_t v = *rfr, k;
+    uint32_t v = *rfr, k, w;
     if ((v & (AUVMPC_BXCAN_RFR_FOVR | AUVMPC_BXCAN_RFR_FULL)) != 0u) {
         if ((v & AUVMPC_BXCAN_RFR_FOVR) != 0u) {
             d->stats.rx_fifo_overrun[fifo]++;
@@ -521,7 +521,7 @@ static void drain_fifo(auvmpc_bxcan_t *d, uint32_t fifo)
             ring_push(d, &f, (uint8_t)fifo);
         }
         /* The next frame is readable once the hardware cleared RFOM. */
-        for (dlc = 0u; dlc < d->wait_max && (*rfr & AUVMPC_BXCAN_RFR_RFOM) != 0u; ++dlc) {
+        for (w = 0u; w < d->wait_max && (*rfr & AUVMPC_BXCAN_RFR_RFOM) != 0u; ++w) {
             hook(d);
         }
     }
