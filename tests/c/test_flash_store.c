@@ -18,7 +18,13 @@
 
 #include "flash_store.h"
 
-#define SECTOR AUVMPC_FLASH_STORE_SECTOR_SIZE
+/* The flash model has two 16 KB sectors, 1 and 2 (the store's small-sector
+ * configuration); the default pair (10 and 11, 128 KB) has its own test. */
+#define SECTOR 16384u
+#define SNB_A 1u
+#define SNB_B 2u
+#define ADDR_A 0x08004000u
+#define ADDR_B 0x08008000u
 #define IMG_MAX AUVMPC_FLASH_STORE_IMAGE_MAX
 
 /* ------------------------------------------------ an ops-level flash model */
@@ -48,7 +54,7 @@ static uint8_t *fm_at(flash_model_t *m, uint32_t addr, size_t len)
 {
     int k;
     for (k = 0; k < 2; ++k) {
-        uint32_t base = k == 0 ? AUVMPC_FLASH_STORE_ADDR_A : AUVMPC_FLASH_STORE_ADDR_B;
+        uint32_t base = k == 0 ? ADDR_A : ADDR_B;
         if (addr >= base && addr - base + len <= SECTOR) {
             return &m->mem[k][addr - base];
         }
@@ -69,7 +75,7 @@ static bool fm_read(void *ctx, uint32_t addr, uint8_t *buf, size_t len)
 static bool fm_erase(void *ctx, uint8_t snb)
 {
     flash_model_t *m = (flash_model_t *)ctx;
-    int k = snb == AUVMPC_FLASH_STORE_SNB_A ? 0 : (snb == AUVMPC_FLASH_STORE_SNB_B ? 1 : -1);
+    int k = snb == SNB_A ? 0 : (snb == SNB_B ? 1 : -1);
     if (m->dead || k < 0) {
         return false;
     }
@@ -128,7 +134,7 @@ static int setup(void **state)
     fm_ops.erase = fm_erase;
     fm_ops.program = fm_program;
     fm_ops.ctx = &fm;
-    auvmpc_flash_store_default(&store, &fm_ops);
+    auvmpc_flash_store_sectors(&store, &fm_ops, SNB_A, ADDR_A, SNB_B, ADDR_B, SECTOR);
     return 0;
 }
 
@@ -509,7 +515,7 @@ static int setup_stm32(void **state)
     fl_ctx.hook = fl_step;
     fl_ctx.hook_ctx = &flm;
     auvmpc_stm32_flash_ops(&fl_ops, &fl_ctx);
-    auvmpc_flash_store_default(&store, &fl_ops);
+    auvmpc_flash_store_sectors(&store, &fl_ops, SNB_A, ADDR_A, SNB_B, ADDR_B, SECTOR);
     return 0;
 }
 
@@ -577,9 +583,40 @@ static void test_stm32_errors(void **state)
     assert_memory_equal(buf, img, sizeof img);
 }
 
+static void test_default_sectors(void **state)
+{
+    auvmpc_flash_store_t d;
+    uint32_t addr, size, k;
+    (void)state;
+    auvmpc_flash_store_default(&d, &fm_ops);
+    /* the default pair is RM0090's sectors 10 and 11: the last 256 KB, above
+     * the first 768 KB that the board's linker script gives the code */
+    for (k = 0; k < 2u; ++k) {
+        assert_true(auvmpc_stm32_flash_sector(d.snb[k], &addr, &size));
+        assert_int_equal(addr, d.addr[k]);
+        assert_int_equal(size, d.sector_size);
+        assert_true(addr >= 0x08000000u + 768u * 1024u);
+    }
+    assert_int_equal(d.snb[0], 10);
+    assert_int_equal(d.addr[1] + d.sector_size, 0x08100000u);
+    /* the small pair of this file's model, and the rest of the map */
+    assert_true(auvmpc_stm32_flash_sector(SNB_A, &addr, &size));
+    assert_int_equal(addr, ADDR_A);
+    assert_int_equal(size, SECTOR);
+    assert_true(auvmpc_stm32_flash_sector(SNB_B, &addr, &size));
+    assert_int_equal(addr, ADDR_B);
+    assert_true(auvmpc_stm32_flash_sector(4u, &addr, &size));
+    assert_int_equal(addr, 0x08010000u);
+    assert_int_equal(size, 65536u);
+    assert_true(auvmpc_stm32_flash_sector(5u, &addr, &size));
+    assert_int_equal(addr, 0x08020000u);
+    assert_false(auvmpc_stm32_flash_sector(12u, &addr, &size));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_default_sectors, setup),
         cmocka_unit_test_setup(test_both_erased, setup),
         cmocka_unit_test_setup(test_cut_at_every_operation, setup),
         cmocka_unit_test_setup(test_sequence_wrap, setup),

@@ -70,6 +70,20 @@ void auvmpc_flash_store_default(auvmpc_flash_store_t *s, const auvmpc_flash_ops_
     s->sector_size = AUVMPC_FLASH_STORE_SECTOR_SIZE;
 }
 
+void auvmpc_flash_store_sectors(auvmpc_flash_store_t *s, const auvmpc_flash_ops_t *ops, uint8_t snb_a,
+                                uint32_t addr_a, uint8_t snb_b, uint32_t addr_b, uint32_t size)
+{
+    if (s == NULL) {
+        return;
+    }
+    s->ops = ops;
+    s->addr[0] = addr_a;
+    s->addr[1] = addr_b;
+    s->snb[0] = snb_a;
+    s->snb[1] = snb_b;
+    s->sector_size = size;
+}
+
 /* --------------------------------------------------------------- scan */
 
 /* CRC of a record: its first three header words, then len payload bytes. */
@@ -316,6 +330,27 @@ static void fl_lock(const auvmpc_stm32_flash_t *f)
 {
     f->regs->CR = AUVMPC_STM32_FLASH_CR_LOCK;
     fl_hook(f);
+}
+
+bool auvmpc_stm32_flash_sector(uint8_t snb, uint32_t *addr, uint32_t *size)
+{
+    uint32_t a, n;
+    if (snb > 11u || addr == NULL || size == NULL) {
+        return false;
+    }
+    if (snb < 4u) {
+        a = 0x08000000u + 0x4000u * snb;
+        n = 0x4000u;
+    } else if (snb == 4u) {
+        a = 0x08010000u;
+        n = 0x10000u;
+    } else {
+        a = 0x08020000u + 0x20000u * (uint32_t)(snb - 5u);
+        n = 0x20000u;
+    }
+    *addr = a;
+    *size = n;
+    return true;
 }
 
 /* The data cache may hold words read before an erase or a program (the

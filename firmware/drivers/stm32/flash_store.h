@@ -6,10 +6,13 @@
  *        nothing when something valid existed. It implements what hal.h's
  *        auvmpc_hal_storage_load()/save() promise (the board wraps them).
  *
- * Sectors: 1 and 2 of the STM32F405 (16 KB each at 0x08004000 and
- * 0x08008000), the two smallest sectors after the vector table's sector 0:
- * the board's linker script keeps them out of the code region (sector 0
- * holds the vector table, code starts at sector 3, 0x0800C000).
+ * Sectors: by default 10 and 11 of the STM32F405 (128 KB each at
+ * 0x080C0000 and 0x080E0000), the last 256 KB of its 1 MB flash, which the
+ * board's linker script leaves out of the code region (its FLASH region is
+ * the first 768 KB). Any other pair can be configured
+ * (auvmpc_flash_store_sectors()): sectors 1 and 2 (16 KB at 0x08004000 and
+ * 0x08008000) erase four times faster but need a code region that skips
+ * them (docs/firmware-stm32-drivers.md weighs the two).
  *
  * Records (32-bit words, programmed x32): magic, sequence number, length in
  * bytes, CRC-32 over those three words and the payload, then the payload
@@ -26,8 +29,9 @@
  * flash model that can cut a save anywhere (tests/c/test_flash_store.c).
  *
  * Memory: caller-owned structs, no heap; every loop is bounded by the sector
- * size or by a wait bound. A save blocks for its erase (hundreds of ms for a
- * 16 KB sector: the CPU stalls on flash reads meanwhile) and its programming
+ * size or by a wait bound. A save blocks for its erase when it needs one (a
+ * 128 KB sector: typically 1 s, at most 2 s; 16 KB: at most 0.5 s; the CPU
+ * stalls on flash reads meanwhile) and its programming
  * (about 16 us a word): call it only on a parameter change, disarmed.
  */
 #ifndef AUVMPC_FLASH_STORE_H
@@ -49,12 +53,12 @@ typedef struct {
     void *ctx;
 } auvmpc_flash_ops_t;
 
-/** Default sectors: numbers, addresses and size. */
-#define AUVMPC_FLASH_STORE_SNB_A 1u
-#define AUVMPC_FLASH_STORE_SNB_B 2u
-#define AUVMPC_FLASH_STORE_ADDR_A 0x08004000u
-#define AUVMPC_FLASH_STORE_ADDR_B 0x08008000u
-#define AUVMPC_FLASH_STORE_SECTOR_SIZE 16384u
+/** Default sectors: numbers, addresses and size (RM0090 sectors 10, 11). */
+#define AUVMPC_FLASH_STORE_SNB_A 10u
+#define AUVMPC_FLASH_STORE_SNB_B 11u
+#define AUVMPC_FLASH_STORE_ADDR_A 0x080C0000u
+#define AUVMPC_FLASH_STORE_ADDR_B 0x080E0000u
+#define AUVMPC_FLASH_STORE_SECTOR_SIZE 131072u
 
 /** Largest image, bytes (hal.h's AUVMPC_HAL_STORAGE_MAX). */
 #define AUVMPC_FLASH_STORE_IMAGE_MAX 2048u
@@ -80,8 +84,13 @@ typedef struct {
     uint32_t len;
 } auvmpc_flash_store_info_t;
 
-/** A store on the default sectors (1 and 2) through ops. O(1). */
+/** A store on the default sectors (10 and 11) through ops. O(1). */
 void auvmpc_flash_store_default(auvmpc_flash_store_t *s, const auvmpc_flash_ops_t *ops);
+
+/** A store on two given sectors (numbers for the erase, base addresses, the
+ *  size of each: the smaller of the two if they differ). O(1). */
+void auvmpc_flash_store_sectors(auvmpc_flash_store_t *s, const auvmpc_flash_ops_t *ops, uint8_t snb_a,
+                                uint32_t addr_a, uint8_t snb_b, uint32_t addr_b, uint32_t size);
 
 /**
  * Find the newest valid record (magic, length within the image maximum and
@@ -164,14 +173,21 @@ typedef struct {
 } auvmpc_stm32_flash_t;
 
 /**
+ * The STM32F405/407 sector map (RM0090, 1 MB parts): sectors 0-3 of 16 KB
+ * from 0x08000000, 4 of 64 KB, 5-11 of 128 KB.
+ * @return false for a sector number above 11. O(1).
+ */
+bool auvmpc_stm32_flash_sector(uint8_t snb, uint32_t *addr, uint32_t *size);
+
+/**
  * The RM0090 sequences, ctx an auvmpc_stm32_flash_t: unlock (KEYR keys when
  * CR.LOCK), wait BSY, clear stale SR flags; erase: CR = PSIZE x32 | SER |
  * SNB, then STRT, wait BSY, check OPERR/WRPERR/PGAERR/PGPERR/PGSERR; program:
  * CR = PSIZE x32 | PG, the word written at its address, wait BSY, check
  * errors; after either the data cache is reset (DCRST, DCEN restored) so that
  * no stale word is read, and a program is read back; then
- * CR.LOCK again. Cost: the hardware's (erase 16 KB: typ. hundreds of ms;
- * word: ~16 us); waits bounded by wait_max. Fills ops for ctx. O(1).
+ * CR.LOCK again. Cost: the hardware's (erase: 16 KB up to 0.5 s, 128 KB
+ * up to 2 s; word: ~16 us); waits bounded by wait_max. Fills ops for ctx. O(1).
  */
 void auvmpc_stm32_flash_ops(auvmpc_flash_ops_t *ops, auvmpc_stm32_flash_t *ctx);
 
