@@ -59,6 +59,7 @@ void bxcan_model_reset(bxcan_model_t *m)
     memset(m, 0, sizeof *m);
     m->bus = bus;
     m->latency = 2u;
+    m->on_wire = -1;
     m->regs.MCR = MCR_RESET;
     m->mcr_seen = MCR_RESET;
     m->msr = MSR_RESET;
@@ -247,7 +248,11 @@ static void sync_writes(bxcan_model_t *m)
                 m->tsr &= ~TSR_MB_FLAGS(mb); /* RQCP clears TXOK, ALST, TERR with it */
             }
             if ((w & AUVMPC_BXCAN_TSR_ABRQ(mb)) != 0u && m->pending[mb]) {
-                complete_mailbox(m, mb, false); /* pending, not on the bus: aborted at once */
+                if (m->abort_on_wire && m->on_wire < 0) {
+                    m->on_wire = (int)mb; /* being transmitted: the abort has no effect */
+                } else if (m->on_wire != (int)mb) {
+                    complete_mailbox(m, mb, false); /* pending, not on the bus: aborted at once */
+                }
             }
         }
     }
@@ -383,6 +388,9 @@ static int next_mailbox(const bxcan_model_t *m)
     bool fifo_order = (m->mcr_seen & AUVMPC_BXCAN_MCR_TXFP) != 0u;
     if (!in_normal(m) || m->bus_off) {
         return -1;
+    }
+    if (m->on_wire >= 0 && m->pending[m->on_wire]) {
+        return m->on_wire; /* it won arbitration already */
     }
     for (mb = 0; mb < 3; ++mb) {
         if (!m->pending[mb]) {
@@ -538,6 +546,9 @@ bool bxcan_bus_step(bxcan_bus_t *bus)
         }
         m->lec = 0u;
         m->tx_ok++;
+        if (m->on_wire == mb_w) {
+            m->on_wire = -1;
+        }
         complete_mailbox(m, (unsigned)mb_w, true);
         deliver(bus, &f, winner);
     }

@@ -17,7 +17,8 @@
  * FIFO assignment, activation, FINIT and the filter match index; ESR with
  * TEC/REC, LEC, EWGF/EPVF/BOFF by the rules of ISO 11898-1 fault confinement
  * (+8 per transmit error, -1 per success, no increment of an error-passive
- * transmitter's ack error); bus-off and its recovery after 128 occurrences
+ * transmitter's ack error); an abort that loses against a frame already on
+ * the wire (abort_on_wire); bus-off and its recovery after 128 occurrences
  * of 11 recessive bits (at once with ABOM, after an INRQ set/clear without);
  * loopback (LBKM). Not modelled: 16-bit filter scale, time-triggered mode,
  * interrupts, wake-up, bit-level timing (BTR is stored, not used).
@@ -67,6 +68,9 @@ typedef struct {
     unsigned latency;           /**< syncs before INAK/SLAK follow (default 2) */
     bool never_inak;            /**< INRQ is never acknowledged (no clock) */
     bool never_leave;           /**< INAK never clears: no 11 recessive bits */
+    bool abort_on_wire;         /**< the next aborted mailbox is already on the wire: the abort
+                                     loses, the frame completes (TXOK) at the next bus step */
+    int on_wire;                /**< that mailbox, -1 none */
     /* ground truth for the tests */
     uint32_t fifo_lost[2];      /**< frames lost to overrun */
     uint32_t tx_ok, tx_errors;  /**< completed transmissions, failed attempts */

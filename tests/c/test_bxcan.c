@@ -363,6 +363,38 @@ static void test_tx_preemption(void **state)
     assert_int_equal(auvmpc_bxcan_tx_free(&drv), AUVMPC_BXCAN_TXQ_LEN);
 }
 
+static void test_tx_abort_loses_race(void **state)
+{
+    static const uint32_t ids[] = { 0x500u, 0x400u, 0x300u, 0x100u };
+    auvmpc_can_frame_t f;
+    size_t i;
+    int k, seen[4] = { 0, 0, 0, 0 };
+    (void)state;
+    /* the mailbox the driver aborts is already being transmitted: it goes out
+     * (TXOK) instead; the driver counts it sent and does not send it twice */
+    model.abort_on_wire = true;
+    for (i = 0; i < 4u; ++i) {
+        f = ext_frame(ids[i], (uint8_t)i);
+        assert_true(auvmpc_bxcan_send(&drv, &f));
+    }
+    assert_int_equal(model.on_wire, 0); /* mailbox 0 (0x500) was aborted, and is on the wire */
+    run_bus(20);
+    assert_int_equal(bus.n_log, 4);
+    assert_int_equal(bus.log[0].frame.id, 0x500u); /* the frame on the wire finished first */
+    assert_int_equal(bus.log[1].frame.id, 0x100u);
+    assert_int_equal(bus.log[2].frame.id, 0x300u);
+    assert_int_equal(bus.log[3].frame.id, 0x400u);
+    for (k = 0; k < bus.n_log; ++k) {
+        seen[bus.log[k].frame.data[0]]++;
+    }
+    for (k = 0; k < 4; ++k) {
+        assert_int_equal(seen[k], 1);
+    }
+    assert_int_equal(auvmpc_bxcan_stats(&drv)->tx_sent, 4u);
+    assert_int_equal(auvmpc_bxcan_stats(&drv)->tx_preempted, 0u);
+    assert_int_equal(auvmpc_bxcan_tx_free(&drv), AUVMPC_BXCAN_TXQ_LEN);
+}
+
 static void test_tx_same_id_in_order(void **state)
 {
     auvmpc_can_frame_t f;
@@ -742,6 +774,7 @@ int main(void)
         cmocka_unit_test_setup(test_model_list_mode, setup),
         cmocka_unit_test_setup(test_tx_priority_three_mailboxes, setup),
         cmocka_unit_test_setup(test_tx_preemption, setup),
+        cmocka_unit_test_setup(test_tx_abort_loses_race, setup),
         cmocka_unit_test_setup(test_tx_same_id_in_order, setup),
         cmocka_unit_test_setup(test_tx_queue_full_and_bad_frames, setup),
         cmocka_unit_test_setup(test_rx_both_fifos, setup),
