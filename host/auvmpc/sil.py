@@ -171,11 +171,12 @@ def run(
 
         config["navigation"] = describe(scn.navigation, scn.dt)
     if thr is not None:
-        config["thrusters"] = {"time_constant": thr.time_constant, "quantization_step_N": thr.quantization_step()}
+        thr_cfg: dict[str, Any] = {"time_constant": thr.time_constant, "quantization_step_N": thr.quantization_step()}
         if scn.faults:
-            config["thrusters"]["faults"] = [vars(f) for f in scn.faults]
-            config["thrusters"]["detected"] = list(thr.events)
-            config["thrusters"]["safe_state"] = thr.safe_state
+            thr_cfg["faults"] = [vars(f) for f in scn.faults]
+            thr_cfg["detected"] = list(thr.events)
+            thr_cfg["safe_state"] = thr.safe_state
+        config["thrusters"] = thr_cfg
     if scn.vehicle != "paper":
         config["vehicle"] = scn.vehicle
     return RunResult(scenario=scn.name, controller=controller, config=config, log=out.log, metrics=m,
