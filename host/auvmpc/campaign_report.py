@@ -176,8 +176,8 @@ def summary_markdown(spec: Spec, rows: list[dict[str, Any]], n_planned: int, fig
              "Errors: the position error after `metric_start` (the paper's metric), in m; each run's mean "
              "error is one sample of the distributions below."), "",
              "## Per controller", "",
-             "| scenario | controller | runs | mean error: median | p5 | p95 | worst | max error: median | worst | failed "
-             "| failure rate [95 % Wilson] |",
+             ("| scenario | controller | runs | mean error: median | p5 | p95 | worst | max error: median | worst "
+              "| failed | failure rate [95 % Wilson] |"),
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in summary_rows(rows):
         fail = f"{s['failures']}" + (f" ({s['reasons']})" if s["reasons"] else "")
@@ -185,8 +185,8 @@ def summary_markdown(spec: Spec, rows: list[dict[str, Any]], n_planned: int, fig
                      f"{_m(s['p95'])} | {_m(s['worst'])} | {_m(s['max_error_median'])} | "
                      f"{_m(s['max_error_worst'])} | {fail} | {_rate(s['failures'], s['count'])} |")
     lines += ["", "## Failure rates", "",
-              "Per controller over every scenario: the failure rate with its 95 % Wilson score interval, and "
-              "the lower bound of the success rate that interval gives.", "",
+              ("Per controller over every scenario: the failure rate with its 95 % Wilson score interval, and "
+               "the lower bound of the success rate that interval gives."), "",
               "| controller | runs | failed | failure rate [95 % Wilson] | success rate at least |", "|---|---|---|---|---|"]
     for r in rate_rows(rows):
         lines.append(f"| {r['controller']} | {r['count']} | {r['failures']} | {_rate(r['failures'], r['count'])} | "

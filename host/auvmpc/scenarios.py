@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from . import vehicles
 from .disturbances import DisturbanceSpec, GaussMarkov
 from .navigation import NavigationSpec
-from . import vehicles
 from .plant import NDOF, VehicleParams
 from .thrusters import Fault
 from .trajectories import PATH_DEFAULTS, PITCH_MAX, POINTS_MAX, Spiral, Trajectory

@@ -225,7 +225,7 @@ class Thrusters:
             self._app_lib.auvmpc_thr_health_command(self.health, self._cmd16, self._now_us())
 
     def _now_us(self) -> int:
-        return int(round(self.t * 1e6))
+        return round(self.t * 1e6)
 
     def _health_update(self) -> None:
         """The firmware's step: a silent ESC, then a change of health into the allocation."""

@@ -49,7 +49,7 @@ def preset(name: str = DEFAULT) -> Preset:
     """
     ffi, lib = load("double")
     if not isinstance(name, str):
-        raise ValueError(f"vehicle: expected a preset name (one of {', '.join(names())}), got {name!r}")
+        raise ValueError(f"vehicle: expected a preset name (one of {', '.join(names())}), got {name!r}")  # noqa: TRY004 - the callers report ValueErrors
     idx = int(lib.auvmpc_vehicle_preset_find(name.encode()))
     if idx < 0:
         raise ValueError(f"vehicle = {name!r}: expected one of {', '.join(names())}")

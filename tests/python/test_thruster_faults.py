@@ -84,7 +84,7 @@ def test_tau_limits_are_what_the_set_produces_along_each_axis(vehicle):
             g[gain_failed] = 0.0
             assert thr.set_health(g)
         bp = np.linalg.pinv(thr.B * (np.ones(NTHR) if gain_failed is None else g))
-        lo, hi = thr.tau_limits()
+        hi = thr.tau_limits()[1]
         for j in range(5):
             a, b = 0.0, 1e4
             for _ in range(200):
@@ -148,7 +148,7 @@ def test_detection_from_esc_status_within_the_stated_time(kind, value, state):
         asks = (t_cmd >= 4.0) & (((np.abs(cmds[:, 2]) - 512) / (8191 - 512)) ** 2 > 0.16)
         start = max(4.0, float(t_cmd[asks][0]))
     assert 4.0 < ev["t"] <= start + DETECT_S + 0.2 + 1e-9, (ev, start)
-    after = cmds[int(round((ev["t"] + 0.1) / 0.1)):]
+    after = cmds[round((ev["t"] + 0.1) / 0.1):]
     if state in ("dead", "stuck"):
         assert np.all(after[:, 2] == 0), "a failed thruster gets no command"
     else:

@@ -156,8 +156,7 @@ def _fly(ctl: Controller, steps: int = 25) -> np.ndarray:
 def test_generic_path_gives_the_fast_kernels_answer(disc):
     """On a vehicle inside the mask the generic dense path and the written-out kernels compute the
     same model: the controllers' tau agree to rounding over a run."""
-    settings = {"inner_disc": 1 if disc == "tustin" else 0}
-    ffi, lib = load("double")
+    _, lib = load("double")
     names = {int(getattr(lib, n)): n for n in ("AUVMPC_DISC_EULER", "AUVMPC_DISC_TUSTIN")}
     settings = {"inner_disc": next(k for k, n in names.items() if n.endswith(disc.upper()))}
     fast = Controller("double", settings=settings, vehicle=vehicles.preset("paper").model)
