@@ -27,6 +27,7 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link)
     memset(link, 0, sizeof *link);
     err = auvmpc_alloc_init(&link->alloc, NULL, NULL);
     auvmpc_thr_health_init(&link->health, NULL);
+    link->detect = true;
     if (err == AUVMPC_OK) {
         err = auvmpc_slcan_init(&link->slcan, false);
     }
@@ -169,7 +170,12 @@ static void can_link_on_transfer(auvmpc_can_link_t *link, const auvmpc_dc_transf
         link->esc[s.esc_index].rx_us = now_us;
         link->esc[s.esc_index].status = s;
         link->stats.esc_status_rx++;
-        (void)auvmpc_thr_health_status(&link->health, (int)s.esc_index, s.error_count, s.rpm, s.current, now_us);
+        /* stamped on the control clock (the last RawCommand's): a silent ESC is judged in the
+         * vehicle's time, also in lockstep runs whose HAL clock runs apart from it */
+        if (link->detect) {
+            (void)auvmpc_thr_health_status(&link->health, (int)s.esc_index, s.error_count, s.rpm, s.current,
+                                           link->last_time_usec + 1u);
+        }
     } else if (x->id.data_type_id == AUVMPC_DC_NODE_STATUS_DTID) {
         auvmpc_dc_node_status_t ns;
         if (auvmpc_dc_node_status_decode(x->payload, x->len, &ns) != AUVMPC_OK) {
@@ -261,7 +267,7 @@ void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], b
         return;
     }
     memset(cmd, 0, sizeof cmd);
-    (void)auvmpc_thr_health_poll(&link->health, auvmpc_hal_time_us());
+    (void)auvmpc_thr_health_poll(&link->health, time_usec + 1u);
     (void)auvmpc_thr_health_apply(&link->health, &link->alloc); /* a failed thruster: reallocate now */
     enabled = enabled && !link->health.safe;
     if (enabled && tau != NULL) {
@@ -283,7 +289,7 @@ void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], b
         return;
     }
     memcpy(link->last_cmd, cmd, sizeof cmd);
-    auvmpc_thr_health_command(&link->health, cmd, auvmpc_hal_time_us());
+    auvmpc_thr_health_command(&link->health, cmd, time_usec + 1u);
     link->last_time_usec = time_usec;
     link->stats.raw_commands++;
     if (enabled) {
@@ -309,6 +315,13 @@ auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset)
     link->health.cfg.cmd_max = p->curve.cmd_max;
     link->health.cfg.deadband = p->curve.deadband;
     return AUVMPC_OK;
+}
+
+void auvmpc_can_link_set_detection(auvmpc_can_link_t *link, bool on)
+{
+    if (can_link_ok(link)) {
+        link->detect = on;
+    }
 }
 
 bool auvmpc_can_link_health(const void *ctx, uint32_t *version, uint8_t *failed, bool *safe, float tau_min[5],

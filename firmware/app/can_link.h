@@ -98,6 +98,7 @@ typedef struct {
     uint64_t next_node_status_us;          /**< HAL time of the next NodeStatus */
     auvmpc_can_link_stats_t stats;
     auvmpc_thr_health_t health;            /**< failed-thruster detection from esc.Status (thruster_health.h) */
+    bool detect;                           /**< esc.Status feeds the detection (default; see set_detection) */
     uint8_t sw_major, sw_minor;            /**< software version in GetNodeInfo */
     uint8_t unique_id[16];                 /**< unique id in GetNodeInfo (zeros: not available) */
     uint32_t magic;
@@ -124,6 +125,15 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link);
  *         AUVMPC_ERR_SETTING (no such preset; the link is unchanged).
  */
 auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset);
+
+/**
+ * Whether esc.Status reports feed the failed-thruster detection (on after
+ * init). A port whose status path delivers reports late (the MPS2 image under
+ * QEMU: its one-byte UART queues them for seconds) turns it off: a late report
+ * of a rotor that was still spinning up reads as a dead one. The operator's
+ * word (auvmpc_thr_health_operator on link->health) still works. O(1).
+ */
+void auvmpc_can_link_set_detection(auvmpc_can_link_t *link, bool on);
 
 /**
  * The thrusters' health in the shape of app.h's auvmpc_app_health_fn (ctx: the

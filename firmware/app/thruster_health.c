@@ -16,8 +16,8 @@ void auvmpc_thr_health_cfg_default(auvmpc_thr_health_cfg_t *cfg)
     cfg->weak_below = 0.8f;
     cfg->cmd_max = 8191;
     cfg->deadband = 300;
-    cfg->silent_us = 1000000u;
-    cfg->n_confirm = 2u;
+    cfg->silent_us = 0u; /* off: a lossy status link (the PIL's UART) loses reports of working ESCs */
+    cfg->n_confirm = 3u;
 }
 
 void auvmpc_thr_health_init(auvmpc_thr_health_t *h, const auvmpc_thr_health_cfg_t *cfg)
@@ -155,7 +155,7 @@ bool auvmpc_thr_health_poll(auvmpc_thr_health_t *h, uint64_t now_us)
 {
     bool changed = false;
     int i;
-    if (h == NULL || !h->commanding) {
+    if (h == NULL || !h->commanding || h->cfg.silent_us == 0u) {
         return false;
     }
     for (i = 0; i < AUVMPC_THR_N; ++i) {

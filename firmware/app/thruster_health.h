@@ -17,15 +17,17 @@
  * is near zero, else "stuck" at the command its rpm says. While the rotor
  * turns fast enough for more than about 14 % of full thrust, a current that
  * says less thrust than its speed gives (current ~ thrust^1.5, the ESC model
- * of docs/hil.md) n_confirm times in a row makes it "weak" with that gain. No report for silent_us (HAL time) while commands
- * are sent: "silent" (taken as dead). A failure is latched until the
- * operator clears it; a weak thruster is still watched for a rotor that
- * stops or sticks.
+ * of docs/hil.md) n_confirm times in a row makes it "weak" with that gain.
+ * No report for silent_us while commands are sent: "silent" (taken as
+ * dead); times are the caller's clock (the thruster link: the control clock
+ * of its RawCommands, the vehicle's time also in a lockstep run). A failure
+ * is latched until the operator clears it; a weak thruster is still watched
+ * for a rotor that stops or sticks.
  *
  * Detection time: at most (n_confirm + 1) status periods after the rotor
  * leaves the envelope of its commands by rpm_tol (a weak one: once it turns
  * for more than 14 % thrust); with the defaults and 5 Hz status,
- * 0.6 s. The allocation changes at the next control step.
+ * 0.8 s. The allocation changes at the next control step.
  *
  * Memory: one auvmpc_thr_health_t (about 200 bytes), no heap, no I/O.
  * Every function O(AUVMPC_THR_N) at most.
@@ -41,7 +43,7 @@
 /** Thrusters watched. */
 #define AUVMPC_THR_N 8
 /** Recent commands whose envelope a rotor's speed must lie in. */
-#define AUVMPC_THR_HIST 4
+#define AUVMPC_THR_HIST 8
 
 /** A thruster's state. */
 typedef enum {
@@ -62,7 +64,7 @@ typedef struct {
     float weak_below;    /**< a current-implied gain below this is weak (0..1) */
     int32_t cmd_max;     /**< command of full thrust, counts */
     int32_t deadband;    /**< counts without thrust */
-    uint32_t silent_us;  /**< no status this long: silent */
+    uint32_t silent_us;  /**< no status this long: silent (0: the check is off) */
     uint8_t n_confirm;   /**< suspect reports in a row that fail a thruster (>= 1) */
 } auvmpc_thr_health_cfg_t;
 
@@ -84,7 +86,8 @@ typedef struct {
 } auvmpc_thr_health_t;
 
 /** The defaults: the ESC model of hil_sim (3500 rpm, 20 A, 0.1 A idle), tolerance 0.2,
- *  weak below 0.8, 8191 counts, deadband 300, silent 1 s, 2 reports. O(1). */
+ *  weak below 0.8, 8191 counts, deadband 300, the silent check off (a link that loses status
+ *  frames, as the PIL's one-byte UART does, would fail working thrusters), 3 reports. O(1). */
 void auvmpc_thr_health_cfg_default(auvmpc_thr_health_cfg_t *cfg);
 
 /** Start with every thruster healthy; cfg NULL: the defaults. O(N). */

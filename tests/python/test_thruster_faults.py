@@ -127,13 +127,13 @@ def _drive(thr: Thrusters, seconds: float, dt: float = 0.05, seed: int = 3, ts: 
     return np.array(cmds)
 
 
-DETECT_S = (2 + 1) / ESC_HZ  # (n_confirm + 1) status periods (thruster_health.h)
+DETECT_S = (3 + 1) / ESC_HZ  # (n_confirm + 1) status periods (thruster_health.h)
 
 
 @pytest.mark.parametrize("kind,value,state", [("dead", 0.0, "dead"), ("stuck", 0.5, "stuck"), ("weak", 0.4, "weak")])
 def test_detection_from_esc_status_within_the_stated_time(kind, value, state):
     thr = Thrusters("double", 0.1, vehicle="bluerov2-heavy", faults=[Fault(3, 4.0, kind, value)])
-    cmds = _drive(thr, 8.0, amp=0.8 if kind == "weak" else 0.4)
+    cmds = _drive(thr, 12.0, amp=0.8 if kind in ("weak", "stuck") else 0.4)
     assert thr.events and thr.events[-1]["state"] == state, thr.events
     ev = thr.events[-1]
     assert all(e["thruster"] == 3 for e in thr.events)
@@ -142,7 +142,9 @@ def test_detection_from_esc_status_within_the_stated_time(kind, value, state):
     t_cmd = np.arange(len(cmds)) * 0.1
     start = 4.0
     if kind == "stuck":
-        away = (t_cmd >= 4.0) & (np.abs(cmds[:, 2] - value * 8191) > 0.3 * 8191)
+        # the envelope of the last HIST (8) commands must leave the stuck command by the tolerance
+        off = np.abs(cmds[:, 2] - value * 8191) > 0.25 * 8191
+        away = np.array([k >= 7 and t_cmd[k] >= 4.0 and off[k - 7:k + 1].all() for k in range(len(cmds))])
         start = max(4.0, float(t_cmd[away][0]))
     if kind == "weak":
         asks = (t_cmd >= 4.0) & (((np.abs(cmds[:, 2]) - 512) / (8191 - 512)) ** 2 > 0.16)
@@ -173,6 +175,13 @@ def test_silent_esc_and_operator_word():
     ffi, lib = app.ffi, app.lib
     h = ffi.new("auvmpc_thr_health_t *")
     lib.auvmpc_thr_health_init(h, ffi.NULL)
+    cmd = ffi.new("int16_t[8]", [1000] * 8)
+    lib.auvmpc_thr_health_command(h, cmd, 0)
+    assert not lib.auvmpc_thr_health_poll(h, 100_000_000)  # off by default
+    cfg = ffi.new("auvmpc_thr_health_cfg_t *")
+    lib.auvmpc_thr_health_cfg_default(cfg)
+    cfg.silent_us = 1_000_000
+    lib.auvmpc_thr_health_init(h, cfg)
     cmd = ffi.new("int16_t[8]", [1000] * 8)
     lib.auvmpc_thr_health_command(h, cmd, 0)
     for k in range(1, 6):  # every ESC reports for 1 s, then ESC 5 goes quiet

@@ -105,6 +105,8 @@ int main(void)
         (void)auvmpc_can_link_set_identity(&auvmpc_port_can_link, (uint8_t)auvmpc_app_param("CAN_NODE_ID"),
                                            AUVMPC_APP_VERSION_MAJOR, AUVMPC_APP_VERSION_MINOR, no_uid);
         (void)auvmpc_can_link_set_vehicle(&auvmpc_port_can_link, (int)auvmpc_app_param("VEHICLE"));
+        /* the UART's esc.Status reach the detector seconds late under QEMU: no automatic detection */
+        auvmpc_can_link_set_detection(&auvmpc_port_can_link, false);
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_port_can_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_port_can_link);
         auvmpc_app_set_health_source(auvmpc_can_link_health, &auvmpc_port_can_link);
