@@ -96,6 +96,22 @@ static float health_thrust_ratio(const auvmpc_thr_health_cfg_t *c, float cmd)
     return u * u;
 }
 
+/* q^(2/3) for q >= 0 by Newton's method on g^3 = q^2 (six steps from g = q:
+ * converged to float for q in [0, 4]; no libm pow, which would cost 2 KB of
+ * flash). */
+static float health_two_thirds(float q)
+{
+    float g = q > 1.0f ? q : 1.0f;
+    int k;
+    if (!(q > 0.0f)) {
+        return 0.0f;
+    }
+    for (k = 0; k < 8; ++k) {
+        g = (2.0f * g + q * q / (g * g)) / 3.0f;
+    }
+    return g;
+}
+
 bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_count, int32_t rpm, float current,
                               uint64_t now_us)
 {
@@ -136,10 +152,10 @@ bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_co
         if (!suspect && h->state[idx] == (uint8_t)AUVMPC_THR_OK) {
             /* the rotor follows its commands: does the current say the thrust its speed gives? (weak) */
             const float ratio = health_thrust_ratio(c, seen);
-            const float want = c->current_max * powf(ratio, 1.5f);
+            const float want = c->current_max * ratio * sqrtf(ratio); /* ratio^1.5 */
             if (want > 0.05f * c->current_max) { /* thrust above about 14 % of full: the current tells */
                 const float got = current - c->current_idle > 0.0f ? current - c->current_idle : 0.0f;
-                const float g = powf(got / want, 2.0f / 3.0f);
+                const float g = health_two_thirds(got / want);
                 h->weak_seen[idx] = g < c->weak_below ? (uint8_t)(h->weak_seen[idx] + 1u) : 0u;
                 if (h->weak_seen[idx] >= c->n_confirm) {
                     health_fail(h, idx, AUVMPC_THR_WEAK, g > 1.0f ? 1.0f : g, 0.0f);
