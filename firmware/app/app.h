@@ -88,7 +88,8 @@ void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx);
 
 /**
  * The thruster link's word on its thrusters (docs/thrusters.md, "Failed
- * thrusters"): version (changes with every change of health), the failed
+ * thrusters"): version (in: the last one seen; out: the current one, which
+ * changes with every change of health; false when they are equal), the failed
  * thrusters as a bit mask (bit i: thruster i + 1), whether the remaining set
  * cannot fly (the link stopped them), and what the remaining set produces
  * along each axis alone. Returns false when it has nothing (no link).

@@ -10,7 +10,7 @@
 
 void app_thruster_health_poll(void)
 {
-    uint32_t version = 0u;
+    uint32_t version = app.sched.health_version; /* the source answers only when it has a newer one */
     uint8_t failed = 0u;
     bool safe = false;
     float lo[AUVMPC_NDOF];

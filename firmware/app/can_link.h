@@ -137,9 +137,11 @@ void auvmpc_can_link_set_detection(auvmpc_can_link_t *link, bool on);
 
 /**
  * The thrusters' health in the shape of app.h's auvmpc_app_health_fn (ctx: the
- * link): the version last applied to the allocation, the failed mask, the
- * safe state and auvmpc_alloc_tau_limits of the remaining set. Register with
- * auvmpc_app_set_health_source(auvmpc_can_link_health, &link). Cost: 100 flops.
+ * link): false at once when *version is already the version last applied to
+ * the allocation; else that version, the failed mask, the safe state and
+ * auvmpc_alloc_tau_limits of the remaining set. Register with
+ * auvmpc_app_set_health_source(auvmpc_can_link_health, &link). Cost: O(1),
+ * 100 flops on a change.
  */
 bool auvmpc_can_link_health(const void *ctx, uint32_t *version, uint8_t *failed, bool *safe, float tau_min[5],
                             float tau_max[5]);
