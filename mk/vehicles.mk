@@ -2,3 +2,8 @@
 # also carries the failed-thruster detector that SIL runs, so it is rebuilt
 # when the detector changes.
 $(HIL_APP_STAMP): firmware/app/thruster_health.c firmware/app/thruster_health.h
+
+# The thruster link's harness links can_link.c on its own (mk/fuzz.mk): the
+# detector it calls goes with it (the recipe links every prerequisite).
+$(FUZZ_DIR)/can_link: $(FUZZ_DIR)/obj-san/firmware/app/thruster_health.o
+$(FUZZ_DIR)/cov/can_link: $(FUZZ_DIR)/obj-cov/firmware/app/thruster_health.o
