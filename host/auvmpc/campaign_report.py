@@ -252,6 +252,8 @@ def _toml_value(v: Any) -> str:
         return json.dumps(v)  # a TOML basic string is a JSON string for what scenarios hold
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):  # an inline table: the [[fault]] tables of a scenario's list
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
 
 

@@ -31,3 +31,17 @@ def test_rate_rows_per_controller():
     assert r["a"]["count"] == 50 and r["a"]["failures"] == 2 and r["a"]["rate"] == 0.04
     assert (r["a"]["ci_low"], r["a"]["ci_high"]) == wilson_interval(2, 50)
     assert r["b"]["failures"] == 0 and r["b"]["success_low"] == pytest.approx(1 - wilson_interval(0, 20)[1])
+
+
+def test_a_reproducer_keeps_the_fault_tables():
+    """A failed run's scenario file (campaign_report.to_toml) carries its [[fault]] list."""
+    import tomllib
+
+    from auvmpc import scenarios
+    from auvmpc.campaign_report import to_toml
+
+    d = {"duration": 30.0, "vehicle": "bluerov2-heavy", "trajectory": {"type": "spiral"},
+         "fault": [{"thruster": 3, "at": 12.5, "kind": "stuck", "value": -0.25}]}
+    back = tomllib.loads(to_toml(d))
+    assert back == d
+    assert scenarios.from_dict(back).faults[0].value == -0.25
