@@ -35,23 +35,7 @@ void auvmpc_app_init(void)
     app_mission_init();
     app_telemetry_init();
     app_param_link_init();
-    loaded = app_store_load();
-    if (loaded) {
-        /* Every stored value must still pass its own check. */
-        uint16_t i;
-        for (i = 0; i < auvmpc_params_count(); ++i) {
-            if (auvmpc_params_check(i, app.par.params.value[i], 0) != AUVMPC_PARAM_OK) {
-                loaded = false;
-            }
-        }
-    }
-    if (!loaded) {
-        auvmpc_params_defaults(&app.par.params);
-        app.sign.keyed = false;
-        memset(&app.sign.signing, 0, sizeof app.sign.signing);
-        app.mis.origin_set = false;
-        app.mis.mission_count = 0;
-    }
+    loaded = app_store_boot();
     if (!app_apply_settings()) {
         auvmpc_params_defaults(&app.par.params);
         loaded = false;
@@ -63,7 +47,13 @@ void auvmpc_app_init(void)
     app_origin_apply();
     app_mission_rebuild();
     app_send_heartbeat();
-    app_statustext(MAV_SEVERITY_INFO, loaded ? "auvmpc-fw up: stored parameters" : "auvmpc-fw up: defaults");
+    app_statustext(MAV_SEVERITY_INFO, loaded ? "auvmpc-fw up: stored parameters"
+                                             : (app.sign.locked ? "auvmpc-fw up: defaults, storage lost"
+                                                                : "auvmpc-fw up: defaults"));
+    app_store_report();
+    if (app.store.repaired) {
+        (void)app_store_save(); /* both copies whole again */
+    }
     if (!app.sched.ctl_ok) {
         app_statustext(MAV_SEVERITY_CRITICAL, "controller init failed");
     }

@@ -13,11 +13,11 @@
  *   app.mis    app_mission.h     mission: items, upload, current item, origin
  *   app.par    app_param_link.h  parameter link: values in force, system id, a list in progress
  *   app.tel    app_telemetry.h   telemetry: stream rates and due times, ESC source
- *   app.sign   app_signing.h     signing: key, clock, incoming streams
+ *   app.sign   app_signing.h     signing: key, clock, incoming streams, locked after a lost storage
+ *   app.store  app_store.h       storage: what start-up found, fault reminders
  *   app.cnt    (here)            link and protocol counters, every module counts
  *
- * app_command.h (commands) and app_store.h (the storage image) have no state
- * of their own. Everything is single-threaded (a port calls the public API
+ * app_command.h (commands) has no state of its own. Everything is single-threaded (a port calls the public API
  * of app.h only).
  */
 #ifndef AUVMPC_APP_CTX_H
@@ -101,6 +101,7 @@ typedef struct {
     app_sched_t sched;
     app_param_link_t par;
     app_signing_t sign;
+    app_store_t store;
     app_mission_t mis;
 } app_t;
 

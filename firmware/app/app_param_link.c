@@ -8,7 +8,8 @@
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
 
-static void app_send_param(uint16_t index)
+/* PARAM_VALUE of a parameter: to every peer (to < 0) or to one. */
+static void app_send_param_to(uint16_t index, int to)
 {
     mavlink_message_t msg;
     char id[AUVMPC_PARAM_NAME_LEN];
@@ -20,7 +21,22 @@ static void app_send_param(uint16_t index)
     memcpy(id, d->name, strlen(d->name) < sizeof id ? strlen(d->name) : sizeof id);
     mavlink_msg_param_value_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, id, app.par.params.value[index],
                                       d->type, auvmpc_params_count(), index);
-    app_send(&msg);
+    if (to < 0) {
+        app_send(&msg);
+    } else {
+        uint8_t buf[MAVLINK_MAX_PACKET_LEN];
+        const uint16_t len = mavlink_msg_to_send_buffer(buf, &msg);
+        if (auvmpc_hal_mav_write_to((uint8_t)to, buf, len)) {
+            app.cnt.tx_frames++;
+        } else {
+            app.cnt.tx_overflow++;
+        }
+    }
+}
+
+static void app_send_param(uint16_t index)
+{
+    app_send_param_to(index, -1);
 }
 
 bool app_apply_settings(void)
@@ -46,12 +62,38 @@ bool app_apply_settings(void)
 void app_on_param_request_list(const mavlink_message_t *m)
 {
     mavlink_param_request_list_t r;
+    const uint8_t peer = auvmpc_hal_mav_peer();
+    app_param_client_t *c = NULL;
+    unsigned k;
     mavlink_msg_param_request_list_decode(m, &r);
     if (!app_for_us(r.target_system, r.target_component)) {
         return;
     }
-    app.par.param_stream = true;
-    app.par.param_next = 0;
+    for (k = 0; k < APP_PARAM_CLIENTS && c == NULL; ++k) {
+        app_param_client_t *e = &app.par.client[k];
+        if (e->active && e->sysid == m->sysid && e->compid == m->compid && e->peer == peer) {
+            c = e; /* the same client asks again: its own list restarts */
+        }
+    }
+    for (k = 0; k < APP_PARAM_CLIENTS && c == NULL; ++k) {
+        if (!app.par.client[k].active) {
+            c = &app.par.client[k];
+        }
+    }
+    if (c == NULL) {
+        c = &app.par.client[0];
+        for (k = 1; k < APP_PARAM_CLIENTS; ++k) {
+            if ((int32_t)(app.par.client[k].started - c->started) < 0) {
+                c = &app.par.client[k]; /* the table is full: the oldest list gives way */
+            }
+        }
+    }
+    c->sysid = m->sysid;
+    c->compid = m->compid;
+    c->peer = peer;
+    c->next = 0;
+    c->active = true;
+    c->started = app.par.starts++;
 }
 
 void app_on_param_request_read(const mavlink_message_t *m)
@@ -125,7 +167,9 @@ void app_on_param_set(const mavlink_message_t *m)
         if (idx == app.mis.idx_loc_scale) {
             app_mission_rebuild(); /* local items are read with the new scale */
         }
-        app_store_save();
+        if (!app_store_save()) {
+            app_statustext3(MAV_SEVERITY_WARNING, id, ": in force, NOT stored", " (lost at restart)");
+        }
     }
     /* The protocol's answer either way: the value now in force. */
     app_send_param((uint16_t)idx);
@@ -133,15 +177,20 @@ void app_on_param_set(const mavlink_message_t *m)
 
 void app_param_stream_poll(void)
 {
-    unsigned k;
-    for (k = 0; k < APP_PARAMS_PER_POLL && app.par.param_stream; ++k) {
-        if (auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK) < MAVLINK_MAX_PACKET_LEN * 2u) {
-            return;
+    unsigned sent = 0, turn;
+    app_store_poll(auvmpc_hal_time_us());
+    /* The clients in turn, one PARAM_VALUE each per round, each while its peer has room. */
+    for (turn = 0; turn < APP_PARAMS_PER_POLL * APP_PARAM_CLIENTS && sent < APP_PARAMS_PER_POLL; ++turn) {
+        app_param_client_t *c = &app.par.client[app.par.rr];
+        app.par.rr = (uint8_t)((app.par.rr + 1u) % APP_PARAM_CLIENTS);
+        if (!c->active || auvmpc_hal_mav_write_space_to(c->peer) < MAVLINK_MAX_PACKET_LEN * 2u) {
+            continue;
         }
-        app_send_param(app.par.param_next);
-        app.par.param_next++;
-        if (app.par.param_next >= auvmpc_params_count()) {
-            app.par.param_stream = false;
+        app_send_param_to(c->next, (int)c->peer);
+        ++sent;
+        c->next++;
+        if (c->next >= auvmpc_params_count()) {
+            c->active = false;
         }
     }
 }

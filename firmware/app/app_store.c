@@ -1,7 +1,8 @@
 /*
  * Storage image of the firmware application: parameters, signing key and
  * clock, origin and mission, in one image with a CRC (little-endian on every
- * supported target).
+ * supported target); the port keeps it in redundant copies (hal.h). Start-up
+ * from storage, and reporting its faults on every link (docs/reliability.md).
  */
 #include <string.h>
 
@@ -29,7 +30,103 @@ uint16_t app_crc(const uint8_t *buf, size_t len)
     return crc;
 }
 
-void app_store_save(void)
+/* STATUSTEXT of a text longer than one message (the path and reason of a
+ * storage fault): MAVLink 2 chunks (id, chunk_seq), as ArduPilot sends them. */
+static void app_store_text(uint8_t severity, const char *a, const char *b)
+{
+    char text[APP_STORE_TEXT_MAX + 1u];
+    size_t n = 0, k;
+    const char *parts[2];
+    parts[0] = a;
+    parts[1] = b;
+    for (k = 0; k < 2u; ++k) {
+        size_t j;
+        for (j = 0; parts[k] != NULL && parts[k][j] != '\0' && n < APP_STORE_TEXT_MAX; ++j) {
+            text[n++] = parts[k][j];
+        }
+    }
+    text[n] = '\0';
+    if (n <= APP_STATUSTEXT_LEN) {
+        app_statustext(severity, text);
+        return;
+    }
+    app.store.text_id = (uint16_t)(app.store.text_id + 1u == 0u ? 1u : app.store.text_id + 1u);
+    for (k = 0; k * APP_STATUSTEXT_LEN < n; ++k) {
+        mavlink_message_t msg;
+        char chunk[APP_STATUSTEXT_LEN + 1u];
+        const size_t at = k * APP_STATUSTEXT_LEN;
+        const size_t len = n - at < APP_STATUSTEXT_LEN ? n - at : APP_STATUSTEXT_LEN;
+        memset(chunk, 0, sizeof chunk);
+        memcpy(chunk, text + at, len);
+        mavlink_msg_statustext_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, severity, chunk,
+                                         app.store.text_id, (uint8_t)k);
+        app_send(&msg);
+    }
+}
+
+void app_store_report(void)
+{
+    auvmpc_hal_storage_info_t info;
+    auvmpc_hal_storage_info(&info);
+    if (app.store.repaired) {
+        app_store_text(MAV_SEVERITY_WARNING, "storage: a copy was bad, restored from the other: ", info.reason);
+    }
+    if (app.sign.locked) {
+        app_store_text(MAV_SEVERITY_CRITICAL, "storage lost, defaults in force: ", app.store.lost_reason);
+        app_statustext(MAV_SEVERITY_CRITICAL, "signing locked: send SETUP_SIGNING to unlock");
+    }
+    if (!info.writable) {
+        app_store_text(MAV_SEVERITY_ERROR, "storage cannot be written: ", info.reason);
+    }
+}
+
+void app_store_poll(uint64_t now)
+{
+    auvmpc_hal_storage_info_t info;
+    auvmpc_hal_storage_info(&info);
+    if ((app.sign.locked || !info.writable) && now >= app.store.report_due) {
+        app.store.repaired = false; /* said once, at boot */
+        app_store_report();
+        app.store.report_due = now + APP_STORE_REPORT_US;
+    }
+}
+
+bool app_store_boot(void)
+{
+    auvmpc_hal_storage_info_t info;
+    bool loaded = app_store_load();
+    uint16_t i;
+    size_t k;
+    for (i = 0; loaded && i < auvmpc_params_count(); ++i) {
+        if (auvmpc_params_check(i, app.par.params.value[i], 0) != AUVMPC_PARAM_OK) {
+            loaded = false; /* every stored value must still pass its own check */
+        }
+    }
+    auvmpc_hal_storage_info(&info);
+    if (!loaded) {
+        const char *why = info.reason;
+        auvmpc_params_defaults(&app.par.params);
+        app.sign.keyed = false;
+        memset(&app.sign.signing, 0, sizeof app.sign.signing);
+        app.mis.origin_set = false;
+        app.mis.mission_count = 0;
+        /* Something is stored (or may be) that cannot be proven unkeyed: a key
+         * it held must not be dropped silently (app_signing.h). */
+        app.sign.locked = info.copies_bad > 0u || info.copies_valid > 0u || !info.readable;
+        if (info.copies_valid > 0u) {
+            why = "an image of another layout, parameter table or range";
+        }
+        for (k = 0; why != NULL && why[k] != '\0' && k + 1u < sizeof app.store.lost_reason; ++k) {
+            app.store.lost_reason[k] = why[k];
+        }
+        app.store.lost_reason[k] = '\0';
+    } else if (info.copies_bad > 0u) {
+        app.store.repaired = true;
+    }
+    return loaded;
+}
+
+bool app_store_save(void)
 {
     uint8_t *img = app_store_img;
     const uint32_t magic = APP_STORE_MAGIC;
@@ -68,8 +165,12 @@ void app_store_save(void)
     crc = app_crc(img, off);
     off = app_put(img, off, &crc, sizeof crc);
     if (!auvmpc_hal_storage_save(img, off)) {
-        app_statustext(MAV_SEVERITY_ERROR, "storage: save failed");
+        auvmpc_hal_storage_info_t info;
+        auvmpc_hal_storage_info(&info);
+        app_store_text(MAV_SEVERITY_ERROR, "storage: save failed: ", info.reason);
+        return false;
     }
+    return true;
 }
 
 bool app_store_load(void)

@@ -94,18 +94,65 @@ uint32_t auvmpc_hal_stack_used(void);
  * @param cap  room in buf.
  * @param len  out: bytes loaded.
  * @return false when there is no image (first boot, erased, unreadable) or it
- *         does not fit in cap; the application then uses its defaults.
- *         Validity of the content (magic, CRC) is the application's concern.
+ *         does not fit in cap; the application then uses its defaults and
+ *         asks auvmpc_hal_storage_info() why (below). Validity of the
+ *         content (magic, CRC of the image) is the application's concern.
  */
 bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len);
 
 /**
  * Replace the persistent image with len bytes, atomically with respect to a
  * power cut or a kill (the old image or the new one survives, never a mix).
- * @return false when len > AUVMPC_HAL_STORAGE_MAX or the medium failed.
+ * @return false when len > AUVMPC_HAL_STORAGE_MAX or the medium failed
+ *         (auvmpc_hal_storage_info() says why).
  * Cost: a file write on POSIX, a flash page program on a board; the
  * application calls it only on a parameter or key change.
  */
 bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len);
+
+/* ------------------------------------------------------------------------
+ * Storage redundancy and health, and the MAVLink stream's peers
+ * (docs/reliability.md).
+ *
+ * Storage: a port keeps AUVMPC_HAL_STORAGE_COPIES copies of the image, each
+ * with a sequence number and a CRC-32, and writes every copy on a save, one
+ * after the other (each complete before the next starts), so that a single
+ * corruption (a flipped bit, a truncation, a torn write) never loses what
+ * was stored: a load takes the newest valid copy.
+ */
+#define AUVMPC_HAL_STORAGE_COPIES 2u
+
+/** What the port knows of its storage after the last load or save. */
+typedef struct {
+    uint8_t copies_valid; /**< valid copies found by the last load */
+    uint8_t copies_bad;   /**< copies present but invalid (CRC, length, magic) at the last load */
+    bool readable;        /**< false: the medium could not be read (nothing is known of its content) */
+    bool writable;        /**< false: the last save, or the check made at load, failed */
+    const char *reason;   /**< one line: the path (or area) and cause of the last problem; "" when none */
+} auvmpc_hal_storage_info_t;
+
+/**
+ * The storage's health (valid for the port's lifetime; reason points into
+ * the port's static memory). O(1), no I/O.
+ */
+void auvmpc_hal_storage_info(auvmpc_hal_storage_info_t *out);
+
+/**
+ * The MAVLink peer whose bytes the last auvmpc_hal_read(AUVMPC_HAL_STREAM_MAVLINK)
+ * returned (a port hands out whole frames of one peer per read). 0 on a port
+ * with a single peer (a UART). O(1).
+ */
+uint8_t auvmpc_hal_mav_peer(void);
+
+/**
+ * Queue bytes for one MAVLink peer only (all or nothing), e.g. a parameter
+ * list streamed to the station that asked for it. A port with one peer
+ * queues them as auvmpc_hal_write() does. false: not queued (no such peer,
+ * no room). Cost O(len).
+ */
+bool auvmpc_hal_mav_write_to(uint8_t peer, const uint8_t *buf, size_t len);
+
+/** Bytes auvmpc_hal_mav_write_to(peer, ...) would accept now (0: no such peer). O(1). */
+size_t auvmpc_hal_mav_write_space_to(uint8_t peer);
 
 #endif /* AUVMPC_HAL_H */

@@ -10,6 +10,8 @@ size_t fake_storage_len;
 bool fake_storage_present;
 unsigned fake_storage_saves;
 static uint8_t take_buf[FAKE_HAL_OUT_MAX];
+auvmpc_hal_storage_info_t fake_storage_info = {0u, 0u, true, true, ""};
+uint8_t fake_mav_peer = 0u;
 
 void fake_hal_reset(void)
 {
@@ -23,6 +25,12 @@ void fake_hal_reset(void)
     fake_storage_len = 0;
     fake_storage_present = false;
     fake_storage_saves = 0;
+    fake_storage_info.copies_valid = 0u;
+    fake_storage_info.copies_bad = 0u;
+    fake_storage_info.readable = true;
+    fake_storage_info.writable = true;
+    fake_storage_info.reason = "";
+    fake_mav_peer = 0u;
 }
 
 void fake_hal_feed(auvmpc_hal_stream_t stream, const uint8_t *data, size_t len)
@@ -118,4 +126,27 @@ bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
     fake_storage_present = true;
     fake_storage_saves++;
     return true;
+}
+
+
+void auvmpc_hal_storage_info(auvmpc_hal_storage_info_t *out)
+{
+    *out = fake_storage_info;
+}
+
+uint8_t auvmpc_hal_mav_peer(void)
+{
+    return fake_mav_peer;
+}
+
+bool auvmpc_hal_mav_write_to(uint8_t peer, const uint8_t *buf, size_t len)
+{
+    (void)peer; /* one peer: as auvmpc_hal_write (hal.h) */
+    return auvmpc_hal_write(AUVMPC_HAL_STREAM_MAVLINK, buf, len);
+}
+
+size_t auvmpc_hal_mav_write_space_to(uint8_t peer)
+{
+    (void)peer;
+    return auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK);
 }

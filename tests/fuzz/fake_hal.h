@@ -41,4 +41,9 @@ void fake_hal_feed(auvmpc_hal_stream_t stream, const uint8_t *data, size_t len);
 /* Bytes written on a stream since the last call (*len of them); the buffer is then emptied. */
 const uint8_t *fake_hal_take(auvmpc_hal_stream_t stream, size_t *len);
 
+/* What auvmpc_hal_storage_info() reports (the test sets it; reset to all well by fake_hal_reset). */
+extern auvmpc_hal_storage_info_t fake_storage_info;
+/* What auvmpc_hal_mav_peer() reports (one peer: write_to is write). */
+extern uint8_t fake_mav_peer;
+
 #endif

@@ -121,14 +121,14 @@ def test_values_survive_a_restart(tmp_path: Path) -> None:
     finally:
         c2.close()
         f2.stop()
-    # A damaged image is ignored: defaults, and the firmware still runs.
+    # A damaged copy is outvoted by the other one: the stored values stay in force.
     data = bytearray(storage.read_bytes())
     data[20] ^= 0xFF
     storage.write_bytes(bytes(data))
     f3 = FirmwareProcess(storage)
     c3 = connect(f3)
     try:
-        assert read_param(c3, "SPI_RADIUS").param_value == 10.0
+        assert read_param(c3, "SPI_RADIUS").param_value == 12.5
     finally:
         c3.close()
         f3.stop()

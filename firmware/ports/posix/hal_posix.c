@@ -12,7 +12,16 @@
  * broadcast; addressed messages carry their target), each TCP peer through
  * its own ring buffer: a peer whose buffer is full loses whole frames, never
  * part of one, and never holds up the others. When all slots are taken, a
- * new connection replaces the peer that has been silent longest.
+ * new connection replaces the peer that has been silent longest, if it has
+ * been silent for MAV_TALKING_US at least, and never the navigation source
+ * (the peer that sent an ODOMETRY, which the port sees in the frames it hands
+ * out): a station that is talking keeps its slot and the newcomer is
+ * refused (closed at once, a line on stderr). The listen backlog takes
+ * MAV_BACKLOG simultaneous connects without a retry.
+ *
+ * A peer's id (hal.h's auvmpc_hal_mav_peer) is its slot and a generation
+ * count, so that bytes queued for a station that left never reach the one
+ * that took its slot.
  *
  * SLCAN: one peer at a time (a new connection replaces the old one).
  * Output is flushed without blocking.
@@ -30,17 +39,17 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/socket.h>
-#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "hal.h"
 
 #define TX_RING 65536u
-#define PATH_MAX_LEN 4096
 #define MAV_CLIENTS 6
 #define MAV_RX_BUF 8192u
-#define MAV_UDP 0x7f /* index of the UDP peer in the handoff state */
+#define MAV_TALKING_US 2000000u /* a peer heard from within this is talking: never replaced */
+#define MAV_BACKLOG 64
+#define MAV_MSG_ODOMETRY 331u
 
 typedef struct {
     int listen_fd;
@@ -57,6 +66,8 @@ static posix_stream_t streams[AUVMPC_HAL_STREAM_COUNT]; /* the CAN one; MAVLink'
 typedef struct {
     int fd;
     bool closing;      /* gone, its frame in hand-off is finished first */
+    bool pinned;       /* the navigation source: never replaced by a newcomer */
+    uint8_t gen;       /* generation of the connection in this slot (peer ids) */
     uint64_t last_rx;  /* HAL clock of its last bytes */
     uint8_t tx[TX_RING];
     size_t tx_head, tx_len;
@@ -70,6 +81,8 @@ static bool udp_on = false;
 static int handoff = -1;       /* peer whose frame is being handed out in pieces */
 static size_t handoff_left = 0; /* bytes of it still to hand out */
 static int rr_next = 0;        /* round robin over peers */
+static int last_peer = 0;      /* slot of the bytes the last read returned */
+static unsigned long mav_refused = 0; /* connections refused: every slot busy */
 static auvmpc_posix_peer_fn peer_hook;
 static void *peer_hook_ctx;
 
@@ -78,7 +91,6 @@ void auvmpc_posix_set_peer_hook(auvmpc_posix_peer_fn fn, void *ctx)
     peer_hook = fn;
     peer_hook_ctx = ctx;
 }
-static char storage_path[PATH_MAX_LEN];
 static struct timespec t_start;
 
 static int open_listener(uint16_t port, uint16_t *bound)
@@ -95,7 +107,7 @@ static int open_listener(uint16_t port, uint16_t *bound)
     a.sin_family = AF_INET;
     a.sin_port = htons(port);
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (bind(fd, (struct sockaddr *)&a, sizeof a) != 0 || listen(fd, 4) != 0 ||
+    if (bind(fd, (struct sockaddr *)&a, sizeof a) != 0 || listen(fd, MAV_BACKLOG) != 0 ||
         getsockname(fd, (struct sockaddr *)&a, &alen) != 0) {
         close(fd);
         return -1;
@@ -110,11 +122,9 @@ bool auvmpc_posix_start(uint16_t mavlink_port, uint16_t can_port, const char *pa
     const uint16_t ports[AUVMPC_HAL_STREAM_COUNT] = {mavlink_port, can_port};
     int s;
     clock_gettime(CLOCK_MONOTONIC, &t_start);
-    if (strlen(path) >= sizeof storage_path) {
-        fprintf(stderr, "auvmpc-fw: storage path too long\n");
+    if (!auvmpc_posix_storage_init(path)) {
         return false;
     }
-    strcpy(storage_path, path);
     for (s = 0; s <= MAV_CLIENTS; ++s) {
         mav_peers[s].fd = -1;
     }
@@ -225,6 +235,7 @@ static void mav_drop(int i)
     }
     if (i < MAV_CLIENTS) {
         p->fd = -1;
+        p->pinned = false;
     }
     p->tx_head = 0;
     p->tx_len = 0;
@@ -273,15 +284,23 @@ static void mav_accept(void)
                 slot = i;
             }
         }
-        for (i = 0; i < MAV_CLIENTS && slot < 0; ++i) {
-            if (handoff != i && mav_peers[i].last_rx <= oldest) {
-                oldest = mav_peers[i].last_rx;
-                slot = i;
+        if (slot < 0) {
+            /* All taken: the one silent longest, if it is silent, never the navigation source. */
+            const uint64_t now = hal_now_us();
+            for (i = 0; i < MAV_CLIENTS; ++i) {
+                const mav_peer_t *c = &mav_peers[i];
+                if (handoff != i && !c->pinned && now - c->last_rx >= MAV_TALKING_US && c->last_rx <= oldest) {
+                    oldest = c->last_rx;
+                    slot = i;
+                }
             }
         }
         if (slot < 0) {
             close(fd);
-            return;
+            ++mav_refused;
+            fprintf(stderr, "auvmpc-fw: MAVLink connection refused: all %d slots taken by talking stations (%lu refused)\n",
+                    MAV_CLIENTS, mav_refused);
+            continue;
         }
         if (mav_peers[slot].fd >= 0) {
             mav_drop(slot); /* all taken: the longest silent one goes */
@@ -294,6 +313,8 @@ static void mav_accept(void)
         mav_peers[slot].tx_head = 0;
         mav_peers[slot].tx_len = 0;
         mav_peers[slot].last_rx = hal_now_us();
+        mav_peers[slot].pinned = false;
+        mav_peers[slot].gen = (uint8_t)((mav_peers[slot].gen + 1u) & 0x1Fu);
     }
 }
 
@@ -345,6 +366,15 @@ static long mav_frame_len(const uint8_t *b, size_t n)
     return -1;
 }
 
+/* The message id of a whole frame at b. */
+static uint32_t mav_frame_msgid(const uint8_t *b)
+{
+    if (b[0] == 0xFDu) {
+        return (uint32_t)b[7] | ((uint32_t)b[8] << 8) | ((uint32_t)b[9] << 16);
+    }
+    return b[5];
+}
+
 static void mav_consume(mav_peer_t *p, size_t k)
 {
     memmove(p->rx, p->rx + k, p->rx_len - k);
@@ -361,6 +391,7 @@ static size_t mav_read(uint8_t *buf, size_t cap)
         const size_t k = handoff_left < cap ? handoff_left : cap;
         memcpy(buf, p->rx, k);
         mav_consume(p, k);
+        last_peer = handoff;
         handoff_left -= k;
         if (handoff_left == 0) {
             if (p->closing) {
@@ -389,6 +420,9 @@ static size_t mav_read(uint8_t *buf, size_t cap)
             if (len == 0 || (size_t)len > p->rx_len) {
                 break; /* incomplete: wait for the rest */
             }
+            if (mav_frame_msgid(p->rx) == MAV_MSG_ODOMETRY) {
+                p->pinned = true; /* the navigation source */
+            }
             if (out + (size_t)len <= cap) {
                 memcpy(buf + out, p->rx, (size_t)len);
                 out += (size_t)len;
@@ -408,6 +442,7 @@ static size_t mav_read(uint8_t *buf, size_t cap)
             p->rx_len = 0; /* cannot happen with frames <= 280 bytes; never wedge */
         }
         if (out > 0) {
+            last_peer = i;
             rr_next = (i + 1) % (MAV_CLIENTS + 1);
             return out;
         }
@@ -484,6 +519,65 @@ static size_t mav_write_space(void)
         }
     }
     return any ? best : TX_RING;
+}
+
+/* Queue a frame for one peer's ring (TCP) or send it (UDP); false: not queued. */
+static bool mav_write_one(int i, const uint8_t *buf, size_t len)
+{
+    mav_peer_t *p = &mav_peers[i];
+    size_t k;
+    if (i == MAV_CLIENTS) {
+        return udp_on && sendto(p->fd, buf, len, MSG_DONTWAIT, (struct sockaddr *)&udp_dest, sizeof udp_dest) ==
+                             (ssize_t)len;
+    }
+    if (p->fd < 0) {
+        return false;
+    }
+    if (TX_RING - p->tx_len < len) {
+        mav_flush(i);
+        if (p->fd < 0 || TX_RING - p->tx_len < len) {
+            return false; /* this peer loses the whole frame */
+        }
+    }
+    for (k = 0; k < len; ++k) {
+        p->tx[(p->tx_head + p->tx_len + k) % TX_RING] = buf[k];
+    }
+    p->tx_len += len;
+    mav_flush(i);
+    return true;
+}
+
+/* The slot of a peer id, or -1 when that connection is gone. */
+static int mav_slot_of(uint8_t peer)
+{
+    const int i = (int)(peer & 0x07u);
+    if (i == MAV_CLIENTS) {
+        return udp_on ? i : -1;
+    }
+    if (i > MAV_CLIENTS || mav_peers[i].fd < 0 || mav_peers[i].gen != (uint8_t)(peer >> 3)) {
+        return -1;
+    }
+    return i;
+}
+
+uint8_t auvmpc_hal_mav_peer(void)
+{
+    return (uint8_t)((unsigned)last_peer | ((unsigned)mav_peers[last_peer].gen << 3));
+}
+
+bool auvmpc_hal_mav_write_to(uint8_t peer, const uint8_t *buf, size_t len)
+{
+    const int i = mav_slot_of(peer);
+    return i >= 0 && (buf != NULL || len == 0u) && mav_write_one(i, buf, len);
+}
+
+size_t auvmpc_hal_mav_write_space_to(uint8_t peer)
+{
+    const int i = mav_slot_of(peer);
+    if (i < 0) {
+        return 0u;
+    }
+    return i == MAV_CLIENTS ? TX_RING : TX_RING - mav_peers[i].tx_len;
 }
 
 void auvmpc_posix_service(int timeout_ms)
@@ -638,42 +732,4 @@ uint64_t auvmpc_hal_time_us(void)
     clock_gettime(CLOCK_MONOTONIC, &t);
     us = ((int64_t)t.tv_sec - (int64_t)t_start.tv_sec) * 1000000 + ((int64_t)t.tv_nsec - (int64_t)t_start.tv_nsec) / 1000;
     return us > 0 ? (uint64_t)us : 0u;
-}
-
-bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len)
-{
-    FILE *f = fopen(storage_path, "rb");
-    size_t n;
-    if (f == NULL) {
-        return false;
-    }
-    n = fread(buf, 1, cap, f);
-    if (fgetc(f) != EOF) {
-        fclose(f);
-        return false; /* larger than the image can be */
-    }
-    fclose(f);
-    *len = n;
-    return true;
-}
-
-bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
-{
-    char tmp[PATH_MAX_LEN + 8];
-    FILE *f;
-    bool ok;
-    if (len > AUVMPC_HAL_STORAGE_MAX) {
-        return false;
-    }
-    snprintf(tmp, sizeof tmp, "%s.tmp", storage_path);
-    f = fopen(tmp, "wb");
-    if (f == NULL) {
-        return false;
-    }
-    ok = fwrite(buf, 1, len, f) == len;
-    ok = (fflush(f) == 0) && ok;
-    ok = (fsync(fileno(f)) == 0) && ok;
-    ok = (fclose(f) == 0) && ok;
-    /* rename() replaces the file atomically: the old image or the new one. */
-    return ok && rename(tmp, storage_path) == 0;
 }

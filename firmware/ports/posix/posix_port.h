@@ -17,6 +17,12 @@ bool auvmpc_posix_start(uint16_t mavlink_port, uint16_t can_port, const char *st
  * udpout). Returns false with a message on stderr. */
 bool auvmpc_posix_udp_out(const char *host, uint16_t port);
 
+/* Set the storage path (storage_posix.c): FILE and FILE.copy2; removes a
+ * stale FILE.tmp of a former version. false (a message on stderr) when the
+ * path is too long. The storage's problems are reported later, by load and
+ * save (hal.h's auvmpc_hal_storage_info). */
+bool auvmpc_posix_storage_init(const char *storage_path);
+
 /* The port actually bound for a stream (after start). */
 uint16_t auvmpc_posix_bound_port(int stream);
 
