@@ -186,9 +186,10 @@ def test_parameter_storage(board):
     assert board.ask(0, "pload") == "pload ok first image"
     assert board.ask(0, "psave second image") == "psave ok"
     assert board.ask(0, "pload") == "pload ok second image"
-    # An interrupted save leaves a page whose CRC fails: the older image wins.
+    # A save writes both copies: a page whose CRC fails (a torn write, a flipped bit) leaves
+    # the other copy, and nothing stored is lost.
     assert board.ask(0, "ptorn").startswith("ptorn page=")
-    assert board.ask(0, "pload") == "pload ok first image"
+    assert board.ask(0, "pload") == "pload ok second image"
     assert board.ask(0, "psave third") == "psave ok"
     assert board.ask(0, "pload") == "pload ok third"
 

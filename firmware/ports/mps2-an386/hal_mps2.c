@@ -4,12 +4,20 @@
  * when built with AUVMPC_HAL_COST_CLOCK_HZ, as mk/m4.mk does), and the
  * parameter image in the reserved storage area.
  *
- * Storage: two 4 KiB pages, each a header (magic, sequence number, length,
+ * Storage: two 4 KiB pages, two copies of the image (hal.h's
+ * AUVMPC_HAL_STORAGE_COPIES), each a header (magic, sequence number, length,
  * CRC-32 of the data) followed by the data. A save writes the page that does
- * not hold the newest valid image, data first and header last; a load takes
- * the valid page with the higher sequence number. An interrupted save leaves
- * a page whose CRC fails, so the previous image survives: old or new, never
- * a mix, as hal.h requires.
+ * not hold the newest valid image, data first and header last, checks it,
+ * then the other page the same way: both copies hold the new image. A load
+ * takes the valid page with the higher sequence number. An interrupted save
+ * leaves a page whose CRC fails and the other one whole (old or new, never a
+ * mix, as hal.h requires); a single corruption of a page (a flipped bit, a
+ * torn write) leaves the other copy, so nothing stored is lost. A page whose
+ * header is all 0x00 or all 0xFF is blank (never written, or invalidated by
+ * a save in progress); any other invalid page counts as a bad copy.
+ *
+ * The UART has one peer: auvmpc_hal_mav_peer() is 0 and writes to a peer are
+ * writes to the stream.
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -76,13 +84,36 @@ static bool auvmpc_hal_page_valid(unsigned page, auvmpc_hal_page_header_t *h)
     return auvmpc_hal_page_crc(page, h->len, &crc) && crc == h->crc;
 }
 
-/* The page with the newest valid image, or -1. */
+static auvmpc_hal_storage_info_t auvmpc_hal_info = { 0u, 0u, true, true, "" };
+
+/* Whether a header is blank: all 0x00 (invalidated) or all 0xFF (erased). */
+static bool auvmpc_hal_blank(const auvmpc_hal_page_header_t *h)
+{
+    const bool zero = h->magic == 0u && h->seq == 0u && h->len == 0u && h->crc == 0u;
+    const bool ones = h->magic == 0xFFFFFFFFu && h->seq == 0xFFFFFFFFu && h->len == 0xFFFFFFFFu && h->crc == 0xFFFFFFFFu;
+    return zero || ones;
+}
+
+/* The page with the newest valid image, or -1; counts the copies in auvmpc_hal_info. */
 static int auvmpc_hal_newest(auvmpc_hal_page_header_t *h)
 {
-    auvmpc_hal_page_header_t h0;
-    auvmpc_hal_page_header_t h1;
+    auvmpc_hal_page_header_t h0 = { 0u, 0u, 0u, 0u };
+    auvmpc_hal_page_header_t h1 = { 0u, 0u, 0u, 0u };
     bool v0 = auvmpc_hal_page_valid(0u, &h0);
     bool v1 = auvmpc_hal_page_valid(1u, &h1);
+    const bool b0 = !v0 && auvmpc_hal_blank(&h0);
+    const bool b1 = !v1 && auvmpc_hal_blank(&h1);
+    auvmpc_hal_info.copies_valid = (uint8_t)((v0 ? 1u : 0u) + (v1 ? 1u : 0u));
+    /* Once a copy exists, both are expected (a save writes both). */
+    auvmpc_hal_info.copies_bad = (uint8_t)((!v0 && !b0 ? 1u : 0u) + (!v1 && !b1 ? 1u : 0u));
+    if (auvmpc_hal_info.copies_valid == 1u) {
+        auvmpc_hal_info.copies_bad = 1u;
+    }
+    auvmpc_hal_info.reason = "";
+    if (auvmpc_hal_info.copies_bad > 0u) {
+        auvmpc_hal_info.reason = !v0 ? "board storage page 0: copy corrupt (CRC, length or magic)"
+                                     : "board storage page 1: copy corrupt (CRC, length or magic)";
+    }
     if (v0 && (!v1 || (int32_t)(h0.seq - h1.seq) > 0)) {
         *h = h0;
         return 0;
@@ -163,6 +194,7 @@ bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
     static const auvmpc_hal_page_header_t blank = { 0u, 0u, 0u, 0u };
     int current;
     unsigned target;
+    unsigned k;
 
     if ((buf == NULL && len > 0u) || len > AUVMPC_HAL_STORAGE_MAX) {
         return false;
@@ -173,11 +205,45 @@ bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
     h.seq = (current < 0) ? 1u : newest.seq + 1u;
     h.len = (uint32_t)len;
     h.crc = ~auvmpc_hal_crc32_update(0xFFFFFFFFu, buf, len);
-    /* Invalidate, write the data, then commit with the header. */
-    if (auvmpc_board_storage_write(target * AUVMPC_HAL_PAGE, &blank, sizeof blank) != AUVMPC_OK ||
-        auvmpc_board_storage_write(target * AUVMPC_HAL_PAGE + 16u, buf, len) != AUVMPC_OK ||
-        auvmpc_board_storage_write(target * AUVMPC_HAL_PAGE, &h, sizeof h) != AUVMPC_OK) {
-        return false;
+    for (k = 0u; k < AUVMPC_HAL_STORAGE_COPIES; ++k) {
+        /* Invalidate, write the data, commit with the header, check; the
+         * newest page last, only once the other one is whole. */
+        const unsigned page = (k == 0u) ? target : 1u - target;
+        auvmpc_hal_page_header_t back;
+        if (auvmpc_board_storage_write(page * AUVMPC_HAL_PAGE, &blank, sizeof blank) != AUVMPC_OK ||
+            auvmpc_board_storage_write(page * AUVMPC_HAL_PAGE + 16u, buf, len) != AUVMPC_OK ||
+            auvmpc_board_storage_write(page * AUVMPC_HAL_PAGE, &h, sizeof h) != AUVMPC_OK ||
+            !auvmpc_hal_page_valid(page, &back)) {
+            auvmpc_hal_info.writable = false;
+            auvmpc_hal_info.reason = "board storage: write failed or did not read back";
+            return false;
+        }
     }
-    return auvmpc_hal_page_valid(target, &h);
+    auvmpc_hal_info.writable = true;
+    auvmpc_hal_info.copies_valid = (uint8_t)AUVMPC_HAL_STORAGE_COPIES;
+    auvmpc_hal_info.copies_bad = 0u;
+    auvmpc_hal_info.reason = "";
+    return true;
+}
+
+void auvmpc_hal_storage_info(auvmpc_hal_storage_info_t *out)
+{
+    *out = auvmpc_hal_info;
+}
+
+uint8_t auvmpc_hal_mav_peer(void)
+{
+    return 0u;
+}
+
+bool auvmpc_hal_mav_write_to(uint8_t peer, const uint8_t *buf, size_t len)
+{
+    (void)peer; /* one peer on a UART */
+    return auvmpc_hal_write(AUVMPC_HAL_STREAM_MAVLINK, buf, len);
+}
+
+size_t auvmpc_hal_mav_write_space_to(uint8_t peer)
+{
+    (void)peer;
+    return auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK);
 }
