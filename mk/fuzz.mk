@@ -40,7 +40,7 @@ FUZZ_CFLAGS   = -std=c99 -g -O1 -fno-omit-frame-pointer -Wall -Wextra -Werror -W
 # through app_harness.h).
 FUZZ_APP_LIB  := $(APP_SRC) firmware/app/params.c firmware/app/trajectory.c tests/fuzz/fake_hal.c $(CORE_SRC)
 fuzz_src_mavlink    := $(FUZZ_APP_LIB)
-fuzz_src_storage    := $(FUZZ_APP_LIB)
+fuzz_src_storage    := $(FUZZ_APP_LIB) firmware/ports/posix/store_copies.c
 fuzz_src_slcan      := firmware/app/slcan.c firmware/src/util.c
 fuzz_src_dronecan   := firmware/app/dronecan.c firmware/app/dronecan_msg.c firmware/src/util.c
 fuzz_src_can_link   := firmware/app/can_link.c $(CAN_SRC) tests/fuzz/fake_hal.c $(CORE_SRC)
@@ -48,7 +48,7 @@ fuzz_src_qp         := $(CORE_SRC)
 fuzz_src_controller := firmware/app/params.c $(CORE_SRC)
 # The files whose line coverage each harness reports.
 fuzz_cov_mavlink    := $(filter-out %/mavlink_lib.c,$(APP_SRC))
-fuzz_cov_storage    := firmware/app/params.c firmware/app/app_store.c
+fuzz_cov_storage    := firmware/app/params.c firmware/app/app_store.c firmware/ports/posix/store_copies.c
 fuzz_fn_storage     := app_store_load app_apply_settings
 fuzz_cov_slcan      := firmware/app/slcan.c
 fuzz_cov_dronecan   := firmware/app/dronecan.c firmware/app/dronecan_msg.c
@@ -58,7 +58,8 @@ fuzz_cov_controller := $(CORE_MPC_SRC)
 
 # (mk/fw.mk, which makes the mavgen headers, is read after this file: their
 # path is written out here so that a fresh clone generates them first.)
-FUZZ_DEPS := $(wildcard tests/fuzz/*.h) $(wildcard firmware/app/*.[ch]) $(CORE_SRC) $(CORE_HDR) \
+FUZZ_DEPS := $(wildcard tests/fuzz/*.h) $(wildcard firmware/app/*.[ch]) $(wildcard firmware/ports/posix/store_copies.[ch]) \
+             $(CORE_SRC) $(CORE_HDR) \
              $(wildcard firmware/src/*.h) $(BUILD)/protocol/c/auvmpc/mavlink.h mk/fuzz.mk
 
 # Objects per flavour: san (libFuzzer + sanitizers) and cov (libFuzzer's

@@ -145,12 +145,14 @@ static void harness_app_start(bool keep_storage)
     uint8_t img[AUVMPC_HAL_STORAGE_MAX];
     size_t len = fake_storage_len;
     const bool present = fake_storage_present;
+    const auvmpc_hal_storage_info_t info = fake_storage_info;
     memcpy(img, fake_storage, len);
     fake_hal_reset();
     if (keep_storage) {
         memcpy(fake_storage, img, len);
         fake_storage_len = len;
         fake_storage_present = present;
+        fake_storage_info = info;
     }
     memset(mavlink_get_channel_status(APP_CHAN), 0, sizeof(mavlink_status_t));
     memset(&harness_rx_msg, 0, sizeof harness_rx_msg);
