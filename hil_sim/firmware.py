@@ -3,8 +3,11 @@
 Both targets expose the same topology (docs/design.md): MAVLink 2 on one TCP byte
 stream, SLCAN on another.
 
-* ``posix``: ``auvmpc-fw --mavlink-port 0 --can-port 0 --storage FILE``; the
-  ports it bound are on its first line of output.
+* ``posix``: ``auvmpc-fw --mavlink-port 0 --can-port 0 --storage FILE --parent PID``;
+  the ports it bound are on its first line of output. The firmware stops when this
+  process ends, however it ends (``--parent``: even SIGKILL), and a watcher process
+  removes the temporary storage folder then (``_Sweeper``): a killed ``python -m
+  hil_sim`` leaves neither a firmware nor a folder behind.
 * ``qemu``: ``qemu-system-arm -M mps2-an386`` with UART0 and UART1 as TCP
   servers on two free ports.
 """
@@ -59,16 +62,70 @@ def _free_port() -> int:
     return port
 
 
+# The sweeper: blocks on its stdin (a pipe only this process writes); EOF comes when this
+# process ends, however (exit, exception, SIGKILL). Then it waits for the firmware to be
+# gone (it stops by itself, --parent; SIGKILL after 5 s) and removes the folder.
+_SWEEP = r"""
+import os, shutil, signal, sys, time
+folder, pid = sys.argv[1], int(sys.argv[2])
+try:
+    sys.stdin.buffer.read()
+except BaseException:
+    pass
+end = time.monotonic() + 5.0
+while True:
+    try:
+        done, _ = os.waitpid(pid, os.WNOHANG)
+    except ChildProcessError:
+        done = 0
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+    if done == pid:
+        break
+    if time.monotonic() > end:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        break
+    time.sleep(0.05)
+shutil.rmtree(folder, ignore_errors=True)
+"""
+
+
+class _Sweeper:
+    """A process that removes a temporary folder once this process has ended (even by SIGKILL)
+    and the firmware with it; close() (a normal stop) lets it go at once."""
+
+    def __init__(self, folder: str, pid: int):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", _SWEEP, folder, str(pid)], stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        )
+
+    def close(self) -> None:
+        if self.proc.stdin is not None:
+            self.proc.stdin.close()
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+
+
 class Target:
     """A running firmware: its process and the two TCP ports."""
 
     def __init__(self, proc: subprocess.Popen, mavlink_port: int, can_port: int, name: str,
-                 workdir: tempfile.TemporaryDirectory | None = None):
+                 workdir: tempfile.TemporaryDirectory | None = None, sweeper: _Sweeper | None = None):
         self.proc = proc
         self.mavlink_port = mavlink_port
         self.can_port = can_port
         self.name = name
         self._workdir = workdir
+        self._sweeper = sweeper
 
     def exit_status(self) -> int | None:
         return self.proc.poll()
@@ -99,6 +156,9 @@ class Target:
         if self._workdir is not None:
             self._workdir.cleanup()
             self._workdir = None
+        if self._sweeper is not None:
+            self._sweeper.close()
+            self._sweeper = None
         return self.proc.returncode
 
 
@@ -131,11 +191,17 @@ def start_posix(firmware: Path | None = None, storage: Path | None = None, preci
         workdir = tempfile.TemporaryDirectory(prefix="hil_sim-")
         storage = Path(workdir.name) / "fw.storage"
     proc = subprocess.Popen(
-        [str(fw), "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
+        [str(fw), "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage), "--parent", str(os.getpid())],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
-    mav_port, can_port = _ports_line(proc, f"firmware {fw}", workdir)
-    return Target(proc, mav_port, can_port, "posix", workdir)
+    sweeper = _Sweeper(workdir.name, proc.pid) if workdir is not None else None
+    try:
+        mav_port, can_port = _ports_line(proc, f"firmware {fw}", workdir)
+    except HilError:
+        if sweeper is not None:
+            sweeper.close()
+        raise
+    return Target(proc, mav_port, can_port, "posix", workdir, sweeper)
 
 
 def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target:

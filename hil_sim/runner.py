@@ -191,11 +191,34 @@ class _Link:
     def set_param(self, name: str, value: float, ptype: int) -> None:
         mav = self.mav
         mav.send(mav.mav.param_set_encode(1, 1, name.encode(), value, ptype))
-        m = mav.wait(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == name, 3.0,
-                     f"PARAM_VALUE of {name}", self.alive)
-        if _f32(m.param_value) != _f32(value):
-            texts = "; ".join(mav.statustext[-2:])
-            raise HilError(f"firmware refused {name} = {value!r} (kept {m.param_value!r}): {texts}", "setup")
+        # The answer is the PARAM_VALUE of name with the value in force; another station's list or
+        # set can bring a PARAM_VALUE of name first (the old value, or theirs): only a value that
+        # differs from the one sent *and* the firmware's refusal text (or the deadline) is a refusal.
+        refusal = f"{name}: refused"
+        kept = None
+        refused = False
+        end = time.monotonic() + 3.0
+        while True:
+            try:
+                m = mav.wait(lambda m: (m.get_type() == "PARAM_VALUE" and m.param_id == name)
+                             or (m.get_type() == "STATUSTEXT" and m.text.startswith(refusal)),
+                             max(0.05, end - time.monotonic()), f"PARAM_VALUE of {name}", self.alive)
+            except HilError:
+                if kept is None:
+                    raise
+                break
+            if m.get_type() == "PARAM_VALUE":
+                if _f32(m.param_value) == _f32(value):
+                    return
+                kept = m.param_value
+                if refused:
+                    break
+            else:
+                refused = True
+                if kept is not None:
+                    break
+        texts = "; ".join(mav.statustext[-2:])
+        raise HilError(f"firmware refused {name} = {value!r} (kept {kept!r}): {texts}", "setup")
 
     def odometry(self, t_us: int, eta: np.ndarray, nu: np.ndarray) -> None:
         mav = self.mav

@@ -1,7 +1,7 @@
 /*
  * auvmpc-fw for Linux: the firmware application as a process.
  *
- *   auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT]
+ *   auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT] [--parent PID] [--detached]
  *
  * MAVLink 2 on TCP 127.0.0.1:N (default 5760; several peers at once, and
  * with --udp-out also as UDP datagrams to HOST:PORT), SLCAN on 127.0.0.1:N (default
@@ -10,6 +10,17 @@
  * of stdout. SIGINT or SIGTERM stops it cleanly (exit status 0), after three
  * lines of the CAN link's counters (what the SLCAN parser and the DroneCAN
  * receiver dropped).
+ *
+ * It dies with its parent: when the process that started it ends (exits,
+ * crashes or is killed with SIGKILL, as a test runner or hil_sim may be), the
+ * firmware sees it within PARENT_CHECK_US (getppid() changes when the parent
+ * process is gone) and stops as on SIGTERM, so no orphan keeps the ports.
+ * Not prctl(PR_SET_PDEATHSIG): that fires when the parent *thread* that
+ * started it ends, which a Python thread pool does while the process lives
+ * on. --parent PID names the parent to follow (the launcher's pid: a
+ * parent that ended before the firmware's first instruction is then seen
+ * too); --detached turns this off (a firmware started from a shell that
+ * should outlive it).
  *
  * The thruster link (firmware/app/can_link.h: allocation tau -> 8 thrusters,
  * one DroneCAN RawCommand per ODOMETRY over SLCAN) is the app's actuator sink
@@ -22,6 +33,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "app.h"
 #include "can_link.h"
@@ -29,6 +41,8 @@
 #include "posix_port.h"
 
 static volatile sig_atomic_t stop_requested = 0;
+
+#define PARENT_CHECK_US 200000u /* how often the parent's presence is checked */
 
 /* The DroneCAN thruster link on the SLCAN stream: one RawCommand per ODOMETRY. */
 static auvmpc_can_link_t can_link;
@@ -75,10 +89,14 @@ static void print_can_stats(const auvmpc_can_link_t *l)
 static void usage(FILE *to)
 {
     fputs("usage: auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT]\n"
+          "                 [--parent PID] [--detached]\n"
           "  --mavlink-port N  MAVLink 2 TCP port on 127.0.0.1 (default 5760; 0: any free port)\n"
           "  --can-port N      SLCAN TCP port on 127.0.0.1 (default 5761; 0: any free port)\n"
           "  --storage FILE    parameters, signing key, origin and mission (default auvmpc-fw.storage)\n"
-          "  --udp-out H:P     also send MAVLink to UDP H:P (IPv4, e.g. 127.0.0.1:14550) and take its replies\n",
+          "  --udp-out H:P     also send MAVLink to UDP H:P (IPv4, e.g. 127.0.0.1:14550) and take its replies\n"
+          "  --parent PID      stop when process PID is no longer the parent (default: the parent at start)\n"
+          "  --detached        keep running when the parent process ends (default: stop with it)\n"
+          "  --storage FILE keeps two copies, FILE and FILE.copy2 (docs/reliability.md)\n",
           to);
 }
 
@@ -102,6 +120,9 @@ int main(int argc, char **argv)
     uint16_t udp_port = 0;
     struct sigaction sa;
     int i;
+    bool with_parent = true;
+    pid_t parent = getppid();
+    uint64_t parent_check = 0;
     for (i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             usage(stdout);
@@ -116,6 +137,16 @@ int main(int argc, char **argv)
                 fprintf(stderr, "auvmpc-fw: bad --can-port '%s' (expected 0..65535)\n", argv[i]);
                 return 2;
             }
+        } else if (strcmp(argv[i], "--parent") == 0 && i + 1 < argc) {
+            char *end = NULL;
+            const long v = strtol(argv[++i], &end, 10);
+            if (end == argv[i] || *end != '\0' || v < 1 || v > 0x7FFFFFFFL) {
+                fprintf(stderr, "auvmpc-fw: bad --parent '%s' (expected a process id)\n", argv[i]);
+                return 2;
+            }
+            parent = (pid_t)v;
+        } else if (strcmp(argv[i], "--detached") == 0) {
+            with_parent = false;
         } else if (strcmp(argv[i], "--storage") == 0 && i + 1 < argc) {
             storage = argv[++i];
         } else if (strcmp(argv[i], "--udp-out") == 0 && i + 1 < argc) {
@@ -134,6 +165,10 @@ int main(int argc, char **argv)
             usage(stderr);
             return 2;
         }
+    }
+    if (with_parent && getppid() != parent) {
+        fprintf(stderr, "auvmpc-fw: parent process %ld already ended, not starting\n", (long)parent);
+        return 1;
     }
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -188,6 +223,13 @@ int main(int argc, char **argv)
         auvmpc_app_poll();
         auvmpc_can_link_poll(&can_link);
         auvmpc_posix_service(1);
+        if (with_parent && auvmpc_hal_time_us() >= parent_check) {
+            parent_check = auvmpc_hal_time_us() + PARENT_CHECK_US;
+            if (getppid() != parent) {
+                fprintf(stderr, "auvmpc-fw: parent process %ld ended, stopping\n", (long)parent);
+                break;
+            }
+        }
     }
     auvmpc_app_shutdown();
     auvmpc_posix_stop(200);
