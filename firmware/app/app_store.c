@@ -51,7 +51,8 @@ static void app_store_text(uint8_t severity, const char *a, const char *b)
         return;
     }
     app.store.text_id = (uint16_t)(app.store.text_id + 1u == 0u ? 1u : app.store.text_id + 1u);
-    for (k = 0; k * APP_STATUSTEXT_LEN < n; ++k) {
+    /* The last chunk ends with a NUL: an empty one after a text of whole chunks. */
+    for (k = 0; k * APP_STATUSTEXT_LEN <= n; ++k) {
         mavlink_message_t msg;
         char chunk[APP_STATUSTEXT_LEN + 1u];
         const size_t at = k * APP_STATUSTEXT_LEN;

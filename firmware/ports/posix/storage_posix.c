@@ -124,6 +124,16 @@ static bool writable_target(const char *path, bool probe_open)
             fail(path, "cannot create in folder", strerror(errno));
             return false;
         }
+        if (probe_open && lstat(path, &ds) != 0) { /* (a dangling symlink: created through at the save) */
+            /* Permissions do not tell everything (root, a read-only or special file system): try. */
+            int fd = open(path, O_WRONLY | O_CREAT | O_EXCL | O_NOCTTY, 0666);
+            if (fd < 0) {
+                fail(path, "cannot create", strerror(errno));
+                return false;
+            }
+            close(fd);
+            (void)unlink(path);
+        }
     }
     return true;
 }
@@ -173,7 +183,7 @@ static void read_copy(unsigned k, store_file_t *f)
         return;
     }
     if (!S_ISREG(st.st_mode)) {
-        f->unreadable = true;
+        /* Never written by this port (it refuses such a path): holds no image, no key. */
         fail(path, "refused, not read", kind_of(st.st_mode));
         return;
     }
