@@ -147,7 +147,7 @@ def test_both_copies_are_written(pristine: Path) -> None:
 
 
 def single_corruptions(n0: int, n1: int) -> list[tuple[str, int, int]]:
-    """(what, file, value): 12 bit flips at random offsets of each file (seeded), truncations."""
+    """(what, file, value): 8 bit flips at random offsets of each file (seeded), truncations, removals."""
     rng = random.Random(22)
     cases = [("flip", f, rng.randrange((n0 if f == 0 else n1) * 8)) for f in (0, 1) for _ in range(8)]
     cases += [("truncate", f, n) for f in (0, 1) for n in (0, 5, 16, (n0 // 2), n0 - 1)]
