@@ -5,8 +5,9 @@
  * signing, the control schedule, the clocks of a lockstep run, the zero
  * repeats, the parser restart, the standard modes protocol (its state in the
  * context, CURRENT_MODE on every change), and the CAN link's handling of bad
- * ESC data and of a missing peer. Each finding of issue 13 has its regression test
- * here (named after it). The invariants of tests/fuzz/app_harness.h hold in
+ * ESC data and of a missing peer, per-client parameter lists, a lost storage
+ * locking signing and a failed save said. Each finding of the first
+ * reliability pass has its regression test here (named after it). The invariants of tests/fuzz/app_harness.h hold in
  * every test (finite MAVLink floats, tau in bounds, one thruster command per
  * ODOMETRY plus the application's counted repeats).
  */
@@ -583,6 +584,140 @@ static void test_lockstep_same_commands_under_host_stalls(void **state)
     assert_memory_equal(run_a, run_c, sizeof run_a);
 }
 
+/* ------------------------------------------- storage faults, parameter lists */
+
+static void finalize_from(mavlink_message_t *m, uint32_t msgid, uint8_t sysid, uint8_t compid)
+{
+    const mavlink_msg_entry_t *e = mavlink_get_msg_entry(msgid);
+    mavlink_status_t st;
+    memset(&st, 0, sizeof st);
+    mavlink_finalize_message_buffer(m, sysid, compid, &st, e->min_msg_len, e->max_msg_len, e->crc_extra);
+}
+
+static void param_request_list_from(uint8_t sysid, uint8_t compid)
+{
+    mavlink_message_t m;
+    mavlink_msg_param_request_list_pack_chan(sysid, compid, APP_CHAN, &m, 1, 1);
+    finalize_from(&m, MAVLINK_MSG_ID_PARAM_REQUEST_LIST, sysid, compid);
+    gcs_send(&m);
+}
+
+/* How many PARAM_VALUEs of each index the application sent; the fewest. */
+static unsigned param_values_sent(unsigned *per, unsigned cap)
+{
+    size_t i;
+    unsigned k, fewest = ~0u;
+    memset(per, 0, cap * sizeof *per);
+    for (i = 0; i < harness_out_n; ++i) {
+        if (harness_out[i].msgid == MAVLINK_MSG_ID_PARAM_VALUE) {
+            const uint16_t idx = mavlink_msg_param_value_get_param_index(&harness_out[i]);
+            if (idx < cap) {
+                per[idx]++;
+            }
+        }
+    }
+    for (k = 0; k < auvmpc_params_count(); ++k) {
+        fewest = per[k] < fewest ? per[k] : fewest;
+    }
+    return fewest;
+}
+
+/* Each client's PARAM_REQUEST_LIST has its own cursor: a second client asking
+ * part-way does not restart the first one's list, and a client asking over
+ * and over restarts only its own (before: one shared cursor, back to 0). */
+static void test_param_lists_per_client(void **state)
+{
+    static unsigned per[AUVMPC_PARAM_COUNT_MAX];
+    int k;
+    (void)state;
+    param_request_list_from(255, 190);
+    deliver(1000);
+    harness_poll(1000); /* part-way: a few polls of 8 */
+    param_request_list_from(250, 1);
+    deliver(1000);
+    for (k = 0; k < 40; ++k) {
+        param_request_list_from(250, 1); /* the chatty one, again and again */
+        deliver(1000);
+    }
+    for (k = 0; k < 200 && param_values_sent(per, AUVMPC_PARAM_COUNT_MAX) < 2u; ++k) {
+        harness_poll(1000);
+    }
+    assert_true(param_values_sent(per, AUVMPC_PARAM_COUNT_MAX) >= 2u);
+    assert_true(per[auvmpc_params_count() - 1u] >= 2u);
+}
+
+/* A stored image that cannot be used locks signing: unsigned changes refused,
+ * a zero key refused, an unsigned non-zero key sets it and lifts the lock. */
+static void test_lost_storage_locks_signing(void **state)
+{
+    mavlink_message_t m;
+    uint8_t key[32];
+    (void)state;
+    fake_hal_reset();
+    memset(fake_storage, 0xA5, 100);
+    fake_storage_len = 100;
+    fake_storage_present = false; /* no copy valid... */
+    fake_storage_info.copies_bad = 2; /* ...both present and bad */
+    fake_storage_info.reason = "fake: both copies corrupt";
+    harness_app_start(true);
+    assert_true(app.sign.locked);
+    assert_false(app.sign.keyed);
+    param_set("SPI_RADIUS", 20.0f, MAV_PARAM_TYPE_REAL32);
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f);
+    deliver(1000);
+    assert_true(app.par.params.value[auvmpc_params_find("SPI_RADIUS")] != 20.0f);
+    assert_false(app.modes.armed);
+    assert_int_equal(fake_storage_saves, 0); /* the damaged copies stay for inspection */
+    memset(key, 0, sizeof key);
+    mavlink_msg_setup_signing_pack_chan(255, 190, APP_CHAN, &m, 1, 1, key, 1000);
+    /* pack_chan trimmed the zero key and put its CRC after the 10 bytes left: clear them
+     * before finalize() trims again from the full length */
+    memset(_MAV_PAYLOAD_NON_CONST(&m) + m.len, 0, MAVLINK_MSG_ID_SETUP_SIGNING_LEN - m.len);
+    finalize(&m, MAVLINK_MSG_ID_SETUP_SIGNING);
+    gcs_send(&m);
+    deliver(1000);
+    assert_true(app.sign.locked);
+    memset(key, 0x42, sizeof key);
+    mavlink_msg_setup_signing_pack_chan(255, 190, APP_CHAN, &m, 1, 1, key, 1000);
+    finalize(&m, MAVLINK_MSG_ID_SETUP_SIGNING);
+    gcs_send(&m);
+    deliver(1000);
+    assert_false(app.sign.locked);
+    assert_true(app.sign.keyed);
+    assert_int_equal(fake_storage_saves, 1);
+    /* A first boot (nothing stored) is neither keyed nor locked. */
+    fake_hal_reset();
+    harness_app_start(true);
+    assert_false(app.sign.locked);
+    assert_false(app.sign.keyed);
+}
+
+/* A PARAM_SET whose save failed: the value is in force, the answer shows it,
+ * and STATUSTEXTs say the save failed and that it is not stored. */
+static void test_unstored_param_set_says_so(void **state)
+{
+    size_t i;
+    bool not_stored = false, save_failed = false;
+    const mavlink_message_t *pv;
+    (void)state;
+    fake_storage_fail = true;
+    param_set("SPI_RADIUS", 12.5f, MAV_PARAM_TYPE_REAL32);
+    deliver(1000);
+    pv = sent(MAVLINK_MSG_ID_PARAM_VALUE);
+    assert_non_null(pv);
+    assert_true(mavlink_msg_param_value_get_param_value(pv) == 12.5f);
+    for (i = 0; i < harness_out_n; ++i) {
+        if (harness_out[i].msgid == MAVLINK_MSG_ID_STATUSTEXT) {
+            char text[51];
+            mavlink_msg_statustext_get_text(&harness_out[i], text);
+            text[50] = '\0';
+            not_stored = not_stored || strstr(text, "NOT stored") != NULL;
+            save_failed = save_failed || strstr(text, "save failed") != NULL;
+        }
+    }
+    assert_true(not_stored && save_failed);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -598,6 +733,9 @@ int main(void)
         cmocka_unit_test_setup(test_std_modes_available_modes_and_set, setup),
         cmocka_unit_test_setup(test_std_modes_current_mode_on_every_change, setup),
         cmocka_unit_test(test_lockstep_same_commands_under_host_stalls),
+        cmocka_unit_test_setup(test_param_lists_per_client, setup),
+        cmocka_unit_test_setup(test_lost_storage_locks_signing, setup),
+        cmocka_unit_test_setup(test_unstored_param_set_says_so, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

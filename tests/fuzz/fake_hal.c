@@ -12,6 +12,7 @@ unsigned fake_storage_saves;
 static uint8_t take_buf[FAKE_HAL_OUT_MAX];
 auvmpc_hal_storage_info_t fake_storage_info = {0u, 0u, true, true, ""};
 uint8_t fake_mav_peer = 0u;
+bool fake_storage_fail = false;
 
 void fake_hal_reset(void)
 {
@@ -31,6 +32,7 @@ void fake_hal_reset(void)
     fake_storage_info.writable = true;
     fake_storage_info.reason = "";
     fake_mav_peer = 0u;
+    fake_storage_fail = false;
 }
 
 void fake_hal_feed(auvmpc_hal_stream_t stream, const uint8_t *data, size_t len)
@@ -119,6 +121,11 @@ bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len)
 bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
 {
     if (len > AUVMPC_HAL_STORAGE_MAX) {
+        return false;
+    }
+    if (fake_storage_fail) {
+        fake_storage_info.writable = false;
+        fake_storage_info.reason = "fake storage: write failed";
         return false;
     }
     memcpy(fake_storage, buf, len);

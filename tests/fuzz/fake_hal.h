@@ -45,5 +45,7 @@ const uint8_t *fake_hal_take(auvmpc_hal_stream_t stream, size_t *len);
 extern auvmpc_hal_storage_info_t fake_storage_info;
 /* What auvmpc_hal_mav_peer() reports (one peer: write_to is write). */
 extern uint8_t fake_mav_peer;
+/* Saves fail (the medium cannot be written) while set. */
+extern bool fake_storage_fail;
 
 #endif
