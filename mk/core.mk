@@ -13,7 +13,7 @@ CORE_SRC   := $(sort $(wildcard firmware/src/*.c))
 # the two loops, the inner model, the current, the constraints, the
 # condensing), the QP solver, the references. The fuzz coverage reports and
 # the QP harness take their sources from here.
-CORE_MPC_SRC := $(addprefix firmware/src/,settings.c controller.c attitude.c outer.c inner_model.c inner.c \
+CORE_MPC_SRC := $(addprefix firmware/src/,settings.c controller.c mpc_solve.c mpc_util.c attitude.c outer.c inner_model.c inner.c \
                 current.c constraints.c condense.c condense_tail.c)
 CORE_QP_SRC  := $(sort $(wildcard firmware/src/qp*.c)) firmware/src/linalg.c
 CORE_REF_SRC := $(sort $(wildcard firmware/src/ref*.c))

@@ -2,8 +2,11 @@
  * Private to the core (firmware/src): what the files of the controller share.
  *
  *   settings.c     defaults and checks of auvmpc_settings_t
- *   controller.c   init / set_settings / reset / step API, one loop's QP
- *                  solve and its safe output (hold, fallback)
+ *   controller.c   init / set_settings / reset / step API (the top: it
+ *                  calls the loops, nothing calls it)
+ *   mpc_solve.c    one loop's QP solve and its safe output (hold, fallback),
+ *                  called by outer.c and inner.c
+ *   mpc_util.c     the vector helpers and the input checks (the leaves)
  *   attitude.c     the attitudes the loops linearise along: the sines of the
  *                  reference rows, the RTI rollout
  *   outer.c        the outer (kinematic) loop: its QP build and run
@@ -73,13 +76,13 @@ static inline const auvmpc_real_t *auvmpc_mpc_ref_row(const auvmpc_input_t *in, 
     return in->eta_ref + auvmpc_mpc_ref_index(np_outer, i) * N;
 }
 
-/** Whether the n values of x are all finite (one test at the end). controller.c. */
+/** Whether the n values of x are all finite (one test at the end). mpc_util.c. */
 bool auvmpc_mpc_all_finite(const auvmpc_real_t *x, int n);
 
-/** dst[0..n) <- src[0..n). controller.c. */
+/** dst[0..n) <- src[0..n). mpc_util.c. */
 void auvmpc_mpc_copy(auvmpc_real_t *dst, const auvmpc_real_t *src, int n);
 
-/** dst[0..n) <- 0. controller.c. */
+/** dst[0..n) <- 0. mpc_util.c. */
 void auvmpc_mpc_zero(auvmpc_real_t *dst, int n);
 
 /** nu_c at attitude eta of the NED current cur (NULL: none, zero). */
@@ -92,10 +95,13 @@ static inline void auvmpc_mpc_current_at(const auvmpc_real_t *cur, const auvmpc_
     }
 }
 
-/* ------------------------------------------------------- controller.c */
+/* --------------------------------------------------------- mpc_util.c */
 
-/** The checks every entry point makes on ctl and in (NULL, state, finite). */
+/** The checks every entry point makes on ctl and in (NULL, state, finite).
+ *  Cost: O(N np) comparisons (the reference rows' finiteness); no memory. */
 auvmpc_err_t auvmpc_mpc_check_input(const auvmpc_controller_t *ctl, const auvmpc_input_t *in);
+
+/* -------------------------------------------------------- mpc_solve.c */
 
 /**
  * Solve the loop's QP in the shared problem and workspace and turn its first
