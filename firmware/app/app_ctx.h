@@ -4,16 +4,25 @@
  *
  * The application is one static object, `app` (defined in app.c), made of
  * one part per module; each module owns its part (its header: the type, the
- * functions the other modules call, its init):
+ * functions the other modules call, its init). A part is written only in its
+ * owner's .c file (and by the writers named in brackets); the other modules
+ * read it or call the owner. The table below is the one source of that rule:
+ * tools/check_layers.py reads it and fails `make layer-check` (part of
+ * `make test`) on an assignment, ++/--, memset/memcpy into app.<part> or a
+ * non-const pointer taken to it in any other file (tools/layers.toml lists
+ * the writes known today, to be moved to their owners).
  *
  *   app.sched  app_sched.h       scheduler: controller, schedule, tau and sink, failsafe
  *   app.nav    app_nav.h         navigation: pose, velocity, control clock, told current
  *   app.modes  app_modes.h       modes: armed, running source, hold, guided, manual,
  *                                the standard modes protocol's state (std_modes.h)
  *   app.mis    app_mission.h     mission: items, upload, current item, origin
+ *                                [app_store.c: restores items and origin at boot]
  *   app.par    app_param_link.h  parameter link: values in force, system id, a list in progress
+ *                                [app_store.c: restores the values at boot]
  *   app.tel    app_telemetry.h   telemetry: stream rates and due times, ESC source
  *   app.sign   app_signing.h     signing: key, clock, incoming streams
+ *                                [app_store.c: restores key and clock at boot]
  *   app.cnt    (here)            link and protocol counters, every module counts
  *
  * app_command.h (commands) and app_store.h (the storage image) have no state
