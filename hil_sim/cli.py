@@ -1,6 +1,6 @@
 """Command line of hil_sim.
 
-    python -m hil_sim --target posix|qemu|sil --scenario NAME|FILE.toml
+    python -m hil_sim --target NAME (hil_sim/targets.py: posix, qemu, sil, ...) --scenario NAME|FILE.toml
                       [--json OUT] [--plot DIR] [--tlog FILE] [--gcs udpout:127.0.0.1:14550]
                       [--firmware PATH] [--duration S] [--thruster-tau S]
                       [--esc-rate HZ] [--step-timeout S] [--odometry-every N] [--parity]
@@ -32,6 +32,7 @@ from auvmpc import sil as host_sil
 from auvmpc.inputcheck import InputError, check_elf, check_output_dir, check_output_file, check_scenario
 from auvmpc.scenarios import ScenarioError
 
+from . import targets
 from .errors import HilError
 from .runner import TARGETS, HilConfig, HilResult, run
 
@@ -94,9 +95,7 @@ def table_row(r: HilResult) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m hil_sim", description=__doc__.split("\n\n")[0])
-    p.add_argument("--target", choices=TARGETS, default="posix",
-                   help="posix: build/posix firmware process; qemu: Cortex-M4F ELF under QEMU; "
-                        "sil: in-process reference (SIL with the thruster option)")
+    p.add_argument("--target", choices=TARGETS, default=targets.DEFAULT, help=targets.help_text())
     p.add_argument("--scenario", required=True, help="built-in scenario name or a .toml file")
     p.add_argument("--json", metavar="OUT", help="write metrics, config and link statistics as JSON")
     p.add_argument("--plot", metavar="DIR",
@@ -142,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"hil_sim: --{name.replace('_', '-')}: expected at most {hi:g}, got {v!r}", file=sys.stderr)
             return 2
     if args.firmware is not None and not (Path(args.firmware).is_file() and os.access(args.firmware, os.X_OK)):
-        kind = "ELF" if args.target == "qemu" else "executable"
+        kind = targets.get(args.target).firmware_kind
         print(f"hil_sim: --firmware {args.firmware}: not an existing {kind} file", file=sys.stderr)
         return 2
     gcs = _GCS_URL.match(args.gcs) if args.gcs is not None else None
@@ -195,8 +194,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 1
     doc = r.to_json()
-    if args.parity and r.error is None and cfg.target != "sil":
-        ref = run(scn, HilConfig(target="sil", duration=args.duration, thruster_time_constant=args.thruster_tau,
+    if args.parity and r.error is None and targets.get(cfg.target).has_firmware:
+        ref = run(scn, HilConfig(target=targets.REFERENCE, duration=args.duration, thruster_time_constant=args.thruster_tau,
                                  precision=args.precision))
         plain = host_sil.run(scn, "dlmpc", precision=args.precision, duration=args.duration,
                              thrusters=args.thruster_tau)

@@ -1,16 +1,19 @@
-"""Finding, building and starting a firmware target on free 127.0.0.1 ports.
+"""Finding, building and starting a firmware on free 127.0.0.1 ports: the two
+kinds of launch the target registry (hil_sim.targets) names.
 
-Both targets expose the same topology (docs/design.md): MAVLink 2 on one TCP byte
-stream, SLCAN on another.
+Every firmware exposes the same topology (docs/design.md): MAVLink 2 on one
+TCP byte stream, SLCAN on another.
 
-* ``posix``: ``auvmpc-fw --mavlink-port 0 --can-port 0 --storage FILE``; the
-  ports it bound are on its first line of output.
-* ``qemu``: ``qemu-system-arm -M mps2-an386`` with UART0 and UART1 as TCP
+* a process (``posix``): ``auvmpc-fw --mavlink-port 0 --can-port 0 --storage
+  FILE``; the ports it bound are on its first line of output;
+* a board under QEMU (``qemu``: ``-M mps2-an386``): the board's runner
+  script, with the same command line and first line, UART0 and UART1 as TCP
   servers on two free ports.
 """
 
 from __future__ import annotations
 
+import ctypes
 import os
 import re
 import shutil
@@ -49,6 +52,15 @@ def find_posix_firmware(build: bool = True, precision: str = "float") -> Path:
     if precision == "float" and POSIX_FW.is_file():
         return POSIX_FW
     raise HilError(f"no {precision} POSIX firmware: run `make hil-fw` (or pass --firmware PATH)", "setup")
+
+
+def _pdeathsig() -> None:
+    """In the child: SIGTERM when the parent dies (Linux prctl PR_SET_PDEATHSIG)."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)
+    except OSError:
+        pass
 
 
 def _free_port() -> int:
@@ -121,8 +133,13 @@ def _ports_line(proc: subprocess.Popen, what: str, workdir) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
-def start_posix(firmware: Path | None = None, storage: Path | None = None, precision: str = "float") -> Target:
-    """Start the POSIX firmware (firmware, or the one of that precision) on free ports with a fresh storage file."""
+def start_posix(firmware: Path | None = None, storage: Path | None = None, precision: str = "float",
+                mavlink_port: int = 0, udp_out: str | None = None, name: str = "posix",
+                die_with_parent: bool = False) -> Target:
+    """Start the POSIX firmware (firmware, or the one of that precision) with its storage file
+    (None: a fresh one in a temporary folder), MAVLink on mavlink_port (0: a free one; several
+    clients) and UDP to udp_out, SLCAN on a free port. die_with_parent: SIGTERM to it when this
+    process dies (the SITL, which runs until Ctrl-C)."""
     fw = Path(firmware) if firmware else find_posix_firmware(precision=precision)
     if not fw.is_file() or not os.access(fw, os.X_OK):
         raise HilError(f"firmware {fw}: not an executable file", "setup")
@@ -130,18 +147,25 @@ def start_posix(firmware: Path | None = None, storage: Path | None = None, preci
     if storage is None:
         workdir = tempfile.TemporaryDirectory(prefix="hil_sim-")
         storage = Path(workdir.name) / "fw.storage"
-    proc = subprocess.Popen(
-        [str(fw), "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )
+    cmd = [str(fw), "--mavlink-port", str(mavlink_port), "--can-port", "0", "--storage", str(storage)]
+    if udp_out:
+        cmd += ["--udp-out", udp_out]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_pdeathsig if die_with_parent else None)  # noqa: PLW1509
     mav_port, can_port = _ports_line(proc, f"firmware {fw}", workdir)
-    return Target(proc, mav_port, can_port, "posix", workdir)
+    return Target(proc, mav_port, can_port, name, workdir)
 
 
-def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target:
-    """Start the Cortex-M4F firmware under QEMU (mps2-an386), UART0/UART1 on free TCP ports.
+def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm", runner: Path | None = None,
+               runner_args: tuple[str, ...] = (), storage: Path | None = None, name: str = "qemu",
+               machine: str | None = None, die_with_parent: bool = False) -> Target:
+    """Start a firmware ELF on a QEMU board, UART0/UART1 on free TCP ports.
 
-    Runs the board through ``firmware/ports/mps2-an386/tools/qemu_run.py``,
+    runner: the board's runner script (default the mps2-an386 one; the target
+    registry names each board's), runner_args its extra arguments, storage the
+    board's storage image (None: a fresh one in a temporary folder), machine
+    only named in messages. Runs the board through e.g.
+    ``firmware/ports/mps2-an386/tools/qemu_run.py``,
     which takes the POSIX firmware's command line and prints its first line
     (so both targets start the same way): ``-icount shift=0``, UART0
     (MAVLink) and UART1 (SLCAN) as TCP servers on 127.0.0.1 with TCP_NODELAY,
@@ -166,15 +190,18 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
     qemu_path = shutil.which(qemu)
     if qemu_path is None:
         raise HilError(f"{qemu}: not found (make sysdeps installs qemu-system-arm)", "setup")
-    runner = REPO / "firmware" / "ports" / "mps2-an386" / "tools" / "qemu_run.py"
-    workdir = tempfile.TemporaryDirectory(prefix="hil_sim-qemu-")
-    storage = Path(workdir.name) / "board.storage"
+    runner = runner or REPO / "firmware" / "ports" / "mps2-an386" / "tools" / "qemu_run.py"
+    workdir = None
+    if storage is None:
+        workdir = tempfile.TemporaryDirectory(prefix="hil_sim-qemu-")
+        storage = Path(workdir.name) / "board.storage"
     proc = subprocess.Popen(
         [sys.executable, str(runner), "--elf", str(elf), "--qemu", qemu_path,
-         "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
+         "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage), *runner_args],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_pdeathsig if die_with_parent else None,  # noqa: PLW1509
     )
-    mav_port, can_port = _ports_line(proc, "qemu target", workdir)
+    mav_port, can_port = _ports_line(proc, f"{name} target" + (f" (QEMU {machine})" if machine else ""), workdir)
 
     class QemuTarget(Target):
         """The QEMU target: its console is read in the background; a fault
@@ -222,4 +249,4 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
             self._reader.join(timeout=1.0)
             return rc
 
-    return QemuTarget(proc, mav_port, can_port, "qemu", workdir)
+    return QemuTarget(proc, mav_port, can_port, name, workdir)

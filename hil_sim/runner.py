@@ -63,6 +63,7 @@ from auvmpc.simcore import (
 from auvmpc.thrusters import Thrusters
 from auvmpc.trajectories import Spiral
 
+from . import targets
 from .errors import HilError
 from .fwview import (
     _f32,
@@ -74,7 +75,8 @@ from .fwview import (
     reference_trajectory,
 )
 
-TARGETS = ("posix", "qemu", "sil")
+#: The targets' names (hil_sim.targets: one table of how each is built and started).
+TARGETS = tuple(targets.TARGETS)
 
 
 @dataclass
@@ -133,16 +135,12 @@ class _Link:
     """A firmware target with its two connections, set up for a scenario."""
 
     def __init__(self, cfg: HilConfig):
-        from . import firmware
         from .canbus import CanEndpoint
         from .mav import MavEndpoint
 
         self.cfg = cfg
-        if cfg.target == "posix":
-            self.target = firmware.start_posix(Path(cfg.firmware) if cfg.firmware else None,
-                                               precision=cfg.precision)
-        else:
-            self.target = firmware.start_qemu(Path(cfg.firmware) if cfg.firmware else None)
+        self.target = targets.get(cfg.target).start(Path(cfg.firmware) if cfg.firmware else None,
+                                                    precision=cfg.precision)
         try:
             self.mav = MavEndpoint(self.target.mavlink_port, tlog=cfg.tlog, gcs=cfg.gcs)
             self.can = CanEndpoint(self.target.can_port)
@@ -293,8 +291,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
     progress: optional ``(done, total)`` called after each control step of the loop (a progress bar;
     as auvmpc.sil.run's), not during the set-up."""
     cfg = cfg or HilConfig()
-    if cfg.target not in TARGETS:
-        raise ValueError(f"target: expected one of {', '.join(TARGETS)}, got {cfg.target!r}")
+    spec = targets.get(cfg.target)  # ValueError naming the choices
     duration = scn.duration if cfg.duration is None else float(cfg.duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ScenarioError(f"duration: expected a positive number of seconds, got {duration!r}")
@@ -311,7 +308,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
     every = int(cfg.odometry_every)
     if every < 1 or sub % every != 0:
         raise ScenarioError(f"odometry_every: expected a divisor of ts / plant.dt = {sub}, got {cfg.odometry_every!r}")
-    if cfg.target == "sil":
+    if not spec.has_firmware:
         host_sil.check_duration(scn, duration)
     backend, traj, thr = _backend(scn, cfg, settings, params, duration)
     sub = control_ratio(scn, backend.ts, "ts")
@@ -320,7 +317,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
     # firmware's, the same C module fed what the firmware is fed)
     log_traj = scn.trajectory if isinstance(scn.trajectory, Spiral) else traj
     spec = LoopSpec(scn=scn, n_samples=n_samples, sub=sub, told=told, traj=traj, log_traj=log_traj,
-                    thrusters=thr, commands_tau=True, check_plant=cfg.target != "sil")
+                    thrusters=thr, commands_tau=True, check_plant=spec.has_firmware)
     wall0 = time.perf_counter()
     out = simulate(spec, backend, progress)
     wall = time.perf_counter() - wall0
@@ -335,7 +332,7 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
         thr = Thrusters(cfg.precision, cfg.thruster_time_constant)
     except ValueError as exc:
         raise ScenarioError(f"--thrusters: {exc}") from None
-    if cfg.target == "sil":
+    if not targets.get(cfg.target).has_firmware:
         ref = reference_scenario(scn, settings, cfg.precision)
         rctl, _ = host_sil.build_controller(ref, "dlmpc", cfg.precision)
         return InProcessBackend(rctl, "dlmpc", decode=navigation_seen), ref.trajectory, thr

@@ -38,7 +38,19 @@ from .controllers import CONTROLLERS
 from .plant import NDOF, VehicleParams
 from .scenarios import ScenarioError
 
-BACKENDS = ("sil", "hil")
+
+
+def _target_backends() -> dict[str, str]:
+    """Campaign backend name -> the hil_sim target it runs through (the target registry,
+    hil_sim/targets.py: every target with a ``campaign`` name)."""
+    from hil_sim.targets import campaign_backends
+
+    return campaign_backends()
+
+
+#: The backends besides in-process "sil": each runs through a firmware target.
+TARGET_BACKENDS = _target_backends()
+BACKENDS = ("sil", *TARGET_BACKENDS)
 DISTRIBUTIONS = ("uniform", "normal", "choice", "polar")
 OPS = ("set", "scale", "add")
 
@@ -517,14 +529,14 @@ def expand(spec: Spec, backend: str | None = None) -> list[RunInput]:
     backend = backend or spec.backend
     if backend not in BACKENDS:
         raise SpecError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
-    precision = spec.precision or ("float" if backend == "hil" else "double")
-    if backend == "hil":
+    precision = spec.precision or ("float" if backend in TARGET_BACKENDS else "double")
+    if backend in TARGET_BACKENDS:
         for c in spec.controllers:
             if c.name != "dlmpc" or c.mode == "paper":
                 raise SpecError(f"{spec.source}: key 'controller' = {c.label!r}: expected dlmpc in its configured "
                                 "(ltv) mode for --backend hil (the firmware runs the designed MPC)")
     thrusters = spec.thrusters
-    if backend == "hil" and thrusters is None:
+    if backend in TARGET_BACKENDS and thrusters is None:
         thrusters = 0.1  # the rotor lag of hil_sim's default
     grid_points = list(itertools.product(*[vals for _, _, vals in spec.grid])) or [()]
     runs: list[RunInput] = []
@@ -654,7 +666,7 @@ def run_one(inp: RunInput) -> dict[str, Any]:
                 from hil_sim.runner import HilConfig
                 from hil_sim.runner import run as hil_run
 
-                cfg = HilConfig(target="posix", firmware=inp.firmware, precision=inp.precision,
+                cfg = HilConfig(target=TARGET_BACKENDS[inp.backend], firmware=inp.firmware, precision=inp.precision,
                                 thruster_time_constant=0.1 if inp.thrusters is None else inp.thrusters)
                 h = hil_run(scn, cfg)
                 metrics = h.metrics

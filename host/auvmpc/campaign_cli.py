@@ -24,8 +24,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     c.add_argument("--dask", metavar="ADDRESS|local", default=None,
                    help="run through a distributed.Client: a scheduler address (tcp://host:8786) or 'local' "
                         "for a LocalCluster")
-    c.add_argument("--backend", choices=("sil", "hil"), default=None,
-                   help="sil: in process (default, or the spec's); hil: each run through the POSIX firmware")
+    from . import campaign as cp
+
+    c.add_argument("--backend", choices=cp.BACKENDS, default=None,
+                   help="sil: in process (default, or the spec's); "
+                        + "; ".join(f"{b}: each run through the {t} target (hil_sim/targets.py)"
+                                    for b, t in cp.TARGET_BACKENDS.items()))
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     c.add_argument("--no-figures", action="store_true", help="no figures (runs.parquet and summary.md only)")
     return c
@@ -52,14 +56,14 @@ def cmd_campaign(args) -> int:
     if args.dask is not None and not args.dask:
         raise cp.SpecError("--dask: expected a scheduler address (tcp://HOST:PORT) or 'local'")
     backend = runs[0].backend if runs else spec.backend
-    if backend == "hil":
+    if backend in cp.TARGET_BACKENDS:
+        from hil_sim import targets
         from hil_sim.errors import HilError
-        from hil_sim.firmware import find_posix_firmware
 
         try:  # built once here, not by every worker at once
-            fw = str(find_posix_firmware(build=True, precision=runs[0].precision))
+            fw = str(targets.get(cp.TARGET_BACKENDS[backend]).find_firmware(build=True, precision=runs[0].precision))
         except HilError as exc:
-            print(f"error: --backend hil: {exc}", file=sys.stderr)
+            print(f"error: --backend {backend}: {exc}", file=sys.stderr)
             return 1
         for r in runs:
             r.firmware = fw

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .campaign import FAIL_FLAGS, RunInput, Spec, failure_flags
+from .campaign import FAIL_FLAGS, TARGET_BACKENDS, RunInput, Spec, failure_flags
 
 # the columns every row has, in this order; the varied inputs follow them, then the metrics
 _FIXED = ("run_index", "run_key", "scenario", "controller", "controller_name", "mode", "told", "backend",
@@ -249,8 +249,9 @@ def write_reproducers(runs: list[RunInput], rows: list[dict[str, Any]], out: Pat
                 f"# failed: {row['failure']}; mean error {_m(row['mean_error'])} m, max {_m(row['max_error'])} m"
                 + (f"; error: {row['error']}" if row.get("error") else ""),
                 f"# run it alone: {reproducer_command(r, p)}"]
-        if r.backend == "hil":
-            head.append(f"# through the firmware: python -m hil_sim --target posix --scenario {p} "
+        if r.backend in TARGET_BACKENDS:
+            head.append(f"# through the firmware: python -m hil_sim --target {TARGET_BACKENDS[r.backend]} "
+                        f"--scenario {p} "
                         f"--precision {r.precision} --thruster-tau {r.thrusters!r}")
         p.write_text("\n".join(head) + "\n" + to_toml(r.scenario), encoding="utf-8")
         paths.append(p)
