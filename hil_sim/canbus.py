@@ -167,7 +167,12 @@ class CanStats:
 class CanEndpoint:
     """python-can slcan bus to the firmware plus DroneCAN reassembly and publishing."""
 
-    def __init__(self, port: int, bitrate: int = 1_000_000, connect_timeout: float = 5.0):
+    def __init__(self, port: int, bitrate: int = 1_000_000, connect_timeout: float = 5.0, shared: bool = False):
+        """port: the firmware's SLCAN stream, or with shared=True an SlcanHub's, where other
+        nodes talk too: then only the firmware's message frames (source node FIRMWARE_NODE) are
+        taken, and everything else on the bus (other nodes, services, standard frames) is
+        ignored instead of stopping the run."""
+        self.shared = shared
         end = time.monotonic() + connect_timeout
         while True:
             try:
@@ -198,6 +203,25 @@ class CanEndpoint:
     # ----------------------------------------------------------------- receive
 
     def _recv_frame(self, timeout: float, step: int | None):
+        if not self.shared:
+            return self._recv_one(timeout, step)
+        end = time.monotonic() + timeout
+        while True:
+            msg = self._recv_one(max(0.0, end - time.monotonic()), step, lenient=True)
+            if msg is None or self._is_firmware_message(msg):
+                return msg
+            if time.monotonic() >= end:
+                return None
+
+    @staticmethod
+    def _is_firmware_message(msg) -> bool:
+        """A DroneCAN message frame of the firmware's node (CAN id bits 0-6 the source node,
+        bit 7 set for a service)."""
+        cid = msg.arbitration_id
+        return (msg.is_extended_id and not msg.is_remote_frame and not msg.is_fd and not msg.is_error_frame
+                and cid & 0x7F == FIRMWARE_NODE and not cid & 0x80)
+
+    def _recv_one(self, timeout: float, step: int | None, lenient: bool = False):
         try:
             msg = self.bus.recv(timeout=timeout)
         except (ValueError, IndexError) as exc:
@@ -208,6 +232,8 @@ class CanEndpoint:
                            step) from None
         if msg is None:
             return None
+        if lenient and not self._is_firmware_message(msg):
+            return msg  # another node's: the caller skips it
         if not msg.is_extended_id or msg.is_remote_frame or msg.is_fd or msg.is_error_frame:
             kind = ("standard" if not msg.is_extended_id else "remote" if msg.is_remote_frame
                     else "FD" if msg.is_fd else "error")
@@ -340,3 +366,203 @@ class CanEndpoint:
             self.bus.serialPortOrig.write(text)
         except OSError as exc:
             raise HilError(f"CAN connection dropped while sending: {exc}", "connection") from None
+
+
+# ------------------------------------------------------------------ the bus
+
+
+class SlcanHub:
+    """A CAN bus several SLCAN nodes can join: a hub on 127.0.0.1 TCP.
+
+    The firmware has one SLCAN stream (its adapter); the hub holds it
+    (``upstream``, opened once at 1 Mbit/s) and accepts any number of peers
+    on its own port, each an SLCAN client as python-can's ``slcan``
+    interface or ``dronecan.make_node('socket://127.0.0.1:PORT',
+    bustype='slcan')`` opens it. A frame line (``T``/``t``/``R``/``r``/``D``/
+    ``d``/``B``/``b``) from a peer goes to the firmware and to every other
+    peer; a frame line from the firmware goes to every peer: what a real bus
+    does (a sender does not see its own frame). A peer's adapter commands
+    (open, close, bit rate, version, ...) are answered by the hub itself and
+    never reach the firmware, so that a second node cannot close the
+    firmware's channel; the firmware's answers to forwarded frames (CR,
+    ``Z``, BEL) are dropped. A peer leaving is dropped alone; the firmware's
+    stream closing ends the hub (peers are disconnected, so that they see
+    it). Runs in a daemon thread until close().
+    """
+
+    _FRAME_CHARS = frozenset(b"TtRrDdBb")
+    _ANSWERS = {ord("V"): b"V0100\r", ord("v"): b"v0100\r", ord("N"): b"NAUV1\r", ord("F"): b"F00\r"}
+
+    def __init__(self, upstream_port: int, port: int = 0, connect_timeout: float = 5.0):
+        import threading
+
+        end = time.monotonic() + connect_timeout
+        while True:
+            try:
+                self.up = socket.create_connection(("127.0.0.1", upstream_port), timeout=1.0)
+                break
+            except OSError as exc:
+                if time.monotonic() > end:
+                    raise HilError(f"CAN: cannot reach the firmware's SLCAN on 127.0.0.1:{upstream_port}: {exc}",
+                                   "connection") from None
+                time.sleep(0.05)
+        self.up.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.up.sendall(b"C\rS8\rO\r")  # the firmware's channel: closed, 1 Mbit/s, open
+        self.srv = socket.socket()
+        self.srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            self.srv.bind(("127.0.0.1", port))
+        except OSError as exc:
+            self.up.close()
+            self.srv.close()
+            raise HilError(f"CAN bus: cannot listen on 127.0.0.1:{port}: {exc}", "setup") from None
+        self.srv.listen(16)
+        self.port = int(self.srv.getsockname()[1])
+        self.peers: dict[socket.socket, bytearray] = {}
+        self.frames_from_firmware = 0
+        self.frames_from_peers = 0
+        self.malformed_from_peers = 0
+        self.peers_seen = 0
+        self.upstream_closed = False
+        self._up_buf = bytearray()
+        self._stop = False
+        self._wake_r, self._wake_w = socket.socketpair()
+        self._thread = threading.Thread(target=self._loop, name="slcan-hub", daemon=True)
+        self._thread.start()
+
+    # ------------------------------------------------------------ the loop
+
+    def _loop(self) -> None:
+        import select
+
+        while not self._stop:
+            socks = [self.srv, self._wake_r, *self.peers] + ([] if self.upstream_closed else [self.up])
+            try:
+                ready, _, _ = select.select(socks, [], [], 0.5)
+            except (OSError, ValueError):
+                ready = []
+                for s in list(self.peers):
+                    if s.fileno() < 0:
+                        self.peers.pop(s, None)
+                continue
+            for s in ready:
+                if s is self._wake_r:
+                    return
+                if s is self.srv:
+                    self._accept()
+                elif s is self.up:
+                    self._from_firmware()
+                else:
+                    self._from_peer(s)
+
+    def _accept(self) -> None:
+        try:
+            c, _ = self.srv.accept()
+        except OSError:
+            return
+        if self.upstream_closed:
+            c.close()
+            return
+        c.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.peers[c] = bytearray()
+        self.peers_seen += 1
+
+    @staticmethod
+    def _lines(buf: bytearray) -> list[bytes]:
+        """Complete lines (terminated by CR, LF or BEL), taken from buf."""
+        out = []
+        while True:
+            ks = [k for k in (buf.find(b"\r"), buf.find(b"\n"), buf.find(b"\x07")) if k >= 0]
+            if not ks:
+                if len(buf) > 256:  # no terminator in sight: garbage, dropped
+                    buf.clear()
+                return out
+            k = min(ks)
+            out.append(bytes(buf[:k]))
+            del buf[: k + 1]
+
+    def _send(self, s: socket.socket, data: bytes) -> bool:
+        try:
+            s.sendall(data)
+            return True
+        except OSError:
+            return False
+
+    def _drop(self, s: socket.socket) -> None:
+        self.peers.pop(s, None)
+        with contextlib.suppress(OSError):
+            s.close()
+
+    def _from_firmware(self) -> None:
+        try:
+            data = self.up.recv(65536)
+        except OSError:
+            data = b""
+        if not data:
+            self.upstream_closed = True
+            for p in list(self.peers):
+                self._drop(p)  # the peers see the bus go
+            return
+        self._up_buf += data
+        for line in self._lines(self._up_buf):
+            if line[:1] and line[0] in self._FRAME_CHARS:
+                self.frames_from_firmware += 1
+                for p in list(self.peers):
+                    if not self._send(p, line + b"\r"):
+                        self._drop(p)
+
+    @staticmethod
+    def _well_formed(line: bytes) -> bool:
+        """A frame line with the id, length and data digits its letter announces (Lawicel:
+        T/R/D/B 8 id digits, t/r/d/b 3; then one length digit and, for data frames, 2 per byte).
+        A malformed one from a peer is dropped here, so that it reaches no other node."""
+        n_id = 8 if line[:1] in (b"T", b"R", b"D", b"B") else 3
+        head = line[1: 1 + n_id + 1]
+        if len(head) != n_id + 1 or any(c not in b"0123456789abcdefABCDEF" for c in line[1:]):
+            return False
+        dlc = int(chr(line[n_id + 1]), 16)
+        if line[:1] in (b"R", b"r"):
+            return len(line) == n_id + 2 and dlc <= 8
+        if line[:1] in (b"T", b"t"):
+            return dlc <= 8 and len(line) == n_id + 2 + 2 * dlc
+        return len(line) >= n_id + 2 and len(line) % 2 == n_id % 2  # FD: left to the firmware to refuse
+
+    def _from_peer(self, s: socket.socket) -> None:
+        try:
+            data = s.recv(65536)
+        except OSError:
+            data = b""
+        if not data:
+            self._drop(s)
+            return
+        buf = self.peers[s]
+        buf += data
+        for line in self._lines(buf):
+            if not line:
+                continue  # python-can sends an empty line after a bit-rate command: no answer
+            if line[0] in self._FRAME_CHARS:
+                if not self._well_formed(line):
+                    self.malformed_from_peers += 1
+                    continue
+                self.frames_from_peers += 1
+                if not self.upstream_closed:
+                    try:
+                        self.up.sendall(line + b"\r")
+                    except OSError:
+                        self.upstream_closed = True
+                for p in list(self.peers):
+                    if p is not s and not self._send(p, line + b"\r"):
+                        self._drop(p)
+            elif not self._send(s, self._ANSWERS.get(line[0], b"\r")):
+                self._drop(s)
+                return
+
+    def close(self) -> None:
+        self._stop = True
+        with contextlib.suppress(OSError):
+            self._wake_w.send(b"x")
+        self._thread.join(timeout=2.0)
+        for s in [*self.peers, self.srv, self.up, self._wake_r, self._wake_w]:
+            with contextlib.suppress(OSError):
+                s.close()
+        self.peers.clear()

@@ -1,19 +1,28 @@
 """Real-time SITL: the firmware and the plant run on the wall clock (or X times
 it) until Ctrl-C, with ground stations connected as to a vehicle.
 
-    python -m hil_sim sitl [--target posix|qemu] [--scenario NAME|FILE] [--speed X]
+    python -m hil_sim sitl [--target posix|qemu|...] [--scenario NAME|FILE] [--speed X]
                            [--state DIR] [--mavlink-port 5760] [--udp-out 127.0.0.1:14550]
+                           [--can-port 5770] [--precision float|double] [--thruster-tau S]
                            [--origin LAT,LON,ALT] [--duration S]
 
 What runs (docs/sitl.md):
 
 * the firmware, with its storage in the state folder (parameters, signing key,
   origin and mission survive a restart);
-* the plant of the scenario (its vehicle model, start pose and water current;
-  the current is told to the firmware when the scenario says so), stepped at
-  the scenario's plant.dt, one ODOMETRY per step, paced so that simulated
-  time runs ``speed`` times the wall clock;
-* the eight ESCs on the DroneCAN link (esc.Status, NodeStatus);
+* the one simulation loop of SIL and HIL (auvmpc.simcore) behind a
+  wall-clock pacer: the plant of the scenario (its vehicle model, start pose,
+  water current, plant.dt), its ``[navigation]`` source (what ODOMETRY
+  carries: noisy, at its rate, late), the thruster chain (--thruster-tau, the
+  firmware's --precision), the current told to the firmware when the scenario
+  says so; one ODOMETRY per plant step, paced so that simulated time runs
+  ``speed`` times the wall clock; only what the firmware is given differs
+  from HIL: ground stations set it up and arm it, not the host;
+* the eight ESCs on the DroneCAN bus (esc.Status, NodeStatus);
+* the CAN bus on TCP 127.0.0.1:5770 (--can-port, printed at start; 0: a free
+  one): an SLCAN hub (hil_sim.canbus.SlcanHub) that several nodes can join
+  (python-can slcan, the dronecan package's tools): they see the firmware's
+  and the ESCs' frames and may send their own;
 * ground stations: TCP 127.0.0.1:5760, several at once, and UDP datagrams to
   127.0.0.1:14550 (ArduPilot SITL's udpout: MAVProxy and QGroundControl
   listen there by default). posix: the firmware serves them itself
@@ -31,14 +40,12 @@ so that a killed SITL leaves no firmware behind.
 from __future__ import annotations
 
 import argparse
-import ctypes
 import math
 import os
 import re
 import select
 import signal
 import socket
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -51,58 +58,6 @@ from .errors import HilError
 DEFAULT_ORIGIN = (46.4530, 6.5880, 372.0)  # Lake Geneva off Lausanne, surface 372 m AMSL
 STATE_DEFAULT = "out/sitl"
 _HOSTPORT = re.compile(r"^([0-9.]+):([1-9][0-9]{0,4})$")
-
-
-def _pdeathsig() -> None:
-    """In the child: SIGTERM when the parent dies (Linux prctl PR_SET_PDEATHSIG)."""
-    try:
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGTERM, 0, 0, 0)
-    except OSError:
-        pass
-
-
-def start_posix_sitl(state: Path, mavlink_port: int, udp_out: str | None):
-    """The POSIX firmware on mavlink_port (several clients) with storage in state."""
-    from .firmware import Target, _ports_line, find_posix_firmware
-
-    fw = find_posix_firmware()
-    cmd = [str(fw), "--mavlink-port", str(mavlink_port), "--can-port", "0", "--storage", str(state / "fw.storage")]
-    if udp_out:
-        cmd += ["--udp-out", udp_out]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_pdeathsig)  # noqa: PLW1509 - no threads yet
-    mav, can = _ports_line(proc, f"firmware {fw}", None)
-    return Target(proc, mav, can, "posix")
-
-
-def start_qemu_sitl(state: Path):
-    """The Cortex-M4F image under QEMU (firmware/ports/mps2-an386/tools/qemu_run.py),
-    its storage image in state, UART0/UART1 on free ports; the console is drained."""
-    import threading
-
-    from .firmware import QEMU_ELF, REPO, Target, _ports_line
-
-    r = subprocess.run(["make", "-s", "firmware"], check=False, cwd=REPO, capture_output=True, text=True)
-    if r.returncode != 0 or not QEMU_ELF.is_file():
-        raise HilError(f"`make firmware` failed:\n{r.stdout}{r.stderr}", "setup")
-    runner = REPO / "firmware" / "ports" / "mps2-an386" / "tools" / "qemu_run.py"
-    proc = subprocess.Popen(
-        [sys.executable, str(runner), "--elf", str(QEMU_ELF), "--mavlink-port", "0", "--can-port", "0",
-         "--storage", str(state / "board.storage")],
-        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        preexec_fn=_pdeathsig)  # noqa: PLW1509
-    mav, can = _ports_line(proc, "qemu target", None)
-
-    def drain() -> None:
-        try:
-            for _ in proc.stdout:  # type: ignore[union-attr]
-                pass
-        except (OSError, ValueError):
-            pass
-
-    threading.Thread(target=drain, daemon=True).start()
-    return Target(proc, mav, can, "qemu")
 
 
 class Router:
@@ -198,60 +153,162 @@ class Router:
             self.udp.close()
 
 
+class SitlBackend:
+    """The firmware as auvmpc.simcore's controller back end, paced on the wall clock.
+
+    As hil_sim.runner.FirmwareBackend's lockstep (ODOMETRY with the
+    navigation source's view on every plant step, the current when told, the
+    RawCommand that answers it, the ESCs on the simulation clock), except
+    that the firmware is neither set up nor armed by it (ground stations do
+    that) and a disarm or a mode switch is the operator's, not an invalid run.
+    Each step first waits until its simulated time is due on the wall clock
+    (``speed`` times it). ``t0``: the simulated time of the loop's t = 0 (the
+    SITL runs the loop in blocks; the firmware's clock runs on)."""
+
+    name = "firmware"
+
+    def __init__(self, sitl: Sitl, ts: float, n_ref: int):
+        self.sitl = sitl
+        self.ts, self.n_ref = ts, n_ref
+        self.t0 = 0.0
+        self.wall0 = 0.0
+        self.n_texts = 0
+
+    def decode(self, eta: Any, nu: Any, current: Any) -> tuple[np.ndarray, np.ndarray, Any]:
+        from .fwview import navigation_seen
+
+        return navigation_seen(eta, nu, current)
+
+    def reset(self) -> None:
+        pass  # the firmware runs across blocks; the ground stations set it up
+
+    def step(self, m: Any, traj: Any) -> Any:
+        from auvmpc.simcore import Command, RunStopped
+
+        from .fwview import quaternion
+
+        sitl = self.sitl
+        if sitl.stop_requested:
+            raise RunStopped("stopped", "stopped", m.i)
+        t = self.t0 + m.t
+        ahead = self.wall0 + t / sitl.speed - time.monotonic()
+        if ahead > 0:
+            time.sleep(ahead)  # pacing the simulation on the wall clock
+        t_us = round(t * 1e6)
+        mav, can = sitl.mav, sitl.can
+        if m.current is not None:
+            cur = m.current
+            mav.send(mav.mav.auvmpc_water_current_encode(t_us, float(cur[0]), float(cur[1]), float(cur[2]),
+                                                         math.nan, 100))
+        eta, nu = m.eta, m.nu
+        can.discard_pending()  # the RawCommand waited for next answers this ODOMETRY
+        mav.send(mav.mav.odometry_encode(t_us, 1, 12, float(eta[0]), float(eta[1]), float(eta[2]),
+                                         quaternion(float(eta[3]), float(eta[4])), float(nu[0]), float(nu[1]),
+                                         float(nu[2]), 0.0, float(nu[3]), float(nu[4]), sitl.nan21, sitl.nan21,
+                                         0, 0, 100))
+        sitl.esc.poll(t)
+        cmd = np.array(can.wait_raw_command(sitl.step_timeout, m.i, sitl._watch), dtype=np.int16)
+        mav.pump(0.0)
+        for text in mav.statustext[self.n_texts:]:
+            sitl.log(f"sitl: firmware: {text}")
+        self.n_texts = len(mav.statustext)
+        if self.n_texts > 1000:
+            del mav.statustext[:500]
+            self.n_texts = len(mav.statustext)
+        sitl.steps += 1
+        return Command(cmd=cmd)
+
+    def stats(self) -> dict[str, list]:
+        return {}
+
+    def explain(self, exc: Any) -> Any:
+        return exc
+
+    def close(self, steps: int) -> None:
+        pass  # the SITL closes the firmware and the links (Sitl.close)
+
+
 class Sitl:
     """One SITL session (see the module's docstring)."""
+
+    #: Simulated seconds per loop block: the loop's log, current and navigation are drawn per block
+    #: (memory bounded for a run until Ctrl-C); the plant's state and the firmware's clock run on.
+    BLOCK_S = 600.0
+    CAN_PORT = 5770
 
     def __init__(self, scenario: str = "paper-none", target: str = "posix", speed: float = 1.0,
                  state: str | Path = STATE_DEFAULT, mavlink_port: int = 5760,
                  udp_out: str | None = "127.0.0.1:14550", origin: tuple[float, float, float] | None = None,
-                 log=print):
+                 log=print, can_port: int = CAN_PORT, precision: str = "float", thruster_tau: float = 0.1,
+                 step_timeout: float = 2.0):
         from auvmpc import scenarios
 
-        if target not in ("posix", "qemu"):
-            raise ValueError(f"--target: expected posix or qemu, got {target!r}")
+        from . import targets
+
+        if target not in targets.names(sitl=True):
+            raise ValueError(f"--target: expected one of {', '.join(targets.names(sitl=True))}, got {target!r}")
+        self.spec = targets.get(target)
+        if precision not in self.spec.precisions:
+            raise ValueError(f"--precision: target {target} is built in {', '.join(self.spec.precisions)}, "
+                             f"got {precision!r}")
         if not (math.isfinite(speed) and speed > 0):
             raise ValueError(f"--speed: expected a positive number, got {speed!r}")
+        if not (math.isfinite(thruster_tau) and 0 <= thruster_tau <= 1000):
+            raise ValueError(f"--thruster-tau: expected a time constant of 0..1000 s, got {thruster_tau!r}")
         self.scn = scenarios.load(scenario)
         self.target_name = target
         self.speed = float(speed)
         self.state = Path(state)
         self.mavlink_port = mavlink_port
         self.udp_out = udp_out
+        self.can_port = can_port
+        self.precision = precision
+        self.thruster_tau = float(thruster_tau)
+        self.step_timeout = float(step_timeout)
         self.origin = origin or DEFAULT_ORIGIN
         self.log = log
         self.stop_requested = False
         self.steps = 0
+        self.nan21 = [math.nan] + [0.0] * 20
         self.target: Any = None
         self.mav: Any = None
         self.can: Any = None
+        self.hub: Any = None
+        self.esc: Any = None
         self.router: Router | None = None
 
     # ------------------------------------------------------------------ set-up
 
     def start(self) -> None:
-        from .canbus import CanEndpoint
+        from .canbus import CanEndpoint, SlcanHub
         from .mav import MavEndpoint, dialect
 
         self.state.mkdir(parents=True, exist_ok=True)
-        fresh = not (self.state / "fw.storage").exists() and not (self.state / "board.storage").exists()
-        if self.target_name == "posix":
-            self.target = start_posix_sitl(self.state, self.mavlink_port, self.udp_out)
-            gcs_desc = f"tcp:127.0.0.1:{self.target.mavlink_port} (several clients, served by the firmware)"
-        else:
-            self.target = start_qemu_sitl(self.state)
-            self.router = Router(self.mavlink_port, self.udp_out, dialect)
-            gcs_desc = f"tcp:127.0.0.1:{self.router.port} (several clients, forwarded to UART0)"
+        storage = self.state / self.spec.storage_name
+        fresh = not storage.exists()
+        serves_gcs = self.spec.kind == "process"  # a board has one MAVLink UART: this process serves them
+        self.target = self.spec.start(storage=storage, precision=self.precision,
+                                      mavlink_port=self.mavlink_port if serves_gcs else 0,
+                                      udp_out=self.udp_out if serves_gcs else None)
         try:
+            if serves_gcs:
+                gcs_desc = f"tcp:127.0.0.1:{self.target.mavlink_port} (several clients, served by the firmware)"
+            else:
+                self.router = Router(self.mavlink_port, self.udp_out, dialect)
+                gcs_desc = f"tcp:127.0.0.1:{self.router.port} (several clients, forwarded to UART0)"
             self.mav = MavEndpoint(self.target.mavlink_port)
             if self.router is not None:
                 self.mav.gcs = self.router
-            self.can = CanEndpoint(self.target.can_port)
+            self.hub = SlcanHub(self.target.can_port, self.can_port)
+            self.can = CanEndpoint(self.hub.port, shared=True)
         except BaseException:
-            self.target.stop()
+            self.close()
             raise
         self.log(f"sitl: {self.target_name} firmware up; ground stations on {gcs_desc}"
                  + (f", udp-out {self.udp_out}" if self.udp_out else "")
                  + f"; scenario {self.scn.name}, speed x{self.speed:g}, state {self.state}")
+        self.log(f"sitl: CAN bus (SLCAN, 1 Mbit/s, several nodes) on tcp:127.0.0.1:{self.hub.port}: "
+                 f"python-can interface=slcan channel=socket://127.0.0.1:{self.hub.port}")
         if fresh:
             self._first_start()
 
@@ -274,60 +331,50 @@ class Sitl:
     # -------------------------------------------------------------------- loop
 
     def run(self, duration: float | None = None) -> int:
-        """Run until stop() (Ctrl-C), the firmware dies, or duration simulated seconds."""
-        from auvmpc.plant import Plant
-        from auvmpc.thrusters import NTHR, Thrusters
+        """Run until stop() (Ctrl-C), the firmware dies, or duration simulated seconds; the plant
+        steps done. The loop is auvmpc.simcore's, in blocks of BLOCK_S simulated seconds."""
+        import dataclasses
+
+        from auvmpc import sil as host_sil
+        from auvmpc.simcore import LoopSpec, control_ratio, sample_count, simulate
+        from auvmpc.thrusters import Thrusters
 
         from .esc import EscBank
-        from .fwview import quaternion as _quaternion
+        from .fwview import reference_trajectory
 
         scn = self.scn
-        told = bool(scn.disturbance.told)
-        block = int(round(3600.0 / scn.dt))  # an hour of current, repeated
-        current = scn.disturbance.realize(block + 1, scn.dt, scn.seed)
-        plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
-        thr = Thrusters("float", 0.1)
-        esc = EscBank(self.can, thr, 2.0)
-        mav = self.mav
-        nan21 = [math.nan] + [0.0] * 20
-        sub = max(1, int(round(0.5 / scn.dt)))
-        wall0 = time.monotonic()
-        cmd = np.zeros(NTHR, dtype=np.int16)
-        i = 0
-        n_texts = 0
+        ctl, _ = host_sil.build_controller(scn, "dlmpc", self.precision)
+        ts = float(ctl.ctl.settings["ts"])
+        sub = control_ratio(scn, ts, "ts")
+        thr = Thrusters(self.precision, self.thruster_tau)
+        self.esc = EscBank(self.can, thr, 2.0)
+        backend = SitlBackend(self, ts, int(ctl.ctl.settings["outer"]["np"]))
+        backend.wall0 = time.monotonic()
+        block = 0
+        state = np.concatenate([scn.eta0, scn.nu0])
+        # the logged reference only: the firmware flies what the ground stations give it
+        traj = reference_trajectory(scn, self.precision)
         while not self.stop_requested:
-            t = i * scn.dt
-            if duration is not None and t >= duration:
+            left = None if duration is None else duration - backend.t0
+            if left is not None and left < ts - 1e-9:
                 break
-            ahead = wall0 + t / self.speed - time.monotonic()
-            if ahead > 0:
-                time.sleep(ahead)  # pacing the simulation on the wall clock
-            t_us = round(t * 1e6)
-            cur = current.at_step(i % block)
-            if told and i % sub == 0:
-                mav.send(mav.mav.auvmpc_water_current_encode(t_us, float(cur[0]), float(cur[1]), float(cur[2]),
-                                                             math.nan, 100))
-            eta, nu = plant.eta, plant.nu
-            mav.send(mav.mav.odometry_encode(t_us, 1, 12, float(eta[0]), float(eta[1]), float(eta[2]),
-                                             _quaternion(float(eta[3]), float(eta[4])), float(nu[0]),
-                                             float(nu[1]), float(nu[2]), 0.0, float(nu[3]), float(nu[4]),
-                                             nan21, nan21, 0, 0, 100))
-            esc.poll(t)
-            cmd = np.array(self.can.wait_raw_command(2.0, i, self._watch), dtype=np.int16)
-            self.mav.pump(0.0)
-            for text in self.mav.statustext[n_texts:]:
-                self.log(f"sitl: firmware: {text}")
-            n_texts = len(self.mav.statustext)
-            if n_texts > 1000:
-                del self.mav.statustext[:500]
-                n_texts = len(self.mav.statustext)
-            tau = thr.step(cmd, scn.dt)
-            plant.step(tau, cur)
-            if not np.isfinite(plant.state).all():
-                raise HilError(f"plant state not finite after step {i}", "bad_input", i)
-            i += 1
-            self.steps = i
-        return i
+            n_samples = sample_count(self.BLOCK_S if left is None else min(left, self.BLOCK_S), ts)
+            part = dataclasses.replace(scn, eta0=state[:5].copy(), nu0=state[5:].copy())
+            spec = LoopSpec(scn=part, n_samples=n_samples, sub=sub, told=bool(scn.disturbance.told),
+                            traj=traj, thrusters=thr, commands_tau=True, check_plant=True,
+                            seed=scn.seed + block)
+            out = simulate(spec, backend)
+            done = out.steps_done
+            if done > 0:
+                state = np.concatenate([out.log["eta"][done], out.log["nu"][done]])
+            backend.t0 += done * scn.dt
+            if out.error is not None:
+                if out.error.kind == "stopped":
+                    break
+                err = out.error
+                raise err if isinstance(err, HilError) else HilError(str(err), err.kind, err.step)
+            block += 1
+        return self.steps
 
     def _watch(self) -> None:
         self._alive()
@@ -338,8 +385,8 @@ class Sitl:
 
     def close(self) -> int | None:
         rc = None
-        for f in (self.can.close if self.can else None, self.mav.close if self.mav else None,
-                  self.router.close if self.router else None):
+        for f in (self.can.close if self.can else None, self.hub.close if self.hub else None,
+                  self.mav.close if self.mav else None, self.router.close if self.router else None):
             if f is not None:
                 try:
                     f()
@@ -363,13 +410,22 @@ def _origin(text: str) -> tuple[float, float, float]:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m hil_sim sitl", description=__doc__.split("\n\n")[0])
-    p.add_argument("--target", choices=("posix", "qemu"), default="posix")
+    from . import targets
+
+    p.add_argument("--target", choices=targets.names(sitl=True), default=targets.DEFAULT,
+                   help=targets.help_text(targets.names(sitl=True)))
     p.add_argument("--scenario", default="paper-none", help="built-in scenario or .toml: plant, start pose, current")
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall second (default 1)")
     p.add_argument("--state", default=STATE_DEFAULT, help=f"state folder: storage of the firmware (default {STATE_DEFAULT})")
     p.add_argument("--mavlink-port", type=int, default=5760, help="TCP port of the ground stations (default 5760)")
     p.add_argument("--udp-out", default="127.0.0.1:14550",
                    help="also send MAVLink to this UDP HOST:PORT ('none': off; default 127.0.0.1:14550)")
+    p.add_argument("--can-port", type=int, default=Sitl.CAN_PORT,
+                   help=f"TCP port of the CAN bus (SLCAN; several nodes; default {Sitl.CAN_PORT}, 0: a free one)")
+    p.add_argument("--precision", choices=("float", "double"), default="float",
+                   help="firmware precision (the target's builds); the thruster chain follows it")
+    p.add_argument("--thruster-tau", type=float, default=0.1, metavar="S",
+                   help="first-order time constant of each thruster, s (default 0.1)")
     p.add_argument("--origin", type=_origin, help="LAT,LON,ALT of the origin of a new state folder")
     p.add_argument("--duration", type=float, help="stop after this many simulated seconds (default: Ctrl-C)")
     return p
@@ -384,16 +440,19 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hil_sim sitl: --udp-out {udp!r}: expected HOST:PORT with an IPv4 address, e.g. 127.0.0.1:14550",
               file=sys.stderr)
         return 2
-    if not (0 <= args.mavlink_port <= 65535):
-        print(f"hil_sim sitl: --mavlink-port {args.mavlink_port}: expected 0..65535", file=sys.stderr)
-        return 2
+    for opt in ("mavlink_port", "can_port"):
+        v = getattr(args, opt)
+        if not (0 <= v <= 65535):
+            print(f"hil_sim sitl: --{opt.replace('_', '-')} {v}: expected 0..65535", file=sys.stderr)
+            return 2
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         print(f"hil_sim sitl: --duration: expected a positive number of seconds, got {args.duration!r}",
               file=sys.stderr)
         return 2
     try:
         sitl = Sitl(args.scenario, args.target, args.speed, args.state, args.mavlink_port, udp, args.origin,
-                    log=lambda s: print(s, flush=True))
+                    log=lambda s: print(s, flush=True), can_port=args.can_port, precision=args.precision,
+                    thruster_tau=args.thruster_tau)
     except (ScenarioError, ValueError) as exc:
         print(f"hil_sim sitl: {exc}", file=sys.stderr)
         return 2

@@ -81,16 +81,18 @@ class SitlProcess:
     """`python -m hil_sim sitl` with its own state folder and ports."""
 
     def __init__(self, state: Path, speed: float = 4.0, udp_port: int | None = None, scenario: str = "paper-none",
-                 target: str = "posix"):
+                 target: str = "posix", extra: tuple[str, ...] = ()):
         self.port = free_port()
         self.udp_port = udp_port
         cmd = [sys.executable, "-m", "hil_sim", "sitl", "--target", target, "--state", str(state),
                "--mavlink-port", str(self.port), "--speed", str(speed), "--scenario", scenario,
-               "--udp-out", f"127.0.0.1:{udp_port}" if udp_port else "none"]
+               "--udp-out", f"127.0.0.1:{udp_port}" if udp_port else "none", "--can-port", "0", *extra]
         self.proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      env=dict(os.environ, MAVLINK20="1"))
         self.out = Lines(self.proc.stdout)
         self.out.expect(r"sitl: .* firmware up", 60.0)
+        # the CAN bus's port (--can-port 0: a free one), as the SITL prints it
+        self.can_port = int(self.out.expect(r"sitl: CAN bus .* on tcp:127\.0\.0\.1:(\d+)", 20.0).group(1))
         self.url = f"tcp:127.0.0.1:{self.port}"
 
     def stop(self) -> int:
