@@ -470,7 +470,7 @@ class SlcanHub:
     @staticmethod
     def _lines(buf: bytearray) -> list[bytes]:
         """Complete lines (terminated by CR, LF or BEL), taken from buf."""
-        out = []
+        out: list[bytes] = []
         while True:
             ks = [k for k in (buf.find(b"\r"), buf.find(b"\n"), buf.find(b"\x07")) if k >= 0]
             if not ks:

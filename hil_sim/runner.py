@@ -291,7 +291,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
     progress: optional ``(done, total)`` called after each control step of the loop (a progress bar;
     as auvmpc.sil.run's), not during the set-up."""
     cfg = cfg or HilConfig()
-    spec = targets.get(cfg.target)  # ValueError naming the choices
+    target = targets.get(cfg.target)  # ValueError naming the choices
     duration = scn.duration if cfg.duration is None else float(cfg.duration)
     if not (math.isfinite(duration) and duration > 0):
         raise ScenarioError(f"duration: expected a positive number of seconds, got {duration!r}")
@@ -308,7 +308,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
     every = int(cfg.odometry_every)
     if every < 1 or sub % every != 0:
         raise ScenarioError(f"odometry_every: expected a divisor of ts / plant.dt = {sub}, got {cfg.odometry_every!r}")
-    if not spec.has_firmware:
+    if not target.has_firmware:
         host_sil.check_duration(scn, duration)
     backend, traj, thr = _backend(scn, cfg, settings, params, duration)
     sub = control_ratio(scn, backend.ts, "ts")
@@ -317,7 +317,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
     # firmware's, the same C module fed what the firmware is fed)
     log_traj = scn.trajectory if isinstance(scn.trajectory, Spiral) else traj
     spec = LoopSpec(scn=scn, n_samples=n_samples, sub=sub, told=told, traj=traj, log_traj=log_traj,
-                    thrusters=thr, commands_tau=True, check_plant=spec.has_firmware)
+                    thrusters=thr, commands_tau=True, check_plant=target.has_firmware)
     wall0 = time.perf_counter()
     out = simulate(spec, backend, progress)
     wall = time.perf_counter() - wall0
