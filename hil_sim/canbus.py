@@ -16,6 +16,7 @@ import itertools
 import socket
 import time
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import can
 import dronecan
@@ -390,8 +391,8 @@ class SlcanHub:
     it). Runs in a daemon thread until close().
     """
 
-    _FRAME_CHARS = frozenset(b"TtRrDdBb")
-    _ANSWERS = {ord("V"): b"V0100\r", ord("v"): b"v0100\r", ord("N"): b"NAUV1\r", ord("F"): b"F00\r"}
+    _FRAME_CHARS: ClassVar[frozenset[int]] = frozenset(b"TtRrDdBb")
+    _ANSWERS: ClassVar[dict[int, bytes]] = {ord("V"): b"V0100\r", ord("v"): b"v0100\r", ord("N"): b"NAUV1\r", ord("F"): b"F00\r"}
 
     def __init__(self, upstream_port: int, port: int = 0, connect_timeout: float = 5.0):
         import threading

@@ -34,7 +34,7 @@ from auvmpc.scenarios import ScenarioError
 
 from . import targets
 from .errors import HilError
-from .runner import TARGETS, HilConfig, HilResult, run
+from .runner import HilConfig, HilResult, run
 
 _GCS_URL = re.compile(r"^(udpout|udpin|udp|tcp|tcpin):[A-Za-z0-9.\-]+:([1-9][0-9]{0,4})$")
 # Upper limits of the numeric options (a larger value is a typo, or would never end).
@@ -85,7 +85,7 @@ def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) 
 def table_row(r: HilResult) -> str:
     """The row of Tables 2-4 (designed MPC): max / min / mean position error after metric_start."""
     target = r.config["target"]
-    label = "SIL --thrusters, firmware's view" if target == "sil" else f"HIL {target}"
+    label = f"HIL {target}" if targets.get(target).has_firmware else "SIL --thrusters, firmware's view"
     if r.metrics is None:
         return f"| {r.scenario} | {label} | (no metrics: {r.steps_done} steps) |"
     e = r.metrics["position_error"]
@@ -95,7 +95,7 @@ def table_row(r: HilResult) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m hil_sim", description=__doc__.split("\n\n")[0])
-    p.add_argument("--target", choices=TARGETS, default=targets.DEFAULT, help=targets.help_text())
+    p.add_argument("--target", choices=tuple(targets.TARGETS), default=targets.DEFAULT, help=targets.help_text())
     p.add_argument("--scenario", required=True, help="built-in scenario name or a .toml file")
     p.add_argument("--json", metavar="OUT", help="write metrics, config and link statistics as JSON")
     p.add_argument("--plot", metavar="DIR",

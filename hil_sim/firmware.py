@@ -29,7 +29,6 @@ from .errors import HilError
 REPO = Path(__file__).resolve().parents[1]
 POSIX_FW = REPO / "build" / "posix" / "auvmpc-fw"
 HIL_FW_PATH = REPO / "build" / "hil" / "fw-path"  # written by `make hil-fw` (mk/hil.mk)
-QEMU_ELF = REPO / "build" / "mps2-an386" / "auvmpc-fw.elf"
 
 
 def find_posix_firmware(build: bool = True, precision: str = "float") -> Path:
@@ -156,15 +155,16 @@ def start_posix(firmware: Path | None = None, storage: Path | None = None, preci
     return Target(proc, mav_port, can_port, name, workdir)
 
 
-def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm", runner: Path | None = None,
-               runner_args: tuple[str, ...] = (), storage: Path | None = None, name: str = "qemu",
-               machine: str | None = None, die_with_parent: bool = False) -> Target:
+def start_qemu(elf: Path, runner: Path, qemu: str = "qemu-system-arm", runner_args: tuple[str, ...] = (),
+               storage: Path | None = None, name: str = "qemu", machine: str | None = None,
+               die_with_parent: bool = False) -> Target:
     """Start a firmware ELF on a QEMU board, UART0/UART1 on free TCP ports.
 
-    runner: the board's runner script (default the mps2-an386 one; the target
-    registry names each board's), runner_args its extra arguments, storage the
-    board's storage image (None: a fresh one in a temporary folder), machine
-    only named in messages. Runs the board through e.g.
+    elf, runner: the image and the board's runner script, as the target
+    registry (hil_sim.targets) names them (it builds the image first);
+    runner_args the runner's extra arguments, storage the board's storage
+    image (None: a fresh one in a temporary folder), machine only named in
+    messages. Runs the board through e.g.
     ``firmware/ports/mps2-an386/tools/qemu_run.py``,
     which takes the POSIX firmware's command line and prints its first line
     (so both targets start the same way): ``-icount shift=0``, UART0
@@ -173,24 +173,16 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm", runner: P
     firmware for an orderly stop. A fault report of the firmware
     (``AUVMPC-FAULT ...``: hard fault, watchdog on a stuck solver) ends the
     runner with status 3; the report line is kept and named when the run
-    stops (docs/pil.md). Without ``elf`` the default ELF is (re)built by
-    ``make firmware`` first.
+    stops (docs/pil.md).
     """
     import threading
 
-    if elf is None:
-        r = subprocess.run(["make", "-s", "firmware"], check=False, cwd=REPO, capture_output=True, text=True)
-        if r.returncode != 0 or not QEMU_ELF.is_file():
-            raise HilError(f"no firmware ELF {QEMU_ELF}: `make firmware` failed:\n{r.stdout}{r.stderr}", "setup")
-        elf = QEMU_ELF
     elf = Path(elf)
     if not elf.is_file():
-        raise HilError(f"firmware ELF {elf}: no such file (make firmware builds build/mps2-an386/auvmpc-fw.elf)",
-                       "setup")
+        raise HilError(f"firmware ELF {elf}: no such file (the target's make target builds it)", "setup")
     qemu_path = shutil.which(qemu)
     if qemu_path is None:
         raise HilError(f"{qemu}: not found (make sysdeps installs qemu-system-arm)", "setup")
-    runner = runner or REPO / "firmware" / "ports" / "mps2-an386" / "tools" / "qemu_run.py"
     workdir = None
     if storage is None:
         workdir = tempfile.TemporaryDirectory(prefix="hil_sim-qemu-")

@@ -289,7 +289,7 @@ class Sitl:
         serves_gcs = self.spec.kind == "process"  # a board has one MAVLink UART: this process serves them
         self.target = self.spec.start(storage=storage, precision=self.precision,
                                       mavlink_port=self.mavlink_port if serves_gcs else 0,
-                                      udp_out=self.udp_out if serves_gcs else None)
+                                      udp_out=self.udp_out if serves_gcs else None, die_with_parent=True)
         try:
             if serves_gcs:
                 gcs_desc = f"tcp:127.0.0.1:{self.target.mavlink_port} (several clients, served by the firmware)"
@@ -457,7 +457,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hil_sim sitl: {exc}", file=sys.stderr)
         return 2
 
-    def on_signal(signum, frame):  # noqa: ARG001
+    def on_signal(signum, frame):
         sitl.stop()
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}

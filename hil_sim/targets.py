@@ -87,12 +87,14 @@ class TargetSpec:
         return path
 
     def start(self, firmware: str | Path | None = None, storage: Path | None = None,
-              precision: str = "float", mavlink_port: int = 0, udp_out: str | None = None) -> Any:
+              precision: str = "float", mavlink_port: int = 0, udp_out: str | None = None,
+              die_with_parent: bool = False) -> Any:
         """Start the firmware on free 127.0.0.1 ports: a hil_sim.firmware.Target.
 
         storage: the storage file (None: a fresh one in a temporary folder);
         mavlink_port / udp_out: the process target serves ground stations
-        itself (the SITL), a QEMU board has one MAVLink UART (always a free port)."""
+        itself (the SITL), a QEMU board has one MAVLink UART (always a free port);
+        die_with_parent: the firmware gets SIGTERM when this process dies (the SITL)."""
         from . import firmware as fwmod
 
         if self.kind == "inprocess":
@@ -101,11 +103,11 @@ class TargetSpec:
         if self.kind == "process":
             fw = Path(firmware) if firmware else None
             return fwmod.start_posix(fw, storage=storage, precision=precision, mavlink_port=mavlink_port,
-                                     udp_out=udp_out, name=self.name)
+                                     udp_out=udp_out, name=self.name, die_with_parent=die_with_parent)
         elf = Path(firmware) if firmware else self.find_firmware(build=True, precision=precision)
         assert self.runner is not None
-        return fwmod.start_qemu(elf, runner=self.runner, runner_args=self.runner_args, storage=storage,
-                                name=self.name, machine=self.machine)
+        return fwmod.start_qemu(elf, self.runner, runner_args=self.runner_args, storage=storage,
+                                name=self.name, machine=self.machine, die_with_parent=die_with_parent)
 
 
 _M4 = REPO / "firmware" / "ports" / "mps2-an386"

@@ -133,7 +133,7 @@ def ctx_owners(ctx_path: str) -> dict[str, set[str]]:
 
 
 def _strip_comments(text: str) -> str:
-    text = re.sub(r"/\*.*?\*/", lambda m: re.sub(r"[^\n]", " ", m.group(0)), text, flags=re.S)
+    text = re.sub(r"/\*.*?\*/", lambda m: re.sub(r"[^\n]", " ", m.group(0)), text, flags=re.DOTALL)
     return re.sub(r"//[^\n]*", "", text)
 
 

@@ -39,7 +39,6 @@ from .plant import NDOF, VehicleParams
 from .scenarios import ScenarioError
 
 
-
 def _target_backends() -> dict[str, str]:
     """Campaign backend name -> the hil_sim target it runs through (the target registry,
     hil_sim/targets.py: every target with a ``campaign`` name)."""

@@ -8,11 +8,11 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-TRACKER = re.compile(r"\bissues?\s+(?:no\.?\s*)?#?\d+|(?<![\w&])#\d{1,4}\b|\bPR\s*#?\d+", re.I)
+TRACKER = re.compile(r"\bissues?\s+(?:no\.?\s*)?#?\d+|(?<![\w&])#\d{1,4}\b|\bPR\s*#?\d+", re.IGNORECASE)
 
 
 def _prose(text: str) -> str:
-    text = re.sub(r"^```.*?^```", lambda m: "\n" * m.group(0).count("\n"), text, flags=re.S | re.M)
+    text = re.sub(r"^```.*?^```", lambda m: "\n" * m.group(0).count("\n"), text, flags=re.DOTALL | re.MULTILINE)
     return re.sub(r"`[^`\n]*`", "", text)
 
 

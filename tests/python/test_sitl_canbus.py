@@ -17,8 +17,9 @@ from pathlib import Path
 
 import dronecan
 import pytest
-from hil_sim.canbus import SlcanHub
 from sitl_harness import SitlProcess, gcs, wait_msg
+
+from hil_sim.canbus import SlcanHub
 
 
 def _recv_until(sock: socket.socket, want: bytes, timeout: float = 10.0) -> bytes:
