@@ -656,7 +656,7 @@ def run_one(inp: RunInput) -> dict[str, Any]:
     scn = scenarios.from_dict(inp.scenario, src=f"run {inp.index} ({inp.scenario_label})")
     try:
         with np.errstate(all="ignore"):
-            if inp.backend == "sil":
+            if inp.backend not in TARGET_BACKENDS:  # "sil": in process
                 from . import sil
 
                 r = sil.run(scn, inp.controller, precision=inp.precision, mode=inp.mode, thrusters=inp.thrusters)
