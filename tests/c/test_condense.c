@@ -692,7 +692,8 @@ static void random_output(auvmpc_real_t phi[N], auvmpc_real_t yref[N], auvmpc_re
 static void test_output_kernels_against_the_sequential_twin(void **state)
 {
     static const auvmpc_real_t r[N] = {1, 2, 3, 4, 5};
-    static const auvmpc_real_t sc[N] = {0.2f, 0.15f, 0.15f, 0.05f, 0.05f};
+    static const auvmpc_real_t sc[N] = {(auvmpc_real_t)0.2f, (auvmpc_real_t)0.15f, (auvmpc_real_t)0.15f,
+                                        (auvmpc_real_t)0.05f, (auvmpc_real_t)0.05f};
     int nc;
     (void)state;
     for (nc = 1; nc <= AUVMPC_NC_MAX; ++nc) {
@@ -755,7 +756,8 @@ static void test_output_kernels_against_the_sequential_twin(void **state)
 static void test_tail_unit_kernels(void **state)
 {
     static const auvmpc_real_t r[N] = {1, 1, 1, 1, 1};
-    static const auvmpc_real_t sc[N] = {0.2f, 0.15f, 0.15f, 0.05f, 0.05f};
+    static const auvmpc_real_t sc[N] = {(auvmpc_real_t)0.2f, (auvmpc_real_t)0.15f, (auvmpc_real_t)0.15f,
+                                        (auvmpc_real_t)0.05f, (auvmpc_real_t)0.05f};
     auvmpc_real_t m[2 * N * N];
     int nc;
     (void)state;
