@@ -7,7 +7,9 @@ A target is where the controller of a lockstep run lives:
   compared with;
 * ``posix``: the POSIX firmware as a host process (build/posix);
 * ``qemu``: the Cortex-M4F image on QEMU's ``mps2-an386`` board, started by
-  the board's runner script, its UARTs as TCP servers.
+  the board's runner script, its UARTs as TCP servers;
+* ``stm32f405``: the STM32F405 board's image on QEMU's ``netduinoplus2``,
+  through the same runner (``--machine``).
 
 Adding a target is one :class:`TargetSpec` entry in :data:`TARGETS` (a
 board under QEMU: its machine, ELF, runner and make target; docs/contributing.md):
@@ -126,6 +128,14 @@ TARGETS: dict[str, TargetSpec] = {
             artifacts={"float": REPO / "build" / "mps2-an386" / "auvmpc-fw.elf"}, machine="mps2-an386",
             runner=_M4 / "tools" / "qemu_run.py", storage_name="board.storage", counts_cost=True,
             firmware_kind="ELF", sitl=True),
+        # The STM32F405 board on QEMU's netduinoplus2 (firmware/ports/stm32f405, mk/board.mk): the same
+        # runner with the board's machine; its make target and image come with the board's port.
+        TargetSpec(
+            name="stm32f405", kind="qemu", make="stm32f405-fw", precisions=("float",),
+            summary="the STM32F405 image on QEMU's netduinoplus2 (build/stm32f405/auvmpc-fw-qemu.elf)",
+            artifacts={"float": REPO / "build" / "stm32f405" / "auvmpc-fw-qemu.elf"}, machine="netduinoplus2",
+            runner=_M4 / "tools" / "qemu_run.py", runner_args=("--machine", "netduinoplus2"),
+            storage_name="board.storage", counts_cost=True, firmware_kind="ELF"),
         TargetSpec(
             name="sil", kind="inprocess", precisions=("float", "double"),
             summary="the in-process reference: the C controller through cffi, given what the firmware is given"),

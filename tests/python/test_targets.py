@@ -39,7 +39,7 @@ def test_every_entry_is_complete() -> None:
             assert spec.make
     assert targets.get(targets.DEFAULT).has_firmware
     assert not targets.get(targets.REFERENCE).has_firmware
-    with pytest.raises(ValueError, match="expected one of posix, qemu, sil"):
+    with pytest.raises(ValueError, match="expected one of " + ", ".join(targets.TARGETS)):
         targets.get("nonesuch")
 
 
