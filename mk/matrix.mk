@@ -51,16 +51,21 @@ matrix-m32: $(MATRIX_M32)
 	  echo "matrix: 32-bit host (gcc -m32) warning-free: $(MATRIX_CELLS_M32)"; \
 	else echo "matrix: 32-bit cells skipped (no gcc-multilib)"; fi
 
+# The core's own cmocka tests: those of CORE_TESTS that link the core alone (the drivers'
+# tests of mk/stm32drv.mk, read after this fragment, link more: expanded when needed).
+MATRIX_CORE_TESTS = $(filter-out $(patsubst %,tests/c/test_%.c,$(STM32DRV_TESTS)),$(CORE_TESTS))
+
 # The core's cmocka tests in a non-default cell: clang -Os C11 (double).
 MATRIX_TEST_CELL := clang-Os-c11
 MATRIX_TEST_LIB  := $(BUILD)/matrix/$(MATRIX_TEST_CELL)/libauvmpc.a
 $(MATRIX_TEST_LIB): $(patsubst %.c,$(BUILD)/matrix/$(MATRIX_TEST_CELL)/%.o,$(CORE_SRC))
 	@rm -f $@ && ar rcs $@ $^
-MATRIX_TEST_BINS := $(patsubst tests/c/%.c,$(BUILD)/matrix/$(MATRIX_TEST_CELL)/bin/%,$(CORE_TESTS))
+MATRIX_TEST_BINS = $(patsubst tests/c/%.c,$(BUILD)/matrix/$(MATRIX_TEST_CELL)/bin/%,$(MATRIX_CORE_TESTS))
 $(BUILD)/matrix/$(MATRIX_TEST_CELL)/bin/%: $(BUILD)/matrix/$(MATRIX_TEST_CELL)/tests/c/%.o $(MATRIX_TEST_LIB)
 	@mkdir -p $(@D)
 	@$(MATRIX_CC_clang) $^ -lcmocka -lm -o $@
-matrix-tests: $(MATRIX_TEST_BINS)
+.SECONDEXPANSION:
+matrix-tests: $$(MATRIX_TEST_BINS)
 	@set -e; for t in $(MATRIX_TEST_BINS); do $$t >/dev/null 2>$$t.log || { cat $$t.log; exit 1; }; done; \
 	  echo "matrix-tests: $(words $(MATRIX_TEST_BINS)) core test programs pass built with clang -Os -std=c11"
 
@@ -74,11 +79,11 @@ COV_OBJS := $(patsubst %.c,$(COV_DIR)/%.o,$(CORE_SRC))
 $(COV_DIR)/%.o: %.c Makefile mk/matrix.mk | $(STAMPS)/sysdeps
 	@mkdir -p $(@D)
 	@$(HOST_CC) $(WARN) -O0 --coverage $(call obj_inc,$<) $(DEPFLAGS) -c $< -o $@
-COV_BINS := $(patsubst tests/c/%.c,$(COV_DIR)/bin/%,$(CORE_TESTS))
+COV_BINS = $(patsubst tests/c/%.c,$(COV_DIR)/bin/%,$(MATRIX_CORE_TESTS))
 $(COV_DIR)/bin/%: $(COV_DIR)/tests/c/%.o $(COV_OBJS)
 	@mkdir -p $(@D)
 	@$(HOST_CC) --coverage $^ -lcmocka -lm -o $@
-coverage: $(COV_BINS)
+coverage: $$(COV_BINS)
 	@find $(COV_DIR) -name '*.gcda' -delete
 	@set -e; for t in $(COV_BINS); do $$t >/dev/null 2>$$t.log || { cat $$t.log; exit 1; }; done
 	@set -o pipefail; python3 tools/coverage.py --objdir $(COV_DIR) --floor $(COVERAGE_FLOOR) $(CORE_SRC) | tail -n 1
