@@ -1,7 +1,8 @@
 # Real-time SITL with ground stations (hil_sim/sitl.py, docs/sitl.md).
 #
 #   make sitl            firmware + plant in real time until Ctrl-C: MAVLink on TCP 127.0.0.1:5760
-#                        (several clients) and UDP out to 127.0.0.1:14550; state in out/sitl/
+#                        (several clients) and UDP out to 127.0.0.1:14550; the CAN bus (SLCAN, several
+#                        DroneCAN nodes) on TCP 127.0.0.1:5770, printed at start; state in out/sitl/
 #                        (SITL_ARGS="--speed 4 --scenario paper-current" etc. passes options)
 #   make sitl-dialect    the project's MAVLink dialect installed into the venv's pymavlink
 #                        (pymavlink/dialects/v20/auvmpc.py and .xml), so that the mavlink tools
