@@ -153,6 +153,16 @@ class Router:
             self.udp.close()
 
 
+def plant_options_of_sitl() -> dict[str, Any]:
+    """The SITL's plant options: a vehicle flown by hand meets the water surface, where the plant
+    models one (Plant.surface)."""
+    import dataclasses
+
+    from auvmpc.plant import Plant
+
+    return {"surface": True} if "surface" in {f.name for f in dataclasses.fields(Plant)} else {}
+
+
 class SitlBackend:
     """The firmware as auvmpc.simcore's controller back end, paced on the wall clock.
 
@@ -354,6 +364,7 @@ class Sitl:
         state = np.concatenate([scn.eta0, scn.nu0])
         # the logged reference only: the firmware flies what the ground stations give it
         traj = reference_trajectory(scn, self.precision)
+        plant_options = plant_options_of_sitl()
         while not self.stop_requested:
             left = None if duration is None else duration - backend.t0
             if left is not None and left < ts - 1e-9:
@@ -362,7 +373,7 @@ class Sitl:
             part = dataclasses.replace(scn, eta0=state[:5].copy(), nu0=state[5:].copy())
             spec = LoopSpec(scn=part, n_samples=n_samples, sub=sub, told=bool(scn.disturbance.told),
                             traj=traj, thrusters=thr, commands_tau=True, check_plant=True,
-                            seed=scn.seed + block)
+                            seed=scn.seed + block, plant_options=plant_options)
             out = simulate(spec, backend)
             done = out.steps_done
             if done > 0:

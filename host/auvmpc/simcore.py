@@ -269,6 +269,7 @@ class LoopSpec:
     commands_tau: bool = False  # RunLog's firmware view
     check_plant: bool = False  # stop (RunStopped "bad_input") when the plant state is not finite
     seed: int | None = None  # None: the scenario's
+    plant_options: dict[str, Any] = field(default_factory=dict)  # more keyword arguments of the Plant (the SITL's)
 
 
 @dataclass
@@ -303,7 +304,7 @@ def simulate(spec: LoopSpec, backend: ControllerBackend, progress: Progress | No
     seed = scn.seed if spec.seed is None else spec.seed
     n_steps = spec.n_samples * sub
     current = scn.disturbance.realize(n_steps + 1, scn.dt, seed)
-    plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
+    plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]), **spec.plant_options)
     nav = scn.navigation.realize(n_steps, seed) if scn.navigation is not None else None
     thr = spec.thrusters
     nthr: int | None = None

@@ -57,12 +57,14 @@ class _Recorder:
 
 
 def _reference(scn, precision: str, tau: float):
+    from hil_sim.sitl import plant_options_of_sitl
+
     ctl, _ = host_sil.build_controller(scn, "dlmpc", precision)
     ts = float(ctl.ctl.settings["ts"])
     rec = _Recorder(ts, int(ctl.ctl.settings["outer"]["np"]))
     spec = LoopSpec(scn=scn, n_samples=sample_count(DURATION, ts), sub=control_ratio(scn, ts, "ts"),
                     told=bool(scn.disturbance.told), traj=scn.trajectory, thrusters=Thrusters(precision, tau),
-                    commands_tau=True, check_plant=True, seed=scn.seed)
+                    commands_tau=True, check_plant=True, seed=scn.seed, plant_options=plant_options_of_sitl())
     out = simulate(spec, rec)
     assert out.error is None
     return rec.seen
