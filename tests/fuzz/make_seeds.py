@@ -131,6 +131,13 @@ def storage_seeds() -> dict[str, bytes]:
     for idx, v, t in ((0, 0.25, 9), (8, 2.147e10, 6), (8, 12.0, 6), (9, 2.5, 6), (200, 1.0, 9)):
         vals += struct.pack("<HfB", idx, v, t)
     out["param_checks"] = b"\x01" + vals
+    # corrupted copies (mode bit 4): flags (truncate 0/1, missing 0/1), two lengths, (file, offset, xor) edits
+    out["copies-intact"] = bytes([0x10, 0, 0, 0, 0, 0])
+    out["copies-flip0"] = bytes([0x10, 0, 0, 0, 0, 0, 0, 40, 0, 0x04])
+    out["copies-flip1"] = bytes([0x10, 0, 0, 0, 0, 0, 1, 200, 1, 0x80])
+    out["copies-trunc0"] = bytes([0x10, 1, 100, 0, 0, 0])
+    out["copies-trunc-both"] = bytes([0x10, 3, 10, 0, 20, 0])
+    out["copies-missing1"] = bytes([0x10, 8, 0, 0, 0, 0])
     return out
 
 
