@@ -75,14 +75,21 @@ def _free_port() -> int:
 
 
 # The sweeper: blocks on its stdin (a pipe only this process writes); EOF comes when this
-# process ends, however (exit, exception, SIGKILL). Then it waits for the firmware to be
-# gone (it stops by itself, --parent; SIGKILL after 5 s) and removes the folder.
+# process ends, however (exit, exception, SIGKILL). Then it asks the target to stop (SIGTERM),
+# waits for it to be gone (SIGKILL after 5 s) and removes the folder.
 _SWEEP = r"""
 import os, shutil, signal, sys, time
 folder, pid = sys.argv[1], int(sys.argv[2])
 try:
-    sys.stdin.buffer.read()
+    said = sys.stdin.buffer.read()
 except BaseException:
+    said = b""
+if said == b"stopped":  # a normal stop: the target is gone and reaped, its pid no longer ours
+    shutil.rmtree(folder, ignore_errors=True)
+    sys.exit(0)
+try:
+    os.kill(pid, signal.SIGTERM)  # an orderly stop (the POSIX firmware also stops by itself, --parent)
+except ProcessLookupError:
     pass
 end = time.monotonic() + 5.0
 while True:
@@ -118,8 +125,13 @@ class _Sweeper:
         )
 
     def close(self) -> None:
+        """The target has stopped (and was waited for): remove the folder, signal nothing."""
         if self.proc.stdin is not None:
-            self.proc.stdin.close()
+            try:
+                self.proc.stdin.write(b"stopped")
+                self.proc.stdin.close()
+            except OSError:
+                pass
         try:
             self.proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
@@ -261,7 +273,14 @@ def start_qemu(elf: Path, runner: Path, qemu: str = "qemu-system-arm", runner_ar
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         preexec_fn=_pdeathsig if die_with_parent else None,  # noqa: PLW1509
     )
-    mav_port, can_port = _ports_line(proc, f"{name} target" + (f" (QEMU {machine})" if machine else ""), workdir)
+    sweeper = _Sweeper(workdir.name, proc.pid) if workdir is not None else None
+    try:
+        mav_port, can_port = _ports_line(proc, f"{name} target" + (f" (QEMU {machine})" if machine else ""),
+                                         workdir)
+    except HilError:
+        if sweeper is not None:
+            sweeper.close()
+        raise
 
     class QemuTarget(Target):
         """The QEMU target: its console is read in the background; a fault
@@ -309,4 +328,4 @@ def start_qemu(elf: Path, runner: Path, qemu: str = "qemu-system-arm", runner_ar
             self._reader.join(timeout=1.0)
             return rc
 
-    return QemuTarget(proc, mav_port, can_port, name, workdir)
+    return QemuTarget(proc, mav_port, can_port, name, workdir, sweeper)
