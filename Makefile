@@ -48,7 +48,7 @@ CAN_SRC   := firmware/app/dronecan.c firmware/app/dronecan_msg.c firmware/app/sl
 # app_ctx.h; the MAVLink library's helpers compiled once, mavlink_lib.c): the
 # one list the in-process app tests (mk/tests-app.mk) and the fuzz harnesses
 # (mk/fuzz.mk) link, so that a new module file is in all of them.
-APP_PARTS := firmware/app/params.c firmware/app/trajectory.c firmware/app/can_link.c
+APP_PARTS := firmware/app/params.c firmware/app/trajectory.c firmware/app/can_link.c firmware/app/can_slcan.c
 APP_SRC   := $(filter-out $(CAN_SRC) $(APP_PARTS),$(sort $(wildcard firmware/app/*.c)))
 
 # Debian packages needed by `make test` and `make sil`.
@@ -90,7 +90,7 @@ $(STAMPS)/venv: requirements.txt requirements-dev.txt pyproject.toml | $(STAMPS)
 setup: $(STAMPS)/venv
 
 # The parts, in this order (later fragments use earlier ones' variables):
-MK_ORDER := core can fw hil m4 mpc pil host bench readme tests-app
+MK_ORDER := core can fw hil board m4 mpc pil host bench readme tests-app
 include $(patsubst %,mk/%.mk,$(MK_ORDER))
 # Fragments not in the list (new parts) come after it, in alphabetical order.
 include $(filter-out $(patsubst %,mk/%.mk,$(MK_ORDER)),$(sort $(wildcard mk/*.mk)))

@@ -43,7 +43,7 @@ fuzz_src_mavlink    := $(FUZZ_APP_LIB)
 fuzz_src_storage    := $(FUZZ_APP_LIB)
 fuzz_src_slcan      := firmware/app/slcan.c firmware/src/util.c
 fuzz_src_dronecan   := firmware/app/dronecan.c firmware/app/dronecan_msg.c firmware/src/util.c
-fuzz_src_can_link   := firmware/app/can_link.c $(CAN_SRC) tests/fuzz/fake_hal.c $(CORE_SRC)
+fuzz_src_can_link   := firmware/app/can_link.c firmware/app/can_slcan.c $(CAN_SRC) tests/fuzz/fake_hal.c $(CORE_SRC)
 fuzz_src_qp         := $(CORE_SRC)
 fuzz_src_controller := firmware/app/params.c $(CORE_SRC)
 # The files whose line coverage each harness reports.

@@ -18,8 +18,8 @@ FW_MAVLINK_PY := $(FW_PROTO_DIR)/python/auvmpc.py
 # Makefile) and the DroneCAN link's (CAN_SRC, Makefile).
 FW_APP_OWN    := $(filter-out $(CAN_SRC),$(sort $(wildcard firmware/app/*.c)))
 FW_APP_SRC    := $(FW_APP_OWN) $(CAN_SRC)
-FW_POSIX_SRC  := $(sort $(wildcard firmware/ports/posix/*.c))
-FW_INC        := -Ifirmware/include -Ifirmware/app -isystem $(FW_PROTO_DIR)/c/auvmpc
+FW_POSIX_SRC  := $(sort $(wildcard firmware/ports/posix/*.c)) firmware/ports/common/fw_main.c
+FW_INC        := -Ifirmware/include -Ifirmware/app -Ifirmware/ports/common -isystem $(FW_PROTO_DIR)/c/auvmpc
 
 # The mavgen headers are found through -isystem, which the compiler's .d
 # files leave out: the sources that include mavlink_cfg.h depend on them by

@@ -1,7 +1,7 @@
 /*
  * The firmware's DroneCAN thruster link (see can_link.h): glue between the
  * application's actuator sink, the allocation of the core library, the
- * DroneCAN transport/codecs and the SLCAN byte stream of the HAL.
+ * DroneCAN transport/codecs and the CAN frames of the HAL (hal.h's seam).
  */
 #include "can_link.h"
 
@@ -10,7 +10,6 @@
 #include "hal.h"
 
 #define CAN_LINK_MAGIC 0x4B4E4C43u /* "CLNK" */
-#define CAN_LINK_RX_CHUNK 256u
 
 static bool can_link_ok(const auvmpc_can_link_t *link)
 {
@@ -25,9 +24,6 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link)
     }
     memset(link, 0, sizeof *link);
     err = auvmpc_alloc_init(&link->alloc, NULL, NULL);
-    if (err == AUVMPC_OK) {
-        err = auvmpc_slcan_init(&link->slcan, false);
-    }
     if (err == AUVMPC_OK) {
         err = auvmpc_dc_tx_init(&link->tx, (uint8_t)AUVMPC_CAN_LINK_NODE_ID);
     }
@@ -55,23 +51,20 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link)
     return AUVMPC_OK;
 }
 
-/* Write the frames of one transfer, all or none. */
+/* Queue the frames of one transfer, all or none (the seam's free slots are
+ * checked first, so that a transfer is never cut in half). */
 static bool can_link_send_frames(const auvmpc_can_frame_t *frames, size_t n_frames)
 {
-    uint8_t text[AUVMPC_DC_FRAMES_MAX * AUVMPC_SLCAN_FRAME_TEXT_MAX];
-    size_t len = 0;
     size_t i;
-    for (i = 0; i < n_frames && i < AUVMPC_DC_FRAMES_MAX; ++i) {
-        const size_t n = auvmpc_slcan_format(&frames[i], text + len, sizeof text - len);
-        if (n == 0u) {
-            return false;
-        }
-        len += n;
-    }
-    if (len == 0u || auvmpc_hal_write_space(AUVMPC_HAL_STREAM_CAN) < len) {
+    if (n_frames == 0u || n_frames > AUVMPC_DC_FRAMES_MAX || auvmpc_hal_can_tx_free() < n_frames) {
         return false;
     }
-    return auvmpc_hal_write(AUVMPC_HAL_STREAM_CAN, text, len);
+    for (i = 0; i < n_frames; ++i) {
+        if (!auvmpc_hal_can_send(&frames[i])) {
+            return false;
+        }
+    }
+    return true;
 }
 
 static void can_link_status(const auvmpc_can_link_t *link, uint64_t now_us, auvmpc_dc_node_status_t *out)
@@ -182,28 +175,13 @@ static void can_link_on_transfer(auvmpc_can_link_t *link, const auvmpc_dc_transf
     }
 }
 
-static void can_link_feed(auvmpc_can_link_t *link, const uint8_t *buf, size_t n, uint64_t now_us)
+static void can_link_on_frame(auvmpc_can_link_t *link, const auvmpc_can_frame_t *frame, uint64_t now_us)
 {
-    size_t i;
-    for (i = 0; i < n; ++i) {
-        auvmpc_can_frame_t frame;
-        uint8_t reply[AUVMPC_SLCAN_REPLY_MAX];
-        size_t reply_len = 0;
-        auvmpc_slcan_event_t ev = AUVMPC_SLCAN_NONE;
-        if (auvmpc_slcan_feed(&link->slcan, buf[i], &frame, reply, &reply_len, &ev) != AUVMPC_OK) {
-            continue;
-        }
-        if (reply_len > 0u && !auvmpc_hal_write(AUVMPC_HAL_STREAM_CAN, reply, reply_len)) {
-            link->stats.slcan_replies_dropped++;
-        }
-        if (ev == AUVMPC_SLCAN_FRAME) {
-            auvmpc_dc_transfer_t xfer;
-            auvmpc_dc_rx_outcome_t outcome = AUVMPC_DC_RX_IGNORED;
-            if (auvmpc_dc_rx_accept(&link->rx, &frame, now_us, &xfer, &outcome) == AUVMPC_OK &&
-                outcome == AUVMPC_DC_RX_TRANSFER) {
-                can_link_on_transfer(link, &xfer, now_us);
-            }
-        }
+    auvmpc_dc_transfer_t xfer;
+    auvmpc_dc_rx_outcome_t outcome = AUVMPC_DC_RX_IGNORED;
+    if (auvmpc_dc_rx_accept(&link->rx, frame, now_us, &xfer, &outcome) == AUVMPC_OK &&
+        outcome == AUVMPC_DC_RX_TRANSFER) {
+        can_link_on_transfer(link, &xfer, now_us);
     }
 }
 
@@ -228,19 +206,19 @@ auvmpc_err_t auvmpc_can_link_set_identity(auvmpc_can_link_t *link, uint8_t node_
 
 void auvmpc_can_link_poll(auvmpc_can_link_t *link)
 {
-    uint8_t buf[CAN_LINK_RX_CHUNK];
+    auvmpc_can_frame_t frame;
     uint64_t now_us;
-    unsigned chunk;
+    unsigned k;
     if (!can_link_ok(link)) {
         return;
     }
     now_us = auvmpc_hal_time_us();
-    for (chunk = 0; chunk < AUVMPC_CAN_LINK_RX_BYTES_PER_POLL / CAN_LINK_RX_CHUNK; ++chunk) {
-        const size_t n = auvmpc_hal_read(AUVMPC_HAL_STREAM_CAN, buf, sizeof buf);
-        can_link_feed(link, buf, n, now_us);
-        if (n < sizeof buf) {
+    for (k = 0; k < AUVMPC_CAN_LINK_RX_FRAMES_PER_POLL; ++k) {
+        if (!auvmpc_hal_can_receive(&frame)) {
             break;
         }
+        link->stats.frames_rx++;
+        can_link_on_frame(link, &frame, now_us);
     }
     if (now_us >= link->next_node_status_us) {
         link->next_node_status_us = now_us + AUVMPC_CAN_LINK_NODE_STATUS_PERIOD_US;
@@ -281,13 +259,6 @@ void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], b
     link->stats.raw_commands++;
     if (enabled) {
         link->stats.raw_commands_enabled++;
-    }
-}
-
-void auvmpc_can_link_peer_changed(auvmpc_can_link_t *link)
-{
-    if (can_link_ok(link)) {
-        auvmpc_slcan_restart_line(&link->slcan);
     }
 }
 

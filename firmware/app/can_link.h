@@ -3,8 +3,10 @@
  * @brief The firmware's DroneCAN thruster link: tau -> thrust allocation ->
  *        eight uavcan.equipment.esc.RawCommand elements after every
  *        ODOMETRY, uavcan.protocol.NodeStatus out at 1 Hz, esc.Status and
- *        NodeStatus in, all over the SLCAN byte stream of the HAL
- *        (AUVMPC_HAL_STREAM_CAN). The call sequence is the one of
+ *        NodeStatus in, all as CAN frames through the HAL's frame seam
+ *        (hal.h: auvmpc_hal_can_send/receive/tx_free/state; the SLCAN
+ *        byte-stream implementation is can_slcan.c, a CAN controller's
+ *        driver is another). The call sequence is the one of
  *        docs/dronecan.md; docs/hil.md tells how hil_sim talks to it.
  *
  * How the application uses it (one object, caller-owned, static memory):
@@ -23,15 +25,15 @@
  * AUVMPC_CAN_LINK_ESC_NODE_BASE + i reporting esc_index i (any node may
  * report any index; the index is what counts, the node is recorded).
  *
- * Bad input: malformed SLCAN lines and bad CAN frames are dropped and counted
- * by the SLCAN parser and the DroneCAN receiver (their stats are in the
- * object); an esc.Status whose esc_index is not one of ours, or whose
+ * Bad input: bad CAN frames are dropped and counted by the DroneCAN
+ * receiver (its stats are in the object; malformed SLCAN lines are the SLCAN
+ * seam's, can_slcan.h); an esc.Status whose esc_index is not one of ours, or whose
  * payload does not decode, is counted in esc_status_bad. None of them stops
  * the RawCommand stream.
  *
- * Memory: sizeof(auvmpc_can_link_t), about 2.8 kB on the Cortex-M4F (the
+ * Memory: sizeof(auvmpc_can_link_t), about 2.7 kB on the Cortex-M4F (the
  * DroneCAN receiver's 16 reassembly slots are most of it); no heap, no I/O
- * beyond hal.h.
+ * beyond hal.h's CAN frames and clock.
  */
 #ifndef AUVMPC_CAN_LINK_H
 #define AUVMPC_CAN_LINK_H
@@ -41,8 +43,8 @@
 
 #include "auvmpc/alloc.h"
 #include "auvmpc/config.h"
+#include "can_frame.h"
 #include "dronecan.h"
-#include "slcan.h"
 
 /** DroneCAN node id of the firmware. */
 #define AUVMPC_CAN_LINK_NODE_ID 10u
@@ -54,14 +56,15 @@
 #define AUVMPC_CAN_LINK_NODE_STATUS_PERIOD_US 1000000u
 /** An ESC whose last esc.Status is older than this (HAL clock) is stale. */
 #define AUVMPC_CAN_LINK_ESC_STALE_US 2000000u
-/** Bytes read from the CAN stream per auvmpc_can_link_poll() call at most. */
-#define AUVMPC_CAN_LINK_RX_BYTES_PER_POLL 2048u
+/** Frames taken from the HAL per auvmpc_can_link_poll() call at most (the
+ *  bytes of 76 SLCAN frame lines were the old per-poll read bound, 2048). */
+#define AUVMPC_CAN_LINK_RX_FRAMES_PER_POLL 76u
 
-/** Counters of the link (the SLCAN and DroneCAN layers keep their own). */
+/** Counters of the link (the DroneCAN receiver and the HAL's CAN seam keep their own). */
 typedef struct {
     uint32_t raw_commands;          /**< RawCommand transfers written to the stream */
     uint32_t raw_commands_enabled;  /**< of which with the allocated commands (not zeros) */
-    uint32_t raw_command_overflow;  /**< RawCommands not sent: no room for all frames, or no peer on the stream */
+    uint32_t raw_command_overflow;  /**< RawCommands not sent: no free transmit slot for all frames, or the bus cannot take them */
     uint32_t alloc_saturated;       /**< allocations that had to scale tau down */
     uint32_t alloc_errors;          /**< allocations refused (non-finite tau): zeros sent */
     uint32_t node_status_tx;        /**< NodeStatus transfers written */
@@ -69,7 +72,7 @@ typedef struct {
     uint32_t esc_status_rx;         /**< esc.Status transfers accepted */
     uint32_t esc_status_bad;        /**< esc.Status that did not decode, named an index >= 8 or carried NaN/Inf */
     uint32_t node_status_rx;        /**< NodeStatus transfers received from other nodes */
-    uint32_t slcan_replies_dropped; /**< SLCAN answers not written: no room */
+    uint32_t frames_rx;             /**< frames taken from the HAL's CAN seam */
     uint32_t node_info_tx;          /**< GetNodeInfo responses written */
     uint32_t node_info_overflow;    /**< GetNodeInfo responses not sent: no room */
 } auvmpc_can_link_stats_t;
@@ -84,10 +87,9 @@ typedef struct {
     auvmpc_dc_node_status_t node;    /**< the last such NodeStatus */
 } auvmpc_can_link_esc_t;
 
-/** The link: allocator, SLCAN parser, DroneCAN publisher and receiver, ESC table. */
+/** The link: allocator, DroneCAN publisher and receiver, ESC table. */
 typedef struct {
     auvmpc_alloc_t alloc;
-    auvmpc_slcan_t slcan;
     auvmpc_dc_tx_t tx;
     auvmpc_dc_rx_t rx;
     auvmpc_can_link_esc_t esc[AUVMPC_ALLOC_NTHR];
@@ -102,22 +104,20 @@ typedef struct {
 } auvmpc_can_link_t;
 
 /**
- * Start the link: default layout and curve (alloc.h), SLCAN channel closed
- * until the peer opens it, DroneCAN node AUVMPC_CAN_LINK_NODE_ID subscribed
+ * Start the link: default layout and curve (alloc.h), DroneCAN node AUVMPC_CAN_LINK_NODE_ID subscribed
  * to esc.Status and NodeStatus. Does not register the actuator sink (the
  * caller does, see the file comment).
  * @param link out, not NULL.
  * @return AUVMPC_OK; AUVMPC_ERR_NULL; an error of auvmpc_alloc_init() or the
- *         DroneCAN/SLCAN inits (none with the defaults). On error the link is
+ *         DroneCAN inits (none with the defaults). On error the link is
  *         marked uninitialised and the other calls do nothing.
  * Cost: about 600 flops (the pseudo-inverse), once. Memory: *link only.
  */
 auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link);
 
 /**
- * Service the CAN stream without waiting: read what has arrived (at most
- * AUVMPC_CAN_LINK_RX_BYTES_PER_POLL bytes), answer SLCAN commands, reassemble
- * DroneCAN transfers and record esc.Status / NodeStatus; send this node's
+ * Service the CAN bus without waiting: take the frames that have arrived (at
+ * most AUVMPC_CAN_LINK_RX_FRAMES_PER_POLL), reassemble DroneCAN transfers and record esc.Status / NodeStatus; send this node's
  * NodeStatus when its period has elapsed on the HAL clock.
  * Precondition: the HAL is up. Does nothing on an uninitialised link or NULL.
  * Cost: O(bytes read) plus one NodeStatus per second; bounded loops only.
@@ -140,24 +140,16 @@ auvmpc_err_t auvmpc_can_link_set_identity(auvmpc_can_link_t *link, uint8_t node_
  * The actuator sink of app.h (auvmpc_app_actuator_fn): allocate tau to the
  * eight thrusters (auvmpc_alloc_commands: direction-keeping saturation, the
  * inverse curve, quantization) when enabled, else command zero, and publish
- * one RawCommand of eight elements at high priority. When the CAN stream has
- * no room for all of its frames nothing is written (a transfer is never cut
- * in half) and raw_command_overflow counts it.
+ * one RawCommand of eight elements at high priority. When the HAL has no
+ * free transmit slots for all of its frames nothing is queued (a transfer is
+ * never cut in half) and raw_command_overflow counts it.
  * @param ctx an initialised auvmpc_can_link_t (NULL or uninitialised: ignored).
  * @param tau [X Y Z M N]; ignored when !enabled; NaN/Inf gives zeros and
  *        alloc_errors.
- * Cost: about 250 flops and 3 SLCAN lines (81 bytes). Memory: stack only.
+ * Cost: about 250 flops and 3 frames (SLCAN: 3 lines, 81 bytes). Memory: stack only.
  */
 void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], bool enabled,
                               uint64_t time_usec);
-
-/**
- * The CAN byte stream has a new peer (the port accepted a new TCP client):
- * drop the partial SLCAN line the old peer left, so that the new peer's
- * first line is read whole. The channel state (open, bit rate) is kept.
- * Does nothing on a NULL or uninitialised link. O(1).
- */
-void auvmpc_can_link_peer_changed(auvmpc_can_link_t *link);
 
 /**
  * One ESC's entry, for telemetry (MAVLink ESC_STATUS / ESC_INFO).

@@ -142,6 +142,7 @@ auvmpc_err_t auvmpc_dc_frames_from_transfer(const auvmpc_dc_id_t *id, uint64_t s
     }
     if (len <= 7u) {
         frames[0].id = can_id;
+        frames[0].extended = true;
         if (len > 0u) {
             memcpy(frames[0].data, payload, len);
         }
@@ -166,6 +167,7 @@ auvmpc_err_t auvmpc_dc_frames_from_transfer(const auvmpc_dc_id_t *id, uint64_t s
         frames[n].data[chunk] = auvmpc_dc_tail(pos == 0u, pos + chunk == total, toggle, transfer_id);
         frames[n].len = (uint8_t)(chunk + 1u);
         frames[n].id = can_id;
+        frames[n].extended = true;
         pos += chunk;
         toggle = !toggle;
     }

@@ -33,13 +33,9 @@
 #include <stdint.h>
 
 #include "auvmpc/config.h"
+#include "can_frame.h"
 
-/** A CAN 2.0B frame with a 29-bit (extended) identifier. */
-typedef struct {
-    uint32_t id;     /**< 29-bit identifier, 0..0x1FFFFFFF */
-    uint8_t len;     /**< data length, 0..8 */
-    uint8_t data[8]; /**< data bytes, len of them are valid */
-} auvmpc_can_frame_t;
+/* auvmpc_can_frame_t: can_frame.h (every frame of DroneCAN is extended). */
 
 /** Largest 29-bit identifier. */
 #define AUVMPC_CAN_EXT_ID_MAX 0x1FFFFFFF

@@ -3,9 +3,9 @@
  * @brief Hardware abstraction of the auvmpc firmware application: what a
  *        board (or the POSIX process) provides to firmware/app.
  *
- * Three services, nothing else: byte streams (MAVLink on one, SLCAN on the
- * other), a monotonic clock, and a small persistent storage area read and
- * written as one image. Every function is non-blocking and safe to call at any
+ * Four services, nothing else: byte streams (MAVLink on one, SLCAN on the
+ * other), CAN frames (the thruster bus), a monotonic clock, and a small
+ * persistent storage area read and written as one image. Every function is non-blocking and safe to call at any
  * time after the port has started; none of them allocates.
  *
  * The application never waits: the port's main loop calls auvmpc_app_poll()
@@ -18,6 +18,8 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdbool.h>
+
+#include "can_frame.h"
 
 /** The byte streams of a target. POSIX: TCP ports on 127.0.0.1; the
  *  Cortex-M4F board: UART0 and UART1. */
@@ -84,6 +86,48 @@ uint64_t auvmpc_hal_cost_ticks(void);
  */
 uint32_t auvmpc_hal_stack_used(void);
 #endif
+
+/*
+ * CAN frames: the thruster bus (can_link.c speaks DroneCAN through these four
+ * calls only). Implementations: the SLCAN one over AUVMPC_HAL_STREAM_CAN
+ * (can_slcan.c, used by the POSIX and MPS2 ports and the STM32F405 image
+ * under QEMU), a board's CAN controller driver (bxCAN on the STM32F405). A
+ * board links exactly one of them.
+ */
+
+/**
+ * Queue one frame for transmission.
+ * @param frame  the frame (len <= 8; extended ids only on the DroneCAN bus).
+ * @return true when queued; false when there is no free transmit slot
+ *         (mailbox, ring room), the controller cannot transmit (bus-off,
+ *         initialisation failed, no peer on the SLCAN stream) or frame is
+ *         NULL or malformed; then nothing was queued. A caller that must send
+ *         several frames whole checks auvmpc_hal_can_tx_free() first.
+ * Cost: O(len) (SLCAN: one formatted line, at most 27 bytes). No wait.
+ */
+bool auvmpc_hal_can_send(const auvmpc_can_frame_t *frame);
+
+/**
+ * Take the next received frame, without waiting.
+ * @param frame out, valid when true is returned.
+ * @return false when no frame is waiting (or frame is NULL).
+ * Cost: O(1) for a controller with a FIFO; SLCAN: the bytes scanned, at most
+ * a bounded number per call (can_slcan.h), answering the peer's SLCAN
+ * commands on the way.
+ */
+bool auvmpc_hal_can_receive(auvmpc_can_frame_t *frame);
+
+/**
+ * Frames auvmpc_hal_can_send() would accept now, one after the other.
+ * @return 0..(transmit slots); 0 when the controller cannot transmit. O(1).
+ */
+size_t auvmpc_hal_can_tx_free(void);
+
+/**
+ * Fault-confinement state of the controller (can_frame.h), or
+ * AUVMPC_CAN_STATE_DOWN when there is none to speak to. O(1).
+ */
+auvmpc_can_state_t auvmpc_hal_can_state(void);
 
 /** Largest storage image the port keeps, in bytes (at least 2048). */
 #define AUVMPC_HAL_STORAGE_MAX 2048u

@@ -95,6 +95,7 @@ static bool parse_frame(const char *line, size_t len, unsigned id_digits, unsign
         return false;
     }
     frame->id = id;
+    frame->extended = id_digits == 8u;
     frame->len = (uint8_t)dlc;
     for (i = 0; has_data && i < dlc; ++i) {
         if (!parse_hex(&line[2u + id_digits + 2u * i], 2u, &byte)) {

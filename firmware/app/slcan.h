@@ -31,7 +31,8 @@
 #include <stdint.h>
 
 #include "auvmpc/config.h"
-#include "dronecan.h" /* auvmpc_can_frame_t */
+#include "can_frame.h"
+#include "dronecan.h" /* AUVMPC_CAN_EXT_ID_MAX */
 
 /** Longest line kept, terminator excluded ('T' + 8 + 1 + 16 = 26 for the
  *  longest frame; longer lines are malformed). */
@@ -108,8 +109,9 @@ auvmpc_err_t auvmpc_slcan_feed(auvmpc_slcan_t *s, uint8_t byte, auvmpc_can_frame
 void auvmpc_slcan_restart_line(auvmpc_slcan_t *s);
 
 /**
- * Format an extended data frame as an SLCAN line, "Tiiiiiiiild..\r",
- * upper-case hex.
+ * Format a data frame as an extended SLCAN line, "Tiiiiiiiild..\r",
+ * upper-case hex (frame->extended is not read: the DroneCAN bus carries
+ * extended frames only; the parser sets it for the frames it returns).
  * @param out cap bytes; AUVMPC_SLCAN_FRAME_TEXT_MAX always suffice.
  * @return bytes written; 0 when frame or out is NULL, the id has more than
  *         29 bits, len > 8 or cap is too small. O(len).

@@ -25,7 +25,7 @@ OUT_DIR = os.path.join(ROOT, "build", "tests", "can_ffi")
 MODULE = "_auvmpc_can_test"
 # util.c: auvmpc_err_str of config.h, which the app links from the core anyway
 SOURCES = [os.path.join(APP, "dronecan.c"), os.path.join(APP, "dronecan_msg.c"), os.path.join(APP, "slcan.c"), os.path.join(ROOT, "firmware", "src", "util.c")]
-HEADERS = [os.path.join(APP, "dronecan.h"), os.path.join(APP, "slcan.h"), os.path.join(INCLUDE, "auvmpc", "config.h")]
+HEADERS = [os.path.join(APP, "can_frame.h"), os.path.join(APP, "dronecan.h"), os.path.join(APP, "slcan.h"), os.path.join(INCLUDE, "auvmpc", "config.h")]
 
 
 def _cdef() -> str:

@@ -19,6 +19,7 @@
 #define HARNESS_FAIL(msg) fail_msg("invariant broken: %s", msg)
 #include "../fuzz/app_harness.h"
 #include "can_link.h"
+#include "can_slcan.h"
 
 static uint8_t in_buf[65536];
 static size_t in_len;
@@ -459,6 +460,7 @@ static void test_finding1_nonfinite_esc_status(void **state)
     int32_t rpm[4];
     float v[4], c[4];
     const mavlink_message_t *m;
+    auvmpc_can_slcan_init();
     assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
     auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can);
     memset(&st, 0, sizeof st);
@@ -487,17 +489,18 @@ static void test_finding4_slcan_restart_and_no_peer(void **state)
     (void)state;
     const char *half = "T0000000";
     const auvmpc_real_t tau[AUVMPC_NDOF] = {1, 0, 0, 0, 0};
+    auvmpc_can_slcan_init();
     assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
     fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\r", 2);
     auvmpc_can_link_poll(&can);
     fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)half, strlen(half));
     auvmpc_can_link_poll(&can);
-    auvmpc_can_link_peer_changed(&can);
-    assert_int_equal(can.slcan.stats.dropped_partial, 1);
+    auvmpc_can_slcan_peer_changed();
+    assert_int_equal(auvmpc_can_slcan_parser()->stats.dropped_partial, 1);
     fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"V\r", 2);
     auvmpc_can_link_poll(&can);
-    assert_int_equal(can.slcan.stats.malformed, 0);
-    assert_int_equal(can.slcan.stats.commands, 2);
+    assert_int_equal(auvmpc_can_slcan_parser()->stats.malformed, 0);
+    assert_int_equal(auvmpc_can_slcan_parser()->stats.commands, 2);
     fake_streams[AUVMPC_HAL_STREAM_CAN].peer = false;
     auvmpc_can_link_actuator(&can, tau, true, 5);
     assert_int_equal(can.stats.raw_commands, 0);
@@ -514,6 +517,7 @@ static void test_finding6_fake_starts_cannot_starve(void **state)
     auvmpc_dc_esc_status_t st;
     uint8_t text[64];
     int k;
+    auvmpc_can_slcan_init();
     assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
     fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\r", 2);
     auvmpc_can_link_poll(&can);

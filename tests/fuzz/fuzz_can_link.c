@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "can_link.h"
+#include "can_slcan.h"
 #include "fake_hal.h"
 
 #define FAIL(msg)                                                      \
@@ -106,6 +107,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     enabled = (data[20] & 1u) != 0u;
     fake_streams[AUVMPC_HAL_STREAM_CAN].space = (data[20] & 2u) ? (size_t)data[21] * 4u : FAKE_HAL_OUT_MAX;
     fake_streams[AUVMPC_HAL_STREAM_CAN].peer = (data[20] & 4u) == 0u;
+    auvmpc_can_slcan_init();
     if (auvmpc_can_link_init(&link_) != AUVMPC_OK) {
         FAIL("link init failed");
     }
@@ -125,7 +127,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         fake_now_us += 50000u;
         auvmpc_can_link_poll(&link_);
         if (n > 0 && data[pos] == '!') {
-            auvmpc_can_link_peer_changed(&link_);
+            auvmpc_can_slcan_peer_changed();
         }
         pos += n;
         auvmpc_can_link_actuator(&link_, tau, enabled, fake_now_us);

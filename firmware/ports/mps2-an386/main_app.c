@@ -1,7 +1,8 @@
 /*
- * main() of the auvmpc firmware on the mps2-an386 board: bring the board up,
- * start the application, then poll it for ever, sleeping (WFI) whenever no
- * byte is waiting. SysTick wakes the loop every millisecond, so the
+ * main() of the auvmpc firmware on the mps2-an386 board and the board's hooks
+ * of the shared main loop (firmware/ports/common/fw_main.c): bring the board
+ * up, then run the loop, which starts the application and polls it for
+ * ever, sleeping (WFI) whenever no byte is waiting. SysTick wakes the loop every millisecond, so the
  * application's wall-clock work runs on time with no traffic.
  *
  * The boot runs under the watchdog with AUVMPC_PORT_INIT_TIMEOUT_US; each
@@ -13,7 +14,8 @@
  *
  * The DroneCAN thruster link (firmware/app/can_link.h) is the app's actuator
  * sink, as in the POSIX port: the allocation tau -> 8 thrusters and one
- * uavcan.equipment.esc.RawCommand per accepted ODOMETRY go out as SLCAN on
+ * uavcan.equipment.esc.RawCommand per accepted ODOMETRY go out as CAN frames
+ * through the SLCAN implementation of the seam (firmware/app/can_slcan.c) on
  * UART1 (hal.h's AUVMPC_HAL_STREAM_CAN is UART1 in hal_mps2.c), and
  * esc.Status / NodeStatus come in there (and feed the app's ESC telemetry,
  * AUVMPC_ESC_STATUS). The link is polled in the same
@@ -31,30 +33,37 @@
 
 #include "app.h"
 #include "board.h"
-#include "can_link.h"
-
-/** Longest a single auvmpc_app_poll() may take: about 100 times a control
- *  step at the paper's sizes (under -icount shift=0, 1 us = 1000 instructions). */
-#ifndef AUVMPC_PORT_POLL_TIMEOUT_US
-#define AUVMPC_PORT_POLL_TIMEOUT_US 200000u
-#endif
-
-/** Longest the boot may take (application and CAN link init: storage load,
- *  parameter checks, the controller's first build), under its own watchdog
- *  window: it is not a poll, and a build with a short poll watchdog (the
- *  stuck-solver test's) must still boot. */
-#ifndef AUVMPC_PORT_INIT_TIMEOUT_US
-#define AUVMPC_PORT_INIT_TIMEOUT_US 200000u
-#endif
+#include "fw_main.h"
 
 /** How long the shutdown waits for each UART to drain. */
 #define AUVMPC_PORT_DRAIN_US 100000u
 
-/* The DroneCAN thruster link on UART1: one RawCommand per ODOMETRY. */
-static auvmpc_can_link_t auvmpc_port_can_link;
+void auvmpc_port_log(const char *text)
+{
+    (void)auvmpc_board_console_write(text);
+    (void)auvmpc_board_console_write("\r\n");
+}
+
+void auvmpc_port_unique_id(uint8_t uid[16])
+{
+    unsigned i;
+    for (i = 0u; i < 16u; ++i) {
+        uid[i] = 0u; /* the board has no unique id register: zeros, "not available" */
+    }
+}
+
+void auvmpc_port_watch_begin(uint32_t timeout_us)
+{
+    auvmpc_board_watchdog_start(timeout_us);
+}
+
+void auvmpc_port_watch_end(void)
+{
+    auvmpc_board_watchdog_stop();
+}
 
 /* Whether the console has received the line "shutdown". */
-static bool auvmpc_port_shutdown_requested(void)
+bool auvmpc_port_stop_requested(void)
 {
     static const char word[] = "shutdown";
     static size_t matched;
@@ -80,12 +89,14 @@ static bool auvmpc_port_shutdown_requested(void)
     return false;
 }
 
-static void auvmpc_port_shutdown(void)
+void auvmpc_port_idle(void)
+{
+    auvmpc_board_idle();
+}
+
+void auvmpc_port_stopped(void)
 {
     unsigned u;
-    auvmpc_board_watchdog_start(AUVMPC_PORT_POLL_TIMEOUT_US);
-    auvmpc_app_shutdown();
-    auvmpc_board_watchdog_stop();
     for (u = 0u; u < (unsigned)AUVMPC_BOARD_UART_COUNT; ++u) {
         (void)auvmpc_board_uart_flush((auvmpc_board_uart_t)u, AUVMPC_PORT_DRAIN_US);
     }
@@ -98,26 +109,6 @@ int main(void)
 {
     auvmpc_board_init();
     (void)auvmpc_board_console_write("auvmpc: mps2-an386 firmware up\r\n");
-    auvmpc_board_watchdog_start(AUVMPC_PORT_INIT_TIMEOUT_US);
-    auvmpc_app_init();
-    if (auvmpc_can_link_init(&auvmpc_port_can_link) == AUVMPC_OK) {
-        static const uint8_t no_uid[16] = {0}; /* the board has no unique id register: zeros, "not available" */
-        (void)auvmpc_can_link_set_identity(&auvmpc_port_can_link, (uint8_t)auvmpc_app_param("CAN_NODE_ID"),
-                                           AUVMPC_APP_VERSION_MAJOR, AUVMPC_APP_VERSION_MINOR, no_uid);
-        auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_port_can_link);
-        auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_port_can_link);
-    } else {
-        (void)auvmpc_board_console_write("auvmpc: CAN link init failed, thrusters not commanded\r\n");
-    }
-    auvmpc_board_watchdog_stop();
-    for (;;) {
-        auvmpc_board_watchdog_start(AUVMPC_PORT_POLL_TIMEOUT_US);
-        auvmpc_app_poll();
-        auvmpc_can_link_poll(&auvmpc_port_can_link);
-        auvmpc_board_watchdog_stop();
-        if (auvmpc_port_shutdown_requested()) {
-            auvmpc_port_shutdown();
-        }
-        auvmpc_board_idle();
-    }
+    auvmpc_fw_run();
+    return 0;
 }

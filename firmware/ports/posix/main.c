@@ -11,9 +11,11 @@
  * lines of the CAN link's counters (what the SLCAN parser and the DroneCAN
  * receiver dropped).
  *
- * The thruster link (firmware/app/can_link.h: allocation tau -> 8 thrusters,
- * one DroneCAN RawCommand per ODOMETRY over SLCAN) is the app's actuator sink
- * and, with the esc.Status it receives, the source of ESC_STATUS telemetry.
+ * The firmware itself is the shared main loop (firmware/ports/common/fw_main.c):
+ * the application with the thruster link (firmware/app/can_link.h: allocation
+ * tau -> 8 thrusters, one DroneCAN RawCommand per ODOMETRY) as its actuator
+ * sink and ESC telemetry source; the link's CAN frames go over SLCAN on the
+ * CAN TCP port (firmware/app/can_slcan.c). This file holds the hooks.
  */
 #define _POSIX_C_SOURCE 200809L
 #define _XOPEN_SOURCE 700 /* realpath */
@@ -25,13 +27,15 @@
 
 #include "app.h"
 #include "can_link.h"
+#include "can_slcan.h"
+#include "fw_main.h"
 #include "hal.h"
 #include "posix_port.h"
 
 static volatile sig_atomic_t stop_requested = 0;
 
-/* The DroneCAN thruster link on the SLCAN stream: one RawCommand per ODOMETRY. */
-static auvmpc_can_link_t can_link;
+/* The storage file, whose absolute path the DroneCAN unique id hashes. */
+static const char *storage_path = "auvmpc-fw.storage";
 
 /* A new TCP client on a stream: its parser starts afresh (the old peer may
  * have left half a frame or half a line). */
@@ -41,7 +45,7 @@ static void on_new_peer(int stream, void *ctx)
     if (stream == AUVMPC_HAL_STREAM_MAVLINK) {
         auvmpc_app_link_restart();
     } else if (stream == AUVMPC_HAL_STREAM_CAN) {
-        auvmpc_can_link_peer_changed(&can_link);
+        auvmpc_can_slcan_peer_changed();
     }
 }
 
@@ -54,7 +58,7 @@ static void on_signal(int sig)
 /* What the CAN link dropped and counted, for whoever started the process (hil_sim, tests). */
 static void print_can_stats(const auvmpc_can_link_t *l)
 {
-    const auvmpc_slcan_stats_t *sl = &l->slcan.stats;
+    const auvmpc_slcan_stats_t *sl = &auvmpc_can_slcan_parser()->stats;
     const auvmpc_dc_rx_stats_t *rx = &l->rx.stats;
     printf("auvmpc-fw: can raw_commands %lu overflow %lu esc_status_rx %lu esc_status_bad %lu node_status_rx %lu\n",
            (unsigned long)l->stats.raw_commands, (unsigned long)l->stats.raw_command_overflow,
@@ -70,6 +74,57 @@ static void print_can_stats(const auvmpc_can_link_t *l)
            (unsigned long)rx->bad_crc, (unsigned long)rx->bad_toggle, (unsigned long)rx->bad_order,
            (unsigned long)rx->malformed, (unsigned long)rx->overflow, (unsigned long)rx->no_session,
            (unsigned long)rx->timeout);
+}
+
+/* ---- the hooks of the shared main loop (fw_main.h) ---- */
+
+void auvmpc_port_log(const char *text)
+{
+    fprintf(stderr, "%s\n", text);
+}
+
+/* A process has no hardware id: the unique id is a hash of the storage
+ * file's absolute path (stable per state folder). */
+void auvmpc_port_unique_id(uint8_t uid[16])
+{
+    char abs_path[4096];
+    const char *key = realpath(storage_path, abs_path) != NULL ? abs_path : storage_path;
+    uint64_t h1 = 1469598103934665603ull, h2 = 0x9E3779B97F4A7C15ull;
+    size_t k;
+    for (k = 0; key[k] != '\0'; ++k) {
+        h1 = (h1 ^ (uint8_t)key[k]) * 1099511628211ull;
+        h2 = (h2 ^ (uint8_t)key[k]) * 0x100000001B3ull + 0x2545F4914F6CDD1Dull;
+    }
+    for (k = 0; k < 8; ++k) {
+        uid[k] = (uint8_t)(h1 >> (8 * k));
+        uid[8 + k] = (uint8_t)(h2 >> (8 * k));
+    }
+}
+
+void auvmpc_port_watch_begin(uint32_t timeout_us)
+{
+    (void)timeout_us; /* a process has no poll watchdog: a hang is seen by its parent */
+}
+
+void auvmpc_port_watch_end(void)
+{
+}
+
+bool auvmpc_port_stop_requested(void)
+{
+    return stop_requested != 0;
+}
+
+void auvmpc_port_idle(void)
+{
+    auvmpc_posix_service(1);
+}
+
+void auvmpc_port_stopped(void)
+{
+    auvmpc_posix_stop(200);
+    print_can_stats(auvmpc_fw_can_link());
+    printf("auvmpc-fw: stopped\n");
 }
 
 static void usage(FILE *to)
@@ -97,7 +152,7 @@ int main(int argc, char **argv)
 {
     uint16_t mav_port = 5760;
     uint16_t can_port = 5761;
-    const char *storage = "auvmpc-fw.storage";
+    const char *storage = storage_path;
     char udp_host[64] = "";
     uint16_t udp_port = 0;
     struct sigaction sa;
@@ -156,42 +211,8 @@ int main(int argc, char **argv)
     }
     fflush(stdout);
 
-    auvmpc_app_init();
+    storage_path = storage;
     auvmpc_posix_set_peer_hook(on_new_peer, NULL);
-    if (auvmpc_can_link_init(&can_link) == AUVMPC_OK) {
-        /* DroneCAN identity: node id CAN_NODE_ID; a process has no hardware id, so the
-         * unique id is a hash of the storage file's absolute path (stable per state folder). */
-        uint8_t uid[16];
-        char abs_path[4096];
-        const char *key = realpath(storage, abs_path) != NULL ? abs_path : storage;
-        uint64_t h1 = 1469598103934665603ull, h2 = 0x9E3779B97F4A7C15ull;
-        size_t k;
-        for (k = 0; key[k] != '\0'; ++k) {
-            h1 = (h1 ^ (uint8_t)key[k]) * 1099511628211ull;
-            h2 = (h2 ^ (uint8_t)key[k]) * 0x100000001B3ull + 0x2545F4914F6CDD1Dull;
-        }
-        for (k = 0; k < 8; ++k) {
-            uid[k] = (uint8_t)(h1 >> (8 * k));
-            uid[8 + k] = (uint8_t)(h2 >> (8 * k));
-        }
-        if (auvmpc_can_link_set_identity(&can_link, (uint8_t)auvmpc_app_param("CAN_NODE_ID"), AUVMPC_APP_VERSION_MAJOR,
-                                         AUVMPC_APP_VERSION_MINOR, uid) != AUVMPC_OK) {
-            fprintf(stderr, "auvmpc-fw: CAN_NODE_ID out of range, DroneCAN node id %u kept\n",
-                    (unsigned)AUVMPC_CAN_LINK_NODE_ID);
-        }
-        auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can_link);
-        auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can_link);
-    } else {
-        fprintf(stderr, "auvmpc-fw: CAN link init failed, thrusters not commanded\n");
-    }
-    while (!stop_requested) {
-        auvmpc_app_poll();
-        auvmpc_can_link_poll(&can_link);
-        auvmpc_posix_service(1);
-    }
-    auvmpc_app_shutdown();
-    auvmpc_posix_stop(200);
-    print_can_stats(&can_link);
-    printf("auvmpc-fw: stopped\n");
+    auvmpc_fw_run();
     return 0;
 }

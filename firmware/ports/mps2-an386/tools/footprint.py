@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Footprint of an mps2-an386 firmware ELF: flash, static RAM, worst stack.
+"""Footprint of a Cortex-M firmware ELF (any board of firmware/ports): flash, static RAM, worst stack.
 
 Flash is what a programmer writes (code, read-only data, the .data image);
 static RAM is .data + .bss (the stack region is reported apart). The worst
@@ -24,9 +24,16 @@ Recursion reachable from a root makes the bound unknown
 and fails --max-stack, unless the function is cut with --exclude (the smoke
 app's deliberate fault provocations, auvmpc_smoke_fault, are cut by default).
 
+The memory map defaults to mps2-an386's; another board names its own
+(--code-range LO:HI, --ram-range LO:HI, repeatable: the STM32F405's SRAM
+and CCM). A board whose SysTick pre-empts its other handlers (stm32f405:
+the poll watchdog runs there) names it with --preempting: its worst path and
+one more exception frame are added on top of the other handlers'.
+
 Usage:
   footprint.py --elf E [--objs O...] [--json OUT] [--max-flash N]
                [--max-ram N] [--max-stack N] [--forbid SYM...] [--exclude FN...]
+               [--code-range LO:HI] [--ram-range LO:HI ...] [--preempting FN]
 Prints a report; exits 1 when a limit is exceeded or a forbidden symbol is
 linked in.
 """
@@ -346,16 +353,31 @@ def main() -> int:
     ap.add_argument("--forbid", nargs="*", default=[])
     ap.add_argument("--exclude", nargs="*", default=["auvmpc_smoke_fault"],
                     help="functions cut from the call graph (deliberate fault tests)")
+    ap.add_argument("--code-range", default=f"{0:#x}:{CODE_END:#x}", help="flash addresses LO:HI")
+    ap.add_argument("--ram-range", action="append", default=None, help="RAM addresses LO:HI (repeatable)")
+    ap.add_argument("--preempting", default=None, help="handler that pre-empts the others (one more level)")
     args = ap.parse_args()
+
+    def parse_range(text: str) -> tuple[int, int]:
+        try:
+            lo, hi = (int(x, 0) for x in text.split(":"))
+        except ValueError:
+            print(f"footprint: bad range {text!r} (expected LO:HI, e.g. 0x20000000:0x20020000)", file=sys.stderr)
+            raise SystemExit(2)
+        return lo, hi
+
+    code_lo, code_hi = parse_range(args.code_range)
+    ram_ranges = [parse_range(r) for r in (args.ram_range or [f"{RAM_LO:#x}:{RAM_HI:#x}"])]
 
     if not os.path.exists(args.elf):
         print(f"footprint: {args.elf}: no such file", file=sys.stderr)
         return 2
     readelf = tool(args.objdump, "readelf")
     secs = sections(readelf, args.elf)
-    flash = sum(s for n, (s, a) in secs.items() if a < CODE_END and n != STORAGE_SECTION)
+    flash = sum(s for n, (s, a) in secs.items() if code_lo <= a < code_hi and n != STORAGE_SECTION)
     flash += secs.get(".data", (0, 0))[0]
-    ram = sum(s for n, (s, a) in secs.items() if RAM_LO <= a < RAM_HI and n != STACK_SECTION)
+    ram = sum(s for n, (s, a) in secs.items()
+              if any(lo <= a < hi for lo, hi in ram_ranges) and n != STACK_SECTION)
     stack_reserved = secs.get(STACK_SECTION, (0, 0))[0]
 
     funcs, aliases = func_symbols(readelf, args.elf)
@@ -392,7 +414,7 @@ def main() -> int:
     else:
         taken = address_taken(args.elf, funcs, literals, data_objects(symtab, "auvmpc_vector_table"))
     g = Graph(frames, calls, indirect, dynamic, args.exclude, taken)
-    isrs = sorted({v for v in vectors if v not in (THREAD_ROOT, FATAL_STUB)})
+    isrs = sorted({v for v in vectors if v not in (THREAD_ROOT, FATAL_STUB, args.preempting)})
     thread, thread_path = g.worst(THREAD_ROOT)
     isr_worst, isr_path = 0, []
     for isr in isrs:
@@ -404,9 +426,14 @@ def main() -> int:
             isr_worst, isr_path = w, p
     fatal, _ = g.worst(FATAL_C)
     stub = frames.get(FATAL_STUB, 0)
+    pre_worst, pre_path = (0, [])
+    if args.preempting:
+        pre_worst, pre_path = g.worst(args.preempting)
     total = None
-    if thread is not None and isr_worst is not None:
+    if thread is not None and isr_worst is not None and pre_worst is not None:
         total = thread + EXC_FRAME + isr_worst + EXC_FRAME + stub
+        if args.preempting:
+            total += pre_worst + EXC_FRAME
 
     linked = all_symbol_names(readelf, args.elf)
     forbidden = sorted(s for s in args.forbid if s in linked)
@@ -422,6 +449,8 @@ def main() -> int:
         "stack_thread_path": thread_path,
         "stack_isr_bytes": isr_worst,
         "stack_isr_path": isr_path,
+        "stack_preempting_bytes": pre_worst if args.preempting else None,
+        "stack_preempting_path": pre_path,
         "fault_stack_bytes": fatal,
         "interrupt_handlers": isrs,
         "sections": {n: {"size": s, "addr": a} for n, (s, a) in secs.items()},
@@ -446,6 +475,8 @@ def main() -> int:
     print(f"  thread path  {' -> '.join(thread_path)}")
     if isr_path:
         print(f"  ISR path     {' -> '.join(isr_path)}")
+    if args.preempting:
+        print(f"  pre-empting  {pre_worst} + exception {EXC_FRAME}: {' -> '.join(pre_path)}")
     print(f"  fault stack  {fatal} of {FAULT_STACK_BYTES} B")
     if args.exclude:
         print(f"  excluded     {', '.join(sorted(args.exclude))}")

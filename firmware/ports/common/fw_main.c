@@ -1,0 +1,51 @@
+/*
+ * The firmware main loop shared by every board (see fw_main.h): the
+ * composition that each port used to copy.
+ */
+#include "fw_main.h"
+
+#include "app.h"
+
+/* The DroneCAN thruster link: one RawCommand per ODOMETRY, over whichever
+ * implementation of hal.h's CAN frame seam the board links. */
+static auvmpc_can_link_t auvmpc_fw_link;
+
+const auvmpc_can_link_t *auvmpc_fw_can_link(void)
+{
+    return &auvmpc_fw_link;
+}
+
+static void auvmpc_fw_start(void)
+{
+    auvmpc_port_watch_begin(AUVMPC_PORT_INIT_TIMEOUT_US);
+    auvmpc_app_init();
+    if (auvmpc_can_link_init(&auvmpc_fw_link) == AUVMPC_OK) {
+        uint8_t uid[16];
+        auvmpc_port_unique_id(uid);
+        if (auvmpc_can_link_set_identity(&auvmpc_fw_link, (uint8_t)auvmpc_app_param("CAN_NODE_ID"),
+                                         AUVMPC_APP_VERSION_MAJOR, AUVMPC_APP_VERSION_MINOR, uid) != AUVMPC_OK) {
+            auvmpc_port_log("auvmpc-fw: CAN_NODE_ID out of range, the default DroneCAN node id kept");
+        }
+        auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_fw_link);
+        auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_fw_link);
+    } else {
+        auvmpc_port_log("auvmpc-fw: CAN link init failed, thrusters not commanded");
+    }
+    auvmpc_port_watch_end();
+}
+
+void auvmpc_fw_run(void)
+{
+    auvmpc_fw_start();
+    while (!auvmpc_port_stop_requested()) {
+        auvmpc_port_watch_begin(AUVMPC_PORT_POLL_TIMEOUT_US);
+        auvmpc_app_poll();
+        auvmpc_can_link_poll(&auvmpc_fw_link);
+        auvmpc_port_watch_end();
+        auvmpc_port_idle();
+    }
+    auvmpc_port_watch_begin(AUVMPC_PORT_POLL_TIMEOUT_US);
+    auvmpc_app_shutdown();
+    auvmpc_port_watch_end();
+    auvmpc_port_stopped();
+}

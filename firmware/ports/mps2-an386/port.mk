@@ -1,0 +1,16 @@
+# Board mps2-an386: ARM's MPS2 with the AN386 Cortex-M4F image, as QEMU's
+# mps2-an386 machine models it (25 MHz, CMSDK UARTs and timers).
+# docs/firmware-m4.md. Registry: mk/board.mk.
+BOARDS += mps2-an386
+BOARD_mps2-an386_DIR      := firmware/ports/mps2-an386
+BOARD_mps2-an386_SRC      := $(addprefix firmware/ports/mps2-an386/,startup.c board.c uart.c hal_mps2.c) \
+                             firmware/ports/common/fmt.c
+BOARD_mps2-an386_MAIN     := firmware/ports/mps2-an386/main_app.c
+BOARD_mps2-an386_APP_EXCLUDE :=
+BOARD_mps2-an386_LD       := firmware/ports/mps2-an386/mps2_an386.ld
+BOARD_mps2-an386_CLOCK_HZ := 25000000
+BOARD_mps2-an386_CFLAGS   := -DAUVMPC_SMOKE_HAVE_MPC
+BOARD_mps2-an386_MAP      :=
+# flash < 96 KiB, static RAM < 48 KiB, stack < 4 KiB
+BOARD_mps2-an386_LIMITS   := --max-flash 98304 --max-ram 49152 --max-stack 4096
+BOARD_mps2-an386_QEMU     := mps2-an386
