@@ -1,6 +1,6 @@
 """Command line of hil_sim.
 
-    python -m hil_sim --target posix|qemu|sil --scenario NAME|FILE.toml
+    python -m hil_sim --target posix|qemu|stm32f405|sil --scenario NAME|FILE.toml
                       [--json OUT] [--plot DIR] [--tlog FILE] [--gcs udpout:127.0.0.1:14550]
                       [--firmware PATH] [--duration S] [--thruster-tau S]
                       [--esc-rate HZ] [--step-timeout S] [--odometry-every N] [--parity]
@@ -95,7 +95,8 @@ def table_row(r: HilResult) -> str:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m hil_sim", description=__doc__.split("\n\n")[0])
     p.add_argument("--target", choices=TARGETS, default="posix",
-                   help="posix: build/posix firmware process; qemu: Cortex-M4F ELF under QEMU; "
+                   help="posix: build/posix firmware process; qemu: Cortex-M4F ELF under QEMU (mps2-an386); "
+                        "stm32f405: the STM32F405 image under QEMU netduinoplus2; "
                         "sil: in-process reference (SIL with the thruster option)")
     p.add_argument("--scenario", required=True, help="built-in scenario name or a .toml file")
     p.add_argument("--json", metavar="OUT", help="write metrics, config and link statistics as JSON")
@@ -142,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"hil_sim: --{name.replace('_', '-')}: expected at most {hi:g}, got {v!r}", file=sys.stderr)
             return 2
     if args.firmware is not None and not (Path(args.firmware).is_file() and os.access(args.firmware, os.X_OK)):
-        kind = "ELF" if args.target == "qemu" else "executable"
+        kind = "ELF" if args.target in ("qemu", "stm32f405") else "executable"
         print(f"hil_sim: --firmware {args.firmware}: not an existing {kind} file", file=sys.stderr)
         return 2
     gcs = _GCS_URL.match(args.gcs) if args.gcs is not None else None

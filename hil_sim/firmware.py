@@ -7,6 +7,8 @@ stream, SLCAN on another.
   ports it bound are on its first line of output.
 * ``qemu``: ``qemu-system-arm -M mps2-an386`` with UART0 and UART1 as TCP
   servers on two free ports.
+* ``stm32f405``: the STM32F405 board's image under ``qemu-system-arm -M
+  netduinoplus2``, USART1 and USART2 as TCP servers (QEMU_TARGETS below).
 """
 
 from __future__ import annotations
@@ -27,6 +29,11 @@ REPO = Path(__file__).resolve().parents[1]
 POSIX_FW = REPO / "build" / "posix" / "auvmpc-fw"
 HIL_FW_PATH = REPO / "build" / "hil" / "fw-path"  # written by `make hil-fw` (mk/hil.mk)
 QEMU_ELF = REPO / "build" / "mps2-an386" / "auvmpc-fw.elf"
+# The QEMU targets: name -> (QEMU machine, make target that builds the ELF, default ELF).
+QEMU_TARGETS = {
+    "qemu": ("mps2-an386", "firmware", QEMU_ELF),
+    "stm32f405": ("netduinoplus2", "stm32f405-fw", REPO / "build" / "stm32f405" / "auvmpc-fw-qemu.elf"),
+}
 
 
 def find_posix_firmware(build: bool = True, precision: str = "float") -> Path:
@@ -138,8 +145,12 @@ def start_posix(firmware: Path | None = None, storage: Path | None = None, preci
     return Target(proc, mav_port, can_port, "posix", workdir)
 
 
-def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target:
+def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm", target: str = "qemu") -> Target:
     """Start the Cortex-M4F firmware under QEMU (mps2-an386), UART0/UART1 on free TCP ports.
+
+    target: a key of QEMU_TARGETS; "stm32f405" runs the STM32F405 image on
+    QEMU's netduinoplus2 the same way (USART1 MAVLink, USART2 SLCAN, USART3
+    the console).
 
     Runs the board through ``firmware/ports/mps2-an386/tools/qemu_run.py``,
     which takes the POSIX firmware's command line and prints its first line
@@ -154,14 +165,18 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
     """
     import threading
 
+    if target not in QEMU_TARGETS:
+        raise HilError(f"QEMU target: expected one of {', '.join(QEMU_TARGETS)}, got {target!r}", "bad_input")
+    machine, make_target, default_elf = QEMU_TARGETS[target]
     if elf is None:
-        r = subprocess.run(["make", "-s", "firmware"], check=False, cwd=REPO, capture_output=True, text=True)
-        if r.returncode != 0 or not QEMU_ELF.is_file():
-            raise HilError(f"no firmware ELF {QEMU_ELF}: `make firmware` failed:\n{r.stdout}{r.stderr}", "setup")
-        elf = QEMU_ELF
+        r = subprocess.run(["make", "-s", make_target], check=False, cwd=REPO, capture_output=True, text=True)
+        if r.returncode != 0 or not default_elf.is_file():
+            raise HilError(f"no firmware ELF {default_elf}: `make {make_target}` failed:\n{r.stdout}{r.stderr}",
+                           "setup")
+        elf = default_elf
     elf = Path(elf)
     if not elf.is_file():
-        raise HilError(f"firmware ELF {elf}: no such file (make firmware builds build/mps2-an386/auvmpc-fw.elf)",
+        raise HilError(f"firmware ELF {elf}: no such file (make {make_target} builds {default_elf.relative_to(REPO)})",
                        "setup")
     qemu_path = shutil.which(qemu)
     if qemu_path is None:
@@ -170,7 +185,7 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
     workdir = tempfile.TemporaryDirectory(prefix="hil_sim-qemu-")
     storage = Path(workdir.name) / "board.storage"
     proc = subprocess.Popen(
-        [sys.executable, str(runner), "--elf", str(elf), "--qemu", qemu_path,
+        [sys.executable, str(runner), "--elf", str(elf), "--qemu", qemu_path, "--machine", machine,
          "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
@@ -222,4 +237,4 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
             self._reader.join(timeout=1.0)
             return rc
 
-    return QemuTarget(proc, mav_port, can_port, "qemu", workdir)
+    return QemuTarget(proc, mav_port, can_port, target, workdir)

@@ -74,7 +74,7 @@ from .fwview import (
     reference_trajectory,
 )
 
-TARGETS = ("posix", "qemu", "sil")
+TARGETS = ("posix", "qemu", "stm32f405", "sil")
 
 
 @dataclass
@@ -142,7 +142,7 @@ class _Link:
             self.target = firmware.start_posix(Path(cfg.firmware) if cfg.firmware else None,
                                                precision=cfg.precision)
         else:
-            self.target = firmware.start_qemu(Path(cfg.firmware) if cfg.firmware else None)
+            self.target = firmware.start_qemu(Path(cfg.firmware) if cfg.firmware else None, target=cfg.target)
         try:
             self.mav = MavEndpoint(self.target.mavlink_port, tlog=cfg.tlog, gcs=cfg.gcs)
             self.can = CanEndpoint(self.target.can_port)

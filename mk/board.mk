@@ -21,6 +21,9 @@
 #   MAP       footprint.py's memory map (--code-range, --ram-range, --preempting)
 #   LIMITS    footprint.py's limits (--max-flash, --max-ram, --max-stack)
 #   QEMU      the qemu-system-arm machine that runs the image (-M), if any
+#   QEMU_LD   a linker script for the image that machine runs, when it maps
+#             memory differently from the part (stm32f405: QEMU 7.2 has no
+#             CCM): build/<board>/auvmpc-fw-qemu.elf, the same objects
 
 BOARD ?= mps2-an386
 BOARDS :=
@@ -53,13 +56,16 @@ BOARD_CORE_LIB  = $(call core_lib,arm-float)
 BOARD_CORE_OBJ  = $(call obj_of,arm-float,$(CORE_SRC))
 board_core_whole = -Wl,--whole-archive $(BOARD_CORE_LIB) -Wl,--no-whole-archive
 
-# board_link(board): link, then .bin, .hex and the footprint report next to
+# The ELF that QEMU runs: the -qemu link when the board has one.
+board_qemu_elf = $(if $(BOARD_$(1)_QEMU_LD),$(BUILD)/$(1)/auvmpc-fw-qemu.elf,$(call board_elf,$(1)))
+
+# board_link(board[, linker script]): link, then .bin, .hex and the footprint report next to
 # the ELF. The core library goes in whole (--whole-archive; --gc-sections
 # drops what is unused), so its members are laid out in their order.
 # --emit-relocs only keeps the relocations in the ELF (for the stack bound's
 # indirect calls); the loaded image is the same without it.
 define board_link
-	$(ARM_CC) $(BOARD_LDFLAGS) -T $(BOARD_$(1)_LD) -Wl,-Map=$(basename $@).map $(filter %.o,$^) \
+	$(ARM_CC) $(BOARD_LDFLAGS) -L $(BOARD_$(1)_DIR) -T $(or $(2),$(BOARD_$(1)_LD)) -Wl,-Map=$(basename $@).map $(filter %.o,$^) \
 	  $(board_core_whole) $(BOARD_LIBS) -o $@
 	$(ARM_OBJCOPY) -O binary $@ $(basename $@).bin
 	$(ARM_OBJCOPY) -O ihex $@ $(basename $@).hex
@@ -79,8 +85,11 @@ $(BUILD)/$(1)/obj/%.o: %.c Makefile mk/core.mk mk/board.mk $(BOARD_$(1)_DIR)/por
 $(call board_elf,$(1)): $$$$(call board_port_obj,$(1)) $$$$(call board_app_obj,$(1)) $$$$(BOARD_CORE_LIB) \
                         $(BOARD_$(1)_LD) $(FOOTPRINT)
 	$$(call board_link,$(1))
+$(if $(BOARD_$(1)_QEMU_LD),$(call board_qemu_elf,$(1)): $$$$(call board_port_obj,$(1)) $$$$(call board_app_obj,$(1)) \
+    $$$$(BOARD_CORE_LIB) $(BOARD_$(1)_LD) $(BOARD_$(1)_QEMU_LD) $(FOOTPRINT)
+	$$(call board_link,$(1),$(BOARD_$(1)_QEMU_LD)))
 .PHONY: $(1)-fw $(1)-footprint
-$(1)-fw: $(call board_elf,$(1))
+$(1)-fw: $(call board_elf,$(1)) $(call board_qemu_elf,$(1))
 $(1)-footprint: $(call board_elf,$(1))
 	python3 $(FOOTPRINT) --elf $(call board_elf,$(1)) --objdump $(ARM_OBJDUMP) $(BOARD_$(1)_MAP) \
 	  $(BOARD_$(1)_LIMITS) --objs $$(call board_port_obj,$(1)) $$(call board_app_obj,$(1)) $$(BOARD_CORE_OBJ) \
@@ -88,7 +97,7 @@ $(1)-footprint: $(call board_elf,$(1))
 endef
 $(foreach b,$(BOARDS),$(eval $(call board_rules,$(b))))
 
-firmware: $(call board_elf,$(BOARD))
+firmware: $(call board_elf,$(BOARD)) $(call board_qemu_elf,$(BOARD))
 
 # Every board's image builds (-Werror) and keeps its limits in make test.
 C_CHECKS += $(foreach b,$(BOARDS),$(b)-footprint)

@@ -1,7 +1,13 @@
 #!/usr/bin/env python3
-"""Run a firmware ELF on QEMU's mps2-an386 as if it were the POSIX firmware.
+"""Run a firmware ELF on QEMU (mps2-an386, or another board's machine) as if it were the POSIX firmware.
 
-    qemu_run.py [--elf ELF] [--mavlink-port N] [--can-port N] [--storage FILE] [--timeout S]
+    qemu_run.py [--elf ELF] [--machine M] [--mavlink-port N] [--can-port N] [--storage FILE] [--timeout S]
+
+--machine: mps2-an386 (default) or netduinoplus2 (the stm32f405 board,
+whose USART1/USART2/USART3 QEMU maps to the three -serial options in that
+order, as the mps2-an386 maps UART0/UART1/UART2). The netduinoplus2 image
+keeps its parameters in RAM (no flash store yet): --storage is accepted and
+not persisted there.
 
 UART0 (MAVLink) and UART1 (SLCAN) become TCP servers on 127.0.0.1 (port 0:
 a free port), UART2 (the console) is copied to stdout. The first stdout line
@@ -39,6 +45,13 @@ import time
 DEFAULT_ELF = os.path.join(os.path.dirname(__file__), "..", "..", "..", "..", "build", "mps2-an386", "auvmpc-fw.elf")
 EXIT_FAULT, EXIT_TIMEOUT = 3, 4
 STORAGE_ADDR, STORAGE_SIZE = 0x003FE000, 8192  # mps2_an386.ld, board.h
+# Machines and whether their image has a storage area the runner can preload and save.
+MACHINES = {"mps2-an386": True, "netduinoplus2": False}
+# Machines whose serial ports drop what arrives before the firmware enables
+# them (QEMU 7.2's STM32 USART drops bytes while UE/RE are off): the ports
+# line waits for the board's boot line on the console ("... firmware up").
+WAIT_FOR_BOOT = {"netduinoplus2"}
+BOOT_MARK = " firmware up"
 
 
 def free_port() -> int:
@@ -48,8 +61,9 @@ def free_port() -> int:
 
 
 def qemu_command(qemu: str, elf: str, ports: tuple[int, int], icount: str,
-                 monitor: str | None = None, preload: str | None = None) -> list[str]:
-    cmd = [qemu, "-M", "mps2-an386", "-icount", icount, "-nographic", "-monitor", "none", "-kernel", elf]
+                 monitor: str | None = None, preload: str | None = None,
+                 machine: str = "mps2-an386") -> list[str]:
+    cmd = [qemu, "-M", machine, "-icount", icount, "-nographic", "-monitor", "none", "-kernel", elf]
     if monitor:
         cmd += ["-qmp", f"unix:{monitor},server=on,wait=off"]
     if preload:
@@ -121,6 +135,7 @@ def wait_listening(proc: subprocess.Popen, ports: tuple[int, int], timeout: floa
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--elf", default=os.path.normpath(DEFAULT_ELF))
+    ap.add_argument("--machine", default="mps2-an386", help="QEMU machine: " + ", ".join(MACHINES))
     ap.add_argument("--mavlink-port", type=int, default=0)
     ap.add_argument("--can-port", type=int, default=0)
     ap.add_argument("--icount", default="shift=0", help="QEMU -icount option (default shift=0)")
@@ -140,6 +155,11 @@ def main() -> int:
         print(f"qemu_run: {args.qemu} not found (make sysdeps installs qemu-system-arm)", file=sys.stderr)
         return 2
 
+    if args.machine not in MACHINES:
+        print(f"qemu_run: bad --machine {args.machine!r} (expected one of {', '.join(MACHINES)})", file=sys.stderr)
+        return 2
+    if not MACHINES[args.machine]:
+        args.storage = None  # RAM-only parameters on this board: nothing to load or save
     preload = None
     if args.storage and os.path.exists(args.storage):
         if os.path.getsize(args.storage) != STORAGE_SIZE:
@@ -151,7 +171,7 @@ def main() -> int:
     monitor = os.path.join(workdir, "monitor.sock") if args.storage else None
 
     ports = (args.mavlink_port or free_port(), args.can_port or free_port())
-    proc = subprocess.Popen(qemu_command(args.qemu, args.elf, ports, args.icount, monitor, preload),
+    proc = subprocess.Popen(qemu_command(args.qemu, args.elf, ports, args.icount, monitor, preload, args.machine),
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     outcome = {"fault": None, "signalled": False}
     stop = threading.Event()
@@ -164,10 +184,16 @@ def main() -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
 
+    booted = threading.Event()    # the console showed the boot line (or a fault)
+    released = threading.Event()  # the ports line is out: console lines may follow
+
     def pump_console():
         assert proc.stdout is not None
         for raw in iter(proc.stdout.readline, b""):
             line = raw.decode(errors="replace").rstrip("\r\n")
+            if BOOT_MARK in line or line.startswith("AUVMPC-FAULT"):
+                booted.set()
+            released.wait()
             if line:
                 print(line, flush=True)
             if line.startswith("AUVMPC-FAULT"):
@@ -185,10 +211,16 @@ def main() -> int:
             out = proc.stdout.read().decode(errors="replace") if proc.poll() is not None and proc.stdout else ""
             print(f"qemu_run: QEMU did not come up (ports {ports}): {out.strip()}", file=sys.stderr)
             return 2
-        print(f"auvmpc-fw: mavlink tcp:127.0.0.1:{ports[0]} can tcp:127.0.0.1:{ports[1]} storage qemu-ram",
-              flush=True)
         reader = threading.Thread(target=pump_console, daemon=True)
         reader.start()
+        if args.machine in WAIT_FOR_BOOT and not booted.wait(10.0):
+            print(f"qemu_run: the firmware did not print its boot line ('{BOOT_MARK.strip()}') within 10 s",
+                  file=sys.stderr)
+            released.set()
+            return 2
+        print(f"auvmpc-fw: mavlink tcp:127.0.0.1:{ports[0]} can tcp:127.0.0.1:{ports[1]} storage qemu-ram",
+              flush=True)
+        released.set()
         deadline = None if args.timeout is None else time.monotonic() + args.timeout
         while not stop.wait(0.1):
             if deadline is not None and time.monotonic() > deadline:
