@@ -15,7 +15,11 @@ parity of the mean error against the in-process float32 SIL run with the
 thruster option, and the real-time factor. Writes JSON (out/bench/pil.json)
 and prints a table with the ratio of the full step to the budget.
 
-    pil_bench.py [--scenario NAME] [--duration S] [--odometry-every N] [--out FILE]
+    pil_bench.py [--target qemu|stm32f405] [--scenario NAME] [--duration S] [--odometry-every N] [--out FILE]
+
+--target: qemu (the mps2-an386 board, 25 MHz cost clock) or stm32f405
+(the STM32F405 image under QEMU's netduinoplus2, 168 MHz cost clock:
+1000/168 instructions per tick).
 """
 from __future__ import annotations
 
@@ -31,6 +35,11 @@ from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
 FOOTPRINT = REPO / "build" / "mps2-an386" / "auvmpc-fw.footprint.json"
+# Per PIL target: QEMU machine, footprint report of the image a board is flashed with, limits (port.mk).
+BOARDS = {
+    "qemu": ("mps2-an386", FOOTPRINT, (98304, 49152, 4096)),
+    "stm32f405": ("netduinoplus2", REPO / "build" / "stm32f405" / "auvmpc-fw.footprint.json", (786432, 188416, 8192)),
+}
 PARTS = ("ref", "outer", "inner", "alloc", "io")
 BUDGET_INSTRUCTIONS = 250_000  # issue 6: a full control step
 ICOUNT_NS_PER_INSTRUCTION = 1  # -icount shift=0
@@ -89,11 +98,12 @@ def summarize(rows: list[dict[str, int]]) -> dict[str, Any]:
 
 
 def run_pil(scenario: str, duration: float | None, every: int, workdir: str,
-            parity: bool = True, extra: list[str] | None = None) -> tuple[dict, str, subprocess.CompletedProcess]:
+            parity: bool = True, extra: list[str] | None = None,
+            target: str = "qemu") -> tuple[dict, str, subprocess.CompletedProcess]:
     """hil_sim through QEMU with a tlog; returns (its JSON, the tlog path, the process)."""
     js = os.path.join(workdir, "pil.json")
     tlog = os.path.join(workdir, "pil.tlog")
-    cmd = [sys.executable, "-m", "hil_sim", "--target", "qemu", "--scenario", scenario,
+    cmd = [sys.executable, "-m", "hil_sim", "--target", target, "--scenario", scenario,
            "--odometry-every", str(every), "--json", js, "--tlog", tlog]
     if duration is not None:
         cmd += ["--duration", str(duration)]
@@ -107,6 +117,7 @@ def run_pil(scenario: str, duration: float | None, every: int, workdir: str,
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--target", choices=sorted(BOARDS), default="qemu")
     ap.add_argument("--scenario", default="paper-current")
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     ap.add_argument("--odometry-every", type=int, default=10,
@@ -115,20 +126,22 @@ def main() -> int:
     args = ap.parse_args()
 
     with tempfile.TemporaryDirectory(prefix="pil_bench-") as wd:
-        doc, tlog, proc = run_pil(args.scenario, args.duration, args.odometry_every, wd)
+        doc, tlog, proc = run_pil(args.scenario, args.duration, args.odometry_every, wd, target=args.target)
         print(proc.stdout, end="")
         if proc.returncode != 0 or doc.get("error"):
             print(f"pil_bench: the PIL run failed (status {proc.returncode}): {doc.get('error')}\n{proc.stderr}",
                   file=sys.stderr)
             return 1
         summary = summarize(step_costs(mpc_statuses(tlog)))
-    footprint = json.loads(FOOTPRINT.read_text()) if FOOTPRINT.is_file() else {}
+    machine, fp_path, limits = BOARDS[args.target]
+    footprint = json.loads(fp_path.read_text()) if fp_path.is_file() else {}
     par = doc.get("parity", {})
     result = {
         "scenario": args.scenario,
         "simulated_s": doc["timing"]["simulated_s"],
         "odometry_every": args.odometry_every,
-        "qemu": "qemu-system-arm -M mps2-an386 -icount shift=0",
+        "target": args.target,
+        "qemu": f"qemu-system-arm -M {machine} -icount shift=0",
         "cost": summary,
         "budget_instructions": BUDGET_INSTRUCTIONS,
         "full_step_median_over_budget": summary["total"]["instructions"]["median"] / BUDGET_INSTRUCTIONS,
@@ -146,7 +159,7 @@ def main() -> int:
     out.write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
 
     hz = summary["cost_clock_hz"]
-    print(f"\nPIL cost per control step ({summary['steps']} steps of {args.scenario}, "
+    print(f"\nPIL cost per control step on {args.target} ({summary['steps']} steps of {args.scenario}, "
           f"firmware clock {hz / 1e6:g} MHz, {summary['instructions_per_tick']:g} instructions per tick)")
     print("| part (instructions) | min | median | max |\n|---|---|---|---|")
     for name in (*PARTS, "total"):
@@ -155,8 +168,8 @@ def main() -> int:
     print(f"full step median / budget {BUDGET_INSTRUCTIONS:,}: {result['full_step_median_over_budget']:.2f}x")
     fp = result["footprint"]
     if fp.get("flash_bytes") is not None:
-        print(f"footprint: flash {fp['flash_bytes']} B / 98304, static RAM {fp['static_ram_bytes']} B / 49152, "
-              f"stack bound {fp['stack_worst_bytes']} B / 4096, painted {result['stack_painted_max_bytes']} B")
+        print(f"footprint: flash {fp['flash_bytes']} B / {limits[0]}, static RAM {fp['static_ram_bytes']} B / {limits[1]}, "
+              f"stack bound {fp['stack_worst_bytes']} B / {limits[2]}, painted {result['stack_painted_max_bytes']} B")
     if par.get("mean_error_hil") is not None:
         rel = par.get("mean_error_rel_diff_sil_thrusters")
         print(f"parity: mean error PIL {par['mean_error_hil']:.6f} m vs float32 SIL+thrusters "
