@@ -543,6 +543,67 @@ static void test_finding6_fake_starts_cannot_starve(void **state)
     assert_int_equal(can.rx.stats.no_session, 1);
 }
 
+/* The SLCAN implementation of hal.h's CAN frame seam: channel state from O/C, free slots from
+ * the stream's room, a send refused whole when the line does not fit, a frame in, the scan bound. */
+static void test_can_slcan_seam(void **state)
+{
+    (void)state;
+    auvmpc_can_frame_t f, got;
+    uint8_t line[AUVMPC_SLCAN_FRAME_TEXT_MAX];
+    static uint8_t junk[AUVMPC_CAN_SLCAN_SCAN_MAX + 64];
+    size_t n, len;
+    const uint8_t *out;
+    auvmpc_can_slcan_init();
+    fake_hal_take(AUVMPC_HAL_STREAM_CAN, &len);
+    assert_int_equal(auvmpc_hal_can_state(), AUVMPC_CAN_STATE_DOWN);
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\rV\r", 4);
+    assert_false(auvmpc_hal_can_receive(&got)); /* commands only: answered, no frame */
+    out = fake_hal_take(AUVMPC_HAL_STREAM_CAN, &len);
+    assert_int_equal(len, 7);
+    assert_memory_equal(out, "\rV0100\r", 7);
+    assert_int_equal(auvmpc_hal_can_state(), AUVMPC_CAN_STATE_ACTIVE);
+    memset(&f, 0, sizeof f);
+    f.id = 0x10040A0Au;
+    f.extended = true;
+    f.len = 2;
+    f.data[0] = 0xAB;
+    f.data[1] = 0xC0;
+    fake_streams[AUVMPC_HAL_STREAM_CAN].space = 3u * AUVMPC_SLCAN_FRAME_TEXT_MAX + 5u;
+    assert_int_equal(auvmpc_hal_can_tx_free(), 3);
+    fake_streams[AUVMPC_HAL_STREAM_CAN].space = 10u; /* "T10040A0A2ABC0\r" is 15 bytes */
+    assert_false(auvmpc_hal_can_send(&f));
+    fake_hal_take(AUVMPC_HAL_STREAM_CAN, &len);
+    assert_int_equal(len, 0);
+    assert_int_equal(auvmpc_can_slcan_stats()->frames_refused, 1);
+    fake_streams[AUVMPC_HAL_STREAM_CAN].space = FAKE_HAL_OUT_MAX;
+    assert_true(auvmpc_hal_can_send(&f));
+    out = fake_hal_take(AUVMPC_HAL_STREAM_CAN, &len);
+    assert_int_equal(len, 15);
+    assert_memory_equal(out, "T10040A0A2ABC0\r", 15);
+    /* the line back in is the frame, extended */
+    n = auvmpc_slcan_format(&f, line, sizeof line);
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, line, n);
+    assert_true(auvmpc_hal_can_receive(&got));
+    assert_true(got.extended);
+    assert_int_equal(got.id, f.id);
+    assert_int_equal(got.len, 2);
+    assert_memory_equal(got.data, f.data, 2);
+    assert_false(auvmpc_hal_can_receive(&got));
+    /* a long run of garbage: one call scans at most AUVMPC_CAN_SLCAN_SCAN_MAX bytes, the next goes on */
+    memset(junk, 'x', sizeof junk);
+    junk[sizeof junk - 1] = '\r';
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, junk, sizeof junk);
+    assert_false(auvmpc_hal_can_receive(&got));
+    assert_int_equal(fake_streams[AUVMPC_HAL_STREAM_CAN].in_pos, AUVMPC_CAN_SLCAN_SCAN_MAX);
+    assert_false(auvmpc_hal_can_receive(&got));
+    assert_int_equal(fake_streams[AUVMPC_HAL_STREAM_CAN].in_pos, sizeof junk);
+    assert_int_equal(auvmpc_can_slcan_parser()->stats.overflow, 1);
+    /* C closes the channel: DOWN */
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"C\r", 2);
+    assert_false(auvmpc_hal_can_receive(&got));
+    assert_int_equal(auvmpc_hal_can_state(), AUVMPC_CAN_STATE_DOWN);
+}
+
 /* ----------------------------------------------------- lockstep clocks */
 
 /* Run a lockstep session of n plant steps of 50 ms (FS_NAV_TMO 2 s, the default; the current told
@@ -602,6 +663,7 @@ int main(void)
         cmocka_unit_test_setup(test_std_modes_available_modes_and_set, setup),
         cmocka_unit_test_setup(test_std_modes_current_mode_on_every_change, setup),
         cmocka_unit_test(test_lockstep_same_commands_under_host_stalls),
+        cmocka_unit_test_setup(test_can_slcan_seam, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
