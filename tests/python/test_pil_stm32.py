@@ -86,7 +86,9 @@ def test_boots_detects_emulation_and_stops_in_order(images, tmp_path):
         first = proc.stdout.readline()
         assert re.match(r"auvmpc-fw: mavlink tcp:127\.0\.0\.1:\d+ can tcp:127\.0\.0\.1:\d+", first), first
         proc.send_signal(signal.SIGTERM)
-        out, err = proc.communicate(timeout=30)
+        out = proc.stdout.read()  # to the end (the runner exits): the lines readline() buffered included
+        err = proc.stderr.read()
+        proc.wait(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()

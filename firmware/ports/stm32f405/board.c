@@ -91,13 +91,15 @@ static void auvmpc_board_clock_init(void)
     }
 }
 
-/* IWDG: LSI about 32 kHz, prescaler /32 (PR 3) = 1 kHz, reload 1000: about
- * 1 s. Once started it cannot be stopped; QEMU ignores these writes. */
+/* IWDG: LSI about 32 kHz (17..47 kHz), prescaler /64 (PR 4) = 500 Hz,
+ * reload 2000: about 4 s, at least 2.7 s: longer than a flash-store save
+ * that erases a 128 KB sector (at most 2 s, the CPU stalled). Once started it
+ * cannot be stopped; QEMU ignores these writes. */
 static void auvmpc_board_iwdg_init(void)
 {
     AUVMPC_IWDG_KR = AUVMPC_IWDG_KEY_UNLOCK;
-    AUVMPC_IWDG_PR = 3u;
-    AUVMPC_IWDG_RLR = 1000u;
+    AUVMPC_IWDG_PR = 4u;
+    AUVMPC_IWDG_RLR = 2000u;
     AUVMPC_IWDG_KR = AUVMPC_IWDG_KEY_RELOAD;
     AUVMPC_IWDG_KR = AUVMPC_IWDG_KEY_START;
 }
@@ -208,6 +210,27 @@ void auvmpc_board_watchdog_start(uint32_t timeout_us)
     auvmpc_wd_deadline = auvmpc_systick_wraps + periods;
     if (auvmpc_wd_deadline == 0u) {
         auvmpc_wd_deadline = 1u;
+    }
+}
+
+uint32_t auvmpc_board_watchdog_hold(void)
+{
+    uint32_t deadline = auvmpc_wd_deadline;
+    uint32_t left = 0u;
+    auvmpc_wd_deadline = 0u;
+    if (deadline != 0u) {
+        left = (int32_t)(deadline - auvmpc_systick_wraps) > 0 ? deadline - auvmpc_systick_wraps : 1u;
+    }
+    auvmpc_iwdg_kick();
+    return left;
+}
+
+void auvmpc_board_watchdog_release(uint32_t held)
+{
+    auvmpc_iwdg_kick();
+    if (held != 0u) {
+        uint32_t deadline = auvmpc_systick_wraps + held;
+        auvmpc_wd_deadline = deadline != 0u ? deadline : 1u;
     }
 }
 

@@ -65,7 +65,7 @@ typedef enum {
 /**
  * Bring the board up: clock tree (or its emulation detected), SysTick, the
  * USARTs with their pins and interrupts, the MPU stack guard, the
- * configurable fault handlers, the IWDG (about 1 s; not modelled by QEMU).
+ * configurable fault handlers, the IWDG (about 4 s; not modelled by QEMU).
  * Call once, first thing in main (the reset handler has already copied
  * .data, cleared .bss and the CCM, enabled the FPU and painted the stack).
  * Cost: a few hundred instructions, plus the HSE and PLL start-up on a part.
@@ -142,10 +142,21 @@ size_t auvmpc_board_stack_used(void);
  * within timeout_us, the SysTick handler (the highest priority) reports
  * "AUVMPC-FAULT type=Watchdog" with the interrupted PC and halts, so a stuck
  * computation cannot hang a run silently; resolution 1 ms. The IWDG, the
- * hardware's own watchdog, runs besides it with a 1 s window (kicked by
- * auvmpc_board_idle() and auvmpc_board_watchdog_stop()).
+ * hardware's own watchdog, runs besides it with a window of about 4 s (kicked
+ * by auvmpc_board_idle() and the watchdog calls).
  */
 void auvmpc_board_watchdog_start(uint32_t timeout_us);
+
+/**
+ * Suspend an armed poll watchdog around a section that may stall the CPU on
+ * purpose (a flash erase): returns the periods it had left (0: it was not
+ * armed) for auvmpc_board_watchdog_release(), which re-arms it with them.
+ * Both kick the IWDG. O(1).
+ */
+uint32_t auvmpc_board_watchdog_hold(void);
+
+/** Re-arm the poll watchdog held by auvmpc_board_watchdog_hold(). O(1). */
+void auvmpc_board_watchdog_release(uint32_t held);
 
 /** Disarm the poll watchdog and kick the IWDG. O(1). */
 void auvmpc_board_watchdog_stop(void);

@@ -4,12 +4,13 @@
  * it), the SysTick clock, the cost clock (core cycles at 168 MHz, when built
  * with AUVMPC_HAL_COST_CLOCK_HZ as the board's port.mk does), and storage.
  *
- * STORAGE STUB (RAM ONLY): the parameter image is kept in a static buffer,
- * so a save holds until the next reset and a power cycle loses it. The
- * flash-sector store (firmware/drivers/stm32/flash_store.[ch], two sectors
- * used alternately) replaces the two storage functions below when it lands;
- * docs/firmware-stm32.md says what is missing meanwhile. Under QEMU the
- * flash is ROM anyway.
+ * Storage: on the part, the two-sector flash store
+ * (firmware/drivers/stm32/flash_store.[ch]: sectors 10 and 11 used
+ * alternately, records with a sequence number and CRC) through the RM0090
+ * sequences. Under emulation (QEMU's flash is ROM and its flash interface
+ * reads 0) a RAM image stands in: a save holds until QEMU exits. A save that
+ * erases stalls the CPU up to 2 s: the poll watchdog is held meanwhile and
+ * the IWDG's window (about 4 s) covers it; the board clock loses the stall.
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -18,6 +19,7 @@
 
 #include "hal.h"
 #include "board.h"
+#include "flash_store.h"
 
 size_t auvmpc_hal_read(auvmpc_hal_stream_t stream, uint8_t *buf, size_t cap)
 {
@@ -63,30 +65,65 @@ uint32_t auvmpc_hal_stack_used(void)
 }
 #endif
 
-/* ---- RAM-only storage stub (see the file comment) ---- */
-static uint8_t auvmpc_stub_image[AUVMPC_HAL_STORAGE_MAX];
-static size_t auvmpc_stub_len;
-static bool auvmpc_stub_valid;
+/* ---- storage: the flash store on the part, a RAM image under emulation ---- */
+static uint8_t auvmpc_ram_image[AUVMPC_HAL_STORAGE_MAX];
+static size_t auvmpc_ram_len;
+static bool auvmpc_ram_valid;
+
+static auvmpc_stm32_flash_t auvmpc_flash;
+static auvmpc_flash_ops_t auvmpc_flash_ops;
+static auvmpc_flash_store_t auvmpc_store;
+static bool auvmpc_store_ready;
+
+static auvmpc_flash_store_t *auvmpc_hal_store(void)
+{
+    if (!auvmpc_store_ready) {
+        auvmpc_flash.regs = (volatile auvmpc_stm32_flash_regs_t *)(uintptr_t)AUVMPC_STM32_FLASH_BASE;
+        auvmpc_flash.mem = (volatile uint8_t *)(uintptr_t)0x08000000u;
+        auvmpc_flash.mem_addr = 0x08000000u;
+        auvmpc_flash.wait_max = 50000000u; /* BSY polls: a 128 KB erase is at most 2 s */
+        auvmpc_flash.hook = NULL;
+        auvmpc_flash.hook_ctx = NULL;
+        auvmpc_stm32_flash_ops(&auvmpc_flash_ops, &auvmpc_flash);
+        auvmpc_flash_store_default(&auvmpc_store, &auvmpc_flash_ops); /* sectors 10 and 11 */
+        auvmpc_store_ready = true;
+    }
+    return &auvmpc_store;
+}
 
 bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len)
 {
-    if (buf == NULL || len == NULL || !auvmpc_stub_valid || auvmpc_stub_len > cap) {
+    if (buf == NULL || len == NULL) {
         return false;
     }
-    memcpy(buf, auvmpc_stub_image, auvmpc_stub_len);
-    *len = auvmpc_stub_len;
+    if (!auvmpc_board_emulated()) {
+        return auvmpc_flash_store_load(auvmpc_hal_store(), buf, cap, len);
+    }
+    if (!auvmpc_ram_valid || auvmpc_ram_len > cap) {
+        return false;
+    }
+    memcpy(buf, auvmpc_ram_image, auvmpc_ram_len);
+    *len = auvmpc_ram_len;
     return true;
 }
 
 bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
 {
+    bool ok;
+    uint32_t held;
     if ((buf == NULL && len > 0u) || len > AUVMPC_HAL_STORAGE_MAX) {
         return false;
     }
-    if (len > 0u) {
-        memcpy(auvmpc_stub_image, buf, len);
+    if (!auvmpc_board_emulated()) {
+        held = auvmpc_board_watchdog_hold();
+        ok = auvmpc_flash_store_save(auvmpc_hal_store(), buf, len);
+        auvmpc_board_watchdog_release(held);
+        return ok;
     }
-    auvmpc_stub_len = len;
-    auvmpc_stub_valid = true;
+    if (len > 0u) {
+        memcpy(auvmpc_ram_image, buf, len);
+    }
+    auvmpc_ram_len = len;
+    auvmpc_ram_valid = true;
     return true;
 }

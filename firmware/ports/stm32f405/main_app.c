@@ -97,7 +97,9 @@ int main(void)
     } else {
         (void)auvmpc_board_console_write("auvmpc: 168 MHz from HSE 8 MHz (PLL), APB1 42 MHz, APB2 84 MHz\r\n");
     }
-    (void)auvmpc_board_console_write("auvmpc: parameter storage is RAM only (flash store not linked)\r\n");
+    (void)auvmpc_board_console_write(auvmpc_board_emulated()
+                                         ? "auvmpc: parameter storage is RAM only (emulation: the flash is ROM)\r\n"
+                                         : "auvmpc: parameter storage in flash sectors 10 and 11\r\n");
     auvmpc_fw_run();
     return 0;
 }

@@ -28,12 +28,14 @@ The memory map defaults to mps2-an386's; another board names its own
 (--code-range LO:HI, --ram-range LO:HI, repeatable: the STM32F405's SRAM
 and CCM). A board whose SysTick pre-empts its other handlers (stm32f405:
 the poll watchdog runs there) names it with --preempting: its worst path and
-one more exception frame are added on top of the other handlers'.
+one more exception frame are added on top of the other handlers'. A call
+through a pointer that the board never makes (a host model's hook, NULL on
+the part) is named with --no-indirect.
 
 Usage:
   footprint.py --elf E [--objs O...] [--json OUT] [--max-flash N]
                [--max-ram N] [--max-stack N] [--forbid SYM...] [--exclude FN...]
-               [--code-range LO:HI] [--ram-range LO:HI ...] [--preempting FN]
+               [--code-range LO:HI] [--ram-range LO:HI ...] [--preempting FN] [--no-indirect FN ...]
 Prints a report; exits 1 when a limit is exceeded or a forbidden symbol is
 linked in.
 """
@@ -356,6 +358,9 @@ def main() -> int:
     ap.add_argument("--code-range", default=f"{0:#x}:{CODE_END:#x}", help="flash addresses LO:HI")
     ap.add_argument("--ram-range", action="append", default=None, help="RAM addresses LO:HI (repeatable)")
     ap.add_argument("--preempting", default=None, help="handler that pre-empts the others (one more level)")
+    ap.add_argument("--no-indirect", nargs="*", default=[],
+                    help="functions whose call through a pointer reaches nothing in this image "
+                         "(a host test hook that is NULL on the board)")
     args = ap.parse_args()
 
     def parse_range(text: str) -> tuple[int, int]:
@@ -397,6 +402,11 @@ def main() -> int:
         calls[name] = set(d["calls"]) | {c for c in ci_edges.get(name, ()) if c in names_in_elf}
         indirect[name] = d["indirect"]
         dynamic[name] = d["dynamic"] or (su is not None and su[1] != "static")
+    for name in args.no_indirect:
+        if name not in indirect:
+            print(f"footprint: --no-indirect {name}: no such function in {args.elf}", file=sys.stderr)
+            return 2
+        indirect[name] = False
     # The naked fatal stub branches (not calls) to the C part on its own stack.
     calls.get(FATAL_STUB, set()).discard(FATAL_C)
 
