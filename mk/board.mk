@@ -9,7 +9,8 @@
 #   make <board>-footprint             its limits check (flash, static RAM, stack bound, no heap/stdio)
 #
 # A port.mk appends its name to BOARDS and sets, for BOARD_<name>_...:
-#   DIR       the port's folder
+#   DIR       the port's folder (its headers and linker scripts; a variant
+#             of a board may name the board's)
 #   SRC       the port's sources (startup, board, drivers, hal), not its main
 #   MAIN      the file with main() and the hooks of the shared main loop
 #             (firmware/ports/common/fw_main.h)
@@ -79,7 +80,7 @@ endef
 # fragments included after this one.
 .SECONDEXPANSION:
 define board_rules
-$(BUILD)/$(1)/obj/%.o: %.c Makefile mk/core.mk mk/board.mk $(BOARD_$(1)_DIR)/port.mk $$$$(FW_MAVLINK_H) | $(STAMPS)/sysdeps
+$(BUILD)/$(1)/obj/%.o: %.c Makefile mk/core.mk mk/board.mk firmware/ports/$(1)/port.mk $$$$(FW_MAVLINK_H) | $(STAMPS)/sysdeps
 	@mkdir -p $$(@D)
 	$(ARM_CC) $$(call board_cflags,$(1)) $(DEPFLAGS) -c $$< -o $$@
 $(call board_elf,$(1)): $$$$(call board_port_obj,$(1)) $$$$(call board_app_obj,$(1)) $$$$(BOARD_CORE_LIB) \

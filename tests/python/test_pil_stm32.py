@@ -34,7 +34,7 @@ needs_qemu = pytest.mark.skipif(QEMU is None, reason="qemu-system-arm is not ins
 
 @pytest.fixture(scope="module")
 def images() -> dict:
-    r = subprocess.run(["make", "-s", "stm32f405-fw", "mps2-an386-fw"], cwd=ROOT, capture_output=True, text=True,
+    r = subprocess.run(["make", "-s", "stm32f405-fw", "stm32f405-can-fw", "mps2-an386-fw"], cwd=ROOT, capture_output=True, text=True,
                        timeout=900, check=False)
     assert r.returncode == 0, r.stdout + r.stderr
     return json.loads((OUT / "auvmpc-fw.footprint.json").read_text())
@@ -75,6 +75,18 @@ def test_hot_data_in_ccm_and_the_usart_rings_in_sram(images):
     # The QEMU 7.2 image: the same layout with the CCM region moved to 0x20020000.
     assert 0x20020000 <= _symbol(QEMU_ELF, "auvmpc_fw_link") < 0x20030000
     assert _symbol(QEMU_ELF, "auvmpc_usarts") == rings
+
+
+def test_can_variant_puts_the_link_on_bxcan_instead_of_slcan(images):
+    elf = ROOT / "build" / "stm32f405-can" / "auvmpc-fw.elf"
+    syms = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=True).stdout
+    names = {line.split()[-1] for line in syms.splitlines() if line.strip()}
+    assert {"auvmpc_bxcan_init", "auvmpc_bxcan_poll", "auvmpc_hal_can_send", "auvmpc_can_link_actuator"} <= names
+    assert not names & {"auvmpc_can_slcan_init", "auvmpc_slcan_feed"}  # the SLCAN seam is left out
+    plain = subprocess.run(["arm-none-eabi-nm", str(ELF)], capture_output=True, text=True, check=True).stdout
+    assert "auvmpc_slcan_feed" in plain and "auvmpc_bxcan_init" not in plain
+    fp = json.loads((elf.parent / "auvmpc-fw.footprint.json").read_text())
+    assert fp["stack_worst_bytes"] is not None and not fp["problems"] and fp["flash_bytes"] < 768 * 1024
 
 
 @needs_qemu

@@ -39,6 +39,7 @@ void auvmpc_fw_run(void)
     auvmpc_fw_start();
     while (!auvmpc_port_stop_requested()) {
         auvmpc_port_watch_begin(AUVMPC_PORT_POLL_TIMEOUT_US);
+        auvmpc_port_poll();
         auvmpc_app_poll();
         auvmpc_can_link_poll(&auvmpc_fw_link);
         auvmpc_port_watch_end();

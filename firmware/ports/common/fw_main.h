@@ -6,7 +6,8 @@
  * The composition is the same on every board: the MAVLink application
  * (app.h), the DroneCAN thruster link (can_link.h) as its actuator sink and
  * ESC telemetry source with the board's DroneCAN identity, then for ever:
- * application poll and link poll inside the board's watchdog window, the
+ * the board's driver service, application poll and link poll inside the
+ * board's watchdog window, the
  * board's stop check, the board's idle. What differs (argument parsing and
  * sockets on POSIX, clocks and UARTs on a microcontroller) is in the hooks.
  *
@@ -48,6 +49,11 @@ void auvmpc_port_watch_begin(uint32_t timeout_us);
 
 /** Close the window opened by auvmpc_port_watch_begin(). */
 void auvmpc_port_watch_end(void);
+
+/** The board's own drivers' service, once per iteration before the
+ *  application's poll, inside the same watchdog window (a CAN controller's
+ *  mailboxes and FIFOs); a board without one does nothing. */
+void auvmpc_port_poll(void);
 
 /** Whether the loop should stop (a signal, a console request). Called once
  *  per iteration; must not block. */

@@ -62,6 +62,11 @@ void auvmpc_port_watch_end(void)
     auvmpc_board_watchdog_stop();
 }
 
+void auvmpc_port_poll(void)
+{
+    /* the UARTs are interrupt driven: nothing to service */
+}
+
 /* Whether the console has received the line "shutdown". */
 bool auvmpc_port_stop_requested(void)
 {

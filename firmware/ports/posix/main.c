@@ -110,6 +110,11 @@ void auvmpc_port_watch_end(void)
 {
 }
 
+void auvmpc_port_poll(void)
+{
+    /* the sockets are serviced in auvmpc_port_idle() */
+}
+
 bool auvmpc_port_stop_requested(void)
 {
     return stop_requested != 0;

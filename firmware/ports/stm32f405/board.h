@@ -175,6 +175,19 @@ __attribute__((noreturn)) void auvmpc_board_halt(void);
 __attribute__((noreturn)) void auvmpc_board_fault_report(const char *what, const uint32_t *frame,
                                                          uint32_t exc_return);
 
+/**
+ * The stm32f405-can variant only (can_bxcan.c): start CAN1 at 1 Mbit/s from
+ * APB1 (pins PB8 RX, PB9 TX, AF9) with the DroneCAN filters of node_id; the
+ * bxCAN driver (firmware/drivers/stm32/bxcan.c) then serves hal.h's CAN
+ * frame seam. Refused (false) after an HSE failure: APB1 is not 42 MHz then.
+ * Cost: the driver's bounded initialisation handshakes.
+ */
+bool auvmpc_board_can_start(uint8_t node_id);
+
+/** The stm32f405-can variant only: service CAN1 (mailboxes, FIFOs, error
+ *  counters); call at least once per three frame times of traffic. */
+void auvmpc_board_can_poll(void);
+
 /** The part's 96-bit unique id (RM0090 39.1) in 16 bytes, zero-padded;
  *  zeros under QEMU, which does not model it. */
 void auvmpc_board_unique_id(uint8_t uid[16]);

@@ -43,6 +43,26 @@ void auvmpc_port_watch_end(void)
     auvmpc_board_watchdog_stop();
 }
 
+/* The stm32f405-can variant: bxCAN on CAN1 carries the thruster link
+ * (can_bxcan.c implements hal.h's CAN frame seam); it is started on the
+ * first iteration, when the node id (CAN_NODE_ID) is known, and polled on
+ * every one. The plain stm32f405 image has the SLCAN seam on USART2 and
+ * nothing to poll. */
+void auvmpc_port_poll(void)
+{
+#ifdef AUVMPC_BOARD_BXCAN
+    static bool started;
+    if (!started) {
+        started = true;
+        if (!auvmpc_board_can_start((uint8_t)auvmpc_app_param("CAN_NODE_ID"))) {
+            auvmpc_port_log("auvmpc: bxCAN did not start (no clock, no transceiver or a bus stuck dominant): "
+                            "thrusters not commanded");
+        }
+    }
+    auvmpc_board_can_poll();
+#endif
+}
+
 /* Whether the console has received the line "shutdown". */
 bool auvmpc_port_stop_requested(void)
 {

@@ -76,6 +76,7 @@
 #define AUVMPC_RCC_AHB1ENR_CCMDATARAM (1u << 20)
 #define AUVMPC_RCC_APB1ENR_USART2 (1u << 17)
 #define AUVMPC_RCC_APB1ENR_USART3 (1u << 18)
+#define AUVMPC_RCC_APB1ENR_CAN1 (1u << 25)
 #define AUVMPC_RCC_APB1ENR_PWR (1u << 28)
 #define AUVMPC_RCC_APB2ENR_USART1 (1u << 4)
 #define AUVMPC_RCC_CSR_IWDGRSTF (1u << 29)
@@ -123,6 +124,9 @@
 #define AUVMPC_USART_CR1_RXNEIE (1u << 5)
 #define AUVMPC_USART_CR1_TXEIE (1u << 7)
 #define AUVMPC_USART_CR1_UE (1u << 13)
+
+/* ---- bxCAN (RM0090 section 32.9): the driver's register block ---- */
+#define AUVMPC_CAN1_BASE 0x40006400u
 
 /* ---- IWDG (RM0090 section 19.4) ---- */
 #define AUVMPC_IWDG_KR  AUVMPC_REG(0x40003000u)

@@ -358,7 +358,7 @@ def main() -> int:
     ap.add_argument("--code-range", default=f"{0:#x}:{CODE_END:#x}", help="flash addresses LO:HI")
     ap.add_argument("--ram-range", action="append", default=None, help="RAM addresses LO:HI (repeatable)")
     ap.add_argument("--preempting", default=None, help="handler that pre-empts the others (one more level)")
-    ap.add_argument("--no-indirect", nargs="*", default=[],
+    ap.add_argument("--no-indirect", nargs="+", action="extend", default=[],
                     help="functions whose call through a pointer reaches nothing in this image "
                          "(a host test hook that is NULL on the board)")
     args = ap.parse_args()
@@ -480,8 +480,9 @@ def main() -> int:
     print(f"footprint of {args.elf}")
     print(f"  flash        {kib(flash)}")
     print(f"  static RAM   {kib(ram)}  (.data + .bss; with the {stack_reserved} B stack region: {kib(ram + stack_reserved)})")
+    pre = f" + pre-empting {pre_worst} + exception {EXC_FRAME}" if args.preempting else ""
     print(f"  worst stack  {kib(total)}  = thread {thread} + exception {EXC_FRAME} + ISR {isr_worst} "
-          f"+ exception {EXC_FRAME} + fault entry {stub}")
+          f"+ exception {EXC_FRAME} + fault entry {stub}{pre}")
     print(f"  thread path  {' -> '.join(thread_path)}")
     if isr_path:
         print(f"  ISR path     {' -> '.join(isr_path)}")
