@@ -5,8 +5,9 @@
  *
  * Four services, nothing else: byte streams (MAVLink on one, SLCAN on the
  * other), CAN frames (the thruster bus), a monotonic clock, and a small
- * persistent storage area read and written as one image. Every function is non-blocking and safe to call at any
- * time after the port has started; none of them allocates.
+ * persistent storage area read and written as one image. Every function is
+ * non-blocking and safe to call at any time after the port has started; none
+ * of them allocates.
  *
  * The application never waits: the port's main loop calls auvmpc_app_poll()
  * (app.h) repeatedly and may sleep between calls (poll() on POSIX, WFI on a
@@ -21,11 +22,11 @@
 
 #include "can_frame.h"
 
-/** The byte streams of a target. POSIX: TCP ports on 127.0.0.1; the
- *  Cortex-M4F board: UART0 and UART1. */
+/** The byte streams of a target. POSIX: TCP ports on 127.0.0.1;
+ *  mps2-an386: UART0 and UART1; stm32f405: USART1 and USART2. */
 typedef enum {
     AUVMPC_HAL_STREAM_MAVLINK = 0, /**< MAVLink 2 ground-station / navigation link */
-    AUVMPC_HAL_STREAM_CAN = 1,     /**< SLCAN (DroneCAN thruster bus) */
+    AUVMPC_HAL_STREAM_CAN = 1,     /**< SLCAN (the CAN frames of can_slcan.c: the DroneCAN thruster bus) */
     AUVMPC_HAL_STREAM_COUNT = 2
 } auvmpc_hal_stream_t;
 
