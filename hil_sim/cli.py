@@ -1,6 +1,6 @@
 """Command line of hil_sim.
 
-    python -m hil_sim --target posix|qemu|stm32f405|sil --scenario NAME|FILE.toml
+    python -m hil_sim --target NAME (hil_sim/targets.py: posix, qemu, sil, ...) --scenario NAME|FILE.toml
                       [--json OUT] [--plot DIR] [--tlog FILE] [--gcs udpout:127.0.0.1:14550]
                       [--firmware PATH] [--duration S] [--thruster-tau S]
                       [--esc-rate HZ] [--step-timeout S] [--odometry-every N] [--parity]
@@ -32,8 +32,9 @@ from auvmpc import sil as host_sil
 from auvmpc.inputcheck import InputError, check_elf, check_output_dir, check_output_file, check_scenario
 from auvmpc.scenarios import ScenarioError
 
+from . import targets
 from .errors import HilError
-from .runner import TARGETS, HilConfig, HilResult, run
+from .runner import HilConfig, HilResult, run
 
 _GCS_URL = re.compile(r"^(udpout|udpin|udp|tcp|tcpin):[A-Za-z0-9.\-]+:([1-9][0-9]{0,4})$")
 # Upper limits of the numeric options (a larger value is a typo, or would never end).
@@ -84,7 +85,7 @@ def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) 
 def table_row(r: HilResult) -> str:
     """The row of Tables 2-4 (designed MPC): max / min / mean position error after metric_start."""
     target = r.config["target"]
-    label = "SIL --thrusters, firmware's view" if target == "sil" else f"HIL {target}"
+    label = f"HIL {target}" if targets.get(target).has_firmware else "SIL --thrusters, firmware's view"
     if r.metrics is None:
         return f"| {r.scenario} | {label} | (no metrics: {r.steps_done} steps) |"
     e = r.metrics["position_error"]
@@ -94,10 +95,7 @@ def table_row(r: HilResult) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m hil_sim", description=__doc__.split("\n\n")[0])
-    p.add_argument("--target", choices=TARGETS, default="posix",
-                   help="posix: build/posix firmware process; qemu: Cortex-M4F ELF under QEMU (mps2-an386); "
-                        "stm32f405: the STM32F405 image under QEMU netduinoplus2; "
-                        "sil: in-process reference (SIL with the thruster option)")
+    p.add_argument("--target", choices=tuple(targets.TARGETS), default=targets.DEFAULT, help=targets.help_text())
     p.add_argument("--scenario", required=True, help="built-in scenario name or a .toml file")
     p.add_argument("--json", metavar="OUT", help="write metrics, config and link statistics as JSON")
     p.add_argument("--plot", metavar="DIR",
@@ -143,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"hil_sim: --{name.replace('_', '-')}: expected at most {hi:g}, got {v!r}", file=sys.stderr)
             return 2
     if args.firmware is not None and not (Path(args.firmware).is_file() and os.access(args.firmware, os.X_OK)):
-        kind = "ELF" if args.target in ("qemu", "stm32f405") else "executable"
+        kind = targets.get(args.target).firmware_kind
         print(f"hil_sim: --firmware {args.firmware}: not an existing {kind} file", file=sys.stderr)
         return 2
     gcs = _GCS_URL.match(args.gcs) if args.gcs is not None else None
@@ -196,8 +194,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 1
     doc = r.to_json()
-    if args.parity and r.error is None and cfg.target != "sil":
-        ref = run(scn, HilConfig(target="sil", duration=args.duration, thruster_time_constant=args.thruster_tau,
+    if args.parity and r.error is None and targets.get(cfg.target).has_firmware:
+        ref = run(scn, HilConfig(target=targets.REFERENCE, duration=args.duration, thruster_time_constant=args.thruster_tau,
                                  precision=args.precision))
         plain = host_sil.run(scn, "dlmpc", precision=args.precision, duration=args.duration,
                              thrusters=args.thruster_tau)
