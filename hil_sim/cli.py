@@ -29,15 +29,22 @@ from typing import Any
 import numpy as np
 from auvmpc import scenarios
 from auvmpc import sil as host_sil
-from auvmpc.inputcheck import InputError, check_elf, check_output_dir, check_output_file, check_scenario
+from auvmpc.inputcheck import (
+    InputError,
+    check_elf,
+    check_option,
+    check_output_dir,
+    check_output_file,
+    check_scenario,
+    probe_output_file,
+    write_output,
+)
 from auvmpc.scenarios import ScenarioError
 
 from .errors import HilError
 from .runner import TARGETS, HilConfig, HilResult, run
 
 _GCS_URL = re.compile(r"^(udpout|udpin|udp|tcp|tcpin):[A-Za-z0-9.\-]+:([1-9][0-9]{0,4})$")
-# Upper limits of the numeric options (a larger value is a typo, or would never end).
-_OPTION_MAX = {"duration": None, "thruster_tau": 1000.0, "esc_rate": 1000.0, "step_timeout": 3600.0}
 
 
 def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) -> dict[str, Any]:
@@ -132,15 +139,15 @@ def main(argv: list[str] | None = None) -> int:
 
         return sitl_main(argv[1:])
     args = build_parser().parse_args(argv)
-    for name in ("duration", "thruster_tau", "esc_rate", "step_timeout"):
-        v = getattr(args, name)
-        hi = _OPTION_MAX[name]
-        if v is not None and not (math.isfinite(v) and v >= 0 and (v > 0 or name in ("thruster_tau", "esc_rate"))):
-            print(f"hil_sim: --{name.replace('_', '-')}: expected a positive number, got {v!r}", file=sys.stderr)
-            return 2
-        if v is not None and hi is not None and v > hi:
-            print(f"hil_sim: --{name.replace('_', '-')}: expected at most {hi:g}, got {v!r}", file=sys.stderr)
-            return 2
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        print(f"hil_sim: --duration: expected a positive number of seconds, got {args.duration!r}", file=sys.stderr)
+        return 2
+    try:  # the limits of auvmpc.inputcheck.OPTION_LIMITS (the same as `auvmpc sil --thrusters`)
+        for name in ("thruster_tau", "esc_rate", "step_timeout"):
+            check_option(f"--{name.replace('_', '-')}", name, getattr(args, name))
+    except InputError as exc:
+        print(f"hil_sim: {exc}", file=sys.stderr)
+        return 2
     if args.firmware is not None and not (Path(args.firmware).is_file() and os.access(args.firmware, os.X_OK)):
         kind = "ELF" if args.target == "qemu" else "executable"
         print(f"hil_sim: --firmware {args.firmware}: not an existing {kind} file", file=sys.stderr)
@@ -155,6 +162,8 @@ def main(argv: list[str] | None = None) -> int:
         check_output_file("--json", args.json)
         check_output_file("--tlog", args.tlog)
         check_output_dir("--plot", args.plot)
+        probe_output_file("--json", args.json)
+        probe_output_file("--tlog", args.tlog)
     except InputError as exc:
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 2
@@ -194,6 +203,10 @@ def main(argv: list[str] | None = None) -> int:
     except HilError as exc:  # set-up failures before the loop
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # the --tlog file filled the disk during the run
+        what = f"--tlog {args.tlog}" if args.tlog else "an output file"
+        print(f"hil_sim: {what}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     doc = r.to_json()
     if args.parity and r.error is None and cfg.target != "sil":
         ref = run(scn, HilConfig(target="sil", duration=args.duration, thruster_time_constant=args.thruster_tau,
@@ -202,9 +215,11 @@ def main(argv: list[str] | None = None) -> int:
                              thrusters=args.thruster_tau)
         doc["parity"] = parity(r, ref, plain.metrics["position_error"]["mean"])
     if args.json:
-        out = Path(args.json)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(doc, indent=1, sort_keys=True, default=_jsonable) + "\n", encoding="utf-8")
+        try:
+            write_output("--json", args.json, json.dumps(doc, indent=1, sort_keys=True, default=_jsonable) + "\n")
+        except InputError as exc:
+            print(f"hil_sim: {exc}", file=sys.stderr)
+            return 2
     print(table_row(r))
     lk = r.link
     if lk:
@@ -227,8 +242,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.plot:
         from .plots import plot_hil
 
-        for path in plot_hil(r, args.plot):
-            print(f"  wrote {path}")
+        try:
+            for path in plot_hil(r, args.plot):
+                print(f"  wrote {path}")
+        except OSError as exc:
+            print(f"hil_sim: --plot {args.plot}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+            return 2
     if r.error is not None:
         print(f"hil_sim: run stopped after {r.steps_done} steps: {r.error}", file=sys.stderr)
         return 1

@@ -16,7 +16,15 @@ from pathlib import Path
 from typing import Any
 
 from .controllers import CONTROLLERS, ConfigError
-from .inputcheck import InputError, check_output_dir, check_output_file, check_scenario
+from .inputcheck import (
+    InputError,
+    check_option,
+    check_output_dir,
+    check_output_file,
+    check_scenario,
+    probe_output_file,
+    write_output,
+)
 from .metrics import PAPER_TABLES
 from .scenarios import ScenarioError, builtin_names
 
@@ -169,22 +177,31 @@ def cmd_sil(args) -> int:
     scn = _load(args.scenario)
     # Everything checked before anything is allocated (auvmpc.inputcheck).
     check_scenario(scn, args.duration)
+    check_option("--thrusters", "thruster_tau", args.thrusters)
     check_output_file("--json", args.json)
+    probe_output_file("--json", args.json)
     check_output_dir("--plot", args.plot)
     from .campaign_cli import terminal_progress
 
-    with terminal_progress(f"{scn.name} / {args.controller}") as progress:
-        r = sil.run(
-            scn,
-            args.controller,
-            precision=args.precision,
-            seed=args.seed,
-            duration=args.duration,
-            mode=args.mode,
-            told=args.current_told,
-            thrusters=args.thrusters,
-            progress=progress,
-        )
+    try:
+        with terminal_progress(f"{scn.name} / {args.controller}") as progress:
+            r = sil.run(
+                scn,
+                args.controller,
+                precision=args.precision,
+                seed=args.seed,
+                duration=args.duration,
+                mode=args.mode,
+                told=args.current_told,
+                thrusters=args.thrusters,
+                progress=progress,
+            )
+    except (ValueError, FloatingPointError, OverflowError) as exc:
+        if isinstance(exc, ScenarioError) or not _diverged(exc):
+            raise
+        print(f"error: {scn.name} / {args.controller}: the run diverged (the scenario is within its limits, "
+              f"the closed loop is not stable): {exc}", file=sys.stderr)
+        return 1
     pe = r.metrics["position_error"]
     print(
         f"{scn.name} / {r.controller} (mode {r.config['mode'] or '-'}, {args.precision}, seed {r.config['seed']}, "
@@ -208,20 +225,28 @@ def cmd_sil(args) -> int:
     )
     if args.json:
         out = Path(args.json)
-        _write_json(out, r.to_json())
-        _write_json(out.with_suffix(".timing.json"), r.timing)
+        _write_json(out, r.to_json(), "--json")
+        _write_json(out.with_suffix(".timing.json"), r.timing, "--json")
         print(f"  wrote {out}")
     if args.plot:
         from .plots import plot_runs
 
-        for p in plot_runs([r], args.plot, prefix=f"{scn.name}-{r.controller}"):
-            print(f"  wrote {p}")
+        try:
+            for p in plot_runs([r], args.plot, prefix=f"{scn.name}-{r.controller}"):
+                print(f"  wrote {p}")
+        except OSError as exc:
+            raise InputError(f"--plot {args.plot}: cannot write: {exc.strerror or exc}") from None
     return 0
 
 
-def _write_json(path: Path, obj: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(obj, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+def _diverged(exc: BaseException) -> bool:
+    """A run that blew up (non-finite state), as opposed to a bug."""
+    text = str(exc).lower()
+    return isinstance(exc, (FloatingPointError, OverflowError)) or "nan" in text or "finite" in text or "inf" in text
+
+
+def _write_json(path: Path, obj: Any, option: str = "--out") -> None:
+    write_output(option, path, json.dumps(obj, indent=1, sort_keys=True) + "\n")
 
 
 def table_runs(scn_name: str) -> list[dict[str, Any]]:
@@ -359,7 +384,7 @@ def cmd_table(args) -> int:
                 ],
             },
         )
-        (out / "tables.md").write_text(format_markdown(results, targets), encoding="utf-8")
+        write_output("--out", out / "tables.md", format_markdown(results, targets))
         from .plots import plot_runs
 
         for s in PAPER_SCENARIOS:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,73 @@ MAX_POSITION = 1e5  # m, |eta[0..2]| (the firmware's navigation limit)
 MAX_SPEED = 20.0  # m/s, |nu[0..2]|
 MAX_RATE = 10.0  # rad/s, |nu[3..4]|
 MAX_ANGLE = 100.0  # rad, |eta[3..4]| (psi may be unwrapped; theta is checked by the scenario)
+#: The control step a controller table does not set (the C library's default), s.
+DEFAULT_TS = 0.5
+#: An ESC status older than this counts as stale in the firmware (AUVMPC_CAN_LINK_ESC_STALE_US), s.
+ESC_STALE_S = 2.0
+#: Largest nesting of arrays and tables in a scenario or spec file (the deepest real one has 3).
+MAX_NESTING = 16
+#: The speed and rate up to which the plant's explicit RK4 step must be stable (see check_vehicle).
+RK4_SPEED, RK4_RATE = 2.0, 1.0  # m/s, rad/s
+#: Real-axis stability bound of the classic RK4 step: |lambda dt| below 2.785.
+RK4_BOUND = 2.78
+
+# Limits of a scenario's numeric keys: dotted key -> (low, high, unit, why). A list value is checked
+# element by element; a key absent from the file is not checked (its default is within). The types
+# and signs are checked earlier by auvmpc.scenarios' schema; these are the ranges that make physical
+# sense and that every target (the float firmware included) can represent. Add a key here when you
+# add it to the schema (docs/scenarios.md, "Limits").
+SCENARIO_LIMITS: dict[str, tuple[float, float, str, str]] = {
+    "disturbance.random_sigma": (0.0, 2.0, "m/s", "five standard deviations within the 10 m/s current limit"),
+    "disturbance.random_hold": (MIN_DT, 1e6, "s", "a hold of at least a plant step"),
+    "disturbance.gauss_markov.sigma": (0.0, 2.0, "m/s", "five standard deviations within the 10 m/s current limit"),
+    "disturbance.gauss_markov.time_constant": (MIN_DT, 1e9, "s", "a time constant of at least a plant step"),
+    "navigation.position_sigma": (0.0, 100.0, "m", "noise far inside the firmware's 1e5 m navigation limit"),
+    "navigation.depth_sigma": (0.0, 100.0, "m", "noise far inside the firmware's 1e5 m navigation limit"),
+    "navigation.attitude_sigma": (0.0, 0.5, "rad", "pitch noise that keeps the pitch away from +-pi/2"),
+    "navigation.velocity_sigma": (0.0, 4.0, "m/s", "five standard deviations within the firmware's 20 m/s"),
+    "navigation.rate_sigma": (0.0, 2.0, "rad/s", "five standard deviations within the firmware's 10 rad/s"),
+    "navigation.rate_hz": (0.1, 1e4, "Hz", "a solution at least every 10 s (at most one per plant step)"),
+    "navigation.latency": (0.0, 10.0, "s", "a solution at most 10 s old"),
+    "trajectory.radius": (1e-3, MAX_POSITION, "m", "a spiral inside the navigation limits"),
+    "trajectory.omega": (-MAX_RATE, MAX_RATE, "rad/s", "the firmware's rate limit"),
+    "trajectory.z_rate": (-MAX_SPEED, MAX_SPEED, "m/s", "the firmware's speed limit"),
+    "trajectory.center": (-MAX_POSITION, MAX_POSITION, "m", "the firmware's navigation limit"),
+    "trajectory.points": (-MAX_POSITION, MAX_POSITION, "m", "the firmware's navigation limit"),
+    "trajectory.position": (-MAX_POSITION, MAX_POSITION, "m", "the firmware's navigation limit"),
+    "trajectory.speed": (1e-3, MAX_SPEED, "m/s", "a cruise speed within the firmware's 20 m/s"),
+    "trajectory.accel": (1e-3, 10.0, "m/s^2", "an acceleration the float firmware can plan with"),
+    "trajectory.jerk": (1e-3, 100.0, "m/s^3", "a jerk the float firmware can plan with"),
+    "trajectory.yaw_rate": (1e-3, MAX_RATE, "rad/s", "the firmware's rate limit"),
+    "trajectory.pitch_rate": (1e-3, MAX_RATE, "rad/s", "the firmware's rate limit"),
+    "trajectory.blend": (0.0, 1e4, "m", "a blend radius of at most 10 km"),
+    "trajectory.leash": (0.0, 1e4, "m", "a leash of at most 10 km"),
+    "trajectory.start_time": (0.0, 1e6, "s", "a start within the longest run"),
+    "trajectory.psi": (-MAX_ANGLE, MAX_ANGLE, "rad", "a heading the float firmware holds exactly enough"),
+    "plant.vehicle.m": (1.0, 1e6, "kg", "a vehicle of 1 kg to 1000 t"),
+    "plant.vehicle.iy": (1e-3, 1e8, "kg m^2", "an inertia the float firmware can represent well"),
+    "plant.vehicle.iz": (1e-3, 1e8, "kg m^2", "an inertia the float firmware can represent well"),
+    "plant.vehicle.x_udot": (-1e6, 0.0, "kg", "an added mass of at most 1000 t"),
+    "plant.vehicle.y_vdot": (-1e6, 0.0, "kg", "an added mass of at most 1000 t"),
+    "plant.vehicle.z_wdot": (-1e6, 0.0, "kg", "an added mass of at most 1000 t"),
+    "plant.vehicle.m_qdot": (-1e8, 0.0, "kg m^2", "an added inertia the float firmware can represent well"),
+    "plant.vehicle.n_rdot": (-1e8, 0.0, "kg m^2", "an added inertia the float firmware can represent well"),
+    "plant.vehicle.d_lin": (0.0, 1e7, "N s/m", "damping the float firmware can represent well"),
+    "plant.vehicle.d_quad": (0.0, 1e7, "N s^2/m^2", "damping the float firmware can represent well"),
+    "plant.vehicle.w_gml": (0.0, 1e8, "N m", "a restoring moment the float firmware can represent well"),
+}
+# the controller's model takes the same vehicle limits
+for _k in [k for k in SCENARIO_LIMITS if k.startswith("plant.vehicle.")]:
+    SCENARIO_LIMITS["controller.vehicle." + _k.removeprefix("plant.vehicle.")] = SCENARIO_LIMITS[_k]
+
+# Limits of the command lines' numeric options: name -> (low, high, unit, why). One table for
+# `auvmpc sil` and `hil_sim` (the thruster lag is --thrusters in one and --thruster-tau in the other).
+OPTION_LIMITS: dict[str, tuple[float, float, str, str]] = {
+    "thruster_tau": (0.0, 10.0, "s", "a thruster time constant of at most 10 s"),
+    "esc_rate": (1.0 / ESC_STALE_S, 1000.0, "Hz",
+                 f"an esc.Status at least every {ESC_STALE_S:g} s, when the firmware counts an ESC stale"),
+    "step_timeout": (0.01, 3600.0, "s", "a wait of 10 ms to an hour"),
+}
 
 
 class InputError(ValueError):
@@ -39,12 +107,85 @@ def _num(x: Any) -> float:
         return math.nan
 
 
+def _fmt(v: Any) -> str:
+    return f"{v:g}" if isinstance(v, float) else repr(v)
+
+
+def _lookup(data: Any, dotted: str) -> Any:
+    for part in dotted.split("."):
+        if not isinstance(data, dict) or part not in data:
+            return None
+        data = data[part]
+    return data
+
+
+def check_limits(src: str, data: dict[str, Any], limits: dict[str, tuple[float, float, str, str]] | None = None
+                 ) -> None:
+    """Every key of ``limits`` (default SCENARIO_LIMITS) that ``data`` has, within its range."""
+    for key, (lo, hi, unit, why) in (SCENARIO_LIMITS if limits is None else limits).items():
+        value = _lookup(data, key)
+        if value is None:
+            continue
+        flat = value if isinstance(value, list) else [value]
+        flat = [x for row in flat for x in (row if isinstance(row, list) else [row])]
+        for x in flat:
+            v = _num(x)
+            if not (math.isfinite(v) and lo <= v <= hi):
+                at = "" if not isinstance(value, list) else f" (element {_fmt(x)})"
+                raise InputError(f"{src}: key '{key}' = {_fmt(value)}{at}: expected {lo:g} to {hi:g} {unit} "
+                                 f"({why})")
+
+
+def check_option(option: str, name: str, value: float | None) -> None:
+    """A numeric command-line option within OPTION_LIMITS[name] (None: not given)."""
+    if value is None:
+        return
+    lo, hi, unit, why = OPTION_LIMITS[name]
+    v = _num(value)
+    if not (math.isfinite(v) and lo <= v <= hi):
+        raise InputError(f"{option} {_fmt(value)}: expected {lo:g} to {hi:g} {unit} ({why})")
+
+
+def control_step(scn) -> float:
+    """The control step ts of the scenario's designed MPC (its [controller.dlmpc] table or the default)."""
+    ts = _num(scn.controller_settings.get("dlmpc", {}).get("ts", DEFAULT_TS))
+    return ts if math.isfinite(ts) and ts > 0 else DEFAULT_TS
+
+
+def check_vehicle(src: str, key: str, mass_diag: Any, d_lin: Any, d_quad: Any, w_gml: float, dt: float) -> None:
+    """The plant's explicit RK4 step at dt stays stable for this vehicle up to RK4_SPEED and RK4_RATE.
+
+    Damping decays each axis at lambda = (d_lin + 2 d_quad |v|) / M; the classic RK4 step is stable
+    for lambda dt below 2.785 on the real axis (and for the restoring moment's oscillation,
+    sqrt(w_gml / M_q) dt below 2.8): beyond that a run blows up to NaN within steps."""
+    names = ("surge", "sway", "heave", "pitch", "yaw")
+    for k in range(5):
+        v = RK4_SPEED if k < 3 else RK4_RATE
+        lam = (float(d_lin[k]) + 2.0 * float(d_quad[k]) * v) / float(mass_diag[k])
+        if not (math.isfinite(lam) and lam * dt <= RK4_BOUND):
+            raise InputError(
+                f"{src}: [{key}] {names[k]} damping d_lin {float(d_lin[k]):g}, d_quad {float(d_quad[k]):g} over "
+                f"mass {float(mass_diag[k]):g} decays at {lam:.3g} /s at {v:g} {'m/s' if k < 3 else 'rad/s'}: "
+                f"expected at most {RK4_BOUND / dt:.3g} /s (the RK4 step of plant.dt = {dt:g} s is stable up to "
+                f"{RK4_BOUND} / dt; lower the damping or plant.dt)")
+    om = math.sqrt(max(float(w_gml), 0.0) / float(mass_diag[3]))
+    if not (math.isfinite(om) and om * dt <= RK4_BOUND):
+        raise InputError(f"{src}: [{key}] w_gml {float(w_gml):g}: the pitch oscillates at {om:.3g} rad/s: expected at "
+                         f"most {RK4_BOUND / dt:.3g} rad/s (the RK4 step of plant.dt = {dt:g} s)")
+
+
 def check_scenario(scn, duration: float | None = None) -> None:
     """Raise InputError when the run of scn (for duration, default its own) is not sensible."""
     src = scn.source
     dur = scn.duration if duration is None else _num(duration)
     if not (math.isfinite(dur) and dur > 0):
         raise InputError(f"{src}: duration = {dur!r}: expected a finite number of seconds > 0")
+    ts = control_step(scn)
+    if dur < ts:
+        raise InputError(f"{src}: duration = {_fmt(dur)} s: expected at least one control step (ts = {ts:g} s)")
+    if scn.navigation is not None and scn.navigation.latency_steps * _num(scn.dt) > dur:
+        raise InputError(f"{src}: key 'navigation.latency' = {scn.navigation.latency_steps * scn.dt:g}: expected at "
+                         f"most the duration ({dur:g} s): no solution would arrive")
     dt = _num(scn.dt)
     if not (math.isfinite(dt) and dt >= MIN_DT):
         raise InputError(f"{src}: key 'plant.dt' = {scn.dt!r}: expected at least {MIN_DT:g} s")
@@ -107,6 +248,55 @@ def check_output_file(option: str, path: str | None) -> None:
         raise InputError(f"{option} {path}: {q} is a file: expected a folder there")
     if not os.access(q, os.W_OK):
         raise InputError(f"{option} {path}: cannot write into {q}")
+
+
+def probe_output_file(option: str, path: str | None) -> None:
+    """Try writing an output file before the run (and leave it as it was), so that one that cannot be
+    written (a full disk, /dev/full, a read-only file) is refused up front, not after the run.
+
+    A regular file (or a new one) gets one byte, synced, then is truncated back (a new one removed);
+    a character device a write of zero bytes (what /dev/full refuses and /dev/null takes); anything
+    else (a FIFO) is left alone."""
+    if path is None:
+        return
+    p = Path(path)
+    existed = p.exists()
+    if not existed and not p.parent.is_dir():
+        return  # a folder still to be made (check_output_file said it can be)
+    if existed and not p.is_file() and not stat.S_ISCHR(p.stat().st_mode):
+        return
+    try:
+        if existed and not p.is_file():
+            fd = os.open(p, os.O_WRONLY | os.O_APPEND)
+            try:
+                os.write(fd, b"")
+            finally:
+                os.close(fd)
+            return
+        size = p.stat().st_size if existed else 0
+        try:
+            with p.open("ab") as f:
+                f.write(b"\0")
+                f.flush()
+                os.fsync(f.fileno())
+                f.truncate(size)
+        finally:
+            if not existed:
+                p.unlink(missing_ok=True)
+    except OSError as exc:
+        raise InputError(f"{option} {path}: cannot write: {exc.strerror or exc}") from None
+
+
+def write_output(option: str, path: str | Path, text: str) -> None:
+    """Write an output file; an OSError (a full disk) becomes an InputError naming the option."""
+    p = Path(path)
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        with p.open("w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+    except OSError as exc:
+        raise InputError(f"{option} {path}: cannot write: {exc.strerror or exc}") from None
 
 
 def check_output_dir(option: str, path: str | None) -> None:

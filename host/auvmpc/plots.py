@@ -6,6 +6,8 @@ figures (:func:`campaign_figures`)."""
 
 from __future__ import annotations
 
+import re
+
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -48,7 +50,7 @@ def plot_runs(runs: Sequence[RunResult], out_dir: str | Path, prefix: str | None
     ax.invert_zaxis()
     ax.set_title(f"{prefix}: 3-D trajectory")
     ax.legend(fontsize=7)
-    paths.append(_save(fig, out / f"{prefix}-trajectory3d.png"))
+    paths.append(_save(fig, out / f"{file_stem(prefix)}-trajectory3d.png"))
 
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for i, name in enumerate(("x (m)", "y (m)", "z (m)")):
@@ -60,7 +62,7 @@ def plot_runs(runs: Sequence[RunResult], out_dir: str | Path, prefix: str | None
     axes[0].legend(fontsize=7, ncol=3)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle(f"{prefix}: position tracking")
-    paths.append(_save(fig, out / f"{prefix}-tracking.png"))
+    paths.append(_save(fig, out / f"{file_stem(prefix)}-tracking.png"))
 
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for r in runs:
@@ -76,7 +78,7 @@ def plot_runs(runs: Sequence[RunResult], out_dir: str | Path, prefix: str | None
     axes[1].set_xlabel("t (s)")
     axes[0].legend(fontsize=7)
     fig.suptitle(f"{prefix}: position error (metrics from t = {start:g} s)")
-    paths.append(_save(fig, out / f"{prefix}-error.png"))
+    paths.append(_save(fig, out / f"{file_stem(prefix)}-error.png"))
 
     fig, axes = plt.subplots(5, 1, figsize=(8, 9), sharex=True)
     for r in runs:
@@ -89,7 +91,7 @@ def plot_runs(runs: Sequence[RunResult], out_dir: str | Path, prefix: str | None
     axes[0].legend(fontsize=7, ncol=3)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle(f"{prefix}: control inputs (dashed: the hard bounds)")
-    paths.append(_save(fig, out / f"{prefix}-inputs.png"))
+    paths.append(_save(fig, out / f"{file_stem(prefix)}-inputs.png"))
     paths.append(_attitude_velocity(runs, out, prefix))
     paths.append(_current(runs, out, prefix))
     return paths
@@ -156,7 +158,7 @@ def _attitude_velocity(runs: Sequence[RunResult], out: Path, prefix: str) -> Pat
     axes[-1].set_xlabel("t (s)")
     fig.suptitle(f"{prefix}: attitude against the reference,\nvelocity (over ground) against the outer "
                  "loop's command (dotted; dashed: its bounds)", fontsize=9)
-    return _save(fig, out / f"{prefix}-attitude-velocity.png")
+    return _save(fig, out / f"{file_stem(prefix)}-attitude-velocity.png")
 
 
 def _current(runs: Sequence[RunResult], out: Path, prefix: str) -> Path:
@@ -175,7 +177,19 @@ def _current(runs: Sequence[RunResult], out: Path, prefix: str) -> Path:
     axes[0].legend(fontsize=7, ncol=2)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle(f"{prefix}: water current")
-    return _save(fig, out / f"{prefix}-current.png")
+    return _save(fig, out / f"{file_stem(prefix)}-current.png")
+
+
+#: Longest figure file stem (the suffix such as "-attitude-velocity.png" comes on top).
+STEM_MAX = 100
+
+
+def file_stem(prefix: str) -> str:
+    """A figure file stem from a run's label: letters, digits, '.', '_', '+', '-' only (anything else,
+    '/' included, becomes '_'), no leading dot, at most STEM_MAX characters. So a figure always lands
+    in the --plot folder, whatever the scenario's name says."""
+    stem = re.sub(r"[^A-Za-z0-9._+-]", "_", str(prefix)).lstrip(".")[:STEM_MAX]
+    return stem or "run"
 
 
 def _save(fig, path: Path) -> Path:

@@ -9,6 +9,7 @@ and what was expected.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -18,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from .disturbances import DisturbanceSpec, GaussMarkov
+from .inputcheck import MAX_NESTING, InputError, check_limits, check_vehicle
 from .navigation import NavigationSpec
 from .plant import NDOF, VehicleParams
 from .trajectories import PATH_DEFAULTS, PITCH_MAX, POINTS_MAX, Spiral, Trajectory
@@ -178,6 +180,30 @@ def _check_value(src: str, key: str, value: Any, kind: Any) -> None:
     raise AssertionError(kind)  # pragma: no cover
 
 
+#: A scenario name: it names the figure files of --plot, so a file name's characters, no path.
+NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+-]{0,63}$")
+
+
+def _check_name(src: str, name: str) -> None:
+    if not NAME_RE.match(name):
+        raise _fail(src, "name", name if len(name) <= 80 else name[:77] + "...",
+                    "1 to 64 letters, digits, '.', '_', '+' or '-', starting with a letter or digit "
+                    "(it names the figure files)")
+
+
+def _check_nesting(src: str, key: str, value: Any, depth: int) -> None:
+    """Arrays and tables nested at most MAX_NESTING deep (a deeper file is a mistake, and would
+    overflow the recursion of the checks below)."""
+    if depth > MAX_NESTING:
+        raise _fail(src, key or "(top level)", "<nested deeper>", f"at most {MAX_NESTING} nested arrays or tables")
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_nesting(src, f"{key}.{k}" if key else str(k), v, depth + 1)
+    elif isinstance(value, list):
+        for v in value:
+            _check_nesting(src, key, v, depth + 1)
+
+
 def _check_finite_tree(src: str, key: str, value: Any) -> None:
     if isinstance(value, dict):
         for k, v in value.items():
@@ -237,6 +263,8 @@ def load(name_or_path: str) -> Scenario:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{src}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{src}: arrays or tables nested too deep: expected at most {MAX_NESTING} levels") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{src}: cannot read: {exc}") from None
     return from_dict(data, src, default_name=p.stem)
@@ -245,7 +273,14 @@ def load(name_or_path: str) -> Scenario:
 def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: str = "scenario") -> Scenario:
     """Validate a scenario given as a dict (what the TOML file parses to)."""
     data = dict(data)
+    _check_nesting(src, "", data, 0)
     _check_value(src, "", data, _SCHEMA)
+    if "name" in data:
+        _check_name(src, data["name"])
+    try:
+        check_limits(src, data)  # the ranges (auvmpc.inputcheck.SCENARIO_LIMITS), before anything uses them
+    except InputError as exc:
+        raise ScenarioError(str(exc)) from None
     for required in ("duration", "trajectory"):
         if required not in data:
             raise ScenarioError(f"{src}: key '{required}' is missing")
@@ -257,6 +292,10 @@ def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: st
         plant = VehicleParams.from_overrides(plant_t.get("vehicle"))
     except ValueError as exc:
         raise ScenarioError(f"{src}: [plant.vehicle]: {exc}") from None
+    try:
+        check_vehicle(src, "plant.vehicle", plant.mass_diag, plant.d_lin, plant.d_quad, plant.w_gml, dt)
+    except InputError as exc:
+        raise ScenarioError(str(exc)) from None
     ini = data.get("initial", {})
     eta0 = np.asarray(ini.get("eta", [0.0] * NDOF), dtype=float)
     nu0 = np.asarray(ini.get("nu", [0.0] * NDOF), dtype=float)

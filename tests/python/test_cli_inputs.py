@@ -46,7 +46,7 @@ SCENARIO_CASES = [
     ("random_sigma = 0.0", "random_sigma = 1e300", ("random_sigma", "1e+300")),
     ("eta = [0.0, 5.0, 0.0, 0.0, 0.0]", "eta = [1e300, 5.0, 0.0, 0.0, 0.0]", ("initial.eta", "1e+300")),
     ("nu = [0.0, 0.0, 0.0, 0.0, 0.0]", "nu = [0.0, 0.0, 0.0, 0.0, 1e9]", ("initial.nu",)),
-    ("radius = 10.0", "radius = 1e300", ("trajectory", "reference")),
+    ("radius = 10.0", "radius = 1e300", ("trajectory.radius", "1e+300")),
 ]
 
 
@@ -97,7 +97,7 @@ def test_hil_cli_outputs_firmware_and_gcs(tmp_path, capsys):
     _expect_one_line(capsys, rc, "--gcs", "1..65535")
     for opt, value in (("--esc-rate", "1e300"), ("--step-timeout", "1e300"), ("--thruster-tau", "1e300")):
         rc = hil_cli.main(["--scenario", "paper-none", opt, value])
-        _expect_one_line(capsys, rc, opt, "at most")
+        _expect_one_line(capsys, rc, opt, "1e+300", "expected")
     assert not multiprocessing.active_children()
 
 
