@@ -89,6 +89,41 @@ def warm_up(_: int = 0) -> int:
     return os.getpid()
 
 
+#: prctl(2) option: the signal a process gets when its parent dies (linux/prctl.h).
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent: int) -> None:
+    """Make this process end when ``parent`` (the campaign) does, even by SIGKILL: a pool initializer.
+
+    On Linux, prctl(PR_SET_PDEATHSIG, SIGKILL) through ctypes: the kernel kills this worker the moment
+    its parent exits. Elsewhere (or if prctl fails) a daemon thread watches the parent and exits the
+    process when it is gone. Either way, a parent that died before this ran is noticed at once.
+    With the workers gone, the multiprocessing resource tracker (whose pipe the workers held
+    open too) sees end of file and exits as well."""
+    armed = False
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            armed = libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+        except (OSError, AttributeError):
+            armed = False
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+    if not armed:
+        import threading
+
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(0.5)
+            os._exit(1)
+
+        threading.Thread(target=watch, name="auvmpc-parent-watch", daemon=True).start()
+
+
 def _single_threaded_env() -> None:
     # one simulation per process: no BLAS thread pools competing for the cores
     for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -106,7 +141,9 @@ class LocalEngine:
 
     def start(self) -> None:
         _single_threaded_env()
-        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=get_context("spawn"))
+        # the workers die with this process (die_with_parent), even when it is killed by SIGKILL
+        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=get_context("spawn"),
+                                        initializer=die_with_parent, initargs=(os.getpid(),))
         for f in [self.pool.submit(warm_up, i) for i in range(self.workers)]:
             f.result()
 

@@ -18,11 +18,16 @@ from typing import Any
 
 import numpy as np
 
-from .campaign import FAIL_FLAGS, RunInput, Spec, failure_flags
+from .campaign import FAIL_FLAGS, RunInput, Spec, failure_flags, metrics_row
 
 # the columns every row has, in this order; the varied inputs follow them, then the metrics
 _FIXED = ("run_index", "run_key", "scenario", "controller", "controller_name", "mode", "told", "backend",
           "precision", "thrusters", "duration", "sample", "seed")
+# after the varied inputs, in this order: the metrics, the run's outcome and the failure flags; any
+# other column after them, sorted by name. The order never depends on where a row came from (a
+# fresh run's dict, or the journal's JSON with its keys sorted), so a resumed or re-reported
+# campaign writes the same file as an uninterrupted one.
+_TAIL = (*metrics_row(None), "error", "error_kind", "input", *FAIL_FLAGS, "failed", "failure")
 
 
 def build_rows(spec: Spec, runs: list[RunInput], records: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
@@ -44,14 +49,11 @@ def column_order(spec: Spec, rows: list[dict[str, Any]]) -> list[str]:
     varied = [f"grid.{p}" for p, _, _ in spec.grid]
     for p in spec.params:
         varied += p.columns()
-    seen = set(_FIXED) | set(varied)
-    rest = []
-    for row in rows:
-        for k in row:
-            if k not in seen:
-                seen.add(k)
-                rest.append(k)
-    return list(_FIXED) + varied + rest
+    present = {k for row in rows for k in row}
+    head = set(_FIXED) | set(varied)
+    tail = [k for k in _TAIL if k in present and k not in head]
+    rest = sorted(present - head - set(tail))
+    return list(_FIXED) + varied + tail + rest
 
 
 def write_parquet(spec: Spec, rows: list[dict[str, Any]], path: Path) -> Path:
