@@ -150,6 +150,7 @@ class _Link:
             self.target.stop()
             raise
         self.nan21 = [math.nan] + [0.0] * 20
+        self.last_odometry: tuple[int, list[float], list[float]] | None = None
 
     def alive(self) -> None:
         """Raise HilError when the firmware process is gone."""
@@ -206,6 +207,7 @@ class _Link:
                                 float(nu[0]), float(nu[1]), float(nu[2]), 0.0, float(nu[3]), float(nu[4]),
                                 self.nan21, self.nan21, 0, 0, 100)
         self.can.discard_pending()  # the RawCommand waited for next answers this ODOMETRY
+        self.last_odometry = (t_us, [float(x) for x in eta], [float(x) for x in nu])
         mav.send(msg)
 
     def water_current(self, t_us: int, v: np.ndarray) -> None:
@@ -230,6 +232,8 @@ class FirmwareBackend:
         self.cfg, self.scn, self.params, self.thr = cfg, scn, params, thr
         self.ts, self.n_ref, self.every = ts, n_ref, int(cfg.odometry_every)
         self.link: _Link | None = None
+        self.counters0: dict[str, int] | None = None
+        self.texts0 = 0
         self.esc: Any = None
         self.roundtrip = np.zeros(n_steps)
         self.link_stats: dict[str, Any] = {}
@@ -243,6 +247,9 @@ class FirmwareBackend:
         self.link = _Link(self.cfg)
         self.esc = EscBank(self.link.can, self.thr, self.cfg.esc_status_hz)
         _setup(self.link, self.params, self.scn)
+        # the firmware's refusal counters before the loop: a timeout is then told apart from a refusal
+        self.counters0 = _firmware_counters(self.link)
+        self.texts0 = len(self.link.mav.statustext)
 
     def step(self, m: Measurement, traj: Any) -> Command | None:
         link = self.link
@@ -272,6 +279,8 @@ class FirmwareBackend:
     def explain(self, exc: RunStopped) -> RunStopped:
         if self.link is not None and exc.kind in ("connection", "timeout"):
             exc = _dead_firmware(self.link, exc)
+        if self.link is not None and exc.kind == "timeout":
+            exc = _refused_odometry(self.link, exc, self.counters0, self.texts0)
         return _with_fault_report(self.link, exc)
 
     def close(self, steps: int) -> None:
@@ -442,6 +451,45 @@ def _dead_firmware(link: _Link, exc: RunStopped) -> RunStopped:
     except Exception:  # noqa: BLE001 - still running (TimeoutExpired), or no such process object
         return exc
     return HilError(f"firmware {link.target.describe_exit()} (then: {exc})", "firmware_exited", exc.step)
+
+
+def _firmware_counters(link: _Link, timeout: float = 2.0) -> dict[str, int] | None:
+    """The firmware's AUVMPC_LINK_STATS counters now (REQUEST_MESSAGE), None when it does not answer."""
+    mav = link.mav
+    try:
+        if link.target.exit_status() is not None or mav.closed_peer:
+            return None
+        mav.send(mav.mav.command_long_encode(1, 1, 512, 0, 42201, 0, 0, 0, 0, 0, 0))  # REQUEST_MESSAGE
+        m = mav.wait(lambda m: m.get_type() == "AUVMPC_LINK_STATS", timeout, "AUVMPC_LINK_STATS")
+    except HilError:
+        return None
+    return {k: int(getattr(m, k)) for k in m.get_fieldnames()}
+
+
+def _refused_odometry(link: _Link, exc: RunStopped, before: dict[str, int] | None, texts0: int) -> RunStopped:
+    """A RawCommand that never came because the firmware refused the ODOMETRY (its odometry_rejected
+    counter rose since the set-up): say so, with what was sent and what the firmware said; when the
+    counter did not rise, the firmware took the ODOMETRY and did not answer: say that instead."""
+    n0 = before.get("odometry_rejected", 0) if before is not None else 0
+    now = _firmware_counters(link)
+    if now is None:
+        return exc
+    n1 = now.get("odometry_rejected", 0)
+    said = link.mav.statustext[texts0:]
+    texts = f"; the firmware said (STATUSTEXT): {'; '.join(said[-3:])}" if said else "; no STATUSTEXT about it"
+    if n1 > n0:
+        sent = ""
+        if link.last_odometry is not None:
+            t_us, eta, nu = link.last_odometry
+            sent = (f"; the last one sent (time_usec {t_us}): position {[f'{x:.6g}' for x in eta[:3]]} m, "
+                    f"pitch/yaw {[f'{x:.6g}' for x in eta[3:5]]} rad, velocity {[f'{x:.6g}' for x in nu[:3]]} m/s, "
+                    f"rates {[f'{x:.6g}' for x in nu[3:5]]} rad/s")
+        return HilError(
+            f"the firmware refused the ODOMETRY (AUVMPC_LINK_STATS.odometry_rejected {n0} -> {n1} during the run: "
+            f"NaN, a value beyond its navigation limits or an unsupported frame), so no RawCommand came for step "
+            f"{exc.step}{sent}{texts}", "odometry_refused", exc.step)
+    return HilError(f"{exc} (not a refusal: the firmware took every ODOMETRY, odometry_rejected stayed {n1}, "
+                    f"and sent no RawCommand: wedged{texts})", exc.kind, exc.step)
 
 
 def _with_fault_report(link: _Link | None, exc: RunStopped) -> RunStopped:
