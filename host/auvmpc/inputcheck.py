@@ -69,7 +69,7 @@ SCENARIO_LIMITS: dict[str, tuple[float, float, str, str]] = {
     "trajectory.blend": (0.0, 1e4, "m", "a blend radius of at most 10 km"),
     "trajectory.leash": (0.0, 1e4, "m", "a leash of at most 10 km"),
     "trajectory.start_time": (0.0, 1e6, "s", "a start within the longest run"),
-    "trajectory.psi": (-MAX_ANGLE, MAX_ANGLE, "rad", "a heading the float firmware holds exactly enough"),
+    "trajectory.psi": (-MAX_ANGLE, MAX_ANGLE, "rad", "the angle limit of initial.eta"),
     "plant.vehicle.m": (1.0, 1e6, "kg", "a vehicle of 1 kg to 1000 t"),
     "plant.vehicle.iy": (1e-3, 1e8, "kg m^2", "an inertia the float firmware can represent well"),
     "plant.vehicle.iz": (1e-3, 1e8, "kg m^2", "an inertia the float firmware can represent well"),

@@ -1,4 +1,4 @@
-"""Bad inputs of the two command lines (issue 13, finding 8): each gets one line on stderr and exit
+"""Bad inputs of the two command lines: each gets one line on stderr and exit
 status 2, checked before anything is allocated or started: no traceback, no 149 GiB allocation, no
 firmware process left behind, no run that "succeeds" with NaN metrics.
 
@@ -8,7 +8,9 @@ child of this one, and none is started (checked).
 
 from __future__ import annotations
 
+import math
 import multiprocessing
+import re
 from pathlib import Path
 
 import pytest
@@ -110,3 +112,64 @@ def test_hil_cli_without_native_build(monkeypatch, capsys):
     monkeypatch.setattr(runner.host_sil, "build_controller", missing)
     rc = hil_cli.main(["--target", "sil", "--scenario", "paper-none", "--duration", "1"])
     _expect_one_line(capsys, rc, "native", "make native")
+
+
+# ------------------------------------------------------------------ the limits table
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_every_limit_is_in_the_docs() -> None:
+    from auvmpc.inputcheck import OPTION_LIMITS, SCENARIO_LIMITS
+
+    doc = (ROOT / "docs" / "scenarios.md").read_text(encoding="utf-8")
+    for key, (lo, hi, unit, _) in SCENARIO_LIMITS.items():
+        if key.startswith("controller.vehicle."):
+            assert SCENARIO_LIMITS[key] == SCENARIO_LIMITS["plant.vehicle." + key.split(".")[-1]]
+            continue
+        assert f"| `{key}` | {lo:g} | {hi:g} | {unit} |" in doc, key
+    for name, (lo, hi, unit, _) in OPTION_LIMITS.items():
+        assert f"| {lo:g} | {hi:g} | {unit} |" in doc, name
+
+
+def test_each_limit_takes_its_ends_and_refuses_beyond(tmp_path) -> None:
+    from auvmpc.inputcheck import SCENARIO_LIMITS, InputError, check_limits
+
+    def nested(key: str, v: float) -> dict:
+        d: dict = {}
+        cur = d
+        parts = key.split(".")
+        for k in parts[:-1]:
+            cur = cur.setdefault(k, {})
+        cur[parts[-1]] = v
+        return d
+
+    for key, (lo, hi, _, _) in SCENARIO_LIMITS.items():
+        for ok in (lo, hi):
+            check_limits("f.toml", nested(key, ok))
+        for bad in (lo - max(abs(lo), 1.0) * 1e-3, hi + max(abs(hi), 1.0) * 1e-3, math.nan, math.inf):
+            with pytest.raises(InputError, match=rf"f\.toml: key '{re.escape(key)}' = .*: expected"):
+                check_limits("f.toml", nested(key, bad))
+        with pytest.raises(InputError):  # a list is checked element by element
+            check_limits("f.toml", nested(key, [lo, hi + max(abs(hi), 1.0)]))
+
+
+def test_builtin_scenarios_are_within_the_limits() -> None:
+    from auvmpc import scenarios
+    from auvmpc.inputcheck import check_scenario
+
+    for name in scenarios.builtin_names():
+        check_scenario(scenarios.load(name))  # raises InputError otherwise
+
+
+def test_rk4_stability_of_the_plant() -> None:
+    from auvmpc import scenarios
+
+    base = {"duration": 30.0, "metric_start": 1.0, "trajectory": {"type": "spiral"}}
+    scenarios.from_dict({**base, "plant": {"vehicle": {"d_quad": [2000.0, 200.0, 200.0, 100.0, 100.0]}}})
+    with pytest.raises(scenarios.ScenarioError, match="surge damping.*RK4"):
+        scenarios.from_dict({**base, "plant": {"vehicle": {"d_quad": [5000.0, 200.0, 200.0, 100.0, 100.0]}}})
+    with pytest.raises(scenarios.ScenarioError, match="pitch oscillates"):
+        scenarios.from_dict({**base, "plant": {"vehicle": {"w_gml": 1e7}}})
+    # a smaller plant step makes the same vehicle fine
+    scenarios.from_dict({**base, "plant": {"dt": 0.01, "vehicle": {"d_quad": [5000.0, 200.0, 200.0, 100.0, 100.0]}}})
