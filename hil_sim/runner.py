@@ -316,6 +316,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
     from auvmpc.native import Controller
 
     params = firmware_parameters(scn, settings, Controller.default_settings(cfg.precision), told)
+    check_parameters(scn, params)  # before a firmware starts: what it would refuse is bad input
     sub = control_ratio(scn, float(settings["ts"]), "ts")
     every = int(cfg.odometry_every)
     if every < 1 or sub % every != 0:
@@ -451,6 +452,38 @@ def _dead_firmware(link: _Link, exc: RunStopped) -> RunStopped:
     except Exception:  # noqa: BLE001 - still running (TimeoutExpired), or no such process object
         return exc
     return HilError(f"firmware {link.target.describe_exit()} (then: {exc})", "firmware_exited", exc.step)
+
+
+# The scenario key behind each firmware parameter hil_sim sets (bound controller settings name theirs).
+_PARAM_KEYS = {"SPI_RADIUS": "trajectory.radius", "SPI_OMEGA": "trajectory.omega", "SPI_VZ": "trajectory.z_rate",
+               "SPI_CX": "trajectory.center[0]", "SPI_CY": "trajectory.center[1]", "SPI_Z0": "trajectory.center[2]",
+               "MIS_SPEED": "trajectory.speed", "MIS_ACCEL": "trajectory.accel", "MIS_JERK": "trajectory.jerk",
+               "MIS_YAWRATE": "trajectory.yaw_rate", "MIS_PITCHRATE": "trajectory.pitch_rate",
+               "MIS_BLEND": "trajectory.blend", "MIS_LEASH": "trajectory.leash"}
+
+
+def check_parameters(scn: Scenario, params: dict[str, float]) -> None:
+    """Every parameter a run would set, checked with the firmware's own table (auvmpc_params_check
+    of the application library: type, finiteness, range) before any firmware starts; a refusal is a
+    ScenarioError naming the scenario key, the parameter, the value and the firmware's range."""
+    from .fwview import app_lib, parameter_table
+
+    ffi, lib = app_lib()
+    table = {d.name: d for d in parameter_table()}
+    for name, value in params.items():
+        d = table.get(name)
+        if d is None:
+            raise ScenarioError(f"{scn.source}: the firmware has no parameter {name}")
+        r = lib.auvmpc_params_check(d.index, _f32(value), d.type)
+        if r != lib.AUVMPC_PARAM_OK:
+            c = lib.auvmpc_params_def(d.index)
+            path = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in d.path or ())
+            key = _PARAM_KEYS.get(name) or (f"controller.dlmpc{path}" if d.path else name)
+            unit = ffi.string(c.unit).decode()
+            raise ScenarioError(
+                f"{scn.source}: key '{key}' = {value:g} (firmware parameter {name}): "
+                f"{ffi.string(lib.auvmpc_param_result_str(r)).decode()}: expected {c.min:g} to {c.max:g}"
+                f"{' ' + unit if unit else ''} (the firmware's range)")
 
 
 def _firmware_counters(link: _Link, timeout: float = 2.0) -> dict[str, int] | None:

@@ -173,3 +173,29 @@ def test_rk4_stability_of_the_plant() -> None:
         scenarios.from_dict({**base, "plant": {"vehicle": {"w_gml": 1e7}}})
     # a smaller plant step makes the same vehicle fine
     scenarios.from_dict({**base, "plant": {"dt": 0.01, "vehicle": {"d_quad": [5000.0, 200.0, 200.0, 100.0, 100.0]}}})
+
+
+def test_trajectory_limits_are_the_firmwares_parameter_ranges() -> None:
+    """The trajectory keys the firmware carries as parameters: the host's range is the firmware's, so
+    a scenario SIL takes is one the firmware takes too."""
+    from auvmpc.inputcheck import SCENARIO_LIMITS
+
+    from hil_sim.fwview import app_lib, parameter_table
+    from hil_sim.runner import _PARAM_KEYS
+
+    ffi, lib = app_lib()
+    table = {d.name: d for d in parameter_table()}
+    for name, key in _PARAM_KEYS.items():
+        c = lib.auvmpc_params_def(table[name].index)
+        lo, hi, unit, why = SCENARIO_LIMITS[key.split("[")[0]]
+        assert name in why or name.startswith("SPI_C") or name == "SPI_Z0", (name, why)
+        assert lo >= c.min - 1e-6 * max(1.0, abs(c.min)) and hi == pytest.approx(c.max, rel=1e-6), (name, lo, hi)
+        assert unit == ffi.string(c.unit).decode(), name
+
+
+def test_hil_refuses_what_the_firmware_would_before_starting_it(tmp_path, capsys) -> None:
+    bad = tmp_path / "q.toml"
+    bad.write_text(PAPER + "\n[controller.dlmpc]\nouter.q = [1e10, 1.0, 1.0, 1.0, 1.0]\n", encoding="utf-8")
+    rc = hil_cli.main(["--target", "posix", "--scenario", str(bad)])
+    _expect_one_line(capsys, rc, "controller.dlmpc.outer.q[0]", "1e+10", "MPC_O_Q_X", "the firmware's range")
+    assert not multiprocessing.active_children()

@@ -173,7 +173,7 @@ def test_navigation_rate_latency_and_seed(tmp_path) -> None:
     ("rate_hz = 100.0", "key 'navigation.rate_hz' = 100.0: expected 1 / (a whole number"),
     ("latency = 0.07", "key 'navigation.latency' = 0.07: expected a whole number of plant steps"),
     ("position_sigma = [0.1]", "key 'navigation.position_sigma' = [0.1]: expected a list of 2 finite numbers"),
-    ("velocity_sigma = [0.1, -0.1, 0.0]", "key 'navigation.velocity_sigma' = [0.1, -0.1, 0.0]: expected standard"),
+    ("velocity_sigma = [0.1, -0.1, 0.0]", "key 'navigation.velocity_sigma' = [0.1, -0.1, 0.0] (element -0.1): expected 0 to"),
     ("depth_sigma = -1.0", "key 'navigation.depth_sigma' = -1.0: expected a number >= 0"),
     ("noise = 1.0", "key 'navigation.noise' = 1.0: expected no such key"),
 ])
