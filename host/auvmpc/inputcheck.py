@@ -154,25 +154,41 @@ def control_step(scn) -> float:
     return ts if math.isfinite(ts) and ts > 0 else DEFAULT_TS
 
 
-def check_vehicle(src: str, key: str, mass_diag: Any, d_lin: Any, d_quad: Any, w_gml: float, dt: float) -> None:
-    """The plant's explicit RK4 step at dt stays stable for this vehicle up to RK4_SPEED and RK4_RATE.
+#: Largest added mass (inertia) of an axis, in rigid-body masses (inertias) of that axis.
+MAX_ADDED_MASS_RATIO = 10.0
 
-    Damping decays each axis at lambda = (d_lin + 2 d_quad |v|) / M; the classic RK4 step is stable
-    for lambda dt below 2.785 on the real axis (and for the restoring moment's oscillation,
-    sqrt(w_gml / M_q) dt below 2.8): beyond that a run blows up to NaN within steps."""
+
+def check_vehicle(src: str, key: str, v: Any, dt: float) -> None:
+    """A vehicle (plant.vehicle's fields: m, iy, iz, the added masses, d_lin, d_quad, w_gml) the
+    plant's explicit RK4 step at dt can integrate.
+
+    Damping decays each axis at lambda = (d_lin + 2 d_quad |v|) / M (M: mass plus added mass), up to
+    RK4_SPEED and RK4_RATE; the classic RK4 step is stable for lambda dt below 2.785 on the real axis
+    (and for the restoring moment's oscillation, sqrt(w_gml / M_q) dt below 2.8). The added mass of
+    an axis is at most MAX_ADDED_MASS_RATIO rigid-body masses: beyond, the Coriolis coupling between
+    axes of very different masses is as stiff. Past either, a run blows up to NaN within steps."""
     names = ("surge", "sway", "heave", "pitch", "yaw")
+    mass = v.mass_diag
+    rigid = (v.m, v.m, v.m, v.iy, v.iz)
+    added = (v.x_udot, v.y_vdot, v.z_wdot, v.m_qdot, v.n_rdot)
+    fields = ("x_udot", "y_vdot", "z_wdot", "m_qdot", "n_rdot")
     for k in range(5):
-        v = RK4_SPEED if k < 3 else RK4_RATE
-        lam = (float(d_lin[k]) + 2.0 * float(d_quad[k]) * v) / float(mass_diag[k])
+        if -float(added[k]) > MAX_ADDED_MASS_RATIO * float(rigid[k]):
+            raise InputError(
+                f"{src}: key '{key}.{fields[k]}' = {float(added[k]):g}: expected an added {'mass' if k < 3 else 'inertia'} "
+                f"of at most {MAX_ADDED_MASS_RATIO:g} times the rigid body's ({float(rigid[k]):g}), i.e. >= "
+                f"{-MAX_ADDED_MASS_RATIO * float(rigid[k]):g} (beyond, the plant's RK4 step at plant.dt is unstable)")
+        speed = RK4_SPEED if k < 3 else RK4_RATE
+        lam = (float(v.d_lin[k]) + 2.0 * float(v.d_quad[k]) * speed) / float(mass[k])
         if not (math.isfinite(lam) and lam * dt <= RK4_BOUND):
             raise InputError(
-                f"{src}: [{key}] {names[k]} damping d_lin {float(d_lin[k]):g}, d_quad {float(d_quad[k]):g} over "
-                f"mass {float(mass_diag[k]):g} decays at {lam:.3g} /s at {v:g} {'m/s' if k < 3 else 'rad/s'}: "
+                f"{src}: [{key}] {names[k]} damping d_lin {float(v.d_lin[k]):g}, d_quad {float(v.d_quad[k]):g} over "
+                f"mass {float(mass[k]):g} decays at {lam:.3g} /s at {speed:g} {'m/s' if k < 3 else 'rad/s'}: "
                 f"expected at most {RK4_BOUND / dt:.3g} /s (the RK4 step of plant.dt = {dt:g} s is stable up to "
                 f"{RK4_BOUND} / dt; lower the damping or plant.dt)")
-    om = math.sqrt(max(float(w_gml), 0.0) / float(mass_diag[3]))
+    om = math.sqrt(max(float(v.w_gml), 0.0) / float(mass[3]))
     if not (math.isfinite(om) and om * dt <= RK4_BOUND):
-        raise InputError(f"{src}: [{key}] w_gml {float(w_gml):g}: the pitch oscillates at {om:.3g} rad/s: expected at "
+        raise InputError(f"{src}: [{key}] w_gml {float(v.w_gml):g}: the pitch oscillates at {om:.3g} rad/s: expected at "
                          f"most {RK4_BOUND / dt:.3g} rad/s (the RK4 step of plant.dt = {dt:g} s)")
 
 

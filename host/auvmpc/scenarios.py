@@ -293,7 +293,7 @@ def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: st
     except ValueError as exc:
         raise ScenarioError(f"{src}: [plant.vehicle]: {exc}") from None
     try:
-        check_vehicle(src, "plant.vehicle", plant.mass_diag, plant.d_lin, plant.d_quad, plant.w_gml, dt)
+        check_vehicle(src, "plant.vehicle", plant, dt)
     except InputError as exc:
         raise ScenarioError(str(exc)) from None
     ini = data.get("initial", {})

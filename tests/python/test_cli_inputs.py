@@ -171,6 +171,9 @@ def test_rk4_stability_of_the_plant() -> None:
         scenarios.from_dict({**base, "plant": {"vehicle": {"d_quad": [5000.0, 200.0, 200.0, 100.0, 100.0]}}})
     with pytest.raises(scenarios.ScenarioError, match="pitch oscillates"):
         scenarios.from_dict({**base, "plant": {"vehicle": {"w_gml": 1e7}}})
+    with pytest.raises(scenarios.ScenarioError, match=r"plant\.vehicle\.x_udot' = -1851: .*at most 10 times"):
+        scenarios.from_dict({**base, "plant": {"vehicle": {"x_udot": -1851.0}}})
+    scenarios.from_dict({**base, "plant": {"vehicle": {"x_udot": -1850.0}}})
     # a smaller plant step makes the same vehicle fine
     scenarios.from_dict({**base, "plant": {"dt": 0.01, "vehicle": {"d_quad": [5000.0, 200.0, 200.0, 100.0, 100.0]}}})
 
