@@ -484,6 +484,16 @@ def check_parameters(scn: Scenario, params: dict[str, float]) -> None:
                 f"{scn.source}: key '{key}' = {value:g} (firmware parameter {name}): "
                 f"{ffi.string(lib.auvmpc_param_result_str(r)).decode()}: expected {c.min:g} to {c.max:g}"
                 f"{' ' + unit if unit else ''} (the firmware's range)")
+    if params.get("TRAJ_SOURCE") == 1.0:  # a mission: each item within the firmware's fence (MIS_MAX_DIST)
+        c = lib.auvmpc_params_def(table["MIS_MAX_DIST"].index)
+        for n, (x, y, z, _) in enumerate(firmware_mission(scn)):
+            dist = math.sqrt((x * 1e-4) ** 2 + (y * 1e-4) ** 2 + z * z)
+            limit = getattr(c, "def")  # the default: hil_sim does not set MIS_MAX_DIST
+            if dist > limit:
+                raise ScenarioError(
+                    f"{scn.source}: key 'trajectory.points' (mission item {n}) is {dist:.6g} m from the origin: "
+                    f"expected at most {limit:g} m (the firmware's MIS_MAX_DIST, the distance "
+                    "from home it accepts a mission item at)")
 
 
 def _firmware_counters(link: _Link, timeout: float = 2.0) -> dict[str, int] | None:

@@ -45,9 +45,9 @@ def _spec(tmp_path: Path) -> Path:
     return p
 
 
-def _cmd(spec: Path, out: Path, workers: int) -> list[str]:
+def _cmd(spec: Path, out: Path, workers: int, *extra: str) -> list[str]:
     return [sys.executable, "-m", "auvmpc", "campaign", str(spec), "--out", str(out), "--workers", str(workers),
-            "--no-progress", "--no-figures"]
+            "--no-progress", "--no-figures", *extra]
 
 
 def _session(sid: int) -> list[tuple[int, str]]:
@@ -84,10 +84,11 @@ def _lines(path: Path) -> int:
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_sigkill_leaves_no_worker_and_no_resource_tracker(tmp_path: Path) -> None:
+@pytest.mark.parametrize("engine", [[], ["--dask", "local"]], ids=["local-pool", "dask-localcluster"])
+def test_sigkill_leaves_no_worker_and_no_resource_tracker(tmp_path: Path, engine: list[str]) -> None:
     spec = _spec(tmp_path)
     out = tmp_path / "killed"
-    proc = subprocess.Popen(_cmd(spec, out, 2), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    proc = subprocess.Popen(_cmd(spec, out, 2, *engine), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     sid = proc.pid
     try:
@@ -95,7 +96,7 @@ def test_sigkill_leaves_no_worker_and_no_resource_tracker(tmp_path: Path) -> Non
         _wait_for(lambda: _lines(out / "runs.jsonl") >= 1 or proc.poll() is not None, "a first finished run")
         assert proc.poll() is None, "the campaign ended before it could be killed"
         others = [p for p in _session(sid) if p[0] != sid]
-        assert sum("spawn_main" in c for _, c in others) == 2, others
+        assert sum("spawn_main" in c for _, c in others) == 2 or engine, others
         assert any("resource_tracker" in c for _, c in others), others
         os.kill(sid, signal.SIGKILL)  # the campaign alone, mid-run: not its process group
         proc.wait(timeout=DEADLINE)

@@ -202,3 +202,11 @@ def test_hil_refuses_what_the_firmware_would_before_starting_it(tmp_path, capsys
     rc = hil_cli.main(["--target", "posix", "--scenario", str(bad)])
     _expect_one_line(capsys, rc, "controller.dlmpc.outer.q[0]", "1e+10", "MPC_O_Q_X", "the firmware's range")
     assert not multiprocessing.active_children()
+
+
+def test_hil_refuses_a_mission_item_beyond_the_firmwares_fence(tmp_path, capsys) -> None:
+    way = tmp_path / "far.toml"
+    way.write_text('name = "far"\nduration = 30.0\nmetric_start = 1.0\n[trajectory]\ntype = "waypoints"\n'
+                   'points = [[0.0, 0.0, 0.0], [1000.5, 0.0, 0.0]]\nspeed = 0.5\n', encoding="utf-8")
+    rc = hil_cli.main(["--target", "posix", "--scenario", str(way)])
+    _expect_one_line(capsys, rc, "far.toml", "trajectory.points", "1000.5 m", "MIS_MAX_DIST")
