@@ -225,7 +225,9 @@ def load_spec(path: str | Path) -> Spec:
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{src}: not valid TOML: {exc}") from None
     except RecursionError:
-        raise SpecError(f"{src}: arrays or tables nested too deep: expected at most a few levels") from None
+        from .inputcheck import MAX_NESTING
+
+        raise SpecError(f"{src}: arrays or tables nested too deep: expected at most {MAX_NESTING} levels") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise SpecError(f"{src}: cannot read: {exc}") from None
     return spec_from_dict(data, src, base_dir=p.parent, default_name=p.stem)

@@ -63,8 +63,14 @@ def cmd_campaign(args) -> int:
             return 1
         for r in runs:
             r.firmware = fw
+    from .inputcheck import InputError, check_output_dir
+
+    check_output_dir("--out", args.out)  # a folder, or one that can be made: before any worker starts
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out {args.out}: cannot make the folder: {exc.strerror or exc}") from None
     engine = make_engine(args.workers, args.dask)
     print(f"{spec.name}: {len(runs)} runs ({len(spec.scenarios)} scenarios x {max(1, _grid_size(spec))} grid points "
           f"x {len(spec.controllers)} controllers x {spec.count} samples), backend {backend}, "
@@ -80,10 +86,17 @@ def cmd_campaign(args) -> int:
     except EngineError as exc:
         stats, code = _partial(runs, out), 1
         print(f"error: {exc}", file=sys.stderr)
-    res = report(spec, runs, stats["records"], out, figures=not args.no_figures and code == 0)
+    except OSError as exc:  # the journal could not be written (a full disk)
+        engine.stop()
+        raise InputError(f"--out {args.out}: cannot write the journal: {exc.strerror or exc}") from None
+    try:
+        res = report(spec, runs, stats["records"], out, figures=not args.no_figures and code == 0)
+        timing = {k: v for k, v in stats.items() if k != "records"}
+        (out / "timing.json").write_text(json.dumps(timing, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    except OSError as exc:  # the disk filled: the journal keeps every finished run
+        raise InputError(f"--out {args.out}: cannot write the results: {exc.strerror or exc} (the finished runs "
+                         "are in runs.jsonl: rerun the same command to report them)") from None
     rows = res["rows"]
-    timing = {k: v for k, v in stats.items() if k != "records"}
-    (out / "timing.json").write_text(json.dumps(timing, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(res["summary"].read_text(encoding="utf-8").split("\n## Failed runs")[0].strip())
     nf = sum(1 for r in rows if r["failed"])
     rate = f", {stats['runs_per_s']:.2f} runs/s" if "runs_per_s" in stats else ""

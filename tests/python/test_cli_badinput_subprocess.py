@@ -32,6 +32,13 @@ type = "waypoints"
 points = [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]]
 speed = 0.5
 """
+CAMPAIGN = """[campaign]
+name = "c"
+scenarios = ["paper-none"]
+duration = 21.0
+[[controller]]
+name = "tsmc"
+"""
 SIL = ["auvmpc", "sil", "--scenario", "@S", "--controller", "dlmpc", "--duration", "2"]
 HIL_POSIX = ["hil_sim", "--target", "posix", "--scenario", "@S", "--duration", "2"]
 HIL_SIL = ["hil_sim", "--target", "sil", "--scenario", "@S", "--duration", "2"]
@@ -94,6 +101,13 @@ CASES = [
     ("controller-vehicle-m-1e308", SIL, PAPER + "\n[controller.vehicle]\nm = 1e308\n", ["controller.vehicle.m"]),
     ("hil-step-timeout-0", HIL_SIL + ["--step-timeout", "0"], PAPER, ["--step-timeout 0"]),
     ("hil-thruster-tau-1e308", HIL_SIL + ["--thruster-tau", "1e308"], PAPER, ["--thruster-tau 1e+308"]),
+    # the same kind for campaigns
+    ("campaign-out-is-a-file", ["auvmpc", "campaign", "@S", "--out", "@S", "--no-progress"], CAMPAIGN,
+     ["--out", "is a file"]),
+    ("campaign-out-under-a-file", ["auvmpc", "campaign", "@S", "--out", "@S/sub", "--no-progress"], CAMPAIGN,
+     ["--out", "is a file"]),
+    ("campaign-spec-nested-3000", ["auvmpc", "campaign", "@S", "--out", "@O/c", "--no-progress"],
+     CAMPAIGN + "[sample]\ncount = " + "[" * 3000 + "]" * 3000 + "\n", ["nested too deep"]),
 ]
 
 
