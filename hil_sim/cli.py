@@ -11,8 +11,11 @@ same scenario also runs in process with the SIL thruster option and the
 agreement is printed (docs/hil.md). With --plot the figures of `auvmpc sil
 --plot` are drawn from the run's log; on a terminal a progress bar follows
 the control steps. Exit status 0 on success, 1 when the run
-stopped (the message says why; the partial log is still written), 2 for bad
-arguments or a bad scenario.
+stopped (the message says why, e.g. a firmware that refused the ODOMETRY; the
+partial log is still written), 2 for bad arguments, a bad scenario (the
+limits of docs/scenarios.md, and what the firmware's parameter check would
+refuse, all before a firmware starts) or an output file that cannot be
+written.
 """
 
 from __future__ import annotations

@@ -1,7 +1,9 @@
 """Command line: ``python -m auvmpc sil|table|monitor ...``.
 
-User mistakes (unknown names, bad scenario files, bad numbers) print one clear
-line to stderr and exit with status 2; there is no traceback for them.
+User mistakes (unknown names, bad scenario files, numbers outside the limits
+of docs/scenarios.md, an output that cannot be written) print one clear line
+to stderr and exit with status 2; there is no traceback for them. A run within
+every limit whose closed loop diverges prints one line and exits with 1.
 """
 
 from __future__ import annotations
