@@ -7,7 +7,6 @@ figures (:func:`campaign_figures`)."""
 from __future__ import annotations
 
 import re
-
 from collections.abc import Sequence
 from pathlib import Path
 

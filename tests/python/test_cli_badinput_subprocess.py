@@ -129,7 +129,7 @@ def test_bad_input_gives_one_line_and_exit_2(tmp_path: Path, case) -> None:
     args = [a.replace("@S", str(scenario)).replace("@O", str(out)) for a in argv]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "host"), str(ROOT)])}
     before = _files(Path("/dev")) if any("/dev/full" in a for a in args) else None
-    p = subprocess.run([sys.executable, "-m", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+    p = subprocess.run([sys.executable, "-m", *args], check=False, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert "Traceback" not in p.stderr, p.stderr[-3000:]
     assert p.returncode == 2, p.stderr
