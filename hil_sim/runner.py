@@ -529,7 +529,8 @@ def _refused_odometry(link: _Link, exc: RunStopped, before: dict[str, int] | Non
                     f"rates {[f'{x:.6g}' for x in nu[3:5]]} rad/s")
         return HilError(
             f"the firmware refused the ODOMETRY (AUVMPC_LINK_STATS.odometry_rejected {n0} -> {n1} during the run: "
-            f"NaN, a value beyond its navigation limits or an unsupported frame), so no RawCommand came for step "
+            f"NaN, a value beyond its navigation limits or an unsupported frame, in an ODOMETRY or an "
+            f"AUVMPC_WATER_CURRENT), so no RawCommand came for step "
             f"{exc.step}{sent}{texts}", "odometry_refused", exc.step)
     return HilError(f"{exc} (not a refusal: the firmware took every ODOMETRY, odometry_rejected stayed {n1}, "
                     f"and sent no RawCommand: wedged{texts})", exc.kind, exc.step)

@@ -594,13 +594,24 @@ def check_controllers(spec: Spec, runs: list[RunInput]) -> None:
     done: set[str] = set()
     for r in runs:
         ctl_part = r.scenario.get("controller", {})
-        k = canonical([r.controller, r.mode, r.precision, ctl_part, r.scenario.get("disturbance", {})])
+        hil = r.backend == "hil"
+        k = canonical([r.controller, r.mode, r.precision, ctl_part, r.scenario.get("disturbance", {}),
+                       r.scenario.get("trajectory") if hil else None])
         if k in done:
             continue
         done.add(k)
         scn = scenarios.from_dict(r.scenario, src=f"{spec.source} (scenario {r.scenario_label}, run {r.index})")
         try:
-            sil.build_controller(scn, r.controller, r.precision, r.mode)
+            ctl, _ = sil.build_controller(scn, r.controller, r.precision, r.mode)
+            if hil:  # what the firmware would refuse, refused here, before any worker starts a firmware
+                from hil_sim.fwview import firmware_parameters
+                from hil_sim.runner import check_parameters
+
+                from .native import Controller
+
+                told = bool(scn.disturbance.told)
+                check_parameters(scn, firmware_parameters(scn, ctl.ctl.settings,
+                                                          Controller.default_settings(r.precision), told))
         except ScenarioError as exc:
             raise SpecError(str(exc)) from None
 

@@ -307,3 +307,16 @@ def test_input_plot_bounds() -> None:
     assert list(nu_cmd_bounds(r)[1]) == list(r.config["settings"]["outer"]["u_max"])
     t = sil.run(scenarios.load("paper-none"), "tsmc", duration=21.0)
     assert list(tau_bounds(t)[1]) == list(TAU_MAX) and nu_cmd_bounds(t) is None
+
+
+def test_hil_backend_refuses_what_the_firmware_would_before_any_worker(tmp_path: Path, capsys) -> None:
+    """A setting the firmware's parameter check refuses stops a HIL campaign before it starts (not as
+    a failed run per worker, each having started a firmware)."""
+    spec = _spec(tmp_path, '[campaign]\nscenarios = ["paper-none"]\n[[controller]]\nname = "dlmpc"\n'
+                 '[set]\n"controller.dlmpc.outer.q" = [1.0, 1.0, 1.0, 1.0, 1.0]\n'
+                 '[grid]\n"controller.dlmpc.outer.q[0]" = [1.0, 1e10]\n', "q.toml")
+    out = tmp_path / "o"
+    assert main(["campaign", str(spec), "--out", str(out), "--backend", "hil", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "MPC_O_Q_X" in err and "1e+10" in err and "the firmware's range" in err
+    assert not (out / "runs.jsonl").exists()
