@@ -35,6 +35,7 @@ import numpy as np
 
 from . import scenarios
 from .controllers import CONTROLLERS
+from .inputcheck import OPTION_LIMITS, InputError, check_scenario
 from .plant import NDOF, VehicleParams
 from .scenarios import ScenarioError
 
@@ -51,6 +52,10 @@ FAILURE_DEFAULTS: dict[str, float | None] = {
 }
 
 _PATH_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
+
+
+#: Most runs of one campaign (the plan is built in memory before the first run).
+MAX_RUNS = 1_000_000
 
 
 class SpecError(ValueError):
@@ -530,6 +535,16 @@ def expand(spec: Spec, backend: str | None = None) -> list[RunInput]:
     thrusters = spec.thrusters
     if backend == "hil" and thrusters is None:
         thrusters = 0.1  # the rotor lag of hil_sim's default
+    n_grid = math.prod(len(vals) for _, _, vals in spec.grid)
+    total = len(spec.scenarios) * n_grid * len(spec.controllers) * spec.count
+    if total > MAX_RUNS:
+        raise SpecError(f"{spec.source}: {len(spec.scenarios)} scenarios x {n_grid} grid points x "
+                        f"{len(spec.controllers)} controllers x {spec.count} samples = {total:.3g} runs: expected at "
+                        f"most {MAX_RUNS} (the plan holds every run's scenario in memory; split the campaign)")
+    if thrusters is not None:
+        lo, hi, unit, why = OPTION_LIMITS["thruster_tau"]
+        if not (_is_num(thrusters) and lo <= thrusters <= hi):
+            raise _fail(spec.source, "campaign.thrusters", thrusters, f"{lo:g} to {hi:g} {unit} ({why})")
     grid_points = list(itertools.product(*[vals for _, _, vals in spec.grid])) or [()]
     runs: list[RunInput] = []
     seen: dict[str, int] = {}
@@ -570,8 +585,9 @@ def expand(spec: Spec, backend: str | None = None) -> list[RunInput]:
                     d.setdefault("name", label)
                     idx = len(runs)
                     try:
-                        scenarios.from_dict(d, src=f"{spec.source} (scenario {label}, run {idx})")
-                    except ScenarioError as exc:
+                        scn = scenarios.from_dict(d, src=f"{spec.source} (scenario {label}, run {idx})")
+                        check_scenario(scn)  # the run's own limits (its duration, plant steps, reference)
+                    except (ScenarioError, InputError) as exc:
                         raise SpecError(str(exc)) from None
                     ri = RunInput(index=idx, key="", backend=backend, scenario_label=label, scenario=d,
                                   controller=ctl.name, label=ctl.label, mode=ctl.mode, precision=precision,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -31,6 +32,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return c
 
 
+#: Most worker processes per core (--workers).
+MAX_WORKERS_PER_CORE = 4
+
+
 def _workers(text: str) -> int:
     try:
         v = int(text)
@@ -46,6 +51,12 @@ def cmd_campaign(args) -> int:
     from .campaign_engine import EngineError, execute, make_engine
     from .campaign_report import report
 
+    most = max(MAX_WORKERS_PER_CORE * (os.cpu_count() or 1), 8)
+    if args.workers is not None and args.workers > most:
+        from .inputcheck import InputError
+
+        raise InputError(f"--workers {args.workers}: expected 1 to {most} ({MAX_WORKERS_PER_CORE} per core: more "
+                         "processes only compete for the cores)")
     spec = cp.load_spec(args.spec)
     runs = cp.expand(spec, args.backend)
     cp.check_controllers(spec, runs)

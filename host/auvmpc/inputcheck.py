@@ -209,9 +209,11 @@ def check_scenario(scn, duration: float | None = None) -> None:
         raise InputError(f"{src}: key 'plant.dt' = {scn.dt!r}: expected at least {MIN_DT:g} s")
     steps = dur / dt
     if steps > MAX_PLANT_STEPS:
+        size = f"about {steps * 60 * 8 / 2**30:.3g} GiB of log" if math.isfinite(steps) else "no end"
+        count = f"{steps:.3g}" if math.isfinite(steps) else "more than 1e308"
         raise InputError(
-            f"{src}: duration {dur:g} s at plant.dt {dt:g} s is {steps:.3g} plant steps: expected at most "
-            f"{MAX_PLANT_STEPS} (about {steps * 60 * 8 / 2**30:.3g} GiB of log; shorten the duration)")
+            f"{src}: duration {dur:g} s at plant.dt {dt:g} s is {count} plant steps: expected at most "
+            f"{MAX_PLANT_STEPS} ({size}; shorten the duration)")
     for i, v in enumerate(scn.eta0):
         lim = MAX_POSITION if i < 3 else MAX_ANGLE
         if not (math.isfinite(v) and abs(v) <= lim):
