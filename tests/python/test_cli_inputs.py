@@ -210,3 +210,25 @@ def test_hil_refuses_a_mission_item_beyond_the_firmwares_fence(tmp_path, capsys)
                    'points = [[0.0, 0.0, 0.0], [1000.5, 0.0, 0.0]]\nspeed = 0.5\n', encoding="utf-8")
     rc = hil_cli.main(["--target", "posix", "--scenario", str(way)])
     _expect_one_line(capsys, rc, "far.toml", "trajectory.points", "1000.5 m", "MIS_MAX_DIST")
+
+
+def test_a_diverging_run_is_one_line_and_exit_1(monkeypatch, capsys) -> None:
+    """A scenario within every limit whose closed loop still blows up: one line, exit 1 (not 2: the input
+    was fine), no traceback; any other ValueError is a bug and still raises."""
+    from auvmpc import sil
+
+    def blow_up(*args, **kwargs):
+        raise ValueError("eta: contains NaN or Inf")
+
+    monkeypatch.setattr(sil, "run", blow_up)
+    rc = host_cli.main(["sil", "--scenario", "paper-none", "--controller", "dlmpc"])
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc == 1 and len(lines) == 1 and "diverged" in lines[0] and "NaN" in lines[0], err
+
+    def bug(*args, **kwargs):
+        raise ValueError("something else")
+
+    monkeypatch.setattr(sil, "run", bug)
+    with pytest.raises(ValueError, match="something else"):
+        host_cli.main(["sil", "--scenario", "paper-none", "--controller", "dlmpc"])
