@@ -39,7 +39,18 @@ from .inputcheck import OPTION_LIMITS, InputError, check_scenario
 from .plant import NDOF, VehicleParams
 from .scenarios import ScenarioError
 
-BACKENDS = ("sil", "hil")
+
+def _target_backends() -> dict[str, str]:
+    """Campaign backend name -> the hil_sim target it runs through (the target registry,
+    hil_sim/targets.py: every target with a ``campaign`` name)."""
+    from hil_sim.targets import campaign_backends
+
+    return campaign_backends()
+
+
+#: The backends besides in-process "sil": each runs through a firmware target.
+TARGET_BACKENDS = _target_backends()
+BACKENDS = ("sil", *TARGET_BACKENDS)
 DISTRIBUTIONS = ("uniform", "normal", "choice", "polar")
 OPS = ("set", "scale", "add")
 
@@ -526,14 +537,14 @@ def expand(spec: Spec, backend: str | None = None) -> list[RunInput]:
     backend = backend or spec.backend
     if backend not in BACKENDS:
         raise SpecError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
-    precision = spec.precision or ("float" if backend == "hil" else "double")
-    if backend == "hil":
+    precision = spec.precision or ("float" if backend in TARGET_BACKENDS else "double")
+    if backend in TARGET_BACKENDS:
         for c in spec.controllers:
             if c.name != "dlmpc" or c.mode == "paper":
                 raise SpecError(f"{spec.source}: key 'controller' = {c.label!r}: expected dlmpc in its configured "
                                 "(ltv) mode for --backend hil (the firmware runs the designed MPC)")
     thrusters = spec.thrusters
-    if backend == "hil" and thrusters is None:
+    if backend in TARGET_BACKENDS and thrusters is None:
         thrusters = 0.1  # the rotor lag of hil_sim's default
     n_grid = math.prod(len(vals) for _, _, vals in spec.grid)
     total = len(spec.scenarios) * n_grid * len(spec.controllers) * spec.count
@@ -610,7 +621,7 @@ def check_controllers(spec: Spec, runs: list[RunInput]) -> None:
     done: set[str] = set()
     for r in runs:
         ctl_part = r.scenario.get("controller", {})
-        hil = r.backend == "hil"
+        hil = r.backend in TARGET_BACKENDS
         k = canonical([r.controller, r.mode, r.precision, ctl_part, r.scenario.get("disturbance", {}),
                        r.scenario.get("trajectory") if hil else None])
         if k in done:
@@ -676,7 +687,7 @@ def run_one(inp: RunInput) -> dict[str, Any]:
     scn = scenarios.from_dict(inp.scenario, src=f"run {inp.index} ({inp.scenario_label})")
     try:
         with np.errstate(all="ignore"):
-            if inp.backend == "sil":
+            if inp.backend not in TARGET_BACKENDS:  # "sil": in process
                 from . import sil
 
                 r = sil.run(scn, inp.controller, precision=inp.precision, mode=inp.mode, thrusters=inp.thrusters)
@@ -685,7 +696,7 @@ def run_one(inp: RunInput) -> dict[str, Any]:
                 from hil_sim.runner import HilConfig
                 from hil_sim.runner import run as hil_run
 
-                cfg = HilConfig(target="posix", firmware=inp.firmware, precision=inp.precision,
+                cfg = HilConfig(target=TARGET_BACKENDS[inp.backend], firmware=inp.firmware, precision=inp.precision,
                                 thruster_time_constant=0.1 if inp.thrusters is None else inp.thrusters)
                 h = hil_run(scn, cfg)
                 metrics = h.metrics
