@@ -54,7 +54,6 @@ def cmd_campaign(args) -> int:
     from . import campaign as cp
     from .campaign_engine import EngineError, execute, make_engine
     from .campaign_report import report
-
     from .inputcheck import InputError, check_output_dir
 
     most = max(MAX_WORKERS_PER_CORE * (os.cpu_count() or 1), 8)
