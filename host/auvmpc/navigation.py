@@ -22,6 +22,8 @@ import numpy as np
 
 #: The columns of the noise: x y z theta psi u v w q r.
 _COLS = 10
+#: Most plant steps of a period or a latency (a run has at most 500 000 plant steps).
+_MAX_STEPS = 1_000_000
 #: Seed stream of the navigation noise ("nav").
 _STREAM = 0x6E6176
 
@@ -55,12 +57,16 @@ class NavigationSpec:
         rat = t.get("rate_sigma", [0.0, 0.0])
         sigma = (*pos, float(t.get("depth_sigma", 0.0)), *att, *vel, *rat)
         hz = float(t.get("rate_hz", 1.0 / dt))
-        period = 1.0 / (hz * dt)
+        period = 1.0 / (hz * dt) if hz > 0 else math.inf
+        if not (math.isfinite(period) and period <= _MAX_STEPS):  # (the scenario's limits say more, earlier)
+            raise ValueError("rate_hz", t.get("rate_hz"), f"a rate of at least 1 / ({_MAX_STEPS} plant steps)")
         steps = round(period)
         if steps < 1 or abs(period - steps) > 1e-6 * max(1.0, period):
             raise ValueError("rate_hz", t.get("rate_hz"), f"1 / (a whole number of plant steps of {dt:g} s), "
                              f"at most {1.0 / dt:g} Hz")
         lat = float(t.get("latency", 0.0))
+        if not (math.isfinite(lat / dt) and 0 <= lat / dt <= _MAX_STEPS):
+            raise ValueError("latency", t.get("latency"), f"0 to {_MAX_STEPS} plant steps")
         lsteps = round(lat / dt)
         if abs(lat / dt - lsteps) > 1e-6 * max(1.0, lat / dt):
             raise ValueError("latency", t.get("latency"), f"a whole number of plant steps of {dt:g} s")

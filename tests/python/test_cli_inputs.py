@@ -232,3 +232,14 @@ def test_a_diverging_run_is_one_line_and_exit_1(monkeypatch, capsys) -> None:
     monkeypatch.setattr(sil, "run", bug)
     with pytest.raises(ValueError, match="something else"):
         host_cli.main(["sil", "--scenario", "paper-none", "--controller", "dlmpc"])
+
+
+def test_navigation_spec_refuses_what_it_cannot_represent() -> None:
+    """Used directly (not through a scenario, whose limits come first), the navigation spec still names a
+    rate or latency that would overflow its step counts instead of raising OverflowError."""
+    from auvmpc.navigation import NavigationSpec
+
+    for t in ({"latency": 1e308}, {"rate_hz": 1e-300}, {"latency": math.inf}):
+        with pytest.raises(ValueError) as e:
+            NavigationSpec.from_table(t, 0.05)
+        assert e.value.args[0] in t and len(e.value.args) == 3
