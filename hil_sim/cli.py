@@ -1,6 +1,6 @@
 """Command line of hil_sim.
 
-    python -m hil_sim --target posix|qemu|sil --scenario NAME|FILE.toml
+    python -m hil_sim --target NAME (hil_sim/targets.py: posix, qemu, sil, ...) --scenario NAME|FILE.toml
                       [--json OUT] [--plot DIR] [--tlog FILE] [--gcs udpout:127.0.0.1:14550]
                       [--firmware PATH] [--duration S] [--thruster-tau S]
                       [--esc-rate HZ] [--step-timeout S] [--odometry-every N] [--parity]
@@ -11,8 +11,11 @@ same scenario also runs in process with the SIL thruster option and the
 agreement is printed (docs/hil.md). With --plot the figures of `auvmpc sil
 --plot` are drawn from the run's log; on a terminal a progress bar follows
 the control steps. Exit status 0 on success, 1 when the run
-stopped (the message says why; the partial log is still written), 2 for bad
-arguments or a bad scenario.
+stopped (the message says why, e.g. a firmware that refused the ODOMETRY; the
+partial log is still written), 2 for bad arguments, a bad scenario (the
+limits of docs/scenarios.md, and what the firmware's parameter check would
+refuse, all before a firmware starts) or an output file that cannot be
+written.
 """
 
 from __future__ import annotations
@@ -29,15 +32,23 @@ from typing import Any
 import numpy as np
 from auvmpc import scenarios
 from auvmpc import sil as host_sil
-from auvmpc.inputcheck import InputError, check_elf, check_output_dir, check_output_file, check_scenario
+from auvmpc.inputcheck import (
+    InputError,
+    check_elf,
+    check_option,
+    check_output_dir,
+    check_output_file,
+    check_scenario,
+    probe_output_file,
+    write_output,
+)
 from auvmpc.scenarios import ScenarioError
 
+from . import targets
 from .errors import HilError
-from .runner import TARGETS, HilConfig, HilResult, run
+from .runner import HilConfig, HilResult, run
 
 _GCS_URL = re.compile(r"^(udpout|udpin|udp|tcp|tcpin):[A-Za-z0-9.\-]+:([1-9][0-9]{0,4})$")
-# Upper limits of the numeric options (a larger value is a typo, or would never end).
-_OPTION_MAX = {"duration": None, "thruster_tau": 1000.0, "esc_rate": 1000.0, "step_timeout": 3600.0}
 
 
 def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) -> dict[str, Any]:
@@ -84,7 +95,7 @@ def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) 
 def table_row(r: HilResult) -> str:
     """The row of Tables 2-4 (designed MPC): max / min / mean position error after metric_start."""
     target = r.config["target"]
-    label = "SIL --thrusters, firmware's view" if target == "sil" else f"HIL {target}"
+    label = f"HIL {target}" if targets.get(target).has_firmware else "SIL --thrusters, firmware's view"
     if r.metrics is None:
         return f"| {r.scenario} | {label} | (no metrics: {r.steps_done} steps) |"
     e = r.metrics["position_error"]
@@ -94,9 +105,7 @@ def table_row(r: HilResult) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m hil_sim", description=__doc__.split("\n\n")[0])
-    p.add_argument("--target", choices=TARGETS, default="posix",
-                   help="posix: build/posix firmware process; qemu: Cortex-M4F ELF under QEMU; "
-                        "sil: in-process reference (SIL with the thruster option)")
+    p.add_argument("--target", choices=tuple(targets.TARGETS), default=targets.DEFAULT, help=targets.help_text())
     p.add_argument("--scenario", required=True, help="built-in scenario name or a .toml file")
     p.add_argument("--json", metavar="OUT", help="write metrics, config and link statistics as JSON")
     p.add_argument("--plot", metavar="DIR",
@@ -132,17 +141,17 @@ def main(argv: list[str] | None = None) -> int:
 
         return sitl_main(argv[1:])
     args = build_parser().parse_args(argv)
-    for name in ("duration", "thruster_tau", "esc_rate", "step_timeout"):
-        v = getattr(args, name)
-        hi = _OPTION_MAX[name]
-        if v is not None and not (math.isfinite(v) and v >= 0 and (v > 0 or name in ("thruster_tau", "esc_rate"))):
-            print(f"hil_sim: --{name.replace('_', '-')}: expected a positive number, got {v!r}", file=sys.stderr)
-            return 2
-        if v is not None and hi is not None and v > hi:
-            print(f"hil_sim: --{name.replace('_', '-')}: expected at most {hi:g}, got {v!r}", file=sys.stderr)
-            return 2
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        print(f"hil_sim: --duration: expected a positive number of seconds, got {args.duration!r}", file=sys.stderr)
+        return 2
+    try:  # the limits of auvmpc.inputcheck.OPTION_LIMITS (the same as `auvmpc sil --thrusters`)
+        for name in ("thruster_tau", "esc_rate", "step_timeout"):
+            check_option(f"--{name.replace('_', '-')}", name, getattr(args, name))
+    except InputError as exc:
+        print(f"hil_sim: {exc}", file=sys.stderr)
+        return 2
     if args.firmware is not None and not (Path(args.firmware).is_file() and os.access(args.firmware, os.X_OK)):
-        kind = "ELF" if args.target == "qemu" else "executable"
+        kind = targets.get(args.target).firmware_kind
         print(f"hil_sim: --firmware {args.firmware}: not an existing {kind} file", file=sys.stderr)
         return 2
     gcs = _GCS_URL.match(args.gcs) if args.gcs is not None else None
@@ -155,6 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         check_output_file("--json", args.json)
         check_output_file("--tlog", args.tlog)
         check_output_dir("--plot", args.plot)
+        probe_output_file("--json", args.json)
+        probe_output_file("--tlog", args.tlog)
     except InputError as exc:
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 2
@@ -194,17 +205,23 @@ def main(argv: list[str] | None = None) -> int:
     except HilError as exc:  # set-up failures before the loop
         print(f"hil_sim: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # the --tlog file filled the disk during the run
+        what = f"--tlog {args.tlog}" if args.tlog else "an output file"
+        print(f"hil_sim: {what}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     doc = r.to_json()
-    if args.parity and r.error is None and cfg.target != "sil":
-        ref = run(scn, HilConfig(target="sil", duration=args.duration, thruster_time_constant=args.thruster_tau,
+    if args.parity and r.error is None and targets.get(cfg.target).has_firmware:
+        ref = run(scn, HilConfig(target=targets.REFERENCE, duration=args.duration, thruster_time_constant=args.thruster_tau,
                                  precision=args.precision))
         plain = host_sil.run(scn, "dlmpc", precision=args.precision, duration=args.duration,
                              thrusters=args.thruster_tau)
         doc["parity"] = parity(r, ref, plain.metrics["position_error"]["mean"])
     if args.json:
-        out = Path(args.json)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(doc, indent=1, sort_keys=True, default=_jsonable) + "\n", encoding="utf-8")
+        try:
+            write_output("--json", args.json, json.dumps(doc, indent=1, sort_keys=True, default=_jsonable) + "\n")
+        except InputError as exc:
+            print(f"hil_sim: {exc}", file=sys.stderr)
+            return 2
     print(table_row(r))
     lk = r.link
     if lk:
@@ -227,8 +244,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.plot:
         from .plots import plot_hil
 
-        for path in plot_hil(r, args.plot):
-            print(f"  wrote {path}")
+        try:
+            for path in plot_hil(r, args.plot):
+                print(f"  wrote {path}")
+        except OSError as exc:
+            print(f"hil_sim: --plot {args.plot}: cannot write: {exc.strerror or exc}", file=sys.stderr)
+            return 2
     if r.error is not None:
         print(f"hil_sim: run stopped after {r.steps_done} steps: {r.error}", file=sys.stderr)
         return 1

@@ -83,6 +83,7 @@ static void health_fail(auvmpc_thr_health_t *h, int idx, auvmpc_thr_state_t st, 
     h->version++;
 }
 
+#ifndef AUVMPC_PORT_ESC_REPORTS_LATE
 /* Thrust fraction |T| / T_max of a command through the quadratic curve. */
 static float health_thrust_ratio(const auvmpc_thr_health_cfg_t *c, float cmd)
 {
@@ -95,7 +96,9 @@ static float health_thrust_ratio(const auvmpc_thr_health_cfg_t *c, float cmd)
     u = u > 1.0f ? 1.0f : u;
     return u * u;
 }
+#endif
 
+#ifndef AUVMPC_PORT_ESC_REPORTS_LATE
 /* q^(2/3) for q >= 0 by Newton's method on g^3 = q^2 (six steps from g = q:
  * converged to float for q in [0, 4]; no libm pow, which would cost 2 KB of
  * flash). */
@@ -111,6 +114,7 @@ static float health_two_thirds(float q)
     }
     return g;
 }
+#endif
 
 bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_count, int32_t rpm, float current,
                               uint64_t now_us)
@@ -121,6 +125,17 @@ bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_co
     if (h == NULL || idx < 0 || idx >= AUVMPC_THR_N || !isfinite(current)) {
         return false;
     }
+#ifdef AUVMPC_PORT_ESC_REPORTS_LATE
+    /* a board whose reports arrive late detects nothing by itself (can_link_set_detection):
+     * only the report's time is kept (the code of the checks would cost it flash) */
+    (void)error_count;
+    (void)rpm;
+    (void)c;
+    (void)suspect;
+    (void)errors_up;
+    h->status_us[idx] = now_us;
+    return false;
+#else
     c = &h->cfg;
     errors_up = h->status_us[idx] != 0u && error_count > h->errors[idx];
     h->errors[idx] = error_count;
@@ -165,6 +180,7 @@ bool auvmpc_thr_health_status(auvmpc_thr_health_t *h, int idx, uint32_t error_co
         }
     }
     return false;
+#endif
 }
 
 bool auvmpc_thr_health_poll(auvmpc_thr_health_t *h, uint64_t now_us)

@@ -158,6 +158,7 @@ static void auvmpc_inner_tail_step(const auvmpc_controller_t *ctl, bool euler, c
         auvmpc_mpc_tustin_tail_step(st->a, &st->lu, bs, mtail);
         return;
     }
+#ifndef AUVMPC_INNER_FAST_ONLY
     if (ctl->cache.inner_generic) {
         /* the generic path: a dense A and B */
         int d, k;
@@ -169,6 +170,7 @@ static void auvmpc_inner_tail_step(const auvmpc_controller_t *ctl, bool euler, c
         }
         return;
     }
+#endif
     auvmpc_mpc_left_mul_a_euler(st->a, mtail, 2 * N, 2 * N);
     /* B's numerator Ts M^-1 (B itself with Euler) is diagonal: Psi's diagonal only */
     mtail[0 * 2 * N + N + 0] += bm[0 * N + 0] * du[0];

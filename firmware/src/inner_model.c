@@ -143,10 +143,12 @@ void auvmpc_mpc_inner_model(const auvmpc_controller_t *ctl, const auvmpc_real_t 
     auvmpc_real_t p11, p22, p33, p44, p00;
     auvmpc_real_t p03, p04, p32, p41;
     const bool tustin = ctl->settings.inner_disc == AUVMPC_DISC_TUSTIN;
+#ifndef AUVMPC_INNER_FAST_ONLY
     if (ctl->cache.inner_generic) {
         auvmpc_mpc_inner_model_dense(ctl, v, a, bm, tustin);
         return;
     }
+#endif
     /* Euler's pattern, I - h K, rewritten on every call in its varying
      * entries and on the first in the rest (zeros, Ts M^-1): h = Ts gives
      * Euler's A, h = Ts/2 the trapezoidal numerator I - Ts/2 K, and then
@@ -213,6 +215,14 @@ void auvmpc_mpc_left_mul_a_euler(const auvmpc_real_t a[N * N], auvmpc_real_t *ma
     }
 }
 
+#ifdef AUVMPC_INNER_FAST_ONLY
+/* A build with the fast kernels only (the Cortex-M4F image, for flash): every
+ * vehicle it accepts fits their mask (auvmpc_vehicle_check refuses zg != 0). */
+void auvmpc_mpc_inner_model_cache(auvmpc_controller_t *ctl)
+{
+    ctl->cache.inner_generic = 0;
+}
+#else
 /* ------------------------------------------------ the generic dense path */
 
 /* x <- P^-1 x for the 5 x ncol matrix x (leading dimension ld), P given
@@ -324,3 +334,4 @@ void auvmpc_mpc_left_mul_a_dense(const auvmpc_real_t a[N * N], auvmpc_real_t *ma
         }
     }
 }
+#endif /* AUVMPC_INNER_FAST_ONLY */

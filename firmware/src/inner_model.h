@@ -71,11 +71,15 @@ static inline bool auvmpc_mpc_inner_factored(const auvmpc_controller_t *ctl)
 static inline void auvmpc_mpc_left_mul_a(const auvmpc_controller_t *ctl, const auvmpc_real_t a[AUVMPC_NDOF * AUVMPC_NDOF],
                                          auvmpc_real_t *mat, int ld, int ncol)
 {
+#ifndef AUVMPC_INNER_FAST_ONLY
     if (ctl->cache.inner_generic) {
         auvmpc_mpc_left_mul_a_dense(a, mat, ld, ncol);
-    } else {
-        auvmpc_mpc_left_mul_a_euler(a, mat, ld, ncol);
+        return;
     }
+#else
+    (void)ctl;
+#endif
+    auvmpc_mpc_left_mul_a_euler(a, mat, ld, ncol);
 }
 
 /** mat <- P^-1 mat for the 5 x ncol matrix mat (leading dimension ld): per

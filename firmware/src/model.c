@@ -68,6 +68,11 @@ auvmpc_err_t auvmpc_vehicle_check(const auvmpc_vehicle_t *v)
     if (v->w_gml < 0) {
         return AUVMPC_ERR_SETTING;
     }
+#ifdef AUVMPC_INNER_FAST_ONLY
+    if (v->zg != 0) {
+        return AUVMPC_ERR_SETTING; /* a build with the fast inner kernels only (inner_model.c) */
+    }
+#endif
     /* M's surge-pitch block [[m - X_udot, m zg], [m zg, iy - M_qdot]] positive definite */
     if (!((v->m * v->zg) * (v->m * v->zg) < (v->m - v->x_udot) * (v->iy - v->m_qdot))) {
         return AUVMPC_ERR_SETTING;
@@ -148,10 +153,12 @@ void auvmpc_model_m(const auvmpc_vehicle_t *v, auvmpc_real_t m_out[AUVMPC_NDOF *
     m_out[2 * N + 2] = v->m - v->z_wdot;
     m_out[3 * N + 3] = v->iy - v->m_qdot;
     m_out[4 * N + 4] = v->iz - v->n_rdot;
+#ifndef AUVMPC_INNER_FAST_ONLY
     if (v->zg != 0) {
         m_out[0 * N + 3] = v->m * v->zg;
         m_out[3 * N + 0] = v->m * v->zg;
     }
+#endif
 }
 
 void auvmpc_model_c(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDOF],
@@ -174,6 +181,7 @@ void auvmpc_model_c(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDO
     c_out[3 * N + 2] = -c23;
     c_out[4 * N + 0] = -c04;
     c_out[4 * N + 1] = -c14;
+#ifndef AUVMPC_INNER_FAST_ONLY
     if (v->zg != 0) {
         /* C_RB of a CG zg below the origin, roll rate zero: m zg (q r) in
          * sway, -m zg q^2 in heave, m zg (w q - v r) in pitch, skew-symmetric. */
@@ -183,6 +191,7 @@ void auvmpc_model_c(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDO
         c_out[2 * N + 3] = -(mz * nu[3]);
         c_out[3 * N + 2] = mz * nu[3];
     }
+#endif
 }
 
 void auvmpc_model_d(const auvmpc_vehicle_t *v, const auvmpc_real_t nu[AUVMPC_NDOF],

@@ -123,6 +123,11 @@ const uint8_t auvmpc_inner_mask_b[N * N] = {
 };
 
 bool auvmpc_vehicle_fits_kernels(const auvmpc_vehicle_t *v)
+#ifdef AUVMPC_INNER_FAST_ONLY
+{
+    return v != NULL && v->zg == 0; /* the other entries cannot leave the mask */
+}
+#else
 {
     static const auvmpc_real_t probe[N] = {AUVMPC_R(0.7), AUVMPC_R(-0.3), AUVMPC_R(0.2), AUVMPC_R(0.1),
                                            AUVMPC_R(-0.15)};
@@ -148,3 +153,4 @@ bool auvmpc_vehicle_fits_kernels(const auvmpc_vehicle_t *v)
     }
     return true;
 }
+#endif

@@ -35,10 +35,22 @@ import numpy as np
 
 from . import scenarios
 from .controllers import CONTROLLERS
+from .inputcheck import OPTION_LIMITS, InputError, check_scenario
 from .plant import NDOF, VehicleParams
 from .scenarios import ScenarioError
 
-BACKENDS = ("sil", "hil")
+
+def _target_backends() -> dict[str, str]:
+    """Campaign backend name -> the hil_sim target it runs through (the target registry,
+    hil_sim/targets.py: every target with a ``campaign`` name)."""
+    from hil_sim.targets import campaign_backends
+
+    return campaign_backends()
+
+
+#: The backends besides in-process "sil": each runs through a firmware target.
+TARGET_BACKENDS = _target_backends()
+BACKENDS = ("sil", *TARGET_BACKENDS)
 DISTRIBUTIONS = ("uniform", "normal", "choice", "polar")
 OPS = ("set", "scale", "add")
 
@@ -51,6 +63,10 @@ FAILURE_DEFAULTS: dict[str, float | None] = {
 }
 
 _PATH_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
+
+
+#: Most runs of one campaign (the plan is built in memory before the first run).
+MAX_RUNS = 1_000_000
 
 
 class SpecError(ValueError):
@@ -224,6 +240,10 @@ def load_spec(path: str | Path) -> Spec:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{src}: not valid TOML: {exc}") from None
+    except RecursionError:
+        from .inputcheck import MAX_NESTING
+
+        raise SpecError(f"{src}: arrays or tables nested too deep: expected at most {MAX_NESTING} levels") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise SpecError(f"{src}: cannot read: {exc}") from None
     return spec_from_dict(data, src, base_dir=p.parent, default_name=p.stem)
@@ -517,15 +537,25 @@ def expand(spec: Spec, backend: str | None = None) -> list[RunInput]:
     backend = backend or spec.backend
     if backend not in BACKENDS:
         raise SpecError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
-    precision = spec.precision or ("float" if backend == "hil" else "double")
-    if backend == "hil":
+    precision = spec.precision or ("float" if backend in TARGET_BACKENDS else "double")
+    if backend in TARGET_BACKENDS:
         for c in spec.controllers:
             if c.name != "dlmpc" or c.mode == "paper":
                 raise SpecError(f"{spec.source}: key 'controller' = {c.label!r}: expected dlmpc in its configured "
                                 "(ltv) mode for --backend hil (the firmware runs the designed MPC)")
     thrusters = spec.thrusters
-    if backend == "hil" and thrusters is None:
+    if backend in TARGET_BACKENDS and thrusters is None:
         thrusters = 0.1  # the rotor lag of hil_sim's default
+    n_grid = math.prod(len(vals) for _, _, vals in spec.grid)
+    total = len(spec.scenarios) * n_grid * len(spec.controllers) * spec.count
+    if total > MAX_RUNS:
+        raise SpecError(f"{spec.source}: {len(spec.scenarios)} scenarios x {n_grid} grid points x "
+                        f"{len(spec.controllers)} controllers x {spec.count} samples = {total:.3g} runs: expected at "
+                        f"most {MAX_RUNS} (the plan holds every run's scenario in memory; split the campaign)")
+    if thrusters is not None:
+        lo, hi, unit, why = OPTION_LIMITS["thruster_tau"]
+        if not (_is_num(thrusters) and lo <= thrusters <= hi):
+            raise _fail(spec.source, "campaign.thrusters", thrusters, f"{lo:g} to {hi:g} {unit} ({why})")
     grid_points = list(itertools.product(*[vals for _, _, vals in spec.grid])) or [()]
     runs: list[RunInput] = []
     seen: dict[str, int] = {}
@@ -566,8 +596,9 @@ def expand(spec: Spec, backend: str | None = None) -> list[RunInput]:
                     d.setdefault("name", label)
                     idx = len(runs)
                     try:
-                        scenarios.from_dict(d, src=f"{spec.source} (scenario {label}, run {idx})")
-                    except ScenarioError as exc:
+                        scn = scenarios.from_dict(d, src=f"{spec.source} (scenario {label}, run {idx})")
+                        check_scenario(scn)  # the run's own limits (its duration, plant steps, reference)
+                    except (ScenarioError, InputError) as exc:
                         raise SpecError(str(exc)) from None
                     ri = RunInput(index=idx, key="", backend=backend, scenario_label=label, scenario=d,
                                   controller=ctl.name, label=ctl.label, mode=ctl.mode, precision=precision,
@@ -590,13 +621,24 @@ def check_controllers(spec: Spec, runs: list[RunInput]) -> None:
     done: set[str] = set()
     for r in runs:
         ctl_part = r.scenario.get("controller", {})
-        k = canonical([r.controller, r.mode, r.precision, ctl_part, r.scenario.get("disturbance", {})])
+        hil = r.backend in TARGET_BACKENDS
+        k = canonical([r.controller, r.mode, r.precision, ctl_part, r.scenario.get("disturbance", {}),
+                       r.scenario.get("trajectory") if hil else None])
         if k in done:
             continue
         done.add(k)
         scn = scenarios.from_dict(r.scenario, src=f"{spec.source} (scenario {r.scenario_label}, run {r.index})")
         try:
-            sil.build_controller(scn, r.controller, r.precision, r.mode)
+            ctl, _ = sil.build_controller(scn, r.controller, r.precision, r.mode)
+            if hil:  # what the firmware would refuse, refused here, before any worker starts a firmware
+                from hil_sim.fwview import firmware_parameters
+                from hil_sim.runner import check_parameters
+
+                from .native import Controller
+
+                told = bool(scn.disturbance.told)
+                check_parameters(scn, firmware_parameters(scn, ctl.ctl.settings,
+                                                          Controller.default_settings(r.precision), told))
         except ScenarioError as exc:
             raise SpecError(str(exc)) from None
 
@@ -645,7 +687,7 @@ def run_one(inp: RunInput) -> dict[str, Any]:
     scn = scenarios.from_dict(inp.scenario, src=f"run {inp.index} ({inp.scenario_label})")
     try:
         with np.errstate(all="ignore"):
-            if inp.backend == "sil":
+            if inp.backend not in TARGET_BACKENDS:  # "sil": in process
                 from . import sil
 
                 r = sil.run(scn, inp.controller, precision=inp.precision, mode=inp.mode, thrusters=inp.thrusters)
@@ -654,7 +696,7 @@ def run_one(inp: RunInput) -> dict[str, Any]:
                 from hil_sim.runner import HilConfig
                 from hil_sim.runner import run as hil_run
 
-                cfg = HilConfig(target="posix", firmware=inp.firmware, precision=inp.precision,
+                cfg = HilConfig(target=TARGET_BACKENDS[inp.backend], firmware=inp.firmware, precision=inp.precision,
                                 thruster_time_constant=0.1 if inp.thrusters is None else inp.thrusters)
                 h = hil_run(scn, cfg)
                 metrics = h.metrics

@@ -1,0 +1,164 @@
+/*
+ * firmware/app/hal.h on the stm32f405 board: streams on USART1 (MAVLink) and
+ * USART2 (SLCAN: the CAN frame seam is firmware/app/can_slcan.c on top of
+ * it), the SysTick clock, the cost clock (core cycles at 168 MHz, when built
+ * with AUVMPC_HAL_COST_CLOCK_HZ as the board's port.mk does), and storage.
+ *
+ * Storage: on the part, the two-sector flash store
+ * (firmware/drivers/stm32/flash_store.[ch]: sectors 10 and 11 used
+ * alternately, records with a sequence number and CRC) through the RM0090
+ * sequences. Under emulation (QEMU's flash is ROM and its flash interface
+ * reads 0) a RAM image stands in: a save holds until QEMU exits. A save that
+ * erases stalls the CPU up to 2 s: the poll watchdog is held meanwhile and
+ * the IWDG's window (about 4 s) covers it; the board clock loses the stall.
+ */
+#include <stddef.h>
+#include <stdint.h>
+#include <stdbool.h>
+#include <string.h>
+
+#include "hal.h"
+#include "board.h"
+#include "flash_store.h"
+
+size_t auvmpc_hal_read(auvmpc_hal_stream_t stream, uint8_t *buf, size_t cap)
+{
+    if ((unsigned)stream >= (unsigned)AUVMPC_HAL_STREAM_COUNT) {
+        return 0u;
+    }
+    return auvmpc_board_uart_read((auvmpc_board_uart_t)stream, buf, cap);
+}
+
+bool auvmpc_hal_write(auvmpc_hal_stream_t stream, const uint8_t *buf, size_t len)
+{
+    if ((unsigned)stream >= (unsigned)AUVMPC_HAL_STREAM_COUNT) {
+        return false;
+    }
+    return auvmpc_board_uart_write_all((auvmpc_board_uart_t)stream, buf, len);
+}
+
+size_t auvmpc_hal_write_space(auvmpc_hal_stream_t stream)
+{
+    if ((unsigned)stream >= (unsigned)AUVMPC_HAL_STREAM_COUNT) {
+        return 0u;
+    }
+    return auvmpc_board_uart_tx_free((auvmpc_board_uart_t)stream);
+}
+
+uint64_t auvmpc_hal_time_us(void)
+{
+    return auvmpc_board_time_us();
+}
+
+#ifdef AUVMPC_HAL_COST_CLOCK_HZ
+#if AUVMPC_HAL_COST_CLOCK_HZ != AUVMPC_BOARD_CYCLE_HZ
+#error "hal_stm32: AUVMPC_HAL_COST_CLOCK_HZ must be the board's cycle clock (AUVMPC_BOARD_CYCLE_HZ)"
+#endif
+uint64_t auvmpc_hal_cost_ticks(void)
+{
+    return auvmpc_board_cycles();
+}
+
+uint32_t auvmpc_hal_stack_used(void)
+{
+    return (uint32_t)auvmpc_board_stack_used();
+}
+#endif
+
+/* ---- storage: the flash store on the part, a RAM image under emulation ---- */
+static uint8_t auvmpc_ram_image[AUVMPC_HAL_STORAGE_MAX];
+static size_t auvmpc_ram_len;
+static bool auvmpc_ram_valid;
+
+static auvmpc_stm32_flash_t auvmpc_flash;
+static auvmpc_flash_ops_t auvmpc_flash_ops;
+static auvmpc_flash_store_t auvmpc_store;
+static bool auvmpc_store_ready;
+
+/* What hal.h's auvmpc_hal_storage_info() reports (below). */
+static auvmpc_hal_storage_info_t auvmpc_hal_info = { 0u, 0u, true, true, "" };
+
+static auvmpc_flash_store_t *auvmpc_hal_store(void)
+{
+    if (!auvmpc_store_ready) {
+        auvmpc_flash.regs = (volatile auvmpc_stm32_flash_regs_t *)(uintptr_t)AUVMPC_STM32_FLASH_BASE;
+        auvmpc_flash.mem = (volatile uint8_t *)(uintptr_t)0x08000000u;
+        auvmpc_flash.mem_addr = 0x08000000u;
+        auvmpc_flash.wait_max = 50000000u; /* BSY polls: a 128 KB erase is at most 2 s */
+        auvmpc_flash.hook = NULL;
+        auvmpc_flash.hook_ctx = NULL;
+        auvmpc_stm32_flash_ops(&auvmpc_flash_ops, &auvmpc_flash);
+        auvmpc_flash_store_default(&auvmpc_store, &auvmpc_flash_ops); /* sectors 10 and 11 */
+        auvmpc_store_ready = true;
+    }
+    return &auvmpc_store;
+}
+
+bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len)
+{
+    if (buf == NULL || len == NULL) {
+        return false;
+    }
+    if (!auvmpc_board_emulated()) {
+        const bool found = auvmpc_flash_store_load(auvmpc_hal_store(), buf, cap, len);
+        auvmpc_hal_info.copies_valid = found ? 1u : 0u;
+        return found;
+    }
+    if (!auvmpc_ram_valid || auvmpc_ram_len > cap) {
+        return false;
+    }
+    memcpy(buf, auvmpc_ram_image, auvmpc_ram_len);
+    *len = auvmpc_ram_len;
+    return true;
+}
+
+bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
+{
+    bool ok;
+    uint32_t held;
+    if ((buf == NULL && len > 0u) || len > AUVMPC_HAL_STORAGE_MAX) {
+        return false;
+    }
+    if (!auvmpc_board_emulated()) {
+        held = auvmpc_board_watchdog_hold();
+        ok = auvmpc_flash_store_save(auvmpc_hal_store(), buf, len);
+        auvmpc_board_watchdog_release(held);
+        auvmpc_hal_info.writable = ok;
+        auvmpc_hal_info.reason = ok ? "" : "flash store: save failed";
+        return ok;
+    }
+    if (len > 0u) {
+        memcpy(auvmpc_ram_image, buf, len);
+    }
+    auvmpc_ram_len = len;
+    auvmpc_ram_valid = true;
+    return true;
+}
+
+/* ---- hal.h's storage health and peer functions (docs/reliability.md) ----
+ * The flash store keeps records in two sectors used alternately: what it
+ * knows of a damaged record is not reported here (copies_bad stays 0), only
+ * whether the last load found an image and whether the last save worked. The
+ * USART has one peer. */
+
+void auvmpc_hal_storage_info(auvmpc_hal_storage_info_t *out)
+{
+    *out = auvmpc_hal_info;
+}
+
+uint8_t auvmpc_hal_mav_peer(void)
+{
+    return 0u;
+}
+
+bool auvmpc_hal_mav_write_to(uint8_t peer, const uint8_t *buf, size_t len)
+{
+    (void)peer;
+    return auvmpc_hal_write(AUVMPC_HAL_STREAM_MAVLINK, buf, len);
+}
+
+size_t auvmpc_hal_mav_write_space_to(uint8_t peer)
+{
+    (void)peer;
+    return auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK);
+}
