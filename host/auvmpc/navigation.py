@@ -105,3 +105,21 @@ def describe(spec: NavigationSpec | None, dt: float) -> dict[str, Any] | None:
             "velocity_sigma": list(s[5:8]), "rate_sigma": list(s[8:10]),
             "rate_hz": 1.0 / (spec.period_steps * dt) if math.isfinite(dt) else None,
             "latency": spec.latency_steps * dt}
+
+
+#: The smallest standard deviation the estimator is given for an axis the source measures exactly.
+SIGMA_FLOOR = (0.002, 0.002, 0.002, 0.0002, 0.0002, 0.0005, 0.0005, 0.0005, 0.0002, 0.0002)
+
+
+def estimator_config(spec: NavigationSpec | None, dt: float, overrides: dict[str, Any] | None = None
+                     ) -> tuple[dict[str, Any], int]:
+    """The estimator's configuration (auvmpc_est_config_t fields) for this navigation source, and the
+    age its solutions have when they arrive (us): nav_sigma from the source's figures (floored at
+    SIGMA_FLOOR), everything else the library's defaults unless overridden."""
+    cfg: dict[str, Any] = {}
+    lat_us = 0
+    if spec is not None:
+        cfg["nav_sigma"] = [max(float(s), f) for s, f in zip(spec.sigma, SIGMA_FLOOR)]
+        lat_us = round(spec.latency_steps * dt * 1e6)
+    cfg.update(overrides or {})
+    return cfg, lat_us

@@ -106,6 +106,7 @@ def run(
     told: bool | None = None,
     thrusters: float | None = None,
     progress: Progress | None = None,
+    estimate: bool | None = None,
 ) -> RunResult:
     """Simulate one scenario with one controller; returns logs and metrics.
 
@@ -117,6 +118,9 @@ def run(
         ``cmd`` (per plant step), ``cmd_samples`` and ``tau_cmd_samples`` (what
         the quantized commands produce), and ``tau`` is what the rotors give.
     progress: optional ``(done, total)`` called after each control step (a progress bar).
+    estimate: the controller is given the state estimator's estimate (simcore.EstimatingBackend,
+        docs/estimator.md) instead of the navigation; None: the designed MPC with a scenario's
+        [navigation] table (what the firmware does), the baselines only when asked.
     """
     seed = scn.seed if seed is None else int(seed)
     duration = scn.duration if duration is None else float(duration)
@@ -126,6 +130,11 @@ def run(
         told = False  # the baselines (docs/baselines.md) have no current input
     ctl, cfg = build_controller(scn, controller, precision, mode)
     backend = InProcessBackend(ctl, controller)
+    if estimate is None:
+        estimate = scn.navigation is not None and controller == "dlmpc"
+    est_cfg = None
+    if estimate:
+        backend, est_cfg = estimating_backend(scn, backend, precision)
     sub = control_ratio(scn, backend.ts)
     thr = None
     if thrusters is not None:
@@ -156,10 +165,24 @@ def run(
         from .navigation import describe
 
         config["navigation"] = describe(scn.navigation, scn.dt)
+    if est_cfg is not None:
+        config["estimator"] = est_cfg
     if thr is not None:
         config["thrusters"] = {"time_constant": thr.time_constant, "quantization_step_N": thr.quantization_step()}
     return RunResult(scenario=scn.name, controller=controller, config=config, log=out.log, metrics=m,
                      timing=mt.timing(out.solve, wall))
+
+
+def estimating_backend(scn: Scenario, backend: InProcessBackend, precision: str):
+    """backend behind the state estimator configured for the scenario's navigation (its figures;
+    the scenario's controller vehicle); returns it and the configuration (for the run's config)."""
+    from .native import Estimator
+    from .navigation import estimator_config
+    from .simcore import EstimatingBackend
+
+    cfg, lat_us = estimator_config(scn.navigation, scn.dt)
+    est = Estimator(precision, cfg, dict(scn.controller_vehicle or {}))
+    return EstimatingBackend(backend, est, lat_us), {**est.config, "latency": lat_us * 1e-6}
 
 
 def mode_of(ctl: Any) -> str | None:

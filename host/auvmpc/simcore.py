@@ -157,6 +157,68 @@ class InProcessBackend:
         pass
 
 
+class EstimatingBackend:
+    """An in-process back end whose controller is given the state estimator's estimate
+    (auvmpc.native.Estimator, docs/estimator.md) instead of the navigation, as the firmware does.
+
+    Every plant step: the navigation as the controller decodes it; a solution that differs from the
+    last one is new and is fused at its measurement time (the step's time less ``latency_us``, the
+    source's known age on arrival). On a control step the estimate predicted to the step's time
+    (eta, nu; the current when not told) goes to the controller, and the tau it answers goes back
+    to the estimator as the input applied from then on. Times are the firmware's microseconds."""
+
+    def __init__(self, inner: InProcessBackend, estimator: Any, latency_us: int, feed_current: bool = True):
+        self.inner = inner
+        self.est = estimator
+        self.latency_us = int(latency_us)
+        self.feed_current = feed_current
+        self.name, self.ts, self.n_ref, self.decode = inner.name, inner.ts, inner.n_ref, inner.decode
+        self._last: np.ndarray | None = None
+        self.trace: dict[str, list] = {"t": [], "eta": [], "nu": [], "current": []}
+        self.results: dict[str, int] = {}
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.est.reset()
+        self._last = None
+
+    def step(self, m: Measurement, traj: Trajectory) -> Command | None:
+        t_us = round(m.t * 1e6)
+        eta, nu, _ = (m.seen if m.seen is not None else self.decode(m.eta, m.nu, None))
+        key = np.concatenate([np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)])
+        if self._last is None or not np.array_equal(key, self._last):
+            self._last = key
+            r = self.est.measure(t_us - self.latency_us, eta, nu)
+            self.results[r] = self.results.get(r, 0) + 1
+        if not m.control or m.seen is None:
+            return None
+        cur = m.seen[2]
+        self.est.tell_current(cur)
+        got = self.est.estimate(t_us)
+        if got is not None:
+            e_eta, e_nu, e_cur = got
+            if cur is None and self.feed_current and getattr(self.inner.ctl, "name", "") == "dlmpc":
+                cur = e_cur
+            m = Measurement(m.i, m.t, m.eta, m.nu, m.current, m.control, (e_eta, e_nu, cur))
+            self.trace["t"].append(m.t)
+            self.trace["eta"].append(e_eta)
+            self.trace["nu"].append(e_nu)
+            self.trace["current"].append(e_cur)
+        out = self.inner.step(m, traj)
+        if out is not None and out.tau is not None:
+            self.est.input(t_us, out.tau)
+        return out
+
+    def stats(self) -> dict[str, list]:
+        return self.inner.stats()
+
+    def explain(self, exc: RunStopped) -> RunStopped:
+        return exc
+
+    def close(self, steps: int) -> None:
+        self.inner.close(steps)
+
+
 # ------------------------------------------------------------------ the log
 
 

@@ -525,8 +525,110 @@ class Controller:
         )
 
 
+# ------------------------------------------------------------------ estimator
+
+#: auvmpc_est_result_t by value.
+EST_RESULTS = ("fused", "started", "rejected_nonfinite", "rejected_gate", "rejected_old")
+
+
+class Estimator:
+    """The state estimator of the core library (auvmpc/estimator.h, docs/estimator.md), in process.
+
+    Times are integer microseconds (the firmware's control clock). config: dict overriding fields
+    of ``auvmpc_est_config_t``; vehicle: dict overriding ``auvmpc_vehicle_t``.
+
+    Raises:
+        ValueError: unknown key or mistyped value (names the key).
+        AuvmpcError: the C library rejected the configuration (code carried).
+    """
+
+    def __init__(self, precision: str = "double", config: Mapping[str, Any] | None = None,
+                 vehicle: Mapping[str, Any] | None = None) -> None:
+        self.precision = precision
+        self.ffi, self.lib = load(precision)
+        ffi, lib = self.ffi, self.lib
+        self._cfg = ffi.new("auvmpc_est_config_t *")
+        lib.auvmpc_est_config_default(self._cfg)
+        if config:
+            dict_into_struct(ffi, self._cfg, config, "estimator")
+        self._vehicle = ffi.new("auvmpc_vehicle_t *")
+        lib.auvmpc_vehicle_default(self._vehicle)
+        if vehicle:
+            dict_into_struct(ffi, self._vehicle, vehicle)
+        self._e = ffi.new("auvmpc_est_t *")
+        _check(lib, ffi, lib.auvmpc_est_init(self._e, self._vehicle, self._cfg), "auvmpc_est_init")
+        self._a = ffi.new("auvmpc_real_t[5]")
+        self._b = ffi.new("auvmpc_real_t[5]")
+        self._c = ffi.new("auvmpc_real_t[3]")
+
+    @staticmethod
+    def default_config(precision: str = "double") -> dict[str, Any]:
+        """The C library's default configuration as a dict."""
+        ffi, lib = load(precision)
+        c = ffi.new("auvmpc_est_config_t *")
+        lib.auvmpc_est_config_default(c)
+        return struct_to_dict(ffi, c)
+
+    @property
+    def config(self) -> dict[str, Any]:
+        return struct_to_dict(self.ffi, self._e.cfg)
+
+    @property
+    def cdata(self) -> Any:
+        """The underlying ``auvmpc_est_t *``."""
+        return self._e
+
+    def reset(self) -> None:
+        _check(self.lib, self.ffi, self.lib.auvmpc_est_reset(self._e), "auvmpc_est_reset")
+
+    def input(self, t_us: int, tau: Any) -> None:
+        """tau applied from t_us on."""
+        self._a[0:5] = [float(v) for v in np.asarray(tau, dtype=float).reshape(NDOF)]
+        _check(self.lib, self.ffi, self.lib.auvmpc_est_input(self._e, int(t_us), self._a), "auvmpc_est_input")
+
+    def tell_current(self, current_ned: Any | None) -> None:
+        """The told NED current, or None: estimate it."""
+        if current_ned is None:
+            err = self.lib.auvmpc_est_tell_current(self._e, False, self.ffi.NULL)
+        else:
+            self._c[0:3] = [float(v) for v in np.asarray(current_ned, dtype=float).reshape(3)]
+            err = self.lib.auvmpc_est_tell_current(self._e, True, self._c)
+        _check(self.lib, self.ffi, err, "auvmpc_est_tell_current")
+
+    def measure(self, t_us: int, eta: Any, nu: Any) -> str:
+        """A solution measured at t_us; returns what was done with it (one of EST_RESULTS)."""
+        self._a[0:5] = [float(v) for v in np.asarray(eta, dtype=float).reshape(NDOF)]
+        self._b[0:5] = [float(v) for v in np.asarray(nu, dtype=float).reshape(NDOF)]
+        return EST_RESULTS[int(self.lib.auvmpc_est_measure(self._e, int(t_us), self._a, self._b))]
+
+    def estimate(self, t_us: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """eta, nu and the NED current predicted to t_us; None before the first solution."""
+        err = int(self.lib.auvmpc_est_estimate(self._e, int(t_us), self._a, self._b, self._c))
+        if err == int(self.lib.AUVMPC_ERR_STATE):
+            return None
+        _check(self.lib, self.ffi, err, "auvmpc_est_estimate")
+        return (np.array([float(v) for v in self._a]), np.array([float(v) for v in self._b]),
+                np.array([float(v) for v in self._c]))
+
+    def counts(self) -> dict[str, int]:
+        """The filter's counters (auvmpc_est_counts_t)."""
+        return {k: int(v) for k, v in struct_to_dict(self.ffi, self._e.cnt).items()}
+
+    def innovation(self) -> np.ndarray:
+        """The last gated or fused solution's innovations, in standard deviations."""
+        return np.array([float(v) for v in self._e.innov])
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The filter's state (13) and covariance (13 x 13) at its own time."""
+        x = np.array([float(v) for v in self._e.x])
+        p = np.array([float(v) for v in self._e.p]).reshape(13, 13)
+        return x, p
+
+
 __all__ = [
     "AuvmpcError",
+    "EST_RESULTS",
+    "Estimator",
     "BuildInfo",
     "Controller",
     "LoopInfo",
