@@ -1,8 +1,11 @@
 /*
  * Navigation of the firmware application: ODOMETRY intake (checks, pose and
- * velocity, the control clock and its restarts) and the water current told
+ * velocity, the control clock and its restarts), the state estimator
+ * (auvmpc/estimator.h: each new solution fused at its measurement time, the
+ * estimate predicted to the control instant) and the water current told
  * by navigation (AUVMPC_WATER_CURRENT), whose freshness the control step
- * judges on the control clock.
+ * judges on the control clock. What the scheduler must do about an
+ * ODOMETRY is returned to it as an event (app_nav_event_t).
  */
 #include <string.h>
 
@@ -57,52 +60,154 @@ static void app_nav_take(const mavlink_odometry_t *o, float qn)
 }
 
 /* The control clock moves to an ODOMETRY's time_usec. Back to before the
- * last control step: the simulation restarted, the schedule restarts on the
- * new clock. (A message older than the last one but not than the last step
- * is taken without a step, so that a clock alternating backwards cannot
- * step every other time.) @return how far the clock moved (UINT64_MAX: back). */
-static uint64_t app_nav_clock(uint64_t time_usec)
+ * last control step: the simulation restarted (ev->clock_back; the
+ * scheduler restarts the schedule on the new clock, the estimator starts
+ * again). (A message older than the last one but not than the last step is
+ * taken without a step, so that a clock alternating backwards cannot step
+ * every other time.) ev->nav_gap: how far the clock moved (UINT64_MAX: back). */
+static void app_nav_clock(uint64_t time_usec, app_nav_event_t *ev)
 {
-    const uint64_t nav_gap = time_usec >= app.nav.clock_us ? time_usec - app.nav.clock_us : UINT64_MAX;
-    if (app.sched.have_step && time_usec < app.sched.last_step_us) {
-        app.sched.have_step = false;
-        /* A trajectory started later on the old clock starts now on the new one. */
-        if (app.modes.running && !app.modes.paused && app.modes.traj_t0_us > time_usec) {
-            app.modes.traj_t0_us = time_usec;
-        }
+    ev->nav_gap = time_usec >= app.nav.clock_us ? time_usec - app.nav.clock_us : UINT64_MAX;
+    ev->clock_back = app.sched.have_step && time_usec < app.sched.last_step_us;
+    if (ev->clock_back) {
         if (app.nav.cur_seen && app.nav.cur_clock_us > time_usec) {
             app.nav.cur_clock_us = time_usec; /* a current told on the old clock is kept on the new one */
         }
-        app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
+        (void)auvmpc_est_reset(&app.nav.est);
+        app.nav.est_have_last = false;
     }
     app.nav.clock_us = time_usec;
-    return nav_gap;
 }
 
-void app_on_odometry(const mavlink_message_t *m)
+/* Parameters of the estimator, in the order of app_nav_t.idx_est. */
+static const char *const app_nav_est_params[11] = {"EST_ENABLE", "EST_NAV_LAT", "EST_SIG_XY", "EST_SIG_Z",
+                                                   "EST_SIG_TH", "EST_SIG_PS", "EST_SIG_UVW", "EST_SIG_QR",
+                                                   "EST_Q_CUR", "EST_GATE", "FS_NAV_CLK"};
+
+void app_nav_init(void)
+{
+    auvmpc_est_config_t c;
+    int i;
+    for (i = 0; i < 11; ++i) {
+        app.nav.idx_est[i] = auvmpc_params_find(app_nav_est_params[i]);
+    }
+    auvmpc_est_config_default(&c);
+    (void)auvmpc_est_init(&app.nav.est, &app.sched.vehicle, &c);
+}
+
+/* The estimator's configuration from the parameters (replaced when one changed). */
+static void app_nav_est_config(void)
+{
+    auvmpc_est_config_t c = app.nav.est.cfg;
+    int i;
+    c.nav_sigma[0] = c.nav_sigma[1] = (auvmpc_real_t)app_p(app.nav.idx_est[2]);
+    c.nav_sigma[2] = (auvmpc_real_t)app_p(app.nav.idx_est[3]);
+    c.nav_sigma[3] = (auvmpc_real_t)app_p(app.nav.idx_est[4]);
+    c.nav_sigma[4] = (auvmpc_real_t)app_p(app.nav.idx_est[5]);
+    for (i = 5; i < 8; ++i) {
+        c.nav_sigma[i] = (auvmpc_real_t)app_p(app.nav.idx_est[6]);
+    }
+    c.nav_sigma[8] = c.nav_sigma[9] = (auvmpc_real_t)app_p(app.nav.idx_est[7]);
+    c.q_current = (auvmpc_real_t)app_p(app.nav.idx_est[8]);
+    c.gate = (auvmpc_real_t)app_p(app.nav.idx_est[9]);
+    if (memcmp(&c, &app.nav.est.cfg, sizeof c) != 0) {
+        (void)auvmpc_est_set_config(&app.nav.est, &c); /* the parameters' ranges keep it valid */
+    }
+}
+
+/* A solution new to the estimator (a repeat of the last one is the same
+ * solution, as a source held between its updates sends it) is fused at its
+ * measurement time. */
+static void app_nav_estimate_in(app_nav_event_t *ev)
+{
+    auvmpc_real_t z[AUVMPC_EST_NZ];
+    uint32_t c0;
+    int64_t t_meas;
+    memcpy(z, app.nav.eta, sizeof app.nav.eta);
+    memcpy(z + AUVMPC_NDOF, app.nav.nu, sizeof app.nav.nu);
+    if (app.nav.est_have_last && memcmp(z, app.nav.est_last, sizeof z) == 0) {
+        return;
+    }
+    c0 = app_ticks();
+    ev->est_new = true;
+    app_nav_est_config();
+    memcpy(app.nav.est_last, z, sizeof z);
+    app.nav.est_have_last = true;
+    t_meas = (int64_t)app.nav.clock_us - (int64_t)(app_p(app.nav.idx_est[1]) * 1e6f + 0.5f);
+    app.nav.est_result = (uint8_t)auvmpc_est_measure(&app.nav.est, t_meas, app.nav.eta, app.nav.nu);
+    ev->est_rejected = app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_GATE ||
+                       app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_OLD;
+    if (ev->est_rejected) {
+        app.nav.est_rejected++;
+    }
+    ev->est_ticks = app_ticks() - c0;
+    app.nav.est_cost_acc += ev->est_ticks;
+}
+
+bool app_nav_state(bool told, const auvmpc_real_t cur[3], auvmpc_real_t eta[AUVMPC_NDOF],
+                   auvmpc_real_t nu[AUVMPC_NDOF], auvmpc_real_t cur_est[3])
+{
+    const uint32_t c0 = app_ticks();
+    bool used;
+    if (app.nav.est_on) {
+        (void)auvmpc_est_tell_current(&app.nav.est, told, cur);
+    }
+    used = app.nav.est_on &&
+                auvmpc_est_estimate(&app.nav.est, (int64_t)app.nav.clock_us, eta, nu, cur_est) == AUVMPC_OK;
+    if (!used) {
+        memcpy(eta, app.nav.eta, sizeof app.nav.eta);
+        memcpy(nu, app.nav.nu, sizeof app.nav.nu);
+    }
+    app.nav.est_cost_acc += app_ticks() - c0;
+    return used;
+}
+
+void app_nav_applied(const auvmpc_real_t tau[AUVMPC_NDOF])
+{
+    if (app.nav.est_on) {
+        (void)auvmpc_est_input(&app.nav.est, (int64_t)app.nav.clock_us, tau);
+    }
+}
+
+uint32_t app_nav_est_cost(void)
+{
+    const uint32_t c = app.nav.est_cost_acc;
+    app.nav.est_cost_acc = 0u;
+    return c;
+}
+
+app_nav_event_t app_on_odometry(const mavlink_message_t *m)
 {
     mavlink_odometry_t o;
     float qn;
-    uint64_t nav_gap;
-    const uint32_t c_in = app_ticks();
+    app_nav_event_t ev;
+    memset(&ev, 0, sizeof ev);
+    ev.c_in = app_ticks();
     mavlink_msg_odometry_decode(m, &o);
     if (!app_nav_check(&o, &qn)) {
         app.cnt.odometry_rejected++;
-        return;
+        return ev;
     }
+    ev.accepted = true;
     app.cnt.odometry_received++;
     app_nav_take(&o, qn);
     app.nav.nav_real_us = auvmpc_hal_time_us();
-    nav_gap = app_nav_clock(o.time_usec);
+    app_nav_clock(o.time_usec, &ev);
+    app.nav.est_on = app_p(app.nav.idx_est[0]) != 0.0f;
+    if (app.nav.est_on) {
+        int64_t age;
+        app_nav_estimate_in(&ev);
+        age = auvmpc_est_age_us(&app.nav.est, (int64_t)app.nav.clock_us);
+        ev.est_fresh = age >= 0 && age <= (int64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
+    } else {
+        ev.est_fresh = true;
+    }
     if (!app.nav.nav_seen) {
         app.nav.nav_seen = true;
         memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
         app.modes.hold[3] = AUVMPC_R(0.0);
     }
-    if (app.sched.failsafe) {
-        app_failsafe_recover(nav_gap);
-    }
-    app_sched_on_navigation(c_in);
+    return ev;
 }
 
 void app_on_water_current(const mavlink_message_t *m)

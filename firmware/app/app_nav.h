@@ -9,6 +9,18 @@
 #ifndef AUVMPC_APP_NAV_H
 #define AUVMPC_APP_NAV_H
 
+/* What an ODOMETRY did, for the scheduler to act on (navigation never calls up into it). */
+typedef struct {
+    uint64_t nav_gap;    /* how far the control clock moved (UINT64_MAX: back) */
+    uint32_t c_in;       /* cost clock when the ODOMETRY began to be handled */
+    uint32_t est_ticks;  /* of which the estimator's (not I/O) */
+    bool accepted;       /* passed the checks: pose, velocity and clock taken */
+    bool clock_back;     /* the control clock went back (a new simulation run): the schedule restarts */
+    bool est_new;        /* a new solution went to the estimator (not a repeat of the last) */
+    bool est_rejected;   /* the estimator refused it (gate, out of order) */
+    bool est_fresh;      /* the estimator has fused a solution within FS_NAV_TMO on the control clock */
+} app_nav_event_t;
+
 /* (Fields by alignment, the 64-bit clocks first: no padding.) */
 typedef struct {
     uint64_t nav_real_us;  /* HAL time of the last accepted ODOMETRY (failsafe) */
@@ -20,14 +32,46 @@ typedef struct {
     auvmpc_real_t cur_ned[3];
     bool nav_seen;
     bool cur_seen;
+    /* The state estimator (auvmpc/estimator.h, docs/estimator.md; EST_ENABLE). */
+    bool est_on;                                  /* EST_ENABLE at the last ODOMETRY */
+    bool est_have_last;                           /* est_last holds the last solution given to it */
+    uint8_t est_result;                           /* auvmpc_est_result_t of the last new solution */
+    auvmpc_real_t est_last[AUVMPC_EST_NZ];        /* that solution: a repeat of it is not a new one */
+    uint32_t est_cost_acc;                        /* cost clock ticks of the estimator since the last step */
+    uint32_t est_rejected;                        /* solutions the estimator refused */
+    int idx_est[11];                              /* parameter indices (app_nav.c) */
+    auvmpc_est_t est;
 } app_nav_t;
+
+/** Set the module's part of the context up (parameter indices, the estimator). O(parameters). */
+void app_nav_init(void);
+
+/**
+ * The state for the control step at the control clock: the estimate
+ * predicted to it (EST_ENABLE and a solution fused) or the navigation as
+ * received. told, cur: whether the step is told the current, and that
+ * current (the estimator holds it). cur_est: out, the estimated current
+ * (NED), written when the estimate is used. @return whether the estimate is
+ * used. Cost: auvmpc_est_estimate (counted in est_cost_acc).
+ */
+bool app_nav_state(bool told, const auvmpc_real_t cur[3], auvmpc_real_t eta[AUVMPC_NDOF],
+                   auvmpc_real_t nu[AUVMPC_NDOF], auvmpc_real_t cur_est[3]);
+
+/** After a control step: the tau applied from the control clock on (zero when none), for the estimator. O(1). */
+void app_nav_applied(const auvmpc_real_t tau[AUVMPC_NDOF]);
+
+/** Take (and zero) the estimator's cost since the last call, in cost clock ticks. */
+uint32_t app_nav_est_cost(void);
 
 /** AUVMPC_WATER_CURRENT: the NED current told by navigation, stamped on the control clock (quality 0: not known). */
 void app_on_water_current(const mavlink_message_t *m);
 
 /**
- * ODOMETRY: check and take the pose and velocity, move the control clock, then the schedule (app_sched_on_navigation).
+ * ODOMETRY: check and take the pose and velocity, move the control clock,
+ * give a new solution to the estimator at its measurement time (the control
+ * clock less EST_NAV_LAT). The scheduler acts on the returned event
+ * (app_sched_on_odometry). Cost: the checks and auvmpc_est_measure.
  */
-void app_on_odometry(const mavlink_message_t *m);
+app_nav_event_t app_on_odometry(const mavlink_message_t *m);
 
 #endif /* AUVMPC_APP_NAV_H */

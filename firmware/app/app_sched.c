@@ -64,6 +64,7 @@ static void app_control_step(void)
     uint64_t t0;
     uint32_t c0, c1;
     auvmpc_real_t ex, ey, ez;
+    auvmpc_real_t cur_est[3];
     app.sched.last_step_us = app.nav.clock_us;
     app.cnt.control_steps++;
     app.sched.cost_outer = 0u;
@@ -80,14 +81,17 @@ static void app_control_step(void)
         app_zero_tau();
         return;
     }
-    memcpy(in.eta, app.nav.eta, sizeof in.eta);
-    memcpy(in.nu, app.nav.nu, sizeof in.nu);
     /* Freshness on the control clock (lockstep: the ODOMETRY time), never the HAL clock. */
     app.sched.current_used = app_p(app.sched.idx_use_cur) != 0.0f && app.nav.cur_seen &&
                              app.nav.clock_us >= app.nav.cur_clock_us &&
                        app.nav.clock_us - app.nav.cur_clock_us <= (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
     in.current_known = app.sched.current_used;
     memcpy(in.current_ned, app.nav.cur_ned, sizeof in.current_ned);
+    /* The estimate at the control instant (EST_ENABLE), its current when none is told. */
+    if (app_nav_state(app.sched.current_used, app.nav.cur_ned, in.eta, in.nu, cur_est) && !in.current_known) {
+        in.current_known = true;
+        memcpy(in.current_ned, cur_est, sizeof in.current_ned);
+    }
     in.eta_ref = app.sched.eta_ref;
     /* The two halves of auvmpc_controller_step, timed apart (same result bit
      * for bit; on an error of either the state is as before the step). */
@@ -121,7 +125,7 @@ static void app_control_step(void)
     app_mission_progress();
 }
 
-void app_failsafe_recover(uint64_t nav_gap)
+static void app_failsafe_recover(uint64_t nav_gap)
 {
     /* The failsafe trips on the HAL clock. When the navigation clock lost
      * nothing (it moved on by at most FS_NAV_TMO: a stalled simulator, not
@@ -138,7 +142,7 @@ void app_failsafe_recover(uint64_t nav_gap)
     app_statustext(MAV_SEVERITY_NOTICE, "navigation recovered");
 }
 
-void app_sched_on_navigation(uint32_t c_in)
+void app_sched_on_navigation(uint32_t c_in, uint32_t est_ticks)
 {
     bool stepped = false;
     uint32_t c_decode = 0u;
@@ -151,8 +155,10 @@ void app_sched_on_navigation(uint32_t c_in)
                                  ? app.sched.sched_us + ts_us
                                  : app.nav.clock_us;
         app.sched.have_step = true;
-        c_decode = app_ticks() - c_in;
+        c_decode = app_ticks() - c_in - est_ticks;
         app_control_step();
+        app_nav_applied(app.sched.tau); /* what the thrusters are given from now on */
+        app.sched.cost_est = app_nav_est_cost();
         stepped = true;
     }
     if (stepped) {
@@ -174,12 +180,9 @@ void app_sched_on_navigation(uint32_t c_in)
     }
 }
 
-static void app_failsafe_poll(uint64_t now)
+/* Trip the navigation failsafe: zero thrust (what was held kept for a recovery that loses nothing). */
+static void app_failsafe_trip(void)
 {
-    const uint64_t tmo = (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
-    if (!app.nav.nav_seen || app.sched.failsafe || now - app.nav.nav_real_us <= tmo) {
-        return;
-    }
     app.sched.failsafe = true;
     /* what was held, for a recovery that loses nothing */
     memcpy(app.sched.fs_tau, app.sched.tau, sizeof app.sched.fs_tau);
@@ -191,12 +194,64 @@ static void app_failsafe_poll(uint64_t now)
     app_send_heartbeat();
 }
 
+/* The navigation failsafe on the HAL (wall) clock: no ODOMETRY for
+ * FS_NAV_TMO. Off when FS_NAV_CLK = 1 (lockstep: the host drives the
+ * control clock, so a stalled host is not a navigation loss; silence is then
+ * judged on the control clock, app_sched_on_odometry). */
+static void app_failsafe_poll(uint64_t now)
+{
+    const uint64_t tmo = (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
+    if (!app.nav.nav_seen || app.sched.failsafe || app_p(app.sched.idx_fs_clk) != 0.0f ||
+        now - app.nav.nav_real_us <= tmo) {
+        return;
+    }
+    app_failsafe_trip();
+}
+
+/* What an ODOMETRY asks of the scheduler (app_nav_event_t): the schedule's
+ * restart on a clock that went back, the report of a refused solution, the
+ * failsafe when the estimator has fused nothing for FS_NAV_TMO on the
+ * control clock (solutions missing, held or refused: prediction for that
+ * long, then thrust zero) and its recovery, then the control step. */
+static void app_sched_on_odometry(const app_nav_event_t *ev)
+{
+    if (!ev->accepted) {
+        return;
+    }
+    if (ev->clock_back) {
+        app.sched.have_step = false;
+        /* A trajectory started later on the old clock starts now on the new one. */
+        if (app.modes.running && !app.modes.paused && app.modes.traj_t0_us > app.nav.clock_us) {
+            app.modes.traj_t0_us = app.nav.clock_us;
+        }
+        app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
+    }
+    if (ev->est_rejected && !app.sched.est_rej_run) {
+        app_statustext(MAV_SEVERITY_WARNING, app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_OLD
+                                                 ? "estimator: navigation solution refused (out of order)"
+                                                 : "estimator: navigation solution refused (innovation gate)");
+    }
+    if (ev->est_new) {
+        app.sched.est_rej_run = ev->est_rejected;
+    }
+    if (!ev->est_fresh && !app.sched.failsafe) {
+        app_failsafe_trip();
+        app.sched.fs_stale = true;
+    } else if (ev->est_fresh && app.sched.failsafe) {
+        app_failsafe_recover(app.sched.fs_stale ? UINT64_MAX : ev->nav_gap);
+        app.sched.fs_stale = false;
+    }
+    app_sched_on_navigation(ev->c_in, ev->est_ticks);
+}
+
 static void app_dispatch(const mavlink_message_t *m)
 {
     switch (m->msgid) {
-    case MAVLINK_MSG_ID_ODOMETRY:
-        app_on_odometry(m);
+    case MAVLINK_MSG_ID_ODOMETRY: {
+        const app_nav_event_t ev = app_on_odometry(m);
+        app_sched_on_odometry(&ev);
         break;
+    }
     case MAVLINK_MSG_ID_AUVMPC_WATER_CURRENT:
         app_on_water_current(m);
         break;
@@ -320,4 +375,6 @@ void app_sched_init(void)
     auvmpc_vehicle_default(&app.sched.vehicle);
     app.sched.idx_use_cur = auvmpc_params_find("MPC_USE_CUR");
     app.sched.idx_fs_tmo = auvmpc_params_find("FS_NAV_TMO");
+    app.sched.idx_fs_clk = auvmpc_params_find("FS_NAV_CLK");
+    app_nav_init();
 }

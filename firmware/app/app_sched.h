@@ -33,13 +33,16 @@ typedef struct {
     /* cost of the last step's parts on the cost clock (APP_COST_HZ), docs/pil.md */
     uint32_t cost_ref, cost_outer, cost_inner, cost_alloc, cost_io;
     uint32_t cost_io_acc; /* telemetry since the last step */
+    uint32_t cost_est;    /* the estimator's since the last step: its solutions and the estimate */
     uint32_t stack_used;
     float tracking_error;
     auvmpc_real_t ref_now[AUVMPC_NDOF];
     auvmpc_app_actuator_fn sink;
     void *sink_ctx;
     uint32_t sink_repeats;   /* calls of the sink not answering an ODOMETRY (zero repeats, failsafe) */
-    int idx_use_cur, idx_fs_tmo;
+    int idx_use_cur, idx_fs_tmo, idx_fs_clk;
+    bool est_rej_run; /* the last new solution was refused (one STATUSTEXT per run of them) */
+    bool fs_stale;    /* the failsafe tripped for an estimator with nothing fused for FS_NAV_TMO */
     auvmpc_settings_t settings;
     auvmpc_vehicle_t vehicle;
     auvmpc_controller_t controller;
@@ -59,18 +62,12 @@ void app_zero_tau(void);
 void app_sched_init(void);
 
 /**
- * An accepted ODOMETRY moved the control clock (app_nav.c): run the control
- * step when Ts has elapsed on the grid, then give the tau in force to the
- * sink (every accepted ODOMETRY gets one sink call).
- * @param c_in  cost clock when the ODOMETRY began to be handled.
+ * An accepted ODOMETRY moved the control clock (app_nav.c's event): run the
+ * control step when Ts has elapsed on the grid, then give the tau in force to
+ * the sink (every accepted ODOMETRY gets one sink call).
+ * @param c_in       cost clock when the ODOMETRY began to be handled.
+ * @param est_ticks  of which the estimator's (counted apart from the I/O).
  */
-void app_sched_on_navigation(uint32_t c_in);
-
-/**
- * Navigation came back after the failsafe (app_nav.c): reset the controller
- * when the navigation clock lost more than FS_NAV_TMO (nav_gap, us), else go on
- * with the tau held when it tripped. O(1) or a controller reset.
- */
-void app_failsafe_recover(uint64_t nav_gap);
+void app_sched_on_navigation(uint32_t c_in, uint32_t est_ticks);
 
 #endif /* AUVMPC_APP_SCHED_H */

@@ -135,6 +135,22 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
           "Samples a failed QP's input is held; then it ramps to zero (fallback, failsafe)"),
     P_BOOL("MPC_O_FF", outer_feedforward,
            "Outer reference-velocity feedforward: a held move follows the reference's velocity (LTV/RTI)"),
+    /* State estimator (docs/estimator.md; appended): defaults from a DVL-aided INS's figures */
+    P_APP("EST_ENABLE", UINT8, 0.0f, 1.0f, 1.0f, "",
+          "State estimator: the controller gets the filtered, latency-compensated state (0: the raw ODOMETRY)"),
+    P_APP("EST_NAV_LAT", REAL32, 0.0f, 1.0f, 0.1f, "s",
+          "Age of a navigation solution when its ODOMETRY arrives: fused at time_usec less this"),
+    P_APP("EST_SIG_XY", REAL32, 0.0001f, 100.0f, 0.05f, "m", "Estimator: navigation north/east standard deviation"),
+    P_APP("EST_SIG_Z", REAL32, 0.0001f, 100.0f, 0.02f, "m", "Estimator: navigation depth standard deviation"),
+    P_APP("EST_SIG_TH", REAL32, 0.00001f, 1.0f, 0.0035f, "rad", "Estimator: navigation pitch standard deviation"),
+    P_APP("EST_SIG_PS", REAL32, 0.00001f, 1.0f, 0.0087f, "rad", "Estimator: navigation yaw standard deviation"),
+    P_APP("EST_SIG_UVW", REAL32, 0.00001f, 10.0f, 0.01f, "m/s", "Estimator: navigation body velocity standard deviation"),
+    P_APP("EST_SIG_QR", REAL32, 0.00001f, 10.0f, 0.002f, "rad/s", "Estimator: navigation body rate standard deviation"),
+    P_APP("EST_Q_CUR", REAL32, 0.0f, 1.0f, 0.003f, "m/s/sqrt(s)", "Estimator: random-walk density of the untold current"),
+    P_APP("EST_GATE", REAL32, 1.0f, 1000.0f, 6.0f, "",
+          "Estimator: a solution with a component this many standard deviations off the prediction is refused"),
+    P_APP("FS_NAV_CLK", UINT8, 0.0f, 1.0f, 0.0f, "",
+          "Navigation failsafe clock: 0 wall clock (real navigation), 1 control clock (lockstep HIL/PIL)"),
 };
 
 #define AUVMPC_PARAM_N (sizeof auvmpc_param_table / sizeof auvmpc_param_table[0])

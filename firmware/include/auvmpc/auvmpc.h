@@ -10,5 +10,6 @@
 #include "auvmpc/qp.h"
 #include "auvmpc/mpc.h"
 #include "auvmpc/alloc.h"
+#include "auvmpc/estimator.h"
 
 #endif /* AUVMPC_AUVMPC_H */
