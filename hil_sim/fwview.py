@@ -157,9 +157,39 @@ def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[
             p[name] = getattr(traj, key)
     p["MPC_USE_CUR"] = 1.0 if told else 0.0
     # Lockstep runs as fast as the host goes; a stall of the host (GC, a busy
-    # machine) must not trip the firmware's navigation failsafe.
+    # machine) must not trip the firmware's navigation failsafe: it judges the
+    # navigation's silence on the control clock the host drives (FS_NAV_CLK).
     p["FS_NAV_TMO"] = 10.0
+    p["FS_NAV_CLK"] = 1.0
+    p.update(estimator_parameters(scn))
     return {k: float(v) for k, v in p.items()}
+
+
+def estimator_parameters(scn: Scenario) -> dict[str, float]:
+    """The estimator's parameters for a scenario, as auvmpc.sil runs the designed MPC: on with a
+    [navigation] table (its figures, auvmpc.navigation.estimator_config), off without one."""
+    from auvmpc.navigation import estimator_config
+
+    if scn.navigation is None:
+        return {"EST_ENABLE": 0.0}
+    cfg, lat_us = estimator_config(scn.navigation, scn.dt)
+    s = cfg["nav_sigma"]
+    return {"EST_ENABLE": 1.0, "EST_NAV_LAT": lat_us * 1e-6, "EST_SIG_XY": s[0], "EST_SIG_Z": s[2],
+            "EST_SIG_TH": s[3], "EST_SIG_PS": s[4], "EST_SIG_UVW": s[5], "EST_SIG_QR": s[8]}
+
+
+def estimator_of_parameters(params: dict[str, float]) -> tuple[dict[str, Any], int] | None:
+    """The estimator configuration (auvmpc_est_config_t fields) and latency (us) the firmware builds
+    from these parameters (app_nav.c: float32 values, x = y, u = v = w, q = r); None when it is off."""
+    if not params.get("EST_ENABLE", 1.0):
+        return None
+    f = lambda name, default: float(np.float32(params.get(name, default)))  # noqa: E731
+    xy, z, th, ps = f("EST_SIG_XY", 0.05), f("EST_SIG_Z", 0.02), f("EST_SIG_TH", 0.0035), f("EST_SIG_PS", 0.0087)
+    uvw, qr = f("EST_SIG_UVW", 0.01), f("EST_SIG_QR", 0.002)
+    cfg = {"nav_sigma": [xy, xy, z, th, ps, uvw, uvw, uvw, qr, qr], "q_current": f("EST_Q_CUR", 0.003),
+           "gate": f("EST_GATE", 6.0)}
+    lat_us = int(np.float32(f("EST_NAV_LAT", 0.1)) * np.float32(1e6) + np.float32(0.5))
+    return cfg, lat_us
 
 
 def mission_max() -> int:

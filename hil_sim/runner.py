@@ -68,6 +68,7 @@ from .fwview import (
     _f32,
     firmware_mission,
     firmware_parameters,
+    estimator_of_parameters,
     navigation_seen,
     quaternion,
     reference_scenario,
@@ -338,7 +339,15 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
     if cfg.target == "sil":
         ref = reference_scenario(scn, settings, cfg.precision)
         rctl, _ = host_sil.build_controller(ref, "dlmpc", cfg.precision)
-        return InProcessBackend(rctl, "dlmpc", decode=navigation_seen), ref.trajectory, thr
+        backend: Any = InProcessBackend(rctl, "dlmpc", decode=navigation_seen)
+        est = estimator_of_parameters(params)
+        if est is not None:  # the firmware's estimator (app_nav.c), configured as its parameters say
+            from auvmpc.native import Estimator
+            from auvmpc.simcore import EstimatingBackend
+
+            backend = EstimatingBackend(backend, Estimator(cfg.precision, est[0]), est[1],
+                                        every=int(cfg.odometry_every))
+        return backend, ref.trajectory, thr
     ts = float(settings["ts"])
     n_steps = sample_count(duration, ts) * control_ratio(scn, ts, "ts")
     fw = FirmwareBackend(cfg, scn, params, thr, ts, int(settings["outer"]["np"]), n_steps)

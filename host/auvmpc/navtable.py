@@ -4,9 +4,11 @@
 paper-current and paper-random and their ``-nav`` twins (the same scenario
 with the [navigation] table of auvmpc.navigation.REALISTIC: noise per axis,
 10 Hz, 0.1 s latency) with the designed MPC (ltv preset), the conventional
-MPC and the TSMC, double precision, and prints the markdown table of
-docs/results.md ("With realistic navigation"); ``--out`` also writes
-navtable.json and navtable.md. Deterministic: the same numbers on every run.
+MPC and the TSMC, double precision, each with the raw navigation and with
+the state estimator's estimate (docs/estimator.md), and prints the markdown
+table of docs/results.md ("With realistic navigation"); ``--out`` also
+writes navtable.json and navtable.md. Deterministic: the same numbers on
+every run.
 """
 
 from __future__ import annotations
@@ -29,8 +31,9 @@ def rows() -> list[dict]:
     for name in SCENARIOS:
         for ctl, label in CONTROLLERS:
             row: dict[str, Any] = {"scenario": name, "controller": ctl, "label": label}
-            for key, scn_name in (("clean", name), ("nav", f"{name}-nav")):
-                r = sil.run(scenarios.load(scn_name), ctl)
+            for key, scn_name, est in (("clean", name, False), ("nav", f"{name}-nav", False),
+                                       ("est", f"{name}-nav", True)):
+                r = sil.run(scenarios.load(scn_name), ctl, estimate=est)
                 row[key] = r.metrics["position_error"]
                 row[f"{key}_violations"] = r.metrics.get("violations")
             out.append(row)
@@ -38,12 +41,13 @@ def rows() -> list[dict]:
 
 
 def markdown(table: list[dict]) -> str:
-    lines = ["| scenario | method | noise-free max / mean | with navigation max / mean | mean ratio |",
+    lines = ["| scenario | method | noise-free max / mean | navigation, raw: max / mean | "
+             "navigation, estimated: max / mean |",
              "|---|---|---|---|---|"]
     for r in table:
-        c, n = r["clean"], r["nav"]
+        c, n, e = r["clean"], r["nav"], r["est"]
         lines.append(f"| {r['scenario']} | {r['label']} | {c['max']:.4f} / {c['mean']:.4f} m | "
-                     f"{n['max']:.4f} / {n['mean']:.4f} m | {n['mean'] / c['mean']:.1f} |")
+                     f"{n['max']:.4f} / {n['mean']:.4f} m | {e['max']:.4f} / {e['mean']:.4f} m |")
     return "\n".join(lines) + "\n"
 
 

@@ -157,7 +157,7 @@ class InProcessBackend:
         pass
 
 
-class EstimatingBackend:
+class EstimatingBackend(InProcessBackend):
     """An in-process back end whose controller is given the state estimator's estimate
     (auvmpc.native.Estimator, docs/estimator.md) instead of the navigation, as the firmware does.
 
@@ -167,12 +167,15 @@ class EstimatingBackend:
     (eta, nu; the current when not told) goes to the controller, and the tau it answers goes back
     to the estimator as the input applied from then on. Times are the firmware's microseconds."""
 
-    def __init__(self, inner: InProcessBackend, estimator: Any, latency_us: int, feed_current: bool = True):
+    def __init__(self, inner: InProcessBackend, estimator: Any, latency_us: int, feed_current: bool = True,
+                 every: int = 1):
         self.inner = inner
+        self.every = int(every)  # the navigation is seen on every every-th plant step (hil_sim's odometry_every)
         self.est = estimator
         self.latency_us = int(latency_us)
         self.feed_current = feed_current
         self.name, self.ts, self.n_ref, self.decode = inner.name, inner.ts, inner.n_ref, inner.decode
+        self.ctl = inner.ctl
         self._last: np.ndarray | None = None
         self.trace: dict[str, list] = {"t": [], "eta": [], "nu": [], "current": []}
         self.results: dict[str, int] = {}
@@ -184,6 +187,8 @@ class EstimatingBackend:
 
     def step(self, m: Measurement, traj: Trajectory) -> Command | None:
         t_us = round(m.t * 1e6)
+        if m.i % self.every != 0:
+            return self.inner.step(m, traj)
         eta, nu, _ = (m.seen if m.seen is not None else self.decode(m.eta, m.nu, None))
         key = np.concatenate([np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)])
         if self._last is None or not np.array_equal(key, self._last):
