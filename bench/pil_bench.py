@@ -31,7 +31,7 @@ from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
 FOOTPRINT = REPO / "build" / "mps2-an386" / "auvmpc-fw.footprint.json"
-PARTS = ("ref", "outer", "inner", "alloc", "io")
+PARTS = ("ref", "outer", "inner", "alloc", "io", "est")  # est: the state estimator (0 when off)
 BUDGET_INSTRUCTIONS = 250_000  # issue 6: a full control step
 ICOUNT_NS_PER_INSTRUCTION = 1  # -icount shift=0
 
@@ -63,7 +63,7 @@ def step_costs(statuses: dict[int, Any]) -> list[dict[str, int]]:
         m = statuses[step]
         if getattr(m, "cost_clock_hz", 0) == 0 or m.outer_ticks == 0:
             continue  # an old dialect, or a step that did not run the loops (disarmed)
-        row = {p: int(getattr(m, f"{p}_ticks")) for p in PARTS}
+        row = {p: int(getattr(m, f"{p}_ticks", 0)) for p in PARTS}
         row.update(step=step, clock_hz=int(m.cost_clock_hz), stack_used=int(m.stack_used),
                    tracking_error=float(m.tracking_error))
         rows.append(row)
@@ -107,7 +107,7 @@ def run_pil(scenario: str, duration: float | None, every: int, workdir: str,
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenario", default="paper-current")
+    ap.add_argument("--scenario", default="paper-current-nav")  # with navigation noise: the estimator on
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     ap.add_argument("--odometry-every", type=int, default=10,
                     help="ODOMETRY every N plant steps (default 10: once per control step)")

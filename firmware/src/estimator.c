@@ -387,7 +387,7 @@ static void est_midpoint(const auvmpc_est_t *e, auvmpc_real_t x[NX], const auvmp
 /* F = I + dt A with A = df/dx by forward differences (the position columns
  * are zero: f does not depend on x, y, z), and each row's non-zeros. */
 static void est_transition(const auvmpc_est_t *e, const auvmpc_real_t x[NX], const auvmpc_real_t tau[N],
-                           auvmpc_real_t dt, auvmpc_real_t f[NX * NX], int nz[NX * NX], int n_nz[NX])
+                           auvmpc_real_t dt, auvmpc_real_t f[NX * NX], uint8_t nz[NX * NX], int n_nz[NX])
 {
     auvmpc_real_t sc[4], sc1[4], f0[NX], f1[NX], xp[NX];
     int r, k;
@@ -417,17 +417,18 @@ static void est_transition(const auvmpc_est_t *e, const auvmpc_real_t x[NX], con
         n_nz[r] = 0;
         for (k = 0; k < NX; ++k) {
             if (f[r * NX + k] != 0) {
-                nz[r * NX + n_nz[r]++] = k;
+                nz[r * NX + n_nz[r]++] = (uint8_t)k;
             }
         }
     }
 }
 
 /* P = F P F' + Q dt, on F's non-zeros, the upper triangle mirrored. */
-static void est_cov_predict(const auvmpc_est_t *e, auvmpc_real_t p[NX * NX], const auvmpc_real_t f[NX * NX],
-                            const int nz[NX * NX], const int n_nz[NX], auvmpc_real_t dt)
+static void est_cov_predict(auvmpc_est_t *e, const auvmpc_real_t f[NX * NX], const uint8_t nz[NX * NX],
+                            const int n_nz[NX], auvmpc_real_t dt)
 {
-    auvmpc_real_t g[NX * NX];
+    auvmpc_real_t *g = e->work; /* the struct's scratch: no 13 x 13 on the stack */
+    auvmpc_real_t *p = e->p;
     int r, s, k;
     for (r = 0; r < NX; ++r) { /* G = F P */
         for (s = 0; s < NX; ++s) {
@@ -457,15 +458,16 @@ static void est_cov_predict(const auvmpc_est_t *e, auvmpc_real_t p[NX * NX], con
     }
 }
 
-/* Predict x (and p, when not NULL) from t0 to t1 >= t0: the state in
+/* Predict x (and p's covariance, when p is not NULL: then p is e and x its
+ * state) from t0 to t1 >= t0: the state in
  * midpoint sub-steps of at most step_max split at the inputs' times, the
  * covariance once per cov_step with F at the start of each. */
-static void est_predict(const auvmpc_est_t *e, auvmpc_real_t x[NX], auvmpc_real_t *p, int64_t t0, int64_t t1)
+static void est_predict(const auvmpc_est_t *e, auvmpc_real_t x[NX], auvmpc_est_t *p, int64_t t0, int64_t t1)
 {
     const int64_t step_us = (int64_t)(e->cfg.step_max * AUVMPC_R(1e6));
     const int64_t cov_us = p != NULL ? (int64_t)(e->cfg.cov_step * AUVMPC_R(1e6)) : t1 - t0;
     auvmpc_real_t f[NX * NX];
-    int nz[NX * NX];
+    uint8_t nz[NX * NX];
     int n_nz[NX];
     int64_t t = t0;
     int guard = 0;
@@ -486,7 +488,7 @@ static void est_predict(const auvmpc_est_t *e, auvmpc_real_t x[NX], auvmpc_real_
             guard++;
         }
         if (p != NULL) {
-            est_cov_predict(e, p, f, nz, n_nz, (auvmpc_real_t)(t - t_chunk) * AUVMPC_R(1e-6));
+            est_cov_predict(p, f, nz, n_nz, (auvmpc_real_t)(t - t_chunk) * AUVMPC_R(1e-6));
         }
     }
 }
@@ -570,7 +572,7 @@ static void est_prune(auvmpc_est_t *e)
 auvmpc_est_result_t auvmpc_est_measure(auvmpc_est_t *e, int64_t t_us, const auvmpc_real_t eta[N],
                                        const auvmpc_real_t nu[N])
 {
-    auvmpc_real_t z[NZ], xp[NX], pp[NX * NX];
+    auvmpc_real_t z[NZ];
     auvmpc_real_t worst = 0;
     int i;
     if (e == NULL || e->magic != EST_MAGIC || eta == NULL || nu == NULL || !est_finite(eta, N) ||
@@ -596,16 +598,16 @@ auvmpc_est_result_t auvmpc_est_measure(auvmpc_est_t *e, int64_t t_us, const auvm
         est_prune(e);
         return AUVMPC_EST_STARTED;
     }
-    for (i = 0; i < NX; ++i) {
-        xp[i] = e->x[i];
+    /* Predicted in place: a refused solution leaves the prediction to its time (as with none). */
+    est_predict(e, e->x, e, e->t_us, t_us);
+    if (t_us - e->t_us > (int64_t)(e->cfg.gap * AUVMPC_R(1e6))) {
+        e->cnt.gaps++;
     }
-    for (i = 0; i < NX * NX; ++i) {
-        pp[i] = e->p[i];
-    }
-    est_predict(e, xp, pp, e->t_us, t_us);
+    e->t_us = t_us;
+    est_prune(e);
     for (i = 0; i < NZ; ++i) { /* the gate, on the prediction */
         const auvmpc_real_t sg = e->cfg.nav_sigma[i];
-        const auvmpc_real_t v = est_innov(xp, z, i) / EST_SQRT(pp[i * (NX + 1)] + sg * sg);
+        const auvmpc_real_t v = est_innov(e->x, z, i) / EST_SQRT(e->p[i * (NX + 1)] + sg * sg);
         const auvmpc_real_t a = AUVMPC_FABSR(v);
         e->innov[i] = v;
         worst = a > worst ? a : worst;
@@ -616,19 +618,8 @@ auvmpc_est_result_t auvmpc_est_measure(auvmpc_est_t *e, int64_t t_us, const auvm
         e->cnt.rej_gate++;
         return AUVMPC_EST_REJ_GATE;
     }
-    if (t_us - e->t_us > (int64_t)(e->cfg.gap * AUVMPC_R(1e6))) {
-        e->cnt.gaps++;
-    }
-    for (i = 0; i < NX; ++i) {
-        e->x[i] = xp[i];
-    }
-    for (i = 0; i < NX * NX; ++i) {
-        e->p[i] = pp[i];
-    }
-    e->t_us = t_us;
     e->n_gated = 0;
     est_update(e, z);
-    est_prune(e);
     e->cnt.fused++;
     return AUVMPC_EST_FUSED;
 }

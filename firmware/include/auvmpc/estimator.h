@@ -16,7 +16,7 @@
  * The filter's state lives at the time of the newest fused solution: a new
  * one is predicted to (state with midpoint sub-steps, covariance with the
  * sparse Jacobian), gated (each component's normalised innovation against
- * the gate) and fused by ten sequential scalar updates. auvmpc_est_estimate
+ * the gate; a refused solution leaves the state predicted to its time) and fused by ten sequential scalar updates. auvmpc_est_estimate
  * predicts a copy of the state forward to the control instant, so a late
  * solution is compensated by the model and the inputs applied since. A
  * solution older than the filter's state (out of order) is refused and
@@ -24,8 +24,8 @@
  * gated solutions in a row the filter starts again from the navigation (a
  * real jump of the source, not an outlier).
  *
- * Memory: an auvmpc_est_t (sizeof, a compile-time constant: about 1.1 kB in
- * float, 2.1 kB in double); no other storage, no allocation.
+ * Memory: an auvmpc_est_t (sizeof, a compile-time constant: about 1.8 kB in
+ * float, 3.5 kB in double); no other storage, no allocation.
  * Cost per fused solution (13 states, 10 scalar measurements): one
  * covariance prediction per config.cov_step of elapsed time (the Jacobian by
  * eleven model evaluations, F P F' on F's non-zeros only, about 2 000
@@ -108,6 +108,7 @@ typedef struct {
     int64_t t_us;                                  /**< time of the state, us */
     auvmpc_real_t x[AUVMPC_EST_NX];
     auvmpc_real_t p[AUVMPC_EST_NX * AUVMPC_EST_NX]; /**< covariance, row-major, symmetric */
+    auvmpc_real_t work[AUVMPC_EST_NX * AUVMPC_EST_NX]; /**< scratch of the covariance prediction */
     auvmpc_real_t cur_ned[3];                      /**< the told current */
     int64_t in_t[AUVMPC_EST_INPUTS];               /**< input times, us, oldest first */
     auvmpc_real_t in_tau[AUVMPC_EST_INPUTS * AUVMPC_NDOF];
