@@ -75,6 +75,8 @@ static void app_nav_clock(uint64_t time_usec, app_nav_event_t *ev)
         }
         (void)auvmpc_est_reset(&app.nav.est);
         app.nav.est_have_last = false;
+        app.nav.est_pending = false;
+        app.nav.est_cache_ok = false;
     }
     app.nav.clock_us = time_usec;
 }
@@ -116,56 +118,79 @@ static void app_nav_est_config(void)
 }
 
 /* A solution new to the estimator (a repeat of the last one is the same
- * solution, as a source held between its updates sends it) is fused at its
- * measurement time. */
-static void app_nav_estimate_in(app_nav_event_t *ev)
+ * solution, as a source held between its updates sends it) waits for
+ * app_nav_after with its measurement time. */
+static void app_nav_keep(void)
 {
     auvmpc_real_t z[AUVMPC_EST_NZ];
-    uint32_t c0;
-    int64_t t_meas;
     memcpy(z, app.nav.eta, sizeof app.nav.eta);
     memcpy(z + AUVMPC_NDOF, app.nav.nu, sizeof app.nav.nu);
     if (app.nav.est_have_last && memcmp(z, app.nav.est_last, sizeof z) == 0) {
         return;
     }
-    c0 = app_ticks();
-    ev->est_new = true;
-    app_nav_est_config();
     memcpy(app.nav.est_last, z, sizeof z);
     app.nav.est_have_last = true;
-    t_meas = (int64_t)app.nav.clock_us - (int64_t)(app_p(app.nav.idx_est[1]) * 1e6f + 0.5f);
-    app.nav.est_result = (uint8_t)auvmpc_est_measure(&app.nav.est, t_meas, app.nav.eta, app.nav.nu);
-    ev->est_rejected = app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_GATE ||
-                       app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_OLD;
-    if (ev->est_rejected) {
-        app.nav.est_rejected++;
-    }
-    ev->est_ticks = app_ticks() - c0;
-    app.nav.est_cost_acc += ev->est_ticks;
+    app.nav.est_pending = true;
+    app.nav.est_meas_t = (int64_t)app.nav.clock_us - (int64_t)(int32_t)(app_p(app.nav.idx_est[1]) * 1e6f + 0.5f);
 }
 
-bool app_nav_state(bool told, const auvmpc_real_t cur[3], auvmpc_real_t eta[AUVMPC_NDOF],
-                   auvmpc_real_t nu[AUVMPC_NDOF], auvmpc_real_t cur_est[3])
+app_nav_est_event_t app_nav_after(uint64_t next_us)
+{
+    app_nav_est_event_t ev = {false, false};
+    uint32_t c0;
+    if (!app.nav.est_on) {
+        return ev;
+    }
+    c0 = app_ticks();
+    if (app.nav.est_pending) {
+        app_nav_est_config();
+        app.nav.est_pending = false;
+        app.nav.est_cache_ok = false;
+        app.nav.est_result = (uint8_t)auvmpc_est_measure(&app.nav.est, app.nav.est_meas_t, app.nav.est_last,
+                                                        app.nav.est_last + AUVMPC_NDOF);
+        ev.fused_new = true;
+        ev.rejected = app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_GATE ||
+                      app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_OLD;
+        app.nav.est_rejected += ev.rejected ? 1u : 0u;
+    }
+    if (!app.nav.est_cache_ok || app.nav.est_cache_t != (int64_t)next_us) {
+        app.nav.est_cache_t = (int64_t)next_us;
+        app.nav.est_cache_ok = auvmpc_est_estimate(&app.nav.est, (int64_t)next_us, app.nav.est_cache,
+                                                   app.nav.est_cache + AUVMPC_NDOF,
+                                                   app.nav.est_cache + AUVMPC_EST_NZ) == AUVMPC_OK;
+    }
+    app.nav.est_cost_acc += app_ticks() - c0;
+    return ev;
+}
+
+bool app_nav_state(auvmpc_real_t eta[AUVMPC_NDOF], auvmpc_real_t nu[AUVMPC_NDOF], auvmpc_real_t cur_est[3],
+                   uint32_t *ticks)
 {
     const uint32_t c0 = app_ticks();
-    bool used;
-    if (app.nav.est_on) {
-        (void)auvmpc_est_tell_current(&app.nav.est, told, cur);
+    bool used = false;
+    if (app.nav.est_on && app.nav.est_cache_ok && app.nav.est_cache_t == (int64_t)app.nav.clock_us) {
+        memcpy(eta, app.nav.est_cache, sizeof app.nav.eta); /* prepared after the last ODOMETRY */
+        memcpy(nu, app.nav.est_cache + AUVMPC_NDOF, sizeof app.nav.nu);
+        memcpy(cur_est, app.nav.est_cache + AUVMPC_EST_NZ, 3 * sizeof cur_est[0]);
+        used = true;
+    } else if (app.nav.est_on) {
+        used = auvmpc_est_estimate(&app.nav.est, (int64_t)app.nav.clock_us, eta, nu, cur_est) == AUVMPC_OK;
     }
-    used = app.nav.est_on &&
-                auvmpc_est_estimate(&app.nav.est, (int64_t)app.nav.clock_us, eta, nu, cur_est) == AUVMPC_OK;
     if (!used) {
         memcpy(eta, app.nav.eta, sizeof app.nav.eta);
         memcpy(nu, app.nav.nu, sizeof app.nav.nu);
     }
-    app.nav.est_cost_acc += app_ticks() - c0;
+    *ticks = app_ticks() - c0;
+    app.nav.est_cost_acc += *ticks;
     return used;
 }
 
-void app_nav_applied(const auvmpc_real_t tau[AUVMPC_NDOF])
+void app_nav_applied(const auvmpc_real_t tau[AUVMPC_NDOF], bool told, const auvmpc_real_t cur[3])
 {
     if (app.nav.est_on) {
+        (void)auvmpc_est_tell_current(&app.nav.est, told, cur);
         (void)auvmpc_est_input(&app.nav.est, (int64_t)app.nav.clock_us, tau);
+        app.nav.est_cache_ok = false;
     }
 }
 
@@ -196,9 +221,10 @@ app_nav_event_t app_on_odometry(const mavlink_message_t *m)
     app.nav.est_on = app_p(app.nav.idx_est[0]) != 0.0f;
     if (app.nav.est_on) {
         int64_t age;
-        app_nav_estimate_in(&ev);
+        app_nav_keep();
         age = auvmpc_est_age_us(&app.nav.est, (int64_t)app.nav.clock_us);
-        ev.est_fresh = age >= 0 && age <= (int64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
+        /* none fused yet (this one is the first, fused after the step): fresh */
+        ev.est_fresh = age < 0 || age <= (int64_t)(int32_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
     } else {
         ev.est_fresh = true;
     }

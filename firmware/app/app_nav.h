@@ -13,13 +13,16 @@
 typedef struct {
     uint64_t nav_gap;    /* how far the control clock moved (UINT64_MAX: back) */
     uint32_t c_in;       /* cost clock when the ODOMETRY began to be handled */
-    uint32_t est_ticks;  /* of which the estimator's (not I/O) */
     bool accepted;       /* passed the checks: pose, velocity and clock taken */
     bool clock_back;     /* the control clock went back (a new simulation run): the schedule restarts */
-    bool est_new;        /* a new solution went to the estimator (not a repeat of the last) */
-    bool est_rejected;   /* the estimator refused it (gate, out of order) */
     bool est_fresh;      /* the estimator has fused a solution within FS_NAV_TMO on the control clock */
 } app_nav_event_t;
+
+/* What the estimator did after an ODOMETRY's control step (app_nav_after). */
+typedef struct {
+    bool fused_new;      /* a new solution went to it */
+    bool rejected;       /* and it refused it (gate, out of order) */
+} app_nav_est_event_t;
 
 /* (Fields by alignment, the 64-bit clocks first: no padding.) */
 typedef struct {
@@ -35,8 +38,13 @@ typedef struct {
     /* The state estimator (auvmpc/estimator.h, docs/estimator.md; EST_ENABLE). */
     bool est_on;                                  /* EST_ENABLE at the last ODOMETRY */
     bool est_have_last;                           /* est_last holds the last solution given to it */
+    bool est_pending;                             /* est_last is new and waits for app_nav_after */
+    bool est_cache_ok;                            /* est_cache_* is the estimate at est_cache_t */
     uint8_t est_result;                           /* auvmpc_est_result_t of the last new solution */
+    int64_t est_cache_t;                          /* control clock the cached estimate is for */
+    int64_t est_meas_t;                           /* measurement time of the pending solution */
     auvmpc_real_t est_last[AUVMPC_EST_NZ];        /* that solution: a repeat of it is not a new one */
+    auvmpc_real_t est_cache[AUVMPC_EST_NZ + 3];   /* eta, nu, current predicted to est_cache_t */
     uint32_t est_cost_acc;                        /* cost clock ticks of the estimator since the last step */
     uint32_t est_rejected;                        /* solutions the estimator refused */
     int idx_est[11];                              /* parameter indices (app_nav.c) */
@@ -48,17 +56,29 @@ void app_nav_init(void);
 
 /**
  * The state for the control step at the control clock: the estimate
- * predicted to it (EST_ENABLE and a solution fused) or the navigation as
- * received. told, cur: whether the step is told the current, and that
- * current (the estimator holds it). cur_est: out, the estimated current
- * (NED), written when the estimate is used. @return whether the estimate is
- * used. Cost: auvmpc_est_estimate (counted in est_cost_acc).
+ * predicted to it (EST_ENABLE and a solution fused; prepared by
+ * app_nav_after when the instant was the expected one, else computed now)
+ * or the navigation as received. cur_est: out, the estimated current (NED),
+ * written when the estimate is used. @return whether the estimate is used.
+ * Cost: a copy, or auvmpc_est_estimate. *ticks: its cost.
  */
-bool app_nav_state(bool told, const auvmpc_real_t cur[3], auvmpc_real_t eta[AUVMPC_NDOF],
-                   auvmpc_real_t nu[AUVMPC_NDOF], auvmpc_real_t cur_est[3]);
+bool app_nav_state(auvmpc_real_t eta[AUVMPC_NDOF], auvmpc_real_t nu[AUVMPC_NDOF], auvmpc_real_t cur_est[3],
+                   uint32_t *ticks);
 
-/** After a control step: the tau applied from the control clock on (zero when none), for the estimator. O(1). */
-void app_nav_applied(const auvmpc_real_t tau[AUVMPC_NDOF]);
+/**
+ * After a control step: the tau applied from the control clock on (zero
+ * when none) and whether the step was told the current (cur), for the
+ * estimator. O(AUVMPC_EST_NX).
+ */
+void app_nav_applied(const auvmpc_real_t tau[AUVMPC_NDOF], bool told, const auvmpc_real_t cur[3]);
+
+/**
+ * After the ODOMETRY's step and output (off the path from ODOMETRY to the
+ * command): fuse its solution when new, then prepare the estimate for the
+ * next control instant next_us. Cost: auvmpc_est_measure and
+ * auvmpc_est_estimate (counted in est_cost_acc).
+ */
+app_nav_est_event_t app_nav_after(uint64_t next_us);
 
 /** Take (and zero) the estimator's cost since the last call, in cost clock ticks. */
 uint32_t app_nav_est_cost(void);
@@ -68,9 +88,9 @@ void app_on_water_current(const mavlink_message_t *m);
 
 /**
  * ODOMETRY: check and take the pose and velocity, move the control clock,
- * give a new solution to the estimator at its measurement time (the control
- * clock less EST_NAV_LAT). The scheduler acts on the returned event
- * (app_sched_on_odometry). Cost: the checks and auvmpc_est_measure.
+ * keep a new solution for the estimator with its measurement time (the
+ * control clock less EST_NAV_LAT; fused by app_nav_after). The scheduler acts
+ * on the returned event (app_sched_on_odometry). Cost: the checks, O(1).
  */
 app_nav_event_t app_on_odometry(const mavlink_message_t *m);
 

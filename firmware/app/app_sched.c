@@ -69,6 +69,7 @@ static void app_control_step(void)
     app.cnt.control_steps++;
     app.sched.cost_outer = 0u;
     app.sched.cost_inner = 0u;
+    app.sched.cost_est = 0u;
     c0 = app_ticks();
     app_build_reference();
     app.sched.cost_ref = app_ticks() - c0;
@@ -88,7 +89,7 @@ static void app_control_step(void)
     in.current_known = app.sched.current_used;
     memcpy(in.current_ned, app.nav.cur_ned, sizeof in.current_ned);
     /* The estimate at the control instant (EST_ENABLE), its current when none is told. */
-    if (app_nav_state(app.sched.current_used, app.nav.cur_ned, in.eta, in.nu, cur_est) && !in.current_known) {
+    if (app_nav_state(in.eta, in.nu, cur_est, &app.sched.cost_est) && !in.current_known) {
         in.current_known = true;
         memcpy(in.current_ned, cur_est, sizeof in.current_ned);
     }
@@ -142,7 +143,7 @@ static void app_failsafe_recover(uint64_t nav_gap)
     app_statustext(MAV_SEVERITY_NOTICE, "navigation recovered");
 }
 
-void app_sched_on_navigation(uint32_t c_in, uint32_t est_ticks)
+void app_sched_on_navigation(uint32_t c_in)
 {
     bool stepped = false;
     uint32_t c_decode = 0u;
@@ -155,10 +156,11 @@ void app_sched_on_navigation(uint32_t c_in, uint32_t est_ticks)
                                  ? app.sched.sched_us + ts_us
                                  : app.nav.clock_us;
         app.sched.have_step = true;
-        c_decode = app_ticks() - c_in - est_ticks;
+        c_decode = app_ticks() - c_in;
         app_control_step();
-        app_nav_applied(app.sched.tau); /* what the thrusters are given from now on */
-        app.sched.cost_est = app_nav_est_cost();
+        /* what the thrusters are given from now on, and the current the step was told */
+        app_nav_applied(app.sched.tau, app.sched.current_used, app.nav.cur_ned);
+        app.sched.cost_est_period = app_nav_est_cost();
         stepped = true;
     }
     if (stepped) {
@@ -215,6 +217,7 @@ static void app_failsafe_poll(uint64_t now)
  * long, then thrust zero) and its recovery, then the control step. */
 static void app_sched_on_odometry(const app_nav_event_t *ev)
 {
+    app_nav_est_event_t est;
     if (!ev->accepted) {
         return;
     }
@@ -226,14 +229,6 @@ static void app_sched_on_odometry(const app_nav_event_t *ev)
         }
         app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
     }
-    if (ev->est_rejected && !app.sched.est_rej_run) {
-        app_statustext(MAV_SEVERITY_WARNING, app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_OLD
-                                                 ? "estimator: navigation solution refused (out of order)"
-                                                 : "estimator: navigation solution refused (innovation gate)");
-    }
-    if (ev->est_new) {
-        app.sched.est_rej_run = ev->est_rejected;
-    }
     if (!ev->est_fresh && !app.sched.failsafe) {
         app_failsafe_trip();
         app.sched.fs_stale = true;
@@ -241,7 +236,16 @@ static void app_sched_on_odometry(const app_nav_event_t *ev)
         app_failsafe_recover(app.sched.fs_stale ? UINT64_MAX : ev->nav_gap);
         app.sched.fs_stale = false;
     }
-    app_sched_on_navigation(ev->c_in, ev->est_ticks);
+    app_sched_on_navigation(ev->c_in);
+    /* After the command went out: the estimator fuses the solution and
+     * prepares the estimate for the next control instant on the grid. */
+    est = app_nav_after(app.sched.sched_us + (uint64_t)((float)app.sched.settings.ts * 1e6f + 0.5f));
+    if (est.rejected && !app.sched.est_rej_run) {
+        app_statustext(MAV_SEVERITY_WARNING, "estimator: navigation solution refused");
+    }
+    if (est.fused_new) {
+        app.sched.est_rej_run = est.rejected;
+    }
 }
 
 static void app_dispatch(const mavlink_message_t *m)

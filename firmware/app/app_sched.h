@@ -33,7 +33,8 @@ typedef struct {
     /* cost of the last step's parts on the cost clock (APP_COST_HZ), docs/pil.md */
     uint32_t cost_ref, cost_outer, cost_inner, cost_alloc, cost_io;
     uint32_t cost_io_acc; /* telemetry since the last step */
-    uint32_t cost_est;    /* the estimator's since the last step: its solutions and the estimate */
+    uint32_t cost_est;        /* the estimator's in the step: the estimate at the control instant */
+    uint32_t cost_est_period; /* the estimator's over the period up to the step: fusions, estimates */
     uint32_t stack_used;
     float tracking_error;
     auvmpc_real_t ref_now[AUVMPC_NDOF];
@@ -65,9 +66,8 @@ void app_sched_init(void);
  * An accepted ODOMETRY moved the control clock (app_nav.c's event): run the
  * control step when Ts has elapsed on the grid, then give the tau in force to
  * the sink (every accepted ODOMETRY gets one sink call).
- * @param c_in       cost clock when the ODOMETRY began to be handled.
- * @param est_ticks  of which the estimator's (counted apart from the I/O).
+ * @param c_in  cost clock when the ODOMETRY began to be handled.
  */
-void app_sched_on_navigation(uint32_t c_in, uint32_t est_ticks);
+void app_sched_on_navigation(uint32_t c_in);
 
 #endif /* AUVMPC_APP_SCHED_H */

@@ -276,7 +276,7 @@ void app_send_mpc_status(void)
         APP_COST_HZ, app.sched.cost_ref, app.sched.cost_outer, app.sched.cost_inner, app.sched.cost_alloc,
         app.sched.cost_io, app.sched.stack_used,
         (float)app.sched.current_step[0], (float)app.sched.current_step[1], (float)app.sched.current_step[2],
-        app.sched.cost_est, app.nav.est_rejected, (float)app.nav.est.innov_max);
+        app.sched.cost_est, app.sched.cost_est_period, app.nav.est_rejected, (float)app.nav.est.innov_max);
     app_send(&msg);
 }
 

@@ -80,7 +80,8 @@
       <field type="float" name="current_n" units="m/s">Water current the step's inner loop used, towards north: the given one (flag CURRENT_KNOWN), the controller's estimate (CURRENT_ESTIMATED) or 0.</field>
       <field type="float" name="current_e" units="m/s">The same, towards east.</field>
       <field type="float" name="current_d" units="m/s">The same, downwards.</field>
-      <field type="uint32_t" name="est_ticks">Cost of the state estimator over the control period, in cost_clock_hz ticks: the navigation solutions it fused or refused since the previous step and the estimate predicted to this step (0 when EST_ENABLE = 0).</field>
+      <field type="uint32_t" name="est_ticks">Cost of the state estimator within the step, in cost_clock_hz ticks: the estimate at the control instant (a copy when it was prepared after the last ODOMETRY; 0 when EST_ENABLE = 0).</field>
+      <field type="uint32_t" name="est_period_ticks">Cost of the state estimator over the control period up to this step, in cost_clock_hz ticks: the solutions fused or refused after each ODOMETRY's command went out, the estimates prepared, and est_ticks.</field>
       <field type="uint32_t" name="est_rejected">Navigation solutions the state estimator refused since boot (innovation gate, out of order); ODOMETRY that fails the message checks is counted in AUVMPC_LINK_STATS.odometry_rejected instead.</field>
       <field type="float" name="est_innovation">Largest normalised innovation (standard deviations) of the last navigation solution the estimator gated or fused.</field>
     </message>

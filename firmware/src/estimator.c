@@ -8,6 +8,7 @@
 
 #include "auvmpc/estimator.h"
 
+#include "linalg.h"
 #include "realmath.h"
 
 #define N AUVMPC_NDOF
@@ -15,13 +16,16 @@
 #define NZ AUVMPC_EST_NZ
 #define EST_MAGIC 0x45535431u /* "EST1" */
 
+#define EST_SQRT(x) AUVMPC_SQRT(x) /* linalg.h: the FPU's instruction on the Cortex-M4F */
 #ifdef AUVMPC_SINGLE_PRECISION
-#define EST_SQRT(x) sqrtf(x)
 #define EST_FD AUVMPC_R(1e-3) /* finite-difference step of the Jacobian */
 #else
-#define EST_SQRT(x) sqrt(x)
 #define EST_FD AUVMPC_R(1e-6)
 #endif
+/* Seconds as microseconds and back (durations within the horizon fit 32 bits:
+ * no 64-bit float conversions from the runtime library). */
+#define EST_US(s) ((int64_t)(int32_t)((s) * AUVMPC_R(1e6)))
+#define EST_S(us) ((auvmpc_real_t)(int32_t)(us) * AUVMPC_R(1e-6))
 
 /* Bound of every prediction loop: the longest horizon at the shortest step, plus a step per input. */
 #define EST_STEP_MIN 0.001
@@ -52,7 +56,7 @@ void auvmpc_est_config_default(auvmpc_est_config_t *c)
     c->current_sigma0 = AUVMPC_R(0.3);
     c->gate = AUVMPC_R(6.0);
     c->reset_after = 20;
-    c->step_max = AUVMPC_R(0.05);
+    c->step_max = AUVMPC_R(0.1);
     c->cov_step = AUVMPC_R(0.5);
     c->gap = AUVMPC_R(1.0);
 }
@@ -75,65 +79,35 @@ auvmpc_err_t auvmpc_est_config_check(const auvmpc_est_config_t *c)
     if (c == NULL) {
         return AUVMPC_ERR_NULL;
     }
-    if (!est_finite(c->nav_sigma, NZ) || !est_finite(c->q_eta, N) || !est_finite(c->q_nu, N) ||
-        !AUVMPC_ISFINITE(c->q_current) || !AUVMPC_ISFINITE(c->current_sigma0) || !AUVMPC_ISFINITE(c->gate) ||
-        !AUVMPC_ISFINITE(c->step_max) || !AUVMPC_ISFINITE(c->cov_step) || !AUVMPC_ISFINITE(c->gap)) {
-        return AUVMPC_ERR_NONFINITE;
-    }
-    ok = c->q_current >= 0 && c->current_sigma0 > 0 && c->gate > 0 && c->reset_after >= 1 &&
+    /* Every comparison is false for a NaN; an infinity fails the upper bounds. */
+    ok = c->q_current >= 0 && c->q_current < AUVMPC_R(1e6) && c->current_sigma0 > 0 &&
+         c->current_sigma0 < AUVMPC_R(1e6) && c->gate > 0 && c->gate < AUVMPC_R(1e6) && c->reset_after >= 1 &&
          c->reset_after <= 1000 && c->step_max >= AUVMPC_R(0.001) && c->step_max <= 1 &&
-         c->cov_step >= c->step_max && c->cov_step <= 5 && c->gap > 0;
+         c->cov_step >= c->step_max && c->cov_step <= 5 && c->gap > 0 && c->gap <= 1000;
     for (i = 0; i < NZ; ++i) {
-        ok = ok && c->nav_sigma[i] > 0;
+        ok = ok && c->nav_sigma[i] > 0 && c->nav_sigma[i] < AUVMPC_R(1e6);
     }
     for (i = 0; i < N; ++i) {
-        ok = ok && c->q_eta[i] >= 0 && c->q_nu[i] >= 0;
+        ok = ok && c->q_eta[i] >= 0 && c->q_eta[i] < AUVMPC_R(1e6) && c->q_nu[i] >= 0 && c->q_nu[i] < AUVMPC_R(1e6);
     }
     return ok ? AUVMPC_OK : AUVMPC_ERR_SETTING;
 }
 
-/* M^-1 by Gauss-Jordan with partial pivoting (M is positive definite). */
-static bool est_invert(const auvmpc_real_t m[N * N], auvmpc_real_t inv[N * N])
+/* M^-1 = L^-T L^-1 from the Cholesky factor of M (positive definite): the core's linalg. */
+static bool est_invert(auvmpc_real_t m[N * N], auvmpc_real_t inv[N * N])
 {
-    auvmpc_real_t a[N * N];
     int i, j, k;
-    for (i = 0; i < N * N; ++i) {
-        a[i] = m[i];
-        inv[i] = (i % (N + 1)) == 0 ? AUVMPC_R(1.0) : AUVMPC_R(0.0);
+    if (auvmpc_la_cholesky(m, N, N, AUVMPC_R(1e-6)) != 0) {
+        return false;
     }
-    for (k = 0; k < N; ++k) {
-        int piv = k;
-        auvmpc_real_t d;
-        for (i = k + 1; i < N; ++i) {
-            if (AUVMPC_FABSR(a[i * N + k]) > AUVMPC_FABSR(a[piv * N + k])) {
-                piv = i;
-            }
-        }
-        if (!(AUVMPC_FABSR(a[piv * N + k]) > 0)) {
-            return false;
-        }
-        for (j = 0; j < N && piv != k; ++j) {
-            auvmpc_real_t t = a[k * N + j];
-            a[k * N + j] = a[piv * N + j];
-            a[piv * N + j] = t;
-            t = inv[k * N + j];
-            inv[k * N + j] = inv[piv * N + j];
-            inv[piv * N + j] = t;
-        }
-        d = a[k * N + k];
+    auvmpc_la_lower_inverse_transpose(m, N, N); /* U = L^-T in the upper triangle */
+    for (i = 0; i < N; ++i) {
         for (j = 0; j < N; ++j) {
-            a[k * N + j] /= d;
-            inv[k * N + j] /= d;
-        }
-        for (i = 0; i < N; ++i) {
-            const auvmpc_real_t f = a[i * N + k];
-            if (i == k || f == 0) {
-                continue;
+            auvmpc_real_t acc = 0;
+            for (k = i > j ? i : j; k < N; ++k) {
+                acc += m[i * N + k] * m[j * N + k];
             }
-            for (j = 0; j < N; ++j) {
-                a[i * N + j] -= f * a[k * N + j];
-                inv[i * N + j] -= f * inv[k * N + j];
-            }
+            inv[i * N + j] = acc;
         }
     }
     return true;
@@ -291,40 +265,48 @@ auvmpc_err_t auvmpc_est_tell_current(auvmpc_est_t *e, bool told, const auvmpc_re
     return AUVMPC_OK;
 }
 
-/* [sin theta, cos theta, sin psi, cos psi] of a state. */
-static void est_sc(const auvmpc_real_t x[NX], auvmpc_real_t sc[4])
+/* What the process model needs of a state's attitude: [sin theta, cos
+ * theta, sin psi, cos psi], J and g (the trigonometry once per attitude). */
+typedef struct {
+    auvmpc_real_t sc[4];
+    auvmpc_real_t j[N * N];
+    auvmpc_real_t g[N];
+} est_att_t;
+
+static void est_att(const auvmpc_est_t *e, const auvmpc_real_t x[NX], est_att_t *a)
 {
-    sc[0] = AUVMPC_SIN(x[3]);
-    sc[1] = AUVMPC_COS(x[3]);
-    sc[2] = AUVMPC_SIN(x[4]);
-    sc[3] = AUVMPC_COS(x[4]);
+    a->sc[0] = AUVMPC_SIN(x[3]);
+    a->sc[1] = AUVMPC_COS(x[3]);
+    a->sc[2] = AUVMPC_SIN(x[4]);
+    a->sc[3] = AUVMPC_COS(x[4]);
+    auvmpc_model_j_sc(a->sc, a->j);
+    auvmpc_model_g(&e->vehicle, x, a->g);
 }
 
-/* x_dot = f(x, tau) of the file's process model (sc: the attitude of x). */
-static void est_f(const auvmpc_est_t *e, const auvmpc_real_t x[NX], const auvmpc_real_t sc[4],
+/* x_dot = f(x, tau) of the file's process model (a: the attitude of x). */
+static void est_f(const auvmpc_est_t *e, const auvmpc_real_t x[NX], const est_att_t *at,
                   const auvmpc_real_t tau[N], auvmpc_real_t xd[NX])
 {
-    auvmpc_real_t j[N * N], c[N * N], d[N * N];
-    auvmpc_real_t g[N], nuc[N], nur[N], acc[N];
+    auvmpc_real_t c[N * N], d[N * N];
+    auvmpc_real_t nuc[N], nur[N], acc[N];
     const auvmpc_real_t *nu = x + N;
     const auvmpc_real_t *cur = x + 2 * N;
+    const auvmpc_real_t *sc = at->sc;
     auvmpc_real_t a, b;
     int i, k;
-    auvmpc_model_j_sc(sc, j);
     auvmpc_model_current_body_sc(sc, cur, nuc);
     for (i = 0; i < N; ++i) {
         auvmpc_real_t s = 0;
         for (k = 0; k < N; ++k) {
-            s += j[i * N + k] * nu[k];
+            s += at->j[i * N + k] * nu[k];
         }
         xd[i] = s;
         nur[i] = nu[i] - nuc[i];
     }
     auvmpc_model_c(&e->vehicle, nur, c);
     auvmpc_model_d(&e->vehicle, nur, d);
-    auvmpc_model_g(&e->vehicle, x, g);
     for (i = 0; i < N; ++i) {
-        auvmpc_real_t s = tau[i] - g[i];
+        auvmpc_real_t s = tau[i] - at->g[i];
         for (k = 0; k < N; ++k) {
             s -= (c[i * N + k] + d[i * N + k]) * nur[k];
         }
@@ -370,29 +352,31 @@ static const auvmpc_real_t *est_tau_at(const auvmpc_est_t *e, int64_t t, int64_t
 /* One midpoint step of the state over h seconds. */
 static void est_midpoint(const auvmpc_est_t *e, auvmpc_real_t x[NX], const auvmpc_real_t tau[N], auvmpc_real_t h)
 {
-    auvmpc_real_t sc[4], k1[NX], xm[NX];
+    est_att_t at;
+    auvmpc_real_t k1[NX], xm[NX];
     int i;
-    est_sc(x, sc);
-    est_f(e, x, sc, tau, k1);
+    est_att(e, x, &at);
+    est_f(e, x, &at, tau, k1);
     for (i = 0; i < NX; ++i) {
         xm[i] = x[i] + AUVMPC_R(0.5) * h * k1[i];
     }
-    est_sc(xm, sc);
-    est_f(e, xm, sc, tau, k1);
+    est_att(e, xm, &at);
+    est_f(e, xm, &at, tau, k1);
     for (i = 0; i < NX; ++i) {
         x[i] += h * k1[i];
     }
 }
 
 /* F = I + dt A with A = df/dx by forward differences (the position columns
- * are zero: f does not depend on x, y, z), and each row's non-zeros. */
+ * are zero: f does not depend on x, y, z). */
 static void est_transition(const auvmpc_est_t *e, const auvmpc_real_t x[NX], const auvmpc_real_t tau[N],
-                           auvmpc_real_t dt, auvmpc_real_t f[NX * NX], uint8_t nz[NX * NX], int n_nz[NX])
+                           auvmpc_real_t dt, auvmpc_real_t f[NX * NX])
 {
-    auvmpc_real_t sc[4], sc1[4], f0[NX], f1[NX], xp[NX];
+    est_att_t at, at1;
+    auvmpc_real_t f0[NX], f1[NX], xp[NX];
     int r, k;
-    est_sc(x, sc);
-    est_f(e, x, sc, tau, f0);
+    est_att(e, x, &at);
+    est_f(e, x, &at, tau, f0);
     for (r = 0; r < NX * NX; ++r) {
         f[r] = 0;
     }
@@ -402,11 +386,11 @@ static void est_transition(const auvmpc_est_t *e, const auvmpc_real_t x[NX], con
             xp[r] = x[r];
         }
         xp[k] += h;
-        if (k < N) {
-            est_sc(xp, sc1);
-            est_f(e, xp, sc1, tau, f1);
+        if (k < N) { /* an angle: its own attitude */
+            est_att(e, xp, &at1);
+            est_f(e, xp, &at1, tau, f1);
         } else {
-            est_f(e, xp, sc, tau, f1);
+            est_f(e, xp, &at, tau, f1);
         }
         for (r = 0; r < NX; ++r) {
             f[r * NX + k] = dt * (f1[r] - f0[r]) / h;
@@ -414,47 +398,39 @@ static void est_transition(const auvmpc_est_t *e, const auvmpc_real_t x[NX], con
     }
     for (r = 0; r < NX; ++r) {
         f[r * NX + r] += AUVMPC_R(1.0);
-        n_nz[r] = 0;
-        for (k = 0; k < NX; ++k) {
-            if (f[r * NX + k] != 0) {
-                nz[r * NX + n_nz[r]++] = (uint8_t)k;
-            }
-        }
     }
 }
 
-/* P = F P F' + Q dt, on F's non-zeros, the upper triangle mirrored. */
-static void est_cov_predict(auvmpc_est_t *e, const auvmpc_real_t f[NX * NX], const uint8_t nz[NX * NX],
-                            const int n_nz[NX], auvmpc_real_t dt)
+/* P = F P F' + Q dt, skipping F's zeros, the upper triangle mirrored. */
+static void est_cov_predict(auvmpc_est_t *e, const auvmpc_real_t f[NX * NX], auvmpc_real_t dt)
 {
     auvmpc_real_t *g = e->work; /* the struct's scratch: no 13 x 13 on the stack */
     auvmpc_real_t *p = e->p;
     int r, s, k;
+    for (r = 0; r < NX * NX; ++r) {
+        g[r] = 0;
+    }
     for (r = 0; r < NX; ++r) { /* G = F P */
-        for (s = 0; s < NX; ++s) {
-            auvmpc_real_t acc = 0;
-            for (k = 0; k < n_nz[r]; ++k) {
-                acc += f[r * NX + nz[r * NX + k]] * p[nz[r * NX + k] * NX + s];
+        for (k = 0; k < NX; ++k) {
+            const auvmpc_real_t frk = f[r * NX + k];
+            for (s = 0; s < NX && frk != 0; ++s) {
+                g[r * NX + s] += frk * p[k * NX + s];
             }
-            g[r * NX + s] = acc;
         }
     }
     for (r = 0; r < NX; ++r) { /* P = G F' */
         for (s = r; s < NX; ++s) {
             auvmpc_real_t acc = 0;
-            for (k = 0; k < n_nz[s]; ++k) {
-                acc += g[r * NX + nz[s * NX + k]] * f[s * NX + nz[s * NX + k]];
+            for (k = 0; k < NX; ++k) {
+                acc += f[s * NX + k] != 0 ? g[r * NX + k] * f[s * NX + k] : AUVMPC_R(0.0);
             }
             p[r * NX + s] = acc;
             p[s * NX + r] = acc;
         }
     }
-    for (r = 0; r < N; ++r) {
-        p[r * (NX + 1)] += e->cfg.q_eta[r] * e->cfg.q_eta[r] * dt;
-        p[(N + r) * (NX + 1)] += e->cfg.q_nu[r] * e->cfg.q_nu[r] * dt;
-    }
-    for (r = 2 * N; r < NX && !e->cur_told; ++r) {
-        p[r * (NX + 1)] += e->cfg.q_current * e->cfg.q_current * dt;
+    for (r = 0; r < NX; ++r) {
+        const auvmpc_real_t q = r < N ? e->cfg.q_eta[r] : (r < 2 * N ? e->cfg.q_nu[r - N] : e->cfg.q_current);
+        p[r * (NX + 1)] += (r < 2 * N || !e->cur_told) ? q * q * dt : AUVMPC_R(0.0);
     }
 }
 
@@ -464,11 +440,9 @@ static void est_cov_predict(auvmpc_est_t *e, const auvmpc_real_t f[NX * NX], con
  * covariance once per cov_step with F at the start of each. */
 static void est_predict(const auvmpc_est_t *e, auvmpc_real_t x[NX], auvmpc_est_t *p, int64_t t0, int64_t t1)
 {
-    const int64_t step_us = (int64_t)(e->cfg.step_max * AUVMPC_R(1e6));
-    const int64_t cov_us = p != NULL ? (int64_t)(e->cfg.cov_step * AUVMPC_R(1e6)) : t1 - t0;
+    const int64_t step_us = EST_US(e->cfg.step_max);
+    const int64_t cov_us = p != NULL ? EST_US(e->cfg.cov_step) : t1 - t0;
     auvmpc_real_t f[NX * NX];
-    uint8_t nz[NX * NX];
-    int n_nz[NX];
     int64_t t = t0;
     int guard = 0;
     while (t < t1 && guard < EST_LOOP_MAX) {
@@ -476,19 +450,18 @@ static void est_predict(const auvmpc_est_t *e, auvmpc_real_t x[NX], auvmpc_est_t
         const int64_t t_chunk = t;
         int64_t next;
         if (p != NULL) {
-            est_transition(e, x, est_tau_at(e, t, &next), (auvmpc_real_t)(t_end - t) * AUVMPC_R(1e-6), f, nz,
-                           n_nz);
+            est_transition(e, x, est_tau_at(e, t, &next), EST_S(t_end - t), f);
         }
         while (t < t_end && guard < EST_LOOP_MAX) {
             const auvmpc_real_t *tau = est_tau_at(e, t, &next);
             int64_t tn = t_end - t > step_us ? t + step_us : t_end;
             tn = next < tn ? next : tn;
-            est_midpoint(e, x, tau, (auvmpc_real_t)(tn - t) * AUVMPC_R(1e-6));
+            est_midpoint(e, x, tau, EST_S(tn - t));
             t = tn;
             guard++;
         }
         if (p != NULL) {
-            est_cov_predict(p, f, nz, n_nz, (auvmpc_real_t)(t - t_chunk) * AUVMPC_R(1e-6));
+            est_cov_predict(p, f, EST_S(t - t_chunk));
         }
     }
 }
@@ -591,7 +564,7 @@ auvmpc_est_result_t auvmpc_est_measure(auvmpc_est_t *e, int64_t t_us, const auvm
         return AUVMPC_EST_REJ_OLD;
     }
     if (!e->have || t_us - e->t_us > EST_HORIZON_US || e->n_gated >= e->cfg.reset_after) {
-        if (e->have && t_us - e->t_us > (int64_t)(e->cfg.gap * AUVMPC_R(1e6))) {
+        if (e->have && t_us - e->t_us > EST_US(e->cfg.gap)) {
             e->cnt.gaps++;
         }
         est_start(e, t_us, z);
@@ -600,7 +573,7 @@ auvmpc_est_result_t auvmpc_est_measure(auvmpc_est_t *e, int64_t t_us, const auvm
     }
     /* Predicted in place: a refused solution leaves the prediction to its time (as with none). */
     est_predict(e, e->x, e, e->t_us, t_us);
-    if (t_us - e->t_us > (int64_t)(e->cfg.gap * AUVMPC_R(1e6))) {
+    if (t_us - e->t_us > EST_US(e->cfg.gap)) {
         e->cnt.gaps++;
     }
     e->t_us = t_us;

@@ -163,9 +163,10 @@ class EstimatingBackend(InProcessBackend):
 
     Every plant step: the navigation as the controller decodes it; a solution that differs from the
     last one is new and is fused at its measurement time (the step's time less ``latency_us``, the
-    source's known age on arrival). On a control step the estimate predicted to the step's time
-    (eta, nu; the current when not told) goes to the controller, and the tau it answers goes back
-    to the estimator as the input applied from then on. Times are the firmware's microseconds."""
+    source's known age on arrival). On a control step, first, the estimate predicted to the step's
+    time (eta, nu; the current when not told) goes to the controller, the tau it answers goes back
+    to the estimator as the input applied from then on (and the told current, if any); the step's
+    own solution is fused after that, as the firmware does. Times are the firmware's microseconds."""
 
     def __init__(self, inner: InProcessBackend, estimator: Any, latency_us: int, feed_current: bool = True,
                  every: int = 1):
@@ -190,27 +191,34 @@ class EstimatingBackend(InProcessBackend):
         if m.i % self.every != 0:
             return self.inner.step(m, traj)
         eta, nu, _ = (m.seen if m.seen is not None else self.decode(m.eta, m.nu, None))
+        out = None
+        if m.control and m.seen is not None:
+            out = self._control(m, traj, t_us)
+        # The step's own solution is fused after the step (the firmware's order: off the path from
+        # ODOMETRY to the command; it counts from the next estimate on).
         key = np.concatenate([np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)])
         if self._last is None or not np.array_equal(key, self._last):
             self._last = key
             r = self.est.measure(t_us - self.latency_us, eta, nu)
             self.results[r] = self.results.get(r, 0) + 1
-        if not m.control or m.seen is None:
-            return None
+        return out
+
+    def _control(self, m: Measurement, traj: Trajectory, t_us: int) -> Command | None:
         cur = m.seen[2]
-        self.est.tell_current(cur)
         got = self.est.estimate(t_us)
         if got is not None:
             e_eta, e_nu, e_cur = got
+            use_cur = cur
             if cur is None and self.feed_current and getattr(self.inner.ctl, "name", "") == "dlmpc":
-                cur = e_cur
-            m = Measurement(m.i, m.t, m.eta, m.nu, m.current, m.control, (e_eta, e_nu, cur))
+                use_cur = e_cur
+            m = Measurement(m.i, m.t, m.eta, m.nu, m.current, m.control, (e_eta, e_nu, use_cur))
             self.trace["t"].append(m.t)
             self.trace["eta"].append(e_eta)
             self.trace["nu"].append(e_nu)
             self.trace["current"].append(e_cur)
         out = self.inner.step(m, traj)
         if out is not None and out.tau is not None:
+            self.est.tell_current(cur)  # for the solutions from now on
             self.est.input(t_us, out.tau)
         return out
 

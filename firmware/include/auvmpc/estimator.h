@@ -30,7 +30,8 @@
  * covariance prediction per config.cov_step of elapsed time (the Jacobian by
  * eleven model evaluations, F P F' on F's non-zeros only, about 2 000
  * multiply-adds), two model evaluations per sub-step of the state, about
- * 1 200 multiply-adds for the updates; docs/estimator.md gives the
+ * 1 200 multiply-adds for the updates (the attitude's trigonometry once per model
+ * evaluation at a new attitude: 3 per Jacobian); docs/estimator.md gives the
  * Cortex-M4F instruction counts.
  */
 #ifndef AUVMPC_ESTIMATOR_H
@@ -73,7 +74,7 @@ typedef struct {
     auvmpc_real_t step_max;
     /** Longest step of the covariance prediction, s, in [step_max, 5]. */
     auvmpc_real_t cov_step;
-    /** A time between fused solutions longer than this is counted as a gap, s; > 0. */
+    /** A time between fused solutions longer than this is counted as a gap, s, in (0, 1000]. */
     auvmpc_real_t gap;
 } auvmpc_est_config_t;
 
@@ -128,8 +129,9 @@ typedef struct {
 void auvmpc_est_config_default(auvmpc_est_config_t *c);
 
 /**
- * Check a configuration against the ranges documented in auvmpc_est_config_t.
- * @return AUVMPC_OK, AUVMPC_ERR_NULL, AUVMPC_ERR_NONFINITE or AUVMPC_ERR_SETTING. O(1).
+ * Check a configuration against the ranges documented in auvmpc_est_config_t
+ * (a NaN or an infinity is out of every range).
+ * @return AUVMPC_OK, AUVMPC_ERR_NULL or AUVMPC_ERR_SETTING. O(1).
  */
 auvmpc_err_t auvmpc_est_config_check(const auvmpc_est_config_t *c);
 
