@@ -31,7 +31,9 @@ from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
 FOOTPRINT = REPO / "build" / "mps2-an386" / "auvmpc-fw.footprint.json"
-PARTS = ("ref", "outer", "inner", "alloc", "io", "est")  # est: the state estimator (0 when off)
+PARTS = ("ref", "outer", "inner", "alloc", "io", "est")  # est: the state estimator in the step (0 when off)
+#: Reported on its own line, not part of the step: the estimator over the control period (fusions after the commands).
+EXTRA = ("est_period",)
 BUDGET_INSTRUCTIONS = 250_000  # issue 6: a full control step
 ICOUNT_NS_PER_INSTRUCTION = 1  # -icount shift=0
 
@@ -63,7 +65,7 @@ def step_costs(statuses: dict[int, Any]) -> list[dict[str, int]]:
         m = statuses[step]
         if getattr(m, "cost_clock_hz", 0) == 0 or m.outer_ticks == 0:
             continue  # an old dialect, or a step that did not run the loops (disarmed)
-        row = {p: int(getattr(m, f"{p}_ticks", 0)) for p in PARTS}
+        row = {p: int(getattr(m, f"{p}_ticks", 0)) for p in (*PARTS, *EXTRA)}
         row.update(step=step, clock_hz=int(m.cost_clock_hz), stack_used=int(m.stack_used),
                    tracking_error=float(m.tracking_error))
         rows.append(row)
@@ -77,7 +79,7 @@ def summarize(rows: list[dict[str, int]]) -> dict[str, Any]:
     hz = rows[0]["clock_hz"]
     per_tick = 1e9 / hz / ICOUNT_NS_PER_INSTRUCTION
     out: dict[str, Any] = {"steps": len(rows), "cost_clock_hz": hz, "instructions_per_tick": per_tick}
-    for name in (*PARTS, "total"):
+    for name in (*PARTS, "total", *EXTRA):
         vals = [sum(r[p] for p in PARTS) if name == "total" else r[name] for r in rows]
         out[name] = {
             "ticks": {"min": min(vals), "median": statistics.median(vals), "max": max(vals)},
@@ -149,9 +151,10 @@ def main() -> int:
     print(f"\nPIL cost per control step ({summary['steps']} steps of {args.scenario}, "
           f"firmware clock {hz / 1e6:g} MHz, {summary['instructions_per_tick']:g} instructions per tick)")
     print("| part (instructions) | min | median | max |\n|---|---|---|---|")
-    for name in (*PARTS, "total"):
+    for name in (*PARTS, "total", *EXTRA):
         i = summary[name]["instructions"]
-        print(f"| {name} | {i['min']:,} | {i['median']:,} | {i['max']:,} |")
+        label = "est_period (own line: the estimator over the period, after the commands)" if name in EXTRA else name
+        print(f"| {label} | {i['min']:,} | {i['median']:,} | {i['max']:,} |")
     print(f"full step median / budget {BUDGET_INSTRUCTIONS:,}: {result['full_step_median_over_budget']:.2f}x")
     fp = result["footprint"]
     if fp.get("flash_bytes") is not None:
