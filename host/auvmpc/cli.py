@@ -95,6 +95,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="whether the controller is told the current (default: the scenario's)",
     )
     s.add_argument(
+        "--estimate",
+        type=_yes_no,
+        default=None,
+        metavar="yes|no",
+        help="give the controller the state estimator's estimate instead of the navigation (default: yes "
+        "for dlmpc with a [navigation] table, no otherwise; docs/estimator.md)",
+    )
+    s.add_argument(
         "--thrusters",
         type=_nonnegative_float,
         nargs="?",
@@ -184,6 +192,7 @@ def cmd_sil(args) -> int:
             told=args.current_told,
             thrusters=args.thrusters,
             progress=progress,
+            estimate=args.estimate,
         )
     pe = r.metrics["position_error"]
     print(

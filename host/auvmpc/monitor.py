@@ -5,7 +5,8 @@
 URL is anything pymavlink's ``mavlink_connection`` understands
 (``tcp:127.0.0.1:5760``, ``udpin:0.0.0.0:14550``, ``/dev/ttyUSB0``, a .tlog to
 replay). The view shows mode, armed state, position and target, tracking
-error, both MPC loops' status, tau and the link counters; ``--tlog`` records
+error, both MPC loops' status, the state estimator's innovation and
+rejected solutions, tau and the link counters; ``--tlog`` records
 everything received; ``--once`` prints one snapshot and exits. A .tlog (or any
 log file) is replayed read-only: nothing is sent into it, and the view of the
 end of the log is printed when the file ends (with ``--once`` or without).
@@ -179,6 +180,8 @@ class VehicleView:
             if m.flags & 32 or m.flags & 128:  # AUVMPC_MPC_FLAGS_CURRENT_KNOWN / _ESTIMATED
                 how = "given" if m.flags & 32 else "estimated"
                 lines.append(f"current   n {m.current_n:7.3f}  e {m.current_e:7.3f}  d {m.current_d:7.3f} m/s ({how})")
+            if getattr(m, "est_period_ticks", 0):  # the state estimator ran (EST_ENABLE, docs/estimator.md)
+                lines.append(f"estimator innovation {m.est_innovation:6.2f} sigma   rejected {m.est_rejected}")
         tau = self.tau
         if tau is not None:
             lines.append("tau  " + "  ".join(f"{v:8.2f}" for v in tau) + "   [N N N Nm Nm]")

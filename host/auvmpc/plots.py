@@ -92,7 +92,32 @@ def plot_runs(runs: Sequence[RunResult], out_dir: str | Path, prefix: str | None
     paths.append(_save(fig, out / f"{prefix}-inputs.png"))
     paths.append(_attitude_velocity(runs, out, prefix))
     paths.append(_current(runs, out, prefix))
+    if any("est_eta_samples" in r.log for r in runs):
+        paths.append(_estimate(runs, out, prefix))
     return paths
+
+
+def _estimate(runs: Sequence[RunResult], out: Path, prefix: str) -> Path:
+    """Position of the navigation and of the state estimator's estimate (what the controller was given),
+    each less the true position at the control steps (docs/estimator.md)."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for r in runs:
+        lg = r.log
+        if "est_eta_samples" not in lg:
+            continue
+        ts = lg["t_samples"]
+        k = np.clip(np.searchsorted(lg["t"], ts - 1e-9), 0, len(lg["t"]) - 1)
+        truth = lg["eta"][k]
+        for i, name in enumerate(("x (m)", "y (m)", "z (m)")):
+            axes[i].plot(ts, lg["nav_eta_samples"][:, i] - truth[:, i], ".", ms=2, alpha=0.5,
+                         label=f"{_label(r)}: navigation - truth")
+            axes[i].plot(ts, lg["est_eta_samples"][:, i] - truth[:, i], lw=1, label=f"{_label(r)}: estimate - truth")
+            axes[i].set_ylabel(name, fontsize=8)
+            axes[i].grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=2)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle(f"{prefix}: state estimate and navigation against the true position")
+    return _save(fig, out / f"{prefix}-estimate.png")
 
 
 NU_LABELS = ("u (m/s)", "v (m/s)", "w (m/s)", "q (rad/s)", "r (rad/s)")

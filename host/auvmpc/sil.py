@@ -149,6 +149,8 @@ def run(
     wall0 = time.perf_counter()
     out = simulate(spec, backend, progress)
     wall = time.perf_counter() - wall0
+    if est_cfg is not None:
+        out.log.update(backend.log_entries(out.log["t_samples"]))
     m = mt.compute(out.log, scn.metric_start, _limits(ctl, precision), out.stats)
     config = {
         "precision": precision,

@@ -178,7 +178,7 @@ class EstimatingBackend(InProcessBackend):
         self.name, self.ts, self.n_ref, self.decode = inner.name, inner.ts, inner.n_ref, inner.decode
         self.ctl = inner.ctl
         self._last: np.ndarray | None = None
-        self.trace: dict[str, list] = {"t": [], "eta": [], "nu": [], "current": []}
+        self.trace: dict[str, list] = {"t": [], "eta": [], "nu": [], "current": [], "nav_t": [], "nav_eta": []}
         self.results: dict[str, int] = {}
 
     def reset(self) -> None:
@@ -205,6 +205,8 @@ class EstimatingBackend(InProcessBackend):
 
     def _control(self, m: Measurement, traj: Trajectory, t_us: int) -> Command | None:
         cur = m.seen[2]
+        self.trace["nav_t"].append(m.t)
+        self.trace["nav_eta"].append(np.asarray(m.seen[0], dtype=float))
         got = self.est.estimate(t_us)
         if got is not None:
             e_eta, e_nu, e_cur = got
@@ -224,6 +226,20 @@ class EstimatingBackend(InProcessBackend):
 
     def stats(self) -> dict[str, list]:
         return self.inner.stats()
+
+    def log_entries(self, t_samples: np.ndarray) -> dict[str, np.ndarray]:
+        """Per control step: the estimate given to the controller (est_eta_samples, est_nu_samples;
+        NaN before the first) and the navigation it came from (nav_eta_samples), for the logs and plots."""
+        n = len(t_samples)
+        out = {k: np.full((n, NDOF), np.nan) for k in ("est_eta_samples", "est_nu_samples", "nav_eta_samples")}
+        idx = {round(float(t) / self.ts): k for k, t in enumerate(t_samples)}
+        for key, tk, vk in (("est_eta_samples", "t", "eta"), ("est_nu_samples", "t", "nu"),
+                            ("nav_eta_samples", "nav_t", "nav_eta")):
+            for t, v in zip(self.trace[tk], self.trace[vk]):
+                k = idx.get(round(t / self.ts))
+                if k is not None:
+                    out[key][k] = v
+        return out
 
     def explain(self, exc: RunStopped) -> RunStopped:
         return exc

@@ -352,3 +352,33 @@ def test_the_c_fixture_holds_the_numpy_reference_of_its_inputs() -> None:
 
 if __name__ == "__main__":
     write_fixture()
+
+
+def test_the_log_carries_estimate_and_navigation_and_the_plot_draws_them(tmp_path) -> None:
+    from auvmpc.plots import plot_runs
+
+    r = sil.run(scenarios.load("paper-none-nav"), "dlmpc", duration=40.0)
+    lg = r.log
+    k = np.searchsorted(lg["t"], lg["t_samples"] - 1e-9)
+    truth = lg["eta"][k, :2]
+    est = np.linalg.norm(lg["est_eta_samples"][20:, :2] - truth[20:], axis=1)
+    nav = np.linalg.norm(lg["nav_eta_samples"][20:, :2] - truth[20:], axis=1)
+    assert np.isfinite(est).all() and est.mean() < 0.4 * nav.mean()  # the filter removes most of the noise
+    assert r.config["estimator"]["latency"] == pytest.approx(0.1)
+    paths = plot_runs([r], tmp_path)
+    assert (tmp_path / "paper-none-nav-estimate.png") in paths and (tmp_path / "paper-none-nav-estimate.png").stat().st_size > 0
+
+
+def test_cli_estimate_switch_gives_the_baseline_the_estimate(tmp_path) -> None:
+    import json
+
+    from auvmpc.cli import main
+
+    out = {}
+    for flag in ("no", "yes"):
+        js = tmp_path / f"{flag}.json"
+        assert main(["sil", "--scenario", "paper-none-nav", "--controller", "tsmc", "--duration", "40",
+                     "--estimate", flag, "--json", str(js)]) == 0
+        out[flag] = json.loads(js.read_text())
+    raw, est = (out[f]["metrics"]["position_error"]["mean"] for f in ("no", "yes"))
+    assert est < 0.5 * raw
