@@ -97,19 +97,16 @@ void app_nav_init(void)
     (void)auvmpc_est_init(&app.nav.est, &app.sched.vehicle, &c);
 }
 
-/* The estimator's configuration from the parameters (replaced when one changed). */
+/* The estimator's configuration from the parameters (replaced when one
+ * changed): nav_sigma[i] is the parameter idx_est[app_nav_sigma_param[i]]. */
 static void app_nav_est_config(void)
 {
+    static const uint8_t app_nav_sigma_param[AUVMPC_EST_NZ] = {2, 2, 3, 4, 5, 6, 6, 6, 7, 7};
     auvmpc_est_config_t c = app.nav.est.cfg;
     int i;
-    c.nav_sigma[0] = c.nav_sigma[1] = (auvmpc_real_t)app_p(app.nav.idx_est[2]);
-    c.nav_sigma[2] = (auvmpc_real_t)app_p(app.nav.idx_est[3]);
-    c.nav_sigma[3] = (auvmpc_real_t)app_p(app.nav.idx_est[4]);
-    c.nav_sigma[4] = (auvmpc_real_t)app_p(app.nav.idx_est[5]);
-    for (i = 5; i < 8; ++i) {
-        c.nav_sigma[i] = (auvmpc_real_t)app_p(app.nav.idx_est[6]);
+    for (i = 0; i < AUVMPC_EST_NZ; ++i) {
+        c.nav_sigma[i] = (auvmpc_real_t)app_p(app.nav.idx_est[app_nav_sigma_param[i]]);
     }
-    c.nav_sigma[8] = c.nav_sigma[9] = (auvmpc_real_t)app_p(app.nav.idx_est[7]);
     c.q_current = (auvmpc_real_t)app_p(app.nav.idx_est[8]);
     c.gate = (auvmpc_real_t)app_p(app.nav.idx_est[9]);
     if (memcmp(&c, &app.nav.est.cfg, sizeof c) != 0) {

@@ -5,6 +5,7 @@
  * instant.
  */
 #include <math.h>
+#include <string.h>
 
 #include "auvmpc/estimator.h"
 
@@ -34,31 +35,22 @@
 
 void auvmpc_est_config_default(auvmpc_est_config_t *c)
 {
-    static const auvmpc_real_t sigma[NZ] = {AUVMPC_R(0.05),   AUVMPC_R(0.05),   AUVMPC_R(0.02),  AUVMPC_R(0.0035),
-                                            AUVMPC_R(0.0087), AUVMPC_R(0.01),   AUVMPC_R(0.01),  AUVMPC_R(0.01),
-                                            AUVMPC_R(0.002),  AUVMPC_R(0.002)};
-    static const auvmpc_real_t q_eta[N] = {AUVMPC_R(0.002), AUVMPC_R(0.002), AUVMPC_R(0.002), AUVMPC_R(0.0005),
-                                           AUVMPC_R(0.0005)};
-    static const auvmpc_real_t q_nu[N] = {AUVMPC_R(0.003), AUVMPC_R(0.003), AUVMPC_R(0.003), AUVMPC_R(0.001),
-                                          AUVMPC_R(0.001)};
-    int i;
-    if (c == NULL) {
-        return;
+    static const auvmpc_est_config_t def = {
+        {AUVMPC_R(0.05), AUVMPC_R(0.05), AUVMPC_R(0.02), AUVMPC_R(0.0035), AUVMPC_R(0.0087), AUVMPC_R(0.01),
+         AUVMPC_R(0.01), AUVMPC_R(0.01), AUVMPC_R(0.002), AUVMPC_R(0.002)},                   /* nav_sigma */
+        {AUVMPC_R(0.002), AUVMPC_R(0.002), AUVMPC_R(0.002), AUVMPC_R(0.0005), AUVMPC_R(0.0005)}, /* q_eta */
+        {AUVMPC_R(0.003), AUVMPC_R(0.003), AUVMPC_R(0.003), AUVMPC_R(0.001), AUVMPC_R(0.001)},   /* q_nu */
+        AUVMPC_R(0.003), /* q_current */
+        AUVMPC_R(0.3),   /* current_sigma0 */
+        AUVMPC_R(6.0),   /* gate */
+        20,              /* reset_after */
+        AUVMPC_R(0.1),   /* step_max */
+        AUVMPC_R(0.5),   /* cov_step */
+        AUVMPC_R(1.0)    /* gap */
+    };
+    if (c != NULL) {
+        *c = def;
     }
-    for (i = 0; i < NZ; ++i) {
-        c->nav_sigma[i] = sigma[i];
-    }
-    for (i = 0; i < N; ++i) {
-        c->q_eta[i] = q_eta[i];
-        c->q_nu[i] = q_nu[i];
-    }
-    c->q_current = AUVMPC_R(0.003);
-    c->current_sigma0 = AUVMPC_R(0.3);
-    c->gate = AUVMPC_R(6.0);
-    c->reset_after = 20;
-    c->step_max = AUVMPC_R(0.1);
-    c->cov_step = AUVMPC_R(0.5);
-    c->gap = AUVMPC_R(1.0);
 }
 
 static bool est_finite(const auvmpc_real_t *v, int n)
@@ -115,28 +107,22 @@ static bool est_invert(auvmpc_real_t m[N * N], auvmpc_real_t inv[N * N])
 
 static void est_forget(auvmpc_est_t *e)
 {
-    int i;
     e->have = false;
     e->t_us = 0;
     e->n_in = 0;
     e->n_gated = 0;
-    for (i = 0; i < NX; ++i) {
-        e->x[i] = 0;
-    }
-    for (i = 0; i < NX * NX; ++i) {
-        e->p[i] = 0;
-    }
+    memset(e->x, 0, sizeof e->x);
+    memset(e->p, 0, sizeof e->p);
 }
 
 auvmpc_err_t auvmpc_est_init(auvmpc_est_t *e, const auvmpc_vehicle_t *vehicle, const auvmpc_est_config_t *c)
 {
     auvmpc_real_t m[N * N];
     auvmpc_err_t err;
-    int i;
     if (e == NULL || vehicle == NULL || c == NULL) {
         return AUVMPC_ERR_NULL;
     }
-    e->magic = 0u;
+    memset(e, 0, sizeof *e); /* no state, no inputs, counters zero; magic 0 until the end */
     err = auvmpc_vehicle_check(vehicle);
     if (err == AUVMPC_OK) {
         err = auvmpc_est_config_check(c);
@@ -150,17 +136,6 @@ auvmpc_err_t auvmpc_est_init(auvmpc_est_t *e, const auvmpc_vehicle_t *vehicle, c
     if (!est_invert(m, e->minv)) {
         return AUVMPC_ERR_SETTING;
     }
-    est_forget(e);
-    e->cur_told = false;
-    for (i = 0; i < 3; ++i) {
-        e->cur_ned[i] = 0;
-    }
-    for (i = 0; i < NZ; ++i) {
-        e->innov[i] = 0;
-    }
-    e->innov_max = 0;
-    e->cnt.fused = e->cnt.starts = e->cnt.rej_nonfinite = e->cnt.rej_gate = 0u;
-    e->cnt.rej_old = e->cnt.gaps = e->cnt.inputs_lost = 0u;
     e->magic = EST_MAGIC;
     return AUVMPC_OK;
 }
@@ -472,9 +447,7 @@ static void est_start(auvmpc_est_t *e, int64_t t_us, const auvmpc_real_t z[NZ])
 {
     int i;
     const bool keep_cur = e->have || e->cur_told;
-    for (i = 0; i < NX * NX; ++i) {
-        e->p[i] = 0;
-    }
+    memset(e->p, 0, sizeof e->p);
     for (i = 0; i < NZ; ++i) {
         e->x[i] = z[i];
         e->p[i * (NX + 1)] = e->cfg.nav_sigma[i] * e->cfg.nav_sigma[i];
