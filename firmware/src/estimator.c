@@ -39,7 +39,7 @@ void auvmpc_est_config_default(auvmpc_est_config_t *c)
         {AUVMPC_R(0.05), AUVMPC_R(0.05), AUVMPC_R(0.02), AUVMPC_R(0.0035), AUVMPC_R(0.0087), AUVMPC_R(0.01),
          AUVMPC_R(0.01), AUVMPC_R(0.01), AUVMPC_R(0.002), AUVMPC_R(0.002)},                   /* nav_sigma */
         {AUVMPC_R(0.002), AUVMPC_R(0.002), AUVMPC_R(0.002), AUVMPC_R(0.0005), AUVMPC_R(0.0005)}, /* q_eta */
-        {AUVMPC_R(0.003), AUVMPC_R(0.003), AUVMPC_R(0.003), AUVMPC_R(0.001), AUVMPC_R(0.001)},   /* q_nu */
+        {AUVMPC_R(0.01), AUVMPC_R(0.01), AUVMPC_R(0.01), AUVMPC_R(0.003), AUVMPC_R(0.003)},      /* q_nu */
         AUVMPC_R(0.003), /* q_current */
         AUVMPC_R(0.3),   /* current_sigma0 */
         AUVMPC_R(6.0),   /* gate */
