@@ -215,8 +215,8 @@ def twins():
     return out
 
 
-# measured (make sil-nav): 0.0090 / 0.0088 / 0.0204 m; the targets 0.020 / 0.020 / 0.040 m
-BOUNDS = {"paper-none": 0.018, "paper-current": 0.018, "paper-random": 0.040}
+# measured (make sil-nav): 0.0114 / 0.0113 / 0.0203 m; the bounds are the targets, about twice those
+BOUNDS = {"paper-none": 0.020, "paper-current": 0.020, "paper-random": 0.040}
 
 
 @pytest.mark.parametrize("name", sorted(BOUNDS))
