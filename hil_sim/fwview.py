@@ -161,6 +161,7 @@ def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[
     # navigation's silence on the control clock the host drives (FS_NAV_CLK).
     p["FS_NAV_TMO"] = 10.0
     p["FS_NAV_CLK"] = 1.0
+    p["EST_HELD"] = 1.0  # the host holds its navigation source's solution between updates
     p.update(estimator_parameters(scn))
     return {k: float(v) for k, v in p.items()}
 

@@ -77,20 +77,21 @@ static void app_nav_clock(uint64_t time_usec, app_nav_event_t *ev)
         app.nav.est_have_last = false;
         app.nav.est_pending = false;
         app.nav.est_cache_ok = false;
+        app.nav.est_ok_us = time_usec;
     }
     app.nav.clock_us = time_usec;
 }
 
 /* Parameters of the estimator, in the order of app_nav_t.idx_est. */
-static const char *const app_nav_est_params[11] = {"EST_ENABLE", "EST_NAV_LAT", "EST_SIG_XY", "EST_SIG_Z",
+static const char *const app_nav_est_params[12] = {"EST_ENABLE", "EST_NAV_LAT", "EST_SIG_XY", "EST_SIG_Z",
                                                    "EST_SIG_TH", "EST_SIG_PS", "EST_SIG_UVW", "EST_SIG_QR",
-                                                   "EST_Q_CUR", "EST_GATE", "FS_NAV_CLK"};
+                                                   "EST_Q_CUR", "EST_GATE", "FS_NAV_CLK", "EST_HELD"};
 
 void app_nav_init(void)
 {
     auvmpc_est_config_t c;
     int i;
-    for (i = 0; i < 11; ++i) {
+    for (i = 0; i < 12; ++i) {
         app.nav.idx_est[i] = auvmpc_params_find(app_nav_est_params[i]);
     }
     auvmpc_est_config_default(&c);
@@ -114,15 +115,15 @@ static void app_nav_est_config(void)
     }
 }
 
-/* A solution new to the estimator (a repeat of the last one is the same
- * solution, as a source held between its updates sends it) waits for
- * app_nav_after with its measurement time. */
+/* A solution new to the estimator waits for app_nav_after with its
+ * measurement time. With EST_HELD a repeat of the last one is the same
+ * solution (a lockstep host holds its source's between updates), not new. */
 static void app_nav_keep(void)
 {
     auvmpc_real_t z[AUVMPC_EST_NZ];
     memcpy(z, app.nav.eta, sizeof app.nav.eta);
     memcpy(z + AUVMPC_NDOF, app.nav.nu, sizeof app.nav.nu);
-    if (app.nav.est_have_last && memcmp(z, app.nav.est_last, sizeof z) == 0) {
+    if (app.nav.est_have_last && app_p(app.nav.idx_est[11]) != 0.0f && memcmp(z, app.nav.est_last, sizeof z) == 0) {
         return;
     }
     memcpy(app.nav.est_last, z, sizeof z);
@@ -133,9 +134,10 @@ static void app_nav_keep(void)
 
 app_nav_est_event_t app_nav_after(uint64_t next_us)
 {
-    app_nav_est_event_t ev = {false, false};
+    app_nav_est_event_t ev = {false, false, false};
     uint32_t c0;
     if (!app.nav.est_on) {
+        app.nav.est_ok_us = app.nav.clock_us; /* off: nothing to go stale */
         return ev;
     }
     c0 = app_ticks();
@@ -149,7 +151,12 @@ app_nav_est_event_t app_nav_after(uint64_t next_us)
         ev.rejected = app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_GATE ||
                       app.nav.est_result == (uint8_t)AUVMPC_EST_REJ_OLD;
         app.nav.est_rejected += ev.rejected ? 1u : 0u;
+        if (app.nav.est_result == (uint8_t)AUVMPC_EST_FUSED || app.nav.est_result == (uint8_t)AUVMPC_EST_STARTED) {
+            app.nav.est_ok_us = app.nav.clock_us;
+        }
     }
+    ev.stale = app.nav.clock_us >= app.nav.est_ok_us &&
+               app.nav.clock_us - app.nav.est_ok_us > (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
     if (!app.nav.est_cache_ok || app.nav.est_cache_t != (int64_t)next_us) {
         app.nav.est_cache_t = (int64_t)next_us;
         app.nav.est_cache_ok = auvmpc_est_estimate(&app.nav.est, (int64_t)next_us, app.nav.est_cache,
@@ -217,16 +224,11 @@ app_nav_event_t app_on_odometry(const mavlink_message_t *m)
     app_nav_clock(o.time_usec, &ev);
     app.nav.est_on = app_p(app.nav.idx_est[0]) != 0.0f;
     if (app.nav.est_on) {
-        int64_t age;
         app_nav_keep();
-        age = auvmpc_est_age_us(&app.nav.est, (int64_t)app.nav.clock_us);
-        /* none fused yet (this one is the first, fused after the step): fresh */
-        ev.est_fresh = age < 0 || age <= (int64_t)(int32_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
-    } else {
-        ev.est_fresh = true;
     }
     if (!app.nav.nav_seen) {
         app.nav.nav_seen = true;
+        app.nav.est_ok_us = app.nav.clock_us;
         memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
         app.modes.hold[3] = AUVMPC_R(0.0);
     }

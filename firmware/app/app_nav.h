@@ -15,13 +15,13 @@ typedef struct {
     uint32_t c_in;       /* cost clock when the ODOMETRY began to be handled */
     bool accepted;       /* passed the checks: pose, velocity and clock taken */
     bool clock_back;     /* the control clock went back (a new simulation run): the schedule restarts */
-    bool est_fresh;      /* the estimator has fused a solution within FS_NAV_TMO on the control clock */
 } app_nav_event_t;
 
 /* What the estimator did after an ODOMETRY's control step (app_nav_after). */
 typedef struct {
     bool fused_new;      /* a new solution went to it */
     bool rejected;       /* and it refused it (gate, out of order) */
+    bool stale;          /* no solution fused for FS_NAV_TMO of control clock (held, refused): failsafe */
 } app_nav_est_event_t;
 
 /* (Fields by alignment, the 64-bit clocks first: no padding.) */
@@ -43,11 +43,12 @@ typedef struct {
     uint8_t est_result;                           /* auvmpc_est_result_t of the last new solution */
     int64_t est_cache_t;                          /* control clock the cached estimate is for */
     int64_t est_meas_t;                           /* measurement time of the pending solution */
+    uint64_t est_ok_us;                           /* control clock of the ODOMETRY last fused */
     auvmpc_real_t est_last[AUVMPC_EST_NZ];        /* that solution: a repeat of it is not a new one */
     auvmpc_real_t est_cache[AUVMPC_EST_NZ + 3];   /* eta, nu, current predicted to est_cache_t */
     uint32_t est_cost_acc;                        /* cost clock ticks of the estimator since the last step */
     uint32_t est_rejected;                        /* solutions the estimator refused */
-    int idx_est[11];                              /* parameter indices (app_nav.c) */
+    int idx_est[12];                              /* parameter indices (app_nav.c) */
     auvmpc_est_t est;
 } app_nav_t;
 

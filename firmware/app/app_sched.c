@@ -211,10 +211,11 @@ static void app_failsafe_poll(uint64_t now)
 }
 
 /* What an ODOMETRY asks of the scheduler (app_nav_event_t): the schedule's
- * restart on a clock that went back, the report of a refused solution, the
- * failsafe when the estimator has fused nothing for FS_NAV_TMO on the
- * control clock (solutions missing, held or refused: prediction for that
- * long, then thrust zero) and its recovery, then the control step. */
+ * restart on a clock that went back, the end of a wall-clock failsafe, the
+ * control step; then (app_nav_after) the report of a refused solution and
+ * the failsafe when the estimator has fused nothing for FS_NAV_TMO of control
+ * clock (solutions held or refused: prediction for that long, then thrust
+ * zero), ended by the next fused solution. */
 static void app_sched_on_odometry(const app_nav_event_t *ev)
 {
     app_nav_est_event_t est;
@@ -229,17 +230,20 @@ static void app_sched_on_odometry(const app_nav_event_t *ev)
         }
         app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
     }
-    if (!ev->est_fresh && !app.sched.failsafe) {
-        app_failsafe_trip();
-        app.sched.fs_stale = true;
-    } else if (ev->est_fresh && app.sched.failsafe) {
-        app_failsafe_recover(app.sched.fs_stale ? UINT64_MAX : ev->nav_gap);
-        app.sched.fs_stale = false;
+    if (app.sched.failsafe && !app.sched.fs_stale) {
+        app_failsafe_recover(ev->nav_gap); /* the wall-clock failsafe: an ODOMETRY ends it */
     }
     app_sched_on_navigation(ev->c_in);
     /* After the command went out: the estimator fuses the solution and
      * prepares the estimate for the next control instant on the grid. */
     est = app_nav_after(app.sched.sched_us + (uint64_t)((float)app.sched.settings.ts * 1e6f + 0.5f));
+    if (est.stale && !app.sched.failsafe) {
+        app_failsafe_trip(); /* predicted for FS_NAV_TMO without a solution: thrust zero */
+        app.sched.fs_stale = true;
+    } else if (!est.stale && app.sched.failsafe && app.sched.fs_stale) {
+        app.sched.fs_stale = false;
+        app_failsafe_recover(UINT64_MAX); /* solutions again: the controller starts afresh */
+    }
     if (est.rejected && !app.sched.est_rej_run) {
         app_statustext(MAV_SEVERITY_WARNING, "estimator: navigation solution refused");
     }

@@ -151,6 +151,8 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
           "Estimator: a solution with a component this many standard deviations off the prediction is refused"),
     P_APP("FS_NAV_CLK", UINT8, 0.0f, 1.0f, 0.0f, "",
           "Navigation failsafe clock: 0 wall clock (real navigation), 1 control clock (lockstep HIL/PIL)"),
+    P_APP("EST_HELD", UINT8, 0.0f, 1.0f, 0.0f, "",
+          "Estimator: 1 an ODOMETRY equal to the last is the solution held by the source (lockstep), not fused again"),
 };
 
 #define AUVMPC_PARAM_N (sizeof auvmpc_param_table / sizeof auvmpc_param_table[0])

@@ -43,7 +43,9 @@ void auvmpc_est_config_default(auvmpc_est_config_t *c)
         AUVMPC_R(0.003), /* q_current */
         AUVMPC_R(0.3),   /* current_sigma0 */
         AUVMPC_R(6.0),   /* gate */
-        20,              /* reset_after */
+        {AUVMPC_R(0.5), AUVMPC_R(0.5), AUVMPC_R(0.5), AUVMPC_R(0.1), AUVMPC_R(0.1), AUVMPC_R(0.5), AUVMPC_R(0.5),
+         AUVMPC_R(0.5), AUVMPC_R(0.2), AUVMPC_R(0.2)}, /* gate_min */
+        3,               /* reset_after */
         AUVMPC_R(0.1),   /* step_max */
         AUVMPC_R(0.5),   /* cov_step */
         AUVMPC_R(1.0)    /* gap */
@@ -77,7 +79,8 @@ auvmpc_err_t auvmpc_est_config_check(const auvmpc_est_config_t *c)
          c->reset_after <= 1000 && c->step_max >= AUVMPC_R(0.001) && c->step_max <= 1 &&
          c->cov_step >= c->step_max && c->cov_step <= 5 && c->gap > 0 && c->gap <= 1000;
     for (i = 0; i < NZ; ++i) {
-        ok = ok && c->nav_sigma[i] > 0 && c->nav_sigma[i] < AUVMPC_R(1e6);
+        ok = ok && c->nav_sigma[i] > 0 && c->nav_sigma[i] < AUVMPC_R(1e6) && c->gate_min[i] >= 0 &&
+             c->gate_min[i] < AUVMPC_R(1e6);
     }
     for (i = 0; i < N; ++i) {
         ok = ok && c->q_eta[i] >= 0 && c->q_eta[i] < AUVMPC_R(1e6) && c->q_nu[i] >= 0 && c->q_nu[i] < AUVMPC_R(1e6);
@@ -520,6 +523,7 @@ auvmpc_est_result_t auvmpc_est_measure(auvmpc_est_t *e, int64_t t_us, const auvm
 {
     auvmpc_real_t z[NZ];
     auvmpc_real_t worst = 0;
+    bool gated = false;
     int i;
     if (e == NULL || e->magic != EST_MAGIC || eta == NULL || nu == NULL || !est_finite(eta, N) ||
         !est_finite(nu, N)) {
@@ -553,13 +557,15 @@ auvmpc_est_result_t auvmpc_est_measure(auvmpc_est_t *e, int64_t t_us, const auvm
     est_prune(e);
     for (i = 0; i < NZ; ++i) { /* the gate, on the prediction */
         const auvmpc_real_t sg = e->cfg.nav_sigma[i];
-        const auvmpc_real_t v = est_innov(e->x, z, i) / EST_SQRT(e->p[i * (NX + 1)] + sg * sg);
+        const auvmpc_real_t y = est_innov(e->x, z, i);
+        const auvmpc_real_t v = y / EST_SQRT(e->p[i * (NX + 1)] + sg * sg);
         const auvmpc_real_t a = AUVMPC_FABSR(v);
         e->innov[i] = v;
         worst = a > worst ? a : worst;
+        gated = gated || (a > e->cfg.gate && AUVMPC_FABSR(y) > e->cfg.gate_min[i]);
     }
     e->innov_max = worst;
-    if (!(worst <= e->cfg.gate)) {
+    if (gated) {
         e->n_gated++;
         e->cnt.rej_gate++;
         return AUVMPC_EST_REJ_GATE;

@@ -66,8 +66,13 @@ typedef struct {
     /** Standard deviation of the current at the start, m/s; > 0. */
     auvmpc_real_t current_sigma0;
     /** Innovation gate: a solution with a component's |innovation| above
-     *  gate standard deviations of it is refused; > 0. */
+     *  gate standard deviations of it, and above gate_min of it, is refused; > 0. */
     auvmpc_real_t gate;
+    /** The smallest |innovation| the gate refuses, per measured component (x y z m, theta psi
+     *  rad, u v w m/s, q r rad/s), >= 0: a model that is wrong for a while (a vehicle held,
+     *  a thrust that does not act) gives innovations of many standard deviations that are
+     *  still the navigation's truth; outliers (a jump of metres) are above it. */
+    auvmpc_real_t gate_min[AUVMPC_EST_NZ];
     /** Gated solutions in a row after which the filter restarts on the next one, 1..1000. */
     int reset_after;
     /** Longest sub-step of the state prediction, s, in (0, 1]. */
