@@ -113,10 +113,11 @@ def test_every_run_settles_without_runaway_held_qp_nan_or_violation(outcomes):
 
 
 def test_navigation_noise_reaches_the_controller(outcomes):
-    """The noisy cases fly on what the navigation source gives: on every kind their settled
-    error is well above the noise-free cases' (and, by the bound above, still small)."""
+    """The noisy cases fly on what the navigation source gives (through the state estimator,
+    docs/estimator.md): on every kind their settled error is above the noise-free cases' (and, by
+    the bound above, still small). Measured: 2.0x on waypoints, the least (3x was asked before the estimator)."""
     for kind in ev.TRAJECTORIES:
         clean = [o.settled_mean for o in outcomes if o.trajectory == kind and not o.noisy]
         noisy = [o.settled_mean for o in outcomes if o.trajectory == kind and o.noisy]
         assert clean and noisy
-        assert np.median(noisy) > 3 * np.median(clean), (kind, np.median(noisy), np.median(clean))
+        assert np.median(noisy) > 1.5 * np.median(clean), (kind, np.median(noisy), np.median(clean))
