@@ -1,16 +1,23 @@
-"""Finding, building and starting a firmware target on free 127.0.0.1 ports.
+"""Finding, building and starting a firmware on free 127.0.0.1 ports: the two
+kinds of launch the target registry (hil_sim.targets) names.
 
-Both targets expose the same topology (docs/design.md): MAVLink 2 on one TCP byte
-stream, SLCAN on another.
+Every firmware exposes the same topology (docs/design.md): MAVLink 2 on one
+TCP byte stream, SLCAN on another.
 
-* ``posix``: ``auvmpc-fw --mavlink-port 0 --can-port 0 --storage FILE``; the
-  ports it bound are on its first line of output.
-* ``qemu``: ``qemu-system-arm -M mps2-an386`` with UART0 and UART1 as TCP
+* a process (``posix``): ``auvmpc-fw --mavlink-port 0 --can-port 0 --storage
+  FILE --parent PID``; the ports it bound are on its first line of output. The
+  firmware stops when this process ends, however it ends (``--parent``: even
+  SIGKILL), and a sweeper process then removes the temporary storage folder
+  (``_Sweeper``): a killed ``python -m hil_sim`` leaves neither a firmware nor
+  a folder behind;
+* a board under QEMU (``qemu``: ``-M mps2-an386``): the board's runner
+  script, with the same command line and first line, UART0 and UART1 as TCP
   servers on two free ports.
 """
 
 from __future__ import annotations
 
+import ctypes
 import os
 import re
 import shutil
@@ -26,7 +33,6 @@ from .errors import HilError
 REPO = Path(__file__).resolve().parents[1]
 POSIX_FW = REPO / "build" / "posix" / "auvmpc-fw"
 HIL_FW_PATH = REPO / "build" / "hil" / "fw-path"  # written by `make hil-fw` (mk/hil.mk)
-QEMU_ELF = REPO / "build" / "mps2-an386" / "auvmpc-fw.elf"
 
 
 def find_posix_firmware(build: bool = True, precision: str = "float") -> Path:
@@ -51,6 +57,15 @@ def find_posix_firmware(build: bool = True, precision: str = "float") -> Path:
     raise HilError(f"no {precision} POSIX firmware: run `make hil-fw` (or pass --firmware PATH)", "setup")
 
 
+def _pdeathsig() -> None:
+    """In the child: SIGTERM when the parent dies (Linux prctl PR_SET_PDEATHSIG)."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)
+    except OSError:
+        pass
+
+
 def _free_port() -> int:
     s = socket.socket()
     s.bind(("127.0.0.1", 0))
@@ -59,16 +74,82 @@ def _free_port() -> int:
     return port
 
 
+# The sweeper: blocks on its stdin (a pipe only this process writes); EOF comes when this
+# process ends, however (exit, exception, SIGKILL). Then it asks the target to stop (SIGTERM),
+# waits for it to be gone (SIGKILL after 5 s) and removes the folder.
+_SWEEP = r"""
+import os, shutil, signal, sys, time
+folder, pid = sys.argv[1], int(sys.argv[2])
+try:
+    said = sys.stdin.buffer.read()
+except BaseException:
+    said = b""
+if said == b"stopped":  # a normal stop: the target is gone and reaped, its pid no longer ours
+    shutil.rmtree(folder, ignore_errors=True)
+    sys.exit(0)
+try:
+    os.kill(pid, signal.SIGTERM)  # an orderly stop (the POSIX firmware also stops by itself, --parent)
+except ProcessLookupError:
+    pass
+end = time.monotonic() + 5.0
+while True:
+    try:
+        done, _ = os.waitpid(pid, os.WNOHANG)
+    except ChildProcessError:
+        done = 0
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+    if done == pid:
+        break
+    if time.monotonic() > end:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        break
+    time.sleep(0.05)
+shutil.rmtree(folder, ignore_errors=True)
+"""
+
+
+class _Sweeper:
+    """A process that removes a temporary folder once this process has ended (even by SIGKILL)
+    and the firmware with it; close() (a normal stop) lets it go at once."""
+
+    def __init__(self, folder: str, pid: int):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", _SWEEP, folder, str(pid)], stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        )
+
+    def close(self) -> None:
+        """The target has stopped (and was waited for): remove the folder, signal nothing."""
+        if self.proc.stdin is not None:
+            try:
+                self.proc.stdin.write(b"stopped")
+                self.proc.stdin.close()
+            except OSError:
+                pass
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+
+
 class Target:
     """A running firmware: its process and the two TCP ports."""
 
     def __init__(self, proc: subprocess.Popen, mavlink_port: int, can_port: int, name: str,
-                 workdir: tempfile.TemporaryDirectory | None = None):
+                 workdir: tempfile.TemporaryDirectory | None = None, sweeper: _Sweeper | None = None):
         self.proc = proc
         self.mavlink_port = mavlink_port
         self.can_port = can_port
         self.name = name
         self._workdir = workdir
+        self._sweeper = sweeper
 
     def exit_status(self) -> int | None:
         return self.proc.poll()
@@ -99,6 +180,9 @@ class Target:
         if self._workdir is not None:
             self._workdir.cleanup()
             self._workdir = None
+        if self._sweeper is not None:
+            self._sweeper.close()
+            self._sweeper = None
         return self.proc.returncode
 
 
@@ -121,8 +205,13 @@ def _ports_line(proc: subprocess.Popen, what: str, workdir) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
-def start_posix(firmware: Path | None = None, storage: Path | None = None, precision: str = "float") -> Target:
-    """Start the POSIX firmware (firmware, or the one of that precision) on free ports with a fresh storage file."""
+def start_posix(firmware: Path | None = None, storage: Path | None = None, precision: str = "float",
+                mavlink_port: int = 0, udp_out: str | None = None, name: str = "posix",
+                die_with_parent: bool = False) -> Target:
+    """Start the POSIX firmware (firmware, or the one of that precision) with its storage file
+    (None: a fresh one in a temporary folder), MAVLink on mavlink_port (0: a free one; several
+    clients) and UDP to udp_out, SLCAN on a free port. die_with_parent: SIGTERM to it when this
+    process dies (the SITL, which runs until Ctrl-C)."""
     fw = Path(firmware) if firmware else find_posix_firmware(precision=precision)
     if not fw.is_file() or not os.access(fw, os.X_OK):
         raise HilError(f"firmware {fw}: not an executable file", "setup")
@@ -130,18 +219,33 @@ def start_posix(firmware: Path | None = None, storage: Path | None = None, preci
     if storage is None:
         workdir = tempfile.TemporaryDirectory(prefix="hil_sim-")
         storage = Path(workdir.name) / "fw.storage"
-    proc = subprocess.Popen(
-        [str(fw), "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )
-    mav_port, can_port = _ports_line(proc, f"firmware {fw}", workdir)
-    return Target(proc, mav_port, can_port, "posix", workdir)
+    cmd = [str(fw), "--mavlink-port", str(mavlink_port), "--can-port", "0", "--storage", str(storage),
+           "--parent", str(os.getpid())]
+    if udp_out:
+        cmd += ["--udp-out", udp_out]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_pdeathsig if die_with_parent else None)  # noqa: PLW1509
+    sweeper = _Sweeper(workdir.name, proc.pid) if workdir is not None else None
+    try:
+        mav_port, can_port = _ports_line(proc, f"firmware {fw}", workdir)
+    except HilError:
+        if sweeper is not None:
+            sweeper.close()
+        raise
+    return Target(proc, mav_port, can_port, name, workdir, sweeper)
 
 
-def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target:
-    """Start the Cortex-M4F firmware under QEMU (mps2-an386), UART0/UART1 on free TCP ports.
+def start_qemu(elf: Path, runner: Path, qemu: str = "qemu-system-arm", runner_args: tuple[str, ...] = (),
+               storage: Path | None = None, name: str = "qemu", machine: str | None = None,
+               die_with_parent: bool = False) -> Target:
+    """Start a firmware ELF on a QEMU board, UART0/UART1 on free TCP ports.
 
-    Runs the board through ``firmware/ports/mps2-an386/tools/qemu_run.py``,
+    elf, runner: the image and the board's runner script, as the target
+    registry (hil_sim.targets) names them (it builds the image first);
+    runner_args the runner's extra arguments, storage the board's storage
+    image (None: a fresh one in a temporary folder), machine only named in
+    messages. Runs the board through e.g.
+    ``firmware/ports/mps2-an386/tools/qemu_run.py``,
     which takes the POSIX firmware's command line and prints its first line
     (so both targets start the same way): ``-icount shift=0``, UART0
     (MAVLink) and UART1 (SLCAN) as TCP servers on 127.0.0.1 with TCP_NODELAY,
@@ -149,32 +253,34 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
     firmware for an orderly stop. A fault report of the firmware
     (``AUVMPC-FAULT ...``: hard fault, watchdog on a stuck solver) ends the
     runner with status 3; the report line is kept and named when the run
-    stops (docs/pil.md). Without ``elf`` the default ELF is (re)built by
-    ``make firmware`` first.
+    stops (docs/pil.md).
     """
     import threading
 
-    if elf is None:
-        r = subprocess.run(["make", "-s", "firmware"], check=False, cwd=REPO, capture_output=True, text=True)
-        if r.returncode != 0 or not QEMU_ELF.is_file():
-            raise HilError(f"no firmware ELF {QEMU_ELF}: `make firmware` failed:\n{r.stdout}{r.stderr}", "setup")
-        elf = QEMU_ELF
     elf = Path(elf)
     if not elf.is_file():
-        raise HilError(f"firmware ELF {elf}: no such file (make firmware builds build/mps2-an386/auvmpc-fw.elf)",
-                       "setup")
+        raise HilError(f"firmware ELF {elf}: no such file (the target's make target builds it)", "setup")
     qemu_path = shutil.which(qemu)
     if qemu_path is None:
         raise HilError(f"{qemu}: not found (make sysdeps installs qemu-system-arm)", "setup")
-    runner = REPO / "firmware" / "ports" / "mps2-an386" / "tools" / "qemu_run.py"
-    workdir = tempfile.TemporaryDirectory(prefix="hil_sim-qemu-")
-    storage = Path(workdir.name) / "board.storage"
+    workdir = None
+    if storage is None:
+        workdir = tempfile.TemporaryDirectory(prefix="hil_sim-qemu-")
+        storage = Path(workdir.name) / "board.storage"
     proc = subprocess.Popen(
         [sys.executable, str(runner), "--elf", str(elf), "--qemu", qemu_path,
-         "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage)],
+         "--mavlink-port", "0", "--can-port", "0", "--storage", str(storage), *runner_args],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_pdeathsig if die_with_parent else None,  # noqa: PLW1509
     )
-    mav_port, can_port = _ports_line(proc, "qemu target", workdir)
+    sweeper = _Sweeper(workdir.name, proc.pid) if workdir is not None else None
+    try:
+        mav_port, can_port = _ports_line(proc, f"{name} target" + (f" (QEMU {machine})" if machine else ""),
+                                         workdir)
+    except HilError:
+        if sweeper is not None:
+            sweeper.close()
+        raise
 
     class QemuTarget(Target):
         """The QEMU target: its console is read in the background; a fault
@@ -222,4 +328,4 @@ def start_qemu(elf: Path | None = None, qemu: str = "qemu-system-arm") -> Target
             self._reader.join(timeout=1.0)
             return rc
 
-    return QemuTarget(proc, mav_port, can_port, "qemu", workdir)
+    return QemuTarget(proc, mav_port, can_port, name, workdir, sweeper)

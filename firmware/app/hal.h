@@ -3,10 +3,11 @@
  * @brief Hardware abstraction of the auvmpc firmware application: what a
  *        board (or the POSIX process) provides to firmware/app.
  *
- * Three services, nothing else: byte streams (MAVLink on one, SLCAN on the
- * other), a monotonic clock, and a small persistent storage area read and
- * written as one image. Every function is non-blocking and safe to call at any
- * time after the port has started; none of them allocates.
+ * Four services, nothing else: byte streams (MAVLink on one, SLCAN on the
+ * other), CAN frames (the thruster bus), a monotonic clock, and a small
+ * persistent storage area read and written as one image. Every function is
+ * non-blocking and safe to call at any time after the port has started; none
+ * of them allocates.
  *
  * The application never waits: the port's main loop calls auvmpc_app_poll()
  * (app.h) repeatedly and may sleep between calls (poll() on POSIX, WFI on a
@@ -19,11 +20,13 @@
 #include <stdint.h>
 #include <stdbool.h>
 
-/** The byte streams of a target. POSIX: TCP ports on 127.0.0.1; the
- *  Cortex-M4F board: UART0 and UART1. */
+#include "can_frame.h"
+
+/** The byte streams of a target. POSIX: TCP ports on 127.0.0.1;
+ *  mps2-an386: UART0 and UART1; stm32f405: USART1 and USART2. */
 typedef enum {
     AUVMPC_HAL_STREAM_MAVLINK = 0, /**< MAVLink 2 ground-station / navigation link */
-    AUVMPC_HAL_STREAM_CAN = 1,     /**< SLCAN (DroneCAN thruster bus) */
+    AUVMPC_HAL_STREAM_CAN = 1,     /**< SLCAN (the CAN frames of can_slcan.c: the DroneCAN thruster bus) */
     AUVMPC_HAL_STREAM_COUNT = 2
 } auvmpc_hal_stream_t;
 
@@ -85,6 +88,48 @@ uint64_t auvmpc_hal_cost_ticks(void);
 uint32_t auvmpc_hal_stack_used(void);
 #endif
 
+/*
+ * CAN frames: the thruster bus (can_link.c speaks DroneCAN through these four
+ * calls only). Implementations: the SLCAN one over AUVMPC_HAL_STREAM_CAN
+ * (can_slcan.c, used by the POSIX and MPS2 ports and the STM32F405 image
+ * under QEMU), a board's CAN controller driver (bxCAN on the STM32F405). A
+ * board links exactly one of them.
+ */
+
+/**
+ * Queue one frame for transmission.
+ * @param frame  the frame (len <= 8; extended ids only on the DroneCAN bus).
+ * @return true when queued; false when there is no free transmit slot
+ *         (mailbox, ring room), the controller cannot transmit (bus-off,
+ *         initialisation failed, no peer on the SLCAN stream) or frame is
+ *         NULL or malformed; then nothing was queued. A caller that must send
+ *         several frames whole checks auvmpc_hal_can_tx_free() first.
+ * Cost: O(len) (SLCAN: one formatted line, at most 27 bytes). No wait.
+ */
+bool auvmpc_hal_can_send(const auvmpc_can_frame_t *frame);
+
+/**
+ * Take the next received frame, without waiting.
+ * @param frame out, valid when true is returned.
+ * @return false when no frame is waiting (or frame is NULL).
+ * Cost: O(1) for a controller with a FIFO; SLCAN: the bytes scanned, at most
+ * a bounded number per call (can_slcan.h), answering the peer's SLCAN
+ * commands on the way.
+ */
+bool auvmpc_hal_can_receive(auvmpc_can_frame_t *frame);
+
+/**
+ * Frames auvmpc_hal_can_send() would accept now, one after the other.
+ * @return 0..(transmit slots); 0 when the controller cannot transmit. O(1).
+ */
+size_t auvmpc_hal_can_tx_free(void);
+
+/**
+ * Fault-confinement state of the controller (can_frame.h), or
+ * AUVMPC_CAN_STATE_DOWN when there is none to speak to. O(1).
+ */
+auvmpc_can_state_t auvmpc_hal_can_state(void);
+
 /** Largest storage image the port keeps, in bytes (at least 2048). */
 #define AUVMPC_HAL_STORAGE_MAX 2048u
 
@@ -94,18 +139,65 @@ uint32_t auvmpc_hal_stack_used(void);
  * @param cap  room in buf.
  * @param len  out: bytes loaded.
  * @return false when there is no image (first boot, erased, unreadable) or it
- *         does not fit in cap; the application then uses its defaults.
- *         Validity of the content (magic, CRC) is the application's concern.
+ *         does not fit in cap; the application then uses its defaults and
+ *         asks auvmpc_hal_storage_info() why (below). Validity of the
+ *         content (magic, CRC of the image) is the application's concern.
  */
 bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len);
 
 /**
  * Replace the persistent image with len bytes, atomically with respect to a
  * power cut or a kill (the old image or the new one survives, never a mix).
- * @return false when len > AUVMPC_HAL_STORAGE_MAX or the medium failed.
+ * @return false when len > AUVMPC_HAL_STORAGE_MAX or the medium failed
+ *         (auvmpc_hal_storage_info() says why).
  * Cost: a file write on POSIX, a flash page program on a board; the
  * application calls it only on a parameter or key change.
  */
 bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len);
+
+/* ------------------------------------------------------------------------
+ * Storage redundancy and health, and the MAVLink stream's peers
+ * (docs/reliability.md).
+ *
+ * Storage: a port keeps AUVMPC_HAL_STORAGE_COPIES copies of the image, each
+ * with a sequence number and a CRC-32, and writes every copy on a save, one
+ * after the other (each complete before the next starts), so that a single
+ * corruption (a flipped bit, a truncation, a torn write) never loses what
+ * was stored: a load takes the newest valid copy.
+ */
+#define AUVMPC_HAL_STORAGE_COPIES 2u
+
+/** What the port knows of its storage after the last load or save. */
+typedef struct {
+    uint8_t copies_valid; /**< valid copies found by the last load */
+    uint8_t copies_bad;   /**< copies present but invalid (CRC, length, magic) at the last load */
+    bool readable;        /**< false: the medium could not be read (nothing is known of its content) */
+    bool writable;        /**< false: the last save, or the check made at load, failed */
+    const char *reason;   /**< one line: the path (or area) and cause of the last problem; "" when none */
+} auvmpc_hal_storage_info_t;
+
+/**
+ * The storage's health (valid for the port's lifetime; reason points into
+ * the port's static memory). O(1), no I/O.
+ */
+void auvmpc_hal_storage_info(auvmpc_hal_storage_info_t *out);
+
+/**
+ * The MAVLink peer whose bytes the last auvmpc_hal_read(AUVMPC_HAL_STREAM_MAVLINK)
+ * returned (a port hands out whole frames of one peer per read). 0 on a port
+ * with a single peer (a UART). O(1).
+ */
+uint8_t auvmpc_hal_mav_peer(void);
+
+/**
+ * Queue bytes for one MAVLink peer only (all or nothing), e.g. a parameter
+ * list streamed to the station that asked for it. A port with one peer
+ * queues them as auvmpc_hal_write() does. false: not queued (no such peer,
+ * no room). Cost O(len).
+ */
+bool auvmpc_hal_mav_write_to(uint8_t peer, const uint8_t *buf, size_t len);
+
+/** Bytes auvmpc_hal_mav_write_to(peer, ...) would accept now (0: no such peer). O(1). */
+size_t auvmpc_hal_mav_write_space_to(uint8_t peer);
 
 #endif /* AUVMPC_HAL_H */

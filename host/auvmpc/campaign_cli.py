@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -24,11 +25,19 @@ def add_parser(sub) -> argparse.ArgumentParser:
     c.add_argument("--dask", metavar="ADDRESS|local", default=None,
                    help="run through a distributed.Client: a scheduler address (tcp://host:8786) or 'local' "
                         "for a LocalCluster")
-    c.add_argument("--backend", choices=("sil", "hil"), default=None,
-                   help="sil: in process (default, or the spec's); hil: each run through the POSIX firmware")
+    from . import campaign as cp
+
+    c.add_argument("--backend", choices=cp.BACKENDS, default=None,
+                   help="sil: in process (default, or the spec's); "
+                        + "; ".join(f"{b}: each run through the {t} target (hil_sim/targets.py)"
+                                    for b, t in cp.TARGET_BACKENDS.items()))
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     c.add_argument("--no-figures", action="store_true", help="no figures (runs.parquet and summary.md only)")
     return c
+
+
+#: Most worker processes per core (--workers).
+MAX_WORKERS_PER_CORE = 4
 
 
 def _workers(text: str) -> int:
@@ -45,26 +54,35 @@ def cmd_campaign(args) -> int:
     from . import campaign as cp
     from .campaign_engine import EngineError, execute, make_engine
     from .campaign_report import report
+    from .inputcheck import InputError, check_output_dir
 
+    most = max(MAX_WORKERS_PER_CORE * (os.cpu_count() or 1), 8)
+    if args.workers is not None and args.workers > most:
+        raise InputError(f"--workers {args.workers}: expected 1 to {most} ({MAX_WORKERS_PER_CORE} per core: more "
+                         "processes only compete for the cores)")
     spec = cp.load_spec(args.spec)
     runs = cp.expand(spec, args.backend)
     cp.check_controllers(spec, runs)
     if args.dask is not None and not args.dask:
         raise cp.SpecError("--dask: expected a scheduler address (tcp://HOST:PORT) or 'local'")
     backend = runs[0].backend if runs else spec.backend
-    if backend == "hil":
+    if backend in cp.TARGET_BACKENDS:
+        from hil_sim import targets
         from hil_sim.errors import HilError
-        from hil_sim.firmware import find_posix_firmware
 
         try:  # built once here, not by every worker at once
-            fw = str(find_posix_firmware(build=True, precision=runs[0].precision))
+            fw = str(targets.get(cp.TARGET_BACKENDS[backend]).find_firmware(build=True, precision=runs[0].precision))
         except HilError as exc:
-            print(f"error: --backend hil: {exc}", file=sys.stderr)
+            print(f"error: --backend {backend}: {exc}", file=sys.stderr)
             return 1
         for r in runs:
             r.firmware = fw
+    check_output_dir("--out", args.out)  # a folder, or one that can be made: before any worker starts
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out {args.out}: cannot make the folder: {exc.strerror or exc}") from None
     engine = make_engine(args.workers, args.dask)
     print(f"{spec.name}: {len(runs)} runs ({len(spec.scenarios)} scenarios x {max(1, _grid_size(spec))} grid points "
           f"x {len(spec.controllers)} controllers x {spec.count} samples), backend {backend}, "
@@ -80,10 +98,17 @@ def cmd_campaign(args) -> int:
     except EngineError as exc:
         stats, code = _partial(runs, out), 1
         print(f"error: {exc}", file=sys.stderr)
-    res = report(spec, runs, stats["records"], out, figures=not args.no_figures and code == 0)
+    except OSError as exc:  # the journal could not be written (a full disk)
+        engine.stop()
+        raise InputError(f"--out {args.out}: cannot write the journal: {exc.strerror or exc}") from None
+    try:
+        res = report(spec, runs, stats["records"], out, figures=not args.no_figures and code == 0)
+        timing = {k: v for k, v in stats.items() if k != "records"}
+        (out / "timing.json").write_text(json.dumps(timing, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    except OSError as exc:  # the disk filled: the journal keeps every finished run
+        raise InputError(f"--out {args.out}: cannot write the results: {exc.strerror or exc} (the finished runs "
+                         "are in runs.jsonl: rerun the same command to report them)") from None
     rows = res["rows"]
-    timing = {k: v for k, v in stats.items() if k != "records"}
-    (out / "timing.json").write_text(json.dumps(timing, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(res["summary"].read_text(encoding="utf-8").split("\n## Failed runs")[0].strip())
     nf = sum(1 for r in rows if r["failed"])
     rate = f", {stats['runs_per_s']:.2f} runs/s" if "runs_per_s" in stats else ""

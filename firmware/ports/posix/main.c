@@ -1,7 +1,7 @@
 /*
  * auvmpc-fw for Linux: the firmware application as a process.
  *
- *   auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT]
+ *   auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT] [--parent PID] [--detached]
  *
  * MAVLink 2 on TCP 127.0.0.1:N (default 5760; several peers at once, and
  * with --udp-out also as UDP datagrams to HOST:PORT), SLCAN on 127.0.0.1:N (default
@@ -11,9 +11,22 @@
  * lines of the CAN link's counters (what the SLCAN parser and the DroneCAN
  * receiver dropped).
  *
- * The thruster link (firmware/app/can_link.h: allocation tau -> 8 thrusters,
- * one DroneCAN RawCommand per ODOMETRY over SLCAN) is the app's actuator sink
- * and, with the esc.Status it receives, the source of ESC_STATUS telemetry.
+ * It dies with its parent: when the process that started it ends (exits,
+ * crashes or is killed with SIGKILL, as a test runner or hil_sim may be), the
+ * firmware sees it within PARENT_CHECK_US (getppid() changes when the parent
+ * process is gone) and stops as on SIGTERM, so no orphan keeps the ports.
+ * Not prctl(PR_SET_PDEATHSIG): that fires when the parent *thread* that
+ * started it ends, which a Python thread pool does while the process lives
+ * on. --parent PID names the parent to follow (the launcher's pid: a parent
+ * that ended before the firmware's first instruction is then seen too);
+ * --detached turns this off (a firmware started from a shell that should
+ * outlive it).
+ *
+ * The firmware itself is the shared main loop (firmware/ports/common/fw_main.c):
+ * the application with the thruster link (firmware/app/can_link.h: allocation
+ * tau -> 8 thrusters, one DroneCAN RawCommand per ODOMETRY) as its actuator
+ * sink and ESC telemetry source; the link's CAN frames go over SLCAN on the
+ * CAN TCP port (firmware/app/can_slcan.c). This file holds the hooks.
  */
 #define _POSIX_C_SOURCE 200809L
 #define _XOPEN_SOURCE 700 /* realpath */
@@ -22,16 +35,40 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "app.h"
 #include "can_link.h"
+#include "can_slcan.h"
+#include "fw_main.h"
 #include "hal.h"
 #include "posix_port.h"
 
 static volatile sig_atomic_t stop_requested = 0;
 
-/* The DroneCAN thruster link on the SLCAN stream: one RawCommand per ODOMETRY. */
-static auvmpc_can_link_t can_link;
+#define PARENT_CHECK_US 200000u /* how often the parent's presence is checked */
+static bool with_parent = true;
+static pid_t parent_pid;
+static uint64_t parent_check = 0;
+
+/* Whether the parent process ended (checked every PARENT_CHECK_US). */
+static bool parent_gone(void)
+{
+    if (!with_parent || auvmpc_hal_time_us() < parent_check) {
+        return false;
+    }
+    parent_check = auvmpc_hal_time_us() + PARENT_CHECK_US;
+    if (getppid() == parent_pid) {
+        return false;
+    }
+    fprintf(stderr, "auvmpc-fw: parent process %ld ended, stopping\n", (long)parent_pid);
+    with_parent = false; /* said once */
+    stop_requested = 1;
+    return true;
+}
+
+/* The storage file, whose absolute path the DroneCAN unique id hashes. */
+static const char *storage_path = "auvmpc-fw.storage";
 
 /* A new TCP client on a stream: its parser starts afresh (the old peer may
  * have left half a frame or half a line). */
@@ -41,7 +78,7 @@ static void on_new_peer(int stream, void *ctx)
     if (stream == AUVMPC_HAL_STREAM_MAVLINK) {
         auvmpc_app_link_restart();
     } else if (stream == AUVMPC_HAL_STREAM_CAN) {
-        auvmpc_can_link_peer_changed(&can_link);
+        auvmpc_can_slcan_peer_changed();
     }
 }
 
@@ -54,7 +91,7 @@ static void on_signal(int sig)
 /* What the CAN link dropped and counted, for whoever started the process (hil_sim, tests). */
 static void print_can_stats(const auvmpc_can_link_t *l)
 {
-    const auvmpc_slcan_stats_t *sl = &l->slcan.stats;
+    const auvmpc_slcan_stats_t *sl = &auvmpc_can_slcan_parser()->stats;
     const auvmpc_dc_rx_stats_t *rx = &l->rx.stats;
     printf("auvmpc-fw: can raw_commands %lu overflow %lu esc_status_rx %lu esc_status_bad %lu node_status_rx %lu\n",
            (unsigned long)l->stats.raw_commands, (unsigned long)l->stats.raw_command_overflow,
@@ -72,13 +109,73 @@ static void print_can_stats(const auvmpc_can_link_t *l)
            (unsigned long)rx->timeout);
 }
 
+/* ---- the hooks of the shared main loop (fw_main.h) ---- */
+
+void auvmpc_port_log(const char *text)
+{
+    fprintf(stderr, "%s\n", text);
+}
+
+/* A process has no hardware id: the unique id is a hash of the storage
+ * file's absolute path (stable per state folder). */
+void auvmpc_port_unique_id(uint8_t uid[16])
+{
+    char abs_path[4096];
+    const char *key = realpath(storage_path, abs_path) != NULL ? abs_path : storage_path;
+    uint64_t h1 = 1469598103934665603ull, h2 = 0x9E3779B97F4A7C15ull;
+    size_t k;
+    for (k = 0; key[k] != '\0'; ++k) {
+        h1 = (h1 ^ (uint8_t)key[k]) * 1099511628211ull;
+        h2 = (h2 ^ (uint8_t)key[k]) * 0x100000001B3ull + 0x2545F4914F6CDD1Dull;
+    }
+    for (k = 0; k < 8; ++k) {
+        uid[k] = (uint8_t)(h1 >> (8 * k));
+        uid[8 + k] = (uint8_t)(h2 >> (8 * k));
+    }
+}
+
+void auvmpc_port_watch_begin(uint32_t timeout_us)
+{
+    (void)timeout_us; /* a process has no poll watchdog: a hang is seen by its parent */
+}
+
+void auvmpc_port_watch_end(void)
+{
+}
+
+void auvmpc_port_poll(void)
+{
+    /* the sockets are serviced in auvmpc_port_idle() */
+}
+
+bool auvmpc_port_stop_requested(void)
+{
+    return stop_requested != 0 || parent_gone();
+}
+
+void auvmpc_port_idle(void)
+{
+    auvmpc_posix_service(1);
+}
+
+void auvmpc_port_stopped(void)
+{
+    auvmpc_posix_stop(200);
+    print_can_stats(auvmpc_fw_can_link());
+    printf("auvmpc-fw: stopped\n");
+}
+
 static void usage(FILE *to)
 {
     fputs("usage: auvmpc-fw [--mavlink-port N] [--can-port N] [--storage FILE] [--udp-out HOST:PORT]\n"
+          "                 [--parent PID] [--detached]\n"
           "  --mavlink-port N  MAVLink 2 TCP port on 127.0.0.1 (default 5760; 0: any free port)\n"
           "  --can-port N      SLCAN TCP port on 127.0.0.1 (default 5761; 0: any free port)\n"
           "  --storage FILE    parameters, signing key, origin and mission (default auvmpc-fw.storage)\n"
-          "  --udp-out H:P     also send MAVLink to UDP H:P (IPv4, e.g. 127.0.0.1:14550) and take its replies\n",
+          "  --udp-out H:P     also send MAVLink to UDP H:P (IPv4, e.g. 127.0.0.1:14550) and take its replies\n"
+          "  --parent PID      stop when process PID is no longer the parent (default: the parent at start)\n"
+          "  --detached        keep running when the parent process ends (default: stop with it)\n"
+          "  --storage FILE keeps two copies, FILE and FILE.copy2 (docs/reliability.md)\n",
           to);
 }
 
@@ -97,11 +194,12 @@ int main(int argc, char **argv)
 {
     uint16_t mav_port = 5760;
     uint16_t can_port = 5761;
-    const char *storage = "auvmpc-fw.storage";
+    const char *storage = storage_path;
     char udp_host[64] = "";
     uint16_t udp_port = 0;
     struct sigaction sa;
     int i;
+    parent_pid = getppid();
     for (i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             usage(stdout);
@@ -116,6 +214,16 @@ int main(int argc, char **argv)
                 fprintf(stderr, "auvmpc-fw: bad --can-port '%s' (expected 0..65535)\n", argv[i]);
                 return 2;
             }
+        } else if (strcmp(argv[i], "--parent") == 0 && i + 1 < argc) {
+            char *end = NULL;
+            const long v = strtol(argv[++i], &end, 10);
+            if (end == argv[i] || *end != '\0' || v < 1 || v > 0x7FFFFFFFL) {
+                fprintf(stderr, "auvmpc-fw: bad --parent '%s' (expected a process id)\n", argv[i]);
+                return 2;
+            }
+            parent_pid = (pid_t)v;
+        } else if (strcmp(argv[i], "--detached") == 0) {
+            with_parent = false;
         } else if (strcmp(argv[i], "--storage") == 0 && i + 1 < argc) {
             storage = argv[++i];
         } else if (strcmp(argv[i], "--udp-out") == 0 && i + 1 < argc) {
@@ -134,6 +242,10 @@ int main(int argc, char **argv)
             usage(stderr);
             return 2;
         }
+    }
+    if (with_parent && getppid() != parent_pid) {
+        fprintf(stderr, "auvmpc-fw: parent process %ld already ended, not starting\n", (long)parent_pid);
+        return 1;
     }
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -156,42 +268,8 @@ int main(int argc, char **argv)
     }
     fflush(stdout);
 
-    auvmpc_app_init();
+    storage_path = storage;
     auvmpc_posix_set_peer_hook(on_new_peer, NULL);
-    if (auvmpc_can_link_init(&can_link) == AUVMPC_OK) {
-        /* DroneCAN identity: node id CAN_NODE_ID; a process has no hardware id, so the
-         * unique id is a hash of the storage file's absolute path (stable per state folder). */
-        uint8_t uid[16];
-        char abs_path[4096];
-        const char *key = realpath(storage, abs_path) != NULL ? abs_path : storage;
-        uint64_t h1 = 1469598103934665603ull, h2 = 0x9E3779B97F4A7C15ull;
-        size_t k;
-        for (k = 0; key[k] != '\0'; ++k) {
-            h1 = (h1 ^ (uint8_t)key[k]) * 1099511628211ull;
-            h2 = (h2 ^ (uint8_t)key[k]) * 0x100000001B3ull + 0x2545F4914F6CDD1Dull;
-        }
-        for (k = 0; k < 8; ++k) {
-            uid[k] = (uint8_t)(h1 >> (8 * k));
-            uid[8 + k] = (uint8_t)(h2 >> (8 * k));
-        }
-        if (auvmpc_can_link_set_identity(&can_link, (uint8_t)auvmpc_app_param("CAN_NODE_ID"), AUVMPC_APP_VERSION_MAJOR,
-                                         AUVMPC_APP_VERSION_MINOR, uid) != AUVMPC_OK) {
-            fprintf(stderr, "auvmpc-fw: CAN_NODE_ID out of range, DroneCAN node id %u kept\n",
-                    (unsigned)AUVMPC_CAN_LINK_NODE_ID);
-        }
-        auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &can_link);
-        auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can_link);
-    } else {
-        fprintf(stderr, "auvmpc-fw: CAN link init failed, thrusters not commanded\n");
-    }
-    while (!stop_requested) {
-        auvmpc_app_poll();
-        auvmpc_can_link_poll(&can_link);
-        auvmpc_posix_service(1);
-    }
-    auvmpc_app_shutdown();
-    auvmpc_posix_stop(200);
-    print_can_stats(&can_link);
-    printf("auvmpc-fw: stopped\n");
+    auvmpc_fw_run();
     return 0;
 }
