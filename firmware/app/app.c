@@ -64,6 +64,7 @@ void auvmpc_app_init(void)
     app_mission_rebuild();
     app_send_heartbeat();
     app_statustext(MAV_SEVERITY_INFO, loaded ? "auvmpc-fw up: stored parameters" : "auvmpc-fw up: defaults");
+    app_send_boot_text(); /* the project's name and version, the MAVLink face */
     if (!app.sched.ctl_ok) {
         app_statustext(MAV_SEVERITY_CRITICAL, "controller init failed");
     }

@@ -131,6 +131,7 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
         break;
     }
     app_ack(m, command, res);
+    app_mission_sync(); /* a mission the command started: MISSION_CURRENT of item 0 */
     /* The requested message follows its acknowledgement. */
     if (res == MAV_RESULT_ACCEPTED) {
         if (interval_reply) {
@@ -187,6 +188,7 @@ void app_on_set_mode(const mavlink_message_t *m)
         return;
     }
     app_ack(m, MAVLINK_MSG_ID_SET_MODE, app_cmd_set_mode((float)r.base_mode, (float)r.custom_mode));
+    app_mission_sync();
 }
 
 void app_on_timesync(const mavlink_message_t *m)

@@ -26,6 +26,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "app.h"
 #include "appmath.h"
@@ -39,6 +40,9 @@
 #define APP_CHAN MAVLINK_COMM_0
 #define APP_COMPID MAV_COMP_ID_AUTOPILOT1
 #define APP_FW_VERSION ((AUVMPC_APP_VERSION_MAJOR << 24) | (AUVMPC_APP_VERSION_MINOR << 16)) /* 0.1.0 */
+/* The ArduSub release whose MAVLink face the ArduSub profile presents, in
+ * ArduPilot's encoding (major<<24 | minor<<16 | patch<<8 | FIRMWARE_VERSION_TYPE_OFFICIAL). */
+#define APP_ARDUSUB_VERSION ((4u << 24) | (1u << 16) | (0u << 8) | 255u)
 #define APP_RX_CHUNK 256u
 #define APP_RX_CHUNKS_PER_POLL 8u
 #define APP_PARAMS_PER_POLL 8u
@@ -80,8 +84,10 @@ typedef struct {
     uint32_t odometry_received, control_steps, tx_frames, tx_overflow;
 } app_counters_t;
 
+#include "app_text.h"
 #include "app_command.h"
 #include "app_mission.h"
+#include "app_frames.h"
 #include "app_modes.h"
 #include "app_nav.h"
 #include "app_param_link.h"
@@ -106,6 +112,29 @@ typedef struct {
 
 /** The application's one context object (app.c); zeroed by auvmpc_app_init. */
 extern app_t app;
+
+/** The flight mode in force (AUVMPC_MODE, ArduSub's numbers), from the
+ * modes' part (app_modes.h owns it; others read it through here). O(1). */
+static inline uint32_t app_mode(void)
+{
+    if (!app.modes.running) {
+        return APP_MODE_POSHOLD;
+    }
+    switch (app.modes.running_source) {
+    case APP_SRC_SPIRAL: return APP_MODE_CIRCLE;
+    case APP_SRC_MISSION: return APP_MODE_AUTO;
+    case APP_SRC_GUIDED: return APP_MODE_GUIDED;
+    default: return app.modes.pilot_mode;
+    }
+}
+
+/** Zero the tau in force and mark it not enabled (the scheduler's part,
+ * app_sched.h; a disarm from the modes zeroes it at once). O(NDOF). */
+static inline void app_zero_tau(void)
+{
+    memset(app.sched.tau, 0, sizeof app.sched.tau);
+    app.sched.tau_enabled = false;
+}
 
 /* The cost clock: the port's counter when it has one (hal.h), else the
  * microsecond HAL clock. Differences are taken modulo 2^32. */
@@ -145,6 +174,12 @@ static inline bool app_finite_range(float v, float lim)
 static inline float app_p(int idx)
 {
     return idx >= 0 ? app.par.params.value[idx] : 0.0f;
+}
+
+/** Whether the MAVLink face is ArduSub's (MAV_PROFILE 0, the default) rather than the generic one. O(1). */
+static inline bool app_ardusub(void)
+{
+    return app_p(app.tel.idx_profile) == 0.0f;
 }
 
 /** Whether a message's target is this system (or all) and component (or all). */

@@ -9,36 +9,6 @@
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
 
-void app_send_mission_current(void)
-{
-    mavlink_message_t msg;
-    uint8_t state = MISSION_STATE_NO_MISSION;
-    if (app.mis.mission_count > 0u) {
-        if (app.modes.running && app.modes.running_source == APP_SRC_MISSION) {
-            state = app.mis.mission_current >= app.mis.mission_count ? MISSION_STATE_COMPLETE
-                    : (app.modes.paused ? MISSION_STATE_PAUSED : MISSION_STATE_ACTIVE);
-        } else {
-            state = MISSION_STATE_NOT_STARTED;
-        }
-    }
-    mavlink_msg_mission_current_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.mission_current,
-                                          app.mis.mission_count, state, 0);
-    app_send(&msg);
-}
-
-/* Local NED metres to global degrees * 1e7 around the origin (flat earth). */
-void app_local_to_global(float north, float east, int32_t *lat, int32_t *lon)
-{
-    *lat = app.mis.origin_lat + (int32_t)(north / APP_M_PER_E7);
-    *lon = app.mis.origin_lon + (int32_t)(east / (APP_M_PER_E7 * app.mis.origin_lon_scale));
-}
-
-static void app_global_to_local(int32_t lat, int32_t lon, float *north, float *east)
-{
-    *north = (float)((int64_t)lat - (int64_t)app.mis.origin_lat) * APP_M_PER_E7;
-    *east = (float)((int64_t)lon - (int64_t)app.mis.origin_lon) * APP_M_PER_E7 * app.mis.origin_lon_scale;
-}
-
 static void app_mission_ack(uint8_t sys, uint8_t comp, uint8_t type)
 {
     mavlink_message_t msg;
@@ -59,9 +29,7 @@ static void app_mission_request(void)
 static void app_mission_stop_if_running(void)
 {
     if (app.modes.running && app.modes.running_source == APP_SRC_MISSION) {
-        app.modes.running = false;
-        memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
-        app.modes.hold[3] = AUVMPC_R(0.0);
+        app_hold_here();
         app_statustext(MAV_SEVERITY_WARNING, "mission replaced: holding position");
     }
 }
@@ -99,95 +67,6 @@ void app_on_mission_count(const mavlink_message_t *m)
     app.mis.upload_comp = m->compid;
     app.mis.upload_retries = 0;
     app_mission_request();
-}
-
-bool app_frame_global(uint8_t frame)
-{
-    return frame == MAV_FRAME_GLOBAL || frame == MAV_FRAME_GLOBAL_INT || frame == MAV_FRAME_GLOBAL_RELATIVE_ALT ||
-           frame == MAV_FRAME_GLOBAL_RELATIVE_ALT_INT;
-}
-
-/* An item (or a guided target) in the local NED frame. Local frames: x, y in
- * m * 10^MIS_LOC_SCALE, z m down. Global frames (needs the origin): x, y in
- * degrees * 1e7, z m up above mean sea level (GLOBAL, GLOBAL_INT) or above
- * home (the RELATIVE_ALT frames); depth is its negative.
- * @return MAV_MISSION_ACCEPTED, or the error of MISSION_ACK. */
-uint8_t app_item_to_local(const app_item_t *it, auvmpc_traj_waypoint_t *w)
-{
-    static const float scale[8] = {1.0f, 1e-1f, 1e-2f, 1e-3f, 1e-4f, 1e-5f, 1e-6f, 1e-7f};
-    float x, y, z;
-    if (it->frame == MAV_FRAME_LOCAL_NED) {
-        int e = (int)app_p(app.mis.idx_loc_scale);
-        e = e < 0 ? 0 : (e > 7 ? 7 : e);
-        x = (float)it->x * scale[e];
-        y = (float)it->y * scale[e];
-        z = it->z;
-    } else if (app_frame_global(it->frame)) {
-        if (!app.mis.origin_set) {
-            return MAV_MISSION_UNSUPPORTED_FRAME;
-        }
-        if (it->x < -900000000 || it->x > 900000000) {
-            return MAV_MISSION_INVALID_PARAM5_X;
-        }
-        if (it->y < -1800000000 || it->y > 1800000000) {
-            return MAV_MISSION_INVALID_PARAM6_Y;
-        }
-        app_global_to_local(it->x, it->y, &x, &y);
-        z = (it->frame == MAV_FRAME_GLOBAL || it->frame == MAV_FRAME_GLOBAL_INT)
-                ? -(it->z - (float)app.mis.origin_alt_mm * 1e-3f)
-                : -it->z;
-    } else {
-        return MAV_MISSION_UNSUPPORTED_FRAME;
-    }
-    if (!(x >= -APP_MISSION_XY_MAX && x <= APP_MISSION_XY_MAX)) {
-        return MAV_MISSION_INVALID_PARAM5_X;
-    }
-    if (!(y >= -APP_MISSION_XY_MAX && y <= APP_MISSION_XY_MAX)) {
-        return MAV_MISSION_INVALID_PARAM6_Y;
-    }
-    if (!(z >= -APP_MISSION_Z_MAX && z <= APP_MISSION_Z_MAX)) {
-        return MAV_MISSION_INVALID_PARAM7;
-    }
-    if (!(it->radius >= 0.0f && it->radius <= 1000.0f)) {
-        return MAV_MISSION_INVALID_PARAM2;
-    }
-    if (it->yaw == it->yaw && !(it->yaw >= -7.0f && it->yaw <= 7.0f)) {
-        return MAV_MISSION_INVALID_PARAM4; /* yaw: NaN (none) or an angle */
-    }
-    w->x = (auvmpc_real_t)x;
-    w->y = (auvmpc_real_t)y;
-    w->z = (auvmpc_real_t)z;
-    w->accept_radius = (auvmpc_real_t)it->radius;
-    w->yaw = (auvmpc_real_t)it->yaw;
-    return MAV_MISSION_ACCEPTED;
-}
-
-/* Distance of a local point from home (the local origin), m. */
-static float app_home_dist(const auvmpc_traj_waypoint_t *w)
-{
-    return (float)APP_SQRT(w->x * w->x + w->y * w->y + w->z * w->z);
-}
-
-/* STATUSTEXT "<what> <n>: <d> m > MIS_MAX_DIST <lim>" (d: from home) when beyond the limit. */
-bool app_within_limit(const auvmpc_traj_waypoint_t *w, const char *what, int n)
-{
-    const float d = app_home_dist(w);
-    const float lim = app_p(app.mis.idx_max_dist);
-    app_text_t t = {{0}, 0u};
-    if (d <= lim) {
-        return true;
-    }
-    app_text_s(&t, what);
-    if (n >= 0) {
-        app_text_s(&t, " ");
-        app_text_u(&t, (uint32_t)n);
-    }
-    app_text_s(&t, ": ");
-    app_text_u(&t, (uint32_t)(d + 0.5f));
-    app_text_s(&t, " m > MIS_MAX_DIST ");
-    app_text_u(&t, (uint32_t)(lim + 0.5f));
-    app_statustext(MAV_SEVERITY_WARNING, t.buf);
-    return false;
 }
 
 /* The local waypoints of the stored items again (the origin or MIS_LOC_SCALE
@@ -400,11 +279,21 @@ void app_on_mission_set_current(const mavlink_message_t *m)
     app_send_mission_current();
 }
 
+void app_mission_sync(void)
+{
+    if (app.mis.starts_seen != app.modes.mission_starts) {
+        app.mis.starts_seen = app.modes.mission_starts;
+        app.mis.mission_current = 0;
+        app_send_mission_current();
+    }
+}
+
 void app_mission_progress(void)
 {
     const auvmpc_traj_waypoint_t *w;
     auvmpc_real_t dx, dy, dz, rad;
     mavlink_message_t msg;
+    app_mission_sync();
     if (!app.modes.running || app.modes.running_source != APP_SRC_MISSION ||
         app.mis.mission_current >= app.mis.mission_count) {
         return;
@@ -457,8 +346,8 @@ void app_on_set_origin(const mavlink_message_t *m)
     app_mission_rebuild();
     app_store_save();
     app_statustext(MAV_SEVERITY_INFO, "origin set (home)");
-    app_send_origin();
-    app_send_home();
+    (void)app_tel_origin(0u, true);
+    (void)app_tel_home(0u, true);
 }
 
 void app_mission_init(void)

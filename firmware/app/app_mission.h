@@ -34,30 +34,12 @@ typedef struct {
     bool origin_set;
     int32_t origin_lat, origin_lon, origin_alt_mm;
     float origin_lon_scale; /* cos(latitude) */
+    uint16_t starts_seen; /* app.modes.mission_starts when last synced */
     int idx_mis_acc, idx_loc_scale, idx_max_dist;
 } app_mission_t;
 
-/** MISSION_CURRENT: the item in progress, the count and the mission state. */
-void app_send_mission_current(void);
-
-/** Local NED metres to global degrees * 1e7 around the origin (flat earth). */
-void app_local_to_global(float north, float east, int32_t *lat, int32_t *lon);
-
 /** MISSION_COUNT: start an upload (or clear the mission with count 0). */
 void app_on_mission_count(const mavlink_message_t *m);
-
-/** Whether a MAV_FRAME is one of the global frames (degrees * 1e7, needs the origin). */
-bool app_frame_global(uint8_t frame);
-
-/** An item (or a guided target) in the local NED frame. Local frames: x, y in
- * m * 10^MIS_LOC_SCALE, z m down. Global frames (needs the origin): x, y in
- * degrees * 1e7, z m up above mean sea level (GLOBAL, GLOBAL_INT) or above
- * home (the RELATIVE_ALT frames); depth is its negative.
- * @return MAV_MISSION_ACCEPTED, or the error of MISSION_ACK. */
-uint8_t app_item_to_local(const app_item_t *it, auvmpc_traj_waypoint_t *w);
-
-/** STATUSTEXT "<what> <n>: <d> m > MIS_MAX_DIST <lim>" (d: from home) when beyond the limit. */
-bool app_within_limit(const auvmpc_traj_waypoint_t *w, const char *what, int n);
 
 /** The local waypoints of the stored items again (the origin or MIS_LOC_SCALE
  * changed); an item that no longer converts ends the mission there. */
@@ -80,6 +62,10 @@ void app_on_mission_clear_all(const mavlink_message_t *m);
 
 /** MISSION_SET_CURRENT: the item to go for next. */
 void app_on_mission_set_current(const mavlink_message_t *m);
+
+/** A mission the modes started (app.modes.mission_starts moved on) begins at
+ * item 0: MISSION_CURRENT. Called after a mode command and each control step. O(1). */
+void app_mission_sync(void);
 
 /**
  * After a control step: MISSION_ITEM_REACHED and the next item when the vehicle is within the acceptance radius of the

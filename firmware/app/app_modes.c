@@ -10,20 +10,6 @@
 #include "app_ctx.h"
 #include "guided_target.h"
 
-/* The flight mode in force (AUVMPC_MODE). */
-uint32_t app_mode(void)
-{
-    if (!app.modes.running) {
-        return APP_MODE_POSHOLD;
-    }
-    switch (app.modes.running_source) {
-    case APP_SRC_SPIRAL: return APP_MODE_CIRCLE;
-    case APP_SRC_MISSION: return APP_MODE_AUTO;
-    case APP_SRC_GUIDED: return APP_MODE_GUIDED;
-    default: return APP_MODE_MANUAL;
-    }
-}
-
 static void app_spiral(auvmpc_ref_spiral_t *s)
 {
     s->radius = (auvmpc_real_t)app_p(app.modes.idx_spi[0]);
@@ -197,12 +183,11 @@ static uint8_t app_start_trajectory(uint8_t src)
         }
     }
     app_start_source(src);
-    app.mis.mission_current = 0;
+    if (src == APP_SRC_MISSION) {
+        app.modes.mission_starts++; /* the mission's event: it restarts at item 0 (app_mission_sync) */
+    }
     app_statustext(MAV_SEVERITY_INFO,
                    src == APP_SRC_SPIRAL ? "trajectory started: spiral" : "trajectory started: mission");
-    if (src == APP_SRC_MISSION) {
-        app_send_mission_current();
-    }
     return MAV_RESULT_ACCEPTED;
 }
 
@@ -212,7 +197,7 @@ uint8_t app_cmd_start(void)
 }
 
 /* Hold the pose where the vehicle is (POSHOLD). */
-static void app_hold_here(void)
+void app_hold_here(void)
 {
     app.modes.running = false;
     app.modes.paused = false;
@@ -313,6 +298,7 @@ static uint8_t app_set_mode(uint32_t mode)
         app.modes.man_pose[3] = AUVMPC_R(0.0);
         memset(app.modes.man_vel, 0, sizeof app.modes.man_vel);
         app.modes.man_last_us = auvmpc_hal_time_us();
+        app.modes.pilot_mode = mode;
         app_start_source(APP_SRC_MANUAL);
         break;
     }

@@ -31,14 +31,18 @@ typedef struct {
     float man_vel[4];              /* surge, sway, heave m/s, yaw rate rad/s */
     auvmpc_real_t man_pose[AUVMPC_NDOF]; /* the moving reference of MANUAL */
     bool guided_reached;
+    uint32_t pilot_mode;           /* the pilot mode of APP_SRC_MANUAL (MANUAL, STABILIZE, ALT_HOLD, SURFACE) */
+    uint16_t mission_starts;       /* counts mission starts: the mission's event (app_mission_sync) */
     auvmpc_ref_path_t path; /* the running mission's or guided target's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
     int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo;
     auvmpc_std_modes_t std; /* AVAILABLE_MODES asked for, the mode CURRENT_MODE last told (std_modes.h) */
 } app_modes_t;
 
-/** The flight mode in force (AUVMPC_MODE). */
-uint32_t app_mode(void);
+/* The flight mode in force: app_mode(), app_ctx.h. */
+
+/** POSHOLD: hold the pose where the vehicle is (a trajectory in progress ends). O(1). */
+void app_hold_here(void);
 
 /** The reference of this control step (reference.h): the pose now and the
  * horizon. The spiral and paths (mission, guided) come from the core's

@@ -37,12 +37,6 @@ static void app_zero_repeat_poll(uint64_t now)
     app_output();
 }
 
-void app_zero_tau(void)
-{
-    memset(app.sched.tau, 0, sizeof app.sched.tau);
-    app.sched.tau_enabled = false;
-}
-
 /* The controller's degradation (docs/mpc.md, "Outputs are safe"): a
  * STATUSTEXT when a loop enters its fallback and when it leaves it; the
  * flag feeds HEARTBEAT (critical) and AUVMPC_MPC_STATUS. */
@@ -248,6 +242,9 @@ static void app_dispatch(const mavlink_message_t *m)
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: /* guided_target.h */
         app_on_set_position_target(m);
+        break;
+    case MAVLINK_MSG_ID_REQUEST_DATA_STREAM:
+        app_on_request_data_stream(m);
         break;
     case MAVLINK_MSG_ID_MANUAL_CONTROL:
         app_on_manual_control(m);

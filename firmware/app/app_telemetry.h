@@ -1,6 +1,6 @@
 /**
  * @file app_telemetry.h
- * @brief Telemetry: frames out, STATUSTEXT, streams and rates, requested messages.
+ * @brief Telemetry: the messages (app_tel_msgs.c) in one table, streams and rates, requested messages.
  *
  * State: the stream rates (parameters, SET_MESSAGE_INTERVAL), when each is
  * next due, the ESC telemetry source.
@@ -12,46 +12,57 @@
 /* Telemetry streams with a rate parameter. */
 enum { TEL_HB, TEL_ATT, TEL_POS, TEL_TGT, TEL_ACT, TEL_MPC, TEL_SYS, TEL_LINK, TEL_MISSION, TEL_HOME, TEL_N };
 
-/* A STATUSTEXT assembled from pieces and numbers, without stdio. */
-typedef struct {
-    char buf[APP_STATUSTEXT_LEN + 1];
-    size_t n;
-} app_text_t;
-
 typedef struct {
     int idx_tel[TEL_N];
     float rate_override[TEL_N]; /* SET_MESSAGE_INTERVAL, Hz; < 0: the parameter's rate */
     uint64_t tel_next[TEL_N];
+    int idx_profile;          /* MAV_PROFILE: 0 ArduSub face, 1 generic */
     auvmpc_app_esc_fn esc_fn; /* ESC_STATUS telemetry source (NULL: none) */
     void *esc_ctx;
 } app_tel_t;
 
-/** Frame one message and write it to the MAVLink stream (counts tx_frames or tx_overflow). */
-void app_send(const mavlink_message_t *msg);
+/** A message's send function (app_tel_msgs.c): whether the message can be
+ * had now (navigation seen, origin set, fresh ESC data...) and, when send
+ * is true, sending it then. now: the HAL clock, us. O(1) each. */
+typedef bool (*app_tel_fn)(uint64_t now, bool send);
 
-/** STATUSTEXT of a severity; text cut at APP_STATUSTEXT_LEN characters. */
-void app_statustext(uint8_t severity, const char *text);
+bool app_tel_heartbeat(uint64_t now, bool send);
+bool app_tel_current_mode(uint64_t now, bool send);
+bool app_tel_attitude(uint64_t now, bool send);
+bool app_tel_local_position(uint64_t now, bool send);
+bool app_tel_global_position(uint64_t now, bool send);
+bool app_tel_vfr_hud(uint64_t now, bool send);
+bool app_tel_target(uint64_t now, bool send);
+bool app_tel_actuators(uint64_t now, bool send);
+bool app_tel_esc_status(uint64_t now, bool send);
+bool app_tel_servo_output(uint64_t now, bool send);
+bool app_tel_mpc_status(uint64_t now, bool send);
+bool app_tel_sys_status(uint64_t now, bool send);
+bool app_tel_battery_status(uint64_t now, bool send);
+bool app_tel_gps_raw(uint64_t now, bool send);
+bool app_tel_pressure(uint64_t now, bool send);
+bool app_tel_ext_state(uint64_t now, bool send);
+bool app_tel_link_stats(uint64_t now, bool send);
+bool app_tel_mission_current(uint64_t now, bool send);
+bool app_tel_home(uint64_t now, bool send);
+bool app_tel_origin(uint64_t now, bool send);
+bool app_tel_autopilot_version(uint64_t now, bool send);
+bool app_tel_protocol_version(uint64_t now, bool send);
 
-/** STATUSTEXT "<prefix><name>: <reason>" without stdio. */
-void app_statustext3(uint8_t severity, const char *a, const char *b, const char *c);
+/** MISSION_CURRENT: the item in progress, the count and the mission state. O(1). */
+void app_send_mission_current(void);
 
-/** HEARTBEAT: the mode in force, base_mode flags and the system status. */
+/** HEARTBEAT: the mode in force, base_mode flags and the system status (the profile's autopilot). O(1). */
 void app_send_heartbeat(void);
 
-/** AUVMPC_MPC_STATUS: the last control step's report (costs, QP status, cost clock parts, current). */
+/** AUVMPC_MPC_STATUS: the last control step's report (costs, QP status, cost clock parts, current). O(1). */
 void app_send_mpc_status(void);
 
-/** GPS_GLOBAL_ORIGIN, when an origin is set. */
-void app_send_origin(void);
+/** STATUSTEXT with the project's name and version (and the profile). O(1). */
+void app_send_boot_text(void);
 
-/** HOME_POSITION: home is the origin (local 0 0 0), level, heading north. */
-void app_send_home(void);
-
-/** Append a string to a STATUSTEXT under construction (cut at its room). */
-void app_text_s(app_text_t *t, const char *s);
-
-/** Append an unsigned number in decimal to a STATUSTEXT under construction. */
-void app_text_u(app_text_t *t, uint32_t v);
+/** AVAILABLE_MODES: every one a REQUEST_MESSAGE asked for (auvmpc_std_modes_request kept in app.modes.std), at most AUVMPC_STD_MODES_N; none when nothing was asked. */
+void app_send_available_modes(void);
 
 /** The rate of a stream now, Hz (0: off). */
 float app_tel_hz(int k);
@@ -62,14 +73,14 @@ uint8_t app_cmd_message_interval(float id, float interval);
 /** MESSAGE_INTERVAL of a message id (0: not available, -1: off). */
 void app_send_message_interval(float id);
 
-/** What REQUEST_MESSAGE can have. */
+/** What REQUEST_MESSAGE can have: a message of the table available now. O(table). */
 bool app_can_send(uint32_t id);
 
-/** Send one message by id (REQUEST_MESSAGE, after its acknowledgement); ids app_can_send refuses are not sent. */
+/** Send one message by id (REQUEST_MESSAGE, after its acknowledgement); ids app_can_send refuses are not sent. O(table). */
 void app_send_by_id(uint32_t id);
 
-/** AVAILABLE_MODES: every one a REQUEST_MESSAGE asked for (auvmpc_std_modes_request kept in app.modes.std), at most AUVMPC_STD_MODES_N; none when nothing was asked. */
-void app_send_available_modes(void);
+/** REQUEST_DATA_STREAM: ArduPilot's stream groups onto the streams (app_telemetry.c). O(1). */
+void app_on_request_data_stream(const mavlink_message_t *m);
 
 /** Send each telemetry stream that is due at now (HAL clock), while the stream has room. */
 void app_telemetry_poll(uint64_t now);

@@ -135,6 +135,9 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
           "Samples a failed QP's input is held; then it ramps to zero (fallback, failsafe)"),
     P_BOOL("MPC_O_FF", outer_feedforward,
            "Outer reference-velocity feedforward: a held move follows the reference's velocity (LTV/RTI)"),
+    /* Ground-station face (appended) */
+    P_APP("MAV_PROFILE", INT32, 0.0f, 1.0f, 0.0f, "",
+          "MAVLink face: 0 ArduSub (ArduPilot heartbeat, C-cast parameters), 1 generic (byte-wise parameters)"),
 };
 
 #define AUVMPC_PARAM_N (sizeof auvmpc_param_table / sizeof auvmpc_param_table[0])
