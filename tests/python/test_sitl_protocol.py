@@ -298,8 +298,8 @@ def test_versions_capabilities_and_message_intervals(conn: Any) -> None:
     assert command(conn, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, sys_id, 0).result == 0
     assert command(conn, mavlink.MAV_CMD_GET_MESSAGE_INTERVAL, sys_id).result == 0
     assert wait_msg(conn, "MESSAGE_INTERVAL").interval_us == 1_000_000
-    # a message without a stream (VFR_HUD)
-    assert command(conn, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 74, 1000).result == mavlink.MAV_RESULT_DENIED
+    # a message without a stream (NAV_CONTROLLER_OUTPUT: not sent by this firmware)
+    assert command(conn, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 62, 1000).result == mavlink.MAV_RESULT_DENIED
 
 
 # --------------------------------------------------------------- several clients
