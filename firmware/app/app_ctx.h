@@ -62,6 +62,10 @@
 
 /* Flight modes (HEARTBEAT custom_mode, the dialect's AUVMPC_MODE): ArduSub's
  * numbers, which pymavlink and MAVProxy name for a MAV_TYPE_SUBMARINE. */
+#define APP_MODE_STABILIZE 0u /* pilot: attitude held, sticks as velocities */
+#define APP_MODE_ACRO 1u      /* pilot: as STABILIZE */
+#define APP_MODE_ALT_HOLD 2u  /* pilot: depth and attitude held */
+#define APP_MODE_SURFACE 9u   /* ascend to the surface, stay there */
 #define APP_MODE_AUTO 3u     /* the uploaded mission */
 #define APP_MODE_GUIDED 4u   /* a path to a target */
 #define APP_MODE_CIRCLE 7u   /* the paper's spiral */
@@ -91,6 +95,7 @@ typedef struct {
 #include "app_modes.h"
 #include "app_nav.h"
 #include "app_param_link.h"
+#include "app_param_enc.h"
 #include "app_sched.h"
 #include "app_signing.h"
 #include "app_store.h"

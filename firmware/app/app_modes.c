@@ -38,8 +38,35 @@ static void app_manual_sample(auvmpc_real_t dt, auvmpc_real_t eta[AUVMPC_NDOF])
     eta[0] = app.modes.man_pose[0] + (c * u - sn * v) * dt;
     eta[1] = app.modes.man_pose[1] + (sn * u + c * v) * dt;
     eta[2] = app.modes.man_pose[2] + (auvmpc_real_t)app.modes.man_vel[2] * dt;
+    eta[2] = eta[2] > AUVMPC_R(0.0) ? eta[2] : AUVMPC_R(0.0); /* no reference above the surface */
     eta[3] = AUVMPC_R(0.0);
     eta[4] = psi + (auvmpc_real_t)app.modes.man_vel[3] * dt;
+}
+
+/* The pilot modes' reference (docs/protocol.md, "Pilot modes"): what the
+ * vehicle holds when the sticks are neutral. MANUAL holds the pose;
+ * STABILIZE and ACRO the attitude (the reference's position follows the
+ * vehicle); ALT_HOLD the depth and attitude; SURFACE ascends at MAN_SPEED
+ * (the sticks ignored) to z = 0 and stays there, heading held. */
+static void app_pilot_anchor(void)
+{
+    const uint32_t pm = app.modes.pilot_mode;
+    if (pm == APP_MODE_MANUAL) {
+        return;
+    }
+    app.modes.man_pose[0] = app.nav.eta[0];
+    app.modes.man_pose[1] = app.nav.eta[1];
+    if (pm == APP_MODE_SURFACE) {
+        app.modes.man_vel[0] = 0.0f;
+        app.modes.man_vel[1] = 0.0f;
+        app.modes.man_vel[2] = -app_p(app.modes.idx_man_speed);
+        app.modes.man_vel[3] = 0.0f;
+        if (app.modes.man_pose[2] > app.nav.eta[2]) {
+            app.modes.man_pose[2] = app.nav.eta[2]; /* never a reference deeper than the vehicle */
+        }
+    } else if (pm != APP_MODE_ALT_HOLD) {
+        app.modes.man_pose[2] = app.nav.eta[2];
+    }
 }
 
 /* MANUAL: advance man_pose by one step, on a leash of 2 s of full-stick
@@ -49,6 +76,7 @@ static void app_manual_advance(auvmpc_real_t ts)
     auvmpc_real_t next[AUVMPC_NDOF];
     auvmpc_real_t d[3], dist, leash;
     int k;
+    app_pilot_anchor();
     app_manual_sample(ts, next);
     leash = (auvmpc_real_t)(2.0f * app_p(app.modes.idx_man_speed));
     for (k = 0; k < 3; ++k) {
@@ -235,9 +263,20 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed)
     app_start_source(APP_SRC_GUIDED);
 }
 
+/* Whether a mode is one of the pilot modes (MANUAL_CONTROL, APP_SRC_MANUAL). */
+static bool app_pilot_mode(uint32_t mode)
+{
+    return mode == APP_MODE_MANUAL || mode == APP_MODE_STABILIZE || mode == APP_MODE_ACRO ||
+           mode == APP_MODE_ALT_HOLD || mode == APP_MODE_SURFACE;
+}
+
 static const char *app_mode_name(uint32_t mode)
 {
     switch (mode) {
+    case APP_MODE_STABILIZE: return "STABILIZE";
+    case APP_MODE_ACRO: return "ACRO";
+    case APP_MODE_ALT_HOLD: return "ALT_HOLD";
+    case APP_MODE_SURFACE: return "SURFACE";
     case APP_MODE_AUTO: return "AUTO";
     case APP_MODE_GUIDED: return "GUIDED";
     case APP_MODE_CIRCLE: return "CIRCLE";
@@ -258,7 +297,7 @@ static uint8_t app_set_mode(uint32_t mode)
         return MAV_RESULT_ACCEPTED;
     }
     if (mode != APP_MODE_POSHOLD && mode != APP_MODE_AUTO && mode != APP_MODE_GUIDED && mode != APP_MODE_CIRCLE &&
-        mode != APP_MODE_MANUAL) {
+        !app_pilot_mode(mode)) {
         app_text_s(&t, "mode ");
         app_text_u(&t, mode);
         app_text_s(&t, " refused: not a mode of this vehicle");
@@ -293,7 +332,7 @@ static uint8_t app_set_mode(uint32_t mode)
         app.modes.guided_reached = true; /* nothing to reach yet */
         break;
     }
-    default: /* MANUAL */
+    default: /* the pilot modes */
         memcpy(app.modes.man_pose, app.nav.eta, sizeof app.modes.man_pose);
         app.modes.man_pose[3] = AUVMPC_R(0.0);
         memset(app.modes.man_vel, 0, sizeof app.modes.man_vel);
@@ -311,6 +350,23 @@ static uint8_t app_set_mode(uint32_t mode)
     return res;
 }
 
+/* PX4's custom mode (main mode in bits 16..23, sub mode in 24..31), what a
+ * MAVLink SDK sends a vehicle that is not ArduPilot (the generic face): the
+ * nearest mode, 0xFFFFFFFF for none (RTL, land, take-off...). MANUAL ->
+ * MANUAL, ALTCTL -> ALT_HOLD, POSCTL -> POSHOLD, ACRO and STABILIZED ->
+ * STABILIZE, OFFBOARD -> GUIDED, AUTO: MISSION -> AUTO, LOITER -> POSHOLD. */
+static uint32_t app_mode_of_px4(uint32_t custom)
+{
+    static const uint8_t main_modes[8] = {0xFFu, APP_MODE_MANUAL, APP_MODE_ALT_HOLD, APP_MODE_POSHOLD, 0xFEu,
+                                          APP_MODE_STABILIZE, APP_MODE_GUIDED, APP_MODE_STABILIZE};
+    const uint32_t main_mode = (custom >> 16) & 0xFFu, sub = (custom >> 24) & 0xFFu;
+    const uint8_t m = main_mode < 8u ? main_modes[main_mode] : 0xFFu;
+    if (m == 0xFEu) { /* AUTO */
+        return sub == 4u ? APP_MODE_AUTO : (sub == 3u ? APP_MODE_POSHOLD : 0xFFFFFFFFu);
+    }
+    return m == 0xFFu ? 0xFFFFFFFFu : (uint32_t)m;
+}
+
 /* A mode from base_mode flags alone (a ground station without our custom
  * modes): auto -> AUTO, guided -> GUIDED, manual input -> MANUAL, else POSHOLD. */
 static uint32_t app_mode_of_base(uint8_t base)
@@ -325,6 +381,9 @@ uint8_t app_cmd_set_mode(float base, float custom)
 {
     const uint8_t b = (base >= 0.0f && base < 256.0f) ? (uint8_t)base : 0u;
     if (b & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) {
+        if (!app_ardusub() && custom >= 65536.0f && custom < 4294967296.0f) {
+            return app_set_mode(app_mode_of_px4((uint32_t)custom)); /* the generic face: PX4's numbers too */
+        }
         return (custom >= 0.0f && custom < 1e6f) ? app_set_mode((uint32_t)custom) : MAV_RESULT_DENIED;
     }
     return app_set_mode(app_mode_of_base(b));
@@ -397,9 +456,10 @@ void app_on_set_position_target(const mavlink_message_t *m)
     app_guided_go(&w, 0.0f);
 }
 
-/* MANUAL_CONTROL in MANUAL: x forward, y right, z up (thrust convention),
- * r clockwise, each -1000..1000 (INT16_MAX: axis unused) -> surge, sway,
- * heave at MAN_SPEED and yaw rate at MAN_YAWRATE at full stick. */
+/* MANUAL_CONTROL in a pilot mode, ArduSub's convention (what QGroundControl
+ * and Cockpit send): x forward, y right, r clockwise, -1000..1000; z
+ * throttle 0..1000, 500 neutral, above it up (INT16_MAX: axis unused) ->
+ * surge, sway, heave at MAN_SPEED and yaw rate at MAN_YAWRATE at full stick. */
 void app_on_manual_control(const mavlink_message_t *m)
 {
     mavlink_manual_control_t r;
@@ -410,12 +470,12 @@ void app_on_manual_control(const mavlink_message_t *m)
     if (r.target != app.par.sysid && r.target != 0u) {
         return;
     }
-    if (app_mode() != APP_MODE_MANUAL) {
+    if (!app_pilot_mode(app_mode())) {
         return;
     }
     v[0] = r.x;
     v[1] = r.y;
-    v[2] = r.z;
+    v[2] = r.z == INT16_MAX ? INT16_MAX : (int16_t)((r.z - 500) * 2); /* 0..1000 -> -1000..1000 */
     v[3] = r.r;
     spd = app_p(app.modes.idx_man_speed);
     yr = app_p(app.modes.idx_man_yawrate);
@@ -428,15 +488,16 @@ void app_on_manual_control(const mavlink_message_t *m)
     app.modes.man_last_us = auvmpc_hal_time_us();
 }
 
-/* MANUAL: sticks quiet for MAN_TMO -> POSHOLD. */
+/* Lost pilot input (the pilot modes but SURFACE): no MANUAL_CONTROL for MAN_TMO -> POSHOLD. */
 void app_manual_poll(uint64_t now)
 {
-    if (app_mode() != APP_MODE_MANUAL) {
+    const uint32_t mode = app_mode();
+    if (!app_pilot_mode(mode) || mode == APP_MODE_SURFACE) {
         return;
     }
     if (now - app.modes.man_last_us > (uint64_t)(app_p(app.modes.idx_man_tmo) * 1e6f)) {
         app_hold_here();
-        app_statustext(MAV_SEVERITY_WARNING, "manual: no MANUAL_CONTROL, holding (POSHOLD)");
+        app_statustext(MAV_SEVERITY_WARNING, "pilot input lost: holding (POSHOLD)");
         app_send_heartbeat();
     }
 }

@@ -18,7 +18,8 @@ static void app_send_param(uint16_t index)
     }
     memset(id, 0, sizeof id);
     memcpy(id, d->name, strlen(d->name) < sizeof id ? strlen(d->name) : sizeof id);
-    mavlink_msg_param_value_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, id, app.par.params.value[index],
+    mavlink_msg_param_value_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, id,
+                                      app_param_encode(app.par.params.value[index], d->type), /* app_param_enc.h */
                                       d->type, auvmpc_params_count(), index);
     app_send(&msg);
 }
@@ -103,7 +104,7 @@ void app_on_param_set(const mavlink_message_t *m)
      * checked against its range. A REAL32 value for an integer parameter is
      * rounded to the nearest integer, as ArduPilot does; a fractional value
      * sent as an integer type is refused. */
-    value = r.param_value;
+    value = app_param_decode(r.param_value, r.param_type); /* the face's encoding (app_param_enc.h) */
     def = auvmpc_params_def((uint16_t)idx);
     if (def->type != AUVMPC_PARAM_TYPE_REAL32 && r.param_type == MAV_PARAM_TYPE_REAL32 && value == value &&
         value > -2.0e9f && value < 2.0e9f) {

@@ -1,5 +1,5 @@
 /*
- * The MAVLink standard modes protocol (see std_modes.h): the firmware's five
+ * The MAVLink standard modes protocol (see std_modes.h): the firmware's
  * modes as AVAILABLE_MODES, CURRENT_MODE, and the standard modes among them
  * for MAV_CMD_DO_SET_STANDARD_MODE.
  */
@@ -16,7 +16,7 @@ typedef struct {
     uint8_t custom;
     uint8_t standard;
     uint8_t properties;
-    char name[8];
+    char name[10];
 } std_mode_t;
 
 /* The order is the index of AVAILABLE_MODES (1-based). CIRCLE (the paper's
@@ -29,6 +29,10 @@ static const std_mode_t std_modes[AUVMPC_STD_MODES_N] = {
     {AUVMPC_MODE_GUIDED, MAV_STANDARD_MODE_NON_STANDARD, 0u, "GUIDED"},
     {AUVMPC_MODE_CIRCLE, MAV_STANDARD_MODE_NON_STANDARD, MAV_MODE_PROPERTY_ADVANCED, "CIRCLE"},
     {AUVMPC_MODE_MANUAL, MAV_STANDARD_MODE_NON_STANDARD, 0u, "MANUAL"},
+    {AUVMPC_MODE_STABILIZE, MAV_STANDARD_MODE_NON_STANDARD, 0u, "STABILIZE"},
+    {AUVMPC_MODE_ALT_HOLD, MAV_STANDARD_MODE_ALTITUDE_HOLD, 0u, "ALT_HOLD"},
+    {AUVMPC_MODE_SURFACE, MAV_STANDARD_MODE_NON_STANDARD, 0u, "SURFACE"},
+    {AUVMPC_MODE_ACRO, MAV_STANDARD_MODE_NON_STANDARD, MAV_MODE_PROPERTY_ADVANCED, "ACRO"},
 };
 
 uint8_t auvmpc_std_modes_request(auvmpc_std_modes_t *s, uint32_t msgid, float index)
@@ -83,9 +87,12 @@ bool auvmpc_std_modes_changed(auvmpc_std_modes_t *s, uint32_t mode)
 
 uint32_t auvmpc_std_modes_custom_of(float standard_mode)
 {
-    /* the two standard modes of the table */
+    /* the three standard modes of the table */
     if (standard_mode == (float)MAV_STANDARD_MODE_POSITION_HOLD) {
         return AUVMPC_MODE_POSHOLD;
+    }
+    if (standard_mode == (float)MAV_STANDARD_MODE_ALTITUDE_HOLD) {
+        return AUVMPC_MODE_ALT_HOLD;
     }
     return standard_mode == (float)MAV_STANDARD_MODE_MISSION ? (uint32_t)AUVMPC_MODE_AUTO : 0u;
 }

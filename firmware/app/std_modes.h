@@ -28,7 +28,7 @@
 #include "mavlink_cfg.h"
 
 /** Number of modes (AVAILABLE_MODES number_modes). */
-#define AUVMPC_STD_MODES_N 5u
+#define AUVMPC_STD_MODES_N 9u
 
 /** The protocol's state: all zero is the start (no request, no mode seen). */
 typedef struct {

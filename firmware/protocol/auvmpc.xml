@@ -19,11 +19,15 @@
   <enums>
     <enum name="AUVMPC_MODE">
       <description>HEARTBEAT custom_mode of the firmware: ArduSub's numbers for the modes it shares with it (pymavlink and MAVProxy name the modes of a MAV_TYPE_SUBMARINE by these numbers).</description>
+      <entry value="0" name="AUVMPC_MODE_STABILIZE"><description>Pilot mode: attitude held, MANUAL_CONTROL sticks as velocities, position and depth not held (STABILIZE).</description></entry>
+      <entry value="1" name="AUVMPC_MODE_ACRO"><description>Pilot mode, as STABILIZE here (ACRO).</description></entry>
+      <entry value="2" name="AUVMPC_MODE_ALT_HOLD"><description>Pilot mode: depth and attitude held, sticks as velocities (ALT_HOLD, depth hold).</description></entry>
       <entry value="3" name="AUVMPC_MODE_AUTO"><description>Fly the uploaded mission (AUTO).</description></entry>
       <entry value="4" name="AUVMPC_MODE_GUIDED"><description>Fly a path to the target of SET_POSITION_TARGET_LOCAL_NED, DO_REPOSITION or a guided MISSION_ITEM_INT (GUIDED).</description></entry>
       <entry value="7" name="AUVMPC_MODE_CIRCLE"><description>Fly the paper's spiral (CIRCLE).</description></entry>
+      <entry value="9" name="AUVMPC_MODE_SURFACE"><description>Ascend to the surface at MAN_SPEED and stay there, heading held (SURFACE).</description></entry>
       <entry value="16" name="AUVMPC_MODE_POSHOLD"><description>Hold the pose (station keeping; POSHOLD). The mode at boot and after a disarm.</description></entry>
-      <entry value="19" name="AUVMPC_MODE_MANUAL"><description>MANUAL_CONTROL sticks as velocities through both MPC loops (MANUAL); POSHOLD when the sticks go quiet.</description></entry>
+      <entry value="19" name="AUVMPC_MODE_MANUAL"><description>MANUAL_CONTROL sticks as velocities through both MPC loops (MANUAL); every pilot mode but SURFACE goes to POSHOLD when the sticks go quiet for MAN_TMO.</description></entry>
     </enum>
     <enum name="AUVMPC_QP_STATUS">
       <description>Outcome of one QP solve (auvmpc_qp_status_t of the core library).</description>

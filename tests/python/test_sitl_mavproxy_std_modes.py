@@ -40,12 +40,13 @@ def test_mavproxy_modes_current_mode_guided_global_and_yaw(tmp_path: Path) -> No
 
         # the modes as a ground station without our custom modes learns them (QGroundControl asks one by one)
         names = {}
-        for index in range(1, 6):
+        for index in range(1, 10):
             gs.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_REQUEST_MESSAGE, 0, 435, index, 0, 0, 0, 0, 0)
             m = wait_msg(gs, "AVAILABLE_MODES", cond=lambda m, i=index: m.mode_index == i)
-            assert m.number_modes == 5
+            assert m.number_modes == 9
             names[m.custom_mode] = m.mode_name
-        assert names == {16: "POSHOLD", 3: "AUTO", 4: "GUIDED", 7: "CIRCLE", 19: "MANUAL"}
+        assert names == {16: "POSHOLD", 3: "AUTO", 4: "GUIDED", 7: "CIRCLE", 19: "MANUAL", 0: "STABILIZE",
+                         2: "ALT_HOLD", 9: "SURFACE", 1: "ACRO"}
         # ... and MAVProxy names the same numbers the same way (ArduSub's)
         assert {mavutil.mode_mapping_bynumber(mavutil.mavlink.MAV_TYPE_SUBMARINE)[k] for k in names} == \
             set(names.values())

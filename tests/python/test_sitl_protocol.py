@@ -200,7 +200,7 @@ def test_modes_by_set_mode_do_set_mode_and_command_int(conn: Any) -> None:
     assert hb.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
     # AUTO without a mission; an unknown mode number
     assert command(conn, mavlink.MAV_CMD_DO_SET_MODE, 1, mavlink.AUVMPC_MODE_AUTO).result == mavlink.MAV_RESULT_DENIED
-    assert command(conn, mavlink.MAV_CMD_DO_SET_MODE, 1, 2).result == mavlink.MAV_RESULT_DENIED
+    assert command(conn, mavlink.MAV_CMD_DO_SET_MODE, 1, 5).result == mavlink.MAV_RESULT_DENIED  # ArduSub has no 5
     # base_mode flags only (no custom mode): manual input -> MANUAL
     assert command(conn, mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED).result == 0
     assert heartbeat(conn, lambda m: m.custom_mode == mavlink.AUVMPC_MODE_MANUAL) is not None
@@ -256,7 +256,7 @@ def test_manual_control_moves_the_reference_and_times_out_to_hold(conn: Any) -> 
     # 0.5 s) from the vehicle, which stays put here, up to its leash of 2 s of travel (1 m)
     errors = []
     for k in range(1, 7):
-        conn.mav.manual_control_send(1, 1000, 0, 0, 0, 0)
+        conn.mav.manual_control_send(1, 1000, 0, 500, 0, 0)  # ArduSub's z: 500 is neutral
         t = 1000 + k * 500_000
         send_odometry(conn, t)
         st = wait_msg(conn, "AUVMPC_MPC_STATUS", cond=lambda m, t=t: m.time_usec == t)
@@ -265,7 +265,7 @@ def test_manual_control_moves_the_reference_and_times_out_to_hold(conn: Any) -> 
     assert errors[:3] == pytest.approx([0.25, 0.5, 0.75], abs=1e-4)
     assert errors[3:] == pytest.approx([1.0, 1.0, 1.0], abs=1e-4)
     # sticks quiet: POSHOLD after MAN_TMO (wall clock)
-    assert wait_msg(conn, "STATUSTEXT", timeout=5.0, cond=lambda m: "no MANUAL_CONTROL" in m.text) is not None
+    assert wait_msg(conn, "STATUSTEXT", timeout=5.0, cond=lambda m: "pilot input lost" in m.text) is not None
     assert heartbeat(conn, lambda m: m.custom_mode == mavlink.AUVMPC_MODE_POSHOLD) is not None
 
 

@@ -29,7 +29,12 @@ MODES = [
     (mavlink.AUVMPC_MODE_GUIDED, mavlink.MAV_STANDARD_MODE_NON_STANDARD, 0, "GUIDED"),
     (mavlink.AUVMPC_MODE_CIRCLE, mavlink.MAV_STANDARD_MODE_NON_STANDARD, mavlink.MAV_MODE_PROPERTY_ADVANCED, "CIRCLE"),
     (mavlink.AUVMPC_MODE_MANUAL, mavlink.MAV_STANDARD_MODE_NON_STANDARD, 0, "MANUAL"),
+    (mavlink.AUVMPC_MODE_STABILIZE, mavlink.MAV_STANDARD_MODE_NON_STANDARD, 0, "STABILIZE"),
+    (mavlink.AUVMPC_MODE_ALT_HOLD, mavlink.MAV_STANDARD_MODE_ALTITUDE_HOLD, 0, "ALT_HOLD"),
+    (mavlink.AUVMPC_MODE_SURFACE, mavlink.MAV_STANDARD_MODE_NON_STANDARD, 0, "SURFACE"),
+    (mavlink.AUVMPC_MODE_ACRO, mavlink.MAV_STANDARD_MODE_NON_STANDARD, mavlink.MAV_MODE_PROPERTY_ADVANCED, "ACRO"),
 ]
+N_MODES = len(MODES)
 # type_mask: position and yaw (velocity, acceleration, yaw rate ignored); the same ignoring yaw too
 POS_YAW = 0b100111111000
 POS_ONLY = POS_YAW | mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE
@@ -55,11 +60,11 @@ def listed(msgs: list[Any]) -> list[tuple]:
 
 
 def test_available_modes_all_and_one_by_one(conn: Any) -> None:
-    # param2 = 0: every mode after the acknowledgement, indices 1..5 of 5
+    # param2 = 0: every mode after the acknowledgement, indices 1..N of N
     ack = command(conn, mavlink.MAV_CMD_REQUEST_MESSAGE, AVAILABLE_MODES, 0)
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED
-    got = collect(conn, ["AVAILABLE_MODES"], until=lambda ms: len(ms) >= 5)
-    assert [(m.mode_index, m.number_modes) for m in got] == [(k, 5) for k in range(1, 6)]
+    got = collect(conn, ["AVAILABLE_MODES"], until=lambda ms: len(ms) >= N_MODES)
+    assert [(m.mode_index, m.number_modes) for m in got] == [(k, N_MODES) for k in range(1, N_MODES + 1)]
     assert listed(got) == MODES
     # QGroundControl's way (StandardModes::requestMode): index 1, then the next until mode_index == number_modes
     seen = []
@@ -72,10 +77,10 @@ def test_available_modes_all_and_one_by_one(conn: Any) -> None:
         if m.mode_index >= m.number_modes:
             break
         index += 1
-        assert index <= 5
+        assert index <= N_MODES
     assert listed(seen) == MODES
     # an index beyond the modes, or negative: DENIED, nothing sent
-    for bad in (6, 7.5, -1):
+    for bad in (N_MODES + 1, N_MODES + 2.5, -1):
         assert command(conn, mavlink.MAV_CMD_REQUEST_MESSAGE, AVAILABLE_MODES, bad).result == \
             mavlink.MAV_RESULT_DENIED
     assert conn.recv_match(type="AVAILABLE_MODES", blocking=True, timeout=0.5) is None
@@ -113,7 +118,7 @@ def test_do_set_standard_mode(conn: Any) -> None:
     assert set_standard(conn, mavlink.MAV_STANDARD_MODE_MISSION) == mavlink.MAV_RESULT_DENIED
     # standard modes this vehicle has not: FAILED (the protocol's answer)
     for std in (mavlink.MAV_STANDARD_MODE_ORBIT, mavlink.MAV_STANDARD_MODE_CRUISE,
-                mavlink.MAV_STANDARD_MODE_ALTITUDE_HOLD, mavlink.MAV_STANDARD_MODE_SAFE_RECOVERY,
+                mavlink.MAV_STANDARD_MODE_SAFE_RECOVERY,
                 mavlink.MAV_STANDARD_MODE_LAND, mavlink.MAV_STANDARD_MODE_TAKEOFF,
                 mavlink.MAV_STANDARD_MODE_NON_STANDARD, 200):
         assert set_standard(conn, std) == mavlink.MAV_RESULT_FAILED, std
