@@ -285,7 +285,7 @@ class Sitl:
         told = bool(scn.disturbance.told)
         block = int(round(3600.0 / scn.dt))  # an hour of current, repeated
         current = scn.disturbance.realize(block + 1, scn.dt, scn.seed)
-        plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]))
+        plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]), surface=True)
         thr = Thrusters("float", 0.1)
         esc = EscBank(self.can, thr, 2.0)
         mav = self.mav

@@ -119,6 +119,19 @@ void app_build_reference(void)
             row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
             prev_psi = row[4];
         }
+    } else if (app.modes.running && app.modes.running_source == APP_SRC_GUIDED) {
+        /* the direct path (trajectory.h), rows at now + k dt, yaw unwrapped along them */
+        const auvmpc_real_t t = app_traj_time(app.nav.clock_us);
+        auvmpc_real_t prev_psi;
+        auvmpc_traj_direct_sample(&app.modes.direct, t, app.sched.ref_now);
+        prev_psi = app.nav.eta[4] + auvmpc_wrap_pi(app.sched.ref_now[4] - app.nav.eta[4]);
+        app.sched.ref_now[4] = prev_psi;
+        for (k = 0; k < np; ++k) {
+            auvmpc_real_t *row = &app.sched.eta_ref[k * AUVMPC_NDOF];
+            auvmpc_traj_direct_sample(&app.modes.direct, t + dt * (auvmpc_real_t)(k + 1), row);
+            row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
+            prev_psi = row[4];
+        }
     } else if (app.modes.running) {
         auvmpc_ref_path_update(&app.modes.path, dt, app.nav.eta, np, app.sched.ref_now, app.sched.eta_ref);
     } else {
@@ -243,16 +256,17 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed)
     app.modes.guided_wp.accept_radius = AUVMPC_R(0.0);
     app.modes.guided_speed = speed > 0.0f ? (speed > 5.0f ? 5.0f : speed) : app_p(app.modes.idx_guid_speed);
     app.modes.guided_reached = false;
-    /* The core's path to one point (reference.h), at the guided speed with
-     * the mission's other limits; the heading of the way there (NaN) unless
-     * the target is where the vehicle is, where it keeps its heading. */
+    /* A direct path to the point (trajectory.h), at the guided speed with
+     * the mission's acceleration and yaw-rate limits, turning while it
+     * translates; the heading of the way there (NaN) unless the target is
+     * where the vehicle is, where it keeps its heading. */
     app_path_limits(&lim);
     lim.speed = (auvmpc_real_t)app.modes.guided_speed;
     to[0] = target->x;
     to[1] = target->y;
-    to[2] = target->z;
-    err = auvmpc_traj_goto(&app.modes.path, &lim, app.nav.eta, to,
-                           target->yaw == target->yaw ? target->yaw : (auvmpc_real_t)NAN);
+    to[2] = target->z > AUVMPC_R(0.0) ? target->z : AUVMPC_R(0.0); /* not above the surface */
+    err = auvmpc_traj_direct_plan(&app.modes.direct, &lim, app.nav.eta, to,
+                                  target->yaw == target->yaw ? target->yaw : (auvmpc_real_t)NAN);
     if (err != AUVMPC_OK) {
         app_statustext3(MAV_SEVERITY_WARNING, "guided: no path to the target: ", auvmpc_err_str(err),
                         "; holding");

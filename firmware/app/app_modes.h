@@ -33,7 +33,8 @@ typedef struct {
     bool guided_reached;
     uint32_t pilot_mode;           /* the pilot mode of APP_SRC_MANUAL (MANUAL, STABILIZE, ALT_HOLD, SURFACE) */
     uint16_t mission_starts;       /* counts mission starts: the mission's event (app_mission_sync) */
-    auvmpc_ref_path_t path; /* the running mission's or guided target's reference (reference.h) */
+    auvmpc_traj_direct_t direct; /* the guided target's path (trajectory.h: turns while it translates) */
+    auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
     int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo;
     auvmpc_std_modes_t std; /* AVAILABLE_MODES asked for, the mode CURRENT_MODE last told (std_modes.h) */

@@ -11,37 +11,94 @@
 
 #define TEL_NONE 0xFFu /* a message sent only on request */
 
+enum {
+    APP_TF_HEARTBEAT,
+    APP_TF_CURRENT_MODE,
+    APP_TF_ATTITUDE,
+    APP_TF_LOCAL_POSITION,
+    APP_TF_GLOBAL_POSITION,
+    APP_TF_VFR_HUD,
+    APP_TF_TARGET,
+    APP_TF_ACTUATORS,
+    APP_TF_ESC_STATUS,
+    APP_TF_SERVO_OUTPUT,
+    APP_TF_MPC_STATUS,
+    APP_TF_SYS_STATUS,
+    APP_TF_BATTERY_STATUS,
+    APP_TF_GPS_RAW,
+    APP_TF_PRESSURE,
+    APP_TF_EXT_STATE,
+    APP_TF_LINK_STATS,
+    APP_TF_MISSION_CURRENT,
+    APP_TF_HOME,
+    APP_TF_ORIGIN,
+    APP_TF_AUTOPILOT_VERSION,
+    APP_TF_PROTOCOL_VERSION,
+};
+
+/* The send function of a row, by number: a switch rather than function
+ * pointers, so that the footprint tool's stack bound stays exact (an
+ * indirect call could be any address-taken function). */
+static bool app_tel_call(uint8_t f, uint64_t now, bool send)
+{
+    switch (f) {
+    case APP_TF_HEARTBEAT: return app_tel_heartbeat(now, send);
+    case APP_TF_CURRENT_MODE: return app_tel_current_mode(now, send);
+    case APP_TF_ATTITUDE: return app_tel_attitude(now, send);
+    case APP_TF_LOCAL_POSITION: return app_tel_local_position(now, send);
+    case APP_TF_GLOBAL_POSITION: return app_tel_global_position(now, send);
+    case APP_TF_VFR_HUD: return app_tel_vfr_hud(now, send);
+    case APP_TF_TARGET: return app_tel_target(now, send);
+    case APP_TF_ACTUATORS: return app_tel_actuators(now, send);
+    case APP_TF_ESC_STATUS: return app_tel_esc_status(now, send);
+    case APP_TF_SERVO_OUTPUT: return app_tel_servo_output(now, send);
+    case APP_TF_MPC_STATUS: return app_tel_mpc_status(now, send);
+    case APP_TF_SYS_STATUS: return app_tel_sys_status(now, send);
+    case APP_TF_BATTERY_STATUS: return app_tel_battery_status(now, send);
+    case APP_TF_GPS_RAW: return app_tel_gps_raw(now, send);
+    case APP_TF_PRESSURE: return app_tel_pressure(now, send);
+    case APP_TF_EXT_STATE: return app_tel_ext_state(now, send);
+    case APP_TF_LINK_STATS: return app_tel_link_stats(now, send);
+    case APP_TF_MISSION_CURRENT: return app_tel_mission_current(now, send);
+    case APP_TF_HOME: return app_tel_home(now, send);
+    case APP_TF_ORIGIN: return app_tel_origin(now, send);
+    case APP_TF_AUTOPILOT_VERSION: return app_tel_autopilot_version(now, send);
+    case APP_TF_PROTOCOL_VERSION: return app_tel_protocol_version(now, send);
+    default: return false;
+    }
+}
+
 typedef struct {
     uint32_t id;
     uint8_t stream; /* TEL_*, or TEL_NONE */
-    app_tel_fn fn;
+    uint8_t fn;     /* APP_TF_*: the send function (app_tel_msgs.c) */
 } app_tel_row_t;
 
 /* Every message the firmware sends on its own or on request. Messages of one
  * stream go out in the order of their rows, and share its rate. */
 static const app_tel_row_t app_tel_table[] = {
-    {MAVLINK_MSG_ID_HEARTBEAT, TEL_HB, app_tel_heartbeat},
-    {MAVLINK_MSG_ID_CURRENT_MODE, TEL_HB, app_tel_current_mode}, /* std_modes.h */
-    {MAVLINK_MSG_ID_ATTITUDE, TEL_ATT, app_tel_attitude},
-    {MAVLINK_MSG_ID_LOCAL_POSITION_NED, TEL_POS, app_tel_local_position},
-    {MAVLINK_MSG_ID_GLOBAL_POSITION_INT, TEL_POS, app_tel_global_position},
-    {MAVLINK_MSG_ID_VFR_HUD, TEL_POS, app_tel_vfr_hud},
-    {MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED, TEL_TGT, app_tel_target},
-    {MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, TEL_ACT, app_tel_actuators},
-    {MAVLINK_MSG_ID_AUVMPC_ESC_STATUS, TEL_ACT, app_tel_esc_status},
-    {MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, TEL_ACT, app_tel_servo_output},
-    {MAVLINK_MSG_ID_AUVMPC_MPC_STATUS, TEL_MPC, app_tel_mpc_status},
-    {MAVLINK_MSG_ID_SYS_STATUS, TEL_SYS, app_tel_sys_status},
-    {MAVLINK_MSG_ID_BATTERY_STATUS, TEL_SYS, app_tel_battery_status},
-    {MAVLINK_MSG_ID_GPS_RAW_INT, TEL_SYS, app_tel_gps_raw},
-    {MAVLINK_MSG_ID_SCALED_PRESSURE2, TEL_SYS, app_tel_pressure},
-    {MAVLINK_MSG_ID_EXTENDED_SYS_STATE, TEL_SYS, app_tel_ext_state},
-    {MAVLINK_MSG_ID_AUVMPC_LINK_STATS, TEL_LINK, app_tel_link_stats},
-    {MAVLINK_MSG_ID_MISSION_CURRENT, TEL_MISSION, app_tel_mission_current},
-    {MAVLINK_MSG_ID_HOME_POSITION, TEL_HOME, app_tel_home},
-    {MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, TEL_HOME, app_tel_origin},
-    {MAVLINK_MSG_ID_AUTOPILOT_VERSION, TEL_NONE, app_tel_autopilot_version},
-    {MAVLINK_MSG_ID_PROTOCOL_VERSION, TEL_NONE, app_tel_protocol_version},
+    {MAVLINK_MSG_ID_HEARTBEAT, TEL_HB, APP_TF_HEARTBEAT},
+    {MAVLINK_MSG_ID_CURRENT_MODE, TEL_HB, APP_TF_CURRENT_MODE}, /* std_modes.h */
+    {MAVLINK_MSG_ID_ATTITUDE, TEL_ATT, APP_TF_ATTITUDE},
+    {MAVLINK_MSG_ID_LOCAL_POSITION_NED, TEL_POS, APP_TF_LOCAL_POSITION},
+    {MAVLINK_MSG_ID_GLOBAL_POSITION_INT, TEL_POS, APP_TF_GLOBAL_POSITION},
+    {MAVLINK_MSG_ID_VFR_HUD, TEL_POS, APP_TF_VFR_HUD},
+    {MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED, TEL_TGT, APP_TF_TARGET},
+    {MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, TEL_ACT, APP_TF_ACTUATORS},
+    {MAVLINK_MSG_ID_AUVMPC_ESC_STATUS, TEL_ACT, APP_TF_ESC_STATUS},
+    {MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, TEL_ACT, APP_TF_SERVO_OUTPUT},
+    {MAVLINK_MSG_ID_AUVMPC_MPC_STATUS, TEL_MPC, APP_TF_MPC_STATUS},
+    {MAVLINK_MSG_ID_SYS_STATUS, TEL_SYS, APP_TF_SYS_STATUS},
+    {MAVLINK_MSG_ID_BATTERY_STATUS, TEL_SYS, APP_TF_BATTERY_STATUS},
+    {MAVLINK_MSG_ID_GPS_RAW_INT, TEL_SYS, APP_TF_GPS_RAW},
+    {MAVLINK_MSG_ID_SCALED_PRESSURE2, TEL_SYS, APP_TF_PRESSURE},
+    {MAVLINK_MSG_ID_EXTENDED_SYS_STATE, TEL_SYS, APP_TF_EXT_STATE},
+    {MAVLINK_MSG_ID_AUVMPC_LINK_STATS, TEL_LINK, APP_TF_LINK_STATS},
+    {MAVLINK_MSG_ID_MISSION_CURRENT, TEL_MISSION, APP_TF_MISSION_CURRENT},
+    {MAVLINK_MSG_ID_HOME_POSITION, TEL_HOME, APP_TF_HOME},
+    {MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, TEL_HOME, APP_TF_ORIGIN},
+    {MAVLINK_MSG_ID_AUTOPILOT_VERSION, TEL_NONE, APP_TF_AUTOPILOT_VERSION},
+    {MAVLINK_MSG_ID_PROTOCOL_VERSION, TEL_NONE, APP_TF_PROTOCOL_VERSION},
 };
 #define APP_TEL_ROWS (sizeof app_tel_table / sizeof app_tel_table[0])
 
@@ -136,14 +193,14 @@ void app_send_message_interval(float id)
 bool app_can_send(uint32_t id)
 {
     const app_tel_row_t *r = app_tel_row(id);
-    return r != NULL && r->fn(auvmpc_hal_time_us(), false);
+    return r != NULL && app_tel_call(r->fn, auvmpc_hal_time_us(), false);
 }
 
 void app_send_by_id(uint32_t id)
 {
     const app_tel_row_t *r = app_tel_row(id);
     if (r != NULL) {
-        (void)r->fn(auvmpc_hal_time_us(), true);
+        (void)app_tel_call(r->fn, auvmpc_hal_time_us(), true);
         if (id == MAVLINK_MSG_ID_AUTOPILOT_VERSION && app_ardusub()) {
             app_send_boot_text(); /* the project's own name beside the ArduSub version */
         }
@@ -171,7 +228,7 @@ void app_telemetry_poll(uint64_t now)
         c0 = app_ticks();
         for (i = 0; i < APP_TEL_ROWS; ++i) {
             if (app_tel_table[i].stream == (uint8_t)k) {
-                (void)app_tel_table[i].fn(now, true);
+                (void)app_tel_call(app_tel_table[i].fn, now, true);
             }
         }
         app.sched.cost_io_acc += app_ticks() - c0;

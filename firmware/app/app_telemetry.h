@@ -21,10 +21,9 @@ typedef struct {
     void *esc_ctx;
 } app_tel_t;
 
-/** A message's send function (app_tel_msgs.c): whether the message can be
+/* A message's send function (app_tel_msgs.c): whether the message can be
  * had now (navigation seen, origin set, fresh ESC data...) and, when send
  * is true, sending it then. now: the HAL clock, us. O(1) each. */
-typedef bool (*app_tel_fn)(uint64_t now, bool send);
 
 bool app_tel_heartbeat(uint64_t now, bool send);
 bool app_tel_current_mode(uint64_t now, bool send);

@@ -52,4 +52,36 @@ auvmpc_err_t auvmpc_traj_mission_start(auvmpc_ref_path_t *path, const auvmpc_ref
 auvmpc_err_t auvmpc_traj_goto(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t *lim,
                               const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_real_t target[3], auvmpc_real_t yaw);
 
+/** A straight path to one point that turns while it translates (guided
+ * mode): the position along the line with a trapezoidal speed profile
+ * (speed, accel), the yaw slewed at yaw_rate to the final heading at the
+ * same time, level. A target behind the vehicle is reached backing or
+ * swaying while the heading comes round, not after a turn in place. */
+typedef struct {
+    auvmpc_real_t p0[3];   /**< start position, m */
+    auvmpc_real_t dir[3];  /**< unit direction to the target */
+    auvmpc_real_t dist;    /**< length, m */
+    auvmpc_real_t yaw0;    /**< start yaw, rad */
+    auvmpc_real_t dyaw;    /**< signed turn to the final heading, rad (within pi) */
+    auvmpc_real_t vpk;     /**< peak speed, m/s */
+    auvmpc_real_t accel;   /**< m/s^2 */
+    auvmpc_real_t ta;      /**< acceleration time, s */
+    auvmpc_real_t t_end;   /**< time at the target, s */
+    auvmpc_real_t yaw_rate; /**< rad/s */
+} auvmpc_traj_direct_t;
+
+/**
+ * Plan a direct path from the pose start to target.
+ * @param yaw final heading, rad (NaN: the bearing to the target; the start
+ *            yaw for a target within 0.5 m).
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL; AUVMPC_ERR_NONFINITE; AUVMPC_ERR_SETTING (a limit <= 0).
+ * Cost: O(1), no memory.
+ */
+auvmpc_err_t auvmpc_traj_direct_plan(auvmpc_traj_direct_t *d, const auvmpc_ref_limits_t *lim,
+                                     const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_real_t target[3],
+                                     auvmpc_real_t yaw);
+
+/** The direct path's pose at time t (s from the start; clamped to [0, end]). O(1). */
+void auvmpc_traj_direct_sample(const auvmpc_traj_direct_t *d, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF]);
+
 #endif /* AUVMPC_APP_TRAJECTORY_H */

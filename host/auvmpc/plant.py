@@ -255,6 +255,7 @@ class Plant:
     params: VehicleParams = field(default_factory=VehicleParams)
     dt: float = 0.05
     state: np.ndarray = field(default_factory=lambda: np.zeros(2 * NDOF))
+    surface: bool = False  # a water surface at z = 0: no motion above it (the SITL's)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dt) and 0 < self.dt <= 0.05):
@@ -274,3 +275,8 @@ class Plant:
     def step(self, tau, v_c_ned) -> None:
         """Advance by dt with tau and the current held."""
         self.state = rk4_step(self.state, tau, v_c_ned, self.params, self.dt)
+        if self.surface and self.state[2] < 0.0:  # at the surface: z = 0, no upward NED velocity
+            th = self.state[3]
+            self.state[2] = 0.0
+            if -math.sin(th) * self.state[5] + math.cos(th) * self.state[7] < 0.0:
+                self.state[7] = math.tan(th) * self.state[5]
