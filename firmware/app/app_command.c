@@ -82,6 +82,9 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
     case MAV_CMD_MISSION_START:
         res = app_cmd_start();
         break;
+    case MAV_CMD_DO_CHANGE_SPEED:
+        res = app_cmd_change_speed(p[1]);
+        break;
     case MAV_CMD_DO_PAUSE_CONTINUE:
         res = app_cmd_pause(p[0]);
         break;

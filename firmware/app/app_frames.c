@@ -70,14 +70,14 @@ uint8_t app_item_to_local(const app_item_t *it, auvmpc_traj_waypoint_t *w)
     if (!(it->radius >= 0.0f && it->radius <= 1000.0f)) {
         return MAV_MISSION_INVALID_PARAM2;
     }
-    if (it->yaw == it->yaw && !(it->yaw >= -7.0f && it->yaw <= 7.0f)) {
-        return MAV_MISSION_INVALID_PARAM4; /* yaw: NaN (none) or an angle */
+    if (it->yaw == it->yaw && !(it->yaw >= -360.0f && it->yaw <= 360.0f)) {
+        return MAV_MISSION_INVALID_PARAM4; /* yaw: NaN (none) or an angle in degrees (MAVLink's unit) */
     }
     w->x = (auvmpc_real_t)x;
     w->y = (auvmpc_real_t)y;
     w->z = (auvmpc_real_t)z;
     w->accept_radius = (auvmpc_real_t)it->radius;
-    w->yaw = (auvmpc_real_t)it->yaw;
+    w->yaw = (auvmpc_real_t)(it->yaw * 0.017453292519943295f); /* degrees -> rad; NaN stays NaN */
     return MAV_MISSION_ACCEPTED;
 }
 

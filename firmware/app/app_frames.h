@@ -20,7 +20,7 @@ bool app_frame_global(uint8_t frame);
  * m * 10^MIS_LOC_SCALE, z m down. Global frames (needs the origin): x, y in
  * degrees * 1e7, z m up above mean sea level (GLOBAL, GLOBAL_INT) or above
  * home (the RELATIVE_ALT frames); depth is its negative. The item's yaw
- * (radians, NaN: none) is copied. O(1).
+ * (param4, degrees as MAVLink gives it, NaN: none) in radians. O(1).
  * @return MAV_MISSION_ACCEPTED, or the error of MISSION_ACK. */
 uint8_t app_item_to_local(const app_item_t *it, auvmpc_traj_waypoint_t *w);
 

@@ -115,6 +115,35 @@ static void app_on_guided_item(const mavlink_message_t *m, const mavlink_mission
     app_mission_ack(m->sysid, m->compid, res);
 }
 
+/* What the firmware flies of an item: NAV_WAYPOINT with no hold time (param1)
+ * and no pass radius (param3); anything else is refused with a STATUSTEXT
+ * naming the item and the reason (MISSION_ACK says which field). */
+static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
+{
+    app_text_t t = {{0}, 0u};
+    uint8_t res = MAV_MISSION_ACCEPTED;
+    const char *why = NULL;
+    if (it->command != MAV_CMD_NAV_WAYPOINT) {
+        res = MAV_MISSION_UNSUPPORTED;
+        why = it->command == MAV_CMD_DO_CHANGE_SPEED ? "DO_CHANGE_SPEED: use the command (MIS_SPEED)"
+              : "command not supported (NAV_WAYPOINT only)";
+    } else if (it->param1 == it->param1 && it->param1 != 0.0f) { /* NaN: unset */
+        res = MAV_MISSION_INVALID_PARAM1;
+        why = "hold time (param1) not supported";
+    } else if (it->param3 == it->param3 && it->param3 != 0.0f) {
+        res = MAV_MISSION_INVALID_PARAM3;
+        why = "pass radius (param3) not supported";
+    }
+    if (why != NULL) {
+        app_text_s(&t, "mission item ");
+        app_text_u(&t, it->seq);
+        app_text_s(&t, ": ");
+        app_text_s(&t, why);
+        app_statustext(MAV_SEVERITY_WARNING, t.buf);
+    }
+    return res;
+}
+
 void app_on_mission_item_int(const mavlink_message_t *m)
 {
     mavlink_mission_item_int_t it;
@@ -148,12 +177,15 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     raw.x = it.x;
     raw.y = it.y;
     raw.z = it.z;
-    raw.radius = it.param2;
+    raw.radius = it.param2 == it.param2 ? it.param2 : 0.0f; /* NaN: MIS_ACC_RAD */
     raw.yaw = it.param4;
     raw.frame = it.frame;
-    res = it.command == MAV_CMD_NAV_WAYPOINT ? app_item_to_local(&raw, &w) : MAV_MISSION_UNSUPPORTED;
-    if (res == MAV_MISSION_UNSUPPORTED_FRAME && app_frame_global(it.frame)) {
-        app_statustext(MAV_SEVERITY_WARNING, "mission: global item needs an origin (SET_GPS_GLOBAL_ORIGIN)");
+    res = app_item_check(&it);
+    if (res == MAV_MISSION_ACCEPTED) {
+        res = app_item_to_local(&raw, &w);
+        if (res == MAV_MISSION_UNSUPPORTED_FRAME && app_frame_global(it.frame)) {
+            app_statustext(MAV_SEVERITY_WARNING, "mission: global item needs an origin (SET_GPS_GLOBAL_ORIGIN)");
+        }
     }
     if (res == MAV_MISSION_ACCEPTED && !app_within_limit(&w, "mission item", (int)it.seq)) {
         res = MAV_MISSION_INVALID;

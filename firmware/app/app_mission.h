@@ -14,7 +14,7 @@ typedef struct {
     int32_t x, y;       /* local: m * 10^MIS_LOC_SCALE; global: degrees * 1e7 */
     float z;            /* local: m down; global: m up (AMSL or above home) */
     float radius;       /* param2: acceptance radius, 0: MIS_ACC_RAD */
-    float yaw;          /* param4: heading to end with, rad; NaN: none */
+    float yaw;          /* param4: heading to end with, degrees (MAVLink's unit); NaN: none */
     uint8_t frame;      /* MAV_FRAME_* */
 } app_item_t;
 #define APP_ITEM_BYTES 21u /* stored size of one item */

@@ -147,7 +147,8 @@ void app_build_reference(void)
 /* The path limits from the MIS_* parameters. */
 static void app_path_limits(auvmpc_ref_limits_t *l)
 {
-    l->speed = (auvmpc_real_t)app_p(app.modes.idx_mis_speed);
+    l->speed = (auvmpc_real_t)(app.modes.speed_override > 0.0f ? app.modes.speed_override
+                                                                : app_p(app.modes.idx_mis_speed));
     l->accel = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[0]);
     l->jerk = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[1]);
     l->yaw_rate = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[2]);
@@ -161,6 +162,7 @@ uint8_t app_cmd_arm(float p1)
     if (p1 == 0.0f) {
         if (app.modes.armed) {
             app.modes.armed = false;
+            app.modes.speed_override = 0.0f; /* DO_CHANGE_SPEED lasts until a disarm */
             app.modes.running = false;
             app.modes.paused = false;
             app.sched.fs_tau_enabled = false;
@@ -181,13 +183,17 @@ uint8_t app_cmd_arm(float p1)
         return MAV_RESULT_TEMPORARILY_REJECTED;
     }
     if (!app.modes.armed) {
+        const bool pilot = app.modes.running && app.modes.running_source == APP_SRC_MANUAL;
         (void)auvmpc_controller_reset(&app.sched.controller, NULL, NULL);
         memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
         app.modes.hold[3] = AUVMPC_R(0.0);
-        app.modes.running = false;
+        app.modes.running = pilot; /* a pilot mode set while disarmed stays (ArduSub's way); else POSHOLD */
         app.modes.paused = false;
+        memcpy(app.modes.man_pose, app.modes.hold, sizeof app.modes.man_pose);
+        memset(app.modes.man_vel, 0, sizeof app.modes.man_vel);
+        app.modes.man_last_us = auvmpc_hal_time_us();
         app.modes.armed = true;
-        app_statustext(MAV_SEVERITY_INFO, "armed: holding position");
+        app_statustext(MAV_SEVERITY_INFO, pilot ? "armed" : "armed: holding position");
     }
     return MAV_RESULT_ACCEPTED;
 }
@@ -254,7 +260,9 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed)
     auvmpc_err_t err;
     app.modes.guided_wp = *target;
     app.modes.guided_wp.accept_radius = AUVMPC_R(0.0);
-    app.modes.guided_speed = speed > 0.0f ? (speed > 5.0f ? 5.0f : speed) : app_p(app.modes.idx_guid_speed);
+    app.modes.guided_speed = speed > 0.0f ? (speed > 5.0f ? 5.0f : speed)
+                             : (app.modes.speed_override > 0.0f ? app.modes.speed_override
+                                                                : app_p(app.modes.idx_guid_speed));
     app.modes.guided_reached = false;
     /* A direct path to the point (trajectory.h), at the guided speed with
      * the mission's acceleration and yaw-rate limits, turning while it
@@ -300,8 +308,9 @@ static const char *app_mode_name(uint32_t mode)
     }
 }
 
-/* Switch to a mode (SET_MODE, DO_SET_MODE). Every mode but POSHOLD needs the
- * vehicle armed; AUTO needs a mission. Asking for the mode in force keeps it
+/* Switch to a mode (SET_MODE, DO_SET_MODE). The trajectory modes (AUTO,
+ * GUIDED, CIRCLE) need the vehicle armed, POSHOLD and the pilot modes do not
+ * (ArduSub's way: a pilot picks the mode, then arms); AUTO needs a mission. Asking for the mode in force keeps it
  * as it is (a mission is not restarted). */
 static uint8_t app_set_mode(uint32_t mode)
 {
@@ -318,7 +327,7 @@ static uint8_t app_set_mode(uint32_t mode)
         app_statustext(MAV_SEVERITY_WARNING, t.buf);
         return MAV_RESULT_DENIED;
     }
-    if (mode != APP_MODE_POSHOLD && !app.modes.armed) {
+    if (mode != APP_MODE_POSHOLD && !app_pilot_mode(mode) && !app.modes.armed) {
         app_text_s(&t, "mode ");
         app_text_s(&t, app_mode_name(mode));
         app_text_s(&t, " refused: disarmed");
@@ -403,6 +412,34 @@ uint8_t app_cmd_set_mode(float base, float custom)
     return app_set_mode(app_mode_of_base(b));
 }
 
+uint8_t app_cmd_change_speed(float speed)
+{
+    if (speed == -1.0f || speed == -2.0f) {
+        return MAV_RESULT_ACCEPTED; /* "no change" (-1), "default" (-2): kept */
+    }
+    if (!(speed > 0.0f && speed <= 5.0f)) {
+        app_statustext(MAV_SEVERITY_WARNING, "speed refused: expected 0 < speed <= 5 m/s");
+        return MAV_RESULT_DENIED;
+    }
+    app.modes.speed_override = speed;
+    if (app.modes.running && app.modes.running_source == APP_SRC_GUIDED && !app.modes.guided_reached) {
+        const auvmpc_traj_waypoint_t w = app.modes.guided_wp;
+        app_guided_go(&w, speed); /* the rest of the way at the new speed */
+    } else if (app.modes.running && app.modes.running_source == APP_SRC_MISSION &&
+               app.mis.mission_current < app.mis.mission_count) {
+        auvmpc_ref_limits_t lim;
+        app_path_limits(&lim);
+        if (auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app.mis.mission_current],
+                                      (int)(app.mis.mission_count - app.mis.mission_current)) != AUVMPC_OK) {
+            app_hold_here();
+            app_statustext(MAV_SEVERITY_WARNING, "speed change: no path, holding");
+            return MAV_RESULT_FAILED;
+        }
+        app.modes.traj_t0_us = app.nav.clock_us;
+    }
+    return MAV_RESULT_ACCEPTED;
+}
+
 uint8_t app_cmd_pause(float p1)
 {
     if (!app.modes.running) {
@@ -441,11 +478,12 @@ void app_on_set_position_target(const mavlink_message_t *m)
         memcpy(&raw.y, &r.y, sizeof raw.y); /* lon_int */
         raw.z = r.z;
         raw.radius = 0.0f;
-        raw.yaw = r.yaw;
+        raw.yaw = (float)NAN; /* the target's yaw is in radians: taken as it is below */
         raw.frame = r.coordinate_frame;
         if (app_item_to_local(&raw, &w) != MAV_MISSION_ACCEPTED) {
             why = app.mis.origin_set ? "bad position" : "no origin (SET_GPS_GLOBAL_ORIGIN)";
         }
+        w.yaw = (auvmpc_real_t)r.yaw;
     } else if (why == NULL) {
         const auvmpc_real_t c = APP_COS(app.nav.eta[4]), sn = APP_SIN(app.nav.eta[4]);
         const bool body = r.coordinate_frame == MAV_FRAME_BODY_NED || r.coordinate_frame == MAV_FRAME_BODY_OFFSET_NED;
@@ -506,7 +544,7 @@ void app_on_manual_control(const mavlink_message_t *m)
 void app_manual_poll(uint64_t now)
 {
     const uint32_t mode = app_mode();
-    if (!app_pilot_mode(mode) || mode == APP_MODE_SURFACE) {
+    if (!app_pilot_mode(mode) || mode == APP_MODE_SURFACE || !app.modes.armed) {
         return;
     }
     if (now - app.modes.man_last_us > (uint64_t)(app_p(app.modes.idx_man_tmo) * 1e6f)) {

@@ -31,6 +31,7 @@ typedef struct {
     float man_vel[4];              /* surge, sway, heave m/s, yaw rate rad/s */
     auvmpc_real_t man_pose[AUVMPC_NDOF]; /* the moving reference of MANUAL */
     bool guided_reached;
+    float speed_override;          /* DO_CHANGE_SPEED, m/s (0: MIS_SPEED, GUID_SPEED) */
     uint32_t pilot_mode;           /* the pilot mode of APP_SRC_MANUAL (MANUAL, STABILIZE, ALT_HOLD, SURFACE) */
     uint16_t mission_starts;       /* counts mission starts: the mission's event (app_mission_sync) */
     auvmpc_traj_direct_t direct; /* the guided target's path (trajectory.h: turns while it translates) */
@@ -61,6 +62,11 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed);
 
 /** MAV_CMD_DO_SET_MODE / SET_MODE: a custom mode, or one from the base_mode flags alone. */
 uint8_t app_cmd_set_mode(float base, float custom);
+
+/** MAV_CMD_DO_CHANGE_SPEED (param2 m/s; -1, -2: no change): the speed of the
+ * paths from now on; a running guided path or mission is planned again from
+ * the pose now at it. O(path planning). */
+uint8_t app_cmd_change_speed(float speed);
 
 /** MAV_CMD_DO_PAUSE_CONTINUE: p1 0 pauses the running trajectory, 1 continues it. */
 uint8_t app_cmd_pause(float p1);
