@@ -187,6 +187,13 @@ static inline bool app_ardusub(void)
     return app_p(app.tel.idx_profile) == 0.0f;
 }
 
+/** The first mission item flown: 1 in the ArduSub face (item 0 is home,
+ * ArduPilot's convention, which QGroundControl and Cockpit follow), else 0. O(1). */
+static inline uint16_t app_mission_first(void)
+{
+    return app_ardusub() ? 1u : 0u;
+}
+
 /** Whether a message's target is this system (or all) and component (or all). */
 static inline bool app_for_us(uint8_t target_system, uint8_t target_component)
 {

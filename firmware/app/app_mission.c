@@ -74,7 +74,10 @@ void app_on_mission_count(const mavlink_message_t *m)
 void app_mission_rebuild(void)
 {
     uint16_t k;
-    for (k = 0; k < app.mis.mission_count; ++k) {
+    if (app_mission_first() > 0u && app.mis.mission_count > 0u) {
+        memset(&app.mis.mission[0], 0, sizeof app.mis.mission[0]); /* home: the local origin, never flown */
+    }
+    for (k = app_mission_first(); k < app.mis.mission_count; ++k) {
         if (app_item_to_local(&app.mis.mission_raw[k], &app.mis.mission[k]) != MAV_MISSION_ACCEPTED) {
             app_statustext(MAV_SEVERITY_WARNING, "mission: item no longer valid, mission cut there");
             app.mis.mission_count = k;
@@ -150,6 +153,7 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     app_item_t raw;
     auvmpc_traj_waypoint_t w;
     uint8_t res;
+    bool home;
     mavlink_msg_mission_item_int_decode(m, &it);
     if (!app_for_us(it.target_system, it.target_component)) {
         return;
@@ -180,14 +184,16 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     raw.radius = it.param2 == it.param2 ? it.param2 : 0.0f; /* NaN: MIS_ACC_RAD */
     raw.yaw = it.param4;
     raw.frame = it.frame;
-    res = app_item_check(&it);
-    if (res == MAV_MISSION_ACCEPTED) {
+    /* ArduSub face: item 0 is home (ArduPilot's convention): kept as sent, never flown nor checked */
+    home = it.seq == 0u && app_mission_first() > 0u;
+    res = home ? MAV_MISSION_ACCEPTED : app_item_check(&it);
+    if (res == MAV_MISSION_ACCEPTED && !home) {
         res = app_item_to_local(&raw, &w);
         if (res == MAV_MISSION_UNSUPPORTED_FRAME && app_frame_global(it.frame)) {
             app_statustext(MAV_SEVERITY_WARNING, "mission: global item needs an origin (SET_GPS_GLOBAL_ORIGIN)");
         }
     }
-    if (res == MAV_MISSION_ACCEPTED && !app_within_limit(&w, "mission item", (int)it.seq)) {
+    if (res == MAV_MISSION_ACCEPTED && !home && !app_within_limit(&w, "mission item", (int)it.seq)) {
         res = MAV_MISSION_INVALID;
     }
     if (res != MAV_MISSION_ACCEPTED) {
@@ -208,7 +214,7 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     memcpy(app.mis.mission_raw, app.mis.staging, sizeof(app.mis.staging[0]) * app.mis.upload_count);
     app.mis.mission_count = app.mis.upload_count;
     app_mission_rebuild();
-    app.mis.mission_current = 0;
+    app.mis.mission_current = app_mission_first();
     app.mis.upload_active = false;
     app_store_save();
     app_mission_ack(m->sysid, m->compid, MAV_MISSION_ACCEPTED);
@@ -307,7 +313,7 @@ void app_on_mission_set_current(const mavlink_message_t *m)
         app_statustext(MAV_SEVERITY_WARNING, "mission: no such item");
         return;
     }
-    app.mis.mission_current = r.seq;
+    app.mis.mission_current = r.seq > app_mission_first() ? r.seq : app_mission_first(); /* not home */
     app_send_mission_current();
 }
 
@@ -315,7 +321,7 @@ void app_mission_sync(void)
 {
     if (app.mis.starts_seen != app.modes.mission_starts) {
         app.mis.starts_seen = app.modes.mission_starts;
-        app.mis.mission_current = 0;
+        app.mis.mission_current = app_mission_first();
         app_send_mission_current();
     }
 }

@@ -157,6 +157,8 @@ static void app_path_limits(auvmpc_ref_limits_t *l)
     l->leash = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[5]);
 }
 
+static void app_guided_here(void);
+
 uint8_t app_cmd_arm(float p1)
 {
     if (p1 == 0.0f) {
@@ -184,6 +186,7 @@ uint8_t app_cmd_arm(float p1)
     }
     if (!app.modes.armed) {
         const bool pilot = app.modes.running && app.modes.running_source == APP_SRC_MANUAL;
+        const bool guided = app.modes.running && app.modes.running_source == APP_SRC_GUIDED;
         (void)auvmpc_controller_reset(&app.sched.controller, NULL, NULL);
         memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
         app.modes.hold[3] = AUVMPC_R(0.0);
@@ -193,7 +196,10 @@ uint8_t app_cmd_arm(float p1)
         memset(app.modes.man_vel, 0, sizeof app.modes.man_vel);
         app.modes.man_last_us = auvmpc_hal_time_us();
         app.modes.armed = true;
-        app_statustext(MAV_SEVERITY_INFO, pilot ? "armed" : "armed: holding position");
+        if (guided) {
+            app_guided_here(); /* GUIDED chosen disarmed: holding where it is until a target comes */
+        }
+        app_statustext(MAV_SEVERITY_INFO, (pilot || guided) ? "armed" : "armed: holding position");
     }
     return MAV_RESULT_ACCEPTED;
 }
@@ -213,7 +219,7 @@ static uint8_t app_start_trajectory(uint8_t src)
         app_statustext(MAV_SEVERITY_WARNING, "start refused: disarmed");
         return MAV_RESULT_TEMPORARILY_REJECTED;
     }
-    if (src == APP_SRC_MISSION && app.mis.mission_count == 0u) {
+    if (src == APP_SRC_MISSION && app.mis.mission_count <= app_mission_first()) {
         app_statustext(MAV_SEVERITY_WARNING, "start refused: no mission");
         return MAV_RESULT_DENIED;
     }
@@ -222,8 +228,8 @@ static uint8_t app_start_trajectory(uint8_t src)
         auvmpc_ref_limits_t lim;
         auvmpc_err_t err;
         app_path_limits(&lim);
-        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, app.mis.mission,
-                                        (int)app.mis.mission_count);
+        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app_mission_first()],
+                                        (int)(app.mis.mission_count - app_mission_first()));
         if (err != AUVMPC_OK) {
             app_statustext3(MAV_SEVERITY_WARNING, "start refused: mission path: ", auvmpc_err_str(err), "");
             return MAV_RESULT_DENIED;
@@ -292,6 +298,19 @@ static bool app_pilot_mode(uint32_t mode)
            mode == APP_MODE_ALT_HOLD || mode == APP_MODE_SURFACE;
 }
 
+/* GUIDED with the pose now as its target (nothing to reach yet). */
+static void app_guided_here(void)
+{
+    auvmpc_traj_waypoint_t here;
+    here.x = app.nav.eta[0];
+    here.y = app.nav.eta[1];
+    here.z = app.nav.eta[2];
+    here.accept_radius = AUVMPC_R(0.0);
+    here.yaw = app.nav.eta[4];
+    app_guided_go(&here, 0.0f);
+    app.modes.guided_reached = true;
+}
+
 static const char *app_mode_name(uint32_t mode)
 {
     switch (mode) {
@@ -309,8 +328,9 @@ static const char *app_mode_name(uint32_t mode)
 }
 
 /* Switch to a mode (SET_MODE, DO_SET_MODE). The trajectory modes (AUTO,
- * GUIDED, CIRCLE) need the vehicle armed, POSHOLD and the pilot modes do not
- * (ArduSub's way: a pilot picks the mode, then arms); AUTO needs a mission. Asking for the mode in force keeps it
+ * CIRCLE) need the vehicle armed; POSHOLD, GUIDED (holding where it is) and
+ * the pilot modes do not (ArduSub's way, which QGroundControl's mission start
+ * relies on: GUIDED, arm, MISSION_START); AUTO needs a mission. Asking for the mode in force keeps it
  * as it is (a mission is not restarted). */
 static uint8_t app_set_mode(uint32_t mode)
 {
@@ -327,7 +347,7 @@ static uint8_t app_set_mode(uint32_t mode)
         app_statustext(MAV_SEVERITY_WARNING, t.buf);
         return MAV_RESULT_DENIED;
     }
-    if (mode != APP_MODE_POSHOLD && !app_pilot_mode(mode) && !app.modes.armed) {
+    if ((mode == APP_MODE_AUTO || mode == APP_MODE_CIRCLE) && !app.modes.armed) {
         app_text_s(&t, "mode ");
         app_text_s(&t, app_mode_name(mode));
         app_text_s(&t, " refused: disarmed");
@@ -344,17 +364,9 @@ static uint8_t app_set_mode(uint32_t mode)
     case APP_MODE_CIRCLE:
         res = app_start_trajectory(APP_SRC_SPIRAL);
         break;
-    case APP_MODE_GUIDED: {
-        auvmpc_traj_waypoint_t here;
-        here.x = app.nav.eta[0];
-        here.y = app.nav.eta[1];
-        here.z = app.nav.eta[2];
-        here.accept_radius = AUVMPC_R(0.0);
-        here.yaw = app.nav.eta[4];
-        app_guided_go(&here, 0.0f);
-        app.modes.guided_reached = true; /* nothing to reach yet */
+    case APP_MODE_GUIDED:
+        app_guided_here();
         break;
-    }
     default: /* the pilot modes */
         memcpy(app.modes.man_pose, app.nav.eta, sizeof app.modes.man_pose);
         app.modes.man_pose[3] = AUVMPC_R(0.0);

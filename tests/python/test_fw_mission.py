@@ -17,6 +17,7 @@ from fw_harness import (
 )
 
 WPS = [(10.0, 0.0, 2.0), (10.0, 10.0, 2.0), (-3.25, 7.5, 0.0)]
+HOME = (0.0, 0.0, 0.0)  # item 0 in the ArduSub face (ArduPilot's convention): home, kept, never flown
 LOCAL = mavlink.MAV_FRAME_LOCAL_NED
 WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
 
@@ -83,15 +84,17 @@ def test_bad_items_and_counts_are_refused_and_the_old_mission_kept(conn: Any) ->
     assert upload(conn, WPS).type == mavlink.MAV_MISSION_ACCEPTED
     before = link_stats(conn).mission_rejected
     cases = [
-        (item(0, 2e5, 0.0, 1.0), mavlink.MAV_MISSION_INVALID_PARAM5_X),
-        (item(0, 0.0, -2e5, 1.0), mavlink.MAV_MISSION_INVALID_PARAM6_Y),
-        (item(0, 0.0, 0.0, math.nan), mavlink.MAV_MISSION_INVALID_PARAM7),
-        (item(0, 0.0, 0.0, 1.0, frame=mavlink.MAV_FRAME_GLOBAL), mavlink.MAV_MISSION_UNSUPPORTED_FRAME),
-        (item(0, 0.0, 0.0, 1.0, cmd=mavlink.MAV_CMD_NAV_LAND), mavlink.MAV_MISSION_UNSUPPORTED),
+        (item(1, 2e5, 0.0, 1.0), mavlink.MAV_MISSION_INVALID_PARAM5_X),
+        (item(1, 0.0, -2e5, 1.0), mavlink.MAV_MISSION_INVALID_PARAM6_Y),
+        (item(1, 0.0, 0.0, math.nan), mavlink.MAV_MISSION_INVALID_PARAM7),
+        (item(1, 0.0, 0.0, 1.0, frame=mavlink.MAV_FRAME_GLOBAL), mavlink.MAV_MISSION_UNSUPPORTED_FRAME),
+        (item(1, 0.0, 0.0, 1.0, cmd=mavlink.MAV_CMD_NAV_LAND), mavlink.MAV_MISSION_UNSUPPORTED),
     ]
-    for it, expected in cases:
-        conn.mav.mission_count_send(1, 1, 1, 0)
+    for it, expected in cases:  # item 0 is home (not checked): the bad item is item 1
+        conn.mav.mission_count_send(1, 1, 2, 0)
         assert wait_msg(conn, "MISSION_REQUEST_INT").seq == 0
+        conn.mav.mission_item_int_send(*item(0, *HOME))
+        assert wait_msg(conn, "MISSION_REQUEST_INT").seq == 1
         conn.mav.mission_item_int_send(*it)
         assert wait_msg(conn, "MISSION_ACK").type == expected
     conn.mav.mission_count_send(1, 1, 1000, 0)
@@ -105,7 +108,7 @@ def test_bad_items_and_counts_are_refused_and_the_old_mission_kept(conn: Any) ->
 
 
 def test_mission_is_flown_with_current_and_reached(conn: Any) -> None:
-    assert upload(conn, WPS).type == mavlink.MAV_MISSION_ACCEPTED
+    assert upload(conn, [HOME] + WPS).type == mavlink.MAV_MISSION_ACCEPTED
     conn.mav.param_set_send(1, 1, b"TRAJ_SOURCE", 1, mavlink.MAV_PARAM_TYPE_INT32)
     assert wait_msg(conn, "PARAM_VALUE", cond=lambda m: m.param_id == "TRAJ_SOURCE").param_value == 1
     conn.mav.param_set_send(1, 1, b"MIS_SPEED", 1.0, mavlink.MAV_PARAM_TYPE_REAL32)
@@ -130,13 +133,13 @@ def test_mission_is_flown_with_current_and_reached(conn: Any) -> None:
     assert tgt is not None, want
     hb = wait_msg(conn, "HEARTBEAT", timeout=30.0)
     assert hb.custom_mode == mavlink.AUVMPC_MODE_AUTO and hb.base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED
-    # Navigation puts the vehicle on waypoint 0: reached, current moves to 1.
+    # Navigation puts the vehicle on waypoint 1 (the first after home): reached, current moves to 2.
     send_odometry(conn, 9 * 500_000, pos=(9.6, 0.2, 2.1))
     got = collect(conn, ["MISSION_ITEM_REACHED", "MISSION_CURRENT"],
-                  until=lambda ms: any(m.get_type() == "MISSION_CURRENT" and m.seq == 1 for m in ms), timeout=30.0)
-    assert [m.seq for m in got if m.get_type() == "MISSION_ITEM_REACHED"] == [0]
+                  until=lambda ms: any(m.get_type() == "MISSION_CURRENT" and m.seq == 2 for m in ms), timeout=30.0)
+    assert [m.seq for m in got if m.get_type() == "MISSION_ITEM_REACHED"] == [1]
     cur = [m for m in got if m.get_type() == "MISSION_CURRENT"][-1]
-    assert cur.seq == 1 and cur.total == 3 and cur.mission_state == mavlink.MISSION_STATE_ACTIVE
+    assert cur.seq == 2 and cur.total == 4 and cur.mission_state == mavlink.MISSION_STATE_ACTIVE
     # Start without a mission is refused once it is cleared.
     conn.mav.mission_clear_all_send(1, 1, 0)
     assert wait_msg(conn, "MISSION_ACK").type == mavlink.MAV_MISSION_ACCEPTED

@@ -26,17 +26,18 @@ M_PER_DEG = 111319.49079327357     # WGS-84 equatorial metres per degree (the fi
 
 
 def _wpl(path: Path, frame: int, items: list[tuple[float, float, float]]) -> None:
-    lines = ["QGC WPL 110"]
-    for i, (x, y, z) in enumerate(items):
+    # line 0 is home (ArduPilot's convention, the ArduSub face's): kept, never flown
+    lines = ["QGC WPL 110", f"0\t1\t0\t16\t0\t0\t0\t0\t{ORIGIN[0]:.8f}\t{ORIGIN[1]:.8f}\t{ORIGIN[2]:.6f}\t1"]
+    for i, (x, y, z) in enumerate(items, start=1):
         # param2: acceptance radius 2 m (the vehicle cuts corners by about 1 m at 1 m/s)
         lines.append(f"{i}\t0\t{frame}\t16\t0\t2\t0\t0\t{x:.8f}\t{y:.8f}\t{z:.6f}\t1")
     path.write_text("\n".join(lines) + "\n")
 
 
 def _listed(mp: MavProxy, n: int) -> list[tuple[float, ...]]:
-    """The items `wp list` prints: command frame x y z."""
+    """The items `wp list` prints after home: command frame x y z."""
     mp.cmd("wp list")
-    mp.out.expect(rf"Requesting {n} waypoints", 30)
+    mp.out.expect(rf"Requesting {n + 1} waypoints", 30)
     got = []
     for _ in range(n):
         m = mp.out.expect(r"^16 (\d+) ([-0-9.]+) ([-0-9.]+) ([-0-9.]+) p1=0.0 p2=2.0 ", 30)
@@ -57,7 +58,7 @@ def _fly_mission(mp: MavProxy, obs, n: int, what: str) -> None:
             reached.add(m.seq)
     except AssertionError as exc:
         raise AssertionError(f"{what}: reached {sorted(reached)} of {n}; MAVProxy: {mp.out.drain()}") from exc
-    assert reached == set(range(n)), what
+    assert reached == set(range(1, n + 1)), what  # item 0 is home
 
 
 def test_mavproxy_session_params_missions_modes_guided(tmp_path: Path) -> None:

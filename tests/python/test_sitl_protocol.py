@@ -112,31 +112,33 @@ def test_global_missions_origin_limit_and_storage(tmp_path: Path) -> None:
     try:
         g = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
         item = (g, LAT0 + 900, LON0 + 1300, -2.0, 0.0)
+        # item 0 is home in the ArduSub face (ArduPilot's convention): kept as sent, never checked nor flown
+        home = (mavlink.MAV_FRAME_GLOBAL, 0, 0, 0.0, 0.0)
         # no origin yet: a global item cannot be placed
-        assert upload(conn, [item]).type == mavlink.MAV_MISSION_UNSUPPORTED_FRAME
+        assert upload(conn, [home, item]).type == mavlink.MAV_MISSION_UNSUPPORTED_FRAME
         set_origin(conn)
-        home = wait_msg(conn, "HOME_POSITION", timeout=8.0)
-        assert (home.latitude, home.longitude, home.altitude) == (LAT0, LON0, ALT0_MM)
+        hp = wait_msg(conn, "HOME_POSITION", timeout=8.0)
+        assert (hp.latitude, hp.longitude, hp.altitude) == (LAT0, LON0, ALT0_MM)
         local = (mavlink.MAV_FRAME_LOCAL_NED, 30000, -20000, 1.5, 2.0)  # 3 m, -2 m at the spec's 1e4
         amsl = (mavlink.MAV_FRAME_GLOBAL_INT, LAT0 - 450, LON0, 372.0 - 3.0, 0.0)  # 3 m deep
-        assert upload(conn, [item, local, amsl]).type == mavlink.MAV_MISSION_ACCEPTED
+        assert upload(conn, [home, item, local, amsl]).type == mavlink.MAV_MISSION_ACCEPTED
         got = download(conn)
-        assert [(m.frame, m.x, m.y, m.z, m.param2) for m in got] == [item, local, amsl]
+        assert [(m.frame, m.x, m.y, m.z, m.param2) for m in got] == [home, item, local, amsl]
         # far outside MIS_MAX_DIST (1000 m): refused, the STATUSTEXT names the item and the distance
         far = (g, LAT0 + 200_000, LON0, -1.0, 0.0)  # 2.2 km north
-        conn.mav.mission_count_send(1, 1, 2, 0)
-        for _ in range(2):
+        conn.mav.mission_count_send(1, 1, 3, 0)
+        for _ in range(3):
             r = wait_msg(conn, "MISSION_REQUEST_INT")
-            f, x, y, z, p2 = [item, far][r.seq]
+            f, x, y, z, p2 = [home, item, far][r.seq]
             conn.mav.mission_item_int_send(1, 1, r.seq, f, 16, 0, 1, 0, p2, 0, 0, x, y, z, 0)
-            if r.seq == 1:
+            if r.seq == 2:
                 break
         msgs = collect(conn, ["MISSION_ACK", "STATUSTEXT"],
                        until=lambda ms: any(m.get_type() == "MISSION_ACK" for m in ms))
         assert [m.type for m in msgs if m.get_type() == "MISSION_ACK"] == [mavlink.MAV_MISSION_INVALID]
         text = " ".join(m.text for m in msgs if m.get_type() == "STATUSTEXT")
-        assert "mission item 1: 2226 m > MIS_MAX_DIST 1000" in text
-        assert len(download(conn)) == 3  # the old mission is kept
+        assert "mission item 2: 2226 m > MIS_MAX_DIST 1000" in text
+        assert len(download(conn)) == 4  # the old mission is kept
         # the vehicle's global position follows from the origin
         send_odometry(conn, 1000, pos=(10.0, -4.0, 2.5))
         gp = wait_msg(conn, "GLOBAL_POSITION_INT", cond=lambda m: m.relative_alt == -2500)
@@ -151,7 +153,7 @@ def test_global_missions_origin_limit_and_storage(tmp_path: Path) -> None:
     c2 = connect(fw2)
     try:
         got = download(c2)
-        assert [(m.frame, m.x, m.y, m.z) for m in got] == [(f, x, y, z) for f, x, y, z, _ in [item, local, amsl]]
+        assert [(m.frame, m.x, m.y, m.z) for m in got] == [(f, x, y, z) for f, x, y, z, _ in [home, item, local, amsl]]
         assert command(c2, mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN).result == 0
         assert wait_msg(c2, "GPS_GLOBAL_ORIGIN").latitude == LAT0
     finally:
@@ -163,8 +165,9 @@ def test_local_scale_parameter_reads_mavproxy_items(conn: Any) -> None:
     # MAVProxy 1.8.75 sends local x, y * 1e7; MIS_LOC_SCALE 7 reads them as metres, read back unchanged
     assert set_param(conn, "MIS_LOC_SCALE", 7, REAL).param_value == 7
     it = (mavlink.MAV_FRAME_LOCAL_NED, 20 * 10**7, -3 * 10**7, 1.0, 0.0)
-    assert upload(conn, [it]).type == mavlink.MAV_MISSION_ACCEPTED
-    assert (download(conn)[0].x, download(conn)[0].y) == (it[1], it[2])
+    home = (mavlink.MAV_FRAME_GLOBAL, 0, 0, 0.0, 0.0)  # item 0: home (the ArduSub face)
+    assert upload(conn, [home, it]).type == mavlink.MAV_MISSION_ACCEPTED
+    assert (download(conn)[1].x, download(conn)[1].y) == (it[1], it[2])
     arm(conn)
     assert command(conn, mavlink.MAV_CMD_DO_SET_MODE, 1, mavlink.AUVMPC_MODE_AUTO).result == 0
     # 60 s of navigation: the path turns toward the point and ramps up (jerk-limited, reference.h)
@@ -182,8 +185,8 @@ def test_modes_by_set_mode_do_set_mode_and_command_int(conn: Any) -> None:
     hb = heartbeat(conn)
     assert hb.custom_mode == mavlink.AUVMPC_MODE_POSHOLD and hb.base_mode & 1
     assert not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-    # disarmed: only POSHOLD
-    assert command(conn, mavlink.MAV_CMD_DO_SET_MODE, 1, mavlink.AUVMPC_MODE_GUIDED).result == \
+    # disarmed: no trajectory mode (GUIDED, the pilot modes and POSHOLD are taken, as ArduSub does)
+    assert command(conn, mavlink.MAV_CMD_DO_SET_MODE, 1, mavlink.AUVMPC_MODE_CIRCLE).result == \
         mavlink.MAV_RESULT_TEMPORARILY_REJECTED
     arm(conn)
     # SET_MODE, acknowledged as ArduPilot does (command = 11)

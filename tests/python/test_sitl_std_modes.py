@@ -123,9 +123,12 @@ def test_do_set_standard_mode(conn: Any) -> None:
                 mavlink.MAV_STANDARD_MODE_NON_STANDARD, 200):
         assert set_standard(conn, std) == mavlink.MAV_RESULT_FAILED, std
     # a one-item mission, then MISSION: AUTO, in HEARTBEAT and CURRENT_MODE
-    conn.mav.mission_count_send(1, 1, 1, 0)
-    assert wait_msg(conn, "MISSION_REQUEST_INT").seq == 0
-    conn.mav.mission_item_int_send(1, 1, 0, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_CMD_NAV_WAYPOINT, 0, 1,
+    conn.mav.mission_count_send(1, 1, 2, 0)
+    assert wait_msg(conn, "MISSION_REQUEST_INT").seq == 0  # item 0: home (the ArduSub face)
+    conn.mav.mission_item_int_send(1, 1, 0, mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_CMD_NAV_WAYPOINT, 0, 1,
+                                   0.0, 0.0, 0.0, 0.0, 0, 0, 0.0, 0)
+    assert wait_msg(conn, "MISSION_REQUEST_INT").seq == 1
+    conn.mav.mission_item_int_send(1, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_CMD_NAV_WAYPOINT, 0, 1,
                                    0.0, 0.0, 0.0, 0.0, 40000, 50000, 1.0, 0)
     assert wait_msg(conn, "MISSION_ACK").type == mavlink.MAV_MISSION_ACCEPTED
     assert set_standard(conn, mavlink.MAV_STANDARD_MODE_MISSION) == mavlink.MAV_RESULT_ACCEPTED
