@@ -149,7 +149,7 @@ def test_mavproxy_session_params_missions_modes_guided(tmp_path: Path) -> None:
         c = gcs(again.url)
         assert c.wait_heartbeat(timeout=10) is not None
         c.mav.mission_request_list_send(1, 1, 0)
-        assert wait_msg(c, "MISSION_COUNT").count == 2
+        assert wait_msg(c, "MISSION_COUNT").count == 3  # home and the two items
         c.close()
         assert not re.search(r"new state", "".join(again.out.seen))
     finally:
