@@ -74,10 +74,10 @@ void app_on_mission_count(const mavlink_message_t *m)
 void app_mission_rebuild(void)
 {
     uint16_t k;
-    if (app_mission_first() > 0u && app.mis.mission_count > 0u) {
-        memset(&app.mis.mission[0], 0, sizeof app.mis.mission[0]); /* home: the local origin, never flown */
+    for (k = 0; k < app_mission_nav_first() && k < app.mis.mission_count; ++k) {
+        memset(&app.mis.mission[k], 0, sizeof app.mis.mission[k]); /* home, the speed item: never flown */
     }
-    for (k = app_mission_first(); k < app.mis.mission_count; ++k) {
+    for (k = app_mission_nav_first(); k < app.mis.mission_count; ++k) {
         if (app_item_to_local(&app.mis.mission_raw[k], &app.mis.mission[k]) != MAV_MISSION_ACCEPTED) {
             app_statustext(MAV_SEVERITY_WARNING, "mission: item no longer valid, mission cut there");
             app.mis.mission_count = k;
@@ -119,17 +119,25 @@ static void app_on_guided_item(const mavlink_message_t *m, const mavlink_mission
 }
 
 /* What the firmware flies of an item: NAV_WAYPOINT with no hold time (param1)
- * and no pass radius (param3); anything else is refused with a STATUSTEXT
+ * and no pass radius (param3), and DO_CHANGE_SPEED as the first item (the
+ * mission's speed, param2); anything else is refused with a STATUSTEXT
  * naming the item and the reason (MISSION_ACK says which field). */
 static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
 {
     app_text_t t = {{0}, 0u};
     uint8_t res = MAV_MISSION_ACCEPTED;
     const char *why = NULL;
-    if (it->command != MAV_CMD_NAV_WAYPOINT) {
+    if (it->command == MAV_CMD_DO_CHANGE_SPEED && it->seq != app_mission_first()) {
         res = MAV_MISSION_UNSUPPORTED;
-        why = it->command == MAV_CMD_DO_CHANGE_SPEED ? "DO_CHANGE_SPEED: use the command (MIS_SPEED)"
-              : "command not supported (NAV_WAYPOINT only)";
+        why = "DO_CHANGE_SPEED only as the first item (the mission's speed)";
+    } else if (it->command == MAV_CMD_DO_CHANGE_SPEED && !(it->param2 > 0.0f && it->param2 <= 5.0f)) {
+        res = MAV_MISSION_INVALID_PARAM2;
+        why = "speed (param2) not in 0..5 m/s";
+    } else if (it->command == MAV_CMD_DO_CHANGE_SPEED) {
+        res = MAV_MISSION_ACCEPTED;
+    } else if (it->command != MAV_CMD_NAV_WAYPOINT) {
+        res = MAV_MISSION_UNSUPPORTED;
+        why = "command not supported (NAV_WAYPOINT, DO_CHANGE_SPEED)";
     } else if (it->param1 == it->param1 && it->param1 != 0.0f) { /* NaN: unset */
         res = MAV_MISSION_INVALID_PARAM1;
         why = "hold time (param1) not supported";
@@ -153,7 +161,7 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     app_item_t raw;
     auvmpc_traj_waypoint_t w;
     uint8_t res;
-    bool home;
+    bool no_pos; /* home, or a DO_CHANGE_SPEED: kept, no position to check */
     mavlink_msg_mission_item_int_decode(m, &it);
     if (!app_for_us(it.target_system, it.target_component)) {
         return;
@@ -185,15 +193,22 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     raw.yaw = it.param4;
     raw.frame = it.frame;
     /* ArduSub face: item 0 is home (ArduPilot's convention): kept as sent, never flown nor checked */
-    home = it.seq == 0u && app_mission_first() > 0u;
-    res = home ? MAV_MISSION_ACCEPTED : app_item_check(&it);
-    if (res == MAV_MISSION_ACCEPTED && !home) {
+    no_pos = it.seq == 0u && app_mission_first() > 0u;
+    res = no_pos ? MAV_MISSION_ACCEPTED : app_item_check(&it);
+    if (!no_pos && res == MAV_MISSION_ACCEPTED && it.command == MAV_CMD_DO_CHANGE_SPEED) {
+        no_pos = true; /* no position: kept as frame MISSION with the speed in the radius (app_ctx.h) */
+        memset(&raw, 0, sizeof raw);
+        raw.frame = MAV_FRAME_MISSION;
+        raw.radius = it.param2;
+        raw.yaw = (float)NAN;
+    }
+    if (res == MAV_MISSION_ACCEPTED && !no_pos) {
         res = app_item_to_local(&raw, &w);
         if (res == MAV_MISSION_UNSUPPORTED_FRAME && app_frame_global(it.frame)) {
             app_statustext(MAV_SEVERITY_WARNING, "mission: global item needs an origin (SET_GPS_GLOBAL_ORIGIN)");
         }
     }
-    if (res == MAV_MISSION_ACCEPTED && !home && !app_within_limit(&w, "mission item", (int)it.seq)) {
+    if (res == MAV_MISSION_ACCEPTED && !no_pos && !app_within_limit(&w, "mission item", (int)it.seq)) {
         res = MAV_MISSION_INVALID;
     }
     if (res != MAV_MISSION_ACCEPTED) {
@@ -240,9 +255,12 @@ static void app_send_mission_item(uint8_t sys, uint8_t comp, uint16_t seq)
 {
     mavlink_message_t msg;
     const app_item_t *w = &app.mis.mission_raw[seq]; /* as it was sent */
+    const bool speed = w->frame == MAV_FRAME_MISSION; /* DO_CHANGE_SPEED (app_ctx.h) */
     mavlink_msg_mission_item_int_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq, w->frame,
-                                           MAV_CMD_NAV_WAYPOINT, seq == app.mis.mission_current ? 1u : 0u, 1u, 0.0f,
-                                           w->radius, 0.0f, w->yaw, w->x, w->y, w->z, MAV_MISSION_TYPE_MISSION);
+                                           speed ? MAV_CMD_DO_CHANGE_SPEED : MAV_CMD_NAV_WAYPOINT,
+                                           seq == app.mis.mission_current ? 1u : 0u, 1u, speed ? 1.0f : 0.0f,
+                                           w->radius, speed ? -1.0f : 0.0f, speed ? 0.0f : w->yaw, w->x, w->y, w->z,
+                                           MAV_MISSION_TYPE_MISSION);
     app_send(&msg);
 }
 
@@ -313,7 +331,7 @@ void app_on_mission_set_current(const mavlink_message_t *m)
         app_statustext(MAV_SEVERITY_WARNING, "mission: no such item");
         return;
     }
-    app.mis.mission_current = r.seq > app_mission_first() ? r.seq : app_mission_first(); /* not home */
+    app.mis.mission_current = r.seq > app_mission_nav_first() ? r.seq : app_mission_nav_first(); /* a waypoint */
     app_send_mission_current();
 }
 
@@ -321,7 +339,7 @@ void app_mission_sync(void)
 {
     if (app.mis.starts_seen != app.modes.mission_starts) {
         app.mis.starts_seen = app.modes.mission_starts;
-        app.mis.mission_current = app_mission_first();
+        app.mis.mission_current = app_mission_nav_first();
         app_send_mission_current();
     }
 }

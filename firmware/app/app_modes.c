@@ -219,7 +219,7 @@ static uint8_t app_start_trajectory(uint8_t src)
         app_statustext(MAV_SEVERITY_WARNING, "start refused: disarmed");
         return MAV_RESULT_TEMPORARILY_REJECTED;
     }
-    if (src == APP_SRC_MISSION && app.mis.mission_count <= app_mission_first()) {
+    if (src == APP_SRC_MISSION && app.mis.mission_count <= app_mission_nav_first()) {
         app_statustext(MAV_SEVERITY_WARNING, "start refused: no mission");
         return MAV_RESULT_DENIED;
     }
@@ -228,8 +228,11 @@ static uint8_t app_start_trajectory(uint8_t src)
         auvmpc_ref_limits_t lim;
         auvmpc_err_t err;
         app_path_limits(&lim);
-        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app_mission_first()],
-                                        (int)(app.mis.mission_count - app_mission_first()));
+        if (app.modes.speed_override <= 0.0f && app_mission_speed() > 0.0f) {
+            lim.speed = (auvmpc_real_t)app_mission_speed(); /* the mission's DO_CHANGE_SPEED */
+        }
+        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app_mission_nav_first()],
+                                        (int)(app.mis.mission_count - app_mission_nav_first()));
         if (err != AUVMPC_OK) {
             app_statustext3(MAV_SEVERITY_WARNING, "start refused: mission path: ", auvmpc_err_str(err), "");
             return MAV_RESULT_DENIED;
