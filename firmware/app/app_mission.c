@@ -360,7 +360,15 @@ void app_mission_progress(void)
     dz = app.nav.eta[2] - w->z;
     rad = w->accept_radius > AUVMPC_R(0.0) ? w->accept_radius : (auvmpc_real_t)app_p(app.mis.idx_mis_acc);
     if (dx * dx + dy * dy + dz * dz > rad * rad) {
-        return;
+        /* A corner the path rounds (MIS_BLEND) may pass farther than the radius: the item is
+         * reached too once the reference is past its arc and the vehicle within blend + radius. */
+        const int k = (int)app.mis.mission_current - (int)app.modes.path_item0 + 1;
+        const auvmpc_ref_path_t *p = &app.modes.path;
+        const auvmpc_real_t far = rad + (auvmpc_real_t)app_p(app.mis.idx_blend);
+        const bool past = k >= 1 && k < p->n - 1 && (p->cursor > k || (p->cursor == k && p->tau >= p->node[k].t_line));
+        if (!past || dx * dx + dy * dy + dz * dz > far * far) {
+            return;
+        }
     }
     mavlink_msg_mission_item_reached_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.mission_current);
     app_send(&msg);
@@ -411,4 +419,5 @@ void app_mission_init(void)
     app.mis.idx_mis_acc = auvmpc_params_find("MIS_ACC_RAD");
     app.mis.idx_loc_scale = auvmpc_params_find("MIS_LOC_SCALE");
     app.mis.idx_max_dist = auvmpc_params_find("MIS_MAX_DIST");
+    app.mis.idx_blend = auvmpc_params_find("MIS_BLEND");
 }

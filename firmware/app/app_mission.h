@@ -35,7 +35,7 @@ typedef struct {
     int32_t origin_lat, origin_lon, origin_alt_mm;
     float origin_lon_scale; /* cos(latitude) */
     uint16_t starts_seen; /* app.modes.mission_starts when last synced */
-    int idx_mis_acc, idx_loc_scale, idx_max_dist;
+    int idx_mis_acc, idx_loc_scale, idx_max_dist, idx_blend;
 } app_mission_t;
 
 /** MISSION_COUNT: start an upload (or clear the mission with count 0). */

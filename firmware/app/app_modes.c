@@ -195,6 +195,7 @@ uint8_t app_cmd_arm(float p1)
         memcpy(app.modes.man_pose, app.modes.hold, sizeof app.modes.man_pose);
         memset(app.modes.man_vel, 0, sizeof app.modes.man_vel);
         app.modes.man_last_us = auvmpc_hal_time_us();
+        app.modes.man_seen = false;
         app.modes.armed = true;
         if (guided) {
             app_guided_here(); /* GUIDED chosen disarmed: holding where it is until a target comes */
@@ -233,6 +234,7 @@ static uint8_t app_start_trajectory(uint8_t src)
         }
         err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app_mission_nav_first()],
                                         (int)(app.mis.mission_count - app_mission_nav_first()));
+        app.modes.path_item0 = app_mission_nav_first();
         if (err != AUVMPC_OK) {
             app_statustext3(MAV_SEVERITY_WARNING, "start refused: mission path: ", auvmpc_err_str(err), "");
             return MAV_RESULT_DENIED;
@@ -249,7 +251,9 @@ static uint8_t app_start_trajectory(uint8_t src)
 
 uint8_t app_cmd_start(void)
 {
-    return app_start_trajectory((uint8_t)app_p(app.modes.idx_traj_source) == 1u ? APP_SRC_MISSION : APP_SRC_SPIRAL);
+    const uint8_t src = (uint8_t)app_p(app.modes.idx_traj_source);
+    const bool mission = src == 1u || (src == 2u && app.mis.mission_count > app_mission_nav_first());
+    return app_start_trajectory(mission ? APP_SRC_MISSION : APP_SRC_SPIRAL);
 }
 
 /* Hold the pose where the vehicle is (POSHOLD). */
@@ -375,6 +379,7 @@ static uint8_t app_set_mode(uint32_t mode)
         app.modes.man_pose[3] = AUVMPC_R(0.0);
         memset(app.modes.man_vel, 0, sizeof app.modes.man_vel);
         app.modes.man_last_us = auvmpc_hal_time_us();
+        app.modes.man_seen = false;
         app.modes.pilot_mode = mode;
         app_start_source(APP_SRC_MANUAL);
         break;
@@ -450,6 +455,7 @@ uint8_t app_cmd_change_speed(float speed)
             app_statustext(MAV_SEVERITY_WARNING, "speed change: no path, holding");
             return MAV_RESULT_FAILED;
         }
+        app.modes.path_item0 = app.mis.mission_current;
         app.modes.traj_t0_us = app.nav.clock_us;
     }
     return MAV_RESULT_ACCEPTED;
@@ -553,13 +559,16 @@ void app_on_manual_control(const mavlink_message_t *m)
     }
     app.modes.man_vel[2] = -app.modes.man_vel[2]; /* z up -> heave down positive */
     app.modes.man_last_us = auvmpc_hal_time_us();
+    app.modes.man_seen = true;
 }
 
-/* Lost pilot input (the pilot modes but SURFACE): no MANUAL_CONTROL for MAN_TMO -> POSHOLD. */
+/* Lost pilot input (the pilot modes but SURFACE, armed, once MANUAL_CONTROL
+ * has come since the mode or the arming began): none for MAN_TMO -> POSHOLD.
+ * Without a joystick the reference does not move: the mode holds. */
 void app_manual_poll(uint64_t now)
 {
     const uint32_t mode = app_mode();
-    if (!app_pilot_mode(mode) || mode == APP_MODE_SURFACE || !app.modes.armed) {
+    if (!app_pilot_mode(mode) || mode == APP_MODE_SURFACE || !app.modes.armed || !app.modes.man_seen) {
         return;
     }
     if (now - app.modes.man_last_us > (uint64_t)(app_p(app.modes.idx_man_tmo) * 1e6f)) {

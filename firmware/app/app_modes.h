@@ -32,8 +32,10 @@ typedef struct {
     auvmpc_real_t man_pose[AUVMPC_NDOF]; /* the moving reference of MANUAL */
     bool guided_reached;
     float speed_override;          /* DO_CHANGE_SPEED, m/s (0: MIS_SPEED, GUID_SPEED) */
+    bool man_seen;                 /* a MANUAL_CONTROL since the pilot mode or the arming began */
     uint32_t pilot_mode;           /* the pilot mode of APP_SRC_MANUAL (MANUAL, STABILIZE, ALT_HOLD, SURFACE) */
     uint16_t mission_starts;       /* counts mission starts: the mission's event (app_mission_sync) */
+    uint16_t path_item0;           /* the mission item of the path's node 1 (node 0: the start pose) */
     auvmpc_traj_direct_t direct; /* the guided target's path (trajectory.h: turns while it translates) */
     auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
@@ -54,7 +56,7 @@ void app_build_reference(void);
 /** MAV_CMD_COMPONENT_ARM_DISARM: p1 1 arms (holding the pose; needs navigation and a controller), 0 disarms. */
 uint8_t app_cmd_arm(float p1);
 
-/** MAV_CMD_MISSION_START: the trajectory TRAJ_SOURCE names (spiral or mission). */
+/** MAV_CMD_MISSION_START: the trajectory TRAJ_SOURCE names (spiral, mission, or the mission when one is stored). */
 uint8_t app_cmd_start(void);
 
 /** GUIDED: a path from the pose now to target at speed (m/s; <= 0: GUID_SPEED). */

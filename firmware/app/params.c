@@ -97,7 +97,8 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     P_REAL("MPC_I_SL2", inner.soft_l2, 0.0f, 1e9f, "", "Inner slack quadratic penalty (> 0)"),
     /* Application */
     P_APP("MPC_USE_CUR", UINT8, 0.0f, 1.0f, 1.0f, "", "Give the controller the water current from AUVMPC_WATER_CURRENT while fresh"),
-    P_APP("TRAJ_SOURCE", INT32, 0.0f, 1.0f, 0.0f, "", "Trajectory flown on MISSION_START: 0 paper spiral, 1 uploaded mission"),
+    P_APP("TRAJ_SOURCE", INT32, 0.0f, 2.0f, 2.0f, "",
+          "Trajectory flown on MISSION_START: 0 paper spiral, 1 uploaded mission, 2 the mission if one is stored, else the spiral"),
     P_APP("SPI_RADIUS", REAL32, 0.0f, 1000.0f, 10.0f, "m", "Spiral radius: x = cx + R sin(w t), y = cy + R cos(w t)"),
     P_APP("SPI_OMEGA", REAL32, -1.0f, 1.0f, 0.03f, "rad/s", "Spiral angular rate w"),
     P_APP("SPI_VZ", REAL32, -5.0f, 5.0f, -0.05f, "m/s", "Spiral vertical rate: z = z0 + vz t (NED, negative rises)"),
