@@ -583,6 +583,155 @@ static void test_lockstep_same_commands_under_host_stalls(void **state)
     assert_memory_equal(run_a, run_c, sizeof run_a);
 }
 
+/* ------------------------------------------------ ground-station faces */
+
+static void set_mode(float custom)
+{
+    command2(MAV_CMD_DO_SET_MODE, (float)MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom);
+}
+
+/* Parameter values on the wire (app_param_enc.h): C-cast in the ArduSub face
+ * (the default), the integer's bytes in the generic one; MAV_PROFILE set
+ * the MAVProxy way (REAL32, C-cast) switches it. */
+static void test_param_encoding_follows_the_face(void **state)
+{
+    int32_t i;
+    float wire;
+    (void)state;
+    assert_true(app_ardusub());
+    assert_true(app_param_encode(7.0f, MAV_PARAM_TYPE_INT32) == 7.0f);
+    assert_true(app_param_decode(7.0f, MAV_PARAM_TYPE_INT32) == 7.0f);
+    param_set("MAV_PROFILE", 1.0f, MAV_PARAM_TYPE_REAL32);
+    deliver(1000);
+    assert_false(app_ardusub());
+    wire = app_param_encode(7.0f, MAV_PARAM_TYPE_INT32);
+    memcpy(&i, &wire, sizeof i);
+    assert_int_equal(i, 7);
+    assert_true(app_param_decode(wire, MAV_PARAM_TYPE_INT32) == 7.0f);
+    wire = app_param_encode(1.0f, MAV_PARAM_TYPE_UINT8);
+    memcpy(&i, &wire, sizeof i);
+    assert_int_equal(i, 1); /* the byte first, the rest zero (little-endian host) */
+    assert_true(app_param_decode(2.5f, MAV_PARAM_TYPE_REAL32) == 2.5f);
+    /* HEARTBEAT says generic now */
+    harness_out_n = 0;
+    command2(MAV_CMD_REQUEST_MESSAGE, (float)MAVLINK_MSG_ID_HEARTBEAT, 0.0f);
+    deliver(1000);
+    assert_non_null(sent(MAVLINK_MSG_ID_HEARTBEAT));
+    assert_int_equal(mavlink_msg_heartbeat_get_autopilot(sent(MAVLINK_MSG_ID_HEARTBEAT)), MAV_AUTOPILOT_GENERIC);
+}
+
+/* The generic face takes PX4's custom modes (what a MAVLink SDK sends a
+ * vehicle that is not ArduPilot) as the nearest mode; the ArduSub face does not. */
+static void test_px4_modes_in_the_generic_face(void **state)
+{
+    (void)state;
+    odometry(1, 0, 10, 2, 0);
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f);
+    set_mode((float)(2u << 16)); /* PX4 ALTCTL in the ArduSub face: no such mode */
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_DO_SET_MODE), MAV_RESULT_DENIED);
+    param_set("MAV_PROFILE", 1.0f, MAV_PARAM_TYPE_REAL32);
+    set_mode((float)(2u << 16));
+    deliver(1000);
+    assert_int_equal(app_mode(), APP_MODE_ALT_HOLD);
+    set_mode((float)((4u << 16) | (3u << 24))); /* AUTO.LOITER: hold */
+    deliver(1000);
+    assert_int_equal(app_mode(), APP_MODE_POSHOLD);
+    set_mode((float)(6u << 16)); /* OFFBOARD: set-points, GUIDED */
+    deliver(1000);
+    assert_int_equal(app_mode(), APP_MODE_GUIDED);
+    set_mode((float)((4u << 16) | (5u << 24))); /* AUTO.RTL: none here */
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_DO_SET_MODE), MAV_RESULT_DENIED);
+    assert_int_equal(app_mode(), APP_MODE_GUIDED);
+}
+
+static void manual(int16_t x, int16_t z)
+{
+    mavlink_message_t m;
+    mavlink_msg_manual_control_pack_chan(255, 190, APP_CHAN, &m, 1, x, 0, z, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0);
+    finalize(&m, MAVLINK_MSG_ID_MANUAL_CONTROL);
+    gcs_send(&m);
+}
+
+/* The pilot modes' references with the vehicle standing still at 2 m depth:
+ * ALT_HOLD holds the depth and runs ahead with the stick; STABILIZE does not
+ * hold the depth (the reference follows the vehicle's); SURFACE rises to
+ * z = 0 and no further. Chosen disarmed (ArduSub's way), kept on arming. */
+static void test_pilot_modes_references(void **state)
+{
+    uint64_t t = 1;
+    int k;
+    (void)state;
+    odometry(t, 0, 0, 2, 0);
+    set_mode((float)APP_MODE_ALT_HOLD);
+    deliver(1000);
+    assert_int_equal(app_mode(), APP_MODE_ALT_HOLD);
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f);
+    deliver(1000);
+    assert_true(app.modes.armed);
+    assert_int_equal(app_mode(), APP_MODE_ALT_HOLD);
+    for (k = 0; k < 4; ++k) {
+        manual(1000, 250); /* full forward, half down: ALT_HOLD moves the held depth with the stick */
+        t += 500000u;
+        odometry(t, 0, 0, 2, 0);
+        deliver(1000);
+    }
+    assert_true(app.sched.ref_now[0] > 0.2f && app.sched.ref_now[2] > 2.1f);
+    for (k = 0; k < 4; ++k) {
+        manual(0, 500); /* neutral: depth held where the stick left it */
+        t += 500000u;
+        odometry(t, 0, 0, 2, 0);
+        deliver(1000);
+    }
+    assert_true(app.sched.ref_now[2] > 2.1f);
+    set_mode((float)APP_MODE_STABILIZE);
+    for (k = 0; k < 3; ++k) {
+        manual(0, 500);
+        t += 500000u;
+        odometry(t, 0, 0, 2, 0);
+        deliver(1000);
+    }
+    assert_true(fabsf((float)app.sched.ref_now[2] - 2.0f) < 1e-3f); /* STABILIZE: the vehicle's depth */
+    set_mode((float)APP_MODE_SURFACE);
+    for (k = 0; k < 40; ++k) {
+        t += 500000u;
+        odometry(t, 0, 0, 0.2f, 0);
+        deliver(1000);
+        assert_true(app.sched.eta_ref[2] >= 0.0f); /* never above the surface */
+    }
+    assert_int_equal(app_mode(), APP_MODE_SURFACE);
+    assert_true(app.sched.ref_now[2] < 0.2f);
+}
+
+/* The telemetry table: each message a station reads can be requested, and
+ * SYS_STATUS says no fence breach and the navigation healthy. */
+static void test_telemetry_table_and_health(void **state)
+{
+    static const uint32_t ids[] = {MAVLINK_MSG_ID_GPS_RAW_INT, MAVLINK_MSG_ID_VFR_HUD,
+                                   MAVLINK_MSG_ID_SCALED_PRESSURE2, MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+                                   MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, MAVLINK_MSG_ID_SYS_STATUS};
+    const mavlink_message_t *st;
+    size_t i;
+    (void)state;
+    odometry(1, 0, 10, 3, 0);
+    deliver(1000);
+    for (i = 0; i < sizeof ids / sizeof ids[0]; ++i) {
+        harness_out_n = 0;
+        command2(MAV_CMD_REQUEST_MESSAGE, (float)ids[i], 0.0f);
+        deliver(1000);
+        assert_int_equal(acked(MAV_CMD_REQUEST_MESSAGE), MAV_RESULT_ACCEPTED);
+        assert_non_null(sent(ids[i]));
+    }
+    st = sent(MAVLINK_MSG_ID_SYS_STATUS);
+    assert_true(mavlink_msg_sys_status_get_onboard_control_sensors_health(st) & MAV_SYS_STATUS_GEOFENCE);
+    assert_true(mavlink_msg_sys_status_get_onboard_control_sensors_health(st) & MAV_SYS_STATUS_AHRS);
+    assert_false(mavlink_msg_sys_status_get_onboard_control_sensors_present(st) & MAV_SYS_STATUS_GEOFENCE);
+    command2(MAV_CMD_REQUEST_MESSAGE, 62.0f, 0.0f); /* NAV_CONTROLLER_OUTPUT: not in the table */
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_REQUEST_MESSAGE), MAV_RESULT_DENIED);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -598,6 +747,10 @@ int main(void)
         cmocka_unit_test_setup(test_std_modes_available_modes_and_set, setup),
         cmocka_unit_test_setup(test_std_modes_current_mode_on_every_change, setup),
         cmocka_unit_test(test_lockstep_same_commands_under_host_stalls),
+        cmocka_unit_test_setup(test_param_encoding_follows_the_face, setup),
+        cmocka_unit_test_setup(test_px4_modes_in_the_generic_face, setup),
+        cmocka_unit_test_setup(test_pilot_modes_references, setup),
+        cmocka_unit_test_setup(test_telemetry_table_and_health, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
