@@ -10,6 +10,9 @@
  *       "sizeof <sizeof(auvmpc_settings_t)>", then per parameter
  *       "<index> <name> <bind> <offset>" (bind: auvmpc_param_bind_t; offset
  *       in auvmpc_settings_t of the firmware build, 0 for application ones)
+ *   build/fw/param_doc --apm-xml                  ArduPilot's parameter metadata (apm.pdef.xml,
+ *       what QGroundControl and MAVProxy read) under the vehicle "ArduSub"
+ *   build/fw/param_doc --apm-json                 the same as ArduPilot's apm.pdef.json (Cockpit)
  */
 #include <stdio.h>
 #include <string.h>
@@ -37,6 +40,97 @@ static void print_value(float v, uint8_t type)
     }
 }
 
+/* s with XML's (and JSON's) special characters escaped. */
+static void put_escaped(const char *s, int json)
+{
+    const char *c;
+    for (c = s; c != NULL && *c != '\0'; ++c) {
+        if (json && (*c == '"' || *c == '\\')) {
+            printf("\\%c", *c);
+        } else if (!json && *c == '&') {
+            printf("&amp;");
+        } else if (!json && *c == '<') {
+            printf("&lt;");
+        } else if (!json && *c == '>') {
+            printf("&gt;");
+        } else if (!json && *c == '"') {
+            printf("&quot;");
+        } else {
+            putchar(*c);
+        }
+    }
+}
+
+/* ArduPilot's metadata formats: the fields its generator writes that the
+ * stations read (Description, Range, Units, Values for flags, ReadOnly no). */
+static void print_apm_param(const auvmpc_param_def_t *d, int json, int last);
+
+/* ArduPilot's layout: the vehicle's own parameters (the application's, ArduSub:NAME) under
+ * vehicles, those of its libraries (the controller's, bound to auvmpc_settings_t) under libraries. */
+static int print_apm(int json)
+{
+    const uint16_t n = auvmpc_params_count();
+    uint16_t i, k = 0;
+    if (json) {
+        printf("{\n  \"ArduSub\": {\n");
+        for (i = 0; i < n; ++i) {
+            print_apm_param(auvmpc_params_def(i), 1, ++k == n);
+        }
+        printf("  }\n}\n");
+        return 0;
+    }
+    printf("<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<paramfile>\n<vehicles>\n<parameters name=\"ArduSub\">\n");
+    for (i = 0; i < n; ++i) {
+        if (auvmpc_params_def(i)->bind == AUVMPC_PARAM_BIND_APP) {
+            print_apm_param(auvmpc_params_def(i), 0, 0);
+        }
+    }
+    printf("</parameters>\n</vehicles>\n<libraries>\n<parameters name=\"MPC_\">\n");
+    for (i = 0; i < n; ++i) {
+        if (auvmpc_params_def(i)->bind != AUVMPC_PARAM_BIND_APP) {
+            print_apm_param(auvmpc_params_def(i), 0, 0);
+        }
+    }
+    printf("</parameters>\n</libraries>\n</paramfile>\n");
+    return 0;
+}
+
+static void print_apm_param(const auvmpc_param_def_t *d, int json, int last)
+{
+    const int flag = d->type == AUVMPC_PARAM_TYPE_UINT8;
+    if (json) {
+        printf("    \"%s\": {\"DisplayName\": \"", d->name);
+        put_escaped(d->name, 1);
+        printf("\", \"Description\": \"");
+        put_escaped(d->desc, 1);
+        printf("\", \"User\": \"Standard\", \"Range\": {\"low\": \"%.7g\", \"high\": \"%.7g\"}", (double)d->min,
+               (double)d->max);
+        if (d->unit[0] != '\0') {
+            printf(", \"Units\": \"");
+            put_escaped(d->unit, 1);
+            printf("\"");
+        }
+        if (flag) {
+            printf(", \"Values\": {\"0\": \"Disabled\", \"1\": \"Enabled\"}");
+        }
+        printf("}%s\n", last ? "" : ",");
+        return;
+    }
+    printf("<param humanName=\"%s\" name=\"%s%s\" documentation=\"", d->name,
+           d->bind == AUVMPC_PARAM_BIND_APP ? "ArduSub:" : "", d->name);
+    put_escaped(d->desc, 0);
+    printf("\" user=\"Standard\">\n<field name=\"Range\">%.7g %.7g</field>\n", (double)d->min, (double)d->max);
+    if (d->unit[0] != '\0') {
+        printf("<field name=\"Units\">");
+        put_escaped(d->unit, 0);
+        printf("</field>\n");
+    }
+    if (flag) {
+        printf("<values>\n<value code=\"0\">Disabled</value>\n<value code=\"1\">Enabled</value>\n</values>\n");
+    }
+    printf("</param>\n");
+}
+
 /* The table as data (--bindings). */
 static int print_bindings(void)
 {
@@ -59,8 +153,11 @@ int main(int argc, char **argv)
     if (argc == 2 && strcmp(argv[1], "--bindings") == 0) {
         return print_bindings();
     }
+    if (argc == 2 && (strcmp(argv[1], "--apm-xml") == 0 || strcmp(argv[1], "--apm-json") == 0)) {
+        return print_apm(strcmp(argv[1], "--apm-json") == 0);
+    }
     if (argc > 1) {
-        fprintf(stderr, "usage: param_doc [--bindings]\n");
+        fprintf(stderr, "usage: param_doc [--bindings | --apm-xml | --apm-json]\n");
         return 2;
     }
     auvmpc_params_defaults(&p);
