@@ -129,21 +129,21 @@ static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
     const char *why = NULL;
     if (it->command == MAV_CMD_DO_CHANGE_SPEED && it->seq != app_mission_first()) {
         res = MAV_MISSION_UNSUPPORTED;
-        why = "DO_CHANGE_SPEED only as the first item (the mission's speed)";
+        why = "DO_CHANGE_SPEED not first";
     } else if (it->command == MAV_CMD_DO_CHANGE_SPEED && !(it->param2 > 0.0f && it->param2 <= 5.0f)) {
         res = MAV_MISSION_INVALID_PARAM2;
-        why = "speed (param2) not in 0..5 m/s";
+        why = "speed not in 0..5 m/s";
     } else if (it->command == MAV_CMD_DO_CHANGE_SPEED) {
         res = MAV_MISSION_ACCEPTED;
     } else if (it->command != MAV_CMD_NAV_WAYPOINT) {
         res = MAV_MISSION_UNSUPPORTED;
-        why = "command not supported (NAV_WAYPOINT, DO_CHANGE_SPEED)";
+        why = "command not supported";
     } else if (it->param1 == it->param1 && it->param1 != 0.0f) { /* NaN: unset */
         res = MAV_MISSION_INVALID_PARAM1;
-        why = "hold time (param1) not supported";
+        why = "hold (param1) not supported";
     } else if (it->param3 == it->param3 && it->param3 != 0.0f) {
         res = MAV_MISSION_INVALID_PARAM3;
-        why = "pass radius (param3) not supported";
+        why = "pass radius not supported";
     }
     if (why != NULL) {
         app_text_s(&t, "mission item ");

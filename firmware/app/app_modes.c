@@ -318,22 +318,6 @@ static void app_guided_here(void)
     app.modes.guided_reached = true;
 }
 
-static const char *app_mode_name(uint32_t mode)
-{
-    switch (mode) {
-    case APP_MODE_STABILIZE: return "STABILIZE";
-    case APP_MODE_ACRO: return "ACRO";
-    case APP_MODE_ALT_HOLD: return "ALT_HOLD";
-    case APP_MODE_SURFACE: return "SURFACE";
-    case APP_MODE_AUTO: return "AUTO";
-    case APP_MODE_GUIDED: return "GUIDED";
-    case APP_MODE_CIRCLE: return "CIRCLE";
-    case APP_MODE_POSHOLD: return "POSHOLD";
-    case APP_MODE_MANUAL: return "MANUAL";
-    default: return "?";
-    }
-}
-
 /* Switch to a mode (SET_MODE, DO_SET_MODE). The trajectory modes (AUTO,
  * CIRCLE) need the vehicle armed; POSHOLD, GUIDED (holding where it is) and
  * the pilot modes do not (ArduSub's way, which QGroundControl's mission start
@@ -356,7 +340,7 @@ static uint8_t app_set_mode(uint32_t mode)
     }
     if ((mode == APP_MODE_AUTO || mode == APP_MODE_CIRCLE) && !app.modes.armed) {
         app_text_s(&t, "mode ");
-        app_text_s(&t, app_mode_name(mode));
+        app_text_s(&t, auvmpc_std_modes_name(mode));
         app_text_s(&t, " refused: disarmed");
         app_statustext(MAV_SEVERITY_WARNING, t.buf);
         return MAV_RESULT_TEMPORARILY_REJECTED;
@@ -386,7 +370,7 @@ static uint8_t app_set_mode(uint32_t mode)
     }
     if (res == MAV_RESULT_ACCEPTED) {
         app_text_s(&t, "mode ");
-        app_text_s(&t, app_mode_name(mode));
+        app_text_s(&t, auvmpc_std_modes_name(mode));
         app_statustext(MAV_SEVERITY_INFO, t.buf);
         app.tel.tel_next[TEL_HB] = 0u; /* the new mode's HEARTBEAT right after the acknowledgement */
     }
@@ -438,7 +422,7 @@ uint8_t app_cmd_change_speed(float speed)
         return MAV_RESULT_ACCEPTED; /* "no change" (-1), "default" (-2): kept */
     }
     if (!(speed > 0.0f && speed <= 5.0f)) {
-        app_statustext(MAV_SEVERITY_WARNING, "speed refused: expected 0 < speed <= 5 m/s");
+        app_statustext(MAV_SEVERITY_WARNING, "speed refused: not in 0..5 m/s");
         return MAV_RESULT_DENIED;
     }
     app.modes.speed_override = speed;
@@ -452,7 +436,7 @@ uint8_t app_cmd_change_speed(float speed)
         if (auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app.mis.mission_current],
                                       (int)(app.mis.mission_count - app.mis.mission_current)) != AUVMPC_OK) {
             app_hold_here();
-            app_statustext(MAV_SEVERITY_WARNING, "speed change: no path, holding");
+            app_statustext(MAV_SEVERITY_WARNING, "speed: no path, holding");
             return MAV_RESULT_FAILED;
         }
         app.modes.path_item0 = app.mis.mission_current;

@@ -647,6 +647,6 @@ void app_send_boot_text(void)
     app_text_u(&t, AUVMPC_APP_VERSION_MAJOR);
     app_text_s(&t, ".");
     app_text_u(&t, AUVMPC_APP_VERSION_MINOR);
-    app_text_s(&t, app_ardusub() ? ".0 (ArduSub 4.1 face)" : ".0 (generic face)");
+    app_text_s(&t, app_ardusub() ? ".0 ArduSub 4.1 face" : ".0 generic face");
     app_statustext(MAV_SEVERITY_INFO, t.buf);
 }

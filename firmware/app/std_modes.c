@@ -96,3 +96,14 @@ uint32_t auvmpc_std_modes_custom_of(float standard_mode)
     }
     return standard_mode == (float)MAV_STANDARD_MODE_MISSION ? (uint32_t)AUVMPC_MODE_AUTO : 0u;
 }
+
+const char *auvmpc_std_modes_name(uint32_t mode)
+{
+    unsigned k;
+    for (k = 0; k < AUVMPC_STD_MODES_N; ++k) {
+        if (std_modes[k].custom == mode) {
+            return std_modes[k].name;
+        }
+    }
+    return "?";
+}

@@ -85,4 +85,7 @@ bool auvmpc_std_modes_changed(auvmpc_std_modes_t *s, uint32_t mode);
  */
 uint32_t auvmpc_std_modes_custom_of(float standard_mode);
 
+/** The name of a custom mode ("?" for a number the vehicle has not). O(modes). */
+const char *auvmpc_std_modes_name(uint32_t mode);
+
 #endif /* AUVMPC_APP_STD_MODES_H */
