@@ -142,14 +142,6 @@ static inline uint32_t app_mode(void)
     }
 }
 
-/** Zero the tau in force and mark it not enabled (the scheduler's part,
- * app_sched.h; a disarm from the modes zeroes it at once). O(NDOF). */
-static inline void app_zero_tau(void)
-{
-    memset(app.sched.tau, 0, sizeof app.sched.tau);
-    app.sched.tau_enabled = false;
-}
-
 /* The cost clock: the port's counter when it has one (hal.h), else the
  * microsecond HAL clock. Differences are taken modulo 2^32. */
 #ifdef AUVMPC_HAL_COST_CLOCK_HZ

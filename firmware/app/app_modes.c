@@ -167,8 +167,7 @@ uint8_t app_cmd_arm(float p1)
             app.modes.speed_override = 0.0f; /* DO_CHANGE_SPEED lasts until a disarm */
             app.modes.running = false;
             app.modes.paused = false;
-            app.sched.fs_tau_enabled = false;
-            app_zero_tau();
+            app.sched.fs_tau_enabled = false; /* the scheduler zeroes tau at its next output (app_output) */
             app_statustext(MAV_SEVERITY_INFO, "disarmed");
         }
         return MAV_RESULT_ACCEPTED;

@@ -11,6 +11,9 @@
 
 void app_output(void)
 {
+    if (!app.modes.armed && app.sched.tau_enabled) {
+        app_zero_tau(); /* disarmed (the modes' event): nothing but zero goes out */
+    }
     if (app.sched.sink != NULL) {
         app.sched.sink(app.sched.sink_ctx, app.sched.tau, app.sched.tau_enabled, app.nav.clock_us);
         app.sched.sink_called = true;
@@ -35,6 +38,12 @@ static void app_zero_repeat_poll(uint64_t now)
     app.sched.tau_enabled = false;
     app.sched.sink_repeats++;
     app_output();
+}
+
+void app_zero_tau(void)
+{
+    memset(app.sched.tau, 0, sizeof app.sched.tau);
+    app.sched.tau_enabled = false;
 }
 
 /* The controller's degradation (docs/mpc.md, "Outputs are safe"): a

@@ -49,7 +49,8 @@ typedef struct {
 /** Give the tau in force to the thruster sink (if any) on the control clock; notes the HAL time of the call. */
 void app_output(void);
 
-/* app_zero_tau: app_ctx.h (inline: the modes zero it on a disarm). */
+/** Zero the tau in force and mark it not enabled (the sink is not called). */
+void app_zero_tau(void);
 
 /**
  * Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults).
