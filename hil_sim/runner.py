@@ -148,6 +148,7 @@ class _Link:
             self.target.stop()
             raise
         self.nan21 = [math.nan] + [0.0] * 20
+        self.last_odometry: tuple[int, list[float], list[float]] | None = None
 
     def alive(self) -> None:
         """Raise HilError when the firmware process is gone."""
@@ -204,6 +205,7 @@ class _Link:
                                 float(nu[0]), float(nu[1]), float(nu[2]), 0.0, float(nu[3]), float(nu[4]),
                                 self.nan21, self.nan21, 0, 0, 100)
         self.can.discard_pending()  # the RawCommand waited for next answers this ODOMETRY
+        self.last_odometry = (t_us, [float(x) for x in eta], [float(x) for x in nu])
         mav.send(msg)
 
     def water_current(self, t_us: int, v: np.ndarray) -> None:
@@ -228,6 +230,8 @@ class FirmwareBackend:
         self.cfg, self.scn, self.params, self.thr = cfg, scn, params, thr
         self.ts, self.n_ref, self.every = ts, n_ref, int(cfg.odometry_every)
         self.link: _Link | None = None
+        self.counters0: dict[str, int] | None = None
+        self.texts0 = 0
         self.esc: Any = None
         self.roundtrip = np.zeros(n_steps)
         self.link_stats: dict[str, Any] = {}
@@ -241,6 +245,9 @@ class FirmwareBackend:
         self.link = _Link(self.cfg)
         self.esc = EscBank(self.link.can, self.thr, self.cfg.esc_status_hz)
         _setup(self.link, self.params, self.scn)
+        # the firmware's refusal counters before the loop: a timeout is then told apart from a refusal
+        self.counters0 = _firmware_counters(self.link)
+        self.texts0 = len(self.link.mav.statustext)
 
     def step(self, m: Measurement, traj: Any) -> Command | None:
         link = self.link
@@ -270,6 +277,8 @@ class FirmwareBackend:
     def explain(self, exc: RunStopped) -> RunStopped:
         if self.link is not None and exc.kind in ("connection", "timeout"):
             exc = _dead_firmware(self.link, exc)
+        if self.link is not None and exc.kind == "timeout":
+            exc = _refused_odometry(self.link, exc, self.counters0, self.texts0)
         return _with_fault_report(self.link, exc)
 
     def close(self, steps: int) -> None:
@@ -304,6 +313,7 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
     from auvmpc.native import Controller
 
     params = firmware_parameters(scn, settings, Controller.default_settings(cfg.precision), told)
+    check_parameters(scn, params)  # before a firmware starts: what it would refuse is bad input
     sub = control_ratio(scn, float(settings["ts"]), "ts")
     every = int(cfg.odometry_every)
     if every < 1 or sub % every != 0:
@@ -439,6 +449,88 @@ def _dead_firmware(link: _Link, exc: RunStopped) -> RunStopped:
     except Exception:  # noqa: BLE001 - still running (TimeoutExpired), or no such process object
         return exc
     return HilError(f"firmware {link.target.describe_exit()} (then: {exc})", "firmware_exited", exc.step)
+
+
+# The scenario key behind each firmware parameter hil_sim sets (bound controller settings name theirs).
+_PARAM_KEYS = {"SPI_RADIUS": "trajectory.radius", "SPI_OMEGA": "trajectory.omega", "SPI_VZ": "trajectory.z_rate",
+               "SPI_CX": "trajectory.center[0]", "SPI_CY": "trajectory.center[1]", "SPI_Z0": "trajectory.center[2]",
+               "MIS_SPEED": "trajectory.speed", "MIS_ACCEL": "trajectory.accel", "MIS_JERK": "trajectory.jerk",
+               "MIS_YAWRATE": "trajectory.yaw_rate", "MIS_PITCHRATE": "trajectory.pitch_rate",
+               "MIS_BLEND": "trajectory.blend", "MIS_LEASH": "trajectory.leash"}
+
+
+def check_parameters(scn: Scenario, params: dict[str, float]) -> None:
+    """Every parameter a run would set, checked with the firmware's own table (auvmpc_params_check
+    of the application library: type, finiteness, range) before any firmware starts; a refusal is a
+    ScenarioError naming the scenario key, the parameter, the value and the firmware's range."""
+    from .fwview import app_lib, parameter_table
+
+    ffi, lib = app_lib()
+    table = {d.name: d for d in parameter_table()}
+    for name, value in params.items():
+        d = table.get(name)
+        if d is None:
+            raise ScenarioError(f"{scn.source}: the firmware has no parameter {name}")
+        r = lib.auvmpc_params_check(d.index, _f32(value), d.type)
+        if r != lib.AUVMPC_PARAM_OK:
+            c = lib.auvmpc_params_def(d.index)
+            path = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in d.path or ())
+            key = _PARAM_KEYS.get(name) or (f"controller.dlmpc{path}" if d.path else name)
+            unit = ffi.string(c.unit).decode()
+            raise ScenarioError(
+                f"{scn.source}: key '{key}' = {value:g} (firmware parameter {name}): "
+                f"{ffi.string(lib.auvmpc_param_result_str(r)).decode()}: expected {c.min:g} to {c.max:g}"
+                f"{' ' + unit if unit else ''} (the firmware's range)")
+    if params.get("TRAJ_SOURCE") == 1.0:  # a mission: each item within the firmware's fence (MIS_MAX_DIST)
+        c = lib.auvmpc_params_def(table["MIS_MAX_DIST"].index)
+        for n, (x, y, z, _) in enumerate(firmware_mission(scn)):
+            dist = math.sqrt((x * 1e-4) ** 2 + (y * 1e-4) ** 2 + z * z)
+            limit = getattr(c, "def")  # the default: hil_sim does not set MIS_MAX_DIST
+            if dist > limit:
+                raise ScenarioError(
+                    f"{scn.source}: key 'trajectory.points' (mission item {n}) is {dist:.6g} m from the origin: "
+                    f"expected at most {limit:g} m (the firmware's MIS_MAX_DIST, the distance "
+                    "from home it accepts a mission item at)")
+
+
+def _firmware_counters(link: _Link, timeout: float = 2.0) -> dict[str, int] | None:
+    """The firmware's AUVMPC_LINK_STATS counters now (REQUEST_MESSAGE), None when it does not answer."""
+    mav = link.mav
+    try:
+        if link.target.exit_status() is not None or mav.closed_peer:
+            return None
+        mav.send(mav.mav.command_long_encode(1, 1, 512, 0, 42201, 0, 0, 0, 0, 0, 0))  # REQUEST_MESSAGE
+        m = mav.wait(lambda m: m.get_type() == "AUVMPC_LINK_STATS", timeout, "AUVMPC_LINK_STATS")
+    except HilError:
+        return None
+    return {k: int(getattr(m, k)) for k in m.get_fieldnames()}
+
+
+def _refused_odometry(link: _Link, exc: RunStopped, before: dict[str, int] | None, texts0: int) -> RunStopped:
+    """A RawCommand that never came because the firmware refused the ODOMETRY (its odometry_rejected
+    counter rose since the set-up): say so, with what was sent and what the firmware said; when the
+    counter did not rise, the firmware took the ODOMETRY and did not answer: say that instead."""
+    n0 = before.get("odometry_rejected", 0) if before is not None else 0
+    now = _firmware_counters(link)
+    if now is None:
+        return exc
+    n1 = now.get("odometry_rejected", 0)
+    said = link.mav.statustext[texts0:]
+    texts = f"; the firmware said (STATUSTEXT): {'; '.join(said[-3:])}" if said else "; no STATUSTEXT about it"
+    if n1 > n0:
+        sent = ""
+        if link.last_odometry is not None:
+            t_us, eta, nu = link.last_odometry
+            sent = (f"; the last one sent (time_usec {t_us}): position {[f'{x:.6g}' for x in eta[:3]]} m, "
+                    f"pitch/yaw {[f'{x:.6g}' for x in eta[3:5]]} rad, velocity {[f'{x:.6g}' for x in nu[:3]]} m/s, "
+                    f"rates {[f'{x:.6g}' for x in nu[3:5]]} rad/s")
+        return HilError(
+            f"the firmware refused the ODOMETRY (AUVMPC_LINK_STATS.odometry_rejected {n0} -> {n1} during the run: "
+            f"NaN, a value beyond its navigation limits or an unsupported frame, in an ODOMETRY or an "
+            f"AUVMPC_WATER_CURRENT), so no RawCommand came for step "
+            f"{exc.step}{sent}{texts}", "odometry_refused", exc.step)
+    return HilError(f"{exc} (not a refusal: the firmware took every ODOMETRY, odometry_rejected stayed {n1}, "
+                    f"and sent no RawCommand: wedged{texts})", exc.kind, exc.step)
 
 
 def _with_fault_report(link: _Link | None, exc: RunStopped) -> RunStopped:

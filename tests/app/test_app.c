@@ -19,6 +19,7 @@
 #define HARNESS_FAIL(msg) fail_msg("invariant broken: %s", msg)
 #include "../fuzz/app_harness.h"
 #include "can_link.h"
+#include "can_slcan.h"
 
 static uint8_t in_buf[65536];
 static size_t in_len;
@@ -459,6 +460,7 @@ static void test_finding1_nonfinite_esc_status(void **state)
     int32_t rpm[4];
     float v[4], c[4];
     const mavlink_message_t *m;
+    auvmpc_can_slcan_init();
     assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
     auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &can);
     memset(&st, 0, sizeof st);
@@ -487,17 +489,18 @@ static void test_finding4_slcan_restart_and_no_peer(void **state)
     (void)state;
     const char *half = "T0000000";
     const auvmpc_real_t tau[AUVMPC_NDOF] = {1, 0, 0, 0, 0};
+    auvmpc_can_slcan_init();
     assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
     fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\r", 2);
     auvmpc_can_link_poll(&can);
     fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)half, strlen(half));
     auvmpc_can_link_poll(&can);
-    auvmpc_can_link_peer_changed(&can);
-    assert_int_equal(can.slcan.stats.dropped_partial, 1);
+    auvmpc_can_slcan_peer_changed();
+    assert_int_equal(auvmpc_can_slcan_parser()->stats.dropped_partial, 1);
     fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"V\r", 2);
     auvmpc_can_link_poll(&can);
-    assert_int_equal(can.slcan.stats.malformed, 0);
-    assert_int_equal(can.slcan.stats.commands, 2);
+    assert_int_equal(auvmpc_can_slcan_parser()->stats.malformed, 0);
+    assert_int_equal(auvmpc_can_slcan_parser()->stats.commands, 2);
     fake_streams[AUVMPC_HAL_STREAM_CAN].peer = false;
     auvmpc_can_link_actuator(&can, tau, true, 5);
     assert_int_equal(can.stats.raw_commands, 0);
@@ -514,6 +517,7 @@ static void test_finding6_fake_starts_cannot_starve(void **state)
     auvmpc_dc_esc_status_t st;
     uint8_t text[64];
     int k;
+    auvmpc_can_slcan_init();
     assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
     fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\r", 2);
     auvmpc_can_link_poll(&can);
@@ -537,6 +541,67 @@ static void test_finding6_fake_starts_cannot_starve(void **state)
     can_send_esc_status(&st, 23, 9);
     assert_int_equal(can.stats.esc_status_rx, 1);
     assert_int_equal(can.rx.stats.no_session, 1);
+}
+
+/* The SLCAN implementation of hal.h's CAN frame seam: channel state from O/C, free slots from
+ * the stream's room, a send refused whole when the line does not fit, a frame in, the scan bound. */
+static void test_can_slcan_seam(void **state)
+{
+    (void)state;
+    auvmpc_can_frame_t f, got;
+    uint8_t line[AUVMPC_SLCAN_FRAME_TEXT_MAX];
+    static uint8_t junk[AUVMPC_CAN_SLCAN_SCAN_MAX + 64];
+    size_t n, len;
+    const uint8_t *out;
+    auvmpc_can_slcan_init();
+    fake_hal_take(AUVMPC_HAL_STREAM_CAN, &len);
+    assert_int_equal(auvmpc_hal_can_state(), AUVMPC_CAN_STATE_DOWN);
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\rV\r", 4);
+    assert_false(auvmpc_hal_can_receive(&got)); /* commands only: answered, no frame */
+    out = fake_hal_take(AUVMPC_HAL_STREAM_CAN, &len);
+    assert_int_equal(len, 7);
+    assert_memory_equal(out, "\rV0100\r", 7);
+    assert_int_equal(auvmpc_hal_can_state(), AUVMPC_CAN_STATE_ACTIVE);
+    memset(&f, 0, sizeof f);
+    f.id = 0x10040A0Au;
+    f.extended = true;
+    f.len = 2;
+    f.data[0] = 0xAB;
+    f.data[1] = 0xC0;
+    fake_streams[AUVMPC_HAL_STREAM_CAN].space = 3u * AUVMPC_SLCAN_FRAME_TEXT_MAX + 5u;
+    assert_int_equal(auvmpc_hal_can_tx_free(), 3);
+    fake_streams[AUVMPC_HAL_STREAM_CAN].space = 10u; /* "T10040A0A2ABC0\r" is 15 bytes */
+    assert_false(auvmpc_hal_can_send(&f));
+    fake_hal_take(AUVMPC_HAL_STREAM_CAN, &len);
+    assert_int_equal(len, 0);
+    assert_int_equal(auvmpc_can_slcan_stats()->frames_refused, 1);
+    fake_streams[AUVMPC_HAL_STREAM_CAN].space = FAKE_HAL_OUT_MAX;
+    assert_true(auvmpc_hal_can_send(&f));
+    out = fake_hal_take(AUVMPC_HAL_STREAM_CAN, &len);
+    assert_int_equal(len, 15);
+    assert_memory_equal(out, "T10040A0A2ABC0\r", 15);
+    /* the line back in is the frame, extended */
+    n = auvmpc_slcan_format(&f, line, sizeof line);
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, line, n);
+    assert_true(auvmpc_hal_can_receive(&got));
+    assert_true(got.extended);
+    assert_int_equal(got.id, f.id);
+    assert_int_equal(got.len, 2);
+    assert_memory_equal(got.data, f.data, 2);
+    assert_false(auvmpc_hal_can_receive(&got));
+    /* a long run of garbage: one call scans at most AUVMPC_CAN_SLCAN_SCAN_MAX bytes, the next goes on */
+    memset(junk, 'x', sizeof junk);
+    junk[sizeof junk - 1] = '\r';
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, junk, sizeof junk);
+    assert_false(auvmpc_hal_can_receive(&got));
+    assert_int_equal(fake_streams[AUVMPC_HAL_STREAM_CAN].in_pos, AUVMPC_CAN_SLCAN_SCAN_MAX);
+    assert_false(auvmpc_hal_can_receive(&got));
+    assert_int_equal(fake_streams[AUVMPC_HAL_STREAM_CAN].in_pos, sizeof junk);
+    assert_int_equal(auvmpc_can_slcan_parser()->stats.overflow, 1);
+    /* C closes the channel: DOWN */
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"C\r", 2);
+    assert_false(auvmpc_hal_can_receive(&got));
+    assert_int_equal(auvmpc_hal_can_state(), AUVMPC_CAN_STATE_DOWN);
 }
 
 /* ----------------------------------------------------- lockstep clocks */
@@ -747,6 +812,7 @@ int main(void)
         cmocka_unit_test_setup(test_std_modes_available_modes_and_set, setup),
         cmocka_unit_test_setup(test_std_modes_current_mode_on_every_change, setup),
         cmocka_unit_test(test_lockstep_same_commands_under_host_stalls),
+        cmocka_unit_test_setup(test_can_slcan_seam, setup),
         cmocka_unit_test_setup(test_param_encoding_follows_the_face, setup),
         cmocka_unit_test_setup(test_px4_modes_in_the_generic_face, setup),
         cmocka_unit_test_setup(test_pilot_modes_references, setup),
