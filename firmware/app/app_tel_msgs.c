@@ -640,13 +640,12 @@ void app_send_available_modes(void)
 
 /* The project's name and version where a person reads them (a STATUSTEXT
  * at boot and on AUTOPILOT_VERSION's request in the ArduSub profile). */
+/* The version as text: change it with AUVMPC_APP_VERSION_* (app.h; the check fails otherwise). */
+#define APP_NAME_VERSION "auvmpc-fw V0.1.0"
+typedef char app_name_version_current[(AUVMPC_APP_VERSION_MAJOR == 0u && AUVMPC_APP_VERSION_MINOR == 1u) ? 1 : -1];
+
 void app_send_boot_text(void)
 {
-    app_text_t t = {{0}, 0u};
-    app_text_s(&t, "auvmpc-fw V");
-    app_text_u(&t, AUVMPC_APP_VERSION_MAJOR);
-    app_text_s(&t, ".");
-    app_text_u(&t, AUVMPC_APP_VERSION_MINOR);
-    app_text_s(&t, app_ardusub() ? ".0 ArduSub 4.1 face" : ".0 generic face");
-    app_statustext(MAV_SEVERITY_INFO, t.buf);
+    app_statustext(MAV_SEVERITY_INFO, app_ardusub() ? APP_NAME_VERSION " ArduSub 4.1 face"
+                                                    : APP_NAME_VERSION " generic face");
 }

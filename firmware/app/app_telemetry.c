@@ -68,8 +68,12 @@ static bool app_tel_call(uint8_t f, uint64_t now, bool send)
     }
 }
 
+/* The ids of the table fit 16 bits (a row is 4 bytes): the dialect's own are the largest. */
+typedef char app_tel_ids_fit[(MAVLINK_MSG_ID_AUVMPC_MPC_STATUS <= 0xFFFF && MAVLINK_MSG_ID_AUVMPC_LINK_STATS <= 0xFFFF &&
+                              MAVLINK_MSG_ID_AUVMPC_ESC_STATUS <= 0xFFFF) ? 1 : -1];
+
 typedef struct {
-    uint32_t id;
+    uint16_t id;
     uint8_t stream; /* TEL_*, or TEL_NONE */
     uint8_t fn;     /* APP_TF_*: the send function (app_tel_msgs.c) */
 } app_tel_row_t;
