@@ -10,20 +10,6 @@
 #include "app_ctx.h"
 #include "guided_target.h"
 
-/* The flight mode in force (AUVMPC_MODE). */
-uint32_t app_mode(void)
-{
-    if (!app.modes.running) {
-        return APP_MODE_POSHOLD;
-    }
-    switch (app.modes.running_source) {
-    case APP_SRC_SPIRAL: return APP_MODE_CIRCLE;
-    case APP_SRC_MISSION: return APP_MODE_AUTO;
-    case APP_SRC_GUIDED: return APP_MODE_GUIDED;
-    default: return APP_MODE_MANUAL;
-    }
-}
-
 static void app_spiral(auvmpc_ref_spiral_t *s)
 {
     s->radius = (auvmpc_real_t)app_p(app.modes.idx_spi[0]);
@@ -52,8 +38,35 @@ static void app_manual_sample(auvmpc_real_t dt, auvmpc_real_t eta[AUVMPC_NDOF])
     eta[0] = app.modes.man_pose[0] + (c * u - sn * v) * dt;
     eta[1] = app.modes.man_pose[1] + (sn * u + c * v) * dt;
     eta[2] = app.modes.man_pose[2] + (auvmpc_real_t)app.modes.man_vel[2] * dt;
+    eta[2] = eta[2] > AUVMPC_R(0.0) ? eta[2] : AUVMPC_R(0.0); /* no reference above the surface */
     eta[3] = AUVMPC_R(0.0);
     eta[4] = psi + (auvmpc_real_t)app.modes.man_vel[3] * dt;
+}
+
+/* The pilot modes' reference (docs/protocol.md, "Pilot modes"): what the
+ * vehicle holds when the sticks are neutral. MANUAL holds the pose;
+ * STABILIZE and ACRO the attitude (the reference's position follows the
+ * vehicle); ALT_HOLD the depth and attitude; SURFACE ascends at MAN_SPEED
+ * (the sticks ignored) to z = 0 and stays there, heading held. */
+static void app_pilot_anchor(void)
+{
+    const uint32_t pm = app.modes.pilot_mode;
+    if (pm == APP_MODE_MANUAL) {
+        return;
+    }
+    app.modes.man_pose[0] = app.nav.eta[0];
+    app.modes.man_pose[1] = app.nav.eta[1];
+    if (pm == APP_MODE_SURFACE) {
+        app.modes.man_vel[0] = 0.0f;
+        app.modes.man_vel[1] = 0.0f;
+        app.modes.man_vel[2] = -app_p(app.modes.idx_man_speed);
+        app.modes.man_vel[3] = 0.0f;
+        if (app.modes.man_pose[2] > app.nav.eta[2]) {
+            app.modes.man_pose[2] = app.nav.eta[2]; /* never a reference deeper than the vehicle */
+        }
+    } else if (pm != APP_MODE_ALT_HOLD) {
+        app.modes.man_pose[2] = app.nav.eta[2];
+    }
 }
 
 /* MANUAL: advance man_pose by one step, on a leash of 2 s of full-stick
@@ -63,6 +76,7 @@ static void app_manual_advance(auvmpc_real_t ts)
     auvmpc_real_t next[AUVMPC_NDOF];
     auvmpc_real_t d[3], dist, leash;
     int k;
+    app_pilot_anchor();
     app_manual_sample(ts, next);
     leash = (auvmpc_real_t)(2.0f * app_p(app.modes.idx_man_speed));
     for (k = 0; k < 3; ++k) {
@@ -105,6 +119,19 @@ void app_build_reference(void)
             row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
             prev_psi = row[4];
         }
+    } else if (app.modes.running && app.modes.running_source == APP_SRC_GUIDED) {
+        /* the direct path (trajectory.h), rows at now + k dt, yaw unwrapped along them */
+        const auvmpc_real_t t = app_traj_time(app.nav.clock_us);
+        auvmpc_real_t prev_psi;
+        auvmpc_traj_direct_sample(&app.modes.direct, t, app.sched.ref_now);
+        prev_psi = app.nav.eta[4] + auvmpc_wrap_pi(app.sched.ref_now[4] - app.nav.eta[4]);
+        app.sched.ref_now[4] = prev_psi;
+        for (k = 0; k < np; ++k) {
+            auvmpc_real_t *row = &app.sched.eta_ref[k * AUVMPC_NDOF];
+            auvmpc_traj_direct_sample(&app.modes.direct, t + dt * (auvmpc_real_t)(k + 1), row);
+            row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
+            prev_psi = row[4];
+        }
     } else if (app.modes.running) {
         auvmpc_ref_path_update(&app.modes.path, dt, app.nav.eta, np, app.sched.ref_now, app.sched.eta_ref);
     } else {
@@ -120,7 +147,8 @@ void app_build_reference(void)
 /* The path limits from the MIS_* parameters. */
 static void app_path_limits(auvmpc_ref_limits_t *l)
 {
-    l->speed = (auvmpc_real_t)app_p(app.modes.idx_mis_speed);
+    l->speed = (auvmpc_real_t)(app.modes.speed_override > 0.0f ? app.modes.speed_override
+                                                                : app_p(app.modes.idx_mis_speed));
     l->accel = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[0]);
     l->jerk = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[1]);
     l->yaw_rate = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[2]);
@@ -129,15 +157,17 @@ static void app_path_limits(auvmpc_ref_limits_t *l)
     l->leash = (auvmpc_real_t)app_p(app.modes.idx_mis_lim[5]);
 }
 
+static void app_guided_here(void);
+
 uint8_t app_cmd_arm(float p1)
 {
     if (p1 == 0.0f) {
         if (app.modes.armed) {
             app.modes.armed = false;
+            app.modes.speed_override = 0.0f; /* DO_CHANGE_SPEED lasts until a disarm */
             app.modes.running = false;
             app.modes.paused = false;
-            app.sched.fs_tau_enabled = false;
-            app_zero_tau();
+            app.sched.fs_tau_enabled = false; /* the scheduler zeroes tau at its next output (app_output) */
             app_statustext(MAV_SEVERITY_INFO, "disarmed");
         }
         return MAV_RESULT_ACCEPTED;
@@ -154,13 +184,22 @@ uint8_t app_cmd_arm(float p1)
         return MAV_RESULT_TEMPORARILY_REJECTED;
     }
     if (!app.modes.armed) {
+        const bool pilot = app.modes.running && app.modes.running_source == APP_SRC_MANUAL;
+        const bool guided = app.modes.running && app.modes.running_source == APP_SRC_GUIDED;
         (void)auvmpc_controller_reset(&app.sched.controller, NULL, NULL);
         memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
         app.modes.hold[3] = AUVMPC_R(0.0);
-        app.modes.running = false;
+        app.modes.running = pilot; /* a pilot mode set while disarmed stays (ArduSub's way); else POSHOLD */
         app.modes.paused = false;
+        memcpy(app.modes.man_pose, app.modes.hold, sizeof app.modes.man_pose);
+        memset(app.modes.man_vel, 0, sizeof app.modes.man_vel);
+        app.modes.man_last_us = auvmpc_hal_time_us();
+        app.modes.man_seen = false;
         app.modes.armed = true;
-        app_statustext(MAV_SEVERITY_INFO, "armed: holding position");
+        if (guided) {
+            app_guided_here(); /* GUIDED chosen disarmed: holding where it is until a target comes */
+        }
+        app_statustext(MAV_SEVERITY_INFO, (pilot || guided) ? "armed" : "armed: holding position");
     }
     return MAV_RESULT_ACCEPTED;
 }
@@ -180,7 +219,7 @@ static uint8_t app_start_trajectory(uint8_t src)
         app_statustext(MAV_SEVERITY_WARNING, "start refused: disarmed");
         return MAV_RESULT_TEMPORARILY_REJECTED;
     }
-    if (src == APP_SRC_MISSION && app.mis.mission_count == 0u) {
+    if (src == APP_SRC_MISSION && app.mis.mission_count <= app_mission_nav_first()) {
         app_statustext(MAV_SEVERITY_WARNING, "start refused: no mission");
         return MAV_RESULT_DENIED;
     }
@@ -189,30 +228,35 @@ static uint8_t app_start_trajectory(uint8_t src)
         auvmpc_ref_limits_t lim;
         auvmpc_err_t err;
         app_path_limits(&lim);
-        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, app.mis.mission,
-                                        (int)app.mis.mission_count);
+        if (app.modes.speed_override <= 0.0f && app_mission_speed() > 0.0f) {
+            lim.speed = (auvmpc_real_t)app_mission_speed(); /* the mission's DO_CHANGE_SPEED */
+        }
+        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app_mission_nav_first()],
+                                        (int)(app.mis.mission_count - app_mission_nav_first()));
+        app.modes.path_item0 = app_mission_nav_first();
         if (err != AUVMPC_OK) {
             app_statustext3(MAV_SEVERITY_WARNING, "start refused: mission path: ", auvmpc_err_str(err), "");
             return MAV_RESULT_DENIED;
         }
     }
     app_start_source(src);
-    app.mis.mission_current = 0;
+    if (src == APP_SRC_MISSION) {
+        app.modes.mission_starts++; /* the mission's event: it restarts at item 0 (app_mission_sync) */
+    }
     app_statustext(MAV_SEVERITY_INFO,
                    src == APP_SRC_SPIRAL ? "trajectory started: spiral" : "trajectory started: mission");
-    if (src == APP_SRC_MISSION) {
-        app_send_mission_current();
-    }
     return MAV_RESULT_ACCEPTED;
 }
 
 uint8_t app_cmd_start(void)
 {
-    return app_start_trajectory((uint8_t)app_p(app.modes.idx_traj_source) == 1u ? APP_SRC_MISSION : APP_SRC_SPIRAL);
+    const uint8_t src = (uint8_t)app_p(app.modes.idx_traj_source);
+    const bool mission = src == 1u || (src == 2u && app.mis.mission_count > app_mission_nav_first());
+    return app_start_trajectory(mission ? APP_SRC_MISSION : APP_SRC_SPIRAL);
 }
 
 /* Hold the pose where the vehicle is (POSHOLD). */
-static void app_hold_here(void)
+void app_hold_here(void)
 {
     app.modes.running = false;
     app.modes.paused = false;
@@ -228,18 +272,21 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed)
     auvmpc_err_t err;
     app.modes.guided_wp = *target;
     app.modes.guided_wp.accept_radius = AUVMPC_R(0.0);
-    app.modes.guided_speed = speed > 0.0f ? (speed > 5.0f ? 5.0f : speed) : app_p(app.modes.idx_guid_speed);
+    app.modes.guided_speed = speed > 0.0f ? (speed > 5.0f ? 5.0f : speed)
+                             : (app.modes.speed_override > 0.0f ? app.modes.speed_override
+                                                                : app_p(app.modes.idx_guid_speed));
     app.modes.guided_reached = false;
-    /* The core's path to one point (reference.h), at the guided speed with
-     * the mission's other limits; the heading of the way there (NaN) unless
-     * the target is where the vehicle is, where it keeps its heading. */
+    /* A direct path to the point (trajectory.h), at the guided speed with
+     * the mission's acceleration and yaw-rate limits, turning while it
+     * translates; the heading of the way there (NaN) unless the target is
+     * where the vehicle is, where it keeps its heading. */
     app_path_limits(&lim);
     lim.speed = (auvmpc_real_t)app.modes.guided_speed;
     to[0] = target->x;
     to[1] = target->y;
-    to[2] = target->z;
-    err = auvmpc_traj_goto(&app.modes.path, &lim, app.nav.eta, to,
-                           target->yaw == target->yaw ? target->yaw : (auvmpc_real_t)NAN);
+    to[2] = target->z > AUVMPC_R(0.0) ? target->z : AUVMPC_R(0.0); /* not above the surface */
+    err = auvmpc_traj_direct_plan(&app.modes.direct, &lim, app.nav.eta, to,
+                                  target->yaw == target->yaw ? target->yaw : (auvmpc_real_t)NAN);
     if (err != AUVMPC_OK) {
         app_statustext3(MAV_SEVERITY_WARNING, "guided: no path to the target: ", auvmpc_err_str(err),
                         "; holding");
@@ -250,20 +297,30 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed)
     app_start_source(APP_SRC_GUIDED);
 }
 
-static const char *app_mode_name(uint32_t mode)
+/* Whether a mode is one of the pilot modes (MANUAL_CONTROL, APP_SRC_MANUAL). */
+static bool app_pilot_mode(uint32_t mode)
 {
-    switch (mode) {
-    case APP_MODE_AUTO: return "AUTO";
-    case APP_MODE_GUIDED: return "GUIDED";
-    case APP_MODE_CIRCLE: return "CIRCLE";
-    case APP_MODE_POSHOLD: return "POSHOLD";
-    case APP_MODE_MANUAL: return "MANUAL";
-    default: return "?";
-    }
+    return mode == APP_MODE_MANUAL || mode == APP_MODE_STABILIZE || mode == APP_MODE_ACRO ||
+           mode == APP_MODE_ALT_HOLD || mode == APP_MODE_SURFACE;
 }
 
-/* Switch to a mode (SET_MODE, DO_SET_MODE). Every mode but POSHOLD needs the
- * vehicle armed; AUTO needs a mission. Asking for the mode in force keeps it
+/* GUIDED with the pose now as its target (nothing to reach yet). */
+static void app_guided_here(void)
+{
+    auvmpc_traj_waypoint_t here;
+    here.x = app.nav.eta[0];
+    here.y = app.nav.eta[1];
+    here.z = app.nav.eta[2];
+    here.accept_radius = AUVMPC_R(0.0);
+    here.yaw = app.nav.eta[4];
+    app_guided_go(&here, 0.0f);
+    app.modes.guided_reached = true;
+}
+
+/* Switch to a mode (SET_MODE, DO_SET_MODE). The trajectory modes (AUTO,
+ * CIRCLE) need the vehicle armed; POSHOLD, GUIDED (holding where it is) and
+ * the pilot modes do not (ArduSub's way, which QGroundControl's mission start
+ * relies on: GUIDED, arm, MISSION_START); AUTO needs a mission. Asking for the mode in force keeps it
  * as it is (a mission is not restarted). */
 static uint8_t app_set_mode(uint32_t mode)
 {
@@ -273,16 +330,16 @@ static uint8_t app_set_mode(uint32_t mode)
         return MAV_RESULT_ACCEPTED;
     }
     if (mode != APP_MODE_POSHOLD && mode != APP_MODE_AUTO && mode != APP_MODE_GUIDED && mode != APP_MODE_CIRCLE &&
-        mode != APP_MODE_MANUAL) {
+        !app_pilot_mode(mode)) {
         app_text_s(&t, "mode ");
         app_text_u(&t, mode);
         app_text_s(&t, " refused: not a mode of this vehicle");
         app_statustext(MAV_SEVERITY_WARNING, t.buf);
         return MAV_RESULT_DENIED;
     }
-    if (mode != APP_MODE_POSHOLD && !app.modes.armed) {
+    if ((mode == APP_MODE_AUTO || mode == APP_MODE_CIRCLE) && !app.modes.armed) {
         app_text_s(&t, "mode ");
-        app_text_s(&t, app_mode_name(mode));
+        app_text_s(&t, auvmpc_std_modes_name(mode));
         app_text_s(&t, " refused: disarmed");
         app_statustext(MAV_SEVERITY_WARNING, t.buf);
         return MAV_RESULT_TEMPORARILY_REJECTED;
@@ -297,32 +354,43 @@ static uint8_t app_set_mode(uint32_t mode)
     case APP_MODE_CIRCLE:
         res = app_start_trajectory(APP_SRC_SPIRAL);
         break;
-    case APP_MODE_GUIDED: {
-        auvmpc_traj_waypoint_t here;
-        here.x = app.nav.eta[0];
-        here.y = app.nav.eta[1];
-        here.z = app.nav.eta[2];
-        here.accept_radius = AUVMPC_R(0.0);
-        here.yaw = app.nav.eta[4];
-        app_guided_go(&here, 0.0f);
-        app.modes.guided_reached = true; /* nothing to reach yet */
+    case APP_MODE_GUIDED:
+        app_guided_here();
         break;
-    }
-    default: /* MANUAL */
+    default: /* the pilot modes */
         memcpy(app.modes.man_pose, app.nav.eta, sizeof app.modes.man_pose);
         app.modes.man_pose[3] = AUVMPC_R(0.0);
         memset(app.modes.man_vel, 0, sizeof app.modes.man_vel);
         app.modes.man_last_us = auvmpc_hal_time_us();
+        app.modes.man_seen = false;
+        app.modes.pilot_mode = mode;
         app_start_source(APP_SRC_MANUAL);
         break;
     }
     if (res == MAV_RESULT_ACCEPTED) {
         app_text_s(&t, "mode ");
-        app_text_s(&t, app_mode_name(mode));
+        app_text_s(&t, auvmpc_std_modes_name(mode));
         app_statustext(MAV_SEVERITY_INFO, t.buf);
         app.tel.tel_next[TEL_HB] = 0u; /* the new mode's HEARTBEAT right after the acknowledgement */
     }
     return res;
+}
+
+/* PX4's custom mode (main mode in bits 16..23, sub mode in 24..31), what a
+ * MAVLink SDK sends a vehicle that is not ArduPilot (the generic face): the
+ * nearest mode, 0xFFFFFFFF for none (RTL, land, take-off...). MANUAL ->
+ * MANUAL, ALTCTL -> ALT_HOLD, POSCTL -> POSHOLD, ACRO and STABILIZED ->
+ * STABILIZE, OFFBOARD -> GUIDED, AUTO: MISSION -> AUTO, LOITER -> POSHOLD. */
+static uint32_t app_mode_of_px4(uint32_t custom)
+{
+    static const uint8_t main_modes[8] = {0xFFu, APP_MODE_MANUAL, APP_MODE_ALT_HOLD, APP_MODE_POSHOLD, 0xFEu,
+                                          APP_MODE_STABILIZE, APP_MODE_GUIDED, APP_MODE_STABILIZE};
+    const uint32_t main_mode = (custom >> 16) & 0xFFu, sub = (custom >> 24) & 0xFFu;
+    const uint8_t m = main_mode < 8u ? main_modes[main_mode] : 0xFFu;
+    if (m == 0xFEu) { /* AUTO */
+        return sub == 4u ? APP_MODE_AUTO : (sub == 3u ? APP_MODE_POSHOLD : 0xFFFFFFFFu);
+    }
+    return m == 0xFFu ? 0xFFFFFFFFu : (uint32_t)m;
 }
 
 /* A mode from base_mode flags alone (a ground station without our custom
@@ -339,9 +407,41 @@ uint8_t app_cmd_set_mode(float base, float custom)
 {
     const uint8_t b = (base >= 0.0f && base < 256.0f) ? (uint8_t)base : 0u;
     if (b & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) {
+        if (!app_ardusub() && custom >= 65536.0f && custom < 4294967296.0f) {
+            return app_set_mode(app_mode_of_px4((uint32_t)custom)); /* the generic face: PX4's numbers too */
+        }
         return (custom >= 0.0f && custom < 1e6f) ? app_set_mode((uint32_t)custom) : MAV_RESULT_DENIED;
     }
     return app_set_mode(app_mode_of_base(b));
+}
+
+uint8_t app_cmd_change_speed(float speed)
+{
+    if (speed == -1.0f || speed == -2.0f) {
+        return MAV_RESULT_ACCEPTED; /* "no change" (-1), "default" (-2): kept */
+    }
+    if (!(speed > 0.0f && speed <= 5.0f)) {
+        app_statustext(MAV_SEVERITY_WARNING, "speed refused: not in 0..5 m/s");
+        return MAV_RESULT_DENIED;
+    }
+    app.modes.speed_override = speed;
+    if (app.modes.running && app.modes.running_source == APP_SRC_GUIDED && !app.modes.guided_reached) {
+        const auvmpc_traj_waypoint_t w = app.modes.guided_wp;
+        app_guided_go(&w, speed); /* the rest of the way at the new speed */
+    } else if (app.modes.running && app.modes.running_source == APP_SRC_MISSION &&
+               app.mis.mission_current < app.mis.mission_count) {
+        auvmpc_ref_limits_t lim;
+        app_path_limits(&lim);
+        if (auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app.mis.mission_current],
+                                      (int)(app.mis.mission_count - app.mis.mission_current)) != AUVMPC_OK) {
+            app_hold_here();
+            app_statustext(MAV_SEVERITY_WARNING, "speed: no path, holding");
+            return MAV_RESULT_FAILED;
+        }
+        app.modes.path_item0 = app.mis.mission_current;
+        app.modes.traj_t0_us = app.nav.clock_us;
+    }
+    return MAV_RESULT_ACCEPTED;
 }
 
 uint8_t app_cmd_pause(float p1)
@@ -382,11 +482,12 @@ void app_on_set_position_target(const mavlink_message_t *m)
         memcpy(&raw.y, &r.y, sizeof raw.y); /* lon_int */
         raw.z = r.z;
         raw.radius = 0.0f;
-        raw.yaw = r.yaw;
+        raw.yaw = (float)NAN; /* the target's yaw is in radians: taken as it is below */
         raw.frame = r.coordinate_frame;
         if (app_item_to_local(&raw, &w) != MAV_MISSION_ACCEPTED) {
             why = app.mis.origin_set ? "bad position" : "no origin (SET_GPS_GLOBAL_ORIGIN)";
         }
+        w.yaw = (auvmpc_real_t)r.yaw;
     } else if (why == NULL) {
         const auvmpc_real_t c = APP_COS(app.nav.eta[4]), sn = APP_SIN(app.nav.eta[4]);
         const bool body = r.coordinate_frame == MAV_FRAME_BODY_NED || r.coordinate_frame == MAV_FRAME_BODY_OFFSET_NED;
@@ -411,9 +512,10 @@ void app_on_set_position_target(const mavlink_message_t *m)
     app_guided_go(&w, 0.0f);
 }
 
-/* MANUAL_CONTROL in MANUAL: x forward, y right, z up (thrust convention),
- * r clockwise, each -1000..1000 (INT16_MAX: axis unused) -> surge, sway,
- * heave at MAN_SPEED and yaw rate at MAN_YAWRATE at full stick. */
+/* MANUAL_CONTROL in a pilot mode, ArduSub's convention (what QGroundControl
+ * and Cockpit send): x forward, y right, r clockwise, -1000..1000; z
+ * throttle 0..1000, 500 neutral, above it up (INT16_MAX: axis unused) ->
+ * surge, sway, heave at MAN_SPEED and yaw rate at MAN_YAWRATE at full stick. */
 void app_on_manual_control(const mavlink_message_t *m)
 {
     mavlink_manual_control_t r;
@@ -424,12 +526,12 @@ void app_on_manual_control(const mavlink_message_t *m)
     if (r.target != app.par.sysid && r.target != 0u) {
         return;
     }
-    if (app_mode() != APP_MODE_MANUAL) {
+    if (!app_pilot_mode(app_mode())) {
         return;
     }
     v[0] = r.x;
     v[1] = r.y;
-    v[2] = r.z;
+    v[2] = r.z == INT16_MAX ? INT16_MAX : (int16_t)((r.z - 500) * 2); /* 0..1000 -> -1000..1000 */
     v[3] = r.r;
     spd = app_p(app.modes.idx_man_speed);
     yr = app_p(app.modes.idx_man_yawrate);
@@ -440,17 +542,21 @@ void app_on_manual_control(const mavlink_message_t *m)
     }
     app.modes.man_vel[2] = -app.modes.man_vel[2]; /* z up -> heave down positive */
     app.modes.man_last_us = auvmpc_hal_time_us();
+    app.modes.man_seen = true;
 }
 
-/* MANUAL: sticks quiet for MAN_TMO -> POSHOLD. */
+/* Lost pilot input (the pilot modes but SURFACE, armed, once MANUAL_CONTROL
+ * has come since the mode or the arming began): none for MAN_TMO -> POSHOLD.
+ * Without a joystick the reference does not move: the mode holds. */
 void app_manual_poll(uint64_t now)
 {
-    if (app_mode() != APP_MODE_MANUAL) {
+    const uint32_t mode = app_mode();
+    if (!app_pilot_mode(mode) || mode == APP_MODE_SURFACE || !app.modes.armed || !app.modes.man_seen) {
         return;
     }
     if (now - app.modes.man_last_us > (uint64_t)(app_p(app.modes.idx_man_tmo) * 1e6f)) {
         app_hold_here();
-        app_statustext(MAV_SEVERITY_WARNING, "manual: no MANUAL_CONTROL, holding (POSHOLD)");
+        app_statustext(MAV_SEVERITY_WARNING, "pilot input lost: holding (POSHOLD)");
         app_send_heartbeat();
     }
 }

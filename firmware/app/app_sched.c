@@ -11,6 +11,9 @@
 
 void app_output(void)
 {
+    if (!app.modes.armed && app.sched.tau_enabled) {
+        app_zero_tau(); /* disarmed (the modes' event): nothing but zero goes out */
+    }
     if (app.sched.sink != NULL) {
         app.sched.sink(app.sched.sink_ctx, app.sched.tau, app.sched.tau_enabled, app.nav.clock_us);
         app.sched.sink_called = true;
@@ -311,6 +314,9 @@ static void app_dispatch(const mavlink_message_t *m)
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: /* guided_target.h */
         app_on_set_position_target(m);
+        break;
+    case MAVLINK_MSG_ID_REQUEST_DATA_STREAM:
+        app_on_request_data_stream(m);
         break;
     case MAVLINK_MSG_ID_MANUAL_CONTROL:
         app_on_manual_control(m);
