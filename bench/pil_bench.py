@@ -40,7 +40,9 @@ BOARDS = {
     "qemu": ("mps2-an386", FOOTPRINT, (98304, 49152, 4096)),
     "stm32f405": ("netduinoplus2", REPO / "build" / "stm32f405" / "auvmpc-fw.footprint.json", (786432, 188416, 8192)),
 }
-PARTS = ("ref", "outer", "inner", "alloc", "io")
+PARTS = ("ref", "outer", "inner", "alloc", "io", "est")  # est: the state estimator in the step (0 when off)
+#: Reported on its own line, not part of the step: the estimator over the control period (fusions after the commands).
+EXTRA = ("est_period",)
 BUDGET_INSTRUCTIONS = 250_000  # issue 6: a full control step
 ICOUNT_NS_PER_INSTRUCTION = 1  # -icount shift=0
 
@@ -72,7 +74,7 @@ def step_costs(statuses: dict[int, Any]) -> list[dict[str, int]]:
         m = statuses[step]
         if getattr(m, "cost_clock_hz", 0) == 0 or m.outer_ticks == 0:
             continue  # an old dialect, or a step that did not run the loops (disarmed)
-        row = {p: int(getattr(m, f"{p}_ticks")) for p in PARTS}
+        row = {p: int(getattr(m, f"{p}_ticks", 0)) for p in (*PARTS, *EXTRA)}
         row.update(step=step, clock_hz=int(m.cost_clock_hz), stack_used=int(m.stack_used),
                    tracking_error=float(m.tracking_error))
         rows.append(row)
@@ -86,7 +88,7 @@ def summarize(rows: list[dict[str, int]]) -> dict[str, Any]:
     hz = rows[0]["clock_hz"]
     per_tick = 1e9 / hz / ICOUNT_NS_PER_INSTRUCTION
     out: dict[str, Any] = {"steps": len(rows), "cost_clock_hz": hz, "instructions_per_tick": per_tick}
-    for name in (*PARTS, "total"):
+    for name in (*PARTS, "total", *EXTRA):
         vals = [sum(r[p] for p in PARTS) if name == "total" else r[name] for r in rows]
         out[name] = {
             "ticks": {"min": min(vals), "median": statistics.median(vals), "max": max(vals)},
@@ -118,7 +120,7 @@ def run_pil(scenario: str, duration: float | None, every: int, workdir: str,
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--target", choices=sorted(BOARDS), default="qemu")
-    ap.add_argument("--scenario", default="paper-current")
+    ap.add_argument("--scenario", default="paper-current-nav")  # with navigation noise: the estimator on
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     ap.add_argument("--odometry-every", type=int, default=10,
                     help="ODOMETRY every N plant steps (default 10: once per control step)")
@@ -162,9 +164,10 @@ def main() -> int:
     print(f"\nPIL cost per control step on {args.target} ({summary['steps']} steps of {args.scenario}, "
           f"firmware clock {hz / 1e6:g} MHz, {summary['instructions_per_tick']:g} instructions per tick)")
     print("| part (instructions) | min | median | max |\n|---|---|---|---|")
-    for name in (*PARTS, "total"):
+    for name in (*PARTS, "total", *EXTRA):
         i = summary[name]["instructions"]
-        print(f"| {name} | {i['min']:,} | {i['median']:,} | {i['max']:,} |")
+        label = "est_period (own line: the estimator over the period, after the commands)" if name in EXTRA else name
+        print(f"| {label} | {i['min']:,} | {i['median']:,} | {i['max']:,} |")
     print(f"full step median / budget {BUDGET_INSTRUCTIONS:,}: {result['full_step_median_over_budget']:.2f}x")
     fp = result["footprint"]
     if fp.get("flash_bytes") is not None:

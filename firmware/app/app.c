@@ -50,6 +50,7 @@ void auvmpc_app_init(void)
     app_statustext(MAV_SEVERITY_INFO, loaded ? "auvmpc-fw up: stored parameters"
                                              : (app.sign.locked ? "auvmpc-fw up: defaults, storage lost"
                                                                 : "auvmpc-fw up: defaults"));
+    app_send_boot_text(); /* the project's name and version, the MAVLink face */
     app_store_report();
     if (app.store.repaired) {
         (void)app_store_save(); /* both copies whole again */

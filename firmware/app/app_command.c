@@ -82,6 +82,9 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
     case MAV_CMD_MISSION_START:
         res = app_cmd_start();
         break;
+    case MAV_CMD_DO_CHANGE_SPEED:
+        res = app_cmd_change_speed(p[1]);
+        break;
     case MAV_CMD_DO_PAUSE_CONTINUE:
         res = app_cmd_pause(p[0]);
         break;
@@ -131,6 +134,7 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
         break;
     }
     app_ack(m, command, res);
+    app_mission_sync(); /* a mission the command started: MISSION_CURRENT of item 0 */
     /* The requested message follows its acknowledgement. */
     if (res == MAV_RESULT_ACCEPTED) {
         if (interval_reply) {
@@ -187,6 +191,7 @@ void app_on_set_mode(const mavlink_message_t *m)
         return;
     }
     app_ack(m, MAVLINK_MSG_ID_SET_MODE, app_cmd_set_mode((float)r.base_mode, (float)r.custom_mode));
+    app_mission_sync();
 }
 
 void app_on_timesync(const mavlink_message_t *m)

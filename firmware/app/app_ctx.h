@@ -35,6 +35,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "app.h"
 #include "appmath.h"
@@ -48,6 +49,9 @@
 #define APP_CHAN MAVLINK_COMM_0
 #define APP_COMPID MAV_COMP_ID_AUTOPILOT1
 #define APP_FW_VERSION ((AUVMPC_APP_VERSION_MAJOR << 24) | (AUVMPC_APP_VERSION_MINOR << 16)) /* 0.1.0 */
+/* The ArduSub release whose MAVLink face the ArduSub profile presents, in
+ * ArduPilot's encoding (major<<24 | minor<<16 | patch<<8 | FIRMWARE_VERSION_TYPE_OFFICIAL). */
+#define APP_ARDUSUB_VERSION ((4u << 24) | (1u << 16) | (0u << 8) | 255u)
 #define APP_RX_CHUNK 256u
 #define APP_RX_CHUNKS_PER_POLL 8u
 #define APP_PARAMS_PER_POLL 8u
@@ -67,6 +71,10 @@
 
 /* Flight modes (HEARTBEAT custom_mode, the dialect's AUVMPC_MODE): ArduSub's
  * numbers, which pymavlink and MAVProxy name for a MAV_TYPE_SUBMARINE. */
+#define APP_MODE_STABILIZE 0u /* pilot: attitude held, sticks as velocities */
+#define APP_MODE_ACRO 1u      /* pilot: as STABILIZE */
+#define APP_MODE_ALT_HOLD 2u  /* pilot: depth and attitude held */
+#define APP_MODE_SURFACE 9u   /* ascend to the surface, stay there */
 #define APP_MODE_AUTO 3u     /* the uploaded mission */
 #define APP_MODE_GUIDED 4u   /* a path to a target */
 #define APP_MODE_CIRCLE 7u   /* the paper's spiral */
@@ -89,11 +97,14 @@ typedef struct {
     uint32_t odometry_received, control_steps, tx_frames, tx_overflow;
 } app_counters_t;
 
+#include "app_text.h"
 #include "app_command.h"
 #include "app_mission.h"
+#include "app_frames.h"
 #include "app_modes.h"
 #include "app_nav.h"
 #include "app_param_link.h"
+#include "app_param_enc.h"
 #include "app_sched.h"
 #include "app_signing.h"
 #include "app_store.h"
@@ -116,6 +127,21 @@ typedef struct {
 
 /** The application's one context object (app.c); zeroed by auvmpc_app_init. */
 extern app_t app;
+
+/** The flight mode in force (AUVMPC_MODE, ArduSub's numbers), from the
+ * modes' part (app_modes.h owns it; others read it through here). O(1). */
+static inline uint32_t app_mode(void)
+{
+    if (!app.modes.running) {
+        return APP_MODE_POSHOLD;
+    }
+    switch (app.modes.running_source) {
+    case APP_SRC_SPIRAL: return APP_MODE_CIRCLE;
+    case APP_SRC_MISSION: return APP_MODE_AUTO;
+    case APP_SRC_GUIDED: return APP_MODE_GUIDED;
+    default: return app.modes.pilot_mode;
+    }
+}
 
 /* The cost clock: the port's counter when it has one (hal.h), else the
  * microsecond HAL clock. Differences are taken modulo 2^32. */
@@ -155,6 +181,36 @@ static inline bool app_finite_range(float v, float lim)
 static inline float app_p(int idx)
 {
     return idx >= 0 ? app.par.params.value[idx] : 0.0f;
+}
+
+/** Whether the MAVLink face is ArduSub's (MAV_PROFILE 0, the default) rather than the generic one. O(1). */
+static inline bool app_ardusub(void)
+{
+    return app_p(app.tel.idx_profile) == 0.0f;
+}
+
+/** The first mission item flown: 1 in the ArduSub face (item 0 is home,
+ * ArduPilot's convention, which QGroundControl and Cockpit follow), else 0. O(1). */
+static inline uint16_t app_mission_first(void)
+{
+    return app_ardusub() ? 1u : 0u;
+}
+
+/** The first mission item that is a waypoint: after home (ArduSub face) and
+ * after a DO_CHANGE_SPEED there (stored with frame MAV_FRAME_MISSION, the
+ * speed in its radius field). O(1). */
+static inline uint16_t app_mission_nav_first(void)
+{
+    const uint16_t f = app_mission_first();
+    return (uint16_t)(f + ((app.mis.mission_count > f && app.mis.mission_raw[f].frame == MAV_FRAME_MISSION) ? 1u : 0u));
+}
+
+/** The mission's DO_CHANGE_SPEED speed, m/s (0: none, MIS_SPEED). O(1). */
+static inline float app_mission_speed(void)
+{
+    const uint16_t f = app_mission_first();
+    return (app.mis.mission_count > f && app.mis.mission_raw[f].frame == MAV_FRAME_MISSION) ? app.mis.mission_raw[f].radius
+                                                                                            : 0.0f;
 }
 
 /** Whether a message's target is this system (or all) and component (or all). */

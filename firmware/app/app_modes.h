@@ -31,14 +31,22 @@ typedef struct {
     float man_vel[4];              /* surge, sway, heave m/s, yaw rate rad/s */
     auvmpc_real_t man_pose[AUVMPC_NDOF]; /* the moving reference of MANUAL */
     bool guided_reached;
-    auvmpc_ref_path_t path; /* the running mission's or guided target's reference (reference.h) */
+    float speed_override;          /* DO_CHANGE_SPEED, m/s (0: MIS_SPEED, GUID_SPEED) */
+    bool man_seen;                 /* a MANUAL_CONTROL since the pilot mode or the arming began */
+    uint32_t pilot_mode;           /* the pilot mode of APP_SRC_MANUAL (MANUAL, STABILIZE, ALT_HOLD, SURFACE) */
+    uint16_t mission_starts;       /* counts mission starts: the mission's event (app_mission_sync) */
+    uint16_t path_item0;           /* the mission item of the path's node 1 (node 0: the start pose) */
+    auvmpc_traj_direct_t direct; /* the guided target's path (trajectory.h: turns while it translates) */
+    auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
     int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo;
     auvmpc_std_modes_t std; /* AVAILABLE_MODES asked for, the mode CURRENT_MODE last told (std_modes.h) */
 } app_modes_t;
 
-/** The flight mode in force (AUVMPC_MODE). */
-uint32_t app_mode(void);
+/* The flight mode in force: app_mode(), app_ctx.h. */
+
+/** POSHOLD: hold the pose where the vehicle is (a trajectory in progress ends). O(1). */
+void app_hold_here(void);
 
 /** The reference of this control step (reference.h): the pose now and the
  * horizon. The spiral and paths (mission, guided) come from the core's
@@ -48,7 +56,7 @@ void app_build_reference(void);
 /** MAV_CMD_COMPONENT_ARM_DISARM: p1 1 arms (holding the pose; needs navigation and a controller), 0 disarms. */
 uint8_t app_cmd_arm(float p1);
 
-/** MAV_CMD_MISSION_START: the trajectory TRAJ_SOURCE names (spiral or mission). */
+/** MAV_CMD_MISSION_START: the trajectory TRAJ_SOURCE names (spiral, mission, or the mission when one is stored). */
 uint8_t app_cmd_start(void);
 
 /** GUIDED: a path from the pose now to target at speed (m/s; <= 0: GUID_SPEED). */
@@ -56,6 +64,11 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed);
 
 /** MAV_CMD_DO_SET_MODE / SET_MODE: a custom mode, or one from the base_mode flags alone. */
 uint8_t app_cmd_set_mode(float base, float custom);
+
+/** MAV_CMD_DO_CHANGE_SPEED (param2 m/s; -1, -2: no change): the speed of the
+ * paths from now on; a running guided path or mission is planned again from
+ * the pose now at it. O(path planning). */
+uint8_t app_cmd_change_speed(float speed);
 
 /** MAV_CMD_DO_PAUSE_CONTINUE: p1 0 pauses the running trajectory, 1 continues it. */
 uint8_t app_cmd_pause(float p1);

@@ -11,6 +11,9 @@
 
 void app_output(void)
 {
+    if (!app.modes.armed && app.sched.tau_enabled) {
+        app_zero_tau(); /* disarmed (the modes' event): nothing but zero goes out */
+    }
     if (app.sched.sink != NULL) {
         app.sched.sink(app.sched.sink_ctx, app.sched.tau, app.sched.tau_enabled, app.nav.clock_us);
         app.sched.sink_called = true;
@@ -65,10 +68,12 @@ static void app_control_step(void)
     uint64_t t0;
     uint32_t c0, c1;
     auvmpc_real_t ex, ey, ez;
+    auvmpc_real_t cur_est[3];
     app.sched.last_step_us = app.nav.clock_us;
     app.cnt.control_steps++;
     app.sched.cost_outer = 0u;
     app.sched.cost_inner = 0u;
+    app.sched.cost_est = 0u;
     c0 = app_ticks();
     app_build_reference();
     app.sched.cost_ref = app_ticks() - c0;
@@ -81,14 +86,17 @@ static void app_control_step(void)
         app_zero_tau();
         return;
     }
-    memcpy(in.eta, app.nav.eta, sizeof in.eta);
-    memcpy(in.nu, app.nav.nu, sizeof in.nu);
     /* Freshness on the control clock (lockstep: the ODOMETRY time), never the HAL clock. */
     app.sched.current_used = app_p(app.sched.idx_use_cur) != 0.0f && app.nav.cur_seen &&
                              app.nav.clock_us >= app.nav.cur_clock_us &&
                        app.nav.clock_us - app.nav.cur_clock_us <= (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
     in.current_known = app.sched.current_used;
     memcpy(in.current_ned, app.nav.cur_ned, sizeof in.current_ned);
+    /* The estimate at the control instant (EST_ENABLE), its current when none is told. */
+    if (app_nav_state(in.eta, in.nu, cur_est, &app.sched.cost_est) && !in.current_known) {
+        in.current_known = true;
+        memcpy(in.current_ned, cur_est, sizeof in.current_ned);
+    }
     in.eta_ref = app.sched.eta_ref;
     /* The two halves of auvmpc_controller_step, timed apart (same result bit
      * for bit; on an error of either the state is as before the step). */
@@ -122,7 +130,7 @@ static void app_control_step(void)
     app_mission_progress();
 }
 
-void app_failsafe_recover(uint64_t nav_gap)
+static void app_failsafe_recover(uint64_t nav_gap)
 {
     /* The failsafe trips on the HAL clock. When the navigation clock lost
      * nothing (it moved on by at most FS_NAV_TMO: a stalled simulator, not
@@ -154,6 +162,9 @@ void app_sched_on_navigation(uint32_t c_in)
         app.sched.have_step = true;
         c_decode = app_ticks() - c_in;
         app_control_step();
+        /* what the thrusters are given from now on, and the current the step was told */
+        app_nav_applied(app.sched.tau, app.sched.current_used, app.nav.cur_ned);
+        app.sched.cost_est_period = app_nav_est_cost();
         stepped = true;
     }
     if (stepped) {
@@ -175,12 +186,9 @@ void app_sched_on_navigation(uint32_t c_in)
     }
 }
 
-static void app_failsafe_poll(uint64_t now)
+/* Trip the navigation failsafe: zero thrust (what was held kept for a recovery that loses nothing). */
+static void app_failsafe_trip(void)
 {
-    const uint64_t tmo = (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
-    if (!app.nav.nav_seen || app.sched.failsafe || now - app.nav.nav_real_us <= tmo) {
-        return;
-    }
     app.sched.failsafe = true;
     /* what was held, for a recovery that loses nothing */
     memcpy(app.sched.fs_tau, app.sched.tau, sizeof app.sched.fs_tau);
@@ -192,12 +200,70 @@ static void app_failsafe_poll(uint64_t now)
     app_send_heartbeat();
 }
 
+/* The navigation failsafe on the HAL (wall) clock: no ODOMETRY for
+ * FS_NAV_TMO. Off when FS_NAV_CLK = 1 (lockstep: the host drives the
+ * control clock, so a stalled host is not a navigation loss; silence is then
+ * judged on the control clock, app_sched_on_odometry). */
+static void app_failsafe_poll(uint64_t now)
+{
+    const uint64_t tmo = (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f);
+    if (!app.nav.nav_seen || app.sched.failsafe || app_p(app.sched.idx_fs_clk) != 0.0f ||
+        now - app.nav.nav_real_us <= tmo) {
+        return;
+    }
+    app_failsafe_trip();
+}
+
+/* What an ODOMETRY asks of the scheduler (app_nav_event_t): the schedule's
+ * restart on a clock that went back, the end of a wall-clock failsafe, the
+ * control step; then (app_nav_after) the report of a refused solution and
+ * the failsafe when the estimator has fused nothing for FS_NAV_TMO of control
+ * clock (solutions held or refused: prediction for that long, then thrust
+ * zero), ended by the next fused solution. */
+static void app_sched_on_odometry(const app_nav_event_t *ev)
+{
+    app_nav_est_event_t est;
+    if (!ev->accepted) {
+        return;
+    }
+    if (ev->clock_back) {
+        app.sched.have_step = false;
+        /* A trajectory started later on the old clock starts now on the new one. */
+        if (app.modes.running && !app.modes.paused && app.modes.traj_t0_us > app.nav.clock_us) {
+            app.modes.traj_t0_us = app.nav.clock_us;
+        }
+        app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
+    }
+    if (app.sched.failsafe && !app.sched.fs_stale) {
+        app_failsafe_recover(ev->nav_gap); /* the wall-clock failsafe: an ODOMETRY ends it */
+    }
+    app_sched_on_navigation(ev->c_in);
+    /* After the command went out: the estimator fuses the solution and
+     * prepares the estimate for the next control instant on the grid. */
+    est = app_nav_after(app.sched.sched_us + (uint64_t)((float)app.sched.settings.ts * 1e6f + 0.5f));
+    if (est.stale && !app.sched.failsafe) {
+        app_failsafe_trip(); /* predicted for FS_NAV_TMO without a solution: thrust zero */
+        app.sched.fs_stale = true;
+    } else if (!est.stale && app.sched.failsafe && app.sched.fs_stale) {
+        app.sched.fs_stale = false;
+        app_failsafe_recover(UINT64_MAX); /* solutions again: the controller starts afresh */
+    }
+    if (est.rejected && !app.sched.est_rej_run) {
+        app_statustext(MAV_SEVERITY_WARNING, "estimator: navigation solution refused");
+    }
+    if (est.fused_new) {
+        app.sched.est_rej_run = est.rejected;
+    }
+}
+
 static void app_dispatch(const mavlink_message_t *m)
 {
     switch (m->msgid) {
-    case MAVLINK_MSG_ID_ODOMETRY:
-        app_on_odometry(m);
+    case MAVLINK_MSG_ID_ODOMETRY: {
+        const app_nav_event_t ev = app_on_odometry(m);
+        app_sched_on_odometry(&ev);
         break;
+    }
     case MAVLINK_MSG_ID_AUVMPC_WATER_CURRENT:
         app_on_water_current(m);
         break;
@@ -249,6 +315,9 @@ static void app_dispatch(const mavlink_message_t *m)
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: /* guided_target.h */
         app_on_set_position_target(m);
+        break;
+    case MAVLINK_MSG_ID_REQUEST_DATA_STREAM:
+        app_on_request_data_stream(m);
         break;
     case MAVLINK_MSG_ID_MANUAL_CONTROL:
         app_on_manual_control(m);
@@ -321,4 +390,6 @@ void app_sched_init(void)
     auvmpc_vehicle_default(&app.sched.vehicle);
     app.sched.idx_use_cur = auvmpc_params_find("MPC_USE_CUR");
     app.sched.idx_fs_tmo = auvmpc_params_find("FS_NAV_TMO");
+    app.sched.idx_fs_clk = auvmpc_params_find("FS_NAV_CLK");
+    app_nav_init();
 }

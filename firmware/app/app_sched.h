@@ -33,6 +33,8 @@ typedef struct {
     /* cost of the last step's parts on the cost clock (APP_COST_HZ), docs/pil.md */
     uint32_t cost_ref, cost_outer, cost_inner, cost_alloc, cost_io;
     uint32_t cost_io_acc; /* telemetry since the last step */
+    uint32_t cost_est;        /* the estimator's in the step: the estimate at the control instant */
+    uint32_t cost_est_period; /* the estimator's over the period up to the step: fusions, estimates */
     uint32_t stack_used;
     float tracking_error;
     auvmpc_real_t ref_now[AUVMPC_NDOF];
@@ -43,7 +45,9 @@ typedef struct {
     void *health_ctx;
     uint32_t health_version;        /* the link's health version last acted on */
     uint8_t thr_failed;             /* failed thrusters, bit i: thruster i + 1 */
-    int idx_use_cur, idx_fs_tmo;
+    int idx_use_cur, idx_fs_tmo, idx_fs_clk;
+    bool est_rej_run; /* the last new solution was refused (one STATUSTEXT per run of them) */
+    bool fs_stale;    /* the failsafe tripped for an estimator with nothing fused for FS_NAV_TMO */
     auvmpc_settings_t settings;
     auvmpc_vehicle_t vehicle;
     auvmpc_controller_t controller;
@@ -67,18 +71,11 @@ void app_zero_tau(void);
 void app_sched_init(void);
 
 /**
- * An accepted ODOMETRY moved the control clock (app_nav.c): run the control
- * step when Ts has elapsed on the grid, then give the tau in force to the
- * sink (every accepted ODOMETRY gets one sink call).
+ * An accepted ODOMETRY moved the control clock (app_nav.c's event): run the
+ * control step when Ts has elapsed on the grid, then give the tau in force to
+ * the sink (every accepted ODOMETRY gets one sink call).
  * @param c_in  cost clock when the ODOMETRY began to be handled.
  */
 void app_sched_on_navigation(uint32_t c_in);
-
-/**
- * Navigation came back after the failsafe (app_nav.c): reset the controller
- * when the navigation clock lost more than FS_NAV_TMO (nav_gap, us), else go on
- * with the tau held when it tripped. O(1) or a controller reset.
- */
-void app_failsafe_recover(uint64_t nav_gap);
 
 #endif /* AUVMPC_APP_SCHED_H */

@@ -28,7 +28,7 @@
 #include "mavlink_cfg.h"
 
 /** Number of modes (AVAILABLE_MODES number_modes). */
-#define AUVMPC_STD_MODES_N 5u
+#define AUVMPC_STD_MODES_N 9u
 
 /** The protocol's state: all zero is the start (no request, no mode seen). */
 typedef struct {
@@ -84,5 +84,8 @@ bool auvmpc_std_modes_changed(auvmpc_std_modes_t *s, uint32_t mode);
  *         command's answer is then MAV_RESULT_FAILED, as the protocol says).
  */
 uint32_t auvmpc_std_modes_custom_of(float standard_mode);
+
+/** The name of a custom mode ("?" for a number the vehicle has not). O(modes). */
+const char *auvmpc_std_modes_name(uint32_t mode);
 
 #endif /* AUVMPC_APP_STD_MODES_H */

@@ -105,6 +105,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="whether the controller is told the current (default: the scenario's)",
     )
     s.add_argument(
+        "--estimate",
+        type=_yes_no,
+        default=None,
+        metavar="yes|no",
+        help="give the controller the state estimator's estimate instead of the navigation (default: yes "
+        "for dlmpc with a [navigation] table, no otherwise; docs/estimator.md)",
+    )
+    s.add_argument(
         "--thrusters",
         type=_nonnegative_float,
         nargs="?",
@@ -197,6 +205,7 @@ def cmd_sil(args) -> int:
                 told=args.current_told,
                 thrusters=args.thrusters,
                 progress=progress,
+                estimate=args.estimate,
             )
     except (ValueError, FloatingPointError, OverflowError) as exc:
         if isinstance(exc, ScenarioError) or not _diverged(exc):

@@ -157,6 +157,97 @@ class InProcessBackend:
         pass
 
 
+class EstimatingBackend(InProcessBackend):
+    """An in-process back end whose controller is given the state estimator's estimate
+    (auvmpc.native.Estimator, docs/estimator.md) instead of the navigation, as the firmware does.
+
+    Every plant step: the navigation as the controller decodes it; a solution that differs from the
+    last one is new and is fused at its measurement time (the step's time less ``latency_us``, the
+    source's known age on arrival). On a control step, first, the estimate predicted to the step's
+    time (eta, nu; the current when not told) goes to the controller, the tau it answers goes back
+    to the estimator as the input applied from then on (and the told current, if any); the step's
+    own solution is fused after that, as the firmware does. Times are the firmware's microseconds."""
+
+    def __init__(self, inner: InProcessBackend, estimator: Any, latency_us: int, feed_current: bool = True,
+                 every: int = 1):
+        self.inner = inner
+        self.every = int(every)  # the navigation is seen on every every-th plant step (hil_sim's odometry_every)
+        self.est = estimator
+        self.latency_us = int(latency_us)
+        self.feed_current = feed_current
+        self.name, self.ts, self.n_ref, self.decode = inner.name, inner.ts, inner.n_ref, inner.decode
+        self.ctl = inner.ctl
+        self._last: np.ndarray | None = None
+        self.trace: dict[str, list] = {"t": [], "eta": [], "nu": [], "current": [], "nav_t": [], "nav_eta": []}
+        self.results: dict[str, int] = {}
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.est.reset()
+        self._last = None
+
+    def step(self, m: Measurement, traj: Trajectory) -> Command | None:
+        t_us = round(m.t * 1e6)
+        if m.i % self.every != 0:
+            return self.inner.step(m, traj)
+        eta, nu, _ = (m.seen if m.seen is not None else self.decode(m.eta, m.nu, None))
+        out = None
+        if m.control and m.seen is not None:
+            out = self._control(m, traj, t_us)
+        # The step's own solution is fused after the step (the firmware's order: off the path from
+        # ODOMETRY to the command; it counts from the next estimate on).
+        key = np.concatenate([np.asarray(eta, dtype=float), np.asarray(nu, dtype=float)])
+        if self._last is None or not np.array_equal(key, self._last):
+            self._last = key
+            r = self.est.measure(t_us - self.latency_us, eta, nu)
+            self.results[r] = self.results.get(r, 0) + 1
+        return out
+
+    def _control(self, m: Measurement, traj: Trajectory, t_us: int) -> Command | None:
+        cur = m.seen[2]
+        self.trace["nav_t"].append(m.t)
+        self.trace["nav_eta"].append(np.asarray(m.seen[0], dtype=float))
+        got = self.est.estimate(t_us)
+        if got is not None:
+            e_eta, e_nu, e_cur = got
+            use_cur = cur
+            if cur is None and self.feed_current and getattr(self.inner.ctl, "name", "") == "dlmpc":
+                use_cur = e_cur
+            m = Measurement(m.i, m.t, m.eta, m.nu, m.current, m.control, (e_eta, e_nu, use_cur))
+            self.trace["t"].append(m.t)
+            self.trace["eta"].append(e_eta)
+            self.trace["nu"].append(e_nu)
+            self.trace["current"].append(e_cur)
+        out = self.inner.step(m, traj)
+        if out is not None and out.tau is not None:
+            self.est.tell_current(cur)  # for the solutions from now on
+            self.est.input(t_us, out.tau)
+        return out
+
+    def stats(self) -> dict[str, list]:
+        return self.inner.stats()
+
+    def log_entries(self, t_samples: np.ndarray) -> dict[str, np.ndarray]:
+        """Per control step: the estimate given to the controller (est_eta_samples, est_nu_samples;
+        NaN before the first) and the navigation it came from (nav_eta_samples), for the logs and plots."""
+        n = len(t_samples)
+        out = {k: np.full((n, NDOF), np.nan) for k in ("est_eta_samples", "est_nu_samples", "nav_eta_samples")}
+        idx = {round(float(t) / self.ts): k for k, t in enumerate(t_samples)}
+        for key, tk, vk in (("est_eta_samples", "t", "eta"), ("est_nu_samples", "t", "nu"),
+                            ("nav_eta_samples", "nav_t", "nav_eta")):
+            for t, v in zip(self.trace[tk], self.trace[vk]):
+                k = idx.get(round(t / self.ts))
+                if k is not None:
+                    out[key][k] = v
+        return out
+
+    def explain(self, exc: RunStopped) -> RunStopped:
+        return exc
+
+    def close(self, steps: int) -> None:
+        self.inner.close(steps)
+
+
 # ------------------------------------------------------------------ the log
 
 
