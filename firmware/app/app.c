@@ -26,6 +26,16 @@
 
 app_t app;
 
+/* The parameters' settings to the controller (the scheduler's), then the system id (the parameter link's). */
+static bool app_apply(void)
+{
+    if (!app_apply_settings()) {
+        return false;
+    }
+    app_param_applied();
+    return true;
+}
+
 void auvmpc_app_init(void)
 {
     bool loaded;
@@ -36,12 +46,10 @@ void auvmpc_app_init(void)
     app_telemetry_init();
     app_param_link_init();
     loaded = app_store_boot();
-    if (!app_apply_settings()) {
+    if (!app_apply()) {
         auvmpc_params_defaults(&app.par.params);
         loaded = false;
-        if (!app_apply_settings()) {
-            app.sched.ctl_ok = false;
-        }
+        (void)app_apply(); /* refused: ctl_ok stays false (said below) */
     }
     app_signing_apply();
     app_origin_apply();
@@ -66,23 +74,8 @@ void auvmpc_app_link_restart(void)
     mavlink_reset_channel_status(APP_CHAN);
 }
 
-void auvmpc_app_set_actuator_sink(auvmpc_app_actuator_fn fn, void *ctx)
-{
-    app.sched.sink = fn;
-    app.sched.sink_ctx = ctx;
-}
-
-void auvmpc_app_set_health_source(auvmpc_app_health_fn fn, void *ctx)
-{
-    app.sched.health_fn = fn;
-    app.sched.health_ctx = ctx;
-}
-
-void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx)
-{
-    app.tel.esc_fn = fn;
-    app.tel.esc_ctx = ctx;
-}
+/* The sinks and sources (auvmpc_app_set_actuator_sink, _health_source,
+ * _esc_source) are set in their owners' files, app_sched.c and app_telemetry.c. */
 
 float auvmpc_app_param(const char *name)
 {
@@ -98,11 +91,8 @@ float auvmpc_app_param(const char *name)
 
 void auvmpc_app_shutdown(void)
 {
-    app.modes.armed = false;
-    app.modes.running = false;
-    app_zero_tau();
-    app.sched.sink_repeats++;
-    app_output();
+    app_modes_stop();
+    app_zero_now();
     if (app.sign.keyed) {
         app_store_save(); /* keep the signing clock: replays from before stay stale */
     }

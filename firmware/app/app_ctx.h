@@ -13,6 +13,7 @@
  * the writes known today, to be moved to their owners).
  *
  *   app.sched  app_sched.h       scheduler: controller, schedule, tau and sink, failsafe
+ *                                [app_thrusters.c: the scheduler's, the thrusters' health after each command]
  *   app.nav    app_nav.h         navigation: pose, velocity, control clock, told current
  *   app.modes  app_modes.h       modes: armed, running source, hold, guided, manual,
  *                                the standard modes protocol's state (std_modes.h)

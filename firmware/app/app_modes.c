@@ -95,7 +95,7 @@ static void app_manual_advance(auvmpc_real_t ts)
 /* The reference of this control step (reference.h): the pose now and the
  * horizon. The spiral and paths (mission, guided) come from the core's
  * reference module; MANUAL's moving pose from the sticks. */
-void app_build_reference(void)
+void app_build_reference(auvmpc_real_t ref_now[AUVMPC_NDOF], auvmpc_real_t *eta_ref)
 {
     const int np = app.sched.settings.outer.np < AUVMPC_NP_MAX ? app.sched.settings.outer.np : AUVMPC_NP_MAX;
     const auvmpc_real_t dt = app.modes.paused ? AUVMPC_R(0.0) : app.sched.settings.ts;
@@ -103,18 +103,18 @@ void app_build_reference(void)
     if (app.modes.running && app.modes.running_source == APP_SRC_SPIRAL) {
         auvmpc_ref_spiral_t s;
         app_spiral(&s);
-        auvmpc_ref_spiral_horizon(&s, app_traj_time(app.nav.clock_us), dt, np, app.nav.eta[4], app.sched.ref_now,
-                                  app.sched.eta_ref);
+        auvmpc_ref_spiral_horizon(&s, app_traj_time(app.nav.clock_us), dt, np, app.nav.eta[4], ref_now,
+                                  eta_ref);
     } else if (app.modes.running && app.modes.running_source == APP_SRC_MANUAL) {
         auvmpc_real_t prev_psi;
         if (!app.modes.paused) {
             app_manual_advance(app.sched.settings.ts);
         }
-        app_manual_sample(AUVMPC_R(0.0), app.sched.ref_now);
-        prev_psi = app.nav.eta[4] + auvmpc_wrap_pi(app.sched.ref_now[4] - app.nav.eta[4]);
-        app.sched.ref_now[4] = prev_psi;
+        app_manual_sample(AUVMPC_R(0.0), ref_now);
+        prev_psi = app.nav.eta[4] + auvmpc_wrap_pi(ref_now[4] - app.nav.eta[4]);
+        ref_now[4] = prev_psi;
         for (k = 0; k < np; ++k) {
-            auvmpc_real_t *row = &app.sched.eta_ref[k * AUVMPC_NDOF];
+            auvmpc_real_t *row = &eta_ref[k * AUVMPC_NDOF];
             app_manual_sample(dt * (auvmpc_real_t)(k + 1), row);
             row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
             prev_psi = row[4];
@@ -123,23 +123,23 @@ void app_build_reference(void)
         /* the direct path (trajectory.h), rows at now + k dt, yaw unwrapped along them */
         const auvmpc_real_t t = app_traj_time(app.nav.clock_us);
         auvmpc_real_t prev_psi;
-        auvmpc_traj_direct_sample(&app.modes.direct, t, app.sched.ref_now);
-        prev_psi = app.nav.eta[4] + auvmpc_wrap_pi(app.sched.ref_now[4] - app.nav.eta[4]);
-        app.sched.ref_now[4] = prev_psi;
+        auvmpc_traj_direct_sample(&app.modes.direct, t, ref_now);
+        prev_psi = app.nav.eta[4] + auvmpc_wrap_pi(ref_now[4] - app.nav.eta[4]);
+        ref_now[4] = prev_psi;
         for (k = 0; k < np; ++k) {
-            auvmpc_real_t *row = &app.sched.eta_ref[k * AUVMPC_NDOF];
+            auvmpc_real_t *row = &eta_ref[k * AUVMPC_NDOF];
             auvmpc_traj_direct_sample(&app.modes.direct, t + dt * (auvmpc_real_t)(k + 1), row);
             row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
             prev_psi = row[4];
         }
     } else if (app.modes.running) {
-        auvmpc_ref_path_update(&app.modes.path, dt, app.nav.eta, np, app.sched.ref_now, app.sched.eta_ref);
+        auvmpc_ref_path_update(&app.modes.path, dt, app.nav.eta, np, ref_now, eta_ref);
     } else {
         /* holding: every row the hold pose, yaw within pi of the vehicle's */
-        memcpy(app.sched.ref_now, app.modes.hold, sizeof app.modes.hold);
-        app.sched.ref_now[4] = app.nav.eta[4] + auvmpc_wrap_pi(app.modes.hold[4] - app.nav.eta[4]);
+        memcpy(ref_now, app.modes.hold, sizeof app.modes.hold);
+        ref_now[4] = app.nav.eta[4] + auvmpc_wrap_pi(app.modes.hold[4] - app.nav.eta[4]);
         for (k = 0; k < np; ++k) {
-            memcpy(&app.sched.eta_ref[k * AUVMPC_NDOF], app.sched.ref_now, sizeof app.sched.ref_now);
+            memcpy(&eta_ref[k * AUVMPC_NDOF], ref_now, AUVMPC_NDOF * sizeof *ref_now);
         }
     }
 }
@@ -167,7 +167,8 @@ uint8_t app_cmd_arm(float p1)
             app.modes.speed_override = 0.0f; /* DO_CHANGE_SPEED lasts until a disarm */
             app.modes.running = false;
             app.modes.paused = false;
-            app.sched.fs_tau_enabled = false; /* the scheduler zeroes tau at its next output (app_output) */
+            app.modes.disarms++; /* the modes' event: the scheduler zeroes tau at its next output (app_output)
+                                  * and keeps no tau held from before for a failsafe's recovery */
             app_statustext(MAV_SEVERITY_INFO, "disarmed");
         }
         return MAV_RESULT_ACCEPTED;
@@ -371,7 +372,7 @@ static uint8_t app_set_mode(uint32_t mode)
         app_text_s(&t, "mode ");
         app_text_s(&t, auvmpc_std_modes_name(mode));
         app_statustext(MAV_SEVERITY_INFO, t.buf);
-        app.tel.tel_next[TEL_HB] = 0u; /* the new mode's HEARTBEAT right after the acknowledgement */
+        app_tel_hb_now(); /* the new mode's HEARTBEAT right after the acknowledgement */
     }
     return res;
 }
@@ -592,4 +593,23 @@ void app_guided_progress(void)
             app_statustext(MAV_SEVERITY_INFO, "guided: target reached");
         }
     }
+}
+
+void app_modes_stop(void)
+{
+    app.modes.armed = false;
+    app.modes.running = false;
+}
+
+void app_modes_clock_back(uint64_t now)
+{
+    if (app.modes.running && !app.modes.paused && app.modes.traj_t0_us > now) {
+        app.modes.traj_t0_us = now;
+    }
+}
+
+void app_modes_nav_first(void)
+{
+    memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
+    app.modes.hold[3] = AUVMPC_R(0.0);
 }

@@ -36,6 +36,7 @@ typedef struct {
     uint32_t pilot_mode;           /* the pilot mode of APP_SRC_MANUAL (MANUAL, STABILIZE, ALT_HOLD, SURFACE) */
     uint16_t mission_starts;       /* counts mission starts: the mission's event (app_mission_sync) */
     uint16_t path_item0;           /* the mission item of the path's node 1 (node 0: the start pose) */
+    uint16_t disarms;              /* counts disarms: the modes' event (the scheduler's failsafe recovery) */
     auvmpc_traj_direct_t direct; /* the guided target's path (trajectory.h: turns while it translates) */
     auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
@@ -50,8 +51,10 @@ void app_hold_here(void);
 
 /** The reference of this control step (reference.h): the pose now and the
  * horizon. The spiral and paths (mission, guided) come from the core's
- * reference module; MANUAL's moving pose from the sticks. */
-void app_build_reference(void);
+ * reference module; MANUAL's moving pose from the sticks. The scheduler owns
+ * the buffers and lends them: ref_now (out) the pose now, eta_ref (out) the
+ * horizon's rows, AUVMPC_NP_MAX * AUVMPC_NDOF. O(MPC_NP). */
+void app_build_reference(auvmpc_real_t ref_now[AUVMPC_NDOF], auvmpc_real_t *eta_ref);
 
 /** MAV_CMD_COMPONENT_ARM_DISARM: p1 1 arms (holding the pose; needs navigation and a controller), 0 disarms. */
 uint8_t app_cmd_arm(float p1);
@@ -98,5 +101,14 @@ void app_modes_init(void);
 
 /** After a control step: the GUIDED target reached (a STATUSTEXT, once per target). */
 void app_guided_progress(void);
+
+/** Disarm and end the trajectory without a word (the port's shutdown; auvmpc_app_shutdown). O(1). */
+void app_modes_stop(void);
+
+/** The control clock went back to now: a running trajectory started later on the old clock starts now. O(1). */
+void app_modes_clock_back(uint64_t now);
+
+/** The first accepted ODOMETRY (app_nav_event_t.first): the hold pose is where the vehicle is, pitch zero. O(1). */
+void app_modes_nav_first(void);
 
 #endif /* AUVMPC_APP_MODES_H */

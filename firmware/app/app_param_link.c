@@ -7,7 +7,6 @@
 
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
-#include "auvmpc/vehicles.h"
 
 /* PARAM_VALUE of a parameter: to every peer (to < 0) or to one. */
 static void app_send_param_to(uint16_t index, int to)
@@ -41,32 +40,9 @@ static void app_send_param(uint16_t index)
     app_send_param_to(index, -1);
 }
 
-/* The controllers' vehicle: the preset of the VEHICLE parameter (read when
- * the controller is first made: after a restart), else the default. */
-static const auvmpc_vehicle_t *app_vehicle(void)
+void app_param_applied(void)
 {
-    const auvmpc_vehicle_preset_t *vp = auvmpc_vehicle_preset((int)app_p(auvmpc_params_find("VEHICLE")));
-    return vp != NULL ? &vp->model : &app.sched.vehicle;
-}
-
-bool app_apply_settings(void)
-{
-    auvmpc_settings_t s;
-    if (auvmpc_params_to_settings(&app.par.params, &s) != AUVMPC_OK) {
-        return false;
-    }
-    if (app.sched.ctl_ok) {
-        if (auvmpc_controller_set_settings(&app.sched.controller, &s) != AUVMPC_OK) {
-            return false;
-        }
-    } else if (auvmpc_controller_init(&app.sched.controller, app_vehicle(), &s) != AUVMPC_OK) {
-        return false;
-    } else {
-        app.sched.ctl_ok = true;
-    }
-    app.sched.settings = s;
     app.par.sysid = (uint8_t)app_p(app.par.idx_sysid);
-    return true;
 }
 
 void app_on_param_request_list(const mavlink_message_t *m)
@@ -129,7 +105,7 @@ void app_on_param_request_read(const mavlink_message_t *m)
     app_send_param((uint16_t)idx);
 }
 
-void app_on_param_set(const mavlink_message_t *m)
+bool app_on_param_set(const mavlink_message_t *m)
 {
     mavlink_param_set_t r;
     char id[AUVMPC_PARAM_NAME_LEN + 1];
@@ -139,7 +115,7 @@ void app_on_param_set(const mavlink_message_t *m)
     auvmpc_param_result_t res;
     mavlink_msg_param_set_decode(m, &r);
     if (!app_for_us(r.target_system, r.target_component)) {
-        return;
+        return false;
     }
     memcpy(id, r.param_id, AUVMPC_PARAM_NAME_LEN);
     id[AUVMPC_PARAM_NAME_LEN] = '\0';
@@ -147,7 +123,7 @@ void app_on_param_set(const mavlink_message_t *m)
     if (idx < 0) {
         app.cnt.param_rejected++;
         app_statustext3(MAV_SEVERITY_WARNING, "param ", id, ": unknown");
-        return;
+        return false;
     }
     /* By name, whatever param_type says (MAVProxy sends REAL32 for every
      * parameter of a non-PX4 autopilot): the value is C-cast (the encoding
@@ -162,12 +138,26 @@ void app_on_param_set(const mavlink_message_t *m)
         value = (float)(int32_t)(value + (value >= 0.0f ? 0.5f : -0.5f));
     }
     res = auvmpc_params_check((uint16_t)idx, value, 0u);
+    app.par.set_idx = idx;
+    app.par.set_res = (uint8_t)res;
     if (res == AUVMPC_PARAM_OK) {
-        const float old = app.par.params.value[idx];
-        app.par.params.value[idx] = value;
-        if (!app_apply_settings()) {
-            app.par.params.value[idx] = old;
+        app.par.set_old = app.par.params.value[idx];
+        app.par.params.value[idx] = value; /* in force: the scheduler applies it */
+    }
+    return true;
+}
+
+void app_param_set_done(bool applied)
+{
+    const int idx = app.par.set_idx;
+    const char *id = auvmpc_params_def((uint16_t)idx)->name; /* the name as sent (found by it) */
+    auvmpc_param_result_t res = (auvmpc_param_result_t)app.par.set_res;
+    if (res == AUVMPC_PARAM_OK) {
+        if (!applied) {
+            app.par.params.value[idx] = app.par.set_old;
             res = AUVMPC_PARAM_INCONSISTENT;
+        } else {
+            app_param_applied();
         }
     }
     if (res != AUVMPC_PARAM_OK) {

@@ -30,14 +30,14 @@ typedef struct {
     uint8_t sysid;
     uint8_t rr;      /* the client served first on the next poll (round robin) */
     uint32_t starts; /* lists started so far */
+    int set_idx;     /* the PARAM_SET being answered (app_on_param_set, app_param_set_done) */
+    float set_old;   /* its value before, put back when the settings are refused */
+    uint8_t set_res; /* auvmpc_param_result_t of its checks; AUVMPC_PARAM_OK: in force, for the scheduler to apply */
     app_param_client_t client[APP_PARAM_CLIENTS];
 } app_param_link_t;
 
-/**
- * Convert the parameters to controller settings and apply them (initialising the controller the first time); false
- * (nothing changed) when they do not form valid settings.
- */
-bool app_apply_settings(void);
+/** After settings from the parameters were applied (app_apply_settings true): the system id in force. O(1). */
+void app_param_applied(void);
 
 /** PARAM_REQUEST_LIST: start (or restart) the sender's own list of every parameter (app_param_stream_poll). O(clients). */
 void app_on_param_request_list(const mavlink_message_t *m);
@@ -46,11 +46,20 @@ void app_on_param_request_list(const mavlink_message_t *m);
 void app_on_param_request_read(const mavlink_message_t *m);
 
 /**
- * PARAM_SET: check, apply and store the value; answered with the value in force, on every link (the sender
- * included). A value applied but not stored is said in a STATUSTEXT (the answer still shows it: it is in force
- * until a restart).
+ * PARAM_SET, first half: decode and check the value (the result in app.par.set_res) and, when it passes, put it in
+ * force. false: nothing to answer (not for us; an unknown name, said here). true: the scheduler applies the
+ * settings when set_res is AUVMPC_PARAM_OK (app_apply_settings) and calls app_param_set_done. O(parameters).
  */
-void app_on_param_set(const mavlink_message_t *m);
+bool app_on_param_set(const mavlink_message_t *m);
+
+/**
+ * PARAM_SET, second half: a refused check said; put the old value back when the settings were refused (applied
+ * false, the check passed), else the system
+ * id in force and the value stored; answered with the value in force, on every link (the sender included). A value
+ * applied but not stored is said in a STATUSTEXT (the answer still shows it: it is in force until a restart).
+ * Cost: a store save.
+ */
+void app_param_set_done(bool applied);
 
 /**
  * Send the next few PARAM_VALUEs of the running lists (at most APP_PARAMS_PER_POLL in all, the clients in turn,

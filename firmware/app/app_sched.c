@@ -8,6 +8,7 @@
 
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
+#include "auvmpc/vehicles.h"
 
 void app_output(void)
 {
@@ -47,6 +48,52 @@ void app_zero_tau(void)
     app.sched.tau_enabled = false;
 }
 
+/* The controllers' vehicle: the preset of the VEHICLE parameter (read when
+ * the controller is first made: after a restart), else the default. */
+static const auvmpc_vehicle_t *app_vehicle(void)
+{
+    const auvmpc_vehicle_preset_t *vp = auvmpc_vehicle_preset((int)app_p(auvmpc_params_find("VEHICLE")));
+    return vp != NULL ? &vp->model : &app.sched.vehicle;
+}
+
+bool app_apply_settings(void)
+{
+    auvmpc_settings_t s;
+    if (auvmpc_params_to_settings(&app.par.params, &s) != AUVMPC_OK) {
+        return false;
+    }
+    if (app.sched.ctl_ok) {
+        if (auvmpc_controller_set_settings(&app.sched.controller, &s) != AUVMPC_OK) {
+            return false;
+        }
+    } else if (auvmpc_controller_init(&app.sched.controller, app_vehicle(), &s) != AUVMPC_OK) {
+        return false;
+    } else {
+        app.sched.ctl_ok = true;
+    }
+    app.sched.settings = s;
+    return true;
+}
+
+void app_zero_now(void)
+{
+    app_zero_tau();
+    app.sched.sink_repeats++;
+    app_output();
+}
+
+void auvmpc_app_set_actuator_sink(auvmpc_app_actuator_fn fn, void *ctx)
+{
+    app.sched.sink = fn;
+    app.sched.sink_ctx = ctx;
+}
+
+void auvmpc_app_set_health_source(auvmpc_app_health_fn fn, void *ctx)
+{
+    app.sched.health_fn = fn;
+    app.sched.health_ctx = ctx;
+}
+
 /* The controller's degradation (docs/mpc.md, "Outputs are safe"): a
  * STATUSTEXT when a loop enters its fallback and when it leaves it; the
  * flag feeds HEARTBEAT (critical) and AUVMPC_MPC_STATUS. */
@@ -75,7 +122,7 @@ static void app_control_step(void)
     app.sched.cost_inner = 0u;
     app.sched.cost_est = 0u;
     c0 = app_ticks();
-    app_build_reference();
+    app_build_reference(app.sched.ref_now, app.sched.eta_ref);
     app.sched.cost_ref = app_ticks() - c0;
     ex = app.nav.eta[0] - app.sched.ref_now[0];
     ey = app.nav.eta[1] - app.sched.ref_now[1];
@@ -140,7 +187,7 @@ static void app_failsafe_recover(uint64_t nav_gap)
     app.sched.failsafe = false;
     if (app.sched.ctl_ok && nav_gap > (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f)) {
         (void)auvmpc_controller_reset(&app.sched.controller, NULL, NULL);
-    } else if (app.sched.fs_tau_enabled && app.modes.armed) {
+    } else if (app.sched.fs_tau_enabled && app.modes.armed && app.sched.fs_disarms == app.modes.disarms) {
         memcpy(app.sched.tau, app.sched.fs_tau, sizeof app.sched.tau);
         app.sched.tau_enabled = true;
     }
@@ -193,9 +240,8 @@ static void app_failsafe_trip(void)
     /* what was held, for a recovery that loses nothing */
     memcpy(app.sched.fs_tau, app.sched.tau, sizeof app.sched.fs_tau);
     app.sched.fs_tau_enabled = app.sched.tau_enabled;
-    app_zero_tau();
-    app.sched.sink_repeats++;
-    app_output();
+    app.sched.fs_disarms = app.modes.disarms; /* a disarm from now on drops what was held */
+    app_zero_now();
     app_statustext(MAV_SEVERITY_CRITICAL, "failsafe: no navigation, thrust zero");
     app_send_heartbeat();
 }
@@ -226,12 +272,13 @@ static void app_sched_on_odometry(const app_nav_event_t *ev)
     if (!ev->accepted) {
         return;
     }
+    if (ev->first) {
+        app_modes_nav_first();
+    }
     if (ev->clock_back) {
         app.sched.have_step = false;
         /* A trajectory started later on the old clock starts now on the new one. */
-        if (app.modes.running && !app.modes.paused && app.modes.traj_t0_us > app.nav.clock_us) {
-            app.modes.traj_t0_us = app.nav.clock_us;
-        }
+        app_modes_clock_back(app.nav.clock_us);
         app_statustext(MAV_SEVERITY_NOTICE, "navigation clock went back: schedule restarted");
     }
     if (app.sched.failsafe && !app.sched.fs_stale) {
@@ -274,7 +321,9 @@ static void app_dispatch(const mavlink_message_t *m)
         app_on_param_request_read(m);
         break;
     case MAVLINK_MSG_ID_PARAM_SET:
-        app_on_param_set(m);
+        if (app_on_param_set(m)) { /* a value checked and in force: the controller takes it or it is put back */
+            app_param_set_done(app.par.set_res == (uint8_t)AUVMPC_PARAM_OK && app_apply_settings());
+        }
         break;
     case MAVLINK_MSG_ID_MISSION_COUNT:
         app_on_mission_count(m);
@@ -380,9 +429,9 @@ void auvmpc_app_poll(void)
     app_manual_poll(now);
     app_param_stream_poll();
     if (auvmpc_std_modes_changed(&app.modes.std, app_mode())) {
-        app.tel.tel_next[TEL_HB] = 0u; /* HEARTBEAT and CURRENT_MODE on every change (std_modes.h) */
+        app_tel_hb_now(); /* HEARTBEAT and CURRENT_MODE on every change (std_modes.h) */
     }
-    app_telemetry_poll(now);
+    app.sched.cost_io_acc += app_telemetry_poll(now); /* telemetry's cost counts in the next step's I/O */
 }
 
 void app_sched_init(void)

@@ -48,6 +48,7 @@ typedef struct {
     int idx_use_cur, idx_fs_tmo, idx_fs_clk;
     bool est_rej_run; /* the last new solution was refused (one STATUSTEXT per run of them) */
     bool fs_stale;    /* the failsafe tripped for an estimator with nothing fused for FS_NAV_TMO */
+    uint16_t fs_disarms; /* app.modes.disarms when the failsafe tripped: a disarm since drops fs_tau */
     auvmpc_settings_t settings;
     auvmpc_vehicle_t vehicle;
     auvmpc_controller_t controller;
@@ -61,8 +62,18 @@ void app_output(void);
  *  input bounds shrunk to what the remaining thrusters produce (app_thrusters.c). O(1) without one. */
 void app_thruster_health_poll(void);
 
+/**
+ * Convert the parameters to controller settings and apply them (initialising the controller the first time, with
+ * the VEHICLE preset's model); false (nothing changed) when they do not form valid settings. The caller then tells
+ * the parameter link (app_param_applied, app_param_set_done). Cost: auvmpc_controller_init or _set_settings.
+ */
+bool app_apply_settings(void);
+
 /** Zero the tau in force and mark it not enabled (the sink is not called). */
 void app_zero_tau(void);
+
+/** Zero the tau in force and give it to the sink now, counted as a repeat (failsafe, shutdown). O(1). */
+void app_zero_now(void);
 
 /**
  * Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults).

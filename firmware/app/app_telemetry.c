@@ -211,8 +211,14 @@ void app_send_by_id(uint32_t id)
     }
 }
 
-void app_telemetry_poll(uint64_t now)
+void app_tel_hb_now(void)
 {
+    app.tel.tel_next[TEL_HB] = 0u;
+}
+
+uint32_t app_telemetry_poll(uint64_t now)
+{
+    uint32_t cost = 0u;
     int k;
     for (k = 0; k < TEL_N; ++k) {
         const float hz = app_tel_hz(k);
@@ -222,7 +228,7 @@ void app_telemetry_poll(uint64_t now)
             continue;
         }
         if (auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK) < MAVLINK_MAX_PACKET_LEN) {
-            return;
+            return cost;
         }
         {
             /* A rate below 1e-6 Hz is taken as 1e-6 Hz (the cast stays in range). */
@@ -235,8 +241,15 @@ void app_telemetry_poll(uint64_t now)
                 (void)app_tel_call(app_tel_table[i].fn, now, true);
             }
         }
-        app.sched.cost_io_acc += app_ticks() - c0;
+        cost += app_ticks() - c0;
     }
+    return cost;
+}
+
+void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx)
+{
+    app.tel.esc_fn = fn;
+    app.tel.esc_ctx = ctx;
 }
 
 void app_telemetry_init(void)

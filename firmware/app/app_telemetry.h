@@ -81,8 +81,12 @@ void app_send_by_id(uint32_t id);
 /** REQUEST_DATA_STREAM: ArduPilot's stream groups onto the streams (app_telemetry.c). O(1). */
 void app_on_request_data_stream(const mavlink_message_t *m);
 
-/** Send each telemetry stream that is due at now (HAL clock), while the stream has room. */
-void app_telemetry_poll(uint64_t now);
+/** Send each telemetry stream that is due at now (HAL clock), while the stream has room.
+ * @return its cost on the cost clock (APP_COST_HZ), for the scheduler's I/O count. */
+uint32_t app_telemetry_poll(uint64_t now);
+
+/** HEARTBEAT (and CURRENT_MODE) due now: sent by the next app_telemetry_poll. O(1). */
+void app_tel_hb_now(void);
 
 /**
  * Set the module's part of the context up after auvmpc_app_init zeroed it (parameter indices, defaults).
