@@ -167,8 +167,8 @@ uint8_t app_cmd_arm(float p1)
             app.modes.speed_override = 0.0f; /* DO_CHANGE_SPEED lasts until a disarm */
             app.modes.running = false;
             app.modes.paused = false;
-            app.modes.disarms++; /* the modes' event: the scheduler zeroes tau at its next output (app_output)
-                                  * and keeps no tau held from before for a failsafe's recovery */
+            /* the scheduler zeroes tau at its next output (app_output); a tau it held at a failsafe is
+             * never restored: arming is refused in failsafe, so its recovery finds the vehicle disarmed */
             app_statustext(MAV_SEVERITY_INFO, "disarmed");
         }
         return MAV_RESULT_ACCEPTED;

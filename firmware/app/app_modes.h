@@ -36,7 +36,6 @@ typedef struct {
     uint32_t pilot_mode;           /* the pilot mode of APP_SRC_MANUAL (MANUAL, STABILIZE, ALT_HOLD, SURFACE) */
     uint16_t mission_starts;       /* counts mission starts: the mission's event (app_mission_sync) */
     uint16_t path_item0;           /* the mission item of the path's node 1 (node 0: the start pose) */
-    uint16_t disarms;              /* counts disarms: the modes' event (the scheduler's failsafe recovery) */
     auvmpc_traj_direct_t direct; /* the guided target's path (trajectory.h: turns while it translates) */
     auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];

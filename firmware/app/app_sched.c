@@ -187,7 +187,7 @@ static void app_failsafe_recover(uint64_t nav_gap)
     app.sched.failsafe = false;
     if (app.sched.ctl_ok && nav_gap > (uint64_t)(app_p(app.sched.idx_fs_tmo) * 1e6f)) {
         (void)auvmpc_controller_reset(&app.sched.controller, NULL, NULL);
-    } else if (app.sched.fs_tau_enabled && app.modes.armed && app.sched.fs_disarms == app.modes.disarms) {
+    } else if (app.sched.fs_tau_enabled && app.modes.armed) { /* armed throughout: arming is refused in failsafe */
         memcpy(app.sched.tau, app.sched.fs_tau, sizeof app.sched.tau);
         app.sched.tau_enabled = true;
     }
@@ -240,7 +240,6 @@ static void app_failsafe_trip(void)
     /* what was held, for a recovery that loses nothing */
     memcpy(app.sched.fs_tau, app.sched.tau, sizeof app.sched.fs_tau);
     app.sched.fs_tau_enabled = app.sched.tau_enabled;
-    app.sched.fs_disarms = app.modes.disarms; /* a disarm from now on drops what was held */
     app_zero_now();
     app_statustext(MAV_SEVERITY_CRITICAL, "failsafe: no navigation, thrust zero");
     app_send_heartbeat();

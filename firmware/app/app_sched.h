@@ -48,7 +48,6 @@ typedef struct {
     int idx_use_cur, idx_fs_tmo, idx_fs_clk;
     bool est_rej_run; /* the last new solution was refused (one STATUSTEXT per run of them) */
     bool fs_stale;    /* the failsafe tripped for an estimator with nothing fused for FS_NAV_TMO */
-    uint16_t fs_disarms; /* app.modes.disarms when the failsafe tripped: a disarm since drops fs_tau */
     auvmpc_settings_t settings;
     auvmpc_vehicle_t vehicle;
     auvmpc_controller_t controller;
