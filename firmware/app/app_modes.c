@@ -188,8 +188,7 @@ uint8_t app_cmd_arm(float p1)
         const bool pilot = app.modes.running && app.modes.running_source == APP_SRC_MANUAL;
         const bool guided = app.modes.running && app.modes.running_source == APP_SRC_GUIDED;
         (void)auvmpc_controller_reset(&app.sched.controller, NULL, NULL);
-        memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
-        app.modes.hold[3] = AUVMPC_R(0.0);
+        app_hold_pose_here();
         app.modes.running = pilot; /* a pilot mode set while disarmed stays (ArduSub's way); else POSHOLD */
         app.modes.paused = false;
         memcpy(app.modes.man_pose, app.modes.hold, sizeof app.modes.man_pose);
@@ -256,13 +255,18 @@ uint8_t app_cmd_start(void)
     return app_start_trajectory(mission ? APP_SRC_MISSION : APP_SRC_SPIRAL);
 }
 
+void app_hold_pose_here(void)
+{
+    memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
+    app.modes.hold[3] = AUVMPC_R(0.0);
+}
+
 /* Hold the pose where the vehicle is (POSHOLD). */
 void app_hold_here(void)
 {
     app.modes.running = false;
     app.modes.paused = false;
-    memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
-    app.modes.hold[3] = AUVMPC_R(0.0);
+    app_hold_pose_here();
 }
 
 /* GUIDED: a path from the pose now to target at speed (m/s; <= 0: GUID_SPEED). */
@@ -606,10 +610,4 @@ void app_modes_clock_back(uint64_t now)
     if (app.modes.running && !app.modes.paused && app.modes.traj_t0_us > now) {
         app.modes.traj_t0_us = now;
     }
-}
-
-void app_modes_nav_first(void)
-{
-    memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
-    app.modes.hold[3] = AUVMPC_R(0.0);
 }

@@ -107,7 +107,8 @@ void app_modes_stop(void);
 /** The control clock went back to now: a running trajectory started later on the old clock starts now. O(1). */
 void app_modes_clock_back(uint64_t now);
 
-/** The first accepted ODOMETRY (app_nav_event_t.first): the hold pose is where the vehicle is, pitch zero. O(1). */
-void app_modes_nav_first(void);
+/** The hold pose where the vehicle is, pitch zero (arming, POSHOLD, and the first accepted ODOMETRY:
+ * app_nav_event_t.first). O(1). */
+void app_hold_pose_here(void);
 
 #endif /* AUVMPC_APP_MODES_H */

@@ -229,7 +229,7 @@ app_nav_event_t app_on_odometry(const mavlink_message_t *m)
     if (!app.nav.nav_seen) {
         app.nav.nav_seen = true;
         app.nav.est_ok_us = app.nav.clock_us;
-        ev.first = true; /* the modes' hold starts at this pose (app_modes_nav_first) */
+        ev.first = true; /* the modes' hold starts at this pose (app_hold_pose_here) */
     }
     return ev;
 }

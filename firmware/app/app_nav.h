@@ -15,7 +15,7 @@ typedef struct {
     uint32_t c_in;       /* cost clock when the ODOMETRY began to be handled */
     bool accepted;       /* passed the checks: pose, velocity and clock taken */
     bool clock_back;     /* the control clock went back (a new simulation run): the schedule restarts */
-    bool first;          /* the first accepted ODOMETRY: the hold pose starts at it (app_modes_nav_first) */
+    bool first;          /* the first accepted ODOMETRY: the hold pose starts at it (app_hold_pose_here) */
 } app_nav_event_t;
 
 /* What the estimator did after an ODOMETRY's control step (app_nav_after). */

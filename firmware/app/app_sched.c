@@ -272,7 +272,7 @@ static void app_sched_on_odometry(const app_nav_event_t *ev)
         return;
     }
     if (ev->first) {
-        app_modes_nav_first();
+        app_hold_pose_here();
     }
     if (ev->clock_back) {
         app.sched.have_step = false;
