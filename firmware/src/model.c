@@ -3,7 +3,6 @@
  * derived in docs/model.md. Pure functions, no state.
  */
 #include "auvmpc/model.h"
-#include "auvmpc/vehicles.h"
 #include "model_couplings.h"
 
 #include "realmath.h"
@@ -17,14 +16,6 @@
 static bool auvmpc_model_finite(auvmpc_real_t x)
 {
     return AUVMPC_ISFINITE(x);
-}
-
-void auvmpc_vehicle_default(auvmpc_vehicle_t *v)
-{
-    if (v == NULL) {
-        return;
-    }
-    *v = auvmpc_vehicle_preset(0)->model;
 }
 
 auvmpc_err_t auvmpc_vehicle_check(const auvmpc_vehicle_t *v)

@@ -75,6 +75,17 @@ static const auvmpc_vehicle_preset_t vehicle_presets[AUVMPC_VEHICLE_PRESETS] = {
      1},
 };
 
+/* The default vehicle is the first preset's (the paper's); here, beside the
+ * table, so that model.c needs nothing of this file (one-way: vehicles uses
+ * model, never the reverse). */
+void auvmpc_vehicle_default(auvmpc_vehicle_t *v)
+{
+    if (v == NULL) {
+        return;
+    }
+    *v = auvmpc_vehicle_preset(0)->model;
+}
+
 const auvmpc_vehicle_preset_t *auvmpc_vehicle_preset(int index)
 {
     if (index < 0 || index >= AUVMPC_VEHICLE_PRESETS) {
