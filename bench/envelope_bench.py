@@ -9,9 +9,9 @@ seeded random scenarios of auvmpc.envelope, measured in one run (never pass/fail
 * a lawnmower survey (40 m legs, 10 m spacing, 0.5 m/s, five legs, start on the path,
   no current): worst and mean error after the first 20 s, per controller;
 * optionally ``--starts N`` more random starts flown by dlmpc alone (runaways only: the
-  issue's aim is none in 1000).
+  aim is none in 1000).
 
-Aims (issue 10): no runaway in 1000 random starts; dlmpc's median and p95 below TSMC's;
+Aims: no runaway in 1000 random starts; dlmpc's median and p95 below TSMC's;
 on the survey, dlmpc's worst error below 0.2 m and its mean below TSMC's. The table
 prints each aim with the measured ratio; nothing fails.
 

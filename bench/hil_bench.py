@@ -4,7 +4,7 @@ For each paper scenario (full duration) in one run: the lockstep of every
 plant step, ODOMETRY on every 10th plant step only (--odometry-every 10, the
 same commands), and in-process SIL with the thruster option. Prints simulated
 seconds per wall second of the loop (set-up not counted) and the ratio of
-HIL's wall time to SIL's; writes out/bench/hil.json. The aim of issue 5 is a
+HIL's wall time to SIL's; writes out/bench/hil.json. The aim is a
 real-time factor of at least 100 for the every-step lockstep.
 
     .venv/bin/python bench/hil_bench.py [--out out/bench/hil.json] [--scenario NAME ...]

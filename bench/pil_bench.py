@@ -43,7 +43,7 @@ BOARDS = {
 PARTS = ("ref", "outer", "inner", "alloc", "io", "est")  # est: the state estimator in the step (0 when off)
 #: Reported on its own line, not part of the step: the estimator over the control period (fusions after the commands).
 EXTRA = ("est_period",)
-BUDGET_INSTRUCTIONS = 250_000  # issue 6: a full control step
+BUDGET_INSTRUCTIONS = 250_000  # the budget of a full control step
 ICOUNT_NS_PER_INSTRUCTION = 1  # -icount shift=0
 
 

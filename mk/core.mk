@@ -111,7 +111,7 @@ core-cppcheck: | $(STAMPS)/sysdeps
 core-size: $(call core_lib,arm-float)
 	$(ARM_SIZE) -t $<
 
-# Size limits (issue 14): no file above 700 lines, no function above 100
+# Size limits: no file above 700 lines, no function above 100
 # (tools/check_size.py) over the core and the firmware application.
 SIZE_CHECK_DIRS ?= firmware/src firmware/app
 SIZE_FILE_MAX   := 700

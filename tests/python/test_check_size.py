@@ -1,4 +1,4 @@
-"""tools/check_size.py: the size limits of the C sources (issue 14) hold for the
+"""tools/check_size.py: the size limits of the C sources hold for the
 directories make checks (SIZE_CHECK_DIRS), and the checker sees what it must."""
 
 from __future__ import annotations

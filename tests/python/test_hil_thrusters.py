@@ -116,7 +116,7 @@ def test_reference_sees_what_the_firmware_sees() -> None:
             link.can.wait_raw_command(2.0, None, link.alive)
             # Telemetry sent before this ODOMETRY was processed is stale: an ACTUATOR_OUTPUT_STATUS
             # stamped with its time can only come after it, and so does all that follows it on the
-            # stream (an event, not a sleep: issue 13).
+            # stream (an event, not a sleep).
             link.mav.wait(lambda m: m.get_type() == "ACTUATOR_OUTPUT_STATUS" and m.time_usec == t_us, 10.0,
                           "ACTUATOR_OUTPUT_STATUS of this ODOMETRY", link.alive)
             e, n, _ = navigation_seen(eta, nu, None)

@@ -1,4 +1,4 @@
-"""Lockstep determinism under host load (issue 13): the same run gives the same RawCommands with two
+"""Lockstep determinism under host load: the same run gives the same RawCommands with two
 CPU-bound processes beside it, through the POSIX firmware (HIL, ODOMETRY every plant step) and the
 Cortex-M4F image under QEMU (PIL, ODOMETRY every control step).
 

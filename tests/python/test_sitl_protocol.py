@@ -1,4 +1,4 @@
-"""Ground-station conventions of the firmware (issue 12), pymavlink against
+"""Ground-station conventions of the firmware, pymavlink against
 the POSIX firmware with hand-made navigation: parameters by name whatever
 their param_type, global-frame missions around a settable origin, the
 mission distance limit, missions and origin in storage, modes by SET_MODE,

@@ -1,4 +1,4 @@
-"""The MAVLink standard modes protocol and GUIDED's position targets (issue 12,
+"""The MAVLink standard modes protocol and GUIDED's position targets (
 what QGroundControl needs beside MAVProxy's conventions), pymavlink against the
 POSIX firmware with hand-made navigation.
 

@@ -1,4 +1,4 @@
-"""The lawnmower survey of issue 10 (bench/envelope_bench.py, docs/mpc.md "Envelope"), flown
+"""The lawnmower survey (bench/envelope_bench.py, docs/mpc.md "Envelope"), flown
 briefly in SIL: three legs of 40 m, 10 m apart, at 0.5 m/s, starting on the path, no current,
 no noise. The reference slows for each corner (jerk-limited ramps, yaw rate 0.04 rad/s).
 
@@ -21,7 +21,7 @@ import pytest
 from auvmpc import envelope as ev
 from auvmpc import scenarios, sil, tuning
 
-#: Worst position error after 20 s, m (the issue's aim is 0.2 m; measured 0.0195 / 0.0249 m).
+#: Worst position error after 20 s, m (the aim is 0.2 m; measured 0.0195 / 0.0249 m).
 BOUND = 0.05
 LEGS, LEG, SPACING, SPEED = 3, 40.0, 10.0, 0.5
 
