@@ -1,4 +1,4 @@
-"""The POSIX firmware's byte streams across peers (reconnects, one peer at a time), black box.
+"""The POSIX firmware's byte streams across peers (a client that dies mid-frame, a missing peer), black box.
 
 - A MAVLink client that dies 6 bytes into a frame, or an SLCAN client that dies half a line in,
   used to take the next client's first request with it, 10 of 10 times: the port now resets the
