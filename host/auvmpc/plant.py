@@ -318,3 +318,186 @@ class Plant:
             self.state[2] = 0.0
             if -math.sin(th) * self.state[5] + math.cos(th) * self.state[7] < 0.0:
                 self.state[7] = math.tan(th) * self.state[5]
+
+
+# ----------------------------------------------------------------------------- 6 DOF
+#
+# The 6-DOF plant of the presets that simulate roll (``six_dof`` in the C table; docs/vehicles.md).
+# State ``[x y z phi theta psi u v w p q r]``; the same current model as above, in matrix form:
+#
+#     M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau,   eta_dot = J(eta) nu
+#
+# M = M_RB + M_A (6 x 6: diag(m, m, m, ix, iy, iz) with the CG offset zg's m S(r_g) blocks, minus
+# the diagonal added mass), C from M by Kirchhoff's form (Fossen 2011, theorem 3.2: the rigid-body
+# and the added-mass Coriolis terms at once), D diagonal linear plus quadratic, and the restoring
+# couple of Fossen's eq. 4.6 for W = B with the centres on the z axis:
+# g = [0, 0, 0, W GM_T cos(theta) sin(phi), W GM_L sin(theta), 0]. The body-frame current turns
+# with the body: d/dt (R^T v_c) = -omega x (R^T v_c). tau's roll moment K comes from the thrusters
+# (their thrusts when they are in the loop; otherwise the allocation's pseudo-inverse of tau).
+
+NDOF6 = 6
+
+
+@dataclass(frozen=True)
+class RollParams:
+    """The roll terms of a preset (``auvmpc_vehicle_roll_t``)."""
+
+    ix: float
+    k_pdot: float
+    k_p: float
+    k_pp: float
+    w_gmt: float
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                raise ValueError(f"roll.{f.name}: expected a finite number, got {v!r}")
+        if self.ix <= 0 or self.k_pdot > 0 or min(self.k_p, self.k_pp, self.w_gmt) < 0:
+            raise ValueError("roll: expected ix > 0, k_pdot <= 0, k_p, k_pp, w_gmt >= 0")
+
+
+def _skew(a) -> np.ndarray:
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def mass_matrix6(p: VehicleParams, roll: RollParams) -> np.ndarray:
+    """M = M_RB + M_A (6 x 6), the CG at (0, 0, zg), inertia diag(ix, iy, iz) about the origin."""
+    mm = np.zeros((NDOF6, NDOF6))
+    mm[:3, :3] = np.eye(3) * p.m
+    mm[3:, 3:] = np.diag([roll.ix, p.iy, p.iz])
+    srg = _skew([0.0, 0.0, p.zg]) * p.m
+    mm[:3, 3:] = -srg
+    mm[3:, :3] = srg
+    return mm - np.diag([p.x_udot, p.y_vdot, p.z_wdot, roll.k_pdot, p.m_qdot, p.n_rdot])
+
+
+def dynamics6(state, tau6, v_c_ned, p: VehicleParams, roll: RollParams, minv: np.ndarray | None = None,
+              mm: np.ndarray | None = None) -> np.ndarray:
+    """Time derivative of the 12-state ``[eta, nu]`` under ``tau6 = [X Y Z K M N]`` (pure)."""
+    s = np.asarray(state, dtype=float)
+    phi, th, ps = s[3], s[4], s[5]
+    nu = s[6:]
+    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
+    rot = np.array(
+        [
+            [cp * ct, -sp * cf + cp * st * sf, sp * sf + cp * cf * st],
+            [sp * ct, cp * cf + sf * st * sp, -cp * sf + st * sp * cf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
+    tt = np.array([[1.0, sf * st / ct, cf * st / ct], [0.0, cf, -sf], [0.0, sf / ct, cf / ct]])
+    if mm is None:
+        mm = mass_matrix6(p, roll)
+    if minv is None:
+        minv = np.linalg.inv(mm)
+    nc1 = rot.T @ np.asarray(v_c_ned, dtype=float)
+    omega = nu[3:]
+    nu_r = nu.copy()
+    nu_r[:3] -= nc1
+    h = mm @ nu_r  # momenta: C(nu_r) nu_r = [omega x h1; v x h1 + omega x h2] (Kirchhoff)
+    cnu = np.concatenate([np.cross(nu_r[3:], h[:3]), np.cross(nu_r[:3], h[:3]) + np.cross(nu_r[3:], h[3:])])
+    dl = np.array([p.d_lin[0], p.d_lin[1], p.d_lin[2], roll.k_p, p.d_lin[3], p.d_lin[4]])
+    dq = np.array([p.d_quad[0], p.d_quad[1], p.d_quad[2], roll.k_pp, p.d_quad[3], p.d_quad[4]])
+    dnu = (dl + dq * np.abs(nu_r)) * nu_r
+    g = np.array([0.0, 0.0, 0.0, roll.w_gmt * ct * sf, p.w_gml * st, 0.0])
+    nu_r_dot = minv @ (np.asarray(tau6, dtype=float) - cnu - dnu - g)
+    nu_dot = nu_r_dot.copy()
+    nu_dot[:3] -= np.cross(omega, nc1)
+    return np.concatenate([rot @ nu[:3], tt @ omega, nu_dot])
+
+
+def roll_row(positions, directions) -> np.ndarray:
+    """Each thruster's roll moment per newton: (r x d)_x = y d_z - z d_y."""
+    r, d = np.asarray(positions, dtype=float), np.asarray(directions, dtype=float)
+    return r[:, 1] * d[:, 2] - r[:, 2] * d[:, 1]
+
+
+def _five_of(full: np.ndarray) -> np.ndarray:
+    return full[[0, 1, 2, 4, 5, 6, 7, 8, 10, 11]]
+
+
+class Plant6:
+    """The 6-DOF plant with the interface of :class:`Plant`: ``state``, ``eta`` and ``nu`` are the
+    5-DOF components (what the navigation and the logs see); ``full`` is the 12-state, ``phi_log``
+    the roll angle after each step and ``k_log`` the roll moment that drove it."""
+
+    def __init__(self, params: VehicleParams, roll: RollParams, k_of_thrust, k_of_tau, dt: float = 0.05,
+                 state=None, surface: bool = False, thrusters: Any = None):
+        if not (math.isfinite(dt) and 0 < dt <= 0.05):
+            raise ValueError(f"plant dt: expected 0 < dt <= 0.05 s, got {dt!r}")
+        self.params, self.roll, self.dt, self.surface, self.thrusters = params, roll, float(dt), surface, thrusters
+        self.k_of_thrust = np.asarray(k_of_thrust, dtype=float)  # 8: K per newton of each thruster
+        self.k_of_tau = np.asarray(k_of_tau, dtype=float)  # 5: K of the allocation's thrusts for tau
+        s5 = np.zeros(2 * NDOF) if state is None else np.asarray(state, dtype=float)
+        if s5.shape != (2 * NDOF,):
+            raise ValueError(f"plant state: expected {2 * NDOF} numbers, got shape {s5.shape}")
+        self.full = np.zeros(2 * NDOF6)
+        self.full[[0, 1, 2, 4, 5, 6, 7, 8, 10, 11]] = s5
+        self._mm = mass_matrix6(params, roll)
+        self._minv = np.linalg.inv(self._mm)
+        self.phi_log: list[float] = []
+        self.k_log: list[float] = []
+
+    @property
+    def state(self) -> np.ndarray:
+        return _five_of(self.full)
+
+    @property
+    def eta(self) -> np.ndarray:
+        return self.state[:NDOF]
+
+    @property
+    def nu(self) -> np.ndarray:
+        return self.state[NDOF:]
+
+    def roll_moment(self, tau) -> float:
+        """K: the thrusters' (after their step) when they are in the loop, else the allocation's."""
+        if self.thrusters is not None:
+            return float(self.k_of_thrust @ np.asarray(self.thrusters.thrust, dtype=float))
+        return float(self.k_of_tau @ np.asarray(tau, dtype=float))
+
+    def step(self, tau, v_c_ned) -> None:
+        """Advance by dt (RK4) with tau (5-DOF, its K added) and the current held."""
+        t5 = np.asarray(tau, dtype=float)
+        k = self.roll_moment(t5)
+        tau6 = np.array([t5[0], t5[1], t5[2], k, t5[3], t5[4]])
+        f = lambda s: dynamics6(s, tau6, v_c_ned, self.params, self.roll, self._minv, self._mm)
+        s, dt = self.full, self.dt
+        k1 = f(s)
+        k2 = f(s + 0.5 * dt * k1)
+        k3 = f(s + 0.5 * dt * k2)
+        k4 = f(s + dt * k3)
+        self.full = s + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if self.surface and self.full[2] < 0.0:  # at the surface: z = 0, no upward NED velocity
+            self.full[2] = 0.0
+            phi, th = self.full[3], self.full[4]
+            zdot = np.array([-math.sin(th), math.cos(th) * math.sin(phi), math.cos(th) * math.cos(phi)])
+            up = float(zdot @ self.full[6:9])
+            if up < 0.0:
+                self.full[6:9] -= up * zdot  # the NED-vertical part removed
+        self.phi_log.append(float(self.full[3]))
+        self.k_log.append(k)
+
+
+def make_plant(params: VehicleParams, dt: float, state, vehicle: str = vehicles.DEFAULT, thrusters: Any = None,
+               dof: int | None = None, **options: Any) -> Plant | Plant6:
+    """The plant of a run: :class:`Plant6` for a preset that simulates roll (``dof`` 6 or 5 forces
+    one), :class:`Plant` (unchanged, the paper's) otherwise."""
+    pre = vehicles.preset(vehicle)
+    six = pre.six_dof if dof is None else dof == 6
+    if dof not in (None, 5, 6):
+        raise ValueError(f"plant dof: expected 5 or 6, got {dof!r}")
+    if not six:
+        return Plant(params=params, dt=dt, state=state, **options)
+    k_thr = roll_row(pre.positions, pre.directions)
+    b = np.array(_alloc_rows(pre.positions, pre.directions))
+    k_tau = k_thr @ np.linalg.pinv(b)
+    return Plant6(params, RollParams(**pre.roll), k_thr, k_tau, dt=dt, state=state, thrusters=thrusters, **options)
+
+
+def _alloc_rows(positions, directions) -> np.ndarray:
+    """The 5-DOF rows of the thrusters' map (X Y Z M N per newton): d and (r x d)_y, (r x d)_z."""
+    r, d = np.asarray(positions, dtype=float), np.asarray(directions, dtype=float)
+    m = np.cross(r, d)
+    return np.vstack([d[:, 0], d[:, 1], d[:, 2], m[:, 1], m[:, 2]])

@@ -31,7 +31,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .plant import NDOF, Plant
+from .plant import NDOF, Plant, make_plant
 from .scenarios import Scenario, ScenarioError
 from .trajectories import Trajectory
 
@@ -395,7 +395,9 @@ def simulate(spec: LoopSpec, backend: ControllerBackend, progress: Progress | No
     seed = scn.seed if spec.seed is None else spec.seed
     n_steps = spec.n_samples * sub
     current = scn.disturbance.realize(n_steps + 1, scn.dt, seed)
-    plant = Plant(params=scn.plant, dt=scn.dt, state=np.concatenate([scn.eta0, scn.nu0]), **spec.plant_options)
+    vehicle = getattr(scn, "vehicle", "paper")  # the paper's: Plant; a preset with roll: Plant6
+    plant = make_plant(scn.plant, scn.dt, np.concatenate([scn.eta0, scn.nu0]), vehicle, spec.thrusters,
+                       **spec.plant_options)
     nav = scn.navigation.realize(n_steps, seed) if scn.navigation is not None else None
     thr = spec.thrusters
     nthr: int | None = None
