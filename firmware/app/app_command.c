@@ -8,6 +8,7 @@
 
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
+#include "can_link.h"
 
 static void app_ack(const mavlink_message_t *m, uint16_t command, uint8_t result)
 {
@@ -67,6 +68,27 @@ static uint8_t app_cmd_reposition(float speed, float flags, int32_t lat, int32_t
     return MAV_RESULT_ACCEPTED;
 }
 
+/* The operator's word on a thruster (MAV_CMD_AUVMPC_THRUSTER_HEALTH): p1 the
+ * thruster 1..8, p2 1 failed / 0 healthy, on the CAN link's health; the
+ * allocation and the MPC's bounds follow at the next thruster command
+ * (app_thrusters.c says it again with the count). */
+static uint8_t app_cmd_thruster_health(float thruster, float failed)
+{
+    char num[2] = {'0', '\0'};
+    const bool f = failed == 1.0f;
+    if (app.sched.health_fn != auvmpc_can_link_health || app.sched.health_ctx == NULL) {
+        return MAV_RESULT_DENIED;
+    }
+    if (!(thruster >= 1.0f && thruster <= 8.0f) || (!f && failed != 0.0f)) {
+        return MAV_RESULT_FAILED;
+    }
+    num[0] = (char)('0' + (int)thruster);
+    (void)auvmpc_thr_health_operator(&((auvmpc_can_link_t *)app.sched.health_ctx)->health, (int)thruster - 1, f);
+    app_statustext3(f ? MAV_SEVERITY_CRITICAL : MAV_SEVERITY_NOTICE, "thruster ", num,
+                    f ? " failed (operator)" : " healthy (operator)");
+    return MAV_RESULT_ACCEPTED;
+}
+
 /* One command, from COMMAND_LONG (p[4], p[5] floats; x, y unused) or
  * COMMAND_INT (x, y the integers of params 5 and 6, frame given). */
 static void app_command(const mavlink_message_t *m, uint16_t command, const float p[7], int32_t x, int32_t y,
@@ -105,6 +127,9 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
             res = app_cmd_reposition(p[0], p[1], p[4] == p[4] ? (int32_t)(p[4] * 1e7f) : INT32_MAX,
                                      p[5] == p[5] ? (int32_t)(p[5] * 1e7f) : INT32_MAX, p[6], MAV_FRAME_GLOBAL);
         }
+        break;
+    case MAV_CMD_AUVMPC_THRUSTER_HEALTH:
+        res = app_cmd_thruster_health(p[0], p[1]);
         break;
     case MAV_CMD_SET_MESSAGE_INTERVAL:
         res = app_cmd_message_interval(p[0], p[1]);

@@ -7,7 +7,7 @@
   common.xml (and standard.xml, minimal.xml it includes) and development.xml are not kept here:
   the build stages them from the pinned pymavlink package next to this file,
   so that the dialect always matches the pymavlink the host uses.
-  Message ids 42200..42209 are reserved for this project. PROTOCOL_VERSION
+  Message ids 42200..42209 and command ids 42210..42219 are reserved for this project. PROTOCOL_VERSION
   (300) is MAVLink's own message, field for field as its development.xml
   defines it (the pinned common.xml no longer has it; same CRC extra).
 -->
@@ -53,6 +53,19 @@
       <description>Trajectory source selected by parameter TRAJ_SOURCE.</description>
       <entry value="0" name="AUVMPC_TRAJECTORY_SPIRAL"><description>The paper's spiral from the SPI_* parameters.</description></entry>
       <entry value="1" name="AUVMPC_TRAJECTORY_MISSION"><description>The uploaded waypoint mission at MIS_SPEED.</description></entry>
+    </enum>
+    <enum name="MAV_CMD">
+      <description>The project's commands (ids 42210..42219 are reserved for them).</description>
+      <entry value="42210" name="MAV_CMD_AUVMPC_THRUSTER_HEALTH" hasLocation="false" isDestination="false">
+        <description>The operator's word on a thruster: declare it failed (the allocation goes on over the rest, the MPC's input bounds shrink to what they produce, from the next control step) or healthy again (also clears a latched detection). Acknowledged with COMMAND_ACK and said in a STATUSTEXT; DENIED without a thruster link, FAILED for a thruster out of range or a state other than 0 or 1.</description>
+        <param index="1" label="Thruster" minValue="1" maxValue="8" increment="1">Thruster, 1-based as the layout (docs/thrusters.md).</param>
+        <param index="2" label="Failed" minValue="0" maxValue="1" increment="1">1: failed, 0: healthy.</param>
+        <param index="3" reserved="true" default="0"/>
+        <param index="4" reserved="true" default="0"/>
+        <param index="5" reserved="true" default="0"/>
+        <param index="6" reserved="true" default="0"/>
+        <param index="7" reserved="true" default="0"/>
+      </entry>
     </enum>
   </enums>
   <messages>

@@ -511,6 +511,73 @@ static void test_finding4_slcan_restart_and_no_peer(void **state)
     assert_int_equal(can.stats.raw_commands, 1);
 }
 
+/* Whether the application sent a STATUSTEXT containing what. */
+static bool said(const char *what)
+{
+    size_t i;
+    for (i = 0; i < harness_out_n; ++i) {
+        if (harness_out[i].msgid == MAVLINK_MSG_ID_STATUSTEXT) {
+            char text[51];
+            mavlink_msg_statustext_get_text(&harness_out[i], text);
+            text[50] = '\0';
+            if (strstr(text, what) != NULL) {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
+/* MAV_CMD_AUVMPC_THRUSTER_HEALTH: DENIED without a thruster link; with one,
+ * thruster 3 failed by the operator (ACCEPTED, said), the allocation's next
+ * command reallocates over the rest (the health source's mask and its
+ * STATUSTEXT, thruster 3's command zero), healthy again; bad arguments FAILED
+ * and the health untouched. */
+static void test_operator_thruster_health_command(void **state)
+{
+    const auvmpc_real_t tau[AUVMPC_NDOF] = {10, 0, 5, 0, 0};
+    (void)state;
+    command2(MAV_CMD_AUVMPC_THRUSTER_HEALTH, 3.0f, 1.0f);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_AUVMPC_THRUSTER_HEALTH), MAV_RESULT_DENIED);
+    auvmpc_can_slcan_init();
+    assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
+    auvmpc_app_set_health_source(auvmpc_can_link_health, &can);
+    fake_streams[AUVMPC_HAL_STREAM_CAN].peer = true;
+    fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\r", 2);
+    auvmpc_can_link_poll(&can);
+    auvmpc_can_link_actuator(&can, tau, true, 10);
+    assert_true(can.last_cmd[2] != 0);
+    harness_out_n = 0;
+    command2(MAV_CMD_AUVMPC_THRUSTER_HEALTH, 3.0f, 1.0f);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_AUVMPC_THRUSTER_HEALTH), MAV_RESULT_ACCEPTED);
+    assert_true(said("thruster 3 failed (operator)"));
+    assert_int_equal(can.health.state[2], AUVMPC_THR_OPERATOR);
+    auvmpc_can_link_actuator(&can, tau, true, 20); /* the next control step's command */
+    assert_int_equal(can.last_cmd[2], 0);
+    app_thruster_health_poll();
+    harness_poll(1000); /* the queued STATUSTEXT out */
+    assert_int_equal(app.sched.thr_failed, 1u << 2);
+    assert_true(said("thrusters: 1 failed, reallocated over the rest"));
+    harness_out_n = 0;
+    command2(MAV_CMD_AUVMPC_THRUSTER_HEALTH, 9.0f, 1.0f);
+    command2(MAV_CMD_AUVMPC_THRUSTER_HEALTH, 2.0f, 0.5f);
+    command2(MAV_CMD_AUVMPC_THRUSTER_HEALTH, NAN, 1.0f);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_AUVMPC_THRUSTER_HEALTH), MAV_RESULT_FAILED);
+    assert_int_equal(can.health.state[1], AUVMPC_THR_OK);
+    command2(MAV_CMD_AUVMPC_THRUSTER_HEALTH, 3.0f, 0.0f);
+    deliver(1000);
+    assert_int_equal(acked(MAV_CMD_AUVMPC_THRUSTER_HEALTH), MAV_RESULT_ACCEPTED);
+    assert_true(said("thruster 3 healthy (operator)"));
+    auvmpc_can_link_actuator(&can, tau, true, 30);
+    assert_true(can.last_cmd[2] != 0);
+    app_thruster_health_poll();
+    assert_int_equal(app.sched.thr_failed, 0u);
+    auvmpc_app_set_health_source(NULL, NULL);
+}
+
 /* Finding 6: 16 start frames from fake nodes starved every multi-frame esc.Status for 2 s. */
 static void test_finding6_fake_starts_cannot_starve(void **state)
 {
@@ -941,6 +1008,7 @@ int main(void)
         cmocka_unit_test_setup(test_finding4_parser_restart_on_new_peer, setup),
         cmocka_unit_test_setup(test_finding4_slcan_restart_and_no_peer, setup),
         cmocka_unit_test_setup(test_finding5_zero_repeated_disarmed_and_failsafe, setup),
+        cmocka_unit_test_setup(test_operator_thruster_health_command, setup),
         cmocka_unit_test_setup(test_finding6_fake_starts_cannot_starve, setup),
         cmocka_unit_test_setup(test_finding7_schedule_wrap_and_alternating_clock, setup),
         cmocka_unit_test_setup(test_signing_signed_unsigned_replayed, setup),
