@@ -16,7 +16,8 @@ static const auvmpc_vehicle_preset_t vehicle_presets[AUVMPC_VEHICLE_PRESETS] = {
      * x = +-0.70 m, y = +-0.30 m, pointing forward at +-45 degrees (the front
      * and the aft pair toe in opposite ways), four vertical ones at
      * x = +-0.55 m, y = +-0.30 m pushing down. Curve: 120 N forward, 100 N
-     * reverse, deadband 300 counts. Roll: not simulated (the paper's 5 DOF). */
+     * reverse, deadband 300 counts. Roll: not simulated (the paper's 5 DOF;
+     * the roll row below is unused, six_dof = 0). */
     {"paper",
      {AUVMPC_R(185.0), AUVMPC_R(40.0), AUVMPC_R(40.0), AUVMPC_R(-30.0), AUVMPC_R(-80.0), AUVMPC_R(-80.0),
       AUVMPC_R(-40.0), AUVMPC_R(-40.0),
@@ -71,6 +72,8 @@ static const auvmpc_vehicle_preset_t vehicle_presets[AUVMPC_VEHICLE_PRESETS] = {
          {{AUVMPC_R(-0.120), AUVMPC_R(-0.218), R0}, {R0, R0, -R1}},                /* 8 V aft port */
      },
      {AUVMPC_R(51.5), AUVMPC_R(40.2), 512, AUVMPC_CMD_MAX},
+     /* roll, the same identification (von Benzon et al. 2022, its model table):
+      * Ix, K_pdot, K_p, K_pp, W GM_T = B * 0.01 m; simulated (six_dof = 1) */
      {AUVMPC_R(0.26), AUVMPC_R(-0.189), AUVMPC_R(0.0), AUVMPC_R(1.19), AUVMPC_R(1.3145)},
      1},
 };
