@@ -66,7 +66,7 @@ _SCHEMA: dict[str, Any] = {
     "duration": "posnumber",
     "metric_start": "nonneg",
     "seed": "int",
-    "plant": {"dt": "posnumber", "vehicle": _VEHICLE},
+    "plant": {"dt": "posnumber", "vehicle": _VEHICLE, "dof": "int"},
     "initial": {"eta": ("vec", NDOF), "nu": ("vec", NDOF)},
     "trajectory": {
         "type": "str",
@@ -270,6 +270,7 @@ class Scenario:
     raw: dict[str, Any] = field(default_factory=dict)
     vehicle: str = vehicles.DEFAULT  # the preset (auvmpc.vehicles)
     faults: list[Fault] = field(default_factory=list)
+    plant_dof: int | None = None  # [plant] dof: 5 or 6; None: the preset's (plant.make_plant)
 
     def controller_model(self) -> dict[str, Any]:
         """The controllers' vehicle: the preset's model with [controller.vehicle]'s overrides (the
@@ -323,6 +324,9 @@ def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: st
     dt = float(plant_t.get("dt", 0.05))
     if dt > 0.05:
         raise _fail(src, "plant.dt", dt, "at most 0.05 s (the RK4 step)")
+    dof = plant_t.get("dof")
+    if dof is not None and dof not in (5, 6):
+        raise _fail(src, "plant.dof", dof, "5 or 6 (the default: 6 for a preset that simulates roll)")
     vehicle = data.get("vehicle", vehicles.DEFAULT)
     try:
         vehicles.preset(vehicle)
@@ -391,6 +395,7 @@ def from_dict(data: Mapping[str, Any], src: str = "<scenario>", default_name: st
         raw=dict(data),
         vehicle=vehicle,
         faults=[Fault(**f) for f in data.get("fault", [])],
+        plant_dof=dof,
     )
 
 

@@ -397,7 +397,7 @@ def simulate(spec: LoopSpec, backend: ControllerBackend, progress: Progress | No
     current = scn.disturbance.realize(n_steps + 1, scn.dt, seed)
     vehicle = getattr(scn, "vehicle", "paper")  # the paper's: Plant; a preset with roll: Plant6
     plant = make_plant(scn.plant, scn.dt, np.concatenate([scn.eta0, scn.nu0]), vehicle, spec.thrusters,
-                       **spec.plant_options)
+                       **{"dof": getattr(scn, "plant_dof", None), **spec.plant_options})
     nav = scn.navigation.realize(n_steps, seed) if scn.navigation is not None else None
     thr = spec.thrusters
     nthr: int | None = None
