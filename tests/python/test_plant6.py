@@ -7,6 +7,7 @@ whose roll stays bounded."""
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -206,3 +207,19 @@ def test_a_bluerov2_station_run_keeps_its_roll_bounded(monkeypatch):
     restoring = vehicles.preset(BLUE).roll["w_gmt"] * np.sin(tail)
     assert 0.5 < np.mean(restoring) / np.mean(k_tail) < 2.0
     assert res.metrics["position_error"]["mean"] < 0.05
+
+
+def test_a_scenario_picks_the_plant_with_plant_dof(monkeypatch):
+    made = []
+    real = simcore.make_plant
+    monkeypatch.setattr(simcore, "make_plant", lambda *a, **k: made.append(real(*a, **k)) or made[-1])
+    base = {"duration": 2.0, "metric_start": 1.0, "trajectory": {"type": "station", "position": [0.0, 0.0, 3.0]},
+            "initial": {"eta": [0.0, 0.0, 3.0, 0.0, 0.0]}, "vehicle": BLUE}
+    for dof, kind in ((None, pl.Plant6), (5, pl.Plant), (6, pl.Plant6)):
+        d = copy.deepcopy(base)
+        if dof is not None:
+            d["plant"] = {"dof": dof}
+        sil.run(scenarios.from_dict(d), "dlmpc", precision="double")
+        assert type(made[-1]) is kind, (dof, made[-1])
+    with pytest.raises(scenarios.ScenarioError, match=r"key 'plant.dof' = 4: expected 5 or 6"):
+        scenarios.from_dict({**base, "plant": {"dof": 4}})
