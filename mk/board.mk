@@ -36,7 +36,7 @@ endif
 ARM_OBJCOPY ?= arm-none-eabi-objcopy
 ARM_OBJDUMP ?= arm-none-eabi-objdump
 FOOTPRINT   := firmware/ports/mps2-an386/tools/footprint.py
-BOARD_COMMON_SRC := firmware/ports/common/fw_main.c firmware/ports/common/fmt.c
+BOARD_COMMON_SRC := firmware/ports/common/fw_main.c firmware/ports/common/fmt.c firmware/ports/common/rt_helpers.c
 
 board_elf      = $(BUILD)/$(1)/auvmpc-fw.elf
 board_obj      = $(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(2))

@@ -1,0 +1,79 @@
+/*
+ * Compiler run-time helpers of the Cortex-M4F boards, smaller than libgcc's
+ * and with its results (rt_helpers.h). Built into every board's image
+ * (mk/board.mk, BOARD_COMMON_SRC) and into the host test
+ * (tests/c/test_rt_helpers.c), which checks auvmpc_rt_f2u64 against the C
+ * cast and libgcc's out-of-range results.
+ */
+#include "rt_helpers.h"
+
+#include <string.h>
+
+uint64_t auvmpc_rt_f2u64(float x)
+{
+    uint32_t bits;
+    uint32_t expo;
+    uint64_t mant;
+    memcpy(&bits, &x, sizeof bits);
+    expo = (bits >> 23) & 0xffu;
+    if ((bits >> 31) != 0u) {
+        return 0u; /* negative (and -0, -NaN): libgcc's d2uiz gives 0 */
+    }
+    if (expo == 0xffu) {
+        return (bits & 0x7fffffu) != 0u ? 0u : UINT64_MAX; /* NaN 0, +Inf saturates */
+    }
+    if (expo < 127u) {
+        return 0u; /* [0, 1), subnormals included */
+    }
+    if (expo >= 127u + 64u) {
+        return UINT64_MAX; /* >= 2^64 saturates */
+    }
+    /* x = mant * 2^(expo - 150), mant < 2^24: exact shifts. */
+    mant = (uint64_t)((bits & 0x7fffffu) | 0x800000u);
+    return expo >= 150u ? mant << (expo - 150u) : mant >> (150u - expo);
+}
+
+float auvmpc_rt_u64_to_f(uint64_t v)
+{
+    uint32_t shift = 0u;
+    uint32_t w;
+    uint32_t scale_bits;
+    float scale;
+    if (v <= 0xffffffffu) {
+        return (float)(uint32_t)v; /* one rounding, the FPU's */
+    }
+    while ((v >> shift) > 0xffffffffu) { /* at most 32 steps */
+        ++shift;
+    }
+    /* The top 32 bits, with a sticky bit for the rest: rounding w to 24
+     * bits rounds v to 24 bits (the sticky bit lies below the rounding bit). */
+    w = (uint32_t)(v >> shift) | (uint32_t)((v & ((1ull << shift) - 1u)) != 0u);
+    scale_bits = (127u + shift) << 23;
+    memcpy(&scale, &scale_bits, sizeof scale);
+    return (float)w * scale; /* times 2^shift: exact */
+}
+
+float auvmpc_rt_i64_to_f(int64_t v)
+{
+    return v < 0 ? -auvmpc_rt_u64_to_f(0u - (uint64_t)v) : auvmpc_rt_u64_to_f((uint64_t)v);
+}
+
+#if defined(__ARM_EABI__) && defined(__GNUC__)
+/* The run-time ABI's helper: base procedure call standard (the float in r0)
+ * even in a hard-float image. */
+__attribute__((pcs("aapcs"))) unsigned long long __aeabi_f2ulz(float x);
+__attribute__((pcs("aapcs"))) unsigned long long __aeabi_f2ulz(float x)
+{
+    return auvmpc_rt_f2u64(x);
+}
+__attribute__((pcs("aapcs"))) float __aeabi_ul2f(unsigned long long v);
+__attribute__((pcs("aapcs"))) float __aeabi_ul2f(unsigned long long v)
+{
+    return auvmpc_rt_u64_to_f((uint64_t)v);
+}
+__attribute__((pcs("aapcs"))) float __aeabi_l2f(long long v);
+__attribute__((pcs("aapcs"))) float __aeabi_l2f(long long v)
+{
+    return auvmpc_rt_i64_to_f((int64_t)v);
+}
+#endif
