@@ -76,6 +76,8 @@ FW_PARAM_DOC_PARAMS := $(BUILD)/fw/param_doc-params.o
 $(FW_PARAM_DOC_PARAMS): firmware/app/params.c Makefile mk/core.mk mk/fw.mk | $(STAMPS)/sysdeps
 	@mkdir -p $(@D)
 	$(CFG_fw-float) -DAUVMPC_PARAMS_DESC $(FW_INC) $(DEPFLAGS) -c $< -o $@
+# param_doc.c reads the units and descriptions: it sees the same struct.
+$(call obj_of,fw-float,firmware/tools/param_doc.c): CFG_fw-float += -DAUVMPC_PARAMS_DESC
 $(BUILD)/fw/param_doc: $(call obj_of,fw-float,firmware/tools/param_doc.c) $(FW_PARAM_DOC_PARAMS) \
                        $(call core_lib,fw-float)
 	@mkdir -p $(@D)

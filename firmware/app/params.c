@@ -9,28 +9,29 @@
 
 #define OFF(field) ((uint16_t)offsetof(auvmpc_settings_t, field))
 
-/* The operators' one-line descriptions: in the host tools that write the
- * documentation (AUVMPC_PARAMS_DESC, firmware/tools/param_doc.c), NULL in
- * the firmware, where nothing reads them (PARAM_VALUE carries the name and
- * the value only): 6.2 KB of the Cortex-M4F's flash. */
+/* The operators' units and one-line descriptions: in the host tools that
+ * write the documentation (AUVMPC_PARAMS_DESC, firmware/tools/param_doc.c),
+ * left out of the firmware's table, where nothing reads them (PARAM_VALUE
+ * carries the name and the value only): the strings were 6.2 KB of the
+ * Cortex-M4F's flash, their two pointers 8 B a parameter. */
 #ifdef AUVMPC_PARAMS_DESC
-#define P_DESC(desc) desc
+#define P_DOC(unit, desc) , unit, desc
 #else
-#define P_DESC(desc) NULL
+#define P_DOC(unit, desc)
 #endif
 
 #define P_REAL(nm, field, lo, hi, unit, desc) \
-    {nm, AUVMPC_PARAM_TYPE_REAL32, AUVMPC_PARAM_BIND_REAL, OFF(field), lo, hi, 0.0f, unit, P_DESC(desc)}
+    {nm, AUVMPC_PARAM_TYPE_REAL32, AUVMPC_PARAM_BIND_REAL, OFF(field), lo, hi, 0.0f P_DOC(unit, desc)}
 #define P_INT(nm, field, lo, hi, desc) \
-    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_INT, OFF(field), lo, hi, 0.0f, "", P_DESC(desc)}
+    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_INT, OFF(field), lo, hi, 0.0f P_DOC("", desc)}
 #define P_BOOL(nm, field, desc) \
-    {nm, AUVMPC_PARAM_TYPE_UINT8, AUVMPC_PARAM_BIND_BOOL, OFF(field), 0.0f, 1.0f, 0.0f, "", P_DESC(desc)}
+    {nm, AUVMPC_PARAM_TYPE_UINT8, AUVMPC_PARAM_BIND_BOOL, OFF(field), 0.0f, 1.0f, 0.0f P_DOC("", desc)}
 #define P_PRED(nm, field, desc) \
-    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_PRED, OFF(field), 0.0f, 1.0f, 0.0f, "", P_DESC(desc)}
+    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_PRED, OFF(field), 0.0f, 1.0f, 0.0f P_DOC("", desc)}
 #define P_DISC(nm, field, desc) \
-    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_DISC, OFF(field), 0.0f, 1.0f, 0.0f, "", P_DESC(desc)}
+    {nm, AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_DISC, OFF(field), 0.0f, 1.0f, 0.0f P_DOC("", desc)}
 #define P_APP(nm, type, lo, hi, def, unit, desc) \
-    {nm, AUVMPC_PARAM_TYPE_##type, AUVMPC_PARAM_BIND_APP, 0u, lo, hi, def, unit, P_DESC(desc)}
+    {nm, AUVMPC_PARAM_TYPE_##type, AUVMPC_PARAM_BIND_APP, 0u, lo, hi, def P_DOC(unit, desc)}
 
 /* Five per-DOF entries of one loop's vector field. */
 #define OUT5(pfx, field, lo, hi, u_lin, u_ang, desc)                                              \
@@ -64,8 +65,8 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     /* Outer (kinematic) loop: output eta, input nu */
     P_INT("MPC_O_NP", outer.np, 1.0f, (float)AUVMPC_NP_MAX, "Outer prediction horizon Np"),
     P_INT("MPC_O_NC", outer.nc, 1.0f, (float)AUVMPC_NC_MAX, "Outer control horizon Nc (<= Np)"),
-    {"MPC_O_PRED", AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_PRED, OFF(outer.mode), 0.0f, 2.0f, 0.0f, "",
-     "Outer prediction: 0 paper (J frozen), 1 LTV (J along the reference), 2 RTI (along the shifted plan)"},
+    {"MPC_O_PRED", AUVMPC_PARAM_TYPE_INT32, AUVMPC_PARAM_BIND_PRED, OFF(outer.mode), 0.0f, 2.0f, 0.0f
+     P_DOC("", "Outer prediction: 0 paper (J frozen), 1 LTV (J along the reference), 2 RTI (along the shifted plan)")},
     OUT5("Q", q, 0.0f, 1e9f, "1/m^2", "1/rad^2", "Outer output weight (> 0)"),
     OUT5("QT", q_terminal, 0.0f, 1e9f, "1/m^2", "1/rad^2", "Outer terminal weight (>= 0)"),
     OUT5("R", r, 0.0f, 1e9f, "s^2/m^2", "s^2/rad^2", "Outer increment weight (> 0)"),

@@ -53,8 +53,13 @@ typedef struct {
     float min;            /**< smallest accepted value */
     float max;            /**< largest accepted value */
     float def;            /**< default of application parameters; bound ones take auvmpc_settings_default() */
+#ifdef AUVMPC_PARAMS_DESC
+    /* Only in the documentation tools' build (firmware/tools/param_doc.c),
+     * where every user of this struct is compiled with AUVMPC_PARAMS_DESC:
+     * nothing in the firmware reads them (8 B a parameter of its flash). */
     const char *unit;     /**< SI unit, "" when none */
-    const char *desc;     /**< one line for operators; NULL unless built with AUVMPC_PARAMS_DESC (the doc tools) */
+    const char *desc;     /**< one line for operators */
+#endif
 } auvmpc_param_def_t;
 
 /** Outcome of a parameter check (auvmpc_params_check). */

@@ -16,6 +16,10 @@
 
 #include "params.h"
 
+#ifndef AUVMPC_PARAMS_DESC
+#error "param_doc.c reads the table's units and descriptions: build it (and params.c) with -DAUVMPC_PARAMS_DESC (mk/fw.mk)"
+#endif
+
 static const char *type_name(uint8_t t)
 {
     switch (t) {
