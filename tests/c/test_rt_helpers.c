@@ -5,7 +5,9 @@
  * mantissa pattern in [0, 2^64), and against libgcc's results outside it
  * (negatives and NaN 0, >= 2^64 and +Inf saturate); the 64-bit integer ->
  * float roundings against the host compiler's conversions (correctly
- * rounded, ties to even) on edge cases, ties and a pseudo-random sweep.
+ * rounded, ties to even) on edge cases, ties and a pseudo-random sweep; the
+ * 64-bit unsigned division and remainder against the host's on the
+ * firmware's divisors, edge cases and a pseudo-random sweep.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -108,12 +110,54 @@ static void test_64_to_float(void **state)
     assert_true(fmin == -9223372036854775808.0f);
 }
 
+static void check_div(uint64_t n, uint64_t d)
+{
+    uint64_t r = 0xdeadu;
+    uint64_t q = auvmpc_rt_udivmod64(n, d, &r);
+    assert_true(q == n / d);
+    assert_true(r == n % d);
+    assert_true(auvmpc_rt_udivmod64(n, d, NULL) == n / d);
+}
+
+static void test_udivmod64(void **state)
+{
+    static const uint64_t divisors[] = {1u, 2u, 10u, 25u, 168u, 1000u, 0xffffu, 0x10000u, 1000000u,
+                                        0xffffffffull, 0x100000000ull, 0x123456789abull,
+                                        0x8000000000000000ull, UINT64_MAX};
+    uint64_t x = 0x243f6a8885a308d3ull;
+    uint64_t r = 0u;
+    unsigned k;
+    size_t j;
+    (void)state;
+    for (j = 0; j < sizeof divisors / sizeof divisors[0]; ++j) {
+        check_div(0u, divisors[j]);
+        check_div(divisors[j], divisors[j]);
+        check_div(divisors[j] - 1u, divisors[j]);
+        check_div(UINT64_MAX, divisors[j]);
+        check_div(0xffffffffull, divisors[j]);
+        check_div(5400000000ull * 1000u, divisors[j]); /* 1.5 h in ns */
+    }
+    for (k = 0u; k < 200000u; ++k) { /* xorshift64: every magnitude of both */
+        uint64_t n;
+        uint64_t d;
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        n = x >> (k % 64u);
+        d = (x * 0x9e3779b97f4a7c15ull) >> ((k / 64u) % 64u);
+        check_div(n, d == 0u ? 1u : d);
+        check_div(n, divisors[k % (sizeof divisors / sizeof divisors[0])]);
+    }
+    assert_true(auvmpc_rt_udivmod64(7u, 0u, &r) == 0u && r == 7u);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_f2u64_in_range),
         cmocka_unit_test(test_f2u64_out_of_range),
         cmocka_unit_test(test_64_to_float),
+        cmocka_unit_test(test_udivmod64),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

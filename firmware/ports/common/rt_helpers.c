@@ -58,6 +58,67 @@ float auvmpc_rt_i64_to_f(int64_t v)
     return v < 0 ? -auvmpc_rt_u64_to_f(0u - (uint64_t)v) : auvmpc_rt_u64_to_f((uint64_t)v);
 }
 
+/* Number of significant bits of v > 0: 64 - (leading zeros). */
+static int rt_bitlen(uint64_t v)
+{
+    uint32_t hi = (uint32_t)(v >> 32);
+    uint32_t w = hi != 0u ? hi : (uint32_t)v;
+    int n = hi != 0u ? 32 : 0;
+#if defined(__GNUC__)
+    return n + 32 - __builtin_clz(w);
+#else
+    while (w != 0u) { /* at most 32 steps */
+        ++n;
+        w >>= 1;
+    }
+    return n;
+#endif
+}
+
+uint64_t auvmpc_rt_udivmod64(uint64_t n, uint64_t d, uint64_t *rem)
+{
+    uint64_t q = 0u;
+    uint64_t r = 0u;
+    int i;
+    if (d == 0u) {
+        r = n; /* not reached through __aeabi_uldivmod, which tests for 0 */
+    } else if ((n >> 32) == 0u && (d >> 32) == 0u) {
+        q = (uint32_t)n / (uint32_t)d;
+        r = (uint32_t)n - (uint32_t)q * (uint32_t)d;
+    } else if (d <= 0xffffu) {
+        /* Four 16-bit digits, one hardware division each: the remainder
+         * stays below d, so (rem << 16 | digit) fits 32 bits. */
+        uint32_t dd = (uint32_t)d;
+        uint32_t rr = 0u;
+        for (i = 3; i >= 0; --i) {
+            uint32_t cur = (rr << 16) | (uint32_t)((n >> (16 * i)) & 0xffffu);
+            uint32_t qi = cur / dd;
+            rr = cur - qi * dd;
+            q = (q << 16) | qi;
+        }
+        r = rr;
+    } else if (d > n) {
+        r = n;
+    } else {
+        /* Shift-subtract over the quotient's bits only: d shifted up to n's
+         * top bit, then one compare per bit (at most 48: d >= 2^16). */
+        int s = rt_bitlen(n) - rt_bitlen(d);
+        uint64_t dd = d << s;
+        r = n;
+        for (i = s; i >= 0; --i) {
+            if (r >= dd) {
+                r -= dd;
+                q |= 1ull << i;
+            }
+            dd >>= 1;
+        }
+    }
+    if (rem != NULL) {
+        *rem = r;
+    }
+    return q;
+}
+
 #if defined(__ARM_EABI__) && defined(__GNUC__)
 /* The run-time ABI's helper: base procedure call standard (the float in r0)
  * even in a hard-float image. */
@@ -65,6 +126,19 @@ __attribute__((pcs("aapcs"))) unsigned long long __aeabi_f2ulz(float x);
 __attribute__((pcs("aapcs"))) unsigned long long __aeabi_f2ulz(float x)
 {
     return auvmpc_rt_f2u64(x);
+}
+/* libgcc's __aeabi_uldivmod (assembly: the zero test, then the quotient
+ * in r0:r1 and the remainder in r2:r3) calls this one; its own C version
+ * is 0.7 KB. Ordinary procedure call standard, as libgcc2.c's. */
+unsigned long long __udivmoddi4(unsigned long long n, unsigned long long d, unsigned long long *rem);
+unsigned long long __udivmoddi4(unsigned long long n, unsigned long long d, unsigned long long *rem)
+{
+    uint64_t r = 0u;
+    uint64_t q = auvmpc_rt_udivmod64((uint64_t)n, (uint64_t)d, &r);
+    if (rem != NULL) {
+        *rem = (unsigned long long)r;
+    }
+    return (unsigned long long)q;
 }
 __attribute__((pcs("aapcs"))) float __aeabi_ul2f(unsigned long long v);
 __attribute__((pcs("aapcs"))) float __aeabi_ul2f(unsigned long long v)

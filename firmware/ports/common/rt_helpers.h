@@ -10,7 +10,8 @@
  * integer arithmetic on the float's bits, with libgcc's results for every
  * input, so the linker takes it instead of libgcc's. Likewise the 64-bit
  * integer -> float conversions (__aeabi_ul2f, __aeabi_l2f), which in libgcc
- * share the software float adder (0.6 KB) although the FPU converts 32 bits.
+ * share the software float adder (0.6 KB) although the FPU converts 32 bits,
+ * and the 64-bit division (__udivmoddi4, 0.7 KB in libgcc).
  */
 #ifndef AUVMPC_RT_HELPERS_H
 #define AUVMPC_RT_HELPERS_H
@@ -32,5 +33,15 @@ float auvmpc_rt_u64_to_f(uint64_t v);
 
 /** v rounded to the nearest float (ties to even), as libgcc's __aeabi_l2f. O(1). */
 float auvmpc_rt_i64_to_f(int64_t v);
+
+/**
+ * n / d, and n % d in *rem (when rem is not NULL), for libgcc's 64-bit
+ * unsigned division (__udivmoddi4, under __aeabi_uldivmod). d == 0 gives
+ * 0 and rem n (__aeabi_uldivmod never passes 0). Cost: one hardware
+ * division when both fit 32 bits; four when d < 2^16 (the firmware's
+ * divisors: 10, 1000, the clock's MHz); else one compare-subtract per
+ * quotient bit (at most 48; 14 for an uptime of hours in us / 10^6).
+ */
+uint64_t auvmpc_rt_udivmod64(uint64_t n, uint64_t d, uint64_t *rem);
 
 #endif /* AUVMPC_RT_HELPERS_H */
