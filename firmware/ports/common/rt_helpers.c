@@ -131,7 +131,7 @@ __attribute__((pcs("aapcs"))) unsigned long long __aeabi_f2ulz(float x)
  * in r0:r1 and the remainder in r2:r3) calls this one; its own C version
  * is 0.7 KB. Ordinary procedure call standard, as libgcc2.c's. */
 unsigned long long __udivmoddi4(unsigned long long n, unsigned long long d, unsigned long long *rem);
-unsigned long long __udivmoddi4(unsigned long long n, unsigned long long d, unsigned long long *rem)
+__attribute__((used)) unsigned long long __udivmoddi4(unsigned long long n, unsigned long long d, unsigned long long *rem)
 {
     uint64_t r = 0u;
     uint64_t q = auvmpc_rt_udivmod64((uint64_t)n, (uint64_t)d, &r);
