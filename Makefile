@@ -29,7 +29,9 @@ FW_SIZES  := -DAUVMPC_NP_MAX=40 -DAUVMPC_NC_MAX=4 -DAUVMPC_SOFT_STEPS_MAX=8
 
 # Code generation of every Cortex-M4F compile (core, app, port, checks), in
 # one place: float32 on the FPv4-SP, -Os, one section per function and datum.
-ARM_CFLAGS := $(ARM_FLAGS) $(WARN) -Os -ffunction-sections -fdata-sections -DAUVMPC_SINGLE_PRECISION $(FW_SIZES)
+# -DAUVMPC_INNER_FAST_ONLY: the inner model's fast kernels alone (docs/model.md), for flash.
+ARM_CFLAGS := $(ARM_FLAGS) $(WARN) -Os -ffunction-sections -fdata-sections -DAUVMPC_SINGLE_PRECISION $(FW_SIZES) \
+              -DAUVMPC_INNER_FAST_ONLY
 
 # Every C compile writes its header dependencies next to its object (.d,
 # included at the end of this file), so touching a header rebuilds exactly

@@ -60,7 +60,7 @@ from auvmpc.simcore import (
     sample_count,
     simulate,
 )
-from auvmpc.thrusters import Thrusters
+from auvmpc.thrusters import Thrusters, input_bounds_follow
 from auvmpc.trajectories import Spiral
 
 from . import targets
@@ -363,12 +363,16 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
     """The target's back end, the reference as the controller computes it (the firmware's module in its
     precision, fed what the firmware is fed) and the vehicle-side thruster chain."""
     try:
-        thr = Thrusters(cfg.precision, cfg.thruster_time_constant)
+        # the scenario's vehicle and thruster faults act on the vehicle side; the sil target's firmware
+        # side (Thrusters.command) runs the firmware's detector, the firmware its own
+        thr = Thrusters(cfg.precision, cfg.thruster_time_constant, vehicle=scn.vehicle, faults=scn.faults,
+                        detect=bool(scn.faults) and cfg.target == "sil")
     except ValueError as exc:
         raise ScenarioError(f"--thrusters: {exc}") from None
     if not targets.get(cfg.target).has_firmware:
         ref = reference_scenario(scn, settings, cfg.precision)
         rctl, _ = host_sil.build_controller(ref, "dlmpc", cfg.precision)
+        thr.on_limits = input_bounds_follow(rctl)  # as the firmware shrinks its MPC's input bounds
         backend: Any = InProcessBackend(rctl, "dlmpc", decode=navigation_seen)
         est = estimator_of_parameters(params)
         if est is not None:  # the firmware's estimator (app_nav.c), configured as its parameters say

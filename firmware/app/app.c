@@ -50,6 +50,7 @@ void auvmpc_app_init(void)
     app_statustext(MAV_SEVERITY_INFO, loaded ? "auvmpc-fw up: stored parameters"
                                              : (app.sign.locked ? "auvmpc-fw up: defaults, storage lost"
                                                                 : "auvmpc-fw up: defaults"));
+    app_send_boot_text(); /* the project's name and version, the MAVLink face */
     app_store_report();
     if (app.store.repaired) {
         (void)app_store_save(); /* both copies whole again */
@@ -69,6 +70,12 @@ void auvmpc_app_set_actuator_sink(auvmpc_app_actuator_fn fn, void *ctx)
 {
     app.sched.sink = fn;
     app.sched.sink_ctx = ctx;
+}
+
+void auvmpc_app_set_health_source(auvmpc_app_health_fn fn, void *ctx)
+{
+    app.sched.health_fn = fn;
+    app.sched.health_ctx = ctx;
 }
 
 void auvmpc_app_set_esc_source(auvmpc_app_esc_fn fn, void *ctx)

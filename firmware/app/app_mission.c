@@ -9,36 +9,6 @@
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
 
-void app_send_mission_current(void)
-{
-    mavlink_message_t msg;
-    uint8_t state = MISSION_STATE_NO_MISSION;
-    if (app.mis.mission_count > 0u) {
-        if (app.modes.running && app.modes.running_source == APP_SRC_MISSION) {
-            state = app.mis.mission_current >= app.mis.mission_count ? MISSION_STATE_COMPLETE
-                    : (app.modes.paused ? MISSION_STATE_PAUSED : MISSION_STATE_ACTIVE);
-        } else {
-            state = MISSION_STATE_NOT_STARTED;
-        }
-    }
-    mavlink_msg_mission_current_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.mission_current,
-                                          app.mis.mission_count, state, 0);
-    app_send(&msg);
-}
-
-/* Local NED metres to global degrees * 1e7 around the origin (flat earth). */
-void app_local_to_global(float north, float east, int32_t *lat, int32_t *lon)
-{
-    *lat = app.mis.origin_lat + (int32_t)(north / APP_M_PER_E7);
-    *lon = app.mis.origin_lon + (int32_t)(east / (APP_M_PER_E7 * app.mis.origin_lon_scale));
-}
-
-static void app_global_to_local(int32_t lat, int32_t lon, float *north, float *east)
-{
-    *north = (float)((int64_t)lat - (int64_t)app.mis.origin_lat) * APP_M_PER_E7;
-    *east = (float)((int64_t)lon - (int64_t)app.mis.origin_lon) * APP_M_PER_E7 * app.mis.origin_lon_scale;
-}
-
 static void app_mission_ack(uint8_t sys, uint8_t comp, uint8_t type)
 {
     mavlink_message_t msg;
@@ -59,9 +29,7 @@ static void app_mission_request(void)
 static void app_mission_stop_if_running(void)
 {
     if (app.modes.running && app.modes.running_source == APP_SRC_MISSION) {
-        app.modes.running = false;
-        memcpy(app.modes.hold, app.nav.eta, sizeof app.modes.hold);
-        app.modes.hold[3] = AUVMPC_R(0.0);
+        app_hold_here();
         app_statustext(MAV_SEVERITY_WARNING, "mission replaced: holding position");
     }
 }
@@ -101,101 +69,15 @@ void app_on_mission_count(const mavlink_message_t *m)
     app_mission_request();
 }
 
-bool app_frame_global(uint8_t frame)
-{
-    return frame == MAV_FRAME_GLOBAL || frame == MAV_FRAME_GLOBAL_INT || frame == MAV_FRAME_GLOBAL_RELATIVE_ALT ||
-           frame == MAV_FRAME_GLOBAL_RELATIVE_ALT_INT;
-}
-
-/* An item (or a guided target) in the local NED frame. Local frames: x, y in
- * m * 10^MIS_LOC_SCALE, z m down. Global frames (needs the origin): x, y in
- * degrees * 1e7, z m up above mean sea level (GLOBAL, GLOBAL_INT) or above
- * home (the RELATIVE_ALT frames); depth is its negative.
- * @return MAV_MISSION_ACCEPTED, or the error of MISSION_ACK. */
-uint8_t app_item_to_local(const app_item_t *it, auvmpc_traj_waypoint_t *w)
-{
-    static const float scale[8] = {1.0f, 1e-1f, 1e-2f, 1e-3f, 1e-4f, 1e-5f, 1e-6f, 1e-7f};
-    float x, y, z;
-    if (it->frame == MAV_FRAME_LOCAL_NED) {
-        int e = (int)app_p(app.mis.idx_loc_scale);
-        e = e < 0 ? 0 : (e > 7 ? 7 : e);
-        x = (float)it->x * scale[e];
-        y = (float)it->y * scale[e];
-        z = it->z;
-    } else if (app_frame_global(it->frame)) {
-        if (!app.mis.origin_set) {
-            return MAV_MISSION_UNSUPPORTED_FRAME;
-        }
-        if (it->x < -900000000 || it->x > 900000000) {
-            return MAV_MISSION_INVALID_PARAM5_X;
-        }
-        if (it->y < -1800000000 || it->y > 1800000000) {
-            return MAV_MISSION_INVALID_PARAM6_Y;
-        }
-        app_global_to_local(it->x, it->y, &x, &y);
-        z = (it->frame == MAV_FRAME_GLOBAL || it->frame == MAV_FRAME_GLOBAL_INT)
-                ? -(it->z - (float)app.mis.origin_alt_mm * 1e-3f)
-                : -it->z;
-    } else {
-        return MAV_MISSION_UNSUPPORTED_FRAME;
-    }
-    if (!(x >= -APP_MISSION_XY_MAX && x <= APP_MISSION_XY_MAX)) {
-        return MAV_MISSION_INVALID_PARAM5_X;
-    }
-    if (!(y >= -APP_MISSION_XY_MAX && y <= APP_MISSION_XY_MAX)) {
-        return MAV_MISSION_INVALID_PARAM6_Y;
-    }
-    if (!(z >= -APP_MISSION_Z_MAX && z <= APP_MISSION_Z_MAX)) {
-        return MAV_MISSION_INVALID_PARAM7;
-    }
-    if (!(it->radius >= 0.0f && it->radius <= 1000.0f)) {
-        return MAV_MISSION_INVALID_PARAM2;
-    }
-    if (it->yaw == it->yaw && !(it->yaw >= -7.0f && it->yaw <= 7.0f)) {
-        return MAV_MISSION_INVALID_PARAM4; /* yaw: NaN (none) or an angle */
-    }
-    w->x = (auvmpc_real_t)x;
-    w->y = (auvmpc_real_t)y;
-    w->z = (auvmpc_real_t)z;
-    w->accept_radius = (auvmpc_real_t)it->radius;
-    w->yaw = (auvmpc_real_t)it->yaw;
-    return MAV_MISSION_ACCEPTED;
-}
-
-/* Distance of a local point from home (the local origin), m. */
-static float app_home_dist(const auvmpc_traj_waypoint_t *w)
-{
-    return (float)APP_SQRT(w->x * w->x + w->y * w->y + w->z * w->z);
-}
-
-/* STATUSTEXT "<what> <n>: <d> m > MIS_MAX_DIST <lim>" (d: from home) when beyond the limit. */
-bool app_within_limit(const auvmpc_traj_waypoint_t *w, const char *what, int n)
-{
-    const float d = app_home_dist(w);
-    const float lim = app_p(app.mis.idx_max_dist);
-    app_text_t t = {{0}, 0u};
-    if (d <= lim) {
-        return true;
-    }
-    app_text_s(&t, what);
-    if (n >= 0) {
-        app_text_s(&t, " ");
-        app_text_u(&t, (uint32_t)n);
-    }
-    app_text_s(&t, ": ");
-    app_text_u(&t, (uint32_t)(d + 0.5f));
-    app_text_s(&t, " m > MIS_MAX_DIST ");
-    app_text_u(&t, (uint32_t)(lim + 0.5f));
-    app_statustext(MAV_SEVERITY_WARNING, t.buf);
-    return false;
-}
-
 /* The local waypoints of the stored items again (the origin or MIS_LOC_SCALE
  * changed); an item that no longer converts ends the mission there. */
 void app_mission_rebuild(void)
 {
     uint16_t k;
-    for (k = 0; k < app.mis.mission_count; ++k) {
+    for (k = 0; k < app_mission_nav_first() && k < app.mis.mission_count; ++k) {
+        memset(&app.mis.mission[k], 0, sizeof app.mis.mission[k]); /* home, the speed item: never flown */
+    }
+    for (k = app_mission_nav_first(); k < app.mis.mission_count; ++k) {
         if (app_item_to_local(&app.mis.mission_raw[k], &app.mis.mission[k]) != MAV_MISSION_ACCEPTED) {
             app_statustext(MAV_SEVERITY_WARNING, "mission: item no longer valid, mission cut there");
             app.mis.mission_count = k;
@@ -236,12 +118,50 @@ static void app_on_guided_item(const mavlink_message_t *m, const mavlink_mission
     app_mission_ack(m->sysid, m->compid, res);
 }
 
+/* What the firmware flies of an item: NAV_WAYPOINT with no hold time (param1)
+ * and no pass radius (param3), and DO_CHANGE_SPEED as the first item (the
+ * mission's speed, param2); anything else is refused with a STATUSTEXT
+ * naming the item and the reason (MISSION_ACK says which field). */
+static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
+{
+    app_text_t t = {{0}, 0u};
+    uint8_t res = MAV_MISSION_ACCEPTED;
+    const char *why = NULL;
+    if (it->command == MAV_CMD_DO_CHANGE_SPEED && it->seq != app_mission_first()) {
+        res = MAV_MISSION_UNSUPPORTED;
+        why = "DO_CHANGE_SPEED not first";
+    } else if (it->command == MAV_CMD_DO_CHANGE_SPEED && !(it->param2 > 0.0f && it->param2 <= 5.0f)) {
+        res = MAV_MISSION_INVALID_PARAM2;
+        why = "speed not in 0..5 m/s";
+    } else if (it->command == MAV_CMD_DO_CHANGE_SPEED) {
+        res = MAV_MISSION_ACCEPTED;
+    } else if (it->command != MAV_CMD_NAV_WAYPOINT) {
+        res = MAV_MISSION_UNSUPPORTED;
+        why = "command not supported";
+    } else if (it->param1 == it->param1 && it->param1 != 0.0f) { /* NaN: unset */
+        res = MAV_MISSION_INVALID_PARAM1;
+        why = "hold (param1) not supported";
+    } else if (it->param3 == it->param3 && it->param3 != 0.0f) {
+        res = MAV_MISSION_INVALID_PARAM3;
+        why = "pass radius not supported";
+    }
+    if (why != NULL) {
+        app_text_s(&t, "mission item ");
+        app_text_u(&t, it->seq);
+        app_text_s(&t, ": ");
+        app_text_s(&t, why);
+        app_statustext(MAV_SEVERITY_WARNING, t.buf);
+    }
+    return res;
+}
+
 void app_on_mission_item_int(const mavlink_message_t *m)
 {
     mavlink_mission_item_int_t it;
     app_item_t raw;
     auvmpc_traj_waypoint_t w;
     uint8_t res;
+    bool no_pos; /* home, or a DO_CHANGE_SPEED: kept, no position to check */
     mavlink_msg_mission_item_int_decode(m, &it);
     if (!app_for_us(it.target_system, it.target_component)) {
         return;
@@ -269,14 +189,26 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     raw.x = it.x;
     raw.y = it.y;
     raw.z = it.z;
-    raw.radius = it.param2;
+    raw.radius = it.param2 == it.param2 ? it.param2 : 0.0f; /* NaN: MIS_ACC_RAD */
     raw.yaw = it.param4;
     raw.frame = it.frame;
-    res = it.command == MAV_CMD_NAV_WAYPOINT ? app_item_to_local(&raw, &w) : MAV_MISSION_UNSUPPORTED;
-    if (res == MAV_MISSION_UNSUPPORTED_FRAME && app_frame_global(it.frame)) {
-        app_statustext(MAV_SEVERITY_WARNING, "mission: global item needs an origin (SET_GPS_GLOBAL_ORIGIN)");
+    /* ArduSub face: item 0 is home (ArduPilot's convention): kept as sent, never flown nor checked */
+    no_pos = it.seq == 0u && app_mission_first() > 0u;
+    res = no_pos ? MAV_MISSION_ACCEPTED : app_item_check(&it);
+    if (!no_pos && res == MAV_MISSION_ACCEPTED && it.command == MAV_CMD_DO_CHANGE_SPEED) {
+        no_pos = true; /* no position: kept as frame MISSION with the speed in the radius (app_ctx.h) */
+        memset(&raw, 0, sizeof raw);
+        raw.frame = MAV_FRAME_MISSION;
+        raw.radius = it.param2;
+        raw.yaw = (float)NAN;
     }
-    if (res == MAV_MISSION_ACCEPTED && !app_within_limit(&w, "mission item", (int)it.seq)) {
+    if (res == MAV_MISSION_ACCEPTED && !no_pos) {
+        res = app_item_to_local(&raw, &w);
+        if (res == MAV_MISSION_UNSUPPORTED_FRAME && app_frame_global(it.frame)) {
+            app_statustext(MAV_SEVERITY_WARNING, "mission: global item needs an origin (SET_GPS_GLOBAL_ORIGIN)");
+        }
+    }
+    if (res == MAV_MISSION_ACCEPTED && !no_pos && !app_within_limit(&w, "mission item", (int)it.seq)) {
         res = MAV_MISSION_INVALID;
     }
     if (res != MAV_MISSION_ACCEPTED) {
@@ -297,7 +229,7 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     memcpy(app.mis.mission_raw, app.mis.staging, sizeof(app.mis.staging[0]) * app.mis.upload_count);
     app.mis.mission_count = app.mis.upload_count;
     app_mission_rebuild();
-    app.mis.mission_current = 0;
+    app.mis.mission_current = app_mission_first();
     app.mis.upload_active = false;
     app_store_save();
     app_mission_ack(m->sysid, m->compid, MAV_MISSION_ACCEPTED);
@@ -323,9 +255,12 @@ static void app_send_mission_item(uint8_t sys, uint8_t comp, uint16_t seq)
 {
     mavlink_message_t msg;
     const app_item_t *w = &app.mis.mission_raw[seq]; /* as it was sent */
+    const bool speed = w->frame == MAV_FRAME_MISSION; /* DO_CHANGE_SPEED (app_ctx.h) */
     mavlink_msg_mission_item_int_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq, w->frame,
-                                           MAV_CMD_NAV_WAYPOINT, seq == app.mis.mission_current ? 1u : 0u, 1u, 0.0f,
-                                           w->radius, 0.0f, w->yaw, w->x, w->y, w->z, MAV_MISSION_TYPE_MISSION);
+                                           speed ? MAV_CMD_DO_CHANGE_SPEED : MAV_CMD_NAV_WAYPOINT,
+                                           seq == app.mis.mission_current ? 1u : 0u, 1u, speed ? 1.0f : 0.0f,
+                                           w->radius, speed ? -1.0f : 0.0f, speed ? 0.0f : w->yaw, w->x, w->y, w->z,
+                                           MAV_MISSION_TYPE_MISSION);
     app_send(&msg);
 }
 
@@ -396,8 +331,17 @@ void app_on_mission_set_current(const mavlink_message_t *m)
         app_statustext(MAV_SEVERITY_WARNING, "mission: no such item");
         return;
     }
-    app.mis.mission_current = r.seq;
+    app.mis.mission_current = r.seq > app_mission_nav_first() ? r.seq : app_mission_nav_first(); /* a waypoint */
     app_send_mission_current();
+}
+
+void app_mission_sync(void)
+{
+    if (app.mis.starts_seen != app.modes.mission_starts) {
+        app.mis.starts_seen = app.modes.mission_starts;
+        app.mis.mission_current = app_mission_nav_first();
+        app_send_mission_current();
+    }
 }
 
 void app_mission_progress(void)
@@ -405,6 +349,7 @@ void app_mission_progress(void)
     const auvmpc_traj_waypoint_t *w;
     auvmpc_real_t dx, dy, dz, rad;
     mavlink_message_t msg;
+    app_mission_sync();
     if (!app.modes.running || app.modes.running_source != APP_SRC_MISSION ||
         app.mis.mission_current >= app.mis.mission_count) {
         return;
@@ -415,7 +360,15 @@ void app_mission_progress(void)
     dz = app.nav.eta[2] - w->z;
     rad = w->accept_radius > AUVMPC_R(0.0) ? w->accept_radius : (auvmpc_real_t)app_p(app.mis.idx_mis_acc);
     if (dx * dx + dy * dy + dz * dz > rad * rad) {
-        return;
+        /* A corner the path rounds (MIS_BLEND) may pass farther than the radius: the item is
+         * reached too once the reference is past its arc and the vehicle within blend + radius. */
+        const int k = (int)app.mis.mission_current - (int)app.modes.path_item0 + 1;
+        const auvmpc_ref_path_t *p = &app.modes.path;
+        const auvmpc_real_t far = rad + (auvmpc_real_t)app_p(app.mis.idx_blend);
+        const bool past = k >= 1 && k < p->n - 1 && (p->cursor > k || (p->cursor == k && p->tau >= p->node[k].t_line));
+        if (!past || dx * dx + dy * dy + dz * dz > far * far) {
+            return;
+        }
     }
     mavlink_msg_mission_item_reached_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.mission_current);
     app_send(&msg);
@@ -457,8 +410,8 @@ void app_on_set_origin(const mavlink_message_t *m)
     app_mission_rebuild();
     app_store_save();
     app_statustext(MAV_SEVERITY_INFO, "origin set (home)");
-    app_send_origin();
-    app_send_home();
+    (void)app_tel_origin(0u, true);
+    (void)app_tel_home(0u, true);
 }
 
 void app_mission_init(void)
@@ -466,4 +419,5 @@ void app_mission_init(void)
     app.mis.idx_mis_acc = auvmpc_params_find("MIS_ACC_RAD");
     app.mis.idx_loc_scale = auvmpc_params_find("MIS_LOC_SCALE");
     app.mis.idx_max_dist = auvmpc_params_find("MIS_MAX_DIST");
+    app.mis.idx_blend = auvmpc_params_find("MIS_BLEND");
 }

@@ -7,6 +7,7 @@
 
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
+#include "auvmpc/vehicles.h"
 
 /* PARAM_VALUE of a parameter: to every peer (to < 0) or to one. */
 static void app_send_param_to(uint16_t index, int to)
@@ -19,7 +20,8 @@ static void app_send_param_to(uint16_t index, int to)
     }
     memset(id, 0, sizeof id);
     memcpy(id, d->name, strlen(d->name) < sizeof id ? strlen(d->name) : sizeof id);
-    mavlink_msg_param_value_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, id, app.par.params.value[index],
+    mavlink_msg_param_value_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, id,
+                                      app_param_encode(app.par.params.value[index], d->type), /* app_param_enc.h */
                                       d->type, auvmpc_params_count(), index);
     if (to < 0) {
         app_send(&msg);
@@ -39,6 +41,14 @@ static void app_send_param(uint16_t index)
     app_send_param_to(index, -1);
 }
 
+/* The controllers' vehicle: the preset of the VEHICLE parameter (read when
+ * the controller is first made: after a restart), else the default. */
+static const auvmpc_vehicle_t *app_vehicle(void)
+{
+    const auvmpc_vehicle_preset_t *vp = auvmpc_vehicle_preset((int)app_p(auvmpc_params_find("VEHICLE")));
+    return vp != NULL ? &vp->model : &app.sched.vehicle;
+}
+
 bool app_apply_settings(void)
 {
     auvmpc_settings_t s;
@@ -49,7 +59,7 @@ bool app_apply_settings(void)
         if (auvmpc_controller_set_settings(&app.sched.controller, &s) != AUVMPC_OK) {
             return false;
         }
-    } else if (auvmpc_controller_init(&app.sched.controller, &app.sched.vehicle, &s) != AUVMPC_OK) {
+    } else if (auvmpc_controller_init(&app.sched.controller, app_vehicle(), &s) != AUVMPC_OK) {
         return false;
     } else {
         app.sched.ctl_ok = true;
@@ -145,7 +155,7 @@ void app_on_param_set(const mavlink_message_t *m)
      * checked against its range. A REAL32 value for an integer parameter is
      * rounded to the nearest integer, as ArduPilot does; a fractional value
      * sent as an integer type is refused. */
-    value = r.param_value;
+    value = app_param_decode(r.param_value, r.param_type); /* the face's encoding (app_param_enc.h) */
     def = auvmpc_params_def((uint16_t)idx);
     if (def->type != AUVMPC_PARAM_TYPE_REAL32 && r.param_type == MAV_PARAM_TYPE_REAL32 && value == value &&
         value > -2.0e9f && value < 2.0e9f) {

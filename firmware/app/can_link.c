@@ -4,6 +4,7 @@
  * DroneCAN transport/codecs and the CAN frames of the HAL (hal.h's seam).
  */
 #include "can_link.h"
+#include "auvmpc/vehicles.h"
 
 #include <string.h>
 
@@ -24,6 +25,8 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link)
     }
     memset(link, 0, sizeof *link);
     err = auvmpc_alloc_init(&link->alloc, NULL, NULL);
+    auvmpc_thr_health_init(&link->health, NULL);
+    link->detect = true;
     if (err == AUVMPC_OK) {
         err = auvmpc_dc_tx_init(&link->tx, (uint8_t)AUVMPC_CAN_LINK_NODE_ID);
     }
@@ -160,6 +163,12 @@ static void can_link_on_transfer(auvmpc_can_link_t *link, const auvmpc_dc_transf
         link->esc[s.esc_index].rx_us = now_us;
         link->esc[s.esc_index].status = s;
         link->stats.esc_status_rx++;
+        /* stamped on the control clock (the last RawCommand's): a silent ESC is judged in the
+         * vehicle's time, also in lockstep runs whose HAL clock runs apart from it */
+        if (link->detect) {
+            (void)auvmpc_thr_health_status(&link->health, (int)s.esc_index, s.error_count, s.rpm, s.current,
+                                           link->last_time_usec + 1u);
+        }
     } else if (x->id.data_type_id == AUVMPC_DC_NODE_STATUS_DTID) {
         auvmpc_dc_node_status_t ns;
         if (auvmpc_dc_node_status_decode(x->payload, x->len, &ns) != AUVMPC_OK) {
@@ -236,6 +245,9 @@ void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], b
         return;
     }
     memset(cmd, 0, sizeof cmd);
+    (void)auvmpc_thr_health_poll(&link->health, time_usec + 1u);
+    (void)auvmpc_thr_health_apply(&link->health, &link->alloc); /* a failed thruster: reallocate now */
+    enabled = enabled && !link->health.safe;
     if (enabled && tau != NULL) {
         auvmpc_alloc_info_t info;
         if (auvmpc_alloc_commands(&link->alloc, tau, cmd, NULL, &info) == AUVMPC_OK) {
@@ -255,11 +267,66 @@ void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], b
         return;
     }
     memcpy(link->last_cmd, cmd, sizeof cmd);
+    auvmpc_thr_health_command(&link->health, cmd, time_usec + 1u);
     link->last_time_usec = time_usec;
     link->stats.raw_commands++;
     if (enabled) {
         link->stats.raw_commands_enabled++;
     }
+}
+
+auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset)
+{
+    const auvmpc_vehicle_preset_t *p = auvmpc_vehicle_preset(preset);
+    auvmpc_alloc_t a;
+    if (link == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    if (!can_link_ok(link)) {
+        return AUVMPC_ERR_STATE;
+    }
+    if (p == NULL || auvmpc_alloc_init(&a, p->thr, &p->curve) != AUVMPC_OK) {
+        return AUVMPC_ERR_SETTING;
+    }
+    link->alloc = a;
+    auvmpc_thr_health_init(&link->health, NULL);
+    link->health.cfg.cmd_max = p->curve.cmd_max;
+    link->health.cfg.deadband = p->curve.deadband;
+    return AUVMPC_OK;
+}
+
+void auvmpc_can_link_set_detection(auvmpc_can_link_t *link, bool on)
+{
+    if (can_link_ok(link)) {
+        link->detect = on;
+    }
+}
+
+bool auvmpc_can_link_health(const void *ctx, uint32_t *version, uint8_t *failed, bool *safe, float tau_min[5],
+                            float tau_max[5])
+{
+    const auvmpc_can_link_t *link = (const auvmpc_can_link_t *)ctx;
+    auvmpc_real_t lo[AUVMPC_NDOF];
+    auvmpc_real_t hi[AUVMPC_NDOF];
+    int i;
+    if (!can_link_ok(link) || version == NULL || failed == NULL || safe == NULL || tau_min == NULL ||
+        tau_max == NULL || *version == link->health.applied ||
+        auvmpc_alloc_tau_limits(&link->alloc, lo, hi) != AUVMPC_OK) {
+        return false; /* nothing new (the caller's version is the link's): O(1) */
+    }
+    *version = link->health.applied;
+    *safe = link->health.safe;
+    *failed = 0u;
+    for (i = 0; i < AUVMPC_THR_N; ++i) {
+        if (link->health.state[i] != (uint8_t)AUVMPC_THR_OK) {
+            *failed = (uint8_t)(*failed | (1u << i));
+        }
+    }
+    for (i = 0; i < AUVMPC_NDOF; ++i) {
+        tau_min[i] = (float)lo[i];
+        tau_max[i] = (float)hi[i];
+    }
+    return true;
 }
 
 const auvmpc_can_link_esc_t *auvmpc_can_link_esc(const auvmpc_can_link_t *link, uint8_t index)

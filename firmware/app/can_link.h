@@ -45,6 +45,7 @@
 #include "auvmpc/config.h"
 #include "can_frame.h"
 #include "dronecan.h"
+#include "thruster_health.h"
 
 /** DroneCAN node id of the firmware. */
 #define AUVMPC_CAN_LINK_NODE_ID 10u
@@ -98,6 +99,8 @@ typedef struct {
     uint64_t last_time_usec;               /**< control clock of the last RawCommand */
     uint64_t next_node_status_us;          /**< HAL time of the next NodeStatus */
     auvmpc_can_link_stats_t stats;
+    auvmpc_thr_health_t health;            /**< failed-thruster detection from esc.Status (thruster_health.h) */
+    bool detect;                           /**< esc.Status feeds the detection (default; see set_detection) */
     uint8_t sw_major, sw_minor;            /**< software version in GetNodeInfo */
     uint8_t unique_id[16];                 /**< unique id in GetNodeInfo (zeros: not available) */
     uint32_t magic;
@@ -114,6 +117,35 @@ typedef struct {
  * Cost: about 600 flops (the pseudo-inverse), once. Memory: *link only.
  */
 auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link);
+
+/**
+ * Take a vehicle preset's thruster layout and curve (vehicles.h; e.g. the
+ * VEHICLE parameter at start-up): the allocator rebuilt, the thrusters'
+ * health back to all healthy. Cost: as auvmpc_can_link_init's allocator.
+ * @return AUVMPC_OK; AUVMPC_ERR_NULL; AUVMPC_ERR_STATE (link not initialised);
+ *         AUVMPC_ERR_SETTING (no such preset; the link is unchanged).
+ */
+auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset);
+
+/**
+ * Whether esc.Status reports feed the failed-thruster detection (on after
+ * init). A port whose status path delivers reports late (the MPS2 image under
+ * QEMU: its one-byte UART queues them for seconds) turns it off: a late report
+ * of a rotor that was still spinning up reads as a dead one. The operator's
+ * word (auvmpc_thr_health_operator on link->health) still works. O(1).
+ */
+void auvmpc_can_link_set_detection(auvmpc_can_link_t *link, bool on);
+
+/**
+ * The thrusters' health in the shape of app.h's auvmpc_app_health_fn (ctx: the
+ * link): false at once when *version is already the version last applied to
+ * the allocation; else that version, the failed mask, the safe state and
+ * auvmpc_alloc_tau_limits of the remaining set. Register with
+ * auvmpc_app_set_health_source(auvmpc_can_link_health, &link). Cost: O(1),
+ * 100 flops on a change.
+ */
+bool auvmpc_can_link_health(const void *ctx, uint32_t *version, uint8_t *failed, bool *safe, float tau_min[5],
+                            float tau_max[5]);
 
 /**
  * Service the CAN bus without waiting: take the frames that have arrived (at

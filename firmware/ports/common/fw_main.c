@@ -26,8 +26,17 @@ static void auvmpc_fw_start(void)
                                          AUVMPC_APP_VERSION_MAJOR, AUVMPC_APP_VERSION_MINOR, uid) != AUVMPC_OK) {
             auvmpc_port_log("auvmpc-fw: CAN_NODE_ID out of range, the default DroneCAN node id kept");
         }
+        if (auvmpc_can_link_set_vehicle(&auvmpc_fw_link, (int)auvmpc_app_param("VEHICLE")) != AUVMPC_OK) {
+            auvmpc_port_log("auvmpc-fw: VEHICLE has no preset, the default layout kept");
+        }
+#ifdef AUVMPC_PORT_ESC_REPORTS_LATE
+        /* the board's status path delivers esc.Status seconds late (QEMU's one-byte UART): no
+         * automatic failed-thruster detection (docs/thrusters.md) */
+        auvmpc_can_link_set_detection(&auvmpc_fw_link, false);
+#endif
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_fw_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_fw_link);
+        auvmpc_app_set_health_source(auvmpc_can_link_health, &auvmpc_fw_link);
     } else {
         auvmpc_port_log("auvmpc-fw: CAN link init failed, thrusters not commanded");
     }

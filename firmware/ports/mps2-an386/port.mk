@@ -9,7 +9,7 @@ BOARD_mps2-an386_MAIN     := firmware/ports/mps2-an386/main_app.c
 BOARD_mps2-an386_APP_EXCLUDE :=
 BOARD_mps2-an386_LD       := firmware/ports/mps2-an386/mps2_an386.ld
 BOARD_mps2-an386_CLOCK_HZ := 25000000
-BOARD_mps2-an386_CFLAGS   := -DAUVMPC_SMOKE_HAVE_MPC
+BOARD_mps2-an386_CFLAGS   := -DAUVMPC_SMOKE_HAVE_MPC -DAUVMPC_PORT_ESC_REPORTS_LATE
 BOARD_mps2-an386_MAP      :=
 # flash < 96 KiB, static RAM < 48 KiB, stack < 4 KiB
 BOARD_mps2-an386_LIMITS   := --max-flash 98304 --max-ram 49152 --max-stack 4096
