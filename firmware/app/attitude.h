@@ -31,6 +31,18 @@ static inline float auvmpc_attitude_norm2(const float q[4])
  * @param att  out: [pitch theta, yaw psi, roll phi] in rad; the sine of the
  *             pitch is clamped to [-1, 1] before asinf. Not NULL. O(1).
  */
+/* newlib's asinf is a wrapper: __ieee754_asinf, then errno for |x| > 1,
+ * which links errno and newlib's reentrancy structure (0.1 KB of flash and
+ * of RAM) into the Cortex-M4F images for an argument that is clamped to
+ * [-1, 1] here (NaN: both return the kernel's NaN). The kernel is called
+ * directly there; every other build calls asinf. */
+#if defined(_NEWLIB_VERSION) && defined(__ARM_EABI__)
+float __ieee754_asinf(float x);
+#define AUVMPC_ATTITUDE_ASINF(x) __ieee754_asinf(x)
+#else
+#define AUVMPC_ATTITUDE_ASINF(x) asinf(x)
+#endif
+
 static inline void auvmpc_attitude_decode(const float q[4], float qn, float att[3])
 {
     const float s = 1.0f / sqrtf(qn);
@@ -40,7 +52,7 @@ static inline void auvmpc_attitude_decode(const float q[4], float qn, float att[
     const float qz = q[3] * s;
     float sp = 2.0f * (qw * qy - qz * qx);
     sp = sp > 1.0f ? 1.0f : (sp < -1.0f ? -1.0f : sp);
-    att[0] = asinf(sp);
+    att[0] = AUVMPC_ATTITUDE_ASINF(sp);
     att[1] = atan2f(2.0f * (qw * qz + qx * qy), 1.0f - 2.0f * (qy * qy + qz * qz));
     att[2] = atan2f(2.0f * (qw * qx + qy * qz), 1.0f - 2.0f * (qx * qx + qy * qy));
 }
