@@ -7,6 +7,7 @@
  */
 #include "rt_helpers.h"
 
+#include <math.h>
 #include <string.h>
 
 uint64_t auvmpc_rt_f2u64(float x)
@@ -145,6 +146,19 @@ __attribute__((pcs("aapcs"))) float __aeabi_ul2f(unsigned long long v)
 {
     return auvmpc_rt_u64_to_f((uint64_t)v);
 }
+/* newlib's sqrtf is __ieee754_sqrtf (one vsqrt on this FPU), then errno
+ * for x < 0 with 0.0f / 0.0f as the result: the same default NaN that vsqrt
+ * gives. Without the wrapper, errno and newlib's reentrancy structure (0.1 KB
+ * of flash and of RAM) leave the image; GCC's inline vsqrt calls this only
+ * when the result is NaN. */
+#if defined(__ARM_FP)
+float sqrtf(float x)
+{
+    float r;
+    __asm__("vsqrt.f32 %0, %1" : "=t"(r) : "t"(x));
+    return r;
+}
+#endif
 __attribute__((pcs("aapcs"))) float __aeabi_l2f(long long v);
 __attribute__((pcs("aapcs"))) float __aeabi_l2f(long long v)
 {

@@ -11,7 +11,10 @@
  * input, so the linker takes it instead of libgcc's. Likewise the 64-bit
  * integer -> float conversions (__aeabi_ul2f, __aeabi_l2f), which in libgcc
  * share the software float adder (0.6 KB) although the FPU converts 32 bits,
- * and the 64-bit division (__udivmoddi4, 0.7 KB in libgcc).
+ * and the 64-bit division (__udivmoddi4, 0.7 KB in libgcc). On an FPU
+ * image it also defines sqrtf as the one vsqrt.f32 it is: newlib's wrapper
+ * only adds errno for x < 0 (the result the same default NaN), and errno
+ * links newlib's reentrancy structure (0.1 KB of flash and RAM).
  */
 #ifndef AUVMPC_RT_HELPERS_H
 #define AUVMPC_RT_HELPERS_H
