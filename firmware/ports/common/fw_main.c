@@ -33,6 +33,11 @@ static void auvmpc_fw_start(void)
         /* the board's status path delivers esc.Status seconds late (QEMU's one-byte UART): no
          * automatic failed-thruster detection (docs/thrusters.md) */
         auvmpc_can_link_set_detection(&auvmpc_fw_link, false);
+#elif defined(AUVMPC_PORT_MAY_BE_EMULATED)
+        if (auvmpc_port_emulated()) {
+            /* the same late reports under the emulator; the real part detects */
+            auvmpc_can_link_set_detection(&auvmpc_fw_link, false);
+        }
 #endif
         auvmpc_app_set_actuator_sink(auvmpc_can_link_actuator, &auvmpc_fw_link);
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_fw_link);

@@ -43,6 +43,15 @@ void auvmpc_port_log(const char *text);
 /** The 16-byte DroneCAN unique id of this node (zeros: not available). */
 void auvmpc_port_unique_id(uint8_t uid[16]);
 
+#ifdef AUVMPC_PORT_MAY_BE_EMULATED
+/** True when the board finds itself under an emulator whose ESC reports
+ *  arrive late (QEMU's UART-borne SLCAN): the shared loop then turns the
+ *  automatic failed-thruster detection off at start, as on a board built
+ *  with AUVMPC_PORT_ESC_REPORTS_LATE. Defined only by boards that set
+ *  AUVMPC_PORT_MAY_BE_EMULATED (the real part answers false). O(1). */
+bool auvmpc_port_emulated(void);
+#endif
+
 /** Open the watchdog window of a section that must end within timeout_us
  *  (init, one poll, the shutdown); a board without one does nothing. */
 void auvmpc_port_watch_begin(uint32_t timeout_us);

@@ -33,6 +33,11 @@ void auvmpc_port_unique_id(uint8_t uid[16])
     auvmpc_board_unique_id(uid);
 }
 
+bool auvmpc_port_emulated(void)
+{
+    return auvmpc_board_emulated();
+}
+
 void auvmpc_port_watch_begin(uint32_t timeout_us)
 {
     auvmpc_board_watchdog_start(timeout_us);

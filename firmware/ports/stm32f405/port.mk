@@ -13,7 +13,7 @@ BOARD_stm32f405_APP_EXCLUDE :=
 BOARD_stm32f405_LD       := firmware/ports/stm32f405/stm32f405.ld
 # (both scripts INCLUDE stm32f405_sections.ld)
 BOARD_stm32f405_CLOCK_HZ := 168000000
-BOARD_stm32f405_CFLAGS   := -Ifirmware/drivers/stm32
+BOARD_stm32f405_CFLAGS   := -Ifirmware/drivers/stm32 -DAUVMPC_PORT_MAY_BE_EMULATED
 # Flash 0x08000000 (768 KiB for code: the last two 128 KiB sectors are the
 # parameter store's); SRAM 0x20000000 128 KiB and CCM 0x10000000 64 KiB;
 # SysTick (the poll watchdog) pre-empts the USART handlers. The flash store's
