@@ -4,6 +4,7 @@
  * along a running mission, and the global origin (home) the global frames
  * are converted around. Stored by app_store.c.
  */
+#include "appmath.h"
 #include <string.h>
 
 #include "mavlink_cfg.h"
@@ -78,7 +79,14 @@ void app_mission_rebuild(void)
         memset(&app.mis.mission[k], 0, sizeof app.mis.mission[k]); /* home, the speed item: never flown */
     }
     for (k = app_mission_nav_first(); k < app.mis.mission_count; ++k) {
-        if (app_item_to_local(&app.mis.mission_raw[k], &app.mis.mission[k]) != MAV_MISSION_ACCEPTED) {
+        app_item_t it = app.mis.mission_raw[k];
+        it.frame = APP_ITEM_FRAME(it.frame);
+        if (APP_ITEM_KIND(app.mis.mission_raw[k].frame) == APP_KIND_DELAY) {
+            memset(&app.mis.mission[k], 0, sizeof app.mis.mission[k]); /* no position */
+            app.mis.mission[k].yaw = (auvmpc_real_t)NAN;
+            continue;
+        }
+        if (app_item_to_local(&it, &app.mis.mission[k]) != MAV_MISSION_ACCEPTED) {
             app_statustext(MAV_SEVERITY_WARNING, "mission: item no longer valid, mission cut there");
             app.mis.mission_count = k;
             break;
@@ -119,8 +127,10 @@ static void app_on_guided_item(const mavlink_message_t *m, const mavlink_mission
 }
 
 /* What the firmware flies of an item: NAV_WAYPOINT with no hold time (param1)
- * and no pass radius (param3), and DO_CHANGE_SPEED as the first item (the
- * mission's speed, param2); anything else is refused with a STATUSTEXT
+ * and no pass radius (param3), NAV_LOITER_TIME (param1 0..65535 s),
+ * NAV_LOITER_UNLIM, NAV_DELAY (param1 0..65535 s; no time of day), and
+ * DO_CHANGE_SPEED as the first item (the mission's speed, param2); the
+ * loiters' radius (param3) is not used (a hold at the point); anything else is refused with a STATUSTEXT
  * naming the item and the reason (MISSION_ACK says which field). */
 static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
 {
@@ -134,6 +144,13 @@ static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
         res = MAV_MISSION_INVALID_PARAM2;
         why = "speed not in 0..5 m/s";
     } else if (it->command == MAV_CMD_DO_CHANGE_SPEED) {
+        res = MAV_MISSION_ACCEPTED;
+    } else if ((it->command == MAV_CMD_NAV_LOITER_TIME || it->command == MAV_CMD_NAV_DELAY) &&
+               !(it->param1 >= 0.0f && it->param1 <= 65535.0f)) {
+        res = MAV_MISSION_INVALID_PARAM1;
+        why = "time (param1) not in 0..65535 s";
+    } else if (it->command == MAV_CMD_NAV_LOITER_TIME || it->command == MAV_CMD_NAV_LOITER_UNLIM ||
+               it->command == MAV_CMD_NAV_DELAY) {
         res = MAV_MISSION_ACCEPTED;
     } else if (it->command != MAV_CMD_NAV_WAYPOINT) {
         res = MAV_MISSION_UNSUPPORTED;
@@ -191,6 +208,12 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     raw.z = it.z;
     raw.radius = it.param2 == it.param2 ? it.param2 : 0.0f; /* NaN: MIS_ACC_RAD */
     raw.yaw = it.param4;
+    if (it.command == MAV_CMD_NAV_LOITER_TIME) {
+        raw.radius = it.param1; /* the time; the radius MIS_ACC_RAD */
+        raw.yaw = (float)NAN;   /* the heading of the way there (param4 is not a yaw) */
+    } else if (it.command == MAV_CMD_NAV_LOITER_UNLIM) {
+        raw.radius = 0.0f;
+    }
     raw.frame = it.frame;
     /* ArduSub face: item 0 is home (ArduPilot's convention): kept as sent, never flown nor checked */
     no_pos = it.seq == 0u && app_mission_first() > 0u;
@@ -201,6 +224,15 @@ void app_on_mission_item_int(const mavlink_message_t *m)
         raw.frame = MAV_FRAME_MISSION;
         raw.radius = it.param2;
         raw.yaw = (float)NAN;
+    } else if (!no_pos && res == MAV_MISSION_ACCEPTED && it.command == MAV_CMD_NAV_DELAY) {
+        no_pos = true; /* no position: kept as frame MISSION, the time in the radius */
+        memset(&raw, 0, sizeof raw);
+        raw.frame = (uint8_t)(MAV_FRAME_MISSION | (APP_KIND_DELAY << 5));
+        raw.radius = it.param1;
+        raw.yaw = (float)NAN;
+    }
+    if (res == MAV_MISSION_ACCEPTED && !no_pos && it.frame > 0x1Fu) {
+        res = MAV_MISSION_UNSUPPORTED_FRAME;
     }
     if (res == MAV_MISSION_ACCEPTED && !no_pos) {
         res = app_item_to_local(&raw, &w);
@@ -217,6 +249,10 @@ void app_on_mission_item_int(const mavlink_message_t *m)
         app_mission_ack(m->sysid, m->compid, res);
         app_statustext(MAV_SEVERITY_WARNING, "mission upload refused: bad item");
         return;
+    }
+    if (it.command == MAV_CMD_NAV_LOITER_TIME || it.command == MAV_CMD_NAV_LOITER_UNLIM) {
+        raw.frame = (uint8_t)(raw.frame | ((it.command == MAV_CMD_NAV_LOITER_TIME ? APP_KIND_LOITER_TIME
+                                                                                   : APP_KIND_LOITER_UNLIM) << 5));
     }
     app.mis.staging[it.seq] = raw;
     app.mis.upload_next++;
@@ -256,10 +292,16 @@ static void app_send_mission_item(uint8_t sys, uint8_t comp, uint16_t seq)
     mavlink_message_t msg;
     const app_item_t *w = &app.mis.mission_raw[seq]; /* as it was sent */
     const bool speed = w->frame == MAV_FRAME_MISSION; /* DO_CHANGE_SPEED (app_ctx.h) */
-    mavlink_msg_mission_item_int_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq, w->frame,
-                                           speed ? MAV_CMD_DO_CHANGE_SPEED : MAV_CMD_NAV_WAYPOINT,
-                                           seq == app.mis.mission_current ? 1u : 0u, 1u, speed ? 1.0f : 0.0f,
-                                           w->radius, speed ? -1.0f : 0.0f, speed ? 0.0f : w->yaw, w->x, w->y, w->z,
+    static const uint16_t cmd[4] = {MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_UNLIM,
+                                    MAV_CMD_NAV_DELAY};
+    const uint8_t kind = APP_ITEM_KIND(w->frame);
+    const bool timed = kind == APP_KIND_LOITER_TIME || kind == APP_KIND_DELAY; /* the time in the radius */
+    mavlink_msg_mission_item_int_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq,
+                                           APP_ITEM_FRAME(w->frame), speed ? MAV_CMD_DO_CHANGE_SPEED : cmd[kind],
+                                           seq == app.mis.mission_current ? 1u : 0u, 1u,
+                                           speed ? 1.0f : (timed ? w->radius : 0.0f),
+                                           (speed || kind == APP_KIND_WAYPOINT) ? w->radius : 0.0f,
+                                           speed ? -1.0f : 0.0f, (speed || timed) ? 0.0f : w->yaw, w->x, w->y, w->z,
                                            MAV_MISSION_TYPE_MISSION);
     app_send(&msg);
 }
@@ -332,6 +374,11 @@ void app_on_mission_set_current(const mavlink_message_t *m)
         return;
     }
     app.mis.mission_current = r.seq > app_mission_nav_first() ? r.seq : app_mission_nav_first(); /* a waypoint */
+    app.mis.holding = false;
+    if (app.modes.running && app.modes.running_source == APP_SRC_MISSION &&
+        app_auto_leg(app.mis.mission_current) != AUVMPC_OK) {
+        app_hold_here();
+    }
     app_send_mission_current();
 }
 
@@ -340,42 +387,70 @@ void app_mission_sync(void)
     if (app.mis.starts_seen != app.modes.mission_starts) {
         app.mis.starts_seen = app.modes.mission_starts;
         app.mis.mission_current = app_mission_nav_first();
+        app.mis.holding = false;
         app_send_mission_current();
     }
 }
 
-void app_mission_progress(void)
+/* Whether the vehicle is at the current item (a waypoint or a loiter's position). */
+static bool app_item_at(const auvmpc_traj_waypoint_t *w)
 {
-    const auvmpc_traj_waypoint_t *w;
-    auvmpc_real_t dx, dy, dz, rad;
-    mavlink_message_t msg;
-    app_mission_sync();
-    if (!app.modes.running || app.modes.running_source != APP_SRC_MISSION ||
-        app.mis.mission_current >= app.mis.mission_count) {
-        return;
+    const auvmpc_real_t dx = app.nav.eta[0] - w->x, dy = app.nav.eta[1] - w->y, dz = app.nav.eta[2] - w->z;
+    const auvmpc_real_t rad =
+        w->accept_radius > AUVMPC_R(0.0) ? w->accept_radius : (auvmpc_real_t)app_p(app.mis.idx_mis_acc);
+    if (w->yaw == w->yaw && APP_FABS(auvmpc_wrap_pi(app.nav.eta[4] - w->yaw)) > AUVMPC_R(0.1)) {
+        return false; /* its yaw not there yet */
     }
-    w = &app.mis.mission[app.mis.mission_current];
-    dx = app.nav.eta[0] - w->x;
-    dy = app.nav.eta[1] - w->y;
-    dz = app.nav.eta[2] - w->z;
-    rad = w->accept_radius > AUVMPC_R(0.0) ? w->accept_radius : (auvmpc_real_t)app_p(app.mis.idx_mis_acc);
     if (dx * dx + dy * dy + dz * dz > rad * rad) {
         /* A corner the path rounds (MIS_BLEND) may pass farther than the radius: the item is
          * reached too once the reference is past its arc and the vehicle within blend + radius. */
         const int k = (int)app.mis.mission_current - (int)app.modes.path_item0 + 1;
         const auvmpc_ref_path_t *p = &app.modes.path;
         const auvmpc_real_t far = rad + (auvmpc_real_t)app_p(app.mis.idx_blend);
-        const bool past = k >= 1 && k < p->n - 1 && (p->cursor > k || (p->cursor == k && p->tau >= p->node[k].t_line));
-        if (!past || dx * dx + dy * dy + dz * dz > far * far) {
+        const bool past = !app.modes.leg_direct && k >= 1 && k < p->n - 1 &&
+                          (p->cursor > k || (p->cursor == k && p->tau >= p->node[k].t_line));
+        return past && dx * dx + dy * dy + dz * dz <= far * far;
+    }
+    return true;
+}
+
+void app_mission_progress(void)
+{
+    mavlink_message_t msg;
+    uint16_t c;
+    uint8_t kind;
+    app_mission_sync();
+    if (!app.modes.running || app.modes.running_source != APP_SRC_MISSION ||
+        app.mis.mission_current >= app.mis.mission_count) {
+        return;
+    }
+    c = app.mis.mission_current;
+    kind = APP_ITEM_KIND(app.mis.mission_raw[c].frame);
+    if (!app.mis.holding && kind != APP_KIND_DELAY && !app_item_at(&app.mis.mission[c])) {
+        return;
+    }
+    if (kind == APP_KIND_LOITER_UNLIM) {
+        return; /* held until the next mode or mission command */
+    }
+    if (kind != APP_KIND_WAYPOINT) {
+        if (!app.mis.holding) {
+            app.mis.holding = true;
+            app.mis.hold_until_us = app.nav.clock_us + (uint64_t)(app.mis.mission_raw[c].radius * 1e6f);
+        }
+        if (app.nav.clock_us < app.mis.hold_until_us) {
             return;
         }
     }
-    mavlink_msg_mission_item_reached_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.mission_current);
+    app.mis.holding = false;
+    mavlink_msg_mission_item_reached_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, c);
     app_send(&msg);
     app.mis.mission_current++;
     app_send_mission_current();
     if (app.mis.mission_current >= app.mis.mission_count) {
         app_statustext(MAV_SEVERITY_INFO, "mission complete");
+    } else if ((c >= app.modes.leg_end || app.modes.leg_direct) && app_auto_leg(app.mis.mission_current) != AUVMPC_OK) {
+        app_hold_here();
+        app_statustext(MAV_SEVERITY_WARNING, "mission: no path on, holding");
     }
 }
 

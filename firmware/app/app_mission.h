@@ -19,6 +19,16 @@ typedef struct {
 } app_item_t;
 #define APP_ITEM_BYTES 21u /* stored size of one item */
 
+/* What an item is, kept in the top 3 bits of its frame byte (the MAV_FRAME in
+ * the low 5): a waypoint; a loiter at its position for the time in its radius
+ * field (s) or without end; a delay (frame MISSION, the time in the radius). */
+#define APP_ITEM_FRAME(f) ((uint8_t)((f) & 0x1Fu))
+#define APP_ITEM_KIND(f) ((uint8_t)((f) >> 5))
+#define APP_KIND_WAYPOINT 0u
+#define APP_KIND_LOITER_TIME 1u
+#define APP_KIND_LOITER_UNLIM 2u
+#define APP_KIND_DELAY 3u
+
 typedef struct {
     auvmpc_traj_waypoint_t mission[AUVMPC_TRAJ_WAYPOINTS_MAX];
     app_item_t mission_raw[AUVMPC_TRAJ_WAYPOINTS_MAX];
@@ -35,6 +45,8 @@ typedef struct {
     int32_t origin_lat, origin_lon, origin_alt_mm;
     float origin_lon_scale; /* cos(latitude) */
     uint16_t starts_seen; /* app.modes.mission_starts when last synced */
+    bool holding;         /* the current loiter or delay item's time runs */
+    uint64_t hold_until_us; /* when it ends (app.nav.clock_us) */
     int idx_mis_acc, idx_loc_scale, idx_max_dist, idx_blend;
 } app_mission_t;
 
@@ -68,8 +80,12 @@ void app_on_mission_set_current(const mavlink_message_t *m);
 void app_mission_sync(void);
 
 /**
- * After a control step: MISSION_ITEM_REACHED and the next item when the vehicle is within the acceptance radius of the
- * current one.
+ * After a control step: MISSION_ITEM_REACHED and the next item when the current
+ * one is done: a waypoint reached (within its acceptance radius, and within
+ * 0.1 rad of its yaw when it has one), a loiter's time over at its position, a
+ * delay's time over (the simulated clock); a loiter without end stays current
+ * until the next mode or mission command. The next part of the path
+ * (app_auto_leg) when the one flown ends there. O(items) at a part's start, else O(1).
  */
 void app_mission_progress(void);
 

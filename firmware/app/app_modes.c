@@ -4,6 +4,7 @@
  * SET_POSITION_TARGET_LOCAL_NED and _GLOBAL_INT, guided_target.h) and MANUAL
  * (MANUAL_CONTROL sticks), and the reference each gives the control step.
  */
+#include "appmath.h"
 #include <string.h>
 
 #include "mavlink_cfg.h"
@@ -119,7 +120,8 @@ void app_build_reference(void)
             row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
             prev_psi = row[4];
         }
-    } else if (app.modes.running && app.modes.running_source == APP_SRC_GUIDED) {
+    } else if (app.modes.running && (app.modes.running_source == APP_SRC_GUIDED ||
+                                      (app.modes.running_source == APP_SRC_MISSION && app.modes.leg_direct))) {
         /* the direct path (trajectory.h), rows at now + k dt, yaw unwrapped along them */
         const auvmpc_real_t t = app_traj_time(app.nav.clock_us);
         auvmpc_real_t prev_psi;
@@ -223,18 +225,12 @@ static uint8_t app_start_trajectory(uint8_t src)
         app_statustext(MAV_SEVERITY_WARNING, "start refused: no mission");
         return MAV_RESULT_DENIED;
     }
+    app.modes.leg_direct = false;
     if (src == APP_SRC_MISSION) {
-        /* the path from the pose now through the mission (reference.h) */
-        auvmpc_ref_limits_t lim;
-        auvmpc_err_t err;
-        app_path_limits(&lim);
-        if (app.modes.speed_override <= 0.0f && app_mission_speed() > 0.0f) {
-            lim.speed = (auvmpc_real_t)app_mission_speed(); /* the mission's DO_CHANGE_SPEED */
-        }
-        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app_mission_nav_first()],
-                                        (int)(app.mis.mission_count - app_mission_nav_first()));
-        app.modes.path_item0 = app_mission_nav_first();
+        /* the path from the pose now through the mission (app_auto_leg) */
+        const auvmpc_err_t err = app_auto_leg(app_mission_nav_first());
         if (err != AUVMPC_OK) {
+            app.modes.leg_direct = false;
             app_statustext3(MAV_SEVERITY_WARNING, "start refused: mission path: ", auvmpc_err_str(err), "");
             return MAV_RESULT_DENIED;
         }
@@ -295,6 +291,64 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed)
         return;
     }
     app_start_source(APP_SRC_GUIDED);
+}
+
+#define APP_AUTO_TURN_MAX AUVMPC_R(0.785) /* rad: a larger turn at a leg's start is flown direct */
+
+/* The horizontal bearing from a to b into *psi; false (psi kept) under 0.5 m. */
+static bool app_bearing(const auvmpc_real_t *a, const auvmpc_traj_waypoint_t *b, auvmpc_real_t *psi)
+{
+    const auvmpc_real_t dx = b->x - a[0], dy = b->y - a[1];
+    if (dx * dx + dy * dy < AUVMPC_R(0.25)) {
+        return false;
+    }
+    *psi = APP_ATAN2(dy, dx);
+    return true;
+}
+
+auvmpc_err_t app_auto_leg(uint16_t from)
+{
+    const auvmpc_traj_waypoint_t *w = app.mis.mission;
+    const app_item_t *raw = app.mis.mission_raw;
+    auvmpc_ref_limits_t lim;
+    auvmpc_real_t psi = app.nav.eta[4], b = psi, to[3];
+    uint16_t j = from;
+    auvmpc_err_t err;
+    app_path_limits(&lim);
+    if (app.modes.speed_override <= 0.0f && app_mission_speed() > 0.0f) {
+        lim.speed = (auvmpc_real_t)app_mission_speed(); /* the mission's DO_CHANGE_SPEED */
+    }
+    app.modes.traj_t0_us = app.nav.clock_us;
+    app.modes.leg_end = from;
+    app.modes.path_item0 = from;
+    app.modes.leg_direct = true;
+    if (from >= app.mis.mission_count) {
+        return AUVMPC_ERR_SETTING;
+    }
+    if (APP_ITEM_KIND(raw[from].frame) == APP_KIND_DELAY) {
+        return auvmpc_traj_direct_plan(&app.modes.direct, &lim, app.nav.eta, app.nav.eta, psi); /* hold here */
+    }
+    if (app_bearing(app.nav.eta, &w[from], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX) {
+        to[0] = w[from].x;
+        to[1] = w[from].y;
+        to[2] = w[from].z > AUVMPC_R(0.0) ? w[from].z : AUVMPC_R(0.0);
+        return auvmpc_traj_direct_plan(&app.modes.direct, &lim, app.nav.eta, to, w[from].yaw);
+    }
+    psi = b;
+    /* the core's path on while the item is a plain waypoint and the next one a position without a sharp turn */
+    while (j + 1u < app.mis.mission_count && APP_ITEM_KIND(raw[j].frame) == APP_KIND_WAYPOINT && w[j].yaw != w[j].yaw &&
+           APP_ITEM_KIND(raw[j + 1u].frame) != APP_KIND_DELAY) {
+        b = psi;
+        if (app_bearing(&w[j].x, &w[j + 1u], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX) {
+            break;
+        }
+        psi = b;
+        ++j;
+    }
+    err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &w[from], (int)(j - from + 1u));
+    app.modes.leg_end = j;
+    app.modes.leg_direct = false;
+    return err;
 }
 
 /* Whether a mode is one of the pilot modes (MANUAL_CONTROL, APP_SRC_MANUAL). */
@@ -430,16 +484,11 @@ uint8_t app_cmd_change_speed(float speed)
         app_guided_go(&w, speed); /* the rest of the way at the new speed */
     } else if (app.modes.running && app.modes.running_source == APP_SRC_MISSION &&
                app.mis.mission_current < app.mis.mission_count) {
-        auvmpc_ref_limits_t lim;
-        app_path_limits(&lim);
-        if (auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &app.mis.mission[app.mis.mission_current],
-                                      (int)(app.mis.mission_count - app.mis.mission_current)) != AUVMPC_OK) {
+        if (app_auto_leg(app.mis.mission_current) != AUVMPC_OK) {
             app_hold_here();
             app_statustext(MAV_SEVERITY_WARNING, "speed: no path, holding");
             return MAV_RESULT_FAILED;
         }
-        app.modes.path_item0 = app.mis.mission_current;
-        app.modes.traj_t0_us = app.nav.clock_us;
     }
     return MAV_RESULT_ACCEPTED;
 }

@@ -36,6 +36,8 @@ typedef struct {
     uint32_t pilot_mode;           /* the pilot mode of APP_SRC_MANUAL (MANUAL, STABILIZE, ALT_HOLD, SURFACE) */
     uint16_t mission_starts;       /* counts mission starts: the mission's event (app_mission_sync) */
     uint16_t path_item0;           /* the mission item of the path's node 1 (node 0: the start pose) */
+    uint16_t leg_end;              /* AUTO: the last mission item of the part flown now (app_auto_leg) */
+    bool leg_direct;               /* AUTO: that part is the direct path (app.modes.direct), not app.modes.path */
     auvmpc_traj_direct_t direct; /* the guided target's path (trajectory.h: turns while it translates) */
     auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
@@ -61,6 +63,19 @@ uint8_t app_cmd_start(void);
 
 /** GUIDED: a path from the pose now to target at speed (m/s; <= 0: GUID_SPEED). */
 void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed);
+
+/**
+ * AUTO: the path of the running mission from item `from` on, from the pose now.
+ * A delay item: holding here. A first leg that turns more than 45 degrees from
+ * the heading now: the direct path to that item alone (turning while it
+ * translates, trajectory.h), ending at the item's yaw. Else the core's path
+ * through the items from there up to the first that has a yaw, is a loiter, is
+ * followed by a delay or by a turn of more than 45 degrees (ending at its yaw).
+ * Sets leg_end, leg_direct, path_item0 and the path's clock; not the source.
+ * @return as auvmpc_traj_mission_start / auvmpc_traj_direct_plan.
+ * Cost: O(items) plus the path's planning, once per part. No memory.
+ */
+auvmpc_err_t app_auto_leg(uint16_t from);
 
 /** MAV_CMD_DO_SET_MODE / SET_MODE: a custom mode, or one from the base_mode flags alone. */
 uint8_t app_cmd_set_mode(float base, float custom);

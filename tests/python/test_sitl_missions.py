@@ -1,0 +1,195 @@
+"""Missions as MAVLink specifies them, flown in the SITL (lockstep, ODOMETRY
+time) by a pymavlink ground station on the ArduSub face:
+
+- AUTO with one waypoint 8 m behind the vehicle: the leg turns while it
+  translates (the direct path), within 1.5 m in a bounded simulated time;
+- a survey: waypoint yaws (param4, degrees) held at each waypoint, not only
+  the last; NAV_LOITER_TIME held at its position for param1 s; NAV_DELAY
+  waiting param1 s; NAV_LOITER_UNLIM held until the next mode command;
+  MISSION_ITEM_REACHED and MISSION_CURRENT in ArduPilot's order.
+
+The measures are printed (pytest -s) and written in docs/sitl.md.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from sitl_harness import SitlProcess, gcs, mavutil, wait_msg
+
+mav = mavutil.mavlink
+M_PER_DEG = 111319.49079327357  # the firmware's flat earth (WGS-84 equatorial metres per degree)
+SPEED = 6.0  # the SITL's speed-up
+REL = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+
+
+def _cmd(conn: Any, command: int, *p: float) -> Any:
+    params = list(p) + [0.0] * (7 - len(p))
+    conn.mav.command_long_send(1, 1, command, 0, *params)
+    return wait_msg(conn, "COMMAND_ACK", cond=lambda m: m.command == command)
+
+
+def _fw(kind: str, cond=lambda m: True, timeout: float = 20.0) -> Any:
+    return lambda conn: wait_msg(conn, kind, cond=lambda m: m.get_srcSystem() == 1 and cond(m), timeout=timeout)
+
+
+def _upload(conn: Any, items: list[tuple]) -> Any:
+    conn.mav.mission_count_send(1, 1, len(items), 0)
+    while True:
+        m = wait_msg(conn, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"])
+        if m.get_type() == "MISSION_ACK":
+            return m
+        frame, cmd, p1, p2, p3, p4, x, y, z = items[m.seq]
+        conn.mav.mission_item_int_send(1, 1, m.seq, frame, cmd, 0, 1, p1, p2, p3, p4, x, y, z, 0)
+
+
+class Watch:
+    """Every message of the firmware as it comes, with the simulated clock
+    (AUVMPC_MPC_STATUS), the pose (LOCAL_POSITION_NED, ATTITUDE) and the
+    mission events (time, kind, seq) seen so far."""
+
+    def __init__(self, conn: Any):
+        self.conn = conn
+        self.t = 0.0
+        self.x = self.y = self.z = self.yaw = math.nan
+        self.events: list[tuple[float, str, int]] = []
+        self.reached_yaw: dict[int, float] = {}
+
+    def step(self) -> Any:
+        m = self.conn.recv_match(blocking=True, timeout=0.2)
+        if m is None or m.get_srcSystem() != 1:
+            return None
+        k = m.get_type()
+        if k == "AUVMPC_MPC_STATUS":
+            self.t = m.time_usec * 1e-6
+        elif k == "LOCAL_POSITION_NED":
+            self.x, self.y, self.z = m.x, m.y, m.z
+        elif k == "ATTITUDE":
+            self.yaw = m.yaw
+        elif k in ("MISSION_ITEM_REACHED", "MISSION_CURRENT"):
+            self.events.append((self.t, k, m.seq))
+            if k == "MISSION_ITEM_REACHED":
+                self.reached_yaw[m.seq] = self.yaw
+        return m
+
+    def until(self, cond, sim_timeout: float, what: str) -> None:
+        """Until cond(self) holds, at most sim_timeout simulated seconds."""
+        self.step()
+        while math.isnan(self.x) or self.t == 0.0:
+            self.step()
+        t_end = self.t + sim_timeout
+        while not cond(self):
+            assert self.t < t_end, f"{what}: not within {sim_timeout:g} s (sim); events {self.events[-8:]}"
+            self.step()
+
+    def reached(self, seq: int) -> float | None:
+        return next((t for t, k, s in self.events if k == "MISSION_ITEM_REACHED" and s == seq), None)
+
+
+def _start(tmp_path: Path) -> tuple[SitlProcess, Any, Watch, Any]:
+    sitl = SitlProcess(tmp_path / "state", speed=SPEED)
+    conn = gcs(sitl.url)
+    w = Watch(conn)
+    _fw("HEARTBEAT")(conn)
+    assert _cmd(conn, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4).result == 0  # GUIDED
+    assert _cmd(conn, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == 0
+    home = _fw("HOME_POSITION")(conn)
+    return sitl, conn, w, home
+
+
+def _offset(gp: Any, north: float, east: float) -> tuple[int, int]:
+    lat = gp.lat + round(north / M_PER_DEG * 1e7)
+    lon = gp.lon + round(east / (M_PER_DEG * math.cos(math.radians(gp.lat * 1e-7))) * 1e7)
+    return lat, lon
+
+
+def _home_item(home: Any) -> tuple:
+    return (mav.MAV_FRAME_GLOBAL, 16, 0, 0, 0, 0, home.latitude, home.longitude, home.altitude * 1e-3)
+
+
+def test_auto_leg_behind_the_vehicle_turns_while_it_translates(tmp_path: Path) -> None:
+    sitl, conn, w, home = _start(tmp_path)
+    try:
+        att = _fw("ATTITUDE")(conn)
+        gp = _fw("GLOBAL_POSITION_INT")(conn)
+        here = _fw("LOCAL_POSITION_NED")(conn)
+        north, east = -8.0 * math.cos(att.yaw), -8.0 * math.sin(att.yaw)
+        target = (here.x + north, here.y + east)
+        lat, lon = _offset(gp, north, east)
+        items = [_home_item(home), (REL, 16, 0, 0, 0, math.nan, lat, lon, -here.z)]
+        assert _upload(conn, items).type == mav.MAV_MISSION_ACCEPTED
+        w.until(lambda s: s.t > 0, 10.0, "a control step")
+        t0 = w.t
+        assert _cmd(conn, mav.MAV_CMD_MISSION_START).result == 0
+        w.until(lambda s: math.hypot(s.x - target[0], s.y - target[1]) < 1.5, 120.0, "within 1.5 m of the waypoint")
+        t_auto = w.t - t0
+        # measured 17-19 s (sim) with the direct leg; the planned path's turn in place first took 60+ s
+        assert t_auto < 40.0, t_auto
+        w.until(lambda s: s.reached(1) is not None, 60.0, "MISSION_ITEM_REACHED 1")
+        print(f"\nAUTO leg 8 m behind: within 1.5 m in {t_auto:.1f} s (sim)")
+    finally:
+        conn.close()
+        rc = sitl.stop()
+    assert rc == 0
+
+
+def test_survey_yaws_loiters_and_delay(tmp_path: Path) -> None:
+    sitl, conn, w, home = _start(tmp_path)
+    try:
+        gp = _fw("GLOBAL_POSITION_INT")(conn)
+        here = _fw("LOCAL_POSITION_NED")(conn)
+        att = _fw("ATTITUDE")(conn)
+        depth = -here.z
+        p = {k: _offset(gp, n, e) for k, (n, e) in {"a": (5.0, 0.0), "b": (5.0, 4.0), "c": (0.0, 4.0)}.items()}
+        loiter_s, delay_s = 5.0, 4.0
+        items = [_home_item(home),
+                 (REL, 16, 0, 0, 0, 90.0, *p["a"], depth),               # 1: yaw east at a (intermediate)
+                 (REL, 16, 0, 0, 0, 180.0, *p["b"], depth),              # 2: yaw south at b
+                 (REL, 19, loiter_s, 0, 0, 0, *p["b"], depth),           # 3: LOITER_TIME at b
+                 (mav.MAV_FRAME_MISSION, 93, delay_s, -1, -1, -1, 0, 0, 0),  # 4: NAV_DELAY
+                 (REL, 16, 0, 0, 0, -90.0, *p["c"], depth),              # 5: yaw west at c
+                 (REL, 17, 0, 0, 0, 0.0, *p["c"], depth)]                # 6: LOITER_UNLIM at c, yaw north
+        assert _upload(conn, items).type == mav.MAV_MISSION_ACCEPTED
+        # read back as sent: the commands and their times
+        conn.mav.mission_request_list_send(1, 1, 0)
+        assert wait_msg(conn, "MISSION_COUNT").count == len(items)
+        for seq in (3, 4, 6):
+            conn.mav.mission_request_int_send(1, 1, seq, 0)
+            back = wait_msg(conn, "MISSION_ITEM_INT", cond=lambda m, s=seq: m.seq == s)
+            assert back.command == items[seq][1] and back.param1 == items[seq][2], back
+        assert _cmd(conn, mav.MAV_CMD_MISSION_START).result == 0
+        w.until(lambda s: s.reached(5) is not None, 240.0, "waypoint c")
+        # each waypoint's yaw where it was reached (the MPC's pose, ATTITUDE just before)
+        for seq, yaw_deg in ((1, 90.0), (2, 180.0), (5, -90.0)):
+            assert w.reached(seq) is not None, seq
+            err = math.remainder(w.reached_yaw[seq] - math.radians(yaw_deg), 2 * math.pi)
+            assert abs(err) < 0.2, (seq, math.degrees(w.reached_yaw[seq]))
+        reached = [s for _, k, s in w.events if k == "MISSION_ITEM_REACHED"]
+        assert reached == [1, 2, 3, 4, 5], w.events
+        # ArduPilot's order: each REACHED k is followed by MISSION_CURRENT k + 1
+        for k in range(1, 6):
+            i = w.events.index(next(e for e in w.events if e[1] == "MISSION_ITEM_REACHED" and e[2] == k))
+            assert any(e[1] == "MISSION_CURRENT" and e[2] == k + 1 for e in w.events[i + 1:i + 3]), w.events
+        # the loiter at b's position (already there): REACHED 3 loiter_s after REACHED 2
+        dt_loiter = w.reached(3) - w.reached(2)
+        assert loiter_s - 0.3 <= dt_loiter <= loiter_s + 1.5, dt_loiter
+        dt_delay = w.reached(4) - w.reached(3)
+        assert delay_s - 0.3 <= dt_delay <= delay_s + 0.6, dt_delay
+        # the unlimited loiter: reached c, turned north, held there with no REACHED 6 for 8 s (sim)
+        w.until(lambda s: abs(math.remainder(s.yaw, 2 * math.pi)) < 0.1, 60.0, "north at c")
+        t_held = w.t
+        c_local = (here.x + 0.0, here.y + 4.0)
+        while w.t < t_held + 8.0:
+            w.step()
+            assert math.hypot(w.x - c_local[0], w.y - c_local[1]) < 1.0, (w.x, w.y)
+        assert w.reached(6) is None
+        assert _cmd(conn, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 16).result == 0
+        _fw("HEARTBEAT", lambda m: m.custom_mode == 16)(conn)
+        print(f"\nsurvey: loiter {loiter_s:g} s held {dt_loiter:.2f} s, delay {delay_s:g} s waited {dt_delay:.2f} s "
+              f"(sim); start yaw {math.degrees(att.yaw):.0f} deg")
+    finally:
+        conn.close()
+        rc = sitl.stop()
+    assert rc == 0
