@@ -451,6 +451,9 @@ void app_mission_progress(void)
     } else if ((c >= app.modes.leg_end || app.modes.leg_direct) && app_auto_leg(app.mis.mission_current) != AUVMPC_OK) {
         app_hold_here();
         app_statustext(MAV_SEVERITY_WARNING, "mission: no path on, holding");
+    } else if (APP_ITEM_KIND(app.mis.mission_raw[c + 1u].frame) == APP_KIND_DELAY) {
+        app.mis.holding = true; /* a delay counts from now */
+        app.mis.hold_until_us = app.nav.clock_us + (uint64_t)(app.mis.mission_raw[c + 1u].radius * 1e6f);
     }
 }
 

@@ -125,8 +125,8 @@ def test_auto_leg_behind_the_vehicle_turns_while_it_translates(tmp_path: Path) -
         assert _cmd(conn, mav.MAV_CMD_MISSION_START).result == 0
         w.until(lambda s: math.hypot(s.x - target[0], s.y - target[1]) < 1.5, 120.0, "within 1.5 m of the waypoint")
         t_auto = w.t - t0
-        # measured 17-19 s (sim) with the direct leg; the planned path's turn in place first took 60+ s
-        assert t_auto < 40.0, t_auto
+        # measured 15.5 s (sim) with the direct leg; 142.5 s with the planned path's turn in place first
+        assert t_auto < 32.0, t_auto
         w.until(lambda s: s.reached(1) is not None, 60.0, "MISSION_ITEM_REACHED 1")
         print(f"\nAUTO leg 8 m behind: within 1.5 m in {t_auto:.1f} s (sim)")
     finally:
@@ -161,6 +161,7 @@ def test_survey_yaws_loiters_and_delay(tmp_path: Path) -> None:
             assert back.command == items[seq][1] and back.param1 == items[seq][2], back
         assert _cmd(conn, mav.MAV_CMD_MISSION_START).result == 0
         w.until(lambda s: s.reached(5) is not None, 240.0, "waypoint c")
+        w.until(lambda s: any(e[1] == "MISSION_CURRENT" and e[2] == 6 for e in s.events), 10.0, "current 6")
         # each waypoint's yaw where it was reached (the MPC's pose, ATTITUDE just before)
         for seq, yaw_deg in ((1, 90.0), (2, 180.0), (5, -90.0)):
             assert w.reached(seq) is not None, seq
@@ -168,15 +169,16 @@ def test_survey_yaws_loiters_and_delay(tmp_path: Path) -> None:
             assert abs(err) < 0.2, (seq, math.degrees(w.reached_yaw[seq]))
         reached = [s for _, k, s in w.events if k == "MISSION_ITEM_REACHED"]
         assert reached == [1, 2, 3, 4, 5], w.events
-        # ArduPilot's order: each REACHED k is followed by MISSION_CURRENT k + 1
+        # ArduPilot's order: each REACHED k is followed by MISSION_CURRENT k + 1 (the next one said)
         for k in range(1, 6):
             i = w.events.index(next(e for e in w.events if e[1] == "MISSION_ITEM_REACHED" and e[2] == k))
-            assert any(e[1] == "MISSION_CURRENT" and e[2] == k + 1 for e in w.events[i + 1:i + 3]), w.events
+            nxt = next(e for e in w.events[i + 1:] if e[1] == "MISSION_CURRENT")
+            assert nxt[2] == k + 1, (k, nxt)
         # the loiter at b's position (already there): REACHED 3 loiter_s after REACHED 2
         dt_loiter = w.reached(3) - w.reached(2)
         assert loiter_s - 0.3 <= dt_loiter <= loiter_s + 1.5, dt_loiter
         dt_delay = w.reached(4) - w.reached(3)
-        assert delay_s - 0.3 <= dt_delay <= delay_s + 0.6, dt_delay
+        assert delay_s - 0.01 <= dt_delay <= delay_s + 0.3, dt_delay  # counted from REACHED 3
         # the unlimited loiter: reached c, turned north, held there with no REACHED 6 for 8 s (sim)
         w.until(lambda s: abs(math.remainder(s.yaw, 2 * math.pi)) < 0.1, 60.0, "north at c")
         t_held = w.t
