@@ -25,7 +25,7 @@
 typedef struct {
     auvmpc_real_t x, y, z;       /**< NED position, m */
     auvmpc_real_t accept_radius; /**< m; <= 0: use the MIS_ACC_RAD parameter */
-    auvmpc_real_t yaw;           /**< param4, rad; NaN: none (only the last item's is used: the final heading) */
+    auvmpc_real_t yaw;           /**< param4, rad; NaN: none (a path ends at its last item's: the final heading) */
 } auvmpc_traj_waypoint_t;
 
 /**

@@ -932,6 +932,120 @@ static void test_telemetry_table_and_health(void **state)
     assert_int_equal(acked(MAV_CMD_REQUEST_MESSAGE), MAV_RESULT_DENIED);
 }
 
+/* ------------------------------------------------------------ missions */
+
+/* The payload after a packed message's length zeroed (finalize trims again). */
+static void clear_tail(mavlink_message_t *m)
+{
+    memset(_MAV_PAYLOAD_NON_CONST(m) + m->len, 0, MAVLINK_MAX_PAYLOAD_LEN - m->len);
+}
+
+/* The type of the last MISSION_ACK (-1: none). */
+static int mission_acked(void)
+{
+    const mavlink_message_t *a = sent(MAVLINK_MSG_ID_MISSION_ACK);
+
+    return a != NULL ? (int)mavlink_msg_mission_ack_get_type(a) : -1;
+}
+
+/* One mission item as a ground station uploads it (the app asks for each in turn). */
+static void mission_item(uint16_t seq, uint8_t frame, uint16_t cmd, float p1, float p4, float x, float y, float z)
+{
+    mavlink_message_t m;
+    mavlink_msg_mission_item_int_pack_chan(255, 190, APP_CHAN, &m, 1, 1, seq, frame, cmd, 0, 1, p1, 0, 0, p4,
+                                           (int32_t)(x * 1e4f), (int32_t)(y * 1e4f), z, MAV_MISSION_TYPE_MISSION);
+    clear_tail(&m); /* a trimmed zero tail holds the first pack's checksum: zero it again */
+    finalize(&m, MAVLINK_MSG_ID_MISSION_ITEM_INT);
+    gcs_send(&m);
+    deliver(1000);
+}
+
+static void mission_count(uint16_t n)
+{
+    mavlink_message_t m;
+    mavlink_msg_mission_count_pack_chan(255, 190, APP_CHAN, &m, 1, 1, n, MAV_MISSION_TYPE_MISSION);
+    clear_tail(&m); /* a trimmed zero tail holds the first pack's checksum: zero it again */
+    finalize(&m, MAVLINK_MSG_ID_MISSION_COUNT);
+    gcs_send(&m);
+    deliver(1000);
+}
+
+/* AUTO's parts (app_auto_leg): legs ahead on the core's path up to a sharp
+ * turn; a first leg behind the vehicle on the direct path; a yaw ends a
+ * part; a delay holds for its time on the navigation clock; bad times refused. */
+static void test_mission_parts_delay_and_refusals(void **state)
+{
+    uint64_t t = 1, t_start;
+    int k;
+    (void)state;
+    odometry(t, 0, 10, 3, 0); /* facing north (yaw 0) */
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f);
+    deliver(1000);
+    /* home; two waypoints straight ahead; a 90 degree turn: the core's path ends at item 2 */
+    mission_count(4);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
+    mission_item(1, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 10, 10, 3);
+    mission_item(2, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 20, 10, 3);
+    mission_item(3, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 20, 20, 3);
+    assert_int_equal(mission_acked(), MAV_MISSION_ACCEPTED);
+    set_mode((float)APP_MODE_AUTO);
+    deliver(1000);
+    assert_int_equal(app_mode(), APP_MODE_AUTO);
+    assert_false(app.modes.leg_direct);
+    assert_int_equal(app.modes.path_item0, 1);
+    assert_int_equal(app.modes.leg_end, 2);
+    /* the first waypoint behind, with a yaw: the direct path to it alone, ending at its yaw */
+    mission_count(3);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
+    mission_item(1, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 90.0f, -8, 10, 3);
+    mission_item(2, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, -8, 20, 3);
+    assert_int_equal(mission_acked(), MAV_MISSION_ACCEPTED);
+    command(MAV_CMD_MISSION_START, 0.0f);
+    deliver(1000);
+    assert_true(app.modes.leg_direct && app.modes.leg_end == 1);
+    assert_true(fabsf((float)app.modes.direct.dist - 8.0f) < 1e-3f);
+    assert_true(fabsf((float)app.modes.direct.dyaw - 1.5707963f) < 1e-3f); /* 90 degrees, not pi */
+    /* a delay first: REACHED 1 after its 2 s on the navigation clock, not before */
+    mission_count(3);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
+    mission_item(1, MAV_FRAME_MISSION, MAV_CMD_NAV_DELAY, 2.0f, -1, 0, 0, 0);
+    mission_item(2, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_LOITER_UNLIM, 0, NAN, 0, 12, 3);
+    assert_int_equal(mission_acked(), MAV_MISSION_ACCEPTED);
+    command(MAV_CMD_MISSION_START, 0.0f);
+    deliver(1000);
+    t_start = t;
+    harness_out_n = 0;
+    for (k = 0; k < 12 && sent(MAVLINK_MSG_ID_MISSION_ITEM_REACHED) == NULL; ++k) {
+        harness_out_n = 0;
+        t += 500000u;
+        odometry(t, 0, 10, 3, 0);
+        deliver(1000);
+    }
+    assert_non_null(sent(MAVLINK_MSG_ID_MISSION_ITEM_REACHED));
+    assert_int_equal(mavlink_msg_mission_item_reached_get_seq(sent(MAVLINK_MSG_ID_MISSION_ITEM_REACHED)), 1);
+    assert_true(t - t_start >= 2000000u && t - t_start <= 2500000u);
+    assert_int_equal(app.mis.mission_current, 2);
+    /* the unlimited loiter at its point: current, never reached */
+    for (k = 0; k < 10; ++k) {
+        harness_out_n = 0;
+        t += 500000u;
+        odometry(t, 0, 12, 3, 0);
+        deliver(1000);
+        assert_null(sent(MAVLINK_MSG_ID_MISSION_ITEM_REACHED));
+    }
+    assert_int_equal(app.mis.mission_current, 2);
+    /* refused: a delay by time of day, a negative loiter time */
+    mission_count(2);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
+    mission_item(1, MAV_FRAME_MISSION, MAV_CMD_NAV_DELAY, -1.0f, 0, 0, 0, 0);
+    assert_int_equal(mission_acked(), MAV_MISSION_INVALID_PARAM1);
+    mission_count(2);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
+    mission_item(1, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_LOITER_TIME, -3.0f, 0, 1, 1, 3);
+    assert_int_equal(mission_acked(), MAV_MISSION_INVALID_PARAM1);
+    assert_int_equal(app.mis.mission_count, 3); /* the mission flown is kept */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -955,6 +1069,7 @@ int main(void)
         cmocka_unit_test_setup(test_px4_modes_in_the_generic_face, setup),
         cmocka_unit_test_setup(test_pilot_modes_references, setup),
         cmocka_unit_test_setup(test_telemetry_table_and_health, setup),
+        cmocka_unit_test_setup(test_mission_parts_delay_and_refusals, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
