@@ -172,6 +172,24 @@ static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
     return res;
 }
 
+/* An item as it is kept: a waypoint's acceptance radius and yaw; a timed
+ * loiter's time in the radius, no yaw; an unlimited loiter's yaw. */
+static void app_item_raw(const mavlink_mission_item_int_t *it, app_item_t *raw)
+{
+    raw->x = it->x;
+    raw->y = it->y;
+    raw->z = it->z;
+    raw->radius = it->param2 == it->param2 ? it->param2 : 0.0f; /* NaN: MIS_ACC_RAD */
+    raw->yaw = it->param4;
+    raw->frame = it->frame;
+    if (it->command == MAV_CMD_NAV_LOITER_TIME) {
+        raw->radius = it->param1; /* the time; the radius MIS_ACC_RAD */
+        raw->yaw = (float)NAN;    /* the heading of the way there (param4 is not a yaw) */
+    } else if (it->command == MAV_CMD_NAV_LOITER_UNLIM) {
+        raw->radius = 0.0f;
+    }
+}
+
 void app_on_mission_item_int(const mavlink_message_t *m)
 {
     mavlink_mission_item_int_t it;
@@ -203,18 +221,7 @@ void app_on_mission_item_int(const mavlink_message_t *m)
         app_mission_request();
         return;
     }
-    raw.x = it.x;
-    raw.y = it.y;
-    raw.z = it.z;
-    raw.radius = it.param2 == it.param2 ? it.param2 : 0.0f; /* NaN: MIS_ACC_RAD */
-    raw.yaw = it.param4;
-    if (it.command == MAV_CMD_NAV_LOITER_TIME) {
-        raw.radius = it.param1; /* the time; the radius MIS_ACC_RAD */
-        raw.yaw = (float)NAN;   /* the heading of the way there (param4 is not a yaw) */
-    } else if (it.command == MAV_CMD_NAV_LOITER_UNLIM) {
-        raw.radius = 0.0f;
-    }
-    raw.frame = it.frame;
+    app_item_raw(&it, &raw);
     /* ArduSub face: item 0 is home (ArduPilot's convention): kept as sent, never flown nor checked */
     no_pos = it.seq == 0u && app_mission_first() > 0u;
     res = no_pos ? MAV_MISSION_ACCEPTED : app_item_check(&it);
@@ -251,8 +258,8 @@ void app_on_mission_item_int(const mavlink_message_t *m)
         return;
     }
     if (it.command == MAV_CMD_NAV_LOITER_TIME || it.command == MAV_CMD_NAV_LOITER_UNLIM) {
-        raw.frame = (uint8_t)(raw.frame | ((it.command == MAV_CMD_NAV_LOITER_TIME ? APP_KIND_LOITER_TIME
-                                                                                   : APP_KIND_LOITER_UNLIM) << 5));
+        raw.frame = (uint8_t)(raw.frame | (it.command == MAV_CMD_NAV_LOITER_TIME ? APP_KIND_LOITER_TIME << 5
+                                                                                  : APP_KIND_LOITER_UNLIM << 5));
     }
     app.mis.staging[it.seq] = raw;
     app.mis.upload_next++;
@@ -414,6 +421,13 @@ static bool app_item_at(const auvmpc_traj_waypoint_t *w)
     return true;
 }
 
+/* The time of loiter or delay item k starts now (its seconds in the radius field). */
+static void app_hold_start(unsigned k)
+{
+    app.mis.holding = true;
+    app.mis.hold_until_us = app.nav.clock_us + (uint64_t)(app.mis.mission_raw[k].radius * 1e6f);
+}
+
 void app_mission_progress(void)
 {
     mavlink_message_t msg;
@@ -434,8 +448,7 @@ void app_mission_progress(void)
     }
     if (kind != APP_KIND_WAYPOINT) {
         if (!app.mis.holding) {
-            app.mis.holding = true;
-            app.mis.hold_until_us = app.nav.clock_us + (uint64_t)(app.mis.mission_raw[c].radius * 1e6f);
+            app_hold_start(c);
         }
         if (app.nav.clock_us < app.mis.hold_until_us) {
             return;
@@ -452,8 +465,7 @@ void app_mission_progress(void)
         app_hold_here();
         app_statustext(MAV_SEVERITY_WARNING, "mission: no path on, holding");
     } else if (APP_ITEM_KIND(app.mis.mission_raw[c + 1u].frame) == APP_KIND_DELAY) {
-        app.mis.holding = true; /* a delay counts from now */
-        app.mis.hold_until_us = app.nav.clock_us + (uint64_t)(app.mis.mission_raw[c + 1u].radius * 1e6f);
+        app_hold_start(c + 1u); /* a delay counts from now */
     }
 }
 
