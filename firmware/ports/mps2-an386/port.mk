@@ -11,6 +11,12 @@ BOARD_mps2-an386_LD       := firmware/ports/mps2-an386/mps2_an386.ld
 BOARD_mps2-an386_CLOCK_HZ := 25000000
 BOARD_mps2-an386_CFLAGS   := -DAUVMPC_SMOKE_HAVE_MPC -DAUVMPC_PORT_ESC_REPORTS_LATE
 BOARD_mps2-an386_MAP      :=
-# flash < 96 KiB, static RAM < 48 KiB, stack < 4 KiB
-BOARD_mps2-an386_LIMITS   := --max-flash 98304 --max-ram 49152 --max-stack 4096
+# flash < 112 KiB, static RAM < 52 KiB, stack < 4 KiB. (Until the state
+# estimator, the ground-station face, the presets and the thruster-fault
+# logic the image kept within 96 KiB / 48 KiB; with them it is about
+# 104 KiB / 48.2 KiB after the behaviour-neutral savings of docs/firmware-m4.md
+# "Flash". The board has 4 MiB of code SRAM, the STM32F405 768 KiB of code
+# flash: the limit is ours, raised with the features and kept tight so that
+# growth shows. docs/firmware-m4.md.)
+BOARD_mps2-an386_LIMITS   := --max-flash 114688 --max-ram 53248 --max-stack 4096
 BOARD_mps2-an386_QEMU     := mps2-an386
