@@ -300,10 +300,10 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed)
 
 #define APP_AUTO_TURN_MAX AUVMPC_R(0.785) /* rad: a larger turn at a leg's start is flown direct */
 
-/* The horizontal bearing from a to b into *psi; false (psi kept) under 0.5 m. */
-static bool app_bearing(const auvmpc_real_t *a, const auvmpc_traj_waypoint_t *b, auvmpc_real_t *psi)
+/* The horizontal bearing from (ax, ay) to b into *psi; false (psi kept) under 0.5 m. */
+static bool app_bearing(auvmpc_real_t ax, auvmpc_real_t ay, const auvmpc_traj_waypoint_t *b, auvmpc_real_t *psi)
 {
-    const auvmpc_real_t dx = b->x - a[0], dy = b->y - a[1];
+    const auvmpc_real_t dx = b->x - ax, dy = b->y - ay;
     if (dx * dx + dy * dy < AUVMPC_R(0.25)) {
         return false;
     }
@@ -333,7 +333,7 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     if (APP_ITEM_KIND(raw[from].frame) == APP_KIND_DELAY) {
         return auvmpc_traj_direct_plan(&app.modes.direct, &lim, app.nav.eta, app.nav.eta, psi); /* hold here */
     }
-    if (app_bearing(app.nav.eta, &w[from], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX) {
+    if (app_bearing(app.nav.eta[0], app.nav.eta[1], &w[from], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX) {
         to[0] = w[from].x;
         to[1] = w[from].y;
         to[2] = w[from].z > AUVMPC_R(0.0) ? w[from].z : AUVMPC_R(0.0);
@@ -344,7 +344,7 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     while (j + 1u < app.mis.mission_count && APP_ITEM_KIND(raw[j].frame) == APP_KIND_WAYPOINT && w[j].yaw != w[j].yaw &&
            APP_ITEM_KIND(raw[j + 1u].frame) != APP_KIND_DELAY) {
         b = psi;
-        if (app_bearing(&w[j].x, &w[j + 1u], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX) {
+        if (app_bearing(w[j].x, w[j].y, &w[j + 1u], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX) {
             break;
         }
         psi = b;
