@@ -9,7 +9,8 @@ $(FUZZ_DIR)/can_link: $(FUZZ_DIR)/obj-san/firmware/app/thruster_health.o
 $(FUZZ_DIR)/cov/can_link: $(FUZZ_DIR)/obj-cov/firmware/app/thruster_health.o
 
 # The operator's thruster command (app_command.c) acts on the thruster link's
-# health, so the MAVLink harness links the link and its DroneCAN layers too.
-FUZZ_MAVLINK_CAN := firmware/app/can_link.c firmware/app/can_slcan.c $(CAN_SRC)
-$(FUZZ_DIR)/mavlink: $(patsubst %.c,$(FUZZ_DIR)/obj-san/%.o,$(FUZZ_MAVLINK_CAN))
-$(FUZZ_DIR)/cov/mavlink: $(patsubst %.c,$(FUZZ_DIR)/obj-cov/%.o,$(FUZZ_MAVLINK_CAN))
+# health, so the harnesses that link the whole application (MAVLink, storage)
+# link the link and its DroneCAN layers too.
+FUZZ_APP_CAN := firmware/app/can_link.c firmware/app/can_slcan.c $(CAN_SRC)
+$(FUZZ_DIR)/mavlink $(FUZZ_DIR)/storage: $(patsubst %.c,$(FUZZ_DIR)/obj-san/%.o,$(FUZZ_APP_CAN))
+$(FUZZ_DIR)/cov/mavlink $(FUZZ_DIR)/cov/storage: $(patsubst %.c,$(FUZZ_DIR)/obj-cov/%.o,$(FUZZ_APP_CAN))

@@ -25,7 +25,7 @@ from . import metrics as mt
 from . import tuning
 from .controllers import ConfigError, make_controller
 from .scenarios import Scenario, ScenarioError
-from .simcore import InProcessBackend, LoopSpec, Progress, control_ratio, sample_count, simulate
+from .simcore import EstimatingBackend, InProcessBackend, LoopSpec, Progress, control_ratio, sample_count, simulate
 
 
 @dataclass
@@ -161,6 +161,7 @@ def run(
     out = simulate(spec, backend, progress)
     wall = time.perf_counter() - wall0
     if est_cfg is not None:
+        assert isinstance(backend, EstimatingBackend)
         out.log.update(backend.log_entries(out.log["t_samples"]))
     ctl.tau_max = tau_max0  # the metrics' limits are the healthy vehicle's
     # with thruster faults the errors count from the first fault on (docs/thrusters.md)

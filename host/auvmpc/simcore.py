@@ -31,7 +31,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .plant import NDOF, Plant, make_plant
+from .plant import NDOF, Plant, Plant6, make_plant
 from .scenarios import Scenario, ScenarioError
 from .trajectories import Trajectory
 
@@ -204,6 +204,7 @@ class EstimatingBackend(InProcessBackend):
         return out
 
     def _control(self, m: Measurement, traj: Trajectory, t_us: int) -> Command | None:
+        assert m.seen is not None  # the navigation's view: this backend runs only with [navigation]
         cur = m.seen[2]
         self.trace["nav_t"].append(m.t)
         self.trace["nav_eta"].append(np.asarray(m.seen[0], dtype=float))
@@ -313,7 +314,7 @@ class RunLog:
         if cmd is not None:
             d["cmd"][i] = cmd
 
-    def finish(self, done: int, plant: Plant, eta_d: np.ndarray, complete: bool) -> None:
+    def finish(self, done: int, plant: Plant | Plant6, eta_d: np.ndarray, complete: bool) -> None:
         """The last row (the state after the last step, its input held); after a stop at step done the
         logs end there (rows 0..done-1 complete, row done the state the failed step started from)."""
         d = self.d
@@ -444,7 +445,7 @@ class _LoopState:
     cmd: np.ndarray | None  # the thruster commands (held)
 
 
-def _plant_step(spec: LoopSpec, backend: ControllerBackend, i: int, plant: Plant, nav: Any, current: Any,
+def _plant_step(spec: LoopSpec, backend: ControllerBackend, i: int, plant: Plant | Plant6, nav: Any, current: Any,
                 log: RunLog, log_traj: Trajectory, state: _LoopState, solve: np.ndarray) -> None:
     """Plant step i of :func:`simulate`."""
     scn, thr = spec.scn, spec.thrusters
