@@ -512,11 +512,10 @@ def check_parameters(scn: Scenario, params: dict[str, float]) -> None:
             c = lib.auvmpc_params_def(d.index)
             path = "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in d.path or ())
             key = _PARAM_KEYS.get(name) or (f"controller.dlmpc{path}" if d.path else name)
-            unit = ffi.string(c.unit).decode()
-            raise ScenarioError(
+            raise ScenarioError(  # (the table's units stay with the doc tools: params.h, AUVMPC_PARAMS_DESC)
                 f"{scn.source}: key '{key}' = {value:g} (firmware parameter {name}): "
                 f"{ffi.string(lib.auvmpc_param_result_str(r)).decode()}: expected {c.min:g} to {c.max:g}"
-                f"{' ' + unit if unit else ''} (the firmware's range)")
+                " (the firmware's range)")
     if params.get("TRAJ_SOURCE") == 1.0:  # a mission: each item within the firmware's fence (MIS_MAX_DIST)
         c = lib.auvmpc_params_def(table["MIS_MAX_DIST"].index)
         for n, (x, y, z, _) in enumerate(firmware_mission(scn)):

@@ -132,7 +132,7 @@ def test_the_ownership_table_is_read_from_app_ctx_h() -> None:
     import check_layers
 
     owners = check_layers.ctx_owners(str(ROOT / "firmware" / "app" / "app_ctx.h"))
-    assert owners["sched"] == {"app_sched"} and owners["nav"] == {"app_nav"}
+    assert owners["sched"] == {"app_sched", "app_thrusters"} and owners["nav"] == {"app_nav"}  # app_thrusters: app_sched.h's thruster half
     assert owners["mis"] == {"app_mission", "app_store"}
     assert set(owners) >= {"sched", "nav", "modes", "mis", "par", "tel", "sign"}
 

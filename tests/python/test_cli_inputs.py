@@ -188,12 +188,15 @@ def test_trajectory_limits_are_the_firmwares_parameter_ranges() -> None:
 
     ffi, lib = app_lib()
     table = {d.name: d for d in parameter_table()}
+    # the units live with the doc tools (params.h: AUVMPC_PARAMS_DESC): the generated table's column
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "parameters.md").read_text()
+    units = {m.group(1): m.group(2).strip() for m in re.finditer(r"^\| \d+ \| `(\w+)` \|(?:[^|]*\|){4}([^|]*)\|", doc, re.M)}
     for name, key in _PARAM_KEYS.items():
         c = lib.auvmpc_params_def(table[name].index)
         lo, hi, unit, why = SCENARIO_LIMITS[key.split("[")[0]]
         assert name in why or name.startswith("SPI_C") or name == "SPI_Z0", (name, why)
         assert lo >= c.min - 1e-6 * max(1.0, abs(c.min)) and hi == pytest.approx(c.max, rel=1e-6), (name, lo, hi)
-        assert unit == ffi.string(c.unit).decode(), name
+        assert unit == units[name], name
 
 
 def test_hil_refuses_what_the_firmware_would_before_starting_it(tmp_path, capsys) -> None:
