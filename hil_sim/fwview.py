@@ -153,6 +153,9 @@ def firmware_parameters(scn: Scenario, settings: dict[str, Any], defaults: dict[
     else:
         firmware_mission(scn)  # refuses what a mission cannot carry
         p["TRAJ_SOURCE"] = 1
+        # one planned path through the whole mission: the host's reference (auvmpc.trajectories)
+        # plans it so; the firmware's parts (MIS_PARTS 1, its default) have no host model yet
+        p["MIS_PARTS"] = 0
         for name, key in _MIS_PARAMS.items():
             p[name] = getattr(traj, key)
     p["MPC_USE_CUR"] = 1.0 if told else 0.0

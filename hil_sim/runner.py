@@ -366,7 +366,7 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
         # the scenario's vehicle and thruster faults act on the vehicle side; the sil target's firmware
         # side (Thrusters.command) runs the firmware's detector, the firmware its own
         thr = Thrusters(cfg.precision, cfg.thruster_time_constant, vehicle=scn.vehicle, faults=scn.faults,
-                        detect=bool(scn.faults) and cfg.target == "sil")
+                        detect=bool(scn.faults) and not targets.get(cfg.target).has_firmware)
     except ValueError as exc:
         raise ScenarioError(f"--thrusters: {exc}") from None
     if not targets.get(cfg.target).has_firmware:
@@ -462,6 +462,9 @@ def _upload_mission(link: _Link, items: list[tuple[int, int, float, float]]) -> 
     """The MAVLink mission protocol: MISSION_COUNT, a MISSION_ITEM_INT per MISSION_REQUEST_INT, MISSION_ACK."""
     mav = link.mav
     d = mav.mav
+    # item 0 is home in the firmware's default (ArduSub) MAVLink face, as ArduPilot's: the origin,
+    # never flown; the scenario's points follow it
+    items = [(0, 0, 0.0, math.nan)] + list(items)
     mav.send(d.mission_count_encode(1, 1, len(items), 0))
     while True:
         m = mav.wait(lambda m: m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"), 3.0,

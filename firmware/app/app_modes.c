@@ -330,6 +330,14 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     if (from >= app.mis.mission_count) {
         return AUVMPC_ERR_SETTING;
     }
+    if (app_p(app.modes.idx_mis_parts) == 0.0f) {
+        /* MIS_PARTS 0: one path from the pose now through every item (what the host's reference plans) */
+        j = (uint16_t)(app.mis.mission_count - 1u);
+        err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &w[from], (int)(j - from + 1u));
+        app.modes.leg_end = j;
+        app.modes.leg_direct = false;
+        return err;
+    }
     if (APP_ITEM_KIND(raw[from].frame) == APP_KIND_DELAY) {
         return auvmpc_traj_direct_plan(&app.modes.direct, &lim, app.nav.eta, app.nav.eta, psi); /* hold here */
     }
@@ -631,6 +639,7 @@ void app_modes_init(void)
     }
     app.modes.idx_guid_speed = auvmpc_params_find("GUID_SPEED");
     app.modes.idx_man_speed = auvmpc_params_find("MAN_SPEED");
+    app.modes.idx_mis_parts = auvmpc_params_find("MIS_PARTS");
     app.modes.idx_man_yawrate = auvmpc_params_find("MAN_YAWRATE");
     app.modes.idx_man_tmo = auvmpc_params_find("MAN_TMO");
 }

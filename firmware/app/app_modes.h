@@ -41,7 +41,7 @@ typedef struct {
     auvmpc_traj_direct_t direct; /* the guided target's path (trajectory.h: turns while it translates) */
     auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
-    int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo;
+    int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo, idx_mis_parts;
     auvmpc_std_modes_t std; /* AVAILABLE_MODES asked for, the mode CURRENT_MODE last told (std_modes.h) */
 } app_modes_t;
 

@@ -162,6 +162,8 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
     /* Vehicle presets (appended) */
     P_APP("VEHICLE", INT32, 0.0f, (float)(AUVMPC_VEHICLE_PRESETS - 1), 0.0f, "",
           "Vehicle preset (after a restart): 0 paper, 1 bluerov2-heavy (model, thrusters; docs/vehicles.md)"),
+    P_APP("MIS_PARTS", UINT8, 0.0f, 1.0f, 1.0f, "",
+          "AUTO: 1 fly a mission in parts (a sharp turn direct, yaw at its waypoint), 0 one path through all items"),
 };
 
 #define AUVMPC_PARAM_N (sizeof auvmpc_param_table / sizeof auvmpc_param_table[0])
