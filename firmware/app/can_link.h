@@ -65,7 +65,7 @@
 typedef struct {
     uint32_t raw_commands;          /**< RawCommand transfers written to the stream */
     uint32_t raw_commands_enabled;  /**< of which with the allocated commands (not zeros) */
-    uint32_t raw_command_overflow;  /**< RawCommands not sent: no free transmit slot for all frames, or the bus cannot take them */
+    uint32_t raw_command_overflow;  /**< RawCommands not sent: no empty transmit slot for all frames, or the bus cannot take them */
     uint32_t alloc_saturated;       /**< allocations that had to scale tau down */
     uint32_t alloc_errors;          /**< allocations refused (non-finite tau): zeros sent */
     uint32_t node_status_tx;        /**< NodeStatus transfers written */
