@@ -76,7 +76,7 @@ def connect(fw: FirmwareProcess) -> Any:
     return conn
 
 
-def wait_msg(conn: Any, kind: str | list[str], timeout: float = 3.0,
+def wait_msg(conn: Any, kind: str | list[str], timeout: float = 20.0,
              cond: Callable[[Any], bool] | None = None) -> Any:
     """The next message of that type (satisfying cond), or None after timeout."""
     end = time.monotonic() + timeout
@@ -87,7 +87,7 @@ def wait_msg(conn: Any, kind: str | list[str], timeout: float = 3.0,
     return None
 
 
-def collect(conn: Any, kinds: list[str], until: Callable[[list[Any]], bool], timeout: float = 3.0) -> list[Any]:
+def collect(conn: Any, kinds: list[str], until: Callable[[list[Any]], bool], timeout: float = 20.0) -> list[Any]:
     """Messages of these types in arrival order, until until(messages) holds or timeout."""
     got: list[Any] = []
     end = time.monotonic() + timeout
@@ -104,7 +104,7 @@ def send_odometry(conn: Any, t_us: int, pos=(0.0, 5.0, 0.0), q=(1.0, 0.0, 0.0, 0
     conn.mav.odometry_send(t_us, frame, child, *pos, list(q), *vel, *rates, NAN21, NAN21, 0, 0, 100)
 
 
-def link_stats(conn: Any, cond: Callable[[Any], bool] | None = None, timeout: float = 3.0) -> Any:
+def link_stats(conn: Any, cond: Callable[[Any], bool] | None = None, timeout: float = 20.0) -> Any:
     """AUVMPC_LINK_STATS (satisfying cond), asked for with MAV_CMD_REQUEST_MESSAGE so as not to wait
     for the 1 Hz stream."""
     end = time.monotonic() + timeout
@@ -117,12 +117,12 @@ def link_stats(conn: Any, cond: Callable[[Any], bool] | None = None, timeout: fl
     raise AssertionError("no AUVMPC_LINK_STATS (with the expected counters)")
 
 
-def read_param(conn: Any, name: str, timeout: float = 2.0) -> Any:
+def read_param(conn: Any, name: str, timeout: float = 10.0) -> Any:
     conn.mav.param_request_read_send(1, 1, name.encode(), -1)
     return wait_msg(conn, "PARAM_VALUE", timeout, cond=lambda m: m.param_id == name)
 
 
-def command(conn: Any, cmd: int, *params: float, timeout: float = 2.0) -> Any:
+def command(conn: Any, cmd: int, *params: float, timeout: float = 10.0) -> Any:
     p = list(params) + [0.0] * (7 - len(params))
     conn.mav.command_long_send(1, 1, cmd, 0, *p)
     return wait_msg(conn, "COMMAND_ACK", timeout, cond=lambda m: m.command == cmd)

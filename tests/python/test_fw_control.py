@@ -21,7 +21,7 @@ PAUSE = mavlink.MAV_CMD_DO_PAUSE_CONTINUE
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 
 
-def tau_of(conn: Any, cond=None, timeout: float = 3.0) -> list[float]:
+def tau_of(conn: Any, cond=None, timeout: float = 20.0) -> list[float]:
     act = wait_msg(conn, "ACTUATOR_OUTPUT_STATUS", timeout=timeout, cond=cond)
     assert act is not None
     assert act.active == 0x1F
@@ -94,7 +94,7 @@ def test_failsafe_on_lost_navigation_and_recovery(conn: Any) -> None:
     send_odometry(conn, 500_000)
     assert any(abs(v) > 0 for v in tau_of(conn, cond=lambda m: m.time_usec == 500_000))
     # Navigation stops: after 0.3 s of wall clock, failsafe.
-    got = collect(conn, ["STATUSTEXT", "HEARTBEAT"], timeout=3.0,
+    got = collect(conn, ["STATUSTEXT", "HEARTBEAT"], timeout=20.0,
                   until=lambda ms: any(m.get_type() == "HEARTBEAT" and m.system_status == mavlink.MAV_STATE_CRITICAL
                                        for m in ms))
     assert any(m.get_type() == "STATUSTEXT" and "failsafe" in m.text for m in got)

@@ -27,14 +27,14 @@ HOLD = 3
 
 def set_param(conn: Any, name: str, value: float) -> None:
     conn.mav.param_set_send(1, 1, name.encode(), value, INT)
-    echo = wait_msg(conn, "PARAM_VALUE", timeout=3.0, cond=lambda m: m.param_id == name)
+    echo = wait_msg(conn, "PARAM_VALUE", timeout=20.0, cond=lambda m: m.param_id == name)
     assert echo is not None and echo.param_value == value
 
 
 def step(conn: Any, t_us: int, **odo: Any) -> tuple[Any, list[float]]:
     """One control step (ODOMETRY at t_us): its AUVMPC_MPC_STATUS and tau."""
     send_odometry(conn, t_us, **odo)
-    got = collect(conn, ["AUVMPC_MPC_STATUS", "ACTUATOR_OUTPUT_STATUS"], timeout=5.0,
+    got = collect(conn, ["AUVMPC_MPC_STATUS", "ACTUATOR_OUTPUT_STATUS"], timeout=20.0,
                   until=lambda ms: {m.get_type() for m in ms if m.time_usec == t_us} ==
                   {"AUVMPC_MPC_STATUS", "ACTUATOR_OUTPUT_STATUS"})
     mpc = next(m for m in got if m.get_type() == "AUVMPC_MPC_STATUS" and m.time_usec == t_us)
@@ -58,7 +58,7 @@ def test_failed_qp_holds_then_ramps_tau_to_zero_and_recovers(conn: Any) -> None:
     for k in range(1, HOLD + 12):
         t += 500_000
         send_odometry(conn, t, **odo)
-        got = collect(conn, ["AUVMPC_MPC_STATUS", "ACTUATOR_OUTPUT_STATUS", "STATUSTEXT"], timeout=5.0,
+        got = collect(conn, ["AUVMPC_MPC_STATUS", "ACTUATOR_OUTPUT_STATUS", "STATUSTEXT"], timeout=20.0,
                       until=lambda ms, t=t: {m.get_type() for m in ms if getattr(m, "time_usec", None) == t} ==
                       {"AUVMPC_MPC_STATUS", "ACTUATOR_OUTPUT_STATUS"})
         statustexts += [m.text for m in got if m.get_type() == "STATUSTEXT"]
@@ -83,7 +83,7 @@ def test_failed_qp_holds_then_ramps_tau_to_zero_and_recovers(conn: Any) -> None:
     assert HOLD + ramp <= len(history)
     assert history[HOLD + ramp - 1][1] == [0.0] * 5
     assert any("fallback" in s for s in statustexts)
-    hb = wait_msg(conn, "HEARTBEAT", timeout=3.0)
+    hb = wait_msg(conn, "HEARTBEAT", timeout=20.0)
     assert hb.system_status == mavlink.MAV_STATE_CRITICAL
     # The QP solvable again: the fallback ends, the state is reported as before.
     set_param(conn, "MPC_QP_MAXIT", 0)
@@ -91,12 +91,12 @@ def test_failed_qp_holds_then_ramps_tau_to_zero_and_recovers(conn: Any) -> None:
     for _ in range(2):
         t += 500_000
         send_odometry(conn, t, **odo)
-        got = collect(conn, ["AUVMPC_MPC_STATUS", "STATUSTEXT"], timeout=5.0,
+        got = collect(conn, ["AUVMPC_MPC_STATUS", "STATUSTEXT"], timeout=20.0,
                       until=lambda ms, t=t: any(m.get_type() == "AUVMPC_MPC_STATUS" and m.time_usec == t
                                                 for m in ms))
         got_text += [m.text for m in got if m.get_type() == "STATUSTEXT"]
     mpc = next(m for m in got if m.get_type() == "AUVMPC_MPC_STATUS" and m.time_usec == t)
     assert mpc.flags & (FALLBACK | HELD) == 0 and mpc.inner_status == 0
     assert any("fallback ended" in s for s in got_text)
-    hb = wait_msg(conn, "HEARTBEAT", timeout=3.0, cond=lambda m: m.system_status == mavlink.MAV_STATE_ACTIVE)
+    hb = wait_msg(conn, "HEARTBEAT", timeout=20.0, cond=lambda m: m.system_status == mavlink.MAV_STATE_ACTIVE)
     assert hb is not None

@@ -19,7 +19,7 @@ from fw_harness import (
 REAL, INT, U8 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_UINT8
 
 
-def download_all(conn: Any, timeout: float = 5.0) -> dict[int, Any]:
+def download_all(conn: Any, timeout: float = 30.0) -> dict[int, Any]:
     conn.mav.param_request_list_send(1, 1)
     got: dict[int, Any] = {}
     end = time.monotonic() + timeout

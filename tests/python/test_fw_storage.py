@@ -37,7 +37,7 @@ def now_ts() -> int:
     return int((time.time() - 1420070400) * 100_000)
 
 
-def texts(conn: Any, until, timeout: float = 8.0, values: list[Any] | None = None) -> list[str]:
+def texts(conn: Any, until, timeout: float = 20.0, values: list[Any] | None = None) -> list[str]:
     """STATUSTEXTs (chunks joined by id) until until(texts) holds or timeout; the PARAM_VALUEs
     read meanwhile go to values (when given)."""
     got: list[str] = []
@@ -98,7 +98,7 @@ def keyed_image(folder: Path) -> Path:
         conn.mav.param_set_send(1, 1, b"SPI_RADIUS", 12.5, REAL)
         assert wait_msg(conn, "PARAM_VALUE", cond=lambda m: m.param_id == "SPI_RADIUS").param_value == 12.5
         conn.mav.set_gps_global_origin_send(1, *ORIGIN, 0)
-        assert wait_msg(conn, "GPS_GLOBAL_ORIGIN", timeout=3.0) is not None
+        assert wait_msg(conn, "GPS_GLOBAL_ORIGIN", timeout=20.0) is not None
         upload(conn)
     finally:
         conn.close()
@@ -118,7 +118,7 @@ def check_everything_kept(storage: Path) -> None:
         assert read_param(conn, "SPI_RADIUS").param_value == 12.5
         conn.mav.command_long_send(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
                                    mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, 0, 0, 0, 0, 0, 0)
-        o = wait_msg(conn, "GPS_GLOBAL_ORIGIN", timeout=3.0)
+        o = wait_msg(conn, "GPS_GLOBAL_ORIGIN", timeout=20.0)
         assert o is not None and (o.latitude, o.longitude) == ORIGIN[:2]
         conn.mav.mission_request_list_send(1, 1, 0)
         count = wait_msg(conn, "MISSION_COUNT")

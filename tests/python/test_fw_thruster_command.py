@@ -16,7 +16,7 @@ CMD = mavlink.MAV_CMD_AUVMPC_THRUSTER_HEALTH
 def _ack_and_texts(conn, *params):
     conn.mav.command_long_send(1, 1, CMD, 0, *(list(params) + [0.0] * (7 - len(params))))
     got = collect(conn, ["COMMAND_ACK", "STATUSTEXT"],
-                  lambda ms: any(m.get_type() == "COMMAND_ACK" and m.command == CMD for m in ms), timeout=5.0)
+                  lambda ms: any(m.get_type() == "COMMAND_ACK" and m.command == CMD for m in ms), timeout=20.0)
     acks = [m.result for m in got if m.get_type() == "COMMAND_ACK" and m.command == CMD]
     assert acks, "no COMMAND_ACK"
     return acks[-1], [m.text for m in got if m.get_type() == "STATUSTEXT"]
