@@ -49,7 +49,11 @@ board_app_obj  = $(call board_obj,$(1),$(call board_app_src,$(1)))
 # core itself is the arm-float library.
 board_cflags   = $(ARM_CFLAGS) $(ARM_REPORT) -DAUVMPC_HAL_COST_CLOCK_HZ=$(BOARD_$(1)_CLOCK_HZ)u \
                  -Ifirmware/include -I$(BOARD_$(1)_DIR) -Ifirmware/ports/common -Ifirmware/app $(FW_INC) \
-                 $(BOARD_$(1)_CFLAGS)
+                 $(BOARD_$(1)_CFLAGS) $(BOARD_EXTRA_CFLAGS)
+# BOARD_EXTRA_CFLAGS (command line only, with another BUILD directory): a
+# test image, e.g. receive rings smaller than one frame
+# (-DAUVMPC_BOARD_RX_RING=128u) to drive the drivers' full-ring path.
+BOARD_EXTRA_CFLAGS ?=
 BOARD_LDFLAGS  := $(ARM_FLAGS) -nostartfiles --specs=nano.specs -Wl,--gc-sections -Wl,--emit-relocs \
                   -Wl,--fatal-warnings -Wl,--no-warn-rwx-segments
 BOARD_LIBS     := -lm -lc -lgcc

@@ -117,24 +117,12 @@ def hil_sim(*args: str, timeout: float = 180) -> subprocess.CompletedProcess:
                           timeout=timeout, check=False)
 
 
-# A KNOWN DEFECT, open (docs/firmware-stm32.md "Known defect"): under QEMU's netduinoplus2 the
-# STM32 image stops answering ODOMETRY at a random step (seen at 7.5-43.5 s of paper-current, in
-# about half of the 30 s runs since the ground-station telemetry came in; the MPS2 image never).
-# Until it is found, a flight that ends in exactly that error is flown again, at most three times
-# in all; any other failure, and a third wedge, fail the test.
-WEDGE = "no RawCommand from the firmware"
-ATTEMPTS = 3
-
-
 @pytest.fixture(scope="module")
 def pil(images, tmp_path_factory):
     d = tmp_path_factory.mktemp("pil-stm32")
-    for _ in range(ATTEMPTS):
-        r = hil_sim("--target", "stm32f405", "--firmware", str(QEMU_ELF), "--scenario", "paper-current",
-                    "--duration", "30", "--odometry-every", "10", "--parity", "--json", str(d / "run.json"),
-                    "--tlog", str(d / "run.tlog"))
-        if r.returncode == 0 or WEDGE not in r.stderr:
-            break
+    r = hil_sim("--target", "stm32f405", "--firmware", str(QEMU_ELF), "--scenario", "paper-current",
+                "--duration", "30", "--odometry-every", "10", "--parity", "--json", str(d / "run.json"),
+                "--tlog", str(d / "run.tlog"))
     assert r.returncode == 0, r.stdout + r.stderr
     return json.loads((d / "run.json").read_text()), d / "run.tlog", r.stdout
 
@@ -175,11 +163,40 @@ def test_raw_commands_equal_the_mps2_images(images):
 
     scn = scenarios.load("paper-current")
     a = run(scn, HilConfig(target="qemu", firmware=str(MPS2_ELF), duration=10.0, odometry_every=10))
-    for _ in range(ATTEMPTS):  # the known wedge above
-        b = run(scn, HilConfig(target="stm32f405", firmware=str(QEMU_ELF), duration=10.0, odometry_every=10))
-        if b.error is None or WEDGE not in str(b.error):
-            break
+    b = run(scn, HilConfig(target="stm32f405", firmware=str(QEMU_ELF), duration=10.0, odometry_every=10))
     assert a.error is None and b.error is None, (a.error, b.error)
     assert np.abs(a.log["cmd"]).max() > 0
     np.testing.assert_array_equal(a.log["cmd"], b.log["cmd"])
     np.testing.assert_array_equal(a.log["eta"], b.log["eta"])
+
+
+@pytest.fixture(scope="module")
+def small_ring_images(tmp_path_factory) -> Path:
+    """Both boards' images with 128-byte receive rings (board.h), built into
+    their own BUILD directory: one ODOMETRY frame overfills them."""
+    build = tmp_path_factory.mktemp("small-ring")
+    r = subprocess.run(["make", "-s", f"BUILD={build}", "BOARD_EXTRA_CFLAGS=-DAUVMPC_BOARD_RX_RING=128u",
+                        "stm32f405-fw", "mps2-an386-fw"], cwd=ROOT, capture_output=True, text=True, timeout=900, check=False)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return build
+
+
+@needs_qemu
+@pytest.mark.parametrize("target,elf", [("stm32f405", "stm32f405/auvmpc-fw-qemu.elf"),
+                                        ("qemu", "mps2-an386/auvmpc-fw.elf")])
+def test_receive_rings_smaller_than_a_frame_throttle_without_loss_or_wedge(small_ring_images, target, elf, tmp_path):
+    """The drivers' full-ring path: the handler stops taking bytes while the
+    ring is full and read() takes them up again. QEMU 7.2's STM32 USART keeps
+    its interrupt line high until DR is read, so the stm32f405 driver masks
+    the line at the NVIC as well; without that its handler re-entered forever
+    and the image stopped answering at step 0 here (and, with the 1024-byte
+    rings, at a random step of a PIL flight on a loaded machine)."""
+    r = hil_sim("--target", target, "--firmware", str(small_ring_images / elf), "--scenario", "paper-current",
+                "--duration", "20", "--odometry-every", "10", "--json", str(tmp_path / "run.json"))
+    assert r.returncode == 0, r.stdout + r.stderr
+    doc = json.loads((tmp_path / "run.json").read_text())
+    assert doc["error"] is None and doc["steps_done"] == 400
+    lk = doc["link"]
+    assert lk["can"]["raw_commands"] == 41 and lk["firmware_link_stats"]["odometry_received"] == 41
+    assert lk["firmware_link_stats"]["rx_bad_crc"] == 0  # no byte lost inside a frame
+    assert 0 < doc["metrics"]["position_error"]["mean"] < 0.01

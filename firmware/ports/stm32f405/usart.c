@@ -5,7 +5,8 @@
  * Receive: RXNE interrupt moves the data register into the ring; when the
  * ring is full the byte is dropped and counted (on the part the sender does
  * not wait; under QEMU the next byte comes only after DR is read, so the
- * handler turns RXNEIE off instead and read() turns it on again: no loss).
+ * handler turns RXNEIE off and masks the USART's NVIC line instead, and
+ * read() undoes both: no loss).
  * An overrun (ORE, the part only) is counted. Transmit: write queues into
  * the ring and enables TXEIE; the handler feeds DR while TXE is set and turns
  * TXEIE off when the ring is empty. QEMU's model sends each byte at once and
@@ -31,6 +32,7 @@
 
 typedef struct {
     uint32_t base;
+    uint8_t irq; /* its NVIC line */
     volatile uint16_t rx_head, rx_tail, tx_head, tx_tail; /* free-running indices */
     volatile bool rx_throttled;
     auvmpc_board_uart_stats_t stats;
@@ -88,6 +90,7 @@ void auvmpc_port_uart_init(void)
         auvmpc_usart_t *u = &auvmpc_usarts[i];
         const uint8_t irq = auvmpc_usart_irqs[i];
         u->base = auvmpc_usart_bases[i];
+        u->irq = irq;
         AUVMPC_USART_CR1(u->base) = 0u;
         AUVMPC_USART_CR2(u->base) = 0u; /* 1 stop bit */
         AUVMPC_USART_CR3(u->base) = 0u;
@@ -110,8 +113,14 @@ static void auvmpc_usart_rx(auvmpc_usart_t *u, uint32_t sr)
         return;
     }
     if ((uint16_t)(u->rx_head - u->rx_tail) >= AUVMPC_BOARD_RX_RING) {
-        /* Full: leave the byte in DR and stop listening until read() makes room. */
+        /* Full: leave the byte in DR and stop listening until read() makes
+         * room. RXNEIE off is enough on the part; QEMU 7.2's model lowers its
+         * interrupt line only when DR is read, so the level-sensitive line
+         * would stay high and re-enter this handler forever (the thread that
+         * drains the ring never runs again). The USART's NVIC line is
+         * therefore masked too; read() unmasks both. */
         AUVMPC_USART_CR1(u->base) &= ~AUVMPC_USART_CR1_RXNEIE;
+        AUVMPC_NVIC_ICER(u->irq / 32u) = 1u << (u->irq % 32u);
         u->rx_throttled = true;
         return;
     }
@@ -205,6 +214,7 @@ size_t auvmpc_board_uart_read(auvmpc_board_uart_t uart, uint8_t *buf, size_t cap
         uint32_t mask = auvmpc_port_irq_save();
         u->rx_throttled = false;
         AUVMPC_USART_CR1(u->base) |= AUVMPC_USART_CR1_RXNEIE; /* the waiting byte raises it again */
+        AUVMPC_NVIC_ISER(u->irq / 32u) = 1u << (u->irq % 32u);
         auvmpc_port_irq_restore(mask);
     }
     return n;
