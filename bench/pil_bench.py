@@ -37,7 +37,7 @@ REPO = Path(__file__).resolve().parents[1]
 FOOTPRINT = REPO / "build" / "mps2-an386" / "auvmpc-fw.footprint.json"
 # Per PIL target: QEMU machine, footprint report of the image a board is flashed with, limits (port.mk).
 BOARDS = {
-    "qemu": ("mps2-an386", FOOTPRINT, (114688, 53248, 4096)),  # firmware/ports/mps2-an386/port.mk
+    "qemu": ("mps2-an386", FOOTPRINT, (114688, 49152, 4096)),  # firmware/ports/mps2-an386/port.mk
     "stm32f405": ("netduinoplus2", REPO / "build" / "stm32f405" / "auvmpc-fw.footprint.json", (786432, 188416, 8192)),
 }
 PARTS = ("ref", "outer", "inner", "alloc", "io", "est")  # est: the state estimator in the step (0 when off)

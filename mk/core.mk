@@ -65,10 +65,22 @@ obj_inc = $(strip $(if $(filter firmware/src/% bench/%,$(1)),$(CORE_INC), \
 # obj_of(config, sources): their objects in that configuration.
 obj_of = $(patsubst %.c,$(BUILD)/obj/$(1)/%.o,$(2))
 
+# ARM_HOT_SRC: core sources compiled with ARM_HOT_OPT on the Cortex-M4F
+# (the rest keeps -Os for flash). The last -O wins; -std=c99 keeps
+# -ffp-contract=off (and VMLA rounds its product), so no level fuses or
+# reorders float operations: the same bits at any level. Measured per file
+# (docs/firmware-m4.md, "Cost of a controller step"): only the dense
+# kernels (the Cholesky factor, the dot products) are faster at -O2; the
+# condensing's written-out kernels, the inner loop and the QP's other files
+# are slower or gain too little for their flash.
+ARM_HOT_SRC ?= firmware/src/linalg.c
+ARM_HOT_OPT ?= -O2
+obj_hot = $(if $(filter arm-%,$(1)),$(if $(filter $(2),$(ARM_HOT_SRC)),$(ARM_HOT_OPT)))
+
 define obj_config
 $(BUILD)/obj/$(1)/%.o: %.c Makefile mk/core.mk | $(STAMPS)/sysdeps
 	@mkdir -p $$(@D)
-	$$(CFG_$(1)) $$(call obj_inc,$$<) $(DEPFLAGS) -c $$< -o $$@
+	$$(CFG_$(1)) $$(call obj_hot,$(1),$$<) $$(call obj_inc,$$<) $(DEPFLAGS) -c $$< -o $$@
 $(BUILD)/core/$(1)/libauvmpc.a: $(call obj_of,$(1),$(CORE_SRC))
 	@mkdir -p $$(@D) && rm -f $$@
 	$(call cfg_ar,$(1)) rcs $$@ $$^
