@@ -1,8 +1,8 @@
 /*
- * firmware/app/hal.h on the mps2-an386 board: streams on UART0 (MAVLink) and
- * UART1 (SLCAN), the SysTick clock, the cost clock (SysTick cycles at 25 MHz,
- * when built with AUVMPC_HAL_COST_CLOCK_HZ, as mk/m4.mk does), and the
- * parameter image in the reserved storage area.
+ * firmware/app/hal.h's storage on the mps2-an386 board: the parameter image
+ * in the reserved storage area. The streams (UART0 MAVLink, UART1 SLCAN),
+ * the clocks and the MAVLink peer are the shared ring HAL's over board.h
+ * (firmware/ports/common/hal_uart.c).
  *
  * Storage: two 4 KiB pages, two copies of the image (hal.h's
  * AUVMPC_HAL_STORAGE_COPIES), each a header (magic, sequence number, length,
@@ -15,9 +15,6 @@
  * torn write) leaves the other copy, so nothing stored is lost. A page whose
  * header is all 0x00 or all 0xFF is blank (never written, or invalidated by
  * a save in progress); any other invalid page counts as a bad copy.
- *
- * The UART has one peer: auvmpc_hal_mav_peer() is 0 and writes to a peer are
- * writes to the stream.
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -125,50 +122,6 @@ static int auvmpc_hal_newest(auvmpc_hal_page_header_t *h)
     return -1;
 }
 
-size_t auvmpc_hal_read(auvmpc_hal_stream_t stream, uint8_t *buf, size_t cap)
-{
-    if ((unsigned)stream >= (unsigned)AUVMPC_HAL_STREAM_COUNT) {
-        return 0u;
-    }
-    return auvmpc_board_uart_read((auvmpc_board_uart_t)stream, buf, cap);
-}
-
-bool auvmpc_hal_write(auvmpc_hal_stream_t stream, const uint8_t *buf, size_t len)
-{
-    if ((unsigned)stream >= (unsigned)AUVMPC_HAL_STREAM_COUNT) {
-        return false;
-    }
-    return auvmpc_board_uart_write_all((auvmpc_board_uart_t)stream, buf, len);
-}
-
-size_t auvmpc_hal_write_space(auvmpc_hal_stream_t stream)
-{
-    if ((unsigned)stream >= (unsigned)AUVMPC_HAL_STREAM_COUNT) {
-        return 0u;
-    }
-    return auvmpc_board_uart_tx_free((auvmpc_board_uart_t)stream);
-}
-
-uint64_t auvmpc_hal_time_us(void)
-{
-    return auvmpc_board_time_us();
-}
-
-#ifdef AUVMPC_HAL_COST_CLOCK_HZ
-#if AUVMPC_HAL_COST_CLOCK_HZ != AUVMPC_BOARD_CYCLE_HZ
-#error "hal_mps2: AUVMPC_HAL_COST_CLOCK_HZ must be the board's cycle clock (AUVMPC_BOARD_CYCLE_HZ)"
-#endif
-uint64_t auvmpc_hal_cost_ticks(void)
-{
-    return auvmpc_board_cycles();
-}
-
-uint32_t auvmpc_hal_stack_used(void)
-{
-    return (uint32_t)auvmpc_board_stack_used();
-}
-#endif
-
 bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len)
 {
     auvmpc_hal_page_header_t h;
@@ -229,21 +182,4 @@ bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
 void auvmpc_hal_storage_info(auvmpc_hal_storage_info_t *out)
 {
     *out = auvmpc_hal_info;
-}
-
-uint8_t auvmpc_hal_mav_peer(void)
-{
-    return 0u;
-}
-
-bool auvmpc_hal_mav_write_to(uint8_t peer, const uint8_t *buf, size_t len)
-{
-    (void)peer; /* one peer on a UART */
-    return auvmpc_hal_write(AUVMPC_HAL_STREAM_MAVLINK, buf, len);
-}
-
-size_t auvmpc_hal_mav_write_space_to(uint8_t peer)
-{
-    (void)peer;
-    return auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK);
 }

@@ -21,11 +21,10 @@
  * AUVMPC_ESC_STATUS). The link is polled in the same
  * watchdog window as the application.
  *
- * Shutdown request: the line "shutdown" on the console (UART2) stops the
- * application in order (auvmpc_app_shutdown: zero thrust, STATUSTEXT,
- * disarm), lets the UARTs drain, prints "auvmpc-fw: stopped" and halts.
- * tools/qemu_run.py sends it on SIGTERM/SIGINT, as the POSIX port acts on
- * those signals.
+ * The hooks every microcontroller board answers alike (the log and the
+ * "shutdown" line on the console, UART2; the watchdog window; WFI; the
+ * orderly stop) are firmware/ports/common/mcu_hooks.c's; this file keeps
+ * main(), the board's unique id and its driver service.
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -35,15 +34,6 @@
 #include "board.h"
 #include "fw_main.h"
 
-/** How long the shutdown waits for each UART to drain. */
-#define AUVMPC_PORT_DRAIN_US 100000u
-
-void auvmpc_port_log(const char *text)
-{
-    (void)auvmpc_board_console_write(text);
-    (void)auvmpc_board_console_write("\r\n");
-}
-
 void auvmpc_port_unique_id(uint8_t uid[16])
 {
     unsigned i;
@@ -52,62 +42,9 @@ void auvmpc_port_unique_id(uint8_t uid[16])
     }
 }
 
-void auvmpc_port_watch_begin(uint32_t timeout_us)
-{
-    auvmpc_board_watchdog_start(timeout_us);
-}
-
-void auvmpc_port_watch_end(void)
-{
-    auvmpc_board_watchdog_stop();
-}
-
 void auvmpc_port_poll(void)
 {
     /* the UARTs are interrupt driven: nothing to service */
-}
-
-/* Whether the console has received the line "shutdown". */
-bool auvmpc_port_stop_requested(void)
-{
-    static const char word[] = "shutdown";
-    static size_t matched;
-    static bool line_start = true;
-    uint8_t buf[16];
-    size_t n = auvmpc_board_uart_read(AUVMPC_BOARD_UART_CONSOLE, buf, sizeof buf);
-    size_t i;
-    for (i = 0u; i < n; ++i) {
-        char c = (char)buf[i];
-        if (c == '\r' || c == '\n') {
-            if (matched == sizeof word - 1u) {
-                return true;
-            }
-            matched = 0u;
-            line_start = true;
-        } else if (line_start && matched < sizeof word - 1u && c == word[matched]) {
-            ++matched;
-        } else {
-            matched = 0u;
-            line_start = false;
-        }
-    }
-    return false;
-}
-
-void auvmpc_port_idle(void)
-{
-    auvmpc_board_idle();
-}
-
-void auvmpc_port_stopped(void)
-{
-    unsigned u;
-    for (u = 0u; u < (unsigned)AUVMPC_BOARD_UART_COUNT; ++u) {
-        (void)auvmpc_board_uart_flush((auvmpc_board_uart_t)u, AUVMPC_PORT_DRAIN_US);
-    }
-    (void)auvmpc_board_console_write("auvmpc-fw: stopped\r\n");
-    (void)auvmpc_board_uart_flush(AUVMPC_BOARD_UART_CONSOLE, AUVMPC_PORT_DRAIN_US);
-    auvmpc_board_halt();
 }
 
 int main(void)

@@ -3,9 +3,11 @@
 # docs/firmware-m4.md. Registry: mk/board.mk.
 BOARDS += mps2-an386
 BOARD_mps2-an386_DIR      := firmware/ports/mps2-an386
+# The board's own files (vector table, bring-up, UART driver, storage) and the
+# shared Cortex-M core, fault report and ring HAL of firmware/ports/common.
 BOARD_mps2-an386_SRC      := $(addprefix firmware/ports/mps2-an386/,startup.c board.c uart.c hal_mps2.c) \
-                             firmware/ports/common/fmt.c
-BOARD_mps2-an386_MAIN     := firmware/ports/mps2-an386/main_app.c
+                             $(addprefix firmware/ports/common/,cortexm.c hal_uart.c fmt.c)
+BOARD_mps2-an386_MAIN     := firmware/ports/mps2-an386/main_app.c firmware/ports/common/mcu_hooks.c
 BOARD_mps2-an386_APP_EXCLUDE :=
 BOARD_mps2-an386_LD       := firmware/ports/mps2-an386/mps2_an386.ld
 BOARD_mps2-an386_CLOCK_HZ := 25000000

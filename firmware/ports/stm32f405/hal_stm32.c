@@ -1,8 +1,9 @@
 /*
- * firmware/app/hal.h on the stm32f405 board: streams on USART1 (MAVLink) and
- * USART2 (SLCAN: the CAN frame seam is firmware/app/can_slcan.c on top of
- * it), the SysTick clock, the cost clock (core cycles at 168 MHz, when built
- * with AUVMPC_HAL_COST_CLOCK_HZ as the board's port.mk does), and storage.
+ * firmware/app/hal.h's storage on the stm32f405 board. The streams (USART1
+ * MAVLink, USART2 SLCAN: the CAN frame seam is firmware/app/can_slcan.c on
+ * top of it), the clocks (the cost clock: core cycles at 168 MHz) and the
+ * MAVLink peer are the shared ring HAL's over board.h
+ * (firmware/ports/common/hal_uart.c).
  *
  * Storage: on the part, the two-sector flash store
  * (firmware/drivers/stm32/flash_store.[ch]: sectors 10 and 11 used
@@ -20,50 +21,6 @@
 #include "hal.h"
 #include "board.h"
 #include "flash_store.h"
-
-size_t auvmpc_hal_read(auvmpc_hal_stream_t stream, uint8_t *buf, size_t cap)
-{
-    if ((unsigned)stream >= (unsigned)AUVMPC_HAL_STREAM_COUNT) {
-        return 0u;
-    }
-    return auvmpc_board_uart_read((auvmpc_board_uart_t)stream, buf, cap);
-}
-
-bool auvmpc_hal_write(auvmpc_hal_stream_t stream, const uint8_t *buf, size_t len)
-{
-    if ((unsigned)stream >= (unsigned)AUVMPC_HAL_STREAM_COUNT) {
-        return false;
-    }
-    return auvmpc_board_uart_write_all((auvmpc_board_uart_t)stream, buf, len);
-}
-
-size_t auvmpc_hal_write_space(auvmpc_hal_stream_t stream)
-{
-    if ((unsigned)stream >= (unsigned)AUVMPC_HAL_STREAM_COUNT) {
-        return 0u;
-    }
-    return auvmpc_board_uart_tx_free((auvmpc_board_uart_t)stream);
-}
-
-uint64_t auvmpc_hal_time_us(void)
-{
-    return auvmpc_board_time_us();
-}
-
-#ifdef AUVMPC_HAL_COST_CLOCK_HZ
-#if AUVMPC_HAL_COST_CLOCK_HZ != AUVMPC_BOARD_CYCLE_HZ
-#error "hal_stm32: AUVMPC_HAL_COST_CLOCK_HZ must be the board's cycle clock (AUVMPC_BOARD_CYCLE_HZ)"
-#endif
-uint64_t auvmpc_hal_cost_ticks(void)
-{
-    return auvmpc_board_cycles();
-}
-
-uint32_t auvmpc_hal_stack_used(void)
-{
-    return (uint32_t)auvmpc_board_stack_used();
-}
-#endif
 
 /* ---- storage: the flash store on the part, a RAM image under emulation ---- */
 static uint8_t auvmpc_ram_image[AUVMPC_HAL_STORAGE_MAX];
@@ -138,27 +95,9 @@ bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
 /* ---- hal.h's storage health and peer functions (docs/reliability.md) ----
  * The flash store keeps records in two sectors used alternately: what it
  * knows of a damaged record is not reported here (copies_bad stays 0), only
- * whether the last load found an image and whether the last save worked. The
- * USART has one peer. */
+ * whether the last load found an image and whether the last save worked. */
 
 void auvmpc_hal_storage_info(auvmpc_hal_storage_info_t *out)
 {
     *out = auvmpc_hal_info;
-}
-
-uint8_t auvmpc_hal_mav_peer(void)
-{
-    return 0u;
-}
-
-bool auvmpc_hal_mav_write_to(uint8_t peer, const uint8_t *buf, size_t len)
-{
-    (void)peer;
-    return auvmpc_hal_write(AUVMPC_HAL_STREAM_MAVLINK, buf, len);
-}
-
-size_t auvmpc_hal_mav_write_space_to(uint8_t peer)
-{
-    (void)peer;
-    return auvmpc_hal_write_space(AUVMPC_HAL_STREAM_MAVLINK);
 }

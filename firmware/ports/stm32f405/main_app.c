@@ -6,10 +6,11 @@
  * through the SLCAN implementation of hal.h's CAN seam on USART2, each poll
  * inside the SysTick poll watchdog's window, WFI between polls.
  *
- * Shutdown request: the line "shutdown" on the console (USART3) stops the
- * application in order (zero thrust, STATUSTEXT, disarm), drains the
- * USARTs, prints "auvmpc-fw: stopped" and halts; the QEMU runner sends it on
- * SIGTERM/SIGINT, as on the mps2-an386 board.
+ * The hooks every microcontroller board answers alike (the log and the
+ * "shutdown" line on the console, USART3; the watchdog window; WFI; the
+ * orderly stop) are firmware/ports/common/mcu_hooks.c's; this file keeps
+ * main() and its clock report, the part's unique id, the emulation answer
+ * and the bxCAN variant's driver service.
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -19,15 +20,6 @@
 #include "board.h"
 #include "fw_main.h"
 
-/** How long the shutdown waits for each USART to drain. */
-#define AUVMPC_PORT_DRAIN_US 100000u
-
-void auvmpc_port_log(const char *text)
-{
-    (void)auvmpc_board_console_write(text);
-    (void)auvmpc_board_console_write("\r\n");
-}
-
 void auvmpc_port_unique_id(uint8_t uid[16])
 {
     auvmpc_board_unique_id(uid);
@@ -36,16 +28,6 @@ void auvmpc_port_unique_id(uint8_t uid[16])
 bool auvmpc_port_emulated(void)
 {
     return auvmpc_board_emulated();
-}
-
-void auvmpc_port_watch_begin(uint32_t timeout_us)
-{
-    auvmpc_board_watchdog_start(timeout_us);
-}
-
-void auvmpc_port_watch_end(void)
-{
-    auvmpc_board_watchdog_stop();
 }
 
 /* The stm32f405-can variant: bxCAN on CAN1 carries the thruster link
@@ -66,49 +48,6 @@ void auvmpc_port_poll(void)
     }
     auvmpc_board_can_poll();
 #endif
-}
-
-/* Whether the console has received the line "shutdown". */
-bool auvmpc_port_stop_requested(void)
-{
-    static const char word[] = "shutdown";
-    static size_t matched;
-    static bool line_start = true;
-    uint8_t buf[16];
-    size_t n = auvmpc_board_uart_read(AUVMPC_BOARD_UART_CONSOLE, buf, sizeof buf);
-    size_t i;
-    for (i = 0u; i < n; ++i) {
-        char c = (char)buf[i];
-        if (c == '\r' || c == '\n') {
-            if (matched == sizeof word - 1u) {
-                return true;
-            }
-            matched = 0u;
-            line_start = true;
-        } else if (line_start && matched < sizeof word - 1u && c == word[matched]) {
-            ++matched;
-        } else {
-            matched = 0u;
-            line_start = false;
-        }
-    }
-    return false;
-}
-
-void auvmpc_port_idle(void)
-{
-    auvmpc_board_idle();
-}
-
-void auvmpc_port_stopped(void)
-{
-    unsigned u;
-    for (u = 0u; u < (unsigned)AUVMPC_BOARD_UART_COUNT; ++u) {
-        (void)auvmpc_board_uart_flush((auvmpc_board_uart_t)u, AUVMPC_PORT_DRAIN_US);
-    }
-    (void)auvmpc_board_console_write("auvmpc-fw: stopped\r\n");
-    (void)auvmpc_board_uart_flush(AUVMPC_BOARD_UART_CONSOLE, AUVMPC_PORT_DRAIN_US);
-    auvmpc_board_halt();
 }
 
 int main(void)

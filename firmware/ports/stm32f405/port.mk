@@ -3,9 +3,13 @@
 # docs/firmware-stm32.md. Registry: mk/board.mk.
 BOARDS += stm32f405
 BOARD_stm32f405_DIR      := firmware/ports/stm32f405
+# The board's own files (vector table, bring-up, USART driver, storage), the
+# flash store, and the shared Cortex-M core, fault report and ring HAL of
+# firmware/ports/common.
 BOARD_stm32f405_SRC      := $(addprefix firmware/ports/stm32f405/,startup.c board.c usart.c hal_stm32.c) \
-                            firmware/drivers/stm32/flash_store.c
-BOARD_stm32f405_MAIN     := firmware/ports/stm32f405/main_app.c
+                            firmware/drivers/stm32/flash_store.c \
+                            $(addprefix firmware/ports/common/,cortexm.c hal_uart.c)
+BOARD_stm32f405_MAIN     := firmware/ports/stm32f405/main_app.c firmware/ports/common/mcu_hooks.c
 # The thruster link runs over the SLCAN seam on USART2 (firmware/app/can_slcan.c)
 # until the bxCAN driver implements the seam; that board variant then lists
 # can_slcan.c here and the driver in SRC.

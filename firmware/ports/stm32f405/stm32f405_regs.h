@@ -10,45 +10,9 @@
 
 #include <stdint.h>
 
-#define AUVMPC_REG(addr) (*(volatile uint32_t *)(uintptr_t)(addr))
+#include "cortexm_regs.h" /* the Cortex-M4 core's registers */
 
-/* ---- Cortex-M4 system control space ---- */
-#define AUVMPC_SCB_ICSR  AUVMPC_REG(0xE000ED04u)
-#define AUVMPC_SCB_VTOR  AUVMPC_REG(0xE000ED08u)
-#define AUVMPC_SCB_AIRCR AUVMPC_REG(0xE000ED0Cu)
-#define AUVMPC_SCB_CCR   AUVMPC_REG(0xE000ED14u)
-#define AUVMPC_SCB_SHPR3 AUVMPC_REG(0xE000ED20u)
-#define AUVMPC_SCB_SHCSR AUVMPC_REG(0xE000ED24u)
-#define AUVMPC_SCB_CFSR  AUVMPC_REG(0xE000ED28u)
-#define AUVMPC_SCB_HFSR  AUVMPC_REG(0xE000ED2Cu)
-#define AUVMPC_SCB_MMFAR AUVMPC_REG(0xE000ED34u)
-#define AUVMPC_SCB_BFAR  AUVMPC_REG(0xE000ED38u)
-#define AUVMPC_SCB_CPACR AUVMPC_REG(0xE000ED88u)
-#define AUVMPC_CPACR_CP10_CP11 (0xFu << 20)
-#define AUVMPC_ICSR_PENDSTSET (1u << 26)
-#define AUVMPC_SHCSR_MEMFAULTENA (1u << 16)
-#define AUVMPC_SHCSR_BUSFAULTENA (1u << 17)
-#define AUVMPC_SHCSR_USGFAULTENA (1u << 18)
-#define AUVMPC_CCR_DIV_0_TRP (1u << 4)
-#define AUVMPC_CCR_STKALIGN (1u << 9)
-
-#define AUVMPC_SYST_CSR AUVMPC_REG(0xE000E010u)
-#define AUVMPC_SYST_RVR AUVMPC_REG(0xE000E014u)
-#define AUVMPC_SYST_CVR AUVMPC_REG(0xE000E018u)
-#define AUVMPC_SYST_CSR_ENABLE (1u << 0)
-#define AUVMPC_SYST_CSR_TICKINT (1u << 1)
-#define AUVMPC_SYST_CSR_CLKSOURCE (1u << 2) /* processor clock (HCLK) */
-#define AUVMPC_SYST_MASK 0x00FFFFFFu
-
-#define AUVMPC_NVIC_ISER(n) AUVMPC_REG(0xE000E100u + 4u * (n))
-#define AUVMPC_NVIC_ICER(n) AUVMPC_REG(0xE000E180u + 4u * (n))
-#define AUVMPC_NVIC_ICPR(n) AUVMPC_REG(0xE000E280u + 4u * (n))
-#define AUVMPC_NVIC_IPR(irq) (*(volatile uint8_t *)(uintptr_t)(0xE000E400u + (irq)))
-
-#define AUVMPC_MPU_CTRL AUVMPC_REG(0xE000ED94u)
-#define AUVMPC_MPU_RNR  AUVMPC_REG(0xE000ED98u)
-#define AUVMPC_MPU_RBAR AUVMPC_REG(0xE000ED9Cu)
-#define AUVMPC_MPU_RASR AUVMPC_REG(0xE000EDA0u)
+#define AUVMPC_REG(addr) AUVMPC_REG32(addr)
 
 /* ---- RCC (RM0090 section 7.3) ---- */
 #define AUVMPC_RCC_BASE 0x40023800u

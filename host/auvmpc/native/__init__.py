@@ -371,6 +371,29 @@ class StepResult:
     inner: LoopInfo
 
 
+def _defaults_with(ffi: Any, lib: Any, ctype: str, overrides: Mapping[str, Any] | None = None,
+                   path: str = "") -> Any:
+    """A new ``ctype`` (``"auvmpc_settings_t"``...) filled by its C default function
+    (``auvmpc_settings_default``; the ``_t`` of the type dropped), then the overrides
+    written over it (:func:`dict_into_struct`, naming the key on error)."""
+    c = ffi.new(f"{ctype} *")
+    getattr(lib, ctype[:-2] + "_default")(c)
+    if overrides:
+        dict_into_struct(ffi, c, overrides, path)
+    return c
+
+
+class _CoreObject:
+    """What the in-process objects of the core library share: the build of the
+    precision asked for (``ffi``, ``lib``) and the vehicle they model, the C
+    library's defaults with ``vehicle``'s fields written over them."""
+
+    def __init__(self, precision: str, vehicle: Mapping[str, Any] | None) -> None:
+        self.precision = precision
+        self.ffi, self.lib = load(precision)
+        self._vehicle = _defaults_with(self.ffi, self.lib, "auvmpc_vehicle_t", vehicle)
+
+
 def _settings_mode_to_names(d: dict, ffi: Any) -> dict:
     values = {v: k for k, v in _mode_names(ffi).items()}
     for loop in ("outer", "inner"):
@@ -379,7 +402,7 @@ def _settings_mode_to_names(d: dict, ffi: Any) -> dict:
     return d
 
 
-class Controller:
+class Controller(_CoreObject):
     """The double closed-loop MPC of the core library, in process.
 
     Args:
@@ -395,17 +418,9 @@ class Controller:
 
     def __init__(self, precision: str = "double", settings: Mapping[str, Any] | None = None,
                  vehicle: Mapping[str, Any] | None = None) -> None:
-        self.precision = precision
-        self.ffi, self.lib = load(precision)
+        super().__init__(precision, vehicle)
         ffi, lib = self.ffi, self.lib
-        self._settings = ffi.new("auvmpc_settings_t *")
-        lib.auvmpc_settings_default(self._settings)
-        if settings:
-            dict_into_struct(ffi, self._settings, settings)
-        self._vehicle = ffi.new("auvmpc_vehicle_t *")
-        lib.auvmpc_vehicle_default(self._vehicle)
-        if vehicle:
-            dict_into_struct(ffi, self._vehicle, vehicle)
+        self._settings = _defaults_with(ffi, lib, "auvmpc_settings_t", settings)
         self._ctl = ffi.new("auvmpc_controller_t *")
         _check(lib, ffi, lib.auvmpc_controller_init(self._ctl, self._vehicle, self._settings),
                "auvmpc_controller_init")
@@ -420,17 +435,13 @@ class Controller:
     def default_settings(precision: str = "double") -> dict[str, Any]:
         """The C library's default settings as a nested dict (mode as a name)."""
         ffi, lib = load(precision)
-        s = ffi.new("auvmpc_settings_t *")
-        lib.auvmpc_settings_default(s)
-        return _settings_mode_to_names(struct_to_dict(ffi, s), ffi)
+        return _settings_mode_to_names(struct_to_dict(ffi, _defaults_with(ffi, lib, "auvmpc_settings_t")), ffi)
 
     @staticmethod
     def default_vehicle(precision: str = "double") -> dict[str, Any]:
         """The C library's default vehicle parameters as a dict."""
         ffi, lib = load(precision)
-        v = ffi.new("auvmpc_vehicle_t *")
-        lib.auvmpc_vehicle_default(v)
-        return struct_to_dict(ffi, v)
+        return struct_to_dict(ffi, _defaults_with(ffi, lib, "auvmpc_vehicle_t"))
 
     @property
     def settings(self) -> dict[str, Any]:
@@ -531,7 +542,7 @@ class Controller:
 EST_RESULTS = ("fused", "started", "rejected_nonfinite", "rejected_gate", "rejected_old")
 
 
-class Estimator:
+class Estimator(_CoreObject):
     """The state estimator of the core library (auvmpc/estimator.h, docs/estimator.md), in process.
 
     Times are integer microseconds (the firmware's control clock). config: dict overriding fields
@@ -544,17 +555,9 @@ class Estimator:
 
     def __init__(self, precision: str = "double", config: Mapping[str, Any] | None = None,
                  vehicle: Mapping[str, Any] | None = None) -> None:
-        self.precision = precision
-        self.ffi, self.lib = load(precision)
+        super().__init__(precision, vehicle)
         ffi, lib = self.ffi, self.lib
-        self._cfg = ffi.new("auvmpc_est_config_t *")
-        lib.auvmpc_est_config_default(self._cfg)
-        if config:
-            dict_into_struct(ffi, self._cfg, config, "estimator")
-        self._vehicle = ffi.new("auvmpc_vehicle_t *")
-        lib.auvmpc_vehicle_default(self._vehicle)
-        if vehicle:
-            dict_into_struct(ffi, self._vehicle, vehicle)
+        self._cfg = _defaults_with(ffi, lib, "auvmpc_est_config_t", config, "estimator")
         self._e = ffi.new("auvmpc_est_t *")
         _check(lib, ffi, lib.auvmpc_est_init(self._e, self._vehicle, self._cfg), "auvmpc_est_init")
         self._a = ffi.new("auvmpc_real_t[5]")
@@ -565,9 +568,7 @@ class Estimator:
     def default_config(precision: str = "double") -> dict[str, Any]:
         """The C library's default configuration as a dict."""
         ffi, lib = load(precision)
-        c = ffi.new("auvmpc_est_config_t *")
-        lib.auvmpc_est_config_default(c)
-        return struct_to_dict(ffi, c)
+        return struct_to_dict(ffi, _defaults_with(ffi, lib, "auvmpc_est_config_t"))
 
     @property
     def config(self) -> dict[str, Any]:
