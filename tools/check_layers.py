@@ -11,8 +11,12 @@ configuration in tools/layers.toml:
              first, the scheduler last) and uses symbols of its own layer or
              of lower ones only: a call up is an error;
   writes     every part of the application's context (`app.<part>`) is
-             assigned only in the .c file of its owner, the owners read from
-             the table in firmware/app/app_ctx.h (`app.<part>  <module>.h`).
+             written only in the .c file of its owner, the owners read from
+             the table in firmware/app/app_ctx.h (`app.<part>  <module>.h`):
+             assignments, ++/--, memset/memcpy, non-const pointers taken to
+             it, and calls that hand it to a pointer-to-non-const parameter
+             of a function declared under --src-dir or --header-dir (a write
+             through the core or a small state machine).
 
 What is found and is listed under `expected` in the configuration is
 reported as known and does not fail; anything else fails (exit 1), and an
@@ -20,7 +24,7 @@ reported as known and does not fail; anything else fails (exit 1), and an
 the list only shrinks). Usage:
 
     check_layers.py [--config tools/layers.toml] [--nm nm] [--ctx app_ctx.h]
-                    [--src-dir DIR ...] OBJ...
+                    [--src-dir DIR ...] [--header-dir DIR ...] OBJ...
 """
 from __future__ import annotations
 
@@ -137,9 +141,104 @@ def _strip_comments(text: str) -> str:
     return re.sub(r"//[^\n]*", "", text)
 
 
-def foreign_writes(src_dirs: list[str], owners: dict[str, set[str]], free: set[str]) -> list[tuple[str, str, int]]:
-    """(file stem, part, line) of every assignment to app.<part> outside its owner's .c file."""
-    found: list[tuple[str, str, int]] = []
+# A function's declaration or definition: its name and parameter list (one
+# level of parentheses: a parameter that is itself a function pointer is not
+# read, so such a function is unknown, see calls_writes).
+# The name follows its return type (a word or '*'), which tells it from a call.
+_PROTO = re.compile(r"(?:\b([A-Za-z_]\w*)\s+|\*\s*)([A-Za-z_]\w*)\s*\(([^()]*)\)\s*(?:;|\{|__attribute__)")
+_KEYWORDS = {"if", "while", "for", "switch", "return", "sizeof", "defined", "else", "do", "case", "goto"}
+# One parameter declaration: words, '*' and array bounds only (an argument of
+# a call has operators, '&', '.', calls in it).
+_PARAM = re.compile(r"\s*(?:[A-Za-z_]\w*|\*|\[\s*\w*\s*\])(?:\s*(?:[A-Za-z_]\w*|\*|\[\s*\w*\s*\]))*\s*|\s*\.\.\.\s*")
+# An argument that designates (part of) the context: &app.<part>... or the
+# bare lvalue path app.<part>... (an array member, which decays to a pointer).
+_ARG_ADDR = re.compile(r"^&\s*app\.([a-z_]+)\b(?:\s*(?:\.|->)\s*[A-Za-z_]\w*|\s*\[[^\]]*\])*$")
+_ARG_PATH = re.compile(r"^app\.([a-z_]+)\b(?:\s*\.\s*[A-Za-z_]\w*|\s*\[[^\]]*\])*$")
+_CALL = re.compile(r"(?<![\w.>])([A-Za-z_]\w*)\s*\(")
+
+
+def _writable_param(param: str) -> bool:
+    """Whether a parameter declaration lets the callee write through it: a
+    pointer or array whose pointee is not const ('T *p', 'T p[3]', 'void *ctx';
+    not 'const T *p', 'T const *p', 'const T p[3]')."""
+    p = param.strip()
+    if p in ("", "void", "...") or ("*" not in p and "[" not in p):
+        return False
+    head = p.split("*", 1)[0] if "*" in p else p.split("[", 1)[0]
+    return re.search(r"\bconst\b", head) is None
+
+
+def prototypes(dirs: list[str]) -> dict[str, list[bool]]:
+    """name -> for each parameter, whether it is a writable pointer; from every
+    .h and .c under dirs (declarations and definitions; a name declared with
+    different lists takes, per position, writable if any says so)."""
+    protos: dict[str, list[bool]] = {}
+    for d in dirs:
+        for root, _, files in os.walk(d):
+            for fn in sorted(files):
+                if not fn.endswith((".c", ".h")):
+                    continue
+                with open(os.path.join(root, fn), encoding="utf-8") as f:
+                    text = re.sub(r"^\s*#[^\n]*", "", _strip_comments(f.read()), flags=re.MULTILINE)
+                for m in _PROTO.finditer(text):
+                    name, params = m.group(2), m.group(3).split(",")
+                    if name in _KEYWORDS or m.group(1) in _KEYWORDS or not all(_PARAM.fullmatch(q) for q in params):
+                        continue
+                    w = [_writable_param(q) for q in params]
+                    old = protos.get(name)
+                    protos[name] = w if old is None else [a or b for a, b in zip(old + [False] * len(w), w)]
+    return protos
+
+
+def _call_args(text: str, open_pos: int) -> list[str] | None:
+    """The top-level arguments of the call whose '(' is at open_pos, or None when unbalanced."""
+    depth, start, args = 0, open_pos + 1, []
+    for i in range(open_pos, min(len(text), open_pos + 4000)):
+        c = text[i]
+        if c in "([{":
+            depth += 1
+        elif c in ")]}":
+            depth -= 1
+            if depth == 0:
+                args.append(text[start:i])
+                return args
+        elif c == "," and depth == 1:
+            args.append(text[start:i])
+            start = i + 1
+    return None
+
+
+def call_writes(text: str, protos: dict[str, list[bool]]) -> list[tuple[str, int]]:
+    """(part, position) of every call that hands the callee a writable pointer
+    into app.<part>: '&app.<part>...' or an array member 'app.<part>.a' as an
+    argument whose parameter is a pointer to non-const. Calls of functions
+    whose declaration is not under the scanned folders are not judged."""
+    hits: list[tuple[str, int]] = []
+    for m in _CALL.finditer(text):
+        w = protos.get(m.group(1))
+        if not w or not any(w):
+            continue
+        args = _call_args(text, m.end() - 1)
+        if args is None:
+            continue
+        for i, arg in enumerate(args):
+            if i >= len(w) or not w[i]:
+                continue
+            a = " ".join(arg.split())
+            g = _ARG_ADDR.match(a) or _ARG_PATH.match(a)
+            if g:
+                hits.append((g.group(1), m.start()))
+    return hits
+
+
+def foreign_writes(src_dirs: list[str], owners: dict[str, set[str]], free: set[str],
+                   header_dirs: list[str] | None = None) -> list[tuple[str, str, int]]:
+    """(file stem, part, line) of every write to app.<part> outside its owner's
+    .c file: an assignment, ++/--, memset/memcpy, a non-const pointer taken to
+    it, or a call that passes it to a pointer-to-non-const parameter (a write
+    through the core or a small state machine)."""
+    protos = prototypes(list(src_dirs) + list(header_dirs or []))
+    found: set[tuple[str, str, int]] = set()
     for d in src_dirs:
         for fn in sorted(os.listdir(d)):
             if not fn.endswith((".c", ".h")):
@@ -149,12 +248,13 @@ def foreign_writes(src_dirs: list[str], owners: dict[str, set[str]], free: set[s
                 text = _strip_comments(f.read())
             hits = [(next(g for g in m.groups() if g), m.start()) for m in _ASSIGN.finditer(text)]
             hits += [(m.group(2), m.start()) for m in _POINTER.finditer(text) if not m.group(1)]
-            for part, pos in sorted(hits, key=lambda h: h[1]):
+            hits += call_writes(text, protos)
+            for part, pos in hits:
                 if part in free or part not in owners:
                     continue
                 if not (fn.endswith(".c") and stem in owners[part]):
-                    found.append((stem, part, text.count("\n", 0, pos) + 1))
-    return found
+                    found.add((stem, part, text.count("\n", 0, pos) + 1))
+    return sorted(found)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -163,6 +263,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--nm", default="nm")
     ap.add_argument("--ctx", help="app_ctx.h: check that each part of the context is written by its owner only")
     ap.add_argument("--src-dir", action="append", default=[], help="sources scanned for writes (with --ctx)")
+    ap.add_argument("--header-dir", action="append", default=[],
+                    help="further headers whose prototypes say which calls write through a pointer (with --ctx)")
     ap.add_argument("objects", nargs="+")
     a = ap.parse_args(argv)
     try:
@@ -209,7 +311,7 @@ def main(argv: list[str] | None = None) -> int:
     n_writes = 0
     if a.ctx:
         owners = ctx_owners(a.ctx)
-        w = foreign_writes(a.src_dir, owners, shared | set(cfg.get("free_parts", [])))
+        w = foreign_writes(a.src_dir, owners, shared | set(cfg.get("free_parts", [])), a.header_dir)
         n_writes = len(w)
         lines: dict[str, list[int]] = {}
         for stem, part, line in w:

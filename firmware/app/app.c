@@ -47,7 +47,7 @@ void auvmpc_app_init(void)
     app_param_link_init();
     loaded = app_store_boot();
     if (!app_apply()) {
-        auvmpc_params_defaults(&app.par.params);
+        app_param_defaults();
         loaded = false;
         (void)app_apply(); /* refused: ctl_ok stays false (said below) */
     }

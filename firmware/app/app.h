@@ -106,6 +106,22 @@ typedef bool (*auvmpc_app_health_fn)(const void *ctx, uint32_t *version, uint8_t
 void auvmpc_app_set_health_source(auvmpc_app_health_fn fn, void *ctx);
 
 /**
+ * The operator's word on one thruster (MAV_CMD_AUVMPC_THRUSTER_HEALTH), to
+ * the thruster link: idx 0-based (0..7, checked by the application), failed
+ * true to take it out of the allocation, false to put it back. The link's
+ * health source then reports the change at the next thruster command.
+ * Returns false when the link cannot take it (not initialised).
+ */
+typedef bool (*auvmpc_app_thruster_word_fn)(void *ctx, unsigned idx, bool failed);
+
+/**
+ * Register the sink of the operator's thruster word (NULL: none, the default;
+ * the command is then DENIED). The DroneCAN link's is
+ * auvmpc_can_link_thruster_word (can_link.h). O(1).
+ */
+void auvmpc_app_set_thruster_word_sink(auvmpc_app_thruster_word_fn fn, void *ctx);
+
+/**
  * The value of a parameter by name (as stored or the default), for the
  * port's own set-up (e.g. CAN_NODE_ID for the DroneCAN link).
  * @return the value; NaN for an unknown name. O(parameters).

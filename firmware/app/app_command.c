@@ -8,7 +8,6 @@
 
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
-#include "can_link.h"
 
 static void app_ack(const mavlink_message_t *m, uint16_t command, uint8_t result)
 {
@@ -69,21 +68,24 @@ static uint8_t app_cmd_reposition(float speed, float flags, int32_t lat, int32_t
 }
 
 /* The operator's word on a thruster (MAV_CMD_AUVMPC_THRUSTER_HEALTH): p1 the
- * thruster 1..8, p2 1 failed / 0 healthy, on the CAN link's health; the
- * allocation and the MPC's bounds follow at the next thruster command
- * (app_thrusters.c says it again with the count). */
+ * thruster 1..8, p2 1 failed / 0 healthy, to the thruster link through the
+ * port's sink (app.h's auvmpc_app_set_thruster_word_sink; DENIED without
+ * one); the allocation and the MPC's bounds follow at the next thruster
+ * command (app_thrusters.c says it again with the count). */
 static uint8_t app_cmd_thruster_health(float thruster, float failed)
 {
     char num[2] = {'0', '\0'};
     const bool f = failed == 1.0f;
-    if (app.sched.health_fn != auvmpc_can_link_health || app.sched.health_ctx == NULL) {
+    if (app.sched.word_fn == NULL) {
         return MAV_RESULT_DENIED;
     }
     if (!(thruster >= 1.0f && thruster <= 8.0f) || (!f && failed != 0.0f)) {
         return MAV_RESULT_FAILED;
     }
     num[0] = (char)('0' + (int)thruster);
-    (void)auvmpc_thr_health_operator(&((auvmpc_can_link_t *)app.sched.health_ctx)->health, (int)thruster - 1, f);
+    if (!app.sched.word_fn(app.sched.word_ctx, (unsigned)thruster - 1u, f)) {
+        return MAV_RESULT_DENIED;
+    }
     app_statustext3(f ? MAV_SEVERITY_CRITICAL : MAV_SEVERITY_NOTICE, "thruster ", num,
                     f ? " failed (operator)" : " healthy (operator)");
     return MAV_RESULT_ACCEPTED;
@@ -152,7 +154,7 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
         break;
     case MAV_CMD_REQUEST_MESSAGE:
         reply = p[0] >= 0.0f && p[0] < 16777216.0f ? (uint32_t)p[0] : UINT32_MAX;
-        res = app_can_send(reply) ? MAV_RESULT_ACCEPTED : auvmpc_std_modes_request(&app.modes.std, reply, p[1]);
+        res = app_can_send(reply) ? MAV_RESULT_ACCEPTED : app_tel_std_request(reply, p[1]);
         break;
     default:
         res = MAV_RESULT_UNSUPPORTED;

@@ -15,13 +15,14 @@
  *   app.sched  app_sched.h       scheduler: controller, schedule, tau and sink, failsafe
  *                                [app_thrusters.c: the scheduler's, the thrusters' health after each command]
  *   app.nav    app_nav.h         navigation: pose, velocity, control clock, told current
- *   app.modes  app_modes.h       modes: armed, running source, hold, guided, manual,
- *                                the standard modes protocol's state (std_modes.h)
+ *   app.modes  app_modes.h       modes: armed (and the armings counted), running source, hold,
+ *                                guided, manual
  *   app.mis    app_mission.h     mission: items, upload, current item, origin
  *                                [app_store.c: restores items and origin at boot]
  *   app.par    app_param_link.h  parameter link: values in force, system id, a list in progress
  *                                [app_store.c: restores the values at boot]
- *   app.tel    app_telemetry.h   telemetry: stream rates and due times, ESC source
+ *   app.tel    app_telemetry.h   telemetry: stream rates and due times, ESC source, the standard
+ *                                modes protocol's state (std_modes.h)
  *   app.sign   app_signing.h     signing: key, clock, incoming streams, locked after a lost storage
  *                                [app_store.c: restores key and clock at boot, sets the lock]
  *   app.store  app_store.h       storage: what start-up found, fault reminders

@@ -189,7 +189,7 @@ uint8_t app_cmd_arm(float p1)
     if (!app.modes.armed) {
         const bool pilot = app.modes.running && app.modes.running_source == APP_SRC_MANUAL;
         const bool guided = app.modes.running && app.modes.running_source == APP_SRC_GUIDED;
-        (void)auvmpc_controller_reset(&app.sched.controller, NULL, NULL);
+        app.modes.arms++; /* the scheduler resets the controller after this message (app_sched.c) */
         app_hold_pose_here();
         app.modes.running = pilot; /* a pilot mode set while disarmed stays (ArduSub's way); else POSHOLD */
         app.modes.paused = false;

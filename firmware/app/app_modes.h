@@ -3,8 +3,8 @@
  * @brief Modes: arming, POSHOLD, AUTO, CIRCLE, GUIDED, MANUAL and their reference.
  *
  * State: armed, the running reference source and its timing, the hold pose,
- * the guided target and path, the manual sticks and moving pose, the
- * standard modes protocol's request and last mode seen (std_modes.h).
+ * the guided target and path, the manual sticks and moving pose, the count
+ * of armings (the scheduler resets the controller on each).
  * Private to firmware/app: included through app_ctx.h.
  */
 #ifndef AUVMPC_APP_MODES_H
@@ -42,7 +42,7 @@ typedef struct {
     auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
     int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo, idx_mis_parts;
-    auvmpc_std_modes_t std; /* AVAILABLE_MODES asked for, the mode CURRENT_MODE last told (std_modes.h) */
+    uint32_t arms; /* armings so far: the scheduler resets the controller when it moves (app_sched.c) */
 } app_modes_t;
 
 /* The flight mode in force: app_mode(), app_ctx.h. */

@@ -195,6 +195,11 @@ void app_param_stream_poll(void)
     }
 }
 
+void app_param_defaults(void)
+{
+    auvmpc_params_defaults(&app.par.params);
+}
+
 void app_param_link_init(void)
 {
     app.par.idx_sysid = auvmpc_params_find("SYSID_THISMAV");

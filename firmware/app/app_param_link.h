@@ -73,4 +73,7 @@ void app_param_stream_poll(void);
  */
 void app_param_link_init(void);
 
+/** Every parameter back to its default (the values in force; applied by the caller). O(parameters). */
+void app_param_defaults(void);
+
 #endif /* AUVMPC_APP_PARAM_LINK_H */

@@ -94,6 +94,12 @@ void auvmpc_app_set_health_source(auvmpc_app_health_fn fn, void *ctx)
     app.sched.health_ctx = ctx;
 }
 
+void auvmpc_app_set_thruster_word_sink(auvmpc_app_thruster_word_fn fn, void *ctx)
+{
+    app.sched.word_fn = fn;
+    app.sched.word_ctx = ctx;
+}
+
 /* The controller's degradation (docs/mpc.md, "Outputs are safe"): a
  * STATUSTEXT when a loop enters its fallback and when it leaves it; the
  * flag feeds HEARTBEAT (critical) and AUVMPC_MPC_STATUS. */
@@ -387,6 +393,17 @@ static void app_dispatch(const mavlink_message_t *m)
     }
 }
 
+/* The events of a handled message the scheduler acts on: an arming
+ * (app.modes.arms moved) starts the controller from rest, as the step after
+ * it must (no warm start, no held increment from before). */
+static void app_sched_after_message(void)
+{
+    if (app.modes.arms != app.sched.arms_seen) {
+        app.sched.arms_seen = app.modes.arms;
+        (void)auvmpc_controller_reset(&app.sched.controller, NULL, NULL);
+    }
+}
+
 static void app_rx_poll(void)
 {
     static uint8_t buf[APP_RX_CHUNK];
@@ -401,6 +418,7 @@ static void app_rx_poll(void)
             if (r == MAVLINK_FRAMING_OK) {
                 app.cnt.rx_frames++;
                 app_dispatch(&msg);
+                app_sched_after_message();
             } else if (r == MAVLINK_FRAMING_BAD_CRC) {
                 if (mavlink_get_msg_entry(msg.msgid) == NULL) {
                     app.cnt.rx_unknown_id++;
@@ -427,9 +445,6 @@ void auvmpc_app_poll(void)
     app_mission_upload_poll(now);
     app_manual_poll(now);
     app_param_stream_poll();
-    if (auvmpc_std_modes_changed(&app.modes.std, app_mode())) {
-        app_tel_hb_now(); /* HEARTBEAT and CURRENT_MODE on every change (std_modes.h) */
-    }
     app.sched.cost_io_acc += app_telemetry_poll(now); /* telemetry's cost counts in the next step's I/O */
 }
 

@@ -43,7 +43,10 @@ typedef struct {
     uint32_t sink_repeats;   /* calls of the sink not answering an ODOMETRY (zero repeats, failsafe) */
     auvmpc_app_health_fn health_fn; /* the thruster link's health (app_thrusters.c) */
     void *health_ctx;
+    auvmpc_app_thruster_word_fn word_fn; /* the operator's thruster word to the link (app_command.c) */
+    void *word_ctx;
     uint32_t health_version;        /* the link's health version last acted on */
+    uint32_t arms_seen;             /* app.modes.arms last acted on (the controller reset on arming) */
     uint8_t thr_failed;             /* failed thrusters, bit i: thruster i + 1 */
     int idx_use_cur, idx_fs_tmo, idx_fs_clk;
     bool est_rej_run; /* the last new solution was refused (one STATUSTEXT per run of them) */

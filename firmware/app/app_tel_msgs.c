@@ -633,16 +633,6 @@ bool app_tel_current_mode(uint64_t now, bool send)
     return true;
 }
 
-void app_send_available_modes(void)
-{
-    mavlink_available_modes_t am;
-    mavlink_message_t msg;
-    while (auvmpc_std_modes_next(&app.modes.std, &am)) { /* at most AUVMPC_STD_MODES_N */
-        mavlink_msg_available_modes_encode_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, &am);
-        app_send(&msg);
-    }
-}
-
 /* The project's name and version where a person reads them (a STATUSTEXT
  * at boot and on AUTOPILOT_VERSION's request in the ArduSub profile). */
 /* The version as text: change it with AUVMPC_APP_VERSION_* (app.h; the check fails otherwise). */

@@ -216,10 +216,28 @@ void app_tel_hb_now(void)
     app.tel.tel_next[TEL_HB] = 0u;
 }
 
+void app_send_available_modes(void)
+{
+    mavlink_available_modes_t am;
+    mavlink_message_t msg;
+    while (auvmpc_std_modes_next(&app.tel.std, &am)) { /* at most AUVMPC_STD_MODES_N */
+        mavlink_msg_available_modes_encode_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, &am);
+        app_send(&msg);
+    }
+}
+
+uint8_t app_tel_std_request(uint32_t msgid, float index)
+{
+    return auvmpc_std_modes_request(&app.tel.std, msgid, index);
+}
+
 uint32_t app_telemetry_poll(uint64_t now)
 {
     uint32_t cost = 0u;
     int k;
+    if (auvmpc_std_modes_changed(&app.tel.std, app_mode())) {
+        app_tel_hb_now(); /* HEARTBEAT and CURRENT_MODE on every change (std_modes.h) */
+    }
     for (k = 0; k < TEL_N; ++k) {
         const float hz = app_tel_hz(k);
         uint32_t c0;

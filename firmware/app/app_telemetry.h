@@ -19,6 +19,7 @@ typedef struct {
     int idx_profile;          /* MAV_PROFILE: 0 ArduSub face, 1 generic */
     auvmpc_app_esc_fn esc_fn; /* ESC_STATUS telemetry source (NULL: none) */
     void *esc_ctx;
+    auvmpc_std_modes_t std;   /* AVAILABLE_MODES asked for, the mode CURRENT_MODE last told (std_modes.h) */
 } app_tel_t;
 
 /* A message's send function (app_tel_msgs.c): whether the message can be
@@ -60,8 +61,12 @@ void app_send_mpc_status(void);
 /** STATUSTEXT with the project's name and version (and the profile). O(1). */
 void app_send_boot_text(void);
 
-/** AVAILABLE_MODES: every one a REQUEST_MESSAGE asked for (auvmpc_std_modes_request kept in app.modes.std), at most AUVMPC_STD_MODES_N; none when nothing was asked. */
+/** AVAILABLE_MODES: every one a REQUEST_MESSAGE asked for (app_tel_std_request, kept in app.tel.std), at most AUVMPC_STD_MODES_N; none when nothing was asked. */
 void app_send_available_modes(void);
+
+/** A REQUEST_MESSAGE of AVAILABLE_MODES (param2 index) kept for app_send_available_modes:
+ *  auvmpc_std_modes_request on app.tel.std. O(1). */
+uint8_t app_tel_std_request(uint32_t msgid, float index);
 
 /** The rate of a stream now, Hz (0: off). */
 float app_tel_hz(int k);

@@ -148,6 +148,25 @@ bool auvmpc_can_link_health(const void *ctx, uint32_t *version, uint8_t *failed,
                             float tau_max[5]);
 
 /**
+ * The operator's word on thruster idx (0-based) in the shape of app.h's
+ * auvmpc_app_thruster_word_fn (ctx: the link): auvmpc_thr_health_operator on
+ * the link's health, so that the allocation and auvmpc_can_link_health follow
+ * at the next command. false for a NULL link or an index beyond the
+ * thrusters. Register with
+ * auvmpc_app_set_thruster_word_sink(auvmpc_can_link_thruster_word, &link).
+ * Cost: O(1). Memory: none.
+ */
+static inline bool auvmpc_can_link_thruster_word(void *ctx, unsigned idx, bool failed)
+{
+    auvmpc_can_link_t *link = (auvmpc_can_link_t *)ctx;
+    if (link == NULL || idx >= (unsigned)AUVMPC_THR_N) {
+        return false;
+    }
+    (void)auvmpc_thr_health_operator(&link->health, (int)idx, failed);
+    return true;
+}
+
+/**
  * Service the CAN bus without waiting: take the frames that have arrived (at
  * most AUVMPC_CAN_LINK_RX_FRAMES_PER_POLL), reassemble DroneCAN transfers and record esc.Status / NodeStatus; send this node's
  * NodeStatus when its period has elapsed on the HAL clock.

@@ -149,15 +149,15 @@ static int acked(uint16_t cmd)
 
 /* AVAILABLE_MODES (std_modes.h) after the acknowledgement of its request, in
  * index order, all or one, none for an index out of range; the request's
- * state lives in the context (app.modes.std), so a fuzz input restored from
+ * state lives in the context (app.tel.std), so a fuzz input restored from
  * the snapshot starts from the same state. DO_SET_STANDARD_MODE. */
 static void test_std_modes_available_modes_and_set(void **state)
 {
     size_t i, first_ack = SIZE_MAX;
     unsigned n = 0;
     (void)state;
-    assert_int_equal(app.modes.std.seen, 0u);
-    assert_int_equal(app.modes.std.next, 0u);
+    assert_int_equal(app.tel.std.seen, 0u);
+    assert_int_equal(app.tel.std.next, 0u);
     command2(MAV_CMD_REQUEST_MESSAGE, (float)MAVLINK_MSG_ID_AVAILABLE_MODES, 0.0f);
     deliver(1000);
     assert_int_equal(acked(MAV_CMD_REQUEST_MESSAGE), MAV_RESULT_ACCEPTED);
@@ -543,6 +543,7 @@ static void test_operator_thruster_health_command(void **state)
     auvmpc_can_slcan_init();
     assert_int_equal(auvmpc_can_link_init(&can), AUVMPC_OK);
     auvmpc_app_set_health_source(auvmpc_can_link_health, &can);
+    auvmpc_app_set_thruster_word_sink(auvmpc_can_link_thruster_word, &can);
     fake_streams[AUVMPC_HAL_STREAM_CAN].peer = true;
     fake_hal_feed(AUVMPC_HAL_STREAM_CAN, (const uint8_t *)"O\r", 2);
     auvmpc_can_link_poll(&can);
@@ -576,6 +577,7 @@ static void test_operator_thruster_health_command(void **state)
     app_thruster_health_poll();
     assert_int_equal(app.sched.thr_failed, 0u);
     auvmpc_app_set_health_source(NULL, NULL);
+    auvmpc_app_set_thruster_word_sink(NULL, NULL);
 }
 
 /* Finding 6: 16 start frames from fake nodes starved every multi-frame esc.Status for 2 s. */

@@ -1,7 +1,8 @@
 """tools/check_layers.py: the firmware's one-way layers (mk/layers.mk).
 
 The checker is tried on small objects compiled here (a pair that uses each
-other, a call up, a write into another module's part of the context), and
+other, a call up, a write into another module's part of the context, also
+one through a call that takes a pointer to non-const), and
 the project's configuration on the project's own objects: the controller's
 files no longer call each other, and what is left is listed explicitly."""
 
@@ -127,6 +128,43 @@ def test_a_write_into_another_modules_part_fails(tmp_path: Path, stmt: str) -> N
     assert "ERROR write: app_modes writes app.nav (may write it: app_nav; lines 3)" in bad.stdout
 
 
+@pytest.mark.parametrize("where, call, writes", [
+    ("app_modes", "leaf_reset(&app.nav.est);", True),              # a state machine's mutator on another's part
+    ("app_modes", "x = leaf_step(&app.nav.est, 2, out);", True),   # the same inside an expression, more arguments
+    ("app_modes", "leaf_fill(app.nav.eta);", True),                # an array member decays to a writable pointer
+    ("app_modes", "x = leaf_peek(&app.nav.est);", False),          # a const pointer: a read
+    ("app_modes", "(void)leaf_sum(app.nav.eta, 3);", False),       # a const array: a read
+    ("app_modes", "leaf_fill(out);", False),                       # not the context
+    ("app_store", "x = leaf_step(&app.mis.est, 1, app.nav.eta);", False),  # app_store.c may write mis; eta is const there
+])
+def test_a_write_through_a_call_into_another_modules_part_fails(tmp_path: Path, where: str, call: str,
+                                                                 writes: bool) -> None:
+    src = tmp_path / "src"
+    inc = tmp_path / "inc"
+    src.mkdir()
+    inc.mkdir()
+    (tmp_path / "app_ctx.h").write_text(CTX)
+    # the small state machine's header, in a header folder (as firmware/include is)
+    (inc / "leaf.h").write_text(
+        "typedef struct { int n; } leaf_t;\n"
+        "void leaf_reset(leaf_t *s);\nint leaf_peek(const leaf_t *s);\n"
+        "int leaf_step(leaf_t *s, int k, const float in[3]);\n"
+        "void leaf_fill(float out[3]);\nfloat leaf_sum(const float *v, int n);\n")
+    (src / "app_nav.c").write_text("void f(void) { leaf_reset(&app.nav.est); leaf_fill(app.nav.eta); }\n")
+    (src / f"{where}.c").write_text("void m(float *out) {\n  int x = 0;\n  " + call + "\n  (void)x; (void)out;\n}\n")
+    objs = _three(tmp_path, b_calls_a=False)
+    args = ["--config", _cfg(tmp_path, LAYERS), "--ctx", str(tmp_path / "app_ctx.h"), "--src-dir", str(src)]
+    proc = _run(*args, "--header-dir", str(inc), *objs)
+    if writes:
+        assert proc.returncode == 1, proc.stdout
+        assert f"ERROR write: {where} writes app.nav (may write it: app_nav; lines 3)" in proc.stdout
+    else:
+        assert proc.returncode == 0, proc.stdout
+        assert "0 writes outside the owner" in proc.stdout
+    # without the header folder the functions are unknown and their calls are not judged
+    assert _run(*args, *objs).returncode == 0
+
+
 def test_the_ownership_table_is_read_from_app_ctx_h() -> None:
     sys.path.insert(0, str(ROOT / "tools"))
     import check_layers
@@ -158,3 +196,5 @@ def test_layer_check_passes_on_the_firmware() -> None:
     for pair in ("controller <-> inner", "controller <-> outer"):
         assert pair not in proc.stdout
     assert "calls up" in proc.stdout and ": ok" in proc.stdout
+    # writes through calls of the core and the small state machines are seen, and none is left
+    assert "0 writes outside the owner" in proc.stdout
