@@ -881,6 +881,24 @@ static void test_param_encoding_follows_the_face(void **state)
     memcpy(&i, &wire, sizeof i);
     assert_int_equal(i, 1); /* the byte first, the rest zero (little-endian host) */
     assert_true(app_param_decode(2.5f, MAV_PARAM_TYPE_REAL32) == 2.5f);
+    /* negative integers as two's complement in their own bytes, every type back to itself */
+    wire = app_param_encode(-2.0f, MAV_PARAM_TYPE_INT32);
+    memcpy(&i, &wire, sizeof i);
+    assert_int_equal(i, -2);
+    wire = app_param_encode(-2.0f, MAV_PARAM_TYPE_INT16);
+    memcpy(&i, &wire, sizeof i);
+    assert_int_equal(i, 0xFFFE); /* two bytes, the rest zero */
+    {
+        static const struct { uint8_t type; float v; } rt[] = {
+            {MAV_PARAM_TYPE_UINT8, 255.0f}, {MAV_PARAM_TYPE_INT8, -128.0f}, {MAV_PARAM_TYPE_UINT16, 65535.0f},
+            {MAV_PARAM_TYPE_INT16, -32768.0f}, {MAV_PARAM_TYPE_INT32, -2147483648.0f},
+            {MAV_PARAM_TYPE_INT32, 123456.0f}, {MAV_PARAM_TYPE_UINT32, 16777216.0f},
+        };
+        size_t k;
+        for (k = 0; k < sizeof rt / sizeof rt[0]; ++k) {
+            assert_true(app_param_decode(app_param_encode(rt[k].v, rt[k].type), rt[k].type) == rt[k].v);
+        }
+    }
     /* HEARTBEAT says generic now */
     harness_out_n = 0;
     command2(MAV_CMD_REQUEST_MESSAGE, (float)MAVLINK_MSG_ID_HEARTBEAT, 0.0f);
