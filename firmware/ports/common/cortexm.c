@@ -82,17 +82,13 @@ void auvmpc_isr_reset(void)
 }
 
 /* Naked: no prologue may touch the (possibly broken) stack. r0 = the frame
- * the hardware stacked (MSP or PSP per EXC_RETURN bit 2), r1 = EXC_RETURN,
- * then SP = top of the private fault stack. */
+ * the hardware stacked, r1 = EXC_RETURN, then SP = top of the private fault
+ * stack. */
 __attribute__((naked, used))
 void auvmpc_isr_fatal(void)
 {
     __asm__ volatile(
-        "tst lr, #4\n\t"
-        "ite eq\n\t"
-        "mrseq r0, msp\n\t"
-        "mrsne r0, psp\n\t"
-        "mov r1, lr\n\t"
+        AUVMPC_CM_ASM_FRAME_ARGS
         "ldr r2, =auvmpc_port_fault_stack + %c0\n\t"
         "mov sp, r2\n\t"
         "b auvmpc_port_fatal\n\t"

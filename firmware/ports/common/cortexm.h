@@ -36,6 +36,24 @@ void auvmpc_isr_systick(void);
 
 typedef void (*auvmpc_vector_t)(void);
 
+/** The ARMv7-M vector table's layout with a board's n external interrupts:
+ *  initial SP, the 15 system vectors, the interrupts. */
+#define AUVMPC_CM_VECTOR_TABLE(n)       \
+    struct {                            \
+        uint32_t *initial_sp;           \
+        auvmpc_vector_t system[15];     \
+        auvmpc_vector_t irq[n];         \
+    }
+
+/** The first instructions of a naked exception stub: r0 = the frame the
+ *  hardware stacked (MSP or PSP per EXC_RETURN bit 2), r1 = EXC_RETURN. */
+#define AUVMPC_CM_ASM_FRAME_ARGS \
+    "tst lr, #4\n\t"            \
+    "ite eq\n\t"                \
+    "mrseq r0, msp\n\t"         \
+    "mrsne r0, psp\n\t"         \
+    "mov r1, lr\n\t"
+
 /** The 15 system vectors after the initial SP (ARMv7-M B1.5.3): reset, every
  *  fault, NMI and unused exception into the fatal path, SysTick the board's. */
 #define AUVMPC_CM_SYSTEM_VECTORS                                                                        \

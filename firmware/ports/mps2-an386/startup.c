@@ -16,12 +16,8 @@
 
 extern uint32_t auvmpc_ld_stack_top; /* mps2_an386.ld */
 
-/** ARMv7-M vector table: initial SP, 15 system and AUVMPC_IRQ_COUNT external vectors. */
-typedef struct {
-    uint32_t *initial_sp;
-    auvmpc_vector_t system[15];
-    auvmpc_vector_t irq[AUVMPC_IRQ_COUNT];
-} auvmpc_vector_table_t;
+/** The vector table with the board's AUVMPC_IRQ_COUNT (32) interrupts. */
+typedef AUVMPC_CM_VECTOR_TABLE(AUVMPC_IRQ_COUNT) auvmpc_vector_table_t;
 
 #define AUVMPC_F auvmpc_isr_fatal
 

@@ -27,12 +27,7 @@
 #include "mps2_an386_regs.h"
 #include "port_internal.h"
 
-#if (AUVMPC_BOARD_RX_RING & (AUVMPC_BOARD_RX_RING - 1u)) != 0u || AUVMPC_BOARD_RX_RING > 32768u
-#error "AUVMPC_BOARD_RX_RING must be a power of two <= 32768"
-#endif
-#if (AUVMPC_BOARD_TX_RING & (AUVMPC_BOARD_TX_RING - 1u)) != 0u || AUVMPC_BOARD_TX_RING > 32768u
-#error "AUVMPC_BOARD_TX_RING must be a power of two <= 32768"
-#endif
+/* The rings' sizes are checked in board_common.h. */
 
 /** 115200 baud at 25 MHz (QEMU checks only that the divisor is >= 16). */
 #define AUVMPC_UART_BAUDDIV_115200 217u

@@ -45,15 +45,6 @@ typedef enum {
 /** Number of byte streams. */
 #define AUVMPC_BOARD_UART_COUNT 3
 
-/** Receive ring size per USART, bytes (power of two). */
-#ifndef AUVMPC_BOARD_RX_RING
-#define AUVMPC_BOARD_RX_RING 1024u
-#endif
-/** Transmit ring size per USART, bytes (power of two). */
-#ifndef AUVMPC_BOARD_TX_RING
-#define AUVMPC_BOARD_TX_RING 1024u
-#endif
-
 /** Core clock and frequency of auvmpc_board_cycles(), Hz. */
 #define AUVMPC_BOARD_CYCLE_HZ 168000000u
 /** APB1 (USART2, USART3) and APB2 (USART1) clocks, Hz. */
@@ -62,15 +53,7 @@ typedef enum {
 /** Baud rate of the MAVLink and SLCAN USARTs (the console runs at 115200). */
 #define AUVMPC_BOARD_BAUD 921600u
 
-/**
- * Bring the board up: clock tree (or its emulation detected), SysTick, the
- * USARTs with their pins and interrupts, the MPU stack guard, the
- * configurable fault handlers, the IWDG (about 4 s; not modelled by QEMU).
- * Call once, first thing in main (the reset handler has already copied
- * .data, cleared .bss and the CCM, enabled the FPU and painted the stack).
- * Cost: a few hundred instructions, plus the HSE and PLL start-up on a part.
- */
-void auvmpc_board_init(void);
+#include "board_common.h" /* the services every board shares */
 
 /** Whether the clock set-up found no RCC (QEMU): true under emulation. O(1). */
 bool auvmpc_board_emulated(void);
@@ -79,63 +62,12 @@ bool auvmpc_board_emulated(void);
  *  16 MHz HSI, the clocks above do not hold and the console says so). O(1). */
 bool auvmpc_board_hse_failed(void);
 
-/**
- * Queue bytes on a USART, all or nothing: when the ring cannot take all of
- * len the bytes are dropped and counted.
- * @return true when queued. Cost: O(len). Never blocks.
- */
-bool auvmpc_board_uart_write_all(auvmpc_board_uart_t uart, const uint8_t *data, size_t len);
-
-/** Free bytes in a USART's transmit ring (0 for an unknown stream). O(1). */
-size_t auvmpc_board_uart_tx_free(auvmpc_board_uart_t uart);
-
-/**
- * Take received bytes from a USART's receive ring. Never blocks.
- * @return bytes copied, 0..cap. Cost: O(returned).
- */
-size_t auvmpc_board_uart_read(auvmpc_board_uart_t uart, uint8_t *buf, size_t cap);
-
-/**
- * Wait until a USART's transmit ring is empty, for at most timeout_us.
- * @return true when everything queued was handed to the USART.
- */
-bool auvmpc_board_uart_flush(auvmpc_board_uart_t uart, uint32_t timeout_us);
-
-/** Counters of one USART. */
-typedef struct {
-    uint32_t rx_bytes;    /**< bytes received into the ring */
-    uint32_t rx_dropped;  /**< bytes lost: ring full or overrun (ORE) */
-    uint32_t tx_bytes;    /**< bytes handed to the USART */
-    uint32_t tx_dropped;  /**< bytes refused by auvmpc_board_uart_write_all */
-} auvmpc_board_uart_stats_t;
-
-/** Counters of a USART (zeros for an unknown stream). O(1). */
-auvmpc_board_uart_stats_t auvmpc_board_uart_stats(auvmpc_board_uart_t uart);
+/* auvmpc_board_idle() kicks the IWDG too; auvmpc_board_watchdog_stop() disarms
+ * the poll watchdog and kicks it. */
 
 /** Write text to the console (USART3) through its ring; never blocks.
  *  @return true when queued whole. */
 bool auvmpc_board_console_write(const char *text);
-
-/**
- * Monotonic cycle count at AUVMPC_BOARD_CYCLE_HZ since auvmpc_board_init()
- * (0 before it). Safe in interrupt handlers; consistent across the SysTick
- * wrap. Cost: about 20 instructions (interrupts masked for about 10).
- */
-uint64_t auvmpc_board_cycles(void);
-
-/** auvmpc_board_cycles() in microseconds. Same cost plus a 64-bit division. */
-uint64_t auvmpc_board_time_us(void);
-
-/** Sleep until the next interrupt (WFI) unless a USART has bytes waiting;
- *  SysTick wakes it every millisecond. Kicks the IWDG. */
-void auvmpc_board_idle(void);
-
-/** Bytes reserved for the main stack (linker script). O(1). */
-size_t auvmpc_board_stack_size(void);
-
-/** Deepest main-stack use since reset, bytes (stack painting).
- *  Cost: O(stack size / 4) reads. */
-size_t auvmpc_board_stack_used(void);
 
 /**
  * Arm the poll watchdog: if auvmpc_board_watchdog_stop() is not called
@@ -157,23 +89,6 @@ uint32_t auvmpc_board_watchdog_hold(void);
 
 /** Re-arm the poll watchdog held by auvmpc_board_watchdog_hold(). O(1). */
 void auvmpc_board_watchdog_release(uint32_t held);
-
-/** Disarm the poll watchdog and kick the IWDG. O(1). */
-void auvmpc_board_watchdog_stop(void);
-
-/** Every interrupt source off, then WFI for ever (after an orderly shutdown). */
-__attribute__((noreturn)) void auvmpc_board_halt(void);
-
-/**
- * Report a fatal condition and halt: one line "AUVMPC-FAULT type=<what> ..."
- * (register fields when frame is not NULL) and "AUVMPC-HALT" on USART3 and
- * USART1 by polling, then sleep for ever with interrupts masked.
- * @param what   short name, not NULL.
- * @param frame  the exception stack frame (r0 r1 r2 r3 r12 lr pc xpsr) or NULL.
- * @param exc_return  EXC_RETURN of the handler (0 when not in a handler).
- */
-__attribute__((noreturn)) void auvmpc_board_fault_report(const char *what, const uint32_t *frame,
-                                                         uint32_t exc_return);
 
 /**
  * The stm32f405-can variant only (can_bxcan.c): start CAN1 at 1 Mbit/s from

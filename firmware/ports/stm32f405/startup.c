@@ -20,13 +20,8 @@ extern uint32_t auvmpc_ld_stack_top;
 extern uint32_t auvmpc_ld_ccm_bss_start;
 extern uint32_t auvmpc_ld_ccm_bss_end;
 
-/** ARMv7-M vector table: initial SP, 15 system vectors, the STM32F405's 82
- *  interrupts (RM0090 table 61). */
-typedef struct {
-    uint32_t *initial_sp;
-    auvmpc_vector_t system[15];
-    auvmpc_vector_t irq[AUVMPC_IRQ_COUNT];
-} auvmpc_vector_table_t;
+/** The vector table with the STM32F405's 82 interrupts (RM0090 table 61). */
+typedef AUVMPC_CM_VECTOR_TABLE(AUVMPC_IRQ_COUNT) auvmpc_vector_table_t;
 
 #define AUVMPC_F auvmpc_isr_fatal
 #define AUVMPC_F8 AUVMPC_F, AUVMPC_F, AUVMPC_F, AUVMPC_F, AUVMPC_F, AUVMPC_F, AUVMPC_F, AUVMPC_F
@@ -64,11 +59,7 @@ __attribute__((naked, used))
 void auvmpc_isr_systick(void)
 {
     __asm__ volatile(
-        "tst lr, #4\n\t"
-        "ite eq\n\t"
-        "mrseq r0, msp\n\t"
-        "mrsne r0, psp\n\t"
-        "mov r1, lr\n\t"
+        AUVMPC_CM_ASM_FRAME_ARGS
         "push {r1, lr}\n\t"
         "bl auvmpc_port_systick\n\t"
         "pop {r1, pc}\n\t");

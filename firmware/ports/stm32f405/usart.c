@@ -20,12 +20,7 @@
 #include "port_internal.h"
 #include "stm32f405_regs.h"
 
-#if (AUVMPC_BOARD_RX_RING & (AUVMPC_BOARD_RX_RING - 1u)) != 0u || AUVMPC_BOARD_RX_RING > 32768u
-#error "AUVMPC_BOARD_RX_RING must be a power of two <= 32768"
-#endif
-#if (AUVMPC_BOARD_TX_RING & (AUVMPC_BOARD_TX_RING - 1u)) != 0u || AUVMPC_BOARD_TX_RING > 32768u
-#error "AUVMPC_BOARD_TX_RING must be a power of two <= 32768"
-#endif
+/* The rings' sizes are checked in board_common.h. */
 
 /* BRR = f_pclk / baud with 16x oversampling (mantissa.fraction in 12.4). */
 #define AUVMPC_BRR(pclk, baud) (((pclk) + (baud) / 2u) / (baud))
