@@ -198,3 +198,18 @@ def test_layer_check_passes_on_the_firmware() -> None:
     assert "calls up" in proc.stdout and ": ok" in proc.stdout
     # writes through calls of the core and the small state machines are seen, and none is left
     assert "0 writes outside the owner" in proc.stdout
+
+
+def test_the_operator_thruster_command_goes_through_the_apps_sink() -> None:
+    """app_command.c hands MAV_CMD_AUVMPC_THRUSTER_HEALTH to the sink the port registers
+    (app.h): its object needs no symbol of the CAN link and its source does not open the
+    link's struct (it used to compare the health source with auvmpc_can_link_health and
+    cast its context to auvmpc_can_link_t)."""
+    proc = subprocess.run(["make", "-s", "--no-print-directory", "layer-check"], cwd=ROOT, capture_output=True,
+                          text=True, check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    obj = ROOT / "build" / "obj" / "fw-float" / "firmware" / "app" / "app_command.o"
+    needs = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True, check=True).stdout.split()
+    assert needs and not [s for s in needs if s.startswith("auvmpc_can_link")], needs
+    src = (ROOT / "firmware" / "app" / "app_command.c").read_text()
+    assert "can_link" not in src and "word_fn" in src
