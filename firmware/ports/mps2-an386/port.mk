@@ -11,7 +11,7 @@ BOARD_mps2-an386_MAIN     := firmware/ports/mps2-an386/main_app.c firmware/ports
 BOARD_mps2-an386_APP_EXCLUDE :=
 BOARD_mps2-an386_LD       := firmware/ports/mps2-an386/mps2_an386.ld
 BOARD_mps2-an386_CLOCK_HZ := 25000000
-# Receive rings of 512 B (board.h's default 1 KiB): more than the largest
+# Receive rings of 512 B (board_common.h's default 1 KiB): more than the largest
 # MAVLink frame (280 B) and, at 115200 baud, 44 ms of bytes, twice the
 # longest control step measured (the cold first one, about 555 000
 # instructions = 22 ms at 25 MHz); under QEMU a full ring is back-pressure.
