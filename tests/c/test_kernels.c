@@ -7,6 +7,10 @@
  *  - auvmpc_la_norm2 ("bit for bit those of auvmpc_la_norm"): equal to
  *    auvmpc_la_norm bit for bit, also in its rescaled range; both within
  *    a few eps of a long double norm;
+ *  - auvmpc_la_cholesky (2 x 2 register blocks, "bit for bit the
+ *    column-by-column factor"): equal, bit for bit, to a left-looking
+ *    Cholesky written here on ref_dot4, with and without a slack's zero
+ *    last row, and failing where it fails; L L' within n eps of A;
  *  - auvmpc_la_rotate_sweep ("bit for bit the same as those calls") and
  *    auvmpc_la_rotate_columns: equal, bit for bit, to a plain sequence of
  *    rotations written here;
@@ -175,6 +179,91 @@ static void assert_near(const auvmpc_real_t *lib, const double *twin, int count,
     }
 }
 
+#define CHOL_MAX 26
+
+/* Left-looking Cholesky, one column at a time, every sum ref_dot4's. */
+static int twin_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
+{
+    auvmpc_real_t dmax = 0;
+    int i, j;
+    for (i = 0; i < n; ++i) {
+        dmax = fabs((double)a[i * lda + i]) > (double)dmax ? (auvmpc_real_t)fabs((double)a[i * lda + i]) : dmax;
+    }
+    for (j = 0; j < n; ++j) {
+        auvmpc_real_t *rj = a + j * lda;
+        const auvmpc_real_t pivot = rj[j] - ref_dot4(rj, rj, j);
+        if (!(pivot > rel_tol * dmax) || !(pivot > 0)) {
+            return -1;
+        }
+        rj[j] = (auvmpc_real_t)sqrt((double)pivot);
+        for (i = j + 1; i < n; ++i) {
+            auvmpc_real_t *ri = a + i * lda;
+            ri[j] = (ri[j] - ref_dot4(ri, rj, j)) / rj[j];
+        }
+    }
+    return 0;
+}
+
+static void test_cholesky_is_the_column_twin(void **state)
+{
+    static auvmpc_real_t b[CHOL_MAX * CHOL_MAX];
+    static auvmpc_real_t a[CHOL_MAX * (CHOL_MAX + 2)];
+    static auvmpc_real_t l1[CHOL_MAX * (CHOL_MAX + 2)];
+    static auvmpc_real_t l2[CHOL_MAX * (CHOL_MAX + 2)];
+    const auvmpc_real_t tol = AUVMPC_R(1024.0) * AUVMPC_EPS;
+    int trial;
+    int failed = 0;
+    (void)state;
+    for (trial = 0; trial < 400; ++trial) {
+        const int n = 1 + trial % CHOL_MAX;
+        const int lda = n + (trial / CHOL_MAX) % 3;
+        int i, j, k;
+        random_vec(b, n * n, 1);
+        for (i = 0; i < n; ++i) {
+            for (j = 0; j < n; ++j) {
+                long double acc = i == j ? 0.5L : 0.0L;
+                for (k = 0; k < n; ++k) {
+                    acc += (long double)b[i * n + k] * (long double)b[j * n + k];
+                }
+                a[i * lda + j] = (auvmpc_real_t)acc;
+            }
+        }
+        if (trial % 3 == 0 && n > 1) { /* a slack: zeros left of the last diagonal entry */
+            for (j = 0; j < n - 1; ++j) {
+                a[(n - 1) * lda + j] = 0;
+                a[j * lda + n - 1] = 0;
+            }
+        }
+        if (trial % 7 == 0 && n > 2) { /* not positive definite */
+            a[2 * lda + 2] = -1;
+        }
+        memcpy(l1, a, sizeof(auvmpc_real_t) * (size_t)(n * lda));
+        memcpy(l2, a, sizeof(auvmpc_real_t) * (size_t)(n * lda));
+        {
+            const int r_twin = twin_cholesky(l1, n, lda, tol);
+            const int r_lib = auvmpc_la_cholesky(l2, n, lda, tol);
+            assert_int_equal(r_lib, r_twin);
+            if (r_lib != 0) {
+                failed += 1;
+                continue;
+            }
+        }
+        for (i = 0; i < n; ++i) {
+            assert_memory_equal(l1 + i * lda, l2 + i * lda, sizeof(auvmpc_real_t) * (size_t)(i + 1));
+            for (j = 0; j <= i; ++j) {
+                long double acc = 0;
+                long double mag = 0;
+                for (k = 0; k <= j; ++k) {
+                    acc += (long double)l2[i * lda + k] * (long double)l2[j * lda + k];
+                    mag += fabsl((long double)l2[i * lda + k] * (long double)l2[j * lda + k]);
+                }
+                assert_true(fabsl(acc - (long double)a[i * lda + j]) <= (long double)(4 * n) * (long double)AUVMPC_EPS * (mag + 1));
+            }
+        }
+    }
+    assert_true(failed > 0); /* the not-positive-definite cases were seen */
+}
+
 static void test_model_against_the_twin(void **state)
 {
     /* A few eps of the precision (the float build's sinf/cosf against sin/cos). */
@@ -242,6 +331,7 @@ int main(void)
         cmocka_unit_test(test_dot_and_dot2_are_the_four_sum_twin),
         cmocka_unit_test(test_norm2_is_norm_bit_for_bit),
         cmocka_unit_test(test_rotations_are_the_plain_sequence),
+        cmocka_unit_test(test_cholesky_is_the_column_twin),
         cmocka_unit_test(test_model_against_the_twin),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
