@@ -76,7 +76,10 @@ void auvmpc_la_norm2(const auvmpc_real_t *a0, const auvmpc_real_t *a1, int n, au
  * @param rel_tol a pivot below rel_tol * max_i |A_ii| (or not positive)
  *        means A is not numerically positive definite.
  * @return 0 on success, -1 when A is not positive definite (a is then
- *         partially overwritten). n^3/3 flops.
+ *         partially overwritten). n^3/3 flops, left-looking, by 2 x 2
+ *         register blocks (columns j, j+1 where their sums have the same
+ *         blocks of four; rows two at a time): bit for bit the factor one
+ *         column at a time with auvmpc_la_dot's sums. No memory beyond a.
  */
 int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol);
 
