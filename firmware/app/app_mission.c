@@ -35,6 +35,44 @@ static void app_mission_stop_if_running(void)
     }
 }
 
+/* A held waypoint's radius field (app_mission.h): bit 30 set, the hold in
+ * 0.1 s in bits 16..29 (at most 16000), the acceptance radius in cm in bits
+ * 0..15: always a finite, normal, positive float, so copies keep its bits. */
+#define APP_HOLD_MAX_RAD 655.0f /* m: a held waypoint's acceptance radius (16 bits of cm) */
+static float app_hold_pack(float hold_s, float accept_m)
+{
+    const uint32_t ds = (uint32_t)(hold_s * 10.0f + 0.5f), cm = (uint32_t)(accept_m * 100.0f + 0.5f);
+    const uint32_t bits = 0x40000000u | ((ds & 0x3FFFu) << 16) | (cm & 0xFFFFu);
+    float f;
+    memcpy(&f, &bits, sizeof f);
+    return f;
+}
+
+static uint32_t app_hold_bits(const app_item_t *it)
+{
+    uint32_t b;
+    memcpy(&b, &it->radius, sizeof b);
+    return b;
+}
+
+float app_item_time(const app_item_t *it)
+{
+    const uint8_t kind = APP_ITEM_KIND(it->frame);
+    if (kind == APP_KIND_WP_HOLD) {
+        return (float)((app_hold_bits(it) >> 16) & 0x3FFFu) * 0.1f;
+    }
+    return (kind == APP_KIND_LOITER_TIME || kind == APP_KIND_DELAY) ? it->radius : 0.0f;
+}
+
+float app_item_accept(const app_item_t *it)
+{
+    const uint8_t kind = APP_ITEM_KIND(it->frame);
+    if (kind == APP_KIND_WP_HOLD) {
+        return (float)(app_hold_bits(it) & 0xFFFFu) * 0.01f;
+    }
+    return kind == APP_KIND_WAYPOINT ? it->radius : 0.0f;
+}
+
 void app_on_mission_count(const mavlink_message_t *m)
 {
     mavlink_mission_count_t r;
@@ -81,6 +119,7 @@ void app_mission_rebuild(void)
     for (k = app_mission_nav_first(); k < app.mis.mission_count; ++k) {
         app_item_t it = app.mis.mission_raw[k];
         it.frame = APP_ITEM_FRAME(it.frame);
+        it.radius = app_item_accept(&app.mis.mission_raw[k]); /* a loiter's time, a packed hold: not a radius */
         if (APP_ITEM_KIND(app.mis.mission_raw[k].frame) == APP_KIND_DELAY) {
             memset(&app.mis.mission[k], 0, sizeof app.mis.mission[k]); /* no position */
             app.mis.mission[k].yaw = (auvmpc_real_t)NAN;
@@ -126,8 +165,10 @@ static void app_on_guided_item(const mavlink_message_t *m, const mavlink_mission
     app_mission_ack(m->sysid, m->compid, res);
 }
 
-/* What the firmware flies of an item: NAV_WAYPOINT with no hold time (param1)
- * and no pass radius (param3), NAV_LOITER_TIME (param1 0..65535 s),
+/* What the firmware flies of an item: NAV_WAYPOINT with a hold time (param1,
+ * 0..1600 s, NaN 0), an acceptance radius (param2, 0..1000 m, 0 or NaN
+ * MIS_ACC_RAD; at most 655 m with a hold) and no pass radius (param3 nonzero:
+ * refused, the path passes through), NAV_LOITER_TIME (param1 0..65535 s),
  * NAV_LOITER_UNLIM, NAV_DELAY (param1 0..65535 s; no time of day), and
  * DO_CHANGE_SPEED as the first item (the mission's speed, param2); the
  * loiters' radius (param3) is not used (a hold at the point); anything else is refused with a STATUSTEXT
@@ -155,12 +196,18 @@ static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
     } else if (it->command != MAV_CMD_NAV_WAYPOINT) {
         res = MAV_MISSION_UNSUPPORTED;
         why = "command not supported";
-    } else if (it->param1 == it->param1 && it->param1 != 0.0f) { /* NaN: unset */
+    } else if (it->param1 == it->param1 && !(it->param1 >= 0.0f && it->param1 <= APP_HOLD_MAX_S)) { /* NaN: 0 */
         res = MAV_MISSION_INVALID_PARAM1;
-        why = "hold (param1) not supported";
+        why = "hold (param1) not in 0..1600 s";
+    } else if (it->param2 == it->param2 && !(it->param2 >= 0.0f && it->param2 <= 1000.0f)) { /* NaN: 0 */
+        res = MAV_MISSION_INVALID_PARAM2;
+        why = "acceptance radius (param2) not in 0..1000 m";
+    } else if (it->param1 > 0.0f && it->param2 > APP_HOLD_MAX_RAD) {
+        res = MAV_MISSION_INVALID_PARAM2;
+        why = "acceptance radius (param2) over 655 m with a hold";
     } else if (it->param3 == it->param3 && it->param3 != 0.0f) {
         res = MAV_MISSION_INVALID_PARAM3;
-        why = "pass radius not supported";
+        why = "pass radius (param3) not supported: 0 passes through";
     }
     if (why != NULL) {
         app_text_s(&t, "mission item ");
@@ -172,7 +219,8 @@ static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
     return res;
 }
 
-/* An item as it is kept: a waypoint's acceptance radius and yaw; a timed
+/* An item as it is kept, its kind in the frame's top bits: a waypoint's
+ * acceptance radius and yaw (with its hold packed, APP_KIND_WP_HOLD); a timed
  * loiter's time in the radius, no yaw; an unlimited loiter's yaw. */
 static void app_item_raw(const mavlink_mission_item_int_t *it, app_item_t *raw)
 {
@@ -181,12 +229,18 @@ static void app_item_raw(const mavlink_mission_item_int_t *it, app_item_t *raw)
     raw->z = it->z;
     raw->radius = it->param2 == it->param2 ? it->param2 : 0.0f; /* NaN: MIS_ACC_RAD */
     raw->yaw = it->param4;
-    raw->frame = it->frame;
+    raw->frame = (uint8_t)(it->frame & 0x1Fu);
     if (it->command == MAV_CMD_NAV_LOITER_TIME) {
         raw->radius = it->param1; /* the time; the radius MIS_ACC_RAD */
         raw->yaw = (float)NAN;    /* the heading of the way there (param4 is not a yaw) */
+        raw->frame = (uint8_t)(raw->frame | (APP_KIND_LOITER_TIME << 5));
     } else if (it->command == MAV_CMD_NAV_LOITER_UNLIM) {
         raw->radius = 0.0f;
+        raw->frame = (uint8_t)(raw->frame | (APP_KIND_LOITER_UNLIM << 5));
+    } else if (it->command == MAV_CMD_NAV_WAYPOINT && it->param1 > 0.0f && raw->radius >= 0.0f &&
+               raw->radius <= APP_HOLD_MAX_RAD && it->param1 <= APP_HOLD_MAX_S) {
+        raw->radius = app_hold_pack(it->param1, raw->radius);
+        raw->frame = (uint8_t)(raw->frame | (APP_KIND_WP_HOLD << 5));
     }
 }
 
@@ -242,7 +296,10 @@ void app_on_mission_item_int(const mavlink_message_t *m)
         res = MAV_MISSION_UNSUPPORTED_FRAME;
     }
     if (res == MAV_MISSION_ACCEPTED && !no_pos) {
-        res = app_item_to_local(&raw, &w);
+        app_item_t conv = raw; /* the frame and the acceptance radius alone (not a time, not packed) */
+        conv.frame = APP_ITEM_FRAME(raw.frame);
+        conv.radius = app_item_accept(&raw);
+        res = app_item_to_local(&conv, &w);
         if (res == MAV_MISSION_UNSUPPORTED_FRAME && app_frame_global(it.frame)) {
             app_statustext(MAV_SEVERITY_WARNING, "mission: global item needs an origin (SET_GPS_GLOBAL_ORIGIN)");
         }
@@ -256,10 +313,6 @@ void app_on_mission_item_int(const mavlink_message_t *m)
         app_mission_ack(m->sysid, m->compid, res);
         app_statustext(MAV_SEVERITY_WARNING, "mission upload refused: bad item");
         return;
-    }
-    if (it.command == MAV_CMD_NAV_LOITER_TIME || it.command == MAV_CMD_NAV_LOITER_UNLIM) {
-        raw.frame = (uint8_t)(raw.frame | (it.command == MAV_CMD_NAV_LOITER_TIME ? APP_KIND_LOITER_TIME << 5
-                                                                                  : APP_KIND_LOITER_UNLIM << 5));
     }
     app.mis.staging[it.seq] = raw;
     app.mis.upload_next++;
@@ -299,15 +352,14 @@ static void app_send_mission_item(uint8_t sys, uint8_t comp, uint16_t seq)
     mavlink_message_t msg;
     const app_item_t *w = &app.mis.mission_raw[seq]; /* as it was sent */
     const bool speed = w->frame == MAV_FRAME_MISSION; /* DO_CHANGE_SPEED (app_ctx.h) */
-    static const uint16_t cmd[4] = {MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_UNLIM,
-                                    MAV_CMD_NAV_DELAY};
-    const uint8_t kind = APP_ITEM_KIND(w->frame);
-    const bool timed = kind == APP_KIND_LOITER_TIME || kind == APP_KIND_DELAY; /* the time in the radius */
+    static const uint16_t cmd[5] = {MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_UNLIM,
+                                    MAV_CMD_NAV_DELAY, MAV_CMD_NAV_WAYPOINT};
+    const uint8_t kind = APP_ITEM_KIND(w->frame) <= APP_KIND_WP_HOLD ? APP_ITEM_KIND(w->frame) : 0u;
+    const bool timed = kind == APP_KIND_LOITER_TIME || kind == APP_KIND_DELAY; /* no yaw */
     mavlink_msg_mission_item_int_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq,
                                            APP_ITEM_FRAME(w->frame), speed ? MAV_CMD_DO_CHANGE_SPEED : cmd[kind],
                                            seq == app.mis.mission_current ? 1u : 0u, 1u,
-                                           speed ? 1.0f : (timed ? w->radius : 0.0f),
-                                           (speed || kind == APP_KIND_WAYPOINT) ? w->radius : 0.0f,
+                                           speed ? 1.0f : app_item_time(w), speed ? w->radius : app_item_accept(w),
                                            speed ? -1.0f : 0.0f, (speed || timed) ? 0.0f : w->yaw, w->x, w->y, w->z,
                                            MAV_MISSION_TYPE_MISSION);
     app_send(&msg);
@@ -421,11 +473,11 @@ static bool app_item_at(const auvmpc_traj_waypoint_t *w)
     return true;
 }
 
-/* The time of loiter or delay item k starts now (its seconds in the radius field). */
+/* The time of loiter, delay or held waypoint k starts now (app_item_time). */
 static void app_hold_start(unsigned k)
 {
     app.mis.holding = true;
-    app.mis.hold_until_us = app.nav.clock_us + (uint64_t)(app.mis.mission_raw[k].radius * 1e6f);
+    app.mis.hold_until_us = app.nav.clock_us + (uint64_t)(app_item_time(&app.mis.mission_raw[k]) * 1e6f);
 }
 
 void app_mission_progress(void)

@@ -21,13 +21,18 @@ typedef struct {
 
 /* What an item is, kept in the top 3 bits of its frame byte (the MAV_FRAME in
  * the low 5): a waypoint; a loiter at its position for the time in its radius
- * field (s) or without end; a delay (frame MISSION, the time in the radius). */
+ * field (s) or without end; a delay (frame MISSION, the time in the radius); a
+ * waypoint with a hold time (param1 > 0), its radius field the hold in 0.1 s
+ * (bits 17..31) and the acceptance radius in cm (bits 0..16) of one uint32
+ * (the stored item keeps its five fields: app_item_time, app_item_accept). */
 #define APP_ITEM_FRAME(f) ((uint8_t)((f) & 0x1Fu))
 #define APP_ITEM_KIND(f) ((uint8_t)((f) >> 5))
 #define APP_KIND_WAYPOINT 0u
 #define APP_KIND_LOITER_TIME 1u
 #define APP_KIND_LOITER_UNLIM 2u
 #define APP_KIND_DELAY 3u
+#define APP_KIND_WP_HOLD 4u
+#define APP_HOLD_MAX_S 3276.0f /* a waypoint's hold (param1), s: 15 bits of 0.1 s */
 
 typedef struct {
     auvmpc_traj_waypoint_t mission[AUVMPC_TRAJ_WAYPOINTS_MAX];
@@ -49,6 +54,12 @@ typedef struct {
     uint64_t hold_until_us; /* when it ends (app.nav.clock_us) */
     int idx_mis_acc, idx_loc_scale, idx_max_dist, idx_blend;
 } app_mission_t;
+
+/** The time of a timed item (loiter, delay, waypoint hold), s; 0 for the others. O(1). */
+float app_item_time(const app_item_t *it);
+
+/** The acceptance radius of an item with a position, m (0: MIS_ACC_RAD). O(1). */
+float app_item_accept(const app_item_t *it);
 
 /** MISSION_COUNT: start an upload (or clear the mission with count 0). */
 void app_on_mission_count(const mavlink_message_t *m);

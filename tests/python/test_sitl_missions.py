@@ -35,10 +35,15 @@ def _fw(kind: str, cond=lambda m: True, timeout: float = 20.0) -> Any:
     return lambda conn: wait_msg(conn, kind, cond=lambda m: m.get_srcSystem() == 1 and cond(m), timeout=timeout)
 
 
-def _upload(conn: Any, items: list[tuple]) -> Any:
+def _upload(conn: Any, items: list[tuple], texts: list[str] | None = None) -> Any:
+    """The mission protocol; the firmware's STATUSTEXTs meanwhile appended to texts."""
     conn.mav.mission_count_send(1, 1, len(items), 0)
     while True:
-        m = wait_msg(conn, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"])
+        m = wait_msg(conn, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "STATUSTEXT"])
+        if m.get_type() == "STATUSTEXT":
+            if texts is not None:
+                texts.append(m.text)
+            continue
         if m.get_type() == "MISSION_ACK":
             return m
         frame, cmd, p1, p2, p3, p4, x, y, z = items[m.seq]
@@ -191,6 +196,66 @@ def test_survey_yaws_loiters_and_delay(tmp_path: Path) -> None:
         _fw("HEARTBEAT", lambda m: m.custom_mode == 16)(conn)
         print(f"\nsurvey: loiter {loiter_s:g} s held {dt_loiter:.2f} s, delay {delay_s:g} s waited {dt_delay:.2f} s "
               f"(sim); start yaw {math.degrees(att.yaw):.0f} deg")
+    finally:
+        conn.close()
+        rc = sitl.stop()
+    assert rc == 0
+
+
+def test_waypoint_hold_acceptance_and_pass_radius(tmp_path: Path) -> None:
+    """NAV_WAYPOINT as MAVLink specifies it: param1 the hold (s) at the waypoint once
+    reached, param2 the acceptance radius (0: MIS_ACC_RAD, 1 m), param3 the pass
+    radius: 0 passes through, nonzero refused with the item and the reason named."""
+    sitl, conn, w, home = _start(tmp_path)
+    try:
+        gp = _fw("GLOBAL_POSITION_INT")(conn)
+        here = _fw("LOCAL_POSITION_NED")(conn)
+        depth = -here.z
+        pts = {"a": (5.0, 0.0), "b": (5.0, 5.0), "c": (0.0, 5.0)}
+        p = {k: _offset(gp, n, e) for k, (n, e) in pts.items()}
+        loc = {k: (here.x + n, here.y + e) for k, (n, e) in pts.items()}
+        hold_s, radius = 4.0, 3.0
+        # a pass radius: refused, the item and the reason said; the stored mission kept (none)
+        bad = [_home_item(home), (REL, 16, 0, 0, 0, math.nan, *p["a"], depth),
+               (REL, 16, 0, 0, 2.0, math.nan, *p["b"], depth)]
+        texts: list[str] = []
+        assert _upload(conn, bad, texts).type == mav.MAV_MISSION_INVALID_PARAM3
+        assert any("mission item 2" in t and "pass radius" in t for t in texts), texts
+        # a hold over its range: refused as param1
+        assert _upload(conn, [_home_item(home), (REL, 16, -1.0, 0, 0, math.nan, *p["a"], depth)]).type == \
+            mav.MAV_MISSION_INVALID_PARAM1
+        items = [_home_item(home),
+                 (REL, 16, hold_s, 0, 0, math.nan, *p["a"], depth),   # 1: hold 4 s at a
+                 (REL, 16, 0, radius, 0, math.nan, *p["b"], depth),   # 2: reached within 3 m of b
+                 (REL, 16, 0, 0, 0, math.nan, *p["c"], depth),        # 3: MIS_ACC_RAD (1 m)
+                 (REL, 19, 2000.0, 0, 0, 0, *p["c"], depth)]          # 4: a long loiter (time > 1000 s)
+        assert _upload(conn, items).type == mav.MAV_MISSION_ACCEPTED
+        for seq, p1, p2 in ((1, hold_s, 0.0), (2, 0.0, radius), (4, 2000.0, 0.0)):
+            conn.mav.mission_request_int_send(1, 1, seq, 0)
+            back = wait_msg(conn, "MISSION_ITEM_INT", cond=lambda m, s=seq: m.seq == s)
+            assert (back.command, back.param1, back.param2) == (items[seq][1], p1, p2), back
+        assert _cmd(conn, mav.MAV_CMD_MISSION_START).result == 0
+        dist = lambda s, k: math.hypot(s.x - loc[k][0], s.y - loc[k][1])  # noqa: E731
+        w.until(lambda s: dist(s, "a") < 1.0, 120.0, "within 1 m of a")
+        t_at_a = w.t
+        far = 0.0
+        while w.reached(1) is None:
+            assert w.t < t_at_a + hold_s + 20.0, ("REACHED 1 late", w.events[-6:])
+            w.step()
+            if w.reached(1) is None:
+                far = max(far, dist(w, "a"))
+        t_held = w.reached(1) - t_at_a
+        # from the first LOCAL_POSITION_NED within 1 m (telemetry is sampled: up to 1 s of simulated
+        # time late at this speed-up); no hold would give REACHED at once
+        assert hold_s - 1.0 <= t_held <= hold_s + 8.0, t_held
+        assert far < 1.5, far  # stayed at a while it held
+        w.until(lambda s: s.reached(2) is not None, 120.0, "REACHED 2")
+        d_b = dist(w, "b")
+        assert 1.3 < d_b < radius + 0.4, d_b  # the item's radius, not MIS_ACC_RAD's 1 m
+        w.until(lambda s: s.reached(3) is not None, 120.0, "REACHED 3")
+        assert dist(w, "c") < 1.4
+        print(f"\nwaypoint hold {hold_s:g} s held {t_held:.2f} s (within {far:.2f} m); "
+              f"radius {radius:g} m reached at {d_b:.2f} m")
     finally:
         conn.close()
         rc = sitl.stop()
