@@ -468,7 +468,10 @@ static bool app_item_at(const auvmpc_traj_waypoint_t *w)
         const auvmpc_real_t far = rad + (auvmpc_real_t)app_p(app.mis.idx_blend);
         const bool past = !app.modes.leg_direct && k >= 1 && k < p->n - 1 &&
                           (p->cursor > k || (p->cursor == k && p->tau >= p->node[k].t_line));
-        return past && dx * dx + dy * dy + dz * dz <= far * far;
+        /* a joined corner (app_mission_direct): the reference is on the next line */
+        const bool turned = app.modes.leg_direct && app.modes.join_item == app.mis.mission_current + 1u &&
+                            app.nav.clock_us >= app.modes.traj_t0_us + (uint64_t)(app.modes.direct.t_end * AUVMPC_R(1e6));
+        return (past || turned) && dx * dx + dy * dy + dz * dz <= far * far;
     }
     return true;
 }

@@ -61,6 +61,21 @@ float app_item_time(const app_item_t *it);
 /** The acceptance radius of an item with a position, m (0: MIS_ACC_RAD). O(1). */
 float app_item_accept(const app_item_t *it);
 
+/** Whether AUTO may fly through item k without a stop into the line to k + 1:
+ * k a plain waypoint (no hold, no yaw), k + 1 a position. O(1). */
+bool app_join_ok(uint16_t k);
+
+/**
+ * AUTO's direct line to item `from` (app_auto_leg): from the pose now, or
+ * (shift) the joined line that began at the corner just reached, its clock
+ * running on from t0_us; then, where app_join_ok(from), the line on to the
+ * next item joined at from's corner at auvmpc_traj_corner_speed (its
+ * acceptance radius): the reference turns the corner without a stop.
+ * Sets app.modes.direct, direct_next, join_item, traj_t0_us.
+ * @return as auvmpc_traj_line_plan. Cost: O(1), no memory.
+ */
+auvmpc_err_t app_mission_direct(uint16_t from, const auvmpc_ref_limits_t *lim, bool shift, uint64_t t0_us);
+
 /** MISSION_COUNT: start an upload (or clear the mission with count 0). */
 void app_on_mission_count(const mavlink_message_t *m);
 

@@ -125,12 +125,14 @@ void app_build_reference(auvmpc_real_t ref_now[AUVMPC_NDOF], auvmpc_real_t *eta_
         /* the direct path (trajectory.h), rows at now + k dt, yaw unwrapped along them */
         const auvmpc_real_t t = app_traj_time(app.nav.clock_us);
         auvmpc_real_t prev_psi;
-        auvmpc_traj_direct_sample(&app.modes.direct, t, ref_now);
+        const auvmpc_traj_direct_t *nx = app.modes.running_source == APP_SRC_MISSION && app.modes.join_item > 0u
+                                             ? &app.modes.direct_next : NULL; /* AUTO's joined corner */
+        auvmpc_traj_chain_sample(&app.modes.direct, nx, t, ref_now);
         prev_psi = app.nav.eta[4] + auvmpc_wrap_pi(ref_now[4] - app.nav.eta[4]);
         ref_now[4] = prev_psi;
         for (k = 0; k < np; ++k) {
             auvmpc_real_t *row = &eta_ref[k * AUVMPC_NDOF];
-            auvmpc_traj_direct_sample(&app.modes.direct, t + dt * (auvmpc_real_t)(k + 1), row);
+            auvmpc_traj_chain_sample(&app.modes.direct, nx, t + dt * (auvmpc_real_t)(k + 1), row);
             row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
             prev_psi = row[4];
         }
@@ -316,9 +318,11 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     const auvmpc_traj_waypoint_t *w = app.mis.mission;
     const app_item_t *raw = app.mis.mission_raw;
     auvmpc_ref_limits_t lim;
-    auvmpc_real_t psi = app.nav.eta[4], b = psi, to[3];
+    auvmpc_real_t psi = app.nav.eta[4], b = psi;
     uint16_t j = from;
     auvmpc_err_t err;
+    const bool shift = app.modes.leg_direct && app.modes.join_item == from && from > 0u; /* the joined line on */
+    const uint64_t t0 = app.modes.traj_t0_us;
     app_path_limits(&lim);
     if (app.modes.speed_override <= 0.0f && app_mission_speed() > 0.0f) {
         lim.speed = (auvmpc_real_t)app_mission_speed(); /* the mission's DO_CHANGE_SPEED */
@@ -327,6 +331,7 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     app.modes.leg_end = from;
     app.modes.path_item0 = from;
     app.modes.leg_direct = true;
+    app.modes.join_item = 0u;
     if (from >= app.mis.mission_count) {
         return AUVMPC_ERR_SETTING;
     }
@@ -341,11 +346,9 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     if (APP_ITEM_KIND(raw[from].frame) == APP_KIND_DELAY) {
         return auvmpc_traj_direct_plan(&app.modes.direct, &lim, app.nav.eta, app.nav.eta, psi); /* hold here */
     }
-    if (app_bearing(app.nav.eta[0], app.nav.eta[1], &w[from], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX) {
-        to[0] = w[from].x;
-        to[1] = w[from].y;
-        to[2] = w[from].z > AUVMPC_R(0.0) ? w[from].z : AUVMPC_R(0.0);
-        return auvmpc_traj_direct_plan(&app.modes.direct, &lim, app.nav.eta, to, w[from].yaw);
+    if (shift || (app_bearing(app.nav.eta[0], app.nav.eta[1], &w[from], &b) &&
+                  APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX)) {
+        return app_mission_direct(from, &lim, shift, t0);
     }
     psi = b;
     /* the core's path on while the item is a plain waypoint and the next one a position without a sharp turn */
@@ -357,6 +360,9 @@ auvmpc_err_t app_auto_leg(uint16_t from)
         }
         psi = b;
         ++j;
+    }
+    if (j == from && app_join_ok(from)) {
+        return app_mission_direct(from, &lim, false, t0); /* one straight line, then a sharp corner: joined */
     }
     err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &w[from], (int)(j - from + 1u));
     app.modes.leg_end = j;

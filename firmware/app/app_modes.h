@@ -39,6 +39,8 @@ typedef struct {
     uint16_t leg_end;              /* AUTO: the last mission item of the part flown now (app_auto_leg) */
     bool leg_direct;               /* AUTO: that part is the direct path (app.modes.direct), not app.modes.path */
     auvmpc_traj_direct_t direct; /* the guided target's path (trajectory.h: turns while it translates) */
+    auvmpc_traj_direct_t direct_next; /* AUTO: the line after direct's corner, joined (join_item > 0) */
+    uint16_t join_item;            /* AUTO: the mission item direct_next ends at; 0: none */
     auvmpc_ref_path_t path; /* the running mission's reference (reference.h) */
     int idx_traj_source, idx_spi[6], idx_mis_speed, idx_mis_lim[6];
     int idx_guid_speed, idx_man_speed, idx_man_yawrate, idx_man_tmo, idx_mis_parts;
@@ -70,7 +72,9 @@ void app_guided_go(const auvmpc_traj_waypoint_t *target, float speed);
  * AUTO: the path of the running mission from item `from` on, from the pose now.
  * A delay item: holding here. A first leg that turns more than 45 degrees from
  * the heading now: the direct path to that item alone (turning while it
- * translates, trajectory.h), ending at the item's yaw. Else the core's path
+ * translates, trajectory.h), ending at the item's yaw, or joined at the item
+ * to the line to the next one without a stop (app_mission_direct); a part
+ * that would be the core's path to one item before a sharp turn is flown so too. Else the core's path
  * through the items from there up to the first that has a yaw, is a loiter, is
  * followed by a delay or by a turn of more than 45 degrees (ending at its yaw).
  * Sets leg_end, leg_direct, path_item0 and the path's clock; not the source.

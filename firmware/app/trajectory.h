@@ -53,10 +53,12 @@ auvmpc_err_t auvmpc_traj_goto(auvmpc_ref_path_t *path, const auvmpc_ref_limits_t
                               const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_real_t target[3], auvmpc_real_t yaw);
 
 /** A straight path to one point that turns while it translates (guided
- * mode): the position along the line with a trapezoidal speed profile
- * (speed, accel), the yaw slewed at yaw_rate to the final heading at the
- * same time, level. A target behind the vehicle is reached backing or
- * swaying while the heading comes round, not after a turn in place. */
+ * mode, AUTO's sharp corners): the position along the line with a
+ * trapezoidal speed profile (speed, accel) from a start speed v0 to an end
+ * speed v1 (both 0 but where AUTO joins two lines at a corner), the yaw
+ * slewed at yaw_rate to the final heading at the same time, level. A target
+ * behind the vehicle is reached backing or swaying while the heading comes
+ * round, not after a turn in place. */
 typedef struct {
     auvmpc_real_t p0[3];   /**< start position, m */
     auvmpc_real_t dir[3];  /**< unit direction to the target */
@@ -68,6 +70,8 @@ typedef struct {
     auvmpc_real_t ta;      /**< acceleration time, s */
     auvmpc_real_t t_end;   /**< time at the target, s */
     auvmpc_real_t yaw_rate; /**< rad/s */
+    auvmpc_real_t v0, v1;  /**< speed along the line at the start, at the target, m/s */
+    auvmpc_real_t td;      /**< deceleration time (vpk to v1), s */
 } auvmpc_traj_direct_t;
 
 /**
@@ -81,7 +85,33 @@ auvmpc_err_t auvmpc_traj_direct_plan(auvmpc_traj_direct_t *d, const auvmpc_ref_l
                                      const auvmpc_real_t start[AUVMPC_NDOF], const auvmpc_real_t target[3],
                                      auvmpc_real_t yaw);
 
+/**
+ * Plan a direct line from p0 (heading yaw0) to target that starts at speed v0
+ * and ends at speed v1 (m/s, >= 0): v1 is lowered to what accel reaches over
+ * the line, v0 to what it can brake to v1 over it; the peak speed is
+ * lim->speed (or v0 / v1 when higher).
+ * @param yaw final heading, rad (NaN: as auvmpc_traj_direct_plan).
+ * @return as auvmpc_traj_direct_plan. Cost: O(1), no memory.
+ */
+auvmpc_err_t auvmpc_traj_line_plan(auvmpc_traj_direct_t *d, const auvmpc_ref_limits_t *lim, const auvmpc_real_t p0[3],
+                                   auvmpc_real_t yaw0, const auvmpc_real_t target[3], auvmpc_real_t yaw,
+                                   auvmpc_real_t v0, auvmpc_real_t v1);
+
+/**
+ * The speed at which the line a->c may turn into the line c->b without a
+ * stop: the turn's step in velocity (2 v sin(angle/2)) taken up at lim->accel
+ * within radius (m) of c, at most lim->speed, and no more than stops on c->b.
+ * 0 for a line shorter than 1 mm. Cost: O(1), no memory.
+ */
+auvmpc_real_t auvmpc_traj_corner_speed(const auvmpc_ref_limits_t *lim, const auvmpc_real_t a[3],
+                                       const auvmpc_real_t c[3], const auvmpc_real_t b[3], auvmpc_real_t radius);
+
 /** The direct path's pose at time t (s from the start; clamped to [0, end]). O(1). */
 void auvmpc_traj_direct_sample(const auvmpc_traj_direct_t *d, auvmpc_real_t t, auvmpc_real_t eta[AUVMPC_NDOF]);
+
+/** Two lines joined: d's pose at t up to its end, then next's at t - d's end
+ * (next NULL: d alone). O(1). */
+void auvmpc_traj_chain_sample(const auvmpc_traj_direct_t *d, const auvmpc_traj_direct_t *next, auvmpc_real_t t,
+                              auvmpc_real_t eta[AUVMPC_NDOF]);
 
 #endif /* AUVMPC_APP_TRAJECTORY_H */

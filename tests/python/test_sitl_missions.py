@@ -58,7 +58,7 @@ class Watch:
     def __init__(self, conn: Any):
         self.conn = conn
         self.t = 0.0
-        self.x = self.y = self.z = self.yaw = math.nan
+        self.x = self.y = self.z = self.yaw = self.speed = math.nan
         self.events: list[tuple[float, str, int]] = []
         self.reached_yaw: dict[int, float] = {}
 
@@ -71,6 +71,7 @@ class Watch:
             self.t = m.time_usec * 1e-6
         elif k == "LOCAL_POSITION_NED":
             self.x, self.y, self.z = m.x, m.y, m.z
+            self.speed = math.hypot(m.vx, m.vy)
         elif k == "ATTITUDE":
             self.yaw = m.yaw
         elif k in ("MISSION_ITEM_REACHED", "MISSION_CURRENT"):
@@ -256,6 +257,42 @@ def test_waypoint_hold_acceptance_and_pass_radius(tmp_path: Path) -> None:
         assert dist(w, "c") < 1.4
         print(f"\nwaypoint hold {hold_s:g} s held {t_held:.2f} s (within {far:.2f} m); "
               f"radius {radius:g} m reached at {d_b:.2f} m")
+    finally:
+        conn.close()
+        rc = sitl.stop()
+    assert rc == 0
+
+
+def test_sharp_corners_joined_without_a_stop(tmp_path: Path) -> None:
+    """A zigzag of 90-degree corners (each flown as a direct line, turning while it
+    translates): consecutive lines join at each corner at the corner speed
+    (trajectory.h: the velocity step taken up at MIS_ACCEL within the acceptance
+    radius), so the vehicle never comes to rest between the first and the last corner."""
+    sitl, conn, w, home = _start(tmp_path)
+    try:
+        gp = _fw("GLOBAL_POSITION_INT")(conn)
+        here = _fw("LOCAL_POSITION_NED")(conn)
+        depth = -here.z
+        pts = [(6.0, 0.0), (6.0, 6.0), (12.0, 6.0), (12.0, 12.0), (18.0, 12.0)]
+        items = [_home_item(home)] + [(REL, 16, 0, 0, 0, math.nan, *_offset(gp, n, e), depth) for n, e in pts]
+        assert _upload(conn, items).type == mav.MAV_MISSION_ACCEPTED
+        w.until(lambda s: s.t > 0, 10.0, "a control step")
+        t0 = w.t
+        assert _cmd(conn, mav.MAV_CMD_MISSION_START).result == 0
+        w.until(lambda s: s.reached(1) is not None, 180.0, "REACHED 1")
+        slowest = math.inf
+        while w.reached(4) is None:  # through corners 2, 3 and 4
+            assert w.t < t0 + 300.0, ("the zigzag not flown", w.events[-6:])
+            w.step()
+            slowest = min(slowest, w.speed)
+        w.until(lambda s: s.reached(5) is not None, 120.0, "REACHED 5")
+        t_flown = w.t - t0
+        reached = [s for _, k, s in w.events if k == "MISSION_ITEM_REACHED"]
+        assert reached == [1, 2, 3, 4, 5], w.events
+        # ending each line at rest (replanned from the pose at zero speed) dips to about 0 m/s at each corner
+        assert slowest > 0.12, slowest
+        print(f"\nzigzag (4 corners of 90 deg, 30 m, 0.5 m/s): flown in {t_flown:.1f} s (sim), "
+              f"slowest {slowest:.2f} m/s between REACHED 1 and 4")
     finally:
         conn.close()
         rc = sitl.stop()

@@ -1,0 +1,69 @@
+/*
+ * AUTO's direct lines joined at their corners: a mission of sharp turns
+ * flown without a stop at each waypoint (app_mission.h, trajectory.h).
+ */
+#include "appmath.h"
+
+#include "mavlink_cfg.h"
+#include "app_ctx.h"
+
+bool app_join_ok(uint16_t k)
+{
+    const app_item_t *raw = app.mis.mission_raw;
+    const uint8_t next = k + 1u < app.mis.mission_count ? APP_ITEM_KIND(raw[k + 1u].frame) : APP_KIND_DELAY;
+    return k + 1u < app.mis.mission_count && APP_ITEM_KIND(raw[k].frame) == APP_KIND_WAYPOINT &&
+           app.mis.mission[k].yaw != app.mis.mission[k].yaw && next != APP_KIND_DELAY &&
+           app_p(app.modes.idx_mis_parts) != 0.0f;
+}
+
+/* Item k's position, not above the surface. */
+static void app_item_point(uint16_t k, auvmpc_real_t p[3])
+{
+    const auvmpc_traj_waypoint_t *w = &app.mis.mission[k];
+    p[0] = w->x;
+    p[1] = w->y;
+    p[2] = w->z > AUVMPC_R(0.0) ? w->z : AUVMPC_R(0.0);
+}
+
+/* The speed at item k coming from a: its corner's, 0 where it is not joined. */
+static auvmpc_real_t app_join_speed(uint16_t k, const auvmpc_real_t a[3], const auvmpc_ref_limits_t *lim)
+{
+    auvmpc_real_t c[3], b[3];
+    const auvmpc_real_t r = app.mis.mission[k].accept_radius > AUVMPC_R(0.0)
+                                ? app.mis.mission[k].accept_radius
+                                : (auvmpc_real_t)app_p(app.mis.idx_mis_acc);
+    if (!app_join_ok(k)) {
+        return AUVMPC_R(0.0);
+    }
+    app_item_point(k, c);
+    app_item_point((uint16_t)(k + 1u), b);
+    return auvmpc_traj_corner_speed(lim, a, c, b, r);
+}
+
+auvmpc_err_t app_mission_direct(uint16_t from, const auvmpc_ref_limits_t *lim, bool shift, uint64_t t0_us)
+{
+    auvmpc_real_t to[3], nx[3], end[AUVMPC_NDOF];
+    auvmpc_err_t err = AUVMPC_OK;
+    app_item_point(from, to);
+    if (shift) {
+        /* the line from the corner just reached: already the reference, its clock from that corner */
+        const auvmpc_real_t t_end = app.modes.direct.t_end;
+        app.modes.direct = app.modes.direct_next;
+        app.modes.traj_t0_us = t0_us + (uint64_t)(t_end * AUVMPC_R(1e6));
+    } else {
+        err = auvmpc_traj_line_plan(&app.modes.direct, lim, app.nav.eta, app.nav.eta[4], to, app.mis.mission[from].yaw,
+                                    AUVMPC_R(0.0), app_join_speed(from, app.nav.eta, lim));
+    }
+    app.modes.join_item = 0u;
+    if (err != AUVMPC_OK || !app_join_ok(from)) {
+        return err;
+    }
+    app_item_point((uint16_t)(from + 1u), nx);
+    auvmpc_traj_direct_sample(&app.modes.direct, app.modes.direct.t_end, end);
+    err = auvmpc_traj_line_plan(&app.modes.direct_next, lim, to, end[4], nx, app.mis.mission[from + 1u].yaw,
+                                app.modes.direct.v1, app_join_speed((uint16_t)(from + 1u), to, lim));
+    if (err == AUVMPC_OK) {
+        app.modes.join_item = (uint16_t)(from + 1u);
+    }
+    return err;
+}
