@@ -111,7 +111,7 @@ static void app_command(const mavlink_message_t *m, uint16_t command, const floa
         res = app_cmd_pause(p[0]);
         break;
     case MAV_CMD_DO_SET_MODE:
-        res = app_cmd_set_mode(p[0], p[1]);
+        res = app_cmd_do_set_mode(p[0], p[1], p[2]);
         break;
     case MAV_CMD_DO_SET_STANDARD_MODE: { /* std_modes.h */
         const uint32_t custom = auvmpc_std_modes_custom_of(p[0]);

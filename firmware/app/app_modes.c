@@ -488,6 +488,16 @@ uint8_t app_cmd_set_mode(float base, float custom)
     return app_set_mode(app_mode_of_base(b));
 }
 
+uint8_t app_cmd_do_set_mode(float base, float custom, float sub)
+{
+    const uint8_t b = (base >= 0.0f && base < 256.0f) ? (uint8_t)base : 0u;
+    if (!app_ardusub() && (b & MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) && custom >= 1.0f && custom <= 8.0f &&
+        sub >= 0.0f && sub < 256.0f) { /* PX4's and MAVSDK's DO_SET_MODE: main mode param2, sub mode param3 */
+        return app_set_mode(app_mode_of_px4(((uint32_t)custom << 16) | ((uint32_t)sub << 24)));
+    }
+    return app_cmd_set_mode(base, custom);
+}
+
 uint8_t app_cmd_change_speed(float speed)
 {
     if (speed == -1.0f || speed == -2.0f) {

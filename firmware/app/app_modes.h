@@ -86,6 +86,11 @@ auvmpc_err_t app_auto_leg(uint16_t from);
 /** MAV_CMD_DO_SET_MODE / SET_MODE: a custom mode, or one from the base_mode flags alone. */
 uint8_t app_cmd_set_mode(float base, float custom);
 
+/** MAV_CMD_DO_SET_MODE: as app_cmd_set_mode; in the generic face a custom mode
+ * 1..8 is PX4's main mode with param3 its sub mode (what PX4 and MAVSDK send:
+ * AUTO 4 with sub mode MISSION 4 -> AUTO, LOITER 3 -> POSHOLD). O(1). */
+uint8_t app_cmd_do_set_mode(float base, float custom, float sub);
+
 /** MAV_CMD_DO_CHANGE_SPEED (param2 m/s; -1, -2: no change): the speed of the
  * paths from now on; a running guided path or mission is planned again from
  * the pose now at it. O(path planning). */

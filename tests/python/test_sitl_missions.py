@@ -236,7 +236,7 @@ def test_waypoint_hold_acceptance_and_pass_radius(tmp_path: Path) -> None:
             back = wait_msg(conn, "MISSION_ITEM_INT", cond=lambda m, s=seq: m.seq == s)
             assert (back.command, back.param1, back.param2) == (items[seq][1], p1, p2), back
         assert _cmd(conn, mav.MAV_CMD_MISSION_START).result == 0
-        dist = lambda s, k: math.hypot(s.x - loc[k][0], s.y - loc[k][1])  # noqa: E731
+        dist = lambda s, k: math.hypot(s.x - loc[k][0], s.y - loc[k][1])
         w.until(lambda s: dist(s, "a") < 1.0, 120.0, "within 1 m of a")
         t_at_a = w.t
         far = 0.0
