@@ -66,15 +66,17 @@ float app_item_accept(const app_item_t *it);
 bool app_join_ok(uint16_t k);
 
 /**
- * AUTO's direct line to item `from` (app_auto_leg): from the pose now, or
- * (shift) the joined line that began at the corner just reached, its clock
- * running on from t0_us; then, where app_join_ok(from), the line on to the
- * next item joined at from's corner at auvmpc_traj_corner_speed (its
- * acceptance radius): the reference turns the corner without a stop.
- * Sets app.modes.direct, direct_next, join_item, traj_t0_us.
+ * AUTO's direct line to item `from` (app_auto_leg, which passes app.modes'
+ * parts, their owner): from the pose now into *line, or (shift) *next, the
+ * joined line that began at the corner just reached, with *t0_us (the
+ * reference clock's start) moved on to that corner; then, where
+ * app_join_ok(from), the line on to the next item into *next, joined at
+ * from's corner at auvmpc_traj_corner_speed (its acceptance radius), and
+ * *join_item = from + 1 (else 0): the reference turns the corner without a stop.
  * @return as auvmpc_traj_line_plan. Cost: O(1), no memory.
  */
-auvmpc_err_t app_mission_direct(uint16_t from, const auvmpc_ref_limits_t *lim, bool shift, uint64_t t0_us);
+auvmpc_err_t app_mission_direct(uint16_t from, const auvmpc_ref_limits_t *lim, bool shift, auvmpc_traj_direct_t *line,
+                                auvmpc_traj_direct_t *next, uint16_t *join_item, uint64_t *t0_us);
 
 /** MISSION_COUNT: start an upload (or clear the mission with count 0). */
 void app_on_mission_count(const mavlink_message_t *m);

@@ -40,30 +40,30 @@ static auvmpc_real_t app_join_speed(uint16_t k, const auvmpc_real_t a[3], const 
     return auvmpc_traj_corner_speed(lim, a, c, b, r);
 }
 
-auvmpc_err_t app_mission_direct(uint16_t from, const auvmpc_ref_limits_t *lim, bool shift, uint64_t t0_us)
+auvmpc_err_t app_mission_direct(uint16_t from, const auvmpc_ref_limits_t *lim, bool shift, auvmpc_traj_direct_t *line,
+                                auvmpc_traj_direct_t *next, uint16_t *join_item, uint64_t *t0_us)
 {
     auvmpc_real_t to[3], nx[3], end[AUVMPC_NDOF];
     auvmpc_err_t err = AUVMPC_OK;
     app_item_point(from, to);
     if (shift) {
         /* the line from the corner just reached: already the reference, its clock from that corner */
-        const auvmpc_real_t t_end = app.modes.direct.t_end;
-        app.modes.direct = app.modes.direct_next;
-        app.modes.traj_t0_us = t0_us + (uint64_t)(t_end * AUVMPC_R(1e6));
+        *t0_us += (uint64_t)(line->t_end * AUVMPC_R(1e6));
+        *line = *next;
     } else {
-        err = auvmpc_traj_line_plan(&app.modes.direct, lim, app.nav.eta, app.nav.eta[4], to, app.mis.mission[from].yaw,
+        err = auvmpc_traj_line_plan(line, lim, app.nav.eta, app.nav.eta[4], to, app.mis.mission[from].yaw,
                                     AUVMPC_R(0.0), app_join_speed(from, app.nav.eta, lim));
     }
-    app.modes.join_item = 0u;
+    *join_item = 0u;
     if (err != AUVMPC_OK || !app_join_ok(from)) {
         return err;
     }
     app_item_point((uint16_t)(from + 1u), nx);
-    auvmpc_traj_direct_sample(&app.modes.direct, app.modes.direct.t_end, end);
-    err = auvmpc_traj_line_plan(&app.modes.direct_next, lim, to, end[4], nx, app.mis.mission[from + 1u].yaw,
-                                app.modes.direct.v1, app_join_speed((uint16_t)(from + 1u), to, lim));
+    auvmpc_traj_direct_sample(line, line->t_end, end);
+    err = auvmpc_traj_line_plan(next, lim, to, end[4], nx, app.mis.mission[from + 1u].yaw, line->v1,
+                                app_join_speed((uint16_t)(from + 1u), to, lim));
     if (err == AUVMPC_OK) {
-        app.modes.join_item = (uint16_t)(from + 1u);
+        *join_item = (uint16_t)(from + 1u);
     }
     return err;
 }

@@ -348,7 +348,9 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     }
     if (shift || (app_bearing(app.nav.eta[0], app.nav.eta[1], &w[from], &b) &&
                   APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX)) {
-        return app_mission_direct(from, &lim, shift, t0);
+        app.modes.traj_t0_us = shift ? t0 : app.modes.traj_t0_us;
+        return app_mission_direct(from, &lim, shift, &app.modes.direct, &app.modes.direct_next, &app.modes.join_item,
+                                  &app.modes.traj_t0_us);
     }
     psi = b;
     /* the core's path on while the item is a plain waypoint and the next one a position without a sharp turn */
@@ -362,7 +364,8 @@ auvmpc_err_t app_auto_leg(uint16_t from)
         ++j;
     }
     if (j == from && app_join_ok(from)) {
-        return app_mission_direct(from, &lim, false, t0); /* one straight line, then a sharp corner: joined */
+        return app_mission_direct(from, &lim, false, &app.modes.direct, &app.modes.direct_next, /* one line, */
+                                  &app.modes.join_item, &app.modes.traj_t0_us);    /* then a sharp corner */
     }
     err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &w[from], (int)(j - from + 1u));
     app.modes.leg_end = j;

@@ -261,6 +261,51 @@ static void test_bad_paths_are_refused(void **state)
     assert_int_equal(auvmpc_ref_path_init(NULL, &LIM, start, target, 1, 0, 0), AUVMPC_ERR_NULL);
 }
 
+/* Two direct lines joined at a 90-degree corner (trajectory.h): the first ends at the corner
+ * speed, the second starts at it; position continuous and speed within the accel limit
+ * everywhere, the corner speed the one whose step MIS_ACCEL takes up within the radius. */
+static void test_joined_lines(void **state)
+{
+    const auvmpc_ref_limits_t lim = {AUVMPC_R(0.5), AUVMPC_R(0.1), AUVMPC_R(0.1), AUVMPC_R(0.04),
+                                     AUVMPC_R(0.04), AUVMPC_R(5.0), AUVMPC_R(0.0)};
+    const auvmpc_real_t a[3] = {0, 0, 1}, c[3] = {6, 0, 1}, b[3] = {6, 6, 1};
+    const auvmpc_real_t nan_yaw = (auvmpc_real_t)NAN;
+    auvmpc_traj_direct_t l1, l2;
+    auvmpc_real_t prev[AUVMPC_NDOF], eta[AUVMPC_NDOF], end[AUVMPC_NDOF];
+    double t, v, vprev = 0.0;
+    (void)state;
+    v = (double)auvmpc_traj_corner_speed(&lim, a, c, b, AUVMPC_R(1.0));
+    assert_true(fabs(v - sqrt(0.2) / (2.0 * sin(0.7853981633974483))) < 1e-5); /* 0.316 m/s */
+    assert_true((double)auvmpc_traj_corner_speed(&lim, a, c, c, AUVMPC_R(1.0)) == 0.0); /* no next line */
+    assert_int_equal(auvmpc_traj_line_plan(&l1, &lim, a, AUVMPC_R(0.0), c, nan_yaw, AUVMPC_R(0.0), (auvmpc_real_t)v),
+                     AUVMPC_OK);
+    assert_true(fabs((double)l1.v1 - v) < 1e-6);
+    auvmpc_traj_direct_sample(&l1, l1.t_end, end);
+    assert_int_equal(auvmpc_traj_line_plan(&l2, &lim, c, end[4], b, nan_yaw, l1.v1, AUVMPC_R(0.0)), AUVMPC_OK);
+    auvmpc_traj_chain_sample(&l1, &l2, AUVMPC_R(0.0), prev);
+    for (t = 0.05; t < (double)l1.t_end + (double)l2.t_end + 2.0; t += 0.05) {
+        double dx, dy;
+        auvmpc_traj_chain_sample(&l1, &l2, (auvmpc_real_t)t, eta);
+        dx = (double)eta[0] - (double)prev[0];
+        dy = (double)eta[1] - (double)prev[1];
+        v = sqrt(dx * dx + dy * dy) / 0.05;
+        assert_true(v <= 0.5 + 1e-3); /* the speed limit */
+        if (fabs(t - (double)l1.t_end) < 0.1) {
+            assert_true(v > 0.2); /* not at rest at the corner (a step across it: the chord) */
+            assert_true(fabs(v - vprev) < 0.12);
+        } else if (t > 0.1) {
+            assert_true(fabs(v - vprev) < 0.1 * 0.05 * 1.5 + 1e-3); /* accel-limited */
+        }
+        memcpy(prev, eta, sizeof prev);
+        vprev = v;
+    }
+    assert_true(fabs((double)eta[0] - 6.0) < 1e-4 && fabs((double)eta[1] - 6.0) < 1e-4);
+    /* an end speed the line cannot reach is lowered to what accel gives over it */
+    assert_int_equal(auvmpc_traj_line_plan(&l1, &lim, a, AUVMPC_R(0.0), c, nan_yaw, AUVMPC_R(0.0), AUVMPC_R(5.0)),
+                     AUVMPC_OK);
+    assert_true(fabs((double)l1.v1 - sqrt(2.0 * 0.1 * 6.0)) < 1e-4);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -270,6 +315,7 @@ int main(void)
         cmocka_unit_test(test_random_missions_within_limits),
         cmocka_unit_test(test_leash_holds_the_reference),
         cmocka_unit_test(test_bad_paths_are_refused),
+        cmocka_unit_test(test_joined_lines),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
