@@ -16,7 +16,7 @@ on the survey, dlmpc's worst error below 0.2 m and its mean below TSMC's. The ta
 prints each aim with the measured ratio; nothing fails.
 
     envelope_bench.py [--n 210] [--seed 1] [--duration 120] [--settle 30] [--starts 0]
-                      [--jobs 1] [--out out/bench/envelope.json]
+                      [--estimate] [--jobs 1] [--out out/bench/envelope.json]
 """
 
 from __future__ import annotations
@@ -56,9 +56,9 @@ def survey_case() -> dict:
     }
 
 
-def _run(args: tuple[dict, str]) -> ev.Outcome:
-    case, controller = args
-    return ev.run_case(case, controller)
+def _run(args: tuple[dict, str, bool]) -> ev.Outcome:
+    case, controller, estimate = args
+    return ev.run_case(case, controller, estimate=True if estimate and controller == "dlmpc" else None)
 
 
 def _survey(controller: str) -> dict:
@@ -74,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--settle", type=float, default=30.0)
     ap.add_argument("--starts", type=int, default=0, help="extra random starts flown by dlmpc (runaways only)")
+    ap.add_argument("--estimate", action="store_true",
+                    help="dlmpc flies the state estimator's estimate in every run (the noise-free cases too: "
+                         "their exact state fused at every plant step); default: in the noisy cases only")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--out", default=str(REPO / "out" / "bench" / "envelope.json"))
     a = ap.parse_args(argv)
@@ -83,9 +86,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     t0 = time.perf_counter()
     cases = ev.cases(a.n, a.seed, duration=a.duration, settle=a.settle)
-    jobs = [(c, name) for c in cases for name in CONTROLLERS]
+    jobs = [(c, name, a.estimate) for c in cases for name in CONTROLLERS]
     extra = ev.cases(a.n + a.starts, a.seed, duration=a.duration, settle=a.settle)[a.n:]
-    jobs += [(c, "dlmpc") for c in extra]
+    jobs += [(c, "dlmpc", a.estimate) for c in extra]
     if a.jobs == 1:
         outs = [_run(j) for j in jobs]
         survey = {name: _survey(name) for name in CONTROLLERS}
@@ -112,6 +115,13 @@ def main(argv: list[str] | None = None) -> int:
     n_noisy = sum("navigation" in c for c in cases)
     aims = {
         "dlmpc random starts without runaway": {"starts": len(dl), "runaways": int(sum(o.runaway for o in dl)),
+                                                "with_navigation_noise": int(sum(o.noisy for o in dl)),
+                                                "held_samples": int(sum(o.held for o in dl)),
+                                                "runs_with_held": int(sum(o.held > 0 for o in dl)),
+                                                "fallback_samples": int(sum(o.fallback for o in dl)),
+                                                "violations": int(sum(o.violations for o in dl)),
+                                                "estimate": "every run" if a.estimate else "noisy runs",
+                                                "worst_settled_m": max(o.settled_mean for o in dl),
                                                 "aim": "none in 1000"},
         "median dlmpc / tsmc": table["dlmpc"]["median"] / table["tsmc"]["median"],
         "p95 dlmpc / tsmc": table["dlmpc"]["p95"] / table["tsmc"]["p95"],
@@ -140,6 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"wall {wall:.0f} s, {len(jobs) + len(CONTROLLERS)} runs, {a.jobs} process(es)")
     doc = {
         "seed": a.seed, "n": a.n, "duration": a.duration, "settle": a.settle, "starts": a.starts,
+        "estimate": a.estimate,
         "table": table, "median_by_trajectory": by_kind, "median_by_navigation": by_nav, "noisy_cases": n_noisy, "survey": survey, "aims": aims, "wall_s": wall,
         "worst": {name: dataclasses.asdict(max((o for o in main_outs if o.controller == name),
                                                key=lambda o: o.settled_mean)) for name in CONTROLLERS},

@@ -154,7 +154,8 @@ def main() -> int:
         "position_error": doc["metrics"]["position_error"] if doc.get("metrics") else None,
         "parity": {k: par.get(k) for k in ("mean_error_hil", "mean_error_sil_thrusters",
                                            "mean_error_rel_diff_sil_thrusters", "mean_error_reference",
-                                           "mean_error_rel_diff")},
+                                           "mean_error_rel_diff", "cmd_max_abs_diff_counts",
+                                           "cmd_samples_differing", "samples")},
     }
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -175,8 +176,13 @@ def main() -> int:
               f"stack bound {fp['stack_worst_bytes']} B / {limits[2]}, painted {result['stack_painted_max_bytes']} B")
     if par.get("mean_error_hil") is not None:
         rel = par.get("mean_error_rel_diff_sil_thrusters")
-        print(f"parity: mean error PIL {par['mean_error_hil']:.6f} m vs float32 SIL+thrusters "
-              f"{par.get('mean_error_sil_thrusters', float('nan')):.6f} m (ratio of difference {rel:.2e})")
+        print(f"parity: mean error PIL {par['mean_error_hil']:.6f} m vs the float32 reference given the same "
+              f"ODOMETRY stream {par.get('mean_error_reference', float('nan')):.6f} m (ratio of difference "
+              f"{par.get('mean_error_rel_diff', float('nan')):.2e}); commands differ by at most "
+              f"{par.get('cmd_max_abs_diff_counts')} counts at {par.get('cmd_samples_differing')} of "
+              f"{par.get('samples')} steps")
+        print(f"        float32 SIL+thrusters fusing every solution {par.get('mean_error_sil_thrusters', float('nan')):.6f} m "
+              f"(ratio of difference {rel:.2e}; with --odometry-every > 1 the firmware sees fewer solutions)")
     print(f"real-time factor x{result['real_time_factor']:.1f}; wrote {out}")
     return 0
 

@@ -211,8 +211,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     doc = r.to_json()
     if args.parity and r.error is None and targets.get(cfg.target).has_firmware:
+        # the reference sees the navigation the firmware sees: the same ODOMETRY times (--odometry-every)
         ref = run(scn, HilConfig(target=targets.REFERENCE, duration=args.duration, thruster_time_constant=args.thruster_tau,
-                                 precision=args.precision))
+                                 odometry_every=args.odometry_every, precision=args.precision))
         plain = host_sil.run(scn, "dlmpc", precision=args.precision, duration=args.duration,
                              thrusters=args.thruster_tau)
         doc["parity"] = parity(r, ref, plain.metrics["position_error"]["mean"])

@@ -236,15 +236,18 @@ RUNAWAY_MARGIN = 5.0
 PATHS = ("waypoints", "station")
 
 
-def run_case(case: dict[str, Any], controller: str = "dlmpc", precision: str = "double") -> Outcome:
-    """Fly one case with one controller (SIL, the host's default preset)."""
+def run_case(case: dict[str, Any], controller: str = "dlmpc", precision: str = "double",
+             estimate: bool | None = None) -> Outcome:
+    """Fly one case with one controller (SIL, the host's default preset). estimate: as sil.run's
+    (None: the designed MPC flies the estimator's estimate in the cases with navigation noise; True:
+    in every case, a noise-free one's exact state fused at every plant step)."""
     scn = scenarios.from_dict(case, src=case.get("name", "<envelope>"))
     p0 = np.asarray(case["initial"]["eta"][:3], dtype=float)
     offset = float(np.linalg.norm(p0 - first_point(case)))
     kind = case["trajectory"]["type"]
     noisy = "navigation" in case
     try:
-        r = sil.run(scn, controller, precision=precision)
+        r = sil.run(scn, controller, precision=precision, estimate=estimate)
     except RuntimeError as exc:
         if "non-finite" not in str(exc):
             raise

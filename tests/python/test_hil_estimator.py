@@ -41,6 +41,18 @@ def test_hil_with_navigation_noise_gives_the_commands_of_sil(fw, ref) -> None:
     assert r.metrics["position_error"]["mean"] < 0.02  # the estimate, not the 5 cm noise
 
 
+def test_hil_with_one_odometry_per_control_step_gives_the_commands_of_sil_on_the_same_stream(fw) -> None:
+    # ODOMETRY on every 10th plant step: the firmware fuses 2 Hz of the 10 Hz navigation, and so does
+    # the reference given the same ODOMETRY times (hil_sim --parity passes --odometry-every on)
+    scn = scenarios.load("paper-current-nav")
+    r = run(scn, HilConfig(firmware=fw, duration=DURATION, odometry_every=10))
+    ref10 = run(scn, HilConfig(target="sil", duration=DURATION, odometry_every=10))
+    assert r.error is None, r.error
+    assert r.link["odometry_sent"] == 51
+    assert np.array_equal(r.log["cmd_samples"], ref10.log["cmd_samples"])
+    assert r.metrics["position_error"]["mean"] == ref10.metrics["position_error"]["mean"]
+
+
 def test_a_30_s_host_stall_leaves_the_lockstep_run_valid(fw, ref) -> None:
     scn = scenarios.load("paper-none-nav")
     stalled = []

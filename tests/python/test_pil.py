@@ -6,6 +6,9 @@ UART1 over loopback TCP (docs/pil.md).
   RawCommands for every ODOMETRY, a shrinking tracking error, the per-step
   cost in AUVMPC_MPC_STATUS, parity with the float32 SIL run;
 * ODOMETRY once per control step gives the same commands as every plant step;
+* with navigation noise and one ODOMETRY per control step, the in-process
+  reference given the same ODOMETRY times (the estimator in both) within float
+  rounding; the reference fed every solution far from it;
 * a control step longer than the watchdog (a stuck solver) stops the run with
   the firmware's fault report;
 * the cost summary of bench/pil_bench.py.
@@ -179,6 +182,38 @@ def test_odometry_once_per_control_step_gives_the_same_commands(elfs):
     assert np.abs(a.log["cmd"]).max() > 0
     np.testing.assert_array_equal(a.log["cmd"], b.log["cmd"])
     np.testing.assert_array_equal(a.log["eta"], b.log["eta"])
+
+
+@needs_qemu
+def test_pil_with_navigation_noise_follows_sil_given_the_same_odometry_stream(elfs):
+    # One ODOMETRY per control step: the firmware's estimator fuses 2 Hz of the 10 Hz navigation.
+    # The reference (target sil, what hil_sim --parity compares with) given the same ODOMETRY times
+    # fuses the same solutions; the M4F's float differs from the host's in the last bits (newlib's
+    # sinf/cosf against glibc's: also without navigation noise the commands part after about 20
+    # steps), so the commands are close, not equal. The reference fed every solution (10 Hz, what the
+    # comparison used before) flies another estimate from the first step on.
+    from auvmpc import scenarios
+
+    from hil_sim.runner import HilConfig, run
+
+    scn = scenarios.load("paper-current-nav")
+    pil = run(scn, HilConfig(target="qemu", firmware=str(elfs[0]), duration=40.0, odometry_every=10,
+                             step_timeout=20.0))
+    same = run(scn, HilConfig(target="sil", duration=40.0, odometry_every=10))
+    dense = run(scn, HilConfig(target="sil", duration=40.0))
+    assert pil.error is None, pil.error
+    assert pil.config["parameters"]["EST_ENABLE"] == 1.0
+    assert pil.link["odometry_sent"] == 81
+    cmd = pil.log["cmd_samples"].astype(int)
+    assert cmd.shape == (80, 8) and np.abs(cmd).max() > 1000
+    d_same = np.abs(cmd - same.log["cmd_samples"].astype(int)).max(axis=1)
+    d_dense = np.abs(cmd - dense.log["cmd_samples"].astype(int)).max(axis=1)
+    assert d_same[:6].max() == 0  # bit for bit until the first rounding difference (measured: step 6)
+    assert d_same.max() <= 200  # measured 47 counts of 32767
+    assert d_dense.max() > 1000  # measured 3156
+    e_pil, e_same, e_dense = (r.metrics["position_error"]["mean"] for r in (pil, same, dense))
+    assert abs(e_pil - e_same) <= 0.01 * e_same  # measured 0.1 %
+    assert abs(e_pil - e_dense) > 0.3 * e_dense  # measured 0.0228 against 0.0120 m
 
 
 @needs_qemu
