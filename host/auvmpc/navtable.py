@@ -4,7 +4,7 @@
 paper-current and paper-random and their ``-nav`` twins (the same scenario
 with the [navigation] table of auvmpc.navigation.REALISTIC: noise per axis,
 10 Hz, 0.1 s latency) with the designed MPC (ltv preset), the conventional
-MPC and the TSMC, double precision, each with the raw navigation and with
+MPC and the TSMC, double precision (the designed MPC also not told the current), each with the raw navigation and with
 the state estimator's estimate (docs/estimator.md), and prints the markdown
 table of docs/results.md ("With realistic navigation"); ``--out`` also
 writes navtable.json and navtable.md. Deterministic: the same numbers on
@@ -23,17 +23,20 @@ from pathlib import Path
 from . import scenarios, sil
 
 SCENARIOS = ("paper-none", "paper-current", "paper-random")
-CONTROLLERS = (("dlmpc", "designed MPC, ltv mode"), ("mpc", "conventional MPC, ltv mode"), ("tsmc", "TSMC"))
+#: (controller, label, told): the designed MPC also not told the current (the baselines never are);
+#: not told, its current is the estimator's with the estimate (docs/estimator.md), its own without
+CONTROLLERS = (("dlmpc", "designed MPC, ltv mode", None), ("dlmpc", "designed MPC, ltv mode, not told", False),
+               ("mpc", "conventional MPC, ltv mode", None), ("tsmc", "TSMC", None))
 
 
 def rows() -> list[dict]:
     out = []
     for name in SCENARIOS:
-        for ctl, label in CONTROLLERS:
-            row: dict[str, Any] = {"scenario": name, "controller": ctl, "label": label}
+        for ctl, label, told in CONTROLLERS:
+            row: dict[str, Any] = {"scenario": name, "controller": ctl, "label": label, "told": told}
             for key, scn_name, est in (("clean", name, False), ("nav", f"{name}-nav", False),
                                        ("est", f"{name}-nav", True)):
-                r = sil.run(scenarios.load(scn_name), ctl, estimate=est)
+                r = sil.run(scenarios.load(scn_name), ctl, estimate=est, told=told)
                 row[key] = r.metrics["position_error"]
                 row[f"{key}_violations"] = r.metrics.get("violations")
             out.append(row)
