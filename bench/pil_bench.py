@@ -15,7 +15,8 @@ parity of the mean error against the in-process float32 SIL run with the
 thruster option, and the real-time factor. Writes JSON (out/bench/pil.json)
 and prints a table with the ratio of the full step to the budget.
 
-    pil_bench.py [--target qemu|stm32f405] [--scenario NAME] [--duration S] [--odometry-every N] [--out FILE]
+    pil_bench.py [--target qemu|stm32f405] [--scenario NAME] [--duration S] [--odometry-every N]
+                 [--step-timeout S] [--out FILE]
 
 --target: qemu (the mps2-an386 board, 25 MHz cost clock) or stm32f405
 (the STM32F405 image under QEMU's netduinoplus2, 168 MHz cost clock:
@@ -101,7 +102,7 @@ def summarize(rows: list[dict[str, int]]) -> dict[str, Any]:
 
 def run_pil(scenario: str, duration: float | None, every: int, workdir: str,
             parity: bool = True, extra: list[str] | None = None,
-            target: str = "qemu") -> tuple[dict, str, subprocess.CompletedProcess]:
+            target: str = "qemu", step_timeout: float | None = None) -> tuple[dict, str, subprocess.CompletedProcess]:
     """hil_sim through QEMU with a tlog; returns (its JSON, the tlog path, the process)."""
     js = os.path.join(workdir, "pil.json")
     tlog = os.path.join(workdir, "pil.tlog")
@@ -111,6 +112,8 @@ def run_pil(scenario: str, duration: float | None, every: int, workdir: str,
         cmd += ["--duration", str(duration)]
     if parity:
         cmd.append("--parity")
+    if step_timeout is not None:
+        cmd += ["--step-timeout", str(step_timeout)]
     cmd += extra or []
     proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, check=False)
     doc = json.loads(Path(js).read_text()) if os.path.exists(js) else {}
@@ -124,11 +127,14 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     ap.add_argument("--odometry-every", type=int, default=10,
                     help="ODOMETRY every N plant steps (default 10: once per control step)")
+    ap.add_argument("--step-timeout", type=float, default=10.0,
+                    help="s to wait for each RawCommand (hil_sim's; generous: QEMU on a loaded machine)")
     ap.add_argument("--out", default=str(REPO / "out" / "bench" / "pil.json"))
     args = ap.parse_args()
 
     with tempfile.TemporaryDirectory(prefix="pil_bench-") as wd:
-        doc, tlog, proc = run_pil(args.scenario, args.duration, args.odometry_every, wd, target=args.target)
+        doc, tlog, proc = run_pil(args.scenario, args.duration, args.odometry_every, wd, target=args.target,
+                                  step_timeout=args.step_timeout)
         print(proc.stdout, end="")
         if proc.returncode != 0 or doc.get("error"):
             print(f"pil_bench: the PIL run failed (status {proc.returncode}): {doc.get('error')}\n{proc.stderr}",
