@@ -8,8 +8,12 @@ seeded random scenarios of auvmpc.envelope, measured in one run (never pass/fail
   output), held and fallback samples, hard-constraint violations;
 * a lawnmower survey (40 m legs, 10 m spacing, 0.5 m/s, five legs, start on the path,
   no current): worst and mean error after the first 20 s, per controller;
-* optionally ``--starts N`` more random starts flown by dlmpc alone (runaways only: the
-  aim is none in 1000).
+* optionally ``--starts N`` more random starts flown by dlmpc alone (not in the table: with
+  the main table's dlmpc runs, their runaways, held and fallback samples and violations; the
+  aim is none in 1000);
+* ``--estimate``: dlmpc flies the state estimator's estimate in every run, the noise-free
+  cases too (their exact state fused at every plant step, the estimator's default figures);
+  without it, in the cases with navigation noise only (sil.run's default).
 
 Aims: no runaway in 1000 random starts; dlmpc's median and p95 below TSMC's;
 on the survey, dlmpc's worst error below 0.2 m and its mean below TSMC's. The table
@@ -73,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--settle", type=float, default=30.0)
-    ap.add_argument("--starts", type=int, default=0, help="extra random starts flown by dlmpc (runaways only)")
+    ap.add_argument("--starts", type=int, default=0, help="extra random starts flown by dlmpc (runaways, held QPs, violations)")
     ap.add_argument("--estimate", action="store_true",
                     help="dlmpc flies the state estimator's estimate in every run (the noise-free cases too: "
                          "their exact state fused at every plant step); default: in the noisy cases only")

@@ -121,3 +121,14 @@ def test_navigation_noise_reaches_the_controller(outcomes):
         noisy = [o.settled_mean for o in outcomes if o.trajectory == kind and o.noisy]
         assert clean and noisy
         assert np.median(noisy) > 1.5 * np.median(clean), (kind, np.median(noisy), np.median(clean))
+
+
+def test_estimate_everywhere_flies_the_estimator_in_a_noise_free_case_too():
+    """envelope_bench --estimate: run_case(estimate=True) puts the estimator in the loop of a
+    noise-free case as well (its exact state fused at every plant step): another run, that
+    still settles without a held QP or a violation."""
+    case = next(c for c in CASES if "navigation" not in c and c["trajectory"]["type"] == "spiral")
+    plain, est = ev.run_case(case), ev.run_case(case, estimate=True)
+    assert not est.noisy and est.settled_mean != plain.settled_mean
+    assert not est.runaway and est.held == 0 and est.violations == 0
+    assert est.settled_mean <= BOUND["spiral"][0]
