@@ -7,8 +7,9 @@
 
 Prints the run's table row (designed MPC, max / min / mean position error
 after metric_start, as Tables 2-4) and the real-time factor. With --parity the
-same scenario also runs in process with the SIL thruster option and the
-agreement is printed (docs/hil.md). With --plot the figures of `auvmpc sil
+same scenario also runs in process (target sil, given the same ODOMETRY times:
+--odometry-every too) and with the SIL thruster option, and the agreement is
+printed (docs/hil.md). With --plot the figures of `auvmpc sil
 --plot` are drawn from the run's log; on a terminal a progress bar follows
 the control steps. Exit status 0 on success, 1 when the run
 stopped (the message says why, e.g. a firmware that refused the ODOMETRY; the
