@@ -7,8 +7,9 @@
 
 Prints the run's table row (designed MPC, max / min / mean position error
 after metric_start, as Tables 2-4) and the real-time factor. With --parity the
-same scenario also runs in process with the SIL thruster option and the
-agreement is printed (docs/hil.md). With --plot the figures of `auvmpc sil
+same scenario also runs in process (target sil, given the same ODOMETRY times:
+--odometry-every too) and with the SIL thruster option, and the agreement is
+printed (docs/hil.md). With --plot the figures of `auvmpc sil
 --plot` are drawn from the run's log; on a terminal a progress bar follows
 the control steps. Exit status 0 on success, 1 when the run
 stopped (the message says why, e.g. a firmware that refused the ODOMETRY; the
@@ -211,8 +212,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     doc = r.to_json()
     if args.parity and r.error is None and targets.get(cfg.target).has_firmware:
+        # the reference sees the navigation the firmware sees: the same ODOMETRY times (--odometry-every)
         ref = run(scn, HilConfig(target=targets.REFERENCE, duration=args.duration, thruster_time_constant=args.thruster_tau,
-                                 precision=args.precision))
+                                 odometry_every=args.odometry_every, precision=args.precision))
         plain = host_sil.run(scn, "dlmpc", precision=args.precision, duration=args.duration,
                              thrusters=args.thruster_tau)
         doc["parity"] = parity(r, ref, plain.metrics["position_error"]["mean"])
