@@ -296,8 +296,13 @@ def navigation_seen(eta: Any, nu: Any, current: Any) -> tuple[np.ndarray, np.nda
     return eta_fw, nu_fw, cur_fw
 
 
-def quaternion(theta: float, psi: float) -> list[float]:
-    """[w x y z] of roll 0, pitch theta, yaw psi (ZYX): what hil_sim sends in ODOMETRY."""
+def quaternion(theta: float, psi: float, phi: float = 0.0) -> list[float]:
+    """[w x y z] of roll phi (0: the 5-DOF plant's), pitch theta, yaw psi (ZYX): what hil_sim sends
+    in ODOMETRY."""
     ct, st = math.cos(theta / 2), math.sin(theta / 2)
     cp, sp = math.cos(psi / 2), math.sin(psi / 2)
-    return [ct * cp, -st * sp, st * cp, ct * sp]
+    if phi == 0.0:
+        return [ct * cp, -st * sp, st * cp, ct * sp]
+    cf, sf = math.cos(phi / 2), math.sin(phi / 2)
+    return [cf * ct * cp + sf * st * sp, sf * ct * cp - cf * st * sp, cf * st * cp + sf * ct * sp,
+            cf * ct * sp - sf * st * cp]

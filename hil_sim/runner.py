@@ -56,11 +56,12 @@ from auvmpc.simcore import (
     LoopSpec,
     Measurement,
     RunStopped,
+    TS_F32_TOL,
     control_ratio,
     sample_count,
     simulate,
 )
-from auvmpc.thrusters import Thrusters, input_bounds_follow
+from auvmpc.thrusters import Thrusters, input_bounds_follow, roll_row_of
 from auvmpc.trajectories import Spiral
 
 from . import targets
@@ -220,13 +221,15 @@ class _Link:
         texts = "; ".join(mav.statustext[-2:])
         raise HilError(f"firmware refused {name} = {value!r} (kept {kept!r}): {texts}", "setup")
 
-    def odometry(self, t_us: int, eta: np.ndarray, nu: np.ndarray) -> None:
+    def odometry(self, t_us: int, eta: np.ndarray, nu: np.ndarray, roll: tuple[float, float] | None = None) -> None:
+        """ODOMETRY of the 5-DOF pose; roll: (roll, roll rate) of a 6-DOF plant (else 0)."""
         mav = self.mav
-        q = quaternion(float(eta[3]), float(eta[4]))
+        phi, p = (0.0, 0.0) if roll is None else (float(roll[0]), float(roll[1]))
+        q = quaternion(float(eta[3]), float(eta[4]), phi)
         d = mav.mav
         msg = d.odometry_encode(t_us, 1, 12,  # MAV_FRAME_LOCAL_NED, MAV_FRAME_BODY_FRD
                                 float(eta[0]), float(eta[1]), float(eta[2]), q,
-                                float(nu[0]), float(nu[1]), float(nu[2]), 0.0, float(nu[3]), float(nu[4]),
+                                float(nu[0]), float(nu[1]), float(nu[2]), p, float(nu[3]), float(nu[4]),
                                 self.nan21, self.nan21, 0, 0, 100)
         self.can.discard_pending()  # the RawCommand waited for next answers this ODOMETRY
         self.last_odometry = (t_us, [float(x) for x in eta], [float(x) for x in nu])
@@ -284,7 +287,7 @@ class FirmwareBackend:
             # what the controller uses at its step; fresh on the firmware's wall clock
             link.water_current(t_us, m.current)
         r0 = time.perf_counter()
-        link.odometry(t_us, m.eta, m.nu)
+        link.odometry(t_us, m.eta, m.nu, m.roll)
         # The ESCs report while the firmware computes (the MPC step on
         # control steps): their state is that of the end of the last step.
         self.esc.poll(m.t)
@@ -338,14 +341,14 @@ def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, in
 
     params = firmware_parameters(scn, settings, Controller.default_settings(cfg.precision), told)
     check_parameters(scn, params)  # before a firmware starts: what it would refuse is bad input
-    sub = control_ratio(scn, float(settings["ts"]), "ts")
+    sub = control_ratio(scn, float(settings["ts"]), "ts", TS_F32_TOL)
     every = int(cfg.odometry_every)
     if every < 1 or sub % every != 0:
         raise ScenarioError(f"odometry_every: expected a divisor of ts / plant.dt = {sub}, got {cfg.odometry_every!r}")
     if not target.has_firmware:
         host_sil.check_duration(scn, duration)
     backend, traj, thr = _backend(scn, cfg, settings, params, duration)
-    sub = control_ratio(scn, backend.ts, "ts")
+    sub = control_ratio(scn, backend.ts, "ts", TS_F32_TOL)
     n_samples = sample_count(duration, backend.ts)
     # logged: a spiral's own samples (double); a path's flown reference (the host's copy of the
     # firmware's, the same C module fed what the firmware is fed)
@@ -366,6 +369,7 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
         # the scenario's vehicle and thruster faults act on the vehicle side; the sil target's firmware
         # side (Thrusters.command) runs the firmware's detector, the firmware its own
         thr = Thrusters(cfg.precision, cfg.thruster_time_constant, vehicle=scn.vehicle, faults=scn.faults,
+                        roll_row=roll_row_of(scn),
                         detect=bool(scn.faults) and not targets.get(cfg.target).has_firmware)
     except ValueError as exc:
         raise ScenarioError(f"--thrusters: {exc}") from None
@@ -383,7 +387,7 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
                                         every=int(cfg.odometry_every))
         return backend, ref.trajectory, thr
     ts = float(settings["ts"])
-    n_steps = sample_count(duration, ts) * control_ratio(scn, ts, "ts")
+    n_steps = sample_count(duration, ts) * control_ratio(scn, ts, "ts", TS_F32_TOL)
     fw = FirmwareBackend(cfg, scn, params, thr, ts, int(settings["outer"]["np"]), n_steps)
     return fw, reference_trajectory(scn, cfg.precision), thr
 

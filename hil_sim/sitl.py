@@ -346,7 +346,7 @@ class Sitl:
         import dataclasses
 
         from auvmpc import sil as host_sil
-        from auvmpc.simcore import LoopSpec, control_ratio, sample_count, simulate
+        from auvmpc.simcore import TS_F32_TOL, LoopSpec, control_ratio, sample_count, simulate
         from auvmpc.thrusters import Thrusters
 
         from .esc import EscBank
@@ -355,7 +355,7 @@ class Sitl:
         scn = self.scn
         ctl, _ = host_sil.build_controller(scn, "dlmpc", self.precision)
         ts = float(ctl.ctl.settings["ts"])
-        sub = control_ratio(scn, ts, "ts")
+        sub = control_ratio(scn, ts, "ts", TS_F32_TOL)
         thr = Thrusters(self.precision, self.thruster_tau)
         self.esc = EscBank(self.can, thr, 2.0)
         backend = SitlBackend(self, ts, int(ctl.ctl.settings["outer"]["np"]))

@@ -14,3 +14,10 @@ $(FUZZ_DIR)/cov/can_link: $(FUZZ_DIR)/obj-cov/firmware/app/thruster_health.o
 FUZZ_APP_CAN := firmware/app/can_link.c firmware/app/can_slcan.c $(CAN_SRC)
 $(FUZZ_DIR)/mavlink $(FUZZ_DIR)/storage: $(patsubst %.c,$(FUZZ_DIR)/obj-san/%.o,$(FUZZ_APP_CAN))
 $(FUZZ_DIR)/cov/mavlink $(FUZZ_DIR)/cov/storage: $(patsubst %.c,$(FUZZ_DIR)/obj-cov/%.o,$(FUZZ_APP_CAN))
+
+# The allocation's roll row (firmware/app/roll_alloc.c): the thruster link calls it, and the
+# host's thruster chain (auvmpc.thrusters) runs the same code through the core modules of both
+# precisions (host/auvmpc/native/build_ffi.py compiles it into them).
+$(FUZZ_DIR)/can_link: $(FUZZ_DIR)/obj-san/firmware/app/roll_alloc.o
+$(FUZZ_DIR)/cov/can_link: $(FUZZ_DIR)/obj-cov/firmware/app/roll_alloc.o
+$(NATIVE_STAMP): firmware/app/roll_alloc.c firmware/app/roll_alloc.h

@@ -9,6 +9,7 @@
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
 #include "auvmpc/vehicles.h"
+#include "can_link.h"
 
 void app_output(void)
 {
@@ -216,6 +217,10 @@ void app_sched_on_navigation(uint32_t c_in)
     }
     if (stepped) {
         const uint32_t c_out = app_ticks();
+        if (app.sched.health_fn == auvmpc_can_link_health && app.sched.health_ctx != NULL) {
+            /* the roll row's demand, latched with the step's tau (roll_alloc.h) */
+            auvmpc_can_link_set_roll((auvmpc_can_link_t *)app.sched.health_ctx, app.nav.roll, app.nav.rollspeed);
+        }
         app_output();
         app.sched.cost_alloc = app_ticks() - c_out;
         app.sched.cost_io = c_decode + app.sched.cost_io_acc;

@@ -26,6 +26,7 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link)
     memset(link, 0, sizeof *link);
     err = auvmpc_alloc_init(&link->alloc, NULL, NULL);
     auvmpc_thr_health_init(&link->health, NULL);
+    auvmpc_roll_alloc_init(&link->roll);
     link->detect = true;
     if (err == AUVMPC_OK) {
         err = auvmpc_dc_tx_init(&link->tx, (uint8_t)AUVMPC_CAN_LINK_NODE_ID);
@@ -246,11 +247,13 @@ void auvmpc_can_link_actuator(void *ctx, const auvmpc_real_t tau[AUVMPC_NDOF], b
     }
     memset(cmd, 0, sizeof cmd);
     (void)auvmpc_thr_health_poll(&link->health, time_usec + 1u);
-    (void)auvmpc_thr_health_apply(&link->health, &link->alloc); /* a failed thruster: reallocate now */
+    if (auvmpc_thr_health_apply(&link->health, &link->alloc)) { /* a failed thruster: reallocate now */
+        (void)auvmpc_roll_alloc_update(&link->roll, &link->alloc, link->roll.enabled);
+    }
     enabled = enabled && !link->health.safe;
     if (enabled && tau != NULL) {
         auvmpc_alloc_info_t info;
-        if (auvmpc_alloc_commands(&link->alloc, tau, cmd, NULL, &info) == AUVMPC_OK) {
+        if (auvmpc_roll_alloc_commands(&link->roll, &link->alloc, tau, cmd, NULL, &info) == AUVMPC_OK) {
             link->last_info = info;
             if (info.saturated) {
                 link->stats.alloc_saturated++;
@@ -289,10 +292,18 @@ auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset)
         return AUVMPC_ERR_SETTING;
     }
     link->alloc = a;
+    (void)auvmpc_roll_alloc_update(&link->roll, &link->alloc, p->six_dof != 0);
     auvmpc_thr_health_init(&link->health, NULL);
     link->health.cfg.cmd_max = p->curve.cmd_max;
     link->health.cfg.deadband = p->curve.deadband;
     return AUVMPC_OK;
+}
+
+void auvmpc_can_link_set_roll(auvmpc_can_link_t *link, float phi, float p)
+{
+    if (can_link_ok(link)) {
+        (void)auvmpc_roll_alloc_demand(&link->roll, (auvmpc_real_t)phi, (auvmpc_real_t)p);
+    }
 }
 
 void auvmpc_can_link_set_detection(auvmpc_can_link_t *link, bool on)

@@ -42,6 +42,7 @@
 #include <stdint.h>
 
 #include "auvmpc/alloc.h"
+#include "roll_alloc.h"
 #include "auvmpc/config.h"
 #include "can_frame.h"
 #include "dronecan.h"
@@ -100,6 +101,7 @@ typedef struct {
     uint64_t next_node_status_us;          /**< HAL time of the next NodeStatus */
     auvmpc_can_link_stats_t stats;
     auvmpc_thr_health_t health;            /**< failed-thruster detection from esc.Status (thruster_health.h) */
+    auvmpc_roll_alloc_t roll;              /**< the allocation's roll row (roll_alloc.h): a preset with six_dof */
     bool detect;                           /**< esc.Status feeds the detection (default; see set_detection) */
     uint8_t sw_major, sw_minor;            /**< software version in GetNodeInfo */
     uint8_t unique_id[16];                 /**< unique id in GetNodeInfo (zeros: not available) */
@@ -126,6 +128,14 @@ auvmpc_err_t auvmpc_can_link_init(auvmpc_can_link_t *link);
  *         AUVMPC_ERR_SETTING (no such preset; the link is unchanged).
  */
 auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset);
+
+/**
+ * The measured roll phi (rad) and roll rate p (rad/s) of a control step
+ * (the application's ODOMETRY at each step): the roll row's demand K is
+ * latched from them (auvmpc_roll_alloc_demand) and held, like tau, until the
+ * next step. Without roll row (a preset without six_dof) it is unused. O(1).
+ */
+void auvmpc_can_link_set_roll(auvmpc_can_link_t *link, float phi, float p);
 
 /**
  * Whether esc.Status reports feed the failed-thruster detection (on after

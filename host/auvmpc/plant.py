@@ -423,7 +423,8 @@ class Plant6:
     the roll angle after each step and ``k_log`` the roll moment that drove it."""
 
     def __init__(self, params: VehicleParams, roll: RollParams, k_of_thrust, k_of_tau, dt: float = 0.05,
-                 state=None, surface: bool = False, thrusters: Any = None):
+                 state=None, surface: bool = False, thrusters: Any = None,
+                 roll_gains: tuple[float, float, float] | None = None):
         if not (math.isfinite(dt) and 0 < dt <= 0.05):
             raise ValueError(f"plant dt: expected 0 < dt <= 0.05 s, got {dt!r}")
         self.params, self.roll, self.dt, self.surface, self.thrusters = params, roll, float(dt), surface, thrusters
@@ -438,6 +439,20 @@ class Plant6:
         self._minv = np.linalg.inv(self._mm)
         self.phi_log: list[float] = []
         self.k_log: list[float] = []
+        # the allocation's roll row without thrusters in the loop: the stabiliser's K (kp, kd, k_max),
+        # latched at each control step (latch_roll), is what the thrusters make in roll
+        self.roll_gains = roll_gains
+        self.k_hold: float | None = None
+
+    def roll_measured(self) -> tuple[float, float]:
+        """(roll, roll rate): what the vehicle's navigation gives the roll row."""
+        return float(self.full[3]), float(self.full[9])
+
+    def latch_roll(self, roll: tuple[float, float]) -> None:
+        """A control step's roll demand K = clamp(-kp phi - kd p) (roll_alloc.h), held until the next."""
+        if self.roll_gains is not None:
+            kp, kd, kmax = self.roll_gains
+            self.k_hold = float(np.clip(-kp * roll[0] - kd * roll[1], -kmax, kmax))
 
     @property
     def state(self) -> np.ndarray:
@@ -455,6 +470,8 @@ class Plant6:
         """K: the thrusters' (after their step) when they are in the loop, else the allocation's."""
         if self.thrusters is not None:
             return float(self.k_of_thrust @ np.asarray(self.thrusters.thrust, dtype=float))
+        if self.k_hold is not None:
+            return self.k_hold
         return float(self.k_of_tau @ np.asarray(tau, dtype=float))
 
     def step(self, tau, v_c_ned) -> None:
@@ -480,10 +497,21 @@ class Plant6:
         self.k_log.append(k)
 
 
+def roll_gains_default() -> tuple[float, float, float]:
+    """kp, kd, k_max of the roll row's stabiliser (roll_alloc.h's defaults, read through the binding)."""
+    from .native import load
+
+    ffi, lib = load("double")
+    r = ffi.new("auvmpc_roll_alloc_t *")
+    lib.auvmpc_roll_alloc_init(r)
+    return float(r.kp), float(r.kd), float(r.k_max)
+
+
 def make_plant(params: VehicleParams, dt: float, state, vehicle: str = vehicles.DEFAULT, thrusters: Any = None,
-               dof: int | None = None, **options: Any) -> Plant | Plant6:
+               dof: int | None = None, roll_hold: bool = True, **options: Any) -> Plant | Plant6:
     """The plant of a run: :class:`Plant6` for a preset that simulates roll (``dof`` 6 or 5 forces
-    one), :class:`Plant` (unchanged, the paper's) otherwise."""
+    one), :class:`Plant` (unchanged, the paper's) otherwise. roll_hold: the allocation's roll row
+    (roll_alloc.h) holds roll; False: the thrusters' roll moment is the 5-row allocation's."""
     pre = vehicles.preset(vehicle)
     six = pre.six_dof if dof is None else dof == 6
     if dof not in (None, 5, 6):
@@ -493,7 +521,9 @@ def make_plant(params: VehicleParams, dt: float, state, vehicle: str = vehicles.
     k_thr = roll_row(pre.positions, pre.directions)
     b = np.array(_alloc_rows(pre.positions, pre.directions))
     k_tau = k_thr @ np.linalg.pinv(b)
-    return Plant6(params, RollParams(**pre.roll), k_thr, k_tau, dt=dt, state=state, thrusters=thrusters, **options)
+    gains = roll_gains_default() if roll_hold else None
+    return Plant6(params, RollParams(**pre.roll), k_thr, k_tau, dt=dt, state=state, thrusters=thrusters,
+                  roll_gains=gains, **options)
 
 
 def _alloc_rows(positions, directions) -> np.ndarray:

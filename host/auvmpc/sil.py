@@ -148,10 +148,10 @@ def run(
         thrusters = 0.1  # thruster faults need the thrusters in the loop (docs/thrusters.md)
     tau_max0 = np.array(ctl.tau_max, dtype=float)
     if thrusters is not None:
-        from .thrusters import Thrusters, input_bounds_follow
+        from .thrusters import Thrusters, input_bounds_follow, roll_row_of
 
         try:
-            thr = Thrusters(precision, thrusters, vehicle=scn.vehicle, faults=scn.faults)
+            thr = Thrusters(precision, thrusters, vehicle=scn.vehicle, faults=scn.faults, roll_row=roll_row_of(scn))
         except ValueError as exc:
             raise ScenarioError(f"--thrusters: {exc}") from None
         thr.on_limits = input_bounds_follow(ctl)

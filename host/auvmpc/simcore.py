@@ -64,6 +64,7 @@ class Measurement:
     current: np.ndarray | None
     control: bool
     seen: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
+    roll: tuple[float, float] | None = None  # (roll, roll rate) of a 6-DOF plant
 
 
 @dataclass
@@ -378,11 +379,17 @@ class LoopOutcome:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-def control_ratio(scn: Scenario, ts: float, what: str = "controller period ts") -> int:
-    """Plant steps per control step; a ts that is not a whole multiple of plant.dt is a ScenarioError."""
+#: Relative tolerance of a ts that went through float32 (the firmware's parameter): 2^-23.
+TS_F32_TOL = 2.0 ** -23
+
+
+def control_ratio(scn: Scenario, ts: float, what: str = "controller period ts", rel_tol: float = 0.0) -> int:
+    """Plant steps per control step; a ts that is not a whole multiple of plant.dt is a ScenarioError.
+    rel_tol: a ts within this relative distance of a multiple is one (TS_F32_TOL: a float32 ts, as
+    the firmware holds it: 0.1 s is 0.10000000149 s)."""
     ratio = ts / scn.dt
     sub = round(ratio)
-    if sub < 1 or abs(ratio - sub) > 1e-9:
+    if sub < 1 or abs(ratio - sub) > max(1e-9, rel_tol * sub):
         raise ScenarioError(f"{scn.source}: {what} = {ts} s is not a whole multiple of plant.dt = {scn.dt} s")
     return sub
 
@@ -456,7 +463,11 @@ def _plant_step(spec: LoopSpec, backend: ControllerBackend, i: int, plant: Plant
         nav.record(i, eta, nu)
         eta_m, nu_m = nav.seen(i)
     control = i % spec.sub == 0
-    m = Measurement(i, t, eta_m, nu_m, current.at_step(i) if spec.told and control else None, control)
+    roll = plant.roll_measured() if isinstance(plant, Plant6) else None
+    if roll is not None and control:
+        plant.latch_roll(roll)  # the allocation's roll row (roll_alloc.h) without thrusters in the loop
+    m = Measurement(i, t, eta_m, nu_m, current.at_step(i) if spec.told and control else None, control,
+                    roll=roll)
     if control:
         m.seen = backend.decode(eta_m, nu_m, m.current)
         spec.traj.update(t, m.seen[0], backend.ts, backend.n_ref)
@@ -470,7 +481,7 @@ def _plant_step(spec: LoopSpec, backend: ControllerBackend, i: int, plant: Plant
         if out.cmd is not None:
             state.cmd = np.asarray(out.cmd, dtype=np.int16)
         elif thr is not None and out.tau is not None:
-            state.cmd = thr.command(out.tau)
+            state.cmd = thr.command(out.tau, roll=m.roll if control else None)
     if control:
         tau_cmd = None if thr is None else thr.tau_of(thr.thrust_of(state.cmd))
         log.sample(i // spec.sub, out, state.cmd, tau_cmd)

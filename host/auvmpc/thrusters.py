@@ -127,7 +127,8 @@ class Thrusters:
 
     def __init__(self, precision: str = "float", time_constant: float = 0.1, vehicle: str = vehicles.DEFAULT,
                  faults: Sequence[Fault] = (), detect: bool | None = None, esc_hz: float = ESC_HZ,
-                 esc: EscModel | None = None):
+                 esc: EscModel | None = None, roll_row: bool | None = None,
+                 roll_gains: Sequence[float] | None = None):
         if not (isinstance(time_constant, (int, float)) and math.isfinite(time_constant) and time_constant >= 0):
             raise ValueError(f"thruster time_constant: expected a number >= 0 s, got {time_constant!r}")
         self.precision = precision
@@ -140,6 +141,15 @@ class Thrusters:
         err = lib.auvmpc_alloc_init(self._alloc, row.thr, ffi.addressof(row.curve))
         if err != 0:
             raise AuvmpcError("auvmpc_alloc_init", int(err), ffi.string(lib.auvmpc_err_str(err)).decode())
+        # the allocation's roll row (firmware/app/roll_alloc.c): a preset whose roll is free
+        self._roll = ffi.new("auvmpc_roll_alloc_t *")
+        lib.auvmpc_roll_alloc_init(self._roll)
+        if roll_gains is not None:
+            kp, kd, kmax = (float(x) for x in roll_gains)
+            if lib.auvmpc_roll_alloc_set_gains(self._roll, kp, kd, kmax) != 0:
+                raise ValueError(f"roll gains {tuple(roll_gains)!r}: expected kp, kd, k_max finite and >= 0")
+        self.roll_row = bool(vehicles.preset(vehicle).six_dof if roll_row is None else roll_row)
+        lib.auvmpc_roll_alloc_update(self._roll, self._alloc, self.roll_row)
         # numpy arrays shared with C (no per-element copies through cdata)
         self._np_real = np.float32 if ffi.sizeof("auvmpc_real_t") == 4 else np.float64
         self._tau_np = np.zeros(NDOF, dtype=self._np_real)
@@ -188,8 +198,11 @@ class Thrusters:
 
     # ------------------------------------------------------------ firmware side
 
-    def command(self, tau, enabled: bool = True) -> np.ndarray:
+    def command(self, tau, enabled: bool = True, roll: Sequence[float] | None = None) -> np.ndarray:
         """RawCommand counts of tau, as the firmware computes them (zeros when not enabled).
+
+        roll: the measured (roll, roll rate) of this control step: the roll row's demand is latched
+        from it (the firmware's ODOMETRY at the step); None keeps the last one.
 
         Raises:
             ValueError: tau is not 5 finite numbers.
@@ -199,6 +212,8 @@ class Thrusters:
             raise ValueError(f"tau: expected {NDOF} finite numbers, got {tau!r}")
         self._override = None
         self._last_tau = tau if enabled else None
+        if roll is not None:
+            self.lib.auvmpc_roll_alloc_demand(self._roll, float(roll[0]), float(roll[1]))
         if self.health is not None:
             self._health_update()
         if not enabled or self.safe_state:
@@ -206,9 +221,9 @@ class Thrusters:
             self._told_commands(np.zeros(NTHR, dtype=np.int16))
             return np.zeros(NTHR, dtype=np.int16)
         self._tau_np[:] = tau
-        err = self.lib.auvmpc_alloc_commands(self._alloc, self._tau, self._cmd, self._thr, self._info)
+        err = self.lib.auvmpc_roll_alloc_commands(self._roll, self._alloc, self._tau, self._cmd, self._thr, self._info)
         if err != 0:
-            raise AuvmpcError("auvmpc_alloc_commands", int(err), self.ffi.string(self.lib.auvmpc_err_str(err)).decode())
+            raise AuvmpcError("auvmpc_roll_alloc_commands", int(err), self.ffi.string(self.lib.auvmpc_err_str(err)).decode())
         info = self._info
         self.last_info = {
             "scale": float(info.scale),
@@ -261,6 +276,7 @@ class Thrusters:
         if err != 0:
             self.safe_state = True
             return False
+        self.lib.auvmpc_roll_alloc_update(self._roll, self._alloc, self.roll_row)
         lo, hi = self.tau_limits()
         if self.on_limits is not None:
             self.on_limits(lo, hi)
@@ -272,6 +288,15 @@ class Thrusters:
         hi = self.ffi.new("auvmpc_real_t[5]")
         self.lib.auvmpc_alloc_tau_limits(self._alloc, lo, hi)
         return np.array(list(lo), dtype=float), np.array(list(hi), dtype=float)
+
+    @property
+    def roll_state(self) -> dict[str, Any]:
+        """The roll row: enabled, authority, gains, the latched demand K and the roll moment of the last
+        commands (N m), each thruster's roll moment per newton and the null-space direction v."""
+        r = self._roll
+        return {"enabled": bool(r.enabled), "authority": bool(r.authority), "kp": float(r.kp), "kd": float(r.kd),
+                "k_max": float(r.k_max), "k_demand": float(r.k_demand), "k_commanded": float(r.k_commanded),
+                "k_row": np.array(list(r.k_row), dtype=float), "v": np.array(list(r.v), dtype=float)}
 
     @property
     def error_counts(self) -> np.ndarray:
@@ -379,13 +404,21 @@ class Thrusters:
                 self._override = np.zeros(NTHR, dtype=np.int16)
             else:
                 self._tau_np[:] = self._last_tau
-                self.lib.auvmpc_alloc_commands(self._alloc, self._tau, self._cmd, self._thr, self._info)
+                self.lib.auvmpc_roll_alloc_commands(self._roll, self._alloc, self._tau, self._cmd, self._thr,
+                                                    self._info)
                 self._override = self._cmd_np.copy()
 
     def quantization_step(self) -> float:
         """Thrust of one count at full command (the largest step of the quantized curve), N."""
         span = self.cmd_max - self.deadband
         return 2.0 * max(self.thrust_fwd_max, self.thrust_rev_max) / span
+
+
+def roll_row_of(scn: Any) -> bool | None:
+    """Whether a scenario's thruster chain has the allocation's roll row: with its plant's roll
+    (``plant.dof``; None: the preset's six_dof)."""
+    dof = getattr(scn, "plant_dof", None)
+    return None if dof is None else dof == 6
 
 
 def input_bounds_follow(ctl: Any) -> Callable[[np.ndarray, np.ndarray], None]:

@@ -55,14 +55,25 @@ static float auvmpc_app_attitude(const float q[4], float att[3])
     return qn;
 }
 """
+# The allocation's roll row (firmware/app/roll_alloc.c), compiled into the core modules of both
+# precisions: the host's thruster chain runs it beside the core allocation.
+ROLL_SOURCE = '#include "roll_alloc.h"\n'
 APP_CDEF_EXTRA = "float auvmpc_app_attitude(const float q[4], float att[3]);\n"
 
 
-def cdef_from_headers(defines: list[str], source: str = SOURCE, include: tuple[str, ...] = ()) -> str:
-    """Preprocess the binding's headers into declarations cffi can parse."""
+def cdef_from_headers(defines: list[str], source: str = SOURCE, include: tuple[str, ...] = (),
+                      skip_core: bool = False) -> str:
+    """Preprocess the binding's headers into declarations cffi can parse (skip_core: without what the
+    core's headers declare, for a header added to the core's cdef)."""
     extra = [a for d in include for a in ("-I", d)]
     cmd = ["gcc", "-E", "-P", "-nostdinc", "-I", FAKEINC, *extra, "-I", INCLUDE, *defines, "-x", "c", "-"]
     text = subprocess.run(cmd, check=True, capture_output=True, text=True, input=source).stdout
+    if skip_core:  # the core's headers first, then the new one's declarations after theirs
+        core = subprocess.run(cmd, check=True, capture_output=True, text=True, input=SOURCE).stdout
+        both = subprocess.run(cmd, check=True, capture_output=True, text=True, input=SOURCE + source).stdout
+        if not both.startswith(core):
+            raise SystemExit("build_ffi: the core headers' declarations changed with the added header")
+        text = both[len(core):]
     return text
 
 
@@ -103,12 +114,13 @@ def build(precision: str, library: str) -> str:
     if not os.path.isfile(library):
         raise SystemExit(f"build_ffi: {library}: the {precision} core library is missing (run `make native`)")
     ffi = cffi.FFI()
-    ffi.cdef(cdef_from_headers(defines))
+    ffi.cdef(cdef_from_headers(defines) + cdef_from_headers(defines, ROLL_SOURCE, (APP_DIR,), skip_core=True))
     module = f"_auvmpc_{precision}"
     ffi.set_source(
         f"auvmpc.native.{module}",
-        SOURCE,
-        include_dirs=[INCLUDE],
+        SOURCE + ROLL_SOURCE,
+        sources=[os.path.join(APP_DIR, "roll_alloc.c")],
+        include_dirs=[INCLUDE, APP_DIR],
         define_macros=[(d[2:], None) for d in defines],
         extra_compile_args=["-std=c99", "-O2", "-fno-fast-math"],
         extra_objects=[os.path.abspath(library)],
