@@ -38,6 +38,7 @@ time_usec = the simulation time of the step (the lockstep clock).
 from __future__ import annotations
 
 import math
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -136,21 +137,38 @@ class HilResult:
 class _Link:
     """A firmware target with its two connections, set up for a scenario."""
 
-    def __init__(self, cfg: HilConfig):
+    def __init__(self, cfg: HilConfig, vehicle: int = 0):
+        """vehicle: the preset's index (auvmpc.vehicles); not the default one: the firmware is started
+        once to store VEHICLE (read at start-up only), then again on that storage."""
+        self.cfg = cfg
+        self.nan21 = [math.nan] + [0.0] * 20
+        self.last_odometry: tuple[int, list[float], list[float]] | None = None
+        self._state: tempfile.TemporaryDirectory | None = None
+        storage = None
+        if vehicle:
+            self._state = tempfile.TemporaryDirectory(prefix="hil_sim-vehicle-")
+            storage = Path(self._state.name) / targets.get(cfg.target).storage_name
+            self._connect(storage, tlog=None)
+            try:
+                _, types = self.read_params()
+                self.set_param("VEHICLE", float(vehicle), types["VEHICLE"])
+            finally:
+                self.close()
+        self._connect(storage, tlog=cfg.tlog)
+
+    def _connect(self, storage: Path | None, tlog: str | None) -> None:
         from .canbus import CanEndpoint
         from .mav import MavEndpoint
 
-        self.cfg = cfg
+        cfg = self.cfg
         self.target = targets.get(cfg.target).start(Path(cfg.firmware) if cfg.firmware else None,
-                                                    precision=cfg.precision)
+                                                    storage=storage, precision=cfg.precision)
         try:
-            self.mav = MavEndpoint(self.target.mavlink_port, tlog=cfg.tlog, gcs=cfg.gcs)
+            self.mav = MavEndpoint(self.target.mavlink_port, tlog=tlog, gcs=cfg.gcs)
             self.can = CanEndpoint(self.target.can_port)
         except BaseException:
             self.target.stop()
             raise
-        self.nan21 = [math.nan] + [0.0] * 20
-        self.last_odometry: tuple[int, list[float], list[float]] | None = None
 
     def alive(self) -> None:
         """Raise HilError when the firmware process is gone."""
@@ -169,6 +187,12 @@ class _Link:
                 f()
             except Exception:  # noqa: BLE001, S110 - closing what may be gone already
                 pass
+
+    def remove_state(self) -> None:
+        """The vehicle's storage folder (after close())."""
+        if self._state is not None:
+            self._state.cleanup()
+            self._state = None
 
     def read_params(self, timeout: float = 10.0) -> tuple[dict[str, float], dict[str, int]]:
         """Every parameter's value and MAV_PARAM_TYPE, by PARAM_REQUEST_LIST."""
@@ -269,7 +293,9 @@ class FirmwareBackend:
     def reset(self) -> None:
         from .esc import EscBank
 
-        self.link = _Link(self.cfg)
+        from auvmpc import vehicles
+
+        self.link = _Link(self.cfg, vehicles.names().index(self.scn.vehicle))
         self.esc = EscBank(self.link.can, self.thr, self.cfg.esc_status_hz)
         _setup(self.link, self.params, self.scn)
         # the firmware's refusal counters before the loop: a timeout is then told apart from a refusal
@@ -315,6 +341,7 @@ class FirmwareBackend:
             self.link_stats = _link_stats(self.link, self.roundtrip[: max(steps, 1)], steps)
         finally:
             self.link.close()
+            self.link.remove_state()
 
 
 def run(scn: Scenario, cfg: HilConfig | None = None, progress: Callable[[int, int], None] | None = None) -> HilResult:
