@@ -111,12 +111,25 @@ auvmpc_real_t auvmpc_roll_alloc_demand(auvmpc_roll_alloc_t *r, auvmpc_real_t phi
     return k;
 }
 
-/* Largest mu in [0, 1] with f + mu d inside the limits (f inside them). */
-static auvmpc_real_t roll_scale(const auvmpc_thruster_curve_t *c, const auvmpc_real_t f[NT],
-                                const auvmpc_real_t d[NT])
+/* Largest mu in [0, 1] with f + mu d inside the limits (f inside them). A
+ * component of d below AUVMPC_ROLL_D_TINY of the largest is rounding (v has
+ * no part on a thruster outside the roll's null space): it is dropped, so
+ * that a thruster the five rows saturate does not stop the row. */
+#define AUVMPC_ROLL_D_TINY 1e-4
+static auvmpc_real_t roll_scale(const auvmpc_thruster_curve_t *c, const auvmpc_real_t f[NT], auvmpc_real_t d[NT])
 {
     auvmpc_real_t mu = AUVMPC_R(1.0);
+    auvmpc_real_t dmax = AUVMPC_R(0.0);
     int k;
+    for (k = 0; k < NT; ++k) {
+        const auvmpc_real_t ad = d[k] < AUVMPC_R(0.0) ? -d[k] : d[k];
+        dmax = ad > dmax ? ad : dmax;
+    }
+    for (k = 0; k < NT; ++k) {
+        if ((d[k] < AUVMPC_R(0.0) ? -d[k] : d[k]) <= (auvmpc_real_t)AUVMPC_ROLL_D_TINY * dmax) {
+            d[k] = AUVMPC_R(0.0);
+        }
+    }
     for (k = 0; k < NT; ++k) {
         if (f[k] + d[k] > c->thrust_fwd_max && d[k] > AUVMPC_R(0.0)) {
             const auvmpc_real_t m = (c->thrust_fwd_max - f[k]) / d[k];
