@@ -322,7 +322,7 @@ bool auvmpc_can_link_health(const void *ctx, uint32_t *version, uint8_t *failed,
     int i;
     if (!can_link_ok(link) || version == NULL || failed == NULL || safe == NULL || tau_min == NULL ||
         tau_max == NULL || *version == link->health.applied ||
-        auvmpc_alloc_tau_limits(&link->alloc, lo, hi) != AUVMPC_OK) {
+        auvmpc_roll_alloc_tau_limits(&link->roll, &link->alloc, lo, hi) != AUVMPC_OK) {
         return false; /* nothing new (the caller's version is the link's): O(1) */
     }
     *version = link->health.applied;

@@ -206,3 +206,69 @@ auvmpc_err_t auvmpc_roll_alloc_commands(auvmpc_roll_alloc_t *r, const auvmpc_all
     }
     return AUVMPC_OK;
 }
+
+/* The largest s >= 0 with f0 + s p inside the limits (0 when f0 is not). */
+static auvmpc_real_t roll_reach(const auvmpc_thruster_curve_t *c, const auvmpc_real_t f0[NT],
+                                const auvmpc_real_t p[NT], auvmpc_real_t sign)
+{
+    auvmpc_real_t s = AUVMPC_REAL_MAX;
+    int k;
+    for (k = 0; k < NT; ++k) {
+        const auvmpc_real_t d = sign * p[k];
+        auvmpc_real_t m = AUVMPC_REAL_MAX;
+        if (f0[k] > c->thrust_fwd_max || f0[k] < -c->thrust_rev_max) {
+            return AUVMPC_R(0.0);
+        }
+        if (d > AUVMPC_R(0.0)) {
+            m = (c->thrust_fwd_max - f0[k]) / d;
+        } else if (d < AUVMPC_R(0.0)) {
+            m = (-c->thrust_rev_max - f0[k]) / d;
+        }
+        s = m < s ? m : s;
+    }
+    return s;
+}
+
+auvmpc_err_t auvmpc_roll_alloc_tau_limits(const auvmpc_roll_alloc_t *r, const auvmpc_alloc_t *a,
+                                          auvmpc_real_t tau_min[AUVMPC_NDOF], auvmpc_real_t tau_max[AUVMPC_NDOF])
+{
+    auvmpc_real_t f0[NT];
+    auvmpc_real_t p[NT];
+    auvmpc_real_t made[ND];
+    auvmpc_real_t roll;
+    auvmpc_err_t err;
+    int i, j, k;
+    if (r == NULL || tau_min == NULL || tau_max == NULL) {
+        return AUVMPC_ERR_NULL;
+    }
+    err = auvmpc_alloc_tau_limits(a, tau_min, tau_max);
+    if (err != AUVMPC_OK || !r->enabled || !r->authority) {
+        return err;
+    }
+    (void)auvmpc_alloc_tau(a, a->fixed, made); /* what the stuck rotors make */
+    roll = -r->k_fixed;
+    for (k = 0; k < NT; ++k) {
+        auvmpc_real_t acc = AUVMPC_R(0.0);
+        for (i = 0; i < ND; ++i) {
+            acc -= a->b_pinv[k * ND + i] * made[i];
+        }
+        f0[k] = acc;
+        roll -= a->gain[k] * r->k_row[k] * acc;
+    }
+    for (k = 0; k < NT; ++k) {
+        f0[k] += r->v[k] * roll;
+    }
+    for (j = 0; j < ND; ++j) {
+        roll = AUVMPC_R(0.0);
+        for (k = 0; k < NT; ++k) {
+            p[k] = a->b_pinv[k * ND + j];
+            roll += a->gain[k] * r->k_row[k] * p[k];
+        }
+        for (k = 0; k < NT; ++k) {
+            p[k] -= r->v[k] * roll;
+        }
+        tau_max[j] = roll_reach(&a->curve, f0, p, AUVMPC_R(1.0));
+        tau_min[j] = -roll_reach(&a->curve, f0, p, AUVMPC_R(-1.0));
+    }
+    return AUVMPC_OK;
+}

@@ -112,4 +112,19 @@ auvmpc_err_t auvmpc_roll_alloc_commands(auvmpc_roll_alloc_t *r, const auvmpc_all
                                         const auvmpc_real_t tau[AUVMPC_NDOF], int16_t cmd[AUVMPC_ALLOC_NTHR],
                                         auvmpc_real_t thrust[AUVMPC_ALLOC_NTHR], auvmpc_alloc_info_t *info);
 
+/**
+ * What the thrusters (with their health) produce along each of the five
+ * components alone while the roll row holds K = 0 and the stuck rotors'
+ * thrust is cancelled: with f0 the thrusts of tau = 0, K = 0 (the remaining
+ * set against the stuck ones: -B_g+ B fixed and its roll correction) and
+ * p_j the thrusts of a unit tau_j with K = 0 (column j of B_g+ minus v times
+ * its roll), tau_max[j] = the largest s with f0 + s p_j inside the limits,
+ * tau_min[j] = -(the same the other way); 0 when f0 itself is outside. The
+ * MPC's input bounds after a failure on a vehicle with the row; disabled or
+ * without authority: auvmpc_alloc_tau_limits. Cost: about 250 flops.
+ * @return AUVMPC_OK, AUVMPC_ERR_NULL, AUVMPC_ERR_STATE.
+ */
+auvmpc_err_t auvmpc_roll_alloc_tau_limits(const auvmpc_roll_alloc_t *r, const auvmpc_alloc_t *a,
+                                          auvmpc_real_t tau_min[AUVMPC_NDOF], auvmpc_real_t tau_max[AUVMPC_NDOF]);
+
 #endif /* AUVMPC_ROLL_ALLOC_H */

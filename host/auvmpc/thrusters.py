@@ -283,10 +283,11 @@ class Thrusters:
         return True
 
     def tau_limits(self) -> tuple[np.ndarray, np.ndarray]:
-        """What the thrusters (with their health) produce along each component alone (auvmpc_alloc_tau_limits)."""
+        """What the thrusters (with their health) produce along each component alone: auvmpc_alloc_tau_limits,
+        or with the roll row auvmpc_roll_alloc_tau_limits (roll held at K = 0, the stuck rotors cancelled)."""
         lo = self.ffi.new("auvmpc_real_t[5]")
         hi = self.ffi.new("auvmpc_real_t[5]")
-        self.lib.auvmpc_alloc_tau_limits(self._alloc, lo, hi)
+        self.lib.auvmpc_roll_alloc_tau_limits(self._roll, self._alloc, lo, hi)  # the core's without the roll row
         return np.array(list(lo), dtype=float), np.array(list(hi), dtype=float)
 
     @property

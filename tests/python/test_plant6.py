@@ -148,8 +148,8 @@ def test_plant6_step_is_rk4_of_the_equations_with_the_allocations_roll_moment():
     pre = vehicles.preset(BLUE)
     s0 = np.zeros(10)
     s0[2] = 3.0
-    plant = pl.make_plant(pl.VehicleParams.from_preset(BLUE), 0.05, s0, BLUE)
-    assert isinstance(plant, pl.Plant6)
+    plant = pl.make_plant(pl.VehicleParams.from_preset(BLUE), 0.05, s0, BLUE, roll_hold=False)
+    assert isinstance(plant, pl.Plant6) and plant.roll_gains is None
     # the allocation's roll moment: the firmware's pseudo-inverse (Thrusters.pinv) and the layout
     thr = Thrusters("double", 0.0, vehicle=BLUE)
     k_row = np.array([p[1] * d[2] - p[2] * d[1] for p, d in zip(pre.positions, pre.directions)])
@@ -183,7 +183,8 @@ def test_the_paper_keeps_its_five_dof_plant():
 
 
 def test_a_bluerov2_station_run_keeps_its_roll_bounded(monkeypatch):
-    """The designed MPC (5-DOF model) on the 6-DOF plant with the current: roll small and damped."""
+    """The designed MPC (5-DOF model) on the 6-DOF plant with the current: the allocation's roll
+    row holds roll near zero (without it the vehicle heels about 0.5 rad against this current)."""
     made = []
     real = simcore.make_plant
 
@@ -194,19 +195,15 @@ def test_a_bluerov2_station_run_keeps_its_roll_bounded(monkeypatch):
     monkeypatch.setattr(simcore, "make_plant", spy)
     scn = scenarios.load("bluerov2-station")
     res = sil.run(scn, "dlmpc", precision="double")  # 120 s
-    assert len(made) == 1 and isinstance(made[0], pl.Plant6)
+    assert len(made) == 1 and isinstance(made[0], pl.Plant6) and made[0].roll_gains == pl.roll_gains_default()
     phi = np.array(made[0].phi_log)
     assert len(phi) == 2400 and np.isfinite(phi).all()
-    # bounded: never near the quarter turn where the restoring couple gives out ...
-    assert np.max(np.abs(phi)) < 1.2, np.max(np.abs(phi))  # rad
-    # ... and in a steady band over the last 60 s, heeled the way the allocation's roll moment K
-    # pushes (the 5-DOF allocation does not cancel it; the current's Munk moment adds to it)
-    tail, k_tail = phi[-1200:], np.array(made[0].k_log[-1200:])
-    assert np.ptp(tail) < 0.6 and np.ptp(phi[-1200:-600]) > 0.0, np.ptp(tail)
-    assert np.mean(tail) * np.mean(k_tail) > 0 and abs(np.mean(tail)) > 0.2
-    restoring = vehicles.preset(BLUE).roll["w_gmt"] * np.sin(tail)
-    assert 0.5 < np.mean(restoring) / np.mean(k_tail) < 2.0
-    assert res.metrics["position_error"]["mean"] < 0.05
+    assert np.max(np.abs(phi[200:])) < 0.05, np.max(np.abs(phi[200:]))  # rad, after the first 10 s
+    # the roll moment is the stabiliser's: -kp phi - kd p at the control steps, held
+    kp, kd, kmax = made[0].roll_gains
+    assert kp > 0 and kd > 0 and kmax > 0
+    assert np.max(np.abs(made[0].k_log)) <= kmax
+    assert res.metrics["position_error"]["mean"] < 0.002  # measured 0.0001 m
 
 
 def test_a_scenario_picks_the_plant_with_plant_dof(monkeypatch):

@@ -207,10 +207,7 @@ def test_dead_and_stuck_thruster_in_sil(kind, value):
     stated time, no runaway, mean error after the fault <= 0.1 m and the worst <= 0.5 m."""
     scn = copy.deepcopy(scenarios.load("bluerov2-survey"))
     scn.faults = [Fault(1, 40.0, kind, value)]
-    # the 5-DOF plant the targets were set on: on the 6-DOF plant the stuck thruster's sway force
-    # heels the vehicle past its weak restoring couple and the 5-DOF controller loses it
-    # (docs/vehicles.md, "Roll: the 6-DOF plant"; test_plant6.py measures the no-fault roll)
-    scn.plant_dof = 5
+    # the preset's 6-DOF plant: the allocation's roll row holds roll (docs/vehicles.md)
     r = sil.run(scn, "dlmpc", duration=80.0)
     det = r.config["thrusters"]["detected"]
     assert det and all(e["thruster"] == 1 for e in det) and det[-1]["state"] == kind, det
