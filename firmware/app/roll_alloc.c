@@ -111,14 +111,12 @@ auvmpc_real_t auvmpc_roll_alloc_demand(auvmpc_roll_alloc_t *r, auvmpc_real_t phi
     return k;
 }
 
-/* Largest mu in [0, 1] with f + mu d inside the limits (f inside them). A
- * component of d below AUVMPC_ROLL_D_TINY of the largest is rounding (v has
- * no part on a thruster outside the roll's null space): it is dropped, so
- * that a thruster the five rows saturate does not stop the row. */
+/* Drop the components of d below AUVMPC_ROLL_D_TINY of its largest: rounding
+ * (v has no part on a thruster outside the roll's null space), so that a
+ * thruster at its limit is not taken as one the row moves. */
 #define AUVMPC_ROLL_D_TINY 1e-4
-static auvmpc_real_t roll_scale(const auvmpc_thruster_curve_t *c, const auvmpc_real_t f[NT], auvmpc_real_t d[NT])
+static void roll_clean(auvmpc_real_t d[NT])
 {
-    auvmpc_real_t mu = AUVMPC_R(1.0);
     auvmpc_real_t dmax = AUVMPC_R(0.0);
     int k;
     for (k = 0; k < NT; ++k) {
@@ -130,6 +128,14 @@ static auvmpc_real_t roll_scale(const auvmpc_thruster_curve_t *c, const auvmpc_r
             d[k] = AUVMPC_R(0.0);
         }
     }
+}
+
+/* Largest s in [0, 1] with f + s d inside the limits (f inside them). */
+static auvmpc_real_t roll_scale(const auvmpc_thruster_curve_t *c, const auvmpc_real_t f[NT],
+                                const auvmpc_real_t d[NT])
+{
+    auvmpc_real_t mu = AUVMPC_R(1.0);
+    int k;
     for (k = 0; k < NT; ++k) {
         if (f[k] + d[k] > c->thrust_fwd_max && d[k] > AUVMPC_R(0.0)) {
             const auvmpc_real_t m = (c->thrust_fwd_max - f[k]) / d[k];
@@ -142,15 +148,48 @@ static auvmpc_real_t roll_scale(const auvmpc_thruster_curve_t *c, const auvmpc_r
     return mu > AUVMPC_R(0.0) ? mu : AUVMPC_R(0.0);
 }
 
+/* f = a + lambda b with a = v K' (the roll alone) and b = f5 - v (k_g . f5)
+ * (the five rows' thrusts, their roll taken out): lambda the largest in
+ * [0, 1] inside the limits; when a alone is outside them, the roll scaled in
+ * and lambda = 0. Returns lambda. */
+static auvmpc_real_t roll_combine(const auvmpc_roll_alloc_t *r, const auvmpc_alloc_t *a, auvmpc_real_t f[NT])
+{
+    const auvmpc_real_t zero[NT] = {AUVMPC_R(0.0)};
+    auvmpc_real_t fa[NT];
+    auvmpc_real_t fb[NT];
+    auvmpc_real_t c = AUVMPC_R(0.0);
+    auvmpc_real_t lambda;
+    int k;
+    for (k = 0; k < NT; ++k) {
+        c += a->gain[k] * r->k_row[k] * f[k];
+    }
+    for (k = 0; k < NT; ++k) {
+        fa[k] = r->v[k] * (r->k_demand - r->k_fixed);
+        fb[k] = f[k] - r->v[k] * c;
+    }
+    roll_clean(fa);
+    roll_clean(fb);
+    lambda = roll_scale(&a->curve, zero, fa); /* the roll alone: 1 unless it is beyond the limits */
+    if (lambda < AUVMPC_R(1.0)) {
+        for (k = 0; k < NT; ++k) {
+            f[k] = lambda * fa[k];
+        }
+        return AUVMPC_R(0.0);
+    }
+    lambda = roll_scale(&a->curve, fa, fb);
+    for (k = 0; k < NT; ++k) {
+        f[k] = fa[k] + lambda * fb[k];
+    }
+    return lambda;
+}
+
 auvmpc_err_t auvmpc_roll_alloc_commands(auvmpc_roll_alloc_t *r, const auvmpc_alloc_t *a,
                                         const auvmpc_real_t tau[AUVMPC_NDOF], int16_t cmd[AUVMPC_ALLOC_NTHR],
                                         auvmpc_real_t thrust[AUVMPC_ALLOC_NTHR], auvmpc_alloc_info_t *info)
 {
     auvmpc_real_t f[NT];
-    auvmpc_real_t d[NT];
     auvmpc_real_t made[NT];
-    auvmpc_real_t res;
-    auvmpc_real_t mu;
+    auvmpc_real_t lambda;
     auvmpc_err_t err;
     int k;
     if (r == NULL || !r->enabled || !r->authority) {
@@ -171,16 +210,16 @@ auvmpc_err_t auvmpc_roll_alloc_commands(auvmpc_roll_alloc_t *r, const auvmpc_all
             f[k] = AUVMPC_R(0.0);
         }
     } else {
-        res = r->k_demand - r->k_fixed; /* the roll the five rows' thrusts leave to the row */
-        for (k = 0; k < NT; ++k) {
-            res -= a->gain[k] * r->k_row[k] * f[k];
-        }
-        for (k = 0; k < NT; ++k) {
-            d[k] = r->v[k] * res;
-        }
-        mu = roll_scale(&a->curve, f, d);
-        for (k = 0; k < NT; ++k) {
-            f[k] += mu * d[k];
+        lambda = roll_combine(r, a, f);
+        if (info != NULL && lambda < AUVMPC_R(1.0)) { /* the five rows scaled down further for the roll */
+            int i;
+            info->scale *= lambda;
+            info->saturated = true;
+            for (i = 0; i < ND; ++i) {
+                info->tau_achieved[i] *= lambda;
+                info->tau_lost[i] = tau[i] - info->tau_achieved[i];
+                info->tau_commanded[i] = info->tau_achieved[i];
+            }
         }
     }
     if (thrust != NULL) {

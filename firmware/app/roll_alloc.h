@@ -48,11 +48,11 @@
 #include "auvmpc/alloc.h"
 
 /** Default roll stiffness of the stabiliser, N m / rad. */
-#define AUVMPC_ROLL_KP_DEFAULT 6.0
+#define AUVMPC_ROLL_KP_DEFAULT 12.0
 /** Default roll damping of the stabiliser, N m s / rad. */
-#define AUVMPC_ROLL_KD_DEFAULT 2.0
+#define AUVMPC_ROLL_KD_DEFAULT 3.0
 /** Default largest roll moment demanded, N m. */
-#define AUVMPC_ROLL_KMAX_DEFAULT 10.0
+#define AUVMPC_ROLL_KMAX_DEFAULT 15.0
 /** Smallest k_g' P k_g / |k_g|^2 with which a set has roll authority. */
 #define AUVMPC_ROLL_AUTHORITY_MIN 1e-3
 

@@ -103,7 +103,7 @@ def test_roll_demand_is_the_clamped_pd_law():
     thr = Thrusters("float", 0.0, vehicle=BLUE)
     lib, r = thr.lib, thr._roll
     kp, kd, kmax = float(r.kp), float(r.kd), float(r.k_max)
-    assert (kp, kd, kmax) == (6.0, 2.0, 10.0)  # the documented defaults (roll_alloc.h)
+    assert (kp, kd, kmax) == (12.0, 3.0, 15.0)  # the documented defaults (roll_alloc.h)
     assert lib.auvmpc_roll_alloc_demand(r, 0.1, -0.2) == pytest.approx(-kp * 0.1 + kd * 0.2, rel=1e-6)
     assert lib.auvmpc_roll_alloc_demand(r, -5.0, 0.0) == pytest.approx(kmax)
     assert lib.auvmpc_roll_alloc_demand(r, float("nan"), 0.0) == 0.0
