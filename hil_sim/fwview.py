@@ -270,9 +270,10 @@ def reference_trajectory(scn: Scenario, precision: str):
 def reference_scenario(scn: Scenario, settings: dict[str, Any], precision: str) -> Scenario:
     """The scenario as the firmware holds it: the loops' settings as float32 parameters and the reference
     of reference_trajectory."""
-    table = {"outer": _round_f32(settings["outer"]), "inner": _round_f32(settings["inner"])}
-    if _f32(settings["ts"]) != settings["ts"]:
-        table["ts"] = _f32(settings["ts"])
+    # ts always: a float controller's settings hold it as float32 already (0.1 s), and a table
+    # without it would run the default
+    table = {"outer": _round_f32(settings["outer"]), "inner": _round_f32(settings["inner"]),
+             "ts": _f32(settings["ts"])}
     cs = dict(scn.controller_settings)
     cs["dlmpc"] = table
     return dataclasses.replace(scn, trajectory=reference_trajectory(scn, precision), controller_settings=cs)

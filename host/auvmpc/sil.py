@@ -25,7 +25,16 @@ from . import metrics as mt
 from . import tuning
 from .controllers import ConfigError, make_controller
 from .scenarios import Scenario, ScenarioError
-from .simcore import EstimatingBackend, InProcessBackend, LoopSpec, Progress, control_ratio, sample_count, simulate
+from .simcore import (
+    TS_F32_TOL,
+    EstimatingBackend,
+    InProcessBackend,
+    LoopSpec,
+    Progress,
+    control_ratio,
+    sample_count,
+    simulate,
+)
 
 
 @dataclass
@@ -142,7 +151,7 @@ def run(
     est_cfg = None
     if estimate:
         backend, est_cfg = estimating_backend(scn, backend, precision)
-    sub = control_ratio(scn, backend.ts)
+    sub = control_ratio(scn, backend.ts, rel_tol=TS_F32_TOL if precision == "float" else 0.0)
     thr = None
     if thrusters is None and scn.faults:
         thrusters = 0.1  # thruster faults need the thrusters in the loop (docs/thrusters.md)
