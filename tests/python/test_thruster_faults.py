@@ -299,3 +299,43 @@ def test_dead_thruster_in_hil_gives_the_commands_of_sil(tmp_path):
     assert failed == {0, 1 << 4}
     # SYS_STATUS goes at 1 Hz of wall clock: a lockstep run may see none after the fault
     assert all(motor_health[False]) and not any(motor_health[True]), motor_health
+
+
+def test_bluerov2_dead_thruster_in_hil_gives_the_commands_of_sil():
+    """bluerov2-station on its 6-DOF plant, vertical thruster 6 dead at 25 s, through the POSIX
+    firmware (double: the float inner QP of this preset is not convex, docs/vehicles.md; VEHICLE
+    stored and the firmware restarted on it; roll and roll rate in ODOMETRY) and through hil_sim's
+    SIL target: the commands are equal up to the fault (the roll row's too: they are not those
+    of the five rows alone), both stop thruster 6 within a control step of each other, and the
+    errors after 20 s stay within the targets."""
+    from hil_sim import HilConfig, run
+    from hil_sim.firmware import find_posix_firmware
+
+    scn = copy.deepcopy(scenarios.load("bluerov2-station"))
+    assert scn.plant_dof is None and vehicles.preset(scn.vehicle).six_dof
+    scn.faults = [Fault(6, 25.0, "dead")]
+    h = run(scn, HilConfig(firmware=str(find_posix_firmware(precision="double")), precision="double",
+                           duration=35.0, esc_status_hz=ESC_HZ))
+    assert h.error is None, h.error
+    ref = run(scn, HilConfig(target="sil", precision="double", duration=35.0))
+    assert ref.error is None, ref.error
+    a, b = h.log["cmd_samples"].astype(int), ref.log["cmd_samples"].astype(int)
+    n = min(len(a), len(b))  # the float32 ts's last sample may fall either side of the end
+    assert n >= 340
+    a, b = a[:n], b[:n]
+    t = h.log["t_samples"][:n]
+    assert np.abs(t - ref.log["t_samples"][:n]).max() < 1e-5
+    before = t < 25.0
+    assert np.abs(a[before] - b[before]).max() <= 1
+    assert np.any(a[before][:, 5] != 0)
+    # the roll row is in the firmware's commands: a chain without it commands otherwise
+    plain = Thrusters("double", 0.0, vehicle=scn.vehicle, roll_row=False)
+    taus = ref.log["tau_samples"][:n][before]
+    plain_cmd = np.array([plain.command(x) for x in taus])
+    assert np.abs(plain_cmd - a[before]).max() > 50
+    stop_a, stop_b = np.argmax((a[:, 5] == 0) & ~before), np.argmax((b[:, 5] == 0) & ~before)
+    assert abs(int(stop_a) - int(stop_b)) <= 1 and t[stop_a] <= 25.0 + DETECT_S + 0.5
+    assert np.all(a[stop_a:, 5] == 0) and np.all(b[stop_b:, 5] == 0)
+    for r in (h, ref):
+        pe = r.metrics["position_error"]
+        assert pe["mean"] <= 0.1 and pe["max"] <= 0.5, pe
