@@ -24,15 +24,22 @@
  *
  * with k the thrusters' roll moment per newton ((r x d)_x = y d_z - z d_y),
  * k_g = diag(gain) k, P = I - B_g+ B_g the projector on the null space of
- * the five rows over the remaining thrusters, and mu the largest value in
- * [0, 1] that keeps every thrust in its limits. B_g v = 0, so the five
- * rows get exactly what the core allocation gives them: the roll row has
- * the lower priority (the limit of a weighted least squares whose roll
- * weight goes to zero). When the five rows' demand and K can both be met
- * (mu = 1) f is the minimum-norm solution of the six rows, B6_g f =
- * [tau; K] (as f5 is in the row space of B_g and v in that of B6_g). A set
- * with no roll in the null space of its five rows (k_g' P k_g below
- * AUVMPC_ROLL_AUTHORITY_MIN of |k_g|^2) allocates tau alone.
+ * the five rows over the remaining thrusters. B_g v = 0, so the roll row
+ * does not change what the five rows get. Inside the thrusters' limits f is
+ * the minimum-norm solution of the six rows, B6_g f = [tau; K] (f5 is in
+ * the row space of B_g and v in that of B6_g). Priorities:
+ *
+ * - rank: a set with no roll in the null space of its five rows (k_g' P k_g
+ *   below AUVMPC_ROLL_AUTHORITY_MIN of |k_g|^2) allocates tau alone; one
+ *   with some gets the roll that null space gives (the limit of a weighted
+ *   least squares whose roll weight goes to zero): the five MPC rows first;
+ * - limits: f = a + lambda b with a = v (K - k . fixed) the roll alone and
+ *   b = f5 - v (k_g . f5) the five rows' thrusts with their roll taken out;
+ *   lambda the largest in [0, 1] inside the limits (the five rows scaled
+ *   down, their direction kept, as the core does), and when a alone is
+ *   outside them the roll scaled in with lambda = 0. The roll demand is
+ *   small and bounded (k_max), and a heeled vehicle whose vertical thrusters
+ *   the MPC saturates (a stuck vertical thruster) rolls over without it.
  *
  * Defaults (the BlueROV2 Heavy: roll inertia with added inertia 0.45 kg m^2,
  * W GM_T 1.31 N m): kp AUVMPC_ROLL_KP_DEFAULT, kd AUVMPC_ROLL_KD_DEFAULT,

@@ -29,6 +29,11 @@ static void auvmpc_fw_start(void)
         if (auvmpc_can_link_set_vehicle(&auvmpc_fw_link, (int)auvmpc_app_param("VEHICLE")) != AUVMPC_OK) {
             auvmpc_port_log("auvmpc-fw: VEHICLE has no preset, the default layout kept");
         }
+        if (auvmpc_roll_alloc_set_gains(&auvmpc_fw_link.roll, (auvmpc_real_t)auvmpc_app_param("ROLL_KP"),
+                                        (auvmpc_real_t)auvmpc_app_param("ROLL_KD"),
+                                        (auvmpc_real_t)auvmpc_app_param("ROLL_KMAX")) != AUVMPC_OK) {
+            auvmpc_port_log("auvmpc-fw: ROLL_KP/KD/KMAX refused, the default roll gains kept");
+        }
 #ifdef AUVMPC_PORT_ESC_REPORTS_LATE
         /* the board's status path delivers esc.Status seconds late (QEMU's one-byte UART): no
          * automatic failed-thruster detection (docs/thrusters.md) */
