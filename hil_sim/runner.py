@@ -313,7 +313,10 @@ class FirmwareBackend:
             # what the controller uses at its step; fresh on the firmware's wall clock
             link.water_current(t_us, m.current)
         r0 = time.perf_counter()
-        link.odometry(t_us, m.eta, m.nu, m.roll)
+        if m.roll is None:
+            link.odometry(t_us, m.eta, m.nu)
+        else:
+            link.odometry(t_us, m.eta, m.nu, m.roll)
         # The ESCs report while the firmware computes (the MPC step on
         # control steps): their state is that of the end of the last step.
         self.esc.poll(m.t)
