@@ -9,7 +9,7 @@ from auvmpc import scenarios, sil
 
 # measured (m, mean after 20 s): dlmpc / mpc / tsmc
 MEASURED = {
-    "bluerov2-spiral": (0.0001, 0.0261, 0.0452),
+    "bluerov2-spiral": (0.0001, 0.0262, 0.0450),
     "bluerov2-survey": (0.0001, 0.0084, 0.0151),
     "bluerov2-station": (0.0001, 0.0158, 0.0279),
 }
