@@ -122,6 +122,19 @@ typedef bool (*auvmpc_app_thruster_word_fn)(void *ctx, unsigned idx, bool failed
 void auvmpc_app_set_thruster_word_sink(auvmpc_app_thruster_word_fn fn, void *ctx);
 
 /**
+ * The measured roll (rad) and roll rate (rad/s) of a control step's ODOMETRY,
+ * to the thruster link: its allocation's roll row latches its demand from
+ * them with the step's tau (roll_alloc.h).
+ */
+typedef void (*auvmpc_app_roll_fn)(void *ctx, float phi, float p);
+
+/**
+ * Register the sink of the roll at each control step (NULL: none, the
+ * default). The DroneCAN link's is auvmpc_can_link_roll (can_link.h). O(1).
+ */
+void auvmpc_app_set_roll_sink(auvmpc_app_roll_fn fn, void *ctx);
+
+/**
  * The value of a parameter by name (as stored or the default), for the
  * port's own set-up (e.g. CAN_NODE_ID for the DroneCAN link).
  * @return the value; NaN for an unknown name. O(parameters).

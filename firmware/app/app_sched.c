@@ -9,7 +9,6 @@
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
 #include "auvmpc/vehicles.h"
-#include "can_link.h"
 
 void app_output(void)
 {
@@ -93,6 +92,12 @@ void auvmpc_app_set_health_source(auvmpc_app_health_fn fn, void *ctx)
 {
     app.sched.health_fn = fn;
     app.sched.health_ctx = ctx;
+}
+
+void auvmpc_app_set_roll_sink(auvmpc_app_roll_fn fn, void *ctx)
+{
+    app.sched.roll_fn = fn;
+    app.sched.roll_ctx = ctx;
 }
 
 void auvmpc_app_set_thruster_word_sink(auvmpc_app_thruster_word_fn fn, void *ctx)
@@ -223,9 +228,8 @@ void app_sched_on_navigation(uint32_t c_in)
     }
     if (stepped) {
         const uint32_t c_out = app_ticks();
-        if (app.sched.health_fn == auvmpc_can_link_health && app.sched.health_ctx != NULL) {
-            /* the roll row's demand, latched with the step's tau (roll_alloc.h) */
-            auvmpc_can_link_set_roll((auvmpc_can_link_t *)app.sched.health_ctx, app.nav.roll, app.nav.rollspeed);
+        if (app.sched.roll_fn != NULL) { /* the roll row's demand, latched with the step's tau */
+            app.sched.roll_fn(app.sched.roll_ctx, app.nav.roll, app.nav.rollspeed);
         }
         app_output();
         app.sched.cost_alloc = app_ticks() - c_out;

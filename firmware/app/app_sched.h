@@ -45,6 +45,8 @@ typedef struct {
     void *health_ctx;
     auvmpc_app_thruster_word_fn word_fn; /* the operator's thruster word to the link (app_command.c) */
     void *word_ctx;
+    auvmpc_app_roll_fn roll_fn; /* the step's roll to the link's roll row */
+    void *roll_ctx;
     uint32_t health_version;        /* the link's health version last acted on */
     uint32_t arms_seen;             /* app.modes.arms last acted on (the controller reset on arming) */
     uint8_t thr_failed;             /* failed thrusters, bit i: thruster i + 1 */

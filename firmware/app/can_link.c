@@ -306,6 +306,11 @@ void auvmpc_can_link_set_roll(auvmpc_can_link_t *link, float phi, float p)
     }
 }
 
+void auvmpc_can_link_roll(void *ctx, float phi, float p)
+{
+    auvmpc_can_link_set_roll((auvmpc_can_link_t *)ctx, phi, p);
+}
+
 void auvmpc_can_link_set_detection(auvmpc_can_link_t *link, bool on)
 {
     if (can_link_ok(link)) {

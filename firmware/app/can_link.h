@@ -138,6 +138,12 @@ auvmpc_err_t auvmpc_can_link_set_vehicle(auvmpc_can_link_t *link, int preset);
 void auvmpc_can_link_set_roll(auvmpc_can_link_t *link, float phi, float p);
 
 /**
+ * auvmpc_can_link_set_roll in the shape of app.h's auvmpc_app_roll_fn (ctx:
+ * the link): auvmpc_app_set_roll_sink(auvmpc_can_link_roll, &link). O(1).
+ */
+void auvmpc_can_link_roll(void *ctx, float phi, float p);
+
+/**
  * Whether esc.Status reports feed the failed-thruster detection (on after
  * init). A port whose status path delivers reports late (the MPS2 image under
  * QEMU: its one-byte UART queues them for seconds) turns it off: a late report

@@ -48,6 +48,7 @@ static void auvmpc_fw_start(void)
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_fw_link);
         auvmpc_app_set_health_source(auvmpc_can_link_health, &auvmpc_fw_link);
         auvmpc_app_set_thruster_word_sink(auvmpc_can_link_thruster_word, &auvmpc_fw_link);
+        auvmpc_app_set_roll_sink(auvmpc_can_link_roll, &auvmpc_fw_link);
     } else {
         auvmpc_port_log("auvmpc-fw: CAN link init failed, thrusters not commanded");
     }
