@@ -339,3 +339,24 @@ def test_bluerov2_dead_thruster_in_hil_gives_the_commands_of_sil():
     for r in (h, ref):
         pe = r.metrics["position_error"]
         assert pe["mean"] <= 0.1 and pe["max"] <= 0.5, pe
+
+
+def test_the_failure_campaign_flies_the_six_dof_plant_with_enough_runs():
+    """The shipped spec: no plant.dof pin (the preset's 6-DOF plant) and enough runs per controller
+    for a Wilson lower bound of the success rate at 99 % (n / (n + 1.96^2) >= 0.99 without a
+    failure: n >= 381)."""
+    from pathlib import Path
+
+    from auvmpc import campaign
+
+    spec_path = Path(__file__).resolve().parents[2] / "campaigns" / "bluerov2-thruster-failure.toml"
+    spec = campaign.load_spec(spec_path)
+    runs = campaign.expand(spec)
+    per = {}
+    for r in runs:
+        assert r.scenario.get("plant", {}).get("dof") is None, r.scenario.get("plant")
+        assert r.scenario["vehicle"] == "bluerov2-heavy" and r.thrusters == 0.1
+        per[r.controller] = per.get(r.controller, 0) + 1
+    assert set(per) == {"dlmpc", "mpc", "tsmc"}
+    for n in per.values():
+        assert n / (n + 1.96**2) >= 0.99, per
