@@ -21,13 +21,18 @@ typedef struct {
 
 /* What an item is, kept in the top 3 bits of its frame byte (the MAV_FRAME in
  * the low 5): a waypoint; a loiter at its position for the time in its radius
- * field (s) or without end; a delay (frame MISSION, the time in the radius). */
+ * field (s) or without end; a delay (frame MISSION, the time in the radius); a
+ * waypoint with a hold time (param1 > 0), its radius field the hold in 0.1 s
+ * (bits 17..31) and the acceptance radius in cm (bits 0..16) of one uint32
+ * (the stored item keeps its five fields: app_item_time, app_item_accept). */
 #define APP_ITEM_FRAME(f) ((uint8_t)((f) & 0x1Fu))
 #define APP_ITEM_KIND(f) ((uint8_t)((f) >> 5))
 #define APP_KIND_WAYPOINT 0u
 #define APP_KIND_LOITER_TIME 1u
 #define APP_KIND_LOITER_UNLIM 2u
 #define APP_KIND_DELAY 3u
+#define APP_KIND_WP_HOLD 4u
+#define APP_HOLD_MAX_S 3276.0f /* a waypoint's hold (param1), s: 15 bits of 0.1 s */
 
 typedef struct {
     auvmpc_traj_waypoint_t mission[AUVMPC_TRAJ_WAYPOINTS_MAX];
@@ -49,6 +54,29 @@ typedef struct {
     uint64_t hold_until_us; /* when it ends (app.nav.clock_us) */
     int idx_mis_acc, idx_loc_scale, idx_max_dist, idx_blend;
 } app_mission_t;
+
+/** The time of a timed item (loiter, delay, waypoint hold), s; 0 for the others. O(1). */
+float app_item_time(const app_item_t *it);
+
+/** The acceptance radius of an item with a position, m (0: MIS_ACC_RAD). O(1). */
+float app_item_accept(const app_item_t *it);
+
+/** Whether AUTO may fly through item k without a stop into the line to k + 1:
+ * k a plain waypoint (no hold, no yaw), k + 1 a position. O(1). */
+bool app_join_ok(uint16_t k);
+
+/**
+ * AUTO's direct line to item `from` (app_auto_leg, which passes app.modes'
+ * parts, their owner): from the pose now into *line, or (shift) *next, the
+ * joined line that began at the corner just reached, with *t0_us (the
+ * reference clock's start) moved on to that corner; then, where
+ * app_join_ok(from), the line on to the next item into *next, joined at
+ * from's corner at auvmpc_traj_corner_speed (its acceptance radius), and
+ * *join_item = from + 1 (else 0): the reference turns the corner without a stop.
+ * @return as auvmpc_traj_line_plan. Cost: O(1), no memory.
+ */
+auvmpc_err_t app_mission_direct(uint16_t from, const auvmpc_ref_limits_t *lim, bool shift, auvmpc_traj_direct_t *line,
+                                auvmpc_traj_direct_t *next, uint16_t *join_item, uint64_t *t0_us);
 
 /** MISSION_COUNT: start an upload (or clear the mission with count 0). */
 void app_on_mission_count(const mavlink_message_t *m);
