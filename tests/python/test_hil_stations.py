@@ -93,7 +93,9 @@ def test_ten_stations_joining_during_a_lockstep_run_change_nothing(fw, scn, base
 
 
 # A station of its own (a process, as a ground station is): PARAM_REQUEST_LIST every
-# millisecond, reading what comes, until its stdin closes; then prints how many it sent.
+# millisecond, reading what comes, until its stdin closes or the firmware goes away (hil_sim
+# stops it at the end of the run; closing a socket with the flood unread resets it); then
+# prints how many it sent.
 FLOOD = r"""
 import select, sys
 from pymavlink import mavutil
@@ -102,12 +104,15 @@ conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{sys.argv[1]}", source_system=
 conn.mav.param_request_list_send(1, 1)
 print("flooding", flush=True)
 sent = 1
-while not select.select([sys.stdin], [], [], 0.001)[0]:
-    conn.mav.param_request_list_send(1, 1)
-    sent += 1
-    for _ in range(50):
-        if conn.recv_match(blocking=False) is None:
-            break
+try:
+    while not select.select([sys.stdin], [], [], 0.001)[0]:
+        conn.mav.param_request_list_send(1, 1)
+        sent += 1
+        for _ in range(50):
+            if conn.recv_match(blocking=False) is None:
+                break
+except OSError:
+    pass  # the firmware ended
 print(sent, flush=True)
 """
 
@@ -131,7 +136,7 @@ def test_a_param_request_list_flood_during_set_up_does_not_fail_hil_sim(fw, scn,
         outs = [p.communicate(input="", timeout=30)[0] for p in floods]
     assert len(floods) == 1
     assert r.error is None, r.error
-    assert int(outs[0].split()[-1]) > 100  # it really flooded
+    assert int(outs[0].split()[-1]) > 20  # it really flooded (about 70-300 requests, with the load)
     assert np.array_equal(r.log["cmd_samples"], baseline.log["cmd_samples"])
 
 
