@@ -94,6 +94,12 @@ void auvmpc_app_set_health_source(auvmpc_app_health_fn fn, void *ctx)
     app.sched.health_ctx = ctx;
 }
 
+void auvmpc_app_set_roll_sink(auvmpc_app_roll_fn fn, void *ctx)
+{
+    app.sched.roll_fn = fn;
+    app.sched.roll_ctx = ctx;
+}
+
 void auvmpc_app_set_thruster_word_sink(auvmpc_app_thruster_word_fn fn, void *ctx)
 {
     app.sched.word_fn = fn;
@@ -222,6 +228,9 @@ void app_sched_on_navigation(uint32_t c_in)
     }
     if (stepped) {
         const uint32_t c_out = app_ticks();
+        if (app.sched.roll_fn != NULL) { /* the roll row's demand, latched with the step's tau */
+            app.sched.roll_fn(app.sched.roll_ctx, app.nav.roll, app.nav.rollspeed);
+        }
         app_output();
         app.sched.cost_alloc = app_ticks() - c_out;
         app.sched.cost_io = c_decode + app.sched.cost_io_acc;

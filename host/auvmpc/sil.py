@@ -25,7 +25,16 @@ from . import metrics as mt
 from . import tuning
 from .controllers import ConfigError, make_controller
 from .scenarios import Scenario, ScenarioError
-from .simcore import EstimatingBackend, InProcessBackend, LoopSpec, Progress, control_ratio, sample_count, simulate
+from .simcore import (
+    TS_F32_TOL,
+    EstimatingBackend,
+    InProcessBackend,
+    LoopSpec,
+    Progress,
+    control_ratio,
+    sample_count,
+    simulate,
+)
 
 
 @dataclass
@@ -142,16 +151,16 @@ def run(
     est_cfg = None
     if estimate:
         backend, est_cfg = estimating_backend(scn, backend, precision)
-    sub = control_ratio(scn, backend.ts)
+    sub = control_ratio(scn, backend.ts, rel_tol=TS_F32_TOL if precision == "float" else 0.0)
     thr = None
     if thrusters is None and scn.faults:
         thrusters = 0.1  # thruster faults need the thrusters in the loop (docs/thrusters.md)
     tau_max0 = np.array(ctl.tau_max, dtype=float)
     if thrusters is not None:
-        from .thrusters import Thrusters, input_bounds_follow
+        from .thrusters import Thrusters, input_bounds_follow, roll_row_of
 
         try:
-            thr = Thrusters(precision, thrusters, vehicle=scn.vehicle, faults=scn.faults)
+            thr = Thrusters(precision, thrusters, vehicle=scn.vehicle, faults=scn.faults, roll_row=roll_row_of(scn))
         except ValueError as exc:
             raise ScenarioError(f"--thrusters: {exc}") from None
         thr.on_limits = input_bounds_follow(ctl)

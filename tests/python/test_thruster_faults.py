@@ -207,10 +207,7 @@ def test_dead_and_stuck_thruster_in_sil(kind, value):
     stated time, no runaway, mean error after the fault <= 0.1 m and the worst <= 0.5 m."""
     scn = copy.deepcopy(scenarios.load("bluerov2-survey"))
     scn.faults = [Fault(1, 40.0, kind, value)]
-    # the 5-DOF plant the targets were set on: on the 6-DOF plant the stuck thruster's sway force
-    # heels the vehicle past its weak restoring couple and the 5-DOF controller loses it
-    # (docs/vehicles.md, "Roll: the 6-DOF plant"; test_plant6.py measures the no-fault roll)
-    scn.plant_dof = 5
+    # the preset's 6-DOF plant: the allocation's roll row holds roll (docs/vehicles.md)
     r = sil.run(scn, "dlmpc", duration=80.0)
     det = r.config["thrusters"]["detected"]
     assert det and all(e["thruster"] == 1 for e in det) and det[-1]["state"] == kind, det
@@ -302,3 +299,64 @@ def test_dead_thruster_in_hil_gives_the_commands_of_sil(tmp_path):
     assert failed == {0, 1 << 4}
     # SYS_STATUS goes at 1 Hz of wall clock: a lockstep run may see none after the fault
     assert all(motor_health[False]) and not any(motor_health[True]), motor_health
+
+
+def test_bluerov2_dead_thruster_in_hil_gives_the_commands_of_sil():
+    """bluerov2-station on its 6-DOF plant, vertical thruster 6 dead at 25 s, through the POSIX
+    firmware (double: the float inner QP of this preset is not convex, docs/vehicles.md; VEHICLE
+    stored and the firmware restarted on it; roll and roll rate in ODOMETRY) and through hil_sim's
+    SIL target: the commands are equal up to the fault (the roll row's too: they are not those
+    of the five rows alone), both stop thruster 6 within a control step of each other, and the
+    errors after 20 s stay within the targets."""
+    from hil_sim import HilConfig, run
+    from hil_sim.firmware import find_posix_firmware
+
+    scn = copy.deepcopy(scenarios.load("bluerov2-station"))
+    assert scn.plant_dof is None and vehicles.preset(scn.vehicle).six_dof
+    scn.faults = [Fault(6, 25.0, "dead")]
+    h = run(scn, HilConfig(firmware=str(find_posix_firmware(precision="double")), precision="double",
+                           duration=35.0, esc_status_hz=ESC_HZ))
+    assert h.error is None, h.error
+    ref = run(scn, HilConfig(target="sil", precision="double", duration=35.0))
+    assert ref.error is None, ref.error
+    a, b = h.log["cmd_samples"].astype(int), ref.log["cmd_samples"].astype(int)
+    n = min(len(a), len(b))  # the float32 ts's last sample may fall either side of the end
+    assert n >= 340
+    a, b = a[:n], b[:n]
+    t = h.log["t_samples"][:n]
+    assert np.abs(t - ref.log["t_samples"][:n]).max() < 1e-5
+    before = t < 25.0
+    assert np.abs(a[before] - b[before]).max() <= 1
+    assert np.any(a[before][:, 5] != 0)
+    # the roll row is in the firmware's commands: a chain without it commands otherwise
+    plain = Thrusters("double", 0.0, vehicle=scn.vehicle, roll_row=False)
+    taus = ref.log["tau_samples"][:n][before]
+    plain_cmd = np.array([plain.command(x) for x in taus])
+    assert np.abs(plain_cmd - a[before]).max() > 50
+    stop_a, stop_b = np.argmax((a[:, 5] == 0) & ~before), np.argmax((b[:, 5] == 0) & ~before)
+    assert abs(int(stop_a) - int(stop_b)) <= 1 and t[stop_a] <= 25.0 + DETECT_S + 0.5
+    assert np.all(a[stop_a:, 5] == 0) and np.all(b[stop_b:, 5] == 0)
+    for r in (h, ref):
+        pe = r.metrics["position_error"]
+        assert pe["mean"] <= 0.1 and pe["max"] <= 0.5, pe
+
+
+def test_the_failure_campaign_flies_the_six_dof_plant_with_enough_runs():
+    """The shipped spec: no plant.dof pin (the preset's 6-DOF plant) and enough runs per controller
+    for a Wilson lower bound of the success rate at 99 % (n / (n + 1.96^2) >= 0.99 without a
+    failure: n >= 381)."""
+    from pathlib import Path
+
+    from auvmpc import campaign
+
+    spec_path = Path(__file__).resolve().parents[2] / "campaigns" / "bluerov2-thruster-failure.toml"
+    spec = campaign.load_spec(spec_path)
+    runs = campaign.expand(spec)
+    per = {}
+    for r in runs:
+        assert r.scenario.get("plant", {}).get("dof") is None, r.scenario.get("plant")
+        assert r.scenario["vehicle"] == "bluerov2-heavy" and r.thrusters == 0.1
+        per[r.controller] = per.get(r.controller, 0) + 1
+    assert set(per) == {"dlmpc", "mpc", "tsmc"}
+    for n in per.values():
+        assert n / (n + 1.96**2) >= 0.99, per

@@ -29,6 +29,11 @@ static void auvmpc_fw_start(void)
         if (auvmpc_can_link_set_vehicle(&auvmpc_fw_link, (int)auvmpc_app_param("VEHICLE")) != AUVMPC_OK) {
             auvmpc_port_log("auvmpc-fw: VEHICLE has no preset, the default layout kept");
         }
+        if (auvmpc_roll_alloc_set_gains(&auvmpc_fw_link.roll, (auvmpc_real_t)auvmpc_app_param("ROLL_KP"),
+                                        (auvmpc_real_t)auvmpc_app_param("ROLL_KD"),
+                                        (auvmpc_real_t)auvmpc_app_param("ROLL_KMAX")) != AUVMPC_OK) {
+            auvmpc_port_log("auvmpc-fw: ROLL_KP/KD/KMAX refused, the default roll gains kept");
+        }
 #ifdef AUVMPC_PORT_ESC_REPORTS_LATE
         /* the board's status path delivers esc.Status seconds late (QEMU's one-byte UART): no
          * automatic failed-thruster detection (docs/thrusters.md) */
@@ -43,6 +48,7 @@ static void auvmpc_fw_start(void)
         auvmpc_app_set_esc_source(auvmpc_can_link_esc_telemetry, &auvmpc_fw_link);
         auvmpc_app_set_health_source(auvmpc_can_link_health, &auvmpc_fw_link);
         auvmpc_app_set_thruster_word_sink(auvmpc_can_link_thruster_word, &auvmpc_fw_link);
+        auvmpc_app_set_roll_sink(auvmpc_can_link_roll, &auvmpc_fw_link);
     } else {
         auvmpc_port_log("auvmpc-fw: CAN link init failed, thrusters not commanded");
     }
