@@ -119,9 +119,11 @@ static void chol_rows_pair(auvmpc_real_t *r0, auvmpc_real_t *r1, const auvmpc_re
 }
 
 /* The pivot of column j from row j (row_j[j] - its dot with itself): its
- * square root, or 0 when not above the threshold (not positive definite). */
-static auvmpc_real_t chol_pivot(auvmpc_real_t *row_j, int j, auvmpc_real_t thresh)
+ * square root, or 0 when not above rel_tol times the column's own diagonal
+ * entry (what elimination left of A_jj; not positive definite). */
+static auvmpc_real_t chol_pivot(auvmpc_real_t *row_j, int j, auvmpc_real_t rel_tol)
 {
+    const auvmpc_real_t thresh = rel_tol * row_j[j];
     const auvmpc_real_t pivot = row_j[j] - auvmpc_la_dot(row_j, row_j, j);
     if (!(pivot > thresh) || !(pivot > AUVMPC_R(0.0))) {
         return AUVMPC_R(0.0);
@@ -132,16 +134,7 @@ static auvmpc_real_t chol_pivot(auvmpc_real_t *row_j, int j, auvmpc_real_t thres
 
 int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
 {
-    auvmpc_real_t dmax = AUVMPC_R(0.0);
-    auvmpc_real_t thresh;
     int i, j, last;
-    for (i = 0; i < n; ++i) {
-        auvmpc_real_t v = AUVMPC_FABS(a[i * lda + i]);
-        if (v > dmax) {
-            dmax = v;
-        }
-    }
-    thresh = rel_tol * dmax;
     /* A last row with zeros left of the diagonal (a QP's slack) has zeros
      * there in L too (every term of its sums is zero): the columns j < n-1
      * need not visit it. */
@@ -156,7 +149,7 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
     }
     for (j = 0; j < n;) {
         auvmpc_real_t *row_j = a + j * lda;
-        const auvmpc_real_t pivot = chol_pivot(row_j, j, thresh);
+        const auvmpc_real_t pivot = chol_pivot(row_j, j, rel_tol);
         if (pivot == AUVMPC_R(0.0)) {
             return -1;
         }
@@ -166,7 +159,7 @@ int auvmpc_la_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
             auvmpc_real_t *row_k = row_j + lda;
             auvmpc_real_t pivot_k;
             row_k[j] = (row_k[j] - auvmpc_la_dot(row_k, row_j, j)) / pivot;
-            pivot_k = chol_pivot(row_k, j + 1, thresh);
+            pivot_k = chol_pivot(row_k, j + 1, rel_tol);
             if (pivot_k == AUVMPC_R(0.0)) {
                 return -1;
             }

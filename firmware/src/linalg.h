@@ -73,8 +73,12 @@ void auvmpc_la_norm2(const auvmpc_real_t *a0, const auvmpc_real_t *a1, int n, au
  * matrix a (leading dimension lda) and writes L into it; the strict upper
  * triangle is neither read nor written (auvmpc_la_lower_inverse_transpose
  * does not read it either).
- * @param rel_tol a pivot below rel_tol * max_i |A_ii| (or not positive)
- *        means A is not numerically positive definite.
+ * @param rel_tol a pivot (A_jj less the squares of row j of L left of
+ *        the diagonal) not above rel_tol * A_jj, or not positive, means A is
+ *        not numerically positive definite. The test is relative to each
+ *        column's own diagonal, so it does not change when A is scaled
+ *        D A D by a positive diagonal D: variables of very different scales
+ *        (a QP's slack beside thrust increments) do not fail it.
  * @return 0 on success, -1 when A is not positive definite (a is then
  *         partially overwritten). n^3/3 flops, left-looking, by 2 x 2
  *         register blocks (columns j, j+1 where their sums have the same

@@ -324,8 +324,8 @@ static int block_root(uint8_t *par, int i)
  * as usual. */
 /* fast_path_blocks' partition: par[i] the root (smallest index) of
  * variable i's block, perm the variables in block order (each block in
- * index order), *dmax = max |H_ii|; returns the size of the biggest block. */
-static int block_partition(const auvmpc_qp_problem_t *p, int n, uint8_t *par, int16_t *perm, auvmpc_real_t *dmax)
+ * index order); returns the size of the biggest block. */
+static int block_partition(const auvmpc_qp_problem_t *p, int n, uint8_t *par, int16_t *perm)
 {
     int i, j, g, pos, biggest;
     for (i = 0; i < n; ++i) {
@@ -345,12 +345,8 @@ static int block_partition(const auvmpc_qp_problem_t *p, int n, uint8_t *par, in
             }
         }
     }
-    *dmax = AUVMPC_R(0.0);
     for (i = 0; i < n; ++i) {
         par[i] = (uint8_t)block_root(par, i);
-        if (AUVMPC_FABS(p->H[i * n + i]) > *dmax) {
-            *dmax = AUVMPC_FABS(p->H[i * n + i]);
-        }
     }
     pos = 0;
     biggest = 0;
@@ -380,16 +376,13 @@ static bool fast_path_blocks(qp_ctx_t *c)
     int16_t *perm = w->active;
     auvmpc_real_t *y = w->d;
     auvmpc_real_t *xb = w->z;
-    auvmpc_real_t dmax;
-    auvmpc_real_t thresh;
     int pos, off;
     if (n > 255) {
         return false;
     }
-    if (block_partition(p, n, par, perm, &dmax) >= n - 1) {
+    if (block_partition(p, n, par, perm) >= n - 1) {
         return false;
     }
-    thresh = QP_CHOL_TOL_EPS * AUVMPC_EPS * dmax;
     off = 0;
     for (pos = 0; pos < n;) {
         const int g0 = par[perm[pos]];
@@ -406,14 +399,11 @@ static bool fast_path_blocks(qp_ctx_t *c)
             }
         }
         if (auvmpc_la_cholesky(lb, nb, nb, QP_CHOL_TOL_EPS * AUVMPC_EPS) != 0) {
-            return false;
+            return false; /* the whole H's test decides (each pivot against its own H_jj, as here) */
         }
         /* L_b y = -f_b, L_b' x_b = y (by columns of L_b) */
         for (a = 0; a < nb; ++a) {
             const auvmpc_real_t l = lb[a * nb + a];
-            if (!(l * l > thresh)) {
-                return false; /* the whole H's test decides */
-            }
             y[a] = (-p->f[perm[pos + a]] - auvmpc_la_dot(lb + a * nb, y, a)) / l;
         }
         for (a = 0; a < nb; ++a) {

@@ -23,7 +23,8 @@
 /* Offset of column j of the packed upper triangular R. */
 #define R_COL(j) (((j) * ((j) + 1)) / 2)
 
-/* Cholesky pivots below this fraction of max |H_ii| mean "not convex". */
+/* Cholesky pivots not above this many AUVMPC_EPS of their own H_jj mean
+ * "not convex" (auvmpc_la_cholesky: the test is invariant to scaling). */
 #define QP_CHOL_TOL_EPS AUVMPC_R(16.0)
 
 /* The whole state of one solve, on the stack of auvmpc_qp_solve. */

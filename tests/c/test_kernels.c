@@ -184,15 +184,11 @@ static void assert_near(const auvmpc_real_t *lib, const double *twin, int count,
 /* Left-looking Cholesky, one column at a time, every sum ref_dot4's. */
 static int twin_cholesky(auvmpc_real_t *a, int n, int lda, auvmpc_real_t rel_tol)
 {
-    auvmpc_real_t dmax = 0;
     int i, j;
-    for (i = 0; i < n; ++i) {
-        dmax = fabs((double)a[i * lda + i]) > (double)dmax ? (auvmpc_real_t)fabs((double)a[i * lda + i]) : dmax;
-    }
     for (j = 0; j < n; ++j) {
         auvmpc_real_t *rj = a + j * lda;
         const auvmpc_real_t pivot = rj[j] - ref_dot4(rj, rj, j);
-        if (!(pivot > rel_tol * dmax) || !(pivot > 0)) {
+        if (!(pivot > rel_tol * rj[j]) || !(pivot > 0)) { /* relative to its own diagonal */
             return -1;
         }
         rj[j] = (auvmpc_real_t)sqrt((double)pivot);

@@ -385,6 +385,68 @@ static void test_not_convex(void **state)
     assert_int_equal(info.status, AUVMPC_QP_NOT_CONVEX);
 }
 
+/* Variables of very different scales (a condensed MPC's thrust increments
+ * beside a slack of weight 1): H = D S D with S well conditioned and D's
+ * entries 1e7 apart. The pivot test is relative to each column's own
+ * diagonal, so this is convex in float too (a test against max |H_ii| called
+ * the slack's pivot 1 zero there), and D of a singular S stays not convex. */
+static void scaled_problem(int n, const double *s, const double *d, const double *xs)
+{
+    int i, j;
+    problem_init(&prob, n, 0);
+    for (i = 0; i < n; ++i) {
+        for (j = 0; j < n; ++j) {
+            prob.H[i * n + j] = (real)(d[i] * s[i * n + j] * d[j]);
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        double acc = 0.0;
+        for (j = 0; j < n; ++j) {
+            acc += (double)prob.H[i * n + j] * xs[j];
+        }
+        prob.f[i] = (real)-acc; /* x* = xs unconstrained */
+    }
+}
+
+static void test_badly_scaled_convex(void **state)
+{
+    static const double s3[9] = {2, 1, 0, 1, 2, 0, 0, 0, 1};
+    static const double d3[3] = {2e3, 1e3, 1};
+    static const double x3[3] = {1e-3, -2e-3, 0.5};
+    /* two blocks of two and a single variable: the block-diagonal fast path */
+    static const double s5[25] = {2, 1, 0, 0, 0, 1, 2, 0, 0, 0, 0, 0, 3, 1, 0, 0, 0, 1, 3, 0, 0, 0, 0, 0, 1};
+    static const double d5[5] = {3e3, 1e3, 2e3, 5e2, 1};
+    static const double x5[5] = {1e-3, -2e-3, 3e-3, 4e-3, -0.5};
+    static const double sing[4] = {1, 1, 1, 1};
+    static const double d2[2] = {3e3, 1};
+    static const double x2[2] = {0, 0};
+    real x[5];
+    int i;
+    (void)state;
+    scaled_problem(3, s3, d3, x3);
+    assert_int_equal(solve(&prob, NULL, 0, x), AUVMPC_OK);
+    assert_int_equal(info.status, AUVMPC_QP_OPTIMAL);
+    for (i = 0; i < 3; ++i) {
+        assert_close(x[i], x3[i], 1e3 * (double)TOL);
+    }
+    prob.ub[2] = (real)0.25; /* the slack's bound active: the active-set path */
+    assert_int_equal(solve(&prob, NULL, 0, x), AUVMPC_OK);
+    assert_int_equal(info.status, AUVMPC_QP_OPTIMAL);
+    assert_close(x[2], 0.25, (double)TOL);
+    assert_close(x[0], x3[0], 1e3 * (double)TOL);
+    scaled_problem(5, s5, d5, x5);
+    assert_int_equal(solve(&prob, NULL, 0, x), AUVMPC_OK);
+    assert_int_equal(info.status, AUVMPC_QP_OPTIMAL);
+    for (i = 0; i < 5; ++i) {
+        assert_close(x[i], x5[i], 1e3 * (double)TOL);
+    }
+    x[0] = x[1] = SENTINEL;
+    scaled_problem(2, sing, d2, x2);
+    assert_int_equal(solve(&prob, NULL, 0, x), AUVMPC_OK);
+    assert_int_equal(info.status, AUVMPC_QP_NOT_CONVEX);
+    assert_true(x[0] == SENTINEL && x[1] == SENTINEL);
+}
+
 /* ----------------------------------------------------- random known optima */
 
 static uint32_t rng_state;
@@ -770,6 +832,7 @@ int main(void)
         cmocka_unit_test(test_infeasible_zero_row),
         cmocka_unit_test(test_infeasible_infinite_bound),
         cmocka_unit_test(test_not_convex),
+        cmocka_unit_test(test_badly_scaled_convex),
         cmocka_unit_test(test_random_known_optimum),
         cmocka_unit_test(test_warm_equals_cold),
         cmocka_unit_test(test_warm_absent_bound),
