@@ -8,8 +8,38 @@
 #include "mpc_internal.h"
 
 /*
+ * The QP once more with a Levenberg term, after it was reported not convex:
+ * H's diagonal times 1 + 256 eps, which makes a condensed Hessian convex
+ * again when its factor failed only by rounding (it is positive definite in
+ * exact arithmetic, 2 (Gamma' Q Gamma + R) with R > 0). Relative to each
+ * entry, so it acts in every variable's own scale; a negative entry stays
+ * negative (still not convex). H is given back as it was built.
+ * O(n) besides the solve; n reals of stack.
+ */
+static auvmpc_err_t auvmpc_mpc_solve_levenberg(auvmpc_controller_t *ctl, const int16_t *warm, int n_warm,
+                                               auvmpc_real_t *sol)
+{
+    auvmpc_qp_problem_t *prob = &ctl->qp_prob;
+    const auvmpc_real_t mu = AUVMPC_MPC_LEVENBERG_EPS * AUVMPC_EPS;
+    auvmpc_real_t diag[AUVMPC_QP_NV_MAX];
+    auvmpc_err_t err;
+    int i;
+    for (i = 0; i < prob->n; ++i) {
+        auvmpc_real_t *h = prob->H + i * prob->n + i;
+        diag[i] = *h;
+        *h += mu * *h;
+    }
+    err = auvmpc_qp_solve(prob, &ctl->settings.qp, warm, n_warm, &ctl->qp_work, sol, &ctl->qp_info);
+    for (i = 0; i < prob->n; ++i) {
+        prob->H[i * prob->n + i] = diag[i];
+    }
+    return err;
+}
+
+/*
  * Solve the loop's QP in the shared problem and workspace and turn its first
- * increment into the loop's new input. Anything but an optimal solution
+ * increment into the loop's new input. A QP reported not convex is solved
+ * once more with the Levenberg term (auvmpc_mpc_solve_levenberg). Anything but an optimal solution
  * holds the previous input (clamped into the first step's range), since a
  * dual active-set iterate short of optimality is not primal feasible; after
  * hold_max consecutive failures (*n_failed counts them) the input instead
@@ -39,6 +69,10 @@ void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_settings_
     n_now = auvmpc_mpc_warm_in(ls, u_prev, base, warm, n_in, warm_now, slots, &n_amp);
     err = auvmpc_qp_solve(&ctl->qp_prob, &ctl->settings.qp, n_now > 0 ? warm_now : NULL, n_now, &ctl->qp_work, sol,
                           &ctl->qp_info);
+    if (err == AUVMPC_OK && ctl->qp_info.status == AUVMPC_QP_NOT_CONVEX) {
+        /* only then: a solve that factored is left bit for bit as it was */
+        err = auvmpc_mpc_solve_levenberg(ctl, n_now > 0 ? warm_now : NULL, n_now, sol);
+    }
     auvmpc_mpc_first_step_range(ls, u_prev, lo, hi);
     info->status = err == AUVMPC_OK ? ctl->qp_info.status : AUVMPC_QP_NOT_SOLVED;
     info->iterations = err == AUVMPC_OK ? ctl->qp_info.iterations : 0;
