@@ -21,17 +21,18 @@ static auvmpc_err_t auvmpc_mpc_solve_levenberg(auvmpc_controller_t *ctl, const i
 {
     auvmpc_qp_problem_t *prob = &ctl->qp_prob;
     const auvmpc_real_t mu = AUVMPC_MPC_LEVENBERG_EPS * AUVMPC_EPS;
+    const int n = prob->n;
     auvmpc_real_t diag[AUVMPC_QP_NV_MAX];
     auvmpc_err_t err;
     int i;
-    for (i = 0; i < prob->n; ++i) {
-        auvmpc_real_t *h = prob->H + i * prob->n + i;
+    for (i = 0; i < n; ++i) {
+        auvmpc_real_t *h = prob->H + i * n + i;
         diag[i] = *h;
         *h += mu * *h;
     }
     err = auvmpc_qp_solve(prob, &ctl->settings.qp, warm, n_warm, &ctl->qp_work, sol, &ctl->qp_info);
-    for (i = 0; i < prob->n; ++i) {
-        prob->H[i * prob->n + i] = diag[i];
+    for (i = 0; i < n; ++i) {
+        prob->H[i * n + i] = diag[i];
     }
     return err;
 }
