@@ -39,8 +39,9 @@ static auvmpc_err_t auvmpc_mpc_solve_levenberg(auvmpc_controller_t *ctl, const i
 
 /*
  * Solve the loop's QP in the shared problem and workspace and turn its first
- * increment into the loop's new input. A QP reported not convex is solved
- * once more with the Levenberg term (auvmpc_mpc_solve_levenberg). Anything but an optimal solution
+ * increment into the loop's new input. An inner QP of the Tustin model
+ * reported not convex is solved once more with the Levenberg term
+ * (auvmpc_mpc_solve_levenberg). Anything but an optimal solution
  * holds the previous input (clamped into the first step's range), since a
  * dual active-set iterate short of optimality is not primal feasible; after
  * hold_max consecutive failures (*n_failed counts them) the input instead
@@ -70,8 +71,11 @@ void auvmpc_mpc_solve_loop(auvmpc_controller_t *ctl, const auvmpc_loop_settings_
     n_now = auvmpc_mpc_warm_in(ls, u_prev, base, warm, n_in, warm_now, slots, &n_amp);
     err = auvmpc_qp_solve(&ctl->qp_prob, &ctl->settings.qp, n_now > 0 ? warm_now : NULL, n_now, &ctl->qp_work, sol,
                           &ctl->qp_info);
-    if (err == AUVMPC_OK && ctl->qp_info.status == AUVMPC_QP_NOT_CONVEX) {
-        /* only then: a solve that factored is left bit for bit as it was */
+    if (err == AUVMPC_OK && ctl->qp_info.status == AUVMPC_QP_NOT_CONVEX && ls == &ctl->settings.inner &&
+        ctl->settings.inner_disc == AUVMPC_DISC_TUSTIN) {
+        /* only then: a solve that factored is left bit for bit as it was; and
+         * only for the inner loop's stable (Tustin) model: Euler's grows at
+         * speed, and a rescued QP plans for a vehicle that does not exist */
         err = auvmpc_mpc_solve_levenberg(ctl, n_now > 0 ? warm_now : NULL, n_now, sol);
     }
     auvmpc_mpc_first_step_range(ls, u_prev, lo, hi);
