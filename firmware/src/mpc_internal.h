@@ -41,9 +41,9 @@
 #define AUVMPC_MPC_DEFAULT_SOFT_STEPS 8
 /** Default hold_max: 4 samples (2 s at the paper's Ts) of a held input. */
 #define AUVMPC_MPC_DEFAULT_HOLD 4
-/* The Levenberg term of a loop's QP that failed its convexity test, as a
- * fraction of each diagonal entry of H (docs/mpc.md, "A condensed Hessian
- * singular to working precision"). */
+/* The Levenberg term of an inner QP (Tustin model) that failed its
+ * convexity test, in AUVMPC_EPS of each diagonal entry of H (docs/mpc.md,
+ * "The float build: badly scaled and nearly singular Hessians"). */
 #define AUVMPC_MPC_LEVENBERG_EPS AUVMPC_R(256.0)
 
 /* ------------------------------------------------------------ helpers */

@@ -1,12 +1,12 @@
-"""The single-precision core flies the BlueROV2 Heavy preset (docs/mpc.md, "The float build and
-badly scaled Hessians").
+"""The single-precision core flies the BlueROV2 Heavy preset (docs/mpc.md, "The float build: badly
+scaled and nearly singular Hessians").
 
 At Ts = 0.1 s this vehicle's condensed inner Hessian has diagonal entries from 1 (the soft
 bounds' slack) to about 2.5e6 (the thrust increments): a Cholesky test against 16 eps times the
 largest diagonal entry (1.9e-6 of it in float) called the slack's pivot zero, and the float
 build's inner QP was "not convex" at almost every step. The pivot test is now relative to each
 column's own diagonal; the survey's turns also make H singular to float precision (scaled
-smallest eigenvalue about 1e-7), which the loop's Levenberg retry handles. Checked here: the
+smallest eigenvalue about 1e-7), which the inner loop's Levenberg retry handles. Checked here: the
 first step's QP itself (its scales, the float solve against double's), and closed loops in SIL
 in float against the same runs in double.
 """
