@@ -25,7 +25,7 @@ def _qp_of_last_step(ctl):
     n, m = int(p.n), int(p.m)
     h = np.array([p.H[i] for i in range(n * n)], dtype=float).reshape(n, n)
     h = np.tril(h) + np.tril(h, -1).T
-    vec = lambda arr, k: np.array([arr[i] for i in range(k)], dtype=float)  # noqa: E731
+    vec = lambda arr, k: np.array([arr[i] for i in range(k)], dtype=float)
     a = np.array([p.A[i] for i in range(m * n)], dtype=float).reshape(m, n)
     return h, vec(p.f, n), a, vec(p.b, m), vec(p.lb, n), vec(p.ub, n)
 

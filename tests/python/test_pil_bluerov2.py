@@ -16,7 +16,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "bench"))
-import pil_bench  # noqa: E402
+import pil_bench
 
 ELF = ROOT / "build" / "mps2-an386" / "auvmpc-fw.elf"
 QEMU = shutil.which("qemu-system-arm")
