@@ -444,6 +444,19 @@ static void est_predict(const auvmpc_est_t *e, auvmpc_real_t x[NX], auvmpc_est_t
     }
 }
 
+/* a - b in microseconds, saturated to the int64 range: the times come from
+ * the navigation link (ODOMETRY time_usec), so any two may be far apart. */
+static int64_t est_dt_us(int64_t a, int64_t b)
+{
+    if (b < 0 && a > INT64_MAX + b) {
+        return INT64_MAX;
+    }
+    if (b > 0 && a < INT64_MIN + b) {
+        return INT64_MIN;
+    }
+    return a - b;
+}
+
 /* Start on a solution: the state is it (the current told, or the last
  * estimate), the covariance the navigation's. */
 static void est_start(auvmpc_est_t *e, int64_t t_us, const auvmpc_real_t z[NZ])
@@ -540,8 +553,8 @@ auvmpc_est_result_t auvmpc_est_measure(auvmpc_est_t *e, int64_t t_us, const auvm
         e->cnt.rej_old++;
         return AUVMPC_EST_REJ_OLD;
     }
-    if (!e->have || t_us - e->t_us > EST_HORIZON_US || e->n_gated >= e->cfg.reset_after) {
-        if (e->have && t_us - e->t_us > EST_US(e->cfg.gap)) {
+    if (!e->have || est_dt_us(t_us, e->t_us) > EST_HORIZON_US || e->n_gated >= e->cfg.reset_after) {
+        if (e->have && est_dt_us(t_us, e->t_us) > EST_US(e->cfg.gap)) {
             e->cnt.gaps++;
         }
         est_start(e, t_us, z);
@@ -550,7 +563,7 @@ auvmpc_est_result_t auvmpc_est_measure(auvmpc_est_t *e, int64_t t_us, const auvm
     }
     /* Predicted in place: a refused solution leaves the prediction to its time (as with none). */
     est_predict(e, e->x, e, e->t_us, t_us);
-    if (t_us - e->t_us > EST_US(e->cfg.gap)) {
+    if (est_dt_us(t_us, e->t_us) > EST_US(e->cfg.gap)) {
         e->cnt.gaps++;
     }
     e->t_us = t_us;
@@ -587,7 +600,7 @@ auvmpc_err_t auvmpc_est_estimate(const auvmpc_est_t *e, int64_t t_us, auvmpc_rea
     if (e->magic != EST_MAGIC || !e->have) {
         return AUVMPC_ERR_STATE;
     }
-    if (t_us - e->t_us > EST_HORIZON_US) {
+    if (est_dt_us(t_us, e->t_us) > EST_HORIZON_US) {
         return AUVMPC_ERR_DIMENSION;
     }
     for (i = 0; i < NX; ++i) {
@@ -611,5 +624,5 @@ int64_t auvmpc_est_age_us(const auvmpc_est_t *e, int64_t t_us)
     if (e == NULL || e->magic != EST_MAGIC || !e->have) {
         return -1;
     }
-    return t_us - e->t_us;
+    return est_dt_us(t_us, e->t_us);
 }

@@ -464,7 +464,7 @@ def _plant_step(spec: LoopSpec, backend: ControllerBackend, i: int, plant: Plant
         eta_m, nu_m = nav.seen(i)
     control = i % spec.sub == 0
     roll = plant.roll_measured() if isinstance(plant, Plant6) else None
-    if roll is not None and control:
+    if roll is not None and control and isinstance(plant, Plant6):
         plant.latch_roll(roll)  # the allocation's roll row (roll_alloc.h) without thrusters in the loop
     m = Measurement(i, t, eta_m, nu_m, current.at_step(i) if spec.told and control else None, control,
                     roll=roll)

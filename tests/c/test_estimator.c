@@ -119,12 +119,30 @@ static void test_bad_use(void **state)
     assert_int_equal(auvmpc_est_estimate(&est, 600, z, z, NULL), AUVMPC_ERR_STATE);
 }
 
+/* Times from the link may be anywhere in the int64 range: spans that do not
+ * fit an int64 saturate (a restart or a refusal), never overflow. */
+static void test_times_at_the_ends_of_the_range(void **state)
+{
+    auvmpc_real_t z[N] = {0, 0, 0, 0, 0}, e_eta[N], e_nu[N];
+    (void)state;
+    start();
+    assert_int_equal(auvmpc_est_measure(&est, INT64_MIN + 1, z, z), AUVMPC_EST_STARTED);
+    assert_int_equal(auvmpc_est_age_us(&est, INT64_MAX), INT64_MAX);
+    assert_int_equal(auvmpc_est_estimate(&est, INT64_MAX, e_eta, e_nu, NULL), AUVMPC_ERR_DIMENSION);
+    assert_int_equal(auvmpc_est_measure(&est, INT64_MAX, z, z), AUVMPC_EST_STARTED); /* a gap: restart */
+    assert_int_equal((int)est.cnt.gaps, 1);
+    assert_int_equal(auvmpc_est_age_us(&est, INT64_MIN), INT64_MIN);
+    assert_int_equal(auvmpc_est_measure(&est, INT64_MIN, z, z), AUVMPC_EST_REJ_OLD);
+    assert_int_equal(auvmpc_est_estimate(&est, INT64_MIN, e_eta, e_nu, NULL), AUVMPC_OK); /* no prediction back */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_against_the_numpy_reference),
         cmocka_unit_test(test_refusals_are_counted_and_never_fed),
         cmocka_unit_test(test_bad_use),
+        cmocka_unit_test(test_times_at_the_ends_of_the_range),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -204,7 +204,8 @@ auvmpc_err_t auvmpc_est_estimate(const auvmpc_est_t *e, int64_t t_us, auvmpc_rea
 
 /**
  * Microseconds from the state's time (the newest fused solution) to t_us;
- * -1 when no solution was fused yet (or e is NULL or not initialised). O(1).
+ * saturated to the int64 range (the times come from the link); -1 when no
+ * solution was fused yet (or e is NULL or not initialised). O(1).
  */
 int64_t auvmpc_est_age_us(const auvmpc_est_t *e, int64_t t_us);
 
