@@ -57,21 +57,34 @@ static uint16_t auvmpc_ring_used(uint16_t head, uint16_t tail)
 }
 
 /* Move bytes from the data register into the receive ring. Called with the
- * UART's RX interrupt unable to pre-empt (in its handler or under mask). */
+ * UART's RX interrupt unable to pre-empt (in its handler or under mask).
+ *
+ * Listening again after a full ring: RX_INTEN goes on first, then the data
+ * register is looked at once more. The UART raises its RX interrupt for a
+ * byte that arrives while RX_INTEN is on (QEMU 7.2's model sets INTSTATUS.RX
+ * only then), so a byte that came in between, while the ring was being
+ * drained with RX_INTEN off, would otherwise sit there for good: no
+ * interrupt, read() no longer draining, and QEMU holding every later byte
+ * back. Bounded: at most one ring of bytes, plus the re-enable pass. */
 static void auvmpc_uart_rx_drain(auvmpc_uart_state_t *u)
 {
     uint32_t n;
     uint32_t state;
     uint32_t ctrl;
 
-    for (n = 0u; n < AUVMPC_BOARD_RX_RING; ++n) {
+    for (n = 0u; n < AUVMPC_BOARD_RX_RING + 2u; ++n) {
         state = AUVMPC_UART_STATE(u->base);
         if ((state & AUVMPC_UART_STATE_RXOVR) != 0u) {
             AUVMPC_UART_STATE(u->base) = AUVMPC_UART_STATE_RXOVR; /* W1C */
             u->stats.rx_dropped++;
         }
         if ((state & AUVMPC_UART_STATE_RXFULL) == 0u) {
-            break;
+            if (!u->rx_throttled) {
+                break;
+            }
+            u->rx_throttled = false;
+            AUVMPC_UART_CTRL(u->base) |= AUVMPC_UART_CTRL_RX_INTEN;
+            continue; /* the look once more */
         }
         if (auvmpc_ring_used(u->rx_head, u->rx_tail) >= AUVMPC_BOARD_RX_RING) {
             /* Full: leave the byte in the UART, stop the interrupt until
@@ -84,10 +97,6 @@ static void auvmpc_uart_rx_drain(auvmpc_uart_state_t *u)
         u->rx[u->rx_head & (AUVMPC_BOARD_RX_RING - 1u)] = (uint8_t)AUVMPC_UART_DATA(u->base);
         u->rx_head = (uint16_t)(u->rx_head + 1u);
         u->stats.rx_bytes++;
-    }
-    if (u->rx_throttled) {
-        u->rx_throttled = false;
-        AUVMPC_UART_CTRL(u->base) |= AUVMPC_UART_CTRL_RX_INTEN;
     }
 }
 
