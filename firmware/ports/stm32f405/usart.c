@@ -98,60 +98,77 @@ void auvmpc_port_uart_init(void)
     }
 }
 
-/* Receive what the data register holds (one byte on this USART). */
-static void auvmpc_usart_rx(auvmpc_usart_t *u, uint32_t sr)
+/* Receive what the data register holds (one byte on this USART). Runs once
+ * per received byte (the USART has no FIFO; under QEMU the next byte comes
+ * only after DR is read), so its instructions count in every control step a
+ * byte arrives in: the indices are kept in registers and each register of
+ * the USART is read once. */
+static void auvmpc_usart_rx(auvmpc_usart_t *u, uint32_t base, uint32_t sr)
 {
-    if ((sr & AUVMPC_USART_SR_ORE) != 0u) {
-        u->stats.rx_dropped++; /* SR then DR read clears ORE */
-    }
+    uint16_t head;
     if ((sr & (AUVMPC_USART_SR_RXNE | AUVMPC_USART_SR_ORE)) == 0u) {
         return;
     }
-    if ((uint16_t)(u->rx_head - u->rx_tail) >= AUVMPC_BOARD_RX_RING) {
+    if ((sr & AUVMPC_USART_SR_ORE) != 0u) {
+        u->stats.rx_dropped++; /* SR then DR read clears ORE */
+    }
+    head = u->rx_head;
+    if ((uint16_t)(head - u->rx_tail) >= AUVMPC_BOARD_RX_RING) {
         /* Full: leave the byte in DR and stop listening until read() makes
          * room. RXNEIE off is enough on the part; QEMU 7.2's model lowers its
          * interrupt line only when DR is read, so the level-sensitive line
          * would stay high and re-enter this handler forever (the thread that
          * drains the ring never runs again). The USART's NVIC line is
          * therefore masked too; read() unmasks both. */
-        AUVMPC_USART_CR1(u->base) &= ~AUVMPC_USART_CR1_RXNEIE;
+        AUVMPC_USART_CR1(base) &= ~AUVMPC_USART_CR1_RXNEIE;
         AUVMPC_NVIC_ICER(u->irq / 32u) = 1u << (u->irq % 32u);
         u->rx_throttled = true;
         return;
     }
-    u->rx[u->rx_head & (AUVMPC_BOARD_RX_RING - 1u)] = (uint8_t)AUVMPC_USART_DR(u->base);
-    u->rx_head++;
+    u->rx[head & (AUVMPC_BOARD_RX_RING - 1u)] = (uint8_t)AUVMPC_USART_DR(base);
+    u->rx_head = (uint16_t)(head + 1u);
     u->stats.rx_bytes++;
 }
 
 /* Feed DR from the ring while TXE is set; TXEIE on while bytes remain.
  * Called with the USART's interrupt unable to pre-empt (its handler, or
- * interrupts masked). */
+ * interrupts masked), so the tail is kept in a register and stored once.
+ * Bounded by the ring's size. */
 static void auvmpc_usart_tx(auvmpc_usart_t *u)
 {
+    const uint32_t base = u->base;
+    const uint16_t head = u->tx_head;
+    const uint16_t start = u->tx_tail;
+    uint16_t tail = start;
     unsigned n;
-    for (n = 0u; n < AUVMPC_BOARD_TX_RING && u->tx_tail != u->tx_head; ++n) {
-        if ((AUVMPC_USART_SR(u->base) & AUVMPC_USART_SR_TXE) == 0u) {
+    for (n = 0u; n < AUVMPC_BOARD_TX_RING && tail != head; ++n) {
+        if ((AUVMPC_USART_SR(base) & AUVMPC_USART_SR_TXE) == 0u) {
             break;
         }
-        AUVMPC_USART_DR(u->base) = u->tx[u->tx_tail & (AUVMPC_BOARD_TX_RING - 1u)];
-        u->tx_tail++;
-        u->stats.tx_bytes++;
+        AUVMPC_USART_DR(base) = u->tx[tail & (AUVMPC_BOARD_TX_RING - 1u)];
+        tail = (uint16_t)(tail + 1u);
     }
-    if (u->tx_tail == u->tx_head) {
-        AUVMPC_USART_CR1(u->base) &= ~AUVMPC_USART_CR1_TXEIE;
+    u->tx_tail = tail;
+    u->stats.tx_bytes += (uint16_t)(tail - start);
+    if (tail == head) {
+        AUVMPC_USART_CR1(base) &= ~AUVMPC_USART_CR1_TXEIE;
     } else {
-        AUVMPC_USART_CR1(u->base) |= AUVMPC_USART_CR1_TXEIE;
+        AUVMPC_USART_CR1(base) |= AUVMPC_USART_CR1_TXEIE;
     }
 }
 
+/* CR1 is read once: only this handler (the three USARTs share one priority,
+ * so none pre-empts another) and thread code with interrupts masked change
+ * it, and the receive path touches RXNEIE only. */
 static void auvmpc_usart_isr(auvmpc_usart_t *u)
 {
-    const uint32_t sr = AUVMPC_USART_SR(u->base);
-    if ((AUVMPC_USART_CR1(u->base) & AUVMPC_USART_CR1_RXNEIE) != 0u) {
-        auvmpc_usart_rx(u, sr);
+    const uint32_t base = u->base;
+    const uint32_t sr = AUVMPC_USART_SR(base);
+    const uint32_t cr1 = AUVMPC_USART_CR1(base);
+    if ((cr1 & AUVMPC_USART_CR1_RXNEIE) != 0u) {
+        auvmpc_usart_rx(u, base, sr);
     }
-    if ((AUVMPC_USART_CR1(u->base) & AUVMPC_USART_CR1_TXEIE) != 0u) {
+    if ((cr1 & AUVMPC_USART_CR1_TXEIE) != 0u) {
         auvmpc_usart_tx(u);
     }
 }
