@@ -106,11 +106,14 @@ void auvmpc_port_uart_init(void)
 static void auvmpc_usart_rx(auvmpc_usart_t *u, uint32_t base, uint32_t sr)
 {
     uint16_t head;
-    if ((sr & (AUVMPC_USART_SR_RXNE | AUVMPC_USART_SR_ORE)) == 0u) {
-        return;
-    }
-    if ((sr & AUVMPC_USART_SR_ORE) != 0u) {
-        u->stats.rx_dropped++; /* SR then DR read clears ORE */
+    if ((sr & (AUVMPC_USART_SR_RXNE | AUVMPC_USART_SR_ORE)) != AUVMPC_USART_SR_RXNE) {
+        /* Not the common case of a byte and no overrun: one test for it. */
+        if ((sr & (AUVMPC_USART_SR_RXNE | AUVMPC_USART_SR_ORE)) == 0u) {
+            return;
+        }
+        if ((sr & AUVMPC_USART_SR_ORE) != 0u) {
+            u->stats.rx_dropped++; /* SR then DR read clears ORE */
+        }
     }
     head = u->rx_head;
     if ((uint16_t)(head - u->rx_tail) >= AUVMPC_BOARD_RX_RING) {
