@@ -165,7 +165,7 @@ static const auvmpc_param_def_t auvmpc_param_table[] = {
           "Vehicle preset (after a restart): 0 paper, 1 bluerov2-heavy (model, thrusters; docs/vehicles.md)"),
     P_APP("MIS_PARTS", UINT8, 0.0f, 1.0f, 1.0f, "",
           "AUTO: 1 fly a mission in parts (a sharp turn direct, yaw at its waypoint), 0 one path through all items"),
-    /* The allocation's roll row (appended; roll_alloc.h): a preset whose roll is free */
+    /* The allocation's roll row (appended; roll_alloc.h): a preset that can roll */
     P_APP("ROLL_KP", REAL32, 0.0f, 200.0f, (float)AUVMPC_ROLL_KP_DEFAULT, "N m/rad",
           "Roll row: stiffness of the roll stabiliser, K = -KP roll - KD roll rate (after a restart)"),
     P_APP("ROLL_KD", REAL32, 0.0f, 100.0f, (float)AUVMPC_ROLL_KD_DEFAULT, "N m s/rad",

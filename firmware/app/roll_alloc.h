@@ -5,7 +5,7 @@
  *        stabiliser, allocated in the null space of the MPC's five rows.
  *
  * The controllers are 5-DOF (surge, sway, heave, pitch, yaw). On a vehicle
- * whose roll is free (a preset with six_dof), the thrusters that produce
+ * that can roll (a preset with six_dof), the thrusters that produce
  * roll (the vertical ones of the BlueROV2 Heavy) hold it near zero:
  *
  *     K = clamp(-kp phi - kd p, -k_max, k_max)
@@ -45,7 +45,7 @@
  * W GM_T 1.31 N m): kp AUVMPC_ROLL_KP_DEFAULT, kd AUVMPC_ROLL_KD_DEFAULT,
  * k_max AUVMPC_ROLL_KMAX_DEFAULT.
  *
- * Memory: one auvmpc_roll_alloc_t (about 20 scalars). No heap, no I/O.
+ * Memory: one auvmpc_roll_alloc_t (about 20 scalars). Static memory only, no I/O.
  */
 #ifndef AUVMPC_ROLL_ALLOC_H
 #define AUVMPC_ROLL_ALLOC_H
@@ -73,7 +73,7 @@ typedef struct {
     auvmpc_real_t k_max;                    /**< N m, >= 0 */
     auvmpc_real_t k_demand;                 /**< the latched K, N m */
     auvmpc_real_t k_commanded;              /**< the roll moment of the last commands' thrusts, N m */
-    bool enabled;                           /**< the vehicle's roll is free: the row is used */
+    bool enabled;                           /**< the vehicle can roll (not held by the model): the row is used */
     bool authority;                         /**< the remaining set can make roll beside the five rows */
 } auvmpc_roll_alloc_t;
 
