@@ -15,7 +15,7 @@ CORE_SRC   := $(sort $(wildcard firmware/src/*.c))
 # the QP harness take their sources from here.
 CORE_MPC_SRC := $(addprefix firmware/src/,settings.c controller.c mpc_solve.c mpc_util.c attitude.c outer.c inner_model.c inner.c \
                 current.c constraints.c condense.c condense_tail.c)
-CORE_QP_SRC  := $(sort $(wildcard firmware/src/qp*.c)) firmware/src/linalg.c
+CORE_QP_SRC  := $(sort $(wildcard firmware/src/qp*.c)) firmware/src/linalg.c firmware/src/linalg_rot.c
 CORE_REF_SRC := $(sort $(wildcard firmware/src/ref*.c))
 CORE_HDR   := $(sort $(wildcard firmware/include/auvmpc/*.h))
 CORE_INC   := -Ifirmware/include
@@ -72,7 +72,9 @@ obj_of = $(patsubst %.c,$(BUILD)/obj/$(1)/%.o,$(2))
 # (docs/firmware-m4.md, "Cost of a controller step"): only the dense
 # kernels (the Cholesky factor, the dot products) are faster at -O2; the
 # condensing's written-out kernels, the inner loop and the QP's other files
-# are slower or gain too little for their flash.
+# are slower or gain too little for their flash. linalg_rot.c (the norms,
+# L^-T and the rotations: the QP's main path, not the steady step's fast
+# path) stays at -Os: 764 B less flash.
 ARM_HOT_SRC ?= firmware/src/linalg.c
 ARM_HOT_OPT ?= -O2
 obj_hot = $(if $(filter arm-%,$(1)),$(if $(filter $(2),$(ARM_HOT_SRC)),$(ARM_HOT_OPT)))

@@ -53,7 +53,7 @@ fuzz_fn_storage     := app_store_load app_apply_settings
 fuzz_cov_slcan      := firmware/app/slcan.c
 fuzz_cov_dronecan   := firmware/app/dronecan.c firmware/app/dronecan_msg.c
 fuzz_cov_can_link   := firmware/app/can_link.c
-fuzz_cov_qp         := $(filter-out firmware/src/linalg.c,$(CORE_QP_SRC))
+fuzz_cov_qp         := $(filter-out firmware/src/linalg%.c,$(CORE_QP_SRC))
 fuzz_cov_controller := $(CORE_MPC_SRC)
 
 # (mk/fw.mk, which makes the mavgen headers, is read after this file: their

@@ -91,27 +91,48 @@ static void auvmpc_inner_begin(const auvmpc_controller_t *ctl, const auvmpc_inpu
     st->decay = 1;
 }
 
-/* Phase 2, the free response one step on: phi <- A phi + B (tau(k-1) - g). */
+/* Phase 2, the free response one step on: phi <- A phi + B (tau(k-1) - g).
+ * On the fast kernels (A of Euler's pattern, B's numerator diagonal) over
+ * the 13 + 5 structural nonzeros, each sum in the dense loop's order (the
+ * terms left out are exact zeros). */
 static void auvmpc_inner_free_step(const auvmpc_controller_t *ctl, bool euler, auvmpc_inner_pass_t *st)
 {
-    auvmpc_real_t held[N];
+    const auvmpc_real_t *a = st->a;
+    const auvmpc_real_t *bm = st->bm;
+    const auvmpc_real_t *tp = ctl->tau_prev;
+    const auvmpc_real_t *g = st->g;
+    auvmpc_real_t *phi = st->phi;
     auvmpc_real_t tmp[N];
-    int d;
-    for (d = 0; d < N; ++d) {
-        held[d] = ctl->tau_prev[d] - st->g[d];
+#ifndef AUVMPC_INNER_FAST_ONLY
+    if (ctl->cache.inner_generic) {
+        auvmpc_real_t held[N];
+        int d;
+        for (d = 0; d < N; ++d) {
+            held[d] = tp[d] - g[d];
+        }
+        for (d = 0; d < N; ++d) {
+            const auvmpc_real_t *bd = bm + d * N;
+            const auvmpc_real_t *ad = a + d * N;
+            const auvmpc_real_t forcing =
+                bd[0] * held[0] + bd[1] * held[1] + bd[2] * held[2] + bd[3] * held[3] + bd[4] * held[4];
+            tmp[d] = forcing + ad[0] * phi[0] + ad[1] * phi[1] + ad[2] * phi[2] + ad[3] * phi[3] + ad[4] * phi[4];
+        }
+        auvmpc_mpc_copy(phi, tmp, N); /* generic: A and B themselves, no P^-1 after */
+        return;
     }
-    for (d = 0; d < N; ++d) {
-        const auvmpc_real_t *bd = st->bm + d * N;
-        const auvmpc_real_t *ad = st->a + d * N;
-        const auvmpc_real_t forcing =
-            bd[0] * held[0] + bd[1] * held[1] + bd[2] * held[2] + bd[3] * held[3] + bd[4] * held[4];
-        tmp[d] = forcing + ad[0] * st->phi[0] + ad[1] * st->phi[1] + ad[2] * st->phi[2] + ad[3] * st->phi[3] +
-                 ad[4] * st->phi[4];
+#endif
+    {
+        const auvmpc_real_t p0 = phi[0], p1 = phi[1], p2 = phi[2], p3 = phi[3], p4 = phi[4];
+        tmp[0] = bm[0] * (tp[0] - g[0]) + a[0] * p0 + a[3] * p3 + a[4] * p4;
+        tmp[1] = bm[6] * (tp[1] - g[1]) + a[6] * p1 + a[9] * p4;
+        tmp[2] = bm[12] * (tp[2] - g[2]) + a[12] * p2 + a[13] * p3;
+        tmp[3] = bm[18] * (tp[3] - g[3]) + a[15] * p0 + a[17] * p2 + a[18] * p3;
+        tmp[4] = bm[24] * (tp[4] - g[4]) + a[20] * p0 + a[21] * p1 + a[24] * p4;
     }
     if (!euler) {
         auvmpc_mpc_tustin_solve(&st->lu, tmp, 1, 1);
     }
-    auvmpc_mpc_copy(st->phi, tmp, N);
+    auvmpc_mpc_copy(phi, tmp, N);
 }
 
 /* Phase 3, up to output nc: Gamma <- A Gamma + B [diag(s) .. 0] on its first

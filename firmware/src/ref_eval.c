@@ -200,6 +200,24 @@ int auvmpc_ref_path_eval(auvmpc_ref_path_t *path, auvmpc_real_t tau, auvmpc_real
     return i;
 }
 
+/* Whether auvmpc_ref_path_eval, just called at tau (cursor set), gives the
+ * same eta at every later time: the end node's phase once nothing in it
+ * moves any more (its stop-and-turn over, or straight through; an arc still
+ * turns). Later times keep the cursor there (nodes are in time order), and
+ * these branches read tau only through x < T. */
+static int ref_path_settled(const auvmpc_ref_path_t *path, auvmpc_real_t tau)
+{
+    const int i = path->cursor;
+    const auvmpc_ref_node_t *nd = &path->node[i];
+    if (i != path->n - 1 || !(tau > REF_ZERO)) {
+        return 0;
+    }
+    if (nd->v > REF_ZERO) {
+        return !(nd->d > REF_ZERO && i > 0);
+    }
+    return !(nd->t_line - nd->t_node > REF_ZERO && tau - nd->t_node < nd->t_line - nd->t_node);
+}
+
 /* The leash's rate one step on. */
 static auvmpc_real_t ref_rate_next(const auvmpc_ref_path_t *p, auvmpc_real_t rate, int held, auvmpc_real_t dt)
 {
@@ -218,6 +236,9 @@ void auvmpc_ref_path_update(auvmpc_ref_path_t *path, auvmpc_real_t dt, const auv
     auvmpc_real_t rate = path->rate;
     auvmpc_real_t tau1 = tau;
     auvmpc_real_t rate1 = rate;
+    auvmpc_real_t raw_psi = REF_ZERO;
+    int settled = 0;
+    int j;
     int k;
     if (path->n < 1 || path->n > AUVMPC_REF_POINTS_MAX) {
         /* not planned: nothing to fly */
@@ -251,7 +272,17 @@ void auvmpc_ref_path_update(auvmpc_ref_path_t *path, auvmpc_real_t dt, const auv
             tau1 = tau;
             rate1 = rate;
         }
-        (void)auvmpc_ref_path_eval(path, tau, row, NULL, NULL);
+        if (settled) {
+            /* the end of the path: the rows' times only grow, the same pose */
+            for (j = 0; j < 4; ++j) {
+                row[j] = row[j - AUVMPC_NDOF];
+            }
+            row[4] = raw_psi;
+        } else {
+            (void)auvmpc_ref_path_eval(path, tau, row, NULL, NULL);
+            settled = ref_path_settled(path, tau);
+        }
+        raw_psi = row[4];
         row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
         prev_psi = row[4];
     }
