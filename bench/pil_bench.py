@@ -16,7 +16,11 @@ thruster option, and the real-time factor. Writes JSON (out/bench/pil.json)
 and prints a table with the ratio of the full step to the budget.
 
     pil_bench.py [--target qemu|stm32f405] [--scenario NAME] [--duration S] [--odometry-every N]
-                 [--step-timeout S] [--out FILE]
+                 [--step-timeout S] [--out FILE] [--beside FILE ...]
+
+--beside: JSON files of earlier runs (their --out) whose full-step median
+and ratio to the budget are printed in one table with this run's (make
+bench-pil: paper-current-nav beside bluerov2-station-fault).
 
 --target: qemu (the mps2-an386 board, 25 MHz cost clock) or stm32f405
 (the STM32F405 image under QEMU's netduinoplus2, 168 MHz cost clock:
@@ -130,7 +134,16 @@ def main() -> int:
     ap.add_argument("--step-timeout", type=float, default=10.0,
                     help="s to wait for each RawCommand (hil_sim's; generous: QEMU on a loaded machine)")
     ap.add_argument("--out", default=str(REPO / "out" / "bench" / "pil.json"))
+    ap.add_argument("--beside", nargs="*", default=[], metavar="FILE",
+                    help="JSON of earlier runs to print in one table with this one's full step")
     args = ap.parse_args()
+    earlier = []
+    for f in args.beside:
+        try:
+            earlier.append(json.loads(Path(f).read_text(encoding="utf-8")))
+        except (OSError, ValueError) as e:
+            print(f"pil_bench: --beside {f}: {e} (expected the JSON a pil_bench.py run wrote)", file=sys.stderr)
+            return 2
 
     with tempfile.TemporaryDirectory(prefix="pil_bench-") as wd:
         doc, tlog, proc = run_pil(args.scenario, args.duration, args.odometry_every, wd, target=args.target,
@@ -190,7 +203,20 @@ def main() -> int:
         print(f"        float32 SIL+thrusters fusing every solution {par.get('mean_error_sil_thrusters', float('nan')):.6f} m "
               f"(ratio of difference {rel:.2e}; with --odometry-every > 1 the firmware sees fewer solutions)")
     print(f"real-time factor x{result['real_time_factor']:.1f}; wrote {out}")
+    if earlier:
+        print(side_by_side([*earlier, result]))
     return 0
+
+
+def side_by_side(runs: list[dict]) -> str:
+    """The full step of several runs (pil_bench JSON documents) in one table, with the ratio to the budget."""
+    lines = [f"\nFull control step against the budget of {BUDGET_INSTRUCTIONS:,} instructions",
+             "| scenario | target | steps | min | median | max | median / budget |", "|---|---|---|---|---|---|---|"]
+    for r in runs:
+        i = r["cost"]["total"]["instructions"]
+        lines.append(f"| {Path(r['scenario']).stem} | {r['target']} | {r['cost']['steps']} | {i['min']:,} | "
+                     f"{i['median']:,} | {i['max']:,} | {i['median'] / BUDGET_INSTRUCTIONS:.3f}x |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -9,7 +9,10 @@
 #   make bench-pil  (part of make bench) min/median/max of the per-step cost
 #                   parts measured by the firmware, with the footprint, on
 #                   both boards: out/bench/pil.json (mps2-an386) and
-#                   out/bench/pil-stm32f405.json
+#                   out/bench/pil-stm32f405.json; then the BlueROV2 Heavy
+#                   preset with thruster 6 dead at 30 s (bluerov2-station-fault,
+#                   60 s at Ts = 0.1 s) on mps2-an386, its full step printed
+#                   beside paper-current-nav's (out/bench/pil-bluerov2-fault.json)
 #
 # QEMU (qemu-system-arm) comes with $(STAMPS)/sysdeps, as for make test.
 # PIL_ODOMETRY_EVERY: ODOMETRY on every N-th plant step (10: once per
@@ -18,6 +21,8 @@
 
 PIL_OUT            := $(OUT)/pil
 PIL_ODOMETRY_EVERY ?= 10
+# bluerov2-station-fault: Ts = 0.1 s, plant dt 0.05 s: ODOMETRY once per control step
+PIL_FAULT_ODOMETRY_EVERY ?= 2
 PIL_ARGS           ?=
 
 STM32_QEMU_ELF := $(call board_qemu_elf,stm32f405)
@@ -38,5 +43,7 @@ bench-pil: $(STAMPS)/sysdeps $(STAMPS)/venv native $(M4_ELF) stm32f405-fw
 	$(PY) bench/pil_bench.py --odometry-every $(PIL_ODOMETRY_EVERY) --out $(OUT)/bench/pil.json
 	$(PY) bench/pil_bench.py --target stm32f405 --odometry-every $(PIL_ODOMETRY_EVERY) \
 	  --out $(OUT)/bench/pil-stm32f405.json
+	$(PY) bench/pil_bench.py --scenario bluerov2-station-fault --odometry-every $(PIL_FAULT_ODOMETRY_EVERY) \
+	  --out $(OUT)/bench/pil-bluerov2-fault.json --beside $(OUT)/bench/pil.json
 
 BENCH_TARGETS += bench-pil
