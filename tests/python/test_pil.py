@@ -249,6 +249,19 @@ def test_bench_summary_of_step_costs():
         pil_bench.summarize([])
 
 
+def test_bench_full_steps_side_by_side():
+    def doc(scenario, target, lo, med, hi):
+        return {"scenario": scenario, "target": target,
+                "cost": {"steps": 3, "total": {"instructions": {"min": lo, "median": med, "max": hi}}}}
+
+    table = pil_bench.side_by_side([doc("paper-current-nav", "qemu", 240_000, 247_500, 500_000),
+                                    doc("/tmp/x/bluerov2-station-fault.toml", "qemu", 230_000, 262_500, 300_000)])
+    rows = [ln for ln in table.splitlines() if ln.startswith("| ") and "scenario" not in ln]
+    assert rows == ["| paper-current-nav | qemu | 3 | 240,000 | 247,500 | 500,000 | 0.990x |",
+                    "| bluerov2-station-fault | qemu | 3 | 230,000 | 262,500 | 300,000 | 1.050x |"]
+    assert f"{pil_bench.BUDGET_INSTRUCTIONS:,}" in table
+
+
 def test_odometry_every_that_does_not_divide_the_sample_is_refused():
     r = hil_sim("--target", "qemu", "--scenario", "paper-current", "--odometry-every", "3", timeout=60)
     assert r.returncode == 2
