@@ -87,20 +87,23 @@ uint8_t auvmpc_dc_tail(bool start, bool end, bool toggle, uint8_t transfer_id)
 
 /* ------------------------------------------------------------------ CRC */
 
+/* CRC-16-CCITT of the 16 values of a nibble: four bits of the shift
+ * register at a time, the same remainder as bit by bit. */
+static const uint16_t auvmpc_dc_crc_nibble[16] = {
+    0x0000u, 0x1021u, 0x2042u, 0x3063u, 0x4084u, 0x50A5u, 0x60C6u, 0x70E7u,
+    0x8108u, 0x9129u, 0xA14Au, 0xB16Bu, 0xC18Cu, 0xD1ADu, 0xE1CEu, 0xF1EFu,
+};
+
 uint16_t auvmpc_dc_crc_add(uint16_t crc, const uint8_t *data, size_t len)
 {
     size_t i;
-    unsigned bit;
     uint32_t c = crc;
     if (data == NULL) {
         return crc;
     }
     for (i = 0; i < len; ++i) {
-        c ^= (uint32_t)data[i] << 8;
-        for (bit = 0; bit < 8u; ++bit) {
-            c = (c & 0x8000u) != 0u ? ((c << 1) ^ 0x1021u) : (c << 1);
-            c &= 0xFFFFu;
-        }
+        c = ((c << 4) ^ auvmpc_dc_crc_nibble[(c >> 12) ^ (uint32_t)(data[i] >> 4)]) & 0xFFFFu;
+        c = ((c << 4) ^ auvmpc_dc_crc_nibble[(c >> 12) ^ (uint32_t)(data[i] & 0x0Fu)]) & 0xFFFFu;
     }
     return (uint16_t)c;
 }

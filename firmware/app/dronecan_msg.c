@@ -15,32 +15,34 @@ static void put_bits(uint8_t *buf, size_t off, uint64_t value, unsigned bitlen)
 {
     unsigned done = 0;
     while (done < bitlen) {
-        unsigned n = bitlen - done > 8u ? 8u : bitlen - done;
-        unsigned chunk = (unsigned)((value >> done) & ((1u << n) - 1u));
-        unsigned b;
-        for (b = n; b > 0u; --b) {
-            if (((chunk >> (b - 1u)) & 1u) != 0u) {
-                buf[off >> 3] = (uint8_t)(buf[off >> 3] | (0x80u >> (off & 7u)));
-            }
-            ++off;
+        const unsigned n = bitlen - done > 8u ? 8u : bitlen - done;
+        const unsigned sh = (unsigned)(off & 7u);
+        /* the chunk's n bits, most significant first, from bit sh of byte
+         * off / 8 on: a 16-bit window over that byte and the next */
+        const unsigned w = (unsigned)((value >> done) & ((1u << n) - 1u)) << (16u - n - sh);
+        buf[off >> 3] = (uint8_t)(buf[off >> 3] | (w >> 8));
+        if (sh + n > 8u) {
+            buf[(off >> 3) + 1u] = (uint8_t)(buf[(off >> 3) + 1u] | (w & 0xFFu));
         }
+        off += n;
         done += n;
     }
 }
 
+/* The low bitlen bits put_bits wrote at bit offset off. */
 static uint64_t get_bits(const uint8_t *buf, size_t off, unsigned bitlen)
 {
     uint64_t value = 0;
     unsigned done = 0;
     while (done < bitlen) {
-        unsigned n = bitlen - done > 8u ? 8u : bitlen - done;
-        unsigned chunk = 0;
-        unsigned b;
-        for (b = 0; b < n; ++b) {
-            chunk = (chunk << 1) | (((unsigned)buf[off >> 3] >> (7u - (off & 7u))) & 1u);
-            ++off;
+        const unsigned n = bitlen - done > 8u ? 8u : bitlen - done;
+        const unsigned sh = (unsigned)(off & 7u);
+        unsigned w = (unsigned)buf[off >> 3] << 8;
+        if (sh + n > 8u) {
+            w |= buf[(off >> 3) + 1u]; /* the next byte only when the chunk reaches it */
         }
-        value |= (uint64_t)chunk << done;
+        value |= (uint64_t)((w >> (16u - n - sh)) & ((1u << n) - 1u)) << done;
+        off += n;
         done += n;
     }
     return value;

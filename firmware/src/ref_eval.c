@@ -266,6 +266,13 @@ void auvmpc_ref_path_update(auvmpc_ref_path_t *path, auvmpc_real_t dt, const auv
     }
     for (k = 0; k < n; ++k) {
         auvmpc_real_t *row = rows + k * AUVMPC_NDOF;
+        if (settled > 1) {
+            /* the previous row is its own successor: the same pose, the same unwrapped yaw */
+            for (j = 0; j < AUVMPC_NDOF; ++j) {
+                row[j] = row[j - AUVMPC_NDOF];
+            }
+            continue;
+        }
         rate = ref_rate_next(path, rate, path->held, dt);
         tau += rate * dt;
         if (k == 0) {
@@ -284,6 +291,9 @@ void auvmpc_ref_path_update(auvmpc_ref_path_t *path, auvmpc_real_t dt, const auv
         }
         raw_psi = row[4];
         row[4] = prev_psi + auvmpc_wrap_pi(row[4] - prev_psi);
+        /* settled and the yaw unwrapped onto itself: every later row is this one
+         * (only row 0's time and rate are kept, the later ones only fed the evaluation) */
+        settled += settled && row[4] == prev_psi;
         prev_psi = row[4];
     }
     if (n < 1) {
