@@ -101,21 +101,24 @@ static void auvmpc_uart_rx_drain(auvmpc_uart_state_t *u)
 }
 
 /* Hand queued bytes to the UART while it has room. Same context rule as
- * auvmpc_uart_rx_drain. */
+ * auvmpc_uart_rx_drain. The indices in locals: nothing else moves tx_tail
+ * meanwhile, and bytes write() queues after the read of tx_head are pumped
+ * by its own call. */
 static void auvmpc_uart_tx_pump(auvmpc_uart_state_t *u)
 {
+    const uint32_t base = u->base;
+    const uint16_t head = u->tx_head;
+    uint16_t tail = u->tx_tail;
     uint32_t n;
-    for (n = 0u; n < AUVMPC_BOARD_TX_RING; ++n) {
-        if (u->tx_tail == u->tx_head) {
+    for (n = 0u; n < AUVMPC_BOARD_TX_RING && tail != head; ++n) {
+        if ((AUVMPC_UART_STATE(base) & AUVMPC_UART_STATE_TXFULL) != 0u) {
             break;
         }
-        if ((AUVMPC_UART_STATE(u->base) & AUVMPC_UART_STATE_TXFULL) != 0u) {
-            break;
-        }
-        AUVMPC_UART_DATA(u->base) = u->tx[u->tx_tail & (AUVMPC_BOARD_TX_RING - 1u)];
-        u->tx_tail = (uint16_t)(u->tx_tail + 1u);
-        u->stats.tx_bytes++;
+        AUVMPC_UART_DATA(base) = u->tx[tail & (AUVMPC_BOARD_TX_RING - 1u)];
+        tail = (uint16_t)(tail + 1u);
     }
+    u->tx_tail = tail;
+    u->stats.tx_bytes += n;
 }
 
 static void auvmpc_uart_rx_isr(auvmpc_uart_state_t *u)
