@@ -102,9 +102,9 @@ static void auvmpc_inner_free_step(const auvmpc_controller_t *ctl, bool euler, a
     const auvmpc_real_t *tp = ctl->tau_prev;
     const auvmpc_real_t *g = st->g;
     auvmpc_real_t *phi = st->phi;
-    auvmpc_real_t tmp[N];
 #ifndef AUVMPC_INNER_FAST_ONLY
     if (ctl->cache.inner_generic) {
+        auvmpc_real_t tmp[N];
         auvmpc_real_t held[N];
         int d;
         for (d = 0; d < N; ++d) {
@@ -122,17 +122,17 @@ static void auvmpc_inner_free_step(const auvmpc_controller_t *ctl, bool euler, a
     }
 #endif
     {
+        /* phi in registers, the new one written over it, P^-1 applied in place */
         const auvmpc_real_t p0 = phi[0], p1 = phi[1], p2 = phi[2], p3 = phi[3], p4 = phi[4];
-        tmp[0] = bm[0] * (tp[0] - g[0]) + a[0] * p0 + a[3] * p3 + a[4] * p4;
-        tmp[1] = bm[6] * (tp[1] - g[1]) + a[6] * p1 + a[9] * p4;
-        tmp[2] = bm[12] * (tp[2] - g[2]) + a[12] * p2 + a[13] * p3;
-        tmp[3] = bm[18] * (tp[3] - g[3]) + a[15] * p0 + a[17] * p2 + a[18] * p3;
-        tmp[4] = bm[24] * (tp[4] - g[4]) + a[20] * p0 + a[21] * p1 + a[24] * p4;
+        phi[0] = bm[0] * (tp[0] - g[0]) + a[0] * p0 + a[3] * p3 + a[4] * p4;
+        phi[1] = bm[6] * (tp[1] - g[1]) + a[6] * p1 + a[9] * p4;
+        phi[2] = bm[12] * (tp[2] - g[2]) + a[12] * p2 + a[13] * p3;
+        phi[3] = bm[18] * (tp[3] - g[3]) + a[15] * p0 + a[17] * p2 + a[18] * p3;
+        phi[4] = bm[24] * (tp[4] - g[4]) + a[20] * p0 + a[21] * p1 + a[24] * p4;
     }
     if (!euler) {
-        auvmpc_mpc_tustin_solve(&st->lu, tmp, 1, 1);
+        auvmpc_mpc_tustin_solve(&st->lu, phi, 1, 1);
     }
-    auvmpc_mpc_copy(phi, tmp, N);
 }
 
 /* Phase 3, up to output nc: Gamma <- A Gamma + B [diag(s) .. 0] on its first
@@ -142,15 +142,20 @@ static void auvmpc_inner_head_step(const auvmpc_controller_t *ctl, bool euler, i
 {
     const auvmpc_loop_settings_t *ls = &ctl->settings.inner;
     const int nz = N * ls->nc;
+#ifndef AUVMPC_INNER_FAST_ONLY
+    const bool diag = !ctl->cache.inner_generic; /* B's numerator Ts M^-1 is diagonal (the fast kernels' mask) */
+#else
+    const bool diag = true;
+#endif
     int d;
     auvmpc_mpc_left_mul_a(ctl, st->a, gamma, nz, N * blocks);
     for (d = 0; d < N; ++d) {
         int k;
-        for (k = 0; k < N; ++k) {
+        for (k = diag ? d : 0; k < (diag ? d + 1 : N); ++k) {
             const auvmpc_real_t bs = st->bm[d * N + k] * ls->du_max[k];
             int col;
             if (bs == 0) {
-                continue; /* B's numerator Ts M^-1 is diagonal (the fast kernels' mask) */
+                continue; /* a zero of B adds nothing */
             }
             for (col = 0; col < blocks; ++col) {
                 gamma[d * nz + col * N + k] += bs;
