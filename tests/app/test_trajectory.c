@@ -3,7 +3,8 @@
  * the spiral's horizon sampler against sampling each row (the same poses to
  * rounding, for the paper's spiral and the edge cases); mission paths over
  * seeded random waypoint sets within their speed, acceleration, jerk, yaw-
- * and pitch-rate limits, continuous; the leash holding the reference.
+ * and pitch-rate limits, continuous; the leash holding the reference; the
+ * horizon's rows against evaluating the path at each row's time.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -246,6 +247,71 @@ static void test_leash_holds_the_reference(void **state)
     assert_true(path.held == 0 && path.rate == AUVMPC_R(1.0) && path.tau > tau_held);
 }
 
+/* The rows of auvmpc_ref_path_update are the path evaluated at each row's
+ * time and unwrapped row by row, bit for bit, also where it copies the rows
+ * of a settled end instead (station keeping, the end of a mission, a
+ * final yaw): checked over whole missions and past their end, with the
+ * clock at full rate (each row dt on). */
+static auvmpc_ref_path_t twin; /* static: as path */
+
+static void check_rows_are_evaluations(auvmpc_real_t dt, int calls)
+{
+    auvmpc_real_t rows[ROWS * AUVMPC_NDOF], now[AUVMPC_NDOF], want[AUVMPC_NDOF], here[AUVMPC_NDOF];
+    int c;
+    for (c = 0; c < calls; ++c) {
+        auvmpc_real_t t = path.tau;
+        auvmpc_real_t prev;
+        int k;
+        int d;
+        assert_true(path.rate == AUVMPC_R(1.0) && path.held == 0);
+        memcpy(&twin, &path, sizeof twin);
+        (void)auvmpc_ref_path_eval(&twin, t, here, NULL, NULL);
+        prev = here[4];
+        auvmpc_ref_path_update(&path, dt, NULL, ROWS, now, rows);
+        for (k = 0; k < ROWS; ++k) {
+            t += dt;
+            (void)auvmpc_ref_path_eval(&twin, t, want, NULL, NULL);
+            want[4] = prev + auvmpc_wrap_pi(want[4] - prev);
+            prev = want[4];
+            for (d = 0; d < AUVMPC_NDOF; ++d) {
+                if (!(rows[k * AUVMPC_NDOF + d] == want[d])) {
+                    fail_msg("call %d row %d axis %d: %.9g, evaluated %.9g", c, k, d,
+                             (double)rows[k * AUVMPC_NDOF + d], (double)want[d]);
+                }
+            }
+        }
+    }
+}
+
+static void test_update_rows_are_evaluations(void **state)
+{
+    static auvmpc_traj_waypoint_t wp[AUVMPC_TRAJ_WAYPOINTS_MAX];
+    const auvmpc_real_t start[AUVMPC_NDOF] = {0, 0, AUVMPC_R(2.0), 0, AUVMPC_R(3.0)};
+    const auvmpc_real_t dt = AUVMPC_R(0.5);
+    auvmpc_real_t rows[ROWS * AUVMPC_NDOF], now[AUVMPC_NDOF];
+    int set;
+    (void)state;
+    rng_state = 777u;
+    for (set = 0; set < 12; ++set) {
+        const int n = 1 + (int)(rnd() * 4.0);
+        int i;
+        for (i = 0; i < n; ++i) {
+            wp[i].x = (auvmpc_real_t)(20.0 * rnd() - 10.0);
+            wp[i].y = (auvmpc_real_t)(20.0 * rnd() - 10.0);
+            wp[i].z = (auvmpc_real_t)(5.0 * rnd());
+            /* a final yaw across +-pi half of the time: the end's stop-and-turn and the unwrap */
+            wp[i].yaw = i == n - 1 && (set & 1) ? (auvmpc_real_t)(6.0 * rnd() - 3.0) : (auvmpc_real_t)NAN;
+            wp[i].accept_radius = 0;
+        }
+        assert_int_equal(auvmpc_traj_mission_start(&path, &LIM, start, wp, n), AUVMPC_OK);
+        for (i = 0; i < 40 && path.rate < AUVMPC_R(1.0); ++i) { /* the clock's ramp up */
+            auvmpc_ref_path_update(&path, dt, NULL, ROWS, now, rows);
+        }
+        check_rows_are_evaluations(dt, (int)((double)path.t_end / (double)dt) + 2 * ROWS);
+        assert_true(path.tau == path.t_end); /* it ran past the end */
+    }
+}
+
 static void test_bad_paths_are_refused(void **state)
 {
     const auvmpc_real_t start[AUVMPC_NDOF] = {0, 0, 0, 0, 0};
@@ -314,6 +380,7 @@ int main(void)
         cmocka_unit_test(test_paused_rows_are_one_pose),
         cmocka_unit_test(test_random_missions_within_limits),
         cmocka_unit_test(test_leash_holds_the_reference),
+        cmocka_unit_test(test_update_rows_are_evaluations),
         cmocka_unit_test(test_bad_paths_are_refused),
         cmocka_unit_test(test_joined_lines),
     };
