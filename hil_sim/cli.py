@@ -56,8 +56,11 @@ def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) 
     """How closely a HIL run follows the in-process reference (target sil) of the same scenario.
 
     Sample by sample (each control step): the RawCommand counts, the thrust
-    they make per thruster (in quantization steps: the thrust of one count at
-    full command) and tau = B T(cmd). Mean position error after metric_start
+    they make per thruster through the run's vehicle's curve (in quantization
+    steps: the thrust of one count at full command) and tau = B T(cmd). The
+    thrust and tau are what the vehicle feels: a thrust near zero sits either
+    side of the deadband, so that a difference of a fraction of a step can be
+    twice the deadband in counts. Mean position error after metric_start
     against the reference and, when given, against plain `auvmpc sil
     --thrusters` (sil_mean_error).
     """
@@ -69,7 +72,7 @@ def parity(hil: HilResult, ref: HilResult, sil_mean_error: float | None = None) 
     if n:
         ch, cr = hil.log["cmd_samples"][:n], ref.log["cmd_samples"][:n]
         dcmd = np.abs(ch.astype(int) - cr.astype(int))
-        thr = Thrusters("double", 0.0)
+        thr = Thrusters("double", 0.0, vehicle=hil.config["thrusters"].get("vehicle", "paper"))  # its curve
         dthrust = np.array([np.abs(thr.thrust_of(a) - thr.thrust_of(b)) for a, b in zip(ch, cr)])
         dtau = np.abs(hil.log["tau_samples"][:n] - ref.log["tau_samples"][:n])
         out.update({

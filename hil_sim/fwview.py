@@ -8,8 +8,9 @@
   a copy; prediction and discretisation modes by the names of the C enums.
 * :func:`navigation_seen`: eta, nu and the current as the firmware decodes
   them from ODOMETRY and AUVMPC_WATER_CURRENT: the message's float32 fields,
-  and the attitude from the float32 quaternion by the application's own
-  decode (``firmware/app/attitude.h``, the same module).
+  and the attitude from the float32 quaternion (roll included) by the
+  application's own decode (``firmware/app/attitude.h``, the same module);
+  :func:`roll_seen` the roll and roll rate the roll row latches from it.
 * :func:`firmware_mission`, :func:`reference_trajectory`,
   :func:`reference_scenario`: the mission items and the reference as the
   firmware holds them (the target ``sil`` of hil_sim.runner runs the latter).
@@ -279,22 +280,36 @@ def reference_scenario(scn: Scenario, settings: dict[str, Any], precision: str) 
     return dataclasses.replace(scn, trajectory=reference_trajectory(scn, precision), controller_settings=cs)
 
 
-def navigation_seen(eta: Any, nu: Any, current: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def navigation_seen(eta: Any, nu: Any, current: Any, roll: Any = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """eta, nu and the current as the firmware decodes them (its ODOMETRY and AUVMPC_WATER_CURRENT intake).
 
     ODOMETRY's fields are float32 (the message's wire format); the attitude
     goes through the float32 quaternion, which the application's decode
     (attitude.h, bound in auvmpc.native._auvmpc_app) normalises and turns back
-    into pitch and yaw.
+    into pitch and yaw. roll: (roll, roll rate) of a 6-DOF plant, which hil_sim's
+    ODOMETRY puts into the quaternion too (None: 0, the 5-DOF plant's), so that
+    pitch and yaw are decoded from the same float32 quaternion as the firmware's.
     """
     ffi, lib = app_lib()
-    q = ffi.new("float[4]", quaternion(float(eta[3]), float(eta[4])))
+    phi = 0.0 if roll is None else float(roll[0])
+    q = ffi.new("float[4]", quaternion(float(eta[3]), float(eta[4]), phi))
     att = ffi.new("float[3]")
     lib.auvmpc_app_attitude(q, att)
     eta_fw = np.array([_f32(eta[0]), _f32(eta[1]), _f32(eta[2]), float(att[0]), float(att[1])])
     nu_fw = np.array([_f32(v) for v in nu])
     cur_fw = None if current is None else np.array([_f32(v) for v in current])
     return eta_fw, nu_fw, cur_fw
+
+
+def roll_seen(eta: Any, roll: Any) -> tuple[float, float]:
+    """The (roll, roll rate) the firmware latches for its allocation's roll row (app_sched.c): the roll
+    decoded from ODOMETRY's float32 quaternion (with pitch and yaw, attitude.h) and the float32 roll rate."""
+    ffi, lib = app_lib()
+    q = ffi.new("float[4]", quaternion(float(eta[3]), float(eta[4]), float(roll[0])))
+    att = ffi.new("float[3]")
+    lib.auvmpc_app_attitude(q, att)
+    return float(att[2]), _f32(roll[1])
 
 
 def quaternion(theta: float, psi: float, phi: float = 0.0) -> list[float]:

@@ -74,6 +74,7 @@ from .fwview import (
     estimator_of_parameters,
     navigation_seen,
     quaternion,
+    roll_seen,
     reference_scenario,
     reference_trajectory,
 )
@@ -287,8 +288,8 @@ class FirmwareBackend:
         self.roundtrip = np.zeros(n_steps)
         self.link_stats: dict[str, Any] = {}
 
-    def decode(self, eta: Any, nu: Any, current: Any) -> tuple[np.ndarray, np.ndarray, Any]:
-        return navigation_seen(eta, nu, current)
+    def decode(self, eta: Any, nu: Any, current: Any, roll: Any = None) -> tuple[np.ndarray, np.ndarray, Any]:
+        return navigation_seen(eta, nu, current, roll)
 
     def reset(self) -> None:
         from .esc import EscBank
@@ -407,7 +408,7 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
         ref = reference_scenario(scn, settings, cfg.precision)
         rctl, _ = host_sil.build_controller(ref, "dlmpc", cfg.precision)
         thr.on_limits = input_bounds_follow(rctl)  # as the firmware shrinks its MPC's input bounds
-        backend: Any = InProcessBackend(rctl, "dlmpc", decode=navigation_seen)
+        backend: Any = InProcessBackend(rctl, "dlmpc", decode=navigation_seen, roll_view=roll_seen)
         est = estimator_of_parameters(params)
         if est is not None:  # the firmware's estimator (app_nav.c), configured as its parameters say
             from auvmpc.native import Estimator
@@ -439,7 +440,7 @@ def _result(scn: Scenario, cfg: HilConfig, out: LoopOutcome, backend: InProcessB
                        "current_told": bool(scn.disturbance.told),
                        "mode": host_sil.mode_of(backend.ctl), "metric_start": scn.metric_start,
                        "thrusters": {"time_constant": thr.time_constant, "esc_status_hz": None,
-                                     "quantization_step_N": thr.quantization_step()},
+                                     "quantization_step_N": thr.quantization_step(), "vehicle": thr.vehicle},
                        "parameters": params})
         timing = {"wall_s": wall, "setup_s": 0.0, "loop_s": wall, "simulated_s": sim_s,
                   "real_time_factor": sim_s / wall if wall > 0 else math.inf}
@@ -452,7 +453,7 @@ def _result(scn: Scenario, cfg: HilConfig, out: LoopOutcome, backend: InProcessB
         "metric_start": scn.metric_start, "odometry_every": int(cfg.odometry_every),
         "navigation": None if scn.navigation is None else _nav_describe(scn.navigation, scn.dt),
         "thrusters": {"time_constant": cfg.thruster_time_constant, "esc_status_hz": cfg.esc_status_hz,
-                      "quantization_step_N": thr.quantization_step()},
+                      "quantization_step_N": thr.quantization_step(), "vehicle": thr.vehicle},
         "parameters": params,
     })
     timing = {"wall_s": wall, "setup_s": out.setup_s, "loop_s": out.loop_s, "simulated_s": sim_s,

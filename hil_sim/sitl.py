@@ -184,10 +184,10 @@ class SitlBackend:
         self.wall0 = 0.0
         self.n_texts = 0
 
-    def decode(self, eta: Any, nu: Any, current: Any) -> tuple[np.ndarray, np.ndarray, Any]:
+    def decode(self, eta: Any, nu: Any, current: Any, roll: Any = None) -> tuple[np.ndarray, np.ndarray, Any]:
         from .fwview import navigation_seen
 
-        return navigation_seen(eta, nu, current)
+        return navigation_seen(eta, nu, current)  # its ODOMETRY carries no roll (step)
 
     def reset(self) -> None:
         pass  # the firmware runs across blocks; the ground stations set it up

@@ -37,8 +37,11 @@ from .trajectories import Trajectory
 
 #: (done, total) after each control step: a progress bar.
 Progress = Callable[[int, int], None]
-#: eta, nu, current -> eta, nu, current as the controller decodes them.
-Decode = Callable[[Any, Any, Any], tuple[np.ndarray, np.ndarray, Any]]
+#: eta, nu, current, roll -> eta, nu, current as the controller decodes them (roll: the (roll, roll rate)
+#: of a 6-DOF plant or None; a firmware's ODOMETRY carries it in its quaternion).
+Decode = Callable[[Any, Any, Any, Any], tuple[np.ndarray, np.ndarray, Any]]
+#: eta, (roll, roll rate) -> the (roll, roll rate) the thruster chain's roll row latches.
+RollView = Callable[[Any, Any], tuple[float, float]]
 
 
 class RunStopped(RuntimeError):
@@ -65,6 +68,7 @@ class Measurement:
     control: bool
     seen: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
     roll: tuple[float, float] | None = None  # (roll, roll rate) of a 6-DOF plant
+    roll_seen: tuple[float, float] | None = None  # the roll as the back end's roll row latches it (control)
 
 
 @dataclass
@@ -87,8 +91,9 @@ class ControllerBackend(Protocol):
     ts: float  # control period, s
     n_ref: int  # reference rows the controller takes (the loop moves a path on by as many)
 
-    def decode(self, eta: Any, nu: Any, current: Any) -> tuple[np.ndarray, np.ndarray, Any]:
-        """eta, nu and current as the controller sees them (identity in process)."""
+    def decode(self, eta: Any, nu: Any, current: Any, roll: Any = None) -> tuple[np.ndarray, np.ndarray, Any]:
+        """eta, nu and current as the controller sees them (identity in process); roll: (roll, roll rate)
+        of a 6-DOF plant, None on a 5-DOF one."""
         ...
 
     def reset(self) -> None:
@@ -112,7 +117,7 @@ class ControllerBackend(Protocol):
         ...
 
 
-def identity(eta: Any, nu: Any, current: Any) -> tuple[np.ndarray, np.ndarray, Any]:
+def identity(eta: Any, nu: Any, current: Any, roll: Any = None) -> tuple[np.ndarray, np.ndarray, Any]:
     """The controller sees eta, nu and the current as they are."""
     return eta, nu, current
 
@@ -121,14 +126,17 @@ class InProcessBackend:
     """A controller of auvmpc.controllers in process: one step per control step.
 
     decode: what the controller is given instead of the measurement (hil_sim's reference: the
-    firmware's decode of ODOMETRY); None: the measurement itself."""
+    firmware's decode of ODOMETRY); None: the measurement itself. roll_view: the roll the thruster
+    chain's roll row latches instead of the plant's (hil_sim's reference: the firmware's, from the
+    float32 ODOMETRY); None: the plant's."""
 
-    def __init__(self, ctl: Any, name: str, decode: Decode | None = None):
+    def __init__(self, ctl: Any, name: str, decode: Decode | None = None, roll_view: RollView | None = None):
         self.ctl = ctl
         self.name = name
         self.ts = float(ctl.ts)
         self.n_ref = int(getattr(ctl, "np", 1))
         self.decode: Decode = decode or identity
+        self.roll_view = roll_view
         self._infos: dict[str, list] = {"outer": [], "inner": []}
 
     def reset(self) -> None:
@@ -177,6 +185,7 @@ class EstimatingBackend(InProcessBackend):
         self.latency_us = int(latency_us)
         self.feed_current = feed_current
         self.name, self.ts, self.n_ref, self.decode = inner.name, inner.ts, inner.n_ref, inner.decode
+        self.roll_view = inner.roll_view
         self.ctl = inner.ctl
         self._last: np.ndarray | None = None
         self.trace: dict[str, list] = {"t": [], "eta": [], "nu": [], "current": [], "nav_t": [], "nav_eta": []}
@@ -191,7 +200,7 @@ class EstimatingBackend(InProcessBackend):
         t_us = round(m.t * 1e6)
         if m.i % self.every != 0:
             return self.inner.step(m, traj)
-        eta, nu, _ = (m.seen if m.seen is not None else self.decode(m.eta, m.nu, None))
+        eta, nu, _ = (m.seen if m.seen is not None else self.decode(m.eta, m.nu, None, m.roll))
         out = None
         if m.control and m.seen is not None:
             out = self._control(m, traj, t_us)
@@ -215,7 +224,8 @@ class EstimatingBackend(InProcessBackend):
             use_cur = cur
             if cur is None and self.feed_current and getattr(self.inner.ctl, "name", "") == "dlmpc":
                 use_cur = e_cur
-            m = Measurement(m.i, m.t, m.eta, m.nu, m.current, m.control, (e_eta, e_nu, use_cur))
+            m = Measurement(m.i, m.t, m.eta, m.nu, m.current, m.control, (e_eta, e_nu, use_cur), m.roll,
+                            m.roll_seen)
             self.trace["t"].append(m.t)
             self.trace["eta"].append(e_eta)
             self.trace["nu"].append(e_nu)
@@ -469,7 +479,9 @@ def _plant_step(spec: LoopSpec, backend: ControllerBackend, i: int, plant: Plant
     m = Measurement(i, t, eta_m, nu_m, current.at_step(i) if spec.told and control else None, control,
                     roll=roll)
     if control:
-        m.seen = backend.decode(eta_m, nu_m, m.current)
+        m.seen = backend.decode(eta_m, nu_m, m.current, roll)
+        view = getattr(backend, "roll_view", None)
+        m.roll_seen = roll if roll is None or view is None else view(eta_m, roll)
         spec.traj.update(t, m.seen[0], backend.ts, backend.n_ref)
     c0 = time.perf_counter()
     out = backend.step(m, spec.traj)
@@ -481,7 +493,7 @@ def _plant_step(spec: LoopSpec, backend: ControllerBackend, i: int, plant: Plant
         if out.cmd is not None:
             state.cmd = np.asarray(out.cmd, dtype=np.int16)
         elif thr is not None and out.tau is not None:
-            state.cmd = thr.command(out.tau, roll=m.roll if control else None)
+            state.cmd = thr.command(out.tau, roll=m.roll_seen if control else None)
     if control:
         tau_cmd = None if thr is None else thr.tau_of(thr.thrust_of(state.cmd))
         log.sample(i // spec.sub, out, state.cmd, tau_cmd)

@@ -303,10 +303,13 @@ def test_dead_thruster_in_hil_gives_the_commands_of_sil(tmp_path):
 
 def test_bluerov2_dead_thruster_in_hil_gives_the_commands_of_sil():
     """bluerov2-station on its 6-DOF plant, vertical thruster 6 dead at 25 s, through the POSIX
-    firmware (double: the float inner QP of this preset is not convex, docs/vehicles.md; VEHICLE
-    stored and the firmware restarted on it; roll and roll rate in ODOMETRY) and through hil_sim's
-    SIL target: the commands are equal up to the fault (the roll row's too: they are not those
-    of the five rows alone), both stop thruster 6 within a control step of each other, and the
+    float firmware (VEHICLE stored and the firmware restarted on it; roll and roll rate in ODOMETRY)
+    and through hil_sim's SIL target in float, which is given what the firmware decodes: pitch and yaw
+    from the quaternion that carries the roll too, and the roll row's roll from that quaternion
+    (hil_sim.fwview.roll_seen). The commands are equal bit for bit up to the fault (the roll row's
+    too: they are not those of the five rows alone; a reference that decoded the quaternion without
+    the roll and latched the plant's double roll was up to 1 157 counts apart: a thrust near zero
+    either side of the deadband), both stop thruster 6 within a control step of each other, and the
     errors after 20 s stay within the targets."""
     from hil_sim import HilConfig, run
     from hil_sim.firmware import find_posix_firmware
@@ -314,10 +317,10 @@ def test_bluerov2_dead_thruster_in_hil_gives_the_commands_of_sil():
     scn = copy.deepcopy(scenarios.load("bluerov2-station"))
     assert scn.plant_dof is None and vehicles.preset(scn.vehicle).six_dof
     scn.faults = [Fault(6, 25.0, "dead")]
-    h = run(scn, HilConfig(firmware=str(find_posix_firmware(precision="double")), precision="double",
+    h = run(scn, HilConfig(firmware=str(find_posix_firmware(precision="float")), precision="float",
                            duration=35.0, esc_status_hz=ESC_HZ))
     assert h.error is None, h.error
-    ref = run(scn, HilConfig(target="sil", precision="double", duration=35.0))
+    ref = run(scn, HilConfig(target="sil", precision="float", duration=35.0))
     assert ref.error is None, ref.error
     a, b = h.log["cmd_samples"].astype(int), ref.log["cmd_samples"].astype(int)
     n = min(len(a), len(b))  # the float32 ts's last sample may fall either side of the end
@@ -326,7 +329,7 @@ def test_bluerov2_dead_thruster_in_hil_gives_the_commands_of_sil():
     t = h.log["t_samples"][:n]
     assert np.abs(t - ref.log["t_samples"][:n]).max() < 1e-5
     before = t < 25.0
-    assert np.abs(a[before] - b[before]).max() <= 1
+    assert np.array_equal(a[before], b[before]), np.abs(a[before] - b[before]).max()
     assert np.any(a[before][:, 5] != 0)
     # the roll row is in the firmware's commands: a chain without it commands otherwise
     plain = Thrusters("double", 0.0, vehicle=scn.vehicle, roll_row=False)
