@@ -144,3 +144,37 @@ def test_reference_sees_what_the_firmware_sees() -> None:
             check(t_us, eta, nu, t_us - 1)
     finally:
         link.close()
+
+
+def test_reference_sees_the_roll_the_firmware_sees() -> None:
+    """A 6-DOF plant's ODOMETRY carries the roll in its quaternion and the roll rate: navigation_seen
+    (given the roll) decodes pitch and yaw from that quaternion and roll_seen the roll row's (roll,
+    roll rate), equal to the float firmware's ATTITUDE bit for bit. Decoding the quaternion without
+    the roll gives other pitch and yaw bits (the reference was up to 1 157 RawCommand counts from the
+    BlueROV2 Heavy's float firmware that way, docs/hil.md)."""
+    from hil_sim.fwview import roll_seen
+
+    link = _Link(HilConfig(firmware=str(find_posix_firmware())))
+    rng = np.random.default_rng(11)
+    f32 = np.float32
+    differs = 0
+    try:
+        for k in range(6):
+            t_us = 1 + 50_000 * k
+            eta = np.concatenate([rng.normal(0.0, 7.0, 3), [rng.uniform(-0.4, 0.4), rng.uniform(-3.0, 3.0)]])
+            nu = rng.normal(0.0, 0.5, 5)
+            roll = (float(rng.uniform(-0.3, 0.3)), float(rng.normal(0.0, 0.2)))
+            link.odometry(t_us, eta, nu, roll)
+            link.can.wait_raw_command(2.0, None, link.alive)
+            link.mav.wait(lambda m, t=t_us: m.get_type() == "ACTUATOR_OUTPUT_STATUS" and m.time_usec == t, 10.0,
+                          "ACTUATOR_OUTPUT_STATUS of this ODOMETRY", link.alive)
+            att = link.mav.wait(lambda m: m.get_type() == "ATTITUDE", 10.0, "ATTITUDE", link.alive)
+            e, _, _ = navigation_seen(eta, nu, None, roll)
+            phi, p = roll_seen(eta, roll)
+            assert (att.pitch, att.yaw) == (f32(e[3]), f32(e[4])), (att, e)
+            assert (att.roll, att.rollspeed) == (f32(phi), f32(p)), (att, phi, p)
+            e0, _, _ = navigation_seen(eta, nu, None)
+            differs += int((f32(e0[3]), f32(e0[4])) != (f32(e[3]), f32(e[4])))
+    finally:
+        link.close()
+    assert differs >= 1, differs
