@@ -91,7 +91,7 @@ class ControllerBackend(Protocol):
     ts: float  # control period, s
     n_ref: int  # reference rows the controller takes (the loop moves a path on by as many)
 
-    def decode(self, eta: Any, nu: Any, current: Any, roll: Any = None) -> tuple[np.ndarray, np.ndarray, Any]:
+    def decode(self, eta: Any, nu: Any, current: Any, roll: Any) -> tuple[np.ndarray, np.ndarray, Any]:
         """eta, nu and current as the controller sees them (identity in process); roll: (roll, roll rate)
         of a 6-DOF plant, None on a 5-DOF one."""
         ...
@@ -426,7 +426,7 @@ def simulate(spec: LoopSpec, backend: ControllerBackend, progress: Progress | No
     log = RunLog(spec.n_samples, sub, scn.dt, backend.ts, current.values, nthr, spec.commands_tau)
     # The reference starts from the pose as the controller is told it (noise-free: the pose at the
     # start command, as the firmware's MISSION_START takes it).
-    spec.traj.start(np.asarray(backend.decode(scn.eta0.copy(), scn.nu0.copy(), None)[0], dtype=float))
+    spec.traj.start(np.asarray(backend.decode(scn.eta0.copy(), scn.nu0.copy(), None, None)[0], dtype=float))
     log_traj = spec.log_traj or spec.traj
     solve = np.zeros(spec.n_samples)
     state = _LoopState(tau=np.zeros(NDOF), cmd=None if nthr is None else np.zeros(nthr, dtype=np.int16))
