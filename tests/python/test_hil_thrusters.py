@@ -178,3 +178,30 @@ def test_reference_sees_the_roll_the_firmware_sees() -> None:
     finally:
         link.close()
     assert differs >= 1, differs
+
+
+def test_parity_judges_thrust_through_the_runs_vehicle() -> None:
+    """hil_sim --parity's thrust and tau use the run's vehicle's curve (here the BlueROV2 Heavy's T200,
+    not the paper's): a thruster near zero either side of the deadband is more than a thousand counts
+    apart but less than one quantization step in thrust (the 1 157 counts of docs/hil.md)."""
+    from types import SimpleNamespace
+
+    from hil_sim.cli import parity
+
+    bl = Thrusters("double", 0.0, vehicle="bluerov2-heavy")
+    q = bl.quantization_step()
+    a = np.array([[589, -3719, 3360, -845, 2211, 998, -2139, -2970]], dtype=np.int16)
+    b = np.array([[-568, -3718, 3359, -833, 2210, 998, -2139, -2970]], dtype=np.int16)
+
+    def result(cmd: np.ndarray) -> SimpleNamespace:
+        tau = bl.tau_of(bl.thrust_of(cmd[0]))[None, :]
+        return SimpleNamespace(log={"cmd_samples": cmd, "tau_samples": tau}, metrics=None,
+                               config={"thrusters": {"quantization_step_N": q, "vehicle": "bluerov2-heavy"}})
+
+    p = parity(result(a), result(b))
+    df = np.abs(bl.thrust_of(a[0]) - bl.thrust_of(b[0]))
+    assert p["cmd_max_abs_diff_counts"] == 1157
+    assert p["thrust_max_abs_diff_N"] == pytest.approx(df.max(), rel=1e-12)
+    assert df[0] < q  # the deadband jump: a fraction of a step
+    paper = Thrusters("double", 0.0)
+    assert abs(np.abs(paper.thrust_of(a[0]) - paper.thrust_of(b[0])).max() - df.max()) > 1e-3  # the curve matters
