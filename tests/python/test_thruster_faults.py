@@ -309,8 +309,9 @@ def test_bluerov2_dead_thruster_in_hil_gives_the_commands_of_sil():
     (hil_sim.fwview.roll_seen). The commands are equal bit for bit up to the fault (the roll row's
     too: they are not those of the five rows alone; a reference that decoded the quaternion without
     the roll and latched the plant's double roll was up to 1 157 counts apart: a thrust near zero
-    either side of the deadband), both stop thruster 6 within a control step of each other, and the
-    errors after 20 s stay within the targets."""
+    either side of the deadband), both stop thruster 6 within a control step of each other (the ESC
+    reports and the ODOMETRY interleave), the thrusts after it stay within 5 % of full thrust (median
+    0.5 %), and the errors after 20 s stay within the targets."""
     from hil_sim import HilConfig, run
     from hil_sim.firmware import find_posix_firmware
 
@@ -339,6 +340,13 @@ def test_bluerov2_dead_thruster_in_hil_gives_the_commands_of_sil():
     stop_a, stop_b = np.argmax((a[:, 5] == 0) & ~before), np.argmax((b[:, 5] == 0) & ~before)
     assert abs(int(stop_a) - int(stop_b)) <= 1 and t[stop_a] <= 25.0 + DETECT_S + 0.5
     assert np.all(a[stop_a:, 5] == 0) and np.all(b[stop_b:, 5] == 0)
+    # after the fault the detections may be a step apart, and the loops part: compared in thrust (T200
+    # curve; measured: at most 0.29 N, 22 quantization steps, median 0.13 steps, of 51 N full thrust)
+    fa = np.array([plain.thrust_of(c) for c in a])
+    fb = np.array([plain.thrust_of(c) for c in b])
+    after = slice(max(int(stop_a), int(stop_b)), n)
+    assert np.abs(fa[after] - fb[after]).max() <= 0.05 * plain.thrust_fwd_max
+    assert np.median(np.abs(fa[after] - fb[after])) <= 0.005 * plain.thrust_fwd_max
     for r in (h, ref):
         pe = r.metrics["position_error"]
         assert pe["mean"] <= 0.1 and pe["max"] <= 0.5, pe
