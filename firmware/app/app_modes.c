@@ -454,9 +454,10 @@ static uint8_t app_set_mode(uint32_t mode)
 
 /* PX4's custom mode (main mode in bits 16..23, sub mode in 24..31), what a
  * MAVLink SDK sends a vehicle that is not ArduPilot (the generic face): the
- * nearest mode, 0xFFFFFFFF for none (RTL, land, take-off...). MANUAL ->
+ * nearest mode, 0xFFFFFFFF for none (RTL, take-off...). MANUAL ->
  * MANUAL, ALTCTL -> ALT_HOLD, POSCTL -> POSHOLD, ACRO and STABILIZED ->
- * STABILIZE, OFFBOARD -> GUIDED, AUTO: MISSION -> AUTO, LOITER -> POSHOLD. */
+ * STABILIZE, OFFBOARD -> GUIDED, AUTO: MISSION -> AUTO, LOITER -> POSHOLD,
+ * LAND -> SURFACE (the heartbeat's map back, app_tel_msgs.c). */
 static uint32_t app_mode_of_px4(uint32_t custom)
 {
     static const uint8_t main_modes[8] = {0xFFu, APP_MODE_MANUAL, APP_MODE_ALT_HOLD, APP_MODE_POSHOLD, 0xFEu,
@@ -464,7 +465,7 @@ static uint32_t app_mode_of_px4(uint32_t custom)
     const uint32_t main_mode = (custom >> 16) & 0xFFu, sub = (custom >> 24) & 0xFFu;
     const uint8_t m = main_mode < 8u ? main_modes[main_mode] : 0xFFu;
     if (m == 0xFEu) { /* AUTO */
-        return sub == 4u ? APP_MODE_AUTO : (sub == 3u ? APP_MODE_POSHOLD : 0xFFFFFFFFu);
+        return sub == 4u ? APP_MODE_AUTO : (sub == 3u ? APP_MODE_POSHOLD : (sub == 6u ? APP_MODE_SURFACE : 0xFFFFFFFFu));
     }
     return m == 0xFFu ? 0xFFFFFFFFu : (uint32_t)m;
 }

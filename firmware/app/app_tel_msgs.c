@@ -35,10 +35,30 @@ static uint8_t app_base_mode(uint32_t mode)
     return base;
 }
 
+/* The generic face's HEARTBEAT custom mode: PX4's encoding (main mode in
+ * bits 16..23, sub mode in 24..31), which a MAVLink SDK names for a
+ * non-ArduPilot autopilot: MANUAL -> MANUAL, STABILIZE -> STABILIZED, ACRO ->
+ * ACRO, ALT_HOLD -> ALTCTL, GUIDED -> OFFBOARD (set-points from outside),
+ * POSHOLD -> AUTO.LOITER (hold), AUTO and CIRCLE -> AUTO.MISSION (a planned
+ * path), SURFACE -> AUTO.LAND (to the boundary, then stay). */
+static uint32_t app_px4_of_mode(uint32_t mode)
+{
+    static const uint8_t px4[9][3] = {{APP_MODE_MANUAL, 1u, 0u}, {APP_MODE_STABILIZE, 7u, 0u}, {APP_MODE_ACRO, 5u, 0u},
+                                      {APP_MODE_ALT_HOLD, 2u, 0u}, {APP_MODE_GUIDED, 6u, 0u}, {APP_MODE_POSHOLD, 4u, 3u},
+                                      {APP_MODE_AUTO, 4u, 4u}, {APP_MODE_CIRCLE, 4u, 4u}, {APP_MODE_SURFACE, 4u, 6u}};
+    unsigned k;
+    for (k = 0; k < 9u; ++k) {
+        if (px4[k][0] == mode) {
+            return ((uint32_t)px4[k][1] << 16) | ((uint32_t)px4[k][2] << 24);
+        }
+    }
+    return 0u;
+}
+
 bool app_tel_heartbeat(uint64_t now, bool send)
 {
     mavlink_message_t msg;
-    const uint32_t custom = app_mode();
+    const uint32_t mode = app_mode(), custom = app_ardusub() ? mode : app_px4_of_mode(mode);
     uint8_t status;
     (void)now;
     if (!send) {
@@ -53,7 +73,7 @@ bool app_tel_heartbeat(uint64_t now, bool send)
     }
     mavlink_msg_heartbeat_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, MAV_TYPE_SUBMARINE,
                                     app_ardusub() ? MAV_AUTOPILOT_ARDUPILOTMEGA : MAV_AUTOPILOT_GENERIC,
-                                    app_base_mode(custom), custom, status);
+                                    app_base_mode(mode), custom, status);
     app_send(&msg);
     return true;
 }
@@ -142,7 +162,9 @@ static bool app_battery(uint64_t now, float *volts, float *amps)
 
 /* SYS_STATUS bits (docs/protocol.md): the navigation source stands for the
  * attitude and position sensors (gyro, accelerometer, compass, AHRS, vision
- * position), healthy while its ODOMETRY is fresh; the control bits are
+ * position), healthy while its ODOMETRY is fresh, and, once an origin is set,
+ * for the global position (the GPS bits, as GPS_RAW_INT's 3D fix: present
+ * and enabled with the origin, healthy while fresh); the control bits are
  * enabled while armed; no fence is present and none is breached (its health
  * bit set, as ArduPilot does); the pre-arm check is healthy when arming
  * would be taken. */
@@ -157,7 +179,7 @@ bool app_tel_sys_status(uint64_t now, bool send)
     mavlink_message_t msg;
     float volts = 0.0f, amps = 0.0f;
     bool batt, nav_ok;
-    uint32_t present, enabled, health;
+    uint32_t present, enabled, health, gps;
     float ts_us;
     uint32_t load, errors;
     if (!send) {
@@ -165,10 +187,12 @@ bool app_tel_sys_status(uint64_t now, bool send)
     }
     batt = app_battery(now, &volts, &amps);
     nav_ok = app.nav.nav_seen && !app.sched.failsafe;
-    present = APP_SENS_NAV | APP_SENS_CTL | MAV_SYS_STATUS_PREARM_CHECK | (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u);
-    enabled = APP_SENS_NAV | MAV_SYS_STATUS_PREARM_CHECK | (app.modes.armed ? APP_SENS_CTL : 0u) |
+    gps = app.mis.origin_set ? MAV_SYS_STATUS_SENSOR_GPS : 0u; /* a global position: GPS_RAW_INT's fix */
+    present = APP_SENS_NAV | APP_SENS_CTL | MAV_SYS_STATUS_PREARM_CHECK | gps |
               (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u);
-    health = (nav_ok ? APP_SENS_NAV : 0u) | MAV_SYS_STATUS_GEOFENCE | (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u) |
+    enabled = APP_SENS_NAV | MAV_SYS_STATUS_PREARM_CHECK | gps | (app.modes.armed ? APP_SENS_CTL : 0u) |
+              (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u);
+    health = (nav_ok ? APP_SENS_NAV | gps : 0u) | MAV_SYS_STATUS_GEOFENCE | (batt ? MAV_SYS_STATUS_SENSOR_BATTERY : 0u) |
              ((app.sched.ctl_ok && !app.sched.step_error && !app.sched.fallback) ? APP_SENS_CTL : 0u) |
              ((nav_ok && app.sched.ctl_ok) ? MAV_SYS_STATUS_PREARM_CHECK : 0u);
     if (app.sched.thr_failed != 0u) {

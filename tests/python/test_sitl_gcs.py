@@ -323,15 +323,21 @@ def test_generic_face_bytewise_params_and_px4_modes(tmp_path: Path, face: str) -
         conn.mav.param_set_send(1, 1, b"MIS_LOC_SCALE", wire, mav.MAV_PARAM_TYPE_INT32)
         pv = wait_msg(conn, "PARAM_VALUE", cond=lambda m: m.param_id == "MIS_LOC_SCALE")
         assert struct.unpack("<i", struct.pack("<f", pv.param_value))[0] == 7
-        # arm, PX4 "hold" (AUTO.LOITER) -> POSHOLD, "position" (POSCTL) -> POSHOLD, "altitude" -> ALT_HOLD
+        # arm, PX4 "hold" (AUTO.LOITER) -> POSHOLD, "position" (POSCTL) -> POSHOLD, "altitude" -> ALT_HOLD,
+        # "land" (AUTO.LAND) -> SURFACE; the HEARTBEAT names the mode in force in PX4's encoding too
+        # (POSHOLD as AUTO.LOITER, GUIDED as OFFBOARD), with base_mode's custom-mode flag
         assert _cmd(conn, mav.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == 0
-        px4 = lambda main, sub=0: float((main << 16) | (sub << 24))  # noqa: E731
-        for custom, want in ((px4(2), 2), (px4(4, 3), 16), (px4(3), 16), (px4(1), 19), (px4(6), 4)):
-            assert _cmd(conn, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom).result == 0
-            assert _heartbeat(conn, lambda m, w=want: m.custom_mode == w) is not None
+        px4 = lambda main, sub=0: (main << 16) | (sub << 24)  # noqa: E731
+        # (the mode itself in CURRENT_MODE: ArduSub's numbers, the dialect's AUVMPC_MODE)
+        for custom, want, mode in ((px4(2), px4(2), 2), (px4(4, 3), px4(4, 3), 16), (px4(3), px4(4, 3), 16),
+                                   (px4(1), px4(1), 19), (px4(6), px4(6), 4), (px4(4, 6), px4(4, 6), 9)):
+            assert _cmd(conn, mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, float(custom)).result == 0
+            assert _heartbeat(conn, lambda m, w=want: m.custom_mode == w and
+                              m.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) is not None
+            assert wait_msg(conn, "CURRENT_MODE", cond=lambda m, c=mode: m.custom_mode == c) is not None
         # PX4 "mission" (AUTO.MISSION) without a mission: refused as AUTO is; RTL: no such mode here
-        assert _cmd(conn, mav.MAV_CMD_DO_SET_MODE, 1, px4(4, 4)).result == mav.MAV_RESULT_DENIED
-        assert _cmd(conn, mav.MAV_CMD_DO_SET_MODE, 1, px4(4, 5)).result == mav.MAV_RESULT_DENIED
+        assert _cmd(conn, mav.MAV_CMD_DO_SET_MODE, 1, float(px4(4, 4))).result == mav.MAV_RESULT_DENIED
+        assert _cmd(conn, mav.MAV_CMD_DO_SET_MODE, 1, float(px4(4, 5))).result == mav.MAV_RESULT_DENIED
     finally:
         if conn is not None:
             conn.close()

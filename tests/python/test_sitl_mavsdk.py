@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -109,6 +111,9 @@ def test_mavsdk_ardusub_face(tmp_path: Path) -> None:
         # POSHOLD (16) is a copter's PosHold in MAVSDK's table (flight_mode.cpp): POSCTL
         _until("flight mode POSCTL", lambda: tel.flight_mode() == FlightMode.POSCTL)
         _until("health armable", lambda: tel.health().is_armable and tel.health().is_local_position_ok)
+        # every health flag (telemetry_impl.cpp): gyro, accel, mag, local and global position from SYS_STATUS,
+        # home from HOME_POSITION; the global position is the navigation's with the origin (the GPS bits)
+        _until("health all ok", tel.health_all_ok)
         act.arm()
         _until("armed", tel.armed)
         # MAVSDK's own mode calls: refused by MAVSDK for a submarine, nothing sent
@@ -155,9 +160,22 @@ def test_mavsdk_ardusub_face(tmp_path: Path) -> None:
         _until("the mission flown", lambda: raw.mission_progress().current == 3 or raw.is_mission_finished(),
                timeout=90.0)
         t_mission = sim.t - t_m
+        # navigation stops (the SITL's feed paused): the failsafe; SYS_STATUS no longer claims the
+        # navigation's sensors or the global position, and MAVSDK's flags go false; they come back with it
+        t_stop = time.monotonic()
+        os.kill(sitl.proc.pid, signal.SIGSTOP)
+        try:
+            _until("health not all ok without navigation", lambda: not tel.health_all_ok(), timeout=20.0)
+            t_fs = time.monotonic() - t_stop
+            h = tel.health()
+            assert not h.is_global_position_ok and not h.is_local_position_ok and not h.is_armable, h
+        finally:
+            os.kill(sitl.proc.pid, signal.SIGCONT)
+        _until("health all ok again", tel.health_all_ok, timeout=30.0)
         print(f"\nMAVSDK {mavsdk.__version__}, ArduSub face: connect to {len(ints)} int + "
               f"{len(allp.float_params)} float parameters {t_params:.2f} s (wall); go-to 8 m behind within "
-              f"1.5 m {t_goto:.1f} s; mission (2 waypoints, 4 m legs) {t_mission:.1f} s (sim)")
+              f"1.5 m {t_goto:.1f} s; mission (2 waypoints, 4 m legs) {t_mission:.1f} s (sim); health false "
+              f"{t_fs:.1f} s (wall) after the navigation stopped")
     finally:
         if m is not None:
             m.destroy()
@@ -200,7 +218,9 @@ def test_mavsdk_generic_face(tmp_path: Path) -> None:
         act.arm()
         _until("armed", tel.armed)
         act.hold()  # PX4's AUTO.LOITER (DO_SET_MODE main 4 in param2, sub 3 in param3): POSHOLD
-        assert _heartbeat(sitl).custom_mode == 16
+        # the HEARTBEAT in PX4's encoding (AUTO.LOITER), which MAVSDK names (flight_mode.cpp)
+        assert _heartbeat(sitl).custom_mode == (4 << 16) | (3 << 24)
+        _until("flight mode HOLD", lambda: tel.flight_mode() == FlightMode.HOLD)
         here = tel.position()
         k = M_PER_DEG * math.cos(math.radians(here.latitude_deg))
         alt = here.relative_altitude_m
@@ -212,10 +232,12 @@ def test_mavsdk_generic_face(tmp_path: Path) -> None:
         plan = MissionPlan([wp(4.0, 0.0), wp(4.0, 4.0)])
         mis.upload_mission(plan)
         mis.start_mission()  # PX4's AUTO.MISSION: AUTO
-        assert _heartbeat(sitl).custom_mode == 3
+        assert _heartbeat(sitl).custom_mode == (4 << 16) | (4 << 24)
+        _until("flight mode MISSION", lambda: tel.flight_mode() == FlightMode.MISSION)
         _until("the mission flown", mis.is_mission_finished, timeout=90.0)
         assert mis.mission_progress().current == 2
         act.goto_location(here.latitude_deg, here.longitude_deg, here.absolute_altitude_m, math.nan)
+        _until("flight mode OFFBOARD (GUIDED)", lambda: tel.flight_mode() == FlightMode.OFFBOARD)
         _until("back within 1.5 m", lambda: math.hypot((tel.position().latitude_deg - here.latitude_deg) * M_PER_DEG,
                                                      (tel.position().longitude_deg - here.longitude_deg) * k) < 1.5,
                timeout=60.0)
