@@ -70,7 +70,10 @@ float app_item_accept(const app_item_t *it)
     if (kind == APP_KIND_WP_HOLD) {
         return (float)(app_hold_bits(it) & 0xFFFFu) * 0.01f;
     }
-    return kind == APP_KIND_WAYPOINT ? it->radius : 0.0f;
+    if (kind != APP_KIND_WAYPOINT) {
+        return 0.0f;
+    }
+    return it->radius < 0.0f ? -it->radius : it->radius; /* a pass radius is kept negative */
 }
 
 void app_on_mission_count(const mavlink_message_t *m)
@@ -167,8 +170,8 @@ static void app_on_guided_item(const mavlink_message_t *m, const mavlink_mission
 
 /* What the firmware flies of an item: NAV_WAYPOINT with a hold time (param1,
  * 0..1600 s, NaN 0), an acceptance radius (param2, 0..1000 m, 0 or NaN
- * MIS_ACC_RAD; at most 655 m with a hold) and no pass radius (param3 nonzero:
- * refused, the path passes through), NAV_LOITER_TIME (param1 0..65535 s),
+ * MIS_ACC_RAD; at most 655 m with a hold) and a pass radius (param3, 0..1000
+ * m, not with a hold; 0 or NaN passes through; docs/protocol.md), NAV_LOITER_TIME (param1 0..65535 s),
  * NAV_LOITER_UNLIM, NAV_DELAY (param1 0..65535 s; no time of day), and
  * DO_CHANGE_SPEED as the first item (the mission's speed, param2); the
  * loiters' radius (param3) is not used (a hold at the point); anything else is refused with a STATUSTEXT
@@ -205,9 +208,12 @@ static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
     } else if (it->param1 > 0.0f && it->param2 > APP_HOLD_MAX_RAD) {
         res = MAV_MISSION_INVALID_PARAM2;
         why = "acceptance radius (param2) over 655 m with a hold";
-    } else if (it->param3 == it->param3 && it->param3 != 0.0f) {
+    } else if (it->param3 == it->param3 && !(it->param3 >= 0.0f && it->param3 <= 1000.0f)) { /* NaN: 0 */
         res = MAV_MISSION_INVALID_PARAM3;
-        why = "pass radius (param3) not supported: 0 passes through";
+        why = "pass radius (param3) not 0..1000 m"; /* < 0: a counter-clockwise pass */
+    } else if (it->param3 > 0.0f && it->param1 > 0.0f) {
+        res = MAV_MISSION_INVALID_PARAM3;
+        why = "pass radius (param3) with a hold";
     }
     if (why != NULL) {
         app_text_s(&t, "mission item ");
@@ -228,6 +234,9 @@ static void app_item_raw(const mavlink_mission_item_int_t *it, app_item_t *raw)
     raw->y = it->y;
     raw->z = it->z;
     raw->radius = it->param2 == it->param2 ? it->param2 : 0.0f; /* NaN: MIS_ACC_RAD */
+    if (it->command == MAV_CMD_NAV_WAYPOINT && it->param3 > 0.0f) {
+        raw->radius = -(it->param3 > raw->radius ? it->param3 : raw->radius); /* a pass radius: negative */
+    }
     raw->yaw = it->param4;
     raw->frame = (uint8_t)(it->frame & 0x1Fu);
     if (it->command == MAV_CMD_NAV_LOITER_TIME) {
@@ -356,11 +365,12 @@ static void app_send_mission_item(uint8_t sys, uint8_t comp, uint16_t seq)
                                     MAV_CMD_NAV_DELAY, MAV_CMD_NAV_WAYPOINT};
     const uint8_t kind = APP_ITEM_KIND(w->frame) <= APP_KIND_WP_HOLD ? APP_ITEM_KIND(w->frame) : 0u;
     const bool timed = kind == APP_KIND_LOITER_TIME || kind == APP_KIND_DELAY; /* no yaw */
+    const bool pass = !speed && kind == APP_KIND_WAYPOINT && w->radius < 0.0f; /* a pass radius (param3) */
     mavlink_msg_mission_item_int_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq,
                                            APP_ITEM_FRAME(w->frame), speed ? MAV_CMD_DO_CHANGE_SPEED : cmd[kind],
                                            seq == app.mis.mission_current ? 1u : 0u, 1u,
-                                           speed ? 1.0f : app_item_time(w), speed ? w->radius : app_item_accept(w),
-                                           speed ? -1.0f : 0.0f, (speed || timed) ? 0.0f : w->yaw, w->x, w->y, w->z,
+                                           speed ? 1.0f : app_item_time(w), speed ? w->radius : pass ? 0.0f : app_item_accept(w),
+                                           speed ? -1.0f : (pass ? -w->radius : 0.0f), (speed || timed) ? 0.0f : w->yaw, w->x, w->y, w->z,
                                            MAV_MISSION_TYPE_MISSION);
     app_send(&msg);
 }

@@ -320,6 +320,7 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     auvmpc_ref_limits_t lim;
     auvmpc_real_t psi = app.nav.eta[4], b = psi;
     uint16_t j = from;
+    bool corner = false; /* the run below ends at a corner to join */
     auvmpc_err_t err;
     const bool shift = app.modes.leg_direct && app.modes.join_item == from && from > 0u; /* the joined line on */
     const uint64_t t0 = app.modes.traj_t0_us;
@@ -353,19 +354,23 @@ auvmpc_err_t app_auto_leg(uint16_t from)
                                   &app.modes.traj_t0_us);
     }
     psi = b;
-    /* the core's path on while the item is a plain waypoint and the next one a position without a sharp turn */
+    /* the core's path on while the item is a plain waypoint and the next one a position without a sharp
+     * turn. The core's path ends at rest: a run that meets a corner to join (a sharp turn, or a pass
+     * radius, param3) is flown on the joined direct lines instead, which do not stop at it. */
     while (j + 1u < app.mis.mission_count && APP_ITEM_KIND(raw[j].frame) == APP_KIND_WAYPOINT && w[j].yaw != w[j].yaw &&
            APP_ITEM_KIND(raw[j + 1u].frame) != APP_KIND_DELAY) {
         b = psi;
-        if (app_bearing(w[j].x, w[j].y, &w[j + 1u], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX) {
+        if (raw[j].radius < 0.0f ||
+            (app_bearing(w[j].x, w[j].y, &w[j + 1u], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX)) {
+            corner = true;
             break;
         }
         psi = b;
         ++j;
     }
-    if (j == from && app_join_ok(from)) {
-        return app_mission_direct(from, &lim, false, &app.modes.direct, &app.modes.direct_next, /* one line, */
-                                  &app.modes.join_item, &app.modes.traj_t0_us);    /* then a sharp corner */
+    if (corner && app_join_ok(from)) {
+        return app_mission_direct(from, &lim, false, &app.modes.direct, &app.modes.direct_next, /* lines joined */
+                                  &app.modes.join_item, &app.modes.traj_t0_us);    /* at each corner on */
     }
     err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &w[from], (int)(j - from + 1u));
     app.modes.leg_end = j;

@@ -206,7 +206,8 @@ def test_survey_yaws_loiters_and_delay(tmp_path: Path) -> None:
 def test_waypoint_hold_acceptance_and_pass_radius(tmp_path: Path) -> None:
     """NAV_WAYPOINT as MAVLink specifies it: param1 the hold (s) at the waypoint once
     reached, param2 the acceptance radius (0: MIS_ACC_RAD, 1 m), param3 the pass
-    radius: 0 passes through, nonzero refused with the item and the reason named."""
+    radius: 0 passes through; negative (a counter-clockwise pass) and one with a hold are refused
+    with the item and the reason named, and a positive one is read back as sent."""
     sitl, conn, w, home = _start(tmp_path)
     try:
         gp = _fw("GLOBAL_POSITION_INT")(conn)
@@ -216,12 +217,19 @@ def test_waypoint_hold_acceptance_and_pass_radius(tmp_path: Path) -> None:
         p = {k: _offset(gp, n, e) for k, (n, e) in pts.items()}
         loc = {k: (here.x + n, here.y + e) for k, (n, e) in pts.items()}
         hold_s, radius = 4.0, 3.0
-        # a pass radius: refused, the item and the reason said; the stored mission kept (none)
-        bad = [_home_item(home), (REL, 16, 0, 0, 0, math.nan, *p["a"], depth),
-               (REL, 16, 0, 0, 2.0, math.nan, *p["b"], depth)]
-        texts: list[str] = []
-        assert _upload(conn, bad, texts).type == mav.MAV_MISSION_INVALID_PARAM3
-        assert any("mission item 2" in t and "pass radius" in t for t in texts), texts
+        # a pass radius that cannot be flown: refused, the item and the reason said
+        for p1, p3, why in ((0, -2.0, "not 0..1000 m"), (3.0, 2.0, "with a hold")):
+            bad = [_home_item(home), (REL, 16, 0, 0, 0, math.nan, *p["a"], depth),
+                   (REL, 16, p1, 0, p3, math.nan, *p["b"], depth)]
+            texts: list[str] = []
+            assert _upload(conn, bad, texts).type == mav.MAV_MISSION_INVALID_PARAM3
+            assert any("mission item 2" in t and "pass radius" in t and why in t for t in texts), texts
+        # a positive one is kept (flown: test_core_path_corner_joined_and_pass_radius) and read back
+        assert _upload(conn, [_home_item(home), (REL, 16, 0, 0, 2.5, math.nan, *p["a"], depth)]).type == \
+            mav.MAV_MISSION_ACCEPTED
+        conn.mav.mission_request_int_send(1, 1, 1, 0)
+        back = wait_msg(conn, "MISSION_ITEM_INT", cond=lambda m: m.seq == 1)
+        assert (back.param2, back.param3) == (0.0, 2.5), back
         # a hold over its range: refused as param1
         assert _upload(conn, [_home_item(home), (REL, 16, -1.0, 0, 0, math.nan, *p["a"], depth)]).type == \
             mav.MAV_MISSION_INVALID_PARAM1
@@ -293,6 +301,59 @@ def test_sharp_corners_joined_without_a_stop(tmp_path: Path) -> None:
         assert slowest > 0.12, slowest
         print(f"\nzigzag (4 corners of 90 deg, 30 m, 0.5 m/s): flown in {t_flown:.1f} s (sim), "
               f"slowest {slowest:.2f} m/s between REACHED 1 and 4")
+    finally:
+        conn.close()
+        rc = sitl.stop()
+    assert rc == 0
+
+
+def test_core_path_corner_joined_and_pass_radius(tmp_path: Path) -> None:
+    """A mission whose first part is straight on (the core's smooth path would fly it, ending at
+    rest) into a sharp corner: the part is flown on joined direct lines, so the vehicle does not
+    stop at that corner; the next corner has a pass radius (NAV_WAYPOINT param3, 3 m), taken as
+    the corner's rounding radius: the vehicle passes it within the radius, wider than the first."""
+    sitl, conn, w, home = _start(tmp_path)
+    try:
+        gp = _fw("GLOBAL_POSITION_INT")(conn)
+        here = _fw("LOCAL_POSITION_NED")(conn)
+        yaw = _fw("ATTITUDE")(conn).yaw
+        depth = -here.z
+        fwd, right = (math.cos(yaw), math.sin(yaw)), (-math.sin(yaw), math.cos(yaw))
+        # ahead 5 m and 10 m (straight on), 90 deg right 6 m (corner at 2), 90 deg left 6 m (corner at 3)
+        plan = [(5.0, 0.0, 0.0), (10.0, 0.0, 0.0), (10.0, 6.0, 3.0), (16.0, 6.0, 0.0)]
+        ne = [(a * fwd[0] + r * right[0], a * fwd[1] + r * right[1]) for a, r, _ in plan]
+        items = [_home_item(home)] + [(REL, 16, 0, 0, p3, math.nan, *_offset(gp, n, e), depth)
+                                      for (n, e), (_, _, p3) in zip(ne, plan)]
+        assert _upload(conn, items).type == mav.MAV_MISSION_ACCEPTED
+        loc = [(here.x + n, here.y + e) for n, e in ne]
+        w.until(lambda s: s.t > 0, 10.0, "a control step")
+        t0 = w.t
+        assert _cmd(conn, mav.MAV_CMD_MISSION_START).result == 0
+        w.until(lambda s: s.reached(1) is not None, 120.0, "REACHED 1")
+        near = {2: math.inf, 3: math.inf}
+        slow = {2: math.inf, 3: math.inf}
+        while w.reached(4) is None:
+            assert w.t < t0 + 240.0, ("the mission not flown", w.events[-6:])
+            w.step()
+            for k in (2, 3):
+                d = math.hypot(w.x - loc[k - 1][0], w.y - loc[k - 1][1])
+                near[k] = min(near[k], d)
+                if d < 3.0:  # the speed within 3 m of the corner
+                    slow[k] = min(slow[k], w.speed)
+        t_flown = w.t - t0
+        reached = [s for _, k, s in w.events if k == "MISSION_ITEM_REACHED"]
+        assert reached == [1, 2, 3, 4], w.events
+        # no stop at the corner that ended the straight part (it dipped to 0.00 m/s when that part
+        # was the core's path, ending at rest)
+        assert slow[2] > 0.12, slow
+        # the pass radius: the corner rounded within 3 m of the waypoint, wider than the one without,
+        # and no stop there either (its reference turns at the cruise speed: the vehicle's speed dips
+        # while its thrust brings the velocity round)
+        assert near[3] <= 3.0 and near[3] > near[2] + 0.5, near
+        assert slow[3] > 0.12, slow
+        print(f"\ncore part into a sharp corner: slowest {slow[2]:.2f} m/s within 3 m of it, closest "
+              f"{near[2]:.2f} m; corner with a 3 m pass radius: slowest {slow[3]:.2f} m/s, closest "
+              f"{near[3]:.2f} m; flown in {t_flown:.1f} s (sim)")
     finally:
         conn.close()
         rc = sitl.stop()
