@@ -467,8 +467,14 @@ static bool app_item_at(const auvmpc_traj_waypoint_t *w)
     const auvmpc_real_t dx = app.nav.eta[0] - w->x, dy = app.nav.eta[1] - w->y, dz = app.nav.eta[2] - w->z;
     const auvmpc_real_t rad =
         w->accept_radius > AUVMPC_R(0.0) ? w->accept_radius : (auvmpc_real_t)app_p(app.mis.idx_mis_acc);
-    if (w->yaw == w->yaw && APP_FABS(auvmpc_wrap_pi(app.nav.eta[4] - w->yaw)) > AUVMPC_R(0.1)) {
-        return false; /* its yaw not there yet */
+    /* a joined corner (app_mission_direct): reached once the reference is on the next line, not
+     * before (the line on runs from the corner's time: reached early, the reference would wait there) */
+    const bool joined = app.modes.leg_direct && app.modes.join_item == app.mis.mission_current + 1u;
+    const bool turned =
+        joined && app.nav.clock_us >= app.modes.traj_t0_us + (uint64_t)(app.modes.direct.t_end * AUVMPC_R(1e6));
+    if ((w->yaw == w->yaw && APP_FABS(auvmpc_wrap_pi(app.nav.eta[4] - w->yaw)) > AUVMPC_R(0.1)) ||
+        (joined && !turned)) {
+        return false; /* its yaw not there yet, or the reference not round its corner */
     }
     if (dx * dx + dy * dy + dz * dz > rad * rad) {
         /* A corner the path rounds (MIS_BLEND) may pass farther than the radius: the item is
@@ -478,9 +484,6 @@ static bool app_item_at(const auvmpc_traj_waypoint_t *w)
         const auvmpc_real_t far = rad + (auvmpc_real_t)app_p(app.mis.idx_blend);
         const bool past = !app.modes.leg_direct && k >= 1 && k < p->n - 1 &&
                           (p->cursor > k || (p->cursor == k && p->tau >= p->node[k].t_line));
-        /* a joined corner (app_mission_direct): the reference is on the next line */
-        const bool turned = app.modes.leg_direct && app.modes.join_item == app.mis.mission_current + 1u &&
-                            app.nav.clock_us >= app.modes.traj_t0_us + (uint64_t)(app.modes.direct.t_end * AUVMPC_R(1e6));
         return (past || turned) && dx * dx + dy * dy + dz * dz <= far * far;
     }
     return true;

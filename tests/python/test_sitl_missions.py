@@ -236,10 +236,13 @@ def test_waypoint_hold_acceptance_and_pass_radius(tmp_path: Path) -> None:
         items = [_home_item(home),
                  (REL, 16, hold_s, 0, 0, math.nan, *p["a"], depth),   # 1: hold 4 s at a
                  (REL, 16, 0, radius, 0, math.nan, *p["b"], depth),   # 2: reached within 3 m of b
-                 (REL, 16, 0, 0, 0, math.nan, *p["c"], depth),        # 3: MIS_ACC_RAD (1 m)
-                 (REL, 19, 2000.0, 0, 0, 0, *p["c"], depth)]          # 4: a long loiter (time > 1000 s)
+                 # 3: a delay of 0 s, so that 2 is where its line ends (a corner joined into the next
+                 # line is reached when the reference turns it: the radius is then its rounding's)
+                 (mav.MAV_FRAME_MISSION, 93, 0.0, -1, -1, -1, 0, 0, 0),
+                 (REL, 16, 0, 0, 0, math.nan, *p["c"], depth),        # 4: MIS_ACC_RAD (1 m)
+                 (REL, 19, 2000.0, 0, 0, 0, *p["c"], depth)]          # 5: a long loiter (time > 1000 s)
         assert _upload(conn, items).type == mav.MAV_MISSION_ACCEPTED
-        for seq, p1, p2 in ((1, hold_s, 0.0), (2, 0.0, radius), (4, 2000.0, 0.0)):
+        for seq, p1, p2 in ((1, hold_s, 0.0), (2, 0.0, radius), (5, 2000.0, 0.0)):
             conn.mav.mission_request_int_send(1, 1, seq, 0)
             back = wait_msg(conn, "MISSION_ITEM_INT", cond=lambda m, s=seq: m.seq == s)
             assert (back.command, back.param1, back.param2) == (items[seq][1], p1, p2), back
@@ -261,7 +264,7 @@ def test_waypoint_hold_acceptance_and_pass_radius(tmp_path: Path) -> None:
         w.until(lambda s: s.reached(2) is not None, 120.0, "REACHED 2")
         d_b = dist(w, "b")
         assert 1.3 < d_b < radius + 0.4, d_b  # the item's radius, not MIS_ACC_RAD's 1 m
-        w.until(lambda s: s.reached(3) is not None, 120.0, "REACHED 3")
+        w.until(lambda s: s.reached(4) is not None, 120.0, "REACHED 4")
         assert dist(w, "c") < 1.4
         print(f"\nwaypoint hold {hold_s:g} s held {t_held:.2f} s (within {far:.2f} m); "
               f"radius {radius:g} m reached at {d_b:.2f} m")
@@ -309,9 +312,10 @@ def test_sharp_corners_joined_without_a_stop(tmp_path: Path) -> None:
 
 def test_core_path_corner_joined_and_pass_radius(tmp_path: Path) -> None:
     """A mission whose first part is straight on (the core's smooth path would fly it, ending at
-    rest) into a sharp corner: the part is flown on joined direct lines, so the vehicle does not
-    stop at that corner; the next corner has a pass radius (NAV_WAYPOINT param3, 3 m), taken as
-    the corner's rounding radius: the vehicle passes it within the radius, wider than the first."""
+    rest) into a sharp corner: the part is flown on joined direct lines, so neither the reference
+    nor the vehicle stops at that corner; the next corner has a pass radius (NAV_WAYPOINT param3,
+    3 m), taken as the corner's rounding radius: its reference turns faster (the velocity step
+    taken up within 3 m) and the vehicle passes within 3 m of the waypoint."""
     sitl, conn, w, home = _start(tmp_path)
     try:
         gp = _fw("GLOBAL_POSITION_INT")(conn)
@@ -326,34 +330,53 @@ def test_core_path_corner_joined_and_pass_radius(tmp_path: Path) -> None:
                                       for (n, e), (_, _, p3) in zip(ne, plan)]
         assert _upload(conn, items).type == mav.MAV_MISSION_ACCEPTED
         loc = [(here.x + n, here.y + e) for n, e in ne]
+        # the reference (POSITION_TARGET_LOCAL_NED) more often, to see its speed at the corners
+        conn.mav.param_set_send(1, 1, b"TEL_TGT_HZ", 20.0, mav.MAV_PARAM_TYPE_REAL32)
+        wait_msg(conn, "PARAM_VALUE", cond=lambda m: m.param_id == "TEL_TGT_HZ")
         w.until(lambda s: s.t > 0, 10.0, "a control step")
         t0 = w.t
         assert _cmd(conn, mav.MAV_CMD_MISSION_START).result == 0
         w.until(lambda s: s.reached(1) is not None, 120.0, "REACHED 1")
         near = {2: math.inf, 3: math.inf}
         slow = {2: math.inf, 3: math.inf}
+        ref: dict[int, list[tuple[float, float, float]]] = {2: [], 3: []}  # (sim time, x, y) near each corner
+        dist = lambda x, y, k: math.hypot(x - loc[k - 1][0], y - loc[k - 1][1])  # noqa: E731
         while w.reached(4) is None:
             assert w.t < t0 + 240.0, ("the mission not flown", w.events[-6:])
-            w.step()
+            m = w.step()
             for k in (2, 3):
-                d = math.hypot(w.x - loc[k - 1][0], w.y - loc[k - 1][1])
+                if m is not None and m.get_type() == "POSITION_TARGET_LOCAL_NED" and dist(m.x, m.y, k) < 1.5:
+                    ref[k].append((w.t, m.x, m.y))
+                d = dist(w.x, w.y, k)
                 near[k] = min(near[k], d)
                 if d < 3.0:  # the speed within 3 m of the corner
                     slow[k] = min(slow[k], w.speed)
         t_flown = w.t - t0
+
+        def ref_slowest(r: list[tuple[float, float, float]]) -> float:
+            """The reference's slowest speed over spans of at least 0.5 s (sim)."""
+            later = [next((b for b in r[i + 1:] if b[0] - a[0] >= 0.5), None) for i, a in enumerate(r)]
+            spans = [(a, b) for a, b in zip(r, later) if b is not None]
+            assert len(spans) >= 3, r
+            return min(math.hypot(b[1] - a[1], b[2] - a[2]) / (b[0] - a[0]) for a, b in spans)
+
+        v_ref = {k: ref_slowest(ref[k]) for k in (2, 3)}
+        print(f"\ncorner after a straight part: reference never below {v_ref[2]:.2f} m/s within 1.5 m of it, "
+              f"vehicle never below {slow[2]:.2f} m/s within 3 m, closest {near[2]:.2f} m; corner with a 3 m "
+              f"pass radius: reference {v_ref[3]:.2f} m/s, vehicle {slow[3]:.2f} m/s, closest {near[3]:.2f} m; "
+              f"flown in {t_flown:.1f} s (sim)")
         reached = [s for _, k, s in w.events if k == "MISSION_ITEM_REACHED"]
         assert reached == [1, 2, 3, 4], w.events
-        # no stop at the corner that ended the straight part (it dipped to 0.00 m/s when that part
-        # was the core's path, ending at rest)
-        assert slow[2] > 0.12, slow
-        # the pass radius: the corner rounded within 3 m of the waypoint, wider than the one without,
-        # and no stop there either (its reference turns at the cruise speed: the vehicle's speed dips
-        # while its thrust brings the velocity round)
-        assert near[3] <= 3.0 and near[3] > near[2] + 0.5, near
-        assert slow[3] > 0.12, slow
-        print(f"\ncore part into a sharp corner: slowest {slow[2]:.2f} m/s within 3 m of it, closest "
-              f"{near[2]:.2f} m; corner with a 3 m pass radius: slowest {slow[3]:.2f} m/s, closest "
-              f"{near[3]:.2f} m; flown in {t_flown:.1f} s (sim)")
+        # no stop at the corner that ended the straight part: its reference turns at the corner speed,
+        # sqrt(MIS_ACCEL 0.1 * MIS_ACC_RAD 1) = 0.32 m/s (it came to rest there when that part was the
+        # core's path: 0.07 m/s over 0.5 s), and the vehicle stays above the floor
+        assert v_ref[2] > 0.2, v_ref
+        assert slow[2] > 0.15, slow
+        # the pass radius: a faster corner (the mission speed, 0.5 m/s: the step taken up within 3 m),
+        # the vehicle within 3 m of the waypoint and not slowed below the floor
+        assert v_ref[3] > v_ref[2] + 0.1, v_ref
+        assert near[3] <= 3.0, near
+        assert slow[3] > 0.15, slow
     finally:
         conn.close()
         rc = sitl.stop()
