@@ -931,6 +931,22 @@ static void test_px4_modes_in_the_generic_face(void **state)
     deliver(1000);
     assert_int_equal(acked(MAV_CMD_DO_SET_MODE), MAV_RESULT_DENIED);
     assert_int_equal(app_mode(), APP_MODE_GUIDED);
+    /* the HEARTBEAT names the mode in PX4's encoding too (GUIDED as OFFBOARD, POSHOLD as AUTO.LOITER) */
+    harness_out_n = 0;
+    command2(MAV_CMD_REQUEST_MESSAGE, (float)MAVLINK_MSG_ID_HEARTBEAT, 0.0f);
+    deliver(1000);
+    assert_int_equal(mavlink_msg_heartbeat_get_custom_mode(sent(MAVLINK_MSG_ID_HEARTBEAT)), 6u << 16);
+    assert_true(mavlink_msg_heartbeat_get_base_mode(sent(MAVLINK_MSG_ID_HEARTBEAT)) &
+                MAV_MODE_FLAG_CUSTOM_MODE_ENABLED);
+    set_mode((float)((4u << 16) | (6u << 24))); /* AUTO.LAND: SURFACE */
+    deliver(1000);
+    assert_int_equal(app_mode(), APP_MODE_SURFACE);
+    set_mode((float)((4u << 16) | (3u << 24)));
+    deliver(1000);
+    harness_out_n = 0;
+    command2(MAV_CMD_REQUEST_MESSAGE, (float)MAVLINK_MSG_ID_HEARTBEAT, 0.0f);
+    deliver(1000);
+    assert_int_equal(mavlink_msg_heartbeat_get_custom_mode(sent(MAVLINK_MSG_ID_HEARTBEAT)), (4u << 16) | (3u << 24));
 }
 
 static void manual(int16_t x, int16_t z)
@@ -1014,6 +1030,26 @@ static void test_telemetry_table_and_health(void **state)
     assert_true(mavlink_msg_sys_status_get_onboard_control_sensors_health(st) & MAV_SYS_STATUS_GEOFENCE);
     assert_true(mavlink_msg_sys_status_get_onboard_control_sensors_health(st) & MAV_SYS_STATUS_AHRS);
     assert_false(mavlink_msg_sys_status_get_onboard_control_sensors_present(st) & MAV_SYS_STATUS_GEOFENCE);
+    /* no origin: no global position claimed (the GPS bits, GPS_RAW_INT without a fix) */
+    assert_false(app.mis.origin_set);
+    assert_false(mavlink_msg_sys_status_get_onboard_control_sensors_present(st) & MAV_SYS_STATUS_SENSOR_GPS);
+    assert_false(mavlink_msg_sys_status_get_onboard_control_sensors_health(st) & MAV_SYS_STATUS_SENSOR_GPS);
+    {   /* with an origin: present, enabled and, while the navigation is fresh, healthy */
+        mavlink_message_t m;
+        mavlink_msg_set_gps_global_origin_pack_chan(255, 190, APP_CHAN, &m, 1, 473977420, 85455940, 0, 0);
+        finalize(&m, MAVLINK_MSG_ID_SET_GPS_GLOBAL_ORIGIN);
+        gcs_send(&m);
+        odometry(2, 0, 10, 3, 0);
+        deliver(1000);
+        harness_out_n = 0;
+        command2(MAV_CMD_REQUEST_MESSAGE, (float)MAVLINK_MSG_ID_SYS_STATUS, 0.0f);
+        deliver(1000);
+        st = sent(MAVLINK_MSG_ID_SYS_STATUS);
+        assert_true(app.mis.origin_set);
+        assert_true(mavlink_msg_sys_status_get_onboard_control_sensors_present(st) & MAV_SYS_STATUS_SENSOR_GPS);
+        assert_true(mavlink_msg_sys_status_get_onboard_control_sensors_enabled(st) & MAV_SYS_STATUS_SENSOR_GPS);
+        assert_true(mavlink_msg_sys_status_get_onboard_control_sensors_health(st) & MAV_SYS_STATUS_SENSOR_GPS);
+    }
     command2(MAV_CMD_REQUEST_MESSAGE, 62.0f, 0.0f); /* NAV_CONTROLLER_OUTPUT: not in the table */
     deliver(1000);
     assert_int_equal(acked(MAV_CMD_REQUEST_MESSAGE), MAV_RESULT_DENIED);
@@ -1057,8 +1093,9 @@ static void mission_count(uint16_t n)
     deliver(1000);
 }
 
-/* AUTO's parts (app_auto_leg): legs ahead on the core's path up to a sharp
- * turn; a first leg behind the vehicle on the direct path; a yaw ends a
+/* AUTO's parts (app_auto_leg): legs ahead on the core's path up to a yaw; a
+ * run into a sharp turn on joined direct lines (the core's path would end at
+ * rest there); a first leg behind the vehicle on the direct path; a yaw ends a
  * part; a delay holds for its time on the navigation clock; bad times refused. */
 static void test_mission_parts_delay_and_refusals(void **state)
 {
@@ -1068,12 +1105,11 @@ static void test_mission_parts_delay_and_refusals(void **state)
     odometry(t, 0, 10, 3, 0); /* facing north (yaw 0) */
     command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f);
     deliver(1000);
-    /* home; two waypoints straight ahead; a 90 degree turn: the core's path ends at item 2 */
-    mission_count(4);
+    /* home; two waypoints straight ahead, the second with a yaw: the core's path to item 2 */
+    mission_count(3);
     mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
     mission_item(1, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 10, 10, 3);
-    mission_item(2, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 20, 10, 3);
-    mission_item(3, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 20, 20, 3);
+    mission_item(2, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0.0f, 20, 10, 3);
     assert_int_equal(mission_acked(), MAV_MISSION_ACCEPTED);
     set_mode((float)APP_MODE_AUTO);
     deliver(1000);
@@ -1081,6 +1117,18 @@ static void test_mission_parts_delay_and_refusals(void **state)
     assert_false(app.modes.leg_direct);
     assert_int_equal(app.modes.path_item0, 1);
     assert_int_equal(app.modes.leg_end, 2);
+    /* then a 90 degree turn at item 2: joined direct lines, through item 1 at speed into item 2 */
+    mission_count(4);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
+    mission_item(1, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 10, 10, 3);
+    mission_item(2, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 20, 10, 3);
+    mission_item(3, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 20, 20, 3);
+    assert_int_equal(mission_acked(), MAV_MISSION_ACCEPTED);
+    command(MAV_CMD_MISSION_START, 0.0f);
+    deliver(1000);
+    assert_true(app.modes.leg_direct);
+    assert_int_equal(app.modes.join_item, 2);
+    assert_true(app.modes.direct.v1 > 0.1f && app.modes.direct_next.v0 > 0.1f);
     /* the first waypoint behind, with a yaw: the direct path to it alone, ending at its yaw */
     mission_count(3);
     mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
