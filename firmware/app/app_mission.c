@@ -208,12 +208,10 @@ static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
     } else if (it->param1 > 0.0f && it->param2 > APP_HOLD_MAX_RAD) {
         res = MAV_MISSION_INVALID_PARAM2;
         why = "acceptance radius (param2) over 655 m with a hold";
-    } else if (it->param3 == it->param3 && !(it->param3 >= 0.0f && it->param3 <= 1000.0f)) { /* NaN: 0 */
+    } else if ((it->param3 == it->param3 && !(it->param3 >= 0.0f && it->param3 <= 1000.0f)) || /* NaN: 0 */
+               (it->param3 > 0.0f && it->param1 > 0.0f)) { /* < 0: a counter-clockwise pass; a hold stops */
         res = MAV_MISSION_INVALID_PARAM3;
-        why = "pass radius (param3) not 0..1000 m"; /* < 0: a counter-clockwise pass */
-    } else if (it->param3 > 0.0f && it->param1 > 0.0f) {
-        res = MAV_MISSION_INVALID_PARAM3;
-        why = "pass radius (param3) with a hold";
+        why = "pass radius <0, >1000 m or held";
     }
     if (why != NULL) {
         app_text_s(&t, "mission item ");

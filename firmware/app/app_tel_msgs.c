@@ -41,18 +41,17 @@ static uint8_t app_base_mode(uint32_t mode)
  * ACRO, ALT_HOLD -> ALTCTL, GUIDED -> OFFBOARD (set-points from outside),
  * POSHOLD -> AUTO.LOITER (hold), AUTO and CIRCLE -> AUTO.MISSION (a planned
  * path), SURFACE -> AUTO.LAND (to the boundary, then stay). */
+typedef char app_px4_table_matches_modes[(APP_MODE_STABILIZE == 0u && APP_MODE_ACRO == 1u && APP_MODE_ALT_HOLD == 2u &&
+                                          APP_MODE_AUTO == 3u && APP_MODE_GUIDED == 4u && APP_MODE_CIRCLE == 7u &&
+                                          APP_MODE_SURFACE == 9u && APP_MODE_POSHOLD == 16u && APP_MODE_MANUAL == 19u)
+                                             ? 1 : -1];
 static uint32_t app_px4_of_mode(uint32_t mode)
 {
-    static const uint8_t px4[9][3] = {{APP_MODE_MANUAL, 1u, 0u}, {APP_MODE_STABILIZE, 7u, 0u}, {APP_MODE_ACRO, 5u, 0u},
-                                      {APP_MODE_ALT_HOLD, 2u, 0u}, {APP_MODE_GUIDED, 6u, 0u}, {APP_MODE_POSHOLD, 4u, 3u},
-                                      {APP_MODE_AUTO, 4u, 4u}, {APP_MODE_CIRCLE, 4u, 4u}, {APP_MODE_SURFACE, 4u, 6u}};
-    unsigned k;
-    for (k = 0; k < 9u; ++k) {
-        if (px4[k][0] == mode) {
-            return ((uint32_t)px4[k][1] << 16) | ((uint32_t)px4[k][2] << 24);
-        }
-    }
-    return 0u;
+    /* by ArduSub's number: PX4's sub mode in the high nibble, main mode in the low one (0: none) */
+    static const uint8_t px4[20] = {0x07u, 0x05u, 0x02u, 0x44u, 0x06u, 0u, 0u, 0x44u, 0u, 0x64u,
+                                    0u,    0u,    0u,    0u,    0u,    0u, 0x34u, 0u, 0u, 0x01u};
+    const uint32_t v = mode < 20u ? px4[mode] : 0u;
+    return ((v & 0x0Fu) << 16) | ((v >> 4) << 24);
 }
 
 bool app_tel_heartbeat(uint64_t now, bool send)

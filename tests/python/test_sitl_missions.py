@@ -218,12 +218,12 @@ def test_waypoint_hold_acceptance_and_pass_radius(tmp_path: Path) -> None:
         loc = {k: (here.x + n, here.y + e) for k, (n, e) in pts.items()}
         hold_s, radius = 4.0, 3.0
         # a pass radius that cannot be flown: refused, the item and the reason said
-        for p1, p3, why in ((0, -2.0, "not 0..1000 m"), (3.0, 2.0, "with a hold")):
+        for p1, p3 in ((0, -2.0), (0, 1001.0), (3.0, 2.0)):  # counter-clockwise, too far, with a hold
             bad = [_home_item(home), (REL, 16, 0, 0, 0, math.nan, *p["a"], depth),
                    (REL, 16, p1, 0, p3, math.nan, *p["b"], depth)]
             texts: list[str] = []
             assert _upload(conn, bad, texts).type == mav.MAV_MISSION_INVALID_PARAM3
-            assert any("mission item 2" in t and "pass radius" in t and why in t for t in texts), texts
+            assert "mission item 2: pass radius <0, >1000 m or held" in texts, texts
         # a positive one is kept (flown: test_core_path_corner_joined_and_pass_radius) and read back
         assert _upload(conn, [_home_item(home), (REL, 16, 0, 0, 2.5, math.nan, *p["a"], depth)]).type == \
             mav.MAV_MISSION_ACCEPTED
