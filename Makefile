@@ -98,9 +98,10 @@ include $(patsubst %,mk/%.mk,$(MK_ORDER))
 include $(filter-out $(patsubst %,mk/%.mk,$(MK_ORDER)),$(sort $(wildcard mk/*.mk)))
 
 # Pytest runs last, after the C checks every part registered in C_CHECKS and
-# the type check.
+# the type check. The 25 slowest tests are listed at the end, so a run's log
+# shows where its time went.
 test: $(STAMPS)/venv $(C_CHECKS) native typecheck
-	$(PY) -m pytest -q tests/python
+	$(PY) -m pytest -q --durations=25 tests/python
 
 # The unit tests alone (markers: tests/python/conftest.py), under a minute.
 test-fast: $(STAMPS)/venv native
