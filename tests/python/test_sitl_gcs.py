@@ -132,7 +132,9 @@ def _connect_checks(conn: Any, t0: float) -> float:
 
 def _status_checks(conn: Any) -> None:
     st = wait_msg(conn, "SYS_STATUS", cond=lambda m: m.get_srcSystem() == 1, timeout=10)
-    nav = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL | mav.MAV_SYS_STATUS_AHRS)
+    # the navigation's sensors, and with the origin (the SITL sets one) its global position: the GPS bits
+    nav = (mav.MAV_SYS_STATUS_SENSOR_3D_GYRO | mav.MAV_SYS_STATUS_SENSOR_3D_ACCEL | mav.MAV_SYS_STATUS_AHRS |
+           mav.MAV_SYS_STATUS_SENSOR_GPS)
     assert st.onboard_control_sensors_present & nav == nav
     assert st.onboard_control_sensors_enabled & nav == nav
     assert st.onboard_control_sensors_health & nav == nav
