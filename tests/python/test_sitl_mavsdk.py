@@ -11,11 +11,14 @@ GUIDED) are refused by MAVSDK itself for an ArduPilot submarine
 (cpp/src/mavsdk/core/system_impl.cpp, make_command_ardupilot_mode: no case
 for MAV_TYPE_SUBMARINE, "Cannot translate flight mode to ArduPilot mode"),
 so the test sends those two commands as MAVSDK's MavlinkDirect plugin lets a
-user: DO_SET_MODE GUIDED and MISSION_START.
+user: DO_SET_MODE GUIDED and MISSION_START. MAVSDK's health_all_ok holds with
+the navigation and goes false when it stops (the SITL process, whose loop
+sends the ODOMETRY, paused with SIGSTOP: the firmware's failsafe), then back.
 
 The generic face (MAV_PROFILE 1): MAVSDK sends PX4's custom modes, which the
 firmware maps: hold, Mission (upload, start, progress to the end) and go-to
-work through MAVSDK's own calls; parameters are byte-wise.
+work through MAVSDK's own calls; the HEARTBEAT carries the mode in PX4's
+encoding, so MAVSDK names it (HOLD, MISSION, OFFBOARD); parameters are byte-wise.
 """
 
 from __future__ import annotations
