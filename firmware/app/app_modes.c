@@ -320,6 +320,7 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     auvmpc_ref_limits_t lim;
     auvmpc_real_t psi = app.nav.eta[4], b = psi;
     uint16_t j = from;
+    bool corner = false; /* the run below ends at a corner to join */
     auvmpc_err_t err;
     const bool shift = app.modes.leg_direct && app.modes.join_item == from && from > 0u; /* the joined line on */
     const uint64_t t0 = app.modes.traj_t0_us;
@@ -353,19 +354,23 @@ auvmpc_err_t app_auto_leg(uint16_t from)
                                   &app.modes.traj_t0_us);
     }
     psi = b;
-    /* the core's path on while the item is a plain waypoint and the next one a position without a sharp turn */
+    /* the core's path on while the item is a plain waypoint and the next one a position without a sharp
+     * turn. The core's path ends at rest: a run that meets a corner to join (a sharp turn, or a pass
+     * radius, param3) is flown on the joined direct lines instead, which do not stop at it. */
     while (j + 1u < app.mis.mission_count && APP_ITEM_KIND(raw[j].frame) == APP_KIND_WAYPOINT && w[j].yaw != w[j].yaw &&
            APP_ITEM_KIND(raw[j + 1u].frame) != APP_KIND_DELAY) {
         b = psi;
-        if (app_bearing(w[j].x, w[j].y, &w[j + 1u], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX) {
+        if (raw[j].radius < 0.0f ||
+            (app_bearing(w[j].x, w[j].y, &w[j + 1u], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX)) {
+            corner = true;
             break;
         }
         psi = b;
         ++j;
     }
-    if (j == from && app_join_ok(from)) {
-        return app_mission_direct(from, &lim, false, &app.modes.direct, &app.modes.direct_next, /* one line, */
-                                  &app.modes.join_item, &app.modes.traj_t0_us);    /* then a sharp corner */
+    if (corner && app_join_ok(from)) {
+        return app_mission_direct(from, &lim, false, &app.modes.direct, &app.modes.direct_next, /* lines joined */
+                                  &app.modes.join_item, &app.modes.traj_t0_us);    /* at each corner on */
     }
     err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &w[from], (int)(j - from + 1u));
     app.modes.leg_end = j;
@@ -454,9 +459,10 @@ static uint8_t app_set_mode(uint32_t mode)
 
 /* PX4's custom mode (main mode in bits 16..23, sub mode in 24..31), what a
  * MAVLink SDK sends a vehicle that is not ArduPilot (the generic face): the
- * nearest mode, 0xFFFFFFFF for none (RTL, land, take-off...). MANUAL ->
+ * nearest mode, 0xFFFFFFFF for none (RTL, take-off...). MANUAL ->
  * MANUAL, ALTCTL -> ALT_HOLD, POSCTL -> POSHOLD, ACRO and STABILIZED ->
- * STABILIZE, OFFBOARD -> GUIDED, AUTO: MISSION -> AUTO, LOITER -> POSHOLD. */
+ * STABILIZE, OFFBOARD -> GUIDED, AUTO: MISSION -> AUTO, LOITER -> POSHOLD,
+ * LAND -> SURFACE (the heartbeat's map back, app_tel_msgs.c). */
 static uint32_t app_mode_of_px4(uint32_t custom)
 {
     static const uint8_t main_modes[8] = {0xFFu, APP_MODE_MANUAL, APP_MODE_ALT_HOLD, APP_MODE_POSHOLD, 0xFEu,
@@ -464,7 +470,7 @@ static uint32_t app_mode_of_px4(uint32_t custom)
     const uint32_t main_mode = (custom >> 16) & 0xFFu, sub = (custom >> 24) & 0xFFu;
     const uint8_t m = main_mode < 8u ? main_modes[main_mode] : 0xFFu;
     if (m == 0xFEu) { /* AUTO */
-        return sub == 4u ? APP_MODE_AUTO : (sub == 3u ? APP_MODE_POSHOLD : 0xFFFFFFFFu);
+        return sub == 4u ? APP_MODE_AUTO : (sub == 3u ? APP_MODE_POSHOLD : (sub == 6u ? APP_MODE_SURFACE : 0xFFFFFFFFu));
     }
     return m == 0xFFu ? 0xFFFFFFFFu : (uint32_t)m;
 }
