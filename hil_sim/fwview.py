@@ -322,3 +322,19 @@ def quaternion(theta: float, psi: float, phi: float = 0.0) -> list[float]:
     cf, sf = math.cos(phi / 2), math.sin(phi / 2)
     return [cf * ct * cp + sf * st * sp, sf * ct * cp - cf * st * sp, cf * st * cp + sf * ct * sp,
             cf * ct * sp - sf * st * cp]
+
+
+#: ODOMETRY's pose and velocity covariances: unknown (the first entry NaN, as MAVLink specifies).
+NAN21 = [math.nan] + [0.0] * 20
+
+
+def odometry_msg(d: Any, t_us: int, eta: Any, nu: Any, roll: Any = None) -> Any:
+    """The ODOMETRY hil_sim sends (HIL, PIL and SITL alike) of the 5-DOF pose eta and velocity nu at
+    t_us; roll: (roll, roll rate) of a 6-DOF plant (None: 0, the 5-DOF plant's), in the quaternion
+    and rollspeed. d: a pymavlink MAVLink object (its odometry_encode)."""
+    phi, p = (0.0, 0.0) if roll is None else (float(roll[0]), float(roll[1]))
+    q = quaternion(float(eta[3]), float(eta[4]), phi)
+    return d.odometry_encode(t_us, 1, 12,  # MAV_FRAME_LOCAL_NED, MAV_FRAME_BODY_FRD
+                             float(eta[0]), float(eta[1]), float(eta[2]), q,
+                             float(nu[0]), float(nu[1]), float(nu[2]), p, float(nu[3]), float(nu[4]),
+                             NAN21, NAN21, 0, 0, 100)

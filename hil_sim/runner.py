@@ -73,7 +73,7 @@ from .fwview import (
     firmware_parameters,
     estimator_of_parameters,
     navigation_seen,
-    quaternion,
+    odometry_msg,
     roll_seen,
     reference_scenario,
     reference_trajectory,
@@ -142,7 +142,6 @@ class _Link:
         """vehicle: the preset's index (auvmpc.vehicles); not the default one: the firmware is started
         once to store VEHICLE (read at start-up only), then again on that storage."""
         self.cfg = cfg
-        self.nan21 = [math.nan] + [0.0] * 20
         self.last_odometry: tuple[int, list[float], list[float]] | None = None
         self._state: tempfile.TemporaryDirectory | None = None
         storage = None
@@ -249,13 +248,7 @@ class _Link:
     def odometry(self, t_us: int, eta: np.ndarray, nu: np.ndarray, roll: tuple[float, float] | None = None) -> None:
         """ODOMETRY of the 5-DOF pose; roll: (roll, roll rate) of a 6-DOF plant (else 0)."""
         mav = self.mav
-        phi, p = (0.0, 0.0) if roll is None else (float(roll[0]), float(roll[1]))
-        q = quaternion(float(eta[3]), float(eta[4]), phi)
-        d = mav.mav
-        msg = d.odometry_encode(t_us, 1, 12,  # MAV_FRAME_LOCAL_NED, MAV_FRAME_BODY_FRD
-                                float(eta[0]), float(eta[1]), float(eta[2]), q,
-                                float(nu[0]), float(nu[1]), float(nu[2]), p, float(nu[3]), float(nu[4]),
-                                self.nan21, self.nan21, 0, 0, 100)
+        msg = odometry_msg(mav.mav, t_us, eta, nu, roll)
         self.can.discard_pending()  # the RawCommand waited for next answers this ODOMETRY
         self.last_odometry = (t_us, [float(x) for x in eta], [float(x) for x in nu])
         mav.send(msg)

@@ -187,7 +187,7 @@ class SitlBackend:
     def decode(self, eta: Any, nu: Any, current: Any, roll: Any = None) -> tuple[np.ndarray, np.ndarray, Any]:
         from .fwview import navigation_seen
 
-        return navigation_seen(eta, nu, current)  # its ODOMETRY carries no roll (step)
+        return navigation_seen(eta, nu, current, roll)  # its ODOMETRY carries the roll (step)
 
     def reset(self) -> None:
         pass  # the firmware runs across blocks; the ground stations set it up
@@ -195,7 +195,7 @@ class SitlBackend:
     def step(self, m: Any, traj: Any) -> Any:
         from auvmpc.simcore import Command, RunStopped
 
-        from .fwview import quaternion
+        from .fwview import odometry_msg
 
         sitl = self.sitl
         if sitl.stop_requested:
@@ -212,10 +212,7 @@ class SitlBackend:
                                                          math.nan, 100))
         eta, nu = m.eta, m.nu
         can.discard_pending()  # the RawCommand waited for next answers this ODOMETRY
-        mav.send(mav.mav.odometry_encode(t_us, 1, 12, float(eta[0]), float(eta[1]), float(eta[2]),
-                                         quaternion(float(eta[3]), float(eta[4])), float(nu[0]), float(nu[1]),
-                                         float(nu[2]), 0.0, float(nu[3]), float(nu[4]), sitl.nan21, sitl.nan21,
-                                         0, 0, 100))
+        mav.send(odometry_msg(mav.mav, t_us, eta, nu, m.roll))  # m.roll: a 6-DOF plant's roll
         sitl.esc.poll(t)
         cmd = np.array(can.wait_raw_command(sitl.step_timeout, m.i, sitl._watch), dtype=np.int16)
         mav.pump(0.0)
@@ -279,7 +276,6 @@ class Sitl:
         self.log = log
         self.stop_requested = False
         self.steps = 0
-        self.nan21 = [math.nan] + [0.0] * 20
         self.target: Any = None
         self.mav: Any = None
         self.can: Any = None
