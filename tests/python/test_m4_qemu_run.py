@@ -118,4 +118,4 @@ def test_storage_image_survives_a_restart(smoke_elf, tmp_path):
     storage.write_bytes(b"short")
     r = subprocess.run([sys.executable, str(RUNNER), "--elf", str(smoke_elf), "--storage", str(storage)],
                        capture_output=True, text=True, timeout=30)
-    assert r.returncode == 2 and "not a board storage image" in r.stderr
+    assert r.returncode == 2 and "not a mps2-an386 storage image (8192 bytes expected, 5 found)" in r.stderr

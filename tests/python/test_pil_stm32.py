@@ -107,9 +107,40 @@ def test_boots_detects_emulation_and_stops_in_order(images, tmp_path):
     assert proc.returncode == 0, err
     assert "auvmpc: stm32f405 firmware up" in out
     assert "no RCC (emulation)" in out
-    assert "parameter storage is RAM only" in out
+    assert "parameter storage in RAM at 0x2001F000" in out
     assert out.rstrip().endswith("auvmpc-fw: stopped"), out
-    assert not (tmp_path / "fw.storage").exists()  # RAM-only storage: nothing written back
+    # the emulation's RAM image is written back (4 KiB), with no image in it: nothing was saved
+    assert (tmp_path / "fw.storage").stat().st_size == 4096
+    assert (tmp_path / "fw.storage").read_bytes()[:4] != b"PTSE"
+
+
+@needs_qemu
+def test_parameters_survive_a_restart_through_the_runners_storage(images, tmp_path):
+    """Under emulation the board keeps its parameters in a RAM image that QEMU's runner saves to
+    --storage when QEMU ends and preloads at the next start: a parameter read at start-up only
+    (VEHICLE) set in one run is in force in the next, as with the flash store on the part. A BlueROV2
+    Heavy run through hil_sim (which stores VEHICLE, then restarts the board) then flies that preset:
+    before, the board came back as the paper vehicle and drifted metres off station."""
+    from hil_sim import HilConfig
+    from hil_sim.runner import _Link
+
+    link = _Link(HilConfig(firmware=str(QEMU_ELF), target="stm32f405"), vehicle=1)  # store, restart
+    try:
+        values, _ = link.read_params()
+        image = Path(link._state.name) / "board.storage"
+        saved = image.read_bytes()
+    finally:
+        link.close()
+        link.remove_state()
+    assert values["VEHICLE"] == 1.0, values["VEHICLE"]  # the BlueROV2 Heavy, kept across the restart
+    assert len(saved) == 4096 and saved[:4] == b"PTSE"
+    d = tmp_path / "run"
+    d.mkdir()
+    r = hil_sim("--target", "stm32f405", "--firmware", str(QEMU_ELF), "--scenario", "bluerov2-station",
+                "--duration", "25", "--odometry-every", "2", "--json", str(d / "run.json"))
+    assert r.returncode == 0, r.stdout + r.stderr
+    err = json.loads((d / "run.json").read_text())["metrics"]["position_error"]
+    assert err["max"] < 0.01, err  # measured mean 0.0002 m (with the paper vehicle's model: 8.5 m)
 
 
 def hil_sim(*args: str, timeout: float = 180) -> subprocess.CompletedProcess:

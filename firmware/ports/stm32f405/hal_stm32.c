@@ -9,7 +9,8 @@
  * (firmware/drivers/stm32/flash_store.[ch]: sectors 10 and 11 used
  * alternately, records with a sequence number and CRC) through the RM0090
  * sequences. Under emulation (QEMU's flash is ROM and its flash interface
- * reads 0) a RAM image stands in: a save holds until QEMU exits. A save that
+ * reads 0) a RAM image stands in, which QEMU's runner keeps in a file
+ * across runs (--storage). A save that
  * erases stalls the CPU up to 2 s: the poll watchdog is held meanwhile and
  * the IWDG's window (about 4 s) covers it; the board clock loses the stall.
  */
@@ -23,9 +24,23 @@
 #include "flash_store.h"
 
 /* ---- storage: the flash store on the part, a RAM image under emulation ---- */
-static uint8_t auvmpc_ram_image[AUVMPC_HAL_STORAGE_MAX];
-static size_t auvmpc_ram_len;
-static bool auvmpc_ram_valid;
+/* The emulation's image: at the linker's auvmpc_ld_emu_store (the top 4 KiB
+ * of SRAM, 0x2001F000), which the start-up code does not zero, so that QEMU's
+ * runner (qemu_run.py) can preload it from a file before the reset and save
+ * it when QEMU ends: the parameters then survive a restart as on the part.
+ * magic marks an image written by a save (QEMU's RAM starts zeroed); len
+ * beyond the image is no image. The application checks its own record. */
+#define AUVMPC_EMU_MAGIC 0x45535450u /* "PTSE" */
+#if AUVMPC_HAL_STORAGE_MAX + 8u > 4096u
+#error "hal_stm32: the emulation's parameter image does not fit the linker's 4 KiB EMUSTORE"
+#endif
+typedef struct {
+    uint32_t magic;
+    uint32_t len;
+    uint8_t data[AUVMPC_HAL_STORAGE_MAX];
+} auvmpc_emu_image_t;
+extern auvmpc_emu_image_t auvmpc_ld_emu_store; /* the linker script's address */
+#define auvmpc_emu_image auvmpc_ld_emu_store
 
 static auvmpc_stm32_flash_t auvmpc_flash;
 static auvmpc_flash_ops_t auvmpc_flash_ops;
@@ -61,11 +76,12 @@ bool auvmpc_hal_storage_load(uint8_t *buf, size_t cap, size_t *len)
         auvmpc_hal_info.copies_valid = found ? 1u : 0u;
         return found;
     }
-    if (!auvmpc_ram_valid || auvmpc_ram_len > cap) {
+    if (auvmpc_emu_image.magic != AUVMPC_EMU_MAGIC || auvmpc_emu_image.len > AUVMPC_HAL_STORAGE_MAX
+        || auvmpc_emu_image.len > cap) {
         return false;
     }
-    memcpy(buf, auvmpc_ram_image, auvmpc_ram_len);
-    *len = auvmpc_ram_len;
+    memcpy(buf, auvmpc_emu_image.data, auvmpc_emu_image.len);
+    *len = auvmpc_emu_image.len;
     return true;
 }
 
@@ -84,11 +100,12 @@ bool auvmpc_hal_storage_save(const uint8_t *buf, size_t len)
         auvmpc_hal_info.reason = ok ? "" : "flash store: save failed";
         return ok;
     }
+    auvmpc_emu_image.magic = 0u; /* a restart in the middle: no image, not half of one */
     if (len > 0u) {
-        memcpy(auvmpc_ram_image, buf, len);
+        memcpy(auvmpc_emu_image.data, buf, len);
     }
-    auvmpc_ram_len = len;
-    auvmpc_ram_valid = true;
+    auvmpc_emu_image.len = (uint32_t)len;
+    auvmpc_emu_image.magic = AUVMPC_EMU_MAGIC;
     return true;
 }
 

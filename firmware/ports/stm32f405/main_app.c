@@ -62,7 +62,7 @@ int main(void)
         (void)auvmpc_board_console_write("auvmpc: 168 MHz from HSE 8 MHz (PLL), APB1 42 MHz, APB2 84 MHz\r\n");
     }
     (void)auvmpc_board_console_write(auvmpc_board_emulated()
-                                         ? "auvmpc: parameter storage is RAM only (emulation: the flash is ROM)\r\n"
+                                         ? "auvmpc: parameter storage in RAM at 0x2001F000 (emulation: the flash is ROM)\r\n"
                                          : "auvmpc: parameter storage in flash sectors 10 and 11\r\n");
     auvmpc_fw_run();
     return 0;

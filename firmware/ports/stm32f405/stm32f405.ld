@@ -12,6 +12,10 @@
  *               which no DMA stream ever reads or writes.
  *   0x20000000  SRAM1+2, 128 KiB: .data and the remaining .bss, among them
  *               the USART rings (what a DMA-driven driver would touch).
+ *               Its top 4 KiB (0x2001F000) hold the parameter image when
+ *               the board runs under emulation (hal_stm32.c; not zeroed at
+ *               start, so that QEMU's runner can preload and save it); the
+ *               part keeps its parameters in the flash store instead.
  */
 ENTRY(auvmpc_isr_reset)
 
@@ -21,7 +25,8 @@ MEMORY
 {
     FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 768K
     CCM   (rw)  : ORIGIN = 0x10000000, LENGTH = 64K
-    RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
+    RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 124K
+    EMUSTORE (rw) : ORIGIN = 0x2001F000, LENGTH = 4K  /* the parameter image under emulation */
 }
 
 INCLUDE stm32f405_sections.ld

@@ -16,7 +16,8 @@ MEMORY
 {
     FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 768K
     CCM   (rw)  : ORIGIN = 0x20020000, LENGTH = 64K
-    RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
+    RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 124K
+    EMUSTORE (rw) : ORIGIN = 0x2001F000, LENGTH = 4K  /* the parameter image under emulation */
 }
 
 INCLUDE stm32f405_sections.ld

@@ -65,5 +65,12 @@ SECTIONS
         auvmpc_ld_bss_end = .;
     } > RAM
 
+    /* The emulation's parameter image (hal_stm32.c) is no section, only an
+       address: a section would put an ELF segment there, which QEMU's loader
+       zero-fills over the image its runner preloads (and refuses as an
+       overlap); the start-up code does not zero it either. */
+    auvmpc_ld_emu_store = ORIGIN(EMUSTORE);
+    auvmpc_ld_emu_store_size = LENGTH(EMUSTORE);
+
     /DISCARD/ : { *(.ARM.attributes.discard) }
 }

@@ -6,8 +6,8 @@
 --machine: mps2-an386 (default) or netduinoplus2 (the stm32f405 board,
 whose USART1/USART2/USART3 QEMU maps to the three -serial options in that
 order, as the mps2-an386 maps UART0/UART1/UART2). The netduinoplus2 image
-keeps its parameters in RAM (no flash store yet): --storage is accepted and
-not persisted there.
+keeps its parameters in a RAM image under emulation (QEMU's STM32 flash is
+ROM): its 4 KiB at 0x2001F000 are what --storage loads and saves there.
 
 UART0 (MAVLink) and UART1 (SLCAN) become TCP servers on 127.0.0.1 (port 0:
 a free port), UART2 (the console) is copied to stdout. The first stdout line
@@ -20,7 +20,8 @@ It is printed once QEMU listens on both ports. SIGINT/SIGTERM first asks the
 firmware for an orderly stop (the line "shutdown" on its console: zero
 thrust, STATUSTEXT, disarm; the firmware answers "auvmpc-fw: stopped"),
 waiting at most 3 s for it, then ends QEMU. With --storage, FILE (the
-board's 8 KiB parameter area, 0x003FE000) is loaded into the board at start
+board's parameter area: mps2-an386 8 KiB at 0x003FE000, netduinoplus2 4 KiB
+at 0x2001F000) is loaded into the board at start
 when it exists and written back (atomically, through QMP's pmemsave) when the run ends, so parameters survive a restart as they do with
 the POSIX firmware's storage file. Exit status: 0 after SIGINT or
 SIGTERM (QEMU is killed), 3 when the firmware reported a fault (the
@@ -44,9 +45,10 @@ import time
 
 DEFAULT_ELF = os.path.join(os.path.dirname(__file__), "..", "..", "..", "..", "build", "mps2-an386", "auvmpc-fw.elf")
 EXIT_FAULT, EXIT_TIMEOUT = 3, 4
-STORAGE_ADDR, STORAGE_SIZE = 0x003FE000, 8192  # mps2_an386.ld, board.h
-# Machines and whether their image has a storage area the runner can preload and save.
-MACHINES = {"mps2-an386": True, "netduinoplus2": False}
+# Machines and their storage area (address, size) that the runner preloads and saves:
+# mps2-an386: the reserved area of mps2_an386.ld (board.h); netduinoplus2: the
+# STM32F405 image's emulation parameter image (.auvmpc_emu_store, hal_stm32.c).
+MACHINES = {"mps2-an386": (0x003FE000, 8192), "netduinoplus2": (0x2001F000, 4096)}
 # Machines whose serial ports drop what arrives before the firmware enables
 # them (QEMU 7.2's STM32 USART drops bytes while UE/RE are off): the ports
 # line waits for the board's boot line on the console ("... firmware up").
@@ -63,11 +65,12 @@ def free_port() -> int:
 def qemu_command(qemu: str, elf: str, ports: tuple[int, int], icount: str,
                  monitor: str | None = None, preload: str | None = None,
                  machine: str = "mps2-an386") -> list[str]:
+    addr = MACHINES[machine][0]
     cmd = [qemu, "-M", machine, "-icount", icount, "-nographic", "-monitor", "none", "-kernel", elf]
     if monitor:
         cmd += ["-qmp", f"unix:{monitor},server=on,wait=off"]
     if preload:
-        cmd += ["-device", f"loader,file={preload},addr={STORAGE_ADDR:#x},force-raw=on"]
+        cmd += ["-device", f"loader,file={preload},addr={addr:#x},force-raw=on"]
     for p in ports:
         cmd += ["-serial", f"tcp:127.0.0.1:{p},server=on,wait=off,nodelay=on"]
     return cmd + ["-serial", "stdio"]
@@ -100,14 +103,15 @@ def qmp_command(path: str, command: str, arguments: dict, timeout: float = 5.0) 
         return msg
 
 
-def save_storage(monitor: str, storage: str, workdir: str) -> bool:
+def save_storage(monitor: str, storage: str, workdir: str, machine: str = "mps2-an386") -> bool:
     tmp = os.path.join(workdir, "storage.tmp")
+    addr, size = MACHINES[machine]
     try:
-        qmp_command(monitor, "pmemsave", {"val": STORAGE_ADDR, "size": STORAGE_SIZE, "filename": tmp})
+        qmp_command(monitor, "pmemsave", {"val": addr, "size": size, "filename": tmp})
     except OSError as e:
         print(f"qemu_run: could not save the storage: {e}", file=sys.stderr)
         return False
-    if not os.path.exists(tmp) or os.path.getsize(tmp) != STORAGE_SIZE:
+    if not os.path.exists(tmp) or os.path.getsize(tmp) != size:
         print("qemu_run: QEMU did not write the storage image", file=sys.stderr)
         return False
     # Next to the target first, then rename: the old image or the new one, never half.
@@ -158,12 +162,12 @@ def main() -> int:
     if args.machine not in MACHINES:
         print(f"qemu_run: bad --machine {args.machine!r} (expected one of {', '.join(MACHINES)})", file=sys.stderr)
         return 2
-    if not MACHINES[args.machine]:
-        args.storage = None  # RAM-only parameters on this board: nothing to load or save
+    storage_size = MACHINES[args.machine][1]
     preload = None
     if args.storage and os.path.exists(args.storage):
-        if os.path.getsize(args.storage) != STORAGE_SIZE:
-            print(f"qemu_run: {args.storage}: not a board storage image ({STORAGE_SIZE} bytes expected)",
+        if os.path.getsize(args.storage) != storage_size:
+            print(f"qemu_run: {args.storage}: not a {args.machine} storage image ({storage_size} bytes expected, "
+                  f"{os.path.getsize(args.storage)} found)",
                   file=sys.stderr)
             return 2
         preload = os.path.abspath(args.storage)
@@ -240,7 +244,7 @@ def main() -> int:
         return 0
     finally:
         if proc.poll() is None and monitor is not None:
-            save_storage(monitor, args.storage, workdir)
+            save_storage(monitor, args.storage, workdir, args.machine)
         if proc.poll() is None:
             proc.kill()
         proc.wait(timeout=10)
