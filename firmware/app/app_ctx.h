@@ -198,23 +198,6 @@ static inline uint16_t app_mission_first(void)
     return app_ardusub() ? 1u : 0u;
 }
 
-/** The first mission item that is a waypoint: after home (ArduSub face) and
- * after a DO_CHANGE_SPEED there (stored with frame MAV_FRAME_MISSION, the
- * speed in its radius field). O(1). */
-static inline uint16_t app_mission_nav_first(void)
-{
-    const uint16_t f = app_mission_first();
-    return (uint16_t)(f + ((app.mis.mission_count > f && app.mis.mission_raw[f].frame == MAV_FRAME_MISSION) ? 1u : 0u));
-}
-
-/** The mission's DO_CHANGE_SPEED speed, m/s (0: none, MIS_SPEED). O(1). */
-static inline float app_mission_speed(void)
-{
-    const uint16_t f = app_mission_first();
-    return (app.mis.mission_count > f && app.mis.mission_raw[f].frame == MAV_FRAME_MISSION) ? app.mis.mission_raw[f].radius
-                                                                                            : 0.0f;
-}
-
 /** Whether a message's target is this system (or all) and component (or all). */
 static inline bool app_for_us(uint8_t target_system, uint8_t target_component)
 {

@@ -123,8 +123,8 @@ void app_mission_rebuild(void)
         app_item_t it = app.mis.mission_raw[k];
         it.frame = APP_ITEM_FRAME(it.frame);
         it.radius = app_item_accept(&app.mis.mission_raw[k]); /* a loiter's time, a packed hold: not a radius */
-        if (APP_ITEM_KIND(app.mis.mission_raw[k].frame) == APP_KIND_DELAY) {
-            memset(&app.mis.mission[k], 0, sizeof app.mis.mission[k]); /* no position */
+        if (it.frame == MAV_FRAME_MISSION) {
+            memset(&app.mis.mission[k], 0, sizeof app.mis.mission[k]); /* a delay, a speed: no position */
             app.mis.mission[k].yaw = (auvmpc_real_t)NAN;
             continue;
         }
@@ -173,7 +173,7 @@ static void app_on_guided_item(const mavlink_message_t *m, const mavlink_mission
  * MIS_ACC_RAD; at most 655 m with a hold) and a pass radius (param3, 0..1000
  * m, not with a hold; 0 or NaN passes through; docs/protocol.md), NAV_LOITER_TIME (param1 0..65535 s),
  * NAV_LOITER_UNLIM, NAV_DELAY (param1 0..65535 s; no time of day), and
- * DO_CHANGE_SPEED as the first item (the mission's speed, param2); the
+ * DO_CHANGE_SPEED anywhere (param2 0..5 m/s from there on, -1 or -2 no change); the
  * loiters' radius (param3) is not used (a hold at the point); anything else is refused with a STATUSTEXT
  * naming the item and the reason (MISSION_ACK says which field). */
 static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
@@ -181,12 +181,10 @@ static uint8_t app_item_check(const mavlink_mission_item_int_t *it)
     app_text_t t = {{0}, 0u};
     uint8_t res = MAV_MISSION_ACCEPTED;
     const char *why = NULL;
-    if (it->command == MAV_CMD_DO_CHANGE_SPEED && it->seq != app_mission_first()) {
-        res = MAV_MISSION_UNSUPPORTED;
-        why = "DO_CHANGE_SPEED not first";
-    } else if (it->command == MAV_CMD_DO_CHANGE_SPEED && !(it->param2 > 0.0f && it->param2 <= 5.0f)) {
+    if (it->command == MAV_CMD_DO_CHANGE_SPEED && !(it->param2 > 0.0f && it->param2 <= 5.0f) &&
+        it->param2 != -1.0f && it->param2 != -2.0f) {
         res = MAV_MISSION_INVALID_PARAM2;
-        why = "speed not in 0..5 m/s";
+        why = "speed not in 0..5 m/s, -1, -2";
     } else if (it->command == MAV_CMD_DO_CHANGE_SPEED) {
         res = MAV_MISSION_ACCEPTED;
     } else if ((it->command == MAV_CMD_NAV_LOITER_TIME || it->command == MAV_CMD_NAV_DELAY) &&
@@ -287,11 +285,13 @@ void app_on_mission_item_int(const mavlink_message_t *m)
     no_pos = it.seq == 0u && app_mission_first() > 0u;
     res = no_pos ? MAV_MISSION_ACCEPTED : app_item_check(&it);
     if (!no_pos && res == MAV_MISSION_ACCEPTED && it.command == MAV_CMD_DO_CHANGE_SPEED) {
-        no_pos = true; /* no position: kept as frame MISSION with the speed in the radius (app_ctx.h) */
+        no_pos = true; /* no position: kept as sent (APP_ITEM_SPEED) */
         memset(&raw, 0, sizeof raw);
         raw.frame = MAV_FRAME_MISSION;
         raw.radius = it.param2;
-        raw.yaw = (float)NAN;
+        raw.z = it.param1;
+        memcpy(&raw.y, &it.param3, sizeof raw.y);
+        raw.yaw = it.param4;
     } else if (!no_pos && res == MAV_MISSION_ACCEPTED && it.command == MAV_CMD_NAV_DELAY) {
         no_pos = true; /* no position: kept as frame MISSION, the time in the radius */
         memset(&raw, 0, sizeof raw);
@@ -358,18 +358,20 @@ static void app_send_mission_item(uint8_t sys, uint8_t comp, uint16_t seq)
 {
     mavlink_message_t msg;
     const app_item_t *w = &app.mis.mission_raw[seq]; /* as it was sent */
-    const bool speed = w->frame == MAV_FRAME_MISSION; /* DO_CHANGE_SPEED (app_ctx.h) */
+    const bool speed = APP_ITEM_SPEED(*w);
+    float p3;
     static const uint16_t cmd[5] = {MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_TIME, MAV_CMD_NAV_LOITER_UNLIM,
                                     MAV_CMD_NAV_DELAY, MAV_CMD_NAV_WAYPOINT};
     const uint8_t kind = APP_ITEM_KIND(w->frame) <= APP_KIND_WP_HOLD ? APP_ITEM_KIND(w->frame) : 0u;
     const bool timed = kind == APP_KIND_LOITER_TIME || kind == APP_KIND_DELAY; /* no yaw */
     const bool pass = !speed && kind == APP_KIND_WAYPOINT && w->radius < 0.0f; /* a pass radius (param3) */
+    memcpy(&p3, &w->y, sizeof p3); /* a speed's param3 */
     mavlink_msg_mission_item_int_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, sys, comp, seq,
                                            APP_ITEM_FRAME(w->frame), speed ? MAV_CMD_DO_CHANGE_SPEED : cmd[kind],
                                            seq == app.mis.mission_current ? 1u : 0u, 1u,
-                                           speed ? 1.0f : app_item_time(w), speed ? w->radius : pass ? 0.0f : app_item_accept(w),
-                                           speed ? -1.0f : (pass ? -w->radius : 0.0f), (speed || timed) ? 0.0f : w->yaw, w->x, w->y, w->z,
-                                           MAV_MISSION_TYPE_MISSION);
+                                           speed ? w->z : app_item_time(w), speed ? w->radius : pass ? 0.0f : app_item_accept(w),
+                                           speed ? p3 : (pass ? -w->radius : 0.0f), (timed || (speed && w->yaw != w->yaw)) ? 0.0f : w->yaw, w->x,
+                                           speed ? 0 : w->y, speed ? 0.0f : w->z, MAV_MISSION_TYPE_MISSION);
     app_send(&msg);
 }
 
@@ -440,7 +442,10 @@ void app_on_mission_set_current(const mavlink_message_t *m)
         app_statustext(MAV_SEVERITY_WARNING, "mission: no such item");
         return;
     }
-    app.mis.mission_current = r.seq > app_mission_nav_first() ? r.seq : app_mission_nav_first(); /* a waypoint */
+    app.mis.mission_current = r.seq > app_mission_nav_first() ? app_mission_skip(r.seq) : app_mission_nav_first();
+    if (app.mis.mission_current >= app.mis.mission_count) {
+        app.mis.mission_current = app_mission_nav_first(); /* only speed items on: from the start */
+    }
     app.mis.holding = false;
     if (app.modes.running && app.modes.running_source == APP_SRC_MISSION &&
         app_auto_leg(app.mis.mission_current) != AUVMPC_OK) {
@@ -467,7 +472,7 @@ static bool app_item_at(const auvmpc_traj_waypoint_t *w)
         w->accept_radius > AUVMPC_R(0.0) ? w->accept_radius : (auvmpc_real_t)app_p(app.mis.idx_mis_acc);
     /* a joined corner (app_mission_direct): reached once the reference is on the next line, not
      * before (the line on runs from the corner's time: reached early, the reference would wait there) */
-    const bool joined = app.modes.leg_direct && app.modes.join_item == app.mis.mission_current + 1u;
+    const bool joined = app.modes.leg_direct && app.modes.join_item == app_mission_skip((uint16_t)(app.mis.mission_current + 1u));
     const bool turned =
         joined && app.nav.clock_us >= app.modes.traj_t0_us + (uint64_t)(app.modes.direct.t_end * AUVMPC_R(1e6));
     if ((w->yaw == w->yaw && APP_FABS(auvmpc_wrap_pi(app.nav.eta[4] - w->yaw)) > AUVMPC_R(0.1)) ||
@@ -521,17 +526,18 @@ void app_mission_progress(void)
         }
     }
     app.mis.holding = false;
-    mavlink_msg_mission_item_reached_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, c);
-    app_send(&msg);
-    app.mis.mission_current++;
+    while (app.mis.mission_current < app_mission_skip((uint16_t)(c + 1u))) { /* c, and the speed items after it, passed */
+        mavlink_msg_mission_item_reached_pack_chan(app.par.sysid, APP_COMPID, APP_CHAN, &msg, app.mis.mission_current++);
+        app_send(&msg);
+    }
     app_send_mission_current();
     if (app.mis.mission_current >= app.mis.mission_count) {
         app_statustext(MAV_SEVERITY_INFO, "mission complete");
     } else if ((c >= app.modes.leg_end || app.modes.leg_direct) && app_auto_leg(app.mis.mission_current) != AUVMPC_OK) {
         app_hold_here();
         app_statustext(MAV_SEVERITY_WARNING, "mission: no path on, holding");
-    } else if (APP_ITEM_KIND(app.mis.mission_raw[c + 1u].frame) == APP_KIND_DELAY) {
-        app_hold_start(c + 1u); /* a delay counts from now */
+    } else if (APP_ITEM_KIND(app.mis.mission_raw[app.mis.mission_current].frame) == APP_KIND_DELAY) {
+        app_hold_start(app.mis.mission_current); /* a delay counts from now */
     }
 }
 

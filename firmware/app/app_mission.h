@@ -61,9 +61,31 @@ float app_item_time(const app_item_t *it);
 /** The acceptance radius of an item with a position, m (0: MIS_ACC_RAD). O(1). */
 float app_item_accept(const app_item_t *it);
 
-/** Whether AUTO may fly through item k without a stop into the line to k + 1:
- * k a plain waypoint (no hold, no yaw), k + 1 a position. O(1). */
+/** Whether AUTO may fly through item k without a stop into the line to the
+ * next item with a position (app_mission_skip(k + 1): over DO_CHANGE_SPEED
+ * items): k a plain waypoint (no hold, no yaw), the next a position. O(items). */
 bool app_join_ok(uint16_t k);
+
+/** Whether a kept item is a DO_CHANGE_SPEED (frame MAV_FRAME_MISSION, kind 0:
+ * the speed, param2, in its radius; param1 in z, param3's bits in y, param4 in yaw). */
+#define APP_ITEM_SPEED(it) ((it).frame == MAV_FRAME_MISSION)
+
+/** The first item at or after k that is not a DO_CHANGE_SPEED (mission_count
+ * when none). O(items), no memory. */
+uint16_t app_mission_skip(uint16_t k);
+
+/** The first DO_CHANGE_SPEED item at or after k (mission_count when none). O(items), no memory. */
+uint16_t app_mission_speed_next(uint16_t k);
+
+/** The first mission item flown: after home (ArduSub face) and the
+ * DO_CHANGE_SPEED items there. O(items). */
+uint16_t app_mission_nav_first(void);
+
+/** The leg to item k at the speed of the last DO_CHANGE_SPEED before it
+ * (one with param2 -1 or -2 changes nothing): lim->speed set to it, unless a
+ * speed override (DO_CHANGE_SPEED as a command) is in force or the mission has
+ * none before k (lim->speed kept: MIS_SPEED). O(k), no memory. */
+void app_leg_speed(uint16_t k, auvmpc_ref_limits_t *lim);
 
 /**
  * AUTO's direct line to item `from` (app_auto_leg, which passes app.modes'

@@ -325,9 +325,7 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     const bool shift = app.modes.leg_direct && app.modes.join_item == from && from > 0u; /* the joined line on */
     const uint64_t t0 = app.modes.traj_t0_us;
     app_path_limits(&lim);
-    if (app.modes.speed_override <= 0.0f && app_mission_speed() > 0.0f) {
-        lim.speed = (auvmpc_real_t)app_mission_speed(); /* the mission's DO_CHANGE_SPEED */
-    }
+    app_leg_speed(from, &lim); /* the mission's DO_CHANGE_SPEED before it */
     app.modes.traj_t0_us = app.nav.clock_us;
     app.modes.leg_end = from;
     app.modes.path_item0 = from;
@@ -338,7 +336,7 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     }
     if (app_p(app.modes.idx_mis_parts) == 0.0f) {
         /* MIS_PARTS 0: one path from the pose now through every item (what the host's reference plans) */
-        j = (uint16_t)(app.mis.mission_count - 1u);
+        j = (uint16_t)(app_mission_speed_next(from) - 1u); /* up to a DO_CHANGE_SPEED */
         err = auvmpc_traj_mission_start(&app.modes.path, &lim, app.nav.eta, &w[from], (int)(j - from + 1u));
         app.modes.leg_end = j;
         app.modes.leg_direct = false;
@@ -356,11 +354,11 @@ auvmpc_err_t app_auto_leg(uint16_t from)
     psi = b;
     /* the core's path on while the item is a plain waypoint and the next one a position without a sharp
      * turn. The core's path ends at rest: a run that meets a corner to join (a sharp turn, or a pass
-     * radius, param3) is flown on the joined direct lines instead, which do not stop at it. */
+     * radius, param3, a speed change) is flown on the joined direct lines, which do not stop at it. */
     while (j + 1u < app.mis.mission_count && APP_ITEM_KIND(raw[j].frame) == APP_KIND_WAYPOINT && w[j].yaw != w[j].yaw &&
            APP_ITEM_KIND(raw[j + 1u].frame) != APP_KIND_DELAY) {
         b = psi;
-        if (raw[j].radius < 0.0f ||
+        if (raw[j].radius < 0.0f || APP_ITEM_SPEED(raw[j + 1u]) || /* a pass radius, a speed change on */
             (app_bearing(w[j].x, w[j].y, &w[j + 1u], &b) && APP_FABS(auvmpc_wrap_pi(b - psi)) > APP_AUTO_TURN_MAX)) {
             corner = true;
             break;

@@ -1181,6 +1181,109 @@ static void test_mission_parts_delay_and_refusals(void **state)
     assert_int_equal(app.mis.mission_count, 3); /* the mission flown is kept */
 }
 
+/* A DO_CHANGE_SPEED item (param1..4 as sent; MAV_FRAME_MISSION, no position). */
+static void mission_speed(uint16_t seq, float p1, float p2, float p3, float p4)
+{
+    mavlink_message_t m;
+    mavlink_msg_mission_item_int_pack_chan(255, 190, APP_CHAN, &m, 1, 1, seq, MAV_FRAME_MISSION,
+                                           MAV_CMD_DO_CHANGE_SPEED, 0, 1, p1, p2, p3, p4, 0, 0, NAN,
+                                           MAV_MISSION_TYPE_MISSION);
+    clear_tail(&m);
+    finalize(&m, MAVLINK_MSG_ID_MISSION_ITEM_INT);
+    gcs_send(&m);
+    deliver(1000);
+}
+
+/* Item seq read back (MISSION_REQUEST_INT): the MISSION_ITEM_INT answered into *out. */
+static void mission_read(uint16_t seq, mavlink_mission_item_int_t *out)
+{
+    mavlink_message_t m;
+    harness_out_n = 0;
+    mavlink_msg_mission_request_int_pack_chan(255, 190, APP_CHAN, &m, 1, 1, seq, MAV_MISSION_TYPE_MISSION);
+    clear_tail(&m);
+    finalize(&m, MAVLINK_MSG_ID_MISSION_REQUEST_INT);
+    gcs_send(&m);
+    deliver(1000);
+    assert_non_null(sent(MAVLINK_MSG_ID_MISSION_ITEM_INT));
+    mavlink_msg_mission_item_int_decode(sent(MAVLINK_MSG_ID_MISSION_ITEM_INT), out);
+}
+
+/* DO_CHANGE_SPEED anywhere in a mission (MAVSDK's Mission puts one after each
+ * waypoint with a speed): taken, read back as sent, the legs after it planned
+ * at its speed (the joined corner no faster than the slower leg), -1 no
+ * change; the speed items passed with their MISSION_ITEM_REACHED and
+ * MISSION_CURRENT on the next waypoint; a speed out of 0..5 refused. */
+static void test_mission_speed_anywhere(void **state)
+{
+    mavlink_mission_item_int_t it;
+    uint64_t t = 1;
+    uint16_t seen[8];
+    unsigned n_seen = 0;
+    size_t i;
+    (void)state;
+    odometry(t, 0, 10, 3, 0); /* facing north */
+    command(MAV_CMD_COMPONENT_ARM_DISARM, 1.0f);
+    deliver(1000);
+    mission_count(8);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0); /* home */
+    mission_item(1, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 10, 10, 3);
+    mission_speed(2, 1.0f, 0.3f, -1.0f, 0.0f);
+    mission_item(3, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 20, 10, 3);
+    mission_speed(4, 1.0f, 0.8f, -1.0f, 0.0f);
+    mission_item(5, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 20, 20, 3);
+    mission_speed(6, 0.0f, -1.0f, 40.0f, 0.0f); /* no change: 0.8 on */
+    mission_item(7, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 30, 20, 3);
+    assert_int_equal(mission_acked(), MAV_MISSION_ACCEPTED);
+    assert_int_equal(app.mis.mission_count, 8);
+    mission_read(2, &it);
+    assert_int_equal(it.command, MAV_CMD_DO_CHANGE_SPEED);
+    assert_int_equal(it.frame, MAV_FRAME_MISSION);
+    assert_true(it.param1 == 1.0f && it.param2 == 0.3f && it.param3 == -1.0f && it.param4 == 0.0f);
+    mission_read(6, &it);
+    assert_true(it.param1 == 0.0f && it.param2 == -1.0f && it.param3 == 40.0f && it.param4 == 0.0f);
+    command(MAV_CMD_MISSION_START, 0.0f);
+    deliver(1000);
+    assert_int_equal(app_mode(), APP_MODE_AUTO);
+    /* to item 1 at MIS_SPEED (0.5), joined over the speed item into the line to 3 at 0.3 */
+    assert_true(app.modes.leg_direct);
+    assert_int_equal(app.modes.join_item, 3);
+    assert_true(fabsf((float)app.modes.direct.vpk - 0.5f) < 1e-3f);
+    assert_true(app.modes.direct.v1 > 0.1f && app.modes.direct.v1 <= 0.3f + 1e-4f);
+    assert_true(fabsf((float)app.modes.direct_next.vpk - 0.3f) < 1e-3f);
+    /* at item 1 once the reference has turned its corner: REACHED 1 and 2, current 3 */
+    harness_out_n = 0;
+    t += (uint64_t)(app.modes.direct.t_end * 1e6f) + 500000u;
+    odometry(t, 10.2f, 10, 3, 0);
+    deliver(1000);
+    for (i = 0; i < harness_out_n && n_seen < 8u; ++i) {
+        if (harness_out[i].msgid == MAVLINK_MSG_ID_MISSION_ITEM_REACHED) {
+            seen[n_seen++] = mavlink_msg_mission_item_reached_get_seq(&harness_out[i]);
+        }
+    }
+    assert_int_equal(n_seen, 2);
+    assert_int_equal(seen[0], 1);
+    assert_int_equal(seen[1], 2);
+    assert_non_null(sent(MAVLINK_MSG_ID_MISSION_CURRENT));
+    assert_int_equal(mavlink_msg_mission_current_get_seq(sent(MAVLINK_MSG_ID_MISSION_CURRENT)), 3);
+    assert_int_equal(app.mis.mission_current, 3);
+    /* the line to 3 at 0.3 now flown, the one on to 5 planned at 0.8 (above MIS_SPEED) */
+    assert_true(fabsf((float)app.modes.direct.vpk - 0.3f) < 1e-3f);
+    assert_int_equal(app.modes.join_item, 5);
+    assert_true(app.modes.direct.v1 <= 0.3f + 1e-4f);
+    assert_true(app.modes.direct_next.vpk > 0.6f && app.modes.direct_next.vpk <= 0.8f + 1e-3f);
+    /* refused with the item named: a speed over 5 m/s, a speed of 0 */
+    mission_count(3);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
+    mission_item(1, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 10, 10, 3);
+    mission_speed(2, 1.0f, 6.0f, -1.0f, 0.0f);
+    assert_int_equal(mission_acked(), MAV_MISSION_INVALID_PARAM2);
+    mission_count(2);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
+    mission_speed(1, 1.0f, 0.0f, -1.0f, 0.0f);
+    assert_int_equal(mission_acked(), MAV_MISSION_INVALID_PARAM2);
+    assert_int_equal(app.mis.mission_count, 8); /* the mission flown is kept */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1206,6 +1309,7 @@ int main(void)
         cmocka_unit_test_setup(test_pilot_modes_references, setup),
         cmocka_unit_test_setup(test_telemetry_table_and_health, setup),
         cmocka_unit_test_setup(test_mission_parts_delay_and_refusals, setup),
+        cmocka_unit_test_setup(test_mission_speed_anywhere, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
