@@ -197,22 +197,28 @@ def _heartbeat(sitl: SitlProcess) -> Any:
         conn.close()
 
 
+def _generic(sitl: SitlProcess) -> tuple[Mavsdk, Any]:
+    """The SITL switched to the generic face (MAV_PROFILE 1), then a new MAVSDK session on it."""
+    sitl.out.expect(r"new state: origin", 30)
+    m, system = _connect(sitl.port)
+    # PARAM_SET by MavlinkDirect: MAVSDK's set_param_int would wait for a C-cast echo, and the
+    # echo of this one comes in the new face's byte-wise encoding
+    fields = {"target_system": 1, "target_component": 1, "param_id": "MAV_PROFILE", "param_value": 1.0,
+              "param_type": 6}  # MAV_PARAM_TYPE_INT32, the value cast (the face it is sent to)
+    MavlinkDirect(system).send_message(MavlinkMessage("PARAM_SET", 0, 0, 1, 1, json.dumps(fields)))
+    _until("the generic heartbeat", lambda: _heartbeat(sitl).autopilot == 0,  # MAV_AUTOPILOT_GENERIC
+           timeout=20.0)
+    m.destroy()
+    m, system = _connect(sitl.port)  # a new session: MAVSDK takes the autopilot from its first heartbeat
+    assert system.autopilot_type() == Autopilot.GENERIC
+    return m, system
+
+
 def test_mavsdk_generic_face(tmp_path: Path) -> None:
     sitl = SitlProcess(tmp_path / "state", speed=SPEED)
     m = None
     try:
-        sitl.out.expect(r"new state: origin", 30)
-        m, system = _connect(sitl.port)
-        # PARAM_SET by MavlinkDirect: MAVSDK's set_param_int would wait for a C-cast echo, and the
-        # echo of this one comes in the new face's byte-wise encoding
-        fields = {"target_system": 1, "target_component": 1, "param_id": "MAV_PROFILE", "param_value": 1.0,
-                  "param_type": 6}  # MAV_PARAM_TYPE_INT32, the value cast (the face it is sent to)
-        MavlinkDirect(system).send_message(MavlinkMessage("PARAM_SET", 0, 0, 1, 1, json.dumps(fields)))
-        _until("the generic heartbeat", lambda: _heartbeat(sitl).autopilot == 0,  # MAV_AUTOPILOT_GENERIC
-               timeout=20.0)
-        m.destroy()
-        m, system = _connect(sitl.port)  # a new session: MAVSDK takes the autopilot from its first heartbeat
-        assert system.autopilot_type() == Autopilot.GENERIC
+        m, system = _generic(sitl)
         tel, act, par, mis = Telemetry(system), Action(system), Param(system), Mission(system)
         par.set_param_int("MIS_LOC_SCALE", 6)  # byte-wise now (mavlink_parameter_client.cpp)
         assert par.get_param_int("MIS_LOC_SCALE") == 6
@@ -227,8 +233,7 @@ def test_mavsdk_generic_face(tmp_path: Path) -> None:
         here = tel.position()
         k = M_PER_DEG * math.cos(math.radians(here.latitude_deg))
         alt = here.relative_altitude_m
-        # fly-through waypoints (hold 0), an acceptance radius, no speed (a speed would make MAVSDK put a
-        # DO_CHANGE_SPEED before each waypoint: only a first one is taken)
+        # fly-through waypoints (hold 0), an acceptance radius, no speed (test_mavsdk_mission_speeds has them)
         wp = lambda n, e: MissionItem(latitude_deg=here.latitude_deg + n / M_PER_DEG,
                                       longitude_deg=here.longitude_deg + e / k, relative_altitude_m=alt,
                                       is_fly_through=True, acceptance_radius_m=1.0)
@@ -244,6 +249,72 @@ def test_mavsdk_generic_face(tmp_path: Path) -> None:
         _until("back within 1.5 m", lambda: math.hypot((tel.position().latitude_deg - here.latitude_deg) * M_PER_DEG,
                                                      (tel.position().longitude_deg - here.longitude_deg) * k) < 1.5,
                timeout=60.0)
+    finally:
+        if m is not None:
+            m.destroy()
+        rc = sitl.stop()
+    assert rc == 0
+
+
+SPEED_TOL = 0.15  # the speed measured on a leg's middle within 15 % of the one asked
+
+
+def test_mavsdk_mission_speeds(tmp_path: Path) -> None:
+    """MAVSDK's Mission plugin with a speed on two items: it sends a DO_CHANGE_SPEED after each
+    (mission_impl.cpp, convert_to_int_items), taken anywhere; the mission is downloaded with the
+    speeds as set, started, finished, and each leg is flown at the speed set on the item before it."""
+    sitl = SitlProcess(tmp_path / "state", speed=SPEED)
+    m = None
+    try:
+        m, system = _generic(sitl)
+        tel, act, mis, direct = Telemetry(system), Action(system), Mission(system), MavlinkDirect(system)
+        sim = Sim(direct)
+        _until("health armable", lambda: tel.health().is_armable)
+        act.arm()
+        _until("armed", tel.armed)
+        act.hold()
+        _until("flight mode HOLD", lambda: tel.flight_mode() == FlightMode.HOLD)
+        here = tel.position()
+        k = M_PER_DEG * math.cos(math.radians(here.latitude_deg))
+        n0, e0 = _local_north_east(tel)
+        alt = here.relative_altitude_m
+        # A (4 m north) sets 0.3 m/s from there, B (6 m on) 0.6 m/s, C 8 m east of B
+        pts = [(4.0, 0.0), (10.0, 0.0), (10.0, 8.0)]
+        speeds = [0.3, 0.6, math.nan]
+        plan = MissionPlan([MissionItem(latitude_deg=here.latitude_deg + n / M_PER_DEG,
+                                        longitude_deg=here.longitude_deg + e / k, relative_altitude_m=alt,
+                                        is_fly_through=True, acceptance_radius_m=1.0, speed_m_s=v)
+                            for (n, e), v in zip(pts, speeds)])
+        mis.upload_mission(plan)
+        # read back as sent: MAVSDK takes a speed item only as it writes one (param1 1, param3 < 0, param4 0)
+        back = mis.download_mission().mission_items
+        assert len(back) == 3
+        assert [round(i.speed_m_s, 3) for i in back[:2]] == [0.3, 0.6], back
+        track: list[tuple[float, int, float, float]] = []  # sim time, current item, north, east
+        mis.start_mission()
+        _until("flight mode MISSION", lambda: tel.flight_mode() == FlightMode.MISSION)
+
+        def sample() -> bool:
+            n, e = _local_north_east(tel)
+            track.append((sim.t, mis.mission_progress().current, n - n0, e - e0))
+            return mis.is_mission_finished()
+
+        _until("the mission flown", sample, timeout=120.0)
+        assert mis.mission_progress().current == 3
+        measured = []
+        for leg, (a, b, v) in enumerate([(pts[0], pts[1], speeds[0]), (pts[1], pts[2], speeds[1])]):
+            length = math.hypot(b[0] - a[0], b[1] - a[1])
+            ux, uy = (b[0] - a[0]) / length, (b[1] - a[1]) / length
+            along = [(t, (n - a[0]) * ux + (e - a[1]) * uy) for t, cur, n, e in track if cur == leg + 1]
+            assert along, f"no sample on leg {leg + 1}"
+            lo, hi = 0.25 * length, 0.65 * length  # the leg's middle, clear of its corners
+            t_lo = next(t for t, s in along if s >= lo)
+            t_hi = next(t for t, s in along if s >= hi)
+            got = (hi - lo) / (t_hi - t_lo)
+            measured.append(got)
+            assert abs(got - v) <= SPEED_TOL * v, (leg + 1, got, v)
+        print(f"\nMAVSDK {mavsdk.__version__}, Mission plugin with speeds: leg A-B asked 0.30 m/s, flew "
+              f"{measured[0]:.3f}; leg B-C asked 0.60 m/s, flew {measured[1]:.3f} (sim time, the leg's 25-65 %)")
     finally:
         if m is not None:
             m.destroy()
