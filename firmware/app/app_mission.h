@@ -70,12 +70,15 @@ bool app_join_ok(uint16_t k);
  * the speed, param2, in its radius; param1 in z, param3's bits in y, param4 in yaw). */
 #define APP_ITEM_SPEED(it) ((it).frame == MAV_FRAME_MISSION)
 
-/** The first item at or after k that is not a DO_CHANGE_SPEED (mission_count
- * when none). O(items), no memory. */
-uint16_t app_mission_skip(uint16_t k);
+/** The first item at or after k that is (speed) or is not (!speed) a
+ * DO_CHANGE_SPEED; mission_count when none. O(items), no memory. */
+uint16_t app_mission_scan(uint16_t k, bool speed);
 
-/** The first DO_CHANGE_SPEED item at or after k (mission_count when none). O(items), no memory. */
-uint16_t app_mission_speed_next(uint16_t k);
+/** The first item at or after k that is not a DO_CHANGE_SPEED (app_mission_scan). */
+#define app_mission_skip(k) app_mission_scan((k), false)
+
+/** The first DO_CHANGE_SPEED item at or after k (app_mission_scan). */
+#define app_mission_speed_next(k) app_mission_scan((k), true)
 
 /** The first mission item flown: after home (ArduSub face) and the
  * DO_CHANGE_SPEED items there. O(items). */

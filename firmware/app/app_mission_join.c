@@ -7,17 +7,9 @@
 #include "mavlink_cfg.h"
 #include "app_ctx.h"
 
-uint16_t app_mission_skip(uint16_t k)
+uint16_t app_mission_scan(uint16_t k, bool speed)
 {
-    while (k < app.mis.mission_count && APP_ITEM_SPEED(app.mis.mission_raw[k])) {
-        ++k;
-    }
-    return k;
-}
-
-uint16_t app_mission_speed_next(uint16_t k)
-{
-    while (k < app.mis.mission_count && !APP_ITEM_SPEED(app.mis.mission_raw[k])) {
+    while (k < app.mis.mission_count && APP_ITEM_SPEED(app.mis.mission_raw[k]) != speed) {
         ++k;
     }
     return k;
@@ -62,7 +54,7 @@ static void app_item_point(uint16_t k, auvmpc_real_t p[3])
  * out allows (its own speed, app_leg_speed), 0 where it is not joined. */
 static auvmpc_real_t app_join_speed(uint16_t k, const auvmpc_real_t a[3], const auvmpc_ref_limits_t *lim)
 {
-    auvmpc_real_t c[3], b[3], v;
+    auvmpc_real_t c[3], b[3];
     const uint16_t n = app_mission_skip((uint16_t)(k + 1u));
     auvmpc_ref_limits_t out = *lim;
     const auvmpc_real_t r = app.mis.mission[k].accept_radius > AUVMPC_R(0.0)
@@ -74,8 +66,8 @@ static auvmpc_real_t app_join_speed(uint16_t k, const auvmpc_real_t a[3], const 
     app_item_point(k, c);
     app_item_point(n, b);
     app_leg_speed(n, &out);
-    v = auvmpc_traj_corner_speed(lim, a, c, b, r);
-    return out.speed < v ? out.speed : v;
+    out.speed = out.speed < lim->speed ? out.speed : lim->speed; /* the slower leg's */
+    return auvmpc_traj_corner_speed(&out, a, c, b, r);
 }
 
 auvmpc_err_t app_mission_direct(uint16_t from, const auvmpc_ref_limits_t *lim, bool shift, auvmpc_traj_direct_t *line,

@@ -19,7 +19,8 @@ BOARD_mps2-an386_CLOCK_HZ := 25000000
 BOARD_mps2-an386_CFLAGS   := -DAUVMPC_SMOKE_HAVE_MPC -DAUVMPC_PORT_ESC_REPORTS_LATE \
                              $(if $(filter -DAUVMPC_BOARD_RX_RING=%,$(BOARD_EXTRA_CFLAGS)),,-DAUVMPC_BOARD_RX_RING=512u)
 BOARD_mps2-an386_MAP      :=
-# flash < 112 KiB, static RAM < 48 KiB, stack < 4 KiB. (Until the state
+# flash < 116 KiB (112 KiB until DO_CHANGE_SPEED was taken anywhere in a
+# mission, +432 B, 24 B were left), static RAM < 48 KiB, stack < 4 KiB. (Until the state
 # estimator, the ground-station face, the presets and the thruster-fault
 # logic the image kept within 96 KiB of flash; with them it is about
 # 106 KiB after the behaviour-neutral savings of docs/firmware-m4.md
@@ -27,5 +28,5 @@ BOARD_mps2-an386_MAP      :=
 # SRAM, the STM32F405 768 KiB of code flash: the limit is ours, raised with
 # the features and kept tight so that growth shows. Static RAM is back
 # within 48 KiB with the 512-byte receive rings above.)
-BOARD_mps2-an386_LIMITS   := --max-flash 114688 --max-ram 49152 --max-stack 4096
+BOARD_mps2-an386_LIMITS   := --max-flash 118784 --max-ram 49152 --max-stack 4096
 BOARD_mps2-an386_QEMU     := mps2-an386
