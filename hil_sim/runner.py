@@ -73,7 +73,8 @@ from .fwview import (
     firmware_parameters,
     estimator_of_parameters,
     navigation_seen,
-    quaternion,
+    odometry_msg,
+    roll_seen,
     reference_scenario,
     reference_trajectory,
 )
@@ -141,7 +142,6 @@ class _Link:
         """vehicle: the preset's index (auvmpc.vehicles); not the default one: the firmware is started
         once to store VEHICLE (read at start-up only), then again on that storage."""
         self.cfg = cfg
-        self.nan21 = [math.nan] + [0.0] * 20
         self.last_odometry: tuple[int, list[float], list[float]] | None = None
         self._state: tempfile.TemporaryDirectory | None = None
         storage = None
@@ -248,13 +248,7 @@ class _Link:
     def odometry(self, t_us: int, eta: np.ndarray, nu: np.ndarray, roll: tuple[float, float] | None = None) -> None:
         """ODOMETRY of the 5-DOF pose; roll: (roll, roll rate) of a 6-DOF plant (else 0)."""
         mav = self.mav
-        phi, p = (0.0, 0.0) if roll is None else (float(roll[0]), float(roll[1]))
-        q = quaternion(float(eta[3]), float(eta[4]), phi)
-        d = mav.mav
-        msg = d.odometry_encode(t_us, 1, 12,  # MAV_FRAME_LOCAL_NED, MAV_FRAME_BODY_FRD
-                                float(eta[0]), float(eta[1]), float(eta[2]), q,
-                                float(nu[0]), float(nu[1]), float(nu[2]), p, float(nu[3]), float(nu[4]),
-                                self.nan21, self.nan21, 0, 0, 100)
+        msg = odometry_msg(mav.mav, t_us, eta, nu, roll)
         self.can.discard_pending()  # the RawCommand waited for next answers this ODOMETRY
         self.last_odometry = (t_us, [float(x) for x in eta], [float(x) for x in nu])
         mav.send(msg)
@@ -287,8 +281,8 @@ class FirmwareBackend:
         self.roundtrip = np.zeros(n_steps)
         self.link_stats: dict[str, Any] = {}
 
-    def decode(self, eta: Any, nu: Any, current: Any) -> tuple[np.ndarray, np.ndarray, Any]:
-        return navigation_seen(eta, nu, current)
+    def decode(self, eta: Any, nu: Any, current: Any, roll: Any = None) -> tuple[np.ndarray, np.ndarray, Any]:
+        return navigation_seen(eta, nu, current, roll)
 
     def reset(self) -> None:
         from .esc import EscBank
@@ -407,7 +401,7 @@ def _backend(scn: Scenario, cfg: HilConfig, settings: dict[str, Any], params: di
         ref = reference_scenario(scn, settings, cfg.precision)
         rctl, _ = host_sil.build_controller(ref, "dlmpc", cfg.precision)
         thr.on_limits = input_bounds_follow(rctl)  # as the firmware shrinks its MPC's input bounds
-        backend: Any = InProcessBackend(rctl, "dlmpc", decode=navigation_seen)
+        backend: Any = InProcessBackend(rctl, "dlmpc", decode=navigation_seen, roll_view=roll_seen)
         est = estimator_of_parameters(params)
         if est is not None:  # the firmware's estimator (app_nav.c), configured as its parameters say
             from auvmpc.native import Estimator
@@ -439,7 +433,7 @@ def _result(scn: Scenario, cfg: HilConfig, out: LoopOutcome, backend: InProcessB
                        "current_told": bool(scn.disturbance.told),
                        "mode": host_sil.mode_of(backend.ctl), "metric_start": scn.metric_start,
                        "thrusters": {"time_constant": thr.time_constant, "esc_status_hz": None,
-                                     "quantization_step_N": thr.quantization_step()},
+                                     "quantization_step_N": thr.quantization_step(), "vehicle": thr.vehicle},
                        "parameters": params})
         timing = {"wall_s": wall, "setup_s": 0.0, "loop_s": wall, "simulated_s": sim_s,
                   "real_time_factor": sim_s / wall if wall > 0 else math.inf}
@@ -452,7 +446,7 @@ def _result(scn: Scenario, cfg: HilConfig, out: LoopOutcome, backend: InProcessB
         "metric_start": scn.metric_start, "odometry_every": int(cfg.odometry_every),
         "navigation": None if scn.navigation is None else _nav_describe(scn.navigation, scn.dt),
         "thrusters": {"time_constant": cfg.thruster_time_constant, "esc_status_hz": cfg.esc_status_hz,
-                      "quantization_step_N": thr.quantization_step()},
+                      "quantization_step_N": thr.quantization_step(), "vehicle": thr.vehicle},
         "parameters": params,
     })
     timing = {"wall_s": wall, "setup_s": out.setup_s, "loop_s": out.loop_s, "simulated_s": sim_s,

@@ -144,3 +144,64 @@ def test_reference_sees_what_the_firmware_sees() -> None:
             check(t_us, eta, nu, t_us - 1)
     finally:
         link.close()
+
+
+def test_reference_sees_the_roll_the_firmware_sees() -> None:
+    """A 6-DOF plant's ODOMETRY carries the roll in its quaternion and the roll rate: navigation_seen
+    (given the roll) decodes pitch and yaw from that quaternion and roll_seen the roll row's (roll,
+    roll rate), equal to the float firmware's ATTITUDE bit for bit. Decoding the quaternion without
+    the roll gives other pitch and yaw bits (the reference was up to 1 157 RawCommand counts from the
+    BlueROV2 Heavy's float firmware that way, docs/hil.md)."""
+    from hil_sim.fwview import roll_seen
+
+    link = _Link(HilConfig(firmware=str(find_posix_firmware())))
+    rng = np.random.default_rng(11)
+    f32 = np.float32
+    differs = 0
+    try:
+        for k in range(6):
+            t_us = 1 + 50_000 * k
+            eta = np.concatenate([rng.normal(0.0, 7.0, 3), [rng.uniform(-0.4, 0.4), rng.uniform(-3.0, 3.0)]])
+            nu = rng.normal(0.0, 0.5, 5)
+            roll = (float(rng.uniform(-0.3, 0.3)), float(rng.normal(0.0, 0.2)))
+            link.odometry(t_us, eta, nu, roll)
+            link.can.wait_raw_command(2.0, None, link.alive)
+            link.mav.wait(lambda m, t=t_us: m.get_type() == "ACTUATOR_OUTPUT_STATUS" and m.time_usec == t, 10.0,
+                          "ACTUATOR_OUTPUT_STATUS of this ODOMETRY", link.alive)
+            att = link.mav.wait(lambda m: m.get_type() == "ATTITUDE", 10.0, "ATTITUDE", link.alive)
+            e, _, _ = navigation_seen(eta, nu, None, roll)
+            phi, p = roll_seen(eta, roll)
+            assert (att.pitch, att.yaw) == (f32(e[3]), f32(e[4])), (att, e)
+            assert (att.roll, att.rollspeed) == (f32(phi), f32(p)), (att, phi, p)
+            e0, _, _ = navigation_seen(eta, nu, None)
+            differs += int((f32(e0[3]), f32(e0[4])) != (f32(e[3]), f32(e[4])))
+    finally:
+        link.close()
+    assert differs >= 1, differs
+
+
+def test_parity_judges_thrust_through_the_runs_vehicle() -> None:
+    """hil_sim --parity's thrust and tau use the run's vehicle's curve (here the BlueROV2 Heavy's T200,
+    not the paper's): a thruster near zero either side of the deadband is more than a thousand counts
+    apart but less than one quantization step in thrust (the 1 157 counts of docs/hil.md)."""
+    from types import SimpleNamespace
+
+    from hil_sim.cli import parity
+
+    bl = Thrusters("double", 0.0, vehicle="bluerov2-heavy")
+    q = bl.quantization_step()
+    a = np.array([[589, -3719, 3360, -845, 2211, 998, -2139, -2970]], dtype=np.int16)
+    b = np.array([[-568, -3718, 3359, -833, 2210, 998, -2139, -2970]], dtype=np.int16)
+
+    def result(cmd: np.ndarray) -> SimpleNamespace:
+        tau = bl.tau_of(bl.thrust_of(cmd[0]))[None, :]
+        return SimpleNamespace(log={"cmd_samples": cmd, "tau_samples": tau}, metrics=None,
+                               config={"thrusters": {"quantization_step_N": q, "vehicle": "bluerov2-heavy"}})
+
+    p = parity(result(a), result(b))
+    df = np.abs(bl.thrust_of(a[0]) - bl.thrust_of(b[0]))
+    assert p["cmd_max_abs_diff_counts"] == 1157
+    assert p["thrust_max_abs_diff_N"] == pytest.approx(df.max(), rel=1e-12)
+    assert df[0] < q  # the deadband jump: a fraction of a step
+    paper = Thrusters("double", 0.0)
+    assert abs(np.abs(paper.thrust_of(a[0]) - paper.thrust_of(b[0])).max() - df.max()) > 1e-3  # the curve matters
