@@ -256,7 +256,7 @@ def test_mavsdk_generic_face(tmp_path: Path) -> None:
     assert rc == 0
 
 
-SPEED_TOL = 0.15  # the speed measured on a leg's middle within 15 % of the one asked
+SPEED_TOL = 0.10  # the speed measured on a leg's middle within 10 % of the one asked
 
 
 def test_mavsdk_mission_speeds(tmp_path: Path) -> None:
@@ -267,8 +267,7 @@ def test_mavsdk_mission_speeds(tmp_path: Path) -> None:
     m = None
     try:
         m, system = _generic(sitl)
-        tel, act, mis, direct = Telemetry(system), Action(system), Mission(system), MavlinkDirect(system)
-        sim = Sim(direct)
+        tel, act, mis = Telemetry(system), Action(system), Mission(system)
         _until("health armable", lambda: tel.health().is_armable)
         act.arm()
         _until("armed", tel.armed)
@@ -290,13 +289,14 @@ def test_mavsdk_mission_speeds(tmp_path: Path) -> None:
         back = mis.download_mission().mission_items
         assert len(back) == 3
         assert [round(i.speed_m_s, 3) for i in back[:2]] == [0.3, 0.6], back
-        track: list[tuple[float, int, float, float]] = []  # sim time, current item, north, east
+        track: list[tuple[int, float, float, float, float]] = []  # current item, north, east, v north, v east
         mis.start_mission()
         _until("flight mode MISSION", lambda: tel.flight_mode() == FlightMode.MISSION)
 
         def sample() -> bool:
-            n, e = _local_north_east(tel)
-            track.append((sim.t, mis.mission_progress().current, n - n0, e - e0))
+            pv = tel.position_velocity_ned()
+            track.append((mis.mission_progress().current, pv.position.north_m - n0, pv.position.east_m - e0,
+                          pv.velocity.north_m_s, pv.velocity.east_m_s))
             return mis.is_mission_finished()
 
         _until("the mission flown", sample, timeout=120.0)
@@ -305,16 +305,16 @@ def test_mavsdk_mission_speeds(tmp_path: Path) -> None:
         for leg, (a, b, v) in enumerate([(pts[0], pts[1], speeds[0]), (pts[1], pts[2], speeds[1])]):
             length = math.hypot(b[0] - a[0], b[1] - a[1])
             ux, uy = (b[0] - a[0]) / length, (b[1] - a[1]) / length
-            along = [(t, (n - a[0]) * ux + (e - a[1]) * uy) for t, cur, n, e in track if cur == leg + 1]
-            assert along, f"no sample on leg {leg + 1}"
-            lo, hi = 0.25 * length, 0.65 * length  # the leg's middle, clear of its corners
-            t_lo = next(t for t, s in along if s >= lo)
-            t_hi = next(t for t, s in along if s >= hi)
-            got = (hi - lo) / (t_hi - t_lo)
+            # the speed along the leg (LOCAL_POSITION_NED's velocity: m per simulated s) on its middle,
+            # clear of the corners' speed changes
+            mid = [vn * ux + ve * uy for cur, n, e, vn, ve in track
+                   if cur == leg + 1 and 0.25 * length <= (n - a[0]) * ux + (e - a[1]) * uy <= 0.65 * length]
+            assert len(mid) >= 10, f"{len(mid)} samples on the middle of leg {leg + 1}"
+            got = sum(mid) / len(mid)
             measured.append(got)
             assert abs(got - v) <= SPEED_TOL * v, (leg + 1, got, v)
         print(f"\nMAVSDK {mavsdk.__version__}, Mission plugin with speeds: leg A-B asked 0.30 m/s, flew "
-              f"{measured[0]:.3f}; leg B-C asked 0.60 m/s, flew {measured[1]:.3f} (sim time, the leg's 25-65 %)")
+              f"{measured[0]:.3f}; leg B-C asked 0.60 m/s, flew {measured[1]:.3f} (the mean along-track velocity on the leg's 25-65 %)")
     finally:
         if m is not None:
             m.destroy()
