@@ -1212,7 +1212,8 @@ static void mission_read(uint16_t seq, mavlink_mission_item_int_t *out)
  * waypoint with a speed): taken, read back as sent, the legs after it planned
  * at its speed (the joined corner no faster than the slower leg), -1 no
  * change; the speed items passed with their MISSION_ITEM_REACHED and
- * MISSION_CURRENT on the next waypoint; a speed out of 0..5 refused. */
+ * MISSION_CURRENT on the next waypoint; with MIS_PARTS 0 the one path ends
+ * before a speed item; a speed out of 0..5 refused. */
 static void test_mission_speed_anywhere(void **state)
 {
     mavlink_mission_item_int_t it;
@@ -1271,6 +1272,17 @@ static void test_mission_speed_anywhere(void **state)
     assert_int_equal(app.modes.join_item, 5);
     assert_true(app.modes.direct.v1 <= 0.3f + 1e-4f);
     assert_true(app.modes.direct_next.vpk > 0.6f && app.modes.direct_next.vpk <= 0.8f + 1e-3f);
+    /* MIS_PARTS 0 (one core path): the path ends at the item before a speed item, the next at its speed */
+    param_set("MIS_PARTS", 0.0f, MAV_PARAM_TYPE_UINT8);
+    deliver(1000);
+    command(MAV_CMD_MISSION_START, 0.0f);
+    deliver(1000);
+    assert_false(app.modes.leg_direct);
+    assert_int_equal(app.modes.path_item0, 1);
+    assert_int_equal(app.modes.leg_end, 1);
+    app_auto_leg(3);
+    assert_int_equal(app.modes.leg_end, 3);
+    assert_true(fabsf((float)app.modes.path.lim.speed - 0.3f) < 1e-6f);
     /* refused with the item named: a speed over 5 m/s, a speed of 0 */
     mission_count(3);
     mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0);
