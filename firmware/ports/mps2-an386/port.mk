@@ -20,7 +20,7 @@ BOARD_mps2-an386_CFLAGS   := -DAUVMPC_SMOKE_HAVE_MPC -DAUVMPC_PORT_ESC_REPORTS_L
                              $(if $(filter -DAUVMPC_BOARD_RX_RING=%,$(BOARD_EXTRA_CFLAGS)),,-DAUVMPC_BOARD_RX_RING=512u)
 BOARD_mps2-an386_MAP      :=
 # flash < 116 KiB (112 KiB until DO_CHANGE_SPEED was taken anywhere in a
-# mission, +432 B, 24 B were left), static RAM < 48 KiB, stack < 4 KiB. (Until the state
+# mission, +432 B, 312 B were left), static RAM < 48 KiB, stack < 4 KiB. (Until the state
 # estimator, the ground-station face, the presets and the thruster-fault
 # logic the image kept within 96 KiB of flash; with them it is about
 # 106 KiB after the behaviour-neutral savings of docs/firmware-m4.md
