@@ -71,13 +71,14 @@ matrix-tests: $$(MATRIX_TEST_BINS)
 	@set -e; for t in $(MATRIX_TEST_BINS); do $$t >/dev/null 2>$$t.log || { cat $$t.log; exit 1; }; done; \
 	  echo "matrix-tests: $(words $(MATRIX_TEST_BINS)) core test programs pass built with clang -Os -std=c11"
 
-# Line coverage of the core's cmocka tests (double, gcc -O0 --coverage): every test program
-# runs, then gcov counts the lines of firmware/src they executed (tools/coverage.py). Measured
-# 77.4 % (2893 of 3736 lines; 78.8 % before the estimator, the vehicle table and the generic
-# inner path came in, whose Python-side tests do not count here; build_info.c and the error
-# names are not unit tested): the floor sits just under it, so that a change that leaves code
-# untested fails.
-COVERAGE_FLOOR ?= 77.2
+# Line coverage of the core's cmocka tests and the application's trajectory test (double,
+# gcc -O0 --coverage): every test program runs, then gcov counts the lines of firmware/src
+# they executed (tools/coverage.py). Measured 88.5 % (3393 of 3833 lines; the core's tests
+# alone 76.7 %, under the 77.2 % floor of before, once the path's settled rows and the QP's
+# rotated kernels came in: the path code, ref_*.c, is driven from the application's side;
+# build_info.c, most of the spiral and the error names are not unit tested): the floor sits
+# just under it, so that a change that leaves code untested fails.
+COVERAGE_FLOOR ?= 88.3
 COV_DIR  := $(BUILD)/cov
 COV_OBJS := $(patsubst %.c,$(COV_DIR)/%.o,$(CORE_SRC))
 $(COV_DIR)/%.o: %.c Makefile mk/matrix.mk | $(STAMPS)/sysdeps
@@ -87,9 +88,15 @@ COV_BINS = $(patsubst tests/c/%.c,$(COV_DIR)/bin/%,$(MATRIX_CORE_TESTS))
 $(COV_DIR)/bin/%: $(COV_DIR)/tests/c/%.o $(COV_OBJS)
 	@mkdir -p $(@D)
 	@$(HOST_CC) --coverage $^ -lcmocka -lm -o $@
-coverage: $$(COV_BINS)
+# The application's trajectory test counts too: it drives the core's path code (ref_*.c)
+# through firmware/app/trajectory.c, the only caller of most of it.
+COV_APP_BINS = $(COV_DIR)/bin/app_test_trajectory
+$(COV_DIR)/bin/app_test_trajectory: $(COV_DIR)/tests/app/test_trajectory.o $(COV_DIR)/firmware/app/trajectory.o $(COV_OBJS)
+	@mkdir -p $(@D)
+	@$(HOST_CC) --coverage $^ -lcmocka -lm -o $@
+coverage: $$(COV_BINS) $$(COV_APP_BINS)
 	@find $(COV_DIR) -name '*.gcda' -delete
-	@set -e; for t in $(COV_BINS); do $$t >/dev/null 2>$$t.log || { cat $$t.log; exit 1; }; done
+	@set -e; for t in $(COV_BINS) $(COV_APP_BINS); do $$t >/dev/null 2>$$t.log || { cat $$t.log; exit 1; }; done
 	@set -o pipefail; python3 tools/coverage.py --objdir $(COV_DIR) --floor $(COVERAGE_FLOOR) $(CORE_SRC) | tail -n 1
 
 # The objects are kept (make would delete them as intermediates of the test programs, and
