@@ -111,6 +111,63 @@ void app_on_mission_count(const mavlink_message_t *m)
     app_mission_request();
 }
 
+/* A pass radius (param3 > 0, MAVLink's clockwise pass by the waypoint at that
+ * distance): the point flown to is the waypoint moved by the radius to the
+ * left of the mean direction through it (from the position item before, to
+ * the one after: unit vectors, the waypoints as sent), so that the vehicle
+ * passes the waypoint at about that distance with it on its right. Where
+ * the vehicle stops at the waypoint (the mission's last position, a yaw, a
+ * delay after it) the point is not moved. */
+static auvmpc_real_t app_len(auvmpc_real_t a, auvmpc_real_t b)
+{
+    return APP_SQRT(a * a + b * b);
+}
+
+static void app_mission_pass_by(void)
+{
+    const app_item_t *raw = app.mis.mission_raw;
+    auvmpc_traj_waypoint_t *w = app.mis.mission;
+    auvmpc_real_t px = AUVMPC_R(0.0), py = AUVMPC_R(0.0), x, y, dx, dy, l;
+    bool have_p = false;
+    uint16_t k, n;
+    for (k = app_mission_nav_first(); k < app.mis.mission_count; ++k) {
+        if (APP_ITEM_FRAME(raw[k].frame) == MAV_FRAME_MISSION) {
+            continue; /* a delay, a speed: no position */
+        }
+        x = w[k].x;
+        y = w[k].y;
+        if (APP_ITEM_KIND(raw[k].frame) == APP_KIND_WAYPOINT && raw[k].radius < 0.0f && w[k].yaw != w[k].yaw &&
+            (k + 1u >= app.mis.mission_count || APP_ITEM_KIND(raw[k + 1u].frame) != APP_KIND_DELAY)) {
+            dx = AUVMPC_R(0.0);
+            dy = AUVMPC_R(0.0);
+            l = have_p ? app_len(x - px, y - py) : AUVMPC_R(0.0);
+            if (l > AUVMPC_R(1e-3)) {
+                dx = (x - px) / l;
+                dy = (y - py) / l;
+            }
+            for (n = (uint16_t)(k + 1u); n < app.mis.mission_count && APP_ITEM_FRAME(raw[n].frame) == MAV_FRAME_MISSION;
+                 ++n) {
+            }
+            if (n >= app.mis.mission_count) {
+                break; /* the last position: the vehicle stops there, nothing to pass by */
+            }
+            l = app_len(w[n].x - x, w[n].y - y);
+            if (l > AUVMPC_R(1e-3)) {
+                dx += (w[n].x - x) / l;
+                dy += (w[n].y - y) / l;
+            }
+            l = app_len(dx, dy);
+            if (l > AUVMPC_R(1e-3)) { /* left of (dx, dy) in north-east: (dy, -dx) */
+                w[k].x += (auvmpc_real_t)(-raw[k].radius) * dy / l;
+                w[k].y -= (auvmpc_real_t)(-raw[k].radius) * dx / l;
+            }
+        }
+        px = x;
+        py = y;
+        have_p = true;
+    }
+}
+
 /* The local waypoints of the stored items again (the origin or MIS_LOC_SCALE
  * changed); an item that no longer converts ends the mission there. */
 void app_mission_rebuild(void)
@@ -134,6 +191,7 @@ void app_mission_rebuild(void)
             break;
         }
     }
+    app_mission_pass_by();
     if (app.mis.mission_current > app.mis.mission_count) {
         app.mis.mission_current = app.mis.mission_count;
     }
@@ -231,7 +289,7 @@ static void app_item_raw(const mavlink_mission_item_int_t *it, app_item_t *raw)
     raw->z = it->z;
     raw->radius = it->param2 == it->param2 ? it->param2 : 0.0f; /* NaN: MIS_ACC_RAD */
     if (it->command == MAV_CMD_NAV_WAYPOINT && it->param3 > 0.0f) {
-        raw->radius = -(it->param3 > raw->radius ? it->param3 : raw->radius); /* a pass radius: negative */
+        raw->radius = -it->param3; /* a pass radius: negative (it is the corner's radius too) */
     }
     raw->yaw = it->param4;
     raw->frame = (uint8_t)(it->frame & 0x1Fu);

@@ -1296,6 +1296,38 @@ static void test_mission_speed_anywhere(void **state)
     assert_int_equal(app.mis.mission_count, 8); /* the mission flown is kept */
 }
 
+/* A pass radius (NAV_WAYPOINT param3 > 0, MAVLink's clockwise pass by the
+ * waypoint at that distance): the point flown to is the waypoint moved by the
+ * radius to the left of the mean direction through it, so the waypoint is on
+ * the vehicle's right; the item reads back as sent; a plain waypoint stays put. */
+static void test_mission_pass_radius_moves_the_point(void **state)
+{
+    mavlink_message_t m;
+    mavlink_mission_item_int_t it;
+    const float h = 2.0f / sqrtf(2.0f);
+    (void)state;
+    odometry(1, 0, 0, 3, 0);
+    mission_count(4);
+    mission_item(0, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, 0); /* home */
+    mission_item(1, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 10, 0, 3);
+    /* east from (10, 0) to (10, 10), then north to (20, 10): a left turn, 2 m pass radius */
+    mavlink_msg_mission_item_int_pack_chan(255, 190, APP_CHAN, &m, 1, 1, 2, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT,
+                                           0, 1, 0.0f, 0.0f, 2.0f, NAN, 100000, 100000, 3.0f, MAV_MISSION_TYPE_MISSION);
+    clear_tail(&m);
+    finalize(&m, MAVLINK_MSG_ID_MISSION_ITEM_INT);
+    gcs_send(&m);
+    deliver(1000);
+    mission_item(3, MAV_FRAME_LOCAL_NED, MAV_CMD_NAV_WAYPOINT, 0, NAN, 20, 10, 3);
+    assert_int_equal(mission_acked(), MAV_MISSION_ACCEPTED);
+    /* mean direction (1, 1)/sqrt 2 (north-east); its left (1, -1)/sqrt 2: inside the turn */
+    assert_true(fabsf((float)app.mis.mission[2].x - (10.0f + h)) < 1e-3f);
+    assert_true(fabsf((float)app.mis.mission[2].y - (10.0f - h)) < 1e-3f);
+    assert_true(fabsf((float)app.mis.mission[1].x - 10.0f) < 1e-4f && fabsf((float)app.mis.mission[1].y) < 1e-4f);
+    assert_true(fabsf((float)app.mis.mission[3].x - 20.0f) < 1e-4f && fabsf((float)app.mis.mission[3].y - 10.0f) < 1e-4f);
+    mission_read(2, &it);
+    assert_true(it.param2 == 0.0f && it.param3 == 2.0f && it.x == 100000 && it.y == 100000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1322,6 +1354,7 @@ int main(void)
         cmocka_unit_test_setup(test_telemetry_table_and_health, setup),
         cmocka_unit_test_setup(test_mission_parts_delay_and_refusals, setup),
         cmocka_unit_test_setup(test_mission_speed_anywhere, setup),
+        cmocka_unit_test_setup(test_mission_pass_radius_moves_the_point, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -114,6 +114,9 @@ static void harness_check_frame(const mavlink_message_t *m)
         for (k = 0; k < n; ++k) {
             float v;
             memcpy(&v, payload + fi->wire_offset + 4u * k, 4);
+            if (isnan(v) && m->msgid == MAVLINK_MSG_ID_MISSION_ITEM_INT) {
+                continue; /* a mission item's param read back as sent: NaN is MAVLink's "unset" (a yaw) */
+            }
             if (!isfinite(v)) {
                 fprintf(stderr, "message %s field %s[%u] = %g\n", info->name, fi->name, k, (double)v);
                 HARNESS_FAIL("a non-finite float went out on MAVLink");

@@ -314,8 +314,10 @@ def test_core_path_corner_joined_and_pass_radius(tmp_path: Path) -> None:
     """A mission whose first part is straight on (the core's smooth path would fly it, ending at
     rest) into a sharp corner: the part is flown on joined direct lines, so neither the reference
     nor the vehicle stops at that corner; the next corner has a pass radius (NAV_WAYPOINT param3,
-    3 m), taken as the corner's rounding radius: its reference turns faster (the velocity step
-    taken up within 3 m) and the vehicle passes within 3 m of the waypoint."""
+    3 m, MAVLink's clockwise pass by the waypoint at that distance): the vehicle passes it at
+    about 3 m with the waypoint on its right (inside this left turn), through the point the
+    firmware moves the waypoint to, and its reference turns that corner faster (the corner's
+    radius is the pass radius)."""
     sitl, conn, w, home = _start(tmp_path)
     try:
         gp = _fw("GLOBAL_POSITION_INT")(conn)
@@ -330,6 +332,13 @@ def test_core_path_corner_joined_and_pass_radius(tmp_path: Path) -> None:
                                       for (n, e), (_, _, p3) in zip(ne, plan)]
         assert _upload(conn, items).type == mav.MAV_MISSION_ACCEPTED
         loc = [(here.x + n, here.y + e) for n, e in ne]
+        # the pass radius's point: 3 m to the left of the mean direction through waypoint 3
+        d_in = (loc[2][0] - loc[1][0], loc[2][1] - loc[1][1])
+        d_out = (loc[3][0] - loc[2][0], loc[3][1] - loc[2][1])
+        dn = d_in[0] / math.hypot(*d_in) + d_out[0] / math.hypot(*d_out)
+        de = d_in[1] / math.hypot(*d_in) + d_out[1] / math.hypot(*d_out)
+        off = (loc[2][0] + 3.0 * de / math.hypot(dn, de), loc[2][1] - 3.0 * dn / math.hypot(dn, de))
+        near_off = math.inf
         # the reference (POSITION_TARGET_LOCAL_NED) more often, to see its speed at the corners
         conn.mav.param_set_send(1, 1, b"TEL_TGT_HZ", 20.0, mav.MAV_PARAM_TYPE_REAL32)
         wait_msg(conn, "PARAM_VALUE", cond=lambda m: m.param_id == "TEL_TGT_HZ")
@@ -341,15 +350,18 @@ def test_core_path_corner_joined_and_pass_radius(tmp_path: Path) -> None:
         slow = {2: math.inf, 3: math.inf}
         ref: dict[int, list[tuple[float, float, float]]] = {2: [], 3: []}  # (sim time, x, y) near each corner
         dist = lambda x, y, k: math.hypot(x - loc[k - 1][0], y - loc[k - 1][1])  # noqa: E731
+        # the corner flown: the waypoint, or the moved point of the pass radius
+        flown = lambda x, y, k: dist(x, y, k) if k == 2 else math.hypot(x - off[0], y - off[1])  # noqa: E731
         while w.reached(4) is None:
             assert w.t < t0 + 240.0, ("the mission not flown", w.events[-6:])
             m = w.step()
             for k in (2, 3):
-                if m is not None and m.get_type() == "POSITION_TARGET_LOCAL_NED" and dist(m.x, m.y, k) < 1.5:
+                if m is not None and m.get_type() == "POSITION_TARGET_LOCAL_NED" and flown(m.x, m.y, k) < 1.5:
                     ref[k].append((w.t, m.x, m.y))
-                d = dist(w.x, w.y, k)
-                near[k] = min(near[k], d)
-                if d < 3.0:  # the speed within 3 m of the corner
+                near[k] = min(near[k], dist(w.x, w.y, k))
+                if k == 3:
+                    near_off = min(near_off, flown(w.x, w.y, 3))
+                if flown(w.x, w.y, k) < 3.0:  # the speed within 3 m of the corner flown
                     slow[k] = min(slow[k], w.speed)
         t_flown = w.t - t0
 
@@ -363,7 +375,8 @@ def test_core_path_corner_joined_and_pass_radius(tmp_path: Path) -> None:
         v_ref = {k: ref_slowest(ref[k]) for k in (2, 3)}
         print(f"\ncorner after a straight part: reference never below {v_ref[2]:.2f} m/s within 1.5 m of it, "
               f"vehicle never below {slow[2]:.2f} m/s within 3 m, closest {near[2]:.2f} m; corner with a 3 m "
-              f"pass radius: reference {v_ref[3]:.2f} m/s, vehicle {slow[3]:.2f} m/s, closest {near[3]:.2f} m; "
+              f"pass radius: reference {v_ref[3]:.2f} m/s, vehicle {slow[3]:.2f} m/s, closest {near[3]:.2f} m "
+              f"(to the moved point {near_off:.2f} m); "
               f"flown in {t_flown:.1f} s (sim)")
         reached = [s for _, k, s in w.events if k == "MISSION_ITEM_REACHED"]
         assert reached == [1, 2, 3, 4], w.events
@@ -372,10 +385,12 @@ def test_core_path_corner_joined_and_pass_radius(tmp_path: Path) -> None:
         # core's path: 0.07 m/s over 0.5 s), and the vehicle stays above the floor
         assert v_ref[2] > 0.2, v_ref
         assert slow[2] > 0.15, slow
-        # the pass radius: a faster corner (the mission speed, 0.5 m/s: the step taken up within 3 m),
-        # the vehicle within 3 m of the waypoint and not slowed below the floor
-        assert v_ref[3] > v_ref[2] + 0.1, v_ref
-        assert near[3] <= 3.0, near
+        # the pass radius: the vehicle passes the waypoint at about 3 m, through the moved point
+        # (inside the turn), in a faster corner (the mission speed, 0.5 m/s: the step taken up within
+        # 3 m), not slowed below the floor
+        assert 2.4 <= near[3] <= 3.6, (near, near_off)
+        assert near_off < 0.6, (near, near_off)
+        assert v_ref[3] > 0.4, v_ref  # measured 0.48 (a 1 m corner radius gives 0.32)
         assert slow[3] > 0.15, slow
     finally:
         conn.close()
