@@ -93,8 +93,8 @@ def test_touching_linalg_h_rebuilds_its_users_only(tree):
     assert not _up_to_date(tree, NATIVE)
     assert _up_to_date(tree, M4_MODEL)  # model.c does not include linalg.h
     # Exactly the objects that include it, in each configuration involved.
-    users = {"firmware/src/linalg.o", "firmware/src/qp.o", "firmware/src/qp_active.o", "firmware/src/qp_factor.o",
-             "firmware/src/estimator.o"}
+    users = {"firmware/src/linalg.o", "firmware/src/linalg_rot.o", "firmware/src/qp.o", "firmware/src/qp_active.o",
+             "firmware/src/qp_factor.o", "firmware/src/estimator.o"}
     compiled = _compiled(tree, *TARGETS)
     configs = {"san-double", "arm-float", "native-double", "native-float", "san-fw-double"}
     assert compiled == {f"build/obj/{c}/{u}" for c in configs for u in users}

@@ -262,7 +262,7 @@ def test_c_harness_reads_the_corpus_and_agrees_with_the_binding(tmp_path, corpus
     if cc is None:
         pytest.skip("no host C compiler")
     exe = tmp_path / "qp_harness"
-    src = [ROOT / "bench" / "qp_harness.c"] + [ROOT / "firmware" / "src" / f for f in ("qp.c", "qp_active.c", "qp_factor.c", "linalg.c", "util.c")]
+    src = [ROOT / "bench" / "qp_harness.c"] + [ROOT / "firmware" / "src" / f for f in ("qp.c", "qp_active.c", "qp_factor.c", "linalg.c", "linalg_rot.c", "util.c")]
     subprocess.run([cc, "-std=c99", "-O2", "-I", str(ROOT / "firmware" / "include"), *map(str, src), "-lm",
                     "-o", str(exe)], check=True)
     probs = corpus[:40]
