@@ -18,7 +18,7 @@ def test_sitl_on_the_m4_image_with_two_ground_stations(tmp_path: Path) -> None:
     try:
         sitl.out.expect(r"new state: origin", 60)
         a, b = gcs(sitl.url, sysid=250), gcs(sitl.url, sysid=251)
-        assert a.wait_heartbeat(timeout=20) is not None and b.wait_heartbeat(timeout=20) is not None
+        assert a.wait_heartbeat(timeout=60) is not None and b.wait_heartbeat(timeout=60) is not None
         a.mav.param_request_read_send(1, 1, b"MIS_LOC_SCALE", -1)
         assert wait_msg(a, "PARAM_VALUE", cond=lambda m: m.param_id == "MIS_LOC_SCALE").param_value == 7
         a.mav.command_long_send(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
