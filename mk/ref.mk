@@ -5,3 +5,11 @@
 .PHONY: sil-nav
 sil-nav: $(STAMPS)/venv native
 	$(PY) -m auvmpc.navtable --out $(OUT)/sil-nav
+
+# What the paper's force-increment bound costs under its random current, on a
+# reduced surge/sway model where the best bounded controller can be computed
+# (host/auvmpc/slewstudy.py; docs/results.md, "paper-random, not told").
+.PHONY: bench-slew
+bench-slew: $(STAMPS)/venv
+	$(PY) -m auvmpc.slewstudy --seeds 3
+BENCH_TARGETS += bench-slew

@@ -113,6 +113,14 @@ def build_parser() -> argparse.ArgumentParser:
         "for dlmpc with a [navigation] table, no otherwise; docs/estimator.md)",
     )
     s.add_argument(
+        "--increment-bound",
+        type=_yes_no,
+        default=False,
+        metavar="yes|no",
+        help="give a baseline (mpc, tsmc) the designed MPC's bound on the tau increment per sample, "
+        "so that all three drive the same actuator (default: no, as in the paper; docs/baselines.md)",
+    )
+    s.add_argument(
         "--thrusters",
         type=_nonnegative_float,
         nargs="?",
@@ -206,6 +214,7 @@ def cmd_sil(args) -> int:
                 thrusters=args.thrusters,
                 progress=progress,
                 estimate=args.estimate,
+                increment_bound=args.increment_bound,
             )
     except (ValueError, FloatingPointError, OverflowError) as exc:
         if isinstance(exc, ScenarioError) or not _diverged(exc):
@@ -306,7 +315,32 @@ def table_runs(scn_name: str) -> list[dict[str, Any]]:
         },
         {"label": "TSMC", "controller": "tsmc", "mode": None, "told": None, "paper": "tsmc"},
     ]
+    if scn_name != "paper-none":
+        # the baselines driving the designed MPC's actuator: its hard bound on the tau increment
+        # per sample (docs/baselines.md), so that the comparison is between control laws
+        runs += [
+            {
+                "label": BOUNDED_MPC,
+                "controller": "mpc",
+                "mode": "ltv",
+                "told": None,
+                "paper": None,
+                "increment_bound": True,
+            },
+            {
+                "label": BOUNDED_TSMC,
+                "controller": "tsmc",
+                "mode": None,
+                "told": None,
+                "paper": None,
+                "increment_bound": True,
+            },
+        ]
     return runs
+
+
+BOUNDED_MPC = "conventional MPC, ltv, increment bound"
+BOUNDED_TSMC = "TSMC, increment bound"
 
 
 def _progress(i: int, n: int, what: str, enabled: bool) -> None:
@@ -355,6 +389,7 @@ def cmd_table(args) -> int:
             duration=args.duration,
             mode=spec["mode"],
             told=spec["told"],
+            increment_bound=spec.get("increment_bound", False),
         )
         results[s].append((spec, r))
     _progress(len(plan), len(plan), "done", show)
@@ -399,7 +434,8 @@ def cmd_table(args) -> int:
         from .plots import plot_runs
 
         for s in PAPER_SCENARIOS:
-            plot_runs([r for _, r in results[s]], out, prefix=s)
+            # the figures overlay the paper's runs and ours; the bounded baselines are in the tables
+            plot_runs([r for spec, r in results[s] if not spec.get("increment_bound")], out, prefix=s)
         print(
             f"wrote {out / 'results.json'}, {out / 'tables.md'}, {out / 'timing.json'} and figures in {out}/"
         )
@@ -411,12 +447,12 @@ def format_tables(results) -> str:
     for s in PAPER_SCENARIOS:
         lines.append(f"\nTable {TABLE_NUMBERS[s]} ({s}): position error after 20 s, m")
         lines.append(
-            f"  {'method':<30} {'ours max':>9} {'min':>8} {'mean':>8}   {'paper max':>9} {'min':>8} "
+            f"  {'method':<38} {'ours max':>9} {'min':>8} {'mean':>8}   {'paper max':>9} {'min':>8} "
             f"{'mean':>8}  {'mean ratio':>10}"
         )
         for spec, r in results[s]:
             pe = r.metrics["position_error"]
-            row = f"  {spec['label']:<30} {pe['max']:9.4f} {pe['min']:8.4f} {pe['mean']:8.4f}"
+            row = f"  {spec['label']:<38} {pe['max']:9.4f} {pe['min']:8.4f} {pe['mean']:8.4f}"
             paper = PAPER_TABLES[s].get(spec["paper"]) if spec["paper"] else None
             if spec["paper"] is None:
                 paper = PAPER_TABLES[s][spec["controller"]]
@@ -506,6 +542,38 @@ def check_targets(results) -> list[dict[str, Any]]:
                     "detail": f"ours {ours:.4f} m, " + ", ".join(f"{k} {v:.4f} m" for k, v in base.items()),
                 }
             )
+    for s in PAPER_SCENARIOS[1:]:
+        ours = get(s, "designed MPC, ltv, not told")
+        base = {lbl: get(s, lbl) for lbl in (BOUNDED_MPC, BOUNDED_TSMC)}
+        if None in base.values():
+            continue
+        out.append(
+            {
+                "what": f"{s}: designed MPC, ltv, not told beats both baselines given its increment bound",
+                "met": all(ours < v for v in base.values()),
+                "target": False,
+                "detail": f"ours {ours:.4f} m, " + ", ".join(f"{k} {v:.4f} m" for k, v in base.items()),
+            }
+        )
+    # the state-estimator work's noise-free line: not told the random current, at or below TSMC's
+    ours, tsmc, tsmc_b = (get("paper-random", lbl) for lbl in ("designed MPC, ltv, not told", "TSMC", BOUNDED_TSMC))
+    out.append(
+        {
+            "what": "paper-random, not told: designed MPC at or below TSMC's mean error (TSMC without an "
+            "increment bound, as in the paper)",
+            "met": ours <= tsmc,
+            "detail": f"ours {ours:.4f} m, TSMC {tsmc:.4f} m",
+        }
+    )
+    if tsmc_b is not None:
+        out.append(
+            {
+                "what": "paper-random, not told: designed MPC at or below TSMC's mean error, TSMC given the "
+                "same increment bound",
+                "met": ours <= tsmc_b,
+                "detail": f"ours {ours:.4f} m, TSMC {tsmc_b:.4f} m",
+            }
+        )
     viol = sum(
         r.metrics["hard_constraint_violations"]["total"] for s in PAPER_SCENARIOS for _, r in results[s]
     )

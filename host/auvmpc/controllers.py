@@ -8,6 +8,10 @@
 * ``tsmc``: a nonsingular terminal sliding-mode tracking controller in eta
   coordinates with a boundary layer (docs/baselines.md), saturated likewise.
 
+The baselines have no limit on the tau increment unless given one
+(``tau_du_max``, :meth:`IncrementBound.set_increment_bound`: the designed MPC's
+hard bound, so that all three drive the same actuator; docs/baselines.md).
+
 Each controller runs once per sample period ``ts``; the simulator holds its tau
 until the next sample. ``step`` returns a :class:`ControlOutput`.
 """
@@ -163,6 +167,35 @@ def native_controller(precision: str, settings: Mapping[str, Any] | None, vehicl
     return Controller(precision=precision, settings=dict(settings or {}), vehicle=dict(vehicle or {}))
 
 
+class IncrementBound:
+    """An optional bound on a baseline's tau increment per sample, |tau(k) - tau(k-1)| <= du.
+
+    None (the default): no bound, as in the paper's baselines. With a bound the
+    controller's own tau is moved towards by at most ``du`` per axis from the
+    tau it held, starting from tau(-1) = 0 as the designed MPC does (its
+    ``tau_prev`` after a reset), and then kept within the amplitude limits."""
+
+    name = "baseline"
+    tau_max: np.ndarray
+
+    tau_du_max: np.ndarray | None = None
+    _tau_held: np.ndarray | None = None
+
+    def set_increment_bound(self, du_max) -> None:
+        """Bound the increment per sample to ``du_max`` (5 positive numbers), or None for none."""
+        self.tau_du_max = None if du_max is None else _vec5(f"{self.name}.tau_du_max", du_max)
+        self._tau_held = None
+
+    def _bounded(self, tau: np.ndarray) -> np.ndarray:
+        if self.tau_du_max is None:
+            return tau
+        held = np.zeros(NDOF) if self._tau_held is None else self._tau_held
+        # the amplitude limits still win (they shrink when a thruster fails)
+        tau = np.clip(held + np.clip(tau - held, -self.tau_du_max, self.tau_du_max), -self.tau_max, self.tau_max)
+        self._tau_held = tau
+        return tau
+
+
 class DoubleLoopMPC:
     """The paper's double closed-loop MPC (C library)."""
 
@@ -189,7 +222,7 @@ class DoubleLoopMPC:
         return ControlOutput(tau=r.tau, nu_cmd=r.nu_cmd, outer=r.outer, inner=r.inner, current=self.ctl.current())
 
 
-class ConventionalMPC:
+class ConventionalMPC(IncrementBound):
     """Outer kinematic MPC (C) + inverse dynamics (docs/baselines.md, Zhang et al. 2019):
 
     tau = M (nu_d - nu)/Ts + C(nu) nu + D(nu) nu + g(eta), saturated.
@@ -218,6 +251,7 @@ class ConventionalMPC:
 
     def reset(self) -> None:
         self.ctl.reset()
+        self._tau_held = None
 
     def step(self, t: float, eta, nu, traj: Trajectory, current_ned) -> ControlOutput:
         ref = traj.horizon(t, self.ts, self.np, float(eta[4]))
@@ -230,7 +264,7 @@ class ConventionalMPC:
             + pl.damping_matrix(p, nu) @ nu
             + pl.restoring(p, eta)
         )
-        tau = np.clip(tau, -self.tau_max, self.tau_max)
+        tau = self._bounded(np.clip(tau, -self.tau_max, self.tau_max))
         return ControlOutput(tau=tau, nu_cmd=r.nu_cmd, outer=r.outer, inner=None)
 
 
@@ -254,7 +288,7 @@ TSMC_DEFAULTS: dict[str, Any] = {
 }
 
 
-class TerminalSlidingMode:
+class TerminalSlidingMode(IncrementBound):
     """Nonsingular terminal sliding-mode tracking controller in eta coordinates.
 
     e = eta - eta_d (yaw wrapped), e_dot = J(eta) nu - eta_d_dot;
@@ -294,7 +328,7 @@ class TerminalSlidingMode:
         self.tau_max = _tau_max() if tau_max is None else np.asarray(tau_max, dtype=float)
 
     def reset(self) -> None:
-        pass
+        self._tau_held = None
 
     def step(self, t: float, eta, nu, traj: Trajectory, current_ned) -> ControlOutput:
         eta = np.asarray(eta, dtype=float)
@@ -321,7 +355,7 @@ class TerminalSlidingMode:
             + pl.damping_matrix(p, nu) @ nu
             + pl.restoring(p, eta)
         )
-        return ControlOutput(tau=np.clip(tau, -self.tau_max, self.tau_max))
+        return ControlOutput(tau=self._bounded(np.clip(tau, -self.tau_max, self.tau_max)))
 
 
 def make_controller(

@@ -81,6 +81,9 @@ def compute(
         "integral_tau_sq": [_f(x) for x in (tau**2).sum(axis=0) * ts],
         "mean_abs_tau": [_f(x) for x in np.abs(tau).mean(axis=0)],
         "total_variation": [_f(x) for x in np.abs(dtau).sum(axis=0)],
+        # what the controller asks of the actuator's slew, per sample (the designed MPC's bound: 50 N)
+        "increment_p95": [_f(x) for x in np.percentile(np.abs(dtau), 95, axis=0)],
+        "increment_max": [_f(x) for x in np.abs(dtau).max(axis=0)],
     }
     # Hard constraints: tau amplitude for everyone; the MPC's own input bounds when it has them.
     viol: dict[str, int] = {}

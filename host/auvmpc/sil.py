@@ -123,6 +123,7 @@ def run(
     thrusters: float | None = None,
     progress: Progress | None = None,
     estimate: bool | None = None,
+    increment_bound: bool = False,
 ) -> RunResult:
     """Simulate one scenario with one controller; returns logs and metrics.
 
@@ -137,6 +138,9 @@ def run(
     estimate: the controller is given the state estimator's estimate (simcore.EstimatingBackend,
         docs/estimator.md) instead of the navigation; None: the designed MPC with a scenario's
         [navigation] table (what the firmware does), the baselines only when asked.
+    increment_bound: a baseline (mpc, tsmc) gets the designed MPC's hard bound on the tau
+        increment per sample (its ``inner.du_max`` for the scenario), so that all three drive
+        the same actuator (docs/baselines.md); the designed MPC always has it.
     """
     seed = scn.seed if seed is None else int(seed)
     duration = scn.duration if duration is None else float(duration)
@@ -145,6 +149,8 @@ def run(
     if controller != "dlmpc":
         told = False  # the baselines (docs/baselines.md) have no current input
     ctl, cfg = build_controller(scn, controller, precision, mode)
+    if increment_bound and controller != "dlmpc":
+        ctl.set_increment_bound(increment_bound_of(scn, mode))
     backend = InProcessBackend(ctl, controller)
     if estimate is None:
         estimate = scn.navigation is not None and controller == "dlmpc"
@@ -184,6 +190,8 @@ def run(
         "plant_dt": scn.dt,
         "current_told": told,
         "mode": mode_of(ctl),
+        "increment_bound": increment_bound_of(scn, mode) if controller == "dlmpc" else _list(
+            getattr(ctl, "tau_du_max", None)),
         "metric_start": start,
         "settings": _effective_settings(ctl, cfg),
     }
@@ -204,6 +212,20 @@ def run(
         config["vehicle"] = scn.vehicle
     return RunResult(scenario=scn.name, controller=controller, config=config, log=out.log, metrics=m,
                      timing=mt.timing(out.solve, wall))
+
+
+def increment_bound_of(scn: Scenario, mode: str | None) -> list[float]:
+    """The designed MPC's bound on the tau increment per sample for a scenario (inner.du_max)."""
+    du = controller_config(scn, "dlmpc", mode).get("inner", {}).get("du_max")
+    if du is None:
+        from .native import Controller
+
+        du = Controller.default_settings("double")["inner"]["du_max"]
+    return [float(v) for v in du]
+
+
+def _list(v) -> list[float] | None:
+    return None if v is None else [float(x) for x in v]
 
 
 def estimating_backend(scn: Scenario, backend: InProcessBackend, precision: str):
@@ -247,4 +269,6 @@ def _limits(ctl, precision: str) -> dict[str, np.ndarray]:
         lim["dnu_max"] = np.asarray(settings["outer"]["du_max"], dtype=float)
         if getattr(ctl, "name", "") == "dlmpc":
             lim["dtau_max"] = np.asarray(settings["inner"]["du_max"], dtype=float)
+    if getattr(ctl, "tau_du_max", None) is not None:  # a baseline given the increment bound
+        lim["dtau_max"] = np.asarray(ctl.tau_du_max, dtype=float)
     return lim
