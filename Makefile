@@ -98,10 +98,15 @@ include $(patsubst %,mk/%.mk,$(MK_ORDER))
 include $(filter-out $(patsubst %,mk/%.mk,$(MK_ORDER)),$(sort $(wildcard mk/*.mk)))
 
 # Pytest runs last, after the C checks every part registered in C_CHECKS and
-# the type check. The 25 slowest tests are listed at the end, so a run's log
-# shows where its time went.
+# the type check, on PYTEST_JOBS workers (pytest-xdist; a test module stays on
+# one worker, so its fixtures are shared as before; the makes that tests start
+# run one at a time, tests/python/conftest.py). Much of the suite waits on
+# emulators, sockets and lockstep peers, so two workers on two cores take
+# about half the time of one. PYTEST_JOBS=0 runs it in this process. The 25
+# slowest tests are listed at the end, so a run's log shows where its time went.
+PYTEST_JOBS ?= 2
 test: $(STAMPS)/venv $(C_CHECKS) native typecheck
-	$(PY) -m pytest -q --durations=25 tests/python
+	$(PY) -m pytest -q --durations=25 $(if $(filter-out 0,$(PYTEST_JOBS)),-n $(PYTEST_JOBS) --dist loadfile) tests/python
 
 # The unit tests alone (markers: tests/python/conftest.py), under a minute.
 test-fast: $(STAMPS)/venv native

@@ -54,6 +54,47 @@ def marker_for(filename: str) -> str:
 def pytest_configure(config: pytest.Config) -> None:
     for name, doc in MARKERS.items():
         config.addinivalue_line("markers", f"{name}: {doc}")
+    _serialise_make()
+
+
+# ------------------------------------------------------------ make, one at a time
+
+_REPO = Path(__file__).resolve().parents[2]
+
+
+def _serialise_make() -> None:
+    """Every ``make`` a test starts waits for the others: the suite runs in parallel
+    (pytest-xdist, ``make test``) and tests build shared targets of the work tree
+    (the firmware images, the parameter table) on demand. A ``make`` found first on
+    PATH takes an exclusive lock (flock) on build/.make.lock and runs the real one;
+    its recursive makes (and theirs) see AUVMPC_MAKE_LOCKED and go straight through."""
+    import os
+    import shutil
+    import stat
+
+    if os.environ.get("AUVMPC_MAKE_SHIM"):
+        return
+    real = shutil.which("make")
+    flock = shutil.which("flock")
+    if real is None or flock is None:
+        return
+    shim_dir = _REPO / "build" / "pytest-make"
+    shim_dir.mkdir(parents=True, exist_ok=True)
+    shim = shim_dir / "make"
+    text = (
+        "#!/bin/sh\n"
+        "# written by tests/python/conftest.py: one make of the test suite at a time\n"
+        f'if [ -n "$AUVMPC_MAKE_LOCKED" ]; then exec "{real}" "$@"; fi\n'
+        "export AUVMPC_MAKE_LOCKED=1\n"
+        f'exec "{flock}" "{_REPO / "build" / ".make.lock"}" "{real}" "$@"\n'
+    )
+    if not shim.exists() or shim.read_text() != text:
+        tmp = shim.with_suffix(f".{os.getpid()}")
+        tmp.write_text(text)
+        tmp.chmod(tmp.stat().st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
+        tmp.replace(shim)
+    os.environ["AUVMPC_MAKE_SHIM"] = str(shim)
+    os.environ["PATH"] = f"{shim_dir}{os.pathsep}{os.environ.get('PATH', '')}"
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -227,8 +227,20 @@ def test_every_bit_flip_and_truncation_of_a_real_image_keeps_a_copy(pristine: Pa
     assert cases == 2 * 9 * len(files[0])
 
 
-def test_both_copies_lost_locks_signing_until_a_key_is_set(pristine: Path, tmp_path: Path) -> None:
-    storage = copy_storage(pristine, tmp_path)
+@pytest.fixture
+def short_dir() -> Any:
+    """A directory with a short path of its own: the firmware's reason for a lost storage
+    is bounded (96 characters with the file's path), and a deep tmp_path (pytest-xdist's
+    per-worker one) would cut the reason off behind the path."""
+    import tempfile
+
+    d = Path(tempfile.mkdtemp(prefix="st", dir="/tmp"))
+    yield d
+    shutil.rmtree(d, ignore_errors=True)
+
+
+def test_both_copies_lost_locks_signing_until_a_key_is_set(pristine: Path, short_dir: Path) -> None:
+    storage = copy_storage(pristine, short_dir)
     for p in (storage, Path(str(storage) + ".copy2")):
         data = bytearray(p.read_bytes())
         data[100] ^= 0x10
