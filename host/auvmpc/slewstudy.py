@@ -178,20 +178,18 @@ def study(seeds: list[int], n_samples: int = 400, quick: bool = False) -> dict:
     grid = list(itertools.product(*TSMC_GRID.values()))
     if quick:
         grid = grid[:: max(1, len(grid) // 6)]
-    best_t = min(
-        grid, key=lambda g: np.mean([simulate(ax, tsmc(ax, *g), draws[s], DU) for s in tune_seed])
-    )
+    best_t = min(grid, key=lambda g: np.mean([simulate(ax, tsmc(ax, *g), draws[s], DU) for s in tune_seed]))
     rows[f"TSMC retuned for the bound (beta {best_t[0]}, k {best_t[1]}, phi {best_t[2]}, p/q {best_t[3]})"] = over(
         tsmc(ax, *best_t), DU
     )
     mgrid = MPC_GRID[:2] if quick else MPC_GRID
     iters = 150 if quick else 400
-    best_m = min(
-        mgrid,
-        key=lambda w: np.mean([simulate(ax, constrained_mpc(ax, *w, iters=iters), draws[s], DU) for s in tune_seed]),
-    )
+    def bounded_mpc(w: tuple[float, float, float]) -> Controller:
+        return constrained_mpc(ax, w[0], w[1], w[2], iters=iters)
+
+    best_m = min(mgrid, key=lambda w: np.mean([simulate(ax, bounded_mpc(w), draws[s], DU) for s in tune_seed]))
     rows[f"constrained MPC, the bound (q_p {best_m[0]:g}, q_v {best_m[1]:g}, r {best_m[2]:g})"] = over(
-        constrained_mpc(ax, *best_m, iters=iters), DU
+        bounded_mpc(best_m), DU
     )
     return {"seeds": seeds, "rows": rows}
 
