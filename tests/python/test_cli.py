@@ -139,6 +139,9 @@ def test_table_prints_paper_values(capsys):
         assert f"Table {n}" in out
     assert "0.2201" in out and "0.3019" in out  # the paper's numbers beside ours
     assert "Targets:" in out
+    # the baselines on the designed MPC's actuator, and the target lines against both TSMCs
+    assert out.count("TSMC, increment bound") >= 3 and "conventional MPC, ltv, increment bound" in out
+    assert "TSMC without an increment bound, as in the paper" in out and "TSMC given the same increment bound" in out
 
 
 def test_table_marks_comparisons_apart_from_targets():
