@@ -37,6 +37,7 @@ count = 4
 """
 
 DEADLINE = 120.0  # s: for anything to happen on a machine shared with other jobs
+INTERRUPT_ATTEMPTS = 5  # campaigns started to be interrupted mid-way (see the resume test)
 
 
 def _spec(tmp_path: Path) -> Path:
@@ -122,17 +123,23 @@ def test_resumed_and_rereported_campaign_write_the_same_parquet(tmp_path: Path) 
     assert len(pq.read_table(whole / "runs.parquet")) == 8
 
     # interrupted by a real SIGINT after a few runs (the campaign's own stop: it writes what it has) ...
-    part = tmp_path / "part"
-    proc = subprocess.Popen(_cmd(spec, part, 1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    try:
-        _wait_for(lambda: _lines(part / "runs.jsonl") >= 3 or proc.poll() is not None, "three finished runs")
-        if proc.poll() is None:
-            os.kill(proc.pid, signal.SIGINT)
-        _, err = proc.communicate(timeout=DEADLINE)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
+    for attempt in range(INTERRUPT_ATTEMPTS):
+        part = tmp_path / f"part{attempt}"
+        proc = subprocess.Popen(_cmd(spec, part, 1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                start_new_session=True)
+        try:
+            _wait_for(lambda: _lines(part / "runs.jsonl") >= 3 or proc.poll() is not None, "three finished runs")
+            if proc.poll() is None:
+                os.kill(proc.pid, signal.SIGINT)
+            _, err = proc.communicate(timeout=DEADLINE)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+        # a run takes a fraction of a second: on a loaded machine the campaign can finish all
+        # eight before this process is scheduled to interrupt it; that attempt interrupted
+        # nothing, so another one starts afresh (a campaign deaf to SIGINT fails every attempt)
+        if not (proc.returncode == 0 and _lines(part / "runs.jsonl") == 8):
+            break
     assert proc.returncode == 130, err
     n_part = len(pq.read_table(part / "runs.parquet"))
     assert 3 <= n_part < 8, n_part
