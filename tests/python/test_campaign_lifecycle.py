@@ -88,13 +88,20 @@ def _lines(path: Path) -> int:
 @pytest.mark.parametrize("engine", [[], ["--dask", "local"]], ids=["local-pool", "dask-localcluster"])
 def test_sigkill_leaves_no_worker_and_no_resource_tracker(tmp_path: Path, engine: list[str]) -> None:
     spec = _spec(tmp_path)
-    out = tmp_path / "killed"
-    proc = subprocess.Popen(_cmd(spec, out, 2, *engine), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    sid = proc.pid
+    sids: list[int] = []
     try:
+        for attempt in range(INTERRUPT_ATTEMPTS):
+            out = tmp_path / f"killed{attempt}"
+            proc = subprocess.Popen(_cmd(spec, out, 2, *engine), stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.DEVNULL, start_new_session=True)
+            sids.append(proc.pid)
+            _wait_for(lambda: _lines(out / "runs.jsonl") >= 1 or proc.poll() is not None, "a first finished run")
+            if proc.poll() is None:
+                break
+            # it finished all its runs before this process was scheduled again (a loaded
+            # machine): nothing to kill mid-run, so another one starts afresh
+        sid = proc.pid
         # the pool is up and working: two workers and the resource tracker beside the campaign
-        _wait_for(lambda: _lines(out / "runs.jsonl") >= 1 or proc.poll() is not None, "a first finished run")
         assert proc.poll() is None, "the campaign ended before it could be killed"
         others = [p for p in _session(sid) if p[0] != sid]
         assert sum("spawn_main" in c for _, c in others) == 2 or engine, others
@@ -103,7 +110,7 @@ def test_sigkill_leaves_no_worker_and_no_resource_tracker(tmp_path: Path, engine
         proc.wait(timeout=DEADLINE)
         _wait_for(lambda: not _session(sid), "every worker and the resource tracker gone")
     finally:
-        for pid, _ in _session(sid):  # what this test started and the fix failed to end
+        for pid, _ in [p for s in sids for p in _session(s)]:  # what this test started and the fix failed to end
             try:
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
