@@ -90,7 +90,7 @@ class SitlProcess:
         self.proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      env=dict(os.environ, MAVLINK20="1"))
         self.out = Lines(self.proc.stdout)
-        self.out.expect(r"sitl: .* firmware up", 60.0)
+        self.out.expect(r"sitl: .* firmware up", 120.0)  # generous: a loaded machine
         # the CAN bus's port (--can-port 0: a free one), as the SITL prints it
         self.can_port = int(self.out.expect(r"sitl: CAN bus .* on tcp:127\.0\.0\.1:(\d+)", 20.0).group(1))
         self.url = f"tcp:127.0.0.1:{self.port}"

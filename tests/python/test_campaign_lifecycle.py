@@ -31,18 +31,20 @@ name = "tsmc"
 name = "dlmpc"
 
 [sample]
-count = 4
+count = {count}
 [sample.params]
 "initial.eta[1]" = { dist = "uniform", low = 4.0, high = 6.0 }
 """
 
 DEADLINE = 120.0  # s: for anything to happen on a machine shared with other jobs
 INTERRUPT_ATTEMPTS = 5  # campaigns started to be interrupted mid-way (see the resume test)
+RESUME_COUNT = 12  # samples of the resumed campaign: 24 runs, so that there is time to interrupt it after 3
+RESUME_RUNS = 2 * RESUME_COUNT
 
 
-def _spec(tmp_path: Path) -> Path:
+def _spec(tmp_path: Path, count: int = 4) -> Path:
     p = tmp_path / "lifecycle.toml"
-    p.write_text(SPEC, encoding="utf-8")
+    p.write_text(SPEC.replace("{count}", str(count)), encoding="utf-8")
     return p
 
 
@@ -122,12 +124,12 @@ def _parquet(out: Path) -> bytes:
 
 
 def test_resumed_and_rereported_campaign_write_the_same_parquet(tmp_path: Path) -> None:
-    spec = _spec(tmp_path)
+    spec = _spec(tmp_path, RESUME_COUNT)
     whole = tmp_path / "whole"
     subprocess.run(_cmd(spec, whole, 1), check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                    timeout=600)
     reference = _parquet(whole)
-    assert len(pq.read_table(whole / "runs.parquet")) == 8
+    assert len(pq.read_table(whole / "runs.parquet")) == RESUME_RUNS
 
     # interrupted by a real SIGINT after a few runs (the campaign's own stop: it writes what it has) ...
     for attempt in range(INTERRUPT_ATTEMPTS):
@@ -142,14 +144,14 @@ def test_resumed_and_rereported_campaign_write_the_same_parquet(tmp_path: Path) 
         finally:
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGKILL)
-        # a run takes a fraction of a second: on a loaded machine the campaign can finish all
-        # eight before this process is scheduled to interrupt it; that attempt interrupted
+        # a run takes a fraction of a second: on a loaded machine the campaign can finish every
+        # run before this process is scheduled to interrupt it; that attempt interrupted
         # nothing, so another one starts afresh (a campaign deaf to SIGINT fails every attempt)
-        if not (proc.returncode == 0 and _lines(part / "runs.jsonl") == 8):
+        if not (proc.returncode == 0 and _lines(part / "runs.jsonl") == RESUME_RUNS):
             break
     assert proc.returncode == 130, err
     n_part = len(pq.read_table(part / "runs.parquet"))
-    assert 3 <= n_part < 8, n_part
+    assert 3 <= n_part < RESUME_RUNS, n_part
     # ... then resumed: the file is byte for byte the uninterrupted one's
     subprocess.run(_cmd(spec, part, 1), check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                    timeout=600)

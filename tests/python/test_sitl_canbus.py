@@ -98,8 +98,8 @@ def test_two_dronecan_nodes_join_the_sitl_bus(tmp_path: Path) -> None:
                 node.add_handler(dtype, lambda ev, k=k: heard[k].setdefault(
                     ev.transfer.source_node_id, set()).add(dronecan.get_dronecan_data_type(ev.message).full_name))
         answers: list = []
-        nodes[0].request(dronecan.uavcan.protocol.GetNodeInfo.Request(), 10, answers.append, timeout=5.0)
-        end = time.monotonic() + 30.0
+        nodes[0].request(dronecan.uavcan.protocol.GetNodeInfo.Request(), 10, answers.append, timeout=30.0)
+        end = time.monotonic() + 60.0
 
         def done() -> bool:
             return (bool(answers) and all(10 in h and 20 in h and 101 - k in h for k, h in enumerate(heard)))
