@@ -82,6 +82,15 @@ def _wait_for(pred, what: str, deadline: float = DEADLINE):
     raise AssertionError(f"not within {deadline:g} s: {what}")
 
 
+def _sigint_as_at_a_terminal() -> None:
+    """In the child before exec: SIGINT delivered and at its default, as a shell's Ctrl-C finds a
+    command. A test runner's worker may hold it blocked or ignored, and both are inherited
+    through exec: the campaign then never sees the interrupt and finishes with 0 (what every
+    attempt did in make test's two-worker runs; a blocked SIGINT in the parent reproduces it)."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _lines(path: Path) -> int:
     return path.read_text().count("\n") if path.is_file() else 0
 
@@ -135,7 +144,7 @@ def test_resumed_and_rereported_campaign_write_the_same_parquet(tmp_path: Path) 
     for attempt in range(INTERRUPT_ATTEMPTS):
         part = tmp_path / f"part{attempt}"
         proc = subprocess.Popen(_cmd(spec, part, 1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                                start_new_session=True)
+                                start_new_session=True, preexec_fn=_sigint_as_at_a_terminal)
         try:
             _wait_for(lambda: _lines(part / "runs.jsonl") >= 3 or proc.poll() is not None, "three finished runs")
             if proc.poll() is None:
